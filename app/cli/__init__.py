@@ -1,0 +1,54 @@
+"""`ocsbench`: the command line. Its JSON output is a contract (see README)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from pydantic import ValidationError
+
+from sim import IntegrationError, UnreachableRangeError
+
+from ..errors import InputError, describe_validation_error
+from . import bench, simulation
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (argparse prints usage + error)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="ocsbench", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    simulation.register(commands)
+    bench.register(commands)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        args.run(args)
+    except UnreachableRangeError as exc:
+        return _fail(args, str(exc))
+    except InputError as exc:
+        return _fail(args, str(exc))
+    except ValidationError as exc:
+        return _fail(args, describe_validation_error(exc))
+    except IntegrationError as exc:
+        print(f"ocsbench {args.command}: integration failed: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # `ocsbench table2 | head`
+        return 0
+    return 0
+
+
+def _fail(args: argparse.Namespace, message: str) -> int:
+    print(f"ocsbench {args.command}: error: {message}", file=sys.stderr)
+    return EXIT_BAD_INPUT

@@ -1,0 +1,72 @@
+"""`ocsbench bench`: speed of the simulation core, medians over repeated runs.
+
+A benchmark, not a test: the numbers go into the README with the machine they
+ran on; no test asserts them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+from collections.abc import Callable
+
+from sim import FlightConfig, simulate, solve_pitch, table2
+
+from .options import add_json_option, count
+from .output import print_json
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser("bench", help="time the simulation core (medians)")
+    p.add_argument("--repeat", type=count, default=51, metavar="N", help="runs per case")
+    add_json_option(p)
+    p.set_defaults(run=run_bench)
+
+
+def _median_ms(fn: Callable[[], object], repeat: int) -> float:
+    fn()  # warm caches and imports
+    samples = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - start)
+    return 1e3 * statistics.median(samples)
+
+
+def measure(repeat: int) -> dict[str, object]:
+    # The hardest sweep point: actual wind 22 m/s against a 10 m/s reference.
+    closed = FlightConfig(wind_mps=22.0, reference_wind_mps=10.0, correction=True)
+    open_loop = closed.model_copy(update={"correction": False})
+    sweep_repeat = max(3, repeat // 5)
+    return {
+        "closed_loop_flight_ms": _median_ms(lambda: simulate(closed), repeat),
+        "uncorrected_flight_ms": _median_ms(lambda: simulate(open_loop), repeat),
+        "table2_sweep_ms": _median_ms(table2, sweep_repeat),
+        "pitch_solve_ms": _median_ms(lambda: solve_pitch(11_000.0, 10.0), sweep_repeat),
+        "closed_loop_flight_with_series_ms": _median_ms(
+            lambda: simulate(closed, series=True), sweep_repeat
+        ),
+        "repeat": repeat,
+        "machine": {
+            "python": platform.python_version(),
+            "implementation": platform.python_implementation(),
+            "processor": platform.processor() or platform.machine(),
+            "cpus": os.cpu_count(),
+            "system": platform.platform(),
+        },
+    }
+
+
+def run_bench(args: argparse.Namespace) -> None:
+    result = measure(args.repeat)
+    if args.json:
+        print_json(result)
+        return
+    for key, value in result.items():
+        if key.endswith("_ms"):
+            print(f"{key:<36} {value:8.2f} ms")
+    machine = result["machine"]
+    print(f"on {machine['system']}, {machine['cpus']} CPUs, Python {machine['python']}")

@@ -1,0 +1,77 @@
+"""Writing results: JSON to stdout, time series to CSV, the Table 2 plot to PNG."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from sim import Table2Row, TimeSeries
+
+from ..errors import InputError
+
+
+def print_json(obj: Any) -> None:
+    print(json.dumps(obj, indent=2, default=float))
+
+
+def _open_for_writing(path: str, option: str):
+    try:
+        return Path(path).open("w", newline="", encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"{option}: cannot write {path}: {exc.strerror}") from None
+
+
+def write_series_csv(series: TimeSeries, path: str) -> None:
+    """One row per sample; the header carries the units (t_s, x_m, ..., alpha_rad)."""
+    header = [
+        f"{name}_{unit.replace('/', 'p')}" for name, unit in zip(series.COLUMNS, series.UNITS)
+    ]
+    columns = list(series.columns().values())
+    with _open_for_writing(path, "--csv") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        for i in range(len(series)):
+            writer.writerow([f"{col[i]:.9g}" for col in columns])
+
+
+def check_png_path(path: str) -> None:
+    if not path.lower().endswith(".png"):
+        raise InputError(f"--plot: the file must end in .png, got {path}")
+    parent = Path(path).resolve().parent
+    if not parent.is_dir():
+        raise InputError(f"--plot: no such directory: {parent}")
+
+
+def plot_table2(rows: list[Table2Row], path: str, drag_coefficient: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dv = [r.wind_deviation_mps for r in rows]
+    fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
+    ax.plot(dv, [r.uncorrected_m for r in rows], "-", color="tab:red", label="model, no correction")
+    ax.plot(dv, [r.corrected_m for r in rows], "-", color="tab:blue", label="model, corrected")
+    ax.plot(dv, [r.paper_uncorrected_m for r in rows], "o", color="tab:red", mfc="none",
+            label="study, no correction")  # fmt: skip
+    ax.plot(dv, [r.paper_corrected_m for r in rows], "s", color="tab:blue", mfc="none",
+            label="study, corrected")  # fmt: skip
+    ax.set_xlabel("ΔVw = actual − reference wind, m/s (positive: stronger headwind)")
+    ax.set_ylabel("range, m")
+    ax.set_title(f"Table 2: reference wind 10 m/s, γ0 = 0.785 rad, Cx = {drag_coefficient:.4f}")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    try:
+        fig.savefig(path)
+    except OSError as exc:
+        raise InputError(f"--plot: cannot write {path}: {exc.strerror}") from None
+    finally:
+        plt.close(fig)
+
+
+def fmt_m(value: float | None) -> str:
+    return "—" if value is None or not math.isfinite(value) else f"{value:,.1f} m"

@@ -1,0 +1,230 @@
+"""The simulation commands: vehicle, simulate, table2, pitch, calibrate."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from sim import (
+    CALIBRATION_RANGE_M,
+    TABLE2_PITCH_RAD,
+    TABLE2_REFERENCE_WIND_MPS,
+    FlightConfig,
+    calibrate_drag,
+    simulate,
+    solve_pitch,
+    table2,
+)
+
+from ..errors import InputError
+from ..vehicle_file import vehicle_toml
+from .options import add_json_option, add_vehicle_option, number, vehicle_from
+from .output import check_png_path, fmt_m, plot_table2, print_json, write_series_csv
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser("vehicle", help="print the vehicle (TOML to edit, or --json)")
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run_vehicle)
+
+    p = commands.add_parser("simulate", help="fly one flight to impact")
+    pitch = p.add_mutually_exclusive_group()
+    pitch.add_argument("--pitch", type=number, metavar="RAD", help="gamma0, rad (default 0.785)")
+    pitch.add_argument("--pitch-deg", type=number, metavar="DEG", help="gamma0, degrees")
+    p.add_argument("--wind", type=number, default=10.0, metavar="MPS", help="actual, >0 headwind")
+    p.add_argument("--reference-wind", type=number, metavar="MPS", help="RM wind (default: --wind)")
+    p.add_argument("--correction", action="store_true", help="engage the correction loop")
+    p.add_argument("--csv", metavar="FILE", help="write the time series (every 10 ms)")
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run_simulate)
+
+    p = commands.add_parser("table2", help="the study's Table 2 sweep beside this model")
+    p.add_argument("--plot", metavar="FILE.png", help="range vs wind deviation, both curves")
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run_table2)
+
+    p = commands.add_parser("pitch", help="gamma0 (low branch) for a target range")
+    p.add_argument("--range", type=number, required=True, metavar="M", dest="range_m")
+    p.add_argument("--wind", type=number, required=True, metavar="MPS")
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run_pitch)
+
+    p = commands.add_parser("calibrate", help="the drag coefficient for the calibration flight")
+    p.add_argument("--target-range", type=number, default=CALIBRATION_RANGE_M, metavar="M")
+    p.add_argument("--pitch", type=number, default=TABLE2_PITCH_RAD, metavar="RAD")
+    p.add_argument("--wind", type=number, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS")
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run_calibrate)
+
+
+def run_vehicle(args: argparse.Namespace) -> None:
+    vehicle = vehicle_from(args)
+    if args.json:
+        print_json(vehicle.model_dump(mode="json"))
+    else:
+        print(vehicle_toml(vehicle), end="")
+
+
+def _pitch_rad(args: argparse.Namespace) -> float:
+    if args.pitch_deg is not None:
+        if not 0 < args.pitch_deg < 90:
+            raise InputError(f"--pitch-deg: must be in (0, 90) degrees, got {args.pitch_deg:g}")
+        return math.radians(args.pitch_deg)
+    pitch = 0.785 if args.pitch is None else args.pitch
+    if not 0 < pitch < math.pi / 2:
+        raise InputError(f"--pitch: must be in (0, pi/2) = (0, 1.5708) rad, got {pitch:g}")
+    return pitch
+
+
+def run_simulate(args: argparse.Namespace) -> None:
+    config = FlightConfig(
+        vehicle=vehicle_from(args),
+        pitch_rad=_pitch_rad(args),
+        wind_mps=_wind(args.wind, "--wind"),
+        reference_wind_mps=None
+        if args.reference_wind is None
+        else _wind(args.reference_wind, "--reference-wind"),
+        correction=args.correction,
+    )
+    result = simulate(config, series=bool(args.csv))
+    if args.csv:
+        write_series_csv(result.series, args.csv)
+    if args.json:
+        print_json(result.summary())
+        return
+    s = result.summary()
+    print(f"pitch            {s['pitch_rad']:.4f} rad ({s['pitch_deg']:.2f} deg)")
+    print(
+        f"wind             {s['wind_mps']:g} m/s actual, {s['reference_wind_mps']:g} m/s reference"
+    )
+    print(f"correction       {'on' if config.correction else 'off'}")
+    print(f"range            {fmt_m(result.range_m)}")
+    if result.reference_range_m is not None:
+        print(f"reference range  {fmt_m(result.reference_range_m)}")
+    print(f"flight time      {result.flight_time_s:.2f} s")
+    print(f"apogee           {fmt_m(result.apogee_m)}")
+    print(f"max speed        {result.max_speed_mps:.1f} m/s")
+    if args.csv:
+        print(f"time series      {args.csv} ({len(result.series)} samples)")
+
+
+def _wind(value: float, option: str) -> float:
+    from sim.config import MAX_WIND_MPS
+
+    if abs(value) > MAX_WIND_MPS:
+        raise InputError(
+            f"{option}: must be within ±{MAX_WIND_MPS:g} m/s (> 0 headwind), got {value:g}"
+        )
+    return value
+
+
+def run_table2(args: argparse.Namespace) -> None:
+    if args.plot:
+        check_png_path(args.plot)
+    vehicle = vehicle_from(args)
+    rows = table2(FlightConfig(vehicle=vehicle))
+    if args.plot:
+        plot_table2(rows, args.plot, vehicle.drag_coefficient)
+    if args.json:
+        print_json(
+            {
+                "reference_wind_mps": TABLE2_REFERENCE_WIND_MPS,
+                "pitch_rad": TABLE2_PITCH_RAD,
+                "drag_coefficient": vehicle.drag_coefficient,
+                "rows": [
+                    {
+                        "wind_deviation_mps": r.wind_deviation_mps,
+                        "uncorrected_m": r.uncorrected_m,
+                        "corrected_m": r.corrected_m,
+                        "paper_uncorrected_m": r.paper_uncorrected_m,
+                        "paper_corrected_m": r.paper_corrected_m,
+                    }
+                    for r in rows
+                ],
+            }
+        )
+        return
+    print(
+        f"Table 2 — reference wind {TABLE2_REFERENCE_WIND_MPS:g} m/s headwind, "
+        f"γ0 = {TABLE2_PITCH_RAD} rad, Cx = {vehicle.drag_coefficient:.6f}"
+    )
+    print(f"{'':>7} | {'without correction, m':^30} | {'with correction, m':^30}")
+    print(f"{'ΔVw m/s':>7} | {'paper':>8} {'model':>9} {'diff':>10} | "
+          f"{'paper':>8} {'model':>9} {'diff':>10}")  # fmt: skip
+    for r in rows:
+        pct = 100 * r.uncorrected_diff_m / r.paper_uncorrected_m
+        print(
+            f"{r.wind_deviation_mps:>+7.0f} | {r.paper_uncorrected_m:>8,.0f} "
+            f"{r.uncorrected_m:>9,.0f} {r.uncorrected_diff_m:>+5.0f} {pct:>+4.1f}% | "
+            f"{r.paper_corrected_m:>8,.0f} {r.corrected_m:>9,.0f} {r.corrected_diff_m:>+10.0f}"
+        )
+    for label, key in (("without", "uncorrected_m"), ("with", "corrected_m")):
+        model = [getattr(r, key) for r in rows]
+        paper = [getattr(r, "paper_" + key) for r in rows]
+        print(
+            f"spread {label} correction: paper {max(paper) - min(paper):,.0f} m, "
+            f"model {max(model) - min(model):,.0f} m"
+        )
+    if args.plot:
+        print(f"plot: {args.plot}")
+
+
+def run_pitch(args: argparse.Namespace) -> None:
+    solution = solve_pitch(args.range_m, _wind(args.wind, "--wind"), vehicle_from(args))
+    if args.json:
+        print_json(
+            {
+                "pitch_rad": solution.pitch_rad,
+                "pitch_deg": solution.pitch_deg,
+                "range_m": solution.range_m,
+                "target_range_m": solution.target_range_m,
+                "max_range_m": solution.max_range_m,
+                "max_range_pitch_rad": solution.max_range_pitch_rad,
+                "wind_mps": solution.wind_mps,
+            }
+        )
+        return
+    print(f"pitch      {solution.pitch_rad:.6f} rad ({solution.pitch_deg:.3f} deg), low branch")
+    print(f"range      {fmt_m(solution.range_m)} (target {fmt_m(solution.target_range_m)})")
+    print(
+        f"max range  {fmt_m(solution.max_range_m)} at {solution.max_range_pitch_rad:.4f} rad "
+        f"in a {solution.wind_mps:g} m/s wind"
+    )
+
+
+def run_calibrate(args: argparse.Namespace) -> None:
+    if not 0 < args.pitch < math.pi / 2:
+        raise InputError(f"--pitch: must be in (0, pi/2) = (0, 1.5708) rad, got {args.pitch:g}")
+    if args.target_range <= 0:
+        raise InputError(f"--target-range: must be > 0 m, got {args.target_range:g}")
+    vehicle = vehicle_from(args)
+    cal = calibrate_drag(
+        vehicle,
+        target_range_m=args.target_range,
+        pitch_rad=args.pitch,
+        wind_mps=_wind(args.wind, "--wind"),
+    )
+    if args.json:
+        print_json(
+            {
+                "drag_coefficient": cal.drag_coefficient,
+                "range_m": cal.range_m,
+                "target_range_m": cal.target_range_m,
+                "pitch_rad": cal.pitch_rad,
+                "wind_mps": cal.wind_mps,
+                "flights": cal.flights,
+                "vehicle_drag_coefficient": vehicle.drag_coefficient,
+            }
+        )
+        return
+    print(f"drag_coefficient = {cal.drag_coefficient:.7f}")
+    print(
+        f"calibration flight: γ0 = {cal.pitch_rad} rad, {cal.wind_mps:g} m/s headwind -> "
+        f"{fmt_m(cal.range_m)} (target {fmt_m(cal.target_range_m)}, {cal.flights} flights)"
+    )
+    print(f"vehicle in use has drag_coefficient = {vehicle.drag_coefficient:.7f}")

@@ -1,0 +1,62 @@
+"""OCS Bench simulation core: the study's point-mass rocket, its reference model
+and the range-correction loop. Pure numerics: no I/O, no web, no serial.
+
+    >>> from sim import FlightConfig, simulate
+    >>> result = simulate(FlightConfig(wind_mps=22.0, reference_wind_mps=10.0, correction=True))
+    >>> round(result.range_m)  # doctest: +SKIP
+"""
+
+from ._integrator import IntegrationError
+from ._series import TimeSeries
+from .atmosphere import density
+from .calibration import CALIBRATION_RANGE_M, Calibration, calibrate_drag
+from .config import FlightConfig, Tolerance
+from .correction import CorrectionLoop
+from .flight import FlightResult, fly_reference, simulate
+from .pitch import MaxRange, PitchSolution, UnreachableRangeError, max_range, solve_pitch
+from .reference import ReferenceTrajectory
+from .sensors import AltitudeSensor, IdealAltitudeSensor, IdealSpeedSensor, SpeedSensor
+from .table2 import (
+    PAPER_TABLE2,
+    TABLE2_PITCH_RAD,
+    TABLE2_REFERENCE_WIND_MPS,
+    SweepRow,
+    Table2Row,
+    table2,
+    wind_sweep,
+)
+from .vehicle import CALIBRATED_DRAG_COEFFICIENT, Vehicle
+
+__all__ = [
+    "CALIBRATED_DRAG_COEFFICIENT",
+    "CALIBRATION_RANGE_M",
+    "PAPER_TABLE2",
+    "TABLE2_PITCH_RAD",
+    "TABLE2_REFERENCE_WIND_MPS",
+    "AltitudeSensor",
+    "Calibration",
+    "CorrectionLoop",
+    "FlightConfig",
+    "FlightResult",
+    "IdealAltitudeSensor",
+    "IdealSpeedSensor",
+    "IntegrationError",
+    "MaxRange",
+    "PitchSolution",
+    "ReferenceTrajectory",
+    "SpeedSensor",
+    "SweepRow",
+    "Table2Row",
+    "TimeSeries",
+    "Tolerance",
+    "UnreachableRangeError",
+    "Vehicle",
+    "calibrate_drag",
+    "density",
+    "fly_reference",
+    "max_range",
+    "simulate",
+    "solve_pitch",
+    "table2",
+    "wind_sweep",
+]

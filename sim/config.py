@@ -1,0 +1,61 @@
+"""What a flight is asked to be: the value passed to `simulate`."""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .correction import CorrectionLoop
+from .vehicle import Vehicle
+
+DEFAULT_PITCH_RAD = 0.785
+DEFAULT_WIND_MPS = 10.0
+MAX_WIND_MPS = 30.0  # range-wind magnitude accepted anywhere in the model
+
+
+class Tolerance(BaseModel):
+    """Integrator accuracy. The defaults keep the range within ~1 mm of the
+    converged value (see tests/sim/test_convergence.py)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    rtol: float = Field(1e-7, ge=1e-13, le=1e-3)
+    max_step_s: float = Field(2.0, gt=0, le=60)
+
+
+class FlightConfig(BaseModel):
+    """One flight: vehicle, launch angle, actual and reference wind, loop on/off."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    vehicle: Vehicle = Field(default_factory=Vehicle)
+    pitch_rad: float = Field(DEFAULT_PITCH_RAD, gt=0, lt=math.pi / 2, description="gamma0")
+    wind_mps: float = Field(
+        DEFAULT_WIND_MPS, ge=-MAX_WIND_MPS, le=MAX_WIND_MPS, description="actual, > 0 headwind"
+    )
+    reference_wind_mps: float | None = Field(
+        None,
+        ge=-MAX_WIND_MPS,
+        le=MAX_WIND_MPS,
+        description="the reference model's wind; None: the actual wind",
+    )
+    correction: bool = False
+    loop: CorrectionLoop = Field(default_factory=CorrectionLoop)
+    tolerance: Tolerance = Field(default_factory=Tolerance)
+
+    @property
+    def effective_reference_wind_mps(self) -> float:
+        return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
+
+    def reference(self) -> FlightConfig:
+        """The reference model's own flight: same vehicle and pitch, reference wind, no loop."""
+        wind = self.effective_reference_wind_mps
+        return self.model_copy(
+            update={
+                "wind_mps": wind,
+                "reference_wind_mps": wind,
+                "correction": False,
+                "loop": CorrectionLoop(),
+            }
+        )

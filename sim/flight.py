@@ -1,0 +1,195 @@
+"""`simulate(config) -> FlightResult`: one flight from the launcher to impact."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _dynamics as dyn
+from ._dynamics import Rates
+from ._integrator import IntegrationError, Segment, Tolerance, hermite, integrate
+from ._series import TimeSeries, resample
+from .config import FlightConfig
+from .reference import ReferenceTrajectory
+from .sensors import AltitudeSensor, IdealAltitudeSensor, IdealSpeedSensor, SpeedSensor
+
+MAX_FLIGHT_TIME_S = 1_000.0
+FIRST_STEP_S = 0.01
+DEFAULT_SAMPLE_INTERVAL_S = 0.01
+
+# Absolute error floors per state: V, gamma, x, y, x_sensed, alpha.
+_ATOL = (1e-6, 1e-9, 1e-6, 1e-6, 1e-6, 1e-5)
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    """What a flight came to. `series` only when asked for (`simulate(..., series=True)`)."""
+
+    config: FlightConfig
+    range_m: float
+    flight_time_s: float
+    apogee_m: float
+    max_speed_mps: float
+    impact_speed_mps: float
+    reference_range_m: float | None  # the reference model's range, when it was flown
+    steps: int
+    series: TimeSeries | None = None
+
+    def summary(self) -> dict[str, Any]:
+        """The machine-readable fields of `ocsbench simulate --json`."""
+        cfg = self.config
+        return {
+            "range_m": self.range_m,
+            "flight_time_s": self.flight_time_s,
+            "apogee_m": self.apogee_m,
+            "max_speed_mps": self.max_speed_mps,
+            "impact_speed_mps": self.impact_speed_mps,
+            "reference_range_m": self.reference_range_m,
+            "pitch_rad": cfg.pitch_rad,
+            "pitch_deg": math.degrees(cfg.pitch_rad),
+            "wind_mps": cfg.wind_mps,
+            "reference_wind_mps": cfg.effective_reference_wind_mps,
+            "correction": cfg.correction,
+            "drag_coefficient": cfg.vehicle.drag_coefficient,
+            "lift_slope_per_rad": cfg.vehicle.lift_slope_per_rad,
+            "loop": cfg.loop.model_dump(),
+            "steps": self.steps,
+        }
+
+
+def simulate(
+    config: FlightConfig,
+    *,
+    series: bool = False,
+    sample_interval_s: float = DEFAULT_SAMPLE_INTERVAL_S,
+    reference: ReferenceTrajectory | None = None,
+    speed_sensor: SpeedSensor | None = None,
+    altitude_sensor: AltitudeSensor | None = None,
+) -> FlightResult:
+    """Fly `config` to impact.
+
+    The reference model is flown first when the loop is engaged or a series is
+    asked for (f_m and Delta are part of it); pass `reference` (from
+    `fly_reference`) to reuse one across flights that share it, as a sweep does.
+    """
+    if not sample_interval_s > 0:
+        raise ValueError(f"sample_interval_s must be > 0, got {sample_interval_s}")
+    closed = config.correction or series
+    if closed and reference is None:
+        reference = fly_reference(config)
+    elif closed and not reference.matches(config):
+        raise ValueError("reference: flown for another vehicle, pitch or reference wind")
+    speed_sensor = speed_sensor or IdealSpeedSensor()
+    altitude_sensor = altitude_sensor or IdealAltitudeSensor()
+    vehicle = config.vehicle
+    state = [vehicle.launch_speed_mps, config.pitch_rad, 0.0, 0.0]
+    if closed:
+        state += [0.0, 0.0]  # x_sensed, alpha
+
+        def rates_for(burning: bool) -> Rates:
+            return dyn.closed_loop_rates(
+                vehicle,
+                config.wind_mps,
+                config.loop,
+                config.correction,
+                reference.f_m,
+                speed_sensor,
+                altitude_sensor,
+                burning,
+            )
+    else:
+
+        def rates_for(burning: bool) -> Rates:
+            return dyn.ballistic_rates(vehicle, config.wind_mps, burning)
+
+    segments = _fly(config, rates_for, state)
+    impact = segments[-1].ys[-1]
+    return FlightResult(
+        config=config,
+        range_m=impact[dyn.X],
+        flight_time_s=segments[-1].ts[-1],
+        apogee_m=_apogee(segments),
+        max_speed_mps=max(y[dyn.V] for seg in segments for y in seg.ys),
+        impact_speed_mps=impact[dyn.V],
+        reference_range_m=reference.range_m if closed else None,
+        steps=sum(len(seg.ts) - 1 for seg in segments),
+        series=(
+            _series(segments, sample_interval_s, reference, altitude_sensor) if series else None
+        ),
+    )
+
+
+def fly_reference(config: FlightConfig) -> ReferenceTrajectory:
+    """Fly the reference model of `config`: its reference wind, no correction."""
+    ref = config.reference()
+    vehicle = ref.vehicle
+
+    def rates_for(burning: bool) -> Rates:
+        return dyn.ballistic_rates(vehicle, ref.wind_mps, burning)
+
+    state = [vehicle.launch_speed_mps, ref.pitch_rad, 0.0, 0.0]
+    return ReferenceTrajectory.from_segments(ref, _fly(ref, rates_for, state))
+
+
+def _fly(config: FlightConfig, rates_for: Callable[[bool], Rates], state: list[float]):
+    """Integrate the burning piece up to burnout exactly, then coast to impact."""
+    vehicle = config.vehicle
+    n = len(state)
+    tol = Tolerance(config.tolerance.rtol, _ATOL[:n], config.tolerance.max_step_s)
+    segments: list[Segment] = []
+    t, h = 0.0, FIRST_STEP_S
+    for burning in (True, False):
+        t_end = vehicle.burn_time_s if burning else MAX_FLIGHT_TIME_S
+        seg = integrate(rates_for(burning), t, state, t_end, tol, h, (dyn.Y,))
+        segments.append(seg)
+        if seg.event is not None:  # on the ground (while burning: a very low gamma0)
+            return segments
+        t, state, h = seg.ts[-1], seg.ys[-1], max(seg.last_step, FIRST_STEP_S)
+    raise IntegrationError(f"no impact within {MAX_FLIGHT_TIME_S:g} s of flight")
+
+
+def _apogee(segments: list[Segment]) -> float:
+    """Altitude where gamma falls through zero, from the Hermite interpolant."""
+    for seg in segments:
+        for i in range(len(seg.ts) - 1):
+            g_a, g_b = seg.ys[i][dyn.GAMMA], seg.ys[i + 1][dyn.GAMMA]
+            if g_a > 0.0 >= g_b:
+                knots = (seg.ts[i], seg.ts[i + 1])
+                ga, gb = seg.fs[i][dyn.GAMMA], seg.fs[i + 1][dyn.GAMMA]
+                lo, hi = knots
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    if hermite(knots[0], g_a, ga, knots[1], g_b, gb, mid) > 0.0:
+                        lo = mid
+                    else:
+                        hi = mid
+                t_top = 0.5 * (lo + hi)
+                ya, yb = seg.ys[i][dyn.Y], seg.ys[i + 1][dyn.Y]
+                fa, fb = seg.fs[i][dyn.Y], seg.fs[i + 1][dyn.Y]
+                return hermite(knots[0], ya, fa, knots[1], yb, fb, t_top)
+    return max(y[dyn.Y] for seg in segments for y in seg.ys)
+
+
+def _series(segments, interval_s, reference, altitude_sensor) -> TimeSeries:
+    t, s = resample(segments, interval_s)
+    y_sensed = np.array([altitude_sensor.measure(ti, yi) for ti, yi in zip(t, s[:, dyn.Y])])
+    f = np.hypot(s[:, dyn.X_SENSED], y_sensed)
+    x_m, y_m = reference.positions(t)
+    f_m = np.array([reference.f_m(ti) for ti in t])
+    return TimeSeries(
+        t=t,
+        x=s[:, dyn.X],
+        y=s[:, dyn.Y],
+        v=s[:, dyn.V],
+        gamma=s[:, dyn.GAMMA],
+        alpha=s[:, dyn.ALPHA],
+        x_m=x_m,
+        y_m=y_m,
+        f=f,
+        f_m=f_m,
+        delta=f - f_m,
+    )

@@ -1,0 +1,111 @@
+"""Launch angle for a target range: the low-angle solution of range(gamma0) = target.
+
+Range rises with gamma0 up to the maximum-range angle and falls beyond it; two
+angles reach every shorter range. The launcher uses the low one (shorter flight,
+less wind exposure), so the root is bracketed between a minimum angle and the
+maximum-range angle, where range is monotone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from scipy.optimize import brentq, minimize_scalar
+
+from .config import FlightConfig, Tolerance
+from .flight import simulate
+from .vehicle import Vehicle
+
+MIN_PITCH_RAD = 0.02
+MAX_PITCH_RAD = 1.55
+RANGE_TOLERANCE_M = 1.0
+
+
+class UnreachableRangeError(ValueError):
+    """The target range is outside what the vehicle reaches on the low branch."""
+
+    def __init__(self, message: str, max_range_m: float, max_range_pitch_rad: float) -> None:
+        super().__init__(message)
+        self.max_range_m = max_range_m
+        self.max_range_pitch_rad = max_range_pitch_rad
+
+
+@dataclass(frozen=True)
+class MaxRange:
+    range_m: float
+    pitch_rad: float
+
+
+@dataclass(frozen=True)
+class PitchSolution:
+    pitch_rad: float
+    range_m: float  # range flown at pitch_rad (within RANGE_TOLERANCE_M of the target)
+    target_range_m: float
+    max_range_m: float
+    max_range_pitch_rad: float
+    wind_mps: float
+
+    @property
+    def pitch_deg(self) -> float:
+        return math.degrees(self.pitch_rad)
+
+
+def _range_at(base: FlightConfig, pitch: float) -> float:
+    return simulate(base.model_copy(update={"pitch_rad": pitch})).range_m
+
+
+def max_range(wind_mps: float, vehicle: Vehicle | None = None, tolerance: Tolerance | None = None):
+    """The longest uncorrected range in this wind and the angle that flies it."""
+    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps)
+    if tolerance is not None:
+        base = base.model_copy(update={"tolerance": tolerance})
+    best = minimize_scalar(
+        lambda g: -_range_at(base, g),
+        bounds=(MIN_PITCH_RAD, MAX_PITCH_RAD),
+        method="bounded",
+        options={"xatol": 1e-5},
+    )
+    return MaxRange(range_m=float(-best.fun), pitch_rad=float(best.x))
+
+
+def solve_pitch(
+    range_m: float,
+    wind_mps: float,
+    vehicle: Vehicle | None = None,
+    tolerance: Tolerance | None = None,
+) -> PitchSolution:
+    """gamma0 on the low branch that flies `range_m` (uncorrected) in `wind_mps`."""
+    if not math.isfinite(range_m) or range_m <= 0:
+        raise ValueError(f"range_m: must be a positive number of metres, got {range_m}")
+    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps)
+    if tolerance is not None:
+        base = base.model_copy(update={"tolerance": tolerance})
+    top = max_range(wind_mps, base.vehicle, base.tolerance)
+    where = (
+        f"{top.range_m:.0f} m at {top.pitch_rad:.4f} rad ({math.degrees(top.pitch_rad):.2f} deg)"
+    )
+    if range_m > top.range_m:
+        raise UnreachableRangeError(
+            f"range_m: {range_m:.0f} m is beyond reach in a {wind_mps:g} m/s wind; "
+            f"the maximum is {where}",
+            top.range_m,
+            top.pitch_rad,
+        )
+    shortest = _range_at(base, MIN_PITCH_RAD)
+    if range_m < shortest:
+        raise UnreachableRangeError(
+            f"range_m: {range_m:.0f} m is shorter than the {shortest:.0f} m flown at the "
+            f"lowest launch angle ({MIN_PITCH_RAD} rad); reachable: {shortest:.0f} m to {where}",
+            top.range_m,
+            top.pitch_rad,
+        )
+    pitch = brentq(lambda g: _range_at(base, g) - range_m, MIN_PITCH_RAD, top.pitch_rad, xtol=1e-10)
+    return PitchSolution(
+        pitch_rad=pitch,
+        range_m=_range_at(base, pitch),
+        target_range_m=range_m,
+        max_range_m=top.range_m,
+        max_range_pitch_rad=top.pitch_rad,
+        wind_mps=wind_mps,
+    )

@@ -1,0 +1,73 @@
+"""The vehicle: the study's Table 1 plus the two coefficients it does not publish.
+
+`drag_coefficient` is calibrated (see `sim.calibration` and the README): the
+value below is what `calibrate_drag()` finds for the default vehicle, and the
+test suite fails if it drifts from a fresh calibration. `lift_slope_per_rad`
+is a design choice, documented in the README.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+# Found by `ocsbench calibrate` (gamma0 = 0.785 rad, 10 m/s headwind -> 11,740 m).
+CALIBRATED_DRAG_COEFFICIENT = 0.9901874
+
+Vector3 = tuple[float, float, float]
+
+
+class Vehicle(BaseModel):
+    """A rocket as the point-mass model sees it; defaults are the study's Table 1."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    name: str = Field("122 mm unguided rocket (study, Table 1)", max_length=200)
+    mass_kg: float = Field(66.0, gt=0, le=10_000, description="mass at launch")
+    fuel_mass_kg: float = Field(20.5, ge=0, description="propellant burnt, < mass_kg")
+    burn_time_s: float = Field(1.67, gt=0, le=600)
+    thrust_n: float = Field(23_600.0, ge=0, le=1e7, description="constant while burning")
+    caliber_m: float = Field(0.122, gt=0, le=5)
+    length_m: float = Field(2.87, gt=0, le=100)
+    launch_speed_mps: float = Field(26.7, gt=0, le=1_000, description="leaving the launcher")
+    drag_coefficient: float = Field(CALIBRATED_DRAG_COEFFICIENT, gt=0, le=10)
+    lift_slope_per_rad: float = Field(
+        10.0, ge=0, le=100, description="C_L_alpha on the caliber area"
+    )
+    # Rigid-body data, kept for a later 6-DOF model; the point-mass model ignores them.
+    inertia_launch_kgm2: Vector3 = Field((0.1499, 41.58, 41.58), description="Jxx, Jyy, Jzz")
+    inertia_burnout_kgm2: Vector3 = Field((0.1238, 33.83, 33.83), description="Jxx, Jyy, Jzz")
+    spin_rate_radps: Vector3 = Field((37.0, 0.0, 0.0), description="initial body rates")
+
+    @model_validator(mode="after")
+    def _fuel_lighter_than_rocket(self) -> Vehicle:
+        if self.fuel_mass_kg >= self.mass_kg:
+            raise ValueError(
+                f"fuel_mass_kg must be less than mass_kg ({self.mass_kg:g} kg), "
+                f"got {self.fuel_mass_kg:g}"
+            )
+        return self
+
+    @property
+    def reference_area_m2(self) -> float:
+        """Cross-section S = pi d^2 / 4, the reference area of both coefficients."""
+        return math.pi * self.caliber_m**2 / 4.0
+
+    @property
+    def burnout_mass_kg(self) -> float:
+        return self.mass_kg - self.fuel_mass_kg
+
+    @property
+    def mass_flow_kgps(self) -> float:
+        return self.fuel_mass_kg / self.burn_time_s
+
+    def mass_at(self, t: float) -> float:
+        """m(t): linear burn, then the dry mass."""
+        if t < self.burn_time_s:
+            return self.mass_kg - self.mass_flow_kgps * t
+        return self.burnout_mass_kg
+
+    def thrust_at(self, t: float) -> float:
+        """T(t) = T0 while t < burn time, else 0."""
+        return self.thrust_n if t < self.burn_time_s else 0.0
