@@ -48,7 +48,7 @@ class IntegrationError(RuntimeError):
 
 
 @dataclass
-class Tolerance:
+class ErrorControl:
     """Mixed error control: |err_i| <= atol_i + rtol * |y_i| (RMS over i)."""
 
     rtol: float
@@ -101,7 +101,7 @@ def _step(rates: Rates, t: float, y: list[float], k1: list[float], h: float):
     return y5, k7, err
 
 
-def _error_norm(err: list[float], y0: list[float], y1: list[float], tol: Tolerance) -> float:
+def _error_norm(err: list[float], y0: list[float], y1: list[float], tol: ErrorControl) -> float:
     rtol = tol.rtol
     total = 0.0
     for e, a, b, atol in zip(err, y0, y1, tol.atol):
@@ -127,12 +127,11 @@ def hermite(t0: float, y0: float, f0: float, t1: float, y1: float, f1: float, t:
 
 def _locate(t0, y0, f0, t1, y1, f1) -> float:
     """Time of the zero of the Hermite cubic between two knots of opposite sign."""
-    lo, hi, ylo = t0, t1, y0
-    for _ in range(60):  # Illinois-free bisection on the cubic: cheap and monotone
+    lo, hi = t0, t1
+    for _ in range(60):  # bisection on the cubic, keeping the last point at or above 0
         mid = 0.5 * (lo + hi)
-        ym = hermite(t0, y0, f0, t1, y1, f1, mid)
-        if (ym > 0) == (ylo > 0):
-            lo, ylo = mid, ym
+        if hermite(t0, y0, f0, t1, y1, f1, mid) >= 0.0:
+            lo = mid
         else:
             hi = mid
         if hi - lo <= 1e-12 * max(1.0, abs(t1)):
@@ -145,15 +144,16 @@ def integrate(
     t0: float,
     y0: list[float],
     t_end: float,
-    tol: Tolerance,
+    tol: ErrorControl,
     h0: float,
     crossings: Sequence[int] = (),
 ) -> Segment:
     """Integrate from t0 to t_end, or until a component in `crossings` falls through 0.
 
-    A crossing counts only downward (positive to non-positive), so a state that
-    starts at 0 and rises (the launch) does not end the piece. The last knot of
-    the returned segment lies on t_end or on the located crossing.
+    A crossing counts only downward (from >= 0 to < 0), so a state that starts
+    at 0 and rises (the launch) does not end the piece, and one that starts at 0
+    and sinks at once does. The last knot of the returned segment lies on t_end
+    or on the located crossing.
     """
     seg = Segment()
     t, y = t0, list(y0)
@@ -177,7 +177,7 @@ def integrate(
             continue
         t_new = t_end if last else t + h
         for index, comp in enumerate(crossings):
-            if y[comp] > 0.0 >= y_new[comp]:
+            if y[comp] >= 0.0 > y_new[comp]:
                 t_hit = _locate(t, y[comp], f[comp], t_new, y_new[comp], f_new[comp])
                 t_hit, y_hit, f_hit = _refine_crossing(rates, t, y, f, t_hit, comp)
                 seg.ts.append(t_hit)

@@ -11,7 +11,7 @@ import numpy as np
 
 from . import _dynamics as dyn
 from ._dynamics import Rates
-from ._integrator import IntegrationError, Segment, Tolerance, hermite, integrate
+from ._integrator import ErrorControl, IntegrationError, Segment, hermite, integrate
 from ._series import TimeSeries, resample
 from .config import FlightConfig
 from .reference import ReferenceTrajectory
@@ -139,7 +139,7 @@ def _fly(config: FlightConfig, rates_for: Callable[[bool], Rates], state: list[f
     """Integrate the burning piece up to burnout exactly, then coast to impact."""
     vehicle = config.vehicle
     n = len(state)
-    tol = Tolerance(config.tolerance.rtol, _ATOL[:n], config.tolerance.max_step_s)
+    tol = ErrorControl(config.tolerance.rtol, _ATOL[:n], config.tolerance.max_step_s)
     segments: list[Segment] = []
     t, h = 0.0, FIRST_STEP_S
     for burning in (True, False):

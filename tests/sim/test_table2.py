@@ -1,0 +1,45 @@
+"""Acceptance: the study's Table 2, within the issue's targets."""
+
+import pytest
+
+from sim import PAPER_TABLE2, table2
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return table2()
+
+
+def test_sweep_covers_the_papers_points(rows):
+    assert [r.wind_deviation_mps for r in rows] == [-12, -9, -6, -3, 0, 3, 6, 9, 12]
+    assert [(r.paper_uncorrected_m, r.paper_corrected_m) for r in rows] == [
+        (u, c) for _, u, c in PAPER_TABLE2
+    ]
+
+
+def test_uncorrected_within_two_percent_of_the_paper(rows):
+    for r in rows:
+        assert abs(r.uncorrected_diff_m) <= 0.02 * r.paper_uncorrected_m, r
+
+
+def test_corrected_within_fifty_metres_of_the_paper(rows):
+    for r in rows:
+        assert abs(r.corrected_diff_m) <= 50.0, r
+
+
+def test_corrected_spread_no_wider_than_the_papers(rows):
+    corrected = [r.corrected_m for r in rows]
+    assert max(corrected) - min(corrected) <= 105.0
+
+
+def test_correction_narrows_the_spread_as_in_the_paper(rows):
+    uncorrected = [r.uncorrected_m for r in rows]
+    corrected = [r.corrected_m for r in rows]
+    # The study: 860 m -> 105 m. The loop must do comparable work, not merely stay small.
+    assert max(uncorrected) - min(uncorrected) > 700.0
+    assert (max(corrected) - min(corrected)) < 0.15 * (max(uncorrected) - min(uncorrected))
+
+
+def test_ranges_fall_as_the_headwind_grows(rows):
+    uncorrected = [r.uncorrected_m for r in rows]
+    assert uncorrected == sorted(uncorrected, reverse=True)
