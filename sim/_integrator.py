@@ -3,7 +3,8 @@
 Why not scipy.integrate.solve_ivp: its per-step overhead (array allocation,
 validation) is ~20x the cost of this model's right-hand side, and a flight must
 stay in a few milliseconds. This integrator keeps the state as a list of floats,
-re-uses the last stage as the next step's first (FSAL), and locates zero
+unrolls each step per component, re-uses the last stage as the next step's
+first (FSAL), and locates zero
 crossings of a chosen state component (impact: y = 0) to the integrator's own
 accuracy with an exact step onto the crossing.
 
@@ -13,6 +14,7 @@ separately with `t_end` on the discontinuity, so no step straddles it.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -67,48 +69,50 @@ class Segment:
     last_step: float = 0.0  # size of the last full step, to start the next piece
 
 
-def _step(rates: Rates, t: float, y: list[float], k1: list[float], h: float):
-    """One Dormand-Prince step: (y5, k7 = f(t+h, y5), error vector)."""
-    k2 = rates(t + C2 * h, [a + h * A21 * b for a, b in zip(y, k1)])
-    k3 = rates(t + C3 * h, [a + h * (A31 * b + A32 * c) for a, b, c in zip(y, k1, k2)])
-    k4 = rates(
-        t + C4 * h,
-        [a + h * (A41 * b + A42 * c + A43 * d) for a, b, c, d in zip(y, k1, k2, k3)],
-    )
-    k5 = rates(
-        t + C5 * h,
-        [
-            a + h * (A51 * b + A52 * c + A53 * d + A54 * e)
-            for a, b, c, d, e in zip(y, k1, k2, k3, k4)
-        ],
-    )
-    k6 = rates(
-        t + h,
-        [
-            a + h * (A61 * b + A62 * c + A63 * d + A64 * e + A65 * g)
-            for a, b, c, d, e, g in zip(y, k1, k2, k3, k4, k5)
-        ],
-    )
-    y5 = [
-        a + h * (B1 * b + B3 * d + B4 * e + B5 * g + B6 * p)
-        for a, b, d, e, g, p in zip(y, k1, k3, k4, k5, k6)
-    ]
-    k7 = rates(t + h, y5)
-    err = [
-        h * (E1 * b + E3 * d + E4 * e + E5 * g + E6 * p + E7 * q)
-        for b, d, e, g, p, q in zip(k1, k3, k4, k5, k6, k7)
-    ]
-    return y5, k7, err
+_STAGES = (  # (c_i, row i of A) for stages 2..6; stage 7 is at t + h on the 5th-order result
+    (C2, (A21,)),
+    (C3, (A31, A32)),
+    (C4, (A41, A42, A43)),
+    (C5, (A51, A52, A53, A54)),
+    (1.0, (A61, A62, A63, A64, A65)),
+)
+_B = (B1, 0.0, B3, B4, B5, B6)
+_E = (E1, 0.0, E3, E4, E5, E6, E7)
 
 
-def _error_norm(err: list[float], y0: list[float], y1: list[float], tol: ErrorControl) -> float:
-    rtol = tol.rtol
-    total = 0.0
-    for e, a, b, atol in zip(err, y0, y1, tol.atol):
-        a, b = abs(a), abs(b)
-        r = e / (atol + rtol * (a if a > b else b))
-        total += r * r
-    return math.sqrt(total / len(err))
+def _combination(weights: Sequence[float], i: int) -> str:
+    return " + ".join(f"{w!r} * k{j + 1}_{i}" for j, w in enumerate(weights) if w)
+
+
+@functools.cache
+def _stepper(n: int):
+    """A Dormand-Prince step for n states, generated with every component unrolled.
+
+    step(rates, t, y, k1, h, atol, rtol) -> (y5, k7 = f(t + h, y5), RMS error norm).
+    Unrolling removes the per-component zip/list machinery, which otherwise costs
+    as much as the model's right-hand side; the arithmetic is the textbook one.
+    """
+    unpack = ", ".join
+    lines = ["def step(rates, t, y, k1, h, atol, rtol):"]
+    lines.append(f"    {unpack(f's{i}' for i in range(n))}, = y")
+    lines.append(f"    {unpack(f'k1_{i}' for i in range(n))}, = k1")
+    for stage, (c, row) in enumerate(_STAGES, start=2):
+        state = unpack(f"s{i} + h * ({_combination(row, i)})" for i in range(n))
+        ks = unpack(f"k{stage}_{i}" for i in range(n))
+        lines.append(f"    {ks}, = rates(t + {c!r} * h, [{state}])")
+    lines.append(f"    out = [{unpack(f's{i} + h * ({_combination(_B, i)})' for i in range(n))}]")
+    lines.append("    k7 = rates(t + h, out)")
+    lines.append(f"    {unpack(f'k7_{i}' for i in range(n))}, = k7")
+    lines.append("    total = 0.0")
+    for i in range(n):
+        lines.append(f"    lo = abs(s{i}); hi = abs(out[{i}])")
+        err = f"h * ({_combination(_E, i)})"
+        lines.append(f"    r = {err} / (atol[{i}] + rtol * (lo if lo > hi else hi))")
+        lines.append("    total += r * r")
+    lines.append(f"    return out, k7, (total / {n}) ** 0.5")
+    namespace: dict = {}
+    exec(compile("\n".join(lines), f"<dopri5 stepper, {n} states>", "exec"), namespace)
+    return namespace["step"]
 
 
 def hermite(t0: float, y0: float, f0: float, t1: float, y1: float, f1: float, t: float) -> float:
@@ -162,14 +166,15 @@ def integrate(
     seg.ys.append(y)
     seg.fs.append(f)
     h = min(h0, tol.max_step, t_end - t0)
+    step = _stepper(len(y))
+    atol, rtol = tol.atol, tol.rtol
     for _ in range(MAX_STEPS):
         if t >= t_end:
             return seg
         last = t + h >= t_end - 1e-12 * max(1.0, abs(t_end))
         if last:
             h = t_end - t
-        y_new, f_new, err = _step(rates, t, y, f, h)
-        norm = _error_norm(err, y, y_new, tol)
+        y_new, f_new, norm = step(rates, t, y, f, h, atol, rtol)
         if norm > 1.0:
             h *= max(MIN_SHRINK, SAFETY * norm**-0.2)
             if h < 1e-10 * max(1.0, abs(t)):
@@ -179,7 +184,7 @@ def integrate(
         for index, comp in enumerate(crossings):
             if y[comp] >= 0.0 > y_new[comp]:
                 t_hit = _locate(t, y[comp], f[comp], t_new, y_new[comp], f_new[comp])
-                t_hit, y_hit, f_hit = _refine_crossing(rates, t, y, f, t_hit, comp)
+                t_hit, y_hit, f_hit = _refine_crossing(step, rates, t, y, f, t_hit, comp, tol)
                 seg.ts.append(t_hit)
                 seg.ys.append(y_hit)
                 seg.fs.append(f_hit)
@@ -196,10 +201,10 @@ def integrate(
     raise IntegrationError(f"more than {MAX_STEPS} steps before t = {t_end:g} s")
 
 
-def _refine_crossing(rates, t, y, f, t_hit, comp):
+def _refine_crossing(step, rates, t, y, f, t_hit, comp, tol):
     """Exact steps from the last knot onto the crossing, Newton-corrected."""
     for attempt in range(3):
-        y_hit, f_hit, _ = _step(rates, t, y, f, t_hit - t)
+        y_hit, f_hit, _ = step(rates, t, y, f, t_hit - t, tol.atol, tol.rtol)
         residual, slope = y_hit[comp], f_hit[comp]
         if abs(residual) < 1e-9 or slope == 0.0 or attempt == 2:
             break

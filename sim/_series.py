@@ -1,4 +1,4 @@
-"""Uniformly sampled time series from the integrator's knots (cubic Hermite)."""
+"""Dense output from the integrator's knots (cubic Hermite) and sampled series."""
 
 from __future__ import annotations
 
@@ -7,6 +7,52 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._integrator import Segment
+
+
+@dataclass(frozen=True)
+class HermiteKnots:
+    """The accepted steps of a flight as intervals, each with values and slopes at
+    both ends. Built per piece, so a slope discontinuity (burnout) stays sharp."""
+
+    t0: np.ndarray
+    t1: np.ndarray
+    y0: np.ndarray  # (intervals, states)
+    y1: np.ndarray
+    f0: np.ndarray
+    f1: np.ndarray
+
+    @classmethod
+    def from_segments(cls, segments: list[Segment]) -> HermiteKnots:
+        rows = [
+            (seg.ts[i], seg.ts[i + 1], seg.ys[i], seg.ys[i + 1], seg.fs[i], seg.fs[i + 1])
+            for seg in segments
+            for i in range(len(seg.ts) - 1)
+            if seg.ts[i + 1] > seg.ts[i]
+        ]
+        t0, t1, y0, y1, f0, f1 = (np.asarray(col, dtype=float) for col in zip(*rows))
+        return cls(t0, t1, y0, y1, f0, f1)
+
+    @property
+    def start(self) -> float:
+        return float(self.t0[0])
+
+    @property
+    def end(self) -> float:
+        return float(self.t1[-1])
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        """States at the times t (clipped to the flight), shape (len(t), states)."""
+        t = np.clip(np.asarray(t, dtype=float), self.start, self.end)
+        i = np.clip(np.searchsorted(self.t0, t, side="right") - 1, 0, len(self.t0) - 1)
+        h = (self.t1[i] - self.t0[i])[:, None]
+        s = ((t - self.t0[i]) / (self.t1[i] - self.t0[i]))[:, None]
+        s2, s3 = s * s, s * s * s
+        return (
+            (2 * s3 - 3 * s2 + 1) * self.y0[i]
+            + (s3 - 2 * s2 + s) * h * self.f0[i]
+            + (-2 * s3 + 3 * s2) * self.y1[i]
+            + (s3 - s2) * h * self.f1[i]
+        )
 
 
 @dataclass(frozen=True)
@@ -35,31 +81,6 @@ class TimeSeries:
         return len(self.t)
 
 
-def resample(segments: list[Segment], interval_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """(times, states) on a uniform grid from 0 to the last knot, last knot included."""
-    starts, ends, y0, y1, f0, f1 = [], [], [], [], [], []
-    for seg in segments:
-        for i in range(len(seg.ts) - 1):
-            if seg.ts[i + 1] > seg.ts[i]:
-                starts.append(seg.ts[i])
-                ends.append(seg.ts[i + 1])
-                y0.append(seg.ys[i])
-                y1.append(seg.ys[i + 1])
-                f0.append(seg.fs[i])
-                f1.append(seg.fs[i + 1])
-    t_first, t_last = segments[0].ts[0], segments[-1].ts[-1]
-    grid = np.arange(t_first, t_last, interval_s)
-    grid = np.append(grid, t_last)
-    starts_a = np.asarray(starts)
-    idx = np.clip(np.searchsorted(starts_a, grid, side="right") - 1, 0, len(starts) - 1)
-    ta, tb = starts_a[idx], np.asarray(ends)[idx]
-    h = (tb - ta)[:, None]
-    s = ((grid - ta) / (tb - ta))[:, None]
-    s2, s3 = s * s, s * s * s
-    states = (
-        (2 * s3 - 3 * s2 + 1) * np.asarray(y0)[idx]
-        + (s3 - 2 * s2 + s) * h * np.asarray(f0)[idx]
-        + (-2 * s3 + 3 * s2) * np.asarray(y1)[idx]
-        + (s3 - s2) * h * np.asarray(f1)[idx]
-    )
-    return grid, states
+def sample_times(start: float, end: float, interval_s: float) -> np.ndarray:
+    """A uniform grid from start, with the end itself as the last sample."""
+    return np.append(np.arange(start, end, interval_s), end)

@@ -12,7 +12,7 @@ import numpy as np
 from . import _dynamics as dyn
 from ._dynamics import Rates
 from ._integrator import ErrorControl, IntegrationError, Segment, hermite, integrate
-from ._series import TimeSeries, resample
+from ._series import HermiteKnots, TimeSeries, sample_times
 from .config import FlightConfig
 from .reference import ReferenceTrajectory
 from .sensors import AltitudeSensor, IdealAltitudeSensor, IdealSpeedSensor, SpeedSensor
@@ -175,11 +175,13 @@ def _apogee(segments: list[Segment]) -> float:
 
 
 def _series(segments, interval_s, reference, altitude_sensor) -> TimeSeries:
-    t, s = resample(segments, interval_s)
+    knots = HermiteKnots.from_segments(segments)
+    t = sample_times(knots.start, knots.end, interval_s)
+    s = knots(t)
     y_sensed = np.array([altitude_sensor.measure(ti, yi) for ti, yi in zip(t, s[:, dyn.Y])])
     f = np.hypot(s[:, dyn.X_SENSED], y_sensed)
     x_m, y_m = reference.positions(t)
-    f_m = np.array([reference.f_m(ti) for ti in t])
+    f_m = reference.f_m_series(t)
     return TimeSeries(
         t=t,
         x=s[:, dyn.X],

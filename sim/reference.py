@@ -11,90 +11,92 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ._integrator import Segment
+from ._series import HermiteKnots
 from .config import FlightConfig
 
+X, Y = 2, 3  # position components of the ballistic state
 
-def _cubic(t0, t1, y0, y1, f0, f1):
-    """Coefficients (a, b, c, d) of the Hermite cubic in tau = t - t0."""
-    h = t1 - t0
-    slope = (y1 - y0) / h
-    return (y0, f0, (3 * slope - 2 * f0 - f1) / h, (f0 + f1 - 2 * slope) / (h * h))
+
+def _distance_and_rate(y: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """f_m = |r| and its rate r.r'/|r| (the speed at the launcher, where |r| = 0)."""
+    d = np.hypot(y[:, X], y[:, Y])
+    speed = np.hypot(f[:, X], f[:, Y])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rate = np.where(d > 0, (y[:, X] * f[:, X] + y[:, Y] * f[:, Y]) / d, speed)
+    return d, rate
+
+
+def _signal(knots: HermiteKnots, landing_time: float, hold: float) -> Callable[[float], float]:
+    """f_m(t) as a closure over flat per-interval cubic coefficients.
+
+    The loop's right-hand side calls this at every evaluation, so it avoids
+    attribute look-ups and numpy scalars.
+    """
+    d0, r0 = _distance_and_rate(knots.y0, knots.f0)
+    d1, r1 = _distance_and_rate(knots.y1, knots.f1)
+    h = knots.t1 - knots.t0
+    slope = (d1 - d0) / h
+    starts = knots.t0.tolist()
+    a, b = d0.tolist(), r0.tolist()
+    c = ((3 * slope - 2 * r0 - r1) / h).tolist()
+    e = ((r0 + r1 - 2 * slope) / (h * h)).tolist()
+    find = bisect.bisect_right
+
+    def f_m(t: float) -> float:
+        if t >= landing_time:
+            return hold
+        i = find(starts, t) - 1
+        if i < 0:
+            i = 0
+        tau = t - starts[i]
+        return a[i] + tau * (b[i] + tau * (c[i] + tau * e[i]))
+
+    return f_m
 
 
 @dataclass(frozen=True)
 class ReferenceTrajectory:
-    """The RM's flight as a continuous signal; built by `fly_reference`."""
+    """The RM's flight as a continuous signal; built by `fly_reference`.
+
+    `f_m(t)` is the distance from the launcher the loop compares against.
+    """
 
     config: FlightConfig  # the RM's own flight: reference wind, no correction
     range_m: float
     landing_time_s: float
     landing_f_m: float
-    _times: tuple[float, ...]
-    _f_m: tuple[tuple[float, float, float, float], ...]  # per-interval cubics
-    _knots: tuple[np.ndarray, np.ndarray, np.ndarray]  # t, states, rates (for series)
+    knots: HermiteKnots = field(repr=False, compare=False)
+    f_m: Callable[[float], float] = field(repr=False, compare=False)
 
     @classmethod
     def from_segments(cls, config: FlightConfig, segments: list[Segment]) -> ReferenceTrajectory:
-        ts, ys, fs = [], [], []
-        for seg in segments:
-            for t, y, f in zip(seg.ts, seg.ys, seg.fs):
-                if ts and t <= ts[-1]:  # a piece starts where the previous ended
-                    continue
-                ts.append(t)
-                ys.append(y)
-                fs.append(f)
-        distance, rate = [], []
-        for y, f in zip(ys, fs):
-            x_m, y_m, dx, dy = y[2], y[3], f[2], f[3]
-            d = math.hypot(x_m, y_m)
-            distance.append(d)
-            rate.append((x_m * dx + y_m * dy) / d if d > 0 else math.hypot(dx, dy))
-        cubics = tuple(
-            _cubic(ts[i], ts[i + 1], distance[i], distance[i + 1], rate[i], rate[i + 1])
-            for i in range(len(ts) - 1)
-        )
+        knots = HermiteKnots.from_segments(segments)
+        impact = segments[-1].ys[-1]
+        landing_time = segments[-1].ts[-1]
+        hold = math.hypot(impact[X], impact[Y])
         return cls(
             config=config,
-            range_m=ys[-1][2],
-            landing_time_s=ts[-1],
-            landing_f_m=distance[-1],
-            _times=tuple(ts),
-            _f_m=cubics,
-            _knots=(np.asarray(ts), np.asarray(ys), np.asarray(fs)),
+            range_m=impact[X],
+            landing_time_s=landing_time,
+            landing_f_m=hold,
+            knots=knots,
+            f_m=_signal(knots, landing_time, hold),
         )
-
-    def f_m(self, t: float) -> float:
-        """Distance of the RM from the launcher at time t, in m."""
-        if t >= self.landing_time_s:
-            return self.landing_f_m
-        times = self._times
-        i = max(bisect.bisect_right(times, t) - 1, 0)
-        a, b, c, d = self._f_m[i]
-        tau = t - times[i]
-        return a + tau * (b + tau * (c + tau * d))
 
     def positions(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(x_m, y_m) at the times t, held at the landing point after it."""
-        kt, ky, kf = self._knots
-        tc = np.clip(t, kt[0], kt[-1])
-        i = np.clip(np.searchsorted(kt, tc, side="right") - 1, 0, len(kt) - 2)
-        h = kt[i + 1] - kt[i]
-        s = (tc - kt[i]) / h
-        s2, s3 = s * s, s * s * s
-        out = []
-        for comp in (2, 3):
-            out.append(
-                (2 * s3 - 3 * s2 + 1) * ky[i, comp]
-                + (s3 - 2 * s2 + s) * h * kf[i, comp]
-                + (-2 * s3 + 3 * s2) * ky[i + 1, comp]
-                + (s3 - s2) * h * kf[i + 1, comp]
-            )
-        return out[0], out[1]
+        states = self.knots(t)
+        return states[:, X], states[:, Y]
+
+    def f_m_series(self, t: np.ndarray) -> np.ndarray:
+        """f_m at many times: the same cubic the loop reads, evaluated per sample."""
+        return np.fromiter((self.f_m(ti) for ti in t), dtype=float, count=len(t))
 
     def matches(self, config: FlightConfig) -> bool:
         """Whether this RM is the one `config`'s loop must follow."""
