@@ -6,6 +6,7 @@ import math
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from ._types import Real
 from .correction import CorrectionLoop
 from .vehicle import Vehicle
 
@@ -20,8 +21,8 @@ class Tolerance(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    rtol: float = Field(1e-7, ge=1e-13, le=1e-3)
-    max_step_s: float = Field(2.0, gt=0, le=60)
+    rtol: Real = Field(1e-7, ge=1e-13, le=1e-3)
+    max_step_s: Real = Field(2.0, gt=0, le=60)
 
 
 class FlightConfig(BaseModel):
@@ -30,11 +31,11 @@ class FlightConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     vehicle: Vehicle = Field(default_factory=Vehicle)
-    pitch_rad: float = Field(DEFAULT_PITCH_RAD, gt=0, lt=math.pi / 2, description="gamma0")
-    wind_mps: float = Field(
+    pitch_rad: Real = Field(DEFAULT_PITCH_RAD, gt=0, lt=math.pi / 2, description="gamma0")
+    wind_mps: Real = Field(
         DEFAULT_WIND_MPS, ge=-MAX_WIND_MPS, le=MAX_WIND_MPS, description="actual, > 0 headwind"
     )
-    reference_wind_mps: float | None = Field(
+    reference_wind_mps: Real | None = Field(
         None,
         ge=-MAX_WIND_MPS,
         le=MAX_WIND_MPS,

@@ -10,15 +10,17 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from ._types import Real
+
 
 class CorrectionLoop(BaseModel):
     """k, T and the alpha limit of the fin loop."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    gain_rad_per_m: float = Field(1.0e-4, ge=0, le=1.0, description="k: alpha per metre of Delta")
-    time_constant_s: float = Field(0.2, ge=0.01, le=10.0, description="T of the fin lag")
-    alpha_limit_rad: float = Field(0.0873, gt=0, le=0.35, description="fin travel, |alpha| max")
+    gain_rad_per_m: Real = Field(1.0e-4, ge=0, le=1.0, description="k: alpha per metre of Delta")
+    time_constant_s: Real = Field(0.2, ge=0.01, le=10.0, description="T of the fin lag")
+    alpha_limit_rad: Real = Field(0.0873, gt=0, le=0.35, description="fin travel, |alpha| max")
 
     def commanded_alpha(self, delta_m: float) -> float:
         """The lag's input: -k*Delta clipped to the fin travel.

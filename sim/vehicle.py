@@ -12,10 +12,12 @@ import math
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from ._types import Real
+
 # Found by `ocsbench calibrate` (gamma0 = 0.785 rad, 10 m/s headwind -> 11,740 m).
 CALIBRATED_DRAG_COEFFICIENT = 0.9901874
 
-Vector3 = tuple[float, float, float]
+Vector3 = tuple[Real, Real, Real]
 
 
 class Vehicle(BaseModel):
@@ -24,15 +26,15 @@ class Vehicle(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     name: str = Field("122 mm unguided rocket (study, Table 1)", max_length=200)
-    mass_kg: float = Field(66.0, gt=0, le=10_000, description="mass at launch")
-    fuel_mass_kg: float = Field(20.5, ge=0, description="propellant burnt, < mass_kg")
-    burn_time_s: float = Field(1.67, gt=0, le=600)
-    thrust_n: float = Field(23_600.0, ge=0, le=1e7, description="constant while burning")
-    caliber_m: float = Field(0.122, gt=0, le=5)
-    length_m: float = Field(2.87, gt=0, le=100)
-    launch_speed_mps: float = Field(26.7, gt=0, le=1_000, description="leaving the launcher")
-    drag_coefficient: float = Field(CALIBRATED_DRAG_COEFFICIENT, gt=0, le=10)
-    lift_slope_per_rad: float = Field(
+    mass_kg: Real = Field(66.0, gt=0, le=10_000, description="mass at launch")
+    fuel_mass_kg: Real = Field(20.5, ge=0, description="propellant burnt, < mass_kg")
+    burn_time_s: Real = Field(1.67, gt=0, le=600)
+    thrust_n: Real = Field(23_600.0, ge=0, le=1e7, description="constant while burning")
+    caliber_m: Real = Field(0.122, gt=0, le=5)
+    length_m: Real = Field(2.87, gt=0, le=100)
+    launch_speed_mps: Real = Field(26.7, gt=0, le=1_000, description="leaving the launcher")
+    drag_coefficient: Real = Field(CALIBRATED_DRAG_COEFFICIENT, gt=0, le=10)
+    lift_slope_per_rad: Real = Field(
         10.0, ge=0, le=100, description="C_L_alpha on the caliber area"
     )
     # Rigid-body data, kept for a later 6-DOF model; the point-mass model ignores them.

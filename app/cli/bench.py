@@ -13,15 +13,16 @@ import statistics
 import time
 from collections.abc import Callable
 
-from sim import FlightConfig, simulate, solve_pitch, table2
+from sim import FlightConfig, Vehicle, simulate, solve_pitch, table2
 
-from .options import add_json_option, count
+from .options import add_json_option, add_vehicle_option, count, vehicle_from
 from .output import print_json
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("bench", help="time the simulation core (medians)")
     p.add_argument("--repeat", type=count, default=51, metavar="N", help="runs per case")
+    add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_bench)
 
@@ -36,16 +37,17 @@ def _median_ms(fn: Callable[[], object], repeat: int) -> float:
     return 1e3 * statistics.median(samples)
 
 
-def measure(repeat: int) -> dict[str, object]:
+def measure(repeat: int, vehicle: Vehicle | None = None) -> dict[str, object]:
     # The hardest sweep point: actual wind 22 m/s against a 10 m/s reference.
-    closed = FlightConfig(wind_mps=22.0, reference_wind_mps=10.0, correction=True)
+    vehicle = vehicle or Vehicle()
+    closed = FlightConfig(vehicle=vehicle, wind_mps=22.0, reference_wind_mps=10.0, correction=True)
     open_loop = closed.model_copy(update={"correction": False})
     sweep_repeat = max(3, repeat // 5)
     return {
         "closed_loop_flight_ms": _median_ms(lambda: simulate(closed), repeat),
         "uncorrected_flight_ms": _median_ms(lambda: simulate(open_loop), repeat),
-        "table2_sweep_ms": _median_ms(table2, sweep_repeat),
-        "pitch_solve_ms": _median_ms(lambda: solve_pitch(11_000.0, 10.0), sweep_repeat),
+        "table2_sweep_ms": _median_ms(lambda: table2(open_loop), sweep_repeat),
+        "pitch_solve_ms": _median_ms(lambda: solve_pitch(11_000.0, 10.0, vehicle), sweep_repeat),
         "closed_loop_flight_with_series_ms": _median_ms(
             lambda: simulate(closed, series=True), sweep_repeat
         ),
@@ -61,7 +63,7 @@ def measure(repeat: int) -> dict[str, object]:
 
 
 def run_bench(args: argparse.Namespace) -> None:
-    result = measure(args.repeat)
+    result = measure(args.repeat, vehicle_from(args))
     if args.json:
         print_json(result)
         return

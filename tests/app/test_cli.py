@@ -153,6 +153,9 @@ BAD_VEHICLES = [
     ("wingspan_m = 1.0\n", "vehicle.wingspan_m: unknown field"),
     ('thrust_n = "big"\n', "vehicle.thrust_n: input should be a valid number"),
     ("mass_kg = = 3\n", "is not valid TOML"),
+    ('mass_kg = "66"\n', "vehicle.mass_kg: input should be a valid number (got '66')"),
+    ("mass_kg = true\n", "vehicle.mass_kg: input should be a valid number (got True)"),
+    ("spin_rate_radps = [37.0, 0.0]\n", "vehicle.spin_rate_radps.2: field required"),
 ]
 
 
