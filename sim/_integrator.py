@@ -129,7 +129,7 @@ def hermite(t0: float, y0: float, f0: float, t1: float, y1: float, f1: float, t:
     )
 
 
-def _locate(t0, y0, f0, t1, y1, f1) -> float:
+def locate_crossing(t0, y0, f0, t1, y1, f1) -> float:
     """Time of the zero of the Hermite cubic between two knots of opposite sign."""
     lo, hi = t0, t1
     for _ in range(60):  # bisection on the cubic, keeping the last point at or above 0
@@ -183,7 +183,7 @@ def integrate(
         t_new = t_end if last else t + h
         for index, comp in enumerate(crossings):
             if y[comp] >= 0.0 > y_new[comp]:
-                t_hit = _locate(t, y[comp], f[comp], t_new, y_new[comp], f_new[comp])
+                t_hit = locate_crossing(t, y[comp], f[comp], t_new, y_new[comp], f_new[comp])
                 t_hit, y_hit, f_hit = _refine_crossing(step, rates, t, y, f, t_hit, comp, tol)
                 seg.ts.append(t_hit)
                 seg.ys.append(y_hit)

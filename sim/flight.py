@@ -11,7 +11,14 @@ import numpy as np
 
 from . import _dynamics as dyn
 from ._dynamics import Rates
-from ._integrator import ErrorControl, IntegrationError, Segment, hermite, integrate
+from ._integrator import (
+    ErrorControl,
+    IntegrationError,
+    Segment,
+    hermite,
+    integrate,
+    locate_crossing,
+)
 from ._series import HermiteKnots, TimeSeries, sample_times
 from .config import FlightConfig
 from .reference import ReferenceTrajectory
@@ -156,21 +163,11 @@ def _apogee(segments: list[Segment]) -> float:
     """Altitude where gamma falls through zero, from the Hermite interpolant."""
     for seg in segments:
         for i in range(len(seg.ts) - 1):
-            g_a, g_b = seg.ys[i][dyn.GAMMA], seg.ys[i + 1][dyn.GAMMA]
-            if g_a > 0.0 >= g_b:
-                knots = (seg.ts[i], seg.ts[i + 1])
-                ga, gb = seg.fs[i][dyn.GAMMA], seg.fs[i + 1][dyn.GAMMA]
-                lo, hi = knots
-                for _ in range(60):
-                    mid = 0.5 * (lo + hi)
-                    if hermite(knots[0], g_a, ga, knots[1], g_b, gb, mid) > 0.0:
-                        lo = mid
-                    else:
-                        hi = mid
-                t_top = 0.5 * (lo + hi)
-                ya, yb = seg.ys[i][dyn.Y], seg.ys[i + 1][dyn.Y]
-                fa, fb = seg.fs[i][dyn.Y], seg.fs[i + 1][dyn.Y]
-                return hermite(knots[0], ya, fa, knots[1], yb, fb, t_top)
+            (ta, ya, fa), (tb, yb, fb) = ((seg.ts[j], seg.ys[j], seg.fs[j]) for j in (i, i + 1))
+            if ya[dyn.GAMMA] > 0.0 >= yb[dyn.GAMMA]:
+                g = dyn.GAMMA
+                t_top = locate_crossing(ta, ya[g], fa[g], tb, yb[g], fb[g])
+                return hermite(ta, ya[dyn.Y], fa[dyn.Y], tb, yb[dyn.Y], fb[dyn.Y], t_top)
     return max(y[dyn.Y] for seg in segments for y in seg.ys)
 
 

@@ -58,10 +58,14 @@ def wind_sweep(base: FlightConfig, deviations: Sequence[float]) -> list[SweepRow
     reference = fly_reference(base.model_copy(update={"wind_mps": reference_wind}))
     rows = []
     for deviation in deviations:
-        config = base.model_copy(
-            update={"wind_mps": reference_wind + deviation, "reference_wind_mps": reference_wind}
+        # Validated, not copied: a swept wind must still be within bounds.
+        config = FlightConfig.model_validate(
+            {
+                **base.model_dump(),
+                "wind_mps": reference_wind + deviation,
+                "reference_wind_mps": reference_wind,
+            }
         )
-        FlightConfig.model_validate(config.model_dump())  # the swept wind is still in bounds
         uncorrected = simulate(config.model_copy(update={"correction": False}))
         corrected = simulate(config.model_copy(update={"correction": True}), reference=reference)
         rows.append(SweepRow(deviation, uncorrected.range_m, corrected.range_m))

@@ -43,3 +43,12 @@ def test_correction_narrows_the_spread_as_in_the_paper(rows):
 def test_ranges_fall_as_the_headwind_grows(rows):
     uncorrected = [r.uncorrected_m for r in rows]
     assert uncorrected == sorted(uncorrected, reverse=True)
+
+
+def test_a_sweep_beyond_the_wind_bounds_is_refused():
+    from pydantic import ValidationError
+
+    from sim import FlightConfig, wind_sweep
+
+    with pytest.raises(ValidationError, match="wind_mps"):
+        wind_sweep(FlightConfig(wind_mps=25.0), [3.0, 10.0])
