@@ -1,9 +1,11 @@
 """OCS Bench simulation core: the study's point-mass rocket, its reference model
 and the range-correction loop. Pure numerics: no I/O, no web, no serial.
 
-    >>> from sim import FlightConfig, simulate
-    >>> result = simulate(FlightConfig(wind_mps=22.0, reference_wind_mps=10.0, correction=True))
-    >>> round(result.range_m)  # doctest: +SKIP
+A config in, a result out:
+
+    from sim import FlightConfig, simulate
+    result = simulate(FlightConfig(wind_mps=22.0, reference_wind_mps=10.0, correction=True))
+    result.range_m, result.apogee_m, result.flight_time_s
 """
 
 from ._integrator import IntegrationError
