@@ -1,12 +1,12 @@
 """Adaptive Dormand-Prince 5(4) integration for small systems on Python floats.
 
-Why not scipy.integrate.solve_ivp: its per-step overhead (array allocation,
-validation) is ~20x the cost of this model's right-hand side, and a flight must
-stay in a few milliseconds. This integrator keeps the state as a list of floats,
-unrolls each step per component, re-uses the last stage as the next step's
-first (FSAL), and locates zero
-crossings of a chosen state component (impact: y = 0) to the integrator's own
-accuracy with an exact step onto the crossing.
+Why not scipy.integrate.solve_ivp: its per-step overhead (numpy arrays for a
+4- to 6-element state, validation) dominates this model's cheap right-hand side.
+On the same right-hand side an uncorrected flight took 2.7 ms with solve_ivp's
+RK45 and 0.43 ms here (medians, 2026-12-13). This integrator keeps the state as
+a list of floats, unrolls each step per component, re-uses the last stage as the
+next step's first (FSAL), and locates zero crossings of a chosen state component
+(impact: y = 0) to the integrator's own accuracy with an exact step onto it.
 
 Discontinuities (burnout) are handled by the caller: integrate each smooth piece
 separately with `t_end` on the discontinuity, so no step straddles it.

@@ -15,6 +15,7 @@ from sim import (
     solve_pitch,
     table2,
 )
+from sim.config import MAX_WIND_MPS
 
 from ..errors import InputError
 from ..vehicle_file import vehicle_toml
@@ -114,8 +115,6 @@ def run_simulate(args: argparse.Namespace) -> None:
 
 
 def _wind(value: float, option: str) -> float:
-    from sim.config import MAX_WIND_MPS
-
     if abs(value) > MAX_WIND_MPS:
         raise InputError(
             f"{option}: must be within ±{MAX_WIND_MPS:g} m/s (> 0 headwind), got {value:g}"
