@@ -23,11 +23,11 @@ H_STRATOSPHERE = 20_000.0
 LAPSE_STRATOSPHERE = 0.001  # K/m, 20-32 km
 MAX_ALTITUDE_M = 32_000.0
 
-_EXP_TROPOSPHERE = -G0 / (LAPSE_TROPOSPHERE * R_AIR)  # pressure exponent, 5.2559
-_P_TROPOPAUSE = P0 * (T_TROPOPAUSE / T0) ** _EXP_TROPOSPHERE
-_SCALE_ISOTHERMAL = G0 / (R_AIR * T_TROPOPAUSE)  # 1/m
-_P_STRATOSPHERE = _P_TROPOPAUSE * math.exp(-_SCALE_ISOTHERMAL * (H_STRATOSPHERE - H_TROPOPAUSE))
-_EXP_STRATOSPHERE = -G0 / (LAPSE_STRATOSPHERE * R_AIR)
+EXP_TROPOSPHERE = -G0 / (LAPSE_TROPOSPHERE * R_AIR)  # pressure exponent, 5.2559
+P_TROPOPAUSE = P0 * (T_TROPOPAUSE / T0) ** EXP_TROPOSPHERE
+SCALE_ISOTHERMAL = G0 / (R_AIR * T_TROPOPAUSE)  # 1/m
+P_STRATOSPHERE = P_TROPOPAUSE * math.exp(-SCALE_ISOTHERMAL * (H_STRATOSPHERE - H_TROPOPAUSE))
+EXP_STRATOSPHERE = -G0 / (LAPSE_STRATOSPHERE * R_AIR)
 
 
 def temperature(altitude_m: float) -> float:
@@ -42,10 +42,10 @@ def temperature(altitude_m: float) -> float:
 def pressure(altitude_m: float) -> float:
     """Static pressure in Pa at a geopotential altitude in m."""
     if altitude_m < H_TROPOPAUSE:
-        return P0 * (temperature(altitude_m) / T0) ** _EXP_TROPOSPHERE
+        return P0 * (temperature(altitude_m) / T0) ** EXP_TROPOSPHERE
     if altitude_m < H_STRATOSPHERE:
-        return _P_TROPOPAUSE * math.exp(-_SCALE_ISOTHERMAL * (altitude_m - H_TROPOPAUSE))
-    return _P_STRATOSPHERE * (temperature(altitude_m) / T_TROPOPAUSE) ** _EXP_STRATOSPHERE
+        return P_TROPOPAUSE * math.exp(-SCALE_ISOTHERMAL * (altitude_m - H_TROPOPAUSE))
+    return P_STRATOSPHERE * (temperature(altitude_m) / T_TROPOPAUSE) ** EXP_STRATOSPHERE
 
 
 def density(altitude_m: float) -> float:
@@ -53,15 +53,15 @@ def density(altitude_m: float) -> float:
     if altitude_m < H_TROPOPAUSE:
         # Hot path of every flight: rho = rho0 * theta^(exponent - 1), one pow.
         theta = 1.0 + (LAPSE_TROPOSPHERE / T0) * altitude_m
-        return RHO0 * theta ** (_EXP_TROPOSPHERE - 1.0)
+        return RHO0 * theta ** (EXP_TROPOSPHERE - 1.0)
     return pressure(altitude_m) / (R_AIR * temperature(altitude_m))
 
 
 def altitude_from_pressure(pressure_pa: float) -> float:
     """Inverse of `pressure` (what a barometric altimeter computes), in m."""
-    if pressure_pa > _P_TROPOPAUSE:
-        return (T0 / LAPSE_TROPOSPHERE) * ((pressure_pa / P0) ** (1.0 / _EXP_TROPOSPHERE) - 1.0)
-    if pressure_pa > _P_STRATOSPHERE:
-        return H_TROPOPAUSE - math.log(pressure_pa / _P_TROPOPAUSE) / _SCALE_ISOTHERMAL
-    ratio = (pressure_pa / _P_STRATOSPHERE) ** (1.0 / _EXP_STRATOSPHERE)
+    if pressure_pa > P_TROPOPAUSE:
+        return (T0 / LAPSE_TROPOSPHERE) * ((pressure_pa / P0) ** (1.0 / EXP_TROPOSPHERE) - 1.0)
+    if pressure_pa > P_STRATOSPHERE:
+        return H_TROPOPAUSE - math.log(pressure_pa / P_TROPOPAUSE) / SCALE_ISOTHERMAL
+    ratio = (pressure_pa / P_STRATOSPHERE) ** (1.0 / EXP_STRATOSPHERE)
     return H_STRATOSPHERE + (T_TROPOPAUSE / LAPSE_STRATOSPHERE) * (ratio - 1.0)

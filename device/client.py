@@ -1,0 +1,343 @@
+"""The host side of the device protocol: one typed client for every transport.
+
+    with DeviceClient("socket://127.0.0.1:3333") as dev:     # or /dev/ttyACM0, spy://...
+        info = dev.hello()
+        result = dev.push(parameters_for(config))
+        for sample in dev.stream_reference(): ...
+
+Every request is retried on timeout with a fresh request id; replies carrying
+another id (late answers to an earlier try) are discarded.
+"""
+
+from __future__ import annotations
+
+import select
+import socket
+import struct
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import serial
+
+from . import protocol
+from .params import crc_of
+from .spec import (
+    PARAM_INDEX,
+    PARAMETERS,
+    PROTOCOL_VERSION,
+    TABLE_CRC32,
+    CommitStatus,
+    MsgType,
+    Nak,
+    ParamStatus,
+    StartMode,
+)
+
+
+class DeviceError(Exception):
+    """Base of every device-layer failure; the message says what and where."""
+
+
+class DeviceTimeout(DeviceError):
+    pass
+
+
+class ProtocolMismatch(DeviceError):
+    pass
+
+
+class RefusedValue(DeviceError):
+    def __init__(self, name: str, value: float, status: ParamStatus, staged: float) -> None:
+        param = PARAMETERS[PARAM_INDEX[name]] if name in PARAM_INDEX else None
+        allowed = f"; allowed {param.allowed()}" if param else ""
+        super().__init__(
+            f"{name}: device refused {value!r} ({status.name.lower()}{allowed}); "
+            f"it keeps {staged!r}"
+        )
+        self.name, self.value, self.status, self.staged = name, value, status, staged
+
+
+class CommitRefused(DeviceError):
+    def __init__(self, status: CommitStatus, active_crc32: int) -> None:
+        super().__init__(
+            f"commit refused: {status.name.lower()}; the active set is unchanged "
+            f"(CRC32 0x{active_crc32:08X})"
+        )
+        self.status, self.active_crc32 = status, active_crc32
+
+
+class DeviceRefused(DeviceError):
+    """The device answered NAK."""
+
+    def __init__(self, request: MsgType, reason: Nak) -> None:
+        super().__init__(f"device refused {request.name}: {reason.name.lower()}")
+        self.request, self.reason = request, reason
+
+
+class SequenceGap(DeviceError):
+    pass
+
+
+def _bits(value: float) -> bytes:
+    return struct.pack("<d", value)
+
+
+@dataclass(frozen=True)
+class DeviceInfo:
+    protocol_version: int
+    firmware_version: str
+    board: str
+    param_count: int
+    table_crc32: int
+    max_body: int
+    configured: bool
+    active_crc32: int
+
+    def as_dict(self) -> dict:
+        return {
+            "protocol_version": self.protocol_version,
+            "firmware_version": self.firmware_version,
+            "board": self.board,
+            "param_count": self.param_count,
+            "table_crc32": f"0x{self.table_crc32:08X}",
+            "max_body": self.max_body,
+            "configured": self.configured,
+            "active_crc32": f"0x{self.active_crc32:08X}",
+        }
+
+
+@dataclass(frozen=True)
+class ReadBack:
+    name: str
+    sent: float
+    read: float
+
+    @property
+    def exact(self) -> bool:
+        return _bits(self.sent) == _bits(self.read)
+
+
+@dataclass(frozen=True)
+class PushResult:
+    readback: tuple[ReadBack, ...]
+    active_crc32: int
+    verified: bool  # every read-back bit-exact and the device reports our CRC as active
+
+
+@dataclass(frozen=True)
+class Sample:
+    seq: int
+    t_s: float
+    x_m: float
+    y_m: float
+    f_m: float
+
+
+@dataclass(frozen=True)
+class StreamEnd:
+    samples: int
+    landing_time_s: float
+    landing_range_m: float
+
+
+class DeviceClient:
+    def __init__(self, url: str, *, timeout_s: float = 0.3, retries: int = 4) -> None:
+        self.url = url
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self._reader = protocol.FrameReader()
+        self._frames: list[bytes] = []  # split off the stream, not yet decoded
+        self._next_id = 1
+        try:
+            # Non-blocking reads; _receive waits on the descriptor instead, so a reply
+            # is handled the moment it arrives, whatever the transport.
+            self._port = serial.serial_for_url(url, baudrate=115200, timeout=0)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise DeviceError(f"cannot open {url}: {exc}") from None
+        sock = _underlying_socket(self._port)
+        if sock is not None:  # without it a request/reply round trip costs ~50-100 ms
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+    # -- plumbing -------------------------------------------------------------
+
+    def close(self) -> None:
+        self._port.close()
+
+    def __enter__(self) -> DeviceClient:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _send(self, msg_type: MsgType, **fields) -> int:
+        request_id = self._next_id
+        self._next_id = (self._next_id % 0xFFFF) + 1
+        try:
+            self._port.write(protocol.encode(msg_type, request_id, **fields))
+            self._port.flush()
+        except (serial.SerialException, OSError) as exc:
+            raise DeviceError(
+                f"{self.url}: link lost while sending {msg_type.name}: {exc}"
+            ) from None
+        return request_id
+
+    def _receive(self, deadline: float) -> protocol.Message | None:
+        """The next valid frame before the deadline; corrupted frames are skipped."""
+        while True:
+            while self._frames:
+                try:
+                    return protocol.decode(self._frames.pop(0))
+                except protocol.FrameError:
+                    continue  # corrupted on the way: the request will be retried
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return None
+            try:
+                select.select([self._port.fileno()], [], [], remaining)
+                data = self._port.read(4096)
+            except (serial.SerialException, OSError, ValueError) as exc:
+                raise DeviceError(f"{self.url}: link lost: {exc}") from None
+            if data:
+                self._frames.extend(self._reader.feed(data))
+
+    def _request(self, msg_type: MsgType, reply: MsgType, **fields) -> protocol.Message:
+        for _ in range(self.retries + 1):
+            request_id = self._send(msg_type, **fields)
+            deadline = time.monotonic() + self.timeout_s
+            while (msg := self._receive(deadline)) is not None:
+                if msg.request_id != request_id:
+                    continue  # a late reply to an earlier try, or a stray sample
+                if msg.type == MsgType.NAK:
+                    raise DeviceRefused(msg_type, Nak(msg.reason))
+                if msg.type == reply:
+                    return msg
+        raise DeviceTimeout(
+            f"{self.url}: no answer to {msg_type.name} after {self.retries + 1} tries "
+            f"of {self.timeout_s:g} s"
+        )
+
+    # -- the protocol ---------------------------------------------------------
+
+    def hello(self) -> DeviceInfo:
+        """Handshake; ProtocolMismatch if the device speaks another version or table."""
+        r = self._request(MsgType.HELLO, MsgType.HELLO_REPLY)
+        info = DeviceInfo(
+            protocol_version=r.protocol_version,
+            firmware_version=r.firmware_version,
+            board=r.board,
+            param_count=r.param_count,
+            table_crc32=r.table_crc32,
+            max_body=r.max_body,
+            configured=bool(r.configured),
+            active_crc32=r.active_crc32,
+        )
+        if info.protocol_version != PROTOCOL_VERSION or info.table_crc32 != TABLE_CRC32:
+            raise ProtocolMismatch(
+                f"{self.url}: device speaks protocol {info.protocol_version} with table "
+                f"0x{info.table_crc32:08X}; this host speaks {PROTOCOL_VERSION} with "
+                f"0x{TABLE_CRC32:08X} (rebuild the firmware from this checkout)"
+            )
+        return info
+
+    def get(self, name: str) -> float:
+        r = self._request(MsgType.PARAM_GET, MsgType.PARAM_VALUE, index=PARAM_INDEX[name])
+        return r.value
+
+    def set(self, name: str, value: float) -> float:
+        """Stage one value; returns the device's read-back. RefusedValue if refused."""
+        if name not in PARAM_INDEX:
+            raise KeyError(f"unknown parameter {name!r}; known: {', '.join(PARAM_INDEX)}")
+        r = self._request(
+            MsgType.PARAM_SET, MsgType.PARAM_VALUE, index=PARAM_INDEX[name], value=float(value)
+        )
+        status = ParamStatus(r.status)
+        if status != ParamStatus.OK:
+            raise RefusedValue(name, value, status, r.value)
+        return r.value
+
+    def commit(self, staged_crc32: int) -> int:
+        r = self._request(MsgType.COMMIT, MsgType.COMMIT_REPLY, staged_crc32=staged_crc32)
+        status = CommitStatus(r.status)
+        if status != CommitStatus.OK:
+            raise CommitRefused(status, r.active_crc32)
+        return r.active_crc32
+
+    def push(self, values: dict[str, float]) -> PushResult:
+        """Set every parameter, compare the read-back bit for bit, commit with the
+        block's CRC32 and confirm the device reports it active. Nothing becomes
+        active unless the whole block was staged exactly."""
+        missing = [p.name for p in PARAMETERS if p.name not in values]
+        if missing:
+            raise ValueError(f"push needs every parameter; missing: {', '.join(missing)}")
+        readback = tuple(ReadBack(p.name, values[p.name], self.set(p.name, values[p.name]))
+                         for p in PARAMETERS)  # fmt: skip
+        inexact = [rb.name for rb in readback if not rb.exact]
+        if inexact:
+            raise DeviceError(f"read-back differs for {', '.join(inexact)}; nothing committed")
+        crc = crc_of(values)
+        active = self.commit(crc)
+        info = self.hello()
+        return PushResult(readback, active, verified=active == crc == info.active_crc32)
+
+    def stop(self) -> int:
+        return self._request(MsgType.STOP, MsgType.STOP_REPLY).samples_sent
+
+    def stream_reference(
+        self, mode: StartMode = StartMode.FAST, sample_timeout_s: float = 2.0
+    ) -> ReferenceStream:
+        """Run the RM from t = 0 with the active set; iterate the samples."""
+        try:
+            start = self._request(MsgType.START, MsgType.START_REPLY, mode=int(mode))
+        except DeviceRefused as exc:
+            if exc.reason != Nak.BUSY:
+                raise
+            self.stop()  # an earlier START went through but its reply was lost
+            start = self._request(MsgType.START, MsgType.START_REPLY, mode=int(mode))
+        return ReferenceStream(self, start.request_id, start.sample_period_s, sample_timeout_s)
+
+
+class ReferenceStream:
+    """Samples of one START, in order; `end` is set once the RM has landed."""
+
+    def __init__(self, client: DeviceClient, request_id: int, period: float, timeout: float):
+        self._client = client
+        self.request_id = request_id
+        self.sample_period_s = period
+        self.timeout_s = timeout
+        self.end: StreamEnd | None = None
+
+    def __iter__(self) -> Iterator[Sample]:
+        expected = 0
+        while self.end is None:
+            msg = self._client._receive(time.monotonic() + self.timeout_s)
+            if msg is None:
+                raise DeviceTimeout(
+                    f"{self._client.url}: reference stream stalled after {expected} samples"
+                )
+            if msg.request_id != self.request_id:
+                continue
+            if msg.type == MsgType.END:
+                self.end = StreamEnd(msg.samples, msg.landing_time_s, msg.landing_range_m)
+                if msg.samples != expected:
+                    raise SequenceGap(f"END reports {msg.samples} samples, {expected} arrived")
+                return
+            if msg.type != MsgType.SAMPLE:
+                continue
+            if msg.seq != expected:
+                self._client.stop()
+                raise SequenceGap(f"sample {msg.seq} arrived where {expected} was due")
+            expected += 1
+            yield Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m)
+
+
+def _underlying_socket(port) -> socket.socket | None:
+    """The TCP socket behind a socket:// (or spy://socket://) pyserial port."""
+    seen = 0
+    while port is not None and seen < 4:
+        sock = getattr(port, "_socket", None)
+        if isinstance(sock, socket.socket):
+            return sock
+        port = getattr(port, "_orignal", None) or getattr(port, "_original", None)
+        seen += 1
+    return None

@@ -1,0 +1,55 @@
+// The reference model (RM) on the device: the point-mass flight of sim/, flown
+// with the reference wind, fixed-step RK4 at the sample period, the step that
+// contains burnout split exactly on it. No heap, no exceptions.
+#pragma once
+#include <stdint.h>
+
+namespace ocs {
+
+struct RmParams {
+  double pitch_rad;
+  double wind_mps;  // reference wind, > 0 headwind
+  double mass_kg;
+  double fuel_mass_kg;
+  double burn_time_s;
+  double thrust_n;
+  double caliber_m;
+  double launch_speed_mps;
+  double drag_coefficient;
+  double sample_period_s;
+};
+
+// ISA density at a geopotential altitude, the same three layers as sim/atmosphere.py.
+double isa_density(double altitude_m);
+
+class ReferenceModel {
+ public:
+  void start(const RmParams& p);
+  // Advances one sample period. Returns false (and sets landed()) when the RM
+  // reached the ground within this period; the state then stays at the last
+  // sample above ground and landing_*() hold the located impact.
+  bool advance();
+
+  uint32_t index() const { return n_; }
+  double t() const { return t_; }
+  double x() const { return s_[2]; }
+  double y() const { return s_[3]; }
+  double f_m() const;
+  bool landed() const { return landed_; }
+  double landing_time_s() const { return landing_t_; }
+  double landing_range_m() const { return landing_x_; }
+
+ private:
+  void rates(double t, const double* s, bool burning, double* out) const;
+  void rk4(double t, double h, bool burning, double* s) const;
+
+  RmParams p_{};
+  double area_ = 0, mass_flow_ = 0;
+  double s_[4] = {0, 0, 0, 0};  // V, gamma, x, y
+  double t_ = 0;
+  uint32_t n_ = 0;
+  bool landed_ = false;
+  double landing_t_ = 0, landing_x_ = 0;
+};
+
+}  // namespace ocs

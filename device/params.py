@@ -1,0 +1,45 @@
+"""From a flight configuration (sim) to the device's parameter block, and back."""
+
+from __future__ import annotations
+
+from sim import FlightConfig
+
+from .spec import PARAMETERS, block_crc32
+
+DEFAULT_SAMPLE_PERIOD_S = 0.01
+
+
+def parameters_for(
+    config: FlightConfig,
+    *,
+    target_range_m: float = 0.0,
+    sample_period_s: float = DEFAULT_SAMPLE_PERIOD_S,
+) -> dict[str, float]:
+    """The values the device's RM needs to fly `config`'s reference flight, by name.
+
+    The device receives every constant from here; it copies none.
+    """
+    vehicle = config.vehicle
+    values = {
+        "pitch_rad": config.pitch_rad,
+        "reference_wind_mps": config.effective_reference_wind_mps,
+        "target_range_m": target_range_m,
+        "sample_period_s": sample_period_s,
+        "mass_kg": vehicle.mass_kg,
+        "fuel_mass_kg": vehicle.fuel_mass_kg,
+        "burn_time_s": vehicle.burn_time_s,
+        "thrust_n": vehicle.thrust_n,
+        "caliber_m": vehicle.caliber_m,
+        "launch_speed_mps": vehicle.launch_speed_mps,
+        "drag_coefficient": vehicle.drag_coefficient,
+    }
+    assert list(values) == [p.name for p in PARAMETERS], "device.spec and this map disagree"
+    for p in PARAMETERS:
+        if not p.accepts(values[p.name]):
+            raise ValueError(f"{p.name}: {values[p.name]:g} is outside {p.allowed()}")
+    return {name: float(value) for name, value in values.items()}
+
+
+def crc_of(values: dict[str, float]) -> int:
+    """CRC32 of a block given by name, in the table's index order."""
+    return block_crc32([values[p.name] for p in PARAMETERS])

@@ -1,0 +1,245 @@
+"""The device protocol and parameter table: the one definition.
+
+Everything the firmware and the host must agree on lives here: message types
+and their bodies, status and NAK codes, the parameter table, and the physical
+constants the reference model needs. `device.codegen` turns it into the C++
+header `firmware/core/protocol_generated.h`; a test fails when that file is
+stale. The parameter defaults and bounds are read from `sim` (the vehicle and
+flight-config models), so the firmware never carries a hand-copied constant.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import zlib
+from dataclasses import dataclass
+from enum import IntEnum
+
+from annotated_types import Ge, Gt, Le, Lt
+
+from sim import FlightConfig, Vehicle
+from sim import atmosphere as isa
+from sim.config import MAX_WIND_MPS
+
+PROTOCOL_VERSION = 1
+MAX_BODY = 48  # bytes of message body, the largest body below
+FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
+
+
+class MsgType(IntEnum):
+    HELLO = 0x01
+    PARAM_GET = 0x02
+    PARAM_SET = 0x03
+    COMMIT = 0x04
+    START = 0x05
+    STOP = 0x06
+    HELLO_REPLY = 0x81
+    PARAM_VALUE = 0x83
+    COMMIT_REPLY = 0x84
+    START_REPLY = 0x85
+    STOP_REPLY = 0x86
+    SAMPLE = 0x90
+    END = 0x91
+    NAK = 0xFF
+
+
+class Nak(IntEnum):
+    """Why a request was refused as a whole (a NAK frame)."""
+
+    BAD_LENGTH = 1  # body size wrong for its type
+    UNKNOWN_TYPE = 2
+    BAD_VERSION = 3  # protocol version byte differs
+    NOT_CONFIGURED = 4  # START before any COMMIT
+    BUSY = 5  # not allowed while streaming
+    BAD_ARGUMENT = 6  # e.g. an unknown START mode
+
+
+class ParamStatus(IntEnum):
+    OK = 0
+    OUT_OF_RANGE = 1  # refused, the staged value is unchanged
+    UNKNOWN_INDEX = 2
+    BUSY = 3  # refused while streaming
+
+
+class CommitStatus(IntEnum):
+    OK = 0
+    CRC_MISMATCH = 1  # the host's CRC32 is not the staged block's: nothing changes
+    INVALID_SET = 2  # fails a cross-parameter rule (fuel heavier than the rocket)
+    BUSY = 3
+
+
+class StartMode(IntEnum):
+    PACED = 0  # one sample per sample period of the device's own clock
+    FAST = 1  # as fast as the link takes them
+
+
+# Field types: struct code and C++ type.
+FIELD_TYPES = {
+    "u8": ("B", "uint8_t"),
+    "u16": ("H", "uint16_t"),
+    "u32": ("I", "uint32_t"),
+    "f64": ("d", "double"),
+    "str16": ("16s", "char"),  # NUL-padded text, 16 bytes
+}
+
+# The body of every message, field by field, little-endian and packed.
+MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
+    MsgType.HELLO: (),
+    MsgType.HELLO_REPLY: (
+        ("protocol_version", "u8"),
+        ("param_count", "u8"),
+        ("max_body", "u16"),
+        ("table_crc32", "u32"),
+        ("active_crc32", "u32"),  # 0 while nothing is active
+        ("configured", "u8"),
+        ("firmware_version", "str16"),
+        ("board", "str16"),
+    ),
+    MsgType.PARAM_GET: (("index", "u8"),),
+    MsgType.PARAM_SET: (("index", "u8"), ("value", "f64")),
+    MsgType.PARAM_VALUE: (("index", "u8"), ("status", "u8"), ("value", "f64")),
+    MsgType.COMMIT: (("staged_crc32", "u32"),),
+    MsgType.COMMIT_REPLY: (("status", "u8"), ("active_crc32", "u32")),
+    MsgType.START: (("mode", "u8"),),
+    MsgType.START_REPLY: (("active_crc32", "u32"), ("sample_period_s", "f64")),
+    MsgType.STOP: (),
+    MsgType.STOP_REPLY: (("samples_sent", "u32"),),
+    MsgType.SAMPLE: (
+        ("seq", "u32"),
+        ("t_s", "f64"),
+        ("x_m", "f64"),
+        ("y_m", "f64"),
+        ("f_m", "f64"),
+    ),
+    MsgType.END: (("samples", "u32"), ("landing_time_s", "f64"), ("landing_range_m", "f64")),
+    MsgType.NAK: (("reason", "u8"), ("rejected_type", "u8")),
+}
+
+
+def body_format(msg: MsgType) -> str:
+    return "<" + "".join(FIELD_TYPES[kind][0] for _, kind in MESSAGES[msg])
+
+
+def body_size(msg: MsgType) -> int:
+    return struct.calcsize(body_format(msg))
+
+
+@dataclass(frozen=True)
+class Param:
+    index: int
+    name: str
+    unit: str
+    minimum: float
+    maximum: float
+    min_inclusive: bool
+    max_inclusive: bool
+    default: float
+    description: str
+
+    def accepts(self, value: float) -> bool:
+        if not math.isfinite(value):
+            return False
+        low = value >= self.minimum if self.min_inclusive else value > self.minimum
+        high = value <= self.maximum if self.max_inclusive else value < self.maximum
+        return low and high
+
+    def allowed(self) -> str:
+        lo = "[" if self.min_inclusive else "("
+        hi = "]" if self.max_inclusive else ")"
+        return f"{lo}{self.minimum:g}, {self.maximum:g}{hi} {self.unit}".rstrip()
+
+
+def _bounds(model, name: str, fallback_max: float | None = None):
+    """(min, max, min_inclusive, max_inclusive) from a pydantic field's constraints."""
+    lo, hi, lo_inc, hi_inc = -math.inf, math.inf, True, True
+    for c in model.model_fields[name].metadata:
+        if isinstance(c, Gt):
+            lo, lo_inc = float(c.gt), False
+        elif isinstance(c, Ge):
+            lo, lo_inc = float(c.ge), True
+        elif isinstance(c, Lt):
+            hi, hi_inc = float(c.lt), False
+        elif isinstance(c, Le):
+            hi, hi_inc = float(c.le), True
+    if fallback_max is not None and hi == math.inf:
+        hi = fallback_max
+    return lo, hi, lo_inc, hi_inc
+
+
+def _parameters() -> tuple[Param, ...]:
+    vehicle, config = Vehicle(), FlightConfig()
+    rows = [
+        ("pitch_rad", "rad", _bounds(FlightConfig, "pitch_rad"), config.pitch_rad, "gamma0"),
+        (
+            "reference_wind_mps",
+            "m/s",
+            (-MAX_WIND_MPS, MAX_WIND_MPS, True, True),
+            config.wind_mps,
+            "forecast range wind, > 0 headwind",
+        ),
+        ("target_range_m", "m", (0.0, 100_000.0, True, True), 0.0, "as planned; 0: not set"),
+        ("sample_period_s", "s", (0.001, 0.1, True, True), 0.01, "RM step and sample period"),
+    ]
+    for name, unit, doc in (
+        ("mass_kg", "kg", "mass at launch"),
+        ("fuel_mass_kg", "kg", "propellant, < mass_kg (checked at COMMIT)"),
+        ("burn_time_s", "s", "motor burn time"),
+        ("thrust_n", "N", "constant while burning"),
+        ("caliber_m", "m", "reference diameter"),
+        ("launch_speed_mps", "m/s", "speed leaving the launcher"),
+        ("drag_coefficient", "", "calibrated Cx"),
+    ):
+        bounds = _bounds(Vehicle, name, fallback_max=_bounds(Vehicle, "mass_kg")[1])
+        rows.append((name, unit, bounds, getattr(vehicle, name), doc))
+    return tuple(
+        Param(i, name, unit, *bounds, float(default), doc)
+        for i, (name, unit, bounds, default, doc) in enumerate(rows)
+    )
+
+
+PARAMETERS = _parameters()
+PARAM_INDEX = {p.name: p.index for p in PARAMETERS}
+
+# Model constants the firmware's RM uses: sim.atmosphere's, so both sides fly the
+# same atmosphere (its three layers, 0-32 km).
+CONSTANTS = {
+    "G0": isa.G0,
+    "R_AIR": isa.R_AIR,
+    "ISA_T0": isa.T0,
+    "ISA_P0": isa.P0,
+    "ISA_RHO0": isa.RHO0,
+    "ISA_LAPSE_TROPOSPHERE": isa.LAPSE_TROPOSPHERE,
+    "ISA_H_TROPOPAUSE": isa.H_TROPOPAUSE,
+    "ISA_T_TROPOPAUSE": isa.T_TROPOPAUSE,
+    "ISA_P_TROPOPAUSE": isa.P_TROPOPAUSE,
+    "ISA_EXP_TROPOSPHERE": isa.EXP_TROPOSPHERE,
+    "ISA_SCALE_ISOTHERMAL": isa.SCALE_ISOTHERMAL,
+    "ISA_H_STRATOSPHERE": isa.H_STRATOSPHERE,
+    "ISA_LAPSE_STRATOSPHERE": isa.LAPSE_STRATOSPHERE,
+    "ISA_P_STRATOSPHERE": isa.P_STRATOSPHERE,
+    "ISA_EXP_STRATOSPHERE": isa.EXP_STRATOSPHERE,
+}
+
+
+def canonical_definition() -> bytes:
+    """The bytes the table CRC32 covers: protocol version, messages, parameters."""
+    lines = [f"ocs-bench protocol {PROTOCOL_VERSION}"]
+    for msg, fields in MESSAGES.items():
+        lines.append(f"msg {msg.name} {msg.value} " + ",".join(f"{n}:{k}" for n, k in fields))
+    for p in PARAMETERS:
+        lines.append(
+            f"param {p.index} {p.name} {p.unit} {p.minimum!r} {p.maximum!r} "
+            f"{int(p.min_inclusive)}{int(p.max_inclusive)} {p.default!r}"
+        )
+    for name, value in CONSTANTS.items():
+        lines.append(f"const {name} {value!r}")
+    return "\n".join(lines).encode()
+
+
+TABLE_CRC32 = zlib.crc32(canonical_definition())
+
+
+def block_crc32(values: list[float]) -> int:
+    """CRC32 of a parameter block: the values in index order, little-endian doubles."""
+    return zlib.crc32(struct.pack(f"<{len(values)}d", *values))
