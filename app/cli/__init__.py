@@ -8,10 +8,11 @@ from collections.abc import Sequence
 
 from pydantic import ValidationError
 
+from device.client import DeviceError
 from sim import IntegrationError, UnreachableRangeError
 
 from ..errors import InputError, describe_validation_error
-from . import bench, simulation
+from . import bench, device, simulation
 
 EXIT_BAD_INPUT = 2
 
@@ -27,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="ocsbench", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     simulation.register(commands)
+    device.register(commands)
     bench.register(commands)
     return parser
 
@@ -41,6 +43,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(args, str(exc))
     except ValidationError as exc:
         return _fail(args, describe_validation_error(exc))
+    except DeviceError as exc:
+        print(f"ocsbench {args.command}: device error: {exc}", file=sys.stderr)
+        return 1
     except IntegrationError as exc:
         print(f"ocsbench {args.command}: integration failed: {exc}", file=sys.stderr)
         return 1

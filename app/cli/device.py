@@ -1,0 +1,178 @@
+"""`ocsbench device …`: run the firmware here, and talk to a device on any link."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+
+import numpy as np
+
+from device.client import DeviceClient, DeviceError
+from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
+from device.params import parameters_for
+from device.spec import PARAMETERS
+from sim import FlightConfig, fly_reference, solve_pitch
+
+from ..errors import InputError
+from .options import add_json_option, add_vehicle_option, number, vehicle_from
+from .output import print_json
+
+VERIFY_TOLERANCE_M = 0.1
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    group = commands.add_parser("device", help="the correction unit: emulate, inspect, push")
+    sub = group.add_subparsers(dest="device_command", required=True, parser_class=type(group))
+
+    p = sub.add_parser("emulate", help="run the firmware on this machine; print its URL")
+    p.add_argument("--target", choices=TARGETS, default="host")
+    p.add_argument("--transport", choices=TRANSPORTS, default="pty")
+    p.add_argument("--port", type=int, default=0, help="TCP port (0: any free one)")
+    p.set_defaults(run=run_emulate)
+
+    p = sub.add_parser("info", help="handshake: versions, board, parameter table")
+    _add_port(p)
+    add_json_option(p)
+    p.set_defaults(run=run_info)
+
+    p = sub.add_parser("push", help="set the pre-launch parameters, verify, commit")
+    _add_port(p)
+    p.add_argument("--range", type=number, required=True, metavar="M", dest="range_m")
+    p.add_argument("--wind", type=number, required=True, metavar="MPS", help="reference wind")
+    p.add_argument("--pitch", type=number, metavar="RAD", help="default: solved from range")
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run_push)
+
+    p = sub.add_parser("verify", help="device reference signal vs the Python model")
+    _add_port(p)
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run_verify)
+
+
+def _add_port(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--port", required=True, metavar="URL", help="tty path, socket://HOST:PORT")
+
+
+def _client(url: str) -> DeviceClient:
+    try:
+        return DeviceClient(url)
+    except DeviceError as exc:
+        raise InputError(f"--port: {exc}") from None
+
+
+def run_emulate(args: argparse.Namespace) -> None:
+    try:
+        emulator = start_emulator(args.target, args.transport, args.port)
+    except EmulatorError as exc:
+        raise InputError(str(exc)) from None
+    print(emulator.url, flush=True)
+
+    def on_term(signum, frame):
+        raise SystemExit(0)
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        emulator.process.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        emulator.stop()
+    if emulator.process.returncode not in (0, -signal.SIGTERM):
+        code = emulator.process.returncode
+        raise SystemExit(f"ocsbench device emulate: the firmware exited with status {code}")
+
+
+def run_info(args: argparse.Namespace) -> None:
+    with _client(args.port) as dev:
+        info = dev.hello()
+    if args.json:
+        print_json(info.as_dict())
+        return
+    for key, value in info.as_dict().items():
+        print(f"{key:<18} {value}")
+
+
+def _config(args: argparse.Namespace, pitch: float, wind: float) -> FlightConfig:
+    return FlightConfig(vehicle=vehicle_from(args), pitch_rad=pitch, wind_mps=wind)
+
+
+def run_push(args: argparse.Namespace) -> None:
+    vehicle = vehicle_from(args)
+    if args.pitch is None:
+        pitch = solve_pitch(args.range_m, args.wind, vehicle).pitch_rad
+    elif not 0 < args.pitch < math.pi / 2:
+        raise InputError(f"--pitch: must be in (0, pi/2) = (0, 1.5708) rad, got {args.pitch:g}")
+    else:
+        pitch = args.pitch
+    config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=args.wind)
+    try:
+        values = parameters_for(config, target_range_m=args.range_m)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    with _client(args.port) as dev:
+        dev.hello()
+        result = dev.push(values)
+    if args.json:
+        print_json(
+            {
+                "verified": result.verified,
+                "active_crc32": f"0x{result.active_crc32:08X}",
+                "readback": [
+                    {"name": rb.name, "sent": rb.sent, "read": rb.read, "exact": rb.exact}
+                    for rb in result.readback
+                ],
+            }
+        )
+        return
+    units = {p.name: p.unit for p in PARAMETERS}
+    for rb in result.readback:
+        mark = "ok" if rb.exact else "DIFFERS"
+        print(f"{rb.name:<20} {rb.read!r:>22} {units[rb.name]:<4} {mark}")
+    state = "verified" if result.verified else "NOT verified"
+    print(f"{state}: active CRC32 0x{result.active_crc32:08X}")
+
+
+def verify(url: str, vehicle) -> dict:
+    """Push the calibration-point configuration, stream, compare with the Python RM."""
+    config = FlightConfig(vehicle=vehicle)
+    with _client(url) as dev:
+        dev.hello()
+        dev.push(parameters_for(config))
+        stream = dev.stream_reference()
+        samples = list(stream)
+    reference = fly_reference(config)
+    t = np.array([s.t_s for s in samples])
+    x_m, y_m = reference.positions(t)
+    deviation = np.maximum.reduce(
+        [
+            np.abs(np.array([s.f_m for s in samples]) - reference.f_m_series(t)),
+            np.abs(np.array([s.x_m for s in samples]) - x_m),
+            np.abs(np.array([s.y_m for s in samples]) - y_m),
+        ]
+    )
+    landing = abs(stream.end.landing_range_m - reference.range_m)
+    worst = float(max(deviation.max(), landing))
+    return {
+        "samples": len(samples),
+        "max_deviation_m": worst,
+        "landing_range_m": stream.end.landing_range_m,
+        "model_range_m": reference.range_m,
+        "tolerance_m": VERIFY_TOLERANCE_M,
+        "ok": worst <= VERIFY_TOLERANCE_M,
+    }
+
+
+def run_verify(args: argparse.Namespace) -> None:
+    result = verify(args.port, vehicle_from(args))
+    if args.json:
+        print_json(result)
+    else:
+        print(
+            f"{result['samples']} samples, max deviation {result['max_deviation_m'] * 1000:.2f} mm "
+            f"(tolerance {VERIFY_TOLERANCE_M * 1000:.0f} mm): {'ok' if result['ok'] else 'FAILED'}"
+        )
+    if not result["ok"]:
+        raise SystemExit(1)

@@ -1,0 +1,98 @@
+"""`ocsbench device …` against the firmware started by `ocsbench device emulate`."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from app.cli import main
+from device.params import crc_of, parameters_for
+from sim import FlightConfig, solve_pitch
+
+
+@pytest.fixture(scope="module", params=["tcp", "pty"])
+def emulate(request):
+    exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
+    proc = subprocess.Popen(
+        [exe, "device", "emulate", "--transport", request.param],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    url = proc.stdout.readline().strip()
+    yield url
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=10) == 0
+    # The firmware the command started is gone with it.
+    assert subprocess.run(["pgrep", "-f", f"ocs-device-host --{request.param}"],
+                          capture_output=True).stdout.strip() == b""  # fmt: skip
+
+
+def run_json(capsys, *argv):
+    code = main([*argv, "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    return json.loads(out)
+
+
+def test_emulate_prints_the_url_first(emulate):
+    assert emulate.startswith(("socket://127.0.0.1:", "/dev/pts/"))
+
+
+def test_info(capsys, emulate):
+    info = run_json(capsys, "device", "info", "--port", emulate)
+    assert info["protocol_version"] == 1
+    assert info["board"] in ("host-tcp", "host-pty")
+
+
+def test_push_solves_the_pitch_and_verifies(capsys, emulate):
+    data = run_json(capsys, "device", "push", "--port", emulate, "--range", "11000", "--wind", "10")
+    assert data["verified"] is True
+    pitch = solve_pitch(11_000.0, 10.0).pitch_rad
+    expected = parameters_for(FlightConfig(pitch_rad=pitch, wind_mps=10.0), target_range_m=11e3)
+    assert data["active_crc32"] == f"0x{crc_of(expected):08X}"
+    assert {r["name"]: r["read"] for r in data["readback"]} == expected
+
+
+def test_push_with_an_explicit_pitch(capsys, emulate):
+    data = run_json(capsys, "device", "push", "--port", emulate, "--range", "9000",
+                    "--wind", "4", "--pitch", "0.6")  # fmt: skip
+    assert data["verified"] is True
+    assert data["readback"][0] == {"name": "pitch_rad", "sent": 0.6, "read": 0.6, "exact": True}
+
+
+def test_verify_against_the_python_model(capsys, emulate):
+    data = run_json(capsys, "device", "verify", "--port", emulate)
+    assert data["ok"] is True
+    assert data["max_deviation_m"] <= 0.1
+    assert data["samples"] > 5_000
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["device", "info", "--port", "socket://127.0.0.1:1"], "--port: cannot open"),
+        (["device", "info", "--port", "/dev/no-such-tty"], "--port: cannot open"),
+        (["device", "emulate", "--target", "due"], "invalid choice: 'due'"),
+    ],
+)
+def test_device_errors_are_one_line(capsys, argv, message):
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert message in err and err.count("\n") == 1
+
+
+def test_push_of_an_unreachable_range_is_refused_before_the_device(capsys, emulate):
+    code = main(["device", "push", "--port", emulate, "--range", "40000", "--wind", "10"])
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert "beyond reach" in err

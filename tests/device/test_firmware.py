@@ -1,0 +1,160 @@
+"""The same suite against every firmware target: real firmware over real links."""
+
+import struct
+import time
+
+import numpy as np
+import pytest
+
+from device.client import (
+    CommitRefused,
+    DeviceClient,
+    DeviceError,
+    DeviceRefused,
+    RefusedValue,
+)
+from device.params import crc_of, parameters_for
+from device.spec import (
+    PARAMETERS,
+    PROTOCOL_VERSION,
+    TABLE_CRC32,
+    CommitStatus,
+    Nak,
+    ParamStatus,
+    StartMode,
+)
+from sim import FlightConfig, fly_reference
+
+AWKWARD = bytes([0x00, 0x0A, 0x0D, 0x03, 0x11, 0x13])  # NUL, LF, CR, ^C, XON, XOFF
+
+
+def awkward(value: float) -> float:
+    """`value` with its six low mantissa bytes replaced by bytes a tty likes to eat."""
+    raw = struct.pack("<d", value)
+    return struct.unpack("<d", AWKWARD + raw[6:])[0]
+
+
+def test_handshake(client, emulator):
+    info = client.hello()
+    assert info.protocol_version == PROTOCOL_VERSION
+    assert info.table_crc32 == TABLE_CRC32
+    assert info.param_count == len(PARAMETERS)
+    assert info.board == f"{emulator.target}-{emulator.transport}"
+    assert info.firmware_version
+
+
+def test_every_parameter_reads_back_bit_exact_including_awkward_bytes(client):
+    for p in PARAMETERS:
+        base = p.default if p.default != 0.0 else 1.0
+        value = awkward(base)
+        assert p.accepts(value), p.name
+        assert struct.pack("<d", client.set(p.name, value)) == struct.pack("<d", value)
+        assert struct.pack("<d", client.get(p.name)) == struct.pack("<d", value)
+        assert AWKWARD in struct.pack("<d", value)
+
+
+def test_out_of_range_is_refused_and_keeps_the_old_value(client):
+    client.set("pitch_rad", 0.7)
+    with pytest.raises(RefusedValue) as info:
+        client.set("pitch_rad", 2.0)
+    assert info.value.status == ParamStatus.OUT_OF_RANGE
+    assert info.value.staged == 0.7
+    assert "pitch_rad: device refused 2.0" in str(info.value)
+    assert client.get("pitch_rad") == 0.7
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(RefusedValue):
+            client.set("mass_kg", bad)
+
+
+def test_commit_with_a_wrong_crc_changes_nothing(client):
+    good = parameters_for(FlightConfig())
+    active = client.push(good).active_crc32
+    client.set("pitch_rad", 0.6)
+    with pytest.raises(CommitRefused) as info:
+        client.commit(crc_of(good) ^ 1)
+    assert info.value.status == CommitStatus.CRC_MISMATCH
+    assert client.hello().active_crc32 == active
+
+
+def test_fuel_heavier_than_the_rocket_cannot_become_active(client):
+    active = client.push(parameters_for(FlightConfig())).active_crc32
+    values = parameters_for(FlightConfig())
+    values["fuel_mass_kg"] = 70.0
+    for name, value in values.items():
+        client.set(name, value)
+    with pytest.raises(CommitRefused) as info:
+        client.commit(crc_of(values))
+    assert info.value.status == CommitStatus.INVALID_SET
+    assert client.hello().active_crc32 == active
+
+
+def test_push_is_verified(client):
+    values = parameters_for(FlightConfig(pitch_rad=0.6, wind_mps=5.0), target_range_m=9_000.0)
+    result = client.push(values)
+    assert result.verified
+    assert result.active_crc32 == crc_of(values)
+    assert all(rb.exact for rb in result.readback)
+    assert client.hello().configured
+
+
+@pytest.mark.parametrize("wind", [10.0, 22.0, -2.0])
+def test_reference_stream_agrees_with_the_python_model(client, wind):
+    config = FlightConfig(wind_mps=wind)
+    client.push(parameters_for(config))
+    stream = client.stream_reference()
+    samples = list(stream)
+    assert [s.seq for s in samples] == list(range(len(samples)))  # contiguous
+    assert stream.end.samples == len(samples)
+    t = np.array([s.t_s for s in samples])
+    assert np.allclose(np.diff(t), 0.01, atol=1e-12)
+    reference = fly_reference(config)
+    x_m, y_m = reference.positions(t)
+    assert np.max(np.abs([s.x_m for s in samples] - x_m)) <= 0.1
+    assert np.max(np.abs([s.y_m for s in samples] - y_m)) <= 0.1
+    assert np.max(np.abs([s.f_m for s in samples] - reference.f_m_series(t))) <= 0.1
+    assert stream.end.landing_range_m == pytest.approx(reference.range_m, abs=0.1)
+    assert stream.end.landing_time_s == pytest.approx(reference.landing_time_s, abs=1e-3)
+
+
+def test_parameters_are_busy_while_streaming_and_stop_ends_the_stream(client):
+    client.push(parameters_for(FlightConfig()))
+    stream = iter(client.stream_reference())
+    next(stream)
+    with pytest.raises(RefusedValue) as info:
+        client.set("pitch_rad", 0.5)
+    assert info.value.status == ParamStatus.BUSY
+    assert client.stop() > 0
+    assert client.set("pitch_rad", 0.5) == 0.5
+
+
+def test_start_before_any_commit_is_refused(fresh_emulator):
+    with DeviceClient(fresh_emulator.url) as dev:
+        assert not dev.hello().configured
+        with pytest.raises(DeviceRefused) as info:
+            dev.stream_reference()
+        assert info.value.reason == Nak.NOT_CONFIGURED
+
+
+def test_device_killed_mid_stream_is_a_clear_error(fresh_emulator):
+    with DeviceClient(fresh_emulator.url) as dev:
+        dev.push(parameters_for(FlightConfig()))
+        # Paced at 100 Hz the flight takes a minute: the kill lands mid-stream.
+        stream = iter(dev.stream_reference(StartMode.PACED, sample_timeout_s=1.0))
+        next(stream)
+        fresh_emulator.process.kill()
+        fresh_emulator.process.wait()
+        with pytest.raises(DeviceError, match=r"link lost|stalled"):
+            for _ in stream:
+                pass
+
+
+def test_paced_stream_follows_the_device_clock(client):
+    client.push(parameters_for(FlightConfig()))
+    stream = iter(client.stream_reference(StartMode.PACED))
+    start = time.monotonic()
+    samples = [next(stream) for _ in range(31)]
+    elapsed = time.monotonic() - start
+    client.stop()
+    assert samples[-1].t_s == pytest.approx(0.30)
+    # 30 periods of 10 ms: well above what a FAST stream takes (< 1 ms for 31 samples).
+    assert elapsed > 0.2

@@ -1,0 +1,39 @@
+import math
+
+from device import codegen, spec
+from sim import FlightConfig, Vehicle
+
+
+def test_generated_header_is_current():
+    assert codegen.HEADER.read_text() == codegen.render(), (
+        "device/firmware/core/protocol_generated.h is stale: run `python -m device.codegen`"
+    )
+
+
+def test_check_mode_reports_a_stale_header(tmp_path, monkeypatch):
+    stale = tmp_path / "protocol_generated.h"
+    stale.write_text(codegen.render().replace("kProtocolVersion = 1", "kProtocolVersion = 9"))
+    monkeypatch.setattr(codegen, "HEADER", stale)
+    assert codegen.main(["--check"]) == 1
+    monkeypatch.setattr(codegen, "HEADER", codegen.HEADER)
+
+
+def test_parameter_defaults_and_bounds_come_from_sim():
+    vehicle, config = Vehicle(), FlightConfig()
+    table = {p.name: p for p in spec.PARAMETERS}
+    for name in ("mass_kg", "fuel_mass_kg", "thrust_n", "caliber_m", "drag_coefficient"):
+        assert table[name].default == getattr(vehicle, name)
+    assert table["pitch_rad"].default == config.pitch_rad
+    pitch = table["pitch_rad"]
+    assert (pitch.minimum, pitch.maximum) == (0.0, math.pi / 2)
+    assert not pitch.accepts(0.0) and not pitch.accepts(math.pi / 2) and pitch.accepts(0.785)
+    assert not table["mass_kg"].accepts(float("nan"))
+
+
+def test_table_crc_covers_the_definition():
+    assert __import__("zlib").crc32(spec.canonical_definition()) == spec.TABLE_CRC32
+    assert b"drag_coefficient" in spec.canonical_definition()
+
+
+def test_every_body_fits_the_declared_maximum():
+    assert max(spec.body_size(m) for m in spec.MESSAGES) <= spec.MAX_BODY
