@@ -13,6 +13,9 @@ from pathlib import Path
 from . import spec
 
 HEADER = Path(__file__).parent / "firmware" / "core" / "protocol_generated.h"
+DOC = Path(__file__).parent / "PROTOCOL.md"
+BEGIN = "<!-- generated:begin (python -m device.codegen) -->"
+END = "<!-- generated:end -->"
 
 
 def _camel(name: str) -> str:
@@ -113,18 +116,56 @@ def render() -> str:
     return "\n".join(out)
 
 
+def render_tables() -> str:
+    """The reference tables of PROTOCOL.md."""
+    summary = (
+        f"Protocol version {spec.PROTOCOL_VERSION}; table CRC32 0x{spec.TABLE_CRC32:08X}; "
+        f"largest body {spec.MAX_BODY} bytes."
+    )
+    out = ["", summary, "", "### Messages", ""]
+    out += ["| type | code | body (little-endian, packed) | bytes |", "|---|---|---|---|"]
+    for msg, fields in spec.MESSAGES.items():
+        body = ", ".join(f"{name}: {kind}" for name, kind in fields) or "(empty)"
+        out.append(f"| {msg.name} | 0x{msg.value:02X} | {body} | {spec.body_size(msg)} |")
+    for title, enum in (
+        ("NAK reasons", spec.Nak),
+        ("PARAM_VALUE status", spec.ParamStatus),
+        ("COMMIT_REPLY status", spec.CommitStatus),
+        ("START modes", spec.StartMode),
+    ):
+        codes = ", ".join(f"{m.value} `{m.name.lower()}`" for m in enum)
+        out += ["", f"**{title}:** {codes}."]
+    out += ["", "### Parameters", "", "| index | name | unit | allowed | default | meaning |",
+            "|---|---|---|---|---|---|"]  # fmt: skip
+    for p in spec.PARAMETERS:
+        out.append(
+            f"| {p.index} | `{p.name}` | {p.unit or '—'} | {p.allowed()} | {p.default!r} | "
+            f"{p.description} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def _doc_with_tables(doc: str) -> str:
+    head, _, rest = doc.partition(BEGIN)
+    _, _, tail = rest.partition(END)
+    return f"{head}{BEGIN}\n{render_tables()}{END}{tail}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m device.codegen")
     parser.add_argument("--check", action="store_true", help="fail if the header is stale")
     args = parser.parse_args(argv)
-    text = render()
+    outputs = {HEADER: render(), DOC: _doc_with_tables(DOC.read_text())}
+    stale = [
+        path for path, text in outputs.items() if not path.exists() or path.read_text() != text
+    ]
     if args.check:
-        if not HEADER.exists() or HEADER.read_text() != text:
-            print(f"{HEADER} is stale: run `python -m device.codegen`", file=sys.stderr)
-            return 1
-        return 0
-    HEADER.write_text(text)
-    print(f"wrote {HEADER}")
+        for path in stale:
+            print(f"{path} is stale: run `python -m device.codegen`", file=sys.stderr)
+        return 1 if stale else 0
+    for path in stale:
+        path.write_text(outputs[path])
+        print(f"wrote {path}")
     return 0
 
 

@@ -10,6 +10,11 @@ def test_generated_header_is_current():
     )
 
 
+def test_protocol_doc_tables_are_current():
+    assert codegen.DOC.read_text() == codegen._doc_with_tables(codegen.DOC.read_text())
+    assert codegen.main(["--check"]) == 0
+
+
 def test_check_mode_reports_a_stale_header(tmp_path, monkeypatch):
     stale = tmp_path / "protocol_generated.h"
     stale.write_text(codegen.render().replace("kProtocolVersion = 1", "kProtocolVersion = 9"))
