@@ -6,15 +6,21 @@ with start_emulator("host", "tcp") as emu:
 
 from __future__ import annotations
 
+import socket
 import subprocess
 import threading
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 FIRMWARE = Path(__file__).parent / "firmware"
-HOST_BINARY = FIRMWARE / "build" / "host" / "ocs-device-host"
-TARGETS = ("host",)
+BINARIES = {
+    "host": FIRMWARE / "build" / "host" / "ocs-device-host",
+    "qemu": FIRMWARE / "build" / "qemu" / "ocs-device.elf",
+}
+TARGETS = tuple(BINARIES)
 TRANSPORTS = ("pty", "tcp")
+QEMU_BOARD = "mps2-an385"
 
 
 class EmulatorError(RuntimeError):
@@ -32,7 +38,7 @@ def build(target: str = "host") -> Path:
     )
     if proc.returncode != 0:
         raise EmulatorError(f"building the {target} firmware failed:\n{proc.stderr.strip()}")
-    return HOST_BINARY
+    return BINARIES[target]
 
 
 @dataclass
@@ -61,12 +67,16 @@ class Emulator:
 
 
 def start_emulator(target: str = "host", transport: str = "pty", port: int = 0) -> Emulator:
-    """Build if needed, start, and wait for the firmware to print its URL."""
+    """Build if needed, start, and wait until the firmware can be connected to."""
     if transport not in TRANSPORTS:
         raise EmulatorError(f"transport: {transport!r} is not one of {', '.join(TRANSPORTS)}")
     if not 0 <= port <= 65535:
         raise EmulatorError(f"port: {port} is not in 0..65535")
+    if target == "qemu" and transport != "tcp":
+        raise EmulatorError("transport: the qemu target serves its UART on tcp only")
     binary = build(target)
+    if target == "qemu":
+        return _start_qemu(binary, port)
     args = [str(binary), "--pty"] if transport == "pty" else [str(binary), "--tcp", str(port)]
     process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line: list[str] = []
@@ -79,3 +89,38 @@ def start_emulator(target: str = "host", transport: str = "pty", port: int = 0) 
         err = process.stderr.read().strip() if process.poll() is not None else "no output"
         raise EmulatorError(f"the {target} firmware did not start: {err}")
     return Emulator(target, transport, url, process)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _start_qemu(elf: Path, port: int) -> Emulator:
+    """QEMU's UART0 on a TCP chardev. wait=on: the guest starts only once a client is
+    connected, or what it sends first is lost; the first (probe) connection starts it."""
+    port = port or _free_port()
+    args = [
+        "qemu-system-arm", "-M", QEMU_BOARD, "-nographic", "-monitor", "none",
+        "-serial", f"tcp:127.0.0.1:{port},server=on,wait=on,nodelay=on",
+        "-kernel", str(elf),
+    ]  # fmt: skip
+    try:
+        process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    except FileNotFoundError:
+        raise EmulatorError("qemu-system-arm is not installed (Debian: qemu-system-arm)") from None
+    deadline = time.monotonic() + 15
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            err = process.stderr.read().decode(errors="replace").strip()
+            raise EmulatorError(f"qemu exited: {err}")
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+            break
+        except OSError:
+            time.sleep(0.05)
+    else:
+        process.kill()
+        raise EmulatorError(f"qemu did not listen on port {port} within 15 s")
+    return Emulator("qemu", "tcp", f"socket://127.0.0.1:{port}", process)

@@ -204,6 +204,7 @@ PARAM_INDEX = {p.name: p.index for p in PARAMETERS}
 # Model constants the firmware's RM uses: sim.atmosphere's, so both sides fly the
 # same atmosphere (its three layers, 0-32 km).
 CONSTANTS = {
+    "PI": math.pi,
     "G0": isa.G0,
     "R_AIR": isa.R_AIR,
     "ISA_T0": isa.T0,

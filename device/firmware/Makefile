@@ -1,7 +1,8 @@
 # Firmware builds that run on this machine. `make host` (g++); `make qemu` comes next.
 BUILD ?= build
 CORE := core/checksum.cpp core/cobs.cpp core/device.cpp core/reference_model.cpp
-CXXFLAGS_CORE := -std=c++17 -O2 -Wall -Wextra -Werror -fno-exceptions -fno-rtti
+# -ffp-contract=off: no fused multiply-add, so host and Cortex-M3 builds compute the same bits.
+CXXFLAGS_CORE := -std=c++17 -O2 -Wall -Wextra -Werror -fno-exceptions -fno-rtti -ffp-contract=off
 
 .PHONY: host clean
 
@@ -13,3 +14,26 @@ $(BUILD)/host/ocs-device-host: host/main.cpp $(CORE) $(wildcard core/*.h)
 
 clean:
 	rm -rf $(BUILD)
+
+# Cortex-M3 (the Due's core), soft-float, for QEMU's mps2-an385 board.
+ARM_CXX ?= arm-none-eabi-g++
+ARM_CC ?= arm-none-eabi-gcc
+ARM_SIZE ?= arm-none-eabi-size
+ARM_FLAGS := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft -ffunction-sections -fdata-sections
+ARM_CXXFLAGS := $(CXXFLAGS_CORE) $(ARM_FLAGS) -fno-threadsafe-statics -fno-use-cxa-atexit
+ARM_LDFLAGS := -T qemu/mps2_an385.ld -nostartfiles --specs=nano.specs --specs=nosys.specs \
+	-Wl,--gc-sections -Wl,-Map=$(BUILD)/qemu/ocs-device.map
+
+.PHONY: qemu size
+
+qemu: $(BUILD)/qemu/ocs-device.elf
+
+$(BUILD)/qemu/ocs-device.elf: qemu/main.cpp qemu/board.cpp qemu/startup.c qemu/mps2_an385.ld \
+		$(CORE) $(wildcard core/*.h) qemu/board.h
+	mkdir -p $(dir $@)
+	$(ARM_CC) $(ARM_FLAGS) -O2 -c qemu/startup.c -o $(BUILD)/qemu/startup.o
+	$(ARM_CXX) $(ARM_CXXFLAGS) $(ARM_LDFLAGS) -o $@ qemu/main.cpp qemu/board.cpp \
+		$(CORE) $(BUILD)/qemu/startup.o -lm
+
+size: $(BUILD)/qemu/ocs-device.elf
+	$(ARM_SIZE) $<

@@ -4,7 +4,7 @@ from device.client import DeviceClient
 from device.emulator import start_emulator
 
 # Every firmware target that runs here, over each of its transports.
-TARGETS = [("host", "pty"), ("host", "tcp")]
+TARGETS = [("host", "pty"), ("host", "tcp"), ("qemu", "tcp")]
 
 
 @pytest.fixture(scope="module", params=TARGETS, ids=[f"{t}-{tr}" for t, tr in TARGETS])

@@ -13,6 +13,7 @@ from device.client import (
     DeviceRefused,
     RefusedValue,
 )
+from device.emulator import start_emulator
 from device.params import crc_of, parameters_for
 from device.spec import (
     PARAMETERS,
@@ -39,7 +40,7 @@ def test_handshake(client, emulator):
     assert info.protocol_version == PROTOCOL_VERSION
     assert info.table_crc32 == TABLE_CRC32
     assert info.param_count == len(PARAMETERS)
-    assert info.board == f"{emulator.target}-{emulator.transport}"
+    assert info.board.startswith(emulator.target)
     assert info.firmware_version
 
 
@@ -158,3 +159,21 @@ def test_paced_stream_follows_the_device_clock(client):
     assert samples[-1].t_s == pytest.approx(0.30)
     # 30 periods of 10 ms: well above what a FAST stream takes (< 1 ms for 31 samples).
     assert elapsed > 0.2
+
+
+def test_host_and_cortex_m3_builds_produce_bit_identical_samples():
+    config = FlightConfig(wind_mps=16.0, pitch_rad=0.9)
+    streams = []
+    for target in ("host", "qemu"):
+        with start_emulator(target, "tcp") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
+            dev.push(parameters_for(config))
+            stream = dev.stream_reference(sample_timeout_s=5.0)
+            samples = list(stream)
+            streams.append(
+                (
+                    b"".join(struct.pack("<4d", s.t_s, s.x_m, s.y_m, s.f_m) for s in samples),
+                    struct.pack("<2d", stream.end.landing_time_s, stream.end.landing_range_m),
+                )
+            )
+    assert len(streams[0][0]) > 100_000
+    assert streams[0] == streams[1]

@@ -12,7 +12,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 1;
 constexpr size_t kMaxBody = 48;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x789F0836u;
+constexpr uint32_t kTableCrc32 = 0x2232AD41u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -352,6 +352,7 @@ constexpr ParamDef kParams[kParamCount] = {
 };
 
 namespace model {
+constexpr double kPi = 3.141592653589793;
 constexpr double kG0 = 9.80665;
 constexpr double kRAir = 287.05287;
 constexpr double kIsaT0 = 288.15;

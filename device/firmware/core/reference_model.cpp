@@ -1,7 +1,8 @@
 #include "reference_model.h"
 
-#include <math.h>
+#include <math.h>  // sqrt and fabs only: correctly rounded everywhere
 
+#include "detmath.h"
 #include "protocol_generated.h"
 
 namespace ocs {
@@ -11,20 +12,20 @@ namespace m = proto::model;
 double isa_density(double h) {
   if (h < m::kIsaHTropopause) {
     const double theta = 1.0 + (m::kIsaLapseTroposphere / m::kIsaT0) * h;
-    return m::kIsaRho0 * pow(theta, m::kIsaExpTroposphere - 1.0);
+    return m::kIsaRho0 * detmath::pow(theta, m::kIsaExpTroposphere - 1.0);
   }
   if (h < m::kIsaHStratosphere) {
-    const double p = m::kIsaPTropopause * exp(-m::kIsaScaleIsothermal * (h - m::kIsaHTropopause));
+    const double p = m::kIsaPTropopause * detmath::exp(-m::kIsaScaleIsothermal * (h - m::kIsaHTropopause));
     return p / (m::kRAir * m::kIsaTTropopause);
   }
   const double t = m::kIsaTTropopause + m::kIsaLapseStratosphere * (h - m::kIsaHStratosphere);
-  const double p = m::kIsaPStratosphere * pow(t / m::kIsaTTropopause, m::kIsaExpStratosphere);
+  const double p = m::kIsaPStratosphere * detmath::pow(t / m::kIsaTTropopause, m::kIsaExpStratosphere);
   return p / (m::kRAir * t);
 }
 
 void ReferenceModel::start(const RmParams& p) {
   p_ = p;
-  area_ = M_PI * p.caliber_m * p.caliber_m / 4.0;
+  area_ = m::kPi * p.caliber_m * p.caliber_m / 4.0;
   mass_flow_ = p.fuel_mass_kg / p.burn_time_s;
   s_[0] = p.launch_speed_mps;
   s_[1] = p.pitch_rad;
@@ -38,7 +39,9 @@ void ReferenceModel::start(const RmParams& p) {
 double ReferenceModel::f_m() const { return sqrt(s_[2] * s_[2] + s_[3] * s_[3]); }
 
 void ReferenceModel::rates(double t, const double* s, bool burning, double* out) const {
-  const double v = s[0], cg = cos(s[1]), sg = sin(s[1]);
+  double sg, cg;
+  detmath::sincos(s[1], sg, cg);
+  const double v = s[0];
   const double mass = burning ? p_.mass_kg - mass_flow_ * t : p_.mass_kg - p_.fuel_mass_kg;
   const double thrust = burning ? p_.thrust_n : 0.0;
   const double va = v + p_.wind_mps * cg;  // air speed along the path

@@ -1,0 +1,60 @@
+#include "board.h"
+
+namespace {
+
+struct CmsdkUart {
+  volatile uint32_t data, state, ctrl, intstatus, bauddiv;
+};
+CmsdkUart* const uart0 = reinterpret_cast<CmsdkUart*>(0x40004000u);
+constexpr uint32_t kTxFull = 1u << 0, kRxFull = 1u << 1;
+constexpr uint32_t kTxEnable = 1u << 0, kRxEnable = 1u << 1;
+
+struct SysTickRegs {
+  volatile uint32_t csr, rvr, cvr, calib;
+};
+SysTickRegs* const systick = reinterpret_cast<SysTickRegs*>(0xE000E010u);
+constexpr uint32_t kCpuHz = 25000000u;  // the AN385 system clock
+constexpr uint32_t kTicksPerMs = kCpuHz / 1000u;
+
+volatile uint64_t g_ms = 0;
+
+}  // namespace
+
+extern "C" void SysTick_Handler(void) { g_ms = g_ms + 1; }
+
+namespace board {
+
+void init() {
+  uart0->bauddiv = 16;
+  uart0->ctrl = kTxEnable | kRxEnable;
+  systick->rvr = kTicksPerMs - 1;
+  systick->cvr = 0;
+  systick->csr = 0x7;  // processor clock, interrupt, enable
+}
+
+uint64_t now_us() {
+  uint64_t ms;
+  uint32_t cvr;
+  do {  // read the pair consistently across a tick
+    ms = g_ms;
+    cvr = systick->cvr;
+  } while (ms != g_ms);
+  const uint32_t elapsed = (kTicksPerMs - 1u) - cvr;
+  return ms * 1000u + elapsed / (kCpuHz / 1000000u);
+}
+
+bool uart_read(uint8_t& b) {
+  if (!(uart0->state & kRxFull)) return false;
+  b = static_cast<uint8_t>(uart0->data);
+  return true;
+}
+
+void uart_write(const uint8_t* data, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    while (uart0->state & kTxFull) {
+    }
+    uart0->data = data[i];
+  }
+}
+
+}  // namespace board

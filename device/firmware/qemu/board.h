@@ -1,0 +1,13 @@
+// Thin board glue for QEMU's mps2-an385: CMSDK APB UART0 and the SysTick clock.
+#pragma once
+#include <stddef.h>
+#include <stdint.h>
+
+namespace board {
+
+void init();                 // UART0 at 0x40004000 on, SysTick at 1 kHz
+uint64_t now_us();           // from SysTick: milliseconds counted + the current tick
+bool uart_read(uint8_t& b);  // one received byte, if any
+void uart_write(const uint8_t* data, size_t n);  // blocking, waits while TX is full
+
+}  // namespace board
