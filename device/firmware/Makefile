@@ -37,3 +37,21 @@ $(BUILD)/qemu/ocs-device.elf: qemu/main.cpp qemu/board.cpp qemu/startup.c qemu/m
 
 size: $(BUILD)/qemu/ocs-device.elf
 	$(ARM_SIZE) $<
+
+# libFuzzer + AddressSanitizer + UBSan on the parser and handlers (clang).
+FUZZ_CXX ?= clang++
+FUZZ_RUNS ?= 100000
+
+.PHONY: fuzz fuzz-build
+
+fuzz-build: $(BUILD)/fuzz/fuzz_device
+
+$(BUILD)/fuzz/fuzz_device: fuzz/fuzz_device.cpp $(CORE) $(wildcard core/*.h)
+	mkdir -p $(dir $@)
+	$(FUZZ_CXX) -std=c++17 -g -O1 -fno-exceptions -fno-rtti -ffp-contract=off \
+		-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+		-o $@ fuzz/fuzz_device.cpp $(CORE)
+
+fuzz: $(BUILD)/fuzz/fuzz_device
+	mkdir -p $(BUILD)/fuzz/corpus
+	$< -runs=$(FUZZ_RUNS) -max_len=512 -timeout=5 $(BUILD)/fuzz/corpus
