@@ -24,7 +24,7 @@ ARM_CXXFLAGS := $(CXXFLAGS_CORE) $(ARM_FLAGS) -fno-threadsafe-statics -fno-use-c
 ARM_LDFLAGS := -T qemu/mps2_an385.ld -nostartfiles --specs=nano.specs --specs=nosys.specs \
 	-Wl,--gc-sections -Wl,-Map=$(BUILD)/qemu/ocs-device.map
 
-.PHONY: qemu size
+.PHONY: qemu qemu-bench size icount
 
 qemu: $(BUILD)/qemu/ocs-device.elf
 
@@ -35,8 +35,22 @@ $(BUILD)/qemu/ocs-device.elf: qemu/main.cpp qemu/board.cpp qemu/startup.c qemu/m
 	$(ARM_CXX) $(ARM_CXXFLAGS) $(ARM_LDFLAGS) -o $@ qemu/main.cpp qemu/board.cpp \
 		$(CORE) $(BUILD)/qemu/startup.o -lm
 
+$(BUILD)/qemu/ocs-bench.elf: qemu/bench_main.cpp qemu/board.cpp qemu/startup.c \
+		qemu/mps2_an385.ld $(CORE) $(wildcard core/*.h) qemu/board.h
+	mkdir -p $(dir $@)
+	$(ARM_CC) $(ARM_FLAGS) -O2 -c qemu/startup.c -o $(BUILD)/qemu/startup.o
+	$(ARM_CXX) $(ARM_CXXFLAGS) $(subst ocs-device.map,ocs-bench.map,$(ARM_LDFLAGS)) -o $@ \
+		qemu/bench_main.cpp qemu/board.cpp $(CORE) $(BUILD)/qemu/startup.o -lm
+
+qemu-bench: $(BUILD)/qemu/ocs-bench.elf
+
 size: $(BUILD)/qemu/ocs-device.elf
 	$(ARM_SIZE) $<
+
+# Instructions per RM step on the Cortex-M3 (QEMU -icount: 1 ns of virtual time per instruction).
+icount: $(BUILD)/qemu/ocs-bench.elf
+	timeout 120 qemu-system-arm -M mps2-an385 -nographic -monitor none -icount shift=0 \
+		-semihosting-config enable=on,target=native -serial stdio -kernel $<
 
 # libFuzzer + AddressSanitizer + UBSan on the parser and handlers (clang).
 FUZZ_CXX ?= clang++
