@@ -177,3 +177,14 @@ def test_host_and_cortex_m3_builds_produce_bit_identical_samples():
             )
     assert len(streams[0][0]) > 100_000
     assert streams[0] == streams[1]
+
+
+def test_spy_url_dumps_the_traffic(tmp_path):
+    dump = tmp_path / "traffic.txt"
+    with (
+        start_emulator("host", "pty") as emu,
+        DeviceClient(f"spy://{emu.url}?file={dump}") as dev,
+    ):
+        assert dev.hello().board == "host-pty"
+    text = dump.read_text()
+    assert "TX" in text.upper() and "RX" in text.upper()

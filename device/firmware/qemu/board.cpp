@@ -16,6 +16,9 @@ SysTickRegs* const systick = reinterpret_cast<SysTickRegs*>(0xE000E010u);
 constexpr uint32_t kCpuHz = 25000000u;  // the AN385 system clock
 constexpr uint32_t kTicksPerMs = kCpuHz / 1000u;
 
+volatile uint32_t* const icsr = reinterpret_cast<volatile uint32_t*>(0xE000ED04u);
+constexpr uint32_t kPendSysTick = 1u << 26;
+
 volatile uint64_t g_ms = 0;
 
 }  // namespace
@@ -30,15 +33,24 @@ void init() {
   systick->rvr = kTicksPerMs - 1;
   systick->cvr = 0;
   systick->csr = 0x7;  // processor clock, interrupt, enable
+  while (systick->cvr == 0) {
+    // The first reload from 0 raises no interrupt: wait for it so that now_us()
+    // never reads the initial 0 as the end of a millisecond.
+  }
 }
 
 uint64_t now_us() {
+  // The counter may have wrapped with its interrupt still pending: then the
+  // millisecond count is one behind the counter. Read until the pair is consistent.
   uint64_t ms;
-  uint32_t cvr;
-  do {  // read the pair consistently across a tick
+  uint32_t cvr, pending;
+  for (;;) {
     ms = g_ms;
+    pending = *icsr & kPendSysTick;
     cvr = systick->cvr;
-  } while (ms != g_ms);
+    if (ms == g_ms && pending == (*icsr & kPendSysTick)) break;
+  }
+  if (pending) ms += 1;
   const uint32_t elapsed = (kTicksPerMs - 1u) - cvr;
   return ms * 1000u + elapsed / (kCpuHz / 1000000u);
 }
