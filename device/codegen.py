@@ -7,6 +7,7 @@ python -m device.codegen --check    # exit 1 if the file is stale
 from __future__ import annotations
 
 import argparse
+import struct
 import sys
 from pathlib import Path
 
@@ -33,31 +34,31 @@ def _enum(name: str, enum) -> list[str]:
     return [*lines, "};", ""]
 
 
+def _layout(fields) -> list[tuple[str, str, int]]:
+    """(field, kind, byte offset) of a packed little-endian body."""
+    out, offset = [], 0
+    for field, kind in fields:
+        out.append((field, kind, offset))
+        offset += struct.calcsize("<" + spec.FIELD_TYPES[kind][0])
+    return out
+
+
 def _message(msg: spec.MsgType) -> list[str]:
-    fields = spec.MESSAGES[msg]
+    layout = _layout(spec.MESSAGES[msg])
     name = _camel(msg.name)
     lines = [f"struct {name}Msg {{", f"  static constexpr MsgType kType = MsgType::k{name};"]
     lines.append(f"  static constexpr size_t kSize = {spec.body_size(msg)};")
-    for field, kind in fields:
+    for field, kind, _ in layout:
         ctype = spec.FIELD_TYPES[kind][1]
         lines.append(f"  {ctype} {field}{'[16]' if kind == 'str16' else ''};")
     lines.append("  void encode(uint8_t* out) const {")
-    offset = 0
-    for field, kind in fields:
-        lines.append(f"    wire::put_{kind}(out + {offset}, {field});")
-        offset += {"u8": 1, "u16": 2, "u32": 4, "f64": 8, "str16": 16}[kind]
-    if not fields:
-        lines.append("    (void)out;")
+    lines += [f"    wire::put_{kind}(out + {at}, {field});" for field, kind, at in layout]
+    lines += [] if layout else ["    (void)out;"]
     lines.append("  }")
     lines.append(f"  static bool decode(const uint8_t* in, size_t n, {name}Msg& m) {{")
     lines.append("    if (n != kSize) return false;")
-    offset = 0
-    for field, kind in fields:
-        lines.append(f"    wire::get_{kind}(in + {offset}, m.{field});")
-        offset += {"u8": 1, "u16": 2, "u32": 4, "f64": 8, "str16": 16}[kind]
-    if not fields:
-        lines.append("    (void)in;")
-        lines.append("    (void)m;")
+    lines += [f"    wire::get_{kind}(in + {at}, m.{field});" for field, kind, at in layout]
+    lines += [] if layout else ["    (void)in;", "    (void)m;"]
     lines += ["    return true;", "  }", "};", ""]
     return lines
 
