@@ -113,6 +113,17 @@ def render() -> str:
         )
     out += ["};", "", "namespace model {"]
     out += [f"constexpr double k{_camel(n)} = {_double(v)};" for n, v in spec.CONSTANTS.items()]
+    out.append(
+        "// Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high)."
+    )
+    out.append(f"constexpr double kDensityFitLowM = {_double(spec.DENSITY_FIT_LOW_M)};")
+    out.append(f"constexpr double kDensityFitHighM = {_double(spec.DENSITY_FIT_HIGH_M)};")
+    out.append(f"constexpr double kDensityFitScale = {_double(spec.DENSITY_FIT_SCALE)};")
+    out.append(f"constexpr double kDensityFitOffset = {_double(spec.DENSITY_FIT_OFFSET)};")
+    coefficients = ", ".join(_double(c) for c in spec.DENSITY_POLYNOMIAL)
+    out.append(
+        f"constexpr double kDensityPoly[{len(spec.DENSITY_POLYNOMIAL)}] = {{{coefficients}}};"
+    )
     out += ["}  // namespace model", "", "}  // namespace proto", "}  // namespace ocs", ""]
     return "\n".join(out)
 

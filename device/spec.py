@@ -223,6 +223,57 @@ CONSTANTS = {
 }
 
 
+# The troposphere density as a polynomial for the firmware's RM: exp and log in
+# soft-float cost ~30 double operations each on the Cortex-M3, a degree-7 Horner
+# sum 14. Chebyshev interpolation of sim.atmosphere.density / RHO0 on
+# [DENSITY_FIT_LOW_M, DENSITY_FIT_HIGH_M], in u = (2y - (low + high)) / (high - low);
+# relative error below 1e-10 (tested). Outside the range the firmware uses the
+# exact layer formulas.
+DENSITY_FIT_LOW_M = -500.0
+DENSITY_FIT_HIGH_M = isa.H_TROPOPAUSE
+DENSITY_FIT_DEGREE = 7
+
+
+def _density_polynomial() -> tuple[float, ...]:
+    """Monomial coefficients (u^0 first) of the density fit."""
+    n = DENSITY_FIT_DEGREE + 1
+    lo, hi = DENSITY_FIT_LOW_M, DENSITY_FIT_HIGH_M
+    nodes = [math.cos(math.pi * (k + 0.5) / n) for k in range(n)]
+    values = [isa.density(((hi - lo) * u + (hi + lo)) / 2) / isa.RHO0 for u in nodes]
+    cheb = [
+        (1 if j == 0 else 2)
+        / n
+        * sum(v * math.cos(j * math.pi * (k + 0.5) / n) for k, v in enumerate(values))
+        for j in range(n)
+    ]
+    # Chebyshev to monomial: T0 = 1, T1 = u, T(j+1) = 2u T(j) - T(j-1).
+    t_prev, t_cur = [1.0] + [0.0] * (n - 1), [0.0, 1.0] + [0.0] * (n - 2)
+    mono = [cheb[0] * c for c in t_prev]
+    mono = [m + cheb[1] * c for m, c in zip(mono, t_cur)]
+    for j in range(2, n):
+        t_next = [2 * (t_cur[i - 1] if i else 0.0) - t_prev[i] for i in range(n)]
+        mono = [m + cheb[j] * c for m, c in zip(mono, t_next)]
+        t_prev, t_cur = t_cur, t_next
+    return tuple(mono)
+
+
+DENSITY_POLYNOMIAL = _density_polynomial()
+# u = y * scale + offset: a multiply, not a divide (~580 instructions in soft-float).
+DENSITY_FIT_SCALE = 2.0 / (DENSITY_FIT_HIGH_M - DENSITY_FIT_LOW_M)
+DENSITY_FIT_OFFSET = -(DENSITY_FIT_LOW_M + DENSITY_FIT_HIGH_M) / (
+    DENSITY_FIT_HIGH_M - DENSITY_FIT_LOW_M
+)
+
+
+def density_fit(y: float) -> float:
+    """The firmware's troposphere density, evaluated as it does (Horner in u)."""
+    u = y * DENSITY_FIT_SCALE + DENSITY_FIT_OFFSET
+    p = 0.0
+    for c in reversed(DENSITY_POLYNOMIAL):
+        p = p * u + c
+    return isa.RHO0 * p
+
+
 def canonical_definition() -> bytes:
     """The bytes the table CRC32 covers: protocol version, messages, parameters."""
     lines = [f"ocs-bench protocol {PROTOCOL_VERSION}"]
@@ -235,6 +286,7 @@ def canonical_definition() -> bytes:
         )
     for name, value in CONSTANTS.items():
         lines.append(f"const {name} {value!r}")
+    lines.append("density_fit " + " ".join(repr(c) for c in DENSITY_POLYNOMIAL))
     return "\n".join(lines).encode()
 
 

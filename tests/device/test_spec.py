@@ -42,3 +42,14 @@ def test_table_crc_covers_the_definition():
 
 def test_every_body_fits_the_declared_maximum():
     assert max(spec.body_size(m) for m in spec.MESSAGES) <= spec.MAX_BODY
+
+
+def test_firmware_density_polynomial_matches_the_atmosphere():
+    from sim.atmosphere import density
+
+    lo, hi = spec.DENSITY_FIT_LOW_M, spec.DENSITY_FIT_HIGH_M
+    worst = max(
+        abs(spec.density_fit(y) / density(y) - 1.0)
+        for y in (lo + (hi - lo) * i / 20_000 for i in range(20_000))
+    )
+    assert worst < 1e-10

@@ -12,7 +12,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 1;
 constexpr size_t kMaxBody = 48;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x2232AD41u;
+constexpr uint32_t kTableCrc32 = 0x9863696Cu;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -368,6 +368,12 @@ constexpr double kIsaHStratosphere = 20000.0;
 constexpr double kIsaLapseStratosphere = 0.001;
 constexpr double kIsaPStratosphere = 5474.877424281043;
 constexpr double kIsaExpStratosphere = -34.1632187826584;
+// Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high).
+constexpr double kDensityFitLowM = -500.0;
+constexpr double kDensityFitHighM = 11000.0;
+constexpr double kDensityFitScale = 0.00017391304347826088;
+constexpr double kDensityFitOffset = -0.9130434782608695;
+constexpr double kDensityPoly[8] = {0.5848223072472185, -0.3661997352520656, 0.08771242869467963, -0.009704218826558753, 0.0004482843212376686, -3.3753828271310127e-06, -6.182075429350675e-08, -2.2719572889684514e-09};
 }  // namespace model
 
 }  // namespace proto

@@ -10,6 +10,12 @@ namespace ocs {
 namespace m = proto::model;
 
 double isa_density(double h) {
+  if (h >= m::kDensityFitLowM && h < m::kDensityFitHighM) {  // the troposphere: polynomial
+    const double u = h * m::kDensityFitScale + m::kDensityFitOffset;
+    double p = m::kDensityPoly[7];
+    for (int i = 6; i >= 0; --i) p = p * u + m::kDensityPoly[i];
+    return m::kIsaRho0 * p;
+  }
   if (h < m::kIsaHTropopause) {
     const double theta = 1.0 + (m::kIsaLapseTroposphere / m::kIsaT0) * h;
     return m::kIsaRho0 * detmath::pow(theta, m::kIsaExpTroposphere - 1.0);
@@ -25,43 +31,48 @@ double isa_density(double h) {
 
 void ReferenceModel::start(const RmParams& p) {
   p_ = p;
-  area_ = m::kPi * p.caliber_m * p.caliber_m / 4.0;
+  drag_factor_ = 0.5 * (m::kPi * p.caliber_m * p.caliber_m / 4.0) * p.drag_coefficient;
   mass_flow_ = p.fuel_mass_kg / p.burn_time_s;
-  s_[0] = p.launch_speed_mps;
-  s_[1] = p.pitch_rad;
-  s_[2] = s_[3] = 0.0;
+  inv_dry_mass_ = 1.0 / (p.mass_kg - p.fuel_mass_kg);
+  s_[kV] = p.launch_speed_mps;
+  detmath::sincos(p.pitch_rad, s_[kSin], s_[kCos]);
+  s_[kX] = s_[kY] = 0.0;
   t_ = 0.0;
   n_ = 0;
   landed_ = false;
   landing_t_ = landing_x_ = 0.0;
 }
 
-double ReferenceModel::f_m() const { return sqrt(s_[2] * s_[2] + s_[3] * s_[3]); }
+double ReferenceModel::f_m() const { return sqrt(s_[kX] * s_[kX] + s_[kY] * s_[kY]); }
 
 void ReferenceModel::rates(double t, const double* s, bool burning, double* out) const {
-  double sg, cg;
-  detmath::sincos(s[1], sg, cg);
-  const double v = s[0];
-  const double mass = burning ? p_.mass_kg - mass_flow_ * t : p_.mass_kg - p_.fuel_mass_kg;
+  const double v = s[kV], c = s[kCos], sn = s[kSin];
+  const double inv_mass = burning ? 1.0 / (p_.mass_kg - mass_flow_ * t) : inv_dry_mass_;
+  const double va = v + p_.wind_mps * c;  // air speed along the path
+  const double drag = drag_factor_ * isa_density(s[kY]) * va * fabs(va);
   const double thrust = burning ? p_.thrust_n : 0.0;
-  const double va = v + p_.wind_mps * cg;  // air speed along the path
-  const double drag = 0.5 * isa_density(s[3]) * va * fabs(va) * area_ * p_.drag_coefficient;
-  out[0] = (thrust - drag) / mass - m::kG0 * sg;
-  out[1] = -m::kG0 * cg / v;
-  out[2] = v * cg;
-  out[3] = v * sg;
+  const double gamma_rate = -m::kG0 * c / v;
+  out[kV] = (thrust - drag) * inv_mass - m::kG0 * sn;
+  out[kCos] = -sn * gamma_rate;
+  out[kSin] = c * gamma_rate;
+  out[kX] = v * c;
+  out[kY] = v * sn;
 }
 
 void ReferenceModel::rk4(double t, double h, bool burning, double* s) const {
-  double k1[4], k2[4], k3[4], k4[4], tmp[4];
+  double k1[kStates], k2[kStates], k3[kStates], k4[kStates], tmp[kStates];
+  const double half = 0.5 * h, sixth = h / 6.0;
   rates(t, s, burning, k1);
-  for (int i = 0; i < 4; ++i) tmp[i] = s[i] + 0.5 * h * k1[i];
-  rates(t + 0.5 * h, tmp, burning, k2);
-  for (int i = 0; i < 4; ++i) tmp[i] = s[i] + 0.5 * h * k2[i];
-  rates(t + 0.5 * h, tmp, burning, k3);
-  for (int i = 0; i < 4; ++i) tmp[i] = s[i] + h * k3[i];
+  for (int i = 0; i < kStates; ++i) tmp[i] = s[i] + half * k1[i];
+  rates(t + half, tmp, burning, k2);
+  for (int i = 0; i < kStates; ++i) tmp[i] = s[i] + half * k2[i];
+  rates(t + half, tmp, burning, k3);
+  for (int i = 0; i < kStates; ++i) tmp[i] = s[i] + h * k3[i];
   rates(t + h, tmp, burning, k4);
-  for (int i = 0; i < 4; ++i) s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  for (int i = 0; i < kStates; ++i) {
+    const double middle = k2[i] + k3[i];
+    s[i] += sixth * ((k1[i] + k4[i]) + (middle + middle));
+  }
 }
 
 static double hermite(double h, double y0, double f0, double y1, double f1, double s) {
@@ -74,7 +85,8 @@ bool ReferenceModel::advance() {
   if (landed_) return false;
   const double t0 = t_;
   const double t1 = static_cast<double>(n_ + 1) * p_.sample_period_s;  // no drift
-  double s[4] = {s_[0], s_[1], s_[2], s_[3]};
+  double s[kStates];
+  for (int i = 0; i < kStates; ++i) s[i] = s_[i];
   const double tb = p_.burn_time_s;
   if (t0 < tb && tb < t1) {  // land exactly on burnout
     rk4(t0, tb - t0, true, s);
@@ -82,24 +94,24 @@ bool ReferenceModel::advance() {
   } else {
     rk4(t0, t1 - t0, t1 <= tb, s);
   }
-  if (s[3] < 0.0) {
+  if (s[kY] < 0.0) {
     // Locate the impact on the Hermite cubic of y over this period, by bisection.
-    double f0[4], f1[4];
+    double f0[kStates], f1[kStates];
     rates(t0, s_, t0 < tb, f0);
     rates(t1, s, t1 < tb, f1);
     const double h = t1 - t0;
     double lo = 0.0, hi = 1.0;
     for (int i = 0; i < 60; ++i) {
       const double mid = 0.5 * (lo + hi);
-      if (hermite(h, s_[3], f0[3], s[3], f1[3], mid) >= 0.0) lo = mid; else hi = mid;
+      if (hermite(h, s_[kY], f0[kY], s[kY], f1[kY], mid) >= 0.0) lo = mid; else hi = mid;
     }
     const double u = 0.5 * (lo + hi);
     landing_t_ = t0 + u * h;
-    landing_x_ = hermite(h, s_[2], f0[2], s[2], f1[2], u);
+    landing_x_ = hermite(h, s_[kX], f0[kX], s[kX], f1[kX], u);
     landed_ = true;
     return false;
   }
-  for (int i = 0; i < 4; ++i) s_[i] = s[i];
+  for (int i = 0; i < kStates; ++i) s_[i] = s[i];
   t_ = t1;
   ++n_;
   return true;

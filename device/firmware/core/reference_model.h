@@ -1,6 +1,10 @@
 // The reference model (RM) on the device: the point-mass flight of sim/, flown
 // with the reference wind, fixed-step RK4 at the sample period, the step that
 // contains burnout split exactly on it. No heap, no exceptions.
+//
+// The state carries cos(gamma) and sin(gamma) instead of gamma (d cos/dt =
+// -sin * dgamma/dt, d sin/dt = cos * dgamma/dt): the same equations, without a
+// sine or cosine per evaluation, which soft-float makes expensive.
 #pragma once
 #include <stdint.h>
 
@@ -32,20 +36,21 @@ class ReferenceModel {
 
   uint32_t index() const { return n_; }
   double t() const { return t_; }
-  double x() const { return s_[2]; }
-  double y() const { return s_[3]; }
+  double x() const { return s_[kX]; }
+  double y() const { return s_[kY]; }
   double f_m() const;
   bool landed() const { return landed_; }
   double landing_time_s() const { return landing_t_; }
   double landing_range_m() const { return landing_x_; }
 
  private:
+  enum { kV, kCos, kSin, kX, kY, kStates };
   void rates(double t, const double* s, bool burning, double* out) const;
   void rk4(double t, double h, bool burning, double* s) const;
 
   RmParams p_{};
-  double area_ = 0, mass_flow_ = 0;
-  double s_[4] = {0, 0, 0, 0};  // V, gamma, x, y
+  double drag_factor_ = 0, mass_flow_ = 0, inv_dry_mass_ = 0;  // 0.5 S Cx, dm/dt, 1/m
+  double s_[kStates] = {0, 0, 0, 0, 0};
   double t_ = 0;
   uint32_t n_ = 0;
   bool landed_ = false;
