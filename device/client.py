@@ -15,13 +15,15 @@ import select
 import socket
 import struct
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import serial
 
+from sim import FlightConfig
+
 from . import protocol
-from .params import crc_of
+from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for
 from .spec import (
     PARAM_INDEX,
     PARAMETERS,
@@ -65,6 +67,10 @@ class CommitRefused(DeviceError):
             f"(CRC32 0x{active_crc32:08X})"
         )
         self.status, self.active_crc32 = status, active_crc32
+
+
+class CrcMismatch(CommitRefused):
+    """The device's CRC32 of its staged block is not the host's: nothing was activated."""
 
 
 class DeviceRefused(DeviceError):
@@ -259,14 +265,32 @@ class DeviceClient:
     def commit(self, staged_crc32: int) -> int:
         r = self._request(MsgType.COMMIT, MsgType.COMMIT_REPLY, staged_crc32=staged_crc32)
         status = CommitStatus(r.status)
+        if status == CommitStatus.CRC_MISMATCH:
+            raise CrcMismatch(status, r.active_crc32)
         if status != CommitStatus.OK:
             raise CommitRefused(status, r.active_crc32)
         return r.active_crc32
 
-    def push(self, values: dict[str, float]) -> PushResult:
+    def push(
+        self,
+        config: FlightConfig | Mapping[str, float],
+        *,
+        target_range_m: float = 0.0,
+        sample_period_s: float = DEFAULT_SAMPLE_PERIOD_S,
+    ) -> PushResult:
         """Set every parameter, compare the read-back bit for bit, commit with the
         block's CRC32 and confirm the device reports it active. Nothing becomes
-        active unless the whole block was staged exactly."""
+        active unless the whole block was staged exactly.
+
+        `config` is a flight configuration (its reference flight is what the
+        device will fly) or the parameter values by name.
+        """
+        if isinstance(config, FlightConfig):
+            values = parameters_for(
+                config, target_range_m=target_range_m, sample_period_s=sample_period_s
+            )
+        else:
+            values = dict(config)
         missing = [p.name for p in PARAMETERS if p.name not in values]
         if missing:
             raise ValueError(f"push needs every parameter; missing: {', '.join(missing)}")

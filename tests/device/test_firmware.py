@@ -8,6 +8,7 @@ import pytest
 
 from device.client import (
     CommitRefused,
+    CrcMismatch,
     DeviceClient,
     DeviceError,
     DeviceRefused,
@@ -71,7 +72,7 @@ def test_commit_with_a_wrong_crc_changes_nothing(client):
     good = parameters_for(FlightConfig())
     active = client.push(good).active_crc32
     client.set("pitch_rad", 0.6)
-    with pytest.raises(CommitRefused) as info:
+    with pytest.raises(CrcMismatch) as info:
         client.commit(crc_of(good) ^ 1)
     assert info.value.status == CommitStatus.CRC_MISMATCH
     assert client.hello().active_crc32 == active
@@ -87,6 +88,13 @@ def test_fuel_heavier_than_the_rocket_cannot_become_active(client):
         client.commit(crc_of(values))
     assert info.value.status == CommitStatus.INVALID_SET
     assert client.hello().active_crc32 == active
+
+
+def test_push_takes_a_flight_config(client):
+    config = FlightConfig(pitch_rad=0.7, wind_mps=12.0)
+    result = client.push(config, target_range_m=10_500.0)
+    assert result.verified
+    assert result.active_crc32 == crc_of(parameters_for(config, target_range_m=10_500.0))
 
 
 def test_push_is_verified(client):
