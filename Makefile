@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/ocsbench table2
+	$(BIN)/ocsbench serve
 
 system-deps:
 	@missing=""; for p in $(DEBIAN_PACKAGES); do \

@@ -11,8 +11,13 @@ class InputError(ValueError):
 
 def describe_validation_error(exc: ValidationError, prefix: str = "") -> str:
     """The first problem of a pydantic error, as `field: what is allowed (got value)`."""
-    err = exc.errors()[0]
-    field = ".".join(str(part) for part in err["loc"])
+    return describe_errors(exc.errors(), prefix)
+
+
+def describe_errors(errors, prefix: str = "", skip_locations: tuple[str, ...] = ()) -> str:
+    """One line for a list of pydantic error dicts (the first, and how many more)."""
+    err = errors[0]
+    field = ".".join(str(part) for part in err["loc"] if part not in skip_locations)
     message = err["msg"]
     if err["type"] == "value_error":
         message = message.removeprefix("Value error, ")
@@ -22,6 +27,6 @@ def describe_validation_error(exc: ValidationError, prefix: str = "") -> str:
         message = message[0].lower() + message[1:]
     got = "" if err["type"] in ("value_error", "missing") else f" (got {err.get('input')!r})"
     where = ".".join(part for part in (prefix, field) if part)
-    more = len(exc.errors()) - 1
+    more = len(errors) - 1
     tail = f" [+{more} more]" if more else ""
     return f"{where}: {message}{got}{tail}" if where else f"{message}{got}{tail}"

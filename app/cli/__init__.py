@@ -12,7 +12,7 @@ from device.client import DeviceError
 from sim import IntegrationError, UnreachableRangeError
 
 from ..errors import InputError, describe_validation_error
-from . import bench, device, simulation
+from . import bench, device, serve, simulation
 
 EXIT_BAD_INPUT = 2
 
@@ -29,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     simulation.register(commands)
     device.register(commands)
+    serve.register(commands)
     bench.register(commands)
     return parser
 

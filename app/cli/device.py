@@ -6,19 +6,18 @@ import argparse
 import math
 import signal
 
-import numpy as np
-
 from device.client import DeviceClient, DeviceError
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
 from device.params import parameters_for
 from device.spec import PARAMETERS
-from sim import FlightConfig, fly_reference, solve_pitch
+from device.verification import TOLERANCE_M, verify_against_model
+from sim import FlightConfig, solve_pitch
 
 from ..errors import InputError
 from .options import add_json_option, add_vehicle_option, number, vehicle_from
 from .output import print_json
 
-VERIFY_TOLERANCE_M = 0.1
+VERIFY_TOLERANCE_M = TOLERANCE_M
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -137,32 +136,8 @@ def run_push(args: argparse.Namespace) -> None:
 
 def verify(url: str, vehicle) -> dict:
     """Push the calibration-point configuration, stream, compare with the Python RM."""
-    config = FlightConfig(vehicle=vehicle)
     with _client(url) as dev:
-        dev.hello()
-        dev.push(parameters_for(config))
-        stream = dev.stream_reference()
-        samples = list(stream)
-    reference = fly_reference(config)
-    t = np.array([s.t_s for s in samples])
-    x_m, y_m = reference.positions(t)
-    deviation = np.maximum.reduce(
-        [
-            np.abs(np.array([s.f_m for s in samples]) - reference.f_m_series(t)),
-            np.abs(np.array([s.x_m for s in samples]) - x_m),
-            np.abs(np.array([s.y_m for s in samples]) - y_m),
-        ]
-    )
-    landing = abs(stream.end.landing_range_m - reference.range_m)
-    worst = float(max(deviation.max(), landing))
-    return {
-        "samples": len(samples),
-        "max_deviation_m": worst,
-        "landing_range_m": stream.end.landing_range_m,
-        "model_range_m": reference.range_m,
-        "tolerance_m": VERIFY_TOLERANCE_M,
-        "ok": worst <= VERIFY_TOLERANCE_M,
-    }
+        return verify_against_model(dev, FlightConfig(vehicle=vehicle))
 
 
 def run_verify(args: argparse.Namespace) -> None:

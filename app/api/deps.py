@@ -1,0 +1,41 @@
+"""Dependencies of the routes, as Annotated aliases."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import Depends, Request
+
+from sim import Vehicle
+
+from ..db import Database
+from ..device_link import DeviceLink
+from ..runs import RunManager
+from ..settings import Settings
+
+
+def _settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+def _db(request: Request) -> Database:
+    return request.app.state.db
+
+
+def _device(request: Request) -> DeviceLink:
+    return request.app.state.device
+
+
+def _runs(request: Request) -> RunManager:
+    return request.app.state.runs
+
+
+def _vehicle(request: Request) -> Vehicle:
+    return request.app.state.vehicle
+
+
+SettingsDep = Annotated[Settings, Depends(_settings)]
+DatabaseDep = Annotated[Database, Depends(_db)]
+DeviceDep = Annotated[DeviceLink, Depends(_device)]
+RunsDep = Annotated[RunManager, Depends(_runs)]
+VehicleDep = Annotated[Vehicle, Depends(_vehicle)]

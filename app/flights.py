@@ -1,0 +1,61 @@
+"""From an API request to a flight and back: the work behind /simulate and /runs."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from sim import FlightConfig, TimeSeries, Vehicle, simulate, solve_pitch
+from sim.config import DEFAULT_PITCH_RAD
+
+from .schemas import FlightRequest
+
+TRAJECTORY_POINTS = 500  # decimated series in a /simulate answer
+SERIES_INTERVAL_S = 0.05  # stored with a run: 20 samples per second of flight
+
+
+def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
+    """The flight a request asks for. A target range is turned into gamma0 on the
+    low branch, in the reference wind: the angle is set before launch, from the forecast."""
+    reference_wind = request.effective_reference_wind_mps
+    if request.range_m is not None:
+        pitch = solve_pitch(request.range_m, reference_wind, vehicle).pitch_rad
+    else:
+        pitch = DEFAULT_PITCH_RAD if request.pitch_rad is None else request.pitch_rad
+    return FlightConfig(
+        vehicle=vehicle,
+        pitch_rad=pitch,
+        wind_mps=request.wind_mps,
+        reference_wind_mps=reference_wind,
+        correction=request.correction,
+    )
+
+
+def summary(result, request: FlightRequest) -> dict[str, Any]:
+    out = result.summary()
+    out["target_range_m"] = request.range_m
+    out["range_error_m"] = None if request.range_m is None else result.range_m - request.range_m
+    return out
+
+
+def series_columns(series: TimeSeries, step: int = 1) -> dict[str, list[float]]:
+    """Columns as lists, every `step`-th sample and always the last (the impact)."""
+    index = np.arange(0, len(series), step)
+    if index[-1] != len(series) - 1:
+        index = np.append(index, len(series) - 1)
+    return {name: column[index].tolist() for name, column in series.columns().items()}
+
+
+def simulate_request(request: FlightRequest, vehicle: Vehicle) -> dict[str, Any]:
+    config = flight_config(request, vehicle)
+    result = simulate(config, series=True)
+    step = max(1, len(result.series) // TRAJECTORY_POINTS)
+    return {**summary(result, request), "trajectory": series_columns(result.series, step)}
+
+
+def run_flight(request: FlightRequest, vehicle: Vehicle) -> tuple[dict[str, Any], dict]:
+    """A run's work: (summary, series every SERIES_INTERVAL_S). Runs in a worker."""
+    config = flight_config(request, vehicle)
+    result = simulate(config, series=True, sample_interval_s=SERIES_INTERVAL_S)
+    return summary(result, request), series_columns(result.series)

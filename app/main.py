@@ -1,0 +1,101 @@
+"""The FastAPI application: `create_app(settings)` builds it, its lifespan owns
+the long-lived parts (database, device link and emulator, run workers)."""
+
+from __future__ import annotations
+
+import logging
+from contextlib import asynccontextmanager
+
+from fastapi import APIRouter, Depends, FastAPI, Request, status
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+
+from device.client import CommitRefused, DeviceError, DeviceRefused, DeviceTimeout, RefusedValue
+from device.emulator import EmulatorError
+from sim import IntegrationError, UnreachableRangeError, Vehicle
+
+from .api import configs, device, flights, health, runs
+from .db import Conflict, Database, NotFound
+from .device_link import DeviceLink
+from .errors import describe_errors
+from .runs import RunManager
+from .security import generate_token, require_token
+from .settings import Settings
+
+log = logging.getLogger("ocsbench")
+API_PREFIX = "/api/v1"
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or Settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        db = Database(settings.database_path)
+        aborted = db.abort_interrupted_runs()
+        if aborted:
+            log.warning("marked %d interrupted run(s) aborted", aborted)
+        link = DeviceLink(settings.device_url)
+        try:
+            link.start()
+        except EmulatorError as exc:  # the API still serves; device routes answer 503
+            log.error("device emulator did not start: %s", exc)
+        app.state.settings = settings
+        app.state.db = db
+        app.state.device = link
+        app.state.runs = RunManager(db)
+        app.state.vehicle = Vehicle()
+        try:
+            yield
+        finally:
+            app.state.runs.shutdown()
+            link.stop()
+            db.close()
+
+    app = FastAPI(
+        title="OCS Bench",
+        version="0.1.0",
+        summary="Launch preparation for an onboard range-correction unit",
+        lifespan=lifespan,
+    )
+    # Set before any request: the token is required off loopback, generated if absent.
+    app.state.token = None if settings.loopback else (settings.token or generate_token())
+    app.state.token_generated = not settings.loopback and settings.token is None
+
+    api = APIRouter(prefix=API_PREFIX, dependencies=[Depends(require_token)])
+    for module in (health, flights, configs, runs, device):
+        api.include_router(module.router)
+    app.include_router(api)
+    app.include_router(runs.ws_router, prefix=API_PREFIX)  # checks the token itself
+    _install_error_handlers(app)
+    return app
+
+
+def _error(code: int, detail: str) -> JSONResponse:
+    return JSONResponse(status_code=code, content={"detail": detail})
+
+
+def _install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(RequestValidationError)
+    async def invalid(request: Request, exc: RequestValidationError):
+        errors = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
+        detail = describe_errors(exc.errors(), skip_locations=("body", "query", "path"))
+        return JSONResponse(status_code=422, content={"detail": detail, "errors": errors})
+
+    handlers = {
+        NotFound: status.HTTP_404_NOT_FOUND,
+        Conflict: status.HTTP_409_CONFLICT,
+        UnreachableRangeError: status.HTTP_422_UNPROCESSABLE_CONTENT,
+        IntegrationError: status.HTTP_422_UNPROCESSABLE_CONTENT,
+        RefusedValue: status.HTTP_409_CONFLICT,
+        CommitRefused: status.HTTP_409_CONFLICT,
+        DeviceRefused: status.HTTP_409_CONFLICT,
+        DeviceTimeout: status.HTTP_504_GATEWAY_TIMEOUT,
+        DeviceError: status.HTTP_503_SERVICE_UNAVAILABLE,
+    }
+    for exc_type, code in handlers.items():
+
+        async def handler(request: Request, exc: Exception, code: int = code):
+            return _error(code, str(exc))
+
+        app.add_exception_handler(exc_type, handler)

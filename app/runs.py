@@ -1,0 +1,45 @@
+"""Runs: started at once, flown in a worker thread, stored when done."""
+
+from __future__ import annotations
+
+import asyncio
+from concurrent.futures import ThreadPoolExecutor
+
+from sim import Vehicle
+
+from .db import Database
+from .flights import run_flight
+from .schemas import FlightRequest
+
+
+class RunManager:
+    def __init__(self, db: Database, workers: int = 2) -> None:
+        self.db = db
+        self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="run")
+        self._done: dict[int, asyncio.Event] = {}
+
+    def shutdown(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def start(self, request: FlightRequest, vehicle: Vehicle) -> int:
+        run_id = self.db.create_run(request.model_dump())
+        loop = asyncio.get_running_loop()
+        done = self._done[run_id] = asyncio.Event()
+
+        def work() -> None:
+            try:
+                summary, series = run_flight(request, vehicle)
+                self.db.finish_run(run_id, summary, series)
+            except Exception as exc:  # stored with the run, shown to the user
+                self.db.fail_run(run_id, f"{type(exc).__name__}: {exc}")
+            finally:
+                loop.call_soon_threadsafe(done.set)
+
+        self._pool.submit(work)
+        return run_id
+
+    async def wait(self, run_id: int) -> None:
+        """Until the run is no longer running (returns at once for old runs)."""
+        event = self._done.get(run_id)
+        if event is not None:
+            await event.wait()

@@ -1,0 +1,43 @@
+"""Settings of the server, in one place: environment variables OCS_*, or `.env`."""
+
+from __future__ import annotations
+
+import ipaddress
+from pathlib import Path
+
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+DEFAULT_DATABASE_URL = "sqlite:///data/ocs-bench.sqlite3"
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="OCS_", env_file=".env", extra="ignore")
+
+    host: str = "127.0.0.1"
+    port: int = Field(8000, ge=1, le=65535)
+    token: str | None = Field(None, min_length=16, description="required off loopback")
+    database_url: str = DEFAULT_DATABASE_URL
+    device_url: str | None = Field(None, description="empty: start the host emulator")
+    viser_port: int = Field(8080, ge=1, le=65535)
+
+    @field_validator("database_url")
+    @classmethod
+    def _sqlite_only(cls, url: str) -> str:
+        if not url.startswith("sqlite:///"):
+            raise ValueError(f"OCS_DATABASE_URL must be sqlite:///PATH, got {url!r}")
+        return url
+
+    @property
+    def database_path(self) -> Path:
+        return Path(self.database_url.removeprefix("sqlite:///"))
+
+    @property
+    def loopback(self) -> bool:
+        """Bound to loopback only: no token needed (nobody else can connect)."""
+        if self.host == "localhost":
+            return True
+        try:
+            return ipaddress.ip_address(self.host).is_loopback
+        except ValueError:
+            return False

@@ -1,0 +1,53 @@
+import socket
+import threading
+import time
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+from app.settings import Settings
+
+
+@pytest.fixture
+def settings(tmp_path):
+    return Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=None)
+
+
+@pytest.fixture
+def client(settings):
+    with TestClient(create_app(settings)) as c:
+        yield c
+
+
+def wait_for_run(client, run_id, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        run = client.get(f"/api/v1/runs/{run_id}").json()
+        if run["status"] != "running":
+            return run
+        time.sleep(0.02)
+    raise AssertionError(f"run {run_id} still running after {timeout} s")
+
+
+@pytest.fixture
+def silent_device():
+    """A TCP peer that accepts and never answers: a device that hangs."""
+    server = socket.create_server(("127.0.0.1", 0))
+    held = []
+    stop = threading.Event()
+
+    def accept():
+        server.settimeout(0.1)
+        while not stop.is_set():
+            try:
+                held.append(server.accept()[0])
+            except TimeoutError:
+                continue
+
+    threading.Thread(target=accept, daemon=True).start()
+    yield f"socket://127.0.0.1:{server.getsockname()[1]}"
+    stop.set()
+    server.close()
+    for s in held:
+        s.close()

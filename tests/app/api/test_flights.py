@@ -1,0 +1,68 @@
+import math
+
+import pytest
+
+from sim import FlightConfig, Vehicle, simulate, solve_pitch
+
+
+def test_vehicle_is_the_default(client):
+    assert Vehicle.model_validate(client.get("/api/v1/vehicle").json()) == Vehicle()
+
+
+def test_simulate_has_the_cli_fields_and_a_decimated_trajectory(client):
+    body = {"pitch_rad": 0.785, "wind_mps": 22.0, "reference_wind_mps": 10.0, "correction": True}
+    data = client.post("/api/v1/simulate", json=body).json()
+    expected = simulate(FlightConfig(**body)).summary()
+    for key in ("range_m", "flight_time_s", "apogee_m", "max_speed_mps", "pitch_rad",
+                "wind_mps", "reference_wind_mps", "correction", "drag_coefficient"):  # fmt: skip
+        assert data[key] == pytest.approx(expected[key]), key
+    trajectory = data["trajectory"]
+    assert set(trajectory) >= {"t", "x", "y", "x_m", "y_m", "f", "f_m", "delta", "alpha"}
+    assert 100 < len(trajectory["t"]) <= 600
+    assert trajectory["x"][-1] == pytest.approx(data["range_m"])
+
+
+def test_simulate_from_a_target_range_solves_the_pitch_in_the_reference_wind(client):
+    body = {"range_m": 11_000.0, "wind_mps": 16.0, "reference_wind_mps": 10.0}
+    data = client.post("/api/v1/simulate", json=body).json()
+    assert data["pitch_rad"] == pytest.approx(solve_pitch(11_000.0, 10.0).pitch_rad)
+    assert data["target_range_m"] == 11_000.0
+    assert data["range_error_m"] == pytest.approx(data["range_m"] - 11_000.0)
+
+
+def test_pitch_is_the_cli_answer(client):
+    data = client.post("/api/v1/pitch", json={"range_m": 11_000.0, "wind_mps": 10.0}).json()
+    assert data["range_m"] == pytest.approx(11_000.0, abs=1.0)
+    assert data["pitch_deg"] == pytest.approx(math.degrees(data["pitch_rad"]))
+
+
+@pytest.mark.parametrize(
+    ("path", "body", "message"),
+    [
+        (
+            "/api/v1/simulate",
+            {"wind_mps": 45},
+            "wind_mps: input should be less than or equal to 30",
+        ),
+        ("/api/v1/simulate", {"pitch_rad": 2.0}, "pitch_rad: input should be less than 1.57"),
+        ("/api/v1/simulate", {"pitch_rad": 0.5, "range_m": 9000}, "give pitch_rad or range_m"),
+        ("/api/v1/simulate", {"wind_mps": "strong"}, "wind_mps: input should be a valid number"),
+        ("/api/v1/simulate", {"gust": 3}, "gust: unknown field"),
+        (
+            "/api/v1/pitch",
+            {"range_m": -5, "wind_mps": 0},
+            "range_m: input should be greater than 0",
+        ),
+        ("/api/v1/pitch", {"range_m": 9000}, "wind_mps: field required"),
+    ],
+)
+def test_bad_bodies_are_422_naming_the_field(client, path, body, message):
+    r = client.post(path, json=body)
+    assert r.status_code == 422
+    assert message in r.json()["detail"]
+
+
+def test_unreachable_range_is_422_with_the_maximum(client):
+    r = client.post("/api/v1/pitch", json={"range_m": 40_000.0, "wind_mps": 10.0})
+    assert r.status_code == 422
+    assert "beyond reach" in r.json()["detail"] and "11746 m at 0.7642 rad" in r.json()["detail"]
