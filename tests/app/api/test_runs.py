@@ -1,0 +1,87 @@
+import csv
+import io
+import sqlite3
+
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+
+from .conftest import wait_for_run
+
+FLIGHT = {"pitch_rad": 0.785, "wind_mps": 22.0, "reference_wind_mps": 10.0, "correction": True}
+
+
+def test_start_returns_at_once_and_the_run_finishes(client):
+    r = client.post("/api/v1/runs", json=FLIGHT)
+    assert r.status_code == 202
+    started = r.json()
+    assert started["status"] == "running" and started["url"].endswith(f"/runs/{started['id']}")
+    run = wait_for_run(client, started["id"])
+    assert run["status"] == "finished"
+    assert 11_600 < run["summary"]["range_m"] < 11_800
+    assert run["series"]["t"][-1] == run["summary"]["flight_time_s"]
+    assert [r["id"] for r in client.get("/api/v1/runs").json()] == [started["id"]]
+
+
+def test_run_from_a_saved_configuration(client):
+    config = client.post("/api/v1/configs", json={"name": "c", **FLIGHT}).json()
+    run_id = client.post("/api/v1/runs", json={"config_id": config["id"]}).json()["id"]
+    run = wait_for_run(client, run_id)
+    assert run["request"]["wind_mps"] == 22.0 and run["status"] == "finished"
+
+
+def test_trajectory_csv(client):
+    run_id = client.post("/api/v1/runs", json=FLIGHT).json()["id"]
+    run = wait_for_run(client, run_id)
+    r = client.get(f"/api/v1/runs/{run_id}/trajectory.csv")
+    assert r.headers["content-type"].startswith("text/csv")
+    rows = list(csv.DictReader(io.StringIO(r.text)))
+    assert len(rows) == len(run["series"]["t"])
+    assert (
+        float(rows[-1]["x_m"]) == round(run["summary"]["range_m"], 4)
+        or abs(float(rows[-1]["x_m"]) - run["summary"]["range_m"]) < 1e-3
+    )
+
+
+def test_websocket_streams_the_whole_flight_in_order(client):
+    run_id = client.post("/api/v1/runs", json=FLIGHT).json()["id"]
+    times = []
+    with client.websocket_connect(f"/api/v1/runs/{run_id}/stream?speed=0") as ws:
+        while (msg := ws.receive_json())["type"] == "samples":
+            times += msg["t"]
+            assert set(msg) >= {"x", "y", "f", "f_m", "delta", "alpha"}
+    assert msg["type"] == "end"
+    assert times == sorted(times) and times[-1] == msg["summary"]["flight_time_s"]
+
+
+def test_stream_of_a_missing_run_says_so(client):
+    with client.websocket_connect("/api/v1/runs/404/stream") as ws:
+        msg = ws.receive_json()
+    assert msg == {"type": "error", "detail": "run 404 does not exist"}
+
+
+def test_runs_survive_a_restart(settings):
+    with TestClient(create_app(settings)) as c:
+        run_id = c.post("/api/v1/runs", json=FLIGHT).json()["id"]
+        before = wait_for_run(c, run_id)
+        c.post("/api/v1/configs", json={"name": "kept", **FLIGHT})
+    with TestClient(create_app(settings)) as c:
+        assert c.get(f"/api/v1/runs/{run_id}").json() == before
+        assert [x["name"] for x in c.get("/api/v1/configs").json()] == ["kept"]
+
+
+def test_a_run_cut_off_by_a_stop_is_marked_aborted_on_the_next_start(settings):
+    with TestClient(create_app(settings)) as c:
+        finished = wait_for_run(c, c.post("/api/v1/runs", json=FLIGHT).json()["id"])
+    # What a killed server leaves behind: a row still 'running'.
+    db = sqlite3.connect(settings.database_path)
+    db.execute(
+        "INSERT INTO runs (status, request, created_at) VALUES ('running', '{}', '2026-12-13')"
+    )
+    db.commit()
+    cut_off = db.execute("SELECT max(id) FROM runs").fetchone()[0]
+    db.close()
+    with TestClient(create_app(settings)) as c:
+        run = c.get(f"/api/v1/runs/{cut_off}").json()
+        assert run["status"] == "aborted" and "stopped" in run["error"]
+        assert c.get(f"/api/v1/runs/{finished['id']}").json() == finished  # never lost
