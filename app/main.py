@@ -19,6 +19,7 @@ from .db import Conflict, Database, NotFound
 from .device_link import DeviceLink
 from .errors import describe_errors
 from .runs import RunManager
+from .schemas import ERROR_RESPONSES
 from .security import generate_token, require_token
 from .settings import Settings
 
@@ -62,7 +63,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.token = None if settings.loopback else (settings.token or generate_token())
     app.state.token_generated = not settings.loopback and settings.token is None
 
-    api = APIRouter(prefix=API_PREFIX, dependencies=[Depends(require_token)])
+    api = APIRouter(
+        prefix=API_PREFIX, dependencies=[Depends(require_token)], responses=ERROR_RESPONSES
+    )
     for module in (health, flights, configs, runs, device):
         api.include_router(module.router)
     app.include_router(api)

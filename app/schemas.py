@@ -80,3 +80,29 @@ class DevicePushIn(FlightRequest):
 
 def default_pitch() -> float:
     return DEFAULT_PITCH_RAD
+
+
+class ValidationProblem(BaseModel):
+    loc: list[str | int]
+    msg: str
+    type: str
+
+
+class ErrorBody(BaseModel):
+    """Every error answer: one line naming the field or the reason."""
+
+    detail: str
+    errors: list[ValidationProblem] | None = Field(None, description="422 only: every problem")
+
+
+ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
+    code: {"model": ErrorBody, "description": text}
+    for code, text in (
+        (401, "token required (the server is bound to the network)"),
+        (404, "no such configuration or run"),
+        (409, "conflict: a duplicate name, or the device refused"),
+        (422, "invalid input: the message names the field and what is allowed"),
+        (503, "the device is absent or the link failed"),
+        (504, "the device did not answer in time"),
+    )
+}

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, status
 
 from ..schemas import ConfigIn, ConfigOut
-from .deps import DatabaseDep
+from .deps import DatabaseDep, RowId
 
 router = APIRouter(prefix="/configs", tags=["configs"])
 
@@ -25,15 +25,15 @@ def list_all(db: DatabaseDep) -> list[ConfigOut]:
 
 
 @router.get("/{config_id}")
-def read(config_id: int, db: DatabaseDep) -> ConfigOut:
+def read(config_id: RowId, db: DatabaseDep) -> ConfigOut:
     return ConfigOut(**db.get_config(config_id))
 
 
 @router.put("/{config_id}")
-def update(config_id: int, config: ConfigIn, db: DatabaseDep) -> ConfigOut:
+def update(config_id: RowId, config: ConfigIn, db: DatabaseDep) -> ConfigOut:
     return ConfigOut(**db.update_config(config_id, config.name, _body(config)))
 
 
 @router.delete("/{config_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete(config_id: int, db: DatabaseDep) -> None:
+def delete(config_id: RowId, db: DatabaseDep) -> None:
     db.delete_config(config_id)

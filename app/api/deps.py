@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends, Path, Request
 
 from sim import Vehicle
 
@@ -39,3 +39,6 @@ DatabaseDep = Annotated[Database, Depends(_db)]
 DeviceDep = Annotated[DeviceLink, Depends(_device)]
 RunsDep = Annotated[RunManager, Depends(_runs)]
 VehicleDep = Annotated[Vehicle, Depends(_vehicle)]
+
+# A row id: SQLite integers are 64-bit; anything larger is a 422, not a crash.
+RowId = Annotated[int, Path(ge=1, le=2**63 - 1, description="row id")]

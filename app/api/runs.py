@@ -14,7 +14,7 @@ from sim import TimeSeries
 from ..db import NotFound
 from ..schemas import FlightRequest, Run, RunIn, RunStarted
 from ..security import token_ok
-from .deps import DatabaseDep, RunsDep, VehicleDep
+from .deps import DatabaseDep, RowId, RunsDep, VehicleDep
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 ws_router = APIRouter(prefix="/runs", tags=["runs"])
@@ -42,12 +42,12 @@ def list_all(db: DatabaseDep) -> list[Run]:
 
 
 @router.get("/{run_id}", name="read_run")
-def read(run_id: int, db: DatabaseDep) -> Run:
+def read(run_id: RowId, db: DatabaseDep) -> Run:
     return Run(**db.get_run(run_id))
 
 
 @router.get("/{run_id}/trajectory.csv", response_class=Response)
-def trajectory_csv(run_id: int, db: DatabaseDep) -> Response:
+def trajectory_csv(run_id: RowId, db: DatabaseDep) -> Response:
     run = db.get_run(run_id)
     if run["series"] is None:
         raise NotFound(f"run {run_id} has no trajectory ({run['status']})")
@@ -67,7 +67,7 @@ def trajectory_csv(run_id: int, db: DatabaseDep) -> Response:
 
 
 @ws_router.websocket("/{run_id}/stream")
-async def stream(websocket: WebSocket, run_id: int, speed: float = Query(10.0, ge=0, le=1000)):
+async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0, ge=0, le=1000)):
     """The run's samples in flight order, paced at `speed` x real time (0: at once).
     Messages: {"type": "samples", columns...}, then {"type": "end", "summary"} or
     {"type": "error", "detail"}."""
