@@ -6,7 +6,17 @@ from typing import Any
 
 import numpy as np
 
-from sim import FlightConfig, TimeSeries, Vehicle, simulate, solve_pitch
+from sim import (
+    TABLE2_PITCH_RAD,
+    TABLE2_REFERENCE_WIND_MPS,
+    FlightConfig,
+    PitchSolution,
+    TimeSeries,
+    Vehicle,
+    simulate,
+    solve_pitch,
+    table2,
+)
 from sim.config import DEFAULT_PITCH_RAD
 
 from .schemas import FlightRequest
@@ -59,3 +69,36 @@ def run_flight(request: FlightRequest, vehicle: Vehicle) -> tuple[dict[str, Any]
     config = flight_config(request, vehicle)
     result = simulate(config, series=True, sample_interval_s=SERIES_INTERVAL_S)
     return summary(result, request), series_columns(result.series)
+
+
+def pitch_document(s: PitchSolution) -> dict[str, Any]:
+    """`ocsbench pitch --json` and POST /pitch."""
+    return {
+        "pitch_rad": s.pitch_rad,
+        "pitch_deg": s.pitch_deg,
+        "range_m": s.range_m,
+        "target_range_m": s.target_range_m,
+        "max_range_m": s.max_range_m,
+        "max_range_pitch_rad": s.max_range_pitch_rad,
+        "wind_mps": s.wind_mps,
+    }
+
+
+def table2_document(vehicle: Vehicle, rows=None) -> dict[str, Any]:
+    """`ocsbench table2 --json` and GET /table2."""
+    rows = rows if rows is not None else table2(FlightConfig(vehicle=vehicle))
+    return {
+        "reference_wind_mps": TABLE2_REFERENCE_WIND_MPS,
+        "pitch_rad": TABLE2_PITCH_RAD,
+        "drag_coefficient": vehicle.drag_coefficient,
+        "rows": [
+            {
+                "wind_deviation_mps": r.wind_deviation_mps,
+                "uncorrected_m": r.uncorrected_m,
+                "corrected_m": r.corrected_m,
+                "paper_uncorrected_m": r.paper_uncorrected_m,
+                "paper_corrected_m": r.paper_corrected_m,
+            }
+            for r in rows
+        ],
+    }

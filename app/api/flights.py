@@ -9,7 +9,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from sim import solve_pitch
 
-from ..flights import simulate_request
+from ..flights import pitch_document, simulate_request, table2_document
 from ..schemas import FlightRequest, PitchRequest
 from .deps import VehicleDep
 
@@ -30,13 +30,11 @@ async def simulate(body: FlightRequest, vehicle: VehicleDep) -> dict[str, Any]:
 @router.post("/pitch")
 async def pitch(body: PitchRequest, vehicle: VehicleDep) -> dict[str, Any]:
     """gamma0 on the low branch for a range, as `ocsbench pitch --json`."""
-    s = await run_in_threadpool(solve_pitch, body.range_m, body.wind_mps, vehicle)
-    return {
-        "pitch_rad": s.pitch_rad,
-        "pitch_deg": s.pitch_deg,
-        "range_m": s.range_m,
-        "target_range_m": s.target_range_m,
-        "max_range_m": s.max_range_m,
-        "max_range_pitch_rad": s.max_range_pitch_rad,
-        "wind_mps": s.wind_mps,
-    }
+    solution = await run_in_threadpool(solve_pitch, body.range_m, body.wind_mps, vehicle)
+    return pitch_document(solution)
+
+
+@router.get("/table2")
+async def table2_sweep(vehicle: VehicleDep) -> dict[str, Any]:
+    """The study's Table 2 beside this model, as `ocsbench table2 --json`."""
+    return await run_in_threadpool(table2_document, vehicle)

@@ -18,6 +18,7 @@ from sim import (
 from sim.config import MAX_WIND_MPS
 
 from ..errors import InputError
+from ..flights import pitch_document, table2_document
 from ..vehicle_file import vehicle_toml
 from .options import add_json_option, add_vehicle_option, number, vehicle_from
 from .output import check_png_path, fmt_m, plot_table2, print_json, write_series_csv
@@ -130,23 +131,7 @@ def run_table2(args: argparse.Namespace) -> None:
     if args.plot:
         plot_table2(rows, args.plot, vehicle.drag_coefficient)
     if args.json:
-        print_json(
-            {
-                "reference_wind_mps": TABLE2_REFERENCE_WIND_MPS,
-                "pitch_rad": TABLE2_PITCH_RAD,
-                "drag_coefficient": vehicle.drag_coefficient,
-                "rows": [
-                    {
-                        "wind_deviation_mps": r.wind_deviation_mps,
-                        "uncorrected_m": r.uncorrected_m,
-                        "corrected_m": r.corrected_m,
-                        "paper_uncorrected_m": r.paper_uncorrected_m,
-                        "paper_corrected_m": r.paper_corrected_m,
-                    }
-                    for r in rows
-                ],
-            }
-        )
+        print_json(table2_document(vehicle, rows))
         return
     print(
         f"Table 2 — reference wind {TABLE2_REFERENCE_WIND_MPS:g} m/s headwind, "
@@ -176,17 +161,7 @@ def run_table2(args: argparse.Namespace) -> None:
 def run_pitch(args: argparse.Namespace) -> None:
     solution = solve_pitch(args.range_m, _wind(args.wind, "--wind"), vehicle_from(args))
     if args.json:
-        print_json(
-            {
-                "pitch_rad": solution.pitch_rad,
-                "pitch_deg": solution.pitch_deg,
-                "range_m": solution.range_m,
-                "target_range_m": solution.target_range_m,
-                "max_range_m": solution.max_range_m,
-                "max_range_pitch_rad": solution.max_range_pitch_rad,
-                "wind_mps": solution.wind_mps,
-            }
-        )
+        print_json(pitch_document(solution))
         return
     print(f"pitch      {solution.pitch_rad:.6f} rad ({solution.pitch_deg:.3f} deg), low branch")
     print(f"range      {fmt_m(solution.range_m)} (target {fmt_m(solution.target_range_m)})")
