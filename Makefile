@@ -4,9 +4,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-# Debian packages the firmware tests need: the Cortex-M3 toolchain, QEMU, clang (libFuzzer).
+# Debian packages the tests need: the Cortex-M3 toolchain, QEMU, clang (libFuzzer), chromium.
 DEBIAN_PACKAGES := g++ make gcc-arm-none-eabi libnewlib-arm-none-eabi \
-	libstdc++-arm-none-eabi-newlib qemu-system-arm clang
+	libstdc++-arm-none-eabi-newlib qemu-system-arm clang chromium
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
 .PHONY: run test lint format bench clean system-deps

@@ -44,8 +44,8 @@ def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
 
 def summary(result, request: FlightRequest) -> dict[str, Any]:
     out = result.summary()
-    out["target_range_m"] = request.range_m
-    out["range_error_m"] = None if request.range_m is None else result.range_m - request.range_m
+    out["target_range_m"] = request.target
+    out["range_error_m"] = None if request.target is None else result.range_m - request.target
     return out
 
 

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import logging
 from contextlib import asynccontextmanager
+from pathlib import Path
 
 from fastapi import APIRouter, Depends, FastAPI, Request, status
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
 
 from device.client import CommitRefused, DeviceError, DeviceRefused, DeviceTimeout, RefusedValue
 from device.emulator import EmulatorError
@@ -25,6 +27,7 @@ from .settings import Settings
 
 log = logging.getLogger("ocsbench")
 API_PREFIX = "/api/v1"
+STATIC_DIR = Path(__file__).resolve().parents[1] / "static"
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -70,6 +73,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         api.include_router(module.router)
     app.include_router(api)
     app.include_router(runs.ws_router, prefix=API_PREFIX)  # checks the token itself
+    # The dashboard: static files, no data in them (the API behind them checks the token).
+    app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     _install_error_handlers(app)
     return app
 

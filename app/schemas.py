@@ -19,7 +19,12 @@ class FlightRequest(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     pitch_rad: float | None = Field(None, gt=0, lt=math.pi / 2, description="gamma0, rad")
-    range_m: float | None = Field(None, gt=0, le=MAX_RANGE_M, description="target range, m")
+    range_m: float | None = Field(
+        None, gt=0, le=MAX_RANGE_M, description="target range, m: gamma0 is solved from it"
+    )
+    target_range_m: float | None = Field(
+        None, gt=0, le=MAX_RANGE_M, description="with pitch_rad: the range aimed at, m"
+    )
     wind_mps: Wind = 10.0
     reference_wind_mps: Wind | None = Field(None, description="the RM's wind; default: wind_mps")
     correction: bool = False
@@ -29,6 +34,11 @@ class FlightRequest(BaseModel):
         if self.pitch_rad is not None and self.range_m is not None:
             raise ValueError("give pitch_rad or range_m, not both")
         return self
+
+    @property
+    def target(self) -> float | None:
+        """The range aimed at: the one gamma0 was solved from, or the one stated."""
+        return self.range_m if self.range_m is not None else self.target_range_m
 
     @property
     def effective_reference_wind_mps(self) -> float:

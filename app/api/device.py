@@ -41,7 +41,7 @@ async def push(body: DevicePushIn, device: DeviceDep, vehicle: VehicleDep) -> di
     """Set, read back, commit and confirm the configuration's reference flight."""
     config = await run_in_threadpool(flight_config, body, vehicle)
     values = parameters_for(
-        config, target_range_m=body.range_m or 0.0, sample_period_s=body.sample_period_s
+        config, target_range_m=body.target or 0.0, sample_period_s=body.sample_period_s
     )
 
     def work(client):

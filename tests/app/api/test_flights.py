@@ -66,3 +66,10 @@ def test_unreachable_range_is_422_with_the_maximum(client):
     r = client.post("/api/v1/pitch", json={"range_m": 40_000.0, "wind_mps": 10.0})
     assert r.status_code == 422
     assert "beyond reach" in r.json()["detail"] and "11746 m at 0.7642 rad" in r.json()["detail"]
+
+
+def test_a_stated_target_gives_the_error_when_the_pitch_is_given(client):
+    body = {"pitch_rad": 0.6, "target_range_m": 10_000.0, "wind_mps": 10.0}
+    data = client.post("/api/v1/simulate", json=body).json()
+    assert data["target_range_m"] == 10_000.0
+    assert data["range_error_m"] == pytest.approx(data["range_m"] - 10_000.0)

@@ -1,41 +1,20 @@
 """schemathesis over the app's own OpenAPI, against a real server on loopback:
 no 5xx for any generated request, and responses match their documented schemas."""
 
-import socket
-import threading
-import time
-
 import pytest
 import schemathesis
-import uvicorn
 from hypothesis import HealthCheck, given, settings
 from schemathesis.checks import not_a_server_error, response_schema_conformance
 
 from app.main import create_app
 from app.settings import Settings
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from tests.live_server import serve
 
 
 @pytest.fixture(scope="module")
 def live_server(tmp_path_factory):
-    db = tmp_path_factory.mktemp("schemathesis") / "ocs.sqlite3"
-    port = _free_port()
-    app = create_app(Settings(port=port, database_url=f"sqlite:///{db}"))
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="error"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 20
-    while not server.started:
-        assert time.monotonic() < deadline, "server did not start"
-        time.sleep(0.05)
-    yield f"http://127.0.0.1:{port}"
-    server.should_exit = True
-    thread.join(timeout=10)
+    with serve(tmp_path_factory.mktemp("schemathesis") / "ocs.sqlite3") as url:
+        yield url
 
 
 # The schema comes from the app object itself (the server serves the same document).
