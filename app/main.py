@@ -17,10 +17,12 @@ from device.emulator import EmulatorError
 from sim import IntegrationError, UnreachableRangeError, Vehicle
 
 from .api import configs, device, flights, health, runs
+from .api import scene as scene_relay
 from .db import Conflict, Database, NotFound
 from .device_link import DeviceLink
 from .errors import describe_errors
 from .runs import RunManager
+from .scene import LiveScene
 from .schemas import ERROR_RESPONSES
 from .security import generate_token, require_token
 from .settings import Settings
@@ -47,12 +49,21 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.settings = settings
         app.state.db = db
         app.state.device = link
-        app.state.runs = RunManager(db)
+        scene = LiveScene(settings.viser_port)
+        try:
+            scene.start()
+        except OSError as exc:  # the API still serves; /scene/ answers 503
+            log.error("live scene did not start on port %d: %s", settings.viser_port, exc)
+            scene = None
+        app.state.scene = scene
+        app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
         app.state.vehicle = Vehicle()
         try:
             yield
         finally:
             app.state.runs.shutdown()
+            if scene is not None:
+                scene.stop()
             link.stop()
             db.close()
 
@@ -71,8 +82,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     for module in (health, flights, configs, runs, device):
         api.include_router(module.router)
+    api.include_router(scene_relay.api_router)
     app.include_router(api)
     app.include_router(runs.ws_router, prefix=API_PREFIX)  # checks the token itself
+    app.include_router(scene_relay.router)  # /scene/: the viser page and socket, token-checked
     # The dashboard: static files, no data in them (the API behind them checks the token).
     app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     _install_error_handlers(app)

@@ -13,8 +13,9 @@ from .schemas import FlightRequest
 
 
 class RunManager:
-    def __init__(self, db: Database, workers: int = 2) -> None:
+    def __init__(self, db: Database, workers: int = 2, on_finished=None) -> None:
         self.db = db
+        self._on_finished = on_finished  # (run_id, series) -> None, e.g. the live scene
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="run")
         self._done: dict[int, asyncio.Event] = {}
 
@@ -30,6 +31,8 @@ class RunManager:
             try:
                 summary, series = run_flight(request, vehicle)
                 self.db.finish_run(run_id, summary, series)
+                if self._on_finished is not None:
+                    self._on_finished(run_id, series)
             except Exception as exc:  # stored with the run, shown to the user
                 self.db.fail_run(run_id, f"{type(exc).__name__}: {exc}")
             finally:

@@ -316,6 +316,11 @@ $("compute-table2").addEventListener("click", (e) =>
   })
 );
 
+// ---- live scene ----
+$("clear-scene").addEventListener("click", (e) =>
+  guarded(e.target, () => api("DELETE", "/scene/runs"))
+);
+
 // ---- start-up ----
 async function start() {
   try {

@@ -5,8 +5,11 @@ Screenshots land in tests/artifacts/ (kept by CI as artefacts, ignored by git).
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
+import matplotlib.image
+import numpy as np
 import pytest
 from playwright.sync_api import expect, sync_playwright
 
@@ -87,6 +90,25 @@ def test_compute_pitch_run_a_corrected_flight_and_push_it(page):
         page.locator("#push-status").inner_text().split()[-1]
     )
     shot(page, "dashboard-after-push")
+
+
+def colour_pixels(png: bytes, rgb: tuple[int, int, int], tolerance: int = 40) -> int:
+    image = matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3] * 255
+    return int(np.sum(np.all(np.abs(image - np.array(rgb)) < tolerance, axis=-1)))
+
+
+def test_the_scene_shows_the_run_in_the_dashboard(page):
+    frame = page.frame_locator("#scene-frame")
+    frame.locator("canvas").first.wait_for(timeout=30_000)
+    page.fill("#pitch", "0.785")
+    page.fill("#wind", "22")
+    page.click("#run")
+    expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=30_000)
+    page.wait_for_timeout(3_000)  # the scene plays the flight at 10x real time too
+    png = page.locator("#scene-frame").screenshot()
+    (ARTIFACTS / "dashboard-scene.png").write_bytes(png)
+    assert colour_pixels(png, (214, 40, 57)) > 200, "the rocket's path (red) is not drawn"
+    assert colour_pixels(png, (31, 95, 191)) > 50, "the reference path (blue) is not drawn"
 
 
 def test_verify_and_table2(page):

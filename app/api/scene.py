@@ -1,0 +1,89 @@
+"""/scene/: the viser scene relayed through the app, behind the app's token check.
+
+viser itself listens on loopback only (app/scene.py); this relays its page (HTTP)
+and its WebSocket, so a LAN client reaches the scene only with the token.
+"""
+
+from __future__ import annotations
+
+import asyncio
+
+import httpx
+import websockets
+from fastapi import APIRouter, Request, WebSocket
+from fastapi.responses import Response
+from starlette.websockets import WebSocketDisconnect
+
+from ..security import require_token, token_ok
+
+router = APIRouter(tags=["scene"], include_in_schema=False)
+api_router = APIRouter(prefix="/scene", tags=["scene"])
+
+
+@api_router.delete("/runs", status_code=204)
+def clear_runs(request: Request) -> None:
+    """Remove the earlier runs' paths from the live scene."""
+    scene = request.app.state.scene
+    if scene is not None and scene.server is not None:
+        scene.clear()
+
+
+def _upstream(request_or_ws) -> int | None:
+    scene = request_or_ws.app.state.scene
+    return None if scene is None or scene.server is None else scene.server.get_port()
+
+
+@router.get("/scene/{path:path}")
+async def page(path: str, request: Request) -> Response:
+    require_token(request)
+    port = _upstream(request)
+    if port is None:
+        return Response("the live scene is not running", status_code=503)
+    async with httpx.AsyncClient() as client:
+        upstream = await client.get(f"http://127.0.0.1:{port}/{path}")
+    return Response(
+        upstream.content,
+        status_code=upstream.status_code,
+        media_type=upstream.headers.get("content-type"),
+        headers={"Cache-Control": "no-store"},
+    )
+
+
+@router.websocket("/scene")
+async def relay(websocket: WebSocket) -> None:
+    if not token_ok(websocket):
+        await websocket.close(code=4401, reason="token required")
+        return
+    port = _upstream(websocket)
+    if port is None:
+        await websocket.close(code=1013, reason="the live scene is not running")
+        return
+    protocols = websocket.scope.get("subprotocols") or []
+    async with websockets.connect(
+        f"ws://127.0.0.1:{port}", subprotocols=protocols or None, max_size=None
+    ) as upstream:
+        await websocket.accept(subprotocol=upstream.subprotocol)
+
+        async def to_viser() -> None:
+            while True:
+                message = await websocket.receive()
+                if message["type"] == "websocket.disconnect":
+                    return
+                data = message.get("bytes")
+                await upstream.send(data if data is not None else message.get("text", ""))
+
+        async def to_browser() -> None:
+            async for data in upstream:
+                if isinstance(data, bytes):
+                    await websocket.send_bytes(data)
+                else:
+                    await websocket.send_text(data)
+
+        tasks = [asyncio.create_task(to_viser()), asyncio.create_task(to_browser())]
+        try:
+            await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
+        except WebSocketDisconnect:
+            pass
+        finally:
+            for task in tasks:
+                task.cancel()

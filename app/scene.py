@@ -1,0 +1,99 @@
+"""The live 3-D scene (viser): each run's path and its reference path, growing.
+
+viser listens on loopback only, whatever OCS_HOST is: it has no authentication
+of its own. The app relays it at /scene/ behind its own token check (see
+app/api/scene.py), so on the local network the scene is reachable only through
+the app. Coordinates: x downrange, z up, in metres; y is 0 (the vertical plane).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+ROCKET = (214, 40, 57)
+REFERENCE = (31, 95, 191)
+UPDATES_PER_S = 30  # line-segment chunks sent per second while a run plays
+PLAYBACK_SPEED = 10.0  # x real time, as the dashboard's stream
+
+
+class LiveScene:
+    def __init__(self, port: int) -> None:
+        self.port = port
+        self.server = None
+        self._lock = threading.Lock()
+        self._runs: list[int] = []
+        self.updates_sent = 0
+
+    def start(self) -> None:
+        import viser
+
+        self.server = viser.ViserServer(host="127.0.0.1", port=self.port, verbose=False)
+        scene = self.server.scene
+        scene.set_up_direction("+z")
+        # km-sized scene: the defaults (fade at 100 m, far plane ~1 km) would hide it.
+        scene.add_grid("/ground", width=40_000.0, height=20_000.0, plane="xy",
+                       cell_size=1_000.0, section_size=5_000.0, fade_distance=200_000.0,
+                       position=(15_000.0, 0.0, 0.0))  # fmt: skip
+        scene.add_icosphere("/launcher", radius=120.0, color=(40, 40, 40), position=(0, 0, 0))
+        camera = self.server.initial_camera
+        camera.far = 500_000.0
+        camera.position = (6_000.0, -22_000.0, 7_000.0)
+        camera.look_at = (6_000.0, 0.0, 1_500.0)
+
+    def stop(self) -> None:
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+
+    def clear(self) -> None:
+        with self._lock:
+            for run_id in self._runs:
+                self.server.scene.remove_by_name(f"/runs/{run_id}")
+            self._runs.clear()
+
+    def play(self, run_id: int, series: dict[str, list[float]]) -> threading.Thread:
+        """Draw a run growing at PLAYBACK_SPEED, in chunks; earlier runs stay."""
+        thread = threading.Thread(target=self._play, args=(run_id, series), daemon=True)
+        thread.start()
+        return thread
+
+    def _play(self, run_id: int, series: dict[str, list[float]]) -> None:
+        if self.server is None:
+            return
+        with self._lock:
+            self._runs.append(run_id)
+        t = np.asarray(series["t"])
+        paths = {
+            "rocket": (np.stack([series["x"], np.zeros(len(t)), series["y"]], axis=1), ROCKET),
+            "reference": (
+                np.stack([series["x_m"], np.zeros(len(t)), series["y_m"]], axis=1),
+                REFERENCE,
+            ),
+        }
+        duration = (t[-1] - t[0]) / PLAYBACK_SPEED
+        chunks = max(1, int(duration * UPDATES_PER_S))
+        edges = np.linspace(0, len(t) - 1, chunks + 1).astype(int)
+        start = time.monotonic()
+        for k in range(chunks):
+            a, b = edges[k], edges[k + 1]
+            if b <= a:
+                continue
+            for name, (points, color) in paths.items():
+                # Only the new part: segments a..b, so no frame resends the whole path.
+                segments = np.stack([points[a:b], points[a + 1 : b + 1]], axis=1)
+                self.server.scene.add_line_segments(
+                    f"/runs/{run_id}/{name}/{k:04d}", segments.astype(np.float32), color,
+                    thickness=4.0, thickness_units="screen",
+                )  # fmt: skip
+            self.updates_sent += 1
+            delay = start + (k + 1) / UPDATES_PER_S - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+        for name, (points, color) in paths.items():
+            self.server.scene.add_icosphere(
+                f"/runs/{run_id}/{name}/impact", radius=80.0, color=color,
+                position=tuple(points[-1]),
+            )  # fmt: skip

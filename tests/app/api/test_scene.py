@@ -1,0 +1,54 @@
+"""The live scene: viser on loopback only, relayed at /scene/ behind the token."""
+
+import time
+
+import pytest
+from fastapi.testclient import TestClient
+from starlette.websockets import WebSocketDisconnect
+
+from app.main import create_app
+from app.scene import UPDATES_PER_S
+from app.settings import Settings
+from tests.live_server import free_port
+
+from .conftest import wait_for_run
+
+TOKEN = "scene-token-for-the-lan-test"
+
+
+def test_the_relay_serves_the_viser_page(client):
+    r = client.get("/scene/")
+    assert r.status_code == 200 and b"Viser" in r.content
+
+
+def test_viser_listens_on_loopback_even_when_the_app_is_on_the_network(tmp_path):
+    settings = Settings(host="0.0.0.0", token=TOKEN, viser_port=free_port(),
+                        database_url=f"sqlite:///{tmp_path}/db")  # fmt: skip
+    with TestClient(create_app(settings)) as c:
+        assert c.app.state.scene.server.get_host() == "127.0.0.1"
+        assert c.get("/scene/").status_code == 401
+        assert c.get(f"/scene/?token={TOKEN}").status_code == 200
+        with pytest.raises(WebSocketDisconnect) as info, c.websocket_connect("/scene") as ws:
+            ws.receive_bytes()
+        assert info.value.code == 4401
+
+
+def test_a_run_grows_in_the_scene_in_chunks(client):
+    scene = client.app.state.scene
+    run_id = client.post(
+        "/api/v1/runs", json={"pitch_rad": 0.6, "wind_mps": 12.0, "correction": True}
+    ).json()["id"]
+    run = wait_for_run(client, run_id)
+    duration = run["summary"]["flight_time_s"] / 10.0  # played at 10x real time
+    deadline = time.monotonic() + duration + 10
+    impact = f"/runs/{run_id}/rocket/impact"
+    while scene.server.scene.get_handle_by_name(impact) is None:
+        assert time.monotonic() < deadline, "the run was not drawn"
+        time.sleep(0.1)
+    chunks = int(duration * UPDATES_PER_S)
+    assert scene.updates_sent >= chunks - 1
+    # Each chunk is its own node: no update resends the whole path.
+    first = scene.server.scene.get_handle_by_name(f"/runs/{run_id}/rocket/0000")
+    assert first is not None and len(first.points) < 0.1 * len(run["series"]["t"])
+    assert client.delete("/api/v1/scene/runs").status_code == 204
+    assert scene.server.scene.get_handle_by_name(impact) is None
