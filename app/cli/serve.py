@@ -30,7 +30,9 @@ def run_serve(args: argparse.Namespace) -> None:
     app = create_app(settings)
     shown = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
     base = f"http://{shown}:{settings.port}"
+    print(f"dashboard       {base}/", flush=True)
     print(f"OCS Bench API   {base}/api/v1  (docs: {base}/docs)", flush=True)
+    print(f"live scene      {base}/scene/  (viser itself on 127.0.0.1 only)", flush=True)
     print(f"database        {settings.database_path}", flush=True)
     if app.state.token is not None:
         origin = "generated" if app.state.token_generated else "from OCS_TOKEN"

@@ -73,3 +73,10 @@ def test_a_stated_target_gives_the_error_when_the_pitch_is_given(client):
     data = client.post("/api/v1/simulate", json=body).json()
     assert data["target_range_m"] == 10_000.0
     assert data["range_error_m"] == pytest.approx(data["range_m"] - 10_000.0)
+
+
+def test_table2_is_the_cli_document(client):
+    data = client.get("/api/v1/table2").json()
+    assert (data["reference_wind_mps"], data["pitch_rad"]) == (10.0, 0.785)
+    assert [r["wind_deviation_mps"] for r in data["rows"]] == [-12, -9, -6, -3, 0, 3, 6, 9, 12]
+    assert all(abs(r["corrected_m"] - r["paper_corrected_m"]) <= 50 for r in data["rows"])
