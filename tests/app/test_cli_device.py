@@ -7,6 +7,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -25,12 +26,16 @@ def emulate(request):
         text=True,
     )
     url = proc.stdout.readline().strip()
+    firmware = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True)
+    children = [int(p) for p in firmware.stdout.split()]
+    assert children, "emulate started the firmware"
     yield url
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=10) == 0
-    # The firmware the command started is gone with it.
-    assert subprocess.run(["pgrep", "-f", f"ocs-device-host --{request.param}"],
-                          capture_output=True).stdout.strip() == b""  # fmt: skip
+    time.sleep(0.2)
+    for pid in children:  # the firmware the command started is gone with it
+        stat = Path(f"/proc/{pid}/stat")
+        assert not stat.exists() or stat.read_text().split()[2] == "Z"  # gone, or a zombie
 
 
 def run_json(capsys, *argv):

@@ -1,0 +1,111 @@
+"""`ocsbench serve`, the command `make run` starts: URLs, token, clean stop."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+from tests.live_server import free_port
+
+
+def start(tmp_path, *args: str) -> tuple[subprocess.Popen, int]:
+    exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
+    port = free_port()
+    env = {"PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin",
+           "OCS_DATABASE_URL": f"sqlite:///{tmp_path}/serve.sqlite3",
+           "OCS_VISER_PORT": str(free_port())}  # fmt: skip
+    proc = subprocess.Popen([exe, "serve", "--port", str(port), *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)  # fmt: skip
+    return proc, port
+
+
+def get(url: str, token: str | None = None):
+    request = urllib.request.Request(
+        url, headers={"Authorization": f"Bearer {token}"} if token else {}
+    )
+    with urllib.request.urlopen(request, timeout=5) as r:
+        return r.status, json.loads(r.read())
+
+
+def wait_up(port: int, token: str | None = None) -> None:
+    deadline = time.monotonic() + 30
+    while True:
+        try:
+            get(f"http://127.0.0.1:{port}/api/v1/health", token)
+            return
+        except urllib.error.HTTPError:
+            return  # up, answering (401 off loopback)
+        except OSError:
+            assert time.monotonic() < deadline, "server did not come up"
+            time.sleep(0.1)
+
+
+def child_pids(pid: int) -> list[int]:
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
+    return [int(p) for p in out.split()]
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+
+
+def stop(proc: subprocess.Popen) -> str:
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=20)
+    # uvicorn shuts down, then re-raises the signal it caught: -SIGTERM after a clean stop.
+    assert proc.returncode in (0, -signal.SIGTERM), out
+    assert "Application shutdown complete" in out
+    return out
+
+
+def test_serve_on_loopback_prints_its_urls_and_stops_cleanly(tmp_path):
+    proc, port = start(tmp_path)
+    wait_up(port)
+    assert get(f"http://127.0.0.1:{port}/api/v1/health") == (200, {"status": "ok"})
+    _, device = get(f"http://127.0.0.1:{port}/api/v1/device")
+    assert device["connected"] and device["emulated"]
+    children = child_pids(proc.pid)
+    assert children, "the server started the emulator"
+    out = stop(proc)
+    assert f"dashboard       http://127.0.0.1:{port}/" in out
+    assert f"http://127.0.0.1:{port}/scene/" in out and "token" not in out
+    time.sleep(0.2)
+    assert not [pid for pid in children if alive(pid)], "the emulator outlived the server"
+
+
+def test_serve_on_the_network_generates_and_prints_a_token(tmp_path):
+    proc, port = start(tmp_path, "--host", "0.0.0.0")
+    try:
+        wait_up(port)
+        try:
+            get(f"http://127.0.0.1:{port}/api/v1/health")
+            raise AssertionError("no token needed off loopback")
+        except urllib.error.HTTPError as exc:
+            assert exc.code == 401
+    finally:
+        out = stop(proc)
+    token = next(line.split()[-1] for line in out.splitlines() if line.startswith("token"))
+    assert "generated" in out and len(token) >= 24
+
+
+def test_bad_port_is_one_line(tmp_path):
+    exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
+    proc = subprocess.run([exe, "serve", "--port", "70000"], capture_output=True, text=True,
+                          timeout=30, cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 2
+    assert (
+        proc.stderr.strip()
+        == "ocsbench serve: error: port: input should be less than or equal to 65535 (got 70000)"
+    )
