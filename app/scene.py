@@ -25,6 +25,8 @@ class LiveScene:
         self.server = None
         self._lock = threading.Lock()
         self._runs: list[int] = []
+        self._players: list[threading.Thread] = []
+        self._stopping = threading.Event()
         self.updates_sent = 0
 
     def start(self) -> None:
@@ -44,6 +46,10 @@ class LiveScene:
         camera.look_at = (6_000.0, 0.0, 1_500.0)
 
     def stop(self) -> None:
+        """Stop the playbacks first (they stop at their next chunk), then the server."""
+        self._stopping.set()
+        for player in self._players:
+            player.join(timeout=5)
         if self.server is not None:
             self.server.stop()
             self.server = None
@@ -57,11 +63,14 @@ class LiveScene:
     def play(self, run_id: int, series: dict[str, list[float]]) -> threading.Thread:
         """Draw a run growing at PLAYBACK_SPEED, in chunks; earlier runs stay."""
         thread = threading.Thread(target=self._play, args=(run_id, series), daemon=True)
+        with self._lock:
+            self._players = [p for p in self._players if p.is_alive()] + [thread]
         thread.start()
         return thread
 
     def _play(self, run_id: int, series: dict[str, list[float]]) -> None:
-        if self.server is None:
+        scene = self.server.scene if self.server is not None else None
+        if scene is None or self._stopping.is_set():
             return
         with self._lock:
             self._runs.append(run_id)
@@ -78,13 +87,15 @@ class LiveScene:
         edges = np.linspace(0, len(t) - 1, chunks + 1).astype(int)
         start = time.monotonic()
         for k in range(chunks):
+            if self._stopping.is_set():
+                return
             a, b = edges[k], edges[k + 1]
             if b <= a:
                 continue
             for name, (points, color) in paths.items():
                 # Only the new part: segments a..b, so no frame resends the whole path.
                 segments = np.stack([points[a:b], points[a + 1 : b + 1]], axis=1)
-                self.server.scene.add_line_segments(
+                scene.add_line_segments(
                     f"/runs/{run_id}/{name}/{k:04d}", segments.astype(np.float32), color,
                     thickness=4.0, thickness_units="screen",
                 )  # fmt: skip
@@ -93,7 +104,7 @@ class LiveScene:
             if delay > 0:
                 time.sleep(delay)
         for name, (points, color) in paths.items():
-            self.server.scene.add_icosphere(
+            scene.add_icosphere(
                 f"/runs/{run_id}/{name}/impact", radius=80.0, color=color,
                 position=tuple(points[-1]),
             )  # fmt: skip

@@ -44,6 +44,8 @@ def silent_device():
                 held.append(server.accept()[0])
             except TimeoutError:
                 continue
+            except OSError:  # closed at teardown
+                return
 
     threading.Thread(target=accept, daemon=True).start()
     yield f"socket://127.0.0.1:{server.getsockname()[1]}"
