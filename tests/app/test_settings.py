@@ -1,0 +1,35 @@
+import pytest
+from pydantic import ValidationError
+
+from app.settings import Settings
+
+
+def test_defaults():
+    s = Settings(_env_file=None)
+    assert (s.host, s.port, s.token, s.device_url) == ("127.0.0.1", 8000, None, None)
+    assert s.database_url.startswith("sqlite:///") and s.loopback
+
+
+def test_environment_and_dotenv(tmp_path, monkeypatch):
+    env = tmp_path / ".env"
+    env.write_text("OCS_PORT=9100\nOCS_DEVICE_URL=socket://127.0.0.1:3333\n")
+    monkeypatch.setenv("OCS_HOST", "0.0.0.0")
+    s = Settings(_env_file=env)
+    assert (s.host, s.port, s.device_url) == ("0.0.0.0", 9100, "socket://127.0.0.1:3333")
+    assert not s.loopback
+
+
+@pytest.mark.parametrize("host", ["127.0.0.1", "127.1.2.3", "::1", "localhost"])
+def test_loopback_addresses(host):
+    assert Settings(_env_file=None, host=host).loopback
+
+
+def test_only_sqlite_urls(monkeypatch):
+    monkeypatch.setenv("OCS_DATABASE_URL", "postgresql://db/ocs")
+    with pytest.raises(ValidationError, match="OCS_DATABASE_URL must be sqlite"):
+        Settings(_env_file=None)
+
+
+def test_a_short_token_is_refused():
+    with pytest.raises(ValidationError, match="token"):
+        Settings(_env_file=None, token="short")
