@@ -23,11 +23,12 @@ CHUNK_SAMPLES = 10  # 0.5 s of flight per WebSocket message
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
-async def start(body: RunIn, request: Request, db: DatabaseDep, runs: RunsDep, vehicle: VehicleDep
-          ) -> RunStarted:  # fmt: skip
+async def start(
+    body: RunIn, request: Request, db: DatabaseDep, runs: RunsDep, vehicle: VehicleDep
+) -> RunStarted:
     if body.config_id is not None:
         stored = db.get_config(body.config_id)
-        flight = FlightRequest(**{k: stored[k] for k in FlightRequest.model_fields})
+        flight = FlightRequest(**{k: stored[k] for k in FlightRequest.model_fields if k in stored})
     else:
         flight = FlightRequest(**body.model_dump(exclude={"config_id"}))
     run_id = runs.start(flight, vehicle)
