@@ -8,6 +8,8 @@ the app. Coordinates: x downrange, z up, in metres; y is 0 (the vertical plane).
 
 from __future__ import annotations
 
+import contextlib
+import io
 import threading
 import time
 
@@ -32,7 +34,10 @@ class LiveScene:
     def start(self) -> None:
         import viser
 
-        self.server = viser.ViserServer(host="127.0.0.1", port=self.port, verbose=False)
+        # viser prints a banner on stdout even with verbose=False; stdout belongs to
+        # the command (`ocsbench bench --json` prints JSON there).
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server = viser.ViserServer(host="127.0.0.1", port=self.port, verbose=False)
         scene = self.server.scene
         scene.set_up_direction("+z")
         # km-sized scene: the defaults (fade at 100 m, far plane ~1 km) would hide it.
@@ -51,7 +56,8 @@ class LiveScene:
         for player in self._players:
             player.join(timeout=5)
         if self.server is not None:
-            self.server.stop()
+            with contextlib.redirect_stdout(io.StringIO()):
+                self.server.stop()
             self.server = None
 
     def clear(self) -> None:

@@ -1,4 +1,4 @@
-"""`ocsbench bench`: speed of the simulation core, medians over repeated runs.
+"""`ocsbench bench`: speed of the simulation core and the server, medians over repeated runs.
 
 A benchmark, not a test: the numbers go into the README with the machine they
 ran on; no test asserts them.
@@ -22,6 +22,9 @@ from .output import print_json
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("bench", help="time the simulation core (medians)")
     p.add_argument("--repeat", type=count, default=51, metavar="N", help="runs per case")
+    p.add_argument(
+        "--no-api", action="store_true", help="skip the server's latency and stream rate"
+    )
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_bench)
@@ -64,11 +67,17 @@ def measure(repeat: int, vehicle: Vehicle | None = None) -> dict[str, object]:
 
 def run_bench(args: argparse.Namespace) -> None:
     result = measure(args.repeat, vehicle_from(args))
+    if not args.no_api:
+        from .bench_api import measure_api
+
+        result.update(measure_api(max(5, args.repeat // 2)))
     if args.json:
         print_json(result)
         return
     for key, value in result.items():
         if key.endswith("_ms"):
             print(f"{key:<36} {value:8.2f} ms")
+        elif key.endswith("_per_s"):
+            print(f"{key:<36} {value:8.0f} /s per client ({result['stream_clients']} clients)")
     machine = result["machine"]
     print(f"on {machine['system']}, {machine['cpus']} CPUs, Python {machine['python']}")

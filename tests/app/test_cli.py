@@ -111,8 +111,10 @@ def test_calibrate_json_finds_the_shipped_coefficient(capsys):
 
 def test_bench_json_reports_the_contract_keys(capsys):
     data = run_json(capsys, "bench", "--repeat", "1")
-    for key in ("closed_loop_flight_ms", "table2_sweep_ms"):
+    for key in ("closed_loop_flight_ms", "table2_sweep_ms", "api_simulate_ms", "api_pitch_ms",
+                "stream_updates_per_s"):  # fmt: skip
         assert data[key] > 0.0
+    assert data["stream_clients"] == 10
 
 
 def _toml(tmp_path: Path, text: str) -> str:
