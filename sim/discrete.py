@@ -1,0 +1,136 @@
+"""The closed loop as the correction unit runs it: sampled at a fixed period.
+
+Every `period_s` the unit reads its sensors, compares its f with the reference
+f_m of that instant (from the RM, or from a device's sample stream) and sets the
+fin command, held until the next sample (zero-order hold). Between samples the
+rocket flies by RK4 (the step containing burnout split on it) while the fin lag
+is solved exactly: alpha(tau) = u + (alpha_n - u) exp(-tau / T). Solving the lag
+in closed form keeps a 0.2 s lag from limiting the step.
+
+Vectorised over flights: every state is an array of N flights that share the
+vehicle and the sample period; N = 1 for one hardware-in-the-loop flight.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .atmosphere import EXP_TROPOSPHERE, G0, H_TROPOPAUSE, LAPSE_TROPOSPHERE, RHO0, T0, density
+from .config import FlightConfig
+
+DEFAULT_PERIOD_S = 0.01
+
+
+def _density(y: np.ndarray) -> np.ndarray:
+    """ISA density for arrays; the troposphere in closed form, other layers per value."""
+    theta = 1.0 + (LAPSE_TROPOSPHERE / T0) * y
+    rho = RHO0 * np.power(np.maximum(theta, 1e-9), EXP_TROPOSPHERE - 1.0)
+    high = y >= H_TROPOPAUSE
+    if np.any(high):
+        rho[high] = [density(v) for v in y[high]]
+    return rho
+
+
+@dataclass
+class LoopState:
+    """N flights at one sample instant."""
+
+    t: float
+    v: np.ndarray
+    gamma: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    x_sensed: np.ndarray
+    alpha: np.ndarray
+    landed: np.ndarray  # bool
+    range_m: np.ndarray  # NaN until landed
+    landing_time_s: np.ndarray
+
+
+class SampledLoop:
+    """The loop of `config` (vehicle, pitch, loop gains) for winds `wind_mps` (N)."""
+
+    def __init__(self, config: FlightConfig, wind_mps, period_s: float = DEFAULT_PERIOD_S):
+        if not 0 < period_s <= 0.1:
+            raise ValueError(f"period_s: must be in (0, 0.1] s, got {period_s}")
+        self.config, self.period_s = config, period_s
+        self.wind = np.atleast_1d(np.asarray(wind_mps, dtype=float))
+        v = config.vehicle
+        area = v.reference_area_m2
+        self._drag, self._lift = area * v.drag_coefficient, area * v.lift_slope_per_rad
+        loop = config.loop
+        self._gain = loop.gain_rad_per_m if config.correction else 0.0
+        self._limit, self._tau = loop.alpha_limit_rad, loop.time_constant_s
+        n = len(self.wind)
+        full = np.full
+        self.state = LoopState(
+            0.0, full(n, v.launch_speed_mps), full(n, config.pitch_rad), np.zeros(n),
+            np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n, bool), full(n, np.nan),
+            full(n, np.nan),
+        )  # fmt: skip
+
+    def _rates(self, t, s, alpha, burning):
+        v, gamma, _, y = s[0], s[1], s[2], s[3]
+        veh = self.config.vehicle
+        mass = veh.mass_kg - veh.mass_flow_kgps * t if burning else veh.burnout_mass_kg
+        thrust = veh.thrust_n if burning else 0.0
+        cg, sg = np.cos(gamma), np.sin(gamma)
+        va = v + self.wind * cg
+        q = 0.5 * _density(y) * va * np.abs(va)
+        dv = (thrust * np.cos(alpha) - q * self._drag) / mass - G0 * sg
+        dgamma = (q * self._lift * alpha + thrust * np.sin(alpha)) / (mass * v) - G0 * cg / v
+        vx = v * cg
+        return np.stack([dv, dgamma, vx, v * sg, vx])  # ideal speed sensor: x_sensed' = vx
+
+    def _rk4(self, t, h, s, alpha_at, burning):
+        k1 = self._rates(t, s, alpha_at(0.0), burning)
+        k2 = self._rates(t + h / 2, s + h / 2 * k1, alpha_at(h / 2), burning)
+        k3 = self._rates(t + h / 2, s + h / 2 * k2, alpha_at(h / 2), burning)
+        k4 = self._rates(t + h, s + h * k3, alpha_at(h), burning)
+        return s + h / 6 * (k1 + 2 * (k2 + k3) + k4), k1, k4
+
+    def command(self, f_m: float) -> np.ndarray:
+        """The fin command from the sensors now and the reference f_m now."""
+        st = self.state
+        delta = np.hypot(st.x_sensed, st.y) - f_m
+        return np.clip(-self._gain * delta, -self._limit, self._limit)
+
+    def step(self, f_m: float) -> LoopState:
+        """Close the loop on f_m (the reference at this sample), fly one period."""
+        st, h = self.state, self.period_s
+        u = self.command(f_m)
+        alpha0, tau = st.alpha.copy(), self._tau
+
+        def alpha_at(dt):  # the lag's exact response to the held command
+            return u + (alpha0 - u) * math.exp(-dt / tau)
+
+        s0 = np.stack([st.v, st.gamma, st.x, st.y, st.x_sensed])
+        t0, t1, tb = st.t, st.t + h, self.config.vehicle.burn_time_s
+        if t0 < tb < t1:
+            mid, _, _ = self._rk4(t0, tb - t0, s0, alpha_at, True)
+            shift = tb - t0
+            s1, _, _ = self._rk4(tb, t1 - tb, mid, lambda dt: alpha_at(shift + dt), False)
+        else:
+            s1, _, _ = self._rk4(t0, h, s0, alpha_at, t1 <= tb)
+        alpha1 = alpha_at(h)
+        flying = ~st.landed
+        down = flying & (s1[3] < 0.0)
+        if np.any(down):
+            # Impact: linear in y between the samples (at 10 ms, within a few mm).
+            frac = st.y[down] / (st.y[down] - s1[3][down])
+            st.range_m[down] = st.x[down] + frac * (s1[2][down] - st.x[down])
+            st.landing_time_s[down] = t0 + frac * h
+            st.landed[down] = True
+        keep = flying & ~down
+        for name, row in zip(("v", "gamma", "x", "y", "x_sensed"), s1):
+            getattr(st, name)[keep] = row[keep]
+        st.alpha[keep] = alpha1[keep]
+        st.t = t1
+        return st
+
+    @property
+    def done(self) -> bool:
+        return bool(np.all(self.state.landed))
