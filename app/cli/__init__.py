@@ -12,7 +12,7 @@ from device.client import DeviceError
 from sim import IntegrationError, UnreachableRangeError
 
 from ..errors import InputError, describe_validation_error
-from . import bench, device, serve, simulation
+from . import bench, device, hil, serve, simulation
 
 EXIT_BAD_INPUT = 2
 
@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulation.register(commands)
     device.register(commands)
     serve.register(commands)
+    hil.register(commands)
     bench.register(commands)
     return parser
 

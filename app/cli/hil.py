@@ -1,0 +1,85 @@
+"""`ocsbench hil`: the rocket on this machine, the reference model on the device."""
+
+from __future__ import annotations
+
+import argparse
+
+from device.client import DeviceClient, DeviceError
+from device.hil import fly_lockstep, uncorrected
+from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, FlightConfig, simulate
+
+from ..errors import InputError
+from .options import add_json_option, add_vehicle_option, number, vehicle_from
+from .output import print_json
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser("hil", help="fly with the device's reference model in the loop")
+    p.add_argument("--port", required=True, metavar="URL", help="tty path, socket://HOST:PORT")
+    p.add_argument("--sweep", action="store_true", help="the Table 2 sweep, as `table2 --json`")
+    p.add_argument("--pitch", type=number, default=TABLE2_PITCH_RAD, metavar="RAD")
+    p.add_argument("--wind", type=number, default=22.0, metavar="MPS", help="actual wind")
+    p.add_argument(
+        "--reference-wind", type=number, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS"
+    )
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run_hil)
+
+
+def run_hil(args: argparse.Namespace) -> None:
+    vehicle = vehicle_from(args)
+    if args.sweep:
+        pitch, reference = TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS
+        winds = [reference + row[0] for row in PAPER_TABLE2]
+    else:
+        pitch, reference, winds = args.pitch, args.reference_wind, [args.wind]
+    config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=reference,
+                          reference_wind_mps=reference, correction=True)  # fmt: skip
+    for wind in winds:  # every wind must be a valid flight before the device is touched
+        config.model_validate({**config.model_dump(), "wind_mps": wind})
+    try:
+        client = DeviceClient(args.port, timeout_s=1.0)
+    except DeviceError as exc:
+        raise InputError(f"--port: {exc}") from None
+    with client:
+        client.hello()
+        result = fly_lockstep(client, config, winds)
+    open_loop = uncorrected(config, winds)
+    if args.sweep:
+        document = {
+            "reference_wind_mps": reference,
+            "pitch_rad": pitch,
+            "drag_coefficient": vehicle.drag_coefficient,
+            "rows": [
+                {"wind_deviation_mps": w - reference, "uncorrected_m": u, "corrected_m": c}
+                for w, u, c in zip(winds, open_loop, result.range_m)
+            ],
+            "timing": result.timing,
+        }
+    else:
+        pure = simulate(config.model_copy(update={"wind_mps": winds[0]})).range_m
+        document = {
+            "wind_mps": winds[0],
+            "reference_wind_mps": reference,
+            "pitch_rad": pitch,
+            "range_m": result.range_m[0],
+            "uncorrected_m": open_loop[0],
+            "simulation_range_m": pure,
+            "landing_time_s": result.landing_time_s[0],
+            "timing": result.timing,
+        }
+    if args.json:
+        print_json(document)
+        return
+    rows = document.get("rows") or [
+        {"wind_deviation_mps": winds[0] - reference, "uncorrected_m": open_loop[0],
+         "corrected_m": result.range_m[0]}
+    ]  # fmt: skip
+    print(f"{'ΔVw m/s':>8} {'uncorrected':>12} {'corrected (device in the loop)':>32}")
+    for r in rows:
+        dv, u, c = r["wind_deviation_mps"], r["uncorrected_m"], r["corrected_m"]
+        print(f"{dv:>+8.0f} {u:>10,.1f} m {c:>30,.1f} m")
+    t = result.timing
+    print(f"{t['samples']} device samples ({t['held_samples']} steps held after its END), "
+          f"{t['wall_s']:.2f} s; host step p99 {t['host_step_ms']['p99']:.3f} ms")  # fmt: skip
