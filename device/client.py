@@ -189,23 +189,27 @@ class DeviceClient:
         return request_id
 
     def _receive(self, deadline: float) -> protocol.Message | None:
-        """The next valid frame before the deadline; corrupted frames are skipped."""
+        """The next valid frame before the deadline; corrupted frames are skipped.
+        A deadline already past still takes what the link holds now (a poll)."""
         while True:
             while self._frames:
                 try:
                     return protocol.decode(self._frames.pop(0))
                 except protocol.FrameError:
                     continue  # corrupted on the way: the request will be retried
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                return None
+            remaining = max(0.0, deadline - time.monotonic())
             try:
-                select.select([self._port.fileno()], [], [], remaining)
-                data = self._port.read(4096)
+                ready, _, _ = select.select([self._port.fileno()], [], [], remaining)
+                data = self._port.read(4096) if ready else b""
             except (serial.SerialException, OSError, ValueError) as exc:
                 raise DeviceError(f"{self.url}: link lost: {exc}") from None
             if data:
                 self._frames.extend(self._reader.feed(data))
+            elif remaining <= 0.0 or not ready:
+                if ready:  # readable but empty: the peer closed the link
+                    raise DeviceError(f"{self.url}: link lost: closed by the device")
+                if time.monotonic() >= deadline:
+                    return None
 
     def _request(self, msg_type: MsgType, reply: MsgType, **fields) -> protocol.Message:
         for _ in range(self.retries + 1):
@@ -353,6 +357,24 @@ class ReferenceStream:
                 raise SequenceGap(f"sample {msg.seq} arrived where {expected} was due")
             expected += 1
             yield Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m)
+
+    def poll(self, limit: int = 64) -> list[Sample]:
+        """Up to `limit` samples that have arrived, without waiting. Unlike
+        iteration, a gap is not an error here: a real-time loop holds the last
+        value and counts it. The limit bounds the work of one call when a fast
+        stream has filled the link."""
+        out: list[Sample] = []
+        while self.end is None and len(out) < limit:
+            msg = self._client._receive(time.monotonic())
+            if msg is None:
+                break
+            if msg.request_id != self.request_id:
+                continue
+            if msg.type == MsgType.END:
+                self.end = StreamEnd(msg.samples, msg.landing_time_s, msg.landing_range_m)
+            elif msg.type == MsgType.SAMPLE:
+                out.append(Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m))
+        return out
 
 
 def _underlying_socket(port) -> socket.socket | None:

@@ -18,6 +18,7 @@ from sim import FlightConfig
 from sim.discrete import DEFAULT_PERIOD_S, SampledLoop
 
 from .client import DeviceClient, DeviceError
+from .spec import StartMode
 
 
 @dataclass
@@ -90,6 +91,103 @@ def fly_lockstep(
         range_m=tuple(float(r) for r in st.range_m),
         landing_time_s=tuple(float(t) for t in st.landing_time_s),
         timing=timing.report(),
+    )
+
+
+def _percentiles(values_ms: list[float]) -> dict[str, float]:
+    v = np.asarray(values_ms) if values_ms else np.zeros(1)
+    return {"p50": float(np.percentile(v, 50)), "p99": float(np.percentile(v, 99)),
+            "max": float(v.max())}  # fmt: skip
+
+
+def _wait_until(deadline: float) -> None:
+    """Sleep most of the way, then spin: time.sleep alone overshoots by ~0.1 ms."""
+    while (remaining := deadline - time.perf_counter()) > 0.0015:
+        time.sleep(remaining - 0.001)
+    while time.perf_counter() < deadline:
+        pass
+
+
+def fly_realtime(
+    client: DeviceClient,
+    config: FlightConfig,
+    winds_mps,
+    period_s: float = DEFAULT_PERIOD_S,
+    speed: float = 1.0,
+    max_flight_s: float | None = None,
+) -> HilResult:
+    """Wall-clock paced: tick k at start + (k + 1/2) * period / speed uses sample k.
+
+    At speed 1 the device paces its samples by its own clock (as a board does)
+    and each has half a period to arrive; one that has not is late: the loop
+    holds the last f_m and counts it. At other speeds the device streams as fast
+    as it can and the host alone paces. The report: period error of the ticks,
+    deadline misses (a step that ends after the next tick), sample age at pick-up
+    (at speed 1), late samples. `max_flight_s`
+    ends the run early (the benchmark's short runs); the ranges are then NaN.
+    """
+    if not config.correction:
+        raise ValueError("correction: a hardware-in-the-loop flight needs the loop engaged")
+    if not 0.1 <= speed <= 100:
+        raise ValueError(f"speed: must be in [0.1, 100], got {speed}")
+    client.push(config, sample_period_s=period_s)
+    loop = SampledLoop(config, list(winds_mps), period_s)
+    paced = speed == 1.0
+    stream = client.stream_reference(StartMode.PACED if paced else StartMode.FAST)
+    start = time.perf_counter()
+    tick_s = period_s / speed
+    arrived: dict[int, tuple[float, float]] = {}  # seq -> (f_m, arrival)
+    period_error, age, steps = [], [], []
+    late = held = misses = 0
+    f_m, k = 0.0, 0
+    last_tick = None if max_flight_s is None else int(max_flight_s / period_s)
+    try:
+        while not loop.done and (last_tick is None or k < last_tick):
+            deadline = start + (k + 0.5) * tick_s
+            _wait_until(deadline)
+            tick = time.perf_counter()
+            period_error.append(1e3 * (tick - deadline))
+            for sample in stream.poll(limit=4):
+                arrived[sample.seq] = (sample.f_m, time.perf_counter())
+                if paced:
+                    age.append(1e3 * (arrived[sample.seq][1] - start - sample.seq * tick_s))
+            if k in arrived:
+                f_m = arrived.pop(k)[0]
+            elif stream.end is not None and k >= stream.end.samples:
+                f_m = stream.end.landing_range_m  # the RM has landed: its f_m holds
+                held += 1
+            else:
+                late += 1  # not there in time: hold the last value
+            loop.step(f_m)
+            done = time.perf_counter()
+            steps.append(1e3 * (done - tick))
+            if done > deadline + tick_s:
+                misses += 1
+            k += 1
+    finally:
+        if stream.end is None:
+            client.stop()
+    st = loop.state
+    timing = {
+        "mode": "realtime",
+        "speed": speed,
+        "period_ms": 1e3 * period_s,
+        "ticks": k,
+        "period_error_ms": _percentiles(period_error),
+        "deadline_misses": misses,
+        "late_samples": late,
+        "held_samples": held,
+        # From a sample's due instant on the device clock to its pick-up by the loop,
+        # which polls at its ticks: half a period by design, plus the link's latency.
+        "sample_age_ms": _percentiles(age) if paced else None,
+        "host_step_ms": _percentiles(steps),
+        "wall_s": time.perf_counter() - start,
+    }
+    return HilResult(
+        winds_mps=tuple(float(w) for w in loop.wind),
+        range_m=tuple(float(r) for r in st.range_m),
+        landing_time_s=tuple(float(t) for t in st.landing_time_s),
+        timing=timing,
     )
 
 

@@ -15,16 +15,17 @@ from collections.abc import Callable
 
 from sim import FlightConfig, Vehicle, simulate, solve_pitch, table2
 
-from .options import add_json_option, add_vehicle_option, count, vehicle_from
+from .options import add_json_option, add_vehicle_option, count, number, vehicle_from
 from .output import print_json
 
 
 def register(commands: argparse._SubParsersAction) -> None:
-    p = commands.add_parser("bench", help="time the simulation core (medians)")
+    p = commands.add_parser("bench", help="time the core, the server and the device loop")
     p.add_argument("--repeat", type=count, default=51, metavar="N", help="runs per case")
-    p.add_argument(
-        "--no-api", action="store_true", help="skip the server's latency and stream rate"
-    )
+    p.add_argument("--no-api", action="store_true", help="skip the server's cases")
+    p.add_argument("--no-device", action="store_true", help="skip the hardware-in-the-loop cases")
+    p.add_argument("--realtime-s", type=number, default=10.0, metavar="S",
+                   help="seconds of flight per real-time case (a full flight: 62)")  # fmt: skip
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_bench)
@@ -71,6 +72,10 @@ def run_bench(args: argparse.Namespace) -> None:
         from .bench_api import measure_api
 
         result.update(measure_api(max(5, args.repeat // 2)))
+    if not args.no_device:
+        from .bench_device import measure_device
+
+        result.update(measure_device(args.realtime_s))
     if args.json:
         print_json(result)
         return

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from device.client import DeviceClient, DeviceError
-from device.hil import fly_lockstep, uncorrected
+from device.hil import fly_lockstep, fly_realtime, uncorrected
 from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, FlightConfig, simulate
 
 from ..errors import InputError
@@ -17,6 +17,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("hil", help="fly with the device's reference model in the loop")
     p.add_argument("--port", required=True, metavar="URL", help="tty path, socket://HOST:PORT")
     p.add_argument("--sweep", action="store_true", help="the Table 2 sweep, as `table2 --json`")
+    p.add_argument("--realtime", action="store_true", help="wall-clock paced (default: lockstep)")
+    p.add_argument("--rate", type=number, default=100.0, metavar="HZ", help="sample rate, 10-1000")
+    p.add_argument("--speed", type=number, default=1.0, help="x real time, with --realtime")
     p.add_argument("--pitch", type=number, default=TABLE2_PITCH_RAD, metavar="RAD")
     p.add_argument("--wind", type=number, default=22.0, metavar="MPS", help="actual wind")
     p.add_argument(
@@ -38,14 +41,22 @@ def run_hil(args: argparse.Namespace) -> None:
                           reference_wind_mps=reference, correction=True)  # fmt: skip
     for wind in winds:  # every wind must be a valid flight before the device is touched
         config.model_validate({**config.model_dump(), "wind_mps": wind})
+    if not 10 <= args.rate <= 1000:
+        raise InputError(f"--rate: must be in [10, 1000] Hz, got {args.rate:g}")
+    if not 0.1 <= args.speed <= 100:
+        raise InputError(f"--speed: must be in [0.1, 100], got {args.speed:g}")
+    period = 1.0 / args.rate
     try:
         client = DeviceClient(args.port, timeout_s=1.0)
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
     with client:
         client.hello()
-        result = fly_lockstep(client, config, winds)
-    open_loop = uncorrected(config, winds)
+        if args.realtime:
+            result = fly_realtime(client, config, winds, period, args.speed)
+        else:
+            result = fly_lockstep(client, config, winds, period)
+    open_loop = uncorrected(config, winds, period)
     if args.sweep:
         document = {
             "reference_wind_mps": reference,
@@ -81,5 +92,12 @@ def run_hil(args: argparse.Namespace) -> None:
         dv, u, c = r["wind_deviation_mps"], r["uncorrected_m"], r["corrected_m"]
         print(f"{dv:>+8.0f} {u:>10,.1f} m {c:>30,.1f} m")
     t = result.timing
-    print(f"{t['samples']} device samples ({t['held_samples']} steps held after its END), "
-          f"{t['wall_s']:.2f} s; host step p99 {t['host_step_ms']['p99']:.3f} ms")  # fmt: skip
+    if t["mode"] == "lockstep":
+        print(f"{t['samples']} device samples ({t['held_samples']} steps held after its END), "
+              f"{t['wall_s']:.2f} s; host step p99 {t['host_step_ms']['p99']:.3f} ms")  # fmt: skip
+    else:
+        e = t["period_error_ms"]
+        rate = 1e3 / t["period_ms"]
+        print(f"{t['ticks']} ticks at {rate:g} Hz x{t['speed']:g}: period error p50 "
+              f"{e['p50']:.3f} / p99 {e['p99']:.3f} / max {e['max']:.3f} ms")  # fmt: skip
+        print(f"{t['deadline_misses']} missed deadlines, {t['late_samples']} late samples")

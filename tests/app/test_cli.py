@@ -110,9 +110,10 @@ def test_calibrate_json_finds_the_shipped_coefficient(capsys):
 
 
 def test_bench_json_reports_the_contract_keys(capsys):
-    data = run_json(capsys, "bench", "--repeat", "1")
+    data = run_json(capsys, "bench", "--repeat", "1", "--realtime-s", "0.5")
     for key in ("closed_loop_flight_ms", "table2_sweep_ms", "api_simulate_ms", "api_pitch_ms",
-                "stream_updates_per_s"):  # fmt: skip
+                "stream_updates_per_s", "hil_sweep_s", "realtime_100hz_p99_ms",
+                "realtime_1khz_p99_ms"):  # fmt: skip
         assert data[key] > 0.0
     assert data["stream_clients"] == 10
 

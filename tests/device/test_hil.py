@@ -4,7 +4,7 @@ import pytest
 
 from device.client import DeviceClient
 from device.emulator import start_emulator
-from device.hil import fly_lockstep, uncorrected
+from device.hil import fly_lockstep, fly_realtime, uncorrected
 from sim import PAPER_TABLE2, FlightConfig, table2
 
 SWEEP = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
@@ -45,3 +45,36 @@ def test_a_rocket_landing_before_the_reference_stops_the_stream():
 def test_the_loop_must_be_engaged():
     with pytest.raises(ValueError, match="correction"):
         fly_lockstep(None, SWEEP.model_copy(update={"correction": False}), [10.0])
+
+
+def test_realtime_flies_the_lockstep_result_and_reports_its_timing():
+    config = SWEEP.model_copy(update={"wind_mps": 22.0})
+    with start_emulator("host", "tcp") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
+        lock = fly_lockstep(dev, config, [22.0])
+        fast = fly_realtime(dev, config, [22.0], speed=25.0)
+    timing = fast.timing
+    assert timing["mode"] == "realtime" and timing["speed"] == 25.0
+    assert set(timing["period_error_ms"]) == {"p50", "p99", "max"}
+    if timing["late_samples"] == 0:  # on a loaded machine a sample can miss its tick
+        assert fast.range_m == lock.range_m
+    assert timing["ticks"] == round(lock.landing_time_s[0] / 0.01 + 0.5)
+
+
+def test_lost_samples_are_held_and_counted_not_fatal():
+    from device.faults import Faults, FaultyLink
+
+    config = SWEEP.model_copy(update={"wind_mps": 16.0})
+    with (
+        start_emulator("host", "tcp") as emu,
+        FaultyLink(emu.url, Faults(drop=0.02), seed=5) as link,
+        DeviceClient(link.url, timeout_s=0.3, retries=8) as dev,
+    ):
+        result = fly_realtime(dev, config, [16.0], speed=25.0)
+    assert result.timing["late_samples"] > 20  # ~2 % of ~6,000 samples lost
+    assert abs(result.range_m[0] - table2_point(16.0)) < 10.0
+
+
+def table2_point(wind: float) -> float:
+    from sim import simulate
+
+    return simulate(SWEEP.model_copy(update={"wind_mps": wind})).range_m
