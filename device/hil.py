@@ -16,6 +16,7 @@ import numpy as np
 
 from sim import FlightConfig
 from sim.discrete import DEFAULT_PERIOD_S, SampledLoop
+from sim.sensor_errors import SensorErrors
 
 from .client import DeviceClient, DeviceError
 from .spec import StartMode
@@ -53,13 +54,17 @@ class HilResult:
 
 
 def fly_lockstep(
-    client: DeviceClient, config: FlightConfig, winds_mps, period_s: float = DEFAULT_PERIOD_S
+    client: DeviceClient,
+    config: FlightConfig,
+    winds_mps,
+    period_s: float = DEFAULT_PERIOD_S,
+    sensors: SensorErrors | None = None,
 ) -> HilResult:
     """Fly `config` (its loop engaged) in each of `winds_mps`, f_m from the device."""
     if not config.correction:
         raise ValueError("correction: a hardware-in-the-loop flight needs the loop engaged")
     client.push(config, sample_period_s=period_s)
-    loop = SampledLoop(config, list(winds_mps), period_s)
+    loop = SampledLoop(config, list(winds_mps), period_s, sensors)
     timing = Timing("lockstep")
     start = time.perf_counter()
     stream = client.stream_reference()
@@ -115,6 +120,7 @@ def fly_realtime(
     period_s: float = DEFAULT_PERIOD_S,
     speed: float = 1.0,
     max_flight_s: float | None = None,
+    sensors: SensorErrors | None = None,
 ) -> HilResult:
     """Wall-clock paced: tick k at start + (k + 1/2) * period / speed uses sample k.
 
@@ -131,7 +137,7 @@ def fly_realtime(
     if not 0.1 <= speed <= 100:
         raise ValueError(f"speed: must be in [0.1, 100], got {speed}")
     client.push(config, sample_period_s=period_s)
-    loop = SampledLoop(config, list(winds_mps), period_s)
+    loop = SampledLoop(config, list(winds_mps), period_s, sensors)
     paced = speed == 1.0
     stream = client.stream_reference(StartMode.PACED if paced else StartMode.FAST)
     start = time.perf_counter()

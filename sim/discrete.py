@@ -20,6 +20,7 @@ import numpy as np
 
 from .atmosphere import EXP_TROPOSPHERE, G0, H_TROPOPAUSE, LAPSE_TROPOSPHERE, RHO0, T0, density
 from .config import FlightConfig
+from .sensor_errors import SampledSensors, SensorErrors
 
 DEFAULT_PERIOD_S = 0.01
 
@@ -53,7 +54,13 @@ class LoopState:
 class SampledLoop:
     """The loop of `config` (vehicle, pitch, loop gains) for winds `wind_mps` (N)."""
 
-    def __init__(self, config: FlightConfig, wind_mps, period_s: float = DEFAULT_PERIOD_S):
+    def __init__(
+        self,
+        config: FlightConfig,
+        wind_mps,
+        period_s: float = DEFAULT_PERIOD_S,
+        sensors: SensorErrors | None = None,
+    ):
         if not 0 < period_s <= 0.1:
             raise ValueError(f"period_s: must be in (0, 0.1] s, got {period_s}")
         self.config, self.period_s = config, period_s
@@ -65,6 +72,9 @@ class SampledLoop:
         self._gain = loop.gain_rad_per_m if config.correction else 0.0
         self._limit, self._tau = loop.alpha_limit_rad, loop.time_constant_s
         n = len(self.wind)
+        self.sensors = (
+            None if sensors is None or sensors.ideal else SampledSensors(sensors, n, period_s)
+        )
         full = np.full
         self.state = LoopState(
             0.0, full(n, v.launch_speed_mps), full(n, config.pitch_rad), np.zeros(n),
@@ -95,7 +105,12 @@ class SampledLoop:
     def command(self, f_m: float) -> np.ndarray:
         """The fin command from the sensors now and the reference f_m now."""
         st = self.state
-        delta = np.hypot(st.x_sensed, st.y) - f_m
+        if self.sensors is None:
+            delta = np.hypot(st.x_sensed, st.y) - f_m
+        else:
+            self.sensors.integrate_speed(st.v * np.cos(st.gamma))
+            x_unit = st.x_sensed + self.sensors.x_error
+            delta = np.hypot(x_unit, self.sensors.altitude(st.y)) - f_m
         return np.clip(-self._gain * delta, -self._limit, self._limit)
 
     def step(self, f_m: float) -> LoopState:

@@ -1,0 +1,73 @@
+"""Sensor errors of the correction unit, sampled as the unit samples its sensors.
+
+- Speed sensor (horizontal ground speed, integrated to x by the unit): a bias, a
+  scale-factor error and white noise per sample; the unit integrates what it
+  reads, so the error in x is the running sum of the speed errors times the period.
+- Barometric altimeter: the unit reads static pressure with a bias and white
+  noise and turns it into altitude through the standard atmosphere.
+
+Seeded and off by default (all zero: the ideal sensors).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from ._types import Real
+from .atmosphere import altitude_from_pressure, pressure
+
+_pressure = np.vectorize(pressure, otypes=[float])
+_altitude = np.vectorize(altitude_from_pressure, otypes=[float])
+
+
+class SpeedSensorErrors(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    bias_mps: Real = Field(0.0, ge=-10, le=10)
+    scale_error: Real = Field(0.0, ge=-0.1, le=0.1, description="fraction of the speed")
+    noise_mps: Real = Field(0.0, ge=0, le=10, description="1-sigma, per sample")
+
+
+class BarometerErrors(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    bias_pa: Real = Field(0.0, ge=-2_000, le=2_000)
+    noise_pa: Real = Field(0.0, ge=0, le=2_000, description="1-sigma, per sample")
+
+
+class SensorErrors(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    speed: SpeedSensorErrors = Field(default_factory=SpeedSensorErrors)
+    barometer: BarometerErrors = Field(default_factory=BarometerErrors)
+    seed: int = Field(0, ge=0)
+
+    @property
+    def ideal(self) -> bool:
+        return self.speed == SpeedSensorErrors() and self.barometer == BarometerErrors()
+
+
+class SampledSensors:
+    """The sensor errors of N flights, drawn sample by sample from one seed."""
+
+    def __init__(self, errors: SensorErrors, flights: int, period_s: float) -> None:
+        self.errors, self.period_s = errors, period_s
+        self._rng = np.random.default_rng(errors.seed)
+        self.x_error = np.zeros(flights)  # the unit's x minus the true x
+
+    def _noise(self, sigma: float, n: int) -> np.ndarray:
+        return sigma * self._rng.standard_normal(n) if sigma else np.zeros(n)
+
+    def integrate_speed(self, vx: np.ndarray) -> None:
+        """One sample of the speed sensor, integrated over the period."""
+        s = self.errors.speed
+        error = s.scale_error * vx + s.bias_mps + self._noise(s.noise_mps, len(vx))
+        self.x_error += error * self.period_s
+
+    def altitude(self, y: np.ndarray) -> np.ndarray:
+        """What the altimeter reads for the true altitudes y."""
+        b = self.errors.barometer
+        if b.bias_pa == 0.0 and b.noise_pa == 0.0:
+            return y
+        return _altitude(_pressure(y) + b.bias_pa + self._noise(b.noise_pa, len(y)))
