@@ -60,7 +60,14 @@ class SampledLoop:
         wind_mps,
         period_s: float = DEFAULT_PERIOD_S,
         sensors: SensorErrors | None = None,
+        *,
+        pitch_rad=None,
+        launch_speed_mps=None,
+        thrust_factor=None,
     ):
+        """Per-flight launch dispersion (arrays of N, or None for the config's value):
+        the actual gamma0, speed off the launcher and a factor on the thrust. The
+        reference the loop follows stays the configuration's nominal flight."""
         if not 0 < period_s <= 0.1:
             raise ValueError(f"period_s: must be in (0, 0.1] s, got {period_s}")
         self.config, self.period_s = config, period_s
@@ -76,8 +83,14 @@ class SampledLoop:
             None if sensors is None or sensors.ideal else SampledSensors(sensors, n, period_s)
         )
         full = np.full
+
+        def per_flight(values, default):
+            return full(n, default, dtype=float) if values is None else np.array(values, float)
+
+        self._thrust = v.thrust_n * per_flight(thrust_factor, 1.0)
         self.state = LoopState(
-            0.0, full(n, v.launch_speed_mps), full(n, config.pitch_rad), np.zeros(n),
+            0.0, per_flight(launch_speed_mps, v.launch_speed_mps),
+            per_flight(pitch_rad, config.pitch_rad), np.zeros(n),
             np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n, bool), full(n, np.nan),
             full(n, np.nan),
         )  # fmt: skip
@@ -86,7 +99,7 @@ class SampledLoop:
         v, gamma, _, y = s[0], s[1], s[2], s[3]
         veh = self.config.vehicle
         mass = veh.mass_kg - veh.mass_flow_kgps * t if burning else veh.burnout_mass_kg
-        thrust = veh.thrust_n if burning else 0.0
+        thrust = self._thrust if burning else 0.0
         cg, sg = np.cos(gamma), np.sin(gamma)
         va = v + self.wind * cg
         q = 0.5 * _density(y) * va * np.abs(va)

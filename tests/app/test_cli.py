@@ -189,3 +189,15 @@ def test_console_script_prints_no_traceback_on_bad_input():
     assert proc.returncode == 2
     assert proc.stderr == "ocsbench simulate: error: argument --wind: 'x' is not a number\n"
     assert proc.stdout == ""
+
+
+def test_montecarlo_json(capsys):
+    data = run_json(capsys, "montecarlo", "--flights", "300", "--seed", "4", "--workers", "1")
+    assert data["flights"] == 300 and data["dispersion"]["seed"] == 4
+    assert data["corrected"]["std_m"] < data["uncorrected"]["std_m"]
+    assert len(data["histogram_edges_m"]) == len(data["corrected_counts"]) + 1
+
+
+def test_montecarlo_bad_input_is_one_line(capsys):
+    code, _, err = run_or_exit(capsys, "montecarlo", "--wind-sigma", "40")
+    assert code == 2 and "wind_sigma_mps: input should be less than or equal to 15" in err

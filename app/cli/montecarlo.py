@@ -1,0 +1,73 @@
+"""`ocsbench montecarlo`: dispersion of the range, without and with correction."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
+
+from pydantic import ValidationError
+
+from sim import FlightConfig
+from sim.montecarlo import Dispersion, run_montecarlo
+
+from ..errors import InputError, describe_validation_error
+from .options import add_json_option, add_vehicle_option, count, number, vehicle_from
+from .output import print_json
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser("montecarlo", help="N dispersed flights: range-error statistics")
+    p.add_argument("--flights", type=count, default=1_000, metavar="N")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--pitch", type=number, default=0.785, metavar="RAD", help="nominal gamma0")
+    p.add_argument("--reference-wind", type=number, default=10.0, metavar="MPS")
+    p.add_argument("--wind-sigma", type=number, default=4.0, metavar="MPS")
+    p.add_argument("--thrust-sigma", type=number, default=0.0, metavar="FRACTION")
+    p.add_argument("--launch-speed-sigma", type=number, default=0.0, metavar="MPS")
+    p.add_argument("--pitch-sigma", type=number, default=0.0, metavar="RAD")
+    p.add_argument("--period", type=number, default=0.05, metavar="S", help="loop sample period")
+    p.add_argument("--workers", type=count, default=os.cpu_count() or 1, metavar="N")
+    add_vehicle_option(p)
+    add_json_option(p)
+    p.set_defaults(run=run)
+
+
+def _progress(done: int, total: int) -> None:
+    if sys.stderr.isatty():
+        filled = int(30 * done / total)
+        print(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done:,}/{total:,} flights",
+              end="" if done < total else "\n", file=sys.stderr, flush=True)  # fmt: skip
+
+
+def run(args: argparse.Namespace) -> None:
+    try:
+        config = FlightConfig(vehicle=vehicle_from(args), pitch_rad=args.pitch,
+                              wind_mps=args.reference_wind,
+                              reference_wind_mps=args.reference_wind, correction=True)  # fmt: skip
+        dispersion = Dispersion(
+            flights=args.flights, seed=args.seed, wind_sigma_mps=args.wind_sigma,
+            thrust_sigma=args.thrust_sigma, launch_speed_sigma_mps=args.launch_speed_sigma,
+            pitch_sigma_rad=args.pitch_sigma, period_s=args.period,
+        )  # fmt: skip
+    except ValidationError as exc:
+        raise InputError(describe_validation_error(exc)) from None
+    try:
+        if args.workers == 1:
+            result = run_montecarlo(config, dispersion, progress=_progress)
+        else:
+            with ProcessPoolExecutor(args.workers) as pool:
+                result = run_montecarlo(config, dispersion, pool.map, _progress)
+    except KeyboardInterrupt:  # cancelled: the pool is shut down by the with block
+        raise InputError("cancelled") from None
+    if args.json:
+        print_json({"dispersion": dispersion.model_dump(), **asdict(result)})
+        return
+    print(f"{result.flights:,} flights, target (reference) {result.target_range_m:,.1f} m, "
+          f"wind {args.reference_wind:g} ± {args.wind_sigma:g} m/s (1σ)")  # fmt: skip
+    print(f"{'range error, m':<16} {'mean':>8} {'std':>8} {'p5':>8} {'p50':>8} {'p95':>8}")
+    for label, s in (("without", result.uncorrected), ("with correction", result.corrected)):
+        print(f"{label:<16} {s.mean_m:>8.1f} {s.std_m:>8.1f} {s.p5_m:>8.1f} {s.p50_m:>8.1f} "
+              f"{s.p95_m:>8.1f}")  # fmt: skip

@@ -1,0 +1,147 @@
+"""Monte Carlo dispersion: N flights with seeded random conditions, each flown
+without and with correction, reduced to range-error statistics.
+
+The batch is cut into chunks, each an independent pure function of (config,
+dispersion, chunk index), so any executor — `map`, a process pool, a Dask
+cluster — gives the same numbers for the same seed. Each chunk flies its flights
+together (sim.discrete.SampledLoop, vectorised) against one reference model;
+only per-flight ranges are kept, never time series, so memory grows with N by
+16 bytes a flight.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .config import FlightConfig
+from .discrete import SampledLoop
+from .flight import fly_reference
+from .sensor_errors import SensorErrors
+
+
+class Dispersion(BaseModel):
+    """What varies from flight to flight (1-sigma, normal), and how many flights."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    flights: int = Field(1_000, ge=1, le=1_000_000)
+    seed: int = Field(0, ge=0)
+    wind_sigma_mps: float = Field(4.0, ge=0, le=15, description="actual wind around the reference")
+    thrust_sigma: float = Field(0.0, ge=0, le=0.2, description="fraction of the thrust")
+    launch_speed_sigma_mps: float = Field(0.0, ge=0, le=10)
+    pitch_sigma_rad: float = Field(0.0, ge=0, le=0.05, description="launcher pointing")
+    sensors: SensorErrors | None = Field(None, description="sensor errors (noise drawn per flight)")
+    period_s: float = Field(0.05, gt=0, le=0.1, description="the loop's sample period")
+    chunk_flights: int = Field(2_000, ge=1, le=100_000)
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    index: int
+    winds_mps: np.ndarray
+    uncorrected_m: np.ndarray
+    corrected_m: np.ndarray
+
+
+def chunks(dispersion: Dispersion) -> list[tuple[int, int]]:
+    """(index, flights) of every chunk."""
+    n, size = dispersion.flights, dispersion.chunk_flights
+    return [(i, min(size, n - i * size)) for i in range((n + size - 1) // size)]
+
+
+def fly_chunk(
+    config: FlightConfig, dispersion: Dispersion, index: int, flights: int
+) -> ChunkResult:
+    """One chunk: its own random stream (spawned from the seed), its flights together."""
+    rng = np.random.default_rng(np.random.SeedSequence(dispersion.seed).spawn(index + 1)[index])
+    d = dispersion
+    reference_wind = config.effective_reference_wind_mps
+    winds = np.clip(reference_wind + d.wind_sigma_mps * rng.standard_normal(flights), -30, 30)
+    launch = {
+        "pitch_rad": config.pitch_rad + d.pitch_sigma_rad * rng.standard_normal(flights),
+        "launch_speed_mps": config.vehicle.launch_speed_mps
+        + d.launch_speed_sigma_mps * rng.standard_normal(flights),
+        "thrust_factor": 1.0 + d.thrust_sigma * rng.standard_normal(flights),
+    }
+    sensors = d.sensors
+    if sensors is not None:  # each chunk draws its own sensor noise
+        sensors = sensors.model_copy(update={"seed": int(rng.integers(2**63))})
+    reference = fly_reference(config)
+    ranges = {}
+    for correction in (False, True):
+        cfg = config.model_copy(update={"correction": correction})
+        loop = SampledLoop(cfg, winds, d.period_s, sensors if correction else None, **launch)
+        while not loop.done:
+            loop.step(reference.f_m(loop.state.t))
+        ranges[correction] = loop.state.range_m.copy()
+    return ChunkResult(index, winds, ranges[False], ranges[True])
+
+
+@dataclass(frozen=True)
+class ErrorStats:
+    mean_m: float
+    std_m: float
+    p5_m: float
+    p50_m: float
+    p95_m: float
+    min_m: float
+    max_m: float
+
+    @classmethod
+    def of(cls, errors: np.ndarray) -> ErrorStats:
+        p5, p50, p95 = np.percentile(errors, [5, 50, 95])
+        return cls(float(errors.mean()), float(errors.std()), float(p5), float(p50),
+                   float(p95), float(errors.min()), float(errors.max()))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class MonteCarloResult:
+    flights: int
+    target_range_m: float  # the reference model's range: what every flight aims at
+    uncorrected: ErrorStats
+    corrected: ErrorStats
+    histogram_edges_m: tuple[float, ...]
+    uncorrected_counts: tuple[int, ...]
+    corrected_counts: tuple[int, ...]
+
+
+def summarize(config: FlightConfig, results: Iterable[ChunkResult], bins: int = 40):
+    ordered = sorted(results, key=lambda r: r.index)
+    target = fly_reference(config).range_m
+    unc = np.concatenate([r.uncorrected_m for r in ordered]) - target
+    cor = np.concatenate([r.corrected_m for r in ordered]) - target
+    edges = np.histogram_bin_edges(np.concatenate([unc, cor]), bins=bins)
+    return MonteCarloResult(
+        flights=len(unc),
+        target_range_m=target,
+        uncorrected=ErrorStats.of(unc),
+        corrected=ErrorStats.of(cor),
+        histogram_edges_m=tuple(float(e) for e in edges),
+        uncorrected_counts=tuple(int(c) for c in np.histogram(unc, edges)[0]),
+        corrected_counts=tuple(int(c) for c in np.histogram(cor, edges)[0]),
+    )
+
+
+def run_montecarlo(
+    config: FlightConfig,
+    dispersion: Dispersion,
+    map_chunks: Callable | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> MonteCarloResult:
+    """All chunks through `map_chunks(fn, configs, dispersions, indices, sizes)`
+    (default: the builtin map, here); `progress(flights_done, flights)` after each."""
+    plan = chunks(dispersion)
+    mapper = map_chunks or map
+    results, done = [], 0
+    calls = mapper(fly_chunk, [config] * len(plan), [dispersion] * len(plan),
+                   [i for i, _ in plan], [n for _, n in plan])  # fmt: skip
+    for result in calls:
+        results.append(result)
+        done += len(result.corrected_m)
+        if progress is not None:
+            progress(done, dispersion.flights)
+    return summarize(config, results)
