@@ -66,12 +66,27 @@ def measure(repeat: int, vehicle: Vehicle | None = None) -> dict[str, object]:
     }
 
 
+def _montecarlo_10k_s() -> float:
+    """10,000 dispersed cases (each flown without and with correction), two processes."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from sim.montecarlo import Dispersion, run_montecarlo
+
+    config = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
+    with ProcessPoolExecutor(2) as pool:
+        pool.submit(int).result()  # the workers are up before the clock starts
+        start = time.perf_counter()
+        run_montecarlo(config, Dispersion(flights=10_000, seed=1), pool.map)
+        return time.perf_counter() - start
+
+
 def run_bench(args: argparse.Namespace) -> None:
     result = measure(args.repeat, vehicle_from(args))
     if not args.no_api:
         from .bench_api import measure_api
 
         result.update(measure_api(max(5, args.repeat // 2)))
+    result["montecarlo_10k_s"] = _montecarlo_10k_s()
     if not args.no_device:
         from .bench_device import measure_device
 
