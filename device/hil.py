@@ -106,9 +106,10 @@ def _percentiles(values_ms: list[float]) -> dict[str, float]:
 
 
 def _wait_until(deadline: float) -> None:
-    """Sleep most of the way, then spin: time.sleep alone overshoots by ~0.1 ms."""
-    while (remaining := deadline - time.perf_counter()) > 0.0015:
-        time.sleep(remaining - 0.001)
+    """Sleep most of the way, then spin the last 0.3 ms: time.sleep alone overshoots
+    by ~0.1 ms. (The spin holds the GIL: keep other Python threads off this process.)"""
+    while (remaining := deadline - time.perf_counter()) > 0.0005:
+        time.sleep(remaining - 0.0003)
     while time.perf_counter() < deadline:
         pass
 

@@ -44,7 +44,6 @@ class LoopState:
     gamma: np.ndarray
     x: np.ndarray
     y: np.ndarray
-    x_sensed: np.ndarray
     alpha: np.ndarray
     landed: np.ndarray  # bool
     range_m: np.ndarray  # NaN until landed
@@ -91,8 +90,7 @@ class SampledLoop:
         self.state = LoopState(
             0.0, per_flight(launch_speed_mps, v.launch_speed_mps),
             per_flight(pitch_rad, config.pitch_rad), np.zeros(n),
-            np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n, bool), full(n, np.nan),
-            full(n, np.nan),
+            np.zeros(n), np.zeros(n), np.zeros(n, bool), full(n, np.nan), full(n, np.nan),
         )  # fmt: skip
 
     def _rates(self, t, s, alpha, burning):
@@ -103,10 +101,16 @@ class SampledLoop:
         cg, sg = np.cos(gamma), np.sin(gamma)
         va = v + self.wind * cg
         q = 0.5 * _density(y) * va * np.abs(va)
-        dv = (thrust * np.cos(alpha) - q * self._drag) / mass - G0 * sg
-        dgamma = (q * self._lift * alpha + thrust * np.sin(alpha)) / (mass * v) - G0 * cg / v
-        vx = v * cg
-        return np.stack([dv, dgamma, vx, v * sg, vx])  # ideal speed sensor: x_sensed' = vx
+        out = np.empty((4, len(v)))
+        if self._gain == 0.0:  # uncorrected: alpha stays 0, no fin terms to compute
+            out[0] = (thrust - q * self._drag) / mass - G0 * sg
+            out[1] = -G0 * cg / v
+        else:
+            out[0] = (thrust * np.cos(alpha) - q * self._drag) / mass - G0 * sg
+            out[1] = (q * self._lift * alpha + thrust * np.sin(alpha)) / (mass * v) - G0 * cg / v
+        out[2] = v * cg
+        out[3] = v * sg
+        return out
 
     def _rk4(self, t, h, s, alpha_at, burning):
         k1 = self._rates(t, s, alpha_at(0.0), burning)
@@ -118,11 +122,12 @@ class SampledLoop:
     def command(self, f_m: float) -> np.ndarray:
         """The fin command from the sensors now and the reference f_m now."""
         st = self.state
+        # The speed sensor integrated by the unit gives the true x plus its error.
         if self.sensors is None:
-            delta = np.hypot(st.x_sensed, st.y) - f_m
+            delta = np.hypot(st.x, st.y) - f_m
         else:
             self.sensors.integrate_speed(st.v * np.cos(st.gamma))
-            x_unit = st.x_sensed + self.sensors.x_error
+            x_unit = st.x + self.sensors.x_error
             delta = np.hypot(x_unit, self.sensors.altitude(st.y)) - f_m
         return np.clip(-self._gain * delta, -self._limit, self._limit)
 
@@ -135,7 +140,7 @@ class SampledLoop:
         def alpha_at(dt):  # the lag's exact response to the held command
             return u + (alpha0 - u) * math.exp(-dt / tau)
 
-        s0 = np.stack([st.v, st.gamma, st.x, st.y, st.x_sensed])
+        s0 = np.stack([st.v, st.gamma, st.x, st.y])
         t0, t1, tb = st.t, st.t + h, self.config.vehicle.burn_time_s
         if t0 < tb < t1:
             mid, _, _ = self._rk4(t0, tb - t0, s0, alpha_at, True)
@@ -153,7 +158,7 @@ class SampledLoop:
             st.landing_time_s[down] = t0 + frac * h
             st.landed[down] = True
         keep = flying & ~down
-        for name, row in zip(("v", "gamma", "x", "y", "x_sensed"), s1):
+        for name, row in zip(("v", "gamma", "x", "y"), s1):
             getattr(st, name)[keep] = row[keep]
         st.alpha[keep] = alpha1[keep]
         st.t = t1

@@ -69,7 +69,8 @@ def test_lost_samples_are_held_and_counted_not_fatal():
         FaultyLink(emu.url, Faults(drop=0.02), seed=5) as link,
         DeviceClient(link.url, timeout_s=0.3, retries=8) as dev,
     ):
-        result = fly_realtime(dev, config, [16.0], speed=25.0)
+        # Speed 10: the fault proxy is Python threads in this process, and needs the time.
+        result = fly_realtime(dev, config, [16.0], speed=10.0)
     assert result.timing["late_samples"] > 20  # ~2 % of ~6,000 samples lost
     assert abs(result.range_m[0] - table2_point(16.0)) < 10.0
 
