@@ -22,6 +22,18 @@ CREATE TABLE IF NOT EXISTS configs (
     created_at TEXT NOT NULL,
     updated_at TEXT NOT NULL
 );
+CREATE TABLE IF NOT EXISTS studies (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    kind TEXT NOT NULL,
+    status TEXT NOT NULL
+        CHECK (status IN ('running', 'finished', 'failed', 'aborted', 'cancelled')),
+    request TEXT NOT NULL,
+    progress REAL NOT NULL DEFAULT 0,
+    result TEXT,
+    error TEXT,
+    created_at TEXT NOT NULL,
+    finished_at TEXT
+);
 CREATE TABLE IF NOT EXISTS runs (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
     status TEXT NOT NULL CHECK (status IN ('running', 'finished', 'failed', 'aborted')),
@@ -138,13 +150,17 @@ class Database:
         )
 
     def abort_interrupted_runs(self) -> int:
-        """Runs still 'running' at start-up were cut off by a stop: mark them aborted."""
-        cur = self._run(
-            "UPDATE runs SET status = 'aborted', error = 'the server stopped during the run', "
-            "finished_at = ? WHERE status = 'running'",
-            (_now(),),
-        )
-        return cur.rowcount
+        """Runs and studies still 'running' at start-up were cut off by a stop."""
+        count = 0
+        for table in ("runs", "studies"):
+            cur = self._run(
+                f"UPDATE {table} SET status = 'aborted', "
+                "error = 'the server stopped during the run', finished_at = ? "
+                "WHERE status = 'running'",
+                (_now(),),
+            )
+            count += cur.rowcount
+        return count
 
     def list_runs(self) -> list[dict[str, Any]]:
         rows = self._run(
@@ -173,3 +189,52 @@ class Database:
         if series:
             out["series"] = json.loads(row["series"]) if row["series"] else None
         return out
+
+    # -- studies (Monte Carlo) ------------------------------------------------
+
+    def create_study(self, kind: str, request: dict[str, Any]) -> int:
+        cur = self._run(
+            "INSERT INTO studies (kind, status, request, created_at) VALUES (?, 'running', ?, ?)",
+            (kind, json.dumps(request), _now()),
+        )
+        return cur.lastrowid
+
+    def study_progress(self, study_id: int, progress: float) -> None:
+        self._run(
+            "UPDATE studies SET progress = ? WHERE id = ? AND status = 'running'",
+            (progress, study_id),
+        )
+
+    def end_study(
+        self, study_id: int, status: str, result: dict | None = None, error: str | None = None
+    ) -> None:
+        self._run(
+            "UPDATE studies SET status = ?, result = ?, error = ?, finished_at = ?, "
+            "progress = CASE WHEN ? = 'finished' THEN 1 ELSE progress END "
+            "WHERE id = ? AND status = 'running'",
+            (status, json.dumps(result) if result else None, error, _now(), status, study_id),
+        )
+
+    def get_study(self, study_id: int) -> dict[str, Any]:
+        row = self._run("SELECT * FROM studies WHERE id = ?", (study_id,)).fetchone()
+        if row is None:
+            raise NotFound(f"study {study_id} does not exist")
+        return self._study(row)
+
+    def list_studies(self) -> list[dict[str, Any]]:
+        rows = self._run("SELECT * FROM studies ORDER BY id DESC").fetchall()
+        return [self._study(row) for row in rows]
+
+    @staticmethod
+    def _study(row: sqlite3.Row) -> dict[str, Any]:
+        return {
+            "id": row["id"],
+            "kind": row["kind"],
+            "status": row["status"],
+            "request": json.loads(row["request"]),
+            "progress": row["progress"],
+            "result": json.loads(row["result"]) if row["result"] else None,
+            "error": row["error"],
+            "created_at": row["created_at"],
+            "finished_at": row["finished_at"],
+        }

@@ -16,7 +16,7 @@ from device.client import CommitRefused, DeviceError, DeviceRefused, DeviceTimeo
 from device.emulator import EmulatorError
 from sim import IntegrationError, UnreachableRangeError, Vehicle
 
-from .api import configs, device, flights, health, runs
+from .api import configs, device, flights, health, montecarlo, runs
 from .api import scene as scene_relay
 from .db import Conflict, Database, NotFound
 from .device_link import DeviceLink
@@ -26,6 +26,7 @@ from .scene import LiveScene
 from .schemas import ERROR_RESPONSES
 from .security import generate_token, require_token
 from .settings import Settings
+from .studies import StudyManager
 
 log = logging.getLogger("ocsbench")
 API_PREFIX = "/api/v1"
@@ -57,11 +58,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             scene = None
         app.state.scene = scene
         app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
+        app.state.studies = StudyManager(db)
         app.state.vehicle = Vehicle()
         try:
             yield
         finally:
             app.state.runs.shutdown()
+            app.state.studies.shutdown()
             if scene is not None:
                 scene.stop()
             link.stop()
@@ -80,7 +83,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     api = APIRouter(
         prefix=API_PREFIX, dependencies=[Depends(require_token)], responses=ERROR_RESPONSES
     )
-    for module in (health, flights, configs, runs, device):
+    for module in (health, flights, configs, runs, montecarlo, device):
         api.include_router(module.router)
     api.include_router(scene_relay.api_router)
     app.include_router(api)

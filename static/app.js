@@ -316,6 +316,79 @@ $("compute-table2").addEventListener("click", (e) =>
   })
 );
 
+// ---- Monte Carlo ----
+let mcStudy = null;
+
+function showStudy(study) {
+  $("mc-progress").value = study.progress;
+  const r = study.result;
+  $("mc-status").textContent = study.status === "running"
+    ? `study ${study.id}: ${num(study.progress * 100, 0)} % of ${num(study.request.dispersion.flights, 0)} cases`
+    : `study ${study.id}: ${study.status}${study.error ? ` (${study.error})` : ""}`;
+  if (!r) return;
+  const tbody = $("mc-stats").querySelector("tbody");
+  tbody.replaceChildren();
+  for (const [label, st] of [["without correction", r.uncorrected], ["with correction", r.corrected]]) {
+    const tr = document.createElement("tr");
+    for (const c of [label, num(st.mean_m), num(st.std_m), num(st.p5_m), num(st.p95_m)])
+      tr.append(Object.assign(document.createElement("td"), { textContent: c }));
+    tbody.append(tr);
+  }
+  $("mc-stats").hidden = false;
+  const edges = r.histogram_edges_m;
+  const centres = edges.slice(0, -1).map((e, i) => (e + edges[i + 1]) / 2);
+  const el = $("chart-mc");
+  el.replaceChildren();
+  const bars = uPlot.paths.bars({ size: [0.9, 100] });
+  new uPlot({
+    title: `${num(r.flights, 0)} cases: range error vs the reference`,
+    width: Math.max(el.clientWidth || 500, 320), height: 240, scales: { x: { time: false } },
+    series: [
+      { label: "range error, m" },
+      { label: "without correction", stroke: "#d1495b", fill: "#d1495b55", paths: bars },
+      { label: "with correction", stroke: "#1f5fbf", fill: "#1f5fbf88", paths: bars },
+    ],
+    axes: [{ label: "range error, m" }, { label: "cases" }],
+  }, [centres, r.uncorrected_counts, r.corrected_counts], el);
+}
+
+async function followStudy(id) {
+  mcStudy = id;
+  $("mc-cancel").disabled = false;
+  try {
+    for (;;) {
+      const study = await api("GET", `/montecarlo/${id}`);
+      showStudy(study);
+      if (study.status !== "running") return study;
+      await new Promise((r) => setTimeout(r, 300));
+    }
+  } finally {
+    $("mc-cancel").disabled = true;
+    mcStudy = null;
+  }
+}
+
+$("mc-start").addEventListener("click", (e) =>
+  guarded(e.target, async () => {
+    const dispersion = {
+      flights: readNumber("mc-flights", "cases"),
+      wind_sigma_mps: readNumber("mc-sigma", "wind σ"),
+      seed: readNumber("mc-seed", "seed"),
+    };
+    const started = await api("POST", "/montecarlo", {
+      reference_wind_mps: readNumber("reference-wind", "reference wind"),
+      dispersion,
+    });
+    await followStudy(started.id);
+  })
+);
+
+$("mc-cancel").addEventListener("click", () =>
+  guarded(null, async () => {
+    if (mcStudy != null) await api("DELETE", `/montecarlo/${mcStudy}`);
+  })
+);
+
 // ---- live scene ----
 $("clear-scene").addEventListener("click", (e) =>
   guarded(e.target, () => api("DELETE", "/scene/runs"))

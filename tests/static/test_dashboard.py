@@ -145,3 +145,16 @@ def test_saved_configuration_round_trip(page):
     page.fill("#range", "1")
     page.locator("#configs li", has_text="battery B").get_by_role("button", name="load").click()
     expect(page.locator("#range")).to_have_value("9500")
+
+
+def test_monte_carlo_panel(page):
+    page.fill("#mc-flights", "600")
+    page.fill("#mc-sigma", "4")
+    page.click("#mc-start")
+    expect(page.locator("#mc-status")).to_contain_text("finished", timeout=60_000)
+    expect(page.locator("#mc-stats tbody tr")).to_have_count(2)
+    page.wait_for_selector("#chart-mc canvas")
+    page.wait_for_timeout(300)
+    assert canvas_has_ink(page, "#chart-mc canvas")
+    assert page.locator("#mc-progress").evaluate("p => p.value") == 1
+    page.locator("#montecarlo").screenshot(path=str(ARTIFACTS / "dashboard-montecarlo.png"))

@@ -1,0 +1,87 @@
+"""Monte Carlo studies: started at once, flown by a process pool, stored when done,
+cancellable between chunks."""
+
+from __future__ import annotations
+
+import multiprocessing
+import threading
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import asdict
+
+from sim import FlightConfig
+from sim.montecarlo import Dispersion, run_montecarlo
+
+from .db import Database
+
+
+class Cancelled(Exception):
+    pass
+
+
+class StudyManager:
+    def __init__(self, db: Database, workers: int = 2) -> None:
+        self.db, self.workers = db, workers
+        self._pool: ProcessPoolExecutor | None = None
+        self._cancel: dict[int, threading.Event] = {}
+        self._threads: list[threading.Thread] = []
+        self._lock = threading.Lock()
+
+    def _executor(self) -> ProcessPoolExecutor:
+        with self._lock:
+            if self._pool is None:
+                # forkserver, not fork: the server has threads (uvicorn, viser, runs), and
+                # a forked child can inherit one of their locks held, and hang.
+                context = multiprocessing.get_context("forkserver")
+                self._pool = ProcessPoolExecutor(self.workers, mp_context=context)
+            return self._pool
+
+    def shutdown(self) -> None:
+        for event in self._cancel.values():
+            event.set()
+        for thread in self._threads:
+            thread.join(timeout=30)
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def start(self, config: FlightConfig, dispersion: Dispersion, request: dict) -> int:
+        study_id = self.db.create_study("montecarlo", request)
+        cancel = self._cancel[study_id] = threading.Event()
+        thread = threading.Thread(
+            target=self._work, args=(study_id, config, dispersion, cancel), daemon=True
+        )
+        self._threads = [t for t in self._threads if t.is_alive()] + [thread]
+        thread.start()
+        return study_id
+
+    def cancel(self, study_id: int) -> bool:
+        event = self._cancel.get(study_id)
+        if event is None:
+            return False
+        event.set()
+        return True
+
+    def _work(self, study_id, config, dispersion, cancel: threading.Event) -> None:
+        pool = self._executor()
+        futures: list[Future] = []
+
+        def ordered_map(fn, *columns):
+            futures.extend(pool.submit(fn, *args) for args in zip(*columns))
+            for future in futures:
+                if cancel.is_set():
+                    raise Cancelled
+                yield future.result()
+
+        def progress(done: int, total: int) -> None:
+            self.db.study_progress(study_id, done / total)
+
+        try:
+            result = run_montecarlo(config, dispersion, ordered_map, progress)
+            self.db.end_study(study_id, "finished", asdict(result))
+        except Cancelled:
+            self.db.end_study(study_id, "cancelled", error="cancelled by the user")
+        except Exception as exc:  # stored with the study, shown to the user
+            self.db.end_study(study_id, "failed", error=f"{type(exc).__name__}: {exc}")
+        finally:
+            for future in futures:
+                future.cancel()
+            self._cancel.pop(study_id, None)

@@ -1,0 +1,55 @@
+import time
+
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+
+SMALL = {"dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200}}
+
+
+def wait_for_study(client, study_id, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        study = client.get(f"/api/v1/montecarlo/{study_id}").json()
+        if study["status"] != "running":
+            return study
+        time.sleep(0.05)
+    raise AssertionError("study still running")
+
+
+def test_a_study_runs_in_the_background_and_stores_its_statistics(client):
+    r = client.post("/api/v1/montecarlo", json=SMALL)
+    assert r.status_code == 202
+    study = wait_for_study(client, r.json()["id"])
+    assert study["status"] == "finished" and study["progress"] == 1.0
+    result = study["result"]
+    assert result["flights"] == 800
+    assert result["corrected"]["std_m"] < 0.2 * result["uncorrected"]["std_m"]
+    assert [s["id"] for s in client.get("/api/v1/montecarlo").json()] == [study["id"]]
+
+
+def test_a_study_can_be_cancelled(client):
+    big = {"dispersion": {"flights": 200_000, "seed": 1, "chunk_flights": 500}}
+    study_id = client.post("/api/v1/montecarlo", json=big).json()["id"]
+    time.sleep(0.5)
+    assert client.delete(f"/api/v1/montecarlo/{study_id}").status_code == 202
+    study = wait_for_study(client, study_id)
+    assert study["status"] == "cancelled" and study["progress"] < 1.0
+
+
+def test_bad_dispersion_is_422(client):
+    r = client.post("/api/v1/montecarlo", json={"dispersion": {"wind_sigma_mps": 40}})
+    assert r.status_code == 422
+    assert r.json()["detail"].startswith("dispersion.wind_sigma_mps: input should be less")
+
+
+def test_studies_survive_a_restart_and_an_interrupted_one_is_aborted(settings):
+    with TestClient(create_app(settings)) as c:
+        done = wait_for_study(c, c.post("/api/v1/montecarlo", json=SMALL).json()["id"])
+        c.app.state.db.create_study(
+            "montecarlo", {"left": "running"}
+        )  # as a killed server leaves it
+    with TestClient(create_app(settings)) as c:
+        studies = {s["id"]: s for s in c.get("/api/v1/montecarlo").json()}
+        assert studies[done["id"]] == done
+        assert [s["status"] for s in studies.values() if s["id"] != done["id"]] == ["aborted"]
