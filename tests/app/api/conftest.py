@@ -20,14 +20,19 @@ def client(settings):
         yield c
 
 
-def wait_for_run(client, run_id, timeout=10.0):
+def wait_until_done(client, path, timeout=60.0):
+    """GET `path` until its status is no longer 'running' (a run, a study)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        run = client.get(f"/api/v1/runs/{run_id}").json()
-        if run["status"] != "running":
-            return run
+        item = client.get(path).json()
+        if item["status"] != "running":
+            return item
         time.sleep(0.02)
-    raise AssertionError(f"run {run_id} still running after {timeout} s")
+    raise AssertionError(f"{path} still running after {timeout} s")
+
+
+def wait_for_run(client, run_id):
+    return wait_until_done(client, f"/api/v1/runs/{run_id}")
 
 
 @pytest.fixture

@@ -4,17 +4,13 @@ from fastapi.testclient import TestClient
 
 from app.main import create_app
 
+from .conftest import wait_until_done
+
 SMALL = {"dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200}}
 
 
-def wait_for_study(client, study_id, timeout=60.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        study = client.get(f"/api/v1/montecarlo/{study_id}").json()
-        if study["status"] != "running":
-            return study
-        time.sleep(0.05)
-    raise AssertionError("study still running")
+def wait_for_study(client, study_id):
+    return wait_until_done(client, f"/api/v1/montecarlo/{study_id}")
 
 
 def test_a_study_runs_in_the_background_and_stores_its_statistics(client):
