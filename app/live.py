@@ -23,11 +23,16 @@ def free_port() -> int:
 
 
 @contextmanager
-def serve_in_thread(database_path: Path) -> Iterator[str]:
+def serve_in_thread(database_path: Path, **settings) -> Iterator[str]:
     """Start on 127.0.0.1 with its own database; yields the base URL."""
     port = free_port()
     app = create_app(
-        Settings(port=port, database_url=f"sqlite:///{database_path}", viser_port=free_port())
+        Settings(
+            port=port,
+            database_url=f"sqlite:///{database_path}",
+            viser_port=free_port(),
+            **settings,
+        )
     )
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="error"))
     thread = threading.Thread(target=server.run, daemon=True)

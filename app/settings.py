@@ -20,6 +20,7 @@ class Settings(BaseSettings):
     database_url: str = DEFAULT_DATABASE_URL
     device_url: str | None = Field(None, description="empty: start the host emulator")
     viser_port: int = Field(8080, ge=1, le=65535)
+    max_study_flights: int = Field(1_000_000, ge=1, description="largest Monte Carlo study")
 
     @field_validator("database_url")
     @classmethod

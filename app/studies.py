@@ -25,6 +25,7 @@ class StudyManager:
         self._cancel: dict[int, threading.Event] = {}
         self._threads: list[threading.Thread] = []
         self._lock = threading.Lock()
+        self._stopping = threading.Event()
 
     def _executor(self) -> ProcessPoolExecutor:
         with self._lock:
@@ -36,12 +37,18 @@ class StudyManager:
             return self._pool
 
     def shutdown(self) -> None:
-        for event in self._cancel.values():
+        """Stop now: the studies still running are left for the next start to mark
+        aborted; the chunks in flight are killed, not waited for."""
+        self._stopping.set()
+        for event in list(self._cancel.values()):
             event.set()
-        for thread in self._threads:
-            thread.join(timeout=30)
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
+            workers = list(getattr(self._pool, "_processes", {}).values())
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            for process in workers:
+                process.terminate()
+        for thread in self._threads:
+            thread.join(timeout=10)
 
     def start(self, config: FlightConfig, dispersion: Dispersion, request: dict) -> int:
         study_id = self.db.create_study("montecarlo", request)
@@ -77,10 +84,13 @@ class StudyManager:
         try:
             result = run_montecarlo(config, dispersion, ordered_map, progress)
             self.db.end_study(study_id, "finished", asdict(result))
-        except Cancelled:
-            self.db.end_study(study_id, "cancelled", error="cancelled by the user")
-        except Exception as exc:  # stored with the study, shown to the user
-            self.db.end_study(study_id, "failed", error=f"{type(exc).__name__}: {exc}")
+        except Exception as exc:
+            if self._stopping.is_set():  # the server is stopping: it stays 'running'
+                return  # for the next start to mark aborted, as any interrupted run
+            if isinstance(exc, Cancelled):
+                self.db.end_study(study_id, "cancelled", error="cancelled by the user")
+            else:  # stored with the study, shown to the user
+                self.db.end_study(study_id, "failed", error=f"{type(exc).__name__}: {exc}")
         finally:
             for future in futures:
                 future.cancel()

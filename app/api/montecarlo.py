@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter, Request, status
+from fastapi import APIRouter, HTTPException, Request, status
 from pydantic import BaseModel, ConfigDict, Field
 
 from sim import FlightConfig
 from sim.montecarlo import Dispersion
 
 from ..schemas import Wind
-from .deps import DatabaseDep, RowId, VehicleDep
+from .deps import DatabaseDep, RowId, SettingsDep, VehicleDep
 
 router = APIRouter(prefix="/montecarlo", tags=["montecarlo"])
 
@@ -37,7 +37,16 @@ class Study(BaseModel):
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
-def start(body: MonteCarloIn, request: Request, vehicle: VehicleDep) -> dict[str, Any]:
+def start(
+    body: MonteCarloIn, request: Request, vehicle: VehicleDep, settings: SettingsDep
+) -> dict[str, Any]:
+    limit = settings.max_study_flights
+    if body.dispersion.flights > limit:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            detail=f"dispersion.flights: at most {limit:,} on this server "
+            f"(OCS_MAX_STUDY_FLIGHTS), got {body.dispersion.flights:,}",
+        )
     config = FlightConfig(vehicle=vehicle, pitch_rad=body.pitch_rad,
                           wind_mps=body.reference_wind_mps,
                           reference_wind_mps=body.reference_wind_mps, correction=True)  # fmt: skip

@@ -25,7 +25,7 @@ def test_a_study_runs_in_the_background_and_stores_its_statistics(client):
 
 
 def test_a_study_can_be_cancelled(client):
-    big = {"dispersion": {"flights": 200_000, "seed": 1, "chunk_flights": 500}}
+    big = {"dispersion": {"flights": 20_000, "seed": 1, "chunk_flights": 500}}
     study_id = client.post("/api/v1/montecarlo", json=big).json()["id"]
     time.sleep(0.5)
     assert client.delete(f"/api/v1/montecarlo/{study_id}").status_code == 202
@@ -49,3 +49,24 @@ def test_studies_survive_a_restart_and_an_interrupted_one_is_aborted(settings):
         studies = {s["id"]: s for s in c.get("/api/v1/montecarlo").json()}
         assert studies[done["id"]] == done
         assert [s["status"] for s in studies.values() if s["id"] != done["id"]] == ["aborted"]
+
+
+def test_the_server_caps_the_size_of_a_study(tmp_path):
+    from app.settings import Settings
+
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/db", max_study_flights=1000)
+    with TestClient(create_app(settings)) as c:
+        r = c.post("/api/v1/montecarlo", json={"dispersion": {"flights": 5000}})
+    assert r.status_code == 422
+    assert r.json()["detail"].startswith("dispersion.flights: at most 1,000 on this server")
+
+
+def test_stopping_the_server_kills_a_big_study_and_leaves_it_for_abort(settings):
+    big = {"dispersion": {"flights": 500_000, "seed": 1, "chunk_flights": 50_000}}
+    start = time.monotonic()
+    with TestClient(create_app(settings)) as c:
+        study_id = c.post("/api/v1/montecarlo", json=big).json()["id"]
+        time.sleep(1.0)
+    assert time.monotonic() - start < 15  # did not wait for the chunks in flight
+    with TestClient(create_app(settings)) as c:
+        assert c.get(f"/api/v1/montecarlo/{study_id}").json()["status"] == "aborted"

@@ -13,7 +13,10 @@ from tests.live_server import serve
 
 @pytest.fixture(scope="module")
 def live_server(tmp_path_factory):
-    with serve(tmp_path_factory.mktemp("schemathesis") / "ocs.sqlite3") as url:
+    # Generated bodies ask for studies of up to a million flights; cap them (a 422
+    # beyond) so the fuzzing stays a fuzzing and not a load test.
+    db = tmp_path_factory.mktemp("schemathesis") / "ocs.sqlite3"
+    with serve(db, max_study_flights=500) as url:
         yield url
 
 
