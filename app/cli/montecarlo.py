@@ -30,6 +30,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--pitch-sigma", type=number, default=0.0, metavar="RAD")
     p.add_argument("--period", type=number, default=0.05, metavar="S", help="loop sample period")
     p.add_argument("--workers", type=count, default=os.cpu_count() or 1, metavar="N")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="a Dask scheduler (tcp://HOST:PORT): chunks go to its workers")  # fmt: skip
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run)
@@ -40,6 +42,27 @@ def _progress(done: int, total: int) -> None:
         filled = int(30 * done / total)
         print(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done:,}/{total:,} flights",
               end="" if done < total else "\n", file=sys.stderr, flush=True)  # fmt: skip
+
+
+def dask_map(client):
+    """An ordered map over a Dask cluster: the same chunks, so the same numbers."""
+
+    def mapper(fn, *columns):
+        for future in client.map(fn, *columns, pure=False):
+            yield future.result()
+
+    return mapper
+
+
+def _on_dask(address: str, config, dispersion):
+    from distributed import Client
+
+    try:
+        client = Client(address, timeout="10s")
+    except OSError as exc:
+        raise InputError(f"--scheduler: cannot reach {address}: {exc}") from None
+    with client:
+        return run_montecarlo(config, dispersion, dask_map(client), _progress)
 
 
 def run(args: argparse.Namespace) -> None:
@@ -55,7 +78,9 @@ def run(args: argparse.Namespace) -> None:
     except ValidationError as exc:
         raise InputError(describe_validation_error(exc)) from None
     try:
-        if args.workers == 1:
+        if args.scheduler:
+            result = _on_dask(args.scheduler, config, dispersion)
+        elif args.workers == 1:
             result = run_montecarlo(config, dispersion, progress=_progress)
         else:
             with ProcessPoolExecutor(args.workers) as pool:
