@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -102,3 +103,37 @@ def table2_document(vehicle: Vehicle, rows=None) -> dict[str, Any]:
             for r in rows
         ],
     }
+
+
+def run_hil_flight(request: FlightRequest, vehicle: Vehicle, device_link) -> tuple[dict, dict]:
+    """A run with the device's RM in the loop: summary (with the timing report) and
+    series every SERIES_INTERVAL_S, in the same columns as a simulated run."""
+    from device.hil import fly_lockstep  # the app may run without a device layer in use
+
+    config = flight_config(request, vehicle).model_copy(update={"correction": True})
+    every = round(SERIES_INTERVAL_S / 0.01)
+    result = device_link.call(
+        lambda client: fly_lockstep(client, config, [config.wind_mps], record_every=every)
+    )
+    series = result.series
+    out = {
+        "range_m": result.range_m[0],
+        "flight_time_s": result.landing_time_s[0],
+        "apogee_m": max(series["y"]),
+        "max_speed_mps": max(series["v"]),
+        "impact_speed_mps": series["v"][-1],
+        "reference_range_m": series["f_m"][-1],
+        "pitch_rad": config.pitch_rad,
+        "pitch_deg": math.degrees(config.pitch_rad),
+        "wind_mps": config.wind_mps,
+        "reference_wind_mps": config.effective_reference_wind_mps,
+        "correction": True,
+        "drag_coefficient": vehicle.drag_coefficient,
+        "lift_slope_per_rad": vehicle.lift_slope_per_rad,
+        "loop": config.loop.model_dump(),
+        "hil": True,
+        "timing": result.timing,
+        "target_range_m": request.target,
+        "range_error_m": None if request.target is None else result.range_m[0] - request.target,
+    }
+    return out, series

@@ -8,7 +8,7 @@ from concurrent.futures import ThreadPoolExecutor
 from sim import Vehicle
 
 from .db import Database
-from .flights import run_flight
+from .flights import run_flight, run_hil_flight
 from .schemas import FlightRequest
 
 
@@ -22,14 +22,18 @@ class RunManager:
     def shutdown(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
-    def start(self, request: FlightRequest, vehicle: Vehicle) -> int:
-        run_id = self.db.create_run(request.model_dump())
+    def start(self, request: FlightRequest, vehicle: Vehicle, device_link=None) -> int:
+        """A simulated run, or with `device_link` a hardware-in-the-loop one."""
+        run_id = self.db.create_run({**request.model_dump(), "hil": device_link is not None})
         loop = asyncio.get_running_loop()
         done = self._done[run_id] = asyncio.Event()
 
         def work() -> None:
             try:
-                summary, series = run_flight(request, vehicle)
+                if device_link is None:
+                    summary, series = run_flight(request, vehicle)
+                else:
+                    summary, series = run_hil_flight(request, vehicle, device_link)
                 self.db.finish_run(run_id, summary, series)
                 if self._on_finished is not None:
                     self._on_finished(run_id, series)

@@ -64,7 +64,14 @@ class ConfigOut(ConfigIn):
 
 
 class RunIn(FlightRequest):
-    config_id: int | None = Field(None, ge=1, description="start from a saved configuration")
+    config_id: int | None = Field(None, ge=1, le=2**63 - 1, description="a saved configuration")
+    hil: bool = Field(False, description="the device's reference model in the loop (lockstep)")
+
+    @model_validator(mode="after")
+    def _hil_needs_the_loop(self) -> RunIn:
+        if self.hil and not self.correction and self.config_id is None:
+            raise ValueError("hil: a hardware-in-the-loop run needs correction on")
+        return self
 
 
 class RunStarted(BaseModel):

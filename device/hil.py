@@ -51,6 +51,29 @@ class HilResult:
     range_m: tuple[float, ...]
     landing_time_s: tuple[float, ...]
     timing: dict
+    series: dict[str, list[float]] | None = None  # the first flight, when recorded
+
+
+class _Recorder:
+    """The first flight of a batch, sample by sample, in sim.TimeSeries' columns."""
+
+    COLUMNS = ("t", "x", "y", "v", "gamma", "alpha", "x_m", "y_m", "f", "f_m", "delta")
+
+    def __init__(self, every: int) -> None:
+        self.every, self.n = every, 0
+        self.columns: dict[str, list[float]] = {c: [] for c in self.COLUMNS}
+        self._reference = (0.0, 0.0)
+
+    def record(self, state, f_m: float, sample) -> None:
+        if sample is not None:
+            self._reference = (sample.x_m, sample.y_m)
+        if self.n % self.every == 0 and not state.landed[0]:
+            f = float(np.hypot(state.x[0], state.y[0]))
+            row = (state.t, state.x[0], state.y[0], state.v[0], state.gamma[0], state.alpha[0],
+                   *self._reference, f, f_m, f - f_m)  # fmt: skip
+            for name, value in zip(self.COLUMNS, row):
+                self.columns[name].append(float(value))
+        self.n += 1
 
 
 def fly_lockstep(
@@ -59,13 +82,16 @@ def fly_lockstep(
     winds_mps,
     period_s: float = DEFAULT_PERIOD_S,
     sensors: SensorErrors | None = None,
+    record_every: int | None = None,
 ) -> HilResult:
-    """Fly `config` (its loop engaged) in each of `winds_mps`, f_m from the device."""
+    """Fly `config` (its loop engaged) in each of `winds_mps`, f_m from the device.
+    `record_every`: keep the first flight's series, every that many samples."""
     if not config.correction:
         raise ValueError("correction: a hardware-in-the-loop flight needs the loop engaged")
     client.push(config, sample_period_s=period_s)
     loop = SampledLoop(config, list(winds_mps), period_s, sensors)
     timing = Timing("lockstep")
+    recorder = _Recorder(record_every) if record_every else None
     start = time.perf_counter()
     stream = client.stream_reference()
     f_m = 0.0
@@ -83,6 +109,8 @@ def fly_lockstep(
                     )
                 f_m = sample.f_m
                 timing.samples += 1
+            if recorder is not None:
+                recorder.record(loop.state, f_m, sample)
             t0 = time.perf_counter()
             loop.step(f_m)
             timing.step_ms.append(1e3 * (time.perf_counter() - t0))
@@ -96,7 +124,20 @@ def fly_lockstep(
         range_m=tuple(float(r) for r in st.range_m),
         landing_time_s=tuple(float(t) for t in st.landing_time_s),
         timing=timing.report(),
+        series=_with_impact(recorder, st) if recorder else None,
     )
+
+
+def _with_impact(recorder: _Recorder, state) -> dict[str, list[float]]:
+    """The recorded series closed with the located impact, as sim's series are."""
+    cols = recorder.columns
+    last = {name: values[-1] for name, values in cols.items()}
+    impact = {**last, "t": float(state.landing_time_s[0]), "x": float(state.range_m[0]), "y": 0.0}
+    impact["f"] = impact["x"]
+    impact["delta"] = impact["f"] - impact["f_m"]
+    for name in cols:
+        cols[name].append(impact[name])
+    return cols
 
 
 def _percentiles(values_ms: list[float]) -> dict[str, float]:

@@ -70,6 +70,7 @@ class SampledLoop:
         if not 0 < period_s <= 0.1:
             raise ValueError(f"period_s: must be in (0, 0.1] s, got {period_s}")
         self.config, self.period_s = config, period_s
+        self._steps = 0
         self.wind = np.atleast_1d(np.asarray(wind_mps, dtype=float))
         v = config.vehicle
         area = v.reference_area_m2
@@ -141,7 +142,9 @@ class SampledLoop:
             return u + (alpha0 - u) * math.exp(-dt / tau)
 
         s0 = np.stack([st.v, st.gamma, st.x, st.y])
-        t0, t1, tb = st.t, st.t + h, self.config.vehicle.burn_time_s
+        self._steps += 1
+        t0, tb = st.t, self.config.vehicle.burn_time_s
+        t1 = self._steps * h  # counted, not accumulated: sample n is at exactly n * h
         if t0 < tb < t1:
             mid, _, _ = self._rk4(t0, tb - t0, s0, alpha_at, True)
             shift = tb - t0

@@ -164,6 +164,7 @@ $("launch-form").addEventListener("submit", (e) => {
   e.preventDefault();
   guarded($("run"), async () => {
     const { body, target } = flightRequest();
+    if ($("hil").checked) body.hil = true;
     const started = await api("POST", "/runs", body);
     await streamRun(started.id, target);
     await refreshRuns();
@@ -223,7 +224,8 @@ async function refreshRuns() {
     const s = r.summary || {};
     const q = r.request;
     const tr = document.createElement("tr");
-    const cells = [r.id, r.status, s.pitch_rad != null ? num(s.pitch_rad, 4) : "—", num(q.wind_mps),
+    const cells = [`${r.id}${q.hil ? " (HIL)" : ""}`, r.status,
+      s.pitch_rad != null ? num(s.pitch_rad, 4) : "—", num(q.wind_mps),
       num(q.reference_wind_mps ?? q.wind_mps), q.correction ? "on" : "off", num(s.range_m),
       s.range_error_m != null ? signedM(s.range_error_m).replace(" m", "") : "—"];
     for (const c of cells) tr.append(Object.assign(document.createElement("td"), { textContent: c }));

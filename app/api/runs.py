@@ -30,8 +30,8 @@ async def start(
         stored = db.get_config(body.config_id)
         flight = FlightRequest(**{k: stored[k] for k in FlightRequest.model_fields if k in stored})
     else:
-        flight = FlightRequest(**body.model_dump(exclude={"config_id"}))
-    run_id = runs.start(flight, vehicle)
+        flight = FlightRequest(**body.model_dump(exclude={"config_id", "hil"}))
+    run_id = runs.start(flight, vehicle, request.app.state.device if body.hil else None)
     return RunStarted(
         id=run_id, status="running", url=str(request.url_for("read_run", run_id=run_id))
     )

@@ -158,3 +158,14 @@ def test_monte_carlo_panel(page):
     assert canvas_has_ink(page, "#chart-mc canvas")
     assert page.locator("#mc-progress").evaluate("p => p.value") == 1
     page.locator("#montecarlo").screenshot(path=str(ARTIFACTS / "dashboard-montecarlo.png"))
+
+
+def test_a_hardware_in_the_loop_run_from_the_dashboard(page):
+    page.fill("#pitch", "0.785")
+    page.fill("#wind", "22")
+    page.check("#correction")
+    page.check("#hil")
+    page.click("#run")
+    expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=60_000)
+    expect(page.locator("#runs tbody tr").first).to_contain_text("(HIL)")
+    assert canvas_has_ink(page, "#chart-distance canvas")

@@ -85,3 +85,26 @@ def test_a_run_cut_off_by_a_stop_is_marked_aborted_on_the_next_start(settings):
         run = c.get(f"/api/v1/runs/{cut_off}").json()
         assert run["status"] == "aborted" and "stopped" in run["error"]
         assert c.get(f"/api/v1/runs/{finished['id']}").json() == finished  # never lost
+
+
+def test_a_hardware_in_the_loop_run_is_stored_with_its_timing(client):
+    body = {**FLIGHT, "hil": True}
+    run = wait_for_run(client, client.post("/api/v1/runs", json=body).json()["id"])
+    assert run["status"] == "finished" and run["request"]["hil"] is True
+    summary = run["summary"]
+    assert summary["hil"] is True and summary["timing"]["samples"] > 5_000
+    pure = client.post("/api/v1/simulate", json=FLIGHT).json()["range_m"]
+    assert abs(summary["range_m"] - pure) < 10.0
+    assert run["series"]["t"][-1] == summary["flight_time_s"]
+    with client.websocket_connect(f"/api/v1/runs/{run['id']}/stream?speed=0") as ws:
+        while (msg := ws.receive_json())["type"] == "samples":
+            pass
+    assert msg["type"] == "end" and msg["summary"]["timing"]["mode"] == "lockstep"
+
+
+def test_a_hil_run_needs_the_loop(client):
+    r = client.post("/api/v1/runs", json={"pitch_rad": 0.7, "hil": True})
+    assert (
+        r.status_code == 422
+        and "hil: a hardware-in-the-loop run needs correction on" in r.json()["detail"]
+    )
