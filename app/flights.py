@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from device.hil import fly_lockstep
 from sim import (
     TABLE2_PITCH_RAD,
     TABLE2_REFERENCE_WIND_MPS,
@@ -108,8 +109,6 @@ def table2_document(vehicle: Vehicle, rows=None) -> dict[str, Any]:
 def run_hil_flight(request: FlightRequest, vehicle: Vehicle, device_link) -> tuple[dict, dict]:
     """A run with the device's RM in the loop: summary (with the timing report) and
     series every SERIES_INTERVAL_S, in the same columns as a simulated run."""
-    from device.hil import fly_lockstep  # the app may run without a device layer in use
-
     config = flight_config(request, vehicle).model_copy(update={"correction": True})
     every = round(SERIES_INTERVAL_S / 0.01)
     result = device_link.call(
