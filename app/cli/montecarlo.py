@@ -15,7 +15,7 @@ from sim.montecarlo import Dispersion, run_montecarlo
 
 from ..errors import InputError, describe_validation_error
 from .options import add_json_option, add_vehicle_option, count, number, vehicle_from
-from .output import print_json
+from .output import check_png_path, plot_montecarlo, print_json
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -32,6 +32,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=count, default=os.cpu_count() or 1, metavar="N")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="a Dask scheduler (tcp://HOST:PORT): chunks go to its workers")  # fmt: skip
+    p.add_argument("--plot", metavar="FILE.png", help="histograms of the range error")
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run)
@@ -77,6 +78,8 @@ def run(args: argparse.Namespace) -> None:
         )  # fmt: skip
     except ValidationError as exc:
         raise InputError(describe_validation_error(exc)) from None
+    if args.plot:
+        check_png_path(args.plot)
     try:
         if args.scheduler:
             result = _on_dask(args.scheduler, config, dispersion)
@@ -87,6 +90,8 @@ def run(args: argparse.Namespace) -> None:
                 result = run_montecarlo(config, dispersion, pool.map, _progress)
     except KeyboardInterrupt:  # cancelled: the pool is shut down by the with block
         raise InputError("cancelled") from None
+    if args.plot:
+        plot_montecarlo(result, args.plot)
     if args.json:
         print_json({"dispersion": dispersion.model_dump(), **asdict(result)})
         return

@@ -75,3 +75,30 @@ def plot_table2(rows: list[Table2Row], path: str, drag_coefficient: float) -> No
 
 def fmt_m(value: float | None) -> str:
     return "—" if value is None or not math.isfinite(value) else f"{value:,.1f} m"
+
+
+def plot_montecarlo(result, path: str) -> None:
+    """Histograms of the range error, without and with correction."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    edges = result.histogram_edges_m
+    fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
+    ax.stairs(result.uncorrected_counts, edges, fill=True, alpha=0.45, color="tab:red",
+              label=f"no correction (σ {result.uncorrected.std_m:.1f} m)")  # fmt: skip
+    ax.stairs(result.corrected_counts, edges, fill=True, alpha=0.6, color="tab:blue",
+              label=f"corrected (σ {result.corrected.std_m:.1f} m)")  # fmt: skip
+    ax.set_xlabel("range error vs the reference, m")
+    ax.set_ylabel("cases")
+    ax.set_title(f"Monte Carlo: {result.flights:,} cases, target {result.target_range_m:,.0f} m")
+    ax.legend()
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    try:
+        fig.savefig(path)
+    except OSError as exc:
+        raise InputError(f"--plot: cannot write {path}: {exc.strerror}") from None
+    finally:
+        plt.close(fig)

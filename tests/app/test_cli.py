@@ -198,6 +198,14 @@ def test_montecarlo_json(capsys):
     assert len(data["histogram_edges_m"]) == len(data["corrected_counts"]) + 1
 
 
+def test_montecarlo_plot(capsys, tmp_path):
+    path = tmp_path / "mc.png"
+    code, _, _ = run(
+        capsys, "montecarlo", "--flights", "200", "--workers", "1", "--plot", str(path)
+    )
+    assert code == 0 and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_montecarlo_bad_input_is_one_line(capsys):
     code, _, err = run_or_exit(capsys, "montecarlo", "--wind-sigma", "40")
     assert code == 2 and "wind_sigma_mps: input should be less than or equal to 15" in err
