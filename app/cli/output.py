@@ -45,14 +45,32 @@ def check_png_path(path: str) -> None:
         raise InputError(f"--plot: no such directory: {parent}")
 
 
-def plot_table2(rows: list[Table2Row], path: str, drag_coefficient: float) -> None:
+def _figure():
+    """A headless figure (no display here) and its axes, the size of every plot."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt.subplots(figsize=(8, 5), dpi=120)
+
+
+def _save(fig, ax, path: str) -> None:
+    import matplotlib.pyplot as plt
+
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    try:
+        fig.savefig(path)
+    except OSError as exc:
+        raise InputError(f"--plot: cannot write {path}: {exc.strerror}") from None
+    finally:
+        plt.close(fig)
+
+
+def plot_table2(rows: list[Table2Row], path: str, drag_coefficient: float) -> None:
     dv = [r.wind_deviation_mps for r in rows]
-    fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
+    fig, ax = _figure()
     ax.plot(dv, [r.uncorrected_m for r in rows], "-", color="tab:red", label="model, no correction")
     ax.plot(dv, [r.corrected_m for r in rows], "-", color="tab:blue", label="model, corrected")
     ax.plot(dv, [r.paper_uncorrected_m for r in rows], "o", color="tab:red", mfc="none",
@@ -62,15 +80,8 @@ def plot_table2(rows: list[Table2Row], path: str, drag_coefficient: float) -> No
     ax.set_xlabel("ΔVw = actual − reference wind, m/s (positive: stronger headwind)")
     ax.set_ylabel("range, m")
     ax.set_title(f"Table 2: reference wind 10 m/s, γ0 = 0.785 rad, Cx = {drag_coefficient:.4f}")
-    ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    try:
-        fig.savefig(path)
-    except OSError as exc:
-        raise InputError(f"--plot: cannot write {path}: {exc.strerror}") from None
-    finally:
-        plt.close(fig)
+    _save(fig, ax, path)
 
 
 def fmt_m(value: float | None) -> str:
@@ -79,13 +90,8 @@ def fmt_m(value: float | None) -> str:
 
 def plot_montecarlo(result, path: str) -> None:
     """Histograms of the range error, without and with correction."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     edges = result.histogram_edges_m
-    fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
+    fig, ax = _figure()
     ax.stairs(result.uncorrected_counts, edges, fill=True, alpha=0.45, color="tab:red",
               label=f"no correction (σ {result.uncorrected.std_m:.1f} m)")  # fmt: skip
     ax.stairs(result.corrected_counts, edges, fill=True, alpha=0.6, color="tab:blue",
@@ -94,11 +100,4 @@ def plot_montecarlo(result, path: str) -> None:
     ax.set_ylabel("cases")
     ax.set_title(f"Monte Carlo: {result.flights:,} cases, target {result.target_range_m:,.0f} m")
     ax.legend()
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    try:
-        fig.savefig(path)
-    except OSError as exc:
-        raise InputError(f"--plot: cannot write {path}: {exc.strerror}") from None
-    finally:
-        plt.close(fig)
+    _save(fig, ax, path)
