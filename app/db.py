@@ -22,6 +22,29 @@ CREATE TABLE IF NOT EXISTS configs (
     created_at TEXT NOT NULL,
     updated_at TEXT NOT NULL
 );
+-- Every push that reached COMMIT, and what became of it (app/unit.py).
+CREATE TABLE IF NOT EXISTS pushes (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    config_id INTEGER,
+    config_revision INTEGER,
+    source TEXT NOT NULL,
+    crc32 INTEGER NOT NULL,
+    launch TEXT NOT NULL,
+    unit TEXT NOT NULL,
+    pushed_at TEXT NOT NULL,
+    verified_at TEXT,
+    verification TEXT,
+    void_reason TEXT,
+    voided_at TEXT
+);
+-- What the server last saw of the unit, and which push it holds (one row).
+CREATE TABLE IF NOT EXISTS unit_state (
+    id INTEGER PRIMARY KEY CHECK (id = 1),
+    push_id INTEGER,
+    unit TEXT,
+    reason TEXT,
+    seen_at TEXT
+);
 CREATE TABLE IF NOT EXISTS studies (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
     kind TEXT NOT NULL,
@@ -69,6 +92,14 @@ class Database:
         self._conn.execute("PRAGMA journal_mode=WAL")
         self._conn.execute("PRAGMA synchronous=FULL")
         self._conn.executescript(SCHEMA)
+        self._migrate()
+
+    def _migrate(self) -> None:
+        """Columns added since a database was created (older files keep working)."""
+        have = {row["name"] for row in self._conn.execute("PRAGMA table_info(configs)")}
+        for column, decl in (("revision", "INTEGER NOT NULL DEFAULT 1"), ("derived", "TEXT")):
+            if column not in have:
+                self._conn.execute(f"ALTER TABLE configs ADD COLUMN {column} {decl}")
 
     def close(self) -> None:
         with self._lock:
@@ -80,12 +111,13 @@ class Database:
 
     # -- configurations -------------------------------------------------------
 
-    def create_config(self, name: str, body: dict[str, Any]) -> dict[str, Any]:
+    def create_config(self, name: str, body: dict[str, Any], derived: dict[str, Any]) -> dict:
         now = _now()
         try:
             cur = self._run(
-                "INSERT INTO configs (name, body, created_at, updated_at) VALUES (?, ?, ?, ?)",
-                (name, json.dumps(body), now, now),
+                "INSERT INTO configs (name, body, derived, revision, created_at, updated_at) "
+                "VALUES (?, ?, ?, 1, ?, ?)",
+                (name, json.dumps(body), json.dumps(derived), now, now),
             )
         except sqlite3.IntegrityError:
             raise Conflict(f"name: a configuration named {name!r} exists already") from None
@@ -101,16 +133,31 @@ class Database:
             raise NotFound(f"configuration {config_id} does not exist")
         return self._config(row)
 
-    def update_config(self, config_id: int, name: str, body: dict[str, Any]) -> dict[str, Any]:
-        self.get_config(config_id)
+    def update_config(
+        self, config_id: int, name: str, body: dict[str, Any], derived: dict[str, Any]
+    ) -> tuple[dict[str, Any], bool]:
+        """(the configuration, whether its launch changed). A new revision only when
+        the inputs changed: a rename or new notes leave the pushed set valid."""
+        old = self.get_config(config_id)
+        changed = old["inputs"] != {k: v for k, v in body.items() if k != "notes"}
         try:
             self._run(
-                "UPDATE configs SET name = ?, body = ?, updated_at = ? WHERE id = ?",
-                (name, json.dumps(body), _now(), config_id),
+                "UPDATE configs SET name = ?, body = ?, derived = ?, updated_at = ?, "
+                "revision = revision + ? WHERE id = ?",
+                (name, json.dumps(body), json.dumps(derived), _now(), int(changed), config_id),
             )
         except sqlite3.IntegrityError:
             raise Conflict(f"name: a configuration named {name!r} exists already") from None
-        return self.get_config(config_id)
+        return self.get_config(config_id), changed
+
+    def get_config_or_none(self, config_id: int) -> dict[str, Any] | None:
+        try:
+            return self.get_config(config_id)
+        except NotFound:
+            return None
+
+    def set_config_derived(self, config_id: int, derived: dict[str, Any]) -> None:
+        self._run("UPDATE configs SET derived = ? WHERE id = ?", (json.dumps(derived), config_id))
 
     def delete_config(self, config_id: int) -> None:
         if self._run("DELETE FROM configs WHERE id = ?", (config_id,)).rowcount == 0:
@@ -118,13 +165,100 @@ class Database:
 
     @staticmethod
     def _config(row: sqlite3.Row) -> dict[str, Any]:
+        body = json.loads(row["body"])
         return {
             "id": row["id"],
             "name": row["name"],
-            **json.loads(row["body"]),
+            "notes": body.pop("notes", ""),
+            "inputs": body,
+            "derived": json.loads(row["derived"]) if row["derived"] else None,
+            "revision": row["revision"],
             "created_at": row["created_at"],
             "updated_at": row["updated_at"],
         }
+
+    # -- pushes and the unit's state (app/unit.py) -----------------------------
+
+    def add_push(self, record: dict[str, Any]) -> int:
+        cur = self._run(
+            "INSERT INTO pushes (config_id, config_revision, source, crc32, launch, unit, "
+            "pushed_at, verified_at, verification) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (record["config_id"], record["config_revision"], record["source"],
+             record["crc32"], json.dumps(record["launch"]), json.dumps(record["unit"]),
+             _now(), record.get("verified_at"), json.dumps(record.get("verification"))),
+        )  # fmt: skip
+        return cur.lastrowid
+
+    def get_push(self, push_id: int) -> dict[str, Any] | None:
+        row = self._run("SELECT * FROM pushes WHERE id = ?", (push_id,)).fetchone()
+        return None if row is None else self._push(row)
+
+    def latest_push(self, config_id: int, revision: int) -> dict[str, Any] | None:
+        row = self._run(
+            "SELECT * FROM pushes WHERE config_id = ? AND config_revision = ? "
+            "ORDER BY id DESC LIMIT 1",
+            (config_id, revision),
+        ).fetchone()
+        return None if row is None else self._push(row)
+
+    def verify_push(self, push_id: int, verification: dict[str, Any], unit: dict) -> None:
+        self._run(
+            "UPDATE pushes SET verified_at = ?, verification = ?, unit = ?, void_reason = NULL, "
+            "voided_at = NULL WHERE id = ?",
+            (_now(), json.dumps(verification), json.dumps(unit), push_id),
+        )
+
+    def record_failed_verification(self, push_id: int, verification: dict[str, Any]) -> None:
+        self._run(
+            "UPDATE pushes SET verified_at = NULL, verification = ? WHERE id = ?",
+            (json.dumps(verification), push_id),
+        )
+
+    def void_pushes(self, reason: str, *, push_id: int | None = None,
+                    config_id: int | None = None) -> int:  # fmt: skip
+        """Void one push, or every live push of a configuration; returns how many."""
+        where, arg = ("id = ?", push_id) if push_id is not None else ("config_id = ?", config_id)
+        return self._run(
+            f"UPDATE pushes SET void_reason = ?, voided_at = ? WHERE {where} "
+            "AND void_reason IS NULL",
+            (reason, _now(), arg),
+        ).rowcount
+
+    @staticmethod
+    def _push(row: sqlite3.Row) -> dict[str, Any]:
+        return {
+            "id": row["id"],
+            "config_id": row["config_id"],
+            "config_revision": row["config_revision"],
+            "source": row["source"],
+            "crc32": row["crc32"],
+            "launch": json.loads(row["launch"]),
+            "unit": json.loads(row["unit"]),
+            "pushed_at": row["pushed_at"],
+            "verified_at": row["verified_at"],
+            "verification": json.loads(row["verification"]) if row["verification"] else None,
+            "void_reason": row["void_reason"],
+            "voided_at": row["voided_at"],
+        }
+
+    def unit_state(self) -> dict[str, Any]:
+        row = self._run("SELECT * FROM unit_state WHERE id = 1").fetchone()
+        if row is None:
+            return {"push_id": None, "unit": None, "reason": None, "seen_at": None}
+        return {
+            "push_id": row["push_id"],
+            "unit": json.loads(row["unit"]) if row["unit"] else None,
+            "reason": row["reason"],
+            "seen_at": row["seen_at"],
+        }
+
+    def set_unit_state(self, push_id: int | None, unit: dict | None, reason: str | None) -> None:
+        self._run(
+            "INSERT INTO unit_state (id, push_id, unit, reason, seen_at) VALUES (1, ?, ?, ?, ?) "
+            "ON CONFLICT (id) DO UPDATE SET push_id = excluded.push_id, unit = excluded.unit, "
+            "reason = excluded.reason, seen_at = excluded.seen_at",
+            (push_id, json.dumps(unit) if unit else None, reason, _now()),
+        )
 
     # -- runs -----------------------------------------------------------------
 

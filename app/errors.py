@@ -15,8 +15,14 @@ def describe_validation_error(exc: ValidationError, prefix: str = "") -> str:
 
 
 def describe_errors(errors, prefix: str = "", skip_locations: tuple[str, ...] = ()) -> str:
-    """One line for a list of pydantic error dicts (the first, and how many more)."""
-    err = errors[0]
+    """One line for a list of pydantic error dicts: every problem, first one first,
+    joined by "; " (the first three, and how many more)."""
+    parts = [_describe(err, prefix, skip_locations) for err in errors[:3]]
+    more = len(errors) - len(parts)
+    return "; ".join(parts) + (f"; and {more} more" if more else "")
+
+
+def _describe(err, prefix: str, skip_locations: tuple[str, ...]) -> str:
     field = ".".join(str(part) for part in err["loc"] if part not in skip_locations)
     message = err["msg"]
     if err["type"] == "value_error":
@@ -27,6 +33,4 @@ def describe_errors(errors, prefix: str = "", skip_locations: tuple[str, ...] = 
         message = message[0].lower() + message[1:]
     got = "" if err["type"] in ("value_error", "missing") else f" (got {err.get('input')!r})"
     where = ".".join(part for part in (prefix, field) if part)
-    more = len(errors) - 1
-    tail = f" [+{more} more]" if more else ""
-    return f"{where}: {message}{got}{tail}" if where else f"{message}{got}{tail}"
+    return f"{where}: {message}{got}" if where else f"{message}{got}"

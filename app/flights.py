@@ -21,6 +21,7 @@ from sim import (
 )
 from sim.config import DEFAULT_PITCH_RAD
 
+from .launch import Launch
 from .schemas import FlightRequest
 
 TRAJECTORY_POINTS = 500  # decimated series in a /simulate answer
@@ -66,11 +67,10 @@ def simulate_request(request: FlightRequest, vehicle: Vehicle) -> dict[str, Any]
     return {**summary(result, request), "trajectory": series_columns(result.series, step)}
 
 
-def run_flight(request: FlightRequest, vehicle: Vehicle) -> tuple[dict[str, Any], dict]:
+def run_flight(launch: Launch) -> tuple[dict[str, Any], dict]:
     """A run's work: (summary, series every SERIES_INTERVAL_S). Runs in a worker."""
-    config = flight_config(request, vehicle)
-    result = simulate(config, series=True, sample_interval_s=SERIES_INTERVAL_S)
-    return summary(result, request), series_columns(result.series)
+    result = simulate(launch.flight(), series=True, sample_interval_s=SERIES_INTERVAL_S)
+    return summary(result, launch.inputs), series_columns(result.series)
 
 
 def pitch_document(s: PitchSolution) -> dict[str, Any]:
@@ -106,15 +106,28 @@ def table2_document(vehicle: Vehicle, rows=None) -> dict[str, Any]:
     }
 
 
-def run_hil_flight(request: FlightRequest, vehicle: Vehicle, device_link) -> tuple[dict, dict]:
-    """A run with the device's RM in the loop: summary (with the timing report) and
-    series every SERIES_INTERVAL_S, in the same columns as a simulated run."""
-    config = flight_config(request, vehicle).model_copy(update={"correction": True})
-    every = round(SERIES_INTERVAL_S / 0.01)
-    result = device_link.call(
-        lambda client: fly_lockstep(client, config, [config.wind_mps], record_every=every)
+def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
+    """A run with the unit's RM in the loop: summary (with the timing report) and
+    series every SERIES_INTERVAL_S, in the same columns as a simulated run. The
+    unit flies the launch's own block (its target and sample period), so a HIL run
+    of the set the unit holds leaves it unchanged; any other set is pushed back
+    afterwards (app.unit.UnitTracker.changing)."""
+    config = launch.flight().model_copy(update={"correction": True})
+    period = launch.values["sample_period_s"]
+    every = max(1, round(SERIES_INTERVAL_S / period))
+    result = unit.changing(
+        lambda client: fly_lockstep(
+            client,
+            config,
+            [config.wind_mps],
+            period_s=period,
+            record_every=every,
+            block=launch.values,
+        ),
+        f"HIL run {run_id} pushed its own set",
     )
     series = result.series
+    target = launch.target_range_m
     out = {
         "range_m": result.range_m[0],
         "flight_time_s": result.landing_time_s[0],
@@ -127,12 +140,12 @@ def run_hil_flight(request: FlightRequest, vehicle: Vehicle, device_link) -> tup
         "wind_mps": config.wind_mps,
         "reference_wind_mps": config.effective_reference_wind_mps,
         "correction": True,
-        "drag_coefficient": vehicle.drag_coefficient,
-        "lift_slope_per_rad": vehicle.lift_slope_per_rad,
+        "drag_coefficient": config.vehicle.drag_coefficient,
+        "lift_slope_per_rad": config.vehicle.lift_slope_per_rad,
         "loop": config.loop.model_dump(),
         "hil": True,
         "timing": result.timing,
-        "target_range_m": request.target,
-        "range_error_m": None if request.target is None else result.range_m[0] - request.target,
+        "target_range_m": target,
+        "range_error_m": None if target is None else result.range_m[0] - target,
     }
     return out, series

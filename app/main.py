@@ -21,12 +21,14 @@ from .api import scene as scene_relay
 from .db import Conflict, Database, NotFound
 from .device_link import DeviceLink
 from .errors import describe_errors
+from .launch import derive
 from .runs import RunManager
 from .scene import LiveScene
-from .schemas import ERROR_RESPONSES
+from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
 from .security import generate_token, require_token
 from .settings import Settings
 from .studies import StudyManager
+from .unit import UnitTracker
 
 log = logging.getLogger("ocsbench")
 API_PREFIX = "/api/v1"
@@ -60,6 +62,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
         app.state.studies = StudyManager(db)
         app.state.vehicle = Vehicle()
+        app.state.unit = UnitTracker(db, link)
+        complete_configs(db, app.state.vehicle)
         try:
             yield
         finally:
@@ -93,6 +97,20 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     _install_error_handlers(app)
     return app
+
+
+def complete_configs(db: Database, vehicle: Vehicle) -> None:
+    """Configurations saved before gamma0 and the block were stored with them get
+    both now; one whose inputs are incomplete stays without (it says so)."""
+    for row in db.list_configs():
+        if row["derived"] is not None:
+            continue
+        try:
+            inputs = LaunchInputs(**{k: row["inputs"][k] for k in LAUNCH_FIELDS
+                                     if k in row["inputs"]})  # fmt: skip
+            db.set_config_derived(row["id"], derive(inputs, vehicle).derived())
+        except (ValueError, UnreachableRangeError) as exc:
+            log.warning("configuration %d stays incomplete: %s", row["id"], exc)
 
 
 def _error(code: int, detail: str) -> JSONResponse:

@@ -5,11 +5,12 @@ from __future__ import annotations
 import asyncio
 from concurrent.futures import ThreadPoolExecutor
 
-from sim import Vehicle
+from device.client import DeviceError
 
 from .db import Database
 from .flights import run_flight, run_hil_flight
-from .schemas import FlightRequest
+from .launch import Launch
+from .schemas import LAUNCH_FIELDS
 
 
 class RunManager:
@@ -22,23 +23,31 @@ class RunManager:
     def shutdown(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
-    def start(self, request: FlightRequest, vehicle: Vehicle, device_link=None) -> int:
-        """A simulated run, or with `device_link` a hardware-in-the-loop one."""
-        run_id = self.db.create_run({**request.model_dump(), "hil": device_link is not None})
+    def start(self, launch: Launch, config_id: int | None, unit=None) -> int:
+        """A simulated run of `launch`, or with `unit` (app.unit.UnitTracker) a
+        hardware-in-the-loop one."""
+        request = {
+            "config_id": config_id,
+            "hil": unit is not None,
+            **launch.inputs.model_dump(include=set(LAUNCH_FIELDS)),
+        }
+        run_id = self.db.create_run(request)
         loop = asyncio.get_running_loop()
         done = self._done[run_id] = asyncio.Event()
 
         def work() -> None:
             try:
-                if device_link is None:
-                    summary, series = run_flight(request, vehicle)
+                if unit is None:
+                    summary, series = run_flight(launch)
                 else:
-                    summary, series = run_hil_flight(request, vehicle, device_link)
+                    summary, series = run_hil_flight(launch, unit, run_id)
                 self.db.finish_run(run_id, summary, series)
                 if self._on_finished is not None:
                     self._on_finished(run_id, series)
+            except (DeviceError, ValueError) as exc:  # a reason the operator can act on
+                self.db.fail_run(run_id, str(exc))
             except Exception as exc:  # stored with the run, shown to the user
-                self.db.fail_run(run_id, f"{type(exc).__name__}: {exc}")
+                self.db.fail_run(run_id, f"internal error ({type(exc).__name__}: {exc})")
             finally:
                 loop.call_soon_threadsafe(done.set)
 

@@ -1,4 +1,12 @@
-"""Request and response bodies of the REST API."""
+"""Request bodies of the REST API, and the error answer every route shares.
+
+Two kinds of flight input:
+- `FlightRequest` (POST /simulate, the scripting endpoint) keeps the CLI's
+  documented paper defaults: gamma0 0.785 rad and a 10 m/s wind when omitted.
+- `LaunchInputs` (configurations, runs, device push, Monte Carlo) is launch
+  preparation: gamma0 or the target range, and the measured wind, are required;
+  nothing is filled in by a consumer.
+"""
 
 from __future__ import annotations
 
@@ -7,25 +15,29 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from sim.config import DEFAULT_PITCH_RAD, MAX_WIND_MPS
+from device.params import DEFAULT_SAMPLE_PERIOD_S
+from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS, MAX_WIND_MPS
 
 Wind = Annotated[float, Field(ge=-MAX_WIND_MPS, le=MAX_WIND_MPS, description="m/s, > 0 headwind")]
 MAX_RANGE_M = 100_000.0
+RowIdField = Annotated[int, Field(ge=1, le=2**63 - 1)]
+
+Pitch = Annotated[float, Field(gt=0, lt=math.pi / 2, description="gamma0, rad")]
+Range = Annotated[float, Field(gt=0, le=MAX_RANGE_M, description="m")]
 
 
-class FlightRequest(BaseModel):
-    """A flight: the launch angle directly, or a target range to solve it from."""
-
+class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    pitch_rad: float | None = Field(None, gt=0, lt=math.pi / 2, description="gamma0, rad")
-    range_m: float | None = Field(
-        None, gt=0, le=MAX_RANGE_M, description="target range, m: gamma0 is solved from it"
-    )
-    target_range_m: float | None = Field(
-        None, gt=0, le=MAX_RANGE_M, description="with pitch_rad: the range aimed at, m"
-    )
-    wind_mps: Wind = 10.0
+
+class FlightRequest(_Strict):
+    """A flight for scripts: the launch angle directly, or a target range to solve it
+    from; omitted, gamma0 is 0.785 rad and the wind 10 m/s (the CLI's defaults)."""
+
+    pitch_rad: Pitch | None = Field(None, description=f"gamma0, rad; default {DEFAULT_PITCH_RAD}")
+    range_m: Range | None = Field(None, description="target range, m: gamma0 is solved from it")
+    target_range_m: Range | None = Field(None, description="with pitch_rad: the range aimed at")
+    wind_mps: Wind = DEFAULT_WIND_MPS
     reference_wind_mps: Wind | None = Field(None, description="the RM's wind; default: wind_mps")
     correction: bool = False
 
@@ -45,58 +57,94 @@ class FlightRequest(BaseModel):
         return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
 
 
-class PitchRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+class LaunchInputs(_Strict):
+    """What the operator sets for one launch. gamma0 (`pitch_rad`) or the target
+    range (`range_m`) and the measured wind are required; the reference wind, when
+    omitted or null, is the measured wind."""
 
-    range_m: float = Field(gt=0, le=MAX_RANGE_M, description="target range, m")
+    pitch_rad: Pitch | None = Field(None, description="gamma0, rad (or give range_m)")
+    range_m: Range | None = Field(
+        None,
+        description="target range, m: gamma0 is solved on the low branch in the "
+        "reference wind (or give pitch_rad)",
+    )
+    target_range_m: Range | None = Field(
+        None, description="with pitch_rad only: the range aimed at, m (for the error)"
+    )
+    wind_mps: Wind = Field(description="measured range wind, m/s, > 0 headwind (required)")
+    reference_wind_mps: Wind | None = Field(
+        None,
+        description="the forecast wind the reference model flies, m/s; "
+        "omitted or null: the measured wind_mps",
+    )
+    correction: bool = Field(False, description="the correction loop engaged in runs")
+    sample_period_s: float = Field(
+        DEFAULT_SAMPLE_PERIOD_S, ge=0.001, le=0.1, description="the unit's RM step, s"
+    )
+
+    @model_validator(mode="after")
+    def _one_way_to_the_angle(self) -> LaunchInputs:
+        if self.pitch_rad is not None and self.range_m is not None:
+            raise ValueError("pitch_rad, range_m: give one of them, not both")
+        if self.pitch_rad is None and self.range_m is None:
+            raise ValueError(
+                "pitch_rad or range_m: required (gamma0 in rad, or the target range in m)"
+            )
+        if self.range_m is not None and self.target_range_m is not None:
+            raise ValueError("target_range_m: only with pitch_rad (range_m is the target)")
+        return self
+
+    @property
+    def target(self) -> float | None:
+        return self.range_m if self.range_m is not None else self.target_range_m
+
+    @property
+    def effective_reference_wind_mps(self) -> float:
+        return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
+
+
+LAUNCH_FIELDS = tuple(LaunchInputs.model_fields)
+
+
+class PitchRequest(_Strict):
+    range_m: Range = Field(description="target range, m")
     wind_mps: Wind
 
 
-class ConfigIn(FlightRequest):
+class ConfigIn(LaunchInputs):
     name: str = Field(min_length=1, max_length=100)
     notes: str = Field("", max_length=2_000)
 
 
-class ConfigOut(ConfigIn):
-    id: int
-    created_at: str
-    updated_at: str
+class _ConfigOrLaunch(_Strict):
+    """A stored configuration (`config_id`), or the launch fields given here; not both."""
+
+    config_id: RowIdField | None = Field(None, description="a stored configuration")
+    pitch_rad: Pitch | None = None
+    range_m: Range | None = None
+    target_range_m: Range | None = None
+    wind_mps: Wind | None = Field(None, description="required without config_id")
+    reference_wind_mps: Wind | None = None
+    correction: bool | None = Field(None, description="default off")
+    sample_period_s: float | None = Field(None, ge=0.001, le=0.1)
+
+    def launch_fields(self) -> dict[str, Any]:
+        """The launch fields that were given (for LaunchInputs to check whole)."""
+        return {
+            name: getattr(self, name) for name in LAUNCH_FIELDS if getattr(self, name) is not None
+        }
 
 
-class RunIn(FlightRequest):
-    config_id: int | None = Field(None, ge=1, le=2**63 - 1, description="a saved configuration")
+class RunIn(_ConfigOrLaunch):
     hil: bool = Field(False, description="the device's reference model in the loop (lockstep)")
 
-    @model_validator(mode="after")
-    def _hil_needs_the_loop(self) -> RunIn:
-        if self.hil and not self.correction and self.config_id is None:
-            raise ValueError("hil: a hardware-in-the-loop run needs correction on")
-        return self
+
+class DevicePushIn(_ConfigOrLaunch):
+    pass
 
 
-class RunStarted(BaseModel):
-    id: int
-    status: str
-    url: str
-
-
-class Run(BaseModel):
-    id: int
-    status: str = Field(description="running, finished, failed or aborted")
-    request: dict[str, Any]
-    summary: dict[str, Any] | None
-    error: str | None
-    created_at: str
-    finished_at: str | None
-    series: dict[str, list[float]] | None = None
-
-
-class DevicePushIn(FlightRequest):
-    sample_period_s: float = Field(0.01, ge=0.001, le=0.1)
-
-
-def default_pitch() -> float:
-    return DEFAULT_PITCH_RAD
+class VerifyIn(_Strict):
+    """Empty: verify checks the set the unit holds; it takes no configuration."""
 
 
 class ValidationProblem(BaseModel):
@@ -116,8 +164,8 @@ ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
     code: {"model": ErrorBody, "description": text}
     for code, text in (
         (401, "token required (the server is bound to the network)"),
-        (404, "no such configuration or run"),
-        (409, "conflict: a duplicate name, or the device refused"),
+        (404, "no such configuration, run or study"),
+        (409, "conflict: a duplicate name, a state that forbids it, or the device refused"),
         (422, "invalid input: the message names the field and what is allowed"),
         (503, "the device is absent or the link failed"),
         (504, "the device did not answer in time"),

@@ -128,7 +128,7 @@ class ReadBack:
 class PushResult:
     readback: tuple[ReadBack, ...]
     active_crc32: int
-    verified: bool  # every read-back bit-exact and the device reports our CRC as active
+    committed: bool  # every read-back bit-exact and the device reports our CRC as active
 
 
 @dataclass(frozen=True)
@@ -306,7 +306,7 @@ class DeviceClient:
         crc = crc_of(values)
         active = self.commit(crc)
         info = self.hello()
-        return PushResult(readback, active, verified=active == crc == info.active_crc32)
+        return PushResult(readback, active, committed=active == crc == info.active_crc32)
 
     def stop(self) -> int:
         return self._request(MsgType.STOP, MsgType.STOP_REPLY).samples_sent
@@ -322,7 +322,9 @@ class DeviceClient:
                 raise
             self.stop()  # an earlier START went through but its reply was lost
             start = self._request(MsgType.START, MsgType.START_REPLY, mode=int(mode))
-        return ReferenceStream(self, start.request_id, start.sample_period_s, sample_timeout_s)
+        stream = ReferenceStream(self, start.request_id, start.sample_period_s, sample_timeout_s)
+        stream.active_crc32 = start.active_crc32  # the set this stream flies
+        return stream
 
 
 class ReferenceStream:
@@ -334,6 +336,7 @@ class ReferenceStream:
         self.sample_period_s = period
         self.timeout_s = timeout
         self.end: StreamEnd | None = None
+        self.active_crc32: int | None = None
 
     def __iter__(self) -> Iterator[Sample]:
         expected = 0

@@ -83,12 +83,17 @@ def fly_lockstep(
     period_s: float = DEFAULT_PERIOD_S,
     sensors: SensorErrors | None = None,
     record_every: int | None = None,
+    block: dict[str, float] | None = None,
 ) -> HilResult:
     """Fly `config` (its loop engaged) in each of `winds_mps`, f_m from the device.
-    `record_every`: keep the first flight's series, every that many samples."""
+    `record_every`: keep the first flight's series, every that many samples.
+    `block`: the parameter block to push (by default the one `config` gives, with
+    no target); it must be `config`'s reference flight at `period_s`."""
     if not config.correction:
         raise ValueError("correction: a hardware-in-the-loop flight needs the loop engaged")
-    client.push(config, sample_period_s=period_s)
+    if block is not None and block["sample_period_s"] != period_s:
+        raise ValueError(f"block: sample_period_s {block['sample_period_s']} is not {period_s}")
+    client.push(config if block is None else block, sample_period_s=period_s)
     loop = SampledLoop(config, list(winds_mps), period_s, sensors)
     timing = Timing("lockstep")
     recorder = _Recorder(record_every) if record_every else None

@@ -17,11 +17,25 @@ from .client import DeviceClient
 TOLERANCE_M = 0.1
 
 
-def verify_against_model(client: DeviceClient, config: FlightConfig) -> dict[str, Any]:
-    """Push `config`, stream the whole reference flight, compare x_m, y_m, f_m and
-    the landing point with sim's RM; the largest difference decides."""
+def self_test(client: DeviceClient, config: FlightConfig) -> dict[str, Any]:
+    """Push `config` (the calibration point, say), stream the whole reference flight
+    and compare it with sim's RM. This writes to the unit."""
     client.hello()
     client.push(config)
+    return compare_stream(client, config)
+
+
+def compare_active(client: DeviceClient, config: FlightConfig, expected_crc32: int) -> dict:
+    """Stream the set the unit holds, without writing to it, and compare it with
+    `config`'s reference flight; not ok when the streamed set is not `expected_crc32`."""
+    return compare_stream(client, config, expected_crc32)
+
+
+def compare_stream(
+    client: DeviceClient, config: FlightConfig, expected_crc32: int | None = None
+) -> dict[str, Any]:
+    """Stream the active set, compare x_m, y_m, f_m and the landing point with
+    sim's RM; the largest difference decides."""
     stream = client.stream_reference()
     samples = list(stream)
     reference = fly_reference(config)
@@ -33,11 +47,14 @@ def verify_against_model(client: DeviceClient, config: FlightConfig) -> dict[str
         float(np.max(np.abs(np.array([s.y_m for s in samples]) - y_m))),
         abs(stream.end.landing_range_m - reference.range_m),
     )
+    streamed = stream.active_crc32
+    same_set = expected_crc32 is None or streamed == expected_crc32
     return {
         "samples": len(samples),
         "max_deviation_m": deviation,
         "landing_range_m": stream.end.landing_range_m,
         "model_range_m": reference.range_m,
         "tolerance_m": TOLERANCE_M,
-        "ok": deviation <= TOLERANCE_M,
+        "streamed_crc32": f"0x{streamed:08X}",
+        "ok": deviation <= TOLERANCE_M and same_set,
     }

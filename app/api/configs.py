@@ -1,39 +1,128 @@
-"""Named pre-launch configurations."""
+"""Launch configurations: stored whole (inputs, derived gamma0 and block, state
+with the unit), and the launch record of a verified one."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, status
+from datetime import UTC, datetime
+from typing import Any
 
-from ..schemas import ConfigIn, ConfigOut
-from .deps import DatabaseDep, RowId
+from fastapi import APIRouter, status
+from fastapi.concurrency import run_in_threadpool
+
+from device.client import DeviceError
+
+from ..db import Conflict
+from ..launch import derive, stored_launch
+from ..responses import ConfigOut, LaunchRecord
+from ..schemas import LAUNCH_FIELDS, ConfigIn
+from ..unit import UnitTracker
+from .deps import DatabaseDep, RowId, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/configs", tags=["configs"])
 
 
-def _body(config: ConfigIn) -> dict:
-    return config.model_dump(exclude={"name"})
+def config_out(row: dict[str, Any], unit: UnitTracker) -> ConfigOut:
+    state, reason, push = unit.config_state(row)
+    return ConfigOut(
+        **row["inputs"],
+        id=row["id"],
+        name=row["name"],
+        notes=row["notes"],
+        revision=row["revision"],
+        state=state,
+        void_reason=reason,
+        push_id=push["id"] if push else None,
+        pushed_at=push["pushed_at"] if push else None,
+        verified_at=push["verified_at"] if push and state == "verified" else None,
+        derived=row["derived"],
+        created_at=row["created_at"],
+        updated_at=row["updated_at"],
+    )
+
+
+def _split(config: ConfigIn, vehicle) -> tuple[dict, dict]:
+    """(inputs as stored, derived): gamma0 solved once, here."""
+    inputs = config.model_dump(include=set(LAUNCH_FIELDS))
+    launch = derive(config, vehicle)
+    return {**inputs, "notes": config.notes}, launch.derived()
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)
-def create(config: ConfigIn, db: DatabaseDep) -> ConfigOut:
-    return ConfigOut(**db.create_config(config.name, _body(config)))
+async def create(
+    config: ConfigIn, db: DatabaseDep, unit: UnitDep, vehicle: VehicleDep
+) -> ConfigOut:
+    body, derived = await run_in_threadpool(_split, config, vehicle)
+    return config_out(db.create_config(config.name, body, derived), unit)
 
 
 @router.get("")
-def list_all(db: DatabaseDep) -> list[ConfigOut]:
-    return [ConfigOut(**row) for row in db.list_configs()]
+def list_all(db: DatabaseDep, unit: UnitDep) -> list[ConfigOut]:
+    return [config_out(row, unit) for row in db.list_configs()]
 
 
 @router.get("/{config_id}")
-def read(config_id: RowId, db: DatabaseDep) -> ConfigOut:
-    return ConfigOut(**db.get_config(config_id))
+def read(config_id: RowId, db: DatabaseDep, unit: UnitDep) -> ConfigOut:
+    return config_out(db.get_config(config_id), unit)
 
 
 @router.put("/{config_id}")
-def update(config_id: RowId, config: ConfigIn, db: DatabaseDep) -> ConfigOut:
-    return ConfigOut(**db.update_config(config_id, config.name, _body(config)))
+async def update(
+    config_id: RowId, config: ConfigIn, db: DatabaseDep, unit: UnitDep, vehicle: VehicleDep
+) -> ConfigOut:
+    """Replace the configuration. A change of its inputs makes it a new revision, a
+    draft again: a set pushed from it no longer describes it (its verification is void)."""
+    db.get_config(config_id)  # 404 before the work
+    body, derived = await run_in_threadpool(_split, config, vehicle)
+    row, changed = db.update_config(config_id, config.name, body, derived)
+    if changed:
+        unit.void_config(
+            config_id,
+            f"configuration {config_id} ({row['name']}) was edited "
+            f"after its push (now revision {row['revision']})",
+        )
+    return config_out(row, unit)
 
 
 @router.delete("/{config_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete(config_id: RowId, db: DatabaseDep) -> None:
+def delete(config_id: RowId, db: DatabaseDep, unit: UnitDep) -> None:
+    row = db.get_config(config_id)
     db.delete_config(config_id)
+    unit.void_config(config_id, f"configuration {config_id} ({row['name']}) was deleted")
+
+
+@router.get("/{config_id}/record")
+async def record(config_id: RowId, request_db: DatabaseDep, unit: UnitDep) -> LaunchRecord:
+    """The launch log's document for a verified configuration. The unit is asked
+    first (HELLO): the record is only given while the unit holds the verified set."""
+    row = request_db.get_config(config_id)
+    try:
+        await run_in_threadpool(unit.hello)
+    except DeviceError as exc:
+        raise Conflict(f"the unit does not answer ({exc}); a launch record needs it") from None
+    row = request_db.get_config(config_id)
+    out = config_out(row, unit)
+    if out.state != "verified":
+        why = f": {out.void_reason}" if out.void_reason else ""
+        raise Conflict(f"configuration {config_id} is {out.state}, not verified{why}")
+    push = request_db.get_push(out.push_id)
+    launch = stored_launch(**push["launch"])
+    return LaunchRecord(
+        generated_at=datetime.now(UTC).isoformat(timespec="milliseconds"),
+        server_version=_version(),
+        config=out,
+        pitch_rad=launch.pitch_rad,
+        pitch_deg=out.derived.pitch_deg,
+        parameters=out.derived.parameters,
+        crc32=out.derived.crc32,
+        unit=push["unit"],
+        device_url=unit.link.url,
+        verification=push["verification"],
+        pushed_at=push["pushed_at"],
+        verified_at=push["verified_at"],
+    )
+
+
+def _version() -> str:
+    from importlib.metadata import version
+
+    return version("ocs-bench")

@@ -12,6 +12,7 @@ from ..db import Database
 from ..device_link import DeviceLink
 from ..runs import RunManager
 from ..settings import Settings
+from ..unit import UnitTracker
 
 
 def _settings(request: Request) -> Settings:
@@ -30,6 +31,10 @@ def _runs(request: Request) -> RunManager:
     return request.app.state.runs
 
 
+def _unit(request: Request) -> UnitTracker:
+    return request.app.state.unit
+
+
 def _vehicle(request: Request) -> Vehicle:
     return request.app.state.vehicle
 
@@ -39,6 +44,7 @@ DatabaseDep = Annotated[Database, Depends(_db)]
 DeviceDep = Annotated[DeviceLink, Depends(_device)]
 RunsDep = Annotated[RunManager, Depends(_runs)]
 VehicleDep = Annotated[Vehicle, Depends(_vehicle)]
+UnitDep = Annotated[UnitTracker, Depends(_unit)]
 
 # A row id: SQLite integers are 64-bit; anything larger is a 422, not a crash.
 RowId = Annotated[int, Path(ge=1, le=2**63 - 1, description="row id")]

@@ -1,67 +1,218 @@
-"""The correction unit: status, handshake, push, verify."""
+"""The correction unit: its state as the server knows it, the handshake, push
+(preview, then set → read back → commit → confirm), verify (read only) and the
+self-test."""
 
 from __future__ import annotations
 
+import contextlib
+import math
 from typing import Any
 
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
-from device.client import DeviceError
-from device.params import parameters_for
-from device.verification import verify_against_model
-from sim import FlightConfig
+from device.client import DeviceClient, DeviceError
+from device.spec import PARAMETERS
+from device.verification import self_test as run_self_test
+from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
 
-from ..flights import flight_config
-from ..schemas import DevicePushIn
-from .deps import DeviceDep, VehicleDep
+from ..launch import Launch, derive, hex32, resolve, stored_launch
+from ..responses import (
+    DeviceInfoOut,
+    DeviceStatus,
+    DiffRow,
+    Holds,
+    PushOut,
+    PushPreview,
+    ReadbackRow,
+    SelfTestOut,
+    VerifyOut,
+)
+from ..schemas import DevicePushIn, LaunchInputs, VerifyIn
+from ..unit import UnitTracker
+from .deps import DatabaseDep, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/device", tags=["device"])
+UNITS = {p.name: p.unit for p in PARAMETERS}
+
+
+def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
+    if push is None:
+        return None
+    launch = stored_launch(**push["launch"])
+    config = db.get_config_or_none(push["config_id"]) if push["config_id"] else None
+    target = launch.values["target_range_m"]
+    return Holds(
+        push_id=push["id"],
+        source=push["source"],
+        config_id=push["config_id"],
+        config_name=config["name"] if config else None,
+        config_revision=push["config_revision"],
+        pitch_rad=launch.pitch_rad,
+        pitch_deg=math.degrees(launch.pitch_rad),
+        reference_wind_mps=launch.values["reference_wind_mps"],
+        target_range_m=target if target > 0 else None,
+        sample_period_s=launch.values["sample_period_s"],
+        crc32=hex32(push["crc32"]),
+        parameters=launch.derived()["parameters"],
+        pushed_at=push["pushed_at"],
+        verified_at=push["verified_at"],
+    )
+
+
+def device_status(unit: UnitTracker, db) -> DeviceStatus:
+    link = unit.link
+    try:
+        info, error = unit.hello(), None
+    except DeviceError as exc:
+        info, error = None, str(exc)
+    state = db.unit_state()
+    push = unit.held_push()
+    reason = push["void_reason"] if push else state["reason"]
+    if info is None:
+        reason = f"the unit does not answer ({error})" + (f"; {reason}" if reason else "")
+    verified = bool(info and push and push["verified_at"] and not push["void_reason"])
+    return DeviceStatus(
+        url=link.url,
+        emulated=link.emulated,
+        connected=info is not None,
+        error=error,
+        info=info.as_dict() if info else None,
+        active_crc32=hex32(info.active_crc32) if info and info.configured else None,
+        verified=verified,
+        holds=holds_of(push, db),
+        void_reason=reason,
+        seen_at=state["seen_at"],
+    )
 
 
 @router.get("")
-async def status(device: DeviceDep) -> dict[str, Any]:
-    """Whether the device answers; never an error status (that is what it reports)."""
-    try:
-        info = await run_in_threadpool(device.call, lambda c: c.hello())
-        return {"url": device.url, "emulated": device.emulated, "connected": True,
-                "info": info.as_dict(), "error": None}  # fmt: skip
-    except DeviceError as exc:
-        return {"url": device.url, "emulated": device.emulated, "connected": False,
-                "info": None, "error": str(exc)}  # fmt: skip
+async def status(unit: UnitDep, db: DatabaseDep) -> DeviceStatus:
+    """What the unit holds, checked now (HELLO); never an error status."""
+    return await run_in_threadpool(device_status, unit, db)
 
 
 @router.get("/info")
-async def info(device: DeviceDep) -> dict[str, Any]:
-    return (await run_in_threadpool(device.call, lambda c: c.hello())).as_dict()
+async def info(unit: UnitDep) -> DeviceInfoOut:
+    return DeviceInfoOut(**(await run_in_threadpool(unit.hello)).as_dict())
+
+
+@router.post("/push/preview")
+async def preview(
+    body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: VehicleDep
+) -> PushPreview:
+    """What a push of this configuration would change on the unit, parameter by
+    parameter; nothing is written."""
+    launch, _ = await run_in_threadpool(resolve, body, db, vehicle)
+    info = await run_in_threadpool(unit.hello)
+    push = unit.held_push()
+    known = info.configured and push is not None and push["crc32"] == info.active_crc32
+    held = stored_launch(**push["launch"]).values if known else None
+    state = db.unit_state()
+    if not info.configured:
+        why = "the unit holds no active set"
+    elif not known:
+        why = state["reason"] or "the unit's set is not one this server pushed"
+    else:
+        why = push["void_reason"]
+    rows = [
+        DiffRow(
+            name=name,
+            unit=UNITS[name],
+            holds=held[name] if held else None,
+            write=value,
+            changed=held is None or held[name] != value,
+        )
+        for name, value in launch.values.items()
+    ]
+    return PushPreview(
+        active_crc32=hex32(info.active_crc32) if info.configured else None,
+        holds=holds_of(push, db) if known else None,
+        holds_known=bool(known),
+        holds_reason=why,
+        crc32=hex32(launch.crc32),
+        pitch_rad=launch.pitch_rad,
+        pitch_deg=math.degrees(launch.pitch_rad),
+        changes=sum(r.changed for r in rows),
+        parameters=rows,
+    )
+
+
+def _push(unit: UnitTracker, launch: Launch, config: dict | None) -> tuple[Any, int]:
+    def work(client: DeviceClient):
+        try:
+            result = client.push(launch.values)
+        except DeviceError:
+            # What the unit holds now (a refused push leaves the active set as it was).
+            with contextlib.suppress(DeviceError):
+                unit.observe(client.hello())
+            raise
+        info = client.hello()
+        if not result.committed:
+            unit.observe(info)
+            raise DeviceError(
+                f"the unit reports active CRC32 {hex32(info.active_crc32)} after the commit, "
+                f"not the block's {hex32(launch.crc32)}: not committed"
+            )
+        source = f"push of configuration {config['id']}" if config else "push"
+        return result, unit.pushed(launch, info, source=source, config=config)
+
+    return unit.call(work)
 
 
 @router.post("/push")
-async def push(body: DevicePushIn, device: DeviceDep, vehicle: VehicleDep) -> dict[str, Any]:
-    """Set, read back, commit and confirm the configuration's reference flight."""
-    config = await run_in_threadpool(flight_config, body, vehicle)
-    values = parameters_for(
-        config, target_range_m=body.target or 0.0, sample_period_s=body.sample_period_s
-    )
-
-    def work(client):
-        client.hello()
-        return client.push(values)
-
-    result = await run_in_threadpool(device.call, work)
-    return {
-        "verified": result.verified,
-        "active_crc32": f"0x{result.active_crc32:08X}",
-        "pitch_rad": config.pitch_rad,
-        "readback": [
-            {"name": rb.name, "sent": rb.sent, "read": rb.read, "exact": rb.exact}
+async def push(body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: VehicleDep) -> PushOut:
+    """Set every parameter, read each back, commit with the block's CRC32 and
+    confirm the unit reports it active. `committed` is that result; verification
+    is a separate step (POST /device/verify)."""
+    launch, config = await run_in_threadpool(resolve, body, db, vehicle)
+    result, push_id = await run_in_threadpool(_push, unit, launch, config)
+    state = unit.config_state(db.get_config(config["id"]))[0] if config else None
+    return PushOut(
+        committed=result.committed,
+        active_crc32=hex32(result.active_crc32),
+        push_id=push_id,
+        config_id=config["id"] if config else None,
+        config_state=state,
+        pitch_rad=launch.pitch_rad,
+        pitch_deg=math.degrees(launch.pitch_rad),
+        readback=[
+            ReadbackRow(
+                name=rb.name, unit=UNITS[rb.name], sent=rb.sent, read=rb.read, exact=rb.exact
+            )
             for rb in result.readback
         ],
-    }
+    )
 
 
 @router.post("/verify")
-async def verify(device: DeviceDep, vehicle: VehicleDep) -> dict[str, Any]:
-    """Push the calibration point, stream it, compare with the Python model."""
-    config = FlightConfig(vehicle=vehicle)
-    return await run_in_threadpool(device.call, lambda c: verify_against_model(c, config))
+async def verify(unit: UnitDep, body: VerifyIn | None = None) -> VerifyOut:
+    """Stream the set the unit holds and compare it with the model of the
+    configuration it was pushed from (known by its CRC32). Writes nothing: the
+    unit's active CRC32 is the same after the call as before. 409 when the unit
+    holds a set this server cannot account for."""
+    return VerifyOut(**await run_in_threadpool(unit.verify))
+
+
+def _self_test(unit: UnitTracker, vehicle) -> dict[str, Any]:
+    calibration = derive(
+        LaunchInputs(pitch_rad=DEFAULT_PITCH_RAD, wind_mps=DEFAULT_WIND_MPS), vehicle
+    )
+    held = unit.held_push()
+    result = unit.changing(
+        lambda client: run_self_test(client, calibration.flight()),
+        "the device self-test pushed the calibration point",
+    )
+    after = unit.held_push()
+    restored = held is not None and after is not None and after["crc32"] == held["crc32"]
+    state = unit.db.unit_state()
+    result["active_crc32"] = (state["unit"] or {}).get("active_crc32") or "0x00000000"
+    return {**result, "restored": restored, "void_reason": None if restored else state["reason"]}
+
+
+@router.post("/self-test")
+async def self_test(unit: UnitDep, vehicle: VehicleDep) -> SelfTestOut:
+    """The firmware against the model: push the calibration point (gamma0 0.785 rad,
+    10 m/s), stream it, compare. This writes to the unit; the set held before is
+    pushed back afterwards (and stays verified only if the unit then reports its CRC32)."""
+    return SelfTestOut(**await run_in_threadpool(_self_test, unit, vehicle))

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
 from sim import solve_pitch
 
 from ..flights import pitch_document, simulate_request, table2_document
+from ..responses import PitchOut, SimulateOut, Table2Out, VehicleOut
 from ..schemas import FlightRequest, PitchRequest
 from .deps import VehicleDep
 
@@ -17,24 +16,25 @@ router = APIRouter(tags=["flights"])
 
 
 @router.get("/vehicle")
-def vehicle(vehicle: VehicleDep) -> dict[str, Any]:
-    return vehicle.model_dump(mode="json")
+def vehicle(vehicle: VehicleDep) -> VehicleOut:
+    return VehicleOut(**vehicle.model_dump())
 
 
 @router.post("/simulate")
-async def simulate(body: FlightRequest, vehicle: VehicleDep) -> dict[str, Any]:
+async def simulate(body: FlightRequest, vehicle: VehicleDep) -> SimulateOut:
     """Fly once; the fields of `ocsbench simulate --json` plus a decimated trajectory."""
     return await run_in_threadpool(simulate_request, body, vehicle)
 
 
 @router.post("/pitch")
-async def pitch(body: PitchRequest, vehicle: VehicleDep) -> dict[str, Any]:
+async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     """gamma0 on the low branch for a range, as `ocsbench pitch --json`."""
     solution = await run_in_threadpool(solve_pitch, body.range_m, body.wind_mps, vehicle)
     return pitch_document(solution)
 
 
 @router.get("/table2")
-async def table2_sweep(vehicle: VehicleDep) -> dict[str, Any]:
-    """The study's Table 2 beside this model, as `ocsbench table2 --json`."""
+async def table2_sweep(vehicle: VehicleDep) -> Table2Out:
+    """The study's Table 2 beside this model, as `ocsbench table2 --json`: always the
+    paper's sweep (gamma0 0.785 rad, reference wind 10 m/s), not a configuration."""
     return await run_in_threadpool(table2_document, vehicle)

@@ -1,8 +1,10 @@
 from fastapi import APIRouter
 
+from ..responses import Health
+
 router = APIRouter(tags=["health"])
 
 
 @router.get("/health")
-def health() -> dict[str, str]:
-    return {"status": "ok"}
+async def health() -> Health:
+    return Health(status="ok")

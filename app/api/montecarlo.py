@@ -2,44 +2,66 @@
 
 from __future__ import annotations
 
-from typing import Any
+import math
 
 from fastapi import APIRouter, HTTPException, Request, status
+from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, ConfigDict, Field
 
-from sim import FlightConfig
 from sim.montecarlo import Dispersion
 
-from ..schemas import Wind
+from ..launch import Launch, derive, launch_inputs, resolve
+from ..responses import Study, StudyStarted
+from ..schemas import Pitch, Range, RowIdField, Wind
 from .deps import DatabaseDep, RowId, SettingsDep, VehicleDep
 
 router = APIRouter(prefix="/montecarlo", tags=["montecarlo"])
 
 
 class MonteCarloIn(BaseModel):
+    """A stored configuration (`config_id`), or gamma0 or a target range with the
+    reference wind. A range is solved on the low branch in the reference wind; the
+    actual winds are dispersed around the reference wind; the loop runs at
+    `dispersion.period_s` (50 ms by default)."""
+
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    pitch_rad: float = Field(0.785, gt=0, lt=1.5707963267948966, description="nominal gamma0")
-    reference_wind_mps: Wind = 10.0
+    config_id: RowIdField | None = Field(None, description="a stored configuration")
+    pitch_rad: Pitch | None = Field(None, description="gamma0, rad (or range_m)")
+    range_m: Range | None = Field(None, description="target range, m (or pitch_rad)")
+    reference_wind_mps: Wind | None = Field(None, description="required without config_id")
     dispersion: Dispersion = Field(default_factory=Dispersion)
 
+    def launch_fields(self) -> dict:
+        fields = {
+            "pitch_rad": self.pitch_rad,
+            "range_m": self.range_m,
+            "reference_wind_mps": self.reference_wind_mps,
+        }
+        return {k: v for k, v in fields.items() if v is not None}
 
-class Study(BaseModel):
-    id: int
-    kind: str
-    status: str = Field(description="running, finished, failed, aborted or cancelled")
-    request: dict[str, Any]
-    progress: float
-    result: dict[str, Any] | None
-    error: str | None
-    created_at: str
-    finished_at: str | None
+
+def _launch(body: MonteCarloIn, db, vehicle) -> tuple[Launch, dict | None]:
+    if body.config_id is None and body.reference_wind_mps is None:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            detail="reference_wind_mps: required (the wind the reference model flies, m/s; "
+            "the actual winds are dispersed around it)",
+        )
+    if body.config_id is None:  # the study's winds are centred on the reference
+        fields = {**body.launch_fields(), "wind_mps": body.reference_wind_mps}
+        return derive(launch_inputs(fields), vehicle), None
+    return resolve(body, db, vehicle)
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
-def start(
-    body: MonteCarloIn, request: Request, vehicle: VehicleDep, settings: SettingsDep
-) -> dict[str, Any]:
+async def start(
+    body: MonteCarloIn,
+    request: Request,
+    db: DatabaseDep,
+    vehicle: VehicleDep,
+    settings: SettingsDep,
+) -> StudyStarted:
     limit = settings.max_study_flights
     if body.dispersion.flights > limit:
         raise HTTPException(
@@ -47,26 +69,51 @@ def start(
             detail=f"dispersion.flights: at most {limit:,} on this server "
             f"(OCS_MAX_STUDY_FLIGHTS), got {body.dispersion.flights:,}",
         )
-    config = FlightConfig(vehicle=vehicle, pitch_rad=body.pitch_rad,
-                          wind_mps=body.reference_wind_mps,
-                          reference_wind_mps=body.reference_wind_mps, correction=True)  # fmt: skip
-    study_id = request.app.state.studies.start(config, body.dispersion, body.model_dump())
-    return {"id": study_id, "status": "running",
-            "url": str(request.url_for("read_study", study_id=study_id))}  # fmt: skip
+    launch, config = await run_in_threadpool(_launch, body, db, vehicle)
+    reference_wind = launch.inputs.effective_reference_wind_mps
+    flight = launch.flight().model_copy(update={"wind_mps": reference_wind, "correction": True})
+    record = {
+        "config_id": config["id"] if config else None,
+        "pitch_rad": launch.pitch_rad,
+        "range_m": launch.target_range_m,
+        "reference_wind_mps": reference_wind,
+        "dispersion": body.dispersion.model_dump(),
+    }
+    study_id = request.app.state.studies.start(flight, body.dispersion, record)
+    return StudyStarted(
+        id=study_id,
+        status="running",
+        pitch_rad=launch.pitch_rad,
+        pitch_deg=math.degrees(launch.pitch_rad),
+        url=str(request.url_for("read_study", study_id=study_id)),
+    )
+
+
+def study_out(row: dict) -> Study:
+    req = row["request"]
+    pitch = req["pitch_rad"]
+    return Study(
+        **row,
+        pitch_rad=pitch,
+        pitch_deg=math.degrees(pitch),
+        range_m=req.get("range_m"),
+        reference_wind_mps=req["reference_wind_mps"],
+        config_id=req.get("config_id"),
+    )
 
 
 @router.get("")
 def list_all(db: DatabaseDep) -> list[Study]:
-    return [Study(**row) for row in db.list_studies()]
+    return [study_out(row) for row in db.list_studies()]
 
 
 @router.get("/{study_id}", name="read_study")
 def read(study_id: RowId, db: DatabaseDep) -> Study:
-    return Study(**db.get_study(study_id))
+    return study_out(db.get_study(study_id))
 
 
 @router.delete("/{study_id}", status_code=status.HTTP_202_ACCEPTED)
 def cancel(study_id: RowId, request: Request, db: DatabaseDep) -> Study:
     """Cancel a running study (it stops after the chunks in flight); a no-op otherwise."""
     request.app.state.studies.cancel(study_id)
-    return Study(**db.get_study(study_id))
+    return study_out(db.get_study(study_id))

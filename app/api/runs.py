@@ -6,15 +6,26 @@ import asyncio
 import csv
 import io
 
-from fastapi import APIRouter, Query, Request, WebSocket, WebSocketDisconnect, status
+from fastapi import (
+    APIRouter,
+    HTTPException,
+    Query,
+    Request,
+    WebSocket,
+    WebSocketDisconnect,
+    status,
+)
+from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 
 from sim import TimeSeries
 
 from ..db import NotFound
-from ..schemas import FlightRequest, Run, RunIn, RunStarted
+from ..launch import resolve
+from ..responses import Run, RunStarted
+from ..schemas import RunIn
 from ..security import token_ok
-from .deps import DatabaseDep, RowId, RunsDep, VehicleDep
+from .deps import DatabaseDep, RowId, RunsDep, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 ws_router = APIRouter(prefix="/runs", tags=["runs"])
@@ -24,14 +35,22 @@ CHUNK_SAMPLES = 10  # 0.5 s of flight per WebSocket message
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
 async def start(
-    body: RunIn, request: Request, db: DatabaseDep, runs: RunsDep, vehicle: VehicleDep
+    body: RunIn,
+    request: Request,
+    db: DatabaseDep,
+    runs: RunsDep,
+    vehicle: VehicleDep,
+    unit: UnitDep,
 ) -> RunStarted:
-    if body.config_id is not None:
-        stored = db.get_config(body.config_id)
-        flight = FlightRequest(**{k: stored[k] for k in FlightRequest.model_fields if k in stored})
-    else:
-        flight = FlightRequest(**body.model_dump(exclude={"config_id", "hil"}))
-    run_id = runs.start(flight, vehicle, request.app.state.device if body.hil else None)
+    """Fly a stored configuration (`config_id`) or the launch fields given, whole;
+    gamma0 is solved before the run starts (an unreachable range is a 422 here)."""
+    launch, config = await run_in_threadpool(resolve, body, db, vehicle)
+    if body.hil and not launch.inputs.correction:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            detail="correction: a hardware-in-the-loop run needs the correction loop on",
+        )
+    run_id = runs.start(launch, config["id"] if config else None, unit if body.hil else None)
     return RunStarted(
         id=run_id, status="running", url=str(request.url_for("read_run", run_id=run_id))
     )

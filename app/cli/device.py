@@ -8,9 +8,9 @@ import signal
 
 from device.client import DeviceClient, DeviceError
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
-from device.params import parameters_for
+from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS
-from device.verification import TOLERANCE_M, verify_against_model
+from device.verification import TOLERANCE_M, compare_active, self_test
 from sim import FlightConfig, solve_pitch
 
 from ..errors import InputError
@@ -35,20 +35,30 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_json_option(p)
     p.set_defaults(run=run_info)
 
-    p = sub.add_parser("push", help="set the pre-launch parameters, verify, commit")
+    p = sub.add_parser("push", help="set the pre-launch parameters, read back, commit")
     _add_port(p)
-    p.add_argument("--range", type=number, required=True, metavar="M", dest="range_m")
-    p.add_argument("--wind", type=number, required=True, metavar="MPS", help="reference wind")
-    p.add_argument("--pitch", type=number, metavar="RAD", help="default: solved from range")
+    _add_launch(p, required=True)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_push)
 
-    p = sub.add_parser("verify", help="device reference signal vs the Python model")
+    p = sub.add_parser(
+        "verify",
+        help="without --range/--wind: the self-test (pushes the calibration point, streams, "
+        "compares); with push's options: checks, without writing, that the unit holds "
+        "that configuration and streams it within 0.1 m of the model",
+    )
     _add_port(p)
+    _add_launch(p, required=False)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_verify)
+
+
+def _add_launch(p: argparse.ArgumentParser, required: bool) -> None:
+    p.add_argument("--range", type=number, required=required, metavar="M", dest="range_m")
+    p.add_argument("--wind", type=number, required=required, metavar="MPS", help="reference wind")
+    p.add_argument("--pitch", type=number, metavar="RAD", help="default: solved from range")
 
 
 def _add_port(p: argparse.ArgumentParser) -> None:
@@ -94,11 +104,8 @@ def run_info(args: argparse.Namespace) -> None:
         print(f"{key:<18} {value}")
 
 
-def _config(args: argparse.Namespace, pitch: float, wind: float) -> FlightConfig:
-    return FlightConfig(vehicle=vehicle_from(args), pitch_rad=pitch, wind_mps=wind)
-
-
-def run_push(args: argparse.Namespace) -> None:
+def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
+    """The configuration push's options describe, and the unit's block for it."""
     vehicle = vehicle_from(args)
     if args.pitch is None:
         pitch = solve_pitch(args.range_m, args.wind, vehicle).pitch_rad
@@ -108,16 +115,20 @@ def run_push(args: argparse.Namespace) -> None:
         pitch = args.pitch
     config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=args.wind)
     try:
-        values = parameters_for(config, target_range_m=args.range_m)
+        return config, parameters_for(config, target_range_m=args.range_m)
     except ValueError as exc:
         raise InputError(str(exc)) from None
+
+
+def run_push(args: argparse.Namespace) -> None:
+    _, values = _block(args)
     with _client(args.port) as dev:
         dev.hello()
         result = dev.push(values)
     if args.json:
         print_json(
             {
-                "verified": result.verified,
+                "committed": result.committed,
                 "active_crc32": f"0x{result.active_crc32:08X}",
                 "readback": [
                     {"name": rb.name, "sent": rb.sent, "read": rb.read, "exact": rb.exact}
@@ -130,23 +141,53 @@ def run_push(args: argparse.Namespace) -> None:
     for rb in result.readback:
         mark = "ok" if rb.exact else "DIFFERS"
         print(f"{rb.name:<20} {rb.read!r:>22} {units[rb.name]:<4} {mark}")
-    state = "verified" if result.verified else "NOT verified"
-    print(f"{state}: active CRC32 0x{result.active_crc32:08X}")
+    state = "committed" if result.committed else "NOT committed"
+    print(
+        f"{state}: active CRC32 0x{result.active_crc32:08X} (not yet verified: "
+        "ocsbench device verify with the same options)"
+    )
 
 
 def verify(url: str, vehicle) -> dict:
-    """Push the calibration-point configuration, stream, compare with the Python RM."""
+    """The self-test: push the calibration point, stream, compare with the Python RM."""
     with _client(url) as dev:
-        return verify_against_model(dev, FlightConfig(vehicle=vehicle))
+        return self_test(dev, FlightConfig(vehicle=vehicle))
+
+
+def verify_held(args: argparse.Namespace) -> dict:
+    """Without writing: the unit's active CRC32 is this configuration's, and its
+    stream matches the model."""
+    config, values = _block(args)
+    expected = crc_of(values)
+    with _client(args.port) as dev:
+        info = dev.hello()
+        if not info.configured or info.active_crc32 != expected:
+            held = f"0x{info.active_crc32:08X}" if info.configured else "no active set"
+            raise InputError(
+                f"the unit holds {held}, not this configuration (CRC32 0x{expected:08X}); "
+                "nothing was written: push it first"
+            )
+        result = compare_active(dev, config, expected)
+        after = dev.hello().active_crc32
+    result["ok"] = result["ok"] and after == expected
+    result["active_crc32"] = f"0x{after:08X}"
+    return result
 
 
 def run_verify(args: argparse.Namespace) -> None:
-    result = verify(args.port, vehicle_from(args))
+    given = [args.range_m is not None, args.wind is not None]
+    if any(given) and not all(given):
+        raise InputError(
+            "--range and --wind: give both to verify a configuration, or neither for the self-test"
+        )
+    result = verify_held(args) if all(given) else verify(args.port, vehicle_from(args))
     if args.json:
         print_json(result)
     else:
+        what = "the unit holds this configuration" if all(given) else "self-test"
         print(
-            f"{result['samples']} samples, max deviation {result['max_deviation_m'] * 1000:.2f} mm "
+            f"{what}: {result['samples']} samples, max deviation "
+            f"{result['max_deviation_m'] * 1000:.2f} mm "
             f"(tolerance {VERIFY_TOLERANCE_M * 1000:.0f} mm): {'ok' if result['ok'] else 'FAILED'}"
         )
     if not result["ok"]:

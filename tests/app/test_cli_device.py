@@ -55,9 +55,9 @@ def test_info(capsys, emulate):
     assert info["board"] in ("host-tcp", "host-pty")
 
 
-def test_push_solves_the_pitch_and_verifies(capsys, emulate):
+def test_push_solves_the_pitch_and_commits(capsys, emulate):
     data = run_json(capsys, "device", "push", "--port", emulate, "--range", "11000", "--wind", "10")
-    assert data["verified"] is True
+    assert data["committed"] is True and "verified" not in data
     pitch = solve_pitch(11_000.0, 10.0).pitch_rad
     expected = parameters_for(FlightConfig(pitch_rad=pitch, wind_mps=10.0), target_range_m=11e3)
     assert data["active_crc32"] == f"0x{crc_of(expected):08X}"
@@ -67,15 +67,30 @@ def test_push_solves_the_pitch_and_verifies(capsys, emulate):
 def test_push_with_an_explicit_pitch(capsys, emulate):
     data = run_json(capsys, "device", "push", "--port", emulate, "--range", "9000",
                     "--wind", "4", "--pitch", "0.6")  # fmt: skip
-    assert data["verified"] is True
+    assert data["committed"] is True
     assert data["readback"][0] == {"name": "pitch_rad", "sent": 0.6, "read": 0.6, "exact": True}
 
 
-def test_verify_against_the_python_model(capsys, emulate):
+def test_verify_without_options_is_the_self_test(capsys, emulate):
     data = run_json(capsys, "device", "verify", "--port", emulate)
     assert data["ok"] is True
     assert data["max_deviation_m"] <= 0.1
     assert data["samples"] > 5_000
+    calibration = parameters_for(FlightConfig())
+    assert data["streamed_crc32"] == f"0x{crc_of(calibration):08X}"  # it pushed it
+
+
+def test_verify_with_push_options_checks_the_held_set_without_writing(capsys, emulate):
+    launch = ["--port", emulate, "--range", "10500", "--wind", "8"]
+    pushed = run_json(capsys, "device", "push", *launch)
+    data = run_json(capsys, "device", "verify", *launch)
+    assert data["ok"] is True and data["max_deviation_m"] <= 0.1
+    assert data["active_crc32"] == data["streamed_crc32"] == pushed["active_crc32"]
+    code = main(["device", "verify", "--port", emulate, "--range", "10000", "--wind", "8"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "not this configuration" in err and "nothing was written" in err
+    info = run_json(capsys, "device", "info", "--port", emulate)
+    assert info["active_crc32"] == pushed["active_crc32"]  # untouched
 
 
 @pytest.mark.parametrize(

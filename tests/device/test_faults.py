@@ -37,7 +37,7 @@ def test_push_at_5_percent_loss_completes_or_fails_cleanly(device_url, seed):
         try:
             with DeviceClient(link.url, timeout_s=0.2, retries=5) as dev:
                 result = dev.push(target)
-            assert result.verified
+            assert result.committed
             outcome = "pushed"
         except DeviceError:
             outcome = "failed"

@@ -93,14 +93,14 @@ def test_fuel_heavier_than_the_rocket_cannot_become_active(client):
 def test_push_takes_a_flight_config(client):
     config = FlightConfig(pitch_rad=0.7, wind_mps=12.0)
     result = client.push(config, target_range_m=10_500.0)
-    assert result.verified
+    assert result.committed
     assert result.active_crc32 == crc_of(parameters_for(config, target_range_m=10_500.0))
 
 
 def test_push_is_verified(client):
     values = parameters_for(FlightConfig(pitch_rad=0.6, wind_mps=5.0), target_range_m=9_000.0)
     result = client.push(values)
-    assert result.verified
+    assert result.committed
     assert result.active_crc32 == crc_of(values)
     assert all(rb.exact for rb in result.readback)
     assert client.hello().configured

@@ -32,3 +32,53 @@ def test_missing_config_is_404(client):
     assert client.get("/api/v1/configs/999").status_code == 404
     assert client.put("/api/v1/configs/999", json=BODY).status_code == 404
     assert client.delete("/api/v1/configs/999").status_code == 404
+
+
+def test_a_configuration_is_stored_whole_with_its_derived_block(client):
+    config = client.post("/api/v1/configs", json=BODY).json()
+    assert config["state"] == "draft" and config["revision"] == 1
+    assert config["reference_wind_mps"] is None  # stored as given: the measured wind is used
+    derived = config["derived"]
+    assert derived["pitch_solved"] and derived["reference_wind_mps"] == 12.0
+    assert derived["target_range_m"] == 11_000.0
+    params = {p["name"]: p["value"] for p in derived["parameters"]}
+    assert params["pitch_rad"] == derived["pitch_rad"] and params["target_range_m"] == 11_000.0
+    assert derived["crc32"].startswith("0x") and len(derived["crc32"]) == 10
+
+
+def test_gamma0_with_a_target_keeps_the_target(client):
+    body = {"name": "direct", "pitch_rad": 0.55, "target_range_m": 10_500.0, "wind_mps": 5.0}
+    config = client.post("/api/v1/configs", json=body).json()
+    assert config["target_range_m"] == 10_500.0 and config["range_m"] is None
+    assert config["derived"]["target_range_m"] == 10_500.0
+    saved_again = client.put(f"/api/v1/configs/{config['id']}", json=body).json()
+    assert saved_again["target_range_m"] == 10_500.0 and saved_again["revision"] == 1
+
+
+def test_launch_inputs_are_required_and_named(client):
+    r = client.post("/api/v1/configs", json={"name": "x", "wind_mps": 5.0})
+    assert r.status_code == 422 and r.json()["detail"].startswith("pitch_rad or range_m:")
+    r = client.post("/api/v1/configs", json={"name": "x", "range_m": 9_000.0})
+    assert r.status_code == 422 and r.json()["detail"].startswith("wind_mps: field required")
+    r = client.post("/api/v1/configs", json={"name": "x", "range_m": 40_000.0, "wind_mps": 5.0})
+    assert r.status_code == 422 and "beyond reach" in r.json()["detail"]
+    assert client.get("/api/v1/configs").json() == []
+
+
+def test_the_launch_record_is_for_a_verified_configuration_only(client):
+    config = client.post("/api/v1/configs", json=BODY).json()
+    r = client.get(f"/api/v1/configs/{config['id']}/record")
+    assert r.status_code == 409 and "draft, not verified" in r.json()["detail"]
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    assert client.post("/api/v1/device/verify", json={}).json()["ok"]
+    record = client.get(f"/api/v1/configs/{config['id']}/record").json()
+    assert record["config"]["id"] == config["id"] and record["config"]["state"] == "verified"
+    assert record["crc32"] == config["derived"]["crc32"]
+    assert abs(record["pitch_deg"] - 30.0) < 5 and len(record["parameters"]) == 11
+    assert record["unit"]["board"] == "host-tcp" and record["unit"]["protocol_version"] == 1
+    assert record["unit"]["active_crc32"] == record["crc32"]
+    assert record["verification"]["ok"] and record["verification"]["max_deviation_m"] <= 0.1
+    assert record["verified_at"] >= record["pushed_at"]
+    client.put(f"/api/v1/configs/{config['id']}", json={**BODY, "wind_mps": 1.0})
+    r = client.get(f"/api/v1/configs/{config['id']}/record")
+    assert r.status_code == 409 and "draft" in r.json()["detail"]

@@ -1,33 +1,206 @@
+"""The correction unit through the API: push, verify what it holds, the state the
+server keeps of it, and every way that state goes void."""
+
 import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
 from app.settings import Settings
+from device.client import DeviceClient
 from device.params import crc_of, parameters_for
 from sim import FlightConfig, solve_pitch
 
+from .conftest import wait_for_run
+
+CONFIG = {"name": "battery A", "range_m": 11_000.0, "wind_mps": 14.0,
+          "reference_wind_mps": 10.0, "correction": True}  # fmt: skip
+
+
+def device(client):
+    return client.get("/api/v1/device").json()
+
+
+def make_config(client, **changes):
+    r = client.post("/api/v1/configs", json={**CONFIG, **changes})
+    assert r.status_code == 201, r.text
+    return r.json()
+
 
 def test_status_and_info_of_the_emulated_device(client):
-    status = client.get("/api/v1/device").json()
+    status = device(client)
     assert status["connected"] and status["emulated"]
     assert status["info"]["board"] == "host-tcp"
+    assert status["active_crc32"] is None and status["holds"] is None
+    assert status["verified"] is False
     assert client.get("/api/v1/device/info").json()["protocol_version"] == 1
 
 
-def test_push_returns_the_readback_verified(client):
+def test_push_answers_committed_with_the_readback_and_the_unit_holds_it(client):
     r = client.post("/api/v1/device/push", json={"range_m": 11_000.0, "wind_mps": 10.0})
     data = r.json()
-    assert r.status_code == 200 and data["verified"] is True
+    assert r.status_code == 200 and data["committed"] is True and "verified" not in data
     pitch = solve_pitch(11_000.0, 10.0).pitch_rad
     values = parameters_for(FlightConfig(pitch_rad=pitch, wind_mps=10.0), target_range_m=11_000.0)
     assert data["active_crc32"] == f"0x{crc_of(values):08X}"
     assert all(rb["exact"] for rb in data["readback"]) and len(data["readback"]) == len(values)
-    assert client.get("/api/v1/device").json()["info"]["active_crc32"] == data["active_crc32"]
+    assert {rb["name"]: rb["unit"] for rb in data["readback"]}["pitch_rad"] == "rad"
+    status = device(client)
+    assert status["active_crc32"] == data["active_crc32"] and status["verified"] is False
+    holds = status["holds"]
+    assert holds["config_id"] is None and holds["crc32"] == data["active_crc32"]
+    assert holds["pitch_rad"] == pytest.approx(pitch) and holds["target_range_m"] == 11_000.0
+    assert holds["reference_wind_mps"] == 10.0
+    assert holds["pushed_at"].endswith("+00:00") and holds["verified_at"] is None
 
 
-def test_verify_against_the_model(client):
-    data = client.post("/api/v1/device/verify").json()
-    assert data["ok"] is True and data["max_deviation_m"] <= 0.1 and data["samples"] > 5_000
+def test_without_a_target_the_unit_holds_none_never_zero(client):
+    client.post("/api/v1/device/push", json={"pitch_rad": 0.6, "wind_mps": 5.0})
+    assert device(client)["holds"]["target_range_m"] is None
+
+
+def test_verify_checks_the_held_set_without_writing(client):
+    config = make_config(client)
+    pushed = client.post("/api/v1/device/push", json={"config_id": config["id"]}).json()
+    assert pushed["config_state"] == "pushed"
+    before = device(client)["active_crc32"]
+    r = client.post("/api/v1/device/verify", json={})
+    data = r.json()
+    assert r.status_code == 200 and data["ok"] is True, data
+    assert data["max_deviation_m"] <= 0.1 and data["samples"] > 4_000
+    assert data["active_crc32"] == before == pushed["active_crc32"]
+    status = device(client)
+    assert status["active_crc32"] == before  # nothing was written
+    assert status["verified"] is True and status["void_reason"] is None
+    assert status["holds"]["config_id"] == config["id"] and status["holds"]["verified_at"]
+    stored = client.get(f"/api/v1/configs/{config['id']}").json()
+    assert stored["state"] == "verified" and stored["verified_at"]
+
+
+def test_editing_a_verified_configuration_voids_it_with_the_reason(client):
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    client.post("/api/v1/device/verify", json={})
+    renamed = client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "name": "renamed"})
+    assert renamed.json()["state"] == "verified"  # a new name changes nothing on the unit
+    edited = client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "wind_mps": 3.0})
+    assert edited.json()["state"] == "draft" and edited.json()["revision"] == 2
+    status = device(client)
+    assert status["verified"] is False and "was edited after its push" in status["void_reason"]
+    r = client.post("/api/v1/device/verify", json={})
+    assert r.status_code == 409 and "push it again" in r.json()["detail"]
+
+
+def test_a_unit_holding_a_set_this_server_did_not_push(client):
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    client.post("/api/v1/device/verify", json={})
+    url = device(client)["url"]
+    with DeviceClient(url) as other:  # another host pushes its own set
+        other.push(FlightConfig(pitch_rad=0.5, wind_mps=0.0))
+        foreign = f"0x{other.hello().active_crc32:08X}"
+    status = device(client)
+    assert status["holds"] is None and status["verified"] is False
+    assert "did not push" in status["void_reason"] or "something else" in status["void_reason"]
+    assert status["active_crc32"] == foreign
+    r = client.post("/api/v1/device/verify", json={})
+    assert r.status_code == 409 and "cannot account for" in r.json()["detail"]
+    assert foreign in r.json()["detail"]
+    assert device(client)["active_crc32"] == foreign  # nothing pushed
+    stored = client.get(f"/api/v1/configs/{config['id']}").json()
+    assert stored["state"] == "void" and stored["void_reason"]
+
+
+def test_another_push_voids_the_earlier_one(client):
+    a = make_config(client)
+    b = make_config(client, name="battery B", range_m=9_000.0)
+    client.post("/api/v1/device/push", json={"config_id": a["id"]})
+    client.post("/api/v1/device/verify", json={})
+    client.post("/api/v1/device/push", json={"config_id": b["id"]})
+    first = client.get(f"/api/v1/configs/{a['id']}").json()
+    assert first["state"] == "void" and "replaced on the unit" in first["void_reason"]
+    assert client.get(f"/api/v1/configs/{b['id']}").json()["state"] == "pushed"
+
+
+def test_a_hil_run_restores_the_verified_set(client):
+    held = make_config(client)
+    other = make_config(client, name="other", range_m=8_000.0)
+    client.post("/api/v1/device/push", json={"config_id": held["id"]})
+    client.post("/api/v1/device/verify", json={})
+    verified_crc = device(client)["active_crc32"]
+    run = client.post("/api/v1/runs", json={"config_id": other["id"], "hil": True}).json()
+    assert wait_for_run(client, run["id"])["status"] == "finished"
+    status = device(client)
+    assert status["active_crc32"] == verified_crc and status["verified"] is True
+    assert status["holds"]["source"].startswith(f"restored after HIL run {run['id']}")
+    assert client.get(f"/api/v1/configs/{held['id']}").json()["state"] == "verified"
+
+
+def test_a_hil_run_of_the_held_set_leaves_the_unit_unchanged(client):
+    held = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": held["id"]})
+    client.post("/api/v1/device/verify", json={})
+    push_id = device(client)["holds"]["push_id"]
+    run = client.post("/api/v1/runs", json={"config_id": held["id"], "hil": True}).json()
+    assert wait_for_run(client, run["id"])["status"] == "finished"
+    status = device(client)
+    assert status["verified"] is True and status["holds"]["push_id"] == push_id
+
+
+def test_the_self_test_writes_the_calibration_point_and_restores(client):
+    held = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": held["id"]})
+    crc = device(client)["active_crc32"]
+    r = client.post("/api/v1/device/self-test")
+    data = r.json()
+    assert r.status_code == 200 and data["ok"] is True and data["restored"] is True
+    assert data["streamed_crc32"] != crc  # it flew the calibration point
+    status = device(client)
+    assert status["active_crc32"] == crc and status["verified"] is False  # never verified
+
+
+def test_push_preview_lists_the_changes_before_writing(client):
+    a = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": a["id"]})
+    before = device(client)["active_crc32"]
+    r = client.post("/api/v1/device/push/preview", json={"pitch_rad": 0.6, "wind_mps": 14.0,
+                                                         "reference_wind_mps": 10.0})  # fmt: skip
+    preview = r.json()
+    assert r.status_code == 200 and preview["holds_known"] is True
+    rows = {row["name"]: row for row in preview["parameters"]}
+    assert rows["pitch_rad"]["changed"] and rows["pitch_rad"]["write"] == 0.6
+    assert rows["pitch_rad"]["holds"] == pytest.approx(a["derived"]["pitch_rad"])
+    assert not rows["mass_kg"]["changed"] and preview["changes"] == 2  # gamma0, target
+    assert device(client)["active_crc32"] == before
+
+
+def test_push_takes_a_configuration_or_the_fields_not_both(client):
+    config = make_config(client)
+    r = client.post("/api/v1/device/push", json={"config_id": config["id"], "wind_mps": 3.0})
+    assert r.status_code == 422 and r.json()["detail"].startswith("config_id:")
+    r = client.post("/api/v1/device/push", json={"wind_mps": 3.0})
+    assert r.status_code == 422
+    assert "pitch_rad" in r.json()["detail"] and "range_m" in r.json()["detail"]
+    r = client.post("/api/v1/device/push", json={"pitch_rad": 0.6})
+    assert r.status_code == 422 and r.json()["detail"].startswith("wind_mps:")
+    assert device(client)["active_crc32"] is None  # nothing reached the unit
+
+
+def test_verify_with_nothing_on_the_unit_is_409(client):
+    r = client.post("/api/v1/device/verify", json={})
+    assert r.status_code == 409 and "no active set" in r.json()["detail"]
+
+
+def test_a_restarted_unit_voids_the_verification(settings):
+    with TestClient(create_app(settings)) as c:
+        config = make_config(c)
+        c.post("/api/v1/device/push", json={"config_id": config["id"]})
+        assert c.post("/api/v1/device/verify", json={}).json()["ok"]
+    with TestClient(create_app(settings)) as c:  # the server and its emulator restart
+        status = device(c)
+        assert status["verified"] is False and status["holds"] is None
+        assert "reset or power-cycled" in status["void_reason"]
+        stored = c.get(f"/api/v1/configs/{config['id']}").json()
+        assert stored["state"] == "void" and "reset or power-cycled" in stored["void_reason"]
 
 
 @pytest.fixture
@@ -44,6 +217,8 @@ def test_absent_device_is_503_with_the_reason(absent_client):
     assert r.status_code == 503
     status = absent_client.get("/api/v1/device").json()
     assert status["connected"] is False and "cannot open" in status["error"]
+    assert status["verified"] is False and status["active_crc32"] is None
+    assert "does not answer" in status["void_reason"]
 
 
 def test_silent_device_is_504(tmp_path, silent_device):

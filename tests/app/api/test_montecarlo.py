@@ -6,7 +6,9 @@ from app.main import create_app
 
 from .conftest import wait_until_done
 
-SMALL = {"dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200}}
+LAUNCH = {"pitch_rad": 0.785, "reference_wind_mps": 10.0}
+SMALL_DISPERSION = {"dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200}}
+SMALL = {**LAUNCH, "dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200}}
 
 
 def wait_for_study(client, study_id):
@@ -15,9 +17,10 @@ def wait_for_study(client, study_id):
 
 def test_a_study_runs_in_the_background_and_stores_its_statistics(client):
     r = client.post("/api/v1/montecarlo", json=SMALL)
-    assert r.status_code == 202
+    assert r.status_code == 202 and r.json()["pitch_rad"] == 0.785
     study = wait_for_study(client, r.json()["id"])
     assert study["status"] == "finished" and study["progress"] == 1.0
+    assert study["pitch_rad"] == 0.785 and study["reference_wind_mps"] == 10.0
     result = study["result"]
     assert result["flights"] == 800
     assert result["corrected"]["std_m"] < 0.2 * result["uncorrected"]["std_m"]
@@ -25,7 +28,7 @@ def test_a_study_runs_in_the_background_and_stores_its_statistics(client):
 
 
 def test_a_study_can_be_cancelled(client):
-    big = {"dispersion": {"flights": 20_000, "seed": 1, "chunk_flights": 500}}
+    big = {**LAUNCH, "dispersion": {"flights": 20_000, "seed": 1, "chunk_flights": 500}}
     study_id = client.post("/api/v1/montecarlo", json=big).json()["id"]
     time.sleep(0.5)
     assert client.delete(f"/api/v1/montecarlo/{study_id}").status_code == 202
@@ -34,7 +37,7 @@ def test_a_study_can_be_cancelled(client):
 
 
 def test_bad_dispersion_is_422(client):
-    r = client.post("/api/v1/montecarlo", json={"dispersion": {"wind_sigma_mps": 40}})
+    r = client.post("/api/v1/montecarlo", json={**LAUNCH, "dispersion": {"wind_sigma_mps": 40}})
     assert r.status_code == 422
     assert r.json()["detail"].startswith("dispersion.wind_sigma_mps: input should be less")
 
@@ -42,9 +45,8 @@ def test_bad_dispersion_is_422(client):
 def test_studies_survive_a_restart_and_an_interrupted_one_is_aborted(settings):
     with TestClient(create_app(settings)) as c:
         done = wait_for_study(c, c.post("/api/v1/montecarlo", json=SMALL).json()["id"])
-        c.app.state.db.create_study(
-            "montecarlo", {"left": "running"}
-        )  # as a killed server leaves it
+        request = {**LAUNCH, "config_id": None, "range_m": None, "dispersion": SMALL["dispersion"]}
+        c.app.state.db.create_study("montecarlo", request)  # as a killed server leaves it
     with TestClient(create_app(settings)) as c:
         studies = {s["id"]: s for s in c.get("/api/v1/montecarlo").json()}
         assert studies[done["id"]] == done
@@ -56,13 +58,13 @@ def test_the_server_caps_the_size_of_a_study(tmp_path):
 
     settings = Settings(database_url=f"sqlite:///{tmp_path}/db", max_study_flights=1000)
     with TestClient(create_app(settings)) as c:
-        r = c.post("/api/v1/montecarlo", json={"dispersion": {"flights": 5000}})
+        r = c.post("/api/v1/montecarlo", json={**LAUNCH, "dispersion": {"flights": 5000}})
     assert r.status_code == 422
     assert r.json()["detail"].startswith("dispersion.flights: at most 1,000 on this server")
 
 
 def test_stopping_the_server_kills_a_big_study_and_leaves_it_for_abort(settings):
-    big = {"dispersion": {"flights": 500_000, "seed": 1, "chunk_flights": 50_000}}
+    big = {**LAUNCH, "dispersion": {"flights": 500_000, "seed": 1, "chunk_flights": 50_000}}
     start = time.monotonic()
     with TestClient(create_app(settings)) as c:
         study_id = c.post("/api/v1/montecarlo", json=big).json()["id"]
@@ -70,3 +72,32 @@ def test_stopping_the_server_kills_a_big_study_and_leaves_it_for_abort(settings)
     assert time.monotonic() - start < 15  # did not wait for the chunks in flight
     with TestClient(create_app(settings)) as c:
         assert c.get(f"/api/v1/montecarlo/{study_id}").json()["status"] == "aborted"
+
+
+def test_a_study_of_a_stored_configuration_flies_its_gamma0(client):
+    body = {"name": "c", "range_m": 11_000.0, "wind_mps": 16.0, "reference_wind_mps": 10.0}
+    config = client.post("/api/v1/configs", json=body).json()
+    r = client.post("/api/v1/montecarlo", json={"config_id": config["id"], **SMALL_DISPERSION})
+    assert r.status_code == 202
+    study = wait_for_study(client, r.json()["id"])
+    assert study["pitch_rad"] == config["derived"]["pitch_rad"] != 0.785
+    assert study["range_m"] == 11_000.0 and study["reference_wind_mps"] == 10.0
+    assert study["config_id"] == config["id"] and study["status"] == "finished"
+    # the reference model aims at the configuration's range (within the solve's tolerance)
+    assert abs(study["result"]["target_range_m"] - 11_000.0) < 1.0
+
+
+def test_a_study_of_a_range_solves_gamma0_in_the_reference_wind(client):
+    body = {"range_m": 11_000.0, "reference_wind_mps": 10.0, **SMALL_DISPERSION}
+    started = client.post("/api/v1/montecarlo", json=body).json()
+    assert abs(started["pitch_rad"] - 0.530686) < 1e-5
+
+
+def test_a_study_needs_the_launch_and_the_reference_wind(client):
+    r = client.post("/api/v1/montecarlo", json={"reference_wind_mps": 10.0})
+    assert r.status_code == 422 and "pitch_rad" in r.json()["detail"]
+    r = client.post("/api/v1/montecarlo", json={"pitch_rad": 0.7})
+    assert r.status_code == 422 and r.json()["detail"].startswith("reference_wind_mps:")
+    r = client.post("/api/v1/montecarlo", json={"config_id": 1, "pitch_rad": 0.7})
+    assert r.status_code == 422 and r.json()["detail"].startswith("config_id:")
+    assert client.get("/api/v1/montecarlo").json() == []

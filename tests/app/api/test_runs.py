@@ -103,8 +103,21 @@ def test_a_hardware_in_the_loop_run_is_stored_with_its_timing(client):
 
 
 def test_a_hil_run_needs_the_loop(client):
-    r = client.post("/api/v1/runs", json={"pitch_rad": 0.7, "hil": True})
-    assert (
-        r.status_code == 422
-        and "hil: a hardware-in-the-loop run needs correction on" in r.json()["detail"]
-    )
+    r = client.post("/api/v1/runs", json={"pitch_rad": 0.7, "wind_mps": 5.0, "hil": True})
+    assert r.status_code == 422
+    assert r.json()["detail"].startswith("correction: a hardware-in-the-loop run needs")
+
+
+def test_a_run_needs_the_launch_inputs_and_says_which(client):
+    r = client.post("/api/v1/runs", json={"correction": True})
+    assert r.status_code == 422 and "pitch_rad or range_m" in r.json()["detail"]
+    r = client.post("/api/v1/runs", json={"range_m": 11_000.0})
+    assert r.status_code == 422 and r.json()["detail"].startswith("wind_mps:")
+    assert client.get("/api/v1/runs").json() == []
+
+
+def test_an_unreachable_range_is_refused_before_the_run_with_the_reason(client):
+    r = client.post("/api/v1/runs", json={"range_m": 40_000.0, "wind_mps": 5.0})
+    assert r.status_code == 422 and "beyond reach" in r.json()["detail"]
+    assert "Error" not in r.json()["detail"]  # a reason, not a class name
+    assert client.get("/api/v1/runs").json() == []

@@ -1,0 +1,135 @@
+"""One launch configuration, whole: its inputs, what is derived from them (gamma0
+on the low branch, the unit's parameter block and its CRC32), and the flight
+every consumer takes from it — runs, HIL, Monte Carlo, push, verify, the record.
+
+Derivation happens once, when a configuration is saved (or a one-off request
+arrives), so an unreachable range is refused there with its reason, and every
+consumer flies the same gamma0 and pushes the same block.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from fastapi import HTTPException, status
+from pydantic import ValidationError
+
+from device.params import crc_of, parameters_for
+from device.spec import PARAMETERS
+from sim import FlightConfig, Vehicle, solve_pitch
+
+from .errors import describe_validation_error
+from .schemas import LaunchInputs
+
+
+@dataclass(frozen=True)
+class Launch:
+    inputs: LaunchInputs
+    vehicle: Vehicle
+    pitch_rad: float
+    values: dict[str, float]  # the unit's parameter block, by name, in table order
+
+    @property
+    def crc32(self) -> int:
+        return crc_of(self.values)
+
+    @property
+    def target_range_m(self) -> float | None:
+        return self.inputs.target
+
+    def flight(self) -> FlightConfig:
+        """The flight this launch is: measured wind, reference wind, loop on or off."""
+        return FlightConfig(
+            vehicle=self.vehicle,
+            pitch_rad=self.pitch_rad,
+            wind_mps=self.inputs.wind_mps,
+            reference_wind_mps=self.inputs.effective_reference_wind_mps,
+            correction=self.inputs.correction,
+        )
+
+    def derived(self) -> dict[str, Any]:
+        """What is stored beside the inputs (and answered as `derived`)."""
+        return {
+            "pitch_rad": self.pitch_rad,
+            "pitch_deg": math.degrees(self.pitch_rad),
+            "pitch_solved": self.inputs.range_m is not None,
+            "target_range_m": self.target_range_m,
+            "reference_wind_mps": self.inputs.effective_reference_wind_mps,
+            "vehicle": self.vehicle.model_dump(mode="json"),
+            "parameters": parameter_rows(self.values),
+            "crc32": hex32(self.crc32),
+        }
+
+
+def hex32(value: int) -> str:
+    return f"0x{value:08X}"
+
+
+def parameter_rows(values: dict[str, float]) -> list[dict[str, Any]]:
+    return [
+        {"name": p.name, "value": values[p.name], "unit": p.unit, "description": p.description}
+        for p in PARAMETERS
+    ]
+
+
+def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
+    """Solve gamma0 (if a range was given) and build the unit's block.
+    UnreachableRangeError when the range is out of reach (a 422 with its reason)."""
+    reference_wind = inputs.effective_reference_wind_mps
+    if inputs.range_m is not None:
+        pitch = solve_pitch(inputs.range_m, reference_wind, vehicle).pitch_rad
+    else:
+        pitch = inputs.pitch_rad
+    config = FlightConfig(
+        vehicle=vehicle,
+        pitch_rad=pitch,
+        wind_mps=inputs.wind_mps,
+        reference_wind_mps=reference_wind,
+    )
+    values = parameters_for(
+        config, target_range_m=inputs.target or 0.0, sample_period_s=inputs.sample_period_s
+    )
+    return Launch(inputs, vehicle, pitch, values)
+
+
+def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:
+    """A configuration as it was saved: its own vehicle, gamma0 and block."""
+    launch_inputs = LaunchInputs(
+        **{k: v for k, v in inputs.items() if k in LaunchInputs.model_fields}
+    )
+    values = {row["name"]: float(row["value"]) for row in derived["parameters"]}
+    return Launch(launch_inputs, Vehicle(**derived["vehicle"]), derived["pitch_rad"], values)
+
+
+def launch_inputs(fields: dict[str, Any]) -> LaunchInputs:
+    """Launch inputs from a body's loose fields, checked whole: a 422 naming the field."""
+    try:
+        return LaunchInputs(**fields)
+    except ValidationError as exc:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT, detail=describe_validation_error(exc)
+        ) from None
+
+
+def resolve(body, db, vehicle: Vehicle) -> tuple[Launch, dict[str, Any] | None]:
+    """The launch a request names: a stored configuration (`config_id`, taken as
+    saved) or the launch fields it gives, checked whole; never both."""
+    given = body.launch_fields()
+    if body.config_id is None:
+        return derive(launch_inputs(given), vehicle), None
+    if given:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            detail=f"config_id: give a stored configuration or the launch fields, not both "
+            f"(got config_id and {', '.join(given)})",
+        )
+    row = db.get_config(body.config_id)
+    if row["derived"] is None:
+        raise HTTPException(
+            status.HTTP_409_CONFLICT,
+            detail=f"configuration {row['id']} was saved by an earlier version and is "
+            "incomplete: edit and save it",
+        )
+    return stored_launch(row["inputs"], row["derived"]), row

@@ -1,0 +1,408 @@
+"""Answers of the REST API: a pydantic model at every depth, so the OpenAPI
+documents each field and schemathesis checks it (tests/app/api/test_response_types.py
+fails on any free-form object)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, get_origin
+
+from pydantic import BaseModel, Field, create_model
+
+from sim import CorrectionLoop, Vehicle
+from sim.montecarlo import Dispersion
+
+from .schemas import LaunchInputs
+
+Crc32 = str  # "0x%08X"
+ConfigState = Literal["draft", "pushed", "verified", "void"]
+
+
+def _vehicle_out() -> type[BaseModel]:
+    """sim.Vehicle as answered: its fields, with 3-vectors as JSON arrays of three
+    numbers (a tuple's `prefixItems` schema is not understood by every OpenAPI tool)."""
+    fields = {}
+    for name, field in Vehicle.model_fields.items():
+        annotation = field.annotation
+        if get_origin(annotation) is tuple:
+            annotation = Annotated[list[float], Field(min_length=3, max_length=3)]
+        fields[name] = (annotation, Field(description=field.description))
+    return create_model("VehicleOut", __doc__=Vehicle.__doc__, **fields)
+
+
+VehicleOut = _vehicle_out()
+
+
+class Health(BaseModel):
+    status: str
+
+
+# -- flights -------------------------------------------------------------------
+
+
+class Series(BaseModel):
+    """A flight's time series, one list per column (sim.TimeSeries' columns)."""
+
+    t: list[float] = Field(description="s")
+    x: list[float] = Field(description="m, downrange")
+    y: list[float] = Field(description="m, up")
+    v: list[float] = Field(description="m/s")
+    gamma: list[float] = Field(description="rad, path angle")
+    alpha: list[float] = Field(description="rad, angle of attack")
+    x_m: list[float] = Field(description="m, reference model")
+    y_m: list[float] = Field(description="m, reference model")
+    f: list[float] = Field(description="m, distance from the launcher")
+    f_m: list[float] = Field(description="m, the reference model's distance")
+    delta: list[float] = Field(description="m, f - f_m")
+
+
+class Percentiles(BaseModel):
+    p50: float
+    p99: float
+    max: float
+
+
+class HilTiming(BaseModel):
+    """The lockstep timing report of a hardware-in-the-loop run."""
+
+    mode: str
+    samples: int
+    held_samples: int
+    wall_s: float
+    host_step_ms: Percentiles
+
+
+class FlightSummary(BaseModel):
+    range_m: float
+    flight_time_s: float
+    apogee_m: float
+    max_speed_mps: float
+    impact_speed_mps: float
+    reference_range_m: float
+    pitch_rad: float
+    pitch_deg: float
+    wind_mps: float
+    reference_wind_mps: float
+    correction: bool
+    drag_coefficient: float
+    lift_slope_per_rad: float
+    loop: CorrectionLoop
+    steps: int | None = Field(None, description="integrator steps (simulated runs)")
+    target_range_m: float | None
+    range_error_m: float | None
+    hil: bool = False
+    timing: HilTiming | None = None
+
+
+class SimulateOut(FlightSummary):
+    trajectory: Series = Field(description="decimated to about 500 points")
+
+
+class PitchOut(BaseModel):
+    pitch_rad: float
+    pitch_deg: float
+    range_m: float
+    target_range_m: float
+    max_range_m: float
+    max_range_pitch_rad: float
+    wind_mps: float
+
+
+class Table2Row(BaseModel):
+    wind_deviation_mps: float
+    uncorrected_m: float
+    corrected_m: float
+    paper_uncorrected_m: float
+    paper_corrected_m: float
+
+
+class Table2Out(BaseModel):
+    reference_wind_mps: float
+    pitch_rad: float
+    drag_coefficient: float
+    rows: list[Table2Row]
+
+
+# -- configurations ------------------------------------------------------------
+
+
+class ParameterValue(BaseModel):
+    name: str
+    value: float
+    unit: str
+    description: str
+
+
+class Derived(BaseModel):
+    """What follows from the inputs; computed once, when the configuration is saved."""
+
+    pitch_rad: float = Field(description="gamma0 flown and pushed, rad")
+    pitch_deg: float
+    pitch_solved: bool = Field(description="solved from range_m on the low branch")
+    target_range_m: float | None
+    reference_wind_mps: float = Field(
+        description="the wind the RM flies (the measured one when none was given)"
+    )
+    vehicle: VehicleOut
+    parameters: list[ParameterValue] = Field(description="the unit's block, in table order")
+    crc32: Crc32
+
+
+class ConfigOut(LaunchInputs):
+    id: int
+    name: str
+    notes: str
+    revision: int = Field(description="raised by every edit of the inputs")
+    state: ConfigState = Field(
+        description="draft: not pushed since its last edit; pushed: the unit holds it; "
+        "verified: the unit holds it and streamed it back matching its model since; "
+        "void: it was pushed, but the unit no longer holds it (void_reason says why)"
+    )
+    void_reason: str | None
+    push_id: int | None
+    pushed_at: str | None
+    verified_at: str | None
+    derived: Derived | None = Field(
+        description="null only for a configuration saved by an earlier version whose inputs "
+        "are incomplete: edit and save it"
+    )
+    created_at: str
+    updated_at: str
+
+
+# -- runs ----------------------------------------------------------------------
+
+
+class RunRequest(BaseModel):
+    """What a run flew: the configuration it came from (if any) and its inputs."""
+
+    config_id: int | None = None
+    hil: bool = False
+    pitch_rad: float | None = None
+    range_m: float | None = None
+    target_range_m: float | None = None
+    wind_mps: float | None = None
+    reference_wind_mps: float | None = None
+    correction: bool | None = None
+    sample_period_s: float | None = None
+
+
+class RunStarted(BaseModel):
+    id: int
+    status: str
+    url: str
+
+
+class Run(BaseModel):
+    id: int
+    status: str = Field(description="running, finished, failed or aborted")
+    request: RunRequest
+    summary: FlightSummary | None
+    error: str | None
+    created_at: str
+    finished_at: str | None
+    series: Series | None = None
+
+
+# -- Monte Carlo ---------------------------------------------------------------
+
+
+class StudyRequest(BaseModel):
+    config_id: int | None = None
+    pitch_rad: float | None = None
+    range_m: float | None = None
+    reference_wind_mps: float
+    dispersion: Dispersion
+
+
+class ErrorStats(BaseModel):
+    mean_m: float
+    std_m: float
+    p5_m: float
+    p50_m: float
+    p95_m: float
+    min_m: float
+    max_m: float
+
+
+class StudyResult(BaseModel):
+    flights: int
+    target_range_m: float = Field(description="the reference model's range")
+    uncorrected: ErrorStats
+    corrected: ErrorStats
+    histogram_edges_m: list[float]
+    uncorrected_counts: list[int]
+    corrected_counts: list[int]
+
+
+class Study(BaseModel):
+    id: int
+    kind: str
+    status: str = Field(description="running, finished, failed, aborted or cancelled")
+    pitch_rad: float | None = Field(description="gamma0 the study flew, rad")
+    pitch_deg: float | None
+    range_m: float | None = Field(description="the target range gamma0 was solved from")
+    reference_wind_mps: float = Field(description="the centre of the dispersed winds")
+    config_id: int | None
+    request: StudyRequest
+    progress: float
+    result: StudyResult | None
+    error: str | None
+    created_at: str
+    finished_at: str | None
+
+
+class StudyStarted(BaseModel):
+    id: int
+    status: str
+    url: str
+    pitch_rad: float
+    pitch_deg: float
+
+
+# -- the correction unit -------------------------------------------------------
+
+
+class DeviceInfoOut(BaseModel):
+    protocol_version: int
+    firmware_version: str
+    board: str
+    param_count: int
+    table_crc32: Crc32
+    max_body: int
+    configured: bool
+    active_crc32: Crc32
+
+
+class Holds(BaseModel):
+    """The set the unit holds, as this server pushed it."""
+
+    push_id: int
+    source: str = Field(description="push, self-test, or restored after a HIL run")
+    config_id: int | None
+    config_name: str | None
+    config_revision: int | None
+    pitch_rad: float
+    pitch_deg: float
+    reference_wind_mps: float
+    target_range_m: float | None = Field(description="null when none was set (never 0)")
+    sample_period_s: float
+    crc32: Crc32
+    parameters: list[ParameterValue]
+    pushed_at: str
+    verified_at: str | None
+
+
+class DeviceStatus(BaseModel):
+    url: str | None
+    emulated: bool
+    connected: bool
+    error: str | None = Field(description="why the unit does not answer")
+    info: DeviceInfoOut | None
+    active_crc32: Crc32 | None = Field(description="null when nothing is active or no unit")
+    verified: bool = Field(
+        description="the unit answers, holds exactly the verified set, "
+        "and nothing changed since its verification"
+    )
+    holds: Holds | None
+    void_reason: str | None = Field(description="why the held set is not (or no longer) valid")
+    seen_at: str | None = Field(description="the last HELLO answer, ISO-8601 UTC")
+
+
+class ReadbackRow(BaseModel):
+    name: str
+    unit: str
+    sent: float
+    read: float
+    exact: bool
+
+
+class PushOut(BaseModel):
+    committed: bool = Field(description="every read-back exact and the CRC32 active")
+    active_crc32: Crc32
+    push_id: int
+    config_id: int | None
+    config_state: ConfigState | None
+    pitch_rad: float
+    pitch_deg: float
+    readback: list[ReadbackRow]
+
+
+class DiffRow(BaseModel):
+    name: str
+    unit: str
+    holds: float | None = Field(description="null when the unit's set is unknown")
+    write: float
+    changed: bool
+
+
+class PushPreview(BaseModel):
+    """What a push would change on the unit, before anything is written."""
+
+    active_crc32: Crc32 | None
+    holds: Holds | None
+    holds_known: bool
+    holds_reason: str | None
+    crc32: Crc32 = Field(description="the block that would be written")
+    pitch_rad: float
+    pitch_deg: float
+    changes: int
+    parameters: list[DiffRow]
+
+
+class VerifyOut(BaseModel):
+    ok: bool
+    max_deviation_m: float
+    samples: int
+    landing_range_m: float
+    model_range_m: float
+    tolerance_m: float
+    streamed_crc32: Crc32
+    active_crc32: Crc32
+    push_id: int | None = None
+    config_id: int | None = None
+    verified_at: str | None = None
+
+
+class SelfTestOut(VerifyOut):
+    restored: bool = Field(description="the set held before is back on the unit")
+    void_reason: str | None
+
+
+# -- the launch record ---------------------------------------------------------
+
+
+class Verification(BaseModel):
+    ok: bool
+    max_deviation_m: float
+    samples: int
+    landing_range_m: float
+    model_range_m: float
+    tolerance_m: float
+    streamed_crc32: Crc32
+    restored: str | None = None
+
+
+class UnitIdentity(BaseModel):
+    board: str
+    firmware_version: str
+    protocol_version: int
+    table_crc32: Crc32
+    configured: bool
+    active_crc32: Crc32 | None
+
+
+class LaunchRecord(BaseModel):
+    """One document for the launch log: a verified configuration and its unit."""
+
+    generated_at: str
+    server_version: str
+    config: ConfigOut
+    pitch_rad: float
+    pitch_deg: float
+    parameters: list[ParameterValue]
+    crc32: Crc32
+    unit: UnitIdentity
+    device_url: str | None
+    verification: Verification
+    pushed_at: str
+    verified_at: str

@@ -1,0 +1,271 @@
+"""What the correction unit holds, kept true.
+
+Every conversation with the unit starts with HELLO, and every HELLO answer is
+matched against the set the server believes the unit holds (the last push that
+reached COMMIT). Anything that changes the unit behind that belief voids it,
+with the reason: another push, a HIL run or self-test (unless the held set is
+restored and the unit then reports exactly its CRC32), a unit that reports
+another active CRC32, board or firmware than last seen.
+
+"Verified" means: the active set was streamed back after its push and matched
+the model of the configuration it was pushed from, and nothing has changed
+since. The state lives in SQLite (tables `pushes` and `unit_state`), so it
+survives a server restart; the first HELLO after one checks it again.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from typing import Any
+
+from device.client import DeviceClient, DeviceError, DeviceInfo
+from device.verification import compare_active
+
+from .db import Conflict, Database
+from .device_link import DeviceLink
+from .launch import Launch, hex32, stored_launch
+
+
+def unit_of(info: DeviceInfo) -> dict[str, Any]:
+    """What HELLO reports, as stored and answered."""
+    return {
+        "board": info.board,
+        "firmware_version": info.firmware_version,
+        "protocol_version": info.protocol_version,
+        "table_crc32": hex32(info.table_crc32),
+        "configured": info.configured,
+        "active_crc32": hex32(info.active_crc32) if info.configured else None,
+    }
+
+
+def _identity(unit: dict[str, Any]) -> tuple:
+    return unit["board"], unit["firmware_version"], unit["protocol_version"]
+
+
+def launch_record(launch: Launch) -> dict[str, Any]:
+    return {"inputs": launch.inputs.model_dump(), "derived": launch.derived()}
+
+
+class UnitTracker:
+    def __init__(self, db: Database, link: DeviceLink) -> None:
+        self.db, self.link = db, link
+        self._lock = threading.RLock()
+
+    # -- talking to the unit ---------------------------------------------------
+
+    def call(self, work: Callable[[DeviceClient], Any]) -> Any:
+        """work(client) after a HELLO that has been observed."""
+
+        def observed(client: DeviceClient) -> Any:
+            self.observe(client.hello())
+            return work(client)
+
+        return self.link.call(observed)
+
+    def hello(self) -> DeviceInfo:
+        return self.link.call(lambda client: self._observed_hello(client))
+
+    def _observed_hello(self, client: DeviceClient) -> DeviceInfo:
+        info = client.hello()
+        self.observe(info)
+        return info
+
+    # -- matching what the unit reports -----------------------------------------
+
+    def observe(self, info: DeviceInfo) -> None:
+        seen = unit_of(info)
+        with self._lock:
+            state = self.db.unit_state()
+            before = state["unit"]
+            push = self.db.get_push(state["push_id"]) if state["push_id"] else None
+            push_id, reason = state["push_id"], state["reason"]
+            if push is not None:
+                held = hex32(push["crc32"])
+                if not info.configured:
+                    reason = (
+                        f"the unit reports no active set (it held CRC32 {held}, push "
+                        f"{push['id']}): it was reset or power-cycled"
+                    )
+                elif info.active_crc32 != push["crc32"]:
+                    reason = (
+                        f"the unit now reports active CRC32 {seen['active_crc32']} "
+                        f"(it held {held}, push {push['id']}): something else changed it"
+                    )
+                elif before is not None and _identity(before) != _identity(seen):
+                    why = (
+                        f"the unit now reports board {seen['board']} firmware "
+                        f"{seen['firmware_version']} (was {before['board']} firmware "
+                        f"{before['firmware_version']})"
+                    )
+                    self.db.void_pushes(why, push_id=push["id"])
+                    reason = None
+                else:
+                    reason = None
+                if reason is not None:  # the unit no longer holds the push
+                    self.db.void_pushes(reason, push_id=push["id"])
+                    push_id = None
+            elif info.configured:
+                unchanged = before is not None and before["active_crc32"] == seen["active_crc32"]
+                if not (unchanged and reason):
+                    reason = (
+                        f"the unit holds a set this server did not push "
+                        f"(CRC32 {seen['active_crc32']})"
+                    )
+            elif before is not None and before["configured"]:
+                reason = "the unit reports no active set: it was reset or power-cycled"
+            self.db.set_unit_state(push_id, seen, reason)
+
+    def pushed(
+        self,
+        launch: Launch,
+        info: DeviceInfo,
+        *,
+        source: str,
+        config: dict | None = None,
+        verification: dict | None = None,
+    ) -> int:
+        """Record a push the unit confirmed (its active CRC32 is the block's)."""
+        with self._lock:
+            old = self.db.unit_state()["push_id"]
+            push_id = self.db.add_push(
+                {
+                    "config_id": config["id"] if config else None,
+                    "config_revision": config["revision"] if config else None,
+                    "source": source,
+                    "crc32": launch.crc32,
+                    "launch": launch_record(launch),
+                    "unit": unit_of(info),
+                    "verified_at": verification["verified_at"] if verification else None,
+                    "verification": verification,
+                }
+            )
+            if old is not None and old != push_id:
+                what = f"configuration {config['id']}" if config else source
+                self.db.void_pushes(f"replaced on the unit by push {push_id} ({what})", push_id=old)
+            self.db.set_unit_state(push_id, unit_of(info), None)
+            return push_id
+
+    def void(self, reason: str, info: DeviceInfo | None = None) -> None:
+        with self._lock:
+            state = self.db.unit_state()
+            if state["push_id"] is not None:
+                self.db.void_pushes(reason, push_id=state["push_id"])
+            unit = unit_of(info) if info is not None else state["unit"]
+            self.db.set_unit_state(None, unit, reason)
+
+    def void_config(self, config_id: int, reason: str) -> None:
+        """A configuration was edited or deleted: its pushes no longer describe it."""
+        with self._lock:
+            self.db.void_pushes(reason, config_id=config_id)
+
+    # -- what is held ------------------------------------------------------------
+
+    def held_push(self) -> dict[str, Any] | None:
+        """The push the unit holds (void or not), or None when it holds no known set."""
+        state = self.db.unit_state()
+        return self.db.get_push(state["push_id"]) if state["push_id"] else None
+
+    def config_state(self, config: dict[str, Any]) -> tuple[str, str | None, dict | None]:
+        """(state, void reason, push) of a stored configuration."""
+        push = self.db.latest_push(config["id"], config["revision"])
+        if push is None:
+            return "draft", None, None
+        if push["void_reason"] is not None:
+            return "void", push["void_reason"], push
+        return ("verified" if push["verified_at"] else "pushed"), None, push
+
+    # -- the work that changes or checks the unit ---------------------------------
+
+    def changing(self, work: Callable[[DeviceClient], Any], what: str) -> Any:
+        """Work that writes its own set (a HIL run, the self-test). Afterwards the set
+        held before is restored; it stays verified only if the unit then reports
+        exactly its CRC32. Otherwise it is void, with `what` as the reason."""
+
+        def run(client: DeviceClient) -> Any:
+            self.observe(client.hello())
+            held = self.held_push()
+            if held is not None and held["void_reason"] is not None:
+                held = None  # nothing valid to keep
+            try:
+                return work(client)
+            finally:
+                self._settle(client, held, what)
+
+        return self.link.call(run)
+
+    def _settle(self, client: DeviceClient, held: dict | None, what: str) -> None:
+        try:
+            info = client.hello()
+        except DeviceError as exc:
+            self.void(f"{what}; the unit did not answer afterwards ({exc})")
+            return
+        if held is None or (info.configured and info.active_crc32 == held["crc32"]):
+            self.observe(info)  # the held set is untouched (or there was none)
+            return
+        reason = f"{what} (CRC32 {hex32(info.active_crc32)})"
+        launch = stored_launch(**held["launch"])
+        try:
+            client.push(launch.values)
+            info = client.hello()
+        except DeviceError as exc:
+            self.void(f"{reason}; restoring push {held['id']} failed: {exc}", info)
+            return
+        if not (info.configured and info.active_crc32 == held["crc32"]):
+            self.void(f"{reason}; restoring push {held['id']} did not take", info)
+            return
+        config = self.db.get_config_or_none(held["config_id"]) if held["config_id"] else None
+        if config is not None and config["revision"] != held["config_revision"]:
+            config = None
+        verification = None
+        if held["verified_at"]:
+            verification = {
+                **held["verification"],
+                "verified_at": held["verified_at"],
+                "restored": f"restored after {what}; the unit reports CRC32 "
+                f"{hex32(info.active_crc32)}, the verified set's",
+            }
+        self.pushed(
+            launch, info, source=f"restored after {what}", config=config, verification=verification
+        )
+
+    def verify(self) -> dict[str, Any]:
+        """Stream the unit's active set and compare it with the model of the
+        configuration it was pushed from. Writes nothing to the unit."""
+
+        def work(client: DeviceClient) -> dict[str, Any]:
+            info = self._observed_hello(client)
+            if not info.configured:
+                raise Conflict("the unit holds no active set: push a configuration, then verify")
+            push = self.held_push()
+            if push is None:
+                reason = self.db.unit_state()["reason"] or "unknown origin"
+                raise Conflict(
+                    f"the unit holds CRC32 {hex32(info.active_crc32)}, a set this server "
+                    f"cannot account for ({reason}); nothing was written: push a "
+                    "configuration, then verify"
+                )
+            if push["config_id"] is not None:
+                config = self.db.get_config_or_none(push["config_id"])
+                if config is None or config["revision"] != push["config_revision"]:
+                    raise Conflict(
+                        f"{push['void_reason'] or 'its configuration changed'}: the unit holds "
+                        "an earlier version of it; push it again, then verify"
+                    )
+            launch = stored_launch(**push["launch"])
+            result = compare_active(client, launch.flight(), push["crc32"])
+            after = self._observed_hello(client)
+            if after.active_crc32 != push["crc32"]:
+                result["ok"] = False
+            result["active_crc32"] = hex32(after.active_crc32)
+            with self._lock:
+                if result["ok"]:
+                    self.db.verify_push(push["id"], result, unit_of(after))
+                else:
+                    self.db.record_failed_verification(push["id"], result)
+            result["push_id"] = push["id"]
+            result["config_id"] = push["config_id"]
+            result["verified_at"] = (self.db.get_push(push["id"]) or {}).get("verified_at")
+            return result
+
+        return self.link.call(work)
