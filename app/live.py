@@ -23,9 +23,10 @@ def free_port() -> int:
 
 
 @contextmanager
-def serve_in_thread(database_path: Path, **settings) -> Iterator[str]:
-    """Start on 127.0.0.1 with its own database; yields the base URL."""
-    port = free_port()
+def serve_in_thread(database_path: Path, port: int | None = None, **settings) -> Iterator[str]:
+    """Start on 127.0.0.1 (on `port`, or a free one) with its own database; yields
+    the base URL. The same database and port again: the server restarted."""
+    port = port or free_port()
     app = create_app(
         Settings(
             port=port,

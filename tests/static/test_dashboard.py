@@ -1,157 +1,179 @@
-"""The dashboard in a real browser: Debian's chromium driven by Playwright.
-
-Screenshots land in tests/artifacts/ (kept by CI as artefacts, ignored by git).
-"""
+"""The dashboard, as the operator uses it: prepare a launch, run it, push it to the
+unit, verify it, print the record — and the flows that used to go wrong."""
 
 from __future__ import annotations
 
-import io
-from pathlib import Path
+from playwright.sync_api import expect
 
-import matplotlib.image
-import numpy as np
-import pytest
-from playwright.sync_api import expect, sync_playwright
+from device.client import DeviceClient
+from sim import FlightConfig
 
-from tests.live_server import serve
-
-CHROMIUM = "/usr/bin/chromium"
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
-ARTIFACTS = Path(__file__).resolve().parents[1] / "artifacts"
+from .conftest import ARTIFACTS, canvas_has_ink, colour_pixels, fill_launch, shot
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    with serve(tmp_path_factory.mktemp("dashboard") / "ocs.sqlite3") as url:
-        yield url
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def page(browser, server):
-    context = browser.new_context(viewport={"width": 1400, "height": 1500})
-    page = context.new_page()
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    page.goto(server + "/")
-    yield page
-    context.close()
-    assert not errors, f"JavaScript errors: {errors}"
-
-
-def shot(page, name: str) -> None:
-    ARTIFACTS.mkdir(exist_ok=True)
-    page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
-
-
-def canvas_has_ink(page, selector: str) -> bool:
-    return page.eval_on_selector(
-        selector,
-        """c => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-                   let n = 0; for (let i = 3; i < d.length; i += 4) if (d[i]) n++;
-                   return n > 500; }""",
-    )
-
-
-def test_compute_pitch_run_a_corrected_flight_and_push_it(page):
+def test_prepare_run_push_verify_and_print_the_record(page, api):
     expect(page.locator("#chip-api")).to_have_text("API ok")
-    page.fill("#range", "11000")
-    page.fill("#wind", "16")
-    page.fill("#reference-wind", "10")
+    fill_launch(page, name="battery A")
     page.click("#compute-pitch")
     expect(page.locator("#pitch")).to_have_value("0.530686")
     expect(page.locator("#pitch-info")).to_contain_text("low branch")
+    expect(page.locator("#config-state")).to_have_text("draft")
 
     page.check("#correction")
     page.click("#run")
     expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=30_000)
-    expect(page.locator("#r-range")).to_contain_text(" m")
     error_text = page.locator("#r-error").inner_text()
     assert error_text.endswith(" m") and abs(float(error_text[:-2].replace(",", ""))) < 50
     assert canvas_has_ink(page, "#chart-distance canvas")
     assert canvas_has_ink(page, "#chart-delta canvas")
-    expect(page.locator("#runs tbody tr")).to_have_count(1)
-    expect(page.locator("#runs tbody tr td").nth(7)).not_to_have_text("—")  # error vs target
-    shot(page, "dashboard-after-run")
+    expect(page.locator("#runs tbody tr").first).to_contain_text("battery A")
 
-    page.click("#push")
-    expect(page.locator("#push-status")).to_contain_text("verified", timeout=15_000)
+    page.click("#push")  # a preview first: nothing is written yet
+    expect(page.locator("#push-preview")).to_be_visible()
+    expect(page.locator("#preview-summary")).to_contain_text("changes 11 of 11")
+    expect(page.locator("#preview-table tbody tr", has_text="pitch_rad")).to_contain_text("30.406°")
+    assert api.get("/device").json()["active_crc32"] is None
+    page.click("#push-confirm")
+    expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
+    expect(page.locator("#device-message")).to_contain_text("Not verified yet")
     expect(page.locator("#readback tbody tr")).to_have_count(11)
     expect(page.locator("#readback tbody tr", has_text="target_range_m")).to_contain_text("11000")
-    expect(page.locator("#d-crc")).to_have_text(
-        page.locator("#push-status").inner_text().split()[-1]
-    )
+    expect(page.locator("#unit-state")).to_contain_text("Pushed, not verified")
+    expect(page.locator("#config-state")).to_have_text("pushed")
+    pushed_crc = api.get("/device").json()["active_crc32"]
+    expect(page.locator("#d-crc")).to_have_text(pushed_crc)
     shot(page, "dashboard-after-push")
 
-
-def colour_pixels(png: bytes, rgb: tuple[int, int, int], tolerance: int = 40) -> int:
-    image = matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3] * 255
-    return int(np.sum(np.all(np.abs(image - np.array(rgb)) < tolerance, axis=-1)))
-
-
-def test_the_scene_shows_the_run_in_the_dashboard(page):
-    frame = page.frame_locator("#scene-frame")
-    frame.locator("canvas").first.wait_for(timeout=30_000)
-    page.fill("#pitch", "0.785")
-    page.fill("#wind", "22")
-    page.click("#run")
-    expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=30_000)
-    page.wait_for_timeout(3_000)  # the scene plays the flight at 10x real time too
-    png = page.locator("#scene-frame").screenshot()
-    (ARTIFACTS / "dashboard-scene.png").write_bytes(png)
-    assert colour_pixels(png, (214, 40, 57)) > 200, "the rocket's path (red) is not drawn"
-    assert colour_pixels(png, (31, 95, 191)) > 50, "the reference path (blue) is not drawn"
-
-
-def test_verify_and_table2(page):
     page.click("#verify")
-    expect(page.locator("#verify-status")).to_contain_text("matches the model", timeout=30_000)
-    page.click("#compute-table2")
-    page.wait_for_selector("#chart-table2 canvas", timeout=30_000)
-    page.wait_for_timeout(300)
-    assert canvas_has_ink(page, "#chart-table2 canvas")
-    shot(page, "dashboard-table2")
+    expect(page.locator("#device-message")).to_contain_text("verified", timeout=30_000)
+    expect(page.locator("#unit-state")).to_contain_text("Verified: the unit holds “battery A”")
+    expect(page.locator("#config-state")).to_have_text("verified")
+    expect(page.locator("#d-crc")).to_have_text(pushed_crc)  # verify wrote nothing
+    record = page.locator("#record-link")
+    expect(record).to_be_visible()
+    with page.context.expect_page() as popup:
+        record.click()
+    sheet = popup.value
+    expect(sheet.locator("#title")).to_contain_text("battery A")
+    expect(sheet.locator("#crc")).to_contain_text(pushed_crc)
+    expect(sheet.locator("#launch")).to_contain_text("30.406")
+    expect(sheet.locator("#unit")).to_contain_text("host-tcp")
+    expect(sheet.locator("#parameters tbody tr")).to_have_count(11)
+    sheet.screenshot(path=str(ARTIFACTS / "launch-record.png"), full_page=True)
+    sheet.close()
+    shot(page, "dashboard-verified")
 
 
-def test_api_errors_are_shown(page):
-    page.fill("#pitch", "")
-    page.fill("#range", "40000")
-    page.click("#compute-pitch")
-    expect(page.locator("#error")).to_be_visible()
-    expect(page.locator("#error")).to_contain_text("beyond reach")
-    page.fill("#range", "11000")
-    page.fill("#wind", "45")
+def test_the_unit_changed_behind_the_server_is_never_a_stale_green(page, api):
+    fill_launch(page, name="battery C", range_m="10000")
+    page.click("#push")
+    page.click("#push-confirm")
+    expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
+    page.click("#verify")
+    expect(page.locator("#unit-state")).to_contain_text("Verified", timeout=30_000)
+    with DeviceClient(api.get("/device").json()["url"]) as other:  # another host writes
+        other.push(FlightConfig(pitch_rad=0.5, wind_mps=0.0))
+    expect(page.locator("#unit-state")).to_contain_text("Not verified", timeout=10_000)
+    expect(page.locator("#unit-state")).to_contain_text("something else changed it")
+    expect(page.locator("#config-state")).to_have_text("void")
+    expect(page.locator("#config-reason")).to_contain_text("something else changed it")
+    expect(page.locator("#record-link")).to_be_hidden()
+    page.click("#verify")  # a set this server cannot account for: refused, nothing pushed
+    expect(page.locator("#device-message")).to_contain_text("cannot account for")
+
+
+def test_a_hil_run_after_verify_restores_or_voids_never_stale(page, api):
+    fill_launch(page, name="battery D", range_m="10500")
+    page.click("#push")
+    page.click("#push-confirm")
+    expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
+    page.click("#verify")
+    expect(page.locator("#unit-state")).to_contain_text("Verified", timeout=30_000)
+    verified_crc = api.get("/device").json()["active_crc32"]
+    fill_launch(page, name="battery E", range_m="9000")  # another configuration, HIL
+    page.check("#correction")
+    page.check("#hil")
     page.click("#run")
-    expect(page.locator("#error")).to_contain_text(
+    expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=60_000)
+    expect(page.locator("#runs tbody tr").first).to_contain_text("(HIL)")
+    status = api.get("/device").json()
+    assert status["active_crc32"] == verified_crc  # battery D's set is back
+    expect(page.locator("#unit-state")).to_contain_text("Verified: the unit holds “battery D”")
+    expect(page.locator("#d-pushed")).to_contain_text("restored after HIL run")
+    page.uncheck("#hil")
+
+
+def test_loading_a_saved_configuration_keeps_its_target(page, api):
+    fill_launch(page, name="direct", range_m="10500", pitch="0.55", wind="5", reference="")
+    page.click("#save-config")
+    expect(page.locator("#form-status")).to_contain_text("saved as")
+    fill_launch(page, name="scratch", range_m="9999")
+    page.locator("#configs li", has_text="direct").get_by_role("button", name="load").click()
+    expect(page.locator("#range")).to_have_value("10500")
+    expect(page.locator("#pitch")).to_have_value("0.55")
+    expect(page.locator("#reference-wind")).to_have_value("")
+    page.click("#push")
+    expect(page.locator("#preview-table tbody tr", has_text="target_range_m")).to_contain_text(
+        "10,500"
+    )
+    page.click("#push-confirm")
+    expect(page.locator("#readback tbody tr", has_text="target_range_m")).to_contain_text("10500")
+    pushed = next(c for c in api.get("/configs").json() if c["name"] == "direct")
+    page.click("#save-config")  # saving again loses nothing and changes nothing
+    expect(page.locator("#form-status")).to_contain_text("saved as")
+    stored = next(c for c in api.get("/configs").json() if c["name"] == "direct")
+    assert stored["target_range_m"] == 10_500.0 and stored["pitch_rad"] == 0.55
+    assert stored["state"] == "pushed" and stored["revision"] == pushed["revision"]
+    assert api.get("/device").json()["holds"]["target_range_m"] == 10_500.0
+
+
+def test_empty_and_malformed_fields_are_refused_with_their_name(page, api):
+    runs_before = len(api.get("/runs").json())
+    fill_launch(page, name="typos", range_m="11000")
+    page.click("#compute-pitch")
+    expect(page.locator("#pitch-info")).to_contain_text("low branch")
+    page.fill("#range", "")
+    expect(page.locator("#pitch-info")).to_have_text("")  # the hint no longer applies
+    page.fill("#pitch", "")
+    page.click("#run")
+    expect(page.locator("#form-status")).to_contain_text("target range or γ0: required")
+    page.fill("#range", "11 km")
+    page.click("#run")
+    expect(page.locator("#form-status")).to_contain_text('target range: "11 km" is not a number')
+    page.fill("#range", "11000")
+    page.fill("#wind", "")
+    page.click("#run")
+    expect(page.locator("#form-status")).to_contain_text("measured wind: required")
+    page.fill("#wind", "45")  # the server's bounds, in its words
+    page.click("#run")
+    expect(page.locator("#form-status")).to_contain_text(
         "wind_mps: input should be less than or equal to 30"
     )
-    shot(page, "dashboard-error")
-
-
-def test_saved_configuration_round_trip(page):
-    page.fill("#range", "9500")
-    page.fill("#wind", "5")
-    page.fill("#config-name", "battery B")
+    assert len(api.get("/runs").json()) == runs_before  # nothing flew
+    page.fill("#wind", "14,5")  # a decimal comma is a decimal point
     page.click("#save-config")
-    expect(page.locator("#configs li")).to_contain_text(["battery B: target 9,500 m, wind 5 m/s"])
-    page.fill("#range", "1")
-    page.locator("#configs li", has_text="battery B").get_by_role("button", name="load").click()
-    expect(page.locator("#range")).to_have_value("9500")
+    expect(page.locator("#form-status")).to_contain_text("saved as")
+    stored = next(c for c in api.get("/configs").json() if c["name"] == "typos")
+    assert stored["wind_mps"] == 14.5 and stored["range_m"] == 11_000.0
 
 
-def test_monte_carlo_panel(page):
+def test_an_unreachable_range_says_why(page):
+    fill_launch(page, name="too far", range_m="40000")
+    page.click("#run")
+    expect(page.locator("#form-status")).to_contain_text("beyond reach")
+    expect(page.locator("#form-status")).not_to_contain_text("Error")
+    expect(page.locator("#run")).to_be_enabled()
+
+
+def test_monte_carlo_flies_the_configured_launch_and_says_so(page):
+    fill_launch(page, name="dispersion", range_m="11000")
     page.fill("#mc-flights", "600")
     page.fill("#mc-sigma", "4")
     page.click("#mc-start")
     expect(page.locator("#mc-status")).to_contain_text("finished", timeout=60_000)
+    expect(page.locator("#mc-launch")).to_contain_text("γ0 0.530686 rad")
+    expect(page.locator("#mc-launch")).to_contain_text("solved for 11,000 m")
+    expect(page.locator("#mc-launch")).to_contain_text("reference wind 10 m/s")
     expect(page.locator("#mc-stats tbody tr")).to_have_count(2)
     page.wait_for_selector("#chart-mc canvas")
     page.wait_for_timeout(300)
@@ -160,12 +182,34 @@ def test_monte_carlo_panel(page):
     page.locator("#montecarlo").screenshot(path=str(ARTIFACTS / "dashboard-montecarlo.png"))
 
 
-def test_a_hardware_in_the_loop_run_from_the_dashboard(page):
-    page.fill("#pitch", "0.785")
-    page.fill("#wind", "22")
-    page.check("#correction")
-    page.check("#hil")
+def test_a_reload_reopens_the_configuration(page):
+    fill_launch(page, name="kept", range_m="10200", wind="7", reference="6")
+    page.click("#save-config")
+    expect(page.locator("#form-status")).to_contain_text("saved as")
+    page.reload()
+    expect(page.locator("#config-name")).to_have_value("kept")
+    expect(page.locator("#range")).to_have_value("10200")
+    expect(page.locator("#reference-wind")).to_have_value("6")
+    expect(page.locator("#config-state")).to_have_text("draft")
+
+
+def test_table2_is_the_papers_sweep_and_says_so(page):
+    page.click("#compute-table2")
+    page.wait_for_selector("#chart-table2 canvas", timeout=30_000)
+    page.wait_for_timeout(300)
+    assert canvas_has_ink(page, "#chart-table2 canvas")
+    expect(page.locator("#table2 h2")).to_contain_text("γ0 0.785 rad, reference wind 10 m/s")
+    expect(page.locator("#chart-table2")).to_contain_text("the study's sweep")
+
+
+def test_the_scene_shows_the_run_in_the_dashboard(page):
+    frame = page.frame_locator("#scene-frame")
+    frame.locator("canvas").first.wait_for(timeout=30_000)
+    fill_launch(page, name="scene", range_m="", pitch="0.785", wind="22")
     page.click("#run")
-    expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=60_000)
-    expect(page.locator("#runs tbody tr").first).to_contain_text("(HIL)")
-    assert canvas_has_ink(page, "#chart-distance canvas")
+    expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=30_000)
+    page.wait_for_timeout(3_000)  # the scene plays the flight at 10x real time too
+    png = page.locator("#scene-frame").screenshot()
+    (ARTIFACTS / "dashboard-scene.png").write_bytes(png)
+    assert colour_pixels(png, (214, 40, 57)) > 200, "the rocket's path (red) is not drawn"
+    assert colour_pixels(png, (31, 95, 191)) > 50, "the reference path (blue) is not drawn"

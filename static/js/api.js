@@ -1,0 +1,113 @@
+// The REST API, numbers as people type them, and the server's reachability.
+export const API = "/api/v1";
+export const $ = (id) => document.getElementById(id);
+
+// ---- formatting: numbers always with their units ----
+export const num = (v, digits = 1) =>
+  v == null || !isFinite(v) ? "—" : v.toLocaleString("en", { maximumFractionDigits: digits });
+export const m = (v, d = 1) => (v == null ? "—" : `${num(v, d)} m`);
+export const signedM = (v) => (v == null ? "—" : `${v >= 0 ? "+" : ""}${num(v, 1)} m`);
+export const deg = (rad) => (rad * 180) / Math.PI;
+export const angle = (rad) => (rad == null ? "—" : `${num(rad, 6)} rad (${num(deg(rad), 3)}°)`);
+export const when = (iso) => (iso ? new Date(iso).toLocaleString("en-GB", { hour12: false }) : "—");
+
+// ---- numbers as typed: a decimal comma is a decimal point; nothing else is forgiven ----
+const PLAIN_NUMBER = /^[+-]?(\d+([.]\d*)?|[.]\d+)([eE][+-]?\d+)?$/;
+
+export class InputError extends Error {}
+
+/** The number in field `id`, null when empty; an InputError naming `label` otherwise. */
+export function readNumber(id, label) {
+  const text = $(id).value.trim();
+  if (text === "") return null;
+  const comma = (text.match(/,/g) || []).length === 1 && !text.includes(".");
+  if (comma && /^[+-]?[1-9]\d{0,2},\d{3}$/.test(text)) {
+    throw new InputError(`${label}: "${text}" is ambiguous (a thousands separator or a decimal comma?): ` +
+      `write ${text.replace(",", "")} or ${text.replace(",", ".")}`);
+  }
+  const normal = comma ? text.replace(",", ".") : text;
+  if (!PLAIN_NUMBER.test(normal)) {
+    throw new InputError(`${label}: "${text}" is not a number (digits with one decimal point or comma, no units)`);
+  }
+  return Number(normal);
+}
+
+export function requireNumber(id, label) {
+  const value = readNumber(id, label);
+  if (value == null) throw new InputError(`${label}: required`);
+  return value;
+}
+
+// ---- the server: every call, and whether it is reachable ----
+export class ServerUnreachable extends Error {}
+
+const listeners = [];
+let online = true;
+export const isOnline = () => online;
+export function onReachability(fn) {
+  listeners.push(fn);
+}
+export function setOnline(value) {
+  if (value === online) return;
+  online = value;
+  for (const fn of listeners) fn(value);
+}
+
+export async function api(method, path, body) {
+  let response;
+  try {
+    response = await fetch(API + path, {
+      method,
+      headers: body !== undefined ? { "Content-Type": "application/json" } : {},
+      body: body !== undefined ? JSON.stringify(body) : undefined,
+      credentials: "same-origin",
+    });
+  } catch (err) {
+    setOnline(false);
+    throw new ServerUnreachable("the server cannot be reached");
+  }
+  setOnline(true);
+  if (response.status === 204) return null;
+  const data = await response.json().catch(() => ({}));
+  if (!response.ok) {
+    const detail = typeof data.detail === "string" ? data.detail : JSON.stringify(data.detail);
+    const error = new Error(detail || `${response.status} ${response.statusText}`);
+    error.status = response.status;
+    throw error;
+  }
+  return data;
+}
+
+// ---- buttons: disabled while their work runs, and while the server is away ----
+const busy = new Set();
+
+export function refreshButtons() {
+  for (const b of document.querySelectorAll("main button")) {
+    if (b.dataset.manual) continue;  // enabled by its own logic (Cancel)
+    b.disabled = busy.has(b) || !online;
+  }
+}
+onReachability(refreshButtons);
+
+/** Run work() for a button: the button is disabled meanwhile (no double submit) and
+ * any error is written, whole, to the message element `where`. */
+export async function guarded(button, where, work) {
+  if (button && busy.has(button)) return undefined;
+  if (button) busy.add(button);
+  refreshButtons();
+  try {
+    return await work();
+  } catch (err) {
+    if (where) show(where, err.message, "failed");
+    return undefined;
+  } finally {
+    if (button) busy.delete(button);
+    refreshButtons();
+  }
+}
+
+export function show(id, text, kind = "") {
+  const el = $(id);
+  el.textContent = text;
+  el.className = `status ${kind}`;
+}

@@ -1,0 +1,296 @@
+// The launch configuration: the form is a view of one configuration stored on the
+// server (a draft until pushed); the page remembers which one across reloads.
+import {
+  $, api, angle, guarded, InputError, m, num, onReachability, readNumber, requireNumber, show,
+  signedM,
+} from "./api.js";
+import { streamRun, StreamInterrupted } from "./scope.js";
+
+const CONFIG_KEY = "ocs.config";  // the id of the configuration being edited
+const RUN_KEY = "ocs.run";  // a run the page started and has not seen end
+
+let current = null;  // the configuration as the server answered it, or null (not saved yet)
+let configs = [];
+const hooks = [];
+export const currentConfig = () => current;
+/** fn(config) after the configuration (or its state) changed. */
+export function onConfigChange(fn) {
+  hooks.push(fn);
+}
+
+// ---- the form and the configuration ----
+function formInputs() {
+  const name = $("config-name").value.trim();
+  if (!name) throw new InputError("name: give the configuration a name");
+  const range = readNumber("range", "target range");
+  const pitch = readNumber("pitch", "γ0");
+  const body = {
+    name,
+    notes: current ? current.notes : "",
+    wind_mps: requireNumber("wind", "measured wind"),
+    reference_wind_mps: readNumber("reference-wind", "reference wind"),
+    sample_period_s: requireNumber("sample-period", "sample period"),
+    correction: $("correction").checked,
+  };
+  if (pitch == null && range == null) {
+    throw new InputError("target range or γ0: required (the range in m, or γ0 in rad)");
+  }
+  if (pitch != null) {
+    body.pitch_rad = pitch;
+    if (range != null) body.target_range_m = range;  // for the error vs target
+  } else body.range_m = range;
+  return body;
+}
+
+function fillForm(c) {
+  $("config-name").value = c.name;
+  $("range").value = c.range_m ?? c.target_range_m ?? "";
+  $("pitch").value = c.pitch_rad ?? "";
+  $("wind").value = c.wind_mps;
+  $("reference-wind").value = c.reference_wind_mps ?? "";
+  $("sample-period").value = c.sample_period_s;
+  $("correction").checked = c.correction;
+  $("pitch-info").textContent = "";
+}
+
+const STATE_TEXT = {
+  draft: "draft: not on the unit",
+  pushed: "pushed: the unit holds it, not verified",
+  verified: "verified: the unit holds exactly this set, checked",
+  void: "void: pushed earlier, no longer on the unit as saved",
+};
+
+function showConfig(c) {
+  current = c;
+  if (c) localStorage.setItem(CONFIG_KEY, String(c.id));
+  else localStorage.removeItem(CONFIG_KEY);
+  const badge = $("config-state");
+  badge.textContent = c ? c.state : "new";
+  badge.className = `badge ${c ? c.state : "new"}`;
+  $("config-label").textContent = c
+    ? `#${c.id} ${c.name} (revision ${c.revision}) — ${STATE_TEXT[c.state]}`
+    : "not saved yet: saved when you run, push or press Save";
+  $("config-reason").hidden = !(c && c.void_reason);
+  $("config-reason").textContent = c && c.void_reason ? `Why: ${c.void_reason}` : "";
+  const d = c && c.derived;
+  $("derived").textContent = !d ? "" :
+    `Flies γ0 ${angle(d.pitch_rad)}` +
+    (d.pitch_solved ? `, solved from ${m(c.range_m, 0)} on the low branch` : ", as entered") +
+    ` in a ${num(d.reference_wind_mps)} m/s reference wind` +
+    (c.reference_wind_mps == null ? " (the measured wind)" : "") +
+    `; the unit's block has CRC32 ${d.crc32}.`;
+  for (const fn of hooks) fn(c);
+}
+
+let saving = Promise.resolve();
+let generation = 0;  // raised when the form switches to another configuration
+
+/** Save the form as the current configuration (create it the first time); one save
+ * at a time, so a blur and a click never create it twice. */
+export function saveDraft() {
+  const next = saving.catch(() => {}).then(async () => {
+    const body = formInputs();
+    const target = current;
+    const gen = generation;
+    let c = null;
+    if (target) {
+      try {
+        c = await api("PUT", `/configs/${target.id}`, body);
+      } catch (err) {
+        if (err.status !== 404) throw err;  // 404: deleted meanwhile, saved anew
+      }
+    }
+    if (!c) c = await api("POST", "/configs", body);
+    if (gen === generation) showConfig(c);  // else the form shows another one by now
+    await refreshConfigs();
+    return c;
+  });
+  saving = next;
+  return next;
+}
+
+/** The stored configuration again (its state changes with the unit). */
+export async function reloadConfig() {
+  if (!current) return;
+  try {
+    showConfig(await api("GET", `/configs/${current.id}`));
+  } catch (err) {
+    if (err.status === 404) showConfig(null);
+  }
+}
+
+function newName() {
+  const now = new Date();
+  const pad = (v) => String(v).padStart(2, "0");
+  return `launch ${now.getFullYear()}-${pad(now.getMonth() + 1)}-${pad(now.getDate())} ` +
+    `${pad(now.getHours())}:${pad(now.getMinutes())}:${pad(now.getSeconds())}`;
+}
+
+// ---- saved configurations ----
+export async function refreshConfigs() {
+  configs = await api("GET", "/configs");
+  const ul = $("configs");
+  ul.replaceChildren();
+  for (const c of configs) {
+    const li = document.createElement("li");
+    const label = document.createElement("span");
+    const angleText = c.range_m != null ? `target ${m(c.range_m, 0)}` : `γ0 ${num(c.pitch_rad, 4)} rad`;
+    label.textContent = `${c.name}: ${angleText}, wind ${num(c.wind_mps)} m/s`;  // text: user input
+    const state = Object.assign(document.createElement("span"), { textContent: c.state });
+    state.className = `badge ${c.state}`;
+    const load = Object.assign(document.createElement("button"), { type: "button", textContent: "load" });
+    load.onclick = () => {
+      generation += 1;  // a save of the form as it was (its field just lost focus) stays its own
+      fillForm(c);
+      showConfig(c);
+      show("form-status", `loaded configuration #${c.id} ${c.name}`);
+    };
+    const del = Object.assign(document.createElement("button"), { type: "button", textContent: "delete" });
+    del.className = "secondary";
+    del.onclick = () => guarded(del, "form-status", async () => {
+      await api("DELETE", `/configs/${c.id}`);
+      if (current && current.id === c.id) showConfig(null);
+      await refreshConfigs();
+    });
+    const actions = document.createElement("span");
+    actions.className = "actions";
+    actions.append(state, load, del);
+    li.append(label, actions);
+    ul.append(li);
+  }
+  return configs;
+}
+
+export const configName = (id) => (configs.find((c) => c.id === id) || {}).name;
+
+// ---- runs ----
+function showResult(summary) {
+  $("r-range").textContent = m(summary.range_m);
+  $("r-error").textContent = summary.range_error_m == null ? "—" : signedM(summary.range_error_m);
+  $("r-apogee").textContent = m(summary.apogee_m);
+  $("r-time").textContent = `${num(summary.flight_time_s, 2)} s`;
+  $("r-speed").textContent = `${num(summary.max_speed_mps)} m/s`;
+  $("r-ref").textContent = m(summary.reference_range_m);
+}
+
+const runHooks = [];
+export function onRunEnded(fn) {
+  runHooks.push(fn);
+}
+
+async function followRun(runId) {
+  localStorage.setItem(RUN_KEY, String(runId));
+  show("form-status", `run ${runId}: flying…`);
+  try {
+    const summary = await streamRun(runId);
+    showResult(summary);
+    show("form-status", `run ${runId} landed at ${m(summary.range_m)}`, "");
+    localStorage.removeItem(RUN_KEY);
+  } catch (err) {
+    if (err instanceof StreamInterrupted) {
+      throw new Error(`${err.message}; it is checked again when the server is back`);
+    }
+    localStorage.removeItem(RUN_KEY);
+    throw new Error(`run ${runId} failed: ${err.message}`);
+  } finally {
+    for (const fn of runHooks) fn(runId);
+  }
+}
+
+/** A run the page started before a reload or an outage: follow it, or say how it ended. */
+export async function resumeRun() {
+  const id = Number(localStorage.getItem(RUN_KEY));
+  if (!id) return;
+  let run;
+  try {
+    run = await api("GET", `/runs/${id}`);
+  } catch (err) {
+    if (err.status === 404) localStorage.removeItem(RUN_KEY);
+    return;
+  }
+  if (run.status === "running" || run.status === "finished") {  // its flight, on the scope
+    await guarded($("run"), "form-status", () => followRun(id));
+    return;
+  }
+  localStorage.removeItem(RUN_KEY);
+  if (run.status === "aborted") {
+    show("form-status", `run ${id} was interrupted: ${run.error}`, "failed");
+    $("scope-status").textContent = `run ${id}: interrupted`;
+  } else {
+    show("form-status", `run ${id} failed: ${run.error}`, "failed");
+  }
+}
+
+export function initLaunch() {
+  $("launch-form").addEventListener("submit", (e) => {
+    e.preventDefault();
+    guarded($("run"), "form-status", async () => {
+      const c = await saveDraft();
+      const started = await api("POST", "/runs", { config_id: c.id, hil: $("hil").checked });
+      await followRun(started.id);
+    });
+  });
+
+  // A hint about gamma0 is only true for the values it was computed from.
+  for (const id of ["range", "pitch", "wind", "reference-wind"]) {
+    $(id).addEventListener("input", () => { $("pitch-info").textContent = ""; });
+  }
+  // Leaving a changed field saves the draft (an edit of a pushed one voids it: shown).
+  $("launch-form").addEventListener("change", (e) => {
+    if (e.target.id === "hil") return;  // a run option, not part of the configuration
+    guarded(null, "form-status", async () => {
+      const before = current ? current.state : null;
+      const c = await saveDraft();
+      show("form-status", before && before !== "draft" && c.state === "draft"
+        ? `saved: configuration #${c.id} is a draft again (it was ${before}); push and verify it again`
+        : `saved as #${c.id}`, before && before !== c.state ? "failed" : "");
+    });
+  });
+
+  $("compute-pitch").addEventListener("click", (e) =>
+    guarded(e.target, "form-status", async () => {
+      const range = requireNumber("range", "target range");
+      const wind = readNumber("reference-wind", "reference wind") ?? requireNumber("wind", "measured wind");
+      const p = await api("POST", "/pitch", { range_m: range, wind_mps: wind });
+      $("pitch").value = p.pitch_rad.toFixed(6);
+      $("pitch-info").textContent =
+        `${num(p.pitch_deg, 3)}°, low branch; reach in a ${num(p.wind_mps)} m/s wind: ` +
+        `${m(p.max_range_m, 0)} at ${num(p.max_range_pitch_rad, 4)} rad`;
+      await saveDraft();
+      show("form-status", "γ0 computed and saved");
+    })
+  );
+
+  $("save-config").addEventListener("click", (e) =>
+    guarded(e.target, "form-status", async () => {
+      const c = await saveDraft();
+      show("form-status", `saved as #${c.id} (${c.state})`);
+    })
+  );
+
+  $("new-config").addEventListener("click", () => {
+    generation += 1;
+    showConfig(null);
+    $("config-name").value = newName();
+    show("form-status", "a new configuration: saved when you run, push or press Save");
+  });
+
+  onReachability((up) => { if (up) resumeRun(); });
+}
+
+/** At start-up: the configuration the page was editing, from the server. */
+export async function restoreConfig() {
+  const id = Number(localStorage.getItem(CONFIG_KEY));
+  if (id) {
+    try {
+      const c = await api("GET", `/configs/${id}`);
+      fillForm(c);
+      showConfig(c);
+      return;
+    } catch (err) {
+      if (err.status !== 404) throw err;
+    }
+  }
+  showConfig(null);
+  $("config-name").value = newName();
+}

@@ -1,0 +1,67 @@
+// The printable launch record of a verified configuration (GET /configs/{id}/record).
+import { $, api, num } from "./api.js";
+
+function rows(id, pairs) {
+  const dl = $(id);
+  for (const [term, value] of pairs) {
+    dl.append(Object.assign(document.createElement("dt"), { textContent: term }),
+      Object.assign(document.createElement("dd"), { textContent: value }));
+  }
+}
+
+const utc = (iso) => iso.replace("T", " ").replace("+00:00", "");
+
+async function show() {
+  const id = Number(new URLSearchParams(location.search).get("config"));
+  if (!id) throw new Error("config: give the configuration's id in the address (?config=ID)");
+  const r = await api("GET", `/configs/${id}/record`);
+  const c = r.config;
+  $("title").textContent = `Configuration #${c.id} “${c.name}”, revision ${c.revision}: verified`;
+  $("subtitle").textContent = c.notes || "";
+  rows("launch", [
+    ["γ0", `${num(r.pitch_rad, 6)} rad = ${num(r.pitch_deg, 4)}°` +
+      (c.derived.pitch_solved ? `, solved on the low branch from ${num(c.range_m, 1)} m` : ", as entered")],
+    ["Target range", c.derived.target_range_m == null ? "not set" : `${num(c.derived.target_range_m, 1)} m`],
+    ["Measured wind", `${num(c.wind_mps, 2)} m/s (+ headwind)`],
+    ["Reference wind", `${num(c.derived.reference_wind_mps, 2)} m/s` +
+      (c.reference_wind_mps == null ? " (the measured wind)" : " (forecast)")],
+    ["Correction loop", c.correction ? "on" : "off"],
+    ["Sample period", `${num(c.sample_period_s * 1000, 3)} ms`],
+    ["Vehicle", c.derived.vehicle.name],
+  ]);
+  rows("unit", [
+    ["Board", r.unit.board], ["Firmware", r.unit.firmware_version],
+    ["Protocol", `v${r.unit.protocol_version}, table CRC32 ${r.unit.table_crc32}`],
+    ["Active set", `CRC32 ${r.unit.active_crc32}`], ["Link", r.device_url ?? "—"],
+  ]);
+  const v = r.verification;
+  rows("verification", [
+    ["Result", v.ok ? "matches the model" : "DIFFERS"],
+    ["Largest deviation", `${num(v.max_deviation_m * 1000, 3)} mm (tolerance ${num(v.tolerance_m * 1000, 0)} mm)`],
+    ["Samples compared", num(v.samples, 0)],
+    ["Landing range", `unit ${num(v.landing_range_m, 3)} m, model ${num(v.model_range_m, 3)} m`],
+    ["Streamed set", `CRC32 ${v.streamed_crc32}`],
+    ...(v.restored ? [["Note", v.restored]] : []),
+  ]);
+  $("crc").textContent = `block CRC32 ${r.crc32}`;
+  const tbody = $("parameters").querySelector("tbody");
+  r.parameters.forEach((p, i) => {
+    const tr = document.createElement("tr");
+    for (const text of [String(i), p.name, String(p.value), p.unit, p.description])
+      tr.append(Object.assign(document.createElement("td"), { textContent: text }));
+    tbody.append(tr);
+  });
+  rows("times", [
+    ["Configuration saved", utc(c.updated_at)], ["Pushed", utc(r.pushed_at)],
+    ["Verified", utc(r.verified_at)], ["This record", utc(r.generated_at)],
+    ["Server", `OCS Bench ${r.server_version}`],
+  ]);
+  $("record").hidden = false;
+  document.title = `Launch record — ${c.name}`;
+}
+
+$("print").addEventListener("click", () => window.print());
+show().catch((err) => {
+  $("error").textContent = `No launch record: ${err.message}`;
+  $("error").hidden = false;
+});

@@ -1,0 +1,73 @@
+// The oscilloscope: f, f_m, Δ and α against time, fed by a run's WebSocket.
+import { $, API, m, num } from "./api.js";
+
+function makeChart(el, title, series, scales) {
+  const width = Math.max(el.clientWidth || 600, 300);
+  return new uPlot(
+    { title, width, height: 220, series: [{ label: "t, s" }, ...series],
+      scales: { x: { time: false }, ...scales }, axes: [
+      { label: "t, s" }, { scale: series[0].scale || "y", label: series[0].axis || "" },
+      ...(series.some((s) => s.scale === "deg") ? [{ scale: "deg", side: 1, label: "α, deg",
+        grid: { show: false } }] : []),
+    ] },
+    [[], ...series.map(() => [])],
+    el
+  );
+}
+
+let charts = null;
+
+export function initScope() {
+  charts = {
+    distance: makeChart($("chart-distance"), "distance from the launcher", [
+      { label: "f (rocket), m", stroke: "#d1495b", axis: "m" },
+      { label: "f_m (reference), m", stroke: "#1f5fbf", dash: [6, 4], axis: "m" },
+    ]),
+    delta: makeChart($("chart-delta"), "comparison and fin", [
+      { label: "Δ = f − f_m, m", stroke: "#2a9d8f", axis: "Δ, m" },
+      { label: "α, deg", stroke: "#e9a03b", scale: "deg" },
+    ], { deg: { auto: true } }),
+  };
+}
+
+function plotSeries(s) {
+  charts.distance.setData([s.t, s.f, s.f_m]);
+  charts.delta.setData([s.t, s.delta, s.alpha.map((a) => (a * 180) / Math.PI)]);
+}
+
+export class StreamInterrupted extends Error {}
+
+/** Stream run `runId` into the charts; resolves with its summary at the end, rejects
+ * with the reason when the run failed or the stream was cut (server gone). */
+export function streamRun(runId) {
+  return new Promise((resolve, reject) => {
+    const scheme = location.protocol === "https:" ? "wss" : "ws";
+    const ws = new WebSocket(`${scheme}://${location.host}${API}/runs/${runId}/stream?speed=10`);
+    const s = { t: [], f: [], f_m: [], delta: [], alpha: [] };
+    let ended = false;
+    $("scope-status").textContent = `run ${runId}: flying…`;
+    ws.onmessage = (event) => {
+      const msg = JSON.parse(event.data);
+      if (msg.type === "samples") {
+        for (const k of Object.keys(s)) s[k].push(...msg[k]);
+        plotSeries(s);
+        $("scope-status").textContent = `run ${runId}: t = ${num(s.t[s.t.length - 1], 1)} s`;
+      } else if (msg.type === "end") {
+        ended = true;
+        $("scope-status").textContent = `run ${runId}: landed at ${m(msg.summary.range_m)}`;
+        resolve(msg.summary);
+      } else {
+        ended = true;
+        $("scope-status").textContent = `run ${runId}: ${msg.detail}`;
+        reject(new Error(msg.detail));
+      }
+    };
+    ws.onclose = (event) => {
+      if (ended) return;
+      const why = event.code === 4401 ? "the live stream needs the token"
+        : "the connection to the server was lost";
+      $("scope-status").textContent = `run ${runId}: interrupted (${why})`;
+      reject(new StreamInterrupted(`run ${runId} interrupted: ${why}`));
+    };
+  });
+}

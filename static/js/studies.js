@@ -1,0 +1,136 @@
+// Table 2 (the study's sweep) and Monte Carlo studies of the current configuration.
+import { $, angle, api, guarded, m, num, onReachability, requireNumber, show } from "./api.js";
+import { saveDraft } from "./launch.js";
+
+export function initTable2() {
+  $("compute-table2").addEventListener("click", (e) =>
+    guarded(e.target, null, async () => {
+      const t = await api("GET", "/table2");
+      const x = t.rows.map((r) => r.wind_deviation_mps);
+      const el = $("chart-table2");
+      el.replaceChildren();
+      new uPlot({
+        title: `the study's sweep: reference wind ${t.reference_wind_mps} m/s, γ0 ${t.pitch_rad} rad`,
+        width: Math.max(el.clientWidth || 500, 300), height: 260, scales: { x: { time: false } },
+        series: [
+          { label: "ΔVw, m/s" },
+          { label: "model, no correction, m", stroke: "#d1495b" },
+          { label: "model, corrected, m", stroke: "#1f5fbf" },
+          { label: "study, no correction, m", stroke: "#d1495b", width: 0, points: { size: 7 } },
+          { label: "study, corrected, m", stroke: "#1f5fbf", width: 0, points: { size: 7 } },
+        ],
+        axes: [{ label: "ΔVw = actual − reference wind, m/s" }, { label: "range, m", size: 70 }],
+      }, [x, t.rows.map((r) => r.uncorrected_m), t.rows.map((r) => r.corrected_m),
+          t.rows.map((r) => r.paper_uncorrected_m), t.rows.map((r) => r.paper_corrected_m)], el);
+    })
+  );
+}
+
+let followed = null;
+
+function describeLaunch(study) {
+  const d = study.request.dispersion;
+  return `γ0 ${angle(study.pitch_rad)}` +
+    (study.range_m != null ? `, solved for ${m(study.range_m, 0)}` : "") +
+    `; reference wind ${num(study.reference_wind_mps)} m/s, actual winds σ ${num(d.wind_sigma_mps)} m/s ` +
+    `around it; loop period ${num(d.period_s * 1000, 0)} ms` +
+    (study.config_id != null ? `; configuration #${study.config_id}` : "");
+}
+
+function showStudy(study) {
+  $("mc-progress").value = study.progress;
+  $("mc-launch").textContent = `Study ${study.id} flew ${describeLaunch(study)}.`;
+  const flights = num(study.request.dispersion.flights, 0);
+  if (study.status === "running") {
+    show("mc-status", `study ${study.id}: ${num(study.progress * 100, 0)} % of ${flights} cases`);
+  } else if (study.status === "aborted") {
+    show("mc-status", `study ${study.id} was interrupted: ${study.error}`, "failed");
+  } else {
+    show("mc-status", `study ${study.id}: ${study.status}${study.error ? ` (${study.error})` : ""}`,
+      study.status === "finished" ? "" : "failed");
+  }
+  const r = study.result;
+  if (!r) return;
+  const tbody = $("mc-stats").querySelector("tbody");
+  tbody.replaceChildren();
+  for (const [label, st] of [["without correction", r.uncorrected], ["with correction", r.corrected]]) {
+    const tr = document.createElement("tr");
+    for (const c of [label, num(st.mean_m), num(st.std_m), num(st.p5_m), num(st.p95_m)])
+      tr.append(Object.assign(document.createElement("td"), { textContent: c }));
+    tbody.append(tr);
+  }
+  $("mc-stats").hidden = false;
+  const edges = r.histogram_edges_m;
+  const centres = edges.slice(0, -1).map((e, i) => (e + edges[i + 1]) / 2);
+  const el = $("chart-mc");
+  el.replaceChildren();
+  const bars = uPlot.paths.bars({ size: [0.9, 100] });
+  new uPlot({
+    title: `${num(r.flights, 0)} cases: range error vs the reference (${m(r.target_range_m, 0)})`,
+    width: Math.max(el.clientWidth || 500, 300), height: 240, scales: { x: { time: false } },
+    series: [
+      { label: "range error, m" },
+      { label: "without correction", stroke: "#d1495b", fill: "#d1495b55", paths: bars },
+      { label: "with correction", stroke: "#1f5fbf", fill: "#1f5fbf88", paths: bars },
+    ],
+    axes: [{ label: "range error, m" }, { label: "cases" }],
+  }, [centres, r.uncorrected_counts, r.corrected_counts], el);
+}
+
+let following = false;  // a polling loop runs
+
+async function followStudy(id) {
+  followed = id;
+  following = true;
+  $("mc-cancel").disabled = false;
+  try {
+    for (;;) {
+      let study;
+      try {
+        study = await api("GET", `/montecarlo/${id}`);
+      } catch (err) {
+        show("mc-status", `study ${id}: ${err.message}; followed again when the server is back`, "failed");
+        return;
+      }
+      showStudy(study);
+      if (study.status !== "running") return;
+      await new Promise((r) => setTimeout(r, 300));
+    }
+  } finally {
+    following = false;
+    $("mc-cancel").disabled = true;
+  }
+}
+
+/** After a reload or an outage: the study last followed (or the latest), followed
+ * again if it still runs, else shown as it ended (an interrupted one as interrupted). */
+export async function resumeStudy() {
+  if (following) return;
+  const studies = await api("GET", "/montecarlo");
+  const study = followed != null ? studies.find((s) => s.id === followed) : studies[0];
+  if (!study) return;
+  if (study.status === "running") await followStudy(study.id);
+  else showStudy(study);
+}
+
+export function initMonteCarlo() {
+  $("mc-cancel").dataset.manual = "1";
+  $("mc-start").addEventListener("click", (e) =>
+    guarded(e.target, "mc-status", async () => {
+      const dispersion = {
+        flights: requireNumber("mc-flights", "cases"),
+        wind_sigma_mps: requireNumber("mc-sigma", "wind σ"),
+        seed: requireNumber("mc-seed", "seed"),
+      };
+      const c = await saveDraft();
+      const started = await api("POST", "/montecarlo", { config_id: c.id, dispersion });
+      await followStudy(started.id);
+    })
+  );
+  $("mc-cancel").addEventListener("click", () =>
+    guarded(null, "mc-status", async () => {
+      if (followed != null) await api("DELETE", `/montecarlo/${followed}`);
+    })
+  );
+  onReachability((up) => { if (up) resumeStudy().catch(() => {}); });
+}

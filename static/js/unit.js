@@ -1,0 +1,153 @@
+// The correction unit: what it holds as the server knows it (checked at every poll),
+// push with a preview of the changes and a confirmation, verify, self-test.
+import { $, angle, api, deg, guarded, num, show, when } from "./api.js";
+import { currentConfig, reloadConfig, saveDraft } from "./launch.js";
+
+let pending = null;  // the configuration id a shown preview is for
+
+function setText(id, text) {
+  $(id).textContent = text;
+}
+
+/** The panel from GET /device: never green unless the server says verified now. */
+export async function refreshDevice() {
+  const chip = $("chip-device");
+  let d;
+  try {
+    d = await api("GET", "/device");
+  } catch (err) {
+    chip.textContent = "device ?";
+    chip.className = "chip bad";
+    $("unit-state").textContent = "unknown: the server cannot be reached";
+    $("unit-state").className = "unit-state failed";
+    return;
+  }
+  chip.textContent = d.connected ? `device ${d.emulated ? "(emulated) " : ""}connected` : "device absent";
+  chip.className = `chip ${d.connected ? "ok" : "bad"}`;
+  setText("d-status", d.connected ? `connected at ${d.url}` : `not answering: ${d.error}`);
+  const i = d.info || {};
+  setText("d-board", i.board || "—");
+  setText("d-firmware", i.firmware_version || "—");
+  setText("d-protocol", i.protocol_version ? `v${i.protocol_version}, table ${i.table_crc32}` : "—");
+  setText("d-crc", d.connected ? (d.active_crc32 || "nothing active") : "unknown");
+  const h = d.holds;
+  setText("d-holds", h ? (h.config_id ? `configuration #${h.config_id} ${h.config_name ?? "(deleted)"}`
+    : h.source) + ` — CRC32 ${h.crc32}` : "no set this server pushed");
+  setText("d-pitch", h ? angle(h.pitch_rad) : "—");
+  setText("d-pushed", h ? `${when(h.pushed_at)} (${h.source})` : "—");
+  setText("d-verified", h && h.verified_at && d.verified ? when(h.verified_at) : "not verified");
+  const state = $("unit-state");
+  if (d.verified) {
+    state.textContent = `Verified: the unit holds ${h.config_name ? `“${h.config_name}”` : "the set"} ` +
+      `(CRC32 ${h.crc32}), streamed back and matched its model; nothing changed since.`;
+    state.className = "unit-state verified";
+  } else if (h && !d.void_reason) {
+    state.textContent = `Pushed, not verified: the unit holds CRC32 ${h.crc32}. Press “Verify”.`;
+    state.className = "unit-state pending";
+  } else {
+    state.textContent = d.void_reason ? `Not verified: ${d.void_reason}` :
+      (d.connected ? "Nothing pushed: the unit holds no set from this server." : "Not verified.");
+    state.className = "unit-state failed";
+  }
+  await reloadConfig();  // its state follows the unit's
+  const c = currentConfig();
+  const record = $("record-link");
+  record.hidden = !(c && c.state === "verified" && d.verified && h && h.config_id === c.id);
+  if (!record.hidden) record.href = `record.html?config=${c.id}`;
+  return d;
+}
+
+function fmtValue(name, unit, value) {
+  if (value == null) return "unknown";
+  if (name === "pitch_rad") return `${num(value, 6)} rad (${num(deg(value), 3)}°)`;
+  if (name === "target_range_m" && value === 0) return "not set";
+  return `${num(value, 6)} ${unit}`.trim();
+}
+
+function hidePreview() {
+  $("push-preview").hidden = true;
+  pending = null;
+}
+
+async function preview() {
+  const c = await saveDraft();
+  const p = await api("POST", "/device/push/preview", { config_id: c.id });
+  const tbody = $("preview-table").querySelector("tbody");
+  tbody.replaceChildren();
+  for (const row of p.parameters) {
+    const tr = document.createElement("tr");
+    if (row.changed) tr.className = "changed";
+    for (const text of [row.name, fmtValue(row.name, row.unit, row.holds),
+      fmtValue(row.name, row.unit, row.write), row.changed ? "changes" : "same"]) {
+      tr.append(Object.assign(document.createElement("td"), { textContent: text }));
+    }
+    tbody.append(tr);
+  }
+  const holds = p.holds_known
+    ? `The unit holds ${p.holds.config_name ? `“${p.holds.config_name}”` : p.holds.source} (CRC32 ${p.active_crc32}).`
+    : `The unit's current set is unknown: ${p.holds_reason}.`;
+  $("preview-summary").textContent = `${holds} Writing “${c.name}” (CRC32 ${p.crc32}, γ0 ` +
+    `${angle(p.pitch_rad)}) changes ${p.changes} of ${p.parameters.length} parameters:`;
+  $("push-preview").hidden = false;
+  pending = c.id;
+  show("device-message", "check the changes, then write or cancel");
+  $("push-preview").scrollIntoView({ block: "nearest" });
+}
+
+async function push() {
+  const id = pending;
+  hidePreview();
+  show("device-message", "writing: set → read back → commit → confirm…");
+  const r = await api("POST", "/device/push", { config_id: id });
+  const tbody = $("readback").querySelector("tbody");
+  tbody.replaceChildren();
+  for (const rb of r.readback) {
+    const tr = document.createElement("tr");
+    for (const text of [rb.name, String(rb.sent), String(rb.read), rb.unit, rb.exact ? "✓" : "✗"]) {
+      tr.append(Object.assign(document.createElement("td"), { textContent: text }));
+    }
+    tbody.append(tr);
+  }
+  $("readback").hidden = false;
+  show("device-message", r.committed
+    ? `committed: every read-back exact, CRC32 ${r.active_crc32} active. Not verified yet: press “Verify”.`
+    : "NOT committed", r.committed ? "pending" : "failed");
+}
+
+async function verify() {
+  show("device-message", "streaming the unit's reference flight (nothing is written)…");
+  const v = await api("POST", "/device/verify", {});
+  show("device-message", `${v.ok ? "verified" : "DIFFERS from the model"}: largest deviation ` +
+    `${num(v.max_deviation_m * 1000, 2)} mm over ${num(v.samples, 0)} samples (tolerance ` +
+    `${num(v.tolerance_m * 1000, 0)} mm), CRC32 ${v.active_crc32}`, v.ok ? "verified" : "failed");
+}
+
+async function selfTest() {
+  show("device-message", "self-test: pushing the calibration point and streaming it…");
+  const v = await api("POST", "/device/self-test");
+  show("device-message", `self-test ${v.ok ? "passed" : "FAILED"}: largest deviation ` +
+    `${num(v.max_deviation_m * 1000, 2)} mm over ${num(v.samples, 0)} samples; ` +
+    (v.restored ? "the set held before was written back" : `the unit's set changed: ${v.void_reason ?? "nothing was held"}`),
+    v.ok ? "" : "failed");
+}
+
+function withRefresh(work) {
+  return async () => {
+    try {
+      await work();
+    } finally {
+      await refreshDevice();
+    }
+  };
+}
+
+export function initUnit() {
+  $("push").addEventListener("click", (e) => guarded(e.target, "device-message", preview));
+  $("push-confirm").addEventListener("click", (e) => guarded(e.target, "device-message", withRefresh(push)));
+  $("push-cancel").addEventListener("click", () => {
+    hidePreview();
+    show("device-message", "push cancelled: nothing was written");
+  });
+  $("verify").addEventListener("click", (e) => guarded(e.target, "device-message", withRefresh(verify)));
+  $("self-test").addEventListener("click", (e) => guarded(e.target, "device-message", withRefresh(selfTest)));
+}

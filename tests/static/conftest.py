@@ -1,0 +1,90 @@
+"""A real browser (Debian's chromium driven by Playwright) against a real server.
+
+Screenshots land in tests/artifacts/ (kept by CI as artefacts, ignored by git).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import httpx
+import matplotlib.image
+import numpy as np
+import pytest
+from playwright.sync_api import sync_playwright
+
+from tests.live_server import serve
+
+CHROMIUM = "/usr/bin/chromium"
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
+ARTIFACTS = Path(__file__).resolve().parents[1] / "artifacts"
+DESKTOP = {"width": 1400, "height": 1500}
+PHONE = {"width": 390, "height": 844}
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    with serve(tmp_path_factory.mktemp("dashboard") / "ocs.sqlite3") as url:
+        yield url
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        yield b
+        b.close()
+
+
+def open_page(browser, url, viewport=DESKTOP, errors=None):
+    context = browser.new_context(viewport=viewport)
+    page = context.new_page()
+    if errors is not None:
+        page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.goto(url + "/")
+    return context, page
+
+
+@pytest.fixture
+def page(browser, server):
+    errors: list[str] = []
+    context, page = open_page(browser, server, errors=errors)
+    yield page
+    context.close()
+    assert not errors, f"JavaScript errors: {errors}"
+
+
+@pytest.fixture
+def api(server):
+    with httpx.Client(base_url=server + "/api/v1", timeout=30) as client:
+        yield client
+
+
+def shot(page, name: str) -> None:
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
+
+
+def canvas_has_ink(page, selector: str) -> bool:
+    return page.eval_on_selector(
+        selector,
+        """c => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+                   let n = 0; for (let i = 3; i < d.length; i += 4) if (d[i]) n++;
+                   return n > 500; }""",
+    )
+
+
+def colour_pixels(png: bytes, rgb: tuple[int, int, int], tolerance: int = 40) -> int:
+    image = matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3] * 255
+    return int(np.sum(np.all(np.abs(image - np.array(rgb)) < tolerance, axis=-1)))
+
+
+def fill_launch(page, *, name, range_m="11000", pitch="", wind="16", reference="10"):
+    page.click("#new-config")
+    page.fill("#config-name", name)
+    page.fill("#range", range_m)
+    page.fill("#pitch", pitch)
+    page.fill("#wind", wind)
+    page.fill("#reference-wind", reference)
