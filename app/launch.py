@@ -117,6 +117,12 @@ def resolve(body, db, vehicle: Vehicle) -> tuple[Launch, dict[str, Any] | None]:
     """The launch a request names: a stored configuration (`config_id`, taken as
     saved) or the launch fields it gives, checked whole; never both."""
     given = body.launch_fields()
+    if body.config_id is None and not given:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            detail="config_id or the launch fields: required (a stored configuration, or "
+            "pitch_rad or range_m with wind_mps)",
+        )
     if body.config_id is None:
         return derive(launch_inputs(given), vehicle), None
     if given:

@@ -64,6 +64,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.vehicle = Vehicle()
         app.state.unit = UnitTracker(db, link)
         complete_configs(db, app.state.vehicle)
+        try:  # what the unit holds now, before anyone reads a state saved before the stop
+            app.state.unit.hello()
+        except DeviceError as exc:
+            log.warning("the device does not answer at start: %s", exc)
         try:
             yield
         finally:

@@ -11,8 +11,6 @@ from pydantic import BaseModel, Field, create_model
 from sim import CorrectionLoop, Vehicle
 from sim.montecarlo import Dispersion
 
-from .schemas import LaunchInputs
-
 Crc32 = str  # "0x%08X"
 ConfigState = Literal["draft", "pushed", "verified", "void"]
 
@@ -147,7 +145,16 @@ class Derived(BaseModel):
     crc32: Crc32
 
 
-class ConfigOut(LaunchInputs):
+class ConfigOut(BaseModel):
+    """A stored configuration: its inputs as saved, its derived block, its state."""
+
+    pitch_rad: float | None = Field(description="gamma0 as entered, rad (null: range_m given)")
+    range_m: float | None = Field(description="target range gamma0 is solved from, m")
+    target_range_m: float | None = Field(description="with pitch_rad: the range aimed at, m")
+    wind_mps: float | None = Field(description="measured wind, m/s")
+    reference_wind_mps: float | None = Field(description="null: the measured wind")
+    correction: bool
+    sample_period_s: float | None
     id: int
     name: str
     notes: str
@@ -361,11 +368,12 @@ class VerifyOut(BaseModel):
     push_id: int | None = None
     config_id: int | None = None
     verified_at: str | None = None
+    void_reason: str | None = Field(None, description="why it is not verified despite a match")
 
 
 class SelfTestOut(VerifyOut):
+    active_crc32: Crc32 | None = Field(description="null when the unit's set is unknown")
     restored: bool = Field(description="the set held before is back on the unit")
-    void_reason: str | None
 
 
 # -- the launch record ---------------------------------------------------------

@@ -140,7 +140,11 @@ class RunIn(_ConfigOrLaunch):
 
 
 class DevicePushIn(_ConfigOrLaunch):
-    pass
+    expected_crc32: str | None = Field(
+        None,
+        pattern=r"^0x[0-9A-F]{8}$",
+        description="the block's CRC32 as previewed: 409 (nothing written) if it differs",
+    )
 
 
 class VerifyIn(_Strict):

@@ -19,7 +19,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from device.client import DeviceClient, DeviceError, DeviceInfo
+from device.client import DeviceClient, DeviceError, DeviceInfo, ProtocolMismatch
 from device.verification import compare_active
 
 from .db import Conflict, Database
@@ -51,6 +51,9 @@ class UnitTracker:
     def __init__(self, db: Database, link: DeviceLink) -> None:
         self.db, self.link = db, link
         self._lock = threading.RLock()
+        # While a HIL run or the self-test flies its own set: why the held one is not on
+        # the unit now (it is pushed back when the work ends).
+        self.busy: str | None = None
 
     # -- talking to the unit ---------------------------------------------------
 
@@ -58,7 +61,7 @@ class UnitTracker:
         """work(client) after a HELLO that has been observed."""
 
         def observed(client: DeviceClient) -> Any:
-            self.observe(client.hello())
+            self._observed_hello(client)
             return work(client)
 
         return self.link.call(observed)
@@ -67,7 +70,11 @@ class UnitTracker:
         return self.link.call(lambda client: self._observed_hello(client))
 
     def _observed_hello(self, client: DeviceClient) -> DeviceInfo:
-        info = client.hello()
+        try:
+            info = client.hello()
+        except ProtocolMismatch as exc:  # another firmware or table: nothing held is known
+            self.void(f"the unit now speaks another protocol or table ({exc})")
+            raise
         self.observe(info)
         return info
 
@@ -173,6 +180,9 @@ class UnitTracker:
             return "draft", None, None
         if push["void_reason"] is not None:
             return "void", push["void_reason"], push
+        busy = self.busy
+        if busy is not None and self.db.unit_state()["push_id"] == push["id"]:
+            return "void", f"{busy}; this set is pushed back when it ends", push
         return ("verified" if push["verified_at"] else "pushed"), None, push
 
     # -- the work that changes or checks the unit ---------------------------------
@@ -183,14 +193,18 @@ class UnitTracker:
         exactly its CRC32. Otherwise it is void, with `what` as the reason."""
 
         def run(client: DeviceClient) -> Any:
-            self.observe(client.hello())
+            self._observed_hello(client)
             held = self.held_push()
             if held is not None and held["void_reason"] is not None:
                 held = None  # nothing valid to keep
+            self.busy = f"{what} (in progress)"
             try:
                 return work(client)
             finally:
-                self._settle(client, held, what)
+                try:
+                    self._settle(client, held, what)
+                finally:
+                    self.busy = None
 
         return self.link.call(run)
 
@@ -204,6 +218,11 @@ class UnitTracker:
             self.observe(info)  # the held set is untouched (or there was none)
             return
         reason = f"{what} (CRC32 {hex32(info.active_crc32)})"
+        held = self.db.get_push(held["id"])  # as it is now: edited or deleted meanwhile?
+        if held["void_reason"] is not None:
+            self.void(f"{reason}; the set held before was voided meanwhile ({held['void_reason']})",
+                      info)  # fmt: skip
+            return
         launch = stored_launch(**held["launch"])
         try:
             client.push(launch.values)
@@ -229,6 +248,17 @@ class UnitTracker:
             launch, info, source=f"restored after {what}", config=config, verification=verification
         )
 
+    def _config_changed(self, push: dict[str, Any]) -> str | None:
+        """Why the push no longer describes its configuration, or None."""
+        if push["config_id"] is None:
+            return None
+        config = self.db.get_config_or_none(push["config_id"])
+        if config is None:
+            return f"configuration {push['config_id']} was deleted"
+        if config["revision"] != push["config_revision"]:
+            return f"configuration {push['config_id']} was edited after its push"
+        return None
+
     def verify(self) -> dict[str, Any]:
         """Stream the unit's active set and compare it with the model of the
         configuration it was pushed from. Writes nothing to the unit."""
@@ -245,13 +275,12 @@ class UnitTracker:
                     f"cannot account for ({reason}); nothing was written: push a "
                     "configuration, then verify"
                 )
-            if push["config_id"] is not None:
-                config = self.db.get_config_or_none(push["config_id"])
-                if config is None or config["revision"] != push["config_revision"]:
-                    raise Conflict(
-                        f"{push['void_reason'] or 'its configuration changed'}: the unit holds "
-                        "an earlier version of it; push it again, then verify"
-                    )
+            changed = self._config_changed(push)
+            if changed:
+                raise Conflict(
+                    f"{push['void_reason'] or changed}: the unit holds an earlier version of "
+                    "it; push it again, then verify"
+                )
             launch = stored_launch(**push["launch"])
             result = compare_active(client, launch.flight(), push["crc32"])
             after = self._observed_hello(client)
@@ -259,6 +288,12 @@ class UnitTracker:
                 result["ok"] = False
             result["active_crc32"] = hex32(after.active_crc32)
             with self._lock:
+                # An edit or a deletion of its configuration may have landed meanwhile.
+                now = self.db.get_push(push["id"])
+                changed = self._config_changed(now)
+                if now["void_reason"] != push["void_reason"] or changed:
+                    result["ok"] = False
+                    result["void_reason"] = now["void_reason"] or changed
                 if result["ok"]:
                     self.db.verify_push(push["id"], result, unit_of(after))
                 else:

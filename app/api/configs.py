@@ -23,8 +23,10 @@ router = APIRouter(prefix="/configs", tags=["configs"])
 
 def config_out(row: dict[str, Any], unit: UnitTracker) -> ConfigOut:
     state, reason, push = unit.config_state(row)
+    inputs = row["inputs"]
     return ConfigOut(
-        **row["inputs"],
+        **{name: inputs.get(name) for name in LAUNCH_FIELDS if name != "correction"},
+        correction=bool(inputs.get("correction", False)),
         id=row["id"],
         name=row["name"],
         notes=row["notes"],

@@ -4,7 +4,6 @@ self-test."""
 
 from __future__ import annotations
 
-import contextlib
 import math
 from typing import Any
 
@@ -16,6 +15,7 @@ from device.spec import PARAMETERS
 from device.verification import self_test as run_self_test
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
 
+from ..db import Conflict
 from ..launch import Launch, derive, hex32, resolve, stored_launch
 from ..responses import (
     DeviceInfoOut,
@@ -56,26 +56,31 @@ def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
         crc32=hex32(push["crc32"]),
         parameters=launch.derived()["parameters"],
         pushed_at=push["pushed_at"],
-        verified_at=push["verified_at"],
+        verified_at=None if push["void_reason"] else push["verified_at"],
     )
 
 
 def device_status(unit: UnitTracker, db) -> DeviceStatus:
     link = unit.link
-    try:
-        info, error = unit.hello(), None
-    except DeviceError as exc:
-        info, error = None, str(exc)
+    busy = unit.busy
+    info, error = None, None
+    if busy is None:  # (a HELLO now would wait for the HIL run or self-test to end)
+        try:
+            info = unit.hello()
+        except DeviceError as exc:
+            error = str(exc)
     state = db.unit_state()
     push = unit.held_push()
     reason = push["void_reason"] if push else state["reason"]
-    if info is None:
+    if busy is not None:
+        reason = f"{busy}; the set held before is pushed back when it ends"
+    elif info is None:
         reason = f"the unit does not answer ({error})" + (f"; {reason}" if reason else "")
     verified = bool(info and push and push["verified_at"] and not push["void_reason"])
     return DeviceStatus(
         url=link.url,
         emulated=link.emulated,
-        connected=info is not None,
+        connected=info is not None or busy is not None,
         error=error,
         info=info.as_dict() if info else None,
         active_crc32=hex32(info.active_crc32) if info and info.configured else None,
@@ -142,10 +147,13 @@ def _push(unit: UnitTracker, launch: Launch, config: dict | None) -> tuple[Any, 
     def work(client: DeviceClient):
         try:
             result = client.push(launch.values)
-        except DeviceError:
-            # What the unit holds now (a refused push leaves the active set as it was).
-            with contextlib.suppress(DeviceError):
+        except DeviceError as exc:
+            # What the unit holds now (a refused push leaves the active set as it was;
+            # one cut off after COMMIT may have changed it: unknown until it answers).
+            try:
                 unit.observe(client.hello())
+            except DeviceError:
+                unit.void(f"a push was cut off ({exc}): what the unit holds is unknown")
             raise
         info = client.hello()
         if not result.committed:
@@ -166,8 +174,15 @@ async def push(body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: Vehi
     confirm the unit reports it active. `committed` is that result; verification
     is a separate step (POST /device/verify)."""
     launch, config = await run_in_threadpool(resolve, body, db, vehicle)
+    if body.expected_crc32 is not None and body.expected_crc32 != hex32(launch.crc32):
+        raise Conflict(
+            f"expected_crc32: the configuration's block is now {hex32(launch.crc32)}, not the "
+            f"previewed {body.expected_crc32} (it changed since): preview it again; nothing "
+            "was written"
+        )
     result, push_id = await run_in_threadpool(_push, unit, launch, config)
-    state = unit.config_state(db.get_config(config["id"]))[0] if config else None
+    current = db.get_config_or_none(config["id"]) if config else None
+    state = unit.config_state(current)[0] if current else None
     return PushOut(
         committed=result.committed,
         active_crc32=hex32(result.active_crc32),
@@ -206,7 +221,7 @@ def _self_test(unit: UnitTracker, vehicle) -> dict[str, Any]:
     after = unit.held_push()
     restored = held is not None and after is not None and after["crc32"] == held["crc32"]
     state = unit.db.unit_state()
-    result["active_crc32"] = (state["unit"] or {}).get("active_crc32") or "0x00000000"
+    result["active_crc32"] = (state["unit"] or {}).get("active_crc32")
     return {**result, "restored": restored, "void_reason": None if restored else state["reason"]}
 
 

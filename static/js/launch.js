@@ -88,10 +88,17 @@ let generation = 0;  // raised when the form switches to another configuration
 /** Save the form as the current configuration (create it the first time); one save
  * at a time, so a blur and a click never create it twice. */
 export function saveDraft() {
+  // The form, the configuration and the generation as they are now, when it is asked:
+  // a save queued behind another writes what the operator saw, where they saw it.
+  let body;
+  try {
+    body = formInputs();
+  } catch (err) {
+    return Promise.reject(err);
+  }
+  const target = current;
+  const gen = generation;
   const next = saving.catch(() => {}).then(async () => {
-    const body = formInputs();
-    const target = current;
-    const gen = generation;
     let c = null;
     if (target) {
       try {
@@ -112,11 +119,19 @@ export function saveDraft() {
 /** The stored configuration again (its state changes with the unit). */
 export async function reloadConfig() {
   if (!current) return;
+  const gen = generation;
   try {
-    showConfig(await api("GET", `/configs/${current.id}`));
+    const c = await api("GET", `/configs/${current.id}`);
+    if (gen === generation) showConfig(c);  // not if the form switched meanwhile
   } catch (err) {
-    if (err.status === 404) showConfig(null);
+    if (err.status === 404 && gen === generation) showConfig(null);
   }
+}
+
+/** The state badge when the server cannot say. */
+export function stateUnknown() {
+  $("config-state").textContent = current ? "unknown" : "new";
+  $("config-state").className = "badge";
 }
 
 function newName() {

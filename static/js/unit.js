@@ -1,16 +1,23 @@
 // The correction unit: what it holds as the server knows it (checked at every poll),
 // push with a preview of the changes and a confirmation, verify, self-test.
 import { $, angle, api, deg, guarded, num, show, when } from "./api.js";
-import { currentConfig, reloadConfig, saveDraft } from "./launch.js";
+import { currentConfig, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
 
-let pending = null;  // the configuration id a shown preview is for
+let pending = null;  // {id, crc32} of the configuration a shown preview is for
+let polling = null;  // the GET /device under way (one at a time)
 
 function setText(id, text) {
   $(id).textContent = text;
 }
 
-/** The panel from GET /device: never green unless the server says verified now. */
-export async function refreshDevice() {
+/** The panel from GET /device: never green unless the server says verified now.
+ * One request at a time: a poll while one is under way waits for that one. */
+export function refreshDevice() {
+  if (!polling) polling = showDevice().finally(() => { polling = null; });
+  return polling;
+}
+
+async function showDevice() {
   const chip = $("chip-device");
   let d;
   try {
@@ -18,8 +25,11 @@ export async function refreshDevice() {
   } catch (err) {
     chip.textContent = "device ?";
     chip.className = "chip bad";
-    $("unit-state").textContent = "unknown: the server cannot be reached";
+    $("unit-state").textContent = `Unknown: ${err.message}`;
     $("unit-state").className = "unit-state failed";
+    for (const id of ["d-crc", "d-verified"]) setText(id, "unknown");
+    $("record-link").hidden = true;
+    stateUnknown();
     return;
   }
   chip.textContent = d.connected ? `device ${d.emulated ? "(emulated) " : ""}connected` : "device absent";
@@ -50,6 +60,7 @@ export async function refreshDevice() {
     state.className = "unit-state failed";
   }
   await reloadConfig();  // its state follows the unit's
+  await refreshConfigs().catch(() => {});
   const c = currentConfig();
   const record = $("record-link");
   record.hidden = !(c && c.state === "verified" && d.verified && h && h.config_id === c.id);
@@ -89,16 +100,16 @@ async function preview() {
   $("preview-summary").textContent = `${holds} Writing “${c.name}” (CRC32 ${p.crc32}, γ0 ` +
     `${angle(p.pitch_rad)}) changes ${p.changes} of ${p.parameters.length} parameters:`;
   $("push-preview").hidden = false;
-  pending = c.id;
+  pending = { id: c.id, crc32: p.crc32 };
   show("device-message", "check the changes, then write or cancel");
   $("push-preview").scrollIntoView({ block: "nearest" });
 }
 
 async function push() {
-  const id = pending;
+  const { id, crc32 } = pending;
   hidePreview();
   show("device-message", "writing: set → read back → commit → confirm…");
-  const r = await api("POST", "/device/push", { config_id: id });
+  const r = await api("POST", "/device/push", { config_id: id, expected_crc32: crc32 });
   const tbody = $("readback").querySelector("tbody");
   tbody.replaceChildren();
   for (const rb of r.readback) {
@@ -142,6 +153,13 @@ function withRefresh(work) {
 }
 
 export function initUnit() {
+  // A preview is of one configuration's block: another one, or an edit, cancels it.
+  onConfigChange((c) => {
+    if (pending && (!c || c.id !== pending.id || !c.derived || c.derived.crc32 !== pending.crc32)) {
+      hidePreview();
+      show("device-message", "the configuration changed: push again to preview it");
+    }
+  });
   $("push").addEventListener("click", (e) => guarded(e.target, "device-message", preview));
   $("push-confirm").addEventListener("click", (e) => guarded(e.target, "device-message", withRefresh(push)));
   $("push-cancel").addEventListener("click", () => {

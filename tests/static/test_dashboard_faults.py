@@ -45,9 +45,9 @@ def test_the_server_stopping_mid_run_is_shown_and_the_page_recovers(browser, tmp
     with serve(db, port=port):  # back, on the same database
         expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
         expect(page.locator("#offline")).to_be_hidden()
-        expect(page.locator("#run")).to_be_enabled()
-        # the cut run is followed again: its flight is on the scope
+        # the cut run is followed again: its flight is on the scope; then Run is free
         expect(page.locator("#form-status")).to_contain_text("landed at", timeout=30_000)
+        expect(page.locator("#run")).to_be_enabled()
         page.reload()  # the configuration comes back from the server
         expect(page.locator("#config-name")).to_have_value("outage")
         expect(page.locator("#pitch")).to_have_value("0.785")

@@ -82,3 +82,19 @@ def test_the_launch_record_is_for_a_verified_configuration_only(client):
     client.put(f"/api/v1/configs/{config['id']}", json={**BODY, "wind_mps": 1.0})
     r = client.get(f"/api/v1/configs/{config['id']}/record")
     assert r.status_code == 409 and "draft" in r.json()["detail"]
+
+
+def test_a_configuration_saved_by_an_earlier_version_is_answered_not_a_500(client):
+    import json
+
+    db = client.app.state.db
+    old = {"pitch_rad": None, "range_m": None, "wind_mps": 10.0, "correction": False}
+    db._run(
+        "INSERT INTO configs (name, body, created_at, updated_at) VALUES (?, ?, '', '')",
+        ("old", json.dumps(old)),
+    )
+    listed = client.get("/api/v1/configs")
+    assert listed.status_code == 200 and listed.json()[0]["derived"] is None
+    config_id = listed.json()[0]["id"]
+    r = client.post("/api/v1/runs", json={"config_id": config_id})
+    assert r.status_code == 409 and "edit and save it" in r.json()["detail"]

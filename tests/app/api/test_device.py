@@ -177,6 +177,8 @@ def test_push_takes_a_configuration_or_the_fields_not_both(client):
     config = make_config(client)
     r = client.post("/api/v1/device/push", json={"config_id": config["id"], "wind_mps": 3.0})
     assert r.status_code == 422 and r.json()["detail"].startswith("config_id:")
+    r = client.post("/api/v1/device/push", json={})
+    assert r.status_code == 422 and r.json()["detail"].startswith("config_id or the launch fields")
     r = client.post("/api/v1/device/push", json={"wind_mps": 3.0})
     assert r.status_code == 422
     assert "pitch_rad" in r.json()["detail"] and "range_m" in r.json()["detail"]
@@ -226,3 +228,35 @@ def test_silent_device_is_504(tmp_path, silent_device):
     with TestClient(create_app(settings)) as c:
         r = c.get("/api/v1/device/info")
     assert r.status_code == 504 and "no answer to HELLO" in r.json()["detail"]
+
+
+def test_a_push_checks_the_previewed_block(client):
+    config = make_config(client)
+    crc = config["derived"]["crc32"]
+    client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "wind_mps": 2.0})
+    edited = client.get(f"/api/v1/configs/{config['id']}").json()["derived"]["crc32"]
+    assert edited == crc  # the measured wind is not on the unit: the same block
+    client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "range_m": 9_000.0})
+    r = client.post("/api/v1/device/push", json={"config_id": config["id"], "expected_crc32": crc})
+    assert r.status_code == 409 and "preview it again" in r.json()["detail"]
+    assert device(client)["active_crc32"] is None  # nothing written
+
+
+def test_verify_racing_an_edit_never_comes_back_verified(client, monkeypatch):
+    import app.unit
+
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    stream_and_compare = app.unit.compare_active
+
+    def edited_while_streaming(*args):  # the operator edits it while the set streams
+        result = stream_and_compare(*args)
+        edit = client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "range_m": 9_500.0})
+        assert edit.json()["state"] == "draft"
+        return result
+
+    monkeypatch.setattr(app.unit, "compare_active", edited_while_streaming)
+    data = client.post("/api/v1/device/verify", json={}).json()
+    assert data["ok"] is False and "edited" in data["void_reason"]
+    status = device(client)
+    assert status["verified"] is False and "edited" in status["void_reason"]

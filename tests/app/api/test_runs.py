@@ -109,7 +109,7 @@ def test_a_hil_run_needs_the_loop(client):
 
 
 def test_a_run_needs_the_launch_inputs_and_says_which(client):
-    r = client.post("/api/v1/runs", json={"correction": True})
+    r = client.post("/api/v1/runs", json={"correction": True, "wind_mps": 5.0})
     assert r.status_code == 422 and "pitch_rad or range_m" in r.json()["detail"]
     r = client.post("/api/v1/runs", json={"range_m": 11_000.0})
     assert r.status_code == 422 and r.json()["detail"].startswith("wind_mps:")
