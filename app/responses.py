@@ -9,7 +9,7 @@ from typing import Annotated, Literal, get_origin
 from pydantic import BaseModel, Field, create_model
 
 from sim import CorrectionLoop, Vehicle
-from sim.montecarlo import Dispersion
+from sim.montecarlo import Dispersion, MonteCarloResult
 
 Crc32 = str  # "0x%08X"
 ConfigState = Literal["draft", "pushed", "verified", "void"]
@@ -221,26 +221,6 @@ class StudyRequest(BaseModel):
     dispersion: Dispersion
 
 
-class ErrorStats(BaseModel):
-    mean_m: float
-    std_m: float
-    p5_m: float
-    p50_m: float
-    p95_m: float
-    min_m: float
-    max_m: float
-
-
-class StudyResult(BaseModel):
-    flights: int
-    target_range_m: float = Field(description="the reference model's range")
-    uncorrected: ErrorStats
-    corrected: ErrorStats
-    histogram_edges_m: list[float]
-    uncorrected_counts: list[int]
-    corrected_counts: list[int]
-
-
 class Study(BaseModel):
     id: int
     kind: str
@@ -252,7 +232,7 @@ class Study(BaseModel):
     config_id: int | None
     request: StudyRequest
     progress: float
-    result: StudyResult | None
+    result: MonteCarloResult | None
     error: str | None
     created_at: str
     finished_at: str | None
@@ -356,7 +336,9 @@ class PushPreview(BaseModel):
     parameters: list[DiffRow]
 
 
-class VerifyOut(BaseModel):
+class Comparison(BaseModel):
+    """The unit's stream of its active set against the model, sample by sample."""
+
     ok: bool
     max_deviation_m: float
     samples: int
@@ -364,6 +346,9 @@ class VerifyOut(BaseModel):
     model_range_m: float
     tolerance_m: float
     streamed_crc32: Crc32
+
+
+class VerifyOut(Comparison):
     active_crc32: Crc32
     push_id: int | None = None
     config_id: int | None = None
@@ -379,15 +364,8 @@ class SelfTestOut(VerifyOut):
 # -- the launch record ---------------------------------------------------------
 
 
-class Verification(BaseModel):
-    ok: bool
-    max_deviation_m: float
-    samples: int
-    landing_range_m: float
-    model_range_m: float
-    tolerance_m: float
-    streamed_crc32: Crc32
-    restored: str | None = None
+class Verification(Comparison):
+    restored: str | None = Field(None, description="set when restored after a HIL run")
 
 
 class UnitIdentity(BaseModel):

@@ -30,7 +30,20 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
-class FlightRequest(_Strict):
+class _Targeted(_Strict):
+    """The range aimed at, and the wind the reference model flies."""
+
+    @property
+    def target(self) -> float | None:
+        """The range aimed at: the one gamma0 was solved from, or the one stated."""
+        return self.range_m if self.range_m is not None else self.target_range_m
+
+    @property
+    def effective_reference_wind_mps(self) -> float:
+        return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
+
+
+class FlightRequest(_Targeted):
     """A flight for scripts: the launch angle directly, or a target range to solve it
     from; omitted, gamma0 is 0.785 rad and the wind 10 m/s (the CLI's defaults)."""
 
@@ -47,17 +60,8 @@ class FlightRequest(_Strict):
             raise ValueError("give pitch_rad or range_m, not both")
         return self
 
-    @property
-    def target(self) -> float | None:
-        """The range aimed at: the one gamma0 was solved from, or the one stated."""
-        return self.range_m if self.range_m is not None else self.target_range_m
 
-    @property
-    def effective_reference_wind_mps(self) -> float:
-        return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
-
-
-class LaunchInputs(_Strict):
+class LaunchInputs(_Targeted):
     """What the operator sets for one launch. gamma0 (`pitch_rad`) or the target
     range (`range_m`) and the measured wind are required; the reference wind, when
     omitted or null, is the measured wind."""
@@ -93,14 +97,6 @@ class LaunchInputs(_Strict):
         if self.range_m is not None and self.target_range_m is not None:
             raise ValueError("target_range_m: only with pitch_rad (range_m is the target)")
         return self
-
-    @property
-    def target(self) -> float | None:
-        return self.range_m if self.range_m is not None else self.target_range_m
-
-    @property
-    def effective_reference_wind_mps(self) -> float:
-        return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
 
 
 LAUNCH_FIELDS = tuple(LaunchInputs.model_fields)
