@@ -90,3 +90,22 @@ def test_the_whole_task_on_a_phone(browser, server):
     context.close()
     with httpx.Client(base_url=server) as client:
         assert client.get("/api/v1/device").json()["verified"] is True
+
+
+def test_a_study_cut_by_a_server_stop_is_shown_as_interrupted(browser, tmp_path):
+    db, port = tmp_path / "db.sqlite3", free_port()
+    with serve(db, port=port) as url:
+        context, page = open_page(browser, url)
+        fill_launch(page, name="long study")
+        page.fill("#mc-flights", "400000")
+        page.click("#mc-start")
+        expect(page.locator("#mc-status")).to_contain_text("% of 400,000 cases", timeout=15_000)
+    expect(page.locator("#chip-api")).to_have_text("server unreachable", timeout=15_000)
+    with serve(db, port=port):
+        expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
+        expect(page.locator("#mc-status")).to_contain_text("was interrupted", timeout=15_000)
+        expect(page.locator("#mc-status")).to_contain_text("the server stopped")
+        expect(page.locator("#mc-start")).to_be_enabled()
+        page.reload()  # and after a reload too: the latest study, as it ended
+        expect(page.locator("#mc-status")).to_contain_text("was interrupted")
+        context.close()
