@@ -140,6 +140,8 @@ class Database:
         the inputs changed: a rename or new notes leave the pushed set valid."""
         old = self.get_config(config_id)
         changed = old["inputs"] != {k: v for k, v in body.items() if k != "notes"}
+        if not changed and (old["name"], old["notes"]) == (name, body.get("notes", "")):
+            return old, False  # saved again as it was: not even its time changes
         try:
             self._run(
                 "UPDATE configs SET name = ?, body = ?, derived = ?, updated_at = ?, "

@@ -9,7 +9,8 @@ from pathlib import Path
 
 from fastapi import APIRouter, Depends, FastAPI, Request, status
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from device.client import CommitRefused, DeviceError, DeviceRefused, DeviceTimeout, RefusedValue
@@ -83,7 +84,19 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version="0.1.0",
         summary="Launch preparation for an onboard range-correction unit",
         lifespan=lifespan,
+        docs_url=None,  # served below from the vendored Swagger UI: the field has no internet
     )
+
+    @app.get("/docs", include_in_schema=False)
+    async def docs() -> HTMLResponse:
+        return get_swagger_ui_html(
+            openapi_url=app.openapi_url,
+            title="OCS Bench API",
+            swagger_js_url="/vendor/swagger-ui/swagger-ui-bundle.js",
+            swagger_css_url="/vendor/swagger-ui/swagger-ui.css",
+            swagger_favicon_url="/vendor/swagger-ui/favicon-32x32.png",
+        )
+
     # Set before any request: the token is required off loopback, generated if absent.
     app.state.token = None if settings.loopback else (settings.token or generate_token())
     app.state.token_generated = not settings.loopback and settings.token is None

@@ -193,7 +193,7 @@ class UnitTracker:
         exactly its CRC32. Otherwise it is void, with `what` as the reason."""
 
         def run(client: DeviceClient) -> Any:
-            self._observed_hello(client)
+            before = self._observed_hello(client)
             held = self.held_push()
             if held is not None and held["void_reason"] is not None:
                 held = None  # nothing valid to keep
@@ -202,20 +202,28 @@ class UnitTracker:
                 return work(client)
             finally:
                 try:
-                    self._settle(client, held, what)
+                    self._settle(client, held, what, before)
                 finally:
                     self.busy = None
 
         return self.link.call(run)
 
-    def _settle(self, client: DeviceClient, held: dict | None, what: str) -> None:
+    def _settle(self, client: DeviceClient, held: dict | None, what: str,
+                before: DeviceInfo) -> None:  # fmt: skip
         try:
             info = client.hello()
         except DeviceError as exc:
             self.void(f"{what}; the unit did not answer afterwards ({exc})")
             return
-        if held is None or (info.configured and info.active_crc32 == held["crc32"]):
-            self.observe(info)  # the held set is untouched (or there was none)
+        if held is not None and info.configured and info.active_crc32 == held["crc32"]:
+            self.observe(info)  # the held set is untouched
+            return
+        if held is None:  # nothing valid was held: nothing to push back
+            if (info.configured, info.active_crc32) == (before.configured, before.active_crc32):
+                self.observe(info)
+            else:
+                self.void(f"{what} (CRC32 {hex32(info.active_crc32)}); no valid set was held "
+                          "before, so none was pushed back", info)  # fmt: skip
             return
         reason = f"{what} (CRC32 {hex32(info.active_crc32)})"
         held = self.db.get_push(held["id"])  # as it is now: edited or deleted meanwhile?

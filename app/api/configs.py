@@ -79,8 +79,7 @@ async def update(
     if changed:
         unit.void_config(
             config_id,
-            f"configuration {config_id} ({row['name']}) was edited "
-            f"after its push (now revision {row['revision']})",
+            f"configuration {config_id} ({row['name']}) was edited after its push",
         )
     return config_out(row, unit)
 

@@ -35,26 +35,35 @@ function formInputs() {
   if (pitch == null && range == null) {
     throw new InputError("target range or γ0: required (the range in m, or γ0 in rad)");
   }
-  if (pitch != null) {
+  if (pitch != null && !(computed() && range != null)) {
     body.pitch_rad = pitch;
     if (range != null) body.target_range_m = range;  // for the error vs target
-  } else body.range_m = range;
+  } else body.range_m = range;  // a computed gamma0 is the server's to solve (and record)
   return body;
+}
+
+/** gamma0 in the field was solved from the range (Compute, or a saved range), not typed. */
+const computed = () => $("pitch").dataset.computed === "1";
+function setComputed(on) {
+  if (on) $("pitch").dataset.computed = "1";
+  else delete $("pitch").dataset.computed;
 }
 
 function fillForm(c) {
   $("config-name").value = c.name;
   $("range").value = c.range_m ?? c.target_range_m ?? "";
-  $("pitch").value = c.pitch_rad ?? "";
+  const solved = c.range_m != null && c.derived;
+  $("pitch").value = solved ? c.derived.pitch_rad.toFixed(6) : (c.pitch_rad ?? "");
+  setComputed(solved);
   $("wind").value = c.wind_mps;
   $("reference-wind").value = c.reference_wind_mps ?? "";
   $("sample-period").value = c.sample_period_s;
   $("correction").checked = c.correction;
-  $("pitch-info").textContent = "";
+  $("pitch-info").textContent = solved ? "solved from the target range on the low branch" : "";
 }
 
 const STATE_TEXT = {
-  draft: "draft: not on the unit",
+  draft: "draft: not pushed since its last edit",
   pushed: "pushed: the unit holds it, not verified",
   verified: "verified: the unit holds exactly this set, checked",
   void: "void: pushed earlier, no longer on the unit as saved",
@@ -73,13 +82,26 @@ function showConfig(c) {
   $("config-reason").hidden = !(c && c.void_reason);
   $("config-reason").textContent = c && c.void_reason ? `Why: ${c.void_reason}` : "";
   const d = c && c.derived;
-  $("derived").textContent = !d ? "" :
+  derivedText = !d ? "" :
     `Flies γ0 ${angle(d.pitch_rad)}` +
     (d.pitch_solved ? `, solved from ${m(c.range_m, 0)} on the low branch` : ", as entered") +
     ` in a ${num(d.reference_wind_mps)} m/s reference wind` +
     (c.reference_wind_mps == null ? " (the measured wind)" : "") +
     `; the unit's block has CRC32 ${d.crc32}.`;
+  $("derived").textContent = derivedText;
+  $("derived").className = "derived";
   for (const fn of hooks) fn(c);
+}
+
+let derivedText = "";  // what the saved configuration flies
+
+/** The form holds values the server refused: what it flies is still the saved one. */
+function markUnsaved() {
+  $("derived").textContent = current
+    ? `Not saved: the form differs from configuration #${current.id} as saved, which ` +
+      derivedText.replace(/^Flies/, "flies")
+    : "Not saved yet.";
+  $("derived").className = "derived failed";
 }
 
 let saving = Promise.resolve();
@@ -94,6 +116,7 @@ export function saveDraft() {
   try {
     body = formInputs();
   } catch (err) {
+    markUnsaved();
     return Promise.reject(err);
   }
   const target = current;
@@ -113,6 +136,7 @@ export function saveDraft() {
     return c;
   });
   saving = next;
+  next.catch(() => { if (gen === generation) markUnsaved(); });
   return next;
 }
 
@@ -132,6 +156,10 @@ export async function reloadConfig() {
 export function stateUnknown() {
   $("config-state").textContent = current ? "unknown" : "new";
   $("config-state").className = "badge";
+  for (const badge of document.querySelectorAll("#configs .badge")) {
+    badge.textContent = "unknown";
+    badge.className = "badge";
+  }
 }
 
 function newName() {
@@ -241,15 +269,30 @@ export function initLaunch() {
     e.preventDefault();
     guarded($("run"), "form-status", async () => {
       const c = await saveDraft();
-      const started = await api("POST", "/runs", { config_id: c.id, hil: $("hil").checked });
+      const hil = $("hil").checked;
+      const started = await api("POST", "/runs", { config_id: c.id, hil });
+      if (hil) document.dispatchEvent(new CustomEvent("ocs:unit-busy", { detail: started.id }));
       await followRun(started.id);
     });
   });
 
-  // A hint about gamma0 is only true for the values it was computed from.
-  for (const id of ["range", "pitch", "wind", "reference-wind"]) {
-    $(id).addEventListener("input", () => { $("pitch-info").textContent = ""; });
+  // A gamma0 solved from the range is only true for the range and wind it was solved
+  // from: when they change it is cleared (solved again when saved); a typed one stays.
+  for (const id of ["range", "wind", "reference-wind"]) {
+    $(id).addEventListener("input", () => {
+      if (id === "wind" && $("reference-wind").value.trim() !== "") return;  // not its wind
+      $("pitch-info").textContent = "";
+      if (computed()) {
+        $("pitch").value = "";
+        setComputed(false);
+        $("pitch-info").textContent = "γ0 cleared: it is solved again from the new values";
+      }
+    });
   }
+  $("pitch").addEventListener("input", () => {
+    setComputed(false);  // typed: taken as entered
+    $("pitch-info").textContent = "";
+  });
   // Leaving a changed field saves the draft (an edit of a pushed one voids it: shown).
   $("launch-form").addEventListener("change", (e) => {
     if (e.target.id === "hil") return;  // a run option, not part of the configuration
@@ -268,6 +311,7 @@ export function initLaunch() {
       const wind = readNumber("reference-wind", "reference wind") ?? requireNumber("wind", "measured wind");
       const p = await api("POST", "/pitch", { range_m: range, wind_mps: wind });
       $("pitch").value = p.pitch_rad.toFixed(6);
+      setComputed(true);
       $("pitch-info").textContent =
         `${num(p.pitch_deg, 3)}°, low branch; reach in a ${num(p.wind_mps)} m/s wind: ` +
         `${m(p.max_range_m, 0)} at ${num(p.max_range_pitch_rad, 4)} rad`;
@@ -286,6 +330,7 @@ export function initLaunch() {
   $("new-config").addEventListener("click", () => {
     generation += 1;
     showConfig(null);
+    setComputed(false);
     $("config-name").value = newName();
     show("form-status", "a new configuration: saved when you run, push or press Save");
   });

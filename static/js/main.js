@@ -10,10 +10,17 @@ import { initUnit, refreshDevice } from "./unit.js";
 const urlToken = new URLSearchParams(location.search).get("token");
 if (urlToken) document.cookie = `ocs_token=${encodeURIComponent(urlToken)}; path=/; SameSite=Strict`;
 
+let tokenNeeded = false;  // the server answers, but 401: this page has no token
+
 function showReachability(up) {
-  $("offline").hidden = up;
-  $("chip-api").textContent = up ? "API ok" : "server unreachable";
-  $("chip-api").className = `chip ${up ? "ok" : "bad"}`;
+  $("offline").hidden = up && !tokenNeeded;
+  $("offline").textContent = tokenNeeded
+    ? "This server is on the network and needs its token: open the address it printed at " +
+      "start with ?token=… added (the token is printed on its terminal)."
+    : "The server cannot be reached: nothing can be run, pushed or saved until it is back. " +
+      "Retrying every few seconds; your configuration is kept on the server.";
+  $("chip-api").textContent = tokenNeeded ? "token needed" : up ? "API ok" : "server unreachable";
+  $("chip-api").className = `chip ${up && !tokenNeeded ? "ok" : "bad"}`;
 }
 
 async function refreshAll() {
@@ -24,13 +31,21 @@ async function refreshAll() {
 async function poll() {
   try {
     await api("GET", "/health");
-  } catch (err) {
-    if (err.status === 401) {
-      $("chip-api").textContent = "token needed";
-      $("chip-api").className = "chip bad";
+    if (tokenNeeded) {
+      tokenNeeded = false;
+      showReachability(true);
     }
-    return;  // setOnline(false) was done by api()
+  } catch (err) {
+    if (err.status === 401 && !tokenNeeded) {
+      tokenNeeded = true;
+      showReachability(true);
+      lockButtons();
+    }
   }
+}
+
+function lockButtons() {
+  for (const b of document.querySelectorAll("main button")) b.disabled = true;
 }
 
 initScope();
@@ -57,12 +72,14 @@ onReachability((up) => { if (up) connect().catch(() => {}); });
 
 async function start() {
   setInterval(poll, 3000);
-  setInterval(() => { if (!document.hidden) refreshDevice(); }, 5000);
+  setInterval(() => { if (!document.hidden) refreshDevice(); }, 2000);
   try {
     await api("GET", "/health");
   } catch (err) {
-    showReachability(false);
+    tokenNeeded = err.status === 401;
+    showReachability(tokenNeeded);
     refreshButtons();
+    if (tokenNeeded) lockButtons();
     return;  // connect() runs when the server answers
   }
   showReachability(true);

@@ -60,8 +60,22 @@ async function show() {
   document.title = `Launch record — ${c.name}`;
 }
 
-$("print").addEventListener("click", () => window.print());
-show().catch((err) => {
+function refuse(err) {
   $("error").textContent = `No launch record: ${err.message}`;
   $("error").hidden = false;
+  $("record").hidden = true;
+}
+
+// Printing asks the server again: a record printed later must still be true then.
+$("print").addEventListener("click", async () => {
+  for (const id of ["launch", "unit", "verification", "times"]) $(id).replaceChildren();
+  $("parameters").querySelector("tbody").replaceChildren();
+  try {
+    await show();
+  } catch (err) {
+    refuse(err);
+    return;
+  }
+  window.print();
 });
+show().catch(refuse);

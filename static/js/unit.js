@@ -27,7 +27,9 @@ async function showDevice() {
     chip.className = "chip bad";
     $("unit-state").textContent = `Unknown: ${err.message}`;
     $("unit-state").className = "unit-state failed";
-    for (const id of ["d-crc", "d-verified"]) setText(id, "unknown");
+    for (const id of ["d-status", "d-crc", "d-holds", "d-pitch", "d-pushed", "d-verified"]) {
+      setText(id, "unknown");
+    }
     $("record-link").hidden = true;
     stateUnknown();
     return;
@@ -45,11 +47,15 @@ async function showDevice() {
     : h.source) + ` — CRC32 ${h.crc32}` : "no set this server pushed");
   setText("d-pitch", h ? angle(h.pitch_rad) : "—");
   setText("d-pushed", h ? `${when(h.pushed_at)} (${h.source})` : "—");
-  setText("d-verified", h && h.verified_at && d.verified ? when(h.verified_at) : "not verified");
+  const restored = h && h.source.startsWith("restored after");
+  setText("d-verified", !(h && h.verified_at && d.verified) ? "not verified" : when(h.verified_at) +
+    (restored ? `; since then pushed back bit-identical (same CRC32) at ${when(h.pushed_at)}` : ""));
   const state = $("unit-state");
   if (d.verified) {
     state.textContent = `Verified: the unit holds ${h.config_name ? `“${h.config_name}”` : "the set"} ` +
-      `(CRC32 ${h.crc32}), streamed back and matched its model; nothing changed since.`;
+      `(CRC32 ${h.crc32}), streamed back and matched its model; ` +
+      (restored ? `since then only ${h.source.replace(/^restored after/, "pushed back after")}.`
+        : "nothing changed since.");
     state.className = "unit-state verified";
   } else if (h && !d.void_reason) {
     state.textContent = `Pushed, not verified: the unit holds CRC32 ${h.crc32}. Press “Verify”.`;
@@ -152,7 +158,17 @@ function withRefresh(work) {
   };
 }
 
+/** A HIL run has started: the unit flies its own set until it ends. */
+function busy(runId) {
+  const state = $("unit-state");
+  state.textContent = `HIL run ${runId} in progress: the unit flies the run's set; the set it ` +
+    "held is pushed back when the run ends (checked then).";
+  state.className = "unit-state pending";
+  $("record-link").hidden = true;
+}
+
 export function initUnit() {
+  document.addEventListener("ocs:unit-busy", (e) => busy(e.detail));
   // A preview is of one configuration's block: another one, or an edit, cancels it.
   onConfigChange((c) => {
     if (pending && (!c || c.id !== pending.id || !c.derived || c.derived.crc32 !== pending.crc32)) {

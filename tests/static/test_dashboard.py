@@ -133,8 +133,8 @@ def test_empty_and_malformed_fields_are_refused_with_their_name(page, api):
     page.click("#compute-pitch")
     expect(page.locator("#pitch-info")).to_contain_text("low branch")
     page.fill("#range", "")
-    expect(page.locator("#pitch-info")).to_have_text("")  # the hint no longer applies
-    page.fill("#pitch", "")
+    expect(page.locator("#pitch")).to_have_value("")  # solved from a range that is gone
+    expect(page.locator("#pitch-info")).to_contain_text("γ0 cleared")
     page.click("#run")
     expect(page.locator("#form-status")).to_contain_text("target range or γ0: required")
     page.fill("#range", "11 km")
@@ -155,6 +155,41 @@ def test_empty_and_malformed_fields_are_refused_with_their_name(page, api):
     expect(page.locator("#form-status")).to_contain_text("saved as")
     stored = next(c for c in api.get("/configs").json() if c["name"] == "typos")
     assert stored["wind_mps"] == 14.5 and stored["range_m"] == 11_000.0
+
+
+def test_a_computed_gamma0_follows_the_target_it_was_solved_for(page, api):
+    fill_launch(page, name="retarget", range_m="11000")
+    page.click("#compute-pitch")
+    expect(page.locator("#pitch")).to_have_value("0.530686")
+    page.fill("#range", "9000")  # a new target: the old gamma0 is not kept silently
+    expect(page.locator("#pitch")).to_have_value("")
+    page.click("#save-config")
+    expect(page.locator("#derived")).to_contain_text("solved from 9,000 m on the low branch")
+    stored = next(c for c in api.get("/configs").json() if c["name"] == "retarget")
+    assert stored["range_m"] == 9_000.0 and stored["pitch_rad"] is None
+    assert stored["derived"]["pitch_solved"] and stored["derived"]["pitch_rad"] < 0.45
+    page.fill("#pitch", "0.6")  # typed: taken as entered, with the range as its target
+    page.click("#save-config")
+    expect(page.locator("#derived")).to_contain_text("as entered")
+    page.fill("#range", "9500")
+    expect(page.locator("#pitch")).to_have_value("0.6")
+
+
+def test_a_refused_value_says_the_unit_flies_what_was_saved(page):
+    fill_launch(page, name="refused", range_m="11000")
+    page.click("#save-config")
+    expect(page.locator("#derived")).to_contain_text("solved from 11,000 m")
+    page.fill("#range", "40000")
+    page.click("#save-config")
+    expect(page.locator("#form-status")).to_contain_text("beyond reach")
+    expect(page.locator("#derived")).to_contain_text("Not saved: the form differs")
+    expect(page.locator("#derived")).to_contain_text("solved from 11,000 m")
+
+
+def test_the_api_docs_work_offline(page, server):
+    page.goto(server + "/docs")
+    expect(page.locator(".swagger-ui .info .title")).to_contain_text("OCS Bench", timeout=15_000)
+    expect(page.locator(".opblock-tag", has_text="device")).to_be_visible()
 
 
 def test_an_unreachable_range_says_why(page):

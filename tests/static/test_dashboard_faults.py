@@ -109,3 +109,17 @@ def test_a_study_cut_by_a_server_stop_is_shown_as_interrupted(browser, tmp_path)
         page.reload()  # and after a reload too: the latest study, as it ended
         expect(page.locator("#mc-status")).to_contain_text("was interrupted")
         context.close()
+
+
+def test_without_the_token_the_page_says_so_not_unreachable(browser, tmp_path):
+    token = "field-token-0123456789"
+    with serve(tmp_path / "db.sqlite3", host="0.0.0.0", token=token) as url:
+        context, page = open_page(browser, url)
+        expect(page.locator("#chip-api")).to_have_text("token needed")
+        expect(page.locator("#offline")).to_contain_text("needs its token")
+        expect(page.locator("#run")).to_be_disabled()
+        page.goto(f"{url}/?token={token}")
+        expect(page.locator("#chip-api")).to_have_text("API ok")
+        expect(page.locator("#offline")).to_be_hidden()
+        expect(page.locator("#run")).to_be_enabled()
+        context.close()
