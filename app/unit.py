@@ -19,7 +19,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from device.client import DeviceClient, DeviceError, DeviceInfo, ProtocolMismatch
+from device.client import DeviceClient, DeviceError, DeviceInfo, DeviceTimeout, ProtocolMismatch
 from device.verification import compare_active
 
 from .db import Conflict, Database
@@ -54,6 +54,16 @@ class UnitTracker:
         # While a HIL run or the self-test flies its own set: why the held one is not on
         # the unit now (it is pushed back when the work ends).
         self.busy: str | None = None
+        # Why the unit did not answer the last time it was asked (None: it answered).
+        self.silent: str | None = None
+
+    def _link_call(self, work: Callable[[DeviceClient], Any]) -> Any:
+        try:
+            return self.link.call(work)
+        except DeviceError as exc:
+            if type(exc) in (DeviceError, DeviceTimeout):  # no answer, not a refusal
+                self.silent = str(exc)
+            raise
 
     # -- talking to the unit ---------------------------------------------------
 
@@ -64,10 +74,10 @@ class UnitTracker:
             self._observed_hello(client)
             return work(client)
 
-        return self.link.call(observed)
+        return self._link_call(observed)
 
     def hello(self) -> DeviceInfo:
-        return self.link.call(lambda client: self._observed_hello(client))
+        return self._link_call(self._observed_hello)
 
     def _observed_hello(self, client: DeviceClient) -> DeviceInfo:
         try:
@@ -75,6 +85,7 @@ class UnitTracker:
         except ProtocolMismatch as exc:  # another firmware or table: nothing held is known
             self.void(f"the unit now speaks another protocol or table ({exc})")
             raise
+        self.silent = None
         self.observe(info)
         return info
 
@@ -180,9 +191,12 @@ class UnitTracker:
             return "draft", None, None
         if push["void_reason"] is not None:
             return "void", push["void_reason"], push
-        busy = self.busy
-        if busy is not None and self.db.unit_state()["push_id"] == push["id"]:
+        held = self.db.unit_state()["push_id"] == push["id"]
+        busy, silent = self.busy, self.silent
+        if busy is not None and held:
             return "void", f"{busy}; this set is pushed back when it ends", push
+        if silent is not None and held:  # not voided: it is itself again if the unit is
+            return "void", f"the unit does not answer ({silent}): unknown until it does", push
         return ("verified" if push["verified_at"] else "pushed"), None, push
 
     # -- the work that changes or checks the unit ---------------------------------
@@ -206,7 +220,7 @@ class UnitTracker:
                 finally:
                     self.busy = None
 
-        return self.link.call(run)
+        return self._link_call(run)
 
     def _settle(self, client: DeviceClient, held: dict | None, what: str,
                 before: DeviceInfo) -> None:  # fmt: skip
@@ -311,4 +325,4 @@ class UnitTracker:
             result["verified_at"] = (self.db.get_push(push["id"]) or {}).get("verified_at")
             return result
 
-        return self.link.call(work)
+        return self._link_call(work)

@@ -156,6 +156,7 @@ export async function reloadConfig() {
 export function stateUnknown() {
   $("config-state").textContent = current ? "unknown" : "new";
   $("config-state").className = "badge";
+  shownList = "";  // drawn again when the server answers
   for (const badge of document.querySelectorAll("#configs .badge")) {
     badge.textContent = "unknown";
     badge.className = "badge";
@@ -170,9 +171,14 @@ function newName() {
 }
 
 // ---- saved configurations ----
+let shownList = "";  // the list as last drawn: redrawn only when it changed (a click stays)
+
 export async function refreshConfigs() {
   configs = await api("GET", "/configs");
   const ul = $("configs");
+  const drawn = JSON.stringify(configs);
+  if (drawn === shownList) return configs;
+  shownList = drawn;
   ul.replaceChildren();
   for (const c of configs) {
     const li = document.createElement("li");

@@ -260,3 +260,19 @@ def test_verify_racing_an_edit_never_comes_back_verified(client, monkeypatch):
     assert data["ok"] is False and "edited" in data["void_reason"]
     status = device(client)
     assert status["verified"] is False and "edited" in status["void_reason"]
+
+
+def test_a_unit_that_stops_answering_is_not_verified_anywhere(client):
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    assert client.post("/api/v1/device/verify", json={}).json()["ok"]
+    emulator = client.app.state.device._emulator
+    emulator.process.kill()  # unplugged
+    emulator.process.wait()
+    status = device(client)
+    assert status["connected"] is False and status["verified"] is False
+    assert "does not answer" in status["void_reason"]
+    stored = client.get(f"/api/v1/configs/{config['id']}").json()
+    assert stored["state"] == "void" and "does not answer" in stored["void_reason"]
+    r = client.get(f"/api/v1/configs/{config['id']}/record")
+    assert r.status_code == 409 and "does not answer" in r.json()["detail"]
