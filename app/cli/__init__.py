@@ -54,9 +54,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     except BrokenPipeError:  # `ocsbench table2 | head`
         return 0
+    except ValueError as exc:  # the model's own checks ("target_range_m: … not reachable")
+        return _fail(args, str(exc))
     return 0
 
 
+# The model's field names, as the options that set them are called.
+OPTION_OF = {"target_range_m": "--target-range", "range_m": "--range", "pitch_rad": "--pitch",
+             "wind_mps": "--wind", "reference_wind_mps": "--reference-wind"}  # fmt: skip
+
+
 def _fail(args: argparse.Namespace, message: str) -> int:
-    print(f"ocsbench {args.command}: error: {message}", file=sys.stderr)
+    field, sep, rest = message.partition(": ")
+    if sep and field in OPTION_OF:
+        message = f"{OPTION_OF[field]}: {rest}"
+    print(f"ocsbench {args.command}: error: {message.splitlines()[0]}", file=sys.stderr)
     return EXIT_BAD_INPUT

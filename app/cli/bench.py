@@ -15,16 +15,22 @@ from collections.abc import Callable
 
 from sim import FlightConfig, Vehicle, simulate, solve_pitch, table2
 
-from .options import add_json_option, add_vehicle_option, count, number, vehicle_from
+from .options import add_json_option, add_vehicle_option, vehicle_from, within
 from .output import print_json
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("bench", help="time the core, the server and the device loop")
-    p.add_argument("--repeat", type=count, default=51, metavar="N", help="runs per case")
+    p.add_argument(
+        "--repeat",
+        type=within(1, 10_000, integer=True),
+        default=51,
+        metavar="N",
+        help="runs per case",
+    )
     p.add_argument("--no-api", action="store_true", help="skip the server's cases")
     p.add_argument("--no-device", action="store_true", help="skip the hardware-in-the-loop cases")
-    p.add_argument("--realtime-s", type=number, default=10.0, metavar="S",
+    p.add_argument("--realtime-s", type=within(0.1, 600, unit="s"), default=10.0, metavar="S",
                    help="seconds of flight per real-time case (a full flight: 62)")  # fmt: skip
     add_vehicle_option(p)
     add_json_option(p)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import signal
 
 from device.client import DeviceClient, DeviceError
@@ -14,7 +13,7 @@ from device.verification import TOLERANCE_M, compare_active, self_test
 from sim import FlightConfig, solve_pitch
 
 from ..errors import InputError
-from .options import add_json_option, add_vehicle_option, number, vehicle_from
+from .options import PITCH, RANGE, WIND, add_json_option, add_vehicle_option, vehicle_from, within
 from .output import print_json
 
 VERIFY_TOLERANCE_M = TOLERANCE_M
@@ -27,7 +26,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     p = sub.add_parser("emulate", help="run the firmware on this machine; print its URL")
     p.add_argument("--target", choices=TARGETS, default="host")
     p.add_argument("--transport", choices=TRANSPORTS, default="pty")
-    p.add_argument("--port", type=int, default=0, help="TCP port (0: any free one)")
+    p.add_argument(
+        "--port", type=within(0, 65535, integer=True), default=0, help="TCP port (0: any free one)"
+    )
     p.set_defaults(run=run_emulate)
 
     p = sub.add_parser("info", help="handshake: versions, board, parameter table")
@@ -56,9 +57,9 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def _add_launch(p: argparse.ArgumentParser, required: bool) -> None:
-    p.add_argument("--range", type=number, required=required, metavar="M", dest="range_m")
-    p.add_argument("--wind", type=number, required=required, metavar="MPS", help="reference wind")
-    p.add_argument("--pitch", type=number, metavar="RAD", help="default: solved from range")
+    p.add_argument("--range", type=RANGE, required=required, metavar="M", dest="range_m")
+    p.add_argument("--wind", type=WIND, required=required, metavar="MPS", help="reference wind")
+    p.add_argument("--pitch", type=PITCH, metavar="RAD", help="default: solved from range")
 
 
 def _add_port(p: argparse.ArgumentParser) -> None:
@@ -109,9 +110,7 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
     vehicle = vehicle_from(args)
     if args.pitch is None:
         pitch = solve_pitch(args.range_m, args.wind, vehicle).pitch_rad
-    elif not 0 < args.pitch < math.pi / 2:
-        raise InputError(f"--pitch: must be in (0, pi/2) = (0, 1.5708) rad, got {args.pitch:g}")
-    else:
+    else:  # (its type checked the bounds)
         pitch = args.pitch
     config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=args.wind)
     try:

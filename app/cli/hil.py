@@ -9,7 +9,7 @@ from device.hil import fly_lockstep, fly_realtime, uncorrected
 from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, FlightConfig, simulate
 
 from ..errors import InputError
-from .options import add_json_option, add_vehicle_option, number, vehicle_from
+from .options import PITCH, WIND, add_json_option, add_vehicle_option, vehicle_from, within
 from .output import print_json
 
 
@@ -18,13 +18,19 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--port", required=True, metavar="URL", help="tty path, socket://HOST:PORT")
     p.add_argument("--sweep", action="store_true", help="the Table 2 sweep, as `table2 --json`")
     p.add_argument("--realtime", action="store_true", help="wall-clock paced (default: lockstep)")
-    p.add_argument("--rate", type=number, default=100.0, metavar="HZ", help="sample rate, 10-1000")
-    p.add_argument("--speed", type=number, default=1.0, help="x real time, with --realtime")
-    p.add_argument("--pitch", type=number, default=TABLE2_PITCH_RAD, metavar="RAD")
-    p.add_argument("--wind", type=number, default=22.0, metavar="MPS", help="actual wind")
     p.add_argument(
-        "--reference-wind", type=number, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS"
+        "--rate",
+        type=within(10, 1000, unit="Hz"),
+        default=100.0,
+        metavar="HZ",
+        help="sample rate, 10-1000",
     )
+    p.add_argument(
+        "--speed", type=within(0.1, 100), default=1.0, help="x real time, with --realtime"
+    )
+    p.add_argument("--pitch", type=PITCH, default=TABLE2_PITCH_RAD, metavar="RAD")
+    p.add_argument("--wind", type=WIND, default=22.0, metavar="MPS", help="actual wind")
+    p.add_argument("--reference-wind", type=WIND, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS")
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_hil)

@@ -14,22 +14,43 @@ from sim import FlightConfig
 from sim.montecarlo import Dispersion, run_montecarlo
 
 from ..errors import InputError, describe_validation_error
-from .options import add_json_option, add_vehicle_option, count, number, vehicle_from
+from .options import PITCH, WIND, add_json_option, add_vehicle_option, field, vehicle_from, within
 from .output import check_png_path, plot_montecarlo, print_json
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("montecarlo", help="N dispersed flights: range-error statistics")
-    p.add_argument("--flights", type=count, default=1_000, metavar="N")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--pitch", type=number, default=0.785, metavar="RAD", help="nominal gamma0")
-    p.add_argument("--reference-wind", type=number, default=10.0, metavar="MPS")
-    p.add_argument("--wind-sigma", type=number, default=4.0, metavar="MPS")
-    p.add_argument("--thrust-sigma", type=number, default=0.0, metavar="FRACTION")
-    p.add_argument("--launch-speed-sigma", type=number, default=0.0, metavar="MPS")
-    p.add_argument("--pitch-sigma", type=number, default=0.0, metavar="RAD")
-    p.add_argument("--period", type=number, default=0.05, metavar="S", help="loop sample period")
-    p.add_argument("--workers", type=count, default=os.cpu_count() or 1, metavar="N")
+    p.add_argument(
+        "--flights", type=field(Dispersion, "flights", integer=True), default=1_000, metavar="N"
+    )
+    p.add_argument("--seed", type=field(Dispersion, "seed", integer=True), default=0)
+    p.add_argument("--pitch", type=PITCH, default=0.785, metavar="RAD", help="nominal gamma0")
+    p.add_argument("--reference-wind", type=WIND, default=10.0, metavar="MPS")
+    p.add_argument(
+        "--wind-sigma", type=field(Dispersion, "wind_sigma_mps"), default=4.0, metavar="MPS"
+    )
+    p.add_argument(
+        "--thrust-sigma", type=field(Dispersion, "thrust_sigma"), default=0.0, metavar="FRACTION"
+    )
+    p.add_argument(
+        "--launch-speed-sigma",
+        type=field(Dispersion, "launch_speed_sigma_mps"),
+        default=0.0,
+        metavar="MPS",
+    )
+    p.add_argument(
+        "--pitch-sigma", type=field(Dispersion, "pitch_sigma_rad"), default=0.0, metavar="RAD"
+    )
+    p.add_argument(
+        "--period",
+        type=field(Dispersion, "period_s"),
+        default=0.05,
+        metavar="S",
+        help="loop sample period",
+    )
+    p.add_argument(
+        "--workers", type=within(1, 256, integer=True), default=os.cpu_count() or 1, metavar="N"
+    )
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="a Dask scheduler (tcp://HOST:PORT): chunks go to its workers")  # fmt: skip
     p.add_argument("--plot", metavar="FILE.png", help="histograms of the range error")

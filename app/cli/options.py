@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 import math
 
-from sim import Vehicle
+from annotated_types import Ge, Gt, Le, Lt
 
+from sim import FlightConfig, Vehicle
+
+from ..schemas import PitchRequest
 from ..vehicle_file import load_vehicle
 
 
@@ -19,6 +22,47 @@ def number(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
     return value
+
+
+def within(low: float, high: float, *, low_inclusive: bool = True, high_inclusive: bool = True,
+           integer: bool = False, unit: str = ""):  # fmt: skip
+    """An argparse type: a finite number (a whole one with `integer`) in the range;
+    argparse names the option in its one-line error."""
+    lo, hi = "[" if low_inclusive else "(", "]" if high_inclusive else ")"
+    allowed = f"{lo}{low:g}, {high:g}{hi}{' ' + unit if unit else ''}"
+
+    def parse(text: str) -> float:
+        if integer:
+            try:
+                value = int(text)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        else:
+            value = number(text)
+        above = value >= low if low_inclusive else value > low
+        below = value <= high if high_inclusive else value < high
+        if not (above and below):
+            raise argparse.ArgumentTypeError(f"must be in {allowed}, got {text}")
+        return value
+
+    parse.__name__ = "whole number" if integer else "number"  # argparse's word for it
+    return parse
+
+
+def field(model, name: str, *, unit: str = "", scale: float = 1.0, integer: bool = False):
+    """An argparse type with the bounds of a pydantic field (the one definition)."""
+    low, high, low_inc, high_inc = -math.inf, math.inf, True, True
+    for c in model.model_fields[name].metadata:
+        if isinstance(c, Gt):
+            low, low_inc = float(c.gt), False
+        elif isinstance(c, Ge):
+            low, low_inc = float(c.ge), True
+        elif isinstance(c, Lt):
+            high, high_inc = float(c.lt), False
+        elif isinstance(c, Le):
+            high, high_inc = float(c.le), True
+    return within(low * scale, high * scale, low_inclusive=low_inc, high_inclusive=high_inc,
+                  integer=integer, unit=unit)  # fmt: skip
 
 
 def count(text: str) -> int:
@@ -43,3 +87,10 @@ def add_json_option(parser: argparse.ArgumentParser) -> None:
 
 def vehicle_from(args: argparse.Namespace) -> Vehicle:
     return load_vehicle(args.vehicle) if args.vehicle else Vehicle()
+
+
+# The shared options' types, with the bounds of the model's own fields.
+PITCH = field(FlightConfig, "pitch_rad", unit="rad")
+PITCH_DEG = field(FlightConfig, "pitch_rad", unit="deg", scale=180 / math.pi)
+WIND = field(FlightConfig, "wind_mps", unit="m/s")
+RANGE = field(PitchRequest, "range_m", unit="m")

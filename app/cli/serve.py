@@ -8,12 +8,15 @@ from pydantic import ValidationError
 
 from ..errors import InputError, describe_validation_error
 from ..settings import Settings
+from .options import within
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("serve", help="start the server (API, device link, database)")
     p.add_argument("--host", help="bind address (default OCS_HOST or 127.0.0.1)")
-    p.add_argument("--port", type=int, help="port (default OCS_PORT or 8000)")
+    p.add_argument(
+        "--port", type=within(1, 65535, integer=True), help="port (default OCS_PORT or 8000)"
+    )
     p.set_defaults(run=run_serve)
 
 

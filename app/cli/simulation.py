@@ -15,12 +15,20 @@ from sim import (
     solve_pitch,
     table2,
 )
-from sim.config import MAX_WIND_MPS
+from sim.config import DEFAULT_PITCH_RAD, MAX_WIND_MPS
 
 from ..errors import InputError
 from ..flights import pitch_document, table2_document
 from ..vehicle_file import vehicle_toml
-from .options import add_json_option, add_vehicle_option, number, vehicle_from
+from .options import (
+    PITCH,
+    PITCH_DEG,
+    RANGE,
+    WIND,
+    add_json_option,
+    add_vehicle_option,
+    vehicle_from,
+)
 from .output import check_png_path, fmt_m, plot_table2, print_json, write_series_csv
 
 
@@ -32,10 +40,10 @@ def register(commands: argparse._SubParsersAction) -> None:
 
     p = commands.add_parser("simulate", help="fly one flight to impact")
     pitch = p.add_mutually_exclusive_group()
-    pitch.add_argument("--pitch", type=number, metavar="RAD", help="gamma0, rad (default 0.785)")
-    pitch.add_argument("--pitch-deg", type=number, metavar="DEG", help="gamma0, degrees")
-    p.add_argument("--wind", type=number, default=10.0, metavar="MPS", help="actual, >0 headwind")
-    p.add_argument("--reference-wind", type=number, metavar="MPS", help="RM wind (default: --wind)")
+    pitch.add_argument("--pitch", type=PITCH, metavar="RAD", help="gamma0, rad (default 0.785)")
+    pitch.add_argument("--pitch-deg", type=PITCH_DEG, metavar="DEG", help="gamma0, degrees")
+    p.add_argument("--wind", type=WIND, default=10.0, metavar="MPS", help="actual, >0 headwind")
+    p.add_argument("--reference-wind", type=WIND, metavar="MPS", help="RM wind (default: --wind)")
     p.add_argument("--correction", action="store_true", help="engage the correction loop")
     p.add_argument("--csv", metavar="FILE", help="write the time series (every 10 ms)")
     add_vehicle_option(p)
@@ -49,16 +57,16 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run_table2)
 
     p = commands.add_parser("pitch", help="gamma0 (low branch) for a target range")
-    p.add_argument("--range", type=number, required=True, metavar="M", dest="range_m")
-    p.add_argument("--wind", type=number, required=True, metavar="MPS")
+    p.add_argument("--range", type=RANGE, required=True, metavar="M", dest="range_m")
+    p.add_argument("--wind", type=WIND, required=True, metavar="MPS")
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_pitch)
 
     p = commands.add_parser("calibrate", help="the drag coefficient for the calibration flight")
-    p.add_argument("--target-range", type=number, default=CALIBRATION_RANGE_M, metavar="M")
-    p.add_argument("--pitch", type=number, default=TABLE2_PITCH_RAD, metavar="RAD")
-    p.add_argument("--wind", type=number, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS")
+    p.add_argument("--target-range", type=RANGE, default=CALIBRATION_RANGE_M, metavar="M")
+    p.add_argument("--pitch", type=PITCH, default=TABLE2_PITCH_RAD, metavar="RAD")
+    p.add_argument("--wind", type=WIND, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS")
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_calibrate)
@@ -73,14 +81,10 @@ def run_vehicle(args: argparse.Namespace) -> None:
 
 
 def _pitch_rad(args: argparse.Namespace) -> float:
+    """--pitch-deg or --pitch (their types check the bounds), 0.785 rad by default."""
     if args.pitch_deg is not None:
-        if not 0 < args.pitch_deg < 90:
-            raise InputError(f"--pitch-deg: must be in (0, 90) degrees, got {args.pitch_deg:g}")
         return math.radians(args.pitch_deg)
-    pitch = 0.785 if args.pitch is None else args.pitch
-    if not 0 < pitch < math.pi / 2:
-        raise InputError(f"--pitch: must be in (0, pi/2) = (0, 1.5708) rad, got {pitch:g}")
-    return pitch
+    return DEFAULT_PITCH_RAD if args.pitch is None else args.pitch
 
 
 def run_simulate(args: argparse.Namespace) -> None:

@@ -125,18 +125,18 @@ def _toml(tmp_path: Path, text: str) -> str:
 
 
 BAD_INPUT = [
-    (("pitch", "--range", "40000", "--wind", "10"), "range_m: 40000 m is beyond reach"),
-    (("simulate", "--pitch", "1.6"), "--pitch: must be in (0, pi/2)"),
-    (("simulate", "--pitch", "0"), "--pitch: must be in (0, pi/2)"),
+    (("pitch", "--range", "40000", "--wind", "10"), "--range: 40000 m is beyond reach"),
+    (("simulate", "--pitch", "1.6"), "--pitch: must be in (0, 1.5708) rad, got 1.6"),
+    (("simulate", "--pitch", "0"), "--pitch: must be in (0, 1.5708) rad, got 0"),
     (("simulate", "--pitch-deg", "95"), "--pitch-deg: must be in (0, 90)"),
     (("simulate", "--wind", "abc"), "argument --wind: 'abc' is not a number"),
     (("simulate", "--wind", "nan"), "argument --wind: 'nan' is not a finite number"),
-    (("simulate", "--wind", "45"), "--wind: must be within ±30 m/s"),
+    (("simulate", "--wind", "45"), "--wind: must be in [-30, 30] m/s, got 45"),
     (("simulate", "--pitch", "0.7", "--pitch-deg", "40"), "not allowed with argument"),
     (("simulate", "--vehicle", "/no/such.toml"), "--vehicle: no such file"),
     (("pitch", "--range", "1000"), "the following arguments are required: --wind"),
-    (("bench", "--repeat", "0"), "argument --repeat: must be at least 1"),
-    (("calibrate", "--target-range", "-5"), "--target-range: must be > 0 m"),
+    (("bench", "--repeat", "0"), "argument --repeat: must be in [1, 10000], got 0"),
+    (("calibrate", "--target-range", "-5"), "--target-range: must be in (0, 100000] m, got -5"),
     (("table2", "--plot", "out.jpg"), "--plot: the file must end in .png"),
 ]
 
@@ -208,4 +208,4 @@ def test_montecarlo_plot(capsys, tmp_path):
 
 def test_montecarlo_bad_input_is_one_line(capsys):
     code, _, err = run_or_exit(capsys, "montecarlo", "--wind-sigma", "40")
-    assert code == 2 and "wind_sigma_mps: input should be less than or equal to 15" in err
+    assert code == 2 and "--wind-sigma: must be in [0, 15], got 40" in err

@@ -29,6 +29,8 @@ def test_hil_single_flight_reports_the_simulation_beside_it(capsys, device_url):
 def test_hil_bad_input_is_one_line(capsys, device_url):
     assert main(["hil", "--port", "socket://127.0.0.1:1"]) == 2
     assert "--port: cannot open" in capsys.readouterr().err
-    assert main(["hil", "--port", device_url, "--wind", "45"]) == 2
+    with pytest.raises(SystemExit) as exit_:
+        main(["hil", "--port", device_url, "--wind", "45"])
     err = capsys.readouterr().err
-    assert "wind_mps: input should be less than or equal to 30" in err and err.count("\n") == 1
+    assert exit_.value.code == 2
+    assert "--wind: must be in [-30, 30] m/s, got 45" in err and err.count("\n") == 1
