@@ -143,11 +143,12 @@ class Database:
         if not changed and (old["name"], old["notes"]) == (name, body.get("notes", "")):
             return old, False  # saved again as it was: not even its time changes
         try:
-            self._run(
-                "UPDATE configs SET name = ?, body = ?, derived = ?, updated_at = ?, "
-                "revision = revision + ? WHERE id = ?",
-                (name, json.dumps(body), json.dumps(derived), _now(), int(changed), config_id),
-            )
+            self._run(  # gamma0 and the block are rewritten only with the inputs
+                "UPDATE configs SET name = ?, body = ?, updated_at = ?, revision = revision + ?, "
+                "derived = CASE WHEN ? THEN ? ELSE derived END WHERE id = ?",
+                (name, json.dumps(body), _now(), int(changed), int(changed), json.dumps(derived),
+                 config_id),
+            )  # fmt: skip
         except sqlite3.IntegrityError:
             raise Conflict(f"name: a configuration named {name!r} exists already") from None
         return self.get_config(config_id), changed

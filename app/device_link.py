@@ -5,7 +5,7 @@ from __future__ import annotations
 import threading
 from typing import Any
 
-from device.client import DeviceClient, DeviceError
+from device.client import DeviceBusy, DeviceClient, DeviceError
 from device.emulator import Emulator, start_emulator
 
 
@@ -16,6 +16,7 @@ class DeviceLink:
         self._emulator: Emulator | None = None
         self.url = url
         self._lock = threading.Lock()
+        self.holder: str | None = None  # what the link is busy with, for DeviceBusy
 
     def start(self) -> None:
         if self.url is None:  # the embedded default: the host build of the firmware
@@ -31,9 +32,15 @@ class DeviceLink:
     def emulated(self) -> bool:
         return self._emulator is not None
 
-    def call(self, work) -> Any:
-        """Run work(client) on a fresh connection; DeviceError propagates."""
+    def call(self, work, wait_s: float | None = None) -> Any:
+        """Run work(client) on a fresh connection; DeviceError propagates. `wait_s`:
+        how long to wait for the link if other work holds it (DeviceBusy after)."""
         if self.url is None:
             raise DeviceError("no device configured")
-        with self._lock, DeviceClient(self.url, timeout_s=0.5, retries=3) as client:
-            return work(client)
+        if not self._lock.acquire(timeout=-1 if wait_s is None else wait_s):
+            raise DeviceBusy(f"{self.url}: busy with {self.holder or 'other work'}")
+        try:
+            with DeviceClient(self.url, timeout_s=0.5, retries=3) as client:
+                return work(client)
+        finally:
+            self._lock.release()

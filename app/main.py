@@ -13,7 +13,15 @@ from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
-from device.client import CommitRefused, DeviceError, DeviceRefused, DeviceTimeout, RefusedValue
+from device.client import (
+    CommitRefused,
+    DeviceBusy,
+    DeviceError,
+    DeviceRefused,
+    DeviceTimeout,
+    PushFailed,
+    RefusedValue,
+)
 from device.emulator import EmulatorError
 from sim import IntegrationError, UnreachableRangeError, Vehicle
 
@@ -150,6 +158,8 @@ def _install_error_handlers(app: FastAPI) -> None:
         CommitRefused: status.HTTP_409_CONFLICT,
         DeviceRefused: status.HTTP_409_CONFLICT,
         DeviceTimeout: status.HTTP_504_GATEWAY_TIMEOUT,
+        PushFailed: status.HTTP_409_CONFLICT,
+        DeviceBusy: status.HTTP_503_SERVICE_UNAVAILABLE,
         DeviceError: status.HTTP_503_SERVICE_UNAVAILABLE,
     }
     for exc_type, code in handlers.items():

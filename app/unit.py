@@ -57,9 +57,17 @@ class UnitTracker:
         # Why the unit did not answer the last time it was asked (None: it answered).
         self.silent: str | None = None
 
-    def _link_call(self, work: Callable[[DeviceClient], Any]) -> Any:
+    def _link_call(self, work: Callable[[DeviceClient], Any], wait_s: float | None = None,
+                   holder: str | None = None) -> Any:  # fmt: skip
+        def held(client: DeviceClient) -> Any:
+            self.link.holder = holder  # what a caller who cannot wait is told
+            try:
+                return work(client)
+            finally:
+                self.link.holder = None
+
         try:
-            return self.link.call(work)
+            return self.link.call(held, wait_s)
         except DeviceError as exc:
             if type(exc) in (DeviceError, DeviceTimeout):  # no answer, not a refusal
                 self.silent = str(exc)
@@ -76,8 +84,8 @@ class UnitTracker:
 
         return self._link_call(observed)
 
-    def hello(self) -> DeviceInfo:
-        return self._link_call(self._observed_hello)
+    def hello(self, wait_s: float | None = None) -> DeviceInfo:
+        return self._link_call(self._observed_hello, wait_s)
 
     def _observed_hello(self, client: DeviceClient) -> DeviceInfo:
         try:
@@ -162,6 +170,9 @@ class UnitTracker:
                 what = f"configuration {config['id']}" if config else source
                 self.db.void_pushes(f"replaced on the unit by push {push_id} ({what})", push_id=old)
             self.db.set_unit_state(push_id, unit_of(info), None)
+            changed = self._config_changed(self.db.get_push(push_id))
+            if changed:  # edited (or deleted) while it was being pushed
+                self.db.void_pushes(f"{changed} (during the push)", push_id=push_id)
             return push_id
 
     def void(self, reason: str, info: DeviceInfo | None = None) -> None:
@@ -220,7 +231,7 @@ class UnitTracker:
                 finally:
                     self.busy = None
 
-        return self._link_call(run)
+        return self._link_call(run, holder=what)
 
     def _settle(self, client: DeviceClient, held: dict | None, what: str,
                 before: DeviceInfo) -> None:  # fmt: skip
@@ -325,4 +336,4 @@ class UnitTracker:
             result["verified_at"] = (self.db.get_push(push["id"]) or {}).get("verified_at")
             return result
 
-        return self._link_call(work)
+        return self._link_call(work, holder="a verification (streaming the held set)")

@@ -85,6 +85,15 @@ class SequenceGap(DeviceError):
     pass
 
 
+class PushFailed(DeviceError):
+    """The unit answered, but the block did not become active as sent."""
+
+
+class DeviceBusy(DeviceError):
+    """The link is in use by other work (a HIL run, a verify stream) for longer than
+    the caller may wait."""
+
+
 def _bits(value: float) -> bytes:
     return struct.pack("<d", value)
 
@@ -302,7 +311,7 @@ class DeviceClient:
                          for p in PARAMETERS)  # fmt: skip
         inexact = [rb.name for rb in readback if not rb.exact]
         if inexact:
-            raise DeviceError(f"read-back differs for {', '.join(inexact)}; nothing committed")
+            raise PushFailed(f"read-back differs for {', '.join(inexact)}; nothing committed")
         crc = crc_of(values)
         active = self.commit(crc)
         info = self.hello()

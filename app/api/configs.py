@@ -12,7 +12,7 @@ from fastapi.concurrency import run_in_threadpool
 from device.client import DeviceError
 
 from ..db import Conflict
-from ..launch import derive, stored_launch
+from ..launch import derive
 from ..responses import ConfigOut, LaunchRecord
 from ..schemas import LAUNCH_FIELDS, ConfigIn
 from ..unit import UnitTracker
@@ -106,15 +106,15 @@ async def record(config_id: RowId, request_db: DatabaseDep, unit: UnitDep) -> La
         why = f": {out.void_reason}" if out.void_reason else ""
         raise Conflict(f"configuration {config_id} is {out.state}, not verified{why}")
     push = request_db.get_push(out.push_id)
-    launch = stored_launch(**push["launch"])
+    pushed = push["launch"]["derived"]  # the block as it went to the unit
     return LaunchRecord(
         generated_at=datetime.now(UTC).isoformat(timespec="milliseconds"),
         server_version=_version(),
         config=out,
-        pitch_rad=launch.pitch_rad,
-        pitch_deg=out.derived.pitch_deg,
-        parameters=out.derived.parameters,
-        crc32=out.derived.crc32,
+        pitch_rad=pushed["pitch_rad"],
+        pitch_deg=pushed["pitch_deg"],
+        parameters=pushed["parameters"],
+        crc32=pushed["crc32"],
         unit=push["unit"],
         device_url=unit.link.url,
         verification=push["verification"],

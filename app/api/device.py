@@ -10,7 +10,7 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
-from device.client import DeviceClient, DeviceError
+from device.client import DeviceBusy, DeviceClient, DeviceError, PushFailed
 from device.spec import PARAMETERS
 from device.verification import self_test as run_self_test
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
@@ -34,6 +34,7 @@ from .deps import DatabaseDep, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/device", tags=["device"])
 UNITS = {p.name: p.unit for p in PARAMETERS}
+STATUS_WAIT_S = 1.0  # GET /device waits this long for a link in use, then answers "busy"
 
 
 def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
@@ -66,7 +67,9 @@ def device_status(unit: UnitTracker, db) -> DeviceStatus:
     info, error = None, None
     if busy is None:  # (a HELLO now would wait for the HIL run or self-test to end)
         try:
-            info = unit.hello()
+            info = unit.hello(wait_s=STATUS_WAIT_S)
+        except DeviceBusy as exc:
+            busy = f"the link is busy ({exc})"
         except DeviceError as exc:
             error = str(exc)
     state = db.unit_state()
@@ -158,7 +161,7 @@ def _push(unit: UnitTracker, launch: Launch, config: dict | None) -> tuple[Any, 
         info = client.hello()
         if not result.committed:
             unit.observe(info)
-            raise DeviceError(
+            raise PushFailed(
                 f"the unit reports active CRC32 {hex32(info.active_crc32)} after the commit, "
                 f"not the block's {hex32(launch.crc32)}: not committed"
             )

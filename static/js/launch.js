@@ -90,13 +90,17 @@ function showConfig(c) {
     `; the unit's block has CRC32 ${d.crc32}.`;
   $("derived").textContent = derivedText;
   $("derived").className = "derived";
+  if (unsaved) markUnsaved();
   for (const fn of hooks) fn(c);
 }
 
 let derivedText = "";  // what the saved configuration flies
+let unsaved = false;  // the form holds values the server refused
+let saves = 0;  // completed saves: a reply to an older request is dropped
 
 /** The form holds values the server refused: what it flies is still the saved one. */
 function markUnsaved() {
+  unsaved = true;
   $("derived").textContent = current
     ? `Not saved: the form differs from configuration #${current.id} as saved, which ` +
       derivedText.replace(/^Flies/, "flies")
@@ -123,14 +127,17 @@ export function saveDraft() {
   const gen = generation;
   const next = saving.catch(() => {}).then(async () => {
     let c = null;
-    if (target) {
+    const into = gen === generation ? current : target;  // a save just before may have created it
+    if (into) {
       try {
-        c = await api("PUT", `/configs/${target.id}`, body);
+        c = await api("PUT", `/configs/${into.id}`, body);
       } catch (err) {
         if (err.status !== 404) throw err;  // 404: deleted meanwhile, saved anew
       }
     }
     if (!c) c = await api("POST", "/configs", body);
+    saves += 1;  // answers to requests sent before this save are older than it
+    unsaved = false;
     if (gen === generation) showConfig(c);  // else the form shows another one by now
     await refreshConfigs();
     return c;
@@ -144,9 +151,10 @@ export function saveDraft() {
 export async function reloadConfig() {
   if (!current) return;
   const gen = generation;
+  const seq = saves;
   try {
     const c = await api("GET", `/configs/${current.id}`);
-    if (gen === generation) showConfig(c);  // not if the form switched meanwhile
+    if (gen === generation && seq === saves) showConfig(c);  // not if switched or saved meanwhile
   } catch (err) {
     if (err.status === 404 && gen === generation) showConfig(null);
   }
@@ -156,6 +164,11 @@ export async function reloadConfig() {
 export function stateUnknown() {
   $("config-state").textContent = current ? "unknown" : "new";
   $("config-state").className = "badge";
+  if (current) {
+    $("config-label").textContent = `#${current.id} ${current.name} — state unknown: the server ` +
+      "cannot be reached";
+    $("config-reason").hidden = true;
+  }
   shownList = "";  // drawn again when the server answers
   for (const badge of document.querySelectorAll("#configs .badge")) {
     badge.textContent = "unknown";
@@ -189,7 +202,8 @@ export async function refreshConfigs() {
     state.className = `badge ${c.state}`;
     const load = Object.assign(document.createElement("button"), { type: "button", textContent: "load" });
     load.onclick = () => {
-      generation += 1;  // a save of the form as it was (its field just lost focus) stays its own
+      generation += 1;
+      unsaved = false;  // a save of the form as it was (its field just lost focus) stays its own
       fillForm(c);
       showConfig(c);
       show("form-status", `loaded configuration #${c.id} ${c.name}`);
@@ -335,6 +349,7 @@ export function initLaunch() {
 
   $("new-config").addEventListener("click", () => {
     generation += 1;
+    unsaved = false;
     showConfig(null);
     setComputed(false);
     $("config-name").value = newName();

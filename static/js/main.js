@@ -34,6 +34,8 @@ async function poll() {
     if (tokenNeeded) {
       tokenNeeded = false;
       showReachability(true);
+      refreshButtons();
+      connect().catch(() => {});
     }
   } catch (err) {
     if (err.status === 401 && !tokenNeeded) {

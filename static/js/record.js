@@ -79,3 +79,14 @@ $("print").addEventListener("click", async () => {
   window.print();
 });
 show().catch(refuse);
+// An open record stays true: asked again every 5 s (Ctrl+P prints what is shown), and
+// withdrawn the moment the configuration is no longer verified.
+setInterval(async () => {
+  if ($("record").hidden) return;
+  const id = Number(new URLSearchParams(location.search).get("config"));
+  try {
+    await api("GET", `/configs/${id}/record`);
+  } catch (err) {
+    refuse(err);
+  }
+}, 5000);

@@ -92,13 +92,16 @@ async function followStudy(id) {
         show("mc-status", `study ${id}: ${err.message}; followed again when the server is back`, "failed");
         return;
       }
+      if (followed !== id) return;  // another study is followed now
       showStudy(study);
       if (study.status !== "running") return;
       await new Promise((r) => setTimeout(r, 300));
     }
   } finally {
-    following = false;
-    $("mc-cancel").disabled = true;
+    if (followed === id) {
+      following = false;
+      $("mc-cancel").disabled = true;
+    }
   }
 }
 

@@ -12,7 +12,8 @@ function setText(id, text) {
 
 /** The panel from GET /device: never green unless the server says verified now.
  * One request at a time: a poll while one is under way waits for that one. */
-export function refreshDevice() {
+export function refreshDevice({ fresh = false } = {}) {
+  if (polling && fresh) return polling.then(() => refreshDevice());  // one sent after now
   if (!polling) polling = showDevice().finally(() => { polling = null; });
   return polling;
 }
@@ -41,7 +42,8 @@ async function showDevice() {
   setText("d-board", i.board || "—");
   setText("d-firmware", i.firmware_version || "—");
   setText("d-protocol", i.protocol_version ? `v${i.protocol_version}, table ${i.table_crc32}` : "—");
-  setText("d-crc", d.connected ? (d.active_crc32 || "nothing active") : "unknown");
+  setText("d-crc", !d.info ? "unknown (not asked: the unit is busy or absent)"
+    : d.active_crc32 || "nothing active");
   const h = d.holds;
   setText("d-holds", h ? (h.config_id ? `configuration #${h.config_id} ${h.config_name ?? "(deleted)"}`
     : h.source) + ` — CRC32 ${h.crc32}` : "no set this server pushed");
@@ -134,7 +136,11 @@ async function push() {
 async function verify() {
   show("device-message", "streaming the unit's reference flight (nothing is written)…");
   const v = await api("POST", "/device/verify", {});
-  show("device-message", `${v.ok ? "verified" : "DIFFERS from the model"}: largest deviation ` +
+  const within = v.max_deviation_m <= v.tolerance_m;
+  const why = v.ok ? "verified" : v.void_reason ? `NOT verified (${v.void_reason})`
+    : v.streamed_crc32 !== v.active_crc32 ? `NOT verified: the unit streamed CRC32 ${v.streamed_crc32}`
+    : within ? "NOT verified" : "DIFFERS from the model";
+  show("device-message", `${why}: largest deviation ` +
     `${num(v.max_deviation_m * 1000, 2)} mm over ${num(v.samples, 0)} samples (tolerance ` +
     `${num(v.tolerance_m * 1000, 0)} mm), CRC32 ${v.active_crc32}`, v.ok ? "verified" : "failed");
 }
@@ -153,7 +159,7 @@ function withRefresh(work) {
     try {
       await work();
     } finally {
-      await refreshDevice();
+      await refreshDevice({ fresh: true });
     }
   };
 }

@@ -243,8 +243,14 @@ def test_the_scene_shows_the_run_in_the_dashboard(page):
     fill_launch(page, name="scene", range_m="", pitch="0.785", wind="22")
     page.click("#run")
     expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=30_000)
-    page.wait_for_timeout(3_000)  # the scene plays the flight at 10x real time too
-    png = page.locator("#scene-frame").screenshot()
+    # The scene plays the flight at 10x real time too (~6 s); software WebGL on a busy
+    # machine can take longer to draw it: look again until it is there (20 s at most).
+    for _ in range(40):
+        page.wait_for_timeout(500)
+        png = page.locator("#scene-frame").screenshot()
+        red, blue = colour_pixels(png, (214, 40, 57)), colour_pixels(png, (31, 95, 191))
+        if red > 200 and blue > 50:
+            break
     (ARTIFACTS / "dashboard-scene.png").write_bytes(png)
-    assert colour_pixels(png, (214, 40, 57)) > 200, "the rocket's path (red) is not drawn"
-    assert colour_pixels(png, (31, 95, 191)) > 50, "the reference path (blue) is not drawn"
+    assert red > 200, "the rocket's path (red) is not drawn"
+    assert blue > 50, "the reference path (blue) is not drawn"
