@@ -276,3 +276,50 @@ def test_a_unit_that_stops_answering_is_not_verified_anywhere(client):
     assert stored["state"] == "void" and "does not answer" in stored["void_reason"]
     r = client.get(f"/api/v1/configs/{config['id']}/record")
     assert r.status_code == 409 and "does not answer" in r.json()["detail"]
+
+
+def test_a_busy_link_is_said_at_once_not_waited_for(client):
+    link = client.app.state.device
+    link._lock.acquire()  # as a long verify stream or HIL run holds it
+    link.holder = "a verification (streaming the held set)"
+    try:
+        status = device(client)
+    finally:
+        link.holder = None
+        link._lock.release()
+    assert status["verified"] is False and "busy with a verification" in status["void_reason"]
+    assert device(client)["void_reason"] is None  # free again: asked, answered
+
+
+def test_a_refused_push_is_409_and_not_taken_for_silence(client, monkeypatch):
+    from device.client import DeviceClient, PushFailed
+
+    config = make_config(client)
+
+    def refused(self, values, **kw):
+        raise PushFailed("read-back differs for pitch_rad; nothing committed")
+
+    monkeypatch.setattr(DeviceClient, "push", refused)
+    r = client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    assert r.status_code == 409 and "read-back differs" in r.json()["detail"]
+    assert client.app.state.unit.silent is None
+    assert client.get(f"/api/v1/configs/{config['id']}").json()["state"] == "draft"
+
+
+def test_an_edit_during_the_push_voids_it(client, monkeypatch):
+    from device.client import DeviceClient
+
+    config = make_config(client)
+    real_push = DeviceClient.push
+
+    def push_while_edited(self, values, **kw):
+        result = real_push(self, values, **kw)
+        client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "range_m": 9_000.0})
+        return result
+
+    monkeypatch.setattr(DeviceClient, "push", push_while_edited)
+    r = client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    assert r.status_code == 200 and r.json()["config_state"] == "draft"
+    status = device(client)
+    assert status["verified"] is False and "during the push" in status["void_reason"]
+    assert client.post("/api/v1/device/verify", json={}).status_code == 409
