@@ -30,11 +30,12 @@ from .api import scene as scene_relay
 from .db import Conflict, Database, NotFound
 from .device_link import DeviceLink
 from .errors import describe_errors
+from .guard import BodyTooLarge, Guard
 from .launch import derive
 from .runs import RunManager
 from .scene import LiveScene
 from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
-from .security import generate_token, require_token
+from .security import generate_token, install_log_redaction, require_token
 from .settings import Settings
 from .studies import StudyManager
 from .unit import UnitTracker
@@ -49,6 +50,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        install_log_redaction()  # (again: uvicorn configures its loggers after create_app)
         db = Database(settings.database_path)
         aborted = db.abort_interrupted_runs()
         if aborted:
@@ -121,6 +123,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # The dashboard: static files, no data in them (the API behind them checks the token).
     app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     _install_error_handlers(app)
+    app.add_middleware(Guard, settings=settings, token=app.state.token)
+    install_log_redaction()
     return app
 
 
@@ -150,6 +154,7 @@ def _install_error_handlers(app: FastAPI) -> None:
         return JSONResponse(status_code=422, content={"detail": detail, "errors": errors})
 
     handlers = {
+        BodyTooLarge: status.HTTP_413_CONTENT_TOO_LARGE,
         NotFound: status.HTTP_404_NOT_FOUND,
         Conflict: status.HTTP_409_CONFLICT,
         UnreachableRangeError: status.HTTP_422_UNPROCESSABLE_CONTENT,

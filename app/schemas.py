@@ -163,9 +163,13 @@ class ErrorBody(BaseModel):
 ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
     code: {"model": ErrorBody, "description": text}
     for code, text in (
+        (400, "a Host that is not this server's"),
         (401, "token required (the server is bound to the network)"),
+        (403, "a cross-site request (an Origin that is not this server's)"),
         (404, "no such configuration, run or study"),
         (409, "conflict: a duplicate name, a state that forbids it, or the device refused"),
+        (413, "the request body is larger than OCS_MAX_BODY_BYTES"),
+        (415, "a request body that is not application/json"),
         (422, "invalid input: the message names the field and what is allowed"),
         (503, "the device is absent or the link failed"),
         (504, "the device did not answer in time"),

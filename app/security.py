@@ -7,7 +7,10 @@ The token arrives as `Authorization: Bearer …`, a `token` query parameter or a
 from __future__ import annotations
 
 import hmac
+import logging
+import re
 import secrets
+from urllib.parse import quote, unquote
 
 from fastapi import HTTPException, Request, WebSocket, status
 
@@ -22,7 +25,8 @@ def presented_token(conn: Request | WebSocket) -> str | None:
     auth = conn.headers.get("authorization", "")
     if auth.lower().startswith("bearer "):
         return auth[7:].strip()
-    return conn.query_params.get("token") or conn.cookies.get(COOKIE)
+    cookie = conn.cookies.get(COOKIE)
+    return conn.query_params.get("token") or (unquote(cookie) if cookie else None)
 
 
 def token_ok(conn: Request | WebSocket) -> bool:
@@ -41,3 +45,29 @@ def require_token(request: Request) -> None:
             "(Authorization: Bearer, ?token= or the ocs_token cookie)",
             headers={"WWW-Authenticate": "Bearer"},
         )
+
+
+def token_cookie(token: str) -> bytes:
+    """The Set-Cookie value the server sends from a `?token=` link: not readable by
+    scripts, never sent cross-site; the token quoted (it may hold `+/%&`)."""
+    return f"{COOKIE}={quote(token, safe='')}; Path=/; HttpOnly; SameSite=Strict".encode()
+
+
+_TOKEN_IN_TEXT = re.compile(r"(token=)[^&\s\"']*")
+
+
+class RedactTokens(logging.Filter):
+    """Access and WebSocket log lines without the token of a `?token=` request."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        message = record.getMessage()
+        if "token=" in message:
+            record.msg, record.args = _TOKEN_IN_TEXT.sub(r"\1[redacted]", message), ()
+        return True
+
+
+def install_log_redaction() -> None:
+    for name in ("uvicorn.access", "uvicorn.error"):
+        logger = logging.getLogger(name)
+        if not any(isinstance(f, RedactTokens) for f in logger.filters):
+            logger.addFilter(RedactTokens())

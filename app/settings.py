@@ -21,6 +21,12 @@ class Settings(BaseSettings):
     device_url: str | None = Field(None, description="empty: start the host emulator")
     viser_port: int = Field(8080, ge=1, le=65535)
     max_study_flights: int = Field(1_000_000, ge=1, description="largest Monte Carlo study")
+    allowed_hosts: list[str] = Field(
+        default_factory=list, description="Host names beyond loopback and this machine's"
+    )
+    max_body_bytes: int = Field(
+        256 * 1024, ge=1024, le=64 * 1024 * 1024, description="largest request body"
+    )
 
     @field_validator("database_url")
     @classmethod

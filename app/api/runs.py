@@ -92,6 +92,7 @@ async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0,
     Messages: {"type": "samples", columns...}, then {"type": "end", "summary"} or
     {"type": "error", "detail"}."""
     if not token_ok(websocket):
+        await websocket.accept()  # then closed with 4401: the page can tell why
         await websocket.close(code=4401, reason="token required")
         return
     await websocket.accept()

@@ -52,6 +52,7 @@ async def page(path: str, request: Request) -> Response:
 @router.websocket("/scene")
 async def relay(websocket: WebSocket) -> None:
     if not token_ok(websocket):
+        await websocket.accept()  # then closed with 4401: the page can tell why
         await websocket.close(code=4401, reason="token required")
         return
     port = _upstream(websocket)

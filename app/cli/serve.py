@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from urllib.parse import quote
 
 from pydantic import ValidationError
 
@@ -20,6 +21,22 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run_serve)
 
 
+def _addresses(settings: Settings) -> list[str]:
+    """The addresses the server is reached at: the bound one, or on a wildcard bind
+    loopback and every IPv4 address of this machine."""
+    if settings.host not in ("0.0.0.0", "::"):
+        return [settings.host]
+    import socket
+
+    import psutil
+
+    found = ["127.0.0.1"]
+    for addresses in psutil.net_if_addrs().values():
+        found += [a.address for a in addresses
+                  if a.family == socket.AF_INET and a.address not in found]  # fmt: skip
+    return found
+
+
 def run_serve(args: argparse.Namespace) -> None:
     import uvicorn
 
@@ -33,11 +50,14 @@ def run_serve(args: argparse.Namespace) -> None:
     app = create_app(settings)
     shown = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
     base = f"http://{shown}:{settings.port}"
-    print(f"dashboard       {base}/", flush=True)
+    # A generated token is shown once, inside the links to open (one per address); a
+    # token the user set in OCS_TOKEN is never echoed (they know it).
+    link = f"?token={quote(app.state.token, safe='')}" if app.state.token_generated else ""
+    for address in _addresses(settings):
+        print(f"dashboard       http://{address}:{settings.port}/{link}", flush=True)
     print(f"OCS Bench API   {base}/api/v1  (docs: {base}/docs)", flush=True)
     print(f"live scene      {base}/scene/  (viser itself on 127.0.0.1 only)", flush=True)
     print(f"database        {settings.database_path}", flush=True)
-    if app.state.token is not None:
-        origin = "generated" if app.state.token_generated else "from OCS_TOKEN"
-        print(f"token ({origin}) {app.state.token}", flush=True)
+    if app.state.token is not None and not app.state.token_generated:
+        print("token           OCS_TOKEN (as set; not shown)", flush=True)
     uvicorn.run(app, host=settings.host, port=settings.port, log_level="info")

@@ -6,9 +6,8 @@ import { initScope } from "./scope.js";
 import { initMonteCarlo, initTable2, resumeStudy } from "./studies.js";
 import { initUnit, refreshDevice } from "./unit.js";
 
-// A token in the address (?token=…) becomes a same-site cookie for the API and WebSocket.
-const urlToken = new URLSearchParams(location.search).get("token");
-if (urlToken) document.cookie = `ocs_token=${encodeURIComponent(urlToken)}; path=/; SameSite=Strict`;
+// (A `?token=` link is turned into an HttpOnly cookie by the server, which then
+// redirects to the clean address: the page never handles the token.)
 
 let tokenNeeded = false;  // the server answers, but 401: this page has no token
 

@@ -96,8 +96,11 @@ def test_serve_on_the_network_generates_and_prints_a_token(tmp_path):
             assert exc.code == 401
     finally:
         out = stop(proc)
-    token = next(line.split()[-1] for line in out.splitlines() if line.startswith("token"))
-    assert "generated" in out and len(token) >= 24
+    links = [line.split()[-1] for line in out.splitlines() if line.startswith("dashboard")]
+    assert links[0].startswith(f"http://127.0.0.1:{port}/?token=") and len(links) >= 2
+    token = links[0].split("?token=")[1]
+    assert len(token) >= 24 and all(link.endswith(f"/?token={token}") for link in links)
+    assert out.count(token) == len(links)  # only inside the links
 
 
 def test_bad_port_is_one_line(tmp_path):
@@ -109,3 +112,25 @@ def test_bad_port_is_one_line(tmp_path):
         proc.stderr.strip()
         == "ocsbench serve: error: argument --port: must be in [1, 65535], got 70000"
     )
+
+
+def test_a_token_set_in_ocs_token_is_never_echoed(tmp_path, monkeypatch):
+    secret = "my-own-field-token-0123456789"
+    monkeypatch.setenv("OCS_TOKEN", secret)
+    exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
+    port = free_port()
+    env = {"PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin", "OCS_TOKEN": secret,
+           "OCS_DATABASE_URL": f"sqlite:///{tmp_path}/serve.sqlite3",
+           "OCS_VISER_PORT": str(free_port())}  # fmt: skip
+    proc = subprocess.Popen([exe, "serve", "--host", "0.0.0.0", "--port", str(port)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                            cwd=tmp_path)  # fmt: skip
+    try:
+        wait_up(port, secret)
+        assert get(f"http://127.0.0.1:{port}/api/v1/health", secret)[0] == 200
+        # a ?token= request: logged by uvicorn's access log, without the token
+        urllib.request.urlopen(f"http://127.0.0.1:{port}/api/v1/health?token={secret}").read()
+    finally:
+        out = stop(proc)
+    assert secret not in out and "not shown" in out
+    assert "token=[redacted]" in out

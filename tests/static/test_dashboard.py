@@ -3,12 +3,16 @@ unit, verify it, print the record — and the flows that used to go wrong."""
 
 from __future__ import annotations
 
+import re
+
 from playwright.sync_api import expect
 
 from device.client import DeviceClient
 from sim import FlightConfig
 
 from .conftest import ARTIFACTS, canvas_has_ink, colour_pixels, fill_launch, shot
+
+SAVED = re.compile(r"saved as #\d+ \((draft|pushed|verified)\)")  # the Save button's own answer
 
 
 def test_prepare_run_push_verify_and_print_the_record(page, api):
@@ -106,7 +110,7 @@ def test_a_hil_run_after_verify_restores_or_voids_never_stale(page, api):
 def test_loading_a_saved_configuration_keeps_its_target(page, api):
     fill_launch(page, name="direct", range_m="10500", pitch="0.55", wind="5", reference="")
     page.click("#save-config")
-    expect(page.locator("#form-status")).to_contain_text("saved as")
+    expect(page.locator("#form-status")).to_have_text(SAVED)
     fill_launch(page, name="scratch", range_m="9999")
     page.locator("#configs li", has_text="direct").get_by_role("button", name="load").click()
     expect(page.locator("#range")).to_have_value("10500")
@@ -120,7 +124,7 @@ def test_loading_a_saved_configuration_keeps_its_target(page, api):
     expect(page.locator("#readback tbody tr", has_text="target_range_m")).to_contain_text("10500")
     pushed = next(c for c in api.get("/configs").json() if c["name"] == "direct")
     page.click("#save-config")  # saving again loses nothing and changes nothing
-    expect(page.locator("#form-status")).to_contain_text("saved as")
+    expect(page.locator("#form-status")).to_have_text(SAVED)
     stored = next(c for c in api.get("/configs").json() if c["name"] == "direct")
     assert stored["target_range_m"] == 10_500.0 and stored["pitch_rad"] == 0.55
     assert stored["state"] == "pushed" and stored["revision"] == pushed["revision"]
@@ -152,7 +156,7 @@ def test_empty_and_malformed_fields_are_refused_with_their_name(page, api):
     assert len(api.get("/runs").json()) == runs_before  # nothing flew
     page.fill("#wind", "14,5")  # a decimal comma is a decimal point
     page.click("#save-config")
-    expect(page.locator("#form-status")).to_contain_text("saved as")
+    expect(page.locator("#form-status")).to_have_text(SAVED)
     stored = next(c for c in api.get("/configs").json() if c["name"] == "typos")
     assert stored["wind_mps"] == 14.5 and stored["range_m"] == 11_000.0
 
@@ -220,7 +224,7 @@ def test_monte_carlo_flies_the_configured_launch_and_says_so(page):
 def test_a_reload_reopens_the_configuration(page):
     fill_launch(page, name="kept", range_m="10200", wind="7", reference="6")
     page.click("#save-config")
-    expect(page.locator("#form-status")).to_contain_text("saved as")
+    expect(page.locator("#form-status")).to_have_text(SAVED)
     page.reload()
     expect(page.locator("#config-name")).to_have_value("kept")
     expect(page.locator("#range")).to_have_value("10200")

@@ -27,7 +27,8 @@ def test_viser_listens_on_loopback_even_when_the_app_is_on_the_network(tmp_path)
     with TestClient(create_app(settings)) as c:
         assert c.app.state.scene.server.get_host() == "127.0.0.1"
         assert c.get("/scene/").status_code == 401
-        assert c.get(f"/scene/?token={TOKEN}").status_code == 200
+        assert c.get(f"/scene/?token={TOKEN}").status_code == 200  # (the link sets the cookie)
+        c.cookies.clear()
         with pytest.raises(WebSocketDisconnect) as info, c.websocket_connect("/scene") as ws:
             ws.receive_bytes()
         assert info.value.code == 4401
