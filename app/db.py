@@ -299,10 +299,12 @@ class Database:
             count += cur.rowcount
         return count
 
-    def list_runs(self) -> list[dict[str, Any]]:
+    def list_runs(self, limit: int = 50, before_id: int | None = None) -> list[dict[str, Any]]:
+        """The newest `limit` runs (before `before_id`, for the next page), newest first."""
         rows = self._run(
             "SELECT id, status, request, summary, error, created_at, finished_at "
-            "FROM runs ORDER BY id DESC"
+            "FROM runs WHERE id < ? ORDER BY id DESC LIMIT ?",
+            (before_id or 2**63 - 1, limit),
         ).fetchall()
         return [self._run_row(row, series=False) for row in rows]
 
@@ -358,8 +360,11 @@ class Database:
             raise NotFound(f"study {study_id} does not exist")
         return self._study(row)
 
-    def list_studies(self) -> list[dict[str, Any]]:
-        rows = self._run("SELECT * FROM studies ORDER BY id DESC").fetchall()
+    def list_studies(self, limit: int = 50, before_id: int | None = None) -> list[dict[str, Any]]:
+        rows = self._run(
+            "SELECT * FROM studies WHERE id < ? ORDER BY id DESC LIMIT ?",
+            (before_id or 2**63 - 1, limit),
+        ).fetchall()
         return [self._study(row) for row in rows]
 
     @staticmethod

@@ -31,6 +31,14 @@ def _describe(err, prefix: str, skip_locations: tuple[str, ...]) -> str:
         message = "unknown field"
     else:
         message = message[0].lower() + message[1:]
-    got = "" if err["type"] in ("value_error", "missing") else f" (got {err.get('input')!r})"
+    got = (
+        "" if err["type"] in ("value_error", "missing") else f" (got {_excerpt(err.get('input'))})"
+    )
     where = ".".join(part for part in (prefix, field) if part)
     return f"{where}: {message}{got}" if where else f"{message}{got}"
+
+
+def _excerpt(value, limit: int = 40) -> str:
+    """The input, as quoted in an error: at most `limit` characters of it."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}… ({len(text):,} characters)"

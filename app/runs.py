@@ -49,10 +49,14 @@ class RunManager:
             except Exception as exc:  # stored with the run, shown to the user
                 self.db.fail_run(run_id, f"internal error ({type(exc).__name__}: {exc})")
             finally:
-                loop.call_soon_threadsafe(done.set)
+                loop.call_soon_threadsafe(self._ended, run_id, done)
 
         self._pool.submit(work)
         return run_id
+
+    def _ended(self, run_id: int, done: asyncio.Event) -> None:
+        done.set()  # waiters hold the event; the map forgets it (the database knows)
+        self._done.pop(run_id, None)
 
     async def wait(self, run_id: int) -> None:
         """Until the run is no longer running (returns at once for old runs)."""

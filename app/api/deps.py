@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import Depends, Path, Request
+from fastapi import Depends, Path, Query, Request
 
 from sim import Vehicle
 
@@ -48,3 +48,8 @@ UnitDep = Annotated[UnitTracker, Depends(_unit)]
 
 # A row id: SQLite integers are 64-bit; anything larger is a 422, not a crash.
 RowId = Annotated[int, Path(ge=1, le=2**63 - 1, description="row id")]
+# Pages of a list, newest first: `?limit=` (at most 200) and `?before_id=` (the next page).
+PageLimit = Annotated[int, Query(ge=1, le=200, description="rows in the page, at most 200")]
+BeforeId = Annotated[
+    int | None, Query(ge=1, le=2**63 - 1, description="only rows older than this id")
+]

@@ -13,7 +13,7 @@ from sim.montecarlo import Dispersion
 from ..launch import Launch, derive, launch_inputs, resolve
 from ..responses import Study, StudyStarted
 from ..schemas import Pitch, Range, RowIdField, Wind
-from .deps import DatabaseDep, RowId, SettingsDep, VehicleDep
+from .deps import BeforeId, DatabaseDep, PageLimit, RowId, SettingsDep, VehicleDep
 
 router = APIRouter(prefix="/montecarlo", tags=["montecarlo"])
 
@@ -103,8 +103,9 @@ def study_out(row: dict) -> Study:
 
 
 @router.get("")
-def list_all(db: DatabaseDep) -> list[Study]:
-    return [study_out(row) for row in db.list_studies()]
+def list_all(db: DatabaseDep, limit: PageLimit = 50, before_id: BeforeId = None) -> list[Study]:
+    """The newest studies first, a page at a time."""
+    return [study_out(row) for row in db.list_studies(limit, before_id)]
 
 
 @router.get("/{study_id}", name="read_study")

@@ -25,12 +25,13 @@ from ..launch import resolve
 from ..responses import Run, RunStarted
 from ..schemas import RunIn
 from ..security import token_ok
-from .deps import DatabaseDep, RowId, RunsDep, UnitDep, VehicleDep
+from .deps import BeforeId, DatabaseDep, PageLimit, RowId, RunsDep, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 ws_router = APIRouter(prefix="/runs", tags=["runs"])
 
 CHUNK_SAMPLES = 10  # 0.5 s of flight per WebSocket message
+MIN_SPEED = 0.1  # slowest paced replay: a 60 s flight in 10 minutes
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
@@ -57,8 +58,9 @@ async def start(
 
 
 @router.get("")
-def list_all(db: DatabaseDep) -> list[Run]:
-    return [Run(**row) for row in db.list_runs()]
+def list_all(db: DatabaseDep, limit: PageLimit = 50, before_id: BeforeId = None) -> list[Run]:
+    """The newest runs first, a page at a time (without their series)."""
+    return [Run(**row) for row in db.list_runs(limit, before_id)]
 
 
 @router.get("/{run_id}", name="read_run")
@@ -96,6 +98,11 @@ async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0,
         await websocket.close(code=4401, reason="token required")
         return
     await websocket.accept()
+    if 0 < speed < MIN_SPEED:  # a crawl would hold the socket (and its memory) for days
+        await websocket.send_json({"type": "error", "detail": f"speed: 0 (at once) or within "
+                                   f"[{MIN_SPEED:g}, 1000], got {speed:g}"})  # fmt: skip
+        await websocket.close(code=1008)
+        return
     app = websocket.app
     try:
         await app.state.runs.wait(run_id)

@@ -121,3 +121,29 @@ def test_an_unreachable_range_is_refused_before_the_run_with_the_reason(client):
     assert r.status_code == 422 and "beyond reach" in r.json()["detail"]
     assert "Error" not in r.json()["detail"]  # a reason, not a class name
     assert client.get("/api/v1/runs").json() == []
+
+
+def test_runs_are_listed_a_page_at_a_time(client):
+    ids = [client.post("/api/v1/runs", json=FLIGHT).json()["id"] for _ in range(5)]
+    for run_id in ids:
+        wait_for_run(client, run_id)
+    page = client.get("/api/v1/runs?limit=2").json()
+    assert [r["id"] for r in page] == ids[::-1][:2]
+    after = client.get(f"/api/v1/runs?limit=2&before_id={page[-1]['id']}").json()
+    assert [r["id"] for r in after] == ids[::-1][2:4]
+    assert client.get("/api/v1/runs?limit=201").status_code == 422
+    assert len(client.get("/api/v1/runs").json()) == 5  # default 50
+    assert client.app.state.runs._done == {}  # nothing kept per finished run
+
+
+def test_a_crawling_stream_is_refused(client):
+    run_id = client.post("/api/v1/runs", json=FLIGHT).json()["id"]
+    with client.websocket_connect(f"/api/v1/runs/{run_id}/stream?speed=0.000001") as ws:
+        msg = ws.receive_json()
+    assert msg["type"] == "error" and msg["detail"].startswith("speed: 0 (at once) or within")
+
+
+def test_an_error_quotes_only_an_excerpt_of_a_huge_input(client):
+    r = client.post("/api/v1/configs", json={"name": "n" * 200_000, "pitch_rad": 0.6,
+                                             "wind_mps": 5.0})  # fmt: skip
+    assert r.status_code == 422 and len(r.text) < 2_000 and "characters)" in r.json()["detail"]
