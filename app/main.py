@@ -83,6 +83,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             app.state.runs.shutdown()
+            app.state.unit.shutdown()
             app.state.studies.shutdown()
             if scene is not None:
                 scene.stop()

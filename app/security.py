@@ -37,7 +37,7 @@ def token_ok(conn: Request | WebSocket) -> bool:
     return given is not None and hmac.compare_digest(given.encode(), expected.encode())
 
 
-def require_token(request: Request) -> None:
+async def require_token(request: Request) -> None:  # async: needs no worker thread
     if not token_ok(request):
         raise HTTPException(
             status.HTTP_401_UNAUTHORIZED,

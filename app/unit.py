@@ -15,16 +15,27 @@ survives a server restart; the first HELLO after one checks it again.
 
 from __future__ import annotations
 
+import asyncio
 import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
-from device.client import DeviceClient, DeviceError, DeviceInfo, DeviceTimeout, ProtocolMismatch
+from device.client import (
+    DeviceBusy,
+    DeviceClient,
+    DeviceError,
+    DeviceInfo,
+    DeviceTimeout,
+    ProtocolMismatch,
+)
 from device.verification import compare_active
 
 from .db import Conflict, Database
 from .device_link import DeviceLink
 from .launch import Launch, hex32, stored_launch
+
+MAX_QUEUED = 8  # device calls waiting for the worker; more: 503 at once
 
 
 def unit_of(info: DeviceInfo) -> dict[str, Any]:
@@ -56,6 +67,25 @@ class UnitTracker:
         self.busy: str | None = None
         # Why the unit did not answer the last time it was asked (None: it answered).
         self.silent: str | None = None
+        # The API's device work runs here, one call at a time, off the server's shared
+        # worker threads: a silent unit cannot starve /health or anything else.
+        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="device")
+        self._queued = 0
+
+    async def run(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """fn(*args) on the device worker; DeviceBusy (a 503) at once when
+        MAX_QUEUED calls wait already."""
+        if self._queued >= MAX_QUEUED:
+            raise DeviceBusy(f"{self.link.url}: {self._queued} requests already wait for the "
+                             "unit; try again when they are answered")  # fmt: skip
+        self._queued += 1
+        try:
+            return await asyncio.wrap_future(self._worker.submit(fn, *args))
+        finally:
+            self._queued -= 1
+
+    def shutdown(self) -> None:
+        self._worker.shutdown(wait=False, cancel_futures=True)
 
     def _link_call(self, work: Callable[[DeviceClient], Any], wait_s: float | None = None,
                    holder: str | None = None) -> Any:  # fmt: skip

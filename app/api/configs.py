@@ -97,7 +97,7 @@ async def record(config_id: RowId, request_db: DatabaseDep, unit: UnitDep) -> La
     first (HELLO): the record is only given while the unit holds the verified set."""
     row = request_db.get_config(config_id)
     try:
-        await run_in_threadpool(unit.hello)
+        await unit.run(unit.hello)
     except DeviceError as exc:
         raise Conflict(f"the unit does not answer ({exc}); a launch record needs it") from None
     row = request_db.get_config(config_id)

@@ -97,12 +97,12 @@ def device_status(unit: UnitTracker, db) -> DeviceStatus:
 @router.get("")
 async def status(unit: UnitDep, db: DatabaseDep) -> DeviceStatus:
     """What the unit holds, checked now (HELLO); never an error status."""
-    return await run_in_threadpool(device_status, unit, db)
+    return await unit.run(device_status, unit, db)
 
 
 @router.get("/info")
 async def info(unit: UnitDep) -> DeviceInfoOut:
-    return DeviceInfoOut(**(await run_in_threadpool(unit.hello)).as_dict())
+    return DeviceInfoOut(**(await unit.run(unit.hello)).as_dict())
 
 
 @router.post("/push/preview")
@@ -112,7 +112,7 @@ async def preview(
     """What a push of this configuration would change on the unit, parameter by
     parameter; nothing is written."""
     launch, _ = await run_in_threadpool(resolve, body, db, vehicle)
-    info = await run_in_threadpool(unit.hello)
+    info = await unit.run(unit.hello)
     push = unit.held_push()
     known = info.configured and push is not None and push["crc32"] == info.active_crc32
     held = stored_launch(**push["launch"]).values if known else None
@@ -183,7 +183,7 @@ async def push(body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: Vehi
             f"previewed {body.expected_crc32} (it changed since): preview it again; nothing "
             "was written"
         )
-    result, push_id = await run_in_threadpool(_push, unit, launch, config)
+    result, push_id = await unit.run(_push, unit, launch, config)
     current = db.get_config_or_none(config["id"]) if config else None
     state = unit.config_state(current)[0] if current else None
     return PushOut(
@@ -209,7 +209,7 @@ async def verify(unit: UnitDep, body: VerifyIn | None = None) -> VerifyOut:
     configuration it was pushed from (known by its CRC32). Writes nothing: the
     unit's active CRC32 is the same after the call as before. 409 when the unit
     holds a set this server cannot account for."""
-    return VerifyOut(**await run_in_threadpool(unit.verify))
+    return VerifyOut(**await unit.run(unit.verify))
 
 
 def _self_test(unit: UnitTracker, vehicle) -> dict[str, Any]:
@@ -233,4 +233,4 @@ async def self_test(unit: UnitDep, vehicle: VehicleDep) -> SelfTestOut:
     """The firmware against the model: push the calibration point (gamma0 0.785 rad,
     10 m/s), stream it, compare. This writes to the unit; the set held before is
     pushed back afterwards (and stays verified only if the unit then reports its CRC32)."""
-    return SelfTestOut(**await run_in_threadpool(_self_test, unit, vehicle))
+    return SelfTestOut(**await unit.run(_self_test, unit, vehicle))
