@@ -3,8 +3,11 @@ cancellable between chunks."""
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing
+import os
 import threading
+import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import asdict
 
@@ -13,9 +16,27 @@ from sim.montecarlo import Dispersion, run_montecarlo
 
 from .db import Database
 
+IN_FLIGHT_PER_WORKER = 2
+MAX_CHUNK_FLIGHTS = 2_500  # the server's chunk: ~1 s of one worker (cancel within it)
+
 
 class Cancelled(Exception):
     pass
+
+
+def exit_with(server_pid: int) -> None:
+    """In each pool worker: exit within a second of the server's death (kill -9
+    included; the pool's own shutdown never runs then)."""
+
+    def watch() -> None:
+        while True:
+            time.sleep(1.0)
+            try:
+                os.kill(server_pid, 0)
+            except ProcessLookupError:
+                os._exit(0)
+
+    threading.Thread(target=watch, daemon=True).start()
 
 
 class StudyManager:
@@ -33,7 +54,10 @@ class StudyManager:
                 # forkserver, not fork: the server has threads (uvicorn, viser, runs), and
                 # a forked child can inherit one of their locks held, and hang.
                 context = multiprocessing.get_context("forkserver")
-                self._pool = ProcessPoolExecutor(self.workers, mp_context=context)
+                self._pool = ProcessPoolExecutor(
+                    self.workers, mp_context=context, initializer=exit_with,
+                    initargs=(os.getpid(),),
+                )  # fmt: skip
             return self._pool
 
     def shutdown(self) -> None:
@@ -51,6 +75,9 @@ class StudyManager:
             thread.join(timeout=10)
 
     def start(self, config: FlightConfig, dispersion: Dispersion, request: dict) -> int:
+        # The server chooses the chunks: small enough to cancel fast and to share.
+        chunk = min(dispersion.chunk_flights, MAX_CHUNK_FLIGHTS)
+        dispersion = dispersion.model_copy(update={"chunk_flights": chunk})
         study_id = self.db.create_study("montecarlo", request)
         cancel = self._cancel[study_id] = threading.Event()
         thread = threading.Thread(
@@ -72,11 +99,21 @@ class StudyManager:
         futures: list[Future] = []
 
         def ordered_map(fn, *columns):
-            futures.extend(pool.submit(fn, *args) for args in zip(*columns))
-            for future in futures:
-                if cancel.is_set():
-                    raise Cancelled
+            # A sliding window: at most IN_FLIGHT_PER_WORKER chunks a worker are
+            # submitted at once, whatever the study's size, so memory stays bounded,
+            # a cancel is seen after the chunks in flight, and studies take turns.
+            pending = iter(zip(*columns))
+            window = self.workers * IN_FLIGHT_PER_WORKER
+            for args in itertools.islice(pending, window):
+                futures.append(pool.submit(fn, *args))
+            while futures:
+                future = futures.pop(0)
+                while not future.done():
+                    if cancel.wait(0.1):
+                        raise Cancelled
                 yield future.result()
+                for args in itertools.islice(pending, 1):
+                    futures.append(pool.submit(fn, *args))
 
         def progress(done: int, total: int) -> None:
             self.db.study_progress(study_id, done / total)

@@ -6,6 +6,8 @@ with start_emulator("host", "tcp") as emu:
 
 from __future__ import annotations
 
+import ctypes
+import signal
 import socket
 import subprocess
 import threading
@@ -39,6 +41,16 @@ def build(target: str = "host") -> Path:
     if proc.returncode != 0:
         raise EmulatorError(f"building the {target} firmware failed:\n{proc.stderr.strip()}")
     return BINARIES[target]
+
+
+def die_with_parent() -> None:
+    """In the child before exec (Linux): SIGTERM when the parent dies, however it dies
+    (kill -9 included), so no emulator outlives the server or command that started it."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:  # not Linux: the parent's own stop() is all there is
+        pass
 
 
 @dataclass
@@ -78,7 +90,8 @@ def start_emulator(target: str = "host", transport: str = "pty", port: int = 0) 
     if target == "qemu":
         return _start_qemu(binary, port)
     args = [str(binary), "--pty"] if transport == "pty" else [str(binary), "--tcp", str(port)]
-    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=die_with_parent)  # fmt: skip
     line: list[str] = []
     reader = threading.Thread(target=lambda: line.append(process.stdout.readline()), daemon=True)
     reader.start()
@@ -107,7 +120,8 @@ def _start_qemu(elf: Path, port: int) -> Emulator:
         "-kernel", str(elf),
     ]  # fmt: skip
     try:
-        process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                   preexec_fn=die_with_parent)  # fmt: skip
     except FileNotFoundError:
         raise EmulatorError("qemu-system-arm is not installed (Debian: qemu-system-arm)") from None
     deadline = time.monotonic() + 15

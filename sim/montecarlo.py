@@ -35,7 +35,7 @@ class Dispersion(BaseModel):
     launch_speed_sigma_mps: float = Field(0.0, ge=0, le=10)
     pitch_sigma_rad: float = Field(0.0, ge=0, le=0.05, description="launcher pointing")
     sensors: SensorErrors | None = Field(None, description="sensor errors (noise drawn per flight)")
-    period_s: float = Field(0.05, gt=0, le=0.1, description="the loop's sample period")
+    period_s: float = Field(0.05, ge=0.001, le=0.1, description="the loop's sample period, s")
     chunk_flights: int = Field(2_500, ge=1, le=100_000)
 
 

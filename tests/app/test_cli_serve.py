@@ -134,3 +134,25 @@ def test_a_token_set_in_ocs_token_is_never_echoed(tmp_path, monkeypatch):
         out = stop(proc)
     assert secret not in out and "not shown" in out
     assert "token=[redacted]" in out
+
+
+def test_kill_9_leaves_no_worker_or_emulator_behind(tmp_path):
+    import psutil
+
+    proc, port = start(tmp_path)
+    wait_up(port)
+    body = json.dumps({"pitch_rad": 0.785, "reference_wind_mps": 10.0,
+                       "dispersion": {"flights": 400_000}}).encode()  # fmt: skip
+    request = urllib.request.Request(f"http://127.0.0.1:{port}/api/v1/montecarlo", data=body,
+                                     headers={"Content-Type": "application/json"})  # fmt: skip
+    study = json.loads(urllib.request.urlopen(request, timeout=30).read())
+    deadline = time.monotonic() + 60
+    while get(f"http://127.0.0.1:{port}/api/v1/montecarlo/{study['id']}")[1]["progress"] == 0:
+        assert time.monotonic() < deadline, "the study did not start"
+        time.sleep(0.2)
+    descendants = psutil.Process(proc.pid).children(recursive=True)
+    assert len(descendants) >= 3  # the emulator, the forkserver, the workers
+    proc.kill()  # kill -9: no shutdown code runs
+    proc.wait(timeout=10)
+    _, alive_ = psutil.wait_procs(descendants, timeout=10)
+    assert not alive_, f"left running after kill -9: {[p.cmdline()[:3] for p in alive_]}"

@@ -101,3 +101,35 @@ def test_a_study_needs_the_launch_and_the_reference_wind(client):
     r = client.post("/api/v1/montecarlo", json={"config_id": 1, "pitch_rad": 0.7})
     assert r.status_code == 422 and r.json()["detail"].startswith("config_id:")
     assert client.get("/api/v1/montecarlo").json() == []
+
+
+def test_a_study_of_a_million_one_flight_chunks_is_bounded_and_cancels_fast(client):
+    body = {**LAUNCH, "dispersion": {"flights": 1_000_000, "chunk_flights": 1}}
+    study_id = client.post("/api/v1/montecarlo", json=body).json()["id"]
+    deadline = time.monotonic() + 60
+    while client.get(f"/api/v1/montecarlo/{study_id}").json()["progress"] == 0:  # it flies
+        assert time.monotonic() < deadline
+        time.sleep(0.1)
+    asked = time.monotonic()
+    client.delete(f"/api/v1/montecarlo/{study_id}")
+    study = wait_for_study(client, study_id)
+    assert study["status"] == "cancelled" and time.monotonic() - asked < 5
+    # the server chose its own chunks: the request is stored as asked
+    assert study["request"]["dispersion"]["chunk_flights"] == 1
+
+
+def test_a_small_study_is_not_starved_by_a_big_one(client):
+    big = {**LAUNCH, "dispersion": {"flights": 200_000, "seed": 3}}
+    big_id = client.post("/api/v1/montecarlo", json=big).json()["id"]
+    time.sleep(0.5)
+    small_id = client.post("/api/v1/montecarlo", json={**LAUNCH, "dispersion": {"flights": 50}})
+    small = wait_for_study(client, small_id.json()["id"])
+    assert small["status"] == "finished"
+    assert client.get(f"/api/v1/montecarlo/{big_id}").json()["status"] == "running"
+    client.delete(f"/api/v1/montecarlo/{big_id}")
+    wait_for_study(client, big_id)
+
+
+def test_a_sample_period_below_a_millisecond_is_refused(client):
+    r = client.post("/api/v1/montecarlo", json={**LAUNCH, "dispersion": {"period_s": 1e-4}})
+    assert r.status_code == 422 and r.json()["detail"].startswith("dispersion.period_s:")
