@@ -12,6 +12,7 @@ import contextlib
 import io
 import threading
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 
@@ -19,6 +20,9 @@ ROCKET = (214, 40, 57)
 REFERENCE = (31, 95, 191)
 UPDATES_PER_S = 30  # line-segment chunks sent per second while a run plays
 PLAYBACK_SPEED = 10.0  # x real time, as the dashboard's stream
+PLAYERS = 4  # runs drawn at once (a pool, not a thread per run)
+MAX_WAITING = 16  # runs waiting for a player; beyond it a run is not animated
+KEEP_RUNS = 20  # runs kept in the scene; the oldest goes when one more comes
 
 
 class LiveScene:
@@ -27,7 +31,8 @@ class LiveScene:
         self.server = None
         self._lock = threading.Lock()
         self._runs: list[int] = []
-        self._players: list[threading.Thread] = []
+        self._players = ThreadPoolExecutor(max_workers=PLAYERS, thread_name_prefix="scene")
+        self._waiting = 0
         self._stopping = threading.Event()
         self.updates_sent = 0
 
@@ -53,8 +58,7 @@ class LiveScene:
     def stop(self) -> None:
         """Stop the playbacks first (they stop at their next chunk), then the server."""
         self._stopping.set()
-        for player in self._players:
-            player.join(timeout=5)
+        self._players.shutdown(wait=True, cancel_futures=True)
         if self.server is not None:
             with contextlib.redirect_stdout(io.StringIO()):
                 self.server.stop()
@@ -66,20 +70,29 @@ class LiveScene:
                 self.server.scene.remove_by_name(f"/runs/{run_id}")
             self._runs.clear()
 
-    def play(self, run_id: int, series: dict[str, list[float]]) -> threading.Thread:
-        """Draw a run growing at PLAYBACK_SPEED, in chunks; earlier runs stay."""
-        thread = threading.Thread(target=self._play, args=(run_id, series), daemon=True)
+    def play(self, run_id: int, series: dict[str, list[float]]) -> Future | None:
+        """Draw a run growing at PLAYBACK_SPEED, in chunks, on one of PLAYERS; the
+        last KEEP_RUNS runs stay. With MAX_WAITING runs waiting already, the run is
+        not drawn (None): a burst of runs cannot pile up threads or memory."""
         with self._lock:
-            self._players = [p for p in self._players if p.is_alive()] + [thread]
-        thread.start()
-        return thread
+            if self._waiting >= MAX_WAITING or self._stopping.is_set():
+                return None
+            self._waiting += 1
+        try:
+            return self._players.submit(self._play, run_id, series)
+        except RuntimeError:  # shut down meanwhile
+            return None
 
     def _play(self, run_id: int, series: dict[str, list[float]]) -> None:
+        with self._lock:
+            self._waiting -= 1
         scene = self.server.scene if self.server is not None else None
         if scene is None or self._stopping.is_set():
             return
         with self._lock:
             self._runs.append(run_id)
+            while len(self._runs) > KEEP_RUNS:
+                scene.remove_by_name(f"/runs/{self._runs.pop(0)}")
         t = np.asarray(series["t"])
         paths = {
             "rocket": (np.stack([series["x"], np.zeros(len(t)), series["y"]], axis=1), ROCKET),

@@ -35,7 +35,7 @@ def _upstream(request_or_ws) -> int | None:
 
 @router.get("/scene/{path:path}")
 async def page(path: str, request: Request) -> Response:
-    require_token(request)
+    await require_token(request)
     port = _upstream(request)
     if port is None:
         return Response("the live scene is not running", status_code=503)

@@ -53,3 +53,26 @@ def test_a_run_grows_in_the_scene_in_chunks(client):
     assert first is not None and len(first.points) < 0.1 * len(run["series"]["t"])
     assert client.delete("/api/v1/scene/runs").status_code == 204
     assert scene.server.scene.get_handle_by_name(impact) is None
+
+
+def test_a_burst_of_runs_draws_on_a_bounded_pool_and_keeps_the_last(client, monkeypatch):
+    import threading
+
+    import app.scene as live
+
+    monkeypatch.setattr(live, "KEEP_RUNS", 3)
+    scene = client.app.state.scene
+    run = wait_for_run(client, client.post("/api/v1/runs", json={
+        "pitch_rad": 0.6, "wind_mps": 12.0}).json()["id"])  # fmt: skip
+    series = client.get(f"/api/v1/runs/{run['id']}").json()["series"]
+    short = {k: v[:40] for k, v in series.items()}  # 2 s of flight: 0.2 s to draw
+    before = threading.active_count()
+    played = [scene.play(1000 + i, short) for i in range(60)]
+    assert threading.active_count() <= before + live.PLAYERS
+    assert played.count(None) >= 60 - live.PLAYERS - live.MAX_WAITING  # not queued forever
+    for future in played:
+        if future is not None:
+            future.result(timeout=60)
+    kept = [i for i in range(1000, 1060) if scene.server.scene.get_handle_by_name(
+        f"/runs/{i}/rocket/impact") is not None]  # fmt: skip
+    assert len(kept) == 3 and scene._runs == kept
