@@ -11,9 +11,10 @@ Two kinds of flight input:
 from __future__ import annotations
 
 import math
+import unicodedata
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from device.params import DEFAULT_SAMPLE_PERIOD_S
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS, MAX_WIND_MPS
@@ -110,6 +111,21 @@ class PitchRequest(_Strict):
 class ConfigIn(LaunchInputs):
     name: str = Field(min_length=1, max_length=100)
     notes: str = Field("", max_length=2_000)
+
+    @field_validator("name")
+    @classmethod
+    def _a_name_a_person_reads(cls, name: str) -> str:
+        """Shown on screens and printed in the launch record: no control characters,
+        no text-direction overrides (which can make one name look like another), not
+        only spaces."""
+        if not name.strip():
+            raise ValueError("must not be only spaces")
+        bad = [c for c in name if unicodedata.category(c) in ("Cc", "Cf")]
+        if bad:
+            raise ValueError(
+                f"must not hold control or formatting characters (got U+{ord(bad[0]):04X})"
+            )
+        return name
 
 
 class _ConfigOrLaunch(_Strict):

@@ -98,3 +98,19 @@ def test_a_configuration_saved_by_an_earlier_version_is_answered_not_a_500(clien
     config_id = listed.json()[0]["id"]
     r = client.post("/api/v1/runs", json={"config_id": config_id})
     assert r.status_code == 409 and "edit and save it" in r.json()["detail"]
+
+
+def test_a_name_must_be_readable(client):
+    for name, why in (
+        ("   ", "only spaces"),
+        ("a\x00b", "U+0000"),
+        ("evil\u202egnp.exe", "U+202E"),
+    ):
+        r = client.post("/api/v1/configs", json={**BODY, "name": name})
+        assert r.status_code == 422 and r.json()["detail"].startswith("name:"), r.text
+        assert why in r.json()["detail"]
+    assert client.get("/api/v1/configs").json() == []
+    assert (
+        client.post("/api/v1/configs", json={**BODY, "name": "Batterie Süd – γ 30°"}).status_code
+        == 201
+    )
