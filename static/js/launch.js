@@ -318,7 +318,10 @@ export function initLaunch() {
     if (e.target.id === "hil") return;  // a run option, not part of the configuration
     guarded(null, "form-status", async () => {
       const before = current ? current.state : null;
+      const shown = $("form-status").textContent;
       const c = await saveDraft();
+      // A message written meanwhile (a Run refused, a result) is newer: it stays.
+      if ($("form-status").textContent !== shown) return;
       show("form-status", before && before !== "draft" && c.state === "draft"
         ? `saved: configuration #${c.id} is a draft again (it was ${before}); push and verify it again`
         : `saved as #${c.id}`, before && before !== c.state ? "failed" : "");
