@@ -106,24 +106,34 @@ class LiveScene:
         edges = np.linspace(0, len(t) - 1, chunks + 1).astype(int)
         start = time.monotonic()
         for k in range(chunks):
-            if self._stopping.is_set():
-                return
+            if self._stopping.is_set() or run_id not in self._runs:
+                return  # stopping, or pushed out of the scene by newer runs meanwhile
             a, b = edges[k], edges[k + 1]
             if b <= a:
                 continue
-            for name, (points, color) in paths.items():
-                # Only the new part: segments a..b, so no frame resends the whole path.
-                segments = np.stack([points[a:b], points[a + 1 : b + 1]], axis=1)
-                scene.add_line_segments(
-                    f"/runs/{run_id}/{name}/{k:04d}", segments.astype(np.float32), color,
-                    thickness=4.0, thickness_units="screen",
-                )  # fmt: skip
+            with self._lock:  # (not while newer runs push this one out of the scene)
+                if run_id not in self._runs:
+                    return
+                self._draw_chunk(scene, run_id, paths, k, a, b)
             self.updates_sent += 1
             delay = start + (k + 1) / UPDATES_PER_S - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
+        with self._lock:
+            if run_id not in self._runs:
+                return
+            for name, (points, color) in paths.items():
+                scene.add_icosphere(
+                    f"/runs/{run_id}/{name}/impact", radius=80.0, color=color,
+                    position=tuple(points[-1]),
+                )  # fmt: skip
+
+    @staticmethod
+    def _draw_chunk(scene, run_id, paths, k, a, b) -> None:
         for name, (points, color) in paths.items():
-            scene.add_icosphere(
-                f"/runs/{run_id}/{name}/impact", radius=80.0, color=color,
-                position=tuple(points[-1]),
+            # Only the new part: segments a..b, so no frame resends the whole path.
+            segments = np.stack([points[a:b], points[a + 1 : b + 1]], axis=1)
+            scene.add_line_segments(
+                f"/runs/{run_id}/{name}/{k:04d}", segments.astype(np.float32), color,
+                thickness=4.0, thickness_units="screen",
             )  # fmt: skip
