@@ -150,7 +150,7 @@ class Param:
         return f"{lo}{self.minimum:g}, {self.maximum:g}{hi} {self.unit}".rstrip()
 
 
-def _bounds(model, name: str, fallback_max: float | None = None):
+def field_bounds(model, name: str, fallback_max: float | None = None):
     """(min, max, min_inclusive, max_inclusive) from a pydantic field's constraints."""
     lo, hi, lo_inc, hi_inc = -math.inf, math.inf, True, True
     for c in model.model_fields[name].metadata:
@@ -170,7 +170,7 @@ def _bounds(model, name: str, fallback_max: float | None = None):
 def _parameters() -> tuple[Param, ...]:
     vehicle, config = Vehicle(), FlightConfig()
     rows = [
-        ("pitch_rad", "rad", _bounds(FlightConfig, "pitch_rad"), config.pitch_rad, "gamma0"),
+        ("pitch_rad", "rad", field_bounds(FlightConfig, "pitch_rad"), config.pitch_rad, "gamma0"),
         (
             "reference_wind_mps",
             "m/s",
@@ -190,7 +190,7 @@ def _parameters() -> tuple[Param, ...]:
         ("launch_speed_mps", "m/s", "speed leaving the launcher"),
         ("drag_coefficient", "", "calibrated Cx"),
     ):
-        bounds = _bounds(Vehicle, name, fallback_max=_bounds(Vehicle, "mass_kg")[1])
+        bounds = field_bounds(Vehicle, name, fallback_max=field_bounds(Vehicle, "mass_kg")[1])
         rows.append((name, unit, bounds, getattr(vehicle, name), doc))
     return tuple(
         Param(i, name, unit, *bounds, float(default), doc)

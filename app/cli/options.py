@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from annotated_types import Ge, Gt, Le, Lt
-
+from device.spec import field_bounds
 from sim import FlightConfig, Vehicle
 
 from ..schemas import PitchRequest
@@ -51,16 +50,7 @@ def within(low: float, high: float, *, low_inclusive: bool = True, high_inclusiv
 
 def field(model, name: str, *, unit: str = "", scale: float = 1.0, integer: bool = False):
     """An argparse type with the bounds of a pydantic field (the one definition)."""
-    low, high, low_inc, high_inc = -math.inf, math.inf, True, True
-    for c in model.model_fields[name].metadata:
-        if isinstance(c, Gt):
-            low, low_inc = float(c.gt), False
-        elif isinstance(c, Ge):
-            low, low_inc = float(c.ge), True
-        elif isinstance(c, Lt):
-            high, high_inc = float(c.lt), False
-        elif isinstance(c, Le):
-            high, high_inc = float(c.le), True
+    low, high, low_inc, high_inc = field_bounds(model, name)
     return within(low * scale, high * scale, low_inclusive=low_inc, high_inclusive=high_inc,
                   integer=integer, unit=unit)  # fmt: skip
 
