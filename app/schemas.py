@@ -10,21 +10,22 @@ Two kinds of flight input:
 
 from __future__ import annotations
 
-import math
 import unicodedata
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from device.params import DEFAULT_SAMPLE_PERIOD_S
-from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS, MAX_WIND_MPS
+from sim import bounds
+from sim.bounds import Flag, Real, Whole
+from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
 
-Wind = Annotated[float, Field(ge=-MAX_WIND_MPS, le=MAX_WIND_MPS, description="m/s, > 0 headwind")]
-MAX_RANGE_M = 100_000.0
-RowIdField = Annotated[int, Field(ge=1, le=2**63 - 1)]
-
-Pitch = Annotated[float, Field(gt=0, lt=math.pi / 2, description="gamma0, rad")]
-Range = Annotated[float, Field(gt=0, le=MAX_RANGE_M, description="m")]
+# The launch fields' types: strict numbers within the one definition's bounds.
+Wind = Annotated[Real, bounds.WIND_MPS.field(description="m/s, > 0 headwind")]
+RowIdField = Annotated[Whole, Field(ge=1, le=2**63 - 1)]
+Pitch = Annotated[Real, bounds.PITCH_RAD.field(description="gamma0, rad")]
+Range = Annotated[Real, bounds.RANGE_M.field(description="m")]
+SamplePeriod = Annotated[Real, bounds.SAMPLE_PERIOD_S.field(description="the unit's RM step, s")]
 
 
 class _Strict(BaseModel):
@@ -53,7 +54,7 @@ class FlightRequest(_Targeted):
     target_range_m: Range | None = Field(None, description="with pitch_rad: the range aimed at")
     wind_mps: Wind = DEFAULT_WIND_MPS
     reference_wind_mps: Wind | None = Field(None, description="the RM's wind; default: wind_mps")
-    correction: bool = False
+    correction: Flag = False
 
     @model_validator(mode="after")
     def _one_way_to_the_angle(self) -> FlightRequest:
@@ -82,10 +83,8 @@ class LaunchInputs(_Targeted):
         description="the forecast wind the reference model flies, m/s; "
         "omitted or null: the measured wind_mps",
     )
-    correction: bool = Field(False, description="the correction loop engaged in runs")
-    sample_period_s: float = Field(
-        DEFAULT_SAMPLE_PERIOD_S, ge=0.001, le=0.1, description="the unit's RM step, s"
-    )
+    correction: Flag = Field(False, description="the correction loop engaged in runs")
+    sample_period_s: SamplePeriod = DEFAULT_SAMPLE_PERIOD_S
 
     @model_validator(mode="after")
     def _one_way_to_the_angle(self) -> LaunchInputs:
@@ -137,8 +136,8 @@ class _ConfigOrLaunch(_Strict):
     target_range_m: Range | None = None
     wind_mps: Wind | None = Field(None, description="required without config_id")
     reference_wind_mps: Wind | None = None
-    correction: bool | None = Field(None, description="default off")
-    sample_period_s: float | None = Field(None, ge=0.001, le=0.1)
+    correction: Flag | None = Field(None, description="default off")
+    sample_period_s: SamplePeriod | None = None
 
     def launch_fields(self) -> dict[str, Any]:
         """The launch fields that were given (for LaunchInputs to check whole)."""
@@ -148,7 +147,7 @@ class _ConfigOrLaunch(_Strict):
 
 
 class RunIn(_ConfigOrLaunch):
-    hil: bool = Field(False, description="the device's reference model in the loop (lockstep)")
+    hil: Flag = Field(False, description="the device's reference model in the loop (lockstep)")
 
 
 class DevicePushIn(_ConfigOrLaunch):

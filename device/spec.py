@@ -18,9 +18,8 @@ from enum import IntEnum
 
 from annotated_types import Ge, Gt, Le, Lt
 
-from sim import FlightConfig, Vehicle
+from sim import FlightConfig, Vehicle, bounds
 from sim import atmosphere as isa
-from sim.config import MAX_WIND_MPS
 
 PROTOCOL_VERSION = 1
 MAX_BODY = 48  # bytes of message body, the largest body below
@@ -150,7 +149,7 @@ class Param:
         return f"{lo}{self.minimum:g}, {self.maximum:g}{hi} {self.unit}".rstrip()
 
 
-def field_bounds(model, name: str, fallback_max: float | None = None):
+def field_bounds(model, name: str):
     """(min, max, min_inclusive, max_inclusive) from a pydantic field's constraints."""
     lo, hi, lo_inc, hi_inc = -math.inf, math.inf, True, True
     for c in model.model_fields[name].metadata:
@@ -162,9 +161,11 @@ def field_bounds(model, name: str, fallback_max: float | None = None):
             hi, hi_inc = float(c.lt), False
         elif isinstance(c, Le):
             hi, hi_inc = float(c.le), True
-    if fallback_max is not None and hi == math.inf:
-        hi = fallback_max
     return lo, hi, lo_inc, hi_inc
+
+
+def _interval(b: bounds.Bound):
+    return b.low, b.high, not b.low_open, not b.high_open
 
 
 def _parameters() -> tuple[Param, ...]:
@@ -174,12 +175,24 @@ def _parameters() -> tuple[Param, ...]:
         (
             "reference_wind_mps",
             "m/s",
-            (-MAX_WIND_MPS, MAX_WIND_MPS, True, True),
+            field_bounds(FlightConfig, "reference_wind_mps"),
             config.wind_mps,
             "forecast range wind, > 0 headwind",
         ),
-        ("target_range_m", "m", (0.0, 100_000.0, True, True), 0.0, "as planned; 0: not set"),
-        ("sample_period_s", "s", (0.001, 0.1, True, True), 0.01, "RM step and sample period"),
+        (
+            "target_range_m",
+            "m",
+            (0.0, bounds.RANGE_M.high, True, True),
+            0.0,
+            f"as planned; 0: not set (the host sends 0 or {bounds.RANGE_M.allowed()})",
+        ),
+        (
+            "sample_period_s",
+            "s",
+            _interval(bounds.SAMPLE_PERIOD_S),
+            0.01,
+            "RM step and sample period",
+        ),
     ]
     for name, unit, doc in (
         ("mass_kg", "kg", "mass at launch"),
@@ -190,8 +203,7 @@ def _parameters() -> tuple[Param, ...]:
         ("launch_speed_mps", "m/s", "speed leaving the launcher"),
         ("drag_coefficient", "", "calibrated Cx"),
     ):
-        bounds = field_bounds(Vehicle, name, fallback_max=field_bounds(Vehicle, "mass_kg")[1])
-        rows.append((name, unit, bounds, getattr(vehicle, name), doc))
+        rows.append((name, unit, field_bounds(Vehicle, name), getattr(vehicle, name), doc))
     return tuple(
         Param(i, name, unit, *bounds, float(default), doc)
         for i, (name, unit, bounds, default, doc) in enumerate(rows)
@@ -220,6 +232,9 @@ CONSTANTS = {
     "ISA_LAPSE_STRATOSPHERE": isa.LAPSE_STRATOSPHERE,
     "ISA_P_STRATOSPHERE": isa.P_STRATOSPHERE,
     "ISA_EXP_STRATOSPHERE": isa.EXP_STRATOSPHERE,
+    # The vehicle's cross-field rules, checked at COMMIT as sim.bounds does.
+    "MAX_PROPELLANT_FRACTION": bounds.MAX_PROPELLANT_FRACTION,
+    "MAX_IDEAL_DELTA_V_MPS": bounds.MAX_IDEAL_DELTA_V_MPS,
 }
 
 

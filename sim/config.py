@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import math
-
 from pydantic import BaseModel, ConfigDict, Field
 
-from ._types import Real
+from . import bounds as b
+from ._types import Flag, Real
 from .correction import CorrectionLoop
 from .vehicle import Vehicle
 
 DEFAULT_PITCH_RAD = 0.785
 DEFAULT_WIND_MPS = 10.0
-MAX_WIND_MPS = 30.0  # range-wind magnitude accepted anywhere in the model
+MAX_WIND_MPS = b.WIND_MPS.high  # range-wind magnitude accepted anywhere in the model
 
 
 class Tolerance(BaseModel):
@@ -31,17 +30,12 @@ class FlightConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     vehicle: Vehicle = Field(default_factory=Vehicle)
-    pitch_rad: Real = Field(DEFAULT_PITCH_RAD, gt=0, lt=math.pi / 2, description="gamma0")
-    wind_mps: Real = Field(
-        DEFAULT_WIND_MPS, ge=-MAX_WIND_MPS, le=MAX_WIND_MPS, description="actual, > 0 headwind"
+    pitch_rad: Real = b.PITCH_RAD.field(DEFAULT_PITCH_RAD, description="gamma0")
+    wind_mps: Real = b.WIND_MPS.field(DEFAULT_WIND_MPS, description="actual, > 0 headwind")
+    reference_wind_mps: Real | None = b.WIND_MPS.field(
+        None, description="the reference model's wind; None: the actual wind"
     )
-    reference_wind_mps: Real | None = Field(
-        None,
-        ge=-MAX_WIND_MPS,
-        le=MAX_WIND_MPS,
-        description="the reference model's wind; None: the actual wind",
-    )
-    correction: bool = False
+    correction: Flag = False
     loop: CorrectionLoop = Field(default_factory=CorrectionLoop)
     tolerance: Tolerance = Field(default_factory=Tolerance)
 

@@ -8,8 +8,9 @@ were chosen are in the README ("Correction loop").
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict
 
+from . import bounds as b
 from ._types import Real
 
 
@@ -18,9 +19,9 @@ class CorrectionLoop(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    gain_rad_per_m: Real = Field(1.0e-4, ge=0, le=1.0, description="k: alpha per metre of Delta")
-    time_constant_s: Real = Field(0.2, ge=0.01, le=10.0, description="T of the fin lag")
-    alpha_limit_rad: Real = Field(0.0873, gt=0, le=0.35, description="fin travel, |alpha| max")
+    gain_rad_per_m: Real = b.GAIN_RAD_PER_M.field(1.0e-4, description="k: alpha per metre of Delta")
+    time_constant_s: Real = b.TIME_CONSTANT_S.field(0.2, description="T of the fin lag")
+    alpha_limit_rad: Real = b.ALPHA_LIMIT_RAD.field(0.0873, description="fin travel, |alpha| max")
 
     def commanded_alpha(self, delta_m: float) -> float:
         """The lag's input: -k*Delta clipped to the fin travel.

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from ._types import Real, Whole
+from .bounds import SAMPLE_PERIOD_S
 from .config import FlightConfig
 from .discrete import SampledLoop
 from .flight import fly_reference
@@ -28,15 +30,15 @@ class Dispersion(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    flights: int = Field(1_000, ge=1, le=1_000_000)
-    seed: int = Field(0, ge=0)
-    wind_sigma_mps: float = Field(4.0, ge=0, le=15, description="actual wind around the reference")
-    thrust_sigma: float = Field(0.0, ge=0, le=0.2, description="fraction of the thrust")
-    launch_speed_sigma_mps: float = Field(0.0, ge=0, le=10)
-    pitch_sigma_rad: float = Field(0.0, ge=0, le=0.05, description="launcher pointing")
+    flights: Whole = Field(1_000, ge=1, le=1_000_000)
+    seed: Whole = Field(0, ge=0)
+    wind_sigma_mps: Real = Field(4.0, ge=0, le=15, description="actual wind around the reference")
+    thrust_sigma: Real = Field(0.0, ge=0, le=0.2, description="fraction of the thrust")
+    launch_speed_sigma_mps: Real = Field(0.0, ge=0, le=10)
+    pitch_sigma_rad: Real = Field(0.0, ge=0, le=0.05, description="launcher pointing")
     sensors: SensorErrors | None = Field(None, description="sensor errors (noise drawn per flight)")
-    period_s: float = Field(0.05, ge=0.001, le=0.1, description="the loop's sample period, s")
-    chunk_flights: int = Field(2_500, ge=1, le=100_000)
+    period_s: Real = SAMPLE_PERIOD_S.field(0.05, description="the loop's sample period, s")
+    chunk_flights: Whole = Field(2_500, ge=1, le=100_000)
 
 
 @dataclass(frozen=True)

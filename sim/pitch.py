@@ -13,12 +13,13 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq, minimize_scalar
 
+from .bounds import PITCH_RAD, RANGE_M
 from .config import FlightConfig, Tolerance
 from .flight import simulate
 from .vehicle import Vehicle
 
-MIN_PITCH_RAD = 0.02
-MAX_PITCH_RAD = 1.55
+MIN_PITCH_RAD = PITCH_RAD.low  # the launcher's limits bound the search
+MAX_PITCH_RAD = PITCH_RAD.high
 RANGE_TOLERANCE_M = 1.0
 
 
@@ -76,8 +77,8 @@ def solve_pitch(
     tolerance: Tolerance | None = None,
 ) -> PitchSolution:
     """gamma0 on the low branch that flies `range_m` (uncorrected) in `wind_mps`."""
-    if not math.isfinite(range_m) or range_m <= 0:
-        raise ValueError(f"range_m: must be a positive number of metres, got {range_m}")
+    if not RANGE_M.accepts(range_m):
+        raise ValueError(f"range_m: must be in {RANGE_M.allowed()}, got {range_m:g}")
     base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps)
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
@@ -96,7 +97,8 @@ def solve_pitch(
     if range_m < shortest:
         raise UnreachableRangeError(
             f"range_m: {range_m:.0f} m is shorter than the {shortest:.0f} m flown at the "
-            f"lowest launch angle ({MIN_PITCH_RAD} rad); reachable: {shortest:.0f} m to {where}",
+            f"lowest launch angle ({math.degrees(MIN_PITCH_RAD):g} deg); "
+            f"reachable: {shortest:.0f} m to {where}",
             top.range_m,
             top.pitch_rad,
         )

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ._types import Real
+from ._types import Real, Whole
 from .atmosphere import altitude_from_pressure, pressure
 
 _pressure = np.vectorize(pressure, otypes=[float])
@@ -41,7 +41,7 @@ class SensorErrors(BaseModel):
 
     speed: SpeedSensorErrors = Field(default_factory=SpeedSensorErrors)
     barometer: BarometerErrors = Field(default_factory=BarometerErrors)
-    seed: int = Field(0, ge=0)
+    seed: Whole = Field(0, ge=0)
 
     @property
     def ideal(self) -> bool:

@@ -12,6 +12,7 @@ import math
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from . import bounds as b
 from ._types import Real
 
 # Found by `ocsbench calibrate` (gamma0 = 0.785 rad, 10 m/s headwind -> 11,740 m).
@@ -26,16 +27,16 @@ class Vehicle(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     name: str = Field("122 mm unguided rocket (study, Table 1)", max_length=200)
-    mass_kg: Real = Field(66.0, gt=0, le=10_000, description="mass at launch")
-    fuel_mass_kg: Real = Field(20.5, ge=0, description="propellant burnt, < mass_kg")
-    burn_time_s: Real = Field(1.67, gt=0, le=600)
-    thrust_n: Real = Field(23_600.0, ge=0, le=1e7, description="constant while burning")
-    caliber_m: Real = Field(0.122, gt=0, le=5)
-    length_m: Real = Field(2.87, gt=0, le=100)
-    launch_speed_mps: Real = Field(26.7, gt=0, le=1_000, description="leaving the launcher")
-    drag_coefficient: Real = Field(CALIBRATED_DRAG_COEFFICIENT, gt=0, le=10)
-    lift_slope_per_rad: Real = Field(
-        10.0, ge=0, le=100, description="C_L_alpha on the caliber area"
+    mass_kg: Real = b.MASS_KG.field(66.0, description="mass at launch")
+    fuel_mass_kg: Real = b.FUEL_MASS_KG.field(20.5, description="propellant burnt, < mass_kg")
+    burn_time_s: Real = b.BURN_TIME_S.field(1.67)
+    thrust_n: Real = b.THRUST_N.field(23_600.0, description="constant while burning")
+    caliber_m: Real = b.CALIBER_M.field(0.122)
+    length_m: Real = b.LENGTH_M.field(2.87)
+    launch_speed_mps: Real = b.LAUNCH_SPEED_MPS.field(26.7, description="leaving the launcher")
+    drag_coefficient: Real = b.DRAG_COEFFICIENT.field(CALIBRATED_DRAG_COEFFICIENT)
+    lift_slope_per_rad: Real = b.LIFT_SLOPE_PER_RAD.field(
+        10.0, description="C_L_alpha on the caliber area"
     )
     # Rigid-body data, kept for a later 6-DOF model; the point-mass model ignores them.
     inertia_launch_kgm2: Vector3 = Field((0.1499, 41.58, 41.58), description="Jxx, Jyy, Jzz")
@@ -43,12 +44,12 @@ class Vehicle(BaseModel):
     spin_rate_radps: Vector3 = Field((37.0, 0.0, 0.0), description="initial body rates")
 
     @model_validator(mode="after")
-    def _fuel_lighter_than_rocket(self) -> Vehicle:
-        if self.fuel_mass_kg >= self.mass_kg:
-            raise ValueError(
-                f"fuel_mass_kg must be less than mass_kg ({self.mass_kg:g} kg), "
-                f"got {self.fuel_mass_kg:g}"
-            )
+    def _a_rocket_that_can_fly(self) -> Vehicle:
+        problem = b.vehicle_problem(
+            self.mass_kg, self.fuel_mass_kg, self.thrust_n, self.burn_time_s
+        )
+        if problem:
+            raise ValueError(problem)
         return self
 
     @property

@@ -13,3 +13,11 @@ def test_python_examples_in_the_readme_run():
         namespace: dict = {}
         exec(compile(block, str(README), "exec"), namespace)
     assert namespace["result"].range_m > 11_000
+
+
+def test_the_readmes_table_of_bounds_is_the_definition():
+    from sim.bounds import markdown_table
+
+    assert markdown_table() in README.read_text(encoding="utf-8"), (
+        "README's bounds table is stale: paste sim.bounds.markdown_table()"
+    )

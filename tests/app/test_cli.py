@@ -126,9 +126,9 @@ def _toml(tmp_path: Path, text: str) -> str:
 
 BAD_INPUT = [
     (("pitch", "--range", "40000", "--wind", "10"), "--range: 40000 m is beyond reach"),
-    (("simulate", "--pitch", "1.6"), "--pitch: must be in (0, 1.5708) rad, got 1.6"),
-    (("simulate", "--pitch", "0"), "--pitch: must be in (0, 1.5708) rad, got 0"),
-    (("simulate", "--pitch-deg", "95"), "--pitch-deg: must be in (0, 90)"),
+    (("simulate", "--pitch", "1.6"), "--pitch: must be in [0.0174533, 1.48353] rad, got 1.6"),
+    (("simulate", "--pitch", "0"), "--pitch: must be in [0.0174533, 1.48353] rad, got 0"),
+    (("simulate", "--pitch-deg", "95"), "--pitch-deg: must be in [1, 85] deg"),
     (("simulate", "--wind", "abc"), "argument --wind: 'abc' is not a number"),
     (("simulate", "--wind", "nan"), "argument --wind: 'nan' is not a finite number"),
     (("simulate", "--wind", "45"), "--wind: must be in [-30, 30] m/s, got 45"),
@@ -136,7 +136,7 @@ BAD_INPUT = [
     (("simulate", "--vehicle", "/no/such.toml"), "--vehicle: no such file"),
     (("pitch", "--range", "1000"), "the following arguments are required: --wind"),
     (("bench", "--repeat", "0"), "argument --repeat: must be in [1, 10000], got 0"),
-    (("calibrate", "--target-range", "-5"), "--target-range: must be in (0, 100000] m, got -5"),
+    (("calibrate", "--target-range", "-5"), "--target-range: must be in [100, 100000] m, got -5"),
     (("table2", "--plot", "out.jpg"), "--plot: the file must end in .png"),
 ]
 
@@ -151,8 +151,11 @@ def test_bad_input_is_one_line_and_exit_status_2(capsys, argv, message):
 
 
 BAD_VEHICLES = [
-    ("mass_kg = -3.0\n", "vehicle.mass_kg: input should be greater than 0 (got -3.0)"),
-    ("fuel_mass_kg = 80.0\n", "fuel_mass_kg must be less than mass_kg (66 kg), got 80"),
+    (
+        "mass_kg = -3.0\n",
+        "vehicle.mass_kg: input should be greater than or equal to 0.1 (got -3.0)",
+    ),
+    ("fuel_mass_kg = 80.0\n", "vehicle: fuel_mass_kg: must be less than mass_kg (66 kg), got 80"),
     ("wingspan_m = 1.0\n", "vehicle.wingspan_m: unknown field"),
     ('thrust_n = "big"\n', "vehicle.thrust_n: input should be a valid number"),
     ("mass_kg = = 3\n", "is not valid TOML"),

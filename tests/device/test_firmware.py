@@ -1,5 +1,6 @@
 """The same suite against every firmware target: real firmware over real links."""
 
+import math
 import struct
 import time
 
@@ -25,7 +26,7 @@ from device.spec import (
     ParamStatus,
     StartMode,
 )
-from sim import FlightConfig, fly_reference
+from sim import FlightConfig, bounds, fly_reference
 
 AWKWARD = bytes([0x00, 0x0A, 0x0D, 0x03, 0x11, 0x13])  # NUL, LF, CR, ^C, XON, XOFF
 
@@ -78,16 +79,47 @@ def test_commit_with_a_wrong_crc_changes_nothing(client):
     assert client.hello().active_crc32 == active
 
 
-def test_fuel_heavier_than_the_rocket_cannot_become_active(client):
+# Each breaks one of sim.bounds' vehicle rules with every value inside its own bounds.
+IMPOSSIBLE_VEHICLES = {
+    "fuel heavier than the rocket": {"fuel_mass_kg": 70.0},
+    "95 % propellant": {"mass_kg": 100.0, "fuel_mass_kg": 95.0},
+    "ideal speed gain of 2.8 km/s": {
+        "mass_kg": 100.0, "fuel_mass_kg": 50.0, "thrust_n": 1e5, "burn_time_s": 2.0,
+    },
+    # the runaway set of issue #10, each field at the top of its bounds (153 km/s)
+    "the runaway set": {
+        "mass_kg": 2_000.0, "fuel_mass_kg": 1_800.0, "thrust_n": 1e6, "burn_time_s": 120.0,
+    },
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("change", IMPOSSIBLE_VEHICLES.values(), ids=IMPOSSIBLE_VEHICLES)
+def test_a_vehicle_that_cannot_fly_cannot_become_active(client, change):
     active = client.push(parameters_for(FlightConfig())).active_crc32
-    values = parameters_for(FlightConfig())
-    values["fuel_mass_kg"] = 70.0
+    values = {**parameters_for(FlightConfig()), **change}
+    assert bounds.vehicle_problem(
+        values["mass_kg"], values["fuel_mass_kg"], values["thrust_n"], values["burn_time_s"]
+    ), "the host refuses it too"
     for name, value in values.items():
-        client.set(name, value)
+        client.set(name, value)  # each value alone is within its bounds
     with pytest.raises(CommitRefused) as info:
         client.commit(crc_of(values))
     assert info.value.status == CommitStatus.INVALID_SET
     assert client.hello().active_crc32 == active
+
+
+def test_the_fastest_vehicle_the_rules_allow_becomes_active(client):
+    # Just inside the speed-gain rule: 2,000 kg, 1,000 kg of propellant, burning so
+    # that the ideal gain is 1,999 m/s. The unit and sim.bounds draw the line alike.
+    burn = 1_999.0 * 1_000.0 / math.log(2.0) / 1e6
+    values = {
+        **parameters_for(FlightConfig()),
+        "mass_kg": 2_000.0, "fuel_mass_kg": 1_000.0, "thrust_n": 1e6, "burn_time_s": burn,
+    }  # fmt: skip
+    assert bounds.vehicle_problem(2_000.0, 1_000.0, 1e6, burn) is None
+    for name, value in values.items():
+        client.set(name, value)
+    assert client.commit(crc_of(values)) == crc_of(values)
 
 
 def test_push_takes_a_flight_config(client):

@@ -1,7 +1,7 @@
 import math
 
 from device import codegen, spec
-from sim import FlightConfig, Vehicle
+from sim import FlightConfig, Vehicle, bounds
 
 
 def test_generated_header_is_current():
@@ -29,9 +29,22 @@ def test_parameter_defaults_and_bounds_come_from_sim():
     for name in ("mass_kg", "fuel_mass_kg", "thrust_n", "caliber_m", "drag_coefficient"):
         assert table[name].default == getattr(vehicle, name)
     assert table["pitch_rad"].default == config.pitch_rad
+    # The bounds are sim.bounds', the one definition the API and the CLI read too.
+    same_as = {"reference_wind_mps": "wind_mps", "target_range_m": "range_m"}
+    for p in spec.PARAMETERS:
+        bound = bounds.BOUNDS[same_as.get(p.name, p.name)]
+        assert p.maximum == bound.high, p.name
+        if p.name == "target_range_m":  # 0 is "not set", else the range's bounds
+            assert (p.minimum, p.min_inclusive) == (0.0, True)
+            continue
+        assert (p.minimum, p.min_inclusive, p.max_inclusive) == (
+            bound.low,
+            not bound.low_open,
+            not bound.high_open,
+        ), p.name
     pitch = table["pitch_rad"]
-    assert (pitch.minimum, pitch.maximum) == (0.0, math.pi / 2)
-    assert not pitch.accepts(0.0) and not pitch.accepts(math.pi / 2) and pitch.accepts(0.785)
+    assert not pitch.accepts(math.radians(0.99)) and not pitch.accepts(math.radians(85.01))
+    assert pitch.accepts(0.785)
     assert not table["mass_kg"].accepts(float("nan"))
 
 

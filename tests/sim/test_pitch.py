@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from sim import FlightConfig, UnreachableRangeError, max_range, simulate, solve_pitch
+from sim import FlightConfig, UnreachableRangeError, Vehicle, max_range, simulate, solve_pitch
 
 
 @pytest.mark.parametrize(("target", "wind"), [(11_000.0, 10.0), (8_000.0, 0.0), (11_900.0, -5.0)])
@@ -40,11 +40,12 @@ def test_range_beyond_reach_names_the_maximum_and_its_angle():
 
 
 def test_range_too_short_is_a_clear_error():
-    with pytest.raises(UnreachableRangeError, match="shorter than"):
-        solve_pitch(2.0, 10.0)
+    fast = Vehicle(launch_speed_mps=300.0)  # flies ~760 m at the lowest angle, 1 deg
+    with pytest.raises(UnreachableRangeError, match=r"shorter than .* \(1 deg\)"):
+        solve_pitch(150.0, 10.0, fast)
 
 
-@pytest.mark.parametrize("bad", [0.0, -5.0, float("nan")])
-def test_non_positive_range_is_refused(bad):
-    with pytest.raises(ValueError, match="range_m: must be a positive"):
+@pytest.mark.parametrize("bad", [0.0, -5.0, 99.9, 100_001.0, float("nan")])
+def test_a_range_outside_the_bounds_is_refused(bad):
+    with pytest.raises(ValueError, match=r"range_m: must be in \[100, 100 000\] m"):
         solve_pitch(bad, 10.0)

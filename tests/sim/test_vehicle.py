@@ -28,8 +28,8 @@ def test_mass_and_thrust_laws():
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("mass_kg", -1.0, "greater than 0"),
-        ("burn_time_s", 0.0, "greater than 0"),
+        ("mass_kg", -1.0, "greater than or equal to 0.1"),
+        ("burn_time_s", 0.0, "greater than or equal to 0.01"),
         ("drag_coefficient", math.inf, "finite"),
         ("thrust_n", "lots", "valid number"),
     ],
@@ -43,7 +43,7 @@ def test_bad_fields_name_themselves(field, value, message):
 
 
 def test_fuel_heavier_than_the_rocket_is_refused():
-    with pytest.raises(ValidationError, match="fuel_mass_kg must be less than mass_kg"):
+    with pytest.raises(ValidationError, match="fuel_mass_kg: must be less than mass_kg"):
         Vehicle(fuel_mass_kg=70.0)
 
 

@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "checksum.h"
+#include "detmath.h"
 
 namespace ocs {
 
@@ -12,6 +13,18 @@ static void copy16(char (&dst)[16], const char* src) {
   size_t i = 0;
   for (; i < 15 && src[i]; ++i) dst[i] = src[i];
   for (; i < 16; ++i) dst[i] = 0;
+}
+
+// The vehicle's cross-field rules, as sim.bounds.vehicle_problem states them:
+// propellant lighter than the rocket and at most a fraction of it, and an ideal
+// speed gain (the rocket equation) an unguided rocket can have, so every
+// committed set's reference flight comes back down.
+static bool vehicle_can_fly(const double* p) {
+  const double m0 = p[proto::kMassKg], mp = p[proto::kFuelMassKg];
+  if (!(mp < m0) || mp > proto::model::kMaxPropellantFraction * m0) return false;
+  const double impulse = p[proto::kThrustN] * p[proto::kBurnTimeS];
+  const double dv = mp <= 0 ? impulse / m0 : impulse / mp * detmath::log(m0 / (m0 - mp));
+  return dv <= proto::model::kMaxIdealDeltaVMps;
 }
 
 Device::Device(const char* firmware_version, const char* board, Sink& sink) : sink_(sink) {
@@ -156,7 +169,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
       CommitReplyMsg r;
       if (streaming_) r.status = static_cast<uint8_t>(CommitStatus::kBusy);
       else if (m.staged_crc32 != staged_crc32()) r.status = static_cast<uint8_t>(CommitStatus::kCrcMismatch);
-      else if (!(staged_[kFuelMassKg] < staged_[kMassKg])) r.status = static_cast<uint8_t>(CommitStatus::kInvalidSet);
+      else if (!vehicle_can_fly(staged_)) r.status = static_cast<uint8_t>(CommitStatus::kInvalidSet);
       else {
         memcpy(active_, staged_, sizeof active_);
         active_crc32_ = m.staged_crc32;

@@ -12,7 +12,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 1;
 constexpr size_t kMaxBody = 48;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x9863696Cu;
+constexpr uint32_t kTableCrc32 = 0x893E1D4Bu;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -338,17 +338,17 @@ enum ParamIndex : uint8_t {
 };
 
 constexpr ParamDef kParams[kParamCount] = {
-    {"pitch_rad", "rad", 0.0, 1.5707963267948966, false, false, 0.785},
+    {"pitch_rad", "rad", 0.017453292519943295, 1.4835298641951802, true, true, 0.785},
     {"reference_wind_mps", "m/s", -30.0, 30.0, true, true, 10.0},
     {"target_range_m", "m", 0.0, 100000.0, true, true, 0.0},
     {"sample_period_s", "s", 0.001, 0.1, true, true, 0.01},
-    {"mass_kg", "kg", 0.0, 10000.0, false, true, 66.0},
-    {"fuel_mass_kg", "kg", 0.0, 10000.0, true, true, 20.5},
-    {"burn_time_s", "s", 0.0, 600.0, false, true, 1.67},
-    {"thrust_n", "N", 0.0, 10000000.0, true, true, 23600.0},
-    {"caliber_m", "m", 0.0, 5.0, false, true, 0.122},
-    {"launch_speed_mps", "m/s", 0.0, 1000.0, false, true, 26.7},
-    {"drag_coefficient", "", 0.0, 10.0, false, true, 0.9901874},
+    {"mass_kg", "kg", 0.1, 2000.0, true, true, 66.0},
+    {"fuel_mass_kg", "kg", 0.0, 2000.0, true, true, 20.5},
+    {"burn_time_s", "s", 0.01, 120.0, true, true, 1.67},
+    {"thrust_n", "N", 0.0, 1000000.0, true, true, 23600.0},
+    {"caliber_m", "m", 0.01, 1.0, true, true, 0.122},
+    {"launch_speed_mps", "m/s", 1.0, 300.0, true, true, 26.7},
+    {"drag_coefficient", "", 0.05, 3.0, true, true, 0.9901874},
 };
 
 namespace model {
@@ -368,6 +368,8 @@ constexpr double kIsaHStratosphere = 20000.0;
 constexpr double kIsaLapseStratosphere = 0.001;
 constexpr double kIsaPStratosphere = 5474.877424281043;
 constexpr double kIsaExpStratosphere = -34.1632187826584;
+constexpr double kMaxPropellantFraction = 0.9;
+constexpr double kMaxIdealDeltaVMps = 2000.0;
 // Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high).
 constexpr double kDensityFitLowM = -500.0;
 constexpr double kDensityFitHighM = 11000.0;

@@ -1,0 +1,214 @@
+"""What a real launch can have: the one definition of every input's bounds.
+
+The models here (`Vehicle`, `FlightConfig`, `CorrectionLoop`, `Dispersion`), the
+API's request bodies, the command line's options and the unit's parameter table
+(`device.spec`, generated into the firmware) all take their limits from this
+table, and the README's table of bounds is checked against it. A value outside
+is refused with the field's name and the range; nothing is clipped.
+
+The bounds are physical plausibility, not what the equations survive: a launch
+angle of 1e-300 rad integrates, but no launcher fires at it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from pydantic import Field
+from pydantic_core import PydanticUndefined
+
+from ._types import Flag, Real, Whole  # re-exported: what an input must arrive as
+
+
+@dataclass(frozen=True)
+class Bound:
+    """An interval of allowed values, its unit and the reason for it."""
+
+    low: float
+    high: float
+    unit: str
+    why: str
+    low_open: bool = False  # the low end itself is not allowed
+    high_open: bool = False
+
+    def field(self, default: Any = PydanticUndefined, **kwargs: Any) -> Any:
+        """A pydantic Field with these limits (`gt`/`ge`, `lt`/`le`)."""
+        limits = {"gt" if self.low_open else "ge": self.low}
+        limits["lt" if self.high_open else "le"] = self.high
+        return Field(default, **limits, **kwargs)
+
+    def accepts(self, value: float) -> bool:
+        if not math.isfinite(value):
+            return False
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def allowed(self, scale: float = 1.0, unit: str | None = None) -> str:
+        """'[1, 85] deg': the interval as the error messages and the README write it."""
+        lo, hi = "(" if self.low_open else "[", ")" if self.high_open else "]"
+        unit = self.unit if unit is None else unit
+        text = f"{lo}{_num(self.low * scale)}, {_num(self.high * scale)}{hi}"
+        return f"{text} {unit}" if unit else text
+
+
+__all__ = ["BOUNDS", "Bound", "Flag", "Real", "Whole", "markdown_table", "vehicle_problem"]
+
+
+def _num(value: float) -> str:
+    if abs(value) >= 10_000 and value == int(value):
+        return f"{int(value):,}".replace(",", " ")  # 100 000, 1 000 000
+    return f"{value:.6g}"
+
+
+DEG = math.pi / 180
+
+# The launch.
+PITCH_RAD = Bound(
+    1 * DEG,
+    85 * DEG,
+    "rad",
+    "launch angle gamma0, 1 deg to 85 deg: below, the rocket meets the ground beside "
+    "the launcher; above, it falls back on it — neither has a range to correct",
+)
+WIND_MPS = Bound(
+    -30.0,
+    30.0,
+    "m/s",
+    "range wind, > 0 headwind: 30 m/s is a storm (Beaufort 11); launch limits for "
+    "unguided rockets are far lower",
+)
+RANGE_M = Bound(
+    100.0,
+    100_000.0,
+    "m",
+    "target range: closer than 100 m is inside the launcher's safety zone; at 100 km "
+    "the apogee (about a quarter of the range) is near the top of the model's 32 km "
+    "atmosphere",
+)
+SAMPLE_PERIOD_S = Bound(
+    0.001,
+    0.1,
+    "s",
+    "the unit's RM step and the loop's sample period: 1 ms is about the fastest step "
+    "the Due computes with time to spare (about 18 % of its CPU at 1 kHz, see 'The "
+    "correction unit'); 100 ms "
+    "is half the fin lag's time constant",
+)
+
+# The vehicle.
+MASS_KG = Bound(
+    0.1,
+    2_000.0,
+    "kg",
+    "mass at launch: a small model rocket to well above the heaviest unguided "
+    "artillery rockets (~800 kg)",
+)
+FUEL_MASS_KG = Bound(
+    0.0,
+    2_000.0,
+    "kg",
+    "propellant; with the two rules below (lighter than the rocket, at most 90 % of it)",
+)
+BURN_TIME_S = Bound(
+    0.01, 120.0, "s", "motor burn time: solid motors burn from tens of ms to about two minutes"
+)
+THRUST_N = Bound(
+    0.0, 1e6, "N", "thrust while burning: 1 MN is beyond every motor of an unguided rocket"
+)
+CALIBER_M = Bound(0.01, 1.0, "m", "reference diameter: 10 mm to 1 m")
+LENGTH_M = Bound(0.1, 20.0, "m", "body length (kept for a later 6-DOF model)")
+LAUNCH_SPEED_MPS = Bound(
+    1.0,
+    300.0,
+    "m/s",
+    "speed leaving the launcher (the study's is 26.7): below 1 m/s the point mass has no "
+    "path to follow off the rail; 300 m/s is a gun-launched round",
+)
+DRAG_COEFFICIENT = Bound(
+    0.05, 3.0, "", "Cx on the caliber area: rockets have 0.2 to 1.5 across their Mach range"
+)
+LIFT_SLOPE_PER_RAD = Bound(
+    0.0, 50.0, "1/rad", "C_L_alpha on the caliber area: finned rockets have about 2 to 20"
+)
+
+# Cross-field rules of the vehicle (the unit checks them at COMMIT too).
+MAX_PROPELLANT_FRACTION = 0.9  # no solid-motor rocket burns more than 90 % of its mass
+MAX_IDEAL_DELTA_V_MPS = 2_000.0  # unguided rockets of the class reach 0.7-1.5 km/s
+
+
+def ideal_delta_v_mps(mass_kg: float, fuel_mass_kg: float, thrust_n: float, burn_s: float) -> float:
+    """The rocket equation's speed gain with no drag or gravity: I/m_p * ln(m0/m1),
+    and I/m0 as the propellant mass goes to 0 (the firmware computes the same)."""
+    impulse = thrust_n * burn_s
+    if fuel_mass_kg <= 0:
+        return impulse / mass_kg
+    return impulse / fuel_mass_kg * math.log(mass_kg / (mass_kg - fuel_mass_kg))
+
+
+def vehicle_problem(mass_kg: float, fuel_mass_kg: float, thrust_n: float, burn_s: float):
+    """The cross-field rule a vehicle breaks, as one line naming the field; None if none."""
+    if not fuel_mass_kg < mass_kg:
+        return f"fuel_mass_kg: must be less than mass_kg ({mass_kg:g} kg), got {fuel_mass_kg:g}"
+    if fuel_mass_kg > MAX_PROPELLANT_FRACTION * mass_kg:
+        return (
+            f"fuel_mass_kg: at most {MAX_PROPELLANT_FRACTION:.0%} of mass_kg "
+            f"({MAX_PROPELLANT_FRACTION * mass_kg:g} kg), got {fuel_mass_kg:g}"
+        )
+    dv = ideal_delta_v_mps(mass_kg, fuel_mass_kg, thrust_n, burn_s)
+    if dv > MAX_IDEAL_DELTA_V_MPS:
+        return (
+            f"thrust_n: thrust x burn time gives an ideal speed gain of {dv:,.0f} m/s; "
+            f"at most {MAX_IDEAL_DELTA_V_MPS:,.0f} m/s for an unguided rocket"
+        )
+    return None
+
+
+# The correction loop's design parameters (the study publishes none).
+GAIN_RAD_PER_M = Bound(0.0, 1.0, "rad/m", "k: alpha per metre of range difference")
+TIME_CONSTANT_S = Bound(0.01, 10.0, "s", "T of the fin lag")
+ALPHA_LIMIT_RAD = Bound(
+    0.0,
+    0.35,
+    "rad",
+    "fin travel, the largest alpha either way: 20 deg, beyond it fins stall",
+    low_open=True,
+)
+
+# Every bound by the name of the field it limits, for the README table and its test.
+BOUNDS: dict[str, Bound] = {
+    "pitch_rad": PITCH_RAD,
+    "wind_mps": WIND_MPS,
+    "range_m": RANGE_M,
+    "sample_period_s": SAMPLE_PERIOD_S,
+    "mass_kg": MASS_KG,
+    "fuel_mass_kg": FUEL_MASS_KG,
+    "burn_time_s": BURN_TIME_S,
+    "thrust_n": THRUST_N,
+    "caliber_m": CALIBER_M,
+    "length_m": LENGTH_M,
+    "launch_speed_mps": LAUNCH_SPEED_MPS,
+    "drag_coefficient": DRAG_COEFFICIENT,
+    "lift_slope_per_rad": LIFT_SLOPE_PER_RAD,
+    "gain_rad_per_m": GAIN_RAD_PER_M,
+    "time_constant_s": TIME_CONSTANT_S,
+    "alpha_limit_rad": ALPHA_LIMIT_RAD,
+}
+
+
+def markdown_table() -> str:
+    """The README's table of bounds (a test keeps the README equal to it)."""
+    rows = ["| field | allowed | why |", "|---|---|---|"]
+    for name, bound in BOUNDS.items():
+        allowed = bound.allowed()
+        if name == "pitch_rad":
+            allowed += f" ({bound.allowed(1 / DEG, 'deg')})"
+        rows.append(f"| `{name}` | {allowed} | {bound.why} |")
+    rows.append(
+        f"| vehicle | `fuel_mass_kg` < `mass_kg`, at most {MAX_PROPELLANT_FRACTION:.0%} of it; "
+        f"ideal speed gain ≤ {MAX_IDEAL_DELTA_V_MPS:,.0f} m/s | a solid motor burns at most "
+        "~90 % of the rocket; an unguided rocket of the class gains 0.7–1.5 km/s |"
+    )
+    return "\n".join(rows)

@@ -1,0 +1,82 @@
+"""The API refuses what no launch can have, with sim.bounds' limits, and takes no
+bool for a number: one 422 naming the field, nothing stored or started."""
+
+import math
+
+import pytest
+
+from sim import bounds
+
+LAUNCH = {"name": "A", "pitch_rad": 0.785, "wind_mps": 10.0}
+
+# (field, value, what the one-line message must hold)
+IMPLAUSIBLE = [
+    ("pitch_rad", 1e-300, "pitch_rad: input should be greater than or equal to 0.0174"),
+    ("pitch_rad", math.radians(86), "pitch_rad: input should be less than or equal to 1.48"),
+    ("range_m", 99.0, "range_m: input should be greater than or equal to 100"),
+    ("range_m", 100_001.0, "range_m: input should be less than or equal to 100000"),
+    ("wind_mps", -30.5, "wind_mps: input should be greater than or equal to -30"),
+    ("reference_wind_mps", 31.0, "reference_wind_mps: input should be less than or equal to 30"),
+    ("sample_period_s", 0.0005, "sample_period_s: input should be greater than or equal to 0.001"),
+    ("sample_period_s", 0.2, "sample_period_s: input should be less than or equal to 0.1"),
+]
+NOT_A_NUMBER = [
+    ("pitch_rad", True, "pitch_rad: input should be a valid number"),
+    ("wind_mps", False, "wind_mps: input should be a valid number"),
+    ("wind_mps", "10", "wind_mps: input should be a valid number"),
+    ("sample_period_s", True, "sample_period_s: input should be a valid number"),
+    ("correction", 1, "correction: input should be a valid boolean"),
+    ("correction", "true", "correction: input should be a valid boolean"),
+]
+
+
+def _body(field, value):
+    body = {**LAUNCH, field: value}
+    if field == "range_m":
+        del body["pitch_rad"]
+    return body
+
+
+@pytest.mark.parametrize(("field", "value", "message"), IMPLAUSIBLE + NOT_A_NUMBER)
+def test_a_configuration_outside_the_bounds_is_refused_and_not_stored(
+    client, field, value, message
+):
+    r = client.post("/api/v1/configs", json=_body(field, value))
+    assert r.status_code == 422, r.text
+    assert r.json()["detail"].startswith(message), r.json()["detail"]
+    assert client.get("/api/v1/configs").json() == []
+
+
+@pytest.mark.parametrize(("field", "value", "message"), IMPLAUSIBLE[:2] + NOT_A_NUMBER[:2])
+def test_every_flying_route_shares_the_bounds(client, field, value, message):
+    launch = {k: v for k, v in _body(field, value).items() if k != "name"}
+    study = {"pitch_rad": 0.785, "reference_wind_mps": 10.0}
+    study["pitch_rad" if field == "pitch_rad" else "reference_wind_mps"] = value
+    for path, body in (
+        ("/api/v1/simulate", launch),
+        ("/api/v1/runs", launch),
+        ("/api/v1/device/push/preview", launch),
+        ("/api/v1/montecarlo", study),
+    ):
+        r = client.post(path, json=body)
+        assert r.status_code == 422, (path, r.text)
+        named = field if path != "/api/v1/montecarlo" or field == "pitch_rad" else "reference_"
+        assert r.json()["detail"].startswith(named), (path, r.text)
+    assert client.get("/api/v1/runs").json() == []
+    assert client.get("/api/v1/montecarlo").json() == []
+
+
+def test_the_bounds_ends_are_accepted(client):
+    low, high = bounds.PITCH_RAD.low, bounds.PITCH_RAD.high
+    for i, pitch in enumerate((low, high)):
+        r = client.post("/api/v1/configs", json={**LAUNCH, "name": f"edge {i}", "pitch_rad": pitch})
+        assert r.status_code == 201, r.text
+    r = client.post("/api/v1/pitch", json={"range_m": 100.0, "wind_mps": 0.0})
+    assert r.status_code == 200 and r.json()["pitch_rad"] > low
+
+
+def test_a_study_takes_no_bool_for_a_count(client):
+    body = {"pitch_rad": 0.785, "reference_wind_mps": 10.0, "dispersion": {"flights": True}}
+    r = client.post("/api/v1/montecarlo", json=body)
+    assert r.status_code == 422
+    assert r.json()["detail"].startswith("dispersion.flights: input should be a valid integer")
