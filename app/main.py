@@ -31,12 +31,14 @@ from .db import Conflict, Database, NotFound
 from .device_link import DeviceLink
 from .errors import describe_errors
 from .guard import BodyTooLarge, Guard
+from .housekeeping import Housekeeping
 from .launch import derive
 from .runs import RunManager
 from .scene import LiveScene
 from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
 from .security import generate_token, install_log_redaction, require_token
 from .settings import Settings
+from .streams import ReplayCache
 from .studies import StudyManager
 from .unit import UnitTracker
 
@@ -71,6 +73,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             scene = None
         app.state.scene = scene
         app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
+        app.state.replays = ReplayCache(db, max_open=settings.max_streams)
         app.state.studies = StudyManager(db)
         app.state.vehicle = Vehicle()
         app.state.unit = UnitTracker(db, link)
@@ -79,9 +82,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.unit.hello()
         except DeviceError as exc:
             log.warning("the device does not answer at start: %s", exc)
+        housekeeping = Housekeeping()
+        housekeeping.start()
         try:
             yield
         finally:
+            await housekeeping.stop()
             app.state.runs.shutdown()
             app.state.unit.shutdown()
             app.state.studies.shutdown()

@@ -123,6 +123,14 @@ class LiveScene:
             if run_id not in self._runs:
                 return
             for name, (points, color) in paths.items():
+                # Played: its chunks become one node. 20 kept runs were 7,400 chunk
+                # nodes (and as many messages kept for every new viewer): +70 MB RSS.
+                scene.remove_by_name(f"/runs/{run_id}/{name}/growing")
+                segments = np.stack([points[:-1], points[1:]], axis=1).astype(np.float32)
+                scene.add_line_segments(
+                    f"/runs/{run_id}/{name}/path", segments, color,
+                    thickness=4.0, thickness_units="screen",
+                )  # fmt: skip
                 scene.add_icosphere(
                     f"/runs/{run_id}/{name}/impact", radius=80.0, color=color,
                     position=tuple(points[-1]),
@@ -134,6 +142,6 @@ class LiveScene:
             # Only the new part: segments a..b, so no frame resends the whole path.
             segments = np.stack([points[a:b], points[a + 1 : b + 1]], axis=1)
             scene.add_line_segments(
-                f"/runs/{run_id}/{name}/{k:04d}", segments.astype(np.float32), color,
+                f"/runs/{run_id}/{name}/growing/{k:04d}", segments.astype(np.float32), color,
                 thickness=4.0, thickness_units="screen",
             )  # fmt: skip

@@ -27,6 +27,15 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(
         256 * 1024, ge=1024, le=64 * 1024 * 1024, description="largest request body"
     )
+    max_streams: int = Field(
+        100, ge=1, le=10_000, description="run replays (WebSockets) open at once; more: 1013"
+    )
+    max_connections: int = Field(
+        256, ge=16, le=100_000, description="open connections and sockets; more: 503 at once"
+    )
+    shutdown_grace_s: float = Field(
+        5.0, ge=0, le=60, description="on SIGTERM, how long open requests and sockets may finish"
+    )
 
     @field_validator("database_url")
     @classmethod

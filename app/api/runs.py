@@ -25,12 +25,12 @@ from ..launch import resolve
 from ..responses import Run, RunStarted
 from ..schemas import RunIn
 from ..security import token_ok
+from ..streams import Busy
 from .deps import BeforeId, DatabaseDep, PageLimit, RowId, RunsDep, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 ws_router = APIRouter(prefix="/runs", tags=["runs"])
 
-CHUNK_SAMPLES = 10  # 0.5 s of flight per WebSocket message
 MIN_SPEED = 0.1  # slowest paced replay: a 60 s flight in 10 minutes
 
 
@@ -106,7 +106,7 @@ async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0,
     app = websocket.app
     try:
         await app.state.runs.wait(run_id)
-        run = app.state.db.get_run(run_id)
+        run = await run_in_threadpool(app.state.db.get_run, run_id, False)
     except NotFound as exc:
         await websocket.send_json({"type": "error", "detail": str(exc)})
         await websocket.close()
@@ -115,16 +115,29 @@ async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0,
         await websocket.send_json({"type": "error", "detail": f"run {run_id} {run['status']}"})
         await websocket.close()
         return
-    series = run["series"]
-    n = len(series["t"])
+    replays = app.state.replays
     try:
-        for start in range(0, n, CHUNK_SAMPLES):
-            chunk = {k: v[start : start + CHUNK_SAMPLES] for k, v in series.items()}
-            await websocket.send_json({"type": "samples", **chunk})
-            if speed > 0 and start + CHUNK_SAMPLES < n:
-                dt = series["t"][min(start + CHUNK_SAMPLES, n - 1)] - series["t"][start]
-                await asyncio.sleep(dt / speed)
-        await websocket.send_json({"type": "end", "summary": run["summary"]})
+        replays.acquire()
+    except Busy as exc:
+        await websocket.close(code=1013, reason=str(exc)[:120])  # "try again later"
+        return
+    # The client sends nothing: anything it does send, or its leaving, ends the replay
+    # at once, not at the next paced send (up to 5 s later at speed 0.1).
+    gone = asyncio.ensure_future(websocket.receive())
+    try:
+        replay = await replays.replay(run)
+        for i, (duration_s, message) in enumerate(replay.chunks):
+            await websocket.send_text(message)
+            if speed > 0 and i + 1 < len(replay.chunks):
+                await asyncio.wait({gone}, timeout=duration_s / speed)
+            if gone.done():
+                return
+        await websocket.send_text(replay.end)
         await websocket.close()
     except WebSocketDisconnect:
         pass
+    finally:
+        if gone.done() and not gone.cancelled():
+            gone.exception()  # retrieved: a receive that failed is the client gone
+        gone.cancel()
+        replays.release()

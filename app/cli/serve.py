@@ -40,6 +40,7 @@ def _addresses(settings: Settings) -> list[str]:
 def run_serve(args: argparse.Namespace) -> None:
     import uvicorn
 
+    from ..housekeeping import limit_malloc_arenas
     from ..main import create_app
 
     overrides = {k: v for k, v in (("host", args.host), ("port", args.port)) if v is not None}
@@ -60,4 +61,13 @@ def run_serve(args: argparse.Namespace) -> None:
     print(f"database        {settings.database_path}", flush=True)
     if app.state.token is not None and not app.state.token_generated:
         print("token           OCS_TOKEN (as set; not shown)", flush=True)
-    uvicorn.run(app, host=settings.host, port=settings.port, log_level="info")
+    limit_malloc_arenas()
+    uvicorn.run(
+        app,
+        host=settings.host,
+        port=settings.port,
+        log_level="info",
+        limit_concurrency=settings.max_connections,
+        # Bounded: a client that keeps a socket open cannot hold the shutdown.
+        timeout_graceful_shutdown=settings.shutdown_grace_s,
+    )

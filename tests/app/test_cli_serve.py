@@ -16,13 +16,15 @@ from pathlib import Path
 from tests.live_server import free_port
 
 
-def start(tmp_path, *args: str) -> tuple[subprocess.Popen, int]:
+def start(
+    tmp_path, *args: str, stdout=subprocess.PIPE, env: dict | None = None
+) -> tuple[subprocess.Popen, int]:
     exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
     port = free_port()
     env = {"PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin",
            "OCS_DATABASE_URL": f"sqlite:///{tmp_path}/serve.sqlite3",
-           "OCS_VISER_PORT": str(free_port())}  # fmt: skip
-    proc = subprocess.Popen([exe, "serve", "--port", str(port), *args], stdout=subprocess.PIPE,
+           "OCS_VISER_PORT": str(free_port()), **(env or {})}  # fmt: skip
+    proc = subprocess.Popen([exe, "serve", "--port", str(port), *args], stdout=stdout,
                             stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)  # fmt: skip
     return proc, port
 
@@ -156,3 +158,29 @@ def test_kill_9_leaves_no_worker_or_emulator_behind(tmp_path):
     proc.wait(timeout=10)
     _, alive_ = psutil.wait_procs(descendants, timeout=10)
     assert not alive_, f"left running after kill -9: {[p.cmdline()[:3] for p in alive_]}"
+
+
+def test_connections_beyond_the_limit_get_503_at_once(tmp_path):
+    import socket
+
+    proc, port = start(tmp_path, env={"OCS_MAX_CONNECTIONS": "16"})
+    held = []
+    try:
+        wait_up(port)
+        for _ in range(16):  # idle peers: connected, sending nothing
+            held.append(socket.create_connection(("127.0.0.1", port), timeout=5))
+        time.sleep(0.5)
+        try:
+            get(f"http://127.0.0.1:{port}/api/v1/health")
+            raise AssertionError("a 17th connection was served")
+        except urllib.error.HTTPError as e:
+            assert e.code == 503
+        for s in held:
+            s.close()
+        held.clear()
+        time.sleep(0.5)
+        assert get(f"http://127.0.0.1:{port}/api/v1/health")[0] == 200
+    finally:
+        for s in held:
+            s.close()
+        stop(proc)

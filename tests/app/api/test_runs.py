@@ -1,7 +1,9 @@
 import csv
 import io
 import sqlite3
+import time
 
+import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
@@ -147,3 +149,30 @@ def test_an_error_quotes_only_an_excerpt_of_a_huge_input(client):
     r = client.post("/api/v1/configs", json={"name": "n" * 200_000, "pitch_rad": 0.6,
                                              "wind_mps": 5.0})  # fmt: skip
     assert r.status_code == 422 and len(r.text) < 2_000 and "characters)" in r.json()["detail"]
+
+
+def test_replays_share_one_encoding_and_are_bounded(client):
+    from starlette.websockets import WebSocketDisconnect
+
+    replays = client.app.state.replays
+    replays.max_open = 2
+    run_id = wait_for_run(client, client.post("/api/v1/runs", json=FLIGHT).json()["id"])["id"]
+    with (
+        client.websocket_connect(f"/api/v1/runs/{run_id}/stream?speed=0.1") as a,
+        client.websocket_connect(f"/api/v1/runs/{run_id}/stream?speed=0.1") as b,
+    ):
+        assert a.receive_json()["type"] == b.receive_json()["type"] == "samples"
+        assert replays.open == 2 and len(replays._replays) == 1  # one encoding for both
+        with (
+            pytest.raises(WebSocketDisconnect) as info,
+            client.websocket_connect(f"/api/v1/runs/{run_id}/stream?speed=0") as c,
+        ):
+            c.receive_json()
+        assert info.value.code == 1013 and "at most 2" in info.value.reason
+    deadline = time.monotonic() + 10  # a hang guard: the next paced send is 5 s away
+    while replays.open:
+        assert time.monotonic() < deadline, "a replay outlived its client"
+        time.sleep(0.02)
+    with client.websocket_connect(f"/api/v1/runs/{run_id}/stream?speed=0") as ws:
+        messages = [ws.receive_json() for _ in range(3)]
+        assert [m["type"] for m in messages] == ["samples"] * 3  # a slot again

@@ -43,14 +43,20 @@ def test_a_run_grows_in_the_scene_in_chunks(client):
     duration = run["summary"]["flight_time_s"] / 10.0  # played at 10x real time
     deadline = time.monotonic() + duration + 10
     impact = f"/runs/{run_id}/rocket/impact"
-    while scene.server.scene.get_handle_by_name(impact) is None:
+    handle = scene.server.scene.get_handle_by_name
+    while (first := handle(f"/runs/{run_id}/rocket/growing/0000")) is None:
+        assert time.monotonic() < deadline, "the run did not start to grow"
+        time.sleep(0.02)
+    # Each chunk is its own node while it grows: no update resends the whole path.
+    assert len(first.points) < 0.1 * len(run["series"]["t"])
+    while handle(impact) is None:
         assert time.monotonic() < deadline, "the run was not drawn"
         time.sleep(0.1)
     chunks = int(duration * UPDATES_PER_S)
     assert scene.updates_sent >= chunks - 1
-    # Each chunk is its own node: no update resends the whole path.
-    first = scene.server.scene.get_handle_by_name(f"/runs/{run_id}/rocket/0000")
-    assert first is not None and len(first.points) < 0.1 * len(run["series"]["t"])
+    # Played, its chunks are one node: a kept run costs two nodes, not hundreds.
+    assert handle(f"/runs/{run_id}/rocket/growing/0000") is None
+    assert len(handle(f"/runs/{run_id}/rocket/path").points) == len(run["series"]["t"]) - 1
     assert client.delete("/api/v1/scene/runs").status_code == 204
     assert scene.server.scene.get_handle_by_name(impact) is None
 

@@ -1,0 +1,90 @@
+"""Run replays over WebSocket, shared: each finished run's messages are encoded once
+and every socket that replays it sends the same text.
+
+Before, each socket parsed the run's whole series from SQLite and sliced it as it
+went: 500 sockets on one run held 500 copies (RSS +300 MB, kept after they
+closed). Now a socket holds an index into one shared tuple of strings; at most
+`keep` runs are encoded at a time (least recently replayed dropped first), and at
+most `max_open` sockets replay at once — the next is told to try again (close
+code 1013), not queued.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from collections import OrderedDict
+from dataclasses import dataclass
+
+from anyio import to_thread
+
+from .db import Database
+
+CHUNK_SAMPLES = 10  # 0.5 s of flight per WebSocket message (at the 0.05 s run step)
+
+
+@dataclass(frozen=True)
+class Replay:
+    """One finished run as the stream sends it: (flight seconds, message) per chunk,
+    then the end message."""
+
+    chunks: tuple[tuple[float, str], ...]
+    end: str
+
+
+def encode(run: dict) -> Replay:
+    series = run["series"]
+    t, n = series["t"], len(series["t"])
+    chunks = []
+    for start in range(0, n, CHUNK_SAMPLES):
+        stop = min(start + CHUNK_SAMPLES, n - 1)
+        body = {k: v[start : start + CHUNK_SAMPLES] for k, v in series.items()}
+        chunks.append((t[stop] - t[start], json.dumps({"type": "samples", **body})))
+    return Replay(tuple(chunks), json.dumps({"type": "end", "summary": run["summary"]}))
+
+
+class Busy(Exception):
+    """Every replay slot is taken."""
+
+
+class ReplayCache:
+    def __init__(self, db: Database, *, keep: int = 8, max_open: int = 100) -> None:
+        self._db = db
+        self._keep = keep
+        self.max_open = max_open
+        self._open = 0
+        self._replays: OrderedDict[int, Replay] = OrderedDict()
+        self._loading: dict[int, asyncio.Future[Replay]] = {}
+
+    @property
+    def open(self) -> int:
+        return self._open
+
+    def acquire(self) -> None:
+        """Take a slot for one socket (release it when the socket ends)."""
+        if self._open >= self.max_open:
+            raise Busy(f"{self._open} replays are open (at most {self.max_open}); try again later")
+        self._open += 1
+
+    def release(self) -> None:
+        self._open -= 1
+
+    async def replay(self, run: dict) -> Replay:
+        """The finished run's messages, encoded once (off the event loop) and shared."""
+        run_id = run["id"]
+        if run_id in self._replays:
+            self._replays.move_to_end(run_id)
+            return self._replays[run_id]
+        if run_id not in self._loading:  # one encoding however many sockets ask at once
+            self._loading[run_id] = asyncio.ensure_future(self._load(run_id))
+        return await asyncio.shield(self._loading[run_id])
+
+    async def _load(self, run_id: int) -> Replay:
+        try:
+            replay = await to_thread.run_sync(lambda: encode(self._db.get_run(run_id)))
+            self._replays[run_id] = replay
+            while len(self._replays) > self._keep:
+                self._replays.popitem(last=False)
+            return replay
+        finally:
+            del self._loading[run_id]
