@@ -16,11 +16,8 @@ import contextlib
 import ctypes
 import ctypes.util
 import gc
-import logging
 
 from anyio import to_thread
-
-log = logging.getLogger(__name__)
 
 THREADS = 16  # AnyIO's default is 40: on 2 cores more threads only queue on the GIL
 TICK_S = 1.0
@@ -40,10 +37,6 @@ def _libc_function(name: str):
         return getattr(ctypes.CDLL(lib), name)
     except (OSError, AttributeError):
         return None
-
-
-def _malloc_trim():
-    return _libc_function("malloc_trim")
 
 
 def limit_malloc_arenas() -> None:
@@ -70,7 +63,7 @@ def _give_back(trim) -> None:
 class Housekeeping:
     def __init__(self) -> None:
         self._task: asyncio.Task | None = None
-        self._trim = _malloc_trim()
+        self._trim = _libc_function("malloc_trim")
 
     def start(self) -> None:
         to_thread.current_default_thread_limiter().total_tokens = THREADS

@@ -126,9 +126,8 @@ class LiveScene:
                 # Played: its chunks become one node. 20 kept runs were 7,400 chunk
                 # nodes (and as many messages kept for every new viewer): +70 MB RSS.
                 scene.remove_by_name(f"/runs/{run_id}/{name}/growing")
-                segments = np.stack([points[:-1], points[1:]], axis=1).astype(np.float32)
                 scene.add_line_segments(
-                    f"/runs/{run_id}/{name}/path", segments, color,
+                    f"/runs/{run_id}/{name}/path", _segments(points, 0, len(points) - 1), color,
                     thickness=4.0, thickness_units="screen",
                 )  # fmt: skip
                 scene.add_icosphere(
@@ -140,8 +139,12 @@ class LiveScene:
     def _draw_chunk(scene, run_id, paths, k, a, b) -> None:
         for name, (points, color) in paths.items():
             # Only the new part: segments a..b, so no frame resends the whole path.
-            segments = np.stack([points[a:b], points[a + 1 : b + 1]], axis=1)
             scene.add_line_segments(
-                f"/runs/{run_id}/{name}/growing/{k:04d}", segments.astype(np.float32), color,
+                f"/runs/{run_id}/{name}/growing/{k:04d}", _segments(points, a, b), color,
                 thickness=4.0, thickness_units="screen",
             )  # fmt: skip
+
+
+def _segments(points: np.ndarray, a: int, b: int) -> np.ndarray:
+    """The path's segments from point a to point b, as viser draws them."""
+    return np.stack([points[a:b], points[a + 1 : b + 1]], axis=1).astype(np.float32)

@@ -2,9 +2,9 @@
 and every socket that replays it sends the same text.
 
 Before, each socket parsed the run's whole series from SQLite and sliced it as it
-went: 500 sockets on one run held 500 copies (RSS +300 MB, kept after they
-closed, in the soak test). Now a socket holds an index into one shared tuple of strings; at most
-`keep` runs are encoded at a time (least recently replayed dropped first), and at
+went: 500 sockets on one run held 500 copies (RSS +310 MB in the soak, kept
+after they closed). Now a socket holds an index into one shared tuple of strings;
+at most `keep` runs are encoded at a time (least recently replayed dropped first), and at
 most `max_open` sockets replay at once — the next is told to try again (close
 code 1013), not queued.
 """
