@@ -29,6 +29,8 @@ def _describe(err, prefix: str, skip_locations: tuple[str, ...]) -> str:
         message = message.removeprefix("Value error, ")
     elif err["type"] == "extra_forbidden":
         message = "unknown field"
+    elif (bound := _bound(err)) is not None:
+        message = bound
     else:
         message = message[0].lower() + message[1:]
     got = (
@@ -36,6 +38,23 @@ def _describe(err, prefix: str, skip_locations: tuple[str, ...]) -> str:
     )
     where = ".".join(part for part in (prefix, field) if part)
     return f"{where}: {message}{got}" if where else f"{message}{got}"
+
+
+# A bound's error type: the context key of its limit, and its words.
+_BOUNDS = {
+    "greater_than": ("gt", "greater than"),
+    "greater_than_equal": ("ge", "greater than or equal to"),
+    "less_than": ("lt", "less than"),
+    "less_than_equal": ("le", "less than or equal to"),
+}
+
+
+def _bound(err) -> str | None:
+    """A bound's message with its limit as a person reads it: 0.0174533, not
+    pydantic's repr 0.017453292519943295 (gamma0's 1 degree, in rad)."""
+    key, words = _BOUNDS.get(err["type"], (None, ""))
+    limit = err.get("ctx", {}).get(key)
+    return f"input should be {words} {limit:.6g}" if isinstance(limit, float) else None
 
 
 def _excerpt(value, limit: int = 40) -> str:

@@ -11,7 +11,7 @@ LAUNCH = {"name": "A", "pitch_rad": 0.785, "wind_mps": 10.0}
 
 # (field, value, what the one-line message must hold)
 IMPLAUSIBLE = [
-    ("pitch_rad", 1e-300, "pitch_rad: input should be greater than or equal to 0.0174"),
+    ("pitch_rad", 1e-300, "pitch_rad: input should be greater than or equal to 0.0174533 (got"),
     ("pitch_rad", math.radians(86), "pitch_rad: input should be less than or equal to 1.48"),
     ("range_m", 99.0, "range_m: input should be greater than or equal to 100"),
     ("range_m", 100_001.0, "range_m: input should be less than or equal to 100000"),
