@@ -21,7 +21,7 @@ from device.spec import PARAMETERS
 from sim import FlightConfig, Vehicle, solve_pitch
 
 from .errors import describe_validation_error
-from .schemas import LaunchInputs
+from .schemas import LAUNCH_FIELDS, LaunchInputs
 
 
 @dataclass(frozen=True)
@@ -95,12 +95,18 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
 
 
 def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:
-    """A configuration as it was saved: its own vehicle, gamma0 and block."""
-    launch_inputs = LaunchInputs(
+    """A configuration as it was saved: its own vehicle, gamma0 and block. Not checked
+    again: a push is history, read as it was even if today's bounds would refuse it
+    (`resolve` checks a configuration before it is used again)."""
+    launch_inputs = LaunchInputs.model_construct(
         **{k: v for k, v in inputs.items() if k in LaunchInputs.model_fields}
     )
     values = {row["name"]: float(row["value"]) for row in derived["parameters"]}
-    return Launch(launch_inputs, Vehicle(**derived["vehicle"]), derived["pitch_rad"], values)
+    # (JSON has no tuples: the inertia and spin vectors come back as lists.)
+    vehicle = Vehicle.model_construct(
+        **{k: tuple(v) if isinstance(v, list) else v for k, v in derived["vehicle"].items()}
+    )
+    return Launch(launch_inputs, vehicle, derived["pitch_rad"], values)
 
 
 def launch_inputs(fields: dict[str, Any]) -> LaunchInputs:
@@ -138,4 +144,13 @@ def resolve(body, db, vehicle: Vehicle) -> tuple[Launch, dict[str, Any] | None]:
             detail=f"configuration {row['id']} was saved by an earlier version and is "
             "incomplete: edit and save it",
         )
+    try:  # saved under older bounds, it is not flown or pushed under today's
+        LaunchInputs(**{k: v for k, v in row["inputs"].items() if k in LAUNCH_FIELDS})
+        Vehicle(**row["derived"]["vehicle"])
+    except ValidationError as exc:
+        raise HTTPException(
+            status.HTTP_409_CONFLICT,
+            detail=f"configuration {row['id']} was saved with a value outside today's "
+            f"bounds ({describe_validation_error(exc)}): edit and save it",
+        ) from None
     return stored_launch(row["inputs"], row["derived"]), row

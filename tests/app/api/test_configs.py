@@ -114,3 +114,20 @@ def test_a_name_must_be_readable(client):
         client.post("/api/v1/configs", json={**BODY, "name": "Batterie Süd – γ 30°"}).status_code
         == 201
     )
+
+
+def test_a_configuration_saved_under_older_bounds_is_refused_not_a_500(client):
+    saved = client.post(
+        "/api/v1/configs", json={"name": "old bounds", "pitch_rad": 0.785, "wind_mps": 10.0}
+    ).json()
+    db = client.app.state.db  # as an earlier version, whose gamma0 went down to 0, stored it
+    db._run(
+        "UPDATE configs SET body = json_set(body, '$.pitch_rad', 0.01) WHERE id = ?",
+        (saved["id"],),
+    )
+    assert client.get(f"/api/v1/configs/{saved['id']}").status_code == 200
+    for path in ("/api/v1/runs", "/api/v1/device/push/preview", "/api/v1/device/push"):
+        r = client.post(path, json={"config_id": saved["id"]})
+        assert r.status_code == 409, (path, r.text)
+        assert "outside today's bounds (pitch_rad: input should be greater" in r.json()["detail"]
+        assert r.json()["detail"].endswith("edit and save it")
