@@ -33,7 +33,7 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
     expect(page.locator("#runs tbody tr").first).to_contain_text("battery A")
 
     page.click("#push")  # a preview first: nothing is written yet
-    expect(page.locator("#push-preview")).to_be_visible()
+    expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)  # it asks the unit
     expect(page.locator("#preview-summary")).to_contain_text("changes 11 of 11")
     expect(page.locator("#preview-table tbody tr", has_text="pitch_rad")).to_contain_text("30.406°")
     assert api.get("/device").json()["active_crc32"] is None
@@ -116,9 +116,9 @@ def test_loading_a_saved_configuration_keeps_its_target(page, api):
     expect(page.locator("#range")).to_have_value("10500")
     expect(page.locator("#pitch")).to_have_value("0.55")
     expect(page.locator("#reference-wind")).to_have_value("")
-    page.click("#push")
+    page.click("#push")  # the preview waits for the saves still queued and asks the unit
     expect(page.locator("#preview-table tbody tr", has_text="target_range_m")).to_contain_text(
-        "10,500"
+        "10,500", timeout=15_000
     )
     page.click("#push-confirm")
     expect(page.locator("#readback tbody tr", has_text="target_range_m")).to_contain_text("10500")
