@@ -11,14 +11,11 @@ another id (late answers to an earlier try) are discarded.
 
 from __future__ import annotations
 
-import select
-import socket
 import struct
 import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-
-import serial
+from typing import TextIO
 
 from sim import FlightConfig
 
@@ -35,6 +32,8 @@ from .spec import (
     ParamStatus,
     StartMode,
 )
+from .trace import Trace
+from .transport import Link, LinkError, SerialLike, SerialLink, open_link
 
 
 class DeviceError(Exception):
@@ -157,27 +156,37 @@ class StreamEnd:
 
 
 class DeviceClient:
-    def __init__(self, url: str, *, timeout_s: float = 0.3, retries: int = 4) -> None:
+    """One link to a unit. `timeout_s` is one try's wait for an answer; a request
+    makes `retries` + 1 tries and never takes longer than their sum, whatever
+    arrives meanwhile. `port`: an already open pyserial port object to use instead
+    of opening `url` (only its public API is used). `trace`: a text file that gets
+    one line per frame (see `device.trace`), or a Trace."""
+
+    def __init__(
+        self,
+        url: str,
+        *,
+        timeout_s: float = 0.3,
+        retries: int = 4,
+        port: SerialLike | None = None,
+        trace: TextIO | Trace | None = None,
+    ) -> None:
         self.url = url
         self.timeout_s = timeout_s
         self.retries = retries
         self._reader = protocol.FrameReader()
         self._frames: list[bytes] = []  # split off the stream, not yet decoded
         self._next_id = 1
+        self._trace = Trace(trace) if trace is not None and not isinstance(trace, Trace) else trace
         try:
-            # Non-blocking reads; _receive waits on the descriptor instead, so a reply
-            # is handled the moment it arrives, whatever the transport.
-            self._port = serial.serial_for_url(url, baudrate=115200, timeout=0)
-        except (serial.SerialException, OSError, ValueError) as exc:
+            self._link: Link = SerialLink(port) if port is not None else open_link(url)
+        except LinkError as exc:
             raise DeviceError(f"cannot open {url}: {exc}") from None
-        sock = _underlying_socket(self._port)
-        if sock is not None:  # without it a request/reply round trip costs ~50-100 ms
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
     # -- plumbing -------------------------------------------------------------
 
     def close(self) -> None:
-        self._port.close()
+        self._link.close()
 
     def __enter__(self) -> DeviceClient:
         return self
@@ -188,42 +197,60 @@ class DeviceClient:
     def _send(self, msg_type: MsgType, **fields) -> int:
         request_id = self._next_id
         self._next_id = (self._next_id % 0xFFFF) + 1
+        data = protocol.encode(msg_type, request_id, **fields)
+        if self._trace:
+            self._trace.frame(">", data, protocol.decode(data[:-1]))
         try:
-            self._port.write(protocol.encode(msg_type, request_id, **fields))
-            self._port.flush()
-        except (serial.SerialException, OSError) as exc:
+            self._link.write(data)
+        except LinkError as exc:
             raise DeviceError(
                 f"{self.url}: link lost while sending {msg_type.name}: {exc}"
             ) from None
         return request_id
 
-    def _receive(self, deadline: float) -> protocol.Message | None:
-        """The next valid frame before the deadline; corrupted frames are skipped.
-        A deadline already past still takes what the link holds now (a poll)."""
-        while True:
-            while self._frames:
-                try:
-                    return protocol.decode(self._frames.pop(0))
-                except protocol.FrameError:
-                    continue  # corrupted on the way: the request will be retried
-            remaining = max(0.0, deadline - time.monotonic())
+    def _decoded(self) -> protocol.Message | None:
+        """The next valid frame already split off the link; corrupted ones are skipped."""
+        while self._frames:
+            raw = self._frames.pop(0)
             try:
-                ready, _, _ = select.select([self._port.fileno()], [], [], remaining)
-                data = self._port.read(4096) if ready else b""
-            except (serial.SerialException, OSError, ValueError) as exc:
-                raise DeviceError(f"{self.url}: link lost: {exc}") from None
-            if data:
-                self._frames.extend(self._reader.feed(data))
-            elif remaining <= 0.0 or not ready:
-                if ready:  # readable but empty: the peer closed the link
-                    raise DeviceError(f"{self.url}: link lost: closed by the device")
-                if time.monotonic() >= deadline:
-                    return None
+                msg = protocol.decode(raw)
+            except protocol.FrameError as exc:
+                if self._trace:
+                    self._trace.frame("<", raw + b"\x00", None, str(exc))
+                continue  # corrupted on the way: the request will be retried
+            if self._trace:
+                self._trace.frame("<", raw + b"\x00", msg)
+            return msg
+        return None
+
+    def _read(self, wait: bool) -> None:
+        try:
+            data = self._link.read(wait)
+        except LinkError as exc:
+            raise DeviceError(f"{self.url}: link lost: {exc}") from None
+        if data:
+            self._frames.extend(self._reader.feed(data))
+
+    def _receive(self, deadline: float | None) -> protocol.Message | None:
+        """The next valid frame before the deadline, or None once it has passed: the
+        clock is read before every frame and every read, so no traffic extends it.
+        `deadline` None: a poll, only what the link holds now, without waiting."""
+        if deadline is None:
+            if (msg := self._decoded()) is not None:
+                return msg
+            self._read(wait=False)
+            return self._decoded()
+        while time.monotonic() < deadline:
+            if (msg := self._decoded()) is not None:
+                return msg
+            self._read(wait=True)
+        return None
 
     def _request(self, msg_type: MsgType, reply: MsgType, **fields) -> protocol.Message:
+        overall = time.monotonic() + self.timeout_s * (self.retries + 1)
         for _ in range(self.retries + 1):
             request_id = self._send(msg_type, **fields)
-            deadline = time.monotonic() + self.timeout_s
+            deadline = min(time.monotonic() + self.timeout_s, overall)
             while (msg := self._receive(deadline)) is not None:
                 if msg.request_id != request_id:
                     continue  # a late reply to an earlier try, or a stray sample
@@ -231,9 +258,11 @@ class DeviceClient:
                     raise DeviceRefused(msg_type, Nak(msg.reason))
                 if msg.type == reply:
                     return msg
+            if time.monotonic() >= overall:
+                break
         raise DeviceTimeout(
-            f"{self.url}: no answer to {msg_type.name} after {self.retries + 1} tries "
-            f"of {self.timeout_s:g} s"
+            f"{self.url}: no answer to {msg_type.name} within "
+            f"{self.timeout_s * (self.retries + 1):g} s ({self.retries + 1} tries)"
         )
 
     # -- the protocol ---------------------------------------------------------
@@ -349,8 +378,10 @@ class ReferenceStream:
 
     def __iter__(self) -> Iterator[Sample]:
         expected = 0
+        # The wait for the next sample of this stream: other frames do not extend it.
+        deadline = time.monotonic() + self.timeout_s
         while self.end is None:
-            msg = self._client._receive(time.monotonic() + self.timeout_s)
+            msg = self._client._receive(deadline)
             if msg is None:
                 raise DeviceTimeout(
                     f"{self._client.url}: reference stream stalled after {expected} samples"
@@ -368,16 +399,20 @@ class ReferenceStream:
                 self._client.stop()
                 raise SequenceGap(f"sample {msg.seq} arrived where {expected} was due")
             expected += 1
+            deadline = time.monotonic() + self.timeout_s
             yield Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m)
 
     def poll(self, limit: int = 64) -> list[Sample]:
         """Up to `limit` samples that have arrived, without waiting. Unlike
         iteration, a gap is not an error here: a real-time loop holds the last
         value and counts it. The limit bounds the work of one call when a fast
-        stream has filled the link."""
+        stream has filled the link; frames of no interest count too (4 per
+        sample), so a peer flooding other frames cannot hold the call."""
         out: list[Sample] = []
-        while self.end is None and len(out) < limit:
-            msg = self._client._receive(time.monotonic())
+        for _ in range(4 * limit):
+            if self.end is not None or len(out) >= limit:
+                break
+            msg = self._client._receive(None)
             if msg is None:
                 break
             if msg.request_id != self.request_id:
@@ -387,15 +422,3 @@ class ReferenceStream:
             elif msg.type == MsgType.SAMPLE:
                 out.append(Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m))
         return out
-
-
-def _underlying_socket(port) -> socket.socket | None:
-    """The TCP socket behind a socket:// (or spy://socket://) pyserial port."""
-    seen = 0
-    while port is not None and seen < 4:
-        sock = getattr(port, "_socket", None)
-        if isinstance(sock, socket.socket):
-            return sock
-        port = getattr(port, "_orignal", None) or getattr(port, "_original", None)
-        seen += 1
-    return None

@@ -63,12 +63,20 @@ def _add_launch(p: argparse.ArgumentParser, required: bool) -> None:
 
 
 def _add_port(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--port", required=True, metavar="URL", help="tty path, socket://HOST:PORT")
+    p.add_argument(
+        "--port", required=True, metavar="URL", help="tty path, COM3, socket://HOST:PORT"
+    )
+    p.add_argument(
+        "--trace",
+        type=argparse.FileType("w", encoding="utf-8"),
+        metavar="FILE",
+        help="write every frame to FILE: time, direction, decoded message, hex",
+    )
 
 
-def _client(url: str) -> DeviceClient:
+def _client(args: argparse.Namespace) -> DeviceClient:
     try:
-        return DeviceClient(url)
+        return DeviceClient(args.port, trace=args.trace)
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
 
@@ -96,7 +104,7 @@ def run_emulate(args: argparse.Namespace) -> None:
 
 
 def run_info(args: argparse.Namespace) -> None:
-    with _client(args.port) as dev:
+    with _client(args) as dev:
         info = dev.hello()
     if args.json:
         print_json(info.as_dict())
@@ -121,7 +129,7 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
 
 def run_push(args: argparse.Namespace) -> None:
     _, values = _block(args)
-    with _client(args.port) as dev:
+    with _client(args) as dev:
         dev.hello()
         result = dev.push(values)
     if args.json:
@@ -147,9 +155,9 @@ def run_push(args: argparse.Namespace) -> None:
     )
 
 
-def verify(url: str, vehicle) -> dict:
+def verify(args: argparse.Namespace, vehicle) -> dict:
     """The self-test: push the calibration point, stream, compare with the Python RM."""
-    with _client(url) as dev:
+    with _client(args) as dev:
         return self_test(dev, FlightConfig(vehicle=vehicle))
 
 
@@ -158,7 +166,7 @@ def verify_held(args: argparse.Namespace) -> dict:
     stream matches the model."""
     config, values = _block(args)
     expected = crc_of(values)
-    with _client(args.port) as dev:
+    with _client(args) as dev:
         info = dev.hello()
         if not info.configured or info.active_crc32 != expected:
             held = f"0x{info.active_crc32:08X}" if info.configured else "no active set"
@@ -179,7 +187,7 @@ def run_verify(args: argparse.Namespace) -> None:
         raise InputError(
             "--range and --wind: give both to verify a configuration, or neither for the self-test"
         )
-    result = verify_held(args) if all(given) else verify(args.port, vehicle_from(args))
+    result = verify_held(args) if all(given) else verify(args, vehicle_from(args))
     if args.json:
         print_json(result)
     else:

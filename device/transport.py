@@ -1,0 +1,150 @@
+"""How bytes reach the unit: a serial port (through pyserial's public API only) or
+a TCP connection, behind one small interface the client reads with a deadline.
+
+No `select()` on a serial port's file descriptor and no pyserial private attribute:
+Windows' serial backend has neither, and a read must never outlast its caller's
+deadline whatever the transport. A serial read waits at most READ_SLICE_S, so the
+caller sees its clock again at that rate even when nothing arrives; a read that
+finds bytes returns them at once.
+"""
+
+from __future__ import annotations
+
+import select
+import socket
+from typing import Protocol
+from urllib.parse import urlsplit
+
+import serial
+
+READ_SLICE_S = 0.02  # the longest one read waits before its caller's deadline is checked
+READ_CHUNK = 4096  # the most bytes one read returns: a flood is handled in bounded pieces
+WRITE_TIMEOUT_S = 1.0  # a unit that stops reading fails the write instead of hanging it
+CONNECT_TIMEOUT_S = 3.0
+BAUD_RATE = 115200  # the Due's programming port; native USB and TCP ignore it
+
+
+class LinkError(Exception):
+    """The link failed or was closed by the other end; the message says which."""
+
+
+class SerialLike(Protocol):
+    """The part of pyserial's public port API this module uses (any OS's backend)."""
+
+    timeout: float | None
+    write_timeout: float | None
+
+    @property
+    def in_waiting(self) -> int: ...
+
+    def read(self, size: int = 1) -> bytes: ...
+
+    def write(self, data: bytes) -> int | None: ...
+
+    def flush(self) -> None: ...
+
+    def reset_input_buffer(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class SerialLink:
+    """A pyserial port: a tty path, COM3, rfc2217://, spy:///dev/tty..., loop://."""
+
+    def __init__(self, port: SerialLike) -> None:
+        self._port = port
+        port.timeout = READ_SLICE_S
+        port.write_timeout = WRITE_TIMEOUT_S
+
+    @classmethod
+    def open(cls, url: str) -> SerialLink:
+        try:
+            return cls(serial.serial_for_url(url, baudrate=BAUD_RATE, timeout=READ_SLICE_S,
+                                             write_timeout=WRITE_TIMEOUT_S))  # fmt: skip
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise LinkError(str(exc)) from None
+
+    def read(self, wait: bool) -> bytes:
+        """What has arrived, up to READ_CHUNK bytes; with `wait`, up to READ_SLICE_S
+        for the first byte, else nothing unless bytes are already there."""
+        try:
+            waiting = self._port.in_waiting
+            if not waiting and not wait:
+                return b""
+            return self._port.read(max(1, min(waiting, READ_CHUNK)))
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise LinkError(str(exc)) from None
+
+    def write(self, data: bytes) -> None:
+        try:
+            self._port.write(data)
+            self._port.flush()
+        except serial.SerialTimeoutException:
+            raise LinkError(f"the unit took no bytes for {WRITE_TIMEOUT_S:g} s") from None
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise LinkError(str(exc)) from None
+
+    def discard_input(self) -> None:
+        """Drop bytes another program left unread on the port (a serial port keeps them)."""
+        try:
+            self._port.reset_input_buffer()
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise LinkError(str(exc)) from None
+
+    def close(self) -> None:
+        self._port.close()
+
+
+class TcpLink:
+    """socket://HOST:PORT, opened here rather than through pyserial so that it can set
+    TCP_NODELAY (without it a request/reply round trip costs 50-100 ms)."""
+
+    def __init__(self, url: str) -> None:
+        parts = urlsplit(url)
+        try:
+            host, port = parts.hostname, parts.port
+        except ValueError:
+            host, port = None, None
+        if not host or port is None or parts.path or parts.query:
+            raise LinkError(f"{url}: expected socket://HOST:PORT")
+        try:
+            self._sock = socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S)
+        except OSError as exc:
+            raise LinkError(f"could not connect to {host}:{port}: {exc}") from None
+        self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._sock.settimeout(WRITE_TIMEOUT_S)  # bounds sendall; reads wait in select
+
+    def read(self, wait: bool) -> bytes:
+        try:
+            ready, _, _ = select.select([self._sock], [], [], READ_SLICE_S if wait else 0)
+            if not ready:
+                return b""
+            data = self._sock.recv(READ_CHUNK)
+        except OSError as exc:
+            raise LinkError(str(exc)) from None
+        if not data:
+            raise LinkError("closed by the unit")
+        return data
+
+    def write(self, data: bytes) -> None:
+        try:
+            self._sock.sendall(data)
+        except TimeoutError:
+            raise LinkError(f"the unit took no bytes for {WRITE_TIMEOUT_S:g} s") from None
+        except OSError as exc:
+            raise LinkError(str(exc)) from None
+
+    def discard_input(self) -> None:
+        """Nothing to drop: a new connection starts empty."""
+
+    def close(self) -> None:
+        self._sock.close()
+
+
+Link = SerialLink | TcpLink
+
+
+def open_link(url: str) -> Link:
+    if url.startswith("socket://"):
+        return TcpLink(url)
+    return SerialLink.open(url)
