@@ -32,15 +32,16 @@ class DeviceLink:
     def emulated(self) -> bool:
         return self._emulator is not None
 
-    def call(self, work, wait_s: float | None = None) -> Any:
+    def call(self, work, wait_s: float | None = None, session: bool = True) -> Any:
         """Run work(client) on a fresh connection; DeviceError propagates. `wait_s`:
-        how long to wait for the link if other work holds it (DeviceBusy after)."""
+        how long to wait for the link if other work holds it (DeviceBusy after).
+        `session` False: a status read (HELLO, STATUS), which stops nothing."""
         if self.url is None:
             raise DeviceError("no device configured")
         if not self._lock.acquire(timeout=-1 if wait_s is None else wait_s):
             raise DeviceBusy(f"{self.url}: busy with {self.holder or 'other work'}")
         try:
-            with DeviceClient(self.url, timeout_s=0.5, retries=3) as client:
+            with DeviceClient(self.url, timeout_s=0.5, retries=3, session=session) as client:
                 return work(client)
         finally:
             self._lock.release()

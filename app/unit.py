@@ -88,7 +88,7 @@ class UnitTracker:
         self._worker.shutdown(wait=False, cancel_futures=True)
 
     def _link_call(self, work: Callable[[DeviceClient], Any], wait_s: float | None = None,
-                   holder: str | None = None) -> Any:  # fmt: skip
+                   holder: str | None = None, session: bool = True) -> Any:  # fmt: skip
         def held(client: DeviceClient) -> Any:
             self.link.holder = holder  # what a caller who cannot wait is told
             try:
@@ -97,7 +97,7 @@ class UnitTracker:
                 self.link.holder = None
 
         try:
-            return self.link.call(held, wait_s)
+            return self.link.call(held, wait_s, session)
         except DeviceError as exc:
             if type(exc) in (DeviceError, DeviceTimeout):  # no answer, not a refusal
                 self.silent = str(exc)
@@ -114,8 +114,9 @@ class UnitTracker:
 
         return self._link_call(observed)
 
-    def hello(self, wait_s: float | None = None) -> DeviceInfo:
-        return self._link_call(self._observed_hello, wait_s)
+    def hello(self, wait_s: float | None = None, session: bool = True) -> DeviceInfo:
+        """HELLO; `session` False for a status poll (it opens no session, stops nothing)."""
+        return self._link_call(self._observed_hello, wait_s, session=session)
 
     def _observed_hello(self, client: DeviceClient) -> DeviceInfo:
         try:

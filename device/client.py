@@ -1,16 +1,19 @@
 """The host side of the device protocol: one typed client for every transport.
 
-    with DeviceClient("socket://127.0.0.1:3333") as dev:     # or /dev/ttyACM0, spy://...
+    with DeviceClient("socket://127.0.0.1:3333") as dev:     # or /dev/ttyACM0, COM3
         info = dev.hello()
         result = dev.push(parameters_for(config))
         for sample in dev.stream_reference(): ...
 
-Every request is retried on timeout with a fresh request id; replies carrying
-another id (late answers to an earlier try) are discarded.
+Opening a client starts a session (SESSION): the unit stops any stream or check a
+departed host left and starts again from its active set. Every request is retried
+on timeout with a fresh request id; replies carrying another id (late answers to
+an earlier try) are discarded.
 """
 
 from __future__ import annotations
 
+import math
 import struct
 import time
 from collections.abc import Iterator, Mapping
@@ -20,77 +23,60 @@ from typing import TextIO
 from sim import FlightConfig
 
 from . import protocol
+from .errors import (
+    CommitRefused,
+    CrcMismatch,
+    DeviceBusy,
+    DeviceError,
+    DeviceRefused,
+    DeviceTimeout,
+    FlightFailed,
+    ProtocolMismatch,
+    PushFailed,
+    RefusedValue,
+    SequenceGap,
+)
 from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for
 from .spec import (
+    MAX_FLIGHT_TIME_S,
     PARAM_INDEX,
     PARAMETERS,
     PROTOCOL_VERSION,
     TABLE_CRC32,
     CommitStatus,
+    EndStatus,
     MsgType,
     Nak,
     ParamStatus,
     StartMode,
+    UnitState,
 )
 from .trace import Trace
-from .transport import Link, LinkError, SerialLike, SerialLink, open_link
+from .transport import Link, LinkError, SerialLike, SerialLink, TcpLink, open_link
 
+__all__ = [
+    "CommitRefused",
+    "CrcMismatch",
+    "DeviceBusy",
+    "DeviceClient",
+    "DeviceError",
+    "DeviceInfo",
+    "DeviceRefused",
+    "DeviceTimeout",
+    "FlightFailed",
+    "ProtocolMismatch",
+    "PushFailed",
+    "RefusedValue",
+    "SequenceGap",
+    "SessionStart",
+    "UnitStatus",
+]
 
-class DeviceError(Exception):
-    """Base of every device-layer failure; the message says what and where."""
-
-
-class DeviceTimeout(DeviceError):
-    pass
-
-
-class ProtocolMismatch(DeviceError):
-    pass
-
-
-class RefusedValue(DeviceError):
-    def __init__(self, name: str, value: float, status: ParamStatus, staged: float) -> None:
-        param = PARAMETERS[PARAM_INDEX[name]] if name in PARAM_INDEX else None
-        allowed = f"; allowed {param.allowed()}" if param else ""
-        super().__init__(
-            f"{name}: device refused {value!r} ({status.name.lower()}{allowed}); "
-            f"it keeps {staged!r}"
-        )
-        self.name, self.value, self.status, self.staged = name, value, status, staged
-
-
-class CommitRefused(DeviceError):
-    def __init__(self, status: CommitStatus, active_crc32: int) -> None:
-        super().__init__(
-            f"commit refused: {status.name.lower()}; the active set is unchanged "
-            f"(CRC32 0x{active_crc32:08X})"
-        )
-        self.status, self.active_crc32 = status, active_crc32
-
-
-class CrcMismatch(CommitRefused):
-    """The device's CRC32 of its staged block is not the host's: nothing was activated."""
-
-
-class DeviceRefused(DeviceError):
-    """The device answered NAK."""
-
-    def __init__(self, request: MsgType, reason: Nak) -> None:
-        super().__init__(f"device refused {request.name}: {reason.name.lower()}")
-        self.request, self.reason = request, reason
-
-
-class SequenceGap(DeviceError):
-    pass
-
-
-class PushFailed(DeviceError):
-    """The unit answered, but the block did not become active as sent."""
-
-
-class DeviceBusy(DeviceError):
-    """The link is in use by other work (a HIL run, a verify stream) for longer than
-    the caller may wait."""
+# The longest a COMMIT may go on checking its flight, however often the unit says
+# "checking": the Due needs about 186 s for the worst set (1,000 s at 1 ms steps,
+# 15,600 instructions a step at 84 MHz); a peer that says it forever is given up.
+COMMIT_CHECK_LIMIT_S = 300.0
+BUSY_RETRY_S = 0.1  # between session starts a TCP unit answered busy
 
 
 def _bits(value: float) -> bytes:
@@ -155,12 +141,37 @@ class StreamEnd:
     landing_range_m: float
 
 
+@dataclass(frozen=True)
+class SessionStart:
+    """What opening the session ended: a stream a departed host had left running."""
+
+    was_streaming: bool
+    stopped_samples: int
+    sessions: int  # session starts since the unit booted, this one included
+
+
+@dataclass(frozen=True)
+class UnitStatus:
+    """STATUS: what the unit is doing and what it has counted since boot. Reading it
+    changes nothing and stops nothing."""
+
+    configured: bool
+    active_crc32: int
+    state: UnitState
+    sessions: int
+    streams_dropped: int  # ended because the peer stopped taking bytes
+    frames_lost: int  # frames the link did not take in time
+    flights_failed: int  # streams or checks ended by the RM's guard
+    busy_refused: int  # requests of a second connection answered busy
+
+
 class DeviceClient:
     """One link to a unit. `timeout_s` is one try's wait for an answer; a request
     makes `retries` + 1 tries and never takes longer than their sum, whatever
     arrives meanwhile. `port`: an already open pyserial port object to use instead
     of opening `url` (only its public API is used). `trace`: a text file that gets
-    one line per frame (see `device.trace`), or a Trace."""
+    one line per frame (see `device.trace`), or a Trace. `session`: start a session
+    (False: a status reader, HELLO and STATUS only, which stops nothing)."""
 
     def __init__(
         self,
@@ -170,6 +181,8 @@ class DeviceClient:
         retries: int = 4,
         port: SerialLike | None = None,
         trace: TextIO | Trace | None = None,
+        session: bool = True,
+        commit_limit_s: float = COMMIT_CHECK_LIMIT_S,
     ) -> None:
         self.url = url
         self.timeout_s = timeout_s
@@ -178,10 +191,18 @@ class DeviceClient:
         self._frames: list[bytes] = []  # split off the stream, not yet decoded
         self._next_id = 1
         self._trace = Trace(trace) if trace is not None and not isinstance(trace, Trace) else trace
+        self.commit_limit_s = commit_limit_s
         try:
             self._link: Link = SerialLink(port) if port is not None else open_link(url)
         except LinkError as exc:
             raise DeviceError(f"cannot open {url}: {exc}") from None
+        self.session: SessionStart | None = None
+        if session:
+            try:
+                self.session = self._start_session()
+            except BaseException:
+                self._link.close()
+                raise
 
     # -- plumbing -------------------------------------------------------------
 
@@ -197,9 +218,11 @@ class DeviceClient:
     def _send(self, msg_type: MsgType, **fields) -> int:
         request_id = self._next_id
         self._next_id = (self._next_id % 0xFFFF) + 1
-        data = protocol.encode(msg_type, request_id, **fields)
+        # A leading delimiter too: whatever partial frame the unit holds (a departed
+        # host's, line noise) ends there, and this frame is read whole.
+        data = b"\x00" + protocol.encode(msg_type, request_id, **fields)
         if self._trace:
-            self._trace.frame(">", data, protocol.decode(data[:-1]))
+            self._trace.frame(">", data, protocol.decode(data[1:-1]))
         try:
             self._link.write(data)
         except LinkError as exc:
@@ -246,24 +269,56 @@ class DeviceClient:
             self._read(wait=True)
         return None
 
+    def _await(
+        self, request: MsgType, request_id: int, reply: MsgType, deadline: float
+    ) -> protocol.Message | None:
+        """The reply to `request_id` before the deadline; NAK raises DeviceRefused."""
+        while (msg := self._receive(deadline)) is not None:
+            if msg.request_id != request_id:
+                continue  # a late reply to an earlier try, or a stray sample
+            if msg.type == MsgType.NAK:
+                raise DeviceRefused(request, Nak(msg.reason))
+            if msg.type == reply:
+                return msg
+        return None
+
     def _request(self, msg_type: MsgType, reply: MsgType, **fields) -> protocol.Message:
         overall = time.monotonic() + self.timeout_s * (self.retries + 1)
         for _ in range(self.retries + 1):
             request_id = self._send(msg_type, **fields)
             deadline = min(time.monotonic() + self.timeout_s, overall)
-            while (msg := self._receive(deadline)) is not None:
-                if msg.request_id != request_id:
-                    continue  # a late reply to an earlier try, or a stray sample
-                if msg.type == MsgType.NAK:
-                    raise DeviceRefused(msg_type, Nak(msg.reason))
-                if msg.type == reply:
-                    return msg
+            if (msg := self._await(msg_type, request_id, reply, deadline)) is not None:
+                return msg
             if time.monotonic() >= overall:
                 break
         raise DeviceTimeout(
             f"{self.url}: no answer to {msg_type.name} within "
             f"{self.timeout_s * (self.retries + 1):g} s ({self.retries + 1} tries)"
         )
+
+    def _start_session(self) -> SessionStart:
+        """SESSION, as the unit's holder. A TCP unit answers a second connection busy:
+        a host that has just hung up may not be gone yet, so it is asked again on a
+        new connection for one request's budget before DeviceBusy."""
+        give_up = time.monotonic() + self.timeout_s * (self.retries + 1)
+        while True:
+            self._link.discard_input()  # bytes a departed program left unread on the port
+            try:
+                r = self._request(MsgType.SESSION, MsgType.SESSION_REPLY)
+                return SessionStart(bool(r.was_streaming), r.stopped_samples, r.sessions)
+            except DeviceRefused as exc:
+                if exc.reason in (Nak.UNKNOWN_TYPE, Nak.BAD_VERSION):
+                    self.hello()  # an older firmware: ProtocolMismatch says which
+                if exc.reason != Nak.BUSY:
+                    raise
+            if time.monotonic() >= give_up or not isinstance(self._link, TcpLink):
+                raise DeviceBusy(
+                    f"{self.url}: the unit is in use by another connection; try again when "
+                    "that host has finished"
+                )
+            time.sleep(BUSY_RETRY_S)
+            self._link.close()
+            self._link = TcpLink(self.url)
 
     # -- the protocol ---------------------------------------------------------
 
@@ -288,6 +343,19 @@ class DeviceClient:
             )
         return info
 
+    def status(self) -> UnitStatus:
+        r = self._request(MsgType.STATUS, MsgType.STATUS_REPLY)
+        return UnitStatus(
+            configured=bool(r.configured),
+            active_crc32=r.active_crc32,
+            state=UnitState(r.state),
+            sessions=r.sessions,
+            streams_dropped=r.streams_dropped,
+            frames_lost=r.frames_lost,
+            flights_failed=r.flights_failed,
+            busy_refused=r.busy_refused,
+        )
+
     def get(self, name: str) -> float:
         r = self._request(MsgType.PARAM_GET, MsgType.PARAM_VALUE, index=PARAM_INDEX[name])
         return r.value
@@ -305,7 +373,23 @@ class DeviceClient:
         return r.value
 
     def commit(self, staged_crc32: int) -> int:
-        r = self._request(MsgType.COMMIT, MsgType.COMMIT_REPLY, staged_crc32=staged_crc32)
+        """Activate the staged set if its CRC32 is `staged_crc32`. The unit first flies
+        it to check it lands, answering "checking" every COMMIT_PROGRESS_S; each of
+        those renews the wait, up to `commit_limit_s` in all. A try whose answers
+        stop is sent again (a check already done answers at once)."""
+        limit = time.monotonic() + self.commit_limit_s
+        wait = self.timeout_s * (self.retries + 1)
+        r = None
+        while r is None:
+            r = self._request(MsgType.COMMIT, MsgType.COMMIT_REPLY, staged_crc32=staged_crc32)
+            while r is not None and CommitStatus(r.status) == CommitStatus.CHECKING:
+                if time.monotonic() >= limit:
+                    raise DeviceTimeout(
+                        f"{self.url}: the unit was still checking the set's flight after "
+                        f"{self.commit_limit_s:g} s"
+                    )
+                deadline = min(time.monotonic() + wait, limit)
+                r = self._await(MsgType.COMMIT, r.request_id, MsgType.COMMIT_REPLY, deadline)
         status = CommitStatus(r.status)
         if status == CommitStatus.CRC_MISMATCH:
             raise CrcMismatch(status, r.active_crc32)
@@ -366,7 +450,9 @@ class DeviceClient:
 
 
 class ReferenceStream:
-    """Samples of one START, in order; `end` is set once the RM has landed."""
+    """Samples of one START, in order; `end` is set once the RM has landed. An END
+    from the RM's own guard (no landing) raises FlightFailed; a stream longer than
+    any flight the unit may fly is stopped and refused."""
 
     def __init__(self, client: DeviceClient, request_id: int, period: float, timeout: float):
         self._client = client
@@ -375,6 +461,23 @@ class ReferenceStream:
         self.timeout_s = timeout
         self.end: StreamEnd | None = None
         self.active_crc32: int | None = None
+        # t = 0, one per period up to MAX_FLIGHT_TIME_S, and the one that passes it.
+        self.max_samples = math.ceil(MAX_FLIGHT_TIME_S / period) + 2 if period > 0 else 0
+
+    def _ended(self, msg: protocol.Message) -> None:
+        status = EndStatus(msg.status) if msg.status in EndStatus._value2member_map_ else None
+        if status != EndStatus.LANDED:
+            self.end = StreamEnd(msg.samples, math.nan, math.nan)
+            raise FlightFailed(self._client.url, status or EndStatus.NOT_FINITE, msg.samples)
+        self.end = StreamEnd(msg.samples, msg.landing_time_s, msg.landing_range_m)
+
+    def _check_length(self, samples: int) -> None:
+        if samples > self.max_samples:
+            self._client.stop()
+            raise SequenceGap(
+                f"{self._client.url}: the stream passed {self.max_samples} samples, more than "
+                f"a {MAX_FLIGHT_TIME_S:g} s flight has at {self.sample_period_s:g} s: stopped"
+            )
 
     def __iter__(self) -> Iterator[Sample]:
         expected = 0
@@ -389,7 +492,7 @@ class ReferenceStream:
             if msg.request_id != self.request_id:
                 continue
             if msg.type == MsgType.END:
-                self.end = StreamEnd(msg.samples, msg.landing_time_s, msg.landing_range_m)
+                self._ended(msg)
                 if msg.samples != expected:
                     raise SequenceGap(f"END reports {msg.samples} samples, {expected} arrived")
                 return
@@ -399,6 +502,7 @@ class ReferenceStream:
                 self._client.stop()
                 raise SequenceGap(f"sample {msg.seq} arrived where {expected} was due")
             expected += 1
+            self._check_length(expected)
             deadline = time.monotonic() + self.timeout_s
             yield Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m)
 
@@ -418,7 +522,8 @@ class ReferenceStream:
             if msg.request_id != self.request_id:
                 continue
             if msg.type == MsgType.END:
-                self.end = StreamEnd(msg.samples, msg.landing_time_s, msg.landing_range_m)
+                self._ended(msg)
             elif msg.type == MsgType.SAMPLE:
+                self._check_length(msg.seq + 1)
                 out.append(Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m))
         return out

@@ -87,6 +87,8 @@ def render() -> str:
     out += _enum("ParamStatus", spec.ParamStatus)
     out += _enum("CommitStatus", spec.CommitStatus)
     out += _enum("StartMode", spec.StartMode)
+    out += _enum("EndStatus", spec.EndStatus)
+    out += _enum("UnitState", spec.UnitState)
     for msg in spec.MESSAGES:
         out += _message(msg)
     out += [
@@ -144,6 +146,8 @@ def render_tables() -> str:
         ("PARAM_VALUE status", spec.ParamStatus),
         ("COMMIT_REPLY status", spec.CommitStatus),
         ("START modes", spec.StartMode),
+        ("END status", spec.EndStatus),
+        ("STATUS_REPLY state", spec.UnitState),
     ):
         codes = ", ".join(f"{m.value} `{m.name.lower()}`" for m in enum)
         out += ["", f"**{title}:** {codes}."]

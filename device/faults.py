@@ -68,6 +68,10 @@ class FaultyLink:
         self._closed.set()
         self._listener.close()
         for s in self._sockets:
+            # shutdown first: a close() does not wake a thread blocked in recv() on
+            # it, and the connection would stay open (the unit answers "busy" then).
+            with contextlib.suppress(OSError):
+                s.shutdown(socket.SHUT_RDWR)
             with contextlib.suppress(OSError):
                 s.close()
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import struct
+import sys
 import zlib
 from dataclasses import dataclass
 from enum import IntEnum
@@ -20,10 +21,17 @@ from annotated_types import Ge, Gt, Le, Lt
 
 from sim import FlightConfig, Vehicle, bounds
 from sim import atmosphere as isa
+from sim.flight import MAX_FLIGHT_TIME_S
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 MAX_BODY = 48  # bytes of message body, the largest body below
 FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
+
+# Sessions and the unit's bounds (see PROTOCOL.md, "Sessions").
+WRITE_TIMEOUT_S = 1.0  # the longest the unit waits for room to write one frame
+IDLE_TIMEOUT_S = 10.0  # a TCP connection silent this long, with nothing running, is closed
+GUEST_TIMEOUT_S = 1.0  # a second TCP connection waits this long for its first request
+COMMIT_PROGRESS_S = 0.1  # while a COMMIT checks the flight: a "checking" reply this often
 
 
 class MsgType(IntEnum):
@@ -33,11 +41,15 @@ class MsgType(IntEnum):
     COMMIT = 0x04
     START = 0x05
     STOP = 0x06
+    SESSION = 0x07
+    STATUS = 0x08
     HELLO_REPLY = 0x81
     PARAM_VALUE = 0x83
     COMMIT_REPLY = 0x84
     START_REPLY = 0x85
     STOP_REPLY = 0x86
+    SESSION_REPLY = 0x87
+    STATUS_REPLY = 0x88
     SAMPLE = 0x90
     END = 0x91
     NAK = 0xFF
@@ -50,7 +62,7 @@ class Nak(IntEnum):
     UNKNOWN_TYPE = 2
     BAD_VERSION = 3  # protocol version byte differs
     NOT_CONFIGURED = 4  # START before any COMMIT
-    BUSY = 5  # not allowed while streaming
+    BUSY = 5  # not allowed while streaming or checking, or another connection holds the unit
     BAD_ARGUMENT = 6  # e.g. an unknown START mode
 
 
@@ -58,7 +70,8 @@ class ParamStatus(IntEnum):
     OK = 0
     OUT_OF_RANGE = 1  # refused, the staged value is unchanged
     UNKNOWN_INDEX = 2
-    BUSY = 3  # refused while streaming
+    BUSY = 3  # refused while streaming or checking a COMMIT
+    NOT_FINITE = 4  # NaN, infinite or subnormal: refused, the staged value is unchanged
 
 
 class CommitStatus(IntEnum):
@@ -66,6 +79,24 @@ class CommitStatus(IntEnum):
     CRC_MISMATCH = 1  # the host's CRC32 is not the staged block's: nothing changes
     INVALID_SET = 2  # fails a cross-parameter rule (fuel heavier than the rocket)
     BUSY = 3
+    NOT_FINITE = 4  # a staged value is NaN, infinite or subnormal
+    FLIGHT_NOT_FINITE = 5  # the reference flight's state stops being finite
+    FLIGHT_TOO_LONG = 6  # the reference flight does not land within MAX_FLIGHT_TIME_S
+    CHECKING = 7  # not an answer yet: the unit is flying the set to check it lands
+
+
+class EndStatus(IntEnum):
+    """How a reference stream ended (END); anything but LANDED is the RM's own guard."""
+
+    LANDED = 0
+    NOT_FINITE = 1  # the state stopped being finite: the stream ends there
+    TOO_LONG = 2  # no impact within MAX_FLIGHT_TIME_S
+
+
+class UnitState(IntEnum):
+    IDLE = 0
+    STREAMING = 1
+    CHECKING = 2  # flying a committed set before it becomes active
 
 
 class StartMode(IntEnum):
@@ -104,6 +135,23 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
     MsgType.START_REPLY: (("active_crc32", "u32"), ("sample_period_s", "f64")),
     MsgType.STOP: (),
     MsgType.STOP_REPLY: (("samples_sent", "u32"),),
+    MsgType.SESSION: (),
+    MsgType.SESSION_REPLY: (
+        ("stopped_samples", "u32"),  # samples of a stream this session start ended
+        ("was_streaming", "u8"),
+        ("sessions", "u32"),  # session starts since boot, this one included
+    ),
+    MsgType.STATUS: (),
+    MsgType.STATUS_REPLY: (
+        ("configured", "u8"),
+        ("active_crc32", "u32"),
+        ("state", "u8"),  # UnitState
+        ("sessions", "u32"),
+        ("streams_dropped", "u32"),  # ended because the peer stopped taking bytes
+        ("frames_lost", "u32"),  # frames the link did not take within WRITE_TIMEOUT_S
+        ("flights_failed", "u32"),  # streams or checks the RM's guard ended
+        ("busy_refused", "u32"),  # requests of a second connection answered busy
+    ),
     MsgType.SAMPLE: (
         ("seq", "u32"),
         ("t_s", "f64"),
@@ -111,9 +159,19 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("y_m", "f64"),
         ("f_m", "f64"),
     ),
-    MsgType.END: (("samples", "u32"), ("landing_time_s", "f64"), ("landing_range_m", "f64")),
+    MsgType.END: (
+        ("samples", "u32"),
+        ("landing_time_s", "f64"),
+        ("landing_range_m", "f64"),
+        ("status", "u8"),  # EndStatus
+    ),
     MsgType.NAK: (("reason", "u8"), ("rejected_type", "u8")),
 }
+
+
+def is_normal(value: float) -> bool:
+    """Finite and not subnormal (0 is normal here): what the unit takes as a value."""
+    return math.isfinite(value) and (value == 0.0 or abs(value) >= sys.float_info.min)
 
 
 def body_format(msg: MsgType) -> str:
@@ -137,7 +195,7 @@ class Param:
     description: str
 
     def accepts(self, value: float) -> bool:
-        if not math.isfinite(value):
+        if not is_normal(value):
             return False
         low = value >= self.minimum if self.min_inclusive else value > self.minimum
         high = value <= self.maximum if self.max_inclusive else value < self.maximum
@@ -235,6 +293,12 @@ CONSTANTS = {
     # The vehicle's cross-field rules, checked at COMMIT as sim.bounds does.
     "MAX_PROPELLANT_FRACTION": bounds.MAX_PROPELLANT_FRACTION,
     "MAX_IDEAL_DELTA_V_MPS": bounds.MAX_IDEAL_DELTA_V_MPS,
+    # The RM's own guard: a flight not down by then ends (END too_long).
+    "MAX_FLIGHT_TIME_S": MAX_FLIGHT_TIME_S,
+    "WRITE_TIMEOUT_S": WRITE_TIMEOUT_S,
+    "IDLE_TIMEOUT_S": IDLE_TIMEOUT_S,
+    "GUEST_TIMEOUT_S": GUEST_TIMEOUT_S,
+    "COMMIT_PROGRESS_S": COMMIT_PROGRESS_S,
 }
 
 

@@ -67,7 +67,7 @@ def device_status(unit: UnitTracker, db) -> DeviceStatus:
     info, error = None, None
     if busy is None:  # (a HELLO now would wait for the HIL run or self-test to end)
         try:
-            info = unit.hello(wait_s=STATUS_WAIT_S)
+            info = unit.hello(wait_s=STATUS_WAIT_S, session=False)
         except DeviceBusy as exc:
             busy = f"the link is busy ({exc})"
         except DeviceError as exc:

@@ -68,15 +68,20 @@ def _add_port(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--trace",
-        type=argparse.FileType("w", encoding="utf-8"),
         metavar="FILE",
         help="write every frame to FILE: time, direction, decoded message, hex",
     )
 
 
 def _client(args: argparse.Namespace) -> DeviceClient:
+    trace = None
+    if args.trace is not None:
+        try:  # (closed when the command exits)
+            trace = open(args.trace, "w", encoding="utf-8")  # noqa: SIM115
+        except OSError as exc:
+            raise InputError(f"--trace: cannot write {args.trace}: {exc.strerror}") from None
     try:
-        return DeviceClient(args.port, trace=args.trace)
+        return DeviceClient(args.port, trace=trace)
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
 

@@ -14,6 +14,7 @@ import pytest
 
 from app.cli import main
 from device.params import crc_of, parameters_for
+from device.spec import PROTOCOL_VERSION
 from sim import FlightConfig, solve_pitch
 
 
@@ -51,7 +52,7 @@ def test_emulate_prints_the_url_first(emulate):
 
 def test_info(capsys, emulate):
     info = run_json(capsys, "device", "info", "--port", emulate)
-    assert info["protocol_version"] == 1
+    assert info["protocol_version"] == PROTOCOL_VERSION
     assert info["board"] in ("host-tcp", "host-pty")
 
 

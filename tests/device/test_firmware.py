@@ -62,7 +62,7 @@ def test_out_of_range_is_refused_and_keeps_the_old_value(client):
         client.set("pitch_rad", 2.0)
     assert info.value.status == ParamStatus.OUT_OF_RANGE
     assert info.value.staged == 0.7
-    assert "pitch_rad: device refused 2.0" in str(info.value)
+    assert "pitch_rad: the unit refused 2.0: out of range; allowed [" in str(info.value)
     assert client.get("pitch_rad") == 0.7
     for bad in (float("nan"), float("inf")):
         with pytest.raises(RefusedValue):

@@ -3,11 +3,9 @@ it keeps its deadline whatever arrives, and uses only pyserial's public API."""
 
 from __future__ import annotations
 
-import random
-import socket
+import signal
 import subprocess
 import sys
-import threading
 import time
 from contextlib import contextmanager
 
@@ -21,74 +19,44 @@ from device.params import parameters_for
 from device.spec import MsgType
 from device.trace import Trace
 from sim import FlightConfig
+from tests.device.hostile_peer import FLOOD_S
 
-FLOOD_S = 30.0  # a peer floods this long at most, then hangs up (the test's hang guard)
-GUARD_S = 8.0  # far above every budget below, far below the flood
-
-
-def _random_bytes(rng: random.Random, _n: int) -> bytes:
-    return rng.randbytes(4096)
-
-
-def _foreign_samples(_rng: random.Random, n: int) -> bytes:
-    """Valid SAMPLE frames for a request id no client here sends (id 0 is never used)."""
-    return b"".join(
-        protocol.encode(MsgType.SAMPLE, 0, seq=n + i, t_s=0.01 * i, x_m=1.0, y_m=2.0, f_m=3.0)
-        for i in range(64)
-    )
+GUARD_S = 8.0  # far above every budget below, far below the peer's FLOOD_S
 
 
 @contextmanager
-def flooding_peer(chunk, answer_start: bool = False):
-    """A TCP peer that sends chunk(rng, n) without pause until the client leaves.
-    With `answer_start`, it first answers a START as a unit would, then floods."""
-    listener = socket.create_server(("127.0.0.1", 0))
-    stop = threading.Event()
-    errors: list[BaseException] = []
-
-    def serve() -> None:
-        try:
-            flood()
-        except BaseException as exc:  # shown by the test, not lost in a thread
-            errors.append(exc)
-
-    def flood() -> None:
-        conn, _ = listener.accept()
-        conn.settimeout(1.0)
-        rng, n, end = random.Random(7), 0, time.monotonic() + FLOOD_S
-        if answer_start:
-            reader = protocol.FrameReader()
-            while not stop.is_set() and time.monotonic() < end:
-                frames = reader.feed(conn.recv(4096))
-                starts = [m for m in map(protocol.decode, frames) if m.type == MsgType.START]
-                if starts:
-                    reply = protocol.encode(MsgType.START_REPLY, starts[0].request_id,
-                                            active_crc32=1, sample_period_s=0.01)  # fmt: skip
-                    conn.sendall(reply)
-                    break
-        try:
-            while not stop.is_set() and time.monotonic() < end:
-                conn.sendall(chunk(rng, n))
-                n += 64
-        except OSError:
-            pass  # the client left
-        finally:
-            conn.close()
-
-    thread = threading.Thread(target=serve, daemon=True)
-    thread.start()
+def flooding_peer(kind: str, answer: tuple[MsgType, ...] = ()):
+    """A peer in its own process (so that it competes for the CPU, not for this
+    interpreter's lock) that answers `answer`, in order, then floods `kind`."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tests.device.hostile_peer", kind, *(m.name for m in answer)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
     try:
-        yield f"socket://127.0.0.1:{listener.getsockname()[1]}"
+        port = int(proc.stdout.readline())
+        yield f"socket://127.0.0.1:{port}"
     finally:
-        stop.set()
-        thread.join(timeout=FLOOD_S + 5)
-        listener.close()
-    assert not errors, f"the peer failed: {errors!r}"
+        proc.terminate()
+        _, err = proc.communicate(timeout=FLOOD_S + 5)
+    assert proc.returncode in (0, -signal.SIGTERM), f"the peer failed: {err}"
 
 
-@pytest.mark.parametrize("chunk", [_random_bytes, _foreign_samples], ids=["random", "foreign"])
+@pytest.mark.parametrize("chunk", ["random", "foreign"])
+def test_opening_a_session_keeps_its_deadline_while_a_peer_floods(chunk):
+    with flooding_peer(chunk) as url:
+        start = time.monotonic()
+        with pytest.raises(DeviceTimeout, match=r"no answer to SESSION within 1\.5 s"):
+            DeviceClient(url, timeout_s=0.3, retries=4)
+        elapsed = time.monotonic() - start
+    assert elapsed < GUARD_S, f"the 1.5 s budget took {elapsed:.1f} s"
+
+
+@pytest.mark.parametrize("chunk", ["random", "foreign"])
 def test_a_request_keeps_its_deadline_while_a_peer_floods(chunk):
-    with flooding_peer(chunk) as url, DeviceClient(url, timeout_s=0.3, retries=4) as dev:
+    with (
+        flooding_peer(chunk, answer=(MsgType.SESSION,)) as url,
+        DeviceClient(url, timeout_s=0.3, retries=4) as dev,
+    ):
         start = time.monotonic()
         with pytest.raises(DeviceTimeout, match=r"no answer to HELLO within 1\.5 s"):
             dev.hello()
@@ -99,7 +67,7 @@ def test_a_request_keeps_its_deadline_while_a_peer_floods(chunk):
 def test_a_stream_stalls_out_while_a_peer_floods_other_frames():
     """Frames of no interest do not count as the stream's samples arriving."""
     with (
-        flooding_peer(_foreign_samples, answer_start=True) as url,
+        flooding_peer("foreign", answer=(MsgType.SESSION, MsgType.START)) as url,
         DeviceClient(url, timeout_s=1.0) as dev,
     ):
         stream = dev.stream_reference(sample_timeout_s=0.5)
@@ -111,13 +79,13 @@ def test_a_stream_stalls_out_while_a_peer_floods_other_frames():
 
 
 def test_the_command_line_gives_up_on_a_flooding_peer_with_one_line():
-    with flooding_peer(_random_bytes) as url:
+    with flooding_peer("random") as url:
         start = time.monotonic()
         proc = subprocess.run([sys.executable, "-m", "app.cli", "device", "info", "--port", url],
                               capture_output=True, text=True, timeout=FLOOD_S)  # fmt: skip
         elapsed = time.monotonic() - start
     assert proc.returncode != 0
-    assert "no answer to HELLO" in proc.stderr and "Traceback" not in proc.stderr
+    assert "no answer to SESSION" in proc.stderr and "Traceback" not in proc.stderr
     assert elapsed < GUARD_S + 5  # (the interpreter's start-up included)
 
 
@@ -174,6 +142,7 @@ def test_trace_writes_one_line_per_frame(tmp_path):
         )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     lines = trace.read_text().splitlines()
+    assert " > SESSION #1 " in lines[0] and " < SESSION_REPLY #1 " in lines[1]
     assert any(" > HELLO #" in line for line in lines)
     reply = next(line for line in lines if " < HELLO_REPLY #" in line)
     assert "board: 'host-tcp'" in reply
@@ -181,6 +150,7 @@ def test_trace_writes_one_line_per_frame(tmp_path):
     float(stamp)
     hex_bytes = rest.split(" | ")[1].split()
     assert hex_bytes[-1] == "00" and all(len(b) == 2 for b in hex_bytes)
+    assert lines[0].split(" | ")[1].startswith("00 ")  # a host frame leads with a delimiter
     assert protocol.decode(bytes.fromhex("".join(hex_bytes[:-1]))).type == MsgType.HELLO_REPLY
 
 
@@ -188,11 +158,10 @@ def test_a_trace_of_a_flood_is_bounded(tmp_path):
     out = tmp_path / "flood.txt"
     with (
         out.open("w") as f,
-        flooding_peer(_random_bytes) as url,
-        DeviceClient(url, timeout_s=0.2, retries=0, trace=Trace(f, max_lines=50)) as dev,
+        flooding_peer("random") as url,
         pytest.raises(DeviceTimeout),
     ):
-        dev.hello()
+        DeviceClient(url, timeout_s=0.2, retries=0, trace=Trace(f, max_lines=50))
     lines = out.read_text().splitlines()
     assert len(lines) == 51 and lines[-1].endswith("trace stopped after 50 lines")
     assert "bad frame" in lines[1]

@@ -17,7 +17,9 @@ def test_protocol_doc_tables_are_current():
 
 def test_check_mode_reports_a_stale_header(tmp_path, monkeypatch):
     stale = tmp_path / "protocol_generated.h"
-    stale.write_text(codegen.render().replace("kProtocolVersion = 1", "kProtocolVersion = 9"))
+    current = f"kProtocolVersion = {spec.PROTOCOL_VERSION};"
+    assert current in codegen.render()
+    stale.write_text(codegen.render().replace(current, "kProtocolVersion = 99;"))
     monkeypatch.setattr(codegen, "HEADER", stale)
     assert codegen.main(["--check"]) == 1
     monkeypatch.setattr(codegen, "HEADER", codegen.HEADER)

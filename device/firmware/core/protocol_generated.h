@@ -9,10 +9,10 @@
 namespace ocs {
 namespace proto {
 
-constexpr uint8_t kProtocolVersion = 1;
+constexpr uint8_t kProtocolVersion = 2;
 constexpr size_t kMaxBody = 48;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x893E1D4Bu;
+constexpr uint32_t kTableCrc32 = 0xC60044F0u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -21,11 +21,15 @@ enum class MsgType : uint8_t {
   kCommit = 0x04,
   kStart = 0x05,
   kStop = 0x06,
+  kSession = 0x07,
+  kStatus = 0x08,
   kHelloReply = 0x81,
   kParamValue = 0x83,
   kCommitReply = 0x84,
   kStartReply = 0x85,
   kStopReply = 0x86,
+  kSessionReply = 0x87,
+  kStatusReply = 0x88,
   kSample = 0x90,
   kEnd = 0x91,
   kNak = 0xFF,
@@ -45,6 +49,7 @@ enum class ParamStatus : uint8_t {
   kOutOfRange = 0x01,
   kUnknownIndex = 0x02,
   kBusy = 0x03,
+  kNotFinite = 0x04,
 };
 
 enum class CommitStatus : uint8_t {
@@ -52,11 +57,27 @@ enum class CommitStatus : uint8_t {
   kCrcMismatch = 0x01,
   kInvalidSet = 0x02,
   kBusy = 0x03,
+  kNotFinite = 0x04,
+  kFlightNotFinite = 0x05,
+  kFlightTooLong = 0x06,
+  kChecking = 0x07,
 };
 
 enum class StartMode : uint8_t {
   kPaced = 0x00,
   kFast = 0x01,
+};
+
+enum class EndStatus : uint8_t {
+  kLanded = 0x00,
+  kNotFinite = 0x01,
+  kTooLong = 0x02,
+};
+
+enum class UnitState : uint8_t {
+  kIdle = 0x00,
+  kStreaming = 0x01,
+  kChecking = 0x02,
 };
 
 struct HelloMsg {
@@ -249,6 +270,89 @@ struct StopReplyMsg {
   }
 };
 
+struct SessionMsg {
+  static constexpr MsgType kType = MsgType::kSession;
+  static constexpr size_t kSize = 0;
+  void encode(uint8_t* out) const {
+    (void)out;
+  }
+  static bool decode(const uint8_t* in, size_t n, SessionMsg& m) {
+    if (n != kSize) return false;
+    (void)in;
+    (void)m;
+    return true;
+  }
+};
+
+struct SessionReplyMsg {
+  static constexpr MsgType kType = MsgType::kSessionReply;
+  static constexpr size_t kSize = 9;
+  uint32_t stopped_samples;
+  uint8_t was_streaming;
+  uint32_t sessions;
+  void encode(uint8_t* out) const {
+    wire::put_u32(out + 0, stopped_samples);
+    wire::put_u8(out + 4, was_streaming);
+    wire::put_u32(out + 5, sessions);
+  }
+  static bool decode(const uint8_t* in, size_t n, SessionReplyMsg& m) {
+    if (n != kSize) return false;
+    wire::get_u32(in + 0, m.stopped_samples);
+    wire::get_u8(in + 4, m.was_streaming);
+    wire::get_u32(in + 5, m.sessions);
+    return true;
+  }
+};
+
+struct StatusMsg {
+  static constexpr MsgType kType = MsgType::kStatus;
+  static constexpr size_t kSize = 0;
+  void encode(uint8_t* out) const {
+    (void)out;
+  }
+  static bool decode(const uint8_t* in, size_t n, StatusMsg& m) {
+    if (n != kSize) return false;
+    (void)in;
+    (void)m;
+    return true;
+  }
+};
+
+struct StatusReplyMsg {
+  static constexpr MsgType kType = MsgType::kStatusReply;
+  static constexpr size_t kSize = 26;
+  uint8_t configured;
+  uint32_t active_crc32;
+  uint8_t state;
+  uint32_t sessions;
+  uint32_t streams_dropped;
+  uint32_t frames_lost;
+  uint32_t flights_failed;
+  uint32_t busy_refused;
+  void encode(uint8_t* out) const {
+    wire::put_u8(out + 0, configured);
+    wire::put_u32(out + 1, active_crc32);
+    wire::put_u8(out + 5, state);
+    wire::put_u32(out + 6, sessions);
+    wire::put_u32(out + 10, streams_dropped);
+    wire::put_u32(out + 14, frames_lost);
+    wire::put_u32(out + 18, flights_failed);
+    wire::put_u32(out + 22, busy_refused);
+  }
+  static bool decode(const uint8_t* in, size_t n, StatusReplyMsg& m) {
+    if (n != kSize) return false;
+    wire::get_u8(in + 0, m.configured);
+    wire::get_u32(in + 1, m.active_crc32);
+    wire::get_u8(in + 5, m.state);
+    wire::get_u32(in + 6, m.sessions);
+    wire::get_u32(in + 10, m.streams_dropped);
+    wire::get_u32(in + 14, m.frames_lost);
+    wire::get_u32(in + 18, m.flights_failed);
+    wire::get_u32(in + 22, m.busy_refused);
+    return true;
+  }
+};
+
 struct SampleMsg {
   static constexpr MsgType kType = MsgType::kSample;
   static constexpr size_t kSize = 36;
@@ -277,20 +381,23 @@ struct SampleMsg {
 
 struct EndMsg {
   static constexpr MsgType kType = MsgType::kEnd;
-  static constexpr size_t kSize = 20;
+  static constexpr size_t kSize = 21;
   uint32_t samples;
   double landing_time_s;
   double landing_range_m;
+  uint8_t status;
   void encode(uint8_t* out) const {
     wire::put_u32(out + 0, samples);
     wire::put_f64(out + 4, landing_time_s);
     wire::put_f64(out + 12, landing_range_m);
+    wire::put_u8(out + 20, status);
   }
   static bool decode(const uint8_t* in, size_t n, EndMsg& m) {
     if (n != kSize) return false;
     wire::get_u32(in + 0, m.samples);
     wire::get_f64(in + 4, m.landing_time_s);
     wire::get_f64(in + 12, m.landing_range_m);
+    wire::get_u8(in + 20, m.status);
     return true;
   }
 };
@@ -370,6 +477,11 @@ constexpr double kIsaPStratosphere = 5474.877424281043;
 constexpr double kIsaExpStratosphere = -34.1632187826584;
 constexpr double kMaxPropellantFraction = 0.9;
 constexpr double kMaxIdealDeltaVMps = 2000.0;
+constexpr double kMaxFlightTimeS = 1000.0;
+constexpr double kWriteTimeoutS = 1.0;
+constexpr double kIdleTimeoutS = 10.0;
+constexpr double kGuestTimeoutS = 1.0;
+constexpr double kCommitProgressS = 0.1;
 // Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high).
 constexpr double kDensityFitLowM = -500.0;
 constexpr double kDensityFitHighM = 11000.0;

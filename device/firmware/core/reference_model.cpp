@@ -39,9 +39,12 @@ void ReferenceModel::start(const RmParams& p) {
   s_[kX] = s_[kY] = 0.0;
   t_ = 0.0;
   n_ = 0;
+  outcome_ = Outcome::kFlying;
   landed_ = false;
   landing_t_ = landing_x_ = 0.0;
 }
+
+static bool finite(double v) { return v == v && v - v == 0.0; }  // not NaN, not infinite
 
 double ReferenceModel::f_m() const { return sqrt(s_[kX] * s_[kX] + s_[kY] * s_[kY]); }
 
@@ -81,8 +84,8 @@ static double hermite(double h, double y0, double f0, double y1, double f1, doub
          (s3 - s2) * h * f1;
 }
 
-bool ReferenceModel::advance() {
-  if (landed_) return false;
+ReferenceModel::Outcome ReferenceModel::advance() {
+  if (outcome_ != Outcome::kFlying) return outcome_;
   const double t0 = t_;
   const double t1 = static_cast<double>(n_ + 1) * p_.sample_period_s;  // no drift
   double s[kStates];
@@ -93,6 +96,9 @@ bool ReferenceModel::advance() {
     rk4(tb, t1 - tb, false, s);
   } else {
     rk4(t0, t1 - t0, t1 <= tb, s);
+  }
+  for (int i = 0; i < kStates; ++i) {
+    if (!finite(s[i])) return outcome_ = Outcome::kNotFinite;
   }
   if (s[kY] < 0.0) {
     // Locate the impact on the Hermite cubic of y over this period, by bisection.
@@ -108,13 +114,15 @@ bool ReferenceModel::advance() {
     const double u = 0.5 * (lo + hi);
     landing_t_ = t0 + u * h;
     landing_x_ = hermite(h, s_[kX], f0[kX], s[kX], f1[kX], u);
+    if (!finite(landing_t_) || !finite(landing_x_)) return outcome_ = Outcome::kNotFinite;
     landed_ = true;
-    return false;
+    return outcome_ = Outcome::kLanded;
   }
+  if (t1 > m::kMaxFlightTimeS) return outcome_ = Outcome::kTooLong;
   for (int i = 0; i < kStates; ++i) s_[i] = s[i];
   t_ = t1;
   ++n_;
-  return true;
+  return Outcome::kFlying;
 }
 
 }  // namespace ocs

@@ -28,11 +28,16 @@ double isa_density(double altitude_m);
 
 class ReferenceModel {
  public:
+  enum class Outcome : uint8_t { kFlying, kLanded, kNotFinite, kTooLong };
+
   void start(const RmParams& p);
-  // Advances one sample period. Returns false (and sets landed()) when the RM
-  // reached the ground within this period; the state then stays at the last
-  // sample above ground and landing_*() hold the located impact.
-  bool advance();
+  // Advances one sample period. kFlying: a new sample is ready. kLanded: the RM
+  // reached the ground within this period; the state stays at the last sample
+  // above ground and landing_*() hold the located impact. The RM's own guard:
+  // kNotFinite when the state stops being finite, kTooLong past the maximum
+  // flight time; the state stays at the last good sample. Once it is not flying,
+  // it stays so until start().
+  Outcome advance();
 
   uint32_t index() const { return n_; }
   double t() const { return t_; }
@@ -53,6 +58,7 @@ class ReferenceModel {
   double s_[kStates] = {0, 0, 0, 0, 0};
   double t_ = 0;
   uint32_t n_ = 0;
+  Outcome outcome_ = Outcome::kFlying;
   bool landed_ = false;
   double landing_t_ = 0, landing_x_ = 0;
 };

@@ -5,6 +5,7 @@
 //   ocs-device-host --tcp PORT       prints socket://127.0.0.1:PORT (PORT 0: any free)
 //
 // The first line on stdout is the URL to connect to; then it serves until killed.
+// TCP: one connection holds the unit; a second one meanwhile is answered NAK busy.
 #include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -37,20 +38,46 @@ uint64_t now_us() {
   return static_cast<uint64_t>(ts.tv_sec) * 1000000u + static_cast<uint64_t>(ts.tv_nsec) / 1000u;
 }
 
-// Writes whole frames to a non-blocking fd, waiting for room up to a second.
+constexpr uint64_t kWriteTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6);
+constexpr uint64_t kIdleTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kIdleTimeoutS * 1e6);
+constexpr uint64_t kGuestTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kGuestTimeoutS * 1e6);
+
+// Writes whole frames to a non-blocking fd, waiting for room until a deadline
+// (kWriteTimeoutS per frame): a reader that stops reading costs the unit that
+// long once, then its stream is dropped. A frame cut short marks the link, and the
+// next write starts with a 0x00 so that the reader resynchronises there.
 class FdSink : public ocs::Sink {
  public:
   int fd = -1;
+  bool cut = false;
+
   bool write(const uint8_t* data, size_t n) override {
+    if (fd < 0) return false;
+    const uint64_t deadline = now_us() + kWriteTimeoutUs;
+    if (cut) {
+      static const uint8_t delimiter = 0;
+      size_t done = 0;
+      if (!put(&delimiter, 1, deadline, done)) return false;
+      cut = false;
+    }
     size_t done = 0;
-    while (fd >= 0 && done < n) {
+    const bool ok = put(data, n, deadline, done);
+    if (!ok && done > 0) cut = true;
+    return ok;
+  }
+
+ private:
+  bool put(const uint8_t* data, size_t n, uint64_t deadline, size_t& done) {
+    while (done < n) {
       const ssize_t w = ::write(fd, data + done, n - done);
       if (w > 0) { done += static_cast<size_t>(w); continue; }
       if (w < 0 && errno != EAGAIN && errno != EINTR) return false;
+      const uint64_t now = now_us();
+      if (now >= deadline) return false;  // the reader is gone or stuck: drop
       pollfd p{fd, POLLOUT, 0};
-      if (poll(&p, 1, 1000) <= 0) return false;  // the reader is gone or stuck: drop
+      poll(&p, 1, static_cast<int>((deadline - now + 999) / 1000));
     }
-    return done == n;
+    return true;
   }
 };
 
@@ -62,24 +89,107 @@ int poll_timeout_ms(const ocs::Device& dev) {
   return static_cast<int>(due / 1000);
 }
 
-// Serves one open link until it closes (TCP) or forever (pty). Returns on hang-up.
-void serve(ocs::Device& dev, int fd, int listen_fd) {
+// Serves the pty until stopped: a serial line has no connections, the host's
+// SESSION message starts a session.
+void serve_pty(ocs::Device& dev, int fd) {
   uint8_t buf[512];
   while (!g_stop) {
-    pollfd fds[2] = {{fd, POLLIN, 0}, {listen_fd, POLLIN, 0}};
-    if (dev.streaming() && dev.next_due_us(now_us()) == 0) fds[0].events |= POLLOUT;
-    const int ready = poll(fds, listen_fd >= 0 ? 2 : 1, poll_timeout_ms(dev));
+    pollfd p{fd, POLLIN, 0};
+    const int ready = poll(&p, 1, poll_timeout_ms(dev));
     if (ready < 0 && errno != EINTR) return;
-    if (listen_fd >= 0 && (fds[1].revents & POLLIN)) return;  // a new client replaces this one
-    if (fds[0].revents & POLLIN) {
+    if (p.revents & POLLIN) {
       const ssize_t r = read(fd, buf, sizeof buf);
-      if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) return;
       if (r > 0) dev.feed(buf, static_cast<size_t>(r), now_us());
-    } else if (fds[0].revents & (POLLHUP | POLLERR)) {
-      return;
     }
     dev.poll(now_us());
   }
+}
+
+// A second TCP connection while one holds the unit: its requests are answered NAK
+// busy; after the first answer it is shut for writing and drained until it closes
+// (a close with unread bytes would reset it and lose the answer), for at most
+// kGuestTimeoutS in all.
+struct Guest {
+  int fd = -1;
+  bool answered = false;
+  uint64_t deadline_us = 0;
+  ocs::FrameBuffer rx;
+  FdSink sink;
+
+  void open(int other, uint64_t now) {
+    set_nonblocking(other);
+    fd = sink.fd = other;
+    sink.cut = false;
+    answered = false;
+    deadline_us = now + kGuestTimeoutUs;
+    rx.clear();
+  }
+  void close_it() {
+    if (fd < 0) return;
+    uint8_t buf[512];
+    while (read(fd, buf, sizeof buf) > 0) {
+      // drained: a close with unread bytes would reset the connection, answer and all
+    }
+    close(fd);
+    fd = sink.fd = -1;
+  }
+  void on_readable(ocs::Device& dev) {
+    uint8_t buf[512];
+    const ssize_t r = read(fd, buf, sizeof buf);
+    if (r < 0 && (errno == EAGAIN || errno == EINTR)) return;
+    if (r <= 0) return close_it();
+    if (!answered && dev.refuse_guest(rx, buf, static_cast<size_t>(r), sink) > 0) {
+      answered = true;
+      shutdown(fd, SHUT_WR);
+    }
+  }
+};
+
+// Serves one TCP connection until it hangs up, or stays silent for kIdleTimeoutS
+// while nothing runs (a peer that vanished without closing cannot hold the unit).
+// Returns a guest not answered yet: the next holder (its partial frame in `rx`).
+int serve_tcp(ocs::Device& dev, int fd, int listen_fd, ocs::FrameBuffer& rx) {
+  uint8_t buf[512];
+  Guest guest;
+  uint64_t active_us = now_us();
+  while (!g_stop) {
+    // While a guest is being answered, later connections wait in the backlog.
+    pollfd fds[3] = {{fd, POLLIN, 0}, {guest.fd < 0 ? listen_fd : -1, POLLIN, 0},
+                     {guest.fd, POLLIN, 0}};
+    int timeout = poll_timeout_ms(dev);
+    if (guest.fd >= 0) timeout = timeout < 50 ? timeout : 50;
+    const int ready = poll(fds, 3, timeout);
+    if (ready < 0 && errno != EINTR) break;
+    uint64_t now = now_us();
+    // The holder first: when it has just hung up, the next connection is its
+    // successor, not a guest (it waits in the backlog for the accept loop).
+    if (fds[0].revents & POLLIN) {
+      const ssize_t r = read(fd, buf, sizeof buf);
+      if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) break;
+      if (r > 0) {
+        dev.feed(buf, static_cast<size_t>(r), now);
+        active_us = now;
+      }
+    } else if (fds[0].revents & (POLLHUP | POLLERR)) {
+      break;
+    }
+    if (guest.fd >= 0 && (fds[2].revents & (POLLIN | POLLHUP | POLLERR))) guest.on_readable(dev);
+    if (guest.fd >= 0 && now >= guest.deadline_us) guest.close_it();
+    if (fds[1].revents & POLLIN) {
+      const int other = accept(listen_fd, nullptr, nullptr);
+      if (other >= 0) guest.open(other, now);
+    }
+    dev.poll(now_us());
+    now = now_us();
+    if (dev.busy()) active_us = now;
+    else if (now - active_us > kIdleTimeoutUs) break;
+  }
+  if (guest.fd >= 0 && !guest.answered && !g_stop) {
+    rx = guest.rx;
+    return guest.fd;
+  }
+  guest.close_it();
+  return -1;
 }
 
 int run_pty(ocs::Device& dev, FdSink& sink) {
@@ -96,7 +206,7 @@ int run_pty(ocs::Device& dev, FdSink& sink) {
   printf("%s\n", path);
   fflush(stdout);
   sink.fd = master;
-  while (!g_stop) serve(dev, master, -1);
+  serve_pty(dev, master);
   return 0;
 }
 
@@ -114,16 +224,26 @@ int run_tcp(ocs::Device& dev, FdSink& sink, int port) {
   getsockname(ls, reinterpret_cast<sockaddr*>(&addr), &len);
   printf("socket://127.0.0.1:%d\n", ntohs(addr.sin_port));
   fflush(stdout);
+  int next = -1;  // a guest left unanswered when its holder hung up: it holds the unit now
+  ocs::FrameBuffer next_rx;
   while (!g_stop) {
-    pollfd p{ls, POLLIN, 0};
-    if (poll(&p, 1, 200) <= 0) continue;
-    const int client = accept(ls, nullptr, nullptr);
-    if (client < 0) continue;
+    int client = next;
+    next = -1;
+    if (client < 0) {
+      pollfd p{ls, POLLIN, 0};
+      if (poll(&p, 1, 200) <= 0) continue;
+      client = accept(ls, nullptr, nullptr);
+      if (client < 0) continue;
+      next_rx.clear();
+    }
     setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     set_nonblocking(client);
-    dev.reset_link();  // as the ESP32 sketch does for each new client
+    dev.reset_link();  // a connection starts with a clean parser (the ESP32 sketch too)
+    if (next_rx.len > 0) dev.feed(next_rx.bytes, next_rx.len, now_us());  // (no delimiter yet)
     sink.fd = client;
-    serve(dev, client, ls);
+    sink.cut = false;
+    next = serve_tcp(dev, client, ls, next_rx);
+    dev.reset_link();  // a stream belongs to its connection: it ends with it
     sink.fd = -1;
     close(client);
   }

@@ -12,7 +12,8 @@ namespace {
 void print(const char* s) {
   size_t n = 0;
   while (s[n]) ++n;
-  board::uart_write(reinterpret_cast<const uint8_t*>(s), n);
+  size_t written = 0;
+  board::uart_write(reinterpret_cast<const uint8_t*>(s), n, UINT64_MAX, written);  // stdio: waits
 }
 
 void print_u64(uint64_t v) {
@@ -46,7 +47,7 @@ int main() {
   rm.start(p);
   const uint64_t t0 = board::now_us();
   uint64_t steps = 0;
-  while (rm.advance()) ++steps;
+  while (rm.advance() == ocs::ReferenceModel::Outcome::kFlying) ++steps;
   const uint64_t ns = (board::now_us() - t0) * 1000u;  // 1 ns = 1 instruction
   print("rm_steps=");
   print_u64(steps);

@@ -61,12 +61,14 @@ bool uart_read(uint8_t& b) {
   return true;
 }
 
-void uart_write(const uint8_t* data, size_t n) {
-  for (size_t i = 0; i < n; ++i) {
+bool uart_write(const uint8_t* data, size_t n, uint64_t deadline_us, size_t& written) {
+  for (written = 0; written < n; ++written) {
     while (uart0->state & kTxFull) {
+      if (now_us() >= deadline_us) return false;  // nobody takes the bytes: give up
     }
-    uart0->data = data[i];
+    uart0->data = data[written];
   }
+  return true;
 }
 
 }  // namespace board

@@ -8,6 +8,8 @@ namespace board {
 void init();                 // UART0 at 0x40004000 on, SysTick at 1 kHz
 uint64_t now_us();           // from SysTick: milliseconds counted + the current tick
 bool uart_read(uint8_t& b);  // one received byte, if any
-void uart_write(const uint8_t* data, size_t n);  // blocking, waits while TX is full
+// Waits while TX is full, until deadline_us (board clock); false if it passed
+// (`written` bytes went out).
+bool uart_write(const uint8_t* data, size_t n, uint64_t deadline_us, size_t& written);
 
 }  // namespace board

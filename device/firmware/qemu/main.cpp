@@ -1,5 +1,6 @@
 // QEMU mps2-an385 build of the firmware: the Due's Cortex-M3, soft-float, the
-// portable core on CMSDK UART0 (QEMU connects it to a TCP chardev).
+// portable core on CMSDK UART0 (QEMU connects it to a TCP chardev). A UART has no
+// connections: the host's SESSION message starts a session (as on the Due).
 #include "../core/device.h"
 #include "board.h"
 
@@ -9,12 +10,27 @@
 
 namespace {
 
+// Bounded like every build's writes (kWriteTimeoutS per frame): QEMU holds TX full
+// while its chardev cannot pass the bytes on (a client that stopped reading). A
+// frame cut short makes the next write start with a 0x00 (the host resyncs there).
 class UartSink : public ocs::Sink {
  public:
   bool write(const uint8_t* data, size_t n) override {
-    board::uart_write(data, n);
-    return true;
+    const uint64_t deadline =
+        board::now_us() + static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6);
+    size_t written = 0;
+    if (cut_) {
+      static const uint8_t delimiter = 0;
+      if (!board::uart_write(&delimiter, 1, deadline, written)) return false;
+      cut_ = false;
+    }
+    const bool ok = board::uart_write(data, n, deadline, written);
+    if (!ok && written > 0) cut_ = true;
+    return ok;
   }
+
+ private:
+  bool cut_ = false;
 };
 
 UartSink sink;

@@ -1,3 +1,5 @@
+from device.spec import PROTOCOL_VERSION
+
 BODY = {"name": "battery A", "range_m": 11_000.0, "wind_mps": 12.0, "correction": True}
 
 
@@ -75,7 +77,10 @@ def test_the_launch_record_is_for_a_verified_configuration_only(client):
     assert record["config"]["id"] == config["id"] and record["config"]["state"] == "verified"
     assert record["crc32"] == config["derived"]["crc32"]
     assert abs(record["pitch_deg"] - 30.0) < 5 and len(record["parameters"]) == 11
-    assert record["unit"]["board"] == "host-tcp" and record["unit"]["protocol_version"] == 1
+    assert (
+        record["unit"]["board"] == "host-tcp"
+        and record["unit"]["protocol_version"] == PROTOCOL_VERSION
+    )
     assert record["unit"]["active_crc32"] == record["crc32"]
     assert record["verification"]["ok"] and record["verification"]["max_deviation_m"] <= 0.1
     assert record["verified_at"] >= record["pushed_at"]

@@ -8,6 +8,7 @@ from app.main import create_app
 from app.settings import Settings
 from device.client import DeviceClient
 from device.params import crc_of, parameters_for
+from device.spec import PROTOCOL_VERSION
 from sim import FlightConfig, solve_pitch
 
 from .conftest import wait_for_run
@@ -32,7 +33,7 @@ def test_status_and_info_of_the_emulated_device(client):
     assert status["info"]["board"] == "host-tcp"
     assert status["active_crc32"] is None and status["holds"] is None
     assert status["verified"] is False
-    assert client.get("/api/v1/device/info").json()["protocol_version"] == 1
+    assert client.get("/api/v1/device/info").json()["protocol_version"] == PROTOCOL_VERSION
 
 
 def test_push_answers_committed_with_the_readback_and_the_unit_holds_it(client):
@@ -227,7 +228,7 @@ def test_silent_device_is_504(tmp_path, silent_device):
     settings = Settings(database_url=f"sqlite:///{tmp_path}/db", device_url=silent_device)
     with TestClient(create_app(settings)) as c:
         r = c.get("/api/v1/device/info")
-    assert r.status_code == 504 and "no answer to HELLO" in r.json()["detail"]
+    assert r.status_code == 504 and "no answer to SESSION" in r.json()["detail"]
 
 
 def test_a_push_checks_the_previewed_block(client):
