@@ -151,6 +151,8 @@ def render_tables() -> str:
     ):
         codes = ", ".join(f"{m.value} `{m.name.lower()}`" for m in enum)
         out += ["", f"**{title}:** {codes}."]
+    out += ["", "### Limits", "", "| name | value |", "|---|---|"]
+    out += [f"| {name} | {spec.CONSTANTS[name]:g} |" for name in spec.LIMITS]
     out += ["", "### Parameters", "", "| index | name | unit | allowed | default | meaning |",
             "|---|---|---|---|---|---|"]  # fmt: skip
     for p in spec.PARAMETERS:

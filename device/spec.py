@@ -300,6 +300,16 @@ CONSTANTS = {
     "GUEST_TIMEOUT_S": GUEST_TIMEOUT_S,
     "COMMIT_PROGRESS_S": COMMIT_PROGRESS_S,
 }
+# The constants PROTOCOL.md names (its "Limits" table).
+LIMITS = (
+    "WRITE_TIMEOUT_S",
+    "IDLE_TIMEOUT_S",
+    "GUEST_TIMEOUT_S",
+    "COMMIT_PROGRESS_S",
+    "MAX_FLIGHT_TIME_S",
+    "MAX_PROPELLANT_FRACTION",
+    "MAX_IDEAL_DELTA_V_MPS",
+)
 
 
 # The troposphere density as a polynomial for the firmware's RM: exp and log in

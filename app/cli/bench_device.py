@@ -1,14 +1,51 @@
-"""The device's share of `ocsbench bench`: the lockstep HIL sweep and the
-real-time loop's period error at 100 Hz and 1 kHz, against the host emulator."""
+"""The device's share of `ocsbench bench`: each link's round trip, push (with
+the unit's flight check) and fast-mode flight on the host and QEMU builds; the
+lockstep HIL sweep and the real-time loop's period error at 100 Hz and 1 kHz,
+against the host emulator."""
 
 from __future__ import annotations
 
+import statistics
 import time
 
 from device.client import DeviceClient
 from device.emulator import start_emulator
 from device.hil import fly_lockstep, fly_realtime
+from device.params import parameters_for
+from device.spec import StartMode
 from sim import PAPER_TABLE2, FlightConfig
+
+LINKS = (("host", "pty"), ("host", "tcp"), ("qemu", "tcp"))
+
+
+def _median_ms(fn, repeat: int) -> float:
+    samples = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - start)
+    return 1e3 * statistics.median(samples)
+
+
+def measure_links() -> dict[str, object]:
+    """Medians per link: HELLO round trip, push (11 sets, COMMIT with its flight
+    check, confirming HELLO), the whole study flight in FAST mode."""
+    values = parameters_for(FlightConfig())
+    out: dict[str, object] = {}
+    for target, transport in LINKS:
+        key = f"{target}_{transport}"
+        with start_emulator(target, transport) as emu, DeviceClient(emu.url, timeout_s=1.0) as d:
+            d.push(values)
+            out[f"{key}_round_trip_ms"] = _median_ms(d.hello, 51)
+            # A push of the set already active would commit at once: alternate two.
+            other = dict(values, pitch_rad=0.7)
+            sets = iter([other, values] * 5)
+            out[f"{key}_push_ms"] = _median_ms(lambda: d.push(next(sets)), 10)  # noqa: B023
+            start = time.perf_counter()
+            samples = sum(1 for _ in d.stream_reference(StartMode.FAST, sample_timeout_s=5.0))
+            out[f"{key}_fast_flight_s"] = time.perf_counter() - start
+            out[f"{key}_fast_flight_samples"] = samples
+    return out
 
 SWEEP = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
 
@@ -26,4 +63,5 @@ def measure_device(realtime_s: float) -> dict[str, object]:
             out[f"{key}_missed_deadlines"] = timing["deadline_misses"]
             out[f"{key}_late_samples"] = timing["late_samples"]
         out["realtime_flight_s"] = realtime_s
+    out.update(measure_links())
     return out

@@ -15,6 +15,14 @@ $(BUILD)/host/ocs-device-host: host/main.cpp $(CORE) $(wildcard core/*.h)
 clean:
 	rm -rf $(BUILD)
 
+# The firmware's guards driven directly (sets no host can stage, a stalled link).
+.PHONY: guards
+guards: $(BUILD)/tests/guards
+
+$(BUILD)/tests/guards: tests/guards.cpp $(CORE) $(wildcard core/*.h)
+	mkdir -p $(dir $@)
+	$(CXX) $(CXXFLAGS_CORE) -o $@ tests/guards.cpp $(CORE) -lm
+
 # Cortex-M3 (the Due's core), soft-float, for QEMU's mps2-an385 board.
 ARM_CXX ?= arm-none-eabi-g++
 ARM_CC ?= arm-none-eabi-gcc

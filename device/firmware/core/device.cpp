@@ -79,22 +79,29 @@ void Device::feed(const uint8_t* data, size_t n, uint64_t now_us) {
   split(rx_, data, n, [&](const uint8_t* frame, size_t len) { handle_frame(frame, len, now_us); });
 }
 
-int Device::refuse_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out) {
-  int answered = 0;
+int Device::serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out) {
+  int refused = 0;
   split(rx, data, n, [&](const uint8_t* frame, size_t len) {
     uint8_t type;
     uint16_t req;
     if (!valid_frame(frame, len, type, req)) return;
+    const size_t body = len - proto::kFrameOverhead;
+    // Reads change nothing and stop nothing: a guest may make them.
+    if (type == static_cast<uint8_t>(MsgType::kHello) && body == proto::HelloMsg::kSize) {
+      return answer_hello(out, req);
+    }
+    if (type == static_cast<uint8_t>(MsgType::kStatus) && body == proto::StatusMsg::kSize &&
+        frame[0] == proto::kProtocolVersion) {
+      return answer_status(out, req);
+    }
     proto::NakMsg msg;
     msg.reason = static_cast<uint8_t>(proto::Nak::kBusy);
     msg.rejected_type = type;
-    uint8_t body[proto::NakMsg::kSize];
-    msg.encode(body);
-    send(out, proto::NakMsg::kType, req, body, sizeof body);
     ++busy_refused_;
-    ++answered;
+    ++refused;
+    reply_to(out, req, msg);
   });
-  return answered;
+  return refused;
 }
 
 void Device::send(Sink& sink, MsgType type, uint16_t request_id, const uint8_t* body, size_t n) {
@@ -175,16 +182,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
 
   if (type == static_cast<uint8_t>(MsgType::kHello)) {  // answered across versions
     if (len != HelloMsg::kSize) return nak(req, Nak::kBadLength, type);
-    HelloReplyMsg r;
-    r.protocol_version = kProtocolVersion;
-    r.param_count = kParamCount;
-    r.max_body = kMaxBody;
-    r.table_crc32 = kTableCrc32;
-    r.active_crc32 = active_crc32_;
-    r.configured = configured_ ? 1 : 0;
-    memcpy(r.firmware_version, firmware_version_, 16);
-    memcpy(r.board, board_, 16);
-    return reply(req, r);
+    return answer_hello(sink_, req);
   }
   if (version != kProtocolVersion) return nak(req, Nak::kBadVersion, type);
 
@@ -251,7 +249,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
       return handle_session(req);
     case MsgType::kStatus:
       if (len != StatusMsg::kSize) return nak(req, Nak::kBadLength, type);
-      return handle_status(req);
+      return answer_status(sink_, req);
     default:
       return nak(req, Nak::kUnknownType, type);
   }
@@ -337,7 +335,21 @@ void Device::handle_session(uint16_t req) {
   reply(req, r);
 }
 
-void Device::handle_status(uint16_t req) {
+void Device::answer_hello(Sink& out, uint16_t req) {
+  using namespace proto;
+  HelloReplyMsg r;
+  r.protocol_version = kProtocolVersion;
+  r.param_count = kParamCount;
+  r.max_body = kMaxBody;
+  r.table_crc32 = kTableCrc32;
+  r.active_crc32 = active_crc32_;
+  r.configured = configured_ ? 1 : 0;
+  memcpy(r.firmware_version, firmware_version_, 16);
+  memcpy(r.board, board_, 16);
+  reply_to(out, req, r);
+}
+
+void Device::answer_status(Sink& out, uint16_t req) {
   using proto::UnitState;
   proto::StatusReplyMsg r;
   r.configured = configured_ ? 1 : 0;
@@ -349,7 +361,7 @@ void Device::handle_status(uint16_t req) {
   r.frames_lost = frames_lost_;
   r.flights_failed = flights_failed_;
   r.busy_refused = busy_refused_;
-  reply(req, r);
+  reply_to(out, req, r);
 }
 
 void Device::emit_sample() {

@@ -48,10 +48,10 @@ class Device {
   // The link's session ended or a new one began at the transport (a TCP client
   // came or went): drop any partial frame, stop any stream or check.
   void reset_link();
-  // Bytes from a second connection while one holds the unit (TCP builds): every
-  // valid request in them is answered NAK busy on `out`, through `rx`. Returns
-  // the number answered.
-  int refuse_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out);
+  // Bytes from a second connection while one holds the unit (TCP builds), through
+  // its own `rx`: reads (HELLO, STATUS) are answered on `out`, every other valid
+  // request NAK busy. Returns the number refused.
+  int serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out);
 
   bool streaming() const { return streaming_; }
   bool checking() const { return checking_; }
@@ -65,13 +65,18 @@ class Device {
   void handle_frame(const uint8_t* frame, size_t n, uint64_t now_us);
   void handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64_t now_us);
   void handle_session(uint16_t req);
-  void handle_status(uint16_t req);
+  void answer_hello(Sink& out, uint16_t req);
+  void answer_status(Sink& out, uint16_t req);
   void send(Sink& sink, proto::MsgType type, uint16_t request_id, const uint8_t* body, size_t n);
   template <class M>
-  void reply(uint16_t request_id, const M& msg) {
+  void reply_to(Sink& out, uint16_t request_id, const M& msg) {
     uint8_t body[M::kSize > 0 ? M::kSize : 1];
     msg.encode(body);
-    send(sink_, M::kType, request_id, body, M::kSize);
+    send(out, M::kType, request_id, body, M::kSize);
+  }
+  template <class M>
+  void reply(uint16_t request_id, const M& msg) {
+    reply_to(sink_, request_id, msg);
   }
   void nak(uint16_t request_id, proto::Nak reason, uint8_t rejected_type);
   void emit_sample();
@@ -111,6 +116,8 @@ class Device {
   uint32_t frames_lost_ = 0;
   uint32_t flights_failed_ = 0;
   uint32_t busy_refused_ = 0;
+
+  friend struct DeviceTest;  // the guard tests (firmware/tests) stage what no host may
 };
 
 }  // namespace ocs

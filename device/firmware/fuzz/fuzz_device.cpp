@@ -2,16 +2,59 @@
 //
 // Property checked on every input, beyond "no crash, no hang, no sanitizer report":
 // the device answers exactly the frames whose COBS, length and CRC-16 are valid,
-// one reply each; a frame with a bad CRC is never acted on.
+// one reply each; a frame with a bad CRC is never acted on. The oracle decodes
+// COBS and computes the CRC with its own code, written from the definitions (a
+// byte-at-a-time COBS walk, a bit-at-a-time CRC), so that it does not share a bug
+// with the firmware's.
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
 
-#include "../core/checksum.h"
-#include "../core/cobs.h"
 #include "../core/device.h"
 
 namespace {
+
+// CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF, no reflection, no final xor.
+uint16_t oracle_crc16(const uint8_t* data, size_t n) {
+  uint16_t crc = 0xFFFF;
+  for (size_t i = 0; i < n; ++i) {
+    for (int bit = 7; bit >= 0; --bit) {
+      const bool in = (data[i] >> bit) & 1;
+      const bool top = crc & 0x8000;
+      crc = static_cast<uint16_t>(crc << 1);
+      if (in != top) crc ^= 0x1021;
+    }
+  }
+  return crc;
+}
+
+// COBS: a code byte k is followed by k - 1 data bytes, then a zero unless k is 0xFF
+// or the block ends the input. Returns the decoded length, or 0 if not valid COBS
+// or longer than `cap`.
+size_t oracle_cobs(const uint8_t* in, size_t n, uint8_t* out, size_t cap) {
+  size_t i = 0, o = 0;
+  while (i < n) {
+    const uint8_t code = in[i++];
+    if (code == 0) return 0;
+    for (uint8_t k = 1; k < code; ++k) {
+      if (i >= n || in[i] == 0 || o >= cap) return 0;
+      out[o++] = in[i++];
+    }
+    if (code != 0xFF && i < n) {
+      if (o >= cap) return 0;
+      out[o++] = 0;
+    }
+  }
+  return o;
+}
+
+// A decoded frame is valid: long enough, and its last two bytes (little-endian)
+// are the CRC of the rest.
+bool oracle_valid(const uint8_t* frame, size_t len) {
+  if (len < ocs::proto::kFrameOverhead) return false;
+  const uint16_t crc = static_cast<uint16_t>(frame[len - 2] | (frame[len - 1] << 8));
+  return oracle_crc16(frame, len - 2) == crc;
+}
 
 class CountingSink : public ocs::Sink {
  public:
@@ -20,11 +63,8 @@ class CountingSink : public ocs::Sink {
     // Every frame the device sends must itself be valid.
     if (n < 2 || data[n - 1] != 0) abort();
     uint8_t frame[ocs::Device::kMaxFrame];
-    const size_t len = ocs::cobs::decode(data, n - 1, frame, sizeof frame);
-    if (len < ocs::proto::kFrameOverhead) abort();
-    uint16_t crc;
-    ocs::wire::get_u16(frame + len - 2, crc);
-    if (ocs::crc16_ccitt_false(frame, len - 2) != crc) abort();
+    const size_t len = oracle_cobs(data, n - 1, frame, sizeof frame);
+    if (!oracle_valid(frame, len)) abort();
     if (frame[1] != static_cast<uint8_t>(ocs::proto::MsgType::kSample)) ++replies;
     return true;
   }
@@ -38,12 +78,8 @@ size_t valid_frames(const uint8_t* data, size_t size) {
     const size_t n = i - start;
     if (n > 0 && n <= ocs::Device::kMaxEncoded) {
       uint8_t frame[ocs::Device::kMaxFrame];
-      const size_t len = ocs::cobs::decode(data + start, n, frame, sizeof frame);
-      if (len >= ocs::proto::kFrameOverhead) {
-        uint16_t crc;
-        ocs::wire::get_u16(frame + len - 2, crc);
-        if (ocs::crc16_ccitt_false(frame, len - 2) == crc) ++count;
-      }
+      const size_t len = oracle_cobs(data + start, n, frame, sizeof frame);
+      if (oracle_valid(frame, len)) ++count;
     }
     start = i + 1;
   }

@@ -41,6 +41,7 @@ uint64_t now_us() {
 constexpr uint64_t kWriteTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6);
 constexpr uint64_t kIdleTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kIdleTimeoutS * 1e6);
 constexpr uint64_t kGuestTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kGuestTimeoutS * 1e6);
+constexpr int kSendBufferBytes = 16384;  // Linux doubles it: 32 KB in flight at most
 
 // Writes whole frames to a non-blocking fd, waiting for room until a deadline
 // (kWriteTimeoutS per frame): a reader that stops reading costs the unit that
@@ -105,13 +106,13 @@ void serve_pty(ocs::Device& dev, int fd) {
   }
 }
 
-// A second TCP connection while one holds the unit: its requests are answered NAK
-// busy; after the first answer it is shut for writing and drained until it closes
-// (a close with unread bytes would reset it and lose the answer), for at most
-// kGuestTimeoutS in all.
+// A second TCP connection while one holds the unit: its reads (HELLO, STATUS) are
+// answered, anything else NAK busy; after the first refusal it is shut for writing
+// and drained until it closes (a close with unread bytes would reset it and lose
+// the answer). It lasts kGuestTimeoutS at most.
 struct Guest {
   int fd = -1;
-  bool answered = false;
+  bool answered = false;  // refused once: nothing more is read from it
   uint64_t deadline_us = 0;
   ocs::FrameBuffer rx;
   FdSink sink;
@@ -138,7 +139,7 @@ struct Guest {
     const ssize_t r = read(fd, buf, sizeof buf);
     if (r < 0 && (errno == EAGAIN || errno == EINTR)) return;
     if (r <= 0) return close_it();
-    if (!answered && dev.refuse_guest(rx, buf, static_cast<size_t>(r), sink) > 0) {
+    if (!answered && dev.serve_guest(rx, buf, static_cast<size_t>(r), sink) > 0) {
       answered = true;
       shutdown(fd, SHUT_WR);
     }
@@ -237,6 +238,11 @@ int run_tcp(ocs::Device& dev, FdSink& sink, int port) {
       next_rx.clear();
     }
     setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    // A unit's TCP send buffer is small (lwIP on the ESP32: a few KB), not the
+    // megabytes Linux would grow it to: a reader that stops reading stalls the
+    // unit's writes within kilobytes here too, as it would there.
+    const int sndbuf = kSendBufferBytes;
+    setsockopt(client, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
     set_nonblocking(client);
     dev.reset_link();  // a connection starts with a clean parser (the ESP32 sketch too)
     if (next_rx.len > 0) dev.feed(next_rx.bytes, next_rx.len, now_us());  // (no delimiter yet)

@@ -1,0 +1,226 @@
+"""Sessions and the unit's guards on every build that runs here: a departed host's
+half frame and running stream never reach the next one, a stalled reader loses its
+stream and the unit serves what comes next, a second TCP connection is answered
+busy, an idle one is closed, and sets that cannot fly never become active."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import threading
+import time
+
+import pytest
+import serial
+
+from device import protocol
+from device.client import DeviceBusy, DeviceClient, DeviceError, FlightFailed, RefusedValue
+from device.emulator import FIRMWARE, start_emulator
+from device.params import crc_of, parameters_for
+from device.spec import IDLE_TIMEOUT_S, WRITE_TIMEOUT_S, MsgType, ParamStatus, StartMode, UnitState
+from sim import FlightConfig
+
+CONFIG = parameters_for(FlightConfig(pitch_rad=0.7, wind_mps=6.0))
+LONG = parameters_for(FlightConfig(), sample_period_s=0.001)  # 59,225 samples
+
+
+def push(url: str, values=CONFIG) -> None:
+    with DeviceClient(url, timeout_s=1.0) as dev:
+        assert dev.push(values).committed
+
+
+def raw_tcp(url: str) -> socket.socket:
+    host, port = url.removeprefix("socket://").split(":")
+    return socket.create_connection((host, int(port)), timeout=5)
+
+
+def frames_in(sock: socket.socket, seconds: float) -> list[protocol.Message]:
+    reader, out, end = protocol.FrameReader(), [], time.monotonic() + seconds
+    while time.monotonic() < end:
+        try:
+            data = sock.recv(65536)
+        except TimeoutError:
+            break
+        if not data:
+            break
+        out += [protocol.decode(f) for f in reader.feed(data)]
+    return out
+
+
+def test_the_firmware_guards():
+    """The RM's guard and COMMIT's flight check on sets no host can stage, and a
+    link that stops taking bytes, driven directly (firmware/tests/guards.cpp)."""
+    build = subprocess.run(["make", "-C", str(FIRMWARE), "--no-print-directory", "guards"],
+                           capture_output=True, text=True)  # fmt: skip
+    assert build.returncode == 0, build.stderr
+    run = subprocess.run([str(FIRMWARE / "build" / "tests" / "guards")], capture_output=True,
+                         text=True, timeout=60)  # fmt: skip
+    assert run.returncode == 0, run.stdout + run.stderr
+    for check in ("rm_too_long steps=100000 t=1000.00", "rm_not_finite",
+                  "commit_refuses_the_runaway_set", "commit_refuses_a_flight_that_is_not_finite",
+                  "commit_refuses_a_subnormal_value", "stream_ends_too_long",
+                  "a_stalled_link_drops_the_stream"):  # fmt: skip
+        assert f"ok {check}" in run.stdout, run.stdout
+
+
+@pytest.mark.parametrize("target", ["host", "qemu"])
+def test_a_reconnect_after_a_half_frame_and_a_running_stream_starts_clean(target):
+    """The finding on QEMU (and by its code the Due): a paced stream and half a frame
+    left by a departed host reached the next one, and push failed 'busy'."""
+    with start_emulator(target, "tcp") as emu:
+        push(emu.url)
+        departed = raw_tcp(emu.url)
+        departed.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        departed.sendall(protocol.encode(MsgType.START, 2, mode=int(StartMode.PACED)))
+        got = frames_in(departed, 0.3)
+        assert any(m.type == MsgType.SAMPLE for m in got), "the paced stream ran"
+        half = protocol.encode(MsgType.PARAM_SET, 3, index=0, value=1.0)
+        departed.sendall(half[: len(half) // 2])  # and leaves mid-frame
+        departed.close()
+        with DeviceClient(emu.url, timeout_s=1.0) as dev:
+            assert dev.session.was_streaming or target == "host"  # TCP ends it at close
+            assert dev.status().state == UnitState.IDLE
+            new = parameters_for(FlightConfig(pitch_rad=0.5, wind_mps=3.0))
+            assert dev.push(new).committed  # not "busy", not a mixed frame
+            samples = list(dev.stream_reference())
+            assert samples[0].seq == 0 and dev.hello().active_crc32 == crc_of(new)
+
+
+def test_a_serial_reconnect_stops_a_stream_and_clears_a_half_frame():
+    """A serial line has no connections: the SESSION (with its leading delimiter)
+    does it. Two programs on the same pty, one after the other."""
+    with start_emulator("host", "pty") as emu:
+        push(emu.url)
+        departed = serial.Serial(emu.url, 115200, timeout=0.5)
+        departed.write(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        departed.write(protocol.encode(MsgType.START, 2, mode=int(StartMode.PACED)))
+        time.sleep(0.2)
+        half = protocol.encode(MsgType.PARAM_SET, 3, index=0, value=1.0)
+        departed.write(half[: len(half) // 2])
+        departed.close()
+        with DeviceClient(emu.url, timeout_s=1.0) as dev:
+            assert dev.session.was_streaming and dev.session.stopped_samples > 0
+            assert dev.get("pitch_rad") == CONFIG["pitch_rad"]  # staged = active again
+            assert dev.push(parameters_for(FlightConfig(pitch_rad=0.5))).committed
+
+
+def test_a_stalled_tcp_reader_loses_its_stream_and_does_not_block_the_unit():
+    """The finding on the host build: with a reader that stopped reading, another
+    client's HELLO was answered after 15.8 s."""
+    with start_emulator("host", "tcp") as emu:
+        push(emu.url, LONG)
+        stalled = socket.socket()
+        stalled.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # fills at once
+        host, port = emu.url.removeprefix("socket://").split(":")
+        stalled.connect((host, int(port)))
+        stalled.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        stalled.sendall(b"\x00" + protocol.encode(MsgType.START, 2, mode=int(StartMode.FAST)))
+        time.sleep(0.3)  # and never reads
+        start = time.monotonic()
+        with DeviceClient(emu.url, session=False, timeout_s=0.5, retries=5) as reader:
+            info = reader.hello()  # a guest's read, while the holder is stalled
+        answered = time.monotonic() - start
+        time.sleep(WRITE_TIMEOUT_S + 0.5)
+        stalled.close()
+        with DeviceClient(emu.url, timeout_s=1.0) as dev:
+            status = dev.status()
+    assert info.configured
+    assert answered < WRITE_TIMEOUT_S + 1.0, f"a read waited {answered:.1f} s"
+    assert status.streams_dropped == 1 and status.frames_lost >= 1
+
+
+def test_a_stalled_serial_reader_does_not_block_the_next_session():
+    with start_emulator("host", "pty") as emu:
+        push(emu.url, LONG)
+        stalled = DeviceClient(emu.url, timeout_s=1.0)
+        stalled.stream_reference(StartMode.FAST)  # and never reads: the pty fills
+        time.sleep(WRITE_TIMEOUT_S + 1.0)
+        start = time.monotonic()
+        with DeviceClient(emu.url, timeout_s=0.3, retries=9) as dev:  # 3 s budget
+            answered = time.monotonic() - start
+            status = dev.status()
+        stalled.close()
+    assert answered < WRITE_TIMEOUT_S + 1.5, f"the next session waited {answered:.1f} s"
+    # Ended by exactly one of: the unit giving up on the reader (counted), or the
+    # session (when the pty's buffers had not filled for a whole second yet).
+    assert (status.streams_dropped, dev.session.was_streaming) in ((1, False), (0, True))
+    assert status.state == UnitState.IDLE
+
+
+def test_a_second_tcp_connection_is_answered_busy_and_may_read():
+    with start_emulator("host", "tcp") as emu:
+        push(emu.url)
+        with DeviceClient(emu.url, timeout_s=1.0) as holder:
+            stream = holder.stream_reference(StartMode.PACED)
+            first = stream.poll()
+            start = time.monotonic()
+            with pytest.raises(DeviceBusy, match="in use by another connection"):
+                DeviceClient(emu.url, timeout_s=0.2, retries=2)
+            assert time.monotonic() - start < 5
+            with DeviceClient(emu.url, session=False) as reader:  # reads change nothing
+                assert reader.hello().active_crc32 == crc_of(CONFIG)
+                assert reader.status().state == UnitState.STREAMING
+            time.sleep(0.2)
+            later = stream.poll(limit=1000)
+            holder.stop()
+        assert first or later
+        assert later and later[-1].seq > (first[-1].seq if first else 0), "it kept streaming"
+        with DeviceClient(emu.url, timeout_s=1.0) as dev:  # the holder gone: served
+            assert dev.status().busy_refused >= 1
+
+
+def test_an_idle_tcp_connection_is_closed_and_frees_the_unit():
+    with start_emulator("host", "tcp") as emu:
+        idle = DeviceClient(emu.url, timeout_s=1.0)  # holds the unit, says nothing more
+        time.sleep(IDLE_TIMEOUT_S + 1.0)
+        with DeviceClient(emu.url, timeout_s=1.0) as dev:
+            assert dev.hello().board == "host-tcp"
+        with pytest.raises(DeviceError, match=r"link lost: closed by the unit"):
+            idle.hello()
+        idle.close()
+
+
+@pytest.mark.parametrize("target,transport", [("host", "pty"), ("qemu", "tcp")])
+def test_subnormal_values_are_refused_by_name(target, transport):
+    with start_emulator(target, transport) as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
+        for name, value in (("reference_wind_mps", 5e-324), ("launch_speed_mps", 5e-324)):
+            with pytest.raises(RefusedValue, match=f"{name}: the unit refused 5e-324: not a "):
+                dev.set(name, value)
+        with pytest.raises(RefusedValue) as refused:
+            dev.set("thrust_n", float("nan"))
+        assert refused.value.status == ParamStatus.NOT_FINITE
+
+
+def test_an_end_from_the_rms_guard_is_an_error_not_a_landing():
+    """A peer (or a unit) whose END says the flight did not land: FlightFailed."""
+    listener = socket.create_server(("127.0.0.1", 0))
+    url = f"socket://127.0.0.1:{listener.getsockname()[1]}"
+
+    def unit() -> None:
+        conn, _ = listener.accept()
+        reader = protocol.FrameReader()
+        while True:
+            data = conn.recv(4096)
+            if not data:
+                return
+            for msg in map(protocol.decode, reader.feed(data)):
+                if msg.type == MsgType.SESSION:
+                    reply = {"stopped_samples": 0, "was_streaming": 0, "sessions": 1}
+                    conn.sendall(protocol.encode(MsgType.SESSION_REPLY, msg.request_id, **reply))
+                elif msg.type == MsgType.START:
+                    conn.sendall(
+                        protocol.encode(MsgType.START_REPLY, msg.request_id, active_crc32=1,
+                                        sample_period_s=0.01)
+                        + protocol.encode(MsgType.SAMPLE, msg.request_id, seq=0, t_s=0.0,
+                                          x_m=0.0, y_m=0.0, f_m=0.0)
+                        + protocol.encode(MsgType.END, msg.request_id, samples=1,
+                                          landing_time_s=0.0, landing_range_m=0.0, status=2)
+                    )  # fmt: skip
+
+    threading.Thread(target=unit, daemon=True).start()
+    with (
+        DeviceClient(url, timeout_s=1.0) as dev,
+        pytest.raises(FlightFailed, match="had not landed after 1000 s"),
+    ):
+        list(dev.stream_reference())
+    listener.close()
