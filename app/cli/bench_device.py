@@ -47,6 +47,7 @@ def measure_links() -> dict[str, object]:
             out[f"{key}_fast_flight_samples"] = samples
     return out
 
+
 SWEEP = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
 
 
