@@ -269,38 +269,48 @@ class DeviceClient:
             self._read(wait=True)
         return None
 
+    @property
+    def budget_s(self) -> float:
+        """The longest one request takes: every try's wait."""
+        return self.timeout_s * (self.retries + 1)
+
     def _await(
-        self, request: MsgType, request_id: int, reply: MsgType, deadline: float
+        self, request: MsgType, request_ids: set[int], reply: MsgType, deadline: float
     ) -> protocol.Message | None:
-        """The reply to `request_id` before the deadline; NAK raises DeviceRefused."""
+        """The reply to any of `request_ids` (the tries of one request: a late answer
+        to an earlier try is as good) before the deadline; NAK raises DeviceRefused."""
         while (msg := self._receive(deadline)) is not None:
-            if msg.request_id != request_id:
-                continue  # a late reply to an earlier try, or a stray sample
+            if msg.request_id not in request_ids:
+                continue  # an answer to another request, or a stray sample
             if msg.type == MsgType.NAK:
                 raise DeviceRefused(request, Nak(msg.reason))
             if msg.type == reply:
                 return msg
         return None
 
-    def _request(self, msg_type: MsgType, reply: MsgType, **fields) -> protocol.Message:
-        overall = time.monotonic() + self.timeout_s * (self.retries + 1)
+    def _request(
+        self, msg_type: MsgType, reply: MsgType, tries: set[int] | None = None, **fields
+    ) -> protocol.Message:
+        """Send, and try again on a new id, until a reply; `tries` collects the ids."""
+        overall = time.monotonic() + self.budget_s
+        tries = set() if tries is None else tries
         for _ in range(self.retries + 1):
-            request_id = self._send(msg_type, **fields)
+            tries.add(self._send(msg_type, **fields))
             deadline = min(time.monotonic() + self.timeout_s, overall)
-            if (msg := self._await(msg_type, request_id, reply, deadline)) is not None:
+            if (msg := self._await(msg_type, tries, reply, deadline)) is not None:
                 return msg
             if time.monotonic() >= overall:
                 break
         raise DeviceTimeout(
-            f"{self.url}: no answer to {msg_type.name} within "
-            f"{self.timeout_s * (self.retries + 1):g} s ({self.retries + 1} tries)"
+            f"{self.url}: no answer to {msg_type.name} within {self.budget_s:g} s "
+            f"({self.retries + 1} tries)"
         )
 
     def _start_session(self) -> SessionStart:
         """SESSION, as the unit's holder. A TCP unit answers a second connection busy:
         a host that has just hung up may not be gone yet, so it is asked again on a
         new connection for one request's budget before DeviceBusy."""
-        give_up = time.monotonic() + self.timeout_s * (self.retries + 1)
+        give_up = time.monotonic() + self.budget_s
         while True:
             self._link.discard_input()  # bytes a departed program left unread on the port
             try:
@@ -317,8 +327,17 @@ class DeviceClient:
                     "that host has finished"
                 )
             time.sleep(BUSY_RETRY_S)
-            self._link.close()
+            self._reconnect()
+
+    def _reconnect(self) -> None:
+        """A new TCP connection, with nothing of the old one's bytes."""
+        self._link.close()
+        self._reader.reset()
+        self._frames.clear()
+        try:
             self._link = TcpLink(self.url)
+        except LinkError as exc:
+            raise DeviceError(f"cannot open {self.url}: {exc}") from None
 
     # -- the protocol ---------------------------------------------------------
 
@@ -376,20 +395,22 @@ class DeviceClient:
         """Activate the staged set if its CRC32 is `staged_crc32`. The unit first flies
         it to check it lands, answering "checking" every COMMIT_PROGRESS_S; each of
         those renews the wait, up to `commit_limit_s` in all. A try whose answers
-        stop is sent again (a check already done answers at once)."""
+        stop is sent again (a check already done, landed or refused, answers at once)."""
         limit = time.monotonic() + self.commit_limit_s
-        wait = self.timeout_s * (self.retries + 1)
         r = None
         while r is None:
-            r = self._request(MsgType.COMMIT, MsgType.COMMIT_REPLY, staged_crc32=staged_crc32)
+            if time.monotonic() >= limit:
+                raise DeviceTimeout(
+                    f"{self.url}: the unit was still checking the set's flight after "
+                    f"{self.commit_limit_s:g} s"
+                )
+            tries: set[int] = set()  # the unit answers the latest; any is this commit's
+            r = self._request(
+                MsgType.COMMIT, MsgType.COMMIT_REPLY, tries, staged_crc32=staged_crc32
+            )
             while r is not None and CommitStatus(r.status) == CommitStatus.CHECKING:
-                if time.monotonic() >= limit:
-                    raise DeviceTimeout(
-                        f"{self.url}: the unit was still checking the set's flight after "
-                        f"{self.commit_limit_s:g} s"
-                    )
-                deadline = min(time.monotonic() + wait, limit)
-                r = self._await(MsgType.COMMIT, r.request_id, MsgType.COMMIT_REPLY, deadline)
+                deadline = min(time.monotonic() + self.budget_s, limit)
+                r = self._await(MsgType.COMMIT, tries, MsgType.COMMIT_REPLY, deadline)
         status = CommitStatus(r.status)
         if status == CommitStatus.CRC_MISMATCH:
             raise CrcMismatch(status, r.active_crc32)

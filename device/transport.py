@@ -19,7 +19,9 @@ import serial
 
 READ_SLICE_S = 0.02  # the longest one read waits before its caller's deadline is checked
 READ_CHUNK = 4096  # the most bytes one read returns: a flood is handled in bounded pieces
-WRITE_TIMEOUT_S = 1.0  # a unit that stops reading fails the write instead of hanging it
+# This host's own write bound (the unit's is spec.WRITE_TIMEOUT_S): a unit that stops
+# reading fails the write instead of hanging it.
+HOST_WRITE_TIMEOUT_S = 1.0
 CONNECT_TIMEOUT_S = 3.0
 BAUD_RATE = 115200  # the Due's programming port; native USB and TCP ignore it
 
@@ -54,13 +56,13 @@ class SerialLink:
     def __init__(self, port: SerialLike) -> None:
         self._port = port
         port.timeout = READ_SLICE_S
-        port.write_timeout = WRITE_TIMEOUT_S
+        port.write_timeout = HOST_WRITE_TIMEOUT_S
 
     @classmethod
     def open(cls, url: str) -> SerialLink:
         try:
             return cls(serial.serial_for_url(url, baudrate=BAUD_RATE, timeout=READ_SLICE_S,
-                                             write_timeout=WRITE_TIMEOUT_S))  # fmt: skip
+                                             write_timeout=HOST_WRITE_TIMEOUT_S))  # fmt: skip
         except (serial.SerialException, OSError, ValueError) as exc:
             raise LinkError(str(exc)) from None
 
@@ -76,11 +78,12 @@ class SerialLink:
             raise LinkError(str(exc)) from None
 
     def write(self, data: bytes) -> None:
+        # No flush(): it is tcdrain() on POSIX and a wait on out_waiting on Windows,
+        # neither with a timeout; a write with write_timeout hands the bytes over.
         try:
             self._port.write(data)
-            self._port.flush()
         except serial.SerialTimeoutException:
-            raise LinkError(f"the unit took no bytes for {WRITE_TIMEOUT_S:g} s") from None
+            raise LinkError(f"the unit took no bytes for {HOST_WRITE_TIMEOUT_S:g} s") from None
         except (serial.SerialException, OSError, ValueError) as exc:
             raise LinkError(str(exc)) from None
 
@@ -112,7 +115,7 @@ class TcpLink:
         except OSError as exc:
             raise LinkError(f"could not connect to {host}:{port}: {exc}") from None
         self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self._sock.settimeout(WRITE_TIMEOUT_S)  # bounds sendall; reads wait in select
+        self._sock.settimeout(HOST_WRITE_TIMEOUT_S)  # bounds sendall; reads wait in select
 
     def read(self, wait: bool) -> bytes:
         try:
@@ -130,7 +133,7 @@ class TcpLink:
         try:
             self._sock.sendall(data)
         except TimeoutError:
-            raise LinkError(f"the unit took no bytes for {WRITE_TIMEOUT_S:g} s") from None
+            raise LinkError(f"the unit took no bytes for {HOST_WRITE_TIMEOUT_S:g} s") from None
         except OSError as exc:
             raise LinkError(str(exc)) from None
 

@@ -21,7 +21,8 @@ from device.trace import Trace
 from sim import FlightConfig
 from tests.device.hostile_peer import FLOOD_S
 
-GUARD_S = 8.0  # far above every budget below, far below the peer's FLOOD_S
+BUDGET_S = 1.5  # a request's deadline below: 5 tries of 0.3 s
+GUARD_S = BUDGET_S + 1.5  # what it may take on a loaded machine (a read slice is 20 ms)
 
 
 @contextmanager
@@ -86,7 +87,7 @@ def test_the_command_line_gives_up_on_a_flooding_peer_with_one_line():
         elapsed = time.monotonic() - start
     assert proc.returncode != 0
     assert "no answer to SESSION" in proc.stderr and "Traceback" not in proc.stderr
-    assert elapsed < GUARD_S + 5  # (the interpreter's start-up included)
+    assert elapsed < GUARD_S + 4  # (the interpreter's start-up and imports included)
 
 
 class PublicApiPort:
@@ -124,8 +125,8 @@ def test_the_client_works_on_a_port_without_a_descriptor():
             assert result.committed
             samples = list(dev.stream_reference())
             stream = dev.stream_reference()
-            polled = []
-            while not polled:  # a poll on such a port too (the stream's t = 0 sample)
+            polled, end = [], time.monotonic() + 5.0
+            while not polled and time.monotonic() < end:  # a poll on such a port too
                 polled = stream.poll()
             dev.stop()
     assert samples[0].t_s == 0.0 and len(samples) > 100 and polled[0].seq == 0
@@ -161,7 +162,7 @@ def test_a_trace_of_a_flood_is_bounded(tmp_path):
         flooding_peer("random") as url,
         pytest.raises(DeviceTimeout),
     ):
-        DeviceClient(url, timeout_s=0.2, retries=0, trace=Trace(f, max_lines=50))
+        DeviceClient(url, timeout_s=2.0, retries=0, trace=Trace(f, max_lines=50))
     lines = out.read_text().splitlines()
     assert len(lines) == 51 and lines[-1].endswith("trace stopped after 50 lines")
     assert "bad frame" in lines[1]

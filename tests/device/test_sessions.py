@@ -5,6 +5,8 @@ busy, an idle one is closed, and sets that cannot fly never become active."""
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import socket
 import subprocess
 import threading
@@ -48,8 +50,10 @@ def frames_in(sock: socket.socket, seconds: float) -> list[protocol.Message]:
 
 
 def test_the_firmware_guards():
-    """The RM's guard and COMMIT's flight check on sets no host can stage, and a
-    link that stops taking bytes, driven directly (firmware/tests/guards.cpp)."""
+    """The RM's guard and COMMIT's flight check on sets no host can stage, a link
+    that stops taking bytes, and the TCP sessions (core/link.h, the ESP32's too) on
+    in-memory connections and a simulated clock, driven directly
+    (firmware/tests/guards.cpp)."""
     build = subprocess.run(["make", "-C", str(FIRMWARE), "--no-print-directory", "guards"],
                            capture_output=True, text=True)  # fmt: skip
     assert build.returncode == 0, build.stderr
@@ -59,7 +63,10 @@ def test_the_firmware_guards():
     for check in ("rm_too_long steps=100000 t=1000.00", "rm_not_finite",
                   "commit_refuses_the_runaway_set", "commit_refuses_a_flight_that_is_not_finite",
                   "commit_refuses_a_subnormal_value", "stream_ends_too_long",
-                  "a_stalled_link_drops_the_stream"):  # fmt: skip
+                  "a_stalled_link_drops_the_stream",
+                  "a_guest_that_does_not_read_is_closed_and_the_holder_streams_on",
+                  "a_guest_session_is_answered_busy", "a_guest_succeeds_a_holder_that_left",
+                  "an_idle_holder_is_closed"):  # fmt: skip
         assert f"ok {check}" in run.stdout, run.stdout
 
 
@@ -129,7 +136,10 @@ def test_a_stalled_tcp_reader_loses_its_stream_and_does_not_block_the_unit():
     assert status.streams_dropped == 1 and status.frames_lost >= 1
 
 
-def test_a_stalled_serial_reader_does_not_block_the_next_session():
+def test_a_session_after_a_stalled_serial_reader_is_served_at_once():
+    """On a serial line the next program shares the port's queue: it drops what the
+    stalled one left unread, and its SESSION ends the stream (or finds it dropped,
+    counted, when the queue had been full for a whole WRITE_TIMEOUT_S)."""
     with start_emulator("host", "pty") as emu:
         push(emu.url, LONG)
         stalled = DeviceClient(emu.url, timeout_s=1.0)
@@ -141,10 +151,35 @@ def test_a_stalled_serial_reader_does_not_block_the_next_session():
             status = dev.status()
         stalled.close()
     assert answered < WRITE_TIMEOUT_S + 1.5, f"the next session waited {answered:.1f} s"
-    # Ended by exactly one of: the unit giving up on the reader (counted), or the
-    # session (when the pty's buffers had not filled for a whole second yet).
     assert (status.streams_dropped, dev.session.was_streaming) in ((1, False), (0, True))
     assert status.state == UnitState.IDLE
+
+
+def test_a_guest_that_stops_reading_does_not_stall_the_holders_stream():
+    """A second connection that sends HELLOs and never reads its answers: closed at
+    its first answer that does not fit, never waited on; the paced stream goes on."""
+    with start_emulator("host", "tcp") as emu:
+        push(emu.url)
+        with DeviceClient(emu.url, timeout_s=1.0) as holder:
+            stream = holder.stream_reference(StartMode.PACED)
+            guest = socket.socket()
+            guest.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1024)
+            host, port = emu.url.removeprefix("socket://").split(":")
+            guest.connect((host, int(port)))
+            hellos = b"".join(b"\x00" + protocol.encode(MsgType.HELLO, i) for i in range(1, 2000))
+            guest.settimeout(2.0)
+            with contextlib.suppress(OSError):  # closed by the unit: the point
+                guest.sendall(hellos)
+            arrivals, end = [], time.monotonic() + 1.5
+            while time.monotonic() < end:
+                if got := stream.poll(limit=1000):
+                    arrivals.append((time.monotonic(), got[-1].seq))
+                time.sleep(0.01)
+            holder.stop()
+            guest.close()
+    gaps = [b[0] - a[0] for a, b in itertools.pairwise(arrivals)]
+    assert arrivals and max(gaps, default=0) < 0.5, f"the stream paused {max(gaps):.2f} s"
+    assert arrivals[-1][1] - arrivals[0][1] > 100  # ~150 samples of 10 ms in 1.5 s
 
 
 def test_a_second_tcp_connection_is_answered_busy_and_may_read():

@@ -79,12 +79,14 @@ void Device::feed(const uint8_t* data, size_t n, uint64_t now_us) {
   split(rx_, data, n, [&](const uint8_t* frame, size_t len) { handle_frame(frame, len, now_us); });
 }
 
-int Device::serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out) {
+int Device::serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out,
+                        int& answered) {
   int refused = 0;
   split(rx, data, n, [&](const uint8_t* frame, size_t len) {
     uint8_t type;
     uint16_t req;
     if (!valid_frame(frame, len, type, req)) return;
+    ++answered;
     const size_t body = len - proto::kFrameOverhead;
     // Reads change nothing and stop nothing: a guest may make them.
     if (type == static_cast<uint8_t>(MsgType::kHello) && body == proto::HelloMsg::kSize) {
@@ -270,6 +272,8 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
     r.status = static_cast<uint8_t>(CommitStatus::kCrcMismatch);
   } else if (configured_ && m.staged_crc32 == active_crc32_) {
     r.status = static_cast<uint8_t>(CommitStatus::kOk);  // active already (checked then)
+  } else if (refused_crc32_valid_ && m.staged_crc32 == refused_crc32_) {
+    r.status = refused_status_;  // flown and refused already: a retry gets the same answer
   } else if (!all_normal(staged_)) {
     r.status = static_cast<uint8_t>(CommitStatus::kNotFinite);
   } else if (!vehicle_can_fly(staged_)) {
@@ -316,6 +320,9 @@ void Device::finish_check(ReferenceModel::Outcome outcome) {
     r.status = static_cast<uint8_t>(outcome == ReferenceModel::Outcome::kTooLong
                                         ? CommitStatus::kFlightTooLong
                                         : CommitStatus::kFlightNotFinite);
+    refused_crc32_ = check_crc32_;  // the flight is a function of the block: remembered
+    refused_status_ = r.status;
+    refused_crc32_valid_ = true;
   }
   r.active_crc32 = active_crc32_;
   reply(check_request_, r);

@@ -50,8 +50,8 @@ class Device {
   void reset_link();
   // Bytes from a second connection while one holds the unit (TCP builds), through
   // its own `rx`: reads (HELLO, STATUS) are answered on `out`, every other valid
-  // request NAK busy. Returns the number refused.
-  int serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out);
+  // request NAK busy. Returns the number refused; `answered` counts every reply.
+  int serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out, int& answered);
 
   bool streaming() const { return streaming_; }
   bool checking() const { return checking_; }
@@ -110,6 +110,9 @@ class Device {
   uint16_t check_request_ = 0;
   uint32_t check_crc32_ = 0;
   uint64_t check_progress_us_ = 0;
+  bool refused_crc32_valid_ = false;  // the last block whose check flight failed
+  uint32_t refused_crc32_ = 0;
+  uint8_t refused_status_ = 0;
 
   uint32_t sessions_ = 0;
   uint32_t streams_dropped_ = 0;

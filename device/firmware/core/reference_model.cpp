@@ -115,6 +115,7 @@ ReferenceModel::Outcome ReferenceModel::advance() {
     landing_t_ = t0 + u * h;
     landing_x_ = hermite(h, s_[kX], f0[kX], s[kX], f1[kX], u);
     if (!finite(landing_t_) || !finite(landing_x_)) return outcome_ = Outcome::kNotFinite;
+    if (landing_t_ > m::kMaxFlightTimeS) return outcome_ = Outcome::kTooLong;  // as sim.flight
     landed_ = true;
     return outcome_ = Outcome::kLanded;
   }

@@ -6,8 +6,9 @@
 //
 // Not built in this repository's CI: the Arduino SAM core downloads at run time.
 // The QEMU mps2-an385 build (../qemu) runs the same core on the same CPU core,
-// with the same bounded write.
+// with the same bounded write (core/link.h).
 #include "src/core/device.h"
+#include "src/core/link.h"
 
 // 1: SerialUSB, the native USB port (no baud rate, full speed). 0: Serial, the
 // programming port through the 16U2 bridge at 115200 baud (opening it resets the
@@ -21,42 +22,10 @@
 
 namespace {
 
-constexpr uint32_t kWriteTimeoutUs =
-    static_cast<uint32_t>(ocs::proto::model::kWriteTimeoutS * 1e6);
 constexpr uint32_t kWatchdogMs = 2000;  // loop() runs every few ms; a hang resets the board
 
-// SerialUSB.write() spins in UDD_Send until the IN endpoint has a free bank
-// (TXINI): a host that keeps DTR up and stops reading would hang the board there
-// for ever. So wait for that bank here, up to kWriteTimeoutS, and give the frame
-// up if it does not come (the core drops the stream and counts it). A frame is at
-// most 2 x 56 bytes, one bank of the 512-byte endpoint, so UDD_Send then finds a
-// free bank at once.
-class PortSink : public ocs::Sink {
- public:
-  bool write(const uint8_t* data, size_t n) override {
-    const uint32_t start = micros();
-#if OCS_NATIVE_USB
-    if (!OCS_PORT.dtr()) return false;  // no host has the port open: lost, like a UART
-    while (!(UOTGHS->UOTGHS_DEVEPTISR[CDC_TX] & UOTGHS_DEVEPTISR_TXINI)) {
-      if (micros() - start >= kWriteTimeoutUs) return false;
-      watchdogReset();
-    }
-#else
-    while (OCS_PORT.availableForWrite() < static_cast<int>(n)) {  // the UART drains by itself
-      if (micros() - start >= kWriteTimeoutUs) return false;
-      watchdogReset();
-    }
-#endif
-    return OCS_PORT.write(data, n) == n;
-  }
-};
-
-PortSink sink;
-ocs::Device device("0.2.0", "arduino-due", sink);
-
 // micros() wraps every 71.6 minutes; the core wants a monotonic 64-bit clock.
-// The difference of two readings is right across a wrap (unsigned arithmetic),
-// and a reading that steps backwards without a wrap costs nothing.
+// The difference of two readings is right across a wrap (unsigned arithmetic).
 uint64_t now_us() {
   static uint32_t last = 0;
   static uint64_t total = 0;
@@ -66,21 +35,66 @@ uint64_t now_us() {
   return total;
 }
 
+// SerialUSB.write() spins in UDD_Send until the IN endpoint has a free bank
+// (TXINI): a host that keeps DTR up and stops reading would hang the board there
+// for ever. So a write goes out only when a bank is free; the sink waits for one,
+// bounded (kWriteTimeoutS a frame). A frame is at most 2 x 56 bytes, one bank of
+// the 512-byte endpoint, so UDD_Send then finds the bank free at once.
+class PortChannel : public ocs::Channel {
+ public:
+  long read_some(uint8_t* buf, size_t n) override {
+    const int waiting = OCS_PORT.available();
+    if (waiting <= 0) return 0;
+    const size_t k = n < static_cast<size_t>(waiting) ? n : static_cast<size_t>(waiting);
+    return static_cast<long>(OCS_PORT.readBytes(reinterpret_cast<char*>(buf), k));
+  }
+  size_t write_some(const uint8_t* data, size_t n) override {
+    if (!listening()) return n;  // no host has the port open: lost, as on a UART
+    if (!room(n)) return 0;
+    return OCS_PORT.write(data, n);
+  }
+  void wait_writable(uint32_t max_us) override {
+    const uint32_t start = micros();
+    while (listening() && !room(1) && micros() - start < max_us) watchdogReset();
+  }
+
+ private:
+  static bool listening() {
+#if OCS_NATIVE_USB
+    return OCS_PORT.dtr();
+#else
+    return true;  // a UART has no DTR here: its bytes always go out
+#endif
+  }
+  static bool room(size_t n) {
+#if OCS_NATIVE_USB
+    (void)n;
+    return UOTGHS->UOTGHS_DEVEPTISR[CDC_TX] & UOTGHS_DEVEPTISR_TXINI;
+#else
+    return OCS_PORT.availableForWrite() >= static_cast<int>(n);  // the UART drains by itself
+#endif
+  }
+};
+
+PortChannel port;
+ocs::ChannelSink sink(now_us, static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6));
+ocs::Device device("0.2.0", "arduino-due", sink);
+
 }  // namespace
 
 // The SAM core calls watchdogSetup() before setup(); its default disables the
 // watchdog (WDT_MR can be written once after reset), so enabling it happens here.
 void watchdogSetup() { watchdogEnable(kWatchdogMs); }
 
-void setup() { OCS_PORT.begin(115200); }
+void setup() {
+  OCS_PORT.begin(115200);
+  sink.attach(&port);
+}
 
 void loop() {
   watchdogReset();
-  uint8_t buf[64];
-  int n;
-  while ((n = OCS_PORT.available()) > 0) {
-    n = OCS_PORT.readBytes(reinterpret_cast<char*>(buf), n < 64 ? n : 64);
-    device.feed(buf, static_cast<size_t>(n), now_us());
-  }
+  uint8_t buf[64];  // at most this much per pass, then poll(): a flood cannot starve it
+  const long n = port.read_some(buf, sizeof buf);
+  if (n > 0) device.feed(buf, static_cast<size_t>(n), now_us());
   device.poll(now_us());
 }

@@ -5,7 +5,7 @@
 //   ocs-device-host --tcp PORT       prints socket://127.0.0.1:PORT (PORT 0: any free)
 //
 // The first line on stdout is the URL to connect to; then it serves until killed.
-// TCP: one connection holds the unit; a second one meanwhile is answered NAK busy.
+// TCP: the sessions of core/link.h, the ESP32's too (one connection holds the unit).
 #include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -22,9 +22,10 @@
 #include <unistd.h>
 
 #include "../core/device.h"
+#include "../core/link.h"
 
 #ifndef OCS_FIRMWARE_VERSION
-#define OCS_FIRMWARE_VERSION "0.1.0"
+#define OCS_FIRMWARE_VERSION "0.2.0"
 #endif
 
 namespace {
@@ -39,161 +40,51 @@ uint64_t now_us() {
 }
 
 constexpr uint64_t kWriteTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6);
-constexpr uint64_t kIdleTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kIdleTimeoutS * 1e6);
-constexpr uint64_t kGuestTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kGuestTimeoutS * 1e6);
-constexpr int kSendBufferBytes = 16384;  // Linux doubles it: 32 KB in flight at most
-
-// Writes whole frames to a non-blocking fd, waiting for room until a deadline
-// (kWriteTimeoutS per frame): a reader that stops reading costs the unit that
-// long once, then its stream is dropped. A frame cut short marks the link, and the
-// next write starts with a 0x00 so that the reader resynchronises there.
-class FdSink : public ocs::Sink {
- public:
-  int fd = -1;
-  bool cut = false;
-
-  bool write(const uint8_t* data, size_t n) override {
-    if (fd < 0) return false;
-    const uint64_t deadline = now_us() + kWriteTimeoutUs;
-    if (cut) {
-      static const uint8_t delimiter = 0;
-      size_t done = 0;
-      if (!put(&delimiter, 1, deadline, done)) return false;
-      cut = false;
-    }
-    size_t done = 0;
-    const bool ok = put(data, n, deadline, done);
-    if (!ok && done > 0) cut = true;
-    return ok;
-  }
-
- private:
-  bool put(const uint8_t* data, size_t n, uint64_t deadline, size_t& done) {
-    while (done < n) {
-      const ssize_t w = ::write(fd, data + done, n - done);
-      if (w > 0) { done += static_cast<size_t>(w); continue; }
-      if (w < 0 && errno != EAGAIN && errno != EINTR) return false;
-      const uint64_t now = now_us();
-      if (now >= deadline) return false;  // the reader is gone or stuck: drop
-      pollfd p{fd, POLLOUT, 0};
-      poll(&p, 1, static_cast<int>((deadline - now + 999) / 1000));
-    }
-    return true;
-  }
-};
+// A unit's TCP send buffer is small (lwIP on the ESP32: a few KB), not the megabytes
+// Linux would grow it to: a reader that stops reading stalls the unit's writes
+// within kilobytes here too, as it would there. (Linux doubles it: 32 KB.)
+constexpr int kSendBufferBytes = 16384;
 
 int set_nonblocking(int fd) { return fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK); }
 
-int poll_timeout_ms(const ocs::Device& dev) {
-  const int64_t due = dev.next_due_us(now_us());
-  if (due < 0) return 200;
-  return static_cast<int>(due / 1000);
-}
-
-// Serves the pty until stopped: a serial line has no connections, the host's
-// SESSION message starts a session.
-void serve_pty(ocs::Device& dev, int fd) {
-  uint8_t buf[512];
-  while (!g_stop) {
-    pollfd p{fd, POLLIN, 0};
-    const int ready = poll(&p, 1, poll_timeout_ms(dev));
-    if (ready < 0 && errno != EINTR) return;
-    if (p.revents & POLLIN) {
-      const ssize_t r = read(fd, buf, sizeof buf);
-      if (r > 0) dev.feed(buf, static_cast<size_t>(r), now_us());
-    }
-    dev.poll(now_us());
-  }
-}
-
-// A second TCP connection while one holds the unit: its reads (HELLO, STATUS) are
-// answered, anything else NAK busy; after the first refusal it is shut for writing
-// and drained until it closes (a close with unread bytes would reset it and lose
-// the answer). It lasts kGuestTimeoutS at most.
-struct Guest {
+// A non-blocking file descriptor: a TCP connection or the pty's master side.
+class FdChannel : public ocs::Channel {
+ public:
   int fd = -1;
-  bool answered = false;  // refused once: nothing more is read from it
-  uint64_t deadline_us = 0;
-  ocs::FrameBuffer rx;
-  FdSink sink;
 
-  void open(int other, uint64_t now) {
-    set_nonblocking(other);
-    fd = sink.fd = other;
-    sink.cut = false;
-    answered = false;
-    deadline_us = now + kGuestTimeoutUs;
-    rx.clear();
+  long read_some(uint8_t* buf, size_t n) override {
+    const ssize_t r = read(fd, buf, n);
+    if (r > 0) return static_cast<long>(r);
+    if (r < 0 && (errno == EAGAIN || errno == EINTR)) return 0;
+    return -1;  // end of file, or an error: closed
   }
-  void close_it() {
-    if (fd < 0) return;
-    uint8_t buf[512];
-    while (read(fd, buf, sizeof buf) > 0) {
-      // drained: a close with unread bytes would reset the connection, answer and all
-    }
-    close(fd);
-    fd = sink.fd = -1;
+  size_t write_some(const uint8_t* data, size_t n) override {
+    const ssize_t w = ::write(fd, data, n);
+    return w > 0 ? static_cast<size_t>(w) : 0;
   }
-  void on_readable(ocs::Device& dev) {
+  void wait_writable(uint32_t max_us) override {
+    pollfd p{fd, POLLOUT, 0};
+    poll(&p, 1, static_cast<int>((max_us + 999) / 1000));
+  }
+  void shutdown_write() override { shutdown(fd, SHUT_WR); }
+  void close() override {
     uint8_t buf[512];
-    const ssize_t r = read(fd, buf, sizeof buf);
-    if (r < 0 && (errno == EAGAIN || errno == EINTR)) return;
-    if (r <= 0) return close_it();
-    if (!answered && dev.serve_guest(rx, buf, static_cast<size_t>(r), sink) > 0) {
-      answered = true;
-      shutdown(fd, SHUT_WR);
+    for (int i = 0; i < 16 && read(fd, buf, sizeof buf) > 0; ++i) {
+      // drained (bounded): a close with unread bytes resets the connection, answer and all
     }
+    ::close(fd);
+    fd = -1;
   }
 };
 
-// Serves one TCP connection until it hangs up, or stays silent for kIdleTimeoutS
-// while nothing runs (a peer that vanished without closing cannot hold the unit).
-// Returns a guest not answered yet: the next holder (its partial frame in `rx`).
-int serve_tcp(ocs::Device& dev, int fd, int listen_fd, ocs::FrameBuffer& rx) {
-  uint8_t buf[512];
-  Guest guest;
-  uint64_t active_us = now_us();
-  while (!g_stop) {
-    // While a guest is being answered, later connections wait in the backlog.
-    pollfd fds[3] = {{fd, POLLIN, 0}, {guest.fd < 0 ? listen_fd : -1, POLLIN, 0},
-                     {guest.fd, POLLIN, 0}};
-    int timeout = poll_timeout_ms(dev);
-    if (guest.fd >= 0) timeout = timeout < 50 ? timeout : 50;
-    const int ready = poll(fds, 3, timeout);
-    if (ready < 0 && errno != EINTR) break;
-    uint64_t now = now_us();
-    // The holder first: when it has just hung up, the next connection is its
-    // successor, not a guest (it waits in the backlog for the accept loop).
-    if (fds[0].revents & POLLIN) {
-      const ssize_t r = read(fd, buf, sizeof buf);
-      if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) break;
-      if (r > 0) {
-        dev.feed(buf, static_cast<size_t>(r), now);
-        active_us = now;
-      }
-    } else if (fds[0].revents & (POLLHUP | POLLERR)) {
-      break;
-    }
-    if (guest.fd >= 0 && (fds[2].revents & (POLLIN | POLLHUP | POLLERR))) guest.on_readable(dev);
-    if (guest.fd >= 0 && now >= guest.deadline_us) guest.close_it();
-    if (fds[1].revents & POLLIN) {
-      const int other = accept(listen_fd, nullptr, nullptr);
-      if (other >= 0) guest.open(other, now);
-    }
-    dev.poll(now_us());
-    now = now_us();
-    if (dev.busy()) active_us = now;
-    else if (now - active_us > kIdleTimeoutUs) break;
-  }
-  if (guest.fd >= 0 && !guest.answered && !g_stop) {
-    rx = guest.rx;
-    return guest.fd;
-  }
-  guest.close_it();
-  return -1;
+int wait_ms(int64_t due_us, int cap_ms) {
+  if (due_us < 0) return cap_ms;
+  const int64_t ms = (due_us + 999) / 1000;
+  return ms < cap_ms ? static_cast<int>(ms) : cap_ms;
 }
 
-int run_pty(ocs::Device& dev, FdSink& sink) {
+// A serial line has no connections: the host's SESSION message starts a session.
+int run_pty(ocs::Device& dev, ocs::ChannelSink& sink) {
   const int master = posix_openpt(O_RDWR | O_NOCTTY);
   if (master < 0 || grantpt(master) != 0 || unlockpt(master) != 0) return perror("pty"), 1;
   const char* path = ptsname(master);
@@ -206,12 +97,25 @@ int run_pty(ocs::Device& dev, FdSink& sink) {
   set_nonblocking(master);
   printf("%s\n", path);
   fflush(stdout);
-  sink.fd = master;
-  serve_pty(dev, master);
+  static FdChannel pty;
+  pty.fd = master;
+  sink.attach(&pty);
+  uint8_t buf[512];
+  while (!g_stop) {
+    pollfd p{master, POLLIN, 0};
+    if (poll(&p, 1, wait_ms(dev.next_due_us(now_us()), 200)) < 0 && errno != EINTR) return 1;
+    const long r = pty.read_some(buf, sizeof buf);
+    if (r > 0) dev.feed(buf, static_cast<size_t>(r), now_us());
+    dev.poll(now_us());
+  }
   return 0;
 }
 
-int run_tcp(ocs::Device& dev, FdSink& sink, int port) {
+int fd_of(ocs::Channel* channel) {
+  return channel ? static_cast<FdChannel*>(channel)->fd : -1;
+}
+
+int run_tcp(ocs::Device& dev, ocs::ChannelSink& sink, int port) {
   const int ls = socket(AF_INET, SOCK_STREAM, 0);
   const int one = 1;
   setsockopt(ls, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
@@ -225,33 +129,28 @@ int run_tcp(ocs::Device& dev, FdSink& sink, int port) {
   getsockname(ls, reinterpret_cast<sockaddr*>(&addr), &len);
   printf("socket://127.0.0.1:%d\n", ntohs(addr.sin_port));
   fflush(stdout);
-  int next = -1;  // a guest left unanswered when its holder hung up: it holds the unit now
-  ocs::FrameBuffer next_rx;
+  static FdChannel slots[2];  // the holder and a guest: never more open at once
+  static ocs::ChannelSink guest_sink(now_us, 0);  // a guest is never waited on
+  static ocs::TcpSessions sessions(dev, sink, guest_sink, now_us);
   while (!g_stop) {
-    int client = next;
-    next = -1;
-    if (client < 0) {
-      pollfd p{ls, POLLIN, 0};
-      if (poll(&p, 1, 200) <= 0) continue;
-      client = accept(ls, nullptr, nullptr);
-      if (client < 0) continue;
-      next_rx.clear();
+    // While both slots are taken, later connections wait in the backlog.
+    const bool listening = sessions.wants_connection();
+    pollfd fds[3] = {{listening ? ls : -1, POLLIN, 0},
+                     {fd_of(sessions.holder()), POLLIN, 0},
+                     {fd_of(sessions.guest()), POLLIN, 0}};
+    if (poll(fds, 3, wait_ms(sessions.next_due_us(), 200)) < 0 && errno != EINTR) return 1;
+    if (fds[0].revents & POLLIN) {
+      const int client = accept(ls, nullptr, nullptr);
+      if (client >= 0) {
+        setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+        setsockopt(client, SOL_SOCKET, SO_SNDBUF, &kSendBufferBytes, sizeof kSendBufferBytes);
+        set_nonblocking(client);
+        FdChannel* slot = slots[0].fd < 0 ? &slots[0] : &slots[1];
+        slot->fd = client;
+        sessions.connected(slot);
+      }
     }
-    setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-    // A unit's TCP send buffer is small (lwIP on the ESP32: a few KB), not the
-    // megabytes Linux would grow it to: a reader that stops reading stalls the
-    // unit's writes within kilobytes here too, as it would there.
-    const int sndbuf = kSendBufferBytes;
-    setsockopt(client, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
-    set_nonblocking(client);
-    dev.reset_link();  // a connection starts with a clean parser (the ESP32 sketch too)
-    if (next_rx.len > 0) dev.feed(next_rx.bytes, next_rx.len, now_us());  // (no delimiter yet)
-    sink.fd = client;
-    sink.cut = false;
-    next = serve_tcp(dev, client, ls, next_rx);
-    dev.reset_link();  // a stream belongs to its connection: it ends with it
-    sink.fd = -1;
-    close(client);
+    sessions.serve();
   }
   return 0;
 }
@@ -263,13 +162,12 @@ int main(int argc, char** argv) {
   signal(SIGTERM, on_signal);
   signal(SIGINT, on_signal);
   setvbuf(stdout, nullptr, _IOLBF, 0);
+  static ocs::ChannelSink sink(now_us, kWriteTimeoutUs);
   if (argc == 2 && strcmp(argv[1], "--pty") == 0) {
-    static FdSink sink;
     static ocs::Device dev(OCS_FIRMWARE_VERSION, "host-pty", sink);
     return run_pty(dev, sink);
   }
   if (argc == 3 && strcmp(argv[1], "--tcp") == 0) {
-    static FdSink sink;
     static ocs::Device dev(OCS_FIRMWARE_VERSION, "host-tcp", sink);
     return run_tcp(dev, sink, atoi(argv[2]));
   }

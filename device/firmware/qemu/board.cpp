@@ -61,6 +61,12 @@ bool uart_read(uint8_t& b) {
   return true;
 }
 
+void uart_wait_writable(uint32_t max_us) {
+  const uint64_t deadline = now_us() + max_us;
+  while ((uart0->state & kTxFull) && now_us() < deadline) {
+  }
+}
+
 bool uart_write(const uint8_t* data, size_t n, uint64_t deadline_us, size_t& written) {
   for (written = 0; written < n; ++written) {
     while (uart0->state & kTxFull) {

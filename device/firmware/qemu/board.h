@@ -11,5 +11,6 @@ bool uart_read(uint8_t& b);  // one received byte, if any
 // Waits while TX is full, until deadline_us (board clock); false if it passed
 // (`written` bytes went out).
 bool uart_write(const uint8_t* data, size_t n, uint64_t deadline_us, size_t& written);
+void uart_wait_writable(uint32_t max_us);  // until TX has room, at most max_us
 
 }  // namespace board

@@ -2,47 +2,47 @@
 // portable core on CMSDK UART0 (QEMU connects it to a TCP chardev). A UART has no
 // connections: the host's SESSION message starts a session (as on the Due).
 #include "../core/device.h"
+#include "../core/link.h"
 #include "board.h"
 
 #ifndef OCS_FIRMWARE_VERSION
-#define OCS_FIRMWARE_VERSION "0.1.0"
+#define OCS_FIRMWARE_VERSION "0.2.0"
 #endif
 
 namespace {
 
-// Bounded like every build's writes (kWriteTimeoutS per frame): QEMU holds TX full
-// while its chardev cannot pass the bytes on (a client that stopped reading). A
-// frame cut short makes the next write start with a 0x00 (the host resyncs there).
-class UartSink : public ocs::Sink {
+// QEMU holds TX full while its chardev cannot pass the bytes on (a client that
+// stopped reading): the sink's bounded wait (kWriteTimeoutS a frame) gives up then.
+class UartChannel : public ocs::Channel {
  public:
-  bool write(const uint8_t* data, size_t n) override {
-    const uint64_t deadline =
-        board::now_us() + static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6);
-    size_t written = 0;
-    if (cut_) {
-      static const uint8_t delimiter = 0;
-      if (!board::uart_write(&delimiter, 1, deadline, written)) return false;
-      cut_ = false;
-    }
-    const bool ok = board::uart_write(data, n, deadline, written);
-    if (!ok && written > 0) cut_ = true;
-    return ok;
+  long read_some(uint8_t* buf, size_t n) override {
+    size_t i = 0;
+    while (i < n && board::uart_read(buf[i])) ++i;
+    return static_cast<long>(i);
   }
-
- private:
-  bool cut_ = false;
+  size_t write_some(const uint8_t* data, size_t n) override {
+    size_t written = 0;
+    board::uart_write(data, n, board::now_us(), written);  // what fits now
+    return written;
+  }
+  void wait_writable(uint32_t max_us) override { board::uart_wait_writable(max_us); }
 };
 
-UartSink sink;
+uint64_t now_us() { return board::now_us(); }
+
+UartChannel uart;
+ocs::ChannelSink sink(now_us, static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6));
 ocs::Device device(OCS_FIRMWARE_VERSION, "qemu-mps2-an385", sink);
 
 }  // namespace
 
 int main() {
   board::init();
+  sink.attach(&uart);
+  uint8_t buf[64];  // at most this much per pass, then poll(): a flood cannot starve it
   for (;;) {
-    uint8_t byte;
-    while (board::uart_read(byte)) device.feed(&byte, 1, board::now_us());
+    const long n = uart.read_some(buf, sizeof buf);
+    if (n > 0) device.feed(buf, static_cast<size_t>(n), board::now_us());
     device.poll(board::now_us());
   }
 }

@@ -1,6 +1,7 @@
 // The firmware's own guards, driven directly (the host build's compiler, the same
 // core): sets no host can stage through PARAM_SET, and a link that stops taking
-// bytes. Prints "ok NAME" per check; exits 1 at the first failure.
+// bytes, and the TCP sessions (core/link.h) with in-memory channels on a simulated
+// clock. Prints "ok NAME" per check; exits 1 at the first failure.
 //
 //   make -C device/firmware guards && device/firmware/build/tests/guards
 #include <float.h>
@@ -11,6 +12,7 @@
 #include "../core/checksum.h"
 #include "../core/cobs.h"
 #include "../core/device.h"
+#include "../core/link.h"
 
 namespace ocs {
 
@@ -110,6 +112,144 @@ ReferenceModel::Outcome fly(const RmParams& p, uint32_t& steps, double& t) {
   return outcome;
 }
 
+
+// ---- TCP sessions on in-memory channels and a simulated clock ----
+
+uint64_t g_clock_us = 0;
+uint64_t sim_clock() { return g_clock_us; }
+
+// A peer's connection: what it sent (read by the unit), and how many more bytes
+// it takes before its receive window is full.
+class MemChannel : public Channel {
+ public:
+  uint8_t in[4096];
+  size_t in_len = 0, in_pos = 0;
+  size_t room = 1u << 30;  // bytes the peer still takes
+  size_t out_bytes = 0;
+  int out_frames = 0;  // delimiters written
+  uint8_t last_type = 0;
+  bool peer_closed = false, shut = false, closed = false;
+  FrameBuffer rx;  // the peer's view of what the unit wrote
+
+  void send(const uint8_t* data, size_t n) {
+    memcpy(in + in_len, data, n);
+    in_len += n;
+  }
+  long read_some(uint8_t* buf, size_t n) override {
+    if (in_pos == in_len) return peer_closed ? -1 : 0;
+    size_t k = in_len - in_pos < n ? in_len - in_pos : n;
+    memcpy(buf, in + in_pos, k);
+    in_pos += k;
+    return static_cast<long>(k);
+  }
+  size_t write_some(const uint8_t* data, size_t n) override {
+    const size_t k = n < room ? n : room;
+    room -= k;
+    out_bytes += k;
+    for (size_t i = 0; i < k; ++i) {
+      if (data[i] != 0) {
+        if (rx.len < sizeof rx.bytes) rx.bytes[rx.len++] = data[i];
+        continue;
+      }
+      uint8_t frame[Device::kMaxFrame];
+      if (rx.len > 0 && cobs::decode(rx.bytes, rx.len, frame, sizeof frame) >= 2) last_type = frame[1];
+      ++out_frames;
+      rx.clear();
+    }
+    return k;
+  }
+  void wait_writable(uint32_t max_us) override { g_clock_us += max_us; }  // time passes
+  void shutdown_write() override { shut = true; }
+  void close() override { closed = true; }
+};
+
+size_t frame_bytes(MsgType type, uint16_t req, const uint8_t* body, size_t n, uint8_t* out) {
+  uint8_t frame[Device::kMaxFrame];
+  frame[0] = proto::kProtocolVersion;
+  frame[1] = static_cast<uint8_t>(type);
+  wire::put_u16(frame + 2, req);
+  memcpy(frame + 4, body, n);
+  wire::put_u16(frame + 4 + n, crc16_ccitt_false(frame, 4 + n));
+  out[0] = 0;
+  const size_t len = cobs::encode(frame, 6 + n, out + 1);
+  out[len + 1] = 0;
+  return len + 2;
+}
+
+void send_to(MemChannel& peer, MsgType type, uint16_t req, const uint8_t* body = nullptr,
+             size_t n = 0) {
+  uint8_t bytes[Device::kMaxEncoded + 2];
+  peer.send(bytes, frame_bytes(type, req, body, n, bytes));
+}
+
+void check_sessions() {
+  const uint64_t write_timeout = static_cast<uint64_t>(proto::model::kWriteTimeoutS * 1e6);
+  ChannelSink holder_sink(sim_clock, write_timeout);
+  ChannelSink guest_sink(sim_clock, 0);
+  Device dev("test", "sessions", holder_sink);
+  TcpSessions sessions(dev, holder_sink, guest_sink, sim_clock);
+  MemChannel holder, guest;
+  sessions.connected(&holder);
+  send_to(holder, MsgType::kSession, 1);
+  uint8_t crc[4];
+  wire::put_u32(crc, DeviceTest::staged_crc(dev));
+  send_to(holder, MsgType::kCommit, 2, crc, sizeof crc);
+  for (int i = 0; i < 100000 && !dev.configured(); ++i) sessions.serve(), g_clock_us += 1000;
+  check(dev.configured(), "the holder commits the defaults");
+  const uint8_t paced = static_cast<uint8_t>(proto::StartMode::kPaced);
+  send_to(holder, MsgType::kStart, 3, &paced, 1);
+  sessions.serve();
+  check(dev.streaming(), "the holder's paced stream runs");
+
+  // A guest that floods HELLOs and reads nothing: never waited on, closed at its
+  // first reply that does not fit; the holder's stream goes on meanwhile.
+  check(sessions.wants_connection(), "a guest slot is free");
+  sessions.connected(&guest);
+  guest.room = 100;  // two HELLO replies' worth, then full
+  for (int i = 0; i < 60; ++i) send_to(guest, MsgType::kHello, static_cast<uint16_t>(10 + i));
+  const uint64_t before = g_clock_us;
+  const int samples_before = holder.out_frames;
+  sessions.serve();
+  check(guest.closed && sessions.guest() == nullptr, "the stalled guest is closed");
+  check(g_clock_us == before, "without waiting on it");
+  for (int i = 0; i < 50; ++i) g_clock_us += 10000, sessions.serve();
+  check(dev.streaming() && holder.out_frames > samples_before + 40, "the stream went on");
+  puts("ok a_guest_that_does_not_read_is_closed_and_the_holder_streams_on");
+
+  // A guest asking for a session: NAK busy, shut for writing, closed at its deadline.
+  MemChannel second;
+  sessions.connected(&second);
+  send_to(second, MsgType::kSession, 90);
+  sessions.serve();
+  check(second.last_type == static_cast<uint8_t>(MsgType::kNak) && second.shut, "busy, then shut");
+  g_clock_us += static_cast<uint64_t>(proto::model::kGuestTimeoutS * 1e6) + 1;
+  sessions.serve();
+  check(second.closed && sessions.guest() == nullptr, "closed at its deadline");
+  puts("ok a_guest_session_is_answered_busy");
+
+  // The holder leaves while a guest has sent half a frame: the guest holds the unit
+  // now, its half frame kept, and the stream of the holder that left is over.
+  MemChannel heir;
+  sessions.connected(&heir);
+  uint8_t hello[Device::kMaxEncoded + 2];
+  const size_t n = frame_bytes(MsgType::kHello, 77, nullptr, 0, hello);
+  heir.send(hello, n / 2);
+  sessions.serve();
+  holder.peer_closed = true;
+  sessions.serve();
+  check(holder.closed && sessions.holder() == &heir && !dev.streaming(), "the guest succeeds");
+  heir.send(hello + n / 2, n - n / 2);
+  sessions.serve();
+  check(heir.last_type == static_cast<uint8_t>(MsgType::kHelloReply), "its split HELLO answered");
+  puts("ok a_guest_succeeds_a_holder_that_left");
+
+  // A holder that says nothing for kIdleTimeoutS while nothing runs is closed.
+  g_clock_us += static_cast<uint64_t>(proto::model::kIdleTimeoutS * 1e6) + 1;
+  sessions.serve();
+  check(heir.closed && sessions.holder() == nullptr, "an idle holder is closed");
+  puts("ok an_idle_holder_is_closed");
+}
+
 }  // namespace
 
 int main() {
@@ -157,6 +297,9 @@ int main() {
     check(sink.last_body[0] == static_cast<uint8_t>(proto::CommitStatus::kFlightNotFinite),
           "its flight is refused: flight_not_finite");
     check(!dev.configured() && DeviceTest::flights_failed(dev) == 1, "nothing became active");
+    commit(dev, DeviceTest::staged_crc(dev), now);  // a retry (its answer was lost)
+    check(!dev.checking() && sink.last_body[0] ==
+          static_cast<uint8_t>(proto::CommitStatus::kFlightNotFinite), "answered again at once");
     printf("ok commit_refuses_a_flight_that_is_not_finite polls=%d\n", polls);
   }
 
@@ -207,5 +350,6 @@ int main() {
     check(sink.last_type == static_cast<uint8_t>(MsgType::kStatusReply), "the next is answered");
     puts("ok a_stalled_link_drops_the_stream");
   }
+  check_sessions();
   return 0;
 }
