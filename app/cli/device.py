@@ -31,7 +31,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.set_defaults(run=run_emulate)
 
-    p = sub.add_parser("info", help="handshake: versions, board, parameter table")
+    p = sub.add_parser(
+        "info", help="versions, board, parameter table, state and counters (stops nothing)"
+    )
     _add_port(p)
     add_json_option(p)
     p.set_defaults(run=run_info)
@@ -73,7 +75,11 @@ def _add_port(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _client(args: argparse.Namespace) -> DeviceClient:
+def _read_client(args: argparse.Namespace) -> DeviceClient:
+    return _client(args, session=False)
+
+
+def _client(args: argparse.Namespace, session: bool = True) -> DeviceClient:
     trace = None
     if args.trace is not None:
         try:  # (closed when the command exits)
@@ -81,7 +87,7 @@ def _client(args: argparse.Namespace) -> DeviceClient:
         except OSError as exc:
             raise InputError(f"--trace: cannot write {args.trace}: {exc.strerror}") from None
     try:
-        return DeviceClient(args.port, trace=trace)
+        return DeviceClient(args.port, trace=trace, session=session)
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
 
@@ -109,12 +115,23 @@ def run_emulate(args: argparse.Namespace) -> None:
 
 
 def run_info(args: argparse.Namespace) -> None:
-    with _client(args) as dev:
-        info = dev.hello()
+    """HELLO and STATUS: a read, so it opens no session and stops nothing (a TCP
+    unit held by another host answers these too)."""
+    with _read_client(args) as dev:
+        out = dev.hello().as_dict()
+        status = dev.status()
+    out.update(
+        state=status.state.name.lower(),
+        sessions=status.sessions,
+        streams_dropped=status.streams_dropped,
+        frames_lost=status.frames_lost,
+        flights_failed=status.flights_failed,
+        busy_refused=status.busy_refused,
+    )
     if args.json:
-        print_json(info.as_dict())
+        print_json(out)
         return
-    for key, value in info.as_dict().items():
+    for key, value in out.items():
         print(f"{key:<18} {value}")
 
 

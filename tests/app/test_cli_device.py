@@ -54,6 +54,7 @@ def test_info(capsys, emulate):
     info = run_json(capsys, "device", "info", "--port", emulate)
     assert info["protocol_version"] == PROTOCOL_VERSION
     assert info["board"] in ("host-tcp", "host-pty")
+    assert info["state"] == "idle" and info["streams_dropped"] == 0 and info["sessions"] >= 0
 
 
 def test_push_solves_the_pitch_and_commits(capsys, emulate):

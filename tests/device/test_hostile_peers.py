@@ -86,7 +86,7 @@ def test_the_command_line_gives_up_on_a_flooding_peer_with_one_line():
                               capture_output=True, text=True, timeout=FLOOD_S)  # fmt: skip
         elapsed = time.monotonic() - start
     assert proc.returncode != 0
-    assert "no answer to SESSION" in proc.stderr and "Traceback" not in proc.stderr
+    assert "no answer to HELLO" in proc.stderr and "Traceback" not in proc.stderr
     assert elapsed < GUARD_S + 4  # (the interpreter's start-up and imports included)
 
 
@@ -143,8 +143,10 @@ def test_trace_writes_one_line_per_frame(tmp_path):
         )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     lines = trace.read_text().splitlines()
-    assert " > SESSION #1 " in lines[0] and " < SESSION_REPLY #1 " in lines[1]
-    assert any(" > HELLO #" in line for line in lines)
+    # `device info` only reads: HELLO and STATUS, no SESSION (it stops nothing)
+    assert " > HELLO #1 " in lines[0] and " < HELLO_REPLY #1 " in lines[1]
+    assert " > STATUS #2 " in lines[2] and " < STATUS_REPLY #2 " in lines[3]
+    assert not any("SESSION" in line for line in lines)
     reply = next(line for line in lines if " < HELLO_REPLY #" in line)
     assert "board: 'host-tcp'" in reply
     stamp, _, rest = reply.partition(" ")

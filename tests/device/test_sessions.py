@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import json
 import socket
 import subprocess
+import sys
 import threading
 import time
 
@@ -195,6 +197,12 @@ def test_a_second_tcp_connection_is_answered_busy_and_may_read():
             with DeviceClient(emu.url, session=False) as reader:  # reads change nothing
                 assert reader.hello().active_crc32 == crc_of(CONFIG)
                 assert reader.status().state == UnitState.STREAMING
+            info = subprocess.run(
+                [sys.executable, "-m", "app.cli", "device", "info", "--port", emu.url, "--json"],
+                capture_output=True, text=True, timeout=60,
+            )  # fmt: skip
+            assert info.returncode == 0, info.stderr
+            assert json.loads(info.stdout)["state"] == "streaming"
             time.sleep(0.2)
             later = stream.poll(limit=1000)
             holder.stop()

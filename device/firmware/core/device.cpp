@@ -237,7 +237,8 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
       r.active_crc32 = active_crc32_;
       r.sample_period_s = active_[kSamplePeriodS];
       reply(req, r);
-      return emit_sample();  // t = 0
+      if (streaming_) emit_sample();  // t = 0 (unless the reply found the link stalled)
+      return;
     }
     case MsgType::kStop: {
       if (len != StopMsg::kSize) return nak(req, Nak::kBadLength, type);

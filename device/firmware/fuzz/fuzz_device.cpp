@@ -59,6 +59,7 @@ bool oracle_valid(const uint8_t* frame, size_t len) {
 class CountingSink : public ocs::Sink {
  public:
   size_t replies = 0;
+  bool refuse = false;  // a link that takes nothing: every write fails (and is counted)
   bool write(const uint8_t* data, size_t n) override {
     // Every frame the device sends must itself be valid.
     if (n < 2 || data[n - 1] != 0) abort();
@@ -66,7 +67,7 @@ class CountingSink : public ocs::Sink {
     const size_t len = oracle_cobs(data, n - 1, frame, sizeof frame);
     if (!oracle_valid(frame, len)) abort();
     if (frame[1] != static_cast<uint8_t>(ocs::proto::MsgType::kSample)) ++replies;
-    return true;
+    return !refuse;
   }
 };
 
@@ -90,12 +91,27 @@ size_t valid_frames(const uint8_t* data, size_t size) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   CountingSink sink;
+  sink.refuse = size > 1 && (data[1] & 0x80);  // half the inputs: a link that stalls
   ocs::Device device("fuzz", "fuzz", sink);
   // Feed in two uneven chunks: the parser must not care where reads split.
   const size_t cut = size ? data[0] % (size + 1) : 0;
   device.feed(data, cut, 0);
   device.feed(data + cut, size - cut, 1000);
-  if (sink.replies != valid_frames(data, size)) abort();
-  device.poll(2000);  // a started stream advances without trouble
+  const size_t valid = valid_frames(data, size);
+  if (sink.replies != valid) abort();
+  device.poll(2000);  // a started stream advances (or is dropped) without trouble
+  device.poll(3000);
+  if (sink.refuse && device.streaming()) abort();  // a stalled link never keeps a stream
+
+  // The same bytes from a guest connection: every valid frame answered once (a read
+  // or NAK busy), nothing else; the device's own state untouched by them.
+  CountingSink guest_sink;
+  ocs::FrameBuffer guest_rx;
+  int answered = 0;
+  const bool configured = device.configured();
+  const uint32_t active = device.active_crc32();
+  device.serve_guest(guest_rx, data, size, guest_sink, answered);
+  if (static_cast<size_t>(answered) != valid || guest_sink.replies != valid) abort();
+  if (device.configured() != configured || device.active_crc32() != active) abort();
   return 0;
 }
