@@ -37,7 +37,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run_bench)
 
 
-def _median_ms(fn: Callable[[], object], repeat: int) -> float:
+def median_ms(fn: Callable[[], object], repeat: int) -> float:
     fn()  # warm caches and imports
     samples = []
     for _ in range(repeat):
@@ -54,11 +54,11 @@ def measure(repeat: int, vehicle: Vehicle | None = None) -> dict[str, object]:
     open_loop = closed.model_copy(update={"correction": False})
     sweep_repeat = max(3, repeat // 5)
     return {
-        "closed_loop_flight_ms": _median_ms(lambda: simulate(closed), repeat),
-        "uncorrected_flight_ms": _median_ms(lambda: simulate(open_loop), repeat),
-        "table2_sweep_ms": _median_ms(lambda: table2(open_loop), sweep_repeat),
-        "pitch_solve_ms": _median_ms(lambda: solve_pitch(11_000.0, 10.0, vehicle), sweep_repeat),
-        "closed_loop_flight_with_series_ms": _median_ms(
+        "closed_loop_flight_ms": median_ms(lambda: simulate(closed), repeat),
+        "uncorrected_flight_ms": median_ms(lambda: simulate(open_loop), repeat),
+        "table2_sweep_ms": median_ms(lambda: table2(open_loop), sweep_repeat),
+        "pitch_solve_ms": median_ms(lambda: solve_pitch(11_000.0, 10.0, vehicle), sweep_repeat),
+        "closed_loop_flight_with_series_ms": median_ms(
             lambda: simulate(closed, series=True), sweep_repeat
         ),
         "repeat": repeat,

@@ -5,7 +5,7 @@ against the host emulator."""
 
 from __future__ import annotations
 
-import statistics
+import itertools
 import time
 
 from device.client import DeviceClient
@@ -15,16 +15,9 @@ from device.params import parameters_for
 from device.spec import StartMode
 from sim import PAPER_TABLE2, FlightConfig
 
+from .bench import median_ms
+
 LINKS = (("host", "pty"), ("host", "tcp"), ("qemu", "tcp"))
-
-
-def _median_ms(fn, repeat: int) -> float:
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(samples)
 
 
 def measure_links() -> dict[str, object]:
@@ -36,11 +29,12 @@ def measure_links() -> dict[str, object]:
         key = f"{target}_{transport}"
         with start_emulator(target, transport) as emu, DeviceClient(emu.url, timeout_s=1.0) as d:
             d.push(values)
-            out[f"{key}_round_trip_ms"] = _median_ms(d.hello, 51)
+            out[f"{key}_round_trip_ms"] = median_ms(d.hello, 51)
             # A push of the set already active would commit at once: alternate two.
             other = dict(values, pitch_rad=0.7)
-            sets = iter([other, values] * 5)
-            out[f"{key}_push_ms"] = _median_ms(lambda: d.push(next(sets)), 10)  # noqa: B023
+            sets = itertools.cycle([other, values])
+            out[f"{key}_push_ms"] = median_ms(lambda: d.push(next(sets)), 10)  # noqa: B023
+            d.push(values)  # the study's flight for the stream
             start = time.perf_counter()
             samples = sum(1 for _ in d.stream_reference(StartMode.FAST, sample_timeout_s=5.0))
             out[f"{key}_fast_flight_s"] = time.perf_counter() - start

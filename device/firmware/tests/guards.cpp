@@ -60,17 +60,22 @@ class RecordingSink : public Sink {
   }
 };
 
-void send(Device& dev, MsgType type, uint16_t req, const uint8_t* body, size_t n, uint64_t t) {
+size_t frame_bytes(MsgType type, uint16_t req, const uint8_t* body, size_t n, uint8_t* out) {
   uint8_t frame[Device::kMaxFrame];
   frame[0] = proto::kProtocolVersion;
   frame[1] = static_cast<uint8_t>(type);
   wire::put_u16(frame + 2, req);
   memcpy(frame + 4, body, n);
   wire::put_u16(frame + 4 + n, crc16_ccitt_false(frame, 4 + n));
-  uint8_t out[Device::kMaxEncoded + 1];
-  const size_t len = cobs::encode(frame, 6 + n, out);
-  out[len] = 0;
-  dev.feed(out, len + 1, t);
+  out[0] = 0;
+  const size_t len = cobs::encode(frame, 6 + n, out + 1);
+  out[len + 1] = 0;
+  return len + 2;
+}
+
+void send(Device& dev, MsgType type, uint16_t req, const uint8_t* body, size_t n, uint64_t t) {
+  uint8_t bytes[Device::kMaxEncoded + 2];
+  dev.feed(bytes, frame_bytes(type, req, body, n, bytes), t);
 }
 
 void commit(Device& dev, uint32_t crc, uint64_t t) {
@@ -162,19 +167,6 @@ class MemChannel : public Channel {
   void shutdown_write() override { shut = true; }
   void close() override { closed = true; }
 };
-
-size_t frame_bytes(MsgType type, uint16_t req, const uint8_t* body, size_t n, uint8_t* out) {
-  uint8_t frame[Device::kMaxFrame];
-  frame[0] = proto::kProtocolVersion;
-  frame[1] = static_cast<uint8_t>(type);
-  wire::put_u16(frame + 2, req);
-  memcpy(frame + 4, body, n);
-  wire::put_u16(frame + 4 + n, crc16_ccitt_false(frame, 4 + n));
-  out[0] = 0;
-  const size_t len = cobs::encode(frame, 6 + n, out + 1);
-  out[len + 1] = 0;
-  return len + 2;
-}
 
 void send_to(MemChannel& peer, MsgType type, uint16_t req, const uint8_t* body = nullptr,
              size_t n = 0) {
