@@ -78,18 +78,26 @@ class Emulator:
         self.stop()
 
 
-def start_emulator(target: str = "host", transport: str = "pty", port: int = 0) -> Emulator:
-    """Build if needed, start, and wait until the firmware can be connected to."""
+def start_emulator(
+    target: str = "host", transport: str = "pty", port: int = 0, idle_timeout_s: float | None = None
+) -> Emulator:
+    """Build if needed, start, and wait until the firmware can be connected to.
+    `idle_timeout_s`: the host TCP build's idle-holder timeout instead of the spec's
+    (so that a test of it need not wait a minute)."""
     if transport not in TRANSPORTS:
         raise EmulatorError(f"transport: {transport!r} is not one of {', '.join(TRANSPORTS)}")
     if not 0 <= port <= 65535:
         raise EmulatorError(f"port: {port} is not in 0..65535")
     if target == "qemu" and transport != "tcp":
         raise EmulatorError("transport: the qemu target serves its UART on tcp only")
+    if idle_timeout_s is not None and (target, transport) != ("host", "tcp"):
+        raise EmulatorError("idle_timeout_s: only the host tcp build has connections to time out")
     binary = build(target)
     if target == "qemu":
         return _start_qemu(binary, port)
     args = [str(binary), "--pty"] if transport == "pty" else [str(binary), "--tcp", str(port)]
+    if idle_timeout_s is not None:
+        args.append(repr(float(idle_timeout_s)))
     process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                preexec_fn=die_with_parent)  # fmt: skip
     line: list[str] = []

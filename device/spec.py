@@ -28,8 +28,12 @@ MAX_BODY = 48  # bytes of message body, the largest body below
 FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
 
 # Sessions and the unit's bounds (see PROTOCOL.md, "Sessions").
-WRITE_TIMEOUT_S = 1.0  # the longest the unit waits for room to write one frame
-IDLE_TIMEOUT_S = 10.0  # a TCP connection silent this long, with nothing running, is closed
+# The longest the unit waits for room to write one frame: a host that pauses less
+# (a busy laptop, a lockstep HIL run) keeps its stream.
+WRITE_TIMEOUT_S = 2.0
+# A TCP holder silent this long with nothing running is closed. Long enough for a
+# host still reading a stream's buffered tail after END (the unit cannot see that).
+IDLE_TIMEOUT_S = 60.0
 GUEST_TIMEOUT_S = 1.0  # a second TCP connection waits this long for its first request
 COMMIT_PROGRESS_S = 0.1  # while a COMMIT checks the flight: a "checking" reply this often
 

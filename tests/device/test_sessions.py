@@ -184,6 +184,22 @@ def test_a_guest_that_stops_reading_does_not_stall_the_holders_stream():
     assert arrivals[-1][1] - arrivals[0][1] > 100  # ~150 samples of 10 ms in 1.5 s
 
 
+def test_a_host_that_reads_slowly_but_steadily_keeps_its_stream():
+    """A lockstep HIL run reads a fast stream one sample per loop step: on a loaded
+    machine about 1 ms a sample. That is not a stalled reader (CI failed on it once,
+    when the host TCP build still had loopback's 64 KB segments)."""
+    with start_emulator("host", "tcp") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
+        dev.push(parameters_for(FlightConfig()))
+        samples = 0
+        for _ in dev.stream_reference(StartMode.FAST):
+            samples += 1
+            busy_until = time.perf_counter() + 0.001
+            while time.perf_counter() < busy_until:
+                pass
+        status = dev.status()
+    assert samples == 5923 and status.streams_dropped == 0
+
+
 def test_a_second_tcp_connection_is_answered_busy_and_may_read():
     with start_emulator("host", "tcp") as emu:
         push(emu.url)
@@ -213,9 +229,12 @@ def test_a_second_tcp_connection_is_answered_busy_and_may_read():
 
 
 def test_an_idle_tcp_connection_is_closed_and_frees_the_unit():
-    with start_emulator("host", "tcp") as emu:
+    """On real sockets with a 2 s timeout (the spec's is IDLE_TIMEOUT_S; the same
+    code on a simulated clock with it: guards.cpp, an_idle_holder_is_closed)."""
+    assert IDLE_TIMEOUT_S >= 30  # a host reading a stream's tail after END is not idle
+    with start_emulator("host", "tcp", idle_timeout_s=2.0) as emu:
         idle = DeviceClient(emu.url, timeout_s=1.0)  # holds the unit, says nothing more
-        time.sleep(IDLE_TIMEOUT_S + 1.0)
+        time.sleep(3.0)
         with DeviceClient(emu.url, timeout_s=1.0) as dev:
             assert dev.hello().board == "host-tcp"
         with pytest.raises(DeviceError, match=r"link lost: closed by the unit"):

@@ -4,7 +4,6 @@ namespace ocs {
 
 namespace m = proto::model;
 
-constexpr uint64_t kIdleTimeoutUs = static_cast<uint64_t>(m::kIdleTimeoutS * 1e6);
 constexpr uint64_t kGuestTimeoutUs = static_cast<uint64_t>(m::kGuestTimeoutS * 1e6);
 
 void ChannelSink::attach(Channel* channel) {
@@ -111,7 +110,7 @@ void TcpSessions::serve() {
   device_.poll(clock_());
   const uint64_t later = clock_();
   if (device_.busy()) active_us_ = later;
-  else if (holder_ != nullptr && later - active_us_ > kIdleTimeoutUs) end_holder();
+  else if (holder_ != nullptr && later - active_us_ > idle_timeout_us_) end_holder();
 }
 
 int64_t TcpSessions::next_due_us() const {
@@ -123,7 +122,7 @@ int64_t TcpSessions::next_due_us() const {
   }
   if (holder_ != nullptr && !device_.busy()) {
     const uint64_t now = clock_();
-    const uint64_t idle_at = active_us_ + kIdleTimeoutUs;
+    const uint64_t idle_at = active_us_ + idle_timeout_us_;
     const int64_t left = idle_at > now ? static_cast<int64_t>(idle_at - now) : 0;
     if (due < 0 || left < due) due = left;
   }

@@ -60,9 +60,15 @@ class TcpSessions {
   static constexpr int kGuestMaxReplies = 32;
   static constexpr int kReadsPerServe = 4;  // then the device's poll() runs again
 
-  // `holder_sink` is the Device's sink; `guest_sink` has timeout 0.
-  TcpSessions(Device& device, ChannelSink& holder_sink, ChannelSink& guest_sink, Clock clock)
-      : device_(device), holder_sink_(holder_sink), guest_sink_(guest_sink), clock_(clock) {}
+  // `holder_sink` is the Device's sink; `guest_sink` has timeout 0. `idle_timeout_us`:
+  // kIdleTimeoutS on a board (the host build takes another for its tests).
+  TcpSessions(Device& device, ChannelSink& holder_sink, ChannelSink& guest_sink, Clock clock,
+              uint64_t idle_timeout_us = static_cast<uint64_t>(proto::model::kIdleTimeoutS * 1e6))
+      : device_(device),
+        holder_sink_(holder_sink),
+        guest_sink_(guest_sink),
+        clock_(clock),
+        idle_timeout_us_(idle_timeout_us) {}
 
   bool wants_connection() const { return holder_ == nullptr || guest_ == nullptr; }
   // A new connection: the holder if there is none, else the guest (call only when
@@ -87,6 +93,7 @@ class TcpSessions {
   ChannelSink& holder_sink_;
   ChannelSink& guest_sink_;
   Clock clock_;
+  uint64_t idle_timeout_us_;
   Channel* holder_ = nullptr;
   Channel* guest_ = nullptr;
   uint64_t active_us_ = 0;

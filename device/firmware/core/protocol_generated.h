@@ -12,7 +12,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 2;
 constexpr size_t kMaxBody = 48;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0xC60044F0u;
+constexpr uint32_t kTableCrc32 = 0x5C00E098u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -478,8 +478,8 @@ constexpr double kIsaExpStratosphere = -34.1632187826584;
 constexpr double kMaxPropellantFraction = 0.9;
 constexpr double kMaxIdealDeltaVMps = 2000.0;
 constexpr double kMaxFlightTimeS = 1000.0;
-constexpr double kWriteTimeoutS = 1.0;
-constexpr double kIdleTimeoutS = 10.0;
+constexpr double kWriteTimeoutS = 2.0;
+constexpr double kIdleTimeoutS = 60.0;
 constexpr double kGuestTimeoutS = 1.0;
 constexpr double kCommitProgressS = 0.1;
 // Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high).

@@ -2,7 +2,8 @@
 // Due's USB serial) or a TCP port (the ESP32's WiFi transport), on this machine.
 //
 //   ocs-device-host --pty            prints the slave tty path, serves it
-//   ocs-device-host --tcp PORT       prints socket://127.0.0.1:PORT (PORT 0: any free)
+//   ocs-device-host --tcp PORT [IDLE_S]   prints socket://127.0.0.1:PORT (PORT 0: any
+//                                    free); IDLE_S: the idle holder's timeout (tests)
 //
 // The first line on stdout is the URL to connect to; then it serves until killed.
 // TCP: the sessions of core/link.h, the ESP32's too (one connection holds the unit).
@@ -44,6 +45,7 @@ constexpr uint64_t kWriteTimeoutUs = static_cast<uint64_t>(ocs::proto::model::kW
 // Linux would grow it to: a reader that stops reading stalls the unit's writes
 // within kilobytes here too, as it would there. (Linux doubles it: 32 KB.)
 constexpr int kSendBufferBytes = 16384;
+constexpr int kSegmentBytes = 1460;
 
 int set_nonblocking(int fd) { return fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK); }
 
@@ -115,10 +117,14 @@ int fd_of(ocs::Channel* channel) {
   return channel ? static_cast<FdChannel*>(channel)->fd : -1;
 }
 
-int run_tcp(ocs::Device& dev, ocs::ChannelSink& sink, int port) {
+int run_tcp(ocs::Device& dev, ocs::ChannelSink& sink, int port, double idle_s) {
   const int ls = socket(AF_INET, SOCK_STREAM, 0);
   const int one = 1;
   setsockopt(ls, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  // Segments as on WiFi (an Ethernet-sized MSS), not loopback's 64 KB: a host that
+  // reads steadily but slowly (a lockstep HIL run) opens the window every couple of
+  // KB, so the unit's writes never wait long, as they would not on a real link.
+  setsockopt(ls, IPPROTO_TCP, TCP_MAXSEG, &kSegmentBytes, sizeof kSegmentBytes);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
@@ -131,7 +137,8 @@ int run_tcp(ocs::Device& dev, ocs::ChannelSink& sink, int port) {
   fflush(stdout);
   static FdChannel slots[2];  // the holder and a guest: never more open at once
   static ocs::ChannelSink guest_sink(now_us, 0);  // a guest is never waited on
-  static ocs::TcpSessions sessions(dev, sink, guest_sink, now_us);
+  static ocs::TcpSessions sessions(dev, sink, guest_sink, now_us,
+                                   static_cast<uint64_t>(idle_s * 1e6));
   while (!g_stop) {
     // While both slots are taken, later connections wait in the backlog.
     const bool listening = sessions.wants_connection();
@@ -167,10 +174,12 @@ int main(int argc, char** argv) {
     static ocs::Device dev(OCS_FIRMWARE_VERSION, "host-pty", sink);
     return run_pty(dev, sink);
   }
-  if (argc == 3 && strcmp(argv[1], "--tcp") == 0) {
+  if ((argc == 3 || argc == 4) && strcmp(argv[1], "--tcp") == 0) {
+    const double idle_s = argc == 4 ? atof(argv[3]) : ocs::proto::model::kIdleTimeoutS;
+    if (!(idle_s > 0)) return fprintf(stderr, "IDLE_S: a number of seconds > 0\n"), 2;
     static ocs::Device dev(OCS_FIRMWARE_VERSION, "host-tcp", sink);
-    return run_tcp(dev, sink, atoi(argv[2]));
+    return run_tcp(dev, sink, atoi(argv[2]), idle_s);
   }
-  fprintf(stderr, "usage: %s --pty | --tcp PORT\n", argv[0]);
+  fprintf(stderr, "usage: %s --pty | --tcp PORT [IDLE_S]\n", argv[0]);
   return 2;
 }
