@@ -111,8 +111,9 @@ async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0,
         await websocket.send_json({"type": "error", "detail": str(exc)})
         await websocket.close()
         return
-    if run["status"] != "finished":
-        await websocket.send_json({"type": "error", "detail": f"run {run_id} {run['status']}"})
+    if run["status"] != "finished":  # and why, as GET /runs/{id} says
+        why = f": {run['error']}" if run.get("error") else ""
+        await websocket.send_json({"type": "error", "detail": f"run {run_id} {run['status']}{why}"})
         await websocket.close()
         return
     replays = app.state.replays

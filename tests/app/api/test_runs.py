@@ -87,6 +87,11 @@ def test_a_run_cut_off_by_a_stop_is_marked_aborted_on_the_next_start(settings):
         run = c.get(f"/api/v1/runs/{cut_off}").json()
         assert run["status"] == "aborted" and "stopped" in run["error"]
         assert c.get(f"/api/v1/runs/{finished['id']}").json() == finished  # never lost
+        with c.websocket_connect(f"/api/v1/runs/{cut_off}/stream") as ws:  # and it says why
+            assert ws.receive_json() == {
+                "type": "error",
+                "detail": f"run {cut_off} aborted: {run['error']}",
+            }
 
 
 def test_a_hardware_in_the_loop_run_is_stored_with_its_timing(client):
