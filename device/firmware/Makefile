@@ -77,3 +77,30 @@ $(BUILD)/fuzz/fuzz_device: fuzz/fuzz_device.cpp $(CORE) $(wildcard core/*.h)
 fuzz: $(BUILD)/fuzz/fuzz_device
 	mkdir -p $(BUILD)/fuzz/corpus
 	$< -runs=$(FUZZ_RUNS) -max_len=512 -timeout=5 $(BUILD)/fuzz/corpus
+
+# The board sketches compiled (not linked: nothing here implements the Arduino API)
+# against stand-in headers that declare what they use (standins/README.md): the Due
+# as the SAM core builds it (gnu++11, Cortex-M3), the ESP32 in arduino-esp32 3.x's
+# dialect with the host compiler (no Xtensa compiler here). Warnings are errors.
+SKETCH_FLAGS := -fno-exceptions -fno-rtti -Wall -Wextra -Werror
+DUE_CXX := $(ARM_CXX) -std=gnu++11 -mcpu=cortex-m3 -mthumb -mfloat-abi=soft $(SKETCH_FLAGS)
+ESP32_CXX := $(CXX) -std=gnu++2b $(SKETCH_FLAGS)
+
+.PHONY: sketches
+sketches: $(BUILD)/sketches/due.ok $(BUILD)/sketches/esp32.ok
+
+$(BUILD)/sketches/due.ok: due/due.ino $(wildcard due/src/core/*) $(wildcard standins/sam/*)
+	mkdir -p $(dir $@)
+	$(DUE_CXX) -I standins/sam -include Arduino.h -x c++ -c due/due.ino -o $(BUILD)/sketches/due.o
+	for f in due/src/core/*.cpp; do \
+		$(DUE_CXX) -c $$f -o $(BUILD)/sketches/due-$$(basename $$f .cpp).o || exit 1; done
+	touch $@
+
+$(BUILD)/sketches/esp32.ok: esp32/esp32.ino $(wildcard esp32/src/core/*) \
+		$(wildcard standins/esp32/*) $(wildcard standins/esp32/*/*)
+	mkdir -p $(dir $@)
+	$(ESP32_CXX) -I standins/esp32 -include Arduino.h -x c++ -c esp32/esp32.ino \
+		-o $(BUILD)/sketches/esp32.o
+	for f in esp32/src/core/*.cpp; do \
+		$(ESP32_CXX) -c $$f -o $(BUILD)/sketches/esp32-$$(basename $$f .cpp).o || exit 1; done
+	touch $@

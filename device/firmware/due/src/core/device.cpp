@@ -1,0 +1,418 @@
+// GENERATED copy of device/firmware/core/device.cpp (python -m device.codegen): edit that.
+#include "device.h"
+
+#include <float.h>
+#include <string.h>
+
+#include "checksum.h"
+#include "detmath.h"
+
+namespace ocs {
+
+using proto::MsgType;
+
+static void copy16(char (&dst)[16], const char* src) {
+  size_t i = 0;
+  for (; i < 15 && src[i]; ++i) dst[i] = src[i];
+  for (; i < 16; ++i) dst[i] = 0;
+}
+
+// The vehicle's cross-field rules, as sim.bounds.vehicle_problem states them:
+// propellant lighter than the rocket and at most a fraction of it, and an ideal
+// speed gain (the rocket equation) an unguided rocket can have, so every
+// committed set's reference flight comes back down.
+static bool vehicle_can_fly(const double* p) {
+  const double m0 = p[proto::kMassKg], mp = p[proto::kFuelMassKg];
+  if (!(mp < m0) || mp > proto::model::kMaxPropellantFraction * m0) return false;
+  const double impulse = p[proto::kThrustN] * p[proto::kBurnTimeS];
+  const double dv = mp <= 0 ? impulse / m0 : impulse / mp * detmath::log(m0 / (m0 - mp));
+  return dv <= proto::model::kMaxIdealDeltaVMps;
+}
+
+Device::Device(const char* firmware_version, const char* board, Sink& sink) : sink_(sink) {
+  copy16(firmware_version_, firmware_version);
+  copy16(board_, board);
+  for (int i = 0; i < proto::kParamCount; ++i) staged_[i] = active_[i] = proto::kParams[i].default_value;
+}
+
+void Device::stop_all() {
+  streaming_ = false;
+  checking_ = false;  // a COMMIT cut off by the session's end: nothing becomes active
+}
+
+void Device::reset_link() {
+  rx_.clear();
+  stop_all();
+}
+
+// Splits bytes into frames at 0x00 through `rx` and calls on_frame(frame, len) with
+// each one that COBS-decodes; empty frames (two delimiters in a row) are skipped.
+template <class OnFrame>
+static void split(FrameBuffer& rx, const uint8_t* data, size_t n, OnFrame on_frame) {
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t byte = data[i];
+    if (byte != 0) {
+      if (rx.len < sizeof rx.bytes) rx.bytes[rx.len++] = byte;
+      else rx.overflow = true;
+      continue;
+    }
+    if (rx.len > 0 && !rx.overflow) {
+      uint8_t frame[FrameBuffer::kMaxFrame];
+      const size_t len = cobs::decode(rx.bytes, rx.len, frame, sizeof frame);
+      if (len > 0) on_frame(frame, len);
+    }
+    rx.clear();
+  }
+}
+
+// A frame's header when its length and CRC-16 are valid.
+static bool valid_frame(const uint8_t* frame, size_t n, uint8_t& type, uint16_t& req) {
+  if (n < proto::kFrameOverhead) return false;
+  uint16_t crc;
+  wire::get_u16(frame + n - 2, crc);
+  if (crc16_ccitt_false(frame, n - 2) != crc) return false;  // corrupted: the host retries
+  type = frame[1];
+  wire::get_u16(frame + 2, req);
+  return true;
+}
+
+void Device::feed(const uint8_t* data, size_t n, uint64_t now_us) {
+  split(rx_, data, n, [&](const uint8_t* frame, size_t len) { handle_frame(frame, len, now_us); });
+}
+
+int Device::serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out,
+                        int& answered) {
+  int refused = 0;
+  split(rx, data, n, [&](const uint8_t* frame, size_t len) {
+    uint8_t type;
+    uint16_t req;
+    if (!valid_frame(frame, len, type, req)) return;
+    ++answered;
+    const size_t body = len - proto::kFrameOverhead;
+    // Reads change nothing and stop nothing: a guest may make them.
+    if (type == static_cast<uint8_t>(MsgType::kHello) && body == proto::HelloMsg::kSize) {
+      return answer_hello(out, req);
+    }
+    if (type == static_cast<uint8_t>(MsgType::kStatus) && body == proto::StatusMsg::kSize &&
+        frame[0] == proto::kProtocolVersion) {
+      return answer_status(out, req);
+    }
+    proto::NakMsg msg;
+    msg.reason = static_cast<uint8_t>(proto::Nak::kBusy);
+    msg.rejected_type = type;
+    ++busy_refused_;
+    ++refused;
+    reply_to(out, req, msg);
+  });
+  return refused;
+}
+
+void Device::send(Sink& sink, MsgType type, uint16_t request_id, const uint8_t* body, size_t n) {
+  uint8_t frame[kMaxFrame];
+  frame[0] = proto::kProtocolVersion;
+  frame[1] = static_cast<uint8_t>(type);
+  wire::put_u16(frame + 2, request_id);
+  if (n > 0) memcpy(frame + 4, body, n);
+  wire::put_u16(frame + 4 + n, crc16_ccitt_false(frame, 4 + n));
+  uint8_t out[kMaxEncoded + 1];
+  const size_t len = cobs::encode(frame, 6 + n, out);
+  out[len] = 0;
+  if (sink.write(out, len + 1)) return;
+  ++frames_lost_;
+  if (&sink == &sink_ && streaming_) {  // the peer stopped taking bytes: the stream is
+    streaming_ = false;                 // dropped, and the unit serves what comes next
+    ++streams_dropped_;
+  }
+}
+
+void Device::nak(uint16_t request_id, proto::Nak reason, uint8_t rejected_type) {
+  proto::NakMsg msg;
+  msg.reason = static_cast<uint8_t>(reason);
+  msg.rejected_type = rejected_type;
+  reply(request_id, msg);
+}
+
+uint32_t Device::staged_crc32() const {
+  uint8_t block[8 * proto::kParamCount];
+  for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, staged_[i]);
+  return crc32(block, sizeof block);
+}
+
+// Finite and not subnormal (0 is normal): a subnormal costs soft-float dearly and
+// no physical quantity here is one.
+static bool normal(double v) {
+  if (!(v == v) || v - v != 0.0) return false;  // NaN or infinite
+  return v == 0.0 || v >= DBL_MIN || v <= -DBL_MIN;
+}
+
+static bool all_normal(const double* values) {
+  for (int i = 0; i < proto::kParamCount; ++i) {
+    if (!normal(values[i])) return false;
+  }
+  return true;
+}
+
+static bool accepts(const proto::ParamDef& d, double v) {
+  const bool low = d.min_inclusive ? v >= d.minimum : v > d.minimum;
+  const bool high = d.max_inclusive ? v <= d.maximum : v < d.maximum;
+  return low && high;
+}
+
+RmParams Device::rm_params(const double* v) const {
+  using namespace proto;
+  RmParams p;
+  p.pitch_rad = v[kPitchRad];
+  p.wind_mps = v[kReferenceWindMps];
+  p.mass_kg = v[kMassKg];
+  p.fuel_mass_kg = v[kFuelMassKg];
+  p.burn_time_s = v[kBurnTimeS];
+  p.thrust_n = v[kThrustN];
+  p.caliber_m = v[kCaliberM];
+  p.launch_speed_mps = v[kLaunchSpeedMps];
+  p.drag_coefficient = v[kDragCoefficient];
+  p.sample_period_s = v[kSamplePeriodS];
+  return p;
+}
+
+void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
+  using namespace proto;
+  uint8_t type;
+  uint16_t req;
+  if (!valid_frame(frame, n, type, req)) return;
+  const uint8_t version = frame[0];
+  const uint8_t* body = frame + 4;
+  const size_t len = n - kFrameOverhead;
+
+  if (type == static_cast<uint8_t>(MsgType::kHello)) {  // answered across versions
+    if (len != HelloMsg::kSize) return nak(req, Nak::kBadLength, type);
+    return answer_hello(sink_, req);
+  }
+  if (version != kProtocolVersion) return nak(req, Nak::kBadVersion, type);
+
+  switch (static_cast<MsgType>(type)) {
+    case MsgType::kParamGet: {
+      ParamGetMsg m;
+      if (!ParamGetMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, type);
+      ParamValueMsg r;
+      r.index = m.index;
+      r.status = static_cast<uint8_t>(m.index < kParamCount ? ParamStatus::kOk : ParamStatus::kUnknownIndex);
+      r.value = m.index < kParamCount ? staged_[m.index] : 0.0;
+      return reply(req, r);
+    }
+    case MsgType::kParamSet: {
+      ParamSetMsg m;
+      if (!ParamSetMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, type);
+      ParamValueMsg r;
+      r.index = m.index;
+      if (m.index >= kParamCount) {
+        r.status = static_cast<uint8_t>(ParamStatus::kUnknownIndex);
+        r.value = 0.0;
+        return reply(req, r);
+      }
+      if (busy()) r.status = static_cast<uint8_t>(ParamStatus::kBusy);
+      else if (!normal(m.value)) r.status = static_cast<uint8_t>(ParamStatus::kNotFinite);
+      else if (!accepts(kParams[m.index], m.value)) r.status = static_cast<uint8_t>(ParamStatus::kOutOfRange);
+      else {
+        staged_[m.index] = m.value;
+        r.status = static_cast<uint8_t>(ParamStatus::kOk);
+      }
+      r.value = staged_[m.index];  // every set is answered with the value now staged
+      return reply(req, r);
+    }
+    case MsgType::kCommit:
+      return handle_commit(req, body, len, now_us);
+    case MsgType::kStart: {
+      StartMsg m;
+      if (!StartMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, type);
+      if (busy()) return nak(req, Nak::kBusy, type);
+      if (!configured_) return nak(req, Nak::kNotConfigured, type);
+      if (m.mode > static_cast<uint8_t>(StartMode::kFast)) return nak(req, Nak::kBadArgument, type);
+      mode_ = static_cast<StartMode>(m.mode);
+      rm_.start(rm_params(active_));
+      streaming_ = true;
+      stream_request_ = req;
+      seq_ = 0;
+      stream_start_us_ = now_us;
+      period_us_ = static_cast<uint64_t>(active_[kSamplePeriodS] * 1e6 + 0.5);
+      StartReplyMsg r;
+      r.active_crc32 = active_crc32_;
+      r.sample_period_s = active_[kSamplePeriodS];
+      reply(req, r);
+      if (streaming_) emit_sample();  // t = 0 (unless the reply found the link stalled)
+      return;
+    }
+    case MsgType::kStop: {
+      if (len != StopMsg::kSize) return nak(req, Nak::kBadLength, type);
+      StopReplyMsg r;
+      r.samples_sent = seq_;  // of the last stream
+      streaming_ = false;  // (a COMMIT's check goes on: its own client waits for it)
+      return reply(req, r);
+    }
+    case MsgType::kSession:
+      if (len != SessionMsg::kSize) return nak(req, Nak::kBadLength, type);
+      return handle_session(req);
+    case MsgType::kStatus:
+      if (len != StatusMsg::kSize) return nak(req, Nak::kBadLength, type);
+      return answer_status(sink_, req);
+    default:
+      return nak(req, Nak::kUnknownType, type);
+  }
+}
+
+void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64_t now_us) {
+  using namespace proto;
+  CommitMsg m;
+  if (!CommitMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, static_cast<uint8_t>(MsgType::kCommit));
+  CommitReplyMsg r;
+  r.active_crc32 = active_crc32_;
+  if (checking_ && m.staged_crc32 == check_crc32_) {
+    check_request_ = req;  // a retry: the answer goes to the latest try
+    r.status = static_cast<uint8_t>(CommitStatus::kChecking);
+  } else if (busy()) {
+    r.status = static_cast<uint8_t>(CommitStatus::kBusy);
+  } else if (m.staged_crc32 != staged_crc32()) {
+    r.status = static_cast<uint8_t>(CommitStatus::kCrcMismatch);
+  } else if (configured_ && m.staged_crc32 == active_crc32_) {
+    r.status = static_cast<uint8_t>(CommitStatus::kOk);  // active already (checked then)
+  } else if (refused_crc32_valid_ && m.staged_crc32 == refused_crc32_) {
+    r.status = refused_status_;  // flown and refused already: a retry gets the same answer
+  } else if (!all_normal(staged_)) {
+    r.status = static_cast<uint8_t>(CommitStatus::kNotFinite);
+  } else if (!vehicle_can_fly(staged_)) {
+    r.status = static_cast<uint8_t>(CommitStatus::kInvalidSet);
+  } else {
+    // Fly the set before it becomes active: a set whose reference flight does not
+    // land is never committed. poll() advances it; "checking" replies meanwhile.
+    rm_.start(rm_params(staged_));
+    checking_ = true;
+    check_request_ = req;
+    check_crc32_ = m.staged_crc32;
+    check_progress_us_ = now_us;
+    r.status = static_cast<uint8_t>(CommitStatus::kChecking);
+  }
+  reply(req, r);
+}
+
+void Device::advance_check(uint64_t now_us) {
+  for (int step = 0; checking_ && step < kBurst; ++step) {
+    const ReferenceModel::Outcome outcome = rm_.advance();
+    if (outcome != ReferenceModel::Outcome::kFlying) return finish_check(outcome);
+  }
+  const uint64_t every = static_cast<uint64_t>(proto::model::kCommitProgressS * 1e6);
+  if (checking_ && now_us - check_progress_us_ >= every) {
+    check_progress_us_ = now_us;
+    proto::CommitReplyMsg r;
+    r.status = static_cast<uint8_t>(proto::CommitStatus::kChecking);
+    r.active_crc32 = active_crc32_;
+    reply(check_request_, r);
+  }
+}
+
+void Device::finish_check(ReferenceModel::Outcome outcome) {
+  using proto::CommitStatus;
+  checking_ = false;
+  proto::CommitReplyMsg r;
+  if (outcome == ReferenceModel::Outcome::kLanded) {
+    memcpy(active_, staged_, sizeof active_);
+    active_crc32_ = check_crc32_;
+    configured_ = true;
+    r.status = static_cast<uint8_t>(CommitStatus::kOk);
+  } else {
+    ++flights_failed_;
+    r.status = static_cast<uint8_t>(outcome == ReferenceModel::Outcome::kTooLong
+                                        ? CommitStatus::kFlightTooLong
+                                        : CommitStatus::kFlightNotFinite);
+    refused_crc32_ = check_crc32_;  // the flight is a function of the block: remembered
+    refused_status_ = r.status;
+    refused_crc32_valid_ = true;
+  }
+  r.active_crc32 = active_crc32_;
+  reply(check_request_, r);
+}
+
+void Device::handle_session(uint16_t req) {
+  proto::SessionReplyMsg r;
+  r.was_streaming = streaming_ ? 1 : 0;
+  r.stopped_samples = streaming_ ? seq_ : 0;
+  stop_all();
+  // A new session starts from the active set (the defaults before any COMMIT): a
+  // departed host's half-finished push does not linger in the staged set.
+  for (int i = 0; i < proto::kParamCount; ++i) {
+    staged_[i] = configured_ ? active_[i] : proto::kParams[i].default_value;
+  }
+  r.sessions = ++sessions_;
+  reply(req, r);
+}
+
+void Device::answer_hello(Sink& out, uint16_t req) {
+  using namespace proto;
+  HelloReplyMsg r;
+  r.protocol_version = kProtocolVersion;
+  r.param_count = kParamCount;
+  r.max_body = kMaxBody;
+  r.table_crc32 = kTableCrc32;
+  r.active_crc32 = active_crc32_;
+  r.configured = configured_ ? 1 : 0;
+  memcpy(r.firmware_version, firmware_version_, 16);
+  memcpy(r.board, board_, 16);
+  reply_to(out, req, r);
+}
+
+void Device::answer_status(Sink& out, uint16_t req) {
+  using proto::UnitState;
+  proto::StatusReplyMsg r;
+  r.configured = configured_ ? 1 : 0;
+  r.active_crc32 = active_crc32_;
+  r.state = static_cast<uint8_t>(streaming_ ? UnitState::kStreaming
+                                 : checking_ ? UnitState::kChecking : UnitState::kIdle);
+  r.sessions = sessions_;
+  r.streams_dropped = streams_dropped_;
+  r.frames_lost = frames_lost_;
+  r.flights_failed = flights_failed_;
+  r.busy_refused = busy_refused_;
+  reply_to(out, req, r);
+}
+
+void Device::emit_sample() {
+  proto::SampleMsg s;
+  s.seq = seq_++;
+  s.t_s = rm_.t();
+  s.x_m = rm_.x();
+  s.y_m = rm_.y();
+  s.f_m = rm_.f_m();
+  reply(stream_request_, s);
+}
+
+void Device::finish_stream(ReferenceModel::Outcome outcome) {
+  using proto::EndStatus;
+  proto::EndMsg e;
+  e.samples = seq_;
+  e.landing_time_s = rm_.landing_time_s();
+  e.landing_range_m = rm_.landing_range_m();
+  e.status = static_cast<uint8_t>(outcome == ReferenceModel::Outcome::kLanded ? EndStatus::kLanded
+                                  : outcome == ReferenceModel::Outcome::kTooLong ? EndStatus::kTooLong
+                                  : EndStatus::kNotFinite);
+  if (outcome != ReferenceModel::Outcome::kLanded) ++flights_failed_;
+  streaming_ = false;
+  reply(stream_request_, e);
+}
+
+int64_t Device::next_due_us(uint64_t now_us) const {
+  if (checking_) return 0;
+  if (!streaming_) return -1;
+  if (mode_ == proto::StartMode::kFast) return 0;
+  const uint64_t due = stream_start_us_ + static_cast<uint64_t>(seq_) * period_us_;
+  return due > now_us ? static_cast<int64_t>(due - now_us) : 0;
+}
+
+void Device::poll(uint64_t now_us) {
+  if (checking_) return advance_check(now_us);
+  for (int burst = 0; streaming_ && burst < kBurst; ++burst) {
+    if (mode_ == proto::StartMode::kPaced && next_due_us(now_us) > 0) return;
+    const ReferenceModel::Outcome outcome = rm_.advance();
+    if (outcome != ReferenceModel::Outcome::kFlying) return finish_stream(outcome);
+    emit_sample();
+  }
+}
+
+}  // namespace ocs

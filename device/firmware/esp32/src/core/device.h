@@ -1,0 +1,127 @@
+// GENERATED copy of device/firmware/core/device.h (python -m device.codegen): edit that.
+// The device: frame parser, parameter store (staged / active), RM streaming,
+// sessions. Portable core: no heap, no exceptions, no RTTI; the board glue feeds
+// bytes in, calls poll() with its clock, and provides a Sink for the bytes out.
+#pragma once
+#include <stddef.h>
+#include <stdint.h>
+
+#include "cobs.h"
+#include "protocol_generated.h"
+#include "reference_model.h"
+
+namespace ocs {
+
+class Sink {
+ public:
+  // Writes a whole encoded frame within the glue's bounded wait
+  // (proto::model::kWriteTimeoutS); false if it could not (the frame is lost, or
+  // cut: the glue then starts its next write with a 0x00 so the host resyncs).
+  virtual bool write(const uint8_t* data, size_t n) = 0;
+
+ protected:
+  ~Sink() = default;
+};
+
+// The receive side of a frame-at-0x00 link: bytes in any chunking, whole frames out.
+struct FrameBuffer {
+  static constexpr size_t kMaxFrame = proto::kFrameOverhead + proto::kMaxBody;
+  static constexpr size_t kMaxEncoded = cobs::max_encoded(kMaxFrame);
+  uint8_t bytes[kMaxEncoded];
+  size_t len = 0;
+  bool overflow = false;  // longer than any valid frame: dropped at the delimiter
+  void clear() { len = 0; overflow = false; }
+};
+
+class Device {
+ public:
+  static constexpr size_t kMaxFrame = FrameBuffer::kMaxFrame;
+  static constexpr size_t kMaxEncoded = FrameBuffer::kMaxEncoded;
+  static constexpr int kBurst = 16;  // samples (FAST) or check steps per poll()
+
+  Device(const char* firmware_version, const char* board, Sink& sink);
+
+  // Bytes from the link, in any chunking; complete frames are handled at once.
+  void feed(const uint8_t* data, size_t n, uint64_t now_us);
+  // Emits the samples that are due (PACED) or a burst of them (FAST); advances
+  // a COMMIT's check flight.
+  void poll(uint64_t now_us);
+  // The link's session ended or a new one began at the transport (a TCP client
+  // came or went): drop any partial frame, stop any stream or check.
+  void reset_link();
+  // Bytes from a second connection while one holds the unit (TCP builds), through
+  // its own `rx`: reads (HELLO, STATUS) are answered on `out`, every other valid
+  // request NAK busy. Returns the number refused; `answered` counts every reply.
+  int serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out, int& answered);
+
+  bool streaming() const { return streaming_; }
+  bool checking() const { return checking_; }
+  bool busy() const { return streaming_ || checking_; }
+  bool configured() const { return configured_; }
+  uint32_t active_crc32() const { return active_crc32_; }
+  // Microseconds until poll() has work (a paced sample due), 0 now, -1 none.
+  int64_t next_due_us(uint64_t now_us) const;
+
+ private:
+  void handle_frame(const uint8_t* frame, size_t n, uint64_t now_us);
+  void handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64_t now_us);
+  void handle_session(uint16_t req);
+  void answer_hello(Sink& out, uint16_t req);
+  void answer_status(Sink& out, uint16_t req);
+  void send(Sink& sink, proto::MsgType type, uint16_t request_id, const uint8_t* body, size_t n);
+  template <class M>
+  void reply_to(Sink& out, uint16_t request_id, const M& msg) {
+    uint8_t body[M::kSize > 0 ? M::kSize : 1];
+    msg.encode(body);
+    send(out, M::kType, request_id, body, M::kSize);
+  }
+  template <class M>
+  void reply(uint16_t request_id, const M& msg) {
+    reply_to(sink_, request_id, msg);
+  }
+  void nak(uint16_t request_id, proto::Nak reason, uint8_t rejected_type);
+  void emit_sample();
+  void finish_stream(ReferenceModel::Outcome outcome);
+  void advance_check(uint64_t now_us);
+  void finish_check(ReferenceModel::Outcome outcome);
+  void stop_all();
+  uint32_t staged_crc32() const;
+  RmParams rm_params(const double* values) const;
+
+  Sink& sink_;
+  char firmware_version_[16] = {};
+  char board_[16] = {};
+
+  double staged_[proto::kParamCount];
+  double active_[proto::kParamCount];
+  bool configured_ = false;
+  uint32_t active_crc32_ = 0;
+
+  FrameBuffer rx_;
+
+  ReferenceModel rm_;  // the stream's flight, or a COMMIT's check flight
+  bool streaming_ = false;
+  proto::StartMode mode_ = proto::StartMode::kPaced;
+  uint16_t stream_request_ = 0;
+  uint32_t seq_ = 0;
+  uint64_t stream_start_us_ = 0;
+  uint64_t period_us_ = 0;
+
+  bool checking_ = false;  // a COMMIT flies the staged set before it becomes active
+  uint16_t check_request_ = 0;
+  uint32_t check_crc32_ = 0;
+  uint64_t check_progress_us_ = 0;
+  bool refused_crc32_valid_ = false;  // the last block whose check flight failed
+  uint32_t refused_crc32_ = 0;
+  uint8_t refused_status_ = 0;
+
+  uint32_t sessions_ = 0;
+  uint32_t streams_dropped_ = 0;
+  uint32_t frames_lost_ = 0;
+  uint32_t flights_failed_ = 0;
+  uint32_t busy_refused_ = 0;
+
+  friend struct DeviceTest;  // the guard tests (firmware/tests) stage what no host may
+};
+
+}  // namespace ocs
