@@ -49,6 +49,7 @@ from .spec import (
     Nak,
     ParamStatus,
     StartMode,
+    StorageState,
     UnitState,
 )
 from .trace import Trace
@@ -163,6 +164,8 @@ class UnitStatus:
     frames_lost: int  # frames the link did not take in time
     flights_failed: int  # streams or checks ended by the RM's guard
     busy_refused: int  # requests of a second connection answered busy
+    boots: int  # boots the unit's storage has counted (0: no storage)
+    storage: StorageState  # whether the active set is kept across power cycles
 
 
 class DeviceClient:
@@ -373,6 +376,8 @@ class DeviceClient:
             frames_lost=r.frames_lost,
             flights_failed=r.flights_failed,
             busy_refused=r.busy_refused,
+            boots=r.boots,
+            storage=StorageState(r.storage),
         )
 
     def get(self, name: str) -> float:

@@ -100,6 +100,7 @@ def render() -> str:
     out += _enum("StartMode", spec.StartMode)
     out += _enum("EndStatus", spec.EndStatus)
     out += _enum("UnitState", spec.UnitState)
+    out += _enum("StorageState", spec.StorageState)
     for msg in spec.MESSAGES:
         out += _message(msg)
     out += [
@@ -159,6 +160,7 @@ def render_tables() -> str:
         ("START modes", spec.StartMode),
         ("END status", spec.EndStatus),
         ("STATUS_REPLY state", spec.UnitState),
+        ("STATUS_REPLY storage", spec.StorageState),
     ):
         codes = ", ".join(f"{m.value} `{m.name.lower()}`" for m in enum)
         out += ["", f"**{title}:** {codes}."]

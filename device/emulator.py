@@ -79,25 +79,35 @@ class Emulator:
 
 
 def start_emulator(
-    target: str = "host", transport: str = "pty", port: int = 0, idle_timeout_s: float | None = None
+    target: str = "host",
+    transport: str = "pty",
+    port: int = 0,
+    idle_timeout_s: float | None = None,
+    storage: Path | None = None,
 ) -> Emulator:
     """Build if needed, start, and wait until the firmware can be connected to.
     `idle_timeout_s`: the host TCP build's idle-holder timeout instead of the spec's
-    (so that a test of it need not wait a minute)."""
+    (so that a test of it need not wait a minute). `storage`: a file standing in for
+    the board's flash, where the unit keeps its committed set across restarts (the
+    QEMU build reaches it through semihosting)."""
     if transport not in TRANSPORTS:
         raise EmulatorError(f"transport: {transport!r} is not one of {', '.join(TRANSPORTS)}")
     if not 0 <= port <= 65535:
         raise EmulatorError(f"port: {port} is not in 0..65535")
     if target == "qemu" and transport != "tcp":
         raise EmulatorError("transport: the qemu target serves its UART on tcp only")
+    if storage is not None and not storage.resolve().parent.is_dir():
+        raise EmulatorError(f"storage: the folder {storage.resolve().parent} does not exist")
     if idle_timeout_s is not None and (target, transport) != ("host", "tcp"):
         raise EmulatorError("idle_timeout_s: only the host tcp build has connections to time out")
     binary = build(target)
     if target == "qemu":
-        return _start_qemu(binary, port)
+        return _start_qemu(binary, port, storage)
     args = [str(binary), "--pty"] if transport == "pty" else [str(binary), "--tcp", str(port)]
     if idle_timeout_s is not None:
         args.append(repr(float(idle_timeout_s)))
+    if storage is not None:
+        args += ["--storage", str(storage)]
     process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                preexec_fn=die_with_parent)  # fmt: skip
     line: list[str] = []
@@ -118,18 +128,26 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start_qemu(elf: Path, port: int) -> Emulator:
+def _start_qemu(elf: Path, port: int, storage: Path | None) -> Emulator:
     """QEMU's UART0 on a TCP chardev. wait=on: the guest starts only once a client is
-    connected, or what it sends first is lost; the first (probe) connection starts it."""
+    connected, or what it sends first is lost; the first (probe) connection starts it.
+    Semihosting is always on (the firmware reads its command line at boot); with
+    `storage`, QEMU runs in its folder and the firmware is told its name."""
     port = port or _free_port()
     args = [
         "qemu-system-arm", "-M", QEMU_BOARD, "-nographic", "-monitor", "none",
         "-serial", f"tcp:127.0.0.1:{port},server=on,wait=on,nodelay=on",
-        "-kernel", str(elf),
+        "-semihosting-config", "enable=on,target=native",
+        "-kernel", str(elf.resolve()),
     ]  # fmt: skip
+    if storage is not None:
+        if " " in storage.name or len(storage.name) > 90:
+            raise EmulatorError(f"storage: {storage.name!r}: a name without spaces, ≤ 90 chars")
+        args += ["-append", f"--storage {storage.name}"]
+    cwd = storage.resolve().parent if storage is not None else None
     try:
         process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                   preexec_fn=die_with_parent)  # fmt: skip
+                                   cwd=cwd, preexec_fn=die_with_parent)  # fmt: skip
     except FileNotFoundError:
         raise EmulatorError("qemu-system-arm is not installed (Debian: qemu-system-arm)") from None
     deadline = time.monotonic() + 15

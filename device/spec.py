@@ -97,6 +97,17 @@ class EndStatus(IntEnum):
     TOO_LONG = 2  # no impact within MAX_FLIGHT_TIME_S
 
 
+class StorageState(IntEnum):
+    """What the unit's storage holds (STATUS): the committed set across power cycles."""
+
+    NONE = 0  # this build has no storage
+    EMPTY = 1  # nothing stored, nothing committed since boot
+    LOADED = 2  # the active set was loaded from storage at boot; no COMMIT since
+    STORED = 3  # the active set was committed since boot and stored
+    DISCARDED = 4  # at boot, a stored record did not check (corrupt, another table)
+    WRITE_FAILED = 5  # the last write failed: the active set is not stored
+
+
 class UnitState(IntEnum):
     IDLE = 0
     STREAMING = 1
@@ -155,6 +166,8 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("frames_lost", "u32"),  # frames the link did not take within WRITE_TIMEOUT_S
         ("flights_failed", "u32"),  # streams or checks the RM's guard ended
         ("busy_refused", "u32"),  # requests of a second connection answered busy
+        ("boots", "u32"),  # boots the storage has counted (0: no storage)
+        ("storage", "u8"),  # StorageState
     ),
     MsgType.SAMPLE: (
         ("seq", "u32"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+from pathlib import Path
 
 from device.client import DeviceClient, DeviceError
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
@@ -28,6 +29,13 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--transport", choices=TRANSPORTS, default="pty")
     p.add_argument(
         "--port", type=within(0, 65535, integer=True), default=0, help="TCP port (0: any free one)"
+    )
+    p.add_argument(
+        "--storage",
+        type=Path,
+        metavar="FILE",
+        help="a file standing in for the board's flash: the unit keeps its committed set "
+        "across restarts (default: it keeps nothing)",
     )
     p.set_defaults(run=run_emulate)
 
@@ -94,7 +102,7 @@ def _client(args: argparse.Namespace, session: bool = True) -> DeviceClient:
 
 def run_emulate(args: argparse.Namespace) -> None:
     try:
-        emulator = start_emulator(args.target, args.transport, args.port)
+        emulator = start_emulator(args.target, args.transport, args.port, storage=args.storage)
     except EmulatorError as exc:
         raise InputError(str(exc)) from None
     print(emulator.url, flush=True)

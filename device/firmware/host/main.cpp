@@ -1,9 +1,10 @@
 // Host build of the firmware: the portable core served on a pseudo-terminal (the
 // Due's USB serial) or a TCP port (the ESP32's WiFi transport), on this machine.
 //
-//   ocs-device-host --pty            prints the slave tty path, serves it
-//   ocs-device-host --tcp PORT [IDLE_S]   prints socket://127.0.0.1:PORT (PORT 0: any
-//                                    free); IDLE_S: the idle holder's timeout (tests)
+//   ocs-device-host --pty [--storage FILE]       prints the slave tty path, serves it
+//   ocs-device-host --tcp PORT [IDLE_S] [--storage FILE]
+//        prints socket://127.0.0.1:PORT (PORT 0: any free); IDLE_S: the idle holder's
+//        timeout (for tests); FILE: the unit's flash, its committed set across restarts
 //
 // The first line on stdout is the URL to connect to; then it serves until killed.
 // TCP: the sessions of core/link.h, the ESP32's too (one connection holds the unit).
@@ -76,6 +77,32 @@ class FdChannel : public ocs::Channel {
     }
     ::close(fd);
     fd = -1;
+  }
+};
+
+// The board's flash, as a file: the record is written whole to FILE.tmp and renamed
+// over FILE, so a kill mid-write leaves the old record (the CRC covers the rest).
+class FileStorage : public ocs::Storage {
+ public:
+  const char* path = nullptr;
+
+  bool read(uint8_t* data, size_t n) override {
+    FILE* f = fopen(path, "rb");
+    if (f == nullptr) return false;  // nothing stored
+    const size_t got = fread(data, 1, n, f);
+    const bool longer = fgetc(f) != EOF;
+    fclose(f);
+    if (got != n || longer) memset(data, 0, n);  // there, but not a record: discarded
+    return true;
+  }
+  bool write(const uint8_t* data, size_t n) override {
+    char tmp[4096];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= static_cast<int>(sizeof tmp)) return false;
+    FILE* f = fopen(tmp, "wb");
+    if (f == nullptr) return false;
+    const bool ok = fwrite(data, 1, n, f) == n && fflush(f) == 0 && fsync(fileno(f)) == 0;
+    fclose(f);
+    return ok && rename(tmp, path) == 0;
   }
 };
 
@@ -164,22 +191,34 @@ int run_tcp(ocs::Device& dev, ocs::ChannelSink& sink, int port, double idle_s) {
 
 }  // namespace
 
+int usage(const char* self) {
+  fprintf(stderr, "usage: %s --pty [--storage FILE] | --tcp PORT [IDLE_S] [--storage FILE]\n",
+          self);
+  return 2;
+}
+
 int main(int argc, char** argv) {
   signal(SIGPIPE, SIG_IGN);
   signal(SIGTERM, on_signal);
   signal(SIGINT, on_signal);
   setvbuf(stdout, nullptr, _IOLBF, 0);
+  static FileStorage storage;
+  if (argc >= 4 && strcmp(argv[argc - 2], "--storage") == 0) {
+    storage.path = argv[argc - 1];
+    argc -= 2;
+  }
   static ocs::ChannelSink sink(now_us, kWriteTimeoutUs);
   if (argc == 2 && strcmp(argv[1], "--pty") == 0) {
     static ocs::Device dev(OCS_FIRMWARE_VERSION, "host-pty", sink);
+    if (storage.path) dev.boot_from(storage);
     return run_pty(dev, sink);
   }
   if ((argc == 3 || argc == 4) && strcmp(argv[1], "--tcp") == 0) {
     const double idle_s = argc == 4 ? atof(argv[3]) : ocs::proto::model::kIdleTimeoutS;
     if (!(idle_s > 0)) return fprintf(stderr, "IDLE_S: a number of seconds > 0\n"), 2;
     static ocs::Device dev(OCS_FIRMWARE_VERSION, "host-tcp", sink);
+    if (storage.path) dev.boot_from(storage);
     return run_tcp(dev, sink, atoi(argv[2]), idle_s);
   }
-  fprintf(stderr, "usage: %s --pty | --tcp PORT [IDLE_S]\n", argv[0]);
-  return 2;
+  return usage(argv[0]);
 }

@@ -77,4 +77,72 @@ bool uart_write(const uint8_t* data, size_t n, uint64_t deadline_us, size_t& wri
   return true;
 }
 
+namespace semihost {
+namespace {
+
+enum : int { kOpen = 0x01, kClose = 0x02, kWrite = 0x05, kRead = 0x06, kFlen = 0x0C,
+             kRename = 0x0F, kCmdline = 0x15 };
+enum : int { kModeReadBinary = 1, kModeWriteBinary = 5 };
+
+int call(int op, const void* arg) {
+  register int r0 asm("r0") = op;
+  register const void* r1 asm("r1") = arg;
+  asm volatile("bkpt 0xAB" : "+r"(r0) : "r"(r1) : "memory");
+  return r0;
+}
+
+int length(const char* s) {
+  int n = 0;
+  while (s[n]) ++n;
+  return n;
+}
+
+int open(const char* name, int mode) {
+  const uint32_t args[3] = {reinterpret_cast<uint32_t>(name), static_cast<uint32_t>(mode),
+                            static_cast<uint32_t>(length(name))};
+  return call(kOpen, args);
+}
+
+void close(int handle) {
+  const uint32_t args[1] = {static_cast<uint32_t>(handle)};
+  call(kClose, args);
+}
+
+}  // namespace
+
+bool cmdline(char* buf, size_t size) {
+  uint32_t args[2] = {reinterpret_cast<uint32_t>(buf), static_cast<uint32_t>(size)};
+  if (call(kCmdline, args) != 0) return false;
+  buf[args[1] < size ? args[1] : size - 1] = 0;
+  return true;
+}
+
+bool read_file(const char* name, uint8_t* data, size_t n) {  // false: no such file
+  const int handle = open(name, kModeReadBinary);
+  if (handle < 0) return false;
+  const uint32_t flen[1] = {static_cast<uint32_t>(handle)};
+  const uint32_t args[3] = {static_cast<uint32_t>(handle), reinterpret_cast<uint32_t>(data),
+                            static_cast<uint32_t>(n)};
+  const bool whole = call(kFlen, flen) == static_cast<int>(n) && call(kRead, args) == 0;
+  close(handle);
+  if (!whole) {
+    for (size_t i = 0; i < n; ++i) data[i] = 0;  // there, but not a record: discarded
+  }
+  return true;
+}
+
+bool write_file(const char* name, const char* tmp, const uint8_t* data, size_t n) {
+  const int handle = open(tmp, kModeWriteBinary);
+  if (handle < 0) return false;
+  const uint32_t args[3] = {static_cast<uint32_t>(handle), reinterpret_cast<uint32_t>(data),
+                            static_cast<uint32_t>(n)};
+  const bool written = call(kWrite, args) == 0;  // (it returns the bytes NOT written)
+  close(handle);
+  const uint32_t rename[4] = {reinterpret_cast<uint32_t>(tmp), static_cast<uint32_t>(length(tmp)),
+                              reinterpret_cast<uint32_t>(name), static_cast<uint32_t>(length(name))};
+  return written && call(kRename, rename) == 0;
+}
+
+}  // namespace semihost
+
 }  // namespace board

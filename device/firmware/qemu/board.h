@@ -13,4 +13,13 @@ bool uart_read(uint8_t& b);  // one received byte, if any
 bool uart_write(const uint8_t* data, size_t n, uint64_t deadline_us, size_t& written);
 void uart_wait_writable(uint32_t max_us);  // until TX has room, at most max_us
 
+// ARM semihosting (QEMU -semihosting-config enable=on, which the emulator always
+// passes): the command line (-append) and files in QEMU's working directory.
+namespace semihost {
+bool cmdline(char* buf, size_t size);  // NUL-terminated
+// false: no such file; a file that is not n bytes reads as zeros (it does not check)
+bool read_file(const char* name, uint8_t* data, size_t n);
+bool write_file(const char* name, const char* tmp, const uint8_t* data, size_t n);  // via rename
+}  // namespace semihost
+
 }  // namespace board

@@ -35,6 +35,70 @@ Device::Device(const char* firmware_version, const char* board, Sink& sink) : si
   for (int i = 0; i < proto::kParamCount; ++i) staged_[i] = active_[i] = proto::kParams[i].default_value;
 }
 
+// Finite and not subnormal (0 is normal): a subnormal costs soft-float dearly and
+// no physical quantity here is one.
+static bool normal(double v) {
+  if (!(v == v) || v - v != 0.0) return false;  // NaN or infinite
+  return v == 0.0 || v >= DBL_MIN || v <= -DBL_MIN;
+}
+
+static bool all_normal(const double* values) {
+  for (int i = 0; i < proto::kParamCount; ++i) {
+    if (!normal(values[i])) return false;
+  }
+  return true;
+}
+
+static bool accepts(const proto::ParamDef& d, double v) {
+  const bool low = d.min_inclusive ? v >= d.minimum : v > d.minimum;
+  const bool high = d.max_inclusive ? v <= d.maximum : v < d.maximum;
+  return low && high;
+}
+
+void Device::boot_from(Storage& storage) {
+  storage_ = &storage;
+  uint8_t bytes[kStoredRecordSize];
+  StoredRecord record;
+  const bool found = storage.read(bytes, sizeof bytes);
+  const bool valid = found && record.decode(bytes);
+  storage_state_ = found && !valid ? proto::StorageState::kDiscarded : proto::StorageState::kEmpty;
+  if (valid && record.configured) {
+    // Loaded only if it is a set COMMIT would take: its block CRC, normal values,
+    // the vehicle rules. (Its flight was checked when it was committed.)
+    uint8_t block[8 * proto::kParamCount];
+    for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, record.values[i]);
+    bool ok = crc32(block, sizeof block) == record.active_crc32 && all_normal(record.values) &&
+              vehicle_can_fly(record.values);
+    for (int i = 0; ok && i < proto::kParamCount; ++i) ok = accepts(proto::kParams[i], record.values[i]);
+    if (ok) {
+      memcpy(active_, record.values, sizeof active_);
+      memcpy(staged_, record.values, sizeof staged_);
+      active_crc32_ = record.active_crc32;
+      configured_ = true;
+      storage_state_ = proto::StorageState::kLoaded;
+    } else {
+      storage_state_ = proto::StorageState::kDiscarded;
+    }
+  }
+  boots_ = (valid ? record.boots : 0) + 1;
+  const proto::StorageState loaded = storage_state_;
+  store();  // the boot counted (and a discarded record replaced)
+  if (storage_state_ != proto::StorageState::kWriteFailed) storage_state_ = loaded;
+}
+
+void Device::store() {
+  if (storage_ == nullptr) return;
+  StoredRecord record;
+  record.boots = boots_;
+  record.configured = configured_;
+  record.active_crc32 = active_crc32_;
+  memcpy(record.values, active_, sizeof record.values);
+  uint8_t bytes[kStoredRecordSize];
+  record.encode(bytes);
+  storage_state_ = !storage_->write(bytes, sizeof bytes) ? proto::StorageState::kWriteFailed
+                   : configured_ ? proto::StorageState::kStored : proto::StorageState::kEmpty;
+}
+
 void Device::stop_all() {
   streaming_ = false;
   checking_ = false;  // a COMMIT cut off by the session's end: nothing becomes active
@@ -136,26 +200,6 @@ uint32_t Device::staged_crc32() const {
   uint8_t block[8 * proto::kParamCount];
   for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, staged_[i]);
   return crc32(block, sizeof block);
-}
-
-// Finite and not subnormal (0 is normal): a subnormal costs soft-float dearly and
-// no physical quantity here is one.
-static bool normal(double v) {
-  if (!(v == v) || v - v != 0.0) return false;  // NaN or infinite
-  return v == 0.0 || v >= DBL_MIN || v <= -DBL_MIN;
-}
-
-static bool all_normal(const double* values) {
-  for (int i = 0; i < proto::kParamCount; ++i) {
-    if (!normal(values[i])) return false;
-  }
-  return true;
-}
-
-static bool accepts(const proto::ParamDef& d, double v) {
-  const bool low = d.min_inclusive ? v >= d.minimum : v > d.minimum;
-  const bool high = d.max_inclusive ? v <= d.maximum : v < d.maximum;
-  return low && high;
 }
 
 RmParams Device::rm_params(const double* v) const {
@@ -316,6 +360,7 @@ void Device::finish_check(ReferenceModel::Outcome outcome) {
     memcpy(active_, staged_, sizeof active_);
     active_crc32_ = check_crc32_;
     configured_ = true;
+    store();  // before the answer: an OK means it is stored too (STATUS says if not)
     r.status = static_cast<uint8_t>(CommitStatus::kOk);
   } else {
     ++flights_failed_;
@@ -370,6 +415,8 @@ void Device::answer_status(Sink& out, uint16_t req) {
   r.frames_lost = frames_lost_;
   r.flights_failed = flights_failed_;
   r.busy_refused = busy_refused_;
+  r.boots = boots_;
+  r.storage = static_cast<uint8_t>(storage_state_);
   reply_to(out, req, r);
 }
 

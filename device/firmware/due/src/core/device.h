@@ -9,6 +9,7 @@
 #include "cobs.h"
 #include "protocol_generated.h"
 #include "reference_model.h"
+#include "storage.h"
 
 namespace ocs {
 
@@ -46,6 +47,9 @@ class Device {
   // Emits the samples that are due (PACED) or a burst of them (FAST); advances
   // a COMMIT's check flight.
   void poll(uint64_t now_us);
+  // At boot, before any byte: load the committed set the storage holds (checked
+  // whole, else discarded), and count this boot. Without it the unit keeps nothing.
+  void boot_from(Storage& storage);
   // The link's session ended or a new one began at the transport (a TCP client
   // came or went): drop any partial frame, stop any stream or check.
   void reset_link();
@@ -85,6 +89,7 @@ class Device {
   void advance_check(uint64_t now_us);
   void finish_check(ReferenceModel::Outcome outcome);
   void stop_all();
+  void store();
   uint32_t staged_crc32() const;
   RmParams rm_params(const double* values) const;
 
@@ -120,6 +125,10 @@ class Device {
   uint32_t frames_lost_ = 0;
   uint32_t flights_failed_ = 0;
   uint32_t busy_refused_ = 0;
+
+  Storage* storage_ = nullptr;
+  uint32_t boots_ = 0;
+  proto::StorageState storage_state_ = proto::StorageState::kNone;
 
   friend struct DeviceTest;  // the guard tests (firmware/tests) stage what no host may
 };

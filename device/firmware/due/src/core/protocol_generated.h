@@ -13,7 +13,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 2;
 constexpr size_t kMaxBody = 48;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x5C00E098u;
+constexpr uint32_t kTableCrc32 = 0xE6763EC7u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -79,6 +79,15 @@ enum class UnitState : uint8_t {
   kIdle = 0x00,
   kStreaming = 0x01,
   kChecking = 0x02,
+};
+
+enum class StorageState : uint8_t {
+  kNone = 0x00,
+  kEmpty = 0x01,
+  kLoaded = 0x02,
+  kStored = 0x03,
+  kDiscarded = 0x04,
+  kWriteFailed = 0x05,
 };
 
 struct HelloMsg {
@@ -321,7 +330,7 @@ struct StatusMsg {
 
 struct StatusReplyMsg {
   static constexpr MsgType kType = MsgType::kStatusReply;
-  static constexpr size_t kSize = 26;
+  static constexpr size_t kSize = 31;
   uint8_t configured;
   uint32_t active_crc32;
   uint8_t state;
@@ -330,6 +339,8 @@ struct StatusReplyMsg {
   uint32_t frames_lost;
   uint32_t flights_failed;
   uint32_t busy_refused;
+  uint32_t boots;
+  uint8_t storage;
   void encode(uint8_t* out) const {
     wire::put_u8(out + 0, configured);
     wire::put_u32(out + 1, active_crc32);
@@ -339,6 +350,8 @@ struct StatusReplyMsg {
     wire::put_u32(out + 14, frames_lost);
     wire::put_u32(out + 18, flights_failed);
     wire::put_u32(out + 22, busy_refused);
+    wire::put_u32(out + 26, boots);
+    wire::put_u8(out + 30, storage);
   }
   static bool decode(const uint8_t* in, size_t n, StatusReplyMsg& m) {
     if (n != kSize) return false;
@@ -350,6 +363,8 @@ struct StatusReplyMsg {
     wire::get_u32(in + 14, m.frames_lost);
     wire::get_u32(in + 18, m.flights_failed);
     wire::get_u32(in + 22, m.busy_refused);
+    wire::get_u32(in + 26, m.boots);
+    wire::get_u8(in + 30, m.storage);
     return true;
   }
 };

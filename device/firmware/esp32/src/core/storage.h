@@ -1,0 +1,41 @@
+// GENERATED copy of device/firmware/core/storage.h (python -m device.codegen): edit that.
+// The committed set kept across resets and power cycles: one record, written on
+// every successful COMMIT and (its boot counter) at every boot, read at boot. A
+// record whose magic, parameter table, values or CRC32 do not check is discarded,
+// never half-loaded: the unit then boots unconfigured and says so in STATUS.
+#pragma once
+#include <stddef.h>
+#include <stdint.h>
+
+#include "protocol_generated.h"
+
+namespace ocs {
+
+// Where the record lives: a file (host build), a semihosting file (QEMU), the
+// board's flash or NVS (Due, ESP32). Whole records only.
+class Storage {
+ public:
+  // false: nothing stored. Something that is not a whole record reads as zeros.
+  virtual bool read(uint8_t* data, size_t n) = 0;
+  virtual bool write(const uint8_t* data, size_t n) = 0;
+
+ protected:
+  ~Storage() = default;
+};
+
+// magic, table CRC32, boots, configured, active CRC32, the values, record CRC32
+constexpr size_t kStoredRecordSize = 4 + 4 + 4 + 1 + 4 + 8 * proto::kParamCount + 4;
+constexpr uint32_t kStoredMagic = 0x5353434Fu;  // "OCSS"
+
+struct StoredRecord {
+  uint32_t boots = 0;
+  bool configured = false;
+  uint32_t active_crc32 = 0;
+  double values[proto::kParamCount] = {};
+
+  void encode(uint8_t (&out)[kStoredRecordSize]) const;
+  // False when anything does not check (magic, table, record CRC32).
+  bool decode(const uint8_t (&in)[kStoredRecordSize]);
+};
+
+}  // namespace ocs

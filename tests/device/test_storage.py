@@ -1,0 +1,104 @@
+"""The committed set across restarts: the host build keeps it in a file, the QEMU
+build in a semihosting file (mps2-an385 has no emulated flash), both standing in
+for the board's flash. A record that does not check is discarded, never loaded."""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+import pytest
+
+from device.client import DeviceClient
+from device.emulator import EmulatorError, start_emulator
+from device.params import crc_of, parameters_for
+from device.spec import PARAMETERS, TABLE_CRC32, StorageState
+from sim import FlightConfig
+
+BUILDS = [("host", "tcp"), ("host", "pty"), ("qemu", "tcp")]
+IDS = [f"{t}-{tr}" for t, tr in BUILDS]
+VALUES = parameters_for(FlightConfig(pitch_rad=0.6, wind_mps=7.0))
+
+
+def record(values: dict[str, float], boots: int = 1, table: int = TABLE_CRC32) -> bytes:
+    """A stored record as PROTOCOL.md lays it out (magic "OCSS", table CRC32, boots,
+    configured, active CRC32, the values, the record's CRC32), written here by hand."""
+    body = struct.pack("<IIIBI", 0x5353434F, table, boots, 1, crc_of(values))
+    body += struct.pack(f"<{len(PARAMETERS)}d", *(values[p.name] for p in PARAMETERS))
+    return body + struct.pack("<I", zlib.crc32(body))
+
+
+def status_after_boot(target, transport, flash):
+    with start_emulator(target, transport, storage=flash) as emu, DeviceClient(emu.url) as dev:
+        return dev.status(), dev.hello()
+
+
+@pytest.mark.parametrize("target,transport", BUILDS, ids=IDS)
+def test_a_committed_set_survives_a_restart(tmp_path, target, transport):
+    flash = tmp_path / "flash.bin"
+    with start_emulator(target, transport, storage=flash) as emu, DeviceClient(emu.url) as dev:
+        first = dev.status()
+        assert (first.storage, first.boots, first.configured) == (StorageState.EMPTY, 1, False)
+        assert dev.push(VALUES).committed
+        assert dev.status().storage == StorageState.STORED
+        before = [s.f_m for s in dev.stream_reference()]
+    with start_emulator(target, transport, storage=flash) as emu, DeviceClient(emu.url) as dev:
+        status = dev.status()
+        assert (status.storage, status.boots, status.configured) == (StorageState.LOADED, 2, True)
+        assert dev.hello().active_crc32 == crc_of(VALUES)
+        assert dev.get("pitch_rad") == VALUES["pitch_rad"]  # staged = active, as at a session
+        after = [s.f_m for s in dev.stream_reference()]  # no COMMIT needed
+    assert after == before
+
+
+@pytest.mark.parametrize("target,transport", [BUILDS[0], BUILDS[2]], ids=[IDS[0], IDS[2]])
+@pytest.mark.parametrize(
+    "damage",
+    ["a flipped bit", "cut short", "another table", "a set the rules refuse"],
+)
+def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transport, damage):
+    flash = tmp_path / "flash.bin"
+    good = record(VALUES, boots=5)
+    if damage == "a flipped bit":
+        bad = bytearray(good)
+        bad[40] ^= 0x04
+        flash.write_bytes(bytes(bad))
+    elif damage == "cut short":
+        flash.write_bytes(good[:-9])
+    elif damage == "another table":
+        flash.write_bytes(record(VALUES, boots=5, table=TABLE_CRC32 ^ 1))
+    else:  # a valid record of a set COMMIT refuses: propellant heavier than the rocket
+        flash.write_bytes(record({**VALUES, "fuel_mass_kg": VALUES["mass_kg"] * 2}, boots=5))
+    status, info = status_after_boot(target, transport, flash)
+    assert status.storage == StorageState.DISCARDED and not status.configured
+    assert not info.configured and info.active_crc32 == 0
+    assert flash.read_bytes()[:4] == b"OCSS"  # rewritten whole, unconfigured
+
+
+def test_a_valid_record_written_by_hand_loads(tmp_path):
+    """The layout the README and PROTOCOL.md state is the one the firmware reads."""
+    flash = tmp_path / "flash.bin"
+    flash.write_bytes(record(VALUES, boots=41))
+    status, info = status_after_boot("host", "tcp", flash)
+    assert (status.storage, status.boots) == (StorageState.LOADED, 42)
+    assert info.configured and info.active_crc32 == crc_of(VALUES)
+
+
+def test_a_storage_that_cannot_be_written_says_so(tmp_path):
+    flash = tmp_path / "flash.bin"
+    (tmp_path / "flash.bin.tmp").mkdir()  # the write's temporary file cannot be created
+    with start_emulator("host", "tcp", storage=flash) as emu, DeviceClient(emu.url) as dev:
+        assert dev.status().storage == StorageState.WRITE_FAILED
+        assert dev.push(VALUES).committed  # active, in RAM: STATUS says it is not stored
+        assert dev.status().storage == StorageState.WRITE_FAILED
+
+
+def test_without_storage_the_unit_keeps_nothing_and_says_so():
+    with start_emulator("host", "tcp") as emu, DeviceClient(emu.url) as dev:
+        status = dev.status()
+    assert (status.storage, status.boots) == (StorageState.NONE, 0)
+
+
+def test_a_storage_folder_that_does_not_exist_is_refused(tmp_path):
+    with pytest.raises(EmulatorError, match=r"storage: the folder .* does not exist"):
+        start_emulator("host", "tcp", storage=tmp_path / "missing" / "flash.bin")
