@@ -7,6 +7,7 @@ import signal
 from pathlib import Path
 
 from device.client import DeviceClient, DeviceError
+from device.discovery import probe, serial_candidates
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
 from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS
@@ -38,6 +39,19 @@ def register(commands: argparse._SubParsersAction) -> None:
         "across restarts (default: it keeps nothing)",
     )
     p.set_defaults(run=run_emulate)
+
+    p = sub.add_parser(
+        "list", help="units on this machine's serial ports (by USB IDs), and URLs probed"
+    )
+    p.add_argument(
+        "--probe",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="also ask this URL (a tty, COM3, socket://HOST:PORT) with HELLO; repeatable",
+    )
+    add_json_option(p)
+    p.set_defaults(run=run_list)
 
     p = sub.add_parser(
         "info", help="versions, board, parameter table, state and counters (stops nothing)"
@@ -120,6 +134,22 @@ def run_emulate(args: argparse.Namespace) -> None:
     if emulator.process.returncode not in (0, -signal.SIGTERM):
         code = emulator.process.returncode
         raise SystemExit(f"ocsbench device emulate: the firmware exited with status {code}")
+
+
+def run_list(args: argparse.Namespace) -> None:
+    """Listed serial ports are not opened (the Due's programming port resets the board
+    when opened); --probe asks a URL with HELLO, which changes nothing on a unit."""
+    found = serial_candidates() + [probe(url) for url in args.probe]
+    if args.json:
+        print_json([c.as_dict() for c in found])
+        return
+    if not found:
+        print("no unit found: no known USB board or bridge is plugged in (try --probe URL)")
+        return
+    for c in found:
+        state = "answered" if c.answered and not c.error else c.error or "not opened"
+        ids = f" {c.vid:04x}:{c.pid:04x}" if c.vid is not None else ""
+        print(f"{c.kind:<7} {c.url:<32}{ids} {c.description} — {state}")
 
 
 def run_info(args: argparse.Namespace) -> None:

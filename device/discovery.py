@@ -1,0 +1,75 @@
+"""Finding correction units: serial ports by USB vendor and product, and URLs tried
+with a read (HELLO), which changes nothing on a unit and stops nothing.
+
+    for unit in serial_candidates() + [probe("socket://192.168.4.1:3333")]: ...
+
+A listed serial port is not opened: opening the Due's programming port resets the
+board. `probe` it to ask.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass
+
+from serial.tools import list_ports
+from serial.tools.list_ports_common import ListPortInfo
+
+from .client import DeviceClient, DeviceError, ProtocolMismatch
+
+# USB vendor and product IDs of the boards and bridges a unit is found behind.
+KNOWN_USB: dict[tuple[int, int], str] = {
+    (0x2341, 0x003E): "Arduino Due, native USB port (SerialUSB): use this one",
+    (0x2341, 0x003D): "Arduino Due, programming port (opening it resets the board)",
+    (0x10C4, 0xEA60): "CP210x USB-UART bridge (ESP32 boards)",
+    (0x1A86, 0x7523): "CH340 USB-UART bridge (ESP32 boards)",
+    (0x1A86, 0x55D4): "CH9102 USB-UART bridge (ESP32 boards)",
+    (0x0403, 0x6001): "FTDI FT232 USB-UART bridge",
+    (0x303A, 0x1001): "Espressif native USB (ESP32-S3/C3)",
+}
+PROBE_TIMEOUT_S = 0.3  # per try; two tries
+
+
+@dataclass(frozen=True)
+class Candidate:
+    url: str
+    kind: str  # "serial" | "probe"
+    vid: int | None = None
+    pid: int | None = None
+    serial_number: str | None = None
+    description: str = ""
+    answered: bool = False  # a unit answered HELLO (a listed serial port is not asked)
+    board: str | None = None
+    firmware_version: str | None = None
+    error: str | None = None
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def serial_candidates(ports: Iterable[ListPortInfo] | None = None) -> list[Candidate]:
+    """The serial ports whose USB IDs are a known board or bridge (`ports`: what
+    pyserial lists on this OS by default)."""
+    out = []
+    for port in list_ports.comports() if ports is None else ports:
+        known = KNOWN_USB.get((port.vid, port.pid)) if port.vid is not None else None
+        if known is None:
+            continue
+        out.append(Candidate(url=port.device, kind="serial", vid=port.vid, pid=port.pid,
+                             serial_number=port.serial_number,
+                             description=f"{known}; {port.description}"))  # fmt: skip
+    return out
+
+
+def probe(url: str, timeout_s: float = PROBE_TIMEOUT_S) -> Candidate:
+    """Ask `url` for HELLO (no session: nothing on the unit changes or stops)."""
+    try:
+        with DeviceClient(url, timeout_s=timeout_s, retries=1, session=False) as dev:
+            info = dev.hello()
+    except ProtocolMismatch as exc:  # a unit, of another firmware
+        return Candidate(url=url, kind="probe", answered=True, error=str(exc))
+    except DeviceError as exc:
+        return Candidate(url=url, kind="probe", error=str(exc))
+    return Candidate(url=url, kind="probe", answered=True, board=info.board,
+                     firmware_version=info.firmware_version,
+                     description=f"{info.board}, firmware {info.firmware_version}")  # fmt: skip

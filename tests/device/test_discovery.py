@@ -1,0 +1,69 @@
+"""`ocsbench device list`: serial ports by USB IDs (not opened), URLs probed with a
+read that changes nothing on a unit."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+from serial.tools.list_ports_common import ListPortInfo
+
+from device.client import DeviceClient
+from device.discovery import probe, serial_candidates
+from device.emulator import start_emulator
+from device.params import parameters_for
+from device.spec import StartMode
+from sim import FlightConfig
+
+KEYS = {"url", "kind", "vid", "pid", "serial_number", "description", "answered"}
+
+
+def port(device: str, vid: int | None, pid: int | None, serial: str = "") -> ListPortInfo:
+    info = ListPortInfo(device, skip_link_detection=True)
+    info.vid, info.pid, info.serial_number, info.description = vid, pid, serial, "USB serial"
+    return info
+
+
+def test_known_boards_are_listed_by_usb_ids_and_not_opened():
+    found = serial_candidates([
+        port("/dev/ttyACM0", 0x2341, 0x003E, "8573"),  # Due, native port
+        port("/dev/ttyACM1", 0x2341, 0x003D),  # Due, programming port
+        port("/dev/ttyUSB0", 0x10C4, 0xEA60),  # CP210x: an ESP32 board
+        port("/dev/ttyUSB1", 0x046D, 0xC52B),  # a mouse receiver: not a unit
+        port("/dev/ttyS0", None, None),  # no USB IDs
+    ])  # fmt: skip
+    assert [c.url for c in found] == ["/dev/ttyACM0", "/dev/ttyACM1", "/dev/ttyUSB0"]
+    assert "native USB port" in found[0].description and found[0].serial_number == "8573"
+    assert "resets the board" in found[1].description
+    assert not any(c.answered for c in found) and {c.kind for c in found} == {"serial"}
+
+
+def test_a_probe_reads_without_stopping_a_stream():
+    with start_emulator("host", "pty") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
+        dev.push(parameters_for(FlightConfig()))
+        stream = dev.stream_reference(StartMode.PACED)
+        found = probe(emu.url)
+        time.sleep(0.2)
+        later = stream.poll(limit=1000)
+        dev.stop()
+    assert found.answered and found.board == "host-pty" and found.error is None
+    assert later and later[-1].seq > 5, "the stream went on"
+
+
+def test_the_command_line_lists_probes_as_json():
+    with start_emulator("host", "tcp") as emu:
+        proc = subprocess.run(
+            [sys.executable, "-m", "app.cli", "device", "list", "--json",
+             "--probe", emu.url, "--probe", "socket://127.0.0.1:1"],
+            capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    listed = [c for c in json.loads(proc.stdout) if c["kind"] == "probe"]
+    assert all(set(c) >= KEYS for c in listed)
+    assert [(c["url"], c["answered"]) for c in listed] == [
+        (emu.url, True),
+        ("socket://127.0.0.1:1", False),
+    ]
+    assert "Connection refused" in listed[1]["error"]
