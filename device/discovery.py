@@ -1,19 +1,22 @@
-"""Finding correction units: serial ports by USB vendor and product, and URLs tried
-with a read (HELLO), which changes nothing on a unit and stops nothing.
+"""Finding correction units: serial ports by USB vendor and product, ESP32 units
+advertised on the network by mDNS (`_ocsbench._tcp`), and URLs tried with a read
+(HELLO), which changes nothing on a unit and stops nothing.
 
-    for unit in serial_candidates() + [probe("socket://192.168.4.1:3333")]: ...
+    for unit in serial_candidates() + mdns_candidates() + [probe(url)]: ...
 
 A listed serial port is not opened: opening the Due's programming port resets the
-board. `probe` it to ask.
+board. `probe` it to ask. An mDNS unit is asked (it is on TCP: a read is a guest's).
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 
 from serial.tools import list_ports
 from serial.tools.list_ports_common import ListPortInfo
+from zeroconf import InterfaceChoice, IPVersion, ServiceBrowser, ServiceListener, Zeroconf
 
 from .client import DeviceClient, DeviceError, ProtocolMismatch
 
@@ -28,12 +31,15 @@ KNOWN_USB: dict[tuple[int, int], str] = {
     (0x303A, 0x1001): "Espressif native USB (ESP32-S3/C3)",
 }
 PROBE_TIMEOUT_S = 0.3  # per try; two tries
+MDNS_SERVICE = "_ocsbench._tcp.local."
+MDNS_LISTEN_S = 1.5  # how long to listen for advertisements
+MDNS_MAX_UNITS = 32  # a flood of advertisements is cut here
 
 
 @dataclass(frozen=True)
 class Candidate:
     url: str
-    kind: str  # "serial" | "probe"
+    kind: str  # "serial" | "mdns" | "probe"
     vid: int | None = None
     pid: int | None = None
     serial_number: str | None = None
@@ -73,3 +79,48 @@ def probe(url: str, timeout_s: float = PROBE_TIMEOUT_S) -> Candidate:
     return Candidate(url=url, kind="probe", answered=True, board=info.board,
                      firmware_version=info.firmware_version,
                      description=f"{info.board}, firmware {info.firmware_version}")  # fmt: skip
+
+
+class _Names(ServiceListener):
+    def __init__(self) -> None:
+        self.names: list[str] = []
+
+    def add_service(self, zc: Zeroconf, type_: str, name: str) -> None:
+        if name not in self.names and len(self.names) < MDNS_MAX_UNITS:
+            self.names.append(name)
+
+    def update_service(self, zc: Zeroconf, type_: str, name: str) -> None:
+        self.add_service(zc, type_, name)
+
+    def remove_service(self, zc: Zeroconf, type_: str, name: str) -> None:
+        pass
+
+
+def mdns_candidates(
+    listen_s: float = MDNS_LISTEN_S, interfaces: list[str] | None = None
+) -> list[Candidate]:
+    """Units advertising `_ocsbench._tcp` within `listen_s` (IPv4; `interfaces`:
+    addresses to listen on, all by default), each asked with HELLO. OSError (no
+    network to listen on) propagates for the caller to say so."""
+    zc = Zeroconf(interfaces=interfaces or InterfaceChoice.All, ip_version=IPVersion.V4Only)
+    try:
+        names = _Names()
+        browser = ServiceBrowser(zc, MDNS_SERVICE, names)
+        time.sleep(listen_s)
+        browser.cancel()
+        found = []
+        for name in names.names:
+            info = zc.get_service_info(MDNS_SERVICE, name, timeout=1000)
+            addresses = info.parsed_addresses(IPVersion.V4Only) if info else []
+            if not addresses or not info.port:
+                continue
+            url = f"socket://{addresses[0]}:{info.port}"
+            asked = probe(url)
+            found.append(Candidate(url=url, kind="mdns", answered=asked.answered,
+                                   board=asked.board, firmware_version=asked.firmware_version,
+                                   description=f"{name.removesuffix('.' + MDNS_SERVICE)}"
+                                   + (f" ({asked.description})" if asked.description else ""),
+                                   error=asked.error))  # fmt: skip
+        return found
+    finally:
+        zc.close()

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 from pathlib import Path
 
 from device.client import DeviceClient, DeviceError
-from device.discovery import probe, serial_candidates
+from device.discovery import MDNS_LISTEN_S, mdns_candidates, probe, serial_candidates
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
 from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS
@@ -49,6 +50,20 @@ def register(commands: argparse._SubParsersAction) -> None:
         default=[],
         metavar="URL",
         help="also ask this URL (a tty, COM3, socket://HOST:PORT) with HELLO; repeatable",
+    )
+    p.add_argument(
+        "--mdns-s",
+        type=within(0, 30, unit="s"),
+        default=MDNS_LISTEN_S,
+        metavar="S",
+        help=f"listen this long for ESP32 units advertised by mDNS (0: not at all; "
+        f"default {MDNS_LISTEN_S:g})",
+    )
+    p.add_argument(
+        "--mdns-interface",
+        action="append",
+        metavar="ADDR",
+        help="listen for mDNS on this address only (repeatable; default: every interface)",
     )
     add_json_option(p)
     p.set_defaults(run=run_list)
@@ -139,12 +154,20 @@ def run_emulate(args: argparse.Namespace) -> None:
 def run_list(args: argparse.Namespace) -> None:
     """Listed serial ports are not opened (the Due's programming port resets the board
     when opened); --probe asks a URL with HELLO, which changes nothing on a unit."""
-    found = serial_candidates() + [probe(url) for url in args.probe]
+    found = serial_candidates()
+    if args.mdns_s > 0:
+        try:
+            found += mdns_candidates(args.mdns_s, args.mdns_interface)
+        except OSError as exc:  # no network to listen on: said, the rest listed
+            print(f"ocsbench device list: mDNS not searched: {exc}", file=sys.stderr)
+    found += [probe(url) for url in args.probe]
     if args.json:
         print_json([c.as_dict() for c in found])
         return
     if not found:
-        print("no unit found: no known USB board or bridge is plugged in (try --probe URL)")
+        print(
+            "no unit found: no known USB board or bridge, none advertised by mDNS (try --probe URL)"
+        )
         return
     for c in found:
         state = "answered" if c.answered and not c.error else c.error or "not opened"

@@ -4,14 +4,16 @@ read that changes nothing on a unit."""
 from __future__ import annotations
 
 import json
+import socket
 import subprocess
 import sys
 import time
 
 from serial.tools.list_ports_common import ListPortInfo
+from zeroconf import IPVersion, ServiceInfo, Zeroconf
 
 from device.client import DeviceClient
-from device.discovery import probe, serial_candidates
+from device.discovery import MDNS_SERVICE, probe, serial_candidates
 from device.emulator import start_emulator
 from device.params import parameters_for
 from device.spec import StartMode
@@ -67,3 +69,28 @@ def test_the_command_line_lists_probes_as_json():
         ("socket://127.0.0.1:1", False),
     ]
     assert "Connection refused" in listed[1]["error"]
+
+
+def test_a_unit_advertised_by_mdns_is_listed_and_asked():
+    """A zeroconf advertisement on loopback, as the ESP32 sketch makes on its WiFi,
+    for a host TCP build standing in for the unit."""
+    with start_emulator("host", "tcp") as emu:
+        port_number = int(emu.url.rsplit(":", 1)[1])
+        zc = Zeroconf(interfaces=["127.0.0.1"], ip_version=IPVersion.V4Only)
+        info = ServiceInfo(MDNS_SERVICE, f"bench-unit.{MDNS_SERVICE}", port=port_number,
+                           addresses=[socket.inet_aton("127.0.0.1")], server="bench-unit.local.",
+                           properties={"board": "esp32"})  # fmt: skip
+        zc.register_service(info)
+        try:
+            proc = subprocess.run(
+                [sys.executable, "-m", "app.cli", "device", "list", "--json",
+                 "--mdns-interface", "127.0.0.1", "--mdns-s", "2"],
+                capture_output=True, text=True, timeout=60,
+            )  # fmt: skip
+        finally:
+            zc.unregister_service(info)
+            zc.close()
+    assert proc.returncode == 0, proc.stderr
+    listed = [c for c in json.loads(proc.stdout) if c["kind"] == "mdns"]
+    assert [(c["url"], c["answered"], c["board"]) for c in listed] == [(emu.url, True, "host-tcp")]
+    assert listed[0]["description"].startswith("bench-unit") and set(listed[0]) >= KEYS

@@ -7,6 +7,7 @@
 // at most kWriteTimeoutS. A task watchdog resets the board if loop() hangs.
 //
 // Not built in this repository's CI: the Arduino ESP32 core downloads at run time.
+#include <ESPmDNS.h>
 #include <WiFi.h>
 #include <esp_task_wdt.h>
 #include <esp_timer.h>
@@ -76,6 +77,11 @@ void setup() {
   WiFi.softAP(kSsid, kPassword);  // the launcher's laptop joins this network
   server.begin();
   server.setNoDelay(true);
+  // Found by `ocsbench device list` (mDNS, _ocsbench._tcp), not typed in.
+  if (MDNS.begin("ocsbench")) {
+    MDNS.addService("ocsbench", "tcp", kPort);
+    MDNS.addServiceTxt("ocsbench", "tcp", "board", "esp32");
+  }
 }
 
 void loop() {
