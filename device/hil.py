@@ -18,6 +18,7 @@ from sim import FlightConfig
 from sim.discrete import DEFAULT_PERIOD_S, SampledLoop
 from sim.sensor_errors import SensorErrors
 
+from .analog import AnalogLink
 from .client import DeviceClient, DeviceError
 from .spec import StartMode
 
@@ -84,11 +85,14 @@ def fly_lockstep(
     sensors: SensorErrors | None = None,
     record_every: int | None = None,
     block: dict[str, float] | None = None,
+    link: AnalogLink | None = None,
 ) -> HilResult:
     """Fly `config` (its loop engaged) in each of `winds_mps`, f_m from the device.
     `record_every`: keep the first flight's series, every that many samples.
     `block`: the parameter block to push (by default the one `config` gives, with
-    no target); it must be `config`'s reference flight at `period_s`."""
+    no target); it must be `config`'s reference flight at `period_s`. `link`: f_m
+    reaches the loop through the study's analog path (DAC, I/O board ADC, a sample
+    late) instead of digitally."""
     if not config.correction:
         raise ValueError("correction: a hardware-in-the-loop flight needs the loop engaged")
     if block is not None and block["sample_period_s"] != period_s:
@@ -101,6 +105,7 @@ def fly_lockstep(
     stream = client.stream_reference()
     f_m = 0.0
     samples = iter(stream)
+    read = link.channel() if link is not None else None
     try:
         while not loop.done:
             sample = next(samples, None)
@@ -114,10 +119,11 @@ def fly_lockstep(
                     )
                 f_m = sample.f_m
                 timing.samples += 1
+            seen = read(f_m) if read is not None else f_m  # what the loop is given
             if recorder is not None:
-                recorder.record(loop.state, f_m, sample)
+                recorder.record(loop.state, seen, sample)
             t0 = time.perf_counter()
-            loop.step(f_m)
+            loop.step(seen)
             timing.step_ms.append(1e3 * (time.perf_counter() - t0))
     finally:
         if stream.end is None:

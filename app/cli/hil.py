@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from device.analog import AnalogLink
 from device.client import DeviceClient, DeviceError
 from device.hil import fly_lockstep, fly_realtime, uncorrected
 from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, FlightConfig, simulate
@@ -31,6 +32,18 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--pitch", type=PITCH, default=TABLE2_PITCH_RAD, metavar="RAD")
     p.add_argument("--wind", type=WIND, default=22.0, metavar="MPS", help="actual wind")
     p.add_argument("--reference-wind", type=WIND, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS")
+    p.add_argument(
+        "--analog",
+        action="store_true",
+        help="f_m through the study's analog path: the unit's 12-bit DAC, an I/O board's "
+        "12-bit ADC (0-3.3 V, noise σ 0.5 code, assumed), one sample late (lockstep only)",
+    )
+    p.add_argument(
+        "--dac-span-m",
+        type=within(100, 200_000, unit="m"),
+        metavar="M",
+        help="f_m over the DAC's codes, with --analog (default: 1.2 x the reference range)",
+    )
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_hil)
@@ -56,12 +69,20 @@ def run_hil(args: argparse.Namespace) -> None:
         client = DeviceClient(args.port, timeout_s=1.0)
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
+    link = None
+    if args.analog:
+        if args.realtime:
+            raise InputError("--analog: with lockstep runs only (not with --realtime)")
+        span = args.dac_span_m or 1.2 * simulate(config).range_m
+        link = AnalogLink(span_m=span)
+    elif args.dac_span_m is not None:
+        raise InputError("--dac-span-m: only with --analog")
     with client:
         client.hello()
         if args.realtime:
             result = fly_realtime(client, config, winds, period, args.speed)
         else:
-            result = fly_lockstep(client, config, winds, period)
+            result = fly_lockstep(client, config, winds, period, link=link)
     open_loop = uncorrected(config, winds, period)
     if args.sweep:
         document = {
@@ -86,6 +107,11 @@ def run_hil(args: argparse.Namespace) -> None:
             "landing_time_s": result.landing_time_s[0],
             "timing": result.timing,
         }
+    document["link"] = (
+        {"kind": "analog", "dac_span_m": link.span_m, "adc_noise_lsb": link.noise_lsb,
+         "delay_samples": link.delay_samples, "seed": link.seed}
+        if link else {"kind": "digital"}
+    )  # fmt: skip
     if args.json:
         print_json(document)
         return
