@@ -188,6 +188,8 @@ def run_info(args: argparse.Namespace) -> None:
         frames_lost=status.frames_lost,
         flights_failed=status.flights_failed,
         busy_refused=status.busy_refused,
+        boots=status.boots,
+        storage=status.storage.name.lower(),
     )
     if args.json:
         print_json(out)

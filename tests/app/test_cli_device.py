@@ -55,6 +55,7 @@ def test_info(capsys, emulate):
     assert info["protocol_version"] == PROTOCOL_VERSION
     assert info["board"] in ("host-tcp", "host-pty")
     assert info["state"] == "idle" and info["streams_dropped"] == 0 and info["sessions"] >= 0
+    assert info["storage"] == "none" and info["boots"] == 0  # the emulator here keeps nothing
 
 
 def test_push_solves_the_pitch_and_commits(capsys, emulate):
