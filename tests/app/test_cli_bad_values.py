@@ -18,6 +18,7 @@ BASE = {
     ("pitch",): ["--range", "11000", "--wind", "10"],
     ("calibrate",): [],
     ("device", "emulate"): [],
+    ("device", "list"): [],
     ("device", "push"): ["--port", "socket://127.0.0.1:1", "--range", "11000", "--wind", "10"],
     ("device", "verify"): ["--port", "socket://127.0.0.1:1"],
     ("serve",): [],
