@@ -5,7 +5,9 @@ advertised on the network by mDNS (`_ocsbench._tcp`), and URLs tried with a read
     for unit in serial_candidates() + mdns_candidates() + [probe(url)]: ...
 
 A listed serial port is not opened: opening the Due's programming port resets the
-board. `probe` it to ask. An mDNS unit is asked (it is on TCP: a read is a guest's).
+board. `probe` it to ask — but not one another program is using: a serial port has
+no guests, and a second reader takes bytes from the first. An mDNS unit is asked
+(it is on TCP: a read there is a guest's and takes nothing from the holder).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ KNOWN_USB: dict[tuple[int, int], str] = {
 PROBE_TIMEOUT_S = 0.3  # per try; two tries
 MDNS_SERVICE = "_ocsbench._tcp.local."
 MDNS_LISTEN_S = 1.5  # how long to listen for advertisements
-MDNS_MAX_UNITS = 32  # a flood of advertisements is cut here
+MDNS_MAX_UNITS = 8  # a flood of advertisements is cut here (each is asked: ≤ ~5 s)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import signal
 import sys
 from pathlib import Path
@@ -11,7 +12,7 @@ from device.client import DeviceClient, DeviceError
 from device.discovery import MDNS_LISTEN_S, mdns_candidates, probe, serial_candidates
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
 from device.params import crc_of, parameters_for
-from device.spec import PARAMETERS
+from device.spec import PARAMETERS, StorageState
 from device.verification import TOLERANCE_M, compare_active, self_test
 from sim import FlightConfig, solve_pitch
 
@@ -154,11 +155,16 @@ def run_emulate(args: argparse.Namespace) -> None:
 def run_list(args: argparse.Namespace) -> None:
     """Listed serial ports are not opened (the Due's programming port resets the board
     when opened); --probe asks a URL with HELLO, which changes nothing on a unit."""
+    for address in args.mdns_interface or []:
+        try:
+            ipaddress.IPv4Address(address)
+        except ValueError:
+            raise InputError(f"--mdns-interface: an IPv4 address, got {address!r}") from None
     found = serial_candidates()
     if args.mdns_s > 0:
         try:
             found += mdns_candidates(args.mdns_s, args.mdns_interface)
-        except OSError as exc:  # no network to listen on: said, the rest listed
+        except (OSError, RuntimeError, ValueError) as exc:  # no network to listen on
             print(f"ocsbench device list: mDNS not searched: {exc}", file=sys.stderr)
     found += [probe(url) for url in args.probe]
     if args.json:
@@ -217,6 +223,10 @@ def run_push(args: argparse.Namespace) -> None:
     with _client(args) as dev:
         dev.hello()
         result = dev.push(values)
+        storage = dev.status().storage
+    if storage == StorageState.WRITE_FAILED:
+        print("ocsbench device push: warning: the unit could not store the set: it is active "
+              "now but a reset loses it", file=sys.stderr)  # fmt: skip
     if args.json:
         print_json(
             {

@@ -42,7 +42,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         "--dac-span-m",
         type=within(100, 200_000, unit="m"),
         metavar="M",
-        help="f_m over the DAC's codes, with --analog (default: 1.2 x the reference range)",
+        help="f_m over the DAC's codes, with --analog (default: 1.2 x the reference's largest f_m)",
     )
     add_vehicle_option(p)
     add_json_option(p)
@@ -73,7 +73,8 @@ def run_hil(args: argparse.Namespace) -> None:
     if args.analog:
         if args.realtime:
             raise InputError("--analog: with lockstep runs only (not with --realtime)")
-        span = args.dac_span_m or 1.2 * simulate(config).range_m
+        # f_m is the slant distance: largest near apogee on a steep flight, not at impact
+        span = args.dac_span_m or 1.2 * float(simulate(config, series=True).series.f.max())
         link = AnalogLink(span_m=span)
     elif args.dac_span_m is not None:
         raise InputError("--dac-span-m: only with --analog")

@@ -42,6 +42,14 @@ def test_known_boards_are_listed_by_usb_ids_and_not_opened():
     assert not any(c.answered for c in found) and {c.kind for c in found} == {"serial"}
 
 
+def test_an_mdns_interface_that_is_not_an_address_is_one_line():
+    proc = subprocess.run([sys.executable, "-m", "app.cli", "device", "list",
+                           "--mdns-interface", "eth0"],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "--mdns-interface: an IPv4 address, got 'eth0'" in proc.stderr
+
+
 def test_a_probe_reads_without_stopping_a_stream():
     with start_emulator("host", "pty") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
         dev.push(parameters_for(FlightConfig()))
@@ -57,7 +65,7 @@ def test_a_probe_reads_without_stopping_a_stream():
 def test_the_command_line_lists_probes_as_json():
     with start_emulator("host", "tcp") as emu:
         proc = subprocess.run(
-            [sys.executable, "-m", "app.cli", "device", "list", "--json",
+            [sys.executable, "-m", "app.cli", "device", "list", "--json", "--mdns-s", "0",
              "--probe", emu.url, "--probe", "socket://127.0.0.1:1"],
             capture_output=True, text=True, timeout=60,
         )  # fmt: skip

@@ -20,10 +20,16 @@ IDS = [f"{t}-{tr}" for t, tr in BUILDS]
 VALUES = parameters_for(FlightConfig(pitch_rad=0.6, wind_mps=7.0))
 
 
-def record(values: dict[str, float], boots: int = 1, table: int = TABLE_CRC32) -> bytes:
+def record(
+    values: dict[str, float],
+    boots: int = 1,
+    table: int = TABLE_CRC32,
+    active_crc32: int | None = None,
+) -> bytes:
     """A stored record as PROTOCOL.md lays it out (magic "OCSS", table CRC32, boots,
     configured, active CRC32, the values, the record's CRC32), written here by hand."""
-    body = struct.pack("<IIIBI", 0x5353434F, table, boots, 1, crc_of(values))
+    active = crc_of(values) if active_crc32 is None else active_crc32
+    body = struct.pack("<IIIBI", 0x5353434F, table, boots, 1, active)
     body += struct.pack(f"<{len(PARAMETERS)}d", *(values[p.name] for p in PARAMETERS))
     return body + struct.pack("<I", zlib.crc32(body))
 
@@ -54,8 +60,9 @@ def test_a_committed_set_survives_a_restart(tmp_path, target, transport):
 @pytest.mark.parametrize("target,transport", [BUILDS[0], BUILDS[2]], ids=[IDS[0], IDS[2]])
 @pytest.mark.parametrize(
     "damage",
-    ["a flipped bit", "cut short", "another table", "a set the rules refuse"],
-)
+    ["a flipped bit", "cut short", "another table", "a set the rules refuse",
+     "a wrong block CRC32", "a value out of bounds", "a subnormal value"],
+)  # fmt: skip
 def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transport, damage):
     flash = tmp_path / "flash.bin"
     good = record(VALUES, boots=5)
@@ -67,8 +74,14 @@ def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transp
         flash.write_bytes(good[:-9])
     elif damage == "another table":
         flash.write_bytes(record(VALUES, boots=5, table=TABLE_CRC32 ^ 1))
-    else:  # a valid record of a set COMMIT refuses: propellant heavier than the rocket
+    elif damage == "a set the rules refuse":  # a valid record: propellant heavier than the rocket
         flash.write_bytes(record({**VALUES, "fuel_mass_kg": VALUES["mass_kg"] * 2}, boots=5))
+    elif damage == "a wrong block CRC32":
+        flash.write_bytes(record(VALUES, boots=5, active_crc32=crc_of(VALUES) ^ 1))
+    elif damage == "a value out of bounds":  # pitch 90°, beyond the table's 85°
+        flash.write_bytes(record({**VALUES, "pitch_rad": 1.5707963}, boots=5))
+    else:
+        flash.write_bytes(record({**VALUES, "reference_wind_mps": 5e-324}, boots=5))
     status, info = status_after_boot(target, transport, flash)
     assert status.storage == StorageState.DISCARDED and not status.configured
     assert not info.configured and info.active_crc32 == 0
@@ -84,13 +97,19 @@ def test_a_valid_record_written_by_hand_loads(tmp_path):
     assert info.configured and info.active_crc32 == crc_of(VALUES)
 
 
-def test_a_storage_that_cannot_be_written_says_so(tmp_path):
+def test_a_storage_that_cannot_be_written_says_so_and_is_tried_again(tmp_path):
     flash = tmp_path / "flash.bin"
-    (tmp_path / "flash.bin.tmp").mkdir()  # the write's temporary file cannot be created
+    blocker = tmp_path / "flash.bin.tmp"
+    blocker.mkdir()  # the write's temporary file cannot be created
     with start_emulator("host", "tcp", storage=flash) as emu, DeviceClient(emu.url) as dev:
         assert dev.status().storage == StorageState.WRITE_FAILED
         assert dev.push(VALUES).committed  # active, in RAM: STATUS says it is not stored
         assert dev.status().storage == StorageState.WRITE_FAILED
+        blocker.rmdir()
+        assert dev.push(VALUES).committed  # the same set again: stored this time
+        assert dev.status().storage == StorageState.STORED
+    status, info = status_after_boot("host", "tcp", flash)
+    assert status.storage == StorageState.LOADED and info.active_crc32 == crc_of(VALUES)
 
 
 def test_without_storage_the_unit_keeps_nothing_and_says_so():

@@ -317,6 +317,7 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
   } else if (m.staged_crc32 != staged_crc32()) {
     r.status = static_cast<uint8_t>(CommitStatus::kCrcMismatch);
   } else if (configured_ && m.staged_crc32 == active_crc32_) {
+    if (storage_state_ == proto::StorageState::kWriteFailed) store();  // try to keep it again
     r.status = static_cast<uint8_t>(CommitStatus::kOk);  // active already (checked then)
   } else if (refused_crc32_valid_ && m.staged_crc32 == refused_crc32_) {
     r.status = refused_status_;  // flown and refused already: a retry gets the same answer
