@@ -33,12 +33,31 @@ def push(url: str, values=CONFIG) -> None:
         assert dev.push(values).committed
 
 
-def raw_tcp(url: str) -> socket.socket:
+def raw_session(url: str, rcvbuf: int | None = None) -> socket.socket:
+    """A raw TCP connection that holds the unit: SESSION answered. As the client
+    does, it asks again on a new connection while the unit answers busy (the host
+    that just hung up, `push` above, may not be gone yet)."""
     host, port = url.removeprefix("socket://").split(":")
-    return socket.create_connection((host, int(port)), timeout=5)
+    give_up = time.monotonic() + 5.0
+    while True:
+        sock = socket.socket()
+        if rcvbuf is not None:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+        sock.settimeout(1.0)
+        sock.connect((host, int(port)))
+        sock.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        reply = frames_in(sock, 0.5, until=MsgType.SESSION_REPLY)
+        if any(m.type == MsgType.SESSION_REPLY for m in reply):
+            return sock
+        sock.close()
+        assert time.monotonic() < give_up, f"no session on {url}: {reply}"
+        time.sleep(0.1)
 
 
-def frames_in(sock: socket.socket, seconds: float) -> list[protocol.Message]:
+def frames_in(
+    sock: socket.socket, seconds: float, until: MsgType | None = None
+) -> list[protocol.Message]:
+    """What arrives within `seconds` (or up to the first `until` frame)."""
     reader, out, end = protocol.FrameReader(), [], time.monotonic() + seconds
     while time.monotonic() < end:
         try:
@@ -48,6 +67,8 @@ def frames_in(sock: socket.socket, seconds: float) -> list[protocol.Message]:
         if not data:
             break
         out += [protocol.decode(f) for f in reader.feed(data)]
+        if until is not None and any(m.type == until for m in out):
+            break
     return out
 
 
@@ -78,10 +99,9 @@ def test_a_reconnect_after_a_half_frame_and_a_running_stream_starts_clean(target
     left by a departed host reached the next one, and push failed 'busy'."""
     with start_emulator(target, "tcp") as emu:
         push(emu.url)
-        departed = raw_tcp(emu.url)
-        departed.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        departed = raw_session(emu.url)
         departed.sendall(protocol.encode(MsgType.START, 2, mode=int(StartMode.PACED)))
-        got = frames_in(departed, 0.3)
+        got = frames_in(departed, 0.5)
         assert any(m.type == MsgType.SAMPLE for m in got), "the paced stream ran"
         half = protocol.encode(MsgType.PARAM_SET, 3, index=0, value=1.0)
         departed.sendall(half[: len(half) // 2])  # and leaves mid-frame
@@ -118,11 +138,7 @@ def test_a_stalled_tcp_reader_loses_its_stream_and_does_not_block_the_unit():
     client's HELLO was answered after 15.8 s."""
     with start_emulator("host", "tcp") as emu:
         push(emu.url, LONG)
-        stalled = socket.socket()
-        stalled.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # fills at once
-        host, port = emu.url.removeprefix("socket://").split(":")
-        stalled.connect((host, int(port)))
-        stalled.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        stalled = raw_session(emu.url, rcvbuf=4096)  # its buffer fills at once
         stalled.sendall(b"\x00" + protocol.encode(MsgType.START, 2, mode=int(StartMode.FAST)))
         time.sleep(0.3)  # and never reads
         start = time.monotonic()
