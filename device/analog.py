@@ -26,6 +26,8 @@ DAC_BITS = 12
 ADC_RANGE_V = 3.3  # assumed I/O board input range
 ADC_BITS = 12
 ADC_NOISE_LSB = 0.5  # assumed σ, in ADC codes
+DAC_TOP = (1 << DAC_BITS) - 1  # the highest code
+ADC_TOP = (1 << ADC_BITS) - 1
 
 
 @dataclass(frozen=True)
@@ -45,23 +47,21 @@ class AnalogLink:
             raise ValueError(f"delay_samples: must be ≥ 0, got {self.delay_samples}")
 
     def dac_code(self, f_m: float) -> int:
-        top = (1 << DAC_BITS) - 1
-        code = round((f_m - self.offset_m) / self.span_m * top)
-        return min(max(code, 0), top)  # outside the span: clipped, as a DAC does
+        code = round((f_m - self.offset_m) / self.span_m * DAC_TOP)
+        return min(max(code, 0), DAC_TOP)  # outside the span: clipped, as a DAC does
 
     @staticmethod
     def dac_volts(code: int) -> float:
-        return DAC_LOW_V + code / ((1 << DAC_BITS) - 1) * (DAC_HIGH_V - DAC_LOW_V)
+        return DAC_LOW_V + code / DAC_TOP * (DAC_HIGH_V - DAC_LOW_V)
 
     @staticmethod
     def adc_code(volts: float, noise_codes: float = 0.0) -> int:
-        top = (1 << ADC_BITS) - 1
-        code = round(volts / ADC_RANGE_V * top + noise_codes)
-        return min(max(code, 0), top)
+        code = round(volts / ADC_RANGE_V * ADC_TOP + noise_codes)
+        return min(max(code, 0), ADC_TOP)
 
     def metres(self, adc_code: int) -> float:
         """The host's reading: ADC code → volts → the nominal DAC map back to metres."""
-        volts = adc_code / ((1 << ADC_BITS) - 1) * ADC_RANGE_V
+        volts = adc_code / ADC_TOP * ADC_RANGE_V
         fraction = (volts - DAC_LOW_V) / (DAC_HIGH_V - DAC_LOW_V)
         return self.offset_m + fraction * self.span_m
 

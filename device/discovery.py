@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from serial.tools import list_ports
 from serial.tools.list_ports_common import ListPortInfo
@@ -116,13 +116,10 @@ def mdns_candidates(
             addresses = info.parsed_addresses(IPVersion.V4Only) if info else []
             if not addresses or not info.port:
                 continue
-            url = f"socket://{addresses[0]}:{info.port}"
-            asked = probe(url)
-            found.append(Candidate(url=url, kind="mdns", answered=asked.answered,
-                                   board=asked.board, firmware_version=asked.firmware_version,
-                                   description=f"{name.removesuffix('.' + MDNS_SERVICE)}"
-                                   + (f" ({asked.description})" if asked.description else ""),
-                                   error=asked.error))  # fmt: skip
+            asked = probe(f"socket://{addresses[0]}:{info.port}")
+            unit = name.removesuffix("." + MDNS_SERVICE)
+            described = f"{unit} ({asked.description})" if asked.description else unit
+            found.append(replace(asked, kind="mdns", description=described))
         return found
     finally:
         zc.close()

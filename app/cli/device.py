@@ -113,10 +113,6 @@ def _add_port(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _read_client(args: argparse.Namespace) -> DeviceClient:
-    return _client(args, session=False)
-
-
 def _client(args: argparse.Namespace, session: bool = True) -> DeviceClient:
     trace = None
     if args.trace is not None:
@@ -184,7 +180,7 @@ def run_list(args: argparse.Namespace) -> None:
 def run_info(args: argparse.Namespace) -> None:
     """HELLO and STATUS: a read, so it opens no session and stops nothing (a TCP
     unit held by another host answers these too)."""
-    with _read_client(args) as dev:
+    with _client(args, session=False) as dev:
         out = dev.hello().as_dict()
         status = dev.status()
     out.update(

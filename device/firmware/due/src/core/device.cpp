@@ -55,6 +55,13 @@ static bool accepts(const proto::ParamDef& d, double v) {
   return low && high;
 }
 
+// CRC32 of a parameter block: the values in index order, little-endian doubles.
+static uint32_t block_crc32(const double* values) {
+  uint8_t block[8 * proto::kParamCount];
+  for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, values[i]);
+  return crc32(block, sizeof block);
+}
+
 void Device::boot_from(Storage& storage) {
   storage_ = &storage;
   uint8_t bytes[kStoredRecordSize];
@@ -65,9 +72,7 @@ void Device::boot_from(Storage& storage) {
   if (valid && record.configured) {
     // Loaded only if it is a set COMMIT would take: its block CRC, normal values,
     // the vehicle rules. (Its flight was checked when it was committed.)
-    uint8_t block[8 * proto::kParamCount];
-    for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, record.values[i]);
-    bool ok = crc32(block, sizeof block) == record.active_crc32 && all_normal(record.values) &&
+    bool ok = block_crc32(record.values) == record.active_crc32 && all_normal(record.values) &&
               vehicle_can_fly(record.values);
     for (int i = 0; ok && i < proto::kParamCount; ++i) ok = accepts(proto::kParams[i], record.values[i]);
     if (ok) {
@@ -196,11 +201,7 @@ void Device::nak(uint16_t request_id, proto::Nak reason, uint8_t rejected_type) 
   reply(request_id, msg);
 }
 
-uint32_t Device::staged_crc32() const {
-  uint8_t block[8 * proto::kParamCount];
-  for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, staged_[i]);
-  return crc32(block, sizeof block);
-}
+uint32_t Device::staged_crc32() const { return block_crc32(staged_); }
 
 RmParams Device::rm_params(const double* v) const {
   using namespace proto;
