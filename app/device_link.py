@@ -12,9 +12,10 @@ from device.emulator import Emulator, start_emulator
 class DeviceLink:
     """One device, used by one request at a time (the link is a serial line)."""
 
-    def __init__(self, url: str | None) -> None:
+    def __init__(self, url: str | None, key: bytes | None = None) -> None:
         self._emulator: Emulator | None = None
         self.url = url
+        self._key = key  # the pairing key: a paired unit on WiFi needs it
         self._lock = threading.Lock()
         self.holder: str | None = None  # what the link is busy with, for DeviceBusy
 
@@ -41,7 +42,9 @@ class DeviceLink:
         if not self._lock.acquire(timeout=-1 if wait_s is None else wait_s):
             raise DeviceBusy(f"{self.url}: busy with {self.holder or 'other work'}")
         try:
-            with DeviceClient(self.url, timeout_s=0.5, retries=3, session=session) as client:
+            with DeviceClient(
+                self.url, timeout_s=0.5, retries=3, session=session, key=self._key
+            ) as client:
                 return work(client)
         finally:
             self._lock.release()

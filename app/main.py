@@ -57,7 +57,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         aborted = db.abort_interrupted_runs()
         if aborted:
             log.warning("marked %d interrupted run(s) aborted", aborted)
-        link = DeviceLink(settings.device_url)
+        link = DeviceLink(settings.device_url, key=settings.device_key())
         try:
             link.start()
         except EmulatorError as exc:  # the API still serves; device routes answer 503

@@ -8,6 +8,8 @@ from pathlib import Path
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from device.pairing import KeyFileError, read_key_file
+
 DEFAULT_DATABASE_URL = "sqlite:///data/ocs-bench.sqlite3"
 
 
@@ -19,6 +21,9 @@ class Settings(BaseSettings):
     token: str | None = Field(None, min_length=16, description="required off loopback")
     database_url: str = DEFAULT_DATABASE_URL
     device_url: str | None = Field(None, description="empty: start the host emulator")
+    device_key_file: Path | None = Field(
+        None, description="the unit's pairing key file (mode 600): signs commits and streams"
+    )
     viser_port: int = Field(8080, ge=1, le=65535)
     max_study_flights: int = Field(1_000_000, ge=1, description="largest Monte Carlo study")
     allowed_hosts: list[str] = Field(
@@ -43,6 +48,20 @@ class Settings(BaseSettings):
         if not url.startswith("sqlite:///"):
             raise ValueError(f"OCS_DATABASE_URL must be sqlite:///PATH, got {url!r}")
         return url
+
+    @field_validator("device_key_file")
+    @classmethod
+    def _usable_key(cls, path: Path | None) -> Path | None:
+        if path is not None:
+            try:
+                read_key_file(path)
+            except KeyFileError as exc:
+                raise ValueError(f"OCS_DEVICE_KEY_FILE: {exc}") from None
+        return path
+
+    def device_key(self) -> bytes | None:
+        """The key, read when the server starts (the file is not kept open)."""
+        return read_key_file(self.device_key_file) if self.device_key_file else None
 
     @property
     def database_path(self) -> Path:

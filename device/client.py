@@ -31,6 +31,7 @@ from .errors import (
     DeviceRefused,
     DeviceTimeout,
     FlightFailed,
+    PairingRefused,
     ProtocolMismatch,
     PushFailed,
     RefusedValue,
@@ -38,6 +39,7 @@ from .errors import (
 )
 from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for
 from .spec import (
+    MAC_BYTES,
     PARAM_INDEX,
     PARAMETERS,
     PROTOCOL_VERSION,
@@ -45,10 +47,12 @@ from .spec import (
     CommitStatus,
     MsgType,
     Nak,
+    PairStatus,
     ParamStatus,
     StartMode,
     StorageState,
     UnitState,
+    request_mac,
 )
 from .stream import ReferenceStream, Sample, StreamEnd
 from .trace import Trace
@@ -64,6 +68,7 @@ __all__ = [
     "DeviceRefused",
     "DeviceTimeout",
     "FlightFailed",
+    "PairingRefused",
     "ProtocolMismatch",
     "PushFailed",
     "ReferenceStream",
@@ -80,6 +85,9 @@ __all__ = [
 # 15,600 instructions a step at 84 MHz); a peer that says it forever is given up.
 COMMIT_CHECK_LIMIT_S = 300.0
 BUSY_RETRY_S = 0.1  # between session starts a TCP unit answered busy
+# Requests a paired unit takes from a network link only signed (see PROTOCOL.md).
+SIGNED = (MsgType.COMMIT, MsgType.START)
+_NO_MAC = bytes(MAC_BYTES)
 
 
 def _bits(value: float) -> bytes:
@@ -152,6 +160,10 @@ class UnitStatus:
     busy_refused: int  # requests of a second connection answered busy
     boots: int  # boots the unit's storage has counted (0: no storage)
     storage: StorageState  # whether the active set is kept across power cycles
+    paired: bool  # a pairing key is set: a network link needs it for COMMIT and START
+    key_id: int  # which key (0: none); see device.pairing.key_label
+    wifi_set: bool  # an access point name and password are set
+    auth_refused: int  # COMMIT or START refused for a missing or wrong signature
 
 
 class DeviceClient:
@@ -160,7 +172,9 @@ class DeviceClient:
     arrives meanwhile. `port`: an already open pyserial port object to use instead
     of opening `url` (only its public API is used). `trace`: a text file that gets
     one line per frame (see `device.trace`), or a Trace. `session`: start a session
-    (False: a status reader, HELLO and STATUS only, which stops nothing)."""
+    (False: a status reader, HELLO and STATUS only, which stops nothing). `key`: the
+    pairing key (`device.pairing.read_key_file`): COMMIT and START are signed with it
+    and the session's nonce, which a paired unit on a network link requires."""
 
     def __init__(
         self,
@@ -172,6 +186,7 @@ class DeviceClient:
         trace: TextIO | Trace | None = None,
         session: bool = True,
         commit_limit_s: float = COMMIT_CHECK_LIMIT_S,
+        key: bytes | None = None,
     ) -> None:
         self.url = url
         self.timeout_s = timeout_s
@@ -181,6 +196,9 @@ class DeviceClient:
         self._next_id = 1
         self._trace = Trace(trace) if trace is not None and not isinstance(trace, Trace) else trace
         self.commit_limit_s = commit_limit_s
+        self._key = key
+        self._nonce: bytes | None = None  # this session's, from SESSION_REPLY
+        self._counter = 0  # of signed requests in this session: each try its own
         try:
             self._link: Link = SerialLink(port) if port is not None else open_link(url)
         except LinkError as exc:
@@ -204,7 +222,19 @@ class DeviceClient:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def _signed(self, msg_type: MsgType, fields: dict) -> dict:
+        """COMMIT's or START's fields with a fresh counter and the MAC over them (zeros
+        without a key: what a USB link or an unpaired unit takes)."""
+        self._counter += 1
+        fields = {**fields, "counter": self._counter, "mac": _NO_MAC}
+        if self._key is not None and self._nonce is not None:
+            body = protocol.body_bytes(msg_type, **fields)[:-MAC_BYTES]
+            fields["mac"] = request_mac(self._key, self._nonce, msg_type, body)
+        return fields
+
     def _send(self, msg_type: MsgType, **fields) -> int:
+        if msg_type in SIGNED:
+            fields = self._signed(msg_type, fields)
         request_id = self._next_id
         self._next_id = (self._next_id % 0xFFFF) + 1
         # A leading delimiter too: whatever partial frame the unit holds (a departed
@@ -304,6 +334,7 @@ class DeviceClient:
             self._link.discard_input()  # bytes a departed program left unread on the port
             try:
                 r = self._request(MsgType.SESSION, MsgType.SESSION_REPLY)
+                self._nonce, self._counter = r.nonce, 0
                 return SessionStart(bool(r.was_streaming), r.stopped_samples, r.sessions)
             except DeviceRefused as exc:
                 if exc.reason in (Nak.UNKNOWN_TYPE, Nak.BAD_VERSION):
@@ -364,7 +395,25 @@ class DeviceClient:
             busy_refused=r.busy_refused,
             boots=r.boots,
             storage=StorageState(r.storage),
+            paired=bool(r.paired),
+            key_id=r.key_id,
+            wifi_set=bool(r.wifi_set),
+            auth_refused=r.auth_refused,
         )
+
+    def pair(self, key: bytes) -> int:
+        """Set the unit's pairing key (over its USB serial port only); returns its id.
+        PairingRefused if the unit did not keep it."""
+        r = self._request(MsgType.PAIR, MsgType.PAIR_REPLY, key=key)
+        if PairStatus(r.status) != PairStatus.OK:
+            raise PairingRefused("pairing key", PairStatus(r.status))
+        return r.key_id
+
+    def set_wifi(self, ssid: str, password: str) -> None:
+        """Set the unit's access point (over its USB serial port only)."""
+        r = self._request(MsgType.WIFI, MsgType.WIFI_REPLY, ssid=ssid, password=password)
+        if PairStatus(r.status) != PairStatus.OK:
+            raise PairingRefused("WiFi access point", PairStatus(r.status))
 
     def get(self, name: str) -> float:
         r = self._request(MsgType.PARAM_GET, MsgType.PARAM_VALUE, index=PARAM_INDEX[name])

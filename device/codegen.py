@@ -54,6 +54,20 @@ def _layout(fields) -> list[tuple[str, str, int]]:
     return out
 
 
+def _array_size(kind: str) -> int:
+    """The length of a byte or text field (0: a number)."""
+    code = spec.FIELD_TYPES[kind][0]
+    return int(code[:-1]) if code.endswith("s") else 0
+
+
+def _access(kind: str) -> str:
+    return "bytes" if _array_size(kind) else kind
+
+
+def _byte_string(data: bytes) -> str:
+    return "{" + ", ".join(f"0x{b:02X}" for b in data) + "}"
+
+
 def _message(msg: spec.MsgType) -> list[str]:
     layout = _layout(spec.MESSAGES[msg])
     name = _camel(msg.name)
@@ -61,14 +75,15 @@ def _message(msg: spec.MsgType) -> list[str]:
     lines.append(f"  static constexpr size_t kSize = {spec.body_size(msg)};")
     for field, kind, _ in layout:
         ctype = spec.FIELD_TYPES[kind][1]
-        lines.append(f"  {ctype} {field}{'[16]' if kind == 'str16' else ''};")
+        size = _array_size(kind)
+        lines.append(f"  {ctype} {field}{f'[{size}]' if size else ''};")
     lines.append("  void encode(uint8_t* out) const {")
-    lines += [f"    wire::put_{kind}(out + {at}, {field});" for field, kind, at in layout]
+    lines += [f"    wire::put_{_access(kind)}(out + {at}, {field});" for field, kind, at in layout]
     lines += [] if layout else ["    (void)out;"]
     lines.append("  }")
     lines.append(f"  static bool decode(const uint8_t* in, size_t n, {name}Msg& m) {{")
     lines.append("    if (n != kSize) return false;")
-    lines += [f"    wire::get_{kind}(in + {at}, m.{field});" for field, kind, at in layout]
+    lines += [f"    wire::get_{_access(kind)}(in + {at}, m.{field});" for field, kind, at in layout]
     lines += [] if layout else ["    (void)in;", "    (void)m;"]
     lines += ["    return true;", "  }", "};", ""]
     return lines
@@ -101,6 +116,7 @@ def render() -> str:
     out += _enum("EndStatus", spec.EndStatus)
     out += _enum("UnitState", spec.UnitState)
     out += _enum("StorageState", spec.StorageState)
+    out += _enum("PairStatus", spec.PairStatus)
     for msg in spec.MESSAGES:
         out += _message(msg)
     out += [
@@ -126,7 +142,15 @@ def render() -> str:
             f"{_double(p.default)}}},"
         )
     out += ["};", "", "namespace model {"]
-    out += [f"constexpr double k{_camel(n)} = {_double(v)};" for n, v in spec.CONSTANTS.items()]
+    out += [
+        f"constexpr size_t k{_camel(n)} = {v};"
+        if isinstance(v, int)
+        else f"constexpr double k{_camel(n)} = {_double(v)};"
+        for n, v in spec.CONSTANTS.items()
+    ]
+    for name in ("MAC_DOMAIN", "KEY_ID_DOMAIN"):
+        data = getattr(spec, name)
+        out.append(f"constexpr uint8_t k{_camel(name)}[{len(data)}] = {_byte_string(data)};")
     out.append(
         "// Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high)."
     )
@@ -161,6 +185,7 @@ def render_tables() -> str:
         ("END status", spec.EndStatus),
         ("STATUS_REPLY state", spec.UnitState),
         ("STATUS_REPLY storage", spec.StorageState),
+        ("PAIR_REPLY and WIFI_REPLY status", spec.PairStatus),
     ):
         codes = ", ".join(f"{m.value} `{m.name.lower()}`" for m in enum)
         out += ["", f"**{title}:** {codes}."]

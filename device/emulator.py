@@ -84,20 +84,26 @@ def start_emulator(
     port: int = 0,
     idle_timeout_s: float | None = None,
     storage: Path | None = None,
+    pairing: Path | None = None,
 ) -> Emulator:
     """Build if needed, start, and wait until the firmware can be connected to.
     `idle_timeout_s`: the host TCP build's idle-holder timeout instead of the spec's
     (so that a test of it need not wait a minute). `storage`: a file standing in for
     the board's flash, where the unit keeps its committed set across restarts (the
-    QEMU build reaches it through semihosting)."""
+    QEMU build reaches it through semihosting). `pairing`: a file standing in for the
+    board's NVS, its pairing record (host build only: the QEMU UART is a USB link with
+    nothing to pair)."""
     if transport not in TRANSPORTS:
         raise EmulatorError(f"transport: {transport!r} is not one of {', '.join(TRANSPORTS)}")
     if not 0 <= port <= 65535:
         raise EmulatorError(f"port: {port} is not in 0..65535")
     if target == "qemu" and transport != "tcp":
         raise EmulatorError("transport: the qemu target serves its UART on tcp only")
-    if storage is not None and not storage.resolve().parent.is_dir():
-        raise EmulatorError(f"storage: the folder {storage.resolve().parent} does not exist")
+    for name, path in (("storage", storage), ("pairing", pairing)):
+        if path is not None and not path.resolve().parent.is_dir():
+            raise EmulatorError(f"{name}: the folder {path.resolve().parent} does not exist")
+    if pairing is not None and target != "host":
+        raise EmulatorError("pairing: only the host build keeps a pairing record")
     if idle_timeout_s is not None and (target, transport) != ("host", "tcp"):
         raise EmulatorError("idle_timeout_s: only the host tcp build has connections to time out")
     binary = build(target)
@@ -108,6 +114,8 @@ def start_emulator(
         args.append(repr(float(idle_timeout_s)))
     if storage is not None:
         args += ["--storage", str(storage)]
+    if pairing is not None:
+        args += ["--pairing", str(pairing)]
     process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                preexec_fn=die_with_parent)  # fmt: skip
     line: list[str] = []

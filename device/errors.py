@@ -12,6 +12,7 @@ from .spec import (
     EndStatus,
     MsgType,
     Nak,
+    PairStatus,
     ParamStatus,
 )
 
@@ -77,12 +78,42 @@ class CrcMismatch(CommitRefused):
     """The device's CRC32 of its staged block is not the host's: nothing was activated."""
 
 
+NAK_WORDS = {
+    Nak.UNAUTHENTICATED: (
+        "the unit is paired and this request was not signed with its key (give the "
+        "unit's key file: --key-file, or OCS_DEVICE_KEY_FILE for the server)"
+    ),
+    Nak.USB_ONLY: "pairing and WiFi settings are taken over the unit's USB serial port only",
+}
+
+
 class DeviceRefused(DeviceError):
     """The device answered NAK."""
 
     def __init__(self, request: MsgType, reason: Nak) -> None:
-        super().__init__(f"device refused {request.name}: {reason.name.lower()}")
+        why = NAK_WORDS.get(reason, reason.name.lower())
+        super().__init__(f"device refused {request.name}: {why}")
         self.request, self.reason = request, reason
+
+
+PAIR_WORDS = {
+    PairStatus.NO_STORAGE: "this unit has nowhere to keep it (no NVS or pairing file)",
+    PairStatus.WRITE_FAILED: "the unit could not write it to its storage",
+    PairStatus.BAD_VALUE: (
+        "refused: an all-zero key, an SSID not 1-32 bytes, or a password not 8-63 "
+        "printable ASCII characters"
+    ),
+    PairStatus.BUSY: "the unit is busy (streaming its reference flight or checking a commit)",
+}
+
+
+class PairingRefused(DeviceError):
+    """PAIR or WIFI not taken: the unit keeps what it had."""
+
+    def __init__(self, what: str, status: PairStatus) -> None:
+        why = PAIR_WORDS.get(status, status.name.lower())
+        super().__init__(f"{what} not set: {why}; the unit keeps what it had")
+        self.status = status
 
 
 class SequenceGap(DeviceError):

@@ -11,7 +11,17 @@ import struct
 from dataclasses import dataclass
 from typing import Any
 
-from .spec import FRAME_OVERHEAD, MAX_BODY, MESSAGES, PROTOCOL_VERSION, MsgType, body_format
+from .spec import (
+    FIELD_TYPES,
+    FRAME_OVERHEAD,
+    MAC_BYTES,
+    MAX_BODY,
+    MESSAGES,
+    PROTOCOL_VERSION,
+    TEXT_KINDS,
+    MsgType,
+    body_format,
+)
 
 MAX_FRAME = FRAME_OVERHEAD + MAX_BODY
 
@@ -75,13 +85,23 @@ class Message:
             raise AttributeError(name) from None
 
 
-def encode(msg_type: MsgType, request_id: int, version: int = PROTOCOL_VERSION, **fields) -> bytes:
-    """One message as wire bytes, delimiter included."""
+# COMMIT's and START's pairing fields when nothing signs them (a USB link, an
+# unpaired unit): what a raw test frame carries.
+UNSIGNED = {"counter": 0, "mac": bytes(MAC_BYTES)}
+
+
+def body_bytes(msg_type: MsgType, **fields) -> bytes:
+    """A message's body: its fields packed as the spec lays them out."""
     names = [name for name, _ in MESSAGES[msg_type]]
     if set(fields) != set(names):
         raise TypeError(f"{msg_type.name} takes {names}, got {sorted(fields)}")
     values = [_to_wire(fields[name], kind) for name, kind in MESSAGES[msg_type]]
-    body = struct.pack(body_format(msg_type), *values)
+    return struct.pack(body_format(msg_type), *values)
+
+
+def encode(msg_type: MsgType, request_id: int, version: int = PROTOCOL_VERSION, **fields) -> bytes:
+    """One message as wire bytes, delimiter included."""
+    body = body_bytes(msg_type, **fields)
     frame = struct.pack("<BBH", version, msg_type, request_id & 0xFFFF) + body
     frame += struct.pack("<H", crc16(frame))
     return cobs_encode(frame) + b"\x00"
@@ -113,13 +133,16 @@ def decode(encoded: bytes) -> Message:
 
 
 def _to_wire(value: Any, kind: str) -> Any:
-    if kind == "str16":
-        return value.encode()[:16] if isinstance(value, str) else value
-    return value
+    if kind in TEXT_KINDS and isinstance(value, str):
+        value = value.encode()
+    if isinstance(value, bytes) and len(value) > struct.calcsize(FIELD_TYPES[kind][0]):
+        # struct would cut it short without a word: a different text or key than meant
+        raise ValueError(f"{len(value)} bytes do not fit a {kind} field")
+    return value  # (struct pads a shorter one with NULs)
 
 
 def _from_wire(value: Any, kind: str) -> Any:
-    if kind == "str16":
+    if kind in TEXT_KINDS:
         return value.rstrip(b"\x00").decode(errors="replace")
     return value
 

@@ -10,6 +10,8 @@ flight-config models), so the firmware never carries a hand-copied constant.
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import math
 import struct
 import sys
@@ -23,8 +25,8 @@ from sim import FlightConfig, Vehicle, bounds
 from sim import atmosphere as isa
 from sim.flight import MAX_FLIGHT_TIME_S
 
-PROTOCOL_VERSION = 2
-MAX_BODY = 48  # bytes of message body, the largest body below
+PROTOCOL_VERSION = 3
+MAX_BODY = 96  # bytes of message body, the largest body below (WIFI)
 FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
 
 # Sessions and the unit's bounds (see PROTOCOL.md, "Sessions").
@@ -37,6 +39,17 @@ IDLE_TIMEOUT_S = 60.0
 GUEST_TIMEOUT_S = 1.0  # a second TCP connection waits this long for its first request
 COMMIT_PROGRESS_S = 0.1  # while a COMMIT checks the flight: a "checking" reply this often
 
+# Pairing (see PROTOCOL.md, "Pairing"): on a network link a paired unit takes COMMIT
+# and START only with MAC = HMAC-SHA256(key, MAC_DOMAIN | nonce | type | body before
+# the mac)[:MAC_BYTES], the nonce from this session's SESSION_REPLY.
+KEY_BYTES = 32
+MAC_BYTES = 16
+NONCE_BYTES = 16
+MAC_DOMAIN = b"ocs-bench mac 1\x00"
+KEY_ID_DOMAIN = b"ocs-bench key id 1\x00"
+SSID_MAX = 32  # bytes, as 802.11 allows
+PASSWORD_MIN, PASSWORD_MAX = 8, 63  # WPA2 passphrase: printable ASCII
+
 
 class MsgType(IntEnum):
     HELLO = 0x01
@@ -47,6 +60,8 @@ class MsgType(IntEnum):
     STOP = 0x06
     SESSION = 0x07
     STATUS = 0x08
+    PAIR = 0x09
+    WIFI = 0x0A
     HELLO_REPLY = 0x81
     PARAM_VALUE = 0x83
     COMMIT_REPLY = 0x84
@@ -54,6 +69,8 @@ class MsgType(IntEnum):
     STOP_REPLY = 0x86
     SESSION_REPLY = 0x87
     STATUS_REPLY = 0x88
+    PAIR_REPLY = 0x89
+    WIFI_REPLY = 0x8A
     SAMPLE = 0x90
     END = 0x91
     NAK = 0xFF
@@ -68,6 +85,8 @@ class Nak(IntEnum):
     NOT_CONFIGURED = 4  # START before any COMMIT
     BUSY = 5  # not allowed while streaming or checking, or another connection holds the unit
     BAD_ARGUMENT = 6  # e.g. an unknown START mode
+    UNAUTHENTICATED = 7  # a paired unit on a network link: no valid MAC, or a replay
+    USB_ONLY = 8  # PAIR and WIFI are taken over the USB serial link only
 
 
 class ParamStatus(IntEnum):
@@ -87,6 +106,16 @@ class CommitStatus(IntEnum):
     FLIGHT_NOT_FINITE = 5  # the reference flight's state stops being finite
     FLIGHT_TOO_LONG = 6  # the reference flight does not land within MAX_FLIGHT_TIME_S
     CHECKING = 7  # not an answer yet: the unit is flying the set to check it lands
+
+
+class PairStatus(IntEnum):
+    """PAIR_REPLY and WIFI_REPLY: whether the unit now keeps it."""
+
+    OK = 0  # stored; a network link now needs the key (PAIR), the AP uses it (WIFI)
+    NO_STORAGE = 1  # this build has nowhere to keep it: nothing changed
+    WRITE_FAILED = 2  # the write failed: nothing changed
+    BAD_VALUE = 3  # an all-zero key, an empty SSID, a password not 8-63 printable ASCII
+    BUSY = 4  # not while streaming or checking
 
 
 class EndStatus(IntEnum):
@@ -126,7 +155,12 @@ FIELD_TYPES = {
     "u32": ("I", "uint32_t"),
     "f64": ("d", "double"),
     "str16": ("16s", "char"),  # NUL-padded text, 16 bytes
+    "str32": ("32s", "char"),
+    "str64": ("64s", "char"),
+    "b16": ("16s", "uint8_t"),  # raw bytes
+    "b32": ("32s", "uint8_t"),
 }
+TEXT_KINDS = ("str16", "str32", "str64")
 
 # The body of every message, field by field, little-endian and packed.
 MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
@@ -144,9 +178,10 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
     MsgType.PARAM_GET: (("index", "u8"),),
     MsgType.PARAM_SET: (("index", "u8"), ("value", "f64")),
     MsgType.PARAM_VALUE: (("index", "u8"), ("status", "u8"), ("value", "f64")),
-    MsgType.COMMIT: (("staged_crc32", "u32"),),
+    # counter and mac: the pairing's (see PROTOCOL.md); zeros where no key is needed.
+    MsgType.COMMIT: (("staged_crc32", "u32"), ("counter", "u32"), ("mac", "b16")),
     MsgType.COMMIT_REPLY: (("status", "u8"), ("active_crc32", "u32")),
-    MsgType.START: (("mode", "u8"),),
+    MsgType.START: (("mode", "u8"), ("counter", "u32"), ("mac", "b16")),
     MsgType.START_REPLY: (("active_crc32", "u32"), ("sample_period_s", "f64")),
     MsgType.STOP: (),
     MsgType.STOP_REPLY: (("samples_sent", "u32"),),
@@ -155,6 +190,7 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("stopped_samples", "u32"),  # samples of a stream this session start ended
         ("was_streaming", "u8"),
         ("sessions", "u32"),  # session starts since boot, this one included
+        ("nonce", "b16"),  # this session's: what COMMIT's and START's MAC covers
     ),
     MsgType.STATUS: (),
     MsgType.STATUS_REPLY: (
@@ -168,7 +204,15 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("busy_refused", "u32"),  # requests of a second connection answered busy
         ("boots", "u32"),  # boots the storage has counted (0: no storage)
         ("storage", "u8"),  # StorageState
+        ("paired", "u8"),  # a pairing key is set: a network link needs it
+        ("key_id", "u32"),  # of the key (0: none), to tell which key without showing it
+        ("wifi_set", "u8"),  # an access point name and password are set
+        ("auth_refused", "u32"),  # COMMIT or START refused for a missing or wrong MAC
     ),
+    MsgType.PAIR: (("key", "b32"),),
+    MsgType.PAIR_REPLY: (("status", "u8"), ("key_id", "u32")),
+    MsgType.WIFI: (("ssid", "str32"), ("password", "str64")),
+    MsgType.WIFI_REPLY: (("status", "u8"),),
     MsgType.SAMPLE: (
         ("seq", "u32"),
         ("t_s", "f64"),
@@ -316,6 +360,12 @@ CONSTANTS = {
     "IDLE_TIMEOUT_S": IDLE_TIMEOUT_S,
     "GUEST_TIMEOUT_S": GUEST_TIMEOUT_S,
     "COMMIT_PROGRESS_S": COMMIT_PROGRESS_S,
+    "KEY_BYTES": KEY_BYTES,
+    "MAC_BYTES": MAC_BYTES,
+    "NONCE_BYTES": NONCE_BYTES,
+    "SSID_MAX": SSID_MAX,
+    "PASSWORD_MIN": PASSWORD_MIN,
+    "PASSWORD_MAX": PASSWORD_MAX,
 }
 # The constants PROTOCOL.md names (its "Limits" table).
 LIMITS = (
@@ -393,6 +443,7 @@ def canonical_definition() -> bytes:
     for name, value in CONSTANTS.items():
         lines.append(f"const {name} {value!r}")
     lines.append("density_fit " + " ".join(repr(c) for c in DENSITY_POLYNOMIAL))
+    lines.append(f"mac {MAC_DOMAIN.hex()} {KEY_ID_DOMAIN.hex()}")
     return "\n".join(lines).encode()
 
 
@@ -402,3 +453,15 @@ TABLE_CRC32 = zlib.crc32(canonical_definition())
 def block_crc32(values: list[float]) -> int:
     """CRC32 of a parameter block: the values in index order, little-endian doubles."""
     return zlib.crc32(struct.pack(f"<{len(values)}d", *values))
+
+
+def key_id(key: bytes) -> int:
+    """What identifies a pairing key without showing it (STATUS, PAIR_REPLY): never 0."""
+    digest = hashlib.sha256(KEY_ID_DOMAIN + key).digest()
+    return int.from_bytes(digest[:4], "little") or 1
+
+
+def request_mac(key: bytes, nonce: bytes, msg_type: int, body_before_mac: bytes) -> bytes:
+    """The MAC a paired unit checks on a COMMIT or START from a network link."""
+    message = MAC_DOMAIN + nonce + bytes([msg_type]) + body_before_mac
+    return hmac.new(key, message, hashlib.sha256).digest()[:MAC_BYTES]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import getpass
 import ipaddress
 import signal
 import sys
@@ -11,13 +12,24 @@ from pathlib import Path
 from device.client import DeviceClient, DeviceError
 from device.discovery import MDNS_LISTEN_S, mdns_candidates, probe, serial_candidates
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
+from device.pairing import KeyFileError, key_label, new_key_file, read_key_file
 from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS, StorageState
 from device.verification import TOLERANCE_M, compare_active, self_test
 from sim import FlightConfig, solve_pitch
 
 from ..errors import InputError
-from .options import PITCH, RANGE, WIND, add_json_option, add_vehicle_option, vehicle_from, within
+from .options import (
+    PITCH,
+    RANGE,
+    WIND,
+    add_json_option,
+    add_key_option,
+    add_vehicle_option,
+    key_from,
+    vehicle_from,
+    within,
+)
 from .output import print_json
 
 VERIFY_TOLERANCE_M = TOLERANCE_M
@@ -40,7 +52,35 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="a file standing in for the board's flash: the unit keeps its committed set "
         "across restarts (default: it keeps nothing)",
     )
+    p.add_argument(
+        "--pairing",
+        type=Path,
+        metavar="FILE",
+        help="a file standing in for the board's NVS: its pairing key and access point. "
+        "pty: `device pair` writes it; tcp: a paired file makes the unit take COMMIT and "
+        "START only signed with the key (default: unpaired)",
+    )
     p.set_defaults(run=run_emulate)
+
+    p = sub.add_parser(
+        "pair",
+        help="over the unit's USB serial port: set its pairing key (and its WiFi access point)",
+    )
+    _add_port(p)
+    p.add_argument(
+        "--new-key",
+        action="store_true",
+        help="write a fresh random key to --key-file first (a new file, mode 600)",
+    )
+    p.add_argument("--ssid", metavar="NAME", help="the access point's name (1-32 bytes)")
+    p.add_argument(
+        "--password-file",
+        metavar="FILE",
+        help="the access point's WPA2 password (8-63 printable ASCII) from this file's first "
+        "line; default with --ssid: asked for at the terminal",
+    )
+    add_json_option(p)
+    p.set_defaults(run=run_pair)
 
     p = sub.add_parser(
         "list", help="units on this machine's serial ports (by USB IDs), and URLs probed"
@@ -111,6 +151,7 @@ def _add_port(p: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="write every frame to FILE: time, direction, decoded message, hex",
     )
+    add_key_option(p)
 
 
 def _client(args: argparse.Namespace, session: bool = True) -> DeviceClient:
@@ -121,14 +162,16 @@ def _client(args: argparse.Namespace, session: bool = True) -> DeviceClient:
         except OSError as exc:
             raise InputError(f"--trace: cannot write {args.trace}: {exc.strerror}") from None
     try:
-        return DeviceClient(args.port, trace=trace, session=session)
+        return DeviceClient(args.port, trace=trace, session=session, key=key_from(args))
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
 
 
 def run_emulate(args: argparse.Namespace) -> None:
     try:
-        emulator = start_emulator(args.target, args.transport, args.port, storage=args.storage)
+        emulator = start_emulator(
+            args.target, args.transport, args.port, storage=args.storage, pairing=args.pairing
+        )
     except EmulatorError as exc:
         raise InputError(str(exc)) from None
     print(emulator.url, flush=True)
@@ -192,12 +235,61 @@ def run_info(args: argparse.Namespace) -> None:
         busy_refused=status.busy_refused,
         boots=status.boots,
         storage=status.storage.name.lower(),
+        paired=status.paired,
+        key_id=key_label(status.key_id),
+        wifi_set=status.wifi_set,
+        auth_refused=status.auth_refused,
     )
     if args.json:
         print_json(out)
         return
     for key, value in out.items():
         print(f"{key:<18} {value}")
+
+
+def _wifi_password(args: argparse.Namespace) -> str:
+    if args.password_file is not None:
+        try:
+            with open(args.password_file, encoding="utf-8") as f:
+                return f.readline().rstrip("\r\n")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"--password-file: cannot read {args.password_file}: {exc}") from None
+    if not sys.stdin.isatty():
+        raise InputError("--password-file: needed with --ssid when no terminal can ask for it")
+    return getpass.getpass(f"WiFi password for {args.ssid!r}: ")
+
+
+def run_pair(args: argparse.Namespace) -> None:
+    """PAIR (and WIFI) over USB serial: the unit keeps them in its NVS. Read-only
+    session: nothing the unit runs is stopped, and the active set is untouched."""
+    if args.key_file is None:
+        raise InputError("--key-file: required (the file the key is read from, or written to)")
+    if args.password_file is not None and args.ssid is None:
+        raise InputError("--password-file: only with --ssid")
+    password = None
+    if args.ssid is not None:
+        if not 1 <= len(args.ssid.encode()) <= 32:
+            raise InputError(f"--ssid: 1-32 bytes, got {len(args.ssid.encode())}")
+        password = _wifi_password(args)
+        if not (8 <= len(password) <= 63 and all(" " <= c <= "~" for c in password)):
+            raise InputError("WiFi password: 8-63 printable ASCII characters (WPA2)")
+    try:
+        key = new_key_file(args.key_file) if args.new_key else read_key_file(args.key_file)
+    except KeyFileError as exc:
+        raise InputError(f"--key-file: {exc}") from None
+    with _client(args, session=False) as dev:
+        dev.hello()
+        key_id = dev.pair(key)
+        if password is not None:
+            dev.set_wifi(args.ssid, password)
+        status = dev.status()
+    out = {"paired": status.paired, "key_id": key_label(key_id), "wifi_set": status.wifi_set}
+    if args.json:
+        print_json(out)
+        return
+    print(f"paired: key {key_label(key_id)} (from {args.key_file})")
+    if password is not None:
+        print(f"access point {args.ssid!r} set: the unit serves it after a reset")
 
 
 def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:

@@ -10,13 +10,23 @@ from device.hil import fly_lockstep, fly_realtime, uncorrected
 from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, FlightConfig, simulate
 
 from ..errors import InputError
-from .options import PITCH, WIND, add_json_option, add_vehicle_option, vehicle_from, within
+from .options import (
+    PITCH,
+    WIND,
+    add_json_option,
+    add_key_option,
+    add_vehicle_option,
+    key_from,
+    vehicle_from,
+    within,
+)
 from .output import print_json
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("hil", help="fly with the device's reference model in the loop")
     p.add_argument("--port", required=True, metavar="URL", help="tty path, socket://HOST:PORT")
+    add_key_option(p)
     p.add_argument("--sweep", action="store_true", help="the Table 2 sweep, as `table2 --json`")
     p.add_argument("--realtime", action="store_true", help="wall-clock paced (default: lockstep)")
     p.add_argument(
@@ -66,7 +76,7 @@ def run_hil(args: argparse.Namespace) -> None:
         raise InputError(f"--speed: must be in [0.1, 100], got {args.speed:g}")
     period = 1.0 / args.rate
     try:
-        client = DeviceClient(args.port, timeout_s=1.0)
+        client = DeviceClient(args.port, timeout_s=1.0, key=key_from(args))
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
     link = None

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 
+from device.pairing import KEY_FILE_ENV, KeyFileError, read_key_file
 from device.spec import field_bounds
 from sim import FlightConfig, Vehicle
 
+from ..errors import InputError
 from ..schemas import PitchRequest
 from ..vehicle_file import load_vehicle
 
@@ -84,3 +87,24 @@ PITCH = field(FlightConfig, "pitch_rad", unit="rad")
 PITCH_DEG = field(FlightConfig, "pitch_rad", unit="deg", scale=180 / math.pi)
 WIND = field(FlightConfig, "wind_mps", unit="m/s")
 RANGE = field(PitchRequest, "range_m", unit="m")
+
+
+def add_key_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--key-file",
+        metavar="FILE",
+        help=f"the unit's pairing key (64 hex digits, mode 600): a paired unit on WiFi takes "
+        f"commits and streams only signed with it (default: ${KEY_FILE_ENV})",
+    )
+
+
+def key_from(args: argparse.Namespace) -> bytes | None:
+    """--key-file, else $OCS_DEVICE_KEY_FILE, else no key; a bad file is an InputError."""
+    path = args.key_file or os.environ.get(KEY_FILE_ENV) or None
+    if path is None:
+        return None
+    try:
+        return read_key_file(path)
+    except KeyFileError as exc:
+        option = "--key-file" if args.key_file else KEY_FILE_ENV
+        raise InputError(f"{option}: {exc}") from None

@@ -5,6 +5,7 @@ import subprocess
 from device import protocol
 from device.emulator import FIRMWARE
 from device.params import crc_of, parameters_for
+from device.protocol import UNSIGNED
 from device.spec import PARAMETERS, MsgType
 from sim import FlightConfig
 
@@ -19,8 +20,8 @@ def seed_corpus(directory):
         for p in PARAMETERS
     ]
     session += [
-        protocol.encode(MsgType.COMMIT, 40, staged_crc32=crc_of(values)),
-        protocol.encode(MsgType.START, 41, mode=1),
+        protocol.encode(MsgType.COMMIT, 40, staged_crc32=crc_of(values), **UNSIGNED),
+        protocol.encode(MsgType.START, 41, mode=1, **UNSIGNED),
         protocol.encode(MsgType.PARAM_GET, 42, index=3),
         protocol.encode(MsgType.STOP, 43),
         protocol.encode(MsgType.STATUS, 44),

@@ -17,7 +17,8 @@ def test_cobs_round_trips_and_never_emits_a_zero(data):
 
 def _example(kind):
     return {"u8": 0x0D, "u16": 0x0A03, "u32": 0x13110003, "f64": 1.5e-300,
-            "str16": "host-pty"}[kind]  # fmt: skip
+            "str16": "host-pty", "str32": "OCS field", "str64": "a pass phrase",
+            "b16": bytes(range(16)), "b32": bytes(range(1, 33))}[kind]  # fmt: skip
 
 
 @pytest.mark.parametrize("msg_type", list(MESSAGES))

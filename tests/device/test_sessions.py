@@ -21,6 +21,7 @@ from device import protocol
 from device.client import DeviceBusy, DeviceClient, DeviceError, FlightFailed, RefusedValue
 from device.emulator import FIRMWARE, start_emulator
 from device.params import crc_of, parameters_for
+from device.protocol import UNSIGNED
 from device.spec import IDLE_TIMEOUT_S, WRITE_TIMEOUT_S, MsgType, ParamStatus, StartMode, UnitState
 from sim import FlightConfig
 
@@ -100,7 +101,7 @@ def test_a_reconnect_after_a_half_frame_and_a_running_stream_starts_clean(target
     with start_emulator(target, "tcp") as emu:
         push(emu.url)
         departed = raw_session(emu.url)
-        departed.sendall(protocol.encode(MsgType.START, 2, mode=int(StartMode.PACED)))
+        departed.sendall(protocol.encode(MsgType.START, 2, mode=int(StartMode.PACED), **UNSIGNED))
         got = frames_in(departed, 0.5)
         assert any(m.type == MsgType.SAMPLE for m in got), "the paced stream ran"
         half = protocol.encode(MsgType.PARAM_SET, 3, index=0, value=1.0)
@@ -122,7 +123,7 @@ def test_a_serial_reconnect_stops_a_stream_and_clears_a_half_frame():
         push(emu.url)
         departed = serial.Serial(emu.url, 115200, timeout=0.5)
         departed.write(b"\x00" + protocol.encode(MsgType.SESSION, 1))
-        departed.write(protocol.encode(MsgType.START, 2, mode=int(StartMode.PACED)))
+        departed.write(protocol.encode(MsgType.START, 2, mode=int(StartMode.PACED), **UNSIGNED))
         time.sleep(0.2)
         half = protocol.encode(MsgType.PARAM_SET, 3, index=0, value=1.0)
         departed.write(half[: len(half) // 2])
@@ -139,7 +140,9 @@ def test_a_stalled_tcp_reader_loses_its_stream_and_does_not_block_the_unit():
     with start_emulator("host", "tcp") as emu:
         push(emu.url, LONG)
         stalled = raw_session(emu.url, rcvbuf=4096)  # its buffer fills at once
-        stalled.sendall(b"\x00" + protocol.encode(MsgType.START, 2, mode=int(StartMode.FAST)))
+        stalled.sendall(
+            b"\x00" + protocol.encode(MsgType.START, 2, mode=int(StartMode.FAST), **UNSIGNED)
+        )
         time.sleep(0.3)  # and never reads
         start = time.monotonic()
         with DeviceClient(emu.url, session=False, timeout_s=0.5, retries=5) as reader:
@@ -283,7 +286,8 @@ def test_an_end_from_the_rms_guard_is_an_error_not_a_landing():
                 return
             for msg in map(protocol.decode, reader.feed(data)):
                 if msg.type == MsgType.SESSION:
-                    reply = {"stopped_samples": 0, "was_streaming": 0, "sessions": 1}
+                    reply = {"stopped_samples": 0, "was_streaming": 0, "sessions": 1,
+                             "nonce": bytes(16)}  # fmt: skip
                     conn.sendall(protocol.encode(MsgType.SESSION_REPLY, msg.request_id, **reply))
                 elif msg.type == MsgType.START:
                     conn.sendall(

@@ -9,10 +9,10 @@
 namespace ocs {
 namespace proto {
 
-constexpr uint8_t kProtocolVersion = 2;
-constexpr size_t kMaxBody = 48;
+constexpr uint8_t kProtocolVersion = 3;
+constexpr size_t kMaxBody = 96;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0xE6763EC7u;
+constexpr uint32_t kTableCrc32 = 0x4CE444F7u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -23,6 +23,8 @@ enum class MsgType : uint8_t {
   kStop = 0x06,
   kSession = 0x07,
   kStatus = 0x08,
+  kPair = 0x09,
+  kWifi = 0x0A,
   kHelloReply = 0x81,
   kParamValue = 0x83,
   kCommitReply = 0x84,
@@ -30,6 +32,8 @@ enum class MsgType : uint8_t {
   kStopReply = 0x86,
   kSessionReply = 0x87,
   kStatusReply = 0x88,
+  kPairReply = 0x89,
+  kWifiReply = 0x8A,
   kSample = 0x90,
   kEnd = 0x91,
   kNak = 0xFF,
@@ -42,6 +46,8 @@ enum class Nak : uint8_t {
   kNotConfigured = 0x04,
   kBusy = 0x05,
   kBadArgument = 0x06,
+  kUnauthenticated = 0x07,
+  kUsbOnly = 0x08,
 };
 
 enum class ParamStatus : uint8_t {
@@ -89,6 +95,14 @@ enum class StorageState : uint8_t {
   kWriteFailed = 0x05,
 };
 
+enum class PairStatus : uint8_t {
+  kOk = 0x00,
+  kNoStorage = 0x01,
+  kWriteFailed = 0x02,
+  kBadValue = 0x03,
+  kBusy = 0x04,
+};
+
 struct HelloMsg {
   static constexpr MsgType kType = MsgType::kHello;
   static constexpr size_t kSize = 0;
@@ -121,8 +135,8 @@ struct HelloReplyMsg {
     wire::put_u32(out + 4, table_crc32);
     wire::put_u32(out + 8, active_crc32);
     wire::put_u8(out + 12, configured);
-    wire::put_str16(out + 13, firmware_version);
-    wire::put_str16(out + 29, board);
+    wire::put_bytes(out + 13, firmware_version);
+    wire::put_bytes(out + 29, board);
   }
   static bool decode(const uint8_t* in, size_t n, HelloReplyMsg& m) {
     if (n != kSize) return false;
@@ -132,8 +146,8 @@ struct HelloReplyMsg {
     wire::get_u32(in + 4, m.table_crc32);
     wire::get_u32(in + 8, m.active_crc32);
     wire::get_u8(in + 12, m.configured);
-    wire::get_str16(in + 13, m.firmware_version);
-    wire::get_str16(in + 29, m.board);
+    wire::get_bytes(in + 13, m.firmware_version);
+    wire::get_bytes(in + 29, m.board);
     return true;
   }
 };
@@ -191,14 +205,20 @@ struct ParamValueMsg {
 
 struct CommitMsg {
   static constexpr MsgType kType = MsgType::kCommit;
-  static constexpr size_t kSize = 4;
+  static constexpr size_t kSize = 24;
   uint32_t staged_crc32;
+  uint32_t counter;
+  uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u32(out + 0, staged_crc32);
+    wire::put_u32(out + 4, counter);
+    wire::put_bytes(out + 8, mac);
   }
   static bool decode(const uint8_t* in, size_t n, CommitMsg& m) {
     if (n != kSize) return false;
     wire::get_u32(in + 0, m.staged_crc32);
+    wire::get_u32(in + 4, m.counter);
+    wire::get_bytes(in + 8, m.mac);
     return true;
   }
 };
@@ -222,14 +242,20 @@ struct CommitReplyMsg {
 
 struct StartMsg {
   static constexpr MsgType kType = MsgType::kStart;
-  static constexpr size_t kSize = 1;
+  static constexpr size_t kSize = 21;
   uint8_t mode;
+  uint32_t counter;
+  uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u8(out + 0, mode);
+    wire::put_u32(out + 1, counter);
+    wire::put_bytes(out + 5, mac);
   }
   static bool decode(const uint8_t* in, size_t n, StartMsg& m) {
     if (n != kSize) return false;
     wire::get_u8(in + 0, m.mode);
+    wire::get_u32(in + 1, m.counter);
+    wire::get_bytes(in + 5, m.mac);
     return true;
   }
 };
@@ -295,20 +321,23 @@ struct SessionMsg {
 
 struct SessionReplyMsg {
   static constexpr MsgType kType = MsgType::kSessionReply;
-  static constexpr size_t kSize = 9;
+  static constexpr size_t kSize = 25;
   uint32_t stopped_samples;
   uint8_t was_streaming;
   uint32_t sessions;
+  uint8_t nonce[16];
   void encode(uint8_t* out) const {
     wire::put_u32(out + 0, stopped_samples);
     wire::put_u8(out + 4, was_streaming);
     wire::put_u32(out + 5, sessions);
+    wire::put_bytes(out + 9, nonce);
   }
   static bool decode(const uint8_t* in, size_t n, SessionReplyMsg& m) {
     if (n != kSize) return false;
     wire::get_u32(in + 0, m.stopped_samples);
     wire::get_u8(in + 4, m.was_streaming);
     wire::get_u32(in + 5, m.sessions);
+    wire::get_bytes(in + 9, m.nonce);
     return true;
   }
 };
@@ -329,7 +358,7 @@ struct StatusMsg {
 
 struct StatusReplyMsg {
   static constexpr MsgType kType = MsgType::kStatusReply;
-  static constexpr size_t kSize = 31;
+  static constexpr size_t kSize = 41;
   uint8_t configured;
   uint32_t active_crc32;
   uint8_t state;
@@ -340,6 +369,10 @@ struct StatusReplyMsg {
   uint32_t busy_refused;
   uint32_t boots;
   uint8_t storage;
+  uint8_t paired;
+  uint32_t key_id;
+  uint8_t wifi_set;
+  uint32_t auth_refused;
   void encode(uint8_t* out) const {
     wire::put_u8(out + 0, configured);
     wire::put_u32(out + 1, active_crc32);
@@ -351,6 +384,10 @@ struct StatusReplyMsg {
     wire::put_u32(out + 22, busy_refused);
     wire::put_u32(out + 26, boots);
     wire::put_u8(out + 30, storage);
+    wire::put_u8(out + 31, paired);
+    wire::put_u32(out + 32, key_id);
+    wire::put_u8(out + 36, wifi_set);
+    wire::put_u32(out + 37, auth_refused);
   }
   static bool decode(const uint8_t* in, size_t n, StatusReplyMsg& m) {
     if (n != kSize) return false;
@@ -364,6 +401,72 @@ struct StatusReplyMsg {
     wire::get_u32(in + 22, m.busy_refused);
     wire::get_u32(in + 26, m.boots);
     wire::get_u8(in + 30, m.storage);
+    wire::get_u8(in + 31, m.paired);
+    wire::get_u32(in + 32, m.key_id);
+    wire::get_u8(in + 36, m.wifi_set);
+    wire::get_u32(in + 37, m.auth_refused);
+    return true;
+  }
+};
+
+struct PairMsg {
+  static constexpr MsgType kType = MsgType::kPair;
+  static constexpr size_t kSize = 32;
+  uint8_t key[32];
+  void encode(uint8_t* out) const {
+    wire::put_bytes(out + 0, key);
+  }
+  static bool decode(const uint8_t* in, size_t n, PairMsg& m) {
+    if (n != kSize) return false;
+    wire::get_bytes(in + 0, m.key);
+    return true;
+  }
+};
+
+struct PairReplyMsg {
+  static constexpr MsgType kType = MsgType::kPairReply;
+  static constexpr size_t kSize = 5;
+  uint8_t status;
+  uint32_t key_id;
+  void encode(uint8_t* out) const {
+    wire::put_u8(out + 0, status);
+    wire::put_u32(out + 1, key_id);
+  }
+  static bool decode(const uint8_t* in, size_t n, PairReplyMsg& m) {
+    if (n != kSize) return false;
+    wire::get_u8(in + 0, m.status);
+    wire::get_u32(in + 1, m.key_id);
+    return true;
+  }
+};
+
+struct WifiMsg {
+  static constexpr MsgType kType = MsgType::kWifi;
+  static constexpr size_t kSize = 96;
+  char ssid[32];
+  char password[64];
+  void encode(uint8_t* out) const {
+    wire::put_bytes(out + 0, ssid);
+    wire::put_bytes(out + 32, password);
+  }
+  static bool decode(const uint8_t* in, size_t n, WifiMsg& m) {
+    if (n != kSize) return false;
+    wire::get_bytes(in + 0, m.ssid);
+    wire::get_bytes(in + 32, m.password);
+    return true;
+  }
+};
+
+struct WifiReplyMsg {
+  static constexpr MsgType kType = MsgType::kWifiReply;
+  static constexpr size_t kSize = 1;
+  uint8_t status;
+  void encode(uint8_t* out) const {
+    wire::put_u8(out + 0, status);
+  }
+  static bool decode(const uint8_t* in, size_t n, WifiReplyMsg& m) {
+    if (n != kSize) return false;
+    wire::get_u8(in + 0, m.status);
     return true;
   }
 };
@@ -497,6 +600,14 @@ constexpr double kWriteTimeoutS = 2.0;
 constexpr double kIdleTimeoutS = 60.0;
 constexpr double kGuestTimeoutS = 1.0;
 constexpr double kCommitProgressS = 0.1;
+constexpr size_t kKeyBytes = 32;
+constexpr size_t kMacBytes = 16;
+constexpr size_t kNonceBytes = 16;
+constexpr size_t kSsidMax = 32;
+constexpr size_t kPasswordMin = 8;
+constexpr size_t kPasswordMax = 63;
+constexpr uint8_t kMacDomain[16] = {0x6F, 0x63, 0x73, 0x2D, 0x62, 0x65, 0x6E, 0x63, 0x68, 0x20, 0x6D, 0x61, 0x63, 0x20, 0x31, 0x00};
+constexpr uint8_t kKeyIdDomain[19] = {0x6F, 0x63, 0x73, 0x2D, 0x62, 0x65, 0x6E, 0x63, 0x68, 0x20, 0x6B, 0x65, 0x79, 0x20, 0x69, 0x64, 0x20, 0x31, 0x00};
 // Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high).
 constexpr double kDensityFitLowM = -500.0;
 constexpr double kDensityFitHighM = 11000.0;

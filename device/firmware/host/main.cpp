@@ -1,10 +1,14 @@
 // Host build of the firmware: the portable core served on a pseudo-terminal (the
 // Due's USB serial) or a TCP port (the ESP32's WiFi transport), on this machine.
 //
-//   ocs-device-host --pty [--storage FILE]       prints the slave tty path, serves it
-//   ocs-device-host --tcp PORT [IDLE_S] [--storage FILE]
-//        prints socket://127.0.0.1:PORT (PORT 0: any free); IDLE_S: the idle holder's
-//        timeout (for tests); FILE: the unit's flash, its committed set across restarts
+//   ocs-device-host --pty [--storage FILE] [--pairing FILE]
+//        prints the slave tty path, serves it: the USB serial link (PAIR, WIFI taken)
+//   ocs-device-host --tcp PORT [IDLE_S] [--storage FILE] [--pairing FILE]
+//        prints socket://127.0.0.1:PORT (PORT 0: any free): the network link; IDLE_S:
+//        the idle holder's timeout (for tests)
+//   --storage FILE: the unit's flash, its committed set across restarts
+//   --pairing FILE: the unit's NVS, its pairing record. A paired record makes the TCP
+//        link paired (COMMIT and START signed); without one the TCP link is unpaired.
 //
 // The first line on stdout is the URL to connect to; then it serves until killed.
 // TCP: the sessions of core/link.h, the ESP32's too (one connection holds the unit).
@@ -18,6 +22,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
 #include <sys/socket.h>
 #include <termios.h>
 #include <time.h>
@@ -106,6 +111,10 @@ class FileStorage : public ocs::Storage {
   }
 };
 
+void entropy(uint8_t* out, size_t n) {
+  if (getrandom(out, n, 0) != static_cast<ssize_t>(n)) memset(out, 0, n);  // the counters remain
+}
+
 int wait_ms(int64_t due_us, int cap_ms) {
   if (due_us < 0) return cap_ms;
   const int64_t ms = (due_us + 999) / 1000;
@@ -192,8 +201,8 @@ int run_tcp(ocs::Device& dev, ocs::ChannelSink& sink, int port, double idle_s) {
 }  // namespace
 
 int usage(const char* self) {
-  fprintf(stderr, "usage: %s --pty [--storage FILE] | --tcp PORT [IDLE_S] [--storage FILE]\n",
-          self);
+  fprintf(stderr,
+          "usage: %s --pty | --tcp PORT [IDLE_S]  [--storage FILE] [--pairing FILE]\n", self);
   return 2;
 }
 
@@ -203,22 +212,26 @@ int main(int argc, char** argv) {
   signal(SIGINT, on_signal);
   setvbuf(stdout, nullptr, _IOLBF, 0);
   static FileStorage storage;
-  if (argc >= 4 && strcmp(argv[argc - 2], "--storage") == 0) {
-    storage.path = argv[argc - 1];
+  static FileStorage pairing;
+  // The options after the mode's own arguments, in any order.
+  while (argc >= 4 && (strcmp(argv[argc - 2], "--storage") == 0 ||
+                       strcmp(argv[argc - 2], "--pairing") == 0)) {
+    FileStorage& target = strcmp(argv[argc - 2], "--storage") == 0 ? storage : pairing;
+    if (target.path) return usage(argv[0]);
+    target.path = argv[argc - 1];
     argc -= 2;
   }
   static ocs::ChannelSink sink(now_us, kWriteTimeoutUs);
-  if (argc == 2 && strcmp(argv[1], "--pty") == 0) {
-    static ocs::Device dev(OCS_FIRMWARE_VERSION, "host-pty", sink);
-    if (storage.path) dev.boot_from(storage);
-    return run_pty(dev, sink);
-  }
-  if ((argc == 3 || argc == 4) && strcmp(argv[1], "--tcp") == 0) {
-    const double idle_s = argc == 4 ? atof(argv[3]) : ocs::proto::model::kIdleTimeoutS;
-    if (!(idle_s > 0)) return fprintf(stderr, "IDLE_S: a number of seconds > 0\n"), 2;
-    static ocs::Device dev(OCS_FIRMWARE_VERSION, "host-tcp", sink);
-    if (storage.path) dev.boot_from(storage);
-    return run_tcp(dev, sink, atoi(argv[2]), idle_s);
-  }
-  return usage(argv[0]);
+  const bool pty = argc == 2 && strcmp(argv[1], "--pty") == 0;
+  const bool tcp = (argc == 3 || argc == 4) && strcmp(argv[1], "--tcp") == 0;
+  if (!pty && !tcp) return usage(argv[0]);
+  static ocs::Device dev(OCS_FIRMWARE_VERSION, pty ? "host-pty" : "host-tcp", sink);
+  dev.set_entropy(entropy);
+  dev.set_link(pty ? ocs::LinkKind::kUsb : ocs::LinkKind::kNetwork);
+  if (storage.path) dev.boot_from(storage);
+  if (pairing.path) dev.pairing_from(pairing);
+  if (pty) return run_pty(dev, sink);
+  const double idle_s = argc == 4 ? atof(argv[3]) : ocs::proto::model::kIdleTimeoutS;
+  if (!(idle_s > 0)) return fprintf(stderr, "IDLE_S: a number of seconds > 0\n"), 2;
+  return run_tcp(dev, sink, atoi(argv[2]), idle_s);
 }

@@ -78,10 +78,19 @@ void send(Device& dev, MsgType type, uint16_t req, const uint8_t* body, size_t n
   dev.feed(bytes, frame_bytes(type, req, body, n, bytes), t);
 }
 
+// Unsigned bodies (counter and MAC zero): what a USB link or an unpaired unit takes.
+struct CommitBody {
+  uint8_t bytes[proto::CommitMsg::kSize] = {};
+  explicit CommitBody(uint32_t crc) { wire::put_u32(bytes, crc); }
+};
+struct StartBody {
+  uint8_t bytes[proto::StartMsg::kSize] = {};
+  explicit StartBody(proto::StartMode mode) { bytes[0] = static_cast<uint8_t>(mode); }
+};
+
 void commit(Device& dev, uint32_t crc, uint64_t t) {
-  uint8_t body[4];
-  wire::put_u32(body, crc);
-  send(dev, MsgType::kCommit, 9, body, sizeof body, t);
+  const CommitBody body(crc);
+  send(dev, MsgType::kCommit, 9, body.bytes, sizeof body.bytes, t);
 }
 
 // The runaway set: 10 t, 9,999 kg of propellant, 10 MN for 600 s.
@@ -183,13 +192,12 @@ void check_sessions() {
   MemChannel holder, guest;
   sessions.connected(&holder);
   send_to(holder, MsgType::kSession, 1);
-  uint8_t crc[4];
-  wire::put_u32(crc, DeviceTest::staged_crc(dev));
-  send_to(holder, MsgType::kCommit, 2, crc, sizeof crc);
+  const CommitBody crc(DeviceTest::staged_crc(dev));
+  send_to(holder, MsgType::kCommit, 2, crc.bytes, sizeof crc.bytes);
   for (int i = 0; i < 100000 && !dev.configured(); ++i) sessions.serve(), g_clock_us += 1000;
   check(dev.configured(), "the holder commits the defaults");
-  const uint8_t paced = static_cast<uint8_t>(proto::StartMode::kPaced);
-  send_to(holder, MsgType::kStart, 3, &paced, 1);
+  const StartBody paced(proto::StartMode::kPaced);
+  send_to(holder, MsgType::kStart, 3, paced.bytes, sizeof paced.bytes);
   sessions.serve();
   check(dev.streaming(), "the holder's paced stream runs");
 
@@ -317,8 +325,8 @@ int main() {
     DeviceTest::activate(dev, proto::kFuelMassKg, 9999.0);
     DeviceTest::activate(dev, proto::kThrustN, 1e7);
     DeviceTest::activate(dev, proto::kBurnTimeS, 600.0);
-    const uint8_t fast = static_cast<uint8_t>(proto::StartMode::kFast);
-    send(dev, MsgType::kStart, 11, &fast, 1, now);
+    const StartBody fast(proto::StartMode::kFast);
+    send(dev, MsgType::kStart, 11, fast.bytes, sizeof fast.bytes, now);
     int frames = 0;
     while (dev.streaming() && frames < 1000000) dev.poll(now += 1000), frames = sink.frames;
     check(!dev.streaming(), "the stream ends");
@@ -332,7 +340,7 @@ int main() {
     for (int i : restored) {
       DeviceTest::activate(dev, i, proto::kParams[i].default_value);
     }
-    send(dev, MsgType::kStart, 12, &fast, 1, now);
+    send(dev, MsgType::kStart, 12, fast.bytes, sizeof fast.bytes, now);
     check(dev.streaming(), "a second stream starts");
     sink.refuse = true;
     dev.poll(now += 1000);

@@ -6,6 +6,7 @@
 
 #include "checksum.h"
 #include "detmath.h"
+#include "sha256.h"
 
 namespace ocs {
 
@@ -104,6 +105,82 @@ void Device::store() {
                    : configured_ ? proto::StorageState::kStored : proto::StorageState::kEmpty;
 }
 
+void Device::pairing_from(Storage& storage) {
+  pairing_storage_ = &storage;
+  uint8_t bytes[kPairingRecordSize];
+  PairingRecord record;
+  if (storage.read(bytes, sizeof bytes) && record.decode(bytes)) pairing_ = record;
+}
+
+proto::PairStatus Device::keep_pairing(const PairingRecord& next) {
+  if (pairing_storage_ == nullptr) return proto::PairStatus::kNoStorage;
+  uint8_t bytes[kPairingRecordSize];
+  next.encode(bytes);
+  if (!pairing_storage_->write(bytes, sizeof bytes)) return proto::PairStatus::kWriteFailed;
+  pairing_ = next;  // only once it is kept: a failed write changes nothing
+  ++pairing_changes_;
+  return proto::PairStatus::kOk;
+}
+
+void Device::answer_pair(Sink& out, uint16_t req, const uint8_t* body, size_t len) {
+  using namespace proto;
+  PairMsg m;
+  if (!PairMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, static_cast<uint8_t>(MsgType::kPair));
+  PairReplyMsg r;
+  static const uint8_t kZero[model::kKeyBytes] = {};
+  PairingRecord next = pairing_;
+  if (busy()) r.status = static_cast<uint8_t>(PairStatus::kBusy);
+  else if (equal_ct(m.key, kZero, sizeof kZero)) r.status = static_cast<uint8_t>(PairStatus::kBadValue);
+  else {
+    next.paired = true;
+    memcpy(next.key, m.key, sizeof next.key);
+    r.status = static_cast<uint8_t>(keep_pairing(next));
+  }
+  r.key_id = pairing_.key_id();  // the key the unit holds now, whatever the answer
+  reply_to(out, req, r);
+}
+
+void Device::answer_wifi(Sink& out, uint16_t req, const uint8_t* body, size_t len) {
+  using namespace proto;
+  WifiMsg m;
+  if (!WifiMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, static_cast<uint8_t>(MsgType::kWifi));
+  WifiReplyMsg r;
+  if (busy()) r.status = static_cast<uint8_t>(PairStatus::kBusy);
+  else if (!valid_ssid(m.ssid, sizeof m.ssid) || !valid_password(m.password, sizeof m.password)) {
+    r.status = static_cast<uint8_t>(PairStatus::kBadValue);
+  } else {
+    PairingRecord next = pairing_;
+    next.wifi_set = true;
+    memset(next.ssid, 0, sizeof next.ssid);
+    memset(next.password, 0, sizeof next.password);
+    memcpy(next.ssid, m.ssid, sizeof m.ssid);
+    memcpy(next.password, m.password, sizeof m.password);
+    r.status = static_cast<uint8_t>(keep_pairing(next));
+  }
+  reply_to(out, req, r);
+}
+
+bool Device::authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t counter) {
+  if (link_ != LinkKind::kNetwork || !pairing_.paired) return true;  // USB: physical access
+  constexpr size_t kMac = proto::model::kMacBytes;
+  bool ok = nonce_valid_ && counter > last_counter_ && len > kMac;
+  if (ok) {
+    const Bytes parts[] = {{proto::model::kMacDomain, sizeof proto::model::kMacDomain},
+                           {nonce_, sizeof nonce_},
+                           {&type, 1},
+                           {body, len - kMac}};
+    uint8_t mac[Sha256::kDigest];
+    hmac_sha256(pairing_.key, sizeof pairing_.key, parts, 4, mac);
+    ok = equal_ct(mac, body + len - kMac, kMac);
+  }
+  if (!ok) {
+    ++auth_refused_;
+    return false;
+  }
+  last_counter_ = counter;  // a replay of this request, or of any before it, is refused
+  return true;
+}
+
 void Device::stop_all() {
   streaming_ = false;
   checking_ = false;  // a COMMIT cut off by the session's end: nothing becomes active
@@ -112,6 +189,7 @@ void Device::stop_all() {
 void Device::reset_link() {
   rx_.clear();
   stop_all();
+  nonce_valid_ = false;  // a new connection signs with its own session's nonce
 }
 
 // Splits bytes into frames at 0x00 through `rx` and calls on_frame(frame, len) with
@@ -149,6 +227,30 @@ void Device::feed(const uint8_t* data, size_t n, uint64_t now_us) {
   split(rx_, data, n, [&](const uint8_t* frame, size_t len) { handle_frame(frame, len, now_us); });
 }
 
+bool Device::answer_side(const uint8_t* frame, size_t len, uint8_t type, uint16_t req, Sink& out,
+                         bool setup) {
+  const size_t body = len - proto::kFrameOverhead;
+  // Reads change nothing and stop nothing: a guest may make them.
+  if (type == static_cast<uint8_t>(MsgType::kHello) && body == proto::HelloMsg::kSize) {
+    answer_hello(out, req);
+    return true;
+  }
+  if (frame[0] != proto::kProtocolVersion) return false;
+  if (type == static_cast<uint8_t>(MsgType::kStatus) && body == proto::StatusMsg::kSize) {
+    answer_status(out, req);
+    return true;
+  }
+  if (setup && type == static_cast<uint8_t>(MsgType::kPair)) {
+    answer_pair(out, req, frame + 4, body);
+    return true;
+  }
+  if (setup && type == static_cast<uint8_t>(MsgType::kWifi)) {
+    answer_wifi(out, req, frame + 4, body);
+    return true;
+  }
+  return false;
+}
+
 int Device::serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out,
                         int& answered) {
   int refused = 0;
@@ -157,15 +259,7 @@ int Device::serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& ou
     uint16_t req;
     if (!valid_frame(frame, len, type, req)) return;
     ++answered;
-    const size_t body = len - proto::kFrameOverhead;
-    // Reads change nothing and stop nothing: a guest may make them.
-    if (type == static_cast<uint8_t>(MsgType::kHello) && body == proto::HelloMsg::kSize) {
-      return answer_hello(out, req);
-    }
-    if (type == static_cast<uint8_t>(MsgType::kStatus) && body == proto::StatusMsg::kSize &&
-        frame[0] == proto::kProtocolVersion) {
-      return answer_status(out, req);
-    }
+    if (answer_side(frame, len, type, req, out, false)) return;
     proto::NakMsg msg;
     msg.reason = static_cast<uint8_t>(proto::Nak::kBusy);
     msg.rejected_type = type;
@@ -174,6 +268,19 @@ int Device::serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& ou
     reply_to(out, req, msg);
   });
   return refused;
+}
+
+void Device::serve_setup(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out) {
+  split(rx, data, n, [&](const uint8_t* frame, size_t len) {
+    uint8_t type;
+    uint16_t req;
+    if (!valid_frame(frame, len, type, req)) return;
+    if (answer_side(frame, len, type, req, out, true)) return;
+    proto::NakMsg msg;
+    msg.reason = static_cast<uint8_t>(proto::Nak::kBusy);  // the unit itself is on WiFi
+    msg.rejected_type = type;
+    reply_to(out, req, msg);
+  });
 }
 
 void Device::send(Sink& sink, MsgType type, uint16_t request_id, const uint8_t* body, size_t n) {
@@ -269,6 +376,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
     case MsgType::kStart: {
       StartMsg m;
       if (!StartMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, type);
+      if (!authentic(type, body, len, m.counter)) return nak(req, Nak::kUnauthenticated, type);
       if (busy()) return nak(req, Nak::kBusy, type);
       if (!configured_) return nak(req, Nak::kNotConfigured, type);
       if (m.mode > static_cast<uint8_t>(StartMode::kFast)) return nak(req, Nak::kBadArgument, type);
@@ -295,7 +403,12 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
     }
     case MsgType::kSession:
       if (len != SessionMsg::kSize) return nak(req, Nak::kBadLength, type);
-      return handle_session(req);
+      return handle_session(req, now_us);
+    case MsgType::kPair:
+    case MsgType::kWifi:
+      if (link_ != LinkKind::kUsb) return nak(req, Nak::kUsbOnly, type);
+      return type == static_cast<uint8_t>(MsgType::kPair) ? answer_pair(sink_, req, body, len)
+                                                          : answer_wifi(sink_, req, body, len);
     case MsgType::kStatus:
       if (len != StatusMsg::kSize) return nak(req, Nak::kBadLength, type);
       return answer_status(sink_, req);
@@ -308,6 +421,9 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
   using namespace proto;
   CommitMsg m;
   if (!CommitMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, static_cast<uint8_t>(MsgType::kCommit));
+  if (!authentic(static_cast<uint8_t>(MsgType::kCommit), body, len, m.counter)) {
+    return nak(req, Nak::kUnauthenticated, static_cast<uint8_t>(MsgType::kCommit));
+  }
   CommitReplyMsg r;
   r.active_crc32 = active_crc32_;
   if (checking_ && m.staged_crc32 == check_crc32_) {
@@ -377,7 +493,7 @@ void Device::finish_check(ReferenceModel::Outcome outcome) {
   reply(check_request_, r);
 }
 
-void Device::handle_session(uint16_t req) {
+void Device::handle_session(uint16_t req, uint64_t now_us) {
   proto::SessionReplyMsg r;
   r.was_streaming = streaming_ ? 1 : 0;
   r.stopped_samples = streaming_ ? seq_ : 0;
@@ -388,6 +504,22 @@ void Device::handle_session(uint16_t req) {
     staged_[i] = configured_ ? active_[i] : proto::kParams[i].default_value;
   }
   r.sessions = ++sessions_;
+  // The nonce: never the same twice on this unit (the boot and session counts, the
+  // clock, the last nonce) and not to be guessed where the board has an RNG.
+  uint8_t seed[16 + 4 + 4 + 8] = {};
+  if (entropy_ != nullptr) entropy_(seed, 16);
+  wire::put_u32(seed + 16, boots_);
+  wire::put_u32(seed + 20, sessions_);
+  wire::put_u64(seed + 24, now_us);
+  Sha256 h;
+  h.update(nonce_, sizeof nonce_);
+  h.update(seed, sizeof seed);
+  uint8_t digest[Sha256::kDigest];
+  h.finish(digest);
+  memcpy(nonce_, digest, sizeof nonce_);
+  nonce_valid_ = true;
+  last_counter_ = 0;
+  memcpy(r.nonce, nonce_, sizeof r.nonce);
   reply(req, r);
 }
 
@@ -419,6 +551,10 @@ void Device::answer_status(Sink& out, uint16_t req) {
   r.busy_refused = busy_refused_;
   r.boots = boots_;
   r.storage = static_cast<uint8_t>(storage_state_);
+  r.paired = pairing_.paired ? 1 : 0;
+  r.key_id = pairing_.key_id();
+  r.wifi_set = pairing_.wifi_set ? 1 : 0;
+  r.auth_refused = auth_refused_;
   reply_to(out, req, r);
 }
 

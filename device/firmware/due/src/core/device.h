@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "cobs.h"
+#include "pairing.h"
 #include "protocol_generated.h"
 #include "reference_model.h"
 #include "storage.h"
@@ -34,6 +35,14 @@ struct FrameBuffer {
   void clear() { len = 0; overflow = false; }
 };
 
+// What the link the device serves is: the USB serial link is physical access
+// (PAIR and WIFI taken there, COMMIT and START unsigned); on a network link a paired
+// unit takes COMMIT and START only signed with the key.
+enum class LinkKind : uint8_t { kUsb, kNetwork };
+
+// The board's random bytes for the session nonces (a hardware RNG where there is one).
+using Entropy = void (*)(uint8_t* out, size_t n);
+
 class Device {
  public:
   static constexpr size_t kMaxFrame = FrameBuffer::kMaxFrame;
@@ -50,6 +59,11 @@ class Device {
   // At boot, before any byte: load the committed set the storage holds (checked
   // whole, else discarded), and count this boot. Without it the unit keeps nothing.
   void boot_from(Storage& storage);
+  // At boot: the pairing record (key, access point) from its own storage. Without it
+  // the unit is unpaired and PAIR / WIFI answer no_storage.
+  void pairing_from(Storage& storage);
+  void set_link(LinkKind kind) { link_ = kind; }
+  void set_entropy(Entropy entropy) { entropy_ = entropy; }
   // The link's session ended or a new one began at the transport (a TCP client
   // came or went): drop any partial frame, stop any stream or check.
   void reset_link();
@@ -57,6 +71,9 @@ class Device {
   // its own `rx`: reads (HELLO, STATUS) are answered on `out`, every other valid
   // request NAK busy. Returns the number refused; `answered` counts every reply.
   int serve_guest(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out, int& answered);
+  // Bytes from the USB serial link of a board whose unit is served on the network
+  // (the ESP32): HELLO, STATUS, PAIR and WIFI answered on `out`, the rest NAK busy.
+  void serve_setup(FrameBuffer& rx, const uint8_t* data, size_t n, Sink& out);
 
   bool streaming() const { return streaming_; }
   bool checking() const { return checking_; }
@@ -65,11 +82,23 @@ class Device {
   uint32_t active_crc32() const { return active_crc32_; }
   // Microseconds until poll() has work (a paced sample due), 0 now, -1 none.
   int64_t next_due_us(uint64_t now_us) const;
+  const PairingRecord& pairing() const { return pairing_; }
+  // Counts PAIR and WIFI changes: the glue restarts its access point when it moves.
+  uint32_t pairing_changes() const { return pairing_changes_; }
 
  private:
   void handle_frame(const uint8_t* frame, size_t n, uint64_t now_us);
   void handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64_t now_us);
-  void handle_session(uint16_t req);
+  void handle_session(uint16_t req, uint64_t now_us);
+  // A side request (a guest's or the setup link's) answered on `out`; false: refused.
+  bool answer_side(const uint8_t* frame, size_t len, uint8_t type, uint16_t req, Sink& out,
+                   bool setup);
+  void answer_pair(Sink& out, uint16_t req, const uint8_t* body, size_t len);
+  void answer_wifi(Sink& out, uint16_t req, const uint8_t* body, size_t len);
+  proto::PairStatus keep_pairing(const PairingRecord& next);
+  // A COMMIT or START from a network link to a paired unit: signed with this
+  // session's nonce and a counter above the last one taken.
+  bool authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t counter);
   void answer_hello(Sink& out, uint16_t req);
   void answer_status(Sink& out, uint16_t req);
   void send(Sink& sink, proto::MsgType type, uint16_t request_id, const uint8_t* body, size_t n);
@@ -125,6 +154,16 @@ class Device {
   uint32_t frames_lost_ = 0;
   uint32_t flights_failed_ = 0;
   uint32_t busy_refused_ = 0;
+
+  LinkKind link_ = LinkKind::kUsb;
+  Entropy entropy_ = nullptr;
+  Storage* pairing_storage_ = nullptr;
+  PairingRecord pairing_;
+  uint32_t pairing_changes_ = 0;
+  uint8_t nonce_[proto::model::kNonceBytes] = {};
+  bool nonce_valid_ = false;  // a SESSION on this link gave one
+  uint32_t last_counter_ = 0;
+  uint32_t auth_refused_ = 0;
 
   Storage* storage_ = nullptr;
   uint32_t boots_ = 0;

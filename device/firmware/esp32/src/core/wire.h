@@ -24,7 +24,11 @@ inline void put_f64(uint8_t* p, double v) {
   memcpy(&bits, &v, sizeof bits);  // IEEE-754 on every target here
   put_u64(p, bits);
 }
-inline void put_str16(uint8_t* p, const char (&s)[16]) { memcpy(p, s, 16); }
+template <class T, size_t N>
+inline void put_bytes(uint8_t* p, const T (&s)[N]) {
+  static_assert(sizeof(T) == 1, "bytes or text");
+  memcpy(p, s, N);
+}
 
 inline void get_u8(const uint8_t* p, uint8_t& v) { v = p[0]; }
 inline void get_u16(const uint8_t* p, uint16_t& v) {
@@ -43,7 +47,11 @@ inline void get_f64(const uint8_t* p, double& v) {
   get_u64(p, bits);
   memcpy(&v, &bits, sizeof v);
 }
-inline void get_str16(const uint8_t* p, char (&s)[16]) { memcpy(s, p, 16); }
+template <class T, size_t N>
+inline void get_bytes(const uint8_t* p, T (&s)[N]) {
+  static_assert(sizeof(T) == 1, "bytes or text");
+  memcpy(s, p, N);
+}
 
 }  // namespace wire
 }  // namespace ocs

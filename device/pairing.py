@@ -1,0 +1,74 @@
+"""The pairing key on the host: read from a file, never from a command line.
+
+A key file holds the 32-byte key as 64 hex digits (a newline may follow). Like an
+SSH private key it must be readable by its owner only: a key file others can read
+is refused, with the command that fixes it. `new_key_file` writes a fresh random
+key that way. The server takes its key file from OCS_DEVICE_KEY_FILE.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import stat
+from pathlib import Path
+
+from .spec import KEY_BYTES, key_id
+
+KEY_FILE_ENV = "OCS_DEVICE_KEY_FILE"
+
+
+class KeyFileError(ValueError):
+    """A key file that cannot be used; the message names the file and the fix."""
+
+
+def read_key_file(path: str | os.PathLike) -> bytes:
+    path = Path(path)
+    try:
+        mode = path.stat().st_mode
+        text = path.read_text(encoding="ascii", errors="strict")
+    except FileNotFoundError:
+        raise KeyFileError(f"key file {path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise KeyFileError(f"key file {path}: cannot be read ({exc})") from None
+    if os.name == "posix" and mode & (stat.S_IRWXG | stat.S_IRWXO):
+        raise KeyFileError(
+            f"key file {path}: readable by others (mode {stat.S_IMODE(mode):o}); "
+            f"run `chmod 600 {path}`"
+        )
+    digits = text.strip()
+    try:
+        key = bytes.fromhex(digits)
+    except ValueError:
+        key = b""
+    if len(key) != KEY_BYTES or len(digits) != 2 * KEY_BYTES:
+        raise KeyFileError(f"key file {path}: must hold {2 * KEY_BYTES} hex digits, one key")
+    if not any(key):
+        raise KeyFileError(f"key file {path}: an all-zero key is not a key")
+    return key
+
+
+def new_key_file(path: str | os.PathLike) -> bytes:
+    """A fresh random key written to a new file only its owner can read."""
+    path = Path(path)
+    key = secrets.token_bytes(KEY_BYTES)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        raise KeyFileError(
+            f"key file {path}: exists already; pair with it, or choose another"
+        ) from None
+    except OSError as exc:
+        raise KeyFileError(f"key file {path}: cannot be created ({exc})") from None
+    with os.fdopen(fd, "w", encoding="ascii") as f:
+        f.write(key.hex() + "\n")
+    return key
+
+
+def key_label(key_id_value: int) -> str:
+    """How a key is named on a screen: its id, not its bytes."""
+    return f"{key_id_value:08X}" if key_id_value else "none"
+
+
+def label_of(key: bytes) -> str:
+    return key_label(key_id(key))

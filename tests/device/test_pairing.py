@@ -1,0 +1,183 @@
+"""Pairing: the key and the access point are set over the USB link only and kept in
+the unit's NVS (a file on the host build); on the network link a paired unit takes
+COMMIT and START only signed with the key and this session's nonce, and a replayed
+request is refused. The HMAC is the firmware's own SHA-256, checked here against
+Python's hmac by every signed request the unit accepts."""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+
+import pytest
+
+from device import protocol
+from device.client import DeviceClient, DeviceRefused, PairingRefused
+from device.emulator import start_emulator
+from device.pairing import KeyFileError, new_key_file, read_key_file
+from device.params import crc_of, parameters_for
+from device.spec import MAC_BYTES, MsgType, Nak, PairStatus, key_id, request_mac
+from sim import FlightConfig
+
+from .test_sessions import frames_in
+
+CONFIG = parameters_for(FlightConfig(pitch_rad=0.7, wind_mps=6.0))
+KEY = bytes(range(1, 33))
+OTHER_KEY = bytes(range(2, 34))
+
+
+@pytest.fixture
+def paired_record(tmp_path):
+    """A pairing record written as a user would: PAIR and WIFI over the USB link."""
+    record = tmp_path / "nvs.bin"
+    with start_emulator("host", "pty", pairing=record) as usb, DeviceClient(usb.url) as dev:
+        assert dev.pair(KEY) == key_id(KEY)
+        dev.set_wifi("OCS field 1", "correct horse battery")
+        status = dev.status()
+        assert status.paired and status.wifi_set and status.key_id == key_id(KEY)
+    return record
+
+
+def test_pairing_is_kept_across_a_restart_and_refused_values_change_nothing(paired_record):
+    with start_emulator("host", "pty", pairing=paired_record) as usb, DeviceClient(usb.url) as dev:
+        status = dev.status()
+        assert status.paired and status.key_id == key_id(KEY) and status.wifi_set
+        refused_by_the_unit = [("", "long enough"), ("OCS", "short"), ("OCS", "tab\there ok"),
+                               ("OCS", "é" * 10), ("OCS", "x" * 64)]  # fmt: skip
+        for ssid, password in refused_by_the_unit:
+            with pytest.raises(PairingRefused) as refused:
+                dev.set_wifi(ssid, password)
+            assert refused.value.status == PairStatus.BAD_VALUE
+        with pytest.raises(ValueError, match="33 bytes do not fit"):
+            dev.set_wifi("x" * 33, "long enough")  # never cut short on the way
+        with pytest.raises(PairingRefused, match="all-zero key"):
+            dev.pair(bytes(32))
+        assert dev.status().key_id == key_id(KEY)  # the key it had
+
+
+def test_a_unit_without_nvs_says_it_cannot_keep_a_key():
+    with start_emulator("host", "pty") as usb, DeviceClient(usb.url) as dev:
+        with pytest.raises(PairingRefused, match="nowhere to keep it"):
+            dev.pair(KEY)
+        assert not dev.status().paired
+
+
+def test_a_paired_unit_on_the_network_commits_only_for_the_key(paired_record):
+    with start_emulator("host", "tcp", pairing=paired_record) as wifi:
+        with DeviceClient(wifi.url, timeout_s=1.0) as stranger:
+            with pytest.raises(DeviceRefused, match="not signed with its key") as refused:
+                stranger.push(CONFIG)
+            assert refused.value.reason == Nak.UNAUTHENTICATED
+            with pytest.raises(DeviceRefused, match="USB serial port only"):
+                stranger.pair(OTHER_KEY)  # and nobody re-keys it over WiFi
+            assert not stranger.hello().configured
+        with DeviceClient(wifi.url, timeout_s=1.0, key=OTHER_KEY) as wrong:
+            with pytest.raises(DeviceRefused, match="not signed"):
+                wrong.push(CONFIG)
+            assert not wrong.hello().configured
+        with DeviceClient(wifi.url, timeout_s=1.0, key=KEY) as paired:
+            assert paired.push(CONFIG).committed
+            stream = paired.stream_reference()
+            samples = list(stream)
+            assert samples and stream.end.landing_range_m > 0
+            status = paired.status()
+            assert status.auth_refused == 2 and status.paired  # the two pushes above
+        with (
+            DeviceClient(wifi.url, timeout_s=1.0) as stranger,
+            pytest.raises(DeviceRefused, match="not signed"),
+        ):
+            next(iter(stranger.stream_reference()))
+
+
+def _signed(msg_type, request_id, key, nonce, counter, **fields):
+    fields = {**fields, "counter": counter, "mac": bytes(MAC_BYTES)}
+    body = protocol.body_bytes(msg_type, **fields)[:-MAC_BYTES]
+    fields["mac"] = request_mac(key, nonce, msg_type, body)
+    return b"\x00" + protocol.encode(msg_type, request_id, **fields)
+
+
+def _session(url):
+    """A raw connection holding the unit, and its session's nonce (asked again while
+    the unit answers busy: the connection before may not be seen gone yet)."""
+    host, port = url.removeprefix("socket://").split(":")
+    give_up = time.monotonic() + 5.0
+    while True:
+        sock = socket.create_connection((host, int(port)), timeout=1.0)
+        sock.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        replies = [m for m in frames_in(sock, 0.5, until=MsgType.SESSION_REPLY)
+                   if m.type == MsgType.SESSION_REPLY]  # fmt: skip
+        if replies:
+            return sock, replies[0].nonce
+        sock.close()
+        assert time.monotonic() < give_up, f"no session on {url}"
+        time.sleep(0.1)
+
+
+def _answer(sock, request_id, seconds=1.0):
+    return [m for m in frames_in(sock, seconds) if m.request_id == request_id]
+
+
+def test_a_replayed_request_is_refused(paired_record):
+    with start_emulator("host", "tcp", pairing=paired_record) as wifi:
+        sock, nonce = _session(wifi.url)  # nothing committed: the defaults are staged
+        with sock:
+            crc = crc_of(parameters_for(FlightConfig()))  # what a new session stages
+            commit = _signed(MsgType.COMMIT, 7, KEY, nonce, 5, staged_crc32=crc)
+            sock.sendall(commit)
+            deadline = time.monotonic() + 20
+            answers = []
+            while time.monotonic() < deadline and not any(
+                m.type == MsgType.COMMIT_REPLY and m.status == 0 for m in answers
+            ):
+                answers += _answer(sock, 7, 0.5)
+            assert any(m.type == MsgType.COMMIT_REPLY and m.status == 0 for m in answers)
+            sock.sendall(commit)  # the same bytes again: its counter is not above 5
+            (nak,) = _answer(sock, 7)
+            assert nak.type == MsgType.NAK and nak.reason == Nak.UNAUTHENTICATED
+            start = _signed(MsgType.START, 8, KEY, nonce, 5, mode=1)  # a counter used
+            sock.sendall(start)
+            (nak,) = _answer(sock, 8)
+            assert nak.type == MsgType.NAK and nak.reason == Nak.UNAUTHENTICATED
+        sock, _ = _session(wifi.url)  # another session: the old nonce signs nothing
+        with sock:
+            sock.sendall(commit)
+            (nak,) = _answer(sock, 7)
+            assert nak.type == MsgType.NAK and nak.reason == Nak.UNAUTHENTICATED
+
+
+def test_nonces_differ_between_sessions(paired_record):
+    with start_emulator("host", "tcp", pairing=paired_record) as wifi:
+        nonces = set()
+        for _ in range(5):
+            sock, nonce = _session(wifi.url)
+            sock.close()
+            nonces.add(nonce)
+            time.sleep(0.05)
+        assert len(nonces) == 5 and all(len(n) == 16 for n in nonces)
+
+
+def test_an_unpaired_network_unit_takes_unsigned_requests():
+    # The host build without a record: the bench's default, and what the server embeds.
+    with start_emulator("host", "tcp") as wifi, DeviceClient(wifi.url, timeout_s=1.0) as dev:
+        assert dev.push(CONFIG).committed
+        assert not dev.status().paired
+
+
+def test_key_files(tmp_path):
+    path = tmp_path / "unit.key"
+    key = new_key_file(path)
+    assert read_key_file(path) == key and len(key) == 32
+    assert os.stat(path).st_mode & 0o777 == 0o600
+    with pytest.raises(KeyFileError, match="exists already"):
+        new_key_file(path)
+    os.chmod(path, 0o644)
+    with pytest.raises(KeyFileError, match="chmod 600"):
+        read_key_file(path)
+    for text in ("abc", "zz" * 32, "00" * 32, (key.hex() + "\n") * 2):
+        path.write_text(text)
+        os.chmod(path, 0o600)
+        with pytest.raises(KeyFileError):
+            read_key_file(path)
+    with pytest.raises(KeyFileError, match="no such file"):
+        read_key_file(tmp_path / "none.key")
