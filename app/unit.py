@@ -124,15 +124,23 @@ class UnitTracker:
         except ProtocolMismatch as exc:  # another firmware or table: nothing held is known
             self.void(f"the unit now speaks another protocol or table ({exc})")
             raise
+        # The boot count (units with storage): a unit that restarted and loaded its
+        # stored set reports the same CRC32, so only this tells the restart.
+        boots = client.status().boots or None
         self.silent = None
-        self.observe(info)
+        self.observe(info, boots)
         return info
 
     # -- matching what the unit reports -----------------------------------------
 
-    def observe(self, info: DeviceInfo) -> None:
-        seen = unit_of(info)
+    def _seen(self, info: DeviceInfo, boots: int | None = None) -> dict[str, Any]:
+        """What the unit reports now; the boot count last seen when not read now."""
+        before = self.db.unit_state()["unit"] or {}
+        return {**unit_of(info), "boots": boots if boots is not None else before.get("boots")}
+
+    def observe(self, info: DeviceInfo, boots: int | None = None) -> None:
         with self._lock:
+            seen = self._seen(info, boots)
             state = self.db.unit_state()
             before = state["unit"]
             push = self.db.get_push(state["push_id"]) if state["push_id"] else None
@@ -148,6 +156,12 @@ class UnitTracker:
                     reason = (
                         f"the unit now reports active CRC32 {seen['active_crc32']} "
                         f"(it held {held}, push {push['id']}): something else changed it"
+                    )
+                elif before is not None and before.get("boots") not in (None, seen["boots"]):
+                    reason = (
+                        f"the unit restarted (boot {seen['boots']}; it was at boot "
+                        f"{before['boots']}) and loaded its stored set {held}: push and "
+                        "verify it again"
                     )
                 elif before is not None and _identity(before) != _identity(seen):
                     why = (
@@ -200,7 +214,7 @@ class UnitTracker:
             if old is not None and old != push_id:
                 what = f"configuration {config['id']}" if config else source
                 self.db.void_pushes(f"replaced on the unit by push {push_id} ({what})", push_id=old)
-            self.db.set_unit_state(push_id, unit_of(info), None)
+            self.db.set_unit_state(push_id, self._seen(info), None)
             changed = self._config_changed(self.db.get_push(push_id))
             if changed:  # edited (or deleted) while it was being pushed
                 self.db.void_pushes(f"{changed} (during the push)", push_id=push_id)
@@ -211,7 +225,7 @@ class UnitTracker:
             state = self.db.unit_state()
             if state["push_id"] is not None:
                 self.db.void_pushes(reason, push_id=state["push_id"])
-            unit = unit_of(info) if info is not None else state["unit"]
+            unit = self._seen(info) if info is not None else state["unit"]
             self.db.set_unit_state(None, unit, reason)
 
     def void_config(self, config_id: int, reason: str) -> None:

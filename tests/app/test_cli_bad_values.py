@@ -21,6 +21,7 @@ BASE = {
     ("device", "list"): [],
     ("device", "push"): ["--port", "socket://127.0.0.1:1", "--range", "11000", "--wind", "10"],
     ("device", "verify"): ["--port", "socket://127.0.0.1:1"],
+    ("device", "pair"): ["--port", "socket://127.0.0.1:1"],
     ("serve",): [],
     ("hil",): ["--port", "socket://127.0.0.1:1"],
     ("montecarlo",): [],

@@ -119,3 +119,46 @@ def test_push_of_an_unreachable_range_is_refused_before_the_device(capsys, emula
     _, err = capsys.readouterr()
     assert code == 2
     assert "beyond reach" in err
+
+
+def _emulate(*argv):
+    exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
+    proc = subprocess.Popen([exe, "device", "emulate", *argv], stdout=subprocess.PIPE, text=True)
+    return proc, proc.stdout.readline().strip()
+
+
+def test_pair_over_usb_then_push_over_wifi_only_with_the_key(capsys, tmp_path, monkeypatch):
+    """The board owner's flow: a new key and the access point set over the USB port,
+    then on the network link a push without the key is refused and one with it lands."""
+    nvs, key = tmp_path / "nvs.bin", tmp_path / "unit.key"
+    password = tmp_path / "wifi.txt"
+    password.write_text("correct horse battery\n")
+    usb, url = _emulate("--transport", "pty", "--pairing", str(nvs))
+    try:
+        pair = ["device", "pair", "--port", url, "--key-file", str(key), "--new-key"]
+        out = run_json(capsys, *pair, "--ssid", "OCS field", "--password-file", str(password))
+        assert out["paired"] and out["wifi_set"] and len(out["key_id"]) == 8
+        assert key.stat().st_mode & 0o777 == 0o600
+        code = main(["device", "pair", "--port", url, "--key-file", str(key), "--new-key"])
+        assert code == 2 and "exists already" in capsys.readouterr().err
+    finally:
+        usb.terminate(), usb.wait(timeout=10)
+    wifi, url = _emulate("--transport", "tcp", "--pairing", str(nvs))
+    try:
+        monkeypatch.delenv("OCS_DEVICE_KEY_FILE", raising=False)
+        push = ["device", "push", "--port", url, "--range", "11000", "--wind", "10"]
+        code = main(push)
+        err = capsys.readouterr().err
+        assert code == 1 and "not signed with its key" in err and err.count("\n") == 1
+        info = run_json(capsys, "device", "info", "--port", url)
+        assert info["paired"] and not info["configured"] and info["auth_refused"] == 1
+        assert info["key_id"] == out["key_id"]
+        code = main(["device", "pair", "--port", url, "--key-file", str(key)])
+        assert code == 1 and "USB serial port only" in capsys.readouterr().err
+        monkeypatch.setenv("OCS_DEVICE_KEY_FILE", str(key))  # as the server takes it
+        assert run_json(capsys, *push)["committed"]
+        key.chmod(0o644)
+        code = main(push)
+        assert code == 2 and "OCS_DEVICE_KEY_FILE" in capsys.readouterr().err
+    finally:
+        wifi.terminate(), wifi.wait(timeout=10)

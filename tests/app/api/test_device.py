@@ -324,3 +324,32 @@ def test_an_edit_during_the_push_voids_it(client, monkeypatch):
     status = device(client)
     assert status["verified"] is False and "during the push" in status["void_reason"]
     assert client.post("/api/v1/device/verify", json={}).status_code == 409
+
+
+def test_a_unit_that_restarts_with_its_stored_set_is_no_longer_verified(tmp_path):
+    """Same CRC32 after a power cycle (the set came back from its flash): only the boot
+    count tells, and the verification is void with the reason."""
+    from device.emulator import _free_port, start_emulator
+
+    port, flash = _free_port(), tmp_path / "flash.bin"
+    settings = Settings(
+        database_url=f"sqlite:///{tmp_path}/db", device_url=f"socket://127.0.0.1:{port}"
+    )
+    with (
+        start_emulator("host", "tcp", port=port, storage=flash),
+        TestClient(create_app(settings)) as c,
+    ):
+        config = make_config(c)
+        assert c.post("/api/v1/device/push", json={"config_id": config["id"]}).json()["committed"]
+        assert c.post("/api/v1/device/verify", json={}).json()["ok"]
+        assert device(c)["verified"] is True
+        crc = device(c)["active_crc32"]
+    with (
+        start_emulator("host", "tcp", port=port, storage=flash),
+        TestClient(create_app(settings)) as c,
+    ):
+        status = device(c)
+        assert status["active_crc32"] == crc  # it came back with the set
+        assert status["verified"] is False and "restarted" in status["void_reason"]
+        stored = c.get(f"/api/v1/configs/{config['id']}").json()
+        assert stored["state"] == "void" and "push and verify it again" in stored["void_reason"]
