@@ -33,3 +33,18 @@ def test_only_sqlite_urls(monkeypatch):
 def test_a_short_token_is_refused():
     with pytest.raises(ValidationError, match="token"):
         Settings(_env_file=None, token="short")
+
+
+def test_the_device_key_file_is_checked_when_the_server_starts(tmp_path, monkeypatch):
+    from device.pairing import new_key_file
+
+    key = tmp_path / "unit.key"
+    new_key_file(key)
+    monkeypatch.setenv("OCS_DEVICE_KEY_FILE", str(key))
+    assert len(Settings(_env_file=None).device_key()) == 32
+    key.chmod(0o640)
+    with pytest.raises(ValidationError, match="OCS_DEVICE_KEY_FILE: key file .* chmod 600"):
+        Settings(_env_file=None)
+    monkeypatch.setenv("OCS_DEVICE_KEY_FILE", str(tmp_path / "none"))
+    with pytest.raises(ValidationError, match="no such file"):
+        Settings(_env_file=None)
