@@ -1,7 +1,7 @@
 # Firmware builds that run on this machine. `make host` (g++); `make qemu` comes next.
 BUILD ?= build
 CORE := core/checksum.cpp core/cobs.cpp core/device.cpp core/link.cpp core/reference_model.cpp \
-	core/storage.cpp core/pairing.cpp core/sha256.cpp
+	core/storage.cpp core/pairing.cpp core/sha256.cpp core/page_ring.cpp
 # -ffp-contract=off: no fused multiply-add, so host and Cortex-M3 builds compute the same bits.
 CXXFLAGS_CORE := -std=c++17 -O2 -Wall -Wextra -Werror -fno-exceptions -fno-rtti -ffp-contract=off
 

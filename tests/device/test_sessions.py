@@ -76,8 +76,8 @@ def frames_in(
 def test_the_firmware_guards():
     """The RM's guard and COMMIT's flight check on sets no host can stage, a link
     that stops taking bytes, and the TCP sessions (core/link.h, the ESP32's too) on
-    in-memory connections and a simulated clock, driven directly
-    (firmware/tests/guards.cpp)."""
+    in-memory connections and a simulated clock, and the Due's flash ring on RAM
+    pages (torn and refused writes), driven directly (firmware/tests/guards.cpp)."""
     build = subprocess.run(["make", "-C", str(FIRMWARE), "--no-print-directory", "guards"],
                            capture_output=True, text=True)  # fmt: skip
     assert build.returncode == 0, build.stderr
@@ -90,7 +90,8 @@ def test_the_firmware_guards():
                   "a_stalled_link_drops_the_stream",
                   "a_guest_that_does_not_read_is_closed_and_the_holder_streams_on",
                   "a_guest_session_is_answered_busy", "a_guest_succeeds_a_holder_that_left",
-                  "an_idle_holder_is_closed"):  # fmt: skip
+                  "an_idle_holder_is_closed",
+                  "the_page_ring_keeps_the_newest_whole_record"):  # fmt: skip
         assert f"ok {check}" in run.stdout, run.stdout
 
 

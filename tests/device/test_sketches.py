@@ -3,6 +3,7 @@ declare only what they use (device/firmware/standins/): the Due as the SAM core
 builds it (gnu++11, Cortex-M3), the ESP32 in arduino-esp32 3.x's dialect with the
 host compiler. Not linked, not run: the real cores download at run time."""
 
+import re
 import subprocess
 
 from device.emulator import FIRMWARE
@@ -31,3 +32,12 @@ def test_the_stand_ins_refuse_what_the_real_core_lacks(tmp_path):
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert result.returncode != 0 and "writeAll" in result.stderr
+
+
+def test_no_credentials_in_the_sketches():
+    """The access point's name and password and the pairing key come from NVS, set
+    over USB (`ocsbench device pair`): nothing in the source."""
+    source = (FIRMWARE / "esp32" / "esp32.ino").read_text()
+    assert "change-me" not in source and "kPassword" not in source
+    assert re.search(r"softAP\(\s*\"", source) is None  # no literal name
+    assert "device.pairing()" in source and "NvsStorage pairing(" in source

@@ -1,14 +1,16 @@
 // Arduino Due (SAM3X8E, Cortex-M3, 84 MHz): the portable core on USB serial.
-// Thin glue only: bytes in, bytes out, a microsecond clock, a watchdog. The core
-// lives in src/core (a link to ../core), which the Arduino build compiles with the
-// sketch. Sessions need nothing here: the host's SESSION message (with its leading
-// delimiter) stops a departed host's stream and clears its half frame.
+// Thin glue only: bytes in, bytes out, a microsecond clock, a watchdog, the flash
+// that keeps the committed set, the TRNG for the session nonces. The core
+// lives in src/core (a generated copy of ../core), which the Arduino build compiles
+// with the sketch. Sessions need nothing here: the host's SESSION message (with its
+// leading delimiter) stops a departed host's stream and clears its half frame.
 //
-// Not built in this repository's CI: the Arduino SAM core downloads at run time.
-// The QEMU mps2-an385 build (../qemu) runs the same core on the same CPU core,
-// with the same bounded write (core/link.h).
+// CI compiles this sketch against stand-in headers (../standins); the README gives
+// the real build. The QEMU mps2-an385 build (../qemu) runs the same core on the
+// same CPU core, with the same bounded write (core/link.h).
 #include "src/core/device.h"
 #include "src/core/link.h"
+#include "src/core/page_ring.h"
 
 // 1: SerialUSB, the native USB port (no baud rate, full speed). 0: Serial, the
 // programming port through the 16U2 bridge at 115200 baud (opening it resets the
@@ -76,7 +78,51 @@ class PortChannel : public ocs::Channel {
   }
 };
 
+// The committed set in the SAM3X's own flash: core/page_ring.h's ring over the top
+// kRingPages pages of bank 1 (EFC1), far from the sketch in bank 0, so the CPU goes
+// on running from bank 0 while bank 1 programs (no RAM function needed). Flash
+// endures 10,000 erase/write cycles a page: 32 pages, 320,000 writes (a COMMIT, or
+// a boot). Uploading a sketch erases it.
+class Bank1Flash : public ocs::PageFlash {
+ public:
+  static constexpr uint32_t kRingPages = 32;
+
+  const uint8_t* page(uint32_t index) const override {
+    return reinterpret_cast<const uint8_t*>(address(index));
+  }
+  bool program(uint32_t index, const uint32_t (&words)[kPageBytes / 4]) override {
+    // The page's latch buffer takes 32-bit writes at the page's address; then one
+    // erase-and-write-page command through the ROM's IAP routine.
+    volatile uint32_t* latch = reinterpret_cast<volatile uint32_t*>(address(index));
+    for (uint32_t i = 0; i < kPageBytes / 4; ++i) latch[i] = words[i];
+    const uint32_t command =
+        EEFC_FCR_FKEY(0x5A) | EEFC_FCR_FARG(kFirstPage + index) | EEFC_FCR_FCMD(0x03);  // EWP
+    IapFunction iap = *reinterpret_cast<IapFunction*>(kIapEntry);
+    return (iap(1, command) & (EEFC_FSR_FCMDE | EEFC_FSR_FLOCKE)) == 0;  // EFC1
+  }
+
+ private:
+  using IapFunction = uint32_t (*)(uint32_t efc_index, uint32_t command);
+  static constexpr uint32_t kIapEntry = 0x00100008u;  // the ROM's IAP entry (datasheet 20.4.3)
+  static constexpr uint32_t kBank1 = 0x000C0000u;     // IFLASH1_ADDR, 1,024 pages
+  static constexpr uint32_t kFirstPage = 1024 - kRingPages;
+  static uint32_t address(uint32_t index) { return kBank1 + (kFirstPage + index) * kPageBytes; }
+};
+
+// The SAM3X's true random number generator, for the session nonces.
+void entropy(uint8_t* out, size_t n) {
+  for (size_t i = 0; i < n; i += 4) {
+    const uint32_t start = micros();
+    while (!(trng_get_interrupt_status(TRNG) & TRNG_ISR_DATRDY) && micros() - start < 1000) {
+    }
+    const uint32_t word = trng_read_output_data(TRNG);
+    for (size_t j = 0; j < 4 && i + j < n; ++j) out[i + j] = static_cast<uint8_t>(word >> (8 * j));
+  }
+}
+
 PortChannel port;
+Bank1Flash bank1;
+ocs::PageRing flash(bank1, Bank1Flash::kRingPages);
 ocs::ChannelSink sink(now_us, static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6));
 ocs::Device device("0.2.0", "arduino-due", sink);
 
@@ -89,6 +135,11 @@ void watchdogSetup() { watchdogEnable(kWatchdogMs); }
 void setup() {
   OCS_PORT.begin(115200);
   sink.attach(&port);
+  pmc_enable_periph_clk(ID_TRNG);
+  trng_enable(TRNG);
+  device.set_entropy(entropy);
+  device.set_link(ocs::LinkKind::kUsb);  // no WiFi: nothing to pair (PAIR: no_storage)
+  device.boot_from(flash);  // the committed set from the flash ring, checked whole
 }
 
 void loop() {

@@ -1,14 +1,24 @@
-// ESP32: its own WiFi access point, the portable core on a TCP server at port 3333.
-// Thin glue only: the core lives in src/core (a link to ../core), the sessions too
-// (core/link.h, the same code the host build's --tcp runs and the tests drive):
-// one connection holds the unit and its stream ends with it; a second one is a
-// guest (HELLO and STATUS answered, never waited on, anything else NAK busy); a
-// holder silent for kIdleTimeoutS while nothing runs is closed; every write waits
-// at most kWriteTimeoutS. A task watchdog resets the board if loop() hangs.
+// ESP32: its own WiFi access point, the portable core on a TCP server at port 3333,
+// and its USB serial port for setting it up. Thin glue only: the core and the
+// sessions are in src/core (a generated copy of ../core; core/link.h is the same
+// code the host build's --tcp runs and the tests drive): one connection holds the
+// unit and its stream ends with it; a second one is a guest (HELLO and STATUS
+// answered, never waited on, anything else NAK busy); a holder silent for
+// kIdleTimeoutS while nothing runs is closed; every write waits at most
+// kWriteTimeoutS. A task watchdog resets the board if loop() hangs.
 //
-// Not built in this repository's CI: the Arduino ESP32 core downloads at run time.
+// No credentials in the source: the pairing key and the access point's name and
+// password are set over the USB serial port (`ocsbench device pair`) and kept in
+// NVS; the access point starts only once both are set, and on WiFi COMMIT and
+// START are taken only signed with the key (PROTOCOL.md, "Pairing"). The committed
+// set is kept in NVS too (PROTOCOL.md, "Storage").
+//
+// CI compiles this sketch against stand-in headers (../standins); the README gives
+// the real build with the Arduino ESP32 core.
 #include <ESPmDNS.h>
+#include <Preferences.h>
 #include <WiFi.h>
+#include <esp_random.h>
 #include <esp_task_wdt.h>
 #include <esp_timer.h>
 #include <lwip/sockets.h>
@@ -18,8 +28,6 @@
 
 namespace {
 
-const char* kSsid = "OCS-Bench";
-const char* kPassword = "change-me-before-use";  // WPA2 needs 8+ characters (#11: pairing)
 constexpr uint16_t kPort = 3333;
 constexpr uint32_t kWatchdogMs = 3000;
 
@@ -59,12 +67,86 @@ class WifiChannel : public ocs::Channel {
   }
 };
 
+// The USB serial port (the board's USB-UART bridge, or the chip's own USB CDC):
+// the setup link. Its writes go to the core's TX buffer, never more than it takes.
+class SerialChannel : public ocs::Channel {
+ public:
+  long read_some(uint8_t* buf, size_t n) override {
+    const int waiting = Serial.available();
+    if (waiting <= 0) return 0;
+    return static_cast<long>(Serial.read(buf, n < static_cast<size_t>(waiting) ? n : waiting));
+  }
+  size_t write_some(const uint8_t* data, size_t n) override {
+    const int room = Serial.availableForWrite();
+    if (room <= 0) return 0;
+    return Serial.write(data, n < static_cast<size_t>(room) ? n : static_cast<size_t>(room));
+  }
+  void wait_writable(uint32_t max_us) override {
+    delay(max_us < 10000 ? 1 : 10);
+    esp_task_wdt_reset();
+  }
+};
+
+// One record per NVS key, written whole (NVS commits a blob atomically: a power
+// cut leaves the old one or the new one).
+class NvsStorage : public ocs::Storage {
+ public:
+  explicit NvsStorage(const char* key) : key_(key) {}
+  bool read(uint8_t* data, size_t n) override {
+    const size_t stored = nvs().getBytesLength(key_);
+    if (stored == 0) return false;  // nothing stored
+    if (stored != n || nvs().getBytes(key_, data, n) != n) memset(data, 0, n);  // discarded
+    return true;
+  }
+  bool write(const uint8_t* data, size_t n) override { return nvs().putBytes(key_, data, n) == n; }
+
+ private:
+  static Preferences& nvs() {
+    static Preferences prefs;
+    static bool open = prefs.begin("ocsbench", false);
+    (void)open;
+    return prefs;
+  }
+  const char* key_;
+};
+
+void entropy(uint8_t* out, size_t n) { esp_fill_random(out, n); }
+
 WiFiServer server(kPort);
 WifiChannel slots[2];  // the holder and a guest: never more at once
 ocs::ChannelSink sink(now_us, static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6));
 ocs::ChannelSink guest_sink(now_us, 0);  // a guest is never waited on
 ocs::Device device("0.2.0", "esp32", sink);
 ocs::TcpSessions sessions(device, sink, guest_sink, now_us);
+SerialChannel usb;
+ocs::ChannelSink usb_sink(now_us, static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6));
+ocs::FrameBuffer usb_rx;
+NvsStorage committed("committed");
+NvsStorage pairing("pairing");
+bool serving = false;  // the access point and the TCP server are up
+uint32_t pairing_seen = 0;
+
+// The access point once the unit is paired and its name and password are set;
+// again with the new ones after a PAIR or WIFI over USB.
+void serve_wifi() {
+  const ocs::PairingRecord& p = device.pairing();
+  if (serving) {
+    sessions.end_all();
+    MDNS.end();
+    server.end();
+    WiFi.softAPdisconnect(true);
+    serving = false;
+  }
+  if (!p.paired || !p.wifi_set || !WiFi.softAP(p.ssid, p.password)) return;
+  server.begin();
+  server.setNoDelay(true);
+  // Found by `ocsbench device list` (mDNS, _ocsbench._tcp), not typed in.
+  if (MDNS.begin("ocsbench")) {
+    MDNS.addService("ocsbench", "tcp", kPort);
+    MDNS.addServiceTxt("ocsbench", "tcp", "board", "esp32");
+  }
+  serving = true;
+}
 
 }  // namespace
 
@@ -74,19 +156,26 @@ void setup() {
   wdt.trigger_panic = true;  // reset, not a log line
   esp_task_wdt_reconfigure(&wdt);
   esp_task_wdt_add(nullptr);  // this (the loop) task
-  WiFi.softAP(kSsid, kPassword);  // the launcher's laptop joins this network
-  server.begin();
-  server.setNoDelay(true);
-  // Found by `ocsbench device list` (mDNS, _ocsbench._tcp), not typed in.
-  if (MDNS.begin("ocsbench")) {
-    MDNS.addService("ocsbench", "tcp", kPort);
-    MDNS.addServiceTxt("ocsbench", "tcp", "board", "esp32");
-  }
+  Serial.begin(115200);
+  usb_sink.attach(&usb);
+  device.set_entropy(entropy);
+  device.set_link(ocs::LinkKind::kNetwork);  // the unit itself is served on WiFi
+  device.boot_from(committed);
+  device.pairing_from(pairing);
+  pairing_seen = device.pairing_changes();
+  serve_wifi();
 }
 
 void loop() {
   esp_task_wdt_reset();
-  if (sessions.wants_connection() && server.hasClient()) {  // else they wait in the backlog
+  uint8_t buf[64];  // the setup link: a bounded read per pass
+  const long n = usb.read_some(buf, sizeof buf);
+  if (n > 0) device.serve_setup(usb_rx, buf, static_cast<size_t>(n), usb_sink);
+  if (device.pairing_changes() != pairing_seen) {
+    pairing_seen = device.pairing_changes();
+    serve_wifi();
+  }
+  if (serving && sessions.wants_connection() && server.hasClient()) {  // else: the backlog
     WifiChannel& slot = slots[0].in_use ? slots[1] : slots[0];
     slot.client = server.accept();
     if (slot.client) {

@@ -13,6 +13,7 @@
 #include "../core/cobs.h"
 #include "../core/device.h"
 #include "../core/link.h"
+#include "../core/page_ring.h"
 
 namespace ocs {
 
@@ -250,9 +251,54 @@ void check_sessions() {
   puts("ok an_idle_holder_is_closed");
 }
 
+// Flash pages in RAM, erased (0xFF) at first; `refuse` makes the controller fail,
+// `tear` leaves the next programmed page half written (a power cut).
+struct RamFlash : PageFlash {
+  uint8_t bytes[4][kPageBytes];
+  bool refuse = false, tear = false;
+  RamFlash() { memset(bytes, 0xFF, sizeof bytes); }
+  const uint8_t* page(uint32_t index) const override { return bytes[index]; }
+  bool program(uint32_t index, const uint32_t (&words)[kPageBytes / 4]) override {
+    if (refuse) return false;
+    memcpy(bytes[index], words, tear ? kPageBytes / 8 : kPageBytes);
+    if (tear) memset(bytes[index] + kPageBytes / 8, 0xFF, kPageBytes - kPageBytes / 8);
+    return true;
+  }
+};
+
+void check_page_ring() {
+  RamFlash flash;
+  PageRing ring(flash, 4);
+  uint8_t record[100], out[100];
+  check(!ring.read(out, sizeof out), "an erased ring holds nothing");
+  for (uint8_t i = 1; i <= 10; ++i) {  // around the ring twice and more
+    memset(record, i, sizeof record);
+    check(ring.write(record, sizeof record), "a write lands");
+    PageRing fresh(flash, 4);  // as at the next boot
+    check(fresh.read(out, sizeof out) && out[0] == i && out[99] == i, "the newest is read");
+  }
+  memset(record, 11, sizeof record);
+  flash.tear = true;
+  check(!ring.write(record, sizeof record), "a torn write is not taken");
+  flash.tear = false;
+  PageRing after_cut(flash, 4);
+  check(after_cut.read(out, sizeof out) && out[0] == 10, "a torn page leaves the one before it");
+  memset(record, 12, sizeof record);
+  check(after_cut.write(record, sizeof record), "the next write lands");
+  PageRing again(flash, 4);
+  check(again.read(out, sizeof out) && out[0] == 12, "and is the newest");
+  flash.refuse = true;
+  check(!again.write(record, sizeof record), "a refused program is a failed write");
+  uint8_t big[250] = {};
+  check(!again.write(big, sizeof big), "a record larger than a page is refused");
+  puts("ok the_page_ring_keeps_the_newest_whole_record");
+}
+
 }  // namespace
 
 int main() {
+  check_page_ring();
+
   uint32_t steps;
   double t;
 

@@ -26,6 +26,7 @@ class NetworkServer {
   void begin(uint16_t port = 0);
   void setNoDelay(bool nodelay);
   bool hasClient();
+  void end();
   NetworkClient accept();
 };
 using WiFiServer = NetworkServer;
@@ -34,5 +35,6 @@ class WiFiClass {
  public:
   bool softAP(const char* ssid, const char* passphrase = nullptr, int channel = 1,
               int ssid_hidden = 0, int max_connection = 4, bool ftm_responder = false);
+  bool softAPdisconnect(bool wifioff = false);
 };
 extern WiFiClass WiFi;

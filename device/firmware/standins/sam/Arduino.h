@@ -1,6 +1,7 @@
 // Stand-in for ArduinoCore-sam's Arduino.h: only what due/due.ino uses, with the
 // core's signatures (cores/arduino: wiring.h, watchdog.h, Stream.h, UARTClass.h,
-// USB/USBAPI.h, USB/USBDesc.h; system/CMSIS: component_uotghs.h). Declarations only.
+// USB/USBAPI.h, USB/USBDesc.h; system/libsam: pmc.h, trng.h; system/CMSIS:
+// component_uotghs.h, component_efc.h, component_trng.h, sam3x8e.h). Declarations only.
 #pragma once
 #include <stddef.h>
 #include <stdint.h>
@@ -54,3 +55,22 @@ struct Uotghs {
 #define UOTGHS_DEVEPTISR_TXINI (0x1u << 0)
 #define CDC_ENDPOINT_IN 3
 #define CDC_TX CDC_ENDPOINT_IN  // USB/USBDesc.h
+
+// The flash controller's command and status bits (component_efc.h).
+#define EEFC_FCR_FCMD(value) ((0xffu << 0) & ((value) << 0))
+#define EEFC_FCR_FARG(value) ((0xffffu << 8) & ((value) << 8))
+#define EEFC_FCR_FKEY(value) ((0xffu << 24) & ((value) << 24))
+#define EEFC_FSR_FCMDE (0x1u << 1)
+#define EEFC_FSR_FLOCKE (0x1u << 2)
+
+// The true random number generator (component_trng.h, sam3x8e.h, libsam trng.h, pmc.h).
+struct Trng;
+#define TRNG ((Trng*)0x400BC000U)
+#define TRNG_ISR_DATRDY (0x1u << 0)
+#define ID_TRNG (41)
+extern "C" {
+uint32_t pmc_enable_periph_clk(uint32_t ul_id);
+void trng_enable(Trng* p_trng);
+uint32_t trng_get_interrupt_status(Trng* p_trng);
+uint32_t trng_read_output_data(Trng* p_trng);
+}

@@ -71,6 +71,11 @@ void TcpSessions::end_guest() {
   guest_ = nullptr;
 }
 
+void TcpSessions::end_all() {
+  if (guest_ != nullptr) end_guest();
+  if (holder_ != nullptr) end_holder();
+}
+
 void TcpSessions::serve_holder(uint64_t now) {
   uint8_t buf[512];
   for (int i = 0; holder_ != nullptr && i < kReadsPerServe; ++i) {

@@ -81,6 +81,9 @@ class TcpSessions {
   // the glue's wait; -1: none but incoming bytes.
   int64_t next_due_us() const;
 
+  // Closes both connections (the glue takes its network down).
+  void end_all();
+
   Channel* holder() const { return holder_; }
   Channel* guest() const { return guest_; }
 
