@@ -43,7 +43,7 @@ def test_the_device_key_file_is_checked_when_the_server_starts(tmp_path, monkeyp
     monkeypatch.setenv("OCS_DEVICE_KEY_FILE", str(key))
     assert len(Settings(_env_file=None).device_key()) == 32
     key.chmod(0o640)
-    with pytest.raises(ValidationError, match="OCS_DEVICE_KEY_FILE: key file .*`chmod 600"):
+    with pytest.raises(ValidationError, match=r"OCS_DEVICE_KEY_FILE: key file .*`chmod 600"):
         Settings(_env_file=None)
     monkeypatch.setenv("OCS_DEVICE_KEY_FILE", str(tmp_path / "none"))
     with pytest.raises(ValidationError, match="no such file"):
