@@ -3,31 +3,45 @@ voltage, the real-time I/O board's ADC reads it back, and the loop gets it one
 sample late. What the link costs is then measured in the HIL loop (README).
 
 The unit: the Due's 12-bit DAC, whose output spans about 1/6 to 5/6 of 3.3 V;
-f_m from `offset_m` to `offset_m + span_m` maps onto its codes (the two values a
-unit with the analog output would be pushed). The I/O board (assumed, not
-measured: the study does not publish its board): a 12-bit ADC over 0-3.3 V with
-Gaussian noise of `noise_lsb` codes (σ), read at the sample instant, so it sees
-the value the DAC was set to one sample before. The host turns the code back into
-metres with the nominal DAC map.
+f_m from `offset_m` to `offset_m + span_m` maps onto its codes (the pushed
+parameters analog_offset_m and analog_span_m; the unit reports each sample's
+code). The I/O board (assumed, not measured: the study does not publish its
+board): a 12-bit ADC over 0-3.3 V with Gaussian noise of `noise_lsb` codes (σ),
+read at the sample instant, so it sees the value the DAC was set to one sample
+before. The host turns the code back into metres with the nominal DAC map.
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from sim import FlightConfig, simulate
+
+from .spec import DAC_TOP, dac_code
+
 SUPPLY_V = 3.3
 DAC_LOW_V = SUPPLY_V / 6  # the Due DAC's output range (SAM3X datasheet: 1/6 to 5/6 VDDANA)
 DAC_HIGH_V = SUPPLY_V * 5 / 6
-DAC_BITS = 12
 ADC_RANGE_V = 3.3  # assumed I/O board input range
 ADC_BITS = 12
 ADC_NOISE_LSB = 0.5  # assumed σ, in ADC codes
-DAC_TOP = (1 << DAC_BITS) - 1  # the highest code
 ADC_TOP = (1 << ADC_BITS) - 1
+SPAN_MARGIN = 1.1  # the span over the flight's largest slant range: nothing clips
+
+
+def span_for(config: FlightConfig) -> float:
+    """The analog span the host pushes for `config`'s reference flight: 1.1 × an
+    upper bound of its slant range f (x grows to the range, y to the apogee, so f
+    ≤ hypot(range, apogee)), rounded up to 10 m."""
+    reference = FlightConfig(vehicle=config.vehicle, pitch_rad=config.pitch_rad,
+                             wind_mps=config.effective_reference_wind_mps)  # fmt: skip
+    flight = simulate(reference)
+    return 10.0 * math.ceil(SPAN_MARGIN * math.hypot(flight.range_m, flight.apogee_m) / 10.0)
 
 
 @dataclass(frozen=True)
@@ -47,8 +61,8 @@ class AnalogLink:
             raise ValueError(f"delay_samples: must be ≥ 0, got {self.delay_samples}")
 
     def dac_code(self, f_m: float) -> int:
-        code = round((f_m - self.offset_m) / self.span_m * DAC_TOP)
-        return min(max(code, 0), DAC_TOP)  # outside the span: clipped, as a DAC does
+        """As the unit computes it (outside the span: clipped, as a DAC does)."""
+        return dac_code(f_m, self.offset_m, self.span_m)
 
     @staticmethod
     def dac_volts(code: int) -> float:
@@ -65,15 +79,21 @@ class AnalogLink:
         fraction = (volts - DAC_LOW_V) / (DAC_HIGH_V - DAC_LOW_V)
         return self.offset_m + fraction * self.span_m
 
-    def channel(self) -> Callable[[float], float]:
-        """A fresh link: call it with each sample's f_m, in order; it returns what the
-        loop reads at that sample (before the first sample arrives, the DAC is at code 0)."""
+    def code_channel(self) -> Callable[[int], float]:
+        """A fresh link: call it with each sample's DAC code (the unit's SAMPLE
+        dac_code), in order; it returns what the loop reads at that sample (before
+        the first sample arrives, the DAC is at code 0)."""
         rng = np.random.default_rng(self.seed)
         line = deque([self.dac_volts(0)] * self.delay_samples)
 
-        def read(f_m: float) -> float:
-            line.append(self.dac_volts(self.dac_code(f_m)))
+        def read(code: int) -> float:
+            line.append(self.dac_volts(code))
             noise = float(rng.normal(0.0, self.noise_lsb)) if self.noise_lsb > 0 else 0.0
             return self.metres(self.adc_code(line.popleft(), noise))
 
         return read
+
+    def channel(self) -> Callable[[float], float]:
+        """As code_channel, given f_m: the code computed here as the unit does."""
+        read = self.code_channel()
+        return lambda f_m: read(self.dac_code(f_m))

@@ -20,6 +20,7 @@ from sim.sensor_errors import SensorErrors
 
 from .analog import AnalogLink
 from .client import DeviceClient, DeviceError
+from .params import parameters_for
 from .spec import StartMode
 
 
@@ -91,21 +92,30 @@ def fly_lockstep(
     `record_every`: keep the first flight's series, every that many samples.
     `block`: the parameter block to push (by default the one `config` gives, with
     no target); it must be `config`'s reference flight at `period_s`. `link`: f_m
-    reaches the loop through the study's analog path (DAC, I/O board ADC, a sample
-    late) instead of digitally."""
+    reaches the loop through the study's analog path instead of digitally: the
+    unit's own DAC code of each sample (pushed with the link's offset and span),
+    the I/O board's ADC, a sample late."""
     if not config.correction:
         raise ValueError("correction: a hardware-in-the-loop flight needs the loop engaged")
     if block is not None and block["sample_period_s"] != period_s:
         raise ValueError(f"block: sample_period_s {block['sample_period_s']} is not {period_s}")
-    client.push(config if block is None else block, sample_period_s=period_s)
+    if block is None:
+        scale = {"analog_offset_m": link.offset_m, "analog_span_m": link.span_m} if link else {}
+        block = parameters_for(config, sample_period_s=period_s, **scale)
+    elif link is not None and (block["analog_offset_m"], block["analog_span_m"]) != (
+        link.offset_m,
+        link.span_m,
+    ):
+        raise ValueError("block: its analog offset and span are not the link's")
+    client.push(block)
     loop = SampledLoop(config, list(winds_mps), period_s, sensors)
     timing = Timing("lockstep")
     recorder = _Recorder(record_every) if record_every else None
     start = time.perf_counter()
     stream = client.stream_reference()
-    f_m = 0.0
+    f_m, code = 0.0, 0
     samples = iter(stream)
-    read = link.channel() if link is not None else None
+    read = link.code_channel() if link is not None else None
     try:
         while not loop.done:
             sample = next(samples, None)
@@ -117,9 +127,10 @@ def fly_lockstep(
                     raise DeviceError(
                         f"sample {sample.seq} at t = {sample.t_s} s, loop at {loop.state.t} s"
                     )
-                f_m = sample.f_m
+                f_m, code = sample.f_m, sample.dac_code
                 timing.samples += 1
-            seen = read(f_m) if read is not None else f_m  # what the loop is given
+            # What the loop is given; on the analog path the DAC holds its last code.
+            seen = read(code) if read is not None else f_m
             if recorder is not None:
                 recorder.record(loop.state, seen, sample)
             t0 = time.perf_counter()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from sim import FlightConfig
 
+from .analog import span_for
 from .spec import PARAMETERS, block_crc32
 
 DEFAULT_SAMPLE_PERIOD_S = 0.01
@@ -14,17 +15,24 @@ def parameters_for(
     *,
     target_range_m: float = 0.0,
     sample_period_s: float = DEFAULT_SAMPLE_PERIOD_S,
+    analog_offset_m: float = 0.0,
+    analog_span_m: float | None = None,
 ) -> dict[str, float]:
-    """The values the device's RM needs to fly `config`'s reference flight, by name.
+    """The values the device's RM needs to fly `config`'s reference flight, by name,
+    and its analog output's scale (`analog_span_m` None: `analog.span_for(config)`).
 
     The device receives every constant from here; it copies none.
     """
     vehicle = config.vehicle
+    if analog_span_m is None:
+        analog_span_m = span_for(config)
     values = {
         "pitch_rad": config.pitch_rad,
         "reference_wind_mps": config.effective_reference_wind_mps,
         "target_range_m": target_range_m,
         "sample_period_s": sample_period_s,
+        "analog_offset_m": analog_offset_m,
+        "analog_span_m": analog_span_m,
         "mass_kg": vehicle.mass_kg,
         "fuel_mass_kg": vehicle.fuel_mass_kg,
         "burn_time_s": vehicle.burn_time_s,

@@ -26,6 +26,7 @@ from sim import atmosphere as isa
 from sim.flight import MAX_FLIGHT_TIME_S
 
 PROTOCOL_VERSION = 3
+DAC_TOP = 4095  # the highest code of the unit's 12-bit DAC (the analog output of f_m)
 MAX_BODY = 96  # bytes of message body, the largest body below (WIFI)
 FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
 
@@ -219,6 +220,7 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("x_m", "f64"),
         ("y_m", "f64"),
         ("f_m", "f64"),
+        ("dac_code", "u16"),  # what the analog output shows: f_m on the 12-bit DAC
     ),
     MsgType.END: (
         ("samples", "u32"),
@@ -313,6 +315,22 @@ def _parameters() -> tuple[Param, ...]:
             "RM step and sample period",
         ),
     ]
+    rows += [
+        (
+            "analog_offset_m",
+            "m",
+            _interval(bounds.ANALOG_OFFSET_M),
+            0.0,
+            "f_m at the DAC's lowest code (the analog output)",
+        ),
+        (
+            "analog_span_m",
+            "m",
+            _interval(bounds.ANALOG_SPAN_M),
+            20000.0,
+            "f_m across the DAC's codes; the host sends 1.1 × the flight's largest slant range",
+        ),
+    ]
     for name, unit, doc in (
         ("mass_kg", "kg", "mass at launch"),
         ("fuel_mass_kg", "kg", "propellant, < mass_kg (checked at COMMIT)"),
@@ -363,6 +381,7 @@ CONSTANTS = {
     "KEY_BYTES": KEY_BYTES,
     "MAC_BYTES": MAC_BYTES,
     "NONCE_BYTES": NONCE_BYTES,
+    "DAC_TOP": DAC_TOP,
     "SSID_MAX": SSID_MAX,
     "PASSWORD_MIN": PASSWORD_MIN,
     "PASSWORD_MAX": PASSWORD_MAX,
@@ -465,3 +484,14 @@ def request_mac(key: bytes, nonce: bytes, msg_type: int, body_before_mac: bytes)
     """The MAC a paired unit checks on a COMMIT or START from a network link."""
     message = MAC_DOMAIN + nonce + bytes([msg_type]) + body_before_mac
     return hmac.new(key, message, hashlib.sha256).digest()[:MAC_BYTES]
+
+
+def dac_code(f_m: float, offset_m: float, span_m: float) -> int:
+    """The unit's analog output code for f_m, computed as the firmware does: the
+    fraction of the span, scaled, rounded half up, clipped to the DAC's codes."""
+    x = (f_m - offset_m) / span_m * float(DAC_TOP)
+    if not x > 0.0:  # (NaN too)
+        return 0
+    if x >= DAC_TOP:
+        return DAC_TOP
+    return math.floor(x + 0.5)

@@ -24,6 +24,7 @@ class Sample:
     x_m: float
     y_m: float
     f_m: float
+    dac_code: int  # the unit's analog output for f_m (spec.dac_code)
 
 
 @dataclass(frozen=True)
@@ -88,7 +89,7 @@ class ReferenceStream:
             expected += 1
             self._check_length(expected)
             deadline = time.monotonic() + self.timeout_s
-            yield Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m)
+            yield Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m, msg.dac_code)
 
     def poll(self, limit: int = 64) -> list[Sample]:
         """Up to `limit` samples that have arrived, without waiting. Unlike
@@ -109,5 +110,5 @@ class ReferenceStream:
                 self._ended(msg)
             elif msg.type == MsgType.SAMPLE:
                 self._check_length(msg.seq + 1)
-                out.append(Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m))
+                out.append(Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m, msg.dac_code))
         return out

@@ -97,6 +97,20 @@ SAMPLE_PERIOD_S = Bound(
     "correction unit'); 100 ms "
     "is half the fin lag's time constant",
 )
+ANALOG_OFFSET_M = Bound(
+    -100_000.0,
+    100_000.0,
+    "m",
+    "f_m at the unit's analog output's lowest code: within the longest range either way",
+)
+ANALOG_SPAN_M = Bound(
+    0.0,
+    400_000.0,
+    "m",
+    "f_m across the analog output's codes: up to 4 times the longest range (a flight's "
+    "slant range stays below 1.5 times its range)",
+    low_open=True,
+)
 
 # The vehicle.
 MASS_KG = Bound(
@@ -183,6 +197,8 @@ BOUNDS: dict[str, Bound] = {
     "wind_mps": WIND_MPS,
     "range_m": RANGE_M,
     "sample_period_s": SAMPLE_PERIOD_S,
+    "analog_offset_m": ANALOG_OFFSET_M,
+    "analog_span_m": ANALOG_SPAN_M,
     "mass_kg": MASS_KG,
     "fuel_mass_kg": FUEL_MASS_KG,
     "burn_time_s": BURN_TIME_S,

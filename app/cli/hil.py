@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from device.analog import AnalogLink
+from device.analog import AnalogLink, span_for
 from device.client import DeviceClient, DeviceError
 from device.hil import fly_lockstep, fly_realtime, uncorrected
+from device.spec import PARAM_INDEX, PARAMETERS
 from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, FlightConfig, simulate
 
 from ..errors import InputError
@@ -50,9 +51,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--dac-span-m",
-        type=within(100, 200_000, unit="m"),
+        type=within(100, PARAMETERS[PARAM_INDEX["analog_span_m"]].maximum, unit="m"),
         metavar="M",
-        help="f_m over the DAC's codes, with --analog (default: 1.2 x the reference's largest f_m)",
+        help="f_m over the DAC's codes, pushed to the unit, with --analog (default: 1.1 x "
+        "the reference flight's largest slant range, rounded up to 10 m)",
     )
     add_vehicle_option(p)
     add_json_option(p)
@@ -83,9 +85,7 @@ def run_hil(args: argparse.Namespace) -> None:
     if args.analog:
         if args.realtime:
             raise InputError("--analog: with lockstep runs only (not with --realtime)")
-        # f_m is the slant distance: largest near apogee on a steep flight, not at impact
-        span = args.dac_span_m or 1.2 * float(simulate(config, series=True).series.f.max())
-        link = AnalogLink(span_m=span)
+        link = AnalogLink(span_m=args.dac_span_m or span_for(config))
     elif args.dac_span_m is not None:
         raise InputError("--dac-span-m: only with --analog")
     with client:

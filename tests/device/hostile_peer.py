@@ -33,7 +33,9 @@ def random_bytes(rng: random.Random, _n: int) -> bytes:
 def foreign_samples(_rng: random.Random, n: int) -> bytes:
     """Valid SAMPLE frames for request id 0, which a client never sends."""
     return b"".join(
-        protocol.encode(MsgType.SAMPLE, 0, seq=n + i, t_s=0.01 * i, x_m=1.0, y_m=2.0, f_m=3.0)
+        protocol.encode(
+            MsgType.SAMPLE, 0, seq=n + i, t_s=0.01 * i, x_m=1.0, y_m=2.0, f_m=3.0, dac_code=1
+        )
         for i in range(64)
     )
 

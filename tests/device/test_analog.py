@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
 import pytest
 
+from device import spec
 from device.analog import AnalogLink
+from device.client import DeviceClient
 from device.emulator import start_emulator
+from device.params import parameters_for
+from sim import FlightConfig
 
 LINK = AnalogLink(span_m=4095.0, noise_lsb=0.0)  # 1 m per DAC code
 
@@ -74,3 +79,28 @@ def test_the_analog_path_costs_the_corrected_table2_metres_not_more():
         cost = digital["corrected_m"] - analog["corrected_m"]
         assert 1.0 < cost < 20.0, (digital, analog)
         assert analog["uncorrected_m"] == digital["uncorrected_m"]
+
+
+def test_the_dac_code_rule_by_hand():
+    # (f - offset) / span × 4095, rounded half up, clipped
+    assert spec.dac_code(1000.0, 0.0, 4095.0) == 1000
+    assert spec.dac_code(0.5, 0.0, 4095.0) == 1 and spec.dac_code(0.49, 0.0, 4095.0) == 0
+    assert spec.dac_code(2.5, 0.0, 4095.0) == 3  # half up, not to even
+    assert spec.dac_code(500.0, 1000.0, 4095.0) == 0 and spec.dac_code(9e9, 0.0, 1.0) == 4095
+    assert spec.dac_code(math.nan, 0.0, 1.0) == 0
+    assert spec.dac_code(6000.0, 2000.0, 8190.0) == 2000  # 4000 m of 8190 m: half the codes
+
+
+@pytest.mark.parametrize("target", ["host", "qemu"])
+def test_the_units_dac_codes_are_the_hosts(target):
+    """Every SAMPLE's dac_code is spec.dac_code of its f_m with the pushed offset and
+    span (the firmware's analog.h against the Python, on the Cortex-M3 too), clipped
+    where the span is short of the flight."""
+    values = parameters_for(FlightConfig(), analog_offset_m=500.0, analog_span_m=9000.0)
+    with start_emulator(target, "tcp") as emu, DeviceClient(emu.url, timeout_s=2.0) as dev:
+        assert dev.push(values).committed
+        samples = list(dev.stream_reference())
+    codes = [s.dac_code for s in samples]
+    assert codes == [spec.dac_code(s.f_m, 500.0, 9000.0) for s in samples]
+    assert codes[0] == 0 and max(codes) == 4095  # both clips
+    assert len(set(codes)) > 2000  # and the codes between

@@ -16,8 +16,17 @@ from device import protocol
 from device.client import DeviceClient, DeviceRefused, PairingRefused
 from device.emulator import start_emulator
 from device.pairing import KeyFileError, new_key_file, read_key_file
-from device.params import crc_of, parameters_for
-from device.spec import MAC_BYTES, MsgType, Nak, PairStatus, key_id, request_mac
+from device.params import parameters_for
+from device.spec import (
+    MAC_BYTES,
+    PARAMETERS,
+    MsgType,
+    Nak,
+    PairStatus,
+    block_crc32,
+    key_id,
+    request_mac,
+)
 from sim import FlightConfig
 
 from .test_sessions import frames_in
@@ -122,7 +131,7 @@ def test_a_replayed_request_is_refused(paired_record):
     with start_emulator("host", "tcp", pairing=paired_record) as wifi:
         sock, nonce = _session(wifi.url)  # nothing committed: the defaults are staged
         with sock:
-            crc = crc_of(parameters_for(FlightConfig()))  # what a new session stages
+            crc = block_crc32([p.default for p in PARAMETERS])  # what a new session stages
             commit = _signed(MsgType.COMMIT, 7, KEY, nonce, 5, staged_crc32=crc)
             sock.sendall(commit)
             deadline = time.monotonic() + 20

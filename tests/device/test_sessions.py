@@ -295,7 +295,7 @@ def test_an_end_from_the_rms_guard_is_an_error_not_a_landing():
                         protocol.encode(MsgType.START_REPLY, msg.request_id, active_crc32=1,
                                         sample_period_s=0.01)
                         + protocol.encode(MsgType.SAMPLE, msg.request_id, seq=0, t_s=0.0,
-                                          x_m=0.0, y_m=0.0, f_m=0.0)
+                                          x_m=0.0, y_m=0.0, f_m=0.0, dac_code=0)
                         + protocol.encode(MsgType.END, msg.request_id, samples=1,
                                           landing_time_s=0.0, landing_range_m=0.0, status=2)
                     )  # fmt: skip

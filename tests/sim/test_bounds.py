@@ -22,7 +22,13 @@ MODELS = {
 
 
 def test_every_vehicle_launch_and_loop_bound_is_applied_by_a_model():
-    assert set(bounds.BOUNDS) - set(MODELS) == {"range_m", "sample_period_s"}  # app, device
+    # the app's and the device's
+    assert set(bounds.BOUNDS) - set(MODELS) == {
+        "range_m",
+        "sample_period_s",
+        "analog_offset_m",
+        "analog_span_m",
+    }
 
 
 @pytest.mark.parametrize("name", MODELS)

@@ -5,6 +5,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "analog.h"
 #include "cobs.h"
 #include "pairing.h"
 #include "protocol_generated.h"
@@ -63,6 +64,8 @@ class Device {
   void pairing_from(Storage& storage);
   void set_link(LinkKind kind) { link_ = kind; }
   void set_entropy(Entropy entropy) { entropy_ = entropy; }
+  // The board's DAC: each sample's code is put there too (it holds the last one).
+  void set_analog(AnalogOut* out) { analog_ = out; }
   // The link's session ended or a new one began at the transport (a TCP client
   // came or went): drop any partial frame, stop any stream or check.
   void reset_link();
@@ -155,6 +158,7 @@ class Device {
   uint32_t busy_refused_ = 0;
 
   LinkKind link_ = LinkKind::kUsb;
+  AnalogOut* analog_ = nullptr;
   Entropy entropy_ = nullptr;
   Storage* pairing_storage_ = nullptr;
   PairingRecord pairing_;

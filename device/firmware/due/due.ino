@@ -120,7 +120,15 @@ void entropy(uint8_t* out, size_t n) {
   }
 }
 
+// f_m on the DAC0 pin (12 bits, about 1/6 to 5/6 of 3.3 V), for an I/O board as
+// the study's; the scale is pushed (analog_offset_m, analog_span_m).
+class Dac0 : public ocs::AnalogOut {
+ public:
+  void put(uint16_t code) override { analogWrite(DAC0, code); }
+};
+
 PortChannel port;
+Dac0 dac0;
 Bank1Flash bank1;
 ocs::PageRing flash(bank1, Bank1Flash::kRingPages);
 ocs::ChannelSink sink(now_us, static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6));
@@ -140,6 +148,8 @@ void setup() {
   device.set_entropy(entropy);
   device.set_link(ocs::LinkKind::kUsb);  // no WiFi: nothing to pair (PAIR: no_storage)
   device.boot_from(flash);  // the committed set from the flash ring, checked whole
+  analogWriteResolution(12);
+  device.set_analog(&dac0);
 }
 
 void loop() {

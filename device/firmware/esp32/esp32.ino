@@ -112,6 +112,16 @@ class NvsStorage : public ocs::Storage {
 
 void entropy(uint8_t* out, size_t n) { esp_fill_random(out, n); }
 
+#if SOC_DAC_SUPPORTED
+// f_m on GPIO25 (the classic ESP32's 8-bit DAC: the unit's 12-bit code, its top 8
+// bits), as the Due's DAC0 does; chips without a DAC (S3, C3) have no analog output.
+class Gpio25Dac : public ocs::AnalogOut {
+ public:
+  void put(uint16_t code) override { dacWrite(25, static_cast<uint8_t>(code >> 4)); }
+};
+Gpio25Dac dac;
+#endif
+
 WiFiServer server(kPort);
 WifiChannel slots[2];  // the holder and a guest: never more at once
 ocs::ChannelSink sink(now_us, static_cast<uint64_t>(ocs::proto::model::kWriteTimeoutS * 1e6));
@@ -162,6 +172,9 @@ void setup() {
   device.set_link(ocs::LinkKind::kNetwork);  // the unit itself is served on WiFi
   device.boot_from(committed);
   device.pairing_from(pairing);
+#if SOC_DAC_SUPPORTED
+  device.set_analog(&dac);
+#endif
   pairing_seen = device.pairing_changes();
   serve_wifi();
 }

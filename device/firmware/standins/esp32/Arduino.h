@@ -1,11 +1,14 @@
 // Stand-in for arduino-esp32 3.x's Arduino.h: only what esp32/esp32.ino uses.
-// Declarations only (esp32-hal.h, HardwareSerial.h).
+// Declarations only (esp32-hal.h, esp32-hal-dac.h, soc/soc_caps.h, HardwareSerial.h).
 #pragma once
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
 void delay(uint32_t ms);
+
+#define SOC_DAC_SUPPORTED 1  // soc/soc_caps.h of the classic ESP32
+void dacWrite(uint8_t pin, uint8_t value);  // esp32-hal-dac.h
 
 class HardwareSerial {
  public:

@@ -1,12 +1,15 @@
 // Stand-in for ArduinoCore-sam's Arduino.h: only what due/due.ino uses, with the
-// core's signatures (cores/arduino: wiring.h, watchdog.h, Stream.h, UARTClass.h,
+// core's signatures (cores/arduino: wiring.h, wiring_analog.h, variant.h, watchdog.h, Stream.h, UARTClass.h,
 // USB/USBAPI.h, USB/USBDesc.h; system/libsam: pmc.h, trng.h; system/CMSIS:
 // component_uotghs.h, component_efc.h, component_trng.h, sam3x8e.h). Declarations only.
 #pragma once
 #include <stddef.h>
 #include <stdint.h>
 
+static const uint8_t DAC0 = 66;  // variant.h
 extern "C" {
+void analogWriteResolution(int res);
+void analogWrite(uint32_t ulPin, uint32_t ulValue);
 uint32_t micros(void);
 void watchdogEnable(uint32_t timeout);
 void watchdogReset(void);

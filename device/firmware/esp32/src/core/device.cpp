@@ -565,6 +565,8 @@ void Device::emit_sample() {
   s.x_m = rm_.x();
   s.y_m = rm_.y();
   s.f_m = rm_.f_m();
+  s.dac_code = dac_code(s.f_m, active_[proto::kAnalogOffsetM], active_[proto::kAnalogSpanM]);
+  if (analog_ != nullptr) analog_->put(s.dac_code);
   reply(stream_request_, s);
 }
 

@@ -13,7 +13,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 3;
 constexpr size_t kMaxBody = 96;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x4CE444F7u;
+constexpr uint32_t kTableCrc32 = 0x7D2027E4u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -474,18 +474,20 @@ struct WifiReplyMsg {
 
 struct SampleMsg {
   static constexpr MsgType kType = MsgType::kSample;
-  static constexpr size_t kSize = 36;
+  static constexpr size_t kSize = 38;
   uint32_t seq;
   double t_s;
   double x_m;
   double y_m;
   double f_m;
+  uint16_t dac_code;
   void encode(uint8_t* out) const {
     wire::put_u32(out + 0, seq);
     wire::put_f64(out + 4, t_s);
     wire::put_f64(out + 12, x_m);
     wire::put_f64(out + 20, y_m);
     wire::put_f64(out + 28, f_m);
+    wire::put_u16(out + 36, dac_code);
   }
   static bool decode(const uint8_t* in, size_t n, SampleMsg& m) {
     if (n != kSize) return false;
@@ -494,6 +496,7 @@ struct SampleMsg {
     wire::get_f64(in + 12, m.x_m);
     wire::get_f64(in + 20, m.y_m);
     wire::get_f64(in + 28, m.f_m);
+    wire::get_u16(in + 36, m.dac_code);
     return true;
   }
 };
@@ -553,14 +556,16 @@ enum ParamIndex : uint8_t {
   kReferenceWindMps = 1,
   kTargetRangeM = 2,
   kSamplePeriodS = 3,
-  kMassKg = 4,
-  kFuelMassKg = 5,
-  kBurnTimeS = 6,
-  kThrustN = 7,
-  kCaliberM = 8,
-  kLaunchSpeedMps = 9,
-  kDragCoefficient = 10,
-  kParamCount = 11,
+  kAnalogOffsetM = 4,
+  kAnalogSpanM = 5,
+  kMassKg = 6,
+  kFuelMassKg = 7,
+  kBurnTimeS = 8,
+  kThrustN = 9,
+  kCaliberM = 10,
+  kLaunchSpeedMps = 11,
+  kDragCoefficient = 12,
+  kParamCount = 13,
 };
 
 constexpr ParamDef kParams[kParamCount] = {
@@ -568,6 +573,8 @@ constexpr ParamDef kParams[kParamCount] = {
     {"reference_wind_mps", "m/s", -30.0, 30.0, true, true, 10.0},
     {"target_range_m", "m", 0.0, 100000.0, true, true, 0.0},
     {"sample_period_s", "s", 0.001, 0.1, true, true, 0.01},
+    {"analog_offset_m", "m", -100000.0, 100000.0, true, true, 0.0},
+    {"analog_span_m", "m", 0.0, 400000.0, false, true, 20000.0},
     {"mass_kg", "kg", 0.1, 2000.0, true, true, 66.0},
     {"fuel_mass_kg", "kg", 0.0, 2000.0, true, true, 20.5},
     {"burn_time_s", "s", 0.01, 120.0, true, true, 1.67},
@@ -604,6 +611,7 @@ constexpr double kCommitProgressS = 0.1;
 constexpr size_t kKeyBytes = 32;
 constexpr size_t kMacBytes = 16;
 constexpr size_t kNonceBytes = 16;
+constexpr size_t kDacTop = 4095;
 constexpr size_t kSsidMax = 32;
 constexpr size_t kPasswordMin = 8;
 constexpr size_t kPasswordMax = 63;
