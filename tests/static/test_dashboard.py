@@ -8,6 +8,7 @@ import re
 from playwright.sync_api import expect
 
 from device.client import DeviceClient
+from device.spec import PARAMETERS
 from sim import FlightConfig
 
 from .conftest import ARTIFACTS, canvas_has_ink, colour_pixels, fill_launch, shot
@@ -34,13 +35,13 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
 
     page.click("#push")  # a preview first: nothing is written yet
     expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)  # it asks the unit
-    expect(page.locator("#preview-summary")).to_contain_text("changes 11 of 11")
+    expect(page.locator("#preview-summary")).to_contain_text(f"changes {len(PARAMETERS)} of {len(PARAMETERS)}")
     expect(page.locator("#preview-table tbody tr", has_text="pitch_rad")).to_contain_text("30.406°")
     assert api.get("/device").json()["active_crc32"] is None
     page.click("#push-confirm")
     expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
     expect(page.locator("#device-message")).to_contain_text("Not verified yet")
-    expect(page.locator("#readback tbody tr")).to_have_count(11)
+    expect(page.locator("#readback tbody tr")).to_have_count(len(PARAMETERS))
     expect(page.locator("#readback tbody tr", has_text="target_range_m")).to_contain_text("11000")
     expect(page.locator("#unit-state")).to_contain_text("Pushed, not verified")
     expect(page.locator("#config-state")).to_have_text("pushed")
@@ -62,7 +63,7 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
     expect(sheet.locator("#crc")).to_contain_text(pushed_crc)
     expect(sheet.locator("#launch")).to_contain_text("30.406")
     expect(sheet.locator("#unit")).to_contain_text("host-tcp")
-    expect(sheet.locator("#parameters tbody tr")).to_have_count(11)
+    expect(sheet.locator("#parameters tbody tr")).to_have_count(len(PARAMETERS))
     sheet.screenshot(path=str(ARTIFACTS / "launch-record.png"), full_page=True)
     sheet.close()
     shot(page, "dashboard-verified")

@@ -1,4 +1,4 @@
-from device.spec import PROTOCOL_VERSION
+from device.spec import PARAMETERS, PROTOCOL_VERSION
 
 BODY = {"name": "battery A", "range_m": 11_000.0, "wind_mps": 12.0, "correction": True}
 
@@ -76,7 +76,7 @@ def test_the_launch_record_is_for_a_verified_configuration_only(client):
     record = client.get(f"/api/v1/configs/{config['id']}/record").json()
     assert record["config"]["id"] == config["id"] and record["config"]["state"] == "verified"
     assert record["crc32"] == config["derived"]["crc32"]
-    assert abs(record["pitch_deg"] - 30.0) < 5 and len(record["parameters"]) == 11
+    assert abs(record["pitch_deg"] - 30.0) < 5 and len(record["parameters"]) == len(PARAMETERS)
     assert (
         record["unit"]["board"] == "host-tcp"
         and record["unit"]["protocol_version"] == PROTOCOL_VERSION

@@ -170,7 +170,9 @@ def test_push_preview_lists_the_changes_before_writing(client):
     rows = {row["name"]: row for row in preview["parameters"]}
     assert rows["pitch_rad"]["changed"] and rows["pitch_rad"]["write"] == 0.6
     assert rows["pitch_rad"]["holds"] == pytest.approx(a["derived"]["pitch_rad"])
-    assert not rows["mass_kg"]["changed"] and preview["changes"] == 2  # gamma0, target
+    # gamma0, the target, and the analog span (it follows the reference flight)
+    assert rows["analog_span_m"]["changed"] and preview["changes"] == 3
+    assert not rows["mass_kg"]["changed"]
     assert device(client)["active_crc32"] == before
 
 
