@@ -6,7 +6,7 @@ import threading
 from typing import Any
 
 from device.client import DeviceBusy, DeviceClient, DeviceError
-from device.emulator import Emulator, start_emulator
+from device.emulator import Emulator, EmulatorError, start_emulator
 
 
 class DeviceLink:
@@ -32,6 +32,36 @@ class DeviceLink:
     @property
     def emulated(self) -> bool:
         return self._emulator is not None
+
+    def switch(self, url: str | None, wait_s: float) -> str:
+        """Use the unit at `url` from now on (None: a new embedded emulator), once it
+        has answered HELLO (no session: nothing on it stops). Until then, and if it
+        does not answer, the link stays as it was. Returns the old URL."""
+        if not self._lock.acquire(timeout=wait_s):
+            raise DeviceBusy(f"{self.url}: busy with {self.holder or 'other work'}")
+        try:
+            emulator = None
+            if url is None:
+                try:
+                    emulator = start_emulator("host", "tcp")
+                except EmulatorError as exc:
+                    raise DeviceError(f"the embedded emulator did not start: {exc}") from None
+            new_url = emulator.url if emulator else url
+            try:
+                with DeviceClient(new_url, timeout_s=0.5, retries=1, session=False,
+                                  key=self._key) as client:  # fmt: skip
+                    client.hello()
+            except DeviceError:
+                if emulator is not None:
+                    emulator.stop()
+                raise
+            old, old_url = self._emulator, self.url
+            self._emulator, self.url = emulator, new_url
+            if old is not None:
+                old.stop()
+            return old_url
+        finally:
+            self._lock.release()
 
     def call(self, work, wait_s: float | None = None, session: bool = True) -> Any:
         """Run work(client) on a fresh connection; DeviceError propagates. `wait_s`:

@@ -295,6 +295,22 @@ class DeviceStatus(BaseModel):
     seen_at: str | None = Field(description="the last HELLO answer, ISO-8601 UTC")
 
 
+class UnitCandidate(BaseModel):
+    url: str | None = Field(description="null: the embedded emulator")
+    kind: Literal["emulator", "serial", "mdns", "current"]
+    description: str
+    answered: bool = Field(description="it answered HELLO (a listed serial port is not asked)")
+    board: str | None
+    error: str | None
+
+
+class UnitsOut(BaseModel):
+    current: str | None = Field(description="the URL the server uses now")
+    emulated: bool
+    units: list[UnitCandidate]
+    notes: list[str] = Field(description="what was not searched, and why")
+
+
 class ReadbackRow(BaseModel):
     name: str
     unit: str

@@ -158,6 +158,35 @@ class DevicePushIn(_ConfigOrLaunch):
     )
 
 
+# What a unit's URL may be: a TCP unit (the ESP32), a serial device (Linux, macOS),
+# a COM port (Windows). Nothing else: a URL is opened by the server.
+UNIT_URL_PATTERN = (
+    r"^(socket://([A-Za-z0-9][A-Za-z0-9.-]{0,252}|\[[0-9A-Fa-f:.]{2,45}\]):[0-9]{1,5}"
+    r"|/dev/[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*|COM[0-9]{1,3})$"
+)
+
+
+class UnitChoiceIn(_Strict):
+    """The unit the server uses from now on; null: a new embedded emulator."""
+
+    url: str | None = Field(
+        max_length=300,
+        pattern=UNIT_URL_PATTERN,
+        description="socket://HOST:PORT, /dev/ttyACM0, COM3; null for the embedded emulator",
+    )
+
+    @field_validator("url")
+    @classmethod
+    def _port_and_path(cls, url: str | None) -> str | None:
+        if url is None:
+            return None
+        if url.startswith("socket://") and not 1 <= int(url.rsplit(":", 1)[1]) <= 65535:
+            raise ValueError("the port must be in 1..65535")
+        if "/../" in url + "/" or url.endswith("/.."):
+            raise ValueError("a device path without '..'")
+        return url
+
+
 class VerifyIn(_Strict):
     """Empty: verify checks the set the unit holds; it takes no configuration."""
 

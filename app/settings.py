@@ -25,6 +25,9 @@ class Settings(BaseSettings):
         None, description="the unit's pairing key file (mode 600): signs commits and streams"
     )
     viser_port: int = Field(8080, ge=1, le=65535)
+    mdns_s: float = Field(
+        1.5, ge=0, le=10, description="how long GET /device/units listens for mDNS units (0: not)"
+    )
     max_study_flights: int = Field(1_000_000, ge=1, description="largest Monte Carlo study")
     allowed_hosts: list[str] = Field(
         default_factory=list, description="Host names beyond loopback and this machine's"

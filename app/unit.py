@@ -228,6 +228,22 @@ class UnitTracker:
             unit = self._seen(info) if info is not None else state["unit"]
             self.db.set_unit_state(None, unit, reason)
 
+    def switch(self, url: str | None) -> None:
+        """Use another unit: what the server knew of the old one says nothing of it, so
+        the held push is void and nothing is known of the new unit until it answers."""
+        if self.busy is not None:
+            raise Conflict(f"the unit is busy ({self.busy}): switch when it ends")
+        old = self.link.url
+        old_emulated = self.link.emulated
+        self.link.switch(url, wait_s=1.0)
+        was = f"the embedded emulator ({old})" if old_emulated else old
+        now = f"the embedded emulator ({self.link.url})" if url is None else url
+        self.void(f"the server switched to unit {now} (was {was}): push and verify on it")
+        with self._lock:
+            state = self.db.unit_state()
+            self.db.set_unit_state(None, None, state["reason"])  # nothing known of the new one
+        self.silent = None
+
     def void_config(self, config_id: int, reason: str) -> None:
         """A configuration was edited or deleted: its pushes no longer describe it."""
         with self._lock:

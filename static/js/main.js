@@ -5,6 +5,7 @@ import { refreshRuns } from "./runs.js";
 import { initScope } from "./scope.js";
 import { initMonteCarlo, initTable2, resumeStudy } from "./studies.js";
 import { initUnit, refreshDevice } from "./unit.js";
+import { initUnits } from "./units.js";
 
 // (A `?token=` link is turned into an HttpOnly cookie by the server, which then
 // redirects to the clean address: the page never handles the token.)
@@ -52,6 +53,7 @@ function lockButtons() {
 initScope();
 initLaunch();
 initUnit();
+initUnits();
 initTable2();
 initMonteCarlo();
 $("clear-scene").addEventListener("click", () => api("DELETE", "/scene/runs").catch(() => {}));

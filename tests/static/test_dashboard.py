@@ -35,7 +35,9 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
 
     page.click("#push")  # a preview first: nothing is written yet
     expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)  # it asks the unit
-    expect(page.locator("#preview-summary")).to_contain_text(f"changes {len(PARAMETERS)} of {len(PARAMETERS)}")
+    expect(page.locator("#preview-summary")).to_contain_text(
+        f"changes {len(PARAMETERS)} of {len(PARAMETERS)}"
+    )
     expect(page.locator("#preview-table tbody tr", has_text="pitch_rad")).to_contain_text("30.406°")
     assert api.get("/device").json()["active_crc32"] is None
     page.click("#push-confirm")

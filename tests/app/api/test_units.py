@@ -1,0 +1,77 @@
+"""Which unit the server uses: the units it finds, and a switch without a restart
+that voids what the server knew of the old unit."""
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+from app.settings import Settings
+from device.emulator import start_emulator
+
+from .test_device import device, make_config
+
+
+@pytest.fixture
+def client(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/db", device_url=None, mdns_s=0)
+    with TestClient(create_app(settings)) as c:
+        yield c
+
+
+@pytest.fixture
+def other_unit():
+    with start_emulator("host", "tcp") as emu:
+        yield emu.url
+
+
+def test_the_units_list_has_the_emulator_and_says_what_was_not_searched(client):
+    found = client.get("/api/v1/device/units").json()
+    assert found["emulated"] and found["current"].startswith("socket://127.0.0.1:")
+    assert found["units"][0]["kind"] == "emulator" and found["units"][0]["url"] is None
+    assert any("mDNS not searched" in n for n in found["notes"])
+
+
+def test_switching_units_voids_the_verification_and_back(client, other_unit):
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    assert client.post("/api/v1/device/verify", json={}).json()["ok"]
+    emulator_url = device(client)["url"]
+    r = client.put("/api/v1/device/unit", json={"url": other_unit})
+    status = r.json()
+    assert r.status_code == 200 and status["url"] == other_unit and not status["emulated"]
+    assert status["verified"] is False and status["holds"] is None
+    stored = client.get(f"/api/v1/configs/{config['id']}").json()
+    assert stored["state"] == "void" and "switched to unit " + other_unit in stored["void_reason"]
+    listed = client.get("/api/v1/device/units").json()
+    assert listed["current"] == other_unit and not listed["emulated"]
+    assert client.post("/api/v1/device/push", json={"config_id": config["id"]}).json()["committed"]
+    back = client.put("/api/v1/device/unit", json={"url": None}).json()
+    assert back["emulated"] and back["url"] != emulator_url  # a new emulator: keeps nothing
+    assert back["verified"] is False and back["active_crc32"] is None
+
+
+@pytest.mark.parametrize(
+    ("url", "message"),
+    [
+        ("http://127.0.0.1:80", "should match pattern"),
+        ("socket://127.0.0.1:70000", "port must be in 1..65535"),
+        ("/dev/../etc/passwd", "without '..'"),
+        ("", "should match pattern"),
+        ("x" * 400, "at most 300 characters"),
+    ],
+)
+def test_a_bad_unit_url_is_refused_and_the_unit_kept(client, url, message):
+    before = device(client)["url"]
+    r = client.put("/api/v1/device/unit", json={"url": url})
+    assert r.status_code == 422 and message in r.json()["detail"]
+    assert device(client)["url"] == before
+
+
+def test_a_unit_that_does_not_answer_is_not_switched_to(client):
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    before = device(client)
+    r = client.put("/api/v1/device/unit", json={"url": "socket://127.0.0.1:1"})
+    assert r.status_code == 503 and "cannot open socket://127.0.0.1:1" in r.json()["detail"]
+    after = device(client)
+    assert after["url"] == before["url"] and after["holds"] == before["holds"]  # nothing lost
