@@ -266,6 +266,76 @@ struct RamFlash : PageFlash {
   }
 };
 
+// NVS in RAM: a record whose size is not asked for reads as zeros.
+struct RamStorage : Storage {
+  uint8_t data[512] = {};
+  size_t n = 0;
+  bool read(uint8_t* out, size_t k) override {
+    if (n == 0) return false;
+    if (n != k) memset(out, 0, k);
+    else memcpy(out, data, k);
+    return true;
+  }
+  bool write(const uint8_t* in, size_t k) override {
+    memcpy(data, in, k);
+    n = k;
+    return true;
+  }
+};
+
+// The ESP32's USB serial link (Device::serve_setup): PAIR and WIFI taken and kept,
+// reads answered, everything else busy; on the network link PAIR is usb_only.
+void check_setup_link() {
+  RecordingSink wifi_sink, usb;
+  Device dev("test", "setup", wifi_sink);
+  dev.set_link(LinkKind::kNetwork);
+  RamStorage nvs;
+  dev.pairing_from(nvs);
+  check(!dev.pairing().paired, "nothing stored: unpaired");
+  FrameBuffer rx;
+  uint8_t bytes[Device::kMaxEncoded + 2];
+  uint8_t key[32];
+  for (int i = 0; i < 32; ++i) key[i] = static_cast<uint8_t>(i + 1);
+  dev.serve_setup(rx, bytes, frame_bytes(MsgType::kPair, 1, key, sizeof key, bytes), usb);
+  check(usb.last_type == static_cast<uint8_t>(MsgType::kPairReply) &&
+            usb.last_body[0] == static_cast<uint8_t>(proto::PairStatus::kOk),
+        "PAIR over the setup link is answered ok");
+  check(dev.pairing().paired && nvs.n == kPairingRecordSize, "and kept in NVS");
+  uint8_t wifi[proto::WifiMsg::kSize] = {};
+  memcpy(wifi, "OCS field", 9);
+  memcpy(wifi + 32, "short", 5);  // a WPA2 passphrase needs 8
+  dev.serve_setup(rx, bytes, frame_bytes(MsgType::kWifi, 2, wifi, sizeof wifi, bytes), usb);
+  check(usb.last_body[0] == static_cast<uint8_t>(proto::PairStatus::kBadValue) &&
+            !dev.pairing().wifi_set,
+        "a short password is refused and nothing changes");
+  memcpy(wifi + 32, "long enough", 11);
+  dev.serve_setup(rx, bytes, frame_bytes(MsgType::kWifi, 3, wifi, sizeof wifi, bytes), usb);
+  check(usb.last_body[0] == static_cast<uint8_t>(proto::PairStatus::kOk) && dev.pairing().wifi_set &&
+            strcmp(dev.pairing().ssid, "OCS field") == 0 &&
+            strcmp(dev.pairing().password, "long enough") == 0,
+        "WIFI is kept");
+  const StartBody start(proto::StartMode::kFast);
+  dev.serve_setup(rx, bytes, frame_bytes(MsgType::kStart, 4, start.bytes, sizeof start.bytes, bytes),
+                  usb);
+  check(usb.last_type == static_cast<uint8_t>(MsgType::kNak) &&
+            usb.last_body[0] == static_cast<uint8_t>(proto::Nak::kBusy),
+        "the setup link starts no stream");
+  dev.feed(bytes, frame_bytes(MsgType::kPair, 5, key, sizeof key, bytes), 0);
+  check(wifi_sink.last_type == static_cast<uint8_t>(MsgType::kNak) &&
+            wifi_sink.last_body[0] == static_cast<uint8_t>(proto::Nak::kUsbOnly),
+        "PAIR on the network link is usb_only");
+  Device rebooted("test", "setup", wifi_sink);
+  rebooted.pairing_from(nvs);
+  check(rebooted.pairing().paired && rebooted.pairing().key_id() == dev.pairing().key_id() &&
+            rebooted.pairing().wifi_set,
+        "the pairing is read back at boot");
+  nvs.data[10] ^= 1;
+  Device corrupt("test", "setup", wifi_sink);
+  corrupt.pairing_from(nvs);
+  check(!corrupt.pairing().paired && !corrupt.pairing().wifi_set, "a corrupt record is not used");
+  puts("ok the_setup_link_pairs_and_nothing_else");
+}
+
 void check_page_ring() {
   RamFlash flash;
   PageRing ring(flash, 4);
@@ -298,6 +368,7 @@ void check_page_ring() {
 
 int main() {
   check_page_ring();
+  check_setup_link();
 
   uint32_t steps;
   double t;
