@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import Any
 
 from device.client import DeviceBusy, DeviceClient, DeviceError
@@ -33,10 +34,11 @@ class DeviceLink:
     def emulated(self) -> bool:
         return self._emulator is not None
 
-    def switch(self, url: str | None, wait_s: float) -> str:
+    def switch(self, url: str | None, wait_s: float, then: Callable[[], None]) -> None:
         """Use the unit at `url` from now on (None: a new embedded emulator), once it
         has answered HELLO (no session: nothing on it stops). Until then, and if it
-        does not answer, the link stays as it was. Returns the old URL."""
+        does not answer, the link stays as it was. `then()` runs once the link has
+        switched, before anything else may use it (the caller's state follows)."""
         if not self._lock.acquire(timeout=wait_s):
             raise DeviceBusy(f"{self.url}: busy with {self.holder or 'other work'}")
         try:
@@ -55,11 +57,11 @@ class DeviceLink:
                 if emulator is not None:
                     emulator.stop()
                 raise
-            old, old_url = self._emulator, self.url
+            old = self._emulator
             self._emulator, self.url = emulator, new_url
             if old is not None:
                 old.stop()
-            return old_url
+            then()
         finally:
             self._lock.release()
 

@@ -158,11 +158,15 @@ class DevicePushIn(_ConfigOrLaunch):
     )
 
 
-# What a unit's URL may be: a TCP unit (the ESP32), a serial device (Linux, macOS),
-# a COM port (Windows). Nothing else: a URL is opened by the server.
+# What a unit's URL may be: a TCP unit (the ESP32), a serial device by the names
+# serial ports have (Linux: ttyACM, ttyUSB, ttyS, ttyAMA, a pty, /dev/serial/by-*;
+# macOS: cu.* and tty.*), a COM port (Windows). Nothing else: the server opens it,
+# and opening some device files does something (/dev/watchdog reboots the machine).
 UNIT_URL_PATTERN = (
     r"^(socket://([A-Za-z0-9][A-Za-z0-9.-]{0,252}|\[[0-9A-Fa-f:.]{2,45}\]):[0-9]{1,5}"
-    r"|/dev/[A-Za-z0-9._-]+(/[A-Za-z0-9._-]+)*|COM[0-9]{1,3})$"
+    r"|/dev/(tty(ACM|USB|S|AMA)[0-9]{1,3}|pts/[0-9]{1,5}|serial/by-(id|path)/[A-Za-z0-9._:+-]+"
+    r"|(cu|tty)\.[A-Za-z0-9._-]+)"
+    r"|COM[0-9]{1,3})$"
 )
 
 
@@ -182,7 +186,7 @@ class UnitChoiceIn(_Strict):
             return None
         if url.startswith("socket://") and not 1 <= int(url.rsplit(":", 1)[1]) <= 65535:
             raise ValueError("the port must be in 1..65535")
-        if "/../" in url + "/" or url.endswith("/.."):
+        if ".." in url.removeprefix("socket://").split(":")[0].split("/"):
             raise ValueError("a device path without '..'")
         return url
 

@@ -230,19 +230,28 @@ class UnitTracker:
 
     def switch(self, url: str | None) -> None:
         """Use another unit: what the server knew of the old one says nothing of it, so
-        the held push is void and nothing is known of the new unit until it answers."""
+        the held push is void and nothing is known of the new unit until it answers.
+        Conflict (409) when the unit is busy or the new one does not answer: the
+        server then keeps the unit it had."""
+        old = self.link.url
+        was = f"the embedded emulator ({old})" if self.link.emulated else old
+
+        def forget() -> None:  # under the link's lock: no device work sees a mix
+            now = f"the embedded emulator ({self.link.url})" if url is None else url
+            self.void(f"the server switched to unit {now} (was {was}): push and verify on it")
+            with self._lock:
+                state = self.db.unit_state()
+                self.db.set_unit_state(None, None, state["reason"])  # nothing known of it
+            self.silent = None
+
         if self.busy is not None:
             raise Conflict(f"the unit is busy ({self.busy}): switch when it ends")
-        old = self.link.url
-        old_emulated = self.link.emulated
-        self.link.switch(url, wait_s=1.0)
-        was = f"the embedded emulator ({old})" if old_emulated else old
-        now = f"the embedded emulator ({self.link.url})" if url is None else url
-        self.void(f"the server switched to unit {now} (was {was}): push and verify on it")
-        with self._lock:
-            state = self.db.unit_state()
-            self.db.set_unit_state(None, None, state["reason"])  # nothing known of the new one
-        self.silent = None
+        try:
+            self.link.switch(url, wait_s=1.0, then=forget)
+        except DeviceBusy as exc:
+            raise Conflict(f"the unit is busy ({exc}): switch when it ends") from None
+        except DeviceError as exc:
+            raise Conflict(f"{exc}; the server still uses {was}") from None
 
     def void_config(self, config_id: int, reason: str) -> None:
         """A configuration was edited or deleted: its pushes no longer describe it."""
@@ -278,7 +287,12 @@ class UnitTracker:
         held before is restored; it stays verified only if the unit then reports
         exactly its CRC32. Otherwise it is void, with `what` as the reason."""
 
+        url = self.link.url  # the unit this work was asked of
+
         def run(client: DeviceClient) -> Any:
+            if self.link.url != url:
+                raise DeviceBusy(f"the server switched to unit {self.link.url} before {what} "
+                                 f"could start on {url}: nothing was written")  # fmt: skip
             before = self._observed_hello(client)
             held = self.held_push()
             if held is not None and held["void_reason"] is not None:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim import FlightConfig, simulate
+from sim.bounds import ANALOG_SPAN_M
 
 from .spec import DAC_TOP, dac_code
 
@@ -41,7 +42,8 @@ def span_for(config: FlightConfig) -> float:
     reference = FlightConfig(vehicle=config.vehicle, pitch_rad=config.pitch_rad,
                              wind_mps=config.effective_reference_wind_mps)  # fmt: skip
     flight = simulate(reference)
-    return 10.0 * math.ceil(SPAN_MARGIN * math.hypot(flight.range_m, flight.apogee_m) / 10.0)
+    span = 10.0 * math.ceil(SPAN_MARGIN * math.hypot(flight.range_m, flight.apogee_m) / 10.0)
+    return min(span, ANALOG_SPAN_M.high)  # (the bound is above every allowed flight)
 
 
 @dataclass(frozen=True)

@@ -105,10 +105,10 @@ ANALOG_OFFSET_M = Bound(
 )
 ANALOG_SPAN_M = Bound(
     0.0,
-    400_000.0,
+    1_000_000.0,
     "m",
-    "f_m across the analog output's codes: up to 4 times the longest range (a flight's "
-    "slant range stays below 1.5 times its range)",
+    "f_m across the analog output's codes: beyond the slant range of any flight the "
+    "vehicle rules allow (2,300 m/s ideal: about 600 km in vacuum)",
     low_open=True,
 )
 

@@ -56,7 +56,8 @@ def _switch(unit, db, url: str | None) -> DeviceStatus:
 
 @router.put("/unit")
 async def switch(body: UnitChoiceIn, unit: UnitDep, db: DatabaseDep) -> DeviceStatus:
-    """Use another unit from now on, once it answers HELLO (else 503/504 and the
-    server keeps the unit it had). What the server knew of the old unit is void:
-    push and verify on the new one. Not kept across a server restart (OCS_DEVICE_URL)."""
+    """Use another unit from now on, once it answers HELLO (else 409 with the reason,
+    and the server keeps the unit it had; 409 too while a HIL run or self-test runs).
+    What the server knew of the old unit is void: push and verify on the new one. Not
+    kept across a server restart (OCS_DEVICE_URL)."""
     return await unit.run(_switch, unit, db, body.url)

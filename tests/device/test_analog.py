@@ -104,3 +104,19 @@ def test_the_units_dac_codes_are_the_hosts(target):
     assert codes == [spec.dac_code(s.f_m, 500.0, 9000.0) for s in samples]
     assert codes[0] == 0 and max(codes) == 4095  # both clips
     assert len(set(codes)) > 2000  # and the codes between
+
+
+def test_the_span_of_the_fastest_allowed_rocket_is_within_its_bound():
+    """The vehicle rules' corner (ideal Δv near 2,000 m/s, a needle of low drag, a
+    fast launch): its slant range is hundreds of km, and its block is still valid."""
+    from sim import Vehicle
+
+    needle = Vehicle(mass_kg=100, fuel_mass_kg=50, thrust_n=1990 * 50 / math.log(2) / 10,
+                     burn_time_s=10, caliber_m=0.01, drag_coefficient=0.05,
+                     launch_speed_mps=300)  # fmt: skip
+    values = parameters_for(FlightConfig(vehicle=needle, pitch_rad=0.785, wind_mps=0.0))
+    assert (
+        400_000
+        < values["analog_span_m"]
+        <= spec.PARAMETERS[spec.PARAM_INDEX["analog_span_m"]].maximum
+    )

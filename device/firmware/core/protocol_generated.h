@@ -12,7 +12,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 3;
 constexpr size_t kMaxBody = 96;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x7D2027E4u;
+constexpr uint32_t kTableCrc32 = 0x1CC82F84u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -573,7 +573,7 @@ constexpr ParamDef kParams[kParamCount] = {
     {"target_range_m", "m", 0.0, 100000.0, true, true, 0.0},
     {"sample_period_s", "s", 0.001, 0.1, true, true, 0.01},
     {"analog_offset_m", "m", -100000.0, 100000.0, true, true, 0.0},
-    {"analog_span_m", "m", 0.0, 400000.0, false, true, 20000.0},
+    {"analog_span_m", "m", 0.0, 1000000.0, false, true, 20000.0},
     {"mass_kg", "kg", 0.1, 2000.0, true, true, 66.0},
     {"fuel_mass_kg", "kg", 0.0, 2000.0, true, true, 20.5},
     {"burn_time_s", "s", 0.01, 120.0, true, true, 1.67},

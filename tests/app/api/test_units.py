@@ -55,7 +55,9 @@ def test_switching_units_voids_the_verification_and_back(client, other_unit):
     [
         ("http://127.0.0.1:80", "should match pattern"),
         ("socket://127.0.0.1:70000", "port must be in 1..65535"),
-        ("/dev/../etc/passwd", "without '..'"),
+        ("/dev/serial/by-id/..", "without '..'"),
+        ("/dev/watchdog", "should match pattern"),  # opening it reboots the machine
+        ("/dev/sda", "should match pattern"),
         ("", "should match pattern"),
         ("x" * 400, "at most 300 characters"),
     ],
@@ -72,6 +74,7 @@ def test_a_unit_that_does_not_answer_is_not_switched_to(client):
     client.post("/api/v1/device/push", json={"config_id": config["id"]})
     before = device(client)
     r = client.put("/api/v1/device/unit", json={"url": "socket://127.0.0.1:1"})
-    assert r.status_code == 503 and "cannot open socket://127.0.0.1:1" in r.json()["detail"]
+    assert r.status_code == 409 and "cannot open socket://127.0.0.1:1" in r.json()["detail"]
+    assert "the server still uses the embedded emulator" in r.json()["detail"]
     after = device(client)
     assert after["url"] == before["url"] and after["holds"] == before["holds"]  # nothing lost
