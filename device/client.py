@@ -52,6 +52,7 @@ from .spec import (
     StartMode,
     StorageState,
     UnitState,
+    block_bytes,
     request_mac,
 )
 from .stream import ReferenceStream, Sample, StreamEnd
@@ -222,19 +223,19 @@ class DeviceClient:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def _signed(self, msg_type: MsgType, fields: dict) -> dict:
-        """COMMIT's or START's fields with a fresh counter and the MAC over them (zeros
-        without a key: what a USB link or an unpaired unit takes)."""
+    def _signed(self, msg_type: MsgType, fields: dict, block: bytes) -> dict:
+        """COMMIT's or START's fields with a fresh counter and the MAC over them and
+        `block` (zeros without a key: what a USB link or an unpaired unit takes)."""
         self._counter += 1
         fields = {**fields, "counter": self._counter, "mac": _NO_MAC}
         if self._key is not None and self._nonce is not None:
             body = protocol.body_bytes(msg_type, **fields)[:-MAC_BYTES]
-            fields["mac"] = request_mac(self._key, self._nonce, msg_type, body)
+            fields["mac"] = request_mac(self._key, self._nonce, msg_type, body, block)
         return fields
 
-    def _send(self, msg_type: MsgType, **fields) -> int:
+    def _send(self, msg_type: MsgType, *, block: bytes = b"", **fields) -> int:
         if msg_type in SIGNED:
-            fields = self._signed(msg_type, fields)
+            fields = self._signed(msg_type, fields, block)
         request_id = self._next_id
         self._next_id = (self._next_id % 0xFFFF) + 1
         # A leading delimiter too: whatever partial frame the unit holds (a departed
@@ -308,13 +309,18 @@ class DeviceClient:
         return None
 
     def _request(
-        self, msg_type: MsgType, reply: MsgType, tries: set[int] | None = None, **fields
+        self,
+        msg_type: MsgType,
+        reply: MsgType,
+        tries: set[int] | None = None,
+        block: bytes = b"",
+        **fields,
     ) -> protocol.Message:
         """Send, and try again on a new id, until a reply; `tries` collects the ids."""
         overall = time.monotonic() + self.budget_s
         tries = set() if tries is None else tries
         for _ in range(self.retries + 1):
-            tries.add(self._send(msg_type, **fields))
+            tries.add(self._send(msg_type, block=block, **fields))
             deadline = min(time.monotonic() + self.timeout_s, overall)
             if (msg := self._await(msg_type, tries, reply, deadline)) is not None:
                 return msg
@@ -431,11 +437,16 @@ class DeviceClient:
             raise RefusedValue(name, value, status, r.value)
         return r.value
 
-    def commit(self, staged_crc32: int) -> int:
+    def commit(self, staged_crc32: int, values: Mapping[str, float] | None = None) -> int:
         """Activate the staged set if its CRC32 is `staged_crc32`. The unit first flies
         it to check it lands, answering "checking" every COMMIT_PROGRESS_S; each of
         those renews the wait, up to `commit_limit_s` in all. A try whose answers
-        stop is sent again (a check already done, landed or refused, answers at once)."""
+        stop is sent again (a check already done, landed or refused, answers at once).
+        `values`: the staged set by name, which a paired unit's signature covers (with
+        a key they are required)."""
+        if self._key is not None and values is None:
+            raise ValueError("commit: with a pairing key, the staged values are signed: give them")
+        block = block_bytes([values[p.name] for p in PARAMETERS]) if values is not None else b""
         limit = time.monotonic() + self.commit_limit_s
         r = None
         while r is None:
@@ -446,7 +457,7 @@ class DeviceClient:
                 )
             tries: set[int] = set()  # the unit answers the latest; any is this commit's
             r = self._request(
-                MsgType.COMMIT, MsgType.COMMIT_REPLY, tries, staged_crc32=staged_crc32
+                MsgType.COMMIT, MsgType.COMMIT_REPLY, tries, block, staged_crc32=staged_crc32
             )
             while r is not None and CommitStatus(r.status) == CommitStatus.CHECKING:
                 deadline = min(time.monotonic() + self.budget_s, limit)
@@ -487,7 +498,7 @@ class DeviceClient:
         if inexact:
             raise PushFailed(f"read-back differs for {', '.join(inexact)}; nothing committed")
         crc = crc_of(values)
-        active = self.commit(crc)
+        active = self.commit(crc, values)
         info = self.hello()
         return PushResult(readback, active, committed=active == crc == info.active_crc32)
 

@@ -470,8 +470,8 @@ TABLE_CRC32 = zlib.crc32(canonical_definition())
 
 
 def block_crc32(values: list[float]) -> int:
-    """CRC32 of a parameter block: the values in index order, little-endian doubles."""
-    return zlib.crc32(struct.pack(f"<{len(values)}d", *values))
+    """CRC32 of a parameter block (block_bytes)."""
+    return zlib.crc32(block_bytes(values))
 
 
 def key_id(key: bytes) -> int:
@@ -480,9 +480,17 @@ def key_id(key: bytes) -> int:
     return int.from_bytes(digest[:4], "little") or 1
 
 
-def request_mac(key: bytes, nonce: bytes, msg_type: int, body_before_mac: bytes) -> bytes:
-    """The MAC a paired unit checks on a COMMIT or START from a network link."""
-    message = MAC_DOMAIN + nonce + bytes([msg_type]) + body_before_mac
+def block_bytes(values: list[float]) -> bytes:
+    """A parameter block: the values in index order, little-endian doubles."""
+    return struct.pack(f"<{len(values)}d", *values)
+
+
+def request_mac(
+    key: bytes, nonce: bytes, msg_type: int, body_before_mac: bytes, block: bytes = b""
+) -> bytes:
+    """The MAC a paired unit checks on a COMMIT (`block`: the staged block's bytes, which
+    a CRC32 alone does not pin) or a START from a network link."""
+    message = MAC_DOMAIN + nonce + bytes([msg_type]) + body_before_mac + block
     return hmac.new(key, message, hashlib.sha256).digest()[:MAC_BYTES]
 
 

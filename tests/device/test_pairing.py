@@ -23,6 +23,7 @@ from device.spec import (
     MsgType,
     Nak,
     PairStatus,
+    block_bytes,
     block_crc32,
     key_id,
     request_mac,
@@ -99,10 +100,10 @@ def test_a_paired_unit_on_the_network_commits_only_for_the_key(paired_record):
             next(iter(stranger.stream_reference()))
 
 
-def _signed(msg_type, request_id, key, nonce, counter, **fields):
+def _signed(msg_type, request_id, key, nonce, counter, block=b"", **fields):
     fields = {**fields, "counter": counter, "mac": bytes(MAC_BYTES)}
     body = protocol.body_bytes(msg_type, **fields)[:-MAC_BYTES]
-    fields["mac"] = request_mac(key, nonce, msg_type, body)
+    fields["mac"] = request_mac(key, nonce, msg_type, body, block)
     return b"\x00" + protocol.encode(msg_type, request_id, **fields)
 
 
@@ -131,8 +132,20 @@ def test_a_replayed_request_is_refused(paired_record):
     with start_emulator("host", "tcp", pairing=paired_record) as wifi:
         sock, nonce = _session(wifi.url)  # nothing committed: the defaults are staged
         with sock:
-            crc = block_crc32([p.default for p in PARAMETERS])  # what a new session stages
-            commit = _signed(MsgType.COMMIT, 7, KEY, nonce, 5, staged_crc32=crc)
+            defaults = [p.default for p in PARAMETERS]  # what a new session stages
+            crc, block = block_crc32(defaults), block_bytes(defaults)
+            unsigned_block = _signed(MsgType.COMMIT, 6, KEY, nonce, 4, staged_crc32=crc)
+            sock.sendall(unsigned_block)  # the MAC must cover the staged values too
+            (nak,) = _answer(sock, 6)
+            assert nak.type == MsgType.NAK and nak.reason == Nak.UNAUTHENTICATED
+            # The host signs the set it means; someone else staged another one with the
+            # same CRC32 (a CRC is forged in four bytes): the signature does not cover it.
+            meant = block_bytes([CONFIG[p.name] for p in PARAMETERS])
+            forged = _signed(MsgType.COMMIT, 8, KEY, nonce, 5, meant, staged_crc32=crc)
+            sock.sendall(forged)
+            (nak,) = _answer(sock, 8)
+            assert nak.type == MsgType.NAK and nak.reason == Nak.UNAUTHENTICATED
+            commit = _signed(MsgType.COMMIT, 7, KEY, nonce, 6, block, staged_crc32=crc)
             sock.sendall(commit)
             deadline = time.monotonic() + 20
             answers = []
@@ -141,12 +154,12 @@ def test_a_replayed_request_is_refused(paired_record):
             ):
                 answers += _answer(sock, 7, 0.5)
             assert any(m.type == MsgType.COMMIT_REPLY and m.status == 0 for m in answers)
-            sock.sendall(commit)  # the same bytes again: its counter is not above 5
+            sock.sendall(commit)  # the same bytes again: its counter is not above 6
             (nak,) = _answer(sock, 7)
             assert nak.type == MsgType.NAK and nak.reason == Nak.UNAUTHENTICATED
-            start = _signed(MsgType.START, 8, KEY, nonce, 5, mode=1)  # a counter used
+            start = _signed(MsgType.START, 9, KEY, nonce, 6, mode=1)  # a counter used
             sock.sendall(start)
-            (nak,) = _answer(sock, 8)
+            (nak,) = _answer(sock, 9)
             assert nak.type == MsgType.NAK and nak.reason == Nak.UNAUTHENTICATED
         sock, _ = _session(wifi.url)  # another session: the old nonce signs nothing
         with sock:

@@ -100,7 +100,9 @@ class Device {
   proto::PairStatus keep_pairing(const PairingRecord& next);
   // A COMMIT or START from a network link to a paired unit: signed with this
   // session's nonce and a counter above the last one taken.
-  bool authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t counter);
+  // A COMMIT's MAC covers the staged block too (`extra`): a CRC32 can be forged.
+  bool authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t counter,
+                 const uint8_t* extra = nullptr, size_t extra_len = 0);
   void answer_hello(Sink& out, uint16_t req);
   void answer_status(Sink& out, uint16_t req);
   void send(Sink& sink, proto::MsgType type, uint16_t request_id, const uint8_t* body, size_t n);

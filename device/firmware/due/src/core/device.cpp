@@ -56,10 +56,14 @@ static bool accepts(const proto::ParamDef& d, double v) {
   return low && high;
 }
 
-// CRC32 of a parameter block: the values in index order, little-endian doubles.
+// A parameter block's bytes: the values in index order, little-endian doubles.
+static void block_bytes(const double* values, uint8_t (&block)[8 * proto::kParamCount]) {
+  for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, values[i]);
+}
+
 static uint32_t block_crc32(const double* values) {
   uint8_t block[8 * proto::kParamCount];
-  for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, values[i]);
+  block_bytes(values, block);
   return crc32(block, sizeof block);
 }
 
@@ -160,7 +164,8 @@ void Device::answer_wifi(Sink& out, uint16_t req, const uint8_t* body, size_t le
   reply_to(out, req, r);
 }
 
-bool Device::authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t counter) {
+bool Device::authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t counter,
+                       const uint8_t* extra, size_t extra_len) {
   if (link_ != LinkKind::kNetwork || !pairing_.paired) return true;  // USB: physical access
   constexpr size_t kMac = proto::model::kMacBytes;
   bool ok = nonce_valid_ && counter > last_counter_ && len > kMac;
@@ -168,9 +173,10 @@ bool Device::authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t c
     const Bytes parts[] = {{proto::model::kMacDomain, sizeof proto::model::kMacDomain},
                            {nonce_, sizeof nonce_},
                            {&type, 1},
-                           {body, len - kMac}};
+                           {body, len - kMac},
+                           {extra, extra_len}};
     uint8_t mac[Sha256::kDigest];
-    hmac_sha256(pairing_.key, sizeof pairing_.key, parts, 4, mac);
+    hmac_sha256(pairing_.key, sizeof pairing_.key, parts, 5, mac);
     ok = equal_ct(mac, body + len - kMac, kMac);
   }
   if (!ok) {
@@ -421,7 +427,10 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
   using namespace proto;
   CommitMsg m;
   if (!CommitMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, static_cast<uint8_t>(MsgType::kCommit));
-  if (!authentic(static_cast<uint8_t>(MsgType::kCommit), body, len, m.counter)) {
+  uint8_t staged[8 * kParamCount];
+  block_bytes(staged_, staged);
+  if (!authentic(static_cast<uint8_t>(MsgType::kCommit), body, len, m.counter, staged,
+                 sizeof staged)) {
     return nak(req, Nak::kUnauthenticated, static_cast<uint8_t>(MsgType::kCommit));
   }
   CommitReplyMsg r;
