@@ -124,23 +124,32 @@ class UnitTracker:
         except ProtocolMismatch as exc:  # another firmware or table: nothing held is known
             self.void(f"the unit now speaks another protocol or table ({exc})")
             raise
-        # The boot count (units with storage): a unit that restarted and loaded its
-        # stored set reports the same CRC32, so only this tells the restart.
-        boots = client.status().boots or None
+        # A unit that restarted and loaded its stored set reports the same CRC32: its
+        # boot count tells (units with storage), and its session count, which starts
+        # again at every boot (also when the storage failed to count the boot).
+        status = client.status()
         self.silent = None
-        self.observe(info, boots)
+        self.observe(info, status.boots or None, status.sessions)
         return info
 
     # -- matching what the unit reports -----------------------------------------
 
-    def _seen(self, info: DeviceInfo, boots: int | None = None) -> dict[str, Any]:
-        """What the unit reports now; the boot count last seen when not read now."""
+    def _seen(
+        self, info: DeviceInfo, boots: int | None = None, sessions: int | None = None
+    ) -> dict[str, Any]:
+        """What the unit reports now; the counts last seen when not read now."""
         before = self.db.unit_state()["unit"] or {}
-        return {**unit_of(info), "boots": boots if boots is not None else before.get("boots")}
+        return {
+            **unit_of(info),
+            "boots": boots if boots is not None else before.get("boots"),
+            "sessions": sessions if sessions is not None else before.get("sessions"),
+        }
 
-    def observe(self, info: DeviceInfo, boots: int | None = None) -> None:
+    def observe(
+        self, info: DeviceInfo, boots: int | None = None, sessions: int | None = None
+    ) -> None:
         with self._lock:
-            seen = self._seen(info, boots)
+            seen = self._seen(info, boots, sessions)
             state = self.db.unit_state()
             before = state["unit"]
             push = self.db.get_push(state["push_id"]) if state["push_id"] else None
@@ -161,6 +170,12 @@ class UnitTracker:
                     reason = (
                         f"the unit restarted (boot {seen['boots']}; it was at boot "
                         f"{before['boots']}) and loaded its stored set {held}: push and "
+                        "verify it again"
+                    )
+                elif before is not None and (before.get("sessions") or 0) > (seen["sessions"] or 0):
+                    reason = (
+                        f"the unit restarted (its session count went from {before['sessions']} "
+                        f"to {seen['sessions']}) and reports its set {held} again: push and "
                         "verify it again"
                     )
                 elif before is not None and _identity(before) != _identity(seen):

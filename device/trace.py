@@ -7,7 +7,8 @@
 Time in seconds since the link opened, `>` host to unit, `<` unit to host, the
 decoded message with its request id and fields, then the frame's bytes in hex.
 The file is bounded: after MAX_LINES lines it says so and stops (a flooding peer
-cannot fill the disk).
+cannot fill the disk). Secrets never reach it: the key (PAIR) and the WiFi
+password (WIFI) are written as `[redacted]`, and those frames' bytes too.
 """
 
 from __future__ import annotations
@@ -16,8 +17,10 @@ import time
 from typing import TextIO
 
 from .protocol import Message
+from .spec import MsgType
 
 MAX_LINES = 100_000
+SECRETS = {MsgType.PAIR: ("key",), MsgType.WIFI: ("password",)}
 
 
 class Trace:
@@ -36,10 +39,16 @@ class Trace:
             self._out.write(f"{stamp} trace stopped after {self._max} lines\n")
         else:
             what = _describe(msg) if msg is not None else f"bad frame ({error})"
-            self._out.write(f"{stamp} {direction} {what} | {raw.hex(' ')}\n")
+            secret = msg is not None and msg.type in SECRETS
+            shown = f"[{len(raw)} bytes redacted]" if secret else raw.hex(" ")
+            self._out.write(f"{stamp} {direction} {what} | {shown}\n")
         self._out.flush()
 
 
 def _describe(msg: Message) -> str:
-    fields = ", ".join(f"{name}: {value!r}" for name, value in msg.fields.items())
+    hidden = SECRETS.get(msg.type, ())
+    fields = ", ".join(
+        f"{name}: {'[redacted]' if name in hidden else repr(value)}"
+        for name, value in msg.fields.items()
+    )
     return f"{msg.type.name} #{msg.request_id} {{{fields}}}"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import getpass
 import ipaddress
+import os
 import signal
 import sys
 from pathlib import Path
@@ -157,8 +158,9 @@ def _add_port(p: argparse.ArgumentParser) -> None:
 def _client(args: argparse.Namespace, session: bool = True) -> DeviceClient:
     trace = None
     if args.trace is not None:
-        try:  # (closed when the command exits)
-            trace = open(args.trace, "w", encoding="utf-8")  # noqa: SIM115
+        try:  # (closed when the command exits); only its owner reads it, as a key file
+            fd = os.open(args.trace, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+            trace = os.fdopen(fd, "w", encoding="utf-8")
         except OSError as exc:
             raise InputError(f"--trace: cannot write {args.trace}: {exc.strerror}") from None
     try:

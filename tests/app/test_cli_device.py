@@ -136,7 +136,14 @@ def test_pair_over_usb_then_push_over_wifi_only_with_the_key(capsys, tmp_path, m
     usb, url = _emulate("--transport", "pty", "--pairing", str(nvs))
     try:
         pair = ["device", "pair", "--port", url, "--key-file", str(key), "--new-key"]
-        out = run_json(capsys, *pair, "--ssid", "OCS field", "--password-file", str(password))
+        trace = tmp_path / "pair.trace"
+        out = run_json(capsys, *pair, "--ssid", "OCS field", "--password-file", str(password),
+                       "--trace", str(trace))  # fmt: skip
+        dump = trace.read_text()
+        assert " > PAIR #" in dump and " > WIFI #" in dump and "[redacted]" in dump
+        assert key.read_text().strip() not in dump and "correct horse" not in dump
+        assert key.read_text().strip()[:16] not in dump.replace(" ", "")  # nor its bytes
+        assert trace.stat().st_mode & 0o777 == 0o600
         assert out["paired"] and out["wifi_set"] and len(out["key_id"]) == 8
         assert key.stat().st_mode & 0o777 == 0o600
         code = main(["device", "pair", "--port", url, "--key-file", str(key), "--new-key"])

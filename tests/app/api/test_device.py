@@ -355,3 +355,38 @@ def test_a_unit_that_restarts_with_its_stored_set_is_no_longer_verified(tmp_path
         assert status["verified"] is False and "restarted" in status["void_reason"]
         stored = c.get(f"/api/v1/configs/{config['id']}").json()
         assert stored["state"] == "void" and "push and verify it again" in stored["void_reason"]
+
+
+def test_a_restart_is_seen_when_the_units_storage_cannot_count_it(tmp_path):
+    """Its storage's writes fail (FILE.tmp cannot be created): every boot reports the
+    same boot count and, from the record, the same set. The session count, which
+    starts again at every boot, tells."""
+    from device.emulator import _free_port, start_emulator
+
+    port, flash = _free_port(), tmp_path / "flash.bin"
+    url = f"socket://127.0.0.1:{port}"
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/db", device_url=url)
+    with (
+        start_emulator("host", "tcp", port=port, storage=flash),
+        TestClient(create_app(settings)) as c,
+    ):
+        config = make_config(c)
+        c.post("/api/v1/device/push", json={"config_id": config["id"]})
+    (tmp_path / "flash.bin.tmp").mkdir()  # from now on no write lands
+    with (
+        start_emulator("host", "tcp", port=port, storage=flash),
+        TestClient(create_app(settings)) as c,
+    ):
+        assert "restarted (boot 2" in device(c)["void_reason"]  # the boot count still moved
+        c.post("/api/v1/device/push", json={"config_id": config["id"]})
+        assert c.post("/api/v1/device/verify", json={}).json()["ok"]
+        with DeviceClient(url, session=False) as unit:
+            assert unit.status().boots == 2 and unit.status().storage.name == "WRITE_FAILED"
+    with (
+        start_emulator("host", "tcp", port=port, storage=flash),
+        TestClient(create_app(settings)) as c,
+    ):
+        with DeviceClient(url, session=False) as unit:
+            assert unit.status().boots == 2  # the same count as before this restart
+        status = device(c)
+        assert status["verified"] is False and "session count went from" in status["void_reason"]
