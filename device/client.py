@@ -39,6 +39,7 @@ from .errors import (
 )
 from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for
 from .spec import (
+    KEY_BYTES,
     MAC_BYTES,
     PARAM_INDEX,
     PARAMETERS,
@@ -410,6 +411,8 @@ class DeviceClient:
     def pair(self, key: bytes) -> int:
         """Set the unit's pairing key (over its USB serial port only); returns its id.
         PairingRefused if the unit did not keep it."""
+        if len(key) != KEY_BYTES:
+            raise ValueError(f"key: {KEY_BYTES} bytes, got {len(key)}")
         r = self._request(MsgType.PAIR, MsgType.PAIR_REPLY, key=key)
         if PairStatus(r.status) != PairStatus.OK:
             raise PairingRefused("pairing key", PairStatus(r.status))

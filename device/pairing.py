@@ -22,21 +22,27 @@ class KeyFileError(ValueError):
     """A key file that cannot be used; the message names the file and the fix."""
 
 
-def read_key_file(path: str | os.PathLike) -> bytes:
-    path = Path(path)
+def _read_private(path: Path, what: str) -> str:
+    """The text of a file only its owner may read (checked on the open file)."""
     try:
-        mode = path.stat().st_mode
-        text = path.read_text(encoding="ascii", errors="strict")
+        with open(path, encoding="ascii", errors="strict") as f:
+            mode = os.fstat(f.fileno()).st_mode
+            text = f.read(4096)
     except FileNotFoundError:
-        raise KeyFileError(f"key file {path}: no such file") from None
+        raise KeyFileError(f"{what} {path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise KeyFileError(f"key file {path}: cannot be read ({exc})") from None
+        raise KeyFileError(f"{what} {path}: cannot be read ({exc})") from None
     if os.name == "posix" and mode & (stat.S_IRWXG | stat.S_IRWXO):
         raise KeyFileError(
-            f"key file {path}: readable by others (mode {stat.S_IMODE(mode):o}); "
+            f"{what} {path}: readable by others (mode {stat.S_IMODE(mode):o}); "
             f"run `chmod 600 {path}`"
         )
-    digits = text.strip()
+    return text
+
+
+def read_key_file(path: str | os.PathLike) -> bytes:
+    path = Path(path)
+    digits = _read_private(path, "key file").strip()
     try:
         key = bytes.fromhex(digits)
     except ValueError:
@@ -46,6 +52,11 @@ def read_key_file(path: str | os.PathLike) -> bytes:
     if not any(key):
         raise KeyFileError(f"key file {path}: an all-zero key is not a key")
     return key
+
+
+def read_secret_line(path: str | os.PathLike) -> str:
+    """The first line of a file only its owner may read (a WiFi password)."""
+    return _read_private(Path(path), "file").split("\n", 1)[0].rstrip("\r")
 
 
 def new_key_file(path: str | os.PathLike) -> bytes:

@@ -13,7 +13,7 @@ from pathlib import Path
 from device.client import DeviceClient, DeviceError
 from device.discovery import MDNS_LISTEN_S, mdns_candidates, probe, serial_candidates
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
-from device.pairing import KeyFileError, key_label, new_key_file, read_key_file
+from device.pairing import KeyFileError, key_label, new_key_file, read_key_file, read_secret_line
 from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS, StorageState
 from device.verification import TOLERANCE_M, compare_active, self_test
@@ -155,7 +155,7 @@ def _add_port(p: argparse.ArgumentParser) -> None:
     add_key_option(p)
 
 
-def _client(args: argparse.Namespace, session: bool = True) -> DeviceClient:
+def _client(args: argparse.Namespace, session: bool = True, timeout_s: float = 0.3) -> DeviceClient:
     trace = None
     if args.trace is not None:
         try:  # (closed when the command exits); only its owner reads it, as a key file
@@ -164,7 +164,9 @@ def _client(args: argparse.Namespace, session: bool = True) -> DeviceClient:
         except OSError as exc:
             raise InputError(f"--trace: cannot write {args.trace}: {exc.strerror}") from None
     try:
-        return DeviceClient(args.port, trace=trace, session=session, key=key_from(args))
+        return DeviceClient(
+            args.port, trace=trace, session=session, key=key_from(args), timeout_s=timeout_s
+        )
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
 
@@ -252,10 +254,9 @@ def run_info(args: argparse.Namespace) -> None:
 def _wifi_password(args: argparse.Namespace) -> str:
     if args.password_file is not None:
         try:
-            with open(args.password_file, encoding="utf-8") as f:
-                return f.readline().rstrip("\r\n")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"--password-file: cannot read {args.password_file}: {exc}") from None
+            return read_secret_line(args.password_file)
+        except KeyFileError as exc:
+            raise InputError(f"--password-file: {exc}") from None
     if not sys.stdin.isatty():
         raise InputError("--password-file: needed with --ssid when no terminal can ask for it")
     return getpass.getpass(f"WiFi password for {args.ssid!r}: ")
@@ -279,7 +280,9 @@ def run_pair(args: argparse.Namespace) -> None:
         key = new_key_file(args.key_file) if args.new_key else read_key_file(args.key_file)
     except KeyFileError as exc:
         raise InputError(f"--key-file: {exc}") from None
-    with _client(args, session=False) as dev:
+    # Opening an ESP32 board's serial port resets it on most boards (DTR/RTS), and it
+    # boots for about a second, printing its ROM's text: a longer wait for HELLO.
+    with _client(args, session=False, timeout_s=1.0) as dev:
         dev.hello()
         key_id = dev.pair(key)
         if password is not None:
@@ -291,7 +294,7 @@ def run_pair(args: argparse.Namespace) -> None:
         return
     print(f"paired: key {key_label(key_id)} (from {args.key_file})")
     if password is not None:
-        print(f"access point {args.ssid!r} set: the unit serves it after a reset")
+        print(f"access point {args.ssid!r} set: the unit serves it now (on an ESP32)")
 
 
 def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:

@@ -133,6 +133,7 @@ def test_pair_over_usb_then_push_over_wifi_only_with_the_key(capsys, tmp_path, m
     nvs, key = tmp_path / "nvs.bin", tmp_path / "unit.key"
     password = tmp_path / "wifi.txt"
     password.write_text("correct horse battery\n")
+    password.chmod(0o600)
     usb, url = _emulate("--transport", "pty", "--pairing", str(nvs))
     try:
         pair = ["device", "pair", "--port", url, "--key-file", str(key), "--new-key"]

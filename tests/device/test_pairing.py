@@ -14,7 +14,7 @@ import pytest
 
 from device import protocol
 from device.client import DeviceClient, DeviceRefused, PairingRefused
-from device.emulator import start_emulator
+from device.emulator import EmulatorError, start_emulator
 from device.pairing import KeyFileError, new_key_file, read_key_file
 from device.params import parameters_for
 from device.spec import (
@@ -203,3 +203,12 @@ def test_key_files(tmp_path):
             read_key_file(path)
     with pytest.raises(KeyFileError, match="no such file"):
         read_key_file(tmp_path / "none.key")
+
+
+def test_a_corrupt_pairing_record_stops_the_host_build(paired_record):
+    """Not silently unpaired: an unpaired network unit takes unsigned commits."""
+    data = bytearray(paired_record.read_bytes())
+    data[10] ^= 1
+    paired_record.write_bytes(bytes(data))
+    with pytest.raises(EmulatorError, match="not a pairing record"):
+        start_emulator("host", "tcp", pairing=paired_record)

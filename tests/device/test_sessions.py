@@ -6,6 +6,8 @@ busy, an idle one is closed, and sets that cannot fly never become active."""
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import hmac
 import itertools
 import json
 import socket
@@ -94,6 +96,14 @@ def test_the_firmware_guards():
                   "the_page_ring_keeps_the_newest_whole_record",
                   "the_setup_link_pairs_and_nothing_else"):  # fmt: skip
         assert f"ok {check}" in run.stdout, run.stdout
+    # The firmware's SHA-256 and HMAC (the pairing's) against Python's.
+    lines = dict(line.rsplit(" ", 1) for line in run.stdout.splitlines() if " " in line)
+    data = bytes((i * 7 + 1) & 0xFF for i in range(100))
+    for n in (0, 55, 56, 63, 64, 65, 100):
+        assert lines[f"sha256 {n}"] == hashlib.sha256(data[:n]).hexdigest(), n
+    message = b"what do ya want for nothing?"
+    assert lines["hmac short"] == hmac.new(b"Jefe", message, hashlib.sha256).hexdigest()
+    assert lines["hmac long"] == hmac.new(b"\xaa" * 131, message, hashlib.sha256).hexdigest()
 
 
 @pytest.mark.parametrize("target", ["host", "qemu"])

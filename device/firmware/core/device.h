@@ -60,8 +60,10 @@ class Device {
   // whole, else discarded), and count this boot. Without it the unit keeps nothing.
   void boot_from(Storage& storage);
   // At boot: the pairing record (key, access point) from its own storage. Without it
-  // the unit is unpaired and PAIR / WIFI answer no_storage.
-  void pairing_from(Storage& storage);
+  // the unit is unpaired and PAIR / WIFI answer no_storage. False: something is
+  // stored that is not a record (the unit is then unpaired; a board with WiFi
+  // starts no access point, the host build refuses to start).
+  bool pairing_from(Storage& storage);
   void set_link(LinkKind kind) { link_ = kind; }
   void set_entropy(Entropy entropy) { entropy_ = entropy; }
   // The board's DAC: each sample's code is put there too (it holds the last one).

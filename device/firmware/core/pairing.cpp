@@ -42,7 +42,7 @@ bool PairingRecord::decode(const uint8_t (&in)[kPairingRecordSize]) {
   memset(password, 0, sizeof password);
   memcpy(ssid, p, m::kSsidMax), p += m::kSsidMax;
   memcpy(password, p, m::kPasswordMax);
-  // A record with a rule broken is not used as it stands: unpaired, no access point.
+  // Access point settings that break a rule are not used: no access point (the key is).
   if (wifi_set && !(valid_ssid(ssid, m::kSsidMax) && valid_password(password, m::kPasswordMax))) {
     wifi_set = false;
   }

@@ -73,7 +73,15 @@ void Sha256::finish(uint8_t (&digest)[kDigest]) {
 void hmac_sha256(const uint8_t* key, size_t key_len, const Bytes* parts, size_t count,
                  uint8_t (&mac)[Sha256::kDigest]) {
   uint8_t pad[Sha256::kBlock] = {};
-  memcpy(pad, key, key_len <= sizeof pad ? key_len : sizeof pad);
+  if (key_len > sizeof pad) {  // RFC 2104: a key longer than a block is hashed first
+    Sha256 h;
+    h.update(key, key_len);
+    uint8_t digest[Sha256::kDigest];
+    h.finish(digest);
+    memcpy(pad, digest, sizeof digest);
+  } else {
+    memcpy(pad, key, key_len);
+  }
   for (uint8_t& b : pad) b ^= 0x36;
   Sha256 inner;
   inner.update(pad, sizeof pad);

@@ -23,7 +23,7 @@ class Sha256 {
   uint64_t total_ = 0;  // bytes hashed
 };
 
-// HMAC-SHA256 of the concatenation of `parts` under `key` (at most 64 bytes).
+// HMAC-SHA256 of the concatenation of `parts` under `key` (any length, RFC 2104).
 struct Bytes {
   const uint8_t* data;
   size_t n;

@@ -147,6 +147,7 @@ void serve_wifi() {
     WiFi.softAPdisconnect(true);
     serving = false;
   }
+  WiFi.persistent(false);  // the password stays in our record, not copied to the core's
   if (!p.paired || !p.wifi_set || !WiFi.softAP(p.ssid, p.password)) return;
   server.begin();
   server.setNoDelay(true);

@@ -229,7 +229,12 @@ int main(int argc, char** argv) {
   dev.set_entropy(entropy);
   dev.set_link(pty ? ocs::LinkKind::kUsb : ocs::LinkKind::kNetwork);
   if (storage.path) dev.boot_from(storage);
-  if (pairing.path) dev.pairing_from(pairing);
+  if (pairing.path && !dev.pairing_from(pairing)) {
+    // Not silently unpaired: on --tcp that would take unsigned commits.
+    fprintf(stderr, "--pairing %s: not a pairing record (corrupt, or another format)\n",
+            pairing.path);
+    return 2;
+  }
   if (pty) return run_pty(dev, sink);
   const double idle_s = argc == 4 ? atof(argv[3]) : ocs::proto::model::kIdleTimeoutS;
   if (!(idle_s > 0)) return fprintf(stderr, "IDLE_S: a number of seconds > 0\n"), 2;

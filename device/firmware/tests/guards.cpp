@@ -14,6 +14,7 @@
 #include "../core/device.h"
 #include "../core/link.h"
 #include "../core/page_ring.h"
+#include "../core/sha256.h"
 
 namespace ocs {
 
@@ -336,6 +337,40 @@ void check_setup_link() {
   puts("ok the_setup_link_pairs_and_nothing_else");
 }
 
+void print_hex(const char* label, const uint8_t (&digest)[Sha256::kDigest]) {
+  printf("%s ", label);
+  for (uint8_t b : digest) printf("%02x", b);
+  printf("\n");
+}
+
+// Digests for the Python test to compare with hashlib/hmac: around the padding's
+// block boundaries, split updates, a short and a longer-than-a-block HMAC key.
+void print_digests() {
+  uint8_t data[100];
+  for (int i = 0; i < 100; ++i) data[i] = static_cast<uint8_t>(i * 7 + 1);
+  const size_t lengths[] = {0, 55, 56, 63, 64, 65, 100};
+  for (size_t n : lengths) {
+    Sha256 h;
+    h.update(data, n / 3);  // in three pieces
+    h.update(data + n / 3, n / 3);
+    h.update(data + 2 * (n / 3), n - 2 * (n / 3));
+    uint8_t digest[Sha256::kDigest];
+    h.finish(digest);
+    char label[32];
+    snprintf(label, sizeof label, "sha256 %zu", n);
+    print_hex(label, digest);
+  }
+  const char* jefe = "what do ya want for nothing?";
+  const Bytes message[] = {{reinterpret_cast<const uint8_t*>(jefe), strlen(jefe)}};
+  uint8_t mac[Sha256::kDigest];
+  hmac_sha256(reinterpret_cast<const uint8_t*>("Jefe"), 4, message, 1, mac);
+  print_hex("hmac short", mac);
+  uint8_t long_key[131];
+  memset(long_key, 0xAA, sizeof long_key);
+  hmac_sha256(long_key, sizeof long_key, message, 1, mac);
+  print_hex("hmac long", mac);
+}
+
 void check_page_ring() {
   RamFlash flash;
   PageRing ring(flash, 4);
@@ -367,6 +402,7 @@ void check_page_ring() {
 }  // namespace
 
 int main() {
+  print_digests();
   check_page_ring();
   check_setup_link();
 

@@ -36,5 +36,6 @@ class WiFiClass {
   bool softAP(const char* ssid, const char* passphrase = nullptr, int channel = 1,
               int ssid_hidden = 0, int max_connection = 4, bool ftm_responder = false);
   bool softAPdisconnect(bool wifioff = false);
+  void persistent(bool persistent);
 };
 extern WiFiClass WiFi;

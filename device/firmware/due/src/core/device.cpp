@@ -109,11 +109,14 @@ void Device::store() {
                    : configured_ ? proto::StorageState::kStored : proto::StorageState::kEmpty;
 }
 
-void Device::pairing_from(Storage& storage) {
+bool Device::pairing_from(Storage& storage) {
   pairing_storage_ = &storage;
   uint8_t bytes[kPairingRecordSize];
   PairingRecord record;
-  if (storage.read(bytes, sizeof bytes) && record.decode(bytes)) pairing_ = record;
+  if (!storage.read(bytes, sizeof bytes)) return true;  // nothing stored: unpaired
+  if (!record.decode(bytes)) return false;
+  pairing_ = record;
+  return true;
 }
 
 proto::PairStatus Device::keep_pairing(const PairingRecord& next) {
