@@ -13,6 +13,8 @@ an earlier try) are discarded.
 
 from __future__ import annotations
 
+import hmac
+import secrets
 import struct
 import time
 from collections import deque
@@ -36,14 +38,17 @@ from .errors import (
     PushFailed,
     RefusedValue,
     SequenceGap,
+    Unauthentic,
 )
 from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for
 from .spec import (
     KEY_BYTES,
     MAC_BYTES,
+    NONCE_BYTES,
     PARAM_INDEX,
     PARAMETERS,
     PROTOCOL_VERSION,
+    SIGNED_REPLIES,
     TABLE_CRC32,
     CommitStatus,
     MsgType,
@@ -54,6 +59,7 @@ from .spec import (
     StorageState,
     UnitState,
     block_bytes,
+    reply_mac,
     request_mac,
 )
 from .stream import ReferenceStream, Sample, StreamEnd
@@ -79,6 +85,7 @@ __all__ = [
     "SequenceGap",
     "SessionStart",
     "StreamEnd",
+    "Unauthentic",
     "UnitStatus",
 ]
 
@@ -200,7 +207,10 @@ class DeviceClient:
         self.commit_limit_s = commit_limit_s
         self._key = key
         self._nonce: bytes | None = None  # this session's, from SESSION_REPLY
+        self._host_nonce: bytes | None = None  # ours, sent with SESSION
+        self._status_nonce = bytes(NONCE_BYTES)  # the last STATUS's
         self._counter = 0  # of signed requests in this session: each try its own
+        self._forged = 0  # replies that failed their signature (while checking)
         try:
             self._link: Link = SerialLink(port) if port is not None else open_link(url)
         except LinkError as exc:
@@ -223,6 +233,31 @@ class DeviceClient:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+    @property
+    def checking(self) -> bool:
+        """Replies must be signed by the paired unit: a key, on a network link (where
+        anyone on the WiFi can answer). On a USB link the cable is the unit."""
+        return self._key is not None and isinstance(self._link, TcpLink)
+
+    def authentic(self, msg: protocol.Message, extra: bytes = b"") -> bool:
+        """A reply the paired unit signs is signed with the key (always True when not
+        checking, and for replies that are not signed)."""
+        if not self.checking or msg.type not in SIGNED_REPLIES:
+            return True
+        if msg.type == MsgType.STATUS_REPLY:
+            host, unit = self._status_nonce, bytes(NONCE_BYTES)
+        else:
+            host = self._host_nonce
+            unit = msg.nonce if msg.type == MsgType.SESSION_REPLY else self._nonce
+        if host is None or unit is None:
+            return False
+        body = protocol.body_bytes(msg.type, **msg.fields)[:-MAC_BYTES]
+        expected = reply_mac(self._key, host, unit, msg.type, msg.request_id, body, extra)
+        if hmac.compare_digest(expected, msg.mac):
+            return True
+        self._forged += 1
+        return False
 
     def _signed(self, msg_type: MsgType, fields: dict, block: bytes) -> dict:
         """COMMIT's or START's fields with a fresh counter and the MAC over them and
@@ -305,8 +340,8 @@ class DeviceClient:
                 continue  # an answer to another request, or a stray sample
             if msg.type == MsgType.NAK:
                 raise DeviceRefused(request, Nak(msg.reason))
-            if msg.type == reply:
-                return msg
+            if msg.type == reply and self.authentic(msg):
+                return msg  # (a forged one is dropped: the unit's own may still come)
         return None
 
     def _request(
@@ -327,6 +362,11 @@ class DeviceClient:
                 return msg
             if time.monotonic() >= overall:
                 break
+        if self._forged:
+            raise Unauthentic(
+                f"{self.url}: {self._forged} answer(s) to {msg_type.name} were not signed with "
+                "the pairing key: another device answers, or they were altered on the way"
+            )
         raise DeviceTimeout(
             f"{self.url}: no answer to {msg_type.name} within {self.budget_s:g} s "
             f"({self.retries + 1} tries)"
@@ -340,7 +380,9 @@ class DeviceClient:
         while True:
             self._link.discard_input()  # bytes a departed program left unread on the port
             try:
-                r = self._request(MsgType.SESSION, MsgType.SESSION_REPLY)
+                self._host_nonce = secrets.token_bytes(NONCE_BYTES)
+                r = self._request(MsgType.SESSION, MsgType.SESSION_REPLY,
+                                  host_nonce=self._host_nonce)  # fmt: skip
                 self._nonce, self._counter = r.nonce, 0
                 return SessionStart(bool(r.was_streaming), r.stopped_samples, r.sessions)
             except DeviceRefused as exc:
@@ -387,10 +429,18 @@ class DeviceClient:
                 f"0x{info.table_crc32:08X}; this host speaks {PROTOCOL_VERSION} with "
                 f"0x{TABLE_CRC32:08X} (rebuild the firmware from this checkout)"
             )
+        if self.checking:  # HELLO is unsigned (its layout is every version's): STATUS is
+            status = self.status()
+            if (status.configured, status.active_crc32) != (info.configured, info.active_crc32):
+                raise Unauthentic(
+                    f"{self.url}: HELLO says active CRC32 0x{info.active_crc32:08X}, the "
+                    f"unit's signed STATUS 0x{status.active_crc32:08X}: altered on the way"
+                )
         return info
 
     def status(self) -> UnitStatus:
-        r = self._request(MsgType.STATUS, MsgType.STATUS_REPLY)
+        self._status_nonce = secrets.token_bytes(NONCE_BYTES)  # what its signature covers
+        r = self._request(MsgType.STATUS, MsgType.STATUS_REPLY, nonce=self._status_nonce)
         return UnitStatus(
             configured=bool(r.configured),
             active_crc32=r.active_crc32,

@@ -148,7 +148,7 @@ def render() -> str:
         else f"constexpr double k{_camel(n)} = {_double(v)};"
         for n, v in spec.CONSTANTS.items()
     ]
-    for name in ("MAC_DOMAIN", "KEY_ID_DOMAIN"):
+    for name in ("MAC_DOMAIN", "KEY_ID_DOMAIN", "REPLY_DOMAIN"):
         data = getattr(spec, name)
         out.append(f"constexpr uint8_t k{_camel(name)}[{len(data)}] = {_byte_string(data)};")
     out.append(

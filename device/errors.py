@@ -120,6 +120,11 @@ class SequenceGap(DeviceError):
     pass
 
 
+class Unauthentic(DeviceError):
+    """With a pairing key on a network link: a reply the paired unit would have signed
+    was not signed with the key — another device answers, or the bytes were altered."""
+
+
 class PushFailed(DeviceError):
     """The unit answered, but the block did not become active as sent."""
 

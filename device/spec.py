@@ -47,6 +47,7 @@ KEY_BYTES = 32
 MAC_BYTES = 16
 NONCE_BYTES = 16
 MAC_DOMAIN = b"ocs-bench mac 1\x00"
+REPLY_DOMAIN = b"ocs-bench reply 1\x00"  # the unit's signed replies (see PROTOCOL.md)
 KEY_ID_DOMAIN = b"ocs-bench key id 1\x00"
 SSID_MAX = 32  # bytes, as 802.11 allows
 PASSWORD_MIN, PASSWORD_MAX = 8, 63  # WPA2 passphrase: printable ASCII
@@ -181,19 +182,21 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
     MsgType.PARAM_VALUE: (("index", "u8"), ("status", "u8"), ("value", "f64")),
     # counter and mac: the pairing's (see PROTOCOL.md); zeros where no key is needed.
     MsgType.COMMIT: (("staged_crc32", "u32"), ("counter", "u32"), ("mac", "b16")),
-    MsgType.COMMIT_REPLY: (("status", "u8"), ("active_crc32", "u32")),
+    # mac on a reply: the paired unit's signature (zeros when unpaired), see PROTOCOL.md.
+    MsgType.COMMIT_REPLY: (("status", "u8"), ("active_crc32", "u32"), ("mac", "b16")),
     MsgType.START: (("mode", "u8"), ("counter", "u32"), ("mac", "b16")),
-    MsgType.START_REPLY: (("active_crc32", "u32"), ("sample_period_s", "f64")),
+    MsgType.START_REPLY: (("active_crc32", "u32"), ("sample_period_s", "f64"), ("mac", "b16")),
     MsgType.STOP: (),
     MsgType.STOP_REPLY: (("samples_sent", "u32"),),
-    MsgType.SESSION: (),
+    MsgType.SESSION: (("host_nonce", "b16"),),  # the host's: what the unit's replies cover
     MsgType.SESSION_REPLY: (
         ("stopped_samples", "u32"),  # samples of a stream this session start ended
         ("was_streaming", "u8"),
         ("sessions", "u32"),  # session starts since boot, this one included
         ("nonce", "b16"),  # this session's: what COMMIT's and START's MAC covers
+        ("mac", "b16"),
     ),
-    MsgType.STATUS: (),
+    MsgType.STATUS: (("nonce", "b16"),),  # the host's: what the reply's mac covers
     MsgType.STATUS_REPLY: (
         ("configured", "u8"),
         ("active_crc32", "u32"),
@@ -209,6 +212,7 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("key_id", "u32"),  # of the key (0: none), to tell which key without showing it
         ("wifi_set", "u8"),  # an access point name and password are set
         ("auth_refused", "u32"),  # COMMIT or START refused for a missing or wrong MAC
+        ("mac", "b16"),
     ),
     MsgType.PAIR: (("key", "b32"),),
     MsgType.PAIR_REPLY: (("status", "u8"), ("key_id", "u32")),
@@ -227,6 +231,7 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("landing_time_s", "f64"),
         ("landing_range_m", "f64"),
         ("status", "u8"),  # EndStatus
+        ("mac", "b16"),  # covers the stream's samples too (their SHA-256)
     ),
     MsgType.NAK: (("reason", "u8"), ("rejected_type", "u8")),
 }
@@ -462,7 +467,7 @@ def canonical_definition() -> bytes:
     for name, value in CONSTANTS.items():
         lines.append(f"const {name} {value!r}")
     lines.append("density_fit " + " ".join(repr(c) for c in DENSITY_POLYNOMIAL))
-    lines.append(f"mac {MAC_DOMAIN.hex()} {KEY_ID_DOMAIN.hex()}")
+    lines.append(f"mac {MAC_DOMAIN.hex()} {KEY_ID_DOMAIN.hex()} {REPLY_DOMAIN.hex()}")
     return "\n".join(lines).encode()
 
 
@@ -503,3 +508,30 @@ def dac_code(f_m: float, offset_m: float, span_m: float) -> int:
     if x >= DAC_TOP:
         return DAC_TOP
     return math.floor(x + 0.5)
+
+
+# The replies a paired unit signs, and what they are signed over (see reply_mac).
+SIGNED_REPLIES = (
+    MsgType.SESSION_REPLY,
+    MsgType.COMMIT_REPLY,
+    MsgType.START_REPLY,
+    MsgType.END,
+    MsgType.STATUS_REPLY,
+)
+
+
+def reply_mac(
+    key: bytes,
+    host_nonce: bytes,
+    unit_nonce: bytes,
+    msg_type: int,
+    request_id: int,
+    body_before_mac: bytes,
+    extra: bytes = b"",
+) -> bytes:
+    """A paired unit's signature of a reply: the host's nonce (SESSION's, or STATUS's
+    own), the session's nonce (zeros for STATUS), the type, the request id, the body,
+    and for END the SHA-256 of the stream's SAMPLE bodies."""
+    message = (REPLY_DOMAIN + host_nonce + unit_nonce + bytes([msg_type])
+               + struct.pack("<H", request_id) + body_before_mac + extra)  # fmt: skip
+    return hmac.new(key, message, hashlib.sha256).digest()[:MAC_BYTES]

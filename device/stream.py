@@ -3,6 +3,7 @@ started it, with the waits and length bounds a stream has."""
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from collections.abc import Iterator
@@ -10,7 +11,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from . import protocol
-from .errors import DeviceTimeout, FlightFailed, SequenceGap
+from .errors import DeviceTimeout, FlightFailed, SequenceGap, Unauthentic
 from .spec import MAX_FLIGHT_TIME_S, EndStatus, MsgType
 
 if TYPE_CHECKING:
@@ -48,8 +49,17 @@ class ReferenceStream:
         self.active_crc32: int | None = None
         # t = 0, one per period up to MAX_FLIGHT_TIME_S, and the one that passes it.
         self.max_samples = math.ceil(MAX_FLIGHT_TIME_S / period) + 2 if period > 0 else 0
+        self._samples = hashlib.sha256()  # every SAMPLE's body: END's signature covers it
+
+    def _sampled(self, msg: protocol.Message) -> None:
+        self._samples.update(protocol.body_bytes(MsgType.SAMPLE, **msg.fields))
 
     def _ended(self, msg: protocol.Message) -> None:
+        if not self._client.authentic(msg, self._samples.digest()):
+            raise Unauthentic(
+                f"{self._client.url}: the stream's END is not signed with the pairing key over "
+                "the samples that arrived: another device streamed, or samples were altered"
+            )
         status = EndStatus(msg.status) if msg.status in EndStatus._value2member_map_ else None
         if status != EndStatus.LANDED:
             self.end = StreamEnd(msg.samples, math.nan, math.nan)
@@ -87,6 +97,7 @@ class ReferenceStream:
                 self._client.stop()
                 raise SequenceGap(f"sample {msg.seq} arrived where {expected} was due")
             expected += 1
+            self._sampled(msg)
             self._check_length(expected)
             deadline = time.monotonic() + self.timeout_s
             yield Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m, msg.dac_code)
@@ -109,6 +120,7 @@ class ReferenceStream:
             if msg.type == MsgType.END:
                 self._ended(msg)
             elif msg.type == MsgType.SAMPLE:
+                self._sampled(msg)
                 self._check_length(msg.seq + 1)
                 out.append(Sample(msg.seq, msg.t_s, msg.x_m, msg.y_m, msg.f_m, msg.dac_code))
         return out

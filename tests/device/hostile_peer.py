@@ -21,8 +21,10 @@ FLOOD_S = 30.0  # the longest it floods (then it hangs up): a hang guard for the
 
 REPLIES = {
     MsgType.SESSION: (MsgType.SESSION_REPLY, {"stopped_samples": 0, "was_streaming": 0,
-                                              "sessions": 1, "nonce": bytes(16)}),
-    MsgType.START: (MsgType.START_REPLY, {"active_crc32": 1, "sample_period_s": 0.01}),
+                                              "sessions": 1, "nonce": bytes(16),
+                                              "mac": bytes(16)}),
+    MsgType.START: (MsgType.START_REPLY, {"active_crc32": 1, "sample_period_s": 0.01,
+                                          "mac": bytes(16)}),
 }  # fmt: skip
 
 

@@ -14,7 +14,10 @@ RUNS = 100_000
 
 def seed_corpus(directory):
     values = parameters_for(FlightConfig())
-    session = [b"\x00" + protocol.encode(MsgType.SESSION, 1), protocol.encode(MsgType.HELLO, 2)]
+    session = [
+        b"\x00" + protocol.encode(MsgType.SESSION, 1, host_nonce=bytes(16)),
+        protocol.encode(MsgType.HELLO, 2),
+    ]
     session += [
         protocol.encode(MsgType.PARAM_SET, 10 + p.index, index=p.index, value=values[p.name])
         for p in PARAMETERS
@@ -24,7 +27,7 @@ def seed_corpus(directory):
         protocol.encode(MsgType.START, 41, mode=1, **UNSIGNED),
         protocol.encode(MsgType.PARAM_GET, 42, index=3),
         protocol.encode(MsgType.STOP, 43),
-        protocol.encode(MsgType.STATUS, 44),
+        protocol.encode(MsgType.STATUS, 44, nonce=bytes(16)),
     ]
     (directory / "session").write_bytes(b"".join(session))
     for i, frame in enumerate(session):

@@ -6,14 +6,16 @@ Python's hmac by every signed request the unit accepts."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
+import threading
 import time
 
 import pytest
 
 from device import protocol
-from device.client import DeviceClient, DeviceRefused, PairingRefused
+from device.client import DeviceClient, DeviceRefused, PairingRefused, Unauthentic
 from device.emulator import EmulatorError, start_emulator
 from device.pairing import KeyFileError, new_key_file, read_key_file
 from device.params import parameters_for
@@ -82,17 +84,17 @@ def test_a_paired_unit_on_the_network_commits_only_for_the_key(paired_record):
             with pytest.raises(DeviceRefused, match="USB serial port only"):
                 stranger.pair(OTHER_KEY)  # and nobody re-keys it over WiFi
             assert not stranger.hello().configured
-        with DeviceClient(wifi.url, timeout_s=1.0, key=OTHER_KEY) as wrong:
-            with pytest.raises(DeviceRefused, match="not signed"):
-                wrong.push(CONFIG)
-            assert not wrong.hello().configured
+        # Another key: the unit's session answer is not signed with it (nor would its
+        # commit be taken).
+        with pytest.raises(Unauthentic, match=r"answer.* to SESSION were not signed"):
+            DeviceClient(wifi.url, timeout_s=0.2, retries=1, key=OTHER_KEY)
         with DeviceClient(wifi.url, timeout_s=1.0, key=KEY) as paired:
             assert paired.push(CONFIG).committed
             stream = paired.stream_reference()
             samples = list(stream)
             assert samples and stream.end.landing_range_m > 0
             status = paired.status()
-            assert status.auth_refused == 2 and status.paired  # the two pushes above
+            assert status.auth_refused == 1 and status.paired  # the stranger's push
         with (
             DeviceClient(wifi.url, timeout_s=1.0) as stranger,
             pytest.raises(DeviceRefused, match="not signed"),
@@ -114,7 +116,7 @@ def _session(url):
     give_up = time.monotonic() + 5.0
     while True:
         sock = socket.create_connection((host, int(port)), timeout=1.0)
-        sock.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        sock.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1, host_nonce=bytes(16)))
         replies = [m for m in frames_in(sock, 0.5, until=MsgType.SESSION_REPLY)
                    if m.type == MsgType.SESSION_REPLY]  # fmt: skip
         if replies:
@@ -212,3 +214,90 @@ def test_a_corrupt_pairing_record_stops_the_host_build(paired_record):
     paired_record.write_bytes(bytes(data))
     with pytest.raises(EmulatorError, match="not a pairing record"):
         start_emulator("host", "tcp", pairing=paired_record)
+
+
+@contextlib.contextmanager
+def altering_proxy(unit_url, alter):
+    """A peer between host and unit (who knows the WiFi password can be one): it passes
+    every frame on, and `alter(msg)` may change a reply's fields first (the frame is
+    then re-encoded with a valid CRC: only the unit's signature can tell)."""
+    host, port = unit_url.removeprefix("socket://").split(":")
+    listener = socket.create_server(("127.0.0.1", 0))
+    stop = threading.Event()
+
+    def pump(src, dst, rewrite):
+        reader = protocol.FrameReader()
+        try:
+            while not stop.is_set() and (data := src.recv(4096)):
+                if not rewrite:
+                    dst.sendall(data)
+                    continue
+                for raw in reader.feed(data):
+                    msg = protocol.decode(raw)
+                    fields = alter(msg) or msg.fields
+                    dst.sendall(protocol.encode(msg.type, msg.request_id, **fields))
+        except OSError:
+            pass
+        finally:  # one side gone: so is the other, as a real path would
+            for sock in (src, dst):
+                with contextlib.suppress(OSError):
+                    sock.shutdown(socket.SHUT_RDWR)
+
+    def serve():  # every connection (a client asked busy reconnects)
+        listener.settimeout(0.1)
+        opened = []
+        while not stop.is_set():
+            try:
+                client, _ = listener.accept()
+            except TimeoutError:
+                continue
+            except OSError:
+                break
+            unit = socket.create_connection((host, int(port)))
+            opened += [client, unit]
+            for src, dst, rewrite in ((client, unit, False), (unit, client, True)):
+                threading.Thread(target=pump, args=(src, dst, rewrite), daemon=True).start()
+        for sock in opened:
+            sock.close()
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        yield f"socket://127.0.0.1:{listener.getsockname()[1]}"
+    finally:
+        stop.set()
+        listener.close()
+        thread.join(timeout=5)
+
+
+def _altered_sample(msg):
+    if msg.type == MsgType.SAMPLE and msg.seq == 100:
+        return {**msg.fields, "f_m": msg.f_m + 1.0}
+    return None
+
+
+def _altered_status(msg):
+    if msg.type == MsgType.STATUS_REPLY:
+        return {**msg.fields, "boots": msg.boots + 1}
+    return None
+
+
+def test_replies_altered_on_the_way_are_refused(paired_record):
+    """The unit signs its replies: a changed sample fails the stream's END, a changed
+    STATUS is never taken (the client waits for a signed one, then says why)."""
+    with start_emulator("host", "tcp", pairing=paired_record) as wifi:
+        with DeviceClient(wifi.url, timeout_s=1.0, key=KEY) as dev:
+            assert dev.push(CONFIG).committed
+        with (
+            altering_proxy(wifi.url, _altered_sample) as url,
+            DeviceClient(url, key=KEY) as dev,
+            pytest.raises(Unauthentic, match="samples were altered"),
+        ):
+            list(dev.stream_reference())
+        with altering_proxy(wifi.url, _altered_status) as url:
+            dev = DeviceClient(url, timeout_s=0.5, retries=2, key=KEY)
+            with dev, pytest.raises(Unauthentic, match=r"answer.*to STATUS were not signed"):
+                dev.status()
+        with altering_proxy(wifi.url, lambda msg: None) as url, DeviceClient(url, key=KEY) as dev:
+            assert list(dev.stream_reference())  # the same path, nothing changed: taken
+            assert dev.status().paired

@@ -48,7 +48,7 @@ def raw_session(url: str, rcvbuf: int | None = None) -> socket.socket:
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
         sock.settimeout(1.0)
         sock.connect((host, int(port)))
-        sock.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        sock.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1, host_nonce=bytes(16)))
         reply = frames_in(sock, 0.5, until=MsgType.SESSION_REPLY)
         if any(m.type == MsgType.SESSION_REPLY for m in reply):
             return sock
@@ -134,7 +134,7 @@ def test_a_serial_reconnect_stops_a_stream_and_clears_a_half_frame():
     with start_emulator("host", "pty") as emu:
         push(emu.url)
         departed = serial.Serial(emu.url, 115200, timeout=0.5)
-        departed.write(b"\x00" + protocol.encode(MsgType.SESSION, 1))
+        departed.write(b"\x00" + protocol.encode(MsgType.SESSION, 1, host_nonce=bytes(16)))
         departed.write(protocol.encode(MsgType.START, 2, mode=int(StartMode.PACED), **UNSIGNED))
         time.sleep(0.2)
         half = protocol.encode(MsgType.PARAM_SET, 3, index=0, value=1.0)
@@ -299,16 +299,17 @@ def test_an_end_from_the_rms_guard_is_an_error_not_a_landing():
             for msg in map(protocol.decode, reader.feed(data)):
                 if msg.type == MsgType.SESSION:
                     reply = {"stopped_samples": 0, "was_streaming": 0, "sessions": 1,
-                             "nonce": bytes(16)}  # fmt: skip
+                             "nonce": bytes(16), "mac": bytes(16)}  # fmt: skip
                     conn.sendall(protocol.encode(MsgType.SESSION_REPLY, msg.request_id, **reply))
                 elif msg.type == MsgType.START:
                     conn.sendall(
                         protocol.encode(MsgType.START_REPLY, msg.request_id, active_crc32=1,
-                                        sample_period_s=0.01)
+                                        sample_period_s=0.01, mac=bytes(16))
                         + protocol.encode(MsgType.SAMPLE, msg.request_id, seq=0, t_s=0.0,
                                           x_m=0.0, y_m=0.0, f_m=0.0, dac_code=0)
                         + protocol.encode(MsgType.END, msg.request_id, samples=1,
-                                          landing_time_s=0.0, landing_range_m=0.0, status=2)
+                                          landing_time_s=0.0, landing_range_m=0.0, status=2,
+                                          mac=bytes(16))
                     )  # fmt: skip
 
     threading.Thread(target=unit, daemon=True).start()

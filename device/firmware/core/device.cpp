@@ -189,6 +189,25 @@ bool Device::authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t c
   return true;
 }
 
+void Device::seal(uint8_t* body, size_t size, uint8_t type, uint16_t req,
+                  const uint8_t* host_nonce, const uint8_t* unit_nonce, const uint8_t* extra,
+                  size_t extra_len) {
+  constexpr size_t kMac = proto::model::kMacBytes;
+  if (!pairing_.paired) return;  // (the mac stays zeros: an unpaired unit signs nothing)
+  uint8_t id[2];
+  wire::put_u16(id, req);
+  const Bytes parts[] = {{proto::model::kReplyDomain, sizeof proto::model::kReplyDomain},
+                         {host_nonce, proto::model::kNonceBytes},
+                         {unit_nonce, proto::model::kNonceBytes},
+                         {&type, 1},
+                         {id, 2},
+                         {body, size - kMac},
+                         {extra, extra_len}};
+  uint8_t mac[Sha256::kDigest];
+  hmac_sha256(pairing_.key, sizeof pairing_.key, parts, 7, mac);
+  memcpy(body + size - kMac, mac, kMac);
+}
+
 void Device::stop_all() {
   streaming_ = false;
   checking_ = false;  // a COMMIT cut off by the session's end: nothing becomes active
@@ -245,7 +264,7 @@ bool Device::answer_side(const uint8_t* frame, size_t len, uint8_t type, uint16_
   }
   if (frame[0] != proto::kProtocolVersion) return false;
   if (type == static_cast<uint8_t>(MsgType::kStatus) && body == proto::StatusMsg::kSize) {
-    answer_status(out, req);
+    answer_status(out, req, frame + 4, body);
     return true;
   }
   if (setup && type == static_cast<uint8_t>(MsgType::kPair)) {
@@ -390,6 +409,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
       if (m.mode > static_cast<uint8_t>(StartMode::kFast)) return nak(req, Nak::kBadArgument, type);
       mode_ = static_cast<StartMode>(m.mode);
       rm_.start(rm_params(active_));
+      stream_hash_ = Sha256();
       streaming_ = true;
       stream_request_ = req;
       seq_ = 0;
@@ -398,7 +418,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
       StartReplyMsg r;
       r.active_crc32 = active_crc32_;
       r.sample_period_s = active_[kSamplePeriodS];
-      reply(req, r);
+      reply_in_session(req, r);
       if (streaming_) emit_sample();  // t = 0 (unless the reply found the link stalled)
       return;
     }
@@ -411,7 +431,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
     }
     case MsgType::kSession:
       if (len != SessionMsg::kSize) return nak(req, Nak::kBadLength, type);
-      return handle_session(req, now_us);
+      return handle_session(req, body, len, now_us);
     case MsgType::kPair:
     case MsgType::kWifi:
       if (link_ != LinkKind::kUsb) return nak(req, Nak::kUsbOnly, type);
@@ -419,7 +439,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
                                                           : answer_wifi(sink_, req, body, len);
     case MsgType::kStatus:
       if (len != StatusMsg::kSize) return nak(req, Nak::kBadLength, type);
-      return answer_status(sink_, req);
+      return answer_status(sink_, req, body, len);
     default:
       return nak(req, Nak::kUnknownType, type);
   }
@@ -463,7 +483,7 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
     check_progress_us_ = now_us;
     r.status = static_cast<uint8_t>(CommitStatus::kChecking);
   }
-  reply(req, r);
+  reply_in_session(req, r);
 }
 
 void Device::advance_check(uint64_t now_us) {
@@ -477,7 +497,7 @@ void Device::advance_check(uint64_t now_us) {
     proto::CommitReplyMsg r;
     r.status = static_cast<uint8_t>(proto::CommitStatus::kChecking);
     r.active_crc32 = active_crc32_;
-    reply(check_request_, r);
+    reply_in_session(check_request_, r);
   }
 }
 
@@ -501,10 +521,12 @@ void Device::finish_check(ReferenceModel::Outcome outcome) {
     refused_crc32_valid_ = true;
   }
   r.active_crc32 = active_crc32_;
-  reply(check_request_, r);
+  reply_in_session(check_request_, r);
 }
 
-void Device::handle_session(uint16_t req, uint64_t now_us) {
+void Device::handle_session(uint16_t req, const uint8_t* body, size_t len, uint64_t now_us) {
+  proto::SessionMsg m{};
+  if (proto::SessionMsg::decode(body, len, m)) memcpy(host_nonce_, m.host_nonce, sizeof host_nonce_);
   proto::SessionReplyMsg r;
   r.was_streaming = streaming_ ? 1 : 0;
   r.stopped_samples = streaming_ ? seq_ : 0;
@@ -531,7 +553,8 @@ void Device::handle_session(uint16_t req, uint64_t now_us) {
   nonce_valid_ = true;
   last_counter_ = 0;
   memcpy(r.nonce, nonce_, sizeof r.nonce);
-  reply(req, r);
+  memset(r.mac, 0, sizeof r.mac);
+  reply_in_session(req, r);  // signed: only the paired unit can answer so
 }
 
 void Device::answer_hello(Sink& out, uint16_t req) {
@@ -548,8 +571,11 @@ void Device::answer_hello(Sink& out, uint16_t req) {
   reply_to(out, req, r);
 }
 
-void Device::answer_status(Sink& out, uint16_t req) {
+void Device::answer_status(Sink& out, uint16_t req, const uint8_t* body, size_t len) {
   using proto::UnitState;
+  proto::StatusMsg m{};
+  proto::StatusMsg::decode(body, len, m);  // (its length was checked)
+  static const uint8_t kNoSession[proto::model::kNonceBytes] = {};
   proto::StatusReplyMsg r;
   r.configured = configured_ ? 1 : 0;
   r.active_crc32 = active_crc32_;
@@ -566,7 +592,9 @@ void Device::answer_status(Sink& out, uint16_t req) {
   r.key_id = pairing_.key_id();
   r.wifi_set = pairing_.wifi_set ? 1 : 0;
   r.auth_refused = auth_refused_;
-  reply_to(out, req, r);
+  memset(r.mac, 0, sizeof r.mac);
+  // Signed over the request's own nonce: a guest (no session) gets a signed answer too.
+  reply_sealed(out, req, r, m.nonce, kNoSession);
 }
 
 void Device::emit_sample() {
@@ -578,7 +606,10 @@ void Device::emit_sample() {
   s.f_m = rm_.f_m();
   s.dac_code = dac_code(s.f_m, active_[proto::kAnalogOffsetM], active_[proto::kAnalogSpanM]);
   if (analog_ != nullptr) analog_->put(s.dac_code);
-  reply(stream_request_, s);
+  uint8_t body[proto::SampleMsg::kSize];
+  s.encode(body);
+  stream_hash_.update(body, sizeof body);  // END's signature covers every sample
+  send(sink_, proto::SampleMsg::kType, stream_request_, body, sizeof body);
 }
 
 void Device::finish_stream(ReferenceModel::Outcome outcome) {
@@ -592,7 +623,10 @@ void Device::finish_stream(ReferenceModel::Outcome outcome) {
                                   : EndStatus::kNotFinite);
   if (outcome != ReferenceModel::Outcome::kLanded) ++flights_failed_;
   streaming_ = false;
-  reply(stream_request_, e);
+  uint8_t digest[Sha256::kDigest];
+  Sha256 samples = stream_hash_;
+  samples.finish(digest);
+  reply_in_session(stream_request_, e, digest, sizeof digest);
 }
 
 int64_t Device::next_due_us(uint64_t now_us) const {

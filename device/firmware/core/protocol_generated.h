@@ -12,7 +12,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 3;
 constexpr size_t kMaxBody = 96;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x1CC82F84u;
+constexpr uint32_t kTableCrc32 = 0x4AF7BA97u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -225,17 +225,20 @@ struct CommitMsg {
 
 struct CommitReplyMsg {
   static constexpr MsgType kType = MsgType::kCommitReply;
-  static constexpr size_t kSize = 5;
+  static constexpr size_t kSize = 21;
   uint8_t status;
   uint32_t active_crc32;
+  uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u8(out + 0, status);
     wire::put_u32(out + 1, active_crc32);
+    wire::put_bytes(out + 5, mac);
   }
   static bool decode(const uint8_t* in, size_t n, CommitReplyMsg& m) {
     if (n != kSize) return false;
     wire::get_u8(in + 0, m.status);
     wire::get_u32(in + 1, m.active_crc32);
+    wire::get_bytes(in + 5, m.mac);
     return true;
   }
 };
@@ -262,17 +265,20 @@ struct StartMsg {
 
 struct StartReplyMsg {
   static constexpr MsgType kType = MsgType::kStartReply;
-  static constexpr size_t kSize = 12;
+  static constexpr size_t kSize = 28;
   uint32_t active_crc32;
   double sample_period_s;
+  uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u32(out + 0, active_crc32);
     wire::put_f64(out + 4, sample_period_s);
+    wire::put_bytes(out + 12, mac);
   }
   static bool decode(const uint8_t* in, size_t n, StartReplyMsg& m) {
     if (n != kSize) return false;
     wire::get_u32(in + 0, m.active_crc32);
     wire::get_f64(in + 4, m.sample_period_s);
+    wire::get_bytes(in + 12, m.mac);
     return true;
   }
 };
@@ -307,30 +313,32 @@ struct StopReplyMsg {
 
 struct SessionMsg {
   static constexpr MsgType kType = MsgType::kSession;
-  static constexpr size_t kSize = 0;
+  static constexpr size_t kSize = 16;
+  uint8_t host_nonce[16];
   void encode(uint8_t* out) const {
-    (void)out;
+    wire::put_bytes(out + 0, host_nonce);
   }
   static bool decode(const uint8_t* in, size_t n, SessionMsg& m) {
     if (n != kSize) return false;
-    (void)in;
-    (void)m;
+    wire::get_bytes(in + 0, m.host_nonce);
     return true;
   }
 };
 
 struct SessionReplyMsg {
   static constexpr MsgType kType = MsgType::kSessionReply;
-  static constexpr size_t kSize = 25;
+  static constexpr size_t kSize = 41;
   uint32_t stopped_samples;
   uint8_t was_streaming;
   uint32_t sessions;
   uint8_t nonce[16];
+  uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u32(out + 0, stopped_samples);
     wire::put_u8(out + 4, was_streaming);
     wire::put_u32(out + 5, sessions);
     wire::put_bytes(out + 9, nonce);
+    wire::put_bytes(out + 25, mac);
   }
   static bool decode(const uint8_t* in, size_t n, SessionReplyMsg& m) {
     if (n != kSize) return false;
@@ -338,27 +346,28 @@ struct SessionReplyMsg {
     wire::get_u8(in + 4, m.was_streaming);
     wire::get_u32(in + 5, m.sessions);
     wire::get_bytes(in + 9, m.nonce);
+    wire::get_bytes(in + 25, m.mac);
     return true;
   }
 };
 
 struct StatusMsg {
   static constexpr MsgType kType = MsgType::kStatus;
-  static constexpr size_t kSize = 0;
+  static constexpr size_t kSize = 16;
+  uint8_t nonce[16];
   void encode(uint8_t* out) const {
-    (void)out;
+    wire::put_bytes(out + 0, nonce);
   }
   static bool decode(const uint8_t* in, size_t n, StatusMsg& m) {
     if (n != kSize) return false;
-    (void)in;
-    (void)m;
+    wire::get_bytes(in + 0, m.nonce);
     return true;
   }
 };
 
 struct StatusReplyMsg {
   static constexpr MsgType kType = MsgType::kStatusReply;
-  static constexpr size_t kSize = 41;
+  static constexpr size_t kSize = 57;
   uint8_t configured;
   uint32_t active_crc32;
   uint8_t state;
@@ -373,6 +382,7 @@ struct StatusReplyMsg {
   uint32_t key_id;
   uint8_t wifi_set;
   uint32_t auth_refused;
+  uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u8(out + 0, configured);
     wire::put_u32(out + 1, active_crc32);
@@ -388,6 +398,7 @@ struct StatusReplyMsg {
     wire::put_u32(out + 32, key_id);
     wire::put_u8(out + 36, wifi_set);
     wire::put_u32(out + 37, auth_refused);
+    wire::put_bytes(out + 41, mac);
   }
   static bool decode(const uint8_t* in, size_t n, StatusReplyMsg& m) {
     if (n != kSize) return false;
@@ -405,6 +416,7 @@ struct StatusReplyMsg {
     wire::get_u32(in + 32, m.key_id);
     wire::get_u8(in + 36, m.wifi_set);
     wire::get_u32(in + 37, m.auth_refused);
+    wire::get_bytes(in + 41, m.mac);
     return true;
   }
 };
@@ -502,16 +514,18 @@ struct SampleMsg {
 
 struct EndMsg {
   static constexpr MsgType kType = MsgType::kEnd;
-  static constexpr size_t kSize = 21;
+  static constexpr size_t kSize = 37;
   uint32_t samples;
   double landing_time_s;
   double landing_range_m;
   uint8_t status;
+  uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u32(out + 0, samples);
     wire::put_f64(out + 4, landing_time_s);
     wire::put_f64(out + 12, landing_range_m);
     wire::put_u8(out + 20, status);
+    wire::put_bytes(out + 21, mac);
   }
   static bool decode(const uint8_t* in, size_t n, EndMsg& m) {
     if (n != kSize) return false;
@@ -519,6 +533,7 @@ struct EndMsg {
     wire::get_f64(in + 4, m.landing_time_s);
     wire::get_f64(in + 12, m.landing_range_m);
     wire::get_u8(in + 20, m.status);
+    wire::get_bytes(in + 21, m.mac);
     return true;
   }
 };
@@ -616,6 +631,7 @@ constexpr size_t kPasswordMin = 8;
 constexpr size_t kPasswordMax = 63;
 constexpr uint8_t kMacDomain[16] = {0x6F, 0x63, 0x73, 0x2D, 0x62, 0x65, 0x6E, 0x63, 0x68, 0x20, 0x6D, 0x61, 0x63, 0x20, 0x31, 0x00};
 constexpr uint8_t kKeyIdDomain[19] = {0x6F, 0x63, 0x73, 0x2D, 0x62, 0x65, 0x6E, 0x63, 0x68, 0x20, 0x6B, 0x65, 0x79, 0x20, 0x69, 0x64, 0x20, 0x31, 0x00};
+constexpr uint8_t kReplyDomain[18] = {0x6F, 0x63, 0x73, 0x2D, 0x62, 0x65, 0x6E, 0x63, 0x68, 0x20, 0x72, 0x65, 0x70, 0x6C, 0x79, 0x20, 0x31, 0x00};
 // Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high).
 constexpr double kDensityFitLowM = -500.0;
 constexpr double kDensityFitHighM = 11000.0;

@@ -193,7 +193,8 @@ void check_sessions() {
   TcpSessions sessions(dev, holder_sink, guest_sink, sim_clock);
   MemChannel holder, guest;
   sessions.connected(&holder);
-  send_to(holder, MsgType::kSession, 1);
+  static const uint8_t kNonce[16] = {};
+  send_to(holder, MsgType::kSession, 1, kNonce, sizeof kNonce);
   const CommitBody crc(DeviceTest::staged_crc(dev));
   send_to(holder, MsgType::kCommit, 2, crc.bytes, sizeof crc.bytes);
   for (int i = 0; i < 100000 && !dev.configured(); ++i) sessions.serve(), g_clock_us += 1000;
@@ -221,7 +222,7 @@ void check_sessions() {
   // A guest asking for a session: NAK busy, shut for writing, closed at its deadline.
   MemChannel second;
   sessions.connected(&second);
-  send_to(second, MsgType::kSession, 90);
+  send_to(second, MsgType::kSession, 90, kNonce, sizeof kNonce);
   sessions.serve();
   check(second.last_type == static_cast<uint8_t>(MsgType::kNak) && second.shut, "busy, then shut");
   g_clock_us += static_cast<uint64_t>(proto::model::kGuestTimeoutS * 1e6) + 1;
@@ -499,7 +500,8 @@ int main() {
     dev.poll(now += 1000);
     check(!dev.streaming() && DeviceTest::streams_dropped(dev) == 1, "a stalled link drops it");
     sink.refuse = false;
-    send(dev, MsgType::kStatus, 13, nullptr, 0, now);
+    static const uint8_t kStatusNonce[16] = {};
+    send(dev, MsgType::kStatus, 13, kStatusNonce, sizeof kStatusNonce, now);
     check(sink.last_type == static_cast<uint8_t>(MsgType::kStatusReply), "the next is answered");
     puts("ok a_stalled_link_drops_the_stream");
   }

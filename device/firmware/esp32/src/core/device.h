@@ -5,12 +5,14 @@
 #pragma once
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "analog.h"
 #include "cobs.h"
 #include "pairing.h"
 #include "protocol_generated.h"
 #include "reference_model.h"
+#include "sha256.h"
 #include "storage.h"
 
 namespace ocs {
@@ -94,7 +96,27 @@ class Device {
  private:
   void handle_frame(const uint8_t* frame, size_t n, uint64_t now_us);
   void handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64_t now_us);
-  void handle_session(uint16_t req, uint64_t now_us);
+  void handle_session(uint16_t req, const uint8_t* body, size_t len, uint64_t now_us);
+  // Signs a reply's encoded body in place (its last kMacBytes) when paired: over the
+  // host's nonce, the unit's, the type, the request id, the body and `extra`.
+  void seal(uint8_t* body, size_t size, uint8_t type, uint16_t req, const uint8_t* host_nonce,
+            const uint8_t* unit_nonce, const uint8_t* extra = nullptr, size_t extra_len = 0);
+  template <class M>
+  void reply_sealed(Sink& out, uint16_t req, const M& msg, const uint8_t* host_nonce,
+                    const uint8_t* unit_nonce, const uint8_t* extra = nullptr,
+                    size_t extra_len = 0) {
+    uint8_t body[M::kSize];
+    msg.encode(body);
+    memset(body + M::kSize - proto::model::kMacBytes, 0, proto::model::kMacBytes);
+    seal(body, M::kSize, static_cast<uint8_t>(M::kType), req, host_nonce, unit_nonce, extra,
+         extra_len);
+    send(out, M::kType, req, body, M::kSize);
+  }
+  template <class M>
+  void reply_in_session(uint16_t req, const M& msg, const uint8_t* extra = nullptr,
+                        size_t extra_len = 0) {
+    reply_sealed(sink_, req, msg, host_nonce_, nonce_, extra, extra_len);
+  }
   // A side request (a guest's or the setup link's) answered on `out`; false: refused.
   bool answer_side(const uint8_t* frame, size_t len, uint8_t type, uint16_t req, Sink& out,
                    bool setup);
@@ -107,7 +129,7 @@ class Device {
   bool authentic(uint8_t type, const uint8_t* body, size_t len, uint32_t counter,
                  const uint8_t* extra = nullptr, size_t extra_len = 0);
   void answer_hello(Sink& out, uint16_t req);
-  void answer_status(Sink& out, uint16_t req);
+  void answer_status(Sink& out, uint16_t req, const uint8_t* body, size_t len);
   void send(Sink& sink, proto::MsgType type, uint16_t request_id, const uint8_t* body, size_t n);
   template <class M>
   void reply_to(Sink& out, uint16_t request_id, const M& msg) {
@@ -169,6 +191,8 @@ class Device {
   PairingRecord pairing_;
   uint32_t pairing_changes_ = 0;
   uint8_t nonce_[proto::model::kNonceBytes] = {};
+  uint8_t host_nonce_[proto::model::kNonceBytes] = {};  // the session's SESSION gave it
+  Sha256 stream_hash_;  // of this stream's SAMPLE bodies: END's signature covers it
   bool nonce_valid_ = false;  // a SESSION on this link gave one
   uint32_t last_counter_ = 0;
   uint32_t auth_refused_ = 0;
