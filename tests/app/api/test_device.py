@@ -390,3 +390,30 @@ def test_a_restart_is_seen_when_the_units_storage_cannot_count_it(tmp_path):
             assert unit.status().boots == 2  # the same count as before this restart
         status = device(c)
         assert status["verified"] is False and "session count went from" in status["void_reason"]
+
+
+def test_the_server_pushes_and_verifies_a_paired_unit_with_its_key(tmp_path, monkeypatch):
+    """OCS_DEVICE_KEY_FILE: the server signs its commits and checks the unit's replies;
+    without it, the paired unit refuses the push and nothing is written."""
+    from device.emulator import start_emulator
+    from device.pairing import new_key_file
+
+    nvs, key_file = tmp_path / "nvs.bin", tmp_path / "unit.key"
+    key = new_key_file(key_file)
+    with start_emulator("host", "pty", pairing=nvs) as usb, DeviceClient(usb.url) as dev:
+        dev.pair(key)
+    with start_emulator("host", "tcp", pairing=nvs) as wifi:
+        plain = Settings(database_url=f"sqlite:///{tmp_path}/a", device_url=wifi.url)
+        with TestClient(create_app(plain)) as c:
+            r = c.post("/api/v1/device/push", json={"range_m": 11_000.0, "wind_mps": 10.0})
+            assert r.status_code == 409 and "not signed with its key" in r.json()["detail"]
+            assert device(c)["active_crc32"] is None
+        monkeypatch.setenv("OCS_DEVICE_KEY_FILE", str(key_file))
+        keyed = Settings(database_url=f"sqlite:///{tmp_path}/b", device_url=wifi.url)
+        with TestClient(create_app(keyed)) as c:
+            config = make_config(c)
+            assert c.post("/api/v1/device/push", json={"config_id": config["id"]}).json()[
+                "committed"
+            ]
+            assert c.post("/api/v1/device/verify", json={}).json()["ok"]
+            assert device(c)["verified"] is True
