@@ -83,14 +83,25 @@ class PortChannel : public ocs::Channel {
 // on running from bank 0 while bank 1 programs (no RAM function needed). Flash
 // endures 10,000 erase/write cycles a page: 32 pages, 320,000 writes (a COMMIT, or
 // a boot). Uploading a sketch erases it.
+extern "C" uint32_t _etext, _srelocate, _erelocate;  // the SAM core's flash.ld
+
 class Bank1Flash : public ocs::PageFlash {
  public:
   static constexpr uint32_t kRingPages = 32;
 
   const uint8_t* page(uint32_t index) const override {
-    return reinterpret_cast<const uint8_t*>(address(index));
+    // (Where the sketch reaches the ring its pages are code, never a record: they are
+    // read as erased, so nothing there is loaded.)
+    static const uint8_t kErased[kPageBytes] = {};
+    return clear_of_the_sketch() ? reinterpret_cast<const uint8_t*>(address(index)) : kErased;
   }
   bool program(uint32_t index, const uint32_t (&words)[kPageBytes / 4]) override {
+    if (!clear_of_the_sketch()) return false;  // a sketch this large reaches the ring
+    // SAM3X errata: a page may be written wrong unless the flash runs 6 wait states
+    // while it is programmed (the core runs 4 at 84 MHz): 6 for the write, then back.
+    const uint32_t fmr0 = EFC0->EEFC_FMR, fmr1 = EFC1->EEFC_FMR;
+    EFC0->EEFC_FMR = (fmr0 & ~EEFC_FMR_FWS_Msk) | EEFC_FMR_FWS(6);
+    EFC1->EEFC_FMR = (fmr1 & ~EEFC_FMR_FWS_Msk) | EEFC_FMR_FWS(6);
     // The page's latch buffer takes 32-bit writes at the page's address; then one
     // erase-and-write-page command through the ROM's IAP routine.
     volatile uint32_t* latch = reinterpret_cast<volatile uint32_t*>(address(index));
@@ -98,7 +109,18 @@ class Bank1Flash : public ocs::PageFlash {
     const uint32_t command =
         EEFC_FCR_FKEY(0x5A) | EEFC_FCR_FARG(kFirstPage + index) | EEFC_FCR_FCMD(0x03);  // EWP
     IapFunction iap = *reinterpret_cast<IapFunction*>(kIapEntry);
-    return (iap(1, command) & (EEFC_FSR_FCMDE | EEFC_FSR_FLOCKE)) == 0;  // EFC1
+    const uint32_t status = iap(1, command);  // EFC1
+    EFC0->EEFC_FMR = fmr0;
+    EFC1->EEFC_FMR = fmr1;
+    return (status & (EEFC_FSR_FCMDE | EEFC_FSR_FLOCKE)) == 0;
+  }
+
+  // The sketch's image in flash (code, then the initial data) ends below the ring.
+  static bool clear_of_the_sketch() {
+    const uint32_t end = reinterpret_cast<uint32_t>(&_etext) +
+                         (reinterpret_cast<uint32_t>(&_erelocate) -
+                          reinterpret_cast<uint32_t>(&_srelocate));
+    return end <= address(0);
   }
 
  private:

@@ -59,6 +59,17 @@ struct Uotghs {
 #define CDC_ENDPOINT_IN 3
 #define CDC_TX CDC_ENDPOINT_IN  // USB/USBDesc.h
 
+// The flash controllers (component_efc.h, sam3x8e.h).
+struct Efc {
+  volatile uint32_t EEFC_FMR;
+  volatile uint32_t EEFC_FCR;
+  volatile const uint32_t EEFC_FSR;
+  volatile const uint32_t EEFC_FRR;
+};
+#define EFC0 ((Efc*)0x400E0A00U)
+#define EFC1 ((Efc*)0x400E0C00U)
+#define EEFC_FMR_FWS_Msk (0xfu << 8)
+#define EEFC_FMR_FWS(value) ((EEFC_FMR_FWS_Msk & ((value) << 8)))
 // The flash controller's command and status bits (component_efc.h).
 #define EEFC_FCR_FCMD(value) ((0xffu << 0) & ((value) << 0))
 #define EEFC_FCR_FARG(value) ((0xffffu << 8) & ((value) << 8))
