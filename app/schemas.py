@@ -10,6 +10,7 @@ Two kinds of flight input:
 
 from __future__ import annotations
 
+import ipaddress
 import unicodedata
 from typing import Annotated, Any
 
@@ -184,8 +185,15 @@ class UnitChoiceIn(_Strict):
     def _port_and_path(cls, url: str | None) -> str | None:
         if url is None:
             return None
-        if url.startswith("socket://") and not 1 <= int(url.rsplit(":", 1)[1]) <= 65535:
-            raise ValueError("the port must be in 1..65535")
+        if url.startswith("socket://"):
+            host, port = url.removeprefix("socket://").rsplit(":", 1)
+            if not 1 <= int(port) <= 65535:
+                raise ValueError("the port must be in 1..65535")
+            if host.startswith("["):
+                try:
+                    ipaddress.IPv6Address(host[1:-1])
+                except ValueError:
+                    raise ValueError(f"{host} is not an IPv6 address") from None
         if ".." in url.removeprefix("socket://").split(":")[0].split("/"):
             raise ValueError("a device path without '..'")
         return url

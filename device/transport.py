@@ -103,11 +103,11 @@ class TcpLink:
     TCP_NODELAY (without it a request/reply round trip costs 50-100 ms)."""
 
     def __init__(self, url: str) -> None:
-        parts = urlsplit(url)
-        try:
+        try:  # (urlsplit itself refuses some, e.g. a bracketed host that is no IPv6)
+            parts = urlsplit(url)
             host, port = parts.hostname, parts.port
         except ValueError:
-            host, port = None, None
+            host, port, parts = None, None, None
         if not host or port is None or parts.path or parts.query:
             raise LinkError(f"{url}: expected socket://HOST:PORT")
         try:

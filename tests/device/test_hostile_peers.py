@@ -13,7 +13,7 @@ import pytest
 import serial
 
 from device import protocol
-from device.client import DeviceClient, DeviceTimeout
+from device.client import DeviceClient, DeviceError, DeviceTimeout
 from device.emulator import start_emulator
 from device.params import parameters_for
 from device.spec import MsgType
@@ -168,3 +168,9 @@ def test_a_trace_of_a_flood_is_bounded(tmp_path):
     lines = out.read_text().splitlines()
     assert len(lines) == 51 and lines[-1].endswith("trace stopped after 50 lines")
     assert "bad frame" in lines[1]
+
+
+@pytest.mark.parametrize("url", ["socket://[:1]:7", "socket://host", "socket://h:99999"])
+def test_a_malformed_socket_url_is_a_device_error_not_a_crash(url):
+    with pytest.raises(DeviceError, match="expected socket://HOST:PORT"):
+        DeviceClient(url, session=False)
