@@ -365,7 +365,8 @@ class DeviceClient:
         if self._forged:
             raise Unauthentic(
                 f"{self.url}: {self._forged} answer(s) to {msg_type.name} were not signed with "
-                "the pairing key: another device answers, or they were altered on the way"
+                "the pairing key: the unit is paired with another key, another device answers, "
+                "or they were altered on the way"
             )
         raise DeviceTimeout(
             f"{self.url}: no answer to {msg_type.name} within {self.budget_s:g} s "
