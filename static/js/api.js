@@ -111,3 +111,32 @@ export function show(id, text, kind = "") {
   el.textContent = text;
   el.className = `status ${kind}`;
 }
+
+// ---- the theme: charts draw in its colours, and again when it changes ----
+const cssVar = (name) => getComputedStyle(document.documentElement).getPropertyValue(name).trim();
+
+/** uPlot axes drawn in the theme's ink and grid colours (read at every draw). */
+export function themedAxes(axes) {
+  return axes.map((a) => ({ ...a, stroke: () => cssVar("--fg"),
+    grid: { ...(a.grid || {}), stroke: () => cssVar("--line") },
+    ticks: { ...(a.ticks || {}), stroke: () => cssVar("--line") } }));
+}
+
+const themed = new Map();  // the chart in each element (a new one replaces the old)
+const resized = new ResizeObserver((entries) => {
+  for (const { target } of entries) {
+    const chart = themed.get(target);
+    const width = Math.max(target.clientWidth, 280);
+    if (chart && Math.abs(chart.width - width) > 1) chart.setSize({ width, height: chart.height });
+  }
+});
+/** Redraw `chart` whenever the theme changes, and fit it to its element's width. */
+export function followTheme(chart) {
+  const el = chart.root.parentElement;
+  themed.set(el, chart);
+  resized.observe(el);
+  return chart;
+}
+document.addEventListener("ocs:theme", () => {
+  for (const chart of themed.values()) chart.redraw(false, true);
+});

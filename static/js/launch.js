@@ -210,11 +210,24 @@ export async function refreshConfigs() {
     };
     const del = Object.assign(document.createElement("button"), { type: "button", textContent: "delete" });
     del.className = "secondary";
-    del.onclick = () => guarded(del, "form-status", async () => {
-      await api("DELETE", `/configs/${c.id}`);
-      if (current && current.id === c.id) showConfig(null);
-      await refreshConfigs();
-    });
+    del.setAttribute("aria-label", `delete configuration ${c.name}`);
+    let armed = null;  // a first tap asks; a second within 5 s deletes
+    del.onclick = () => {
+      if (!armed) {
+        del.textContent = "delete? tap again";
+        show("form-status", `tap “delete?” again to delete “${c.name}” and its pushes' record`, "pending");
+        armed = setTimeout(() => { armed = null; del.textContent = "delete"; }, 5000);
+        return;
+      }
+      clearTimeout(armed);
+      armed = null;
+      guarded(del, "form-status", async () => {
+        await api("DELETE", `/configs/${c.id}`);
+        if (current && current.id === c.id) showConfig(null);
+        await refreshConfigs();
+        show("form-status", `deleted configuration #${c.id} ${c.name}`);
+      });
+    };
     const actions = document.createElement("span");
     actions.className = "actions";
     actions.append(state, load, del);

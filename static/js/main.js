@@ -54,6 +54,8 @@ initScope();
 initLaunch();
 initUnit();
 initUnits();
+$("theme").value = window.ocsTheme.chosen();
+$("theme").addEventListener("change", (e) => window.ocsTheme.set(e.target.value));
 initTable2();
 initMonteCarlo();
 $("clear-scene").addEventListener("click", () => api("DELETE", "/scene/runs").catch(() => {}));

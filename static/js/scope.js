@@ -1,18 +1,18 @@
 // The oscilloscope: f, f_m, Δ and α against time, fed by a run's WebSocket.
-import { $, API, m, num } from "./api.js";
+import { $, API, followTheme, m, num, themedAxes } from "./api.js";
 
 function makeChart(el, title, series, scales) {
   const width = Math.max(el.clientWidth || 600, 300);
-  return new uPlot(
+  return followTheme(new uPlot(
     { title, width, height: 220, series: [{ label: "t, s" }, ...series],
-      scales: { x: { time: false }, ...scales }, axes: [
+      scales: { x: { time: false }, ...scales }, axes: themedAxes([
       { label: "t, s" }, { scale: series[0].scale || "y", label: series[0].axis || "" },
       ...(series.some((s) => s.scale === "deg") ? [{ scale: "deg", side: 1, label: "α, deg",
         grid: { show: false } }] : []),
-    ] },
+    ]) },
     [[], ...series.map(() => [])],
     el
-  );
+  ));
 }
 
 let charts = null;

@@ -1,5 +1,6 @@
 // Table 2 (the study's sweep) and Monte Carlo studies of the current configuration.
-import { $, angle, api, guarded, m, num, onReachability, requireNumber, show } from "./api.js";
+import { $, angle, api, followTheme, guarded, m, num, onReachability, requireNumber, show,
+  themedAxes } from "./api.js";
 import { saveDraft } from "./launch.js";
 
 export function initTable2() {
@@ -9,7 +10,7 @@ export function initTable2() {
       const x = t.rows.map((r) => r.wind_deviation_mps);
       const el = $("chart-table2");
       el.replaceChildren();
-      new uPlot({
+      followTheme(new uPlot({
         title: `the study's sweep: reference wind ${t.reference_wind_mps} m/s, γ0 ${t.pitch_rad} rad`,
         width: Math.max(el.clientWidth || 500, 300), height: 260, scales: { x: { time: false } },
         series: [
@@ -19,9 +20,10 @@ export function initTable2() {
           { label: "study, no correction, m", stroke: "#d1495b", width: 0, points: { size: 7 } },
           { label: "study, corrected, m", stroke: "#1f5fbf", width: 0, points: { size: 7 } },
         ],
-        axes: [{ label: "ΔVw = actual − reference wind, m/s" }, { label: "range, m", size: 70 }],
+        axes: themedAxes([{ label: "ΔVw = actual − reference wind, m/s" },
+          { label: "range, m", size: 70 }]),
       }, [x, t.rows.map((r) => r.uncorrected_m), t.rows.map((r) => r.corrected_m),
-          t.rows.map((r) => r.paper_uncorrected_m), t.rows.map((r) => r.paper_corrected_m)], el);
+          t.rows.map((r) => r.paper_uncorrected_m), t.rows.map((r) => r.paper_corrected_m)], el));
     })
   );
 }
@@ -65,7 +67,7 @@ function showStudy(study) {
   const el = $("chart-mc");
   el.replaceChildren();
   const bars = uPlot.paths.bars({ size: [0.9, 100] });
-  new uPlot({
+  followTheme(new uPlot({
     title: `${num(r.flights, 0)} cases: range error vs the reference (${m(r.target_range_m, 0)})`,
     width: Math.max(el.clientWidth || 500, 300), height: 240, scales: { x: { time: false } },
     series: [
@@ -73,8 +75,8 @@ function showStudy(study) {
       { label: "without correction", stroke: "#d1495b", fill: "#d1495b55", paths: bars },
       { label: "with correction", stroke: "#1f5fbf", fill: "#1f5fbf88", paths: bars },
     ],
-    axes: [{ label: "range error, m" }, { label: "cases" }],
-  }, [centres, r.uncorrected_counts, r.corrected_counts], el);
+    axes: themedAxes([{ label: "range error, m" }, { label: "cases" }]),
+  }, [centres, r.uncorrected_counts, r.corrected_counts], el));
 }
 
 let following = false;  // a polling loop runs

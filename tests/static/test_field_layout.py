@@ -1,0 +1,112 @@
+"""The dashboard in the field (#12): phone, tablet and laptop sizes without sideways
+scrolling or small tap targets, night and sun themes, an accessibility scan
+(axe-core, vendored in tests/static/vendor) in each, and deletes that ask first."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import expect
+
+from .conftest import shot
+
+AXE = (Path(__file__).parent / "vendor" / "axe-core" / "axe.min.js").read_text()
+SIZES = {"phone": (390, 844), "tablet": (820, 1180), "laptop": (1440, 900)}
+TIMEOUT = {"timeout": 20_000}
+
+
+def open_at(browser, server, size, **context):
+    width, height = SIZES[size]
+    ctx = browser.new_context(viewport={"width": width, "height": height}, **context)
+    page = ctx.new_page()
+    page.goto(server + "/")
+    expect(page.locator("#chip-api")).to_have_text("API ok", **TIMEOUT)
+    return ctx, page
+
+
+def fly_and_preview(page):
+    page.click("#run")
+    expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
+    page.click("#push")
+    expect(page.locator("#push-preview")).to_be_visible(**TIMEOUT)
+    page.click("#unit-picker summary")
+    expect(page.locator("#unit-found")).to_contain_text("found", **TIMEOUT)
+
+
+def small_targets(page) -> list[str]:
+    """Visible controls less than 44 px high (a checkbox counts by its label)."""
+    return page.evaluate(
+        """() => [...document.querySelectorAll(
+              'main button, main select, main a, main summary, main input, header select')]
+            .map(e => e.type === 'checkbox' ? e.closest('label') : e)
+            .filter(e => { const r = e.getBoundingClientRect();
+                           return r.width > 0 && r.height > 0 && r.height < 43.5; })
+            .map(e => `${e.tagName}#${e.id} ${e.textContent.trim().slice(0, 20)}`)"""
+    )
+
+
+def serious_violations(page) -> list[str]:
+    page.add_script_tag(content=AXE)
+    return page.evaluate(
+        """async () => (await axe.run(document, { exclude: [['#scene-frame']] })).violations
+            .filter(v => v.impact === 'serious' || v.impact === 'critical')
+            .map(v => `${v.id}: ${v.nodes.map(n => n.target.join(' ')).join(', ')}`)"""
+    )
+
+
+@pytest.mark.parametrize(("size", "theme"), [("phone", "dark"), ("tablet", "contrast"),
+                                             ("laptop", "light")])  # fmt: skip
+def test_no_sideways_scroll_big_targets_and_no_serious_accessibility_problem(
+    browser, server, size, theme
+):
+    ctx, page = open_at(browser, server, size)
+    try:
+        page.select_option("#theme", theme)
+        fly_and_preview(page)
+        width = page.evaluate("document.documentElement.scrollWidth")
+        assert width <= SIZES[size][0], f"the page scrolls sideways: {width} px"
+        assert not small_targets(page)
+        assert not serious_violations(page)
+        if size == "phone":  # the result and the live oscilloscope right under Run
+            run = page.locator("#run").bounding_box()
+            result = page.locator("#result").bounding_box()
+            scope = page.locator("#scope").bounding_box()
+            saved = page.locator("#saved").bounding_box()
+            assert run["y"] < result["y"] < scope["y"] < saved["y"]
+        shot(page, f"field-{size}-{theme}")
+    finally:
+        ctx.close()
+
+
+def test_the_dark_theme_follows_the_browser_and_the_choice_is_remembered(browser, server):
+    ctx, page = open_at(browser, server, "laptop", color_scheme="dark")
+    try:
+        assert page.evaluate("document.documentElement.dataset.theme") == "dark"
+        background = page.evaluate("getComputedStyle(document.body).backgroundColor")
+        assert background == "rgb(15, 20, 32)"  # --bg of the dark theme
+        page.select_option("#theme", "contrast")  # for the sun, over the browser's dark
+        page.reload()
+        expect(page.locator("#theme")).to_have_value("contrast")
+        assert page.evaluate("document.documentElement.dataset.theme") == "contrast"
+        assert (
+            page.evaluate("getComputedStyle(document.body).backgroundColor") == "rgb(255, 255, 255)"
+        )
+        page.select_option("#theme", "auto")
+        assert page.evaluate("document.documentElement.dataset.theme") == "dark"
+    finally:
+        ctx.close()
+
+
+def test_a_delete_asks_first(page, api):
+    page.fill("#config-name", "to be deleted")
+    page.click("#save-config")
+    row = page.locator("#configs li", has_text="to be deleted")
+    expect(row).to_be_visible(**TIMEOUT)
+    row.get_by_role("button", name="delete configuration to be deleted").click()
+    expect(row.locator("button", has_text="delete? tap again")).to_be_visible()
+    expect(page.locator("#form-status")).to_contain_text("again to delete")
+    assert any(c["name"] == "to be deleted" for c in api.get("/configs").json())
+    row.locator("button", has_text="delete? tap again").click()
+    expect(row).to_have_count(0, **TIMEOUT)
+    assert not any(c["name"] == "to be deleted" for c in api.get("/configs").json())
