@@ -311,6 +311,17 @@ class UnitsOut(BaseModel):
     notes: list[str] = Field(description="what was not searched, and why")
 
 
+class PhoneLinkOut(BaseModel):
+    address: str
+    url: str = Field(description="the dashboard at this address (with the generated token)")
+    token_included: bool
+
+
+class ConnectOut(BaseModel):
+    links: list[PhoneLinkOut] = Field(description="empty when bound to loopback")
+    note: str
+
+
 class ReadbackRow(BaseModel):
     name: str
     unit: str

@@ -7,6 +7,7 @@ from urllib.parse import quote
 
 from pydantic import ValidationError
 
+from ..connect import addresses, phone_links, qr_text
 from ..errors import InputError, describe_validation_error
 from ..settings import Settings
 from .options import within
@@ -19,22 +20,6 @@ def register(commands: argparse._SubParsersAction) -> None:
         "--port", type=within(1, 65535, integer=True), help="port (default OCS_PORT or 8000)"
     )
     p.set_defaults(run=run_serve)
-
-
-def _addresses(settings: Settings) -> list[str]:
-    """The addresses the server is reached at: the bound one, or on a wildcard bind
-    loopback and every IPv4 address of this machine."""
-    if settings.host not in ("0.0.0.0", "::"):
-        return [settings.host]
-    import socket
-
-    import psutil
-
-    found = ["127.0.0.1"]
-    for addresses in psutil.net_if_addrs().values():
-        found += [a.address for a in addresses
-                  if a.family == socket.AF_INET and a.address not in found]  # fmt: skip
-    return found
 
 
 def run_serve(args: argparse.Namespace) -> None:
@@ -54,8 +39,13 @@ def run_serve(args: argparse.Namespace) -> None:
     # A generated token is shown once, inside the links to open (one per address); a
     # token the user set in OCS_TOKEN is never echoed (they know it).
     link = f"?token={quote(app.state.token, safe='')}" if app.state.token_generated else ""
-    for address in _addresses(settings):
+    for address in addresses(settings):
         print(f"dashboard       http://{address}:{settings.port}/{link}", flush=True)
+    phones = phone_links(settings, app.state.token, app.state.token_generated)
+    if phones:  # a phone on the same WiFi: scan, and the page opens with the token
+        where = "" if phones[0].token_included else " (add ?token=YOUR_OCS_TOKEN)"
+        print(f"on a phone      scan for {phones[0].url}{where}", flush=True)
+        print(qr_text(phones[0].url), end="", flush=True)
     print(f"OCS Bench API   {base}/api/v1  (docs: {base}/docs)", flush=True)
     print(f"live scene      {base}/scene/  (viser itself on 127.0.0.1 only)", flush=True)
     print(f"database        {settings.database_path}", flush=True)

@@ -6,6 +6,7 @@ import { initScope } from "./scope.js";
 import { initMonteCarlo, initTable2, resumeStudy } from "./studies.js";
 import { initUnit, refreshDevice } from "./unit.js";
 import { initUnits } from "./units.js";
+import { initConnect } from "./connect.js";
 
 // (A `?token=` link is turned into an HttpOnly cookie by the server, which then
 // redirects to the clean address: the page never handles the token.)
@@ -54,6 +55,7 @@ initScope();
 initLaunch();
 initUnit();
 initUnits();
+initConnect();
 $("theme").value = window.ocsTheme.chosen();
 $("theme").addEventListener("change", (e) => window.ocsTheme.set(e.target.value));
 initTable2();

@@ -102,7 +102,11 @@ def test_serve_on_the_network_generates_and_prints_a_token(tmp_path):
     assert links[0].startswith(f"http://127.0.0.1:{port}/?token=") and len(links) >= 2
     token = links[0].split("?token=")[1]
     assert len(token) >= 24 and all(link.endswith(f"/?token={token}") for link in links)
-    assert out.count(token) == len(links)  # only inside the links
+    # A phone's link (the first LAN address) with its QR code, to scan.
+    phone = [line for line in out.splitlines() if line.startswith("on a phone")]
+    assert len(phone) == 1 and phone[0].split()[-1] in links[1:]
+    assert sum(1 for line in out.splitlines() if "▀" in line or "▄" in line) > 10
+    assert out.count(token) == len(links) + 1  # only inside the links
 
 
 def test_bad_port_is_one_line(tmp_path):
@@ -135,6 +139,7 @@ def test_a_token_set_in_ocs_token_is_never_echoed(tmp_path, monkeypatch):
     finally:
         out = stop(proc)
     assert secret not in out and "not shown" in out
+    assert "(add ?token=YOUR_OCS_TOKEN)" in out  # the phone's link says where it goes
     assert "token=[redacted]" in out
 
 

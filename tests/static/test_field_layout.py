@@ -110,3 +110,43 @@ def test_a_delete_asks_first(page, api):
     row.locator("button", has_text="delete? tap again").click()
     expect(row).to_have_count(0, **TIMEOUT)
     assert not any(c["name"] == "to be deleted" for c in api.get("/configs").json())
+
+
+def test_connect_a_phone_says_how_on_loopback(page):
+    page.click("#connect-open")
+    dialog = page.locator("#connect")
+    expect(dialog).to_be_visible()
+    expect(page.locator("#connect-note")).to_contain_text("--host 0.0.0.0")
+    expect(page.locator("#connect-links li")).to_have_count(0)
+    page.click("#connect-close")
+    expect(dialog).to_be_hidden()
+
+
+def test_connect_a_phone_shows_each_link_and_its_qr_code(browser, tmp_path):
+    """Bound to the network: the dialog lists the dashboard's link at each address
+    with the server's QR code of it; a token set by the user is left out, and the
+    dialog says so."""
+    from tests.live_server import serve
+
+    token = "a-field-token-set-by-the-user-42"
+    with serve(tmp_path / "lan.sqlite3", host="0.0.0.0", token=token, mdns_s=0) as url:
+        ctx = browser.new_context(viewport={"width": 390, "height": 844})
+        page = ctx.new_page()
+        try:
+            page.goto(f"{url}/?token={token}")  # as the printed link does: then a cookie
+            expect(page.locator("#chip-api")).to_have_text("API ok", **TIMEOUT)
+            page.click("#connect-open")
+            expect(page.locator("#connect-note")).to_contain_text("OCS_TOKEN is not shown")
+            first = page.locator("#connect-links li").first
+            expect(first.locator("a")).to_contain_text(":")
+            assert token not in page.locator("#connect-links").inner_text()
+            img = first.locator("img")
+            expect(img).to_be_visible()
+            page.wait_for_function(
+                "() => document.querySelector('#connect-links img').naturalWidth > 100"
+            )
+            width = page.evaluate("document.documentElement.scrollWidth")
+            assert width <= 390, f"the dialog scrolls the page sideways: {width} px"
+            shot(page, "dashboard-connect-phone")
+        finally:
+            ctx.close()
