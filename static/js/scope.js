@@ -1,11 +1,17 @@
 // The oscilloscope: f, f_m, Δ and α against time, fed by a run's WebSocket.
 import { $, API, followTheme, m, num, themedAxes } from "./api.js";
 
+// Until a run's data arrive, the axes show a flight's usual extent (with their units).
+const orEmpty = (lo, hi) => (u, min, max) => (min == null || max == null || min === max
+  ? [min ?? lo, Math.max(max ?? hi, (min ?? lo) + 1)] : uPlot.rangeNum(min, max, 0.05, true));
+
 function makeChart(el, title, series, scales) {
   const width = Math.max(el.clientWidth || 600, 300);
   return followTheme(new uPlot(
     { title, width, height: 220, series: [{ label: "t, s" }, ...series],
-      scales: { x: { time: false }, ...scales }, axes: themedAxes([
+      // One cursor on both charts: the same instant read on each.
+      cursor: { sync: { key: "scope", setSeries: false } },
+      scales: { x: { time: false, range: orEmpty(0, 60) }, ...scales }, axes: themedAxes([
       { label: "t, s" }, { scale: series[0].scale || "y", label: series[0].axis || "" },
       ...(series.some((s) => s.scale === "deg") ? [{ scale: "deg", side: 1, label: "α, deg",
         grid: { show: false } }] : []),
@@ -22,17 +28,24 @@ export function initScope() {
     distance: makeChart($("chart-distance"), "distance from the launcher", [
       { label: "f (rocket), m", stroke: "#d1495b", axis: "m" },
       { label: "f_m (reference), m", stroke: "#1f5fbf", dash: [6, 4], axis: "m" },
-    ]),
+    ], { y: { range: orEmpty(0, 12000) } }),
     delta: makeChart($("chart-delta"), "comparison and fin", [
       { label: "Δ = f − f_m, m", stroke: "#2a9d8f", axis: "Δ, m" },
       { label: "α, deg", stroke: "#e9a03b", scale: "deg" },
-    ], { deg: { auto: true } }),
+    ], { y: { range: orEmpty(-100, 100) }, deg: { range: orEmpty(-5, 5) } }),
   };
 }
 
 function plotSeries(s) {
   charts.distance.setData([s.t, s.f, s.f_m]);
   charts.delta.setData([s.t, s.delta, s.alpha.map((a) => (a * 180) / Math.PI)]);
+  // The legends show the latest values (not "--") until the cursor picks another instant.
+  const last = s.t.length - 1;
+  for (const chart of [charts.distance, charts.delta]) {
+    if (chart.cursor.idx == null && last >= 0) chart.setLegend({ idx: last });
+  }
+  $("scope-delta").textContent = last >= 0
+    ? `Δ = f − f_m now ${num(s.delta[last], 1)} m (f ${m(s.f[last], 0)}, f_m ${m(s.f_m[last], 0)})` : "";
 }
 
 export class StreamInterrupted extends Error {}

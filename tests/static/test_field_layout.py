@@ -150,3 +150,20 @@ def test_connect_a_phone_shows_each_link_and_its_qr_code(browser, tmp_path):
             shot(page, "dashboard-connect-phone")
         finally:
             ctx.close()
+
+
+def test_the_oscilloscope_has_axes_before_data_and_reads_the_same_instant(page):
+    from .conftest import canvas_has_ink
+
+    assert canvas_has_ink(page, "#chart-distance canvas")  # axes and grid, no run yet
+    expect(page.locator("#chart-distance .u-legend")).to_contain_text("--")
+    page.click("#run")
+    expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
+    legend = page.locator("#chart-distance .u-legend")
+    expect(legend).not_to_contain_text("--")  # the latest values, not placeholders
+    expect(page.locator("#scope-delta")).to_contain_text("Δ = f − f_m now")
+    box = page.locator("#chart-distance .u-over").bounding_box()
+    page.mouse.move(box["x"] + box["width"] * 0.3, box["y"] + box["height"] / 2)
+    t_distance = page.locator("#chart-distance .u-legend .u-series").first.inner_text()
+    t_delta = page.locator("#chart-delta .u-legend .u-series").first.inner_text()
+    assert t_distance == t_delta and t_distance.split(":")[-1].strip() not in ("", "--")
