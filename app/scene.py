@@ -50,10 +50,41 @@ class LiveScene:
                        cell_size=1_000.0, section_size=5_000.0, fade_distance=200_000.0,
                        position=(15_000.0, 0.0, 0.0))  # fmt: skip
         scene.add_icosphere("/launcher", radius=120.0, color=(40, 40, 40), position=(0, 0, 0))
+        self._add_axes(scene)
+        # The viewer's own panel (scene tree, settings, share) collapsed to a corner: the
+        # view is the point, in the dashboard's frame and on a phone.
+        self.server.gui.configure_theme(show_logo=False, show_share_button=False)
+        self.server.gui.main_panel.minimize()
         camera = self.server.initial_camera
         camera.far = 500_000.0
-        camera.position = (6_000.0, -22_000.0, 7_000.0)
-        camera.look_at = (6_000.0, 0.0, 1_500.0)
+        self._aim(camera, 12_000.0, 3_600.0)  # a Table 2 flight until a run is drawn
+
+    @staticmethod
+    def _add_axes(scene) -> None:
+        """km along the range (every 5 km) and the altitude (every 2 km), the axes'
+        names, and which colour is which path."""
+        for km in range(5, 45, 5):
+            scene.add_label(f"/axes/range/{km}", f"{km} km", position=(km * 1000.0, 0.0, -150.0),
+                            anchor="top-center")  # fmt: skip
+        for km in range(2, 16, 2):
+            scene.add_label(f"/axes/altitude/{km}", f"{km} km", position=(-300.0, 0.0, km * 1000.0),
+                            anchor="center-right")  # fmt: skip
+        axis = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 15_000.0]]], dtype=np.float32)
+        scene.add_line_segments("/axes/altitude/line", axis, (90, 90, 90), thickness=1.5,
+                                thickness_units="screen")  # fmt: skip
+        scene.add_label("/axes/range/name", "range →", position=(41_000.0, 0.0, -150.0),
+                        anchor="top-left")  # fmt: skip
+        scene.add_label("/axes/altitude/name", "altitude ↑", position=(0.0, 0.0, 15_300.0),
+                        anchor="bottom-center")  # fmt: skip
+        scene.add_label("/legend", "red: the rocket · blue: the reference model (RM)",
+                        position=(0.0, 0.0, 16_500.0), anchor="bottom-left")  # fmt: skip
+
+    @staticmethod
+    def _aim(camera, range_m: float, apogee_m: float) -> None:
+        """A side view of the flight's vertical plane, the whole path in the frame."""
+        span = max(range_m, 2.0 * apogee_m, 2_000.0)
+        camera.look_at = (range_m / 2, 0.0, 0.45 * apogee_m)
+        camera.position = (range_m / 2, -1.15 * span, 0.45 * apogee_m)
 
     def stop(self) -> None:
         """Stop the playbacks first (they stop at their next chunk), then the server."""
@@ -134,6 +165,14 @@ class LiveScene:
                     f"/runs/{run_id}/{name}/impact", radius=80.0, color=color,
                     position=tuple(points[-1]),
                 )  # fmt: skip
+            impact = paths["rocket"][0][-1]
+            scene.add_label(f"/runs/{run_id}/label", f"run {run_id}: {impact[0]:,.0f} m",
+                            position=(impact[0], 0.0, 400.0), anchor="bottom-center")  # fmt: skip
+            # Everyone watching (and whoever comes next) sees this flight whole.
+            range_m, apogee_m = float(impact[0]), float(np.max(series["y"]))
+            self._aim(self.server.initial_camera, range_m, apogee_m)
+            for client in self.server.get_clients().values():
+                self._aim(client.camera, range_m, apogee_m)
 
     @staticmethod
     def _draw_chunk(scene, run_id, paths, k, a, b) -> None:

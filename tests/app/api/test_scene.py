@@ -57,6 +57,16 @@ def test_a_run_grows_in_the_scene_in_chunks(client):
     # Played, its chunks are one node: a kept run costs two nodes, not hundreds.
     assert handle(f"/runs/{run_id}/rocket/growing/0000") is None
     assert len(handle(f"/runs/{run_id}/rocket/path").points) == len(run["series"]["t"]) - 1
+    # Readable in km: labelled axes, a legend, the run's number and range at its impact,
+    # and the camera fitted to this flight (a side view of its plane).
+    while (label := handle(f"/runs/{run_id}/label")) is None:
+        assert time.monotonic() < deadline, "the impact was not labelled"
+        time.sleep(0.05)
+    assert label.text == f"run {run_id}: {run['summary']['range_m']:,.0f} m"
+    assert handle("/axes/range/10").text == "10 km" and "reference" in handle("/legend").text
+    camera = scene.server.initial_camera
+    assert camera.look_at[0] == pytest.approx(run["summary"]["range_m"] / 2, rel=1e-6)
+    assert camera.position[1] < -run["summary"]["range_m"]  # in front of the plane, all of it
     assert client.delete("/api/v1/scene/runs").status_code == 204
     assert scene.server.scene.get_handle_by_name(impact) is None
 
