@@ -19,15 +19,33 @@ import segno
 from .settings import Settings
 
 
+def _default_route_address() -> str | None:
+    """The address this machine's default route leaves from (no packet is sent: a UDP
+    socket's connect only picks the route): the one a phone on the WiFi most likely
+    reaches, listed first."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.connect(("192.0.2.1", 9))  # TEST-NET-1: never routed anywhere real
+            return probe.getsockname()[0]
+        except OSError:
+            return None
+
+
 def addresses(settings: Settings) -> list[str]:
     """The addresses the server is reached at: the bound one, or on a wildcard bind
-    loopback and every IPv4 address of this machine."""
+    loopback, then the default route's, then every other IPv4 address of an interface
+    that is up (link-local ones left out: no phone reaches them)."""
     if settings.host not in ("0.0.0.0", "::"):
         return [settings.host]
+    up = {name for name, stats in psutil.net_if_stats().items() if stats.isup}
     found = ["127.0.0.1"]
-    for entries in psutil.net_if_addrs().values():
+    preferred = _default_route_address()
+    if preferred and not preferred.startswith(("127.", "169.254.")):
+        found.append(preferred)
+    for name, entries in psutil.net_if_addrs().items():
         found += [a.address for a in entries
-                  if a.family == socket.AF_INET and a.address not in found]  # fmt: skip
+                  if name in up and a.family == socket.AF_INET and a.address not in found
+                  and not a.address.startswith("169.254.")]  # fmt: skip
     return found
 
 

@@ -55,6 +55,9 @@ class LiveScene:
         # view is the point, in the dashboard's frame and on a phone.
         self.server.gui.configure_theme(show_logo=False, show_share_button=False)
         self.server.gui.main_panel.minimize()
+        # Hiding the button is not enough: any viewer can still ask for a public share
+        # tunnel (ShareUrlRequest), which would bypass the app's token. Refused here.
+        self.server.request_share_url = _no_share_tunnel
         camera = self.server.initial_camera
         camera.far = 500_000.0
         self._aim(camera, 12_000.0, 3_600.0)  # a Table 2 flight until a run is drawn
@@ -72,12 +75,14 @@ class LiveScene:
         axis = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 15_000.0]]], dtype=np.float32)
         scene.add_line_segments("/axes/altitude/line", axis, (90, 90, 90), thickness=1.5,
                                 thickness_units="screen")  # fmt: skip
-        scene.add_label("/axes/range/name", "range →", position=(41_000.0, 0.0, -150.0),
+        # Near the launcher, where every fitted view has them (a 10 km flight's frame
+        # reaches about 12 km up and 25 km out).
+        scene.add_label("/axes/range/name", "range →", position=(1_000.0, 0.0, -700.0),
                         anchor="top-left")  # fmt: skip
-        scene.add_label("/axes/altitude/name", "altitude ↑", position=(0.0, 0.0, 15_300.0),
-                        anchor="bottom-center")  # fmt: skip
+        scene.add_label("/axes/altitude/name", "altitude ↑", position=(-300.0, 0.0, 1_000.0),
+                        anchor="center-right")  # fmt: skip
         scene.add_label("/legend", "red: the rocket · blue: the reference model (RM)",
-                        position=(0.0, 0.0, 16_500.0), anchor="bottom-left")  # fmt: skip
+                        position=(0.0, 0.0, -1_400.0), anchor="top-left")  # fmt: skip
 
     @staticmethod
     def _aim(camera, range_m: float, apogee_m: float) -> None:
@@ -132,6 +137,11 @@ class LiveScene:
                 REFERENCE,
             ),
         }
+        # Everyone watching (and whoever comes next) sees this flight whole, as it grows.
+        range_m, apogee_m = float(series["x"][-1]), float(np.max(series["y"]))
+        self._aim(self.server.initial_camera, range_m, apogee_m)
+        for client in self.server.get_clients().values():
+            self._aim(client.camera, range_m, apogee_m)
         duration = (t[-1] - t[0]) / PLAYBACK_SPEED
         chunks = max(1, int(duration * UPDATES_PER_S))
         edges = np.linspace(0, len(t) - 1, chunks + 1).astype(int)
@@ -168,11 +178,6 @@ class LiveScene:
             impact = paths["rocket"][0][-1]
             scene.add_label(f"/runs/{run_id}/label", f"run {run_id}: {impact[0]:,.0f} m",
                             position=(impact[0], 0.0, 400.0), anchor="bottom-center")  # fmt: skip
-            # Everyone watching (and whoever comes next) sees this flight whole.
-            range_m, apogee_m = float(impact[0]), float(np.max(series["y"]))
-            self._aim(self.server.initial_camera, range_m, apogee_m)
-            for client in self.server.get_clients().values():
-                self._aim(client.camera, range_m, apogee_m)
 
     @staticmethod
     def _draw_chunk(scene, run_id, paths, k, a, b) -> None:
@@ -182,6 +187,11 @@ class LiveScene:
                 f"/runs/{run_id}/{name}/growing/{k:04d}", _segments(points, a, b), color,
                 thickness=4.0, thickness_units="screen",
             )  # fmt: skip
+
+
+def _no_share_tunnel(*args, **kwargs) -> None:
+    """viser's public share tunnel: never opened (it would skip the app's token)."""
+    return None
 
 
 def _segments(points: np.ndarray, a: int, b: int) -> np.ndarray:

@@ -23,9 +23,12 @@ def _links(request: Request, settings) -> list:
 
 
 @router.get("")
-def links(request: Request, settings: SettingsDep) -> ConnectOut:
+def links(request: Request, settings: SettingsDep, response: Response) -> ConnectOut:
+    response.headers["Cache-Control"] = "no-store"  # the links carry the token
     found = _links(request, settings)
-    if not found:
+    if not found and settings.host in ("0.0.0.0", "::"):
+        note = "this machine has no network address a phone could reach: join the WiFi first"
+    elif not found:
         note = (f"the server listens on {settings.host} only: start it with "
                 "`ocsbench serve --host 0.0.0.0` (a token is then required) to reach it "
                 "from a phone")  # fmt: skip

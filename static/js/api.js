@@ -113,7 +113,7 @@ export function show(id, text, kind = "") {
 }
 
 // ---- the theme: charts draw in its colours, and again when it changes ----
-const cssVar = (name) => getComputedStyle(document.documentElement).getPropertyValue(name).trim();
+export const cssVar = (name) => getComputedStyle(document.documentElement).getPropertyValue(name).trim();
 
 /** uPlot axes drawn in the theme's ink and grid colours (read at every draw). */
 export function themedAxes(axes) {
@@ -123,7 +123,7 @@ export function themedAxes(axes) {
 }
 
 const themed = new Map();  // the chart in each element (a new one replaces the old)
-const resized = new ResizeObserver((entries) => {
+const resized = typeof ResizeObserver === "undefined" ? null : new ResizeObserver((entries) => {
   for (const { target } of entries) {
     const chart = themed.get(target);
     const width = Math.max(target.clientWidth, 280);
@@ -134,7 +134,7 @@ const resized = new ResizeObserver((entries) => {
 export function followTheme(chart) {
   const el = chart.root.parentElement;
   themed.set(el, chart);
-  resized.observe(el);
+  if (resized) resized.observe(el);  // (an old browser: the chart keeps its first width)
   return chart;
 }
 document.addEventListener("ocs:theme", () => {

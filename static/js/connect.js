@@ -1,9 +1,17 @@
 // "Connect a phone": the dashboard's links on this network, with a QR code of each
 // (rendered by the server, GET /connect/{i}/qr.svg), in a dialog.
-import { $, api, guarded } from "./api.js";
+import { $, API, api, guarded } from "./api.js";
 
 async function openConnect() {
-  const c = await api("GET", "/connect");
+  let c;
+  try {
+    c = await api("GET", "/connect");
+  } catch (err) {  // (offline, or the token is missing): said in the dialog
+    $("connect-note").textContent = `the links cannot be shown: ${err.message}`;
+    $("connect-links").replaceChildren();
+    $("connect").showModal();
+    return;
+  }
   $("connect-note").textContent = c.note;
   const list = $("connect-links");
   list.replaceChildren();
@@ -11,7 +19,7 @@ async function openConnect() {
     const li = document.createElement("li");
     const a = Object.assign(document.createElement("a"), { href: link.url, textContent: link.url });
     const img = Object.assign(document.createElement("img"), {
-      src: `/api/v1/connect/${i}/qr.svg`, alt: `QR code of ${link.url}`, width: 256, height: 256,
+      src: `${API}/connect/${i}/qr.svg`, alt: `QR code of ${link.url}`, width: 256, height: 256,
     });
     li.append(img, a);
     list.append(li);

@@ -211,14 +211,23 @@ export async function refreshConfigs() {
     const del = Object.assign(document.createElement("button"), { type: "button", textContent: "delete" });
     del.className = "secondary";
     del.setAttribute("aria-label", `delete configuration ${c.name}`);
-    let armed = null;  // a first tap asks; a second within 5 s deletes
+    let armed = null;  // a first tap asks; a second within 5 s (not a double click) deletes
+    let armedAt = 0;
     del.onclick = () => {
       if (!armed) {
         del.textContent = "delete? tap again";
+        del.setAttribute("aria-label", `confirm: delete configuration ${c.name}`);
         show("form-status", `tap “delete?” again to delete “${c.name}” and its pushes' record`, "pending");
-        armed = setTimeout(() => { armed = null; del.textContent = "delete"; }, 5000);
+        armedAt = Date.now();
+        armed = setTimeout(() => {
+          armed = null;
+          del.textContent = "delete";
+          del.setAttribute("aria-label", `delete configuration ${c.name}`);
+          show("form-status", `“${c.name}” kept`);
+        }, 5000);
         return;
       }
+      if (Date.now() - armedAt < 400) return;  // a double click is one tap
       clearTimeout(armed);
       armed = null;
       guarded(del, "form-status", async () => {

@@ -56,8 +56,12 @@ initLaunch();
 initUnit();
 initUnits();
 initConnect();
-$("theme").value = window.ocsTheme.chosen();
-$("theme").addEventListener("change", (e) => window.ocsTheme.set(e.target.value));
+if (window.ocsTheme) {  // (theme.js did not run: the light page, without the choice)
+  $("theme").value = window.ocsTheme.chosen();
+  $("theme").addEventListener("change", (e) => window.ocsTheme.set(e.target.value));
+} else {
+  $("theme").disabled = true;
+}
 initTable2();
 initMonteCarlo();
 $("clear-scene").addEventListener("click", () => api("DELETE", "/scene/runs").catch(() => {}));

@@ -1,9 +1,19 @@
 // The oscilloscope: f, f_m, Δ and α against time, fed by a run's WebSocket.
-import { $, API, followTheme, m, num, themedAxes } from "./api.js";
+import { $, API, cssVar, followTheme, m, num, themedAxes } from "./api.js";
 
 // Until a run's data arrive, the axes show a flight's usual extent (with their units).
-const orEmpty = (lo, hi) => (u, min, max) => (min == null || max == null || min === max
-  ? [min ?? lo, Math.max(max ?? hi, (min ?? lo) + 1)] : uPlot.rangeNum(min, max, 0.05, true));
+// A constant series (α with the loop off) is drawn mid-chart, not on its edge.
+const orEmpty = (lo, hi) => (u, min, max) => {
+  if (min == null || max == null) return [lo, hi];
+  if (min === max) return [min - 1, max + 1];
+  return uPlot.rangeNum(min, max, 0.05, true);
+};
+// Series in the theme's colours (read at every draw).
+const ink = (name) => () => cssVar(name);
+let last = -1;  // the newest sample's index: the legends show it when no cursor is on a chart
+const showLatest = (u) => {
+  if (u.cursor.idx == null && last >= 0) u.setLegend({ idx: last });
+};
 
 function makeChart(el, title, series, scales) {
   const width = Math.max(el.clientWidth || 600, 300);
@@ -11,6 +21,7 @@ function makeChart(el, title, series, scales) {
     { title, width, height: 220, series: [{ label: "t, s" }, ...series],
       // One cursor on both charts: the same instant read on each.
       cursor: { sync: { key: "scope", setSeries: false } },
+      hooks: { setCursor: [showLatest] },
       scales: { x: { time: false, range: orEmpty(0, 60) }, ...scales }, axes: themedAxes([
       { label: "t, s" }, { scale: series[0].scale || "y", label: series[0].axis || "" },
       ...(series.some((s) => s.scale === "deg") ? [{ scale: "deg", side: 1, label: "α, deg",
@@ -26,12 +37,12 @@ let charts = null;
 export function initScope() {
   charts = {
     distance: makeChart($("chart-distance"), "distance from the launcher", [
-      { label: "f (rocket), m", stroke: "#d1495b", axis: "m" },
-      { label: "f_m (reference), m", stroke: "#1f5fbf", dash: [6, 4], axis: "m" },
+      { label: "f (rocket), m", stroke: ink("--series-rocket"), axis: "m" },
+      { label: "f_m (reference), m", stroke: ink("--series-reference"), dash: [6, 4], axis: "m" },
     ], { y: { range: orEmpty(0, 12000) } }),
     delta: makeChart($("chart-delta"), "comparison and fin", [
-      { label: "Δ = f − f_m, m", stroke: "#2a9d8f", axis: "Δ, m" },
-      { label: "α, deg", stroke: "#e9a03b", scale: "deg" },
+      { label: "Δ = f − f_m, m", stroke: ink("--series-delta"), axis: "Δ, m" },
+      { label: "α, deg", stroke: ink("--series-alpha"), scale: "deg" },
     ], { y: { range: orEmpty(-100, 100) }, deg: { range: orEmpty(-5, 5) } }),
   };
 }
@@ -40,10 +51,9 @@ function plotSeries(s) {
   charts.distance.setData([s.t, s.f, s.f_m]);
   charts.delta.setData([s.t, s.delta, s.alpha.map((a) => (a * 180) / Math.PI)]);
   // The legends show the latest values (not "--") until the cursor picks another instant.
-  const last = s.t.length - 1;
-  for (const chart of [charts.distance, charts.delta]) {
-    if (chart.cursor.idx == null && last >= 0) chart.setLegend({ idx: last });
-  }
+  last = s.t.length - 1;
+  showLatest(charts.distance);
+  showLatest(charts.delta);
   $("scope-delta").textContent = last >= 0
     ? `Δ = f − f_m now ${num(s.delta[last], 1)} m (f ${m(s.f[last], 0)}, f_m ${m(s.f_m[last], 0)})` : "";
 }
@@ -59,6 +69,8 @@ export function streamRun(runId) {
     const s = { t: [], f: [], f_m: [], delta: [], alpha: [] };
     let ended = false;
     $("scope-status").textContent = `run ${runId}: flying…`;
+    $("scope-delta").textContent = "";  // (the last run's, until this one's first samples)
+    last = -1;
     ws.onmessage = (event) => {
       const msg = JSON.parse(event.data);
       if (msg.type === "samples") {

@@ -1,6 +1,8 @@
 // Table 2 (the study's sweep) and Monte Carlo studies of the current configuration.
-import { $, angle, api, followTheme, guarded, m, num, onReachability, requireNumber, show,
-  themedAxes } from "./api.js";
+import { $, angle, api, cssVar, followTheme, guarded, m, num, onReachability, requireNumber,
+  show, themedAxes } from "./api.js";
+
+const ink = (name) => () => cssVar(name);
 import { saveDraft } from "./launch.js";
 
 export function initTable2() {
@@ -15,10 +17,12 @@ export function initTable2() {
         width: Math.max(el.clientWidth || 500, 300), height: 260, scales: { x: { time: false } },
         series: [
           { label: "ΔVw, m/s" },
-          { label: "model, no correction, m", stroke: "#d1495b" },
-          { label: "model, corrected, m", stroke: "#1f5fbf" },
-          { label: "study, no correction, m", stroke: "#d1495b", width: 0, points: { size: 7 } },
-          { label: "study, corrected, m", stroke: "#1f5fbf", width: 0, points: { size: 7 } },
+          { label: "model, no correction, m", stroke: ink("--series-rocket") },
+          { label: "model, corrected, m", stroke: ink("--series-reference") },
+          { label: "study, no correction, m", stroke: ink("--series-rocket"), width: 0,
+            points: { size: 7 } },
+          { label: "study, corrected, m", stroke: ink("--series-reference"), width: 0,
+            points: { size: 7 } },
         ],
         axes: themedAxes([{ label: "ΔVw = actual − reference wind, m/s" },
           { label: "range, m", size: 70 }]),
@@ -72,8 +76,8 @@ function showStudy(study) {
     width: Math.max(el.clientWidth || 500, 300), height: 240, scales: { x: { time: false } },
     series: [
       { label: "range error, m" },
-      { label: "without correction", stroke: "#d1495b", fill: "#d1495b55", paths: bars },
-      { label: "with correction", stroke: "#1f5fbf", fill: "#1f5fbf88", paths: bars },
+      { label: "without correction", stroke: ink("--series-rocket"), fill: "#d1495b55", paths: bars },
+      { label: "with correction", stroke: ink("--series-reference"), fill: "#1f5fbf88", paths: bars },
     ],
     axes: themedAxes([{ label: "range error, m" }, { label: "cases" }]),
   }, [centres, r.uncorrected_counts, r.corrected_counts], el));

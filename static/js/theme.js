@@ -5,13 +5,15 @@
   const KEY = "ocs-theme";
   const THEMES = ["auto", "light", "dark", "contrast"];
   const dark = window.matchMedia("(prefers-color-scheme: dark)");
+  let kept = null;  // the choice when the browser refuses storage: this page keeps it
   function chosen() {
     try {
       const value = localStorage.getItem(KEY);
-      return THEMES.includes(value) ? value : "auto";
+      if (THEMES.includes(value)) return value;
     } catch {
-      return "auto";  // (storage refused: the browser's choice)
+      // storage refused: what this page was told, else the browser's choice
     }
+    return kept || "auto";
   }
   function apply() {
     const choice = chosen();
@@ -20,15 +22,17 @@
     document.dispatchEvent(new CustomEvent("ocs:theme", { detail: theme }));
   }
   apply();
-  dark.addEventListener("change", apply);
+  if (dark.addEventListener) dark.addEventListener("change", apply);
+  else if (dark.addListener) dark.addListener(apply);  // (Safari before 14)
   window.ocsTheme = {
     THEMES,
     chosen,
     set(value) {
+      kept = THEMES.includes(value) ? value : "auto";
       try {
-        localStorage.setItem(KEY, value);
+        localStorage.setItem(KEY, kept);
       } catch {
-        // not remembered, but applied
+        // not remembered across visits, but applied and kept on this page
       }
       apply();
     },

@@ -12,7 +12,8 @@ from playwright.sync_api import expect
 from .conftest import shot
 
 AXE = (Path(__file__).parent / "vendor" / "axe-core" / "axe.min.js").read_text()
-SIZES = {"phone": (390, 844), "tablet": (820, 1180), "laptop": (1440, 900)}
+SIZES = {"small phone": (360, 740), "phone": (390, 844), "tablet": (820, 1180),
+         "laptop": (1440, 900)}  # fmt: skip
 TIMEOUT = {"timeout": 20_000}
 
 
@@ -55,8 +56,10 @@ def serious_violations(page) -> list[str]:
     )
 
 
-@pytest.mark.parametrize(("size", "theme"), [("phone", "dark"), ("tablet", "contrast"),
-                                             ("laptop", "light")])  # fmt: skip
+LOOKS = [("small phone", "light"), ("phone", "dark"), ("tablet", "contrast"), ("laptop", "light")]
+
+
+@pytest.mark.parametrize(("size", "theme"), LOOKS)
 def test_no_sideways_scroll_big_targets_and_no_serious_accessibility_problem(
     browser, server, size, theme
 ):
@@ -68,13 +71,13 @@ def test_no_sideways_scroll_big_targets_and_no_serious_accessibility_problem(
         assert width <= SIZES[size][0], f"the page scrolls sideways: {width} px"
         assert not small_targets(page)
         assert not serious_violations(page)
-        if size == "phone":  # the result and the live oscilloscope right under Run
+        if size.endswith("phone"):  # the result and the live oscilloscope right under Run
             run = page.locator("#run").bounding_box()
             result = page.locator("#result").bounding_box()
             scope = page.locator("#scope").bounding_box()
             saved = page.locator("#saved").bounding_box()
             assert run["y"] < result["y"] < scope["y"] < saved["y"]
-        shot(page, f"field-{size}-{theme}")
+        shot(page, f"field-{size.replace(' ', '-')}-{theme}")
     finally:
         ctx.close()
 
@@ -103,10 +106,11 @@ def test_a_delete_asks_first(page, api):
     page.click("#save-config")
     row = page.locator("#configs li", has_text="to be deleted")
     expect(row).to_be_visible(**TIMEOUT)
-    row.get_by_role("button", name="delete configuration to be deleted").click()
+    row.get_by_role("button", name="delete configuration to be deleted").dblclick()  # one tap
     expect(row.locator("button", has_text="delete? tap again")).to_be_visible()
     expect(page.locator("#form-status")).to_contain_text("again to delete")
     assert any(c["name"] == "to be deleted" for c in api.get("/configs").json())
+    page.wait_for_timeout(500)  # a second tap, not a double click (that is one tap)
     row.locator("button", has_text="delete? tap again").click()
     expect(row).to_have_count(0, **TIMEOUT)
     assert not any(c["name"] == "to be deleted" for c in api.get("/configs").json())
@@ -161,6 +165,11 @@ def test_the_oscilloscope_has_axes_before_data_and_reads_the_same_instant(page):
     expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
     legend = page.locator("#chart-distance .u-legend")
     expect(legend).not_to_contain_text("--")  # the latest values, not placeholders
+    page.mouse.move(5, 5)  # the cursor over, then off the chart: still the latest values
+    box = page.locator("#chart-distance .u-over").bounding_box()
+    page.mouse.move(box["x"] + 10, box["y"] + 10)
+    page.mouse.move(5, 5)
+    expect(legend).not_to_contain_text("--")
     expect(page.locator("#scope-delta")).to_contain_text("Δ = f − f_m now")
     box = page.locator("#chart-distance .u-over").bounding_box()
     page.mouse.move(box["x"] + box["width"] * 0.3, box["y"] + box["height"] / 2)

@@ -35,6 +35,9 @@ def test_a_token_set_by_the_user_is_never_echoed(tmp_path):
     token = "a-token-set-by-the-user-0123456789"
     settings = Settings(host="0.0.0.0", token=token, database_url=f"sqlite:///{tmp_path}/db")
     with TestClient(create_app(settings)) as c:
-        r = c.get("/api/v1/connect", headers={"Authorization": f"Bearer {token}"}).json()
+        answer = c.get("/api/v1/connect", headers={"Authorization": f"Bearer {token}"})
+        assert answer.headers["cache-control"] == "no-store"
+        r = answer.json()
+        assert r["links"], "this machine has a non-loopback IPv4 address"
         assert all(not link["token_included"] and token not in link["url"] for link in r["links"])
         assert "OCS_TOKEN is not shown" in r["note"]

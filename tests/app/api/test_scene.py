@@ -92,3 +92,13 @@ def test_a_burst_of_runs_draws_on_a_bounded_pool_and_keeps_the_last(client, monk
     kept = [i for i in range(1000, 1060) if scene.server.scene.get_handle_by_name(
         f"/runs/{i}/rocket/impact") is not None]  # fmt: skip
     assert len(kept) == 3 and scene._runs == kept
+
+
+def test_no_viewer_can_open_a_public_share_tunnel(client):
+    """viser's share tunnel would expose the scene past the app's token: the button is
+    hidden and a viewer's request for one is refused (no tunnel, no connection)."""
+    import app.scene as live
+
+    server = client.app.state.scene.server
+    assert server.request_share_url is live._no_share_tunnel  # what a ShareUrlRequest runs
+    assert server.request_share_url() is None
