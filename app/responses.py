@@ -324,6 +324,7 @@ class ConnectOut(BaseModel):
 
 class ReadbackRow(BaseModel):
     name: str
+    meaning: str = Field(description="what the parameter is, in words (device.spec)")
     unit: str
     sent: float
     read: float
@@ -343,6 +344,7 @@ class PushOut(BaseModel):
 
 class DiffRow(BaseModel):
     name: str
+    meaning: str = Field(description="what the parameter is, in words (device.spec)")
     unit: str
     holds: float | None = Field(description="null when the unit's set is unknown")
     write: float

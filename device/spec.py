@@ -297,27 +297,33 @@ def _interval(b: bounds.Bound):
 def _parameters() -> tuple[Param, ...]:
     vehicle, config = Vehicle(), FlightConfig()
     rows = [
-        ("pitch_rad", "rad", field_bounds(FlightConfig, "pitch_rad"), config.pitch_rad, "gamma0"),
+        (
+            "pitch_rad",
+            "rad",
+            field_bounds(FlightConfig, "pitch_rad"),
+            config.pitch_rad,
+            "launch angle γ0",
+        ),
         (
             "reference_wind_mps",
             "m/s",
             field_bounds(FlightConfig, "reference_wind_mps"),
             config.wind_mps,
-            "forecast range wind, > 0 headwind",
+            "reference wind the RM flies (the forecast), > 0 headwind",
         ),
         (
             "target_range_m",
             "m",
             (0.0, bounds.RANGE_M.high, True, True),
             0.0,
-            f"as planned; 0: not set (the host sends 0 or {bounds.RANGE_M.allowed()})",
+            f"target range as planned; 0: not set (the host sends 0 or {bounds.RANGE_M.allowed()})",
         ),
         (
             "sample_period_s",
             "s",
             _interval(bounds.SAMPLE_PERIOD_S),
             0.01,
-            "RM step and sample period",
+            "the RM's step and the sample period",
         ),
     ]
     rows += [

@@ -34,6 +34,7 @@ from .deps import DatabaseDep, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/device", tags=["device"])
 UNITS = {p.name: p.unit for p in PARAMETERS}
+MEANINGS = {p.name: p.description for p in PARAMETERS}
 STATUS_WAIT_S = 1.0  # GET /device waits this long for a link in use, then answers "busy"
 
 
@@ -126,6 +127,7 @@ async def preview(
     rows = [
         DiffRow(
             name=name,
+            meaning=MEANINGS[name],
             unit=UNITS[name],
             holds=held[name] if held else None,
             write=value,
@@ -196,7 +198,12 @@ async def push(body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: Vehi
         pitch_deg=math.degrees(launch.pitch_rad),
         readback=[
             ReadbackRow(
-                name=rb.name, unit=UNITS[rb.name], sent=rb.sent, read=rb.read, exact=rb.exact
+                name=rb.name,
+                meaning=MEANINGS[rb.name],
+                unit=UNITS[rb.name],
+                sent=rb.sent,
+                read=rb.read,
+                exact=rb.exact,
             )
             for rb in result.readback
         ],

@@ -83,6 +83,14 @@ function fmtValue(name, unit, value) {
   return `${num(value, 6)} ${unit}`.trim();
 }
 
+/** A parameter's cell: what it is in words, its code name (as in the API and CSV) under it. */
+function nameCell(row) {
+  const td = Object.assign(document.createElement("td"), { textContent: row.meaning });
+  td.append(document.createElement("br"),
+    Object.assign(document.createElement("code"), { textContent: row.name }));
+  return td;
+}
+
 function hidePreview() {
   $("push-preview").hidden = true;
   pending = null;
@@ -96,7 +104,8 @@ async function preview() {
   for (const row of p.parameters) {
     const tr = document.createElement("tr");
     if (row.changed) tr.className = "changed";
-    for (const text of [row.name, fmtValue(row.name, row.unit, row.holds),
+    tr.append(nameCell(row));
+    for (const text of [fmtValue(row.name, row.unit, row.holds),
       fmtValue(row.name, row.unit, row.write), row.changed ? "changes" : "same"]) {
       tr.append(Object.assign(document.createElement("td"), { textContent: text }));
     }
@@ -122,7 +131,8 @@ async function push() {
   tbody.replaceChildren();
   for (const rb of r.readback) {
     const tr = document.createElement("tr");
-    for (const text of [rb.name, String(rb.sent), String(rb.read), rb.unit, rb.exact ? "✓" : "✗"]) {
+    tr.append(nameCell(rb));
+    for (const text of [String(rb.sent), String(rb.read), rb.unit, rb.exact ? "✓ yes" : "✗ NO"]) {
       tr.append(Object.assign(document.createElement("td"), { textContent: text }));
     }
     tbody.append(tr);

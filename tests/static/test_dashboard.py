@@ -38,7 +38,9 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
     expect(page.locator("#preview-summary")).to_contain_text(
         f"changes {len(PARAMETERS)} of {len(PARAMETERS)}"
     )
-    expect(page.locator("#preview-table tbody tr", has_text="pitch_rad")).to_contain_text("30.406°")
+    pitch_row = page.locator("#preview-table tbody tr", has_text="pitch_rad")
+    expect(pitch_row).to_contain_text("30.406°")
+    expect(pitch_row).to_contain_text("launch angle γ0")  # in words, the code name under it
     assert api.get("/device").json()["active_crc32"] is None
     page.click("#push-confirm")
     expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
