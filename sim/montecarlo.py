@@ -111,12 +111,28 @@ class MonteCarloResult:
     corrected_counts: tuple[int, ...]
 
 
-def summarize(config: FlightConfig, results: Iterable[ChunkResult], bins: int = 40):
+MIN_BINS, MAX_BINS = 10, 200
+
+
+def histogram_edges(narrow: np.ndarray, both: np.ndarray) -> np.ndarray:
+    """Bins over both distributions, as wide as the Freedman-Diaconis rule gives for
+    the narrower one (2 IQR / n^(1/3)): the corrected spread is drawn in many bars, not
+    two, however wide the uncorrected one is; between MIN_BINS and MAX_BINS bins."""
+    low, high = float(both.min()), float(both.max())
+    q1, q3 = np.percentile(narrow, [25, 75])
+    width = 2.0 * (q3 - q1) / len(narrow) ** (1 / 3)
+    span = high - low
+    count = MAX_BINS if width <= 0 else int(np.ceil(span / width))
+    return np.linspace(low, high, min(max(count, MIN_BINS), MAX_BINS) + 1)
+
+
+def summarize(config: FlightConfig, results: Iterable[ChunkResult]):
     ordered = sorted(results, key=lambda r: r.index)
     target = fly_reference(config).range_m
     unc = np.concatenate([r.uncorrected_m for r in ordered]) - target
     cor = np.concatenate([r.corrected_m for r in ordered]) - target
-    edges = np.histogram_bin_edges(np.concatenate([unc, cor]), bins=bins)
+    narrow = cor if np.std(cor) <= np.std(unc) else unc
+    edges = histogram_edges(narrow, np.concatenate([unc, cor]))
     return MonteCarloResult(
         flights=len(unc),
         target_range_m=target,

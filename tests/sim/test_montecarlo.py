@@ -52,3 +52,22 @@ def test_launch_dispersion_widens_the_spread(result):
 def test_bounds(field, value):
     with pytest.raises(ValidationError, match=field):
         Dispersion(**{field: value})
+
+
+def test_histogram_bins_resolve_the_narrower_spread():
+    """Freedman-Diaconis on the corrected errors: σ 15 m against a ±500 m uncorrected
+    spread gets several bars (it had two with 40 fixed bins), within the bin bounds."""
+    import numpy as np
+
+    from sim.montecarlo import MAX_BINS, MIN_BINS, histogram_edges
+
+    rng = np.random.default_rng(1)
+    corrected, uncorrected = rng.normal(0, 15, 10_000), rng.normal(0, 130, 10_000)  # ±500 m
+    edges = histogram_edges(corrected, np.concatenate([corrected, uncorrected]))
+    width = edges[1] - edges[0]
+    assert MIN_BINS <= len(edges) - 1 <= MAX_BINS
+    assert 4 * 15 / width >= 8  # ±2σ of the corrected errors spans at least 8 bars
+    assert edges[0] <= min(corrected.min(), uncorrected.min())
+    assert edges[-1] >= max(corrected.max(), uncorrected.max())
+    same = histogram_edges(np.full(50, 3.0), np.full(50, 3.0) + np.arange(50))
+    assert len(same) - 1 == MAX_BINS  # no spread to size by: the most bins
