@@ -1,6 +1,13 @@
 // The run history.
-import { $, API, api, num, signedM } from "./api.js";
+import { $, API, api, guarded, num, signedM } from "./api.js";
 import { configName } from "./launch.js";
+import { showStoredRun } from "./scope.js";
+
+async function plotRun(id) {
+  const run = await api("GET", `/runs/${id}`);
+  showStoredRun(run);
+  $("scope").scrollIntoView({ block: "start" });
+}
 
 export async function refreshRuns() {
   const runs = await api("GET", "/runs");
@@ -19,7 +26,11 @@ export async function refreshRuns() {
     for (const c of cells) tr.append(Object.assign(document.createElement("td"), { textContent: c }));
     const link = document.createElement("td");
     if (r.status === "finished") {
-      link.append(Object.assign(document.createElement("a"),
+      const plot = Object.assign(document.createElement("button"),
+        { type: "button", textContent: "plot", className: "secondary small" });
+      plot.setAttribute("aria-label", `plot run ${r.id} on the oscilloscope`);
+      plot.onclick = () => guarded(plot, "form-status", () => plotRun(r.id));
+      link.append(plot, Object.assign(document.createElement("a"),
         { href: `${API}/runs/${r.id}/trajectory.csv`, textContent: "CSV" }));
     } else if (r.error) link.textContent = r.error;
     tr.append(link);

@@ -58,6 +58,14 @@ function plotSeries(s) {
     ? `Δ = f − f_m now ${num(s.delta[last], 1)} m (f ${m(s.f[last], 0)}, f_m ${m(s.f_m[last], 0)})` : "";
 }
 
+/** A stored run's whole flight on the oscilloscope (GET /runs/{id}: its series). */
+export function showStoredRun(run) {
+  const { t, f, f_m, delta, alpha } = run.series;
+  last = -1;
+  plotSeries({ t, f, f_m, delta, alpha });
+  $("scope-status").textContent = `run ${run.id} (stored): landed at ${m(run.summary.range_m)}`;
+}
+
 export class StreamInterrupted extends Error {}
 
 /** Stream run `runId` into the charts; resolves with its summary at the end, rejects

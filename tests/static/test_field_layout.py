@@ -4,6 +4,7 @@ scrolling or small tap targets, night and sun themes, an accessibility scan
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -176,3 +177,16 @@ def test_the_oscilloscope_has_axes_before_data_and_reads_the_same_instant(page):
     t_distance = page.locator("#chart-distance .u-legend .u-series").first.inner_text()
     t_delta = page.locator("#chart-delta .u-legend .u-series").first.inner_text()
     assert t_distance == t_delta and t_distance.split(":")[-1].strip() not in ("", "--")
+
+
+def test_a_stored_run_can_be_plotted_again(page):
+    page.click("#run")
+    expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
+    landed = page.locator("#scope-status").inner_text().split("landed at ")[1]
+    page.reload()  # the oscilloscope is empty again
+    expect(page.locator("#chart-distance .u-legend")).to_contain_text("--", **TIMEOUT)
+    row = page.locator("#runs tbody tr").first
+    row.get_by_role("button", name=re.compile(r"plot run \d+ on the oscilloscope")).click()
+    expect(page.locator("#scope-status")).to_contain_text(f"(stored): landed at {landed}")
+    expect(page.locator("#chart-distance .u-legend")).not_to_contain_text("--")
+    expect(page.locator("#scope-delta")).to_contain_text("Δ = f − f_m now")
