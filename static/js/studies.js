@@ -28,6 +28,18 @@ export function initTable2() {
           { label: "range, m", size: 70 }]),
       }, [x, t.rows.map((r) => r.uncorrected_m), t.rows.map((r) => r.corrected_m),
           t.rows.map((r) => r.paper_uncorrected_m), t.rows.map((r) => r.paper_corrected_m)], el));
+      // The same numbers as a table: what the chart shows, readable without it.
+      const tbody = $("table2-rows").querySelector("tbody");
+      tbody.replaceChildren();
+      for (const r of t.rows) {
+        const tr = document.createElement("tr");
+        for (const v of [r.wind_deviation_mps, r.uncorrected_m, r.corrected_m,
+          r.paper_uncorrected_m, r.paper_corrected_m]) {
+          tr.append(Object.assign(document.createElement("td"), { textContent: num(v, 1) }));
+        }
+        tbody.append(tr);
+      }
+      $("table2-rows").hidden = false;
     })
   );
 }

@@ -9,7 +9,7 @@ from playwright.sync_api import expect
 
 from device.client import DeviceClient
 from device.spec import PARAMETERS
-from sim import FlightConfig
+from sim import PAPER_TABLE2, FlightConfig
 
 from .conftest import ARTIFACTS, canvas_has_ink, colour_pixels, fill_launch, shot
 
@@ -244,6 +244,15 @@ def test_table2_is_the_papers_sweep_and_says_so(page):
     assert canvas_has_ink(page, "#chart-table2 canvas")
     expect(page.locator("#table2 h2")).to_contain_text("γ0 0.785 rad, reference wind 10 m/s")
     expect(page.locator("#chart-table2")).to_contain_text("the study's sweep")
+    # The chart's numbers as a table too (a text alternative): the study's nine rows.
+    rows = page.locator("#table2-rows tbody tr")
+    expect(rows).to_have_count(len(PAPER_TABLE2))
+    for row, (deviation, uncorrected, corrected) in zip(rows.all(), PAPER_TABLE2, strict=True):
+        cells = [td.inner_text() for td in row.locator("td").all()]
+        assert cells[0] == f"{deviation:,.0f}" and cells[3:] == [
+            f"{uncorrected:,.0f}",
+            f"{corrected:,.0f}",
+        ]
 
 
 def test_the_scene_shows_the_run_in_the_dashboard(page):
