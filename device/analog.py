@@ -39,9 +39,7 @@ def span_for(config: FlightConfig) -> float:
     """The analog span the host pushes for `config`'s reference flight: 1.1 × an
     upper bound of its slant range f (x grows to the range, y to the apogee, so f
     ≤ hypot(range, apogee)), rounded up to 10 m."""
-    reference = FlightConfig(vehicle=config.vehicle, pitch_rad=config.pitch_rad,
-                             wind_mps=config.effective_reference_wind_mps)  # fmt: skip
-    flight = simulate(reference)
+    flight = simulate(config.reference())
     span = 10.0 * math.ceil(SPAN_MARGIN * math.hypot(flight.range_m, flight.apogee_m) / 10.0)
     return min(span, ANALOG_SPAN_M.high)  # (the bound is above every allowed flight)
 

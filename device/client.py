@@ -210,7 +210,7 @@ class DeviceClient:
         self._host_nonce: bytes | None = None  # ours, sent with SESSION
         self._status_nonce = bytes(NONCE_BYTES)  # the last STATUS's
         self._counter = 0  # of signed requests in this session: each try its own
-        self._forged = 0  # replies that failed their signature (while checking)
+        self._forged = 0  # replies to the current request that failed their signature
         try:
             self._link: Link = SerialLink(port) if port is not None else open_link(url)
         except LinkError as exc:
@@ -355,6 +355,7 @@ class DeviceClient:
         """Send, and try again on a new id, until a reply; `tries` collects the ids."""
         overall = time.monotonic() + self.budget_s
         tries = set() if tries is None else tries
+        self._forged = 0  # (this request's: an earlier one's says nothing of this one)
         for _ in range(self.retries + 1):
             tries.add(self._send(msg_type, block=block, **fields))
             deadline = min(time.monotonic() + self.timeout_s, overall)

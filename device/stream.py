@@ -52,7 +52,8 @@ class ReferenceStream:
         self._samples = hashlib.sha256()  # every SAMPLE's body: END's signature covers it
 
     def _sampled(self, msg: protocol.Message) -> None:
-        self._samples.update(protocol.body_bytes(MsgType.SAMPLE, **msg.fields))
+        if self._client.checking:  # (only a signed END is checked against them)
+            self._samples.update(protocol.body_bytes(MsgType.SAMPLE, **msg.fields))
 
     def _ended(self, msg: protocol.Message) -> None:
         if not self._client.authentic(msg, self._samples.digest()):

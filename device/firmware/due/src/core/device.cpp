@@ -554,7 +554,6 @@ void Device::handle_session(uint16_t req, const uint8_t* body, size_t len, uint6
   nonce_valid_ = true;
   last_counter_ = 0;
   memcpy(r.nonce, nonce_, sizeof r.nonce);
-  memset(r.mac, 0, sizeof r.mac);
   reply_in_session(req, r);  // signed: only the paired unit can answer so
 }
 
@@ -593,7 +592,6 @@ void Device::answer_status(Sink& out, uint16_t req, const uint8_t* body, size_t 
   r.key_id = pairing_.key_id();
   r.wifi_set = pairing_.wifi_set ? 1 : 0;
   r.auth_refused = auth_refused_;
-  memset(r.mac, 0, sizeof r.mac);
   // Signed over the request's own nonce: a guest (no session) gets a signed answer too.
   reply_sealed(out, req, r, m.nonce, kNoSession);
 }
@@ -609,7 +607,8 @@ void Device::emit_sample() {
   if (analog_ != nullptr) analog_->put(s.dac_code);
   uint8_t body[proto::SampleMsg::kSize];
   s.encode(body);
-  stream_hash_.update(body, sizeof body);  // END's signature covers every sample
+  // END's signature covers every sample: only a paired unit signs (no cost unpaired).
+  if (pairing_.paired) stream_hash_.update(body, sizeof body);
   send(sink_, proto::SampleMsg::kType, stream_request_, body, sizeof body);
 }
 
@@ -625,9 +624,11 @@ void Device::finish_stream(ReferenceModel::Outcome outcome) {
   if (outcome != ReferenceModel::Outcome::kLanded) ++flights_failed_;
   streaming_ = false;
   uint8_t digest[Sha256::kDigest];
-  Sha256 samples = stream_hash_;
-  samples.finish(digest);
-  reply_in_session(stream_request_, e, digest, sizeof digest);
+  if (pairing_.paired) {
+    Sha256 samples = stream_hash_;
+    samples.finish(digest);
+  }
+  reply_in_session(stream_request_, e, digest, sizeof digest);  // (unpaired: unsigned)
 }
 
 int64_t Device::next_due_us(uint64_t now_us) const {
