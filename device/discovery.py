@@ -2,7 +2,7 @@
 advertised on the network by mDNS (`_ocsbench._tcp`), and URLs tried with a read
 (HELLO), which changes nothing on a unit and stops nothing.
 
-    for unit in serial_candidates() + mdns_candidates() + [probe(url)]: ...
+    found, why_not_mdns = find_units()  # serial ports and mDNS units; probe(url) for more
 
 A listed serial port is not opened: opening the Due's programming port resets the
 board. `probe` it to ask — but not one another program is using: a serial port has
@@ -123,3 +123,18 @@ def mdns_candidates(
         return found
     finally:
         zc.close()
+
+
+def find_units(
+    mdns_s: float = MDNS_LISTEN_S, interfaces: list[str] | None = None
+) -> tuple[list[Candidate], str | None]:
+    """Serial candidates, then mDNS units heard within `mdns_s` (0: not listened for),
+    and why mDNS was not searched when it could not be (no network to listen on)."""
+    found = serial_candidates()
+    if mdns_s <= 0:
+        return found, None
+    try:
+        found += mdns_candidates(mdns_s, interfaces)
+    except (OSError, RuntimeError, ValueError) as exc:
+        return found, f"mDNS not searched: {exc}"
+    return found, None

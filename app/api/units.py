@@ -6,7 +6,7 @@ from __future__ import annotations
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
-from device.discovery import mdns_candidates, serial_candidates
+from device.discovery import find_units
 
 from ..device_link import DeviceLink
 from ..responses import DeviceStatus, UnitCandidate, UnitsOut
@@ -26,14 +26,9 @@ def _find(link: DeviceLink, mdns_s: float) -> UnitsOut:
                       description="the embedded emulator: the firmware's host build on this "
                       "machine (keeps nothing across restarts)")
     ]  # fmt: skip
-    candidates = serial_candidates()
-    if mdns_s > 0:
-        try:
-            candidates += mdns_candidates(mdns_s)
-        except (OSError, RuntimeError, ValueError) as exc:  # no network to listen on
-            notes.append(f"mDNS not searched: {exc}")
-    else:
-        notes.append("mDNS not searched (OCS_MDNS_S is 0)")
+    candidates, why_not_mdns = find_units(mdns_s)
+    if why_not_mdns or mdns_s <= 0:
+        notes.append(why_not_mdns or "mDNS not searched (OCS_MDNS_S is 0)")
     for c in candidates:
         found.append(UnitCandidate(url=c.url, kind=c.kind, description=c.description,
                                    answered=c.answered, board=c.board, error=c.error))  # fmt: skip

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from device.client import DeviceClient, DeviceError
-from device.discovery import MDNS_LISTEN_S, mdns_candidates, probe, serial_candidates
+from device.discovery import MDNS_LISTEN_S, find_units, probe
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
 from device.pairing import KeyFileError, key_label, new_key_file, read_key_file, read_secret_line
 from device.params import crc_of, parameters_for
@@ -203,12 +203,9 @@ def run_list(args: argparse.Namespace) -> None:
             ipaddress.IPv4Address(address)
         except ValueError:
             raise InputError(f"--mdns-interface: an IPv4 address, got {address!r}") from None
-    found = serial_candidates()
-    if args.mdns_s > 0:
-        try:
-            found += mdns_candidates(args.mdns_s, args.mdns_interface)
-        except (OSError, RuntimeError, ValueError) as exc:  # no network to listen on
-            print(f"ocsbench device list: mDNS not searched: {exc}", file=sys.stderr)
+    found, why_not_mdns = find_units(args.mdns_s, args.mdns_interface)
+    if why_not_mdns:
+        print(f"ocsbench device list: {why_not_mdns}", file=sys.stderr)
     found += [probe(url) for url in args.probe]
     if args.json:
         print_json([c.as_dict() for c in found])

@@ -113,13 +113,16 @@ export function show(id, text, kind = "") {
 }
 
 // ---- the theme: charts draw in its colours, and again when it changes ----
-export const cssVar = (name) => getComputedStyle(document.documentElement).getPropertyValue(name).trim();
+const cssVar = (name) => getComputedStyle(document.documentElement).getPropertyValue(name).trim();
+
+/** A chart colour from the theme's variable `name`, read at every draw (uPlot's stroke). */
+export const ink = (name) => () => cssVar(name);
 
 /** uPlot axes drawn in the theme's ink and grid colours (read at every draw). */
 export function themedAxes(axes) {
-  return axes.map((a) => ({ ...a, stroke: () => cssVar("--fg"),
-    grid: { ...(a.grid || {}), stroke: () => cssVar("--line") },
-    ticks: { ...(a.ticks || {}), stroke: () => cssVar("--line") } }));
+  return axes.map((a) => ({ ...a, stroke: ink("--fg"),
+    grid: { ...(a.grid || {}), stroke: ink("--line") },
+    ticks: { ...(a.ticks || {}), stroke: ink("--line") } }));
 }
 
 const themed = new Map();  // the chart in each element (a new one replaces the old)

@@ -1,5 +1,5 @@
 // The oscilloscope: f, f_m, Δ and α against time, fed by a run's WebSocket.
-import { $, API, cssVar, followTheme, m, num, themedAxes } from "./api.js";
+import { $, API, followTheme, ink, m, num, themedAxes } from "./api.js";
 
 // Until a run's data arrive, the axes show a flight's usual extent (with their units).
 // A constant series (α with the loop off) is drawn mid-chart, not on its edge.
@@ -8,8 +8,6 @@ const orEmpty = (lo, hi) => (u, min, max) => {
   if (min === max) return [min - 1, max + 1];
   return uPlot.rangeNum(min, max, 0.05, true);
 };
-// Series in the theme's colours (read at every draw).
-const ink = (name) => () => cssVar(name);
 let last = -1;  // the newest sample's index: the legends show it when no cursor is on a chart
 const showLatest = (u) => {
   if (u.cursor.idx == null && last >= 0) u.setLegend({ idx: last });

@@ -1,8 +1,6 @@
 // Table 2 (the study's sweep) and Monte Carlo studies of the current configuration.
-import { $, angle, api, cssVar, followTheme, guarded, m, num, onReachability, requireNumber,
+import { $, angle, api, followTheme, guarded, ink, m, num, onReachability, requireNumber,
   show, themedAxes } from "./api.js";
-
-const ink = (name) => () => cssVar(name);
 import { saveDraft } from "./launch.js";
 
 export function initTable2() {
