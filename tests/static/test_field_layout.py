@@ -185,8 +185,13 @@ def test_a_stored_run_can_be_plotted_again(page):
     landed = page.locator("#scope-status").inner_text().split("landed at ")[1]
     page.reload()  # the oscilloscope is empty again
     expect(page.locator("#chart-distance .u-legend")).to_contain_text("--", **TIMEOUT)
+    # The page has loaded its state (the device panel comes after the runs table): a
+    # click now is not lost to the table being drawn again under the pointer.
+    expect(page.locator("#chip-device")).to_contain_text("connected", **TIMEOUT)
     row = page.locator("#runs tbody tr").first
     row.get_by_role("button", name=re.compile(r"plot run \d+ on the oscilloscope")).click()
-    expect(page.locator("#scope-status")).to_contain_text(f"(stored): landed at {landed}")
+    expect(page.locator("#scope-status")).to_contain_text(
+        f"(stored): landed at {landed}", **TIMEOUT
+    )
     expect(page.locator("#chart-distance .u-legend")).not_to_contain_text("--")
     expect(page.locator("#scope-delta")).to_contain_text("Δ = f − f_m now")
