@@ -70,6 +70,16 @@ CREATE TABLE IF NOT EXISTS runs (
 """
 
 
+# Series keys before the one naming of screen, CSV and API (runs stored by an older
+# server keep them in the file; they are read under the current names).
+_LEGACY_SERIES_KEYS = {"x_m": "x_reference", "y_m": "y_reference", "f": "f_rocket",
+                       "f_m": "f_reference"}  # fmt: skip
+
+
+def _renamed(series: dict[str, list]) -> dict[str, list]:
+    return {_LEGACY_SERIES_KEYS.get(key, key): values for key, values in series.items()}
+
+
 def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="milliseconds")
 
@@ -100,6 +110,10 @@ class Database:
         for column, decl in (("revision", "INTEGER NOT NULL DEFAULT 1"), ("derived", "TEXT")):
             if column not in have:
                 self._conn.execute(f"ALTER TABLE configs ADD COLUMN {column} {decl}")
+        have = {row["name"] for row in self._conn.execute("PRAGMA table_info(runs)")}
+        for column in ("label", "notes"):
+            if column not in have:
+                self._conn.execute(f"ALTER TABLE runs ADD COLUMN {column} TEXT NOT NULL DEFAULT ''")
 
     def close(self) -> None:
         with self._lock:
@@ -279,6 +293,19 @@ class Database:
             (json.dumps(summary), json.dumps(series), _now(), run_id),
         )
 
+    def annotate_run(self, run_id: int, changes: dict[str, str]) -> dict[str, Any]:
+        """Set a run's label and/or notes: the only columns of a run that change
+        after it (its request, summary and series stay as flown)."""
+        columns = [c for c in ("label", "notes") if c in changes]
+        with self._lock:
+            cur = self._conn.execute(
+                f"UPDATE runs SET {', '.join(f'{c} = ?' for c in columns)} WHERE id = ?",
+                (*(changes[c] for c in columns), run_id),
+            )
+        if cur.rowcount == 0:
+            raise NotFound(f"run {run_id} does not exist")
+        return self.get_run(run_id, series=False)
+
     def fail_run(self, run_id: int, error: str) -> None:
         self._run(
             "UPDATE runs SET status = 'failed', error = ?, finished_at = ? "
@@ -302,7 +329,7 @@ class Database:
     def list_runs(self, limit: int = 50, before_id: int | None = None) -> list[dict[str, Any]]:
         """The newest `limit` runs (before `before_id`, for the next page), newest first."""
         rows = self._run(
-            "SELECT id, status, request, summary, error, created_at, finished_at "
+            "SELECT id, status, request, summary, error, created_at, finished_at, label, notes "
             "FROM runs WHERE id < ? ORDER BY id DESC LIMIT ?",
             (before_id or 2**63 - 1, limit),
         ).fetchall()
@@ -324,9 +351,11 @@ class Database:
             "error": row["error"],
             "created_at": row["created_at"],
             "finished_at": row["finished_at"],
+            "label": row["label"],
+            "notes": row["notes"],
         }
         if series:
-            out["series"] = json.loads(row["series"]) if row["series"] else None
+            out["series"] = _renamed(json.loads(row["series"])) if row["series"] else None
         return out
 
     # -- studies (Monte Carlo) ------------------------------------------------

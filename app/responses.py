@@ -46,11 +46,11 @@ class Series(BaseModel):
     v: list[float] = Field(description="m/s")
     gamma: list[float] = Field(description="rad, path angle")
     alpha: list[float] = Field(description="rad, angle of attack")
-    x_m: list[float] = Field(description="m, reference model")
-    y_m: list[float] = Field(description="m, reference model")
-    f: list[float] = Field(description="m, distance from the launcher")
-    f_m: list[float] = Field(description="m, the reference model's distance")
-    delta: list[float] = Field(description="m, f - f_m")
+    x_reference: list[float] = Field(description="m, the reference model's x (the study's x_m)")
+    y_reference: list[float] = Field(description="m, the reference model's y (the study's y_m)")
+    f_rocket: list[float] = Field(description="m, the rocket's distance from the launcher (f)")
+    f_reference: list[float] = Field(description="m, the reference model's distance (f_m)")
+    delta: list[float] = Field(description="m, f_rocket - f_reference")
 
 
 class Percentiles(BaseModel):
@@ -207,6 +207,8 @@ class Run(BaseModel):
     error: str | None
     created_at: str
     finished_at: str | None
+    label: str = Field(description="the operator's short name for the run (may be empty)")
+    notes: str = Field(description="the operator's notes on the run (may be empty)")
     series: Series | None = None
 
 
@@ -231,7 +233,10 @@ class Study(BaseModel):
     reference_wind_mps: float = Field(description="the centre of the dispersed winds")
     config_id: int | None
     request: StudyRequest
-    progress: float
+    progress: float = Field(description="the share of the flights flown, 0 to 1")
+    eta_s: float | None = Field(
+        description="seconds left at the pace so far (running, once 2 % is flown); else null"
+    )
     result: MonteCarloResult | None
     error: str | None
     created_at: str

@@ -133,7 +133,7 @@ class LiveScene:
         paths = {
             "rocket": (np.stack([series["x"], np.zeros(len(t)), series["y"]], axis=1), ROCKET),
             "reference": (
-                np.stack([series["x_m"], np.zeros(len(t)), series["y_m"]], axis=1),
+                np.stack([series["x_reference"], np.zeros(len(t)), series["y_reference"]], axis=1),
                 REFERENCE,
             ),
         }

@@ -14,7 +14,14 @@ import ipaddress
 import unicodedata
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_validator,
+)
 
 from device.params import DEFAULT_SAMPLE_PERIOD_S
 from sim import bounds
@@ -108,24 +115,53 @@ class PitchRequest(_Strict):
     wind_mps: Wind
 
 
-class ConfigIn(LaunchInputs):
-    name: str = Field(min_length=1, max_length=100)
-    notes: str = Field("", max_length=2_000)
+def _readable(text: str, line_breaks: bool = False) -> str:
+    """Text shown on screens and printed in the launch record: no control characters
+    (but line breaks in notes), no text-direction overrides (which can make one name
+    look like another)."""
+    allowed = "\n\r\t" if line_breaks else ""
+    bad = [c for c in text if unicodedata.category(c) in ("Cc", "Cf") and c not in allowed]
+    if bad:
+        raise ValueError(
+            f"must not hold control or formatting characters (got U+{ord(bad[0]):04X})"
+        )
+    return text
 
-    @field_validator("name")
-    @classmethod
-    def _a_name_a_person_reads(cls, name: str) -> str:
-        """Shown on screens and printed in the launch record: no control characters,
-        no text-direction overrides (which can make one name look like another), not
-        only spaces."""
-        if not name.strip():
-            raise ValueError("must not be only spaces")
-        bad = [c for c in name if unicodedata.category(c) in ("Cc", "Cf")]
-        if bad:
-            raise ValueError(
-                f"must not hold control or formatting characters (got U+{ord(bad[0]):04X})"
-            )
-        return name
+
+def _a_name(name: str) -> str:
+    if not name.strip():
+        raise ValueError("must not be only spaces")
+    return _readable(name)
+
+
+Notes = Annotated[
+    str, Field(max_length=2_000), AfterValidator(lambda t: _readable(t, line_breaks=True))
+]
+
+
+class ConfigIn(LaunchInputs):
+    name: Annotated[str, Field(min_length=1, max_length=100), AfterValidator(_a_name)]
+    notes: Notes = ""
+
+
+class RunNotesIn(_Strict):
+    """What an operator writes beside a run (the run itself stays as flown). Fields
+    left out keep their value; an empty label or notes clears it."""
+
+    label: Annotated[str, Field(max_length=80), AfterValidator(_readable)] | None = None
+    notes: Notes | None = None
+
+    @model_validator(mode="after")
+    def _something(self) -> RunNotesIn:
+        for name in ("label", "notes"):
+            if name in self.model_fields_set and getattr(self, name) is None:
+                raise ValueError(f"{name}: text (may be empty), not null")
+        if not self.model_fields_set:
+            raise ValueError("label or notes: give at least one (text, may be empty)")
+        return self
+
+    def changes(self) -> dict[str, str]:
+        return {name: getattr(self, name) for name in self.model_fields_set}
 
 
 class _ConfigOrLaunch(_Strict):

@@ -1,5 +1,5 @@
 """Monte Carlo studies: started at once, flown by a process pool, stored when done,
-cancellable between chunks."""
+cancellable between chunks, with a progress that moves inside each chunk."""
 
 from __future__ import annotations
 
@@ -12,16 +12,36 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import asdict
 
 from sim import FlightConfig
-from sim.montecarlo import Dispersion, run_montecarlo
+from sim.montecarlo import Dispersion, fly_chunk, run_montecarlo
 
 from .db import Database
 
 IN_FLIGHT_PER_WORKER = 2
 MAX_CHUNK_FLIGHTS = 2_500  # the server's chunk: ~1 s of one worker (cancel within it)
+PROGRESS_SLOTS = 64  # chunks in flight whose progress is seen (more: counted when done)
+PROGRESS_WRITE_S = 0.1  # a study's progress is written at most this often
 
 
 class Cancelled(Exception):
     pass
+
+
+_slots = None  # in a pool worker: the shared progress of the chunks in flight
+
+
+def _start_worker(server_pid: int, slots) -> None:
+    global _slots
+    _slots = slots
+    exit_with(server_pid)
+
+
+def _fly_chunk_in_slot(slot: int, *args):
+    """fly_chunk in a pool worker, its progress written to shared slot `slot` (-1: none)."""
+
+    def report(fraction: float) -> None:
+        _slots[slot] = fraction
+
+    return fly_chunk(*args, progress=report if slot >= 0 else None)
 
 
 def exit_with(server_pid: int) -> None:
@@ -47,6 +67,8 @@ class StudyManager:
         self._threads: list[threading.Thread] = []
         self._lock = threading.Lock()
         self._stopping = threading.Event()
+        self._slots = None  # shared with the workers, made with the pool
+        self._free_slots = list(range(PROGRESS_SLOTS))
 
     def _executor(self) -> ProcessPoolExecutor:
         with self._lock:
@@ -54,9 +76,10 @@ class StudyManager:
                 # forkserver, not fork: the server has threads (uvicorn, viser, runs), and
                 # a forked child can inherit one of their locks held, and hang.
                 context = multiprocessing.get_context("forkserver")
+                self._slots = context.Array("d", PROGRESS_SLOTS, lock=False)
                 self._pool = ProcessPoolExecutor(
-                    self.workers, mp_context=context, initializer=exit_with,
-                    initargs=(os.getpid(),),
+                    self.workers, mp_context=context, initializer=_start_worker,
+                    initargs=(os.getpid(), self._slots),
                 )  # fmt: skip
             return self._pool
 
@@ -94,32 +117,62 @@ class StudyManager:
         event.set()
         return True
 
+    def _slot(self) -> int:
+        with self._lock:
+            slot = self._free_slots.pop() if self._free_slots else -1
+        if slot >= 0:
+            self._slots[slot] = 0.0
+        return slot
+
+    def _release(self, slot: int) -> None:
+        if slot >= 0:
+            with self._lock:
+                self._free_slots.append(slot)
+
     def _work(self, study_id, config, dispersion, cancel: threading.Event) -> None:
         pool = self._executor()
-        futures: list[Future] = []
+        futures: list[tuple[Future, int, int]] = []  # (future, slot, flights), in order
+        done, written = 0, [0.0, -1.0]  # flights of the chunks returned; (time, value)
+
+        def report() -> None:
+            # The chunks returned, and the share of each one in flight that is flown.
+            partial = sum(self._slots[s] * n for _, s, n in futures if s >= 0)
+            value = min((done + partial) / dispersion.flights, 1.0)
+            now = time.monotonic()
+            if value > written[1] and now - written[0] >= PROGRESS_WRITE_S:
+                self.db.study_progress(study_id, value)
+                written[:] = [now, value]
+
+        def submit(fn, args) -> None:
+            # (fn is run_montecarlo's fly_chunk: flown in a worker, reporting to a slot)
+            slot = self._slot()
+            futures.append((pool.submit(_fly_chunk_in_slot, slot, *args), slot, args[-1]))
 
         def ordered_map(fn, *columns):
             # A sliding window: at most IN_FLIGHT_PER_WORKER chunks a worker are
             # submitted at once, whatever the study's size, so memory stays bounded,
             # a cancel is seen after the chunks in flight, and studies take turns.
+            nonlocal done
             pending = iter(zip(*columns))
             window = self.workers * IN_FLIGHT_PER_WORKER
             for args in itertools.islice(pending, window):
-                futures.append(pool.submit(fn, *args))
+                submit(fn, args)
             while futures:
-                future = futures.pop(0)
+                future, slot, flights = futures[0]
                 while not future.done():
                     if cancel.wait(0.1):
                         raise Cancelled
+                    report()
+                futures.pop(0)
+                self._release(slot)
+                done += flights
+                report()
                 yield future.result()
                 for args in itertools.islice(pending, 1):
-                    futures.append(pool.submit(fn, *args))
-
-        def progress(done: int, total: int) -> None:
-            self.db.study_progress(study_id, done / total)
+                    submit(fn, args)
 
         try:
-            result = run_montecarlo(config, dispersion, ordered_map, progress)
+            result = run_montecarlo(config, dispersion, ordered_map)
             self.db.end_study(study_id, "finished", asdict(result))
         except Exception as exc:
             if self._stopping.is_set():  # the server is stopping: it stays 'running'
@@ -129,6 +182,8 @@ class StudyManager:
             else:  # stored with the study, shown to the user
                 self.db.end_study(study_id, "failed", error=f"{type(exc).__name__}: {exc}")
         finally:
-            for future in futures:
+            for future, slot, _ in futures:
                 future.cancel()
+                # A slot is free again once its chunk cannot write to it any more.
+                future.add_done_callback(lambda _, slot=slot: self._release(slot))
             self._cancel.pop(study_id, None)

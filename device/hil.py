@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim import FlightConfig
+from sim import FlightConfig, TimeSeries
 from sim.discrete import DEFAULT_PERIOD_S, SampledLoop
 from sim.sensor_errors import SensorErrors
 
@@ -59,7 +59,7 @@ class HilResult:
 class _Recorder:
     """The first flight of a batch, sample by sample, in sim.TimeSeries' columns."""
 
-    COLUMNS = ("t", "x", "y", "v", "gamma", "alpha", "x_m", "y_m", "f", "f_m", "delta")
+    COLUMNS = TimeSeries.COLUMNS
 
     def __init__(self, every: int) -> None:
         self.every, self.n = every, 0
@@ -155,8 +155,8 @@ def _with_impact(recorder: _Recorder, state) -> dict[str, list[float]]:
     cols = recorder.columns
     last = {name: values[-1] for name, values in cols.items()}
     impact = {**last, "t": float(state.landing_time_s[0]), "x": float(state.range_m[0]), "y": 0.0}
-    impact["f"] = impact["x"]
-    impact["delta"] = impact["f"] - impact["f_m"]
+    impact["f_rocket"] = impact["x"]
+    impact["delta"] = impact["f_rocket"] - impact["f_reference"]
     for name in cols:
         cols[name].append(impact[name])
     return cols

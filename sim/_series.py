@@ -65,13 +65,16 @@ class TimeSeries:
     v: np.ndarray
     gamma: np.ndarray
     alpha: np.ndarray
-    x_m: np.ndarray
-    y_m: np.ndarray
-    f: np.ndarray
-    f_m: np.ndarray
-    delta: np.ndarray
+    x_reference: np.ndarray  # the reference model's position (the study's x_m, y_m)
+    y_reference: np.ndarray
+    f_rocket: np.ndarray  # the rocket's distance from the launcher, as sensed (the study's f)
+    f_reference: np.ndarray  # the reference model's distance (the study's f_m)
+    delta: np.ndarray  # f_rocket - f_reference
 
-    COLUMNS = ("t", "x", "y", "v", "gamma", "alpha", "x_m", "y_m", "f", "f_m", "delta")
+    COLUMNS = (
+        "t", "x", "y", "v", "gamma", "alpha",
+        "x_reference", "y_reference", "f_rocket", "f_reference", "delta",
+    )  # fmt: skip
     UNITS = ("s", "m", "m", "m/s", "rad", "rad", "m", "m", "m", "m", "m")
 
     def columns(self) -> dict[str, np.ndarray]:

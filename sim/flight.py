@@ -186,9 +186,9 @@ def _series(segments, interval_s, reference, altitude_sensor) -> TimeSeries:
         v=s[:, dyn.V],
         gamma=s[:, dyn.GAMMA],
         alpha=s[:, dyn.ALPHA],
-        x_m=x_m,
-        y_m=y_m,
-        f=f,
-        f_m=f_m,
+        x_reference=x_m,
+        y_reference=y_m,
+        f_rocket=f,
+        f_reference=f_m,
         delta=f - f_m,
     )

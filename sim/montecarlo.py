@@ -55,10 +55,20 @@ def chunks(dispersion: Dispersion) -> list[tuple[int, int]]:
     return [(i, min(size, n - i * size)) for i in range((n + size - 1) // size)]
 
 
+PROGRESS_REPORTS = 50  # per pass of a chunk: a steady counter at no visible cost
+
+
 def fly_chunk(
-    config: FlightConfig, dispersion: Dispersion, index: int, flights: int
+    config: FlightConfig,
+    dispersion: Dispersion,
+    index: int,
+    flights: int,
+    progress: Callable[[float], None] | None = None,
 ) -> ChunkResult:
-    """One chunk: its own random stream (spawned from the seed), its flights together."""
+    """One chunk: its own random stream (spawned from the seed), its flights together.
+    `progress(fraction of the chunk done)` is called as the time steps advance (the
+    flights land about when the reference does, so time is the measure), about
+    PROGRESS_REPORTS times a pass; it only observes (the numbers do not depend on it)."""
     rng = np.random.default_rng(np.random.SeedSequence(dispersion.seed).spawn(index + 1)[index])
     d = dispersion
     reference_wind = config.effective_reference_wind_mps
@@ -73,13 +83,21 @@ def fly_chunk(
     if sensors is not None:  # each chunk draws its own sensor noise
         sensors = sensors.model_copy(update={"seed": int(rng.integers(2**63))})
     reference = fly_reference(config)
+    every = max(1, round(reference.landing_time_s / d.period_s / PROGRESS_REPORTS))
     ranges = {}
-    for correction in (False, True):
+    for passed, correction in enumerate((False, True)):
         cfg = config.model_copy(update={"correction": correction})
         loop = SampledLoop(cfg, winds, d.period_s, sensors if correction else None, **launch)
+        steps = 0
         while not loop.done:
             loop.step(reference.f_m(loop.state.t))
+            steps += 1
+            if progress is not None and steps % every == 0:
+                flown = min(loop.state.t / reference.landing_time_s, 0.99)
+                progress((passed + flown) / 2)
         ranges[correction] = loop.state.range_m.copy()
+    if progress is not None:
+        progress(1.0)
     return ChunkResult(index, winds, ranges[False], ranges[True])
 
 

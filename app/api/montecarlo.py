@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from datetime import UTC, datetime
 
 from fastapi import APIRouter, HTTPException, Request, status
 from fastapi.concurrency import run_in_threadpool
@@ -89,11 +90,24 @@ async def start(
     )
 
 
+MIN_PROGRESS_FOR_ETA = 0.02  # before it, the pace is mostly the pool starting
+
+
+def eta_s(row: dict) -> float | None:
+    """Seconds left at the pace since the study started (its wait for the pool included)."""
+    p = row["progress"]
+    if row["status"] != "running" or p < MIN_PROGRESS_FOR_ETA or p >= 1:
+        return None
+    elapsed = (datetime.now(UTC) - datetime.fromisoformat(row["created_at"])).total_seconds()
+    return max(elapsed, 0.0) * (1 - p) / p
+
+
 def study_out(row: dict) -> Study:
     req = row["request"]
     pitch = req["pitch_rad"]
     return Study(
         **row,
+        eta_s=eta_s(row),
         pitch_rad=pitch,
         pitch_deg=math.degrees(pitch),
         range_m=req.get("range_m"),

@@ -1,4 +1,4 @@
-"""Runs: start (returns at once), list, read, trajectory CSV, live stream."""
+"""Runs: start (returns at once), list, read, label and notes, trajectory CSV, live stream."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from sim import TimeSeries
 from ..db import NotFound
 from ..launch import resolve
 from ..responses import Run, RunStarted
-from ..schemas import RunIn
+from ..schemas import RunIn, RunNotesIn
 from ..security import token_ok
 from ..streams import Busy
 from .deps import BeforeId, DatabaseDep, PageLimit, RowId, RunsDep, UnitDep, VehicleDep
@@ -66,6 +66,14 @@ def list_all(db: DatabaseDep, limit: PageLimit = 50, before_id: BeforeId = None)
 @router.get("/{run_id}", name="read_run")
 def read(run_id: RowId, db: DatabaseDep) -> Run:
     return Run(**db.get_run(run_id))
+
+
+@router.patch("/{run_id}")
+def annotate(run_id: RowId, body: RunNotesIn, db: DatabaseDep) -> Run:
+    """Set the run's `label` and/or `notes` (the fields given; an empty text clears
+    one). Nothing else of a run changes: its request, results and series are as
+    flown. Answers the run without its series."""
+    return Run(**db.annotate_run(run_id, body.changes()))
 
 
 @router.get("/{run_id}/trajectory.csv", response_class=Response)

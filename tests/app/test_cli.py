@@ -72,7 +72,7 @@ def test_simulate_csv_writes_the_time_series(capsys, tmp_path):
         rows = list(csv.DictReader(handle))
     assert list(rows[0]) == [
         "t_s", "x_m", "y_m", "v_mps", "gamma_rad", "alpha_rad",
-        "x_m_m", "y_m_m", "f_m", "f_m_m", "delta_m",
+        "x_reference_m", "y_reference_m", "f_rocket_m", "f_reference_m", "delta_m",
     ]  # fmt: skip
     assert float(rows[1]["t_s"]) == pytest.approx(0.01)
     assert float(rows[-1]["x_m"]) == pytest.approx(data["range_m"], rel=1e-8)

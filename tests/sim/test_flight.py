@@ -73,8 +73,8 @@ def test_series_columns_are_consistent():
     assert np.all(np.diff(s.t) > 0)
     assert s.x[-1] == pytest.approx(result.range_m)
     assert abs(s.y[-1]) < 1e-6
-    assert np.allclose(s.f, np.hypot(s.x, s.y), atol=1e-6)  # ideal sensors
-    assert np.allclose(s.delta, s.f - s.f_m)
+    assert np.allclose(s.f_rocket, np.hypot(s.x, s.y), atol=1e-6)  # ideal sensors
+    assert np.allclose(s.delta, s.f_rocket - s.f_reference)
     assert np.max(s.y) == pytest.approx(result.apogee_m, abs=0.01)
     assert np.all(s.alpha == 0.0)  # uncorrected
 
@@ -88,7 +88,7 @@ def test_reference_signal_holds_after_the_reference_lands():
     assert reference.landing_time_s < result.flight_time_s
     after = result.series.t > reference.landing_time_s
     assert after.any()
-    assert np.all(result.series.f_m[after] == reference.landing_f_m)
+    assert np.all(result.series.f_reference[after] == reference.landing_f_m)
     assert reference.landing_f_m == pytest.approx(reference.range_m, abs=1e-6)
 
 

@@ -1,3 +1,4 @@
+import itertools
 from concurrent.futures import ProcessPoolExecutor
 
 import pytest
@@ -71,3 +72,16 @@ def test_histogram_bins_resolve_the_narrower_spread():
     assert edges[-1] >= max(corrected.max(), uncorrected.max())
     same = histogram_edges(np.full(50, 3.0), np.full(50, 3.0) + np.arange(50))
     assert len(same) - 1 == MAX_BINS  # no spread to size by: the most bins
+
+
+def test_a_chunk_reports_its_progress_as_its_time_steps_advance_and_only_observes():
+    from sim.montecarlo import PROGRESS_REPORTS, fly_chunk
+
+    seen = []
+    watched = fly_chunk(CONFIG, SMALL, 0, 250, progress=seen.append)
+    assert seen[-1] == 1.0 and seen == sorted(seen) and 0 < seen[0] < 0.05
+    assert 1.5 * PROGRESS_REPORTS < len(set(seen)) < 2.5 * PROGRESS_REPORTS  # both passes
+    assert max(b - a for a, b in itertools.pairwise(seen)) < 0.05  # steady, no jumps
+    plain = fly_chunk(CONFIG, SMALL, 0, 250)
+    assert (watched.corrected_m == plain.corrected_m).all()
+    assert (watched.uncorrected_m == plain.uncorrected_m).all()

@@ -17,7 +17,17 @@ def test_simulate_has_the_cli_fields_and_a_decimated_trajectory(client):
                 "wind_mps", "reference_wind_mps", "correction", "drag_coefficient"):  # fmt: skip
         assert data[key] == pytest.approx(expected[key]), key
     trajectory = data["trajectory"]
-    assert set(trajectory) >= {"t", "x", "y", "x_m", "y_m", "f", "f_m", "delta", "alpha"}
+    assert set(trajectory) >= {
+        "t",
+        "x",
+        "y",
+        "x_reference",
+        "y_reference",
+        "f_rocket",
+        "f_reference",
+        "delta",
+        "alpha",
+    }
     assert 100 < len(trajectory["t"]) <= 600
     assert trajectory["x"][-1] == pytest.approx(data["range_m"])
 

@@ -133,3 +133,24 @@ def test_a_small_study_is_not_starved_by_a_big_one(client):
 def test_a_sample_period_below_a_millisecond_is_refused(client):
     r = client.post("/api/v1/montecarlo", json={**LAUNCH, "dispersion": {"period_s": 1e-4}})
     assert r.status_code == 422 and r.json()["detail"].startswith("dispersion.period_s:")
+
+
+def test_progress_moves_inside_the_chunks_with_a_time_left(client):
+    """One 2,500-flight chunk a worker: before, the progress stood at 0 until a whole
+    chunk returned. Now it moves as each chunk's time steps advance, with an ETA."""
+    big = {**LAUNCH, "dispersion": {"flights": 5_000, "seed": 4, "period_s": 0.02}}
+    study_id = client.post("/api/v1/montecarlo", json=big).json()["id"]
+    values, etas = [], []
+    deadline = time.monotonic() + 120
+    while (study := client.get(f"/api/v1/montecarlo/{study_id}").json())["status"] == "running":
+        assert time.monotonic() < deadline, "the study did not finish"
+        values.append(study["progress"])
+        etas.append(study["eta_s"])
+        time.sleep(0.05)
+    assert study["status"] == "finished" and study["eta_s"] is None
+    assert values == sorted(values)
+    assert len({v for v in values if 0 < v < 1}) >= 10, sorted(set(values))
+    # The two chunks run side by side: none returns before half of it has been flown.
+    assert min(v for v in values if v > 0) < 0.25
+    assert any(e is not None and e > 0 for e in etas)
+    assert all(e is None for v, e in zip(values, etas) if v < 0.02)

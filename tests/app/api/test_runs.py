@@ -51,7 +51,7 @@ def test_websocket_streams_the_whole_flight_in_order(client):
     with client.websocket_connect(f"/api/v1/runs/{run_id}/stream?speed=0") as ws:
         while (msg := ws.receive_json())["type"] == "samples":
             times += msg["t"]
-            assert set(msg) >= {"x", "y", "f", "f_m", "delta", "alpha"}
+            assert set(msg) >= {"x", "y", "f_rocket", "f_reference", "delta", "alpha"}
     assert msg["type"] == "end"
     assert times == sorted(times) and times[-1] == msg["summary"]["flight_time_s"]
 
