@@ -106,6 +106,34 @@ export async function guarded(button, where, work) {
   }
 }
 
+/** A button that acts on a second tap within 5 s (not a double click): the first
+ * changes its text to `ask` and says `warning` in the status element `where`. */
+export function onSecondTap(button, { ask, askLabel, warning, kept, where }, action) {
+  const text = button.textContent;
+  const label = button.getAttribute("aria-label");
+  let armed = null;
+  let armedAt = 0;
+  const reset = () => {
+    armed = null;
+    button.textContent = text;
+    if (label) button.setAttribute("aria-label", label);
+  };
+  button.addEventListener("click", () => {
+    if (!armed) {
+      button.textContent = ask;
+      if (askLabel) button.setAttribute("aria-label", askLabel);
+      show(where, warning, "pending");
+      armedAt = Date.now();
+      armed = setTimeout(() => { reset(); show(where, kept); }, 5000);
+      return;
+    }
+    if (Date.now() - armedAt < 400) return;  // a double click is one tap
+    clearTimeout(armed);
+    reset();
+    action();
+  });
+}
+
 export function show(id, text, kind = "") {
   const el = $(id);
   el.textContent = text;

@@ -1,8 +1,8 @@
 // The launch configuration: the form is a view of one configuration stored on the
 // server (a draft until pushed); the page remembers which one across reloads.
 import {
-  $, api, angle, guarded, InputError, m, num, onReachability, readNumber, requireNumber, show,
-  signedM,
+  $, api, angle, guarded, InputError, m, num, onReachability, onSecondTap, readNumber, requireNumber,
+  show, signedM,
 } from "./api.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
 
@@ -26,7 +26,7 @@ function formInputs() {
   const pitch = readNumber("pitch", "γ0");
   const body = {
     name,
-    notes: current ? current.notes : "",
+    notes: $("config-notes").value,
     wind_mps: requireNumber("wind", "measured wind"),
     reference_wind_mps: readNumber("reference-wind", "reference wind"),
     sample_period_s: requireNumber("sample-period", "sample period"),
@@ -51,6 +51,7 @@ function setComputed(on) {
 
 function fillForm(c) {
   $("config-name").value = c.name;
+  $("config-notes").value = c.notes;
   $("range").value = c.range_m ?? c.target_range_m ?? "";
   const solved = c.range_m != null && c.derived;
   $("pitch").value = solved ? c.derived.pitch_rad.toFixed(6) : (c.pitch_rad ?? "");
@@ -198,6 +199,7 @@ export async function refreshConfigs() {
     const label = document.createElement("span");
     const angleText = c.range_m != null ? `target ${m(c.range_m, 0)}` : `γ0 ${num(c.pitch_rad, 4)} rad`;
     label.textContent = `${c.name}: ${angleText}, wind ${num(c.wind_mps)} m/s`;  // text: user input
+    if (c.notes) label.append(Object.assign(document.createElement("small"), { className: "notes", textContent: c.notes }));
     const state = Object.assign(document.createElement("span"), { textContent: c.state });
     state.className = `badge ${c.state}`;
     const load = Object.assign(document.createElement("button"), { type: "button", textContent: "load" });
@@ -211,32 +213,16 @@ export async function refreshConfigs() {
     const del = Object.assign(document.createElement("button"), { type: "button", textContent: "delete" });
     del.className = "secondary";
     del.setAttribute("aria-label", `delete configuration ${c.name}`);
-    let armed = null;  // a first tap asks; a second within 5 s (not a double click) deletes
-    let armedAt = 0;
-    del.onclick = () => {
-      if (!armed) {
-        del.textContent = "delete? tap again";
-        del.setAttribute("aria-label", `confirm: delete configuration ${c.name}`);
-        show("form-status", `tap “delete?” again to delete “${c.name}” and its pushes' record`, "pending");
-        armedAt = Date.now();
-        armed = setTimeout(() => {
-          armed = null;
-          del.textContent = "delete";
-          del.setAttribute("aria-label", `delete configuration ${c.name}`);
-          show("form-status", `“${c.name}” kept`);
-        }, 5000);
-        return;
-      }
-      if (Date.now() - armedAt < 400) return;  // a double click is one tap
-      clearTimeout(armed);
-      armed = null;
-      guarded(del, "form-status", async () => {
-        await api("DELETE", `/configs/${c.id}`);
-        if (current && current.id === c.id) showConfig(null);
-        await refreshConfigs();
-        show("form-status", `deleted configuration #${c.id} ${c.name}`);
-      });
-    };
+    onSecondTap(del, {
+      ask: "delete? tap again", askLabel: `confirm: delete configuration ${c.name}`,
+      warning: `tap “delete?” again to delete “${c.name}” and its pushes' record`,
+      kept: `“${c.name}” kept`, where: "form-status",
+    }, () => guarded(del, "form-status", async () => {
+      await api("DELETE", `/configs/${c.id}`);
+      if (current && current.id === c.id) showConfig(null);
+      await refreshConfigs();
+      show("form-status", `deleted configuration #${c.id} ${c.name}`);
+    }));
     const actions = document.createElement("span");
     actions.className = "actions";
     actions.append(state, load, del);
@@ -378,6 +364,7 @@ export function initLaunch() {
     showConfig(null);
     setComputed(false);
     $("config-name").value = newName();
+    $("config-notes").value = "";
     show("form-status", "a new configuration: saved when you run, push or press Save");
   });
 

@@ -1,8 +1,9 @@
 // OCS Bench dashboard: start-up, polling and the server's reachability.
-import { $, api, onReachability, refreshButtons, setOnline } from "./api.js";
+import { $, api, guarded, onReachability, onSecondTap, refreshButtons, setOnline, show } from "./api.js";
+import { chartsPng, chartsSvg, download } from "./export.js";
 import { initLaunch, onRunEnded, refreshConfigs, restoreConfig, resumeRun } from "./launch.js";
-import { refreshRuns } from "./runs.js";
-import { initScope } from "./scope.js";
+import { initRuns, refreshRuns } from "./runs.js";
+import { initScope, scopeCharts } from "./scope.js";
 import { initMonteCarlo, initTable2, resumeStudy } from "./studies.js";
 import { initUnit, refreshDevice } from "./unit.js";
 import { initUnits } from "./units.js";
@@ -52,6 +53,7 @@ function lockButtons() {
 }
 
 initScope();
+initRuns();
 initLaunch();
 initUnit();
 initUnits();
@@ -64,7 +66,25 @@ if (window.ocsTheme) {  // (theme.js did not run: the light page, without the ch
 }
 initTable2();
 initMonteCarlo();
-$("clear-scene").addEventListener("click", () => api("DELETE", "/scene/runs").catch(() => {}));
+onSecondTap($("clear-scene"), {
+  ask: "Clear? tap again", askLabel: "confirm: clear every run from the live scene",
+  warning: "tap “Clear?” again to remove every run from the live scene (the runs stay in the history)",
+  kept: "the live scene kept", where: "scene-status",
+}, () => guarded($("clear-scene"), "scene-status", async () => {
+  await api("DELETE", "/scene/runs");
+  show("scene-status", "the live scene cleared");
+}));
+
+function exportScope(kind) {
+  const { charts, name } = scopeCharts();
+  const title = `OCS Bench oscilloscope — ${name || "no run"}`;
+  const file = `oscilloscope${name ? `-${name.split(" ").slice(0, 2).join("-")}` : ""}.${kind}`;
+  return kind === "svg"
+    ? download(new Blob([chartsSvg(charts, title)], { type: "image/svg+xml" }), file)
+    : chartsPng(charts, title).then((blob) => download(blob, file));
+}
+$("export-svg").addEventListener("click", (e) => guarded(e.target, "export-status", () => exportScope("svg")));
+$("export-png").addEventListener("click", (e) => guarded(e.target, "export-status", () => exportScope("png")));
 onReachability(showReachability);
 onRunEnded(() => { refreshRuns().catch(() => {}); refreshDevice(); });
 

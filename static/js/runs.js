@@ -1,7 +1,8 @@
-// The run history.
-import { $, API, api, guarded, num, signedM } from "./api.js";
+// The run history: each run's plots again, compared over the current one, its label
+// and notes (the run itself stays as flown), its CSV.
+import { $, API, api, guarded, num, show, signedM } from "./api.js";
 import { configName } from "./launch.js";
-import { showStoredRun } from "./scope.js";
+import { compareRun, comparedIds, MAX_COMPARED, onCompareChange, showStoredRun, uncompareRun } from "./scope.js";
 
 async function plotRun(id) {
   const run = await api("GET", `/runs/${id}`);
@@ -9,8 +10,69 @@ async function plotRun(id) {
   $("scope").scrollIntoView({ block: "start" });
 }
 
+async function toggleCompare(id) {
+  if (comparedIds().includes(id)) {
+    uncompareRun(id);
+    return;
+  }
+  if (comparedIds().length >= MAX_COMPARED) {
+    throw new Error(`at most ${MAX_COMPARED} runs are compared at once: remove one first`);
+  }
+  compareRun(await api("GET", `/runs/${id}`));
+  show("form-status", `run ${id} drawn over the oscilloscope`);
+}
+
+// ---- label and notes ----
+let editing = null;  // the run whose label and notes the dialog shows
+
+function openNotes(run) {
+  editing = run;
+  $("run-notes-title").textContent = `Run ${run.id}`;
+  $("run-label").value = run.label;
+  $("run-notes-text").value = run.notes;
+  show("run-notes-status", "");
+  $("run-notes").showModal();
+  $("run-label").focus();
+}
+
+export function initRuns() {
+  $("run-notes-form").addEventListener("submit", (e) => {
+    e.preventDefault();  // closed once the server kept it, not before
+    guarded($("run-notes-save"), "run-notes-status", async () => {
+      const body = { label: $("run-label").value.trim(), notes: $("run-notes-text").value };
+      await api("PATCH", `/runs/${editing.id}`, body);
+      $("run-notes").close();
+      show("form-status", `run ${editing.id}: label and notes saved`);
+      await refreshRuns();
+    });
+  });
+  $("run-notes-cancel").addEventListener("click", () => $("run-notes").close());
+  onCompareChange(markCompared);
+}
+
+function markCompared(ids) {
+  for (const b of document.querySelectorAll("#runs button[data-compare]")) {
+    const on = ids.includes(Number(b.dataset.compare));
+    b.setAttribute("aria-pressed", String(on));
+  }
+}
+
+// ---- the table ----
+let shown = "";  // the runs as last drawn: redrawn only when they changed (a tap stays)
+
+const button = (text, label, onclick) => {
+  const b = Object.assign(document.createElement("button"),
+    { type: "button", textContent: text, className: "secondary small" });
+  b.setAttribute("aria-label", label);
+  b.onclick = () => guarded(b, "form-status", () => onclick(b));
+  return b;
+};
+
 export async function refreshRuns() {
   const runs = await api("GET", "/runs");
+  const drawn = JSON.stringify(runs);
+  if (drawn === shown) return;
+  shown = drawn;
   const tbody = $("runs").querySelector("tbody");
   tbody.replaceChildren();
   for (const r of runs) {
@@ -19,21 +81,29 @@ export async function refreshRuns() {
     const tr = document.createElement("tr");
     const config = q.config_id != null ? `#${q.config_id} ${configName(q.config_id) ?? "(deleted)"}` : "—";
     const status = r.status === "aborted" ? "interrupted" : r.status;
-    const cells = [`${r.id}${q.hil ? " (HIL)" : ""}`, status, config,
+    tr.append(Object.assign(document.createElement("td"), { textContent: `${r.id}${q.hil ? " (HIL)" : ""}` }));
+    const label = Object.assign(document.createElement("td"), { className: "label", textContent: r.label });
+    if (r.notes) label.append(Object.assign(document.createElement("small"), { className: "notes", textContent: r.notes }));
+    tr.append(label);
+    const cells = [status, config,
       s.pitch_rad != null ? num(s.pitch_rad, 4) : "—", num(q.wind_mps),
       num(q.reference_wind_mps ?? q.wind_mps), q.correction ? "on" : "off", num(s.range_m),
       s.range_error_m != null ? signedM(s.range_error_m).replace(" m", "") : "—"];
     for (const c of cells) tr.append(Object.assign(document.createElement("td"), { textContent: c }));
-    const link = document.createElement("td");
+    const actions = Object.assign(document.createElement("td"), { className: "actions" });
     if (r.status === "finished") {
-      const plot = Object.assign(document.createElement("button"),
-        { type: "button", textContent: "plot", className: "secondary small" });
-      plot.setAttribute("aria-label", `plot run ${r.id} on the oscilloscope`);
-      plot.onclick = () => guarded(plot, "form-status", () => plotRun(r.id));
-      link.append(plot, Object.assign(document.createElement("a"),
+      const compare = button("compare", `compare run ${r.id} with the oscilloscope's run`, () => toggleCompare(r.id));
+      compare.dataset.compare = r.id;
+      compare.setAttribute("aria-pressed", String(comparedIds().includes(r.id)));
+      actions.append(
+        button("plot", `plot run ${r.id} on the oscilloscope`, () => plotRun(r.id)), compare);
+    }
+    actions.append(button("notes…", `label and notes of run ${r.id}`, () => openNotes(r)));
+    if (r.status === "finished") {
+      actions.append(Object.assign(document.createElement("a"),
         { href: `${API}/runs/${r.id}/trajectory.csv`, textContent: "CSV" }));
-    } else if (r.error) link.textContent = r.error;
-    tr.append(link);
+    } else if (r.error) actions.append(document.createTextNode(` ${r.error}`));
+    tr.append(actions);
     tbody.append(tr);
   }
 }

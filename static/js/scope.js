@@ -1,5 +1,8 @@
-// The oscilloscope: f, f_m, Δ and α against time, fed by a run's WebSocket.
+// The oscilloscope: f_rocket, f_reference, Δ and α against time, fed by a run's WebSocket,
+// with up to MAX_COMPARED stored runs drawn over it (each its colour, in the legends).
 import { $, API, followTheme, ink, m, num, themedAxes } from "./api.js";
+
+export const MAX_COMPARED = 4;  // runs drawn over the current one (each one more line per chart)
 
 // Until a run's data arrive, the axes show a flight's usual extent (with their units).
 // A constant series (α with the loop off) is drawn mid-chart, not on its edge.
@@ -8,7 +11,7 @@ const orEmpty = (lo, hi) => (u, min, max) => {
   if (min === max) return [min - 1, max + 1];
   return uPlot.rangeNum(min, max, 0.05, true);
 };
-let last = -1;  // the newest sample's index: the legends show it when no cursor is on a chart
+let last = -1;  // the current run's newest sample, as an index of the charts' data
 const showLatest = (u) => {
   if (u.cursor.idx == null && last >= 0) u.setLegend({ idx: last });
 };
@@ -16,7 +19,9 @@ const showLatest = (u) => {
 function makeChart(el, title, series, scales) {
   const width = Math.max(el.clientWidth || 600, 300);
   return followTheme(new uPlot(
-    { title, width, height: 220, series: [{ label: "t, s" }, ...series],
+    { title, width, height: 220,
+      // spanGaps: compared runs share the time axis, each has values at its own instants.
+      series: [{ label: "t, s" }, ...series.map((s) => ({ spanGaps: true, ...s }))],
       // One cursor on both charts: the same instant read on each.
       cursor: { sync: { key: "scope", setSeries: false } },
       hooks: { setCursor: [showLatest] },
@@ -31,37 +36,159 @@ function makeChart(el, title, series, scales) {
 }
 
 let charts = null;
+let current = { t: [], f_rocket: [], f_reference: [], delta: [], alpha: [] };
+let currentName = "";  // what the exported files and the numbers table call the current run
+const compared = [];  // [{ id, name, t, f_rocket, delta }] in the order they were added
+const hooks = [];
+/** fn(ids) whenever the set of compared runs changes. */
+export function onCompareChange(fn) {
+  hooks.push(fn);
+}
+export const comparedIds = () => compared.map((c) => c.id);
 
-export function initScope() {
+const overlayInk = (i) => ink(`--series-compare-${i + 1}`);
+
+function buildCharts() {
+  for (const chart of Object.values(charts || {})) chart.destroy();
+  const extra = (what) => compared.map((c, i) => ({
+    label: `${c.name} ${what}`, stroke: overlayInk(i), width: 1.5, dash: [2, 3],
+    value: (u, v) => (v == null ? "—" : num(v, 1)),  // "—": that run is not flying then
+  }));
   charts = {
     distance: makeChart($("chart-distance"), "distance from the launcher", [
-      { label: "f (rocket), m", stroke: ink("--series-rocket"), axis: "m" },
-      { label: "f_m (reference), m", stroke: ink("--series-reference"), dash: [6, 4], axis: "m" },
+      { label: "f_rocket, m", stroke: ink("--series-rocket"), axis: "m" },
+      { label: "f_reference, m", stroke: ink("--series-reference"), dash: [6, 4], axis: "m" },
+      ...extra("f_rocket, m"),
     ], { y: { range: orEmpty(0, 12000) } }),
     delta: makeChart($("chart-delta"), "comparison and fin", [
-      { label: "Δ = f − f_m, m", stroke: ink("--series-delta"), axis: "Δ, m" },
+      { label: "Δ = f_rocket − f_reference, m", stroke: ink("--series-delta"), axis: "Δ, m" },
       { label: "α, deg", stroke: ink("--series-alpha"), scale: "deg" },
+      ...extra("Δ, m"),
     ], { y: { range: orEmpty(-100, 100) }, deg: { range: orEmpty(-5, 5) } }),
   };
 }
 
+export function initScope() {
+  buildCharts();
+  $("scope-numbers").addEventListener("toggle", drawNumbers);
+}
+
+/** Fill the gaps of a column joined onto a shared time axis, linearly between its
+ * own samples (outside its flight it stays empty): every run reads at every instant. */
+function interpolated(x, y) {
+  let prev = -1;
+  for (let i = 0; i < y.length; i++) {
+    if (y[i] == null) continue;
+    for (let j = prev + 1; prev >= 0 && j < i; j++) {
+      y[j] = y[prev] + ((y[i] - y[prev]) * (x[j] - x[prev])) / (x[i] - x[prev]);
+    }
+    prev = i;
+  }
+  return y;
+}
+
+/** The current run's and the compared runs' columns on one time axis. */
+function joined(own, key) {
+  if (!compared.length) return own;
+  const data = uPlot.join([own, ...compared.map((c) => [c.t, c[key]])]);
+  return [data[0], ...data.slice(1).map((y) => interpolated(data[0], y))];
+}
+
 function plotSeries(s) {
-  charts.distance.setData([s.t, s.f, s.f_m]);
-  charts.delta.setData([s.t, s.delta, s.alpha.map((a) => (a * 180) / Math.PI)]);
+  current = s;
+  const deg = s.alpha.map((a) => (a * 180) / Math.PI);
+  const distance = joined([s.t, s.f_rocket, s.f_reference], "f_rocket");
+  charts.distance.setData(distance);
+  charts.delta.setData(joined([s.t, s.delta, deg], "delta"));
   // The legends show the latest values (not "--") until the cursor picks another instant.
-  last = s.t.length - 1;
+  const n = s.t.length - 1;
+  last = n < 0 ? -1 : compared.length ? distance[0].indexOf(s.t[n]) : n;
   showLatest(charts.distance);
   showLatest(charts.delta);
-  $("scope-delta").textContent = last >= 0
-    ? `Δ = f − f_m now ${num(s.delta[last], 1)} m (f ${m(s.f[last], 0)}, f_m ${m(s.f_m[last], 0)})` : "";
+  $("scope-delta").textContent = n >= 0
+    ? `Δ now ${num(s.delta[n], 1)} m (rocket ${m(s.f_rocket[n], 0)}, reference ${m(s.f_reference[n], 0)})` : "";
+  drawNumbers();
 }
+
+// ---- a text alternative: the numbers every 5 s and at the impact ----
+const NUMBERS_EVERY_S = 5;
+
+function drawNumbers() {
+  if (!$("scope-numbers").open) return;  // drawn when opened (not at every live sample)
+  const s = current;
+  const tbody = $("scope-rows");
+  tbody.replaceChildren();
+  const rows = [];
+  for (let i = 0, next = 0; i < s.t.length; i++) {
+    if (s.t[i] >= next - 1e-9 || i === s.t.length - 1) {
+      rows.push(i);
+      next = (Math.floor(s.t[i] / NUMBERS_EVERY_S + 1e-9) + 1) * NUMBERS_EVERY_S;
+    }
+  }
+  for (const i of rows) {
+    const tr = document.createElement("tr");
+    for (const v of [num(s.t[i], 2), num(s.f_rocket[i], 1), num(s.f_reference[i], 1),
+      num(s.delta[i], 2), num((s.alpha[i] * 180) / Math.PI, 3)]) {
+      tr.append(Object.assign(document.createElement("td"), { textContent: v }));
+    }
+    tbody.append(tr);
+  }
+  $("scope-numbers-note").textContent = s.t.length
+    ? `${currentName || "the run"}: every ${NUMBERS_EVERY_S} s and the last sample` : "no run yet";
+}
+
+// ---- stored runs: shown, and compared ----
+const runName = (run) => `run ${run.id}${run.label ? ` “${run.label}”` : ""}`;
 
 /** A stored run's whole flight on the oscilloscope (GET /runs/{id}: its series). */
 export function showStoredRun(run) {
-  const { t, f, f_m, delta, alpha } = run.series;
+  const { t, f_rocket, f_reference, delta, alpha } = run.series;
+  currentName = runName(run);
   last = -1;
-  plotSeries({ t, f, f_m, delta, alpha });
+  plotSeries({ t, f_rocket, f_reference, delta, alpha });
   $("scope-status").textContent = `run ${run.id} (stored): landed at ${m(run.summary.range_m)}`;
+}
+
+/** Draw stored run `run` over the current one; false (nothing changed) when
+ * MAX_COMPARED runs are compared already. */
+export function compareRun(run) {
+  if (compared.some((c) => c.id === run.id)) return true;
+  if (compared.length >= MAX_COMPARED) return false;
+  const { t, f_rocket, delta } = run.series;
+  compared.push({ id: run.id, name: runName(run), t, f_rocket, delta });
+  changedComparison();
+  return true;
+}
+
+export function uncompareRun(id) {
+  const i = compared.findIndex((c) => c.id === id);
+  if (i >= 0) compared.splice(i, 1);
+  changedComparison();
+}
+
+function changedComparison() {
+  buildCharts();
+  plotSeries(current);
+  const list = $("compared");
+  list.replaceChildren();
+  compared.forEach((c, i) => {
+    const li = document.createElement("li");
+    const swatch = Object.assign(document.createElement("span"), { className: "swatch" });
+    swatch.style.borderColor = `var(--series-compare-${i + 1})`;
+    const remove = Object.assign(document.createElement("button"),
+      { type: "button", className: "secondary small", textContent: "remove" });
+    remove.setAttribute("aria-label", `stop comparing ${c.name}`);
+    remove.onclick = () => uncompareRun(c.id);
+    li.append(swatch, document.createTextNode(`${c.name} `), remove);
+    list.append(li);
+  });
+  $("compare-note").hidden = compared.length > 0;
+  for (const fn of hooks) fn(comparedIds());
+}
+
+/** The charts and what they show, for the exports (js/export.js). */
+export function scopeCharts() {
+  return { charts: [charts.distance, charts.delta], name: currentName };
 }
 
 export class StreamInterrupted extends Error {}
@@ -72,8 +199,9 @@ export function streamRun(runId) {
   return new Promise((resolve, reject) => {
     const scheme = location.protocol === "https:" ? "wss" : "ws";
     const ws = new WebSocket(`${scheme}://${location.host}${API}/runs/${runId}/stream?speed=10`);
-    const s = { t: [], f: [], f_m: [], delta: [], alpha: [] };
+    const s = { t: [], f_rocket: [], f_reference: [], delta: [], alpha: [] };
     let ended = false;
+    currentName = `run ${runId}`;
     $("scope-status").textContent = `run ${runId}: flying…`;
     $("scope-delta").textContent = "";  // (the last run's, until this one's first samples)
     last = -1;

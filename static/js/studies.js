@@ -58,7 +58,10 @@ function showStudy(study) {
   $("mc-launch").textContent = `Study ${study.id} flew ${describeLaunch(study)}.`;
   const flights = num(study.request.dispersion.flights, 0);
   if (study.status === "running") {
-    show("mc-status", `study ${study.id}: ${num(study.progress * 100, 0)} % of ${flights} cases`);
+    const left = study.eta_s == null ? "estimating the time left"
+      : study.eta_s < 60 ? `about ${num(Math.max(study.eta_s, 1), 0)} s left`
+      : `about ${num(study.eta_s / 60, 0)} min left`;
+    show("mc-status", `study ${study.id}: ${num(study.progress * 100, 0)} % of ${flights} cases, ${left}`);
   } else if (study.status === "aborted") {
     show("mc-status", `study ${study.id} was interrupted: ${study.error}`, "failed");
   } else {
@@ -78,6 +81,17 @@ function showStudy(study) {
   $("mc-stats").hidden = false;
   const edges = r.histogram_edges_m;
   const centres = edges.slice(0, -1).map((e, i) => (e + edges[i + 1]) / 2);
+  // The chart's text alternative: every bar, as a row (bins with no case left out).
+  const bins = $("mc-bins");
+  bins.replaceChildren();
+  centres.forEach((_, i) => {
+    if (!r.uncorrected_counts[i] && !r.corrected_counts[i]) return;
+    const tr = document.createElement("tr");
+    for (const c of [num(edges[i], 1), num(edges[i + 1], 1), num(r.uncorrected_counts[i], 0),
+      num(r.corrected_counts[i], 0)]) tr.append(Object.assign(document.createElement("td"), { textContent: c }));
+    bins.append(tr);
+  });
+  $("mc-numbers").hidden = false;
   const el = $("chart-mc");
   el.replaceChildren();
   const bars = uPlot.paths.bars({ size: [0.9, 100] });
@@ -111,7 +125,7 @@ async function followStudy(id) {
       if (followed !== id) return;  // another study is followed now
       showStudy(study);
       if (study.status !== "running") return;
-      await new Promise((r) => setTimeout(r, 300));
+      await new Promise((r) => setTimeout(r, 200));  // (the server updates it every 0.1 s)
     }
   } finally {
     if (followed === id) {

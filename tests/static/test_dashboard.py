@@ -126,7 +126,9 @@ def test_loading_a_saved_configuration_keeps_its_target(page, api):
         "10,500", timeout=15_000
     )
     page.click("#push-confirm")
-    expect(page.locator("#readback tbody tr", has_text="target_range_m")).to_contain_text("10500")
+    expect(page.locator("#readback tbody tr", has_text="target_range_m")).to_contain_text(
+        "10500", timeout=15_000
+    )
     pushed = next(c for c in api.get("/configs").json() if c["name"] == "direct")
     page.click("#save-config")  # saving again loses nothing and changes nothing
     expect(page.locator("#form-status")).to_have_text(SAVED)

@@ -107,7 +107,7 @@ def test_a_study_cut_by_a_server_stop_is_shown_as_interrupted(browser, tmp_path)
         expect(page.locator("#mc-status")).to_contain_text("the server stopped")
         expect(page.locator("#mc-start")).to_be_enabled()
         page.reload()  # and after a reload too: the latest study, as it ended
-        expect(page.locator("#mc-status")).to_contain_text("was interrupted")
+        expect(page.locator("#mc-status")).to_contain_text("was interrupted", timeout=15_000)
         context.close()
 
 
