@@ -9,7 +9,7 @@ DEBIAN_PACKAGES := g++ make gcc-arm-none-eabi libnewlib-arm-none-eabi \
 	libstdc++-arm-none-eabi-newlib qemu-system-arm clang chromium
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
-.PHONY: run test lint format bench soak clean system-deps
+.PHONY: run test lint format bench soak screenshots clean system-deps
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -41,6 +41,10 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/ocsbench bench
+
+# The README's dashboard screenshots, from a real server in chromium (docs/screenshots/).
+screenshots: system-deps $(STAMP)
+	$(BIN)/python -m tests.static.readme_screenshots docs/screenshots
 
 # The load test (README 'Soak'): ~2 minutes, not part of `make test`. OCS_SOAK_S=60.
 soak: system-deps $(STAMP)

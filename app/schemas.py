@@ -144,6 +144,10 @@ class ConfigIn(LaunchInputs):
     notes: Notes = ""
 
 
+class SceneRunIn(_Strict):
+    visible: Flag = Field(description="whether the run is drawn in the live scene")
+
+
 class RunNotesIn(_Strict):
     """What an operator writes beside a run (the run itself stays as flown). Fields
     left out keep their value; an empty label or notes clears it."""

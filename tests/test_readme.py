@@ -21,3 +21,13 @@ def test_the_readmes_table_of_bounds_is_the_definition():
     assert markdown_table() in README.read_text(encoding="utf-8"), (
         "README's bounds table is stale: paste sim.bounds.markdown_table()"
     )
+
+
+def test_every_image_the_readme_shows_is_in_the_repository():
+    text = README.read_text(encoding="utf-8")
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text) + re.findall(r'<img src="([^"]+)"', text)
+    assert len(images) >= 3, "the README shows the dashboard's three screenshots"
+    for image in images:
+        path = README.parent / image
+        assert path.is_file(), f"README shows {image}, which is not in the repository"
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f"{image} is not a PNG"

@@ -10,11 +10,13 @@ import asyncio
 
 import httpx
 import websockets
-from fastapi import APIRouter, Request, WebSocket
+from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.responses import Response
 from starlette.websockets import WebSocketDisconnect
 
+from ..schemas import SceneRunIn
 from ..security import require_token, token_ok
+from .deps import RowId
 
 router = APIRouter(tags=["scene"], include_in_schema=False)
 api_router = APIRouter(prefix="/scene", tags=["scene"])
@@ -26,6 +28,23 @@ def clear_runs(request: Request) -> None:
     scene = request.app.state.scene
     if scene is not None and scene.server is not None:
         scene.clear()
+
+
+@api_router.get("/runs")
+def list_runs(request: Request) -> list[dict]:
+    """The runs the live scene holds (the last 20), oldest first: `id`, `range_m`
+    (the rocket's impact) and `visible`."""
+    scene = request.app.state.scene
+    return [] if scene is None or scene.server is None else scene.runs()
+
+
+@api_router.put("/runs/{run_id}")
+def show_run(run_id: RowId, body: SceneRunIn, request: Request) -> dict:
+    """Show or hide one run in the live scene, for every viewer."""
+    scene = request.app.state.scene
+    if scene is None or scene.server is None or not scene.show(run_id, body.visible):
+        raise HTTPException(404, detail=f"run {run_id} is not in the live scene")
+    return {"id": run_id, "visible": body.visible}
 
 
 def _upstream(request_or_ws) -> int | None:

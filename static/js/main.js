@@ -1,8 +1,9 @@
 // OCS Bench dashboard: start-up, polling and the server's reachability.
-import { $, api, guarded, onReachability, onSecondTap, refreshButtons, setOnline, show } from "./api.js";
+import { $, api, guarded, onReachability, refreshButtons } from "./api.js";
 import { chartsPng, chartsSvg, download } from "./export.js";
 import { initLaunch, onRunEnded, refreshConfigs, restoreConfig, resumeRun } from "./launch.js";
 import { initRuns, refreshRuns } from "./runs.js";
+import { initScene, refreshSceneRuns } from "./scene.js";
 import { initScope, scopeCharts } from "./scope.js";
 import { initMonteCarlo, initTable2, resumeStudy } from "./studies.js";
 import { initUnit, refreshDevice } from "./unit.js";
@@ -27,7 +28,7 @@ function showReachability(up) {
 
 async function refreshAll() {
   await refreshConfigs();
-  await Promise.all([refreshRuns(), refreshDevice()]);
+  await Promise.all([refreshRuns(), refreshDevice(), refreshSceneRuns().catch(() => {})]);
 }
 
 async function poll() {
@@ -66,14 +67,7 @@ if (window.ocsTheme) {  // (theme.js did not run: the light page, without the ch
 }
 initTable2();
 initMonteCarlo();
-onSecondTap($("clear-scene"), {
-  ask: "Clear? tap again", askLabel: "confirm: clear every run from the live scene",
-  warning: "tap “Clear?” again to remove every run from the live scene (the runs stay in the history)",
-  kept: "the live scene kept", where: "scene-status",
-}, () => guarded($("clear-scene"), "scene-status", async () => {
-  await api("DELETE", "/scene/runs");
-  show("scene-status", "the live scene cleared");
-}));
+initScene();
 
 function exportScope(kind) {
   const { charts, name } = scopeCharts();
@@ -86,7 +80,11 @@ function exportScope(kind) {
 $("export-svg").addEventListener("click", (e) => guarded(e.target, "export-status", () => exportScope("svg")));
 $("export-png").addEventListener("click", (e) => guarded(e.target, "export-status", () => exportScope("png")));
 onReachability(showReachability);
-onRunEnded(() => { refreshRuns().catch(() => {}); refreshDevice(); });
+onRunEnded(() => {
+  refreshRuns().catch(() => {});
+  refreshDevice();
+  setTimeout(() => refreshSceneRuns().catch(() => {}), 500);  // (the scene starts drawing it)
+});
 
 let restored = false;  // the form holds the configuration the page was editing
 

@@ -1,10 +1,12 @@
 // The page's theme, set before it paints (a classic script in <head>): light, dark,
-// or high contrast for sunlight; "auto" follows the browser's prefers-color-scheme.
+// or high contrast for sunlight; "auto" follows the browser: prefers-contrast: more
+// gives high contrast, else prefers-color-scheme light or dark.
 // The choice is remembered in this browser. Modules hear of changes ("ocs:theme").
 (function () {
   const KEY = "ocs-theme";
   const THEMES = ["auto", "light", "dark", "contrast"];
   const dark = window.matchMedia("(prefers-color-scheme: dark)");
+  const more = window.matchMedia("(prefers-contrast: more)");
   let kept = null;  // the choice when the browser refuses storage: this page keeps it
   function chosen() {
     try {
@@ -17,13 +19,16 @@
   }
   function apply() {
     const choice = chosen();
-    const theme = choice === "auto" ? (dark.matches ? "dark" : "light") : choice;
+    const browser = more.matches ? "contrast" : dark.matches ? "dark" : "light";
+    const theme = choice === "auto" ? browser : choice;
     document.documentElement.dataset.theme = theme;
     document.dispatchEvent(new CustomEvent("ocs:theme", { detail: theme }));
   }
   apply();
-  if (dark.addEventListener) dark.addEventListener("change", apply);
-  else if (dark.addListener) dark.addListener(apply);  // (Safari before 14)
+  for (const query of [dark, more]) {
+    if (query.addEventListener) query.addEventListener("change", apply);
+    else if (query.addListener) query.addListener(apply);  // (Safari before 14)
+  }
   window.ocsTheme = {
     THEMES,
     chosen,

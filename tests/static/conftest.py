@@ -20,6 +20,7 @@ CHROMIUM = "/usr/bin/chromium"
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
 ARTIFACTS = Path(__file__).resolve().parents[1] / "artifacts"
+AXE = (Path(__file__).parent / "vendor" / "axe-core" / "axe.min.js").read_text()
 DESKTOP = {"width": 1400, "height": 1500}
 PHONE = {"width": 390, "height": 844}
 
@@ -88,3 +89,14 @@ def fill_launch(page, *, name, range_m="11000", pitch="", wind="16", reference="
     page.fill("#pitch", pitch)
     page.fill("#wind", wind)
     page.fill("#reference-wind", reference)
+
+
+def serious_violations(page) -> list[str]:
+    """axe-core's serious and critical findings on the page as it is now (the
+    embedded viser viewer is not this project's page, and is left out)."""
+    page.add_script_tag(content=AXE)
+    return page.evaluate(
+        """async () => (await axe.run(document, { exclude: [['#scene-frame']] })).violations
+            .filter(v => v.impact === 'serious' || v.impact === 'critical')
+            .map(v => `${v.id}: ${v.nodes.map(n => n.target.join(' ')).join(', ')}`)"""
+    )

@@ -11,7 +11,7 @@ import xml.etree.ElementTree as ET
 import pytest
 from playwright.sync_api import expect
 
-from .conftest import PHONE, open_page, shot
+from .conftest import PHONE, open_page, serious_violations, shot
 
 TIMEOUT = {"timeout": 20_000}
 SVG = "{http://www.w3.org/2000/svg}"
@@ -220,3 +220,28 @@ def test_comparing_on_a_phone_keeps_the_page_narrow(browser, server, flown):
         shot(page, "dashboard-phone-compare")
     finally:
         context.close()
+
+
+def test_no_serious_accessibility_problem_with_runs_compared_and_each_dialog_open(page, flown):
+    ready(page)
+    row_of(page, flown[0]).get_by_role("button", name=re.compile("compare run")).click()
+    expect(page.locator("#compared li")).to_have_count(1, **TIMEOUT)
+    page.click("#scope-numbers summary")
+    assert serious_violations(page) == []
+    row_of(page, flown[0]).get_by_role("button", name=f"label and notes of run {flown[0]}").click()
+    expect(page.locator("#run-notes")).to_be_visible()
+    assert serious_violations(page) == []
+    page.click("#run-notes-cancel")
+    page.click("#connect-open")
+    expect(page.locator("#connect")).to_be_visible()
+    assert serious_violations(page) == []
+
+
+def test_the_readme_screenshots_are_taken_by_their_script(tmp_path):
+    import matplotlib.image
+
+    from .readme_screenshots import take
+
+    sizes = {p.name: matplotlib.image.imread(p).shape[:2] for p in take(tmp_path)}
+    assert sizes == {"laptop-light.png": (900, 1440), "phone-dark.png": (844, 390),
+                     "tablet-contrast.png": (1180, 820)}  # fmt: skip

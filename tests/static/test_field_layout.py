@@ -5,14 +5,12 @@ scrolling or small tap targets, night and sun themes, an accessibility scan
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
 
-from .conftest import shot
+from .conftest import serious_violations, shot
 
-AXE = (Path(__file__).parent / "vendor" / "axe-core" / "axe.min.js").read_text()
 SIZES = {"small phone": (360, 740), "phone": (390, 844), "tablet": (820, 1180),
          "laptop": (1440, 900)}  # fmt: skip
 TIMEOUT = {"timeout": 20_000}
@@ -45,15 +43,6 @@ def small_targets(page) -> list[str]:
             .filter(e => { const r = e.getBoundingClientRect();
                            return r.width > 0 && r.height > 0 && r.height < 43.5; })
             .map(e => `${e.tagName}#${e.id} ${e.textContent.trim().slice(0, 20)}`)"""
-    )
-
-
-def serious_violations(page) -> list[str]:
-    page.add_script_tag(content=AXE)
-    return page.evaluate(
-        """async () => (await axe.run(document, { exclude: [['#scene-frame']] })).violations
-            .filter(v => v.impact === 'serious' || v.impact === 'critical')
-            .map(v => `${v.id}: ${v.nodes.map(n => n.target.join(' ')).join(', ')}`)"""
     )
 
 
@@ -195,3 +184,13 @@ def test_a_stored_run_can_be_plotted_again(page):
     )
     expect(page.locator("#chart-distance .u-legend")).not_to_contain_text("--")
     expect(page.locator("#scope-delta")).to_contain_text("Δ now")
+
+
+def test_a_browser_asking_for_more_contrast_gets_the_high_contrast_theme(browser, server):
+    ctx, page = open_at(browser, server, "phone", color_scheme="dark", contrast="more")
+    try:
+        assert page.evaluate("document.documentElement.dataset.theme") == "contrast"
+        page.select_option("#theme", "dark")  # the user's choice wins over the browser's
+        assert page.evaluate("document.documentElement.dataset.theme") == "dark"
+    finally:
+        ctx.close()

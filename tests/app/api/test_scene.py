@@ -102,3 +102,37 @@ def test_no_viewer_can_open_a_public_share_tunnel(client):
     server = client.app.state.scene.server
     assert server.request_share_url is live._no_share_tunnel  # what a ShareUrlRequest runs
     assert server.request_share_url() is None
+
+
+def test_a_run_is_hidden_and_shown_again_in_the_scene(client):
+    scene = client.app.state.scene
+    run_id = client.post(
+        "/api/v1/runs", json={"pitch_rad": 0.6, "wind_mps": 12.0, "correction": True}
+    ).json()["id"]
+    run = wait_for_run(client, run_id)
+    deadline = time.monotonic() + 30
+    while not client.get("/api/v1/scene/runs").json():
+        assert time.monotonic() < deadline, "the run did not reach the scene"
+        time.sleep(0.02)
+    listed = client.get("/api/v1/scene/runs").json()
+    assert listed == [{"id": run_id, "range_m": run["summary"]["range_m"], "visible": True}]
+    node = scene.server.scene.get_handle_by_name(f"/runs/{run_id}")
+    r = client.put(f"/api/v1/scene/runs/{run_id}", json={"visible": False})
+    assert r.status_code == 200 and node.visible is False
+    assert client.get("/api/v1/scene/runs").json()[0]["visible"] is False
+    # Its paths, impacts and label are under that one node: all hidden with it.
+    while scene.server.scene.get_handle_by_name(f"/runs/{run_id}/label") is None:
+        assert time.monotonic() < deadline, "the run was not drawn"
+        time.sleep(0.05)
+    assert client.put(f"/api/v1/scene/runs/{run_id}", json={"visible": True}).status_code == 200
+    assert node.visible is True
+    for body, field in (({"visible": 1}, "visible"), ({"visible": "no"}, "visible"),
+                        ({}, "visible"), ({"visible": True, "x": 1}, "x")):  # fmt: skip
+        r = client.put(f"/api/v1/scene/runs/{run_id}", json=body)
+        assert r.status_code == 422 and field in r.text, body
+    assert node.visible is True
+    r = client.put("/api/v1/scene/runs/999", json={"visible": False})
+    assert r.status_code == 404 and "run 999 is not in the live scene" in r.text
+    client.delete("/api/v1/scene/runs")
+    assert client.get("/api/v1/scene/runs").json() == []
+    assert client.put(f"/api/v1/scene/runs/{run_id}", json={"visible": True}).status_code == 404

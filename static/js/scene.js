@@ -1,0 +1,52 @@
+// The live scene (viser, embedded from /scene/): in the page's theme, its runs shown or
+// hidden one by one, cleared on a second tap.
+import { $, api, guarded, onSecondTap, show } from "./api.js";
+
+// viser's own switch: `?darkMode` in its page's address forces its dark theme (the
+// server's theme is light), so each viewer has the theme of the page that embeds it.
+function sceneAddress() {
+  return document.documentElement.dataset.theme === "dark" ? "/scene/?darkMode" : "/scene/";
+}
+
+function followTheme() {
+  const frame = $("scene-frame");
+  const want = sceneAddress();
+  if (frame.getAttribute("src") !== want) frame.setAttribute("src", want);
+}
+
+export async function refreshSceneRuns() {
+  const runs = await api("GET", "/scene/runs");
+  const list = $("scene-runs");
+  list.replaceChildren();
+  $("scene-runs-note").textContent = runs.length
+    ? "shown in the scene (untick to hide a run for every viewer):" : "no run in the scene yet";
+  for (const r of runs) {
+    const label = Object.assign(document.createElement("label"), { className: "check" });
+    const box = Object.assign(document.createElement("input"), { type: "checkbox", checked: r.visible });
+    box.onchange = () => guarded(null, "scene-status", async () => {
+      try {
+        await api("PUT", `/scene/runs/${r.id}`, { visible: box.checked });
+        show("scene-status", `run ${r.id} ${box.checked ? "shown" : "hidden"} in the scene`);
+      } catch (err) {
+        box.checked = !box.checked;  // as the scene has it
+        throw err;
+      }
+    });
+    label.append(box, document.createTextNode(`run ${r.id}: ${Math.round(r.range_m).toLocaleString("en")} m`));
+    list.append(label);
+  }
+}
+
+export function initScene() {
+  followTheme();
+  document.addEventListener("ocs:theme", followTheme);
+  onSecondTap($("clear-scene"), {
+    ask: "Clear? tap again", askLabel: "confirm: clear every run from the live scene",
+    warning: "tap “Clear?” again to remove every run from the live scene (the runs stay in the history)",
+    kept: "the live scene kept", where: "scene-status",
+  }, () => guarded($("clear-scene"), "scene-status", async () => {
+    await api("DELETE", "/scene/runs");
+    show("scene-status", "the live scene cleared");
+    await refreshSceneRuns();
+  }));
+}

@@ -1,0 +1,68 @@
+"""The live scene in the dashboard (#12): each run hidden or shown from the page, and
+the embedded viewer in the page's theme."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+from playwright.sync_api import expect
+
+from .conftest import colour_pixels
+
+TIMEOUT = {"timeout": 30_000}
+ROCKET = (214, 40, 57)
+
+
+def scene_png(page) -> bytes:
+    return page.locator("#scene-frame").screenshot()
+
+
+def until(page, check, tries=40):
+    """Look again every 0.5 s (software WebGL on a busy machine is slow to draw)."""
+    for _ in range(tries):
+        png = scene_png(page)
+        if check(png):
+            return png
+        page.wait_for_timeout(500)
+    raise AssertionError("the scene never showed it")
+
+
+def test_a_run_is_hidden_and_shown_again_from_the_page(page):
+    page.frame_locator("#scene-frame").locator("canvas").first.wait_for(**TIMEOUT)
+    page.fill("#range", "")
+    page.fill("#pitch", "0.785")
+    page.fill("#wind", "22")
+    page.click("#run")
+    expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
+    box = page.locator("#scene-runs input[type=checkbox]").first
+    expect(box).to_be_checked(**TIMEOUT)
+    label = page.locator("#scene-runs label").first
+    expect(label).to_have_text(re.compile(r"run \d+: [\d,]+ m"))
+    until(page, lambda png: colour_pixels(png, ROCKET) > 200)
+    box.uncheck()
+    expect(page.locator("#scene-status")).to_contain_text("hidden in the scene", **TIMEOUT)
+    until(page, lambda png: colour_pixels(png, ROCKET) < 20)
+    box.check()
+    expect(page.locator("#scene-status")).to_contain_text("shown in the scene", **TIMEOUT)
+    until(page, lambda png: colour_pixels(png, ROCKET) > 200)
+
+
+def test_the_viewer_follows_the_page_into_the_dark_theme(page):
+    import io
+
+    import matplotlib.image
+
+    def mean_brightness(png: bytes) -> float:
+        return float(np.mean(matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]))
+
+    page.frame_locator("#scene-frame").locator("canvas").first.wait_for(**TIMEOUT)
+    assert page.locator("#scene-frame").get_attribute("src") == "/scene/"
+    light = until(page, lambda png: mean_brightness(png) > 0.6)
+    page.select_option("#theme", "dark")
+    expect(page.locator("#scene-frame")).to_have_attribute("src", "/scene/?darkMode")
+    page.frame_locator("#scene-frame").locator("canvas").first.wait_for(**TIMEOUT)
+    dark = until(page, lambda png: mean_brightness(png) < 0.35)
+    assert mean_brightness(dark) < mean_brightness(light) - 0.3
+    page.select_option("#theme", "contrast")  # high contrast is a light page
+    expect(page.locator("#scene-frame")).to_have_attribute("src", "/scene/")
