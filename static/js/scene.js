@@ -8,6 +8,34 @@ function sceneAddress() {
   return document.documentElement.dataset.theme === "dark" ? "/scene/?darkMode" : "/scene/";
 }
 
+// On a narrow frame viser shows its controls as a bottom sheet, open, over most of the
+// view (its server-side minimize applies to the desktop panel only). The frame is this
+// page's origin (/scene/ is relayed), so the page folds the sheet once, as a tap on its
+// bar would; the bar stays, and a tap opens the controls again.
+const SHEET_WAIT_MS = 15_000;
+
+function foldViewerSheet() {
+  let doc = null;
+  try {
+    doc = $("scene-frame").contentDocument;
+  } catch {
+    return;  // (not this page's origin: left as viser shows it)
+  }
+  if (!doc) return;
+  const until = Date.now() + SHEET_WAIT_MS;
+  const look = () => {
+    const bar = [...doc.querySelectorAll("div")].find(
+      (d) => d.style.height === "3.5em" && d.style.cursor === "pointer");
+    const sheet = bar && bar.closest('[style*="position: fixed"]');
+    if (sheet) {
+      if (sheet.getBoundingClientRect().height > 2 * bar.getBoundingClientRect().height) bar.click();
+      return;
+    }
+    if (Date.now() < until) setTimeout(look, 250);  // (a desktop-wide frame has none)
+  };
+  look();
+}
+
 function followTheme() {
   const frame = $("scene-frame");
   const want = sceneAddress();
@@ -38,6 +66,7 @@ export async function refreshSceneRuns() {
 }
 
 export function initScene() {
+  $("scene-frame").addEventListener("load", foldViewerSheet);
   followTheme();
   document.addEventListener("ocs:theme", followTheme);
   onSecondTap($("clear-scene"), {

@@ -6,9 +6,10 @@ from __future__ import annotations
 import re
 
 import numpy as np
+import pytest
 from playwright.sync_api import expect
 
-from .conftest import colour_pixels
+from .conftest import colour_pixels, open_page
 
 TIMEOUT = {"timeout": 30_000}
 ROCKET = (214, 40, 57)
@@ -66,3 +67,43 @@ def test_the_viewer_follows_the_page_into_the_dark_theme(page):
     assert mean_brightness(dark) < mean_brightness(light) - 0.3
     page.select_option("#theme", "contrast")  # high contrast is a light page
     expect(page.locator("#scene-frame")).to_have_attribute("src", "/scene/")
+
+
+# The share of the viewer's area where viser's own controls are on top: sampled on a
+# grid; the controls are the fixed or absolute box around its connection status.
+PANEL_SHARE = """() => {
+  const status = [...document.querySelectorAll('*')].find(e =>
+    e.children.length === 0 && /^(Connected|Connecting)/.test(e.textContent.trim()));
+  if (!status) return null;
+  let panel = status;
+  while (panel.parentElement && !['fixed', 'absolute'].includes(getComputedStyle(panel).position))
+    panel = panel.parentElement;
+  let over = 0, n = 0;
+  for (let i = 1; i < 20; i++) for (let j = 1; j < 20; j++) {
+    n++;
+    const e = document.elementFromPoint(innerWidth * i / 20, innerHeight * j / 20);
+    if (e && panel.contains(e)) over++;
+  }
+  return over / n; }"""
+
+
+@pytest.mark.parametrize("size", [(390, 844), (820, 1180), (1440, 900)])
+def test_the_viewers_own_controls_leave_the_view_free(browser, server, size):
+    context, page = open_page(browser, server, viewport=dict(zip(("width", "height"), size)))
+    try:
+        page.frame_locator("#scene-frame").locator("canvas").first.wait_for(**TIMEOUT)
+        frame = page.frame(url=lambda u: "/scene/" in u)
+        page.wait_for_function(
+            "() => document.querySelector('#scene-frame').contentDocument.body.innerText"
+            ".includes('Connected')",
+            **TIMEOUT,
+        )
+        share = None
+        for _ in range(40):  # the page folds viser's sheet once it is drawn
+            share = frame.evaluate(PANEL_SHARE)
+            if share is not None and share <= 0.1:
+                break
+            page.wait_for_timeout(250)
+        assert share is not None and share <= 0.1, f"viser's controls cover {share:.0%} of the view"
+    finally:
+        context.close()
