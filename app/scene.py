@@ -151,10 +151,10 @@ class LiveScene:
         if scene is None or self._stopping.is_set():
             return
         with self._lock:
-            self._runs.append(run_id)
             # One node holds the run: hiding it hides its paths, impacts and label.
             self._frames[run_id] = scene.add_frame(f"/runs/{run_id}", show_axes=False)
             self._ranges[run_id] = float(series["x"][-1])
+            self._runs.append(run_id)
             while len(self._runs) > KEEP_RUNS:
                 self._forget(self._runs.pop(0))
         t = np.asarray(series["t"])

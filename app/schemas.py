@@ -115,15 +115,25 @@ class PitchRequest(_Strict):
     wind_mps: Wind
 
 
+def _unreadable(c: str) -> bool:
+    """Control and formatting characters (Cc, Cf: text-direction overrides can make one
+    name look like another), lone surrogates (Cs) and the noncharacters (U+FDD0-FDEF and
+    the last two of each plane), which XML — an SVG export, the record — cannot hold."""
+    code = ord(c)
+    return (
+        unicodedata.category(c) in ("Cc", "Cf", "Cs")
+        or 0xFDD0 <= code <= 0xFDEF
+        or code & 0xFFFE == 0xFFFE
+    )
+
+
 def _readable(text: str, line_breaks: bool = False) -> str:
-    """Text shown on screens and printed in the launch record: no control characters
-    (but line breaks in notes), no text-direction overrides (which can make one name
-    look like another)."""
+    """Text shown on screens, in exported charts and printed in the launch record."""
     allowed = "\n\r\t" if line_breaks else ""
-    bad = [c for c in text if unicodedata.category(c) in ("Cc", "Cf") and c not in allowed]
+    bad = [c for c in text if _unreadable(c) and c not in allowed]
     if bad:
         raise ValueError(
-            f"must not hold control or formatting characters (got U+{ord(bad[0]):04X})"
+            f"must not hold control, formatting or non-characters (got U+{ord(bad[0]):04X})"
         )
     return text
 
@@ -132,6 +142,12 @@ def _a_name(name: str) -> str:
     if not name.strip():
         raise ValueError("must not be only spaces")
     return _readable(name)
+
+
+def _a_label(label: str) -> str:
+    if label and not label.strip():
+        raise ValueError('must not be only spaces (send "" to clear it)')
+    return _readable(label)
 
 
 Notes = Annotated[
@@ -152,7 +168,7 @@ class RunNotesIn(_Strict):
     """What an operator writes beside a run (the run itself stays as flown). Fields
     left out keep their value; an empty label or notes clears it."""
 
-    label: Annotated[str, Field(max_length=80), AfterValidator(_readable)] | None = None
+    label: Annotated[str, Field(max_length=80), AfterValidator(_a_label)] | None = None
     notes: Notes | None = None
 
     @model_validator(mode="after")

@@ -9,6 +9,7 @@ import os
 import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 
 from sim import FlightConfig
@@ -20,10 +21,20 @@ IN_FLIGHT_PER_WORKER = 2
 MAX_CHUNK_FLIGHTS = 2_500  # the server's chunk: ~1 s of one worker (cancel within it)
 PROGRESS_SLOTS = 64  # chunks in flight whose progress is seen (more: counted when done)
 PROGRESS_WRITE_S = 0.1  # a study's progress is written at most this often
+MIN_PROGRESS_FOR_ETA = 0.02  # no time left is said before (too few steps to time)
 
 
 class Cancelled(Exception):
     pass
+
+
+def eta_from(start: tuple[float, float], now: float, progress: float) -> float | None:
+    """Seconds left at the pace since the first progress seen, `start` = (time, progress):
+    the pool's start-up and a wait for a free worker are not part of the pace."""
+    t0, p0 = start
+    if progress < MIN_PROGRESS_FOR_ETA or progress >= 1 or progress <= p0:
+        return None
+    return (now - t0) * (1 - progress) / (progress - p0)
 
 
 _slots = None  # in a pool worker: the shared progress of the chunks in flight
@@ -68,20 +79,32 @@ class StudyManager:
         self._lock = threading.Lock()
         self._stopping = threading.Event()
         self._slots = None  # shared with the workers, made with the pool
-        self._free_slots = list(range(PROGRESS_SLOTS))
+        self._free_slots: list[int] = []
+        self._pace: dict[int, tuple[float, float]] = {}  # study: its first progress seen
 
-    def _executor(self) -> ProcessPoolExecutor:
+    def _executor(self) -> tuple[ProcessPoolExecutor, object, list[int]]:
+        """The pool, its workers' progress slots and the list of the free ones (a new
+        pool comes with its own: a broken pool's chunks never touch them)."""
         with self._lock:
             if self._pool is None:
                 # forkserver, not fork: the server has threads (uvicorn, viser, runs), and
                 # a forked child can inherit one of their locks held, and hang.
                 context = multiprocessing.get_context("forkserver")
                 self._slots = context.Array("d", PROGRESS_SLOTS, lock=False)
+                self._free_slots = list(range(PROGRESS_SLOTS))
                 self._pool = ProcessPoolExecutor(
                     self.workers, mp_context=context, initializer=_start_worker,
                     initargs=(os.getpid(), self._slots),
                 )  # fmt: skip
-            return self._pool
+            return self._pool, self._slots, self._free_slots
+
+    def _replace_pool(self, broken: ProcessPoolExecutor) -> None:
+        """A worker died (killed, out of memory): the next study gets a new pool and
+        new slots (the old pool's chunks cannot write to them any more)."""
+        with self._lock:
+            if self._pool is broken:
+                self._pool = None
+        broken.shutdown(wait=False, cancel_futures=True)
 
     def shutdown(self) -> None:
         """Stop now: the studies still running are left for the next start to mark
@@ -110,6 +133,12 @@ class StudyManager:
         thread.start()
         return study_id
 
+    def eta_s(self, study_id: int, progress: float) -> float | None:
+        """Seconds left for a study this server runs, at its pace so far; None before
+        MIN_PROGRESS_FOR_ETA, or for a study it does not run."""
+        start = self._pace.get(study_id)
+        return None if start is None else eta_from(start, time.monotonic(), progress)
+
     def cancel(self, study_id: int) -> bool:
         event = self._cancel.get(study_id)
         if event is None:
@@ -117,36 +146,44 @@ class StudyManager:
         event.set()
         return True
 
-    def _slot(self) -> int:
-        with self._lock:
-            slot = self._free_slots.pop() if self._free_slots else -1
-        if slot >= 0:
-            self._slots[slot] = 0.0
-        return slot
-
-    def _release(self, slot: int) -> None:
-        if slot >= 0:
-            with self._lock:
-                self._free_slots.append(slot)
-
     def _work(self, study_id, config, dispersion, cancel: threading.Event) -> None:
-        pool = self._executor()
+        pool, slots, free = self._executor()
+
+        def take_slot() -> int:
+            with self._lock:
+                slot = free.pop() if free else -1  # none free: counted when it returns
+            if slot >= 0:
+                slots[slot] = 0.0
+            return slot
+
+        def release(slot: int) -> None:
+            if slot >= 0:
+                with self._lock:
+                    free.append(slot)
+
         futures: list[tuple[Future, int, int]] = []  # (future, slot, flights), in order
         done, written = 0, [0.0, -1.0]  # flights of the chunks returned; (time, value)
 
         def report() -> None:
             # The chunks returned, and the share of each one in flight that is flown.
-            partial = sum(self._slots[s] * n for _, s, n in futures if s >= 0)
+            partial = sum(slots[s] * n for _, s, n in futures if s >= 0)
             value = min((done + partial) / dispersion.flights, 1.0)
             now = time.monotonic()
             if value > written[1] and now - written[0] >= PROGRESS_WRITE_S:
                 self.db.study_progress(study_id, value)
                 written[:] = [now, value]
+                if value > 0:
+                    self._pace.setdefault(study_id, (now, value))
 
         def submit(fn, args) -> None:
             # (fn is run_montecarlo's fly_chunk: flown in a worker, reporting to a slot)
-            slot = self._slot()
-            futures.append((pool.submit(_fly_chunk_in_slot, slot, *args), slot, args[-1]))
+            slot = take_slot()
+            try:
+                future = pool.submit(_fly_chunk_in_slot, slot, *args)
+            except BaseException:  # (a broken or shut-down pool)
+                release(slot)
+                raise
+            futures.append((future, slot, args[-1]))
 
         def ordered_map(fn, *columns):
             # A sliding window: at most IN_FLIGHT_PER_WORKER chunks a worker are
@@ -164,7 +201,7 @@ class StudyManager:
                         raise Cancelled
                     report()
                 futures.pop(0)
-                self._release(slot)
+                release(slot)
                 done += flights
                 report()
                 yield future.result()
@@ -181,9 +218,12 @@ class StudyManager:
                 self.db.end_study(study_id, "cancelled", error="cancelled by the user")
             else:  # stored with the study, shown to the user
                 self.db.end_study(study_id, "failed", error=f"{type(exc).__name__}: {exc}")
+                if isinstance(exc, BrokenProcessPool):
+                    self._replace_pool(pool)
         finally:
+            self._pace.pop(study_id, None)
             for future, slot, _ in futures:
                 future.cancel()
                 # A slot is free again once its chunk cannot write to it any more.
-                future.add_done_callback(lambda _, slot=slot: self._release(slot))
+                future.add_done_callback(lambda _, slot=slot: release(slot))
             self._cancel.pop(study_id, None)

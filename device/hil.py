@@ -66,14 +66,20 @@ class _Recorder:
         self.columns: dict[str, list[float]] = {c: [] for c in self.COLUMNS}
         self._reference = (0.0, 0.0)
 
-    def record(self, state, f_m: float, sample) -> None:
+    def before(self, state) -> tuple | None:
+        """The first flight's state before a step, when this step is one to keep."""
+        if self.n % self.every != 0 or state.landed[0]:
+            return None
+        return (state.t, state.x[0], state.y[0], state.v[0], state.gamma[0], state.alpha[0])
+
+    def record(self, kept: tuple | None, sensed_f: float, f_m: float, sample) -> None:
+        """After the step: the distance the unit sensed at its start (f_rocket, as in
+        sim's series) and the f_m it was compared with."""
         if sample is not None:
             self._reference = (sample.x_m, sample.y_m)
-        if self.n % self.every == 0 and not state.landed[0]:
-            f = float(np.hypot(state.x[0], state.y[0]))
-            row = (state.t, state.x[0], state.y[0], state.v[0], state.gamma[0], state.alpha[0],
-                   *self._reference, f, f_m, f - f_m)  # fmt: skip
-            for name, value in zip(self.COLUMNS, row):
+        if kept is not None:
+            row = (*kept, *self._reference, sensed_f, f_m, sensed_f - f_m)
+            for name, value in zip(self.COLUMNS, row, strict=True):
                 self.columns[name].append(float(value))
         self.n += 1
 
@@ -131,11 +137,12 @@ def fly_lockstep(
                 timing.samples += 1
             # What the loop is given; on the analog path the DAC holds its last code.
             seen = read(code) if read is not None else f_m
-            if recorder is not None:
-                recorder.record(loop.state, seen, sample)
+            kept = recorder.before(loop.state) if recorder is not None else None
             t0 = time.perf_counter()
             loop.step(seen)
             timing.step_ms.append(1e3 * (time.perf_counter() - t0))
+            if recorder is not None:
+                recorder.record(kept, float(loop.sensed_f[0]), seen, sample)
     finally:
         if stream.end is None:
             client.stop()  # the rockets landed before the RM: end the stream

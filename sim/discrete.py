@@ -88,6 +88,7 @@ class SampledLoop:
             return full(n, default, dtype=float) if values is None else np.array(values, float)
 
         self._thrust = v.thrust_n * per_flight(thrust_factor, 1.0)
+        self.sensed_f = np.zeros(n)  # the distance the unit sensed at the last sample
         self.state = LoopState(
             0.0, per_flight(launch_speed_mps, v.launch_speed_mps),
             per_flight(pitch_rad, config.pitch_rad), np.zeros(n),
@@ -121,16 +122,17 @@ class SampledLoop:
         return s + h / 6 * (k1 + 2 * (k2 + k3) + k4), k1, k4
 
     def command(self, f_m: float) -> np.ndarray:
-        """The fin command from the sensors now and the reference f_m now."""
+        """The fin command from the sensors now and the reference f_m now. The distance
+        the unit sensed is kept as `sensed_f` (what a recorder shows as f)."""
         st = self.state
         # The speed sensor integrated by the unit gives the true x plus its error.
         if self.sensors is None:
-            delta = np.hypot(st.x, st.y) - f_m
+            self.sensed_f = np.hypot(st.x, st.y)
         else:
             self.sensors.integrate_speed(st.v * np.cos(st.gamma))
             x_unit = st.x + self.sensors.x_error
-            delta = np.hypot(x_unit, self.sensors.altitude(st.y)) - f_m
-        return np.clip(-self._gain * delta, -self._limit, self._limit)
+            self.sensed_f = np.hypot(x_unit, self.sensors.altitude(st.y))
+        return np.clip(-self._gain * (self.sensed_f - f_m), -self._limit, self._limit)
 
     def step(self, f_m: float) -> LoopState:
         """Close the loop on f_m (the reference at this sample), fly one period."""

@@ -12,6 +12,7 @@ from ..db import Database
 from ..device_link import DeviceLink
 from ..runs import RunManager
 from ..settings import Settings
+from ..studies import StudyManager
 from ..unit import UnitTracker
 
 
@@ -39,11 +40,16 @@ def _vehicle(request: Request) -> Vehicle:
     return request.app.state.vehicle
 
 
+def _studies(request: Request) -> StudyManager:
+    return request.app.state.studies
+
+
 SettingsDep = Annotated[Settings, Depends(_settings)]
 DatabaseDep = Annotated[Database, Depends(_db)]
 DeviceDep = Annotated[DeviceLink, Depends(_device)]
 RunsDep = Annotated[RunManager, Depends(_runs)]
 VehicleDep = Annotated[Vehicle, Depends(_vehicle)]
+StudiesDep = Annotated[StudyManager, Depends(_studies)]
 UnitDep = Annotated[UnitTracker, Depends(_unit)]
 
 # A row id: SQLite integers are 64-bit; anything larger is a 422, not a crash.

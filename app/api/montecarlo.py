@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from datetime import UTC, datetime
 
 from fastapi import APIRouter, HTTPException, Request, status
 from fastapi.concurrency import run_in_threadpool
@@ -14,7 +13,8 @@ from sim.montecarlo import Dispersion
 from ..launch import Launch, derive, launch_inputs, resolve
 from ..responses import Study, StudyStarted
 from ..schemas import Pitch, Range, RowIdField, Wind
-from .deps import BeforeId, DatabaseDep, PageLimit, RowId, SettingsDep, VehicleDep
+from ..studies import StudyManager
+from .deps import BeforeId, DatabaseDep, PageLimit, RowId, SettingsDep, StudiesDep, VehicleDep
 
 router = APIRouter(prefix="/montecarlo", tags=["montecarlo"])
 
@@ -90,24 +90,13 @@ async def start(
     )
 
 
-MIN_PROGRESS_FOR_ETA = 0.02  # before it, the pace is mostly the pool starting
-
-
-def eta_s(row: dict) -> float | None:
-    """Seconds left at the pace since the study started (its wait for the pool included)."""
-    p = row["progress"]
-    if row["status"] != "running" or p < MIN_PROGRESS_FOR_ETA or p >= 1:
-        return None
-    elapsed = (datetime.now(UTC) - datetime.fromisoformat(row["created_at"])).total_seconds()
-    return max(elapsed, 0.0) * (1 - p) / p
-
-
-def study_out(row: dict) -> Study:
+def study_out(row: dict, studies: StudyManager) -> Study:
     req = row["request"]
     pitch = req["pitch_rad"]
+    running = row["status"] == "running"
     return Study(
         **row,
-        eta_s=eta_s(row),
+        eta_s=studies.eta_s(row["id"], row["progress"]) if running else None,
         pitch_rad=pitch,
         pitch_deg=math.degrees(pitch),
         range_m=req.get("range_m"),
@@ -117,18 +106,20 @@ def study_out(row: dict) -> Study:
 
 
 @router.get("")
-def list_all(db: DatabaseDep, limit: PageLimit = 50, before_id: BeforeId = None) -> list[Study]:
+def list_all(
+    db: DatabaseDep, studies: StudiesDep, limit: PageLimit = 50, before_id: BeforeId = None
+) -> list[Study]:
     """The newest studies first, a page at a time."""
-    return [study_out(row) for row in db.list_studies(limit, before_id)]
+    return [study_out(row, studies) for row in db.list_studies(limit, before_id)]
 
 
 @router.get("/{study_id}", name="read_study")
-def read(study_id: RowId, db: DatabaseDep) -> Study:
-    return study_out(db.get_study(study_id))
+def read(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> Study:
+    return study_out(db.get_study(study_id), studies)
 
 
 @router.delete("/{study_id}", status_code=status.HTTP_202_ACCEPTED)
-def cancel(study_id: RowId, request: Request, db: DatabaseDep) -> Study:
+def cancel(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> Study:
     """Cancel a running study (it stops after the chunks in flight); a no-op otherwise."""
-    request.app.state.studies.cancel(study_id)
-    return study_out(db.get_study(study_id))
+    studies.cancel(study_id)
+    return study_out(db.get_study(study_id), studies)

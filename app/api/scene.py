@@ -32,10 +32,12 @@ def clear_runs(request: Request) -> None:
 
 @api_router.get("/runs")
 def list_runs(request: Request) -> list[dict]:
-    """The runs the live scene holds (the last 20), oldest first: `id`, `range_m`
-    (the rocket's impact) and `visible`."""
+    """The runs the live scene holds (the newest KEEP_RUNS), oldest first: `id`,
+    `range_m` (the rocket's impact) and `visible`; 503 when the scene is not running."""
     scene = request.app.state.scene
-    return [] if scene is None or scene.server is None else scene.runs()
+    if scene is None or scene.server is None:
+        raise HTTPException(503, detail="the live scene is not running")
+    return scene.runs()
 
 
 @api_router.put("/runs/{run_id}")

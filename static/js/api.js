@@ -117,6 +117,7 @@ export function onSecondTap(button, { ask, askLabel, warning, kept, where }, act
     armed = null;
     button.textContent = text;
     if (label) button.setAttribute("aria-label", label);
+    else button.removeAttribute("aria-label");
   };
   button.addEventListener("click", () => {
     if (!armed) {

@@ -2,7 +2,9 @@
 // and notes (the run itself stays as flown), its CSV.
 import { $, API, api, guarded, num, show, signedM } from "./api.js";
 import { configName } from "./launch.js";
-import { compareRun, comparedIds, MAX_COMPARED, onCompareChange, showStoredRun, uncompareRun } from "./scope.js";
+import {
+  compareRun, comparedIds, MAX_COMPARED, onCompareChange, renameRun, showStoredRun, uncompareRun,
+} from "./scope.js";
 
 async function plotRun(id) {
   const run = await api("GET", `/runs/${id}`);
@@ -18,7 +20,9 @@ async function toggleCompare(id) {
   if (comparedIds().length >= MAX_COMPARED) {
     throw new Error(`at most ${MAX_COMPARED} runs are compared at once: remove one first`);
   }
-  compareRun(await api("GET", `/runs/${id}`));
+  if (!compareRun(await api("GET", `/runs/${id}`))) {  // (filled meanwhile, by another tap)
+    throw new Error(`at most ${MAX_COMPARED} runs are compared at once: remove one first`);
+  }
   show("form-status", `run ${id} drawn over the oscilloscope`);
 }
 
@@ -40,7 +44,8 @@ export function initRuns() {
     e.preventDefault();  // closed once the server kept it, not before
     guarded($("run-notes-save"), "run-notes-status", async () => {
       const body = { label: $("run-label").value.trim(), notes: $("run-notes-text").value };
-      await api("PATCH", `/runs/${editing.id}`, body);
+      const run = await api("PATCH", `/runs/${editing.id}`, body);
+      renameRun(run);  // the legends and exports say the new label at once
       $("run-notes").close();
       show("form-status", `run ${editing.id}: label and notes saved`);
       await refreshRuns();
@@ -70,7 +75,8 @@ const button = (text, label, onclick) => {
 
 export async function refreshRuns() {
   const runs = await api("GET", "/runs");
-  const drawn = JSON.stringify(runs);
+  // (the configuration column is a name from the configurations: redrawn when it changes)
+  const drawn = JSON.stringify([runs, runs.map((r) => configName(r.request.config_id))]);
   if (drawn === shown) return;
   shown = drawn;
   const tbody = $("runs").querySelector("tbody");

@@ -42,13 +42,26 @@ function followTheme() {
   if (frame.getAttribute("src") !== want) frame.setAttribute("src", want);
 }
 
+let shownRuns = "";  // the list as last drawn: redrawn only when it changed (a tap stays)
+const SCENE_POLL_MS = 3000;  // another viewer's hide, a run that waited for a player
+
 export async function refreshSceneRuns() {
-  const runs = await api("GET", "/scene/runs");
+  let runs;
+  try {
+    runs = await api("GET", "/scene/runs");
+  } catch (err) {
+    if (err.status !== 503) throw err;
+    runs = null;
+  }
+  const drawn = JSON.stringify(runs);
+  if (drawn === shownRuns) return;
+  shownRuns = drawn;
   const list = $("scene-runs");
   list.replaceChildren();
-  $("scene-runs-note").textContent = runs.length
-    ? "shown in the scene (untick to hide a run for every viewer):" : "no run in the scene yet";
-  for (const r of runs) {
+  $("scene-runs-note").textContent = runs == null ? "the live scene is not running on this server"
+    : runs.length ? "shown in the scene (untick to hide a run for every viewer):"
+      : "no run in the scene yet";
+  for (const r of runs || []) {
     const label = Object.assign(document.createElement("label"), { className: "check" });
     const box = Object.assign(document.createElement("input"), { type: "checkbox", checked: r.visible });
     box.onchange = () => guarded(null, "scene-status", async () => {
@@ -57,6 +70,7 @@ export async function refreshSceneRuns() {
         show("scene-status", `run ${r.id} ${box.checked ? "shown" : "hidden"} in the scene`);
       } catch (err) {
         box.checked = !box.checked;  // as the scene has it
+        refreshSceneRuns().catch(() => {});  // (gone from the scene meanwhile: say so)
         throw err;
       }
     });
@@ -67,6 +81,7 @@ export async function refreshSceneRuns() {
 
 export function initScene() {
   $("scene-frame").addEventListener("load", foldViewerSheet);
+  setInterval(() => { if (!document.hidden) refreshSceneRuns().catch(() => {}); }, SCENE_POLL_MS);
   followTheme();
   document.addEventListener("ocs:theme", followTheme);
   onSecondTap($("clear-scene"), {

@@ -38,6 +38,7 @@ function makeChart(el, title, series, scales) {
 let charts = null;
 let current = { t: [], f_rocket: [], f_reference: [], delta: [], alpha: [] };
 let currentName = "";  // what the exported files and the numbers table call the current run
+let currentId = null;
 const compared = [];  // [{ id, name, t, f_rocket, delta }] in the order they were added
 const hooks = [];
 /** fn(ids) whenever the set of compared runs changes. */
@@ -144,6 +145,7 @@ const runName = (run) => `run ${run.id}${run.label ? ` “${run.label}”` : ""}
 export function showStoredRun(run) {
   const { t, f_rocket, f_reference, delta, alpha } = run.series;
   currentName = runName(run);
+  currentId = run.id;
   last = -1;
   plotSeries({ t, f_rocket, f_reference, delta, alpha });
   $("scope-status").textContent = `run ${run.id} (stored): landed at ${m(run.summary.range_m)}`;
@@ -158,6 +160,16 @@ export function compareRun(run) {
   compared.push({ id: run.id, name: runName(run), t, f_rocket, delta });
   changedComparison();
   return true;
+}
+
+/** A run's label changed: its name in the legends, the list and the exports follows. */
+export function renameRun(run) {
+  if (currentId === run.id) currentName = runName(run);
+  const entry = compared.find((c) => c.id === run.id);
+  if (entry) {
+    entry.name = runName(run);
+    changedComparison();
+  } else if (currentId === run.id) drawNumbers();
 }
 
 export function uncompareRun(id) {
@@ -202,6 +214,7 @@ export function streamRun(runId) {
     const s = { t: [], f_rocket: [], f_reference: [], delta: [], alpha: [] };
     let ended = false;
     currentName = `run ${runId}`;
+    currentId = runId;
     $("scope-status").textContent = `run ${runId}: flying…`;
     $("scope-delta").textContent = "";  // (the last run's, until this one's first samples)
     last = -1;

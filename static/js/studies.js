@@ -69,7 +69,12 @@ function showStudy(study) {
       study.status === "finished" ? "" : "failed");
   }
   const r = study.result;
-  if (!r) return;
+  if (!r) {  // (running, or ended without one: no earlier study's numbers under it)
+    $("mc-stats").hidden = true;
+    $("mc-numbers").hidden = true;
+    $("chart-mc").replaceChildren();
+    return;
+  }
   const tbody = $("mc-stats").querySelector("tbody");
   tbody.replaceChildren();
   for (const [label, st] of [["without correction", r.uncorrected], ["with correction", r.corrected]]) {
@@ -125,7 +130,7 @@ async function followStudy(id) {
       if (followed !== id) return;  // another study is followed now
       showStudy(study);
       if (study.status !== "running") return;
-      await new Promise((r) => setTimeout(r, 200));  // (the server updates it every 0.1 s)
+      await new Promise((r) => setTimeout(r, 200));  // (the server writes it more often)
     }
   } finally {
     if (followed === id) {

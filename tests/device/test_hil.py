@@ -79,3 +79,23 @@ def table2_point(wind: float) -> float:
     from sim import simulate
 
     return simulate(SWEEP.model_copy(update={"wind_mps": wind})).range_m
+
+
+def test_the_recorded_f_rocket_is_the_distance_the_unit_sensed():
+    """As in sim's series: f_rocket is what the loop compared (a speed-sensor bias
+    integrated to x shows in it), not the true distance."""
+    import numpy as np
+
+    from sim.sensor_errors import SensorErrors, SpeedSensorErrors
+
+    biased = SensorErrors(speed=SpeedSensorErrors(bias_mps=2.0))
+    with start_emulator("host", "tcp") as emu, DeviceClient(emu.url) as dev:
+        ideal = fly_lockstep(dev, SWEEP, [12.0], record_every=10).series
+        sensed = fly_lockstep(dev, SWEEP, [12.0], sensors=biased, record_every=10).series
+    true_f = np.hypot(ideal["x"], ideal["y"])
+    assert np.allclose(ideal["f_rocket"], true_f, atol=1e-9)
+    t, f, x, y = (np.array(sensed[k][:-1]) for k in ("t", "f_rocket", "x", "y"))  # (no impact)
+    gap = f - np.hypot(x + 2.0 * np.round(t / 0.01) * 0.01, y)  # x as the unit integrated it
+    assert np.max(np.abs(gap)) < 0.05, np.max(np.abs(gap))
+    assert np.max(f - np.hypot(x, y)) > 50.0  # the bias shows: 2 m/s over the flight
+    assert np.allclose(sensed["delta"], np.array(sensed["f_rocket"]) - sensed["f_reference"])

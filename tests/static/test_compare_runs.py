@@ -197,15 +197,45 @@ def test_the_oscilloscope_numbers_are_a_table_every_5_s(page, flown, api):
     assert float(last[1].replace(",", "")) == pytest.approx(run["summary"]["range_m"], abs=0.05)
 
 
-def test_the_scene_is_cleared_on_a_second_tap_only(page):
+def test_the_scene_is_cleared_on_a_second_tap_only(page, api, flown):
     ready(page)
+    deadline = time.monotonic() + 60
+    while not api.get("/scene/runs").json():  # the module's runs reach the scene
+        assert time.monotonic() < deadline, "no run reached the scene"
+        time.sleep(0.1)
+    # The scene (same origin: the page's own renderer thread) drawn in software WebGL
+    # here slows every step of the test past the 5 s a second tap has: not drawn now.
+    page.evaluate("document.getElementById('scene-frame').style.display = 'none'")
     page.click("#clear-scene")
     expect(page.locator("#clear-scene")).to_have_text("Clear? tap again")
     expect(page.locator("#scene-status")).to_contain_text("tap “Clear?” again")
+    assert api.get("/scene/runs").json(), "a first tap cleared the scene"
     page.wait_for_timeout(500)
     page.click("#clear-scene")
     expect(page.locator("#scene-status")).to_have_text("the live scene cleared", **TIMEOUT)
     expect(page.locator("#clear-scene")).to_have_text("Clear")
+    assert page.locator("#clear-scene").get_attribute("aria-label") is None  # not "confirm"
+    assert api.get("/scene/runs").json() == []
+    expect(page.locator("#scene-runs-note")).to_have_text("no run in the scene yet")
+
+
+def test_markup_in_a_label_is_shown_as_text_everywhere(page, api, flown, tmp_path):
+    label = '<img src=x onerror="window.pwned=1">&amp;'
+    run_id = flown[4]
+    assert api.patch(f"/runs/{run_id}", json={"label": label}).status_code == 200
+    page.reload()
+    ready(page)
+    expect(row_of(page, run_id).locator("td.label")).to_have_text(label, **TIMEOUT)
+    row_of(page, run_id).get_by_role("button", name=re.compile("compare run")).click()
+    expect(page.locator("#compared li")).to_contain_text(label, **TIMEOUT)
+    assert f"run {run_id} “{label}” f_rocket, m" in legend_labels(page, "chart-distance")
+    with page.expect_download() as info:
+        page.click("#export-svg")
+    root = ET.parse(info.value.path()).getroot()  # well-formed, the label as text
+    assert f"run {run_id} “{label}” f_rocket, m" in [t.text for t in root.iter(f"{SVG}text")]
+    assert page.evaluate("window.pwned") is None
+    assert page.locator("#runs img, #compared img").count() == 0
+    api.patch(f"/runs/{run_id}", json={"label": ""})
 
 
 def test_comparing_on_a_phone_keeps_the_page_narrow(browser, server, flown):
@@ -237,11 +267,11 @@ def test_no_serious_accessibility_problem_with_runs_compared_and_each_dialog_ope
     assert serious_violations(page) == []
 
 
-def test_the_readme_screenshots_are_taken_by_their_script(tmp_path):
+def test_the_readme_screenshots_are_taken_by_their_script(browser, tmp_path):
     import matplotlib.image
 
     from .readme_screenshots import take
 
-    sizes = {p.name: matplotlib.image.imread(p).shape[:2] for p in take(tmp_path)}
+    sizes = {p.name: matplotlib.image.imread(p).shape[:2] for p in take(tmp_path, browser)}
     assert sizes == {"laptop-light.png": (900, 1440), "phone-dark.png": (844, 390),
                      "tablet-contrast.png": (1180, 820)}  # fmt: skip

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import re
+
 from playwright.sync_api import expect
 
 TIMEOUT = {"timeout": 120_000}
@@ -20,7 +22,9 @@ def test_a_10000_case_study_shows_a_steady_progress_with_the_time_left(page):
     page.fill("#mc-flights", "10000")
     page.evaluate(WATCH)
     page.click("#mc-start")
-    expect(page.locator("#mc-status")).to_contain_text("left", **TIMEOUT)
+    expect(page.locator("#mc-status")).to_contain_text(
+        re.compile(r"about \d+ (s|min) left"), **TIMEOUT
+    )
     expect(page.locator("#mc-status")).to_contain_text("finished", **TIMEOUT)
     seen = sorted(page.evaluate("[...window.seenProgress]"))
     inside = [v for v in seen if 0 < v < 1]

@@ -1,5 +1,7 @@
+import statistics
 import time
 
+import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
@@ -140,17 +142,60 @@ def test_progress_moves_inside_the_chunks_with_a_time_left(client):
     chunk returned. Now it moves as each chunk's time steps advance, with an ETA."""
     big = {**LAUNCH, "dispersion": {"flights": 5_000, "seed": 4, "period_s": 0.02}}
     study_id = client.post("/api/v1/montecarlo", json=big).json()["id"]
-    values, etas = [], []
+    seen = []  # (time, progress, eta_s)
     deadline = time.monotonic() + 120
     while (study := client.get(f"/api/v1/montecarlo/{study_id}").json())["status"] == "running":
         assert time.monotonic() < deadline, "the study did not finish"
-        values.append(study["progress"])
-        etas.append(study["eta_s"])
+        seen.append((time.monotonic(), study["progress"], study["eta_s"]))
         time.sleep(0.05)
+    end = time.monotonic()
     assert study["status"] == "finished" and study["eta_s"] is None
+    values = [p for _, p, _ in seen]
     assert values == sorted(values)
     assert len({v for v in values if 0 < v < 1}) >= 10, sorted(set(values))
     # The two chunks run side by side: none returns before half of it has been flown.
     assert min(v for v in values if v > 0) < 0.25
-    assert any(e is not None and e > 0 for e in etas)
-    assert all(e is None for v, e in zip(values, etas) if v < 0.02)
+    assert all(e is None for _, p, e in seen if p < 0.02)
+    # The time left is the time it then took, within a factor of 2 (the pool's start-up,
+    # about as long as a chunk here, is not counted as pace).
+    ratios = [e / (end - t) for t, p, e in seen if 0.1 < p < 0.8 and e is not None]
+    assert ratios, seen
+    assert 0.5 < statistics.median(ratios) < 2.0, ratios
+
+
+def test_the_time_left_is_counted_from_the_first_progress_seen():
+    from app.studies import eta_from
+
+    assert eta_from((10.0, 0.01), 12.0, 0.01) is None  # no pace yet
+    assert eta_from((10.0, 0.005), 11.0, 0.015) is None  # below 2 %: too few steps to time
+    assert eta_from((10.0, 0.1), 12.0, 0.3) == pytest.approx(2.0 * 0.7 / 0.2)
+    assert eta_from((10.0, 0.1), 12.0, 1.0) is None
+
+
+def test_a_worker_killed_mid_study_fails_that_study_and_the_next_gets_a_new_pool(client):
+    """A pool worker dying (the OOM killer, a crash) breaks the process pool: the study
+    says so, and the next study runs on a new pool, with its own progress slots."""
+    import os
+    import signal
+
+    import psutil
+
+    big = {**LAUNCH, "dispersion": {"flights": 200_000, "seed": 5}}
+    study_id = client.post("/api/v1/montecarlo", json=big).json()["id"]
+    deadline = time.monotonic() + 60
+    while client.get(f"/api/v1/montecarlo/{study_id}").json()["progress"] == 0:
+        assert time.monotonic() < deadline, "the study did not start"
+        time.sleep(0.05)
+    # The pool's workers are the forkserver's children (it forks each one).
+    forkserver = next(
+        p
+        for p in psutil.Process().children()
+        if "multiprocessing.forkserver" in " ".join(p.cmdline())
+    )
+    workers = forkserver.children()
+    assert workers
+    os.kill(workers[0].pid, signal.SIGKILL)
+    study = wait_for_study(client, study_id)
+    assert study["status"] == "failed" and "BrokenProcessPool" in study["error"]
+    again = wait_for_study(client, client.post("/api/v1/montecarlo", json=SMALL).json()["id"])
+    assert again["status"] == "finished" and again["result"]["flights"] == 800

@@ -53,7 +53,10 @@ def test_a_field_left_out_keeps_its_value_and_an_empty_one_clears_it(client, run
         ({"label": "a\nb"}, "label", "U+000A"),
         ({"notes": "x" * 2001}, "notes", "2000"),
         ({"notes": "bell\x07"}, "notes", "U+0007"),
-        ({"label": "ok", "summary": {}}, "summary", "not permitted"),
+        ({"label": "ok", "summary": {}}, "summary", "unknown field"),
+        ({"label": "   "}, "label", "only spaces"),
+        ({"label": "a\ufffeb"}, "label", "U+FFFE"),
+        ({"notes": "x\ufdd0"}, "notes", "U+FDD0"),
     ],
 )
 def test_bad_notes_are_refused_with_the_field_and_nothing_changes(client, run, body, field, says):
@@ -61,7 +64,8 @@ def test_bad_notes_are_refused_with_the_field_and_nothing_changes(client, run, b
     client.patch(url, json={"label": "kept", "notes": "kept too"})
     r = client.patch(url, json=body)
     assert r.status_code == 422
-    assert field in r.text and says in r.text
+    detail = r.json()["detail"]  # the one line a person reads
+    assert detail.startswith(field) and says in detail, detail
     after = client.get(url).json()
     assert (after["label"], after["notes"]) == ("kept", "kept too")
 
