@@ -212,6 +212,17 @@ class Run(BaseModel):
     series: Series | None = None
 
 
+class SceneRun(BaseModel):
+    id: int
+    range_m: float = Field(description="the rocket's impact range, m")
+    visible: bool = Field(description="whether the live scene draws it")
+
+
+class SceneRunShown(BaseModel):
+    id: int
+    visible: bool
+
+
 # -- Monte Carlo ---------------------------------------------------------------
 
 

@@ -14,6 +14,7 @@ from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.responses import Response
 from starlette.websockets import WebSocketDisconnect
 
+from ..responses import SceneRun, SceneRunShown
 from ..schemas import SceneRunIn
 from ..security import require_token, token_ok
 from .deps import RowId
@@ -31,22 +32,22 @@ def clear_runs(request: Request) -> None:
 
 
 @api_router.get("/runs")
-def list_runs(request: Request) -> list[dict]:
+def list_runs(request: Request) -> list[SceneRun]:
     """The runs the live scene holds (the newest KEEP_RUNS), oldest first: `id`,
     `range_m` (the rocket's impact) and `visible`; 503 when the scene is not running."""
     scene = request.app.state.scene
     if scene is None or scene.server is None:
         raise HTTPException(503, detail="the live scene is not running")
-    return scene.runs()
+    return [SceneRun(**run) for run in scene.runs()]
 
 
 @api_router.put("/runs/{run_id}")
-def show_run(run_id: RowId, body: SceneRunIn, request: Request) -> dict:
+def show_run(run_id: RowId, body: SceneRunIn, request: Request) -> SceneRunShown:
     """Show or hide one run in the live scene, for every viewer."""
     scene = request.app.state.scene
     if scene is None or scene.server is None or not scene.show(run_id, body.visible):
         raise HTTPException(404, detail=f"run {run_id} is not in the live scene")
-    return {"id": run_id, "visible": body.visible}
+    return SceneRunShown(id=run_id, visible=body.visible)
 
 
 def _upstream(request_or_ws) -> int | None:
