@@ -39,8 +39,19 @@ def browser():
         b.close()
 
 
-def open_page(browser, url, viewport=DESKTOP, errors=None):
+# The live scene drawn in software WebGL (no GPU here) runs on the page's own renderer
+# thread (the frame is the same origin): with runs in it, every step of a test slowed
+# by seconds (a second tap missed its 5 s, a verify its 30 s). Tests of something else
+# leave the frame undisplayed (no frames drawn); `@pytest.mark.scene` ones show it.
+NO_SCENE = """document.addEventListener('DOMContentLoaded', () => {
+  const frame = document.getElementById('scene-frame');
+  if (frame) frame.style.display = 'none'; });"""
+
+
+def open_page(browser, url, viewport=DESKTOP, errors=None, scene=False):
     context = browser.new_context(viewport=viewport)
+    if not scene:
+        context.add_init_script(NO_SCENE)
     page = context.new_page()
     if errors is not None:
         page.on("pageerror", lambda exc: errors.append(str(exc)))
@@ -49,9 +60,10 @@ def open_page(browser, url, viewport=DESKTOP, errors=None):
 
 
 @pytest.fixture
-def page(browser, server):
+def page(browser, server, request):
     errors: list[str] = []
-    context, page = open_page(browser, server, errors=errors)
+    scene = request.node.get_closest_marker("scene") is not None
+    context, page = open_page(browser, server, errors=errors, scene=scene)
     yield page
     context.close()
     assert not errors, f"JavaScript errors: {errors}"

@@ -203,9 +203,7 @@ def test_the_scene_is_cleared_on_a_second_tap_only(page, api, flown):
     while not api.get("/scene/runs").json():  # the module's runs reach the scene
         assert time.monotonic() < deadline, "no run reached the scene"
         time.sleep(0.1)
-    # The scene (same origin: the page's own renderer thread) drawn in software WebGL
-    # here slows every step of the test past the 5 s a second tap has: not drawn now.
-    page.evaluate("document.getElementById('scene-frame').style.display = 'none'")
+    # (the frame is not displayed, conftest's NO_SCENE: the runs are in the scene itself)
     page.click("#clear-scene")
     expect(page.locator("#clear-scene")).to_have_text("Clear? tap again")
     expect(page.locator("#scene-status")).to_contain_text("tap “Clear?” again")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 
+import pytest
 from playwright.sync_api import expect
 
 from device.client import DeviceClient
@@ -257,6 +258,7 @@ def test_table2_is_the_papers_sweep_and_says_so(page):
         ]
 
 
+@pytest.mark.scene
 def test_the_scene_shows_the_run_in_the_dashboard(page):
     frame = page.frame_locator("#scene-frame")
     frame.locator("canvas").first.wait_for(timeout=30_000)

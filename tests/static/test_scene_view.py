@@ -11,6 +11,7 @@ from playwright.sync_api import expect
 
 from .conftest import colour_pixels, open_page
 
+pytestmark = pytest.mark.scene
 TIMEOUT = {"timeout": 30_000}
 ROCKET = (214, 40, 57)
 
@@ -89,7 +90,9 @@ PANEL_SHARE = """() => {
 
 @pytest.mark.parametrize("size", [(390, 844), (820, 1180), (1440, 900)])
 def test_the_viewers_own_controls_leave_the_view_free(browser, server, size):
-    context, page = open_page(browser, server, viewport=dict(zip(("width", "height"), size)))
+    context, page = open_page(
+        browser, server, viewport=dict(zip(("width", "height"), size)), scene=True
+    )
     try:
         page.frame_locator("#scene-frame").locator("canvas").first.wait_for(**TIMEOUT)
         frame = page.frame(url=lambda u: "/scene/" in u)

@@ -82,7 +82,9 @@ def test_switching_the_unit_voids_the_verification_and_refuses_bad_ones(page, ap
     expect(page.locator("#unit-state")).to_contain_text("Not verified", **TIMEOUT)
 
     page.click("#unit-picker summary")
-    expect(page.locator("#unit-choice option", has_text="in use")).to_contain_text(other_unit)
+    expect(page.locator("#unit-choice option", has_text="in use")).to_contain_text(
+        other_unit, **TIMEOUT
+    )
     page.select_option("#unit-choice", "")  # back to an embedded emulator: a new one
     page.click("#unit-switch")
     page.click("#unit-switch-confirm")
