@@ -31,8 +31,7 @@ class LiveScene:
         self.server = None
         self._lock = threading.Lock()
         self._runs: list[int] = []
-        self._frames: dict[int, object] = {}  # each run's node: hidden or shown whole
-        self._ranges: dict[int, float] = {}
+        self._held: dict[int, tuple] = {}  # run: (its node, hidden or shown whole; range)
         self._players = ThreadPoolExecutor(max_workers=PLAYERS, thread_name_prefix="scene")
         self._waiting = 0
         self._stopping = threading.Event()
@@ -107,28 +106,25 @@ class LiveScene:
             for run_id in self._runs:
                 self.server.scene.remove_by_name(f"/runs/{run_id}")
             self._runs.clear()
-            self._frames.clear()
-            self._ranges.clear()
+            self._held.clear()
 
     def runs(self) -> list[dict]:
         """The runs in the scene, oldest first: id, impact range, whether shown."""
         with self._lock:
-            return [{"id": r, "range_m": self._ranges[r], "visible": self._frames[r].visible}
+            return [{"id": r, "range_m": self._held[r][1], "visible": self._held[r][0].visible}
                     for r in self._runs]  # fmt: skip
 
     def show(self, run_id: int, visible: bool) -> bool:
         """Show or hide run `run_id` (its paths, impacts and label) for every viewer;
         False when the scene does not hold it."""
         with self._lock:
-            frame = self._frames.get(run_id)
-            if frame is None:
+            if run_id not in self._held:
                 return False
-            frame.visible = visible
+            self._held[run_id][0].visible = visible
             return True
 
     def _forget(self, run_id: int) -> None:
-        self._frames.pop(run_id, None)
-        self._ranges.pop(run_id, None)
+        self._held.pop(run_id, None)
         self.server.scene.remove_by_name(f"/runs/{run_id}")
 
     def play(self, run_id: int, series: dict[str, list[float]]) -> Future | None:
@@ -152,8 +148,8 @@ class LiveScene:
             return
         with self._lock:
             # One node holds the run: hiding it hides its paths, impacts and label.
-            self._frames[run_id] = scene.add_frame(f"/runs/{run_id}", show_axes=False)
-            self._ranges[run_id] = float(series["x"][-1])
+            node = scene.add_frame(f"/runs/{run_id}", show_axes=False)
+            self._held[run_id] = (node, float(series["x"][-1]))
             self._runs.append(run_id)
             while len(self._runs) > KEEP_RUNS:
                 self._forget(self._runs.pop(0))

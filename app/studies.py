@@ -175,8 +175,8 @@ class StudyManager:
                 if value > 0:
                     self._pace.setdefault(study_id, (now, value))
 
-        def submit(fn, args) -> None:
-            # (fn is run_montecarlo's fly_chunk: flown in a worker, reporting to a slot)
+        def submit(args) -> None:
+            # (run_montecarlo's fly_chunk, flown in a worker reporting to a slot)
             slot = take_slot()
             try:
                 future = pool.submit(_fly_chunk_in_slot, slot, *args)
@@ -193,7 +193,7 @@ class StudyManager:
             pending = iter(zip(*columns))
             window = self.workers * IN_FLIGHT_PER_WORKER
             for args in itertools.islice(pending, window):
-                submit(fn, args)
+                submit(args)
             while futures:
                 future, slot, flights = futures[0]
                 while not future.done():
@@ -206,7 +206,7 @@ class StudyManager:
                 report()
                 yield future.result()
                 for args in itertools.islice(pending, 1):
-                    submit(fn, args)
+                    submit(args)
 
         try:
             result = run_montecarlo(config, dispersion, ordered_map)

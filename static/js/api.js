@@ -106,6 +106,24 @@ export async function guarded(button, where, work) {
   }
 }
 
+/** For a list polled from the server: `changed(data)` is true only when `data` differs
+ * from what was drawn last (a list drawn again under a finger loses the tap);
+ * `forget()` has the next one drawn whatever it is. */
+export function drawnOnChange() {
+  let drawn = null;
+  return {
+    changed(data) {
+      const text = JSON.stringify(data);
+      if (text === drawn) return false;
+      drawn = text;
+      return true;
+    },
+    forget() {
+      drawn = null;
+    },
+  };
+}
+
 /** A button that acts on a second tap within 5 s (not a double click): the first
  * changes its text to `ask` and says `warning` in the status element `where`. */
 export function onSecondTap(button, { ask, askLabel, warning, kept, where }, action) {

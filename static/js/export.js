@@ -1,6 +1,8 @@
 // The oscilloscope as a file: one SVG drawn from the charts' data and scales (uPlot draws
 // on a canvas only), and a PNG rendered from that same SVG, so both say the same thing.
 
+import { ink as themeInk } from "./api.js";
+
 const NS = "http://www.w3.org/2000/svg";
 const PAD = { top: 28, legend: 18 };  // title line, then one line per legend entry
 
@@ -92,9 +94,7 @@ function chartGroup(u, top, ink) {
 
 /** The charts, one under the other, as an SVG document (text). */
 export function chartsSvg(charts, title) {
-  const css = getComputedStyle(document.documentElement);
-  const ink = { fg: css.getPropertyValue("--fg").trim(), line: css.getPropertyValue("--line").trim(),
-    bg: css.getPropertyValue("--card").trim() };
+  const ink = { fg: themeInk("--fg")(), line: themeInk("--line")(), bg: themeInk("--card")() };
   const width = Math.max(...charts.map((u) => u.width));
   const svg = el("svg", { xmlns: NS, width, "font-family": "system-ui, sans-serif" });
   svg.append(el("title", {}, title));

@@ -1,8 +1,8 @@
 // The launch configuration: the form is a view of one configuration stored on the
 // server (a draft until pushed); the page remembers which one across reloads.
 import {
-  $, api, angle, guarded, InputError, m, num, onReachability, onSecondTap, readNumber, requireNumber,
-  show, signedM,
+  $, api, angle, drawnOnChange, guarded, InputError, m, num, onReachability, onSecondTap, readNumber,
+  requireNumber, show, signedM,
 } from "./api.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
 
@@ -170,7 +170,7 @@ export function stateUnknown() {
       "cannot be reached";
     $("config-reason").hidden = true;
   }
-  shownList = "";  // drawn again when the server answers
+  configList.forget();  // drawn again when the server answers
   for (const badge of document.querySelectorAll("#configs .badge")) {
     badge.textContent = "unknown";
     badge.className = "badge";
@@ -185,14 +185,12 @@ function newName() {
 }
 
 // ---- saved configurations ----
-let shownList = "";  // the list as last drawn: redrawn only when it changed (a click stays)
+const configList = drawnOnChange();
 
 export async function refreshConfigs() {
   configs = await api("GET", "/configs");
   const ul = $("configs");
-  const drawn = JSON.stringify(configs);
-  if (drawn === shownList) return configs;
-  shownList = drawn;
+  if (!configList.changed(configs)) return configs;
   ul.replaceChildren();
   for (const c of configs) {
     const li = document.createElement("li");

@@ -1,6 +1,6 @@
 // The run history: each run's plots again, compared over the current one, its label
 // and notes (the run itself stays as flown), its CSV.
-import { $, API, api, guarded, num, show, signedM } from "./api.js";
+import { $, API, api, drawnOnChange, guarded, num, show, signedM } from "./api.js";
 import { configName } from "./launch.js";
 import {
   compareRun, comparedIds, MAX_COMPARED, onCompareChange, renameRun, showStoredRun, uncompareRun,
@@ -63,7 +63,7 @@ function markCompared(ids) {
 }
 
 // ---- the table ----
-let shown = "";  // the runs as last drawn: redrawn only when they changed (a tap stays)
+const runList = drawnOnChange();
 
 const button = (text, label, onclick) => {
   const b = Object.assign(document.createElement("button"),
@@ -76,9 +76,7 @@ const button = (text, label, onclick) => {
 export async function refreshRuns() {
   const runs = await api("GET", "/runs");
   // (the configuration column is a name from the configurations: redrawn when it changes)
-  const drawn = JSON.stringify([runs, runs.map((r) => configName(r.request.config_id))]);
-  if (drawn === shown) return;
-  shown = drawn;
+  if (!runList.changed([runs, runs.map((r) => configName(r.request.config_id))])) return;
   const tbody = $("runs").querySelector("tbody");
   tbody.replaceChildren();
   for (const r of runs) {

@@ -1,6 +1,6 @@
 // The live scene (viser, embedded from /scene/): in the page's theme, its runs shown or
 // hidden one by one, cleared on a second tap.
-import { $, api, guarded, onSecondTap, show } from "./api.js";
+import { $, api, drawnOnChange, guarded, onSecondTap, show } from "./api.js";
 
 // viser's own switch: `?darkMode` in its page's address forces its dark theme (the
 // server's theme is light), so each viewer has the theme of the page that embeds it.
@@ -42,7 +42,7 @@ function followTheme() {
   if (frame.getAttribute("src") !== want) frame.setAttribute("src", want);
 }
 
-let shownRuns = "";  // the list as last drawn: redrawn only when it changed (a tap stays)
+const sceneList = drawnOnChange();
 const SCENE_POLL_MS = 3000;  // another viewer's hide, a run that waited for a player
 
 export async function refreshSceneRuns() {
@@ -53,9 +53,7 @@ export async function refreshSceneRuns() {
     if (err.status !== 503) throw err;
     runs = null;
   }
-  const drawn = JSON.stringify(runs);
-  if (drawn === shownRuns) return;
-  shownRuns = drawn;
+  if (!sceneList.changed(runs)) return;
   const list = $("scene-runs");
   list.replaceChildren();
   $("scene-runs-note").textContent = runs == null ? "the live scene is not running on this server"

@@ -16,6 +16,14 @@ from .conftest import wait_for_run
 TOKEN = "scene-token-for-the-lan-test"
 
 
+def fly(client) -> dict:
+    """One corrected flight, finished (the scene then draws it)."""
+    run_id = client.post(
+        "/api/v1/runs", json={"pitch_rad": 0.6, "wind_mps": 12.0, "correction": True}
+    ).json()["id"]
+    return wait_for_run(client, run_id)
+
+
 def test_the_relay_serves_the_viser_page(client):
     r = client.get("/scene/")
     assert r.status_code == 200 and b"Viser" in r.content
@@ -36,10 +44,8 @@ def test_viser_listens_on_loopback_even_when_the_app_is_on_the_network(tmp_path)
 
 def test_a_run_grows_in_the_scene_in_chunks(client):
     scene = client.app.state.scene
-    run_id = client.post(
-        "/api/v1/runs", json={"pitch_rad": 0.6, "wind_mps": 12.0, "correction": True}
-    ).json()["id"]
-    run = wait_for_run(client, run_id)
+    run = fly(client)
+    run_id = run["id"]
     duration = run["summary"]["flight_time_s"] / 10.0  # played at 10x real time
     deadline = time.monotonic() + duration + 10
     impact = f"/runs/{run_id}/rocket/impact"
@@ -106,10 +112,8 @@ def test_no_viewer_can_open_a_public_share_tunnel(client):
 
 def test_a_run_is_hidden_and_shown_again_in_the_scene(client):
     scene = client.app.state.scene
-    run_id = client.post(
-        "/api/v1/runs", json={"pitch_rad": 0.6, "wind_mps": 12.0, "correction": True}
-    ).json()["id"]
-    run = wait_for_run(client, run_id)
+    run = fly(client)
+    run_id = run["id"]
     deadline = time.monotonic() + 30
     while not client.get("/api/v1/scene/runs").json():
         assert time.monotonic() < deadline, "the run did not reach the scene"
