@@ -104,10 +104,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         docs_url=None,  # served below from the vendored Swagger UI: the field has no internet
     )
 
+    # (request.app, not a closure over app: FastAPI keeps endpoints in an LRU cache of
+    # 4,096, so a closure would keep every app built in one process, tests' included.)
     @app.get("/docs", include_in_schema=False)
-    async def docs() -> HTMLResponse:
+    async def docs(request: Request) -> HTMLResponse:
         return get_swagger_ui_html(
-            openapi_url=app.openapi_url,
+            openapi_url=request.app.openapi_url,
             title="OCS Bench API",
             swagger_js_url="/vendor/swagger-ui/swagger-ui-bundle.js",
             swagger_css_url="/vendor/swagger-ui/swagger-ui.css",
