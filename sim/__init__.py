@@ -8,6 +8,7 @@ A config in, a result out:
     result.range_m, result.apogee_m, result.flight_time_s
 """
 
+from ._equations import WIND_MODELS, WindModel
 from ._integrator import IntegrationError
 from ._series import TimeSeries
 from .atmosphere import density
@@ -35,6 +36,7 @@ __all__ = [
     "PAPER_TABLE2",
     "TABLE2_PITCH_RAD",
     "TABLE2_REFERENCE_WIND_MPS",
+    "WIND_MODELS",
     "AltitudeSensor",
     "Calibration",
     "CorrectionLoop",
@@ -53,6 +55,7 @@ __all__ = [
     "Tolerance",
     "UnreachableRangeError",
     "Vehicle",
+    "WindModel",
     "calibrate_drag",
     "density",
     "fly_reference",

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 G0 = 9.80665  # standard gravity, m/s^2
 R_AIR = 287.05287  # specific gas constant of dry air, J/(kg K)
 T0 = 288.15  # sea-level temperature, K
@@ -48,13 +50,28 @@ def pressure(altitude_m: float) -> float:
     return P_STRATOSPHERE * (temperature(altitude_m) / T_TROPOPAUSE) ** EXP_STRATOSPHERE
 
 
+def _troposphere_density(theta):
+    """rho = rho0 * theta^(exponent - 1), theta = T/T0: one pow, the hot path of every
+    flight (theta a float or an array)."""
+    return RHO0 * theta ** (EXP_TROPOSPHERE - 1.0)
+
+
 def density(altitude_m: float) -> float:
     """Air density in kg/m^3 at a geopotential altitude in m (ideal gas)."""
     if altitude_m < H_TROPOPAUSE:
-        # Hot path of every flight: rho = rho0 * theta^(exponent - 1), one pow.
-        theta = 1.0 + (LAPSE_TROPOSPHERE / T0) * altitude_m
-        return RHO0 * theta ** (EXP_TROPOSPHERE - 1.0)
+        return _troposphere_density(1.0 + (LAPSE_TROPOSPHERE / T0) * altitude_m)
     return pressure(altitude_m) / (R_AIR * temperature(altitude_m))
+
+
+def density_array(altitude_m: np.ndarray) -> np.ndarray:
+    """`density` for an array of altitudes: the troposphere in one numpy expression,
+    the rare values above it one by one through `density`."""
+    theta = 1.0 + (LAPSE_TROPOSPHERE / T0) * altitude_m
+    rho = _troposphere_density(np.maximum(theta, 1e-9))  # (theta < 0 only far above 32 km)
+    high = altitude_m >= H_TROPOPAUSE
+    if np.any(high):
+        rho[high] = [density(v) for v in altitude_m[high]]
+    return rho
 
 
 def altitude_from_pressure(pressure_pa: float) -> float:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
+from ._equations import WindModel
 from .config import FlightConfig
 from .flight import simulate
 from .vehicle import Vehicle
@@ -30,6 +31,7 @@ class Calibration:
     pitch_rad: float
     wind_mps: float
     flights: int
+    wind_model: WindModel = "study"
 
 
 def calibrate_drag(
@@ -38,10 +40,14 @@ def calibrate_drag(
     target_range_m: float = CALIBRATION_RANGE_M,
     pitch_rad: float = CALIBRATION_PITCH_RAD,
     wind_mps: float = CALIBRATION_WIND_MPS,
+    wind_model: WindModel = "study",
     xtol: float = 1e-12,
 ) -> Calibration:
-    """The constant drag coefficient that flies `vehicle` to `target_range_m`."""
-    base = FlightConfig(vehicle=vehicle or Vehicle(), pitch_rad=pitch_rad, wind_mps=wind_mps)
+    """The constant drag coefficient that flies `vehicle` to `target_range_m` under
+    `wind_model`."""
+    base = FlightConfig(
+        vehicle=vehicle or Vehicle(), pitch_rad=pitch_rad, wind_mps=wind_mps, wind_model=wind_model
+    )
     flights = 0
 
     def range_error(cx: float) -> float:
@@ -64,4 +70,5 @@ def calibrate_drag(
         pitch_rad=pitch_rad,
         wind_mps=wind_mps,
         flights=flights,
+        wind_model=wind_model,
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field
 
 from . import bounds as b
+from ._equations import WindModel
 from ._types import Flag, Real
 from .correction import CorrectionLoop
 from .vehicle import Vehicle
@@ -35,6 +36,12 @@ class FlightConfig(BaseModel):
     reference_wind_mps: Real | None = b.WIND_MPS.field(
         None, description="the reference model's wind; None: the actual wind"
     )
+    wind_model: WindModel = Field(
+        "study", description="the rocket's: 'study' (the study's equations) or 'relative'"
+    )
+    reference_wind_model: WindModel | None = Field(
+        None, description="the reference model's; None: the rocket's"
+    )
     correction: Flag = False
     loop: CorrectionLoop = Field(default_factory=CorrectionLoop)
     tolerance: Tolerance = Field(default_factory=Tolerance)
@@ -43,13 +50,20 @@ class FlightConfig(BaseModel):
     def effective_reference_wind_mps(self) -> float:
         return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
 
+    @property
+    def effective_reference_wind_model(self) -> WindModel:
+        return self.reference_wind_model or self.wind_model
+
     def reference(self) -> FlightConfig:
-        """The reference model's own flight: same vehicle and pitch, reference wind, no loop."""
-        wind = self.effective_reference_wind_mps
+        """The reference model's own flight: same vehicle and pitch, reference wind and
+        the RM's wind model, no loop."""
+        wind, model = self.effective_reference_wind_mps, self.effective_reference_wind_model
         return self.model_copy(
             update={
                 "wind_mps": wind,
                 "reference_wind_mps": wind,
+                "wind_model": model,
+                "reference_wind_model": model,
                 "correction": False,
                 "loop": CorrectionLoop(),
             }

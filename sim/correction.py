@@ -8,6 +8,9 @@ were chosen are in the README ("Correction loop").
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from . import bounds as b
@@ -23,17 +26,26 @@ class CorrectionLoop(BaseModel):
     time_constant_s: Real = b.TIME_CONSTANT_S.field(0.2, description="T of the fin lag")
     alpha_limit_rad: Real = b.ALPHA_LIMIT_RAD.field(0.0873, description="fin travel, |alpha| max")
 
-    def commanded_alpha(self, delta_m: float) -> float:
-        """The lag's input: -k*Delta clipped to the fin travel.
+    def commanded_alpha(self, delta_m, gain_rad_per_m: float | None = None):
+        """The lag's input: -k*Delta clipped to the fin travel (Delta a float or an
+        array; `gain_rad_per_m` instead of k: 0 for a loop that is not engaged).
 
         Negative sign: a rocket behind its reference (Delta < 0) gets positive
         alpha, more lift. Clipping the input of a first-order lag keeps its
         output inside the travel too, as a physical actuator is, with no windup.
         """
-        cmd = -self.gain_rad_per_m * delta_m
+        gain = self.gain_rad_per_m if gain_rad_per_m is None else gain_rad_per_m
+        cmd = -gain * delta_m
         limit = self.alpha_limit_rad
+        if isinstance(cmd, np.ndarray):
+            return np.clip(cmd, -limit, limit)
         return limit if cmd > limit else -limit if cmd < -limit else cmd
 
-    def alpha_rate(self, alpha: float, delta_m: float) -> float:
-        """d(alpha)/dt of the lag: (commanded - alpha) / T."""
+    def alpha_rate(self, alpha, delta_m):
+        """d(alpha)/dt of the lag: (commanded - alpha) / T (the adaptive integrator's)."""
         return (self.commanded_alpha(delta_m) - alpha) / self.time_constant_s
+
+    def lag_response(self, alpha0, commanded, dt: float):
+        """alpha a time dt after alpha0 under a held command: the lag solved exactly
+        (the sampled loop's zero-order hold), so a 0.2 s lag does not limit its step."""
+        return commanded + (alpha0 - commanded) * math.exp(-dt / self.time_constant_s)

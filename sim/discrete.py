@@ -8,31 +8,34 @@ is solved exactly: alpha(tau) = u + (alpha_n - u) exp(-tau / T). Solving the lag
 in closed form keeps a 0.2 s lag from limiting the step.
 
 Vectorised over flights: every state is an array of N flights that share the
-vehicle and the sample period; N = 1 for one hardware-in-the-loop flight.
+vehicle and the sample period. One flight (N = 1, a hardware-in-the-loop run) is
+stepped on Python floats instead: numpy's per-call cost made its step 0.2-0.7 ms,
+too slow for a 1 kHz unit. Both go through the same code (sim._equations and the
+component-wise RK4 below); only the library of the sines and the density differs.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
-from .atmosphere import EXP_TROPOSPHERE, G0, H_TROPOPAUSE, LAPSE_TROPOSPHERE, RHO0, T0, density
+from ._equations import path_rates
+from .atmosphere import density, density_array
 from .config import FlightConfig
 from .sensor_errors import SampledSensors, SensorErrors
 
 DEFAULT_PERIOD_S = 0.01
 
+_FLOATS = SimpleNamespace(cos=math.cos, sin=math.sin, hypot=math.hypot, density=density)
+_ARRAYS = SimpleNamespace(cos=np.cos, sin=np.sin, hypot=np.hypot, density=density_array)
 
-def _density(y: np.ndarray) -> np.ndarray:
-    """ISA density for arrays; the troposphere in closed form, other layers per value."""
-    theta = 1.0 + (LAPSE_TROPOSPHERE / T0) * y
-    rho = RHO0 * np.power(np.maximum(theta, 1e-9), EXP_TROPOSPHERE - 1.0)
-    high = y >= H_TROPOPAUSE
-    if np.any(high):
-        rho[high] = [density(v) for v in y[high]]
-    return rho
+
+def _axpy(s, h, k):
+    """s + h * k, component by component (each a float or an array)."""
+    return [si + h * ki for si, ki in zip(s, k, strict=True)]
 
 
 @dataclass
@@ -75,10 +78,12 @@ class SampledLoop:
         v = config.vehicle
         area = v.reference_area_m2
         self._drag, self._lift = area * v.drag_coefficient, area * v.lift_slope_per_rad
-        loop = config.loop
-        self._gain = loop.gain_rad_per_m if config.correction else 0.0
-        self._limit, self._tau = loop.alpha_limit_rad, loop.time_constant_s
+        self._relative = config.wind_model == "relative"
+        self._gain = config.loop.gain_rad_per_m if config.correction else 0.0
         n = len(self.wind)
+        self._one = n == 1
+        self._lib = _FLOATS if self._one else _ARRAYS
+        self.wind_value = float(self.wind[0]) if self._one else self.wind
         self.sensors = (
             None if sensors is None or sensors.ideal else SampledSensors(sensors, n, period_s)
         )
@@ -87,7 +92,8 @@ class SampledLoop:
         def per_flight(values, default):
             return full(n, default, dtype=float) if values is None else np.array(values, float)
 
-        self._thrust = v.thrust_n * per_flight(thrust_factor, 1.0)
+        factor = per_flight(thrust_factor, 1.0)
+        self._thrust_factor = float(factor[0]) if self._one else factor
         self.sensed_f = np.zeros(n)  # the distance the unit sensed at the last sample
         self.state = LoopState(
             0.0, per_flight(launch_speed_mps, v.launch_speed_mps),
@@ -95,77 +101,90 @@ class SampledLoop:
             np.zeros(n), np.zeros(n), np.zeros(n, bool), full(n, np.nan), full(n, np.nan),
         )  # fmt: skip
 
-    def _rates(self, t, s, alpha, burning):
-        v, gamma, _, y = s[0], s[1], s[2], s[3]
-        veh = self.config.vehicle
-        mass = veh.mass_kg - veh.mass_flow_kgps * t if burning else veh.burnout_mass_kg
-        thrust = self._thrust if burning else 0.0
-        cg, sg = np.cos(gamma), np.sin(gamma)
-        va = v + self.wind * cg
-        q = 0.5 * _density(y) * va * np.abs(va)
-        out = np.empty((4, len(v)))
+    def _rates(self, t, s, alpha, motor):
+        """[dV, dgamma, dx, dy] for the state components s = [v, gamma, x, y]."""
+        v, gamma, _, y = s
+        lib = self._lib
+        cg, sg = lib.cos(gamma), lib.sin(gamma)
+        thrust = self._thrust_factor * motor.thrust_n
+        rho = lib.density(y)
         if self._gain == 0.0:  # uncorrected: alpha stays 0, no fin terms to compute
-            out[0] = (thrust - q * self._drag) / mass - G0 * sg
-            out[1] = -G0 * cg / v
+            dv, dgamma = path_rates(self._relative, v, cg, sg, rho, self.wind_value, thrust,
+                                    motor.mass(t), self._drag, self._lift)  # fmt: skip
         else:
-            out[0] = (thrust * np.cos(alpha) - q * self._drag) / mass - G0 * sg
-            out[1] = (q * self._lift * alpha + thrust * np.sin(alpha)) / (mass * v) - G0 * cg / v
-        out[2] = v * cg
-        out[3] = v * sg
-        return out
+            dv, dgamma = path_rates(self._relative, v, cg, sg, rho, self.wind_value, thrust,
+                                    motor.mass(t), self._drag, self._lift, alpha,
+                                    lib.cos(alpha), lib.sin(alpha))  # fmt: skip
+        return [dv, dgamma, v * cg, v * sg]
 
-    def _rk4(self, t, h, s, alpha_at, burning):
-        k1 = self._rates(t, s, alpha_at(0.0), burning)
-        k2 = self._rates(t + h / 2, s + h / 2 * k1, alpha_at(h / 2), burning)
-        k3 = self._rates(t + h / 2, s + h / 2 * k2, alpha_at(h / 2), burning)
-        k4 = self._rates(t + h, s + h * k3, alpha_at(h), burning)
-        return s + h / 6 * (k1 + 2 * (k2 + k3) + k4), k1, k4
+    def _rk4(self, t, h, s, alpha_at, motor):
+        k1 = self._rates(t, s, alpha_at(0.0), motor)
+        k2 = self._rates(t + h / 2, _axpy(s, h / 2, k1), alpha_at(h / 2), motor)
+        k3 = self._rates(t + h / 2, _axpy(s, h / 2, k2), alpha_at(h / 2), motor)
+        k4 = self._rates(t + h, _axpy(s, h, k3), alpha_at(h), motor)
+        return [si + h / 6 * (a + 2 * (b + c) + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4)]
 
-    def command(self, f_m: float) -> np.ndarray:
+    def command(self, f_m: float):
         """The fin command from the sensors now and the reference f_m now. The distance
         the unit sensed is kept as `sensed_f` (what a recorder shows as f)."""
         st = self.state
         # The speed sensor integrated by the unit gives the true x plus its error.
         if self.sensors is None:
-            self.sensed_f = np.hypot(st.x, st.y)
+            x, y = self._components(st)[2:]
+            sensed = self._lib.hypot(x, y)
         else:
             self.sensors.integrate_speed(st.v * np.cos(st.gamma))
             x_unit = st.x + self.sensors.x_error
-            self.sensed_f = np.hypot(x_unit, self.sensors.altitude(st.y))
-        return np.clip(-self._gain * (self.sensed_f - f_m), -self._limit, self._limit)
+            sensed = np.hypot(x_unit, self.sensors.altitude(st.y))
+            sensed = float(sensed[0]) if self._one else sensed
+        self.sensed_f[:] = sensed
+        return self.config.loop.commanded_alpha(sensed - f_m, self._gain)
+
+    def _components(self, st: LoopState) -> list:
+        if self._one:
+            return [float(st.v[0]), float(st.gamma[0]), float(st.x[0]), float(st.y[0])]
+        return [st.v, st.gamma, st.x, st.y]
 
     def step(self, f_m: float) -> LoopState:
         """Close the loop on f_m (the reference at this sample), fly one period."""
         st, h = self.state, self.period_s
         u = self.command(f_m)
-        alpha0, tau = st.alpha.copy(), self._tau
+        alpha0 = float(st.alpha[0]) if self._one else st.alpha.copy()
+        lag = self.config.loop.lag_response
 
         def alpha_at(dt):  # the lag's exact response to the held command
-            return u + (alpha0 - u) * math.exp(-dt / tau)
+            return lag(alpha0, u, dt)
 
-        s0 = np.stack([st.v, st.gamma, st.x, st.y])
+        s0 = self._components(st)
         self._steps += 1
-        t0, tb = st.t, self.config.vehicle.burn_time_s
+        veh = self.config.vehicle
+        t0, tb = st.t, veh.burn_time_s
         t1 = self._steps * h  # counted, not accumulated: sample n is at exactly n * h
         if t0 < tb < t1:
-            mid, _, _ = self._rk4(t0, tb - t0, s0, alpha_at, True)
+            mid = self._rk4(t0, tb - t0, s0, alpha_at, veh.motor(True))
             shift = tb - t0
-            s1, _, _ = self._rk4(tb, t1 - tb, mid, lambda dt: alpha_at(shift + dt), False)
+            s1 = self._rk4(tb, t1 - tb, mid, lambda dt: alpha_at(shift + dt), veh.motor(False))
         else:
-            s1, _, _ = self._rk4(t0, h, s0, alpha_at, t1 <= tb)
+            s1 = self._rk4(t0, h, s0, alpha_at, veh.motor(t1 <= tb))
         alpha1 = alpha_at(h)
         flying = ~st.landed
-        down = flying & (s1[3] < 0.0)
+        down = flying & (np.asarray(s1[3]) < 0.0)
         if np.any(down):
             # Impact: linear in y between the samples (at 10 ms, within a few mm).
-            frac = st.y[down] / (st.y[down] - s1[3][down])
-            st.range_m[down] = st.x[down] + frac * (s1[2][down] - st.x[down])
+            x1, y1 = np.atleast_1d(s1[2]), np.atleast_1d(s1[3])
+            frac = st.y[down] / (st.y[down] - y1[down])
+            st.range_m[down] = st.x[down] + frac * (x1[down] - st.x[down])
             st.landing_time_s[down] = t0 + frac * h
             st.landed[down] = True
         keep = flying & ~down
-        for name, row in zip(("v", "gamma", "x", "y"), s1):
-            getattr(st, name)[keep] = row[keep]
-        st.alpha[keep] = alpha1[keep]
+        if self._one:
+            if keep[0]:
+                st.v[0], st.gamma[0], st.x[0], st.y[0] = s1
+                st.alpha[0] = alpha1
+        else:
+            for name, row in zip(("v", "gamma", "x", "y"), s1, strict=True):
+                getattr(st, name)[keep] = row[keep]
+            st.alpha[keep] = alpha1[keep]
         st.t = t1
         return st
 

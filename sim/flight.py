@@ -60,6 +60,8 @@ class FlightResult:
             "pitch_deg": math.degrees(cfg.pitch_rad),
             "wind_mps": cfg.wind_mps,
             "reference_wind_mps": cfg.effective_reference_wind_mps,
+            "wind_model": cfg.wind_model,
+            "reference_wind_model": cfg.effective_reference_wind_model,
             "correction": cfg.correction,
             "drag_coefficient": cfg.vehicle.drag_coefficient,
             "lift_slope_per_rad": cfg.vehicle.lift_slope_per_rad,
@@ -93,6 +95,7 @@ def simulate(
     speed_sensor = speed_sensor or IdealSpeedSensor()
     altitude_sensor = altitude_sensor or IdealAltitudeSensor()
     vehicle = config.vehicle
+    relative = config.wind_model == "relative"
     state = [vehicle.launch_speed_mps, config.pitch_rad, 0.0, 0.0]
     if closed:
         state += [0.0, 0.0]  # x_sensed, alpha
@@ -107,11 +110,12 @@ def simulate(
                 speed_sensor,
                 altitude_sensor,
                 burning,
+                relative,
             )
     else:
 
         def rates_for(burning: bool) -> Rates:
-            return dyn.ballistic_rates(vehicle, config.wind_mps, burning)
+            return dyn.ballistic_rates(vehicle, config.wind_mps, burning, relative)
 
     segments = _fly(config, rates_for, state)
     impact = segments[-1].ys[-1]
@@ -134,9 +138,10 @@ def fly_reference(config: FlightConfig) -> ReferenceTrajectory:
     """Fly the reference model of `config`: its reference wind, no correction."""
     ref = config.reference()
     vehicle = ref.vehicle
+    relative = ref.wind_model == "relative"
 
     def rates_for(burning: bool) -> Rates:
-        return dyn.ballistic_rates(vehicle, ref.wind_mps, burning)
+        return dyn.ballistic_rates(vehicle, ref.wind_mps, burning, relative)
 
     state = [vehicle.launch_speed_mps, ref.pitch_rad, 0.0, 0.0]
     return ReferenceTrajectory.from_segments(ref, _fly(ref, rates_for, state))

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq, minimize_scalar
 
+from ._equations import WindModel
 from .bounds import PITCH_RAD, RANGE_M
 from .config import FlightConfig, Tolerance
 from .flight import simulate
@@ -46,6 +47,7 @@ class PitchSolution:
     max_range_m: float
     max_range_pitch_rad: float
     wind_mps: float
+    wind_model: WindModel = "study"
 
     @property
     def pitch_deg(self) -> float:
@@ -56,9 +58,14 @@ def _range_at(base: FlightConfig, pitch: float) -> float:
     return simulate(base.model_copy(update={"pitch_rad": pitch})).range_m
 
 
-def max_range(wind_mps: float, vehicle: Vehicle | None = None, tolerance: Tolerance | None = None):
+def max_range(
+    wind_mps: float,
+    vehicle: Vehicle | None = None,
+    tolerance: Tolerance | None = None,
+    wind_model: WindModel = "study",
+):
     """The longest uncorrected range in this wind and the angle that flies it."""
-    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps)
+    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model)
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
     best = minimize_scalar(
@@ -75,14 +82,16 @@ def solve_pitch(
     wind_mps: float,
     vehicle: Vehicle | None = None,
     tolerance: Tolerance | None = None,
+    wind_model: WindModel = "study",
 ) -> PitchSolution:
-    """gamma0 on the low branch that flies `range_m` (uncorrected) in `wind_mps`."""
+    """gamma0 on the low branch that flies `range_m` (uncorrected) in `wind_mps` under
+    `wind_model` (for a launch: the reference model's wind and wind model)."""
     if not RANGE_M.accepts(range_m):
         raise ValueError(f"range_m: must be in {RANGE_M.allowed()}, got {range_m:g}")
-    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps)
+    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model)
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
-    top = max_range(wind_mps, base.vehicle, base.tolerance)
+    top = max_range(wind_mps, base.vehicle, base.tolerance, wind_model)
     where = (
         f"{top.range_m:.0f} m at {top.pitch_rad:.4f} rad ({math.degrees(top.pitch_rad):.2f} deg)"
     )
@@ -110,4 +119,5 @@ def solve_pitch(
         max_range_m=top.range_m,
         max_range_pitch_rad=top.pitch_rad,
         wind_mps=wind_mps,
+        wind_model=wind_model,
     )

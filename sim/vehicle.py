@@ -9,6 +9,7 @@ is a design choice, documented in the README.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -19,6 +20,21 @@ from ._types import Real
 CALIBRATED_DRAG_COEFFICIENT = 0.9901874
 
 Vector3 = tuple[Real, Real, Real]
+
+
+@dataclass(frozen=True)
+class MotorPiece:
+    """The motor over one smooth piece of the flight (burning, or burnt out): the
+    thrust and the mass law every flight uses. The integrators fly each piece
+    separately, so no right-hand side has a jump in time."""
+
+    thrust_n: float
+    mass0_kg: float  # the linear law's mass at t = 0
+    flow_kgps: float
+
+    def mass(self, t):
+        """m(t) within this piece (t a float or an array)."""
+        return self.mass0_kg - self.flow_kgps * t
 
 
 class Vehicle(BaseModel):
@@ -65,12 +81,18 @@ class Vehicle(BaseModel):
     def mass_flow_kgps(self) -> float:
         return self.fuel_mass_kg / self.burn_time_s
 
+    def motor(self, burning: bool) -> MotorPiece:
+        """T0 and the linear mass loss while burning; no thrust and the dry mass after."""
+        if burning:
+            return MotorPiece(self.thrust_n, self.mass_kg, self.mass_flow_kgps)
+        return MotorPiece(0.0, self.burnout_mass_kg, 0.0)
+
+    def burning_at(self, t: float) -> bool:
+        """T = T0 while t < burn time (the study's text swaps the inequality: a typo)."""
+        return t < self.burn_time_s
+
     def mass_at(self, t: float) -> float:
-        """m(t): linear burn, then the dry mass."""
-        if t < self.burn_time_s:
-            return self.mass_kg - self.mass_flow_kgps * t
-        return self.burnout_mass_kg
+        return self.motor(self.burning_at(t)).mass(t)
 
     def thrust_at(self, t: float) -> float:
-        """T(t) = T0 while t < burn time, else 0."""
-        return self.thrust_n if t < self.burn_time_s else 0.0
+        return self.motor(self.burning_at(t)).thrust_n

@@ -4,6 +4,10 @@ with scipy's DOP853 at tight tolerance: the yardstick for the fast integrator.
 Its own ISA density (tabulated constants, not sim.atmosphere's), its own burn
 handling (two solve_ivp calls split at burnout), and the reference model flown
 in the same ODE as the rocket rather than as an interpolated signal.
+
+The air-relative wind model (issue #13's definition) is written in the ground
+frame on Cartesian velocities, forces as vectors and the body angle by atan2,
+where sim works in the path frame on (V, gamma) without an arctangent.
 """
 
 from __future__ import annotations
@@ -33,10 +37,34 @@ def _accel(v, g, y, alpha, m, thrust, wind, veh):
     return dv, dg
 
 
+def _relative_accel(v, g, y, alpha, m, thrust, wind, veh):
+    """The air-relative model on ground-frame vectors, returned as (dV/dt, dgamma/dt)."""
+    s = math.pi * veh.caliber_m**2 / 4
+    vx, vy = v * math.cos(g), v * math.sin(g)
+    ax, ay = vx + wind, vy  # air-relative velocity: the wind is (-Vw, 0)
+    speed = math.hypot(ax, ay)
+    rho = isa_density(y)
+    body = math.atan2(ay, ax) + alpha
+    fx = -0.5 * rho * speed * s * veh.drag_coefficient * ax  # drag against va
+    fy = -0.5 * rho * speed * s * veh.drag_coefficient * ay
+    lift = 0.5 * rho * speed * s * veh.lift_slope_per_rad * alpha  # across va, +90 deg
+    fx, fy = fx - lift * ay, fy + lift * ax
+    fx, fy = fx + thrust * math.cos(body), fy + thrust * math.sin(body) - m * G
+    dvx, dvy = fx / m, fy / m
+    # Back to the path frame: V' = (v . v')/V, gamma' = (v x v')/V^2.
+    return (vx * dvx + vy * dvy) / v, (vx * dvy - vy * dvx) / (v * v)
+
+
+def _accel_of(model: str):
+    return _relative_accel if model == "relative" else _accel
+
+
 def fly(config, rtol: float = 1e-11) -> tuple[float, float]:
     """(range, flight time) of `config` (a sim.FlightConfig), loop included."""
     veh, loop = config.vehicle, config.loop
     wind, ref_wind = config.wind_mps, config.effective_reference_wind_mps
+    accel = _accel_of(config.wind_model)
+    ref_accel = _accel_of(config.reference_wind_model or config.wind_model)
     k = loop.gain_rad_per_m if config.correction else 0.0
 
     def rhs(t, s, burning, ref_flying):
@@ -45,9 +73,9 @@ def fly(config, rtol: float = 1e-11) -> tuple[float, float]:
             m, thrust = veh.mass_kg - veh.fuel_mass_kg / veh.burn_time_s * t, veh.thrust_n
         else:
             m, thrust = veh.mass_kg - veh.fuel_mass_kg, 0.0
-        dv, dg = _accel(v, g, y, a, m, thrust, wind, veh)
+        dv, dg = accel(v, g, y, a, m, thrust, wind, veh)
         if ref_flying:
-            dvm, dgm = _accel(vm, gm, ym, 0.0, m, thrust, ref_wind, veh)
+            dvm, dgm = ref_accel(vm, gm, ym, 0.0, m, thrust, ref_wind, veh)
             dxm, dym = vm * math.cos(gm), vm * math.sin(gm)
         else:
             dvm = dgm = dxm = dym = 0.0

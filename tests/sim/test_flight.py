@@ -25,6 +25,53 @@ def test_closed_loop_flight_matches_an_independent_solver(wind):
     assert simulate(config).range_m == pytest.approx(expected_range, abs=0.1)
 
 
+# Issue #13's grid: gamma0 low to high, tailwinds, calm, headwinds past 20 m/s.
+RELATIVE_GRID = [(p, w) for p in (0.3, 0.6, 0.785, 1.1) for w in (-15.0, -5.0, 0.0, 10.0, 22.0)]
+
+
+@pytest.mark.parametrize(("pitch", "wind"), RELATIVE_GRID)
+def test_the_relative_wind_model_matches_an_independent_solver(pitch, wind):
+    config = FlightConfig(pitch_rad=pitch, wind_mps=wind, wind_model="relative")
+    expected_range, expected_time = independent_model.fly(config)
+    result = simulate(config)
+    assert result.range_m == pytest.approx(expected_range, abs=0.05)
+    assert result.flight_time_s == pytest.approx(expected_time, abs=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("wind", "models"),
+    [(22.0, ("relative", None)), (-8.0, ("relative", None)), (22.0, ("relative", "study")),
+     (-8.0, ("study", "relative"))],
+)  # fmt: skip
+def test_closed_loop_flights_of_either_model_match_an_independent_solver(wind, models):
+    rocket, reference = models
+    config = FlightConfig(wind_mps=wind, reference_wind_mps=10.0, correction=True,
+                          wind_model=rocket, reference_wind_model=reference)  # fmt: skip
+    expected_range, _ = independent_model.fly(config)
+    assert simulate(config).range_m == pytest.approx(expected_range, abs=0.1)
+
+
+@pytest.mark.parametrize("pitch", [0.3, 0.785, 1.2])
+def test_in_still_air_the_two_wind_models_are_one(pitch):
+    study = simulate(FlightConfig(pitch_rad=pitch, wind_mps=0.0))
+    relative = simulate(FlightConfig(pitch_rad=pitch, wind_mps=0.0, wind_model="relative"))
+    assert relative.range_m == pytest.approx(study.range_m, abs=1e-3)
+    assert relative.apogee_m == pytest.approx(study.apogee_m, abs=1e-3)
+
+
+def test_weathercocking_lowers_a_headwind_flight_and_raises_a_tailwind_one():
+    def flight(wind, model):
+        return simulate(FlightConfig(wind_mps=wind, wind_model=model))
+
+    for wind, lower in ((10.0, True), (-10.0, False)):
+        study, relative = flight(wind, "study"), flight(wind, "relative")
+        assert (relative.apogee_m < study.apogee_m) is lower
+    calm = flight(0.0, "relative").range_m
+    head, tail = flight(10.0, "relative").range_m - calm, flight(-10.0, "relative").range_m - calm
+    # The body turns into the wind either way: no longer the study's near-mirror image.
+    assert abs(abs(head) - abs(tail)) > 0.1 * max(abs(head), abs(tail))
+
+
 def test_a_flight_with_its_reference_wind_flies_the_reference():
     result = simulate(FlightConfig(wind_mps=10.0, correction=True), series=True)
     assert result.range_m == pytest.approx(result.reference_range_m, abs=0.01)
