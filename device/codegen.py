@@ -128,6 +128,7 @@ def render() -> str:
         "  bool min_inclusive;",
         "  bool max_inclusive;",
         "  double default_value;",
+        "  bool integer;  // a code: whole numbers only",
         "};",
         "",
         "enum ParamIndex : uint8_t {",
@@ -139,7 +140,7 @@ def render() -> str:
         out.append(
             f'    {{"{p.name}", "{p.unit}", {_double(p.minimum)}, {_double(p.maximum)}, '
             f"{str(p.min_inclusive).lower()}, {str(p.max_inclusive).lower()}, "
-            f"{_double(p.default)}}},"
+            f"{_double(p.default)}, {str(p.integer).lower()}}},"
         )
     out += ["};", "", "namespace model {"]
     out += [

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sim import FlightConfig
+from sim import WIND_MODELS, FlightConfig
 
 from .analog import span_for
 from .spec import PARAMETERS, block_crc32
@@ -40,6 +40,7 @@ def parameters_for(
         "caliber_m": vehicle.caliber_m,
         "launch_speed_mps": vehicle.launch_speed_mps,
         "drag_coefficient": vehicle.drag_coefficient,
+        "reference_wind_model": WIND_MODELS.index(config.effective_reference_wind_model),
     }
     assert list(values) == [p.name for p in PARAMETERS], "device.spec and this map disagree"
     for p in PARAMETERS:

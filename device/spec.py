@@ -21,7 +21,7 @@ from enum import IntEnum
 
 from annotated_types import Ge, Gt, Le, Lt
 
-from sim import FlightConfig, Vehicle, bounds
+from sim import WIND_MODELS, FlightConfig, Vehicle, bounds
 from sim import atmosphere as isa
 from sim.flight import MAX_FLIGHT_TIME_S
 
@@ -261,15 +261,18 @@ class Param:
     max_inclusive: bool
     default: float
     description: str
+    integer: bool = False  # a code (e.g. the wind model): whole numbers only
 
     def accepts(self, value: float) -> bool:
-        if not is_normal(value):
+        if not is_normal(value) or (self.integer and value != math.floor(value)):
             return False
         low = value >= self.minimum if self.min_inclusive else value > self.minimum
         high = value <= self.maximum if self.max_inclusive else value < self.maximum
         return low and high
 
     def allowed(self) -> str:
+        if self.integer:
+            return f"a whole number {self.minimum:g}-{self.maximum:g}"
         lo = "[" if self.min_inclusive else "("
         hi = "]" if self.max_inclusive else ")"
         return f"{lo}{self.minimum:g}, {self.maximum:g}{hi} {self.unit}".rstrip()
@@ -352,10 +355,16 @@ def _parameters() -> tuple[Param, ...]:
         ("drag_coefficient", "", "calibrated Cx"),
     ):
         rows.append((name, unit, field_bounds(Vehicle, name), getattr(vehicle, name), doc))
-    return tuple(
+    params = [
         Param(i, name, unit, *bounds, float(default), doc)
         for i, (name, unit, bounds, default, doc) in enumerate(rows)
-    )
+    ]
+    codes = ", ".join(f"{i} {model}" for i, model in enumerate(WIND_MODELS))
+    params.append(
+        Param(len(params), "reference_wind_model", "", 0.0, len(WIND_MODELS) - 1.0, True, True,
+              0.0, f"the RM's wind model: {codes} (see the README, 'Wind models')", integer=True)
+    )  # fmt: skip
+    return tuple(params)
 
 
 PARAMETERS = _parameters()
@@ -469,6 +478,7 @@ def canonical_definition() -> bytes:
         lines.append(
             f"param {p.index} {p.name} {p.unit} {p.minimum!r} {p.maximum!r} "
             f"{int(p.min_inclusive)}{int(p.max_inclusive)} {p.default!r}"
+            + (" integer" if p.integer else "")
         )
     for name, value in CONSTANTS.items():
         lines.append(f"const {name} {value!r}")

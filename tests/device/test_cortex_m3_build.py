@@ -1,10 +1,13 @@
 """The Cortex-M3 build: its size and the instruction count of one RM step are
 reported by `make -C device/firmware size icount`; these tests keep both working."""
 
+import math
 import re
 import subprocess
 
 from device.emulator import FIRMWARE
+from device.spec import PARAMETERS
+from sim import FlightConfig, fly_reference
 
 
 def make(*targets: str) -> str:
@@ -26,10 +29,14 @@ def test_size_report_and_no_heap():
     assert not re.search(r"\b_?malloc(_r)?\b|\b_sbrk\b", linked), "the firmware must not allocate"
 
 
-def test_instruction_count_of_one_rm_step_is_measured():
+def test_instruction_count_of_one_rm_step_is_measured_for_both_wind_models():
     out = make("icount")
-    match = re.search(r"rm_steps=(\d+) rm_step_instructions=(\d+)", out)
-    assert match, out
-    steps, instructions = (int(g) for g in match.groups())
-    assert steps == 5922  # the calibration flight at 10 ms: 5,923 samples
-    assert instructions > 1_000
+    period = next(p.default for p in PARAMETERS if p.name == "sample_period_s")
+    for label, model in (("", "study"), ("relative_", "relative")):
+        match = re.search(rf"\b{label}rm_steps=(\d+) {label}rm_step_instructions=(\d+)", out)
+        assert match, out
+        steps, instructions = (int(g) for g in match.groups())
+        # The table's default flight, one step a period until the one that lands.
+        landing = fly_reference(FlightConfig(wind_model=model)).landing_time_s
+        assert steps == math.floor(landing / period)
+        assert instructions > 1_000

@@ -48,6 +48,10 @@ def test_handshake(client, emulator):
 
 def test_every_parameter_reads_back_bit_exact_including_awkward_bytes(client):
     for p in PARAMETERS:
+        if p.integer:  # a code: whole numbers, no mantissa bytes to garble
+            for code in range(int(p.minimum), int(p.maximum) + 1):
+                assert client.set(p.name, float(code)) == code
+            continue
         base = p.default if p.default != 0.0 else 1.0
         value = awkward(base)
         assert p.accepts(value), p.name
@@ -67,6 +71,16 @@ def test_out_of_range_is_refused_and_keeps_the_old_value(client):
     for bad in (float("nan"), float("inf")):
         with pytest.raises(RefusedValue):
             client.set("mass_kg", bad)
+
+
+def test_a_code_takes_only_its_whole_numbers(client):
+    client.set("reference_wind_model", 1.0)
+    for bad in (0.5, 2.0, -1.0, 1.0 + 2**-52):
+        with pytest.raises(RefusedValue) as info:
+            client.set("reference_wind_model", bad)
+        assert info.value.status == ParamStatus.OUT_OF_RANGE
+        assert "allowed a whole number 0-1" in str(info.value)
+        assert client.get("reference_wind_model") == 1.0
 
 
 def test_commit_with_a_wrong_crc_changes_nothing(client):
@@ -138,9 +152,13 @@ def test_push_is_verified(client):
     assert client.hello().configured
 
 
-@pytest.mark.parametrize("wind", [10.0, 22.0, -2.0])
-def test_reference_stream_agrees_with_the_python_model(client, wind):
-    config = FlightConfig(wind_mps=wind)
+@pytest.mark.parametrize(
+    ("wind", "model"),
+    [(10.0, "study"), (22.0, "study"), (-2.0, "study"), (10.0, "relative"),
+     (22.0, "relative"), (-8.0, "relative")],
+)  # fmt: skip
+def test_reference_stream_agrees_with_the_python_model(client, wind, model):
+    config = FlightConfig(wind_mps=wind, wind_model=model)
     client.push(parameters_for(config))
     stream = client.stream_reference()
     samples = list(stream)
@@ -201,8 +219,9 @@ def test_paced_stream_follows_the_device_clock(client):
     assert elapsed > 0.2
 
 
-def test_host_and_cortex_m3_builds_produce_bit_identical_samples():
-    config = FlightConfig(wind_mps=16.0, pitch_rad=0.9)
+@pytest.mark.parametrize("model", ["study", "relative"])
+def test_host_and_cortex_m3_builds_produce_bit_identical_samples(model):
+    config = FlightConfig(wind_mps=16.0, pitch_rad=0.9, wind_model=model)
     streams = []
     for target in ("host", "qemu"):
         with start_emulator(target, "tcp") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:

@@ -1,7 +1,11 @@
+import dataclasses
 import math
 
+import pytest
+
 from device import codegen, spec
-from sim import FlightConfig, Vehicle, bounds
+from device.params import parameters_for
+from sim import WIND_MODELS, FlightConfig, bounds
 
 
 def test_generated_header_is_current():
@@ -25,15 +29,23 @@ def test_check_mode_reports_a_stale_header(tmp_path, monkeypatch):
     monkeypatch.setattr(codegen, "HEADER", codegen.HEADER)
 
 
-def test_parameter_defaults_and_bounds_come_from_sim():
-    vehicle, config = Vehicle(), FlightConfig()
+# The study's Table 1 and calibration flight (model.md), as published.
+STUDY = {"mass_kg": 66.0, "fuel_mass_kg": 20.5, "burn_time_s": 1.67, "thrust_n": 23_600.0,
+         "caliber_m": 0.122, "launch_speed_mps": 26.7, "pitch_rad": 0.785,
+         "reference_wind_mps": 10.0}  # fmt: skip
+
+
+def test_parameter_defaults_are_the_studys_vehicle_and_bounds_come_from_sim():
     table = {p.name: p for p in spec.PARAMETERS}
-    for name in ("mass_kg", "fuel_mass_kg", "thrust_n", "caliber_m", "drag_coefficient"):
-        assert table[name].default == getattr(vehicle, name)
-    assert table["pitch_rad"].default == config.pitch_rad
+    for name, value in STUDY.items():
+        assert table[name].default == value, name
+    assert table["reference_wind_model"].default == WIND_MODELS.index("study")
     # The bounds are sim.bounds', the one definition the API and the CLI read too.
     same_as = {"reference_wind_mps": "wind_mps", "target_range_m": "range_m"}
     for p in spec.PARAMETERS:
+        if p.name == "reference_wind_model":  # a code: one per wind model
+            assert p.integer and (p.minimum, p.maximum) == (0, len(WIND_MODELS) - 1)
+            continue
         bound = bounds.BOUNDS[same_as.get(p.name, p.name)]
         assert p.maximum == bound.high, p.name
         if p.name == "target_range_m":  # 0 is "not set", else the range's bounds
@@ -50,9 +62,36 @@ def test_parameter_defaults_and_bounds_come_from_sim():
     assert not table["mass_kg"].accepts(float("nan"))
 
 
-def test_table_crc_covers_the_definition():
-    assert __import__("zlib").crc32(spec.canonical_definition()) == spec.TABLE_CRC32
-    assert b"drag_coefficient" in spec.canonical_definition()
+def test_the_block_carries_the_reference_models_wind_model():
+    for rocket, reference in (("study", None), ("relative", None), ("study", "relative"),
+                              ("relative", "study")):  # fmt: skip
+        config = FlightConfig(wind_model=rocket, reference_wind_model=reference)
+        code = parameters_for(config)["reference_wind_model"]
+        assert WIND_MODELS[int(code)] == (reference or rocket)
+
+
+@pytest.mark.parametrize(
+    ("name", "change"),
+    [("pitch_rad", {"maximum": 1.4}), ("mass_kg", {"min_inclusive": False}),
+     ("thrust_n", {"default": 23_601.0}), ("reference_wind_model", {"integer": False}),
+     ("caliber_m", {"unit": "mm"})],
+)  # fmt: skip
+def test_table_crc_changes_with_every_part_of_a_parameter(monkeypatch, name, change):
+    before = spec.canonical_definition()
+    changed = [dataclasses.replace(p, **change) if p.name == name else p for p in spec.PARAMETERS]
+    monkeypatch.setattr(spec, "PARAMETERS", changed)
+    assert spec.canonical_definition() != before
+
+
+def test_table_crc_changes_with_messages_and_constants(monkeypatch):
+    before = spec.canonical_definition()
+    monkeypatch.setitem(spec.CONSTANTS, "G0", 9.81)
+    assert spec.canonical_definition() != before
+    monkeypatch.undo()
+    messages = dict(spec.MESSAGES)
+    messages[spec.MsgType.STOP] = (*messages[spec.MsgType.STOP], ("extra", "u8"))
+    monkeypatch.setattr(spec, "MESSAGES", messages)
+    assert spec.canonical_definition() != before
 
 
 def test_every_body_fits_the_declared_maximum():

@@ -51,11 +51,23 @@ double ReferenceModel::f_m() const { return sqrt(s_[kX] * s_[kX] + s_[kY] * s_[k
 void ReferenceModel::rates(double t, const double* s, bool burning, double* out) const {
   const double v = s[kV], c = s[kCos], sn = s[kSin];
   const double inv_mass = burning ? 1.0 / (p_.mass_kg - mass_flow_ * t) : inv_dry_mass_;
-  const double va = v + p_.wind_mps * c;  // air speed along the path
-  const double drag = drag_factor_ * isa_density(s[kY]) * va * fabs(va);
   const double thrust = burning ? p_.thrust_n : 0.0;
-  const double gamma_rate = -m::kG0 * c / v;
-  out[kV] = (thrust - drag) * inv_mass - m::kG0 * sn;
+  double gamma_rate;
+  if (p_.relative) {
+    // Thrust and drag both along the air-relative velocity (ax, ay), whose
+    // direction in the path frame is (ce, se); drag from its squared length.
+    const double ax = v * c + p_.wind_mps, ay = v * sn;
+    const double squared = ax * ax + ay * ay;
+    const double inv_speed = 1.0 / sqrt(squared + 1e-300);  // (as sim: no 0/0 in a calm)
+    const double net = (thrust - drag_factor_ * isa_density(s[kY]) * squared) * inv_mass;
+    out[kV] = net * ((ax * c + ay * sn) * inv_speed) - m::kG0 * sn;
+    gamma_rate = (net * ((ay * c - ax * sn) * inv_speed) - m::kG0 * c) / v;
+  } else {
+    const double va = v + p_.wind_mps * c;  // air speed along the path
+    const double drag = drag_factor_ * isa_density(s[kY]) * va * fabs(va);
+    gamma_rate = -m::kG0 * c / v;
+    out[kV] = (thrust - drag) * inv_mass - m::kG0 * sn;
+  }
   out[kCos] = -sn * gamma_rate;
   out[kSin] = c * gamma_rate;
   out[kX] = v * c;

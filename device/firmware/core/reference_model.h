@@ -4,23 +4,26 @@
 //
 // The state carries cos(gamma) and sin(gamma) instead of gamma (d cos/dt =
 // -sin * dgamma/dt, d sin/dt = cos * dgamma/dt): the same equations, without a
-// sine or cosine per evaluation, which soft-float makes expensive.
+// sine or cosine per evaluation, which soft-float makes expensive. Either wind
+// model of sim/_equations.py (the RM flies with alpha = 0): the study's, or the
+// air-relative one, whose direction in the path frame needs a square root only.
 #pragma once
 #include <stdint.h>
 
 namespace ocs {
 
 struct RmParams {
-  double pitch_rad;
-  double wind_mps;  // reference wind, > 0 headwind
-  double mass_kg;
-  double fuel_mass_kg;
-  double burn_time_s;
-  double thrust_n;
-  double caliber_m;
-  double launch_speed_mps;
-  double drag_coefficient;
-  double sample_period_s;
+  double pitch_rad = 0;
+  double wind_mps = 0;  // reference wind, > 0 headwind
+  double mass_kg = 0;
+  double fuel_mass_kg = 0;
+  double burn_time_s = 0;
+  double thrust_n = 0;
+  double caliber_m = 0;
+  double launch_speed_mps = 0;
+  double drag_coefficient = 0;
+  double sample_period_s = 0;
+  bool relative = false;  // the air-relative wind model (sim/_equations.py), else the study's
 };
 
 // ISA density at a geopotential altitude, the same three layers as sim/atmosphere.py.

@@ -3,7 +3,7 @@
 // clock then counts instructions. Prints one line over UART0 and exits QEMU.
 //
 // It flies the parameter table's defaults (generated from the host's vehicle), a
-// full flight, and reports the mean over its steps.
+// full flight under each wind model, and reports the mean over its steps.
 #include "../core/device.h"
 #include "board.h"
 
@@ -27,6 +27,23 @@ void print_u64(uint64_t v) {
   print(digits + i);
 }
 
+// One full flight of `p`; prints "<label>rm_steps=N <label>rm_step_instructions=M".
+void measure(const ocs::RmParams& p, const char* label) {
+  static ocs::ReferenceModel rm;
+  rm.start(p);
+  const uint64_t t0 = board::now_us();
+  uint64_t steps = 0;
+  while (rm.advance() == ocs::ReferenceModel::Outcome::kFlying) ++steps;
+  const uint64_t ns = (board::now_us() - t0) * 1000u;  // 1 ns = 1 instruction
+  print(label);
+  print("rm_steps=");
+  print_u64(steps);
+  print(" ");
+  print(label);
+  print("rm_step_instructions=");
+  print_u64(ns / (steps ? steps : 1));
+}
+
 }  // namespace
 
 int main() {
@@ -43,16 +60,11 @@ int main() {
   p.launch_speed_mps = kParams[kLaunchSpeedMps].default_value;
   p.drag_coefficient = kParams[kDragCoefficient].default_value;
   p.sample_period_s = kParams[kSamplePeriodS].default_value;
-  static ocs::ReferenceModel rm;
-  rm.start(p);
-  const uint64_t t0 = board::now_us();
-  uint64_t steps = 0;
-  while (rm.advance() == ocs::ReferenceModel::Outcome::kFlying) ++steps;
-  const uint64_t ns = (board::now_us() - t0) * 1000u;  // 1 ns = 1 instruction
-  print("rm_steps=");
-  print_u64(steps);
-  print(" rm_step_instructions=");
-  print_u64(ns / (steps ? steps : 1));
+  p.relative = false;
+  measure(p, "");
+  print(" ");
+  p.relative = true;  // the same flight under the air-relative wind model
+  measure(p, "relative_");
   print("\n");
   // Semihosting SYS_EXIT (ADP_Stopped_ApplicationExit): QEMU, started with
   // -semihosting-config enable=on, ends here instead of spinning.

@@ -53,7 +53,9 @@ static bool all_normal(const double* values) {
 static bool accepts(const proto::ParamDef& d, double v) {
   const bool low = d.min_inclusive ? v >= d.minimum : v > d.minimum;
   const bool high = d.max_inclusive ? v <= d.maximum : v < d.maximum;
-  return low && high;
+  if (!(low && high)) return false;
+  // A code takes whole numbers only (within its bounds, so the cast is defined).
+  return !d.integer || static_cast<double>(static_cast<int64_t>(v)) == v;
 }
 
 // A parameter block's bytes: the values in index order, little-endian doubles.
@@ -351,6 +353,7 @@ RmParams Device::rm_params(const double* v) const {
   p.launch_speed_mps = v[kLaunchSpeedMps];
   p.drag_coefficient = v[kDragCoefficient];
   p.sample_period_s = v[kSamplePeriodS];
+  p.relative = v[kReferenceWindModel] != 0.0;  // 1: the air-relative model
   return p;
 }
 

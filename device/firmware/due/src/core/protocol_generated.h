@@ -13,7 +13,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 3;
 constexpr size_t kMaxBody = 96;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x4AF7BA97u;
+constexpr uint32_t kTableCrc32 = 0xD26C0903u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -564,6 +564,7 @@ struct ParamDef {
   bool min_inclusive;
   bool max_inclusive;
   double default_value;
+  bool integer;  // a code: whole numbers only
 };
 
 enum ParamIndex : uint8_t {
@@ -580,23 +581,25 @@ enum ParamIndex : uint8_t {
   kCaliberM = 10,
   kLaunchSpeedMps = 11,
   kDragCoefficient = 12,
-  kParamCount = 13,
+  kReferenceWindModel = 13,
+  kParamCount = 14,
 };
 
 constexpr ParamDef kParams[kParamCount] = {
-    {"pitch_rad", "rad", 0.017453292519943295, 1.4835298641951802, true, true, 0.785},
-    {"reference_wind_mps", "m/s", -30.0, 30.0, true, true, 10.0},
-    {"target_range_m", "m", 0.0, 100000.0, true, true, 0.0},
-    {"sample_period_s", "s", 0.001, 0.1, true, true, 0.01},
-    {"analog_offset_m", "m", -100000.0, 100000.0, true, true, 0.0},
-    {"analog_span_m", "m", 0.0, 1000000.0, false, true, 20000.0},
-    {"mass_kg", "kg", 0.1, 2000.0, true, true, 66.0},
-    {"fuel_mass_kg", "kg", 0.0, 2000.0, true, true, 20.5},
-    {"burn_time_s", "s", 0.01, 120.0, true, true, 1.67},
-    {"thrust_n", "N", 0.0, 1000000.0, true, true, 23600.0},
-    {"caliber_m", "m", 0.01, 1.0, true, true, 0.122},
-    {"launch_speed_mps", "m/s", 1.0, 300.0, true, true, 26.7},
-    {"drag_coefficient", "", 0.05, 3.0, true, true, 0.9901874},
+    {"pitch_rad", "rad", 0.017453292519943295, 1.4835298641951802, true, true, 0.785, false},
+    {"reference_wind_mps", "m/s", -30.0, 30.0, true, true, 10.0, false},
+    {"target_range_m", "m", 0.0, 100000.0, true, true, 0.0, false},
+    {"sample_period_s", "s", 0.001, 0.1, true, true, 0.01, false},
+    {"analog_offset_m", "m", -100000.0, 100000.0, true, true, 0.0, false},
+    {"analog_span_m", "m", 0.0, 1000000.0, false, true, 20000.0, false},
+    {"mass_kg", "kg", 0.1, 2000.0, true, true, 66.0, false},
+    {"fuel_mass_kg", "kg", 0.0, 2000.0, true, true, 20.5, false},
+    {"burn_time_s", "s", 0.01, 120.0, true, true, 1.67, false},
+    {"thrust_n", "N", 0.0, 1000000.0, true, true, 23600.0, false},
+    {"caliber_m", "m", 0.01, 1.0, true, true, 0.122, false},
+    {"launch_speed_mps", "m/s", 1.0, 300.0, true, true, 26.7, false},
+    {"drag_coefficient", "", 0.05, 3.0, true, true, 0.9901874, false},
+    {"reference_wind_model", "", 0.0, 1.0, true, true, 0.0, true},
 };
 
 namespace model {
