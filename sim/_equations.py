@@ -25,6 +25,7 @@ In still air the two are the same equations (eps = 0).
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 from .atmosphere import G0
@@ -38,17 +39,19 @@ _TINY_SQUARED_SPEED = 1e-300
 
 
 def path_rates(relative, v, cg, sg, rho, wind, thrust, mass, drag_area, lift_area, alpha=None,
-               ca=None, sa=None):  # fmt: skip
+               ca=None, sa=None, sqrt=math.sqrt):  # fmt: skip
     """(dV/dt, dgamma/dt) for speed v, path angle gamma (cg, sg: its cosine and sine),
     air density rho, range wind `wind` (> 0 headwind), thrust, mass, S*Cx and S*C_La.
     `alpha` None: alpha = 0 (an uncorrected flight, no fin terms); otherwise ca and sa
-    are its cosine and sine. Floats or numpy arrays of one shape, mixed freely."""
+    are its cosine and sine. Floats or numpy arrays of one shape, mixed freely; `sqrt`
+    of the same library (math's and numpy's are both correctly rounded, so one flight
+    on floats and the same flight in a batch agree to the bit)."""
     if relative:
         ax = v * cg + wind  # the air-relative velocity
         ay = v * sg
         squared = ax * ax + ay * ay
         q = 0.5 * rho * squared
-        speed = (squared + _TINY_SQUARED_SPEED) ** 0.5
+        speed = sqrt(squared + _TINY_SQUARED_SPEED)
         ce = (ax * cg + ay * sg) / speed  # its direction in the path frame
         se = (ay * cg - ax * sg) / speed
         drag = q * drag_area

@@ -31,6 +31,11 @@ class FlightConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     vehicle: Vehicle = Field(default_factory=Vehicle)
+    reference_vehicle: Vehicle | None = Field(
+        None,
+        description="the vehicle the reference model flies; None: the rocket's (a study "
+        "of a mis-estimated rocket gives the RM another, e.g. another Cx)",
+    )
     pitch_rad: Real = b.PITCH_RAD.field(DEFAULT_PITCH_RAD, description="gamma0")
     wind_mps: Real = b.WIND_MPS.field(DEFAULT_WIND_MPS, description="actual, > 0 headwind")
     reference_wind_mps: Real | None = b.WIND_MPS.field(
@@ -60,6 +65,8 @@ class FlightConfig(BaseModel):
         wind, model = self.effective_reference_wind_mps, self.effective_reference_wind_model
         return self.model_copy(
             update={
+                "vehicle": self.reference_vehicle or self.vehicle,
+                "reference_vehicle": None,
                 "wind_mps": wind,
                 "reference_wind_mps": wind,
                 "wind_model": model,

@@ -9,6 +9,7 @@ were chosen are in the README ("Correction loop").
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
@@ -26,24 +27,43 @@ class CorrectionLoop(BaseModel):
     time_constant_s: Real = b.TIME_CONSTANT_S.field(0.2, description="T of the fin lag")
     alpha_limit_rad: Real = b.ALPHA_LIMIT_RAD.field(0.0873, description="fin travel, |alpha| max")
 
-    def commanded_alpha(self, delta_m, gain_rad_per_m: float | None = None):
-        """The lag's input: -k*Delta clipped to the fin travel (Delta a float or an
-        array; `gain_rad_per_m` instead of k: 0 for a loop that is not engaged).
+    def command_law(self, gain_rad_per_m: float | None = None) -> Callable[[float], float]:
+        """The lag's input as a function of Delta: -k*Delta clipped to the fin travel
+        (`gain_rad_per_m` instead of k: 0 for a loop that is not engaged). A closure over
+        floats: the adaptive integrator calls it at every evaluation.
 
         Negative sign: a rocket behind its reference (Delta < 0) gets positive
         alpha, more lift. Clipping the input of a first-order lag keeps its
         output inside the travel too, as a physical actuator is, with no windup.
         """
         gain = self.gain_rad_per_m if gain_rad_per_m is None else gain_rad_per_m
-        cmd = -gain * delta_m
         limit = self.alpha_limit_rad
-        if isinstance(cmd, np.ndarray):
-            return np.clip(cmd, -limit, limit)
-        return limit if cmd > limit else -limit if cmd < -limit else cmd
+
+        def commanded(delta_m):
+            cmd = -gain * delta_m
+            if isinstance(cmd, np.ndarray):  # a batch: the same law, elementwise
+                return np.clip(cmd, -limit, limit)
+            return limit if cmd > limit else -limit if cmd < -limit else cmd
+
+        return commanded
+
+    def commanded_alpha(self, delta_m, gain_rad_per_m: float | None = None):
+        """The lag's input for Delta (a float or an array): see `command_law`."""
+        return self.command_law(gain_rad_per_m)(delta_m)
+
+    def rate_law(self) -> Callable[[float, float], float]:
+        """d(alpha)/dt of the lag, (commanded - alpha) / T, as a closure over floats:
+        the adaptive integrator's."""
+        commanded, inv_tau = self.command_law(), 1.0 / self.time_constant_s
+
+        def rate(alpha, delta_m):
+            return (commanded(delta_m) - alpha) * inv_tau
+
+        return rate
 
     def alpha_rate(self, alpha, delta_m):
-        """d(alpha)/dt of the lag: (commanded - alpha) / T (the adaptive integrator's)."""
-        return (self.commanded_alpha(delta_m) - alpha) / self.time_constant_s
+        """d(alpha)/dt of the lag: see `rate_law`."""
+        return self.rate_law()(alpha, delta_m)
 
     def lag_response(self, alpha0, commanded, dt: float):
         """alpha a time dt after alpha0 under a held command: the lag solved exactly

@@ -29,8 +29,8 @@ from .sensor_errors import SampledSensors, SensorErrors
 
 DEFAULT_PERIOD_S = 0.01
 
-_FLOATS = SimpleNamespace(cos=math.cos, sin=math.sin, hypot=math.hypot, density=density)
-_ARRAYS = SimpleNamespace(cos=np.cos, sin=np.sin, hypot=np.hypot, density=density_array)
+_FLOATS = SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, density=density)
+_ARRAYS = SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, density=density_array)
 
 
 def _axpy(s, h, k):
@@ -110,11 +110,12 @@ class SampledLoop:
         rho = lib.density(y)
         if self._gain == 0.0:  # uncorrected: alpha stays 0, no fin terms to compute
             dv, dgamma = path_rates(self._relative, v, cg, sg, rho, self.wind_value, thrust,
-                                    motor.mass(t), self._drag, self._lift)  # fmt: skip
+                                    motor.mass(t), self._drag, self._lift,
+                                    sqrt=lib.sqrt)  # fmt: skip
         else:
             dv, dgamma = path_rates(self._relative, v, cg, sg, rho, self.wind_value, thrust,
                                     motor.mass(t), self._drag, self._lift, alpha,
-                                    lib.cos(alpha), lib.sin(alpha))  # fmt: skip
+                                    lib.cos(alpha), lib.sin(alpha), lib.sqrt)  # fmt: skip
         return [dv, dgamma, v * cg, v * sg]
 
     def _rk4(self, t, h, s, alpha_at, motor):
@@ -131,7 +132,9 @@ class SampledLoop:
         # The speed sensor integrated by the unit gives the true x plus its error.
         if self.sensors is None:
             x, y = self._components(st)[2:]
-            sensed = self._lib.hypot(x, y)
+            # sqrt of the squares, not hypot: math's and numpy's hypot differ in the
+            # last bit, their square roots do not.
+            sensed = self._lib.sqrt(x * x + y * y)
         else:
             self.sensors.integrate_speed(st.v * np.cos(st.gamma))
             x_unit = st.x + self.sensors.x_error

@@ -28,7 +28,7 @@ def test_lag_moves_alpha_toward_the_command_at_rate_one_over_t():
 
 @pytest.mark.parametrize("delta_shift", [-400.0, -30.0, 0.0, 30.0, 2_000.0])
 def test_the_flight_model_applies_the_loop_law(delta_shift):
-    """closed_loop_rates inlines CorrectionLoop.alpha_rate for speed; they must agree."""
+    """The dynamics feed the loop law the sensed Delta and the state's alpha."""
     config = FlightConfig(wind_mps=22.0, reference_wind_mps=10.0, correction=True)
     reference = fly_reference(config)
     loop = CorrectionLoop(alpha_limit_rad=0.1)

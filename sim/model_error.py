@@ -1,0 +1,148 @@
+"""What a wrong wind model costs the correction: the question the study could not ask.
+
+The RM is computed before launch with one model; the real rocket flies physics the
+RM may not have. Each case flies the Table 2 sweep (reference wind 10 m/s, gamma0
+0.785 rad) with the rocket under one wind model and the RM under another, each
+with a drag coefficient: the shipped one (calibrated under the study's model) or
+the one that puts the study's calibration flight at 11,740 m under that case's
+own model. The loop aims at the RM's range, so every error here is measured from
+it (the range the launcher was set for).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._equations import WindModel
+from .calibration import calibrate_drag
+from .config import FlightConfig
+from .table2 import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, SweepRow, wind_sweep
+from .vehicle import Vehicle
+
+SWEEP_DEVIATIONS_MPS = tuple(row[0] for row in PAPER_TABLE2)
+
+
+@dataclass(frozen=True)
+class Case:
+    label: str
+    rocket_model: WindModel
+    reference_model: WindModel
+    recalibrated: bool  # each side's Cx calibrated under its own model (else the shipped Cx)
+
+    def config(self, vehicle: Vehicle, cx: dict[WindModel, float]) -> FlightConfig:
+        """The sweep's base flight: the rocket and the RM, each with its Cx."""
+
+        def flown(model: WindModel) -> Vehicle:
+            value = cx[model] if self.recalibrated else vehicle.drag_coefficient
+            return vehicle.model_copy(update={"drag_coefficient": value})
+
+        return FlightConfig(
+            vehicle=flown(self.rocket_model),
+            reference_vehicle=flown(self.reference_model),
+            pitch_rad=TABLE2_PITCH_RAD,
+            wind_mps=TABLE2_REFERENCE_WIND_MPS,
+            reference_wind_mps=TABLE2_REFERENCE_WIND_MPS,
+            wind_model=self.rocket_model,
+            reference_wind_model=self.reference_model,
+        )
+
+
+CASES = (
+    Case("the study's bench: both fly the study's model", "study", "study", False),
+    Case("both air-relative, the shipped Cx", "relative", "relative", False),
+    Case("both air-relative, Cx recalibrated", "relative", "relative", True),
+    Case("rocket air-relative, RM the study's; shipped Cx", "relative", "study", False),
+    Case("rocket air-relative, RM the study's; each Cx calibrated", "relative", "study", True),
+    Case("rocket the study's, RM air-relative; each Cx calibrated", "study", "relative", True),
+)
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    case: Case
+    rocket_cx: float
+    reference_cx: float
+    reference_range_m: float  # the RM's range: what the launcher was set for
+    rows: tuple[SweepRow, ...]
+
+    def _errors(self, corrected: bool) -> np.ndarray:
+        key = "corrected_m" if corrected else "uncorrected_m"
+        return np.array([getattr(r, key) for r in self.rows]) - self.reference_range_m
+
+    def rms_m(self, corrected: bool) -> float:
+        """RMS over the sweep of (range - the RM's range)."""
+        return float(np.sqrt(np.mean(self._errors(corrected) ** 2)))
+
+    def worst_m(self, corrected: bool) -> float:
+        return float(np.max(np.abs(self._errors(corrected))))
+
+    @property
+    def removed(self) -> float:
+        """The share of the sweep's RMS range error the loop removes."""
+        return 1.0 - self.rms_m(True) / self.rms_m(False)
+
+    def summary(self) -> dict:
+        return {
+            "label": self.case.label,
+            "rocket_wind_model": self.case.rocket_model,
+            "reference_wind_model": self.case.reference_model,
+            "rocket_drag_coefficient": self.rocket_cx,
+            "reference_drag_coefficient": self.reference_cx,
+            "reference_range_m": self.reference_range_m,
+            "uncorrected_rms_m": self.rms_m(False),
+            "corrected_rms_m": self.rms_m(True),
+            "uncorrected_worst_m": self.worst_m(False),
+            "corrected_worst_m": self.worst_m(True),
+            "removed": self.removed,
+            "rows": [
+                {"wind_deviation_mps": r.wind_deviation_mps, "uncorrected_m": r.uncorrected_m,
+                 "corrected_m": r.corrected_m}
+                for r in self.rows
+            ],
+        }  # fmt: skip
+
+
+def calibrated_drag(vehicle: Vehicle) -> dict[WindModel, float]:
+    """The Cx that flies the study's calibration flight to 11,740 m, under each model."""
+    return {
+        model: calibrate_drag(vehicle, wind_model=model).drag_coefficient
+        for model in ("study", "relative")
+    }
+
+
+def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float]) -> CaseResult:
+    from .flight import fly_reference  # (sim.flight imports this package's config)
+
+    base = case.config(vehicle, cx)
+    rows = wind_sweep(base, SWEEP_DEVIATIONS_MPS)
+    return CaseResult(
+        case=case,
+        rocket_cx=base.vehicle.drag_coefficient,
+        reference_cx=base.reference().vehicle.drag_coefficient,
+        reference_range_m=fly_reference(base).range_m,
+        rows=tuple(rows),
+    )
+
+
+def model_error(vehicle: Vehicle | None = None, cases=CASES) -> list[CaseResult]:
+    vehicle = vehicle or Vehicle()
+    cx = calibrated_drag(vehicle)
+    return [fly_case(case, vehicle, cx) for case in cases]
+
+
+def markdown_table(results: list[CaseResult]) -> str:
+    """The README's table: one row a case."""
+    lines = [
+        "| case | Cx rocket / RM | RM range, m | RMS error without / with correction, m "
+        "| worst with correction, m | error removed |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        lines.append(
+            f"| {r.case.label} | {r.rocket_cx:.4f} / {r.reference_cx:.4f} "
+            f"| {r.reference_range_m:,.0f} | {r.rms_m(False):,.0f} / {r.rms_m(True):,.0f} "
+            f"| {r.worst_m(True):,.0f} | {100 * r.removed:.0f} % |"
+        )
+    return "\n".join(lines)
