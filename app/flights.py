@@ -30,10 +30,14 @@ SERIES_INTERVAL_S = 0.05  # stored with a run: 20 samples per second of flight
 
 def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
     """The flight a request asks for. A target range is turned into gamma0 on the
-    low branch, in the reference wind: the angle is set before launch, from the forecast."""
+    low branch, in the reference wind and the reference model's wind model: the angle
+    is set before launch, from the forecast."""
     reference_wind = request.effective_reference_wind_mps
+    reference_model = request.effective_reference_wind_model
     if request.range_m is not None:
-        pitch = solve_pitch(request.range_m, reference_wind, vehicle).pitch_rad
+        pitch = solve_pitch(
+            request.range_m, reference_wind, vehicle, wind_model=reference_model
+        ).pitch_rad
     else:
         pitch = DEFAULT_PITCH_RAD if request.pitch_rad is None else request.pitch_rad
     return FlightConfig(
@@ -41,6 +45,8 @@ def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
         pitch_rad=pitch,
         wind_mps=request.wind_mps,
         reference_wind_mps=reference_wind,
+        wind_model=request.wind_model,
+        reference_wind_model=reference_model,
         correction=request.correction,
     )
 
@@ -83,15 +89,22 @@ def pitch_document(s: PitchSolution) -> dict[str, Any]:
         "max_range_m": s.max_range_m,
         "max_range_pitch_rad": s.max_range_pitch_rad,
         "wind_mps": s.wind_mps,
+        "wind_model": s.wind_model,
     }
 
 
-def table2_document(vehicle: Vehicle, rows=None) -> dict[str, Any]:
-    """`ocsbench table2 --json` and GET /table2."""
-    rows = rows if rows is not None else table2(FlightConfig(vehicle=vehicle))
+def table2_document(
+    vehicle: Vehicle, rows=None, base: FlightConfig | None = None
+) -> dict[str, Any]:
+    """`ocsbench table2 --json` and GET /table2. `base`: the wind models (and vehicle)
+    the sweep flew, when `rows` are given."""
+    base = base or FlightConfig(vehicle=vehicle)
+    rows = rows if rows is not None else table2(base)
     return {
         "reference_wind_mps": TABLE2_REFERENCE_WIND_MPS,
         "pitch_rad": TABLE2_PITCH_RAD,
+        "wind_model": base.wind_model,
+        "reference_wind_model": base.effective_reference_wind_model,
         "drag_coefficient": vehicle.drag_coefficient,
         "rows": [
             {
@@ -139,6 +152,8 @@ def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
         "pitch_deg": math.degrees(config.pitch_rad),
         "wind_mps": config.wind_mps,
         "reference_wind_mps": config.effective_reference_wind_mps,
+        "wind_model": config.wind_model,
+        "reference_wind_model": config.effective_reference_wind_model,
         "correction": True,
         "drag_coefficient": config.vehicle.drag_coefficient,
         "lift_slope_per_rad": config.vehicle.lift_slope_per_rad,

@@ -46,6 +46,8 @@ class Launch:
             pitch_rad=self.pitch_rad,
             wind_mps=self.inputs.wind_mps,
             reference_wind_mps=self.inputs.effective_reference_wind_mps,
+            wind_model=self.inputs.wind_model,
+            reference_wind_model=self.inputs.effective_reference_wind_model,
             correction=self.inputs.correction,
         )
 
@@ -57,6 +59,8 @@ class Launch:
             "pitch_solved": self.inputs.range_m is not None,
             "target_range_m": self.target_range_m,
             "reference_wind_mps": self.inputs.effective_reference_wind_mps,
+            "wind_model": self.inputs.wind_model,
+            "reference_wind_model": self.inputs.effective_reference_wind_model,
             "vehicle": self.vehicle.model_dump(mode="json"),
             "parameters": parameter_rows(self.values),
             "crc32": hex32(self.crc32),
@@ -68,18 +72,32 @@ def hex32(value: int) -> str:
 
 
 def parameter_rows(values: dict[str, float]) -> list[dict[str, Any]]:
+    """The block's rows in its own order (the table's; an earlier table's for a push
+    stored before a firmware update, whose names this table may not have)."""
+    known = {p.name: p for p in PARAMETERS}
     return [
-        {"name": p.name, "value": values[p.name], "unit": p.unit, "description": p.description}
-        for p in PARAMETERS
-    ]
+        {"name": name, "value": value, "unit": known[name].unit if name in known else "",
+         "description": known[name].description if name in known else "(an earlier table's)"}
+        for name, value in values.items()
+    ]  # fmt: skip
+
+
+def of_this_table(derived: dict[str, Any]) -> bool:
+    """Whether a stored block has this parameter table's names (else it was derived
+    for an earlier firmware's table)."""
+    return [row["name"] for row in derived["parameters"]] == [p.name for p in PARAMETERS]
 
 
 def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
-    """Solve gamma0 (if a range was given) and build the unit's block.
+    """Solve gamma0 (if a range was given: in the reference wind, under the reference
+    model's wind model) and build the unit's block.
     UnreachableRangeError when the range is out of reach (a 422 with its reason)."""
     reference_wind = inputs.effective_reference_wind_mps
+    reference_model = inputs.effective_reference_wind_model
     if inputs.range_m is not None:
-        pitch = solve_pitch(inputs.range_m, reference_wind, vehicle).pitch_rad
+        pitch = solve_pitch(
+            inputs.range_m, reference_wind, vehicle, wind_model=reference_model
+        ).pitch_rad
     else:
         pitch = inputs.pitch_rad
     config = FlightConfig(
@@ -87,6 +105,8 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
         pitch_rad=pitch,
         wind_mps=inputs.wind_mps,
         reference_wind_mps=reference_wind,
+        wind_model=inputs.wind_model,
+        reference_wind_model=reference_model,
     )
     values = parameters_for(
         config, target_range_m=inputs.target or 0.0, sample_period_s=inputs.sample_period_s

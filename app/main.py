@@ -32,7 +32,7 @@ from .device_link import DeviceLink
 from .errors import describe_errors
 from .guard import BodyTooLarge, Guard
 from .housekeeping import Housekeeping
-from .launch import derive
+from .launch import derive, of_this_table
 from .runs import RunManager
 from .scene import LiveScene
 from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
@@ -139,9 +139,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
 def complete_configs(db: Database, vehicle: Vehicle) -> None:
     """Configurations saved before gamma0 and the block were stored with them get
-    both now; one whose inputs are incomplete stays without (it says so)."""
+    both now; one whose inputs are incomplete stays without (it says so). One whose
+    block is an earlier parameter table's (a firmware update added a parameter) is
+    derived again, and its pushes are void: the unit can hold only this table's."""
     for row in db.list_configs():
-        if row["derived"] is not None:
+        earlier_table = row["derived"] is not None and not of_this_table(row["derived"])
+        if row["derived"] is not None and not earlier_table:
             continue
         try:
             inputs = LaunchInputs(**{k: row["inputs"][k] for k in LAUNCH_FIELDS
@@ -149,6 +152,12 @@ def complete_configs(db: Database, vehicle: Vehicle) -> None:
             db.set_config_derived(row["id"], derive(inputs, vehicle).derived())
         except (ValueError, UnreachableRangeError) as exc:
             log.warning("configuration %d stays incomplete: %s", row["id"], exc)
+            continue
+        if earlier_table:
+            db.void_pushes(
+                "the unit's parameter table changed since (a firmware update): push it again",
+                config_id=row["id"],
+            )
 
 
 def _error(code: int, detail: str) -> JSONResponse:

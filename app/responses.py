@@ -8,7 +8,7 @@ from typing import Annotated, Literal, get_origin
 
 from pydantic import BaseModel, Field, create_model
 
-from sim import CorrectionLoop, Vehicle
+from sim import CorrectionLoop, Vehicle, WindModel
 from sim.montecarlo import Dispersion, MonteCarloResult
 
 Crc32 = str  # "0x%08X"
@@ -80,6 +80,8 @@ class FlightSummary(BaseModel):
     pitch_deg: float
     wind_mps: float
     reference_wind_mps: float
+    wind_model: WindModel = Field("study", description="the rocket's (runs stored before: study)")
+    reference_wind_model: WindModel = Field("study", description="the reference model's")
     correction: bool
     drag_coefficient: float
     lift_slope_per_rad: float
@@ -103,6 +105,7 @@ class PitchOut(BaseModel):
     max_range_m: float
     max_range_pitch_rad: float
     wind_mps: float
+    wind_model: WindModel
 
 
 class Table2Row(BaseModel):
@@ -116,6 +119,8 @@ class Table2Row(BaseModel):
 class Table2Out(BaseModel):
     reference_wind_mps: float
     pitch_rad: float
+    wind_model: WindModel
+    reference_wind_model: WindModel
     drag_coefficient: float
     rows: list[Table2Row]
 
@@ -140,6 +145,8 @@ class Derived(BaseModel):
     reference_wind_mps: float = Field(
         description="the wind the RM flies (the measured one when none was given)"
     )
+    wind_model: WindModel = "study"
+    reference_wind_model: WindModel = Field("study", description="the wind model the RM flies")
     vehicle: VehicleOut
     parameters: list[ParameterValue] = Field(description="the unit's block, in table order")
     crc32: Crc32
@@ -153,6 +160,8 @@ class ConfigOut(BaseModel):
     target_range_m: float | None = Field(description="with pitch_rad: the range aimed at, m")
     wind_mps: float | None = Field(description="measured wind, m/s")
     reference_wind_mps: float | None = Field(description="null: the measured wind")
+    wind_model: WindModel = Field("study", description="the rocket's")
+    reference_wind_model: WindModel | None = Field(None, description="null: wind_model")
     correction: bool
     sample_period_s: float | None
     id: int
@@ -189,6 +198,8 @@ class RunRequest(BaseModel):
     target_range_m: float | None = None
     wind_mps: float | None = None
     reference_wind_mps: float | None = None
+    wind_model: WindModel | None = None
+    reference_wind_model: WindModel | None = None
     correction: bool | None = None
     sample_period_s: float | None = None
 
@@ -231,6 +242,10 @@ class StudyRequest(BaseModel):
     pitch_rad: float | None = None
     range_m: float | None = None
     reference_wind_mps: float
+    wind_model: WindModel = Field(
+        "study", description="the rockets' (studies stored before: study)"
+    )
+    reference_wind_model: WindModel = "study"
     dispersion: Dispersion
 
 
@@ -287,6 +302,7 @@ class Holds(BaseModel):
     pitch_rad: float
     pitch_deg: float
     reference_wind_mps: float
+    reference_wind_model: WindModel = Field(description="the wind model the unit's RM flies")
     target_range_m: float | None = Field(description="null when none was set (never 0)")
     sample_period_s: float
     crc32: Crc32
@@ -389,6 +405,7 @@ class Comparison(BaseModel):
     samples: int
     landing_range_m: float
     model_range_m: float
+    reference_wind_model: WindModel = Field(description="the wind model both RMs flew")
     tolerance_m: float
     streamed_crc32: Crc32
 

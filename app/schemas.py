@@ -24,7 +24,7 @@ from pydantic import (
 )
 
 from device.params import DEFAULT_SAMPLE_PERIOD_S
-from sim import bounds
+from sim import WindModel, bounds
 from sim.bounds import Flag, Real, Whole
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
 
@@ -52,6 +52,17 @@ class _Targeted(_Strict):
     def effective_reference_wind_mps(self) -> float:
         return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
 
+    @property
+    def effective_reference_wind_model(self) -> WindModel:
+        return self.reference_wind_model or self.wind_model
+
+
+ROCKET_MODEL_DOC = (
+    "the rocket's wind model: 'study' (the study's equations) or 'relative' (the body "
+    "follows the air-relative wind; README, 'Wind models')"
+)
+REFERENCE_MODEL_DOC = "the reference model's wind model; omitted or null: wind_model"
+
 
 class FlightRequest(_Targeted):
     """A flight for scripts: the launch angle directly, or a target range to solve it
@@ -62,6 +73,8 @@ class FlightRequest(_Targeted):
     target_range_m: Range | None = Field(None, description="with pitch_rad: the range aimed at")
     wind_mps: Wind = DEFAULT_WIND_MPS
     reference_wind_mps: Wind | None = Field(None, description="the RM's wind; default: wind_mps")
+    wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
+    reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
     correction: Flag = False
 
     @model_validator(mode="after")
@@ -91,6 +104,8 @@ class LaunchInputs(_Targeted):
         description="the forecast wind the reference model flies, m/s; "
         "omitted or null: the measured wind_mps",
     )
+    wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
+    reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
     correction: Flag = Field(False, description="the correction loop engaged in runs")
     sample_period_s: SamplePeriod = DEFAULT_SAMPLE_PERIOD_S
 
@@ -113,6 +128,7 @@ LAUNCH_FIELDS = tuple(LaunchInputs.model_fields)
 class PitchRequest(_Strict):
     range_m: Range = Field(description="target range, m")
     wind_mps: Wind
+    wind_model: WindModel = Field("study", description="the wind model gamma0 is solved under")
 
 
 def _unreadable(c: str) -> bool:
@@ -193,6 +209,8 @@ class _ConfigOrLaunch(_Strict):
     target_range_m: Range | None = None
     wind_mps: Wind | None = Field(None, description="required without config_id")
     reference_wind_mps: Wind | None = None
+    wind_model: WindModel | None = Field(None, description="default 'study'")
+    reference_wind_model: WindModel | None = None
     correction: Flag | None = Field(None, description="default off")
     sample_period_s: SamplePeriod | None = None
 

@@ -23,7 +23,7 @@ def parameters_for(
 
     The device receives every constant from here; it copies none.
     """
-    vehicle = config.vehicle
+    vehicle = config.reference().vehicle  # the one the RM flies
     if analog_span_m is None:
         analog_span_m = span_for(config)
     values = {
@@ -50,5 +50,10 @@ def parameters_for(
 
 
 def crc_of(values: dict[str, float]) -> int:
-    """CRC32 of a block given by name, in the table's index order."""
-    return block_crc32([values[p.name] for p in PARAMETERS])
+    """CRC32 of a block given by name, in the table's index order. A block stored
+    under an earlier table (other names: a push before a firmware update) is taken in
+    its own order, which was that table's, so its CRC is the one the unit had."""
+    names = [p.name for p in PARAMETERS]
+    if set(values) == set(names):
+        return block_crc32([values[name] for name in names])
+    return block_crc32(list(values.values()))

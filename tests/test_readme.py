@@ -31,3 +31,11 @@ def test_every_image_the_readme_shows_is_in_the_repository():
         path = README.parent / image
         assert path.is_file(), f"README shows {image}, which is not in the repository"
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f"{image} is not a PNG"
+
+
+def test_the_readmes_model_error_table_is_what_the_study_gives():
+    from sim.model_error import markdown_table, model_error
+
+    assert markdown_table(model_error()) in README.read_text(encoding="utf-8"), (
+        "README's model-error table is stale: paste `ocsbench model-error`'s table"
+    )

@@ -25,8 +25,13 @@ def config_out(row: dict[str, Any], unit: UnitTracker) -> ConfigOut:
     state, reason, push = unit.config_state(row)
     inputs = row["inputs"]
     return ConfigOut(
-        **{name: inputs.get(name) for name in LAUNCH_FIELDS if name != "correction"},
+        **{
+            name: inputs.get(name)
+            for name in LAUNCH_FIELDS
+            if name not in ("correction", "wind_model")
+        },
         correction=bool(inputs.get("correction", False)),
+        wind_model=inputs.get("wind_model", "study"),  # (saved before there was a choice)
         id=row["id"],
         name=row["name"],
         notes=row["notes"],

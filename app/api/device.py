@@ -13,6 +13,7 @@ from fastapi.concurrency import run_in_threadpool
 from device.client import DeviceBusy, DeviceClient, DeviceError, PushFailed
 from device.spec import PARAMETERS
 from device.verification import self_test as run_self_test
+from sim import WIND_MODELS
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
 
 from ..db import Conflict
@@ -53,6 +54,8 @@ def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
         pitch_rad=launch.pitch_rad,
         pitch_deg=math.degrees(launch.pitch_rad),
         reference_wind_mps=launch.values["reference_wind_mps"],
+        # (a push stored before the table had the code flew the study's model)
+        reference_wind_model=WIND_MODELS[int(launch.values.get("reference_wind_model", 0))],
         target_range_m=target if target > 0 else None,
         sample_period_s=launch.values["sample_period_s"],
         crc32=hex32(push["crc32"]),

@@ -29,7 +29,9 @@ async def simulate(body: FlightRequest, vehicle: VehicleDep) -> SimulateOut:
 @router.post("/pitch")
 async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     """gamma0 on the low branch for a range, as `ocsbench pitch --json`."""
-    solution = await run_in_threadpool(solve_pitch, body.range_m, body.wind_mps, vehicle)
+    solution = await run_in_threadpool(
+        lambda: solve_pitch(body.range_m, body.wind_mps, vehicle, wind_model=body.wind_model)
+    )
     return pitch_document(solution)
 
 

@@ -8,6 +8,7 @@ from fastapi import APIRouter, HTTPException, Request, status
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, ConfigDict, Field
 
+from sim import WindModel
 from sim.montecarlo import Dispersion
 
 from ..launch import Launch, derive, launch_inputs, resolve
@@ -31,6 +32,10 @@ class MonteCarloIn(BaseModel):
     pitch_rad: Pitch | None = Field(None, description="gamma0, rad (or range_m)")
     range_m: Range | None = Field(None, description="target range, m (or pitch_rad)")
     reference_wind_mps: Wind | None = Field(None, description="required without config_id")
+    wind_model: WindModel | None = Field(None, description="the rockets'; default 'study'")
+    reference_wind_model: WindModel | None = Field(
+        None, description="the RM's; default: wind_model"
+    )
     dispersion: Dispersion = Field(default_factory=Dispersion)
 
     def launch_fields(self) -> dict:
@@ -38,6 +43,8 @@ class MonteCarloIn(BaseModel):
             "pitch_rad": self.pitch_rad,
             "range_m": self.range_m,
             "reference_wind_mps": self.reference_wind_mps,
+            "wind_model": self.wind_model,
+            "reference_wind_model": self.reference_wind_model,
         }
         return {k: v for k, v in fields.items() if v is not None}
 
@@ -78,6 +85,8 @@ async def start(
         "pitch_rad": launch.pitch_rad,
         "range_m": launch.target_range_m,
         "reference_wind_mps": reference_wind,
+        "wind_model": flight.wind_model,
+        "reference_wind_model": flight.effective_reference_wind_model,
         "dispersion": body.dispersion.model_dump(),
     }
     study_id = request.app.state.studies.start(flight, body.dispersion, record)

@@ -27,8 +27,10 @@ from .options import (
     add_json_option,
     add_key_option,
     add_vehicle_option,
+    add_wind_model_options,
     key_from,
     vehicle_from,
+    wind_models_from,
     within,
 )
 from .output import print_json
@@ -141,6 +143,7 @@ def _add_launch(p: argparse.ArgumentParser, required: bool) -> None:
     p.add_argument("--range", type=RANGE, required=required, metavar="M", dest="range_m")
     p.add_argument("--wind", type=WIND, required=required, metavar="MPS", help="reference wind")
     p.add_argument("--pitch", type=PITCH, metavar="RAD", help="default: solved from range")
+    add_wind_model_options(p)  # the unit's RM flies --reference-wind-model (or --wind-model)
 
 
 def _add_port(p: argparse.ArgumentParser) -> None:
@@ -297,11 +300,13 @@ def run_pair(args: argparse.Namespace) -> None:
 def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
     """The configuration push's options describe, and the unit's block for it."""
     vehicle = vehicle_from(args)
+    models = wind_models_from(args)
+    reference_model = models["reference_wind_model"] or models["wind_model"]
     if args.pitch is None:
-        pitch = solve_pitch(args.range_m, args.wind, vehicle).pitch_rad
+        pitch = solve_pitch(args.range_m, args.wind, vehicle, wind_model=reference_model).pitch_rad
     else:  # (its type checked the bounds)
         pitch = args.pitch
-    config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=args.wind)
+    config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=args.wind, **models)
     try:
         return config, parameters_for(config, target_range_m=args.range_m)
     except ValueError as exc:
@@ -343,7 +348,7 @@ def run_push(args: argparse.Namespace) -> None:
 def verify(args: argparse.Namespace, vehicle) -> dict:
     """The self-test: push the calibration point, stream, compare with the Python RM."""
     with _client(args) as dev:
-        return self_test(dev, FlightConfig(vehicle=vehicle))
+        return self_test(dev, FlightConfig(vehicle=vehicle, **wind_models_from(args)))
 
 
 def verify_held(args: argparse.Namespace) -> dict:

@@ -17,8 +17,10 @@ from .options import (
     add_json_option,
     add_key_option,
     add_vehicle_option,
+    add_wind_model_options,
     key_from,
     vehicle_from,
+    wind_models_from,
     within,
 )
 from .output import print_json
@@ -56,6 +58,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="f_m over the DAC's codes, pushed to the unit, with --analog (default: 1.1 x "
         "the reference flight's largest slant range, rounded up to 10 m)",
     )
+    add_wind_model_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_hil)
@@ -69,7 +72,8 @@ def run_hil(args: argparse.Namespace) -> None:
     else:
         pitch, reference, winds = args.pitch, args.reference_wind, [args.wind]
     config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=reference,
-                          reference_wind_mps=reference, correction=True)  # fmt: skip
+                          reference_wind_mps=reference, correction=True,
+                          **wind_models_from(args))  # fmt: skip
     for wind in winds:  # every wind must be a valid flight before the device is touched
         config.model_validate({**config.model_dump(), "wind_mps": wind})
     if not 10 <= args.rate <= 1000:
@@ -95,10 +99,13 @@ def run_hil(args: argparse.Namespace) -> None:
         else:
             result = fly_lockstep(client, config, winds, period, link=link)
     open_loop = uncorrected(config, winds, period)
+    models = {"wind_model": config.wind_model,
+              "reference_wind_model": config.effective_reference_wind_model}  # fmt: skip
     if args.sweep:
         document = {
             "reference_wind_mps": reference,
             "pitch_rad": pitch,
+            **models,
             "drag_coefficient": vehicle.drag_coefficient,
             "rows": [
                 {"wind_deviation_mps": w - reference, "uncorrected_m": u, "corrected_m": c}
@@ -112,6 +119,7 @@ def run_hil(args: argparse.Namespace) -> None:
             "wind_mps": winds[0],
             "reference_wind_mps": reference,
             "pitch_rad": pitch,
+            **models,
             "range_m": result.range_m[0],
             "uncorrected_m": open_loop[0],
             "simulation_range_m": pure,

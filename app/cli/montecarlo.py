@@ -14,7 +14,17 @@ from sim import FlightConfig
 from sim.montecarlo import Dispersion, run_montecarlo
 
 from ..errors import InputError, describe_validation_error
-from .options import PITCH, WIND, add_json_option, add_vehicle_option, field, vehicle_from, within
+from .options import (
+    PITCH,
+    WIND,
+    add_json_option,
+    add_vehicle_option,
+    add_wind_model_options,
+    field,
+    vehicle_from,
+    wind_models_from,
+    within,
+)
 from .output import check_png_path, plot_montecarlo, print_json
 
 
@@ -54,6 +64,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="a Dask scheduler (tcp://HOST:PORT): chunks go to its workers")  # fmt: skip
     p.add_argument("--plot", metavar="FILE.png", help="histograms of the range error")
+    add_wind_model_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run)
@@ -91,7 +102,8 @@ def run(args: argparse.Namespace) -> None:
     try:
         config = FlightConfig(vehicle=vehicle_from(args), pitch_rad=args.pitch,
                               wind_mps=args.reference_wind,
-                              reference_wind_mps=args.reference_wind, correction=True)  # fmt: skip
+                              reference_wind_mps=args.reference_wind, correction=True,
+                              **wind_models_from(args))  # fmt: skip
         dispersion = Dispersion(
             flights=args.flights, seed=args.seed, wind_sigma_mps=args.wind_sigma,
             thrust_sigma=args.thrust_sigma, launch_speed_sigma_mps=args.launch_speed_sigma,
@@ -114,10 +126,14 @@ def run(args: argparse.Namespace) -> None:
     if args.plot:
         plot_montecarlo(result, args.plot)
     if args.json:
-        print_json({"dispersion": dispersion.model_dump(), **asdict(result)})
+        models = {"wind_model": config.wind_model,
+                  "reference_wind_model": config.effective_reference_wind_model}  # fmt: skip
+        print_json({"dispersion": dispersion.model_dump(), **models, **asdict(result)})
         return
     print(f"{result.flights:,} flights, target (reference) {result.target_range_m:,.1f} m, "
-          f"wind {args.reference_wind:g} ± {args.wind_sigma:g} m/s (1σ)")  # fmt: skip
+          f"wind {args.reference_wind:g} ± {args.wind_sigma:g} m/s (1σ); wind model "
+          f"{config.wind_model} (rockets), "
+          f"{config.effective_reference_wind_model} (reference)")  # fmt: skip
     print(f"{'range error, m':<16} {'mean':>8} {'std':>8} {'p5':>8} {'p50':>8} {'p95':>8}")
     for label, s in (("without", result.uncorrected), ("with correction", result.corrected)):
         print(f"{label:<16} {s.mean_m:>8.1f} {s.std_m:>8.1f} {s.p5_m:>8.1f} {s.p50_m:>8.1f} "

@@ -8,7 +8,7 @@ import os
 
 from device.pairing import KEY_FILE_ENV, KeyFileError, read_key_file
 from device.spec import field_bounds
-from sim import FlightConfig, Vehicle
+from sim import WIND_MODELS, FlightConfig, Vehicle
 
 from ..errors import InputError
 from ..schemas import PitchRequest
@@ -87,6 +87,32 @@ PITCH = field(FlightConfig, "pitch_rad", unit="rad")
 PITCH_DEG = field(FlightConfig, "pitch_rad", unit="deg", scale=180 / math.pi)
 WIND = field(FlightConfig, "wind_mps", unit="m/s")
 RANGE = field(PitchRequest, "range_m", unit="m")
+
+
+def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True) -> None:
+    """--wind-model (the rocket's) and, with `reference`, --reference-wind-model (the
+    RM's, default: --wind-model). argparse refuses other words in one line."""
+    p.add_argument(
+        "--wind-model",
+        choices=WIND_MODELS,
+        default="study",
+        help="the rocket's: 'study' (the study's equations, the default) or 'relative' "
+        "(the body follows the air-relative wind; README, 'Wind models')",
+    )
+    if reference:
+        p.add_argument(
+            "--reference-wind-model",
+            choices=WIND_MODELS,
+            help="the reference model's wind model (default: --wind-model)",
+        )
+
+
+def wind_models_from(args: argparse.Namespace) -> dict[str, str | None]:
+    """The FlightConfig fields of the wind-model options."""
+    return {
+        "wind_model": args.wind_model,
+        "reference_wind_model": getattr(args, "reference_wind_model", None),
+    }
 
 
 def add_key_option(p: argparse.ArgumentParser) -> None:

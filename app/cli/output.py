@@ -84,6 +84,25 @@ def plot_table2(rows: list[Table2Row], path: str, drag_coefficient: float) -> No
     _save(fig, ax, path)
 
 
+def plot_model_error(results, path: str) -> None:
+    """Corrected range vs wind deviation for every case (uncorrected dashed), each
+    measured from its RM's range."""
+    fig, ax = _figure()
+    colours = ("black", "tab:green", "tab:olive", "tab:red", "tab:purple", "tab:blue")
+    for result, colour in zip(results, colours, strict=False):
+        dv = [r.wind_deviation_mps for r in result.rows]
+        ref = result.reference_range_m
+        ax.plot(dv, [r.corrected_m - ref for r in result.rows], "-o", ms=3, color=colour,
+                label=result.case.label)  # fmt: skip
+        ax.plot(dv, [r.uncorrected_m - ref for r in result.rows], "--", lw=0.8, color=colour)
+    ax.axhline(0.0, color="grey", lw=0.8)
+    ax.set_xlabel("ΔVw = actual − reference wind, m/s (positive: stronger headwind)")
+    ax.set_ylabel("range − the RM's range, m (dashed: no correction)")
+    ax.set_title("What a wrong wind model costs the correction (Table 2 sweep)")
+    ax.legend(fontsize=7)
+    _save(fig, ax, path)
+
+
 def fmt_m(value: float | None) -> str:
     return "—" if value is None or not math.isfinite(value) else f"{value:,.1f} m"
 

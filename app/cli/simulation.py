@@ -27,7 +27,9 @@ from .options import (
     WIND,
     add_json_option,
     add_vehicle_option,
+    add_wind_model_options,
     vehicle_from,
+    wind_models_from,
 )
 from .output import check_png_path, fmt_m, plot_table2, print_json, write_series_csv
 
@@ -46,12 +48,14 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--reference-wind", type=WIND, metavar="MPS", help="RM wind (default: --wind)")
     p.add_argument("--correction", action="store_true", help="engage the correction loop")
     p.add_argument("--csv", metavar="FILE", help="write the time series (every 10 ms)")
+    add_wind_model_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_simulate)
 
     p = commands.add_parser("table2", help="the study's Table 2 sweep beside this model")
     p.add_argument("--plot", metavar="FILE.png", help="range vs wind deviation, both curves")
+    add_wind_model_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_table2)
@@ -59,6 +63,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("pitch", help="gamma0 (low branch) for a target range")
     p.add_argument("--range", type=RANGE, required=True, metavar="M", dest="range_m")
     p.add_argument("--wind", type=WIND, required=True, metavar="MPS")
+    add_wind_model_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_pitch)
@@ -67,6 +72,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--target-range", type=RANGE, default=CALIBRATION_RANGE_M, metavar="M")
     p.add_argument("--pitch", type=PITCH, default=TABLE2_PITCH_RAD, metavar="RAD")
     p.add_argument("--wind", type=WIND, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS")
+    add_wind_model_options(p, reference=False)  # (a calibration flight has no RM)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_calibrate)
@@ -96,6 +102,7 @@ def run_simulate(args: argparse.Namespace) -> None:
         if args.reference_wind is None
         else _wind(args.reference_wind, "--reference-wind"),
         correction=args.correction,
+        **wind_models_from(args),
     )
     result = simulate(config, series=bool(args.csv))
     if args.csv:
@@ -108,6 +115,7 @@ def run_simulate(args: argparse.Namespace) -> None:
     print(
         f"wind             {s['wind_mps']:g} m/s actual, {s['reference_wind_mps']:g} m/s reference"
     )
+    print(f"wind model       {s['wind_model']} (rocket), {s['reference_wind_model']} (reference)")
     print(f"correction       {'on' if config.correction else 'off'}")
     print(f"range            {fmt_m(result.range_m)}")
     if result.reference_range_m is not None:
@@ -131,15 +139,17 @@ def run_table2(args: argparse.Namespace) -> None:
     if args.plot:
         check_png_path(args.plot)
     vehicle = vehicle_from(args)
-    rows = table2(FlightConfig(vehicle=vehicle))
+    base = FlightConfig(vehicle=vehicle, **wind_models_from(args))
+    rows = table2(base)
     if args.plot:
         plot_table2(rows, args.plot, vehicle.drag_coefficient)
     if args.json:
-        print_json(table2_document(vehicle, rows))
+        print_json(table2_document(vehicle, rows, base))
         return
     print(
         f"Table 2 — reference wind {TABLE2_REFERENCE_WIND_MPS:g} m/s headwind, "
-        f"γ0 = {TABLE2_PITCH_RAD} rad, Cx = {vehicle.drag_coefficient:.6f}"
+        f"γ0 = {TABLE2_PITCH_RAD} rad, Cx = {vehicle.drag_coefficient:.6f}; wind model "
+        f"{base.wind_model} (rocket), {base.effective_reference_wind_model} (reference)"
     )
     print(f"{'':>7} | {'without correction, m':^30} | {'with correction, m':^30}")
     print(f"{'ΔVw m/s':>7} | {'paper':>8} {'model':>9} {'diff':>10} | "
@@ -163,7 +173,11 @@ def run_table2(args: argparse.Namespace) -> None:
 
 
 def run_pitch(args: argparse.Namespace) -> None:
-    solution = solve_pitch(args.range_m, _wind(args.wind, "--wind"), vehicle_from(args))
+    # gamma0 is set from the reference model's flight: its wind model decides.
+    model = args.reference_wind_model or args.wind_model
+    solution = solve_pitch(
+        args.range_m, _wind(args.wind, "--wind"), vehicle_from(args), wind_model=model
+    )
     if args.json:
         print_json(pitch_document(solution))
         return
@@ -171,7 +185,7 @@ def run_pitch(args: argparse.Namespace) -> None:
     print(f"range      {fmt_m(solution.range_m)} (target {fmt_m(solution.target_range_m)})")
     print(
         f"max range  {fmt_m(solution.max_range_m)} at {solution.max_range_pitch_rad:.4f} rad "
-        f"in a {solution.wind_mps:g} m/s wind"
+        f"in a {solution.wind_mps:g} m/s wind ({solution.wind_model} wind model)"
     )
 
 
@@ -186,6 +200,7 @@ def run_calibrate(args: argparse.Namespace) -> None:
         target_range_m=args.target_range,
         pitch_rad=args.pitch,
         wind_mps=_wind(args.wind, "--wind"),
+        wind_model=args.wind_model,
     )
     if args.json:
         print_json(
@@ -195,6 +210,7 @@ def run_calibrate(args: argparse.Namespace) -> None:
                 "target_range_m": cal.target_range_m,
                 "pitch_rad": cal.pitch_rad,
                 "wind_mps": cal.wind_mps,
+                "wind_model": cal.wind_model,
                 "flights": cal.flights,
                 "vehicle_drag_coefficient": vehicle.drag_coefficient,
             }
@@ -202,7 +218,11 @@ def run_calibrate(args: argparse.Namespace) -> None:
         return
     print(f"drag_coefficient = {cal.drag_coefficient:.7f}")
     print(
-        f"calibration flight: γ0 = {cal.pitch_rad} rad, {cal.wind_mps:g} m/s headwind -> "
+        f"calibration flight ({cal.wind_model} wind model): γ0 = {cal.pitch_rad} rad, "
+        f"{cal.wind_mps:g} m/s headwind -> "
         f"{fmt_m(cal.range_m)} (target {fmt_m(cal.target_range_m)}, {cal.flights} flights)"
     )
     print(f"vehicle in use has drag_coefficient = {vehicle.drag_coefficient:.7f}")
+    if abs(cal.drag_coefficient - vehicle.drag_coefficient) > 5e-8:
+        print("(nothing flies with the new value until it is in a vehicle file: "
+              "`ocsbench vehicle > rocket.toml`, edit it, then --vehicle rocket.toml)")  # fmt: skip

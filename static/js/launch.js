@@ -30,6 +30,8 @@ function formInputs() {
     wind_mps: requireNumber("wind", "measured wind"),
     reference_wind_mps: readNumber("reference-wind", "reference wind"),
     sample_period_s: requireNumber("sample-period", "sample period"),
+    wind_model: $("wind-model").value,
+    reference_wind_model: $("reference-wind-model").value || null,
     correction: $("correction").checked,
   };
   if (pitch == null && range == null) {
@@ -59,9 +61,13 @@ function fillForm(c) {
   $("wind").value = c.wind_mps;
   $("reference-wind").value = c.reference_wind_mps ?? "";
   $("sample-period").value = c.sample_period_s;
+  $("wind-model").value = c.wind_model;
+  $("reference-wind-model").value = c.reference_wind_model ?? "";
   $("correction").checked = c.correction;
   $("pitch-info").textContent = solved ? "solved from the target range on the low branch" : "";
 }
+
+const MODEL_TEXT = { study: "study's", relative: "air-relative" };
 
 const STATE_TEXT = {
   draft: "draft: not pushed since its last edit",
@@ -88,6 +94,7 @@ function showConfig(c) {
     (d.pitch_solved ? `, solved from ${m(c.range_m, 0)} on the low branch` : ", as entered") +
     ` in a ${num(d.reference_wind_mps)} m/s reference wind` +
     (c.reference_wind_mps == null ? " (the measured wind)" : "") +
+    ` under the ${MODEL_TEXT[d.reference_wind_model]} wind model` +
     `; the unit's block has CRC32 ${d.crc32}.`;
   $("derived").textContent = derivedText;
   $("derived").className = "derived";
@@ -304,9 +311,10 @@ export function initLaunch() {
 
   // A gamma0 solved from the range is only true for the range and wind it was solved
   // from: when they change it is cleared (solved again when saved); a typed one stays.
-  for (const id of ["range", "wind", "reference-wind"]) {
+  for (const id of ["range", "wind", "reference-wind", "wind-model", "reference-wind-model"]) {
     $(id).addEventListener("input", () => {
       if (id === "wind" && $("reference-wind").value.trim() !== "") return;  // not its wind
+      if (id === "wind-model" && $("reference-wind-model").value !== "") return;  // not its model
       $("pitch-info").textContent = "";
       if (computed()) {
         $("pitch").value = "";
@@ -338,11 +346,14 @@ export function initLaunch() {
     guarded(e.target, "form-status", async () => {
       const range = requireNumber("range", "target range");
       const wind = readNumber("reference-wind", "reference wind") ?? requireNumber("wind", "measured wind");
-      const p = await api("POST", "/pitch", { range_m: range, wind_mps: wind });
+      // gamma0 is the reference model's: its wind and its wind model.
+      const model = $("reference-wind-model").value || $("wind-model").value;
+      const p = await api("POST", "/pitch", { range_m: range, wind_mps: wind, wind_model: model });
       $("pitch").value = p.pitch_rad.toFixed(6);
       setComputed(true);
       $("pitch-info").textContent =
-        `${num(p.pitch_deg, 3)}°, low branch; reach in a ${num(p.wind_mps)} m/s wind: ` +
+        `${num(p.pitch_deg, 3)}°, low branch (${MODEL_TEXT[p.wind_model]} wind model); ` +
+        `reach in a ${num(p.wind_mps)} m/s wind: ` +
         `${m(p.max_range_m, 0)} at ${num(p.max_range_pitch_rad, 4)} rad`;
       await saveDraft();
       show("form-status", "γ0 computed and saved");

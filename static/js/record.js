@@ -1,6 +1,8 @@
 // The printable launch record of a verified configuration (GET /configs/{id}/record).
 import { $, api, num } from "./api.js";
 
+const MODELS = { study: "the study's (thrust along the path)", relative: "air-relative (the body turns into the wind)" };
+
 function rows(id, pairs) {
   const dl = $(id);
   for (const [term, value] of pairs) {
@@ -25,6 +27,8 @@ async function show() {
     ["Measured wind", `${num(c.wind_mps, 2)} m/s (+ headwind)`],
     ["Reference wind", `${num(c.derived.reference_wind_mps, 2)} m/s` +
       (c.reference_wind_mps == null ? " (the measured wind)" : " (forecast)")],
+    ["Wind model", `rocket: ${MODELS[c.derived.wind_model]}; reference model: ` +
+      MODELS[c.derived.reference_wind_model]],
     ["Correction loop", c.correction ? "on" : "off"],
     ["Sample period", `${num(c.sample_period_s * 1000, 3)} ms`],
     ["Vehicle", c.derived.vehicle.name],

@@ -6,6 +6,14 @@ import {
   compareRun, comparedIds, MAX_COMPARED, onCompareChange, renameRun, showStoredRun, uncompareRun,
 } from "./scope.js";
 
+/** The wind models of a run (rocket/reference), shown only when not the study's. */
+function modelsOf(summary) {
+  const short = { study: "study", relative: "air-rel." };
+  const rocket = summary.wind_model, reference = summary.reference_wind_model;
+  if (!rocket || (rocket === "study" && reference === "study")) return "";
+  return ` (${short[rocket]}/${short[reference]})`;
+}
+
 async function plotRun(id) {
   const run = await api("GET", `/runs/${id}`);
   showStoredRun(run);
@@ -91,7 +99,7 @@ export async function refreshRuns() {
     tr.append(label);
     const cells = [status, config,
       s.pitch_rad != null ? num(s.pitch_rad, 4) : "—", num(q.wind_mps),
-      num(q.reference_wind_mps ?? q.wind_mps), q.correction ? "on" : "off", num(s.range_m),
+      num(q.reference_wind_mps ?? q.wind_mps), (q.correction ? "on" : "off") + modelsOf(s), num(s.range_m),
       s.range_error_m != null ? signedM(s.range_error_m).replace(" m", "") : "—"];
     for (const c of cells) tr.append(Object.assign(document.createElement("td"), { textContent: c }));
     const actions = Object.assign(document.createElement("td"), { className: "actions" });

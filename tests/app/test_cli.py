@@ -59,6 +59,42 @@ def test_simulate_with_correction_and_a_reference_wind(capsys):
     assert abs(closed["range_m"] - 11_740) < abs(open_loop["range_m"] - 11_740)
 
 
+def test_the_wind_models_are_chosen_and_said(capsys):
+    data = run_json(capsys, "simulate", "--wind-model", "relative")
+    assert (data["wind_model"], data["reference_wind_model"]) == ("relative", "relative")
+    mixed = run_json(capsys, "simulate", "--wind", "22", "--reference-wind", "10", "--correction",
+                     "--wind-model", "relative", "--reference-wind-model", "study")  # fmt: skip
+    assert (mixed["wind_model"], mixed["reference_wind_model"]) == ("relative", "study")
+    assert mixed["reference_range_m"] == pytest.approx(11_740.0, abs=1.0)  # the study's RM
+    table = run_json(capsys, "table2", "--wind-model", "relative")
+    assert (table["wind_model"], table["reference_wind_model"]) == ("relative", "relative")
+    assert table["rows"][4]["uncorrected_m"] < 11_500  # weathercocked into the headwind
+    pitch = run_json(capsys, "pitch", "--range", "11000", "--wind", "10", "--wind-model",
+                     "relative")  # fmt: skip
+    assert pitch["wind_model"] == "relative"
+
+
+def test_calibrate_under_the_relative_model_hits_the_published_flight(capsys):
+    data = run_json(capsys, "calibrate", "--wind-model", "relative")
+    assert data["wind_model"] == "relative" and data["range_m"] == pytest.approx(11_740.0, abs=1e-3)
+    # Weathercocking into the headwind costs range: less drag makes up for it.
+    assert data["vehicle_drag_coefficient"] == CALIBRATED_DRAG_COEFFICIENT
+    assert data["drag_coefficient"] < CALIBRATED_DRAG_COEFFICIENT
+    code, out, _ = run(capsys, "calibrate", "--wind-model", "relative")
+    assert code == 0 and "until it is in a vehicle file" in out
+
+
+def test_model_error_reports_every_case_and_plots(capsys, tmp_path):
+    plot = tmp_path / "model-error.png"
+    data = run_json(capsys, "model-error", "--plot", str(plot))
+    cases = {(c["rocket_wind_model"], c["reference_wind_model"], c["rocket_drag_coefficient"]
+              == c["reference_drag_coefficient"]): c for c in data["cases"]}  # fmt: skip
+    bench = cases[("study", "study", True)]
+    assert bench["removed"] > 0.8 and bench["reference_range_m"] == pytest.approx(11_740, abs=1)
+    assert cases[("relative", "study", False)]["corrected_rms_m"] > 2 * bench["corrected_rms_m"]
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_pitch_in_degrees_equals_pitch_in_radians(capsys):
     deg = run_json(capsys, "simulate", "--pitch-deg", "40")
     rad = run_json(capsys, "simulate", "--pitch", str(math.radians(40)))
@@ -138,6 +174,12 @@ BAD_INPUT = [
     (("bench", "--repeat", "0"), "argument --repeat: must be in [1, 10000], got 0"),
     (("calibrate", "--target-range", "-5"), "--target-range: must be in [100, 100000] m, got -5"),
     (("table2", "--plot", "out.jpg"), "--plot: the file must end in .png"),
+    (
+        ("simulate", "--wind-model", "weathercock"),
+        "argument --wind-model: invalid choice: 'weathercock' (choose from 'study', 'relative')",
+    ),
+    (("montecarlo", "--reference-wind-model", "x"), "argument --reference-wind-model: invalid"),
+    (("calibrate", "--reference-wind-model", "study"), "unrecognized arguments"),
 ]
 
 

@@ -421,3 +421,61 @@ def test_the_server_pushes_and_verifies_a_paired_unit_with_its_key(tmp_path, mon
             ]
             assert c.post("/api/v1/device/verify", json={}).json()["ok"]
             assert device(c)["verified"] is True
+
+
+def _as_an_earlier_table(derived):
+    """A derived block as a version before the wind-model code stored it."""
+    derived = {k: v for k, v in derived.items() if k not in ("wind_model", "reference_wind_model")}
+    rows = derived["parameters"]
+    derived["parameters"] = [r for r in rows if r["name"] != "reference_wind_model"]
+    return derived
+
+
+def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_push_void(settings):
+    import json
+
+    from app.api.device import holds_of
+    from device.spec import PARAMETERS
+
+    with TestClient(create_app(settings)) as c:
+        config = make_config(c)
+        push_id = c.post("/api/v1/device/push", json={"config_id": config["id"]}).json()["push_id"]
+        db = c.app.state.db
+        earlier = _as_an_earlier_table(db.get_config(config["id"])["derived"])
+        db.set_config_derived(config["id"], earlier)
+        launch = db.get_push(push_id)["launch"]
+        launch["derived"] = _as_an_earlier_table(launch["derived"])
+        db._run("UPDATE pushes SET launch = ? WHERE id = ?", (json.dumps(launch), push_id))
+        old_crc = db.get_push(push_id)["crc32"]
+    with TestClient(create_app(settings)) as c:  # the server after the update
+        stored = c.get(f"/api/v1/configs/{config['id']}").json()
+        names = [r["name"] for r in stored["derived"]["parameters"]]
+        assert names == [p.name for p in PARAMETERS]
+        assert stored["derived"]["reference_wind_model"] == "study"
+        assert stored["state"] == "void" and "parameter table changed" in stored["void_reason"]
+        # The earlier push is history, read as it was: its own rows and CRC, no 500.
+        holds = holds_of(c.app.state.db.get_push(push_id), c.app.state.db)
+        assert holds.crc32 == f"0x{old_crc:08X}" and holds.reference_wind_model == "study"
+        assert "reference_wind_model" not in [r.name for r in holds.parameters]
+        assert c.get("/api/v1/device").status_code == 200
+
+
+def test_a_relative_configuration_is_pushed_with_its_code_and_verifies(client):
+    config = make_config(client, name="weathercocked", wind_model="relative")
+    assert config["wind_model"] == "relative" and config["reference_wind_model"] is None
+    assert config["derived"]["reference_wind_model"] == "relative"
+    rows = {r["name"]: r["value"] for r in config["derived"]["parameters"]}
+    assert rows["reference_wind_model"] == 1.0
+    expected = solve_pitch(11_000.0, 10.0, wind_model="relative").pitch_rad
+    assert rows["pitch_rad"] == pytest.approx(expected)  # solved under the RM's model
+    pushed = client.post("/api/v1/device/push", json={"config_id": config["id"]}).json()
+    assert pushed["committed"] is True
+    data = client.post("/api/v1/device/verify", json={}).json()
+    assert data["ok"] is True and data["reference_wind_model"] == "relative", data
+    assert data["max_deviation_m"] <= 0.1
+    assert device(client)["holds"]["reference_wind_model"] == "relative"
+    # The RM's model alone decides the block: the rocket's is a run's input.
+    mixed = make_config(client, name="mixed", wind_model="relative", reference_wind_model="study")
+    mixed_rows = {r["name"]: r["value"] for r in mixed["derived"]["parameters"]}
+    assert mixed_rows["reference_wind_model"] == 0.0
+    assert mixed_rows["pitch_rad"] == pytest.approx(solve_pitch(11_000.0, 10.0).pitch_rad)

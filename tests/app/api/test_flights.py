@@ -94,3 +94,35 @@ def test_table2_is_the_cli_document(client):
     assert (data["reference_wind_mps"], data["pitch_rad"]) == (10.0, 0.785)
     assert [r["wind_deviation_mps"] for r in data["rows"]] == [-12, -9, -6, -3, 0, 3, 6, 9, 12]
     assert all(abs(r["corrected_m"] - r["paper_corrected_m"]) <= 50 for r in data["rows"])
+
+
+def test_either_wind_model_is_flown_and_said(client):
+    body = {"pitch_rad": 0.785, "wind_mps": 22.0, "reference_wind_mps": 10.0, "correction": True,
+            "wind_model": "relative", "reference_wind_model": "study"}  # fmt: skip
+    data = client.post("/api/v1/simulate", json=body).json()
+    expected = simulate(FlightConfig(**body))
+    assert data["range_m"] == pytest.approx(expected.range_m)
+    assert data["reference_range_m"] == pytest.approx(expected.reference_range_m)
+    assert (data["wind_model"], data["reference_wind_model"]) == ("relative", "study")
+    # The reference model's wind model defaults to the rocket's.
+    data = client.post("/api/v1/simulate", json={"wind_model": "relative"}).json()
+    assert (data["wind_model"], data["reference_wind_model"]) == ("relative", "relative")
+    pitch = client.post("/api/v1/pitch", json={"range_m": 11_000.0, "wind_mps": 10.0,
+                                                "wind_model": "relative"}).json()  # fmt: skip
+    assert pitch["wind_model"] == "relative"
+    assert pitch["pitch_rad"] == pytest.approx(
+        solve_pitch(11_000.0, 10.0, wind_model="relative").pitch_rad
+    )
+
+
+@pytest.mark.parametrize(("path", "field"), [("/api/v1/simulate", "wind_model"),
+                                             ("/api/v1/simulate", "reference_wind_model"),
+                                             ("/api/v1/pitch", "wind_model")])  # fmt: skip
+def test_an_unknown_wind_model_is_422_naming_the_field(client, path, field):
+    body = {"range_m": 11_000.0, "wind_mps": 10.0, field: "weathercock"}
+    r = client.post(path, json=body)
+    assert r.status_code == 422
+    assert (
+        r.json()["detail"].startswith(f"{field}: ")
+        and "'study' or 'relative'" in r.json()["detail"]
+    )
