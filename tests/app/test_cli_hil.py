@@ -4,6 +4,7 @@ import pytest
 
 from app.cli import main
 from device.emulator import start_emulator
+from tests.reference_samples import rm_samples
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +18,7 @@ def test_hil_sweep_json_has_the_table2_rows_and_timing(capsys, device_url):
     data = json.loads(capsys.readouterr().out)
     assert [r["wind_deviation_mps"] for r in data["rows"]] == [-12, -9, -6, -3, 0, 3, 6, 9, 12]
     assert set(data["rows"][0]) == {"wind_deviation_mps", "uncorrected_m", "corrected_m"}
-    assert data["timing"]["samples"] == 5923
+    assert data["timing"]["samples"] == rm_samples()
 
 
 def test_hil_single_flight_reports_the_simulation_beside_it(capsys, device_url):

@@ -5,7 +5,9 @@ import pytest
 from device.client import DeviceClient
 from device.emulator import start_emulator
 from device.hil import fly_lockstep, fly_realtime, uncorrected
-from sim import PAPER_TABLE2, FlightConfig, table2
+from sim import PAPER_TABLE2, FlightConfig, fly_reference, table2
+from sim.discrete import SampledLoop
+from tests.reference_samples import rm_samples
 
 SWEEP = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
 WINDS = [10.0 + row[0] for row in PAPER_TABLE2]
@@ -25,7 +27,7 @@ def test_table2_sweep_with_the_device_in_the_loop_matches_the_simulation(target,
     for flown, row in zip(result.range_m, pure_table2):
         assert abs(flown - row.corrected_m) <= 10.0, (row.wind_deviation_mps, flown)
     timing = result.timing
-    assert timing["mode"] == "lockstep" and timing["samples"] == 5923
+    assert timing["mode"] == "lockstep" and timing["samples"] == rm_samples()
     assert timing["held_samples"] > 0  # the +12 m/s rocket lands after the RM
 
 
@@ -38,7 +40,7 @@ def test_a_rocket_landing_before_the_reference_stops_the_stream():
     config = SWEEP.model_copy(update={"wind_mps": -2.0})
     with start_emulator("host", "tcp") as emu, DeviceClient(emu.url) as dev:
         result = fly_lockstep(dev, config, [-2.0])
-        assert result.timing["samples"] < 5923 and result.timing["held_samples"] == 0
+        assert result.timing["samples"] < rm_samples() and result.timing["held_samples"] == 0
         assert dev.set("pitch_rad", 0.7) == 0.7  # a streaming device would answer busy
 
 
@@ -99,3 +101,20 @@ def test_the_recorded_f_rocket_is_the_distance_the_unit_sensed():
     assert np.max(np.abs(gap)) < 0.05, np.max(np.abs(gap))
     assert np.max(f - np.hypot(x, y)) > 50.0  # the bias shows: 2 m/s over the flight
     assert np.allclose(sensed["delta"], np.array(sensed["f_rocket"]) - sensed["f_reference"])
+
+
+@pytest.mark.parametrize(("rocket", "reference"), [("relative", None), ("relative", "study")])
+def test_the_unit_in_the_loop_flies_either_wind_model(rocket, reference):
+    """The unit's RM under its wind model drives the loop as sim's RM does: within the
+    verify tolerance of the RM, so within centimetres of the pure sampled loop."""
+    config = SWEEP.model_copy(update={"wind_model": rocket, "reference_wind_model": reference})
+    winds = [4.0, 16.0]
+    with start_emulator("host", "tcp") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
+        result = fly_lockstep(dev, config, winds)
+    ref = fly_reference(config)
+    loop = SampledLoop(config, winds, 0.01)
+    while not loop.done:
+        loop.step(ref.f_m(loop.state.t))
+    assert result.range_m == pytest.approx(tuple(loop.state.range_m), abs=0.5)
+    # (the stream stops when the rockets are down, before the RM when they land first)
+    assert 0 < result.timing["samples"] <= rm_samples(config)

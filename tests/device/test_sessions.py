@@ -26,6 +26,7 @@ from device.params import crc_of, parameters_for
 from device.protocol import UNSIGNED
 from device.spec import IDLE_TIMEOUT_S, WRITE_TIMEOUT_S, MsgType, ParamStatus, StartMode, UnitState
 from sim import FlightConfig
+from tests.reference_samples import rm_samples
 
 CONFIG = parameters_for(FlightConfig(pitch_rad=0.7, wind_mps=6.0))
 LONG = parameters_for(FlightConfig(), sample_period_s=0.001)  # 59,225 samples
@@ -228,7 +229,7 @@ def test_a_host_that_reads_slowly_but_steadily_keeps_its_stream():
             while time.perf_counter() < busy_until:
                 pass
         status = dev.status()
-    assert samples == 5923 and status.streams_dropped == 0
+    assert samples == rm_samples() and status.streams_dropped == 0
 
 
 def test_a_second_tcp_connection_is_answered_busy_and_may_read():

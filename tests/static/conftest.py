@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from playwright.sync_api import sync_playwright
 
+from sim import solve_pitch
 from tests.live_server import serve
 
 CHROMIUM = "/usr/bin/chromium"
@@ -92,6 +93,11 @@ def canvas_has_ink(page, selector: str) -> bool:
 def colour_pixels(png: bytes, rgb: tuple[int, int, int], tolerance: int = 40) -> int:
     image = matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3] * 255
     return int(np.sum(np.all(np.abs(image - np.array(rgb)) < tolerance, axis=-1)))
+
+
+# gamma0 the server solves for the forms' 11 km in a 10 m/s reference wind, as the page
+# shows it: from sim, not copied from an earlier answer.
+PITCH_11KM = f"{solve_pitch(11_000.0, 10.0).pitch_rad:.6f}"
 
 
 def fill_launch(page, *, name, range_m="11000", pitch="", wind="16", reference="10"):

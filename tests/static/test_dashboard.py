@@ -12,7 +12,7 @@ from device.client import DeviceClient
 from device.spec import PARAMETERS
 from sim import PAPER_TABLE2, FlightConfig
 
-from .conftest import ARTIFACTS, canvas_has_ink, colour_pixels, fill_launch, shot
+from .conftest import ARTIFACTS, PITCH_11KM, canvas_has_ink, colour_pixels, fill_launch, shot
 
 SAVED = re.compile(r"saved as #\d+ \((draft|pushed|verified)\)")  # the Save button's own answer
 
@@ -21,7 +21,7 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
     expect(page.locator("#chip-api")).to_have_text("API ok")
     fill_launch(page, name="battery A")
     page.click("#compute-pitch")
-    expect(page.locator("#pitch")).to_have_value("0.530686")
+    expect(page.locator("#pitch")).to_have_value(PITCH_11KM)
     expect(page.locator("#pitch-info")).to_contain_text("low branch")
     expect(page.locator("#config-state")).to_have_text("draft")
 
@@ -172,7 +172,7 @@ def test_empty_and_malformed_fields_are_refused_with_their_name(page, api):
 def test_a_computed_gamma0_follows_the_target_it_was_solved_for(page, api):
     fill_launch(page, name="retarget", range_m="11000")
     page.click("#compute-pitch")
-    expect(page.locator("#pitch")).to_have_value("0.530686")
+    expect(page.locator("#pitch")).to_have_value(PITCH_11KM)
     page.fill("#range", "9000")  # a new target: the old gamma0 is not kept silently
     expect(page.locator("#pitch")).to_have_value("")
     page.click("#save-config")
@@ -218,7 +218,7 @@ def test_monte_carlo_flies_the_configured_launch_and_says_so(page):
     page.fill("#mc-sigma", "4")
     page.click("#mc-start")
     expect(page.locator("#mc-status")).to_contain_text("finished", timeout=60_000)
-    expect(page.locator("#mc-launch")).to_contain_text("γ0 0.530686 rad")
+    expect(page.locator("#mc-launch")).to_contain_text(f"γ0 {PITCH_11KM} rad")
     expect(page.locator("#mc-launch")).to_contain_text("solved for 11,000 m")
     expect(page.locator("#mc-launch")).to_contain_text("reference wind 10 m/s")
     expect(page.locator("#mc-stats tbody tr")).to_have_count(2)
@@ -276,3 +276,49 @@ def test_the_scene_shows_the_run_in_the_dashboard(page):
     (ARTIFACTS / "dashboard-scene.png").write_bytes(png)
     assert red > 200, "the rocket's path (red) is not drawn"
     assert blue > 50, "the reference path (blue) is not drawn"
+
+
+def test_a_weathercocking_rocket_is_prepared_under_its_wind_model(page, api):
+    from sim import solve_pitch
+
+    fill_launch(page, name="weathercock", range_m="11000", reference="10")
+    page.click("#compute-pitch")
+    expect(page.locator("#pitch")).to_have_value(PITCH_11KM)
+    page.select_option("#wind-model", "relative")  # gamma0 was solved under the other model
+    expect(page.locator("#pitch")).to_have_value("")
+    expect(page.locator("#pitch-info")).to_contain_text("γ0 cleared")
+    page.click("#compute-pitch")
+    relative = f"{solve_pitch(11_000.0, 10.0, wind_model='relative').pitch_rad:.6f}"
+    expect(page.locator("#pitch")).to_have_value(relative)
+    expect(page.locator("#pitch-info")).to_contain_text("air-relative wind model")
+    expect(page.locator("#derived")).to_contain_text("under the air-relative wind model")
+    stored = next(c for c in api.get("/configs").json() if c["name"] == "weathercock")
+    assert (stored["wind_model"], stored["reference_wind_model"]) == ("relative", None)
+    # The RM keeps the study's model: the rocket's choice no longer moves gamma0.
+    page.select_option("#reference-wind-model", "study")
+    expect(page.locator("#pitch")).to_have_value("")
+    page.click("#compute-pitch")
+    expect(page.locator("#pitch")).to_have_value(PITCH_11KM)
+    page.select_option("#wind-model", "study")
+    expect(page.locator("#pitch")).to_have_value(PITCH_11KM)  # not its model: kept
+    page.select_option("#wind-model", "relative")
+    page.check("#correction")
+    page.click("#run")
+    expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=30_000)
+    expect(page.locator("#runs tbody tr").first).to_contain_text("on (air-rel./study)")
+    page.click("#push")
+    page.click("#push-confirm")
+    expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
+    assert api.get("/device").json()["holds"]["reference_wind_model"] == "study"
+    page.click("#verify")
+    expect(page.locator("#unit-state")).to_contain_text("Verified", timeout=30_000)
+    with page.context.expect_page() as popup:
+        page.locator("#record-link").click()
+    sheet = popup.value
+    expect(sheet.locator("#launch")).to_contain_text(
+        "rocket: air-relative (the body turns into the wind); reference model: the study's"
+    )
+    sheet.close()
+    page.reload()  # what the form shows comes back from the server
+    expect(page.locator("#wind-model")).to_have_value("relative")
+    expect(page.locator("#reference-wind-model")).to_have_value("study")

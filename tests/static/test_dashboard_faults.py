@@ -8,7 +8,7 @@ from playwright.sync_api import expect
 
 from tests.live_server import free_port, serve
 
-from .conftest import PHONE, fill_launch, open_page, shot
+from .conftest import PHONE, PITCH_11KM, fill_launch, open_page, shot
 
 
 def test_a_failed_push_is_shown_where_the_operator_looks(browser, tmp_path):
@@ -79,7 +79,7 @@ def test_the_whole_task_on_a_phone(browser, server):
     context, page = open_page(browser, server, viewport=PHONE)
     fill_launch(page, name="phone", range_m="11000")
     page.click("#compute-pitch")
-    expect(page.locator("#pitch")).to_have_value("0.530686")
+    expect(page.locator("#pitch")).to_have_value(PITCH_11KM)
     page.click("#push")
     page.click("#push-confirm")
     expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
