@@ -173,6 +173,12 @@ class Database:
         except NotFound:
             return None
 
+    def set_config_inputs(self, config_id: int, inputs: dict[str, Any]) -> None:
+        """The inputs stated in full (an earlier version's, with a later field's default):
+        no new revision, the same launch."""
+        body = {**inputs, "notes": self.get_config(config_id)["notes"]}
+        self._run("UPDATE configs SET body = ? WHERE id = ?", (json.dumps(body), config_id))
+
     def set_config_derived(self, config_id: int, derived: dict[str, Any]) -> None:
         self._run("UPDATE configs SET derived = ? WHERE id = ?", (json.dumps(derived), config_id))
 

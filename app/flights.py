@@ -79,8 +79,9 @@ def run_flight(launch: Launch) -> tuple[dict[str, Any], dict]:
     return summary(result, launch.inputs), series_columns(result.series)
 
 
-def pitch_document(s: PitchSolution) -> dict[str, Any]:
-    """`ocsbench pitch --json` and POST /pitch."""
+def pitch_document(s: PitchSolution, wind_model: str | None = None) -> dict[str, Any]:
+    """`ocsbench pitch --json` and POST /pitch. `wind_model`: the rocket's, when it is
+    not the reference model's (which gamma0 is solved under: `s.wind_model`)."""
     return {
         "pitch_rad": s.pitch_rad,
         "pitch_deg": s.pitch_deg,
@@ -89,7 +90,8 @@ def pitch_document(s: PitchSolution) -> dict[str, Any]:
         "max_range_m": s.max_range_m,
         "max_range_pitch_rad": s.max_range_pitch_rad,
         "wind_mps": s.wind_mps,
-        "wind_model": s.wind_model,
+        "wind_model": wind_model or s.wind_model,
+        "reference_wind_model": s.wind_model,
     }
 
 

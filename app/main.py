@@ -137,19 +137,30 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     return app
 
 
+# Launch inputs added by later versions: a configuration saved before has none, and
+# was flown with the default (so a rename later is not taken for an edit).
+NEW_INPUTS = ("wind_model", "reference_wind_model")
+
+
 def complete_configs(db: Database, vehicle: Vehicle) -> None:
     """Configurations saved before gamma0 and the block were stored with them get
     both now; one whose inputs are incomplete stays without (it says so). One whose
     block is an earlier parameter table's (a firmware update added a parameter) is
     derived again, and its pushes are void: the unit can hold only this table's."""
     for row in db.list_configs():
+        missing = {k: LaunchInputs.model_fields[k].default for k in LAUNCH_FIELDS
+                   if k not in row["inputs"] and k in NEW_INPUTS}  # fmt: skip
+        if missing:  # saved before there was a choice: the value it was flown with, stated
+            db.set_config_inputs(row["id"], {**row["inputs"], **missing})
         earlier_table = row["derived"] is not None and not of_this_table(row["derived"])
         if row["derived"] is not None and not earlier_table:
             continue
         try:
             inputs = LaunchInputs(**{k: row["inputs"][k] for k in LAUNCH_FIELDS
                                      if k in row["inputs"]})  # fmt: skip
-            db.set_config_derived(row["id"], derive(inputs, vehicle).derived())
+            # the vehicle it was saved with, not today's default
+            own = Vehicle(**row["derived"]["vehicle"]) if earlier_table else vehicle
+            db.set_config_derived(row["id"], derive(inputs, own).derived())
         except (ValueError, UnreachableRangeError) as exc:
             log.warning("configuration %d stays incomplete: %s", row["id"], exc)
             continue

@@ -105,7 +105,8 @@ class PitchOut(BaseModel):
     max_range_m: float
     max_range_pitch_rad: float
     wind_mps: float
-    wind_model: WindModel
+    wind_model: WindModel = Field(description="the rocket's")
+    reference_wind_model: WindModel = Field(description="the RM's: gamma0 is solved under it")
 
 
 class Table2Row(BaseModel):
@@ -405,6 +406,7 @@ class Comparison(BaseModel):
     samples: int
     landing_range_m: float
     model_range_m: float
+    wind_model: WindModel = Field(description="the rocket's, of the configuration compared")
     reference_wind_model: WindModel = Field(description="the wind model both RMs flew")
     tolerance_m: float
     streamed_crc32: Crc32

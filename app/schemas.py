@@ -128,7 +128,14 @@ LAUNCH_FIELDS = tuple(LaunchInputs.model_fields)
 class PitchRequest(_Strict):
     range_m: Range = Field(description="target range, m")
     wind_mps: Wind
-    wind_model: WindModel = Field("study", description="the wind model gamma0 is solved under")
+    wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
+    reference_wind_model: WindModel | None = Field(
+        None, description="the reference model's, which gamma0 is solved under; null: wind_model"
+    )
+
+    @property
+    def effective_reference_wind_model(self) -> WindModel:
+        return self.reference_wind_model or self.wind_model
 
 
 def _unreadable(c: str) -> bool:
@@ -275,6 +282,12 @@ class UnitChoiceIn(_Strict):
 
 class VerifyIn(_Strict):
     """Empty: verify checks the set the unit holds; it takes no configuration."""
+
+
+class SelfTestIn(_Strict):
+    """The self-test flies the study's calibration point; under which wind model."""
+
+    wind_model: WindModel = Field("study", description="the calibration point's, RM included")
 
 
 class ValidationProblem(BaseModel):

@@ -56,4 +56,12 @@ def crc_of(values: dict[str, float]) -> int:
     names = [p.name for p in PARAMETERS]
     if set(values) == set(names):
         return block_crc32([values[name] for name in names])
-    return block_crc32(list(values.values()))
+    if list(values) in EARLIER_TABLES:
+        return block_crc32(list(values.values()))
+    raise ValueError(f"a block of {', '.join(values)}: not this table's parameters, nor an "
+                     "earlier table's")  # fmt: skip
+
+
+# The parameter names of earlier tables, in their order: blocks stored by an earlier
+# version (its pushes) are read as they were. Version 3 before the wind-model code:
+EARLIER_TABLES = ([p.name for p in PARAMETERS if p.name != "reference_wind_model"],)

@@ -54,6 +54,7 @@ def compare_stream(
         "max_deviation_m": deviation,
         "landing_range_m": stream.end.landing_range_m,
         "model_range_m": reference.range_m,
+        "wind_model": config.wind_model,
         "reference_wind_model": config.effective_reference_wind_model,
         "tolerance_m": TOLERANCE_M,
         "streamed_crc32": f"0x{streamed:08X}",

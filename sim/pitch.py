@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from ._equations import WindModel
@@ -22,6 +23,7 @@ from .vehicle import Vehicle
 MIN_PITCH_RAD = PITCH_RAD.low  # the launcher's limits bound the search
 MAX_PITCH_RAD = PITCH_RAD.high
 RANGE_TOLERANCE_M = 1.0
+GRID_POINTS = 13  # the relative model's first look at the range curve, 6.6 deg apart
 
 
 class UnreachableRangeError(ValueError):
@@ -68,9 +70,17 @@ def max_range(
     base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model)
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
+    low, high = MIN_PITCH_RAD, MAX_PITCH_RAD
+    if wind_model == "relative":
+        # Weathercocking can give the range curve more than one peak (a tailwind
+        # stronger than the launch's horizontal speed turns a low launch back
+        # upwind): bracket the highest on a grid first.
+        grid = np.linspace(low, high, GRID_POINTS)
+        best_index = int(np.argmax([_range_at(base, g) for g in grid]))
+        low, high = grid[max(best_index - 1, 0)], grid[min(best_index + 1, GRID_POINTS - 1)]
     best = minimize_scalar(
         lambda g: -_range_at(base, g),
-        bounds=(MIN_PITCH_RAD, MAX_PITCH_RAD),
+        bounds=(low, high),
         method="bounded",
         options={"xatol": 1e-5},
     )
@@ -95,6 +105,13 @@ def solve_pitch(
     where = (
         f"{top.range_m:.0f} m at {top.pitch_rad:.4f} rad ({math.degrees(top.pitch_rad):.2f} deg)"
     )
+    if top.range_m <= 0.0:
+        raise UnreachableRangeError(
+            f"wind_mps: no launch angle flies downrange in a {wind_mps:g} m/s wind under the "
+            f"{wind_model} wind model: the rocket weathercocks back upwind (README, 'Wind models')",
+            top.range_m,
+            top.pitch_rad,
+        )
     if range_m > top.range_m:
         raise UnreachableRangeError(
             f"range_m: {range_m:.0f} m is beyond reach in a {wind_mps:g} m/s wind; "

@@ -29,7 +29,7 @@ from ..responses import (
     SelfTestOut,
     VerifyOut,
 )
-from ..schemas import DevicePushIn, LaunchInputs, VerifyIn
+from ..schemas import DevicePushIn, LaunchInputs, SelfTestIn, VerifyIn
 from ..unit import UnitTracker
 from .deps import DatabaseDep, UnitDep, VehicleDep
 
@@ -222,9 +222,10 @@ async def verify(unit: UnitDep, body: VerifyIn | None = None) -> VerifyOut:
     return VerifyOut(**await unit.run(unit.verify))
 
 
-def _self_test(unit: UnitTracker, vehicle) -> dict[str, Any]:
+def _self_test(unit: UnitTracker, vehicle, wind_model: str) -> dict[str, Any]:
     calibration = derive(
-        LaunchInputs(pitch_rad=DEFAULT_PITCH_RAD, wind_mps=DEFAULT_WIND_MPS), vehicle
+        LaunchInputs(pitch_rad=DEFAULT_PITCH_RAD, wind_mps=DEFAULT_WIND_MPS, wind_model=wind_model),
+        vehicle,
     )
     held = unit.held_push()
     result = unit.changing(
@@ -239,8 +240,12 @@ def _self_test(unit: UnitTracker, vehicle) -> dict[str, Any]:
 
 
 @router.post("/self-test")
-async def self_test(unit: UnitDep, vehicle: VehicleDep) -> SelfTestOut:
+async def self_test(
+    unit: UnitDep, vehicle: VehicleDep, body: SelfTestIn | None = None
+) -> SelfTestOut:
     """The firmware against the model: push the calibration point (gamma0 0.785 rad,
-    10 m/s), stream it, compare. This writes to the unit; the set held before is
-    pushed back afterwards (and stays verified only if the unit then reports its CRC32)."""
-    return SelfTestOut(**await unit.run(_self_test, unit, vehicle))
+    10 m/s, under `wind_model`: the study's when no body is sent), stream it, compare.
+    This writes to the unit; the set held before is pushed back afterwards (and stays
+    verified only if the unit then reports its CRC32)."""
+    model = (body or SelfTestIn()).wind_model
+    return SelfTestOut(**await unit.run(_self_test, unit, vehicle, model))

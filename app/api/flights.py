@@ -29,10 +29,11 @@ async def simulate(body: FlightRequest, vehicle: VehicleDep) -> SimulateOut:
 @router.post("/pitch")
 async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     """gamma0 on the low branch for a range, as `ocsbench pitch --json`."""
+    model = body.effective_reference_wind_model
     solution = await run_in_threadpool(
-        lambda: solve_pitch(body.range_m, body.wind_mps, vehicle, wind_model=body.wind_model)
+        lambda: solve_pitch(body.range_m, body.wind_mps, vehicle, wind_model=model)
     )
-    return pitch_document(solution)
+    return pitch_document(solution, body.wind_model)
 
 
 @router.get("/table2")

@@ -314,7 +314,7 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
 
 
 def run_push(args: argparse.Namespace) -> None:
-    _, values = _block(args)
+    config, values = _block(args)
     with _client(args) as dev:
         dev.hello()
         result = dev.push(values)
@@ -327,6 +327,8 @@ def run_push(args: argparse.Namespace) -> None:
             {
                 "committed": result.committed,
                 "active_crc32": f"0x{result.active_crc32:08X}",
+                "wind_model": config.wind_model,
+                "reference_wind_model": config.effective_reference_wind_model,
                 "readback": [
                     {"name": rb.name, "sent": rb.sent, "read": rb.read, "exact": rb.exact}
                     for rb in result.readback

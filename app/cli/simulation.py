@@ -179,7 +179,7 @@ def run_pitch(args: argparse.Namespace) -> None:
         args.range_m, _wind(args.wind, "--wind"), vehicle_from(args), wind_model=model
     )
     if args.json:
-        print_json(pitch_document(solution))
+        print_json(pitch_document(solution, args.wind_model))
         return
     print(f"pitch      {solution.pitch_rad:.6f} rad ({solution.pitch_deg:.3f} deg), low branch")
     print(f"range      {fmt_m(solution.range_m)} (target {fmt_m(solution.target_range_m)})")

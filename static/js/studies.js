@@ -50,6 +50,9 @@ function describeLaunch(study) {
     (study.range_m != null ? `, solved for ${m(study.range_m, 0)}` : "") +
     `; reference wind ${num(study.reference_wind_mps)} m/s, actual winds σ ${num(d.wind_sigma_mps)} m/s ` +
     `around it; loop period ${num(d.period_s * 1000, 0)} ms` +
+    (study.request.wind_model !== "study" || study.request.reference_wind_model !== "study"
+      ? `; wind model ${study.request.wind_model} (rockets), ${study.request.reference_wind_model} (reference)`
+      : "") +
     (study.config_id != null ? `; configuration #${study.config_id}` : "");
 }
 

@@ -70,8 +70,8 @@ def test_the_wind_models_are_chosen_and_said(capsys):
     assert (table["wind_model"], table["reference_wind_model"]) == ("relative", "relative")
     assert table["rows"][4]["uncorrected_m"] < 11_500  # weathercocked into the headwind
     pitch = run_json(capsys, "pitch", "--range", "11000", "--wind", "10", "--wind-model",
-                     "relative")  # fmt: skip
-    assert pitch["wind_model"] == "relative"
+                     "relative", "--reference-wind-model", "study")  # fmt: skip
+    assert (pitch["wind_model"], pitch["reference_wind_model"]) == ("relative", "study")
 
 
 def test_calibrate_under_the_relative_model_hits_the_published_flight(capsys):

@@ -1,8 +1,10 @@
 import math
 
+import numpy as np
 import pytest
 
 from sim import FlightConfig, UnreachableRangeError, Vehicle, max_range, simulate, solve_pitch
+from sim.pitch import MAX_PITCH_RAD, MIN_PITCH_RAD
 
 
 @pytest.mark.parametrize(("target", "wind"), [(11_000.0, 10.0), (8_000.0, 0.0), (11_900.0, -5.0)])
@@ -49,3 +51,19 @@ def test_range_too_short_is_a_clear_error():
 def test_a_range_outside_the_bounds_is_refused(bad):
     with pytest.raises(ValueError, match=r"range_m: must be in \[100, 100 000\] m"):
         solve_pitch(bad, 10.0)
+
+
+@pytest.mark.parametrize("wind", [-20.0, -10.0, 10.0])
+def test_the_relative_models_maximum_is_the_highest_peak(wind):
+    """Weathercocking bends the range curve (a strong tailwind turns low launches back
+    upwind): the maximum found is the best of a dense scan."""
+    top = max_range(wind, wind_model="relative")
+    base = FlightConfig(wind_mps=wind, wind_model="relative")
+    scan = max(simulate(base.model_copy(update={"pitch_rad": g})).range_m
+               for g in np.linspace(MIN_PITCH_RAD, MAX_PITCH_RAD, 120))  # fmt: skip
+    assert top.range_m >= scan - 0.5
+
+
+def test_a_tailwind_that_turns_every_launch_back_is_said():
+    with pytest.raises(UnreachableRangeError, match="no launch angle flies downrange"):
+        solve_pitch(5_000.0, -30.0, wind_model="relative")

@@ -161,6 +161,12 @@ def test_the_self_test_writes_the_calibration_point_and_restores(client):
     assert data["streamed_crc32"] != crc  # it flew the calibration point
     status = device(client)
     assert status["active_crc32"] == crc and status["verified"] is False  # never verified
+    assert data["reference_wind_model"] == "study"
+    relative = client.post("/api/v1/device/self-test", json={"wind_model": "relative"}).json()
+    assert relative["ok"] is True and relative["reference_wind_model"] == "relative"
+    assert relative["streamed_crc32"] not in (crc, data["streamed_crc32"])
+    bad = client.post("/api/v1/device/self-test", json={"wind_model": "gusty"})
+    assert bad.status_code == 422 and bad.json()["detail"].startswith("wind_model: ")
 
 
 def test_push_preview_lists_the_changes_before_writing(client):
@@ -435,7 +441,9 @@ def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_
     import json
 
     from app.api.device import holds_of
-    from device.spec import PARAMETERS
+    from app.launch import stored_launch
+    from app.main import NEW_INPUTS
+    from device.spec import PARAMETERS, block_crc32
 
     with TestClient(create_app(settings)) as c:
         config = make_config(c)
@@ -445,8 +453,13 @@ def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_
         db.set_config_derived(config["id"], earlier)
         launch = db.get_push(push_id)["launch"]
         launch["derived"] = _as_an_earlier_table(launch["derived"])
-        db._run("UPDATE pushes SET launch = ? WHERE id = ?", (json.dumps(launch), push_id))
-        old_crc = db.get_push(push_id)["crc32"]
+        # the CRC32 the unit of the earlier table had: its 13 values, in their order
+        old_crc = block_crc32([r["value"] for r in launch["derived"]["parameters"]])
+        db._run("UPDATE pushes SET launch = ?, crc32 = ? WHERE id = ?",
+                (json.dumps(launch), old_crc, push_id))  # fmt: skip
+        inputs = db.get_config(config["id"])["inputs"]
+        earlier_inputs = {k: v for k, v in inputs.items() if k not in NEW_INPUTS}
+        db.set_config_inputs(config["id"], earlier_inputs)
     with TestClient(create_app(settings)) as c:  # the server after the update
         stored = c.get(f"/api/v1/configs/{config['id']}").json()
         names = [r["name"] for r in stored["derived"]["parameters"]]
@@ -454,10 +467,18 @@ def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_
         assert stored["derived"]["reference_wind_model"] == "study"
         assert stored["state"] == "void" and "parameter table changed" in stored["void_reason"]
         # The earlier push is history, read as it was: its own rows and CRC, no 500.
-        holds = holds_of(c.app.state.db.get_push(push_id), c.app.state.db)
+        push = c.app.state.db.get_push(push_id)
+        assert stored_launch(**push["launch"]).crc32 == old_crc  # recomputed, not read back
+        holds = holds_of(push, c.app.state.db)
         assert holds.crc32 == f"0x{old_crc:08X}" and holds.reference_wind_model == "study"
         assert "reference_wind_model" not in [r.name for r in holds.parameters]
         assert c.get("/api/v1/device").status_code == 200
+        # Its inputs now state the model it was flown with: a rename is not an edit.
+        assert stored["wind_model"] == "study" and stored["reference_wind_model"] is None
+        revision = stored["revision"]
+        body = {**CONFIG, "name": "battery A renamed"}
+        renamed = c.put(f"/api/v1/configs/{config['id']}", json=body).json()
+        assert renamed["revision"] == revision and renamed["name"] == "battery A renamed"
 
 
 def test_a_relative_configuration_is_pushed_with_its_code_and_verifies(client):

@@ -109,10 +109,16 @@ def test_either_wind_model_is_flown_and_said(client):
     assert (data["wind_model"], data["reference_wind_model"]) == ("relative", "relative")
     pitch = client.post("/api/v1/pitch", json={"range_m": 11_000.0, "wind_mps": 10.0,
                                                 "wind_model": "relative"}).json()  # fmt: skip
-    assert pitch["wind_model"] == "relative"
+    assert (pitch["wind_model"], pitch["reference_wind_model"]) == ("relative", "relative")
     assert pitch["pitch_rad"] == pytest.approx(
         solve_pitch(11_000.0, 10.0, wind_model="relative").pitch_rad
     )
+    # gamma0 is the reference model's: solved under its wind model, both said.
+    body = {"range_m": 11_000.0, "wind_mps": 10.0, "wind_model": "relative",
+            "reference_wind_model": "study"}  # fmt: skip
+    mixed = client.post("/api/v1/pitch", json=body).json()
+    assert (mixed["wind_model"], mixed["reference_wind_model"]) == ("relative", "study")
+    assert mixed["pitch_rad"] == pytest.approx(solve_pitch(11_000.0, 10.0).pitch_rad)
 
 
 @pytest.mark.parametrize(("path", "field"), [("/api/v1/simulate", "wind_model"),
