@@ -1,3 +1,5 @@
+import pytest
+
 from device.spec import PARAMETERS, PROTOCOL_VERSION
 
 BODY = {"name": "battery A", "range_m": 11_000.0, "wind_mps": 12.0, "correction": True}
@@ -136,3 +138,13 @@ def test_a_configuration_saved_under_older_bounds_is_refused_not_a_500(client):
         assert r.status_code == 409, (path, r.text)
         assert "outside today's bounds (pitch_rad: input should be greater" in r.json()["detail"]
         assert r.json()["detail"].endswith("edit and save it")
+
+
+@pytest.mark.parametrize("field", ["wind_mps", "reference_wind_mps", "pitch_rad"])
+def test_a_subnormal_number_is_refused_naming_the_field_not_a_500(client, field):
+    # (schemathesis found it: the bounds took -2.2e-311, the unit's block did not)
+    body = {"name": "tiny", "pitch_rad": 0.7, "wind_mps": 10.0, field: -2.225073858507e-311}
+    r = client.post("/api/v1/configs", json=body)
+    assert r.status_code == 422
+    assert r.json()["detail"] == f"{field}: must be 0 or at least 2.23e-308 in magnitude"
+    assert client.get("/api/v1/configs").json() == []
