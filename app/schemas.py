@@ -275,6 +275,9 @@ class UnitChoiceIn(_Strict):
                     ipaddress.IPv6Address(host[1:-1])
                 except ValueError:
                     raise ValueError(f"{host} is not an IPv6 address") from None
+            elif any(not label or len(label) > 63 for label in host.split(".")):
+                # (schemathesis found "0..06": the resolver's IDNA codec raised a 500)
+                raise ValueError(f"{host!r} is not a host name (an empty or too long label)")
         if ".." in url.removeprefix("socket://").split(":")[0].split("/"):
             raise ValueError("a device path without '..'")
         return url

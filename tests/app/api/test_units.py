@@ -56,6 +56,8 @@ def test_switching_units_voids_the_verification_and_back(client, other_unit):
         ("http://127.0.0.1:80", "should match pattern"),
         ("socket://127.0.0.1:70000", "port must be in 1..65535"),
         ("socket://[:1]:7", "is not an IPv6 address"),  # (found by schemathesis: a 500)
+        ("socket://0..06:250", "is not a host name"),  # (so was this one)
+        ("socket://unit.:80", "is not a host name"),
         ("/dev/serial/by-id/..", "without '..'"),
         ("/dev/watchdog", "should match pattern"),  # opening it reboots the machine
         ("/dev/sda", "should match pattern"),
