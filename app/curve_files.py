@@ -1,0 +1,139 @@
+"""The curve files rocket engineers already have (issue #14): a motor's thrust curve
+as a RASP `.eng` file and a drag curve as Mach,Cd CSV rows. Parsers only: `sim`
+stays free of file formats and receives the numbers.
+
+Every problem is a `CurveFileError` of one line naming the file, the line and what
+is wrong; nothing is half-loaded (a parser returns whole or raises).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+# Points a curve may have. Provisional: the protocol's tables (#14, item 5) will
+# state what the boards' RAM holds; until then the bound is this one.
+MAX_CURVE_POINTS = 64
+MAX_FILE_BYTES = 64 * 1024
+
+
+class CurveFileError(ValueError):
+    """A curve file that cannot be used: one line, with the file and the line."""
+
+
+@dataclass(frozen=True)
+class ThrustCurve:
+    name: str
+    diameter_mm: float  # informational, as the header's other sizes
+    length_mm: float
+    delays: str
+    propellant_mass_kg: float
+    total_mass_kg: float
+    maker: str
+    times_s: tuple[float, ...]  # starts at 0; the last is the burnout
+    thrusts_n: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class DragCurve:
+    mach: tuple[float, ...]  # strictly increasing; one row: a constant
+    drag_coefficient: tuple[float, ...]
+
+
+def _number(text: str) -> float | None:
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
+def _lines(text: str, filename: str, comment: str):
+    """(line number, the line without its comment and spaces) of the lines with content."""
+    if len(text.encode("utf-8")) > MAX_FILE_BYTES:
+        raise CurveFileError(f"{filename}: larger than {MAX_FILE_BYTES // 1024} KB")
+    for number, line in enumerate(text.splitlines(), start=1):
+        content = line.split(comment, 1)[0].strip()
+        if content:
+            yield number, content
+
+
+def parse_eng(text: str, filename: str) -> ThrustCurve:
+    """A RASP .eng motor: `;` comments, one header of seven fields, then time/thrust
+    pairs (times strictly increasing, thrust >= 0; (0, 0) prepended when the first time
+    is after 0)."""
+    header = None
+    points: list[tuple[float, float]] = []
+    for number, content in _lines(text, filename, ";"):
+        where = f"{filename}: line {number}"
+        fields = content.split()
+        if _number(fields[0]) is None:  # a header: its name is not a number
+            if header is not None:
+                raise CurveFileError(f"{where}: a second motor's header (one motor a file)")
+            if len(fields) != 7:
+                raise CurveFileError(f"{where}: the header needs 7 fields (name, diameter mm, "
+                                     f"length mm, delays, propellant kg, total kg, maker), "
+                                     f"got {len(fields)}")  # fmt: skip
+            sizes = [_number(fields[i]) for i in (1, 2, 4, 5)]
+            if any(v is None or v <= 0 for v in sizes):
+                raise CurveFileError(f"{where}: diameter, length and the two masses must be "
+                                     "numbers > 0")  # fmt: skip
+            header = (fields[0], *sizes[:2], fields[3], *sizes[2:], fields[6])
+            continue
+        if header is None:
+            raise CurveFileError(f"{where}: a data point before the motor's header")
+        values = [_number(f) for f in fields]
+        if len(values) != 2 or None in values:
+            raise CurveFileError(f"{where}: expected a time and a thrust, got {content!r}")
+        t, thrust = values
+        if t < 0 or thrust < 0:
+            raise CurveFileError(f"{where}: time and thrust must be >= 0, got {t:g} s, "
+                                 f"{thrust:g} N")  # fmt: skip
+        if points and t <= points[-1][0]:
+            raise CurveFileError(f"{where}: time {t:g} s is not after {points[-1][0]:g} s")
+        points.append((t, thrust))
+    if header is None:
+        raise CurveFileError(f"{filename}: no motor header (name diameter length delays "
+                             "propellant-kg total-kg maker)")  # fmt: skip
+    if not points:
+        raise CurveFileError(f"{filename}: the curve is empty (no time/thrust points)")
+    if points[0][0] > 0.0:
+        points.insert(0, (0.0, 0.0))
+    if len(points) > MAX_CURVE_POINTS:
+        raise CurveFileError(f"{filename}: {len(points)} points, more than the "
+                             f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
+    if len(points) < 2 or all(thrust == 0.0 for _, thrust in points):
+        raise CurveFileError(f"{filename}: the curve gives no impulse")
+    name, diameter, length, delays, propellant, total, maker = header
+    if propellant >= total:
+        raise CurveFileError(f"{filename}: the propellant ({propellant:g} kg) must be less "
+                             f"than the motor's total mass ({total:g} kg)")  # fmt: skip
+    times, thrusts = zip(*points, strict=True)
+    return ThrustCurve(name, diameter, length, delays, propellant, total, maker, times, thrusts)
+
+
+def parse_drag_csv(text: str, filename: str) -> DragCurve:
+    """Mach,Cd rows: `#` comments, a header when the first line is not two numbers,
+    Mach strictly increasing, Cd >= 0."""
+    rows: list[tuple[float, float]] = []
+    for index, (number, content) in enumerate(_lines(text, filename, "#")):
+        where = f"{filename}: line {number}"
+        fields = [f.strip() for f in content.split(",")]
+        values = [_number(f) for f in fields]
+        if len(values) != 2 or None in values:
+            if index == 0:
+                continue  # the header
+            raise CurveFileError(f"{where}: expected Mach,Cd, got {content!r}")
+        mach, cd = values
+        if mach < 0 or cd < 0:
+            raise CurveFileError(f"{where}: Mach and Cd must be >= 0, got {mach:g}, {cd:g}")
+        if rows and mach <= rows[-1][0]:
+            raise CurveFileError(f"{where}: Mach {mach:g} is not above {rows[-1][0]:g}")
+        rows.append((mach, cd))
+    if not rows:
+        raise CurveFileError(f"{filename}: the curve is empty (no Mach,Cd rows)")
+    if len(rows) > MAX_CURVE_POINTS:
+        raise CurveFileError(f"{filename}: {len(rows)} rows, more than the "
+                             f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
+    mach, cd = zip(*rows, strict=True)
+    return DragCurve(mach, cd)
