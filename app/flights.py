@@ -105,8 +105,7 @@ def table2_document(
     return {
         "reference_wind_mps": TABLE2_REFERENCE_WIND_MPS,
         "pitch_rad": TABLE2_PITCH_RAD,
-        "wind_model": base.wind_model,
-        "reference_wind_model": base.effective_reference_wind_model,
+        **base.wind_models(),
         "drag_coefficient": vehicle.drag_coefficient,
         "rows": [
             {
@@ -154,8 +153,7 @@ def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
         "pitch_deg": math.degrees(config.pitch_rad),
         "wind_mps": config.wind_mps,
         "reference_wind_mps": config.effective_reference_wind_mps,
-        "wind_model": config.wind_model,
-        "reference_wind_model": config.effective_reference_wind_model,
+        **config.wind_models(),
         "correction": True,
         "drag_coefficient": config.vehicle.drag_coefficient,
         "lift_slope_per_rad": config.vehicle.lift_slope_per_rad,

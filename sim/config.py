@@ -59,6 +59,13 @@ class FlightConfig(BaseModel):
     def effective_reference_wind_model(self) -> WindModel:
         return self.reference_wind_model or self.wind_model
 
+    def wind_models(self) -> dict[str, WindModel]:
+        """Both wind models as every answer names them (the RM's resolved)."""
+        return {
+            "wind_model": self.wind_model,
+            "reference_wind_model": self.effective_reference_wind_model,
+        }
+
     def reference(self) -> FlightConfig:
         """The reference model's own flight: same vehicle and pitch, reference wind and
         the RM's wind model, no loop."""

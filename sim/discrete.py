@@ -80,6 +80,9 @@ class SampledLoop:
         self._drag, self._lift = area * v.drag_coefficient, area * v.lift_slope_per_rad
         self._relative = config.wind_model == "relative"
         self._gain = config.loop.gain_rad_per_m if config.correction else 0.0
+        # Built once: the loop law (0 gain when not engaged) and the motor's two pieces.
+        self._commanded = config.loop.command_law(self._gain)
+        self._motors = {burning: v.motor(burning) for burning in (True, False)}
         n = len(self.wind)
         self._one = n == 1
         self._lib = _FLOATS if self._one else _ARRAYS
@@ -125,13 +128,14 @@ class SampledLoop:
         k4 = self._rates(t + h, _axpy(s, h, k3), alpha_at(h), motor)
         return [si + h / 6 * (a + 2 * (b + c) + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4)]
 
-    def command(self, f_m: float):
+    def command(self, f_m: float, components: list | None = None):
         """The fin command from the sensors now and the reference f_m now. The distance
-        the unit sensed is kept as `sensed_f` (what a recorder shows as f)."""
+        the unit sensed is kept as `sensed_f` (what a recorder shows as f).
+        `components`: the state's [v, gamma, x, y] when the caller has them."""
         st = self.state
         # The speed sensor integrated by the unit gives the true x plus its error.
         if self.sensors is None:
-            x, y = self._components(st)[2:]
+            x, y = (components or self._components(st))[2:]
             # sqrt of the squares, not hypot: math's and numpy's hypot differ in the
             # last bit, their square roots do not.
             sensed = self._lib.sqrt(x * x + y * y)
@@ -141,7 +145,7 @@ class SampledLoop:
             sensed = np.hypot(x_unit, self.sensors.altitude(st.y))
             sensed = float(sensed[0]) if self._one else sensed
         self.sensed_f[:] = sensed
-        return self.config.loop.commanded_alpha(sensed - f_m, self._gain)
+        return self._commanded(sensed - f_m)
 
     def _components(self, st: LoopState) -> list:
         if self._one:
@@ -151,24 +155,24 @@ class SampledLoop:
     def step(self, f_m: float) -> LoopState:
         """Close the loop on f_m (the reference at this sample), fly one period."""
         st, h = self.state, self.period_s
-        u = self.command(f_m)
+        s0 = self._components(st)
+        u = self.command(f_m, s0)
         alpha0 = float(st.alpha[0]) if self._one else st.alpha.copy()
         lag = self.config.loop.lag_response
 
         def alpha_at(dt):  # the lag's exact response to the held command
             return lag(alpha0, u, dt)
 
-        s0 = self._components(st)
         self._steps += 1
-        veh = self.config.vehicle
-        t0, tb = st.t, veh.burn_time_s
+        motors = self._motors
+        t0, tb = st.t, self.config.vehicle.burn_time_s
         t1 = self._steps * h  # counted, not accumulated: sample n is at exactly n * h
         if t0 < tb < t1:
-            mid = self._rk4(t0, tb - t0, s0, alpha_at, veh.motor(True))
+            mid = self._rk4(t0, tb - t0, s0, alpha_at, motors[True])
             shift = tb - t0
-            s1 = self._rk4(tb, t1 - tb, mid, lambda dt: alpha_at(shift + dt), veh.motor(False))
+            s1 = self._rk4(tb, t1 - tb, mid, lambda dt: alpha_at(shift + dt), motors[False])
         else:
-            s1 = self._rk4(t0, h, s0, alpha_at, veh.motor(t1 <= tb))
+            s1 = self._rk4(t0, h, s0, alpha_at, motors[t1 <= tb])
         alpha1 = alpha_at(h)
         flying = ~st.landed
         down = flying & (np.asarray(s1[3]) < 0.0)

@@ -85,8 +85,7 @@ async def start(
         "pitch_rad": launch.pitch_rad,
         "range_m": launch.target_range_m,
         "reference_wind_mps": reference_wind,
-        "wind_model": flight.wind_model,
-        "reference_wind_model": flight.effective_reference_wind_model,
+        **flight.wind_models(),
         "dispersion": body.dispersion.model_dump(),
     }
     study_id = request.app.state.studies.start(flight, body.dispersion, record)

@@ -327,8 +327,7 @@ def run_push(args: argparse.Namespace) -> None:
             {
                 "committed": result.committed,
                 "active_crc32": f"0x{result.active_crc32:08X}",
-                "wind_model": config.wind_model,
-                "reference_wind_model": config.effective_reference_wind_model,
+                **config.wind_models(),
                 "readback": [
                     {"name": rb.name, "sent": rb.sent, "read": rb.read, "exact": rb.exact}
                     for rb in result.readback

@@ -99,8 +99,7 @@ def run_hil(args: argparse.Namespace) -> None:
         else:
             result = fly_lockstep(client, config, winds, period, link=link)
     open_loop = uncorrected(config, winds, period)
-    models = {"wind_model": config.wind_model,
-              "reference_wind_model": config.effective_reference_wind_model}  # fmt: skip
+    models = config.wind_models()
     if args.sweep:
         document = {
             "reference_wind_mps": reference,

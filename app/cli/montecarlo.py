@@ -126,9 +126,8 @@ def run(args: argparse.Namespace) -> None:
     if args.plot:
         plot_montecarlo(result, args.plot)
     if args.json:
-        models = {"wind_model": config.wind_model,
-                  "reference_wind_model": config.effective_reference_wind_model}  # fmt: skip
-        print_json({"dispersion": dispersion.model_dump(), **models, **asdict(result)})
+        print_json({"dispersion": dispersion.model_dump(), **config.wind_models(),
+                    **asdict(result)})  # fmt: skip
         return
     print(f"{result.flights:,} flights, target (reference) {result.target_range_m:,.1f} m, "
           f"wind {args.reference_wind:g} ± {args.wind_sigma:g} m/s (1σ); wind model "
