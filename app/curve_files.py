@@ -11,10 +11,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-# Points a curve may have. Provisional: the protocol's tables (#14, item 5) will
-# state what the boards' RAM holds; until then the bound is this one.
-MAX_CURVE_POINTS = 64
-MAX_FILE_BYTES = 64 * 1024
+from pydantic import ValidationError
+
+from sim import DragCurve, ThrustCurve
+from sim import bounds as b
+from sim.bounds import MAX_CURVE_POINTS
+
+from .errors import describe_validation_error
+
+MAX_FILE_BYTES = 64 * 1024  # a 64-point curve with comments is a few KB
 
 
 class CurveFileError(ValueError):
@@ -22,7 +27,9 @@ class CurveFileError(ValueError):
 
 
 @dataclass(frozen=True)
-class ThrustCurve:
+class EngMotor:
+    """A RASP file: its header and the curve (from t = 0; the last time the burnout)."""
+
     name: str
     diameter_mm: float  # informational, as the header's other sizes
     length_mm: float
@@ -30,14 +37,15 @@ class ThrustCurve:
     propellant_mass_kg: float
     total_mass_kg: float
     maker: str
-    times_s: tuple[float, ...]  # starts at 0; the last is the burnout
-    thrusts_n: tuple[float, ...]
+    curve: ThrustCurve
 
 
-@dataclass(frozen=True)
-class DragCurve:
-    mach: tuple[float, ...]  # strictly increasing; one row: a constant
-    drag_coefficient: tuple[float, ...]
+def _validated(model, filename: str, **fields):
+    """sim's own checks of a curve (its bounds), as the file's one-line error."""
+    try:
+        return model(**fields)
+    except ValidationError as exc:
+        raise CurveFileError(describe_validation_error(exc, prefix=filename)) from None
 
 
 def _number(text: str) -> float | None:
@@ -58,7 +66,7 @@ def _lines(text: str, filename: str, comment: str):
             yield number, content
 
 
-def parse_eng(text: str, filename: str) -> ThrustCurve:
+def parse_eng(text: str, filename: str) -> EngMotor:
     """A RASP .eng motor: `;` comments, one header of seven fields, then time/thrust
     pairs (times strictly increasing, thrust >= 0; (0, 0) prepended when the first time
     is after 0)."""
@@ -89,6 +97,10 @@ def parse_eng(text: str, filename: str) -> ThrustCurve:
         if t < 0 or thrust < 0:
             raise CurveFileError(f"{where}: time and thrust must be >= 0, got {t:g} s, "
                                  f"{thrust:g} N")  # fmt: skip
+        if t > b.BURN_TIME_S.high or thrust > b.THRUST_N.high:
+            raise CurveFileError(f"{where}: {t:g} s, {thrust:g} N is beyond a motor: time at "
+                                 f"most {b.BURN_TIME_S.high:g} s, thrust at most "
+                                 f"{b.THRUST_N.high:g} N")  # fmt: skip
         if points and t <= points[-1][0]:
             raise CurveFileError(f"{where}: time {t:g} s is not after {points[-1][0]:g} s")
         points.append((t, thrust))
@@ -109,7 +121,8 @@ def parse_eng(text: str, filename: str) -> ThrustCurve:
         raise CurveFileError(f"{filename}: the propellant ({propellant:g} kg) must be less "
                              f"than the motor's total mass ({total:g} kg)")  # fmt: skip
     times, thrusts = zip(*points, strict=True)
-    return ThrustCurve(name, diameter, length, delays, propellant, total, maker, times, thrusts)
+    curve = _validated(ThrustCurve, filename, times_s=times, thrusts_n=thrusts)
+    return EngMotor(name, diameter, length, delays, propellant, total, maker, curve)
 
 
 def parse_drag_csv(text: str, filename: str) -> DragCurve:
@@ -127,6 +140,9 @@ def parse_drag_csv(text: str, filename: str) -> DragCurve:
         mach, cd = values
         if mach < 0 or cd < 0:
             raise CurveFileError(f"{where}: Mach and Cd must be >= 0, got {mach:g}, {cd:g}")
+        if not (b.CURVE_MACH.accepts(mach) and b.CURVE_CD.accepts(cd)):
+            allowed = f"Mach {b.CURVE_MACH.allowed()}, Cd {b.CURVE_CD.allowed()}"
+            raise CurveFileError(f"{where}: Mach {mach:g}, Cd {cd:g}: allowed {allowed}")
         if rows and mach <= rows[-1][0]:
             raise CurveFileError(f"{where}: Mach {mach:g} is not above {rows[-1][0]:g}")
         rows.append((mach, cd))
@@ -136,4 +152,4 @@ def parse_drag_csv(text: str, filename: str) -> DragCurve:
         raise CurveFileError(f"{filename}: {len(rows)} rows, more than the "
                              f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
     mach, cd = zip(*rows, strict=True)
-    return DragCurve(mach, cd)
+    return _validated(DragCurve, filename, mach=mach, drag_coefficients=cd)

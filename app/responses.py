@@ -83,7 +83,7 @@ class FlightSummary(BaseModel):
     wind_model: WindModel = Field("study", description="the rocket's (runs stored before: study)")
     reference_wind_model: WindModel = Field("study", description="the reference model's")
     correction: bool
-    drag_coefficient: float
+    drag_coefficient: float | None = Field(description="Cx; null with a drag curve")
     lift_slope_per_rad: float
     loop: CorrectionLoop
     steps: int | None = Field(None, description="integrator steps (simulated runs)")
@@ -122,7 +122,7 @@ class Table2Out(BaseModel):
     pitch_rad: float
     wind_model: WindModel
     reference_wind_model: WindModel
-    drag_coefficient: float
+    drag_coefficient: float | None = Field(description="Cx; null with a drag curve")
     rows: list[Table2Row]
 
 

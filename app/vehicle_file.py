@@ -1,4 +1,10 @@
-"""Vehicle files: TOML with the fields of `sim.Vehicle` at the top level."""
+"""Vehicle files: TOML with the fields of `sim.Vehicle` at the top level.
+
+`thrust_curve` and `drag_curve` name curve files (a RASP .eng motor, Mach,Cd CSV)
+by a path relative to the TOML file, or hold the numbers as an inline table (what
+`ocsbench vehicle` writes). The .eng file's propellant mass must agree with the
+vehicle's `fuel_mass_kg` within 0.5 %.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +16,58 @@ from pydantic import ValidationError
 
 from sim import Vehicle
 
+from .curve_files import MAX_FILE_BYTES, CurveFileError, parse_drag_csv, parse_eng
 from .errors import InputError, describe_validation_error
+
+PROPELLANT_AGREEMENT = 0.005  # the .eng's propellant mass against fuel_mass_kg
+
+
+def _read_text(path: Path, what: str) -> str:
+    try:
+        with path.open("rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        raise InputError(f"{what}: no such file: {path}") from None
+    except OSError as exc:
+        raise InputError(f"{what}: cannot read {path}: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise InputError(f"{what}: {path} is larger than {MAX_FILE_BYTES // 1024} KB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{what}: {path} is not UTF-8 text") from None
+
+
+def propellant_problem(eng_propellant_kg: float, fuel_mass_kg: float, eng_name: str) -> str | None:
+    """The 0.5 % rule between a motor file and the vehicle, as one line naming both."""
+    if abs(eng_propellant_kg - fuel_mass_kg) <= PROPELLANT_AGREEMENT * fuel_mass_kg:
+        return None
+    return (f"{eng_name}: the propellant mass {eng_propellant_kg:g} kg disagrees with the "
+            f"vehicle's fuel_mass_kg {fuel_mass_kg:g} kg (more than "
+            f"{PROPELLANT_AGREEMENT:.1%} apart)")  # fmt: skip
+
+
+def _curves_from_files(data: dict, base: Path, toml: Path) -> dict:
+    """The curve fields that name files, replaced by the curves those files hold."""
+    data = dict(data)
+    for field, parse in (("thrust_curve", parse_eng), ("drag_curve", parse_drag_csv)):
+        name = data.get(field)
+        if not isinstance(name, str):
+            continue  # absent, or an inline table sim validates
+        path = base / name
+        try:
+            parsed = parse(_read_text(path, f"{toml}: {field}"), str(path))
+        except CurveFileError as exc:
+            raise InputError(str(exc)) from None
+        if field == "thrust_curve":
+            fuel = data.get("fuel_mass_kg", Vehicle.model_fields["fuel_mass_kg"].default)
+            if isinstance(fuel, int | float) and (
+                problem := propellant_problem(parsed.propellant_mass_kg, fuel, str(path))
+            ):
+                raise InputError(problem)
+            parsed = parsed.curve
+        data[field] = parsed
+    return data
 
 
 def load_vehicle(path: str | Path) -> Vehicle:
@@ -24,6 +81,7 @@ def load_vehicle(path: str | Path) -> Vehicle:
         raise InputError(f"--vehicle: cannot read {path}: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"--vehicle: {path} is not valid TOML: {exc}") from None
+    data = _curves_from_files(data, path.parent, path)
     try:
         return Vehicle.model_validate(data)
     except ValidationError as exc:
@@ -37,6 +95,13 @@ def vehicle_toml(vehicle: Vehicle) -> str:
         if field.description:
             lines.append(f"# {name}: {field.description}")
         value = getattr(vehicle, name)
+        if value is None:
+            continue  # a constant a curve replaces (TOML has no null)
+        if hasattr(value, "model_dump"):  # a curve, as an inline table of its numbers
+            parts = [f"{key} = [{', '.join(repr(float(v)) for v in values)}]"
+                     for key, values in value.model_dump().items()]  # fmt: skip
+            lines.append(f"{name} = {{ {', '.join(parts)} }}")
+            continue
         if isinstance(value, tuple):
             text = "[" + ", ".join(repr(float(v)) for v in value) + "]"
         elif isinstance(value, str):

@@ -23,7 +23,13 @@ def parameters_for(
 
     The device receives every constant from here; it copies none.
     """
-    vehicle = config.reference().vehicle  # the one the RM flies
+    reference = config.reference()
+    vehicle = reference.vehicle  # the one the RM flies
+    for curve in ("thrust_curve", "drag_curve"):
+        if getattr(vehicle, curve) is not None:
+            raise ValueError(f"{curve}: this unit's parameter table has no curve tables yet; "
+                             "a vehicle with curves flies on the host only")  # fmt: skip
+    burning = reference.motor().pieces[0]  # at the flight's charge temperature
     if analog_span_m is None:
         analog_span_m = span_for(config)
     values = {
@@ -35,8 +41,8 @@ def parameters_for(
         "analog_span_m": analog_span_m,
         "mass_kg": vehicle.mass_kg,
         "fuel_mass_kg": vehicle.fuel_mass_kg,
-        "burn_time_s": vehicle.burn_time_s,
-        "thrust_n": vehicle.thrust_n,
+        "burn_time_s": burning.end_s,
+        "thrust_n": burning.thrust_n,
         "caliber_m": vehicle.caliber_m,
         "launch_speed_mps": vehicle.launch_speed_mps,
         "drag_coefficient": vehicle.drag_coefficient,

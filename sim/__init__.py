@@ -16,6 +16,7 @@ from .calibration import CALIBRATION_RANGE_M, Calibration, calibrate_drag
 from .config import FlightConfig, Tolerance
 from .correction import CorrectionLoop
 from .flight import FlightResult, fly_reference, simulate
+from .motor import DragCurve, Motor, ThrustCurve
 from .pitch import MaxRange, PitchSolution, UnreachableRangeError, max_range, solve_pitch
 from .reference import ReferenceTrajectory
 from .sensors import AltitudeSensor, IdealAltitudeSensor, IdealSpeedSensor, SpeedSensor
@@ -40,17 +41,20 @@ __all__ = [
     "AltitudeSensor",
     "Calibration",
     "CorrectionLoop",
+    "DragCurve",
     "FlightConfig",
     "FlightResult",
     "IdealAltitudeSensor",
     "IdealSpeedSensor",
     "IntegrationError",
     "MaxRange",
+    "Motor",
     "PitchSolution",
     "ReferenceTrajectory",
     "SpeedSensor",
     "SweepRow",
     "Table2Row",
+    "ThrustCurve",
     "TimeSeries",
     "Tolerance",
     "UnreachableRangeError",

@@ -7,8 +7,8 @@ Two systems, both closures over plain floats:
 - `closed_loop_rates`: the rocket, its sensor integrator and the fin lag, fed by
   the reference model's signal f_m(t) -> [V, gamma, x, y, x_sensed, alpha].
 
-Each is built per smooth piece of the flight (burning or not), so no
-right-hand side contains a discontinuity in time.
+Each is built per smooth piece of the flight (a `MotorPiece`: a segment of the
+thrust curve, or the coast), so no right-hand side contains a kink in time.
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ from collections.abc import Callable
 from math import cos, hypot, sin
 
 from ._equations import path_rates
-from .atmosphere import density
+from .atmosphere import density, speed_of_sound
 from .correction import CorrectionLoop
+from .motor import MotorPiece
 from .sensors import AltitudeSensor, IdealAltitudeSensor, IdealSpeedSensor, SpeedSensor
 from .vehicle import Vehicle
 
@@ -30,17 +31,24 @@ BALLISTIC_SIZE = 4
 CLOSED_LOOP_SIZE = 6
 
 
-def ballistic_rates(vehicle: Vehicle, wind_mps: float, burning: bool,
+def _thrust_law(piece: MotorPiece) -> Callable[[float], float]:
+    if piece.steady:  # the study's motor and the coast: no call per evaluation
+        thrust = piece.thrust_n
+        return lambda t: thrust
+    return piece.thrust
+
+
+def ballistic_rates(vehicle: Vehicle, wind_mps: float, piece: MotorPiece,
                     relative: bool = False) -> Rates:  # fmt: skip
-    drag_area = vehicle.reference_area_m2 * vehicle.drag_coefficient
-    motor = vehicle.motor(burning)
-    thrust, mass = motor.thrust_n, motor.mass
+    drag_area, table = vehicle.drag_area_m2, vehicle.drag_table()
+    thrust, mass = _thrust_law(piece), piece.mass
 
     def rates(t: float, s: list[float]) -> list[float]:
         v, gamma, _, y = s
         cg, sg = cos(gamma), sin(gamma)
-        dv, dgamma = path_rates(relative, v, cg, sg, density(y), wind_mps, thrust, mass(t),
-                                drag_area, 0.0)  # fmt: skip
+        sound = None if table is None else speed_of_sound(y)
+        dv, dgamma = path_rates(relative, v, cg, sg, density(y), wind_mps, thrust(t), mass(t),
+                                drag_area, 0.0, drag_table=table, sound=sound)  # fmt: skip
         return [dv, dgamma, v * cg, v * sg]
 
     return rates
@@ -54,15 +62,14 @@ def closed_loop_rates(
     reference_f_m: Callable[[float], float],
     speed_sensor: SpeedSensor,
     altitude_sensor: AltitudeSensor,
-    burning: bool,
+    piece: MotorPiece,
     relative: bool = False,
 ) -> Rates:
     """Rocket + sensors + fin lag. `engaged=False` keeps alpha at 0: an
     uncorrected flight that still records what the loop would see."""
-    area = vehicle.reference_area_m2
-    drag_area, lift_area = area * vehicle.drag_coefficient, area * vehicle.lift_slope_per_rad
-    motor = vehicle.motor(burning)
-    thrust, mass = motor.thrust_n, motor.mass
+    drag_area, table = vehicle.drag_area_m2, vehicle.drag_table()
+    lift_area = vehicle.reference_area_m2 * vehicle.lift_slope_per_rad
+    thrust, mass = _thrust_law(piece), piece.mass
     alpha_rate = loop.rate_law()
     measure_speed = speed_sensor.measure
     measure_altitude = altitude_sensor.measure
@@ -73,8 +80,10 @@ def closed_loop_rates(
     def rates(t: float, s: list[float]) -> list[float]:
         v, gamma, _, y, x_sensed, alpha = s
         cg, sg = cos(gamma), sin(gamma)
-        dv, dgamma = path_rates(relative, v, cg, sg, density(y), wind_mps, thrust, mass(t),
-                                drag_area, lift_area, alpha, cos(alpha), sin(alpha))  # fmt: skip
+        sound = None if table is None else speed_of_sound(y)
+        dv, dgamma = path_rates(relative, v, cg, sg, density(y), wind_mps, thrust(t), mass(t),
+                                drag_area, lift_area, alpha, cos(alpha), sin(alpha),
+                                drag_table=table, sound=sound)  # fmt: skip
         vx = v * cg
         if engaged:
             y_seen = y if ideal_altitude else measure_altitude(t, y)

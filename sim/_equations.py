@@ -39,13 +39,15 @@ _TINY_SQUARED_SPEED = 1e-300
 
 
 def path_rates(relative, v, cg, sg, rho, wind, thrust, mass, drag_area, lift_area, alpha=None,
-               ca=None, sa=None, sqrt=math.sqrt):  # fmt: skip
+               ca=None, sa=None, sqrt=math.sqrt, drag_table=None, sound=None):  # fmt: skip
     """(dV/dt, dgamma/dt) for speed v, path angle gamma (cg, sg: its cosine and sine),
     air density rho, range wind `wind` (> 0 headwind), thrust, mass, S*Cx and S*C_La.
     `alpha` None: alpha = 0 (an uncorrected flight, no fin terms); otherwise ca and sa
     are its cosine and sine. Floats or numpy arrays of one shape, mixed freely; `sqrt`
     of the same library (math's and numpy's are both correctly rounded, so one flight
-    on floats and the same flight in a batch agree to the bit)."""
+    on floats and the same flight in a batch agree to the bit).
+    `drag_table`: S*Cd as a function of the Mach number |Va| / `sound` (the speed of
+    sound at the rocket's altitude), in place of the constant drag_area."""
     if relative:
         ax = v * cg + wind  # the air-relative velocity
         ay = v * sg
@@ -54,6 +56,8 @@ def path_rates(relative, v, cg, sg, rho, wind, thrust, mass, drag_area, lift_are
         speed = sqrt(squared + _TINY_SQUARED_SPEED)
         ce = (ax * cg + ay * sg) / speed  # its direction in the path frame
         se = (ay * cg - ax * sg) / speed
+        if drag_table is not None:
+            drag_area = drag_table(speed / sound)
         drag = q * drag_area
         if alpha is None:
             net = thrust - drag  # both along va
@@ -65,6 +69,8 @@ def path_rates(relative, v, cg, sg, rho, wind, thrust, mass, drag_area, lift_are
     else:
         va = v + wind * cg  # air speed along the path
         q = 0.5 * rho * va * abs(va)  # signed: a fast tailwind pushes
+        if drag_table is not None:
+            drag_area = drag_table(abs(va) / sound)
         if alpha is None:
             return (thrust - q * drag_area) / mass - G0 * sg, -G0 * cg / v
         along = thrust * ca - q * drag_area

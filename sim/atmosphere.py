@@ -15,6 +15,7 @@ import numpy as np
 
 G0 = 9.80665  # standard gravity, m/s^2
 R_AIR = 287.05287  # specific gas constant of dry air, J/(kg K)
+GAMMA_AIR = 1.4  # ratio of specific heats of dry air: the speed of sound
 T0 = 288.15  # sea-level temperature, K
 P0 = 101_325.0  # sea-level pressure, Pa
 RHO0 = P0 / (R_AIR * T0)  # sea-level density, kg/m^3 (1.225)
@@ -39,6 +40,23 @@ def temperature(altitude_m: float) -> float:
     if altitude_m < H_STRATOSPHERE:
         return T_TROPOPAUSE
     return T_TROPOPAUSE + LAPSE_STRATOSPHERE * (altitude_m - H_STRATOSPHERE)
+
+
+def temperature_array(altitude_m: np.ndarray) -> np.ndarray:
+    """`temperature` for an array of altitudes (the same arithmetic, layer by layer)."""
+    t = T0 + LAPSE_TROPOSPHERE * altitude_m
+    t = np.where(altitude_m < H_TROPOPAUSE, t, T_TROPOPAUSE)
+    high = T_TROPOPAUSE + LAPSE_STRATOSPHERE * (altitude_m - H_STRATOSPHERE)
+    return np.where(altitude_m < H_STRATOSPHERE, t, high)
+
+
+def speed_of_sound(altitude_m: float) -> float:
+    """a = sqrt(gamma R T) in m/s: the Mach number's denominator."""
+    return math.sqrt(GAMMA_AIR * R_AIR * temperature(altitude_m))
+
+
+def speed_of_sound_array(altitude_m: np.ndarray) -> np.ndarray:
+    return np.sqrt(GAMMA_AIR * R_AIR * temperature_array(altitude_m))
 
 
 def pressure(altitude_m: float) -> float:

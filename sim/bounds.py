@@ -147,23 +147,50 @@ DRAG_COEFFICIENT = Bound(
 LIFT_SLOPE_PER_RAD = Bound(
     0.0, 50.0, "1/rad", "C_L_alpha on the caliber area: finned rockets have about 2 to 20"
 )
+DRAG_FORM_FACTOR = Bound(
+    0.1,
+    10.0,
+    "",
+    "scales a drag curve (what `calibrate` fits): a curve 10 times off is another rocket's",
+)
+CHARGE_TEMPERATURE_C = Bound(
+    -60.0,
+    80.0,
+    "°C",
+    "the propellant's temperature at launch: motors are qualified for "
+    "about -40 to +50 °C; a grain in the sun or at an arctic site goes beyond",
+)
+CHARGE_TEMPERATURE_COEFFICIENT_PER_K = Bound(
+    0.0,
+    0.01,
+    "1/K",
+    "the motor's speed-up per kelvin: solid propellants burn 0.1 to 0.5 %/K faster when warm",
+)
+# The burn-rate factor s = 1 + c (T_c - T_ref) a flight may have (a cross-field rule).
+CHARGE_SCALE = Bound(0.5, 1.5, "", "the motor's burn-rate factor s = 1 + c (T_c - T_ref)")
+
+# Curves (thrust against time, Cd against Mach). The unit holds each in a table of
+# MAX_CURVE_POINTS points (device.spec states what that costs in RAM).
+MAX_CURVE_POINTS = 64
+CURVE_MACH = Bound(0.0, 10.0, "", "Mach of a drag curve's row: unguided rockets fly below 5")
+CURVE_CD = Bound(0.0, DRAG_COEFFICIENT.high, "", "Cd of a drag curve's row")
 
 # Cross-field rules of the vehicle (the unit checks them at COMMIT too).
 MAX_PROPELLANT_FRACTION = 0.9  # no solid-motor rocket burns more than 90 % of its mass
 MAX_IDEAL_DELTA_V_MPS = 2_000.0  # unguided rockets of the class reach 0.7-1.5 km/s
 
 
-def ideal_delta_v_mps(mass_kg: float, fuel_mass_kg: float, thrust_n: float, burn_s: float) -> float:
+def ideal_delta_v_mps(mass_kg: float, fuel_mass_kg: float, impulse: float) -> float:
     """The rocket equation's speed gain with no drag or gravity: I/m_p * ln(m0/m1),
     and I/m0 as the propellant mass goes to 0 (the firmware computes the same)."""
-    impulse = thrust_n * burn_s
     if fuel_mass_kg <= 0:
         return impulse / mass_kg
     return impulse / fuel_mass_kg * math.log(mass_kg / (mass_kg - fuel_mass_kg))
 
 
-def vehicle_problem(mass_kg: float, fuel_mass_kg: float, thrust_n: float, burn_s: float):
-    """The cross-field rule a vehicle breaks, as one line naming the field; None if none."""
+def vehicle_problem(mass_kg: float, fuel_mass_kg: float, impulse: float, impulse_field="thrust_n"):
+    """The cross-field rule a vehicle breaks, as one line naming the field; None if none.
+    `impulse`: the motor's total impulse (thrust x burn time for a constant motor)."""
     if not fuel_mass_kg < mass_kg:
         return f"fuel_mass_kg: must be less than mass_kg ({mass_kg:g} kg), got {fuel_mass_kg:g}"
     if fuel_mass_kg > MAX_PROPELLANT_FRACTION * mass_kg:
@@ -171,12 +198,32 @@ def vehicle_problem(mass_kg: float, fuel_mass_kg: float, thrust_n: float, burn_s
             f"fuel_mass_kg: at most {MAX_PROPELLANT_FRACTION:.0%} of mass_kg "
             f"({MAX_PROPELLANT_FRACTION * mass_kg:g} kg), got {fuel_mass_kg:g}"
         )
-    dv = ideal_delta_v_mps(mass_kg, fuel_mass_kg, thrust_n, burn_s)
+    dv = ideal_delta_v_mps(mass_kg, fuel_mass_kg, impulse)
     if dv > MAX_IDEAL_DELTA_V_MPS:
         return (
-            f"thrust_n: thrust x burn time gives an ideal speed gain of {dv:,.0f} m/s; "
+            f"{impulse_field}: the motor's impulse gives an ideal speed gain of {dv:,.0f} m/s; "
             f"at most {MAX_IDEAL_DELTA_V_MPS:,.0f} m/s for an unguided rocket"
         )
+    return None
+
+
+def curve_problem(x_name, xs, y_name, ys, y_bound: Bound, *, argument: Bound | None = None,
+                  first: float | None = None, minimum_points: int = 2):  # fmt: skip
+    """What is wrong with a curve of points (xs strictly increasing, each y within
+    y_bound), as one line naming the field and the point; None if nothing."""
+    if len(xs) != len(ys):
+        return f"{y_name}: {len(ys)} values for {len(xs)} points of {x_name}"
+    if not minimum_points <= len(xs) <= MAX_CURVE_POINTS:
+        return f"{x_name}: {len(xs)} points; a curve has {minimum_points} to {MAX_CURVE_POINTS}"
+    if first is not None and xs[0] != first:
+        return f"{x_name}: the first point must be at {first:g}, got {xs[0]:g}"
+    for i, (x, y) in enumerate(zip(xs, ys, strict=True)):
+        if argument is not None and not argument.accepts(x):
+            return f"{x_name}: point {i + 1} is {x:g}, allowed {argument.allowed()}"
+        if i and not x > xs[i - 1]:
+            return f"{x_name}: point {i + 1} ({x:g}) is not after point {i} ({xs[i - 1]:g})"
+        if not y_bound.accepts(y):
+            return f"{y_name}: point {i + 1} is {y:g}, allowed {y_bound.allowed()}"
     return None
 
 
@@ -208,6 +255,10 @@ BOUNDS: dict[str, Bound] = {
     "launch_speed_mps": LAUNCH_SPEED_MPS,
     "drag_coefficient": DRAG_COEFFICIENT,
     "lift_slope_per_rad": LIFT_SLOPE_PER_RAD,
+    "drag_form_factor": DRAG_FORM_FACTOR,
+    "charge_temperature_coefficient_per_k": CHARGE_TEMPERATURE_COEFFICIENT_PER_K,
+    "charge_reference_temperature_c": CHARGE_TEMPERATURE_C,
+    "charge_temperature_c": CHARGE_TEMPERATURE_C,
     "gain_rad_per_m": GAIN_RAD_PER_M,
     "time_constant_s": TIME_CONSTANT_S,
     "alpha_limit_rad": ALPHA_LIMIT_RAD,
@@ -226,5 +277,15 @@ def markdown_table() -> str:
         f"| vehicle | `fuel_mass_kg` < `mass_kg`, at most {MAX_PROPELLANT_FRACTION:.0%} of it; "
         f"ideal speed gain ≤ {MAX_IDEAL_DELTA_V_MPS:,.0f} m/s | a solid motor burns at most "
         "~90 % of the rocket; an unguided rocket of the class gains 0.7–1.5 km/s |"
+    )
+    rows.append(
+        f"| curves | at most {MAX_CURVE_POINTS} points each: a thrust curve from t = 0 s, "
+        f"burnout at most {BURN_TIME_S.high:g} s, thrust {THRUST_N.allowed()}; a drag curve "
+        f"Mach {CURVE_MACH.allowed()}, Cd {CURVE_CD.allowed()}; each strictly increasing | "
+        f"what the unit's tables hold; {CURVE_MACH.why.split(': ', 1)[1]} |"
+    )
+    rows.append(
+        f"| charge | s = 1 + c (T_c − T_ref) in {CHARGE_SCALE.allowed()} | a motor burning "
+        "half or one and a half times as fast is outside its qualification |"
     )
     return "\n".join(rows)

@@ -3,7 +3,8 @@
 The study gives no Cx. It gives one uncorrected flight: gamma0 = 0.785 rad into
 a 10 m/s headwind lands at 11,740 m. Range falls monotonically with Cx, so the
 constant Cx that reproduces it is a one-dimensional root, found by Brent's
-method on the range error.
+method on the range error. A vehicle with a drag curve keeps the curve's shape:
+its `drag_form_factor` is the root instead.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
+from . import bounds as b
 from ._equations import WindModel
 from .config import FlightConfig
 from .flight import simulate
@@ -25,13 +27,22 @@ _BRACKET = (0.01, 10.0)
 
 @dataclass(frozen=True)
 class Calibration:
-    drag_coefficient: float
+    parameter: str  # "drag_coefficient", or "drag_form_factor" for a drag curve
+    value: float
     range_m: float  # the calibration flight's range with that coefficient
     target_range_m: float
     pitch_rad: float
     wind_mps: float
     flights: int
     wind_model: WindModel = "study"
+
+    @property
+    def drag_coefficient(self) -> float | None:
+        return self.value if self.parameter == "drag_coefficient" else None
+
+    @property
+    def drag_form_factor(self) -> float | None:
+        return self.value if self.parameter == "drag_form_factor" else None
 
 
 def calibrate_drag(
@@ -41,31 +52,37 @@ def calibrate_drag(
     pitch_rad: float = CALIBRATION_PITCH_RAD,
     wind_mps: float = CALIBRATION_WIND_MPS,
     wind_model: WindModel = "study",
+    charge_temperature_c: float | None = None,
     xtol: float = 1e-12,
 ) -> Calibration:
-    """The constant drag coefficient that flies `vehicle` to `target_range_m` under
-    `wind_model`."""
+    """The constant drag coefficient (or a drag curve's form factor) that flies
+    `vehicle` to `target_range_m` under `wind_model`."""
     base = FlightConfig(
-        vehicle=vehicle or Vehicle(), pitch_rad=pitch_rad, wind_mps=wind_mps, wind_model=wind_model
-    )
+        vehicle=vehicle or Vehicle(), pitch_rad=pitch_rad, wind_mps=wind_mps,
+        wind_model=wind_model, charge_temperature_c=charge_temperature_c,
+    )  # fmt: skip
+    curve = base.vehicle.drag_curve is not None
+    parameter = "drag_form_factor" if curve else "drag_coefficient"
     flights = 0
 
-    def range_error(cx: float) -> float:
+    def range_error(value: float) -> float:
         nonlocal flights
         flights += 1
-        vehicle_cx = base.vehicle.model_copy(update={"drag_coefficient": cx})
-        return simulate(base.model_copy(update={"vehicle": vehicle_cx})).range_m - target_range_m
+        vehicle = base.vehicle.model_copy(update={parameter: value})
+        return simulate(base.model_copy(update={"vehicle": vehicle})).range_m - target_range_m
 
-    lo, hi = _BRACKET
+    lo, hi = (b.DRAG_FORM_FACTOR.low, b.DRAG_FORM_FACTOR.high) if curve else _BRACKET
     if range_error(lo) < 0 or range_error(hi) > 0:
+        what = "a drag form factor" if curve else "a drag coefficient"
         raise ValueError(
-            f"target_range_m: {target_range_m:g} m is not reachable with a drag coefficient "
+            f"target_range_m: {target_range_m:g} m is not reachable with {what} "
             f"in [{lo:g}, {hi:g}] for this vehicle, pitch and wind"
         )
-    cx = brentq(range_error, lo, hi, xtol=xtol)
+    value = brentq(range_error, lo, hi, xtol=xtol)
     return Calibration(
-        drag_coefficient=cx,
-        range_m=range_error(cx) + target_range_m,
+        parameter=parameter,
+        value=value,
+        range_m=range_error(value) + target_range_m,
         target_range_m=target_range_m,
         pitch_rad=pitch_rad,
         wind_mps=wind_mps,

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from . import bounds as b
 from ._equations import WindModel
 from ._types import Flag, Real
 from .correction import CorrectionLoop
+from .motor import Motor
 from .vehicle import Vehicle
 
 DEFAULT_PITCH_RAD = 0.785
@@ -15,14 +16,25 @@ DEFAULT_WIND_MPS = 10.0
 MAX_WIND_MPS = b.WIND_MPS.high  # range-wind magnitude accepted anywhere in the model
 
 
+# A drag curve's rows are kinks of the right-hand side (Cd's slope jumps as the Mach
+# number crosses a row): a step across one loses the 5(4) pair's order, and at 1e-7
+# the range was up to 9 cm off an independent solver (examples/cd-122mm.csv); at 1e-9
+# within 6 mm, for about twice the steps (tests/sim/test_curves.py).
+KINKED_RTOL = 1e-9
+
+
 class Tolerance(BaseModel):
     """Integrator accuracy. The defaults keep the range within ~1 mm of the
-    converged value (see tests/sim/test_convergence.py)."""
+    converged value (see tests/sim/test_convergence.py); with a drag curve the
+    relative tolerance is at most KINKED_RTOL."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     rtol: Real = Field(1e-7, ge=1e-13, le=1e-3)
     max_step_s: Real = Field(2.0, gt=0, le=60)
+
+    def rtol_for(self, vehicle: Vehicle) -> float:
+        return self.rtol if vehicle.drag_curve is None else min(self.rtol, KINKED_RTOL)
 
 
 class FlightConfig(BaseModel):
@@ -47,9 +59,27 @@ class FlightConfig(BaseModel):
     reference_wind_model: WindModel | None = Field(
         None, description="the reference model's; None: the rocket's"
     )
+    charge_temperature_c: Real | None = b.CHARGE_TEMPERATURE_C.field(
+        None, description="the propellant's temperature; None: the vehicle's reference"
+    )
     correction: Flag = False
     loop: CorrectionLoop = Field(default_factory=CorrectionLoop)
     tolerance: Tolerance = Field(default_factory=Tolerance)
+
+    @model_validator(mode="after")
+    def _a_motor_that_burns(self) -> FlightConfig:
+        for vehicle in (self.vehicle, self.reference_vehicle or self.vehicle):
+            scale = vehicle.charge_scale(self.charge_temperature_c)
+            if not b.CHARGE_SCALE.accepts(scale):
+                raise ValueError(
+                    f"charge_temperature_c: {self.charge_temperature_c:g} °C makes the motor "
+                    f"burn {scale:g} times as fast; allowed {b.CHARGE_SCALE.allowed()}"
+                )
+        return self
+
+    def motor(self) -> Motor:
+        """The rocket's motor at this flight's charge temperature."""
+        return self.vehicle.motor(self.charge_temperature_c)
 
     @property
     def effective_reference_wind_mps(self) -> float:

@@ -3,7 +3,8 @@
 Every `period_s` the unit reads its sensors, compares its f with the reference
 f_m of that instant (from the RM, or from a device's sample stream) and sets the
 fin command, held until the next sample (zero-order hold). Between samples the
-rocket flies by RK4 (the step containing burnout split on it) while the fin lag
+rocket flies by RK4 (a step containing a knot of the motor, a thrust curve's point
+or the burnout, split on it) while the fin lag
 is solved exactly: alpha(tau) = u + (alpha_n - u) exp(-tau / T). Solving the lag
 in closed form keeps a 0.2 s lag from limiting the step.
 
@@ -23,14 +24,16 @@ from types import SimpleNamespace
 import numpy as np
 
 from ._equations import path_rates
-from .atmosphere import density, density_array
+from .atmosphere import density, density_array, speed_of_sound, speed_of_sound_array
 from .config import FlightConfig
 from .sensor_errors import SampledSensors, SensorErrors
 
 DEFAULT_PERIOD_S = 0.01
 
-_FLOATS = SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, density=density)
-_ARRAYS = SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, density=density_array)
+_FLOATS = SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, density=density,
+                          sound=speed_of_sound)  # fmt: skip
+_ARRAYS = SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, density=density_array,
+                          sound=speed_of_sound_array)  # fmt: skip
 
 
 def _axpy(s, h, k):
@@ -76,13 +79,14 @@ class SampledLoop:
         self._steps = 0
         self.wind = np.atleast_1d(np.asarray(wind_mps, dtype=float))
         v = config.vehicle
-        area = v.reference_area_m2
-        self._drag, self._lift = area * v.drag_coefficient, area * v.lift_slope_per_rad
+        self._drag, self._table = v.drag_area_m2, v.drag_table()
+        self._lift = v.reference_area_m2 * v.lift_slope_per_rad
         self._relative = config.wind_model == "relative"
         self._gain = config.loop.gain_rad_per_m if config.correction else 0.0
-        # Built once: the loop law (0 gain when not engaged) and the motor's two pieces.
+        # Built once: the loop law (0 gain when not engaged) and the motor's pieces.
         self._commanded = config.loop.command_law(self._gain)
-        self._motors = {burning: v.motor(burning) for burning in (True, False)}
+        self._pieces = config.motor().pieces
+        self._piece = 0  # the piece the last sample was in
         n = len(self.wind)
         self._one = n == 1
         self._lib = _FLOATS if self._one else _ARRAYS
@@ -109,16 +113,19 @@ class SampledLoop:
         v, gamma, _, y = s
         lib = self._lib
         cg, sg = lib.cos(gamma), lib.sin(gamma)
-        thrust = self._thrust_factor * motor.thrust_n
+        thrust = self._thrust_factor * (motor.thrust_n if motor.steady else motor.thrust(t))
         rho = lib.density(y)
+        table = self._table
+        sound = None if table is None else lib.sound(y)
         if self._gain == 0.0:  # uncorrected: alpha stays 0, no fin terms to compute
             dv, dgamma = path_rates(self._relative, v, cg, sg, rho, self.wind_value, thrust,
-                                    motor.mass(t), self._drag, self._lift,
-                                    sqrt=lib.sqrt)  # fmt: skip
+                                    motor.mass(t), self._drag, self._lift, sqrt=lib.sqrt,
+                                    drag_table=table, sound=sound)  # fmt: skip
         else:
             dv, dgamma = path_rates(self._relative, v, cg, sg, rho, self.wind_value, thrust,
                                     motor.mass(t), self._drag, self._lift, alpha,
-                                    lib.cos(alpha), lib.sin(alpha), lib.sqrt)  # fmt: skip
+                                    lib.cos(alpha), lib.sin(alpha), lib.sqrt,
+                                    drag_table=table, sound=sound)  # fmt: skip
         return [dv, dgamma, v * cg, v * sg]
 
     def _rk4(self, t, h, s, alpha_at, motor):
@@ -164,15 +171,22 @@ class SampledLoop:
             return lag(alpha0, u, dt)
 
         self._steps += 1
-        motors = self._motors
-        t0, tb = st.t, self.config.vehicle.burn_time_s
+        t0 = st.t
         t1 = self._steps * h  # counted, not accumulated: sample n is at exactly n * h
-        if t0 < tb < t1:
-            mid = self._rk4(t0, tb - t0, s0, alpha_at, motors[True])
-            shift = tb - t0
-            s1 = self._rk4(tb, t1 - tb, mid, lambda dt: alpha_at(shift + dt), motors[False])
-        else:
-            s1 = self._rk4(t0, h, s0, alpha_at, motors[t1 <= tb])
+        pieces, i = self._pieces, self._piece
+        while t0 >= pieces[i].end_s:
+            i += 1
+        if pieces[i].end_s >= t1:  # no knot inside the period (almost every step)
+            s1 = self._rk4(t0, h, s0, alpha_at, pieces[i])
+        else:  # split the RK4 step on every knot inside
+            s1, t = s0, t0
+            while pieces[i].end_s < t1:
+                knot, at = pieces[i].end_s, t - t0
+                s1 = self._rk4(t, knot - t, s1, lambda dt, at=at: alpha_at(at + dt), pieces[i])
+                t, i = knot, i + 1
+            at = t - t0
+            s1 = self._rk4(t, t1 - t, s1, lambda dt: alpha_at(at + dt), pieces[i])
+        self._piece = i
         alpha1 = alpha_at(h)
         flying = ~st.landed
         down = flying & (np.asarray(s1[3]) < 0.0)

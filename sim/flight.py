@@ -21,6 +21,7 @@ from ._integrator import (
 )
 from ._series import HermiteKnots, TimeSeries, sample_times
 from .config import FlightConfig
+from .motor import MotorPiece
 from .reference import ReferenceTrajectory
 from .sensors import AltitudeSensor, IdealAltitudeSensor, IdealSpeedSensor, SpeedSensor
 
@@ -62,7 +63,12 @@ class FlightResult:
             "reference_wind_mps": cfg.effective_reference_wind_mps,
             **cfg.wind_models(),
             "correction": cfg.correction,
-            "drag_coefficient": cfg.vehicle.drag_coefficient,
+            "drag_coefficient": cfg.vehicle.drag_coefficient,  # None with a drag curve
+            "drag_curve": cfg.vehicle.drag_curve is not None,
+            "drag_form_factor": cfg.vehicle.drag_form_factor,
+            "thrust_curve": cfg.vehicle.thrust_curve is not None,
+            "charge_temperature_c": cfg.charge_temperature_c,
+            "burnout_s": cfg.motor().burnout_s,
             "lift_slope_per_rad": cfg.vehicle.lift_slope_per_rad,
             "loop": cfg.loop.model_dump(),
             "steps": self.steps,
@@ -99,7 +105,7 @@ def simulate(
     if closed:
         state += [0.0, 0.0]  # x_sensed, alpha
 
-        def rates_for(burning: bool) -> Rates:
+        def rates_for(piece: MotorPiece) -> Rates:
             return dyn.closed_loop_rates(
                 vehicle,
                 config.wind_mps,
@@ -108,13 +114,13 @@ def simulate(
                 reference.f_m,
                 speed_sensor,
                 altitude_sensor,
-                burning,
+                piece,
                 relative,
             )
     else:
 
-        def rates_for(burning: bool) -> Rates:
-            return dyn.ballistic_rates(vehicle, config.wind_mps, burning, relative)
+        def rates_for(piece: MotorPiece) -> Rates:
+            return dyn.ballistic_rates(vehicle, config.wind_mps, piece, relative)
 
     segments = _fly(config, rates_for, state)
     impact = segments[-1].ys[-1]
@@ -139,23 +145,24 @@ def fly_reference(config: FlightConfig) -> ReferenceTrajectory:
     vehicle = ref.vehicle
     relative = ref.wind_model == "relative"
 
-    def rates_for(burning: bool) -> Rates:
-        return dyn.ballistic_rates(vehicle, ref.wind_mps, burning, relative)
+    def rates_for(piece: MotorPiece) -> Rates:
+        return dyn.ballistic_rates(vehicle, ref.wind_mps, piece, relative)
 
     state = [vehicle.launch_speed_mps, ref.pitch_rad, 0.0, 0.0]
     return ReferenceTrajectory.from_segments(ref, _fly(ref, rates_for, state))
 
 
-def _fly(config: FlightConfig, rates_for: Callable[[bool], Rates], state: list[float]):
-    """Integrate the burning piece up to burnout exactly, then coast to impact."""
-    vehicle = config.vehicle
+def _fly(config: FlightConfig, rates_for: Callable[[MotorPiece], Rates], state: list[float]):
+    """Integrate each piece of the motor up to its end exactly (every knot of a thrust
+    curve, the burnout), then coast to impact."""
     n = len(state)
-    tol = ErrorControl(config.tolerance.rtol, _ATOL[:n], config.tolerance.max_step_s)
+    rtol = config.tolerance.rtol_for(config.vehicle)
+    tol = ErrorControl(rtol, _ATOL[:n], config.tolerance.max_step_s)
     segments: list[Segment] = []
     t, h = 0.0, FIRST_STEP_S
-    for burning in (True, False):
-        t_end = vehicle.burn_time_s if burning else MAX_FLIGHT_TIME_S
-        seg = integrate(rates_for(burning), t, state, t_end, tol, h, (dyn.Y,))
+    for piece in config.motor().pieces:
+        t_end = min(piece.end_s, MAX_FLIGHT_TIME_S)
+        seg = integrate(rates_for(piece), t, state, t_end, tol, h, (dyn.Y,))
         segments.append(seg)
         if seg.event is not None:  # on the ground (while burning: a very low gamma0)
             return segments

@@ -65,9 +65,11 @@ def max_range(
     vehicle: Vehicle | None = None,
     tolerance: Tolerance | None = None,
     wind_model: WindModel = "study",
+    charge_temperature_c: float | None = None,
 ):
     """The longest uncorrected range in this wind and the angle that flies it."""
-    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model)
+    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model,
+                        charge_temperature_c=charge_temperature_c)  # fmt: skip
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
     low, high = MIN_PITCH_RAD, MAX_PITCH_RAD
@@ -93,15 +95,18 @@ def solve_pitch(
     vehicle: Vehicle | None = None,
     tolerance: Tolerance | None = None,
     wind_model: WindModel = "study",
+    charge_temperature_c: float | None = None,
 ) -> PitchSolution:
     """gamma0 on the low branch that flies `range_m` (uncorrected) in `wind_mps` under
-    `wind_model` (for a launch: the reference model's wind and wind model)."""
+    `wind_model` with the charge at `charge_temperature_c` (for a launch: the reference
+    model's wind and wind model)."""
     if not RANGE_M.accepts(range_m):
         raise ValueError(f"range_m: must be in {RANGE_M.allowed()}, got {range_m:g}")
-    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model)
+    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model,
+                        charge_temperature_c=charge_temperature_c)  # fmt: skip
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
-    top = max_range(wind_mps, base.vehicle, base.tolerance, wind_model)
+    top = max_range(wind_mps, base.vehicle, base.tolerance, wind_model, charge_temperature_c)
     where = (
         f"{top.range_m:.0f} m at {top.pitch_rad:.4f} rad ({math.degrees(top.pitch_rad):.2f} deg)"
     )

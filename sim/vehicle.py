@@ -9,32 +9,18 @@ is a design choice, documented in the README.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from . import bounds as b
 from ._types import Real
+from .motor import DragCurve, Motor, Table, ThrustCurve, constant_motor, curve_motor
 
 # Found by `ocsbench calibrate` (gamma0 = 0.785 rad, 10 m/s headwind -> 11,740 m).
 CALIBRATED_DRAG_COEFFICIENT = 0.9901874
 
 Vector3 = tuple[Real, Real, Real]
-
-
-@dataclass(frozen=True)
-class MotorPiece:
-    """The motor over one smooth piece of the flight (burning, or burnt out): the
-    thrust and the mass law every flight uses. The integrators fly each piece
-    separately, so no right-hand side has a jump in time."""
-
-    thrust_n: float
-    mass0_kg: float  # the linear law's mass at t = 0
-    flow_kgps: float
-
-    def mass(self, t):
-        """m(t) within this piece (t a float or an array)."""
-        return self.mass0_kg - self.flow_kgps * t
 
 
 class Vehicle(BaseModel):
@@ -45,12 +31,29 @@ class Vehicle(BaseModel):
     name: str = Field("122 mm unguided rocket (study, Table 1)", max_length=200)
     mass_kg: Real = b.MASS_KG.field(66.0, description="mass at launch")
     fuel_mass_kg: Real = b.FUEL_MASS_KG.field(20.5, description="propellant burnt, < mass_kg")
-    burn_time_s: Real = b.BURN_TIME_S.field(1.67)
-    thrust_n: Real = b.THRUST_N.field(23_600.0, description="constant while burning")
+    burn_time_s: Real | None = b.BURN_TIME_S.field(1.67, description="absent with a thrust_curve")
+    thrust_n: Real | None = b.THRUST_N.field(
+        23_600.0, description="constant while burning; absent with a thrust_curve"
+    )
+    thrust_curve: ThrustCurve | None = Field(
+        None, description="thrust against time from the launcher's exit; None: thrust_n"
+    )
+    charge_temperature_coefficient_per_k: Real = b.CHARGE_TEMPERATURE_COEFFICIENT_PER_K.field(
+        0.0, description="c: the motor runs s = 1 + c (T_c - T_ref) times faster"
+    )
+    charge_reference_temperature_c: Real = b.CHARGE_TEMPERATURE_C.field(
+        15.0, description="T_ref: the charge temperature the thrust data are for"
+    )
     caliber_m: Real = b.CALIBER_M.field(0.122)
     length_m: Real = b.LENGTH_M.field(2.87)
     launch_speed_mps: Real = b.LAUNCH_SPEED_MPS.field(26.7, description="leaving the launcher")
-    drag_coefficient: Real = b.DRAG_COEFFICIENT.field(CALIBRATED_DRAG_COEFFICIENT)
+    drag_coefficient: Real | None = b.DRAG_COEFFICIENT.field(
+        CALIBRATED_DRAG_COEFFICIENT, description="Cx; absent with a drag_curve"
+    )
+    drag_curve: DragCurve | None = Field(
+        None, description="Cd against Mach; None: drag_coefficient"
+    )
+    drag_form_factor: Real = b.DRAG_FORM_FACTOR.field(1.0, description="scales the drag_curve")
     lift_slope_per_rad: Real = b.LIFT_SLOPE_PER_RAD.field(
         10.0, description="C_L_alpha on the caliber area"
     )
@@ -59,11 +62,31 @@ class Vehicle(BaseModel):
     inertia_burnout_kgm2: Vector3 = Field((0.1238, 33.83, 33.83), description="Jxx, Jyy, Jzz")
     spin_rate_radps: Vector3 = Field((37.0, 0.0, 0.0), description="initial body rates")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _a_curve_or_its_constants(cls, data: Any) -> Any:
+        """A curve replaces its constants: given both is an error naming them, and
+        with a curve the constants are None (no stale default to read)."""
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        for curve, constants in (("thrust_curve", ("thrust_n", "burn_time_s")),
+                                 ("drag_curve", ("drag_coefficient",))):  # fmt: skip
+            if data.get(curve) is None:
+                for name in constants:
+                    if name in data and data[name] is None:
+                        raise ValueError(f"{name}: required without a {curve}")
+                continue
+            given = [name for name in constants if data.get(name) is not None]
+            if given:
+                raise ValueError(f"{', '.join(given)}: must be absent with a {curve}")
+            data.update(dict.fromkeys(constants))
+        return data
+
     @model_validator(mode="after")
     def _a_rocket_that_can_fly(self) -> Vehicle:
-        problem = b.vehicle_problem(
-            self.mass_kg, self.fuel_mass_kg, self.thrust_n, self.burn_time_s
-        )
+        field = "thrust_curve" if self.thrust_curve else "thrust_n"
+        problem = b.vehicle_problem(self.mass_kg, self.fuel_mass_kg, self.impulse_ns, field)
         if problem:
             raise ValueError(problem)
         return self
@@ -78,21 +101,37 @@ class Vehicle(BaseModel):
         return self.mass_kg - self.fuel_mass_kg
 
     @property
-    def mass_flow_kgps(self) -> float:
-        return self.fuel_mass_kg / self.burn_time_s
+    def impulse_ns(self) -> float:
+        if self.thrust_curve is not None:
+            return self.thrust_curve.impulse_ns
+        return self.thrust_n * self.burn_time_s
 
-    def motor(self, burning: bool) -> MotorPiece:
-        """T0 and the linear mass loss while burning; no thrust and the dry mass after."""
-        if burning:
-            return MotorPiece(self.thrust_n, self.mass_kg, self.mass_flow_kgps)
-        return MotorPiece(0.0, self.burnout_mass_kg, 0.0)
+    def charge_scale(self, charge_temperature_c: float | None) -> float:
+        """s = 1 + c (T_c - T_ref); 1 when no charge temperature is given."""
+        if charge_temperature_c is None:
+            return 1.0
+        delta = charge_temperature_c - self.charge_reference_temperature_c
+        return 1.0 + self.charge_temperature_coefficient_per_k * delta
 
-    def burning_at(self, t: float) -> bool:
-        """T = T0 while t < burn time (the study's text swaps the inequality: a typo)."""
-        return t < self.burn_time_s
+    def motor(self, charge_temperature_c: float | None = None) -> Motor:
+        """The motor's pieces at a charge temperature. Constant: T = T0 while t < burn
+        time (the study's text swaps the inequality: a typo), the mass linear."""
+        scale = self.charge_scale(charge_temperature_c)
+        if self.thrust_curve is not None:
+            return curve_motor(self.mass_kg, self.fuel_mass_kg, self.thrust_curve, scale)
+        return constant_motor(self.mass_kg, self.fuel_mass_kg, self.thrust_n,
+                              self.burn_time_s, scale)  # fmt: skip
 
-    def mass_at(self, t: float) -> float:
-        return self.motor(self.burning_at(t)).mass(t)
+    def drag_table(self) -> Table | None:
+        """S * form factor * Cd(Mach) as a lookup; None for a constant Cx."""
+        if self.drag_curve is None:
+            return None
+        curve = self.drag_curve
+        scale = self.reference_area_m2 * self.drag_form_factor
+        return Table(curve.mach, curve.drag_coefficients, scale)
 
-    def thrust_at(self, t: float) -> float:
-        return self.motor(self.burning_at(t)).thrust_n
+    @property
+    def drag_area_m2(self) -> float:
+        """S * Cx of a constant drag (0 with a curve: the table gives it)."""
+        cx = self.drag_coefficient
+        return 0.0 if cx is None else self.reference_area_m2 * cx

@@ -303,7 +303,13 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
     models = wind_models_from(args)
     reference_model = models["reference_wind_model"] or models["wind_model"]
     if args.pitch is None:
-        pitch = solve_pitch(args.range_m, args.wind, vehicle, wind_model=reference_model).pitch_rad
+        pitch = solve_pitch(
+            args.range_m,
+            args.wind,
+            vehicle,
+            wind_model=reference_model,
+            charge_temperature_c=models["charge_temperature_c"],
+        ).pitch_rad
     else:  # (its type checked the bounds)
         pitch = args.pitch
     config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=args.wind, **models)

@@ -86,12 +86,21 @@ def vehicle_from(args: argparse.Namespace) -> Vehicle:
 PITCH = field(FlightConfig, "pitch_rad", unit="rad")
 PITCH_DEG = field(FlightConfig, "pitch_rad", unit="deg", scale=180 / math.pi)
 WIND = field(FlightConfig, "wind_mps", unit="m/s")
+CHARGE_TEMPERATURE = field(FlightConfig, "charge_temperature_c", unit="°C")
 RANGE = field(PitchRequest, "range_m", unit="m")
 
 
 def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True) -> None:
-    """--wind-model (the rocket's) and, with `reference`, --reference-wind-model (the
-    RM's, default: --wind-model). argparse refuses other words in one line."""
+    """The flight's conditions beside its wind: --wind-model (the rocket's), with
+    `reference` --reference-wind-model (the RM's, default: --wind-model), and
+    --charge-temperature-c. argparse refuses other words in one line."""
+    p.add_argument(
+        "--charge-temperature-c",
+        type=CHARGE_TEMPERATURE,
+        metavar="T",
+        help="the propellant's temperature at launch, °C (the rocket's and the reference "
+        "model's; default: the vehicle's charge_reference_temperature_c)",
+    )
     p.add_argument(
         "--wind-model",
         choices=WIND_MODELS,
@@ -107,11 +116,12 @@ def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True) -
         )
 
 
-def wind_models_from(args: argparse.Namespace) -> dict[str, str | None]:
-    """The FlightConfig fields of the wind-model options."""
+def wind_models_from(args: argparse.Namespace) -> dict[str, str | float | None]:
+    """The FlightConfig fields of the wind-model options (and the charge temperature)."""
     return {
         "wind_model": args.wind_model,
         "reference_wind_model": getattr(args, "reference_wind_model", None),
+        "charge_temperature_c": args.charge_temperature_c,
     }
 
 

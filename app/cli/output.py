@@ -68,7 +68,14 @@ def _save(fig, ax, path: str) -> None:
         plt.close(fig)
 
 
-def plot_table2(rows: list[Table2Row], path: str, drag_coefficient: float) -> None:
+def drag_label(vehicle, digits: int = 6) -> str:
+    """'Cx = 0.990187', or 'Cd(Mach) x 2.4242' for a drag curve and its form factor."""
+    if vehicle.drag_curve is not None:
+        return f"Cd(Mach) × {vehicle.drag_form_factor:.{digits - 2}f}"
+    return f"Cx = {vehicle.drag_coefficient:.{digits}f}"
+
+
+def plot_table2(rows: list[Table2Row], path: str, drag: str) -> None:
     dv = [r.wind_deviation_mps for r in rows]
     fig, ax = _figure()
     ax.plot(dv, [r.uncorrected_m for r in rows], "-", color="tab:red", label="model, no correction")
@@ -79,7 +86,7 @@ def plot_table2(rows: list[Table2Row], path: str, drag_coefficient: float) -> No
             label="study, corrected")  # fmt: skip
     ax.set_xlabel("ΔVw = actual − reference wind, m/s (positive: stronger headwind)")
     ax.set_ylabel("range, m")
-    ax.set_title(f"Table 2: reference wind 10 m/s, γ0 = 0.785 rad, Cx = {drag_coefficient:.4f}")
+    ax.set_title(f"Table 2: reference wind 10 m/s, γ0 = 0.785 rad, {drag}")
     ax.legend()
     _save(fig, ax, path)
 

@@ -31,7 +31,7 @@ from .options import (
     vehicle_from,
     wind_models_from,
 )
-from .output import check_png_path, fmt_m, plot_table2, print_json, write_series_csv
+from .output import check_png_path, drag_label, fmt_m, plot_table2, print_json, write_series_csv
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -142,13 +142,13 @@ def run_table2(args: argparse.Namespace) -> None:
     base = FlightConfig(vehicle=vehicle, **wind_models_from(args))
     rows = table2(base)
     if args.plot:
-        plot_table2(rows, args.plot, vehicle.drag_coefficient)
+        plot_table2(rows, args.plot, drag_label(vehicle, 4))
     if args.json:
         print_json(table2_document(vehicle, rows, base))
         return
     print(
         f"Table 2 — reference wind {TABLE2_REFERENCE_WIND_MPS:g} m/s headwind, "
-        f"γ0 = {TABLE2_PITCH_RAD} rad, Cx = {vehicle.drag_coefficient:.6f}; wind model "
+        f"γ0 = {TABLE2_PITCH_RAD} rad, {drag_label(vehicle)}; wind model "
         f"{base.wind_model} (rocket), {base.effective_reference_wind_model} (reference)"
     )
     print(f"{'':>7} | {'without correction, m':^30} | {'with correction, m':^30}")
@@ -176,7 +176,11 @@ def run_pitch(args: argparse.Namespace) -> None:
     # gamma0 is set from the reference model's flight: its wind model decides.
     model = args.reference_wind_model or args.wind_model
     solution = solve_pitch(
-        args.range_m, _wind(args.wind, "--wind"), vehicle_from(args), wind_model=model
+        args.range_m,
+        _wind(args.wind, "--wind"),
+        vehicle_from(args),
+        wind_model=model,
+        charge_temperature_c=args.charge_temperature_c,
     )
     if args.json:
         print_json(pitch_document(solution, args.wind_model))
@@ -201,28 +205,31 @@ def run_calibrate(args: argparse.Namespace) -> None:
         pitch_rad=args.pitch,
         wind_mps=_wind(args.wind, "--wind"),
         wind_model=args.wind_model,
+        charge_temperature_c=args.charge_temperature_c,
     )
+    name = cal.parameter
+    in_use = getattr(vehicle, name)
     if args.json:
         print_json(
             {
-                "drag_coefficient": cal.drag_coefficient,
+                name: cal.value,
                 "range_m": cal.range_m,
                 "target_range_m": cal.target_range_m,
                 "pitch_rad": cal.pitch_rad,
                 "wind_mps": cal.wind_mps,
                 "wind_model": cal.wind_model,
                 "flights": cal.flights,
-                "vehicle_drag_coefficient": vehicle.drag_coefficient,
+                f"vehicle_{name}": in_use,
             }
         )
         return
-    print(f"drag_coefficient = {cal.drag_coefficient:.7f}")
+    print(f"{name} = {cal.value:.7f}")
     print(
         f"calibration flight ({cal.wind_model} wind model): γ0 = {cal.pitch_rad} rad, "
         f"{cal.wind_mps:g} m/s headwind -> "
         f"{fmt_m(cal.range_m)} (target {fmt_m(cal.target_range_m)}, {cal.flights} flights)"
     )
-    print(f"vehicle in use has drag_coefficient = {vehicle.drag_coefficient:.7f}")
-    if abs(cal.drag_coefficient - vehicle.drag_coefficient) > 5e-8:
+    print(f"vehicle in use has {name} = {in_use:.7f}")
+    if abs(cal.value - in_use) > 5e-8:
         print("(nothing flies with the new value until it is in a vehicle file: "
               "`ocsbench vehicle > rocket.toml`, edit it, then --vehicle rocket.toml)")  # fmt: skip

@@ -15,6 +15,7 @@ from app.cli.options import number
 # A valid command line for each command; the option under test is appended (last wins).
 BASE = {
     ("simulate",): [],
+    ("table2",): [],
     ("pitch",): ["--range", "11000", "--wind", "10"],
     ("calibrate",): [],
     ("device", "emulate"): [],

@@ -3,13 +3,9 @@ bad input as one line naming the file and the line."""
 
 import pytest
 
-from app.curve_files import (
-    MAX_CURVE_POINTS,
-    CurveFileError,
-    DragCurve,
-    parse_drag_csv,
-    parse_eng,
-)
+from app.curve_files import CurveFileError, parse_drag_csv, parse_eng
+from sim import DragCurve
+from sim.bounds import MAX_CURVE_POINTS
 
 # A RASP file as motor databases publish them: comments, a header, points.
 ENG = """; a made-up 122 mm motor for the tests
@@ -23,17 +19,18 @@ M23600 122 1800 P 20.5 32.0 OCS ; the header's own comment
 
 
 def test_a_rasp_file_is_read_with_its_header_and_a_zero_prepended():
-    curve = parse_eng(ENG, "m.eng")
-    assert (curve.name, curve.diameter_mm, curve.length_mm, curve.delays) == (
+    motor = parse_eng(ENG, "m.eng")
+    assert (motor.name, motor.diameter_mm, motor.length_mm, motor.delays) == (
         "M23600", 122.0, 1800.0, "P")  # fmt: skip
-    assert (curve.propellant_mass_kg, curve.total_mass_kg, curve.maker) == (20.5, 32.0, "OCS")
+    assert (motor.propellant_mass_kg, motor.total_mass_kg, motor.maker) == (20.5, 32.0, "OCS")
+    curve = motor.curve
     assert curve.times_s == (0.0, 0.05, 0.5, 1.2, 1.67)  # (0, 0) prepended
     assert curve.thrusts_n == (0.0, 20000.0, 24000.0, 24500.0, 21000.0)
 
 
 def test_a_point_at_zero_is_used_as_written():
     text = "C 122 1800 0 20.5 32 X\n0 23600\n1.67 23600\n"
-    curve = parse_eng(text, "c.eng")
+    curve = parse_eng(text, "c.eng").curve
     assert curve.times_s == (0.0, 1.67) and curve.thrusts_n == (23600.0, 23600.0)
 
 
@@ -55,6 +52,9 @@ def test_a_point_at_zero_is_used_as_written():
         ("M 122 1800 P 20.5 32 X\n0.1 0\n0.5 0\n", "the curve gives no impulse"),
         ("M 122 -1 P 20.5 32 X\n0.1 10\n", "must be numbers > 0"),
         ("M 122 1800 P 20.5 32 X\n0.1 inf\n", "expected a time and a thrust"),
+        # sim's bounds of a curve, in the same one line
+        ("M 122 1800 P 20.5 32 X\n0.1 2e6\n", "c.eng: line 2: 0.1 s, 2e+06 N is beyond a motor"),
+        ("M 122 1800 P 20.5 32 X\n130 10\n", "c.eng: line 2: 130 s, 10 N is beyond a motor"),
     ],
 )
 def test_a_bad_rasp_file_is_one_line_naming_the_file_and_the_line(text, message):
@@ -71,9 +71,11 @@ def test_a_curve_longer_than_a_unit_holds_is_refused():
 
 def test_a_drag_csv_with_a_header_and_comments():
     text = "# from a wind tunnel\nmach,cd\n0.0, 0.40\n0.8,0.42 # subsonic\n1.2,0.65\n3.0,0.38\n"
-    assert parse_drag_csv(text, "cd.csv") == DragCurve((0.0, 0.8, 1.2, 3.0),
-                                                       (0.40, 0.42, 0.65, 0.38))  # fmt: skip
-    assert parse_drag_csv("0.5,0.99\n", "one.csv") == DragCurve((0.5,), (0.99,))  # a constant
+    assert parse_drag_csv(text, "cd.csv") == DragCurve(
+        mach=(0.0, 0.8, 1.2, 3.0), drag_coefficients=(0.40, 0.42, 0.65, 0.38)
+    )
+    one = DragCurve(mach=(0.5,), drag_coefficients=(0.99,))  # a constant
+    assert parse_drag_csv("0.5,0.99\n", "one.csv") == one
 
 
 @pytest.mark.parametrize(
@@ -84,6 +86,8 @@ def test_a_drag_csv_with_a_header_and_comments():
         ("mach,cd\n0.5,0.4\nfast,0.5\n", "cd.csv: line 3: expected Mach,Cd"),
         ("mach,cd\n", "cd.csv: the curve is empty"),
         ("0.5,0.4,0.3\n", "cd.csv: the curve is empty"),  # (its one line is the header)
+        ("0.5,3.5\n", "cd.csv: line 1: Mach 0.5, Cd 3.5: allowed Mach [0, 10], Cd [0, 3]"),
+        ("0.5,0.4\n12,0.4\n", "cd.csv: line 2: Mach 12, Cd 0.4: allowed"),
     ],
 )
 def test_a_bad_drag_csv_is_one_line_naming_the_file_and_the_line(text, message):

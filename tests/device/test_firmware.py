@@ -112,7 +112,7 @@ def test_a_vehicle_that_cannot_fly_cannot_become_active(client, change):
     active = client.push(parameters_for(FlightConfig())).active_crc32
     values = {**parameters_for(FlightConfig()), **change}
     assert bounds.vehicle_problem(
-        values["mass_kg"], values["fuel_mass_kg"], values["thrust_n"], values["burn_time_s"]
+        values["mass_kg"], values["fuel_mass_kg"], values["thrust_n"] * values["burn_time_s"]
     ), "the host refuses it too"
     for name, value in values.items():
         client.set(name, value)  # each value alone is within its bounds
@@ -130,7 +130,7 @@ def test_the_fastest_vehicle_the_rules_allow_becomes_active(client):
         **parameters_for(FlightConfig()),
         "mass_kg": 2_000.0, "fuel_mass_kg": 1_000.0, "thrust_n": 1e6, "burn_time_s": burn,
     }  # fmt: skip
-    assert bounds.vehicle_problem(2_000.0, 1_000.0, 1e6, burn) is None
+    assert bounds.vehicle_problem(2_000.0, 1_000.0, 1e6 * burn) is None
     for name, value in values.items():
         client.set(name, value)
     assert client.commit(crc_of(values)) == crc_of(values)

@@ -8,15 +8,85 @@ in the same ODE as the rocket rather than as an interpolated signal.
 The air-relative wind model (issue #13's definition) is written in the ground
 frame on Cartesian velocities, forces as vectors and the body angle by atan2,
 where sim works in the path frame on (V, gamma) without an arctangent.
+
+Curves (issue #14): its own readers of the RASP .eng and Mach,Cd CSV files, the
+thrust by numpy's interp, the mass as a state integrated with the ODE (dm/dt =
+-m_p F(t) / I_total) where sim has the closed-form quadratic, the Mach number from
+its own ISA temperature.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from scipy.integrate import solve_ivp
 
 G = 9.80665
+
+
+def read_eng(text: str) -> tuple[float, list[float], list[float]]:
+    """(propellant kg, times, thrusts) of a RASP file: ';' comments, a header line,
+    then pairs; (0, 0) in front when the first time is after 0."""
+    rows = [line.split(";")[0].split() for line in text.splitlines()]
+    rows = [r for r in rows if r]
+    propellant = float(rows[0][4])
+    pairs = [(float(a), float(b)) for a, b in rows[1:]]
+    if pairs[0][0] > 0:
+        pairs.insert(0, (0.0, 0.0))
+    return propellant, [p[0] for p in pairs], [p[1] for p in pairs]
+
+
+def read_drag_csv(text: str) -> tuple[list[float], list[float]]:
+    rows = []
+    for line in text.splitlines():
+        fields = line.split("#")[0].split(",")
+        try:
+            rows.append((float(fields[0]), float(fields[1])))
+        except (ValueError, IndexError):
+            continue  # a header or an empty line
+    return [r[0] for r in rows], [r[1] for r in rows]
+
+
+def isa_temperature(h: float) -> float:
+    return 288.15 - 0.0065 * h if h < 11_000.0 else 216.65
+
+
+class Aero:
+    """Cd against the air speed and altitude: a constant, or a Mach table."""
+
+    def __init__(self, veh, drag_csv: str | None):
+        self.constant = veh.drag_coefficient
+        if drag_csv is not None:
+            self.mach, cd = read_drag_csv(drag_csv)
+            self.cd = [veh.drag_form_factor * c for c in cd]
+
+    def cx(self, air_speed: float, h: float) -> float:
+        if self.constant is not None:
+            return self.constant
+        mach = abs(air_speed) / math.sqrt(1.4 * 287.05287 * isa_temperature(h))
+        return float(np.interp(mach, self.mach, self.cd))
+
+
+class Thrust:
+    """F(t) at a charge temperature, linear between the file's points, 0 after."""
+
+    def __init__(self, veh, eng: str | None, charge_c: float | None):
+        if eng is None:
+            self.times, self.thrusts = [0.0, veh.burn_time_s], [veh.thrust_n, veh.thrust_n]
+        else:
+            _, self.times, self.thrusts = read_eng(eng)
+        ref, c = veh.charge_reference_temperature_c, veh.charge_temperature_coefficient_per_k
+        s = 1.0 if charge_c is None else 1 + c * (charge_c - ref)
+        self.s = s
+        self.burnout = self.times[-1] / s
+        self.impulse = float(np.trapezoid(self.thrusts, self.times))
+        self.knots = [t / s for t in self.times[1:]]
+
+    def __call__(self, t: float) -> float:
+        if t >= self.burnout:
+            return 0.0
+        return self.s * float(np.interp(self.s * t, self.times, self.thrusts))
 
 
 def isa_density(h: float) -> float:
@@ -27,17 +97,17 @@ def isa_density(h: float) -> float:
     return p11 * math.exp(-G * (h - 11_000.0) / (287.05287 * 216.65)) / (287.05287 * 216.65)
 
 
-def _accel(v, g, y, alpha, m, thrust, wind, veh):
+def _accel(v, g, y, alpha, m, thrust, wind, veh, aero):
     s = math.pi * veh.caliber_m**2 / 4
     va = v + wind * math.cos(g)
     q = 0.5 * isa_density(y) * va * abs(va) * s
-    dv = (thrust * math.cos(alpha) - q * veh.drag_coefficient - m * G * math.sin(g)) / m
+    dv = (thrust * math.cos(alpha) - q * aero.cx(va, y) - m * G * math.sin(g)) / m
     lift = q * veh.lift_slope_per_rad * alpha
     dg = (lift + thrust * math.sin(alpha) - m * G * math.cos(g)) / (m * v)
     return dv, dg
 
 
-def _relative_accel(v, g, y, alpha, m, thrust, wind, veh):
+def _relative_accel(v, g, y, alpha, m, thrust, wind, veh, aero):
     """The air-relative model on ground-frame vectors, returned as (dV/dt, dgamma/dt)."""
     s = math.pi * veh.caliber_m**2 / 4
     vx, vy = v * math.cos(g), v * math.sin(g)
@@ -45,8 +115,9 @@ def _relative_accel(v, g, y, alpha, m, thrust, wind, veh):
     speed = math.hypot(ax, ay)
     rho = isa_density(y)
     body = math.atan2(ay, ax) + alpha
-    fx = -0.5 * rho * speed * s * veh.drag_coefficient * ax  # drag against va
-    fy = -0.5 * rho * speed * s * veh.drag_coefficient * ay
+    cx = aero.cx(speed, y)
+    fx = -0.5 * rho * speed * s * cx * ax  # drag against va
+    fy = -0.5 * rho * speed * s * cx * ay
     lift = 0.5 * rho * speed * s * veh.lift_slope_per_rad * alpha  # across va, +90 deg
     fx, fy = fx - lift * ay, fy + lift * ax
     fx, fy = fx + thrust * math.cos(body), fy + thrust * math.sin(body) - m * G
@@ -59,30 +130,33 @@ def _accel_of(model: str):
     return _relative_accel if model == "relative" else _accel
 
 
-def fly(config, rtol: float = 1e-11) -> tuple[float, float]:
-    """(range, flight time) of `config` (a sim.FlightConfig), loop included."""
+def fly(config, rtol: float = 1e-11, eng: str | None = None,
+        drag_csv: str | None = None) -> tuple[float, float]:  # fmt: skip
+    """(range, flight time) of `config` (a sim.FlightConfig), loop included. `eng` and
+    `drag_csv`: the texts of the vehicle's curve files (read here, not from config)."""
     veh, loop = config.vehicle, config.loop
+    thrust_of = Thrust(veh, eng, config.charge_temperature_c)
+    aero = Aero(veh, drag_csv)
+    flow = veh.fuel_mass_kg / thrust_of.impulse
     wind, ref_wind = config.wind_mps, config.effective_reference_wind_mps
     accel = _accel_of(config.wind_model)
     ref_accel = _accel_of(config.reference_wind_model or config.wind_model)
     k = loop.gain_rad_per_m if config.correction else 0.0
 
     def rhs(t, s, burning, ref_flying):
-        v, g, x, y, vm, gm, xm, ym, a = s
-        if burning:
-            m, thrust = veh.mass_kg - veh.fuel_mass_kg / veh.burn_time_s * t, veh.thrust_n
-        else:
-            m, thrust = veh.mass_kg - veh.fuel_mass_kg, 0.0
-        dv, dg = accel(v, g, y, a, m, thrust, wind, veh)
+        v, g, x, y, vm, gm, xm, ym, a, m = s
+        thrust = thrust_of(t) if burning else 0.0
+        dv, dg = accel(v, g, y, a, m, thrust, wind, veh, aero)
         if ref_flying:
-            dvm, dgm = ref_accel(vm, gm, ym, 0.0, m, thrust, ref_wind, veh)
+            dvm, dgm = ref_accel(vm, gm, ym, 0.0, m, thrust, ref_wind, veh, aero)
             dxm, dym = vm * math.cos(gm), vm * math.sin(gm)
         else:
             dvm = dgm = dxm = dym = 0.0
         cmd = -k * (math.hypot(x, y) - math.hypot(xm, ym))
         cmd = max(-loop.alpha_limit_rad, min(loop.alpha_limit_rad, cmd))
         da = (cmd - a) / loop.time_constant_s
-        return [dv, dg, v * math.cos(g), v * math.sin(g), dvm, dgm, dxm, dym, da]
+        dm = -flow * thrust
+        return [dv, dg, v * math.cos(g), v * math.sin(g), dvm, dgm, dxm, dym, da, dm]
 
     def ground(t, s, *args):
         return s[3]
@@ -94,9 +168,12 @@ def fly(config, rtol: float = 1e-11) -> tuple[float, float]:
     ground.direction = ref_ground.direction = -1
     kw = dict(method="DOP853", rtol=rtol, atol=1e-9)
     v0, g0 = veh.launch_speed_mps, config.pitch_rad
-    state = [v0, g0, 0.0, 0.0, v0, g0, 0.0, 0.0, 0.0]
-    sol = solve_ivp(rhs, (0, veh.burn_time_s), state, args=(True, True), **kw)
-    t, state, ref_flying = sol.t[-1], list(sol.y[:, -1]), True
+    state = [v0, g0, 0.0, 0.0, v0, g0, 0.0, 0.0, 0.0, veh.mass_kg]
+    t = 0.0
+    for knot in thrust_of.knots:  # each segment of the curve on its own: no kink inside
+        sol = solve_ivp(rhs, (t, knot), state, args=(True, True), **kw)
+        t, state = knot, list(sol.y[:, -1])
+    ref_flying = True
     while True:
         events = [ground, ref_ground] if ref_flying else [ground]
         sol = solve_ivp(rhs, (t, 1000.0), state, args=(False, ref_flying), events=events, **kw)

@@ -14,6 +14,7 @@ from sim.montecarlo import Dispersion
 MODELS = {
     "pitch_rad": FlightConfig,
     "wind_mps": FlightConfig,
+    "charge_temperature_c": FlightConfig,
     "gain_rad_per_m": CorrectionLoop,
     "time_constant_s": CorrectionLoop,
     "alpha_limit_rad": CorrectionLoop,
@@ -97,12 +98,12 @@ def test_an_integer_is_a_number():
 
 def test_the_vehicle_rules():
     v = Vehicle()
-    assert bounds.vehicle_problem(v.mass_kg, v.fuel_mass_kg, v.thrust_n, v.burn_time_s) is None
+    assert bounds.vehicle_problem(v.mass_kg, v.fuel_mass_kg, v.impulse_ns) is None
     # The study's rocket: 715 m/s ideal (v_e 1,923 m/s, mass ratio 1.45).
-    assert bounds.ideal_delta_v_mps(66.0, 20.5, 23_600.0, 1.67) == pytest.approx(715.1, abs=0.1)
+    assert bounds.ideal_delta_v_mps(66.0, 20.5, 23_600.0 * 1.67) == pytest.approx(715.1, abs=0.1)
     # No propellant: the impulse over the mass, the limit of the rocket equation.
-    assert bounds.ideal_delta_v_mps(10.0, 0.0, 100.0, 2.0) == 20.0
-    assert bounds.ideal_delta_v_mps(10.0, 1e-9, 100.0, 2.0) == pytest.approx(20.0)
+    assert bounds.ideal_delta_v_mps(10.0, 0.0, 200.0) == 20.0
+    assert bounds.ideal_delta_v_mps(10.0, 1e-9, 200.0) == pytest.approx(20.0)
     with pytest.raises(ValidationError, match="fuel_mass_kg: at most 90% of mass_kg"):
         Vehicle(mass_kg=100.0, fuel_mass_kg=91.0)
     with pytest.raises(ValidationError, match=r"thrust_n: .* 2,773 m/s; at most 2,000"):

@@ -34,7 +34,7 @@ def test_the_flight_model_applies_the_loop_law(delta_shift):
     loop = CorrectionLoop(alpha_limit_rad=0.1)
     rates = dyn.closed_loop_rates(
         Vehicle(), 22.0, loop, True, reference.f_m,
-        IdealSpeedSensor(), IdealAltitudeSensor(), False,
+        IdealSpeedSensor(), IdealAltitudeSensor(), Vehicle().motor().pieces[-1],
     )  # fmt: skip
     t = 20.0
     x, y = 6_000.0, 3_000.0
@@ -50,7 +50,7 @@ def test_disengaged_loop_keeps_alpha_still():
     reference = fly_reference(config)
     rates = dyn.closed_loop_rates(
         Vehicle(), 22.0, CorrectionLoop(), False, reference.f_m,
-        IdealSpeedSensor(), IdealAltitudeSensor(), False,
+        IdealSpeedSensor(), IdealAltitudeSensor(), Vehicle().motor().pieces[-1],
     )  # fmt: skip
     assert rates(20.0, [300.0, 0.2, 6_000.0, 3_000.0, 6_000.0, 0.0])[dyn.ALPHA] == 0.0
 

@@ -18,11 +18,12 @@ def test_default_vehicle_is_table_1():
 
 def test_mass_and_thrust_laws():
     v = Vehicle()
-    assert v.mass_at(0.0) == 66.0
-    assert v.mass_at(v.burn_time_s / 2) == pytest.approx(66.0 - 20.5 / 2)
-    assert v.mass_at(10.0) == pytest.approx(45.5)
-    assert v.thrust_at(1.0) == 23_600.0
-    assert v.thrust_at(v.burn_time_s) == 0.0  # T = T0 while t < burn time
+    motor = v.motor()
+    assert motor.mass_at(0.0) == 66.0
+    assert motor.mass_at(v.burn_time_s / 2) == pytest.approx(66.0 - 20.5 / 2)
+    assert motor.mass_at(10.0) == pytest.approx(45.5)
+    assert motor.thrust_at(1.0) == 23_600.0
+    assert motor.thrust_at(v.burn_time_s) == 0.0  # T = T0 while t < burn time
 
 
 @pytest.mark.parametrize(
