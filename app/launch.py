@@ -17,8 +17,8 @@ from fastapi import HTTPException, status
 from pydantic import ValidationError
 
 from device.params import crc_of, parameters_for
-from device.spec import PARAMETERS
-from sim import FlightConfig, Vehicle, solve_pitch
+from device.spec import PARAMETERS, TABLE_OF
+from sim import DragCurve, FlightConfig, ThrustCurve, Vehicle, solve_pitch
 
 from .errors import describe_validation_error
 from .schemas import LAUNCH_FIELDS, LaunchInputs
@@ -77,7 +77,8 @@ def parameter_rows(values: dict[str, float]) -> list[dict[str, Any]]:
     known = {p.name: p for p in PARAMETERS}
     return [
         {"name": name, "value": value, "unit": known[name].unit if name in known else "",
-         "description": known[name].description if name in known else "(an earlier table's)"}
+         "description": known[name].description if name in known else "(an earlier table's)",
+         "table": TABLE_OF.get(name)}
         for name, value in values.items()
     ]  # fmt: skip
 
@@ -122,11 +123,21 @@ def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:
         **{k: v for k, v in inputs.items() if k in LaunchInputs.model_fields}
     )
     values = {row["name"]: float(row["value"]) for row in derived["parameters"]}
-    # (JSON has no tuples: the inertia and spin vectors come back as lists.)
-    vehicle = Vehicle.model_construct(
-        **{k: tuple(v) if isinstance(v, list) else v for k, v in derived["vehicle"].items()}
-    )
-    return Launch(launch_inputs, vehicle, derived["pitch_rad"], values)
+    return Launch(launch_inputs, stored_vehicle(derived["vehicle"]), derived["pitch_rad"], values)
+
+
+def stored_vehicle(data: dict[str, Any]) -> Vehicle:
+    """A vehicle as it was saved, not checked again. (JSON has no tuples: the vectors
+    and the curves' columns come back as lists, the curves as dicts.)"""
+
+    def tuples(fields: dict[str, Any]) -> dict[str, Any]:
+        return {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
+
+    fields = tuples(data)
+    for name, model in (("thrust_curve", ThrustCurve), ("drag_curve", DragCurve)):
+        if isinstance(fields.get(name), dict):
+            fields[name] = model.model_construct(**tuples(fields[name]))
+    return Vehicle.model_construct(**fields)
 
 
 def launch_inputs(fields: dict[str, Any]) -> LaunchInputs:

@@ -129,11 +129,16 @@ class Table2Out(BaseModel):
 # -- configurations ------------------------------------------------------------
 
 
+TABLE_FIELD = Field(None, description="the curve (thrust_curve, drag_curve) the parameter is "
+                    "a count or an entry of; null for the others")  # fmt: skip
+
+
 class ParameterValue(BaseModel):
     name: str
     value: float
     unit: str
     description: str
+    table: str | None = TABLE_FIELD
 
 
 class Derived(BaseModel):
@@ -358,6 +363,7 @@ class ConnectOut(BaseModel):
 class ReadbackRow(BaseModel):
     name: str
     meaning: str = Field(description="what the parameter is, in words (device.spec)")
+    table: str | None = TABLE_FIELD
     unit: str
     sent: float
     read: float
@@ -378,6 +384,7 @@ class PushOut(BaseModel):
 class DiffRow(BaseModel):
     name: str
     meaning: str = Field(description="what the parameter is, in words (device.spec)")
+    table: str | None = TABLE_FIELD
     unit: str
     holds: float | None = Field(description="null when the unit's set is unknown")
     write: float

@@ -40,7 +40,7 @@ from .errors import (
     SequenceGap,
     Unauthentic,
 )
-from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for
+from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for, table_readback
 from .spec import (
     KEY_BYTES,
     MAC_BYTES,
@@ -50,6 +50,7 @@ from .spec import (
     PROTOCOL_VERSION,
     SIGNED_REPLIES,
     TABLE_CRC32,
+    TABLES,
     CommitStatus,
     MsgType,
     Nak,
@@ -143,6 +144,21 @@ class PushResult:
     readback: tuple[ReadBack, ...]
     active_crc32: int
     committed: bool  # every read-back bit-exact and the device reports our CRC as active
+
+    def scalars(self) -> tuple[ReadBack, ...]:
+        """The read-back of the parameters that are not a curve's entries."""
+        tabled = {p.name for p in PARAMETERS if p.table}
+        return tuple(rb for rb in self.readback if rb.name not in tabled)
+
+    def tables(self) -> dict[str, dict]:
+        """Each curve as read back: points, the CRC32 of its parameters, its values,
+        and whether every one of its entries (the unused zeros too) read back exact."""
+        read = table_readback({rb.name: rb.read for rb in self.readback})
+        exact = {rb.name: rb.exact for rb in self.readback}
+        for table in TABLES:
+            names = [table.count, *(n for c, *_ in table.columns for n in table.names(c))]
+            read[table.name]["exact"] = all(exact[n] for n in names)
+        return read
 
 
 @dataclass(frozen=True)
@@ -483,7 +499,7 @@ class DeviceClient:
     def set(self, name: str, value: float) -> float:
         """Stage one value; returns the device's read-back. RefusedValue if refused."""
         if name not in PARAM_INDEX:
-            raise KeyError(f"unknown parameter {name!r}; known: {', '.join(PARAM_INDEX)}")
+            raise KeyError(f"unknown parameter {name!r} (device.spec.PARAMETERS has the table)")
         r = self._request(
             MsgType.PARAM_SET, MsgType.PARAM_VALUE, index=PARAM_INDEX[name], value=float(value)
         )

@@ -34,6 +34,11 @@ def _camel(name: str) -> str:
     return "".join(part.capitalize() for part in name.lower().split("_"))
 
 
+def _column(name: str) -> str:
+    """`thrust_time_s[0]` -> `thrust_time_s`: a table entry's column."""
+    return name.partition("[")[0]
+
+
 def _double(value: float) -> str:
     text = repr(float(value))
     return text if any(c in text for c in ".e") else text + ".0"
@@ -131,10 +136,13 @@ def render() -> str:
         "  bool integer;  // a code: whole numbers only",
         "};",
         "",
+        "// A curve's column is kCurvePoints parameters from its first index (k<Column>).",
         "enum ParamIndex : uint8_t {",
     ]
-    out += [f"  k{_camel(p.name)} = {p.index}," for p in spec.PARAMETERS]
+    out += [f"  k{_camel(_column(p.name))} = {p.index}," for p in spec.PARAMETERS
+            if p.table is None or p.name.endswith("[0]")]  # fmt: skip
     out += [f"  kParamCount = {len(spec.PARAMETERS)},", "};", ""]
+    out += [f"constexpr int kCurvePoints = {spec.CURVE_POINTS};", ""]
     out.append("constexpr ParamDef kParams[kParamCount] = {")
     for p in spec.PARAMETERS:
         out.append(
@@ -195,10 +203,19 @@ def render_tables() -> str:
     out += ["", "### Parameters", "", "| index | name | unit | allowed | default | meaning |",
             "|---|---|---|---|---|---|"]  # fmt: skip
     for p in spec.PARAMETERS:
-        out.append(
-            f"| {p.index} | `{p.name}` | {p.unit or '—'} | {p.allowed()} | {p.default!r} | "
-            f"{p.description} |"
-        )
+        if p.table is None:
+            out.append(
+                f"| {p.index} | `{p.name}` | {p.unit or '—'} | {p.allowed()} | {p.default!r} | "
+                f"{p.description} |"
+            )
+        elif p.name.endswith("[0]"):  # a column: one row for its CURVE_POINTS entries
+            last = p.index + spec.CURVE_POINTS - 1
+            defaults = [q.default for q in spec.PARAMETERS[p.index : last + 1]]
+            shown = ", ".join(repr(d) for d in defaults if d) or "0.0"
+            out.append(
+                f"| {p.index}–{last} | `{_column(p.name)}[0..{spec.CURVE_POINTS - 1}]` | "
+                f"{p.unit or '—'} | {p.allowed()} | {shown}, then 0.0 | {p.description} |"
+            )
     return "\n".join(out) + "\n"
 
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import zlib
+
 from sim import WIND_MODELS, FlightConfig
 
 from .analog import span_for
-from .spec import PARAMETERS, block_crc32
+from .spec import CURVE_POINTS, PARAMETERS, TABLES, block_bytes, block_crc32
 
 DEFAULT_SAMPLE_PERIOD_S = 0.01
 
@@ -25,11 +27,6 @@ def parameters_for(
     """
     reference = config.reference()
     vehicle = reference.vehicle  # the one the RM flies
-    for curve in ("thrust_curve", "drag_curve"):
-        if getattr(vehicle, curve) is not None:
-            raise ValueError(f"{curve}: this unit's parameter table has no curve tables yet; "
-                             "a vehicle with curves flies on the host only")  # fmt: skip
-    burning = reference.motor().pieces[0]  # at the flight's charge temperature
     if analog_span_m is None:
         analog_span_m = span_for(config)
     values = {
@@ -41,18 +38,70 @@ def parameters_for(
         "analog_span_m": analog_span_m,
         "mass_kg": vehicle.mass_kg,
         "fuel_mass_kg": vehicle.fuel_mass_kg,
-        "burn_time_s": burning.end_s,
-        "thrust_n": burning.thrust_n,
         "caliber_m": vehicle.caliber_m,
         "launch_speed_mps": vehicle.launch_speed_mps,
-        "drag_coefficient": vehicle.drag_coefficient,
+        "drag_form_factor": vehicle.drag_form_factor if vehicle.drag_curve else 1.0,
         "reference_wind_model": WIND_MODELS.index(config.effective_reference_wind_model),
+        **_table("thrust_curve", *_thrust_points(reference)),
+        **_table("drag_curve", *_drag_points(vehicle)),
     }
     assert list(values) == [p.name for p in PARAMETERS], "device.spec and this map disagree"
     for p in PARAMETERS:
         if not p.accepts(values[p.name]):
             raise ValueError(f"{p.name}: {values[p.name]:g} is outside {p.allowed()}")
     return {name: float(value) for name, value in values.items()}
+
+
+def _thrust_points(reference: FlightConfig) -> tuple[list[float], list[float]]:
+    """The RM's motor as points at the flight's charge temperature: a curve's (its
+    times / s, thrusts * s), or the constant motor's two, (0, T0) and (t_b, T0)."""
+    vehicle = reference.vehicle
+    scale = vehicle.charge_scale(reference.charge_temperature_c)
+    curve = vehicle.thrust_curve
+    if curve is None:
+        times, thrusts = [0.0, vehicle.burn_time_s], [vehicle.thrust_n] * 2
+    else:
+        times, thrusts = list(curve.times_s), list(curve.thrusts_n)
+    # As sim.motor scales them, so the unit's points are the host's motor's knots.
+    return [t / scale for t in times], [scale * f for f in thrusts]
+
+
+def _drag_points(vehicle) -> tuple[list[float], list[float]]:
+    if vehicle.drag_curve is None:
+        return [0.0], [vehicle.drag_coefficient]
+    return list(vehicle.drag_curve.mach), list(vehicle.drag_curve.drag_coefficients)
+
+
+def _table(name: str, *columns: list[float]) -> dict[str, float]:
+    """A curve's parameters: its count, then each column padded with zeros."""
+    table = next(t for t in TABLES if t.name == name)
+    if not table.minimum_points <= len(columns[0]) <= CURVE_POINTS:
+        raise ValueError(f"{name}: {len(columns[0])} points; the unit holds "
+                         f"{table.minimum_points} to {CURVE_POINTS}")  # fmt: skip
+    out = {table.count: float(len(columns[0]))}
+    for (column, *_), values in zip(table.columns, columns, strict=True):
+        padded = [*values, *[0.0] * (CURVE_POINTS - len(values))]
+        out.update(zip(table.names(column), padded, strict=True))
+    return out
+
+
+def table_readback(values: dict[str, float]) -> dict[str, dict]:
+    """Each curve of a block as the unit holds it: its points, the values, and the
+    CRC32 of its parameters' bytes (count and columns, in the block's order): what
+    a push shows of a table without listing 120 numbers."""
+    out = {}
+    for table in TABLES:
+        names = [table.count] + [n for column, *_ in table.columns for n in table.names(column)]
+        if not all(name in values for name in names):
+            continue  # a block of an earlier table
+        points = int(values[table.count])
+        out[table.name] = {
+            "points": points,
+            "crc32": zlib.crc32(block_bytes([values[n] for n in names])),
+            **{column: [values[n] for n in table.names(column)[:points]]
+               for column, *_ in table.columns},
+        }  # fmt: skip
+    return out
 
 
 def crc_of(values: dict[str, float]) -> int:
@@ -69,5 +118,11 @@ def crc_of(values: dict[str, float]) -> int:
 
 
 # The parameter names of earlier tables, in their order: blocks stored by an earlier
-# version (its pushes) are read as they were. Version 3 before the wind-model code:
-EARLIER_TABLES = ([p.name for p in PARAMETERS if p.name != "reference_wind_model"],)
+# version (its pushes) are read as they were. Before the curve tables (#14), and
+# before that the wind-model code (#13):
+_BEFORE_CURVES = [
+    "pitch_rad", "reference_wind_mps", "target_range_m", "sample_period_s",
+    "analog_offset_m", "analog_span_m", "mass_kg", "fuel_mass_kg", "burn_time_s",
+    "thrust_n", "caliber_m", "launch_speed_mps", "drag_coefficient", "reference_wind_model",
+]  # fmt: skip
+EARLIER_TABLES = (_BEFORE_CURVES, _BEFORE_CURVES[:-1])

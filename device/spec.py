@@ -251,6 +251,47 @@ def body_size(msg: MsgType) -> int:
 
 
 @dataclass(frozen=True)
+class CurveTable:
+    """A curve the unit holds (thrust against time, Cd against Mach): a count
+    parameter, then each column's MAX_CURVE_POINTS values as parameters of their own
+    (`thrust_time_s[0]` ...), so PARAM_SET/GET, the read-back, the block CRC32 and
+    the stored record carry tables as they carry every value. Rows past the count
+    are 0 (checked at COMMIT): one block for one curve."""
+
+    name: str  # the vehicle's field: thrust_curve, drag_curve
+    count: str  # the parameter holding the number of points
+    columns: tuple[tuple[str, str, bounds.Bound, str], ...]  # (name, unit, bound, meaning)
+    minimum_points: int
+    description: str
+
+    def names(self, column: str) -> list[str]:
+        return [f"{column}[{i}]" for i in range(CURVE_POINTS)]
+
+
+CURVE_POINTS = bounds.MAX_CURVE_POINTS
+THRUST_TIME = bounds.Bound(0.0, bounds.BURN_TIME_S.high, "s", "a thrust curve's time")
+TABLES = (
+    CurveTable(
+        "thrust_curve",
+        "thrust_points",
+        (("thrust_time_s", "s", THRUST_TIME, "time of point i, from the launcher's exit"),
+         ("thrust_n", "N", bounds.THRUST_N, "thrust at point i, linear between points")),
+        2,
+        "the motor (a constant one is 2 points); times from 0, strictly increasing, the last "
+        "the burnout; at the flight's charge temperature",
+    ),
+    CurveTable(
+        "drag_curve",
+        "drag_points",
+        (("drag_mach", "", bounds.CURVE_MACH, "Mach number of row i"),
+         ("drag_cd", "", bounds.CURVE_CD, "Cd of row i on the caliber area, x drag_form_factor")),
+        1,
+        "Cd against Mach (a constant Cx is 1 row); Mach strictly increasing, held beyond the ends",
+    ),
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
 class Param:
     index: int
     name: str
@@ -262,6 +303,7 @@ class Param:
     default: float
     description: str
     integer: bool = False  # a code (e.g. the wind model): whole numbers only
+    table: str | None = None  # the curve a table entry belongs to (see CurveTable)
 
     def accepts(self, value: float) -> bool:
         if not is_normal(value) or (self.integer and value != math.floor(value)):
@@ -348,11 +390,9 @@ def _parameters() -> tuple[Param, ...]:
     for name, unit, doc in (
         ("mass_kg", "kg", "mass at launch"),
         ("fuel_mass_kg", "kg", "propellant, < mass_kg (checked at COMMIT)"),
-        ("burn_time_s", "s", "motor burn time"),
-        ("thrust_n", "N", "constant while burning"),
         ("caliber_m", "m", "reference diameter"),
         ("launch_speed_mps", "m/s", "speed leaving the launcher"),
-        ("drag_coefficient", "", "calibrated Cx"),
+        ("drag_form_factor", "", "scales the drag table's Cd"),
     ):
         rows.append((name, unit, field_bounds(Vehicle, name), getattr(vehicle, name), doc))
     params = [
@@ -364,11 +404,35 @@ def _parameters() -> tuple[Param, ...]:
         Param(len(params), "reference_wind_model", "", 0.0, len(WIND_MODELS) - 1.0, True, True,
               0.0, f"the RM's wind model: {codes} (see the README, 'Wind models')", integer=True)
     )  # fmt: skip
+    # The curves. Defaults: the study's motor (T0 over the burn time) and its Cx.
+    defaults = {
+        "thrust_time_s": [0.0, vehicle.burn_time_s],
+        "thrust_n": [vehicle.thrust_n, vehicle.thrust_n],
+        "drag_mach": [0.0],
+        "drag_cd": [vehicle.drag_coefficient],
+    }
+    for table in TABLES:
+        params.append(
+            Param(len(params), table.count, "", float(table.minimum_points), float(CURVE_POINTS),
+                  True, True, float(len(defaults[table.columns[0][0]])),
+                  f"points of the {table.name}: {table.description}", integer=True)
+        )  # fmt: skip
+        for column, unit, bound, doc in table.columns:
+            values = defaults[column] + [0.0] * (CURVE_POINTS - len(defaults[column]))
+            for i, name in enumerate(table.names(column)):
+                low, high, low_in, high_in = _interval(bound)
+                params.append(Param(len(params), name, unit, low, high, low_in, high_in,
+                                    float(values[i]), doc, table=table.name))  # fmt: skip
     return tuple(params)
 
 
 PARAMETERS = _parameters()
 PARAM_INDEX = {p.name: p.index for p in PARAMETERS}
+# The curve each parameter belongs to (its count and its entries), None for the others.
+TABLE_OF = {p.name: p.table for p in PARAMETERS} | {t.count: t.name for t in TABLES}
+# Every index is a u8 of PARAM_GET/SET/VALUE and HELLO_REPLY's param_count (a layout
+# every version shares): the table fits in 255 parameters.
+assert len(PARAMETERS) <= 255, "the parameter table outgrew the protocol's u8 index"
 
 # Model constants the firmware's RM uses: sim.atmosphere's, so both sides fly the
 # same atmosphere (its three layers, 0-32 km).
@@ -376,6 +440,7 @@ CONSTANTS = {
     "PI": math.pi,
     "G0": isa.G0,
     "R_AIR": isa.R_AIR,
+    "GAMMA_AIR": isa.GAMMA_AIR,
     "ISA_T0": isa.T0,
     "ISA_P0": isa.P0,
     "ISA_RHO0": isa.RHO0,

@@ -170,8 +170,9 @@ CHARGE_TEMPERATURE_COEFFICIENT_PER_K = Bound(
 CHARGE_SCALE = Bound(0.5, 1.5, "", "the motor's burn-rate factor s = 1 + c (T_c - T_ref)")
 
 # Curves (thrust against time, Cd against Mach). The unit holds each in a table of
-# MAX_CURVE_POINTS points (device.spec states what that costs in RAM).
-MAX_CURVE_POINTS = 64
+# MAX_CURVE_POINTS points, every value a parameter of its block: 60 keeps the whole
+# table within the protocol's 255 parameters (device.spec; RAM in PROTOCOL.md).
+MAX_CURVE_POINTS = 60
 CURVE_MACH = Bound(0.0, 10.0, "", "Mach of a drag curve's row: unguided rockets fly below 5")
 CURVE_CD = Bound(0.0, DRAG_COEFFICIENT.high, "", "Cd of a drag curve's row")
 

@@ -11,7 +11,7 @@ from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
 from device.client import DeviceBusy, DeviceClient, DeviceError, PushFailed
-from device.spec import PARAMETERS
+from device.spec import PARAMETERS, TABLE_OF
 from device.verification import self_test as run_self_test
 from sim import WIND_MODELS
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
@@ -131,10 +131,11 @@ async def preview(
         DiffRow(
             name=name,
             meaning=MEANINGS[name],
+            table=TABLE_OF[name],
             unit=UNITS[name],
-            holds=held[name] if held else None,
+            holds=held.get(name) if held else None,  # (an earlier table's block: not there)
             write=value,
-            changed=held is None or held[name] != value,
+            changed=held is None or held.get(name) != value,
         )
         for name, value in launch.values.items()
     ]
@@ -203,6 +204,7 @@ async def push(body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: Vehi
             ReadbackRow(
                 name=rb.name,
                 meaning=MEANINGS[rb.name],
+                table=TABLE_OF[rb.name],
                 unit=UNITS[rb.name],
                 sent=rb.sent,
                 read=rb.read,

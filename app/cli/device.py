@@ -123,6 +123,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     _add_port(p)
     _add_launch(p, required=True)
     add_vehicle_option(p)
+    p.add_argument("--tables", action="store_true",
+                   help="print the thrust and drag tables' points as read back")  # fmt: skip
     add_json_option(p)
     p.set_defaults(run=run_push)
 
@@ -338,13 +340,22 @@ def run_push(args: argparse.Namespace) -> None:
                     {"name": rb.name, "sent": rb.sent, "read": rb.read, "exact": rb.exact}
                     for rb in result.readback
                 ],
+                "tables": result.tables(),
             }
         )
         return
     units = {p.name: p.unit for p in PARAMETERS}
-    for rb in result.readback:
+    for rb in result.scalars():
         mark = "ok" if rb.exact else "DIFFERS"
         print(f"{rb.name:<20} {rb.read!r:>22} {units[rb.name]:<4} {mark}")
+    for name, table in result.tables().items():
+        mark = "ok" if table["exact"] else "DIFFERS"
+        print(f"{name:<20} {table['points']:>3} points, CRC32 0x{table['crc32']:08X}     {mark}")
+        if args.tables:
+            columns = [c for c in table if c not in ("points", "crc32", "exact")]
+            print("    " + "  ".join(f"{c:>16}" for c in columns))
+            for row in zip(*(table[c] for c in columns), strict=True):
+                print("    " + "  ".join(f"{v:>16.10g}" for v in row))
     state = "committed" if result.committed else "NOT committed"
     print(
         f"{state}: active CRC32 0x{result.active_crc32:08X} (not yet verified: "

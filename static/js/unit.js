@@ -91,6 +91,32 @@ function nameCell(row) {
   return td;
 }
 
+const CURVE_WORDS = { thrust_curve: "thrust curve (time, thrust)", drag_curve: "drag curve (Mach, Cd)" };
+
+/**
+ * The rows of a block with each curve's count and its 120 entries folded into one
+ * row (at the count's place): `fold(rows)` gives, per curve, { name, meaning, rows }.
+ */
+function foldCurves(rows) {
+  const out = [], groups = new Map();
+  for (const row of rows) {
+    if (!row.table) { out.push(row); continue; }
+    if (!groups.has(row.table)) {
+      const group = { name: row.table, meaning: CURVE_WORDS[row.table] || row.table, rows: [], curve: true };
+      groups.set(row.table, group);
+      out.push(group);
+    }
+    groups.get(row.table).rows.push(row);
+  }
+  return out;
+}
+
+/** "10 points" of a folded curve, from its count row's value in `key` (null: unknown). */
+function points(group, key) {
+  const count = group.rows.find((r) => !r.name.includes("["));
+  return count && count[key] != null ? `${count[key]} points` : "unknown";
+}
+
 function hidePreview() {
   $("push-preview").hidden = true;
   pending = null;
@@ -101,12 +127,14 @@ async function preview() {
   const p = await api("POST", "/device/push/preview", { config_id: c.id });
   const tbody = $("preview-table").querySelector("tbody");
   tbody.replaceChildren();
-  for (const row of p.parameters) {
+  for (const row of foldCurves(p.parameters)) {
     const tr = document.createElement("tr");
-    if (row.changed) tr.className = "changed";
+    const changed = row.curve ? row.rows.some((r) => r.changed) : row.changed;
+    if (changed) tr.className = "changed";
     tr.append(nameCell(row));
-    for (const text of [fmtValue(row.name, row.unit, row.holds),
-      fmtValue(row.name, row.unit, row.write), row.changed ? "changes" : "same"]) {
+    const cells = row.curve ? [points(row, "holds"), points(row, "write")]
+      : [fmtValue(row.name, row.unit, row.holds), fmtValue(row.name, row.unit, row.write)];
+    for (const text of [...cells, changed ? "changes" : "same"]) {
       tr.append(Object.assign(document.createElement("td"), { textContent: text }));
     }
     tbody.append(tr);
@@ -129,10 +157,14 @@ async function push() {
   const r = await api("POST", "/device/push", { config_id: id, expected_crc32: crc32 });
   const tbody = $("readback").querySelector("tbody");
   tbody.replaceChildren();
-  for (const rb of r.readback) {
+  for (const rb of foldCurves(r.readback)) {
     const tr = document.createElement("tr");
     tr.append(nameCell(rb));
-    for (const text of [String(rb.sent), String(rb.read), rb.unit, rb.exact ? "✓ yes" : "✗ NO"]) {
+    const exact = rb.curve ? rb.rows.every((x) => x.exact) : rb.exact;
+    const cells = rb.curve
+      ? [points(rb, "sent"), `${points(rb, "read")}, all ${rb.rows.length} values`, ""]
+      : [String(rb.sent), String(rb.read), rb.unit];
+    for (const text of [...cells, exact ? "✓ yes" : "✗ NO"]) {
       tr.append(Object.assign(document.createElement("td"), { textContent: text }));
     }
     tbody.append(tr);

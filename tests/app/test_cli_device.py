@@ -74,6 +74,32 @@ def test_push_with_an_explicit_pitch(capsys, emulate):
     assert data["readback"][0] == {"name": "pitch_rad", "sent": 0.6, "read": 0.6, "exact": True}
 
 
+EXAMPLE = str(Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml")
+
+
+def test_a_rocket_with_curves_is_pushed_with_its_tables_and_verified(capsys, emulate):
+    launch = ["--port", emulate, "--range", "11000", "--wind", "10", "--vehicle", EXAMPLE,
+              "--charge-temperature-c", "35"]  # fmt: skip
+    pushed = run_json(capsys, "device", "push", *launch)
+    assert pushed["committed"] is True
+    thrust, drag = pushed["tables"]["thrust_curve"], pushed["tables"]["drag_curve"]
+    assert (thrust["points"], drag["points"]) == (10, 11) and thrust["exact"] and drag["exact"]
+    assert thrust["thrust_time_s"][-1] == pytest.approx(1.75 / 1.06)  # s = 1 + 0.003 * 20
+    assert drag["drag_mach"] == [0.0, 0.6, 0.8, 0.9, 1.0, 1.1, 1.2, 1.5, 2.0, 2.5, 3.0]
+    data = run_json(capsys, "device", "verify", *launch)
+    assert data["ok"] is True and data["max_deviation_m"] <= 0.1
+    assert data["streamed_crc32"] == pushed["active_crc32"]
+    # Another charge temperature is another set: verify says so and writes nothing.
+    code = main(["device", "verify", *launch[:-1], "15"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "not this configuration" in err
+    # The text output: one line a table, its points on request.
+    assert main(["device", "push", *launch, "--tables"]) == 0
+    out = capsys.readouterr().out
+    assert "thrust_curve          10 points, CRC32 0x" in out and "drag_curve" in out
+    assert "thrust_time_s[0]" not in out and "1.650943396" in out  # 1.75 / 1.06
+
+
 def test_verify_without_options_is_the_self_test(capsys, emulate):
     data = run_json(capsys, "device", "verify", "--port", emulate)
     assert data["ok"] is True

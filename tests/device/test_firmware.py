@@ -3,10 +3,12 @@
 import math
 import struct
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from app.vehicle_file import load_vehicle
 from device.client import (
     CommitRefused,
     CrcMismatch,
@@ -21,12 +23,13 @@ from device.spec import (
     PARAMETERS,
     PROTOCOL_VERSION,
     TABLE_CRC32,
+    TABLES,
     CommitStatus,
     Nak,
     ParamStatus,
     StartMode,
 )
-from sim import FlightConfig, bounds, fly_reference
+from sim import DragCurve, FlightConfig, ThrustCurve, Vehicle, bounds, fly_reference
 
 AWKWARD = bytes([0x00, 0x0A, 0x0D, 0x03, 0x11, 0x13])  # NUL, LF, CR, ^C, XON, XOFF
 
@@ -98,21 +101,53 @@ IMPOSSIBLE_VEHICLES = {
     "fuel heavier than the rocket": {"fuel_mass_kg": 70.0},
     "95 % propellant": {"mass_kg": 100.0, "fuel_mass_kg": 95.0},
     "ideal speed gain of 2.8 km/s": {
-        "mass_kg": 100.0, "fuel_mass_kg": 50.0, "thrust_n": 1e5, "burn_time_s": 2.0,
+        "mass_kg": 100.0, "fuel_mass_kg": 50.0, "thrust_n[0]": 1e5, "thrust_n[1]": 1e5,
+        "thrust_time_s[1]": 2.0,
     },
     # the runaway set of issue #10, each field at the top of its bounds (153 km/s)
     "the runaway set": {
-        "mass_kg": 2_000.0, "fuel_mass_kg": 1_800.0, "thrust_n": 1e6, "burn_time_s": 120.0,
+        "mass_kg": 2_000.0, "fuel_mass_kg": 1_800.0, "thrust_n[0]": 1e6, "thrust_n[1]": 1e6,
+        "thrust_time_s[1]": 120.0,
     },
+    # the curves' own rules, each value inside its bounds
+    "a motor with no impulse": {"thrust_n[0]": 0.0, "thrust_n[1]": 0.0},
+    "a thrust curve starting after 0": {"thrust_time_s[0]": 0.5},
+    "thrust times not increasing": {"thrust_points": 3.0, "thrust_time_s[2]": 1.0,
+                                    "thrust_n[2]": 100.0},
+    "a thrust point past the count": {"thrust_time_s[5]": 3.0},
+    "drag Mach not increasing": {"drag_points": 2.0, "drag_mach[1]": 0.0, "drag_cd[1]": 0.5},
+    "a drag row past the count": {"drag_cd[1]": 0.4},
 }  # fmt: skip
+
+
+def _curve_problem(values) -> str | None:
+    """What sim says of a block's curves (rows past the count must be 0)."""
+    for table in TABLES:
+        n = int(values[table.count])
+        columns = [[values[name] for name in table.names(c)] for c, *_ in table.columns]
+        if any(v != 0.0 for column in columns for v in column[n:]):
+            return f"{table.name}: a row past its count"
+        model = ThrustCurve if table.name == "thrust_curve" else DragCurve
+        try:
+            model(**dict(zip(model.model_fields, (tuple(c[:n]) for c in columns))))
+        except ValueError as exc:
+            return str(exc)
+    return None
+
+
+def _impulse(values):
+    n = int(values["thrust_points"])
+    t = [values[f"thrust_time_s[{i}]"] for i in range(n)]
+    f = [values[f"thrust_n[{i}]"] for i in range(n)]
+    return sum((t[i + 1] - t[i]) * (f[i] + f[i + 1]) / 2 for i in range(n - 1))
 
 
 @pytest.mark.parametrize("change", IMPOSSIBLE_VEHICLES.values(), ids=IMPOSSIBLE_VEHICLES)
 def test_a_vehicle_that_cannot_fly_cannot_become_active(client, change):
     active = client.push(parameters_for(FlightConfig())).active_crc32
     values = {**parameters_for(FlightConfig()), **change}
-    assert bounds.vehicle_problem(
-        values["mass_kg"], values["fuel_mass_kg"], values["thrust_n"] * values["burn_time_s"]
+    assert bounds.vehicle_problem(values["mass_kg"], values["fuel_mass_kg"], _impulse(values)) or (
+        _curve_problem(values)
     ), "the host refuses it too"
     for name, value in values.items():
         client.set(name, value)  # each value alone is within its bounds
@@ -128,9 +163,10 @@ def test_the_fastest_vehicle_the_rules_allow_becomes_active(client):
     burn = 1_999.0 * 1_000.0 / math.log(2.0) / 1e6
     values = {
         **parameters_for(FlightConfig()),
-        "mass_kg": 2_000.0, "fuel_mass_kg": 1_000.0, "thrust_n": 1e6, "burn_time_s": burn,
+        "mass_kg": 2_000.0, "fuel_mass_kg": 1_000.0, "thrust_n[0]": 1e6, "thrust_n[1]": 1e6,
+        "thrust_time_s[1]": burn,
     }  # fmt: skip
-    assert bounds.vehicle_problem(2_000.0, 1_000.0, 1e6 * burn) is None
+    assert bounds.vehicle_problem(2_000.0, 1_000.0, _impulse(values)) is None
     for name, value in values.items():
         client.set(name, value)
     assert client.commit(crc_of(values)) == crc_of(values)
@@ -173,6 +209,36 @@ def test_reference_stream_agrees_with_the_python_model(client, wind, model):
     assert np.max(np.abs([s.f_m for s in samples] - reference.f_m_series(t))) <= 0.1
     assert stream.end.landing_range_m == pytest.approx(reference.range_m, abs=0.1)
     assert stream.end.landing_time_s == pytest.approx(reference.landing_time_s, abs=1e-3)
+
+
+# The example vehicle (examples/): a shaped thrust curve and a Mach-dependent drag
+# curve; its charge at 35 °C burns 6 % faster.
+CURVES = load_vehicle(Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml")
+
+
+@pytest.mark.parametrize(
+    ("wind", "model", "charge"),
+    [(10.0, "study", None), (22.0, "study", 35.0), (-8.0, "relative", -20.0),
+     (16.0, "relative", None)],
+)  # fmt: skip
+def test_a_stream_of_a_rocket_with_curves_agrees_with_the_python_model(client, wind, model,
+                                                                       charge):  # fmt: skip
+    config = FlightConfig(vehicle=CURVES, wind_mps=wind, wind_model=model,
+                          charge_temperature_c=charge)  # fmt: skip
+    result = client.push(parameters_for(config))
+    tables = result.tables()
+    assert tables["thrust_curve"]["points"] == 10 and tables["drag_curve"]["points"] == 11
+    assert tables["thrust_curve"]["exact"] and tables["drag_curve"]["exact"]
+    scale = CURVES.charge_scale(charge)
+    assert tables["thrust_curve"]["thrust_time_s"][-1] == pytest.approx(1.75 / scale)
+    stream = client.stream_reference()
+    samples = list(stream)
+    t = np.array([s.t_s for s in samples])
+    reference = fly_reference(config)
+    x_m, y_m = reference.positions(t)
+    assert np.max(np.abs([s.x_m for s in samples] - x_m)) <= 0.1
+    assert np.max(np.abs([s.y_m for s in samples] - y_m)) <= 0.1
+    assert stream.end.landing_range_m == pytest.approx(reference.range_m, abs=0.1)
 
 
 def test_parameters_are_busy_while_streaming_and_stop_ends_the_stream(client):
@@ -219,9 +285,13 @@ def test_paced_stream_follows_the_device_clock(client):
     assert elapsed > 0.2
 
 
-@pytest.mark.parametrize("model", ["study", "relative"])
-def test_host_and_cortex_m3_builds_produce_bit_identical_samples(model):
-    config = FlightConfig(wind_mps=16.0, pitch_rad=0.9, wind_model=model)
+@pytest.mark.parametrize(
+    ("model", "vehicle"),
+    [("study", None), ("relative", None), ("study", CURVES), ("relative", CURVES)],
+)
+def test_host_and_cortex_m3_builds_produce_bit_identical_samples(model, vehicle):
+    config = FlightConfig(wind_mps=16.0, pitch_rad=0.9, wind_model=model,
+                          vehicle=vehicle or Vehicle())  # fmt: skip
     streams = []
     for target in ("host", "qemu"):
         with start_emulator(target, "tcp") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:

@@ -281,7 +281,7 @@ def test_subnormal_values_are_refused_by_name(target, transport):
             with pytest.raises(RefusedValue, match=f"{name}: the unit refused 5e-324: not a "):
                 dev.set(name, value)
         with pytest.raises(RefusedValue) as refused:
-            dev.set("thrust_n", float("nan"))
+            dev.set("thrust_n[3]", float("nan"))
         assert refused.value.status == ParamStatus.NOT_FINITE
 
 

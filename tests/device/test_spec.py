@@ -5,7 +5,7 @@ import pytest
 
 from device import codegen, spec
 from device.params import parameters_for
-from sim import WIND_MODELS, FlightConfig, bounds
+from sim import CALIBRATED_DRAG_COEFFICIENT, WIND_MODELS, FlightConfig, bounds
 
 
 def test_generated_header_is_current():
@@ -30,9 +30,11 @@ def test_check_mode_reports_a_stale_header(tmp_path, monkeypatch):
 
 
 # The study's Table 1 and calibration flight (model.md), as published.
-STUDY = {"mass_kg": 66.0, "fuel_mass_kg": 20.5, "burn_time_s": 1.67, "thrust_n": 23_600.0,
-         "caliber_m": 0.122, "launch_speed_mps": 26.7, "pitch_rad": 0.785,
-         "reference_wind_mps": 10.0}  # fmt: skip
+STUDY = {"mass_kg": 66.0, "fuel_mass_kg": 20.5, "caliber_m": 0.122, "launch_speed_mps": 26.7,
+         "pitch_rad": 0.785, "reference_wind_mps": 10.0,
+         # T0 = 23,600 N for 1.67 s: the motor's two points
+         "thrust_points": 2, "thrust_time_s[0]": 0.0, "thrust_time_s[1]": 1.67,
+         "thrust_n[0]": 23_600.0, "thrust_n[1]": 23_600.0}  # fmt: skip
 
 
 def test_parameter_defaults_are_the_studys_vehicle_and_bounds_come_from_sim():
@@ -40,13 +42,25 @@ def test_parameter_defaults_are_the_studys_vehicle_and_bounds_come_from_sim():
     for name, value in STUDY.items():
         assert table[name].default == value, name
     assert table["reference_wind_model"].default == WIND_MODELS.index("study")
+    # The calibrated Cx is the drag table's one row, the rest of every column 0.
+    assert (table["drag_points"].default, table["drag_cd[0]"].default) == (
+        1, CALIBRATED_DRAG_COEFFICIENT)  # fmt: skip
+    assert table["drag_form_factor"].default == 1.0
+    used = {*STUDY, "drag_mach[0]", "drag_cd[0]"}
+    unused = [p for p in spec.PARAMETERS if p.table and p.name not in used]
+    assert len(unused) == 4 * spec.CURVE_POINTS - 6 and all(p.default == 0.0 for p in unused)
     # The bounds are sim.bounds', the one definition the API and the CLI read too.
     same_as = {"reference_wind_mps": "wind_mps", "target_range_m": "range_m"}
+    columns = {name: bound for t in spec.TABLES for name, _, bound, _ in t.columns}
     for p in spec.PARAMETERS:
         if p.name == "reference_wind_model":  # a code: one per wind model
             assert p.integer and (p.minimum, p.maximum) == (0, len(WIND_MODELS) - 1)
             continue
-        bound = bounds.BOUNDS[same_as.get(p.name, p.name)]
+        if p.name in ("thrust_points", "drag_points"):  # a count of a curve's points
+            assert p.integer and p.maximum == bounds.MAX_CURVE_POINTS
+            continue
+        column = p.name.partition("[")[0]
+        bound = columns[column] if p.table else bounds.BOUNDS[same_as.get(p.name, p.name)]
         assert p.maximum == bound.high, p.name
         if p.name == "target_range_m":  # 0 is "not set", else the range's bounds
             assert (p.minimum, p.min_inclusive) == (0.0, True)
@@ -73,7 +87,7 @@ def test_the_block_carries_the_reference_models_wind_model():
 @pytest.mark.parametrize(
     ("name", "change"),
     [("pitch_rad", {"maximum": 1.4}), ("mass_kg", {"min_inclusive": False}),
-     ("thrust_n", {"default": 23_601.0}), ("reference_wind_model", {"integer": False}),
+     ("thrust_n[0]", {"default": 23_601.0}), ("reference_wind_model", {"integer": False}),
      ("caliber_m", {"unit": "mm"})],
 )  # fmt: skip
 def test_table_crc_changes_with_every_part_of_a_parameter(monkeypatch, name, change):

@@ -9,7 +9,7 @@ import pytest
 from playwright.sync_api import expect
 
 from device.client import DeviceClient
-from device.spec import PARAMETERS
+from device.spec import PARAMETERS, TABLE_OF
 from sim import PAPER_TABLE2, FlightConfig
 
 from .conftest import ARTIFACTS, PITCH_11KM, canvas_has_ink, colour_pixels, fill_launch, shot
@@ -46,7 +46,12 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
     page.click("#push-confirm")
     expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
     expect(page.locator("#device-message")).to_contain_text("Not verified yet")
-    expect(page.locator("#readback tbody tr")).to_have_count(len(PARAMETERS))
+    # One row a scalar, one a curve (its count and 120 entries folded: "2 points").
+    scalars = [p for p in PARAMETERS if TABLE_OF[p.name] is None]
+    expect(page.locator("#readback tbody tr")).to_have_count(len(scalars) + 2)
+    thrust_row = page.locator("#readback tbody tr", has_text="thrust_curve")
+    expect(thrust_row).to_contain_text("2 points, all 121 values")
+    expect(thrust_row).to_contain_text("✓ yes")
     expect(page.locator("#readback tbody tr", has_text="target_range_m")).to_contain_text("11000")
     expect(page.locator("#unit-state")).to_contain_text("Pushed, not verified")
     expect(page.locator("#config-state")).to_have_text("pushed")

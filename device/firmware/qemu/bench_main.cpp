@@ -49,22 +49,40 @@ void measure(const ocs::RmParams& p, const char* label) {
 int main() {
   using namespace ocs::proto;
   board::init();
+  static double defaults[kParamCount];
+  for (int i = 0; i < kParamCount; ++i) defaults[i] = kParams[i].default_value;
   ocs::RmParams p;
-  p.pitch_rad = kParams[kPitchRad].default_value;
-  p.wind_mps = kParams[kReferenceWindMps].default_value;
-  p.mass_kg = kParams[kMassKg].default_value;
-  p.fuel_mass_kg = kParams[kFuelMassKg].default_value;
-  p.burn_time_s = kParams[kBurnTimeS].default_value;
-  p.thrust_n = kParams[kThrustN].default_value;
-  p.caliber_m = kParams[kCaliberM].default_value;
-  p.launch_speed_mps = kParams[kLaunchSpeedMps].default_value;
-  p.drag_coefficient = kParams[kDragCoefficient].default_value;
-  p.sample_period_s = kParams[kSamplePeriodS].default_value;
+  p.pitch_rad = defaults[kPitchRad];
+  p.wind_mps = defaults[kReferenceWindMps];
+  p.mass_kg = defaults[kMassKg];
+  p.fuel_mass_kg = defaults[kFuelMassKg];
+  p.caliber_m = defaults[kCaliberM];
+  p.launch_speed_mps = defaults[kLaunchSpeedMps];
+  p.drag_form_factor = defaults[kDragFormFactor];
+  p.sample_period_s = defaults[kSamplePeriodS];
+  p.thrust_points = static_cast<int>(defaults[kThrustPoints]);
+  p.thrust_time_s = defaults + kThrustTimeS;
+  p.thrust_n = defaults + kThrustN;
+  p.drag_points = static_cast<int>(defaults[kDragPoints]);
+  p.drag_mach = defaults + kDragMach;
+  p.drag_cd = defaults + kDragCd;
   p.relative = false;
   measure(p, "");
   print(" ");
   p.relative = true;  // the same flight under the air-relative wind model
   measure(p, "relative_");
+  print(" ");
+  // The example vehicle's curves (examples/m122-shaped.eng with its (0, 0), and
+  // examples/cd-122mm.csv at its calibrated form factor): the cost of the knots and
+  // of a Mach lookup (a square root and a bisection) every evaluation.
+  static const double kTimes[] = {0.0, 0.02, 0.05, 0.20, 0.60, 1.00, 1.40, 1.60, 1.70, 1.75};
+  static const double kThrust[] = {0, 18502, 27753, 26211, 24669, 24155, 23128, 16446, 4112, 0};
+  static const double kMach[] = {0.0, 0.6, 0.8, 0.9, 1.0, 1.1, 1.2, 1.5, 2.0, 2.5, 3.0};
+  static const double kCd[] = {0.30, 0.30, 0.32, 0.36, 0.46, 0.52, 0.51, 0.46, 0.40, 0.36, 0.33};
+  p.relative = false;
+  p.thrust_points = 10, p.thrust_time_s = kTimes, p.thrust_n = kThrust;
+  p.drag_points = 11, p.drag_mach = kMach, p.drag_cd = kCd, p.drag_form_factor = 2.4242008;
+  measure(p, "curves_");
   print("\n");
   // Semihosting SYS_EXIT (ADP_Stopped_ApplicationExit): QEMU, started with
   // -semihosting-config enable=on, ends here instead of spinning.

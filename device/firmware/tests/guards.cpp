@@ -99,9 +99,13 @@ void commit(Device& dev, uint32_t crc, uint64_t t) {
 void stage_runaway(Device& dev) {
   DeviceTest::stage(dev, proto::kMassKg, 1e4);
   DeviceTest::stage(dev, proto::kFuelMassKg, 9999.0);
-  DeviceTest::stage(dev, proto::kThrustN, 1e7);
-  DeviceTest::stage(dev, proto::kBurnTimeS, 600.0);
+  DeviceTest::stage(dev, proto::kThrustN, 1e7);  // the motor's two points
+  DeviceTest::stage(dev, proto::kThrustN + 1, 1e7);
+  DeviceTest::stage(dev, proto::kThrustTimeS + 1, 600.0);
 }
+
+// The table's defaults (the study's vehicle) as the RM reads them.
+double g_defaults[proto::kParamCount];
 
 RmParams study() {
   RmParams p;
@@ -109,12 +113,17 @@ RmParams study() {
   p.wind_mps = proto::kParams[proto::kReferenceWindMps].default_value;
   p.mass_kg = proto::kParams[proto::kMassKg].default_value;
   p.fuel_mass_kg = proto::kParams[proto::kFuelMassKg].default_value;
-  p.burn_time_s = proto::kParams[proto::kBurnTimeS].default_value;
-  p.thrust_n = proto::kParams[proto::kThrustN].default_value;
   p.caliber_m = proto::kParams[proto::kCaliberM].default_value;
   p.launch_speed_mps = proto::kParams[proto::kLaunchSpeedMps].default_value;
-  p.drag_coefficient = proto::kParams[proto::kDragCoefficient].default_value;
+  p.drag_form_factor = proto::kParams[proto::kDragFormFactor].default_value;
   p.sample_period_s = 0.01;
+  for (int i = 0; i < proto::kParamCount; ++i) g_defaults[i] = proto::kParams[i].default_value;
+  p.thrust_points = static_cast<int>(g_defaults[proto::kThrustPoints]);
+  p.thrust_time_s = g_defaults + proto::kThrustTimeS;
+  p.thrust_n = g_defaults + proto::kThrustN;
+  p.drag_points = static_cast<int>(g_defaults[proto::kDragPoints]);
+  p.drag_mach = g_defaults + proto::kDragMach;
+  p.drag_cd = g_defaults + proto::kDragCd;
   return p;
 }
 
@@ -256,21 +265,26 @@ void check_sessions() {
 // Flash pages in RAM, erased (0xFF) at first; `refuse` makes the controller fail,
 // `tear` leaves the next programmed page half written (a power cut).
 struct RamFlash : PageFlash {
-  uint8_t bytes[4][kPageBytes];
-  bool refuse = false, tear = false;
+  uint8_t bytes[12][kPageBytes];
+  bool refuse = false;
+  int tear_at = -1;  // the program call (counted from 0) a power cut tears; later ones are lost
+  int programs = 0;
   RamFlash() { memset(bytes, 0xFF, sizeof bytes); }
   const uint8_t* page(uint32_t index) const override { return bytes[index]; }
   bool program(uint32_t index, const uint32_t (&words)[kPageBytes / 4]) override {
     if (refuse) return false;
-    memcpy(bytes[index], words, tear ? kPageBytes / 8 : kPageBytes);
-    if (tear) memset(bytes[index] + kPageBytes / 8, 0xFF, kPageBytes - kPageBytes / 8);
+    const int call = programs++;
+    if (tear_at >= 0 && call > tear_at) return true;  // (the power is gone: nothing lands)
+    const bool torn = call == tear_at;
+    memcpy(bytes[index], words, torn ? kPageBytes / 8 : kPageBytes);
+    if (torn) memset(bytes[index] + kPageBytes / 8, 0xFF, kPageBytes - kPageBytes / 8);
     return true;
   }
 };
 
 // NVS in RAM: a record whose size is not asked for reads as zeros.
 struct RamStorage : Storage {
-  uint8_t data[512] = {};
+  uint8_t data[4096] = {};  // (the stored record is about 2 KB)
   size_t n = 0;
   bool read(uint8_t* out, size_t k) override {
     if (n == 0) return false;
@@ -384,9 +398,9 @@ void check_page_ring() {
     check(fresh.read(out, sizeof out) && out[0] == i && out[99] == i, "the newest is read");
   }
   memset(record, 11, sizeof record);
-  flash.tear = true;
+  flash.tear_at = flash.programs;
   check(!ring.write(record, sizeof record), "a torn write is not taken");
-  flash.tear = false;
+  flash.tear_at = -1;
   PageRing after_cut(flash, 4);
   check(after_cut.read(out, sizeof out) && out[0] == 10, "a torn page leaves the one before it");
   memset(record, 12, sizeof record);
@@ -395,8 +409,32 @@ void check_page_ring() {
   check(again.read(out, sizeof out) && out[0] == 12, "and is the newest");
   flash.refuse = true;
   check(!again.write(record, sizeof record), "a refused program is a failed write");
-  uint8_t big[250] = {};
-  check(!again.write(big, sizeof big), "a record larger than a page is refused");
+  uint8_t big[1100] = {};
+  check(!again.write(big, sizeof big), "a record larger than the ring is refused");
+  flash.refuse = false;
+  // A record across pages (the committed set with its curve tables: ~2 KB): a slot
+  // of 3 pages, a ring of 12 holds 4; a cut tearing the slot's middle page, or one
+  // before its last page is written, leaves the slot before it.
+  RamFlash pages;
+  uint8_t wide[600], wide_out[600];
+  PageRing wide_ring(pages, 12);
+  for (uint8_t i = 1; i <= 9; ++i) {
+    for (size_t k = 0; k < sizeof wide; ++k) wide[k] = static_cast<uint8_t>(i + k);
+    check(wide_ring.write(wide, sizeof wide), "a record of three pages lands");
+    PageRing fresh(pages, 12);
+    check(fresh.read(wide_out, sizeof wide_out) && memcmp(wide, wide_out, sizeof wide) == 0,
+          "and reads back whole from its three pages");
+  }
+  for (int torn = 0; torn < 3; ++torn) {
+    PageRing ring_now(pages, 12);
+    memset(wide, 0x40 + torn, sizeof wide);
+    pages.tear_at = pages.programs + torn;
+    check(!ring_now.write(wide, sizeof wide), "a write torn on any of its pages is not taken");
+    pages.tear_at = -1;
+    PageRing after(pages, 12);
+    check(after.read(wide_out, sizeof wide_out) && wide_out[0] == static_cast<uint8_t>(9),
+          "a torn slot leaves the last whole record");
+  }
   puts("ok the_page_ring_keeps_the_newest_whole_record");
 }
 
@@ -414,8 +452,9 @@ int main() {
   puts("ok rm_lands");
 
   RmParams runaway = study();
-  runaway.mass_kg = 1e4, runaway.fuel_mass_kg = 9999.0, runaway.thrust_n = 1e7;
-  runaway.burn_time_s = 600.0;
+  runaway.mass_kg = 1e4, runaway.fuel_mass_kg = 9999.0;
+  static const double kRunawayTimes[2] = {0.0, 600.0}, kRunawayThrust[2] = {1e7, 1e7};
+  runaway.thrust_time_s = kRunawayTimes, runaway.thrust_n = kRunawayThrust;
   check(fly(runaway, steps, t) == ReferenceModel::Outcome::kTooLong, "a runaway RM ends too_long");
   check(t <= proto::model::kMaxFlightTimeS && steps <= 100001, "it ends at the maximum time");
   printf("ok rm_too_long steps=%u t=%.2f\n", steps, t);
@@ -478,7 +517,8 @@ int main() {
     DeviceTest::activate(dev, proto::kMassKg, 1e4);  // as if the active set were a runaway
     DeviceTest::activate(dev, proto::kFuelMassKg, 9999.0);
     DeviceTest::activate(dev, proto::kThrustN, 1e7);
-    DeviceTest::activate(dev, proto::kBurnTimeS, 600.0);
+    DeviceTest::activate(dev, proto::kThrustN + 1, 1e7);
+    DeviceTest::activate(dev, proto::kThrustTimeS + 1, 600.0);
     const StartBody fast(proto::StartMode::kFast);
     send(dev, MsgType::kStart, 11, fast.bytes, sizeof fast.bytes, now);
     int frames = 0;
@@ -490,7 +530,8 @@ int main() {
 
     // A link that stops taking bytes: the stream is dropped at the first lost
     // sample, counted, and the next request is answered.
-    const int restored[] = {proto::kMassKg, proto::kFuelMassKg, proto::kThrustN, proto::kBurnTimeS};
+    const int restored[] = {proto::kMassKg, proto::kFuelMassKg, proto::kThrustN,
+                            proto::kThrustN + 1, proto::kThrustTimeS + 1};
     for (int i : restored) {
       DeviceTest::activate(dev, i, proto::kParams[i].default_value);
     }

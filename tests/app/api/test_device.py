@@ -430,10 +430,16 @@ def test_the_server_pushes_and_verifies_a_paired_unit_with_its_key(tmp_path, mon
 
 
 def _as_an_earlier_table(derived):
-    """A derived block as a version before the wind-model code stored it."""
+    """A derived block as the version before the curve tables stored it (its constant
+    motor and Cx as three parameters of their own), and before the wind models."""
+    from device.params import EARLIER_TABLES
+
     derived = {k: v for k, v in derived.items() if k not in ("wind_model", "reference_wind_model")}
-    rows = derived["parameters"]
-    derived["parameters"] = [r for r in rows if r["name"] != "reference_wind_model"]
+    now = {r["name"]: r for r in derived["parameters"]}
+    renamed = {"thrust_n": "thrust_n[0]", "burn_time_s": "thrust_time_s[1]",
+               "drag_coefficient": "drag_cd[0]"}  # fmt: skip
+    derived["parameters"] = [{**now[renamed.get(name, name)], "name": name, "table": None}
+                             for name in EARLIER_TABLES[0]]  # fmt: skip
     return derived
 
 
@@ -453,7 +459,7 @@ def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_
         db.set_config_derived(config["id"], earlier)
         launch = db.get_push(push_id)["launch"]
         launch["derived"] = _as_an_earlier_table(launch["derived"])
-        # the CRC32 the unit of the earlier table had: its 13 values, in their order
+        # the CRC32 the unit of the earlier table had: its 14 values, in their order
         old_crc = block_crc32([r["value"] for r in launch["derived"]["parameters"]])
         db._run("UPDATE pushes SET launch = ?, crc32 = ? WHERE id = ?",
                 (json.dumps(launch), old_crc, push_id))  # fmt: skip
@@ -471,7 +477,8 @@ def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_
         assert stored_launch(**push["launch"]).crc32 == old_crc  # recomputed, not read back
         holds = holds_of(push, c.app.state.db)
         assert holds.crc32 == f"0x{old_crc:08X}" and holds.reference_wind_model == "study"
-        assert "reference_wind_model" not in [r.name for r in holds.parameters]
+        held = [r.name for r in holds.parameters]
+        assert "thrust_n" in held and "thrust_n[0]" not in held  # the earlier table's names
         assert c.get("/api/v1/device").status_code == 200
         # Its inputs now state the model it was flown with: a rename is not an edit.
         assert stored["wind_model"] == "study" and stored["reference_wind_model"] is None

@@ -157,6 +157,10 @@ class Device {
 
   double staged_[proto::kParamCount];
   double active_[proto::kParamCount];
+  // The stored record and a block's bytes (each about 2 KB with the curve tables):
+  // here, not on the stack, whose 8 KB on an ESP32's loop task they would crowd.
+  StoredRecord record_;
+  uint8_t scratch_[kStoredRecordSize];
   bool configured_ = false;
   uint32_t active_crc32_ = 0;
 

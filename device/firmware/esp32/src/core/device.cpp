@@ -18,16 +18,50 @@ static void copy16(char (&dst)[16], const char* src) {
   for (; i < 16; ++i) dst[i] = 0;
 }
 
-// The vehicle's cross-field rules, as sim.bounds.vehicle_problem states them:
-// propellant lighter than the rocket and at most a fraction of it, and an ideal
-// speed gain (the rocket equation) an unguided rocket can have, so every
-// committed set's reference flight comes back down.
+// A curve's rows, as sim.motor checks a curve: `points` rows of strictly
+// increasing first column (the first at `first` when it is >= 0), every row past
+// them 0 in every column (one block for one curve).
+static bool curve_valid(const double* p, int count_index, int first_column, int second_column,
+                        double first) {
+  const double count = p[count_index];  // (an integer within its bounds: checked before)
+  const int n = static_cast<int>(count);
+  const double* x = p + first_column;
+  const double* y = p + second_column;
+  if (first >= 0.0 && x[0] != first) return false;
+  for (int i = 1; i < n; ++i) {
+    if (!(x[i] > x[i - 1])) return false;
+  }
+  for (int i = n; i < proto::kCurvePoints; ++i) {
+    if (x[i] != 0.0 || y[i] != 0.0) return false;
+  }
+  return true;
+}
+
+// The motor's total impulse: the trapezoids of the thrust curve.
+static double impulse_of(const double* p) {
+  const int n = static_cast<int>(p[proto::kThrustPoints]);
+  const double* t = p + proto::kThrustTimeS;
+  const double* f = p + proto::kThrustN;
+  double impulse = 0.0;
+  for (int i = 0; i + 1 < n; ++i) impulse += (t[i + 1] - t[i]) * (f[i] + f[i + 1]) / 2;
+  return impulse;
+}
+
+// The vehicle's cross-field rules, as sim.bounds.vehicle_problem and sim.motor state
+// them: the curves well formed, propellant lighter than the rocket and at most a
+// fraction of it, a motor with an impulse, and an ideal speed gain (the rocket
+// equation) an unguided rocket can have, so every committed set's reference flight
+// comes back down.
 static bool vehicle_can_fly(const double* p) {
-  const double m0 = p[proto::kMassKg], mp = p[proto::kFuelMassKg];
-  if (!(mp < m0) || mp > proto::model::kMaxPropellantFraction * m0) return false;
-  const double impulse = p[proto::kThrustN] * p[proto::kBurnTimeS];
+  using namespace proto;
+  if (!curve_valid(p, kThrustPoints, kThrustTimeS, kThrustN, 0.0)) return false;
+  if (!curve_valid(p, kDragPoints, kDragMach, kDragCd, -1.0)) return false;
+  const double m0 = p[kMassKg], mp = p[kFuelMassKg];
+  if (!(mp < m0) || mp > model::kMaxPropellantFraction * m0) return false;
+  const double impulse = impulse_of(p);
+  if (!(impulse > 0.0)) return false;
   const double dv = mp <= 0 ? impulse / m0 : impulse / mp * detmath::log(m0 / (m0 - mp));
-  return dv <= proto::model::kMaxIdealDeltaVMps;
+  return dv <= model::kMaxIdealDeltaVMps;
 }
 
 Device::Device(const char* firmware_version, const char* board, Sink& sink) : sink_(sink) {
@@ -64,15 +98,19 @@ static void block_bytes(const double* values, uint8_t (&block)[8 * proto::kParam
 }
 
 static uint32_t block_crc32(const double* values) {
-  uint8_t block[8 * proto::kParamCount];
-  block_bytes(values, block);
-  return crc32(block, sizeof block);
+  uint32_t crc = 0;  // value by value: no 2 KB block on the stack
+  for (int i = 0; i < proto::kParamCount; ++i) {
+    uint8_t bytes[8];
+    wire::put_f64(bytes, values[i]);
+    crc = crc32(bytes, sizeof bytes, crc);
+  }
+  return crc;
 }
 
 void Device::boot_from(Storage& storage) {
   storage_ = &storage;
-  uint8_t bytes[kStoredRecordSize];
-  StoredRecord record;
+  uint8_t (&bytes)[kStoredRecordSize] = scratch_;
+  StoredRecord& record = record_;
   const bool found = storage.read(bytes, sizeof bytes);
   const bool valid = found && record.decode(bytes);
   storage_state_ = found && !valid ? proto::StorageState::kDiscarded : proto::StorageState::kEmpty;
@@ -100,12 +138,12 @@ void Device::boot_from(Storage& storage) {
 
 void Device::store() {
   if (storage_ == nullptr) return;
-  StoredRecord record;
+  StoredRecord& record = record_;
   record.boots = boots_;
   record.configured = configured_;
   record.active_crc32 = active_crc32_;
   memcpy(record.values, active_, sizeof record.values);
-  uint8_t bytes[kStoredRecordSize];
+  uint8_t (&bytes)[kStoredRecordSize] = scratch_;
   record.encode(bytes);
   storage_state_ = !storage_->write(bytes, sizeof bytes) ? proto::StorageState::kWriteFailed
                    : configured_ ? proto::StorageState::kStored : proto::StorageState::kEmpty;
@@ -347,13 +385,17 @@ RmParams Device::rm_params(const double* v) const {
   p.wind_mps = v[kReferenceWindMps];
   p.mass_kg = v[kMassKg];
   p.fuel_mass_kg = v[kFuelMassKg];
-  p.burn_time_s = v[kBurnTimeS];
-  p.thrust_n = v[kThrustN];
   p.caliber_m = v[kCaliberM];
   p.launch_speed_mps = v[kLaunchSpeedMps];
-  p.drag_coefficient = v[kDragCoefficient];
+  p.drag_form_factor = v[kDragFormFactor];
   p.sample_period_s = v[kSamplePeriodS];
   p.relative = v[kReferenceWindModel] != 0.0;  // 1: the air-relative model
+  p.thrust_points = static_cast<int>(v[kThrustPoints]);
+  p.thrust_time_s = v + kThrustTimeS;
+  p.thrust_n = v + kThrustN;
+  p.drag_points = static_cast<int>(v[kDragPoints]);
+  p.drag_mach = v + kDragMach;
+  p.drag_cd = v + kDragCd;
   return p;
 }
 
@@ -453,7 +495,8 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
   using namespace proto;
   CommitMsg m;
   if (!CommitMsg::decode(body, len, m)) return nak(req, Nak::kBadLength, static_cast<uint8_t>(MsgType::kCommit));
-  uint8_t staged[8 * kParamCount];
+  static_assert(sizeof scratch_ >= 8 * kParamCount, "the scratch holds a block");
+  uint8_t (&staged)[8 * kParamCount] = *reinterpret_cast<uint8_t (*)[8 * kParamCount]>(scratch_);
   block_bytes(staged_, staged);
   if (!authentic(static_cast<uint8_t>(MsgType::kCommit), body, len, m.counter, staged,
                  sizeof staged)) {

@@ -30,11 +30,49 @@ double isa_density(double h) {
   return p / (m::kRAir * t);
 }
 
+double isa_sound_speed(double h) {
+  double t;
+  if (h < m::kIsaHTropopause) t = m::kIsaT0 + m::kIsaLapseTroposphere * h;
+  else if (h < m::kIsaHStratosphere) t = m::kIsaTTropopause;
+  else t = m::kIsaTTropopause + m::kIsaLapseStratosphere * (h - m::kIsaHStratosphere);
+  return sqrt(m::kGammaAir * m::kRAir * t);
+}
+
 void ReferenceModel::start(const RmParams& p) {
   p_ = p;
-  drag_factor_ = 0.5 * (m::kPi * p.caliber_m * p.caliber_m / 4.0) * p.drag_coefficient;
-  mass_flow_ = p.fuel_mass_kg / p.burn_time_s;
   inv_dry_mass_ = 1.0 / (p.mass_kg - p.fuel_mass_kg);
+  // The motor's pieces (as sim.motor.curve_motor): the mass from the impulse so far.
+  segments_ = p.thrust_points - 1;
+  double total = 0.0;
+  for (int i = 0; i < segments_; ++i) {
+    total += (p.thrust_time_s[i + 1] - p.thrust_time_s[i]) * (p.thrust_n[i] + p.thrust_n[i + 1]) / 2;
+  }
+  const double per_impulse = p.fuel_mass_kg / total;
+  double impulse = 0.0;
+  for (int i = 0; i < segments_; ++i) {
+    const double dt = p.thrust_time_s[i + 1] - p.thrust_time_s[i];
+    const double slope = (p.thrust_n[i + 1] - p.thrust_n[i]) / dt;
+    knot_[i] = p.thrust_time_s[i];
+    thrust0_[i] = p.thrust_n[i];
+    thrust_slope_[i] = slope;
+    mass0_[i] = p.mass_kg - per_impulse * impulse;
+    flow0_[i] = per_impulse * p.thrust_n[i];
+    flow_slope_[i] = per_impulse * slope;
+    impulse += dt * (p.thrust_n[i] + p.thrust_n[i + 1]) / 2;
+  }
+  knot_[segments_] = p.thrust_time_s[segments_];  // the burnout
+  // The drag table, 0.5 S k folded into each row.
+  const double half_area = 0.5 * (m::kPi * p.caliber_m * p.caliber_m / 4.0) * p.drag_form_factor;
+  drag_rows_ = p.drag_points;
+  for (int i = 0; i < drag_rows_; ++i) {
+    mach_[i] = p.drag_mach[i];
+    drag_[i] = half_area * p.drag_cd[i];
+  }
+  for (int i = 0; i + 1 < drag_rows_; ++i) {
+    drag_slope_[i] = (drag_[i + 1] - drag_[i]) / (mach_[i + 1] - mach_[i]);
+  }
+  p_.thrust_time_s = p_.thrust_n = p_.drag_mach = p_.drag_cd = nullptr;  // (not kept)
+  piece_ = 0;
   s_[kV] = p.launch_speed_mps;
   detmath::sincos(p.pitch_rad, s_[kSin], s_[kCos]);
   s_[kX] = s_[kY] = 0.0;
@@ -49,23 +87,49 @@ static bool finite(double v) { return v == v && v - v == 0.0; }  // not NaN, not
 
 double ReferenceModel::f_m() const { return sqrt(s_[kX] * s_[kX] + s_[kY] * s_[kY]); }
 
-void ReferenceModel::rates(double t, const double* s, bool burning, double* out) const {
+int ReferenceModel::piece_at(double t) const {
+  for (int k = 0; k < segments_; ++k) {
+    if (t < knot_[k + 1]) return k;
+  }
+  return segments_;
+}
+
+double ReferenceModel::drag_factor(double air_speed, double h) const {
+  if (drag_rows_ == 1) return drag_[0];  // a constant Cx: no Mach number needed
+  const double mach = air_speed / isa_sound_speed(h);
+  if (mach <= mach_[0]) return drag_[0];
+  if (mach >= mach_[drag_rows_ - 1]) return drag_[drag_rows_ - 1];
+  int lo = 0, hi = drag_rows_ - 1;  // mach_[lo] < mach < mach_[hi]: bisect to a row
+  while (hi - lo > 1) {
+    const int mid = (lo + hi) / 2;
+    if (mach_[mid] <= mach) lo = mid; else hi = mid;
+  }
+  return drag_[lo] + (mach - mach_[lo]) * drag_slope_[lo];
+}
+
+void ReferenceModel::rates(double t, const double* s, int piece, double* out) const {
   const double v = s[kV], c = s[kCos], sn = s[kSin];
-  const double inv_mass = burning ? 1.0 / (p_.mass_kg - mass_flow_ * t) : inv_dry_mass_;
-  const double thrust = burning ? p_.thrust_n : 0.0;
+  double inv_mass = inv_dry_mass_, thrust = 0.0;
+  if (piece < segments_) {
+    const double tau = t - knot_[piece];
+    thrust = thrust0_[piece] + thrust_slope_[piece] * tau;
+    inv_mass = 1.0 / (mass0_[piece] - tau * (flow0_[piece] + 0.5 * flow_slope_[piece] * tau));
+  }
   double gamma_rate;
   if (p_.relative) {
     // Thrust and drag both along the air-relative velocity (ax, ay), whose
     // direction in the path frame is (ce, se); drag from its squared length.
     const double ax = v * c + p_.wind_mps, ay = v * sn;
     const double squared = ax * ax + ay * ay;
-    const double inv_speed = 1.0 / sqrt(squared + 1e-300);  // (as sim: no 0/0 in a calm)
-    const double net = (thrust - drag_factor_ * isa_density(s[kY]) * squared) * inv_mass;
+    const double speed = sqrt(squared + 1e-300);  // (as sim: no 0/0 in a calm)
+    const double inv_speed = 1.0 / speed;
+    const double drag = drag_factor(speed, s[kY]) * isa_density(s[kY]) * squared;
+    const double net = (thrust - drag) * inv_mass;
     out[kV] = net * ((ax * c + ay * sn) * inv_speed) - m::kG0 * sn;
     gamma_rate = (net * ((ay * c - ax * sn) * inv_speed) - m::kG0 * c) / v;
   } else {
     const double va = v + p_.wind_mps * c;  // air speed along the path
-    const double drag = drag_factor_ * isa_density(s[kY]) * va * fabs(va);
+    const double drag = drag_factor(fabs(va), s[kY]) * isa_density(s[kY]) * va * fabs(va);
     gamma_rate = -m::kG0 * c / v;
     out[kV] = (thrust - drag) * inv_mass - m::kG0 * sn;
   }
@@ -75,16 +139,16 @@ void ReferenceModel::rates(double t, const double* s, bool burning, double* out)
   out[kY] = v * sn;
 }
 
-void ReferenceModel::rk4(double t, double h, bool burning, double* s) const {
+void ReferenceModel::rk4(double t, double h, int piece, double* s) const {
   double k1[kStates], k2[kStates], k3[kStates], k4[kStates], tmp[kStates];
   const double half = 0.5 * h, sixth = h / 6.0;
-  rates(t, s, burning, k1);
+  rates(t, s, piece, k1);
   for (int i = 0; i < kStates; ++i) tmp[i] = s[i] + half * k1[i];
-  rates(t + half, tmp, burning, k2);
+  rates(t + half, tmp, piece, k2);
   for (int i = 0; i < kStates; ++i) tmp[i] = s[i] + half * k2[i];
-  rates(t + half, tmp, burning, k3);
+  rates(t + half, tmp, piece, k3);
   for (int i = 0; i < kStates; ++i) tmp[i] = s[i] + h * k3[i];
-  rates(t + h, tmp, burning, k4);
+  rates(t + h, tmp, piece, k4);
   for (int i = 0; i < kStates; ++i) {
     const double middle = k2[i] + k3[i];
     s[i] += sixth * ((k1[i] + k4[i]) + (middle + middle));
@@ -103,12 +167,18 @@ ReferenceModel::Outcome ReferenceModel::advance() {
   const double t1 = static_cast<double>(n_ + 1) * p_.sample_period_s;  // no drift
   double s[kStates];
   for (int i = 0; i < kStates; ++i) s[i] = s_[i];
-  const double tb = p_.burn_time_s;
-  if (t0 < tb && tb < t1) {  // land exactly on burnout
-    rk4(t0, tb - t0, true, s);
-    rk4(tb, t1 - tb, false, s);
-  } else {
-    rk4(t0, t1 - t0, t1 <= tb, s);
+  int k = piece_;
+  while (k < segments_ && t0 >= knot_[k + 1]) ++k;
+  if (k == segments_ || t1 <= knot_[k + 1]) {  // no knot inside the period
+    rk4(t0, t1 - t0, k, s);
+  } else {  // land exactly on every knot inside it (the curve's points, the burnout)
+    double t = t0;
+    while (k < segments_ && knot_[k + 1] < t1) {
+      rk4(t, knot_[k + 1] - t, k, s);
+      t = knot_[k + 1];
+      ++k;
+    }
+    rk4(t, t1 - t, k, s);
   }
   for (int i = 0; i < kStates; ++i) {
     if (!finite(s[i])) return outcome_ = Outcome::kNotFinite;
@@ -116,8 +186,8 @@ ReferenceModel::Outcome ReferenceModel::advance() {
   if (s[kY] < 0.0) {
     // Locate the impact on the Hermite cubic of y over this period, by bisection.
     double f0[kStates], f1[kStates];
-    rates(t0, s_, t0 < tb, f0);
-    rates(t1, s, t1 < tb, f1);
+    rates(t0, s_, piece_at(t0), f0);
+    rates(t1, s, piece_at(t1), f1);
     const double h = t1 - t0;
     double lo = 0.0, hi = 1.0;
     for (int i = 0; i < 60; ++i) {
@@ -135,6 +205,7 @@ ReferenceModel::Outcome ReferenceModel::advance() {
   if (t1 > m::kMaxFlightTimeS) return outcome_ = Outcome::kTooLong;
   for (int i = 0; i < kStates; ++i) s_[i] = s[i];
   t_ = t1;
+  piece_ = k;
   ++n_;
   return Outcome::kFlying;
 }

@@ -1,7 +1,13 @@
 // GENERATED copy of device/firmware/core/reference_model.h (python -m device.codegen): edit that.
 // The reference model (RM) on the device: the point-mass flight of sim/, flown
-// with the reference wind, fixed-step RK4 at the sample period, the step that
-// contains burnout split exactly on it. No heap, no exceptions.
+// with the reference wind, fixed-step RK4 at the sample period, a step that
+// contains a knot of the thrust curve (a point, the burnout) split exactly on it.
+// No heap, no exceptions.
+//
+// The motor is a thrust curve (sim/motor.py): linear between its points, the mass
+// from the impulse so far (quadratic within a segment), so a constant motor is
+// two points. The drag coefficient is a Mach table, linear between its rows and
+// held beyond the ends (one row: a constant Cx), times the form factor.
 //
 // The state carries cos(gamma) and sin(gamma) instead of gamma (d cos/dt =
 // -sin * dgamma/dt, d sin/dt = cos * dgamma/dt): the same equations, without a
@@ -11,6 +17,8 @@
 #pragma once
 #include <stdint.h>
 
+#include "protocol_generated.h"
+
 namespace ocs {
 
 struct RmParams {
@@ -18,17 +26,24 @@ struct RmParams {
   double wind_mps = 0;  // reference wind, > 0 headwind
   double mass_kg = 0;
   double fuel_mass_kg = 0;
-  double burn_time_s = 0;
-  double thrust_n = 0;
   double caliber_m = 0;
   double launch_speed_mps = 0;
-  double drag_coefficient = 0;
+  double drag_form_factor = 1;
   double sample_period_s = 0;
   bool relative = false;  // the air-relative wind model (sim/_equations.py), else the study's
+  // The curves (read at start(), not kept): points, then each column.
+  int thrust_points = 0;  // 2..kCurvePoints, times from 0 strictly increasing
+  const double* thrust_time_s = nullptr;
+  const double* thrust_n = nullptr;
+  int drag_points = 0;  // 1..kCurvePoints, Mach strictly increasing
+  const double* drag_mach = nullptr;
+  const double* drag_cd = nullptr;
 };
 
 // ISA density at a geopotential altitude, the same three layers as sim/atmosphere.py.
 double isa_density(double altitude_m);
+// The speed of sound there, sqrt(gamma R T): the Mach number's denominator.
+double isa_sound_speed(double altitude_m);
 
 class ReferenceModel {
  public:
@@ -54,11 +69,25 @@ class ReferenceModel {
 
  private:
   enum { kV, kCos, kSin, kX, kY, kStates };
-  void rates(double t, const double* s, bool burning, double* out) const;
-  void rk4(double t, double h, bool burning, double* s) const;
+  static constexpr int kMaxPoints = proto::kCurvePoints;
+  // piece: a segment of the thrust curve (0..segments_-1), or segments_ for the coast.
+  void rates(double t, const double* s, int piece, double* out) const;
+  void rk4(double t, double h, int piece, double* s) const;
+  int piece_at(double t) const;
+  double drag_factor(double air_speed, double altitude_m) const;  // 0.5 S k Cd(Mach)
 
   RmParams p_{};
-  double drag_factor_ = 0, mass_flow_ = 0, inv_dry_mass_ = 0;  // 0.5 S Cx, dm/dt, 1/m
+  double inv_dry_mass_ = 0;
+  // The motor's pieces: each segment's start, its thrust and the thrust's slope,
+  // the mass at its start, the mass flow and its slope; knot_[segments_] = burnout.
+  int segments_ = 0;
+  double knot_[kMaxPoints] = {};
+  double thrust0_[kMaxPoints] = {}, thrust_slope_[kMaxPoints] = {};
+  double mass0_[kMaxPoints] = {}, flow0_[kMaxPoints] = {}, flow_slope_[kMaxPoints] = {};
+  // The drag: each row's Mach, 0.5 S k Cd and the slope to the next row.
+  int drag_rows_ = 0;
+  double mach_[kMaxPoints] = {}, drag_[kMaxPoints] = {}, drag_slope_[kMaxPoints] = {};
+  int piece_ = 0;  // the piece the last sample is in
   double s_[kStates] = {0, 0, 0, 0, 0};
   double t_ = 0;
   uint32_t n_ = 0;
