@@ -60,6 +60,7 @@ def _lines(text: str, filename: str, comment: str):
     """(line number, the line without its comment and spaces) of the lines with content."""
     if len(text.encode("utf-8")) > MAX_FILE_BYTES:
         raise CurveFileError(f"{filename}: larger than {MAX_FILE_BYTES // 1024} KB")
+    text = text.removeprefix("\ufeff")  # a byte-order mark (a spreadsheet's export)
     for number, line in enumerate(text.splitlines(), start=1):
         content = line.split(comment, 1)[0].strip()
         if content:
@@ -97,10 +98,10 @@ def parse_eng(text: str, filename: str) -> EngMotor:
         if t < 0 or thrust < 0:
             raise CurveFileError(f"{where}: time and thrust must be >= 0, got {t:g} s, "
                                  f"{thrust:g} N")  # fmt: skip
-        if t > b.BURN_TIME_S.high or thrust > b.THRUST_N.high:
+        if t > b.BURN_TIME_S.high or thrust > b.CURVE_THRUST.high:
             raise CurveFileError(f"{where}: {t:g} s, {thrust:g} N is beyond a motor: time at "
                                  f"most {b.BURN_TIME_S.high:g} s, thrust at most "
-                                 f"{b.THRUST_N.high:g} N")  # fmt: skip
+                                 f"{b.CURVE_THRUST.high:g} N")  # fmt: skip
         if points and t <= points[-1][0]:
             raise CurveFileError(f"{where}: time {t:g} s is not after {points[-1][0]:g} s")
         points.append((t, thrust))
@@ -126,16 +127,17 @@ def parse_eng(text: str, filename: str) -> EngMotor:
 
 
 def parse_drag_csv(text: str, filename: str) -> DragCurve:
-    """Mach,Cd rows: `#` comments, a header when the first line is not two numbers,
-    Mach strictly increasing, Cd >= 0."""
+    """Mach,Cd rows: `#` comments, a header when no field of the first line is a
+    number (so `0.0,0.30,` is an error, not a header), Mach strictly increasing,
+    Cd >= 0."""
     rows: list[tuple[float, float]] = []
     for index, (number, content) in enumerate(_lines(text, filename, "#")):
         where = f"{filename}: line {number}"
         fields = [f.strip() for f in content.split(",")]
         values = [_number(f) for f in fields]
         if len(values) != 2 or None in values:
-            if index == 0:
-                continue  # the header
+            if index == 0 and all(v is None for v in values):
+                continue  # the header: no field of it is a number
             raise CurveFileError(f"{where}: expected Mach,Cd, got {content!r}")
         mach, cd = values
         if mach < 0 or cd < 0:

@@ -33,7 +33,7 @@ def _read_text(path: Path, what: str) -> str:
     if len(data) > MAX_FILE_BYTES:
         raise InputError(f"{what}: {path} is larger than {MAX_FILE_BYTES // 1024} KB")
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8-sig")  # (a byte-order mark is not part of the text)
     except UnicodeDecodeError:
         raise InputError(f"{what}: {path} is not UTF-8 text") from None
 

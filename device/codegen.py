@@ -210,8 +210,10 @@ def render_tables() -> str:
             )
         elif p.name.endswith("[0]"):  # a column: one row for its CURVE_POINTS entries
             last = p.index + spec.CURVE_POINTS - 1
-            defaults = [q.default for q in spec.PARAMETERS[p.index : last + 1]]
-            shown = ", ".join(repr(d) for d in defaults if d) or "0.0"
+            table = next(t for t in spec.TABLES if t.name == p.table)
+            used = int(spec.PARAMETERS[spec.PARAM_INDEX[table.count]].default)
+            defaults = [q.default for q in spec.PARAMETERS[p.index : p.index + used]]
+            shown = ", ".join(repr(d) for d in defaults)
             out.append(
                 f"| {p.index}–{last} | `{_column(p.name)}[0..{spec.CURVE_POINTS - 1}]` | "
                 f"{p.unit or '—'} | {p.allowed()} | {shown}, then 0.0 | {p.description} |"

@@ -275,7 +275,7 @@ TABLES = (
         "thrust_curve",
         "thrust_points",
         (("thrust_time_s", "s", THRUST_TIME, "time of point i, from the launcher's exit"),
-         ("thrust_n", "N", bounds.THRUST_N, "thrust at point i, linear between points")),
+         ("thrust_n", "N", bounds.CURVE_THRUST, "thrust at point i, linear between points")),
         2,
         "the motor (a constant one is 2 points); times from 0, strictly increasing, the last "
         "the burnout; at the flight's charge temperature",

@@ -130,8 +130,14 @@ BURN_TIME_S = Bound(
     0.01, 120.0, "s", "motor burn time: solid motors burn from tens of ms to about two minutes"
 )
 THRUST_N = Bound(
-    0.0, 1e6, "N", "thrust while burning: 1 MN is beyond every motor of an unguided rocket"
+    0.0,
+    1e6,
+    "N",
+    "thrust while burning: 1 MN is beyond every motor of an unguided rocket; "
+    "0 is no motor (the unit refuses a motor without impulse)",
+    low_open=True,
 )
+CURVE_THRUST = Bound(0.0, THRUST_N.high, "N", "a thrust curve's point (0 at ignition and burnout)")
 CALIBER_M = Bound(0.01, 1.0, "m", "reference diameter: 10 mm to 1 m")
 LENGTH_M = Bound(0.1, 20.0, "m", "body length (kept for a later 6-DOF model)")
 LAUNCH_SPEED_MPS = Bound(
@@ -165,6 +171,12 @@ CHARGE_TEMPERATURE_COEFFICIENT_PER_K = Bound(
     0.01,
     "1/K",
     "the motor's speed-up per kelvin: solid propellants burn 0.1 to 0.5 %/K faster when warm",
+)
+CHARGE_REFERENCE_TEMPERATURE_C = Bound(
+    CHARGE_TEMPERATURE_C.low,
+    CHARGE_TEMPERATURE_C.high,
+    "°C",
+    "the charge temperature the motor's thrust data are for (often 15 or 20 °C)",
 )
 # The burn-rate factor s = 1 + c (T_c - T_ref) a flight may have (a cross-field rule).
 CHARGE_SCALE = Bound(0.5, 1.5, "", "the motor's burn-rate factor s = 1 + c (T_c - T_ref)")
@@ -258,7 +270,7 @@ BOUNDS: dict[str, Bound] = {
     "lift_slope_per_rad": LIFT_SLOPE_PER_RAD,
     "drag_form_factor": DRAG_FORM_FACTOR,
     "charge_temperature_coefficient_per_k": CHARGE_TEMPERATURE_COEFFICIENT_PER_K,
-    "charge_reference_temperature_c": CHARGE_TEMPERATURE_C,
+    "charge_reference_temperature_c": CHARGE_REFERENCE_TEMPERATURE_C,
     "charge_temperature_c": CHARGE_TEMPERATURE_C,
     "gain_rad_per_m": GAIN_RAD_PER_M,
     "time_constant_s": TIME_CONSTANT_S,
@@ -281,7 +293,7 @@ def markdown_table() -> str:
     )
     rows.append(
         f"| curves | at most {MAX_CURVE_POINTS} points each: a thrust curve from t = 0 s, "
-        f"burnout at most {BURN_TIME_S.high:g} s, thrust {THRUST_N.allowed()}; a drag curve "
+        f"burnout at most {BURN_TIME_S.high:g} s, thrust {CURVE_THRUST.allowed()}; a drag curve "
         f"Mach {CURVE_MACH.allowed()}, Cd {CURVE_CD.allowed()}; each strictly increasing | "
         f"what the unit's tables hold; {CURVE_MACH.why.split(': ', 1)[1]} |"
     )

@@ -45,6 +45,11 @@ class Calibration:
         return self.value if self.parameter == "drag_form_factor" else None
 
 
+def drag_parameter(vehicle: Vehicle) -> str:
+    """The one number a calibration fits: Cx, or a drag curve's form factor."""
+    return "drag_form_factor" if vehicle.drag_curve is not None else "drag_coefficient"
+
+
 def calibrate_drag(
     vehicle: Vehicle | None = None,
     *,
@@ -61,8 +66,8 @@ def calibrate_drag(
         vehicle=vehicle or Vehicle(), pitch_rad=pitch_rad, wind_mps=wind_mps,
         wind_model=wind_model, charge_temperature_c=charge_temperature_c,
     )  # fmt: skip
-    curve = base.vehicle.drag_curve is not None
-    parameter = "drag_form_factor" if curve else "drag_coefficient"
+    parameter = drag_parameter(base.vehicle)
+    curve = parameter == "drag_form_factor"
     flights = 0
 
     def range_error(value: float) -> float:

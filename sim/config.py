@@ -75,6 +75,16 @@ class FlightConfig(BaseModel):
                     f"charge_temperature_c: {self.charge_temperature_c:g} °C makes the motor "
                     f"burn {scale:g} times as fast; allowed {b.CHARGE_SCALE.allowed()}"
                 )
+            # The scaled motor must still be one a vehicle may have (and the unit holds).
+            motor = vehicle.motor(self.charge_temperature_c)
+            burnout = motor.burnout_s
+            peak = max(max(p.thrust_n, p.thrust(p.end_s)) for p in motor.pieces[:-1])
+            if burnout > b.BURN_TIME_S.high or peak > b.CURVE_THRUST.high:
+                raise ValueError(
+                    f"charge_temperature_c: at {self.charge_temperature_c:g} °C the motor "
+                    f"burns {burnout:g} s at up to {peak:g} N; a motor burns at most "
+                    f"{b.BURN_TIME_S.high:g} s at up to {b.CURVE_THRUST.high:g} N"
+                )
         return self
 
     def motor(self) -> Motor:

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._equations import WindModel
-from .calibration import calibrate_drag
+from ._equations import WIND_MODELS, WindModel
+from .calibration import calibrate_drag, drag_parameter
 from .config import FlightConfig
 from .table2 import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, SweepRow, wind_sweep
 from .vehicle import Vehicle
@@ -32,11 +32,13 @@ class Case:
     recalibrated: bool  # each side's Cx calibrated under its own model (else the shipped Cx)
 
     def config(self, vehicle: Vehicle, cx: dict[WindModel, float]) -> FlightConfig:
-        """The sweep's base flight: the rocket and the RM, each with its Cx."""
+        """The sweep's base flight: the rocket and the RM, each with its Cx (or its
+        drag curve's form factor: `drag_parameter`)."""
+        parameter = drag_parameter(vehicle)
 
         def flown(model: WindModel) -> Vehicle:
-            value = cx[model] if self.recalibrated else vehicle.drag_coefficient
-            return vehicle.model_copy(update={"drag_coefficient": value})
+            value = cx[model] if self.recalibrated else getattr(vehicle, parameter)
+            return vehicle.model_copy(update={parameter: value})
 
         return FlightConfig(
             vehicle=flown(self.rocket_model),
@@ -62,10 +64,11 @@ CASES = (
 @dataclass(frozen=True)
 class CaseResult:
     case: Case
-    rocket_cx: float
+    rocket_cx: float  # the rocket's drag_parameter (Cx, or a drag curve's form factor)
     reference_cx: float
     reference_range_m: float  # the RM's range: what the launcher was set for
     rows: tuple[SweepRow, ...]
+    drag_parameter: str = "drag_coefficient"
 
     def _errors(self, corrected: bool) -> np.ndarray:
         key = "corrected_m" if corrected else "uncorrected_m"
@@ -88,8 +91,8 @@ class CaseResult:
             "label": self.case.label,
             "rocket_wind_model": self.case.rocket_model,
             "reference_wind_model": self.case.reference_model,
-            "rocket_drag_coefficient": self.rocket_cx,
-            "reference_drag_coefficient": self.reference_cx,
+            f"rocket_{self.drag_parameter}": self.rocket_cx,
+            f"reference_{self.drag_parameter}": self.reference_cx,
             "reference_range_m": self.reference_range_m,
             "uncorrected_rms_m": self.rms_m(False),
             "corrected_rms_m": self.rms_m(True),
@@ -105,11 +108,9 @@ class CaseResult:
 
 
 def calibrated_drag(vehicle: Vehicle) -> dict[WindModel, float]:
-    """The Cx that flies the study's calibration flight to 11,740 m, under each model."""
-    return {
-        model: calibrate_drag(vehicle, wind_model=model).drag_coefficient
-        for model in ("study", "relative")
-    }
+    """The Cx (or form factor) that flies the study's calibration flight to 11,740 m,
+    under each model."""
+    return {model: calibrate_drag(vehicle, wind_model=model).value for model in WIND_MODELS}
 
 
 def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float]) -> CaseResult:
@@ -117,12 +118,14 @@ def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float]) -> CaseRe
 
     base = case.config(vehicle, cx)
     rows = wind_sweep(base, SWEEP_DEVIATIONS_MPS)
+    parameter = drag_parameter(vehicle)
     return CaseResult(
         case=case,
-        rocket_cx=base.vehicle.drag_coefficient,
-        reference_cx=base.reference().vehicle.drag_coefficient,
+        rocket_cx=getattr(base.vehicle, parameter),
+        reference_cx=getattr(base.reference().vehicle, parameter),
         reference_range_m=fly_reference(base).range_m,
         rows=tuple(rows),
+        drag_parameter=parameter,
     )
 
 
@@ -134,8 +137,13 @@ def model_error(vehicle: Vehicle | None = None, cases=CASES) -> list[CaseResult]
 
 def markdown_table(results: list[CaseResult]) -> str:
     """The README's table: one row a case."""
+    what = (
+        "Cx"
+        if not results or results[0].drag_parameter == "drag_coefficient"
+        else ("drag form factor")
+    )
     lines = [
-        "| case | Cx rocket / RM | RM range, m | RMS error without / with correction, m "
+        f"| case | {what} rocket / RM | RM range, m | RMS error without / with correction, m "
         "| worst with correction, m | error removed |",
         "|---|---|---|---|---|---|",
     ]

@@ -41,7 +41,7 @@ class ThrustCurve(BaseModel):
     @model_validator(mode="after")
     def _a_curve(self) -> ThrustCurve:
         problem = b.curve_problem(
-            "times_s", self.times_s, "thrusts_n", self.thrusts_n, b.THRUST_N, first=0.0
+            "times_s", self.times_s, "thrusts_n", self.thrusts_n, b.CURVE_THRUST, first=0.0
         )
         if problem is None and self.times_s[-1] > b.BURN_TIME_S.high:
             problem = f"times_s: the burnout must be at most {b.BURN_TIME_S.allowed()}"

@@ -41,7 +41,7 @@ class Vehicle(BaseModel):
     charge_temperature_coefficient_per_k: Real = b.CHARGE_TEMPERATURE_COEFFICIENT_PER_K.field(
         0.0, description="c: the motor runs s = 1 + c (T_c - T_ref) times faster"
     )
-    charge_reference_temperature_c: Real = b.CHARGE_TEMPERATURE_C.field(
+    charge_reference_temperature_c: Real = b.CHARGE_REFERENCE_TEMPERATURE_C.field(
         15.0, description="T_ref: the charge temperature the thrust data are for"
     )
     caliber_m: Real = b.CALIBER_M.field(0.122)
@@ -85,6 +85,9 @@ class Vehicle(BaseModel):
 
     @model_validator(mode="after")
     def _a_rocket_that_can_fly(self) -> Vehicle:
+        if self.drag_curve is None and self.drag_form_factor != 1.0:
+            raise ValueError("drag_form_factor: scales a drag_curve; with a constant "
+                             "drag_coefficient it must be 1 (absent)")  # fmt: skip
         field = "thrust_curve" if self.thrust_curve else "thrust_n"
         problem = b.vehicle_problem(self.mass_kg, self.fuel_mass_kg, self.impulse_ns, field)
         if problem:

@@ -85,7 +85,9 @@ def test_a_drag_csv_with_a_header_and_comments():
         ("0.5,0.4\n0.9,-0.1\n", "cd.csv: line 2: Mach and Cd must be >= 0"),
         ("mach,cd\n0.5,0.4\nfast,0.5\n", "cd.csv: line 3: expected Mach,Cd"),
         ("mach,cd\n", "cd.csv: the curve is empty"),
-        ("0.5,0.4,0.3\n", "cd.csv: the curve is empty"),  # (its one line is the header)
+        ("mach,cd,note\n", "cd.csv: the curve is empty"),  # (its one line is the header)
+        ("0.5,0.4,0.3\n", "cd.csv: line 1: expected Mach,Cd"),  # numbers: not a header
+        ("0.0,0.30,\n0.8,0.32\n", "cd.csv: line 1: expected Mach,Cd, got '0.0,0.30,'"),
         ("0.5,3.5\n", "cd.csv: line 1: Mach 0.5, Cd 3.5: allowed Mach [0, 10], Cd [0, 3]"),
         ("0.5,0.4\n12,0.4\n", "cd.csv: line 2: Mach 12, Cd 0.4: allowed"),
     ],
@@ -94,6 +96,11 @@ def test_a_bad_drag_csv_is_one_line_naming_the_file_and_the_line(text, message):
     with pytest.raises(CurveFileError) as info:
         parse_drag_csv(text, "cd.csv")
     assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_byte_order_mark_is_not_part_of_the_first_line():
+    assert parse_drag_csv("\ufeff0.0,0.30\n0.8,0.32\n", "bom.csv").mach == (0.0, 0.8)
+    assert parse_eng("\ufeffM 122 1800 P 20.5 32 X\n0.1 10\n", "bom.eng").name == "M"
 
 
 def test_a_file_too_large_is_refused_before_it_is_read():

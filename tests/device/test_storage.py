@@ -61,7 +61,8 @@ def test_a_committed_set_survives_a_restart(tmp_path, target, transport):
 @pytest.mark.parametrize(
     "damage",
     ["a flipped bit", "cut short", "another table", "a set the rules refuse",
-     "a wrong block CRC32", "a value out of bounds", "a subnormal value"],
+     "a wrong block CRC32", "a value out of bounds", "a subnormal value",
+     "a curve's count beyond its table", "a curve the rules refuse"],
 )  # fmt: skip
 def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transport, damage):
     flash = tmp_path / "flash.bin"
@@ -80,6 +81,10 @@ def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transp
         flash.write_bytes(record(VALUES, boots=5, active_crc32=crc_of(VALUES) ^ 1))
     elif damage == "a value out of bounds":  # pitch 90°, beyond the table's 85°
         flash.write_bytes(record({**VALUES, "pitch_rad": 1.5707963}, boots=5))
+    elif damage == "a curve's count beyond its table":  # checked before the curve is read
+        flash.write_bytes(record({**VALUES, "thrust_points": 1e9}, boots=5))
+    elif damage == "a curve the rules refuse":  # a thrust point past the count
+        flash.write_bytes(record({**VALUES, "thrust_time_s[7]": 3.0}, boots=5))
     else:
         flash.write_bytes(record({**VALUES, "reference_wind_mps": 5e-324}, boots=5))
     status, info = status_after_boot(target, transport, flash)

@@ -42,9 +42,13 @@ def test_the_models_limits_are_the_definitions(name):
 
 def _valid(model, name, value):
     if model is Vehicle and name == "mass_kg":  # keep the propellant lighter than it
-        return Vehicle(mass_kg=value, fuel_mass_kg=0.0, thrust_n=0.0)
+        return Vehicle(mass_kg=value, fuel_mass_kg=0.0, thrust_n=1e-3)
     if model is Vehicle and name in ("fuel_mass_kg", "thrust_n", "burn_time_s"):
         return Vehicle(**{name: value}, mass_kg=2_000.0)
+    if model is Vehicle and name == "drag_form_factor":  # it scales a curve only
+        return Vehicle(
+            drag_form_factor=value, drag_curve={"mach": [0.5], "drag_coefficients": [0.4]}
+        )
     return model(**{name: value})
 
 

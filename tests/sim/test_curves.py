@@ -131,6 +131,12 @@ def test_a_charge_temperature_beyond_the_motor_is_refused():
     vehicle = Vehicle(charge_temperature_coefficient_per_k=0.01)
     with pytest.raises(ValueError, match=r"charge_temperature_c: 80 °C makes the motor burn 1\.65"):
         FlightConfig(vehicle=vehicle, charge_temperature_c=80.0)
+    # A cold charge stretches a 100 s burn past the 120 s a motor (and the unit) may have.
+    long_burn = Vehicle(mass_kg=2_000.0, fuel_mass_kg=1_000.0, thrust_n=1e4, burn_time_s=100.0,
+                        charge_temperature_coefficient_per_k=0.005)  # fmt: skip
+    with pytest.raises(ValueError, match=r"charge_temperature_c: at -60 °C the motor burns 160 s"):
+        FlightConfig(vehicle=long_burn, charge_temperature_c=-60.0)
+    FlightConfig(vehicle=long_burn, charge_temperature_c=0.0)  # 108 s: a motor
 
 
 def test_every_knot_of_the_curve_is_a_step_of_the_integration():

@@ -23,7 +23,8 @@ static void copy16(char (&dst)[16], const char* src) {
 // them 0 in every column (one block for one curve).
 static bool curve_valid(const double* p, int count_index, int first_column, int second_column,
                         double first) {
-  const double count = p[count_index];  // (an integer within its bounds: checked before)
+  const double count = p[count_index];  // (an integer within its bounds: checked before,
+  if (!(count >= 1.0 && count <= proto::kCurvePoints)) return false;  // and again here)
   const int n = static_cast<int>(count);
   const double* x = p + first_column;
   const double* y = p + second_column;
@@ -38,7 +39,7 @@ static bool curve_valid(const double* p, int count_index, int first_column, int 
 }
 
 // The motor's total impulse: the trapezoids of the thrust curve.
-static double impulse_of(const double* p) {
+static double impulse_of(const double* p) {  // (after curve_valid: the count is in range)
   const int n = static_cast<int>(p[proto::kThrustPoints]);
   const double* t = p + proto::kThrustTimeS;
   const double* f = p + proto::kThrustN;
@@ -116,10 +117,11 @@ void Device::boot_from(Storage& storage) {
   storage_state_ = found && !valid ? proto::StorageState::kDiscarded : proto::StorageState::kEmpty;
   if (valid && record.configured) {
     // Loaded only if it is a set COMMIT would take: its block CRC, normal values,
-    // the vehicle rules. (Its flight was checked when it was committed.)
-    bool ok = block_crc32(record.values) == record.active_crc32 && all_normal(record.values) &&
-              vehicle_can_fly(record.values);
+    // each within its bounds (so the curves' counts are), then the vehicle rules.
+    // (Its flight was checked when it was committed.)
+    bool ok = block_crc32(record.values) == record.active_crc32 && all_normal(record.values);
     for (int i = 0; ok && i < proto::kParamCount; ++i) ok = accepts(proto::kParams[i], record.values[i]);
+    ok = ok && vehicle_can_fly(record.values);
     if (ok) {
       memcpy(active_, record.values, sizeof active_);
       memcpy(staged_, record.values, sizeof staged_);
