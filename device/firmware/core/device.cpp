@@ -379,27 +379,6 @@ void Device::nak(uint16_t request_id, proto::Nak reason, uint8_t rejected_type) 
 
 uint32_t Device::staged_crc32() const { return block_crc32(staged_); }
 
-RmParams Device::rm_params(const double* v) const {
-  using namespace proto;
-  RmParams p;
-  p.pitch_rad = v[kPitchRad];
-  p.wind_mps = v[kReferenceWindMps];
-  p.mass_kg = v[kMassKg];
-  p.fuel_mass_kg = v[kFuelMassKg];
-  p.caliber_m = v[kCaliberM];
-  p.launch_speed_mps = v[kLaunchSpeedMps];
-  p.drag_form_factor = v[kDragFormFactor];
-  p.sample_period_s = v[kSamplePeriodS];
-  p.relative = v[kReferenceWindModel] != 0.0;  // 1: the air-relative model
-  p.thrust_points = static_cast<int>(v[kThrustPoints]);
-  p.thrust_time_s = v + kThrustTimeS;
-  p.thrust_n = v + kThrustN;
-  p.drag_points = static_cast<int>(v[kDragPoints]);
-  p.drag_mach = v + kDragMach;
-  p.drag_cd = v + kDragCd;
-  return p;
-}
-
 void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
   using namespace proto;
   uint8_t type;
@@ -455,7 +434,7 @@ void Device::handle_frame(const uint8_t* frame, size_t n, uint64_t now_us) {
       if (!configured_) return nak(req, Nak::kNotConfigured, type);
       if (m.mode > static_cast<uint8_t>(StartMode::kFast)) return nak(req, Nak::kBadArgument, type);
       mode_ = static_cast<StartMode>(m.mode);
-      rm_.start(rm_params(active_));
+      rm_.start(RmParams::from_block(active_));
       stream_hash_ = Sha256();
       streaming_ = true;
       stream_request_ = req;
@@ -524,7 +503,7 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
   } else {
     // Fly the set before it becomes active: a set whose reference flight does not
     // land is never committed. poll() advances it; "checking" replies meanwhile.
-    rm_.start(rm_params(staged_));
+    rm_.start(RmParams::from_block(staged_));
     checking_ = true;
     check_request_ = req;
     check_crc32_ = m.staged_crc32;

@@ -37,6 +37,10 @@ struct RmParams {
   int drag_points = 0;  // 1..kCurvePoints, Mach strictly increasing
   const double* drag_mach = nullptr;
   const double* drag_cd = nullptr;
+
+  // The RM's inputs from a parameter block (the values in the table's index order);
+  // the curves point into it.
+  static RmParams from_block(const double* values);
 };
 
 // ISA density at a geopotential altitude, the same three layers as sim/atmosphere.py.

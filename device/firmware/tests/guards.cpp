@@ -108,23 +108,8 @@ void stage_runaway(Device& dev) {
 double g_defaults[proto::kParamCount];
 
 RmParams study() {
-  RmParams p;
-  p.pitch_rad = proto::kParams[proto::kPitchRad].default_value;
-  p.wind_mps = proto::kParams[proto::kReferenceWindMps].default_value;
-  p.mass_kg = proto::kParams[proto::kMassKg].default_value;
-  p.fuel_mass_kg = proto::kParams[proto::kFuelMassKg].default_value;
-  p.caliber_m = proto::kParams[proto::kCaliberM].default_value;
-  p.launch_speed_mps = proto::kParams[proto::kLaunchSpeedMps].default_value;
-  p.drag_form_factor = proto::kParams[proto::kDragFormFactor].default_value;
-  p.sample_period_s = 0.01;
   for (int i = 0; i < proto::kParamCount; ++i) g_defaults[i] = proto::kParams[i].default_value;
-  p.thrust_points = static_cast<int>(g_defaults[proto::kThrustPoints]);
-  p.thrust_time_s = g_defaults + proto::kThrustTimeS;
-  p.thrust_n = g_defaults + proto::kThrustN;
-  p.drag_points = static_cast<int>(g_defaults[proto::kDragPoints]);
-  p.drag_mach = g_defaults + proto::kDragMach;
-  p.drag_cd = g_defaults + proto::kDragCd;
-  return p;
+  return RmParams::from_block(g_defaults);
 }
 
 ReferenceModel::Outcome fly(const RmParams& p, uint32_t& steps, double& t) {

@@ -38,6 +38,27 @@ double isa_sound_speed(double h) {
   return sqrt(m::kGammaAir * m::kRAir * t);
 }
 
+RmParams RmParams::from_block(const double* v) {
+  using namespace proto;
+  RmParams p;
+  p.pitch_rad = v[kPitchRad];
+  p.wind_mps = v[kReferenceWindMps];
+  p.mass_kg = v[kMassKg];
+  p.fuel_mass_kg = v[kFuelMassKg];
+  p.caliber_m = v[kCaliberM];
+  p.launch_speed_mps = v[kLaunchSpeedMps];
+  p.drag_form_factor = v[kDragFormFactor];
+  p.sample_period_s = v[kSamplePeriodS];
+  p.relative = v[kReferenceWindModel] != 0.0;  // 1: the air-relative model
+  p.thrust_points = static_cast<int>(v[kThrustPoints]);
+  p.thrust_time_s = v + kThrustTimeS;
+  p.thrust_n = v + kThrustN;
+  p.drag_points = static_cast<int>(v[kDragPoints]);
+  p.drag_mach = v + kDragMach;
+  p.drag_cd = v + kDragCd;
+  return p;
+}
+
 void ReferenceModel::start(const RmParams& p) {
   p_ = p;
   inv_dry_mass_ = 1.0 / (p.mass_kg - p.fuel_mass_kg);

@@ -149,7 +149,6 @@ class Device {
   void stop_all();
   void store();
   uint32_t staged_crc32() const;
-  RmParams rm_params(const double* values) const;
 
   Sink& sink_;
   char firmware_version_[16] = {};
