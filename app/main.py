@@ -75,7 +75,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
         app.state.replays = ReplayCache(db, max_open=settings.max_streams)
         app.state.studies = StudyManager(db)
-        app.state.vehicle = Vehicle()
+        app.state.vehicle = settings.vehicle()
         app.state.unit = UnitTracker(db, link)
         complete_configs(db, app.state.vehicle)
         try:  # what the unit holds now, before anyone reads a state saved before the stop

@@ -9,6 +9,10 @@ from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from device.pairing import KeyFileError, read_key_file
+from sim import Vehicle
+
+from .errors import InputError
+from .vehicle_file import load_vehicle
 
 DEFAULT_DATABASE_URL = "sqlite:///data/ocs-bench.sqlite3"
 
@@ -23,6 +27,11 @@ class Settings(BaseSettings):
     device_url: str | None = Field(None, description="empty: start the host emulator")
     device_key_file: Path | None = Field(
         None, description="the unit's pairing key file (mode 600): signs commits and streams"
+    )
+    vehicle_file: Path | None = Field(
+        None,
+        description="the rocket the server flies: a vehicle TOML (its curve files "
+        "beside it); empty: the study's vehicle",
     )
     viser_port: int = Field(8080, ge=1, le=65535)
     mdns_s: float = Field(
@@ -61,6 +70,20 @@ class Settings(BaseSettings):
             except KeyFileError as exc:
                 raise ValueError(f"OCS_DEVICE_KEY_FILE: {exc}") from None
         return path
+
+    @field_validator("vehicle_file")
+    @classmethod
+    def _readable_vehicle(cls, path: Path | None) -> Path | None:
+        if path is not None:
+            try:
+                load_vehicle(path)
+            except InputError as exc:  # (its message names the file and what is wrong)
+                raise ValueError(str(exc)) from None
+        return path
+
+    def vehicle(self) -> Vehicle:
+        """The vehicle the server flies, read when it starts."""
+        return load_vehicle(self.vehicle_file) if self.vehicle_file else Vehicle()
 
     def device_key(self) -> bytes | None:
         """The key, read when the server starts (the file is not kept open)."""

@@ -19,6 +19,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--port", type=within(1, 65535, integer=True), help="port (default OCS_PORT or 8000)"
     )
+    p.add_argument(
+        "--vehicle", metavar="FILE.toml",
+        help="the rocket the server flies, with its curve files (default OCS_VEHICLE_FILE, "
+        "else the study's vehicle)",
+    )  # fmt: skip
     p.set_defaults(run=run_serve)
 
 
@@ -28,7 +33,8 @@ def run_serve(args: argparse.Namespace) -> None:
     from ..housekeeping import limit_malloc_arenas
     from ..main import create_app
 
-    overrides = {k: v for k, v in (("host", args.host), ("port", args.port)) if v is not None}
+    given = (("host", args.host), ("port", args.port), ("vehicle_file", args.vehicle))
+    overrides = {k: v for k, v in given if v is not None}
     try:
         settings = Settings(**overrides)
     except ValidationError as exc:
@@ -49,6 +55,8 @@ def run_serve(args: argparse.Namespace) -> None:
     print(f"OCS Bench API   {base}/api/v1  (docs: {base}/docs)", flush=True)
     print(f"live scene      {base}/scene/  (viser itself on 127.0.0.1 only)", flush=True)
     print(f"database        {settings.database_path}", flush=True)
+    where = settings.vehicle_file or "built in"
+    print(f"vehicle         {settings.vehicle().name} ({where})", flush=True)
     if app.state.token is not None and not app.state.token_generated:
         print("token           OCS_TOKEN (as set; not shown)", flush=True)
     limit_malloc_arenas()

@@ -82,6 +82,7 @@ def test_serve_on_loopback_prints_its_urls_and_stops_cleanly(tmp_path):
     assert children, "the server started the emulator"
     out = stop(proc)
     assert f"dashboard       http://127.0.0.1:{port}/" in out
+    assert "vehicle         122 mm unguided rocket (study, Table 1) (built in)" in out
     assert f"http://127.0.0.1:{port}/scene/" in out and "token" not in out
     time.sleep(0.2)
     assert not [pid for pid in children if alive(pid)], "the emulator outlived the server"
@@ -118,6 +119,16 @@ def test_bad_port_is_one_line(tmp_path):
         proc.stderr.strip()
         == "ocsbench serve: error: argument --port: must be in [1, 65535], got 70000"
     )
+
+
+def test_a_vehicle_file_the_server_cannot_read_is_one_line_before_it_starts(tmp_path):
+    exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
+    (tmp_path / "rocket.toml").write_text('thrust_curve = "m.eng"\n')
+    (tmp_path / "m.eng").write_text("M 122 1800 P 20.5 32 X\n0.5 10\n0.4 20\n")
+    proc = subprocess.run([exe, "serve", "--vehicle", "rocket.toml"], capture_output=True,
+                          text=True, timeout=30, cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "vehicle_file: " in proc.stderr and "m.eng: line 3: time 0.4 s" in proc.stderr
 
 
 def test_a_token_set_in_ocs_token_is_never_echoed(tmp_path, monkeypatch):

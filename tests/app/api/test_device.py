@@ -507,3 +507,40 @@ def test_a_relative_configuration_is_pushed_with_its_code_and_verifies(client):
     mixed_rows = {r["name"]: r["value"] for r in mixed["derived"]["parameters"]}
     assert mixed_rows["reference_wind_model"] == 0.0
     assert mixed_rows["pitch_rad"] == pytest.approx(solve_pitch(11_000.0, 10.0).pitch_rad)
+
+
+def test_a_server_flying_a_rocket_with_curves_pushes_and_verifies_them(tmp_path):
+    """`serve --vehicle` (OCS_VEHICLE_FILE): the example vehicle's thrust and drag
+    curves reach every configuration, the unit's tables and the verification."""
+    from pathlib import Path
+
+    from app.vehicle_file import load_vehicle
+
+    example = Path(__file__).resolve().parents[3] / "examples" / "rocket-with-curves.toml"
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=None,
+                        vehicle_file=example)  # fmt: skip
+    vehicle = load_vehicle(example)
+    with TestClient(create_app(settings)) as c:
+        answered = c.get("/api/v1/vehicle").json()
+        assert answered["thrust_curve"]["times_s"][-1] == 1.75
+        assert answered["drag_curve"]["mach"][-1] == 3.0 and answered["drag_coefficient"] is None
+        config = make_config(c, name="shaped motor")
+        assert config["derived"]["vehicle"]["name"] == vehicle.name
+        expected = solve_pitch(11_000.0, 10.0, vehicle).pitch_rad  # under its own curves
+        assert config["derived"]["pitch_rad"] == pytest.approx(expected)
+        rows = {r["name"]: r for r in config["derived"]["parameters"]}
+        assert rows["thrust_points"]["value"] == 10.0 and rows["drag_points"]["value"] == 11.0
+        assert rows["thrust_n[2]"]["table"] == "thrust_curve" and rows["pitch_rad"]["table"] is None
+        pushed = c.post("/api/v1/device/push", json={"config_id": config["id"]}).json()
+        assert pushed["committed"] is True
+        folded = [rb for rb in pushed["readback"] if rb["table"] == "drag_curve"]
+        assert len(folded) == 121 and all(rb["exact"] for rb in folded)
+        verified = c.post("/api/v1/device/verify", json={}).json()
+        assert verified["ok"] is True and verified["max_deviation_m"] <= 0.1, verified
+        assert device(c)["verified"] is True
+
+
+def test_a_vehicle_file_the_server_cannot_use_is_one_line(tmp_path):
+    (tmp_path / "v.toml").write_text('thrust_curve = "missing.eng"\n')
+    with pytest.raises(ValueError, match=r"vehicle_file.*thrust_curve: no such file"):
+        Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", vehicle_file=tmp_path / "v.toml")
