@@ -21,7 +21,7 @@ from sim import (
 )
 from sim.config import DEFAULT_PITCH_RAD
 
-from .launch import Launch
+from .launch import Launch, checked_charge
 from .schemas import FlightRequest
 
 TRAJECTORY_POINTS = 500  # decimated series in a /simulate answer
@@ -34,10 +34,12 @@ def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
     is set before launch, from the forecast."""
     reference_wind = request.effective_reference_wind_mps
     reference_model = request.effective_reference_wind_model
+    charge = checked_charge(request.charge_temperature_c, vehicle)
     if request.range_m is not None:
         pitch = solve_pitch(
-            request.range_m, reference_wind, vehicle, wind_model=reference_model
-        ).pitch_rad
+            request.range_m, reference_wind, vehicle, wind_model=reference_model,
+            charge_temperature_c=charge,
+        ).pitch_rad  # fmt: skip
     else:
         pitch = DEFAULT_PITCH_RAD if request.pitch_rad is None else request.pitch_rad
     return FlightConfig(
@@ -47,6 +49,7 @@ def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
         reference_wind_mps=reference_wind,
         wind_model=request.wind_model,
         reference_wind_model=reference_model,
+        charge_temperature_c=charge,
         correction=request.correction,
     )
 
@@ -79,10 +82,12 @@ def run_flight(launch: Launch) -> tuple[dict[str, Any], dict]:
     return summary(result, launch.inputs), series_columns(result.series)
 
 
-def pitch_document(s: PitchSolution, wind_model: str | None = None) -> dict[str, Any]:
+def pitch_document(s: PitchSolution, wind_model: str | None = None,
+                   charge_temperature_c: float | None = None) -> dict[str, Any]:  # fmt: skip
     """`ocsbench pitch --json` and POST /pitch. `wind_model`: the rocket's, when it is
     not the reference model's (which gamma0 is solved under: `s.wind_model`)."""
     return {
+        "charge_temperature_c": charge_temperature_c,
         "pitch_rad": s.pitch_rad,
         "pitch_deg": s.pitch_deg,
         "range_m": s.range_m,
@@ -155,6 +160,7 @@ def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
         "reference_wind_mps": config.effective_reference_wind_mps,
         **config.wind_models(),
         "correction": True,
+        "charge_temperature_c": config.charge_temperature_c,
         "drag_coefficient": config.vehicle.drag_coefficient,
         "lift_slope_per_rad": config.vehicle.lift_slope_per_rad,
         "loop": config.loop.model_dump(),

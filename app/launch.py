@@ -48,6 +48,7 @@ class Launch:
             reference_wind_mps=self.inputs.effective_reference_wind_mps,
             wind_model=self.inputs.wind_model,
             reference_wind_model=self.inputs.effective_reference_wind_model,
+            charge_temperature_c=self.inputs.charge_temperature_c,
             correction=self.inputs.correction,
         )
 
@@ -61,6 +62,7 @@ class Launch:
             "reference_wind_mps": self.inputs.effective_reference_wind_mps,
             "wind_model": self.inputs.wind_model,
             "reference_wind_model": self.inputs.effective_reference_wind_model,
+            "charge_temperature_c": self.inputs.charge_temperature_c,
             "vehicle": self.vehicle.model_dump(mode="json"),
             "parameters": parameter_rows(self.values),
             "crc32": hex32(self.crc32),
@@ -95,10 +97,12 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
     UnreachableRangeError when the range is out of reach (a 422 with its reason)."""
     reference_wind = inputs.effective_reference_wind_mps
     reference_model = inputs.effective_reference_wind_model
+    charge = checked_charge(inputs.charge_temperature_c, vehicle)
     if inputs.range_m is not None:
         pitch = solve_pitch(
-            inputs.range_m, reference_wind, vehicle, wind_model=reference_model
-        ).pitch_rad
+            inputs.range_m, reference_wind, vehicle, wind_model=reference_model,
+            charge_temperature_c=charge,
+        ).pitch_rad  # fmt: skip
     else:
         pitch = inputs.pitch_rad
     config = FlightConfig(
@@ -108,11 +112,23 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
         reference_wind_mps=reference_wind,
         wind_model=inputs.wind_model,
         reference_wind_model=reference_model,
+        charge_temperature_c=charge,
     )
     values = parameters_for(
         config, target_range_m=inputs.target or 0.0, sample_period_s=inputs.sample_period_s
     )
     return Launch(inputs, vehicle, pitch, values)
+
+
+def checked_charge(charge_temperature_c: float | None, vehicle: Vehicle) -> float | None:
+    """A charge temperature the vehicle's motor can burn at (its factor s and the
+    scaled motor's bounds: sim.config's rule), else a 422 naming the field."""
+    try:
+        FlightConfig(vehicle=vehicle, charge_temperature_c=charge_temperature_c)
+    except ValidationError as exc:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
+                            detail=describe_validation_error(exc)) from None  # fmt: skip
+    return charge_temperature_c
 
 
 def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:

@@ -83,6 +83,9 @@ class FlightSummary(BaseModel):
     wind_model: WindModel = Field("study", description="the rocket's (runs stored before: study)")
     reference_wind_model: WindModel = Field("study", description="the reference model's")
     correction: bool
+    charge_temperature_c: float | None = Field(
+        None, description="the charge temperature flown (null: the vehicle's reference)"
+    )
     drag_coefficient: float | None = Field(description="Cx; null with a drag curve")
     lift_slope_per_rad: float
     loop: CorrectionLoop
@@ -107,6 +110,9 @@ class PitchOut(BaseModel):
     wind_mps: float
     wind_model: WindModel = Field(description="the rocket's")
     reference_wind_model: WindModel = Field(description="the RM's: gamma0 is solved under it")
+    charge_temperature_c: float | None = Field(
+        None, description="the charge temperature solved at (null: the vehicle's reference)"
+    )
 
 
 class Table2Row(BaseModel):
@@ -153,6 +159,9 @@ class Derived(BaseModel):
     )
     wind_model: WindModel = "study"
     reference_wind_model: WindModel = Field("study", description="the wind model the RM flies")
+    charge_temperature_c: float | None = Field(
+        None, description="the charge temperature flown (null: the vehicle's reference)"
+    )
     vehicle: VehicleOut
     parameters: list[ParameterValue] = Field(description="the unit's block, in table order")
     crc32: Crc32
@@ -168,6 +177,7 @@ class ConfigOut(BaseModel):
     reference_wind_mps: float | None = Field(description="null: the measured wind")
     wind_model: WindModel = Field("study", description="the rocket's")
     reference_wind_model: WindModel | None = Field(None, description="null: wind_model")
+    charge_temperature_c: float | None = Field(None, description="null: the vehicle's reference")
     correction: bool
     sample_period_s: float | None
     id: int

@@ -34,6 +34,12 @@ RowIdField = Annotated[Whole, Field(ge=1, le=2**63 - 1)]
 Pitch = Annotated[Real, bounds.PITCH_RAD.field(description="gamma0, rad")]
 Range = Annotated[Real, bounds.RANGE_M.field(description="m")]
 SamplePeriod = Annotated[Real, bounds.SAMPLE_PERIOD_S.field(description="the unit's RM step, s")]
+ChargeTemperature = Annotated[Real, bounds.CHARGE_TEMPERATURE_C.field()]
+CHARGE_DOC = (
+    "the propellant's temperature at launch, °C: a warm motor burns faster (the vehicle's "
+    "charge_temperature_coefficient_per_k); the RM flies it too; omitted or null: the "
+    "vehicle's charge_reference_temperature_c"
+)
 
 
 class _Strict(BaseModel):
@@ -75,6 +81,7 @@ class FlightRequest(_Targeted):
     reference_wind_mps: Wind | None = Field(None, description="the RM's wind; default: wind_mps")
     wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
     reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
+    charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
     correction: Flag = False
 
     @model_validator(mode="after")
@@ -106,6 +113,7 @@ class LaunchInputs(_Targeted):
     )
     wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
     reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
+    charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
     correction: Flag = Field(False, description="the correction loop engaged in runs")
     sample_period_s: SamplePeriod = DEFAULT_SAMPLE_PERIOD_S
 
@@ -132,6 +140,7 @@ class PitchRequest(_Strict):
     reference_wind_model: WindModel | None = Field(
         None, description="the reference model's, which gamma0 is solved under; null: wind_model"
     )
+    charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
 
     @property
     def effective_reference_wind_model(self) -> WindModel:
@@ -218,6 +227,7 @@ class _ConfigOrLaunch(_Strict):
     reference_wind_mps: Wind | None = None
     wind_model: WindModel | None = Field(None, description="default 'study'")
     reference_wind_model: WindModel | None = None
+    charge_temperature_c: ChargeTemperature | None = None
     correction: Flag | None = Field(None, description="default off")
     sample_period_s: SamplePeriod | None = None
 

@@ -8,6 +8,7 @@ from fastapi.concurrency import run_in_threadpool
 from sim import solve_pitch
 
 from ..flights import pitch_document, simulate_request, table2_document
+from ..launch import checked_charge
 from ..responses import PitchOut, SimulateOut, Table2Out, VehicleOut
 from ..schemas import FlightRequest, PitchRequest
 from .deps import VehicleDep
@@ -30,10 +31,13 @@ async def simulate(body: FlightRequest, vehicle: VehicleDep) -> SimulateOut:
 async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     """gamma0 on the low branch for a range, as `ocsbench pitch --json`."""
     model = body.effective_reference_wind_model
+    charge = checked_charge(body.charge_temperature_c, vehicle)
     solution = await run_in_threadpool(
-        lambda: solve_pitch(body.range_m, body.wind_mps, vehicle, wind_model=model)
+        lambda: solve_pitch(
+            body.range_m, body.wind_mps, vehicle, wind_model=model, charge_temperature_c=charge
+        )
     )
-    return pitch_document(solution, body.wind_model)
+    return pitch_document(solution, body.wind_model, charge)
 
 
 @router.get("/table2")

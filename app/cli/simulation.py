@@ -183,7 +183,7 @@ def run_pitch(args: argparse.Namespace) -> None:
         charge_temperature_c=args.charge_temperature_c,
     )
     if args.json:
-        print_json(pitch_document(solution, args.wind_model))
+        print_json(pitch_document(solution, args.wind_model, args.charge_temperature_c))
         return
     print(f"pitch      {solution.pitch_rad:.6f} rad ({solution.pitch_deg:.3f} deg), low branch")
     print(f"range      {fmt_m(solution.range_m)} (target {fmt_m(solution.target_range_m)})")

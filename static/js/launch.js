@@ -32,6 +32,7 @@ function formInputs() {
     sample_period_s: requireNumber("sample-period", "sample period"),
     wind_model: $("wind-model").value,
     reference_wind_model: $("reference-wind-model").value || null,
+    charge_temperature_c: readNumber("charge-temperature", "charge temperature"),
     correction: $("correction").checked,
   };
   if (pitch == null && range == null) {
@@ -63,6 +64,7 @@ function fillForm(c) {
   $("sample-period").value = c.sample_period_s;
   $("wind-model").value = c.wind_model;
   $("reference-wind-model").value = c.reference_wind_model ?? "";
+  $("charge-temperature").value = c.charge_temperature_c ?? "";
   $("correction").checked = c.correction;
   $("pitch-info").textContent = solved ? "solved from the target range on the low branch" : "";
 }
@@ -95,6 +97,7 @@ function showConfig(c) {
     ` in a ${num(d.reference_wind_mps)} m/s reference wind` +
     (c.reference_wind_mps == null ? " (the measured wind)" : "") +
     ` under the ${MODEL_TEXT[d.reference_wind_model]} wind model` +
+    (d.charge_temperature_c == null ? "" : `, the charge at ${num(d.charge_temperature_c)} °C`) +
     `; the unit's block has CRC32 ${d.crc32}.`;
   $("derived").textContent = derivedText;
   $("derived").className = "derived";
@@ -297,7 +300,17 @@ export async function resumeRun() {
   }
 }
 
+/** What the charge temperature does to the server's vehicle, under its field. */
+async function describeCharge() {
+  const v = await api("GET", "/vehicle");
+  const c = v.charge_temperature_coefficient_per_k;
+  $("charge-info").textContent = c === 0
+    ? `${v.name}: its motor does not depend on it (no temperature coefficient)`
+    : `${v.name}: ${num(c * 100, 3)} % faster per °C above ${num(v.charge_reference_temperature_c)} °C`;
+}
+
 export function initLaunch() {
+  describeCharge().catch(() => {});  // (the page works without the hint)
   $("launch-form").addEventListener("submit", (e) => {
     e.preventDefault();
     guarded($("run"), "form-status", async () => {
@@ -311,7 +324,8 @@ export function initLaunch() {
 
   // A gamma0 solved from the range is only true for the range and wind it was solved
   // from: when they change it is cleared (solved again when saved); a typed one stays.
-  for (const id of ["range", "wind", "reference-wind", "wind-model", "reference-wind-model"]) {
+  for (const id of ["range", "wind", "reference-wind", "wind-model", "reference-wind-model",
+    "charge-temperature"]) {
     $(id).addEventListener("input", () => {
       if (id === "wind" && $("reference-wind").value.trim() !== "") return;  // not its wind
       if (id === "wind-model" && $("reference-wind-model").value !== "") return;  // not its model
@@ -348,7 +362,9 @@ export function initLaunch() {
       const wind = readNumber("reference-wind", "reference wind") ?? requireNumber("wind", "measured wind");
       // gamma0 is the reference model's: its wind and its wind model.
       const model = $("reference-wind-model").value || $("wind-model").value;
-      const p = await api("POST", "/pitch", { range_m: range, wind_mps: wind, wind_model: model });
+      const charge = readNumber("charge-temperature", "charge temperature");
+      const p = await api("POST", "/pitch",
+        { range_m: range, wind_mps: wind, wind_model: model, charge_temperature_c: charge });
       $("pitch").value = p.pitch_rad.toFixed(6);
       setComputed(true);
       $("pitch-info").textContent =

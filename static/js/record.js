@@ -18,6 +18,10 @@ async function show() {
   if (!id) throw new Error("config: give the configuration's id in the address (?config=ID)");
   const r = await api("GET", `/configs/${id}/record`);
   const c = r.config;
+  const curves = (v) => [
+    v.thrust_curve ? `; thrust curve of ${v.thrust_curve.times_s.length} points` : "",
+    v.drag_curve ? `; Cd(Mach) of ${v.drag_curve.mach.length} rows × ${num(v.drag_form_factor)}` : "",
+  ].join("");
   $("title").textContent = `Configuration #${c.id} “${c.name}”, revision ${c.revision}: verified`;
   $("subtitle").textContent = c.notes || "";
   rows("launch", [
@@ -31,7 +35,10 @@ async function show() {
       MODELS[c.derived.reference_wind_model]],
     ["Correction loop", c.correction ? "on" : "off"],
     ["Sample period", `${num(c.sample_period_s * 1000, 3)} ms`],
-    ["Vehicle", c.derived.vehicle.name],
+    ["Charge temperature", c.derived.charge_temperature_c == null
+      ? `the vehicle's reference, ${num(c.derived.vehicle.charge_reference_temperature_c)} °C`
+      : `${num(c.derived.charge_temperature_c)} °C`],
+    ["Vehicle", c.derived.vehicle.name + curves(c.derived.vehicle)],
   ]);
   rows("unit", [
     ["Board", r.unit.board], ["Firmware", r.unit.firmware_version],

@@ -538,6 +538,30 @@ def test_a_server_flying_a_rocket_with_curves_pushes_and_verifies_them(tmp_path)
         verified = c.post("/api/v1/device/verify", json={}).json()
         assert verified["ok"] is True and verified["max_deviation_m"] <= 0.1, verified
         assert device(c)["verified"] is True
+        # A warm charge (35 °C, c = 0.003/K: s = 1.06) is another configuration: its own
+        # gamma0 and motor table, flown by the rocket and the RM alike.
+        warm = make_config(c, name="warm charge", charge_temperature_c=35.0)
+        assert warm["charge_temperature_c"] == 35.0
+        assert warm["derived"]["charge_temperature_c"] == 35.0
+        solved = solve_pitch(11_000.0, 10.0, vehicle, charge_temperature_c=35.0).pitch_rad
+        assert warm["derived"]["pitch_rad"] == pytest.approx(solved)
+        assert abs(solved - expected) > 1e-4
+        times = {r["name"]: r["value"] for r in warm["derived"]["parameters"]}
+        assert times["thrust_time_s[9]"] == pytest.approx(1.75 / 1.06)
+        assert c.post("/api/v1/device/push", json={"config_id": warm["id"]}).json()["committed"]
+        verified = c.post("/api/v1/device/verify", json={}).json()
+        assert verified["ok"] is True and verified["max_deviation_m"] <= 0.1, verified
+        pitch = c.post("/api/v1/pitch", json={"range_m": 11_000.0, "wind_mps": 10.0,
+                                              "charge_temperature_c": 35.0}).json()  # fmt: skip
+        assert pitch["pitch_rad"] == pytest.approx(solved) and pitch["charge_temperature_c"] == 35.0
+        flown = c.post("/api/v1/simulate", json={"charge_temperature_c": -20.0}).json()
+        assert flown["charge_temperature_c"] == -20.0
+        assert flown["range_m"] != pytest.approx(
+            c.post("/api/v1/simulate", json={}).json()["range_m"]
+        )
+        # Out of the bounds, or a motor it would make too fast: one line naming the field.
+        r = c.post("/api/v1/configs", json={**CONFIG, "name": "x", "charge_temperature_c": 200.0})
+        assert r.status_code == 422 and r.json()["detail"].startswith("charge_temperature_c:")
 
 
 def test_a_vehicle_file_the_server_cannot_use_is_one_line(tmp_path):

@@ -132,3 +132,23 @@ def test_an_unknown_wind_model_is_422_naming_the_field(client, path, field):
         r.json()["detail"].startswith(f"{field}: ")
         and "'study' or 'relative'" in r.json()["detail"]
     )
+
+
+def test_a_charge_temperature_the_motor_cannot_burn_at_is_a_422_naming_it(tmp_path):
+    from fastapi.testclient import TestClient
+
+    from app.main import create_app
+    from app.settings import Settings
+
+    (tmp_path / "hot.toml").write_text("charge_temperature_coefficient_per_k = 0.01\n")
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=None,
+                        vehicle_file=tmp_path / "hot.toml")  # fmt: skip
+    with TestClient(create_app(settings)) as c:
+        launch = {"range_m": 9e3, "wind_mps": 5.0}
+        for path, body in (("/api/v1/simulate", {}), ("/api/v1/pitch", launch),
+                           ("/api/v1/configs", {"name": "hot", **launch})):  # fmt: skip
+            r = c.post(path, json={**body, "charge_temperature_c": 80.0})
+            assert r.status_code == 422, (path, r.text)
+            assert r.json()["detail"].startswith(
+                "charge_temperature_c: 80 °C makes the motor burn 1.65 times as fast"
+            )

@@ -1,0 +1,71 @@
+"""A server flying the operator's own rocket (`serve --vehicle`, issue #14): the
+example vehicle's thrust and drag curves and its charge temperature, through the
+dashboard's whole task at desktop and phone sizes, and the charge done wrong."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import expect
+
+from tests.live_server import serve
+
+from .conftest import DESKTOP, PHONE, fill_launch, open_page, shot
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml"
+
+
+@pytest.fixture(scope="module")
+def curves_server(tmp_path_factory):
+    database = tmp_path_factory.mktemp("curves") / "ocs.sqlite3"
+    with serve(database, vehicle_file=EXAMPLE) as url:
+        yield url
+
+
+@pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["desktop", "phone"])
+def test_a_warm_charge_of_the_example_rocket_is_pushed_verified_and_recorded(
+    browser, curves_server, viewport
+):
+    errors: list[str] = []
+    context, page = open_page(browser, curves_server, viewport=viewport, errors=errors)
+    try:
+        expect(page.locator("#charge-info")).to_contain_text(
+            "0.3 % faster per °C above 15 °C"
+        )  # the server's vehicle, said under the field
+        name = f"warm {viewport['width']}"
+        fill_launch(page, name=name, wind="10", reference="")
+        page.fill("#charge-temperature", "35")
+        page.click("#compute-pitch")
+        expect(page.locator("#form-status")).to_contain_text("γ0 computed and saved")
+        expect(page.locator("#derived")).to_contain_text("the charge at 35 °C")
+        page.click("#push")
+        expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)
+        page.click("#push-confirm")
+        expect(page.locator("#device-message")).to_contain_text("committed", timeout=30_000)
+        thrust = page.locator("#readback tbody tr", has_text="thrust_curve")
+        expect(thrust).to_contain_text("10 points, all 121 values")
+        expect(page.locator("#readback tbody tr", has_text="drag_curve")).to_contain_text(
+            "11 points"
+        )
+        page.click("#verify")
+        expect(page.locator("#device-message")).to_contain_text("verified", timeout=60_000)
+        shot(page, f"curves-verified-{viewport['width']}")
+        with page.context.expect_page() as popup:
+            page.locator("#record-link").click()
+        sheet = popup.value
+        expect(sheet.locator("#launch")).to_contain_text("35 °C")
+        expect(sheet.locator("#launch")).to_contain_text("thrust curve of 10 points")
+        expect(sheet.locator("#launch")).to_contain_text("Cd(Mach) of 11 rows")
+        sheet.close()
+
+        # Done wrong: a charge the bounds refuse names the field; what flies stays saved.
+        page.fill("#charge-temperature", "200")
+        page.click("#save-config")
+        expect(page.locator("#form-status")).to_contain_text(
+            re.compile(r"charge_temperature_c: .*80")
+        )
+    finally:
+        context.close()
+    assert not errors, f"JavaScript errors: {errors}"
