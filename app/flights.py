@@ -21,7 +21,7 @@ from sim import (
 )
 from sim.config import DEFAULT_PITCH_RAD
 
-from .launch import Launch, checked_charge
+from .launch import Launch, checked_charge, launch_vehicle
 from .schemas import FlightRequest
 
 TRAJECTORY_POINTS = 500  # decimated series in a /simulate answer
@@ -34,6 +34,7 @@ def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
     is set before launch, from the forecast."""
     reference_wind = request.effective_reference_wind_mps
     reference_model = request.effective_reference_wind_model
+    vehicle = launch_vehicle(request, vehicle)
     charge = checked_charge(request.charge_temperature_c, vehicle)
     if request.range_m is not None:
         pitch = solve_pitch(
@@ -162,6 +163,10 @@ def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
         "correction": True,
         "charge_temperature_c": config.charge_temperature_c,
         "drag_coefficient": config.vehicle.drag_coefficient,
+        "drag_curve": config.vehicle.drag_curve is not None,
+        "drag_form_factor": config.vehicle.drag_form_factor,
+        "thrust_curve": config.vehicle.thrust_curve is not None,
+        "burnout_s": config.motor().burnout_s,
         "lift_slope_per_rad": config.vehicle.lift_slope_per_rad,
         "loop": config.loop.model_dump(),
         "hil": True,

@@ -10,6 +10,7 @@ consumer flies the same gamma0 and pushes the same block.
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,8 +21,10 @@ from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS, TABLE_OF
 from sim import DragCurve, FlightConfig, ThrustCurve, Vehicle, solve_pitch
 
+from .curve_files import CurveFileError, parse_drag_csv, parse_eng
 from .errors import describe_validation_error
-from .schemas import LAUNCH_FIELDS, LaunchInputs
+from .schemas import LAUNCH_FIELDS, CurveFileIn, LaunchInputs
+from .vehicle_file import propellant_problem
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,7 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
     UnreachableRangeError when the range is out of reach (a 422 with its reason)."""
     reference_wind = inputs.effective_reference_wind_mps
     reference_model = inputs.effective_reference_wind_model
+    vehicle = launch_vehicle(inputs, vehicle)
     charge = checked_charge(inputs.charge_temperature_c, vehicle)
     if inputs.range_m is not None:
         pitch = solve_pitch(
@@ -120,6 +124,45 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
     return Launch(inputs, vehicle, pitch, values)
 
 
+@contextmanager
+def _as_a_422(field: str):
+    """A curve file's one-line problem as the 422 of the field that carried it."""
+    try:
+        yield
+    except CurveFileError as exc:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
+                            detail=f"{field}: {exc}") from None  # fmt: skip
+
+
+def launch_vehicle(inputs, vehicle: Vehicle) -> Vehicle:
+    """The server's vehicle with the curves a request gives (`thrust_curve_file`,
+    `drag_curve_file`, `drag_form_factor`) in place of its own motor or drag; every
+    problem a 422 naming the field, the file and the line."""
+    thrust_file, drag_file = inputs.thrust_curve_file, inputs.drag_curve_file
+    if thrust_file is None and drag_file is None:
+        return vehicle
+    fields = vehicle.model_dump()
+    if thrust_file is not None:
+        with _as_a_422("thrust_curve_file"):
+            motor = parse_eng(thrust_file.text, thrust_file.filename)
+            problem = propellant_problem(motor.propellant_mass_kg, vehicle.fuel_mass_kg,
+                                         thrust_file.filename)  # fmt: skip
+            if problem:
+                raise CurveFileError(problem)
+        fields.update(thrust_curve=motor.curve.model_dump(), thrust_n=None, burn_time_s=None)
+    if drag_file is not None:
+        with _as_a_422("drag_curve_file"):
+            curve = parse_drag_csv(drag_file.text, drag_file.filename)
+        factor = 1.0 if inputs.drag_form_factor is None else inputs.drag_form_factor
+        fields.update(drag_curve=curve.model_dump(), drag_coefficient=None,
+                      drag_form_factor=factor)  # fmt: skip
+    try:
+        return Vehicle.model_validate(fields)
+    except ValidationError as exc:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
+                            detail=describe_validation_error(exc)) from None  # fmt: skip
+
+
 def checked_charge(charge_temperature_c: float | None, vehicle: Vehicle) -> float | None:
     """A charge temperature the vehicle's motor can burn at (its factor s and the
     scaled motor's bounds: sim.config's rule), else a 422 naming the field."""
@@ -135,9 +178,11 @@ def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:
     """A configuration as it was saved: its own vehicle, gamma0 and block. Not checked
     again: a push is history, read as it was even if today's bounds would refuse it
     (`resolve` checks a configuration before it is used again)."""
-    launch_inputs = LaunchInputs.model_construct(
-        **{k: v for k, v in inputs.items() if k in LaunchInputs.model_fields}
-    )
+    fields = {k: v for k, v in inputs.items() if k in LaunchInputs.model_fields}
+    for name in ("thrust_curve_file", "drag_curve_file"):  # (as stored: dicts)
+        if isinstance(fields.get(name), dict):
+            fields[name] = CurveFileIn.model_construct(**fields[name])
+    launch_inputs = LaunchInputs.model_construct(**fields)
     values = {row["name"]: float(row["value"]) for row in derived["parameters"]}
     return Launch(launch_inputs, stored_vehicle(derived["vehicle"]), derived["pitch_rad"], values)
 

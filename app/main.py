@@ -139,7 +139,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
 # Launch inputs added by later versions: a configuration saved before has none, and
 # was flown with the default (so a rename later is not taken for an edit).
-NEW_INPUTS = ("wind_model", "reference_wind_model", "charge_temperature_c")
+NEW_INPUTS = (
+    "wind_model",
+    "reference_wind_model",
+    "charge_temperature_c",
+    "thrust_curve_file",
+    "drag_curve_file",
+    "drag_form_factor",
+)
 
 
 def complete_configs(db: Database, vehicle: Vehicle) -> None:

@@ -87,6 +87,12 @@ class FlightSummary(BaseModel):
         None, description="the charge temperature flown (null: the vehicle's reference)"
     )
     drag_coefficient: float | None = Field(description="Cx; null with a drag curve")
+    drag_curve: bool = Field(False, description="the vehicle flew a Cd(Mach) curve")
+    drag_form_factor: float = Field(1.0, description="the drag curve's scale")
+    thrust_curve: bool = Field(False, description="the vehicle flew a thrust curve")
+    burnout_s: float | None = Field(
+        None, description="the motor's burnout (runs stored before: null)"
+    )
     lift_slope_per_rad: float
     loop: CorrectionLoop
     steps: int | None = Field(None, description="integrator steps (simulated runs)")
@@ -167,6 +173,11 @@ class Derived(BaseModel):
     crc32: Crc32
 
 
+class CurveFileOut(BaseModel):
+    filename: str
+    text: str = Field(description="as uploaded")
+
+
 class ConfigOut(BaseModel):
     """A stored configuration: its inputs as saved, its derived block, its state."""
 
@@ -178,6 +189,9 @@ class ConfigOut(BaseModel):
     wind_model: WindModel = Field("study", description="the rocket's")
     reference_wind_model: WindModel | None = Field(None, description="null: wind_model")
     charge_temperature_c: float | None = Field(None, description="null: the vehicle's reference")
+    thrust_curve_file: CurveFileOut | None = Field(None, description="null: the server's motor")
+    drag_curve_file: CurveFileOut | None = Field(None, description="null: the server's drag")
+    drag_form_factor: float | None = Field(None, description="with drag_curve_file; null: 1")
     correction: bool
     sample_period_s: float | None
     id: int

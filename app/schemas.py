@@ -25,8 +25,10 @@ from pydantic import (
 
 from device.params import DEFAULT_SAMPLE_PERIOD_S
 from sim import WindModel, bounds
-from sim.bounds import Flag, Real, Whole
+from sim.bounds import MAX_CURVE_POINTS, Flag, Real, Whole
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
+
+from .curve_files import MAX_FILE_BYTES
 
 # The launch fields' types: strict numbers within the one definition's bounds.
 Wind = Annotated[Real, bounds.WIND_MPS.field(description="m/s, > 0 headwind")]
@@ -35,6 +37,17 @@ Pitch = Annotated[Real, bounds.PITCH_RAD.field(description="gamma0, rad")]
 Range = Annotated[Real, bounds.RANGE_M.field(description="m")]
 SamplePeriod = Annotated[Real, bounds.SAMPLE_PERIOD_S.field(description="the unit's RM step, s")]
 ChargeTemperature = Annotated[Real, bounds.CHARGE_TEMPERATURE_C.field()]
+FormFactor = Annotated[Real, bounds.DRAG_FORM_FACTOR.field()]
+THRUST_FILE_DOC = (
+    "the motor as a RASP .eng file: replaces the server vehicle's constant thrust; its "
+    f"propellant mass must agree with the vehicle's within 0.5 %; at most {MAX_CURVE_POINTS} "
+    "points; omitted or null: the server vehicle's motor"
+)
+DRAG_FILE_DOC = (
+    f"the drag as Mach,Cd CSV rows (at most {MAX_CURVE_POINTS}): replaces the server "
+    "vehicle's drag; omitted or null: the server vehicle's"
+)
+FORM_FACTOR_DOC = "scales drag_curve_file's Cd (only with it); omitted or null: 1"
 CHARGE_DOC = (
     "the propellant's temperature at launch, °C: a warm motor burns faster (the vehicle's "
     "charge_temperature_coefficient_per_k); the RM flies it too; omitted or null: the "
@@ -44,6 +57,15 @@ CHARGE_DOC = (
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class CurveFileIn(_Strict):
+    """A curve file as the operator has it: its name (for the messages and the record)
+    and its text (a RASP .eng motor, or Mach,Cd CSV rows)."""
+
+    filename: Annotated[str, Field(min_length=1, max_length=100),
+                        AfterValidator(lambda n: _a_name(n))]  # fmt: skip
+    text: str = Field(max_length=MAX_FILE_BYTES, description="the file's text, UTF-8")
 
 
 class _Targeted(_Strict):
@@ -82,12 +104,17 @@ class FlightRequest(_Targeted):
     wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
     reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
     charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
+    thrust_curve_file: CurveFileIn | None = Field(None, description=THRUST_FILE_DOC)
+    drag_curve_file: CurveFileIn | None = Field(None, description=DRAG_FILE_DOC)
+    drag_form_factor: FormFactor | None = Field(None, description=FORM_FACTOR_DOC)
     correction: Flag = False
 
     @model_validator(mode="after")
     def _one_way_to_the_angle(self) -> FlightRequest:
         if self.pitch_rad is not None and self.range_m is not None:
             raise ValueError("give pitch_rad or range_m, not both")
+        if self.drag_form_factor is not None and self.drag_curve_file is None:
+            raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
         return self
 
 
@@ -114,6 +141,9 @@ class LaunchInputs(_Targeted):
     wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
     reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
     charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
+    thrust_curve_file: CurveFileIn | None = Field(None, description=THRUST_FILE_DOC)
+    drag_curve_file: CurveFileIn | None = Field(None, description=DRAG_FILE_DOC)
+    drag_form_factor: FormFactor | None = Field(None, description=FORM_FACTOR_DOC)
     correction: Flag = Field(False, description="the correction loop engaged in runs")
     sample_period_s: SamplePeriod = DEFAULT_SAMPLE_PERIOD_S
 
@@ -127,6 +157,8 @@ class LaunchInputs(_Targeted):
             )
         if self.range_m is not None and self.target_range_m is not None:
             raise ValueError("target_range_m: only with pitch_rad (range_m is the target)")
+        if self.drag_form_factor is not None and self.drag_curve_file is None:
+            raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
         return self
 
 
@@ -141,6 +173,15 @@ class PitchRequest(_Strict):
         None, description="the reference model's, which gamma0 is solved under; null: wind_model"
     )
     charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
+    thrust_curve_file: CurveFileIn | None = Field(None, description=THRUST_FILE_DOC)
+    drag_curve_file: CurveFileIn | None = Field(None, description=DRAG_FILE_DOC)
+    drag_form_factor: FormFactor | None = Field(None, description=FORM_FACTOR_DOC)
+
+    @model_validator(mode="after")
+    def _a_form_factor_with_its_curve(self) -> PitchRequest:
+        if self.drag_form_factor is not None and self.drag_curve_file is None:
+            raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
+        return self
 
     @property
     def effective_reference_wind_model(self) -> WindModel:
@@ -228,6 +269,9 @@ class _ConfigOrLaunch(_Strict):
     wind_model: WindModel | None = Field(None, description="default 'study'")
     reference_wind_model: WindModel | None = None
     charge_temperature_c: ChargeTemperature | None = None
+    thrust_curve_file: CurveFileIn | None = None
+    drag_curve_file: CurveFileIn | None = None
+    drag_form_factor: FormFactor | None = None
     correction: Flag | None = Field(None, description="default off")
     sample_period_s: SamplePeriod | None = None
 

@@ -8,7 +8,7 @@ from fastapi.concurrency import run_in_threadpool
 from sim import solve_pitch
 
 from ..flights import pitch_document, simulate_request, table2_document
-from ..launch import checked_charge
+from ..launch import checked_charge, launch_vehicle
 from ..responses import PitchOut, SimulateOut, Table2Out, VehicleOut
 from ..schemas import FlightRequest, PitchRequest
 from .deps import VehicleDep
@@ -31,6 +31,7 @@ async def simulate(body: FlightRequest, vehicle: VehicleDep) -> SimulateOut:
 async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     """gamma0 on the low branch for a range, as `ocsbench pitch --json`."""
     model = body.effective_reference_wind_model
+    vehicle = launch_vehicle(body, vehicle)
     charge = checked_charge(body.charge_temperature_c, vehicle)
     solution = await run_in_threadpool(
         lambda: solve_pitch(

@@ -148,3 +148,65 @@ def test_a_subnormal_number_is_refused_naming_the_field_not_a_500(client, field)
     assert r.status_code == 422
     assert r.json()["detail"] == f"{field}: must be 0 or at least 2.23e-308 in magnitude"
     assert client.get("/api/v1/configs").json() == []
+
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[3] / "examples"
+ENG = {"filename": "m122-shaped.eng", "text": (EXAMPLES / "m122-shaped.eng").read_text()}
+CSV = {"filename": "cd-122mm.csv", "text": (EXAMPLES / "cd-122mm.csv").read_text()}
+
+
+def test_a_configuration_with_its_own_curve_files_flies_and_pushes_them(client):
+    """The operator's files as JSON text fields: read, flown, kept, on the unit."""
+    from app.vehicle_file import load_vehicle
+    from sim import solve_pitch
+
+    body = {
+        "name": "own curves",
+        "range_m": 11_000.0,
+        "wind_mps": 10.0,
+        "thrust_curve_file": ENG,
+        "drag_curve_file": CSV,
+        "drag_form_factor": 2.4242008,
+    }
+    r = client.post("/api/v1/configs", json=body)
+    assert r.status_code == 201, r.text
+    config = r.json()
+    assert config["thrust_curve_file"] == ENG and config["drag_curve_file"] == CSV  # as uploaded
+    vehicle = config["derived"]["vehicle"]
+    assert vehicle["thrust_curve"]["times_s"][:2] == [0.0, 0.02] and vehicle["thrust_n"] is None
+    assert vehicle["drag_curve"]["mach"][-1] == 3.0 and vehicle["drag_form_factor"] == 2.4242008
+    example = load_vehicle(EXAMPLES / "rocket-with-curves.toml")
+    flown = example.model_copy(update={"name": vehicle["name"],
+                                       "charge_temperature_coefficient_per_k": 0.0})  # fmt: skip
+    assert config["derived"]["pitch_rad"] == pytest.approx(solve_pitch(11e3, 10.0, flown).pitch_rad)
+    pushed = client.post("/api/v1/device/push", json={"config_id": config["id"]}).json()
+    assert pushed["committed"] is True
+    verified = client.post("/api/v1/device/verify", json={}).json()
+    assert verified["ok"] is True and verified["max_deviation_m"] <= 0.1
+    one_off = client.post("/api/v1/simulate", json={"thrust_curve_file": ENG}).json()
+    assert one_off["thrust_curve"] is True and one_off["drag_curve"] is False
+    files = {k: body[k] for k in ("thrust_curve_file", "drag_curve_file", "drag_form_factor")}
+    pitch = client.post("/api/v1/pitch", json={"range_m": 11e3, "wind_mps": 10.0, **files})
+    assert pitch.json()["pitch_rad"] == pytest.approx(config["derived"]["pitch_rad"])
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"thrust_curve_file": {**ENG, "text": ENG["text"].replace("0.60 24669", "0.10 1")}},
+         "thrust_curve_file: m122-shaped.eng: line 9: time 0.1 s is not after 0.2 s"),
+        ({"thrust_curve_file": {**ENG, "text": ENG["text"].replace("P      20.5", "P      25")}},
+         "thrust_curve_file: m122-shaped.eng: the propellant mass 25 kg disagrees"),
+        ({"drag_curve_file": {**CSV, "text": "mach,cd\n"}},
+         "drag_curve_file: cd-122mm.csv: the curve is empty"),
+        ({"drag_form_factor": 2.0}, "drag_form_factor: only with drag_curve_file"),
+        ({"drag_curve_file": CSV, "drag_form_factor": 50.0}, "drag_form_factor: input should be"),
+        ({"thrust_curve_file": {**ENG, "text": "x" * 70_000}}, "thrust_curve_file.text: "),
+        ({"thrust_curve_file": {**ENG, "filename": "m\u202e.eng"}}, "thrust_curve_file.filename:"),
+    ],
+)  # fmt: skip
+def test_a_bad_curve_file_is_a_422_naming_the_field_file_and_line(client, changes, message):
+    body = {"name": "bad curves", "range_m": 11_000.0, "wind_mps": 10.0, **changes}
+    r = client.post("/api/v1/configs", json=body)
+    assert r.status_code == 422 and message in r.json()["detail"], r.text
+    assert all(c["name"] != "bad curves" for c in client.get("/api/v1/configs").json())
