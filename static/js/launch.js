@@ -4,6 +4,7 @@ import {
   $, api, angle, drawnOnChange, guarded, InputError, m, num, onReachability, onSecondTap, readNumber,
   requireNumber, show, signedM,
 } from "./api.js";
+import { clearCurves, curveInputs, fillCurves, initCurves, showCurves } from "./curves.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
 
 const CONFIG_KEY = "ocs.config";  // the id of the configuration being edited
@@ -33,8 +34,11 @@ function formInputs() {
     wind_model: $("wind-model").value,
     reference_wind_model: $("reference-wind-model").value || null,
     charge_temperature_c: readNumber("charge-temperature", "charge temperature"),
+    ...curveInputs(),
     correction: $("correction").checked,
   };
+  const factor = readNumber("drag-form-factor", "drag form factor");
+  if (factor != null) body.drag_form_factor = factor;
   if (pitch == null && range == null) {
     throw new InputError("target range or γ0: required (the range in m, or γ0 in rad)");
   }
@@ -65,6 +69,8 @@ function fillForm(c) {
   $("wind-model").value = c.wind_model;
   $("reference-wind-model").value = c.reference_wind_model ?? "";
   $("charge-temperature").value = c.charge_temperature_c ?? "";
+  $("drag-form-factor").value = c.drag_form_factor ?? "";
+  fillCurves(c);
   $("correction").checked = c.correction;
   $("pitch-info").textContent = solved ? "solved from the target range on the low branch" : "";
 }
@@ -101,6 +107,7 @@ function showConfig(c) {
     `; the unit's block has CRC32 ${d.crc32}.`;
   $("derived").textContent = derivedText;
   $("derived").className = "derived";
+  showCurves(d ? d.vehicle : serverVehicle);
   if (unsaved) markUnsaved();
   for (const fn of hooks) fn(c);
 }
@@ -300,9 +307,13 @@ export async function resumeRun() {
   }
 }
 
+let serverVehicle = null;  // what the server flies without a configuration's own curves
+
 /** What the charge temperature does to the server's vehicle, under its field. */
 async function describeCharge() {
   const v = await api("GET", "/vehicle");
+  serverVehicle = v;
+  if (!current) showCurves(v);
   const c = v.charge_temperature_coefficient_per_k;
   $("charge-info").textContent = c === 0
     ? `${v.name}: its motor does not depend on it (no temperature coefficient)`
@@ -311,6 +322,7 @@ async function describeCharge() {
 
 export function initLaunch() {
   describeCharge().catch(() => {});  // (the page works without the hint)
+  initCurves(guarded, saveDraft);
   $("launch-form").addEventListener("submit", (e) => {
     e.preventDefault();
     guarded($("run"), "form-status", async () => {
@@ -344,6 +356,7 @@ export function initLaunch() {
   // Leaving a changed field saves the draft (an edit of a pushed one voids it: shown).
   $("launch-form").addEventListener("change", (e) => {
     if (e.target.id === "hil") return;  // a run option, not part of the configuration
+    if (e.target.type === "file") return;  // read first, then saved (curves.js)
     guarded(null, "form-status", async () => {
       const before = current ? current.state : null;
       const shown = $("form-status").textContent;
@@ -363,8 +376,11 @@ export function initLaunch() {
       // gamma0 is the reference model's: its wind and its wind model.
       const model = $("reference-wind-model").value || $("wind-model").value;
       const charge = readNumber("charge-temperature", "charge temperature");
-      const p = await api("POST", "/pitch",
-        { range_m: range, wind_mps: wind, wind_model: model, charge_temperature_c: charge });
+      const factor = readNumber("drag-form-factor", "drag form factor");
+      const p = await api("POST", "/pitch", {
+        range_m: range, wind_mps: wind, wind_model: model, charge_temperature_c: charge,
+        ...curveInputs(), ...(factor == null ? {} : { drag_form_factor: factor }),
+      });
       $("pitch").value = p.pitch_rad.toFixed(6);
       setComputed(true);
       $("pitch-info").textContent =
@@ -390,6 +406,8 @@ export function initLaunch() {
     setComputed(false);
     $("config-name").value = newName();
     $("config-notes").value = "";
+    clearCurves();
+    $("drag-form-factor").value = "";
     show("form-status", "a new configuration: saved when you run, push or press Save");
   });
 

@@ -12,7 +12,7 @@ from playwright.sync_api import expect
 
 from tests.live_server import serve
 
-from .conftest import DESKTOP, PHONE, fill_launch, open_page, shot
+from .conftest import DESKTOP, PHONE, canvas_has_ink, fill_launch, open_page, shot
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml"
 
@@ -66,6 +66,64 @@ def test_a_warm_charge_of_the_example_rocket_is_pushed_verified_and_recorded(
         expect(page.locator("#form-status")).to_contain_text(
             re.compile(r"charge_temperature_c: .*80")
         )
+    finally:
+        context.close()
+    assert not errors, f"JavaScript errors: {errors}"
+
+
+ENG = Path(__file__).resolve().parents[2] / "examples" / "m122-shaped.eng"
+CSV = Path(__file__).resolve().parents[2] / "examples" / "cd-122mm.csv"
+
+
+@pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["desktop", "phone"])
+def test_the_operators_curve_files_are_read_plotted_pushed_and_verified(browser, server, tmp_path,
+                                                                        viewport):  # fmt: skip
+    errors: list[str] = []
+    context, page = open_page(browser, server, viewport=viewport, errors=errors)
+    try:
+        expect(page.locator("#curves-text")).to_have_text("constant thrust; constant Cx")
+        fill_launch(page, name=f"own files {viewport['width']}", wind="10", reference="")
+        page.click("#save-config")
+        expect(page.locator("#form-status")).to_contain_text("saved as #")
+        page.set_input_files("#thrust-file", str(ENG))
+        expect(page.locator("#thrust-file-info")).to_have_text("sent: m122-shaped.eng")
+        expect(page.locator("#curves-text")).to_contain_text(
+            "thrust curve: 10 points, burnout 1.75 s"
+        )
+        page.fill("#drag-form-factor", "2.4242008")
+        page.set_input_files("#drag-file", str(CSV))
+        expect(page.locator("#curves-text")).to_contain_text("drag curve: 11 rows, Mach 0–3")
+        assert canvas_has_ink(page, "#chart-thrust canvas")
+        assert canvas_has_ink(page, "#chart-drag canvas")
+        expect(page.locator("#chart-drag")).to_contain_text("× 2.4242 flown")
+        shot(page, f"curves-files-{viewport['width']}")
+        page.click("#push")
+        expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)
+        page.click("#push-confirm")
+        expect(page.locator("#device-message")).to_contain_text("committed", timeout=30_000)
+        expect(page.locator("#readback tbody tr", has_text="thrust_curve")).to_contain_text(
+            "10 points"
+        )
+        page.click("#verify")
+        expect(page.locator("#device-message")).to_contain_text("verified", timeout=60_000)
+
+        # Done wrong: a file that does not parse is refused by name and line, and the
+        # saved configuration keeps the curve it had (still pushed and verified).
+        bad = tmp_path / "broken.eng"
+        bad.write_text(ENG.read_text().replace("0.60 24669", "0.10 24669"))
+        page.set_input_files("#thrust-file", str(bad))
+        expect(page.locator("#form-status")).to_contain_text(
+            "thrust_curve_file: broken.eng: line 9: time 0.1 s is not after 0.2 s"
+        )
+        expect(page.locator("#thrust-file-info")).to_have_text("sent: m122-shaped.eng")
+        expect(page.locator("#config-state")).to_have_text("verified")
+        # Removing a curve is an edit: the server's constant motor again, a draft.
+        page.click("#thrust-file-clear")
+        expect(page.locator("#curves-text")).to_contain_text("constant thrust")
+        expect(page.locator("#config-state")).to_have_text("draft")
+        page.reload()  # what is saved comes back with the page
+        expect(page.locator("#drag-file-info")).to_have_text("sent: cd-122mm.csv")
+        expect(page.locator("#thrust-file-info")).to_have_text("none: the server's vehicle")
     finally:
         context.close()
     assert not errors, f"JavaScript errors: {errors}"
