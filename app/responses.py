@@ -394,6 +394,16 @@ class ReadbackRow(BaseModel):
     exact: bool
 
 
+class TableReadback(BaseModel):
+    """A curve as the unit read it back: its points, the CRC32 of its parameters' bytes
+    (count and columns, in the block's order), whether all of them read back exact."""
+
+    name: str = Field(description="thrust_curve or drag_curve")
+    points: int
+    crc32: Crc32
+    exact: bool
+
+
 class PushOut(BaseModel):
     committed: bool = Field(description="every read-back exact and the CRC32 active")
     active_crc32: Crc32
@@ -402,7 +412,8 @@ class PushOut(BaseModel):
     config_state: ConfigState | None
     pitch_rad: float
     pitch_deg: float
-    readback: list[ReadbackRow]
+    readback: list[ReadbackRow] = Field(description="every parameter, the curves' entries too")
+    tables: list[TableReadback] = Field(description="each curve's read-back, in one line")
 
 
 class DiffRow(BaseModel):

@@ -27,6 +27,7 @@ from ..responses import (
     PushPreview,
     ReadbackRow,
     SelfTestOut,
+    TableReadback,
     VerifyOut,
 )
 from ..schemas import DevicePushIn, LaunchInputs, SelfTestIn, VerifyIn
@@ -200,6 +201,10 @@ async def push(body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: Vehi
         config_state=state,
         pitch_rad=launch.pitch_rad,
         pitch_deg=math.degrees(launch.pitch_rad),
+        tables=[
+            TableReadback(name=name, points=t["points"], crc32=hex32(t["crc32"]), exact=t["exact"])
+            for name, t in result.tables().items()
+        ],
         readback=[
             ReadbackRow(
                 name=rb.name,

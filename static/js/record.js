@@ -39,6 +39,11 @@ async function show() {
       ? `the vehicle's reference, ${num(c.derived.vehicle.charge_reference_temperature_c)} °C`
       : `${num(c.derived.charge_temperature_c)} °C`],
     ["Vehicle", c.derived.vehicle.name + curves(c.derived.vehicle)],
+    ...(c.thrust_curve_file || c.drag_curve_file ? [["Curve files", [
+      c.thrust_curve_file ? `thrust: ${c.thrust_curve_file.filename}` : "",
+      c.drag_curve_file ? `drag: ${c.drag_curve_file.filename}` +
+        ` (× ${num(c.drag_form_factor ?? 1, 4)})` : "",
+    ].filter(Boolean).join("; ")]] : []),
   ]);
   rows("unit", [
     ["Board", r.unit.board], ["Firmware", r.unit.firmware_version],

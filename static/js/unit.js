@@ -157,12 +157,14 @@ async function push() {
   const r = await api("POST", "/device/push", { config_id: id, expected_crc32: crc32 });
   const tbody = $("readback").querySelector("tbody");
   tbody.replaceChildren();
+  const tables = new Map((r.tables || []).map((t) => [t.name, t]));
   for (const rb of foldCurves(r.readback)) {
     const tr = document.createElement("tr");
     tr.append(nameCell(rb));
     const exact = rb.curve ? rb.rows.every((x) => x.exact) : rb.exact;
+    const crc = rb.curve && tables.has(rb.name) ? `, CRC32 ${tables.get(rb.name).crc32}` : "";
     const cells = rb.curve
-      ? [points(rb, "sent"), `${points(rb, "read")}, all ${rb.rows.length} values`, ""]
+      ? [points(rb, "sent"), `${points(rb, "read")}, all ${rb.rows.length} values${crc}`, ""]
       : [String(rb.sent), String(rb.read), rb.unit];
     for (const text of [...cells, exact ? "✓ yes" : "✗ NO"]) {
       tr.append(Object.assign(document.createElement("td"), { textContent: text }));

@@ -104,8 +104,18 @@ def test_the_operators_curve_files_are_read_plotted_pushed_and_verified(browser,
         expect(page.locator("#readback tbody tr", has_text="thrust_curve")).to_contain_text(
             "10 points"
         )
+        expect(page.locator("#readback tbody tr", has_text="thrust_curve")).to_contain_text(
+            re.compile(r"all 121 values, CRC32 0x[0-9A-F]{8}")
+        )
         page.click("#verify")
         expect(page.locator("#device-message")).to_contain_text("verified", timeout=60_000)
+        with page.context.expect_page() as popup:
+            page.locator("#record-link").click()
+        sheet = popup.value
+        expect(sheet.locator("#launch")).to_contain_text(
+            "thrust: m122-shaped.eng; drag: cd-122mm.csv (× 2.4242)"
+        )
+        sheet.close()
 
         # Done wrong: a file that does not parse is refused by name and line, and the
         # saved configuration keeps the curve it had (still pushed and verified).

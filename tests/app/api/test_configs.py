@@ -181,6 +181,9 @@ def test_a_configuration_with_its_own_curve_files_flies_and_pushes_them(client):
     assert config["derived"]["pitch_rad"] == pytest.approx(solve_pitch(11e3, 10.0, flown).pitch_rad)
     pushed = client.post("/api/v1/device/push", json={"config_id": config["id"]}).json()
     assert pushed["committed"] is True
+    tables = {t["name"]: t for t in pushed["tables"]}
+    assert tables["thrust_curve"]["points"] == 10 and tables["drag_curve"]["points"] == 11
+    assert tables["thrust_curve"]["exact"] and tables["drag_curve"]["crc32"].startswith("0x")
     verified = client.post("/api/v1/device/verify", json={}).json()
     assert verified["ok"] is True and verified["max_deviation_m"] <= 0.1
     one_off = client.post("/api/v1/simulate", json={"thrust_curve_file": ENG}).json()
