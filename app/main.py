@@ -7,7 +7,7 @@ import logging
 from contextlib import asynccontextmanager
 from pathlib import Path
 
-from fastapi import APIRouter, Depends, FastAPI, Request, status
+from fastapi import APIRouter, Depends, FastAPI, HTTPException, Request, status
 from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse
@@ -168,8 +168,11 @@ def complete_configs(db: Database, vehicle: Vehicle) -> None:
             # the vehicle it was saved with, not today's default
             own = Vehicle(**row["derived"]["vehicle"]) if earlier_table else vehicle
             db.set_config_derived(row["id"], derive(inputs, own).derived())
-        except (ValueError, UnreachableRangeError) as exc:
-            log.warning("configuration %d stays incomplete: %s", row["id"], exc)
+        except (ValueError, UnreachableRangeError, HTTPException) as exc:
+            # (HTTPException: derive's 422 for a curve file or charge today's rules refuse)
+            log.warning(
+                "configuration %d stays incomplete: %s", row["id"], getattr(exc, "detail", exc)
+            )
             continue
         if earlier_table:
             db.void_pushes(

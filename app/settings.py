@@ -71,6 +71,11 @@ class Settings(BaseSettings):
                 raise ValueError(f"OCS_DEVICE_KEY_FILE: {exc}") from None
         return path
 
+    @field_validator("vehicle_file", mode="before")
+    @classmethod
+    def _empty_is_none(cls, value):
+        return None if value == "" else value  # OCS_VEHICLE_FILE= (empty): the study's
+
     @field_validator("vehicle_file")
     @classmethod
     def _readable_vehicle(cls, path: Path | None) -> Path | None:

@@ -44,34 +44,51 @@ async function choose(kind, label, save) {
     throw new InputError(`${label}: ${file.name} is larger than 64 KB`);
   }
   const previous = files[kind];
-  files[kind] = { filename: file.name, text: await file.text() };
+  const mine = { filename: file.name, text: await file.text() };
+  files[kind] = mine;
   describe();
+  changed();
   try {
     await save();
   } catch (err) {
-    files[kind] = previous;  // refused: the saved configuration keeps what it had
+    // Refused: the saved configuration keeps what it had (unless the form moved on
+    // meanwhile: another configuration loaded, a new one, a Remove).
+    if (files[kind] === mine) files[kind] = previous;
     input.value = "";
     describe();
     throw err;
   }
 }
 
-/** Wire the file inputs: `guarded(button, statusId, fn)` reports, `save()` saves the draft. */
-export function initCurves(guarded, save) {
+let changed = () => {};  // the form's hook: a curve changed (a solved γ0 is stale)
+
+/** Wire the file inputs: `guarded(button, statusId, fn)` reports, `save()` saves the
+ * draft, `onChange()` after a curve changed (before it is saved). */
+export function initCurves(guarded, save, onChange) {
+  changed = onChange;
   for (const [kind, label] of [["thrust", "thrust curve"], ["drag", "drag curve"]]) {
     $(`${kind}-file`).addEventListener("change", () =>
       guarded(null, "form-status", () => choose(kind, label, save)));
     $(`${kind}-file-clear`).addEventListener("click", (e) =>
       guarded(e.target, "form-status", async () => {
         files[kind] = null;
+        if (kind === "drag") $("drag-form-factor").value = "";  // it scales that file only
         describe();
+        changed();
         await save();
       }));
   }
   describe();
 }
 
+const charts = new Map();  // element id -> { key, chart }: redrawn only when its data change
+
 function plot(el, title, xLabel, yLabel, xs, ys) {
+  const key = JSON.stringify([title, xs, ys]);
+  const old = charts.get(el.id);
+  if (old && old.key === key) return;  // (the page refreshes the configuration every 2 s)
+  if (old && old.chart) old.chart.destroy();
+  charts.set(el.id, { key, chart: null });
   el.replaceChildren();
   if (!xs) {
     el.hidden = true;
@@ -79,7 +96,7 @@ function plot(el, title, xLabel, yLabel, xs, ys) {
   }
   el.hidden = false;
   const width = Math.max(el.clientWidth || 400, 280);
-  followTheme(new uPlot({
+  charts.get(el.id).chart = followTheme(new uPlot({
     title, width, height: 180,
     series: [{ label: xLabel }, { label: yLabel, stroke: ink("--accent"), width: 2,
       points: { show: true, size: 5 } }],

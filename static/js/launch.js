@@ -307,6 +307,15 @@ export async function resumeRun() {
   }
 }
 
+function clearSolvedPitch() {
+  $("pitch-info").textContent = "";
+  if (computed()) {
+    $("pitch").value = "";
+    setComputed(false);
+    $("pitch-info").textContent = "γ0 cleared: it is solved again from the new values";
+  }
+}
+
 let serverVehicle = null;  // what the server flies without a configuration's own curves
 
 /** What the charge temperature does to the server's vehicle, under its field. */
@@ -322,7 +331,9 @@ async function describeCharge() {
 
 export function initLaunch() {
   describeCharge().catch(() => {});  // (the page works without the hint)
-  initCurves(guarded, saveDraft);
+  initCurves(guarded, saveDraft, clearSolvedPitch);
+  $("drag-form-factor").addEventListener("input", clearSolvedPitch);
+  onReachability((up) => { if (up) describeCharge().catch(() => {}); });
   $("launch-form").addEventListener("submit", (e) => {
     e.preventDefault();
     guarded($("run"), "form-status", async () => {
@@ -334,19 +345,15 @@ export function initLaunch() {
     });
   });
 
-  // A gamma0 solved from the range is only true for the range and wind it was solved
-  // from: when they change it is cleared (solved again when saved); a typed one stays.
+  // A gamma0 solved from the range is only true for the range and wind (and the
+  // rocket) it was solved from: when they change it is cleared (solved again when
+  // saved); a typed one stays.
   for (const id of ["range", "wind", "reference-wind", "wind-model", "reference-wind-model",
     "charge-temperature"]) {
     $(id).addEventListener("input", () => {
       if (id === "wind" && $("reference-wind").value.trim() !== "") return;  // not its wind
       if (id === "wind-model" && $("reference-wind-model").value !== "") return;  // not its model
-      $("pitch-info").textContent = "";
-      if (computed()) {
-        $("pitch").value = "";
-        setComputed(false);
-        $("pitch-info").textContent = "γ0 cleared: it is solved again from the new values";
-      }
+      clearSolvedPitch();
     });
   }
   $("pitch").addEventListener("input", () => {

@@ -48,3 +48,11 @@ def test_the_device_key_file_is_checked_when_the_server_starts(tmp_path, monkeyp
     monkeypatch.setenv("OCS_DEVICE_KEY_FILE", str(tmp_path / "none"))
     with pytest.raises(ValidationError, match="no such file"):
         Settings(_env_file=None)
+
+
+def test_an_empty_vehicle_file_is_the_studys_vehicle(monkeypatch):
+    from sim import Vehicle
+
+    monkeypatch.setenv("OCS_VEHICLE_FILE", "")
+    settings = Settings()
+    assert settings.vehicle_file is None and settings.vehicle() == Vehicle()

@@ -134,6 +134,12 @@ def test_the_operators_curve_files_are_read_plotted_pushed_and_verified(browser,
         page.reload()  # what is saved comes back with the page
         expect(page.locator("#drag-file-info")).to_have_text("sent: cd-122mm.csv")
         expect(page.locator("#thrust-file-info")).to_have_text("none: the server's vehicle")
+        expect(page.locator("#drag-form-factor")).to_have_value("2.4242008")
+        # Removing the drag file takes its form factor with it (it scaled that file).
+        page.click("#drag-file-clear")
+        expect(page.locator("#curves-text")).to_have_text("constant thrust; constant Cx")
+        expect(page.locator("#drag-form-factor")).to_have_value("")
+        expect(page.locator("#derived")).not_to_contain_text("Not saved")
     finally:
         context.close()
     assert not errors, f"JavaScript errors: {errors}"
