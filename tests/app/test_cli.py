@@ -145,6 +145,18 @@ def test_calibrate_json_finds_the_shipped_coefficient(capsys):
     assert data["range_m"] == pytest.approx(11_740.0, abs=1e-3)
 
 
+def test_calibrate_fits_a_drag_curves_form_factor_and_simulate_says_what_flew(capsys):
+    example = str(Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml")
+    data = run_json(capsys, "calibrate", "--vehicle", example)
+    assert "drag_coefficient" not in data and data["range_m"] == pytest.approx(11_740.0, abs=1e-2)
+    assert data["drag_form_factor"] == pytest.approx(data["vehicle_drag_form_factor"], abs=1e-6)
+    flown = run_json(capsys, "simulate", "--vehicle", example, "--charge-temperature-c", "35")
+    assert (flown["thrust_curve"], flown["drag_curve"], flown["drag_coefficient"]) == (
+        True, True, None)  # fmt: skip
+    assert flown["charge_temperature_c"] == 35.0
+    assert flown["burnout_s"] == pytest.approx(1.75 / 1.06)
+
+
 def test_bench_json_reports_the_contract_keys(capsys):
     data = run_json(capsys, "bench", "--repeat", "1", "--realtime-s", "0.5")
     for key in ("closed_loop_flight_ms", "table2_sweep_ms", "api_simulate_ms", "api_pitch_ms",
