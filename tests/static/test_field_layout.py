@@ -94,6 +94,10 @@ def test_the_dark_theme_follows_the_browser_and_the_choice_is_remembered(browser
 def test_a_delete_asks_first(page, api):
     page.fill("#config-name", "to be deleted")
     page.click("#save-config")
+    # The Save's own answer first (the name field's blur saved it once already: the
+    # row can show before the button's save has answered, and its answer is the
+    # status line's newest message).
+    expect(page.locator("#form-status")).to_contain_text("(draft)", **TIMEOUT)
     row = page.locator("#configs li", has_text="to be deleted")
     expect(row).to_be_visible(**TIMEOUT)
     row.get_by_role("button", name="delete configuration to be deleted").dblclick()  # one tap
