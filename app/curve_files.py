@@ -19,7 +19,8 @@ from sim.bounds import MAX_CURVE_POINTS
 
 from .errors import describe_validation_error
 
-MAX_FILE_BYTES = 64 * 1024  # a 64-point curve with comments is a few KB
+MAX_FILE_BYTES = 64 * 1024  # a 60-point curve with comments is a few KB
+PROPELLANT_AGREEMENT = 0.005  # the .eng's propellant mass against the vehicle's fuel_mass_kg
 
 
 class CurveFileError(ValueError):
@@ -124,6 +125,22 @@ def parse_eng(text: str, filename: str) -> EngMotor:
     times, thrusts = zip(*points, strict=True)
     curve = _validated(ThrustCurve, filename, times_s=times, thrusts_n=thrusts)
     return EngMotor(name, diameter, length, delays, propellant, total, maker, curve)
+
+
+def motor_curve(text: str, filename: str, fuel_mass_kg: float | None) -> ThrustCurve:
+    """The thrust curve of a RASP file for a vehicle burning `fuel_mass_kg` of
+    propellant: the file's propellant mass must agree within 0.5 % (one line naming
+    both; None: not checked)."""
+    motor = parse_eng(text, filename)
+    if fuel_mass_kg is not None and not (
+        abs(motor.propellant_mass_kg - fuel_mass_kg) <= PROPELLANT_AGREEMENT * fuel_mass_kg
+    ):
+        raise CurveFileError(
+            f"{filename}: the propellant mass {motor.propellant_mass_kg:g} kg disagrees with "
+            f"the vehicle's fuel_mass_kg {fuel_mass_kg:g} kg (more than "
+            f"{PROPELLANT_AGREEMENT:.1%} apart)"
+        )
+    return motor.curve
 
 
 def parse_drag_csv(text: str, filename: str) -> DragCurve:

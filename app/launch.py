@@ -21,10 +21,9 @@ from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS, TABLE_OF
 from sim import DragCurve, FlightConfig, ThrustCurve, Vehicle, solve_pitch
 
-from .curve_files import CurveFileError, parse_drag_csv, parse_eng
+from .curve_files import CurveFileError, motor_curve, parse_drag_csv
 from .errors import describe_validation_error
 from .schemas import LAUNCH_FIELDS, CurveFileIn, LaunchInputs
-from .vehicle_file import propellant_problem
 
 
 @dataclass(frozen=True)
@@ -144,12 +143,8 @@ def launch_vehicle(inputs, vehicle: Vehicle) -> Vehicle:
     fields = vehicle.model_dump()
     if thrust_file is not None:
         with _as_a_422("thrust_curve_file"):
-            motor = parse_eng(thrust_file.text, thrust_file.filename)
-            problem = propellant_problem(motor.propellant_mass_kg, vehicle.fuel_mass_kg,
-                                         thrust_file.filename)  # fmt: skip
-            if problem:
-                raise CurveFileError(problem)
-        fields.update(thrust_curve=motor.curve.model_dump(), thrust_n=None, burn_time_s=None)
+            curve = motor_curve(thrust_file.text, thrust_file.filename, vehicle.fuel_mass_kg)
+        fields.update(thrust_curve=curve.model_dump(), thrust_n=None, burn_time_s=None)
     if drag_file is not None:
         with _as_a_422("drag_curve_file"):
             curve = parse_drag_csv(drag_file.text, drag_file.filename)

@@ -16,10 +16,8 @@ from pydantic import ValidationError
 
 from sim import Vehicle
 
-from .curve_files import MAX_FILE_BYTES, CurveFileError, parse_drag_csv, parse_eng
+from .curve_files import MAX_FILE_BYTES, CurveFileError, motor_curve, parse_drag_csv
 from .errors import InputError, describe_validation_error
-
-PROPELLANT_AGREEMENT = 0.005  # the .eng's propellant mass against fuel_mass_kg
 
 
 def _read_text(path: Path, what: str) -> str:
@@ -38,35 +36,21 @@ def _read_text(path: Path, what: str) -> str:
         raise InputError(f"{what}: {path} is not UTF-8 text") from None
 
 
-def propellant_problem(eng_propellant_kg: float, fuel_mass_kg: float, eng_name: str) -> str | None:
-    """The 0.5 % rule between a motor file and the vehicle, as one line naming both."""
-    if abs(eng_propellant_kg - fuel_mass_kg) <= PROPELLANT_AGREEMENT * fuel_mass_kg:
-        return None
-    return (f"{eng_name}: the propellant mass {eng_propellant_kg:g} kg disagrees with the "
-            f"vehicle's fuel_mass_kg {fuel_mass_kg:g} kg (more than "
-            f"{PROPELLANT_AGREEMENT:.1%} apart)")  # fmt: skip
-
-
 def _curves_from_files(data: dict, base: Path, toml: Path) -> dict:
     """The curve fields that name files, replaced by the curves those files hold."""
     data = dict(data)
-    for field, parse in (("thrust_curve", parse_eng), ("drag_curve", parse_drag_csv)):
+    fuel = data.get("fuel_mass_kg", Vehicle.model_fields["fuel_mass_kg"].default)
+    fuel = fuel if isinstance(fuel, int | float) else None  # (a bad one: sim refuses it)
+    for field, read in (("thrust_curve", lambda text, name: motor_curve(text, name, fuel)),
+                        ("drag_curve", parse_drag_csv)):  # fmt: skip
         name = data.get(field)
         if not isinstance(name, str):
             continue  # absent, or an inline table sim validates
         path = base / name
         try:
-            parsed = parse(_read_text(path, f"{toml}: {field}"), str(path))
+            data[field] = read(_read_text(path, f"{toml}: {field}"), str(path))
         except CurveFileError as exc:
             raise InputError(str(exc)) from None
-        if field == "thrust_curve":
-            fuel = data.get("fuel_mass_kg", Vehicle.model_fields["fuel_mass_kg"].default)
-            if isinstance(fuel, int | float) and (
-                problem := propellant_problem(parsed.propellant_mass_kg, fuel, str(path))
-            ):
-                raise InputError(problem)
-            parsed = parsed.curve
-        data[field] = parsed
     return data
 
 

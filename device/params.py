@@ -42,7 +42,8 @@ def parameters_for(
         "launch_speed_mps": vehicle.launch_speed_mps,
         "drag_form_factor": vehicle.drag_form_factor if vehicle.drag_curve else 1.0,
         "reference_wind_model": WIND_MODELS.index(config.effective_reference_wind_model),
-        **_table("thrust_curve", *_thrust_points(reference)),
+        # the RM's motor at the flight's charge temperature, as the host's model flies it
+        **_table("thrust_curve", *vehicle.thrust_points(reference.charge_temperature_c)),
         **_table("drag_curve", *_drag_points(vehicle)),
     }
     assert list(values) == [p.name for p in PARAMETERS], "device.spec and this map disagree"
@@ -50,20 +51,6 @@ def parameters_for(
         if not p.accepts(values[p.name]):
             raise ValueError(f"{p.name}: {values[p.name]:g} is outside {p.allowed()}")
     return {name: float(value) for name, value in values.items()}
-
-
-def _thrust_points(reference: FlightConfig) -> tuple[list[float], list[float]]:
-    """The RM's motor as points at the flight's charge temperature: a curve's (its
-    times / s, thrusts * s), or the constant motor's two, (0, T0) and (t_b, T0)."""
-    vehicle = reference.vehicle
-    scale = vehicle.charge_scale(reference.charge_temperature_c)
-    curve = vehicle.thrust_curve
-    if curve is None:
-        times, thrusts = [0.0, vehicle.burn_time_s], [vehicle.thrust_n] * 2
-    else:
-        times, thrusts = list(curve.times_s), list(curve.thrusts_n)
-    # As sim.motor scales them, so the unit's points are the host's motor's knots.
-    return [t / scale for t in times], [scale * f for f in thrusts]
 
 
 def _drag_points(vehicle) -> tuple[list[float], list[float]]:

@@ -68,6 +68,8 @@ class FlightConfig(BaseModel):
 
     @model_validator(mode="after")
     def _a_motor_that_burns(self) -> FlightConfig:
+        if self.charge_temperature_c is None:  # the vehicles' own motors: checked by Vehicle
+            return self
         for vehicle in (self.vehicle, self.reference_vehicle or self.vehicle):
             scale = vehicle.charge_scale(self.charge_temperature_c)
             if not b.CHARGE_SCALE.accepts(scale):
@@ -90,6 +92,18 @@ class FlightConfig(BaseModel):
     def motor(self) -> Motor:
         """The rocket's motor at this flight's charge temperature."""
         return self.vehicle.motor(self.charge_temperature_c)
+
+    def motor_and_drag(self) -> dict[str, object]:
+        """The motor and the drag the rocket flies, as every answer names them."""
+        v = self.vehicle
+        return {
+            "charge_temperature_c": self.charge_temperature_c,
+            "drag_coefficient": v.drag_coefficient,  # None with a drag curve
+            "drag_curve": v.drag_curve is not None,
+            "drag_form_factor": v.drag_form_factor,
+            "thrust_curve": v.thrust_curve is not None,
+            "burnout_s": self.motor().burnout_s,
+        }
 
     @property
     def effective_reference_wind_mps(self) -> float:

@@ -63,12 +63,7 @@ class FlightResult:
             "reference_wind_mps": cfg.effective_reference_wind_mps,
             **cfg.wind_models(),
             "correction": cfg.correction,
-            "drag_coefficient": cfg.vehicle.drag_coefficient,  # None with a drag curve
-            "drag_curve": cfg.vehicle.drag_curve is not None,
-            "drag_form_factor": cfg.vehicle.drag_form_factor,
-            "thrust_curve": cfg.vehicle.thrust_curve is not None,
-            "charge_temperature_c": cfg.charge_temperature_c,
-            "burnout_s": cfg.motor().burnout_s,
+            **cfg.motor_and_drag(),
             "lift_slope_per_rad": cfg.vehicle.lift_slope_per_rad,
             "loop": cfg.loop.model_dump(),
             "steps": self.steps,

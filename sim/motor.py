@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, model_validator
@@ -104,6 +105,14 @@ class Table:
         return self.ys[j] + (x - xs[j]) * self.slopes[j]
 
 
+@lru_cache(maxsize=64)
+def drag_table(mach: tuple[float, ...], cds: tuple[float, ...], scale: float) -> Table:
+    """The Table of a drag curve at a scale, built once: every piece of every flight (a
+    γ0 solve flies ~60, a curve has up to 59 pieces) asks for it. A Table is not
+    changed after it is built."""
+    return Table(mach, cds, scale)
+
+
 @dataclass(frozen=True)
 class MotorPiece:
     """The motor over one smooth piece [start_s, end_s): thrust linear, mass quadratic
@@ -159,6 +168,11 @@ class Motor:
         return self.piece_at(t).mass(t)
 
 
+def scaled_points(times, thrusts, scale: float) -> tuple[list[float], list[float]]:
+    """A motor's points at a charge scale s: times / s, thrusts * s (the same impulse)."""
+    return [t / scale for t in times], [scale * f for f in thrusts]
+
+
 def constant_motor(mass_kg, fuel_mass_kg, thrust_n, burn_time_s, scale=1.0) -> Motor:
     """The study's motor: T0 while t < t_b, the mass falling linearly."""
     burn = burn_time_s / scale
@@ -171,8 +185,7 @@ def constant_motor(mass_kg, fuel_mass_kg, thrust_n, burn_time_s, scale=1.0) -> M
 
 def curve_motor(mass_kg, fuel_mass_kg, curve: ThrustCurve, scale=1.0) -> Motor:
     """A thrust curve's motor, a piece per segment; the mass from the impulse so far."""
-    times = [t / scale for t in curve.times_s]
-    thrusts = [scale * f for f in curve.thrusts_n]
+    times, thrusts = scaled_points(curve.times_s, curve.thrusts_n, scale)
     per_impulse = fuel_mass_kg / curve.impulse_ns
     pieces, impulse = [], 0.0
     for i in range(len(times) - 1):

@@ -15,7 +15,16 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from . import bounds as b
 from ._types import Real
-from .motor import DragCurve, Motor, Table, ThrustCurve, constant_motor, curve_motor
+from .motor import (
+    DragCurve,
+    Motor,
+    Table,
+    ThrustCurve,
+    constant_motor,
+    curve_motor,
+    drag_table,
+    scaled_points,
+)
 
 # Found by `ocsbench calibrate` (gamma0 = 0.785 rad, 10 m/s headwind -> 11,740 m).
 CALIBRATED_DRAG_COEFFICIENT = 0.9901874
@@ -125,13 +134,21 @@ class Vehicle(BaseModel):
         return constant_motor(self.mass_kg, self.fuel_mass_kg, self.thrust_n,
                               self.burn_time_s, scale)  # fmt: skip
 
+    def thrust_points(self, charge_temperature_c: float | None = None):
+        """(times, thrusts) of the motor at a charge temperature: a curve's points, or the
+        constant motor's two, (0, T0) and (t_b, T0), scaled as `motor` scales them."""
+        scale = self.charge_scale(charge_temperature_c)
+        if self.thrust_curve is None:
+            return scaled_points([0.0, self.burn_time_s], [self.thrust_n] * 2, scale)
+        return scaled_points(self.thrust_curve.times_s, self.thrust_curve.thrusts_n, scale)
+
     def drag_table(self) -> Table | None:
         """S * form factor * Cd(Mach) as a lookup; None for a constant Cx."""
         if self.drag_curve is None:
             return None
         curve = self.drag_curve
         scale = self.reference_area_m2 * self.drag_form_factor
-        return Table(curve.mach, curve.drag_coefficients, scale)
+        return drag_table(curve.mach, curve.drag_coefficients, scale)
 
     @property
     def drag_area_m2(self) -> float:
