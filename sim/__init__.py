@@ -30,6 +30,7 @@ from .table2 import (
     wind_sweep,
 )
 from .vehicle import CALIBRATED_DRAG_COEFFICIENT, Vehicle
+from .weather import Site, WindProfile
 
 __all__ = [
     "CALIBRATED_DRAG_COEFFICIENT",
@@ -51,6 +52,7 @@ __all__ = [
     "Motor",
     "PitchSolution",
     "ReferenceTrajectory",
+    "Site",
     "SpeedSensor",
     "SweepRow",
     "Table2Row",
@@ -60,6 +62,7 @@ __all__ = [
     "UnreachableRangeError",
     "Vehicle",
     "WindModel",
+    "WindProfile",
     "calibrate_drag",
     "density",
     "fly_reference",

@@ -7,7 +7,8 @@ Two systems, both closures over plain floats:
 - `closed_loop_rates`: the rocket, its sensor integrator and the fin lag, fed by
   the reference model's signal f_m(t) -> [V, gamma, x, y, x_sensed, alpha].
 
-Each is built per smooth piece of the flight (a `MotorPiece`: a segment of the
+The wind is a float (a constant) or a Table of height (a profile); the air a site's
+`sim.atmosphere.Air`. Each is built per smooth piece of the flight (a `MotorPiece`: a segment of the
 thrust curve, or the coast), so no right-hand side contains a kink in time.
 """
 
@@ -17,9 +18,9 @@ from collections.abc import Callable
 from math import cos, hypot, sin
 
 from ._equations import path_rates
-from .atmosphere import density, speed_of_sound
+from .atmosphere import STANDARD_AIR, Air
 from .correction import CorrectionLoop
-from .motor import MotorPiece
+from .motor import MotorPiece, Table
 from .sensors import AltitudeSensor, IdealAltitudeSensor, IdealSpeedSensor, SpeedSensor
 from .vehicle import Vehicle
 
@@ -38,16 +39,22 @@ def _thrust_law(piece: MotorPiece) -> Callable[[float], float]:
     return piece.thrust
 
 
-def ballistic_rates(vehicle: Vehicle, wind_mps: float, piece: MotorPiece,
-                    relative: bool = False) -> Rates:  # fmt: skip
+Wind = float | Table
+
+
+def ballistic_rates(vehicle: Vehicle, wind: Wind, piece: MotorPiece, relative: bool = False,
+                    air: Air = STANDARD_AIR) -> Rates:  # fmt: skip
     drag_area, table = vehicle.drag_area_m2, vehicle.drag_table()
     thrust, mass = _thrust_law(piece), piece.mass
+    density, speed_of_sound = air.density, air.speed_of_sound
+    constant = isinstance(wind, float)
 
     def rates(t: float, s: list[float]) -> list[float]:
         v, gamma, _, y = s
         cg, sg = cos(gamma), sin(gamma)
         sound = None if table is None else speed_of_sound(y)
-        dv, dgamma = path_rates(relative, v, cg, sg, density(y), wind_mps, thrust(t), mass(t),
+        w = wind if constant else wind(y)
+        dv, dgamma = path_rates(relative, v, cg, sg, density(y), w, thrust(t), mass(t),
                                 drag_area, 0.0, drag_table=table, sound=sound)  # fmt: skip
         return [dv, dgamma, v * cg, v * sg]
 
@@ -56,7 +63,7 @@ def ballistic_rates(vehicle: Vehicle, wind_mps: float, piece: MotorPiece,
 
 def closed_loop_rates(
     vehicle: Vehicle,
-    wind_mps: float,
+    wind: Wind,
     loop: CorrectionLoop,
     engaged: bool,
     reference_f_m: Callable[[float], float],
@@ -64,6 +71,7 @@ def closed_loop_rates(
     altitude_sensor: AltitudeSensor,
     piece: MotorPiece,
     relative: bool = False,
+    air: Air = STANDARD_AIR,
 ) -> Rates:
     """Rocket + sensors + fin lag. `engaged=False` keeps alpha at 0: an
     uncorrected flight that still records what the loop would see."""
@@ -76,12 +84,15 @@ def closed_loop_rates(
     # Ideal sensors read the truth: skipping their two calls an evaluation saves ~7 %.
     ideal_speed = type(speed_sensor) is IdealSpeedSensor
     ideal_altitude = type(altitude_sensor) is IdealAltitudeSensor
+    density, speed_of_sound = air.density, air.speed_of_sound
+    constant = isinstance(wind, float)
 
     def rates(t: float, s: list[float]) -> list[float]:
         v, gamma, _, y, x_sensed, alpha = s
         cg, sg = cos(gamma), sin(gamma)
         sound = None if table is None else speed_of_sound(y)
-        dv, dgamma = path_rates(relative, v, cg, sg, density(y), wind_mps, thrust(t), mass(t),
+        w = wind if constant else wind(y)
+        dv, dgamma = path_rates(relative, v, cg, sg, density(y), w, thrust(t), mass(t),
                                 drag_area, lift_area, alpha, cos(alpha), sin(alpha),
                                 drag_table=table, sound=sound)  # fmt: skip
         vx = v * cg

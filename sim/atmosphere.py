@@ -9,6 +9,7 @@ negative altitudes while it locates the impact.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -100,3 +101,118 @@ def altitude_from_pressure(pressure_pa: float) -> float:
         return H_TROPOPAUSE - math.log(pressure_pa / P_TROPOPAUSE) / SCALE_ISOTHERMAL
     ratio = (pressure_pa / P_STRATOSPHERE) ** (1.0 / EXP_STRATOSPHERE)
     return H_STRATOSPHERE + (T_TROPOPAUSE / LAPSE_STRATOSPHERE) * (ratio - 1.0)
+
+
+class Air:
+    """The air over a launch site (issue #15): the standard's layers shifted.
+
+    Heights y are above the launcher, at geopotential altitude h = site + y. The
+    temperature is T_ISA(h) + dT with dT = T_ground - T_ISA(site): the standard's
+    lapse rates, shifted; the pressure is integrated hydrostatically up from the
+    ground pressure through that temperature profile (closed form per layer), the
+    density is the ideal gas law's, the speed of sound sqrt(gamma R T). The site is
+    in the troposphere (its bounds: sim.bounds.SITE_ALTITUDE_M), so y = 0 is too.
+
+    The standard site (0 m, 15 °C, 1013.25 hPa) is `STANDARD_AIR`, whose functions
+    are this module's own: today's flights to the bit (a test checks that the
+    general formulas below give the same bits too).
+    """
+
+    def __init__(self, site_altitude_m: float, ground_temperature_k: float,
+                 ground_pressure_pa: float):  # fmt: skip
+        self.site_altitude_m = site_altitude_m
+        self.ground_temperature_k = t_g = ground_temperature_k
+        self.ground_pressure_pa = p_g = ground_pressure_pa
+        self.temperature_shift_k = t_g - temperature(site_altitude_m)
+        y_trop = H_TROPOPAUSE - site_altitude_m  # the layers' tops above the launcher
+        y_strat = H_STRATOSPHERE - site_altitude_m
+        t_trop = T_TROPOPAUSE + self.temperature_shift_k
+        p_trop = p_g * (t_trop / t_g) ** EXP_TROPOSPHERE
+        scale = G0 / (R_AIR * t_trop)
+        p_strat = p_trop * math.exp(-scale * (y_strat - y_trop))
+        rho_g = p_g / (R_AIR * t_g)
+        k = LAPSE_TROPOSPHERE / t_g  # theta = T / T_ground = 1 + k y in the troposphere
+        self.ground_density = rho_g
+
+        def temp(y: float) -> float:
+            if y < y_trop:
+                return t_g + LAPSE_TROPOSPHERE * y
+            if y < y_strat:
+                return t_trop
+            return t_trop + LAPSE_STRATOSPHERE * (y - y_strat)
+
+        def temp_array(y: np.ndarray) -> np.ndarray:
+            t = np.where(y < y_trop, t_g + LAPSE_TROPOSPHERE * y, t_trop)
+            return np.where(y < y_strat, t, t_trop + LAPSE_STRATOSPHERE * (y - y_strat))
+
+        def press(y: float) -> float:
+            if y < y_trop:
+                return p_g * (temp(y) / t_g) ** EXP_TROPOSPHERE
+            if y < y_strat:
+                return p_trop * math.exp(-scale * (y - y_trop))
+            return p_strat * (temp(y) / t_trop) ** EXP_STRATOSPHERE
+
+        def dens(y: float) -> float:
+            if y < y_trop:
+                return rho_g * (1.0 + k * y) ** (EXP_TROPOSPHERE - 1.0)
+            return press(y) / (R_AIR * temp(y))
+
+        def dens_array(y: np.ndarray) -> np.ndarray:
+            rho = rho_g * np.maximum(1.0 + k * y, 1e-9) ** (EXP_TROPOSPHERE - 1.0)
+            high = y >= y_trop
+            if np.any(high):
+                rho[high] = [dens(v) for v in y[high]]
+            return rho
+
+        self.temperature, self.temperature_array = temp, temp_array
+        self.pressure, self.density, self.density_array = press, dens, dens_array
+
+    def speed_of_sound(self, y: float) -> float:
+        return math.sqrt(GAMMA_AIR * R_AIR * self.temperature(y))
+
+    def speed_of_sound_array(self, y: np.ndarray) -> np.ndarray:
+        return np.sqrt(GAMMA_AIR * R_AIR * self.temperature_array(y))
+
+
+KELVIN = 273.15  # 0 °C in K
+STANDARD_TEMPERATURE_C = T0 - KELVIN  # 15 °C
+STANDARD_PRESSURE_HPA = P0 / 100.0  # 1013.25 hPa
+
+
+class _StandardAir(Air):
+    """The standard atmosphere at sea level: this module's functions themselves."""
+
+    def __init__(self) -> None:
+        super().__init__(0.0, T0, P0)
+        self.temperature, self.temperature_array = temperature, temperature_array
+        self.pressure, self.density, self.density_array = pressure, density, density_array
+
+    def speed_of_sound(self, y: float) -> float:
+        return speed_of_sound(y)
+
+    def speed_of_sound_array(self, y: np.ndarray) -> np.ndarray:
+        return speed_of_sound_array(y)
+
+
+STANDARD_AIR = _StandardAir()
+
+
+def isa_pressure_hpa(site_altitude_m: float) -> float:
+    """The standard atmosphere's pressure at a site, hPa (what None means for a site's
+    ground pressure)."""
+    return pressure(site_altitude_m) / 100.0
+
+
+def isa_temperature_c(site_altitude_m: float) -> float:
+    return temperature(site_altitude_m) - KELVIN
+
+
+@functools.lru_cache(maxsize=256)
+def site_air(site_altitude_m: float, ground_temperature_c: float,
+             ground_pressure_hpa: float) -> Air:  # fmt: skip
+    """The Air of a site, built once per site (every piece of every flight asks)."""
+    if (site_altitude_m, ground_temperature_c, ground_pressure_hpa) == (
+        0.0, STANDARD_TEMPERATURE_C, STANDARD_PRESSURE_HPA,
+    ):  # fmt: skip
+        return STANDARD_AIR
+    return Air(site_altitude_m, ground_temperature_c + KELVIN, 100.0 * ground_pressure_hpa)

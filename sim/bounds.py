@@ -19,6 +19,7 @@ from typing import Any
 from pydantic import Field
 from pydantic_core import PydanticUndefined
 
+from . import atmosphere as _isa
 from ._types import Flag, Real, Whole  # re-exported: what an input must arrive as
 
 
@@ -188,6 +189,66 @@ MAX_CURVE_POINTS = 60
 CURVE_MACH = Bound(0.0, 10.0, "", "Mach of a drag curve's row: unguided rockets fly below 5")
 CURVE_CD = Bound(0.0, DRAG_COEFFICIENT.high, "", "Cd of a drag curve's row")
 
+# The launch site's air (issue #15) and a wind profile.
+SITE_ALTITUDE_M = Bound(
+    -500.0,
+    5_000.0,
+    "m",
+    "the launcher's altitude above sea level (geopotential): the Dead Sea shore is at "
+    "-430 m; no launch range lies above 5 km",
+)
+GROUND_TEMPERATURE_C = Bound(
+    -60.0,
+    60.0,
+    "°C",
+    "the air at the launcher: the records are -89 °C and +57 °C; no rocket is fired "
+    "outside -60 to +60 °C",
+)
+# The ground pressure against the standard atmosphere's at the site's altitude: the
+# sea-level records are 870 hPa (typhoon Tip) and 1084 hPa, 0.86 and 1.07 of 1013.25.
+GROUND_PRESSURE_RATIO = Bound(0.85, 1.08, "", "ground pressure / the standard's at the site")
+GROUND_PRESSURE_HPA = Bound(
+    math.ceil(GROUND_PRESSURE_RATIO.low * _isa.pressure(SITE_ALTITUDE_M.high) / 10.0) / 10.0,
+    math.floor(GROUND_PRESSURE_RATIO.high * _isa.pressure(SITE_ALTITUDE_M.low) / 10.0) / 10.0,
+    "hPa",
+    "the station pressure at the launcher: what the rule below allows at the highest and "
+    "the lowest site",
+)
+PROFILE_ALTITUDE_M = Bound(
+    0.0,
+    30_000.0,
+    "m",
+    "a wind profile's row, above the launcher: from the ground to the top of the model's "
+    "atmosphere",
+)
+PROFILE_SIGMA_MPS = Bound(
+    0.0, 15.0, "m/s", "Monte Carlo: the wind's varying part along altitude, 1 sigma"
+)
+PROFILE_CORRELATION_M = Bound(
+    200.0,
+    20_000.0,
+    "m",
+    "Monte Carlo: the height over which that part decorrelates (e^-1): wind forecast "
+    "errors stay alike over hundreds of metres to kilometres",
+)
+
+
+def site_problem(site_altitude_m: float, ground_pressure_hpa: float, standard_hpa: float):
+    """The cross-field rule a site breaks (the pressure against its altitude), as one
+    line naming the field; None if none."""
+    ratio = ground_pressure_hpa / standard_hpa
+    if GROUND_PRESSURE_RATIO.accepts(ratio):
+        return None
+    lo = math.ceil(10.0 * GROUND_PRESSURE_RATIO.low * standard_hpa) / 10.0
+    hi = math.floor(10.0 * GROUND_PRESSURE_RATIO.high * standard_hpa) / 10.0
+    return (
+        f"ground_pressure_hpa: {ground_pressure_hpa:g} hPa is not a pressure at "
+        f"{site_altitude_m:g} m; allowed [{lo:.1f}, {hi:.1f}] hPa there "
+        f"({GROUND_PRESSURE_RATIO.low:g}-{GROUND_PRESSURE_RATIO.high:g} of the standard "
+        f"{standard_hpa:.1f} hPa)"
+    )
+
+
 # Cross-field rules of the vehicle (the unit checks them at COMMIT too).
 MAX_PROPELLANT_FRACTION = 0.9  # no solid-motor rocket burns more than 90 % of its mass
 MAX_IDEAL_DELTA_V_MPS = 2_000.0  # unguided rockets of the class reach 0.7-1.5 km/s
@@ -272,6 +333,12 @@ BOUNDS: dict[str, Bound] = {
     "charge_temperature_coefficient_per_k": CHARGE_TEMPERATURE_COEFFICIENT_PER_K,
     "charge_reference_temperature_c": CHARGE_REFERENCE_TEMPERATURE_C,
     "charge_temperature_c": CHARGE_TEMPERATURE_C,
+    "site_altitude_m": SITE_ALTITUDE_M,
+    "ground_temperature_c": GROUND_TEMPERATURE_C,
+    "ground_pressure_hpa": GROUND_PRESSURE_HPA,
+    "profile_altitude_m": PROFILE_ALTITUDE_M,
+    "profile_sigma_mps": PROFILE_SIGMA_MPS,
+    "profile_correlation_m": PROFILE_CORRELATION_M,
     "gain_rad_per_m": GAIN_RAD_PER_M,
     "time_constant_s": TIME_CONSTANT_S,
     "alpha_limit_rad": ALPHA_LIMIT_RAD,
@@ -296,6 +363,15 @@ def markdown_table() -> str:
         f"burnout at most {BURN_TIME_S.high:g} s, thrust {CURVE_THRUST.allowed()}; a drag curve "
         f"Mach {CURVE_MACH.allowed()}, Cd {CURVE_CD.allowed()}; each strictly increasing | "
         f"what the unit's tables hold; {CURVE_MACH.why.split(': ', 1)[1]} |"
+    )
+    rows.append(
+        f"| site | `ground_pressure_hpa` {GROUND_PRESSURE_RATIO.low:g}–"
+        f"{GROUND_PRESSURE_RATIO.high:g} × the standard atmosphere's at `site_altitude_m` | "
+        "the sea-level records are 870 and 1084 hPa |"
+    )
+    rows.append(
+        f"| wind profile | at most {MAX_CURVE_POINTS} rows, altitude strictly increasing, wind "
+        f"{WIND_MPS.allowed()} at every row | what the unit's table holds |"
     )
     rows.append(
         f"| charge | s = 1 + c (T_c − T_ref) in {CHARGE_SCALE.allowed()} | a motor burning "

@@ -10,6 +10,7 @@ from ._types import Flag, Real
 from .correction import CorrectionLoop
 from .motor import Motor
 from .vehicle import Vehicle
+from .weather import Site, WindProfile
 
 DEFAULT_PITCH_RAD = 0.785
 DEFAULT_WIND_MPS = 10.0
@@ -17,9 +18,10 @@ MAX_WIND_MPS = b.WIND_MPS.high  # range-wind magnitude accepted anywhere in the 
 
 
 # A drag curve's rows are kinks of the right-hand side (Cd's slope jumps as the Mach
-# number crosses a row): a step across one loses the 5(4) pair's order, and at 1e-7
-# the range was up to 9 cm off an independent solver (examples/cd-122mm.csv); at 1e-9
-# within 6 mm, for about twice the steps (tests/sim/test_curves.py).
+# number crosses a row; a wind profile's rows too, as the height does): a step across
+# one loses the 5(4) pair's order, and at 1e-7 the range was up to 9 cm off an
+# independent solver (examples/cd-122mm.csv); at 1e-9 within 6 mm, for about twice
+# the steps (tests/sim/test_curves.py).
 KINKED_RTOL = 1e-9
 
 
@@ -33,8 +35,10 @@ class Tolerance(BaseModel):
     rtol: Real = Field(1e-7, ge=1e-13, le=1e-3)
     max_step_s: Real = Field(2.0, gt=0, le=60)
 
-    def rtol_for(self, vehicle: Vehicle) -> float:
-        return self.rtol if vehicle.drag_curve is None else min(self.rtol, KINKED_RTOL)
+    def rtol_for(self, vehicle: Vehicle, wind: WindProfile | None = None) -> float:
+        """`wind`: the profile flown (its rows are kinks too unless it is constant)."""
+        kinked = vehicle.drag_curve is not None or (wind is not None and wind.constant_mps is None)
+        return min(self.rtol, KINKED_RTOL) if kinked else self.rtol
 
 
 class FlightConfig(BaseModel):
@@ -53,6 +57,15 @@ class FlightConfig(BaseModel):
     reference_wind_mps: Real | None = b.WIND_MPS.field(
         None, description="the reference model's wind; None: the actual wind"
     )
+    wind_profile: WindProfile | None = Field(
+        None, description="the actual wind against height; when given, wind_mps is not flown"
+    )
+    reference_wind_profile: WindProfile | None = Field(
+        None,
+        description="the RM's wind against height (the forecast); None: reference_wind_mps "
+        "when given, else the actual wind",
+    )
+    site: Site = Field(default_factory=Site, description="the launch site's air")
     wind_model: WindModel = Field(
         "study", description="the rocket's: 'study' (the study's equations) or 'relative'"
     )
@@ -107,7 +120,55 @@ class FlightConfig(BaseModel):
 
     @property
     def effective_reference_wind_mps(self) -> float:
+        """The RM's constant wind (not flown when the RM has a profile)."""
         return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
+
+    @property
+    def effective_reference_wind_profile(self) -> WindProfile | None:
+        """The RM's profile, None when the RM flies a constant wind."""
+        if self.reference_wind_profile is not None:
+            return self.reference_wind_profile
+        return self.wind_profile if self.reference_wind_mps is None else None
+
+    def rocket_wind(self) -> WindProfile:
+        """The wind the rocket flies, a constant as one row."""
+        return self.wind_profile or WindProfile.constant(self.wind_mps)
+
+    def reference_wind(self) -> WindProfile:
+        """The wind the RM flies, a constant as one row."""
+        return self.effective_reference_wind_profile or WindProfile.constant(
+            self.effective_reference_wind_mps
+        )
+
+    def winds(self) -> dict[str, object]:
+        """Both winds as every answer names them: a constant, or a profile's rows."""
+
+        def rows(profile: WindProfile | None):
+            return None if profile is None else [list(profile.altitudes_m), list(profile.winds_mps)]
+
+        return {
+            "wind_mps": None if self.wind_profile is not None else self.wind_mps,
+            "reference_wind_mps": (
+                None if self.effective_reference_wind_profile is not None
+                else self.effective_reference_wind_mps
+            ),
+            "wind_profile": rows(self.wind_profile),
+            "reference_wind_profile": rows(self.effective_reference_wind_profile),
+        }  # fmt: skip
+
+    def with_wind_deviation(self, delta_mps: float) -> FlightConfig:
+        """The actual wind = the RM's + delta at every level (Table 2's Delta Vw), the RM's
+        pinned; validated, so a swept wind must still be within bounds."""
+        data = self.model_dump()
+        profile = self.effective_reference_wind_profile
+        if profile is None:
+            data.update(wind_mps=self.effective_reference_wind_mps + delta_mps,
+                        reference_wind_mps=self.effective_reference_wind_mps,
+                        wind_profile=None, reference_wind_profile=None)  # fmt: skip
+        else:
+            data.update(wind_profile=profile.shifted(delta_mps).model_dump(),
+                        reference_wind_profile=profile.model_dump())  # fmt: skip
+        return FlightConfig.model_validate(data)
 
     @property
     def effective_reference_wind_model(self) -> WindModel:
@@ -124,12 +185,15 @@ class FlightConfig(BaseModel):
         """The reference model's own flight: same vehicle and pitch, reference wind and
         the RM's wind model, no loop."""
         wind, model = self.effective_reference_wind_mps, self.effective_reference_wind_model
+        profile = self.effective_reference_wind_profile
         return self.model_copy(
             update={
                 "vehicle": self.reference_vehicle or self.vehicle,
                 "reference_vehicle": None,
                 "wind_mps": wind,
                 "reference_wind_mps": wind,
+                "wind_profile": profile,
+                "reference_wind_profile": profile,
                 "wind_model": model,
                 "reference_wind_model": model,
                 "correction": False,

@@ -24,16 +24,19 @@ from types import SimpleNamespace
 import numpy as np
 
 from ._equations import path_rates
-from .atmosphere import density, density_array, speed_of_sound, speed_of_sound_array
 from .config import FlightConfig
 from .sensor_errors import SampledSensors, SensorErrors
 
 DEFAULT_PERIOD_S = 0.01
 
-_FLOATS = SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, density=density,
-                          sound=speed_of_sound)  # fmt: skip
-_ARRAYS = SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, density=density_array,
-                          sound=speed_of_sound_array)  # fmt: skip
+
+def _library(one: bool, air) -> SimpleNamespace:
+    """The functions of one flight on floats, or of a batch on arrays."""
+    if one:
+        return SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, density=air.density,
+                               sound=air.speed_of_sound)  # fmt: skip
+    return SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, density=air.density_array,
+                           sound=air.speed_of_sound_array)  # fmt: skip
 
 
 def _axpy(s, h, k):
@@ -57,7 +60,10 @@ class LoopState:
 
 
 class SampledLoop:
-    """The loop of `config` (vehicle, pitch, loop gains) for winds `wind_mps` (N)."""
+    """The loop of `config` (vehicle, pitch, loop gains, site air) for winds `wind_mps`:
+    N constants, or a function of the flights' heights (a `weather.ProfileDispersion`
+    for a batch; for one flight, the config's own profile is flown when `wind_mps` is
+    None)."""
 
     def __init__(
         self,
@@ -77,6 +83,13 @@ class SampledLoop:
             raise ValueError(f"period_s: must be in (0, 0.1] s, got {period_s}")
         self.config, self.period_s = config, period_s
         self._steps = 0
+        self._wind_at = None  # the winds as a function of height, when they vary
+        if wind_mps is None:
+            law = config.rocket_wind().law()
+            wind_mps = law if isinstance(law, float) else 0.0
+            self._wind_at = None if isinstance(law, float) else law
+        elif callable(wind_mps):
+            self._wind_at, wind_mps = wind_mps, np.zeros(len(wind_mps.offsets))
         self.wind = np.atleast_1d(np.asarray(wind_mps, dtype=float))
         v = config.vehicle
         self._drag, self._table = v.drag_area_m2, v.drag_table()
@@ -89,7 +102,7 @@ class SampledLoop:
         self._piece = 0  # the piece the last sample was in
         n = len(self.wind)
         self._one = n == 1
-        self._lib = _FLOATS if self._one else _ARRAYS
+        self._lib = _library(self._one, config.site.air())
         self.wind_value = float(self.wind[0]) if self._one else self.wind
         self.sensors = (
             None if sensors is None or sensors.ideal else SampledSensors(sensors, n, period_s)
@@ -117,12 +130,13 @@ class SampledLoop:
         rho = lib.density(y)
         table = self._table
         sound = None if table is None else lib.sound(y)
+        wind = self.wind_value if self._wind_at is None else self._wind_at(y)
         if self._gain == 0.0:  # uncorrected: alpha stays 0, no fin terms to compute
-            dv, dgamma = path_rates(self._relative, v, cg, sg, rho, self.wind_value, thrust,
+            dv, dgamma = path_rates(self._relative, v, cg, sg, rho, wind, thrust,
                                     motor.mass(t), self._drag, self._lift, sqrt=lib.sqrt,
                                     drag_table=table, sound=sound)  # fmt: skip
         else:
-            dv, dgamma = path_rates(self._relative, v, cg, sg, rho, self.wind_value, thrust,
+            dv, dgamma = path_rates(self._relative, v, cg, sg, rho, wind, thrust,
                                     motor.mass(t), self._drag, self._lift, alpha,
                                     lib.cos(alpha), lib.sin(alpha), lib.sqrt,
                                     drag_table=table, sound=sound)  # fmt: skip

@@ -59,8 +59,8 @@ class FlightResult:
             "reference_range_m": self.reference_range_m,
             "pitch_rad": cfg.pitch_rad,
             "pitch_deg": math.degrees(cfg.pitch_rad),
-            "wind_mps": cfg.wind_mps,
-            "reference_wind_mps": cfg.effective_reference_wind_mps,
+            **cfg.winds(),
+            **cfg.site.summary(),
             **cfg.wind_models(),
             "correction": cfg.correction,
             **cfg.motor_and_drag(),
@@ -96,6 +96,7 @@ def simulate(
     altitude_sensor = altitude_sensor or IdealAltitudeSensor()
     vehicle = config.vehicle
     relative = config.wind_model == "relative"
+    wind, air = config.rocket_wind().law(), config.site.air()
     state = [vehicle.launch_speed_mps, config.pitch_rad, 0.0, 0.0]
     if closed:
         state += [0.0, 0.0]  # x_sensed, alpha
@@ -103,7 +104,7 @@ def simulate(
         def rates_for(piece: MotorPiece) -> Rates:
             return dyn.closed_loop_rates(
                 vehicle,
-                config.wind_mps,
+                wind,
                 config.loop,
                 config.correction,
                 reference.f_m,
@@ -111,11 +112,12 @@ def simulate(
                 altitude_sensor,
                 piece,
                 relative,
+                air,
             )
     else:
 
         def rates_for(piece: MotorPiece) -> Rates:
-            return dyn.ballistic_rates(vehicle, config.wind_mps, piece, relative)
+            return dyn.ballistic_rates(vehicle, wind, piece, relative, air)
 
     segments = _fly(config, rates_for, state)
     impact = segments[-1].ys[-1]
@@ -139,9 +141,10 @@ def fly_reference(config: FlightConfig) -> ReferenceTrajectory:
     ref = config.reference()
     vehicle = ref.vehicle
     relative = ref.wind_model == "relative"
+    wind, air = ref.rocket_wind().law(), ref.site.air()
 
     def rates_for(piece: MotorPiece) -> Rates:
-        return dyn.ballistic_rates(vehicle, ref.wind_mps, piece, relative)
+        return dyn.ballistic_rates(vehicle, wind, piece, relative, air)
 
     state = [vehicle.launch_speed_mps, ref.pitch_rad, 0.0, 0.0]
     return ReferenceTrajectory.from_segments(ref, _fly(ref, rates_for, state))
@@ -151,7 +154,7 @@ def _fly(config: FlightConfig, rates_for: Callable[[MotorPiece], Rates], state: 
     """Integrate each piece of the motor up to its end exactly (every knot of a thrust
     curve, the burnout), then coast to impact."""
     n = len(state)
-    rtol = config.tolerance.rtol_for(config.vehicle)
+    rtol = config.tolerance.rtol_for(config.vehicle, config.wind_profile)
     tol = ErrorControl(rtol, _ATOL[:n], config.tolerance.max_step_s)
     segments: list[Segment] = []
     t, h = 0.0, FIRST_STEP_S

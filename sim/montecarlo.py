@@ -18,11 +18,16 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ._types import Real, Whole
-from .bounds import SAMPLE_PERIOD_S
+from .bounds import PROFILE_CORRELATION_M, PROFILE_SIGMA_MPS, SAMPLE_PERIOD_S
 from .config import FlightConfig
 from .discrete import SampledLoop
 from .flight import fly_reference
 from .sensor_errors import SensorErrors
+from .weather import ProfileDispersion
+
+# The Gauss-Markov grid reaches this far above the reference's apogee: a dispersed
+# flight climbing higher meets the last level's value (held).
+PROFILE_HEADROOM = 2.0
 
 
 class Dispersion(BaseModel):
@@ -32,7 +37,15 @@ class Dispersion(BaseModel):
 
     flights: Whole = Field(1_000, ge=1, le=1_000_000)
     seed: Whole = Field(0, ge=0)
-    wind_sigma_mps: Real = Field(4.0, ge=0, le=15, description="actual wind around the reference")
+    wind_sigma_mps: Real = Field(
+        4.0, ge=0, le=15, description="actual wind around the reference: the same at every height"
+    )
+    profile_sigma_mps: Real = PROFILE_SIGMA_MPS.field(
+        0.0, description="the part varying along height (Gauss-Markov, sim.weather)"
+    )
+    profile_correlation_m: Real = PROFILE_CORRELATION_M.field(
+        1_000.0, description="its correlation height: exp(-|dh| / L)"
+    )
     thrust_sigma: Real = Field(0.0, ge=0, le=0.2, description="fraction of the thrust")
     launch_speed_sigma_mps: Real = Field(0.0, ge=0, le=10)
     pitch_sigma_rad: Real = Field(0.0, ge=0, le=0.05, description="launcher pointing")
@@ -71,8 +84,10 @@ def fly_chunk(
     PROGRESS_REPORTS times a pass; it only observes (the numbers do not depend on it)."""
     rng = np.random.default_rng(np.random.SeedSequence(dispersion.seed).spawn(index + 1)[index])
     d = dispersion
-    reference_wind = config.effective_reference_wind_mps
-    winds = np.clip(reference_wind + d.wind_sigma_mps * rng.standard_normal(flights), -30, 30)
+    reference_profile = config.effective_reference_wind_profile
+    reference_wind = config.effective_reference_wind_mps if reference_profile is None else 0.0
+    offsets = d.wind_sigma_mps * rng.standard_normal(flights)
+    winds = np.clip(reference_wind + offsets, -30, 30)
     launch = {
         "pitch_rad": config.pitch_rad + d.pitch_sigma_rad * rng.standard_normal(flights),
         "launch_speed_mps": config.vehicle.launch_speed_mps
@@ -83,6 +98,12 @@ def fly_chunk(
     if sensors is not None:  # each chunk draws its own sensor noise
         sensors = sensors.model_copy(update={"seed": int(rng.integers(2**63))})
     reference = fly_reference(config)
+    if reference_profile is not None or d.profile_sigma_mps > 0.0:
+        # Winds along height: the RM's law + each flight's offset + its varying part
+        # (drawn after everything above, so the other draws are today's).
+        winds = ProfileDispersion(config.reference_wind(), offsets, d.profile_sigma_mps,
+                                  d.profile_correlation_m,
+                                  PROFILE_HEADROOM * reference.apogee_m + 1_000.0, rng)  # fmt: skip
     every = max(1, round(reference.landing_time_s / d.period_s / PROGRESS_REPORTS))
     ranges = {}
     for passed, correction in enumerate((False, True)):
@@ -98,7 +119,8 @@ def fly_chunk(
         ranges[correction] = loop.state.range_m.copy()
     if progress is not None:
         progress(1.0)
-    return ChunkResult(index, winds, ranges[False], ranges[True])
+    ground = winds if isinstance(winds, np.ndarray) else winds(np.zeros(flights))
+    return ChunkResult(index, ground, ranges[False], ranges[True])
 
 
 @dataclass(frozen=True)

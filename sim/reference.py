@@ -89,6 +89,11 @@ class ReferenceTrajectory:
             f_m=_signal(knots, landing_time, hold),
         )
 
+    @property
+    def apogee_m(self) -> float:
+        """The highest knot of the RM's flight (within a step of the apogee)."""
+        return float(max(self.knots.y0[:, Y].max(), self.knots.y1[:, Y].max()))
+
     def positions(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(x_m, y_m) at the times t, held at the landing point after it."""
         states = self.knots(t)

@@ -50,22 +50,16 @@ class Table2Row(SweepRow):
 
 
 def wind_sweep(base: FlightConfig, deviations: Sequence[float]) -> list[SweepRow]:
-    """Fly each actual wind = reference + deviation, without and with correction.
+    """Fly each actual wind = reference + deviation (at every level of a profile),
+    without and with correction.
 
     The reference model depends only on the reference wind, so it is flown once.
     """
-    reference_wind = base.effective_reference_wind_mps
-    reference = fly_reference(base.model_copy(update={"wind_mps": reference_wind}))
+    reference = fly_reference(base.with_wind_deviation(0.0))
     rows = []
     for deviation in deviations:
         # Validated, not copied: a swept wind must still be within bounds.
-        config = FlightConfig.model_validate(
-            {
-                **base.model_dump(),
-                "wind_mps": reference_wind + deviation,
-                "reference_wind_mps": reference_wind,
-            }
-        )
+        config = base.with_wind_deviation(deviation)
         uncorrected = simulate(config.model_copy(update={"correction": False}))
         corrected = simulate(config.model_copy(update={"correction": True}), reference=reference)
         rows.append(SweepRow(deviation, uncorrected.range_m, corrected.range_m))

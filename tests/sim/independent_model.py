@@ -13,6 +13,11 @@ Curves (issue #14): its own readers of the RASP .eng and Mach,Cd CSV files, the
 thrust by numpy's interp, the mass as a state integrated with the ODE (dm/dt =
 -m_p F(t) / I_total) where sim has the closed-form quadratic, the Mach number from
 its own ISA temperature.
+
+Weather (issue #15): the site's air with the pressure as a state of the ODE,
+dp/dt = -rho g dy/dt with rho = p / (R T) and T = T_ISA(site + y) + dT, from the
+ground pressure — the hydrostatic equation integrated along the flight, where sim
+has the closed form per layer; wind profiles from its own CSV reader, by np.interp.
 """
 
 from __future__ import annotations
@@ -52,6 +57,31 @@ def isa_temperature(h: float) -> float:
     return 288.15 - 0.0065 * h if h < 11_000.0 else 216.65
 
 
+def read_profile_csv(text: str) -> tuple[list[float], list[float]]:
+    """(heights, winds) of an altitude_m,wind_mps file: its header skipped."""
+    rows = [line.split(",") for line in text.splitlines()[1:] if line.strip()]
+    return [float(r[0]) for r in rows], [float(r[1]) for r in rows]
+
+
+class Weather:
+    """A site's temperature by height and a wind by height (a constant or a profile)."""
+
+    def __init__(self, site, wind: float, csv: str | None):
+        self.site_m = site.site_altitude_m
+        t_ground = site.temperature_c + 273.15
+        self.shift = t_ground - isa_temperature(self.site_m)
+        self.p_ground = site.pressure_hpa * 100.0
+        self.wind, self.profile = wind, None if csv is None else read_profile_csv(csv)
+
+    def temperature(self, y: float) -> float:
+        return isa_temperature(self.site_m + y) + self.shift
+
+    def wind_at(self, y: float) -> float:
+        if self.profile is None:
+            return self.wind
+        return float(np.interp(y, *self.profile))
+
+
 class Aero:
     """Cd against the air speed and altitude: a constant, or a Mach table."""
 
@@ -61,10 +91,10 @@ class Aero:
             self.mach, cd = read_drag_csv(drag_csv)
             self.cd = [veh.drag_form_factor * c for c in cd]
 
-    def cx(self, air_speed: float, h: float) -> float:
+    def cx(self, air_speed: float, temperature: float) -> float:
         if self.constant is not None:
             return self.constant
-        mach = abs(air_speed) / math.sqrt(1.4 * 287.05287 * isa_temperature(h))
+        mach = abs(air_speed) / math.sqrt(1.4 * 287.05287 * temperature)
         return float(np.interp(mach, self.mach, self.cd))
 
 
@@ -89,33 +119,24 @@ class Thrust:
         return self.s * float(np.interp(self.s * t, self.times, self.thrusts))
 
 
-def isa_density(h: float) -> float:
-    if h < 11_000.0:
-        t = 288.15 - 0.0065 * h
-        return 101_325.0 * (t / 288.15) ** 5.255877 / (287.05287 * t)
-    p11 = 22_632.06
-    return p11 * math.exp(-G * (h - 11_000.0) / (287.05287 * 216.65)) / (287.05287 * 216.65)
-
-
-def _accel(v, g, y, alpha, m, thrust, wind, veh, aero):
+def _accel(v, g, alpha, m, thrust, wind, veh, aero, rho, temp):
     s = math.pi * veh.caliber_m**2 / 4
     va = v + wind * math.cos(g)
-    q = 0.5 * isa_density(y) * va * abs(va) * s
-    dv = (thrust * math.cos(alpha) - q * aero.cx(va, y) - m * G * math.sin(g)) / m
+    q = 0.5 * rho * va * abs(va) * s
+    dv = (thrust * math.cos(alpha) - q * aero.cx(va, temp) - m * G * math.sin(g)) / m
     lift = q * veh.lift_slope_per_rad * alpha
     dg = (lift + thrust * math.sin(alpha) - m * G * math.cos(g)) / (m * v)
     return dv, dg
 
 
-def _relative_accel(v, g, y, alpha, m, thrust, wind, veh, aero):
+def _relative_accel(v, g, alpha, m, thrust, wind, veh, aero, rho, temp):
     """The air-relative model on ground-frame vectors, returned as (dV/dt, dgamma/dt)."""
     s = math.pi * veh.caliber_m**2 / 4
     vx, vy = v * math.cos(g), v * math.sin(g)
     ax, ay = vx + wind, vy  # air-relative velocity: the wind is (-Vw, 0)
     speed = math.hypot(ax, ay)
-    rho = isa_density(y)
     body = math.atan2(ay, ax) + alpha
-    cx = aero.cx(speed, y)
+    cx = aero.cx(speed, temp)
     fx = -0.5 * rho * speed * s * cx * ax  # drag against va
     fy = -0.5 * rho * speed * s * cx * ay
     lift = 0.5 * rho * speed * s * veh.lift_slope_per_rad * alpha  # across va, +90 deg
@@ -130,33 +151,44 @@ def _accel_of(model: str):
     return _relative_accel if model == "relative" else _accel
 
 
-def fly(config, rtol: float = 1e-11, eng: str | None = None,
-        drag_csv: str | None = None) -> tuple[float, float]:  # fmt: skip
+def fly(config, rtol: float = 1e-11, eng: str | None = None, drag_csv: str | None = None,
+        wind_csv: str | None = None, reference_wind_csv: str | None = None,
+        ) -> tuple[float, float]:  # fmt: skip
     """(range, flight time) of `config` (a sim.FlightConfig), loop included. `eng` and
-    `drag_csv`: the texts of the vehicle's curve files (read here, not from config)."""
+    `drag_csv`: the texts of the vehicle's curve files; `wind_csv` and
+    `reference_wind_csv` of the rocket's and the RM's wind profiles (read here, not
+    from config; None: config's constant winds)."""
     veh, loop = config.vehicle, config.loop
     thrust_of = Thrust(veh, eng, config.charge_temperature_c)
     aero = Aero(veh, drag_csv)
     flow = veh.fuel_mass_kg / thrust_of.impulse
-    wind, ref_wind = config.wind_mps, config.effective_reference_wind_mps
+    rocket = Weather(config.site, config.wind_mps, wind_csv)
+    ref = Weather(config.site, config.effective_reference_wind_mps, reference_wind_csv)
     accel = _accel_of(config.wind_model)
     ref_accel = _accel_of(config.reference_wind_model or config.wind_model)
     k = loop.gain_rad_per_m if config.correction else 0.0
+    r_air = 287.05287
 
     def rhs(t, s, burning, ref_flying):
-        v, g, x, y, vm, gm, xm, ym, a, m = s
+        v, g, x, y, vm, gm, xm, ym, a, m, p, pm = s
         thrust = thrust_of(t) if burning else 0.0
-        dv, dg = accel(v, g, y, a, m, thrust, wind, veh, aero)
+        temp = rocket.temperature(y)
+        rho = p / (r_air * temp)
+        dv, dg = accel(v, g, a, m, thrust, rocket.wind_at(y), veh, aero, rho, temp)
+        dp = -rho * G * v * math.sin(g)  # hydrostatic: dp/dy = -rho g
         if ref_flying:
-            dvm, dgm = ref_accel(vm, gm, ym, 0.0, m, thrust, ref_wind, veh, aero)
+            temp_m = ref.temperature(ym)
+            rho_m = pm / (r_air * temp_m)
+            dvm, dgm = ref_accel(vm, gm, 0.0, m, thrust, ref.wind_at(ym), veh, aero, rho_m, temp_m)
             dxm, dym = vm * math.cos(gm), vm * math.sin(gm)
+            dpm = -rho_m * G * dym
         else:
-            dvm = dgm = dxm = dym = 0.0
+            dvm = dgm = dxm = dym = dpm = 0.0
         cmd = -k * (math.hypot(x, y) - math.hypot(xm, ym))
         cmd = max(-loop.alpha_limit_rad, min(loop.alpha_limit_rad, cmd))
         da = (cmd - a) / loop.time_constant_s
         dm = -flow * thrust
-        return [dv, dg, v * math.cos(g), v * math.sin(g), dvm, dgm, dxm, dym, da, dm]
+        return [dv, dg, v * math.cos(g), v * math.sin(g), dvm, dgm, dxm, dym, da, dm, dp, dpm]
 
     def ground(t, s, *args):
         return s[3]
@@ -168,7 +200,8 @@ def fly(config, rtol: float = 1e-11, eng: str | None = None,
     ground.direction = ref_ground.direction = -1
     kw = dict(method="DOP853", rtol=rtol, atol=1e-9)
     v0, g0 = veh.launch_speed_mps, config.pitch_rad
-    state = [v0, g0, 0.0, 0.0, v0, g0, 0.0, 0.0, 0.0, veh.mass_kg]
+    p0 = rocket.p_ground
+    state = [v0, g0, 0.0, 0.0, v0, g0, 0.0, 0.0, 0.0, veh.mass_kg, p0, p0]
     t = 0.0
     for knot in thrust_of.knots:  # each segment of the curve on its own: no kink inside
         sol = solve_ivp(rhs, (t, knot), state, args=(True, True), **kw)

@@ -9,12 +9,18 @@ from pydantic import ValidationError
 from device.spec import field_bounds
 from sim import CorrectionLoop, FlightConfig, Vehicle, bounds, solve_pitch
 from sim.montecarlo import Dispersion
+from sim.weather import Site, WindProfile
 
 # Where each bound is applied in sim (the API's and the device's are tested beside them).
 MODELS = {
     "pitch_rad": FlightConfig,
     "wind_mps": FlightConfig,
     "charge_temperature_c": FlightConfig,
+    "site_altitude_m": Site,
+    "ground_temperature_c": Site,
+    "ground_pressure_hpa": Site,
+    "profile_sigma_mps": Dispersion,
+    "profile_correlation_m": Dispersion,
     "gain_rad_per_m": CorrectionLoop,
     "time_constant_s": CorrectionLoop,
     "alpha_limit_rad": CorrectionLoop,
@@ -29,7 +35,18 @@ def test_every_vehicle_launch_and_loop_bound_is_applied_by_a_model():
         "sample_period_s",
         "analog_offset_m",
         "analog_span_m",
+        "profile_altitude_m",  # a profile's rows (test_a_profile_row_is_bounded)
     }
+
+
+def test_a_profile_row_is_bounded():
+    bound = bounds.PROFILE_ALTITUDE_M
+    WindProfile(altitudes_m=(bound.low, bound.high), winds_mps=(1.0, 2.0))
+    for wrong in (bound.low - 1e-6, bound.high + 1e-3):
+        with pytest.raises(ValidationError, match="altitudes_m: point 1"):
+            WindProfile(altitudes_m=(wrong,), winds_mps=(1.0,))
+    with pytest.raises(ValidationError, match="winds_mps: point 2 is 31"):
+        WindProfile(altitudes_m=(0.0, 100.0), winds_mps=(1.0, 31.0))
 
 
 @pytest.mark.parametrize("name", MODELS)
@@ -49,6 +66,8 @@ def _valid(model, name, value):
         return Vehicle(
             drag_form_factor=value, drag_curve={"mach": [0.5], "drag_coefficients": [0.4]}
         )
+    if name == "ground_pressure_hpa":  # a pressure that a site of some altitude has
+        return Site(ground_pressure_hpa=value, site_altitude_m=5_000.0 if value < 800 else -500.0)
     return model(**{name: value})
 
 
