@@ -1,5 +1,6 @@
 """The curve files rocket engineers already have (issue #14): a motor's thrust curve
-as a RASP `.eng` file and a drag curve as Mach,Cd CSV rows. Parsers only: `sim`
+as a RASP `.eng` file and a drag curve as Mach,Cd CSV rows; and a wind forecast by
+height as altitude_m,wind_mps CSV rows (issue #15). Parsers only: `sim`
 stays free of file formats and receives the numbers.
 
 Every problem is a `CurveFileError` of one line naming the file, the line and what
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 
 from pydantic import ValidationError
 
-from sim import DragCurve, ThrustCurve
+from sim import DragCurve, ThrustCurve, WindProfile
 from sim import bounds as b
 from sim.bounds import MAX_CURVE_POINTS
 
@@ -172,3 +173,48 @@ def parse_drag_csv(text: str, filename: str) -> DragCurve:
                              f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
     mach, cd = zip(*rows, strict=True)
     return _validated(DragCurve, filename, mach=mach, drag_coefficients=cd)
+
+
+WIND_PROFILE_HEADER = ("altitude_m", "wind_mps")
+
+
+def parse_wind_csv(text: str, filename: str) -> WindProfile:
+    """A wind profile (issue #15): `#` comments, the header `altitude_m,wind_mps`
+    required (so the columns cannot be swapped unseen), then rows of height above the
+    launcher and range wind (> 0 a headwind), heights strictly increasing."""
+    rows: list[tuple[float, float]] = []
+    header = False
+    for number, content in _lines(text, filename, "#"):
+        where = f"{filename}: line {number}"
+        fields = [f.strip() for f in content.split(",")]
+        if not header:
+            if tuple(f.lower() for f in fields) != WIND_PROFILE_HEADER:
+                wanted = ",".join(WIND_PROFILE_HEADER)
+                raise CurveFileError(f"{where}: the header must be {wanted}, got {content!r}")
+            header = True
+            continue
+        values = [_number(f) for f in fields]
+        if len(values) != 2 or None in values:
+            raise CurveFileError(f"{where}: expected altitude_m,wind_mps, got {content!r}")
+        height, wind = values
+        if not b.PROFILE_ALTITUDE_M.accepts(height):
+            allowed = b.PROFILE_ALTITUDE_M.allowed()
+            raise CurveFileError(f"{where}: altitude {height:g} m: allowed {allowed} above the "
+                                 "launcher")  # fmt: skip
+        if not b.WIND_MPS.accepts(wind):
+            raise CurveFileError(f"{where}: wind {wind:g} m/s: allowed {b.WIND_MPS.allowed()} "
+                                 "(> 0 headwind)")  # fmt: skip
+        if rows and height <= rows[-1][0]:
+            raise CurveFileError(f"{where}: altitude {height:g} m is not above "
+                                 f"{rows[-1][0]:g} m")  # fmt: skip
+        rows.append((height, wind))
+    if not header:
+        raise CurveFileError(f"{filename}: empty (the header {','.join(WIND_PROFILE_HEADER)}, "
+                             "then a row per height)")  # fmt: skip
+    if not rows:
+        raise CurveFileError(f"{filename}: the profile is empty (no altitude_m,wind_mps rows)")
+    if len(rows) > MAX_CURVE_POINTS:
+        raise CurveFileError(f"{filename}: {len(rows)} rows, more than the "
+                             f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
+    heights, winds = zip(*rows, strict=True)
+    return _validated(WindProfile, filename, altitudes_m=heights, winds_mps=winds)

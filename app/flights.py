@@ -13,15 +13,15 @@ from sim import (
     TABLE2_REFERENCE_WIND_MPS,
     FlightConfig,
     PitchSolution,
+    Site,
     TimeSeries,
     Vehicle,
     simulate,
-    solve_pitch,
     table2,
 )
 from sim.config import DEFAULT_PITCH_RAD
 
-from .launch import Launch, checked_charge, launch_vehicle
+from .launch import Launch, checked_charge, flight_of, launch_vehicle, solved_pitch
 from .schemas import FlightRequest
 
 TRAJECTORY_POINTS = 500  # decimated series in a /simulate answer
@@ -32,27 +32,13 @@ def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
     """The flight a request asks for. A target range is turned into gamma0 on the
     low branch, in the reference wind and the reference model's wind model: the angle
     is set before launch, from the forecast."""
-    reference_wind = request.effective_reference_wind_mps
-    reference_model = request.effective_reference_wind_model
     vehicle = launch_vehicle(request, vehicle)
-    charge = checked_charge(request.charge_temperature_c, vehicle)
+    checked_charge(request.charge_temperature_c, vehicle)
     if request.range_m is not None:
-        pitch = solve_pitch(
-            request.range_m, reference_wind, vehicle, wind_model=reference_model,
-            charge_temperature_c=charge,
-        ).pitch_rad  # fmt: skip
+        pitch = solved_pitch(request, vehicle)
     else:
         pitch = DEFAULT_PITCH_RAD if request.pitch_rad is None else request.pitch_rad
-    return FlightConfig(
-        vehicle=vehicle,
-        pitch_rad=pitch,
-        wind_mps=request.wind_mps,
-        reference_wind_mps=reference_wind,
-        wind_model=request.wind_model,
-        reference_wind_model=reference_model,
-        charge_temperature_c=charge,
-        correction=request.correction,
-    )
+    return flight_of(request, vehicle, pitch, correction=request.correction)
 
 
 def summary(result, request: FlightRequest) -> dict[str, Any]:
@@ -84,11 +70,13 @@ def run_flight(launch: Launch) -> tuple[dict[str, Any], dict]:
 
 
 def pitch_document(s: PitchSolution, wind_model: str | None = None,
-                   charge_temperature_c: float | None = None) -> dict[str, Any]:  # fmt: skip
+                   charge_temperature_c: float | None = None,
+                   site: Site | None = None) -> dict[str, Any]:  # fmt: skip
     """`ocsbench pitch --json` and POST /pitch. `wind_model`: the rocket's, when it is
     not the reference model's (which gamma0 is solved under: `s.wind_model`)."""
     return {
         "charge_temperature_c": charge_temperature_c,
+        **(site or Site()).summary(),
         "pitch_rad": s.pitch_rad,
         "pitch_deg": s.pitch_deg,
         "range_m": s.range_m,
@@ -139,7 +127,7 @@ def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
         lambda client: fly_lockstep(
             client,
             config,
-            [config.wind_mps],
+            None if config.wind_profile is not None else [config.wind_mps],
             period_s=period,
             record_every=every,
             block=launch.values,
@@ -157,8 +145,8 @@ def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
         "reference_range_m": series["f_reference"][-1],
         "pitch_rad": config.pitch_rad,
         "pitch_deg": math.degrees(config.pitch_rad),
-        "wind_mps": config.wind_mps,
-        "reference_wind_mps": config.effective_reference_wind_mps,
+        **config.winds(),
+        **config.site.summary(),
         **config.wind_models(),
         "correction": True,
         **config.motor_and_drag(),

@@ -19,9 +19,10 @@ from pydantic import ValidationError
 
 from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS, TABLE_OF
-from sim import DragCurve, FlightConfig, ThrustCurve, Vehicle, solve_pitch
+from sim import DragCurve, FlightConfig, Site, ThrustCurve, Vehicle, WindProfile, solve_pitch
+from sim.config import DEFAULT_WIND_MPS
 
-from .curve_files import CurveFileError, motor_curve, parse_drag_csv
+from .curve_files import CurveFileError, motor_curve, parse_drag_csv, parse_wind_csv
 from .errors import describe_validation_error
 from .schemas import LAUNCH_FIELDS, CurveFileIn, LaunchInputs
 
@@ -42,29 +43,24 @@ class Launch:
         return self.inputs.target
 
     def flight(self) -> FlightConfig:
-        """The flight this launch is: measured wind, reference wind, loop on or off."""
-        return FlightConfig(
-            vehicle=self.vehicle,
-            pitch_rad=self.pitch_rad,
-            wind_mps=self.inputs.wind_mps,
-            reference_wind_mps=self.inputs.effective_reference_wind_mps,
-            wind_model=self.inputs.wind_model,
-            reference_wind_model=self.inputs.effective_reference_wind_model,
-            charge_temperature_c=self.inputs.charge_temperature_c,
-            correction=self.inputs.correction,
-        )
+        """The flight this launch is: measured wind, reference wind, the site's air,
+        loop on or off."""
+        return flight_of(self.inputs, self.vehicle, self.pitch_rad,
+                         correction=self.inputs.correction)  # fmt: skip
 
     def derived(self) -> dict[str, Any]:
         """What is stored beside the inputs (and answered as `derived`)."""
+        flight = self.flight()
         return {
             "pitch_rad": self.pitch_rad,
             "pitch_deg": math.degrees(self.pitch_rad),
             "pitch_solved": self.inputs.range_m is not None,
             "target_range_m": self.target_range_m,
-            "reference_wind_mps": self.inputs.effective_reference_wind_mps,
+            **{k: v for k, v in flight.winds().items() if k != "wind_mps"},
             "wind_model": self.inputs.wind_model,
             "reference_wind_model": self.inputs.effective_reference_wind_model,
             "charge_temperature_c": self.inputs.charge_temperature_c,
+            **flight.site.summary(),
             "vehicle": self.vehicle.model_dump(mode="json"),
             "parameters": parameter_rows(self.values),
             "crc32": hex32(self.crc32),
@@ -97,30 +93,71 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
     """Solve gamma0 (if a range was given: in the reference wind, under the reference
     model's wind model) and build the unit's block.
     UnreachableRangeError when the range is out of reach (a 422 with its reason)."""
-    reference_wind = inputs.effective_reference_wind_mps
-    reference_model = inputs.effective_reference_wind_model
     vehicle = launch_vehicle(inputs, vehicle)
-    charge = checked_charge(inputs.charge_temperature_c, vehicle)
-    if inputs.range_m is not None:
-        pitch = solve_pitch(
-            inputs.range_m, reference_wind, vehicle, wind_model=reference_model,
-            charge_temperature_c=charge,
-        ).pitch_rad  # fmt: skip
-    else:
-        pitch = inputs.pitch_rad
-    config = FlightConfig(
-        vehicle=vehicle,
-        pitch_rad=pitch,
-        wind_mps=inputs.wind_mps,
-        reference_wind_mps=reference_wind,
-        wind_model=inputs.wind_model,
-        reference_wind_model=reference_model,
-        charge_temperature_c=charge,
-    )
+    checked_charge(inputs.charge_temperature_c, vehicle)
+    pitch = inputs.pitch_rad if inputs.range_m is None else solved_pitch(inputs, vehicle)
+    config = flight_of(inputs, vehicle, pitch)
     values = parameters_for(
         config, target_range_m=inputs.target or 0.0, sample_period_s=inputs.sample_period_s
     )
     return Launch(inputs, vehicle, pitch, values)
+
+
+def weather(inputs) -> dict[str, Any]:
+    """The FlightConfig fields of a request's weather: the site's air (`Site`) and the
+    wind profiles its files give; every problem a 422 naming the field (and the file
+    and line)."""
+    try:
+        site = Site(site_altitude_m=inputs.site_altitude_m or 0.0,
+                    ground_temperature_c=inputs.ground_temperature_c,
+                    ground_pressure_hpa=inputs.ground_pressure_hpa)  # fmt: skip
+    except ValidationError as exc:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
+                            detail=describe_validation_error(exc)) from None  # fmt: skip
+    out: dict[str, Any] = {"site": site}
+    for name in ("wind_profile", "reference_wind_profile"):
+        file = getattr(inputs, f"{name}_file", None)
+        out[name] = None if file is None else wind_profile(file, f"{name}_file")
+    return out
+
+
+def wind_profile(file: CurveFileIn, field: str) -> WindProfile:
+    with _as_a_422(field):
+        return parse_wind_csv(file.text, file.filename)
+
+
+def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, correction: bool = False):
+    """The flight of a request's or a configuration's inputs at gamma0 `pitch_rad`."""
+    wind = inputs.wind_mps
+    try:
+        return FlightConfig(
+            vehicle=vehicle,
+            pitch_rad=pitch_rad,
+            wind_mps=DEFAULT_WIND_MPS if wind is None else wind,  # (not flown: a profile is)
+            reference_wind_mps=inputs.reference_wind_mps if wind is None
+            else inputs.effective_reference_wind_mps,
+            wind_model=inputs.wind_model,
+            reference_wind_model=inputs.effective_reference_wind_model,
+            charge_temperature_c=inputs.charge_temperature_c,
+            correction=correction,
+            **weather(inputs),
+        )  # fmt: skip
+    except ValidationError as exc:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
+                            detail=describe_validation_error(exc)) from None  # fmt: skip
+
+
+def solved_pitch(inputs, vehicle: Vehicle) -> float:
+    """gamma0 on the low branch for the inputs' range, in the reference model's wind
+    (its constant or its profile), wind model, charge and site."""
+    config = flight_of(inputs, vehicle, 0.785)
+    profile = config.effective_reference_wind_profile
+    return solve_pitch(
+        inputs.range_m, None if profile is not None else config.effective_reference_wind_mps,
+        vehicle, wind_model=config.effective_reference_wind_model,
+        charge_temperature_c=inputs.charge_temperature_c, site=config.site,
+        wind_profile=profile,
+    ).pitch_rad  # fmt: skip
 
 
 @contextmanager
@@ -174,7 +211,8 @@ def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:
     again: a push is history, read as it was even if today's bounds would refuse it
     (`resolve` checks a configuration before it is used again)."""
     fields = {k: v for k, v in inputs.items() if k in LaunchInputs.model_fields}
-    for name in ("thrust_curve_file", "drag_curve_file"):  # (as stored: dicts)
+    for name in ("thrust_curve_file", "drag_curve_file", "wind_profile_file",
+                 "reference_wind_profile_file"):  # (as stored: dicts)  # fmt: skip
         if isinstance(fields.get(name), dict):
             fields[name] = CurveFileIn.model_construct(**fields[name])
     launch_inputs = LaunchInputs.model_construct(**fields)
@@ -232,7 +270,8 @@ def resolve(body, db, vehicle: Vehicle) -> tuple[Launch, dict[str, Any] | None]:
             "incomplete: edit and save it",
         )
     try:  # saved under older bounds, it is not flown or pushed under today's
-        LaunchInputs(**{k: v for k, v in row["inputs"].items() if k in LAUNCH_FIELDS})
+        inputs = LaunchInputs(**{k: v for k, v in row["inputs"].items() if k in LAUNCH_FIELDS})
+        weather(inputs)
         Vehicle(**row["derived"]["vehicle"])
     except ValidationError as exc:
         raise HTTPException(

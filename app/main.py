@@ -146,6 +146,11 @@ NEW_INPUTS = (
     "thrust_curve_file",
     "drag_curve_file",
     "drag_form_factor",
+    "site_altitude_m",
+    "ground_temperature_c",
+    "ground_pressure_hpa",
+    "wind_profile_file",
+    "reference_wind_profile_file",
 )
 
 

@@ -78,8 +78,20 @@ class FlightSummary(BaseModel):
     reference_range_m: float
     pitch_rad: float
     pitch_deg: float
-    wind_mps: float
-    reference_wind_mps: float
+    wind_mps: float | None = Field(description="null: a wind profile flew")
+    reference_wind_mps: float | None = Field(description="null: the RM flew a profile")
+    wind_profile: list[list[float]] | None = Field(
+        None, description="the rocket's wind by height, [heights m, winds m/s]; null: wind_mps"
+    )
+    reference_wind_profile: list[list[float]] | None = Field(
+        None, description="the RM's wind by height, [heights m, winds m/s]; null: constant"
+    )
+    site_altitude_m: float = Field(
+        0.0,
+        description="the site's air flown (stored before: the standard atmosphere at sea level)",
+    )
+    ground_temperature_c: float = 15.0
+    ground_pressure_hpa: float = 1013.25
     wind_model: WindModel = Field("study", description="the rocket's (runs stored before: study)")
     reference_wind_model: WindModel = Field("study", description="the reference model's")
     correction: bool
@@ -113,7 +125,10 @@ class PitchOut(BaseModel):
     target_range_m: float
     max_range_m: float
     max_range_pitch_rad: float
-    wind_mps: float
+    wind_mps: float | None = Field(description="null: solved in the reference wind profile")
+    site_altitude_m: float
+    ground_temperature_c: float
+    ground_pressure_hpa: float
     wind_model: WindModel = Field(description="the rocket's")
     reference_wind_model: WindModel = Field(description="the RM's: gamma0 is solved under it")
     charge_temperature_c: float | None = Field(
@@ -141,8 +156,9 @@ class Table2Out(BaseModel):
 # -- configurations ------------------------------------------------------------
 
 
-TABLE_FIELD = Field(None, description="the curve (thrust_curve, drag_curve) the parameter is "
-                    "a count or an entry of; null for the others")  # fmt: skip
+TABLE_FIELD = Field(None, description="the table (thrust_curve, drag_curve, "
+                    "reference_wind_profile) the parameter is a count or an entry of; null "
+                    "for the others")  # fmt: skip
 
 
 class ParameterValue(BaseModel):
@@ -160,9 +176,19 @@ class Derived(BaseModel):
     pitch_deg: float
     pitch_solved: bool = Field(description="solved from range_m on the low branch")
     target_range_m: float | None
-    reference_wind_mps: float = Field(
-        description="the wind the RM flies (the measured one when none was given)"
+    reference_wind_mps: float | None = Field(
+        description="the wind the RM flies (the measured one when none was given); null: "
+        "a profile (its table in parameters)"
     )
+    wind_profile: list[list[float]] | None = Field(
+        None, description="the rocket's wind by height as read, [heights m, winds m/s]"
+    )
+    reference_wind_profile: list[list[float]] | None = Field(
+        None, description="the RM's wind by height as read (null: a constant)"
+    )
+    site_altitude_m: float = Field(0.0, description="the site's air (saved before: standard)")
+    ground_temperature_c: float = 15.0
+    ground_pressure_hpa: float = 1013.25
     wind_model: WindModel = "study"
     reference_wind_model: WindModel = Field("study", description="the wind model the RM flies")
     charge_temperature_c: float | None = Field(
@@ -192,6 +218,13 @@ class ConfigOut(BaseModel):
     thrust_curve_file: CurveFileOut | None = Field(None, description="null: the server's motor")
     drag_curve_file: CurveFileOut | None = Field(None, description="null: the server's drag")
     drag_form_factor: float | None = Field(None, description="with drag_curve_file; null: 1")
+    site_altitude_m: float | None = Field(None, description="null: 0 (sea level)")
+    ground_temperature_c: float | None = Field(None, description="null: the standard's")
+    ground_pressure_hpa: float | None = Field(None, description="null: the standard's")
+    wind_profile_file: CurveFileOut | None = Field(None, description="null: wind_mps")
+    reference_wind_profile_file: CurveFileOut | None = Field(
+        None, description="null: reference_wind_mps, else the rocket's wind"
+    )
     correction: bool
     sample_period_s: float | None
     id: int
@@ -230,6 +263,9 @@ class RunRequest(BaseModel):
     reference_wind_mps: float | None = None
     wind_model: WindModel | None = None
     reference_wind_model: WindModel | None = None
+    site_altitude_m: float | None = None
+    ground_temperature_c: float | None = None
+    ground_pressure_hpa: float | None = None
     correction: bool | None = None
     sample_period_s: float | None = None
 
@@ -271,7 +307,10 @@ class StudyRequest(BaseModel):
     config_id: int | None = None
     pitch_rad: float | None = None
     range_m: float | None = None
-    reference_wind_mps: float
+    reference_wind_mps: float | None = Field(description="null: a reference wind profile")
+    reference_wind_profile: list[list[float]] | None = Field(
+        None, description="the RM's wind by height the winds are dispersed around"
+    )
     wind_model: WindModel = Field(
         "study", description="the rockets' (studies stored before: study)"
     )
@@ -286,7 +325,9 @@ class Study(BaseModel):
     pitch_rad: float | None = Field(description="gamma0 the study flew, rad")
     pitch_deg: float | None
     range_m: float | None = Field(description="the target range gamma0 was solved from")
-    reference_wind_mps: float = Field(description="the centre of the dispersed winds")
+    reference_wind_mps: float | None = Field(
+        description="the centre of the dispersed winds (null: a profile, in request)"
+    )
     config_id: int | None
     request: StudyRequest
     progress: float = Field(description="the share of the flights flown, 0 to 1")
@@ -331,7 +372,7 @@ class Holds(BaseModel):
     config_revision: int | None
     pitch_rad: float
     pitch_deg: float
-    reference_wind_mps: float
+    reference_wind_mps: float | None = Field(description="null: the unit's RM flies a profile")
     reference_wind_model: WindModel = Field(description="the wind model the unit's RM flies")
     target_range_m: float | None = Field(description="null when none was set (never 0)")
     sample_period_s: float

@@ -37,6 +37,9 @@ Pitch = Annotated[Real, bounds.PITCH_RAD.field(description="gamma0, rad")]
 Range = Annotated[Real, bounds.RANGE_M.field(description="m")]
 SamplePeriod = Annotated[Real, bounds.SAMPLE_PERIOD_S.field(description="the unit's RM step, s")]
 ChargeTemperature = Annotated[Real, bounds.CHARGE_TEMPERATURE_C.field()]
+SiteAltitude = Annotated[Real, bounds.SITE_ALTITUDE_M.field()]
+GroundTemperature = Annotated[Real, bounds.GROUND_TEMPERATURE_C.field()]
+GroundPressure = Annotated[Real, bounds.GROUND_PRESSURE_HPA.field()]
 FormFactor = Annotated[Real, bounds.DRAG_FORM_FACTOR.field()]
 THRUST_FILE_DOC = (
     "the motor as a RASP .eng file: replaces the server vehicle's constant thrust; its "
@@ -48,6 +51,23 @@ DRAG_FILE_DOC = (
     "vehicle's drag; omitted or null: the server vehicle's"
 )
 FORM_FACTOR_DOC = "scales drag_curve_file's Cd (only with it); omitted or null: 1"
+SITE_DOC = "the launcher's altitude above sea level, m; omitted or null: 0 (sea level)"
+GROUND_TEMPERATURE_DOC = (
+    "the air's temperature at the launcher, °C; omitted or null: the standard "
+    "atmosphere's at the site's altitude"
+)
+GROUND_PRESSURE_DOC = (
+    "the station pressure at the launcher, hPa (0.85-1.08 of the standard atmosphere's at "
+    "the site's altitude); omitted or null: the standard atmosphere's there"
+)
+WIND_PROFILE_DOC = (
+    "the rocket's wind by height as altitude_m,wind_mps CSV (header required, height above "
+    f"the launcher, > 0 headwind, at most {MAX_CURVE_POINTS} rows): in place of wind_mps"
+)
+REFERENCE_PROFILE_DOC = (
+    "the forecast the reference model (the unit) flies, as altitude_m,wind_mps CSV: in place "
+    "of reference_wind_mps; omitted or null: reference_wind_mps, else the rocket's wind"
+)
 CHARGE_DOC = (
     "the propellant's temperature at launch, °C: a warm motor burns faster (the vehicle's "
     "charge_temperature_coefficient_per_k); the RM flies it too; omitted or null: the "
@@ -69,7 +89,23 @@ class CurveFileIn(_Strict):
 
 
 class _Targeted(_Strict):
-    """The range aimed at, and the wind the reference model flies."""
+    """The range aimed at, the wind the reference model flies, and the weather: the
+    site's air and the wind profiles (issue #15)."""
+
+    site_altitude_m: SiteAltitude | None = Field(None, description=SITE_DOC)
+    ground_temperature_c: GroundTemperature | None = Field(None, description=GROUND_TEMPERATURE_DOC)
+    ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
+    wind_profile_file: CurveFileIn | None = Field(None, description=WIND_PROFILE_DOC)
+    reference_wind_profile_file: CurveFileIn | None = Field(None, description=REFERENCE_PROFILE_DOC)
+
+    def _one_wind_each(self, wind_given: bool) -> None:
+        """A wind is a constant or a profile, not both (a profile needs no constant)."""
+        if wind_given and self.wind_profile_file is not None:
+            raise ValueError("wind_mps, wind_profile_file: give one of them, not both")
+        if self.reference_wind_mps is not None and self.reference_wind_profile_file is not None:
+            raise ValueError(
+                "reference_wind_mps, reference_wind_profile_file: give one of them, not both"
+            )
 
     @property
     def target(self) -> float | None:
@@ -113,6 +149,7 @@ class FlightRequest(_Targeted):
     def _one_way_to_the_angle(self) -> FlightRequest:
         if self.pitch_rad is not None and self.range_m is not None:
             raise ValueError("give pitch_rad or range_m, not both")
+        self._one_wind_each("wind_mps" in self.model_fields_set)
         if self.drag_form_factor is not None and self.drag_curve_file is None:
             raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
         return self
@@ -132,7 +169,11 @@ class LaunchInputs(_Targeted):
     target_range_m: Range | None = Field(
         None, description="with pitch_rad only: the range aimed at, m (for the error)"
     )
-    wind_mps: Wind = Field(description="measured range wind, m/s, > 0 headwind (required)")
+    wind_mps: Wind | None = Field(
+        None,
+        description="measured range wind, m/s, > 0 headwind (required, unless "
+        "wind_profile_file gives the wind by height)",
+    )
     reference_wind_mps: Wind | None = Field(
         None,
         description="the forecast wind the reference model flies, m/s; "
@@ -159,6 +200,9 @@ class LaunchInputs(_Targeted):
             raise ValueError("target_range_m: only with pitch_rad (range_m is the target)")
         if self.drag_form_factor is not None and self.drag_curve_file is None:
             raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
+        self._one_wind_each(self.wind_mps is not None)
+        if self.wind_mps is None and self.wind_profile_file is None:
+            raise ValueError("wind_mps: required (the measured wind, m/s), or wind_profile_file")
         return self
 
 
@@ -167,7 +211,13 @@ LAUNCH_FIELDS = tuple(LaunchInputs.model_fields)
 
 class PitchRequest(_Strict):
     range_m: Range = Field(description="target range, m")
-    wind_mps: Wind
+    wind_mps: Wind | None = Field(
+        None, description="the reference model's wind, m/s (or reference_wind_profile_file)"
+    )
+    site_altitude_m: SiteAltitude | None = Field(None, description=SITE_DOC)
+    ground_temperature_c: GroundTemperature | None = Field(None, description=GROUND_TEMPERATURE_DOC)
+    ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
+    reference_wind_profile_file: CurveFileIn | None = Field(None, description=REFERENCE_PROFILE_DOC)
     wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
     reference_wind_model: WindModel | None = Field(
         None, description="the reference model's, which gamma0 is solved under; null: wind_model"
@@ -181,6 +231,11 @@ class PitchRequest(_Strict):
     def _a_form_factor_with_its_curve(self) -> PitchRequest:
         if self.drag_form_factor is not None and self.drag_curve_file is None:
             raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
+        if self.wind_mps is None and self.reference_wind_profile_file is None:
+            raise ValueError("wind_mps: required (the reference model's wind, m/s), or "
+                             "reference_wind_profile_file")  # fmt: skip
+        if self.wind_mps is not None and self.reference_wind_profile_file is not None:
+            raise ValueError("wind_mps, reference_wind_profile_file: give one of them, not both")
         return self
 
     @property
@@ -272,6 +327,11 @@ class _ConfigOrLaunch(_Strict):
     thrust_curve_file: CurveFileIn | None = None
     drag_curve_file: CurveFileIn | None = None
     drag_form_factor: FormFactor | None = None
+    site_altitude_m: SiteAltitude | None = None
+    ground_temperature_c: GroundTemperature | None = None
+    ground_pressure_hpa: GroundPressure | None = None
+    wind_profile_file: CurveFileIn | None = None
+    reference_wind_profile_file: CurveFileIn | None = None
     correction: Flag | None = Field(None, description="default off")
     sample_period_s: SamplePeriod | None = None
 

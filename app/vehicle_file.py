@@ -20,7 +20,8 @@ from .curve_files import MAX_FILE_BYTES, CurveFileError, motor_curve, parse_drag
 from .errors import InputError, describe_validation_error
 
 
-def _read_text(path: Path, what: str) -> str:
+def read_text(path: Path, what: str) -> str:
+    """A user's text file, at most MAX_FILE_BYTES; every failure one InputError."""
     try:
         with path.open("rb") as f:
             data = f.read(MAX_FILE_BYTES + 1)
@@ -48,7 +49,7 @@ def _curves_from_files(data: dict, base: Path, toml: Path) -> dict:
             continue  # absent, or an inline table sim validates
         path = base / name
         try:
-            data[field] = read(_read_text(path, f"{toml}: {field}"), str(path))
+            data[field] = read(read_text(path, f"{toml}: {field}"), str(path))
         except CurveFileError as exc:
             raise InputError(str(exc)) from None
     return data

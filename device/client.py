@@ -435,7 +435,8 @@ class DeviceClient:
             protocol_version=r.protocol_version,
             firmware_version=r.firmware_version,
             board=r.board,
-            param_count=r.param_count,
+            # (the unit's u8 saturates at 255; a unit of this table has its count)
+            param_count=len(PARAMETERS) if r.table_crc32 == TABLE_CRC32 else r.param_count,
             table_crc32=r.table_crc32,
             max_body=r.max_body,
             configured=bool(r.configured),

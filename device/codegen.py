@@ -137,7 +137,7 @@ def render() -> str:
         "};",
         "",
         "// A curve's column is kCurvePoints parameters from its first index (k<Column>).",
-        "enum ParamIndex : uint8_t {",
+        "enum ParamIndex : uint16_t {",
     ]
     out += [f"  k{_camel(_column(p.name))} = {p.index}," for p in spec.PARAMETERS
             if p.table is None or p.name.endswith("[0]")]  # fmt: skip
@@ -161,10 +161,11 @@ def render() -> str:
         data = getattr(spec, name)
         out.append(f"constexpr uint8_t k{_camel(name)}[{len(data)}] = {_byte_string(data)};")
     out.append(
-        "// Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high)."
+        "// theta^(EXP - 1) in the troposphere (theta = T / T_ground) as a polynomial in"
+        " u = theta * scale + offset on [low, high)."
     )
-    out.append(f"constexpr double kDensityFitLowM = {_double(spec.DENSITY_FIT_LOW_M)};")
-    out.append(f"constexpr double kDensityFitHighM = {_double(spec.DENSITY_FIT_HIGH_M)};")
+    out.append(f"constexpr double kDensityFitLow = {_double(spec.DENSITY_FIT_LOW)};")
+    out.append(f"constexpr double kDensityFitHigh = {_double(spec.DENSITY_FIT_HIGH)};")
     out.append(f"constexpr double kDensityFitScale = {_double(spec.DENSITY_FIT_SCALE)};")
     out.append(f"constexpr double kDensityFitOffset = {_double(spec.DENSITY_FIT_OFFSET)};")
     coefficients = ", ".join(_double(c) for c in spec.DENSITY_POLYNOMIAL)

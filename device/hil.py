@@ -94,7 +94,8 @@ def fly_lockstep(
     block: dict[str, float] | None = None,
     link: AnalogLink | None = None,
 ) -> HilResult:
-    """Fly `config` (its loop engaged) in each of `winds_mps`, f_m from the device.
+    """Fly `config` (its loop engaged) in each of `winds_mps` (None: one flight in the
+    config's own wind, its profile when it has one), f_m from the device.
     `record_every`: keep the first flight's series, every that many samples.
     `block`: the parameter block to push (by default the one `config` gives, with
     no target); it must be `config`'s reference flight at `period_s`. `link`: f_m
@@ -114,7 +115,7 @@ def fly_lockstep(
     ):
         raise ValueError("block: its analog offset and span are not the link's")
     client.push(block)
-    loop = SampledLoop(config, list(winds_mps), period_s, sensors)
+    loop = SampledLoop(config, None if winds_mps is None else list(winds_mps), period_s, sensors)
     timing = Timing("lockstep")
     recorder = _Recorder(record_every) if record_every else None
     start = time.perf_counter()

@@ -29,9 +29,9 @@ def parameters_for(
     vehicle = reference.vehicle  # the one the RM flies
     if analog_span_m is None:
         analog_span_m = span_for(config)
+    wind = config.reference_wind()  # the RM's: a constant is one row
     values = {
         "pitch_rad": config.pitch_rad,
-        "reference_wind_mps": config.effective_reference_wind_mps,
         "target_range_m": target_range_m,
         "sample_period_s": sample_period_s,
         "analog_offset_m": analog_offset_m,
@@ -42,9 +42,11 @@ def parameters_for(
         "launch_speed_mps": vehicle.launch_speed_mps,
         "drag_form_factor": vehicle.drag_form_factor if vehicle.drag_curve else 1.0,
         "reference_wind_model": WIND_MODELS.index(config.effective_reference_wind_model),
+        **config.site.summary(),  # the standard atmosphere's values where none were given
         # the RM's motor at the flight's charge temperature, as the host's model flies it
         **_table("thrust_curve", *vehicle.thrust_points(reference.charge_temperature_c)),
         **_table("drag_curve", *_drag_points(vehicle)),
+        **_table("reference_wind_profile", list(wind.altitudes_m), list(wind.winds_mps)),
     }
     assert list(values) == [p.name for p in PARAMETERS], "device.spec and this map disagree"
     for p in PARAMETERS:
@@ -105,11 +107,18 @@ def crc_of(values: dict[str, float]) -> int:
 
 
 # The parameter names of earlier tables, in their order: blocks stored by an earlier
-# version (its pushes) are read as they were. Before the curve tables (#14), and
-# before that the wind-model code (#13):
+# version (its pushes) are read as they were. Before the site and the wind profile
+# (#15), before the curve tables (#14), and before that the wind-model code (#13):
 _BEFORE_CURVES = [
     "pitch_rad", "reference_wind_mps", "target_range_m", "sample_period_s",
     "analog_offset_m", "analog_span_m", "mass_kg", "fuel_mass_kg", "burn_time_s",
     "thrust_n", "caliber_m", "launch_speed_mps", "drag_coefficient", "reference_wind_model",
 ]  # fmt: skip
-EARLIER_TABLES = (_BEFORE_CURVES, _BEFORE_CURVES[:-1])
+_BEFORE_WEATHER = [
+    "pitch_rad", "reference_wind_mps", "target_range_m", "sample_period_s",
+    "analog_offset_m", "analog_span_m", "mass_kg", "fuel_mass_kg", "caliber_m",
+    "launch_speed_mps", "drag_form_factor", "reference_wind_model", "thrust_points",
+    *(f"thrust_time_s[{i}]" for i in range(60)), *(f"thrust_n[{i}]" for i in range(60)),
+    "drag_points", *(f"drag_mach[{i}]" for i in range(60)), *(f"drag_cd[{i}]" for i in range(60)),
+]  # fmt: skip
+EARLIER_TABLES = (_BEFORE_WEATHER, _BEFORE_CURVES, _BEFORE_CURVES[:-1])

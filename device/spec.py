@@ -21,11 +21,11 @@ from enum import IntEnum
 
 from annotated_types import Ge, Gt, Le, Lt
 
-from sim import WIND_MODELS, FlightConfig, Vehicle, bounds
+from sim import WIND_MODELS, FlightConfig, Site, Vehicle, bounds
 from sim import atmosphere as isa
 from sim.flight import MAX_FLIGHT_TIME_S
 
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 DAC_TOP = 4095  # the highest code of the unit's 12-bit DAC (the analog output of f_m)
 MAX_BODY = 96  # bytes of message body, the largest body below (WIFI)
 FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
@@ -169,6 +169,8 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
     MsgType.HELLO: (),
     MsgType.HELLO_REPLY: (
         ("protocol_version", "u8"),
+        # The parameters, saturated at 255: this layout is every version's (a u8 here),
+        # the table has more since version 4; table_crc32 says which table it is.
         ("param_count", "u8"),
         ("max_body", "u16"),
         ("table_crc32", "u32"),
@@ -177,9 +179,9 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("firmware_version", "str16"),
         ("board", "str16"),
     ),
-    MsgType.PARAM_GET: (("index", "u8"),),
-    MsgType.PARAM_SET: (("index", "u8"), ("value", "f64")),
-    MsgType.PARAM_VALUE: (("index", "u8"), ("status", "u8"), ("value", "f64")),
+    MsgType.PARAM_GET: (("index", "u16"),),
+    MsgType.PARAM_SET: (("index", "u16"), ("value", "f64")),
+    MsgType.PARAM_VALUE: (("index", "u16"), ("status", "u8"), ("value", "f64")),
     # counter and mac: the pairing's (see PROTOCOL.md); zeros where no key is needed.
     MsgType.COMMIT: (("staged_crc32", "u32"), ("counter", "u32"), ("mac", "b16")),
     # mac on a reply: the paired unit's signature (zeros when unpaired), see PROTOCOL.md.
@@ -252,13 +254,14 @@ def body_size(msg: MsgType) -> int:
 
 @dataclass(frozen=True)
 class CurveTable:
-    """A curve the unit holds (thrust against time, Cd against Mach): a count
+    """A curve the unit holds (thrust against time, Cd against Mach, the RM's wind
+    against height): a count
     parameter, then each column's MAX_CURVE_POINTS values as parameters of their own
     (`thrust_time_s[0]` ...), so PARAM_SET/GET, the read-back, the block CRC32 and
     the stored record carry tables as they carry every value. Rows past the count
     are 0 (checked at COMMIT): one block for one curve."""
 
-    name: str  # the vehicle's field: thrust_curve, drag_curve
+    name: str  # the model's field: thrust_curve, drag_curve (Vehicle), reference_wind_profile
     count: str  # the parameter holding the number of points
     columns: tuple[tuple[str, str, bounds.Bound, str], ...]  # (name, unit, bound, meaning)
     minimum_points: int
@@ -287,6 +290,15 @@ TABLES = (
          ("drag_cd", "", bounds.CURVE_CD, "Cd of row i on the caliber area, x drag_form_factor")),
         1,
         "Cd against Mach (a constant Cx is 1 row); Mach strictly increasing, held beyond the ends",
+    ),
+    CurveTable(
+        "reference_wind_profile",
+        "wind_points",
+        (("wind_altitude_m", "m", bounds.PROFILE_ALTITUDE_M, "height of row i above the launcher"),
+         ("wind_mps", "m/s", bounds.WIND_MPS, "the RM's wind at row i, > 0 headwind")),
+        1,
+        "the RM's wind against height, the forecast (a constant wind is 1 row); heights "
+        "strictly increasing, linear between rows, held beyond the ends",
     ),
 )  # fmt: skip
 
@@ -350,13 +362,6 @@ def _parameters() -> tuple[Param, ...]:
             "launch angle γ0",
         ),
         (
-            "reference_wind_mps",
-            "m/s",
-            field_bounds(FlightConfig, "reference_wind_mps"),
-            config.wind_mps,
-            "reference wind the RM flies (the forecast), > 0 headwind",
-        ),
-        (
             "target_range_m",
             "m",
             (0.0, bounds.RANGE_M.high, True, True),
@@ -404,12 +409,24 @@ def _parameters() -> tuple[Param, ...]:
         Param(len(params), "reference_wind_model", "", 0.0, len(WIND_MODELS) - 1.0, True, True,
               0.0, f"the RM's wind model: {codes} (see the README, 'Wind models')", integer=True)
     )  # fmt: skip
-    # The curves. Defaults: the study's motor (T0 over the burn time) and its Cx.
+    # The site's air (the standard atmosphere's values by default: the unit is always
+    # sent all three, the host filling in the standard's where the operator gave none).
+    for name, unit, default, doc in (
+        ("site_altitude_m", "m", 0.0, "the launcher above sea level (geopotential)"),
+        ("ground_temperature_c", "°C", isa.STANDARD_TEMPERATURE_C, "the air at the launcher"),
+        ("ground_pressure_hpa", "hPa", isa.STANDARD_PRESSURE_HPA,
+         "the station pressure at the launcher (checked against the site's altitude at COMMIT)"),
+    ):  # fmt: skip
+        params.append(Param(len(params), name, unit, *field_bounds(Site, name), default, doc))
+    # The curves. Defaults: the study's motor (T0 over the burn time), its Cx, the
+    # study's reference wind.
     defaults = {
         "thrust_time_s": [0.0, vehicle.burn_time_s],
         "thrust_n": [vehicle.thrust_n, vehicle.thrust_n],
         "drag_mach": [0.0],
         "drag_cd": [vehicle.drag_coefficient],
+        "wind_altitude_m": [0.0],
+        "wind_mps": [config.wind_mps],
     }
     for table in TABLES:
         params.append(
@@ -430,9 +447,9 @@ PARAMETERS = _parameters()
 PARAM_INDEX = {p.name: p.index for p in PARAMETERS}
 # The curve each parameter belongs to (its count and its entries), None for the others.
 TABLE_OF = {p.name: p.table for p in PARAMETERS} | {t.count: t.name for t in TABLES}
-# Every index is a u8 of PARAM_GET/SET/VALUE and HELLO_REPLY's param_count (a layout
-# every version shares): the table fits in 255 parameters.
-assert len(PARAMETERS) <= 255, "the parameter table outgrew the protocol's u8 index"
+# Every index is a u16 of PARAM_GET/SET/VALUE (since version 4; HELLO_REPLY's u8
+# param_count saturates).
+assert len(PARAMETERS) <= 0xFFFF, "the parameter table outgrew the protocol's u16 index"
 
 # Model constants the firmware's RM uses: sim.atmosphere's, so both sides fly the
 # same atmosphere (its three layers, 0-32 km).
@@ -454,6 +471,10 @@ CONSTANTS = {
     "ISA_LAPSE_STRATOSPHERE": isa.LAPSE_STRATOSPHERE,
     "ISA_P_STRATOSPHERE": isa.P_STRATOSPHERE,
     "ISA_EXP_STRATOSPHERE": isa.EXP_STRATOSPHERE,
+    "KELVIN": isa.KELVIN,
+    # The site's rule (the ground pressure against the standard's at its altitude).
+    "GROUND_PRESSURE_RATIO_LOW": bounds.GROUND_PRESSURE_RATIO.low,
+    "GROUND_PRESSURE_RATIO_HIGH": bounds.GROUND_PRESSURE_RATIO.high,
     # The vehicle's cross-field rules, checked at COMMIT as sim.bounds does.
     "MAX_PROPELLANT_FRACTION": bounds.MAX_PROPELLANT_FRACTION,
     "MAX_IDEAL_DELTA_V_MPS": bounds.MAX_IDEAL_DELTA_V_MPS,
@@ -484,22 +505,26 @@ LIMITS = (
 
 
 # The troposphere density as a polynomial for the firmware's RM: exp and log in
-# soft-float cost ~30 double operations each on the Cortex-M3, a degree-7 Horner
-# sum 14. Chebyshev interpolation of sim.atmosphere.density / RHO0 on
-# [DENSITY_FIT_LOW_M, DENSITY_FIT_HIGH_M], in u = (2y - (low + high)) / (high - low);
-# relative error below 1e-10 (tested). Outside the range the firmware uses the
-# exact layer formulas.
-DENSITY_FIT_LOW_M = -500.0
-DENSITY_FIT_HIGH_M = isa.H_TROPOPAUSE
-DENSITY_FIT_DEGREE = 7
+# soft-float cost ~30 double operations each on the Cortex-M3, a degree-8 Horner
+# sum 16. At a site (sim.atmosphere.Air) rho = rho_ground * theta^(EXP - 1) with
+# theta = T / T_ground = 1 + (lapse / T_ground) y below the tropopause: the same
+# function of theta for every site, so one fit serves them all. Chebyshev
+# interpolation of theta^(EXP - 1) on [DENSITY_FIT_LOW, DENSITY_FIT_HIGH], in u =
+# (2 theta - (low + high)) / (high - low); relative error below 2e-11 (tested), and the
+# interval holds every allowed site's troposphere from 500 m below the launcher up
+# (tested). Outside it the firmware uses the exact layer formula.
+DENSITY_FIT_LOW = 0.645
+DENSITY_FIT_HIGH = 1.016
+DENSITY_FIT_DEGREE = 8
+DENSITY_EXPONENT = isa.EXP_TROPOSPHERE - 1.0
 
 
 def _density_polynomial() -> tuple[float, ...]:
     """Monomial coefficients (u^0 first) of the density fit."""
     n = DENSITY_FIT_DEGREE + 1
-    lo, hi = DENSITY_FIT_LOW_M, DENSITY_FIT_HIGH_M
+    lo, hi = DENSITY_FIT_LOW, DENSITY_FIT_HIGH
     nodes = [math.cos(math.pi * (k + 0.5) / n) for k in range(n)]
-    values = [isa.density(((hi - lo) * u + (hi + lo)) / 2) / isa.RHO0 for u in nodes]
+    values = [(((hi - lo) * u + (hi + lo)) / 2) ** DENSITY_EXPONENT for u in nodes]
     cheb = [
         (1 if j == 0 else 2)
         / n
@@ -518,20 +543,19 @@ def _density_polynomial() -> tuple[float, ...]:
 
 
 DENSITY_POLYNOMIAL = _density_polynomial()
-# u = y * scale + offset: a multiply, not a divide (~580 instructions in soft-float).
-DENSITY_FIT_SCALE = 2.0 / (DENSITY_FIT_HIGH_M - DENSITY_FIT_LOW_M)
-DENSITY_FIT_OFFSET = -(DENSITY_FIT_LOW_M + DENSITY_FIT_HIGH_M) / (
-    DENSITY_FIT_HIGH_M - DENSITY_FIT_LOW_M
-)
+# u = theta * scale + offset: a multiply, not a divide (~580 instructions in soft-float).
+DENSITY_FIT_SCALE = 2.0 / (DENSITY_FIT_HIGH - DENSITY_FIT_LOW)
+DENSITY_FIT_OFFSET = -(DENSITY_FIT_LOW + DENSITY_FIT_HIGH) / (DENSITY_FIT_HIGH - DENSITY_FIT_LOW)
 
 
-def density_fit(y: float) -> float:
-    """The firmware's troposphere density, evaluated as it does (Horner in u)."""
-    u = y * DENSITY_FIT_SCALE + DENSITY_FIT_OFFSET
+def density_fit(theta: float) -> float:
+    """The firmware's theta^(EXP - 1) in the troposphere, evaluated as it does (Horner
+    in u); the density is the ground density times it."""
+    u = theta * DENSITY_FIT_SCALE + DENSITY_FIT_OFFSET
     p = 0.0
     for c in reversed(DENSITY_POLYNOMIAL):
         p = p * u + c
-    return isa.RHO0 * p
+    return p
 
 
 def canonical_definition() -> bytes:

@@ -16,9 +16,10 @@ from scipy.optimize import brentq, minimize_scalar
 
 from ._equations import WindModel
 from .bounds import PITCH_RAD, RANGE_M
-from .config import FlightConfig, Tolerance
+from .config import DEFAULT_WIND_MPS, FlightConfig, Tolerance
 from .flight import simulate
 from .vehicle import Vehicle
+from .weather import Site, WindProfile
 
 MIN_PITCH_RAD = PITCH_RAD.low  # the launcher's limits bound the search
 MAX_PITCH_RAD = PITCH_RAD.high
@@ -48,7 +49,7 @@ class PitchSolution:
     target_range_m: float
     max_range_m: float
     max_range_pitch_rad: float
-    wind_mps: float
+    wind_mps: float | None  # None: a profile was flown
     wind_model: WindModel = "study"
 
     @property
@@ -61,15 +62,18 @@ def _range_at(base: FlightConfig, pitch: float) -> float:
 
 
 def max_range(
-    wind_mps: float,
+    wind_mps: float | None,
     vehicle: Vehicle | None = None,
     tolerance: Tolerance | None = None,
     wind_model: WindModel = "study",
     charge_temperature_c: float | None = None,
+    *,
+    site: Site | None = None,
+    wind_profile: WindProfile | None = None,
 ):
-    """The longest uncorrected range in this wind and the angle that flies it."""
-    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model,
-                        charge_temperature_c=charge_temperature_c)  # fmt: skip
+    """The longest uncorrected range in this wind (or `wind_profile`) and the angle that
+    flies it."""
+    base = _base(wind_mps, vehicle, wind_model, charge_temperature_c, site, wind_profile)
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
     low, high = MIN_PITCH_RAD, MAX_PITCH_RAD
@@ -91,36 +95,39 @@ def max_range(
 
 def solve_pitch(
     range_m: float,
-    wind_mps: float,
+    wind_mps: float | None,
     vehicle: Vehicle | None = None,
     tolerance: Tolerance | None = None,
     wind_model: WindModel = "study",
     charge_temperature_c: float | None = None,
+    *,
+    site: Site | None = None,
+    wind_profile: WindProfile | None = None,
 ) -> PitchSolution:
-    """gamma0 on the low branch that flies `range_m` (uncorrected) in `wind_mps` under
-    `wind_model` with the charge at `charge_temperature_c` (for a launch: the reference
-    model's wind and wind model)."""
+    """gamma0 on the low branch that flies `range_m` (uncorrected) in `wind_mps` (or
+    `wind_profile`) under `wind_model` with the charge at `charge_temperature_c` in the
+    `site`'s air (for a launch: the reference model's wind and wind model)."""
     if not RANGE_M.accepts(range_m):
         raise ValueError(f"range_m: must be in {RANGE_M.allowed()}, got {range_m:g}")
-    base = FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model,
-                        charge_temperature_c=charge_temperature_c)  # fmt: skip
+    base = _base(wind_mps, vehicle, wind_model, charge_temperature_c, site, wind_profile)
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
-    top = max_range(wind_mps, base.vehicle, base.tolerance, wind_model, charge_temperature_c)
+    top = max_range(wind_mps, base.vehicle, base.tolerance, wind_model, charge_temperature_c,
+                    site=base.site, wind_profile=wind_profile)  # fmt: skip
+    in_wind = "the wind profile" if wind_profile is not None else f"a {wind_mps:g} m/s wind"
     where = (
         f"{top.range_m:.0f} m at {top.pitch_rad:.4f} rad ({math.degrees(top.pitch_rad):.2f} deg)"
     )
     if top.range_m <= 0.0:
         raise UnreachableRangeError(
-            f"wind_mps: no launch angle flies downrange in a {wind_mps:g} m/s wind under the "
+            f"wind_mps: no launch angle flies downrange in {in_wind} under the "
             f"{wind_model} wind model: the rocket weathercocks back upwind (README, 'Wind models')",
             top.range_m,
             top.pitch_rad,
         )
     if range_m > top.range_m:
         raise UnreachableRangeError(
-            f"range_m: {range_m:.0f} m is beyond reach in a {wind_mps:g} m/s wind; "
-            f"the maximum is {where}",
+            f"range_m: {range_m:.0f} m is beyond reach in {in_wind}; the maximum is {where}",
             top.range_m,
             top.pitch_rad,
         )
@@ -140,6 +147,14 @@ def solve_pitch(
         target_range_m=range_m,
         max_range_m=top.range_m,
         max_range_pitch_rad=top.pitch_rad,
-        wind_mps=wind_mps,
+        wind_mps=None if wind_profile is not None else wind_mps,
         wind_model=wind_model,
     )
+
+
+def _base(wind_mps, vehicle, wind_model, charge_temperature_c, site, wind_profile):
+    if wind_mps is None:  # (a profile flies: the constant is not flown)
+        wind_mps = DEFAULT_WIND_MPS
+    return FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model,
+                        charge_temperature_c=charge_temperature_c, site=site or Site(),
+                        wind_profile=wind_profile)  # fmt: skip

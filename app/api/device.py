@@ -40,6 +40,14 @@ MEANINGS = {p.name: p.description for p in PARAMETERS}
 STATUS_WAIT_S = 1.0  # GET /device waits this long for a link in use, then answers "busy"
 
 
+def held_reference_wind(values: dict[str, float]) -> float | None:
+    """The constant wind a block's RM flies; None for a profile (version 3's tables
+    had the scalar)."""
+    if "reference_wind_mps" in values:
+        return values["reference_wind_mps"]
+    return values["wind_mps[0]"] if values["wind_points"] == 1 else None
+
+
 def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
     if push is None:
         return None
@@ -54,7 +62,7 @@ def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
         config_revision=push["config_revision"],
         pitch_rad=launch.pitch_rad,
         pitch_deg=math.degrees(launch.pitch_rad),
-        reference_wind_mps=launch.values["reference_wind_mps"],
+        reference_wind_mps=held_reference_wind(launch.values),
         # (a push stored before the table had the code flew the study's model)
         reference_wind_model=WIND_MODELS[int(launch.values.get("reference_wind_model", 0))],
         target_range_m=target if target > 0 else None,

@@ -8,7 +8,7 @@ from fastapi.concurrency import run_in_threadpool
 from sim import solve_pitch
 
 from ..flights import pitch_document, simulate_request, table2_document
-from ..launch import checked_charge, launch_vehicle
+from ..launch import checked_charge, launch_vehicle, weather
 from ..responses import PitchOut, SimulateOut, Table2Out, VehicleOut
 from ..schemas import FlightRequest, PitchRequest
 from .deps import VehicleDep
@@ -33,12 +33,14 @@ async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     model = body.effective_reference_wind_model
     vehicle = launch_vehicle(body, vehicle)
     charge = checked_charge(body.charge_temperature_c, vehicle)
+    air = weather(body)
     solution = await run_in_threadpool(
         lambda: solve_pitch(
-            body.range_m, body.wind_mps, vehicle, wind_model=model, charge_temperature_c=charge
+            body.range_m, body.wind_mps, vehicle, wind_model=model, charge_temperature_c=charge,
+            site=air["site"], wind_profile=air["reference_wind_profile"],
         )
-    )
-    return pitch_document(solution, body.wind_model, charge)
+    )  # fmt: skip
+    return pitch_document(solution, body.wind_model, charge, air["site"])
 
 
 @router.get("/table2")

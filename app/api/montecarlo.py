@@ -78,13 +78,18 @@ async def start(
             f"(OCS_MAX_STUDY_FLIGHTS), got {body.dispersion.flights:,}",
         )
     launch, config = await run_in_threadpool(_launch, body, db, vehicle)
-    reference_wind = launch.inputs.effective_reference_wind_mps
-    flight = launch.flight().model_copy(update={"wind_mps": reference_wind, "correction": True})
+    flight = launch.flight()
+    # The dispersed winds are centred on the RM's: its constant (or its profile).
+    centre = {} if flight.effective_reference_wind_profile else {
+        "wind_mps": flight.effective_reference_wind_mps}  # fmt: skip
+    flight = flight.model_copy(update={**centre, "correction": True})
+    winds = flight.winds()
     record = {
         "config_id": config["id"] if config else None,
         "pitch_rad": launch.pitch_rad,
         "range_m": launch.target_range_m,
-        "reference_wind_mps": reference_wind,
+        "reference_wind_mps": winds["reference_wind_mps"],
+        "reference_wind_profile": winds["reference_wind_profile"],
         **flight.wind_models(),
         "dispersion": body.dispersion.model_dump(),
     }

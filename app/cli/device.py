@@ -145,7 +145,9 @@ def _add_launch(p: argparse.ArgumentParser, required: bool) -> None:
     p.add_argument("--range", type=RANGE, required=required, metavar="M", dest="range_m")
     p.add_argument("--wind", type=WIND, required=required, metavar="MPS", help="reference wind")
     p.add_argument("--pitch", type=PITCH, metavar="RAD", help="default: solved from range")
-    add_wind_model_options(p)  # the unit's RM flies --reference-wind-model (or --wind-model)
+    # The unit's RM flies --reference-wind-model (or --wind-model), the site's air and
+    # --reference-wind-profile (or --wind-profile) when given, else --wind.
+    add_wind_model_options(p)
 
 
 def _add_port(p: argparse.ArgumentParser) -> None:
@@ -305,12 +307,15 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
     models = wind_models_from(args)
     reference_model = models["reference_wind_model"] or models["wind_model"]
     if args.pitch is None:
+        config = FlightConfig(vehicle=vehicle, wind_mps=args.wind, **models)
         pitch = solve_pitch(
             args.range_m,
             args.wind,
             vehicle,
             wind_model=reference_model,
             charge_temperature_c=models["charge_temperature_c"],
+            site=models["site"],
+            wind_profile=config.effective_reference_wind_profile,
         ).pitch_rad
     else:  # (its type checked the bounds)
         pitch = args.pitch

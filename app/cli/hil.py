@@ -58,7 +58,8 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="f_m over the DAC's codes, pushed to the unit, with --analog (default: 1.1 x "
         "the reference flight's largest slant range, rounded up to 10 m)",
     )
-    add_wind_model_options(p)
+    # (the rocket flies constant winds in HIL; the unit's RM may fly a forecast profile)
+    add_wind_model_options(p, actual_profile=False)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_hil)

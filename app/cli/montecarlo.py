@@ -25,7 +25,7 @@ from .options import (
     wind_models_from,
     within,
 )
-from .output import check_png_path, plot_montecarlo, print_json
+from .output import check_png_path, plot_montecarlo, print_json, wind_label
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -35,7 +35,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=field(Dispersion, "seed", integer=True), default=0)
     p.add_argument("--pitch", type=PITCH, default=0.785, metavar="RAD", help="nominal gamma0")
-    p.add_argument("--reference-wind", type=WIND, default=10.0, metavar="MPS")
+    p.add_argument("--reference-wind", type=WIND, default=10.0, metavar="MPS",
+                   help="the RM's wind (default 10; --reference-wind-profile flies in its "
+                   "place)")  # fmt: skip
     p.add_argument(
         "--wind-sigma", type=field(Dispersion, "wind_sigma_mps"), default=4.0, metavar="MPS"
     )
@@ -51,6 +53,12 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--pitch-sigma", type=field(Dispersion, "pitch_sigma_rad"), default=0.0, metavar="RAD"
     )
+    p.add_argument("--profile-sigma", type=field(Dispersion, "profile_sigma_mps"), default=0.0,
+                   metavar="MPS", help="the wind's part varying along height, 1σ (a "
+                   "Gauss-Markov process: README, 'Weather')")  # fmt: skip
+    p.add_argument("--profile-correlation", type=field(Dispersion, "profile_correlation_m"),
+                   default=1_000.0, metavar="M",
+                   help="its correlation height, m (default 1000)")  # fmt: skip
     p.add_argument(
         "--period",
         type=field(Dispersion, "period_s"),
@@ -64,7 +72,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="a Dask scheduler (tcp://HOST:PORT): chunks go to its workers")  # fmt: skip
     p.add_argument("--plot", metavar="FILE.png", help="histograms of the range error")
-    add_wind_model_options(p)
+    add_wind_model_options(p, actual_profile=False)  # (winds dispersed around the reference)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run)
@@ -108,6 +116,7 @@ def run(args: argparse.Namespace) -> None:
             flights=args.flights, seed=args.seed, wind_sigma_mps=args.wind_sigma,
             thrust_sigma=args.thrust_sigma, launch_speed_sigma_mps=args.launch_speed_sigma,
             pitch_sigma_rad=args.pitch_sigma, period_s=args.period,
+            profile_sigma_mps=args.profile_sigma, profile_correlation_m=args.profile_correlation,
         )  # fmt: skip
     except ValidationError as exc:
         raise InputError(describe_validation_error(exc)) from None
@@ -129,8 +138,10 @@ def run(args: argparse.Namespace) -> None:
         print_json({"dispersion": dispersion.model_dump(), **config.wind_models(),
                     **asdict(result)})  # fmt: skip
         return
+    winds = config.winds()
     print(f"{result.flights:,} flights, target (reference) {result.target_range_m:,.1f} m, "
-          f"wind {args.reference_wind:g} ± {args.wind_sigma:g} m/s (1σ); wind model "
+          f"wind {wind_label(winds['reference_wind_mps'], winds['reference_wind_profile'])} "
+          f"± {args.wind_sigma:g} m/s (1σ), ± {args.profile_sigma:g} m/s along height; wind model "
           f"{config.wind_model} (rockets), "
           f"{config.effective_reference_wind_model} (reference)")  # fmt: skip
     print(f"{'range error, m':<16} {'mean':>8} {'std':>8} {'p5':>8} {'p50':>8} {'p95':>8}")

@@ -5,14 +5,18 @@ from __future__ import annotations
 import argparse
 import math
 import os
+from pathlib import Path
+
+from pydantic import ValidationError
 
 from device.pairing import KEY_FILE_ENV, KeyFileError, read_key_file
 from device.spec import field_bounds
-from sim import WIND_MODELS, FlightConfig, Vehicle
+from sim import WIND_MODELS, FlightConfig, Site, Vehicle
 
-from ..errors import InputError
+from ..curve_files import CurveFileError, parse_wind_csv
+from ..errors import InputError, describe_validation_error
 from ..schemas import PitchRequest
-from ..vehicle_file import load_vehicle
+from ..vehicle_file import load_vehicle, read_text
 
 
 def number(text: str) -> float:
@@ -88,12 +92,18 @@ PITCH_DEG = field(FlightConfig, "pitch_rad", unit="deg", scale=180 / math.pi)
 WIND = field(FlightConfig, "wind_mps", unit="m/s")
 CHARGE_TEMPERATURE = field(FlightConfig, "charge_temperature_c", unit="°C")
 RANGE = field(PitchRequest, "range_m", unit="m")
+SITE_ALTITUDE = field(Site, "site_altitude_m", unit="m")
+GROUND_TEMPERATURE = field(Site, "ground_temperature_c", unit="°C")
+GROUND_PRESSURE = field(Site, "ground_pressure_hpa", unit="hPa")
 
 
-def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True) -> None:
+def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True,
+                           actual_profile: bool = True) -> None:  # fmt: skip
     """The flight's conditions beside its wind: --wind-model (the rocket's), with
     `reference` --reference-wind-model (the RM's, default: --wind-model), and
-    --charge-temperature-c. argparse refuses other words in one line."""
+    --charge-temperature-c; the site's air and the wind profiles (`actual_profile`
+    False: a sweep or a dispersion around the reference takes only the RM's).
+    argparse refuses other words in one line."""
     p.add_argument(
         "--charge-temperature-c",
         type=CHARGE_TEMPERATURE,
@@ -114,14 +124,55 @@ def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True) -
             choices=WIND_MODELS,
             help="the reference model's wind model (default: --wind-model)",
         )
+    # The weather (issue #15): the site's air, and the winds by height.
+    p.add_argument("--site-altitude-m", type=SITE_ALTITUDE, default=0.0, metavar="M",
+                   help="the launcher's altitude above sea level (default 0)")  # fmt: skip
+    p.add_argument("--ground-temperature-c", type=GROUND_TEMPERATURE, metavar="T",
+                   help="the air's temperature at the launcher, °C (default: the standard "
+                   "atmosphere's at the site)")  # fmt: skip
+    p.add_argument("--ground-pressure-hpa", type=GROUND_PRESSURE, metavar="P",
+                   help="the station pressure at the launcher, hPa (default: the standard "
+                   "atmosphere's at the site)")  # fmt: skip
+    if actual_profile:
+        p.add_argument("--wind-profile", metavar="FILE.csv",
+                       help="the rocket's wind by height: altitude_m,wind_mps rows above the "
+                       "launcher (> 0 headwind), in place of --wind")  # fmt: skip
+    if reference:
+        p.add_argument("--reference-wind-profile", metavar="FILE.csv",
+                       help="the reference model's (the forecast the unit is configured "
+                       "with); default: the constant reference wind, else the "
+                       "rocket's")  # fmt: skip
 
 
-def wind_models_from(args: argparse.Namespace) -> dict[str, str | float | None]:
-    """The FlightConfig fields of the wind-model options (and the charge temperature)."""
+def wind_profile_from(path: str | None, option: str):
+    """A profile file's WindProfile (None: none given); a bad file is one InputError
+    naming the option, the file and the line."""
+    if path is None:
+        return None
+    try:
+        return parse_wind_csv(read_text(Path(path), option), path)
+    except CurveFileError as exc:
+        raise InputError(f"{option}: {exc}") from None
+
+
+def wind_models_from(args: argparse.Namespace) -> dict[str, object]:
+    """The FlightConfig fields of the shared options: the wind models, the charge
+    temperature, the site's air and the wind profiles."""
+    try:
+        site = Site(site_altitude_m=args.site_altitude_m,
+                    ground_temperature_c=args.ground_temperature_c,
+                    ground_pressure_hpa=args.ground_pressure_hpa)  # fmt: skip
+    except ValidationError as exc:
+        raise InputError(describe_validation_error(exc)) from None
     return {
         "wind_model": args.wind_model,
         "reference_wind_model": getattr(args, "reference_wind_model", None),
         "charge_temperature_c": args.charge_temperature_c,
+        "site": site,
+        "wind_profile": wind_profile_from(getattr(args, "wind_profile", None), "--wind-profile"),
+        "reference_wind_profile": wind_profile_from(
+            getattr(args, "reference_wind_profile", None), "--reference-wind-profile"
+        ),
     }
 
 

@@ -127,3 +127,18 @@ def plot_montecarlo(result, path: str) -> None:
     ax.set_title(f"Monte Carlo: {result.flights:,} cases, target {result.target_range_m:,.0f} m")
     ax.legend()
     _save(fig, ax, path)
+
+
+def wind_label(constant: float | None, profile) -> str:
+    """'12 m/s' for a constant wind, 'the profile (5 rows)' for one by height."""
+    if constant is not None:
+        return f"{constant:g} m/s"
+    rows = len(profile[0]) if isinstance(profile, list) else None
+    return f"the profile ({rows} rows)" if rows else "the profile"
+
+
+def air_label(summary: dict) -> str:
+    return (
+        f"site {summary['site_altitude_m']:g} m, ground "
+        f"{summary['ground_temperature_c']:.2f} °C, {summary['ground_pressure_hpa']:.2f} hPa"
+    )

@@ -15,7 +15,7 @@ from sim import (
     solve_pitch,
     table2,
 )
-from sim.config import DEFAULT_PITCH_RAD, MAX_WIND_MPS
+from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS, MAX_WIND_MPS
 
 from ..errors import InputError
 from ..flights import pitch_document, table2_document
@@ -31,7 +31,16 @@ from .options import (
     vehicle_from,
     wind_models_from,
 )
-from .output import check_png_path, drag_label, fmt_m, plot_table2, print_json, write_series_csv
+from .output import (
+    air_label,
+    check_png_path,
+    drag_label,
+    fmt_m,
+    plot_table2,
+    print_json,
+    wind_label,
+    write_series_csv,
+)
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -44,8 +53,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     pitch = p.add_mutually_exclusive_group()
     pitch.add_argument("--pitch", type=PITCH, metavar="RAD", help="gamma0, rad (default 0.785)")
     pitch.add_argument("--pitch-deg", type=PITCH_DEG, metavar="DEG", help="gamma0, degrees")
-    p.add_argument("--wind", type=WIND, default=10.0, metavar="MPS", help="actual, >0 headwind")
-    p.add_argument("--reference-wind", type=WIND, metavar="MPS", help="RM wind (default: --wind)")
+    p.add_argument("--wind", type=WIND, metavar="MPS",
+                   help="actual, >0 headwind (default 10; not with --wind-profile)")  # fmt: skip
+    p.add_argument("--reference-wind", type=WIND, metavar="MPS",
+                   help="RM wind (default: --wind; not with --reference-wind-profile)")  # fmt: skip
     p.add_argument("--correction", action="store_true", help="engage the correction loop")
     p.add_argument("--csv", metavar="FILE", help="write the time series (every 10 ms)")
     add_wind_model_options(p)
@@ -55,15 +66,16 @@ def register(commands: argparse._SubParsersAction) -> None:
 
     p = commands.add_parser("table2", help="the study's Table 2 sweep beside this model")
     p.add_argument("--plot", metavar="FILE.png", help="range vs wind deviation, both curves")
-    add_wind_model_options(p)
+    add_wind_model_options(p, actual_profile=False)  # (the sweep is around the reference)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_table2)
 
     p = commands.add_parser("pitch", help="gamma0 (low branch) for a target range")
     p.add_argument("--range", type=RANGE, required=True, metavar="M", dest="range_m")
-    p.add_argument("--wind", type=WIND, required=True, metavar="MPS")
-    add_wind_model_options(p)
+    p.add_argument("--wind", type=WIND, metavar="MPS",
+                   help="the reference model's wind (or --reference-wind-profile)")  # fmt: skip
+    add_wind_model_options(p, actual_profile=False)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_pitch)
@@ -93,16 +105,26 @@ def _pitch_rad(args: argparse.Namespace) -> float:
     return DEFAULT_PITCH_RAD if args.pitch is None else args.pitch
 
 
+def one_of(constant, constant_option: str, profile, profile_option: str) -> None:
+    """A wind is a constant or a profile, not both."""
+    if constant is not None and profile is not None:
+        raise InputError(f"{constant_option}: give {constant_option} or {profile_option}, not both")
+
+
 def run_simulate(args: argparse.Namespace) -> None:
+    models = wind_models_from(args)
+    one_of(args.wind, "--wind", models["wind_profile"], "--wind-profile")
+    one_of(args.reference_wind, "--reference-wind", models["reference_wind_profile"],
+           "--reference-wind-profile")  # fmt: skip
     config = FlightConfig(
         vehicle=vehicle_from(args),
         pitch_rad=_pitch_rad(args),
-        wind_mps=_wind(args.wind, "--wind"),
+        wind_mps=DEFAULT_WIND_MPS if args.wind is None else _wind(args.wind, "--wind"),
         reference_wind_mps=None
         if args.reference_wind is None
         else _wind(args.reference_wind, "--reference-wind"),
         correction=args.correction,
-        **wind_models_from(args),
+        **models,
     )
     result = simulate(config, series=bool(args.csv))
     if args.csv:
@@ -113,8 +135,10 @@ def run_simulate(args: argparse.Namespace) -> None:
     s = result.summary()
     print(f"pitch            {s['pitch_rad']:.4f} rad ({s['pitch_deg']:.2f} deg)")
     print(
-        f"wind             {s['wind_mps']:g} m/s actual, {s['reference_wind_mps']:g} m/s reference"
+        f"wind             {wind_label(s['wind_mps'], s['wind_profile'])} actual, "
+        f"{wind_label(s['reference_wind_mps'], s['reference_wind_profile'])} reference"
     )
+    print(f"air              {air_label(s)}")
     print(f"wind model       {s['wind_model']} (rocket), {s['reference_wind_model']} (reference)")
     print(f"correction       {'on' if config.correction else 'off'}")
     print(f"range            {fmt_m(result.range_m)}")
@@ -173,23 +197,32 @@ def run_table2(args: argparse.Namespace) -> None:
 
 
 def run_pitch(args: argparse.Namespace) -> None:
-    # gamma0 is set from the reference model's flight: its wind model decides.
+    # gamma0 is set from the reference model's flight: its wind and wind model decide.
+    models = wind_models_from(args)
+    profile = models["reference_wind_profile"]
+    one_of(args.wind, "--wind", profile, "--reference-wind-profile")
+    if args.wind is None and profile is None:
+        raise InputError("--wind: the reference wind is needed (or --reference-wind-profile)")
     model = args.reference_wind_model or args.wind_model
     solution = solve_pitch(
         args.range_m,
-        _wind(args.wind, "--wind"),
+        None if args.wind is None else _wind(args.wind, "--wind"),
         vehicle_from(args),
         wind_model=model,
         charge_temperature_c=args.charge_temperature_c,
+        site=models["site"],
+        wind_profile=profile,
     )
     if args.json:
-        print_json(pitch_document(solution, args.wind_model, args.charge_temperature_c))
+        print_json(
+            pitch_document(solution, args.wind_model, args.charge_temperature_c, models["site"])
+        )
         return
     print(f"pitch      {solution.pitch_rad:.6f} rad ({solution.pitch_deg:.3f} deg), low branch")
     print(f"range      {fmt_m(solution.range_m)} (target {fmt_m(solution.target_range_m)})")
     print(
         f"max range  {fmt_m(solution.max_range_m)} at {solution.max_range_pitch_rad:.4f} rad "
-        f"in a {solution.wind_mps:g} m/s wind ({solution.wind_model} wind model)"
+        f"in {wind_label(solution.wind_mps, profile and 1)} ({solution.wind_model} wind model)"
     )
 
 

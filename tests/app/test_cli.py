@@ -182,7 +182,7 @@ BAD_INPUT = [
     (("simulate", "--wind", "45"), "--wind: must be in [-30, 30] m/s, got 45"),
     (("simulate", "--pitch", "0.7", "--pitch-deg", "40"), "not allowed with argument"),
     (("simulate", "--vehicle", "/no/such.toml"), "--vehicle: no such file"),
-    (("pitch", "--range", "1000"), "the following arguments are required: --wind"),
+    (("pitch", "--range", "1000"), "--wind: the reference wind is needed"),
     (("bench", "--repeat", "0"), "argument --repeat: must be in [1, 10000], got 0"),
     (("calibrate", "--target-range", "-5"), "--target-range: must be in [100, 100000] m, got -5"),
     (("table2", "--plot", "out.jpg"), "--plot: the file must end in .png"),

@@ -24,9 +24,10 @@ def make(*targets: str) -> str:
 def test_size_report_and_no_heap():
     out = make("size")
     text, _data, bss = (int(v) for v in re.search(r"\n\s*(\d+)\s+(\d+)\s+(\d+)", out).groups())
-    # The budget: 64 KB of code, 16 KB of RAM (the Due has 96 KB, an ESP32 320 KB); the
-    # curve tables take ~13 KB of it (two sets, the stored record, the RM's pieces).
-    assert 0 < text < 64 * 1024 and bss < 16 * 1024
+    # The budget: 64 KB of code, 24 KB of RAM (the Due has 96 KB, an ESP32 320 KB); the
+    # three tables take ~18 KB of it (two sets, the stored record, a block's bytes, the
+    # RM's pieces and wind), and the table's 377 definitions ~15 KB of the code.
+    assert 0 < text < 64 * 1024 and bss < 24 * 1024
     linked = (FIRMWARE / "build" / "qemu" / "ocs-device.map").read_text()
     assert not re.search(r"\b_?malloc(_r)?\b|\b_sbrk\b", linked), "the firmware must not allocate"
 

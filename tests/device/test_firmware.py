@@ -29,7 +29,16 @@ from device.spec import (
     ParamStatus,
     StartMode,
 )
-from sim import DragCurve, FlightConfig, ThrustCurve, Vehicle, bounds, fly_reference
+from sim import (
+    DragCurve,
+    FlightConfig,
+    Site,
+    ThrustCurve,
+    Vehicle,
+    WindProfile,
+    bounds,
+    fly_reference,
+)
 
 AWKWARD = bytes([0x00, 0x0A, 0x0D, 0x03, 0x11, 0x13])  # NUL, LF, CR, ^C, XON, XOFF
 
@@ -117,17 +126,29 @@ IMPOSSIBLE_VEHICLES = {
     "a thrust point past the count": {"thrust_time_s[5]": 3.0},
     "drag Mach not increasing": {"drag_points": 2.0, "drag_mach[1]": 0.0, "drag_cd[1]": 0.5},
     "a drag row past the count": {"drag_cd[1]": 0.4},
+    # the wind profile's and the site's (issue #15)
+    "wind heights not increasing": {"wind_points": 2.0, "wind_altitude_m[1]": 0.0,
+                                    "wind_mps[1]": 5.0},
+    "a wind row past the count": {"wind_mps[3]": 3.0},
+    "sea-level pressure at 3 km": {"site_altitude_m": 3_000.0, "ground_pressure_hpa": 1013.25},
+    "a high site's pressure at sea level": {"ground_pressure_hpa": 600.0},
 }  # fmt: skip
 
 
 def _curve_problem(values) -> str | None:
-    """What sim says of a block's curves (rows past the count must be 0)."""
+    """What sim says of a block's curves (rows past the count must be 0) and site."""
+    try:
+        Site(**{k: values[k] for k in Site.model_fields})
+    except ValueError as exc:
+        return str(exc)
+    models = {"thrust_curve": ThrustCurve, "drag_curve": DragCurve,
+              "reference_wind_profile": WindProfile}  # fmt: skip
     for table in TABLES:
         n = int(values[table.count])
         columns = [[values[name] for name in table.names(c)] for c, *_ in table.columns]
         if any(v != 0.0 for column in columns for v in column[n:]):
             return f"{table.name}: a row past its count"
-        model = ThrustCurve if table.name == "thrust_curve" else DragCurve
+        model = models[table.name]
         try:
             model(**dict(zip(model.model_fields, (tuple(c[:n]) for c in columns))))
         except ValueError as exc:
@@ -241,6 +262,37 @@ def test_a_stream_of_a_rocket_with_curves_agrees_with_the_python_model(client, w
     assert stream.end.landing_range_m == pytest.approx(reference.range_m, abs=0.1)
 
 
+# A hot high site and a forecast profile (issue #15): the unit computes the site's air
+# on board from the three values pushed, and flies the profile as a table.
+HOT_HIGH = Site(site_altitude_m=2_500.0, ground_temperature_c=35.0, ground_pressure_hpa=765.0)
+FORECAST = WindProfile(altitudes_m=(0.0, 400.0, 1_500.0, 3_000.0, 5_000.0),
+                       winds_mps=(3.0, 9.0, 15.0, 12.0, 22.0))  # fmt: skip
+
+
+@pytest.mark.parametrize("model", ["study", "relative"])
+@pytest.mark.parametrize("vehicle", ["study", "curves"])
+def test_a_stream_at_a_hot_high_site_with_a_wind_profile_agrees_with_the_python_model(
+    client, model, vehicle
+):
+    config = FlightConfig(vehicle=CURVES if vehicle == "curves" else Vehicle(), site=HOT_HIGH,
+                          wind_profile=FORECAST, wind_model=model)  # fmt: skip
+    result = client.push(parameters_for(config))
+    tables = result.tables()
+    assert tables["reference_wind_profile"]["points"] == 5
+    assert tables["reference_wind_profile"]["wind_mps"] == list(FORECAST.winds_mps)
+    assert client.get("ground_pressure_hpa") == 765.0
+    stream = client.stream_reference()
+    samples = list(stream)
+    t = np.array([s.t_s for s in samples])
+    reference = fly_reference(config)
+    x_m, y_m = reference.positions(t)
+    assert np.max(np.abs([s.x_m for s in samples] - x_m)) <= 0.1
+    assert np.max(np.abs([s.y_m for s in samples] - y_m)) <= 0.1
+    assert stream.end.landing_range_m == pytest.approx(reference.range_m, abs=0.1)
+    # The air and the wind matter: the standard site's stream lands elsewhere.
+    assert abs(reference.range_m - fly_reference(FlightConfig(wind_model=model)).range_m) > 300
+
+
 def test_parameters_are_busy_while_streaming_and_stop_ends_the_stream(client):
     client.push(parameters_for(FlightConfig()))
     stream = iter(client.stream_reference())
@@ -286,12 +338,15 @@ def test_paced_stream_follows_the_device_clock(client):
 
 
 @pytest.mark.parametrize(
-    ("model", "vehicle"),
-    [("study", None), ("relative", None), ("study", CURVES), ("relative", CURVES)],
-)
-def test_host_and_cortex_m3_builds_produce_bit_identical_samples(model, vehicle):
+    ("model", "vehicle", "weather"),
+    [("study", None, False), ("relative", None, False), ("study", CURVES, False),
+     ("relative", CURVES, False), ("study", None, True), ("relative", CURVES, True)],
+)  # fmt: skip
+def test_host_and_cortex_m3_builds_produce_bit_identical_samples(model, vehicle, weather):
     config = FlightConfig(wind_mps=16.0, pitch_rad=0.9, wind_model=model,
                           vehicle=vehicle or Vehicle())  # fmt: skip
+    if weather:  # a hot high site and a forecast profile: the air computed on board
+        config = config.model_copy(update={"site": HOT_HIGH, "wind_profile": FORECAST})
     streams = []
     for target in ("host", "qemu"):
         with start_emulator(target, "tcp") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:

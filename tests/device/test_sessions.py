@@ -10,6 +10,7 @@ import hashlib
 import hmac
 import itertools
 import json
+import re
 import socket
 import subprocess
 import sys
@@ -277,8 +278,10 @@ def test_an_idle_tcp_connection_is_closed_and_frees_the_unit():
 @pytest.mark.parametrize("target,transport", [("host", "pty"), ("qemu", "tcp")])
 def test_subnormal_values_are_refused_by_name(target, transport):
     with start_emulator(target, transport) as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
-        for name, value in (("reference_wind_mps", 5e-324), ("launch_speed_mps", 5e-324)):
-            with pytest.raises(RefusedValue, match=f"{name}: the unit refused 5e-324: not a "):
+        for name, value in (("wind_mps[0]", 5e-324), ("launch_speed_mps", 5e-324)):
+            with pytest.raises(
+                RefusedValue, match=re.escape(name) + ": the unit refused 5e-324: not a"
+            ):
                 dev.set(name, value)
         with pytest.raises(RefusedValue) as refused:
             dev.set("thrust_n[3]", float("nan"))

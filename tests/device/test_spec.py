@@ -1,6 +1,7 @@
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from device import codegen, spec
@@ -31,7 +32,9 @@ def test_check_mode_reports_a_stale_header(tmp_path, monkeypatch):
 
 # The study's Table 1 and calibration flight (model.md), as published.
 STUDY = {"mass_kg": 66.0, "fuel_mass_kg": 20.5, "caliber_m": 0.122, "launch_speed_mps": 26.7,
-         "pitch_rad": 0.785, "reference_wind_mps": 10.0,
+         "pitch_rad": 0.785, "wind_points": 1, "wind_altitude_m[0]": 0.0, "wind_mps[0]": 10.0,
+         # the standard atmosphere at sea level
+         "site_altitude_m": 0.0, "ground_temperature_c": 15.0, "ground_pressure_hpa": 1013.25,
          # T0 = 23,600 N for 1.67 s: the motor's two points
          "thrust_points": 2, "thrust_time_s[0]": 0.0, "thrust_time_s[1]": 1.67,
          "thrust_n[0]": 23_600.0, "thrust_n[1]": 23_600.0}  # fmt: skip
@@ -48,15 +51,15 @@ def test_parameter_defaults_are_the_studys_vehicle_and_bounds_come_from_sim():
     assert table["drag_form_factor"].default == 1.0
     used = {*STUDY, "drag_mach[0]", "drag_cd[0]"}
     unused = [p for p in spec.PARAMETERS if p.table and p.name not in used]
-    assert len(unused) == 4 * spec.CURVE_POINTS - 6 and all(p.default == 0.0 for p in unused)
+    assert len(unused) == 6 * spec.CURVE_POINTS - 8 and all(p.default == 0.0 for p in unused)
     # The bounds are sim.bounds', the one definition the API and the CLI read too.
-    same_as = {"reference_wind_mps": "wind_mps", "target_range_m": "range_m"}
+    same_as = {"target_range_m": "range_m"}
     columns = {name: bound for t in spec.TABLES for name, _, bound, _ in t.columns}
     for p in spec.PARAMETERS:
         if p.name == "reference_wind_model":  # a code: one per wind model
             assert p.integer and (p.minimum, p.maximum) == (0, len(WIND_MODELS) - 1)
             continue
-        if p.name in ("thrust_points", "drag_points"):  # a count of a curve's points
+        if p.name in ("thrust_points", "drag_points", "wind_points"):  # a table's count
             assert p.integer and p.maximum == bounds.MAX_CURVE_POINTS
             continue
         column = p.name.partition("[")[0]
@@ -113,11 +116,27 @@ def test_every_body_fits_the_declared_maximum():
 
 
 def test_firmware_density_polynomial_matches_the_atmosphere():
-    from sim.atmosphere import density
-
-    lo, hi = spec.DENSITY_FIT_LOW_M, spec.DENSITY_FIT_HIGH_M
+    lo, hi = spec.DENSITY_FIT_LOW, spec.DENSITY_FIT_HIGH
     worst = max(
-        abs(spec.density_fit(y) / density(y) - 1.0)
-        for y in (lo + (hi - lo) * i / 20_000 for i in range(20_000))
+        abs(spec.density_fit(theta) / theta**spec.DENSITY_EXPONENT - 1.0)
+        for theta in (lo + (hi - lo) * i / 20_000 for i in range(20_000))
     )
-    assert worst < 1e-10
+    assert worst < 2e-11
+
+
+@pytest.mark.parametrize("altitude", [bounds.SITE_ALTITUDE_M.low, 0.0, bounds.SITE_ALTITUDE_M.high])
+@pytest.mark.parametrize(
+    "temperature", [bounds.GROUND_TEMPERATURE_C.low, 15.0, bounds.GROUND_TEMPERATURE_C.high]
+)
+def test_the_density_fit_holds_every_allowed_sites_troposphere(altitude, temperature):
+    """From 500 m below the launcher to the tropopause, theta stays inside the fit, and
+    the firmware's form (ground density x the polynomial of theta) is the site's air."""
+    from sim.weather import Site
+
+    air = Site(site_altitude_m=altitude, ground_temperature_c=temperature).air()
+    top = 11_000.0 - altitude
+    for y in np.linspace(-500.0, top - 1e-6, 2_001):
+        theta = 1.0 + (-0.0065 / air.ground_temperature_k) * y
+        assert spec.DENSITY_FIT_LOW <= theta < spec.DENSITY_FIT_HIGH
+        firmware = air.ground_density * spec.density_fit(theta)
+        assert firmware == pytest.approx(air.density(y), rel=2e-11)

@@ -62,7 +62,8 @@ def test_a_committed_set_survives_a_restart(tmp_path, target, transport):
     "damage",
     ["a flipped bit", "cut short", "another table", "a set the rules refuse",
      "a wrong block CRC32", "a value out of bounds", "a subnormal value",
-     "a curve's count beyond its table", "a curve the rules refuse"],
+     "a curve's count beyond its table", "a curve the rules refuse",
+     "a site the rules refuse", "a wind profile the rules refuse"],
 )  # fmt: skip
 def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transport, damage):
     flash = tmp_path / "flash.bin"
@@ -85,8 +86,12 @@ def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transp
         flash.write_bytes(record({**VALUES, "thrust_points": 1e9}, boots=5))
     elif damage == "a curve the rules refuse":  # a thrust point past the count
         flash.write_bytes(record({**VALUES, "thrust_time_s[7]": 3.0}, boots=5))
+    elif damage == "a site the rules refuse":  # sea-level pressure at 3 km
+        flash.write_bytes(record({**VALUES, "site_altitude_m": 3_000.0}, boots=5))
+    elif damage == "a wind profile the rules refuse":  # heights not increasing
+        flash.write_bytes(record({**VALUES, "wind_points": 2.0, "wind_mps[1]": 4.0}, boots=5))
     else:
-        flash.write_bytes(record({**VALUES, "reference_wind_mps": 5e-324}, boots=5))
+        flash.write_bytes(record({**VALUES, "wind_mps[0]": 5e-324}, boots=5))
     status, info = status_after_boot(target, transport, flash)
     assert status.storage == StorageState.DISCARDED and not status.configured
     assert not info.configured and info.active_crc32 == 0

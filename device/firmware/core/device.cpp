@@ -47,15 +47,21 @@ static double impulse_of(const double* p) {  // (after curve_valid: the count is
   return impulse;
 }
 
-// The vehicle's cross-field rules, as sim.bounds.vehicle_problem and sim.motor state
-// them: the curves well formed, propellant lighter than the rocket and at most a
-// fraction of it, a motor with an impulse, and an ideal speed gain (the rocket
-// equation) an unguided rocket can have, so every committed set's reference flight
-// comes back down.
-static bool vehicle_can_fly(const double* p) {
+// The set's cross-field rules, as sim.bounds.vehicle_problem, sim.motor and
+// sim.weather state them: the curves well formed (the wind profile's too), the
+// ground pressure one the site's altitude can have, propellant lighter than the
+// rocket and at most a fraction of it, a motor with an impulse, and an ideal speed
+// gain (the rocket equation) an unguided rocket can have, so every committed set's
+// reference flight comes back down.
+static bool set_can_fly(const double* p) {
   using namespace proto;
   if (!curve_valid(p, kThrustPoints, kThrustTimeS, kThrustN, 0.0)) return false;
   if (!curve_valid(p, kDragPoints, kDragMach, kDragCd, -1.0)) return false;
+  if (!curve_valid(p, kWindPoints, kWindAltitudeM, kWindMps, -1.0)) return false;
+  const double ratio = p[kGroundPressureHpa] / isa_pressure_hpa(p[kSiteAltitudeM]);
+  if (!(ratio >= model::kGroundPressureRatioLow && ratio <= model::kGroundPressureRatioHigh)) {
+    return false;
+  }
   const double m0 = p[kMassKg], mp = p[kFuelMassKg];
   if (!(mp < m0) || mp > model::kMaxPropellantFraction * m0) return false;
   const double impulse = impulse_of(p);
@@ -120,7 +126,7 @@ void Device::boot_from(Storage& storage) {
     // (Its flight was checked when it was committed.)
     bool ok = block_crc32(record.values) == record.active_crc32 && all_normal(record.values);
     for (int i = 0; ok && i < proto::kParamCount; ++i) ok = accepts(proto::kParams[i], record.values[i]);
-    ok = ok && vehicle_can_fly(record.values);
+    ok = ok && set_can_fly(record.values);
     if (ok) {
       memcpy(active_, record.values, sizeof active_);
       memcpy(staged_, record.values, sizeof staged_);
@@ -498,7 +504,7 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
     r.status = refused_status_;  // flown and refused already: a retry gets the same answer
   } else if (!all_normal(staged_)) {
     r.status = static_cast<uint8_t>(CommitStatus::kNotFinite);
-  } else if (!vehicle_can_fly(staged_)) {
+  } else if (!set_can_fly(staged_)) {
     r.status = static_cast<uint8_t>(CommitStatus::kInvalidSet);
   } else {
     // Fly the set before it becomes active: a set whose reference flight does not
@@ -587,7 +593,7 @@ void Device::answer_hello(Sink& out, uint16_t req) {
   using namespace proto;
   HelloReplyMsg r;
   r.protocol_version = kProtocolVersion;
-  r.param_count = kParamCount;
+  r.param_count = kParamCount < 255 ? kParamCount : 255;  // (saturates: a u8 of every version)
   r.max_body = kMaxBody;
   r.table_crc32 = kTableCrc32;
   r.active_crc32 = active_crc32_;

@@ -81,14 +81,15 @@ class PortChannel : public ocs::Channel {
 // The committed set in the SAM3X's own flash: core/page_ring.h's ring over the top
 // kRingPages pages of bank 1 (EFC1), far from the sketch in bank 0, so the CPU goes
 // on running from bank 0 while bank 1 programs (no RAM function needed). A record
-// (the committed set with its curve tables, 2,069 bytes) takes 9 pages; flash
-// endures 10,000 erase/write cycles a page: 90 pages, 10 records, 100,000 writes (a
-// COMMIT, or a boot). Uploading a sketch erases it.
+// (the committed set with its curve and wind tables, 3,037 bytes) takes 12 pages;
+// flash endures 10,000 erase/write cycles a page: 120 pages (30 KB of bank 1's
+// 256 KB), 10 records, 100,000 writes (a COMMIT, or a boot). Uploading a sketch
+// erases it.
 extern "C" uint32_t _etext, _srelocate, _erelocate;  // the SAM core's flash.ld
 
 class Bank1Flash : public ocs::PageFlash {
  public:
-  static constexpr uint32_t kRingPages = 90;
+  static constexpr uint32_t kRingPages = 120;
 
   const uint8_t* page(uint32_t index) const override {
     // (Where the sketch reaches the ring its pages are code, never a record: they are

@@ -484,7 +484,7 @@ int main() {
   {  // a subnormal staged value (PARAM_SET refuses one; COMMIT checks again)
     RecordingSink sink;
     Device dev("test", "guards", sink);
-    DeviceTest::stage(dev, proto::kReferenceWindMps, DBL_MIN / 4);
+    DeviceTest::stage(dev, proto::kWindMps, DBL_MIN / 4);
     commit(dev, DeviceTest::staged_crc(dev), 0);
     check(sink.last_body[0] == static_cast<uint8_t>(proto::CommitStatus::kNotFinite),
           "a subnormal staged value: not_finite");

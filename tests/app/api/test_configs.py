@@ -63,7 +63,7 @@ def test_launch_inputs_are_required_and_named(client):
     r = client.post("/api/v1/configs", json={"name": "x", "wind_mps": 5.0})
     assert r.status_code == 422 and r.json()["detail"].startswith("pitch_rad or range_m:")
     r = client.post("/api/v1/configs", json={"name": "x", "range_m": 9_000.0})
-    assert r.status_code == 422 and r.json()["detail"].startswith("wind_mps: field required")
+    assert r.status_code == 422 and r.json()["detail"].startswith("wind_mps: required")
     r = client.post("/api/v1/configs", json={"name": "x", "range_m": 40_000.0, "wind_mps": 5.0})
     assert r.status_code == 422 and "beyond reach" in r.json()["detail"]
     assert client.get("/api/v1/configs").json() == []

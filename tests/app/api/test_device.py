@@ -437,9 +437,9 @@ def _as_an_earlier_table(derived):
     derived = {k: v for k, v in derived.items() if k not in ("wind_model", "reference_wind_model")}
     now = {r["name"]: r for r in derived["parameters"]}
     renamed = {"thrust_n": "thrust_n[0]", "burn_time_s": "thrust_time_s[1]",
-               "drag_coefficient": "drag_cd[0]"}  # fmt: skip
+               "drag_coefficient": "drag_cd[0]", "reference_wind_mps": "wind_mps[0]"}  # fmt: skip
     derived["parameters"] = [{**now[renamed.get(name, name)], "name": name, "table": None}
-                             for name in EARLIER_TABLES[0]]  # fmt: skip
+                             for name in EARLIER_TABLES[1]]  # fmt: skip
     return derived
 
 

@@ -67,7 +67,7 @@ def test_pitch_is_the_cli_answer(client):
             {"range_m": -5, "wind_mps": 0},
             "range_m: input should be greater than or equal to 100",
         ),
-        ("/api/v1/pitch", {"range_m": 9000}, "wind_mps: field required"),
+        ("/api/v1/pitch", {"range_m": 9000}, "wind_mps: required"),
     ],
 )
 def test_bad_bodies_are_422_naming_the_field(client, path, body, message):

@@ -10,10 +10,10 @@
 namespace ocs {
 namespace proto {
 
-constexpr uint8_t kProtocolVersion = 3;
+constexpr uint8_t kProtocolVersion = 4;
 constexpr size_t kMaxBody = 96;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x210D2B00u;
+constexpr uint32_t kTableCrc32 = 0x2FB85369u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -155,51 +155,51 @@ struct HelloReplyMsg {
 
 struct ParamGetMsg {
   static constexpr MsgType kType = MsgType::kParamGet;
-  static constexpr size_t kSize = 1;
-  uint8_t index;
+  static constexpr size_t kSize = 2;
+  uint16_t index;
   void encode(uint8_t* out) const {
-    wire::put_u8(out + 0, index);
+    wire::put_u16(out + 0, index);
   }
   static bool decode(const uint8_t* in, size_t n, ParamGetMsg& m) {
     if (n != kSize) return false;
-    wire::get_u8(in + 0, m.index);
+    wire::get_u16(in + 0, m.index);
     return true;
   }
 };
 
 struct ParamSetMsg {
   static constexpr MsgType kType = MsgType::kParamSet;
-  static constexpr size_t kSize = 9;
-  uint8_t index;
+  static constexpr size_t kSize = 10;
+  uint16_t index;
   double value;
   void encode(uint8_t* out) const {
-    wire::put_u8(out + 0, index);
-    wire::put_f64(out + 1, value);
+    wire::put_u16(out + 0, index);
+    wire::put_f64(out + 2, value);
   }
   static bool decode(const uint8_t* in, size_t n, ParamSetMsg& m) {
     if (n != kSize) return false;
-    wire::get_u8(in + 0, m.index);
-    wire::get_f64(in + 1, m.value);
+    wire::get_u16(in + 0, m.index);
+    wire::get_f64(in + 2, m.value);
     return true;
   }
 };
 
 struct ParamValueMsg {
   static constexpr MsgType kType = MsgType::kParamValue;
-  static constexpr size_t kSize = 10;
-  uint8_t index;
+  static constexpr size_t kSize = 11;
+  uint16_t index;
   uint8_t status;
   double value;
   void encode(uint8_t* out) const {
-    wire::put_u8(out + 0, index);
-    wire::put_u8(out + 1, status);
-    wire::put_f64(out + 2, value);
+    wire::put_u16(out + 0, index);
+    wire::put_u8(out + 2, status);
+    wire::put_f64(out + 3, value);
   }
   static bool decode(const uint8_t* in, size_t n, ParamValueMsg& m) {
     if (n != kSize) return false;
-    wire::get_u8(in + 0, m.index);
-    wire::get_u8(in + 1, m.status);
-    wire::get_f64(in + 2, m.value);
+    wire::get_u16(in + 0, m.index);
+    wire::get_u8(in + 2, m.status);
+    wire::get_f64(in + 3, m.value);
     return true;
   }
 };
@@ -568,33 +568,37 @@ struct ParamDef {
 };
 
 // A curve's column is kCurvePoints parameters from its first index (k<Column>).
-enum ParamIndex : uint8_t {
+enum ParamIndex : uint16_t {
   kPitchRad = 0,
-  kReferenceWindMps = 1,
-  kTargetRangeM = 2,
-  kSamplePeriodS = 3,
-  kAnalogOffsetM = 4,
-  kAnalogSpanM = 5,
-  kMassKg = 6,
-  kFuelMassKg = 7,
-  kCaliberM = 8,
-  kLaunchSpeedMps = 9,
-  kDragFormFactor = 10,
-  kReferenceWindModel = 11,
-  kThrustPoints = 12,
-  kThrustTimeS = 13,
-  kThrustN = 73,
-  kDragPoints = 133,
-  kDragMach = 134,
-  kDragCd = 194,
-  kParamCount = 254,
+  kTargetRangeM = 1,
+  kSamplePeriodS = 2,
+  kAnalogOffsetM = 3,
+  kAnalogSpanM = 4,
+  kMassKg = 5,
+  kFuelMassKg = 6,
+  kCaliberM = 7,
+  kLaunchSpeedMps = 8,
+  kDragFormFactor = 9,
+  kReferenceWindModel = 10,
+  kSiteAltitudeM = 11,
+  kGroundTemperatureC = 12,
+  kGroundPressureHpa = 13,
+  kThrustPoints = 14,
+  kThrustTimeS = 15,
+  kThrustN = 75,
+  kDragPoints = 135,
+  kDragMach = 136,
+  kDragCd = 196,
+  kWindPoints = 256,
+  kWindAltitudeM = 257,
+  kWindMps = 317,
+  kParamCount = 377,
 };
 
 constexpr int kCurvePoints = 60;
 
 constexpr ParamDef kParams[kParamCount] = {
     {"pitch_rad", "rad", 0.017453292519943295, 1.4835298641951802, true, true, 0.785, false},
-    {"reference_wind_mps", "m/s", -30.0, 30.0, true, true, 10.0, false},
     {"target_range_m", "m", 0.0, 100000.0, true, true, 0.0, false},
     {"sample_period_s", "s", 0.001, 0.1, true, true, 0.01, false},
     {"analog_offset_m", "m", -100000.0, 100000.0, true, true, 0.0, false},
@@ -605,6 +609,9 @@ constexpr ParamDef kParams[kParamCount] = {
     {"launch_speed_mps", "m/s", 1.0, 300.0, true, true, 26.7, false},
     {"drag_form_factor", "", 0.1, 10.0, true, true, 1.0, false},
     {"reference_wind_model", "", 0.0, 1.0, true, true, 0.0, true},
+    {"site_altitude_m", "m", -500.0, 5000.0, true, true, 0.0, false},
+    {"ground_temperature_c", "°C", -60.0, 60.0, true, true, 15.0, false},
+    {"ground_pressure_hpa", "hPa", 459.2, 1160.7, true, true, 1013.25, false},
     {"thrust_points", "", 2.0, 60.0, true, true, 2.0, true},
     {"thrust_time_s[0]", "s", 0.0, 120.0, true, true, 0.0, false},
     {"thrust_time_s[1]", "s", 0.0, 120.0, true, true, 1.67, false},
@@ -847,6 +854,127 @@ constexpr ParamDef kParams[kParamCount] = {
     {"drag_cd[57]", "", 0.0, 3.0, true, true, 0.0, false},
     {"drag_cd[58]", "", 0.0, 3.0, true, true, 0.0, false},
     {"drag_cd[59]", "", 0.0, 3.0, true, true, 0.0, false},
+    {"wind_points", "", 1.0, 60.0, true, true, 1.0, true},
+    {"wind_altitude_m[0]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[1]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[2]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[3]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[4]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[5]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[6]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[7]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[8]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[9]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[10]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[11]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[12]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[13]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[14]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[15]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[16]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[17]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[18]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[19]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[20]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[21]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[22]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[23]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[24]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[25]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[26]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[27]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[28]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[29]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[30]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[31]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[32]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[33]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[34]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[35]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[36]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[37]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[38]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[39]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[40]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[41]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[42]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[43]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[44]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[45]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[46]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[47]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[48]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[49]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[50]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[51]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[52]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[53]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[54]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[55]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[56]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[57]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[58]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_altitude_m[59]", "m", 0.0, 30000.0, true, true, 0.0, false},
+    {"wind_mps[0]", "m/s", -30.0, 30.0, true, true, 10.0, false},
+    {"wind_mps[1]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[2]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[3]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[4]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[5]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[6]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[7]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[8]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[9]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[10]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[11]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[12]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[13]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[14]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[15]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[16]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[17]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[18]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[19]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[20]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[21]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[22]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[23]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[24]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[25]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[26]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[27]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[28]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[29]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[30]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[31]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[32]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[33]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[34]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[35]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[36]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[37]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[38]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[39]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[40]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[41]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[42]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[43]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[44]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[45]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[46]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[47]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[48]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[49]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[50]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[51]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[52]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[53]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[54]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[55]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[56]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[57]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[58]", "m/s", -30.0, 30.0, true, true, 0.0, false},
+    {"wind_mps[59]", "m/s", -30.0, 30.0, true, true, 0.0, false},
 };
 
 namespace model {
@@ -867,6 +995,9 @@ constexpr double kIsaHStratosphere = 20000.0;
 constexpr double kIsaLapseStratosphere = 0.001;
 constexpr double kIsaPStratosphere = 5474.877424281043;
 constexpr double kIsaExpStratosphere = -34.1632187826584;
+constexpr double kKelvin = 273.15;
+constexpr double kGroundPressureRatioLow = 0.85;
+constexpr double kGroundPressureRatioHigh = 1.08;
 constexpr double kMaxPropellantFraction = 0.9;
 constexpr double kMaxIdealDeltaVMps = 2000.0;
 constexpr double kMaxFlightTimeS = 1000.0;
@@ -884,12 +1015,12 @@ constexpr size_t kPasswordMax = 63;
 constexpr uint8_t kMacDomain[16] = {0x6F, 0x63, 0x73, 0x2D, 0x62, 0x65, 0x6E, 0x63, 0x68, 0x20, 0x6D, 0x61, 0x63, 0x20, 0x31, 0x00};
 constexpr uint8_t kKeyIdDomain[19] = {0x6F, 0x63, 0x73, 0x2D, 0x62, 0x65, 0x6E, 0x63, 0x68, 0x20, 0x6B, 0x65, 0x79, 0x20, 0x69, 0x64, 0x20, 0x31, 0x00};
 constexpr uint8_t kReplyDomain[18] = {0x6F, 0x63, 0x73, 0x2D, 0x62, 0x65, 0x6E, 0x63, 0x68, 0x20, 0x72, 0x65, 0x70, 0x6C, 0x79, 0x20, 0x31, 0x00};
-// Troposphere density / rho0 as a polynomial in u = y * scale + offset on [low, high).
-constexpr double kDensityFitLowM = -500.0;
-constexpr double kDensityFitHighM = 11000.0;
-constexpr double kDensityFitScale = 0.00017391304347826088;
-constexpr double kDensityFitOffset = -0.9130434782608695;
-constexpr double kDensityPoly[8] = {0.5848223072472185, -0.3661997352520656, 0.08771242869467963, -0.009704218826558753, 0.0004482843212376686, -3.3753828271310127e-06, -6.182075429350675e-08, -2.2719572889684514e-09};
+// theta^(EXP - 1) in the troposphere (theta = T / T_ground) as a polynomial in u = theta * scale + offset on [low, high).
+constexpr double kDensityFitLow = 0.645;
+constexpr double kDensityFitHigh = 1.016;
+constexpr double kDensityFitScale = 5.390835579514825;
+constexpr double kDensityFitOffset = -4.477088948787062;
+constexpr double kDensityPoly[9] = {0.45364819635252185, 0.4312338269306829, 0.15680339700195095, 0.02633628111223543, 0.0018469145809105253, 2.1111002885080648e-05, -5.847652584378693e-07, 3.307707845894785e-08, -2.5499934016200614e-09};
 }  // namespace model
 
 }  // namespace proto

@@ -10,39 +10,55 @@ namespace ocs {
 
 namespace m = proto::model;
 
-double isa_density(double h) {
-  if (h >= m::kDensityFitLowM && h < m::kDensityFitHighM) {  // the troposphere: polynomial
-    const double u = h * m::kDensityFitScale + m::kDensityFitOffset;
-    double p = m::kDensityPoly[7];
-    for (int i = 6; i >= 0; --i) p = p * u + m::kDensityPoly[i];
-    return m::kIsaRho0 * p;
-  }
-  if (h < m::kIsaHTropopause) {
-    const double theta = 1.0 + (m::kIsaLapseTroposphere / m::kIsaT0) * h;
-    return m::kIsaRho0 * detmath::pow(theta, m::kIsaExpTroposphere - 1.0);
-  }
-  if (h < m::kIsaHStratosphere) {
-    const double p = m::kIsaPTropopause * detmath::exp(-m::kIsaScaleIsothermal * (h - m::kIsaHTropopause));
-    return p / (m::kRAir * m::kIsaTTropopause);
-  }
-  const double t = m::kIsaTTropopause + m::kIsaLapseStratosphere * (h - m::kIsaHStratosphere);
-  const double p = m::kIsaPStratosphere * detmath::pow(t / m::kIsaTTropopause, m::kIsaExpStratosphere);
-  return p / (m::kRAir * t);
+void SiteAir::set(double site, double ground_temperature_c, double ground_pressure_hpa) {
+  t_ground_ = ground_temperature_c + m::kKelvin;
+  const double p_ground = 100.0 * ground_pressure_hpa;
+  const double shift = t_ground_ - (m::kIsaT0 + m::kIsaLapseTroposphere * site);
+  y_trop_ = m::kIsaHTropopause - site;  // the layers' tops above the launcher
+  y_strat_ = m::kIsaHStratosphere - site;
+  t_trop_ = m::kIsaTTropopause + shift;
+  p_trop_ = p_ground * detmath::pow(t_trop_ / t_ground_, m::kIsaExpTroposphere);
+  scale_iso_ = m::kG0 / (m::kRAir * t_trop_);
+  p_strat_ = p_trop_ * detmath::exp(-scale_iso_ * (y_strat_ - y_trop_));
+  rho_ground_ = p_ground / (m::kRAir * t_ground_);
+  k_ = m::kIsaLapseTroposphere / t_ground_;
 }
 
-double isa_sound_speed(double h) {
-  double t;
-  if (h < m::kIsaHTropopause) t = m::kIsaT0 + m::kIsaLapseTroposphere * h;
-  else if (h < m::kIsaHStratosphere) t = m::kIsaTTropopause;
-  else t = m::kIsaTTropopause + m::kIsaLapseStratosphere * (h - m::kIsaHStratosphere);
-  return sqrt(m::kGammaAir * m::kRAir * t);
+double SiteAir::temperature(double y) const {
+  if (y < y_trop_) return t_ground_ + m::kIsaLapseTroposphere * y;
+  if (y < y_strat_) return t_trop_;
+  return t_trop_ + m::kIsaLapseStratosphere * (y - y_strat_);
+}
+
+double SiteAir::density(double y) const {
+  if (y < y_trop_) {
+    const double theta = 1.0 + k_ * y;
+    if (theta >= m::kDensityFitLow && theta < m::kDensityFitHigh) {  // the polynomial
+      const double u = theta * m::kDensityFitScale + m::kDensityFitOffset;
+      double p = m::kDensityPoly[8];
+      for (int i = 7; i >= 0; --i) p = p * u + m::kDensityPoly[i];
+      return rho_ground_ * p;
+    }
+    return rho_ground_ * detmath::pow(theta, m::kIsaExpTroposphere - 1.0);
+  }
+  if (y < y_strat_) {
+    return p_trop_ * detmath::exp(-scale_iso_ * (y - y_trop_)) / (m::kRAir * t_trop_);
+  }
+  const double t = temperature(y);
+  return p_strat_ * detmath::pow(t / t_trop_, m::kIsaExpStratosphere) / (m::kRAir * t);
+}
+
+double SiteAir::sound_speed(double y) const { return sqrt(m::kGammaAir * m::kRAir * temperature(y)); }
+
+double isa_pressure_hpa(double site) {
+  const double t = m::kIsaT0 + m::kIsaLapseTroposphere * site;  // (a site is in the troposphere)
+  return m::kIsaP0 * detmath::pow(t / m::kIsaT0, m::kIsaExpTroposphere) / 100.0;
 }
 
 RmParams RmParams::from_block(const double* v) {
   using namespace proto;
   RmParams p;
   p.pitch_rad = v[kPitchRad];
-  p.wind_mps = v[kReferenceWindMps];
   p.mass_kg = v[kMassKg];
   p.fuel_mass_kg = v[kFuelMassKg];
   p.caliber_m = v[kCaliberM];
@@ -50,12 +66,18 @@ RmParams RmParams::from_block(const double* v) {
   p.drag_form_factor = v[kDragFormFactor];
   p.sample_period_s = v[kSamplePeriodS];
   p.relative = v[kReferenceWindModel] != 0.0;  // 1: the air-relative model
+  p.site_altitude_m = v[kSiteAltitudeM];
+  p.ground_temperature_c = v[kGroundTemperatureC];
+  p.ground_pressure_hpa = v[kGroundPressureHpa];
   p.thrust_points = static_cast<int>(v[kThrustPoints]);
   p.thrust_time_s = v + kThrustTimeS;
   p.thrust_n = v + kThrustN;
   p.drag_points = static_cast<int>(v[kDragPoints]);
   p.drag_mach = v + kDragMach;
   p.drag_cd = v + kDragCd;
+  p.wind_points = static_cast<int>(v[kWindPoints]);
+  p.wind_altitude_m = v + kWindAltitudeM;
+  p.wind_mps = v + kWindMps;
   return p;
 }
 
@@ -92,7 +114,17 @@ void ReferenceModel::start(const RmParams& p) {
   for (int i = 0; i + 1 < drag_rows_; ++i) {
     drag_slope_[i] = (drag_[i + 1] - drag_[i]) / (mach_[i + 1] - mach_[i]);
   }
+  wind_rows_ = p.wind_points;
+  for (int i = 0; i < wind_rows_; ++i) {
+    height_[i] = p.wind_altitude_m[i];
+    wind_[i] = p.wind_mps[i];
+  }
+  for (int i = 0; i + 1 < wind_rows_; ++i) {
+    wind_slope_[i] = (wind_[i + 1] - wind_[i]) / (height_[i + 1] - height_[i]);
+  }
+  air_.set(p.site_altitude_m, p.ground_temperature_c, p.ground_pressure_hpa);
   p_.thrust_time_s = p_.thrust_n = p_.drag_mach = p_.drag_cd = nullptr;  // (not kept)
+  p_.wind_altitude_m = p_.wind_mps = nullptr;
   piece_ = 0;
   s_[kV] = p.launch_speed_mps;
   detmath::sincos(p.pitch_rad, s_[kSin], s_[kCos]);
@@ -117,7 +149,7 @@ int ReferenceModel::piece_at(double t) const {
 
 double ReferenceModel::drag_factor(double air_speed, double h) const {
   if (drag_rows_ == 1) return drag_[0];  // a constant Cx: no Mach number needed
-  const double mach = air_speed / isa_sound_speed(h);
+  const double mach = air_speed / air_.sound_speed(h);
   if (mach <= mach_[0]) return drag_[0];
   if (mach >= mach_[drag_rows_ - 1]) return drag_[drag_rows_ - 1];
   int lo = 0, hi = drag_rows_ - 1;  // mach_[lo] < mach < mach_[hi]: bisect to a row
@@ -126,6 +158,19 @@ double ReferenceModel::drag_factor(double air_speed, double h) const {
     if (mach_[mid] <= mach) lo = mid; else hi = mid;
   }
   return drag_[lo] + (mach - mach_[lo]) * drag_slope_[lo];
+}
+
+// As sim.motor.Table: linear between rows, held beyond the ends (sim.weather).
+double ReferenceModel::wind_at(double y) const {
+  if (wind_rows_ == 1) return wind_[0];  // a constant wind
+  if (y <= height_[0]) return wind_[0];
+  if (y >= height_[wind_rows_ - 1]) return wind_[wind_rows_ - 1];
+  int lo = 0, hi = wind_rows_ - 1;  // height_[lo] < y < height_[hi]: bisect to a row
+  while (hi - lo > 1) {
+    const int mid = (lo + hi) / 2;
+    if (height_[mid] <= y) lo = mid; else hi = mid;
+  }
+  return wind_[lo] + (y - height_[lo]) * wind_slope_[lo];
 }
 
 void ReferenceModel::rates(double t, const double* s, int piece, double* out) const {
@@ -140,17 +185,17 @@ void ReferenceModel::rates(double t, const double* s, int piece, double* out) co
   if (p_.relative) {
     // Thrust and drag both along the air-relative velocity (ax, ay), whose
     // direction in the path frame is (ce, se); drag from its squared length.
-    const double ax = v * c + p_.wind_mps, ay = v * sn;
+    const double ax = v * c + wind_at(s[kY]), ay = v * sn;
     const double squared = ax * ax + ay * ay;
     const double speed = sqrt(squared + 1e-300);  // (as sim: no 0/0 in a calm)
     const double inv_speed = 1.0 / speed;
-    const double drag = drag_factor(speed, s[kY]) * isa_density(s[kY]) * squared;
+    const double drag = drag_factor(speed, s[kY]) * air_.density(s[kY]) * squared;
     const double net = (thrust - drag) * inv_mass;
     out[kV] = net * ((ax * c + ay * sn) * inv_speed) - m::kG0 * sn;
     gamma_rate = (net * ((ay * c - ax * sn) * inv_speed) - m::kG0 * c) / v;
   } else {
-    const double va = v + p_.wind_mps * c;  // air speed along the path
-    const double drag = drag_factor(fabs(va), s[kY]) * isa_density(s[kY]) * va * fabs(va);
+    const double va = v + wind_at(s[kY]) * c;  // air speed along the path
+    const double drag = drag_factor(fabs(va), s[kY]) * air_.density(s[kY]) * va * fabs(va);
     gamma_rate = -m::kG0 * c / v;
     out[kV] = (thrust - drag) * inv_mass - m::kG0 * sn;
   }
