@@ -39,3 +39,55 @@ def test_the_readmes_model_error_table_is_what_the_study_gives():
     assert markdown_table(model_error()) in README.read_text(encoding="utf-8"), (
         "README's model-error table is stale: paste `ocsbench model-error`'s table"
     )
+
+
+def weather_table() -> str:
+    """The README's table of what the weather changes on the default vehicle."""
+    from app.curve_files import parse_wind_csv
+    from sim import FlightConfig, Site, simulate, solve_pitch
+
+    root = README.parent
+    forecast = parse_wind_csv((root / "examples" / "wind-forecast.csv").read_text(), "f")
+    hot_high = Site(site_altitude_m=2_500.0, ground_temperature_c=35.0, ground_pressure_hpa=765.0)
+    base = simulate(FlightConfig()).range_m
+
+    def change(**fields) -> str:
+        return f"{simulate(FlightConfig(**fields)).range_m - base:+,.0f} m".replace("-", "−")
+
+    pitches = [solve_pitch(11_000.0, 10.0).pitch_rad,
+               solve_pitch(11_000.0, 10.0, site=hot_high).pitch_rad,
+               solve_pitch(11_000.0, None, wind_profile=forecast).pitch_rad]  # fmt: skip
+    met = FlightConfig(wind_profile=forecast.shifted(6.0), reference_wind_profile=forecast)
+    uncorrected = simulate(met)
+    corrected = simulate(met.model_copy(update={"correction": True}))
+    target = corrected.reference_range_m
+
+    def miss(r) -> str:
+        return f"{r.range_m - target:+,.0f} m".replace("-", "−")
+
+    rows = [
+        "| input | range change |",
+        "|---|---|",
+        f"| site at 1,500 m (the standard atmosphere's air there) | "
+        f"{change(site=Site(site_altitude_m=1_500.0))} |",
+        f"| ground at +35 °C / −20 °C (sea level, 1013.25 hPa) | "
+        f"{change(site=Site(ground_temperature_c=35.0))} / "
+        f"{change(site=Site(ground_temperature_c=-20.0))} |",
+        f"| ground pressure 985 hPa (sea level, 15 °C) | "
+        f"{change(site=Site(ground_pressure_hpa=985.0))} |",
+        f"| a hot high site: 2,500 m, 35 °C, 765 hPa | {change(site=hot_high)} |",
+        f"| `examples/wind-forecast.csv` (6–14 m/s by height) in place of 10 m/s | "
+        f"{change(wind_profile=forecast)} |",
+        "| γ0 for 11,000 m: standard, 10 m/s / the hot high site / the forecast profile | "
+        + " / ".join(f"{p:.5f}" for p in pitches)
+        + " rad |",
+        f"| the rocket meets the forecast + 6 m/s at every level, the RM flies the forecast: "
+        f"miss without / with correction | {miss(uncorrected)} / {miss(corrected)} |",
+    ]
+    return "\n".join(rows)
+
+
+def test_the_readmes_weather_table_is_what_the_model_gives():
+    assert weather_table() in README.read_text(encoding="utf-8"), (
+        "README's weather table is stale: paste tests.test_readme.weather_table()"
+    )

@@ -1,36 +1,54 @@
-// The rocket's curves in the launch form: the operator's RASP .eng motor and Mach,Cd
-// drag files, sent as text with the configuration (the server reads and checks them),
-// and the curves the saved configuration flies, plotted so the operator sees what
-// was read (the server's vehicle's own curves too).
+// The operator's files in the launch form: the rocket's curves (a RASP .eng motor,
+// Mach,Cd drag) and the winds by height (altitude_m,wind_mps: the measured profile the
+// rocket flies, the forecast the unit's RM flies), sent as text with the
+// configuration (the server reads and checks them); and what the saved configuration
+// flies, plotted so the operator sees what was read (the server's vehicle's curves too).
 import { $, followTheme, ink, InputError, num, themedAxes } from "./api.js";
 
 const MAX_FILE_BYTES = 64 * 1024;  // the server's bound (app/curve_files.py)
-const files = { thrust: null, drag: null };  // { filename, text } to send, or null
+// Each kind of file: the body's field, its words, what is flown without it, and the
+// constant field a profile takes the place of (emptied when the file is chosen).
+const KINDS = {
+  thrust: { field: "thrust_curve_file", label: "thrust curve", none: "none: the server's vehicle" },
+  drag: { field: "drag_curve_file", label: "drag curve", none: "none: the server's vehicle" },
+  wind: { field: "wind_profile_file", label: "measured profile", none: "none: the measured wind",
+    replaces: "wind" },
+  forecast: { field: "reference_wind_profile_file", label: "forecast profile",
+    none: "none: the reference wind", replaces: "reference-wind" },
+};
+const files = { thrust: null, drag: null, wind: null, forecast: null };  // { filename, text } or null
 
-/** The curve-file fields of a configuration's body. */
+/** The file fields of a configuration's body. */
 export function curveInputs() {
-  return { thrust_curve_file: files.thrust, drag_curve_file: files.drag };
+  return Object.fromEntries(Object.entries(KINDS).map(([kind, k]) => [k.field, files[kind]]));
 }
+
+/** Whether a profile file replaces the measured wind ("wind") or the reference ("forecast"). */
+export const hasFile = (kind) => files[kind] != null;
 
 /** The files a saved configuration carries (the inputs cannot show a chosen file). */
 export function fillCurves(c) {
-  files.thrust = c.thrust_curve_file ?? null;
-  files.drag = c.drag_curve_file ?? null;
-  for (const kind of ["thrust", "drag"]) $(`${kind}-file`).value = "";
+  for (const [kind, k] of Object.entries(KINDS)) {
+    files[kind] = c[k.field] ?? null;
+    $(`${kind}-file`).value = "";
+  }
   describe();
 }
 
 export function clearCurves() {
-  files.thrust = files.drag = null;
-  for (const kind of ["thrust", "drag"]) $(`${kind}-file`).value = "";
+  for (const kind of Object.keys(KINDS)) {
+    files[kind] = null;
+    $(`${kind}-file`).value = "";
+  }
   describe();
 }
 
 function describe() {
-  for (const kind of ["thrust", "drag"]) {
+  for (const [kind, k] of Object.entries(KINDS)) {
     const f = files[kind];
-    $(`${kind}-file-info`).textContent = f ? `sent: ${f.filename}` : "none: the server's vehicle";
+    $(`${kind}-file-info`).textContent = f ? `sent: ${f.filename}` : k.none;
     $(`${kind}-file-clear`).hidden = !f;
+    if (k.replaces) $(k.replaces).placeholder = f ? `the ${k.label}` : "";
   }
 }
 
@@ -46,6 +64,9 @@ async function choose(kind, label, save) {
   const previous = files[kind];
   const mine = { filename: file.name, text: await file.text() };
   files[kind] = mine;
+  const replaced = KINDS[kind].replaces && $(KINDS[kind].replaces);
+  const constant = replaced ? replaced.value : null;
+  if (replaced) replaced.value = "";  // a profile is in place of the constant wind
   describe();
   changed();
   try {
@@ -53,7 +74,10 @@ async function choose(kind, label, save) {
   } catch (err) {
     // Refused: the saved configuration keeps what it had (unless the form moved on
     // meanwhile: another configuration loaded, a new one, a Remove).
-    if (files[kind] === mine) files[kind] = previous;
+    if (files[kind] === mine) {
+      files[kind] = previous;
+      if (replaced && replaced.value === "") replaced.value = constant;
+    }
     input.value = "";
     describe();
     throw err;
@@ -66,7 +90,7 @@ let changed = () => {};  // the form's hook: a curve changed (a solved γ0 is st
  * draft, `onChange()` after a curve changed (before it is saved). */
 export function initCurves(guarded, save, onChange) {
   changed = onChange;
-  for (const [kind, label] of [["thrust", "thrust curve"], ["drag", "drag curve"]]) {
+  for (const [kind, { label }] of Object.entries(KINDS)) {
     $(`${kind}-file`).addEventListener("change", () =>
       guarded(null, "form-status", () => choose(kind, label, save)));
     $(`${kind}-file-clear`).addEventListener("click", (e) =>
@@ -83,8 +107,8 @@ export function initCurves(guarded, save, onChange) {
 
 const charts = new Map();  // element id -> { key, chart }: redrawn only when its data change
 
-function plot(el, title, xLabel, yLabel, xs, ys) {
-  const key = JSON.stringify([title, xs, ys]);
+function plot(el, title, xLabel, yLabel, xs, ys, more = []) {
+  const key = JSON.stringify([title, xs, ys, more]);
   const old = charts.get(el.id);
   if (old && old.key === key) return;  // (the page refreshes the configuration every 2 s)
   if (old && old.chart) old.chart.destroy();
@@ -99,11 +123,39 @@ function plot(el, title, xLabel, yLabel, xs, ys) {
   charts.get(el.id).chart = followTheme(new uPlot({
     title, width, height: 180,
     series: [{ label: xLabel }, { label: yLabel, stroke: ink("--accent"), width: 2,
-      points: { show: true, size: 5 } }],
+      points: { show: true, size: 5 }, spanGaps: true },
+    ...more.map((s) => ({ label: s.label, stroke: ink("--muted"), width: 2, dash: [6, 4],
+      points: { show: true, size: 5 }, spanGaps: true }))],
     scales: { x: { time: false } },
     axes: themedAxes([{ label: xLabel }, { label: yLabel, size: 56 }]),
-    legend: { show: false },
-  }, [xs, ys], el));
+    legend: { show: more.length > 0 },
+  }, [xs, ys, ...more.map((s) => s.values)], el));
+}
+
+/** Two profiles [heights, winds] on one height axis (null where one has no row). */
+function onOneAxis(a, b) {
+  const xs = [...new Set([...(a ? a[0] : []), ...(b ? b[0] : [])])].sort((p, q) => p - q);
+  const at = (p) => xs.map((x) => { const i = p ? p[0].indexOf(x) : -1; return i < 0 ? null : p[1][i]; });
+  return [xs, at(a), at(b)];
+}
+
+/** Plot the winds by height the saved configuration flies (`derived`), and say so. */
+export function showProfiles(derived) {
+  const forecast = derived && derived.reference_wind_profile;
+  const measured = derived && derived.wind_profile;
+  const rows = (p) => `${p[0].length} rows to ${num(p[0].at(-1), 0)} m`;
+  $("profiles-text").textContent = !derived ? "" : [
+    measured ? `measured profile: ${rows(measured)}` : "the rocket: a constant wind",
+    forecast ? `forecast (the unit's RM): ${rows(forecast)}` : "the reference: a constant wind",
+  ].join("; ");
+  if (!forecast && !measured) {
+    plot($("chart-wind"), "", "", "", null, null);
+    return;
+  }
+  const [xs, f, w] = onOneAxis(forecast, measured);
+  plot($("chart-wind"), "wind against height, as read (+ headwind)", "height above the launcher, m",
+    forecast ? "forecast, m/s" : "measured, m/s", xs, forecast ? f : w,
+    forecast && measured ? [{ label: "measured, m/s", values: w }] : []);
 }
 
 /** Plot what the saved configuration's vehicle flies (nothing for a constant). */

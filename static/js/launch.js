@@ -4,7 +4,9 @@ import {
   $, api, angle, drawnOnChange, guarded, InputError, m, num, onReachability, onSecondTap, readNumber,
   requireNumber, show, signedM,
 } from "./api.js";
-import { clearCurves, curveInputs, fillCurves, initCurves, showCurves } from "./curves.js";
+import {
+  clearCurves, curveInputs, fillCurves, hasFile, initCurves, showCurves, showProfiles,
+} from "./curves.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
 
 const CONFIG_KEY = "ocs.config";  // the id of the configuration being edited
@@ -28,8 +30,11 @@ function formInputs() {
   const body = {
     name,
     notes: $("config-notes").value,
-    wind_mps: requireNumber("wind", "measured wind"),
+    // a measured profile is in place of the measured wind (the server refuses both)
+    wind_mps: hasFile("wind") ? readNumber("wind", "measured wind")
+      : requireNumber("wind", "measured wind"),
     reference_wind_mps: readNumber("reference-wind", "reference wind"),
+    ...siteInputs(),
     sample_period_s: requireNumber("sample-period", "sample period"),
     wind_model: $("wind-model").value,
     reference_wind_model: $("reference-wind-model").value || null,
@@ -49,6 +54,15 @@ function formInputs() {
   return body;
 }
 
+/** The site's air: each field empty is null (the standard atmosphere's, the server says). */
+function siteInputs() {
+  return {
+    site_altitude_m: readNumber("site-altitude", "site altitude"),
+    ground_temperature_c: readNumber("ground-temperature", "ground temperature"),
+    ground_pressure_hpa: readNumber("ground-pressure", "ground pressure"),
+  };
+}
+
 /** gamma0 in the field was solved from the range (Compute, or a saved range), not typed. */
 const computed = () => $("pitch").dataset.computed === "1";
 function setComputed(on) {
@@ -63,8 +77,11 @@ function fillForm(c) {
   const solved = c.range_m != null && c.derived;
   $("pitch").value = solved ? c.derived.pitch_rad.toFixed(6) : (c.pitch_rad ?? "");
   setComputed(solved);
-  $("wind").value = c.wind_mps;
+  $("wind").value = c.wind_mps ?? "";
   $("reference-wind").value = c.reference_wind_mps ?? "";
+  $("site-altitude").value = c.site_altitude_m ?? "";
+  $("ground-temperature").value = c.ground_temperature_c ?? "";
+  $("ground-pressure").value = c.ground_pressure_hpa ?? "";
   $("sample-period").value = c.sample_period_s;
   $("wind-model").value = c.wind_model;
   $("reference-wind-model").value = c.reference_wind_model ?? "";
@@ -100,16 +117,39 @@ function showConfig(c) {
   derivedText = !d ? "" :
     `Flies γ0 ${angle(d.pitch_rad)}` +
     (d.pitch_solved ? `, solved from ${m(c.range_m, 0)} on the low branch` : ", as entered") +
-    ` in a ${num(d.reference_wind_mps)} m/s reference wind` +
-    (c.reference_wind_mps == null ? " (the measured wind)" : "") +
+    referenceText(c, d) +
     ` under the ${MODEL_TEXT[d.reference_wind_model]} wind model` +
+    siteText(c, d) +
     (d.charge_temperature_c == null ? "" : `, the charge at ${num(d.charge_temperature_c)} °C`) +
     `; the unit's block has CRC32 ${d.crc32}.`;
   $("derived").textContent = derivedText;
   $("derived").className = "derived";
   showCurves(d ? d.vehicle : serverVehicle);
+  showProfiles(d);
+  $("site-text").textContent = d ? `flies ${airText(d)}` : "";
   if (unsaved) markUnsaved();
   for (const fn of hooks) fn(c);
+}
+
+/** The reference model's wind as the saved configuration flies it. */
+function referenceText(c, d) {
+  if (d.reference_wind_mps != null) {
+    return ` in a ${num(d.reference_wind_mps)} m/s reference wind` +
+      (c.reference_wind_mps == null ? " (the measured wind)" : "");
+  }
+  const p = d.reference_wind_profile;
+  return ` in the ${c.reference_wind_profile_file ? "forecast" : "measured"} wind profile ` +
+    `(${p[0].length} rows)`;
+}
+
+const airText = (d) => `a site at ${num(d.site_altitude_m, 0)} m, ` +
+  `${num(d.ground_temperature_c, 2)} °C and ${num(d.ground_pressure_hpa, 2)} hPa at the ground`;
+
+/** The site's air, when it is not the standard atmosphere at sea level. */
+function siteText(c, d) {
+  const standard = c.site_altitude_m == null && c.ground_temperature_c == null &&
+    c.ground_pressure_hpa == null;
+  return standard ? "" : `, in the air of ${airText(d)}`;
 }
 
 let derivedText = "";  // what the saved configuration flies
@@ -349,7 +389,7 @@ export function initLaunch() {
   // rocket) it was solved from: when they change it is cleared (solved again when
   // saved); a typed one stays.
   for (const id of ["range", "wind", "reference-wind", "wind-model", "reference-wind-model",
-    "charge-temperature"]) {
+    "charge-temperature", "site-altitude", "ground-temperature", "ground-pressure"]) {
     $(id).addEventListener("input", () => {
       if (id === "wind" && $("reference-wind").value.trim() !== "") return;  // not its wind
       if (id === "wind-model" && $("reference-wind-model").value !== "") return;  // not its model
@@ -379,20 +419,29 @@ export function initLaunch() {
   $("compute-pitch").addEventListener("click", (e) =>
     guarded(e.target, "form-status", async () => {
       const range = requireNumber("range", "target range");
-      const wind = readNumber("reference-wind", "reference wind") ?? requireNumber("wind", "measured wind");
-      // gamma0 is the reference model's: its wind and its wind model.
+      // gamma0 is the reference model's: its wind (a constant or a profile, the
+      // forecast's, else the measured one's) and its wind model, in the site's air.
+      const files = curveInputs();
+      const reference = readNumber("reference-wind", "reference wind");
+      const profile = reference == null
+        ? (files.reference_wind_profile_file ?? (readNumber("wind", "measured wind") == null
+          ? files.wind_profile_file : null))
+        : null;
+      const wind = profile ? null : (reference ?? requireNumber("wind", "measured wind"));
       const model = $("reference-wind-model").value || $("wind-model").value;
       const charge = readNumber("charge-temperature", "charge temperature");
       const factor = readNumber("drag-form-factor", "drag form factor");
       const p = await api("POST", "/pitch", {
         range_m: range, wind_mps: wind, wind_model: model, charge_temperature_c: charge,
-        ...curveInputs(), ...(factor == null ? {} : { drag_form_factor: factor }),
+        thrust_curve_file: files.thrust_curve_file, drag_curve_file: files.drag_curve_file,
+        reference_wind_profile_file: profile, ...siteInputs(),
+        ...(factor == null ? {} : { drag_form_factor: factor }),
       });
       $("pitch").value = p.pitch_rad.toFixed(6);
       setComputed(true);
       $("pitch-info").textContent =
         `${num(p.pitch_deg, 3)}°, low branch (${MODEL_TEXT[p.wind_model]} wind model); ` +
-        `reach in a ${num(p.wind_mps)} m/s wind: ` +
+        `reach in ${p.wind_mps == null ? "the wind profile" : `a ${num(p.wind_mps)} m/s wind`}: ` +
         `${m(p.max_range_m, 0)} at ${num(p.max_range_pitch_rad, 4)} rad`;
       await saveDraft();
       show("form-status", "γ0 computed and saved");
@@ -415,6 +464,7 @@ export function initLaunch() {
     $("config-notes").value = "";
     clearCurves();
     $("drag-form-factor").value = "";
+    for (const id of ["site-altitude", "ground-temperature", "ground-pressure"]) $(id).value = "";
     show("form-status", "a new configuration: saved when you run, push or press Save");
   });
 

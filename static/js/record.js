@@ -11,6 +11,9 @@ function rows(id, pairs) {
   }
 }
 
+const profileText = (p) => `${p[0].length} rows, ` +
+  p[0].map((h, i) => `${num(h, 0)} m: ${num(p[1][i], 1)} m/s`).join(", ");
+
 const utc = (iso) => iso.replace("T", " ").replace("+00:00", "");
 
 async function show() {
@@ -28,9 +31,18 @@ async function show() {
     ["γ0", `${num(r.pitch_rad, 6)} rad = ${num(r.pitch_deg, 4)}°` +
       (c.derived.pitch_solved ? `, solved on the low branch from ${num(c.range_m, 1)} m` : ", as entered")],
     ["Target range", c.derived.target_range_m == null ? "not set" : `${num(c.derived.target_range_m, 1)} m`],
-    ["Measured wind", `${num(c.wind_mps, 2)} m/s (+ headwind)`],
-    ["Reference wind", `${num(c.derived.reference_wind_mps, 2)} m/s` +
-      (c.reference_wind_mps == null ? " (the measured wind)" : " (forecast)")],
+    ["Measured wind", c.wind_mps == null
+      ? `the profile ${c.wind_profile_file.filename} (${profileText(c.derived.wind_profile)})`
+      : `${num(c.wind_mps, 2)} m/s (+ headwind)`],
+    ["Reference wind", c.derived.reference_wind_mps == null
+      ? `the profile ${(c.reference_wind_profile_file ?? c.wind_profile_file).filename} ` +
+        `(${profileText(c.derived.reference_wind_profile)}), on the unit as its wind table`
+      : `${num(c.derived.reference_wind_mps, 2)} m/s` +
+        (c.reference_wind_mps == null ? " (the measured wind)" : " (forecast)")],
+    ["Site's air", `${num(c.derived.site_altitude_m, 1)} m above sea level, ` +
+      `${num(c.derived.ground_temperature_c, 2)} °C, ${num(c.derived.ground_pressure_hpa, 2)} hPa` +
+      (c.ground_temperature_c == null && c.ground_pressure_hpa == null
+        ? " (the standard atmosphere's there)" : "")],
     ["Wind model", `rocket: ${MODELS[c.derived.wind_model]}; reference model: ` +
       MODELS[c.derived.reference_wind_model]],
     ["Correction loop", c.correction ? "on" : "off"],

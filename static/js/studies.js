@@ -1,5 +1,6 @@
 // Table 2 (the study's sweep) and Monte Carlo studies of the current configuration.
-import { $, angle, api, followTheme, guarded, ink, m, num, onReachability, requireNumber,
+import { $, angle, api, followTheme, guarded, ink, m, num, onReachability, readNumber,
+  requireNumber,
   show, themedAxes } from "./api.js";
 import { saveDraft } from "./launch.js";
 
@@ -48,8 +49,14 @@ function describeLaunch(study) {
   const d = study.request.dispersion;
   return `γ0 ${angle(study.pitch_rad)}` +
     (study.range_m != null ? `, solved for ${m(study.range_m, 0)}` : "") +
-    `; reference wind ${num(study.reference_wind_mps)} m/s, actual winds σ ${num(d.wind_sigma_mps)} m/s ` +
-    `around it; loop period ${num(d.period_s * 1000, 0)} ms` +
+    (study.reference_wind_mps == null
+      ? `; the reference wind profile (${study.request.reference_wind_profile[0].length} rows)`
+      : `; reference wind ${num(study.reference_wind_mps)} m/s`) +
+    `, actual winds σ ${num(d.wind_sigma_mps)} m/s around it` +
+    (d.profile_sigma_mps
+      ? ` and σ ${num(d.profile_sigma_mps)} m/s along height (correlated over ${m(d.profile_correlation_m, 0)})`
+      : "") +
+    `; loop period ${num(d.period_s * 1000, 0)} ms` +
     (study.request.wind_model !== "study" || study.request.reference_wind_model !== "study"
       ? `; wind model ${study.request.wind_model} (rockets), ${study.request.reference_wind_model} (reference)`
       : "") +
@@ -163,6 +170,11 @@ export function initMonteCarlo() {
         wind_sigma_mps: requireNumber("mc-sigma", "wind σ"),
         seed: requireNumber("mc-seed", "seed"),
       };
+      // The part varying along height (a Gauss-Markov process): empty is none.
+      const profile = readNumber("mc-profile-sigma", "σ along height");
+      const correlation = readNumber("mc-profile-correlation", "correlation height");
+      if (profile != null) dispersion.profile_sigma_mps = profile;
+      if (correlation != null) dispersion.profile_correlation_m = correlation;
       const c = await saveDraft();
       const started = await api("POST", "/montecarlo", { config_id: c.id, dispersion });
       await followStudy(started.id);

@@ -91,7 +91,10 @@ function nameCell(row) {
   return td;
 }
 
-const CURVE_WORDS = { thrust_curve: "thrust curve (time, thrust)", drag_curve: "drag curve (Mach, Cd)" };
+const CURVE_WORDS = {
+  thrust_curve: "thrust curve (time, thrust)", drag_curve: "drag curve (Mach, Cd)",
+  reference_wind_profile: "the RM's wind by height (height, wind)",
+};
 
 /**
  * The rows of a block with each curve's count and its 120 entries folded into one

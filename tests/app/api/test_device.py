@@ -46,9 +46,7 @@ def test_push_answers_committed_with_the_readback_and_the_unit_holds_it(client):
     assert all(rb["exact"] for rb in data["readback"]) and len(data["readback"]) == len(values)
     assert {rb["name"]: rb["unit"] for rb in data["readback"]}["pitch_rad"] == "rad"
     meanings = {rb["name"]: rb["meaning"] for rb in data["readback"]}
-    assert (
-        meanings["pitch_rad"] == "launch angle γ0" and "headwind" in meanings["reference_wind_mps"]
-    )
+    assert meanings["pitch_rad"] == "launch angle γ0" and "headwind" in meanings["wind_mps[0]"]
     status = device(client)
     assert status["active_crc32"] == data["active_crc32"] and status["verified"] is False
     holds = status["holds"]
