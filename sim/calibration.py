@@ -18,6 +18,7 @@ from ._equations import WindModel
 from .config import FlightConfig
 from .flight import simulate
 from .vehicle import Vehicle
+from .weather import Site
 
 CALIBRATION_PITCH_RAD = 0.785
 CALIBRATION_WIND_MPS = 10.0
@@ -58,13 +59,15 @@ def calibrate_drag(
     wind_mps: float = CALIBRATION_WIND_MPS,
     wind_model: WindModel = "study",
     charge_temperature_c: float | None = None,
+    site: Site | None = None,
     xtol: float = 1e-12,
 ) -> Calibration:
     """The constant drag coefficient (or a drag curve's form factor) that flies
-    `vehicle` to `target_range_m` under `wind_model`."""
+    `vehicle` to `target_range_m` under `wind_model` (in the `site`'s air: a
+    calibration flight of one's own, flown somewhere)."""
     base = FlightConfig(
         vehicle=vehicle or Vehicle(), pitch_rad=pitch_rad, wind_mps=wind_mps,
-        wind_model=wind_model, charge_temperature_c=charge_temperature_c,
+        wind_model=wind_model, charge_temperature_c=charge_temperature_c, site=site or Site(),
     )  # fmt: skip
     parameter = drag_parameter(base.vehicle)
     curve = parameter == "drag_form_factor"

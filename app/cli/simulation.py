@@ -84,7 +84,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--target-range", type=RANGE, default=CALIBRATION_RANGE_M, metavar="M")
     p.add_argument("--pitch", type=PITCH, default=TABLE2_PITCH_RAD, metavar="RAD")
     p.add_argument("--wind", type=WIND, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS")
-    add_wind_model_options(p, reference=False)  # (a calibration flight has no RM)
+    # (a calibration flight has no RM, and one constant wind: the published flight's)
+    add_wind_model_options(p, reference=False, actual_profile=False)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_calibrate)
@@ -239,6 +240,7 @@ def run_calibrate(args: argparse.Namespace) -> None:
         wind_mps=_wind(args.wind, "--wind"),
         wind_model=args.wind_model,
         charge_temperature_c=args.charge_temperature_c,
+        site=(site := wind_models_from(args)["site"]),
     )
     name = cal.parameter
     in_use = getattr(vehicle, name)
@@ -251,6 +253,7 @@ def run_calibrate(args: argparse.Namespace) -> None:
                 "pitch_rad": cal.pitch_rad,
                 "wind_mps": cal.wind_mps,
                 "wind_model": cal.wind_model,
+                **site.summary(),
                 "flights": cal.flights,
                 f"vehicle_{name}": in_use,
             }

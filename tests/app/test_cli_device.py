@@ -100,6 +100,25 @@ def test_a_rocket_with_curves_is_pushed_with_its_tables_and_verified(capsys, emu
     assert "thrust_time_s[0]" not in out and "1.650943396" in out  # 1.75 / 1.06
 
 
+FORECAST = str(Path(__file__).resolve().parents[2] / "examples" / "wind-forecast.csv")
+
+
+def test_a_hot_high_site_and_a_forecast_are_pushed_and_verified(capsys, emulate):
+    launch = ["--port", emulate, "--range", "11000", "--wind", "10", "--reference-wind-profile",
+              FORECAST, "--site-altitude-m", "2500", "--ground-temperature-c", "35",
+              "--ground-pressure-hpa", "765"]  # fmt: skip
+    pushed = run_json(capsys, "device", "push", *launch)
+    assert pushed["committed"] is True
+    wind = pushed["tables"]["reference_wind_profile"]
+    assert wind["points"] == 6 and wind["exact"] and wind["wind_mps"][2] == 11.0
+    data = run_json(capsys, "device", "verify", *launch)
+    assert data["ok"] is True and data["max_deviation_m"] <= 0.1
+    # Another site is another set: verify says so and writes nothing.
+    code = main(["device", "verify", *launch[:-1], "760"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "not this configuration" in err
+
+
 def test_verify_without_options_is_the_self_test(capsys, emulate):
     data = run_json(capsys, "device", "verify", "--port", emulate)
     assert data["ok"] is True
