@@ -96,8 +96,13 @@ def table2_document(
     the sweep flew, when `rows` are given."""
     base = base or FlightConfig(vehicle=vehicle)
     rows = rows if rows is not None else table2(base)
+    profile = base.reference_wind_profile  # (the sweep's reference: a profile, or 10 m/s)
     return {
-        "reference_wind_mps": TABLE2_REFERENCE_WIND_MPS,
+        "reference_wind_mps": None if profile is not None else TABLE2_REFERENCE_WIND_MPS,
+        "reference_wind_profile": None
+        if profile is None
+        else [list(profile.altitudes_m), list(profile.winds_mps)],
+        **base.site.summary(),
         "pitch_rad": TABLE2_PITCH_RAD,
         **base.wind_models(),
         "drag_coefficient": vehicle.drag_coefficient,

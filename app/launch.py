@@ -128,7 +128,8 @@ def wind_profile(file: CurveFileIn, field: str) -> WindProfile:
 
 def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, correction: bool = False):
     """The flight of a request's or a configuration's inputs at gamma0 `pitch_rad`."""
-    wind = inputs.wind_mps
+    # A profile given is the rocket's wind (a request's default wind_mps is not flown).
+    wind = None if getattr(inputs, "wind_profile_file", None) is not None else inputs.wind_mps
     try:
         return FlightConfig(
             vehicle=vehicle,
@@ -271,8 +272,14 @@ def resolve(body, db, vehicle: Vehicle) -> tuple[Launch, dict[str, Any] | None]:
         )
     try:  # saved under older bounds, it is not flown or pushed under today's
         inputs = LaunchInputs(**{k: v for k, v in row["inputs"].items() if k in LAUNCH_FIELDS})
-        weather(inputs)
         Vehicle(**row["derived"]["vehicle"])
+        weather(inputs)
+    except HTTPException as exc:  # (its site or a profile file)
+        raise HTTPException(
+            status.HTTP_409_CONFLICT,
+            detail=f"configuration {row['id']} was saved with a value outside today's "
+            f"bounds ({exc.detail}): edit and save it",
+        ) from None
     except ValidationError as exc:
         raise HTTPException(
             status.HTTP_409_CONFLICT,

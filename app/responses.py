@@ -145,7 +145,11 @@ class Table2Row(BaseModel):
 
 
 class Table2Out(BaseModel):
-    reference_wind_mps: float
+    reference_wind_mps: float | None = Field(description="null: the sweep was around a profile")
+    reference_wind_profile: list[list[float]] | None = None
+    site_altitude_m: float
+    ground_temperature_c: float
+    ground_pressure_hpa: float
     pitch_rad: float
     wind_model: WindModel
     reference_wind_model: WindModel
@@ -263,9 +267,14 @@ class RunRequest(BaseModel):
     reference_wind_mps: float | None = None
     wind_model: WindModel | None = None
     reference_wind_model: WindModel | None = None
+    charge_temperature_c: float | None = None
     site_altitude_m: float | None = None
     ground_temperature_c: float | None = None
     ground_pressure_hpa: float | None = None
+    wind_profile_file: CurveFileOut | None = Field(
+        None, description="as uploaded (runs stored before: null)"
+    )
+    reference_wind_profile_file: CurveFileOut | None = None
     correction: bool | None = None
     sample_period_s: float | None = None
 
@@ -311,6 +320,12 @@ class StudyRequest(BaseModel):
     reference_wind_profile: list[list[float]] | None = Field(
         None, description="the RM's wind by height the winds are dispersed around"
     )
+    site_altitude_m: float = Field(
+        0.0,
+        description="the air flown (studies stored before: the standard atmosphere at sea level)",
+    )
+    ground_temperature_c: float = 15.0
+    ground_pressure_hpa: float = 1013.25
     wind_model: WindModel = Field(
         "study", description="the rockets' (studies stored before: study)"
     )

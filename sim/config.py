@@ -166,6 +166,13 @@ class FlightConfig(BaseModel):
                         reference_wind_mps=self.effective_reference_wind_mps,
                         wind_profile=None, reference_wind_profile=None)  # fmt: skip
         else:
+            for i, w in enumerate(profile.winds_mps):
+                if not b.WIND_MPS.accepts(w + delta_mps):
+                    raise ValueError(
+                        f"reference_wind_profile: {delta_mps:+g} m/s at every level puts row "
+                        f"{i + 1} ({w:g} m/s) at {w + delta_mps:g} m/s; allowed "
+                        f"{b.WIND_MPS.allowed()}"
+                    )
             data.update(wind_profile=profile.shifted(delta_mps).model_dump(),
                         reference_wind_profile=profile.model_dump())  # fmt: skip
         return FlightConfig.model_validate(data)

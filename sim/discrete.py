@@ -105,7 +105,9 @@ class SampledLoop:
         self._lib = _library(self._one, config.site.air())
         self.wind_value = float(self.wind[0]) if self._one else self.wind
         self.sensors = (
-            None if sensors is None or sensors.ideal else SampledSensors(sensors, n, period_s)
+            None
+            if sensors is None or sensors.ideal
+            else SampledSensors(sensors, n, period_s, config.site.air())
         )
         full = np.full
 

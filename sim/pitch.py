@@ -120,7 +120,8 @@ def solve_pitch(
     )
     if top.range_m <= 0.0:
         raise UnreachableRangeError(
-            f"wind_mps: no launch angle flies downrange in {in_wind} under the "
+            f"{'wind_profile' if wind_profile is not None else 'wind_mps'}: no launch angle "
+            f"flies downrange in {in_wind} under the "
             f"{wind_model} wind model: the rocket weathercocks back upwind (README, 'Wind models')",
             top.range_m,
             top.pitch_rad,

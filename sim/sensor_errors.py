@@ -4,7 +4,11 @@
   scale-factor error and white noise per sample; the unit integrates what it
   reads, so the error in x is the running sum of the speed errors times the period.
 - Barometric altimeter: the unit reads static pressure with a bias and white
-  noise and turns it into altitude through the standard atmosphere.
+  noise and turns it into altitude through the standard atmosphere, zeroed at the
+  launcher (the height is h_ISA(p) - h_ISA(p_ground)). The pressure it reads is the
+  site's air's (sim.atmosphere.Air), so at a site whose air is not the standard
+  one that conversion is itself an error (a hot day reads low), as on a real unit;
+  at the standard site it is exact.
 
 Seeded and off by default (all zero: the ideal sensors).
 """
@@ -15,9 +19,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ._types import Real, Whole
-from .atmosphere import altitude_from_pressure, pressure
+from .atmosphere import STANDARD_AIR, Air, altitude_from_pressure
 
-_pressure = np.vectorize(pressure, otypes=[float])
 _altitude = np.vectorize(altitude_from_pressure, otypes=[float])
 
 
@@ -51,8 +54,11 @@ class SensorErrors(BaseModel):
 class SampledSensors:
     """The sensor errors of N flights, drawn sample by sample from one seed."""
 
-    def __init__(self, errors: SensorErrors, flights: int, period_s: float) -> None:
+    def __init__(self, errors: SensorErrors, flights: int, period_s: float,
+                 air: Air = STANDARD_AIR) -> None:  # fmt: skip
         self.errors, self.period_s = errors, period_s
+        self._pressure = np.vectorize(air.pressure, otypes=[float])
+        self._zero = altitude_from_pressure(air.pressure(0.0))  # the launcher's reading
         self._rng = np.random.default_rng(errors.seed)
         self.x_error = np.zeros(flights)  # the unit's x minus the true x
 
@@ -70,4 +76,5 @@ class SampledSensors:
         b = self.errors.barometer
         if b.bias_pa == 0.0 and b.noise_pa == 0.0:
             return y
-        return _altitude(_pressure(y) + b.bias_pa + self._noise(b.noise_pa, len(y)))
+        read = self._pressure(y) + b.bias_pa + self._noise(b.noise_pa, len(y))
+        return _altitude(read) - self._zero

@@ -9,8 +9,9 @@ CSV a profile comes from is read in `app`.
 `ProfileDispersion` is the Monte Carlo's model of a forecast's error along altitude:
 a first-order Gauss-Markov process in height, covariance sigma^2 exp(-|dh| / L), so
 neighbouring heights err alike and layers L apart are nearly independent. It is
-drawn on a grid of L / 8 (linear between), started from its stationary spread at the
-ground.
+drawn on a grid of L / 8, started from its stationary spread at the ground; linear
+between the grid's levels, so midway between two the variance is (1 + e^(-1/8)) / 2
+= 0.94 of sigma^2 (exact on the levels).
 """
 
 from __future__ import annotations

@@ -13,7 +13,19 @@ from sim.montecarlo import Dispersion
 
 from ..launch import Launch, derive, launch_inputs, resolve
 from ..responses import Study, StudyStarted
-from ..schemas import Pitch, Range, RowIdField, Wind
+from ..schemas import (
+    GROUND_PRESSURE_DOC,
+    GROUND_TEMPERATURE_DOC,
+    SITE_DOC,
+    CurveFileIn,
+    GroundPressure,
+    GroundTemperature,
+    Pitch,
+    Range,
+    RowIdField,
+    SiteAltitude,
+    Wind,
+)
 from ..studies import StudyManager
 from .deps import BeforeId, DatabaseDep, PageLimit, RowId, SettingsDep, StudiesDep, VehicleDep
 
@@ -31,7 +43,17 @@ class MonteCarloIn(BaseModel):
     config_id: RowIdField | None = Field(None, description="a stored configuration")
     pitch_rad: Pitch | None = Field(None, description="gamma0, rad (or range_m)")
     range_m: Range | None = Field(None, description="target range, m (or pitch_rad)")
-    reference_wind_mps: Wind | None = Field(None, description="required without config_id")
+    reference_wind_mps: Wind | None = Field(
+        None, description="required without config_id (or reference_wind_profile_file)"
+    )
+    reference_wind_profile_file: CurveFileIn | None = Field(
+        None,
+        description="the forecast by height the winds are dispersed around (altitude_m,"
+        "wind_mps CSV), in place of reference_wind_mps",
+    )
+    site_altitude_m: SiteAltitude | None = Field(None, description=SITE_DOC)
+    ground_temperature_c: GroundTemperature | None = Field(None, description=GROUND_TEMPERATURE_DOC)
+    ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
     wind_model: WindModel | None = Field(None, description="the rockets'; default 'study'")
     reference_wind_model: WindModel | None = Field(
         None, description="the RM's; default: wind_model"
@@ -43,6 +65,10 @@ class MonteCarloIn(BaseModel):
             "pitch_rad": self.pitch_rad,
             "range_m": self.range_m,
             "reference_wind_mps": self.reference_wind_mps,
+            "reference_wind_profile_file": self.reference_wind_profile_file,
+            "site_altitude_m": self.site_altitude_m,
+            "ground_temperature_c": self.ground_temperature_c,
+            "ground_pressure_hpa": self.ground_pressure_hpa,
             "wind_model": self.wind_model,
             "reference_wind_model": self.reference_wind_model,
         }
@@ -50,14 +76,19 @@ class MonteCarloIn(BaseModel):
 
 
 def _launch(body: MonteCarloIn, db, vehicle) -> tuple[Launch, dict | None]:
-    if body.config_id is None and body.reference_wind_mps is None:
+    profile = body.reference_wind_profile_file
+    if body.config_id is None and body.reference_wind_mps is None and profile is None:
         raise HTTPException(
             status.HTTP_422_UNPROCESSABLE_CONTENT,
             detail="reference_wind_mps: required (the wind the reference model flies, m/s; "
-            "the actual winds are dispersed around it)",
+            "the actual winds are dispersed around it), or reference_wind_profile_file",
         )
     if body.config_id is None:  # the study's winds are centred on the reference
-        fields = {**body.launch_fields(), "wind_mps": body.reference_wind_mps}
+        fields = body.launch_fields()
+        if profile is None:
+            fields["wind_mps"] = body.reference_wind_mps
+        else:  # (the rocket's nominal wind is the forecast too)
+            fields["wind_profile_file"] = profile
         return derive(launch_inputs(fields), vehicle), None
     return resolve(body, db, vehicle)
 
@@ -90,6 +121,7 @@ async def start(
         "range_m": launch.target_range_m,
         "reference_wind_mps": winds["reference_wind_mps"],
         "reference_wind_profile": winds["reference_wind_profile"],
+        **flight.site.summary(),
         **flight.wind_models(),
         "dispersion": body.dispersion.model_dump(),
     }

@@ -18,6 +18,7 @@ from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS, StorageState
 from device.verification import TOLERANCE_M, compare_active, self_test
 from sim import FlightConfig, solve_pitch
+from sim.config import DEFAULT_WIND_MPS
 
 from ..errors import InputError
 from .options import (
@@ -143,7 +144,8 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 def _add_launch(p: argparse.ArgumentParser, required: bool) -> None:
     p.add_argument("--range", type=RANGE, required=required, metavar="M", dest="range_m")
-    p.add_argument("--wind", type=WIND, required=required, metavar="MPS", help="reference wind")
+    p.add_argument("--wind", type=WIND, metavar="MPS",
+                   help="reference wind (required, or a wind profile: not both)")  # fmt: skip
     p.add_argument("--pitch", type=PITCH, metavar="RAD", help="default: solved from range")
     # The unit's RM flies --reference-wind-model (or --wind-model), the site's air and
     # --reference-wind-profile (or --wind-profile) when given, else --wind.
@@ -305,9 +307,18 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
     """The configuration push's options describe, and the unit's block for it."""
     vehicle = vehicle_from(args)
     models = wind_models_from(args)
+    profile = models["reference_wind_profile"] or models["wind_profile"]
+    if args.wind is None and profile is None:
+        raise InputError("--wind: required (the reference wind, m/s), or a wind profile")
+    if args.wind is not None and profile is not None:
+        option = (
+            "--reference-wind-profile" if models["reference_wind_profile"] else "--wind-profile"
+        )
+        raise InputError(f"--wind: give --wind or {option}, not both")
+    wind = DEFAULT_WIND_MPS if args.wind is None else args.wind  # (not flown with a profile)
     reference_model = models["reference_wind_model"] or models["wind_model"]
     if args.pitch is None:
-        config = FlightConfig(vehicle=vehicle, wind_mps=args.wind, **models)
+        config = FlightConfig(vehicle=vehicle, wind_mps=wind, **models)
         pitch = solve_pitch(
             args.range_m,
             args.wind,
@@ -319,7 +330,7 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
         ).pitch_rad
     else:  # (its type checked the bounds)
         pitch = args.pitch
-    config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=args.wind, **models)
+    config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=wind, **models)
     try:
         return config, parameters_for(config, target_range_m=args.range_m)
     except ValueError as exc:
@@ -395,7 +406,8 @@ def verify_held(args: argparse.Namespace) -> dict:
 
 
 def run_verify(args: argparse.Namespace) -> None:
-    given = [args.range_m is not None, args.wind is not None]
+    profile = args.wind_profile or args.reference_wind_profile
+    given = [args.range_m is not None, args.wind is not None or profile is not None]
     if any(given) and not all(given):
         raise InputError(
             "--range and --wind: give both to verify a configuration, or neither for the self-test"

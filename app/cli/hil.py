@@ -44,7 +44,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--pitch", type=PITCH, default=TABLE2_PITCH_RAD, metavar="RAD")
     p.add_argument("--wind", type=WIND, default=22.0, metavar="MPS", help="actual wind")
-    p.add_argument("--reference-wind", type=WIND, default=TABLE2_REFERENCE_WIND_MPS, metavar="MPS")
+    p.add_argument("--reference-wind", type=WIND, metavar="MPS",
+                   help=f"the RM's (default {TABLE2_REFERENCE_WIND_MPS:g}; not with "
+                   "--reference-wind-profile)")  # fmt: skip
     p.add_argument(
         "--analog",
         action="store_true",
@@ -67,14 +69,24 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 def run_hil(args: argparse.Namespace) -> None:
     vehicle = vehicle_from(args)
+    models = wind_models_from(args)
+    forecast = models["reference_wind_profile"]
+    if forecast is not None and (args.sweep or args.reference_wind is not None):
+        other = "--sweep" if args.sweep else "--reference-wind"
+        raise InputError(f"--reference-wind-profile: not with {other} (a HIL rocket flies "
+                         "constant winds: one flight in --wind against the forecast)")  # fmt: skip
     if args.sweep:
         pitch, reference = TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS
         winds = [reference + row[0] for row in PAPER_TABLE2]
     else:
-        pitch, reference, winds = args.pitch, args.reference_wind, [args.wind]
+        pitch, winds = args.pitch, [args.wind]
+        reference = (
+            TABLE2_REFERENCE_WIND_MPS if args.reference_wind is None else args.reference_wind
+        )
     config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=reference,
-                          reference_wind_mps=reference, correction=True,
-                          **wind_models_from(args))  # fmt: skip
+                          reference_wind_mps=reference, correction=True, **models)  # fmt: skip
+    if forecast is not None:
+        reference = None  # (the RM flies the forecast profile: no constant)
     for wind in winds:  # every wind must be a valid flight before the device is touched
         config.model_validate({**config.model_dump(), "wind_mps": wind})
     if not 10 <= args.rate <= 1000:
@@ -101,9 +113,11 @@ def run_hil(args: argparse.Namespace) -> None:
             result = fly_lockstep(client, config, winds, period, link=link)
     open_loop = uncorrected(config, winds, period)
     models = config.wind_models()
+    dv_of = (lambda w: None) if reference is None else (lambda w: w - reference)
     if args.sweep:
         document = {
             "reference_wind_mps": reference,
+            **config.site.summary(),
             "pitch_rad": pitch,
             **models,
             "drag_coefficient": vehicle.drag_coefficient,
@@ -118,6 +132,8 @@ def run_hil(args: argparse.Namespace) -> None:
         document = {
             "wind_mps": winds[0],
             "reference_wind_mps": reference,
+            "reference_wind_profile": config.winds()["reference_wind_profile"],
+            **config.site.summary(),
             "pitch_rad": pitch,
             **models,
             "range_m": result.range_m[0],
@@ -135,13 +151,16 @@ def run_hil(args: argparse.Namespace) -> None:
         print_json(document)
         return
     rows = document.get("rows") or [
-        {"wind_deviation_mps": winds[0] - reference, "uncorrected_m": open_loop[0],
+        {"wind_deviation_mps": dv_of(winds[0]), "uncorrected_m": open_loop[0],
          "corrected_m": result.range_m[0]}
     ]  # fmt: skip
+    if reference is None:
+        print(f"wind {winds[0]:g} m/s against the forecast profile "
+              f"({len(forecast.altitudes_m)} rows) on the unit")  # fmt: skip
     print(f"{'ΔVw m/s':>8} {'uncorrected':>12} {'corrected (device in the loop)':>32}")
     for r in rows:
         dv, u, c = r["wind_deviation_mps"], r["uncorrected_m"], r["corrected_m"]
-        print(f"{dv:>+8.0f} {u:>10,.1f} m {c:>30,.1f} m")
+        print(f"{'—' if dv is None else f'{dv:+.0f}':>8} {u:>10,.1f} m {c:>30,.1f} m")
     t = result.timing
     if t["mode"] == "lockstep":
         print(f"{t['samples']} device samples ({t['held_samples']} steps held after its END), "

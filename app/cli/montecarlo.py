@@ -11,6 +11,7 @@ from dataclasses import asdict
 from pydantic import ValidationError
 
 from sim import FlightConfig
+from sim.config import DEFAULT_WIND_MPS
 from sim.montecarlo import Dispersion, run_montecarlo
 
 from ..errors import InputError, describe_validation_error
@@ -35,9 +36,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=field(Dispersion, "seed", integer=True), default=0)
     p.add_argument("--pitch", type=PITCH, default=0.785, metavar="RAD", help="nominal gamma0")
-    p.add_argument("--reference-wind", type=WIND, default=10.0, metavar="MPS",
-                   help="the RM's wind (default 10; --reference-wind-profile flies in its "
-                   "place)")  # fmt: skip
+    p.add_argument("--reference-wind", type=WIND, metavar="MPS",
+                   help="the RM's wind (default 10; not with "
+                   "--reference-wind-profile)")  # fmt: skip
     p.add_argument(
         "--wind-sigma", type=field(Dispersion, "wind_sigma_mps"), default=4.0, metavar="MPS"
     )
@@ -107,11 +108,14 @@ def _on_dask(address: str, config, dispersion):
 
 
 def run(args: argparse.Namespace) -> None:
+    models = wind_models_from(args)
+    if args.reference_wind is not None and models["reference_wind_profile"] is not None:
+        raise InputError("--reference-wind: give --reference-wind or --reference-wind-profile, "
+                         "not both")  # fmt: skip
+    wind = DEFAULT_WIND_MPS if args.reference_wind is None else args.reference_wind
     try:
-        config = FlightConfig(vehicle=vehicle_from(args), pitch_rad=args.pitch,
-                              wind_mps=args.reference_wind,
-                              reference_wind_mps=args.reference_wind, correction=True,
-                              **wind_models_from(args))  # fmt: skip
+        config = FlightConfig(vehicle=vehicle_from(args), pitch_rad=args.pitch, wind_mps=wind,
+                              reference_wind_mps=wind, correction=True, **models)  # fmt: skip
         dispersion = Dispersion(
             flights=args.flights, seed=args.seed, wind_sigma_mps=args.wind_sigma,
             thrust_sigma=args.thrust_sigma, launch_speed_sigma_mps=args.launch_speed_sigma,
@@ -135,8 +139,11 @@ def run(args: argparse.Namespace) -> None:
     if args.plot:
         plot_montecarlo(result, args.plot)
     if args.json:
+        winds = config.winds()
         print_json({"dispersion": dispersion.model_dump(), **config.wind_models(),
-                    **asdict(result)})  # fmt: skip
+                    "reference_wind_mps": winds["reference_wind_mps"],
+                    "reference_wind_profile": winds["reference_wind_profile"],
+                    **config.site.summary(), **asdict(result)})  # fmt: skip
         return
     winds = config.winds()
     print(f"{result.flights:,} flights, target (reference) {result.target_range_m:,.1f} m, "

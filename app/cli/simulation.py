@@ -165,17 +165,27 @@ def run_table2(args: argparse.Namespace) -> None:
         check_png_path(args.plot)
     vehicle = vehicle_from(args)
     base = FlightConfig(vehicle=vehicle, **wind_models_from(args))
-    rows = table2(base)
+    try:
+        rows = table2(base)
+    except ValueError as exc:  # a deviation beyond the wind bounds at some level
+        raise InputError(str(exc).splitlines()[0]) from None
     if args.plot:
         plot_table2(rows, args.plot, drag_label(vehicle, 4))
     if args.json:
         print_json(table2_document(vehicle, rows, base))
         return
+    profile = base.reference_wind_profile
+    reference = (f"the reference wind profile ({len(profile.altitudes_m)} rows, ΔVw added at "
+                 "every level)" if profile is not None
+                 else f"reference wind {TABLE2_REFERENCE_WIND_MPS:g} m/s headwind")  # fmt: skip
     print(
-        f"Table 2 — reference wind {TABLE2_REFERENCE_WIND_MPS:g} m/s headwind, "
-        f"γ0 = {TABLE2_PITCH_RAD} rad, {drag_label(vehicle)}; wind model "
-        f"{base.wind_model} (rocket), {base.effective_reference_wind_model} (reference)"
+        f"Table 2 — {reference}, γ0 = {TABLE2_PITCH_RAD} rad, {drag_label(vehicle)}; wind "
+        f"model {base.wind_model} (rocket), {base.effective_reference_wind_model} (reference); "
+        f"{air_label(base.site.summary())}"
     )
+    if profile is not None or base.site != type(base.site)():
+        print("(the paper's figures are for 10 m/s and the standard atmosphere at sea level: "
+              "the differences below are not the model's error)")  # fmt: skip
     print(f"{'':>7} | {'without correction, m':^30} | {'with correction, m':^30}")
     print(f"{'ΔVw m/s':>7} | {'paper':>8} {'model':>9} {'diff':>10} | "
           f"{'paper':>8} {'model':>9} {'diff':>10}")  # fmt: skip

@@ -139,14 +139,18 @@ function onOneAxis(a, b) {
   return [xs, at(a), at(b)];
 }
 
-/** Plot the winds by height the saved configuration flies (`derived`), and say so. */
-export function showProfiles(derived) {
-  const forecast = derived && derived.reference_wind_profile;
+/** Plot the winds by height the saved configuration `c` flies (`derived`), and say so. */
+export function showProfiles(derived, c) {
   const measured = derived && derived.wind_profile;
+  // The RM's profile is the forecast file's, or (without one) the measured profile.
+  const ownForecast = Boolean(c && c.reference_wind_profile_file);
+  const forecast = ownForecast ? derived.reference_wind_profile : null;
   const rows = (p) => `${p[0].length} rows to ${num(p[0].at(-1), 0)} m`;
+  const rmFlies = forecast ? `forecast (the unit's RM): ${rows(forecast)}`
+    : derived && derived.reference_wind_profile ? "the unit's RM flies the measured profile"
+      : "the reference: a constant wind";
   $("profiles-text").textContent = !derived ? "" : [
-    measured ? `measured profile: ${rows(measured)}` : "the rocket: a constant wind",
-    forecast ? `forecast (the unit's RM): ${rows(forecast)}` : "the reference: a constant wind",
+    measured ? `measured profile: ${rows(measured)}` : "the rocket: a constant wind", rmFlies,
   ].join("; ");
   if (!forecast && !measured) {
     plot($("chart-wind"), "", "", "", null, null);

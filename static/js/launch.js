@@ -125,7 +125,7 @@ function showConfig(c) {
   $("derived").textContent = derivedText;
   $("derived").className = "derived";
   showCurves(d ? d.vehicle : serverVehicle);
-  showProfiles(d);
+  showProfiles(d, c);
   $("site-text").textContent = d ? `flies ${airText(d)}` : "";
   if (unsaved) markUnsaved();
   for (const fn of hooks) fn(c);

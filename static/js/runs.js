@@ -87,6 +87,8 @@ export async function refreshRuns() {
   if (!runList.changed([runs, runs.map((r) => configName(r.request.config_id))])) return;
   const tbody = $("runs").querySelector("tbody");
   tbody.replaceChildren();
+  // A wind is a constant, or a profile file (its name).
+  const windOf = (mps, file) => (file ? `profile ${file.filename}` : num(mps));
   for (const r of runs) {
     const s = r.summary || {};
     const q = r.request;
@@ -98,8 +100,10 @@ export async function refreshRuns() {
     if (r.notes) label.append(Object.assign(document.createElement("small"), { className: "notes", textContent: r.notes }));
     tr.append(label);
     const cells = [status, config,
-      s.pitch_rad != null ? num(s.pitch_rad, 4) : "—", num(q.wind_mps),
-      num(q.reference_wind_mps ?? q.wind_mps), (q.correction ? "on" : "off") + modelsOf(s), num(s.range_m),
+      s.pitch_rad != null ? num(s.pitch_rad, 4) : "—", windOf(q.wind_mps, q.wind_profile_file),
+      q.reference_wind_mps != null || q.reference_wind_profile_file
+        ? windOf(q.reference_wind_mps, q.reference_wind_profile_file)
+        : windOf(q.wind_mps, q.wind_profile_file), (q.correction ? "on" : "off") + modelsOf(s), num(s.range_m),
       s.range_error_m != null ? signedM(s.range_error_m).replace(" m", "") : "—"];
     for (const c of cells) tr.append(Object.assign(document.createElement("td"), { textContent: c }));
     const actions = Object.assign(document.createElement("td"), { className: "actions" });

@@ -94,7 +94,7 @@ def test_pitch_table2_and_montecarlo_take_the_forecast(capsys):
         (["simulate", "--wind-profile", "/nonexistent.csv"],
          "--wind-profile: no such file: /nonexistent.csv"),
         (["simulate", "--site-altitude-m", "3000", "--ground-pressure-hpa", "1013.25"],
-         "ground_pressure_hpa: 1013.25 hPa is not a pressure at 3000 m"),
+         "--ground-pressure-hpa: 1013.25 hPa is not a pressure at 3000 m"),
         (["simulate", "--site-altitude-m", "6000"],
          "argument --site-altitude-m: must be in [-500, 5000] m, got 6000"),
         (["simulate", "--ground-temperature-c", "75"],
@@ -142,3 +142,32 @@ def test_a_profile_with_comments_and_a_header_in_capitals():
     text = "# forecast 12Z\nAltitude_m, Wind_mps\n0, 4 # ground\n\n800,9\n"
     profile = parse_wind_csv(text, "w.csv")
     assert profile.altitudes_m == (0.0, 800.0) and profile.winds_mps == (4.0, 9.0)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["montecarlo", "--reference-wind", "12", "--reference-wind-profile", FORECAST],
+         "--reference-wind: give --reference-wind or --reference-wind-profile, not both"),
+        (["device", "push", "--port", "socket://127.0.0.1:9", "--range", "11000", "--wind", "10",
+          "--reference-wind-profile", FORECAST],
+         "--wind: give --wind or --reference-wind-profile, not both"),
+        (["device", "push", "--port", "socket://127.0.0.1:9", "--range", "11000"],
+         "--wind: required (the reference wind, m/s), or a wind profile"),
+        (["hil", "--port", "socket://127.0.0.1:9", "--sweep", "--reference-wind-profile",
+          FORECAST], "--reference-wind-profile: not with --sweep"),
+    ],
+)  # fmt: skip
+def test_a_constant_and_a_profile_are_never_both_taken(capsys, argv, message):
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and message in err, err
+
+
+def test_table2_says_which_reference_and_air_it_flew(capsys):
+    code, out, _ = run(capsys, "table2", "--reference-wind-profile", FORECAST,
+                       "--site-altitude-m", "500")  # fmt: skip
+    assert code == 0
+    assert "the reference wind profile (6 rows, ΔVw added at every level)" in out
+    assert "site 500 m" in out and "not the model's error" in out
+    data = run_json(capsys, "table2", "--reference-wind-profile", FORECAST)
+    assert data["reference_wind_mps"] is None and data["reference_wind_profile"][0][-1] == 4500

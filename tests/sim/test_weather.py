@@ -184,7 +184,8 @@ def test_table2_adds_the_deviation_at_every_level():
     assert shifted.wind_profile.winds_mps == (11.0, 16.0, 18.0)
     assert shifted.reference_wind_profile == forecast
     assert row.uncorrected_m == simulate(shifted).range_m
-    with pytest.raises(ValidationError, match="winds_mps: point 3 is 32"):
+    with pytest.raises(ValueError, match=r"reference_wind_profile: \+20 m/s at every level "
+                       r"puts row 3 \(12 m/s\) at 32 m/s; allowed \[-30, 30\] m/s"):  # fmt: skip
         base.with_wind_deviation(20.0)
 
 
@@ -229,3 +230,18 @@ def test_a_montecarlo_with_profiles_is_seeded_and_spreads_wider_with_the_varying
     assert np.array_equal(one.corrected_m, again.corrected_m)
     spread = np.std(one.uncorrected_m)
     assert spread > 20.0 and np.std(one.corrected_m) < spread
+
+
+def test_the_barometer_reads_the_sites_air_through_the_standard_atmosphere():
+    """Zeroed at the launcher, the altimeter is exact in the standard air and reads low
+    on a hot day (the warm air's pressure falls slower than the standard's)."""
+    from sim.sensor_errors import BarometerErrors, SampledSensors, SensorErrors
+
+    errors = SensorErrors(barometer=BarometerErrors(bias_pa=1e-9))
+    heights = np.array([0.0, 1_000.0, 3_000.0])
+    standard = SampledSensors(errors, 3, 0.01).altitude(heights)
+    assert standard == pytest.approx(heights, abs=1e-6)
+    hot = SampledSensors(errors, 3, 0.01, HOT.air()).altitude(heights)
+    assert hot[0] == pytest.approx(0.0, abs=1e-6)
+    # about dT / T of the height: 25 K / 288 K of 3 km
+    assert 3_000.0 - hot[2] == pytest.approx(3_000.0 * 25.0 / 288.15, rel=0.1)

@@ -140,3 +140,48 @@ def test_bad_weather_is_a_422_naming_the_field(client, changes, message):
     one_off = {k: v for k, v in body.items() if k != "name"}
     r = client.post("/api/v1/simulate", json=one_off)
     assert r.status_code == 422 and message in r.json()["detail"], r.text
+
+
+def test_the_rockets_profile_alone_is_the_reference_models_too(client):
+    out = client.post("/api/v1/simulate", json={"wind_profile_file": MEASURED}).json()
+    assert out["wind_mps"] is None and out["reference_wind_mps"] is None
+    assert out["reference_wind_profile"] == out["wind_profile"]
+    solved = client.post("/api/v1/simulate", json={"wind_profile_file": MEASURED,
+                                                   "range_m": 9_000.0}).json()  # fmt: skip
+    measured = WindProfile(altitudes_m=(0, 800, 2500, 4000), winds_mps=(9, 14, 17, 15))
+    assert solved["pitch_rad"] == pytest.approx(
+        solve_pitch(9_000.0, None, wind_profile=measured).pitch_rad, abs=1e-12
+    )
+
+
+def test_a_one_off_study_takes_the_site_and_the_forecast(client):
+    study = client.post("/api/v1/montecarlo", json={
+        "pitch_rad": 0.6, "reference_wind_profile_file": FORECAST, **SITE,
+        "dispersion": {"flights": 50, "profile_sigma_mps": 2.0},
+    })  # fmt: skip
+    assert study.status_code == 202, study.text
+    done = wait_until_done(client, f"/api/v1/montecarlo/{study.json()['id']}", 120)
+    assert done["status"] == "finished", done
+    request = done["request"]
+    assert request["reference_wind_profile"][1] == list(FORECAST_PROFILE.winds_mps)
+    assert (request["site_altitude_m"], request["ground_pressure_hpa"]) == (2500.0, 765.0)
+    both = client.post(
+        "/api/v1/montecarlo",
+        json={"pitch_rad": 0.6, "reference_wind_mps": 8.0, "reference_wind_profile_file": FORECAST},
+    )
+    assert both.status_code == 422 and "not both" in both.json()["detail"]
+
+
+def test_a_stored_configuration_whose_site_today_refuses_is_a_409(client):
+    config = client.post("/api/v1/configs", json={"name": "old site", "pitch_rad": 0.7,
+                                                  "wind_mps": 10.0}).json()  # fmt: skip
+    db = client.app.state.db
+    db.set_config_inputs(config["id"], {**db.get_config(config["id"])["inputs"],
+                                        "site_altitude_m": 3_000.0,
+                                        "ground_pressure_hpa": 1013.25})  # fmt: skip
+    r = client.post("/api/v1/runs", json={"config_id": config["id"]})
+    assert r.status_code == 409, r.text
+    assert (
+        "outside today's bounds (ground_pressure_hpa: 1013.25 hPa is not a pressure"
+        in (r.json()["detail"])
+    )
