@@ -9,7 +9,7 @@ import pytest
 from playwright.sync_api import expect
 
 from device.client import DeviceClient
-from device.spec import PARAMETERS, TABLE_OF
+from device.spec import PARAMETERS, TABLE_OF, TABLES
 from sim import PAPER_TABLE2, FlightConfig
 
 from .conftest import ARTIFACTS, PITCH_11KM, canvas_has_ink, colour_pixels, fill_launch, shot
@@ -48,7 +48,7 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
     expect(page.locator("#device-message")).to_contain_text("Not verified yet")
     # One row a scalar, one a curve (its count and 120 entries folded: "2 points").
     scalars = [p for p in PARAMETERS if TABLE_OF[p.name] is None]
-    expect(page.locator("#readback tbody tr")).to_have_count(len(scalars) + 2)
+    expect(page.locator("#readback tbody tr")).to_have_count(len(scalars) + len(TABLES))
     thrust_row = page.locator("#readback tbody tr", has_text="thrust_curve")
     expect(thrust_row).to_contain_text("2 points, all 121 values")
     expect(thrust_row).to_contain_text("✓ yes")
