@@ -94,7 +94,7 @@ SAMPLE_PERIOD_S = Bound(
     0.1,
     "s",
     "the unit's RM step and the loop's sample period: 1 ms is about the fastest step "
-    "the Due computes with time to spare (about 18 % of its CPU at 1 kHz, see 'The "
+    "the Due computes with time to spare (about 20 % of its CPU at 1 kHz, see 'The "
     "correction unit'); 100 ms "
     "is half the fin lag's time constant",
 )

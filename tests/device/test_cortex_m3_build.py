@@ -43,3 +43,15 @@ def test_instruction_count_of_one_rm_step_is_measured_for_both_wind_models():
         landing = fly_reference(FlightConfig(wind_model=model)).landing_time_s
         assert steps == math.floor(landing / period)
         assert instructions > 1_000
+    # The hot high site with the forecast profile (bench_main.cpp): the flight the
+    # host's model flies, step for step.
+    match = re.search(r"\bweather_rm_steps=(\d+) weather_rm_step_instructions=(\d+)", out)
+    assert match, out
+    from sim import Site, WindProfile
+
+    weather = FlightConfig(
+        site=Site(site_altitude_m=2_500.0, ground_temperature_c=35.0, ground_pressure_hpa=765.0),
+        wind_profile=WindProfile(altitudes_m=(0, 300, 1000, 2000, 3000, 4500),
+                                 winds_mps=(6, 8, 11, 13, 14, 12)),
+    )  # fmt: skip
+    assert int(match.group(1)) == math.floor(fly_reference(weather).landing_time_s / period)

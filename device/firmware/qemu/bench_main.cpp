@@ -69,6 +69,15 @@ int main() {
   p.thrust_points = 10, p.thrust_time_s = kTimes, p.thrust_n = kThrust;
   p.drag_points = 11, p.drag_mach = kMach, p.drag_cd = kCd, p.drag_form_factor = 2.4242008;
   measure(p, "curves_");
+  print(" ");
+  // The study's vehicle at a hot high site with examples/wind-forecast.csv: the
+  // cost of the wind table's lookup (a bisection every evaluation).
+  static const double kHeights[] = {0, 300, 1000, 2000, 3000, 4500};
+  static const double kWinds[] = {6, 8, 11, 13, 14, 12};
+  p = ocs::RmParams::from_block(defaults);
+  p.site_altitude_m = 2500.0, p.ground_temperature_c = 35.0, p.ground_pressure_hpa = 765.0;
+  p.wind_points = 6, p.wind_altitude_m = kHeights, p.wind_mps = kWinds;
+  measure(p, "weather_");
   print("\n");
   // Semihosting SYS_EXIT (ADP_Stopped_ApplicationExit): QEMU, started with
   // -semihosting-config enable=on, ends here instead of spinning.
