@@ -104,7 +104,7 @@ FORECAST = str(Path(__file__).resolve().parents[2] / "examples" / "wind-forecast
 
 
 def test_a_hot_high_site_and_a_forecast_are_pushed_and_verified(capsys, emulate):
-    launch = ["--port", emulate, "--range", "11000", "--wind", "10", "--reference-wind-profile",
+    launch = ["--port", emulate, "--range", "11000", "--reference-wind-profile",
               FORECAST, "--site-altitude-m", "2500", "--ground-temperature-c", "35",
               "--ground-pressure-hpa", "765"]  # fmt: skip
     pushed = run_json(capsys, "device", "push", *launch)

@@ -3,33 +3,19 @@ on every command that flies, their one-line errors, and the profile file's rules
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pytest
 
-from app.cli import main
 from app.curve_files import CurveFileError, parse_wind_csv
+
+from .test_cli import run_json
+from .test_cli import run_or_exit as run
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 FORECAST = str(EXAMPLES / "wind-forecast.csv")
 HOT_HIGH = ["--site-altitude-m", "2500", "--ground-temperature-c", "35",
             "--ground-pressure-hpa", "765"]  # fmt: skip
-
-
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse's own errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def run_json(capsys, *argv: str) -> dict:
-    code, out, err = run(capsys, *argv, "--json")
-    assert code == 0, err
-    return json.loads(out)
 
 
 def test_simulate_flies_the_site_and_says_which_air(capsys):

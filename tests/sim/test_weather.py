@@ -42,13 +42,19 @@ def test_the_standard_site_is_todays_atmosphere_to_the_bit():
 
 
 # Worked by hand (a calculator, model.md's constants): T = T_g - 0.0065 y; p = p_g (T /
-# T_g)^5.25588; rho = p / (R T); a = sqrt(1.4 R T).
+# T_g)^5.25588; rho = p / (R T); a = sqrt(1.4 R T); a hot, a cold and a high site.
 HAND = [
     # site, y, T K, p Pa, rho kg/m^3, a m/s
     (HOT, 0.0, 313.15, 100_500.0, 1.118026, 354.7490),
     (HOT, 3_000.0, 293.65, 71_681.85, 0.850388, 343.5263),
     (COLD, 2_000.0, 230.15, 77_538.56, 1.173667, 304.1238),
+    (COLD, 0.0, 243.15, 103_500.0, 1.482874, 312.5951),
+    (COLD, 5_000.0, 210.65, 48_689.10, 0.805208, 290.9549),
+    (HIGH, 0.0, 303.15, 76_000.0, 0.873362, 349.0388),
     (HIGH, 1_500.0, 293.4, 64_001.98, 0.759926, 343.3800),
+    # above the shifted tropopause (8,500 m over a 2,500 m site): isothermal at
+    # 216.65 + 31.25 K, p = p_trop exp(-g (y - 8500) / (R T))
+    (HIGH, 9_500.0, 247.9, 22_998.47, 0.323192, 315.6336),
 ]
 
 

@@ -146,30 +146,26 @@ int ReferenceModel::piece_at(double t) const {
   return segments_;
 }
 
-double ReferenceModel::drag_factor(double air_speed, double h) const {
-  if (drag_rows_ == 1) return drag_[0];  // a constant Cx: no Mach number needed
-  const double mach = air_speed / air_.sound_speed(h);
-  if (mach <= mach_[0]) return drag_[0];
-  if (mach >= mach_[drag_rows_ - 1]) return drag_[drag_rows_ - 1];
-  int lo = 0, hi = drag_rows_ - 1;  // mach_[lo] < mach < mach_[hi]: bisect to a row
+// A table as sim.motor.Table reads it: linear between its n rows (x strictly
+// increasing, `slope` to the next row), held beyond the ends.
+static double lookup(const double* x, const double* y, const double* slope, int n, double v) {
+  if (n == 1 || v <= x[0]) return y[0];
+  if (v >= x[n - 1]) return y[n - 1];
+  int lo = 0, hi = n - 1;  // x[lo] < v < x[hi]: bisect to a row
   while (hi - lo > 1) {
     const int mid = (lo + hi) / 2;
-    if (mach_[mid] <= mach) lo = mid; else hi = mid;
+    if (x[mid] <= v) lo = mid; else hi = mid;
   }
-  return drag_[lo] + (mach - mach_[lo]) * drag_slope_[lo];
+  return y[lo] + (v - x[lo]) * slope[lo];
 }
 
-// As sim.motor.Table: linear between rows, held beyond the ends (sim.weather).
-double ReferenceModel::wind_at(double y) const {
-  if (wind_rows_ == 1) return wind_[0];  // a constant wind
-  if (y <= height_[0]) return wind_[0];
-  if (y >= height_[wind_rows_ - 1]) return wind_[wind_rows_ - 1];
-  int lo = 0, hi = wind_rows_ - 1;  // height_[lo] < y < height_[hi]: bisect to a row
-  while (hi - lo > 1) {
-    const int mid = (lo + hi) / 2;
-    if (height_[mid] <= y) lo = mid; else hi = mid;
-  }
-  return wind_[lo] + (y - height_[lo]) * wind_slope_[lo];
+double ReferenceModel::drag_factor(double air_speed, double h) const {
+  if (drag_rows_ == 1) return drag_[0];  // a constant Cx: no Mach number needed
+  return lookup(mach_, drag_, drag_slope_, drag_rows_, air_speed / air_.sound_speed(h));
+}
+
+double ReferenceModel::wind_at(double y) const {  // (one row: a constant wind)
+  return lookup(height_, wind_, wind_slope_, wind_rows_, y);
 }
 
 void ReferenceModel::rates(double t, const double* s, int piece, double* out) const {
