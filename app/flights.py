@@ -103,6 +103,7 @@ def table2_document(
         if profile is None
         else [list(profile.altitudes_m), list(profile.winds_mps)],
         **base.site.summary(),
+        "loop": base.loop.model_dump(),
         "pitch_rad": TABLE2_PITCH_RAD,
         **base.wind_models(),
         "drag_coefficient": vehicle.drag_coefficient,

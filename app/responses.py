@@ -145,6 +145,7 @@ class Table2Row(BaseModel):
 
 
 class Table2Out(BaseModel):
+    loop: CorrectionLoop = Field(description="the correction loop the sweep flew")
     reference_wind_mps: float | None = Field(description="null: the sweep was around a profile")
     reference_wind_profile: list[list[float]] | None = None
     site_altitude_m: float

@@ -123,6 +123,15 @@ def fly_chunk(
     return ChunkResult(index, ground, ranges[False], ranges[True])
 
 
+# The statistics of the range error a tuner minimises (issue #16), one definition:
+# `montecarlo --json` reports each, so a tuned result can be re-checked with it.
+OBJECTIVES: dict[str, Callable[[np.ndarray], float]] = {
+    "p95_abs": lambda e: float(np.percentile(np.abs(e), 95)),  # 95 % land within it
+    "sigma": lambda e: float(np.std(e)),  # the spread about the mean
+    "max_abs": lambda e: float(np.max(np.abs(e))),  # the worst case
+}
+
+
 @dataclass(frozen=True)
 class ErrorStats:
     mean_m: float
@@ -132,12 +141,18 @@ class ErrorStats:
     p95_m: float
     min_m: float
     max_m: float
+    # The tuner's objectives (OBJECTIVES; sigma_m is std_m by the tuner's name).
+    # None in studies stored before they were reported.
+    p95_abs_m: float | None = None
+    sigma_m: float | None = None
+    max_abs_m: float | None = None
 
     @classmethod
     def of(cls, errors: np.ndarray) -> ErrorStats:
         p5, p50, p95 = np.percentile(errors, [5, 50, 95])
+        objectives = (OBJECTIVES[name](errors) for name in ("p95_abs", "sigma", "max_abs"))
         return cls(float(errors.mean()), float(errors.std()), float(p5), float(p50),
-                   float(p95), float(errors.min()), float(errors.max()))  # fmt: skip
+                   float(p95), float(errors.min()), float(errors.max()), *objectives)  # fmt: skip
 
 
 @dataclass(frozen=True)

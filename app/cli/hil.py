@@ -16,9 +16,11 @@ from .options import (
     WIND,
     add_json_option,
     add_key_option,
+    add_loop_options,
     add_vehicle_option,
     add_wind_model_options,
     key_from,
+    loop_from,
     vehicle_from,
     wind_models_from,
     within,
@@ -62,6 +64,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     # (the rocket flies constant winds in HIL; the unit's RM may fly a forecast profile)
     add_wind_model_options(p, actual_profile=False)
+    add_loop_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_hil)
@@ -84,7 +87,8 @@ def run_hil(args: argparse.Namespace) -> None:
             TABLE2_REFERENCE_WIND_MPS if args.reference_wind is None else args.reference_wind
         )
     config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=reference,
-                          reference_wind_mps=reference, correction=True, **models)  # fmt: skip
+                          reference_wind_mps=reference, correction=True, loop=loop_from(args),
+                          **models)  # fmt: skip
     if forecast is not None:
         reference = None  # (the RM flies the forecast profile: no constant)
     for wind in winds:  # every wind must be a valid flight before the device is touched
@@ -142,6 +146,7 @@ def run_hil(args: argparse.Namespace) -> None:
             "landing_time_s": result.landing_time_s[0],
             "timing": result.timing,
         }
+    document["loop"] = config.loop.model_dump()
     document["link"] = (
         {"kind": "analog", "dac_span_m": link.span_m, "adc_noise_lsb": link.noise_lsb,
          "delay_samples": link.delay_samples, "seed": link.seed}

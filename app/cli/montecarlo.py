@@ -19,9 +19,11 @@ from .options import (
     PITCH,
     WIND,
     add_json_option,
+    add_loop_options,
     add_vehicle_option,
     add_wind_model_options,
     field,
+    loop_from,
     vehicle_from,
     wind_models_from,
     within,
@@ -74,6 +76,7 @@ def register(commands: argparse._SubParsersAction) -> None:
                    help="a Dask scheduler (tcp://HOST:PORT): chunks go to its workers")  # fmt: skip
     p.add_argument("--plot", metavar="FILE.png", help="histograms of the range error")
     add_wind_model_options(p, actual_profile=False)  # (winds dispersed around the reference)
+    add_loop_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run)
@@ -115,7 +118,8 @@ def run(args: argparse.Namespace) -> None:
     wind = DEFAULT_WIND_MPS if args.reference_wind is None else args.reference_wind
     try:
         config = FlightConfig(vehicle=vehicle_from(args), pitch_rad=args.pitch, wind_mps=wind,
-                              reference_wind_mps=wind, correction=True, **models)  # fmt: skip
+                              reference_wind_mps=wind, correction=True, loop=loop_from(args),
+                              **models)  # fmt: skip
         dispersion = Dispersion(
             flights=args.flights, seed=args.seed, wind_sigma_mps=args.wind_sigma,
             thrust_sigma=args.thrust_sigma, launch_speed_sigma_mps=args.launch_speed_sigma,
@@ -143,7 +147,8 @@ def run(args: argparse.Namespace) -> None:
         print_json({"dispersion": dispersion.model_dump(), **config.wind_models(),
                     "reference_wind_mps": winds["reference_wind_mps"],
                     "reference_wind_profile": winds["reference_wind_profile"],
-                    **config.site.summary(), **asdict(result)})  # fmt: skip
+                    **config.site.summary(), "loop": config.loop.model_dump(),
+                    **asdict(result)})  # fmt: skip
         return
     winds = config.winds()
     print(f"{result.flights:,} flights, target (reference) {result.target_range_m:,.1f} m, "

@@ -11,7 +11,7 @@ from pydantic import ValidationError
 
 from device.pairing import KEY_FILE_ENV, KeyFileError, read_key_file
 from device.spec import field_bounds
-from sim import WIND_MODELS, FlightConfig, Site, Vehicle
+from sim import WIND_MODELS, CorrectionLoop, FlightConfig, Site, Vehicle
 
 from ..curve_files import CurveFileError, parse_wind_csv
 from ..errors import InputError, describe_validation_error
@@ -174,6 +174,27 @@ def wind_models_from(args: argparse.Namespace) -> dict[str, object]:
             getattr(args, "reference_wind_profile", None), "--reference-wind-profile"
         ),
     }
+
+
+def add_loop_options(p: argparse.ArgumentParser) -> None:
+    """The correction loop's parameters (issue #16), with the bounds of sim's fields;
+    each left out is the default (sim.CorrectionLoop)."""
+    defaults = CorrectionLoop()
+    for option, name, unit, what in (
+        ("--gain", "gain_rad_per_m", "rad/m", "k, alpha per metre of range difference"),
+        ("--time-constant", "time_constant_s", "s", "T of the fin lag"),
+        ("--alpha-limit", "alpha_limit_rad", "rad", "the fin travel, the largest |alpha|"),
+    ):
+        p.add_argument(option, dest=name, type=field(CorrectionLoop, name, unit=unit),
+                       metavar=unit.split("/")[0].upper(),
+                       help=f"{what} ({unit}; default {getattr(defaults, name):g})")  # fmt: skip
+
+
+def loop_from(args: argparse.Namespace) -> CorrectionLoop:
+    """The loop the options give (the defaults for those left out)."""
+    given = {name: getattr(args, name) for name in CorrectionLoop.model_fields
+             if getattr(args, name, None) is not None}  # fmt: skip
+    return CorrectionLoop(**given)
 
 
 def add_key_option(p: argparse.ArgumentParser) -> None:

@@ -26,8 +26,10 @@ from .options import (
     RANGE,
     WIND,
     add_json_option,
+    add_loop_options,
     add_vehicle_option,
     add_wind_model_options,
+    loop_from,
     vehicle_from,
     wind_models_from,
 )
@@ -60,6 +62,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--correction", action="store_true", help="engage the correction loop")
     p.add_argument("--csv", metavar="FILE", help="write the time series (every 10 ms)")
     add_wind_model_options(p)
+    add_loop_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_simulate)
@@ -67,6 +70,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("table2", help="the study's Table 2 sweep beside this model")
     p.add_argument("--plot", metavar="FILE.png", help="range vs wind deviation, both curves")
     add_wind_model_options(p, actual_profile=False)  # (the sweep is around the reference)
+    add_loop_options(p)
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_table2)
@@ -125,6 +129,7 @@ def run_simulate(args: argparse.Namespace) -> None:
         if args.reference_wind is None
         else _wind(args.reference_wind, "--reference-wind"),
         correction=args.correction,
+        loop=loop_from(args),
         **models,
     )
     result = simulate(config, series=bool(args.csv))
@@ -164,7 +169,7 @@ def run_table2(args: argparse.Namespace) -> None:
     if args.plot:
         check_png_path(args.plot)
     vehicle = vehicle_from(args)
-    base = FlightConfig(vehicle=vehicle, **wind_models_from(args))
+    base = FlightConfig(vehicle=vehicle, loop=loop_from(args), **wind_models_from(args))
     try:
         rows = table2(base)
     except ValueError as exc:  # a deviation beyond the wind bounds at some level

@@ -85,3 +85,22 @@ def test_a_chunk_reports_its_progress_as_its_time_steps_advance_and_only_observe
     plain = fly_chunk(CONFIG, SMALL, 0, 250)
     assert (watched.corrected_m == plain.corrected_m).all()
     assert (watched.uncorrected_m == plain.uncorrected_m).all()
+
+
+def test_the_tuners_objectives_are_reported_as_defined():
+    """p95_abs, sigma and max_abs of the range error (issue #16): one definition
+    (sim.montecarlo.OBJECTIVES), each reported by every study's statistics."""
+    import numpy as np
+
+    from sim import FlightConfig
+    from sim.montecarlo import OBJECTIVES, Dispersion, ErrorStats, run_montecarlo
+
+    errors = np.array([-30.0, -1.0, 2.0, 5.0, 40.0])
+    stats = ErrorStats.of(errors)
+    assert stats.max_abs_m == 40.0 and stats.sigma_m == stats.std_m == float(np.std(errors))
+    assert stats.p95_abs_m == float(np.percentile([30.0, 1.0, 2.0, 5.0, 40.0], 95))
+    assert set(OBJECTIVES) == {"p95_abs", "sigma", "max_abs"}
+    result = run_montecarlo(FlightConfig(correction=True), Dispersion(flights=200, seed=4))
+    for s in (result.uncorrected, result.corrected):
+        assert 0 < s.sigma_m <= s.p95_abs_m <= s.max_abs_m
+        assert s.max_abs_m == max(abs(s.min_m), abs(s.max_m))
