@@ -3,18 +3,20 @@
 `thrust_curve` and `drag_curve` name curve files (a RASP .eng motor, Mach,Cd CSV)
 by a path relative to the TOML file, or hold the numbers as an inline table (what
 `ocsbench vehicle` writes). The .eng file's propellant mass must agree with the
-vehicle's `fuel_mass_kg` within 0.5 %.
+vehicle's `fuel_mass_kg` within 0.5 %. An optional `[loop]` table holds the correction
+loop tuned for the rocket (`sim.CorrectionLoop`'s fields; defaults for those left out).
 """
 
 from __future__ import annotations
 
 import json
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 from pydantic import ValidationError
 
-from sim import Vehicle
+from sim import CorrectionLoop, Vehicle
 
 from .curve_files import MAX_FILE_BYTES, CurveFileError, motor_curve, parse_drag_csv
 from .errors import InputError, describe_validation_error
@@ -55,8 +57,30 @@ def _curves_from_files(data: dict, base: Path, toml: Path) -> dict:
     return data
 
 
+@dataclass(frozen=True)
+class VehicleFile:
+    """A vehicle file: the rocket, and the correction loop tuned for it (its `[loop]`
+    table; the defaults without one)."""
+
+    vehicle: Vehicle
+    loop: CorrectionLoop
+    has_loop: bool  # the file has a [loop] table
+
+
 def load_vehicle(path: str | Path) -> Vehicle:
-    """Read and validate a vehicle file; every problem is an InputError naming the field."""
+    """A vehicle file's rocket, for a consumer that flies no loop of its own; every
+    problem is an InputError naming the field. A file with a `[loop]` is refused here:
+    read it with `read_vehicle_file` where the loop is flown."""
+    read = read_vehicle_file(path)
+    if read.has_loop:
+        raise InputError(f"{path}: [loop]: the server does not fly a vehicle file's loop yet "
+                         "(issue #16); remove the table, or give the loop per command")  # fmt: skip
+    return read.vehicle
+
+
+def read_vehicle_file(path: str | Path) -> VehicleFile:
+    """Read and validate a vehicle file and its `[loop]`; every problem is an InputError
+    naming the field."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -66,15 +90,25 @@ def load_vehicle(path: str | Path) -> Vehicle:
         raise InputError(f"--vehicle: cannot read {path}: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"--vehicle: {path} is not valid TOML: {exc}") from None
+    loop = data.pop("loop", None)
+    if loop is not None and not isinstance(loop, dict):
+        raise InputError(f"{path}: loop: a table ([loop] with gain_rad_per_m, time_constant_s, "
+                         "alpha_limit_rad)")  # fmt: skip
     data = _curves_from_files(data, path.parent, path)
     try:
-        return Vehicle.model_validate(data)
+        vehicle = Vehicle.model_validate(data)
     except ValidationError as exc:
         raise InputError(describe_validation_error(exc, prefix=f"{path}: vehicle")) from None
+    try:
+        tuned = CorrectionLoop.model_validate(loop or {})
+    except ValidationError as exc:
+        raise InputError(describe_validation_error(exc, prefix=f"{path}: loop")) from None
+    return VehicleFile(vehicle, tuned, loop is not None)
 
 
-def vehicle_toml(vehicle: Vehicle) -> str:
-    """The vehicle as a TOML file that `load_vehicle` reads back unchanged."""
+def vehicle_toml(vehicle: Vehicle, loop: CorrectionLoop | None = None) -> str:
+    """The vehicle (and with `loop` its `[loop]` table) as a TOML file that
+    `read_vehicle_file` reads back unchanged."""
     lines = ["# OCS Bench vehicle: edit and pass with --vehicle FILE.toml"]
     for name, field in Vehicle.model_fields.items():
         if field.description:
@@ -94,4 +128,10 @@ def vehicle_toml(vehicle: Vehicle) -> str:
         else:
             text = repr(float(value))
         lines.append(f"{name} = {text}")
+    if loop is not None:  # (a TOML table: after every key of the top level)
+        lines += ["", "# The correction loop flown with this rocket: k, T and the fin travel.",
+                  "[loop]"]  # fmt: skip
+        for name, field in CorrectionLoop.model_fields.items():
+            lines.append(f"# {name}: {field.description}")
+            lines.append(f"{name} = {float(getattr(loop, name))!r}")
     return "\n".join(lines) + "\n"

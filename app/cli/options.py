@@ -16,7 +16,7 @@ from sim import WIND_MODELS, CorrectionLoop, FlightConfig, Site, Vehicle
 from ..curve_files import CurveFileError, parse_wind_csv
 from ..errors import InputError, describe_validation_error
 from ..schemas import PitchRequest
-from ..vehicle_file import load_vehicle, read_text
+from ..vehicle_file import read_text, read_vehicle_file
 
 
 def number(text: str) -> float:
@@ -83,7 +83,7 @@ def add_json_option(parser: argparse.ArgumentParser) -> None:
 
 
 def vehicle_from(args: argparse.Namespace) -> Vehicle:
-    return load_vehicle(args.vehicle) if args.vehicle else Vehicle()
+    return read_vehicle_file(args.vehicle).vehicle if args.vehicle else Vehicle()
 
 
 # The shared options' types, with the bounds of the model's own fields.
@@ -191,10 +191,12 @@ def add_loop_options(p: argparse.ArgumentParser) -> None:
 
 
 def loop_from(args: argparse.Namespace) -> CorrectionLoop:
-    """The loop the options give (the defaults for those left out)."""
+    """The loop flown: the options given, over the vehicle file's `[loop]`, over the
+    defaults."""
+    base = read_vehicle_file(args.vehicle).loop if getattr(args, "vehicle", None) else None
     given = {name: getattr(args, name) for name in CorrectionLoop.model_fields
              if getattr(args, name, None) is not None}  # fmt: skip
-    return CorrectionLoop(**given)
+    return (base or CorrectionLoop()).model_copy(update=given)
 
 
 def add_key_option(p: argparse.ArgumentParser) -> None:

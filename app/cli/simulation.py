@@ -99,8 +99,8 @@ def run_vehicle(args: argparse.Namespace) -> None:
     vehicle = vehicle_from(args)
     if args.json:
         print_json(vehicle.model_dump(mode="json"))
-    else:
-        print(vehicle_toml(vehicle), end="")
+    else:  # the TOML with the loop flown with it (the file's [loop], else the defaults)
+        print(vehicle_toml(vehicle, loop_from(args)), end="")
 
 
 def _pitch_rad(args: argparse.Namespace) -> float:

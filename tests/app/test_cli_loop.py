@@ -65,3 +65,33 @@ def test_hil_flies_it():
 def test_bad_loop_values_are_one_line(capsys, argv, message):
     code, out, err = run_or_exit(capsys, *argv)
     assert code == 2 and out == "" and message in err, err
+
+
+def test_a_vehicle_files_loop_is_flown_and_an_option_overrides_it(capsys, tmp_path):
+    from app.cli import main
+
+    assert main(["vehicle"]) == 0
+    toml = capsys.readouterr().out
+    assert "[loop]\n" in toml and "gain_rad_per_m = 0.0001" in toml  # the defaults, written
+    path = tmp_path / "tuned.toml"
+    path.write_text(toml.replace("gain_rad_per_m = 0.0001", "gain_rad_per_m = 0.0003"))
+    flown = run_json(capsys, "simulate", "--vehicle", str(path), "--correction")
+    assert flown["loop"]["gain_rad_per_m"] == 3e-4
+    override = run_json(capsys, "simulate", "--vehicle", str(path), "--gain", "2e-4")
+    assert override["loop"]["gain_rad_per_m"] == 2e-4
+    assert main(["vehicle", "--vehicle", str(path)]) == 0  # written back as read
+    assert "gain_rad_per_m = 0.0003" in capsys.readouterr().out
+    # a bad [loop] is one line naming the file and the field
+    path.write_text(toml.replace("alpha_limit_rad = 0.0873", "alpha_limit_rad = 0.5"))
+    code, _, err = run_or_exit(capsys, "simulate", "--vehicle", str(path))
+    assert code == 2 and f"{path}: loop.alpha_limit_rad: input should be less than" in err
+
+
+def test_the_server_refuses_a_vehicle_file_with_a_loop_it_does_not_fly(tmp_path):
+    from app.errors import InputError
+    from app.vehicle_file import load_vehicle
+
+    path = tmp_path / "tuned.toml"
+    path.write_text("mass_kg = 66.0\n\n[loop]\ngain_rad_per_m = 0.0003\n")
+    with pytest.raises(InputError, match=r"\[loop\]: the server does not fly"):
+        load_vehicle(path)
