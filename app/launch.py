@@ -19,12 +19,21 @@ from pydantic import ValidationError
 
 from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS, TABLE_OF
-from sim import DragCurve, FlightConfig, Site, ThrustCurve, Vehicle, WindProfile, solve_pitch
+from sim import (
+    CorrectionLoop,
+    DragCurve,
+    FlightConfig,
+    Site,
+    ThrustCurve,
+    Vehicle,
+    WindProfile,
+    solve_pitch,
+)
 from sim.config import DEFAULT_WIND_MPS
 
 from .curve_files import CurveFileError, motor_curve, parse_drag_csv, parse_wind_csv
 from .errors import describe_validation_error
-from .schemas import LAUNCH_FIELDS, CurveFileIn, LaunchInputs
+from .schemas import LAUNCH_FIELDS, CurveFileIn, LaunchInputs, _Targeted
 
 
 @dataclass(frozen=True)
@@ -61,6 +70,7 @@ class Launch:
             "reference_wind_model": self.inputs.effective_reference_wind_model,
             "charge_temperature_c": self.inputs.charge_temperature_c,
             **flight.site.summary(),
+            "loop": flight.loop.model_dump(),
             "vehicle": self.vehicle.model_dump(mode="json"),
             "parameters": parameter_rows(self.values),
             "crc32": hex32(self.crc32),
@@ -141,6 +151,7 @@ def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, correction: bool = Fal
             reference_wind_model=inputs.effective_reference_wind_model,
             charge_temperature_c=inputs.charge_temperature_c,
             correction=correction,
+            loop=CorrectionLoop(**_Targeted.loop_fields(inputs)),
             **weather(inputs),
         )  # fmt: skip
     except ValidationError as exc:

@@ -151,6 +151,9 @@ NEW_INPUTS = (
     "ground_pressure_hpa",
     "wind_profile_file",
     "reference_wind_profile_file",
+    "gain_rad_per_m",
+    "time_constant_s",
+    "alpha_limit_rad",
 )
 
 

@@ -194,6 +194,9 @@ class Derived(BaseModel):
     site_altitude_m: float = Field(0.0, description="the site's air (saved before: standard)")
     ground_temperature_c: float = 15.0
     ground_pressure_hpa: float = 1013.25
+    loop: CorrectionLoop = Field(
+        default_factory=CorrectionLoop, description="the loop flown (saved before: the default)"
+    )
     wind_model: WindModel = "study"
     reference_wind_model: WindModel = Field("study", description="the wind model the RM flies")
     charge_temperature_c: float | None = Field(
@@ -230,6 +233,9 @@ class ConfigOut(BaseModel):
     reference_wind_profile_file: CurveFileOut | None = Field(
         None, description="null: reference_wind_mps, else the rocket's wind"
     )
+    gain_rad_per_m: float | None = Field(None, description="null: the default k")
+    time_constant_s: float | None = Field(None, description="null: the default T")
+    alpha_limit_rad: float | None = Field(None, description="null: the default fin travel")
     correction: bool
     sample_period_s: float | None
     id: int
@@ -276,6 +282,9 @@ class RunRequest(BaseModel):
         None, description="as uploaded (runs stored before: null)"
     )
     reference_wind_profile_file: CurveFileOut | None = None
+    gain_rad_per_m: float | None = None
+    time_constant_s: float | None = None
+    alpha_limit_rad: float | None = None
     correction: bool | None = None
     sample_period_s: float | None = None
 

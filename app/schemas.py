@@ -40,6 +40,10 @@ ChargeTemperature = Annotated[Real, bounds.CHARGE_TEMPERATURE_C.field()]
 SiteAltitude = Annotated[Real, bounds.SITE_ALTITUDE_M.field()]
 GroundTemperature = Annotated[Real, bounds.GROUND_TEMPERATURE_C.field()]
 GroundPressure = Annotated[Real, bounds.GROUND_PRESSURE_HPA.field()]
+Gain = Annotated[Real, bounds.GAIN_RAD_PER_M.field()]
+TimeConstant = Annotated[Real, bounds.TIME_CONSTANT_S.field()]
+AlphaLimit = Annotated[Real, bounds.ALPHA_LIMIT_RAD.field()]
+LOOP_DOC = "the correction loop's {}; omitted or null: the default (README, 'Correction loop')"
 FormFactor = Annotated[Real, bounds.DRAG_FORM_FACTOR.field()]
 THRUST_FILE_DOC = (
     "the motor as a RASP .eng file: replaces the server vehicle's constant thrust; its "
@@ -97,6 +101,15 @@ class _Targeted(_Strict):
     ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
     wind_profile_file: CurveFileIn | None = Field(None, description=WIND_PROFILE_DOC)
     reference_wind_profile_file: CurveFileIn | None = Field(None, description=REFERENCE_PROFILE_DOC)
+    # The correction loop's parameters (issue #16).
+    gain_rad_per_m: Gain | None = Field(None, description=LOOP_DOC.format("k, rad/m"))
+    time_constant_s: TimeConstant | None = Field(None, description=LOOP_DOC.format("T, s"))
+    alpha_limit_rad: AlphaLimit | None = Field(None, description=LOOP_DOC.format("fin travel"))
+
+    def loop_fields(self) -> dict[str, float]:
+        """The loop's parameters given (sim.CorrectionLoop's defaults for the others)."""
+        names = ("gain_rad_per_m", "time_constant_s", "alpha_limit_rad")
+        return {n: getattr(self, n) for n in names if getattr(self, n, None) is not None}
 
     def _one_wind_each(self, wind_given: bool) -> None:
         """A wind is a constant or a profile, not both (a profile needs no constant)."""
@@ -332,6 +345,9 @@ class _ConfigOrLaunch(_Strict):
     ground_pressure_hpa: GroundPressure | None = None
     wind_profile_file: CurveFileIn | None = None
     reference_wind_profile_file: CurveFileIn | None = None
+    gain_rad_per_m: Gain | None = None
+    time_constant_s: TimeConstant | None = None
+    alpha_limit_rad: AlphaLimit | None = None
     correction: Flag | None = Field(None, description="default off")
     sample_period_s: SamplePeriod | None = None
 

@@ -35,6 +35,9 @@ function formInputs() {
       : requireNumber("wind", "measured wind"),
     reference_wind_mps: readNumber("reference-wind", "reference wind"),
     ...siteInputs(),
+    gain_rad_per_m: readNumber("loop-gain", "gain k"),
+    time_constant_s: readNumber("loop-time-constant", "time constant T"),
+    alpha_limit_rad: readNumber("loop-alpha-limit", "α limit"),
     sample_period_s: requireNumber("sample-period", "sample period"),
     wind_model: $("wind-model").value,
     reference_wind_model: $("reference-wind-model").value || null,
@@ -82,6 +85,12 @@ function fillForm(c) {
   $("site-altitude").value = c.site_altitude_m ?? "";
   $("ground-temperature").value = c.ground_temperature_c ?? "";
   $("ground-pressure").value = c.ground_pressure_hpa ?? "";
+  $("loop-gain").value = c.gain_rad_per_m ?? "";
+  $("loop-time-constant").value = c.time_constant_s ?? "";
+  $("loop-alpha-limit").value = c.alpha_limit_rad ?? "";
+  if (c.gain_rad_per_m != null || c.time_constant_s != null || c.alpha_limit_rad != null) {
+    $("loop-advanced").open = true;  // the operator's own loop: shown, not hidden
+  }
   $("sample-period").value = c.sample_period_s;
   $("wind-model").value = c.wind_model;
   $("reference-wind-model").value = c.reference_wind_model ?? "";
@@ -127,6 +136,8 @@ function showConfig(c) {
   showCurves(d ? d.vehicle : serverVehicle);
   showProfiles(d, c);
   $("site-text").textContent = d ? `flies ${airText(d)}` : "";
+  $("loop-text").textContent = d && d.loop ? `flies k ${num(d.loop.gain_rad_per_m, 6)} rad/m, ` +
+    `T ${num(d.loop.time_constant_s, 3)} s, α limit ${num(d.loop.alpha_limit_rad, 4)} rad` : "";
   if (unsaved) markUnsaved();
   for (const fn of hooks) fn(c);
 }
@@ -464,7 +475,8 @@ export function initLaunch() {
     $("config-notes").value = "";
     clearCurves();
     $("drag-form-factor").value = "";
-    for (const id of ["site-altitude", "ground-temperature", "ground-pressure"]) $(id).value = "";
+    for (const id of ["site-altitude", "ground-temperature", "ground-pressure", "loop-gain",
+      "loop-time-constant", "loop-alpha-limit"]) $(id).value = "";
     show("form-status", "a new configuration: saved when you run, push or press Save");
   });
 

@@ -45,7 +45,11 @@ async function show() {
         ? " (the standard atmosphere's there)" : "")],
     ["Wind model", `rocket: ${MODELS[c.derived.wind_model]}; reference model: ` +
       MODELS[c.derived.reference_wind_model]],
-    ["Correction loop", c.correction ? "on" : "off"],
+    ["Correction loop", (c.correction ? "on" : "off") + `; k ${num(c.derived.loop.gain_rad_per_m, 6)} ` +
+      `rad/m, T ${num(c.derived.loop.time_constant_s, 3)} s, α limit ` +
+      `${num(c.derived.loop.alpha_limit_rad, 4)} rad` +
+      (c.gain_rad_per_m == null && c.time_constant_s == null && c.alpha_limit_rad == null
+        ? " (the defaults)" : "")],
     ["Sample period", `${num(c.sample_period_s * 1000, 3)} ms`],
     ["Charge temperature", c.derived.charge_temperature_c == null
       ? `the vehicle's reference, ${num(c.derived.vehicle.charge_reference_temperature_c)} °C`

@@ -106,3 +106,29 @@ def test_the_site_and_the_forecast_are_flown_pushed_verified_and_recorded(
     finally:
         context.close()
     assert not errors, f"JavaScript errors: {errors}"
+
+
+@pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["desktop", "phone"])
+def test_the_loops_parameters_are_set_kept_and_refused_by_name(browser, server, viewport):
+    """The advanced group (issue #16, part 1): k, T and the α limit of a configuration."""
+    errors: list[str] = []
+    context, page = open_page(browser, server, viewport=viewport, errors=errors)
+    try:
+        fill_launch(page, name=f"own loop {viewport['width']}")
+        page.click("#loop-advanced summary")
+        page.fill("#loop-gain", "0.0003")
+        page.click("#save-config")
+        expect(page.locator("#form-status")).to_contain_text("saved as #")
+        expect(page.locator("#loop-text")).to_have_text(
+            "flies k 0.0003 rad/m, T 0.2 s, α limit 0.0873 rad"
+        )
+        page.fill("#loop-alpha-limit", "1")
+        page.click("#save-config")
+        expect(page.locator("#form-status")).to_contain_text("alpha_limit_rad: input should be")
+        page.reload()  # what is saved comes back, the group open since it is the operator's
+        expect(page.locator("#loop-gain")).to_have_value("0.0003")
+        expect(page.locator("#loop-alpha-limit")).to_have_value("")
+        expect(page.locator("#loop-advanced")).to_have_attribute("open", "")
+    finally:
+        context.close()
+    assert not errors, f"JavaScript errors: {errors}"

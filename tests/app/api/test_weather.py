@@ -185,3 +185,24 @@ def test_a_stored_configuration_whose_site_today_refuses_is_a_409(client):
         "outside today's bounds (ground_pressure_hpa: 1013.25 hPa is not a pressure"
         in (r.json()["detail"])
     )
+
+
+def test_a_configurations_loop_is_flown_kept_and_recorded(client):
+    """The loop's parameters as fields of a configuration (issue #16, part 1)."""
+    body = {"name": "own loop", "pitch_rad": 0.785, "wind_mps": 22.0, "reference_wind_mps": 10.0,
+            "correction": True, "gain_rad_per_m": 3e-4, "time_constant_s": 0.3}  # fmt: skip
+    config = client.post("/api/v1/configs", json=body).json()
+    assert config["gain_rad_per_m"] == 3e-4 and config["alpha_limit_rad"] is None
+    assert config["derived"]["loop"] == {"gain_rad_per_m": 3e-4, "time_constant_s": 0.3,
+                                         "alpha_limit_rad": 0.0873}  # fmt: skip
+    run = wait_for_run(client, client.post("/api/v1/runs", json={"config_id": config["id"]})
+                       .json()["id"])  # fmt: skip
+    assert run["summary"]["loop"]["gain_rad_per_m"] == 3e-4
+    plain = {k: v for k, v in body.items()
+             if k not in ("name", "gain_rad_per_m", "time_constant_s")}  # fmt: skip
+    default = client.post("/api/v1/simulate", json=plain).json()
+    assert abs(run["summary"]["range_m"] - default["range_m"]) > 10.0
+    r = client.post("/api/v1/simulate", json={"correction": True, "alpha_limit_rad": 0.5})
+    assert r.status_code == 422 and "alpha_limit_rad: input should be less than" in r.json()[
+        "detail"
+    ]
