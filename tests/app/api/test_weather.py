@@ -203,6 +203,6 @@ def test_a_configurations_loop_is_flown_kept_and_recorded(client):
     default = client.post("/api/v1/simulate", json=plain).json()
     assert abs(run["summary"]["range_m"] - default["range_m"]) > 10.0
     r = client.post("/api/v1/simulate", json={"correction": True, "alpha_limit_rad": 0.5})
-    assert r.status_code == 422 and "alpha_limit_rad: input should be less than" in r.json()[
-        "detail"
-    ]
+    assert (
+        r.status_code == 422 and "alpha_limit_rad: input should be less than" in r.json()["detail"]
+    )
