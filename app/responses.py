@@ -336,6 +336,9 @@ class StudyRequest(BaseModel):
     )
     ground_temperature_c: float = 15.0
     ground_pressure_hpa: float = 1013.25
+    loop: CorrectionLoop = Field(
+        default_factory=CorrectionLoop, description="the loop flown (stored before: the default)"
+    )
     wind_model: WindModel = Field(
         "study", description="the rockets' (studies stored before: study)"
     )

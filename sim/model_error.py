@@ -18,6 +18,7 @@ import numpy as np
 from ._equations import WIND_MODELS, WindModel
 from .calibration import calibrate_drag, drag_parameter
 from .config import FlightConfig
+from .correction import CorrectionLoop
 from .table2 import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, SweepRow, wind_sweep
 from .vehicle import Vehicle
 
@@ -113,10 +114,11 @@ def calibrated_drag(vehicle: Vehicle) -> dict[WindModel, float]:
     return {model: calibrate_drag(vehicle, wind_model=model).value for model in WIND_MODELS}
 
 
-def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float]) -> CaseResult:
+def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float],
+             loop: CorrectionLoop | None = None) -> CaseResult:  # fmt: skip
     from .flight import fly_reference  # (sim.flight imports this package's config)
 
-    base = case.config(vehicle, cx)
+    base = case.config(vehicle, cx).model_copy(update={"loop": loop or CorrectionLoop()})
     rows = wind_sweep(base, SWEEP_DEVIATIONS_MPS)
     parameter = drag_parameter(vehicle)
     return CaseResult(
@@ -129,10 +131,12 @@ def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float]) -> CaseRe
     )
 
 
-def model_error(vehicle: Vehicle | None = None, cases=CASES) -> list[CaseResult]:
+def model_error(vehicle: Vehicle | None = None, cases=CASES,
+                loop: CorrectionLoop | None = None) -> list[CaseResult]:  # fmt: skip
+    """Every case's sweep with `loop` (None: the default loop)."""
     vehicle = vehicle or Vehicle()
     cx = calibrated_drag(vehicle)
-    return [fly_case(case, vehicle, cx) for case in cases]
+    return [fly_case(case, vehicle, cx, loop) for case in cases]
 
 
 def markdown_table(results: list[CaseResult]) -> str:

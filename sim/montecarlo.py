@@ -127,7 +127,8 @@ def fly_chunk(
 # `montecarlo --json` reports each, so a tuned result can be re-checked with it.
 OBJECTIVES: dict[str, Callable[[np.ndarray], float]] = {
     "p95_abs": lambda e: float(np.percentile(np.abs(e), 95)),  # 95 % land within it
-    "sigma": lambda e: float(np.std(e)),  # the spread about the mean
+    # the RMS of |error| about the target (a bias counts, unlike std_m about the mean)
+    "sigma": lambda e: float(np.sqrt(np.mean(np.square(e)))),
     "max_abs": lambda e: float(np.max(np.abs(e))),  # the worst case
 }
 
@@ -141,7 +142,8 @@ class ErrorStats:
     p95_m: float
     min_m: float
     max_m: float
-    # The tuner's objectives (OBJECTIVES; sigma_m is std_m by the tuner's name).
+    # The tuner's objectives (OBJECTIVES; sigma_m is the RMS of the error about the
+    # target, std_m its spread about the mean).
     # None in studies stored before they were reported.
     p95_abs_m: float | None = None
     sigma_m: float | None = None

@@ -16,14 +16,18 @@ from ..responses import Study, StudyStarted
 from ..schemas import (
     GROUND_PRESSURE_DOC,
     GROUND_TEMPERATURE_DOC,
+    LOOP_DOC,
     SITE_DOC,
+    AlphaLimit,
     CurveFileIn,
+    Gain,
     GroundPressure,
     GroundTemperature,
     Pitch,
     Range,
     RowIdField,
     SiteAltitude,
+    TimeConstant,
     Wind,
 )
 from ..studies import StudyManager
@@ -54,6 +58,9 @@ class MonteCarloIn(BaseModel):
     site_altitude_m: SiteAltitude | None = Field(None, description=SITE_DOC)
     ground_temperature_c: GroundTemperature | None = Field(None, description=GROUND_TEMPERATURE_DOC)
     ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
+    gain_rad_per_m: Gain | None = Field(None, description=LOOP_DOC.format("k, rad/m"))
+    time_constant_s: TimeConstant | None = Field(None, description=LOOP_DOC.format("T, s"))
+    alpha_limit_rad: AlphaLimit | None = Field(None, description=LOOP_DOC.format("fin travel"))
     wind_model: WindModel | None = Field(None, description="the rockets'; default 'study'")
     reference_wind_model: WindModel | None = Field(
         None, description="the RM's; default: wind_model"
@@ -69,6 +76,9 @@ class MonteCarloIn(BaseModel):
             "site_altitude_m": self.site_altitude_m,
             "ground_temperature_c": self.ground_temperature_c,
             "ground_pressure_hpa": self.ground_pressure_hpa,
+            "gain_rad_per_m": self.gain_rad_per_m,
+            "time_constant_s": self.time_constant_s,
+            "alpha_limit_rad": self.alpha_limit_rad,
             "wind_model": self.wind_model,
             "reference_wind_model": self.reference_wind_model,
         }
@@ -122,6 +132,7 @@ async def start(
         "reference_wind_mps": winds["reference_wind_mps"],
         "reference_wind_profile": winds["reference_wind_profile"],
         **flight.site.summary(),
+        "loop": flight.loop.model_dump(),
         **flight.wind_models(),
         "dispersion": body.dispersion.model_dump(),
     }

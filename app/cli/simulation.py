@@ -9,6 +9,7 @@ from sim import (
     CALIBRATION_RANGE_M,
     TABLE2_PITCH_RAD,
     TABLE2_REFERENCE_WIND_MPS,
+    CorrectionLoop,
     FlightConfig,
     calibrate_drag,
     simulate,
@@ -19,7 +20,7 @@ from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS, MAX_WIND_MPS
 
 from ..errors import InputError
 from ..flights import pitch_document, table2_document
-from ..vehicle_file import vehicle_toml
+from ..vehicle_file import read_vehicle_file, vehicle_toml
 from .options import (
     PITCH,
     PITCH_DEG,
@@ -99,8 +100,10 @@ def run_vehicle(args: argparse.Namespace) -> None:
     vehicle = vehicle_from(args)
     if args.json:
         print_json(vehicle.model_dump(mode="json"))
-    else:  # the TOML with the loop flown with it (the file's [loop], else the defaults)
-        print(vehicle_toml(vehicle, loop_from(args)), end="")
+    else:  # the TOML, with the file's [loop] when it has one (a file without one stays
+        # one the server takes: it does not fly a file's loop yet)
+        own = args.vehicle and read_vehicle_file(args.vehicle).has_loop
+        print(vehicle_toml(vehicle, loop_from(args) if own else None), end="")
 
 
 def _pitch_rad(args: argparse.Namespace) -> float:
@@ -146,7 +149,11 @@ def run_simulate(args: argparse.Namespace) -> None:
     )
     print(f"air              {air_label(s)}")
     print(f"wind model       {s['wind_model']} (rocket), {s['reference_wind_model']} (reference)")
-    print(f"correction       {'on' if config.correction else 'off'}")
+    loop = config.loop
+    print(
+        f"correction       {'on' if config.correction else 'off'} (k {loop.gain_rad_per_m:g} "
+        f"rad/m, T {loop.time_constant_s:g} s, α limit {loop.alpha_limit_rad:g} rad)"
+    )
     print(f"range            {fmt_m(result.range_m)}")
     if result.reference_range_m is not None:
         print(f"reference range  {fmt_m(result.reference_range_m)}")
@@ -188,6 +195,11 @@ def run_table2(args: argparse.Namespace) -> None:
         f"model {base.wind_model} (rocket), {base.effective_reference_wind_model} (reference); "
         f"{air_label(base.site.summary())}"
     )
+    if base.loop != CorrectionLoop():
+        print(
+            f"(the loop flown is not the default: k {base.loop.gain_rad_per_m:g} rad/m, T "
+            f"{base.loop.time_constant_s:g} s, α limit {base.loop.alpha_limit_rad:g} rad)"
+        )
     if profile is not None or base.site != type(base.site)():
         print("(the paper's figures are for 10 m/s and the standard atmosphere at sea level: "
               "the differences below are not the model's error)")  # fmt: skip

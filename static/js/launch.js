@@ -88,9 +88,9 @@ function fillForm(c) {
   $("loop-gain").value = c.gain_rad_per_m ?? "";
   $("loop-time-constant").value = c.time_constant_s ?? "";
   $("loop-alpha-limit").value = c.alpha_limit_rad ?? "";
-  if (c.gain_rad_per_m != null || c.time_constant_s != null || c.alpha_limit_rad != null) {
-    $("loop-advanced").open = true;  // the operator's own loop: shown, not hidden
-  }
+  // The operator's own loop is shown, not hidden; the defaults fold it.
+  $("loop-advanced").open = c.gain_rad_per_m != null || c.time_constant_s != null ||
+    c.alpha_limit_rad != null;
   $("sample-period").value = c.sample_period_s;
   $("wind-model").value = c.wind_model;
   $("reference-wind-model").value = c.reference_wind_model ?? "";
@@ -136,7 +136,7 @@ function showConfig(c) {
   showCurves(d ? d.vehicle : serverVehicle);
   showProfiles(d, c);
   $("site-text").textContent = d ? `flies ${airText(d)}` : "";
-  $("loop-text").textContent = d && d.loop ? `flies k ${num(d.loop.gain_rad_per_m, 6)} rad/m, ` +
+  $("loop-text").textContent = d && d.loop ? `flies k ${d.loop.gain_rad_per_m} rad/m, ` +
     `T ${num(d.loop.time_constant_s, 3)} s, α limit ${num(d.loop.alpha_limit_rad, 4)} rad` : "";
   if (unsaved) markUnsaved();
   for (const fn of hooks) fn(c);
@@ -477,6 +477,7 @@ export function initLaunch() {
     $("drag-form-factor").value = "";
     for (const id of ["site-altitude", "ground-temperature", "ground-pressure", "loop-gain",
       "loop-time-constant", "loop-alpha-limit"]) $(id).value = "";
+    $("loop-advanced").open = false;
     show("form-status", "a new configuration: saved when you run, push or press Save");
   });
 

@@ -45,7 +45,7 @@ async function show() {
         ? " (the standard atmosphere's there)" : "")],
     ["Wind model", `rocket: ${MODELS[c.derived.wind_model]}; reference model: ` +
       MODELS[c.derived.reference_wind_model]],
-    ["Correction loop", (c.correction ? "on" : "off") + `; k ${num(c.derived.loop.gain_rad_per_m, 6)} ` +
+    ["Correction loop", (c.correction ? "on" : "off") + `; k ${c.derived.loop.gain_rad_per_m} ` +
       `rad/m, T ${num(c.derived.loop.time_constant_s, 3)} s, α limit ` +
       `${num(c.derived.loop.alpha_limit_rad, 4)} rad` +
       (c.gain_rad_per_m == null && c.time_constant_s == null && c.alpha_limit_rad == null

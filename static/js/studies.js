@@ -57,6 +57,8 @@ function describeLaunch(study) {
       ? ` and σ ${num(d.profile_sigma_mps)} m/s along height (correlated over ${m(d.profile_correlation_m, 0)})`
       : "") +
     `; loop period ${num(d.period_s * 1000, 0)} ms` +
+    (study.request.loop ? `, k ${study.request.loop.gain_rad_per_m} rad/m, ` +
+      `T ${study.request.loop.time_constant_s} s, α limit ${study.request.loop.alpha_limit_rad} rad` : "") +
     (study.request.wind_model !== "study" || study.request.reference_wind_model !== "study"
       ? `; wind model ${study.request.wind_model} (rockets), ${study.request.reference_wind_model} (reference)`
       : "") +

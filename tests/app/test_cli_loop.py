@@ -71,8 +71,9 @@ def test_a_vehicle_files_loop_is_flown_and_an_option_overrides_it(capsys, tmp_pa
     from app.cli import main
 
     assert main(["vehicle"]) == 0
-    toml = capsys.readouterr().out
-    assert "[loop]\n" in toml and "gain_rad_per_m = 0.0001" in toml  # the defaults, written
+    plain = capsys.readouterr().out
+    assert "[loop]" not in plain  # (a file without one: the server takes it)
+    toml = plain + "\n[loop]\ngain_rad_per_m = 0.0001\nalpha_limit_rad = 0.0873\n"
     path = tmp_path / "tuned.toml"
     path.write_text(toml.replace("gain_rad_per_m = 0.0001", "gain_rad_per_m = 0.0003"))
     flown = run_json(capsys, "simulate", "--vehicle", str(path), "--correction")
@@ -95,3 +96,8 @@ def test_the_server_refuses_a_vehicle_file_with_a_loop_it_does_not_fly(tmp_path)
     path.write_text("mass_kg = 66.0\n\n[loop]\ngain_rad_per_m = 0.0003\n")
     with pytest.raises(InputError, match=r"\[loop\]: the server does not fly"):
         load_vehicle(path)
+
+
+def test_model_error_flies_the_loop_it_is_given(capsys):
+    data = run_json(capsys, "model-error", "--gain", "3e-4")
+    assert data["loop"]["gain_rad_per_m"] == 3e-4

@@ -97,10 +97,11 @@ def test_the_tuners_objectives_are_reported_as_defined():
 
     errors = np.array([-30.0, -1.0, 2.0, 5.0, 40.0])
     stats = ErrorStats.of(errors)
-    assert stats.max_abs_m == 40.0 and stats.sigma_m == stats.std_m == float(np.std(errors))
+    assert stats.max_abs_m == 40.0 and stats.std_m == float(np.std(errors))
+    assert stats.sigma_m == float(np.sqrt(np.mean(errors**2))) > stats.std_m  # a bias counts
     assert stats.p95_abs_m == float(np.percentile([30.0, 1.0, 2.0, 5.0, 40.0], 95))
     assert set(OBJECTIVES) == {"p95_abs", "sigma", "max_abs"}
     result = run_montecarlo(FlightConfig(correction=True), Dispersion(flights=200, seed=4))
     for s in (result.uncorrected, result.corrected):
-        assert 0 < s.sigma_m <= s.p95_abs_m <= s.max_abs_m
+        assert s.std_m <= s.sigma_m <= s.p95_abs_m <= s.max_abs_m
         assert s.max_abs_m == max(abs(s.min_m), abs(s.max_m))

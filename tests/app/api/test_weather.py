@@ -206,3 +206,15 @@ def test_a_configurations_loop_is_flown_kept_and_recorded(client):
     assert (
         r.status_code == 422 and "alpha_limit_rad: input should be less than" in r.json()["detail"]
     )
+
+
+def test_a_one_off_study_flies_and_records_the_loop_it_is_given(client):
+    study = client.post("/api/v1/montecarlo", json={
+        "pitch_rad": 0.785, "reference_wind_mps": 10.0, "gain_rad_per_m": 3e-4,
+        "dispersion": {"flights": 50},
+    })  # fmt: skip
+    assert study.status_code == 202, study.text
+    done = wait_until_done(client, f"/api/v1/montecarlo/{study.json()['id']}", 120)
+    assert done["status"] == "finished", done
+    assert done["request"]["loop"]["gain_rad_per_m"] == 3e-4
+    assert done["result"]["corrected"]["sigma_m"] >= done["result"]["corrected"]["std_m"]
