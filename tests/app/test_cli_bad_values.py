@@ -27,6 +27,7 @@ BASE = {
     ("hil",): ["--port", "socket://127.0.0.1:1"],
     ("montecarlo",): [],
     ("bench",): [],
+    ("model-error",): [],
 }
 BAD = ["-1e9", "1e9", "nan", "inf", "-inf", "abc", "1.5.2"]
 
