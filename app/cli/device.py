@@ -30,6 +30,7 @@ from .options import (
     add_vehicle_option,
     add_wind_model_options,
     key_from,
+    one_of,
     vehicle_from,
     wind_models_from,
     within,
@@ -310,11 +311,8 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
     profile = models["reference_wind_profile"] or models["wind_profile"]
     if args.wind is None and profile is None:
         raise InputError("--wind: required (the reference wind, m/s), or a wind profile")
-    if args.wind is not None and profile is not None:
-        option = (
-            "--reference-wind-profile" if models["reference_wind_profile"] else "--wind-profile"
-        )
-        raise InputError(f"--wind: give --wind or {option}, not both")
+    option = "--reference-wind-profile" if models["reference_wind_profile"] else "--wind-profile"
+    one_of(args.wind, "--wind", profile, option)
     wind = DEFAULT_WIND_MPS if args.wind is None else args.wind  # (not flown with a profile)
     reference_model = models["reference_wind_model"] or models["wind_model"]
     if args.pitch is None:

@@ -24,6 +24,7 @@ from .options import (
     add_wind_model_options,
     field,
     loop_from,
+    one_of,
     vehicle_from,
     wind_models_from,
     within,
@@ -112,9 +113,8 @@ def _on_dask(address: str, config, dispersion):
 
 def run(args: argparse.Namespace) -> None:
     models = wind_models_from(args)
-    if args.reference_wind is not None and models["reference_wind_profile"] is not None:
-        raise InputError("--reference-wind: give --reference-wind or --reference-wind-profile, "
-                         "not both")  # fmt: skip
+    one_of(args.reference_wind, "--reference-wind", models["reference_wind_profile"],
+           "--reference-wind-profile")  # fmt: skip
     wind = DEFAULT_WIND_MPS if args.reference_wind is None else args.reference_wind
     try:
         config = FlightConfig(vehicle=vehicle_from(args), pitch_rad=args.pitch, wind_mps=wind,

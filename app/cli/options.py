@@ -144,6 +144,12 @@ def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True,
                        "rocket's")  # fmt: skip
 
 
+def one_of(constant, constant_option: str, profile, profile_option: str) -> None:
+    """A wind is a constant or a profile, not both: one line naming both options."""
+    if constant is not None and profile is not None:
+        raise InputError(f"{constant_option}: give {constant_option} or {profile_option}, not both")
+
+
 def wind_profile_from(path: str | None, option: str):
     """A profile file's WindProfile (None: none given); a bad file is one InputError
     naming the option, the file and the line."""

@@ -31,6 +31,7 @@ from .options import (
     add_vehicle_option,
     add_wind_model_options,
     loop_from,
+    one_of,
     vehicle_from,
     wind_models_from,
 )
@@ -111,12 +112,6 @@ def _pitch_rad(args: argparse.Namespace) -> float:
     if args.pitch_deg is not None:
         return math.radians(args.pitch_deg)
     return DEFAULT_PITCH_RAD if args.pitch is None else args.pitch
-
-
-def one_of(constant, constant_option: str, profile, profile_option: str) -> None:
-    """A wind is a constant or a profile, not both."""
-    if constant is not None and profile is not None:
-        raise InputError(f"{constant_option}: give {constant_option} or {profile_option}, not both")
 
 
 def run_simulate(args: argparse.Namespace) -> None:
