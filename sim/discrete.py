@@ -117,6 +117,7 @@ class SampledLoop:
         factor = per_flight(thrust_factor, 1.0)
         self._thrust_factor = float(factor[0]) if self._one else factor
         self.sensed_f = np.zeros(n)  # the distance the unit sensed at the last sample
+        self.last_command = 0.0  # the fin command held over the last period
         self.state = LoopState(
             0.0, per_flight(launch_speed_mps, v.launch_speed_mps),
             per_flight(pitch_rad, config.pitch_rad), np.zeros(n),
@@ -179,7 +180,7 @@ class SampledLoop:
         """Close the loop on f_m (the reference at this sample), fly one period."""
         st, h = self.state, self.period_s
         s0 = self._components(st)
-        u = self.command(f_m, s0)
+        u = self.last_command = self.command(f_m, s0)
         alpha0 = float(st.alpha[0]) if self._one else st.alpha.copy()
         lag = self.config.loop.lag_response
 

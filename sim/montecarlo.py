@@ -71,17 +71,21 @@ def chunks(dispersion: Dispersion) -> list[tuple[int, int]]:
 PROGRESS_REPORTS = 50  # per pass of a chunk: a steady counter at no visible cost
 
 
-def fly_chunk(
-    config: FlightConfig,
-    dispersion: Dispersion,
-    index: int,
-    flights: int,
-    progress: Callable[[float], None] | None = None,
-) -> ChunkResult:
-    """One chunk: its own random stream (spawned from the seed), its flights together.
-    `progress(fraction of the chunk done)` is called as the time steps advance (the
-    flights land about when the reference does, so time is the measure), about
-    PROGRESS_REPORTS times a pass; it only observes (the numbers do not depend on it)."""
+@dataclass(frozen=True)
+class ChunkDraws:
+    """A chunk's random conditions: what its flights meet, whatever loop flies them."""
+
+    winds: object  # an array of N constants, or a ProfileDispersion of the heights
+    launch: dict  # per-flight pitch_rad, launch_speed_mps, thrust_factor (arrays of N)
+    sensors: SensorErrors | None  # with the chunk's own noise seed
+    reference: object  # the reference model's flight (sim.flight.fly_reference)
+
+
+def draw_chunk(config: FlightConfig, dispersion: Dispersion, index: int,
+               flights: int) -> ChunkDraws:  # fmt: skip
+    """Chunk `index`'s conditions from its own random stream (spawned from the seed).
+    They do not depend on the loop's k, T or limit: every candidate a tuner flies meets
+    the same cases (common random numbers)."""
     rng = np.random.default_rng(np.random.SeedSequence(dispersion.seed).spawn(index + 1)[index])
     d = dispersion
     reference_profile = config.effective_reference_wind_profile
@@ -104,21 +108,61 @@ def fly_chunk(
         winds = ProfileDispersion(config.reference_wind(), offsets, d.profile_sigma_mps,
                                   d.profile_correlation_m,
                                   PROFILE_HEADROOM * reference.apogee_m + 1_000.0, rng)  # fmt: skip
-    every = max(1, round(reference.landing_time_s / d.period_s / PROGRESS_REPORTS))
+    return ChunkDraws(winds, launch, sensors, reference)
+
+
+@dataclass(frozen=True)
+class PassResult:
+    range_m: np.ndarray
+    saturated_samples: int  # samples, over the flights, with the fin command at its limit
+    samples: int  # samples flown, over the flights
+
+
+def fly_pass(
+    config: FlightConfig,
+    draws: ChunkDraws,
+    period_s: float,
+    progress: Callable[[float], None] | None = None,
+) -> PassResult:
+    """A chunk's flights under `config` (corrected or not, its loop), together.
+    `progress(fraction flown)` about PROGRESS_REPORTS times (the flights land about when
+    the reference does, so time is the measure); it only observes."""
+    reference = draws.reference
+    sensors = draws.sensors if config.correction else None
+    loop = SampledLoop(config, draws.winds, period_s, sensors, **draws.launch)
+    limit = config.loop.alpha_limit_rad
+    every = max(1, round(reference.landing_time_s / period_s / PROGRESS_REPORTS))
+    steps = saturated = samples = 0
+    while not loop.done:
+        flying = ~loop.state.landed
+        loop.step(reference.f_m(loop.state.t))
+        if config.correction:  # the command the step held: at the fin's travel or not
+            saturated += int(np.count_nonzero(flying & (np.abs(loop.last_command) >= limit)))
+        samples += int(np.count_nonzero(flying))
+        steps += 1
+        if progress is not None and steps % every == 0:
+            progress(min(loop.state.t / reference.landing_time_s, 0.99))
+    return PassResult(loop.state.range_m.copy(), saturated, samples)
+
+
+def fly_chunk(
+    config: FlightConfig,
+    dispersion: Dispersion,
+    index: int,
+    flights: int,
+    progress: Callable[[float], None] | None = None,
+) -> ChunkResult:
+    """One chunk: its conditions (draw_chunk), flown without and then with correction.
+    `progress(fraction of the chunk done)` as the passes advance; it only observes."""
+    draws = draw_chunk(config, dispersion, index, flights)
     ranges = {}
     for passed, correction in enumerate((False, True)):
         cfg = config.model_copy(update={"correction": correction})
-        loop = SampledLoop(cfg, winds, d.period_s, sensors if correction else None, **launch)
-        steps = 0
-        while not loop.done:
-            loop.step(reference.f_m(loop.state.t))
-            steps += 1
-            if progress is not None and steps % every == 0:
-                flown = min(loop.state.t / reference.landing_time_s, 0.99)
-                progress((passed + flown) / 2)
-        ranges[correction] = loop.state.range_m.copy()
+        report = None if progress is None else lambda f, p=passed: progress((p + f) / 2)
+        ranges[correction] = fly_pass(cfg, draws, dispersion.period_s, report).range_m
     if progress is not None:
         progress(1.0)
+    winds = draws.winds
     ground = winds if isinstance(winds, np.ndarray) else winds(np.zeros(flights))
     return ChunkResult(index, ground, ranges[False], ranges[True])
 

@@ -12,7 +12,7 @@ from device.client import DeviceError
 from sim import IntegrationError, UnreachableRangeError
 
 from ..errors import InputError, describe_validation_error
-from . import bench, device, hil, model_error, montecarlo, serve, simulation
+from . import bench, device, hil, model_error, montecarlo, serve, simulation, tune
 
 EXIT_BAD_INPUT = 2
 
@@ -32,6 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     serve.register(commands)
     hil.register(commands)
     montecarlo.register(commands)
+    tune.register(commands)
     model_error.register(commands)
     bench.register(commands)
     return parser

@@ -5,13 +5,16 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import asdict
 
 from pydantic import ValidationError
 
 from sim import FlightConfig
 from sim.config import DEFAULT_WIND_MPS
+from sim.flight import fly_reference
 from sim.montecarlo import Dispersion, run_montecarlo
 
 from ..errors import InputError, describe_validation_error
@@ -34,9 +37,17 @@ from .output import check_png_path, plot_montecarlo, print_json, wind_label
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("montecarlo", help="N dispersed flights: range-error statistics")
-    p.add_argument(
-        "--flights", type=field(Dispersion, "flights", integer=True), default=1_000, metavar="N"
-    )
+    add_study_options(p, flights=1_000)
+    p.add_argument("--plot", metavar="FILE.png", help="histograms of the range error")
+    add_json_option(p)
+    p.set_defaults(run=run)
+
+
+def add_study_options(p: argparse.ArgumentParser, flights: int) -> None:
+    """The options of a dispersion study (montecarlo and tune): the cases, the nominal
+    flight, the workers, the wind models, the loop and the vehicle."""
+    p.add_argument("--flights", type=field(Dispersion, "flights", integer=True),
+                   default=flights, metavar="N", help=f"cases (default {flights:,})")  # fmt: skip
     p.add_argument("--seed", type=field(Dispersion, "seed", integer=True), default=0)
     p.add_argument("--pitch", type=PITCH, default=0.785, metavar="RAD", help="nominal gamma0")
     p.add_argument("--reference-wind", type=WIND, metavar="MPS",
@@ -75,43 +86,13 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="a Dask scheduler (tcp://HOST:PORT): chunks go to its workers")  # fmt: skip
-    p.add_argument("--plot", metavar="FILE.png", help="histograms of the range error")
     add_wind_model_options(p, actual_profile=False)  # (winds dispersed around the reference)
     add_loop_options(p)
     add_vehicle_option(p)
-    add_json_option(p)
-    p.set_defaults(run=run)
 
 
-def _progress(done: int, total: int) -> None:
-    if sys.stderr.isatty():
-        filled = int(30 * done / total)
-        print(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done:,}/{total:,} flights",
-              end="" if done < total else "\n", file=sys.stderr, flush=True)  # fmt: skip
-
-
-def dask_map(client):
-    """An ordered map over a Dask cluster: the same chunks, so the same numbers."""
-
-    def mapper(fn, *columns):
-        for future in client.map(fn, *columns, pure=False):
-            yield future.result()
-
-    return mapper
-
-
-def _on_dask(address: str, config, dispersion):
-    from distributed import Client
-
-    try:
-        client = Client(address, timeout="10s")
-    except OSError as exc:
-        raise InputError(f"--scheduler: cannot reach {address}: {exc}") from None
-    with client:
-        return run_montecarlo(config, dispersion, dask_map(client), _progress)
-
-
-def run(args: argparse.Namespace) -> None:
+def study_from(args: argparse.Namespace) -> tuple[FlightConfig, Dispersion]:
+    """The nominal flight (its winds centred on the reference's) and the dispersion."""
     models = wind_models_from(args)
     one_of(args.reference_wind, "--reference-wind", models["reference_wind_profile"],
            "--reference-wind-profile")  # fmt: skip
@@ -128,34 +109,81 @@ def run(args: argparse.Namespace) -> None:
         )  # fmt: skip
     except ValidationError as exc:
         raise InputError(describe_validation_error(exc)) from None
-    if args.plot:
-        check_png_path(args.plot)
+    return config, dispersion
+
+
+@contextmanager
+def chunk_mapper(args: argparse.Namespace) -> Iterator[Callable | None]:
+    """Where the chunks fly: a Dask cluster (--scheduler), a process pool (--workers),
+    or here (None: the builtin map). Ctrl-C inside is "cancelled", the pool shut down."""
     try:
         if args.scheduler:
-            result = _on_dask(args.scheduler, config, dispersion)
+            from distributed import Client
+
+            try:
+                client = Client(args.scheduler, timeout="10s")
+            except OSError as exc:
+                raise InputError(f"--scheduler: cannot reach {args.scheduler}: {exc}") from None
+            with client:
+                yield dask_map(client)
         elif args.workers == 1:
-            result = run_montecarlo(config, dispersion, progress=_progress)
+            yield None
         else:
             with ProcessPoolExecutor(args.workers) as pool:
-                result = run_montecarlo(config, dispersion, pool.map, _progress)
-    except KeyboardInterrupt:  # cancelled: the pool is shut down by the with block
+                yield pool.map
+    except KeyboardInterrupt:
         raise InputError("cancelled") from None
+
+
+def progress(done: int, total: int, what: str = "flights") -> None:
+    if sys.stderr.isatty():
+        filled = int(30 * done / total)
+        print(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done:,}/{total:,} {what}",
+              end="" if done < total else "\n", file=sys.stderr, flush=True)  # fmt: skip
+
+
+def dask_map(client):
+    """An ordered map over a Dask cluster: the same chunks, so the same numbers."""
+
+    def mapper(fn, *columns):
+        for future in client.map(fn, *columns, pure=False):
+            yield future.result()
+
+    return mapper
+
+
+def conditions(config: FlightConfig, dispersion: Dispersion) -> dict:
+    """What a study flew, for its JSON: the dispersion, winds, air and loop."""
+    winds = config.winds()
+    return {"dispersion": dispersion.model_dump(), **config.wind_models(),
+            "reference_wind_mps": winds["reference_wind_mps"],
+            "reference_wind_profile": winds["reference_wind_profile"],
+            **config.site.summary(), "loop": config.loop.model_dump()}  # fmt: skip
+
+
+def describe(config: FlightConfig, dispersion: Dispersion) -> str:
+    """The same in words: the target, the winds and the wind models."""
+    winds, d = config.winds(), dispersion
+    target = fly_reference(config).range_m
+    return (f"target (reference) {target:,.1f} m, wind "
+            f"{wind_label(winds['reference_wind_mps'], winds['reference_wind_profile'])} "
+            f"± {d.wind_sigma_mps:g} m/s (1σ), ± {d.profile_sigma_mps:g} m/s along height; "
+            f"wind model {config.wind_model} (rockets), "
+            f"{config.effective_reference_wind_model} (reference)")  # fmt: skip
+
+
+def run(args: argparse.Namespace) -> None:
+    config, dispersion = study_from(args)
+    if args.plot:
+        check_png_path(args.plot)
+    with chunk_mapper(args) as mapper:
+        result = run_montecarlo(config, dispersion, mapper, progress)
     if args.plot:
         plot_montecarlo(result, args.plot)
     if args.json:
-        winds = config.winds()
-        print_json({"dispersion": dispersion.model_dump(), **config.wind_models(),
-                    "reference_wind_mps": winds["reference_wind_mps"],
-                    "reference_wind_profile": winds["reference_wind_profile"],
-                    **config.site.summary(), "loop": config.loop.model_dump(),
-                    **asdict(result)})  # fmt: skip
+        print_json({**conditions(config, dispersion), **asdict(result)})
         return
-    winds = config.winds()
-    print(f"{result.flights:,} flights, target (reference) {result.target_range_m:,.1f} m, "
-          f"wind {wind_label(winds['reference_wind_mps'], winds['reference_wind_profile'])} "
-          f"± {args.wind_sigma:g} m/s (1σ), ± {args.profile_sigma:g} m/s along height; wind model "
-          f"{config.wind_model} (rockets), "
-          f"{config.effective_reference_wind_model} (reference)")  # fmt: skip
+    print(f"{result.flights:,} flights, {describe(config, dispersion)}")
     print(f"{'range error, m':<16} {'mean':>8} {'std':>8} {'p5':>8} {'p50':>8} {'p95':>8}")
     for label, s in (("without", result.uncorrected), ("with correction", result.corrected)):
         print(f"{label:<16} {s.mean_m:>8.1f} {s.std_m:>8.1f} {s.p5_m:>8.1f} {s.p50_m:>8.1f} "

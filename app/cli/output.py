@@ -142,3 +142,34 @@ def air_label(summary: dict) -> str:
         f"site {summary['site_altitude_m']:g} m, ground "
         f"{summary['ground_temperature_c']:.2f} °C, {summary['ground_pressure_hpa']:.2f} hPa"
     )
+
+
+def plot_tuning_map(result, path: str) -> None:
+    """The objective over the k x T map (log colours: it spans decades), the loops the
+    search flew, the starting loop and the tuned one."""
+    import numpy as np
+    from matplotlib.colors import LogNorm
+
+    fig, ax = _figure()
+    values = np.array(result.map_objective_m).T  # rows: T, columns: k
+    k, t = np.log(result.map_gains_rad_per_m), np.array(result.map_time_constants_s)
+    # Each value fills its cell: edges halfway between the points (k's on the log scale).
+    k_edges = np.exp(np.concatenate([[1.5 * k[0] - 0.5 * k[1]], (k[1:] + k[:-1]) / 2,
+                                     [1.5 * k[-1] - 0.5 * k[-2]]]))  # fmt: skip
+    t_edges = np.concatenate([[1.5 * t[0] - 0.5 * t[1]], (t[1:] + t[:-1]) / 2,
+                              [1.5 * t[-1] - 0.5 * t[-2]]])  # fmt: skip
+    mesh = ax.pcolormesh(k_edges, t_edges, values, shading="flat", cmap="viridis",
+                         norm=LogNorm(vmin=max(values.min(), 1e-3), vmax=values.max()))  # fmt: skip
+    fig.colorbar(mesh, ax=ax, label=f"{result.objective} of the corrected range error, m")
+    search = [c for c in result.candidates if c.phase == "search"]
+    ax.plot([c.gain_rad_per_m for c in search], [c.time_constant_s for c in search], ".",
+            color="white", markersize=4, label="the search's loops")  # fmt: skip
+    for c, marker, label in ((result.baseline, "s", "starting loop"), (result.best, "*", "tuned")):
+        ax.plot(c.gain_rad_per_m, c.time_constant_s, marker, color="red" if marker == "*" else
+                "orange", markersize=12, label=f"{label}: {c.objective_m:.1f} m")  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_xlabel("k, rad/m")
+    ax.set_ylabel("T, s")
+    ax.set_title(f"{result.flights:,} cases, α limit {result.alpha_limit_rad:g} rad")
+    ax.legend(loc="upper right", fontsize=8)
+    _save(fig, ax, path)

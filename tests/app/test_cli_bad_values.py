@@ -26,6 +26,7 @@ BASE = {
     ("serve",): [],
     ("hil",): ["--port", "socket://127.0.0.1:1"],
     ("montecarlo",): [],
+    ("tune",): ["--flights", "50", "--map-points", "2", "2", "--candidates", "5", "--workers", "1"],
     ("bench",): [],
     ("model-error",): [],
 }

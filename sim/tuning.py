@@ -1,0 +1,235 @@
+"""Tuning the correction loop: k and T that minimise a statistic of the corrected range
+error over a Monte Carlo dispersion (issue #16).
+
+Every candidate flies the same seeded cases (common random numbers: `draw_chunk` does
+not depend on the loop), so two candidates differ by their gains only, not by luck,
+and `montecarlo` with the tuned gains and the same seed finds the same objective. The
+alpha limit is the fin's travel: fixed, not tuned.
+
+The search: a k x T grid (k on a log scale) — the objective map, flown in parallel —
+then scipy's bounded Nelder-Mead from the grid's best point, on the unit square the
+box maps to. The baseline (the starting loop) is flown first; the result is never
+worse than it, since the best candidate flown is returned and the baseline is one.
+A hard budget of candidates bounds the time: the optimiser is stopped when it is spent.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from scipy.optimize import minimize
+
+from ._types import Real, Whole
+from .bounds import GAIN_RAD_PER_M, TIME_CONSTANT_S
+from .config import FlightConfig
+from .correction import CorrectionLoop
+from .flight import fly_reference
+from .montecarlo import OBJECTIVES, Dispersion, chunks, draw_chunk, fly_pass
+
+
+class SearchSpace(BaseModel):
+    """The box searched and how: k on a log scale, T linear; the grid of the map; the
+    budget of candidates (the baseline and the grid included)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    gain_min_rad_per_m: Real = Field(1e-6, gt=0, le=GAIN_RAD_PER_M.high)
+    gain_max_rad_per_m: Real = Field(1e-2, gt=0, le=GAIN_RAD_PER_M.high)
+    time_constant_min_s: Real = Field(0.05, ge=TIME_CONSTANT_S.low, le=TIME_CONSTANT_S.high)
+    time_constant_max_s: Real = Field(2.0, ge=TIME_CONSTANT_S.low, le=TIME_CONSTANT_S.high)
+    gain_points: Whole = Field(9, ge=2, le=25, description="the map's k values")
+    time_constant_points: Whole = Field(4, ge=2, le=25, description="the map's T values")
+    candidates: Whole = Field(60, ge=2, le=1_000, description="loops flown, at most")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SearchSpace:
+        if self.gain_max_rad_per_m <= self.gain_min_rad_per_m:
+            raise ValueError("gain_max_rad_per_m: must be above gain_min_rad_per_m")
+        if self.time_constant_max_s <= self.time_constant_min_s:
+            raise ValueError("time_constant_max_s: must be above time_constant_min_s")
+        least = 1 + self.gain_points * self.time_constant_points
+        if self.candidates < least:
+            raise ValueError(
+                f"candidates: must be at least {least} (the starting loop and the "
+                f"{self.gain_points} x {self.time_constant_points} map), got {self.candidates}"
+            )
+        return self
+
+    def gains(self) -> np.ndarray:
+        return np.geomspace(self.gain_min_rad_per_m, self.gain_max_rad_per_m, self.gain_points)
+
+    def time_constants(self) -> np.ndarray:
+        return np.linspace(self.time_constant_min_s, self.time_constant_max_s,
+                           self.time_constant_points)  # fmt: skip
+
+    def to_unit(self, gain: float, time_constant: float) -> np.ndarray:
+        lo, hi = math.log(self.gain_min_rad_per_m), math.log(self.gain_max_rad_per_m)
+        t_lo, t_hi = self.time_constant_min_s, self.time_constant_max_s
+        return np.array([(math.log(gain) - lo) / (hi - lo), (time_constant - t_lo) / (t_hi - t_lo)])
+
+    def from_unit(self, u) -> tuple[float, float]:
+        lo, hi = math.log(self.gain_min_rad_per_m), math.log(self.gain_max_rad_per_m)
+        u0, u1 = (min(max(float(v), 0.0), 1.0) for v in u)
+        t_lo, t_hi = self.time_constant_min_s, self.time_constant_max_s
+        k = min(
+            max(math.exp(lo + u0 * (hi - lo)), self.gain_min_rad_per_m), self.gain_max_rad_per_m
+        )  # (exp(log(x)) can be x plus a bit)
+        return k, min(t_lo + u1 * (t_hi - t_lo), t_hi)
+
+
+@dataclass(frozen=True)
+class CandidateChunk:
+    index: int
+    corrected_m: np.ndarray
+    saturated_samples: int
+    samples: int
+
+
+def fly_candidate(
+    config: FlightConfig,
+    dispersion: Dispersion,
+    index: int,
+    flights: int,
+    progress: Callable[[float], None] | None = None,
+) -> CandidateChunk:
+    """Chunk `index` flown by `config` (its loop, corrected or not): the same cases as
+    `fly_chunk`'s (draw_chunk), one pass."""
+    draws = draw_chunk(config, dispersion, index, flights)
+    flown = fly_pass(config, draws, dispersion.period_s, progress)
+    if progress is not None:
+        progress(1.0)
+    return CandidateChunk(index, flown.range_m, flown.saturated_samples, flown.samples)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    gain_rad_per_m: float
+    time_constant_s: float
+    objective_m: float
+    saturated_share: float  # of the flights' time, the fin command at its limit
+    phase: str  # "baseline", "map" or "search"
+
+
+@dataclass(frozen=True)
+class TuningResult:
+    objective: str
+    flights: int
+    target_range_m: float
+    alpha_limit_rad: float
+    uncorrected_objective_m: float  # the same statistic with no correction at all
+    baseline: Candidate  # the starting loop
+    best: Candidate
+    map_gains_rad_per_m: tuple[float, ...]
+    map_time_constants_s: tuple[float, ...]
+    map_objective_m: tuple[tuple[float, ...], ...]  # [gain index][time-constant index]
+    candidates: tuple[Candidate, ...]  # in the order flown
+
+    @property
+    def baseline_objective_m(self) -> float:
+        return self.baseline.objective_m
+
+    @property
+    def objective_m(self) -> float:
+        return self.best.objective_m
+
+    def loop(self) -> CorrectionLoop:
+        return CorrectionLoop(gain_rad_per_m=self.best.gain_rad_per_m,
+                              time_constant_s=self.best.time_constant_s,
+                              alpha_limit_rad=self.alpha_limit_rad)  # fmt: skip
+
+
+class _Spent(Exception):
+    """The budget of candidates is flown: the search stops with the best so far."""
+
+
+def tune(
+    config: FlightConfig,
+    dispersion: Dispersion,
+    objective: str = "p95_abs",
+    space: SearchSpace | None = None,
+    map_chunks: Callable | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> TuningResult:
+    """Tune `config.loop`'s k and T (its alpha limit kept) for `dispersion`'s cases.
+    `map_chunks(fn, configs, dispersions, indices, sizes)` flies chunks (default: the
+    builtin map, here) and yields their results in order; `progress(candidates flown,
+    candidates at most)` after each candidate."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective: one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    space = space or SearchSpace()
+    statistic = OBJECTIVES[objective]
+    mapper = map_chunks or map
+    plan = chunks(dispersion)
+    start = config.loop
+    target = fly_reference(config).range_m  # what every flight aims at
+    flown: list[Candidate] = []
+    cache: dict[tuple[float, float], Candidate] = {}
+
+    def fly(loops: list[CorrectionLoop | None]) -> Iterator[tuple[object, float, float]]:
+        """(loop, objective, saturated share) of each loop (None: uncorrected), all
+        their chunks through one map call (in parallel on a pool)."""
+        cfgs = [config.model_copy(update={"correction": loop is not None,
+                                          "loop": loop or start}) for loop in loops]  # fmt: skip
+        columns = [(c, dispersion, i, n) for c in cfgs for i, n in plan]
+        if not columns:
+            return
+        results = mapper(fly_candidate, *(list(col) for col in zip(*columns, strict=True)))
+        for loop in loops:
+            parts = [next(results) for _ in plan]
+            errors = np.concatenate([p.corrected_m for p in parts]) - target
+            samples = sum(p.samples for p in parts)
+            share = sum(p.saturated_samples for p in parts) / samples if samples else 0.0
+            yield loop, statistic(errors), share
+
+    def evaluate(pairs: list[tuple[float, float]], phase: str) -> list[Candidate]:
+        new = [p for p in dict.fromkeys(pairs) if p not in cache]
+        room = space.candidates - len(flown)
+        loops = [start.model_copy(update={"gain_rad_per_m": k, "time_constant_s": t})
+                 for k, t in new[:room]]  # fmt: skip
+        for loop, value, share in fly(loops):
+            candidate = Candidate(loop.gain_rad_per_m, loop.time_constant_s, value, share, phase)
+            cache[(loop.gain_rad_per_m, loop.time_constant_s)] = candidate
+            flown.append(candidate)
+            if progress is not None:
+                progress(len(flown), space.candidates)
+        if len(new) > room:
+            raise _Spent
+        return [cache[p] for p in pairs]
+
+    uncorrected = next(fly([None]))[1]
+    baseline = evaluate([(start.gain_rad_per_m, start.time_constant_s)], "baseline")[0]
+    gains, taus = space.gains(), space.time_constants()
+    grid = evaluate([(float(k), float(t)) for k in gains for t in taus], "map")
+    table = tuple(tuple(grid[i * len(taus) + j].objective_m for j in range(len(taus)))
+                  for i in range(len(gains)))  # fmt: skip
+    best_grid = min(grid, key=lambda c: c.objective_m)
+
+    def scaled(u) -> float:
+        return evaluate([space.from_unit(u)], "search")[0].objective_m
+
+    # One grid cell a side for the first simplex: the search starts where the map is
+    # best and looks no further than its neighbours at first.
+    x0 = space.to_unit(best_grid.gain_rad_per_m, best_grid.time_constant_s)
+    cell = np.array([1.0 / (len(gains) - 1), 1.0 / (len(taus) - 1)])
+    step = np.where(x0 + cell <= 1.0, cell, -cell)  # (inward at the box's far edge)
+    simplex = np.array([x0, x0 + np.array([step[0], 0.0]), x0 + np.array([0.0, step[1]])])
+    with contextlib.suppress(_Spent):
+        minimize(scaled, x0, method="Nelder-Mead", bounds=[(0.0, 1.0), (0.0, 1.0)],
+                 options={"initial_simplex": simplex, "xatol": 5e-3, "fatol": 1e-2,
+                          "maxfev": space.candidates})  # fmt: skip
+    # The first of the equal best: the baseline wins a tie, so tuning never moves the
+    # loop for nothing.
+    best = min(flown, key=lambda c: c.objective_m)
+    return TuningResult(
+        objective=objective, flights=dispersion.flights, target_range_m=target,
+        alpha_limit_rad=start.alpha_limit_rad, uncorrected_objective_m=uncorrected,
+        baseline=baseline, best=best,
+        map_gains_rad_per_m=tuple(float(k) for k in gains),
+        map_time_constants_s=tuple(float(t) for t in taus), map_objective_m=table,
+        candidates=tuple(flown),
+    )  # fmt: skip

@@ -1,0 +1,124 @@
+"""`ocsbench tune` (issue #16): its JSON, `montecarlo` re-finding its objective with the
+same seed, the vehicle file it writes, its plot, Ctrl-C, and bad input in one line."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from app.cli import main
+from app.vehicle_file import read_vehicle_file
+
+from .test_cli import run, run_json
+
+# Small and on one process: a candidate is ~0.4 s here.
+SMALL = ["--flights", "200", "--seed", "3", "--map-points", "3", "2", "--candidates", "9",
+         "--workers", "1"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def tuned():
+    out = io.StringIO()  # (module scope, once for the tests below: capsys is per test)
+    with contextlib.redirect_stdout(out):
+        assert main(["tune", *SMALL, "--json"]) == 0
+    return json.loads(out.getvalue())
+
+
+def test_the_json_reports_the_search_and_the_tuned_loop(tuned):
+    assert tuned["objective"] == "p95_abs" and tuned["flights"] == 200
+    assert tuned["objective_m"] <= tuned["baseline_objective_m"] < tuned["uncorrected_objective_m"]
+    assert tuned["baseline"]["gain_rad_per_m"] == 1e-4  # it starts from the loop given
+    assert tuned["tuned_loop"] == {"gain_rad_per_m": tuned["best"]["gain_rad_per_m"],
+                                   "time_constant_s": tuned["best"]["time_constant_s"],
+                                   "alpha_limit_rad": 0.0873}  # fmt: skip
+    assert len(tuned["candidates"]) <= 9
+    assert len(tuned["map_objective_m"]) == 3 and len(tuned["map_objective_m"][0]) == 2
+    assert 0.0 <= tuned["best"]["saturated_share"] <= 1.0
+    sweep = tuned["table2"]
+    assert [r["wind_deviation_mps"] for r in sweep] == [-12, -9, -6, -3, 0, 3, 6, 9, 12]
+    assert sweep[0]["tuned_corrected_m"] != sweep[0]["baseline_corrected_m"]
+    assert tuned["dispersion"]["seed"] == 3 and tuned["loop"]["gain_rad_per_m"] == 1e-4
+
+
+def test_montecarlo_with_the_tuned_gains_and_seed_finds_its_objective(capsys, tuned):
+    loop = tuned["tuned_loop"]
+    check = run_json(capsys, "montecarlo", "--flights", "200", "--seed", "3", "--workers", "1",
+                     "--gain", repr(loop["gain_rad_per_m"]),
+                     "--time-constant", repr(loop["time_constant_s"]))  # fmt: skip
+    assert check["corrected"]["p95_abs_m"] == tuned["objective_m"]
+    assert check["uncorrected"]["p95_abs_m"] == tuned["uncorrected_objective_m"]
+
+
+def test_it_writes_the_tuned_loop_into_the_vehicle_file(capsys, tmp_path):
+    _, out, _ = run(capsys, "vehicle")
+    mine = tmp_path / "mine.toml"
+    mine.write_text(out.replace("mass_kg = 66.0", "mass_kg = 70.0"))
+    written = tmp_path / "tuned.toml"
+    data = run_json(capsys, "tune", *SMALL, "--candidates", "7", "--vehicle", str(mine),
+                    "--write", str(written), "--objective", "sigma")  # fmt: skip
+    file = read_vehicle_file(written)
+    assert file.has_loop and file.loop.model_dump() == data["tuned_loop"]
+    assert file.vehicle.mass_kg == 70.0  # the rest is the vehicle tuned for
+    # the file's loop is the one flown: montecarlo with it re-finds the objective
+    check = run_json(capsys, "montecarlo", "--flights", "200", "--seed", "3", "--workers", "1",
+                     "--vehicle", str(written))  # fmt: skip
+    assert check["loop"] == data["tuned_loop"]
+    assert check["corrected"]["sigma_m"] == data["objective_m"]
+
+
+def test_the_text_the_plot_and_a_pool(capsys, tmp_path):
+    plot = tmp_path / "map.png"
+    code, out, err = run(capsys, "tune", *SMALL[:-2], "--candidates", "7", "--workers", "2",
+                         "--plot", str(plot), "--wind-model", "relative")  # fmt: skip
+    assert code == 0, err
+    assert "starting loop" in out and "tuned" in out and "re-check: ocsbench montecarlo" in out
+    assert "wind model relative" in out and "Table 2 sweep" in out
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--gain-range", "1e-2", "1e-6"], "--gain-range: LOW must be below HIGH"),
+        (["--gain-range", "0", "1e-2"], "argument --gain-range: must be in (0, 1] rad/m"),
+        (["--time-constant-range", "2", "2"], "--time-constant-range: LOW must be below HIGH"),
+        (["--candidates", "6"], "--candidates: must be at least 7 (the starting loop and the 3"),
+        (["--map-points", "1", "2"], "argument --map-points: must be in [2, 25]"),
+        (["--objective", "mean"], "argument --objective: invalid choice"),
+        (["--write", "tuned.txt"], "--write: the file must end in .toml"),
+        (["--write", "/no/such/dir/x.toml"], "--write: no such directory"),
+        (["--plot", "map.jpg"], "--plot: the file must end in .png"),
+        (["--gain", "2"], "argument --gain: must be in [0, 1] rad/m"),
+    ],
+)  # fmt: skip
+def test_bad_input_is_one_line(capsys, extra, message):
+    try:
+        code = main(["tune", *SMALL, *extra])
+    except SystemExit as exc:  # (argparse's own refusals)
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err, err
+
+
+def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path):
+    written = tmp_path / "never.toml"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "tune", "--flights", "2000", "--workers", "2",
+         "--write", str(written)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True,  # its own group: Ctrl-C reaches the pool's workers too
+    )  # fmt: skip
+    time.sleep(6.0)  # the pool is up and flying
+    os.killpg(process.pid, signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 2, err
+    assert err == "ocsbench tune: error: cancelled\n" and out == ""
+    assert not written.exists()
