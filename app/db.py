@@ -364,7 +364,7 @@ class Database:
             out["series"] = _renamed(json.loads(row["series"])) if row["series"] else None
         return out
 
-    # -- studies (Monte Carlo) ------------------------------------------------
+    # -- studies (Monte Carlo, tuning) ----------------------------------------
 
     def create_study(self, kind: str, request: dict[str, Any]) -> int:
         cur = self._run(
@@ -389,16 +389,21 @@ class Database:
             (status, json.dumps(result) if result else None, error, _now(), status, study_id),
         )
 
-    def get_study(self, study_id: int) -> dict[str, Any]:
-        row = self._run("SELECT * FROM studies WHERE id = ?", (study_id,)).fetchone()
+    def get_study(self, study_id: int, *, kind: str) -> dict[str, Any]:
+        row = self._run(
+            "SELECT * FROM studies WHERE id = ? AND kind = ?", (study_id, kind)
+        ).fetchone()
         if row is None:
-            raise NotFound(f"study {study_id} does not exist")
+            what = "study" if kind == "montecarlo" else f"{kind} study"
+            raise NotFound(f"{what} {study_id} does not exist")
         return self._study(row)
 
-    def list_studies(self, limit: int = 50, before_id: int | None = None) -> list[dict[str, Any]]:
+    def list_studies(
+        self, limit: int = 50, before_id: int | None = None, *, kind: str
+    ) -> list[dict[str, Any]]:
         rows = self._run(
-            "SELECT * FROM studies WHERE id < ? ORDER BY id DESC LIMIT ?",
-            (before_id or 2**63 - 1, limit),
+            "SELECT * FROM studies WHERE id < ? AND kind = ? ORDER BY id DESC LIMIT ?",
+            (before_id or 2**63 - 1, kind, limit),
         ).fetchall()
         return [self._study(row) for row in rows]
 

@@ -25,7 +25,7 @@ from device.client import (
 from device.emulator import EmulatorError
 from sim import IntegrationError, UnreachableRangeError, Vehicle
 
-from .api import configs, connect, device, flights, health, montecarlo, runs, units
+from .api import configs, connect, device, flights, health, montecarlo, runs, tuning, units
 from .api import scene as scene_relay
 from .db import Conflict, Database, NotFound
 from .device_link import DeviceLink
@@ -123,7 +123,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     api = APIRouter(
         prefix=API_PREFIX, dependencies=[Depends(require_token)], responses=ERROR_RESPONSES
     )
-    for module in (health, flights, configs, runs, montecarlo, device, units, connect):
+    for module in (health, flights, configs, runs, montecarlo, tuning, device, units, connect):
         api.include_router(module.router)
     api.include_router(scene_relay.api_router)
     app.include_router(api)

@@ -10,6 +10,9 @@ from pydantic import BaseModel, Field, create_model
 
 from sim import CorrectionLoop, Vehicle, WindModel
 from sim.montecarlo import Dispersion, MonteCarloResult
+from sim.tuning import Candidate, SearchSpace
+
+Objective = Literal["p95_abs", "sigma", "max_abs"]  # sim.montecarlo.OBJECTIVES (a test checks)
 
 Crc32 = str  # "0x%08X"
 ConfigState = Literal["draft", "pushed", "verified", "void"]
@@ -346,7 +349,7 @@ class StudyRequest(BaseModel):
     dispersion: Dispersion
 
 
-class Study(BaseModel):
+class _StudyRow(BaseModel):
     id: int
     kind: str
     status: str = Field(description="running, finished, failed, aborted or cancelled")
@@ -357,15 +360,52 @@ class Study(BaseModel):
         description="the centre of the dispersed winds (null: a profile, in request)"
     )
     config_id: int | None
-    request: StudyRequest
     progress: float = Field(description="the share of the flights flown, 0 to 1")
     eta_s: float | None = Field(
         description="seconds left at the pace so far (running, once 2 % is flown); else null"
     )
-    result: MonteCarloResult | None
     error: str | None
     created_at: str
     finished_at: str | None
+
+
+class Study(_StudyRow):
+    """A Monte Carlo study."""
+
+    request: StudyRequest
+    result: MonteCarloResult | None
+
+
+class TuningRequest(StudyRequest):
+    objective: Objective
+    search: SearchSpace
+
+
+class TuningResultOut(BaseModel):
+    """sim.tuning.TuningResult.document(): the search, the map and the tuned loop."""
+
+    objective: Objective
+    flights: int
+    target_range_m: float
+    alpha_limit_rad: float = Field(description="the fin travel: fixed, not tuned")
+    uncorrected_objective_m: float = Field(description="the objective with no correction")
+    baseline: Candidate = Field(description="the starting loop (the request's)")
+    best: Candidate = Field(description="the best loop flown (the baseline on a tie)")
+    baseline_objective_m: float
+    objective_m: float
+    tuned_loop: CorrectionLoop = Field(description="k and T of `best`, the fin travel kept")
+    map_gains_rad_per_m: list[float]
+    map_time_constants_s: list[float]
+    map_objective_m: list[list[float]] = Field(description="[k index][T index], m")
+    candidates: list[Candidate] = Field(description="every loop flown, in order")
+
+
+class TuningStudy(_StudyRow):
+    """A tuning of the loop (progress: of the budget of candidates; a search that ends
+    sooner jumps to done)."""
+
+    request: TuningRequest
+    result: TuningResultOut | None
 
 
 class StudyStarted(BaseModel):

@@ -38,6 +38,12 @@ class Settings(BaseSettings):
         1.5, ge=0, le=10, description="how long GET /device/units listens for mDNS units (0: not)"
     )
     max_study_flights: int = Field(1_000_000, ge=1, description="largest Monte Carlo study")
+    max_tuning_flights: int = Field(
+        1_000_000,
+        ge=1,
+        description="largest tuning: its cases x its candidates (60 x 2,000: "
+        "about a minute on two cores)",
+    )
     allowed_hosts: list[str] = Field(
         default_factory=list, description="Host names beyond loopback and this machine's"
     )

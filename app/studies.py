@@ -1,5 +1,6 @@
-"""Monte Carlo studies: started at once, flown by a process pool, stored when done,
-cancellable between chunks, with a progress that moves inside each chunk."""
+"""Studies — Monte Carlo and loop tunings: started at once, flown by a process pool,
+stored when done, cancellable between chunks, with a progress that moves inside each
+chunk."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 
 from sim import FlightConfig
-from sim.montecarlo import Dispersion, fly_chunk, run_montecarlo
+from sim.montecarlo import Dispersion, run_montecarlo
+from sim.tuning import SearchSpace, tune
 
 from .db import Database
 
@@ -46,13 +48,14 @@ def _start_worker(server_pid: int, slots) -> None:
     exit_with(server_pid)
 
 
-def _fly_chunk_in_slot(slot: int, *args):
-    """fly_chunk in a pool worker, its progress written to shared slot `slot` (-1: none)."""
+def _in_slot(slot: int, fn, *args):
+    """A chunk (fly_chunk, fly_candidate) in a pool worker, its progress written to
+    shared slot `slot` (-1: none)."""
 
     def report(fraction: float) -> None:
         _slots[slot] = fraction
 
-    return fly_chunk(*args, progress=report if slot >= 0 else None)
+    return fn(*args, progress=report if slot >= 0 else None)
 
 
 def exit_with(server_pid: int) -> None:
@@ -68,6 +71,12 @@ def exit_with(server_pid: int) -> None:
                 os._exit(0)
 
     threading.Thread(target=watch, daemon=True).start()
+
+
+def _server_chunks(dispersion: Dispersion) -> Dispersion:
+    """The server chooses the chunks: small enough to cancel fast and to share."""
+    chunk = min(dispersion.chunk_flights, MAX_CHUNK_FLIGHTS)
+    return dispersion.model_copy(update={"chunk_flights": chunk})
 
 
 class StudyManager:
@@ -121,13 +130,31 @@ class StudyManager:
             thread.join(timeout=10)
 
     def start(self, config: FlightConfig, dispersion: Dispersion, request: dict) -> int:
-        # The server chooses the chunks: small enough to cancel fast and to share.
-        chunk = min(dispersion.chunk_flights, MAX_CHUNK_FLIGHTS)
-        dispersion = dispersion.model_copy(update={"chunk_flights": chunk})
-        study_id = self.db.create_study("montecarlo", request)
+        """A Monte Carlo study of `dispersion` around `config`."""
+        dispersion = _server_chunks(dispersion)
+
+        def fly(mapper) -> dict:
+            return asdict(run_montecarlo(config, dispersion, mapper))
+
+        return self._begin("montecarlo", request, fly, dispersion.flights)
+
+    def start_tuning(self, config: FlightConfig, dispersion: Dispersion, objective: str,
+                     space: SearchSpace, request: dict) -> int:  # fmt: skip
+        """A tuning of `config.loop` over `dispersion`'s cases (sim.tuning.tune); its
+        chunks are the Monte Carlo's, so a study of the tuned loop re-finds its objective."""
+        dispersion = _server_chunks(dispersion)
+
+        def fly(mapper) -> dict:
+            return tune(config, dispersion, objective, space, mapper).document()
+
+        # The work at most: the uncorrected pass and every candidate of the budget.
+        return self._begin("tuning", request, fly, dispersion.flights * (space.candidates + 1))
+
+    def _begin(self, kind: str, request: dict, fly, flights: int) -> int:
+        study_id = self.db.create_study(kind, request)
         cancel = self._cancel[study_id] = threading.Event()
         thread = threading.Thread(
-            target=self._work, args=(study_id, config, dispersion, cancel), daemon=True
+            target=self._work, args=(study_id, fly, flights, cancel), daemon=True
         )
         self._threads = [t for t in self._threads if t.is_alive()] + [thread]
         thread.start()
@@ -146,7 +173,9 @@ class StudyManager:
         event.set()
         return True
 
-    def _work(self, study_id, config, dispersion, cancel: threading.Event) -> None:
+    def _work(self, study_id, fly, flights: int, cancel: threading.Event) -> None:
+        """`fly(ordered_map)` -> the result stored; `flights`: the work it can take, for
+        the progress (a tuning that stops early jumps to done)."""
         pool, slots, free = self._executor()
 
         def take_slot() -> int:
@@ -167,7 +196,7 @@ class StudyManager:
         def report() -> None:
             # The chunks returned, and the share of each one in flight that is flown.
             partial = sum(slots[s] * n for _, s, n in futures if s >= 0)
-            value = min((done + partial) / dispersion.flights, 1.0)
+            value = min((done + partial) / flights, 1.0)
             now = time.monotonic()
             if value > written[1] and now - written[0] >= PROGRESS_WRITE_S:
                 self.db.study_progress(study_id, value)
@@ -175,11 +204,11 @@ class StudyManager:
                 if value > 0:
                     self._pace.setdefault(study_id, (now, value))
 
-        def submit(args) -> None:
-            # (run_montecarlo's fly_chunk, flown in a worker reporting to a slot)
+        def submit(fn, args) -> None:
+            # (the study's chunk function, flown in a worker reporting to a slot)
             slot = take_slot()
             try:
-                future = pool.submit(_fly_chunk_in_slot, slot, *args)
+                future = pool.submit(_in_slot, slot, fn, *args)
             except BaseException:  # (a broken or shut-down pool)
                 release(slot)
                 raise
@@ -193,7 +222,7 @@ class StudyManager:
             pending = iter(zip(*columns))
             window = self.workers * IN_FLIGHT_PER_WORKER
             for args in itertools.islice(pending, window):
-                submit(args)
+                submit(fn, args)
             while futures:
                 future, slot, flights = futures[0]
                 while not future.done():
@@ -206,11 +235,10 @@ class StudyManager:
                 report()
                 yield future.result()
                 for args in itertools.islice(pending, 1):
-                    submit(args)
+                    submit(fn, args)
 
         try:
-            result = run_montecarlo(config, dispersion, ordered_map)
-            self.db.end_study(study_id, "finished", asdict(result))
+            self.db.end_study(study_id, "finished", fly(ordered_map))
         except Exception as exc:
             if self._stopping.is_set():  # the server is stopping: it stays 'running'
                 return  # for the next start to mark aborted, as any interrupted run

@@ -18,7 +18,7 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -136,6 +136,12 @@ class TuningResult:
     @property
     def objective_m(self) -> float:
         return self.best.objective_m
+
+    def document(self) -> dict:
+        """As JSON (`ocsbench tune --json` and the server's stored study)."""
+        return {**asdict(self), "baseline_objective_m": self.baseline_objective_m,
+                "objective_m": self.objective_m,
+                "tuned_loop": self.loop().model_dump()}  # fmt: skip
 
     def loop(self) -> CorrectionLoop:
         return CorrectionLoop(gain_rad_per_m=self.best.gain_rad_per_m,

@@ -8,7 +8,7 @@ from fastapi import APIRouter, HTTPException, Request, status
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, ConfigDict, Field
 
-from sim import WindModel
+from sim import FlightConfig, WindModel
 from sim.montecarlo import Dispersion
 
 from ..launch import Launch, derive, launch_inputs, resolve
@@ -34,6 +34,7 @@ from ..studies import StudyManager
 from .deps import BeforeId, DatabaseDep, PageLimit, RowId, SettingsDep, StudiesDep, VehicleDep
 
 router = APIRouter(prefix="/montecarlo", tags=["montecarlo"])
+KIND = "montecarlo"
 
 
 class MonteCarloIn(BaseModel):
@@ -103,24 +104,21 @@ def _launch(body: MonteCarloIn, db, vehicle) -> tuple[Launch, dict | None]:
     return resolve(body, db, vehicle)
 
 
-@router.post("", status_code=status.HTTP_202_ACCEPTED)
-async def start(
-    body: MonteCarloIn,
-    request: Request,
-    db: DatabaseDep,
-    vehicle: VehicleDep,
-    settings: SettingsDep,
-) -> StudyStarted:
+def limit_flights(flights: int, settings) -> None:
     limit = settings.max_study_flights
-    if body.dispersion.flights > limit:
+    if flights > limit:
         raise HTTPException(
             status.HTTP_422_UNPROCESSABLE_CONTENT,
             detail=f"dispersion.flights: at most {limit:,} on this server "
-            f"(OCS_MAX_STUDY_FLIGHTS), got {body.dispersion.flights:,}",
+            f"(OCS_MAX_STUDY_FLIGHTS), got {flights:,}",
         )
+
+
+async def study_flight(body: MonteCarloIn, db, vehicle) -> tuple[Launch, FlightConfig, dict]:
+    """The launch a study flies, its nominal flight (the dispersed winds centred on the
+    RM's: its constant or its profile) and the record stored with the study."""
     launch, config = await run_in_threadpool(_launch, body, db, vehicle)
     flight = launch.flight()
-    # The dispersed winds are centred on the RM's: its constant (or its profile).
     centre = {} if flight.effective_reference_wind_profile else {
         "wind_mps": flight.effective_reference_wind_mps}  # fmt: skip
     flight = flight.model_copy(update={**centre, "correction": True})
@@ -136,21 +134,38 @@ async def start(
         **flight.wind_models(),
         "dispersion": body.dispersion.model_dump(),
     }
-    study_id = request.app.state.studies.start(flight, body.dispersion, record)
+    return launch, flight, record
+
+
+def started(study_id: int, launch: Launch, request: Request, route: str) -> StudyStarted:
     return StudyStarted(
         id=study_id,
         status="running",
         pitch_rad=launch.pitch_rad,
         pitch_deg=math.degrees(launch.pitch_rad),
-        url=str(request.url_for("read_study", study_id=study_id)),
+        url=str(request.url_for(route, study_id=study_id)),
     )
 
 
-def study_out(row: dict, studies: StudyManager) -> Study:
+@router.post("", status_code=status.HTTP_202_ACCEPTED)
+async def start(
+    body: MonteCarloIn,
+    request: Request,
+    db: DatabaseDep,
+    vehicle: VehicleDep,
+    settings: SettingsDep,
+) -> StudyStarted:
+    limit_flights(body.dispersion.flights, settings)
+    launch, flight, record = await study_flight(body, db, vehicle)
+    study_id = request.app.state.studies.start(flight, body.dispersion, record)
+    return started(study_id, launch, request, "read_study")
+
+
+def study_out(row: dict, studies: StudyManager, model=Study):
     req = row["request"]
     pitch = req["pitch_rad"]
     running = row["status"] == "running"
-    return Study(
+    return model(
         **row,
         eta_s=studies.eta_s(row["id"], row["progress"]) if running else None,
         pitch_rad=pitch,
@@ -166,16 +181,17 @@ def list_all(
     db: DatabaseDep, studies: StudiesDep, limit: PageLimit = 50, before_id: BeforeId = None
 ) -> list[Study]:
     """The newest studies first, a page at a time."""
-    return [study_out(row, studies) for row in db.list_studies(limit, before_id)]
+    return [study_out(row, studies) for row in db.list_studies(limit, before_id, kind=KIND)]
 
 
 @router.get("/{study_id}", name="read_study")
 def read(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> Study:
-    return study_out(db.get_study(study_id), studies)
+    return study_out(db.get_study(study_id, kind=KIND), studies)
 
 
 @router.delete("/{study_id}", status_code=status.HTTP_202_ACCEPTED)
 def cancel(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> Study:
     """Cancel a running study (it stops after the chunks in flight); a no-op otherwise."""
+    db.get_study(study_id, kind=KIND)  # (a 404 for another kind's id: it is not cancelled)
     studies.cancel(study_id)
-    return study_out(db.get_study(study_id), studies)
+    return study_out(db.get_study(study_id, kind=KIND), studies)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
-from dataclasses import asdict
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -128,20 +127,10 @@ def run(args: argparse.Namespace) -> None:
                   "paper_corrected_m": b.paper_corrected_m,
                   "baseline_corrected_m": b.corrected_m, "tuned_corrected_m": t.corrected_m}
                  for b, t in zip(rows["baseline"], rows["tuned"], strict=True)]  # fmt: skip
-        print_json({**conditions(config, dispersion), **result_document(result),
+        print_json({**conditions(config, dispersion), **result.document(),
                     "table2": sweep})  # fmt: skip
         return
     _print(result, config, dispersion, rows, args)
-
-
-def result_document(result: TuningResult) -> dict:
-    """A tuning's result as JSON (the command's and the server's)."""
-    return {
-        **asdict(result),
-        "baseline_objective_m": result.baseline_objective_m,
-        "objective_m": result.objective_m,
-        "tuned_loop": result.loop().model_dump(),
-    }
 
 
 def _print(result: TuningResult, config, dispersion, rows: dict, args) -> None:

@@ -1,0 +1,77 @@
+"""Tuning the correction loop as a background study (issue #16): start (returns at
+once), progress and result (the map, the tuned loop), cancel. Applying the gains to a
+configuration is the configuration's PUT (#6: a pushed or verified one is a draft
+again)."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException, Request, status
+from pydantic import Field
+
+from sim.montecarlo import Dispersion
+from sim.tuning import SearchSpace
+
+from ..responses import Objective, StudyStarted, TuningStudy
+from .deps import BeforeId, DatabaseDep, PageLimit, RowId, SettingsDep, StudiesDep, VehicleDep
+from .montecarlo import MonteCarloIn, limit_flights, started, study_flight, study_out
+
+router = APIRouter(prefix="/tuning", tags=["tuning"])
+KIND = "tuning"
+
+
+class TuningIn(MonteCarloIn):
+    """A Monte Carlo's inputs (a stored configuration, or gamma0 or a range with the
+    reference wind; the dispersion) and the search: the loop given (or the
+    configuration's) is where it starts, its alpha limit is kept."""
+
+    dispersion: Dispersion = Field(default_factory=lambda: Dispersion(flights=2_000))
+    objective: Objective = Field(
+        "p95_abs", description="of the corrected range error: p95_abs, sigma (RMS) or max_abs"
+    )
+    search: SearchSpace = Field(default_factory=SearchSpace)
+
+
+@router.post("", status_code=status.HTTP_202_ACCEPTED)
+async def start(
+    body: TuningIn,
+    request: Request,
+    db: DatabaseDep,
+    vehicle: VehicleDep,
+    settings: SettingsDep,
+) -> StudyStarted:
+    limit_flights(body.dispersion.flights, settings)
+    work, limit = body.dispersion.flights * body.search.candidates, settings.max_tuning_flights
+    if work > limit:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            detail=f"search.candidates: dispersion.flights x candidates at most {limit:,} on "
+            f"this server (OCS_MAX_TUNING_FLIGHTS), got {work:,}",
+        )
+    launch, flight, record = await study_flight(body, db, vehicle)
+    record |= {"objective": body.objective, "search": body.search.model_dump()}
+    study_id = request.app.state.studies.start_tuning(
+        flight, body.dispersion, body.objective, body.search, record
+    )
+    return started(study_id, launch, request, "read_tuning")
+
+
+@router.get("")
+def list_all(
+    db: DatabaseDep, studies: StudiesDep, limit: PageLimit = 50, before_id: BeforeId = None
+) -> list[TuningStudy]:
+    """The newest tunings first, a page at a time."""
+    rows = db.list_studies(limit, before_id, kind=KIND)
+    return [study_out(row, studies, TuningStudy) for row in rows]
+
+
+@router.get("/{study_id}", name="read_tuning")
+def read(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> TuningStudy:
+    return study_out(db.get_study(study_id, kind=KIND), studies, TuningStudy)
+
+
+@router.delete("/{study_id}", status_code=status.HTTP_202_ACCEPTED)
+def cancel(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> TuningStudy:
+    """Cancel a running tuning (it stops after the chunks in flight); a no-op otherwise."""
+    db.get_study(study_id, kind=KIND)
+    studies.cancel(study_id)
+    return study_out(db.get_study(study_id, kind=KIND), studies, TuningStudy)
