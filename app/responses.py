@@ -379,6 +379,9 @@ class Study(_StudyRow):
 class TuningRequest(StudyRequest):
     objective: Objective
     search: SearchSpace
+    config_revision: int | None = Field(
+        None, description="the configuration's revision tuned (an edit since: stale)"
+    )
 
 
 class TuningResultOut(BaseModel):

@@ -114,9 +114,10 @@ def limit_flights(flights: int, settings) -> None:
         )
 
 
-async def study_flight(body: MonteCarloIn, db, vehicle) -> tuple[Launch, FlightConfig, dict]:
+async def study_flight(body: MonteCarloIn, db, vehicle) -> tuple[Launch, FlightConfig, dict, dict]:
     """The launch a study flies, its nominal flight (the dispersed winds centred on the
-    RM's: its constant or its profile) and the record stored with the study."""
+    RM's: its constant or its profile), the record stored with the study and the stored
+    configuration flown (None for a one-off launch)."""
     launch, config = await run_in_threadpool(_launch, body, db, vehicle)
     flight = launch.flight()
     centre = {} if flight.effective_reference_wind_profile else {
@@ -134,7 +135,7 @@ async def study_flight(body: MonteCarloIn, db, vehicle) -> tuple[Launch, FlightC
         **flight.wind_models(),
         "dispersion": body.dispersion.model_dump(),
     }
-    return launch, flight, record
+    return launch, flight, record, config
 
 
 def started(study_id: int, launch: Launch, request: Request, route: str) -> StudyStarted:
@@ -156,7 +157,7 @@ async def start(
     settings: SettingsDep,
 ) -> StudyStarted:
     limit_flights(body.dispersion.flights, settings)
-    launch, flight, record = await study_flight(body, db, vehicle)
+    launch, flight, record, _ = await study_flight(body, db, vehicle)
     study_id = request.app.state.studies.start(flight, body.dispersion, record)
     return started(study_id, launch, request, "read_study")
 

@@ -40,15 +40,19 @@ async def start(
     settings: SettingsDep,
 ) -> StudyStarted:
     limit_flights(body.dispersion.flights, settings)
-    work, limit = body.dispersion.flights * body.search.candidates, settings.max_tuning_flights
-    if work > limit:
+    flights, candidates = body.dispersion.flights, body.search.candidates
+    limit = settings.max_tuning_flights
+    if flights * candidates > limit:
         raise HTTPException(
             status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail=f"search.candidates: dispersion.flights x candidates at most {limit:,} on "
-            f"this server (OCS_MAX_TUNING_FLIGHTS), got {work:,}",
+            detail=f"dispersion.flights: at most {limit // candidates:,} for {candidates} "
+            f"candidates on this server (OCS_MAX_TUNING_FLIGHTS: cases x candidates at most "
+            f"{limit:,}), got {flights:,}",
         )
-    launch, flight, record = await study_flight(body, db, vehicle)
-    record |= {"objective": body.objective, "search": body.search.model_dump()}
+    launch, flight, record, config = await study_flight(body, db, vehicle)
+    # The configuration's revision tuned: an edit since makes the result stale.
+    record |= {"objective": body.objective, "search": body.search.model_dump(),
+               "config_revision": config["revision"] if config else None}  # fmt: skip
     study_id = request.app.state.studies.start_tuning(
         flight, body.dispersion, body.objective, body.search, record
     )

@@ -6,6 +6,7 @@ import { initRuns, refreshRuns } from "./runs.js";
 import { initScene, refreshSceneRuns } from "./scene.js";
 import { initScope, scopeCharts } from "./scope.js";
 import { initMonteCarlo, initTable2, resumeStudy } from "./studies.js";
+import { initTuning, resumeTuning } from "./tuning.js";
 import { initUnit, refreshDevice } from "./unit.js";
 import { initUnits } from "./units.js";
 import { initConnect } from "./connect.js";
@@ -67,6 +68,7 @@ if (window.ocsTheme) {  // (theme.js did not run: the light page, without the ch
 }
 initTable2();
 initMonteCarlo();
+initTuning();
 initScene();
 
 function exportScope(kind) {
@@ -94,7 +96,7 @@ async function connect() {
     restored = true;
   }
   await refreshAll();
-  await Promise.all([resumeRun(), resumeStudy()]);
+  await Promise.all([resumeRun(), resumeStudy(), resumeTuning()]);
 }
 
 onReachability((up) => { if (up) connect().catch(() => {}); });

@@ -95,8 +95,8 @@ def test_the_server_caps_the_work_of_a_tuning(tmp_path):
         r = c.post("/api/v1/tuning", json={**LAUNCH, "dispersion": {"flights": 200}})
         assert r.status_code == 422
         assert r.json()["detail"] == (
-            "search.candidates: dispersion.flights x candidates at most 10,000 on this server "
-            "(OCS_MAX_TUNING_FLIGHTS), got 12,000"
+            "dispersion.flights: at most 166 for 60 candidates on this server "
+            "(OCS_MAX_TUNING_FLIGHTS: cases x candidates at most 10,000), got 200"
         )
         ok = c.post("/api/v1/tuning", json=SMALL)  # 200 x 8: within
         assert ok.status_code == 202
