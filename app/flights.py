@@ -11,6 +11,7 @@ from device.hil import fly_lockstep
 from sim import (
     TABLE2_PITCH_RAD,
     TABLE2_REFERENCE_WIND_MPS,
+    CorrectionLoop,
     FlightConfig,
     PitchSolution,
     Site,
@@ -21,14 +22,14 @@ from sim import (
 )
 from sim.config import DEFAULT_PITCH_RAD
 
-from .launch import Launch, checked_charge, flight_of, launch_vehicle, solved_pitch
+from .launch import Launch, checked_charge, flight_of, launch_vehicle, loop_of, solved_pitch
 from .schemas import FlightRequest
 
 TRAJECTORY_POINTS = 500  # decimated series in a /simulate answer
 SERIES_INTERVAL_S = 0.05  # stored with a run: 20 samples per second of flight
 
 
-def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
+def flight_config(request: FlightRequest, vehicle: Vehicle, loop: CorrectionLoop) -> FlightConfig:
     """The flight a request asks for. A target range is turned into gamma0 on the
     low branch, in the reference wind and the reference model's wind model: the angle
     is set before launch, from the forecast."""
@@ -38,7 +39,7 @@ def flight_config(request: FlightRequest, vehicle: Vehicle) -> FlightConfig:
         pitch = solved_pitch(request, vehicle)
     else:
         pitch = DEFAULT_PITCH_RAD if request.pitch_rad is None else request.pitch_rad
-    return flight_of(request, vehicle, pitch, correction=request.correction)
+    return flight_of(request, vehicle, pitch, loop_of(request, loop), correction=request.correction)
 
 
 def summary(result, request: FlightRequest) -> dict[str, Any]:
@@ -56,8 +57,9 @@ def series_columns(series: TimeSeries, step: int = 1) -> dict[str, list[float]]:
     return {name: column[index].tolist() for name, column in series.columns().items()}
 
 
-def simulate_request(request: FlightRequest, vehicle: Vehicle) -> dict[str, Any]:
-    config = flight_config(request, vehicle)
+def simulate_request(request: FlightRequest, vehicle: Vehicle,
+                     loop: CorrectionLoop) -> dict[str, Any]:  # fmt: skip
+    config = flight_config(request, vehicle, loop)
     result = simulate(config, series=True)
     step = max(1, len(result.series) // TRAJECTORY_POINTS)
     return {**summary(result, request), "trajectory": series_columns(result.series, step)}

@@ -42,6 +42,7 @@ class Launch:
     vehicle: Vehicle
     pitch_rad: float
     values: dict[str, float]  # the unit's parameter block, by name, in table order
+    loop: CorrectionLoop  # the loop flown: the inputs' fields over the server's loop
 
     @property
     def crc32(self) -> int:
@@ -54,7 +55,7 @@ class Launch:
     def flight(self) -> FlightConfig:
         """The flight this launch is: measured wind, reference wind, the site's air,
         loop on or off."""
-        return flight_of(self.inputs, self.vehicle, self.pitch_rad,
+        return flight_of(self.inputs, self.vehicle, self.pitch_rad, self.loop,
                          correction=self.inputs.correction)  # fmt: skip
 
     def derived(self) -> dict[str, Any]:
@@ -99,18 +100,30 @@ def of_this_table(derived: dict[str, Any]) -> bool:
     return [row["name"] for row in derived["parameters"]] == [p.name for p in PARAMETERS]
 
 
-def derive(inputs: LaunchInputs, vehicle: Vehicle) -> Launch:
+def derive(inputs: LaunchInputs, vehicle: Vehicle, loop: CorrectionLoop) -> Launch:
     """Solve gamma0 (if a range was given: in the reference wind, under the reference
-    model's wind model) and build the unit's block.
+    model's wind model) and build the unit's block; the loop flown is the inputs' loop
+    fields over `loop` (the server's).
     UnreachableRangeError when the range is out of reach (a 422 with its reason)."""
     vehicle = launch_vehicle(inputs, vehicle)
     checked_charge(inputs.charge_temperature_c, vehicle)
+    flown = loop_of(inputs, loop)
     pitch = inputs.pitch_rad if inputs.range_m is None else solved_pitch(inputs, vehicle)
-    config = flight_of(inputs, vehicle, pitch)
+    config = flight_of(inputs, vehicle, pitch, flown)
     values = parameters_for(
         config, target_range_m=inputs.target or 0.0, sample_period_s=inputs.sample_period_s
     )
-    return Launch(inputs, vehicle, pitch, values)
+    return Launch(inputs, vehicle, pitch, values, flown)
+
+
+def loop_of(inputs, loop: CorrectionLoop) -> CorrectionLoop:
+    """The loop a request or configuration flies: its loop fields given, over `loop`
+    (the server's: its vehicle file's `[loop]`, else the defaults)."""
+    try:
+        return CorrectionLoop(**{**loop.model_dump(), **_Targeted.loop_fields(inputs)})
+    except ValidationError as exc:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
+                            detail=describe_validation_error(exc)) from None  # fmt: skip
 
 
 def weather(inputs) -> dict[str, Any]:
@@ -136,8 +149,10 @@ def wind_profile(file: CurveFileIn, field: str) -> WindProfile:
         return parse_wind_csv(file.text, file.filename)
 
 
-def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, correction: bool = False):
-    """The flight of a request's or a configuration's inputs at gamma0 `pitch_rad`."""
+def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, loop: CorrectionLoop,
+              correction: bool = False):  # fmt: skip
+    """The flight of a request's or a configuration's inputs at gamma0 `pitch_rad`, by
+    `loop` (loop_of: the loop it flies)."""
     # A profile given is the rocket's wind (a request's default wind_mps is not flown).
     wind = None if getattr(inputs, "wind_profile_file", None) is not None else inputs.wind_mps
     try:
@@ -151,7 +166,7 @@ def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, correction: bool = Fal
             reference_wind_model=inputs.effective_reference_wind_model,
             charge_temperature_c=inputs.charge_temperature_c,
             correction=correction,
-            loop=CorrectionLoop(**_Targeted.loop_fields(inputs)),
+            loop=loop,
             **weather(inputs),
         )  # fmt: skip
     except ValidationError as exc:
@@ -162,7 +177,7 @@ def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, correction: bool = Fal
 def solved_pitch(inputs, vehicle: Vehicle) -> float:
     """gamma0 on the low branch for the inputs' range, in the reference model's wind
     (its constant or its profile), wind model, charge and site."""
-    config = flight_of(inputs, vehicle, 0.785)
+    config = flight_of(inputs, vehicle, 0.785, CorrectionLoop())  # (uncorrected: no loop)
     profile = config.effective_reference_wind_profile
     return solve_pitch(
         inputs.range_m, None if profile is not None else config.effective_reference_wind_mps,
@@ -229,7 +244,13 @@ def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:
             fields[name] = CurveFileIn.model_construct(**fields[name])
     launch_inputs = LaunchInputs.model_construct(**fields)
     values = {row["name"]: float(row["value"]) for row in derived["parameters"]}
-    return Launch(launch_inputs, stored_vehicle(derived["vehicle"]), derived["pitch_rad"], values)
+    # The loop it was derived with (stored before the loop was: its fields over the
+    # defaults, as it flew then).
+    flown = derived.get("loop")
+    loop = (CorrectionLoop.model_construct(**flown) if flown
+            else CorrectionLoop(**_Targeted.loop_fields(launch_inputs)))  # fmt: skip
+    return Launch(launch_inputs, stored_vehicle(derived["vehicle"]), derived["pitch_rad"], values,
+                  loop)  # fmt: skip
 
 
 def stored_vehicle(data: dict[str, Any]) -> Vehicle:
@@ -256,7 +277,8 @@ def launch_inputs(fields: dict[str, Any]) -> LaunchInputs:
         ) from None
 
 
-def resolve(body, db, vehicle: Vehicle) -> tuple[Launch, dict[str, Any] | None]:
+def resolve(body, db, vehicle: Vehicle,
+            loop: CorrectionLoop) -> tuple[Launch, dict[str, Any] | None]:  # fmt: skip
     """The launch a request names: a stored configuration (`config_id`, taken as
     saved) or the launch fields it gives, checked whole; never both."""
     given = body.launch_fields()
@@ -267,7 +289,7 @@ def resolve(body, db, vehicle: Vehicle) -> tuple[Launch, dict[str, Any] | None]:
             "pitch_rad or range_m with wind_mps)",
         )
     if body.config_id is None:
-        return derive(launch_inputs(given), vehicle), None
+        return derive(launch_inputs(given), vehicle, loop), None
     if given:
         raise HTTPException(
             status.HTTP_422_UNPROCESSABLE_CONTENT,

@@ -23,7 +23,7 @@ from device.client import (
     RefusedValue,
 )
 from device.emulator import EmulatorError
-from sim import IntegrationError, UnreachableRangeError, Vehicle
+from sim import CorrectionLoop, IntegrationError, UnreachableRangeError, Vehicle
 
 from .api import configs, connect, device, flights, health, montecarlo, runs, tuning, units
 from .api import scene as scene_relay
@@ -75,9 +75,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
         app.state.replays = ReplayCache(db, max_open=settings.max_streams)
         app.state.studies = StudyManager(db)
-        app.state.vehicle = settings.vehicle()
+        rocket = settings.rocket()
+        # The vehicle flown, and the loop a configuration's empty loop fields fly.
+        app.state.vehicle, app.state.loop = rocket.vehicle, rocket.loop
         app.state.unit = UnitTracker(db, link)
-        complete_configs(db, app.state.vehicle)
+        complete_configs(db, app.state.vehicle, app.state.loop)
         try:  # what the unit holds now, before anyone reads a state saved before the stop
             app.state.unit.hello()
         except DeviceError as exc:
@@ -157,7 +159,7 @@ NEW_INPUTS = (
 )
 
 
-def complete_configs(db: Database, vehicle: Vehicle) -> None:
+def complete_configs(db: Database, vehicle: Vehicle, loop: CorrectionLoop) -> None:
     """Configurations saved before gamma0 and the block were stored with them get
     both now; one whose inputs are incomplete stays without (it says so). One whose
     block is an earlier parameter table's (a firmware update added a parameter) is
@@ -175,7 +177,9 @@ def complete_configs(db: Database, vehicle: Vehicle) -> None:
                                      if k in row["inputs"]})  # fmt: skip
             # the vehicle it was saved with, not today's default
             own = Vehicle(**row["derived"]["vehicle"]) if earlier_table else vehicle
-            db.set_config_derived(row["id"], derive(inputs, own).derived())
+            flown = row["derived"].get("loop") if earlier_table else None  # (and its loop)
+            own_loop = CorrectionLoop(**flown) if flown else loop
+            db.set_config_derived(row["id"], derive(inputs, own, own_loop).derived())
         except (ValueError, UnreachableRangeError, HTTPException) as exc:
             # (HTTPException: derive's 422 for a curve file or charge today's rules refuse)
             log.warning(

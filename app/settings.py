@@ -9,10 +9,10 @@ from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from device.pairing import KeyFileError, read_key_file
-from sim import Vehicle
+from sim import CorrectionLoop, Vehicle
 
 from .errors import InputError
-from .vehicle_file import load_vehicle
+from .vehicle_file import VehicleFile, read_vehicle_file
 
 DEFAULT_DATABASE_URL = "sqlite:///data/ocs-bench.sqlite3"
 
@@ -87,14 +87,17 @@ class Settings(BaseSettings):
     def _readable_vehicle(cls, path: Path | None) -> Path | None:
         if path is not None:
             try:
-                load_vehicle(path)
+                read_vehicle_file(path)
             except InputError as exc:  # (its message names the file and what is wrong)
                 raise ValueError(str(exc)) from None
         return path
 
-    def vehicle(self) -> Vehicle:
-        """The vehicle the server flies, read when it starts."""
-        return load_vehicle(self.vehicle_file) if self.vehicle_file else Vehicle()
+    def rocket(self) -> VehicleFile:
+        """The vehicle the server flies and its loop (the file's `[loop]`, else the
+        defaults: what a configuration's empty loop fields fly), read when it starts."""
+        if self.vehicle_file:
+            return read_vehicle_file(self.vehicle_file)
+        return VehicleFile(Vehicle(), CorrectionLoop(), has_loop=False)
 
     def device_key(self) -> bytes | None:
         """The key, read when the server starts (the file is not kept open)."""

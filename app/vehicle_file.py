@@ -68,14 +68,9 @@ class VehicleFile:
 
 
 def load_vehicle(path: str | Path) -> Vehicle:
-    """A vehicle file's rocket, for a consumer that flies no loop of its own; every
-    problem is an InputError naming the field. A file with a `[loop]` is refused here:
-    read it with `read_vehicle_file` where the loop is flown."""
-    read = read_vehicle_file(path)
-    if read.has_loop:
-        raise InputError(f"{path}: [loop]: the server does not fly a vehicle file's loop yet "
-                         "(issue #16); remove the table, or give the loop per command")  # fmt: skip
-    return read.vehicle
+    """A vehicle file's rocket alone (its `[loop]`, if any: `read_vehicle_file`); every
+    problem is an InputError naming the field."""
+    return read_vehicle_file(path).vehicle
 
 
 def read_vehicle_file(path: str | Path) -> VehicleFile:

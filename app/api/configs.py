@@ -16,7 +16,7 @@ from ..launch import derive
 from ..responses import ConfigOut, LaunchRecord
 from ..schemas import LAUNCH_FIELDS, ConfigIn
 from ..unit import UnitTracker
-from .deps import DatabaseDep, RowId, UnitDep, VehicleDep
+from .deps import DatabaseDep, LoopDep, RowId, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/configs", tags=["configs"])
 
@@ -47,18 +47,18 @@ def config_out(row: dict[str, Any], unit: UnitTracker) -> ConfigOut:
     )
 
 
-def _split(config: ConfigIn, vehicle) -> tuple[dict, dict]:
+def _split(config: ConfigIn, vehicle, loop) -> tuple[dict, dict]:
     """(inputs as stored, derived): gamma0 solved once, here."""
     inputs = config.model_dump(include=set(LAUNCH_FIELDS))
-    launch = derive(config, vehicle)
+    launch = derive(config, vehicle, loop)
     return {**inputs, "notes": config.notes}, launch.derived()
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)
 async def create(
-    config: ConfigIn, db: DatabaseDep, unit: UnitDep, vehicle: VehicleDep
+    config: ConfigIn, db: DatabaseDep, unit: UnitDep, vehicle: VehicleDep, loop: LoopDep
 ) -> ConfigOut:
-    body, derived = await run_in_threadpool(_split, config, vehicle)
+    body, derived = await run_in_threadpool(_split, config, vehicle, loop)
     return config_out(db.create_config(config.name, body, derived), unit)
 
 
@@ -74,12 +74,17 @@ def read(config_id: RowId, db: DatabaseDep, unit: UnitDep) -> ConfigOut:
 
 @router.put("/{config_id}")
 async def update(
-    config_id: RowId, config: ConfigIn, db: DatabaseDep, unit: UnitDep, vehicle: VehicleDep
+    config_id: RowId,
+    config: ConfigIn,
+    db: DatabaseDep,
+    unit: UnitDep,
+    vehicle: VehicleDep,
+    loop: LoopDep,
 ) -> ConfigOut:
     """Replace the configuration. A change of its inputs makes it a new revision, a
     draft again: a set pushed from it no longer describes it (its verification is void)."""
     db.get_config(config_id)  # 404 before the work
-    body, derived = await run_in_threadpool(_split, config, vehicle)
+    body, derived = await run_in_threadpool(_split, config, vehicle, loop)
     row, changed = db.update_config(config_id, config.name, body, derived)
     if changed:
         unit.void_config(

@@ -6,7 +6,7 @@ from typing import Annotated
 
 from fastapi import Depends, Path, Query, Request
 
-from sim import Vehicle
+from sim import CorrectionLoop, Vehicle
 
 from ..db import Database
 from ..device_link import DeviceLink
@@ -40,6 +40,12 @@ def _vehicle(request: Request) -> Vehicle:
     return request.app.state.vehicle
 
 
+def _loop(request: Request) -> CorrectionLoop:
+    """The server's loop: what a request's empty loop fields fly (its vehicle file's
+    `[loop]`, else sim.CorrectionLoop's defaults)."""
+    return request.app.state.loop
+
+
 def _studies(request: Request) -> StudyManager:
     return request.app.state.studies
 
@@ -49,6 +55,7 @@ DatabaseDep = Annotated[Database, Depends(_db)]
 DeviceDep = Annotated[DeviceLink, Depends(_device)]
 RunsDep = Annotated[RunManager, Depends(_runs)]
 VehicleDep = Annotated[Vehicle, Depends(_vehicle)]
+LoopDep = Annotated[CorrectionLoop, Depends(_loop)]
 StudiesDep = Annotated[StudyManager, Depends(_studies)]
 UnitDep = Annotated[UnitTracker, Depends(_unit)]
 

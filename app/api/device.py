@@ -32,7 +32,7 @@ from ..responses import (
 )
 from ..schemas import DevicePushIn, LaunchInputs, SelfTestIn, VerifyIn
 from ..unit import UnitTracker
-from .deps import DatabaseDep, UnitDep, VehicleDep
+from .deps import DatabaseDep, LoopDep, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/device", tags=["device"])
 UNITS = {p.name: p.unit for p in PARAMETERS}
@@ -120,11 +120,11 @@ async def info(unit: UnitDep) -> DeviceInfoOut:
 
 @router.post("/push/preview")
 async def preview(
-    body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: VehicleDep
+    body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: VehicleDep, loop: LoopDep
 ) -> PushPreview:
     """What a push of this configuration would change on the unit, parameter by
     parameter; nothing is written."""
-    launch, _ = await run_in_threadpool(resolve, body, db, vehicle)
+    launch, _ = await run_in_threadpool(resolve, body, db, vehicle, loop)
     info = await unit.run(unit.hello)
     push = unit.held_push()
     known = info.configured and push is not None and push["crc32"] == info.active_crc32
@@ -187,11 +187,13 @@ def _push(unit: UnitTracker, launch: Launch, config: dict | None) -> tuple[Any, 
 
 
 @router.post("/push")
-async def push(body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: VehicleDep) -> PushOut:
+async def push(
+    body: DevicePushIn, unit: UnitDep, db: DatabaseDep, vehicle: VehicleDep, loop: LoopDep
+) -> PushOut:
     """Set every parameter, read each back, commit with the block's CRC32 and
     confirm the unit reports it active. `committed` is that result; verification
     is a separate step (POST /device/verify)."""
-    launch, config = await run_in_threadpool(resolve, body, db, vehicle)
+    launch, config = await run_in_threadpool(resolve, body, db, vehicle, loop)
     if body.expected_crc32 is not None and body.expected_crc32 != hex32(launch.crc32):
         raise Conflict(
             f"expected_crc32: the configuration's block is now {hex32(launch.crc32)}, not the "
@@ -237,10 +239,11 @@ async def verify(unit: UnitDep, body: VerifyIn | None = None) -> VerifyOut:
     return VerifyOut(**await unit.run(unit.verify))
 
 
-def _self_test(unit: UnitTracker, vehicle, wind_model: str) -> dict[str, Any]:
+def _self_test(unit: UnitTracker, vehicle, loop, wind_model: str) -> dict[str, Any]:
     calibration = derive(
         LaunchInputs(pitch_rad=DEFAULT_PITCH_RAD, wind_mps=DEFAULT_WIND_MPS, wind_model=wind_model),
         vehicle,
+        loop,
     )
     held = unit.held_push()
     result = unit.changing(
@@ -256,11 +259,11 @@ def _self_test(unit: UnitTracker, vehicle, wind_model: str) -> dict[str, Any]:
 
 @router.post("/self-test")
 async def self_test(
-    unit: UnitDep, vehicle: VehicleDep, body: SelfTestIn | None = None
+    unit: UnitDep, vehicle: VehicleDep, loop: LoopDep, body: SelfTestIn | None = None
 ) -> SelfTestOut:
     """The firmware against the model: push the calibration point (gamma0 0.785 rad,
     10 m/s, under `wind_model`: the study's when no body is sent), stream it, compare.
     This writes to the unit; the set held before is pushed back afterwards (and stays
     verified only if the unit then reports its CRC32)."""
     model = (body or SelfTestIn()).wind_model
-    return SelfTestOut(**await unit.run(_self_test, unit, vehicle, model))
+    return SelfTestOut(**await unit.run(_self_test, unit, vehicle, loop, model))

@@ -1,19 +1,26 @@
-"""One-off flights: /vehicle, /simulate, /pitch."""
+"""One-off flights: /vehicle, /loop, /simulate, /pitch, /table2."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
-from sim import solve_pitch
+from sim import CorrectionLoop, FlightConfig, solve_pitch
 
 from ..flights import pitch_document, simulate_request, table2_document
 from ..launch import checked_charge, launch_vehicle, weather
 from ..responses import PitchOut, SimulateOut, Table2Out, VehicleOut
 from ..schemas import FlightRequest, PitchRequest
-from .deps import VehicleDep
+from .deps import LoopDep, VehicleDep
 
 router = APIRouter(tags=["flights"])
+
+
+@router.get("/loop")
+def loop(loop: LoopDep) -> CorrectionLoop:
+    """The server's loop: what a request's or configuration's empty loop fields fly
+    (its vehicle file's `[loop]`, else the defaults)."""
+    return loop
 
 
 @router.get("/vehicle")
@@ -22,9 +29,9 @@ def vehicle(vehicle: VehicleDep) -> VehicleOut:
 
 
 @router.post("/simulate")
-async def simulate(body: FlightRequest, vehicle: VehicleDep) -> SimulateOut:
+async def simulate(body: FlightRequest, vehicle: VehicleDep, loop: LoopDep) -> SimulateOut:
     """Fly once; the fields of `ocsbench simulate --json` plus a decimated trajectory."""
-    return await run_in_threadpool(simulate_request, body, vehicle)
+    return await run_in_threadpool(simulate_request, body, vehicle, loop)
 
 
 @router.post("/pitch")
@@ -44,7 +51,9 @@ async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
 
 
 @router.get("/table2")
-async def table2_sweep(vehicle: VehicleDep) -> Table2Out:
+async def table2_sweep(vehicle: VehicleDep, loop: LoopDep) -> Table2Out:
     """The study's Table 2 beside this model, as `ocsbench table2 --json`: always the
-    paper's sweep (gamma0 0.785 rad, reference wind 10 m/s), not a configuration."""
-    return await run_in_threadpool(table2_document, vehicle)
+    paper's sweep (gamma0 0.785 rad, reference wind 10 m/s), not a configuration; by
+    the server's vehicle and loop (`loop` in the answer)."""
+    base = FlightConfig(vehicle=vehicle, loop=loop)
+    return await run_in_threadpool(table2_document, vehicle, None, base)

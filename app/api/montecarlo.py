@@ -31,7 +31,16 @@ from ..schemas import (
     Wind,
 )
 from ..studies import StudyManager
-from .deps import BeforeId, DatabaseDep, PageLimit, RowId, SettingsDep, StudiesDep, VehicleDep
+from .deps import (
+    BeforeId,
+    DatabaseDep,
+    LoopDep,
+    PageLimit,
+    RowId,
+    SettingsDep,
+    StudiesDep,
+    VehicleDep,
+)
 
 router = APIRouter(prefix="/montecarlo", tags=["montecarlo"])
 KIND = "montecarlo"
@@ -86,7 +95,7 @@ class MonteCarloIn(BaseModel):
         return {k: v for k, v in fields.items() if v is not None}
 
 
-def _launch(body: MonteCarloIn, db, vehicle) -> tuple[Launch, dict | None]:
+def _launch(body: MonteCarloIn, db, vehicle, loop) -> tuple[Launch, dict | None]:
     profile = body.reference_wind_profile_file
     if body.config_id is None and body.reference_wind_mps is None and profile is None:
         raise HTTPException(
@@ -100,8 +109,8 @@ def _launch(body: MonteCarloIn, db, vehicle) -> tuple[Launch, dict | None]:
             fields["wind_mps"] = body.reference_wind_mps
         else:  # (the rocket's nominal wind is the forecast too)
             fields["wind_profile_file"] = profile
-        return derive(launch_inputs(fields), vehicle), None
-    return resolve(body, db, vehicle)
+        return derive(launch_inputs(fields), vehicle, loop), None
+    return resolve(body, db, vehicle, loop)
 
 
 def limit_flights(flights: int, settings) -> None:
@@ -114,11 +123,13 @@ def limit_flights(flights: int, settings) -> None:
         )
 
 
-async def study_flight(body: MonteCarloIn, db, vehicle) -> tuple[Launch, FlightConfig, dict, dict]:
+async def study_flight(
+    body: MonteCarloIn, db, vehicle, loop
+) -> tuple[Launch, FlightConfig, dict, dict]:
     """The launch a study flies, its nominal flight (the dispersed winds centred on the
     RM's: its constant or its profile), the record stored with the study and the stored
     configuration flown (None for a one-off launch)."""
-    launch, config = await run_in_threadpool(_launch, body, db, vehicle)
+    launch, config = await run_in_threadpool(_launch, body, db, vehicle, loop)
     flight = launch.flight()
     centre = {} if flight.effective_reference_wind_profile else {
         "wind_mps": flight.effective_reference_wind_mps}  # fmt: skip
@@ -154,10 +165,11 @@ async def start(
     request: Request,
     db: DatabaseDep,
     vehicle: VehicleDep,
+    loop: LoopDep,
     settings: SettingsDep,
 ) -> StudyStarted:
     limit_flights(body.dispersion.flights, settings)
-    launch, flight, record, _ = await study_flight(body, db, vehicle)
+    launch, flight, record, _ = await study_flight(body, db, vehicle, loop)
     study_id = request.app.state.studies.start(flight, body.dispersion, record)
     return started(study_id, launch, request, "read_study")
 

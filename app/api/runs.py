@@ -26,7 +26,7 @@ from ..responses import Run, RunStarted
 from ..schemas import RunIn, RunNotesIn
 from ..security import token_ok
 from ..streams import Busy
-from .deps import BeforeId, DatabaseDep, PageLimit, RowId, RunsDep, UnitDep, VehicleDep
+from .deps import BeforeId, DatabaseDep, LoopDep, PageLimit, RowId, RunsDep, UnitDep, VehicleDep
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 ws_router = APIRouter(prefix="/runs", tags=["runs"])
@@ -41,11 +41,12 @@ async def start(
     db: DatabaseDep,
     runs: RunsDep,
     vehicle: VehicleDep,
+    loop: LoopDep,
     unit: UnitDep,
 ) -> RunStarted:
     """Fly a stored configuration (`config_id`) or the launch fields given, whole;
     gamma0 is solved before the run starts (an unreachable range is a 422 here)."""
-    launch, config = await run_in_threadpool(resolve, body, db, vehicle)
+    launch, config = await run_in_threadpool(resolve, body, db, vehicle, loop)
     if body.hil and not launch.inputs.correction:
         raise HTTPException(
             status.HTTP_422_UNPROCESSABLE_CONTENT,

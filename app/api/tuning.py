@@ -12,7 +12,16 @@ from sim.montecarlo import Dispersion
 from sim.tuning import SearchSpace
 
 from ..responses import Objective, StudyStarted, TuningStudy
-from .deps import BeforeId, DatabaseDep, PageLimit, RowId, SettingsDep, StudiesDep, VehicleDep
+from .deps import (
+    BeforeId,
+    DatabaseDep,
+    LoopDep,
+    PageLimit,
+    RowId,
+    SettingsDep,
+    StudiesDep,
+    VehicleDep,
+)
 from .montecarlo import MonteCarloIn, limit_flights, started, study_flight, study_out
 
 router = APIRouter(prefix="/tuning", tags=["tuning"])
@@ -37,6 +46,7 @@ async def start(
     request: Request,
     db: DatabaseDep,
     vehicle: VehicleDep,
+    loop: LoopDep,
     settings: SettingsDep,
 ) -> StudyStarted:
     limit_flights(body.dispersion.flights, settings)
@@ -49,7 +59,7 @@ async def start(
             f"candidates on this server (OCS_MAX_TUNING_FLIGHTS: cases x candidates at most "
             f"{limit:,}), got {flights:,}",
         )
-    launch, flight, record, config = await study_flight(body, db, vehicle)
+    launch, flight, record, config = await study_flight(body, db, vehicle, loop)
     # The configuration's revision tuned: an edit since makes the result stale.
     record |= {"objective": body.objective, "search": body.search.model_dump(),
                "config_revision": config["revision"] if config else None}  # fmt: skip

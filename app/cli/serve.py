@@ -56,7 +56,11 @@ def run_serve(args: argparse.Namespace) -> None:
     print(f"live scene      {base}/scene/  (viser itself on 127.0.0.1 only)", flush=True)
     print(f"database        {settings.database_path}", flush=True)
     where = settings.vehicle_file or "built in"
-    print(f"vehicle         {settings.vehicle().name} ({where})", flush=True)
+    rocket = settings.rocket()
+    loop = rocket.loop
+    print(f"vehicle         {rocket.vehicle.name} ({where}); loop k {loop.gain_rad_per_m:g} rad/m, "
+          f"T {loop.time_constant_s:g} s, α limit {loop.alpha_limit_rad:g} rad "
+          f"({'its [loop]' if rocket.has_loop else 'the defaults'})", flush=True)  # fmt: skip
     if app.state.token is not None and not app.state.token_generated:
         print("token           OCS_TOKEN (as set; not shown)", flush=True)
     limit_malloc_arenas()

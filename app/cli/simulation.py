@@ -101,8 +101,8 @@ def run_vehicle(args: argparse.Namespace) -> None:
     vehicle = vehicle_from(args)
     if args.json:
         print_json(vehicle.model_dump(mode="json"))
-    else:  # the TOML, with the file's [loop] when it has one (a file without one stays
-        # one the server takes: it does not fly a file's loop yet)
+    else:  # the TOML, with the file's [loop] when it has one (a file without one flies
+        # the defaults, and its TOML says no more than that)
         own = args.vehicle and read_vehicle_file(args.vehicle).has_loop
         print(vehicle_toml(vehicle, loop_from(args) if own else None), end="")
 

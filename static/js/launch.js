@@ -380,8 +380,19 @@ async function describeCharge() {
     : `${v.name}: ${num(c * 100, 3)} % faster per °C above ${num(v.charge_reference_temperature_c)} °C`;
 }
 
+/** The loop an empty loop field flies: the server's (its vehicle file's, else the defaults). */
+async function describeLoop() {
+  const loop = await api("GET", "/loop");
+  for (const [id, value] of [["loop-gain", loop.gain_rad_per_m],
+    ["loop-time-constant", loop.time_constant_s], ["loop-alpha-limit", loop.alpha_limit_rad]]) {
+    $(id).placeholder = String(value);
+    $(`${id}-default`).textContent = String(value);
+  }
+}
+
 export function initLaunch() {
   describeCharge().catch(() => {});  // (the page works without the hint)
+  describeLoop().catch(() => {});
   initCurves(guarded, saveDraft, clearSolvedPitch);
   $("drag-form-factor").addEventListener("input", clearSolvedPitch);
   onReachability((up) => { if (up) describeCharge().catch(() => {}); });

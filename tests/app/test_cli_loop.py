@@ -88,16 +88,6 @@ def test_a_vehicle_files_loop_is_flown_and_an_option_overrides_it(capsys, tmp_pa
     assert code == 2 and f"{path}: loop.alpha_limit_rad: input should be less than" in err
 
 
-def test_the_server_refuses_a_vehicle_file_with_a_loop_it_does_not_fly(tmp_path):
-    from app.errors import InputError
-    from app.vehicle_file import load_vehicle
-
-    path = tmp_path / "tuned.toml"
-    path.write_text("mass_kg = 66.0\n\n[loop]\ngain_rad_per_m = 0.0003\n")
-    with pytest.raises(InputError, match=r"\[loop\]: the server does not fly"):
-        load_vehicle(path)
-
-
 def test_model_error_flies_the_loop_it_is_given(capsys):
     data = run_json(capsys, "model-error", "--gain", "3e-4")
     assert data["loop"]["gain_rad_per_m"] == 3e-4

@@ -51,8 +51,9 @@ def test_the_device_key_file_is_checked_when_the_server_starts(tmp_path, monkeyp
 
 
 def test_an_empty_vehicle_file_is_the_studys_vehicle(monkeypatch):
-    from sim import Vehicle
+    from sim import CorrectionLoop, Vehicle
 
     monkeypatch.setenv("OCS_VEHICLE_FILE", "")
     settings = Settings()
-    assert settings.vehicle_file is None and settings.vehicle() == Vehicle()
+    assert settings.vehicle_file is None and settings.rocket().vehicle == Vehicle()
+    assert settings.rocket().loop == CorrectionLoop() and not settings.rocket().has_loop
