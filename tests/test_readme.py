@@ -91,3 +91,34 @@ def test_the_readmes_weather_table_is_what_the_model_gives():
     assert weather_table() in README.read_text(encoding="utf-8"), (
         "README's weather table is stale: paste tests.test_readme.weather_table()"
     )
+
+
+def tuning_rows() -> list[list[str]]:
+    """The cells of the README's tuning table ('What tuning finds')."""
+    text = README.read_text(encoding="utf-8")
+    block = text.split("| wind model (rockets and RM) |", 1)[1].split("\n\n", 1)[0]
+    return [[c.strip(" *") for c in line.strip("|").split("|")] for line in block.splitlines()[2:]]
+
+
+def test_the_readmes_tuning_table_is_re_found_by_montecarlo():
+    """Each number of the table, flown again with `montecarlo`'s code and the same seed:
+    the default loop's and no correction's exactly as shown, the tuned loop's from
+    its gains as printed (4 digits of k: within 0.5 m of the tuner's objective)."""
+    from sim import CorrectionLoop, FlightConfig
+    from sim.montecarlo import Dispersion, run_montecarlo
+
+    rows = tuning_rows()
+    assert [r[0] for r in rows] == ["the study's", "air-relative"]
+    for row, model in zip(rows, ("study", "relative"), strict=True):
+        metres = [float(c.removesuffix(" m").replace(",", "")) for c in row[1:4]]
+        k, t = (float(v.split()[0]) for v in row[4].split(", "))
+        config = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True,
+                              wind_model=model)  # fmt: skip
+        cases = Dispersion(flights=2_000, seed=1)
+        default = run_montecarlo(config, cases)
+        assert round(default.uncorrected.p95_abs_m, 1) == metres[0], (model, default.uncorrected)
+        assert round(default.corrected.p95_abs_m, 1) == metres[1], (model, default.corrected)
+        tuned = CorrectionLoop(gain_rad_per_m=k, time_constant_s=t)
+        again = run_montecarlo(config.model_copy(update={"loop": tuned}), cases)
+        assert abs(again.corrected.p95_abs_m - metres[2]) < 0.5, (model, again.corrected)
+        assert metres[2] < metres[1] < metres[0]

@@ -30,6 +30,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--no-api", action="store_true", help="skip the server's cases")
     p.add_argument("--no-device", action="store_true", help="skip the hardware-in-the-loop cases")
+    p.add_argument("--no-tune", action="store_true", help="skip the default tuning (~45 s)")
     p.add_argument("--realtime-s", type=within(0.1, 600, unit="s"), default=10.0, metavar="S",
                    help="seconds of flight per real-time case (a full flight: 62)")  # fmt: skip
     add_vehicle_option(p)
@@ -86,6 +87,22 @@ def _montecarlo_10k_s() -> float:
         return time.perf_counter() - start
 
 
+def _tune_default_s() -> float:
+    """A default tuning (2,000 cases, at most 60 candidates, 10 m/s +- 4 m/s), two
+    processes (issue #16's target: 60 s)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from sim.montecarlo import Dispersion
+    from sim.tuning import tune
+
+    config = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
+    with ProcessPoolExecutor(2) as pool:
+        pool.submit(int).result()
+        start = time.perf_counter()
+        tune(config, Dispersion(flights=2_000), "p95_abs", map_chunks=pool.map)
+        return time.perf_counter() - start
+
+
 def run_bench(args: argparse.Namespace) -> None:
     result = measure(args.repeat, vehicle_from(args))
     if not args.no_api:
@@ -93,6 +110,8 @@ def run_bench(args: argparse.Namespace) -> None:
 
         result.update(measure_api(max(5, args.repeat // 2)))
     result["montecarlo_10k_s"] = _montecarlo_10k_s()
+    if not args.no_tune:
+        result["tune_default_s"] = _tune_default_s()
     if not args.no_device:
         from .bench_device import measure_device
 
@@ -105,5 +124,7 @@ def run_bench(args: argparse.Namespace) -> None:
             print(f"{key:<36} {value:8.2f} ms")
         elif key.endswith("_per_s"):
             print(f"{key:<36} {value:8.0f} /s per client ({result['stream_clients']} clients)")
+        elif key.endswith("_s"):
+            print(f"{key:<36} {value:8.2f} s")
     machine = result["machine"]
     print(f"on {machine['system']}, {machine['cpus']} CPUs, Python {machine['python']}")

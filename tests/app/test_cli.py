@@ -161,7 +161,7 @@ def test_bench_json_reports_the_contract_keys(capsys):
     data = run_json(capsys, "bench", "--repeat", "1", "--realtime-s", "0.5")
     for key in ("closed_loop_flight_ms", "table2_sweep_ms", "api_simulate_ms", "api_pitch_ms",
                 "stream_updates_per_s", "hil_sweep_s", "realtime_100hz_p99_ms",
-                "realtime_1khz_p99_ms", "montecarlo_10k_s"):  # fmt: skip
+                "realtime_1khz_p99_ms", "montecarlo_10k_s", "tune_default_s"):  # fmt: skip
         assert data[key] > 0.0
     assert data["stream_clients"] == 10
 
