@@ -40,3 +40,13 @@ def test_unreachable_scheduler_is_one_line(capsys):
     assert main(["montecarlo", "--flights", "10", "--scheduler", "tcp://127.0.0.1:1"]) == 2
     err = capsys.readouterr().err
     assert "--scheduler: cannot reach tcp://127.0.0.1:1" in err and err.count("\n") == 1
+
+
+def test_tune_on_dask_is_the_local_tuning(capsys, cluster):
+    argv = ["tune", "--flights", "150", "--seed", "3", "--map-points", "2", "2",
+            "--candidates", "6", "--json"]  # fmt: skip
+    assert main([*argv, "--scheduler", cluster.scheduler_address]) == 0
+    on_dask = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--workers", "1"]) == 0
+    assert json.loads(capsys.readouterr().out) == on_dask
+    assert len(on_dask["candidates"]) == 6
