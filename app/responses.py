@@ -9,10 +9,10 @@ from typing import Annotated, Literal, get_origin
 from pydantic import BaseModel, Field, create_model
 
 from sim import CorrectionLoop, Vehicle, WindModel
-from sim.montecarlo import Dispersion, MonteCarloResult
+from sim.montecarlo import OBJECTIVES, Dispersion, MonteCarloResult
 from sim.tuning import Candidate, SearchSpace
 
-Objective = Literal["p95_abs", "sigma", "max_abs"]  # sim.montecarlo.OBJECTIVES (a test checks)
+Objective = Literal[tuple(OBJECTIVES)]  # sim.montecarlo.OBJECTIVES' names
 
 Crc32 = str  # "0x%08X"
 ConfigState = Literal["draft", "pushed", "verified", "void"]
@@ -405,7 +405,8 @@ class TuningResultOut(BaseModel):
 
 class TuningStudy(_StudyRow):
     """A tuning of the loop (progress: of the budget of candidates; a search that ends
-    sooner jumps to done)."""
+    sooner jumps to done; eta_s null: the map flies candidates in parallel, the search
+    one at a time, so no pace so far says the time left)."""
 
     request: TuningRequest
     result: TuningResultOut | None

@@ -41,8 +41,8 @@ class Settings(BaseSettings):
     max_tuning_flights: int = Field(
         1_000_000,
         ge=1,
-        description="largest tuning: its cases x its candidates (60 x 2,000: "
-        "about a minute on two cores)",
+        description="largest tuning: its cases x (its candidates + 1) (2,000 x 61: about a "
+        "minute on two cores; 1,000,000: about 8 minutes)",
     )
     allowed_hosts: list[str] = Field(
         default_factory=list, description="Host names beyond loopback and this machine's"

@@ -73,7 +73,7 @@ def exit_with(server_pid: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-def _server_chunks(dispersion: Dispersion) -> Dispersion:
+def server_chunks(dispersion: Dispersion) -> Dispersion:
     """The server chooses the chunks: small enough to cancel fast and to share."""
     chunk = min(dispersion.chunk_flights, MAX_CHUNK_FLIGHTS)
     return dispersion.model_copy(update={"chunk_flights": chunk})
@@ -131,7 +131,7 @@ class StudyManager:
 
     def start(self, config: FlightConfig, dispersion: Dispersion, request: dict) -> int:
         """A Monte Carlo study of `dispersion` around `config`."""
-        dispersion = _server_chunks(dispersion)
+        dispersion = server_chunks(dispersion)
 
         def fly(mapper) -> dict:
             return asdict(run_montecarlo(config, dispersion, mapper))
@@ -142,13 +142,12 @@ class StudyManager:
                      space: SearchSpace, request: dict) -> int:  # fmt: skip
         """A tuning of `config.loop` over `dispersion`'s cases (sim.tuning.tune); its
         chunks are the Monte Carlo's, so a study of the tuned loop re-finds its objective."""
-        dispersion = _server_chunks(dispersion)
+        dispersion = server_chunks(dispersion)
 
         def fly(mapper) -> dict:
             return tune(config, dispersion, objective, space, mapper).document()
 
-        # The work at most: the uncorrected pass and every candidate of the budget.
-        return self._begin("tuning", request, fly, dispersion.flights * (space.candidates + 1))
+        return self._begin("tuning", request, fly, space.most_flights(dispersion.flights))
 
     def _begin(self, kind: str, request: dict, fly, flights: int) -> int:
         study_id = self.db.create_study(kind, request)

@@ -167,6 +167,9 @@ def fly_chunk(
     return ChunkResult(index, ground, ranges[False], ranges[True])
 
 
+# What each objective is, in words (the command line's and the record's).
+OBJECTIVE_WORDS = {"p95_abs": "p95 |error|", "sigma": "RMS error", "max_abs": "max |error|"}
+
 # The statistics of the range error a tuner minimises (issue #16), one definition:
 # `montecarlo --json` reports each, so a tuned result can be re-checked with it.
 OBJECTIVES: dict[str, Callable[[np.ndarray], float]] = {

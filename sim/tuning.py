@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic.fields import FieldInfo
 from scipy.optimize import minimize
 
 from ._types import Real, Whole
@@ -30,6 +31,16 @@ from .config import FlightConfig
 from .correction import CorrectionLoop
 from .flight import fly_reference
 from .montecarlo import OBJECTIVES, Dispersion, chunks, draw_chunk, fly_pass
+
+DEFAULT_FLIGHTS = 2_000  # a default tuning's cases: about a minute on two cores
+
+
+class TuningDispersion(Dispersion):
+    """A tuning's cases: a Monte Carlo's dispersion, DEFAULT_FLIGHTS of them unless given."""
+
+    flights: Whole = FieldInfo.merge_field_infos(
+        Dispersion.model_fields["flights"], default=DEFAULT_FLIGHTS
+    )
 
 
 class SearchSpace(BaseModel):
@@ -60,12 +71,10 @@ class SearchSpace(BaseModel):
             )
         return self
 
-    def gains(self) -> np.ndarray:
-        return np.geomspace(self.gain_min_rad_per_m, self.gain_max_rad_per_m, self.gain_points)
-
-    def time_constants(self) -> np.ndarray:
-        return np.linspace(self.time_constant_min_s, self.time_constant_max_s,
-                           self.time_constant_points)  # fmt: skip
+    def most_flights(self, flights: int) -> int:
+        """The flights a tuning of `flights` cases can fly: the uncorrected pass and
+        every candidate of the budget."""
+        return flights * (self.candidates + 1)
 
     def to_unit(self, gain: float, time_constant: float) -> np.ndarray:
         lo, hi = math.log(self.gain_min_rad_per_m), math.log(self.gain_max_rad_per_m)
@@ -174,7 +183,7 @@ def tune(
     start = config.loop
     target = fly_reference(config).range_m  # what every flight aims at
     flown: list[Candidate] = []
-    cache: dict[tuple[float, float], Candidate] = {}
+    cache: dict[object, Candidate] = {}
 
     def fly(loops: list[CorrectionLoop | None]) -> Iterator[tuple[object, float, float]]:
         """(loop, objective, saturated share) of each loop (None: uncorrected), all
@@ -192,36 +201,58 @@ def tune(
             share = sum(p.saturated_samples for p in parts) / samples if samples else 0.0
             yield loop, statistic(errors), share
 
-    def evaluate(pairs: list[tuple[float, float]], phase: str) -> list[Candidate]:
-        new = [p for p in dict.fromkeys(pairs) if p not in cache]
+    # A loop is keyed by its point on the unit square, rounded: the map's points and
+    # the simplex's vertices built on them name the same loop whatever the last bits.
+    def key(u) -> tuple[float, float]:
+        return round(float(u[0]), 9), round(float(u[1]), 9)
+
+    def at(u) -> CorrectionLoop:
+        k, t = space.from_unit(u)
+        return start.model_copy(update={"gain_rad_per_m": k, "time_constant_s": t})
+
+    uncorrected: list[float] = []
+
+    def evaluate(entries: list[tuple[object, CorrectionLoop, str]],
+                 with_uncorrected: bool = False) -> list[Candidate]:  # fmt: skip
+        """The candidates of (key, loop, phase) entries: those not flown yet, flown
+        together (with the uncorrected pass first, once) within the budget."""
+        new = list({k: (k, loop, phase) for k, loop, phase in entries if k not in cache}.values())
         room = space.candidates - len(flown)
-        loops = [start.model_copy(update={"gain_rad_per_m": k, "time_constant_s": t})
-                 for k, t in new[:room]]  # fmt: skip
-        for loop, value, share in fly(loops):
+        loops = [None] * with_uncorrected + [loop for _, loop, _ in new[:room]]
+        results = fly(loops)
+        if with_uncorrected:
+            uncorrected.append(next(results)[1])
+        for (k, _, phase), (loop, value, share) in zip(new[:room], results, strict=True):
             candidate = Candidate(loop.gain_rad_per_m, loop.time_constant_s, value, share, phase)
-            cache[(loop.gain_rad_per_m, loop.time_constant_s)] = candidate
+            cache[k] = candidate
             flown.append(candidate)
             if progress is not None:
                 progress(len(flown), space.candidates)
         if len(new) > room:
             raise _Spent
-        return [cache[p] for p in pairs]
+        return [cache[k] for k, _, _ in entries]
 
-    uncorrected = next(fly([None]))[1]
-    baseline = evaluate([(start.gain_rad_per_m, start.time_constant_s)], "baseline")[0]
-    gains, taus = space.gains(), space.time_constants()
-    grid = evaluate([(float(k), float(t)) for k in gains for t in taus], "map")
-    table = tuple(tuple(grid[i * len(taus) + j].objective_m for j in range(len(taus)))
-                  for i in range(len(gains)))  # fmt: skip
-    best_grid = min(grid, key=lambda c: c.objective_m)
+    # The starting loop, the map and the uncorrected pass: one batch, in parallel.
+    inside = start.gain_rad_per_m > 0.0  # (k = 0 has no point on the log scale)
+    start_key = key(space.to_unit(start.gain_rad_per_m, start.time_constant_s)) if inside else "k=0"
+    gains_u = np.linspace(0.0, 1.0, space.gain_points)
+    taus_u = np.linspace(0.0, 1.0, space.time_constant_points)
+    points = [(gu, tu) for gu in gains_u for tu in taus_u]
+    first = evaluate([(start_key, start, "baseline")]
+                     + [(key(u), at(u), "map") for u in points], with_uncorrected=True)  # fmt: skip
+    baseline, grid = first[0], first[1:]
+    n_t = len(taus_u)
+    table = tuple(tuple(grid[i * n_t + j].objective_m for j in range(n_t))
+                  for i in range(len(gains_u)))  # fmt: skip
+    best_point = points[min(range(len(grid)), key=lambda i: grid[i].objective_m)]
 
     def scaled(u) -> float:
-        return evaluate([space.from_unit(u)], "search")[0].objective_m
+        return evaluate([(key(u), at(u), "search")])[0].objective_m
 
     # One grid cell a side for the first simplex: the search starts where the map is
     # best and looks no further than its neighbours at first.
-    x0 = space.to_unit(best_grid.gain_rad_per_m, best_grid.time_constant_s)
-    cell = np.array([1.0 / (len(gains) - 1), 1.0 / (len(taus) - 1)])
+    x0 = np.array(best_point)
+    cell = np.array([1.0 / (len(gains_u) - 1), 1.0 / (n_t - 1)])
     step = np.where(x0 + cell <= 1.0, cell, -cell)  # (inward at the box's far edge)
     simplex = np.array([x0, x0 + np.array([step[0], 0.0]), x0 + np.array([0.0, step[1]])])
     with contextlib.suppress(_Spent):
@@ -233,9 +264,10 @@ def tune(
     best = min(flown, key=lambda c: c.objective_m)
     return TuningResult(
         objective=objective, flights=dispersion.flights, target_range_m=target,
-        alpha_limit_rad=start.alpha_limit_rad, uncorrected_objective_m=uncorrected,
+        alpha_limit_rad=start.alpha_limit_rad, uncorrected_objective_m=uncorrected[0],
         baseline=baseline, best=best,
-        map_gains_rad_per_m=tuple(float(k) for k in gains),
-        map_time_constants_s=tuple(float(t) for t in taus), map_objective_m=table,
+        map_gains_rad_per_m=tuple(space.from_unit((u, 0.0))[0] for u in gains_u),
+        map_time_constants_s=tuple(space.from_unit((0.0, u))[1] for u in taus_u),
+        map_objective_m=table,
         candidates=tuple(flown),
     )  # fmt: skip

@@ -30,7 +30,7 @@ from ..schemas import (
     TimeConstant,
     Wind,
 )
-from ..studies import StudyManager
+from ..studies import StudyManager, server_chunks
 from .deps import (
     BeforeId,
     DatabaseDep,
@@ -144,7 +144,9 @@ async def study_flight(
         **flight.site.summary(),
         "loop": flight.loop.model_dump(),
         **flight.wind_models(),
-        "dispersion": body.dispersion.model_dump(),
+        # the chunks the server flies (the random draws are a chunk's): a re-check with
+        # `montecarlo --chunk-flights` and the same seed flies the same cases
+        "dispersion": server_chunks(body.dispersion).model_dump(),
     }
     return launch, flight, record, config
 
@@ -174,13 +176,13 @@ async def start(
     return started(study_id, launch, request, "read_study")
 
 
-def study_out(row: dict, studies: StudyManager, model=Study):
+def study_out(row: dict, studies: StudyManager, model=Study, with_eta: bool = True):
     req = row["request"]
     pitch = req["pitch_rad"]
     running = row["status"] == "running"
     return model(
         **row,
-        eta_s=studies.eta_s(row["id"], row["progress"]) if running else None,
+        eta_s=studies.eta_s(row["id"], row["progress"]) if running and with_eta else None,
         pitch_rad=pitch,
         pitch_deg=math.degrees(pitch),
         range_m=req.get("range_m"),

@@ -8,8 +8,7 @@ from __future__ import annotations
 from fastapi import APIRouter, HTTPException, Request, status
 from pydantic import Field
 
-from sim.montecarlo import Dispersion
-from sim.tuning import SearchSpace
+from sim.tuning import SearchSpace, TuningDispersion
 
 from ..responses import Objective, StudyStarted, TuningStudy
 from .deps import (
@@ -33,7 +32,7 @@ class TuningIn(MonteCarloIn):
     reference wind; the dispersion) and the search: the loop given (or the
     configuration's) is where it starts, its alpha limit is kept."""
 
-    dispersion: Dispersion = Field(default_factory=lambda: Dispersion(flights=2_000))
+    dispersion: TuningDispersion = Field(default_factory=TuningDispersion)
     objective: Objective = Field(
         "p95_abs", description="of the corrected range error: p95_abs, sigma (RMS) or max_abs"
     )
@@ -52,12 +51,18 @@ async def start(
     limit_flights(body.dispersion.flights, settings)
     flights, candidates = body.dispersion.flights, body.search.candidates
     limit = settings.max_tuning_flights
-    if flights * candidates > limit:
+    if body.search.most_flights(1) > limit:  # (not even one case each)
         raise HTTPException(
             status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail=f"dispersion.flights: at most {limit // candidates:,} for {candidates} "
-            f"candidates on this server (OCS_MAX_TUNING_FLIGHTS: cases x candidates at most "
-            f"{limit:,}), got {flights:,}",
+            detail=f"search.candidates: at most {limit - 1:,} on this server "
+            f"(OCS_MAX_TUNING_FLIGHTS {limit:,}), got {candidates:,}",
+        )
+    if body.search.most_flights(flights) > limit:
+        raise HTTPException(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            detail=f"dispersion.flights: at most {limit // (candidates + 1):,} for "
+            f"{candidates} candidates on this server (OCS_MAX_TUNING_FLIGHTS: cases x "
+            f"(candidates + 1) at most {limit:,}), got {flights:,}",
         )
     launch, flight, record, config = await study_flight(body, db, vehicle, loop)
     # The configuration's revision tuned: an edit since makes the result stale.
@@ -75,12 +80,12 @@ def list_all(
 ) -> list[TuningStudy]:
     """The newest tunings first, a page at a time."""
     rows = db.list_studies(limit, before_id, kind=KIND)
-    return [study_out(row, studies, TuningStudy) for row in rows]
+    return [study_out(row, studies, TuningStudy, with_eta=False) for row in rows]
 
 
 @router.get("/{study_id}", name="read_tuning")
 def read(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> TuningStudy:
-    return study_out(db.get_study(study_id, kind=KIND), studies, TuningStudy)
+    return study_out(db.get_study(study_id, kind=KIND), studies, TuningStudy, with_eta=False)
 
 
 @router.delete("/{study_id}", status_code=status.HTTP_202_ACCEPTED)
@@ -88,4 +93,4 @@ def cancel(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> TuningStudy
     """Cancel a running tuning (it stops after the chunks in flight); a no-op otherwise."""
     db.get_study(study_id, kind=KIND)
     studies.cancel(study_id)
-    return study_out(db.get_study(study_id, kind=KIND), studies, TuningStudy)
+    return study_out(db.get_study(study_id, kind=KIND), studies, TuningStudy, with_eta=False)

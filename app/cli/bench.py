@@ -92,14 +92,13 @@ def _tune_default_s() -> float:
     processes (issue #16's target: 60 s)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from sim.montecarlo import Dispersion
-    from sim.tuning import tune
+    from sim.tuning import TuningDispersion, tune
 
     config = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
     with ProcessPoolExecutor(2) as pool:
         pool.submit(int).result()
         start = time.perf_counter()
-        tune(config, Dispersion(flights=2_000), "p95_abs", map_chunks=pool.map)
+        tune(config, TuningDispersion(), "p95_abs", map_chunks=pool.map)
         return time.perf_counter() - start
 
 

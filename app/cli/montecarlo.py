@@ -81,6 +81,11 @@ def add_study_options(p: argparse.ArgumentParser, flights: int) -> None:
         metavar="S",
         help="loop sample period",
     )
+    p.add_argument("--chunk-flights", type=field(Dispersion, "chunk_flights", integer=True),
+                   default=Dispersion().chunk_flights, metavar="N",
+                   help="cases a chunk flies together (the random draws are a chunk's: the "
+                   "same seed gives the same cases only with the same chunks; default "
+                   f"{Dispersion().chunk_flights:,})")  # fmt: skip
     p.add_argument(
         "--workers", type=within(1, 256, integer=True), default=os.cpu_count() or 1, metavar="N"
     )
@@ -106,6 +111,7 @@ def study_from(args: argparse.Namespace) -> tuple[FlightConfig, Dispersion]:
             thrust_sigma=args.thrust_sigma, launch_speed_sigma_mps=args.launch_speed_sigma,
             pitch_sigma_rad=args.pitch_sigma, period_s=args.period,
             profile_sigma_mps=args.profile_sigma, profile_correlation_m=args.profile_correlation,
+            chunk_flights=args.chunk_flights,
         )  # fmt: skip
     except ValidationError as exc:
         raise InputError(describe_validation_error(exc)) from None

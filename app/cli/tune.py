@@ -10,8 +10,8 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from sim import table2
-from sim.montecarlo import OBJECTIVES
-from sim.tuning import SearchSpace, TuningResult, tune
+from sim.montecarlo import OBJECTIVE_WORDS, OBJECTIVES
+from sim.tuning import DEFAULT_FLIGHTS, SearchSpace, TuningResult, tune
 
 from ..errors import InputError, describe_validation_error
 from ..vehicle_file import vehicle_toml
@@ -24,12 +24,12 @@ OPTION_OF = {"gain_min_rad_per_m": "--gain-range", "gain_max_rad_per_m": "--gain
              "time_constant_min_s": "--time-constant-range",
              "time_constant_max_s": "--time-constant-range", "gain_points": "--map-points",
              "time_constant_points": "--map-points", "candidates": "--candidates"}  # fmt: skip
-WHAT = {"p95_abs": "p95 |error|", "sigma": "RMS error", "max_abs": "max |error|"}
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("tune", help="tune the loop's k and T over a Monte Carlo dispersion")
-    add_study_options(p, flights=2_000)  # (--gain/--time-constant: where the search starts)
+    # (--gain/--time-constant: where the search starts)
+    add_study_options(p, flights=DEFAULT_FLIGHTS)
     p.add_argument("--objective", choices=OBJECTIVES, default="p95_abs",
                    help="what is minimised, of the corrected range error over the cases: "
                    "p95_abs (95 %% land within it; the default), sigma (its RMS), max_abs "
@@ -115,6 +115,8 @@ def run(args: argparse.Namespace) -> None:
     with chunk_mapper(args) as mapper:
         result = tune(config, dispersion, args.objective, space, mapper,
                       lambda done, total: progress(done, total, "candidates"))  # fmt: skip
+    if len(result.candidates) < space.candidates:  # the search ended before its budget
+        progress(len(result.candidates), len(result.candidates), "candidates")
     # The study's Table 2 sweep flown by the starting and by the tuned loop.
     rows = {"baseline": table2(config), "tuned": table2(config.model_copy(
         update={"loop": result.loop()}))}  # fmt: skip
@@ -134,14 +136,15 @@ def run(args: argparse.Namespace) -> None:
 
 
 def _print(result: TuningResult, config, dispersion, rows: dict, args) -> None:
-    what = WHAT[result.objective]
+    what = OBJECTIVE_WORDS[result.objective]
     print(f"{result.flights:,} cases (seed {dispersion.seed}), {describe(config, dispersion)}")
     print(f"objective: {what} of the corrected range error; {len(result.candidates)} loops "
           f"flown (α limit {result.alpha_limit_rad:g} rad, fixed)")  # fmt: skip
-    print(f"{'':<22} {'k, rad/m':>11} {'T, s':>7} {what + ', m':>16} {'α at limit':>11}")
+    # (the fin command at its limit: alpha follows it through the lag)
+    print(f"{'':<22} {'k, rad/m':>11} {'T, s':>7} {what + ', m':>16} {'fin at limit':>12}")
     for label, c in (("starting loop", result.baseline), ("tuned", result.best)):
         print(f"{label:<22} {c.gain_rad_per_m:>11.4g} {c.time_constant_s:>7.3f} "
-              f"{c.objective_m:>16.1f} {100 * c.saturated_share:>10.1f}%")  # fmt: skip
+              f"{c.objective_m:>16.1f} {100 * c.saturated_share:>11.1f}%")  # fmt: skip
     print(f"{'no correction':<22} {'':>11} {'':>7} {result.uncorrected_objective_m:>16.1f}")
     if result.best is result.baseline:
         print("no loop flown did better than the starting one: it is kept")
@@ -157,8 +160,9 @@ def _print(result: TuningResult, config, dispersion, rows: dict, args) -> None:
               f"{b.corrected_m:>9,.0f} {t.corrected_m:>9,.0f}")  # fmt: skip
     loop = result.loop()
     print(f"re-check: ocsbench montecarlo --flights {result.flights} --seed {dispersion.seed} "
-          f"--gain {loop.gain_rad_per_m!r} --time-constant {loop.time_constant_s!r} "
-          "(and this command's other options)")  # fmt: skip
+          f"--gain {loop.gain_rad_per_m!r} --time-constant {loop.time_constant_s!r} --json "
+          f"(and this command's other options): corrected.{result.objective}_m is "
+          f"{result.objective_m!r}")  # fmt: skip
     for path, what_file in ((args.plot, "plot"), (args.write, "vehicle file")):
         if path:
             print(f"{what_file}: {path}")

@@ -137,7 +137,8 @@ function showConfig(c) {
   showProfiles(d, c);
   $("site-text").textContent = d ? `flies ${airText(d)}` : "";
   $("loop-text").textContent = d && d.loop ? `flies k ${d.loop.gain_rad_per_m} rad/m, ` +
-    `T ${num(d.loop.time_constant_s, 3)} s, α limit ${num(d.loop.alpha_limit_rad, 4)} rad` : "";
+    `T ${num(d.loop.time_constant_s, 3)} s, α limit ${num(d.loop.alpha_limit_rad, 4)} rad` +
+    loopSince(c, d) : "";
   if (unsaved) markUnsaved();
   for (const fn of hooks) fn(c);
 }
@@ -380,9 +381,22 @@ async function describeCharge() {
     : `${v.name}: ${num(c * 100, 3)} % faster per °C above ${num(v.charge_reference_temperature_c)} °C`;
 }
 
+let serverLoop = null;  // what an empty loop field flies when a configuration is saved
+
+/** A configuration saved under another server loop: an empty field flies the server's
+ * loop now once it is saved again (said, not done behind the operator's back). */
+function loopSince(c, d) {
+  if (!serverLoop || !c) return "";
+  const moved = ["gain_rad_per_m", "time_constant_s", "alpha_limit_rad"]
+    .filter((k) => c[k] == null && d.loop[k] !== serverLoop[k]);
+  return moved.length ? ` (saved under another server loop: saved again, its empty ` +
+    `${moved.join(", ")} fly the server's ${moved.map((k) => serverLoop[k]).join(", ")})` : "";
+}
+
 /** The loop an empty loop field flies: the server's (its vehicle file's, else the defaults). */
 async function describeLoop() {
   const loop = await api("GET", "/loop");
+  serverLoop = loop;
   for (const [id, value] of [["loop-gain", loop.gain_rad_per_m],
     ["loop-time-constant", loop.time_constant_s], ["loop-alpha-limit", loop.alpha_limit_rad]]) {
     $(id).placeholder = String(value);

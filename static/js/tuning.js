@@ -28,6 +28,7 @@ function applicable(study) {
   const c = currentConfig();
   const r = study.result;
   if (!r) return [false, ""];
+  if (study.config_id == null) return [false, "a one-off tuning (no configuration): nothing to apply it to"];
   if (!c || c.id !== study.config_id) {
     return [false, `tuned for configuration #${study.config_id}, not the one above: open it to use these gains`];
   }
@@ -71,12 +72,16 @@ function showMap(r) {
   const all = r.map_objective_m.flat();
   const lo = Math.log(Math.max(Math.min(...all), 1e-3));
   const hi = Math.log(Math.max(...all));
-  // The map cell nearest the tuned loop (on the log of k): outlined.
-  const nearest = (values, v, log) => values.reduce((best, x, i) =>
-    (Math.abs((log ? Math.log(x) : x) - (log ? Math.log(v) : v)) <
-     Math.abs((log ? Math.log(values[best]) : values[best]) - (log ? Math.log(v) : v)) ? i : best), 0);
-  const bi = nearest(r.map_gains_rad_per_m, r.best.gain_rad_per_m, true);
-  const bj = nearest(r.map_time_constants_s, r.best.time_constant_s, false);
+  // The map cell nearest the tuned loop (on the log of k): outlined, when the tuned
+  // loop is inside the map (the starting loop, kept, may be outside it, or k = 0).
+  const nearest = (values, v) => values.reduce((best, x, i) =>
+    (Math.abs(x - v) < Math.abs(values[best] - v) ? i : best), 0);
+  const ks = r.map_gains_rad_per_m;
+  const ts = r.map_time_constants_s;
+  const within = r.best.gain_rad_per_m >= ks[0] && r.best.gain_rad_per_m <= ks[ks.length - 1] &&
+    r.best.time_constant_s >= ts[0] && r.best.time_constant_s <= ts[ts.length - 1];
+  const bi = within ? nearest(ks.map(Math.log), Math.log(r.best.gain_rad_per_m)) : -1;
+  const bj = within ? nearest(ts, r.best.time_constant_s) : -1;
   const body = document.createElement("tbody");
   r.map_gains_rad_per_m.forEach((gain, i) => {
     const tr = document.createElement("tr");
@@ -104,10 +109,9 @@ function showTuning(study) {
   $("tune-launch").textContent = `Tuning ${study.id}: ${OBJECTIVE[study.request.objective]} ` +
     `of the corrected range error over ${describeLaunch(study)}.`;
   if (study.status === "running") {
-    const left = study.eta_s == null ? "estimating the time left"
-      : `at most about ${num(Math.max(study.eta_s, 1), 0)} s left`;
+    // (no time left is said: the map flies two loops at a time, the search one)
     show("tune-status", `tuning ${study.id}: ${num(study.progress * 100, 0)} % of its budget ` +
-      `(${study.request.search.candidates} loops at most), ${left}`);
+      `(${study.request.search.candidates} loops at most; the search may end sooner)`);
   } else if (study.status === "aborted") {
     show("tune-status", `tuning ${study.id} was interrupted: ${study.error}`, "failed");
   } else {
@@ -196,8 +200,15 @@ export function initTuning() {
   // configuration is a draft again (push and verify it).
   $("tune-apply").addEventListener("click", (e) =>
     guarded(e.target, "tune-apply-status", async () => {
-      const [ok, why] = shown ? applicable(shown) : [false, "no tuning shown"];
-      if (!ok) throw new Error(why);
+      if (!shown) throw new Error("no tuning shown");
+      // The form as it is first (an edit not saved yet is an edit since the tuning),
+      // then the rules on the configuration as saved.
+      await saveDraft();
+      const [ok, why] = applicable(shown);
+      if (!ok) {
+        showApply(shown);
+        throw new Error(why);
+      }
       const loop = shown.result.tuned_loop;
       $("loop-gain").value = String(loop.gain_rad_per_m);
       $("loop-time-constant").value = String(loop.time_constant_s);

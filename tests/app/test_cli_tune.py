@@ -57,6 +57,19 @@ def test_montecarlo_with_the_tuned_gains_and_seed_finds_its_objective(capsys, tu
     assert check["uncorrected"]["p95_abs_m"] == tuned["uncorrected_objective_m"]
 
 
+def test_chunks_other_than_montecarlos_are_re_checked_with_the_same_chunks(capsys):
+    argv = ["--flights", "200", "--seed", "3", "--workers", "1", "--chunk-flights", "80"]
+    data = run_json(capsys, "tune", *argv, "--map-points", "2", "2", "--candidates", "6")
+    loop = data["tuned_loop"]
+    gains = ["--gain", repr(loop["gain_rad_per_m"]), "--time-constant",
+             repr(loop["time_constant_s"])]  # fmt: skip
+    same = run_json(capsys, "montecarlo", *argv, *gains)
+    assert same["dispersion"]["chunk_flights"] == 80
+    assert same["corrected"]["p95_abs_m"] == data["objective_m"]
+    other = run_json(capsys, "montecarlo", *argv[:-2], *gains)  # 2,500 a chunk: other draws
+    assert other["corrected"]["p95_abs_m"] != data["objective_m"]
+
+
 def test_it_writes_the_tuned_loop_into_the_vehicle_file(capsys, tmp_path):
     _, out, _ = run(capsys, "vehicle")
     mine = tmp_path / "mine.toml"
@@ -80,6 +93,7 @@ def test_the_text_the_plot_and_a_pool(capsys, tmp_path):
                          "--plot", str(plot), "--wind-model", "relative")  # fmt: skip
     assert code == 0, err
     assert "starting loop" in out and "tuned" in out and "re-check: ocsbench montecarlo" in out
+    assert "--json (and this command's other options): corrected.p95_abs_m is" in out
     assert "wind model relative" in out and "Table 2 sweep" in out
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -3,6 +3,7 @@ the same seed the same result, a hard budget, and `montecarlo` re-finds its obje
 
 from __future__ import annotations
 
+import math
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -83,9 +84,18 @@ def test_the_budget_is_a_hard_bound_and_progress_counts_it(tuned):
     just = SearchSpace(gain_points=3, time_constant_points=2, candidates=7)
     result = tune(CONFIG, CASES, "p95_abs", just, progress=lambda d, t: seen.append((d, t)))
     assert len(result.candidates) == 7 and seen == [(i, 7) for i in range(1, 8)]
-    # each loop is flown once: no two candidates are the same loop
-    pairs = [(c.gain_rad_per_m, c.time_constant_s) for c in tuned.candidates]
+    # each loop is flown once: no two candidates are the same loop, even to 1e-9
+    pairs = [(round(math.log(c.gain_rad_per_m), 9), round(c.time_constant_s, 9))
+             for c in tuned.candidates]  # fmt: skip
     assert len(set(pairs)) == len(pairs)
+
+
+def test_the_search_never_flies_a_map_cell_again():
+    # The default space: its simplex starts on map points (float round trips and all).
+    result = tune(CONFIG, Dispersion(flights=20, seed=1), "p95_abs", SearchSpace())
+    seen = [(round(math.log(c.gain_rad_per_m), 9), round(c.time_constant_s, 9))
+            for c in result.candidates]  # fmt: skip
+    assert len(set(seen)) == len(seen) == len(result.candidates)
 
 
 def test_the_map_is_the_grid_flown(tuned):

@@ -95,12 +95,39 @@ def test_the_server_caps_the_work_of_a_tuning(tmp_path):
         r = c.post("/api/v1/tuning", json={**LAUNCH, "dispersion": {"flights": 200}})
         assert r.status_code == 422
         assert r.json()["detail"] == (
-            "dispersion.flights: at most 166 for 60 candidates on this server "
-            "(OCS_MAX_TUNING_FLIGHTS: cases x candidates at most 10,000), got 200"
+            "dispersion.flights: at most 163 for 60 candidates on this server "
+            "(OCS_MAX_TUNING_FLIGHTS: cases x (candidates + 1) at most 10,000), got 200"
         )
-        ok = c.post("/api/v1/tuning", json=SMALL)  # 200 x 8: within
+        ok = c.post("/api/v1/tuning", json=SMALL)  # 200 x (8 + 1): within
         assert ok.status_code == 202
         wait_for(c, ok.json()["id"])
+    tiny = Settings(database_url=f"sqlite:///{tmp_path}/db2", max_tuning_flights=500)
+    with TestClient(create_app(tiny)) as c:  # not even one case each for 600 candidates
+        r = c.post("/api/v1/tuning", json={**LAUNCH, "search": {"candidates": 600}})
+        assert r.status_code == 422
+        assert r.json()["detail"] == (
+            "search.candidates: at most 499 on this server (OCS_MAX_TUNING_FLIGHTS 500), got 600"
+        )
+
+
+def test_a_dispersion_given_in_part_keeps_the_tunings_default_cases(client):
+    r = client.post("/api/v1/tuning", json={**LAUNCH, "dispersion": {"seed": 3},
+                                            "search": {**SEARCH, "candidates": 7}})  # fmt: skip
+    study = client.get(f"/api/v1/tuning/{r.json()['id']}").json()
+    assert study["request"]["dispersion"]["flights"] == 2_000  # sim.tuning.DEFAULT_FLIGHTS
+    client.delete(f"/api/v1/tuning/{study['id']}")
+
+
+def test_the_record_keeps_the_chunks_the_server_flew(client):
+    body = {**SMALL, "dispersion": {"flights": 200, "seed": 5, "chunk_flights": 50_000}}
+    study = wait_for(client, client.post("/api/v1/tuning", json=body).json()["id"])
+    assert study["request"]["dispersion"]["chunk_flights"] == 2_500  # what the draws used
+    assert (
+        study["result"]["objective_m"]
+        == wait_for(client, client.post("/api/v1/tuning", json=SMALL).json()["id"])["result"][
+            "objective_m"
+        ]
+    )  # 200 cases: one chunk either way
 
 
 def test_an_interrupted_tuning_is_aborted_on_restart(settings):
