@@ -156,8 +156,9 @@ def plot_tuning_map(result, path: str) -> None:
     # Each value fills its cell: edges halfway between the points (k's on the log scale).
     k_edges = np.exp(np.concatenate([[1.5 * k[0] - 0.5 * k[1]], (k[1:] + k[:-1]) / 2,
                                      [1.5 * k[-1] - 0.5 * k[-2]]]))  # fmt: skip
-    t_edges = np.concatenate([[1.5 * t[0] - 0.5 * t[1]], (t[1:] + t[:-1]) / 2,
-                              [1.5 * t[-1] - 0.5 * t[-2]]])  # fmt: skip
+    t_edges = np.concatenate(
+        [[max(1.5 * t[0] - 0.5 * t[1], 0.0)], (t[1:] + t[:-1]) / 2, [1.5 * t[-1] - 0.5 * t[-2]]]
+    )  # fmt: skip  (no T below 0)
     mesh = ax.pcolormesh(k_edges, t_edges, values, shading="flat", cmap="viridis",
                          norm=LogNorm(vmin=max(values.min(), 1e-3), vmax=values.max()))  # fmt: skip
     fig.colorbar(mesh, ax=ax, label=f"{result.objective} of the corrected range error, m")
