@@ -322,10 +322,10 @@ class Database:
     def abort_interrupted_runs(self) -> int:
         """Runs and studies still 'running' at start-up were cut off by a stop."""
         count = 0
-        for table in ("runs", "studies"):
+        for table, what in (("runs", "run"), ("studies", "study")):
             cur = self._run(
                 f"UPDATE {table} SET status = 'aborted', "
-                "error = 'the server stopped during the run', finished_at = ? "
+                f"error = 'the server stopped during the {what}', finished_at = ? "
                 "WHERE status = 'running'",
                 (_now(),),
             )
@@ -395,7 +395,9 @@ class Database:
         ).fetchone()
         if row is None:
             what = "study" if kind == "montecarlo" else f"{kind} study"
-            raise NotFound(f"{what} {study_id} does not exist")
+            other = self._run("SELECT kind FROM studies WHERE id = ?", (study_id,)).fetchone()
+            elsewhere = f" (study {study_id} is a {other['kind']} study)" if other else ""
+            raise NotFound(f"{what} {study_id} does not exist{elsewhere}")
         return self._study(row)
 
     def list_studies(

@@ -101,9 +101,10 @@ def read_vehicle_file(path: str | Path) -> VehicleFile:
     return VehicleFile(vehicle, tuned, loop is not None)
 
 
-def vehicle_toml(vehicle: Vehicle, loop: CorrectionLoop | None = None) -> str:
-    """The vehicle (and with `loop` its `[loop]` table) as a TOML file that
-    `read_vehicle_file` reads back unchanged."""
+def vehicle_toml(vehicle: Vehicle, loop: CorrectionLoop | None = None,
+                 loop_note: str | None = None) -> str:  # fmt: skip
+    """The vehicle (and with `loop` its `[loop]` table, `loop_note` a comment above it)
+    as a TOML file that `read_vehicle_file` reads back unchanged."""
     lines = ["# OCS Bench vehicle: edit and pass with --vehicle FILE.toml"]
     for name, field in Vehicle.model_fields.items():
         if field.description:
@@ -124,8 +125,9 @@ def vehicle_toml(vehicle: Vehicle, loop: CorrectionLoop | None = None) -> str:
             text = repr(float(value))
         lines.append(f"{name} = {text}")
     if loop is not None:  # (a TOML table: after every key of the top level)
-        lines += ["", "# The correction loop flown with this rocket: k, T and the fin travel.",
-                  "[loop]"]  # fmt: skip
+        lines += ["", "# The correction loop flown with this rocket: k, T and the fin travel."]
+        lines += [f"# {line}" for line in (loop_note or "").splitlines()]
+        lines.append("[loop]")
         for name, field in CorrectionLoop.model_fields.items():
             lines.append(f"# {name}: {field.description}")
             lines.append(f"{name} = {float(getattr(loop, name))!r}")

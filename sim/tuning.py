@@ -158,6 +158,12 @@ class TuningResult:
                               alpha_limit_rad=self.alpha_limit_rad)  # fmt: skip
 
 
+def _best_pair(flown: list[Candidate]) -> tuple[float, float]:
+    """k and T of the best loop flown with k > 0 (a point on the log scale)."""
+    best = min((c for c in flown if c.gain_rad_per_m > 0.0), key=lambda c: c.objective_m)
+    return best.gain_rad_per_m, best.time_constant_s
+
+
 class _Spent(Exception):
     """The budget of candidates is flown: the search stops with the best so far."""
 
@@ -258,6 +264,14 @@ def tune(
     with contextlib.suppress(_Spent):
         minimize(scaled, x0, method="Nelder-Mead", bounds=[(0.0, 1.0), (0.0, 1.0)],
                  options={"initial_simplex": simplex, "xatol": 5e-3, "fatol": 1e-2,
+                          "maxfev": space.candidates})  # fmt: skip
+        # Budget left: Nelder-Mead converged, or collapsed on the box's edge (a bounded
+        # simplex clipped onto a side shrinks there: a map's best point in a corner
+        # stopped it after one loop). Powell's line searches, bounded, go on from the
+        # best loop flown with what is left.
+        best_u = np.clip(space.to_unit(*_best_pair(flown)), 0.0, 1.0)
+        minimize(scaled, best_u, method="Powell", bounds=[(0.0, 1.0), (0.0, 1.0)],
+                 options={"direc": np.diag(cell), "xtol": 5e-3, "ftol": 1e-3,
                           "maxfev": space.candidates})  # fmt: skip
     # The first of the equal best: the baseline wins a tie, so tuning never moves the
     # loop for nothing.

@@ -100,8 +100,9 @@ def _launch(body: MonteCarloIn, db, vehicle, loop) -> tuple[Launch, dict | None]
     if body.config_id is None and body.reference_wind_mps is None and profile is None:
         raise HTTPException(
             status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail="reference_wind_mps: required (the wind the reference model flies, m/s; "
-            "the actual winds are dispersed around it), or reference_wind_profile_file",
+            detail="reference_wind_mps: required without config_id (the wind the reference "
+            "model flies, m/s; the actual winds are dispersed around it), or "
+            "reference_wind_profile_file",
         )
     if body.config_id is None:  # the study's winds are centred on the reference
         fields = body.launch_fields()

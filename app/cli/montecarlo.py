@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
@@ -118,10 +119,16 @@ def study_from(args: argparse.Namespace) -> tuple[FlightConfig, Dispersion]:
     return config, dispersion
 
 
+def _ignore_ctrl_c() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @contextmanager
 def chunk_mapper(args: argparse.Namespace) -> Iterator[Callable | None]:
     """Where the chunks fly: a Dask cluster (--scheduler), a process pool (--workers),
-    or here (None: the builtin map). Ctrl-C inside is "cancelled", the pool shut down."""
+    or here (None: the builtin map). Ctrl-C inside is "cancelled", the pool shut down;
+    its workers ignore Ctrl-C (the command's group gets it: an idle worker's traceback
+    is not the user's business)."""
     try:
         if args.scheduler:
             from distributed import Client
@@ -135,7 +142,7 @@ def chunk_mapper(args: argparse.Namespace) -> Iterator[Callable | None]:
         elif args.workers == 1:
             yield None
         else:
-            with ProcessPoolExecutor(args.workers) as pool:
+            with ProcessPoolExecutor(args.workers, initializer=_ignore_ctrl_c) as pool:
                 yield pool.map
     except KeyboardInterrupt:
         raise InputError("cancelled") from None
@@ -190,7 +197,9 @@ def run(args: argparse.Namespace) -> None:
         print_json({**conditions(config, dispersion), **asdict(result)})
         return
     print(f"{result.flights:,} flights, {describe(config, dispersion)}")
-    print(f"{'range error, m':<16} {'mean':>8} {'std':>8} {'p5':>8} {'p50':>8} {'p95':>8}")
+    print(f"{'range error, m':<16} {'mean':>8} {'std':>8} {'p5':>8} {'p50':>8} {'p95':>8} "
+          f"{'p95 |e|':>8} {'RMS':>8} {'max |e|':>8}")  # fmt: skip
     for label, s in (("without", result.uncorrected), ("with correction", result.corrected)):
         print(f"{label:<16} {s.mean_m:>8.1f} {s.std_m:>8.1f} {s.p5_m:>8.1f} {s.p50_m:>8.1f} "
-              f"{s.p95_m:>8.1f}")  # fmt: skip
+              f"{s.p95_m:>8.1f} {s.p95_abs_m:>8.1f} {s.sigma_m:>8.1f} "
+              f"{s.max_abs_m:>8.1f}")  # fmt: skip

@@ -35,7 +35,11 @@ def within(low: float, high: float, *, low_inclusive: bool = True, high_inclusiv
     """An argparse type: a finite number (a whole one with `integer`) in the range;
     argparse names the option in its one-line error."""
     lo, hi = "[" if low_inclusive else "(", "]" if high_inclusive else ")"
-    allowed = f"{lo}{low:g}, {high:g}{hi}{' ' + unit if unit else ''}"
+
+    def shown(v: float) -> str:  # a whole bound as it is written (not 1e+06)
+        return f"{int(v)}" if integer and math.isfinite(v) else f"{v:g}"
+
+    allowed = f"{lo}{shown(low)}, {shown(high)}{hi}{' ' + unit if unit else ''}"
 
     def parse(text: str) -> float:
         if integer:

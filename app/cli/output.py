@@ -144,7 +144,7 @@ def air_label(summary: dict) -> str:
     )
 
 
-def plot_tuning_map(result, path: str) -> None:
+def plot_tuning_map(result, path: str, conditions: str) -> None:
     """The objective over the k x T map (log colours: it spans decades), the loops the
     search flew, the starting loop and the tuned one."""
     import numpy as np
@@ -171,6 +171,7 @@ def plot_tuning_map(result, path: str) -> None:
     ax.set_xscale("log")
     ax.set_xlabel("k, rad/m")
     ax.set_ylabel("T, s")
-    ax.set_title(f"{result.flights:,} cases, α limit {result.alpha_limit_rad:g} rad")
+    ax.set_title(f"{result.flights:,} cases, {conditions}, α limit {result.alpha_limit_rad:g} rad",
+                 fontsize=10)  # fmt: skip
     ax.legend(loc="upper right", fontsize=8)
     _save(fig, ax, path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
+from datetime import date
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -87,6 +88,10 @@ def _space(args: argparse.Namespace) -> SearchSpace:
 def check_toml_path(path: str) -> None:
     if not path.lower().endswith(".toml"):
         raise InputError(f"--write: the file must end in .toml, got {path}")
+    if Path(path).is_dir():
+        raise InputError(f"--write: {path} is a directory")
+    if Path(path).exists() and not os.access(path, os.W_OK):
+        raise InputError(f"--write: cannot write {path}: permission denied")
     parent = Path(path).resolve().parent
     if not parent.is_dir():
         raise InputError(f"--write: no such directory: {parent}")
@@ -121,9 +126,13 @@ def run(args: argparse.Namespace) -> None:
     rows = {"baseline": table2(config), "tuned": table2(config.model_copy(
         update={"loop": result.loop()}))}  # fmt: skip
     if args.plot:
-        plot_tuning_map(result, args.plot)
+        plot_tuning_map(result, args.plot, f"wind model {config.wind_model} (rockets), "
+                        f"{config.effective_reference_wind_model} (RM)")  # fmt: skip
     if args.write:
-        write_vehicle(args.write, vehicle_toml(vehicle_from(args), result.loop()))
+        write_vehicle(
+            args.write,
+            vehicle_toml(vehicle_from(args), result.loop(), _tuned_for(result, config, dispersion)),
+        )
     if args.json:
         sweep = [{"wind_deviation_mps": b.wind_deviation_mps,
                   "paper_corrected_m": b.paper_corrected_m,
@@ -133,6 +142,17 @@ def run(args: argparse.Namespace) -> None:
                     "table2": sweep})  # fmt: skip
         return
     _print(result, config, dispersion, rows, args)
+
+
+def _tuned_for(result: TuningResult, config, dispersion) -> str:
+    """What the written [loop] was tuned for: gains are a launch's, not the rocket's."""
+    return (f"Tuned by `ocsbench tune` ({date.today().isoformat()}): "
+            f"{OBJECTIVE_WORDS[result.objective]} {result.objective_m:.1f} m (the starting "
+            f"loop {result.baseline_objective_m:.1f} m, none {result.uncorrected_objective_m:.1f} "
+            f"m)\nover {result.flights:,} cases, seed {dispersion.seed}, "
+            f"{describe(config, dispersion)};\n"
+            f"γ0 {config.pitch_rad:g} rad. For another launch (range, wind), "
+            "tune again.")  # fmt: skip
 
 
 def _print(result: TuningResult, config, dispersion, rows: dict, args) -> None:

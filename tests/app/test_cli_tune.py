@@ -79,6 +79,11 @@ def test_it_writes_the_tuned_loop_into_the_vehicle_file(capsys, tmp_path):
                     "--write", str(written), "--objective", "sigma")  # fmt: skip
     file = read_vehicle_file(written)
     assert file.has_loop and file.loop.model_dump() == data["tuned_loop"]
+    text = written.read_text()  # what it was tuned for, above the [loop]
+    assert "# Tuned by `ocsbench tune`" in text and "seed 3" in text and "tune again" in text
+    (tmp_path / "a-dir.toml").mkdir()
+    code, _, err = run(capsys, "tune", *SMALL, "--write", str(tmp_path / "a-dir.toml"))
+    assert code == 2 and "is a directory" in err  # refused before any flight
     assert file.vehicle.mass_kg == 70.0  # the rest is the vehicle tuned for
     # the file's loop is the one flown: montecarlo with it re-finds the objective
     check = run_json(capsys, "montecarlo", "--flights", "200", "--seed", "3", "--workers", "1",
@@ -109,6 +114,7 @@ def test_the_text_the_plot_and_a_pool(capsys, tmp_path):
         (["--objective", "mean"], "argument --objective: invalid choice"),
         (["--write", "tuned.txt"], "--write: the file must end in .toml"),
         (["--write", "/no/such/dir/x.toml"], "--write: no such directory"),
+        (["--write", "/tmp"], "--write: the file must end in .toml"),
         (["--plot", "map.jpg"], "--plot: the file must end in .png"),
         (["--gain", "2"], "argument --gain: must be in [0, 1] rad/m"),
     ],
@@ -123,14 +129,17 @@ def test_bad_input_is_one_line(capsys, extra, message):
     assert err.count("\n") == 1 and message in err and "Traceback" not in err, err
 
 
-def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path):
+@pytest.mark.parametrize("after_s", [6.0, 16.0])
+def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path, after_s):
+    # In the map (both workers busy), in the search (one worker idle: it must not
+    # print a traceback of its own).
     written = tmp_path / "never.toml"
     process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "tune", "--flights", "2000", "--workers", "2",
+        [sys.executable, "-m", "app.cli", "tune", "--flights", "500", "--workers", "2",
          "--write", str(written)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True,  # its own group: Ctrl-C reaches the pool's workers too
     )  # fmt: skip
-    time.sleep(6.0)  # the pool is up and flying
+    time.sleep(after_s)
     os.killpg(process.pid, signal.SIGINT)
     out, err = process.communicate(timeout=60)
     assert process.returncode == 2, err

@@ -90,6 +90,18 @@ def test_the_budget_is_a_hard_bound_and_progress_counts_it(tuned):
     assert len(set(pairs)) == len(pairs)
 
 
+def test_a_best_map_point_in_a_corner_is_searched_from_there():
+    # k in [1e-4, 1e-3]: the map's best is its corner (1e-4, 0.05 s), the optimum a bit
+    # above 1e-4 inside; a bounded simplex clipped into the corner stopped after one
+    # loop, so Powell's line searches go on with the budget left.
+    box = SearchSpace(gain_min_rad_per_m=1e-4, gain_max_rad_per_m=1e-3)
+    result = tune(CONFIG, Dispersion(flights=100, seed=0), "p95_abs", box)
+    corner = result.map_objective_m[0][0]
+    assert min(min(row) for row in result.map_objective_m) == corner
+    assert result.objective_m < 0.6 * corner
+    assert len(result.candidates) > 40
+
+
 def test_the_search_never_flies_a_map_cell_again():
     # The default space: its simplex starts on map points (float round trips and all).
     result = tune(CONFIG, Dispersion(flights=20, seed=1), "p95_abs", SearchSpace())

@@ -57,7 +57,7 @@ def test_tune_read_the_map_and_use_the_gains(browser, server, api, viewport):
         expect(rows.nth(0)).to_contain_text("starting")
         expect(rows.nth(1)).to_contain_text(f"{result['best']['objective_m']:,.1f}")
         expect(rows.nth(2)).to_contain_text(f"{result['uncorrected_objective_m']:,.1f}")
-        expect(page.locator("#tune-launch")).to_contain_text("200 cases (seed 1)")
+        expect(page.locator("#tune-launch")).to_contain_text("200 cases (seed 0)")
         # The map: one row a k, one number a T, the tuned loop's cell outlined.
         expect(page.locator("#tune-map tbody tr")).to_have_count(len(result["map_gains_rad_per_m"]))
         first = page.locator("#tune-map tbody tr").first.locator("td")
