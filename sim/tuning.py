@@ -6,11 +6,12 @@ not depend on the loop), so two candidates differ by their gains only, not by lu
 and `montecarlo` with the tuned gains and the same seed finds the same objective. The
 alpha limit is the fin's travel: fixed, not tuned.
 
-The search: a k x T grid (k on a log scale) — the objective map, flown in parallel —
-then scipy's bounded Nelder-Mead from the grid's best point, on the unit square the
-box maps to. The baseline (the starting loop) is flown first; the result is never
-worse than it, since the best candidate flown is returned and the baseline is one.
-A hard budget of candidates bounds the time: the optimiser is stopped when it is spent.
+The search: a k x T grid (k on a log scale) — the objective map, flown in parallel
+with the baseline (the starting loop) — then scipy's bounded Nelder-Mead from the
+grid's best point, on the unit square the box maps to, and with budget left scipy's
+bounded Powell from the best loop flown. The result is never worse than the baseline,
+since the best candidate flown is returned and the baseline is one. A hard budget of
+candidates bounds the time: the optimiser is stopped when it is spent.
 """
 
 from __future__ import annotations
