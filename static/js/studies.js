@@ -2,6 +2,7 @@
 import { $, angle, api, followTheme, guarded, ink, m, num, onReachability, readNumber,
   requireNumber,
   show, themedAxes } from "./api.js";
+import { studyFollower } from "./follow.js";
 import { saveDraft } from "./launch.js";
 
 export function initTable2() {
@@ -42,8 +43,6 @@ export function initTable2() {
     })
   );
 }
-
-let followed = null;
 
 function describeLaunch(study) {
   const d = study.request.dispersion;
@@ -124,44 +123,13 @@ function showStudy(study) {
   }, [centres, r.uncorrected_counts, r.corrected_counts], el));
 }
 
-let following = false;  // a polling loop runs
+const monteCarlo = studyFollower({
+  path: "/montecarlo", word: "study", status: "mc-status", cancel: "mc-cancel",
+  render: (study) => showStudy(study), periodMs: 200,  // (the server writes it more often)
+});
 
-async function followStudy(id) {
-  followed = id;
-  following = true;
-  $("mc-cancel").disabled = false;
-  try {
-    for (;;) {
-      let study;
-      try {
-        study = await api("GET", `/montecarlo/${id}`);
-      } catch (err) {
-        show("mc-status", `study ${id}: ${err.message}; followed again when the server is back`, "failed");
-        return;
-      }
-      if (followed !== id) return;  // another study is followed now
-      showStudy(study);
-      if (study.status !== "running") return;
-      await new Promise((r) => setTimeout(r, 200));  // (the server writes it more often)
-    }
-  } finally {
-    if (followed === id) {
-      following = false;
-      $("mc-cancel").disabled = true;
-    }
-  }
-}
-
-/** After a reload or an outage: the study last followed (or the latest), followed
- * again if it still runs, else shown as it ended (an interrupted one as interrupted). */
-export async function resumeStudy() {
-  if (following) return;
-  const studies = await api("GET", "/montecarlo");
-  const study = followed != null ? studies.find((s) => s.id === followed) : studies[0];
-  if (!study) return;
-  if (study.status === "running") await followStudy(study.id);
-  else showStudy(study);
-}
+/** After a reload or an outage: the study last followed (or the latest). */
+export const resumeStudy = () => monteCarlo.resume();
 
 export function initMonteCarlo() {
   $("mc-cancel").dataset.manual = "1";
@@ -179,13 +147,9 @@ export function initMonteCarlo() {
       if (correlation != null) dispersion.profile_correlation_m = correlation;
       const c = await saveDraft();
       const started = await api("POST", "/montecarlo", { config_id: c.id, dispersion });
-      await followStudy(started.id);
+      await monteCarlo.follow(started.id);
     })
   );
-  $("mc-cancel").addEventListener("click", () =>
-    guarded(null, "mc-status", async () => {
-      if (followed != null) await api("DELETE", `/montecarlo/${followed}`);
-    })
-  );
+  $("mc-cancel").addEventListener("click", () => guarded(null, "mc-status", monteCarlo.cancel));
   onReachability((up) => { if (up) resumeStudy().catch(() => {}); });
 }

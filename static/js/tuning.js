@@ -1,13 +1,12 @@
 // Tuning the correction loop of the current configuration (a background study, as a
 // Monte Carlo is): progress, cancel, the result and the map, and "use these gains".
 import { $, api, guarded, num, onReachability, requireNumber, show } from "./api.js";
+import { studyFollower } from "./follow.js";
 import { currentConfig, onConfigChange, saveDraft } from "./launch.js";
 
 const OBJECTIVE = { p95_abs: "p95 |error|", sigma: "RMS error", max_abs: "max |error|" };
 
-let followed = null;  // the id of the tuning shown
-let shown = null;  // that tuning as last read
-let following = false;
+let shown = null;  // the tuning shown, as last read
 
 const k = (v) => Number(v).toExponential(3);  // k spans decades: 1.000e-4
 const cell = (text) => Object.assign(document.createElement("td"), { textContent: text });
@@ -138,42 +137,13 @@ function showTuning(study) {
   showMap(r);
 }
 
-async function follow(id) {
-  followed = id;
-  following = true;
-  $("tune-cancel").disabled = false;
-  try {
-    for (;;) {
-      let study;
-      try {
-        study = await api("GET", `/tuning/${id}`);
-      } catch (err) {
-        show("tune-status", `tuning ${id}: ${err.message}; followed again when the server is back`, "failed");
-        return;
-      }
-      if (followed !== id) return;
-      showTuning(study);
-      if (study.status !== "running") return;
-      await new Promise((r) => setTimeout(r, 300));
-    }
-  } finally {
-    if (followed === id) {
-      following = false;
-      $("tune-cancel").disabled = true;
-    }
-  }
-}
+const tunings = studyFollower({
+  path: "/tuning", word: "tuning", status: "tune-status", cancel: "tune-cancel",
+  render: (study) => showTuning(study), periodMs: 300, keepResumed: true,
+});
 
 /** After a reload or an outage: the tuning last followed (or the latest). */
-export async function resumeTuning() {
-  if (following) return;
-  const studies = await api("GET", "/tuning");
-  const study = followed != null ? studies.find((s) => s.id === followed) : studies[0];
-  if (!study) return;
-  followed = study.id;
-  if (study.status === "running") await follow(study.id);
-  else showTuning(study);
-}
+export const resumeTuning = () => tunings.resume();
 
 export function initTuning() {
   $("tune-cancel").dataset.manual = "1";
@@ -188,14 +158,10 @@ export function initTuning() {
       const started = await api("POST", "/tuning", {
         config_id: c.id, dispersion, objective: $("tune-objective").value,
       });
-      await follow(started.id);
+      await tunings.follow(started.id);
     })
   );
-  $("tune-cancel").addEventListener("click", () =>
-    guarded(null, "tune-status", async () => {
-      if (followed != null) await api("DELETE", `/tuning/${followed}`);
-    })
-  );
+  $("tune-cancel").addEventListener("click", () => guarded(null, "tune-status", tunings.cancel));
   // The tuned k and T into the configuration's loop fields, saved: a pushed or verified
   // configuration is a draft again (push and verify it).
   $("tune-apply").addEventListener("click", (e) =>
