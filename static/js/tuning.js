@@ -7,6 +7,9 @@ import { currentConfig, onConfigChange, saveDraft } from "./launch.js";
 const OBJECTIVE = { p95_abs: "p95 |error|", sigma: "RMS error", max_abs: "max |error|" };
 
 let shown = null;  // the tuning shown, as last read
+// The configuration revision "Use these gains" saved: until that configuration changes
+// again, the page keeps saying what changed (refreshes and state changes included).
+let appliedTo = null;
 
 const k = (v) => Number(v).toExponential(3);  // k spans decades: 1.000e-4
 const cell = (text) => Object.assign(document.createElement("td"), { textContent: text });
@@ -37,9 +40,14 @@ function applicable(study) {
     loop.alpha_limit_rad === r.tuned_loop.alpha_limit_rad;
   const tuned = study.request.config_revision;
   if (same) {
-    return [false, `configuration #${c.id} flies these gains` +
-      (tuned != null && c.revision !== tuned + 1 && c.revision !== tuned
-        ? ` (edited since the tuning: revision ${tuned} → ${c.revision})` : "")];
+    const justApplied = appliedTo && appliedTo.id === c.id && appliedTo.revision === c.revision;
+    return [false, justApplied
+      ? `configuration #${c.id} now flies k ${k(loop.gain_rad_per_m)} rad/m, ` +
+        `T ${num(loop.time_constant_s, 3)} s: ${c.state}` +
+        (c.state === "draft" ? " — push and verify it" : "")
+      : `configuration #${c.id} flies these gains` +
+        (tuned != null && c.revision !== tuned + 1 && c.revision !== tuned
+          ? ` (edited since the tuning: revision ${tuned} → ${c.revision})` : "")];
   }
   if (tuned != null && c.revision !== tuned) {
     return [false, `stale: configuration #${c.id} was edited since it was tuned (revision ` +
@@ -54,7 +62,7 @@ function showApply(study) {
   const [ok, why] = study ? applicable(study) : [false, ""];
   const nothing = study && study.result && study.result.best.phase === "baseline";
   $("tune-apply").disabled = !ok || nothing;
-  show("tune-apply-status", why, ok || !why || why.includes("flies these gains") ? "" : "failed");
+  show("tune-apply-status", why, ok || !why || / flies (these gains|k )/.test(why) ? "" : "failed");
 }
 
 function showMap(r) {
@@ -181,10 +189,8 @@ export function initTuning() {
       $("loop-alpha-limit").value = String(loop.alpha_limit_rad);
       $("loop-advanced").open = true;
       const c = await saveDraft();
+      appliedTo = { id: c.id, revision: c.revision };
       showApply(shown);
-      show("tune-apply-status", `configuration #${c.id} now flies k ${k(loop.gain_rad_per_m)} rad/m, ` +
-        `T ${num(loop.time_constant_s, 3)} s: ${c.state}` +
-        (c.state === "draft" ? " — push and verify it" : ""));
     })
   );
   onConfigChange(() => { if (shown) showApply(shown); });

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import re
 import time
+from urllib.parse import urlparse
 
 import pytest
 from playwright.sync_api import expect
@@ -24,6 +25,22 @@ def push_and_verify(page) -> None:
     expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
     page.click("#verify")
     expect(page.locator("#config-state")).to_have_text("verified", timeout=30_000)
+
+
+def refreshes_of(config_id: int, n: int):
+    """A response predicate true at the end of the page's n-th refresh of the
+    configuration: GET /configs/{id} (the form shows it), then GET /configs."""
+    seen = {"config": 0, "done": 0}
+
+    def done(response) -> bool:
+        path = urlparse(response.url).path if response.request.method == "GET" else ""
+        if path == f"/api/v1/configs/{config_id}":
+            seen["config"] += 1
+        elif path == "/api/v1/configs" and seen["config"] > seen["done"]:
+            seen["done"] += 1
+        return seen["done"] >= n
+
+    return done
 
 
 def tune(page, api, flights: str = "200") -> dict:
@@ -79,6 +96,12 @@ def test_tune_read_the_map_and_use_the_gains(browser, server, api, viewport):
         assert float(page.input_value("#loop-time-constant")) == loop["time_constant_s"]
         assert api.get(f"/configs/{config_id}").json()["derived"]["loop"] == loop
         expect(page.locator("#tune-apply")).to_be_disabled()
+        # The page's own refreshes of the configuration keep the reminder: two of them
+        # seen through (each one's configuration shown, then the list asked for).
+        with page.expect_response(refreshes_of(config_id, 2), timeout=30_000):
+            pass
+        status = page.locator("#tune-apply-status").inner_text()
+        assert "now flies k" in status and "push and verify it" in status, status
 
         page.reload()  # the tuning is shown again, already applied
         expect(page.locator("#tune-status")).to_contain_text("finished", timeout=15_000)
