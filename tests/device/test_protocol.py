@@ -15,6 +15,63 @@ def test_cobs_round_trips_and_never_emits_a_zero(data):
     assert protocol.cobs_decode(encoded) == data
 
 
+# Known answers, not the module's own output: CRC-16/CCITT-FALSE (poly 0x1021, init
+# 0xFFFF, no reflection, no final XOR) has the catalogued check value 0x29B1 for the
+# ASCII digits 1-9, 0xB915 for 'A' and 0xE1F0 for one zero byte; nothing shifted in
+# leaves the initial value.
+CRC16_KNOWN = [
+    (b"123456789", 0x29B1),
+    (b"", 0xFFFF),
+    (b"A", 0xB915),
+    (b"\x00", 0xE1F0),
+]
+
+
+@pytest.mark.parametrize(("data", "crc"), CRC16_KNOWN, ids=lambda v: repr(v)[:20])
+def test_crc16_known_answers(data, crc):
+    assert protocol.crc16(data) == crc
+
+
+# COBS (Cheshire & Baker): each block is a code byte (1 + the non-zero bytes that follow
+# before the next zero) then those bytes; 0xFF is a full block of 254 with no zero after.
+# The published examples (Wikipedia's table), with the delimiter left off as here.
+_RUN = bytes(range(1, 255))  # 01 02 .. FE: 254 non-zero bytes
+COBS_KNOWN = [
+    (b"\x00", b"\x01\x01"),
+    (b"\x00\x00", b"\x01\x01\x01"),
+    (b"\x00\x11\x00", b"\x01\x02\x11\x01"),  # zeros at the start and the end
+    (b"\x11\x22\x00\x33", b"\x03\x11\x22\x02\x33"),
+    (b"\x11\x22\x33\x44", b"\x05\x11\x22\x33\x44"),
+    (b"\x11\x00\x00\x00", b"\x02\x11\x01\x01\x01"),
+    (b"\x00" + _RUN, b"\x01\xff" + _RUN + b"\x01"),
+    (_RUN + b"\xff", b"\xff" + _RUN + b"\x02\xff"),  # 255 non-zero: a full block, one more
+    (bytes(range(2, 256)) + b"\x00", b"\xff" + bytes(range(2, 256)) + b"\x01\x01"),
+    (bytes(range(3, 256)) + b"\x00\x01", b"\xfe" + bytes(range(3, 256)) + b"\x02\x01"),
+    (b"", b"\x01"),
+]
+
+
+@pytest.mark.parametrize(("data", "encoded"), COBS_KNOWN, ids=lambda v: v[:4].hex())
+def test_cobs_known_answers(data, encoded):
+    assert protocol.cobs_encode(data) == encoded
+    assert protocol.cobs_decode(encoded) == data
+
+
+def test_cobs_run_of_254_at_the_end():
+    """254 non-zero bytes then the end: this encoder (and the firmware's) closes with an
+    empty block, 01; the shorter form without it (Wikipedia's) decodes to the same."""
+    assert protocol.cobs_encode(_RUN) == b"\xff" + _RUN + b"\x01"
+    assert protocol.cobs_decode(b"\xff" + _RUN + b"\x01") == _RUN
+    assert protocol.cobs_decode(b"\xff" + _RUN) == _RUN
+
+
+# A zero code, a block longer than what is left, a zero inside a block.
+@pytest.mark.parametrize("bad", [b"\x00", b"\x03\x11", b"\x02\x00", b"\x01\x00\x01"])
+def test_cobs_refuses_what_is_not_cobs(bad):
+    with pytest.raises(protocol.FrameError, match="COBS"):
+        protocol.cobs_decode(bad)
+
+
 def _example(kind):
     return {"u8": 0x0D, "u16": 0x0A03, "u32": 0x13110003, "f64": 1.5e-300,
             "str16": "host-pty", "str32": "OCS field", "str64": "a pass phrase",

@@ -423,10 +423,48 @@ void check_page_ring() {
   puts("ok the_page_ring_keeps_the_newest_whole_record");
 }
 
+// The checksum and the framing against published answers (the same as the Python
+// side's tests/device/test_protocol.py): CRC-16/CCITT-FALSE's check value, and COBS
+// with zeros at the start and the end and runs of 254 non-zero bytes.
+void check_known_answers() {
+  const uint8_t digits[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  check(crc16_ccitt_false(digits, sizeof digits) == 0x29B1, "CRC-16 of 123456789 is 0x29B1");
+  const uint8_t letter = 'A';
+  check(crc16_ccitt_false(&letter, 1) == 0xB915, "CRC-16 of 'A' is 0xB915");
+
+  uint8_t in[300], out[310], back[300];
+  const uint8_t edges[] = {0x00, 0x11, 0x00};
+  const uint8_t edges_cobs[] = {0x01, 0x02, 0x11, 0x01};
+  check(cobs::encode(edges, 3, out) == 4 && memcmp(out, edges_cobs, 4) == 0,
+        "COBS 00 11 00 is 01 02 11 01");
+  const uint8_t mid[] = {0x11, 0x22, 0x00, 0x33};
+  const uint8_t mid_cobs[] = {0x03, 0x11, 0x22, 0x02, 0x33};
+  check(cobs::encode(mid, 4, out) == 5 && memcmp(out, mid_cobs, 5) == 0,
+        "COBS 11 22 00 33 is 03 11 22 02 33");
+  for (int i = 0; i < 255; ++i) in[i] = static_cast<uint8_t>(i + 1);  // 01 .. FF
+  size_t n = cobs::encode(in, 255, out);  // a full block (FF), then 02 FF
+  check(n == 257 && out[0] == 0xFF && memcmp(out + 1, in, 254) == 0 && out[255] == 0x02 &&
+        out[256] == 0xFF, "COBS of 01..FF is FF 01..FE 02 FF");
+  n = cobs::encode(in, 254, out);  // 01 .. FE then the end: closed by an empty block
+  check(n == 256 && out[0] == 0xFF && out[255] == 0x01, "COBS of 01..FE is FF 01..FE 01");
+  check(cobs::decode(out, 255, back, sizeof back) == 254 && memcmp(back, in, 254) == 0,
+        "the form without the closing 01 decodes the same");
+  in[0] = 0x00;  // 00 01 .. FE: a zero first, then a full block
+  n = cobs::encode(in, 255, out);
+  check(n == 257 && out[0] == 0x01 && out[1] == 0xFF && out[256] == 0x01,
+        "COBS of 00 01..FE is 01 FF 01..FE 01");
+  check(cobs::decode(out, n, back, sizeof back) == 255 && memcmp(back, in, 255) == 0,
+        "and decodes back");
+  const uint8_t zero_code[] = {0x02, 0x00};
+  check(cobs::decode(zero_code, 2, back, sizeof back) == 0, "a zero inside a block is refused");
+  puts("ok crc16_and_cobs_known_answers");
+}
+
 }  // namespace
 
 int main() {
   print_digests();
+  check_known_answers();
   check_page_ring();
   check_setup_link();
 
