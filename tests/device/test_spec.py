@@ -20,14 +20,15 @@ def test_protocol_doc_tables_are_current():
     assert codegen.main(["--check"]) == 0
 
 
-def test_check_mode_reports_a_stale_header(tmp_path, monkeypatch):
-    stale = tmp_path / "protocol_generated.h"
+def test_check_mode_tells_a_current_header_from_a_stale_one(tmp_path, monkeypatch):
+    header = tmp_path / "protocol_generated.h"
+    header.write_text(codegen.render())
+    monkeypatch.setattr(codegen, "HEADER", header)
+    assert codegen.main(["--check"]) == 0
     current = f"kProtocolVersion = {spec.PROTOCOL_VERSION};"
     assert current in codegen.render()
-    stale.write_text(codegen.render().replace(current, "kProtocolVersion = 99;"))
-    monkeypatch.setattr(codegen, "HEADER", stale)
+    header.write_text(codegen.render().replace(current, "kProtocolVersion = 99;"))
     assert codegen.main(["--check"]) == 1
-    monkeypatch.setattr(codegen, "HEADER", codegen.HEADER)
 
 
 # The study's Table 1 and calibration flight (model.md), as published.
@@ -52,31 +53,56 @@ def test_parameter_defaults_are_the_studys_vehicle_and_bounds_come_from_sim():
     used = {*STUDY, "drag_mach[0]", "drag_cd[0]"}
     unused = [p for p in spec.PARAMETERS if p.table and p.name not in used]
     assert len(unused) == 6 * spec.CURVE_POINTS - 8 and all(p.default == 0.0 for p in unused)
-    # The bounds are sim.bounds', the one definition the API and the CLI read too.
-    same_as = {"target_range_m": "range_m"}
-    columns = {name: bound for t in spec.TABLES for name, _, bound, _ in t.columns}
-    for p in spec.PARAMETERS:
-        if p.name == "reference_wind_model":  # a code: one per wind model
-            assert p.integer and (p.minimum, p.maximum) == (0, len(WIND_MODELS) - 1)
-            continue
-        if p.name in ("thrust_points", "drag_points", "wind_points"):  # a table's count
-            assert p.integer and p.maximum == bounds.MAX_CURVE_POINTS
-            continue
-        column = p.name.partition("[")[0]
-        bound = columns[column] if p.table else bounds.BOUNDS[same_as.get(p.name, p.name)]
-        assert p.maximum == bound.high, p.name
-        if p.name == "target_range_m":  # 0 is "not set", else the range's bounds
-            assert (p.minimum, p.min_inclusive) == (0.0, True)
-            continue
-        assert (p.minimum, p.min_inclusive, p.max_inclusive) == (
-            bound.low,
-            not bound.low_open,
-            not bound.high_open,
-        ), p.name
     pitch = table["pitch_rad"]
     assert not pitch.accepts(math.radians(0.99)) and not pitch.accepts(math.radians(85.01))
     assert pitch.accepts(0.785)
     assert not table["mass_kg"].accepts(float("nan"))
+
+
+def _edges(low: float, high: float) -> list[float]:
+    """Each end of an interval, the nearest doubles beyond and inside it, the middle."""
+    return [low, high, (low + high) / 2, math.nextafter(low, -math.inf),
+            math.nextafter(low, math.inf), math.nextafter(high, math.inf),
+            math.nextafter(high, -math.inf)]  # fmt: skip
+
+
+def test_the_unit_takes_what_sims_bounds_take_at_every_edge():
+    """Behaviour, not the fields: at each bound's ends and one double beyond, a
+    parameter accepts exactly what the model's bound accepts (sim.bounds, the one
+    definition the API and the command line read too)."""
+    columns = {name: bound for t in spec.TABLES for name, _, bound, _ in t.columns}
+    compared = 0
+    for p in spec.PARAMETERS:
+        column = p.name.partition("[")[0]
+        bound = columns.get(column) if p.table else bounds.BOUNDS.get(p.name)
+        if bound is None:
+            continue
+        for value in _edges(bound.low, bound.high):
+            # (the unit takes no subnormal value: the double next to 0 is one)
+            expected = bound.accepts(value) and spec.is_normal(value)
+            assert p.accepts(value) == expected, (p.name, value)
+        compared += 1
+    assert compared > 300  # every table entry and the launch's and vehicle's values
+
+
+def test_the_parameters_sim_has_no_bound_for():
+    table = {p.name: p for p in spec.PARAMETERS}
+    # The target range: 0 (not set) or up to the range's maximum.
+    target = table["target_range_m"]
+    assert target.accepts(0.0) and target.accepts(bounds.RANGE_M.high)
+    assert not target.accepts(math.nextafter(bounds.RANGE_M.high, math.inf))
+    assert not target.accepts(-1.0)
+    # The RM's wind model: one code a model, whole numbers only.
+    code = table["reference_wind_model"]
+    assert [code.accepts(float(i)) for i in range(len(WIND_MODELS))] == [True] * len(WIND_MODELS)
+    assert not code.accepts(float(len(WIND_MODELS))) and not code.accepts(0.5)
+    # A table's count: from its smallest curve (a constant motor is two points, a
+    # constant Cd or wind one) up to the table's size, whole numbers.
+    for name, least in (("thrust_points", 2), ("drag_points", 1), ("wind_points", 1)):
+        count = table[name]
+        assert count.accepts(least) and count.accepts(bounds.MAX_CURVE_POINTS), name
+        assert not count.accepts(least - 1) and not count.accepts(least + 0.5), name
+        assert not count.accepts(bounds.MAX_CURVE_POINTS + 1), name
 
 
 def test_the_block_carries_the_reference_models_wind_model():

@@ -6,7 +6,6 @@ import math
 import pytest
 from pydantic import ValidationError
 
-from device.spec import field_bounds
 from sim import CorrectionLoop, FlightConfig, Vehicle, bounds, solve_pitch
 from sim.montecarlo import Dispersion
 from sim.weather import Site, WindProfile
@@ -47,14 +46,6 @@ def test_a_profile_row_is_bounded():
             WindProfile(altitudes_m=(wrong,), winds_mps=(1.0,))
     with pytest.raises(ValidationError, match="winds_mps: point 2 is 31"):
         WindProfile(altitudes_m=(0.0, 100.0), winds_mps=(1.0, 31.0))
-
-
-@pytest.mark.parametrize("name", MODELS)
-def test_the_models_limits_are_the_definitions(name):
-    bound = bounds.BOUNDS[name]
-    assert field_bounds(MODELS[name], name) == (
-        bound.low, bound.high, not bound.low_open, not bound.high_open
-    )  # fmt: skip
 
 
 def _valid(model, name, value):

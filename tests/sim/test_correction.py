@@ -1,9 +1,11 @@
+import math
+
+import numpy as np
 import pytest
 from pydantic import ValidationError
+from scipy.integrate import solve_ivp
 
-from sim import CorrectionLoop, FlightConfig, Vehicle, fly_reference
-from sim import _dynamics as dyn
-from sim.sensors import IdealAltitudeSensor, IdealSpeedSensor
+from sim import CorrectionLoop, FlightConfig, simulate
 
 
 def test_behind_the_reference_commands_positive_alpha():
@@ -26,33 +28,43 @@ def test_lag_moves_alpha_toward_the_command_at_rate_one_over_t():
     assert loop.alpha_rate(cmd, -50.0) == 0.0
 
 
-@pytest.mark.parametrize("delta_shift", [-400.0, -30.0, 0.0, 30.0, 2_000.0])
-def test_the_flight_model_applies_the_loop_law(delta_shift):
-    """The dynamics feed the loop law the sensed Delta and the state's alpha."""
-    config = FlightConfig(wind_mps=22.0, reference_wind_mps=10.0, correction=True)
-    reference = fly_reference(config)
-    loop = CorrectionLoop(alpha_limit_rad=0.1)
-    rates = dyn.closed_loop_rates(
-        Vehicle(), 22.0, loop, True, reference.f_m,
-        IdealSpeedSensor(), IdealAltitudeSensor(), Vehicle().motor().pieces[-1],
-    )  # fmt: skip
-    t = 20.0
-    x, y = 6_000.0, 3_000.0
-    f_m = reference.f_m(t)
-    scale = (f_m + delta_shift) / (x**2 + y**2) ** 0.5
-    state = [300.0, 0.2, x * scale, y * scale, x * scale, 0.01]
-    delta = (state[dyn.X_SENSED] ** 2 + state[dyn.Y] ** 2) ** 0.5 - f_m
-    assert rates(t, state)[dyn.ALPHA] == pytest.approx(loop.alpha_rate(0.01, delta), rel=1e-12)
+@pytest.mark.parametrize("time_constant_s", [0.05, 0.2, 2.0])
+def test_a_step_settles_with_the_lags_time_constant(time_constant_s):
+    """The lag's step response, integrated from its rate: 1 - 1/e of the way at T, and
+    it settles on the command (the gain times the gap, within the fin travel)."""
+    loop = CorrectionLoop(time_constant_s=time_constant_s)
+    delta = -200.0  # 200 m behind
+    t = np.linspace(0.0, 8 * time_constant_s, 4001)
+    alpha = solve_ivp(lambda _t, a: [loop.alpha_rate(a[0], delta)], (0.0, t[-1]), [0.0],
+                      t_eval=t, rtol=1e-10, atol=1e-14).y[0]  # fmt: skip
+    final = 200.0 * loop.gain_rad_per_m
+    assert alpha[-1] == pytest.approx(final, rel=1e-3)
+    measured = np.interp(1 - math.exp(-1), alpha / final, t)
+    assert measured == pytest.approx(time_constant_s, rel=1e-3)
 
 
-def test_disengaged_loop_keeps_alpha_still():
-    config = FlightConfig(wind_mps=22.0, reference_wind_mps=10.0)
-    reference = fly_reference(config)
-    rates = dyn.closed_loop_rates(
-        Vehicle(), 22.0, CorrectionLoop(), False, reference.f_m,
-        IdealSpeedSensor(), IdealAltitudeSensor(), Vehicle().motor().pieces[-1],
-    )  # fmt: skip
-    assert rates(20.0, [300.0, 0.2, 6_000.0, 3_000.0, 6_000.0, 0.0])[dyn.ALPHA] == 0.0
+@pytest.mark.parametrize(("wind_mps", "behind"), [(22.0, True), (0.0, False)])
+def test_the_fins_turn_toward_the_reference_and_close_most_of_the_gap(wind_mps, behind):
+    """A stronger headwind than the RM's leaves the rocket behind (short of the RM's
+    distance from the launcher): alpha > 0, it flies further; a weaker one, ahead:
+    alpha < 0. Corrected, the rocket lands far nearer the RM's range than without."""
+    config = FlightConfig(wind_mps=wind_mps, reference_wind_mps=10.0, correction=True)
+    corrected = simulate(config, series=True)
+    uncorrected = simulate(config.model_copy(update={"correction": False}))
+    s = corrected.series
+    assert np.allclose(s.delta, s.f_rocket - s.f_reference)
+    flying = s.t > 0.5  # (at the launcher both are at 0: no gap yet)
+    assert np.all((s.delta[flying] < 0) == behind)
+    assert np.all((s.alpha[flying] > 0) == behind)
+    missed = abs(uncorrected.range_m - corrected.reference_range_m)
+    assert missed > 300.0  # the wind's error the loop has to remove
+    assert abs(corrected.range_m - corrected.reference_range_m) < 0.2 * missed
+
+
+def test_a_disengaged_loop_never_moves_the_fins():
+    flight = simulate(FlightConfig(wind_mps=22.0, reference_wind_mps=10.0), series=True)
+    assert np.all(flight.series.alpha == 0.0)
+    assert np.abs(flight.series.delta).max() > 300.0  # while the gap is there to close
 
 
 @pytest.mark.parametrize(

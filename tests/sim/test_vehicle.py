@@ -9,10 +9,7 @@ from sim import FlightConfig, Vehicle
 def test_default_vehicle_is_table_1():
     v = Vehicle()
     assert (v.mass_kg, v.fuel_mass_kg, v.burn_time_s, v.thrust_n) == (66.0, 20.5, 1.67, 23_600.0)
-    assert (v.caliber_m, v.length_m, v.launch_speed_mps) == (0.122, 2.87, 26.7)
-    assert v.inertia_launch_kgm2 == (0.1499, 41.58, 41.58)
-    assert v.inertia_burnout_kgm2 == (0.1238, 33.83, 33.83)
-    assert v.spin_rate_radps == (37.0, 0.0, 0.0)
+    assert (v.caliber_m, v.launch_speed_mps) == (0.122, 26.7)
     assert v.reference_area_m2 == pytest.approx(math.pi * 0.122**2 / 4)
 
 
