@@ -65,9 +65,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.settings = settings
         app.state.db = db
         app.state.device = link
-        scene = LiveScene(settings.viser_port)
+        scene = LiveScene(settings.viser_port) if settings.scene else None
         try:
-            scene.start()
+            if scene is not None:
+                scene.start()
         except OSError as exc:  # the API still serves; /scene/ answers 503
             log.error("live scene did not start on port %d: %s", settings.viser_port, exc)
             scene = None

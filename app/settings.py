@@ -33,6 +33,9 @@ class Settings(BaseSettings):
         description="the rocket the server flies: a vehicle TOML (its curve files "
         "beside it); empty: the study's vehicle",
     )
+    scene: bool = Field(
+        True, description="serve the live 3-D scene (viser); false: /scene/ answers 503"
+    )
     viser_port: int = Field(8080, ge=1, le=65535)
     mdns_s: float = Field(
         1.5, ge=0, le=10, description="how long GET /device/units listens for mDNS units (0: not)"

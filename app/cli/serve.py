@@ -53,7 +53,10 @@ def run_serve(args: argparse.Namespace) -> None:
         print(f"on a phone      scan for {phones[0].url}{where}", flush=True)
         print(qr_text(phones[0].url), end="", flush=True)
     print(f"OCS Bench API   {base}/api/v1  (docs: {base}/docs)", flush=True)
-    print(f"live scene      {base}/scene/  (viser itself on 127.0.0.1 only)", flush=True)
+    if settings.scene:
+        print(f"live scene      {base}/scene/  (viser itself on 127.0.0.1 only)", flush=True)
+    else:
+        print("live scene      off (OCS_SCENE=false)", flush=True)
     print(f"database        {settings.database_path}", flush=True)
     where = settings.vehicle_file or "built in"
     rocket = settings.rocket()

@@ -13,6 +13,8 @@ from tests.live_server import free_port
 
 from .conftest import wait_for_run
 
+pytestmark = pytest.mark.scene  # (viser started: conftest's settings)
+
 TOKEN = "scene-token-for-the-lan-test"
 
 
