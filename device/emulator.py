@@ -7,6 +7,7 @@ with start_emulator("host", "tcp") as emu:
 from __future__ import annotations
 
 import ctypes
+import fcntl
 import signal
 import socket
 import subprocess
@@ -33,11 +34,16 @@ def build(target: str = "host") -> Path:
     """`make` the target's firmware (a no-op when it is up to date)."""
     if target not in TARGETS:
         raise EmulatorError(f"target: {target!r} is not one of {', '.join(TARGETS)}")
-    proc = subprocess.run(
-        ["make", "-C", str(FIRMWARE), "--no-print-directory", target],
-        capture_output=True,
-        text=True,
-    )
+    # One build at a time on this machine: two servers or test processes starting at
+    # once would otherwise both write the binary, one while the other runs it.
+    (FIRMWARE / "build").mkdir(exist_ok=True)
+    with open(FIRMWARE / "build" / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        proc = subprocess.run(
+            ["make", "-C", str(FIRMWARE), "--no-print-directory", target],
+            capture_output=True,
+            text=True,
+        )
     if proc.returncode != 0:
         raise EmulatorError(f"building the {target} firmware failed:\n{proc.stderr.strip()}")
     return BINARIES[target]
@@ -124,8 +130,12 @@ def start_emulator(
     reader.join(timeout=10)
     url = line[0].strip() if line else ""
     if not url:
+        # Its stdout closed (it exited, saying why on stderr) or it said nothing for
+        # 10 s: either way it is reaped before its stderr is read, so the reason of an
+        # exit is never lost to the moment between the stdout closing and the exit.
         process.kill()
-        err = process.stderr.read().strip() if process.poll() is not None else "no output"
+        process.wait()
+        err = process.stderr.read().strip() or "no output"
         raise EmulatorError(f"the {target} firmware did not start: {err}")
     return Emulator(target, transport, url, process)
 
