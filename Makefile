@@ -9,7 +9,16 @@ DEBIAN_PACKAGES := g++ make gcc-arm-none-eabi libnewlib-arm-none-eabi \
 	libstdc++-arm-none-eabi-newlib qemu-system-arm clang chromium
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
-.PHONY: run test lint format bench soak screenshots clean system-deps
+.PHONY: run test check test-repeat test-stress lint format bench soak screenshots clean \
+	system-deps firmware-builds
+
+PYTEST := $(BIN)/python -m pytest
+# The quick tier (`make check`): every test that is none of these (README, 'Tests').
+QUICK := not (browser or firmware or slow or soak or scene or timing)
+# The whole gate in parallel: two workers on the reference machine's two cores. A
+# module's tests that share its server, browser or emulator stay on one worker
+# (xdist_group, tests/conftest.py), so they start once.
+WORKERS ?= 2
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,8 +37,37 @@ system-deps:
 		$(SUDO) apt-get update -qq && \
 		DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; fi
 
-test: system-deps $(STAMP) lint
-	$(BIN)/python -m pytest
+# The firmware the tests run, built once before tests in parallel run it.
+firmware-builds:
+	$(MAKE) --no-print-directory -C device/firmware host qemu guards
+
+test: system-deps $(STAMP) lint firmware-builds
+	$(PYTEST) -n $(WORKERS) --dist loadgroup --durations=25
+
+# About a minute: the linters and the quick tier, for every change.
+check: $(STAMP)
+	@start=$$(date +%s); \
+	$(MAKE) --no-print-directory lint && \
+	$(MAKE) --no-print-directory -C device/firmware host && \
+	$(PYTEST) -n $(WORKERS) --dist loadgroup -q -m "$(QUICK)" --durations=10; \
+	status=$$?; echo "make check: $$(( $$(date +%s) - start )) s"; exit $$status
+
+# The browser and device tiers, and every timing-sensitive test, three times in a row:
+# any failure fails it (a flaky test is a failing test).
+test-repeat: system-deps $(STAMP) firmware-builds
+	for i in 1 2 3; do echo "== run $$i of 3"; \
+		$(PYTEST) -n $(WORKERS) --dist loadgroup -q tests/static tests/device && \
+		$(PYTEST) -n $(WORKERS) --dist loadgroup -q -m timing tests/app tests/sim \
+			|| exit 1; done
+
+# The timing-sensitive tests beside a CPU hog on both cores, five runs: their margins
+# hold on a busy machine (Debian's stress-ng).
+test-stress: system-deps $(STAMP) firmware-builds
+	command -v stress-ng >/dev/null || { $(SUDO) apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq stress-ng; }
+	stress-ng --cpu 2 --timeout 3600 --quiet & hog=$$!; \
+	for i in 1 2 3 4 5; do echo "== run $$i of 5, beside stress-ng --cpu 2"; \
+		$(PYTEST) -q -m timing || { kill $$hog; exit 1; }; done; kill $$hog
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

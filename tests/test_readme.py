@@ -3,6 +3,8 @@
 import re
 from pathlib import Path
 
+import pytest
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -100,6 +102,7 @@ def tuning_rows() -> list[list[str]]:
     return [[c.strip(" *") for c in line.strip("|").split("|")] for line in block.splitlines()[2:]]
 
 
+@pytest.mark.slow
 def test_the_readmes_tuning_table_is_re_found_by_montecarlo():
     """Each number of the table, flown again with `montecarlo`'s code and the same seed:
     the default loop's and no correction's exactly as shown, the tuned loop's from

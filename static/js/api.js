@@ -124,8 +124,13 @@ export function drawnOnChange() {
   };
 }
 
+const DOUBLE_CLICK_MS = 400;  // two clicks closer than this are one tap
+const SECOND_TAP_MS = 5000;  // how long the first tap waits for the second
+
 /** A button that acts on a second tap within 5 s (not a double click): the first
- * changes its text to `ask` and says `warning` in the status element `where`. */
+ * changes its text to `ask` and says `warning` in the status element `where`.
+ * `data-tap` says where it is: "armed" (a click now is the same tap), "ready" (a
+ * click now is the second tap), absent (a click now is a first tap). */
 export function onSecondTap(button, { ask, askLabel, warning, kept, where }, action) {
   const text = button.textContent;
   const label = button.getAttribute("aria-label");
@@ -134,6 +139,7 @@ export function onSecondTap(button, { ask, askLabel, warning, kept, where }, act
   const reset = () => {
     armed = null;
     button.textContent = text;
+    delete button.dataset.tap;
     if (label) button.setAttribute("aria-label", label);
     else button.removeAttribute("aria-label");
   };
@@ -143,10 +149,12 @@ export function onSecondTap(button, { ask, askLabel, warning, kept, where }, act
       if (askLabel) button.setAttribute("aria-label", askLabel);
       show(where, warning, "pending");
       armedAt = Date.now();
-      armed = setTimeout(() => { reset(); show(where, kept); }, 5000);
+      button.dataset.tap = "armed";
+      const mine = armed = setTimeout(() => { reset(); show(where, kept); }, SECOND_TAP_MS);
+      setTimeout(() => { if (armed === mine) button.dataset.tap = "ready"; }, DOUBLE_CLICK_MS);
       return;
     }
-    if (Date.now() - armedAt < 400) return;  // a double click is one tap
+    if (Date.now() - armedAt < DOUBLE_CLICK_MS) return;  // a double click is one tap
     clearTimeout(armed);
     reset();
     action();

@@ -157,6 +157,7 @@ def test_calibrate_fits_a_drag_curves_form_factor_and_simulate_says_what_flew(ca
     assert flown["burnout_s"] == pytest.approx(1.75 / 1.06)
 
 
+@pytest.mark.slow
 def test_bench_json_reports_the_contract_keys(capsys):
     data = run_json(capsys, "bench", "--repeat", "1", "--realtime-s", "0.5")
     for key in ("closed_loop_flight_ms", "table2_sweep_ms", "api_simulate_ms", "api_pitch_ms",

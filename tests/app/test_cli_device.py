@@ -172,6 +172,7 @@ def _emulate(*argv):
     return proc, proc.stdout.readline().strip()
 
 
+@pytest.mark.slow
 def test_pair_over_usb_then_push_over_wifi_only_with_the_key(capsys, tmp_path, monkeypatch):
     """The board owner's flow: a new key and the access point set over the USB port,
     then on the network link a push without the key is refused and one with it lands."""

@@ -13,6 +13,7 @@ def device_url():
         yield emu.url
 
 
+@pytest.mark.slow
 def test_hil_sweep_json_has_the_table2_rows_and_timing(capsys, device_url):
     assert main(["hil", "--port", device_url, "--sweep", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)

@@ -38,6 +38,7 @@ def test_table2_and_montecarlo_fly_it(capsys):
     assert other["uncorrected"] == plain["uncorrected"]  # the same seeded cases
 
 
+@pytest.mark.slow
 def test_hil_flies_it():
     import json
     import subprocess

@@ -10,6 +10,8 @@ from app.cli.montecarlo import dask_map
 from sim import FlightConfig
 from sim.montecarlo import Dispersion, run_montecarlo
 
+pytestmark = pytest.mark.slow  # a Dask cluster of two processes; a 10 s connect timeout
+
 
 @pytest.fixture(scope="module")
 def cluster():

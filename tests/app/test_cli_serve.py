@@ -13,6 +13,8 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+import pytest
+
 from tests.live_server import free_port
 
 
@@ -72,6 +74,7 @@ def stop(proc: subprocess.Popen) -> str:
     return out
 
 
+@pytest.mark.slow
 def test_serve_on_loopback_prints_its_urls_and_stops_cleanly(tmp_path):
     proc, port = start(tmp_path)
     wait_up(port)
@@ -88,6 +91,7 @@ def test_serve_on_loopback_prints_its_urls_and_stops_cleanly(tmp_path):
     assert not [pid for pid in children if alive(pid)], "the emulator outlived the server"
 
 
+@pytest.mark.slow
 def test_serve_on_the_network_generates_and_prints_a_token(tmp_path):
     proc, port = start(tmp_path, "--host", "0.0.0.0")
     try:
@@ -121,6 +125,7 @@ def test_bad_port_is_one_line(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_a_vehicle_file_the_server_cannot_read_is_one_line_before_it_starts(tmp_path):
     exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
     (tmp_path / "rocket.toml").write_text('thrust_curve = "m.eng"\n')
@@ -131,6 +136,7 @@ def test_a_vehicle_file_the_server_cannot_read_is_one_line_before_it_starts(tmp_
     assert "vehicle_file: " in proc.stderr and "m.eng: line 3: time 0.4 s" in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_token_set_in_ocs_token_is_never_echoed(tmp_path, monkeypatch):
     secret = "my-own-field-token-0123456789"
     monkeypatch.setenv("OCS_TOKEN", secret)
@@ -154,6 +160,7 @@ def test_a_token_set_in_ocs_token_is_never_echoed(tmp_path, monkeypatch):
     assert "token=[redacted]" in out
 
 
+@pytest.mark.slow
 def test_kill_9_leaves_no_worker_or_emulator_behind(tmp_path):
     import psutil
 
@@ -176,6 +183,7 @@ def test_kill_9_leaves_no_worker_or_emulator_behind(tmp_path):
     assert not alive_, f"left running after kill -9: {[p.cmdline()[:3] for p in alive_]}"
 
 
+@pytest.mark.slow
 def test_connections_beyond_the_limit_get_503_at_once(tmp_path):
     import socket
 

@@ -32,6 +32,7 @@ def tuned():
     return json.loads(out.getvalue())
 
 
+@pytest.mark.slow
 def test_the_json_reports_the_search_and_the_tuned_loop(tuned):
     assert tuned["objective"] == "p95_abs" and tuned["flights"] == 200
     assert tuned["objective_m"] <= tuned["baseline_objective_m"] < tuned["uncorrected_objective_m"]
@@ -48,6 +49,7 @@ def test_the_json_reports_the_search_and_the_tuned_loop(tuned):
     assert tuned["dispersion"]["seed"] == 3 and tuned["loop"]["gain_rad_per_m"] == 1e-4
 
 
+@pytest.mark.slow
 def test_montecarlo_with_the_tuned_gains_and_seed_finds_its_objective(capsys, tuned):
     loop = tuned["tuned_loop"]
     check = run_json(capsys, "montecarlo", "--flights", "200", "--seed", "3", "--workers", "1",
@@ -57,6 +59,7 @@ def test_montecarlo_with_the_tuned_gains_and_seed_finds_its_objective(capsys, tu
     assert check["uncorrected"]["p95_abs_m"] == tuned["uncorrected_objective_m"]
 
 
+@pytest.mark.slow
 def test_chunks_other_than_montecarlos_are_re_checked_with_the_same_chunks(capsys):
     argv = ["--flights", "200", "--seed", "3", "--workers", "1", "--chunk-flights", "80"]
     data = run_json(capsys, "tune", *argv, "--map-points", "2", "2", "--candidates", "6")
@@ -70,6 +73,7 @@ def test_chunks_other_than_montecarlos_are_re_checked_with_the_same_chunks(capsy
     assert other["corrected"]["p95_abs_m"] != data["objective_m"]
 
 
+@pytest.mark.slow
 def test_it_writes_the_tuned_loop_into_the_vehicle_file(capsys, tmp_path):
     _, out, _ = run(capsys, "vehicle")
     mine = tmp_path / "mine.toml"
@@ -92,6 +96,7 @@ def test_it_writes_the_tuned_loop_into_the_vehicle_file(capsys, tmp_path):
     assert check["corrected"]["sigma_m"] == data["objective_m"]
 
 
+@pytest.mark.slow
 def test_the_text_the_plot_and_a_pool(capsys, tmp_path):
     plot = tmp_path / "map.png"
     code, out, err = run(capsys, "tune", *SMALL[:-2], "--candidates", "7", "--workers", "2",
@@ -130,6 +135,7 @@ def test_bad_input_is_one_line(capsys, extra, message):
 
 
 @pytest.mark.parametrize("after_s", [6.0, 16.0])
+@pytest.mark.slow
 def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path, after_s):
     # In the map (both workers busy), in the search (one worker idle: it must not
     # print a traceback of its own).

@@ -52,6 +52,7 @@ def test_the_profiles_reach_the_rocket_and_the_reference_model(capsys):
     assert abs(both["range_m"] - constant["range_m"]) > 50.0
 
 
+@pytest.mark.slow
 def test_pitch_table2_and_montecarlo_take_the_forecast(capsys):
     pitch = run_json(capsys, "pitch", "--range", "11000", "--reference-wind-profile", FORECAST,
                      *HOT_HIGH)  # fmt: skip

@@ -4,6 +4,7 @@ import threading
 import time
 
 import httpx
+import pytest
 
 from app import housekeeping
 from tests.live_server import serve
@@ -13,6 +14,7 @@ def _workers() -> int:
     return sum(t.name == "AnyIO worker thread" for t in threading.enumerate())
 
 
+@pytest.mark.slow
 def test_a_burst_uses_a_bounded_pool_whose_threads_retire(tmp_path):
     with serve(tmp_path / "db.sqlite3") as base:
         baseline = _workers()

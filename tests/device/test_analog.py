@@ -63,6 +63,7 @@ def test_bad_link_values_are_refused_by_name():
         AnalogLink(span_m=1.0, delay_samples=-1)
 
 
+@pytest.mark.slow
 def test_the_analog_path_costs_the_corrected_table2_metres_not_more():
     """The HIL Table 2 sweep with the analog link against the digital one: each
     corrected range a few metres short (one sample late, quantized), README."""

@@ -5,9 +5,13 @@ import math
 import re
 import subprocess
 
+import pytest
+
 from device.emulator import FIRMWARE
 from device.spec import PARAMETERS
 from sim import FlightConfig, fly_reference
+
+pytestmark = pytest.mark.firmware
 
 
 def make(*targets: str) -> str:

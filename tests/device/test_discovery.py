@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+import pytest
 from serial.tools.list_ports_common import ListPortInfo
 from zeroconf import IPVersion, ServiceInfo, Zeroconf
 
@@ -79,6 +80,8 @@ def test_the_command_line_lists_probes_as_json():
     assert "Connection refused" in listed[1]["error"]
 
 
+@pytest.mark.slow
+@pytest.mark.timing  # (a listening window; and mDNS is one multicast group per machine)
 def test_a_unit_advertised_by_mdns_is_listed_and_asked():
     """A zeroconf advertisement on loopback, as the ESP32 sketch makes on its WiFi,
     for a host TCP build standing in for the unit."""
@@ -92,7 +95,7 @@ def test_a_unit_advertised_by_mdns_is_listed_and_asked():
         try:
             proc = subprocess.run(
                 [sys.executable, "-m", "app.cli", "device", "list", "--json",
-                 "--mdns-interface", "127.0.0.1", "--mdns-s", "2"],
+                 "--mdns-interface", "127.0.0.1", "--mdns-s", "4"],
                 capture_output=True, text=True, timeout=60,
             )  # fmt: skip
         finally:

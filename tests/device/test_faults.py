@@ -28,14 +28,17 @@ def active_crc(url: str) -> int:
 
 
 @pytest.mark.parametrize("seed", range(6))
+@pytest.mark.slow
+@pytest.mark.timing
 def test_push_at_5_percent_loss_completes_or_fails_cleanly(device_url, seed):
     faults = Faults(drop=0.05, corrupt=0.02, duplicate=0.02, delay=0.02)
     target = NEW if seed % 2 == 0 else OLD
     before = active_crc(device_url)
+    timeout_s = 0.1
     start = time.monotonic()
     with FaultyLink(device_url, faults, seed=seed) as link:
         try:
-            with DeviceClient(link.url, timeout_s=0.2, retries=5) as dev:
+            with DeviceClient(link.url, timeout_s=timeout_s, retries=5) as dev:
                 result = dev.push(target)
             assert result.committed
             outcome = "pushed"
@@ -43,8 +46,11 @@ def test_push_at_5_percent_loss_completes_or_fails_cleanly(device_url, seed):
             outcome = "failed"
         injected = link.counts
     elapsed = time.monotonic() - start
-    # Bounded: 11 sets + commit + hello, each at most 6 tries of 0.2 s.
-    assert elapsed < 13 * 6 * 0.2 + 2.0
+    # Bounded by the faults, not by luck: a frame lost or corrupted costs its request
+    # one timeout (then a retry), a delayed one at most its delay; the ~570 clean
+    # round trips take ~0.06 s here, and the margin is for a busy machine.
+    lost = injected.dropped + injected.corrupted
+    assert elapsed < lost * timeout_s + injected.delayed * faults.delay_s + 10.0, injected
     after = active_crc(device_url)
     assert after in (before, crc_of(target)), "the active set is a mix of old and new"
     if outcome == "pushed":

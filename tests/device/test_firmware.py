@@ -342,6 +342,7 @@ def test_paced_stream_follows_the_device_clock(client):
     [("study", None, False), ("relative", None, False), ("study", CURVES, False),
      ("relative", CURVES, False), ("study", None, True), ("relative", CURVES, True)],
 )  # fmt: skip
+@pytest.mark.firmware
 def test_host_and_cortex_m3_builds_produce_bit_identical_samples(model, vehicle, weather):
     config = FlightConfig(wind_mps=16.0, pitch_rad=0.9, wind_model=model,
                           vehicle=vehicle or Vehicle())  # fmt: skip

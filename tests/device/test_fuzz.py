@@ -2,12 +2,16 @@
 
 import subprocess
 
+import pytest
+
 from device import protocol
 from device.emulator import FIRMWARE
 from device.params import crc_of, parameters_for
 from device.protocol import UNSIGNED
 from device.spec import PARAMETERS, MsgType
 from sim import FlightConfig
+
+pytestmark = pytest.mark.firmware
 
 RUNS = 100_000
 

@@ -49,6 +49,7 @@ def test_the_loop_must_be_engaged():
         fly_lockstep(None, SWEEP.model_copy(update={"correction": False}), [10.0])
 
 
+@pytest.mark.timing
 def test_realtime_flies_the_lockstep_result_and_reports_its_timing():
     config = SWEEP.model_copy(update={"wind_mps": 22.0})
     with start_emulator("host", "tcp") as emu, DeviceClient(emu.url, timeout_s=1.0) as dev:
@@ -62,6 +63,8 @@ def test_realtime_flies_the_lockstep_result_and_reports_its_timing():
     assert timing["ticks"] == round(lock.landing_time_s[0] / 0.01 + 0.5)
 
 
+@pytest.mark.slow
+@pytest.mark.timing
 def test_lost_samples_are_held_and_counted_not_fatal():
     from device.faults import Faults, FaultyLink
 
@@ -104,6 +107,7 @@ def test_the_recorded_f_rocket_is_the_distance_the_unit_sensed():
 
 
 @pytest.mark.parametrize(("rocket", "reference"), [("relative", None), ("relative", "study")])
+@pytest.mark.slow
 def test_the_unit_in_the_loop_flies_either_wind_model(rocket, reference):
     """The unit's RM under its wind model drives the loop as sim's RM does: within the
     verify tolerance of the RM, so within centimetres of the pure sampled loop."""

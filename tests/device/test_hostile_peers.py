@@ -21,6 +21,9 @@ from device.trace import Trace
 from sim import FlightConfig
 from tests.device.hostile_peer import FLOOD_S
 
+# Deadlines, stalled readers and bounded waits: one at a time (`make test-stress`).
+pytestmark = pytest.mark.timing
+
 BUDGET_S = 1.5  # a request's deadline below: 5 tries of 0.3 s
 GUARD_S = BUDGET_S + 1.5  # what it may take on a loaded machine (a read slice is 20 ms)
 

@@ -130,6 +130,7 @@ def _answer(sock, request_id, seconds=1.0):
     return [m for m in frames_in(sock, seconds) if m.request_id == request_id]
 
 
+@pytest.mark.slow
 def test_a_replayed_request_is_refused(paired_record):
     with start_emulator("host", "tcp", pairing=paired_record) as wifi:
         sock, nonce = _session(wifi.url)  # nothing committed: the defaults are staged
@@ -282,6 +283,7 @@ def _altered_status(msg):
     return None
 
 
+@pytest.mark.slow
 def test_replies_altered_on_the_way_are_refused(paired_record):
     """The unit signs its replies: a changed sample fails the stream's END, a changed
     STATUS is never taken (the client waits for a signed one, then says why)."""

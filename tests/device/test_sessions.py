@@ -29,6 +29,9 @@ from device.spec import IDLE_TIMEOUT_S, WRITE_TIMEOUT_S, MsgType, ParamStatus, S
 from sim import FlightConfig
 from tests.reference_samples import rm_samples
 
+# Deadlines, stalled readers and bounded waits: one at a time (`make test-stress`).
+pytestmark = pytest.mark.timing
+
 CONFIG = parameters_for(FlightConfig(pitch_rad=0.7, wind_mps=6.0))
 LONG = parameters_for(FlightConfig(), sample_period_s=0.001)  # 59,225 samples
 
@@ -148,6 +151,7 @@ def test_a_serial_reconnect_stops_a_stream_and_clears_a_half_frame():
             assert dev.push(parameters_for(FlightConfig(pitch_rad=0.5))).committed
 
 
+@pytest.mark.slow
 def test_a_stalled_tcp_reader_loses_its_stream_and_does_not_block_the_unit():
     """The finding on the host build: with a reader that stopped reading, another
     client's HELLO was answered after 15.8 s."""
@@ -217,6 +221,7 @@ def test_a_guest_that_stops_reading_does_not_stall_the_holders_stream():
     assert arrivals[-1][1] - arrivals[0][1] > 100  # ~150 samples of 10 ms in 1.5 s
 
 
+@pytest.mark.slow
 def test_a_host_that_reads_slowly_but_steadily_keeps_its_stream():
     """A lockstep HIL run reads a fast stream one sample per loop step: on a loaded
     machine about 1 ms a sample. That is not a stalled reader (CI failed on it once,

@@ -6,7 +6,11 @@ host compiler. Not linked, not run: the real cores download at run time."""
 import re
 import subprocess
 
+import pytest
+
 from device.emulator import FIRMWARE
+
+pytestmark = pytest.mark.firmware
 
 
 def make(*targets: str) -> subprocess.CompletedProcess:

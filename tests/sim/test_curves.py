@@ -151,6 +151,7 @@ def test_every_knot_of_the_curve_is_a_step_of_the_integration():
 
 
 @pytest.mark.parametrize("model", ["study", "relative"])
+@pytest.mark.slow
 def test_the_sampled_loop_splits_its_steps_on_the_knots(model):
     # Knots at 0.02 and 0.05 s, inside one 0.03 s period: both splits in one step.
     config = FlightConfig(

@@ -28,6 +28,7 @@ def test_sampled_at_100_hz_it_flies_the_continuous_loop(wind, correction, model)
 
 
 @pytest.mark.parametrize("model", ["study", "relative"])
+@pytest.mark.slow
 def test_a_batch_equals_its_flights_one_by_one(model):
     # A batch steps numpy arrays, one flight Python floats: the same equations.
     config = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True,

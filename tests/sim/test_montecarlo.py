@@ -16,6 +16,7 @@ def result():
     return run_montecarlo(CONFIG, SMALL)
 
 
+@pytest.mark.slow
 def test_the_correction_narrows_the_dispersion_as_table2_does(result):
     rows = table2()
     slope = (rows[0].uncorrected_m - rows[-1].uncorrected_m) / 24.0  # m per m/s of wind
@@ -24,6 +25,7 @@ def test_the_correction_narrows_the_dispersion_as_table2_does(result):
     assert sum(result.corrected_counts) == sum(result.uncorrected_counts) == 600
 
 
+@pytest.mark.slow
 def test_same_seed_same_numbers_whatever_the_executor(result):
     with ProcessPoolExecutor(2) as pool:
         parallel = run_montecarlo(CONFIG, SMALL, pool.map)
@@ -35,12 +37,14 @@ def test_chunks_cover_the_batch():
     assert chunks(SMALL) == [(0, 250), (1, 250), (2, 100)]
 
 
+@pytest.mark.slow
 def test_progress_is_reported_per_chunk():
     seen = []
     run_montecarlo(CONFIG, SMALL, progress=lambda done, total: seen.append((done, total)))
     assert seen == [(250, 600), (500, 600), (600, 600)]
 
 
+@pytest.mark.slow
 def test_launch_dispersion_widens_the_spread(result):
     wider = run_montecarlo(
         CONFIG, SMALL.model_copy(update={"thrust_sigma": 0.02, "pitch_sigma_rad": 0.005})

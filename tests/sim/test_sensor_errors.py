@@ -27,6 +27,7 @@ def test_zero_errors_are_the_ideal_sensors():
     assert fly(SensorErrors(seed=7))[0] == IDEAL
 
 
+@pytest.mark.slow
 def test_noise_is_seeded_and_differs_between_flights():
     noisy = SensorErrors(
         speed=SpeedSensorErrors(noise_mps=0.5), barometer=BarometerErrors(noise_pa=10), seed=3

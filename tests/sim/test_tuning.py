@@ -15,9 +15,13 @@ from sim.montecarlo import OBJECTIVES, Dispersion, fly_chunk, run_montecarlo
 from sim.tuning import SearchSpace, fly_candidate, tune
 
 CONFIG = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
-CASES = Dispersion(flights=200, seed=4)  # one chunk: a candidate is ~0.1 s
+# The mechanism on a small search and a coarse loop (a candidate's cost is its steps,
+# whatever the cases: the coarsest period, 0.1 s, flies one in ~0.15 s); the README's full-size
+# figures are re-found by tests/test_readme.py (slow).
+PERIOD_S = 0.1
+CASES = Dispersion(flights=100, seed=4, period_s=PERIOD_S)  # one chunk
 SPACE = SearchSpace(gain_points=3, time_constant_points=2, candidates=12)
-TWO_CHUNKS = Dispersion(flights=300, seed=4, chunk_flights=150)
+TWO_CHUNKS = Dispersion(flights=120, seed=4, chunk_flights=60, period_s=PERIOD_S)
 
 
 @pytest.fixture(scope="module")
@@ -28,15 +32,16 @@ def tuned():
 def test_every_candidate_meets_the_same_cases_as_montecarlo():
     loop = CorrectionLoop(gain_rad_per_m=2e-4, time_constant_s=0.5)
     config = CONFIG.model_copy(update={"loop": loop})
-    both = fly_chunk(config, TWO_CHUNKS, 1, 150)
-    alone = fly_candidate(config, TWO_CHUNKS, 1, 150)
+    both = fly_chunk(config, TWO_CHUNKS, 1, 60)
+    alone = fly_candidate(config, TWO_CHUNKS, 1, 60)
     np.testing.assert_array_equal(alone.corrected_m, both.corrected_m)
     # another loop, the same cases: its uncorrected flights are the same
-    other = fly_chunk(CONFIG, TWO_CHUNKS, 1, 150)
+    other = fly_chunk(CONFIG, TWO_CHUNKS, 1, 60)
     np.testing.assert_array_equal(other.uncorrected_m, both.uncorrected_m)
     assert not np.array_equal(other.corrected_m, both.corrected_m)
 
 
+@pytest.mark.slow
 def test_it_never_returns_worse_than_its_start_and_improves_a_poor_one(tuned):
     assert tuned.objective_m <= tuned.baseline_objective_m
     assert tuned.baseline.gain_rad_per_m == CONFIG.loop.gain_rad_per_m
@@ -46,6 +51,7 @@ def test_it_never_returns_worse_than_its_start_and_improves_a_poor_one(tuned):
     assert better.best.phase in ("map", "search")
 
 
+@pytest.mark.slow
 def test_a_box_with_nothing_better_keeps_the_starting_loop():
     # High gains only: every one of them overshoots, so the default stays.
     box = SearchSpace(gain_min_rad_per_m=2e-3, gain_max_rad_per_m=1e-2, gain_points=2,
@@ -56,6 +62,7 @@ def test_a_box_with_nothing_better_keeps_the_starting_loop():
     assert result.loop() == CONFIG.loop
 
 
+@pytest.mark.slow
 def test_the_same_seed_gives_the_same_result_whatever_the_executor(tuned):
     assert tune(CONFIG, CASES, "p95_abs", SPACE) == tuned
     small = SPACE.model_copy(update={"candidates": 8})
@@ -67,6 +74,7 @@ def test_the_same_seed_gives_the_same_result_whatever_the_executor(tuned):
 
 
 @pytest.mark.parametrize("objective", list(OBJECTIVES))
+@pytest.mark.slow
 def test_montecarlo_with_the_tuned_gains_finds_the_objective(objective):
     result = tune(CONFIG, CASES, objective, SPACE.model_copy(update={"candidates": 9}))
     check = run_montecarlo(CONFIG.model_copy(update={"loop": result.loop()}), CASES)
@@ -90,21 +98,25 @@ def test_the_budget_is_a_hard_bound_and_progress_counts_it(tuned):
     assert len(set(pairs)) == len(pairs)
 
 
+@pytest.mark.slow
 def test_a_best_map_point_in_a_corner_is_searched_from_there():
     # k in [1e-4, 1e-3]: the map's best is its corner (1e-4, 0.05 s), the optimum a bit
     # above 1e-4 inside; a bounded simplex clipped into the corner stopped after one
     # loop, so Powell's line searches go on with the budget left.
     box = SearchSpace(gain_min_rad_per_m=1e-4, gain_max_rad_per_m=1e-3)
-    result = tune(CONFIG, Dispersion(flights=100, seed=0), "p95_abs", box)
+    result = tune(CONFIG, Dispersion(flights=100, seed=0, period_s=PERIOD_S), "p95_abs", box)
     corner = result.map_objective_m[0][0]
     assert min(min(row) for row in result.map_objective_m) == corner
     assert result.objective_m < 0.6 * corner
     assert len(result.candidates) > 40
 
 
+@pytest.mark.slow
 def test_the_search_never_flies_a_map_cell_again():
     # The default space: its simplex starts on map points (float round trips and all).
-    result = tune(CONFIG, Dispersion(flights=20, seed=1), "p95_abs", SearchSpace())
+    result = tune(
+        CONFIG, Dispersion(flights=20, seed=1, period_s=PERIOD_S), "p95_abs", SearchSpace()
+    )
     seen = [(round(math.log(c.gain_rad_per_m), 9), round(c.time_constant_s, 9))
             for c in result.candidates]  # fmt: skip
     assert len(set(seen)) == len(seen) == len(result.candidates)
@@ -126,12 +138,12 @@ def test_the_map_is_the_grid_flown(tuned):
 
 def test_the_share_of_time_at_the_fin_limit():
     config = CONFIG.model_copy(update={"loop": CorrectionLoop(gain_rad_per_m=1e-2)})
-    bang = fly_candidate(config, CASES, 0, 200)
+    bang = fly_candidate(config, CASES, 0, 100)
     gentle = fly_candidate(CONFIG.model_copy(update={"loop": CorrectionLoop(gain_rad_per_m=1e-6)}),
-                           CASES, 0, 200)  # fmt: skip
+                           CASES, 0, 100)  # fmt: skip
     assert bang.saturated_samples / bang.samples > 0.3
     assert gentle.saturated_samples == 0 and gentle.samples > 0
-    uncorrected = fly_candidate(CONFIG.model_copy(update={"correction": False}), CASES, 0, 200)
+    uncorrected = fly_candidate(CONFIG.model_copy(update={"correction": False}), CASES, 0, 100)
     assert uncorrected.saturated_samples == 0
 
 

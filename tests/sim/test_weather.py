@@ -195,6 +195,7 @@ def test_table2_adds_the_deviation_at_every_level():
         base.with_wind_deviation(20.0)
 
 
+@pytest.mark.slow
 def test_the_sampled_loop_flies_the_site_and_the_profile_alike_alone_and_in_a_batch():
     config = FlightConfig(site=HIGH, wind_profile=_profile(PROFILE_CSV),
                           reference_wind_profile=_profile(FORECAST_CSV),
@@ -224,6 +225,7 @@ def test_the_profile_dispersion_is_correlated_along_height():
         assert r == pytest.approx(math.exp(-dh / 1_000.0), abs=0.02)
 
 
+@pytest.mark.slow
 def test_a_montecarlo_with_profiles_is_seeded_and_spreads_wider_with_the_varying_part():
     config = FlightConfig(reference_wind_profile=_profile(FORECAST_CSV),
                           wind_profile=_profile(FORECAST_CSV))  # fmt: skip

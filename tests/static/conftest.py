@@ -81,12 +81,16 @@ def shot(page, name: str) -> None:
     page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
 
 
-def canvas_has_ink(page, selector: str) -> bool:
-    return page.eval_on_selector(
-        selector,
-        """c => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-                   let n = 0; for (let i = 3; i < d.length; i += 4) if (d[i]) n++;
-                   return n > 500; }""",
+def expect_ink(page, selector: str, timeout_ms: float = 15_000) -> None:
+    """Wait until the canvas has something drawn on it (over 500 pixels that are not
+    transparent): a chart draws on the frame after its data arrives."""
+    page.wait_for_function(
+        """s => { const c = document.querySelector(s); if (!c) return false;
+                  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+                  let n = 0; for (let i = 3; i < d.length; i += 4) if (d[i]) n++;
+                  return n > 500; }""",
+        arg=selector,
+        timeout=timeout_ms,
     )
 
 

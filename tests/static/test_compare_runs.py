@@ -208,7 +208,7 @@ def test_the_scene_is_cleared_on_a_second_tap_only(page, api, flown):
     expect(page.locator("#clear-scene")).to_have_text("Clear? tap again")
     expect(page.locator("#scene-status")).to_contain_text("tap “Clear?” again")
     assert api.get("/scene/runs").json(), "a first tap cleared the scene"
-    page.wait_for_timeout(500)
+    expect(page.locator("#clear-scene")).to_have_attribute("data-tap", "ready")  # not a dblclick
     page.click("#clear-scene")
     expect(page.locator("#scene-status")).to_have_text("the live scene cleared", **TIMEOUT)
     expect(page.locator("#clear-scene")).to_have_text("Clear")

@@ -12,7 +12,7 @@ from device.client import DeviceClient
 from device.spec import PARAMETERS, TABLE_OF, TABLES
 from sim import PAPER_TABLE2, FlightConfig
 
-from .conftest import ARTIFACTS, PITCH_11KM, canvas_has_ink, colour_pixels, fill_launch, shot
+from .conftest import ARTIFACTS, PITCH_11KM, colour_pixels, expect_ink, fill_launch, shot
 
 SAVED = re.compile(r"saved as #\d+ \((draft|pushed|verified)\)")  # the Save button's own answer
 
@@ -30,8 +30,8 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
     expect(page.locator("#scope-status")).to_contain_text("landed at", timeout=30_000)
     error_text = page.locator("#r-error").inner_text()
     assert error_text.endswith(" m") and abs(float(error_text[:-2].replace(",", ""))) < 50
-    assert canvas_has_ink(page, "#chart-distance canvas")
-    assert canvas_has_ink(page, "#chart-delta canvas")
+    expect_ink(page, "#chart-distance canvas")
+    expect_ink(page, "#chart-delta canvas")
     expect(page.locator("#runs tbody tr").first).to_contain_text("battery A")
 
     page.click("#push")  # a preview first: nothing is written yet
@@ -227,9 +227,7 @@ def test_monte_carlo_flies_the_configured_launch_and_says_so(page):
     expect(page.locator("#mc-launch")).to_contain_text("solved for 11,000 m")
     expect(page.locator("#mc-launch")).to_contain_text("reference wind 10 m/s")
     expect(page.locator("#mc-stats tbody tr")).to_have_count(2)
-    page.wait_for_selector("#chart-mc canvas")
-    page.wait_for_timeout(300)
-    assert canvas_has_ink(page, "#chart-mc canvas")
+    expect_ink(page, "#chart-mc canvas")
     assert page.locator("#mc-progress").evaluate("p => p.value") == 1
     page.locator("#montecarlo").screenshot(path=str(ARTIFACTS / "dashboard-montecarlo.png"))
 
@@ -247,9 +245,7 @@ def test_a_reload_reopens_the_configuration(page):
 
 def test_table2_is_the_papers_sweep_and_says_so(page):
     page.click("#compute-table2")
-    page.wait_for_selector("#chart-table2 canvas", timeout=30_000)
-    page.wait_for_timeout(300)
-    assert canvas_has_ink(page, "#chart-table2 canvas")
+    expect_ink(page, "#chart-table2 canvas", timeout_ms=30_000)
     expect(page.locator("#table2 h2")).to_contain_text("γ0 0.785 rad, reference wind 10 m/s")
     expect(page.locator("#chart-table2")).to_contain_text("the study's sweep")
     # The chart's numbers as a table too (a text alternative): the study's nine rows.

@@ -104,8 +104,10 @@ def test_a_delete_asks_first(page, api):
     expect(row.locator("button", has_text="delete? tap again")).to_be_visible()
     expect(page.locator("#form-status")).to_contain_text("again to delete")
     assert any(c["name"] == "to be deleted" for c in api.get("/configs").json())
-    page.wait_for_timeout(500)  # a second tap, not a double click (that is one tap)
-    row.locator("button", has_text="delete? tap again").click()
+    second = row.locator("button", has_text="delete? tap again")
+    # a second tap, not a double click (that is one tap): once the page takes it as one
+    expect(second).to_have_attribute("data-tap", "ready")
+    second.click()
     expect(row).to_have_count(0, **TIMEOUT)
     assert not any(c["name"] == "to be deleted" for c in api.get("/configs").json())
 
@@ -151,9 +153,9 @@ def test_connect_a_phone_shows_each_link_and_its_qr_code(browser, tmp_path):
 
 
 def test_the_oscilloscope_has_axes_before_data_and_reads_the_same_instant(page):
-    from .conftest import canvas_has_ink
+    from .conftest import expect_ink
 
-    assert canvas_has_ink(page, "#chart-distance canvas")  # axes and grid, no run yet
+    expect_ink(page, "#chart-distance canvas")  # axes and grid, no run yet
     expect(page.locator("#chart-distance .u-legend")).to_contain_text("--")
     page.click("#run")
     expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)

@@ -12,7 +12,7 @@ from playwright.sync_api import expect
 
 from tests.live_server import serve
 
-from .conftest import DESKTOP, PHONE, canvas_has_ink, fill_launch, open_page, shot
+from .conftest import DESKTOP, PHONE, expect_ink, fill_launch, open_page, shot
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml"
 
@@ -93,8 +93,8 @@ def test_the_operators_curve_files_are_read_plotted_pushed_and_verified(browser,
         page.fill("#drag-form-factor", "2.4242008")
         page.set_input_files("#drag-file", str(CSV))
         expect(page.locator("#curves-text")).to_contain_text("drag curve: 11 rows, Mach 0–3")
-        assert canvas_has_ink(page, "#chart-thrust canvas")
-        assert canvas_has_ink(page, "#chart-drag canvas")
+        expect_ink(page, "#chart-thrust canvas")
+        expect_ink(page, "#chart-drag canvas")
         expect(page.locator("#chart-drag")).to_contain_text("× 2.4242 flown")
         shot(page, f"curves-files-{viewport['width']}")
         page.click("#push")

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import expect
 
-from .conftest import DESKTOP, PHONE, canvas_has_ink, fill_launch, open_page, shot
+from .conftest import DESKTOP, PHONE, expect_ink, fill_launch, open_page, shot
 
 FORECAST = Path(__file__).resolve().parents[2] / "examples" / "wind-forecast.csv"
 
@@ -38,7 +38,7 @@ def test_the_site_and_the_forecast_are_flown_pushed_verified_and_recorded(
         expect(page.locator("#profiles-text")).to_contain_text(
             "forecast (the unit's RM): 6 rows to 4,500 m"
         )
-        assert canvas_has_ink(page, "#chart-wind canvas")
+        expect_ink(page, "#chart-wind canvas")
         page.click("#compute-pitch")
         expect(page.locator("#form-status")).to_contain_text("γ0 computed and saved")
         expect(page.locator("#pitch-info")).to_contain_text("reach in the wind profile")

@@ -7,11 +7,24 @@ from fastapi.testclient import TestClient
 
 from app.main import create_app
 from app.settings import Settings
+from device.emulator import start_emulator
+
+
+@pytest.fixture(scope="session")
+def shared_unit():
+    """One emulated unit (the host build over TCP) for every API test of a process that
+    only needs a unit to answer; a test of the unit itself asks for a fresh one."""
+    with start_emulator("host", "tcp") as emulator:
+        yield emulator.url
 
 
 @pytest.fixture
-def settings(tmp_path):
-    return Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=None)
+def settings(tmp_path, request):
+    """A server of its own (its own database); its unit the shared one, or with
+    `@pytest.mark.fresh_unit` the server's own embedded emulator, just booted."""
+    fresh = request.node.get_closest_marker("fresh_unit") is not None
+    url = None if fresh else request.getfixturevalue("shared_unit")
+    return Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=url)
 
 
 @pytest.fixture

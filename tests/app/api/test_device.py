@@ -13,6 +13,9 @@ from sim import FlightConfig, solve_pitch
 
 from .conftest import wait_for_run
 
+# The unit itself: each test's server starts its own, just booted.
+pytestmark = pytest.mark.fresh_unit
+
 CONFIG = {"name": "battery A", "range_m": 11_000.0, "wind_mps": 14.0,
           "reference_wind_mps": 10.0, "correction": True}  # fmt: skip
 
@@ -234,6 +237,7 @@ def test_absent_device_is_503_with_the_reason(absent_client):
     assert "does not answer" in status["void_reason"]
 
 
+@pytest.mark.slow
 def test_silent_device_is_504(tmp_path, silent_device):
     settings = Settings(database_url=f"sqlite:///{tmp_path}/db", device_url=silent_device)
     with TestClient(create_app(settings)) as c:
@@ -507,6 +511,7 @@ def test_a_relative_configuration_is_pushed_with_its_code_and_verifies(client):
     assert mixed_rows["pitch_rad"] == pytest.approx(solve_pitch(11_000.0, 10.0).pitch_rad)
 
 
+@pytest.mark.slow
 def test_a_server_flying_a_rocket_with_curves_pushes_and_verifies_them(tmp_path):
     """`serve --vehicle` (OCS_VEHICLE_FILE): the example vehicle's thrust and drag
     curves reach every configuration, the unit's tables and the verification."""

@@ -8,10 +8,13 @@ import threading
 import time
 
 import httpx
+import pytest
 
 from tests.live_server import serve
 
 
+@pytest.mark.slow
+@pytest.mark.timing
 def test_a_silent_unit_does_not_starve_the_api(tmp_path, silent_device):
     with serve(tmp_path / "db.sqlite3", device_url=silent_device) as url:
         results: list[tuple[int, float]] = []

@@ -9,14 +9,17 @@ from app.main import create_app
 from .conftest import wait_until_done
 
 LAUNCH = {"pitch_rad": 0.785, "reference_wind_mps": 10.0}
-SMALL_DISPERSION = {"dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200}}
-SMALL = {**LAUNCH, "dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200}}
+# (the coarsest loop period: a chunk's cost is its steps, whatever its cases)
+SMALL_DISPERSION = {"dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200,
+                                   "period_s": 0.1}}  # fmt: skip
+SMALL = {**LAUNCH, **SMALL_DISPERSION}
 
 
 def wait_for_study(client, study_id):
     return wait_until_done(client, f"/api/v1/montecarlo/{study_id}")
 
 
+@pytest.mark.slow
 def test_a_study_runs_in_the_background_and_stores_its_statistics(client):
     r = client.post("/api/v1/montecarlo", json=SMALL)
     assert r.status_code == 202 and r.json()["pitch_rad"] == 0.785
@@ -44,6 +47,7 @@ def test_bad_dispersion_is_422(client):
     assert r.json()["detail"].startswith("dispersion.wind_sigma_mps: input should be less")
 
 
+@pytest.mark.slow
 def test_studies_survive_a_restart_and_an_interrupted_one_is_aborted(settings):
     with TestClient(create_app(settings)) as c:
         done = wait_for_study(c, c.post("/api/v1/montecarlo", json=SMALL).json()["id"])
@@ -65,6 +69,7 @@ def test_the_server_caps_the_size_of_a_study(tmp_path):
     assert r.json()["detail"].startswith("dispersion.flights: at most 1,000 on this server")
 
 
+@pytest.mark.slow
 def test_stopping_the_server_kills_a_big_study_and_leaves_it_for_abort(settings):
     big = {**LAUNCH, "dispersion": {"flights": 500_000, "seed": 1, "chunk_flights": 50_000}}
     start = time.monotonic()
@@ -76,6 +81,7 @@ def test_stopping_the_server_kills_a_big_study_and_leaves_it_for_abort(settings)
         assert c.get(f"/api/v1/montecarlo/{study_id}").json()["status"] == "aborted"
 
 
+@pytest.mark.slow
 def test_a_study_of_a_stored_configuration_flies_its_gamma0(client):
     body = {"name": "c", "range_m": 11_000.0, "wind_mps": 16.0, "reference_wind_mps": 10.0}
     config = client.post("/api/v1/configs", json=body).json()
@@ -107,6 +113,7 @@ def test_a_study_needs_the_launch_and_the_reference_wind(client):
     assert client.get("/api/v1/montecarlo").json() == []
 
 
+@pytest.mark.slow
 def test_a_study_of_a_million_one_flight_chunks_is_bounded_and_cancels_fast(client):
     body = {**LAUNCH, "dispersion": {"flights": 1_000_000, "chunk_flights": 1}}
     study_id = client.post("/api/v1/montecarlo", json=body).json()["id"]
@@ -122,6 +129,8 @@ def test_a_study_of_a_million_one_flight_chunks_is_bounded_and_cancels_fast(clie
     assert study["request"]["dispersion"]["chunk_flights"] == 1
 
 
+@pytest.mark.slow
+@pytest.mark.timing
 def test_a_small_study_is_not_starved_by_a_big_one(client):
     big = {**LAUNCH, "dispersion": {"flights": 200_000, "seed": 3}}
     big_id = client.post("/api/v1/montecarlo", json=big).json()["id"]
@@ -139,6 +148,7 @@ def test_a_sample_period_below_a_millisecond_is_refused(client):
     assert r.status_code == 422 and r.json()["detail"].startswith("dispersion.period_s:")
 
 
+@pytest.mark.slow
 def test_progress_moves_inside_the_chunks_with_a_time_left(client):
     """One 2,500-flight chunk a worker: before, the progress stood at 0 until a whole
     chunk returned. Now it moves as each chunk's time steps advance, with an ETA."""
@@ -174,6 +184,7 @@ def test_the_time_left_is_counted_from_the_first_progress_seen():
     assert eta_from((10.0, 0.1), 12.0, 1.0) is None
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_study_fails_that_study_and_the_next_gets_a_new_pool(client):
     """A pool worker dying (the OOM killer, a crash) breaks the process pool: the study
     says so, and the next study runs on a new pool, with its own progress slots."""

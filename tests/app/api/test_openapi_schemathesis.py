@@ -25,7 +25,15 @@ SCHEMA = schemathesis.openapi.from_dict(create_app(Settings()).openapi())
 OPERATIONS = [result.ok() for result in SCHEMA.get_all_operations()]
 
 
-@pytest.mark.parametrize("operation", OPERATIONS, ids=[op.label for op in OPERATIONS])
+# The self-test writes the unit and restores it, 40 times over: the slow tier.
+_SLOW = {"POST /api/v1/device/self-test"}
+
+
+@pytest.mark.parametrize(
+    "operation",
+    [pytest.param(op, marks=[pytest.mark.slow] if op.label in _SLOW else []) for op in OPERATIONS],
+    ids=[op.label for op in OPERATIONS],
+)
 def test_no_server_errors_and_responses_match_the_schema(live_server, operation):
     @given(case=operation.as_strategy())
     @settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))

@@ -4,6 +4,7 @@ flies, said by GET /loop and in every `derived.loop`; a field given overrides it
 
 from __future__ import annotations
 
+import pytest
 from fastapi.testclient import TestClient
 
 from app.cli import main
@@ -64,6 +65,7 @@ def test_a_configuration_keeps_its_loop_when_the_server_restarts_with_another(tm
         assert again["derived"]["crc32"] == saved["derived"]["crc32"]
 
 
+@pytest.mark.slow
 def test_the_file_tune_writes_is_one_the_server_flies(tmp_path, capsys):
     written = tmp_path / "tuned.toml"
     assert main(["tune", "--flights", "100", "--map-points", "2", "2", "--candidates", "5",

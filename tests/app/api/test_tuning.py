@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import time
 
+import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
@@ -18,13 +19,15 @@ from .conftest import wait_until_done
 
 LAUNCH = {"pitch_rad": 0.785, "reference_wind_mps": 10.0}
 SEARCH = {"gain_points": 3, "time_constant_points": 2, "candidates": 8}
-SMALL = {**LAUNCH, "dispersion": {"flights": 200, "seed": 5}, "search": SEARCH}
+# (the coarsest loop period: a candidate's cost is its steps, whatever the cases)
+SMALL = {**LAUNCH, "dispersion": {"flights": 200, "seed": 5, "period_s": 0.1}, "search": SEARCH}
 
 
 def wait_for(client, study_id):
     return wait_until_done(client, f"/api/v1/tuning/{study_id}")
 
 
+@pytest.mark.slow
 def test_a_tuning_runs_in_the_background_with_the_tuners_numbers(client):
     r = client.post("/api/v1/tuning", json=SMALL)
     assert r.status_code == 202, r.text
@@ -36,7 +39,7 @@ def test_a_tuning_runs_in_the_background_with_the_tuners_numbers(client):
     result = study["result"]
     config = FlightConfig(pitch_rad=0.785, wind_mps=10.0, reference_wind_mps=10.0,
                           correction=True)  # fmt: skip
-    here = tune(config, Dispersion(flights=200, seed=5), "p95_abs", SearchSpace(**SEARCH))
+    here = tune(config, Dispersion(**SMALL["dispersion"]), "p95_abs", SearchSpace(**SEARCH))
     assert result["objective_m"] == here.objective_m
     assert result["baseline_objective_m"] == here.baseline_objective_m
     assert result["tuned_loop"] == here.loop().model_dump()
@@ -48,6 +51,7 @@ def test_a_tuning_runs_in_the_background_with_the_tuners_numbers(client):
     assert client.delete(f"/api/v1/montecarlo/{study['id']}").status_code == 404
 
 
+@pytest.mark.slow
 def test_a_monte_carlo_of_the_tuned_loop_re_finds_its_objective(client):
     study = wait_for(client, client.post("/api/v1/tuning", json=SMALL).json()["id"])
     loop = study["result"]["tuned_loop"]
@@ -87,6 +91,7 @@ def test_bad_searches_are_one_line_422s(client):
     assert client.get("/api/v1/tuning").json() == []  # nothing started
 
 
+@pytest.mark.slow
 def test_the_server_caps_the_work_of_a_tuning(tmp_path):
     from app.settings import Settings
 
@@ -118,8 +123,9 @@ def test_a_dispersion_given_in_part_keeps_the_tunings_default_cases(client):
     client.delete(f"/api/v1/tuning/{study['id']}")
 
 
+@pytest.mark.slow
 def test_the_record_keeps_the_chunks_the_server_flew(client):
-    body = {**SMALL, "dispersion": {"flights": 200, "seed": 5, "chunk_flights": 50_000}}
+    body = {**SMALL, "dispersion": {**SMALL["dispersion"], "chunk_flights": 50_000}}
     study = wait_for(client, client.post("/api/v1/tuning", json=body).json()["id"])
     assert study["request"]["dispersion"]["chunk_flights"] == 2_500  # what the draws used
     assert (
@@ -140,6 +146,7 @@ def test_an_interrupted_tuning_is_aborted_on_restart(settings):
         assert [s["status"] for s in c.get("/api/v1/tuning").json()] == ["aborted"]
 
 
+@pytest.mark.slow
 def test_the_tuned_gains_applied_to_a_configuration_make_it_a_draft(client):
     body = {"name": "tuned", "range_m": 11_000.0, "wind_mps": 12.0, "reference_wind_mps": 10.0}
     config = client.post("/api/v1/configs", json=body).json()

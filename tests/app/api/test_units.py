@@ -10,6 +10,9 @@ from device.emulator import start_emulator
 
 from .test_device import device, make_config
 
+# The unit itself: each test's server starts its own, just booted.
+pytestmark = pytest.mark.fresh_unit
+
 
 @pytest.fixture
 def client(tmp_path):

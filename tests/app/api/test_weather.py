@@ -56,6 +56,7 @@ def test_pitch_is_solved_in_the_forecast_and_the_sites_air(client):
     assert r.json()["wind_mps"] is None and r.json()["site_altitude_m"] == 2500.0
 
 
+@pytest.mark.slow
 def test_a_configuration_keeps_its_weather_and_the_unit_flies_it(client):
     body = {"name": "hot high site", "range_m": 11_000.0, "wind_mps": 8.0,
             "reference_wind_profile_file": FORECAST, **SITE, "correction": True}  # fmt: skip
@@ -154,6 +155,7 @@ def test_the_rockets_profile_alone_is_the_reference_models_too(client):
     )
 
 
+@pytest.mark.slow
 def test_a_one_off_study_takes_the_site_and_the_forecast(client):
     study = client.post("/api/v1/montecarlo", json={
         "pitch_rad": 0.6, "reference_wind_profile_file": FORECAST, **SITE,
@@ -208,6 +210,7 @@ def test_a_configurations_loop_is_flown_kept_and_recorded(client):
     )
 
 
+@pytest.mark.slow
 def test_a_one_off_study_flies_and_records_the_loop_it_is_given(client):
     study = client.post("/api/v1/montecarlo", json={
         "pitch_rad": 0.785, "reference_wind_mps": 10.0, "gain_rad_per_m": 3e-4,
