@@ -44,7 +44,7 @@ firmware-builds:
 test: system-deps $(STAMP) lint firmware-builds
 	$(PYTEST) -n $(WORKERS) --dist loadgroup --durations=25
 
-# About a minute: the linters and the quick tier, for every change.
+# Within 90 s: the linters and the quick tier, for every change.
 check: $(STAMP)
 	@start=$$(date +%s); \
 	$(MAKE) --no-print-directory lint && \
@@ -65,9 +65,9 @@ test-repeat: system-deps $(STAMP) firmware-builds
 test-stress: system-deps $(STAMP) firmware-builds
 	command -v stress-ng >/dev/null || { $(SUDO) apt-get update -qq && \
 		DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq stress-ng; }
-	stress-ng --cpu 2 --timeout 3600 --quiet & hog=$$!; \
+	stress-ng --cpu 2 --timeout 3600 --quiet & hog=$$!; trap 'kill $$hog' EXIT; \
 	for i in 1 2 3 4 5; do echo "== run $$i of 5, beside stress-ng --cpu 2"; \
-		$(PYTEST) -q -m timing || { kill $$hog; exit 1; }; done; kill $$hog
+		$(PYTEST) -q -m timing || exit 1; done
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

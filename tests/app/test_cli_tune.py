@@ -144,6 +144,9 @@ def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path, after_s):
         [sys.executable, "-m", "app.cli", "tune", "--flights", "500", "--workers", "2",
          "--write", str(written)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True,  # its own group: Ctrl-C reaches the pool's workers too
+        # Ctrl-C as a terminal delivers it: a runner started in the background by a
+        # shell without job control (CI scripts) ignores SIGINT, and a child inherits that.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
     time.sleep(after_s)
     os.killpg(process.pid, signal.SIGINT)
