@@ -149,6 +149,9 @@ def test_empty_and_malformed_fields_are_refused_with_their_name(page, api):
     fill_launch(page, name="typos", range_m="11000")
     page.click("#compute-pitch")
     expect(page.locator("#pitch-info")).to_contain_text("low branch")
+    # (the solve saves the configuration: its answer, once in, says so on the status line;
+    # waited for, or it could land after the refusal below and replace it)
+    expect(page.locator("#form-status")).to_contain_text("γ0 computed and saved")
     page.fill("#range", "")
     expect(page.locator("#pitch")).to_have_value("")  # solved from a range that is gone
     expect(page.locator("#pitch-info")).to_contain_text("γ0 cleared")
