@@ -65,13 +65,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.settings = settings
         app.state.db = db
         app.state.device = link
-        scene = LiveScene(settings.viser_port) if settings.scene else None
-        try:
-            if scene is not None:
+        scene = None  # OCS_SCENE=false, or it did not start: /scene/ answers 503
+        if settings.scene:
+            scene = LiveScene(settings.viser_port)
+            try:
                 scene.start()
-        except OSError as exc:  # the API still serves; /scene/ answers 503
-            log.error("live scene did not start on port %d: %s", settings.viser_port, exc)
-            scene = None
+            except OSError as exc:  # the API still serves
+                log.error("live scene did not start on port %d: %s", settings.viser_port, exc)
+                scene = None
         app.state.scene = scene
         app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
         app.state.replays = ReplayCache(db, max_open=settings.max_streams)
