@@ -145,6 +145,8 @@ def chunk_mapper(args: argparse.Namespace) -> Iterator[Callable | None]:
             with ProcessPoolExecutor(args.workers, initializer=_ignore_ctrl_c) as pool:
                 yield pool.map
     except KeyboardInterrupt:
+        if sys.stderr.isatty():  # (end the progress bar's line: the error is a line of its own)
+            print(file=sys.stderr)
         raise InputError("cancelled") from None
 
 

@@ -1,4 +1,4 @@
-"""`ocsbench tune` (issue #16): its JSON, `montecarlo` re-finding its objective with the
+"""`ocsbench tune`: its JSON, `montecarlo` re-finding its objective with the
 same seed, the vehicle file it writes, its plot, Ctrl-C, and bad input in one line."""
 
 from __future__ import annotations
@@ -7,6 +7,9 @@ import contextlib
 import io
 import json
 import os
+import pty
+import re
+import select
 import signal
 import subprocess
 import sys
@@ -134,23 +137,61 @@ def test_bad_input_is_one_line(capsys, extra, message):
     assert err.count("\n") == 1 and message in err and "Traceback" not in err, err
 
 
-@pytest.mark.parametrize("after_s", [6.0, 16.0])
+def _read_until(fd: int, pattern: re.Pattern[str], seen: list[str], limit_s: float) -> bool:
+    """Read the terminal `fd` into `seen` until `pattern` matches what was read (True)
+    or the command ends or `limit_s` passes (False): a state, not a time, to wait for."""
+    deadline = time.monotonic() + limit_s
+    while not pattern.search("".join(seen)):
+        ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
+        if not ready:
+            return False
+        try:
+            chunk = os.read(fd, 4096)
+        except OSError:  # (EIO: the command ended and closed the terminal)
+            return False
+        if not chunk:
+            return False
+        seen.append(chunk.decode(errors="replace"))
+    return True
+
+
+@pytest.mark.parametrize(
+    "phase",
+    [pytest.param(re.compile(r" 1/60 candidates"), id="map"),
+     # The map is the starting loop and 9 x 4 points (37 candidates, flown together);
+     # the 38th is the search's first, and the search flies one loop at a time.
+     pytest.param(re.compile(r" 38/60 candidates"), id="search")],
+)  # fmt: skip
 @pytest.mark.slow
-def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path, after_s):
+def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path, phase):
     # In the map (both workers busy), in the search (one worker idle: it must not
-    # print a traceback of its own).
+    # print a traceback of its own). Its stderr is a terminal, as a user's is: the
+    # progress bar says where it is, and the test presses Ctrl-C there.
     written = tmp_path / "never.toml"
+    terminal, their_end = pty.openpty()
     process = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "tune", "--flights", "500", "--workers", "2",
-         "--write", str(written)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+         "--write", str(written)], stdout=subprocess.PIPE, stderr=their_end, text=True,
         start_new_session=True,  # its own group: Ctrl-C reaches the pool's workers too
         # Ctrl-C as a terminal delivers it: a runner started in the background by a
         # shell without job control (CI scripts) ignores SIGINT, and a child inherits that.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
-    time.sleep(after_s)
-    os.killpg(process.pid, signal.SIGINT)
-    out, err = process.communicate(timeout=60)
+    os.close(their_end)
+    seen: list[str] = []
+    try:
+        assert _read_until(terminal, phase, seen, limit_s=120), "".join(seen)
+        os.killpg(process.pid, signal.SIGINT)
+        out, _ = process.communicate(timeout=60)
+        _read_until(terminal, re.compile(r"cancelled\r?\n"), seen, limit_s=10)
+    finally:
+        os.close(terminal)
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    err = "".join(seen).replace("\r\n", "\n")
     assert process.returncode == 2, err
-    assert err == "ocsbench tune: error: cancelled\n" and out == ""
+    # The bar's line ended, then the one line; nothing else (no worker's traceback).
+    assert err.endswith(" candidates\nocsbench tune: error: cancelled\n"), repr(err[-200:])
+    assert "Traceback" not in err and out == ""
     assert not written.exists()
