@@ -39,6 +39,8 @@ from .errors import (
     RefusedValue,
     SequenceGap,
     Unauthentic,
+    UnknownCode,
+    known,
 )
 from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for, table_readback
 from .spec import (
@@ -88,6 +90,7 @@ __all__ = [
     "StreamEnd",
     "Unauthentic",
     "UnitStatus",
+    "UnknownCode",
 ]
 
 # The longest a COMMIT may go on checking its flight, however often the unit says
@@ -144,6 +147,9 @@ class PushResult:
     readback: tuple[ReadBack, ...]
     active_crc32: int
     committed: bool  # every read-back bit-exact and the device reports our CRC as active
+    # The unit's count of sets made active, after this commit (its signed STATUS): the
+    # set is this push's as long as the count stays the same, whatever the CRC32 says.
+    activations: int
 
     def scalars(self) -> tuple[ReadBack, ...]:
         """The read-back of the parameters that are not a curve's entries."""
@@ -189,6 +195,7 @@ class UnitStatus:
     key_id: int  # which key (0: none); see device.pairing.key_label
     wifi_set: bool  # an access point name and password are set
     auth_refused: int  # COMMIT or START refused for a missing or wrong signature
+    activations: int  # sets made active since the unit's first boot (kept with the set)
 
 
 class DeviceClient:
@@ -355,7 +362,7 @@ class DeviceClient:
             if msg.request_id not in request_ids:
                 continue  # an answer to another request, or a stray sample
             if msg.type == MsgType.NAK:
-                raise DeviceRefused(request, Nak(msg.reason))
+                raise DeviceRefused(request, known(Nak, msg.reason, "NAK reason"))
             if msg.type == reply and self.authentic(msg):
                 return msg  # (a forged one is dropped: the unit's own may still come)
         return None
@@ -442,6 +449,12 @@ class DeviceClient:
             configured=bool(r.configured),
             active_crc32=r.active_crc32,
         )
+        if info.protocol_version < PROTOCOL_VERSION:
+            raise ProtocolMismatch(
+                f"{self.url}: the unit's firmware speaks protocol {info.protocol_version}, "
+                f"older than this host's {PROTOCOL_VERSION}: it needs the new firmware "
+                "(flash this checkout's: README, 'On a real board')"
+            )
         if info.protocol_version != PROTOCOL_VERSION or info.table_crc32 != TABLE_CRC32:
             raise ProtocolMismatch(
                 f"{self.url}: device speaks protocol {info.protocol_version} with table "
@@ -463,18 +476,19 @@ class DeviceClient:
         return UnitStatus(
             configured=bool(r.configured),
             active_crc32=r.active_crc32,
-            state=UnitState(r.state),
+            state=known(UnitState, r.state, "unit state"),
             sessions=r.sessions,
             streams_dropped=r.streams_dropped,
             frames_lost=r.frames_lost,
             flights_failed=r.flights_failed,
             busy_refused=r.busy_refused,
             boots=r.boots,
-            storage=StorageState(r.storage),
+            storage=known(StorageState, r.storage, "storage state"),
             paired=bool(r.paired),
             key_id=r.key_id,
             wifi_set=bool(r.wifi_set),
             auth_refused=r.auth_refused,
+            activations=r.activations,
         )
 
     def pair(self, key: bytes) -> int:
@@ -483,15 +497,15 @@ class DeviceClient:
         if len(key) != KEY_BYTES:
             raise ValueError(f"key: {KEY_BYTES} bytes, got {len(key)}")
         r = self._request(MsgType.PAIR, MsgType.PAIR_REPLY, key=key)
-        if PairStatus(r.status) != PairStatus.OK:
-            raise PairingRefused("pairing key", PairStatus(r.status))
+        if (status := known(PairStatus, r.status, "PAIR status")) != PairStatus.OK:
+            raise PairingRefused("pairing key", status)
         return r.key_id
 
     def set_wifi(self, ssid: str, password: str) -> None:
         """Set the unit's access point (over its USB serial port only)."""
         r = self._request(MsgType.WIFI, MsgType.WIFI_REPLY, ssid=ssid, password=password)
-        if PairStatus(r.status) != PairStatus.OK:
-            raise PairingRefused("WiFi access point", PairStatus(r.status))
+        if (status := known(PairStatus, r.status, "WIFI status")) != PairStatus.OK:
+            raise PairingRefused("WiFi access point", status)
 
     def get(self, name: str) -> float:
         r = self._request(MsgType.PARAM_GET, MsgType.PARAM_VALUE, index=PARAM_INDEX[name])
@@ -504,7 +518,7 @@ class DeviceClient:
         r = self._request(
             MsgType.PARAM_SET, MsgType.PARAM_VALUE, index=PARAM_INDEX[name], value=float(value)
         )
-        status = ParamStatus(r.status)
+        status = known(ParamStatus, r.status, "PARAM_VALUE status")
         if status != ParamStatus.OK:
             raise RefusedValue(name, value, status, r.value)
         return r.value
@@ -531,10 +545,10 @@ class DeviceClient:
             r = self._request(
                 MsgType.COMMIT, MsgType.COMMIT_REPLY, tries, block, staged_crc32=staged_crc32
             )
-            while r is not None and CommitStatus(r.status) == CommitStatus.CHECKING:
+            while r is not None and r.status == CommitStatus.CHECKING:
                 deadline = min(time.monotonic() + self.budget_s, limit)
                 r = self._await(MsgType.COMMIT, tries, MsgType.COMMIT_REPLY, deadline)
-        status = CommitStatus(r.status)
+        status = known(CommitStatus, r.status, "COMMIT status")
         if status == CommitStatus.CRC_MISMATCH:
             raise CrcMismatch(status, r.active_crc32)
         if status != CommitStatus.OK:
@@ -572,7 +586,9 @@ class DeviceClient:
         crc = crc_of(values)
         active = self.commit(crc, values)
         info = self.hello()
-        return PushResult(readback, active, committed=active == crc == info.active_crc32)
+        status = self.status()  # (signed where the unit is paired)
+        committed = active == crc == info.active_crc32 == status.active_crc32
+        return PushResult(readback, active, committed=committed, activations=status.activations)
 
     def stop(self) -> int:
         return self._request(MsgType.STOP, MsgType.STOP_REPLY).samples_sent

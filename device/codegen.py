@@ -111,6 +111,8 @@ def render() -> str:
         f"constexpr size_t kMaxBody = {spec.MAX_BODY};",
         f"constexpr size_t kFrameOverhead = {spec.FRAME_OVERHEAD};",
         f"constexpr uint32_t kTableCrc32 = 0x{spec.TABLE_CRC32:08X}u;",
+        "// The earlier protocol's table: the same parameters (its stored set is read).",
+        f"constexpr uint32_t kEarlierTableCrc32 = 0x{spec.EARLIER_TABLE_CRC32:08X}u;",
         "",
     ]
     out += _enum("MsgType", spec.MsgType)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from enum import IntEnum
+from typing import TypeVar
+
 from sim.bounds import MAX_IDEAL_DELTA_V_MPS, MAX_PROPELLANT_FRACTION
 
 from .spec import (
@@ -27,6 +30,24 @@ class DeviceTimeout(DeviceError):
 
 class ProtocolMismatch(DeviceError):
     pass
+
+
+class UnknownCode(DeviceError):
+    """A code this host does not know: another firmware, or a peer that is no unit."""
+
+
+Code = TypeVar("Code", bound=IntEnum)
+
+
+def known(kind: type[Code], value: int, what: str) -> Code:
+    """`value` as a member of `kind`; UnknownCode (a DeviceError, one line) if it is none."""
+    try:
+        return kind(value)
+    except ValueError:
+        raise UnknownCode(
+            f"the unit answered an unknown {what} code {value} (another firmware, or a "
+            "peer that is no OCS unit)"
+        ) from None
 
 
 PARAM_REFUSALS = {

@@ -25,7 +25,10 @@ from sim import WIND_MODELS, FlightConfig, Site, Vehicle, bounds
 from sim import atmosphere as isa
 from sim.flight import MAX_FLIGHT_TIME_S
 
-PROTOCOL_VERSION = 4
+PROTOCOL_VERSION = 5
+# The table of protocol 4: the same parameters, so a unit flashed with this firmware
+# reads the set its earlier firmware stored (tests/device/test_spec.py re-derives it).
+EARLIER_TABLE_CRC32 = 0x2FB85369
 DAC_TOP = 4095  # the highest code of the unit's 12-bit DAC (the analog output of f_m)
 MAX_BODY = 96  # bytes of message body, the largest body below (WIFI)
 FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
@@ -185,7 +188,14 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
     # counter and mac: the pairing's (see PROTOCOL.md); zeros where no key is needed.
     MsgType.COMMIT: (("staged_crc32", "u32"), ("counter", "u32"), ("mac", "b16")),
     # mac on a reply: the paired unit's signature (zeros when unpaired), see PROTOCOL.md.
-    MsgType.COMMIT_REPLY: (("status", "u8"), ("active_crc32", "u32"), ("mac", "b16")),
+    MsgType.COMMIT_REPLY: (
+        ("status", "u8"),
+        ("active_crc32", "u32"),
+        # Sets made active since the unit's first boot (kept with the set): a set is
+        # known by this count, not by its CRC32, which four chosen bytes can forge.
+        ("activations", "u32"),
+        ("mac", "b16"),
+    ),
     MsgType.START: (("mode", "u8"), ("counter", "u32"), ("mac", "b16")),
     MsgType.START_REPLY: (("active_crc32", "u32"), ("sample_period_s", "f64"), ("mac", "b16")),
     MsgType.STOP: (),
@@ -214,6 +224,7 @@ MESSAGES: dict[MsgType, tuple[tuple[str, str], ...]] = {
         ("key_id", "u32"),  # of the key (0: none), to tell which key without showing it
         ("wifi_set", "u8"),  # an access point name and password are set
         ("auth_refused", "u32"),  # COMMIT or START refused for a missing or wrong MAC
+        ("activations", "u32"),  # as COMMIT_REPLY's
         ("mac", "b16"),
     ),
     MsgType.PAIR: (("key", "b32"),),

@@ -81,7 +81,8 @@ def frames_in(
 
 
 def test_the_firmware_guards():
-    """The RM's guard and COMMIT's flight check on sets no host can stage, a link
+    """The RM's guard and COMMIT's flight check on sets no host can stage, sets known
+    by their values (one forged under the active or a refused CRC32 is flown), a link
     that stops taking bytes, and the TCP sessions (core/link.h, the ESP32's too) on
     in-memory connections and a simulated clock, and the Due's flash ring on RAM
     pages (torn and refused writes), driven directly (firmware/tests/guards.cpp)."""
@@ -95,6 +96,8 @@ def test_the_firmware_guards():
                   "commit_refuses_the_runaway_set", "commit_refuses_a_flight_that_is_not_finite",
                   "commit_refuses_a_subnormal_value", "stream_ends_too_long",
                   "a_stalled_link_drops_the_stream",
+                  "a_set_under_the_active_crc32_is_activated",
+                  "a_set_under_a_refused_crc32_is_flown",
                   "a_guest_that_does_not_read_is_closed_and_the_holder_streams_on",
                   "a_guest_session_is_answered_busy", "a_guest_succeeds_a_holder_that_left",
                   "an_idle_holder_is_closed",

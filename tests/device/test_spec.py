@@ -1,5 +1,6 @@
 import dataclasses
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -29,6 +30,17 @@ def test_check_mode_tells_a_current_header_from_a_stale_one(tmp_path, monkeypatc
     assert current in codegen.render()
     header.write_text(codegen.render().replace(current, "kProtocolVersion = 99;"))
     assert codegen.main(["--check"]) == 1
+
+
+def test_the_earlier_table_is_protocol_4_with_the_same_parameters(monkeypatch):
+    # Protocol 4 was this table without the activation counts (COMMIT_REPLY, STATUS_
+    # REPLY): its stored record holds the same parameters, so the firmware reads it.
+    earlier = {msg: tuple(f for f in fields if f[0] != "activations")
+               for msg, fields in spec.MESSAGES.items()}  # fmt: skip
+    assert earlier != spec.MESSAGES
+    monkeypatch.setattr(spec, "MESSAGES", earlier)
+    monkeypatch.setattr(spec, "PROTOCOL_VERSION", 4)
+    assert zlib.crc32(spec.canonical_definition()) == spec.EARLIER_TABLE_CRC32
 
 
 # The study's Table 1 and calibration flight (model.md), as published.

@@ -12,7 +12,7 @@ import pytest
 from device.client import DeviceClient
 from device.emulator import EmulatorError, start_emulator
 from device.params import crc_of, parameters_for
-from device.spec import PARAMETERS, TABLE_CRC32, StorageState
+from device.spec import EARLIER_TABLE_CRC32, PARAMETERS, TABLE_CRC32, StorageState
 from sim import FlightConfig
 
 BUILDS = [("host", "tcp"), ("host", "pty"), ("qemu", "tcp")]
@@ -23,13 +23,21 @@ VALUES = parameters_for(FlightConfig(pitch_rad=0.6, wind_mps=7.0))
 def record(
     values: dict[str, float],
     boots: int = 1,
-    table: int = TABLE_CRC32,
+    table: int | None = None,
+    activations: int = 1,
+    earlier: bool = False,
     active_crc32: int | None = None,
 ) -> bytes:
-    """A stored record as PROTOCOL.md lays it out (magic "OCSS", table CRC32, boots,
-    configured, active CRC32, the values, the record's CRC32), written here by hand."""
-    active = crc_of(values) if active_crc32 is None else active_crc32
-    body = struct.pack("<IIIBI", 0x5353434F, table, boots, 1, active)
+    """A stored record as PROTOCOL.md lays it out (magic "OCS5", table CRC32, boots,
+    configured, activations, the values, the record's CRC32), written here by hand.
+    `earlier`: the earlier layout (magic "OCSS", protocol 4's table, the values' CRC32
+    where the activations are now)."""
+    if earlier:
+        field = crc_of(values) if active_crc32 is None else active_crc32
+        head = (0x5353434F, EARLIER_TABLE_CRC32 if table is None else table, boots, 1, field)
+    else:
+        head = (0x3553434F, TABLE_CRC32 if table is None else table, boots, 1, activations)
+    body = struct.pack("<IIIBI", *head)
     body += struct.pack(f"<{len(PARAMETERS)}d", *(values[p.name] for p in PARAMETERS))
     return body + struct.pack("<I", zlib.crc32(body))
 
@@ -79,7 +87,7 @@ def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transp
     elif damage == "a set the rules refuse":  # a valid record: propellant heavier than the rocket
         flash.write_bytes(record({**VALUES, "fuel_mass_kg": VALUES["mass_kg"] * 2}, boots=5))
     elif damage == "a wrong block CRC32":
-        flash.write_bytes(record(VALUES, boots=5, active_crc32=crc_of(VALUES) ^ 1))
+        flash.write_bytes(record(VALUES, boots=5, earlier=True, active_crc32=crc_of(VALUES) ^ 1))
     elif damage == "a value out of bounds":  # pitch 90°, beyond the table's 85°
         flash.write_bytes(record({**VALUES, "pitch_rad": 1.5707963}, boots=5))
     elif damage == "a curve's count beyond its table":  # checked before the curve is read
@@ -95,7 +103,7 @@ def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transp
     status, info = status_after_boot(target, transport, flash)
     assert status.storage == StorageState.DISCARDED and not status.configured
     assert not info.configured and info.active_crc32 == 0
-    assert flash.read_bytes()[:4] == b"OCSS"  # rewritten whole, unconfigured
+    assert flash.read_bytes()[:4] == b"OCS5"  # rewritten whole, unconfigured
 
 
 def test_a_valid_record_written_by_hand_loads(tmp_path):
@@ -105,6 +113,24 @@ def test_a_valid_record_written_by_hand_loads(tmp_path):
     status, info = status_after_boot("host", "tcp", flash)
     assert (status.storage, status.boots) == (StorageState.LOADED, 42)
     assert info.configured and info.active_crc32 == crc_of(VALUES)
+
+
+def test_the_earlier_layout_loads_and_is_rewritten_in_this_one(tmp_path):
+    """A unit flashed with this firmware keeps the set its earlier firmware stored (the
+    same parameters): activation 1 of the count that starts with it."""
+    flash = tmp_path / "flash.bin"
+    flash.write_bytes(record(VALUES, boots=7, earlier=True))
+    status, info = status_after_boot("host", "tcp", flash)
+    assert (status.storage, status.boots, status.activations) == (StorageState.LOADED, 8, 1)
+    assert info.configured and info.active_crc32 == crc_of(VALUES)
+    assert flash.read_bytes() == record(VALUES, boots=8, activations=1)
+
+
+def test_the_count_of_activations_is_read_from_the_record(tmp_path):
+    flash = tmp_path / "flash.bin"
+    flash.write_bytes(record(VALUES, boots=2, activations=41))
+    status, _ = status_after_boot("host", "tcp", flash)
+    assert (status.storage, status.activations) == (StorageState.LOADED, 41)
 
 
 def test_a_storage_that_cannot_be_written_says_so_and_is_tried_again(tmp_path):

@@ -86,6 +86,7 @@ class Device {
   bool busy() const { return streaming_ || checking_; }
   bool configured() const { return configured_; }
   uint32_t active_crc32() const { return active_crc32_; }
+  uint32_t activations() const { return activations_; }
   // Microseconds until poll() has work (a paced sample due), 0 now, -1 none.
   int64_t next_due_us(uint64_t now_us) const;
   const PairingRecord& pairing() const { return pairing_; }
@@ -160,7 +161,8 @@ class Device {
   StoredRecord record_;
   uint8_t scratch_[kStoredRecordSize];
   bool configured_ = false;
-  uint32_t active_crc32_ = 0;
+  uint32_t active_crc32_ = 0;  // the active block's: shown, never compared as its proof
+  uint32_t activations_ = 0;  // sets made active since the first boot (stored)
 
   FrameBuffer rx_;
 
@@ -175,9 +177,12 @@ class Device {
   bool checking_ = false;  // a COMMIT flies the staged set before it becomes active
   uint16_t check_request_ = 0;
   uint32_t check_crc32_ = 0;
+  uint8_t check_digest_[Sha256::kDigest] = {};  // of the block being flown
   uint64_t check_progress_us_ = 0;
-  bool refused_crc32_valid_ = false;  // the last block whose check flight failed
-  uint32_t refused_crc32_ = 0;
+  // The last block whose check flight failed, by its SHA-256 (a CRC32 is forged by
+  // four chosen bytes: a set is known by its bytes, or by a digest no one can aim at).
+  bool refused_valid_ = false;
+  uint8_t refused_digest_[Sha256::kDigest] = {};
   uint8_t refused_status_ = 0;
 
   uint32_t sessions_ = 0;

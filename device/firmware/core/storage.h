@@ -22,14 +22,22 @@ class Storage {
   ~Storage() = default;
 };
 
-// magic, table CRC32, boots, configured, active CRC32, the values, record CRC32
+// magic, table CRC32, boots, configured, activations, the values, record CRC32.
+// The earlier layout ("OCSS", the earlier table) had the values' CRC32 where the
+// activations are: it is read (the values are the same parameters), never written.
 constexpr size_t kStoredRecordSize = 4 + 4 + 4 + 1 + 4 + 8 * proto::kParamCount + 4;
-constexpr uint32_t kStoredMagic = 0x5353434Fu;  // "OCSS"
+constexpr uint32_t kStoredMagic = 0x3553434Fu;  // "OCS5"
+constexpr uint32_t kEarlierStoredMagic = 0x5353434Fu;  // "OCSS"
+
+// A parameter block's CRC32 (its values in index order, little-endian doubles): the
+// summary shown to people, never the proof that two sets are the same.
+uint32_t block_crc32(const double* values);
 
 struct StoredRecord {
   uint32_t boots = 0;
   bool configured = false;
-  uint32_t active_crc32 = 0;
+  // Sets made active since the first boot: 1 for a set the earlier layout held.
+  uint32_t activations = 0;
   double values[proto::kParamCount] = {};
 
   void encode(uint8_t (&out)[kStoredRecordSize]) const;

@@ -23,6 +23,8 @@ struct DeviceTest {
   static void stage(Device& d, int i, double v) { d.staged_[i] = v; }
   static void activate(Device& d, int i, double v) { d.active_[i] = v; }
   static uint32_t staged_crc(const Device& d) { return d.staged_crc32(); }
+  static double staged(const Device& d, int i) { return d.staged_[i]; }
+  static double active(const Device& d, int i) { return d.active_[i]; }
   static uint32_t flights_failed(const Device& d) { return d.flights_failed_; }
   static uint32_t streams_dropped(const Device& d) { return d.streams_dropped_; }
 };
@@ -102,6 +104,48 @@ void stage_runaway(Device& dev) {
   DeviceTest::stage(dev, proto::kThrustN, 1e7);  // the motor's two points
   DeviceTest::stage(dev, proto::kThrustN + 1, 1e7);
   DeviceTest::stage(dev, proto::kThrustTimeS + 1, 600.0);
+}
+
+// What a hostile host does to a CRC32: the low 32 bits of staged value `index` (its
+// mantissa's lowest) chosen so that the staged block's CRC32 is `target`. CRC32 is
+// affine over GF(2): each bit's effect, reduced to a basis by its top bit, solves it.
+void forge_staged_crc(Device& dev, int index, uint32_t target) {
+  uint64_t bits;
+  double value = DeviceTest::staged(dev, index);
+  memcpy(&bits, &value, sizeof bits);
+  auto crc_with = [&](uint32_t low) {
+    const uint64_t b = (bits & ~0xFFFFFFFFull) | low;
+    double v;
+    memcpy(&v, &b, sizeof v);
+    DeviceTest::stage(dev, index, v);
+    return DeviceTest::staged_crc(dev);
+  };
+  const uint32_t base = crc_with(0);
+  uint32_t basis[32] = {}, tags[32] = {};
+  for (int i = 0; i < 32; ++i) {
+    uint32_t effect = crc_with(1u << i) ^ base, tag = 1u << i;
+    for (int top = 31; top >= 0 && effect != 0; --top) {
+      if (!(effect >> top & 1)) continue;
+      if (basis[top] == 0) {
+        basis[top] = effect, tags[top] = tag;
+        break;
+      }
+      effect ^= basis[top], tag ^= tags[top];
+    }
+  }
+  uint32_t want = target ^ base, chosen = 0;
+  for (int top = 31; top >= 0; --top) {
+    if (!(want >> top & 1)) continue;
+    check(basis[top] != 0, "four bytes reach every CRC32");
+    want ^= basis[top], chosen ^= tags[top];
+  }
+  crc_with(chosen);
+  check(DeviceTest::staged_crc(dev) == target, "the forged CRC32 is the target");
+}
+
+uint64_t finish_check(Device& dev, uint64_t now) {
+  while (dev.checking()) dev.poll(now += 1000);
+  return now;
 }
 
 // The table's defaults (the study's vehicle) as the RM reads them.
@@ -568,6 +612,41 @@ int main() {
     send(dev, MsgType::kStatus, 13, kStatusNonce, sizeof kStatusNonce, now);
     check(sink.last_type == static_cast<uint8_t>(MsgType::kStatusReply), "the next is answered");
     puts("ok a_stalled_link_drops_the_stream");
+  }
+  {  // A set is known by its values: one under the active CRC32 is another set.
+    RecordingSink sink;
+    Device dev("test", "guards", sink);
+    commit(dev, DeviceTest::staged_crc(dev), 0);  // the study's rocket
+    uint64_t now = finish_check(dev, 0);
+    const uint32_t active = dev.active_crc32();
+    check(dev.configured() && dev.activations() == 1, "the defaults are activation 1");
+    DeviceTest::stage(dev, proto::kMassKg, 40.0);  // another rocket, under the same CRC32
+    DeviceTest::stage(dev, proto::kLaunchSpeedMps, 15.0);
+    forge_staged_crc(dev, proto::kGroundPressureHpa, active);
+    commit(dev, active, now);
+    check(dev.checking(), "the forged set is flown, not taken for the active one");
+    now = finish_check(dev, now);
+    check(dev.active_crc32() == active && dev.activations() == 2, "it is activation 2");
+    check(DeviceTest::active(dev, proto::kMassKg) == 40.0, "the unit flies the forged set");
+    puts("ok a_set_under_the_active_crc32_is_activated");
+
+    // A refused flight is remembered by its digest: a set forged under its CRC32 is
+    // flown, not answered with the refusal.
+    DeviceTest::stage(dev, proto::kMassKg, proto::kParams[proto::kMassKg].default_value);
+    DeviceTest::stage(dev, proto::kLaunchSpeedMps, 1e-300);  // its flight is not finite
+    commit(dev, DeviceTest::staged_crc(dev), now);
+    const uint32_t refused = DeviceTest::staged_crc(dev);
+    now = finish_check(dev, now);
+    check(sink.last_body[0] == static_cast<uint8_t>(proto::CommitStatus::kFlightNotFinite),
+          "the set is refused");
+    DeviceTest::stage(dev, proto::kLaunchSpeedMps, proto::kParams[proto::kLaunchSpeedMps].default_value);
+    forge_staged_crc(dev, proto::kGroundPressureHpa, refused);
+    commit(dev, refused, now);
+    check(dev.checking(), "a set under a refused set's CRC32 is flown");
+    finish_check(dev, now);
+    check(sink.last_body[0] == static_cast<uint8_t>(proto::CommitStatus::kOk) &&
+          dev.activations() == 3 && dev.active_crc32() == refused, "and activated");
+    puts("ok a_set_under_a_refused_crc32_is_flown");
   }
   check_sessions();
   return 0;

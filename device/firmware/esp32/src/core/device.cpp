@@ -104,16 +104,6 @@ static void block_bytes(const double* values, uint8_t (&block)[8 * proto::kParam
   for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, values[i]);
 }
 
-static uint32_t block_crc32(const double* values) {
-  uint32_t crc = 0;  // value by value: no 2 KB block on the stack
-  for (int i = 0; i < proto::kParamCount; ++i) {
-    uint8_t bytes[8];
-    wire::put_f64(bytes, values[i]);
-    crc = crc32(bytes, sizeof bytes, crc);
-  }
-  return crc;
-}
-
 void Device::boot_from(Storage& storage) {
   storage_ = &storage;
   uint8_t (&bytes)[kStoredRecordSize] = scratch_;
@@ -125,13 +115,13 @@ void Device::boot_from(Storage& storage) {
     // Loaded only if it is a set COMMIT would take: its block CRC, normal values,
     // each within its bounds (so the curves' counts are), then the vehicle rules.
     // (Its flight was checked when it was committed.)
-    bool ok = block_crc32(record.values) == record.active_crc32 && all_normal(record.values);
+    bool ok = all_normal(record.values);
     for (int i = 0; ok && i < proto::kParamCount; ++i) ok = accepts(proto::kParams[i], record.values[i]);
     ok = ok && set_can_fly(record.values);
     if (ok) {
       memcpy(active_, record.values, sizeof active_);
       memcpy(staged_, record.values, sizeof staged_);
-      active_crc32_ = record.active_crc32;
+      active_crc32_ = block_crc32(record.values);
       configured_ = true;
       storage_state_ = proto::StorageState::kLoaded;
     } else {
@@ -139,6 +129,7 @@ void Device::boot_from(Storage& storage) {
     }
   }
   boots_ = (valid ? record.boots : 0) + 1;
+  activations_ = valid ? record.activations : 0;  // (counted on: a discarded set's too)
   const proto::StorageState loaded = storage_state_;
   store();  // the boot counted (and a discarded record replaced)
   if (storage_state_ != proto::StorageState::kWriteFailed) storage_state_ = loaded;
@@ -149,7 +140,7 @@ void Device::store() {
   StoredRecord& record = record_;
   record.boots = boots_;
   record.configured = configured_;
-  record.active_crc32 = active_crc32_;
+  record.activations = activations_;
   memcpy(record.values, active_, sizeof record.values);
   uint8_t (&bytes)[kStoredRecordSize] = scratch_;
   record.encode(bytes);
@@ -489,8 +480,13 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
                  sizeof staged)) {
     return nak(req, Nak::kUnauthenticated, static_cast<uint8_t>(MsgType::kCommit));
   }
+  uint8_t digest[Sha256::kDigest];
+  {
+    Sha256 h;
+    h.update(staged, sizeof staged);
+    h.finish(digest);
+  }
   CommitReplyMsg r;
-  r.active_crc32 = active_crc32_;
   if (checking_ && m.staged_crc32 == check_crc32_) {
     check_request_ = req;  // a retry: the answer goes to the latest try
     r.status = static_cast<uint8_t>(CommitStatus::kChecking);
@@ -498,10 +494,12 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
     r.status = static_cast<uint8_t>(CommitStatus::kBusy);
   } else if (m.staged_crc32 != staged_crc32()) {
     r.status = static_cast<uint8_t>(CommitStatus::kCrcMismatch);
-  } else if (configured_ && m.staged_crc32 == active_crc32_) {
+  } else if (configured_ && memcmp(staged_, active_, sizeof active_) == 0) {
+    // Active already (checked then): the same values bit for bit (the bytes the CRC
+    // covers), not merely the same CRC32.
     if (storage_state_ == proto::StorageState::kWriteFailed) store();  // try to keep it again
-    r.status = static_cast<uint8_t>(CommitStatus::kOk);  // active already (checked then)
-  } else if (refused_crc32_valid_ && m.staged_crc32 == refused_crc32_) {
+    r.status = static_cast<uint8_t>(CommitStatus::kOk);
+  } else if (refused_valid_ && equal_ct(digest, refused_digest_, sizeof digest)) {
     r.status = refused_status_;  // flown and refused already: a retry gets the same answer
   } else if (!all_normal(staged_)) {
     r.status = static_cast<uint8_t>(CommitStatus::kNotFinite);
@@ -514,9 +512,12 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
     checking_ = true;
     check_request_ = req;
     check_crc32_ = m.staged_crc32;
+    memcpy(check_digest_, digest, sizeof check_digest_);
     check_progress_us_ = now_us;
     r.status = static_cast<uint8_t>(CommitStatus::kChecking);
   }
+  r.active_crc32 = active_crc32_;
+  r.activations = activations_;
   reply_in_session(req, r);
 }
 
@@ -531,6 +532,7 @@ void Device::advance_check(uint64_t now_us) {
     proto::CommitReplyMsg r;
     r.status = static_cast<uint8_t>(proto::CommitStatus::kChecking);
     r.active_crc32 = active_crc32_;
+    r.activations = activations_;
     reply_in_session(check_request_, r);
   }
 }
@@ -543,6 +545,7 @@ void Device::finish_check(ReferenceModel::Outcome outcome) {
     memcpy(active_, staged_, sizeof active_);
     active_crc32_ = check_crc32_;
     configured_ = true;
+    ++activations_;
     store();  // before the answer: an OK means it is stored too (STATUS says if not)
     r.status = static_cast<uint8_t>(CommitStatus::kOk);
   } else {
@@ -550,11 +553,13 @@ void Device::finish_check(ReferenceModel::Outcome outcome) {
     r.status = static_cast<uint8_t>(outcome == ReferenceModel::Outcome::kTooLong
                                         ? CommitStatus::kFlightTooLong
                                         : CommitStatus::kFlightNotFinite);
-    refused_crc32_ = check_crc32_;  // the flight is a function of the block: remembered
+    // The flight is a function of the block: remembered by the block's digest.
+    memcpy(refused_digest_, check_digest_, sizeof refused_digest_);
     refused_status_ = r.status;
-    refused_crc32_valid_ = true;
+    refused_valid_ = true;
   }
   r.active_crc32 = active_crc32_;
+  r.activations = activations_;
   reply_in_session(check_request_, r);
 }
 
@@ -625,6 +630,7 @@ void Device::answer_status(Sink& out, uint16_t req, const uint8_t* body, size_t 
   r.key_id = pairing_.key_id();
   r.wifi_set = pairing_.wifi_set ? 1 : 0;
   r.auth_refused = auth_refused_;
+  r.activations = activations_;
   // Signed over the request's own nonce: a guest (no session) gets a signed answer too.
   reply_sealed(out, req, r, m.nonce, kNoSession);
 }

@@ -10,10 +10,12 @@
 namespace ocs {
 namespace proto {
 
-constexpr uint8_t kProtocolVersion = 4;
+constexpr uint8_t kProtocolVersion = 5;
 constexpr size_t kMaxBody = 96;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x2FB85369u;
+constexpr uint32_t kTableCrc32 = 0x7AE0EEB1u;
+// The earlier protocol's table: the same parameters (its stored set is read).
+constexpr uint32_t kEarlierTableCrc32 = 0x2FB85369u;
 
 enum class MsgType : uint8_t {
   kHello = 0x01,
@@ -226,20 +228,23 @@ struct CommitMsg {
 
 struct CommitReplyMsg {
   static constexpr MsgType kType = MsgType::kCommitReply;
-  static constexpr size_t kSize = 21;
+  static constexpr size_t kSize = 25;
   uint8_t status;
   uint32_t active_crc32;
+  uint32_t activations;
   uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u8(out + 0, status);
     wire::put_u32(out + 1, active_crc32);
-    wire::put_bytes(out + 5, mac);
+    wire::put_u32(out + 5, activations);
+    wire::put_bytes(out + 9, mac);
   }
   static bool decode(const uint8_t* in, size_t n, CommitReplyMsg& m) {
     if (n != kSize) return false;
     wire::get_u8(in + 0, m.status);
     wire::get_u32(in + 1, m.active_crc32);
-    wire::get_bytes(in + 5, m.mac);
+    wire::get_u32(in + 5, m.activations);
+    wire::get_bytes(in + 9, m.mac);
     return true;
   }
 };
@@ -368,7 +373,7 @@ struct StatusMsg {
 
 struct StatusReplyMsg {
   static constexpr MsgType kType = MsgType::kStatusReply;
-  static constexpr size_t kSize = 57;
+  static constexpr size_t kSize = 61;
   uint8_t configured;
   uint32_t active_crc32;
   uint8_t state;
@@ -383,6 +388,7 @@ struct StatusReplyMsg {
   uint32_t key_id;
   uint8_t wifi_set;
   uint32_t auth_refused;
+  uint32_t activations;
   uint8_t mac[16];
   void encode(uint8_t* out) const {
     wire::put_u8(out + 0, configured);
@@ -399,7 +405,8 @@ struct StatusReplyMsg {
     wire::put_u32(out + 32, key_id);
     wire::put_u8(out + 36, wifi_set);
     wire::put_u32(out + 37, auth_refused);
-    wire::put_bytes(out + 41, mac);
+    wire::put_u32(out + 41, activations);
+    wire::put_bytes(out + 45, mac);
   }
   static bool decode(const uint8_t* in, size_t n, StatusReplyMsg& m) {
     if (n != kSize) return false;
@@ -417,7 +424,8 @@ struct StatusReplyMsg {
     wire::get_u32(in + 32, m.key_id);
     wire::get_u8(in + 36, m.wifi_set);
     wire::get_u32(in + 37, m.auth_refused);
-    wire::get_bytes(in + 41, m.mac);
+    wire::get_u32(in + 41, m.activations);
+    wire::get_bytes(in + 45, m.mac);
     return true;
   }
 };
