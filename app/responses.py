@@ -594,6 +594,9 @@ class UnitIdentity(BaseModel):
     table_crc32: Crc32
     configured: bool
     active_crc32: Crc32 | None
+    activations: int | None = Field(
+        None, description="the unit's count of sets made active, after this push"
+    )
 
 
 class LaunchRecord(BaseModel):

@@ -5,7 +5,9 @@ matched against the set the server believes the unit holds (the last push that
 reached COMMIT). Anything that changes the unit behind that belief voids it,
 with the reason: another push, a HIL run or self-test (unless the held set is
 restored and the unit then reports exactly its CRC32), a unit that reports
-another active CRC32, board or firmware than last seen.
+another active CRC32, board or firmware than last seen, or another count of
+activations than the push left (a set is known by that count, kept with it on the
+unit: four chosen bytes forge a CRC32, so an equal CRC32 proves nothing).
 
 "Verified" means: the active set was streamed back after its push and matched
 the model of the configuration it was pushed from, and nothing has changed
@@ -28,6 +30,7 @@ from device.client import (
     DeviceInfo,
     DeviceTimeout,
     ProtocolMismatch,
+    UnitStatus,
 )
 from device.verification import compare_active
 
@@ -119,6 +122,10 @@ class UnitTracker:
         return self._link_call(self._observed_hello, wait_s, session=session)
 
     def _observed_hello(self, client: DeviceClient) -> DeviceInfo:
+        return self.observed(client)[0]
+
+    def observed(self, client: DeviceClient) -> tuple[DeviceInfo, UnitStatus]:
+        """HELLO and STATUS, matched against what is held."""
         try:
             info = client.hello()
         except ProtocolMismatch as exc:  # another firmware or table: nothing held is known
@@ -129,27 +136,24 @@ class UnitTracker:
         # again at every boot (also when the storage failed to count the boot).
         status = client.status()
         self.silent = None
-        self.observe(info, status.boots or None, status.sessions)
-        return info
+        self.observe(info, status)
+        return info, status
 
     # -- matching what the unit reports -----------------------------------------
 
-    def _seen(
-        self, info: DeviceInfo, boots: int | None = None, sessions: int | None = None
-    ) -> dict[str, Any]:
-        """What the unit reports now; the counts last seen when not read now."""
-        before = self.db.unit_state()["unit"] or {}
-        return {
-            **unit_of(info),
-            "boots": boots if boots is not None else before.get("boots"),
-            "sessions": sessions if sessions is not None else before.get("sessions"),
-        }
+    def _seen(self, info: DeviceInfo, status: UnitStatus | None = None) -> dict[str, Any]:
+        """What the unit reports now; the counts last seen when STATUS was not read."""
+        if status is not None:
+            counts = {"boots": status.boots or None, "sessions": status.sessions,
+                      "activations": status.activations}  # fmt: skip
+        else:
+            before = self.db.unit_state()["unit"] or {}
+            counts = {k: before.get(k) for k in ("boots", "sessions", "activations")}
+        return {**unit_of(info), **counts}
 
-    def observe(
-        self, info: DeviceInfo, boots: int | None = None, sessions: int | None = None
-    ) -> None:
+    def observe(self, info: DeviceInfo, status: UnitStatus | None = None) -> None:
         with self._lock:
-            seen = self._seen(info, boots, sessions)
+            seen = self._seen(info, status)
             state = self.db.unit_state()
             before = state["unit"]
             push = self.db.get_push(state["push_id"]) if state["push_id"] else None
@@ -165,6 +169,16 @@ class UnitTracker:
                     reason = (
                         f"the unit now reports active CRC32 {seen['active_crc32']} "
                         f"(it held {held}, push {push['id']}): something else changed it"
+                    )
+                elif (
+                    None not in (seen["activations"], pushed := push["unit"].get("activations"))
+                    and seen["activations"] != pushed
+                ):  # (None: a push before the count)
+                    reason = (
+                        f"the unit activated another set since push {push['id']} (its count "
+                        f"of activations is {seen['activations']}, it was {pushed} after the "
+                        f"push): whatever its CRC32 ({held}) says, it may fly other values; "
+                        "push and verify it again"
                     )
                 elif before is not None and before.get("boots") not in (None, seen["boots"]):
                     reason = (
@@ -208,10 +222,12 @@ class UnitTracker:
         info: DeviceInfo,
         *,
         source: str,
+        activations: int,
         config: dict | None = None,
         verification: dict | None = None,
     ) -> int:
-        """Record a push the unit confirmed (its active CRC32 is the block's)."""
+        """Record a push the unit confirmed (its active CRC32 is the block's) and the
+        unit's count of activations after it: the set is the push's while it stays."""
         with self._lock:
             old = self.db.unit_state()["push_id"]
             push_id = self.db.add_push(
@@ -221,7 +237,7 @@ class UnitTracker:
                     "source": source,
                     "crc32": launch.crc32,
                     "launch": launch_record(launch),
-                    "unit": unit_of(info),
+                    "unit": {**unit_of(info), "activations": activations},
                     "verified_at": verification["verified_at"] if verification else None,
                     "verification": verification,
                 }
@@ -229,7 +245,7 @@ class UnitTracker:
             if old is not None and old != push_id:
                 what = f"configuration {config['id']}" if config else source
                 self.db.void_pushes(f"replaced on the unit by push {push_id} ({what})", push_id=old)
-            self.db.set_unit_state(push_id, self._seen(info), None)
+            self.db.set_unit_state(push_id, {**self._seen(info), "activations": activations}, None)
             changed = self._config_changed(self.db.get_push(push_id))
             if changed:  # edited (or deleted) while it was being pushed
                 self.db.void_pushes(f"{changed} (during the push)", push_id=push_id)
@@ -326,16 +342,16 @@ class UnitTracker:
     def _settle(self, client: DeviceClient, held: dict | None, what: str,
                 before: DeviceInfo) -> None:  # fmt: skip
         try:
-            info = client.hello()
+            info, status = client.hello(), client.status()
         except DeviceError as exc:
             self.void(f"{what}; the unit did not answer afterwards ({exc})")
             return
-        if held is not None and info.configured and info.active_crc32 == held["crc32"]:
-            self.observe(info)  # the held set is untouched
+        if held is not None and status.activations == held["unit"].get("activations"):
+            self.observe(info, status)  # the held set is untouched: nothing was activated
             return
         if held is None:  # nothing valid was held: nothing to push back
             if (info.configured, info.active_crc32) == (before.configured, before.active_crc32):
-                self.observe(info)
+                self.observe(info, status)
             else:
                 self.void(f"{what} (CRC32 {hex32(info.active_crc32)}); no valid set was held "
                           "before, so none was pushed back", info)  # fmt: skip
@@ -348,7 +364,7 @@ class UnitTracker:
             return
         launch = stored_launch(**held["launch"])
         try:
-            client.push(launch.values)
+            result = client.push(launch.values)
             info = client.hello()
         except DeviceError as exc:
             self.void(f"{reason}; restoring push {held['id']} failed: {exc}", info)
@@ -367,9 +383,8 @@ class UnitTracker:
                 "restored": f"restored after {what}; the unit reports CRC32 "
                 f"{hex32(info.active_crc32)}, the verified set's",
             }
-        self.pushed(
-            launch, info, source=f"restored after {what}", config=config, verification=verification
-        )
+        self.pushed(launch, info, source=f"restored after {what}", activations=result.activations,
+                    config=config, verification=verification)  # fmt: skip
 
     def _config_changed(self, push: dict[str, Any]) -> str | None:
         """Why the push no longer describes its configuration, or None."""
@@ -406,7 +421,7 @@ class UnitTracker:
                 )
             launch = stored_launch(**push["launch"])
             result = compare_active(client, launch.flight(), push["crc32"])
-            after = self._observed_hello(client)
+            after, status = self.observed(client)
             if after.active_crc32 != push["crc32"]:
                 result["ok"] = False
             result["active_crc32"] = hex32(after.active_crc32)
@@ -418,7 +433,8 @@ class UnitTracker:
                     result["ok"] = False
                     result["void_reason"] = now["void_reason"] or changed
                 if result["ok"]:
-                    self.db.verify_push(push["id"], result, unit_of(after))
+                    unit = {**unit_of(after), "activations": status.activations}
+                    self.db.verify_push(push["id"], result, unit)
                 else:
                     self.db.record_failed_verification(push["id"], result)
             result["push_id"] = push["id"]

@@ -127,7 +127,9 @@ async def preview(
     launch, _ = await run_in_threadpool(resolve, body, db, vehicle, loop)
     info = await unit.run(unit.hello)
     push = unit.held_push()
-    known = info.configured and push is not None and push["crc32"] == info.active_crc32
+    # (The HELLO has just matched the held push against the unit's count of
+    # activations: a push still held is what the unit flies, whatever its CRC32.)
+    known = info.configured and push is not None
     held = stored_launch(**push["launch"]).values if known else None
     state = db.unit_state()
     if not info.configured:
@@ -169,19 +171,21 @@ def _push(unit: UnitTracker, launch: Launch, config: dict | None) -> tuple[Any, 
             # What the unit holds now (a refused push leaves the active set as it was;
             # one cut off after COMMIT may have changed it: unknown until it answers).
             try:
-                unit.observe(client.hello())
+                unit.observed(client)
             except DeviceError:
                 unit.void(f"a push was cut off ({exc}): what the unit holds is unknown")
             raise
-        info = client.hello()
         if not result.committed:
-            unit.observe(info)
+            info, _ = unit.observed(client)
             raise PushFailed(
                 f"the unit reports active CRC32 {hex32(info.active_crc32)} after the commit, "
                 f"not the block's {hex32(launch.crc32)}: not committed"
             )
+        info = client.hello()
         source = f"push of configuration {config['id']}" if config else "push"
-        return result, unit.pushed(launch, info, source=source, config=config)
+        return result, unit.pushed(
+            launch, info, source=source, activations=result.activations, config=config
+        )
 
     return unit.call(work)
 

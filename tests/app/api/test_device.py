@@ -11,6 +11,7 @@ from device.params import crc_of, parameters_for
 from device.spec import PROTOCOL_VERSION
 from sim import FlightConfig, solve_pitch
 
+from ...device.forge import with_crc32
 from .conftest import wait_for_run
 
 # The unit itself: each test's server starts its own, just booted.
@@ -114,6 +115,35 @@ def test_a_unit_holding_a_set_this_server_did_not_push(client):
     assert device(client)["active_crc32"] == foreign  # nothing pushed
     stored = client.get(f"/api/v1/configs/{config['id']}").json()
     assert stored["state"] == "void" and stored["void_reason"]
+
+
+def test_a_set_under_the_pushed_crc32_voids_the_push_and_its_verification(client):
+    # Another host stages a different rocket with four bytes chosen so that its CRC32
+    # is the pushed set's: the unit activates it (a set is its values), and the
+    # server, which knows the set by the unit's count of activations, says so.
+    config = make_config(client)
+    preview = client.post("/api/v1/device/push/preview", json={"config_id": config["id"]})
+    values = {row["name"]: row["write"] for row in preview.json()["parameters"]}
+    assert client.post("/api/v1/device/push", json={"config_id": config["id"]}).json()["committed"]
+    assert client.post("/api/v1/device/verify", json={}).json()["ok"]
+    pushed = device(client)["active_crc32"]
+    tampered = with_crc32({**values, "mass_kg": 40.0, "launch_speed_mps": 15.0}, crc_of(values))
+    with DeviceClient(device(client)["url"]) as other:
+        assert other.push(tampered).committed
+    status = device(client)
+    assert status["active_crc32"] == pushed  # the same CRC32...
+    assert status["verified"] is False and status["holds"] is None  # ...not the same set
+    assert "activated another set since push" in status["void_reason"]
+    stored = client.get(f"/api/v1/configs/{config['id']}").json()
+    assert stored["state"] == "void" and "activated another set" in stored["void_reason"]
+    again = client.post("/api/v1/device/push/preview", json={"config_id": config["id"]}).json()
+    assert again["holds_known"] is False and again["changes"] == len(again["parameters"])
+    r = client.post("/api/v1/device/verify", json={})
+    assert r.status_code == 409 and "cannot account for" in r.json()["detail"]
+    # The operator pushes again: the unit flies the configuration, verified.
+    assert client.post("/api/v1/device/push", json={"config_id": config["id"]}).json()["committed"]
+    assert client.post("/api/v1/device/verify", json={}).json()["ok"]
+    assert device(client)["verified"] is True
 
 
 def test_another_push_voids_the_earlier_one(client):
