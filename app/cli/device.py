@@ -182,6 +182,10 @@ def _client(args: argparse.Namespace, session: bool = True, timeout_s: float = 0
 
 
 def run_emulate(args: argparse.Namespace) -> None:
+    if args.pairing is not None and args.transport == "pty" and not Path(args.pairing).exists():
+        # (Over TCP the firmware refuses a missing record: it would take unsigned commits.)
+        print(f"ocsbench device emulate: --pairing {args.pairing}: no pairing record yet: an "
+              "empty NVS (`ocsbench device pair` writes it)", file=sys.stderr)  # fmt: skip
     try:
         emulator = start_emulator(
             args.target, args.transport, args.port, storage=args.storage, pairing=args.pairing
@@ -250,6 +254,7 @@ def run_info(args: argparse.Namespace) -> None:
         key_id=key_label(status.key_id),
         wifi_set=status.wifi_set,
         auth_refused=status.auth_refused,
+        activations=status.activations,
     )
     if args.json:
         print_json(out)
@@ -414,7 +419,12 @@ def run_verify(args: argparse.Namespace) -> None:
     if args.json:
         print_json(result)
     else:
-        what = "the unit holds this configuration" if all(given) else "self-test"
+        what = (
+            "self-test" if not all(given)
+            else "the unit holds this configuration" if result["ok"]
+            # (its CRC32 is the configuration's: four chosen bytes can make it so)
+            else "the unit does NOT hold this configuration (its CRC32 matches, not its flight)"
+        )  # fmt: skip
         print(
             f"{what}: {result['samples']} samples, max deviation "
             f"{result['max_deviation_m'] * 1000:.2f} mm "

@@ -9,6 +9,8 @@ from __future__ import annotations
 import contextlib
 import os
 import socket
+import subprocess
+import sys
 import threading
 import time
 
@@ -215,6 +217,32 @@ def test_a_corrupt_pairing_record_stops_the_host_build(paired_record):
     paired_record.write_bytes(bytes(data))
     with pytest.raises(EmulatorError, match="not a pairing record"):
         start_emulator("host", "tcp", pairing=paired_record)
+
+
+def test_a_missing_pairing_record_stops_a_network_unit(tmp_path):
+    """A typo in the path must not mean no authentication."""
+    with pytest.raises(EmulatorError, match=r"no-such\.bin: No such file or directory: a "
+                       "network unit needs its pairing record"):  # fmt: skip
+        start_emulator("host", "tcp", pairing=tmp_path / "no-such.bin")
+
+
+def test_over_usb_a_missing_record_is_an_empty_store_that_pair_creates(tmp_path):
+    record = tmp_path / "nvs.bin"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "device", "emulate", "--pairing", str(record)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        url = proc.stdout.readline().strip()
+        with DeviceClient(url) as dev:
+            assert not dev.status().paired
+            dev.pair(KEY)
+        assert record.exists()
+    finally:
+        proc.terminate()
+        _, err = proc.communicate(timeout=30)
+    assert err == (f"ocsbench device emulate: --pairing {record}: no pairing record yet: an "
+                   "empty NVS (`ocsbench device pair` writes it)\n")  # fmt: skip
 
 
 @contextlib.contextmanager

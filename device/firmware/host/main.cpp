@@ -229,6 +229,17 @@ int main(int argc, char** argv) {
   dev.set_entropy(entropy);
   dev.set_link(pty ? ocs::LinkKind::kUsb : ocs::LinkKind::kNetwork);
   if (storage.path) dev.boot_from(storage);
+  if (pairing.path && tcp && access(pairing.path, R_OK) != 0) {
+    // A network unit without its record would take unsigned commits: a typo in the
+    // path must not mean no authentication. (Pairing is over USB: --pty creates it.)
+    fprintf(stderr, "--pairing %s: %s: a network unit needs its pairing record (pair it over "
+            "USB first: ocsbench device pair)\n", pairing.path, strerror(errno));
+    return 2;
+  }
+  if (pairing.path && pty && access(pairing.path, F_OK) != 0) {
+    fprintf(stderr, "--pairing %s: no pairing record yet: an empty NVS (PAIR writes it)\n",
+            pairing.path);
+  }
   if (pairing.path && !dev.pairing_from(pairing)) {
     // Not silently unpaired: on --tcp that would take unsigned commits.
     fprintf(stderr, "--pairing %s: not a pairing record (corrupt, or another format)\n",
