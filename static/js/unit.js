@@ -5,6 +5,12 @@ import { currentConfig, onConfigChange, refreshConfigs, reloadConfig, saveDraft,
 
 let pending = null;  // {id, crc32} of the configuration a shown preview is for
 let polling = null;  // the GET /device under way (one at a time)
+// What the device message and the read-back table say is true of the unit: the push
+// they describe ({push_id, verified_at} of a verification shown green, {push_id} of a
+// commit and its read-back). Every poll checks it; once it is not true any more, the
+// green line becomes history (struck through, with its time and why) and the
+// read-back table goes away.
+let shownResult = null;
 
 function setText(id, text) {
   $(id).textContent = text;
@@ -67,6 +73,7 @@ async function showDevice() {
       (d.connected ? "Nothing pushed: the unit holds no set from this server." : "Not verified.");
     state.className = "unit-state failed";
   }
+  retireStaleResult(d);
   await reloadConfig();  // its state follows the unit's
   await refreshConfigs().catch(() => {});
   const c = currentConfig();
@@ -74,6 +81,23 @@ async function showDevice() {
   record.hidden = !(c && c.state === "verified" && d.verified && h && h.config_id === c.id);
   if (!record.hidden) record.href = `record.html?config=${c.id}`;
   return d;
+}
+
+/** The device message and read-back as history once they stop describing the unit. */
+function retireStaleResult(d) {
+  if (!shownResult) return;
+  const h = d.holds;
+  const still = h && h.push_id === shownResult.push_id && !d.void_reason &&
+    (shownResult.verified_at == null || (d.verified && h.verified_at === shownResult.verified_at));
+  if (still) return;
+  const why = d.void_reason || (h ? "the unit holds another push now" : "the unit holds no set from this server");
+  const msg = $("device-message");
+  msg.replaceChildren(Object.assign(document.createElement("s"), { textContent: shownResult.what }),
+    ` — no longer true: ${why}`);
+  msg.className = "status history";
+  $("readback").hidden = true;
+  $("readback").querySelector("tbody").replaceChildren();
+  shownResult = null;
 }
 
 function fmtValue(name, unit, value) {
@@ -156,6 +180,7 @@ async function preview() {
 async function push() {
   const { id, crc32 } = pending;
   hidePreview();
+  shownResult = null;
   show("device-message", "writing: set → read back → commit → confirm…");
   const r = await api("POST", "/device/push", { config_id: id, expected_crc32: crc32 });
   const tbody = $("readback").querySelector("tbody");
@@ -175,6 +200,9 @@ async function push() {
     tbody.append(tr);
   }
   $("readback").hidden = false;
+  shownResult = r.committed
+    ? { push_id: r.push_id, what: `push ${r.push_id} committed at ${when(new Date().toISOString())}` }
+    : null;
   show("device-message", r.committed
     ? `committed: every read-back exact, CRC32 ${r.active_crc32} active. Not verified yet: press “Verify”.`
     : "NOT committed", r.committed ? "pending" : "failed");
@@ -183,6 +211,10 @@ async function push() {
 async function verify() {
   show("device-message", "streaming the unit's reference flight (nothing is written)…");
   const v = await api("POST", "/device/verify", {});
+  shownResult = v.push_id == null ? null : {
+    push_id: v.push_id, verified_at: v.ok ? v.verified_at : null,
+    what: `${v.ok ? "verified" : "NOT verified"} at ${when(new Date().toISOString())}`,
+  };
   const within = v.max_deviation_m <= v.tolerance_m;
   const why = v.ok ? "verified" : v.void_reason ? `NOT verified (${v.void_reason})`
     : v.streamed_crc32 !== v.active_crc32 ? `NOT verified: the unit streamed CRC32 ${v.streamed_crc32}`

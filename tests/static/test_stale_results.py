@@ -1,0 +1,90 @@
+"""Nothing green outlives what it says: once a verification no longer describes what
+the unit holds (an input the unit flies edited, a server restart that found the unit
+without its set, a unit that stopped answering), the page shows no green "verified"
+anywhere; the old result is history, struck through with its time and the reason."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import pytest
+from playwright.sync_api import expect
+
+from device.emulator import start_emulator
+from tests.live_server import free_port, serve
+
+from .conftest import DESKTOP, PHONE, PITCH_11KM, fill_launch, open_page
+
+SIZES = [pytest.param(PHONE, id="phone"), pytest.param(DESKTOP, id="desktop")]
+
+
+def push_and_verify(page) -> None:
+    fill_launch(page, name="battery A")
+    page.click("#compute-pitch")
+    expect(page.locator("#pitch")).to_have_value(PITCH_11KM)
+    expect(page.locator("#form-status")).to_contain_text("computed and saved")
+    page.click("#push")
+    expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)
+    page.click("#push-confirm")
+    expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
+    expect(page.locator("#readback")).to_be_visible()
+    page.click("#verify")
+    message = page.locator("#device-message")
+    expect(message).to_contain_text("verified: largest deviation", timeout=30_000)
+    expect(message).to_have_class("status verified")
+    expect(page.locator("#unit-state")).to_contain_text("Verified")
+
+
+def expect_nothing_green(page, reason: str) -> None:
+    """No green verified left: the unit's state, the configuration's badge and the
+    device message say what is true now; the read-back is gone."""
+    expect(page.locator("#unit-state")).to_contain_text(reason, timeout=15_000)
+    message = page.locator("#device-message")
+    expect(message).to_have_class("status history")
+    expect(message.locator("s")).to_contain_text("verified at")
+    expect(message).to_contain_text("— no longer true: ")
+    expect(message).to_contain_text(reason)
+    expect(page.locator("#readback")).to_be_hidden()
+    expect(page.locator(".verified:visible")).to_have_count(0)
+    expect(page.locator("#record-link")).to_be_hidden()
+
+
+@pytest.mark.parametrize("viewport", SIZES)
+def test_an_edit_of_what_the_unit_flies_retires_the_green_result(browser, tmp_path, viewport):
+    with serve(tmp_path / "db.sqlite3") as url:
+        context, page = open_page(browser, url, viewport=viewport)
+        push_and_verify(page)
+        page.fill("#reference-wind", "9")  # the RM's input: the unit flies it
+        page.click("#save-config")
+        expect_nothing_green(page, "was edited after its push")
+        context.close()
+
+
+@pytest.mark.parametrize("viewport", SIZES)
+def test_a_server_restart_that_finds_the_unit_without_its_set(browser, tmp_path, viewport):
+    db, port = tmp_path / "db.sqlite3", free_port()
+    with serve(db, port=port) as url:  # (its own emulator: it stops with the server)
+        context, page = open_page(browser, url, viewport=viewport)
+        push_and_verify(page)
+    expect(page.locator("#chip-api")).to_have_text("server unreachable", timeout=15_000)
+    with serve(db, port=port):  # a new emulator: it holds no set
+        expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
+        expect_nothing_green(page, "the unit reports no active set")
+        context.close()
+
+
+@pytest.mark.parametrize("viewport", SIZES)
+def test_a_silent_unit_retires_the_green_result(browser, tmp_path, viewport):
+    with (
+        start_emulator("host", "tcp") as unit,
+        serve(tmp_path / "db.sqlite3", device_url=unit.url) as url,
+    ):
+        context, page = open_page(browser, url, viewport=viewport)
+        push_and_verify(page)
+        os.kill(unit.process.pid, signal.SIGSTOP)
+        try:
+            expect_nothing_green(page, "the unit does not answer")
+        finally:
+            os.kill(unit.process.pid, signal.SIGCONT)
+        context.close()
