@@ -13,9 +13,12 @@ from pathlib import Path
 import pytest
 
 from app.cli import main
+from device.client import DeviceClient
 from device.params import crc_of, parameters_for
-from device.spec import PROTOCOL_VERSION
+from device.spec import PARAMETERS, PROTOCOL_VERSION
 from sim import FlightConfig, solve_pitch
+
+from ..device.forge import with_crc32
 
 
 @pytest.fixture(scope="module", params=["tcp", "pty"])
@@ -216,3 +219,17 @@ def test_pair_over_usb_then_push_over_wifi_only_with_the_key(capsys, tmp_path, m
         assert code == 2 and "OCS_DEVICE_KEY_FILE" in capsys.readouterr().err
     finally:
         wifi.terminate(), wifi.wait(timeout=10)
+
+
+def test_verify_says_the_unit_does_not_hold_a_set_forged_under_its_crc32(capsys, emulate):
+    launch = ["--port", emulate, "--range", "11000", "--wind", "10"]
+    assert run_json(capsys, "device", "push", *launch)["committed"]
+    with DeviceClient(emulate) as other:  # another rocket under the pushed CRC32
+        held = {p.name: other.get(p.name) for p in PARAMETERS}
+        other.push(with_crc32({**held, "mass_kg": 40.0, "launch_speed_mps": 15.0}, crc_of(held)))
+    with pytest.raises(SystemExit) as failed:
+        main(["device", "verify", *launch])
+    out = capsys.readouterr().out
+    assert failed.value.code == 1
+    assert out.startswith("the unit does NOT hold this configuration (its CRC32 matches, not "
+                          "its flight)") and out.rstrip().endswith("FAILED")  # fmt: skip
