@@ -37,6 +37,10 @@ FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
 # The longest the unit waits for room to write one frame: a host that pauses less
 # (a busy laptop, a lockstep HIL run) keeps its stream.
 WRITE_TIMEOUT_S = 2.0
+# The longest one holder keeps the unit from answering another host: a frame it does
+# not take costs one write bound, later ones none (it loses its session at the next),
+# plus the unit's own work meanwhile. (core/link.h; tests/device/test_holder_bounds.py)
+HOLDER_BOUND_S = WRITE_TIMEOUT_S + 1.0
 # A TCP holder silent this long with nothing running is closed. Long enough for a
 # host still reading a stream's buffered tail after END (the unit cannot see that).
 IDLE_TIMEOUT_S = 60.0
@@ -492,6 +496,7 @@ CONSTANTS = {
     # The RM's own guard: a flight not down by then ends (END too_long).
     "MAX_FLIGHT_TIME_S": MAX_FLIGHT_TIME_S,
     "WRITE_TIMEOUT_S": WRITE_TIMEOUT_S,
+    "HOLDER_BOUND_S": HOLDER_BOUND_S,
     "IDLE_TIMEOUT_S": IDLE_TIMEOUT_S,
     "GUEST_TIMEOUT_S": GUEST_TIMEOUT_S,
     "COMMIT_PROGRESS_S": COMMIT_PROGRESS_S,
@@ -506,6 +511,7 @@ CONSTANTS = {
 # The constants PROTOCOL.md names (its "Limits" table).
 LIMITS = (
     "WRITE_TIMEOUT_S",
+    "HOLDER_BOUND_S",
     "IDLE_TIMEOUT_S",
     "GUEST_TIMEOUT_S",
     "COMMIT_PROGRESS_S",

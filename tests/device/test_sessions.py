@@ -101,6 +101,8 @@ def test_the_firmware_guards():
                   "a_guest_that_does_not_read_is_closed_and_the_holder_streams_on",
                   "a_guest_session_is_answered_busy", "a_guest_succeeds_a_holder_that_left",
                   "an_idle_holder_is_closed",
+                  "a_holder_that_does_not_read_loses_its_session",
+                  "a_reset_holder_is_closed_without_a_wait",
                   "the_page_ring_keeps_the_newest_whole_record",
                   "the_setup_link_pairs_and_nothing_else"):  # fmt: skip
         assert f"ok {check}" in run.stdout, run.stdout

@@ -34,11 +34,14 @@ def test_check_mode_tells_a_current_header_from_a_stale_one(tmp_path, monkeypatc
 
 def test_the_earlier_table_is_protocol_4_with_the_same_parameters(monkeypatch):
     # Protocol 4 was this table without the activation counts (COMMIT_REPLY, STATUS_
-    # REPLY): its stored record holds the same parameters, so the firmware reads it.
+    # REPLY) and the holder's bound: its stored record holds the same parameters, so
+    # the firmware reads it.
     earlier = {msg: tuple(f for f in fields if f[0] != "activations")
                for msg, fields in spec.MESSAGES.items()}  # fmt: skip
     assert earlier != spec.MESSAGES
     monkeypatch.setattr(spec, "MESSAGES", earlier)
+    constants = {k: v for k, v in spec.CONSTANTS.items() if k != "HOLDER_BOUND_S"}
+    monkeypatch.setattr(spec, "CONSTANTS", constants)  # (stated since, not changed)
     monkeypatch.setattr(spec, "PROTOCOL_VERSION", 4)
     assert zlib.crc32(spec.canonical_definition()) == spec.EARLIER_TABLE_CRC32
 

@@ -10,11 +10,15 @@ void ChannelSink::attach(Channel* channel) {
   channel_ = channel;
   cut_ = false;
   failed_ = false;
+  broken_ = false;
+  given_up_in_a_row_ = 0;
 }
 
 bool ChannelSink::put(const uint8_t* data, size_t n, uint64_t deadline, size_t& done) {
   while (done < n) {
-    done += channel_->write_some(data + done, n - done);
+    const long w = channel_->write_some(data + done, n - done);
+    if (w < 0) return broken_ = true, false;  // closed or reset: no wait can help
+    done += static_cast<size_t>(w);
     if (done >= n) break;
     const uint64_t now = clock_();
     if (now >= deadline) return false;  // the reader is gone or stuck
@@ -25,18 +29,27 @@ bool ChannelSink::put(const uint8_t* data, size_t n, uint64_t deadline, size_t& 
 }
 
 bool ChannelSink::write(const uint8_t* data, size_t n) {
-  if (channel_ == nullptr) return false;
-  const uint64_t deadline = clock_() + timeout_us_;
+  if (channel_ == nullptr || broken_) return false;
+  // (After a frame given up, none is waited for until one fits whole again.)
+  const uint64_t deadline = clock_() + (given_up_in_a_row_ > 0 ? 0 : timeout_us_);
   if (cut_) {
     static const uint8_t delimiter = 0;
     size_t done = 0;
-    if (!put(&delimiter, 1, deadline, done)) return failed_ = true, false;
+    if (!put(&delimiter, 1, deadline, done)) return give_up();
     cut_ = false;
   }
   size_t done = 0;
-  if (put(data, n, deadline, done)) return true;
+  if (put(data, n, deadline, done)) {
+    given_up_in_a_row_ = 0;
+    return true;
+  }
   if (done > 0) cut_ = true;
+  return give_up();
+}
+
+bool ChannelSink::give_up() {
   failed_ = true;
+  if (given_up_in_a_row_ < 2) ++given_up_in_a_row_;
   return false;
 }
 
@@ -82,6 +95,7 @@ void TcpSessions::serve_holder(uint64_t now) {
     if (r < 0) return end_holder();
     if (r == 0) return;
     device_.feed(buf, static_cast<size_t>(r), now);
+    if (holder_sink_.broken() || holder_sink_.unread()) return end_holder();
     active_us_ = now;
   }
 }
@@ -104,6 +118,9 @@ void TcpSessions::serve() {
   const uint64_t now = clock_();
   if (holder_ != nullptr) serve_holder(now);
   if (guest_ != nullptr) serve_guest(now);
+  // A holder that has not read since a frame was given up makes way for a host that
+  // wants the unit: it loses its session, the other is promoted below.
+  if (holder_ != nullptr && guest_ != nullptr && holder_sink_.stalled()) end_holder();
   if (holder_ == nullptr && guest_ != nullptr && !guest_refused_) {
     // The holder left: the guest is its successor, not a stranger.
     Channel* next = guest_;
@@ -113,6 +130,7 @@ void TcpSessions::serve() {
     if (guest_rx_.len > 0) device_.feed(guest_rx_.bytes, guest_rx_.len, now);  // no 0x00 yet
   }
   device_.poll(clock_());
+  if (holder_ != nullptr && (holder_sink_.broken() || holder_sink_.unread())) end_holder();
   const uint64_t later = clock_();
   if (device_.busy()) active_us_ = later;
   else if (holder_ != nullptr && later - active_us_ > idle_timeout_us_) end_holder();

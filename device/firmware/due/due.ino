@@ -50,10 +50,10 @@ class PortChannel : public ocs::Channel {
     const size_t k = n < static_cast<size_t>(waiting) ? n : static_cast<size_t>(waiting);
     return static_cast<long>(OCS_PORT.readBytes(reinterpret_cast<char*>(buf), k));
   }
-  size_t write_some(const uint8_t* data, size_t n) override {
-    if (!listening()) return n;  // no host has the port open: lost, as on a UART
+  long write_some(const uint8_t* data, size_t n) override {
+    if (!listening()) return static_cast<long>(n);  // no host has the port open: lost, as on a UART
     if (!room(n)) return 0;
-    return OCS_PORT.write(data, n);
+    return static_cast<long>(OCS_PORT.write(data, n));
   }
   void wait_writable(uint32_t max_us) override {
     const uint32_t start = micros();

@@ -18,6 +18,7 @@
 #include <ESPmDNS.h>
 #include <Preferences.h>
 #include <WiFi.h>
+#include <errno.h>
 #include <esp_random.h>
 #include <esp_task_wdt.h>
 #include <esp_timer.h>
@@ -47,9 +48,11 @@ class WifiChannel : public ocs::Channel {
     const int r = client.read(buf, n < static_cast<size_t>(waiting) ? n : waiting);
     return r > 0 ? r : 0;
   }
-  size_t write_some(const uint8_t* data, size_t n) override {
+  long write_some(const uint8_t* data, size_t n) override {
     const int w = ::send(client.fd(), data, n, MSG_DONTWAIT);
-    return w > 0 ? static_cast<size_t>(w) : 0;
+    if (w >= 0) return w;
+    // No room now, or closed (EPIPE, ECONNRESET): a dead socket is not waited on.
+    return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? 0 : -1;
   }
   void wait_writable(uint32_t max_us) override {
     const int fd = client.fd();
@@ -76,10 +79,11 @@ class SerialChannel : public ocs::Channel {
     if (waiting <= 0) return 0;
     return static_cast<long>(Serial.read(buf, n < static_cast<size_t>(waiting) ? n : waiting));
   }
-  size_t write_some(const uint8_t* data, size_t n) override {
+  long write_some(const uint8_t* data, size_t n) override {
     const int room = Serial.availableForWrite();
     if (room <= 0) return 0;
-    return Serial.write(data, n < static_cast<size_t>(room) ? n : static_cast<size_t>(room));
+    return static_cast<long>(
+        Serial.write(data, n < static_cast<size_t>(room) ? n : static_cast<size_t>(room)));
   }
   void wait_writable(uint32_t max_us) override {
     delay(max_us < 10000 ? 1 : 10);

@@ -66,9 +66,11 @@ class FdChannel : public ocs::Channel {
     if (r < 0 && (errno == EAGAIN || errno == EINTR)) return 0;
     return -1;  // end of file, or an error: closed
   }
-  size_t write_some(const uint8_t* data, size_t n) override {
+  long write_some(const uint8_t* data, size_t n) override {
     const ssize_t w = ::write(fd, data, n);
-    return w > 0 ? static_cast<size_t>(w) : 0;
+    if (w >= 0) return static_cast<long>(w);
+    // No room now, or closed (EPIPE, ECONNRESET): a dead socket is not waited on.
+    return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? 0 : -1;
   }
   void wait_writable(uint32_t max_us) override {
     pollfd p{fd, POLLOUT, 0};
@@ -145,6 +147,7 @@ int run_pty(ocs::Device& dev, ocs::ChannelSink& sink) {
     const long r = pty.read_some(buf, sizeof buf);
     if (r > 0) dev.feed(buf, static_cast<size_t>(r), now_us());
     dev.poll(now_us());
+    if (sink.broken()) sink.attach(&pty);  // a serial line has no connection to end
   }
   return 0;
 }

@@ -20,10 +20,10 @@ class UartChannel : public ocs::Channel {
     while (i < n && board::uart_read(buf[i])) ++i;
     return static_cast<long>(i);
   }
-  size_t write_some(const uint8_t* data, size_t n) override {
+  long write_some(const uint8_t* data, size_t n) override {
     size_t written = 0;
     board::uart_write(data, n, board::now_us(), written);  // what fits now
-    return written;
+    return static_cast<long>(written);  // (a UART is never closed)
   }
   void wait_writable(uint32_t max_us) override { board::uart_wait_writable(max_us); }
 };

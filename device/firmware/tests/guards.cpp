@@ -183,6 +183,8 @@ class MemChannel : public Channel {
   int out_frames = 0;  // delimiters written
   uint8_t last_type = 0;
   bool peer_closed = false, shut = false, closed = false;
+  bool reset = false;  // the peer closed or reset it: every write fails at once
+  int waits = 0;  // wait_writable calls: a dead channel must not be waited on
   FrameBuffer rx;  // the peer's view of what the unit wrote
 
   void send(const uint8_t* data, size_t n) {
@@ -196,7 +198,8 @@ class MemChannel : public Channel {
     in_pos += k;
     return static_cast<long>(k);
   }
-  size_t write_some(const uint8_t* data, size_t n) override {
+  long write_some(const uint8_t* data, size_t n) override {
+    if (reset) return -1;
     const size_t k = n < room ? n : room;
     room -= k;
     out_bytes += k;
@@ -210,9 +213,12 @@ class MemChannel : public Channel {
       ++out_frames;
       rx.clear();
     }
-    return k;
+    return static_cast<long>(k);
   }
-  void wait_writable(uint32_t max_us) override { g_clock_us += max_us; }  // time passes
+  void wait_writable(uint32_t max_us) override {
+    g_clock_us += max_us;  // time passes
+    ++waits;
+  }
   void shutdown_write() override { shut = true; }
   void close() override { closed = true; }
 };
@@ -289,6 +295,47 @@ void check_sessions() {
   sessions.serve();
   check(heir.closed && sessions.holder() == nullptr, "an idle holder is closed");
   puts("ok an_idle_holder_is_closed");
+
+  // A holder that starts a stream, stops reading and pipelines 12 STATUS requests:
+  // the first frame it does not take costs one write bound, the rest nothing; it
+  // loses its session at the next reply it does not take, and another host's HELLO
+  // is answered within about the bound.
+  {
+    MemChannel stuck, other;
+    sessions.connected(&stuck);
+    send_to(stuck, MsgType::kSession, 1, kNonce, sizeof kNonce);
+    sessions.serve();
+    send_to(stuck, MsgType::kStart, 2, paced.bytes, sizeof paced.bytes);
+    stuck.room = 0;  // its receive window is full from here on
+    const uint64_t start = g_clock_us;
+    static const uint8_t kStatusNonce[16] = {};
+    for (int i = 0; i < 12; ++i) {
+      send_to(stuck, MsgType::kStatus, static_cast<uint16_t>(20 + i), kStatusNonce,
+              sizeof kStatusNonce);
+    }
+    sessions.connected(&other);
+    send_to(other, MsgType::kHello, 99);
+    for (int i = 0; i < 20 && other.last_type == 0; ++i) sessions.serve(), g_clock_us += 1000;
+    const uint64_t waited = g_clock_us - start;
+    check(stuck.closed && sessions.holder() == &other,
+          "the holder that does not read loses its session");
+    check(other.last_type == static_cast<uint8_t>(MsgType::kHelloReply), "the other host is answered");
+    check(waited <= write_timeout + 100000, "within the write bound (and a little)");
+    printf("ok a_holder_that_does_not_read_loses_its_session waited_us=%llu\n",
+           static_cast<unsigned long long>(waited));
+
+    // The holder's peer resets the connection mid-write: every write fails at once,
+    // nothing waits on the dead channel, and the holder is closed.
+    send_to(other, MsgType::kSession, 100, kNonce, sizeof kNonce);
+    sessions.serve();
+    send_to(other, MsgType::kStart, 101, paced.bytes, sizeof paced.bytes);
+    other.reset = true;
+    const int waits_before = other.waits;
+    for (int i = 0; i < 10; ++i) sessions.serve(), g_clock_us += 10000;
+    check(other.closed && sessions.holder() == nullptr, "a reset holder is closed");
+    check(other.waits == waits_before, "without waiting on its dead channel");
+    puts("ok a_reset_holder_is_closed_without_a_wait");
+  }
 }
 
 // Flash pages in RAM, erased (0xFF) at first; `refuse` makes the controller fail,

@@ -13,7 +13,7 @@ namespace proto {
 constexpr uint8_t kProtocolVersion = 5;
 constexpr size_t kMaxBody = 96;
 constexpr size_t kFrameOverhead = 6;
-constexpr uint32_t kTableCrc32 = 0x7AE0EEB1u;
+constexpr uint32_t kTableCrc32 = 0x35099046u;
 // The earlier protocol's table: the same parameters (its stored set is read).
 constexpr uint32_t kEarlierTableCrc32 = 0x2FB85369u;
 
@@ -1010,6 +1010,7 @@ constexpr double kMaxPropellantFraction = 0.9;
 constexpr double kMaxIdealDeltaVMps = 2000.0;
 constexpr double kMaxFlightTimeS = 1000.0;
 constexpr double kWriteTimeoutS = 2.0;
+constexpr double kHolderBoundS = 3.0;
 constexpr double kIdleTimeoutS = 60.0;
 constexpr double kGuestTimeoutS = 1.0;
 constexpr double kCommitProgressS = 0.1;
