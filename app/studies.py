@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import itertools
 import multiprocessing
+import multiprocessing.forkserver
 import os
+import signal
 import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -45,6 +47,12 @@ _slots = None  # in a pool worker: the shared progress of the chunks in flight
 def _start_worker(server_pid: int, slots) -> None:
     global _slots
     _slots = slots
+    # A stop of the server (a service manager, `kill -TERM -PGID`, Ctrl-C) reaches its
+    # whole process group: the workers leave it to the server, which kills them as it
+    # stops. Dying first, they made the study read as a crash (BrokenProcessPool)
+    # before the server knew it was stopping.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     exit_with(server_pid)
 
 
@@ -71,6 +79,29 @@ def exit_with(server_pid: int) -> None:
                 os._exit(0)
 
     threading.Thread(target=watch, daemon=True).start()
+
+
+def start_pool_server() -> None:
+    """Start the study pool's forkserver now, from the main thread, with SIGTERM
+    ignored: it keeps that across its exec, and so do the workers it forks. A stop of
+    the server's whole process group (a service manager, `kill -TERM -PGID`) then
+    leaves the pool to the server's shutdown, which kills it; the forkserver dying
+    first broke the pool (its workers' sentinels are its pipes) and the study read
+    as a crash. (For the moment this takes, a SIGTERM to the server is ignored.)"""
+    previous = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    try:
+        multiprocessing.forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def failure_words(exc: BaseException) -> str:
+    """Why a study failed, for the person who started it: in words, not a Python
+    exception's name."""
+    if isinstance(exc, BrokenProcessPool):
+        return ("a worker process of the server's study pool ended abruptly (killed, or "
+                "out of memory): the study was stopped; start it again")  # fmt: skip
+    return f"the simulation failed: {exc}"
 
 
 def server_chunks(dispersion: Dispersion) -> Dispersion:
@@ -125,7 +156,7 @@ class StudyManager:
             workers = list(getattr(self._pool, "_processes", {}).values())
             self._pool.shutdown(wait=False, cancel_futures=True)
             for process in workers:
-                process.terminate()
+                process.kill()  # (they ignore SIGTERM: see _start_worker)
         for thread in self._threads:
             thread.join(timeout=10)
 
@@ -244,7 +275,7 @@ class StudyManager:
             if isinstance(exc, Cancelled):
                 self.db.end_study(study_id, "cancelled", error="cancelled by the user")
             else:  # stored with the study, shown to the user
-                self.db.end_study(study_id, "failed", error=f"{type(exc).__name__}: {exc}")
+                self.db.end_study(study_id, "failed", error=failure_words(exc))
                 if isinstance(exc, BrokenProcessPool):
                     self._replace_pool(pool)
         finally:

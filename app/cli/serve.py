@@ -32,6 +32,7 @@ def run_serve(args: argparse.Namespace) -> None:
 
     from ..housekeeping import limit_malloc_arenas
     from ..main import create_app
+    from ..studies import start_pool_server
 
     given = (("host", args.host), ("port", args.port), ("vehicle_file", args.vehicle))
     overrides = {k: v for k, v in given if v is not None}
@@ -67,6 +68,7 @@ def run_serve(args: argparse.Namespace) -> None:
     if app.state.token is not None and not app.state.token_generated:
         print("token           OCS_TOKEN (as set; not shown)", flush=True)
     limit_malloc_arenas()
+    start_pool_server()
     uvicorn.run(
         app,
         host=settings.host,

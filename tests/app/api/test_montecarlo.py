@@ -209,6 +209,8 @@ def test_a_worker_killed_mid_study_fails_that_study_and_the_next_gets_a_new_pool
     assert workers
     os.kill(workers[0].pid, signal.SIGKILL)
     study = wait_for_study(client, study_id)
-    assert study["status"] == "failed" and "BrokenProcessPool" in study["error"]
+    assert study["status"] == "failed"
+    assert "ended abruptly (killed, or out of memory)" in study["error"]
+    assert "BrokenProcessPool" not in study["error"]  # in words, not an exception's name
     again = wait_for_study(client, client.post("/api/v1/montecarlo", json=SMALL).json()["id"])
     assert again["status"] == "finished" and again["result"]["flights"] == 800
