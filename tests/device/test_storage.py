@@ -106,6 +106,21 @@ def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transp
     assert flash.read_bytes()[:4] == b"OCS5"  # rewritten whole, unconfigured
 
 
+@pytest.mark.parametrize("target,transport", [BUILDS[0], BUILDS[2]], ids=[IDS[0], IDS[2]])
+def test_a_discarded_record_is_reported_until_a_set_is_committed(tmp_path, target, transport):
+    flash = tmp_path / "flash.bin"
+    damaged = bytearray(record(VALUES, boots=5))
+    damaged[40] ^= 0x04  # a flipped bit: the record does not check, its boot count neither
+    flash.write_bytes(bytes(damaged))
+    for boot in (1, 2, 3):  # not only at the first boot after the damage
+        status, _ = status_after_boot(target, transport, flash)
+        assert (status.storage, status.boots) == (StorageState.DISCARDED, boot)
+    with start_emulator(target, transport, storage=flash) as emu, DeviceClient(emu.url) as dev:
+        assert dev.push(VALUES).committed and dev.status().storage == StorageState.STORED
+    status, _ = status_after_boot(target, transport, flash)
+    assert (status.storage, status.boots) == (StorageState.LOADED, 5)  # (boot 4 committed)
+
+
 def test_a_valid_record_written_by_hand_loads(tmp_path):
     """The layout the README and PROTOCOL.md state is the one the firmware reads."""
     flash = tmp_path / "flash.bin"

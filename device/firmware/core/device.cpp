@@ -126,7 +126,10 @@ void Device::boot_from(Storage& storage) {
     } else {
       storage_state_ = proto::StorageState::kDiscarded;
     }
+  } else if (valid && record.discarded) {
+    storage_state_ = proto::StorageState::kDiscarded;  // (still: nothing committed since)
   }
+  discarded_ = storage_state_ == proto::StorageState::kDiscarded;
   boots_ = (valid ? record.boots : 0) + 1;
   activations_ = valid ? record.activations : 0;  // (counted on: a discarded set's too)
   const proto::StorageState loaded = storage_state_;
@@ -139,6 +142,7 @@ void Device::store() {
   StoredRecord& record = record_;
   record.boots = boots_;
   record.configured = configured_;
+  record.discarded = discarded_ && !configured_;
   record.activations = activations_;
   memcpy(record.values, active_, sizeof record.values);
   uint8_t (&bytes)[kStoredRecordSize] = scratch_;
@@ -544,6 +548,7 @@ void Device::finish_check(ReferenceModel::Outcome outcome) {
     memcpy(active_, staged_, sizeof active_);
     active_crc32_ = check_crc32_;
     configured_ = true;
+    discarded_ = false;
     ++activations_;
     store();  // before the answer: an OK means it is stored too (STATUS says if not)
     r.status = static_cast<uint8_t>(CommitStatus::kOk);

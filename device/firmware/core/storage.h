@@ -36,6 +36,10 @@ uint32_t block_crc32(const double* values);
 struct StoredRecord {
   uint32_t boots = 0;
   bool configured = false;
+  // Not configured because a record was discarded, and no set committed since: the
+  // unit says "discarded" at every boot until then, not only at the first. (Stored
+  // in the configured byte: 0 empty, 1 configured, 2 discarded.)
+  bool discarded = false;
   // Sets made active since the first boot: 1 for a set the earlier layout held.
   uint32_t activations = 0;
   double values[proto::kParamCount] = {};

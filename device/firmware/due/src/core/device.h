@@ -164,6 +164,7 @@ class Device {
   bool configured_ = false;
   uint32_t active_crc32_ = 0;  // the active block's: shown, never compared as its proof
   uint32_t activations_ = 0;  // sets made active since the first boot (stored)
+  bool discarded_ = false;  // a stored record was discarded; nothing committed since
 
   FrameBuffer rx_;
 

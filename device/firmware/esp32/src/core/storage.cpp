@@ -21,7 +21,7 @@ void StoredRecord::encode(uint8_t (&out)[kStoredRecordSize]) const {
   wire::put_u32(p, kStoredMagic), p += 4;
   wire::put_u32(p, proto::kTableCrc32), p += 4;
   wire::put_u32(p, boots), p += 4;
-  *p++ = configured ? 1 : 0;
+  *p++ = configured ? 1 : discarded ? 2 : 0;
   wire::put_u32(p, activations), p += 4;
   for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(p, values[i]), p += 8;
   wire::put_u32(p, crc32(out, kStoredRecordSize - 4));
@@ -38,7 +38,8 @@ bool StoredRecord::decode(const uint8_t (&in)[kStoredRecordSize]) {
   const bool earlier = magic == kEarlierStoredMagic && table == proto::kEarlierTableCrc32;
   if (!now && !earlier) return false;  // another table
   wire::get_u32(p, boots), p += 4;
-  configured = *p++ != 0;
+  configured = *p == 1;
+  discarded = *p++ == 2;
   uint32_t field;
   wire::get_u32(p, field), p += 4;
   for (int i = 0; i < proto::kParamCount; ++i) wire::get_f64(p, values[i]), p += 8;
