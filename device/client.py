@@ -453,13 +453,15 @@ class DeviceClient:
             raise ProtocolMismatch(
                 f"{self.url}: the unit's firmware speaks protocol {info.protocol_version}, "
                 f"older than this host's {PROTOCOL_VERSION}: it needs the new firmware "
-                "(flash this checkout's: README, 'On a real board')"
+                "(flash this checkout's: README, 'On a real board')",
+                info,
             )
         if info.protocol_version != PROTOCOL_VERSION or info.table_crc32 != TABLE_CRC32:
             raise ProtocolMismatch(
                 f"{self.url}: device speaks protocol {info.protocol_version} with table "
                 f"0x{info.table_crc32:08X}; this host speaks {PROTOCOL_VERSION} with "
-                f"0x{TABLE_CRC32:08X} (rebuild the firmware from this checkout)"
+                f"0x{TABLE_CRC32:08X} (rebuild the firmware from this checkout)",
+                info,
             )
         if self.checking:  # HELLO is unsigned (its layout is every version's): STATUS is
             status = self.status()

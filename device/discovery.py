@@ -49,6 +49,10 @@ class Candidate:
     answered: bool = False  # a unit answered HELLO (a listed serial port is not asked)
     board: str | None = None
     firmware_version: str | None = None
+    protocol_version: int | None = None
+    table_crc32: str | None = None
+    configured: bool | None = None
+    active_crc32: str | None = None  # None: nothing active (or not asked)
     error: str | None = None
 
     def as_dict(self) -> dict:
@@ -75,12 +79,26 @@ def probe(url: str, timeout_s: float = PROBE_TIMEOUT_S) -> Candidate:
         with DeviceClient(url, timeout_s=timeout_s, retries=1, session=False) as dev:
             info = dev.hello()
     except ProtocolMismatch as exc:  # a unit, of another firmware
-        return Candidate(url=url, kind="probe", answered=True, error=str(exc))
+        return _answered(url, exc.info, error=str(exc))
     except DeviceError as exc:
         return Candidate(url=url, kind="probe", error=str(exc))
-    return Candidate(url=url, kind="probe", answered=True, board=info.board,
-                     firmware_version=info.firmware_version,
-                     description=f"{info.board}, firmware {info.firmware_version}")  # fmt: skip
+    return _answered(url, info)
+
+
+def _answered(url: str, info, error: str | None = None) -> Candidate:
+    """A unit that answered HELLO: who it is, what it speaks, what set it flies."""
+    if info is None:
+        return Candidate(url=url, kind="probe", answered=True, error=error)
+    active = f"0x{info.active_crc32:08X}" if info.configured else None
+    return Candidate(
+        url=url, kind="probe", answered=True, board=info.board,
+        firmware_version=info.firmware_version, protocol_version=info.protocol_version,
+        table_crc32=f"0x{info.table_crc32:08X}", configured=info.configured,
+        active_crc32=active, error=error,
+        description=f"{info.board}, firmware {info.firmware_version}, protocol "
+        f"{info.protocol_version}, table 0x{info.table_crc32:08X}, "
+        + (f"active set CRC32 {active}" if active else "no active set"),
+    )  # fmt: skip
 
 
 class _Names(ServiceListener):

@@ -29,7 +29,12 @@ class DeviceTimeout(DeviceError):
 
 
 class ProtocolMismatch(DeviceError):
-    pass
+    """The unit speaks another protocol or table; `info`: what its HELLO said (a
+    DeviceInfo: HELLO's layout is every version's)."""
+
+    def __init__(self, message: str, info: object | None = None) -> None:
+        super().__init__(message)
+        self.info = info
 
 
 class UnknownCode(DeviceError):

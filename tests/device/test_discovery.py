@@ -17,7 +17,7 @@ from device.client import DeviceClient
 from device.discovery import MDNS_SERVICE, probe, serial_candidates
 from device.emulator import start_emulator
 from device.params import parameters_for
-from device.spec import StartMode
+from device.spec import PROTOCOL_VERSION, TABLE_CRC32, StartMode
 from sim import FlightConfig
 
 KEYS = {"url", "kind", "vid", "pid", "serial_number", "description", "answered"}
@@ -65,6 +65,8 @@ def test_a_probe_reads_without_stopping_a_stream():
 
 def test_the_command_line_lists_probes_as_json():
     with start_emulator("host", "tcp") as emu:
+        with DeviceClient(emu.url) as dev:
+            active = f"0x{dev.push(parameters_for(FlightConfig(pitch_rad=0.6))).active_crc32:08X}"
         proc = subprocess.run(
             [sys.executable, "-m", "app.cli", "device", "list", "--json", "--mdns-s", "0",
              "--probe", emu.url, "--probe", "socket://127.0.0.1:1"],
@@ -78,6 +80,12 @@ def test_the_command_line_lists_probes_as_json():
         ("socket://127.0.0.1:1", False),
     ]
     assert "Connection refused" in listed[1]["error"]
+    unit = listed[0]  # what it speaks and what set it flies, not only its name
+    assert (unit["protocol_version"], unit["table_crc32"]) == (PROTOCOL_VERSION,
+                                                               f"0x{TABLE_CRC32:08X}")  # fmt: skip
+    assert unit["configured"] and unit["active_crc32"] == active
+    assert f"protocol {PROTOCOL_VERSION}" in unit["description"]
+    assert f"active set CRC32 {active}" in unit["description"]
 
 
 @pytest.mark.slow
