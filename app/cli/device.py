@@ -165,7 +165,10 @@ def _add_port(p: argparse.ArgumentParser) -> None:
     add_key_option(p)
 
 
-def _client(args: argparse.Namespace, session: bool = True, timeout_s: float = 0.3) -> DeviceClient:
+def _client(
+    args: argparse.Namespace, session: bool = True, timeout_s: float = 0.3, signed: bool = True
+) -> DeviceClient:
+    """`signed` False: the key file is not the unit's key to sign with (`pair` sets it)."""
     trace = None
     if args.trace is not None:
         try:  # (closed when the command exits); only its owner reads it, as a key file
@@ -175,7 +178,11 @@ def _client(args: argparse.Namespace, session: bool = True, timeout_s: float = 0
             raise InputError(f"--trace: cannot write {args.trace}: {exc.strerror}") from None
     try:
         return DeviceClient(
-            args.port, trace=trace, session=session, key=key_from(args), timeout_s=timeout_s
+            args.port,
+            trace=trace,
+            session=session,
+            key=key_from(args) if signed else None,
+            timeout_s=timeout_s,
         )
     except DeviceError as exc:
         raise InputError(f"--port: {exc}") from None
@@ -294,7 +301,9 @@ def run_pair(args: argparse.Namespace) -> None:
         raise InputError(f"--key-file: {exc}") from None
     # Opening an ESP32 board's serial port resets it on most boards (DTR/RTS), and it
     # boots for about a second, printing its ROM's text: a longer wait for HELLO.
-    with _client(args, session=False, timeout_s=1.0) as dev:
+    # (Not signed with the key being set: over TCP that read a unit paired with another
+    # key as "unsigned answers"; the unit's real answer is that PAIR is USB only.)
+    with _client(args, session=False, timeout_s=1.0, signed=False) as dev:
         dev.hello()
         key_id = dev.pair(key)
         if password is not None:

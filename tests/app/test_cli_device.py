@@ -212,6 +212,9 @@ def test_pair_over_usb_then_push_over_wifi_only_with_the_key(capsys, tmp_path, m
         assert info["key_id"] == out["key_id"]
         code = main(["device", "pair", "--port", url, "--key-file", str(key)])
         assert code == 1 and "USB serial port only" in capsys.readouterr().err
+        other = tmp_path / "other.key"  # another key: the same, real reason
+        code = main(["device", "pair", "--port", url, "--key-file", str(other), "--new-key"])
+        assert code == 1 and "USB serial port only" in capsys.readouterr().err
         monkeypatch.setenv("OCS_DEVICE_KEY_FILE", str(key))  # as the server takes it
         assert run_json(capsys, *push)["committed"]
         key.chmod(0o644)
