@@ -599,6 +599,17 @@ class UnitIdentity(BaseModel):
     )
 
 
+class RecordTable(BaseModel):
+    """A curve of the pushed block in one line: its points and the CRC32 of its
+    parameters' bytes (count and columns, in the block's order, the unused entries
+    too), and the values of its points only (not the table's padding)."""
+
+    name: str = Field(description="thrust_curve, drag_curve or reference_wind_profile")
+    points: int
+    crc32: Crc32
+    columns: dict[str, list[float]] = Field(description="each column's values, its points")
+
+
 class LaunchRecord(BaseModel):
     """One document for the launch log: a verified configuration and its unit."""
 
@@ -608,6 +619,7 @@ class LaunchRecord(BaseModel):
     pitch_rad: float
     pitch_deg: float
     parameters: list[ParameterValue]
+    tables: list[RecordTable] = Field(description="each curve of `parameters`, in one line")
     crc32: Crc32
     unit: UnitIdentity
     device_url: str | None

@@ -10,10 +10,11 @@ from fastapi import APIRouter, status
 from fastapi.concurrency import run_in_threadpool
 
 from device.client import DeviceError
+from device.params import table_readback
 
 from ..db import Conflict
-from ..launch import derive
-from ..responses import ConfigOut, LaunchRecord
+from ..launch import derive, hex32
+from ..responses import ConfigOut, LaunchRecord, RecordTable
 from ..schemas import LAUNCH_FIELDS, ConfigIn
 from ..unit import UnitTracker
 from .deps import DatabaseDep, LoopDep, RowId, UnitDep, VehicleDep
@@ -124,6 +125,12 @@ async def record(config_id: RowId, request_db: DatabaseDep, unit: UnitDep) -> La
         pitch_rad=pushed["pitch_rad"],
         pitch_deg=pushed["pitch_deg"],
         parameters=pushed["parameters"],
+        tables=[
+            RecordTable(name=name, points=t.pop("points"), crc32=hex32(t.pop("crc32")), columns=t)
+            for name, t in table_readback(
+                {p["name"]: p["value"] for p in pushed["parameters"]}
+            ).items()
+        ],
         crc32=pushed["crc32"],
         unit=push["unit"],
         device_url=unit.link.url,

@@ -9,6 +9,11 @@ export const m = (v, d = 1) => (v == null ? "—" : `${num(v, d)} m`);
 export const signedM = (v) => (v == null ? "—" : `${v >= 0 ? "+" : ""}${num(v, 1)} m`);
 export const deg = (rad) => (rad * 180) / Math.PI;
 export const angle = (rad) => (rad == null ? "—" : `${num(rad, 6)} rad (${num(deg(rad), 3)}°)`);
+/** A curve table of the unit's block in words (the read-back, the preview, the record). */
+export const CURVE_WORDS = {
+  thrust_curve: "thrust curve (time, thrust)", drag_curve: "drag curve (Mach, Cd)",
+  reference_wind_profile: "the RM's wind by height (height, wind)",
+};
 export const when = (iso) => (iso ? new Date(iso).toLocaleString("en-GB", { hour12: false }) : "—");
 
 // ---- numbers as typed: a decimal comma is a decimal point; nothing else is forgiven ----

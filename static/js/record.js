@@ -1,5 +1,5 @@
 // The printable launch record of a verified configuration (GET /configs/{id}/record).
-import { $, api, num } from "./api.js";
+import { $, api, CURVE_WORDS, num } from "./api.js";
 
 const MODELS = { study: "the study's (thrust along the path)", relative: "air-relative (the body turns into the wind)" };
 
@@ -13,6 +13,8 @@ function rows(id, pairs) {
 
 const profileText = (p) => `${p[0].length} rows, ` +
   p[0].map((h, i) => `${num(h, 0)} m: ${num(p[1][i], 1)} m/s`).join(", ");
+
+const pointsText = (n) => `${n} point${n === 1 ? "" : "s"}`;
 
 const utc = (iso) => iso.replace("T", " ").replace("+00:00", "");
 
@@ -76,13 +78,43 @@ async function show() {
     ...(v.restored ? [["Note", v.restored]] : []),
   ]);
   $("crc").textContent = `block CRC32 ${r.crc32}`;
+  // Each curve in one row (its points and CRC32: the 120 entries of its table, the
+  // padding too, are what the CRC covers); its points' values under "Curve tables".
   const tbody = $("parameters").querySelector("tbody");
+  const tables = new Map(r.tables.map((t) => [t.name, t]));
+  const cell = (tr, text) => tr.append(Object.assign(document.createElement("td"), { textContent: text }));
+  const folded = new Set();
   r.parameters.forEach((p, i) => {
+    if (p.table && folded.has(p.table)) return;
     const tr = document.createElement("tr");
-    for (const text of [String(i), p.name, String(p.value), p.unit, p.description])
-      tr.append(Object.assign(document.createElement("td"), { textContent: text }));
+    if (p.table && tables.has(p.table)) {
+      folded.add(p.table);
+      const t = tables.get(p.table);
+      const last = r.parameters.findLastIndex((q) => q.table === p.table);
+      for (const text of [`${i}–${last}`, p.table, `${pointsText(t.points)}, CRC32 ${t.crc32}`, "",
+        `${CURVE_WORDS[p.table] ?? p.table}: see "Curve tables"`]) cell(tr, text);
+    } else {
+      for (const text of [String(i), p.name, String(p.value), p.unit, p.description]) cell(tr, text);
+    }
     tbody.append(tr);
   });
+  const appendix = $("curves");
+  appendix.replaceChildren();
+  for (const t of r.tables) {
+    const names = Object.keys(t.columns);
+    const table = document.createElement("table");
+    const head = table.createTHead().insertRow();
+    for (const name of names) head.append(Object.assign(document.createElement("th"), { textContent: name }));
+    const body = table.createTBody();
+    for (let k = 0; k < t.points; k++) {
+      const tr = body.insertRow();
+      for (const name of names) cell(tr, String(t.columns[name][k]));
+    }
+    const box = document.createElement("div");
+    box.append(Object.assign(document.createElement("h4"),
+      { textContent: `${CURVE_WORDS[t.name] ?? t.name} — ${pointsText(t.points)}, CRC32 ${t.crc32}` }), table);
+    appendix.append(box);
+  }
   rows("times", [
     ["Configuration saved", utc(c.updated_at)], ["Pushed", utc(r.pushed_at)],
     ["Verified", utc(r.verified_at)], ["This record", utc(r.generated_at)],

@@ -1,6 +1,6 @@
 // The correction unit: what it holds as the server knows it (checked at every poll),
 // push with a preview of the changes and a confirmation, verify, self-test.
-import { $, angle, api, deg, guarded, num, show, when } from "./api.js";
+import { $, angle, api, CURVE_WORDS, deg, guarded, num, show, when } from "./api.js";
 import { currentConfig, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
 
 let pending = null;  // {id, crc32} of the configuration a shown preview is for
@@ -115,10 +115,6 @@ function nameCell(row) {
   return td;
 }
 
-const CURVE_WORDS = {
-  thrust_curve: "thrust curve (time, thrust)", drag_curve: "drag curve (Mach, Cd)",
-  reference_wind_profile: "the RM's wind by height (height, wind)",
-};
 
 /**
  * The rows of a block with each curve's count and its 120 entries folded into one

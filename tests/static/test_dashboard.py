@@ -73,8 +73,16 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
     expect(sheet.locator("#crc")).to_contain_text(pushed_crc)
     expect(sheet.locator("#launch")).to_contain_text("30.406")
     expect(sheet.locator("#unit")).to_contain_text("host-tcp")
-    expect(sheet.locator("#parameters tbody tr")).to_have_count(len(PARAMETERS))
+    # Each curve in one row (its points and CRC32), its points' values below it.
+    scalars = [p for p in PARAMETERS if TABLE_OF[p.name] is None]
+    expect(sheet.locator("#parameters tbody tr")).to_have_count(len(scalars) + len(TABLES))
+    expect(sheet.locator("#parameters tbody tr", has_text="thrust_curve")).to_contain_text(
+        "2 points, CRC32 0x"
+    )
+    expect(sheet.locator("#curves table")).to_have_count(len(TABLES))
     sheet.screenshot(path=str(ARTIFACTS / "launch-record.png"), full_page=True)
+    pdf = sheet.pdf(format="A4")  # what Print gives: the signature on page 1 or 2
+    assert 1 <= len(re.findall(rb"/Type\s*/Page\b", pdf)) <= 2
     sheet.close()
     shot(page, "dashboard-verified")
 
