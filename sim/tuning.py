@@ -44,6 +44,9 @@ class TuningDispersion(Dispersion):
     )
 
 
+GAIN_DIGITS = 4  # significant figures of the tuned k and T, as reported and written
+
+
 class SearchSpace(BaseModel):
     """The box searched and how: k on a log scale, T linear; the grid of the map; the
     budget of candidates (the baseline and the grid included)."""
@@ -277,6 +280,15 @@ def tune(
     # The first of the equal best: the baseline wins a tie, so tuning never moves the
     # loop for nothing.
     best = min(flown, key=lambda c: c.objective_m)
+    # Reported, written and pushed at GAIN_DIGITS significant figures: the objective
+    # is the one those digits fly (so `montecarlo` re-finds it exactly), and never
+    # worse than the starting loop's (which keeps its own digits).
+    k, t = (float(f"{v:.{GAIN_DIGITS}g}") for v in (best.gain_rad_per_m, best.time_constant_s))
+    if best is not baseline and (k, t) != (best.gain_rad_per_m, best.time_constant_s):
+        rounded = start.model_copy(update={"gain_rad_per_m": k, "time_constant_s": t})
+        _, value, share = next(fly([rounded]))
+        kept = value <= baseline.objective_m
+        best = Candidate(k, t, value, share, best.phase) if kept else baseline
     return TuningResult(
         objective=objective, flights=dispersion.flights, target_range_m=target,
         alpha_limit_rad=start.alpha_limit_rad, uncorrected_objective_m=uncorrected[0],

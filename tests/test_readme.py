@@ -105,8 +105,8 @@ def tuning_rows() -> list[list[str]]:
 @pytest.mark.slow
 def test_the_readmes_tuning_table_is_re_found_by_montecarlo():
     """Each number of the table, flown again with `montecarlo`'s code and the same seed:
-    the default loop's and no correction's exactly as shown, the tuned loop's from
-    its gains as printed (4 digits of k: within 0.5 m of the tuner's objective)."""
+    the default loop's, no correction's and the tuned loop's (from its gains as
+    printed: the tuner reports 4 significant figures and what they fly) exactly."""
     from sim import CorrectionLoop, FlightConfig
     from sim.montecarlo import Dispersion, run_montecarlo
 
@@ -123,5 +123,5 @@ def test_the_readmes_tuning_table_is_re_found_by_montecarlo():
         assert round(default.corrected.p95_abs_m, 1) == metres[1], (model, default.corrected)
         tuned = CorrectionLoop(gain_rad_per_m=k, time_constant_s=t)
         again = run_montecarlo(config.model_copy(update={"loop": tuned}), cases)
-        assert abs(again.corrected.p95_abs_m - metres[2]) < 0.5, (model, again.corrected)
+        assert round(again.corrected.p95_abs_m, 1) == metres[2], (model, again.corrected)
         assert metres[2] < metres[1] < metres[0]

@@ -12,7 +12,7 @@ from pydantic import ValidationError
 
 from sim import CorrectionLoop, FlightConfig
 from sim.montecarlo import OBJECTIVES, Dispersion, fly_chunk, run_montecarlo
-from sim.tuning import SearchSpace, fly_candidate, tune
+from sim.tuning import GAIN_DIGITS, SearchSpace, fly_candidate, tune
 
 CONFIG = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
 # The mechanism on a small search and a coarse loop (a candidate's cost is its steps,
@@ -82,6 +82,16 @@ def test_montecarlo_with_the_tuned_gains_finds_the_objective(objective):
     start = run_montecarlo(CONFIG, CASES)
     assert getattr(start.corrected, f"{objective}_m") == result.baseline_objective_m
     assert getattr(start.uncorrected, f"{objective}_m") == result.uncorrected_objective_m
+
+
+def test_the_tuned_gains_have_4_figures_and_their_objective_is_theirs(tuned):
+    best = tuned.best
+    assert best is not tuned.baseline  # (this search finds better gains)
+    for value in (best.gain_rad_per_m, best.time_constant_s):
+        assert float(f"{value:.{GAIN_DIGITS}g}") == value
+    check = run_montecarlo(CONFIG.model_copy(update={"loop": tuned.loop()}), CASES)
+    assert check.corrected.p95_abs_m == tuned.objective_m  # those digits fly it, exactly
+    assert tuned.objective_m <= tuned.baseline_objective_m
 
 
 def test_the_budget_is_a_hard_bound_and_progress_counts_it(tuned):
