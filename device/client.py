@@ -38,6 +38,7 @@ from .errors import (
     PushFailed,
     RefusedValue,
     SequenceGap,
+    StagedSetDiffers,
     Unauthentic,
     UnknownCode,
     known,
@@ -87,6 +88,7 @@ __all__ = [
     "Sample",
     "SequenceGap",
     "SessionStart",
+    "StagedSetDiffers",
     "StreamEnd",
     "Unauthentic",
     "UnitStatus",
@@ -544,9 +546,15 @@ class DeviceClient:
                     f"{self.commit_limit_s:g} s"
                 )
             tries: set[int] = set()  # the unit answers the latest; any is this commit's
-            r = self._request(
-                MsgType.COMMIT, MsgType.COMMIT_REPLY, tries, block, staged_crc32=staged_crc32
-            )
+            try:
+                r = self._request(
+                    MsgType.COMMIT, MsgType.COMMIT_REPLY, tries, block, staged_crc32=staged_crc32
+                )
+            except DeviceRefused as exc:
+                # With a key whose signed session holds, the signature is not what failed.
+                if exc.reason == Nak.UNAUTHENTICATED and self._key is not None:
+                    raise StagedSetDiffers() from None
+                raise
             while r is not None and r.status == CommitStatus.CHECKING:
                 deadline = min(time.monotonic() + self.budget_s, limit)
                 r = self._await(MsgType.COMMIT, tries, MsgType.COMMIT_REPLY, deadline)

@@ -122,6 +122,20 @@ class DeviceRefused(DeviceError):
         self.request, self.reason = request, reason
 
 
+class StagedSetDiffers(DeviceRefused):
+    """A signed COMMIT refused by a unit whose signed session this host holds: the key
+    is the unit's (the session's answers were signed with it), so the set it staged
+    is not the one this host signed and read back."""
+
+    def __init__(self) -> None:
+        DeviceError.__init__(
+            self,
+            "commit refused: the set the unit staged is not the one this host signed and "
+            "read back (its values were changed on the way); nothing was activated",
+        )
+        self.request, self.reason = MsgType.COMMIT, Nak.UNAUTHENTICATED
+
+
 PAIR_WORDS = {
     PairStatus.NO_STORAGE: "this unit has nowhere to keep it (no NVS or pairing file)",
     PairStatus.WRITE_FAILED: "the unit could not write it to its storage",

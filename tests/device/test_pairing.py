@@ -17,7 +17,13 @@ import time
 import pytest
 
 from device import protocol
-from device.client import DeviceClient, DeviceRefused, PairingRefused, Unauthentic
+from device.client import (
+    DeviceClient,
+    DeviceRefused,
+    PairingRefused,
+    StagedSetDiffers,
+    Unauthentic,
+)
 from device.emulator import EmulatorError, start_emulator
 from device.pairing import KeyFileError, new_key_file, read_key_file
 from device.params import parameters_for
@@ -38,6 +44,7 @@ from .test_sessions import frames_in
 
 CONFIG = parameters_for(FlightConfig(pitch_rad=0.7, wind_mps=6.0))
 KEY = bytes(range(1, 33))
+MASS = next(p.index for p in PARAMETERS if p.name == "mass_kg")
 OTHER_KEY = bytes(range(2, 34))
 
 
@@ -248,8 +255,8 @@ def test_over_usb_a_missing_record_is_an_empty_store_that_pair_creates(tmp_path)
 @contextlib.contextmanager
 def altering_proxy(unit_url, alter):
     """A peer between host and unit (who knows the WiFi password can be one): it passes
-    every frame on, and `alter(msg)` may change a reply's fields first (the frame is
-    then re-encoded with a valid CRC: only the unit's signature can tell)."""
+    every frame on, and `alter(msg)` may change its fields first, either way (the
+    frame is then re-encoded with a valid CRC: only a signature can tell)."""
     host, port = unit_url.removeprefix("socket://").split(":")
     listener = socket.create_server(("127.0.0.1", 0))
     stop = threading.Event()
@@ -284,7 +291,7 @@ def altering_proxy(unit_url, alter):
                 break
             unit = socket.create_connection((host, int(port)))
             opened += [client, unit]
-            for src, dst, rewrite in ((client, unit, False), (unit, client, True)):
+            for src, dst, rewrite in ((client, unit, True), (unit, client, True)):
                 threading.Thread(target=pump, args=(src, dst, rewrite), daemon=True).start()
         for sock in opened:
             sock.close()
@@ -303,6 +310,25 @@ def _altered_sample(msg):
     if msg.type == MsgType.SAMPLE and msg.seq == 100:
         return {**msg.fields, "f_m": msg.f_m + 1.0}
     return None
+
+
+def _staged_otherwise(msg):
+    """40 kg staged where the host sent its mass, and the read-back made to match."""
+    if msg.type in (MsgType.PARAM_SET, MsgType.PARAM_VALUE) and msg.index == MASS:
+        return {**msg.fields, "value": 40.0 if msg.type == MsgType.PARAM_SET else CONFIG["mass_kg"]}
+    return None
+
+
+def test_a_set_changed_on_the_way_is_refused_with_its_real_reason(paired_record):
+    with start_emulator("host", "tcp", pairing=paired_record) as wifi:
+        with (
+            altering_proxy(wifi.url, _staged_otherwise) as url,
+            DeviceClient(url, timeout_s=1.0, key=KEY) as dev,
+            pytest.raises(StagedSetDiffers, match="the set the unit staged is not the one"),
+        ):
+            dev.push(CONFIG)  # every read-back exact, as altered
+        with DeviceClient(wifi.url, timeout_s=1.0, key=KEY) as dev:
+            assert not dev.hello().configured  # nothing was activated
 
 
 def _altered_status(msg):
