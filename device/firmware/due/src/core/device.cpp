@@ -104,6 +104,19 @@ static void block_bytes(const double* values, uint8_t (&block)[8 * proto::kParam
   for (int i = 0; i < proto::kParamCount; ++i) wire::put_f64(block + 8 * i, values[i]);
 }
 
+static void digest_of(const uint8_t* block, size_t n, uint8_t (&out)[Sha256::kDigest]) {
+  Sha256 h;
+  h.update(block, n);
+  h.finish(out);
+}
+
+// True if `block`'s SHA-256 is `digest`: computed only where a refusal is remembered.
+static bool digest_is(const uint8_t* block, size_t n, const uint8_t (&digest)[Sha256::kDigest]) {
+  uint8_t d[Sha256::kDigest];
+  digest_of(block, n, d);
+  return equal_ct(d, digest, sizeof d);
+}
+
 void Device::boot_from(Storage& storage) {
   storage_ = &storage;
   uint8_t (&bytes)[kStoredRecordSize] = scratch_;
@@ -484,12 +497,6 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
                  sizeof staged)) {
     return nak(req, Nak::kUnauthenticated, static_cast<uint8_t>(MsgType::kCommit));
   }
-  uint8_t digest[Sha256::kDigest];
-  {
-    Sha256 h;
-    h.update(staged, sizeof staged);
-    h.finish(digest);
-  }
   CommitReplyMsg r;
   if (checking_ && m.staged_crc32 == check_crc32_) {
     check_request_ = req;  // a retry: the answer goes to the latest try
@@ -503,7 +510,7 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
     // covers), not merely the same CRC32.
     if (storage_state_ == proto::StorageState::kWriteFailed) store();  // try to keep it again
     r.status = static_cast<uint8_t>(CommitStatus::kOk);
-  } else if (refused_valid_ && equal_ct(digest, refused_digest_, sizeof digest)) {
+  } else if (refused_valid_ && digest_is(staged, sizeof staged, refused_digest_)) {
     r.status = refused_status_;  // flown and refused already: a retry gets the same answer
   } else if (!all_normal(staged_)) {
     r.status = static_cast<uint8_t>(CommitStatus::kNotFinite);
@@ -516,7 +523,6 @@ void Device::handle_commit(uint16_t req, const uint8_t* body, size_t len, uint64
     checking_ = true;
     check_request_ = req;
     check_crc32_ = m.staged_crc32;
-    memcpy(check_digest_, digest, sizeof check_digest_);
     check_progress_us_ = now_us;
     r.status = static_cast<uint8_t>(CommitStatus::kChecking);
   }
@@ -558,8 +564,12 @@ void Device::finish_check(ReferenceModel::Outcome outcome) {
     r.status = static_cast<uint8_t>(outcome == ReferenceModel::Outcome::kTooLong
                                         ? CommitStatus::kFlightTooLong
                                         : CommitStatus::kFlightNotFinite);
-    // The flight is a function of the block: remembered by the block's digest.
-    memcpy(refused_digest_, check_digest_, sizeof refused_digest_);
+    // The flight is a function of the block: remembered by the block's digest (the
+    // staged set is the one flown: nothing stages while a check runs).
+    uint8_t (&staged)[8 * proto::kParamCount] =
+        *reinterpret_cast<uint8_t (*)[8 * proto::kParamCount]>(scratch_);
+    block_bytes(staged_, staged);
+    digest_of(staged, sizeof staged, refused_digest_);
     refused_status_ = r.status;
     refused_valid_ = true;
   }

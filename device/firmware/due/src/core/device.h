@@ -179,7 +179,6 @@ class Device {
   bool checking_ = false;  // a COMMIT flies the staged set before it becomes active
   uint16_t check_request_ = 0;
   uint32_t check_crc32_ = 0;
-  uint8_t check_digest_[Sha256::kDigest] = {};  // of the block being flown
   uint64_t check_progress_us_ = 0;
   // The last block whose check flight failed, by its SHA-256 (a CRC32 is forged by
   // four chosen bytes: a set is known by its bytes, or by a digest no one can aim at).
