@@ -595,9 +595,8 @@ class DeviceClient:
             raise PushFailed(f"read-back differs for {', '.join(inexact)}; nothing committed")
         crc = crc_of(values)
         active = self.commit(crc, values)
-        info = self.hello()
-        status = self.status()  # (signed where the unit is paired)
-        committed = active == crc == info.active_crc32 == status.active_crc32
+        status = self.status()  # (signed where the unit is paired: what HELLO would say)
+        committed = active == crc == status.active_crc32 and status.configured
         return PushResult(readback, active, committed=committed, activations=status.activations)
 
     def stop(self) -> int:

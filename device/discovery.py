@@ -87,8 +87,6 @@ def probe(url: str, timeout_s: float = PROBE_TIMEOUT_S) -> Candidate:
 
 def _answered(url: str, info, error: str | None = None) -> Candidate:
     """A unit that answered HELLO: who it is, what it speaks, what set it flies."""
-    if info is None:
-        return Candidate(url=url, kind="probe", answered=True, error=error)
     active = f"0x{info.active_crc32:08X}" if info.configured else None
     return Candidate(
         url=url, kind="probe", answered=True, board=info.board,

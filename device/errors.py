@@ -32,7 +32,7 @@ class ProtocolMismatch(DeviceError):
     """The unit speaks another protocol or table; `info`: what its HELLO said (a
     DeviceInfo: HELLO's layout is every version's)."""
 
-    def __init__(self, message: str, info: object | None = None) -> None:
+    def __init__(self, message: str, info: object) -> None:
         super().__init__(message)
         self.info = info
 
