@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import ctypes
 import fcntl
+import shutil
 import signal
 import socket
 import subprocess
+import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -22,7 +24,10 @@ BINARIES = {
     "qemu": FIRMWARE / "build" / "qemu" / "ocs-device.elf",
 }
 TARGETS = tuple(BINARIES)
-TRANSPORTS = ("pty", "tcp")
+TRANSPORTS = ("pty", "tcp", "unix")
+# What each build serves: the host build a pty or TCP; QEMU its UART on TCP, or on a
+# Unix socket whose few hundred bytes of buffering are a real UART's.
+SERVES = {"host": ("pty", "tcp"), "qemu": ("tcp", "unix")}
 QEMU_BOARD = "mps2-an385"
 
 
@@ -67,6 +72,7 @@ class Emulator:
     transport: str
     url: str
     process: subprocess.Popen = field(repr=False)
+    folder: Path | None = field(default=None, repr=False)  # its own, removed at stop
 
     def stop(self) -> None:
         if self.process.poll() is None:
@@ -76,6 +82,8 @@ class Emulator:
             except subprocess.TimeoutExpired:
                 self.process.kill()
                 self.process.wait()
+        if self.folder is not None:
+            shutil.rmtree(self.folder, ignore_errors=True)
 
     def __enter__(self) -> Emulator:
         return self
@@ -103,8 +111,10 @@ def start_emulator(
         raise EmulatorError(f"transport: {transport!r} is not one of {', '.join(TRANSPORTS)}")
     if not 0 <= port <= 65535:
         raise EmulatorError(f"port: {port} is not in 0..65535")
-    if target == "qemu" and transport != "tcp":
-        raise EmulatorError("transport: the qemu target serves its UART on tcp only")
+    if port and transport != "tcp":
+        raise EmulatorError(f"port: only the tcp transport has a port, not {transport}")
+    if target in SERVES and transport not in SERVES[target]:
+        raise EmulatorError(f"transport: the {target} build serves {' or '.join(SERVES[target])}")
     for name, path in (("storage", storage), ("pairing", pairing)):
         if path is not None and not path.resolve().parent.is_dir():
             raise EmulatorError(f"{name}: the folder {path.resolve().parent} does not exist")
@@ -114,7 +124,7 @@ def start_emulator(
         raise EmulatorError("idle_timeout_s: only the host tcp build has connections to time out")
     binary = build(target)
     if target == "qemu":
-        return _start_qemu(binary, port, storage)
+        return _start_qemu(binary, port, storage, unix=transport == "unix")
     args = [str(binary), "--pty"] if transport == "pty" else [str(binary), "--tcp", str(port)]
     if idle_timeout_s is not None:
         args.append(repr(float(idle_timeout_s)))
@@ -146,15 +156,22 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start_qemu(elf: Path, port: int, storage: Path | None) -> Emulator:
-    """QEMU's UART0 on a TCP chardev. wait=on: the guest starts only once a client is
-    connected, or what it sends first is lost; the first (probe) connection starts it.
-    Semihosting is always on (the firmware reads its command line at boot); with
-    `storage`, QEMU runs in its folder and the firmware is told its name."""
-    port = port or _free_port()
+def _start_qemu(elf: Path, port: int, storage: Path | None, unix: bool) -> Emulator:
+    """QEMU's UART0 on a TCP or a Unix-socket chardev. wait=on: the guest starts only
+    once a client is connected, or what it sends first is lost; the first (probe)
+    connection starts it. Semihosting is always on (the firmware reads its command line
+    at boot); with `storage`, QEMU runs in its folder and the firmware is told its name."""
+    if unix:  # in a private folder of its own, removed when the emulator stops
+        folder = Path(tempfile.mkdtemp(prefix="ocs-qemu-"))
+        path = folder / "uart.sock"
+        serial, url = f"unix:{path},server=on,wait=on", f"unix://{path}"
+    else:
+        folder, port = None, port or _free_port()
+        serial = f"tcp:127.0.0.1:{port},server=on,wait=on,nodelay=on"
+        url = f"socket://127.0.0.1:{port}"
     args = [
         "qemu-system-arm", "-M", QEMU_BOARD, "-nographic", "-monitor", "none",
-        "-serial", f"tcp:127.0.0.1:{port},server=on,wait=on,nodelay=on",
+        "-serial", serial,
         "-semihosting-config", "enable=on,target=native",
         "-kernel", str(elf.resolve()),
     ]  # fmt: skip
@@ -168,17 +185,25 @@ def _start_qemu(elf: Path, port: int, storage: Path | None) -> Emulator:
                                    cwd=cwd, preexec_fn=die_with_parent)  # fmt: skip
     except FileNotFoundError:
         raise EmulatorError("qemu-system-arm is not installed (Debian: qemu-system-arm)") from None
+    emulator = Emulator("qemu", "unix" if unix else "tcp", url, process, folder)
     deadline = time.monotonic() + 15
     while time.monotonic() < deadline:
         if process.poll() is not None:
             err = process.stderr.read().decode(errors="replace").strip()
+            emulator.stop()
             raise EmulatorError(f"qemu exited: {err}")
         try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
-            break
+            _probe(path if unix else ("127.0.0.1", port))
+            return emulator
         except OSError:
             time.sleep(0.05)
-    else:
-        process.kill()
-        raise EmulatorError(f"qemu did not listen on port {port} within 15 s")
-    return Emulator("qemu", "tcp", f"socket://127.0.0.1:{port}", process)
+    emulator.stop()
+    raise EmulatorError(f"qemu did not listen on {url} within 15 s")
+
+
+def _probe(address: Path | tuple[str, int]) -> None:
+    """One connection, closed at once: it starts a guest that waits for a client."""
+    family = socket.AF_UNIX if isinstance(address, Path) else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.settimeout(0.5)
+        s.connect(str(address) if isinstance(address, Path) else address)

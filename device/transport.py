@@ -1,5 +1,6 @@
-"""How bytes reach the unit: a serial port (through pyserial's public API only) or
-a TCP connection, behind one small interface the client reads with a deadline.
+"""How bytes reach the unit: a serial port (through pyserial's public API only), a
+TCP connection or a Unix socket, behind one small interface the client reads with a
+deadline.
 
 No `select()` on a serial port's file descriptor and no pyserial private attribute:
 Windows' serial backend has neither, and a read must never outlast its caller's
@@ -144,10 +145,31 @@ class TcpLink:
         self._sock.close()
 
 
-Link = SerialLink | TcpLink
+class UnixLink(TcpLink):
+    """unix:///PATH, a stream socket on this machine: how the QEMU build's UART is
+    reached when its buffering must stay a UART's (a few hundred bytes, where a
+    loopback TCP connection would absorb megabytes)."""
+
+    def __init__(self, url: str) -> None:
+        path = url.removeprefix("unix://")
+        if not path.startswith("/"):
+            raise LinkError(f"{url}: expected unix:///ABSOLUTE/PATH")
+        self._sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self._sock.settimeout(CONNECT_TIMEOUT_S)
+        try:
+            self._sock.connect(path)
+        except OSError as exc:
+            self._sock.close()
+            raise LinkError(f"could not connect to {path}: {exc}") from None
+        self._sock.settimeout(HOST_WRITE_TIMEOUT_S)
+
+
+Link = SerialLink | TcpLink | UnixLink
 
 
 def open_link(url: str) -> Link:
     if url.startswith("socket://"):
         return TcpLink(url)
+    if url.startswith("unix://"):
+        return UnixLink(url)
     return SerialLink.open(url)

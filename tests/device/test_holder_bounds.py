@@ -1,6 +1,8 @@
-"""No peer can freeze the unit (host TCP build, real sockets): a holder that stops
-reading costs the unit one write bound, then loses its session to the next host; a
-holder that closes mid-write is not waited on. HOLDER_BOUND_S is PROTOCOL.md's."""
+"""No peer can freeze the unit (real sockets): on the host TCP build a holder that
+stops reading costs the unit one write bound, then loses its session to the next
+host, and a holder that closes mid-write is not waited on; on the QEMU build (its
+UART on a Unix socket, which buffers as little as a UART does) a host that stops
+reading costs one write bound, not one per reply. HOLDER_BOUND_S is PROTOCOL.md's."""
 
 from __future__ import annotations
 
@@ -85,15 +87,99 @@ def test_a_holder_that_closes_mid_write_is_not_waited_on():
     assert spent < 1.0, f"the unit spent {spent:.2f} s of CPU on a closed connection"
 
 
+PIPELINED = [
+    pytest.param(b"".join(protocol.encode(MsgType.STATUS, 10 + i, nonce=bytes(16))
+                          for i in range(12)), 12, id="a stream then 12 STATUS"),
+    pytest.param(b"".join(protocol.encode(MsgType.HELLO, 100 + i) for i in range(3000)), 3000,
+                 id="3000 HELLO"),
+]  # fmt: skip
+
+
+def uart(url: str) -> socket.socket:
+    """A raw connection to the QEMU build's UART, 1 s per read."""
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    sock.settimeout(1.0)
+    sock.connect(url.removeprefix("unix://"))
+    return sock
+
+
+def answer_to(sock: socket.socket, request: bytes, request_id: int, seconds: float):
+    """Sends `request` and reads until its reply, skipping the earlier bytes (frames the
+    unit cut short when it gave up on them fail their CRC: they are not replies)."""
+    sock.sendall(b"\x00" + request)
+    reader, end = protocol.FrameReader(), time.monotonic() + seconds
+    while time.monotonic() < end:
+        try:
+            data = sock.recv(65536)
+        except TimeoutError:
+            continue
+        assert data, "the unit's UART closed"
+        for frame in reader.feed(data):
+            try:
+                message = protocol.decode(frame)
+            except protocol.FrameError:
+                continue
+            if message.request_id == request_id and message.type != MsgType.SAMPLE:
+                return message
+    raise AssertionError(f"no answer to request {request_id} within {seconds:g} s")
+
+
+@pytest.mark.firmware
+@pytest.mark.parametrize(("requests", "count"), PIPELINED)
+def test_a_qemu_unit_whose_host_stops_reading_waits_once(requests, count):
+    """A stream, then `count` requests, nothing read for longer than the holder bound:
+    the unit gives the first stuck frame the write bound, ends the stream and drops
+    the replies after it at once, counted (giving each the bound kept the unit's loop
+    waiting count x 2 s while nothing was read); the host's next request, once it
+    reads again, is answered within the bound."""
+    with start_emulator("qemu", "unix") as emu:
+        push(emu.url, LONG)
+        sock = uart(emu.url)
+        try:
+            start = protocol.encode(MsgType.START, 2, mode=int(StartMode.FAST), **UNSIGNED)
+            sock.sendall(b"\x00" + start + requests)
+            time.sleep(HOLDER_BOUND_S + 1.0)  # reading nothing, its requests queued
+            asked = time.monotonic()
+            hello = answer_to(sock, protocol.encode(MsgType.HELLO, 7), 7, 60)
+            hello_s = time.monotonic() - asked
+            status = answer_to(sock, protocol.encode(MsgType.STATUS, 8, nonce=bytes(16)), 8, 5)
+        finally:
+            sock.close()
+    assert hello.type == MsgType.HELLO_REPLY
+    assert hello_s <= HOLDER_BOUND_S, f"its next HELLO waited {hello_s:.2f} s"
+    assert status.fields["streams_dropped"] >= 1
+    assert status.fields["frames_lost"] >= count // 2, status.fields
+
+
+@pytest.mark.firmware
+def test_a_qemu_unit_whose_host_vanishes_mid_stream_answers_the_next():
+    """The host closes its end while the unit's UART is full: the next host to connect
+    is answered within the holder bound."""
+    with start_emulator("qemu", "unix") as emu:
+        push(emu.url, LONG)
+        sock = uart(emu.url)
+        start = protocol.encode(MsgType.START, 2, mode=int(StartMode.FAST), **UNSIGNED)
+        sock.sendall(b"\x00" + start)
+        time.sleep(0.5)  # the UART's buffer is full within a few frames
+        sock.close()
+        asked = time.monotonic()
+        with DeviceClient(emu.url, timeout_s=0.5, retries=20) as dev:
+            state = dev.status().state.name
+        next_s = time.monotonic() - asked
+    assert next_s <= HOLDER_BOUND_S, f"the next host waited {next_s:.2f} s"
+    assert state in ("IDLE", "STREAMING")
+
+
 @pytest.mark.slow
-def test_a_unit_paused_while_the_server_polls_it_is_verified_again(tmp_path):
+@pytest.mark.parametrize("target", ["host", "qemu"])
+def test_a_unit_paused_while_the_server_polls_it_is_verified_again(tmp_path, target):
     """SIGSTOP for 9 s with the server polling (as the dashboard does): once resumed,
     the unit serves the next connection within 5 s and the server's state returns to
     verified, nothing having changed."""
     config = {"name": "paused", "range_m": 11_000.0, "wind_mps": 14.0,
               "reference_wind_mps": 10.0, "correction": True}  # fmt: skip
     with (
-        start_emulator("host", "tcp") as unit,
+        start_emulator(target, "tcp") as unit,
         serve(tmp_path / "db.sqlite3", device_url=unit.url) as url,
         httpx.Client(base_url=url + "/api/v1", timeout=30) as api,
     ):
