@@ -39,7 +39,7 @@ from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
 from .security import generate_token, install_log_redaction, require_token
 from .settings import Settings
 from .streams import ReplayCache
-from .studies import StudyManager
+from .studies import StudyManager, TooManyStudies
 from .unit import UnitTracker
 
 log = logging.getLogger("ocsbench")
@@ -76,7 +76,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.scene = scene
         app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
         app.state.replays = ReplayCache(db, max_open=settings.max_streams)
-        app.state.studies = StudyManager(db)
+        app.state.studies = StudyManager(db, most_at_once=settings.max_running_studies)
         rocket = settings.rocket()
         # The vehicle flown, and the loop a configuration's empty loop fields fly.
         app.state.vehicle, app.state.loop = rocket.vehicle, rocket.loop
@@ -220,6 +220,13 @@ def _install_error_handlers(app: FastAPI) -> None:
         DeviceBusy: status.HTTP_503_SERVICE_UNAVAILABLE,
         DeviceError: status.HTTP_503_SERVICE_UNAVAILABLE,
     }
+
+    @app.exception_handler(TooManyStudies)
+    async def busy(request: Request, exc: TooManyStudies):
+        response = _error(status.HTTP_429_TOO_MANY_REQUESTS, str(exc))
+        response.headers["Retry-After"] = str(exc.retry_after_s)
+        return response
+
     for exc_type, code in handlers.items():
 
         async def handler(request: Request, exc: Exception, code: int = code):

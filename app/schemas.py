@@ -447,6 +447,7 @@ ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
         (413, "the request body is larger than OCS_MAX_BODY_BYTES"),
         (415, "a request body that is not application/json"),
         (422, "invalid input: the message names the field and what is allowed"),
+        (429, "all study slots are taken (OCS_MAX_RUNNING_STUDIES): retry after Retry-After s"),
         (503, "the device is absent or the link failed"),
         (504, "the device did not answer in time"),
     )

@@ -47,6 +47,13 @@ class Settings(BaseSettings):
         description="largest tuning: its cases x (its candidates + 1) (2,000 x 61: about a "
         "minute on two cores; 1,000,000: about 8 minutes)",
     )
+    max_running_studies: int = Field(
+        4,
+        ge=1,
+        le=64,
+        description="studies and tunings flown at once (they share the pool's workers); "
+        "one more is refused 429 with a Retry-After until one ends",
+    )
     allowed_hosts: list[str] = Field(
         default_factory=list, description="Host names beyond loopback and this machine's"
     )

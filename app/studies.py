@@ -23,6 +23,10 @@ from .db import Database
 
 IN_FLIGHT_PER_WORKER = 2
 MAX_CHUNK_FLIGHTS = 2_500  # the server's chunk: ~1 s of one worker (cancel within it)
+# The smallest: a chunk's steps cost about the same for 1 flight as for 100 (numpy's
+# per-call overhead), so 1,000,000 flights in chunks of 1 took about 11 h.
+MIN_CHUNK_FLIGHTS = 100
+RETRY_AFTER_S = 10  # when all study slots are taken and no study says its time left
 PROGRESS_SLOTS = 64  # chunks in flight whose progress is seen (more: counted when done)
 PROGRESS_WRITE_S = 0.1  # a study's progress is written at most this often
 MIN_PROGRESS_FOR_ETA = 0.02  # no time left is said before (too few steps to time)
@@ -30,6 +34,14 @@ MIN_PROGRESS_FOR_ETA = 0.02  # no time left is said before (too few steps to tim
 
 class Cancelled(Exception):
     pass
+
+
+class TooManyStudies(Exception):
+    """All the server's study slots are taken: a 429, retry after `retry_after_s`."""
+
+    def __init__(self, message: str, retry_after_s: int) -> None:
+        super().__init__(message)
+        self.retry_after_s = retry_after_s
 
 
 def eta_from(start: tuple[float, float], now: float, progress: float) -> float | None:
@@ -105,14 +117,15 @@ def failure_words(exc: BaseException) -> str:
 
 
 def server_chunks(dispersion: Dispersion) -> Dispersion:
-    """The server chooses the chunks: small enough to cancel fast and to share."""
-    chunk = min(dispersion.chunk_flights, MAX_CHUNK_FLIGHTS)
+    """The server chooses the chunks: small enough to cancel fast and to share, large
+    enough to finish (the stored request says what was flown)."""
+    chunk = min(max(dispersion.chunk_flights, MIN_CHUNK_FLIGHTS), MAX_CHUNK_FLIGHTS)
     return dispersion.model_copy(update={"chunk_flights": chunk})
 
 
 class StudyManager:
-    def __init__(self, db: Database, workers: int = 2) -> None:
-        self.db, self.workers = db, workers
+    def __init__(self, db: Database, workers: int = 2, most_at_once: int = 4) -> None:
+        self.db, self.workers, self.most_at_once = db, workers, most_at_once
         self._pool: ProcessPoolExecutor | None = None
         self._cancel: dict[int, threading.Event] = {}
         self._threads: list[threading.Thread] = []
@@ -121,6 +134,7 @@ class StudyManager:
         self._slots = None  # shared with the workers, made with the pool
         self._free_slots: list[int] = []
         self._pace: dict[int, tuple[float, float]] = {}  # study: its first progress seen
+        self._progress: dict[int, float] = {}  # study: its last progress written
 
     def _executor(self) -> tuple[ProcessPoolExecutor, object, list[int]]:
         """The pool, its workers' progress slots and the list of the free ones (a new
@@ -181,14 +195,30 @@ class StudyManager:
         return self._begin("tuning", request, fly, space.most_flights(dispersion.flights))
 
     def _begin(self, kind: str, request: dict, fly, flights: int) -> int:
-        study_id = self.db.create_study(kind, request)
-        cancel = self._cancel[study_id] = threading.Event()
+        with self._lock:  # (the check and the taking of a slot are one step)
+            if len(self._cancel) >= self.most_at_once:
+                raise TooManyStudies(
+                    f"studies: {len(self._cancel)} are running, the most this server flies "
+                    f"at once (OCS_MAX_RUNNING_STUDIES): retry when one ends, or cancel one",
+                    self._soonest_end_s(),
+                )
+            study_id = self.db.create_study(kind, request)
+            cancel = self._cancel[study_id] = threading.Event()
         thread = threading.Thread(
             target=self._work, args=(study_id, fly, flights, cancel), daemon=True
         )
         self._threads = [t for t in self._threads if t.is_alive()] + [thread]
         thread.start()
         return study_id
+
+    def _soonest_end_s(self) -> int:
+        """Whole seconds until the first running study should end, at its pace so far
+        (RETRY_AFTER_S when none says yet)."""
+        now, left = time.monotonic(), []
+        for study_id, start in list(self._pace.items()):
+            if (eta := eta_from(start, now, self._progress.get(study_id, 0.0))) is not None:
+                left.append(eta)
+        return max(1, round(min(left))) if left else RETRY_AFTER_S
 
     def eta_s(self, study_id: int, progress: float) -> float | None:
         """Seconds left for a study this server runs, at its pace so far; None before
@@ -230,6 +260,7 @@ class StudyManager:
             now = time.monotonic()
             if value > written[1] and now - written[0] >= PROGRESS_WRITE_S:
                 self.db.study_progress(study_id, value)
+                self._progress[study_id] = value
                 written[:] = [now, value]
                 if value > 0:
                     self._pace.setdefault(study_id, (now, value))
@@ -280,6 +311,7 @@ class StudyManager:
                     self._replace_pool(pool)
         finally:
             self._pace.pop(study_id, None)
+            self._progress.pop(study_id, None)
             for future, slot, _ in futures:
                 future.cancel()
                 # A slot is free again once its chunk cannot write to it any more.

@@ -84,6 +84,7 @@ class SampledLoop:
         self.config, self.period_s = config, period_s
         self._steps = 0
         self._wind_at = None  # the winds as a function of height, when they vary
+        batch = callable(wind_mps)  # a dispersion's winds: arrays, however many flights
         if wind_mps is None:
             law = config.rocket_wind().law()
             wind_mps = law if isinstance(law, float) else 0.0
@@ -101,7 +102,7 @@ class SampledLoop:
         self._pieces = config.motor().pieces
         self._piece = 0  # the piece the last sample was in
         n = len(self.wind)
-        self._one = n == 1
+        self._one = n == 1 and not batch  # one flight on floats (math, not numpy)
         self._lib = _library(self._one, config.site.air())
         self.wind_value = float(self.wind[0]) if self._one else self.wind
         self.sensors = (

@@ -30,7 +30,7 @@ from ..schemas import (
     TimeConstant,
     Wind,
 )
-from ..studies import StudyManager, server_chunks
+from ..studies import MAX_CHUNK_FLIGHTS, MIN_CHUNK_FLIGHTS, StudyManager, server_chunks
 from .deps import (
     BeforeId,
     DatabaseDep,
@@ -44,6 +44,13 @@ from .deps import (
 
 router = APIRouter(prefix="/montecarlo", tags=["montecarlo"])
 KIND = "montecarlo"
+
+
+CHUNKS_DOC = (
+    f"the server flies chunks of {MIN_CHUNK_FLIGHTS:,} to {MAX_CHUNK_FLIGHTS:,} flights: "
+    "a chunk_flights outside is brought to the nearer end (the study's stored request "
+    "says what was flown)"
+)
 
 
 class MonteCarloIn(BaseModel):
@@ -75,7 +82,7 @@ class MonteCarloIn(BaseModel):
     reference_wind_model: WindModel | None = Field(
         None, description="the RM's; default: wind_model"
     )
-    dispersion: Dispersion = Field(default_factory=Dispersion)
+    dispersion: Dispersion = Field(default_factory=Dispersion, description=CHUNKS_DOC)
 
     def launch_fields(self) -> dict:
         fields = {

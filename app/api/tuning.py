@@ -21,7 +21,7 @@ from .deps import (
     StudiesDep,
     VehicleDep,
 )
-from .montecarlo import MonteCarloIn, limit_flights, started, study_flight, study_out
+from .montecarlo import CHUNKS_DOC, MonteCarloIn, limit_flights, started, study_flight, study_out
 
 router = APIRouter(prefix="/tuning", tags=["tuning"])
 KIND = "tuning"
@@ -32,7 +32,7 @@ class TuningIn(MonteCarloIn):
     reference wind; the dispersion) and the search: the loop given (or the
     configuration's) is where it starts, its alpha limit is kept."""
 
-    dispersion: TuningDispersion = Field(default_factory=TuningDispersion)
+    dispersion: TuningDispersion = Field(default_factory=TuningDispersion, description=CHUNKS_DOC)
     objective: Objective = Field(
         "p95_abs", description="of the corrected range error: p95_abs, sigma (RMS) or max_abs"
     )

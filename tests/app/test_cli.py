@@ -267,3 +267,16 @@ def test_montecarlo_plot(capsys, tmp_path):
 def test_montecarlo_bad_input_is_one_line(capsys):
     code, _, err = run_or_exit(capsys, "montecarlo", "--wind-sigma", "40")
     assert code == 2 and "--wind-sigma: must be in [0, 15], got 40" in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [("montecarlo", "--flights", "1", "--profile-sigma", "1"),
+     ("montecarlo", "--flights", "3", "--chunk-flights", "2", "--profile-sigma", "1"),
+     ("tune", "--flights", "1", "--profile-sigma", "1", "--map-points", "2", "2",
+      "--candidates", "6")],
+    ids=["montecarlo: 1 flight", "montecarlo: a last chunk of 1", "tune: 1 flight"],
+)  # fmt: skip
+def test_a_chunk_of_one_flight_under_a_profile_is_flown(capsys, argv):
+    data = run_json(capsys, *argv, "--period", "0.1", "--workers", "1")
+    assert data["flights"] == int(argv[2])

@@ -4,7 +4,7 @@ from concurrent.futures import ProcessPoolExecutor
 import pytest
 from pydantic import ValidationError
 
-from sim import FlightConfig, table2
+from sim import FlightConfig, WindProfile, table2
 from sim.montecarlo import Dispersion, chunks, run_montecarlo
 
 CONFIG = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True)
@@ -109,3 +109,23 @@ def test_the_tuners_objectives_are_reported_as_defined():
     for s in (result.uncorrected, result.corrected):
         assert s.std_m <= s.sigma_m <= s.p95_abs_m <= s.max_abs_m
         assert s.max_abs_m == max(abs(s.min_m), abs(s.max_m))
+
+
+# A chunk of one flight under winds that vary with height flew its one flight on
+# floats while its wind came as an array of one: every such study failed at the end.
+ONE_FLIGHT_UNDER_A_PROFILE = [
+    pytest.param(CONFIG, {"flights": 1, "profile_sigma_mps": 1.0}, id="1 flight, profile sigma"),
+    pytest.param(CONFIG, {"flights": 3, "chunk_flights": 2, "profile_sigma_mps": 1.0},
+                 id="a last chunk of 1"),
+    pytest.param(CONFIG.model_copy(update={"reference_wind_profile": WindProfile(
+        altitudes_m=(0.0, 1000.0), winds_mps=(5.0, 6.0))}), {"flights": 1},
+        id="an RM profile"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("config", "dispersion"), ONE_FLIGHT_UNDER_A_PROFILE)
+def test_a_chunk_of_one_flight_under_a_profile_is_flown(config, dispersion):
+    d = Dispersion(period_s=0.1, **dispersion)
+    result = run_montecarlo(config, d)
+    assert sum(result.corrected_counts) == d.flights
+    assert abs(result.corrected.mean_m) < 50.0  # (a finite range, near the target)

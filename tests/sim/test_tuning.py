@@ -166,3 +166,12 @@ def test_bad_searches_are_refused_in_one_line():
         SearchSpace(gain_min_rad_per_m=0.0)
     with pytest.raises(ValueError, match="objective: one of p95_abs, sigma, max_abs"):
         tune(CONFIG, CASES, "mean", SPACE)
+
+
+def test_a_tuning_over_one_flight_under_a_profile_ends():
+    """A chunk of one flight under winds along height (it failed every such tuning)."""
+    one = Dispersion(flights=1, seed=4, period_s=PERIOD_S, profile_sigma_mps=1.0)
+    space = SearchSpace(gain_points=2, time_constant_points=2, candidates=6)
+    result = tune(CONFIG, one, "max_abs", space)
+    assert result.flights == 1 and math.isfinite(result.objective_m)
+    assert result.objective_m <= result.baseline_objective_m

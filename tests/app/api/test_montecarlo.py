@@ -1,10 +1,14 @@
+import gc
 import statistics
 import time
 
+import psutil
 import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
+from app.settings import Settings
+from app.studies import MIN_CHUNK_FLIGHTS
 
 from .conftest import wait_until_done
 
@@ -125,8 +129,48 @@ def test_a_study_of_a_million_one_flight_chunks_is_bounded_and_cancels_fast(clie
     client.delete(f"/api/v1/montecarlo/{study_id}")
     study = wait_for_study(client, study_id)
     assert study["status"] == "cancelled" and time.monotonic() - asked < 5
-    # the server chose its own chunks: the request is stored as asked
-    assert study["request"]["dispersion"]["chunk_flights"] == 1
+    # the server flies chunks of MIN_CHUNK_FLIGHTS at least: the stored request says so
+    assert study["request"]["dispersion"]["chunk_flights"] == MIN_CHUNK_FLIGHTS
+
+
+PROFILE_FILE = {"filename": "r.csv", "text": "altitude_m,wind_mps\n0,5\n1000,6\n"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "body",
+    [pytest.param({"pitch_rad": 0.3, "reference_wind_profile_file": PROFILE_FILE,
+                   "dispersion": {"flights": 2501}}, id="2,501 flights: a last chunk of 1"),
+     pytest.param({**LAUNCH, "dispersion": {"flights": 1, "profile_sigma_mps": 1.0,
+                                            "period_s": 0.1}}, id="1 flight, profile sigma"),
+     pytest.param({**LAUNCH, "dispersion": {"flights": 3, "chunk_flights": 2,
+                                            "profile_sigma_mps": 1.0, "period_s": 0.1}},
+                  id="3 flights, chunks of 2")],
+)  # fmt: skip
+def test_a_study_with_a_chunk_of_one_under_a_profile_finishes(client, body):
+    study = wait_for_study(client, client.post("/api/v1/montecarlo", json=body).json()["id"])
+    assert study["status"] == "finished", study["error"]
+    assert study["result"]["flights"] == body["dispersion"]["flights"]
+
+
+def test_a_study_beyond_the_running_limit_is_429_with_when_to_retry(tmp_path):
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/db", max_running_studies=1)
+    big = {**LAUNCH, "dispersion": {"flights": 200_000, "seed": 1}}
+    with TestClient(create_app(settings)) as c:
+        first = c.post("/api/v1/montecarlo", json=big).json()["id"]
+        refused = c.post("/api/v1/montecarlo", json=SMALL)
+        tuning = c.post("/api/v1/tuning", json={**LAUNCH, "dispersion": {"flights": 10}})
+        c.delete(f"/api/v1/montecarlo/{first}")
+        assert wait_for_study(c, first)["status"] == "cancelled"
+        after = c.post("/api/v1/montecarlo", json=SMALL)
+        listed = [s["id"] for s in c.get("/api/v1/montecarlo").json()]
+    assert refused.status_code == 429 and tuning.status_code == 429
+    assert refused.json()["detail"].startswith("studies: 1 are running, the most this server")
+    assert "OCS_MAX_RUNNING_STUDIES" in refused.json()["detail"]
+    assert int(refused.headers["Retry-After"]) >= 1
+    assert refused.headers["X-Content-Type-Options"] == "nosniff"
+    assert after.status_code == 202
+    assert sorted(listed) == sorted([first, after.json()["id"]])  # the refused left nothing
 
 
 @pytest.mark.slow
@@ -214,3 +258,28 @@ def test_a_worker_killed_mid_study_fails_that_study_and_the_next_gets_a_new_pool
     assert "BrokenProcessPool" not in study["error"]  # in words, not an exception's name
     again = wait_for_study(client, client.post("/api/v1/montecarlo", json=SMALL).json()["id"])
     assert again["status"] == "finished" and again["result"]["flights"] == 800
+
+
+@pytest.mark.slow
+def test_cancelled_studies_give_their_memory_back(client):
+    """Four studies of 1,000,000 flights asked in chunks of 1 (the most at once), flying,
+    then cancelled: the server's memory is within 10 MB of before (psutil's RSS; the
+    pool and its imports are warmed first)."""
+    wait_for_study(client, client.post("/api/v1/montecarlo", json=SMALL).json()["id"])
+    server = psutil.Process()  # (the TestClient's app runs in this process)
+    gc.collect()
+    before = server.memory_info().rss
+    body = {**LAUNCH, "dispersion": {"flights": 1_000_000, "chunk_flights": 1}}
+    ids = [client.post("/api/v1/montecarlo", json=body).json()["id"] for _ in range(4)]
+    deadline = time.monotonic() + 60
+    while min(client.get(f"/api/v1/montecarlo/{i}").json()["progress"] for i in ids) == 0:
+        assert time.monotonic() < deadline  # each one flies
+        time.sleep(0.1)
+    flying = server.memory_info().rss
+    for study_id in ids:
+        client.delete(f"/api/v1/montecarlo/{study_id}")
+    assert {wait_for_study(client, i)["status"] for i in ids} == {"cancelled"}
+    gc.collect()
+    after = server.memory_info().rss
+    assert flying - before < 10e6, f"flying took {(flying - before) / 1e6:.1f} MB"
+    assert after - before < 10e6, f"{(after - before) / 1e6:.1f} MB kept after the cancel"
