@@ -51,8 +51,8 @@ async function showDevice() {
   setText("d-crc", !d.info ? "unknown (not asked: the unit is busy or absent)"
     : d.active_crc32 || "nothing active");
   const h = d.holds;
-  setText("d-holds", h ? (h.config_id ? `configuration #${h.config_id} ${h.config_name ?? "(deleted)"}`
-    : h.source) + ` — CRC32 ${h.crc32}` : "no set this server pushed");
+  setText("d-holds", h ? (h.config_id ? `configuration #${h.config_id} ${h.config_name ?? "(deleted)"}` +
+    heldRevision(h) : h.source) + ` — CRC32 ${h.crc32}` : "no set this server pushed");
   setText("d-pitch", h ? angle(h.pitch_rad) : "—");
   setText("d-pushed", h ? `${when(h.pushed_at)} (${h.source})` : "—");
   const restored = h && h.source.startsWith("restored after");
@@ -84,6 +84,15 @@ async function showDevice() {
 }
 
 /** The device message and read-back as history once they stop describing the unit. */
+/** Which revision of its configuration the unit holds, and whether it was edited since
+ * (the form's configuration, when it is that one). */
+function heldRevision(h) {
+  if (h.config_revision == null) return "";
+  const c = currentConfig();
+  const edited = c && c.id === h.config_id && c.revision > h.config_revision;
+  return ` (revision ${h.config_revision}${edited ? `, before its edit to revision ${c.revision}` : ""})`;
+}
+
 function retireStaleResult(d) {
   if (!shownResult) return;
   const h = d.holds;
@@ -256,6 +265,9 @@ export function initUnit() {
       hidePreview();
       show("device-message", "the configuration changed: push again to preview it");
     }
+    // A save may have voided what the panel says (an edit of the pushed set): asked
+    // now, not at the next poll, so no green outlives it by up to two seconds.
+    refreshDevice({ fresh: true });
   });
   $("push").addEventListener("click", (e) => guarded(e.target, "device-message", preview));
   $("push-confirm").addEventListener("click", (e) => guarded(e.target, "device-message", withRefresh(push)));

@@ -55,9 +55,14 @@ def test_an_edit_of_what_the_unit_flies_retires_the_green_result(browser, tmp_pa
     with serve(tmp_path / "db.sqlite3") as url:
         context, page = open_page(browser, url, viewport=viewport)
         push_and_verify(page)
+        # The page's 2 s poll stops (it skips a hidden page): what retires the green is
+        # the save itself, not the next poll (which left it up to 2 s).
+        page.evaluate("Object.defineProperty(document, 'hidden', {get: () => true})")
         page.fill("#reference-wind", "9")  # the RM's input: the unit flies it
         page.click("#save-config")
         expect_nothing_green(page, "was edited after its push")
+        # what the unit holds is the revision pushed, not the form's
+        expect(page.locator("#d-holds")).to_contain_text(", before its edit to revision")
         context.close()
 
 
