@@ -13,10 +13,12 @@
 
 from __future__ import annotations
 
+import asyncio
 import hmac
 import ipaddress
 import json
 import socket
+import time
 from urllib.parse import parse_qs, urlencode, urlsplit
 
 import psutil
@@ -107,7 +109,10 @@ class Guard:
             problem = self._body_problem(headers)
             if problem is not None:
                 return await self._refuse(scope, send, *problem)
-            receive = self._bounded(receive)
+            body, refused = await self._whole_body(receive)
+            if refused is not None:
+                return await self._refuse(scope, send, *refused)
+            receive = self._replaying(body, receive)
         return await self.app(scope, receive, self._with_headers(send, scope))
 
     def _is_own_address(self, host: str) -> bool:
@@ -143,24 +148,45 @@ class Guard:
             except ValueError:
                 return 400, "content-length: not a number"
             if size > self.max_body:
-                return 413, (f"body: at most {self.max_body:,} bytes "
-                             f"(OCS_MAX_BODY_BYTES), got {size:,}")  # fmt: skip
+                return 413, too_large(self.max_body, size)
         return None
 
-    def _bounded(self, receive):
-        seen = 0
-        limit = self.max_body
+    async def _whole_body(self, receive) -> tuple[bytes, None] | tuple[None, tuple[int, str]]:
+        """The body read here, before any route sees it: counted as it arrives (a
+        chunked one too), and all of it within the head's time bound (a peer that
+        trickles a body would hold a working connection for ever). (body, None), or
+        (None, (status, detail)) when it is refused."""
+        parts, seen = [], 0
+        bound_s = self.settings.request_head_timeout_s
+        deadline = time.monotonic() + bound_s
+        while True:
+            try:
+                message = await asyncio.wait_for(receive(), max(0.0, deadline - time.monotonic()))
+            except TimeoutError:
+                return None, (408, f"body: not received whole within {bound_s:g} s "
+                                   "(OCS_REQUEST_HEAD_TIMEOUT_S)")  # fmt: skip
+            if message["type"] != "http.request":  # the peer left
+                return None, (400, "body: the connection closed before the body ended")
+            seen += len(message.get("body", b""))
+            if seen > self.max_body:
+                return None, (413, too_large(self.max_body))
+            parts.append(message.get("body", b""))
+            if not message.get("more_body", False):
+                return b"".join(parts), None
 
-        async def bounded():
-            nonlocal seen
-            message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > limit:
-                    raise BodyTooLarge(limit)
-            return message
+    @staticmethod
+    def _replaying(body: bytes, receive):
+        """The app's receive: the body read, then the peer's own (its disconnect)."""
+        given = False
 
-        return bounded
+        async def replay():
+            nonlocal given
+            if given:
+                return await receive()
+            given = True
+            return {"type": "http.request", "body": body, "more_body": False}
+
+        return replay
 
     def _with_headers(self, send, scope):
         if scope["type"] != "http":
@@ -212,6 +238,6 @@ class Guard:
         await send({"type": "http.response.body", "body": body})
 
 
-class BodyTooLarge(Exception):
-    def __init__(self, limit: int) -> None:
-        super().__init__(f"body: at most {limit:,} bytes (OCS_MAX_BODY_BYTES)")
+def too_large(limit: int, size: int | None = None) -> str:
+    got = "" if size is None else f", got {size:,}"
+    return f"body: at most {limit:,} bytes (OCS_MAX_BODY_BYTES){got}"

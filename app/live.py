@@ -12,6 +12,7 @@ from pathlib import Path
 
 import uvicorn
 
+from .connections import server_config
 from .main import create_app
 from .settings import Settings
 
@@ -27,15 +28,11 @@ def serve_in_thread(database_path: Path, port: int | None = None, **settings) ->
     """Start on 127.0.0.1 (on `port`, or a free one) with its own database; yields
     the base URL. The same database and port again: the server restarted."""
     port = port or free_port()
-    app = create_app(
-        Settings(
-            port=port,
-            database_url=f"sqlite:///{database_path}",
-            viser_port=free_port(),
-            **settings,
-        )
+    config = Settings(
+        port=port, database_url=f"sqlite:///{database_path}", viser_port=free_port(), **settings
     )
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="error"))
+    app = create_app(config)
+    server = uvicorn.Server(server_config(app, config, "127.0.0.1", port, log_level="error"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     deadline = time.monotonic() + 20

@@ -30,7 +30,7 @@ from .api import scene as scene_relay
 from .db import Conflict, Database, NotFound
 from .device_link import DeviceLink
 from .errors import describe_errors
-from .guard import BodyTooLarge, Guard
+from .guard import Guard
 from .housekeeping import Housekeeping
 from .launch import derive, of_this_table
 from .runs import RunManager
@@ -38,7 +38,7 @@ from .scene import LiveScene
 from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
 from .security import generate_token, install_log_redaction, require_token
 from .settings import Settings
-from .streams import ReplayCache
+from .streams import ReplayCache, Slots
 from .studies import StudyManager, TooManyStudies
 from .unit import UnitTracker
 
@@ -76,6 +76,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.scene = scene
         app.state.runs = RunManager(db, on_finished=scene.play if scene else None)
         app.state.replays = ReplayCache(db, max_open=settings.max_streams)
+        app.state.scene_sockets = Slots("scene sockets", settings.max_streams)
         app.state.studies = StudyManager(db, most_at_once=settings.max_running_studies)
         rocket = settings.rocket()
         # The vehicle flown, and the loop a configuration's empty loop fields fly.
@@ -207,7 +208,6 @@ def _install_error_handlers(app: FastAPI) -> None:
         return JSONResponse(status_code=422, content={"detail": detail, "errors": errors})
 
     handlers = {
-        BodyTooLarge: status.HTTP_413_CONTENT_TOO_LARGE,
         NotFound: status.HTTP_404_NOT_FOUND,
         Conflict: status.HTTP_409_CONFLICT,
         UnreachableRangeError: status.HTTP_422_UNPROCESSABLE_CONTENT,

@@ -61,10 +61,25 @@ class Settings(BaseSettings):
         256 * 1024, ge=1024, le=64 * 1024 * 1024, description="largest request body"
     )
     max_streams: int = Field(
-        100, ge=1, le=10_000, description="run replays (WebSockets) open at once; more: 1013"
+        100,
+        ge=1,
+        le=10_000,
+        description="run replays, and scene relays, open at once (WebSockets, each kind; 16 "
+        "from one address); more: 1013",
     )
     max_connections: int = Field(
-        256, ge=16, le=100_000, description="open connections and sockets; more: 503 at once"
+        256,
+        ge=16,
+        le=100_000,
+        description="open connections and sockets in all; more: the oldest waiting for a "
+        "request is closed, else the oldest of the address holding the most (app/connections)",
+    )
+    request_head_timeout_s: float = Field(
+        10.0,
+        ge=1,
+        le=300,
+        description="how long a connection may take to send a complete request head, and "
+        "then its body (a slow peer cannot hold a connection)",
     )
     shutdown_grace_s: float = Field(
         5.0, ge=0, le=60, description="on SIGTERM, how long open requests and sockets may finish"

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import json
-from collections import OrderedDict
+from collections import Counter, OrderedDict
 from dataclasses import dataclass
 
 from anyio import to_thread
@@ -43,31 +43,50 @@ def encode(run: dict) -> Replay:
     return Replay(tuple(chunks), json.dumps({"type": "end", "summary": run["summary"]}))
 
 
+# The sockets one client address may hold open of one kind (a page holds one scene
+# and a replay or two): a peer on the WiFi cannot take every slot.
+SOCKETS_PER_ADDRESS = 16
+
+
 class Busy(Exception):
-    """Every replay slot is taken."""
+    """Every slot is taken, in all or for this address."""
 
 
-class ReplayCache:
-    def __init__(self, db: Database, *, keep: int = 8, max_open: int = 100) -> None:
-        self._db = db
-        self._keep = keep
-        self.max_open = max_open
-        self._open = 0
-        self._replays: OrderedDict[int, Replay] = OrderedDict()
-        self._loading: dict[int, asyncio.Future[Replay]] = {}
+class Slots:
+    """Sockets of one kind (replays, scene relays) open at once: at most `max_open`,
+    and SOCKETS_PER_ADDRESS for one client address."""
+
+    def __init__(self, what: str, max_open: int) -> None:
+        self.what, self.max_open = what, max_open
+        self._by_address: Counter[str] = Counter()
 
     @property
     def open(self) -> int:
-        return self._open
+        return self._by_address.total()
 
-    def acquire(self) -> None:
+    def acquire(self, address: str) -> None:
         """Take a slot for one socket (release it when the socket ends)."""
-        if self._open >= self.max_open:
-            raise Busy(f"{self._open} replays are open (at most {self.max_open}); try again later")
-        self._open += 1
+        if self.open >= self.max_open:
+            raise Busy(f"{self.open} {self.what} are open (at most {self.max_open}); "
+                       "try again later")  # fmt: skip
+        if self._by_address[address] >= SOCKETS_PER_ADDRESS:
+            raise Busy(f"{SOCKETS_PER_ADDRESS} {self.what} are open from {address} (at most "
+                       "that many from one address); try again later")  # fmt: skip
+        self._by_address[address] += 1
 
-    def release(self) -> None:
-        self._open -= 1
+    def release(self, address: str) -> None:
+        self._by_address[address] -= 1
+        if self._by_address[address] <= 0:
+            del self._by_address[address]
+
+
+class ReplayCache(Slots):
+    def __init__(self, db: Database, *, keep: int = 8, max_open: int = 100) -> None:
+        super().__init__("replays", max_open)
+        self._db = db
+        self._keep = keep
+        self._replays: OrderedDict[int, Replay] = OrderedDict()
+        self._loading: dict[int, asyncio.Future[Replay]] = {}
 
     async def replay(self, run: dict) -> Replay:
         """The finished run's messages, encoded once (off the event loop) and shared."""

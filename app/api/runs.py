@@ -126,8 +126,9 @@ async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0,
         await websocket.close()
         return
     replays = app.state.replays
+    address = websocket.client.host if websocket.client else "?"
     try:
-        replays.acquire()
+        replays.acquire(address)
     except Busy as exc:
         await websocket.close(code=1013, reason=str(exc)[:120])  # "try again later"
         return
@@ -150,4 +151,4 @@ async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0,
         if gone.done() and not gone.cancelled():
             gone.exception()  # retrieved: a receive that failed is the client gone
         gone.cancel()
-        replays.release()
+        replays.release(address)

@@ -17,6 +17,7 @@ from starlette.websockets import WebSocketDisconnect
 from ..responses import SceneRun, SceneRunShown
 from ..schemas import SceneRunIn
 from ..security import require_token, token_ok
+from ..streams import Busy
 from .deps import RowId
 
 router = APIRouter(tags=["scene"], include_in_schema=False)
@@ -81,6 +82,22 @@ async def relay(websocket: WebSocket) -> None:
     if port is None:
         await websocket.close(code=1013, reason="the live scene is not running")
         return
+    slots, address = (
+        websocket.app.state.scene_sockets,
+        websocket.client.host if websocket.client else "?",
+    )
+    try:
+        slots.acquire(address)
+    except Busy as exc:
+        await websocket.close(code=1013, reason=str(exc)[:120])  # "try again later"
+        return
+    try:
+        await _relay(websocket, port)
+    finally:
+        slots.release(address)
+
+
+async def _relay(websocket: WebSocket, port: int) -> None:
     protocols = websocket.scope.get("subprotocols") or []
     async with websockets.connect(
         f"ws://127.0.0.1:{port}", subprotocols=protocols or None, max_size=None

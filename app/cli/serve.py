@@ -30,6 +30,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 def run_serve(args: argparse.Namespace) -> None:
     import uvicorn
 
+    from ..connections import server_config
     from ..housekeeping import limit_malloc_arenas
     from ..main import create_app
     from ..studies import start_pool_server
@@ -69,12 +70,9 @@ def run_serve(args: argparse.Namespace) -> None:
         print("token           OCS_TOKEN (as set; not shown)", flush=True)
     limit_malloc_arenas()
     start_pool_server()
-    uvicorn.run(
-        app,
-        host=settings.host,
-        port=settings.port,
-        log_level="info",
-        limit_concurrency=settings.max_connections,
+    config = server_config(
+        app, settings, settings.host, settings.port, log_level="info",
         # Bounded: a client that keeps a socket open cannot hold the shutdown.
         timeout_graceful_shutdown=settings.shutdown_grace_s,
-    )
+    )  # fmt: skip
+    uvicorn.Server(config).run()

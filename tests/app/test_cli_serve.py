@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -184,26 +185,23 @@ def test_kill_9_leaves_no_worker_or_emulator_behind(tmp_path):
 
 
 @pytest.mark.slow
-def test_connections_beyond_the_limit_get_503_at_once(tmp_path):
+def test_idle_connections_at_the_limit_make_room_for_a_request(tmp_path):
+    """OCS_MAX_CONNECTIONS idle peers (connected, sending nothing): the next request is
+    served, the oldest idle peer closed to make room (uvicorn's own limit answered
+    503 to everyone while they stayed: app/connections.py)."""
     import socket
 
     proc, port = start(tmp_path, env={"OCS_MAX_CONNECTIONS": "16"})
     held = []
     try:
         wait_up(port)
-        for _ in range(16):  # idle peers: connected, sending nothing
+        for _ in range(16):
             held.append(socket.create_connection(("127.0.0.1", port), timeout=5))
         time.sleep(0.5)
-        try:
-            get(f"http://127.0.0.1:{port}/api/v1/health")
-            raise AssertionError("a 17th connection was served")
-        except urllib.error.HTTPError as e:
-            assert e.code == 503
-        for s in held:
-            s.close()
-        held.clear()
-        time.sleep(0.5)
         assert get(f"http://127.0.0.1:{port}/api/v1/health")[0] == 200
+        held[0].settimeout(5)
+        with contextlib.suppress(ConnectionResetError):  # (a reset, or an end)
+            assert held[0].recv(1) == b""  # closed to make room
     finally:
         for s in held:
             s.close()

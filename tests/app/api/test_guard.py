@@ -1,6 +1,8 @@
 """The server's door (app/guard.py), in both modes: Host allow-list, Origin check,
 JSON-only bodies of a bounded size, security headers, the token link."""
 
+import json
+
 import pytest
 from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
@@ -98,6 +100,12 @@ def test_a_large_body_is_413(tmp_path):
     with TestClient(create_app(settings)) as c:
         r = c.post("/api/v1/configs", json={**CONFIG, "notes": "x" * 5000})
         assert r.status_code == 413 and "at most 4,096 bytes" in r.json()["detail"]
+        # the same body chunked (no Content-Length): counted as it arrives, and 413 too
+        text = json.dumps({**CONFIG, "notes": "x" * 5000}).encode()
+        pieces = (text[i : i + 1000] for i in range(0, len(text), 1000))
+        r = c.post("/api/v1/configs", content=pieces, headers={"Content-Type": "application/json"})
+        assert r.status_code == 413 and "at most 4,096 bytes" in r.json()["detail"]
+        assert r.headers["x-content-type-options"] == "nosniff"
         assert c.get("/api/v1/configs").json() == []
 
 
