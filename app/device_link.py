@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import ipaddress
 import threading
 from collections.abc import Callable
 from typing import Any
+from urllib.parse import urlsplit
 
 from device.client import DeviceBusy, DeviceClient, DeviceError
 from device.emulator import Emulator, EmulatorError, start_emulator
@@ -42,6 +44,10 @@ class DeviceLink:
         if not self._lock.acquire(timeout=wait_s):
             raise DeviceBusy(f"{self.url}: busy with {self.holder or 'other work'}")
         try:
+            if url is not None and self._is_own_emulator(url):
+                # (switching to it stopped it: the link then pointed at nothing)
+                raise DeviceError(f"url: {url} is the embedded emulator the server already "
+                                  "uses (url null starts a new one)")  # fmt: skip
             emulator = None
             if url is None:
                 try:
@@ -64,6 +70,27 @@ class DeviceLink:
             then()
         finally:
             self._lock.release()
+
+    def _is_own_emulator(self, url: str) -> bool:
+        """Whether `url` reaches the embedded emulator, by any loopback name."""
+        if self._emulator is None or not url.startswith("socket://"):
+            return False
+        try:
+            parts = urlsplit(url)
+            own = urlsplit(self._emulator.url).port
+            host, port = parts.hostname or "", parts.port
+        except ValueError:
+            return False
+        if port != own:
+            return False
+        if host == "localhost":
+            return True
+        try:
+            return (
+                ipaddress.ip_address(host).is_loopback or ipaddress.ip_address(host).is_unspecified
+            )
+        except ValueError:
+            return False
 
     def call(self, work, wait_s: float | None = None, session: bool = True) -> Any:
         """Run work(client) on a fresh connection; DeviceError propagates. `wait_s`:

@@ -84,3 +84,20 @@ def test_a_unit_that_does_not_answer_is_not_switched_to(client):
     assert "the server still uses the embedded emulator" in r.json()["detail"]
     after = device(client)
     assert after["url"] == before["url"] and after["holds"] == before["holds"]  # nothing lost
+
+
+@pytest.mark.parametrize("alias", ["{url}", "socket://localhost:{port}", "socket://[::1]:{port}"])
+def test_the_server_s_own_emulator_is_not_switched_to(client, alias):
+    """Its own URL (by any loopback name): switching to it stopped it, and every
+    device call was 503 until a switch back."""
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    before = device(client)
+    url = before["url"]
+    r = client.put("/api/v1/device/unit",
+                   json={"url": alias.format(url=url, port=url.rsplit(":", 1)[1])})  # fmt: skip
+    assert r.status_code == 409, r.text
+    assert "is the embedded emulator the server already uses" in r.json()["detail"]
+    after = device(client)
+    assert after["connected"] and after["emulated"] and after["url"] == url
+    assert after["holds"] == before["holds"]  # nothing lost, the unit still running
