@@ -52,7 +52,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
-        install_log_redaction()  # (again: uvicorn configures its loggers after create_app)
+        install_log_redaction(app.state.token)  # (again: uvicorn configures its loggers later)
         db = Database(settings.database_path)
         aborted = db.abort_interrupted_runs()
         if aborted:
@@ -138,7 +138,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     _install_error_handlers(app)
     app.add_middleware(Guard, settings=settings, token=app.state.token)
-    install_log_redaction()
+    install_log_redaction(app.state.token)
     return app
 
 

@@ -10,7 +10,7 @@ import hmac
 import logging
 import re
 import secrets
-from urllib.parse import quote, unquote
+from urllib.parse import quote, quote_plus, unquote, unquote_plus
 
 from fastapi import HTTPException, Request, WebSocket, status
 
@@ -53,20 +53,55 @@ def token_cookie(token: str) -> bytes:
     return f"{COOKIE}={quote(token, safe='')}; Path=/; HttpOnly; SameSite=Strict".encode()
 
 
-_TOKEN_IN_TEXT = re.compile(r"(token=)[^&\s\"']*")
+REDACTED = "[redacted]"
+_secrets: set[str] = set()  # the tokens of this process's servers
+_QUERY = re.compile(r"\?[^\s\"']*")
+
+
+def _redact_query(query: str) -> str:
+    """A query string with the value of every parameter named token, however its name
+    is encoded or cased (`tok%65n`, `TOKEN`, repeated), and any value that is a
+    server's token, replaced; its parameters otherwise as they came."""
+    out = []
+    for part in query.split("&"):
+        name, eq, value = part.partition("=")
+        secret = unquote_plus(name).strip().lower() == "token" or unquote_plus(value) in _secrets
+        out.append(f"{name}{eq}{REDACTED}" if secret and eq else part)
+    return "&".join(out)
+
+
+def redact(text: str) -> str:
+    """`text` (a log line's path, a whole message) without a token: in a query, by
+    name or by value; anywhere else, a server's token in any percent-encoding."""
+    text = _QUERY.sub(lambda m: "?" + _redact_query(m.group(0)[1:]), text)
+    decoded = unquote_plus(text)
+    if any(secret in decoded for secret in _secrets):
+        for secret in _secrets:  # (the raw and the usual encodings, then whatever is left)
+            for form in (secret, quote(secret, safe=""), quote_plus(secret, safe="")):
+                text = text.replace(form, REDACTED)
+        if any(secret in unquote_plus(text) for secret in _secrets):
+            return "[a line that held the token in an encoding of its own: redacted]"
+    return text
 
 
 class RedactTokens(logging.Filter):
-    """Access and WebSocket log lines without the token of a `?token=` request."""
+    """Log lines without a token: each text argument redacted in place, so a record
+    keeps the arguments its formatter needs (uvicorn's access line takes five)."""
 
     def filter(self, record: logging.LogRecord) -> bool:
-        message = record.getMessage()
-        if "token=" in message:
-            record.msg, record.args = _TOKEN_IN_TEXT.sub(r"\1[redacted]", message), ()
+        if isinstance(record.msg, str):
+            record.msg = redact(record.msg)
+        if isinstance(record.args, tuple):
+            record.args = tuple(redact(a) if isinstance(a, str) else a for a in record.args)
+        elif isinstance(record.args, dict):
+            args = record.args.items()
+            record.args = {k: redact(v) if isinstance(v, str) else v for k, v in args}
         return True
 
 
-def install_log_redaction() -> None:
+def install_log_redaction(token: str | None = None) -> None:
+    if token:
+        _secrets.add(token)
     for name in ("uvicorn.access", "uvicorn.error"):
         logger = logging.getLogger(name)
         if not any(isinstance(f, RedactTokens) for f in logger.filters):

@@ -152,13 +152,28 @@ def test_a_token_set_in_ocs_token_is_never_echoed(tmp_path, monkeypatch):
     try:
         wait_up(port, secret)
         assert get(f"http://127.0.0.1:{port}/api/v1/health", secret)[0] == 200
-        # a ?token= request: logged by uvicorn's access log, without the token
-        urllib.request.urlopen(f"http://127.0.0.1:{port}/api/v1/health?token={secret}").read()
+        # the token in every form a request can carry it: logged by uvicorn's access
+        # log (whole lines), the token never
+        encoded = "".join(f"%{b:02X}" for b in secret.encode())  # every byte escaped
+        forms = [f"token={secret}", f"tok%65n={secret}", f"TOKEN={secret}",
+                 f"token=x&token={secret}", f"token={encoded}", f"q={secret}"]  # fmt: skip
+        for query in forms:  # (TOKEN= and q= are not the token: 401)
+            with contextlib.suppress(urllib.error.HTTPError):
+                urllib.request.urlopen(f"http://127.0.0.1:{port}/api/v1/health?{query}").read()
+        for path in (f"/api/v1/runs/{secret}", f"/{encoded}"):  # in the path: 422/404
+            with contextlib.suppress(urllib.error.HTTPError):
+                urllib.request.urlopen(f"http://127.0.0.1:{port}{path}?token={secret}").read()
     finally:
         out = stop(proc)
-    assert secret not in out and "not shown" in out
+    assert "not shown" in out
     assert "(add ?token=YOUR_OCS_TOKEN)" in out  # the phone's link says where it goes
-    assert "token=[redacted]" in out
+    lines = out.splitlines()
+    for form in (secret, encoded, encoded.lower(), secret[4:-4]):
+        assert not [line for line in lines if form in line], f"{form} logged"
+    assert "Logging error" not in out and "Traceback" not in out
+    access = [line for line in lines if '"GET /api/v1/health?' in line]
+    assert len(access) == len(forms), out  # each request's line, whole
+    assert all("[redacted]" in line for line in access)
 
 
 @pytest.mark.slow
