@@ -7,6 +7,7 @@ write commits at once, so a finished run is on disk before it is reported.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import sqlite3
 import threading
@@ -92,11 +93,24 @@ class Conflict(ValueError):
     pass
 
 
+class StaleEdit(Conflict):
+    """An edit based on a configuration that has changed since: `current` is it now."""
+
+    def __init__(self, current: dict[str, Any]) -> None:
+        super().__init__(
+            f"based_on: configuration {current['id']} ({current['name']}) was changed "
+            f"elsewhere at {current['updated_at']} since you read it: reload it, or send "
+            f"its etag {current['etag']} to overwrite it"
+        )
+        self.current = current
+
+
 class Database:
     def __init__(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
         self._lock = threading.Lock()
+        self._edits = threading.Lock()  # a configuration's check-and-write
         self._conn = sqlite3.connect(path, check_same_thread=False, isolation_level=None)
         self._conn.row_factory = sqlite3.Row
         self._conn.execute("PRAGMA journal_mode=WAL")
@@ -148,11 +162,24 @@ class Database:
         return self._config(row)
 
     def update_config(
-        self, config_id: int, name: str, body: dict[str, Any], derived: dict[str, Any]
+        self,
+        config_id: int,
+        name: str,
+        body: dict[str, Any],
+        derived: dict[str, Any],
+        based_on: str,
     ) -> tuple[dict[str, Any], bool]:
         """(the configuration, whether its launch changed). A new revision only when
-        the inputs changed: a rename or new notes leave the pushed set valid."""
-        old = self.get_config(config_id)
+        the inputs changed: a rename or new notes leave the pushed set valid.
+        `based_on`: the etag the edit was made from; another one is StaleEdit (the
+        check and the write are one step: two editors cannot both pass it)."""
+        with self._edits:
+            old = self.get_config(config_id)
+            if old["etag"] != based_on:
+                raise StaleEdit(old)
+            return self._update_config(config_id, old, name, body, derived)
+
+    def _update_config(self, config_id, old, name, body, derived) -> tuple[dict[str, Any], bool]:
         changed = old["inputs"] != {k: v for k, v in body.items() if k != "notes"}
         if not changed and (old["name"], old["notes"]) == (name, body.get("notes", "")):
             return old, False  # saved again as it was: not even its time changes
@@ -198,6 +225,7 @@ class Database:
             "revision": row["revision"],
             "created_at": row["created_at"],
             "updated_at": row["updated_at"],
+            "etag": _etag(row),
         }
 
     # -- pushes and the unit's state (app/unit.py) -----------------------------
@@ -422,3 +450,10 @@ class Database:
             "created_at": row["created_at"],
             "finished_at": row["finished_at"],
         }
+
+
+def _etag(row: sqlite3.Row) -> str:
+    """The stored configuration's version: any write of it changes it (its time too,
+    so an edit and its undo are two versions)."""
+    stored = json.dumps([row["name"], row["body"], row["revision"], row["updated_at"]])
+    return hashlib.sha256(stored.encode()).hexdigest()[:16]

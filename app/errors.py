@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pydantic import ValidationError
 
+from sim.bounds import limit_text
+
 
 class InputError(ValueError):
     """A user-facing input problem; the CLI prints it and exits with status 2."""
@@ -50,11 +52,11 @@ _BOUNDS = {
 
 
 def _bound(err) -> str | None:
-    """A bound's message with its limit as a person reads it: 0.0174533, not
-    pydantic's repr 0.017453292519943295 (gamma0's 1 degree, in rad)."""
+    """A bound's message with its limit as the check uses it: six figures when they
+    are exact (100000, not 100000.0), else every figure (gamma0's 85 degrees in rad)."""
     key, words = _BOUNDS.get(err["type"], (None, ""))
     limit = err.get("ctx", {}).get(key)
-    return f"input should be {words} {limit:.6g}" if isinstance(limit, float) else None
+    return f"input should be {words} {limit_text(limit)}" if isinstance(limit, float) else None
 
 
 def _excerpt(value, limit: int = 40) -> str:

@@ -25,9 +25,10 @@ from device.client import (
 from device.emulator import EmulatorError
 from sim import CorrectionLoop, IntegrationError, UnreachableRangeError, Vehicle
 
+from . import openapi
 from .api import configs, connect, device, flights, health, montecarlo, runs, tuning, units
 from .api import scene as scene_relay
-from .db import Conflict, Database, NotFound
+from .db import Conflict, Database, NotFound, StaleEdit
 from .device_link import DeviceLink
 from .errors import describe_errors
 from .guard import Guard
@@ -137,6 +138,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # The dashboard: static files, no data in them (the API behind them checks the token).
     app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     _install_error_handlers(app)
+    openapi.install(app)
     app.add_middleware(Guard, settings=settings, token=app.state.token)
     install_log_redaction(app.state.token)
     return app
@@ -220,6 +222,12 @@ def _install_error_handlers(app: FastAPI) -> None:
         DeviceBusy: status.HTTP_503_SERVICE_UNAVAILABLE,
         DeviceError: status.HTTP_503_SERVICE_UNAVAILABLE,
     }
+
+    @app.exception_handler(StaleEdit)
+    async def stale(request: Request, exc: StaleEdit):
+        current = configs.config_out(exc.current, request.app.state.unit)
+        content = {"detail": str(exc), "current": current.model_dump()}
+        return JSONResponse(status_code=status.HTTP_409_CONFLICT, content=content)
 
     @app.exception_handler(TooManyStudies)
     async def busy(request: Request, exc: TooManyStudies):

@@ -245,6 +245,7 @@ class ConfigOut(BaseModel):
     name: str
     notes: str
     revision: int = Field(description="raised by every edit of the inputs")
+    etag: str = Field(description="this version of it: send it as based_on with an edit (PUT)")
     state: ConfigState = Field(
         description="draft: not pushed since its last edit; pushed: the unit holds it; "
         "verified: the unit holds it and streamed it back matching its model since; "

@@ -32,7 +32,10 @@ from .curve_files import MAX_FILE_BYTES
 
 # The launch fields' types: strict numbers within the one definition's bounds.
 Wind = Annotated[Real, bounds.WIND_MPS.field(description="m/s, > 0 headwind")]
-RowIdField = Annotated[Whole, Field(ge=1, le=2**63 - 1)]
+# Row ids a JSON number holds exactly (2**53 - 1: JavaScript's and a float's largest
+# exact integer; SQLite's go to 2**63 - 1, which a float schema rounds up to 2**63).
+MAX_ROW_ID = 2**53 - 1
+RowIdField = Annotated[Whole, Field(ge=1, le=MAX_ROW_ID)]
 Pitch = Annotated[Real, bounds.PITCH_RAD.field(description="gamma0, rad")]
 Range = Annotated[Real, bounds.RANGE_M.field(description="m")]
 SamplePeriod = Annotated[Real, bounds.SAMPLE_PERIOD_S.field(description="the unit's RM step, s")]
@@ -301,6 +304,15 @@ class ConfigIn(LaunchInputs):
     notes: Notes = ""
 
 
+class ConfigUpdateIn(ConfigIn):
+    based_on: str = Field(
+        min_length=1,
+        max_length=64,
+        description="the etag of the configuration as you read it (GET or the last PUT): "
+        "an edit of a version changed since is refused (409, with the current one)",
+    )
+
+
 class SceneRunIn(_Strict):
     visible: Flag = Field(description="whether the run is drawn in the live scene")
 
@@ -309,14 +321,12 @@ class RunNotesIn(_Strict):
     """What an operator writes beside a run (the run itself stays as flown). Fields
     left out keep their value; an empty label or notes clears it."""
 
-    label: Annotated[str, Field(max_length=80), AfterValidator(_a_label)] | None = None
-    notes: Notes | None = None
+    # (not Optional: null is refused, as the schema says; left out, a field is None)
+    label: Annotated[str, Field(max_length=80), AfterValidator(_a_label)] = None  # type: ignore[assignment]
+    notes: Notes = None  # type: ignore[assignment]
 
     @model_validator(mode="after")
     def _something(self) -> RunNotesIn:
-        for name in ("label", "notes"):
-            if name in self.model_fields_set and getattr(self, name) is None:
-                raise ValueError(f"{name}: text (may be empty), not null")
         if not self.model_fields_set:
             raise ValueError("label or notes: give at least one (text, may be empty)")
         return self

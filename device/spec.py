@@ -344,7 +344,8 @@ class Param:
             return f"a whole number {self.minimum:g}-{self.maximum:g}"
         lo = "[" if self.min_inclusive else "("
         hi = "]" if self.max_inclusive else ")"
-        return f"{lo}{self.minimum:g}, {self.maximum:g}{hi} {self.unit}".rstrip()
+        low, high = bounds.limit_text(self.minimum), bounds.limit_text(self.maximum)
+        return f"{lo}{low}, {high}{hi} {self.unit}".rstrip()
 
 
 def field_bounds(model, name: str):

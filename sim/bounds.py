@@ -55,13 +55,23 @@ class Bound:
         return f"{text} {unit}" if unit else text
 
 
-__all__ = ["BOUNDS", "Bound", "Flag", "Real", "Whole", "markdown_table", "vehicle_problem"]
+__all__ = [
+    "BOUNDS", "Bound", "Flag", "Real", "Whole", "limit_text", "markdown_table", "vehicle_problem",
+]  # fmt: skip
 
 
 def _num(value: float) -> str:
     if abs(value) >= 10_000 and value == int(value):
         return f"{int(value):,}".replace(",", " ")  # 100 000, 1 000 000
-    return f"{value:.6g}"
+    return limit_text(value)
+
+
+def limit_text(value: float) -> str:
+    """A limit as printed: six figures when they are the limit itself, else every
+    figure it has (85 deg is 1.4835298641951802 rad: a value typed from a rounded
+    1.48353 would be refused at a limit printed as 1.48353)."""
+    short = f"{value:.6g}"
+    return short if float(short) == value else repr(float(value))
 
 
 DEG = math.pi / 180

@@ -15,7 +15,7 @@ from device.params import table_readback
 from ..db import Conflict
 from ..launch import derive, hex32
 from ..responses import ConfigOut, LaunchRecord, RecordTable
-from ..schemas import LAUNCH_FIELDS, ConfigIn
+from ..schemas import LAUNCH_FIELDS, ConfigIn, ConfigUpdateIn
 from ..unit import UnitTracker
 from .deps import DatabaseDep, LoopDep, RowId, UnitDep, VehicleDep
 
@@ -37,6 +37,7 @@ def config_out(row: dict[str, Any], unit: UnitTracker) -> ConfigOut:
         name=row["name"],
         notes=row["notes"],
         revision=row["revision"],
+        etag=row["etag"],
         state=state,
         void_reason=reason,
         push_id=push["id"] if push else None,
@@ -76,17 +77,19 @@ def read(config_id: RowId, db: DatabaseDep, unit: UnitDep) -> ConfigOut:
 @router.put("/{config_id}")
 async def update(
     config_id: RowId,
-    config: ConfigIn,
+    config: ConfigUpdateIn,
     db: DatabaseDep,
     unit: UnitDep,
     vehicle: VehicleDep,
     loop: LoopDep,
 ) -> ConfigOut:
     """Replace the configuration. A change of its inputs makes it a new revision, a
-    draft again: a set pushed from it no longer describes it (its verification is void)."""
+    draft again: a set pushed from it no longer describes it (its verification is void).
+    `based_on` is the etag of the version edited: if it changed since (another editor),
+    409 with the configuration as it is now (`current`), and nothing is written."""
     db.get_config(config_id)  # 404 before the work
     body, derived = await run_in_threadpool(_split, config, vehicle, loop)
-    row, changed = db.update_config(config_id, config.name, body, derived)
+    row, changed = db.update_config(config_id, config.name, body, derived, config.based_on)
     if changed:
         unit.void_config(
             config_id,

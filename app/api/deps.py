@@ -11,6 +11,7 @@ from sim import CorrectionLoop, Vehicle
 from ..db import Database
 from ..device_link import DeviceLink
 from ..runs import RunManager
+from ..schemas import MAX_ROW_ID
 from ..settings import Settings
 from ..studies import StudyManager
 from ..unit import UnitTracker
@@ -60,9 +61,9 @@ StudiesDep = Annotated[StudyManager, Depends(_studies)]
 UnitDep = Annotated[UnitTracker, Depends(_unit)]
 
 # A row id: SQLite integers are 64-bit; anything larger is a 422, not a crash.
-RowId = Annotated[int, Path(ge=1, le=2**63 - 1, description="row id")]
+RowId = Annotated[int, Path(ge=1, le=MAX_ROW_ID, description="row id")]
 # Pages of a list, newest first: `?limit=` (at most 200) and `?before_id=` (the next page).
 PageLimit = Annotated[int, Query(ge=1, le=200, description="rows in the page, at most 200")]
 BeforeId = Annotated[
-    int | None, Query(ge=1, le=2**63 - 1, description="only rows older than this id")
+    int | None, Query(ge=1, le=MAX_ROW_ID, description="only rows older than this id")
 ]

@@ -78,6 +78,7 @@ export async function api(method, path, body) {
     const detail = typeof data.detail === "string" ? data.detail : JSON.stringify(data.detail);
     const error = new Error(detail || `${response.status} ${response.statusText}`);
     error.status = response.status;
+    error.data = data;  // (a 409 of a stale edit carries the configuration as it is now)
     throw error;
   }
   return data;

@@ -2,7 +2,7 @@
 // server (a draft until pushed); the page remembers which one across reloads.
 import {
   $, api, angle, drawnOnChange, guarded, InputError, m, num, onReachability, onSecondTap, readNumber,
-  requireNumber, show, signedM,
+  requireNumber, show, signedM, when,
 } from "./api.js";
 import {
   clearCurves, curveInputs, fillCurves, hasFile, initCurves, showCurves, showProfiles,
@@ -111,6 +111,7 @@ const STATE_TEXT = {
 };
 
 function showConfig(c) {
+  if (conflicting && (!c || c.id !== conflicting.id)) hideConflict();
   current = c;
   if (c) localStorage.setItem(CONFIG_KEY, String(c.id));
   else localStorage.removeItem(CONFIG_KEY);
@@ -200,14 +201,19 @@ export function saveDraft() {
     const into = gen === generation ? current : target;  // a save just before may have created it
     if (into) {
       try {
-        c = await api("PUT", `/configs/${into.id}`, body);
+        c = await api("PUT", `/configs/${into.id}`, { ...body, based_on: into.etag });
       } catch (err) {
+        if (err.status === 409 && err.data && err.data.current) {
+          if (gen === generation) showConflict(err.data.current);
+          throw err;  // nothing written: the operator chooses
+        }
         if (err.status !== 404) throw err;  // 404: deleted meanwhile, saved anew
       }
     }
     if (!c) c = await api("POST", "/configs", body);
     saves += 1;  // answers to requests sent before this save are older than it
     unsaved = false;
+    if (gen === generation) hideConflict();
     if (gen === generation) showConfig(c);  // else the form shows another one by now
     await refreshConfigs();
     return c;
@@ -217,6 +223,47 @@ export function saveDraft() {
   return next;
 }
 
+/** Another editor (a second page, a script) changed the configuration since this form
+ * read it: nothing was written; the operator reloads it or overwrites it. */
+let conflicting = null;
+
+function showConflict(theirs) {
+  conflicting = theirs;
+  $("config-conflict-text").textContent =
+    `Not saved: configuration #${theirs.id} ${theirs.name} was changed elsewhere at ` +
+    `${when(theirs.updated_at)} (now revision ${theirs.revision}). Reload it to see that ` +
+    "version, or overwrite it with what this form holds.";
+  $("config-conflict").hidden = false;
+}
+
+function hideConflict() {
+  conflicting = null;
+  $("config-conflict").hidden = true;
+}
+
+function initConflict() {
+  $("conflict-reload").addEventListener("click", () => {
+    const theirs = conflicting;
+    hideConflict();
+    if (!theirs) return;
+    generation += 1;  // the saves of the form before (still under way) are not this one's
+    unsaved = false;
+    fillForm(theirs);
+    showConfig(theirs);
+    show("form-status", `reloaded configuration #${theirs.id} as it is now (revision ${theirs.revision})`);
+  });
+  $("conflict-overwrite").addEventListener("click", (e) =>
+    guarded(e.target, "form-status", async () => {
+      const theirs = conflicting;
+      hideConflict();
+      if (!theirs) return;
+      current = theirs;  // based on the version seen now: this save replaces it
+      const c = await saveDraft();
+      show("form-status", `saved over the other edit: configuration #${c.id} (revision ${c.revision})`);
+    })
+  );
+}
+
 /** The stored configuration again (its state changes with the unit). */
 export async function reloadConfig() {
   if (!current) return;
@@ -224,7 +271,11 @@ export async function reloadConfig() {
   const seq = saves;
   try {
     const c = await api("GET", `/configs/${current.id}`);
-    if (gen === generation && seq === saves) showConfig(c);  // not if switched or saved meanwhile
+    if (gen !== generation || seq !== saves) return;  // switched or saved meanwhile
+    // Edited elsewhere (another page, a script): the form is not silently rebased on
+    // that version, or its next save would overwrite it unseen.
+    if (c.etag !== current.etag) showConflict(c);
+    else showConfig(c);
   } catch (err) {
     if (err.status === 404 && gen === generation) showConfig(null);
   }
@@ -405,6 +456,7 @@ async function describeLoop() {
 }
 
 export function initLaunch() {
+  initConflict();
   describeCharge().catch(() => {});  // (the page works without the hint)
   describeLoop().catch(() => {});
   initCurves(guarded, saveDraft, clearSolvedPitch);

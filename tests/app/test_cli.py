@@ -175,8 +175,14 @@ def _toml(tmp_path: Path, text: str) -> str:
 
 BAD_INPUT = [
     (("pitch", "--range", "40000", "--wind", "10"), "--range: 40000 m is beyond reach"),
-    (("simulate", "--pitch", "1.6"), "--pitch: must be in [0.0174533, 1.48353] rad, got 1.6"),
-    (("simulate", "--pitch", "0"), "--pitch: must be in [0.0174533, 1.48353] rad, got 0"),
+    (
+        ("simulate", "--pitch", "1.6"),
+        "--pitch: must be in [0.017453292519943295, 1.4835298641951802] rad, got 1.6",
+    ),
+    (
+        ("simulate", "--pitch", "0"),
+        "--pitch: must be in [0.017453292519943295, 1.4835298641951802] rad, got 0",
+    ),
     (("simulate", "--pitch-deg", "95"), "--pitch-deg: must be in [1, 85] deg"),
     (("simulate", "--wind", "abc"), "argument --wind: 'abc' is not a number"),
     (("simulate", "--wind", "nan"), "argument --wind: 'nan' is not a finite number"),

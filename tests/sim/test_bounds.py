@@ -132,6 +132,6 @@ def test_the_range_search_stays_within_the_launchers_angles():
 
 def test_the_table_writes_degrees_for_the_launch_angle():
     table = bounds.markdown_table()
-    assert "| `pitch_rad` | [0.0174533, 1.48353] rad ([1, 85] deg) |" in table
+    assert "| `pitch_rad` | [0.017453292519943295, 1.4835298641951802] rad ([1, 85] deg) |" in table
     assert "| `range_m` | [100, 100 000] m |" in table
     assert math.isclose(bounds.PITCH_RAD.high, math.radians(85))

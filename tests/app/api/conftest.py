@@ -71,3 +71,9 @@ def silent_device():
     server.close()
     for s in held:
         s.close()
+
+
+def edit(client, config_id, body: dict):
+    """PUT /configs/{id} as an editor does: based on the version just read."""
+    etag = client.get(f"/api/v1/configs/{config_id}").json().get("etag", "none")
+    return client.put(f"/api/v1/configs/{config_id}", json={**body, "based_on": etag})

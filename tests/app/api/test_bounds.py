@@ -11,7 +11,11 @@ LAUNCH = {"name": "A", "pitch_rad": 0.785, "wind_mps": 10.0}
 
 # (field, value, what the one-line message must hold)
 IMPLAUSIBLE = [
-    ("pitch_rad", 1e-300, "pitch_rad: input should be greater than or equal to 0.0174533 (got"),
+    (
+        "pitch_rad",
+        1e-300,
+        "pitch_rad: input should be greater than or equal to 0.017453292519943295 (got",
+    ),
     ("pitch_rad", math.radians(86), "pitch_rad: input should be less than or equal to 1.48"),
     ("range_m", 99.0, "range_m: input should be greater than or equal to 100"),
     ("range_m", 100_001.0, "range_m: input should be less than or equal to 100000"),
@@ -80,3 +84,13 @@ def test_a_study_takes_no_bool_for_a_count(client):
     r = client.post("/api/v1/montecarlo", json=body)
     assert r.status_code == 422
     assert r.json()["detail"].startswith("dispersion.flights: input should be a valid integer")
+
+
+def test_a_printed_bound_is_accepted_as_printed(client):
+    """The limit an error prints is the one the check uses: the value typed from it
+    is accepted (85 degrees printed 1.48353 was refused as beyond 1.48353)."""
+    high = client.post("/api/v1/simulate", json={"pitch_rad": 2.0, "wind_mps": 5.0})
+    assert high.status_code == 422
+    printed = high.json()["detail"].split("less than or equal to ")[1].split(" ")[0]
+    again = client.post("/api/v1/simulate", json={"pitch_rad": float(printed), "wind_mps": 5.0})
+    assert again.status_code == 200, again.json()

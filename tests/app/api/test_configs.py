@@ -1,6 +1,10 @@
+from concurrent.futures import ThreadPoolExecutor
+
 import pytest
 
 from device.spec import PARAMETERS, PROTOCOL_VERSION
+
+from .conftest import edit
 
 BODY = {"name": "battery A", "range_m": 11_000.0, "wind_mps": 12.0, "correction": True}
 
@@ -12,7 +16,7 @@ def test_create_list_read_update_delete(client):
     assert config["name"] == "battery A" and config["range_m"] == 11_000.0
     assert [c["id"] for c in client.get("/api/v1/configs").json()] == [config["id"]]
     assert client.get(f"/api/v1/configs/{config['id']}").json() == config
-    updated = client.put(f"/api/v1/configs/{config['id']}", json={**BODY, "wind_mps": 4.0})
+    updated = edit(client, config["id"], {**BODY, "wind_mps": 4.0})
     assert updated.status_code == 200 and updated.json()["wind_mps"] == 4.0
     assert client.delete(f"/api/v1/configs/{config['id']}").status_code == 204
     assert client.get(f"/api/v1/configs/{config['id']}").status_code == 404
@@ -34,7 +38,7 @@ def test_invalid_config_is_422_and_nothing_is_stored(client):
 
 def test_missing_config_is_404(client):
     assert client.get("/api/v1/configs/999").status_code == 404
-    assert client.put("/api/v1/configs/999", json=BODY).status_code == 404
+    assert edit(client, 999, BODY).status_code == 404
     assert client.delete("/api/v1/configs/999").status_code == 404
 
 
@@ -55,7 +59,7 @@ def test_gamma0_with_a_target_keeps_the_target(client):
     config = client.post("/api/v1/configs", json=body).json()
     assert config["target_range_m"] == 10_500.0 and config["range_m"] is None
     assert config["derived"]["target_range_m"] == 10_500.0
-    saved_again = client.put(f"/api/v1/configs/{config['id']}", json=body).json()
+    saved_again = edit(client, config["id"], body).json()
     assert saved_again["target_range_m"] == 10_500.0 and saved_again["revision"] == 1
 
 
@@ -86,7 +90,7 @@ def test_the_launch_record_is_for_a_verified_configuration_only(client):
     assert record["unit"]["active_crc32"] == record["crc32"]
     assert record["verification"]["ok"] and record["verification"]["max_deviation_m"] <= 0.1
     assert record["verified_at"] >= record["pushed_at"]
-    client.put(f"/api/v1/configs/{config['id']}", json={**BODY, "wind_mps": 1.0})
+    edit(client, config["id"], {**BODY, "wind_mps": 1.0})
     r = client.get(f"/api/v1/configs/{config['id']}/record")
     assert r.status_code == 409 and "draft" in r.json()["detail"]
 
@@ -213,3 +217,52 @@ def test_a_bad_curve_file_is_a_422_naming_the_field_file_and_line(client, change
     r = client.post("/api/v1/configs", json=body)
     assert r.status_code == 422 and message in r.json()["detail"], r.text
     assert all(c["name"] != "bad curves" for c in client.get("/api/v1/configs").json())
+
+
+def test_an_edit_of_a_version_changed_since_is_409_with_the_current_one(client):
+    """Two editors read the same version: the first edit wins, the second is refused
+    with the configuration as it is now, nothing written; sent again based on that
+    version, it overwrites."""
+    config = client.post("/api/v1/configs", json=BODY).json()
+    first = client.put(f"/api/v1/configs/{config['id']}",
+                       json={**BODY, "wind_mps": 4.0, "based_on": config["etag"]})  # fmt: skip
+    assert first.status_code == 200 and first.json()["etag"] != config["etag"]
+    second = client.put(f"/api/v1/configs/{config['id']}",
+                        json={**BODY, "wind_mps": 9.0, "based_on": config["etag"]})  # fmt: skip
+    assert second.status_code == 409
+    assert second.json()["detail"].startswith(
+        f"based_on: configuration {config['id']} (battery A) was changed elsewhere at "
+    )
+    assert second.json()["current"] == first.json()
+    assert client.get(f"/api/v1/configs/{config['id']}").json() == first.json()  # not written
+    again = {**BODY, "wind_mps": 9.0, "based_on": first.json()["etag"]}
+    overwrite = client.put(f"/api/v1/configs/{config['id']}", json=again)
+    assert overwrite.status_code == 200 and overwrite.json()["wind_mps"] == 9.0
+
+
+def test_an_edit_names_the_version_it_is_based_on(client):
+    config = client.post("/api/v1/configs", json=BODY).json()
+    r = client.put(f"/api/v1/configs/{config['id']}", json={**BODY, "wind_mps": 4.0})
+    assert r.status_code == 422 and r.json()["detail"].startswith("based_on: field required")
+    assert client.get(f"/api/v1/configs/{config['id']}").json() == config
+
+
+def test_concurrent_editors_of_one_version_lose_nothing(tmp_path):
+    """80 PUTs from 8 threads, all based on the same version, on a real server: exactly
+    one is written, 79 are refused (before, 80 x 200: the last silently won)."""
+    import httpx
+
+    from tests.live_server import serve
+
+    with serve(tmp_path / "db.sqlite3", scene=False) as url:
+        api = httpx.Client(base_url=url + "/api/v1", timeout=30)
+        config = api.post("/configs", json=BODY).json()
+
+        def put(i: int) -> int:
+            body = {**BODY, "wind_mps": 1.0 + i / 10, "based_on": config["etag"]}
+            return api.put(f"/configs/{config['id']}", json=body).status_code
+
+        with ThreadPoolExecutor(8) as pool:
+            codes = list(pool.map(put, range(80)))
+        assert sorted(codes) == [200] + [409] * 79
+        assert api.get(f"/configs/{config['id']}").json()["revision"] == config["revision"] + 1

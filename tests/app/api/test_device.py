@@ -12,7 +12,7 @@ from device.spec import PROTOCOL_VERSION
 from sim import FlightConfig, solve_pitch
 
 from ...device.forge import with_crc32
-from .conftest import wait_for_run
+from .conftest import edit, wait_for_run
 
 # The unit itself: each test's server starts its own, just booted.
 pytestmark = pytest.mark.fresh_unit
@@ -87,9 +87,9 @@ def test_editing_a_verified_configuration_voids_it_with_the_reason(client):
     config = make_config(client)
     client.post("/api/v1/device/push", json={"config_id": config["id"]})
     client.post("/api/v1/device/verify", json={})
-    renamed = client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "name": "renamed"})
+    renamed = edit(client, config["id"], {**CONFIG, "name": "renamed"})
     assert renamed.json()["state"] == "verified"  # a new name changes nothing on the unit
-    edited = client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "wind_mps": 3.0})
+    edited = edit(client, config["id"], {**CONFIG, "wind_mps": 3.0})
     assert edited.json()["state"] == "draft" and edited.json()["revision"] == 2
     status = device(client)
     assert status["verified"] is False and "was edited after its push" in status["void_reason"]
@@ -278,10 +278,10 @@ def test_silent_device_is_504(tmp_path, silent_device):
 def test_a_push_checks_the_previewed_block(client):
     config = make_config(client)
     crc = config["derived"]["crc32"]
-    client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "wind_mps": 2.0})
+    edit(client, config["id"], {**CONFIG, "wind_mps": 2.0})
     edited = client.get(f"/api/v1/configs/{config['id']}").json()["derived"]["crc32"]
     assert edited == crc  # the measured wind is not on the unit: the same block
-    client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "range_m": 9_000.0})
+    edit(client, config["id"], {**CONFIG, "range_m": 9_000.0})
     r = client.post("/api/v1/device/push", json={"config_id": config["id"], "expected_crc32": crc})
     assert r.status_code == 409 and "preview it again" in r.json()["detail"]
     assert device(client)["active_crc32"] is None  # nothing written
@@ -296,8 +296,8 @@ def test_verify_racing_an_edit_never_comes_back_verified(client, monkeypatch):
 
     def edited_while_streaming(*args):  # the operator edits it while the set streams
         result = stream_and_compare(*args)
-        edit = client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "range_m": 9_500.0})
-        assert edit.json()["state"] == "draft"
+        changed = edit(client, config["id"], {**CONFIG, "range_m": 9_500.0})
+        assert changed.json()["state"] == "draft"
         return result
 
     monkeypatch.setattr(app.unit, "compare_active", edited_while_streaming)
@@ -359,7 +359,7 @@ def test_an_edit_during_the_push_voids_it(client, monkeypatch):
 
     def push_while_edited(self, values, **kw):
         result = real_push(self, values, **kw)
-        client.put(f"/api/v1/configs/{config['id']}", json={**CONFIG, "range_m": 9_000.0})
+        edit(client, config["id"], {**CONFIG, "range_m": 9_000.0})
         return result
 
     monkeypatch.setattr(DeviceClient, "push", push_while_edited)
@@ -516,7 +516,7 @@ def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_
         assert stored["wind_model"] == "study" and stored["reference_wind_model"] is None
         revision = stored["revision"]
         body = {**CONFIG, "name": "battery A renamed"}
-        renamed = c.put(f"/api/v1/configs/{config['id']}", json=body).json()
+        renamed = edit(c, config["id"], body).json()
         assert renamed["revision"] == revision and renamed["name"] == "battery A renamed"
 
 

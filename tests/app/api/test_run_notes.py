@@ -46,7 +46,7 @@ def test_a_field_left_out_keeps_its_value_and_an_empty_one_clears_it(client, run
     ("body", "field", "says"),
     [
         ({}, "label or notes", "give at least one"),
-        ({"label": None}, "label", "not null"),
+        ({"label": None}, "label", "input should be a valid string (got None)"),
         ({"label": 5}, "label", "string"),
         ({"label": "x" * 81}, "label", "80"),
         ({"label": "a\u202eb"}, "label", "U+202E"),

@@ -15,7 +15,7 @@ from sim import FlightConfig
 from sim.montecarlo import Dispersion
 from sim.tuning import SearchSpace, tune
 
-from .conftest import wait_until_done
+from .conftest import edit, wait_until_done
 
 LAUNCH = {"pitch_rad": 0.785, "reference_wind_mps": 10.0}
 SEARCH = {"gain_points": 3, "time_constant_points": 2, "candidates": 8}
@@ -154,7 +154,7 @@ def test_the_tuned_gains_applied_to_a_configuration_make_it_a_draft(client):
     study = wait_for(client, client.post("/api/v1/tuning", json=body_tuning).json()["id"])
     assert study["config_id"] == config["id"] and study["status"] == "finished"
     loop = study["result"]["tuned_loop"]
-    updated = client.put(f"/api/v1/configs/{config['id']}", json={**body, **loop})
+    updated = edit(client, config["id"], {**body, **loop})
     assert updated.status_code == 200, updated.text
     assert updated.json()["derived"]["loop"] == loop and updated.json()["state"] == "draft"
 

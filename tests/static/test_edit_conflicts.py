@@ -1,0 +1,53 @@
+"""Two editors of one configuration (two pages, or a page and a script): the second
+save of a version changed since is not written; the page says so where the form is
+and lets the operator reload that version or overwrite it."""
+
+from __future__ import annotations
+
+import httpx
+import pytest
+from playwright.sync_api import expect
+
+from .conftest import DESKTOP, PHONE, fill_launch, open_page
+
+SIZES = [pytest.param(PHONE, id="phone"), pytest.param(DESKTOP, id="desktop")]
+
+
+@pytest.mark.parametrize("viewport", SIZES)
+def test_a_stale_save_is_refused_then_reloaded_or_overwritten(browser, server, viewport):
+    ctx_a, a = open_page(browser, server, viewport=viewport)
+    fill_launch(a, name=f"shared {viewport['width']}")
+    a.click("#save-config")
+    expect(a.locator("#form-status")).to_contain_text("saved as #")
+    config_id = int(a.locator("#form-status").inner_text().split("#")[1].split()[0])
+    ctx_b = browser.new_context(viewport=viewport)
+    ctx_b.add_init_script(f"localStorage.setItem('ocs.config', '{config_id}')")
+    b = ctx_b.new_page()
+    b.goto(server + "/")
+    expect(b.locator("#config-name")).to_have_value(f"shared {viewport['width']}")
+    with httpx.Client(base_url=server + "/api/v1") as api:
+        a.fill("#wind", "12")
+        a.click("#save-config")
+        expect(a.locator("#form-status")).to_contain_text("saved as #")
+        b.fill("#wind", "14")  # B still edits the version before A's save
+        b.click("#save-config")
+        conflict = b.locator("#config-conflict")
+        expect(conflict).to_be_visible()
+        expect(conflict).to_contain_text(f"configuration #{config_id}")
+        expect(conflict).to_contain_text("was changed elsewhere at")
+        assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 12.0  # not written
+        b.click("#conflict-overwrite")
+        expect(b.locator("#form-status")).to_contain_text("saved over the other edit")
+        expect(conflict).to_be_hidden()
+        assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 14.0
+        a.fill("#wind", "9")  # now A's version is the old one
+        a.click("#save-config")
+        expect(a.locator("#config-conflict")).to_be_visible()
+        a.click("#conflict-reload")
+        expect(a.locator("#wind")).to_have_value("14")
+        expect(a.locator("#config-conflict")).to_be_hidden()
+        assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 14.0
+        overflow = a.evaluate("document.documentElement.scrollWidth > window.innerWidth")
+        assert not overflow, "the page scrolls sideways"
+    ctx_a.close()
+    ctx_b.close()
