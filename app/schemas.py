@@ -82,6 +82,13 @@ CHARGE_DOC = (
 )
 
 
+# The requests' examples in the API description (Swagger UI shows them; the contract
+# test sends each): an 11 km launch in an 8 m/s wind, the RM's 10 m/s.
+PITCH_EXAMPLE = {"range_m": 11_000.0, "wind_mps": 8.0}
+LAUNCH_EXAMPLE = {"range_m": 11_000.0, "wind_mps": 8.0, "reference_wind_mps": 10.0,
+                  "correction": True}  # fmt: skip
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
@@ -147,6 +154,19 @@ REFERENCE_MODEL_DOC = "the reference model's wind model; omitted or null: wind_m
 class FlightRequest(_Targeted):
     """A flight for scripts: the launch angle directly, or a target range to solve it
     from; omitted, gamma0 is 0.785 rad and the wind 10 m/s (the CLI's defaults)."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "range_m": 11_000.0,
+                    "wind_mps": 8.0,
+                    "reference_wind_mps": 10.0,
+                    "correction": True,
+                }
+            ]
+        }
+    )
 
     pitch_rad: Pitch | None = Field(None, description=f"gamma0, rad; default {DEFAULT_PITCH_RAD}")
     range_m: Range | None = Field(None, description="target range, m: gamma0 is solved from it")
@@ -226,6 +246,10 @@ LAUNCH_FIELDS = tuple(LaunchInputs.model_fields)
 
 
 class PitchRequest(_Strict):
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"range_m": 11_000.0, "wind_mps": 8.0}]}
+    )
+
     range_m: Range = Field(description="target range, m")
     wind_mps: Wind | None = Field(
         None, description="the reference model's wind, m/s (or reference_wind_profile_file)"
@@ -300,11 +324,28 @@ Notes = Annotated[
 
 
 class ConfigIn(LaunchInputs):
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "name": "battery A, 11 km",
+                    "range_m": 11_000.0,
+                    "wind_mps": 8.0,
+                    "reference_wind_mps": 10.0,
+                    "correction": True,
+                }
+            ]
+        }
+    )
+
     name: Annotated[str, Field(min_length=1, max_length=100), AfterValidator(_a_name)]
     notes: Notes = ""
 
 
 class ConfigUpdateIn(ConfigIn):
+    # (no example: the version it is based on is the one read)
+    model_config = ConfigDict(json_schema_extra={"examples": []})
+
     based_on: str = Field(
         min_length=1,
         max_length=64,
@@ -369,6 +410,19 @@ class _ConfigOrLaunch(_Strict):
 
 
 class RunIn(_ConfigOrLaunch):
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "range_m": 11_000.0,
+                    "wind_mps": 8.0,
+                    "reference_wind_mps": 10.0,
+                    "correction": True,
+                }
+            ]
+        }
+    )
+
     hil: Flag = Field(False, description="the device's reference model in the loop (lockstep)")
 
 

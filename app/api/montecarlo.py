@@ -59,7 +59,12 @@ class MonteCarloIn(BaseModel):
     actual winds are dispersed around the reference wind; the loop runs at
     `dispersion.period_s` (50 ms by default)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(
+        extra="forbid",
+        allow_inf_nan=False,
+        json_schema_extra={"examples": [{"range_m": 11_000.0, "reference_wind_mps": 10.0,
+                                         "dispersion": {"flights": 200, "period_s": 0.1}}]},
+    )  # fmt: skip
 
     config_id: RowIdField | None = Field(None, description="a stored configuration")
     pitch_rad: Pitch | None = Field(None, description="gamma0, rad (or range_m)")

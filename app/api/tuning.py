@@ -6,7 +6,7 @@ again)."""
 from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException, Request, status
-from pydantic import Field
+from pydantic import ConfigDict, Field
 
 from sim.tuning import SearchSpace, TuningDispersion
 
@@ -31,6 +31,11 @@ class TuningIn(MonteCarloIn):
     """A Monte Carlo's inputs (a stored configuration, or gamma0 or a range with the
     reference wind; the dispersion) and the search: the loop given (or the
     configuration's) is where it starts, its alpha limit is kept."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "range_m": 11_000.0, "reference_wind_mps": 10.0,
+        "dispersion": {"flights": 20, "period_s": 0.1},
+        "search": {"gain_points": 2, "time_constant_points": 2, "candidates": 6}}]})  # fmt: skip
 
     dispersion: TuningDispersion = Field(default_factory=TuningDispersion, description=CHUNKS_DOC)
     objective: Objective = Field(

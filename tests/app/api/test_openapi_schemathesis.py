@@ -1,6 +1,8 @@
 """schemathesis over the app's own OpenAPI, against a real server on loopback:
 no 5xx for any generated request, and responses match their documented schemas."""
 
+import sqlite3
+
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
@@ -18,6 +20,12 @@ def live_server(tmp_path_factory):
     db = tmp_path_factory.mktemp("schemathesis") / "ocs.sqlite3"
     with serve(db, max_study_flights=500) as url:
         yield url
+    # What the generated requests created (past validation: the schema has the bounds),
+    # for the README; `pytest -s` shows it.
+    with sqlite3.connect(db) as rows:
+        made = {t: rows.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0]
+                for t in ("configs", "runs", "studies", "pushes")}  # fmt: skip
+    print(f"schemathesis created {made}")
 
 
 # The schema comes from the app object itself (the server serves the same document).
@@ -43,3 +51,21 @@ def test_no_server_errors_and_responses_match_the_schema(live_server, operation)
         )
 
     check()
+
+
+# Each request's documented example: accepted as it is, so the contract test reaches
+# past validation (a simulation, a configuration, a run, a study, a tuning made).
+EXAMPLES = [(op, strategy) for op in OPERATIONS for strategy in op.get_strategies_from_examples()]
+
+
+@pytest.mark.parametrize(("operation", "strategy"), EXAMPLES, ids=[op.label for op, _ in EXAMPLES])
+def test_the_documented_examples_are_accepted(live_server, operation, strategy):
+    @given(case=strategy)
+    @settings(max_examples=1, deadline=None, suppress_health_check=list(HealthCheck))
+    def check(case):
+        response = case.call(base_url=live_server)
+        assert response.status_code < 300, response.text
+        case.validate_response(response, checks=[response_schema_conformance])
+
+    check()
+    assert len(EXAMPLES) >= 6  # simulate, pitch, configs, runs, montecarlo, tuning
