@@ -58,6 +58,15 @@ def _number(text: str) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def _numeric(text: str) -> bool:
+    """Whether `text` reads as a number at all (inf and nan included)."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _lines(text: str, filename: str, comment: str):
     """(line number, the line without its comment and spaces) of the lines with content."""
     if len(text.encode("utf-8")) > MAX_FILE_BYTES:
@@ -78,7 +87,7 @@ def parse_eng(text: str, filename: str) -> EngMotor:
     for number, content in _lines(text, filename, ";"):
         where = f"{filename}: line {number}"
         fields = content.split()
-        if _number(fields[0]) is None:  # a header: its name is not a number
+        if not _numeric(fields[0]):  # a header: its name is not a number ("nan" is one)
             if header is not None:
                 raise CurveFileError(f"{where}: a second motor's header (one motor a file)")
             if len(fields) != 7:
@@ -94,6 +103,9 @@ def parse_eng(text: str, filename: str) -> EngMotor:
         if header is None:
             raise CurveFileError(f"{where}: a data point before the motor's header")
         values = [_number(f) for f in fields]
+        if len(values) == 2 and None in values and all(map(_numeric, fields)):
+            raise CurveFileError(f"{where}: time and thrust must be finite numbers, got "
+                                 f"{content[:60]!r}")  # fmt: skip
         if len(values) != 2 or None in values:
             raise CurveFileError(f"{where}: expected a time and a thrust, got {content!r}")
         t, thrust = values

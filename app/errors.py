@@ -25,6 +25,11 @@ def describe_errors(errors, prefix: str = "", skip_locations: tuple[str, ...] = 
 
 
 def _describe(err, prefix: str, skip_locations: tuple[str, ...]) -> str:
+    if err["type"] == "json_invalid":  # (its location is the offset in the body)
+        at = err["loc"][-1] if err["loc"] else None
+        why = (err.get("ctx") or {}).get("error")
+        where = f" at character {at}" if isinstance(at, int) else ""
+        return f"body: not valid JSON{where}" + (f" ({why[0].lower()}{why[1:]})" if why else "")
     field = ".".join(str(part) for part in err["loc"] if part not in skip_locations)
     message = err["msg"]
     if err["type"] == "value_error":

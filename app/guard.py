@@ -81,12 +81,19 @@ class Guard:
     async def __call__(self, scope, receive, send):
         if scope["type"] not in ("http", "websocket"):
             return await self.app(scope, receive, send)
+        problem = self._request_problem(scope)
+        if problem is not None:
+            return await self._refuse(scope, send, 400, problem)
         headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope["headers"]}
         host, port = split_host(headers.get("host", ""))
         if host not in self.hosts and not self._is_own_address(host):
             detail = f"host: {host[:80]!r} is not a name of this server (OCS_ALLOWED_HOSTS)"
             return await self._refuse(scope, send, 400, detail)
         method = scope.get("method", "GET")
+        if scope["type"] == "http" and method == "HEAD":
+            # HEAD is GET without the body, everywhere (the API's routes have no HEAD of
+            # their own: the dashboard's files answered it, without the token check).
+            scope, send, method = {**scope, "method": "GET"}, self._headers_only(send), "GET"
         origin = headers.get("origin")
         checked = scope["type"] == "websocket" or method in STATE_CHANGING
         if origin is not None and checked and not self._same_origin(origin, port, scope):
@@ -114,6 +121,17 @@ class Guard:
                 return await self._refuse(scope, send, *refused)
             receive = self._replaying(body, receive)
         return await self.app(scope, receive, self._with_headers(send, scope))
+
+    @staticmethod
+    def _request_problem(scope) -> str | None:
+        """A request no route can take: a control character in its path (a CR LF there
+        broke the answer's headers and dropped the connection), or two Host headers
+        (checked by one and used by the other)."""
+        if any(ord(c) < 0x20 or ord(c) == 0x7F for c in scope.get("path", "")):
+            return "path: control characters (CR, LF, NUL…) are not allowed"
+        if sum(1 for name, _ in scope["headers"] if name.lower() == b"host") > 1:
+            return "host: one Host header, not several"
+        return None
 
     def _is_own_address(self, host: str) -> bool:
         try:
@@ -188,6 +206,15 @@ class Guard:
 
         return replay
 
+    @staticmethod
+    def _headers_only(send):
+        async def head(message):
+            if message["type"] == "http.response.body":
+                message = {**message, "body": b""}
+            await send(message)
+
+        return head
+
     def _with_headers(self, send, scope):
         if scope["type"] != "http":
             return send
@@ -217,6 +244,9 @@ class Guard:
         if given is None or not hmac.compare_digest(given.encode(), self.token.encode()):
             return None
         rest = urlencode(query, doseq=True)
+        # A path on this server only: "//evil.example/" (or a backslash after the slash,
+        # which browsers read the same) sent the browser, cookie set, to another site.
+        path = "/" + path.lstrip("/\\")
         return path + (f"?{rest}" if rest else ""), token_cookie(self.token)
 
     async def _redirect(self, send, location: str, cookie: bytes) -> None:

@@ -4,10 +4,11 @@ the long-lived parts (database, device link and emulator, run workers)."""
 from __future__ import annotations
 
 import logging
+import re
 from contextlib import asynccontextmanager
 from pathlib import Path
 
-from fastapi import APIRouter, Depends, FastAPI, HTTPException, Request, status
+from fastapi import APIRouter, Depends, FastAPI, HTTPException, Request, Response, status
 from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse
@@ -132,6 +133,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (health, flights, configs, runs, montecarlo, tuning, device, units, connect):
         api.include_router(module.router)
     api.include_router(scene_relay.api_router)
+    api.add_api_route("/{rest:path}", _allowed_methods, methods=["OPTIONS"],
+                      include_in_schema=False)  # fmt: skip
     app.include_router(api)
     app.include_router(runs.ws_router, prefix=API_PREFIX)  # checks the token itself
     app.include_router(scene_relay.router)  # /scene/: the viser page and socket, token-checked
@@ -196,6 +199,26 @@ def complete_configs(db: Database, vehicle: Vehicle, loop: CorrectionLoop) -> No
                 "the unit's parameter table changed since (a firmware update): push it again",
                 config_id=row["id"],
             )
+
+
+def _path_of(template: str) -> re.Pattern:
+    """An OpenAPI path template as a pattern: each {name} one segment."""
+    parts = re.split(r"\{[^/}]+\}", template)
+    return re.compile("[^/]+".join(re.escape(part) for part in parts))
+
+
+async def _allowed_methods(rest: str, request: Request) -> Response:
+    """OPTIONS on an API path: the methods it takes (no CORS: cross-site is closed);
+    404 for a path no route has. (Before, the dashboard's files answered it: 405.)"""
+    path = f"{API_PREFIX}/{rest}"
+    paths = request.app.openapi()["paths"]
+    methods = {method.upper() for template, operations in paths.items()
+               if _path_of(template).fullmatch(path) for method in operations}  # fmt: skip
+    if not methods:
+        raise NotFound(f"{path[:80]}: no such API path")
+    if "GET" in methods:
+        methods.add("HEAD")
+    return Response(status_code=204, headers={"Allow": ", ".join(sorted([*methods, "OPTIONS"]))})
 
 
 def _error(code: int, detail: str) -> JSONResponse:

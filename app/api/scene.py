@@ -7,6 +7,7 @@ and its WebSocket, so a LAN client reaches the scene only with the token.
 from __future__ import annotations
 
 import asyncio
+import re
 
 import httpx
 import websockets
@@ -56,14 +57,22 @@ def _upstream(request_or_ws) -> int | None:
     return None if scene is None or scene.server is None else scene.server.get_port()
 
 
+_ASSET = re.compile(r"[A-Za-z0-9._~/-]*")  # the paths of viser's page and its assets
+
+
 @router.get("/scene/{path:path}")
 async def page(path: str, request: Request) -> Response:
     await require_token(request)
+    if not _ASSET.fullmatch(path) or ".." in path.split("/"):  # (viser's files only)
+        raise HTTPException(404, detail=f"scene: no such file {path[:80]!r}")
     port = _upstream(request)
     if port is None:
         return Response("the live scene is not running", status_code=503)
-    async with httpx.AsyncClient() as client:
-        upstream = await client.get(f"http://127.0.0.1:{port}/{path}")
+    try:
+        async with httpx.AsyncClient() as client:
+            upstream = await client.get(f"http://127.0.0.1:{port}/{path}")
+    except httpx.HTTPError as exc:
+        raise HTTPException(502, detail=f"the live scene did not answer: {exc}") from None
     return Response(
         upstream.content,
         status_code=upstream.status_code,

@@ -51,7 +51,11 @@ def test_a_point_at_zero_is_used_as_written():
         ("M 122 1800 P 40 32 X\n0.1 10\n", "the propellant (40 kg) must be less"),
         ("M 122 1800 P 20.5 32 X\n0.1 0\n0.5 0\n", "the curve gives no impulse"),
         ("M 122 -1 P 20.5 32 X\n0.1 10\n", "must be numbers > 0"),
-        ("M 122 1800 P 20.5 32 X\n0.1 inf\n", "expected a time and a thrust"),
+        ("M 122 1800 P 20.5 32 X\n0.1 inf\n", "c.eng: line 2: time and thrust must be finite"),
+        (
+            "M 122 1800 P 20.5 32 X\n0.1 10\nnan 5\n",
+            "c.eng: line 3: time and thrust must be finite numbers, got 'nan 5'",
+        ),  # not a header
         # sim's bounds of a curve, in the same one line
         ("M 122 1800 P 20.5 32 X\n0.1 2e6\n", "c.eng: line 2: 0.1 s, 2e+06 N is beyond a motor"),
         ("M 122 1800 P 20.5 32 X\n130 10\n", "c.eng: line 2: 130 s, 10 N is beyond a motor"),

@@ -136,3 +136,55 @@ def test_the_api_description_needs_the_token_on_the_network(lan_client):
     assert lan_client.get("/openapi.json").status_code == 401
     assert lan_client.get("/docs").status_code == 401
     assert lan_client.get("/openapi.json", headers=AUTH).status_code == 200
+
+
+def test_the_token_link_leads_only_to_a_path_on_this_server(lan_client):
+    from urllib.parse import quote
+
+    lan_client.headers.pop("Authorization", None)
+    for path in ("//evil.example/", "/\\evil.example/", "///evil.example/x"):
+        r = lan_client.get(f"http://testserver{path}?token={quote(TOKEN, safe='')}",
+                           follow_redirects=False)  # fmt: skip
+        assert r.status_code == 303, path
+        location = r.headers["location"]
+        assert location.startswith("/") and not location.startswith(("//", "/\\")), location
+
+
+def test_control_characters_in_the_path_are_400(any_client):
+    from urllib.parse import quote
+
+    for path in ("/%0D%0ASet-Cookie:%20x=1", "/api/v1/runs/1%00", f"/%0A?token={quote(TOKEN)}"):
+        r = any_client.get(path, follow_redirects=False)
+        assert r.status_code == 400, path
+        assert r.json()["detail"] == "path: control characters (CR, LF, NUL…) are not allowed"
+        assert r.headers["x-content-type-options"] == "nosniff"
+
+
+def test_two_host_headers_are_400(any_client):
+    r = any_client.get("/api/v1/health", headers=[("host", "127.0.0.1"), ("host", "evil.example")])
+    assert r.status_code == 400 and r.json()["detail"] == "host: one Host header, not several"
+
+
+def test_head_needs_what_get_needs(lan_client):
+    lan_client.headers.pop("Authorization", None)
+    for path in ("/openapi.json", "/redoc", "/docs", "/api/v1/configs"):
+        assert lan_client.head(path).status_code == 401, path
+        assert lan_client.get(path).status_code == 401, path
+    assert lan_client.head("/openapi.json", headers=AUTH).status_code == 200
+
+
+def test_options_on_an_api_path_says_its_methods(any_client):
+    r = any_client.options("/api/v1/configs/7")
+    assert r.status_code == 204 and r.headers["allow"] == "DELETE, GET, HEAD, OPTIONS, PUT"
+    assert "access-control-allow-origin" not in r.headers  # (no CORS: cross-site is closed)
+    r = any_client.options("/api/v1/no-such-thing")
+    assert r.status_code == 404 and r.json()["detail"] == "/api/v1/no-such-thing: no such API path"
+
+
+def test_a_json_syntax_error_is_said_in_words(any_client):
+    r = any_client.post("/api/v1/configs", content=b'{"name": "x",, }',
+                        headers={"Content-Type": "application/json"})  # fmt: skip
+    assert r.status_code == 422
+    assert r.json()["detail"] == (
+        "body: not valid JSON at character 13 (expecting property name enclosed in double quotes)"
+    )

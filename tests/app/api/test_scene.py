@@ -31,6 +31,14 @@ def test_the_relay_serves_the_viser_page(client):
     assert r.status_code == 200 and b"Viser" in r.content
 
 
+@pytest.mark.parametrize(
+    "path", ["/scene/a%20b", "/scene/..%2F..%2Fetc", "/scene/%3Cscript%3E", "/scene/%00"]
+)
+def test_a_scene_path_that_is_no_asset_is_refused_not_a_500(client, path):
+    r = client.get(path)
+    assert r.status_code in (400, 404) and "detail" in r.json(), r.text
+
+
 def test_viser_listens_on_loopback_even_when_the_app_is_on_the_network(tmp_path):
     settings = Settings(host="0.0.0.0", token=TOKEN, viser_port=free_port(),
                         database_url=f"sqlite:///{tmp_path}/db")  # fmt: skip
