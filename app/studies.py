@@ -298,15 +298,16 @@ class StudyManager:
                 for args in itertools.islice(pending, 1):
                     submit(fn, args)
 
+        ended: tuple[str, dict | None, str | None] | None  # (status, result, error)
         try:
-            self.db.end_study(study_id, "finished", fly(ordered_map))
+            ended = ("finished", fly(ordered_map), None)
         except Exception as exc:
             if self._stopping.is_set():  # the server is stopping: it stays 'running'
-                return  # for the next start to mark aborted, as any interrupted run
-            if isinstance(exc, Cancelled):
-                self.db.end_study(study_id, "cancelled", error="cancelled by the user")
+                ended = None  # for the next start to mark aborted, as any interrupted run
+            elif isinstance(exc, Cancelled):
+                ended = ("cancelled", None, "cancelled by the user")
             else:  # stored with the study, shown to the user
-                self.db.end_study(study_id, "failed", error=failure_words(exc))
+                ended = ("failed", None, failure_words(exc))
                 if isinstance(exc, BrokenProcessPool):
                     self._replace_pool(pool)
         finally:
@@ -317,3 +318,7 @@ class StudyManager:
                 # A slot is free again once its chunk cannot write to it any more.
                 future.add_done_callback(lambda _, slot=slot: release(slot))
             self._cancel.pop(study_id, None)
+        # Stored once its slot is free: whoever sees it ended may start the next study.
+        if ended is not None:
+            status, result, error = ended
+            self.db.end_study(study_id, status, result, error=error)

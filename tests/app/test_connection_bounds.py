@@ -6,6 +6,7 @@ on the network (another address, with the token). Another loopback address
 
 from __future__ import annotations
 
+import contextlib
 import json
 import socket
 import time
@@ -128,7 +129,8 @@ def test_a_peer_gets_a_bounded_time_to_send_its_head_and_its_body(tmp_path):
         deadline = time.monotonic() + 15
         while not (closed_by_server(silent) and closed_by_server(trickle)):
             assert time.monotonic() < deadline, "a connection with no head is still open"
-            trickle.send(b"G")
+            with contextlib.suppress(OSError):  # (closed meanwhile: a reset)
+                trickle.send(b"G")
             time.sleep(0.3)
         body.setblocking(True)
         body.settimeout(10)

@@ -4,6 +4,8 @@ and lets the operator reload that version or overwrite it."""
 
 from __future__ import annotations
 
+import time
+
 import httpx
 import pytest
 from playwright.sync_api import expect
@@ -28,7 +30,10 @@ def test_a_stale_save_is_refused_then_reloaded_or_overwritten(browser, server, v
     with httpx.Client(base_url=server + "/api/v1") as api:
         a.fill("#wind", "12")
         a.click("#save-config")
-        expect(a.locator("#form-status")).to_contain_text("saved as #")
+        deadline = time.monotonic() + 15  # (the status said "saved as" already: the server)
+        while api.get(f"/configs/{config_id}").json()["wind_mps"] != 12.0:
+            assert time.monotonic() < deadline, "A's save did not land"
+            time.sleep(0.1)
         b.fill("#wind", "14")  # B still edits the version before A's save
         b.click("#save-config")
         conflict = b.locator("#config-conflict")
