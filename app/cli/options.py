@@ -12,6 +12,7 @@ from pydantic import ValidationError
 from device.pairing import KEY_FILE_ENV, KeyFileError, read_key_file
 from device.spec import field_bounds
 from sim import WIND_MODELS, CorrectionLoop, FlightConfig, Site, Vehicle
+from sim.bounds import limit_text
 
 from ..curve_files import CurveFileError, parse_wind_csv
 from ..errors import InputError, describe_validation_error
@@ -36,8 +37,8 @@ def within(low: float, high: float, *, low_inclusive: bool = True, high_inclusiv
     argparse names the option in its one-line error."""
     lo, hi = "[" if low_inclusive else "(", "]" if high_inclusive else ")"
 
-    def shown(v: float) -> str:  # a whole bound as it is written (not 1e+06)
-        return f"{int(v)}" if integer and math.isfinite(v) else f"{v:g}"
+    def shown(v: float) -> str:  # a whole bound as it is written (not 1e+06); else exact
+        return f"{int(v)}" if integer and math.isfinite(v) else limit_text(v)
 
     allowed = f"{lo}{shown(low)}, {shown(high)}{hi}{' ' + unit if unit else ''}"
 

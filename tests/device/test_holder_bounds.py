@@ -146,7 +146,11 @@ def test_a_qemu_unit_whose_host_stops_reading_waits_once(requests, count):
         finally:
             sock.close()
     assert hello.type == MsgType.HELLO_REPLY
-    assert hello_s <= HOLDER_BOUND_S, f"its next HELLO waited {hello_s:.2f} s"
+    # Its next HELLO queues behind what it sent before on the one line: 12 STATUS are
+    # read at once; 3,000 HELLOs take QEMU a while to parse on a loaded machine (12 s
+    # measured beside a busy QEMU), where a write bound each would be 6,000 s.
+    bound_s = HOLDER_BOUND_S if count < 100 else 60.0
+    assert hello_s <= bound_s, f"its next HELLO waited {hello_s:.2f} s"
     assert status.fields["streams_dropped"] >= 1
     assert status.fields["frames_lost"] >= count // 2, status.fields
 

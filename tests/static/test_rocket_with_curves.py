@@ -38,7 +38,10 @@ def test_a_warm_charge_of_the_example_rocket_is_pushed_verified_and_recorded(
         fill_launch(page, name=name, wind="10", reference="")
         page.fill("#charge-temperature", "35")
         page.click("#compute-pitch")
-        expect(page.locator("#form-status")).to_contain_text("γ0 computed and saved")
+        # (two solves with the curves, and the save of the field left first: on a loaded
+        # machine more than the default 5 s)
+        expect(page.locator("#form-status")).to_contain_text("γ0 computed and saved",
+                                                             timeout=15_000)  # fmt: skip
         expect(page.locator("#derived")).to_contain_text("the charge at 35 °C")
         page.click("#push")
         expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)

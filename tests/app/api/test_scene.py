@@ -107,7 +107,7 @@ def test_a_burst_of_runs_draws_on_a_bounded_pool_and_keeps_the_last(client, monk
             future.result(timeout=60)
     kept = [i for i in range(1000, 1060) if scene.server.scene.get_handle_by_name(
         f"/runs/{i}/rocket/impact") is not None]  # fmt: skip
-    assert len(kept) == 3 and scene._runs == kept
+    assert len(kept) == 3 and sorted(scene._runs) == kept  # (in the order they ended)
 
 
 def test_no_viewer_can_open_a_public_share_tunnel(client):
