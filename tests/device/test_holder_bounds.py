@@ -152,7 +152,10 @@ def test_a_qemu_unit_whose_host_stops_reading_waits_once(requests, count):
     bound_s = HOLDER_BOUND_S if count < 100 else 60.0
     assert hello_s <= bound_s, f"its next HELLO waited {hello_s:.2f} s"
     assert status.fields["streams_dropped"] >= 1
-    assert status.fields["frames_lost"] >= count // 2, status.fields
+    # Dropped at once, each of those parsed while nothing was read (at least a dozen
+    # in 4 s, however loaded QEMU is; 12 and 3,001 unloaded): waiting the bound for
+    # each, the firmware before lost 1.
+    assert status.fields["frames_lost"] >= min(count, 12), status.fields
 
 
 @pytest.mark.firmware
