@@ -9,17 +9,22 @@ WebSocket works until it closes). A waiting connection costs the peer nothing, s
   trickle in meanwhile (a slowloris), then it is closed;
 - one address has at most WAITING_PER_ADDRESS connections waiting: one more, and
   its oldest waiting one is closed (a browser reconnects an idle one at no cost);
-- past `max_connections` in all, the oldest waiting connection goes first, then
-  the oldest of the address holding the most (never the newcomer's own address
-  for another's sake): one address cannot lock another out. Only when the
-  newcomer's address is itself the one holding the most is it refused, with a 503
-  of the usual JSON shape and security headers.
+- past `max_connections` in all, the oldest waiting connection of the address with
+  the most waiting goes first, then the oldest of the address holding the most
+  (never the newcomer's own address for another's sake): one address cannot lock
+  another out. Only when the newcomer's address is itself the one holding the most
+  is it refused, with a 503 of the usual JSON shape and security headers.
+A connection whose answer is still being sent (bytes in its write buffer) is not
+waiting: a slow reader of a large CSV keeps its download. An address is an IPv4
+address, or an IPv6 /64 (a peer has a whole /64 to pick addresses from); a peer
+with several IPv4 addresses on the WiFi counts as several.
 Nothing here reads a request: the token and the Host are the Guard's (guard.py).
 """
 
 from __future__ import annotations
 
 import asyncio
+import ipaddress
 import json
 import time
 from collections import Counter
@@ -43,7 +48,7 @@ class Warden:
         self._open: dict[asyncio.Transport, str] = {}  # in order of opening
         self._waiting: dict[asyncio.Transport, float] = {}  # since when, in order
         self._sweeping = False
-        self.closed_waiting = 0  # closed for waiting too long or too many (counted)
+        self.closed = 0  # connections closed to bound them (counted)
         self.refused = 0
 
     def opened(self, transport: asyncio.Transport, address: str) -> bool:
@@ -64,40 +69,50 @@ class Warden:
             return
         self._waiting.pop(transport, None)
         self._waiting[transport] = time.monotonic()
-        mine = [t for t in self._waiting if self._open.get(t) == address]
+        mine = [t for t in self._idle() if self._open.get(t) == address]
         for oldest in mine[: max(0, len(mine) - WAITING_PER_ADDRESS)]:
             self._close(oldest)
 
     def working(self, transport: asyncio.Transport) -> None:
         self._waiting.pop(transport, None)
 
-    def closed(self, transport: asyncio.Transport) -> None:
+    def lost(self, transport: asyncio.Transport) -> None:
         self._open.pop(transport, None)
         self._waiting.pop(transport, None)
 
+    def _idle(self) -> list[asyncio.Transport]:
+        """The waiting connections with nothing left to send, oldest first."""
+        return [t for t in self._waiting if not t.get_write_buffer_size()]
+
     def _make_room(self, newcomer: str) -> bool:
-        if self._waiting:  # the oldest waiting connection of the address most waiting
-            counts = Counter(self._open[t] for t in self._waiting)
+        idle = self._idle()
+        if idle:  # the oldest waiting connection of the address most waiting
+            counts = Counter(self._open[t] for t in idle)
             most = max(counts, key=counts.__getitem__)
-            self._close(next(t for t in self._waiting if self._open[t] == most))
+            self._close(next(t for t in idle if self._open[t] == most))
             return True
         counts = Counter(self._open.values())
         hog = max(counts, key=counts.__getitem__)
         if hog == newcomer or counts[hog] <= counts[newcomer]:
             return False
-        self._close(next(t for t, a in self._open.items() if a == hog))
+        self._close(next(t for t, a in self._open.items() if a == hog), reset=True)
         return True
 
-    def _close(self, transport: asyncio.Transport) -> None:
-        self.closed(transport)
-        self.closed_waiting += 1
-        transport.abort()  # (a reset: nothing of it is left to flush)
+    def _close(self, transport: asyncio.Transport, reset: bool = False) -> None:
+        self.lost(transport)
+        self.closed += 1
+        # An idle one is closed (a browser sees it end before it reuses it); a working
+        # one of the hog is reset (nothing of its answer is worth flushing).
+        if reset:
+            transport.abort()
+        else:
+            transport.close()
 
     def _forget_closed(self) -> None:
         # An upgraded connection (a WebSocket) is no longer our protocol's: its end
         # is seen here, by its transport.
         for transport in [t for t in self._open if t.is_closing()]:
-            self.closed(transport)
+            self.lost(transport)
 
     def _start_sweeping(self) -> None:
         if not self._sweeping:
@@ -105,11 +120,31 @@ class Warden:
             asyncio.get_running_loop().call_later(SWEEP_S, self._sweep)
 
     def _sweep(self) -> None:
-        self._forget_closed()
-        deadline = time.monotonic() - self.head_timeout_s
-        for transport in [t for t, since in self._waiting.items() if since <= deadline]:
-            self._close(transport)
-        asyncio.get_running_loop().call_later(SWEEP_S, self._sweep)
+        try:
+            self._forget_closed()
+            now = time.monotonic()
+            for transport, since in list(self._waiting.items()):
+                if transport.get_write_buffer_size():  # its answer still going out
+                    self._waiting[transport] = now
+                elif since <= now - self.head_timeout_s:
+                    self._close(transport)
+        finally:  # (whatever happened, the bound is kept)
+            asyncio.get_running_loop().call_later(SWEEP_S, self._sweep)
+
+
+def address_of(client: tuple[str, int] | None) -> str:
+    """What one peer is: its IPv4 address, or its IPv6 /64."""
+    if not client:
+        return "?"
+    try:
+        ip = ipaddress.ip_address(client[0])
+    except ValueError:
+        return client[0]
+    if isinstance(ip, ipaddress.IPv6Address):
+        if ip.ipv4_mapped is not None:
+            return str(ip.ipv4_mapped)
+        return str(ipaddress.ip_network(f"{ip}/64", strict=False))
+    return str(ip)
 
 
 REFUSED = json.dumps(
@@ -124,8 +159,7 @@ class GuardedH11Protocol(H11Protocol):
 
     def connection_made(self, transport) -> None:  # type: ignore[override]
         super().connection_made(transport)
-        address = self.client[0] if self.client else "?"
-        if not self.warden.opened(transport, address):
+        if not self.warden.opened(transport, address_of(self.client)):
             head = [b"HTTP/1.1 503 Service Unavailable", b"content-type: application/json",
                     b"connection: close", b"retry-after: 5",
                     b"content-length: " + str(len(REFUSED)).encode()]  # fmt: skip
@@ -143,14 +177,15 @@ class GuardedH11Protocol(H11Protocol):
         super().on_response_complete()
         if self.transport.is_closing():
             return
-        if self.cycle is None or self.cycle.response_complete:
+        upgraded = self.transport.get_protocol() is not self  # (a pipelined upgrade)
+        if not upgraded and (self.cycle is None or self.cycle.response_complete):
             self.warden.waiting(self.transport)
         else:  # a pipelined request already under way
             self.warden.working(self.transport)
 
     def connection_lost(self, exc) -> None:
         super().connection_lost(exc)
-        self.warden.closed(self.transport)
+        self.warden.lost(self.transport)
 
 
 def protocol_for(warden: Warden) -> type[GuardedH11Protocol]:

@@ -113,12 +113,14 @@ class Guard:
                     "token: the API's description needs the token on the network, as the API does",
                 )
         if scope["type"] == "http" and method in STATE_CHANGING:
+            # (a body refused: the connection is closed after the answer, not left
+            # reading and discarding the rest of it)
             problem = self._body_problem(headers)
             if problem is not None:
-                return await self._refuse(scope, send, *problem)
+                return await self._refuse(scope, send, *problem, close=True)
             body, refused = await self._whole_body(receive)
             if refused is not None:
-                return await self._refuse(scope, send, *refused)
+                return await self._refuse(scope, send, *refused, close=True)
             receive = self._replaying(body, receive)
         return await self.app(scope, receive, self._with_headers(send, scope))
 
@@ -256,15 +258,16 @@ class Guard:
                                 *SECURITY_HEADERS]})  # fmt: skip
         await send({"type": "http.response.body", "body": b""})
 
-    async def _refuse(self, scope, send, code: int, detail: str) -> None:
+    async def _refuse(self, scope, send, code: int, detail: str, close: bool = False) -> None:
         if scope["type"] == "websocket":  # before accept: the handshake answers 403
             await send({"type": "websocket.close", "code": 1008, "reason": detail[:120]})
             return
         body = json.dumps({"detail": detail}).encode()
+        ending = [(b"connection", b"close")] if close else []
         await send({"type": "http.response.start", "status": code,
                     "headers": [(b"content-type", b"application/json"),
                                 (b"content-length", str(len(body)).encode()),
-                                *SECURITY_HEADERS]})  # fmt: skip
+                                *ending, *SECURITY_HEADERS]})  # fmt: skip
         await send({"type": "http.response.body", "body": body})
 
 

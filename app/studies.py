@@ -208,7 +208,12 @@ class StudyManager:
             target=self._work, args=(study_id, fly, flights, cancel), daemon=True
         )
         self._threads = [t for t in self._threads if t.is_alive()] + [thread]
-        thread.start()
+        try:
+            thread.start()
+        except RuntimeError as exc:  # (no thread to be had: the slot is given back)
+            self._cancel.pop(study_id, None)
+            self.db.end_study(study_id, "failed", error=failure_words(exc))
+            raise
         return study_id
 
     def _soonest_end_s(self) -> int:
@@ -236,7 +241,12 @@ class StudyManager:
     def _work(self, study_id, fly, flights: int, cancel: threading.Event) -> None:
         """`fly(ordered_map)` -> the result stored; `flights`: the work it can take, for
         the progress (a tuning that stops early jumps to done)."""
-        pool, slots, free = self._executor()
+        try:
+            pool, slots, free = self._executor()
+        except Exception as exc:  # (no pool: its slot is given back, the study failed)
+            self._cancel.pop(study_id, None)
+            self.db.end_study(study_id, "failed", error=failure_words(exc))
+            return
 
         def take_slot() -> int:
             with self._lock:

@@ -184,6 +184,8 @@ def _start_qemu(elf: Path, port: int, storage: Path | None, unix: bool) -> Emula
         process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                    cwd=cwd, preexec_fn=die_with_parent)  # fmt: skip
     except FileNotFoundError:
+        if folder is not None:
+            shutil.rmtree(folder, ignore_errors=True)
         raise EmulatorError("qemu-system-arm is not installed (Debian: qemu-system-arm)") from None
     emulator = Emulator("qemu", "unix" if unix else "tcp", url, process, folder)
     deadline = time.monotonic() + 15

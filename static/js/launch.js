@@ -13,6 +13,15 @@ const CONFIG_KEY = "ocs.config";  // the id of the configuration being edited
 const RUN_KEY = "ocs.run";  // a run the page started and has not seen end
 
 let current = null;  // the configuration as the server answered it, or null (not saved yet)
+// The newest version this page wrote or read of each configuration: a save queued
+// behind another to the same one is based on what that one wrote, not on what was
+// current when it was queued (else the page's own save made it a conflict).
+const versions = new Map();
+// The form was typed in since it was filled or saved (an edit nobody has saved yet):
+// counted, so a save that sent an older form does not clear a newer edit.
+let edits = 0;
+let editsSaved = 0;
+let inFlight = 0;  // saves sent and not answered yet
 let configs = [];
 const hooks = [];
 export const currentConfig = () => current;
@@ -74,6 +83,7 @@ function setComputed(on) {
 }
 
 function fillForm(c) {
+  editsSaved = edits;  // the form is that version now: nothing typed in it yet
   $("config-name").value = c.name;
   $("config-notes").value = c.notes;
   $("range").value = c.range_m ?? c.target_range_m ?? "";
@@ -113,6 +123,7 @@ const STATE_TEXT = {
 function showConfig(c) {
   if (conflicting && (!c || c.id !== conflicting.id)) hideConflict();
   current = c;
+  if (c) versions.set(c.id, c.etag);
   if (c) localStorage.setItem(CONFIG_KEY, String(c.id));
   else localStorage.removeItem(CONFIG_KEY);
   const badge = $("config-state");
@@ -196,12 +207,15 @@ export function saveDraft() {
   }
   const target = current;
   const gen = generation;
+  const typed = edits;
+  inFlight += 1;
   const next = saving.catch(() => {}).then(async () => {
     let c = null;
     const into = gen === generation ? current : target;  // a save just before may have created it
     if (into) {
       try {
-        c = await api("PUT", `/configs/${into.id}`, { ...body, based_on: into.etag });
+        const basedOn = versions.get(into.id) ?? into.etag;
+        c = await api("PUT", `/configs/${into.id}`, { ...body, based_on: basedOn });
       } catch (err) {
         if (err.status === 409 && err.data && err.data.current) {
           if (gen === generation) showConflict(err.data.current);
@@ -212,13 +226,16 @@ export function saveDraft() {
     }
     if (!c) c = await api("POST", "/configs", body);
     saves += 1;  // answers to requests sent before this save are older than it
+    versions.set(c.id, c.etag);
     unsaved = false;
+    editsSaved = Math.max(editsSaved, typed);
     if (gen === generation) hideConflict();
     if (gen === generation) showConfig(c);  // else the form shows another one by now
     await refreshConfigs();
     return c;
   });
   saving = next;
+  next.finally(() => { inFlight -= 1; }).catch(() => {});
   next.catch(() => { if (gen === generation) markUnsaved(); });
   return next;
 }
@@ -258,6 +275,7 @@ function initConflict() {
       hideConflict();
       if (!theirs) return;
       current = theirs;  // based on the version seen now: this save replaces it
+      versions.set(theirs.id, theirs.etag);
       const c = await saveDraft();
       show("form-status", `saved over the other edit: configuration #${c.id} (revision ${c.revision})`);
     })
@@ -270,12 +288,21 @@ export async function reloadConfig() {
   const gen = generation;
   const seq = saves;
   try {
+    if (inFlight) return;  // (its answer is the newer version: a GET now could be older)
     const c = await api("GET", `/configs/${current.id}`);
-    if (gen !== generation || seq !== saves) return;  // switched or saved meanwhile
-    // Edited elsewhere (another page, a script): the form is not silently rebased on
-    // that version, or its next save would overwrite it unseen.
-    if (c.etag !== current.etag) showConflict(c);
-    else showConfig(c);
+    if (gen !== generation || seq !== saves || inFlight) return;  // switched or saved meanwhile
+    if (c.etag === current.etag) {
+      showConfig(c);  // its state (pushed, verified, void) follows the unit's
+    } else if (edits === editsSaved && !unsaved) {
+      // Edited elsewhere (another page, a script) while this form holds no edit of its
+      // own: it shows that version, and says so.
+      fillForm(c);
+      showConfig(c);
+      show("form-status", `configuration #${c.id} was changed elsewhere at ${when(c.updated_at)}: ` +
+        `the form shows that version now (revision ${c.revision})`);
+    } else {
+      showConflict(c);  // an edit here would overwrite it unseen: the operator chooses
+    }
   } catch (err) {
     if (err.status === 404 && gen === generation) showConfig(null);
   }
@@ -484,6 +511,7 @@ export function initLaunch() {
       clearSolvedPitch();
     });
   }
+  $("launch-form").addEventListener("input", () => { edits += 1; });
   $("pitch").addEventListener("input", () => {
     setComputed(false);  // typed: taken as entered
     $("pitch-info").textContent = "";

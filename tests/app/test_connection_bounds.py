@@ -158,17 +158,29 @@ def test_one_address_holding_every_connection_cannot_lock_out_another(tmp_path):
             s = peer(port, ATTACKER)
             s.send(head)
             held.append(s)
-        time.sleep(0.5)  # every head read: 16 requests under way
+        time.sleep(0.5)  # (their heads read: 16 requests under way)
         assert request(port, "/api/v1/health", TOKEN)[0] == 200
-        assert closed_by_server(held[0])  # the holder's oldest made room
-        refill = peer(port, ATTACKER)  # every connection held by it again
-        refill.send(head)
-        held.append(refill)
-        time.sleep(0.5)
-        own = peer(port, ATTACKER)
-        own.setblocking(True)
-        own.settimeout(5)
-        answer = own.recv(65536).decode()
+        assert any(closed_by_server(s) for s in held)  # one of the holder's made room
+        assert request(port, "/api/v1/health", TOKEN)[0] == 200
+        # Every connection held by it again, its own next one is refused. (A head not
+        # read yet is a waiting connection the newcomer may take the place of: then
+        # the holder fills it again and tries once more.)
+        answer = ""
+        for _ in range(10):
+            refill = peer(port, ATTACKER)
+            refill.send(head)
+            held.append(refill)
+            time.sleep(0.3)
+            own = peer(port, ATTACKER)
+            own.setblocking(True)
+            own.settimeout(1.0)
+            try:
+                answer = own.recv(65536).decode()
+            except TimeoutError:
+                answer = ""  # admitted: there was room
+            own.close()
+            if answer:
+                break
         assert answer.startswith("HTTP/1.1 503 ") and "x-content-type-options: nosniff" in answer
         assert json.loads(answer.split("\r\n\r\n", 1)[1])["detail"].startswith(
             "the server has no connection free for this address"
@@ -177,3 +189,41 @@ def test_one_address_holding_every_connection_cannot_lock_out_another(tmp_path):
         for s in held:
             s.close()
         stop(proc)
+
+
+def test_a_slow_reader_keeps_its_download(tmp_path):
+    """A trajectory read slowly, over more than the head bound: the connection waits
+    for its next request once the answer is written, but what is on its way is not
+    thrown away (a reset discarded it)."""
+    proc, port = start(tmp_path, env={"OCS_SCENE": "false", "OCS_REQUEST_HEAD_TIMEOUT_S": "1"})
+    try:
+        wait_up(port)
+        _, run = request(port, "/api/v1/runs", None, FLIGHT)
+        deadline = time.monotonic() + 30
+        while request(port, f"/api/v1/runs/{run['id']}")[1]["status"] == "running":
+            assert time.monotonic() < deadline
+            time.sleep(0.1)
+        s = socket.socket()
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        s.connect(("127.0.0.1", port))
+        s.sendall(f"GET /api/v1/runs/{run['id']}/trajectory.csv HTTP/1.1\r\n"
+                  "Host: 127.0.0.1\r\n\r\n".encode())  # fmt: skip
+        s.settimeout(10)
+        data, started = b"", time.monotonic()
+        while True:
+            piece = s.recv(1024)
+            if not piece:
+                break
+            data += piece
+            head, _, body = data.partition(b"\r\n\r\n")
+            length = [int(line.split(b":")[1]) for line in head.split(b"\r\n")
+                      if line.lower().startswith(b"content-length:")]  # fmt: skip
+            if length and len(body) >= length[0]:
+                break
+            time.sleep(0.02)  # a slow reader: 1 KB every 20 ms (133 KB in about 3 s)
+        read_s = time.monotonic() - started
+        s.close()
+    finally:
+        stop(proc)
+    assert length and len(body) == length[0], f"{len(body)} of {length} bytes"
+    assert read_s > 1.0, f"read in {read_s:.2f} s: not slower than the head bound"

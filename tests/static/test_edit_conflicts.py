@@ -28,30 +28,44 @@ def test_a_stale_save_is_refused_then_reloaded_or_overwritten(browser, server, v
     b.goto(server + "/")
     expect(b.locator("#config-name")).to_have_value(f"shared {viewport['width']}")
     with httpx.Client(base_url=server + "/api/v1") as api:
-        a.fill("#wind", "12")
+
+        def wind() -> float:
+            return api.get(f"/configs/{config_id}").json()["wind_mps"]
+
+        b.fill("#wind", "14")  # B edits the version it read...
+        a.fill("#wind", "12")  # ...while A edits and saves the same one
         a.click("#save-config")
         deadline = time.monotonic() + 15  # (the status said "saved as" already: the server)
-        while api.get(f"/configs/{config_id}").json()["wind_mps"] != 12.0:
+        while wind() != 12.0:
             assert time.monotonic() < deadline, "A's save did not land"
             time.sleep(0.1)
-        b.fill("#wind", "14")  # B still edits the version before A's save
         b.click("#save-config")
         conflict = b.locator("#config-conflict")
         expect(conflict).to_be_visible()
         expect(conflict).to_contain_text(f"configuration #{config_id}")
         expect(conflict).to_contain_text("was changed elsewhere at")
-        assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 12.0  # not written
+        assert wind() == 12.0  # B's edit not written over A's
         b.click("#conflict-overwrite")
         expect(b.locator("#form-status")).to_contain_text("saved over the other edit")
         expect(conflict).to_be_hidden()
-        assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 14.0
-        a.fill("#wind", "9")  # now A's version is the old one
+        assert wind() == 14.0
+        # A holds no edit of its own: its form follows B's version, and says so
+        expect(a.locator("#wind")).to_have_value("14", timeout=10_000)
+        expect(a.locator("#form-status")).to_contain_text("was changed elsewhere at")
+        # A edits while a script edits the same version: A's save is the stale one
+        a.fill("#wind", "9")
+        etag = api.get(f"/configs/{config_id}").json()["etag"]
+        body = {**api.get(f"/configs/{config_id}").json(), "wind_mps": 5.0, "based_on": etag}
+        script = {k: body[k] for k in ("name", "range_m", "wind_mps", "reference_wind_mps",
+                                       "correction", "based_on")}  # fmt: skip
+        assert api.put(f"/configs/{config_id}", json=script).status_code == 200
         a.click("#save-config")
         expect(a.locator("#config-conflict")).to_be_visible()
+        assert wind() == 5.0
         a.click("#conflict-reload")
-        expect(a.locator("#wind")).to_have_value("14")
+        expect(a.locator("#wind")).to_have_value("5")
         expect(a.locator("#config-conflict")).to_be_hidden()
-        assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 14.0
+        assert wind() == 5.0
         overflow = a.evaluate("document.documentElement.scrollWidth > window.innerWidth")
         assert not overflow, "the page scrolls sideways"
     ctx_a.close()
