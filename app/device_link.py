@@ -86,11 +86,10 @@ class DeviceLink:
         if host == "localhost":
             return True
         try:
-            return (
-                ipaddress.ip_address(host).is_loopback or ipaddress.ip_address(host).is_unspecified
-            )
+            ip = ipaddress.ip_address(host)
         except ValueError:
             return False
+        return ip.is_loopback or ip.is_unspecified
 
     def call(self, work, wait_s: float | None = None, session: bool = True) -> Any:
         """Run work(client) on a fresh connection; DeviceError propagates. `wait_s`:

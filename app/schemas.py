@@ -155,18 +155,7 @@ class FlightRequest(_Targeted):
     """A flight for scripts: the launch angle directly, or a target range to solve it
     from; omitted, gamma0 is 0.785 rad and the wind 10 m/s (the CLI's defaults)."""
 
-    model_config = ConfigDict(
-        json_schema_extra={
-            "examples": [
-                {
-                    "range_m": 11_000.0,
-                    "wind_mps": 8.0,
-                    "reference_wind_mps": 10.0,
-                    "correction": True,
-                }
-            ]
-        }
-    )
+    model_config = ConfigDict(json_schema_extra={"examples": [LAUNCH_EXAMPLE]})
 
     pitch_rad: Pitch | None = Field(None, description=f"gamma0, rad; default {DEFAULT_PITCH_RAD}")
     range_m: Range | None = Field(None, description="target range, m: gamma0 is solved from it")
@@ -246,9 +235,7 @@ LAUNCH_FIELDS = tuple(LaunchInputs.model_fields)
 
 
 class PitchRequest(_Strict):
-    model_config = ConfigDict(
-        json_schema_extra={"examples": [{"range_m": 11_000.0, "wind_mps": 8.0}]}
-    )
+    model_config = ConfigDict(json_schema_extra={"examples": [PITCH_EXAMPLE]})
 
     range_m: Range = Field(description="target range, m")
     wind_mps: Wind | None = Field(
@@ -325,17 +312,7 @@ Notes = Annotated[
 
 class ConfigIn(LaunchInputs):
     model_config = ConfigDict(
-        json_schema_extra={
-            "examples": [
-                {
-                    "name": "battery A, 11 km",
-                    "range_m": 11_000.0,
-                    "wind_mps": 8.0,
-                    "reference_wind_mps": 10.0,
-                    "correction": True,
-                }
-            ]
-        }
+        json_schema_extra={"examples": [{"name": "battery A, 11 km", **LAUNCH_EXAMPLE}]}
     )
 
     name: Annotated[str, Field(min_length=1, max_length=100), AfterValidator(_a_name)]
@@ -410,18 +387,7 @@ class _ConfigOrLaunch(_Strict):
 
 
 class RunIn(_ConfigOrLaunch):
-    model_config = ConfigDict(
-        json_schema_extra={
-            "examples": [
-                {
-                    "range_m": 11_000.0,
-                    "wind_mps": 8.0,
-                    "reference_wind_mps": 10.0,
-                    "correction": True,
-                }
-            ]
-        }
-    )
+    model_config = ConfigDict(json_schema_extra={"examples": [LAUNCH_EXAMPLE]})
 
     hil: Flag = Field(False, description="the device's reference model in the loop (lockstep)")
 

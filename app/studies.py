@@ -210,11 +210,15 @@ class StudyManager:
         self._threads = [t for t in self._threads if t.is_alive()] + [thread]
         try:
             thread.start()
-        except RuntimeError as exc:  # (no thread to be had: the slot is given back)
-            self._cancel.pop(study_id, None)
-            self.db.end_study(study_id, "failed", error=failure_words(exc))
+        except RuntimeError as exc:  # (no thread to be had)
+            self._not_started(study_id, exc)
             raise
         return study_id
+
+    def _not_started(self, study_id: int, exc: Exception) -> None:
+        """A study that could not start: its slot given back, stored as failed."""
+        self._cancel.pop(study_id, None)
+        self.db.end_study(study_id, "failed", error=failure_words(exc))
 
     def _soonest_end_s(self) -> int:
         """Whole seconds until the first running study should end, at its pace so far
@@ -243,9 +247,8 @@ class StudyManager:
         the progress (a tuning that stops early jumps to done)."""
         try:
             pool, slots, free = self._executor()
-        except Exception as exc:  # (no pool: its slot is given back, the study failed)
-            self._cancel.pop(study_id, None)
-            self.db.end_study(study_id, "failed", error=failure_words(exc))
+        except Exception as exc:  # (no pool)
+            self._not_started(study_id, exc)
             return
 
         def take_slot() -> int:

@@ -20,6 +20,7 @@ from fastapi.responses import Response
 
 from sim import TimeSeries
 
+from ..connections import address_of
 from ..db import NotFound
 from ..launch import resolve
 from ..responses import Run, RunStarted
@@ -126,7 +127,7 @@ async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0,
         await websocket.close()
         return
     replays = app.state.replays
-    address = websocket.client.host if websocket.client else "?"
+    address = address_of(websocket.client)
     try:
         replays.acquire(address)
     except Busy as exc:

@@ -15,6 +15,7 @@ from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.responses import Response
 from starlette.websockets import WebSocketDisconnect
 
+from ..connections import address_of
 from ..responses import SceneRun, SceneRunShown
 from ..schemas import SceneRunIn
 from ..security import require_token, token_ok
@@ -91,10 +92,7 @@ async def relay(websocket: WebSocket) -> None:
     if port is None:
         await websocket.close(code=1013, reason="the live scene is not running")
         return
-    slots, address = (
-        websocket.app.state.scene_sockets,
-        websocket.client.host if websocket.client else "?",
-    )
+    slots, address = websocket.app.state.scene_sockets, address_of(websocket.client)
     try:
         slots.acquire(address)
     except Busy as exc:

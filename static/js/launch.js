@@ -274,8 +274,7 @@ function initConflict() {
       const theirs = conflicting;
       hideConflict();
       if (!theirs) return;
-      current = theirs;  // based on the version seen now: this save replaces it
-      versions.set(theirs.id, theirs.etag);
+      versions.set(theirs.id, theirs.etag);  // based on the version seen now: it replaces it
       const c = await saveDraft();
       show("form-status", `saved over the other edit: configuration #${c.id} (revision ${c.revision})`);
     })
