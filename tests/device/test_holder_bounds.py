@@ -6,9 +6,12 @@ reading costs one write bound, not one per reply. HOLDER_BOUND_S is PROTOCOL.md'
 
 from __future__ import annotations
 
+import fcntl
 import os
 import signal
 import socket
+import struct
+import termios
 import time
 
 import httpx
@@ -103,12 +106,21 @@ def uart(url: str) -> socket.socket:
     return sock
 
 
-def answer_to(sock: socket.socket, request: bytes, request_id: int, seconds: float):
-    """Sends `request` and reads until its reply, skipping the earlier bytes (frames the
+def answer_to(sock: socket.socket, ask, first_id: int, seconds: float, try_s: float = 1.0):
+    """Asks `ask(request_id)` as a host does: again on a new id after `try_s` without a
+    reply (the unit does not wait on a host that let a frame go: the reply to a request
+    parsed before this host has drained what was waiting for it is given up, and a
+    host tries again), any try's reply taken; earlier bytes are skipped (frames the
     unit cut short when it gave up on them fail their CRC: they are not replies)."""
-    sock.sendall(b"\x00" + request)
     reader, end = protocol.FrameReader(), time.monotonic() + seconds
+    tries: set[int] = set()
+    next_try = 0.0
     while time.monotonic() < end:
+        if time.monotonic() >= next_try:
+            request_id = first_id + len(tries)
+            tries.add(request_id)
+            sock.sendall(b"\x00" + ask(request_id))
+            next_try = time.monotonic() + try_s
         try:
             data = sock.recv(65536)
         except TimeoutError:
@@ -119,43 +131,70 @@ def answer_to(sock: socket.socket, request: bytes, request_id: int, seconds: flo
                 message = protocol.decode(frame)
             except protocol.FrameError:
                 continue
-            if message.request_id == request_id and message.type != MsgType.SAMPLE:
+            if message.request_id in tries and message.type != MsgType.SAMPLE:
                 return message
-    raise AssertionError(f"no answer to request {request_id} within {seconds:g} s")
+    raise AssertionError(f"no answer to {len(tries)} tries within {seconds:g} s")
+
+
+def queued(sock: socket.socket, request: int) -> int:
+    """Bytes in this end's receive queue (FIONREAD) or not yet taken by QEMU (TIOCOUTQ)."""
+    return struct.unpack("i", fcntl.ioctl(sock, request, b"\0\0\0\0"))[0]
+
+
+def until(condition, seconds: float, what: str) -> None:
+    end = time.monotonic() + seconds
+    while not condition():
+        assert time.monotonic() < end, f"{what} within {seconds:g} s"
+        time.sleep(0.01)
+
+
+def taken_s(sock: socket.socket, data: bytes, seconds: float = 120) -> float:
+    """Sends `data` and a 0x00 (which may wait in QEMU's UART) and returns the seconds
+    until QEMU has taken all of it: the unit reads no request while it waits on a
+    frame, so this is how long its loop was held."""
+    sent = time.monotonic()
+    sock.sendall(data + b"\x00")
+    until(lambda: queued(sock, termios.TIOCOUTQ) == 0, seconds, "the requests not taken")
+    return time.monotonic() - sent
 
 
 @pytest.mark.firmware
 @pytest.mark.parametrize(("requests", "count"), PIPELINED)
 def test_a_qemu_unit_whose_host_stops_reading_waits_once(requests, count):
-    """A stream, then `count` requests, nothing read for longer than the holder bound:
-    the unit gives the first stuck frame the write bound, ends the stream and drops
-    the replies after it at once, counted (giving each the bound kept the unit's loop
-    waiting count x 2 s while nothing was read); the host's next request, once it
-    reads again, is answered within the bound."""
+    """A stream fills the line and nothing is read: the unit gives the stuck frame the
+    write bound, ends the stream, and drops the replies after it at once, counted
+    (giving each the bound held the unit's loop count x 2 s while nothing was read);
+    the host's next request, once it reads again, is answered within the bound. The
+    bound is the unit's clock, which runs slow when QEMU is starved of CPU: it is
+    measured here, in the same run, as the time the stuck frame held a first HELLO."""
     with start_emulator("qemu", "unix") as emu:
         push(emu.url, LONG)
         sock = uart(emu.url)
         try:
             start = protocol.encode(MsgType.START, 2, mode=int(StartMode.FAST), **UNSIGNED)
-            sock.sendall(b"\x00" + start + requests)
-            time.sleep(HOLDER_BOUND_S + 1.0)  # reading nothing, its requests queued
+            sock.sendall(b"\x00" + start)
+            until(lambda: queued(sock, termios.FIONREAD) > 0, 30, "no stream")
+            time.sleep(0.2)  # (the line is full within a few frames)
+            one_bound_s = taken_s(sock, protocol.encode(MsgType.HELLO, 6))
+            # 12 STATUS are parsed at once; 3,000 HELLOs take QEMU a while (0.8 s
+            # unloaded, 4 s beside three CPU hogs), where the firmware before held
+            # them 6,000 s.
+            limit_s = 3 * one_bound_s if count < 100 else 60.0
+            held_s = taken_s(sock, requests, seconds=2 * limit_s)
             asked = time.monotonic()
-            hello = answer_to(sock, protocol.encode(MsgType.HELLO, 7), 7, 60)
+            hello = answer_to(sock, lambda i: protocol.encode(MsgType.HELLO, i), 7000, 60)
             hello_s = time.monotonic() - asked
-            status = answer_to(sock, protocol.encode(MsgType.STATUS, 8, nonce=bytes(16)), 8, 5)
+            status = answer_to(
+                sock, lambda i: protocol.encode(MsgType.STATUS, i, nonce=bytes(16)), 8000, 5
+            )
         finally:
             sock.close()
+    assert held_s <= limit_s, f"{count} replies held the unit {held_s:.2f} s"
     assert hello.type == MsgType.HELLO_REPLY
-    # Its next HELLO queues behind what it sent before on the one line: 12 STATUS are
-    # read at once; 3,000 HELLOs take QEMU a while to parse on a loaded machine (12 s
-    # measured beside a busy QEMU), where a write bound each would be 6,000 s.
-    bound_s = HOLDER_BOUND_S if count < 100 else 60.0
-    assert hello_s <= bound_s, f"its next HELLO waited {hello_s:.2f} s"
+    assert hello_s <= HOLDER_BOUND_S, f"its next HELLO waited {hello_s:.2f} s"
     assert status.fields["streams_dropped"] >= 1
-    # Dropped at once, each of those parsed while nothing was read (at least a dozen
-    # in 4 s, however loaded QEMU is; 12 and 3,001 unloaded): waiting the bound for
-    # each, the firmware before lost 1.
-    assert status.fields["frames_lost"] >= min(count, 12), status.fields
+    # Every reply dropped (the stuck frame, the first HELLO's, then 12 or 3,000).
+    assert status.fields["frames_lost"] >= count + 2, status.fields
 
 
 @pytest.mark.firmware
