@@ -14,7 +14,6 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from fastapi import HTTPException, status
 from pydantic import ValidationError
 
 from device.params import crc_of, parameters_for
@@ -25,6 +24,7 @@ from sim import (
     FlightConfig,
     Site,
     ThrustCurve,
+    UnreachableRangeError,
     Vehicle,
     WindProfile,
     solve_pitch,
@@ -32,7 +32,8 @@ from sim import (
 from sim.config import DEFAULT_WIND_MPS
 
 from .curve_files import CurveFileError, motor_curve, parse_drag_csv, parse_wind_csv
-from .errors import describe_validation_error
+from .db import Conflict
+from .errors import InvalidFields, StoredFields
 from .schemas import LAUNCH_FIELDS, CurveFileIn, LaunchInputs, _Targeted
 
 
@@ -104,7 +105,7 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle, loop: CorrectionLoop) -> Laun
     """Solve gamma0 (if a range was given: in the reference wind, under the reference
     model's wind model) and build the unit's block; the loop flown is the inputs' loop
     fields over `loop` (the server's).
-    UnreachableRangeError when the range is out of reach (a 422 with its reason)."""
+    InvalidFields when the range is out of reach (at the range, or at the wind)."""
     vehicle = launch_vehicle(inputs, vehicle)
     checked_charge(inputs.charge_temperature_c, vehicle)
     flown = loop_of(inputs, loop)
@@ -122,8 +123,7 @@ def loop_of(inputs, loop: CorrectionLoop) -> CorrectionLoop:
     try:
         return CorrectionLoop(**{**loop.model_dump(), **_Targeted.loop_fields(inputs)})
     except ValidationError as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
-                            detail=describe_validation_error(exc)) from None  # fmt: skip
+        raise InvalidFields.of(exc) from None
 
 
 def weather(inputs) -> dict[str, Any]:
@@ -135,8 +135,7 @@ def weather(inputs) -> dict[str, Any]:
                     ground_temperature_c=inputs.ground_temperature_c,
                     ground_pressure_hpa=inputs.ground_pressure_hpa)  # fmt: skip
     except ValidationError as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
-                            detail=describe_validation_error(exc)) from None  # fmt: skip
+        raise InvalidFields.of(exc) from None
     out: dict[str, Any] = {"site": site}
     for name in ("wind_profile", "reference_wind_profile"):
         file = getattr(inputs, f"{name}_file", None)
@@ -170,8 +169,7 @@ def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, loop: CorrectionLoop,
             **weather(inputs),
         )  # fmt: skip
     except ValidationError as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
-                            detail=describe_validation_error(exc)) from None  # fmt: skip
+        raise InvalidFields.of(exc, renamed=PROFILE_FIELDS) from None
 
 
 def solved_pitch(inputs, vehicle: Vehicle) -> float:
@@ -179,22 +177,40 @@ def solved_pitch(inputs, vehicle: Vehicle) -> float:
     (its constant or its profile), wind model, charge and site."""
     config = flight_of(inputs, vehicle, 0.785, CorrectionLoop())  # (uncorrected: no loop)
     profile = config.effective_reference_wind_profile
-    return solve_pitch(
-        inputs.range_m, None if profile is not None else config.effective_reference_wind_mps,
-        vehicle, wind_model=config.effective_reference_wind_model,
-        charge_temperature_c=inputs.charge_temperature_c, site=config.site,
-        wind_profile=profile,
-    ).pitch_rad  # fmt: skip
+    try:
+        return solve_pitch(
+            inputs.range_m, None if profile is not None else config.effective_reference_wind_mps,
+            vehicle, wind_model=config.effective_reference_wind_model,
+            charge_temperature_c=inputs.charge_temperature_c, site=config.site,
+            wind_profile=profile,
+        ).pitch_rad  # fmt: skip
+    except UnreachableRangeError as exc:  # at the range, or at the wind the RM flies
+        field = "range_m" if exc.field == "range_m" else reference_wind_field(inputs)
+        raise InvalidFields.at(field, exc.reason) from None
+
+
+def reference_wind_field(inputs) -> str:
+    """The input the reference model's wind comes from: its own constant or profile,
+    else the measured one's."""
+    for name in ("reference_wind_mps", "reference_wind_profile_file", "wind_profile_file"):
+        if getattr(inputs, name, None) is not None:
+            return name
+    return "wind_mps"
+
+
+# The sim models' names of the curves and profiles -> the request fields that carry them.
+CURVE_FIELDS = {"thrust_curve": "thrust_curve_file", "drag_curve": "drag_curve_file"}
+PROFILE_FIELDS = {"wind_profile": "wind_profile_file",
+                  "reference_wind_profile": "reference_wind_profile_file"}  # fmt: skip
 
 
 @contextmanager
 def _as_a_422(field: str):
-    """A curve file's one-line problem as the 422 of the field that carried it."""
+    """A curve file's one-line problem as the problem of the field that carried it."""
     try:
         yield
     except CurveFileError as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
-                            detail=f"{field}: {exc}") from None  # fmt: skip
+        raise InvalidFields.at(field, str(exc)) from None
 
 
 def launch_vehicle(inputs, vehicle: Vehicle) -> Vehicle:
@@ -218,8 +234,7 @@ def launch_vehicle(inputs, vehicle: Vehicle) -> Vehicle:
     try:
         return Vehicle.model_validate(fields)
     except ValidationError as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
-                            detail=describe_validation_error(exc)) from None  # fmt: skip
+        raise InvalidFields.of(exc, renamed=CURVE_FIELDS) from None
 
 
 def checked_charge(charge_temperature_c: float | None, vehicle: Vehicle) -> float | None:
@@ -228,8 +243,7 @@ def checked_charge(charge_temperature_c: float | None, vehicle: Vehicle) -> floa
     try:
         FlightConfig(vehicle=vehicle, charge_temperature_c=charge_temperature_c)
     except ValidationError as exc:
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT,
-                            detail=describe_validation_error(exc)) from None  # fmt: skip
+        raise InvalidFields.of(exc) from None
     return charge_temperature_c
 
 
@@ -272,9 +286,7 @@ def launch_inputs(fields: dict[str, Any]) -> LaunchInputs:
     try:
         return LaunchInputs(**fields)
     except ValidationError as exc:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT, detail=describe_validation_error(exc)
-        ) from None
+        raise InvalidFields.of(exc) from None
 
 
 def resolve(body, db, vehicle: Vehicle,
@@ -283,40 +295,31 @@ def resolve(body, db, vehicle: Vehicle,
     saved) or the launch fields it gives, checked whole; never both."""
     given = body.launch_fields()
     if body.config_id is None and not given:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail="config_id or the launch fields: required (a stored configuration, or "
-            "pitch_rad or range_m with wind_mps)",
+        raise InvalidFields.at(
+            "config_id",
+            "required, or the launch fields (a stored "
+            "configuration, or pitch_rad or range_m with wind_mps)",
         )
     if body.config_id is None:
         return derive(launch_inputs(given), vehicle, loop), None
     if given:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail=f"config_id: give a stored configuration or the launch fields, not both "
-            f"(got config_id and {', '.join(given)})",
+        raise InvalidFields.at(
+            "config_id",
+            "give a stored configuration or the launch "
+            f"fields, not both (got config_id and {', '.join(given)})",
         )
     row = db.get_config(body.config_id)
     if row["derived"] is None:
-        raise HTTPException(
-            status.HTTP_409_CONFLICT,
-            detail=f"configuration {row['id']} was saved by an earlier version and is "
-            "incomplete: edit and save it",
+        raise Conflict(
+            f"configuration {row['id']} was saved by an earlier version and is "
+            "incomplete: edit and save it"
         )
     try:  # saved under older bounds, it is not flown or pushed under today's
         inputs = LaunchInputs(**{k: v for k, v in row["inputs"].items() if k in LAUNCH_FIELDS})
         Vehicle(**row["derived"]["vehicle"])
         weather(inputs)
-    except HTTPException as exc:  # (its site or a profile file)
-        raise HTTPException(
-            status.HTTP_409_CONFLICT,
-            detail=f"configuration {row['id']} was saved with a value outside today's "
-            f"bounds ({exc.detail}): edit and save it",
-        ) from None
+    except InvalidFields as exc:  # (its site or a profile file)
+        raise StoredFields(row["id"], exc) from None
     except ValidationError as exc:
-        raise HTTPException(
-            status.HTTP_409_CONFLICT,
-            detail=f"configuration {row['id']} was saved with a value outside today's "
-            f"bounds ({describe_validation_error(exc)}): edit and save it",
-        ) from None
+        raise StoredFields(row["id"], InvalidFields.of(exc)) from None
     return stored_launch(row["inputs"], row["derived"]), row

@@ -8,10 +8,10 @@ import re
 from contextlib import asynccontextmanager
 from pathlib import Path
 
-from fastapi import APIRouter, Depends, FastAPI, HTTPException, Request, Response, status
+from fastapi import APIRouter, Depends, FastAPI, Request, Response, status
 from fastapi.exceptions import RequestValidationError
 from fastapi.openapi.docs import get_swagger_ui_html
-from fastapi.responses import HTMLResponse, JSONResponse
+from fastapi.responses import FileResponse, HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from device.client import (
@@ -31,7 +31,7 @@ from .api import configs, connect, device, flights, health, montecarlo, runs, tu
 from .api import scene as scene_relay
 from .db import Conflict, Database, NotFound, StaleEdit
 from .device_link import DeviceLink
-from .errors import describe_errors
+from .errors import InvalidFields, Problem, StoredFields, describe_errors, problems_of
 from .guard import Guard
 from .housekeeping import Housekeeping
 from .launch import derive, of_this_table
@@ -123,6 +123,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             swagger_favicon_url="/vendor/swagger-ui/favicon-32x32.png",
         )
 
+    # A browser asks for /favicon.ico on its own (the docs page, a bare URL): the icon.
+    @app.get("/favicon.ico", include_in_schema=False)
+    async def favicon() -> FileResponse:
+        return FileResponse(STATIC_DIR / "favicon.svg", media_type="image/svg+xml")
+
     # Set before any request: the token is required off loopback, generated if absent.
     app.state.token = None if settings.loopback else (settings.token or generate_token())
     app.state.token_generated = not settings.loopback and settings.token is None
@@ -188,11 +193,8 @@ def complete_configs(db: Database, vehicle: Vehicle, loop: CorrectionLoop) -> No
             flown = row["derived"].get("loop") if earlier_table else None  # (and its loop)
             own_loop = CorrectionLoop(**flown) if flown else loop
             db.set_config_derived(row["id"], derive(inputs, own, own_loop).derived())
-        except (ValueError, UnreachableRangeError, HTTPException) as exc:
-            # (HTTPException: derive's 422 for a curve file or charge today's rules refuse)
-            log.warning(
-                "configuration %d stays incomplete: %s", row["id"], getattr(exc, "detail", exc)
-            )
+        except ValueError as exc:  # (InvalidFields: a curve file or charge today's rules refuse)
+            log.warning("configuration %d stays incomplete: %s", row["id"], exc)
             continue
         if earlier_table:
             db.void_pushes(
@@ -221,21 +223,38 @@ async def _allowed_methods(rest: str, request: Request) -> Response:
     return Response(status_code=204, headers={"Allow": ", ".join(sorted([*methods, "OPTIONS"]))})
 
 
-def _error(code: int, detail: str) -> JSONResponse:
-    return JSONResponse(status_code=code, content={"detail": detail})
+def _error(code: int, detail: str, problems: list[Problem] | None = None) -> JSONResponse:
+    content: dict = {"detail": detail}
+    if problems is not None:
+        content["errors"] = [{"field": p.field, "message": p.message} for p in problems]
+    return JSONResponse(status_code=code, content=content)
+
+
+# The sim's name of the wind of a solve_pitch without a configuration (/pitch: wind_mps
+# and the profile are the reference model's) -> the request's field.
+_PITCH_FIELDS = {"wind_profile": "reference_wind_profile_file"}
 
 
 def _install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
     async def invalid(request: Request, exc: RequestValidationError):
-        errors = [{"loc": list(e["loc"]), "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
-        detail = describe_errors(exc.errors(), skip_locations=("body", "query", "path"))
-        return JSONResponse(status_code=422, content={"detail": detail, "errors": errors})
+        where = ("body", "query", "path")
+        detail = describe_errors(exc.errors(), skip_locations=where)
+        return _error(422, detail, problems_of(exc.errors(), skip_locations=where))
+
+    @app.exception_handler(InvalidFields)
+    async def invalid_fields(request: Request, exc: InvalidFields):
+        code = 409 if isinstance(exc, StoredFields) else 422
+        return _error(code, str(exc), exc.problems)
+
+    @app.exception_handler(UnreachableRangeError)
+    async def unreachable(request: Request, exc: UnreachableRangeError):
+        field = _PITCH_FIELDS.get(exc.field, exc.field)
+        return _error(422, f"{field}: {exc.reason}", [Problem(field, exc.reason)])
 
     handlers = {
         NotFound: status.HTTP_404_NOT_FOUND,
         Conflict: status.HTTP_409_CONFLICT,
-        UnreachableRangeError: status.HTTP_422_UNPROCESSABLE_CONTENT,
         IntegrationError: status.HTTP_422_UNPROCESSABLE_CONTENT,
         RefusedValue: status.HTTP_409_CONFLICT,
         CommitRefused: status.HTTP_409_CONFLICT,

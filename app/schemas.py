@@ -173,7 +173,7 @@ class FlightRequest(_Targeted):
     @model_validator(mode="after")
     def _one_way_to_the_angle(self) -> FlightRequest:
         if self.pitch_rad is not None and self.range_m is not None:
-            raise ValueError("give pitch_rad or range_m, not both")
+            raise ValueError("pitch_rad, range_m: give one of them, not both")
         self._one_wind_each("wind_mps" in self.model_fields_set)
         if self.drag_form_factor is not None and self.drag_curve_file is None:
             raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
@@ -453,17 +453,23 @@ class SelfTestIn(_Strict):
     wind_model: WindModel = Field("study", description="the calibration point's, RM included")
 
 
-class ValidationProblem(BaseModel):
-    loc: list[str | int]
-    msg: str
-    type: str
+class FieldProblem(BaseModel):
+    """One problem at one field of the request (app.errors.Problem)."""
+
+    field: str = Field(description='the field\'s path in the request ("wind_mps", '
+                       '"dispersion.flights"); "" for the request as a whole')  # fmt: skip
+    message: str = Field(description="what is wrong and what is allowed, without the field's name")
 
 
 class ErrorBody(BaseModel):
     """Every error answer: one line naming the field or the reason."""
 
     detail: str
-    errors: list[ValidationProblem] | None = Field(None, description="422 only: every problem")
+    errors: list[FieldProblem] | None = Field(
+        None,
+        description="invalid input (422) and a stored configuration's values refused "
+        "(409): every problem at its field, for a form to mark the field",
+    )
 
 
 ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {

@@ -28,10 +28,14 @@ GRID_POINTS = 13  # the relative model's first look at the range curve, 6.6 deg 
 
 
 class UnreachableRangeError(ValueError):
-    """The target range is outside what the vehicle reaches on the low branch."""
+    """The target range is outside what the vehicle reaches on the low branch: `field`
+    says which input is at fault ("range_m", or the wind: "wind_mps", "wind_profile"),
+    `reason` what, without the field's name."""
 
-    def __init__(self, message: str, max_range_m: float, max_range_pitch_rad: float) -> None:
-        super().__init__(message)
+    def __init__(self, field: str, reason: str, max_range_m: float,
+                 max_range_pitch_rad: float) -> None:  # fmt: skip
+        super().__init__(f"{field}: {reason}")
+        self.field, self.reason = field, reason
         self.max_range_m = max_range_m
         self.max_range_pitch_rad = max_range_pitch_rad
 
@@ -120,22 +124,24 @@ def solve_pitch(
     )
     if top.range_m <= 0.0:
         raise UnreachableRangeError(
-            f"{'wind_profile' if wind_profile is not None else 'wind_mps'}: no launch angle "
-            f"flies downrange in {in_wind} under the "
+            "wind_profile" if wind_profile is not None else "wind_mps",
+            f"no launch angle flies downrange in {in_wind} under the "
             f"{wind_model} wind model: the rocket weathercocks back upwind (README, 'Wind models')",
             top.range_m,
             top.pitch_rad,
         )
     if range_m > top.range_m:
         raise UnreachableRangeError(
-            f"range_m: {range_m:.0f} m is beyond reach in {in_wind}; the maximum is {where}",
+            "range_m",
+            f"{range_m:.0f} m is beyond reach in {in_wind}; the maximum is {where}",
             top.range_m,
             top.pitch_rad,
         )
     shortest = _range_at(base, MIN_PITCH_RAD)
     if range_m < shortest:
         raise UnreachableRangeError(
-            f"range_m: {range_m:.0f} m is shorter than the {shortest:.0f} m flown at the "
+            "range_m",
+            f"{range_m:.0f} m is shorter than the {shortest:.0f} m flown at the "
             f"lowest launch angle ({math.degrees(MIN_PITCH_RAD):g} deg); "
             f"reachable: {shortest:.0f} m to {where}",
             top.range_m,

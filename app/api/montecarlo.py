@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 
-from fastapi import APIRouter, HTTPException, Request, status
+from fastapi import APIRouter, Request, status
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, ConfigDict, Field
 
 from sim import FlightConfig, WindModel
 from sim.montecarlo import Dispersion
 
+from ..errors import InvalidFields
 from ..launch import Launch, derive, launch_inputs, resolve
 from ..responses import Study, StudyStarted
 from ..schemas import (
@@ -110,11 +111,10 @@ class MonteCarloIn(BaseModel):
 def _launch(body: MonteCarloIn, db, vehicle, loop) -> tuple[Launch, dict | None]:
     profile = body.reference_wind_profile_file
     if body.config_id is None and body.reference_wind_mps is None and profile is None:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail="reference_wind_mps: required without config_id (the wind the reference "
-            "model flies, m/s; the actual winds are dispersed around it), or "
-            "reference_wind_profile_file",
+        raise InvalidFields.at(
+            "reference_wind_mps",
+            "required without config_id (the wind the reference model "
+            "flies, m/s; the actual winds are dispersed around it), or reference_wind_profile_file",
         )
     if body.config_id is None:  # the study's winds are centred on the reference
         fields = body.launch_fields()
@@ -129,10 +129,9 @@ def _launch(body: MonteCarloIn, db, vehicle, loop) -> tuple[Launch, dict | None]
 def limit_flights(flights: int, settings) -> None:
     limit = settings.max_study_flights
     if flights > limit:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail=f"dispersion.flights: at most {limit:,} on this server "
-            f"(OCS_MAX_STUDY_FLIGHTS), got {flights:,}",
+        raise InvalidFields.at(
+            "dispersion.flights",
+            f"at most {limit:,} on this server (OCS_MAX_STUDY_FLIGHTS), got {flights:,}",
         )
 
 

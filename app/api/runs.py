@@ -8,7 +8,6 @@ import io
 
 from fastapi import (
     APIRouter,
-    HTTPException,
     Query,
     Request,
     WebSocket,
@@ -22,6 +21,7 @@ from sim import TimeSeries
 
 from ..connections import address_of
 from ..db import NotFound
+from ..errors import InvalidFields
 from ..launch import resolve
 from ..responses import Run, RunStarted
 from ..schemas import RunIn, RunNotesIn
@@ -49,9 +49,8 @@ async def start(
     gamma0 is solved before the run starts (an unreachable range is a 422 here)."""
     launch, config = await run_in_threadpool(resolve, body, db, vehicle, loop)
     if body.hil and not launch.inputs.correction:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail="correction: a hardware-in-the-loop run needs the correction loop on",
+        raise InvalidFields.at(
+            "correction", "a hardware-in-the-loop run needs the correction loop on"
         )
     run_id = runs.start(launch, config["id"] if config else None, unit if body.hil else None)
     return RunStarted(

@@ -5,11 +5,12 @@ again)."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, Request, status
+from fastapi import APIRouter, Request, status
 from pydantic import ConfigDict, Field
 
 from sim.tuning import SearchSpace, TuningDispersion
 
+from ..errors import InvalidFields
 from ..responses import Objective, StudyStarted, TuningStudy
 from .deps import (
     BeforeId,
@@ -57,17 +58,17 @@ async def start(
     flights, candidates = body.dispersion.flights, body.search.candidates
     limit = settings.max_tuning_flights
     if body.search.most_flights(1) > limit:  # (not even one case each)
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail=f"search.candidates: at most {limit - 1:,} on this server "
+        raise InvalidFields.at(
+            "search.candidates",
+            f"at most {limit - 1:,} on this server "
             f"(OCS_MAX_TUNING_FLIGHTS {limit:,}), got {candidates:,}",
         )
     if body.search.most_flights(flights) > limit:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_CONTENT,
-            detail=f"dispersion.flights: at most {limit // (candidates + 1):,} for "
-            f"{candidates} candidates on this server (OCS_MAX_TUNING_FLIGHTS: cases x "
-            f"(candidates + 1) at most {limit:,}), got {flights:,}",
+        raise InvalidFields.at(
+            "dispersion.flights",
+            f"at most {limit // (candidates + 1):,} for {candidates} "
+            f"candidates on this server (OCS_MAX_TUNING_FLIGHTS: cases x (candidates + 1) at "
+            f"most {limit:,}), got {flights:,}",
         )
     launch, flight, record, config = await study_flight(body, db, vehicle, loop)
     # The configuration's revision tuned: an edit since makes the result stale.

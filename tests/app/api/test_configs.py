@@ -5,6 +5,7 @@ import pytest
 from device.spec import PARAMETERS, PROTOCOL_VERSION
 
 from .conftest import edit
+from .problems import assert_at_fields
 
 BODY = {"name": "battery A", "range_m": 11_000.0, "wind_mps": 12.0, "correction": True}
 
@@ -142,6 +143,7 @@ def test_a_configuration_saved_under_older_bounds_is_refused_not_a_500(client):
         assert r.status_code == 409, (path, r.text)
         assert "outside today's bounds (pitch_rad: input should be greater" in r.json()["detail"]
         assert r.json()["detail"].endswith("edit and save it")
+        assert_at_fields(r, "pitch_rad: input should be greater")  # (the page marks γ0)
 
 
 @pytest.mark.parametrize("field", ["wind_mps", "reference_wind_mps", "pitch_rad"])
@@ -216,6 +218,7 @@ def test_a_bad_curve_file_is_a_422_naming_the_field_file_and_line(client, change
     body = {"name": "bad curves", "range_m": 11_000.0, "wind_mps": 10.0, **changes}
     r = client.post("/api/v1/configs", json=body)
     assert r.status_code == 422 and message in r.json()["detail"], r.text
+    assert_at_fields(r, message)
     assert all(c["name"] != "bad curves" for c in client.get("/api/v1/configs").json())
 
 

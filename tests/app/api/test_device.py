@@ -222,7 +222,8 @@ def test_push_takes_a_configuration_or_the_fields_not_both(client):
     r = client.post("/api/v1/device/push", json={"config_id": config["id"], "wind_mps": 3.0})
     assert r.status_code == 422 and r.json()["detail"].startswith("config_id:")
     r = client.post("/api/v1/device/push", json={})
-    assert r.status_code == 422 and r.json()["detail"].startswith("config_id or the launch fields")
+    assert r.status_code == 422
+    assert r.json()["detail"].startswith("config_id: required, or the launch fields")
     r = client.post("/api/v1/device/push", json={"wind_mps": 3.0})
     assert r.status_code == 422
     assert "pitch_rad" in r.json()["detail"] and "range_m" in r.json()["detail"]

@@ -4,6 +4,8 @@ import pytest
 
 from sim import FlightConfig, Vehicle, simulate, solve_pitch
 
+from .problems import assert_at_fields
+
 
 def test_vehicle_is_the_default(client):
     assert Vehicle.model_validate(client.get("/api/v1/vehicle").json()) == Vehicle()
@@ -47,39 +49,56 @@ def test_pitch_is_the_cli_answer(client):
 
 
 @pytest.mark.parametrize(
-    ("path", "body", "message"),
+    ("path", "body", "fields", "message"),
     [
-        (
-            "/api/v1/simulate",
-            {"wind_mps": 45},
-            "wind_mps: input should be less than or equal to 30",
-        ),
-        (
-            "/api/v1/simulate",
-            {"pitch_rad": 2.0},
-            "pitch_rad: input should be less than or equal to 1.48",
-        ),
-        ("/api/v1/simulate", {"pitch_rad": 0.5, "range_m": 9000}, "give pitch_rad or range_m"),
-        ("/api/v1/simulate", {"wind_mps": "strong"}, "wind_mps: input should be a valid number"),
-        ("/api/v1/simulate", {"gust": 3}, "gust: unknown field"),
-        (
-            "/api/v1/pitch",
-            {"range_m": -5, "wind_mps": 0},
-            "range_m: input should be greater than or equal to 100",
-        ),
-        ("/api/v1/pitch", {"range_m": 9000}, "wind_mps: required"),
+        ("/api/v1/simulate", {"wind_mps": 45}, ["wind_mps"],
+         "input should be less than or equal to 30"),
+        ("/api/v1/simulate", {"pitch_rad": 2.0}, ["pitch_rad"],
+         "input should be less than or equal to 1.48"),
+        ("/api/v1/simulate", {"pitch_rad": 0.5, "range_m": 9000}, ["pitch_rad", "range_m"],
+         "give one of them, not both"),
+        ("/api/v1/simulate", {"wind_mps": "strong"}, ["wind_mps"],
+         "input should be a valid number"),
+        ("/api/v1/simulate", {"gust": 3}, ["gust"], "unknown field"),
+        ("/api/v1/pitch", {"range_m": -5, "wind_mps": 0}, ["range_m"],
+         "input should be greater than or equal to 100"),
+        ("/api/v1/pitch", {"range_m": 9000}, ["wind_mps"], "required"),
     ],
-)
-def test_bad_bodies_are_422_naming_the_field(client, path, body, message):
+)  # fmt: skip
+def test_bad_bodies_are_422_naming_the_field(client, path, body, fields, message):
+    """The one line names each field; `errors` puts the message at each field, without
+    its name (the page writes it under the field, in its own words)."""
     r = client.post(path, json=body)
     assert r.status_code == 422
-    assert message in r.json()["detail"]
+    assert f"{', '.join(fields)}: {message}" in r.json()["detail"]
+    errors = r.json()["errors"]
+    assert [e["field"] for e in errors] == fields
+    assert all(e["message"].startswith(message) for e in errors), errors
 
 
 def test_unreachable_range_is_422_with_the_maximum(client):
     r = client.post("/api/v1/pitch", json={"range_m": 40_000.0, "wind_mps": 10.0})
     assert r.status_code == 422
     assert "beyond reach" in r.json()["detail"] and "11746 m at 0.7642 rad" in r.json()["detail"]
+    assert_at_fields(r, "range_m: 40000 m is beyond reach in a 10 m/s wind")
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ({"range_m": 40_000.0, "wind_mps": 10.0}, "range_m: 40000 m is beyond reach"),
+        # gamma0 is solved in the reference model's wind: that is the field at fault
+        ({"range_m": 9_000.0, "wind_mps": 5.0, "reference_wind_mps": -30.0,
+          "wind_model": "relative"}, "reference_wind_mps: no launch angle flies downrange"),
+        ({"range_m": 9_000.0, "wind_mps": -30.0, "wind_model": "relative"},
+         "wind_mps: no launch angle flies downrange"),
+    ],
+)  # fmt: skip
+def test_a_configuration_out_of_reach_is_refused_at_the_field_at_fault(client, body, message):
+    r = client.post("/api/v1/configs", json={"name": "out of reach", **body})
+    assert r.status_code == 422, r.text
+    assert r.json()["detail"].startswith(message)
+    assert_at_fields(r, message)
 
 
 def test_a_stated_target_gives_the_error_when_the_pitch_is_given(client):

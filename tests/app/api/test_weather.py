@@ -11,6 +11,7 @@ import pytest
 from sim import FlightConfig, Site, WindProfile, simulate, solve_pitch
 
 from .conftest import wait_for_run, wait_until_done
+from .problems import assert_at_fields
 
 EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 FORECAST = {"filename": "wind-forecast.csv", "text": (EXAMPLES / "wind-forecast.csv").read_text()}
@@ -137,6 +138,7 @@ def test_bad_weather_is_a_422_naming_the_field(client, changes, message):
         del body["wind_mps"]
     r = client.post("/api/v1/configs", json=body)
     assert r.status_code == 422 and message in r.json()["detail"], r.text
+    assert_at_fields(r, message)
     assert all(c["name"] != "bad weather" for c in client.get("/api/v1/configs").json())
     one_off = {k: v for k, v in body.items() if k != "name"}
     r = client.post("/api/v1/simulate", json=one_off)
@@ -187,6 +189,7 @@ def test_a_stored_configuration_whose_site_today_refuses_is_a_409(client):
         "outside today's bounds (ground_pressure_hpa: 1013.25 hPa is not a pressure"
         in (r.json()["detail"])
     )
+    assert_at_fields(r, "ground_pressure_hpa: 1013.25 hPa is not a pressure")
 
 
 def test_a_configurations_loop_is_flown_kept_and_recorded(client):
