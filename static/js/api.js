@@ -3,10 +3,20 @@ export const API = "/api/v1";
 export const $ = (id) => document.getElementById(id);
 
 // ---- formatting: numbers always with their units ----
+/** `v` as shown to `digits` decimals: what rounds to zero is 0, never "-0". */
+const shown = (v, digits) => (Number(v.toFixed(Math.min(digits, 20))) === 0 ? 0 : v);
 export const num = (v, digits = 1) =>
-  v == null || !isFinite(v) ? "—" : v.toLocaleString("en", { maximumFractionDigits: digits });
+  v == null || !isFinite(v) ? "—" : shown(v, digits).toLocaleString("en", { maximumFractionDigits: digits });
 export const m = (v, d = 1) => (v == null ? "—" : `${num(v, d)} m`);
-export const signedM = (v) => (v == null ? "—" : `${v >= 0 ? "+" : ""}${num(v, 1)} m`);
+export const signedM = (v) => (v == null ? "—" : `${shown(v, 1) > 0 ? "+" : ""}${num(v, 1)} m`);
+/** The decimals an axis tick needs at increment `incr` (0.25 -> 2, 20 -> 0; at most 6). */
+export function tickDigits(incr) {
+  for (let d = 0; d < 6; d += 1) {
+    const scaled = incr * 10 ** d;
+    if (Math.abs(scaled - Math.round(scaled)) < 1e-9 * Math.max(1, scaled)) return d;
+  }
+  return 6;
+}
 export const deg = (rad) => (rad * 180) / Math.PI;
 export const angle = (rad) => (rad == null ? "—" : `${num(rad, 6)} rad (${num(deg(rad), 3)}°)`);
 /** A curve table of the unit's block in words (the read-back, the preview, the record). */
@@ -19,7 +29,15 @@ export const when = (iso) => (iso ? new Date(iso).toLocaleString("en-GB", { hour
 // ---- numbers as typed: a decimal comma is a decimal point; nothing else is forgiven ----
 const PLAIN_NUMBER = /^[+-]?(\d+([.]\d*)?|[.]\d+)([eE][+-]?\d+)?$/;
 
-export class InputError extends Error {}
+/** A value the page refuses before it is sent: `reason` what is wrong with the field
+ * named `label` (its input's id `field`, marked by fields.js; null: no one field). */
+export class InputError extends Error {
+  constructor(label, reason, field = null) {
+    super(label ? `${label}: ${reason}` : reason);
+    this.reason = reason;
+    this.field = field;
+  }
+}
 
 /** The number in field `id`, null when empty; an InputError naming `label` otherwise. */
 export function readNumber(id, label) {
@@ -27,24 +45,25 @@ export function readNumber(id, label) {
   if (text === "") return null;
   const comma = (text.match(/,/g) || []).length === 1 && !text.includes(".");
   if (comma && /^[+-]?[1-9]\d{0,2},\d{3}$/.test(text)) {
-    throw new InputError(`${label}: "${text}" is ambiguous (a thousands separator or a decimal comma?): ` +
-      `write ${text.replace(",", "")} or ${text.replace(",", ".")}`);
+    throw new InputError(label, `"${text}" is ambiguous (a thousands separator or a decimal comma?): ` +
+      `write ${text.replace(",", "")} or ${text.replace(",", ".")}`, id);
   }
   const normal = comma ? text.replace(",", ".") : text;
   if (!PLAIN_NUMBER.test(normal)) {
-    throw new InputError(`${label}: "${text}" is not a number (digits with one decimal point or comma, no units)`);
+    throw new InputError(label, `"${text}" is not a number (digits with one decimal point or comma, no units)`, id);
   }
   return Number(normal);
 }
 
 export function requireNumber(id, label) {
   const value = readNumber(id, label);
-  if (value == null) throw new InputError(`${label}: required`);
+  if (value == null) throw new InputError(label, "required", id);
   return value;
 }
 
 // ---- the server: every call, and whether it is reachable ----
 export class ServerUnreachable extends Error {}
+const UNREACHABLE = "the server cannot be reached";
 
 const listeners = [];
 let online = true;
@@ -69,7 +88,7 @@ export async function api(method, path, body) {
     });
   } catch (err) {
     setOnline(false);
-    throw new ServerUnreachable("the server cannot be reached");
+    throw new ServerUnreachable(UNREACHABLE);
   }
   setOnline(true);
   if (response.status === 204) return null;
@@ -94,17 +113,27 @@ export function refreshButtons() {
   }
 }
 onReachability(refreshButtons);
+// The server is back: no message says it cannot be reached any more.
+onReachability((up) => {
+  if (!up) return;
+  for (const el of document.querySelectorAll(".status")) {
+    if (!el.textContent.includes(UNREACHABLE)) continue;
+    el.textContent = "the server is back (nothing was done while it was away): try again";
+    el.className = "status";
+  }
+});
 
 /** Run work() for a button: the button is disabled meanwhile (no double submit) and
- * any error is written, whole, to the message element `where`. */
-export async function guarded(button, where, work) {
+ * any error is written, whole, to the message element `where` (as `report(err)` says
+ * it: fields.js marks the fields it names). */
+export async function guarded(button, where, work, report = (err) => err.message) {
   if (button && busy.has(button)) return undefined;
   if (button) busy.add(button);
   refreshButtons();
   try {
     return await work();
   } catch (err) {
-    if (where) show(where, err.message, "failed");
+    if (where) show(where, report(err), "failed");
     return undefined;
   } finally {
     if (button) busy.delete(button);
@@ -181,7 +210,9 @@ export const ink = (name) => () => cssVar(name);
 
 /** uPlot axes drawn in the theme's ink and grid colours (read at every draw). */
 export function themedAxes(axes) {
-  return axes.map((a) => ({ ...a, stroke: ink("--fg"),
+  return axes.map((a) => ({
+    values: (u, splits, _axis, _space, incr) => splits.map((v) => num(v, tickDigits(incr))),
+    ...a, stroke: ink("--fg"),
     grid: { ...(a.grid || {}), stroke: ink("--line") },
     ticks: { ...(a.ticks || {}), stroke: ink("--line") } }));
 }

@@ -48,7 +48,7 @@ function describe() {
     const f = files[kind];
     $(`${kind}-file-info`).textContent = f ? `sent: ${f.filename}` : k.none;
     $(`${kind}-file-clear`).hidden = !f;
-    if (k.replaces) $(k.replaces).placeholder = f ? `the ${k.label}` : "";
+    if (k.replaces) $(k.replaces).placeholder = f ? `the ${k.label}` : ($(k.replaces).dataset.empty ?? "");
   }
 }
 
@@ -59,24 +59,32 @@ async function choose(kind, label, save) {
   if (!file) return;
   if (file.size > MAX_FILE_BYTES) {
     input.value = "";
-    throw new InputError(`${label}: ${file.name} is larger than 64 KB`);
+    throw new InputError(label, `${file.name} is larger than 64 KB (${num(file.size / 1024)} KB)`,
+      `${kind}-file`);
+  }
+  const text = textOf(new Uint8Array(await file.arrayBuffer()));
+  if (text == null) {
+    input.value = "";
+    throw new InputError(label, `${file.name} is not a text file (an image or another binary ` +
+      "file?): choose the CSV or .eng file itself", `${kind}-file`);
   }
   const previous = files[kind];
-  const mine = { filename: file.name, text: await file.text() };
+  const mine = { filename: file.name, text };
   files[kind] = mine;
   const replaced = KINDS[kind].replaces && $(KINDS[kind].replaces);
   const constant = replaced ? replaced.value : null;
   if (replaced) replaced.value = "";  // a profile is in place of the constant wind
   describe();
-  changed();
+  const undo = changed();
   try {
     await save();
   } catch (err) {
-    // Refused: the saved configuration keeps what it had (unless the form moved on
-    // meanwhile: another configuration loaded, a new one, a Remove).
+    // Refused: the form is left as it was (unless it moved on meanwhile: another
+    // configuration loaded, a new one, a Remove).
     if (files[kind] === mine) {
       files[kind] = previous;
       if (replaced && replaced.value === "") replaced.value = constant;
+      if (undo) undo();
     }
     input.value = "";
     describe();
@@ -84,7 +92,19 @@ async function choose(kind, label, save) {
   }
 }
 
-let changed = () => {};  // the form's hook: a curve changed (a solved γ0 is stale)
+/** The file's text: UTF-8 without NUL bytes, else null (not a text file). */
+function textOf(bytes) {
+  if (bytes.includes(0)) return null;
+  try {
+    return new TextDecoder("utf-8", { fatal: true }).decode(bytes);
+  } catch {
+    return null;
+  }
+}
+
+// The form's hook: a curve changed (a solved γ0 is stale); it returns what undoes that
+// (the file refused), or null.
+let changed = () => null;
 
 /** Wire the file inputs: `guarded(button, statusId, fn)` reports, `save()` saves the
  * draft, `onChange()` after a curve changed (before it is saved). */

@@ -1,7 +1,7 @@
 // The oscilloscope as a file: one SVG drawn from the charts' data and scales (uPlot draws
 // on a canvas only), and a PNG rendered from that same SVG, so both say the same thing.
 
-import { ink as themeInk } from "./api.js";
+import { ink as themeInk, num } from "./api.js";
 
 const NS = "http://www.w3.org/2000/svg";
 const PAD = { top: 28, legend: 18 };  // title line, then one line per legend entry
@@ -18,7 +18,7 @@ function niceTicks(min, max, count = 6) {
   return out;
 }
 
-const fmt = (v) => v.toLocaleString("en", { maximumFractionDigits: 3 });
+const fmt = (v) => num(v, 3);  // (a tick at zero is 0, not "-0")
 const color = (u, i) => {
   const s = u.series[i].stroke;
   return typeof s === "function" ? s(u, i) : s;

@@ -7,7 +7,13 @@ import {
 import {
   clearCurves, curveInputs, fillCurves, hasFile, initCurves, showCurves, showProfiles,
 } from "./curves.js";
+import { LAUNCH, report, unmarkAll } from "./fields.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
+
+/** An error of the launch form, in its words, at its fields (focused: an action asked). */
+const inForm = (err) => report(LAUNCH, err);
+/** The same for a save on leaving a field: marked, the focus left where the operator is. */
+const leftField = (err) => report(LAUNCH, err, { focus: false });
 
 const CONFIG_KEY = "ocs.config";  // the id of the configuration being edited
 const RUN_KEY = "ocs.run";  // a run the page started and has not seen end
@@ -25,6 +31,8 @@ let inFlight = 0;  // saves sent and not answered yet
 let configs = [];
 const hooks = [];
 export const currentConfig = () => current;
+/** The form holds edits the server has not taken (not saved yet, or refused). */
+export const formEdited = () => edits !== editsSaved || unsaved;
 /** fn(config) after the configuration (or its state) changed. */
 export function onConfigChange(fn) {
   hooks.push(fn);
@@ -33,7 +41,7 @@ export function onConfigChange(fn) {
 // ---- the form and the configuration ----
 function formInputs() {
   const name = $("config-name").value.trim();
-  if (!name) throw new InputError("name: give the configuration a name");
+  if (!name) throw new InputError("name", "give the configuration a name", "config-name");
   const range = readNumber("range", "target range");
   const pitch = readNumber("pitch", "γ0");
   const body = {
@@ -57,7 +65,7 @@ function formInputs() {
   const factor = readNumber("drag-form-factor", "drag form factor");
   if (factor != null) body.drag_form_factor = factor;
   if (pitch == null && range == null) {
-    throw new InputError("target range or γ0: required (the range in m, or γ0 in rad)");
+    throw new InputError("target range or γ0", "required (the range in m, or γ0 in rad)", "range");
   }
   if (pitch != null && !(computed() && range != null)) {
     body.pitch_rad = pitch;
@@ -107,6 +115,7 @@ function fillForm(c) {
   $("charge-temperature").value = c.charge_temperature_c ?? "";
   $("drag-form-factor").value = c.drag_form_factor ?? "";
   fillCurves(c);
+  describeReference();
   $("correction").checked = c.correction;
   $("pitch-info").textContent = solved ? "solved from the target range on the low branch" : "";
 }
@@ -130,7 +139,7 @@ function showConfig(c) {
   badge.textContent = c ? c.state : "new";
   badge.className = `badge ${c ? c.state : "new"}`;
   $("config-label").textContent = c
-    ? `#${c.id} ${c.name} (revision ${c.revision}) — ${STATE_TEXT[c.state]}`
+    ? `#${c.id} ${c.name} (${revisionText(c)}) — ${STATE_TEXT[c.state]}`
     : "not saved yet: saved when you run, push or press Save";
   $("config-reason").hidden = !(c && c.void_reason);
   $("config-reason").textContent = c && c.void_reason ? `Why: ${c.void_reason}` : "";
@@ -153,6 +162,17 @@ function showConfig(c) {
     loopSince(c, d) : "";
   if (unsaved) markUnsaved();
   for (const fn of hooks) fn(c);
+}
+
+let held = null;  // what the unit holds (GET /device's `holds`), null: nothing or unknown
+
+/** A configuration's revision in words: what it is against the unit's push of it. */
+function revisionText(c) {
+  const pushed = held && held.config_id === c.id ? held.config_revision : null;
+  if (pushed == null) return `revision ${c.revision}, not on the unit`;
+  if (pushed === c.revision) return `revision ${c.revision}, the one on the unit`;
+  const edits = c.revision - pushed;
+  return `revision ${c.revision}: ${edits} edit${edits === 1 ? "" : "s"} since the push of revision ${pushed}`;
 }
 
 /** The reference model's wind as the saved configuration flies it. */
@@ -228,6 +248,7 @@ export function saveDraft() {
     saves += 1;  // answers to requests sent before this save are older than it
     versions.set(c.id, c.etag);
     unsaved = false;
+    unmarkAll(LAUNCH);  // the server took the form whole: no field is wrong
     editsSaved = Math.max(editsSaved, typed);
     if (gen === generation) hideConflict();
     if (gen === generation) showConfig(c);  // else the form shows another one by now
@@ -277,7 +298,7 @@ function initConflict() {
       versions.set(theirs.id, theirs.etag);  // based on the version seen now: it replaces it
       const c = await saveDraft();
       show("form-status", `saved over the other edit: configuration #${c.id} (revision ${c.revision})`);
-    })
+    }, inForm)
   );
 }
 
@@ -436,13 +457,35 @@ export async function resumeRun() {
   }
 }
 
+/** A solved γ0 is cleared when what it was solved from changes; returns what puts it
+ * back (that change was refused), or null. */
 function clearSolvedPitch() {
+  const was = { value: $("pitch").value, computed: computed(), info: $("pitch-info").textContent };
   $("pitch-info").textContent = "";
+  describeReference();
   if (computed()) {
     $("pitch").value = "";
     setComputed(false);
     $("pitch-info").textContent = "γ0 cleared: it is solved again from the new values";
   }
+  return () => {
+    $("pitch").value = was.value;
+    setComputed(was.computed);
+    $("pitch-info").textContent = was.info;
+    describeReference();
+  };
+}
+
+/** What an empty reference wind flies, said at the field. */
+function describeReference() {
+  let text = "";
+  if ($("reference-wind").value.trim() === "" && !hasFile("forecast")) {
+    const wind = $("wind").value.trim();
+    text = hasFile("wind") ? "empty: the RM flies the measured profile"
+      : wind ? `empty: the RM flies the measured wind, ${wind} m/s`
+        : "empty: the RM flies the measured wind (not entered yet)";
+  }
+  $("reference-wind-info").textContent = text;
 }
 
 let serverVehicle = null;  // what the server flies without a configuration's own curves
@@ -483,9 +526,15 @@ async function describeLoop() {
 
 export function initLaunch() {
   initConflict();
+  document.addEventListener("ocs:device", (e) => {
+    const before = held && held.push_id;
+    held = e.detail ? e.detail.holds : null;
+    if (current && (held && held.push_id) !== before) showConfig(current);
+  });
   describeCharge().catch(() => {});  // (the page works without the hint)
   describeLoop().catch(() => {});
-  initCurves(guarded, saveDraft, clearSolvedPitch);
+  initCurves((button, where, work) => guarded(button, where, work, button ? inForm : leftField),
+    saveDraft, clearSolvedPitch);
   $("drag-form-factor").addEventListener("input", clearSolvedPitch);
   onReachability((up) => { if (up) describeCharge().catch(() => {}); });
   $("launch-form").addEventListener("submit", (e) => {
@@ -496,7 +545,7 @@ export function initLaunch() {
       const started = await api("POST", "/runs", { config_id: c.id, hil });
       if (hil) document.dispatchEvent(new CustomEvent("ocs:unit-busy", { detail: started.id }));
       await followRun(started.id);
-    });
+    }, inForm);
   });
 
   // A gamma0 solved from the range is only true for the range and wind (and the
@@ -511,6 +560,8 @@ export function initLaunch() {
     });
   }
   $("launch-form").addEventListener("input", () => { edits += 1; });
+  $("wind").addEventListener("input", describeReference);
+  $("reference-wind").addEventListener("input", describeReference);
   $("pitch").addEventListener("input", () => {
     setComputed(false);  // typed: taken as entered
     $("pitch-info").textContent = "";
@@ -528,7 +579,7 @@ export function initLaunch() {
       show("form-status", before && before !== "draft" && c.state === "draft"
         ? `saved: configuration #${c.id} is a draft again (it was ${before}); push and verify it again`
         : `saved as #${c.id}`, before && before !== c.state ? "failed" : "");
-    });
+    }, leftField);
   });
 
   $("compute-pitch").addEventListener("click", (e) =>
@@ -560,14 +611,14 @@ export function initLaunch() {
         `${m(p.max_range_m, 0)} at ${num(p.max_range_pitch_rad, 4)} rad`;
       await saveDraft();
       show("form-status", "γ0 computed and saved");
-    })
+    }, inForm)
   );
 
   $("save-config").addEventListener("click", (e) =>
     guarded(e.target, "form-status", async () => {
       const c = await saveDraft();
       show("form-status", `saved as #${c.id} (${c.state})`);
-    })
+    }, inForm)
   );
 
   $("new-config").addEventListener("click", () => {
@@ -579,8 +630,14 @@ export function initLaunch() {
     $("config-notes").value = "";
     clearCurves();
     $("drag-form-factor").value = "";
-    for (const id of ["site-altitude", "ground-temperature", "ground-pressure", "loop-gain",
+    // The launch's own inputs start empty: a value typed for another launch is not this
+    // one's (the site's air and the loop neither).
+    for (const id of ["range", "pitch", "wind", "reference-wind", "charge-temperature",
+      "site-altitude", "ground-temperature", "ground-pressure", "loop-gain",
       "loop-time-constant", "loop-alpha-limit"]) $(id).value = "";
+    $("pitch-info").textContent = "";
+    unmarkAll(LAUNCH);
+    describeReference();
     $("loop-advanced").open = false;
     show("form-status", "a new configuration: saved when you run, push or press Save");
   });

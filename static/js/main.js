@@ -1,6 +1,8 @@
 // OCS Bench dashboard: start-up, polling and the server's reachability.
 import { $, api, guarded, onReachability, refreshButtons } from "./api.js";
+import { initChecklist } from "./checklist.js";
 import { chartsPng, chartsSvg, download } from "./export.js";
+import { initFields } from "./fields.js";
 import { initLaunch, onRunEnded, refreshConfigs, restoreConfig, resumeRun } from "./launch.js";
 import { initRuns, refreshRuns } from "./runs.js";
 import { initScene, refreshSceneRuns } from "./scene.js";
@@ -56,8 +58,10 @@ function lockButtons() {
 
 initScope();
 initRuns();
+initFields();
 initLaunch();
 initUnit();
+initChecklist();
 initUnits();
 initConnect();
 if (window.ocsTheme) {  // (theme.js did not run: the light page, without the choice)

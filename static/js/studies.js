@@ -2,6 +2,7 @@
 import { $, angle, api, followTheme, guarded, ink, m, num, onReachability, readNumber,
   requireNumber,
   show, themedAxes } from "./api.js";
+import { MONTECARLO, report } from "./fields.js";
 import { studyFollower } from "./follow.js";
 import { saveDraft } from "./launch.js";
 
@@ -142,13 +143,13 @@ export function initMonteCarlo() {
       };
       // The part varying along height (a Gauss-Markov process): empty is none.
       const profile = readNumber("mc-profile-sigma", "σ along height");
-      const correlation = readNumber("mc-profile-correlation", "correlation height");
+      const correlation = readNumber("mc-profile-correlation", "correlated over");
       if (profile != null) dispersion.profile_sigma_mps = profile;
       if (correlation != null) dispersion.profile_correlation_m = correlation;
       const c = await saveDraft();
       const started = await api("POST", "/montecarlo", { config_id: c.id, dispersion });
       await monteCarlo.follow(started.id);
-    })
+    }, (err) => report(MONTECARLO, err))
   );
   $("mc-cancel").addEventListener("click", () => guarded(null, "mc-status", monteCarlo.cancel));
   onReachability((up) => { if (up) resumeStudy().catch(() => {}); });

@@ -1,6 +1,7 @@
 // Tuning the correction loop of the current configuration (a background study, as a
 // Monte Carlo is): progress, cancel, the result and the map, and "use these gains".
 import { $, api, guarded, num, onReachability, requireNumber, show } from "./api.js";
+import { report, TUNING } from "./fields.js";
 import { studyFollower } from "./follow.js";
 import { currentConfig, onConfigChange, saveDraft } from "./launch.js";
 
@@ -167,7 +168,7 @@ export function initTuning() {
         config_id: c.id, dispersion, objective: $("tune-objective").value,
       });
       await tunings.follow(started.id);
-    })
+    }, (err) => report(TUNING, err))
   );
   $("tune-cancel").addEventListener("click", () => guarded(null, "tune-status", tunings.cancel));
   // The tuned k and T into the configuration's loop fields, saved: a pushed or verified

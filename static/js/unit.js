@@ -1,6 +1,7 @@
 // The correction unit: what it holds as the server knows it (checked at every poll),
 // push with a preview of the changes and a confirmation, verify, self-test.
 import { $, angle, api, CURVE_WORDS, deg, guarded, num, show, when } from "./api.js";
+import { LAUNCH, report } from "./fields.js";
 import { currentConfig, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
 
 let pending = null;  // {id, crc32} of the configuration a shown preview is for
@@ -11,6 +12,9 @@ let polling = null;  // the GET /device under way (one at a time)
 // green line becomes history (struck through, with its time and why) and the
 // read-back table goes away.
 let shownResult = null;
+let held = null;  // the last GET /device answer, null when the server could not say
+/** What the unit holds as the server last said (GET /device), or null: unknown. */
+export const deviceState = () => held;
 
 function setText(id, text) {
   $(id).textContent = text;
@@ -38,7 +42,9 @@ async function showDevice() {
       setText(id, "unknown");
     }
     $("record-link").hidden = true;
+    held = null;
     stateUnknown();
+    document.dispatchEvent(new CustomEvent("ocs:device", { detail: null }));
     return;
   }
   chip.textContent = d.connected ? `device ${d.emulated ? "(emulated) " : ""}connected` : "device absent";
@@ -74,12 +80,14 @@ async function showDevice() {
     state.className = "unit-state failed";
   }
   retireStaleResult(d);
+  held = d;
   await reloadConfig();  // its state follows the unit's
   await refreshConfigs().catch(() => {});
   const c = currentConfig();
   const record = $("record-link");
   record.hidden = !(c && c.state === "verified" && d.verified && h && h.config_id === c.id);
   if (!record.hidden) record.href = `record.html?config=${c.id}`;
+  document.dispatchEvent(new CustomEvent("ocs:device", { detail: d }));
   return d;
 }
 
@@ -146,7 +154,32 @@ function foldCurves(rows) {
 /** "10 points" of a folded curve, from its count row's value in `key` (null: unknown). */
 function points(group, key) {
   const count = group.rows.find((r) => !r.name.includes("["));
-  return count && count[key] != null ? `${count[key]} points` : "unknown";
+  if (!count || count[key] == null) return "unknown";
+  return `${count[key]} point${count[key] === 1 ? "" : "s"}`;
+}
+
+/** A table cell named `label` (a narrow card stacks the cells, each with its name). */
+function cell(label, content, className = "") {
+  const td = Object.assign(document.createElement("td"), { className });
+  td.dataset.label = label;
+  if (content instanceof Node) td.append(content);
+  else td.textContent = content;
+  return td;
+}
+
+/** A number as read or sent, exact: to 6 decimals, the whole value one tap away when
+ * it has more (a long γ0 would otherwise break the table). */
+function exactNumber(value, unit) {
+  const full = String(value);
+  const short = typeof value === "number" ? String(Number(value.toFixed(6))) : full;
+  const text = `${short} ${unit || ""}`.trim();
+  if (typeof value !== "number" || Number(short) === value) {
+    return Object.assign(document.createElement("span"), { className: "num", textContent: text });
+  }
+  const details = document.createElement("details");
+  details.append(Object.assign(document.createElement("summary"), { textContent: `${text} …` }),
+    Object.assign(document.createElement("span"), { textContent: `exactly ${full}` }));
+  return details;
 }
 
 function hidePreview() {
@@ -159,23 +192,28 @@ async function preview() {
   const p = await api("POST", "/device/push/preview", { config_id: c.id });
   const tbody = $("preview-table").querySelector("tbody");
   tbody.replaceChildren();
-  for (const row of foldCurves(p.parameters)) {
+  const rows = foldCurves(p.parameters);
+  let changes = 0;
+  for (const row of rows) {
     const tr = document.createElement("tr");
     const changed = row.curve ? row.rows.some((r) => r.changed) : row.changed;
     if (changed) tr.className = "changed";
+    if (changed) changes += 1;
     tr.append(nameCell(row));
     const cells = row.curve ? [points(row, "holds"), points(row, "write")]
       : [fmtValue(row.name, row.unit, row.holds), fmtValue(row.name, row.unit, row.write)];
-    for (const text of [...cells, changed ? "changes" : "same"]) {
-      tr.append(Object.assign(document.createElement("td"), { textContent: text }));
-    }
+    tr.append(cell("on the unit", cells[0], "num"), cell("will be written", cells[1], "num"),
+      cell("change", changed ? "changes" : "same"));
     tbody.append(tr);
   }
   const holds = p.holds_known
     ? `The unit holds ${p.holds.config_name ? `“${p.holds.config_name}”` : p.holds.source} (CRC32 ${p.active_crc32}).`
     : `The unit's current set is unknown: ${p.holds_reason}.`;
+  const curves = rows.filter((r) => r.curve);
+  const folded = curves.reduce((n, r) => n + r.rows.length, 0);
   $("preview-summary").textContent = `${holds} Writing “${c.name}” (CRC32 ${p.crc32}, γ0 ` +
-    `${angle(p.pitch_rad)}) changes ${p.changes} of ${p.parameters.length} parameters:`;
+    `${angle(p.pitch_rad)}) changes ${changes} of the ${rows.length} rows below` +
+    (curves.length ? ` (each curve one row: its ${folded} table values folded)` : "") + ":";
   $("push-preview").hidden = false;
   pending = { id: c.id, crc32: p.crc32 };
   show("device-message", "check the changes, then write or cancel");
@@ -196,12 +234,14 @@ async function push() {
     tr.append(nameCell(rb));
     const exact = rb.curve ? rb.rows.every((x) => x.exact) : rb.exact;
     const crc = rb.curve && tables.has(rb.name) ? `, CRC32 ${tables.get(rb.name).crc32}` : "";
-    const cells = rb.curve
-      ? [points(rb, "sent"), `${points(rb, "read")}, all ${rb.rows.length} values${crc}`, ""]
-      : [String(rb.sent), String(rb.read), rb.unit];
-    for (const text of [...cells, exact ? "✓ yes" : "✗ NO"]) {
-      tr.append(Object.assign(document.createElement("td"), { textContent: text }));
+    if (rb.curve) {
+      tr.append(cell("sent", points(rb, "sent"), "num"),
+        cell("read back", `${points(rb, "read")}, all ${rb.rows.length} values${crc}`), cell("unit", ""));
+    } else {
+      tr.append(cell("sent", exactNumber(rb.sent)), cell("read back", exactNumber(rb.read)),
+        cell("unit", rb.unit || ""));
     }
+    tr.append(cell("exact", exact ? "✓ yes" : "✗ NO", "num"));
     tbody.append(tr);
   }
   $("readback").hidden = false;
@@ -269,8 +309,11 @@ export function initUnit() {
     // now, not at the next poll, so no green outlives it by up to two seconds.
     refreshDevice({ fresh: true });
   });
-  $("push").addEventListener("click", (e) => guarded(e.target, "device-message", preview));
-  $("push-confirm").addEventListener("click", (e) => guarded(e.target, "device-message", withRefresh(push)));
+  // (A configuration whose stored values today's rules refuse: its fields are marked.)
+  const inForm = (err) => report(LAUNCH, err);
+  $("push").addEventListener("click", (e) => guarded(e.target, "device-message", preview, inForm));
+  $("push-confirm").addEventListener("click", (e) =>
+    guarded(e.target, "device-message", withRefresh(push), inForm));
   $("push-cancel").addEventListener("click", () => {
     hidePreview();
     show("device-message", "push cancelled: nothing was written");

@@ -104,13 +104,18 @@ def colour_pixels(png: bytes, rgb: tuple[int, int, int], tolerance: int = 40) ->
 PITCH_11KM = f"{solve_pitch(11_000.0, 10.0).pitch_rad:.6f}"
 
 
-def fill_launch(page, *, name, range_m="11000", pitch="", wind="16", reference="10"):
-    page.click("#new-config")
-    page.fill("#config-name", name)
+def type_launch(page, *, range_m="11000", pitch="", wind="16", reference="10"):
+    """The launch's own numbers, typed (a new configuration starts without them)."""
     page.fill("#range", range_m)
     page.fill("#pitch", pitch)
     page.fill("#wind", wind)
     page.fill("#reference-wind", reference)
+
+
+def fill_launch(page, *, name, **numbers):
+    page.click("#new-config")
+    page.fill("#config-name", name)
+    type_launch(page, **numbers)
 
 
 def serious_violations(page) -> list[str]:

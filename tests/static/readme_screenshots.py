@@ -43,6 +43,8 @@ def _page(browser, url, size, theme):
 
 def _run(page, name: str) -> None:
     page.fill("#config-name", name)
+    for field, value in (("#range", "11000"), ("#wind", "16"), ("#reference-wind", "10")):
+        page.fill(field, value)  # (a new configuration starts without them)
     page.click("#run")
     expect(page.locator("#scope-status")).to_contain_text("landed at", **WAIT)
 
@@ -85,6 +87,8 @@ def take(out: Path, browser=None) -> list[Path]:
 
         context, page = _page(browser, url, (820, 1180), "contrast")
         page.fill("#config-name", "battery C")
+        for field, value in (("#range", "11000"), ("#wind", "16"), ("#reference-wind", "10")):
+            page.fill(field, value)
         page.click("#push")
         expect(page.locator("#push-preview")).to_be_visible(**WAIT)
         page.click("#push-confirm")

@@ -11,7 +11,7 @@ import xml.etree.ElementTree as ET
 import pytest
 from playwright.sync_api import expect
 
-from .conftest import PHONE, open_page, serious_violations, shot
+from .conftest import PHONE, open_page, serious_violations, shot, type_launch
 
 TIMEOUT = {"timeout": 20_000}
 SVG = "{http://www.w3.org/2000/svg}"
@@ -163,6 +163,7 @@ def test_a_label_and_notes_on_a_run_are_kept_and_a_bad_one_loses_nothing(page, f
 def test_notes_on_a_configuration_are_saved_and_leave_its_state(page, api):
     ready(page)
     page.fill("#config-name", "with notes")
+    type_launch(page)
     page.click("#save-config")
     expect(page.locator("#form-status")).to_contain_text("saved as", **TIMEOUT)
     config_id = int(page.locator("#config-label").inner_text().split()[0][1:])

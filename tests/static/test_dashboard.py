@@ -36,8 +36,12 @@ def test_prepare_run_push_verify_and_print_the_record(page, api):
 
     page.click("#push")  # a preview first: nothing is written yet
     expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)  # it asks the unit
+    # The preview counts the rows it lists (each curve one, its table values folded).
+    rows = len([p for p in PARAMETERS if TABLE_OF[p.name] is None]) + len(TABLES)
+    folded = len(PARAMETERS) - len([p for p in PARAMETERS if TABLE_OF[p.name] is None])
     expect(page.locator("#preview-summary")).to_contain_text(
-        f"changes {len(PARAMETERS)} of {len(PARAMETERS)}"
+        f"changes {rows} of the {rows} rows below (each curve one row: its {folded} table "
+        "values folded):"
     )
     pitch_row = page.locator("#preview-table tbody tr", has_text="pitch_rad")
     expect(pitch_row).to_contain_text("30.406°")
@@ -172,11 +176,12 @@ def test_empty_and_malformed_fields_are_refused_with_their_name(page, api):
     page.fill("#wind", "")
     page.click("#run")
     expect(page.locator("#form-status")).to_contain_text("measured wind: required")
-    page.fill("#wind", "45")  # the server's bounds, in its words
+    page.fill("#wind", "45")  # the server's bounds, in the form's words, at the field
     page.click("#run")
     expect(page.locator("#form-status")).to_contain_text(
-        "wind_mps: input should be less than or equal to 30"
+        "measured wind: input should be less than or equal to 30"
     )
+    expect(page.locator("#wind-problem")).to_contain_text("input should be less than or equal")
     assert len(api.get("/runs").json()) == runs_before  # nothing flew
     page.fill("#wind", "14,5")  # a decimal comma is a decimal point
     page.click("#save-config")

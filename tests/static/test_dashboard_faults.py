@@ -56,6 +56,25 @@ def test_the_server_stopping_mid_run_is_shown_and_the_page_recovers(browser, tmp
         context.close()
 
 
+def test_a_message_that_the_server_cannot_be_reached_goes_when_it_is_back(browser, tmp_path):
+    db, port = tmp_path / "db.sqlite3", free_port()
+    with serve(db, port=port) as url:
+        context, page = open_page(browser, url)
+        fill_launch(page, name="away", wind="8")
+        page.click("#save-config")
+        expect(page.locator("#config-state")).to_have_text("draft")
+    page.fill("#wind", "9")
+    page.locator("#wind").press("Tab")  # saved on leaving it: the server is gone
+    status = page.locator("#form-status")
+    expect(status).to_contain_text("the server cannot be reached", timeout=15_000)
+    with serve(db, port=port):
+        expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
+        expect(status).to_have_text(
+            "the server is back (nothing was done while it was away): try again"
+        )
+        context.close()
+
+
 def test_a_double_click_starts_one_run(page, api):
     before = len(api.get("/runs").json())
     fill_launch(page, name="double", range_m="", pitch="0.7", wind="10")

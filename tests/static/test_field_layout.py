@@ -9,7 +9,7 @@ import re
 import pytest
 from playwright.sync_api import expect
 
-from .conftest import serious_violations, shot
+from .conftest import serious_violations, shot, type_launch
 
 SIZES = {"small phone": (360, 740), "phone": (390, 844), "tablet": (820, 1180),
          "laptop": (1440, 900)}  # fmt: skip
@@ -26,6 +26,7 @@ def open_at(browser, server, size, **context):
 
 
 def fly_and_preview(page):
+    type_launch(page)
     page.click("#run")
     expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
     page.click("#push")
@@ -93,6 +94,7 @@ def test_the_dark_theme_follows_the_browser_and_the_choice_is_remembered(browser
 
 def test_a_delete_asks_first(page, api):
     page.fill("#config-name", "to be deleted")
+    type_launch(page)
     page.click("#save-config")
     # The Save's own answer first (the name field's blur saved it once already: the
     # row can show before the button's save has answered, and its answer is the
@@ -157,6 +159,7 @@ def test_the_oscilloscope_has_axes_before_data_and_reads_the_same_instant(page):
 
     expect_ink(page, "#chart-distance canvas")  # axes and grid, no run yet
     expect(page.locator("#chart-distance .u-legend")).to_contain_text("--")
+    type_launch(page)
     page.click("#run")
     expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
     legend = page.locator("#chart-distance .u-legend")
@@ -175,6 +178,7 @@ def test_the_oscilloscope_has_axes_before_data_and_reads_the_same_instant(page):
 
 
 def test_a_stored_run_can_be_plotted_again(page):
+    type_launch(page)
     page.click("#run")
     expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
     landed = page.locator("#scope-status").inner_text().split("landed at ")[1]

@@ -67,7 +67,7 @@ def test_a_warm_charge_of_the_example_rocket_is_pushed_verified_and_recorded(
         page.fill("#charge-temperature", "200")
         page.click("#save-config")
         expect(page.locator("#form-status")).to_contain_text(
-            re.compile(r"charge_temperature_c: .*80")
+            re.compile(r"charge temperature: .*80")
         )
     finally:
         context.close()
@@ -126,7 +126,7 @@ def test_the_operators_curve_files_are_read_plotted_pushed_and_verified(browser,
         bad.write_text(ENG.read_text().replace("0.60 24669", "0.10 24669"))
         page.set_input_files("#thrust-file", str(bad))
         expect(page.locator("#form-status")).to_contain_text(
-            "thrust_curve_file: broken.eng: line 9: time 0.1 s is not after 0.2 s"
+            "thrust curve: broken.eng: line 9: time 0.1 s is not after 0.2 s"
         )
         expect(page.locator("#thrust-file-info")).to_have_text("sent: m122-shaped.eng")
         expect(page.locator("#config-state")).to_have_text("verified")

@@ -35,6 +35,7 @@ def test_a_run_is_hidden_and_shown_again_from_the_page(page):
     page.fill("#range", "")
     page.fill("#pitch", "0.785")
     page.fill("#wind", "22")
+    page.fill("#reference-wind", "10")  # (else the blue reference path covers the red one)
     page.click("#run")
     expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
     box = page.locator("#scene-runs input[type=checkbox]").first

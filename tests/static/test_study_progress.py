@@ -7,6 +7,8 @@ import re
 
 from playwright.sync_api import expect
 
+from .conftest import type_launch
+
 TIMEOUT = {"timeout": 120_000}
 
 # Every value the progress bar shows, as the page draws it (not as a test polls it).
@@ -19,6 +21,7 @@ WATCH = """() => { window.seenProgress = new Set();
 
 def test_a_10000_case_study_shows_a_steady_progress_with_the_time_left(page):
     expect(page.locator("#chip-device")).to_contain_text("connected", timeout=20_000)
+    type_launch(page)
     page.fill("#mc-flights", "10000")
     page.evaluate(WATCH)
     page.click("#mc-start")

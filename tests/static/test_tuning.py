@@ -131,8 +131,9 @@ def test_empty_fields_an_edit_since_and_a_cancel(page, api):
     page.fill("#tune-flights", "20000")
     page.click("#tune-start")
     expect(page.locator("#tune-status")).to_contain_text(
-        "dispersion.flights: at most 16,393 for 60 candidates", timeout=15_000
+        "cases: at most 16,393 for 60 candidates", timeout=15_000
     )
+    expect(page.locator("#tune-flights")).to_have_attribute("aria-invalid", "true")
     # A big tuning, cancelled: said so, no result shown.
     page.fill("#tune-flights", "10000")
     page.click("#tune-start")

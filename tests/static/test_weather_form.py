@@ -76,7 +76,7 @@ def test_the_site_and_the_forecast_are_flown_pushed_verified_and_recorded(
         bad.write_text("altitude_m,wind_mps\n0,5\n900,45\n")
         page.set_input_files("#forecast-file", str(bad))
         expect(page.locator("#form-status")).to_contain_text(
-            "reference_wind_profile_file: broken.csv: line 3: wind 45 m/s: allowed [-30, 30]"
+            "forecast profile: broken.csv: line 3: wind 45 m/s: allowed [-30, 30]"
         )
         expect(page.locator("#forecast-file-info")).to_have_text("sent: wind-forecast.csv")
         expect(page.locator("#config-state")).to_have_text("verified")
@@ -84,7 +84,7 @@ def test_the_site_and_the_forecast_are_flown_pushed_verified_and_recorded(
         page.fill("#ground-pressure", "1013")
         page.click("#save-config")
         expect(page.locator("#form-status")).to_contain_text(
-            "ground_pressure_hpa: 1013 hPa is not a pressure at 2500 m"
+            "ground pressure: 1013 hPa is not a pressure at 2500 m"
         )
         expect(page.locator("#derived")).to_contain_text("Not saved")
         page.reload()  # what is saved comes back with the page
@@ -95,7 +95,7 @@ def test_the_site_and_the_forecast_are_flown_pushed_verified_and_recorded(
         page.fill("#reference-wind", "9")
         page.click("#save-config")
         expect(page.locator("#form-status")).to_contain_text(
-            "reference_wind_mps, reference_wind_profile_file: give one of them, not both"
+            "reference wind, forecast profile: give one of them, not both"
         )
         page.fill("#reference-wind", "")
         # Removing the forecast: the RM flies the measured wind again, a draft.
@@ -124,7 +124,8 @@ def test_the_loops_parameters_are_set_kept_and_refused_by_name(browser, server, 
         )
         page.fill("#loop-alpha-limit", "1")
         page.click("#save-config")
-        expect(page.locator("#form-status")).to_contain_text("alpha_limit_rad: input should be")
+        expect(page.locator("#form-status")).to_contain_text("α limit: input should be")
+        expect(page.locator("#loop-alpha-limit")).to_have_attribute("aria-invalid", "true")
         page.reload()  # what is saved comes back, the group open since it is the operator's
         expect(page.locator("#loop-gain")).to_have_value("0.0003")
         expect(page.locator("#loop-alpha-limit")).to_have_value("")

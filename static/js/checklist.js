@@ -1,0 +1,64 @@
+// The launch checklist at the top of the page: configure and save, push, verify, print
+// the record, each with its state as the server knows it (done, stale with the reason,
+// not yet), each a link to the panel where it is done.
+import { $, when } from "./api.js";
+import { currentConfig, formEdited, onConfigChange } from "./launch.js";
+import { deviceState } from "./unit.js";
+
+const WORDS = { done: "done", stale: "stale", todo: "not yet", ready: "ready" };
+
+function step(id, state, why, href) {
+  const li = $(id);
+  const badge = li.querySelector(".step-state");
+  badge.textContent = WORDS[state];
+  badge.className = `step-state badge ${state}`;
+  li.querySelector(".step-why").textContent = why;
+  li.dataset.state = state;
+  if (href) li.querySelector("a").href = href;
+}
+
+/** The push step of the form's configuration `c` (saved) by what the unit holds `d`. */
+function pushStep(c, d) {
+  if (c.state === "void") return ["stale", c.void_reason];
+  if (c.state !== "draft") return ["done", `revision ${c.revision}, pushed ${when(c.pushed_at)}`];
+  const h = d && d.holds;
+  if (h && h.config_id === c.id && h.config_revision != null && h.config_revision < c.revision) {
+    return ["stale", `the unit holds revision ${h.config_revision}; edited since to revision ` +
+      `${c.revision}: push it again`];
+  }
+  return ["todo", `revision ${c.revision} is not on the unit`];
+}
+
+export function drawChecklist() {
+  const c = currentConfig();
+  const d = deviceState();
+  if (!c) step("step-save", "todo", "nothing saved yet: fill in the form and press Save");
+  else if (formEdited()) step("step-save", "stale", `the form differs from #${c.id} as saved: save it`);
+  else step("step-save", "done", `#${c.id} ${c.name}, revision ${c.revision}`);
+  if (!c) {
+    step("step-push", "todo", "after the save");
+    step("step-verify", "todo", "after the push");
+    step("step-record", "todo", "after the verification", "#device");
+    return;
+  }
+  step("step-push", ...pushStep(c, d));
+  if (c.state === "verified") step("step-verify", "done", `verified ${when(c.verified_at)}`);
+  else if (c.state === "void") step("step-verify", "stale", c.void_reason);
+  else if (c.state === "pushed") step("step-verify", "todo", "pushed: verify what the unit holds");
+  else step("step-verify", "todo", "after the push");
+  const record = $("record-link");
+  if (c.state === "verified" && !record.hidden) {
+    step("step-record", "ready", "open it, print it, sign it", record.getAttribute("href"));
+    $("step-record").querySelector("a").target = "_blank";
+  } else {
+    step("step-record", "todo", "after the verification", "#device");
+    $("step-record").querySelector("a").removeAttribute("target");
+  }
+}
+
+export function initChecklist() {
+  onConfigChange(drawChecklist);
+  document.addEventListener("ocs:device", drawChecklist);
+  $("launch-form").addEventListener("input", drawChecklist);
+  drawChecklist();
+}

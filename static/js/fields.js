@@ -1,0 +1,158 @@
+// The forms' fields by the names the API gives them: the one mapping from a problem the
+// server names (the `errors` of its 422 and 409 answers) or the page finds itself (an
+// InputError) to the field it marks, in the form's own words.
+import { $, InputError } from "./api.js";
+
+/** The launch form: the API's field -> [the input's id, its label]. */
+export const LAUNCH = {
+  name: ["config-name", "name"],
+  notes: ["config-notes", "notes"],
+  range_m: ["range", "target range"],
+  target_range_m: ["range", "target range"],
+  pitch_rad: ["pitch", "γ0"],
+  wind_mps: ["wind", "measured wind"],
+  reference_wind_mps: ["reference-wind", "reference wind"],
+  wind_model: ["wind-model", "wind model of the rocket"],
+  reference_wind_model: ["reference-wind-model", "wind model of the reference"],
+  charge_temperature_c: ["charge-temperature", "charge temperature"],
+  site_altitude_m: ["site-altitude", "site altitude"],
+  ground_temperature_c: ["ground-temperature", "ground temperature"],
+  ground_pressure_hpa: ["ground-pressure", "ground pressure"],
+  wind_profile_file: ["wind-file", "measured profile"],
+  reference_wind_profile_file: ["forecast-file", "forecast profile"],
+  thrust_curve_file: ["thrust-file", "thrust curve"],
+  drag_curve_file: ["drag-file", "drag curve"],
+  drag_form_factor: ["drag-form-factor", "drag form factor"],
+  gain_rad_per_m: ["loop-gain", "gain k"],
+  time_constant_s: ["loop-time-constant", "time constant T"],
+  alpha_limit_rad: ["loop-alpha-limit", "α limit"],
+  sample_period_s: ["sample-period", "sample period"],
+  correction: ["correction", "correction loop"],
+};
+
+/** A study's cases (Monte Carlo and tuning): `prefix` the form's ids ("mc", "tune"). */
+const cases = (prefix) => ({
+  "dispersion.flights": [`${prefix}-flights`, "cases"],
+  "dispersion.wind_sigma_mps": [`${prefix}-sigma`, "wind σ"],
+  "dispersion.seed": [`${prefix}-seed`, "seed"],
+});
+export const MONTECARLO = {
+  ...cases("mc"),
+  "dispersion.profile_sigma_mps": ["mc-profile-sigma", "σ along height"],
+  "dispersion.profile_correlation_m": ["mc-profile-correlation", "correlated over"],
+};
+export const TUNING = { ...cases("tune"), objective: ["tune-objective", "minimise"] };
+
+/** The problems of an error, each {id, message, words}: the field's input (null: no
+ * field of this page), what is wrong there, and the problem in the form's words. From
+ * the server's `errors`, else the page's own InputError at its field, else the line. */
+function problemsOf(form, err) {
+  const listed = err && err.data && Array.isArray(err.data.errors) ? err.data.errors : null;
+  if (listed && listed.length) {
+    return listed.map((p) => {
+      // A study names the configuration's own fields too (a 409 of its stored values).
+      const at = entryOf(form, p.field) || entryOf(LAUNCH, p.field);
+      if (at) return { id: at[0], label: at[1], message: p.message };
+      return { id: null, label: p.field || null, message: p.message };
+    });
+  }
+  if (err instanceof InputError && err.field) {
+    return [{ id: err.field, label: err.message.slice(0, -err.reason.length - 2), message: err.reason }];
+  }
+  return [{ id: null, label: null, message: err.message }];
+}
+
+/** The form's entry for an API field, or for the field it is part of
+ * ("thrust_curve_file.text" is the thrust curve's); undefined for none. */
+function entryOf(form, field) {
+  for (let path = field; path; path = path.slice(0, Math.max(path.lastIndexOf("."), 0))) {
+    if (form[path]) return form[path];
+  }
+  return undefined;
+}
+
+const marked = new Set();  // the ids marked now
+
+function problemNode(input) {
+  const id = `${input.id}-problem`;
+  let node = $(id);
+  if (!node) {
+    node = Object.assign(document.createElement("small"), { id, className: "field-problem" });
+    node.setAttribute("role", "alert");
+    // Under the input (a field in a row, or a check box, under the row or its label).
+    const after = input.closest(".row, label.check") || input;
+    after.after(node);
+  }
+  return node;
+}
+
+function mark(id, message) {
+  const input = $(id);
+  if (!input) return false;
+  input.setAttribute("aria-invalid", "true");
+  const node = problemNode(input);
+  node.textContent = node.textContent && marked.has(id) ? `${node.textContent}; ${message}` : message;
+  const described = (input.getAttribute("aria-describedby") || "").split(" ").filter(Boolean);
+  if (!described.includes(node.id)) input.setAttribute("aria-describedby", [...described, node.id].join(" "));
+  marked.add(id);
+  return true;
+}
+
+/** Clears the mark of field `id` (its value changed: the problem is the old value's). */
+export function unmark(id) {
+  if (!marked.has(id)) return;
+  marked.delete(id);
+  const input = $(id);
+  input.removeAttribute("aria-invalid");
+  const node = $(`${id}-problem`);
+  if (node) node.remove();
+  const rest = (input.getAttribute("aria-describedby") || "").split(" ")
+    .filter((d) => d && d !== `${id}-problem`);
+  if (rest.length) input.setAttribute("aria-describedby", rest.join(" "));
+  else input.removeAttribute("aria-describedby");
+}
+
+/** Clears every mark in `form` (a save or a run it made went through). */
+export function unmarkAll(form) {
+  for (const [id] of Object.values(form)) unmark(id);
+}
+
+/** Marks the fields `err` names in `form` (clearing the form's earlier marks), the
+ * first one focused when `focus` (an action the operator asked for, not a field left);
+ * returns the error's line in the form's words ("target range: …"). */
+export function report(form, err, { focus = true } = {}) {
+  unmarkAll(form);
+  const problems = problemsOf(form, err);
+  let first = null;
+  for (const { id, message } of problems) {
+    if (id && mark(id, message) && !first) first = $(id);
+  }
+  if (first && focus) {
+    const details = first.closest("details");
+    if (details) details.open = true;  // (a field in a folded section is shown)
+    first.focus({ preventScroll: true });
+    first.scrollIntoView({ block: "center" });
+  }
+  // One rule about several fields is one phrase: "reference wind, forecast profile: …".
+  const phrases = [];
+  for (const p of problems) {
+    const same = phrases.find((q) => q.message === p.message && p.label && q.labels.length);
+    if (same) same.labels.push(p.label);
+    else phrases.push({ message: p.message, labels: p.label ? [p.label] : [] });
+  }
+  return phrases.map((q) => (q.labels.length ? `${q.labels.join(", ")}: ${q.message}` : q.message))
+    .join("; ");
+}
+
+/** The forms' inputs lose their mark as soon as they are edited. */
+export function initFields() {
+  for (const form of [LAUNCH, MONTECARLO, TUNING]) {
+    for (const [id] of Object.values(form)) {
+      const input = $(id);
+      if (!input) continue;
+      const clear = () => unmark(id);
+      input.addEventListener("input", clear);
+      input.addEventListener("change", clear);
+    }
+  }
+}

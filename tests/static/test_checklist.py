@@ -1,0 +1,79 @@
+"""The launch checklist at the top of the page leads a first-time operator through the
+launch in order — configure and save, push, verify, print the record — each step's
+state the server's (done, stale with the reason, not yet), each a link to its panel."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from playwright.sync_api import expect
+
+from .conftest import PHONE, open_page
+from .test_field_problems import LAPTOP, TABLET
+
+
+def expect_step(page, step: str, state: str, why: str | re.Pattern) -> None:
+    item = page.locator(f"#step-{step}")
+    expect(item).to_have_attribute("data-state", state, timeout=30_000)
+    expect(item.locator(".step-why")).to_have_text(why)
+
+
+def follow(page, step: str, panel: str, viewport) -> None:
+    """The step's link brings its panel into view (one tap on a phone)."""
+    page.click(f"#step-{step} a")
+    page.wait_for_function(
+        """([id, h]) => { const top = document.getElementById(id).getBoundingClientRect().top;
+                          return top >= -2 && top < h / 2; }""",
+        arg=[panel, viewport["height"]],
+    )
+
+
+@pytest.mark.parametrize(
+    "viewport",
+    [pytest.param(PHONE, id="phone"), pytest.param(TABLET, id="tablet"),
+     pytest.param(LAPTOP, id="desktop")],
+)  # fmt: skip
+def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, server, viewport):
+    errors: list[str] = []
+    context, page = open_page(browser, server, viewport=viewport, errors=errors)
+    try:
+        page.click("#new-config")
+        box = page.locator("#checklist").bounding_box()
+        assert box and box["y"] < viewport["height"], "the checklist is at the top"
+        expect_step(page, "save", "todo", "nothing saved yet: fill in the form and press Save")
+        expect_step(page, "push", "todo", "after the save")
+        expect_step(page, "record", "todo", "after the verification")
+
+        follow(page, "save", "launch", viewport)
+        page.fill("#range", "11000")
+        page.fill("#wind", "8")
+        page.click("#save-config")
+        expect_step(page, "save", "done", re.compile(r"^#\d+ launch .*, revision \d+$"))
+        revision = int(page.locator("#step-save .step-why").inner_text().rsplit(" ", 1)[1])
+        expect_step(page, "push", "todo", f"revision {revision} is not on the unit")
+
+        follow(page, "push", "device", viewport)
+        page.click("#push")
+        page.click("#push-confirm", timeout=15_000)
+        expect_step(page, "push", "done", re.compile(rf"^revision {revision}, pushed "))
+        expect_step(page, "verify", "todo", "pushed: verify what the unit holds")
+        page.click("#verify")
+        expect_step(page, "verify", "done", re.compile(r"^verified "))
+        expect_step(page, "record", "ready", "open it, print it, sign it")
+        href = page.get_attribute("#step-record a", "href")
+        assert href == page.get_attribute("#record-link", "href")
+        assert re.fullmatch(r"record\.html\?config=\d+", href)
+
+        # An edit of the unit's block: the push is stale, with why; nothing green stays.
+        follow(page, "save", "launch", viewport)
+        page.fill("#range", "11500")
+        expect_step(page, "save", "stale", re.compile(r"^the form differs from #\d+ as saved"))
+        page.locator("#range").press("Tab")  # left: saved
+        expect_step(page, "push", "stale", f"the unit holds revision {revision}; edited since "
+                    f"to revision {revision + 1}: push it again")  # fmt: skip
+        expect_step(page, "verify", "todo", "after the push")
+        expect_step(page, "record", "todo", "after the verification")
+    finally:
+        context.close()
+    assert not errors, errors

@@ -1,0 +1,153 @@
+"""A mistake is shown where it is: the launch's own numbers start empty, a missing or
+refused value marks its field (aria-invalid, the problem under it, the focus on it) in
+the form's words, and a refused file leaves the form as it was."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import expect
+
+from app.schemas import ConfigIn
+from sim.montecarlo import Dispersion
+
+from .conftest import PHONE, fill_launch, open_page
+
+TABLET = {"width": 820, "height": 1180}
+LAPTOP = {"width": 1440, "height": 900}
+SIZES = [pytest.param(PHONE, id="phone"), pytest.param(TABLET, id="tablet"),
+         pytest.param(LAPTOP, id="desktop")]  # fmt: skip
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+# The example motor with one time out of order: the server refuses it, naming the line.
+BROKEN_ENG = (EXAMPLES / "m122-shaped.eng").read_text().replace("0.60 24669", "0.10 1")
+
+
+def marked(page) -> list[str]:
+    return page.eval_on_selector_all("[aria-invalid=true]", "els => els.map(e => e.id)")
+
+
+def focused(page) -> str:
+    return page.evaluate("document.activeElement && document.activeElement.id")
+
+
+def expect_marked(page, field: str, problem: str) -> None:
+    """`field` alone is marked, its problem is under it and named by it, and it has
+    the focus."""
+    expect(page.locator(f"#{field}")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator(f"#{field}-problem")).to_contain_text(problem)
+    assert marked(page) == [field]
+    described = page.get_attribute(f"#{field}", "aria-describedby")
+    assert f"{field}-problem" in described.split()
+    # (the save on leaving the field may answer first: it marks without the focus)
+    page.wait_for_function("id => document.activeElement.id === id", arg=field, timeout=10_000)
+
+
+@pytest.mark.parametrize("viewport", SIZES)
+def test_a_new_launch_starts_empty_and_each_mistake_is_marked_at_its_field(
+    browser, server, viewport
+):
+    errors: list[str] = []
+    context, page = open_page(browser, server, viewport=viewport, errors=errors)
+    try:
+        page.click("#new-config")
+        for field in ("range", "pitch", "wind", "reference-wind"):
+            expect(page.locator(f"#{field}")).to_have_value("")  # nobody typed them
+        expect(page.locator("#reference-wind-info")).to_have_text(
+            "empty: the RM flies the measured wind (not entered yet)"
+        )
+        page.click("#save-config")  # nothing typed: the first required field is marked
+        expect_marked(page, "wind", "required")
+        expect(page.locator("#form-status")).to_have_text("measured wind: required")
+
+        page.fill("#wind", "8")  # typing clears its mark; the reference says what it flies
+        assert marked(page) == []
+        expect(page.locator("#reference-wind-info")).to_have_text(
+            "empty: the RM flies the measured wind, 8 m/s"
+        )
+        page.click("#save-config")
+        expect_marked(page, "range", "required")
+
+        # The server's refusal, at the field, in the form's words (not "range_m").
+        page.fill("#range", "50000")
+        page.click("#save-config")
+        expect_marked(page, "range", "50000 m is beyond reach in a 8 m/s wind")
+        status = page.locator("#form-status")
+        expect(status).to_contain_text("target range: 50000 m is beyond reach")
+        assert "range_m" not in status.inner_text()
+        box = page.locator("#range-problem").bounding_box()
+        assert box and 0 <= box["y"] <= viewport["height"], "the problem is in view"
+
+        page.fill("#range", "11000")
+        page.click("#save-config")
+        expect(status).to_have_text(re.compile(r"saved as #\d+ \(draft\)"))
+        assert marked(page) == []
+        expect(page.locator("#range-problem")).to_have_count(0)
+    finally:
+        context.close()
+    assert not errors, errors
+
+
+def test_a_saved_value_refused_when_leaving_the_field_is_marked_without_the_focus(page):
+    fill_launch(page, name="refused on leaving", wind="8", reference="")
+    page.click("#save-config")
+    expect(page.locator("#config-state")).to_have_text("draft")
+    page.fill("#ground-pressure", "400")
+    page.locator("#ground-pressure").press("Tab")  # left: saved, and refused
+    expect(page.locator("#ground-pressure")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("#form-status")).to_contain_text("ground pressure: ")
+    assert focused(page) != "ground-pressure"  # the operator is on the next field
+
+
+def test_a_refused_file_is_marked_and_leaves_the_form_as_it_was(page):
+    fill_launch(page, name="refused file", wind="8", reference="")
+    page.click("#compute-pitch")
+    expect(page.locator("#form-status")).to_have_text("γ0 computed and saved")
+    pitch = page.input_value("#pitch")
+    info = page.locator("#pitch-info").inner_text()
+
+    broken = {"name": "broken.eng", "mimeType": "text/plain", "buffer": BROKEN_ENG.encode()}
+    page.set_input_files("#thrust-file", files=[broken])
+    expect(page.locator("#thrust-file")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("#thrust-file-problem")).to_contain_text("broken.eng: line 9: time 0.1 s")
+    expect(page.locator("#form-status")).to_contain_text("thrust curve: broken.eng")
+    assert "thrust_curve_file" not in page.locator("#form-status").inner_text()
+    expect(page.locator("#pitch")).to_have_value(pitch)  # not emptied by a refused file
+    expect(page.locator("#pitch-info")).to_have_text(info)
+    expect(page.locator("#thrust-file-info")).to_have_text("none: the server's vehicle")
+
+    png = b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 230  # a 58.9 KB image, renamed
+    page.set_input_files("#drag-file", files=[{"name": "photo.csv", "mimeType": "text/csv",
+                                               "buffer": png}])  # fmt: skip
+    expect(page.locator("#drag-file-problem")).to_contain_text(
+        "photo.csv is not a text file (an image or another binary file?)"
+    )
+    expect(page.locator("#pitch")).to_have_value(pitch)
+
+
+def test_every_field_the_api_names_has_its_place_in_the_form(page):
+    """One mapping from the API's field names to the form's: every input a
+    configuration has is in it, each at an input of the form whose label reads its
+    words; every input of the form is one of them; the studies' cases likewise."""
+    fields = page.evaluate(
+        """async () => { const f = await import('/js/fields.js');
+            return { launch: f.LAUNCH, montecarlo: f.MONTECARLO, tuning: f.TUNING }; }"""
+    )
+    api_fields = set(ConfigIn.model_fields)
+    assert set(fields["launch"]) == api_fields
+    for name, (input_id, words) in fields["launch"].items():
+        label = page.locator(f"label:has(#{input_id})")
+        expect(label).to_have_count(1)
+        assert words.lower() in " ".join(label.text_content().split()).lower(), (name, words)
+        assert page.locator(f"#launch-form #{input_id}").count() == 1, name
+    inputs = page.eval_on_selector_all(
+        "#launch-form input[id], #launch-form select[id], #launch-form textarea[id]",
+        "els => els.map(e => e.id)",
+    )
+    assert set(inputs) - {"hil"} == {input_id for input_id, _ in fields["launch"].values()}
+    dispersion = {f"dispersion.{name}" for name in Dispersion.model_fields}
+    for form in ("montecarlo", "tuning"):
+        assert {k for k in fields[form] if k.startswith("dispersion.")} <= dispersion
+        for input_id, words in fields[form].values():
+            assert words.lower() in page.locator(f"label:has(#{input_id})").text_content().lower()
