@@ -58,6 +58,9 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         page.click("#push-confirm", timeout=15_000)
         expect_step(page, "push", "done", re.compile(rf"^revision {revision}, pushed "))
         expect_step(page, "verify", "todo", "pushed: verify what the unit holds")
+        expect(page.locator("#config-label")).to_contain_text(
+            f"(revision {revision}, the one on the unit)"
+        )
         page.click("#verify")
         expect_step(page, "verify", "done", re.compile(r"^verified "))
         expect_step(page, "record", "ready", "open it, print it, sign it")
@@ -74,6 +77,9 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
                     f"to revision {revision + 1}: push it again")  # fmt: skip
         expect_step(page, "verify", "todo", "after the push")
         expect_step(page, "record", "todo", "after the verification")
+        expect(page.locator("#config-label")).to_contain_text(
+            f"(revision {revision + 1}: 1 edit since the push of revision {revision})"
+        )
     finally:
         context.close()
     assert not errors, errors

@@ -118,6 +118,7 @@ def test_the_charts_export_as_svg_and_png_with_the_compared_runs(page, flown, tm
     texts = [t.text for t in root.iter(f"{SVG}text")]
     assert any(f"run {flown[3]}" in (t or "") for t in texts)  # the title names the run
     assert "t, s" in texts and "α, deg" in texts  # the axes' names
+    assert "0" in texts and not [t for t in texts if re.fullmatch(r"-0(\.0*)?( m)?", t or "")]
 
     with page.expect_download() as info:
         page.click("#export-png")

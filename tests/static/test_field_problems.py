@@ -151,3 +151,53 @@ def test_every_field_the_api_names_has_its_place_in_the_form(page):
         assert {k for k in fields[form] if k.startswith("dispersion.")} <= dispersion
         for input_id, words in fields[form].values():
             assert words.lower() in page.locator(f"label:has(#{input_id})").text_content().lower()
+
+
+def test_a_number_that_rounds_to_zero_is_shown_without_a_sign(page):
+    """The page's one formatter (labels, legends, axis ticks, the exports): -0.04 m is
+    "0 m", not "-0 m"; a tick's decimals follow its step."""
+    shown = page.evaluate(
+        """async () => { const a = await import('/js/api.js');
+            return [a.num(-0), a.num(-0.04), a.num(-0.06), a.m(-0.04), a.signedM(-0.04),
+                    a.signedM(0.04), a.signedM(2.5), a.tickDigits(0.25), a.tickDigits(20),
+                    a.num(-1e-17, a.tickDigits(0.5))]; }"""
+    )
+    assert shown == ["0", "0", "-0.1", "0 m", "0 m", "0 m", "+2.5 m", 2, 0, "0"]
+
+
+@pytest.mark.parametrize("viewport", SIZES)
+def test_the_read_back_fits_its_card_and_breaks_no_number(browser, server, viewport):
+    """Where the unit's card is narrow (a phone, a tablet, a desktop's column) each
+    read-back row is a stacked block, every cell named; nothing scrolls sideways and no
+    value breaks inside; a long value shows 6 decimals, the exact one a tap away."""
+    errors: list[str] = []
+    context, page = open_page(browser, server, viewport=viewport, errors=errors)
+    try:
+        fill_launch(page, name=f"read-back {viewport['width']}", wind="8", reference="")
+        page.click("#push")
+        page.click("#push-confirm", timeout=15_000)
+        expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
+        readback = page.locator("#readback")
+        assert page.evaluate(
+            "() => { const s = document.querySelector('#readback').parentElement;"
+            " return s.scrollWidth <= s.clientWidth + 1; }"
+        ), "the read-back scrolls sideways"
+        stacked = page.evaluate(
+            "getComputedStyle(document.querySelector('#readback tbody tr')).display"
+        )
+        card = page.locator("#device").bounding_box()["width"]
+        assert (stacked == "block") == (card <= 40 * 16), (stacked, card)
+        broken = page.eval_on_selector_all(  # (one line is ~1.2 em high, two ~2.4)
+            "#readback td.num, #readback td .num, #readback td summary",
+            """els => els.filter(e => e.getBoundingClientRect().height >
+                       2 * parseFloat(getComputedStyle(e).fontSize)).map(e => e.textContent)""",
+        )
+        assert broken == [], broken
+        pitch = readback.locator("tbody tr", has_text="pitch_rad")
+        summary = pitch.locator("details summary").first
+        expect(summary).to_have_text(re.compile(r"^0\.\d{6} …$"))
+        summary.click()
+        expect(pitch.locator("details").first).to_contain_text(re.compile(r"exactly 0\.\d{10,}"))
+    finally:
+        context.close()
+    assert not errors, errors
