@@ -128,6 +128,9 @@ class Database:
         for column in ("label", "notes"):
             if column not in have:
                 self._conn.execute(f"ALTER TABLE runs ADD COLUMN {column} TEXT NOT NULL DEFAULT ''")
+        have = {row["name"] for row in self._conn.execute("PRAGMA table_info(pushes)")}
+        if "pushed_revision" not in have:  # (null: config_revision, never carried)
+            self._conn.execute("ALTER TABLE pushes ADD COLUMN pushed_revision INTEGER")
 
     def close(self) -> None:
         with self._lock:
@@ -265,6 +268,17 @@ class Database:
             (json.dumps(verification), push_id),
         )
 
+    def carry_pushes(self, config_id: int, from_revision: int, to_revision: int) -> int:
+        """The live pushes of a configuration's revision describe its new revision too
+        (an edit that left the unit's block as it was); returns how many. Each keeps the
+        revision it was pushed from (`pushed_revision`)."""
+        return self._run(
+            "UPDATE pushes SET pushed_revision = COALESCE(pushed_revision, config_revision), "
+            "config_revision = ? WHERE config_id = ? AND config_revision = ? "
+            "AND void_reason IS NULL",
+            (to_revision, config_id, from_revision),
+        ).rowcount
+
     def void_pushes(self, reason: str, *, push_id: int | None = None,
                     config_id: int | None = None) -> int:  # fmt: skip
         """Void one push, or every live push of a configuration; returns how many."""
@@ -281,6 +295,7 @@ class Database:
             "id": row["id"],
             "config_id": row["config_id"],
             "config_revision": row["config_revision"],
+            "pushed_revision": row["pushed_revision"] or row["config_revision"],
             "source": row["source"],
             "crc32": row["crc32"],
             "launch": json.loads(row["launch"]),

@@ -442,7 +442,11 @@ class Holds(BaseModel):
     source: str = Field(description="push, self-test, or restored after a HIL run")
     config_id: int | None
     config_name: str | None
-    config_revision: int | None
+    config_revision: int | None = Field(description="the configuration's revision it is")
+    pushed_revision: int | None = Field(
+        description="the revision it was pushed from: earlier when the edits since left the "
+        "unit's block as it was (the same CRC32: the measured wind, say)"
+    )
     pitch_rad: float
     pitch_deg: float
     reference_wind_mps: float | None = Field(description="null: the unit's RM flies a profile")
@@ -626,4 +630,8 @@ class LaunchRecord(BaseModel):
     device_url: str | None
     verification: Verification
     pushed_at: str
+    pushed_revision: int = Field(
+        description="the revision pushed and verified: before config.revision when the edits "
+        "since left the unit's block as it was (the same CRC32)"
+    )
     verified_at: str

@@ -284,6 +284,12 @@ class UnitTracker:
         except DeviceError as exc:
             raise Conflict(f"{exc}; the server still uses {was}") from None
 
+    def carry_config(self, config_id: int, from_revision: int, to_revision: int) -> None:
+        """A configuration was edited outside the unit's block (the same CRC32: the
+        measured wind, say): what the unit holds of it, pushed or verified, still is."""
+        with self._lock:
+            self.db.carry_pushes(config_id, from_revision, to_revision)
+
     def void_config(self, config_id: int, reason: str) -> None:
         """A configuration was edited or deleted: its pushes no longer describe it."""
         with self._lock:

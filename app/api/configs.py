@@ -87,15 +87,23 @@ async def update(
     draft again: a set pushed from it no longer describes it (its verification is void).
     `based_on` is the etag of the version edited: if it changed since (another editor),
     409 with the configuration as it is now (`current`), and nothing is written."""
-    db.get_config(config_id)  # 404 before the work
+    before = db.get_config(config_id)  # 404 before the work
     body, derived = await run_in_threadpool(_split, config, vehicle, loop)
     row, changed = db.update_config(config_id, config.name, body, derived, config.based_on)
-    if changed:
+    if changed and _same_block(before, row):  # (the measured wind, say: not the unit's)
+        unit.carry_config(config_id, before["revision"], row["revision"])
+    elif changed:
         unit.void_config(
             config_id,
             f"configuration {config_id} ({row['name']}) was edited after its push",
         )
     return config_out(row, unit)
+
+
+def _same_block(before: dict[str, Any], after: dict[str, Any]) -> bool:
+    """The edit left the unit's parameter block bit for bit as it was (its CRC32)."""
+    old, new = before["derived"], after["derived"]
+    return old is not None and new is not None and old["crc32"] == new["crc32"]
 
 
 @router.delete("/{config_id}", status_code=status.HTTP_204_NO_CONTENT)
@@ -139,6 +147,7 @@ async def record(config_id: RowId, request_db: DatabaseDep, unit: UnitDep) -> La
         device_url=unit.link.url,
         verification=push["verification"],
         pushed_at=push["pushed_at"],
+        pushed_revision=push["pushed_revision"],
         verified_at=push["verified_at"],
     )
 

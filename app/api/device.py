@@ -60,6 +60,7 @@ def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
         config_id=push["config_id"],
         config_name=config["name"] if config else None,
         config_revision=push["config_revision"],
+        pushed_revision=push["pushed_revision"] if push["config_id"] else None,
         pitch_rad=launch.pitch_rad,
         pitch_deg=math.degrees(launch.pitch_rad),
         reference_wind_mps=held_reference_wind(launch.values),

@@ -98,8 +98,24 @@ function mark(id, message) {
   return true;
 }
 
+/** A word under field `id` that is not a problem (what its last edit did); it goes
+ * with the field's next edit. */
+export function note(id, text) {
+  const input = $(id);
+  if (!input) return;
+  let node = $(`${id}-note`);
+  if (!node) {
+    node = Object.assign(document.createElement("small"), { id: `${id}-note`, className: "field-note" });
+    node.setAttribute("role", "status");
+    (input.closest(".row, label.check") || input).after(node);
+  }
+  node.textContent = text;
+}
+
 /** Clears the mark of field `id` (its value changed: the problem is the old value's). */
 export function unmark(id) {
+  const noted = $(`${id}-note`);
+  if (noted) noted.remove();
   if (!marked.has(id)) return;
   marked.delete(id);
   const input = $(id);

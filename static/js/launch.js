@@ -7,7 +7,7 @@ import {
 import {
   clearCurves, curveInputs, fillCurves, hasFile, initCurves, showCurves, showProfiles,
 } from "./curves.js";
-import { LAUNCH, report, unmarkAll } from "./fields.js";
+import { LAUNCH, note, report, unmarkAll } from "./fields.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
 
 /** An error of the launch form, in its words, at its fields (focused: an action asked). */
@@ -172,7 +172,8 @@ function revisionText(c) {
   if (pushed == null) return `revision ${c.revision}, not on the unit`;
   if (pushed === c.revision) return `revision ${c.revision}, the one on the unit`;
   const edits = c.revision - pushed;
-  return `revision ${c.revision}: ${edits} edit${edits === 1 ? "" : "s"} since the push of revision ${pushed}`;
+  return `revision ${c.revision}: ${edits} edit${edits === 1 ? "" : "s"} since revision ${pushed}, ` +
+    "the one on the unit";
 }
 
 /** The reference model's wind as the saved configuration flies it. */
@@ -572,13 +573,22 @@ export function initLaunch() {
     if (e.target.type === "file") return;  // read first, then saved (curves.js)
     guarded(null, "form-status", async () => {
       const before = current ? current.state : null;
+      const revision = current ? current.revision : null;
       const shown = $("form-status").textContent;
       const c = await saveDraft();
+      // An edit outside the unit's block (the measured wind): the unit still holds it.
+      const kept = before && before !== "draft" && c.state === before && c.revision !== revision;
+      if (kept) {
+        note(e.target.id, `not in the unit's block (CRC32 ${c.derived.crc32} unchanged): the ` +
+          `unit stays ${c.state}`);
+      }
       // A message written meanwhile (a Run refused, a result) is newer: it stays.
       if ($("form-status").textContent !== shown) return;
       show("form-status", before && before !== "draft" && c.state === "draft"
         ? `saved: configuration #${c.id} is a draft again (it was ${before}); push and verify it again`
-        : `saved as #${c.id}`, before && before !== c.state ? "failed" : "");
+        : kept ? `saved as revision ${c.revision} of #${c.id}: the unit's block is unchanged, ` +
+          `the unit stays ${c.state}`
+          : `saved as #${c.id}`, before && before !== c.state ? "failed" : "");
     }, leftField);
   });
 

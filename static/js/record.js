@@ -28,7 +28,12 @@ async function show() {
     v.drag_curve ? `; Cd(Mach) of ${v.drag_curve.mach.length} rows × ${num(v.drag_form_factor)}` : "",
   ].join("");
   $("title").textContent = `Configuration #${c.id} “${c.name}”, revision ${c.revision}: verified`;
-  $("subtitle").textContent = c.notes || "";
+  // An edit since the push that left the unit's block as it was (the measured wind):
+  // this record is the revision as it is now; the unit holds the block of the one pushed.
+  const carried = r.pushed_revision !== c.revision
+    ? ` Pushed and verified as revision ${r.pushed_revision}; the edits since left the unit's ` +
+      `block bit for bit as it was (CRC32 ${r.crc32}).` : "";
+  $("subtitle").textContent = (c.notes || "") + carried;
   rows("launch", [
     ["γ0", `${num(r.pitch_rad, 6)} rad = ${num(r.pitch_deg, 4)}°` +
       (c.derived.pitch_solved ? `, solved on the low branch from ${num(c.range_m, 1)} m` : ", as entered")],

@@ -48,6 +48,7 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         follow(page, "save", "launch", viewport)
         page.fill("#range", "11000")
         page.fill("#wind", "8")
+        page.fill("#reference-wind", "10")
         page.click("#save-config")
         expect_step(page, "save", "done", re.compile(r"^#\d+ launch .*, revision \d+$"))
         revision = int(page.locator("#step-save .step-why").inner_text().rsplit(" ", 1)[1])
@@ -68,8 +69,28 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         assert href == page.get_attribute("#record-link", "href")
         assert re.fullmatch(r"record\.html\?config=\d+", href)
 
-        # An edit of the unit's block: the push is stale, with why; nothing green stays.
+        # The measured wind is not in the unit's block: it stays verified, and says so.
         follow(page, "save", "launch", viewport)
+        page.fill("#wind", "9")
+        page.locator("#wind").press("Tab")
+        expect(page.locator("#wind-note")).to_contain_text(
+            "not in the unit's block (CRC32 0x", timeout=15_000
+        )
+        expect(page.locator("#wind-note")).to_contain_text("the unit stays verified")
+        revision += 1
+        expect_step(page, "save", "done", re.compile(rf", revision {revision}$"))
+        expect_step(page, "verify", "done", re.compile(r"^verified "))
+        expect_step(page, "record", "ready", "open it, print it, sign it")
+        sheet = context.new_page()  # the record: of this revision, naming the one pushed
+        sheet.goto(f"{server}/{href}")
+        expect(sheet.locator("#title")).to_contain_text(f"revision {revision}: verified")
+        expect(sheet.locator("#subtitle")).to_contain_text(
+            f"Pushed and verified as revision {revision - 1}; the edits since left the unit's "
+            "block bit for bit as it was"
+        )
+        sheet.close()
+
+        # An edit of the unit's block: the push is stale, with why; nothing green stays.
         page.fill("#range", "11500")
         expect_step(page, "save", "stale", re.compile(r"^the form differs from #\d+ as saved"))
         page.locator("#range").press("Tab")  # left: saved
@@ -78,7 +99,7 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         expect_step(page, "verify", "todo", "after the push")
         expect_step(page, "record", "todo", "after the verification")
         expect(page.locator("#config-label")).to_contain_text(
-            f"(revision {revision + 1}: 1 edit since the push of revision {revision})"
+            f"(revision {revision + 1}: 1 edit since revision {revision}, the one on the unit)"
         )
     finally:
         context.close()

@@ -89,12 +89,33 @@ def test_editing_a_verified_configuration_voids_it_with_the_reason(client):
     client.post("/api/v1/device/verify", json={})
     renamed = edit(client, config["id"], {**CONFIG, "name": "renamed"})
     assert renamed.json()["state"] == "verified"  # a new name changes nothing on the unit
-    edited = edit(client, config["id"], {**CONFIG, "wind_mps": 3.0})
+    edited = edit(client, config["id"], {**CONFIG, "range_m": 10_000.0})  # a new gamma0
     assert edited.json()["state"] == "draft" and edited.json()["revision"] == 2
     status = device(client)
     assert status["verified"] is False and "was edited after its push" in status["void_reason"]
     r = client.post("/api/v1/device/verify", json={})
     assert r.status_code == 409 and "push it again" in r.json()["detail"]
+
+
+def test_an_edit_outside_the_units_block_keeps_it_verified_and_the_record_says_so(client):
+    """The measured wind (the reference wind given) and the loop switch are not in the
+    unit's block: a new revision, the same CRC32 — the unit still holds exactly it, so
+    it stays verified; the record is of the new revision and names the one pushed."""
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    assert client.post("/api/v1/device/verify", json={}).json()["ok"]
+    edited = edit(client, config["id"], {**CONFIG, "wind_mps": 3.0}).json()
+    assert edited["revision"] == 2 and edited["derived"]["crc32"] == config["derived"]["crc32"]
+    assert edited["state"] == "verified"
+    status = device(client)
+    assert status["verified"] is True
+    assert (status["holds"]["config_revision"], status["holds"]["pushed_revision"]) == (2, 1)
+    record = client.get(f"/api/v1/configs/{config['id']}/record").json()
+    assert (record["config"]["revision"], record["pushed_revision"]) == (2, 1)
+    assert record["config"]["wind_mps"] == 3.0  # the launch as it is now
+    # Then an edit of the block: void, as any.
+    edited = edit(client, config["id"], {**CONFIG, "wind_mps": 3.0, "range_m": 10_000.0}).json()
+    assert edited["state"] == "draft" and device(client)["verified"] is False
 
 
 def test_a_unit_holding_a_set_this_server_did_not_push(client):
