@@ -204,3 +204,31 @@ def test_a_browser_asking_for_more_contrast_gets_the_high_contrast_theme(browser
         assert page.evaluate("document.documentElement.dataset.theme") == "dark"
     finally:
         ctx.close()
+
+
+CARD_GAPS = """() => [...document.querySelectorAll('main > .card')].map(card => {
+  const shown = [...card.children].filter(e => e.getClientRects().length > 0);
+  const bottom = Math.max(...shown.map(e => e.getBoundingClientRect().bottom));
+  return [card.id, card.getBoundingClientRect().bottom - bottom]; })"""
+
+
+@pytest.mark.parametrize("size", ["tablet", "laptop"])
+def test_no_card_is_taller_than_what_it_holds_and_the_runs_table_fits(browser, server, size):
+    """Beside the tall launch form the oscilloscope kept ~2,000 px empty (each card was
+    stretched to its row); at 1440 px the runs table's actions were cut."""
+    ctx, page = open_at(browser, server, size)
+    try:
+        type_launch(page)
+        page.click("#run")
+        expect(page.locator("#scope-status")).to_contain_text("landed at", **TIMEOUT)
+        expect(page.locator("#runs tbody tr").first).to_be_visible()
+        gaps = dict(page.evaluate(CARD_GAPS))
+        assert all(gap < 40 for gap in gaps.values()), gaps  # (its padding and a margin)
+        fits = page.evaluate(
+            "() => { const s = document.querySelector('#runs').parentElement;"
+            " return [s.scrollWidth, s.clientWidth]; }"
+        )
+        if size == "laptop":
+            assert fits[0] <= fits[1] + 1, f"the runs table is cut: {fits}"
+    finally:
+        ctx.close()
