@@ -268,15 +268,16 @@ class Database:
             (json.dumps(verification), push_id),
         )
 
-    def carry_pushes(self, config_id: int, from_revision: int, to_revision: int) -> int:
-        """The live pushes of a configuration's revision describe its new revision too
-        (an edit that left the unit's block as it was); returns how many. Each keeps the
-        revision it was pushed from (`pushed_revision`)."""
+    def carry_pushes(self, config_id: int, from_revision: int, to_revision: int,
+                     crc32: int) -> int:  # fmt: skip
+        """The live pushes of a configuration's revision that wrote block `crc32`
+        describe its new revision too (an edit that left the block as it was); returns
+        how many. Each keeps the revision it was pushed from (`pushed_revision`)."""
         return self._run(
             "UPDATE pushes SET pushed_revision = COALESCE(pushed_revision, config_revision), "
-            "config_revision = ? WHERE config_id = ? AND config_revision = ? "
+            "config_revision = ? WHERE config_id = ? AND config_revision = ? AND crc32 = ? "
             "AND void_reason IS NULL",
-            (to_revision, config_id, from_revision),
+            (to_revision, config_id, from_revision, crc32),
         ).rowcount
 
     def void_pushes(self, reason: str, *, push_id: int | None = None,

@@ -320,6 +320,6 @@ def resolve(body, db, vehicle: Vehicle,
         weather(inputs)
     except InvalidFields as exc:  # (its site or a profile file)
         raise StoredFields(row["id"], exc) from None
-    except ValidationError as exc:
-        raise StoredFields(row["id"], InvalidFields.of(exc)) from None
+    except ValidationError as exc:  # (its vehicle's curves: named as the request names them)
+        raise StoredFields(row["id"], InvalidFields.of(exc, renamed=CURVE_FIELDS)) from None
     return stored_launch(row["inputs"], row["derived"]), row

@@ -139,8 +139,9 @@ class LiveScene:
         distance = max(1.15 * span, fitted_distance(range_m, apogee_m, camera.fov, aspect))
         centre = (max(range_m, 2_000.0) + VIEW_RIGHT_M - VIEW_LEFT_M) / 2
         middle = (apogee_m + VIEW_ABOVE_M - VIEW_BELOW_M) / 2
-        camera.look_at = (centre, 0.0, middle)
+        # (position first: viser moves look_at with the position, keeping the direction)
         camera.position = (centre, -distance, middle)
+        camera.look_at = (centre, 0.0, middle)
 
     def stop(self) -> None:
         """Stop the playbacks first (they stop at their next chunk), then the server."""
@@ -223,7 +224,10 @@ class LiveScene:
             self._framed = (max(ranges), max(apogees))
         self._aim(self.server.initial_camera, *self._framed)
         for client in self.server.get_clients().values():
-            self._aim(client.camera, *self._framed, _aspect(client.camera))
+            try:
+                self._aim(client.camera, *self._framed, _aspect(client.camera))
+            except AssertionError:  # (viser: it has not said its camera yet) fitted then
+                continue
         duration = (t[-1] - t[0]) / PLAYBACK_SPEED
         chunks = max(1, int(duration * UPDATES_PER_S))
         edges = np.linspace(0, len(t) - 1, chunks + 1).astype(int)

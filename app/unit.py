@@ -284,11 +284,13 @@ class UnitTracker:
         except DeviceError as exc:
             raise Conflict(f"{exc}; the server still uses {was}") from None
 
-    def carry_config(self, config_id: int, from_revision: int, to_revision: int) -> None:
+    def carry_config(self, config_id: int, from_revision: int, to_revision: int,
+                     crc32: int) -> None:  # fmt: skip
         """A configuration was edited outside the unit's block (the same CRC32: the
-        measured wind, say): what the unit holds of it, pushed or verified, still is."""
+        measured wind, say): what the unit holds of it, pushed or verified, still is.
+        (A verify or push meanwhile sees the same block: `_config_changed` voids none.)"""
         with self._lock:
-            self.db.carry_pushes(config_id, from_revision, to_revision)
+            self.db.carry_pushes(config_id, from_revision, to_revision, crc32)
 
     def void_config(self, config_id: int, reason: str) -> None:
         """A configuration was edited or deleted: its pushes no longer describe it."""
@@ -399,7 +401,7 @@ class UnitTracker:
         config = self.db.get_config_or_none(push["config_id"])
         if config is None:
             return f"configuration {push['config_id']} was deleted"
-        if config["revision"] != push["config_revision"]:
+        if config["revision"] != push["config_revision"] and not _same_block(config, push):
             return f"configuration {push['config_id']} was edited after its push"
         return None
 
@@ -449,3 +451,10 @@ class UnitTracker:
             return result
 
         return self._link_call(work, holder="a verification (streaming the held set)")
+
+
+def _same_block(config: dict[str, Any], push: dict[str, Any]) -> bool:
+    """The configuration as it is now derives the block the push wrote (an edit outside
+    the block, the measured wind say: its push is carried to the new revision)."""
+    derived = config["derived"]
+    return derived is not None and derived["crc32"] == hex32(push["crc32"])

@@ -91,7 +91,8 @@ async def update(
     body, derived = await run_in_threadpool(_split, config, vehicle, loop)
     row, changed = db.update_config(config_id, config.name, body, derived, config.based_on)
     if changed and _same_block(before, row):  # (the measured wind, say: not the unit's)
-        unit.carry_config(config_id, before["revision"], row["revision"])
+        crc32 = int(row["derived"]["crc32"], 16)
+        unit.carry_config(config_id, before["revision"], row["revision"], crc32)
     elif changed:
         unit.void_config(
             config_id,

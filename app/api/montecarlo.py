@@ -11,7 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from sim import FlightConfig, WindModel
 from sim.montecarlo import Dispersion
 
-from ..errors import InvalidFields
+from ..errors import InvalidFields, Problem
 from ..launch import Launch, derive, launch_inputs, resolve
 from ..responses import Study, StudyStarted
 from ..schemas import (
@@ -108,6 +108,12 @@ class MonteCarloIn(BaseModel):
         return {k: v for k, v in fields.items() if v is not None}
 
 
+# A study without config_id flies its reference wind as the rocket's nominal wind: a
+# problem with that wind is the request's reference field's.
+_REFERENCE_FIELDS = {"wind_mps": "reference_wind_mps",
+                     "wind_profile_file": "reference_wind_profile_file"}  # fmt: skip
+
+
 def _launch(body: MonteCarloIn, db, vehicle, loop) -> tuple[Launch, dict | None]:
     profile = body.reference_wind_profile_file
     if body.config_id is None and body.reference_wind_mps is None and profile is None:
@@ -122,7 +128,12 @@ def _launch(body: MonteCarloIn, db, vehicle, loop) -> tuple[Launch, dict | None]
             fields["wind_mps"] = body.reference_wind_mps
         else:  # (the rocket's nominal wind is the forecast too)
             fields["wind_profile_file"] = profile
-        return derive(launch_inputs(fields), vehicle, loop), None
+        try:
+            return derive(launch_inputs(fields), vehicle, loop), None
+        except InvalidFields as exc:  # the study's request names the wind the reference's
+            raise InvalidFields(
+                [Problem(_REFERENCE_FIELDS.get(p.field, p.field), p.message) for p in exc.problems]
+            ) from None
     return resolve(body, db, vehicle, loop)
 
 

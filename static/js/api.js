@@ -118,7 +118,8 @@ onReachability((up) => {
   if (!up) return;
   for (const el of document.querySelectorAll(".status")) {
     if (!el.textContent.includes(UNREACHABLE)) continue;
-    el.textContent = "the server is back (nothing was done while it was away): try again";
+    el.textContent = "the server is back: what was asked when it went away may or may not " +
+      "have been done; check the states on the page before trying again";
     el.className = "status";
   }
 });

@@ -5,7 +5,7 @@ import { $, when } from "./api.js";
 import { currentConfig, formEdited, onConfigChange } from "./launch.js";
 import { deviceState } from "./unit.js";
 
-const WORDS = { done: "done", stale: "stale", todo: "not yet", ready: "ready" };
+const WORDS = { done: "done", stale: "stale", todo: "not yet", ready: "ready", unknown: "unknown" };
 
 function step(id, state, why, href) {
   const li = $(id);
@@ -38,6 +38,11 @@ export function drawChecklist() {
   if (!c) {
     step("step-push", "todo", "after the save");
     step("step-verify", "todo", "after the push");
+    step("step-record", "todo", "after the verification", "#device");
+    return;
+  }
+  if (d === null) {  // the server cannot say now: no step is shown as done
+    for (const id of ["step-push", "step-verify"]) step(id, "unknown", "the server cannot say now");
     step("step-record", "todo", "after the verification", "#device");
     return;
   }

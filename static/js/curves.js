@@ -79,9 +79,10 @@ async function choose(kind, label, save) {
   try {
     await save();
   } catch (err) {
-    // Refused: the form is left as it was (unless it moved on meanwhile: another
-    // configuration loaded, a new one, a Remove).
-    if (files[kind] === mine) {
+    // Refused (a 422: the file or the form): the form is left as it was, unless it
+    // moved on meanwhile (another configuration loaded, a new one, a Remove). Not
+    // saved for another reason (the server away, a conflict): the file stays chosen.
+    if (files[kind] === mine && err.status === 422) {
       files[kind] = previous;
       if (replaced && replaced.value === "") replaced.value = constant;
       if (undo) undo();

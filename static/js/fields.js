@@ -112,6 +112,11 @@ export function note(id, text) {
   node.textContent = text;
 }
 
+/** Removes every note (what they said of the unit may not be true any more). */
+export function clearNotes() {
+  for (const node of document.querySelectorAll(".field-note")) node.remove();
+}
+
 /** Clears the mark of field `id` (its value changed: the problem is the old value's). */
 export function unmark(id) {
   const noted = $(`${id}-note`);

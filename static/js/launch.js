@@ -7,7 +7,7 @@ import {
 import {
   clearCurves, curveInputs, fillCurves, hasFile, initCurves, showCurves, showProfiles,
 } from "./curves.js";
-import { LAUNCH, note, report, unmarkAll } from "./fields.js";
+import { clearNotes, LAUNCH, note, report, unmarkAll } from "./fields.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
 
 /** An error of the launch form, in its words, at its fields (focused: an action asked). */
@@ -92,6 +92,7 @@ function setComputed(on) {
 
 function fillForm(c) {
   editsSaved = edits;  // the form is that version now: nothing typed in it yet
+  unmarkAll(LAUNCH);  // (another configuration's problems and notes are not this one's)
   $("config-name").value = c.name;
   $("config-notes").value = c.notes;
   $("range").value = c.range_m ?? c.target_range_m ?? "";
@@ -131,6 +132,8 @@ const STATE_TEXT = {
 
 function showConfig(c) {
   if (conflicting && (!c || c.id !== conflicting.id)) hideConflict();
+  // A note that the unit stays verified is true only while it does.
+  if (!c || (current && (c.id !== current.id || c.state !== current.state))) clearNotes();
   current = c;
   if (c) versions.set(c.id, c.etag);
   if (c) localStorage.setItem(CONFIG_KEY, String(c.id));
@@ -528,9 +531,10 @@ async function describeLoop() {
 export function initLaunch() {
   initConflict();
   document.addEventListener("ocs:device", (e) => {
-    const before = held && held.push_id;
+    const key = (h) => (h ? `${h.push_id}/${h.config_revision}` : null);
+    const before = key(held);
     held = e.detail ? e.detail.holds : null;
-    if (current && (held && held.push_id) !== before) showConfig(current);
+    if (current && key(held) !== before) showConfig(current);
   });
   describeCharge().catch(() => {});  // (the page works without the hint)
   describeLoop().catch(() => {});

@@ -67,11 +67,13 @@ def test_a_message_that_the_server_cannot_be_reached_goes_when_it_is_back(browse
     page.locator("#wind").press("Tab")  # saved on leaving it: the server is gone
     status = page.locator("#form-status")
     expect(status).to_contain_text("the server cannot be reached", timeout=15_000)
+    # Nothing the server cannot say now is shown as done.
+    expect(page.locator("#step-push")).to_have_attribute("data-state", "unknown", timeout=15_000)
+    expect(page.locator("#step-verify")).to_have_attribute("data-state", "unknown")
     with serve(db, port=port):
         expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
-        expect(status).to_have_text(
-            "the server is back (nothing was done while it was away): try again"
-        )
+        expect(status).to_contain_text("the server is back: what was asked when it went away")
+        expect(page.locator("#step-push")).to_have_attribute("data-state", "todo", timeout=15_000)
         context.close()
 
 

@@ -201,3 +201,15 @@ def test_the_read_back_fits_its_card_and_breaks_no_number(browser, server, viewp
     finally:
         context.close()
     assert not errors, errors
+
+
+def test_loading_another_configuration_clears_the_marks_of_the_one_before(page):
+    fill_launch(page, name="kept", wind="8", reference="")
+    page.click("#save-config")
+    expect(page.locator("#config-state")).to_have_text("draft")
+    fill_launch(page, name="refused", range_m="50000", wind="8", reference="")
+    page.click("#save-config")
+    expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
+    page.locator("#configs li", has_text="kept").get_by_role("button", name="load").click()
+    expect(page.locator("#range")).to_have_value("11000")
+    assert marked(page) == [] and page.locator(".field-problem").count() == 0

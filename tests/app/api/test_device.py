@@ -623,3 +623,21 @@ def test_a_vehicle_file_the_server_cannot_use_is_one_line(tmp_path):
     (tmp_path / "v.toml").write_text('thrust_curve = "missing.eng"\n')
     with pytest.raises(ValueError, match=r"vehicle_file.*thrust_curve: no such file"):
         Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", vehicle_file=tmp_path / "v.toml")
+
+
+def test_a_verify_in_the_moment_before_a_same_block_edit_is_carried_still_verifies(client):
+    """Between an edit's write and the carry of its push, a verify sees a newer revision
+    of the same block: the unit still holds exactly it, so it is not voided."""
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    db = client.app.state.db
+    row = db.get_config(config["id"])
+    db.update_config(
+        config["id"],
+        row["name"],
+        {**row["inputs"], "wind_mps": 3.0, "notes": ""},
+        row["derived"],
+        row["etag"],
+    )  # written as an edit is, its push not carried yet
+    r = client.post("/api/v1/device/verify", json={}).json()
+    assert r["ok"], r

@@ -283,3 +283,14 @@ def test_cancelled_studies_give_their_memory_back(client):
     after = server.memory_info().rss
     assert flying - before < 10e6, f"flying took {(flying - before) / 1e6:.1f} MB"
     assert after - before < 10e6, f"{(after - before) / 1e6:.1f} MB kept after the cancel"
+
+
+def test_a_one_off_studys_bad_forecast_is_named_as_its_request_names_it(client):
+    """Without config_id the reference wind is flown as the rocket's too: a bad profile
+    is the request's reference_wind_profile_file, not a field it does not have."""
+    bad = {"filename": "f.csv", "text": "altitude_m,wind_mps\n0,45\n"}
+    r = client.post("/api/v1/montecarlo", json={"pitch_rad": 0.7, "dispersion": {"flights": 10},
+                                                "reference_wind_profile_file": bad})  # fmt: skip
+    assert r.status_code == 422, r.text
+    assert [e["field"] for e in r.json()["errors"]] == ["reference_wind_profile_file"]
+    assert r.json()["detail"].startswith("reference_wind_profile_file: f.csv: line 2")
