@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import math
 import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -24,16 +23,11 @@ PLAYBACK_SPEED = 10.0  # x real time, as the dashboard's stream
 PLAYERS = 4  # runs drawn at once (a pool, not a thread per run)
 MAX_WAITING = 16  # runs waiting for a player; beyond it a run is not animated
 KEEP_RUNS = 20  # runs kept in the scene; the oldest goes when one more comes
-# An impact label is about 6 km wide on a phone's fitted view: labels of impacts closer
-# than that are stacked (LABEL_ROWS heights, the newest on the next free one).
+# An impact label is about 6 km wide on a phone's view: labels of impacts closer than
+# that are stacked (LABEL_ROWS heights, the newest on the next free one).
 LABEL_NEAR_M = 6_000.0
 LABEL_ROWS = 4
 LABEL_Z_M, LABEL_STEP_M = 400.0, 1_100.0
-# What the fitted view keeps in it beside the flight: the altitude labels left of the
-# axis, the range labels and the legend under the ground.
-# (On a phone's view 1 km is ~25 px: "altitude ↑" left of the axis takes ~4 km, an
-# impact label half its ~100 px past the impact.)
-VIEW_LEFT_M, VIEW_RIGHT_M, VIEW_BELOW_M, VIEW_ABOVE_M = 4_500.0, 3_000.0, 2_600.0, 1_000.0
 
 
 def label_height(range_m: float, others: list[float]) -> float:
@@ -41,16 +35,6 @@ def label_height(range_m: float, others: list[float]) -> float:
     runs that landed near it (cycling through LABEL_ROWS, so none climbs out of view)."""
     near = sum(1 for other in others if abs(other - range_m) < LABEL_NEAR_M)
     return LABEL_Z_M + LABEL_STEP_M * (near % LABEL_ROWS)
-
-
-def fitted_distance(range_m: float, apogee_m: float, fov_rad: float, aspect: float) -> float:
-    """How far in front of the flight's plane a camera of vertical field of view
-    `fov_rad` on a canvas `aspect` (width / height) stands so that the flight, its
-    labels and the legend are all in view: a phone held upright needs more."""
-    half_h = math.tan(fov_rad / 2)
-    width = VIEW_LEFT_M + max(range_m, 2_000.0) + VIEW_RIGHT_M
-    height = VIEW_BELOW_M + apogee_m + VIEW_ABOVE_M
-    return max(width / 2 / (half_h * aspect), height / 2 / half_h)
 
 
 class LiveScene:
@@ -64,8 +48,6 @@ class LiveScene:
         self._waiting = 0
         self._stopping = threading.Event()
         self.updates_sent = 0
-        self._framed = (12_000.0, 3_600.0)  # (range, apogee) in view: a Table 2 flight
-        self._apogees: dict[int, float] = {}
 
     def start(self) -> None:
         import viser
@@ -91,20 +73,7 @@ class LiveScene:
         self.server.request_share_url = _no_share_tunnel
         camera = self.server.initial_camera
         camera.far = 500_000.0
-        self._aim(camera, *self._framed)
-        self.server.on_client_connect(self._fit_on_first_update)
-
-    def _fit_on_first_update(self, client) -> None:
-        """A viewer's first camera update says its canvas: the view is fitted to it once
-        (after that the camera is the viewer's to move)."""
-        fitted = threading.Event()
-
-        def fit(camera) -> None:
-            if not fitted.is_set():
-                fitted.set()
-                self._aim(camera, *self._framed, _aspect(camera))
-
-        client.camera.on_update(fit)
+        self._aim(camera, 12_000.0, 3_600.0)  # a Table 2 flight until a run is drawn
 
     @staticmethod
     def _add_axes(scene) -> None:
@@ -132,16 +101,11 @@ class LiveScene:
                         position=(0.0, 0.0, -2_000.0), anchor="top-left")  # fmt: skip
 
     @staticmethod
-    def _aim(camera, range_m: float, apogee_m: float, aspect: float = 16 / 9) -> None:
-        """A side view of the flight's vertical plane, the whole path, its labels and
-        the legend in the frame of a canvas `aspect` (the viewer's when it has said)."""
+    def _aim(camera, range_m: float, apogee_m: float) -> None:
+        """A side view of the flight's vertical plane, the whole path in the frame."""
         span = max(range_m, 2.0 * apogee_m, 2_000.0)
-        distance = max(1.15 * span, fitted_distance(range_m, apogee_m, camera.fov, aspect))
-        centre = (max(range_m, 2_000.0) + VIEW_RIGHT_M - VIEW_LEFT_M) / 2
-        middle = (apogee_m + VIEW_ABOVE_M - VIEW_BELOW_M) / 2
-        # (position first: viser moves look_at with the position, keeping the direction)
-        camera.position = (centre, -distance, middle)
-        camera.look_at = (centre, 0.0, middle)
+        camera.look_at = (range_m / 2, 0.0, 0.45 * apogee_m)
+        camera.position = (range_m / 2, -1.15 * span, 0.45 * apogee_m)
 
     def stop(self) -> None:
         """Stop the playbacks first (they stop at their next chunk), then the server."""
@@ -158,7 +122,6 @@ class LiveScene:
                 self.server.scene.remove_by_name(f"/runs/{run_id}")
             self._runs.clear()
             self._held.clear()
-            self._apogees.clear()
 
     def runs(self) -> list[dict]:
         """The runs in the scene, oldest first: id, impact range, whether shown."""
@@ -177,7 +140,6 @@ class LiveScene:
 
     def _forget(self, run_id: int) -> None:
         self._held.pop(run_id, None)
-        self._apogees.pop(run_id, None)
         self.server.scene.remove_by_name(f"/runs/{run_id}")
 
     def play(self, run_id: int, series: dict[str, list[float]]) -> Future | None:
@@ -216,18 +178,9 @@ class LiveScene:
         }
         # Everyone watching (and whoever comes next) sees this flight whole, as it grows.
         range_m, apogee_m = float(series["x"][-1]), float(np.max(series["y"]))
-        with self._lock:  # the view holds every run shown, not only the newest
-            self._apogees[run_id] = apogee_m
-            shown = [r for r in self._runs if r in self._held and self._held[r][0].visible]
-            ranges = [range_m] + [self._held[r][1] for r in shown]
-            apogees = [apogee_m] + [self._apogees.get(r, 0.0) for r in shown]
-            self._framed = (max(ranges), max(apogees))
-        self._aim(self.server.initial_camera, *self._framed)
+        self._aim(self.server.initial_camera, range_m, apogee_m)
         for client in self.server.get_clients().values():
-            try:
-                self._aim(client.camera, *self._framed, _aspect(client.camera))
-            except AssertionError:  # (viser: it has not said its camera yet) fitted then
-                continue
+            self._aim(client.camera, range_m, apogee_m)
         duration = (t[-1] - t[0]) / PLAYBACK_SPEED
         chunks = max(1, int(duration * UPDATES_PER_S))
         edges = np.linspace(0, len(t) - 1, chunks + 1).astype(int)
@@ -275,14 +228,6 @@ class LiveScene:
                 f"/runs/{run_id}/{name}/growing/{k:04d}", _segments(points, a, b), color,
                 thickness=4.0, thickness_units="screen",
             )  # fmt: skip
-
-
-def _aspect(camera) -> float:
-    """The viewer's canvas width / height, once it has said (else a desktop's)."""
-    try:
-        return camera.aspect
-    except AssertionError:  # (viser: no update from the viewer yet)
-        return 16 / 9
 
 
 def _no_share_tunnel(*args, **kwargs) -> None:

@@ -1,6 +1,6 @@
 """Tuning the loop in the dashboard (#16): prepare a launch, push and verify it, tune
-its loop, read the result and the map, use the gains (the verified configuration is a
-draft again), at desktop and phone sizes — then do it wrong: empty fields, a reload, an
+its loop, read the result and the map, use the gains (the unit stays verified: k and T
+are not in its block), at desktop and phone sizes — then do it wrong: empty fields, a reload, an
 edit that makes the result stale, a cancel."""
 
 from __future__ import annotations
@@ -90,8 +90,10 @@ def test_tune_read_the_map_and_use_the_gains(browser, server, api, viewport):
         page.click("#tune-apply")
         loop = result["tuned_loop"]
         expect(page.locator("#tune-apply-status")).to_contain_text("now flies k")
-        expect(page.locator("#tune-apply-status")).to_contain_text("draft — push and verify it")
-        expect(page.locator("#config-state")).to_have_text("draft")  # verified no more
+        # k and T are the rocket's loop, not in the unit's block: the unit still holds
+        # exactly its set, so it stays verified (and says so).
+        expect(page.locator("#tune-apply-status")).to_contain_text(": verified")
+        expect(page.locator("#config-state")).to_have_text("verified")
         assert float(page.input_value("#loop-gain")) == loop["gain_rad_per_m"]
         assert float(page.input_value("#loop-time-constant")) == loop["time_constant_s"]
         assert api.get(f"/configs/{config_id}").json()["derived"]["loop"] == loop
@@ -101,7 +103,7 @@ def test_tune_read_the_map_and_use_the_gains(browser, server, api, viewport):
         with page.expect_response(refreshes_of(config_id, 2), timeout=30_000):
             pass
         status = page.locator("#tune-apply-status").inner_text()
-        assert "now flies k" in status and "push and verify it" in status, status
+        assert "now flies k" in status and status.endswith(": verified"), status
 
         page.reload()  # the tuning is shown again, already applied
         expect(page.locator("#tune-status")).to_contain_text("finished", timeout=15_000)

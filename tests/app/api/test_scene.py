@@ -1,6 +1,5 @@
 """The live scene: viser on loopback only, relayed at /scene/ behind the token."""
 
-import math
 import time
 
 import pytest
@@ -8,18 +7,7 @@ from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from app.main import create_app
-from app.scene import (
-    LABEL_ROWS,
-    LABEL_STEP_M,
-    LABEL_Z_M,
-    UPDATES_PER_S,
-    VIEW_ABOVE_M,
-    VIEW_BELOW_M,
-    VIEW_LEFT_M,
-    VIEW_RIGHT_M,
-    fitted_distance,
-    label_height,
-)
+from app.scene import LABEL_ROWS, LABEL_STEP_M, LABEL_Z_M, UPDATES_PER_S, label_height
 from app.settings import Settings
 from tests.live_server import free_port
 
@@ -94,9 +82,7 @@ def test_a_run_grows_in_the_scene_in_chunks(client):
     assert handle("/axes/range/10").text == "10 km" and handle("/legend").text == "red: the rocket"
     assert handle("/legend-reference").text == "blue: the reference model (RM)"
     camera = scene.server.initial_camera
-    # (centred on the flight with its labels: the altitude ones left of the axis)
-    centre = (run["summary"]["range_m"] + VIEW_RIGHT_M - VIEW_LEFT_M) / 2
-    assert camera.look_at[0] == pytest.approx(centre, rel=1e-6)
+    assert camera.look_at[0] == pytest.approx(run["summary"]["range_m"] / 2, rel=1e-6)
     assert camera.position[1] < -run["summary"]["range_m"]  # in front of the plane, all of it
     assert client.delete("/api/v1/scene/runs").status_code == 204
     assert scene.server.scene.get_handle_by_name(impact) is None
@@ -176,19 +162,3 @@ def test_impact_labels_of_near_runs_are_stacked_and_none_climbs_out_of_view():
     assert label_height(11_000.0, [25_000.0, 3_000.0]) == LABEL_Z_M  # far: no overlap
     heights = {label_height(11_000.0, [11_000.0] * n) for n in range(20)}
     assert len(heights) == LABEL_ROWS and max(heights) < 4_000.0  # under a flight's apogee
-
-
-@pytest.mark.parametrize(("width", "height"), [(390, 844), (820, 1180), (1440, 900)])
-def test_the_view_fits_the_flight_its_labels_and_legend_on_any_canvas(width, height):
-    """A phone held upright sees the whole of an 11 km flight and what is written
-    beside it: from the fitted distance, the frame's half-width covers the altitude
-    labels left of the axis and the range past the impact, its half-height the legend
-    under the ground and the apogee."""
-    fov, aspect = math.radians(50), width / height
-    range_m, apogee_m = 11_000.0, 3_800.0
-    d = fitted_distance(range_m, apogee_m, fov, aspect)
-    half_h = d * math.tan(fov / 2)
-    assert half_h * aspect >= (VIEW_LEFT_M + range_m + VIEW_RIGHT_M) / 2 - 1e-6
-    assert half_h >= (VIEW_BELOW_M + apogee_m + VIEW_ABOVE_M) / 2 - 1e-6
-    if aspect < 1:  # (held upright, the width decides: it stands further back)
-        assert d > fitted_distance(range_m, apogee_m, fov, 1440 / 900)
