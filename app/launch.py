@@ -184,9 +184,15 @@ def solved_pitch(inputs, vehicle: Vehicle) -> float:
             charge_temperature_c=inputs.charge_temperature_c, site=config.site,
             wind_profile=profile,
         ).pitch_rad  # fmt: skip
-    except UnreachableRangeError as exc:  # at the range, or at the wind the RM flies
-        field = "range_m" if exc.field == "range_m" else reference_wind_field(inputs)
-        raise InvalidFields.at(field, exc.reason) from None
+    except UnreachableRangeError as exc:
+        raise unreachable(exc, reference_wind_field(inputs)) from None
+
+
+def unreachable(exc: UnreachableRangeError, wind_field: str) -> InvalidFields:
+    """An unreachable range as the problem of the input at fault: the range, or the
+    wind the reference model flies (the request's `wind_field`) when no angle flies
+    downrange in it."""
+    return InvalidFields.at("range_m" if exc.field == "range_m" else wind_field, exc.reason)
 
 
 def reference_wind_field(inputs) -> str:

@@ -230,11 +230,6 @@ def _error(code: int, detail: str, problems: list[Problem] | None = None) -> JSO
     return JSONResponse(status_code=code, content=content)
 
 
-# The sim's name of the wind of a solve_pitch without a configuration (/pitch: wind_mps
-# and the profile are the reference model's) -> the request's field.
-_PITCH_FIELDS = {"wind_profile": "reference_wind_profile_file"}
-
-
 def _install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
     async def invalid(request: Request, exc: RequestValidationError):
@@ -247,14 +242,11 @@ def _install_error_handlers(app: FastAPI) -> None:
         code = 409 if isinstance(exc, StoredFields) else 422
         return _error(code, str(exc), exc.problems)
 
-    @app.exception_handler(UnreachableRangeError)
-    async def unreachable(request: Request, exc: UnreachableRangeError):
-        field = _PITCH_FIELDS.get(exc.field, exc.field)
-        return _error(422, f"{field}: {exc.reason}", [Problem(field, exc.reason)])
-
     handlers = {
         NotFound: status.HTTP_404_NOT_FOUND,
         Conflict: status.HTTP_409_CONFLICT,
+        # (an unreachable range reaches here only if a route did not name its input)
+        UnreachableRangeError: status.HTTP_422_UNPROCESSABLE_CONTENT,
         IntegrationError: status.HTTP_422_UNPROCESSABLE_CONTENT,
         RefusedValue: status.HTTP_409_CONFLICT,
         CommitRefused: status.HTTP_409_CONFLICT,

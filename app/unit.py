@@ -284,13 +284,21 @@ class UnitTracker:
         except DeviceError as exc:
             raise Conflict(f"{exc}; the server still uses {was}") from None
 
-    def carry_config(self, config_id: int, from_revision: int, to_revision: int,
-                     crc32: int) -> None:  # fmt: skip
-        """A configuration was edited outside the unit's block (the same CRC32: the
-        measured wind, say): what the unit holds of it, pushed or verified, still is.
-        (A verify or push meanwhile sees the same block: `_config_changed` voids none.)"""
+    def config_edited(self, before: dict[str, Any], after: dict[str, Any]) -> None:
+        """A configuration's inputs were edited (`before` -> `after`, a new revision).
+        An edit outside the unit's block (the same CRC32: the measured wind, say) leaves
+        what the unit holds of it, pushed or verified, as it was: its pushes describe the
+        new revision. Any other edit voids them. (A verify or push meanwhile sees the same
+        block: `_config_changed` voids none.)"""
+        crc32 = int(after["derived"]["crc32"], 16)  # (an edit is derived whole when saved)
         with self._lock:
-            self.db.carry_pushes(config_id, from_revision, to_revision, crc32)
+            if _derives(before, crc32):
+                self.db.carry_pushes(after["id"], before["revision"], after["revision"], crc32)
+            else:
+                self.db.void_pushes(
+                    f"configuration {after['id']} ({after['name']}) was edited after its push",
+                    config_id=after["id"],
+                )
 
     def void_config(self, config_id: int, reason: str) -> None:
         """A configuration was edited or deleted: its pushes no longer describe it."""
@@ -401,7 +409,7 @@ class UnitTracker:
         config = self.db.get_config_or_none(push["config_id"])
         if config is None:
             return f"configuration {push['config_id']} was deleted"
-        if config["revision"] != push["config_revision"] and not _same_block(config, push):
+        if config["revision"] != push["config_revision"] and not _derives(config, push["crc32"]):
             return f"configuration {push['config_id']} was edited after its push"
         return None
 
@@ -453,8 +461,8 @@ class UnitTracker:
         return self._link_call(work, holder="a verification (streaming the held set)")
 
 
-def _same_block(config: dict[str, Any], push: dict[str, Any]) -> bool:
-    """The configuration as it is now derives the block the push wrote (an edit outside
-    the block, the measured wind say: its push is carried to the new revision)."""
+def _derives(config: dict[str, Any], crc32: int) -> bool:
+    """The configuration (a stored row) derives the unit's block of CRC32 `crc32`: an
+    edit between the two was outside the block (the measured wind, say)."""
     derived = config["derived"]
-    return derived is not None and derived["crc32"] == hex32(push["crc32"])
+    return derived is not None and derived["crc32"] == hex32(crc32)

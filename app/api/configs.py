@@ -90,21 +90,9 @@ async def update(
     before = db.get_config(config_id)  # 404 before the work
     body, derived = await run_in_threadpool(_split, config, vehicle, loop)
     row, changed = db.update_config(config_id, config.name, body, derived, config.based_on)
-    if changed and _same_block(before, row):  # (the measured wind, say: not the unit's)
-        crc32 = int(row["derived"]["crc32"], 16)
-        unit.carry_config(config_id, before["revision"], row["revision"], crc32)
-    elif changed:
-        unit.void_config(
-            config_id,
-            f"configuration {config_id} ({row['name']}) was edited after its push",
-        )
+    if changed:
+        unit.config_edited(before, row)
     return config_out(row, unit)
-
-
-def _same_block(before: dict[str, Any], after: dict[str, Any]) -> bool:
-    """The edit left the unit's parameter block bit for bit as it was (its CRC32)."""
-    old, new = before["derived"], after["derived"]
-    return old is not None and new is not None and old["crc32"] == new["crc32"]
 
 
 @router.delete("/{config_id}", status_code=status.HTTP_204_NO_CONTENT)

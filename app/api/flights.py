@@ -5,10 +5,10 @@ from __future__ import annotations
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
-from sim import CorrectionLoop, FlightConfig, solve_pitch
+from sim import CorrectionLoop, FlightConfig, UnreachableRangeError, solve_pitch
 
 from ..flights import pitch_document, simulate_request, table2_document
-from ..launch import checked_charge, launch_vehicle, weather
+from ..launch import checked_charge, launch_vehicle, unreachable, weather
 from ..responses import PitchOut, SimulateOut, Table2Out, VehicleOut
 from ..schemas import FlightRequest, PitchRequest
 from .deps import LoopDep, VehicleDep
@@ -41,12 +41,19 @@ async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     vehicle = launch_vehicle(body, vehicle)
     charge = checked_charge(body.charge_temperature_c, vehicle)
     air = weather(body)
-    solution = await run_in_threadpool(
-        lambda: solve_pitch(
-            body.range_m, body.wind_mps, vehicle, wind_model=model, charge_temperature_c=charge,
-            site=air["site"], wind_profile=air["reference_wind_profile"],
-        )
-    )  # fmt: skip
+    wind_field = "wind_mps" if body.wind_mps is not None else "reference_wind_profile_file"
+
+    def solved():
+        try:
+            return solve_pitch(
+                body.range_m, body.wind_mps, vehicle, wind_model=model,
+                charge_temperature_c=charge, site=air["site"],
+                wind_profile=air["reference_wind_profile"],
+            )  # fmt: skip
+        except UnreachableRangeError as exc:
+            raise unreachable(exc, wind_field) from None
+
+    solution = await run_in_threadpool(solved)
     return pitch_document(solution, body.wind_model, charge, air["site"])
 
 
