@@ -2,7 +2,7 @@
 // the record, each with its state as the server knows it (done, stale with the reason,
 // not yet), each a link to the panel where it is done.
 import { $, when } from "./api.js";
-import { currentConfig, formEdited, onConfigChange } from "./launch.js";
+import { currentConfig, formEdited, heldRevisionOf, onConfigChange } from "./launch.js";
 import { deviceState } from "./unit.js";
 
 const WORDS = { done: "done", stale: "stale", todo: "not yet", ready: "ready", unknown: "unknown" };
@@ -21,9 +21,9 @@ function step(id, state, why, href) {
 function pushStep(c, d) {
   if (c.state === "void") return ["stale", c.void_reason];
   if (c.state !== "draft") return ["done", `revision ${c.revision}, pushed ${when(c.pushed_at)}`];
-  const h = d && d.holds;
-  if (h && h.config_id === c.id && h.config_revision != null && h.config_revision < c.revision) {
-    return ["stale", `the unit holds revision ${h.config_revision}; edited since to revision ` +
+  const held = heldRevisionOf(c, d && d.holds);
+  if (held != null && held < c.revision) {
+    return ["stale", `the unit holds revision ${held}; edited since to revision ` +
       `${c.revision}: push it again`];
   }
   return ["todo", `revision ${c.revision} is not on the unit`];

@@ -169,9 +169,14 @@ function showConfig(c) {
 
 let held = null;  // what the unit holds (GET /device's `holds`), null: nothing or unknown
 
+/** The revision of configuration `c` the unit holds (GET /device's `holds`), or null:
+ * it holds none of `c`'s. */
+export const heldRevisionOf = (c, holds) =>
+  (c && holds && holds.config_id === c.id ? holds.config_revision ?? null : null);
+
 /** A configuration's revision in words: what it is against the unit's push of it. */
 function revisionText(c) {
-  const pushed = held && held.config_id === c.id ? held.config_revision : null;
+  const pushed = heldRevisionOf(c, held);
   if (pushed == null) return `revision ${c.revision}, not on the unit`;
   if (pushed === c.revision) return `revision ${c.revision}, the one on the unit`;
   const edits = c.revision - pushed;

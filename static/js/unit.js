@@ -2,7 +2,7 @@
 // push with a preview of the changes and a confirmation, verify, self-test.
 import { $, angle, api, CURVE_WORDS, deg, guarded, num, show, when } from "./api.js";
 import { LAUNCH, report } from "./fields.js";
-import { currentConfig, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
+import { currentConfig, heldRevisionOf, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
 
 let pending = null;  // {id, crc32} of the configuration a shown preview is for
 let polling = null;  // the GET /device under way (one at a time)
@@ -97,7 +97,8 @@ async function showDevice() {
 function heldRevision(h) {
   if (h.config_revision == null) return "";
   const c = currentConfig();
-  const edited = c && c.id === h.config_id && c.revision > h.config_revision;
+  const held = heldRevisionOf(c, h);
+  const edited = held != null && c.revision > held;
   return ` (revision ${h.config_revision}${edited ? `, before its edit to revision ${c.revision}` : ""})`;
 }
 

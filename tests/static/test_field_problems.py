@@ -89,10 +89,15 @@ def test_a_new_launch_starts_empty_and_each_mistake_is_marked_at_its_field(
     assert not errors, errors
 
 
-def test_a_saved_value_refused_when_leaving_the_field_is_marked_without_the_focus(page):
-    fill_launch(page, name="refused on leaving", wind="8", reference="")
+def saved_draft(page, name: str) -> None:
+    """A new configuration of 11 km in an 8 m/s wind, saved."""
+    fill_launch(page, name=name, wind="8", reference="")
     page.click("#save-config")
     expect(page.locator("#config-state")).to_have_text("draft")
+
+
+def test_a_saved_value_refused_when_leaving_the_field_is_marked_without_the_focus(page):
+    saved_draft(page, "refused on leaving")
     page.fill("#ground-pressure", "400")
     page.locator("#ground-pressure").press("Tab")  # left: saved, and refused
     expect(page.locator("#ground-pressure")).to_have_attribute("aria-invalid", "true")
@@ -204,9 +209,7 @@ def test_the_read_back_fits_its_card_and_breaks_no_number(browser, server, viewp
 
 
 def test_loading_another_configuration_clears_the_marks_of_the_one_before(page):
-    fill_launch(page, name="kept", wind="8", reference="")
-    page.click("#save-config")
-    expect(page.locator("#config-state")).to_have_text("draft")
+    saved_draft(page, "kept")
     fill_launch(page, name="refused", range_m="50000", wind="8", reference="")
     page.click("#save-config")
     expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
