@@ -166,7 +166,11 @@ def test_notes_on_a_configuration_are_saved_and_leave_its_state(page, api):
     page.fill("#config-name", "with notes")
     type_launch(page)
     page.click("#save-config")
-    expect(page.locator("#form-status")).to_contain_text("saved as", **TIMEOUT)
+    # The button's own answer, after every save before it (leaving the wind field saved
+    # the form without its reference wind: revision 1; the button's save is revision 2).
+    expect(page.locator("#form-status")).to_have_text(
+        re.compile(r"^saved as #\d+ \(draft\)$"), **TIMEOUT
+    )
     config_id = int(page.locator("#config-label").inner_text().split()[0][1:])
     revision = api.get(f"/configs/{config_id}").json()["revision"]
     page.fill("#config-notes", "site B, motor lot 7")
