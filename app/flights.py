@@ -150,7 +150,7 @@ def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
         "apogee_m": max(series["y"]),
         "max_speed_mps": max(series["v"]),
         "impact_speed_mps": series["v"][-1],
-        "reference_range_m": series["f_reference"][-1],
+        "reference_range_m": result.reference_range_m,
         "pitch_rad": config.pitch_rad,
         "pitch_deg": math.degrees(config.pitch_rad),
         **config.winds(),

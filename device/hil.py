@@ -10,6 +10,7 @@ drives them all: a Table 2 sweep is one START.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,6 +23,7 @@ from .analog import AnalogLink
 from .client import DeviceClient, DeviceError
 from .params import parameters_for
 from .spec import StartMode
+from .stream import ReferenceStream, Sample, StreamEnd
 
 
 @dataclass
@@ -54,6 +56,10 @@ class HilResult:
     landing_time_s: tuple[float, ...]
     timing: dict
     series: dict[str, list[float]] | None = None  # the first flight, when recorded
+    # The unit's RM's own landing range (lockstep: always; real time: when the RM
+    # landed first). It is the run's reference range, as a simulated run's is the
+    # RM's: at the rocket's landing the RM may still be in the air, metres short.
+    reference_range_m: float | None = None
 
 
 class _Recorder:
@@ -144,9 +150,10 @@ def fly_lockstep(
             timing.step_ms.append(1e3 * (time.perf_counter() - t0))
             if recorder is not None:
                 recorder.record(kept, float(loop.sensed_f[0]), seen, sample)
+        end = _fly_out(stream, samples, timing.samples)
     finally:
         if stream.end is None:
-            client.stop()  # the rockets landed before the RM: end the stream
+            client.stop()  # the run failed before the RM landed: end the stream
     timing.wall_s = time.perf_counter() - start
     st = loop.state
     return HilResult(
@@ -155,7 +162,25 @@ def fly_lockstep(
         landing_time_s=tuple(float(t) for t in st.landing_time_s),
         timing=timing.report(),
         series=_with_impact(recorder, st) if recorder else None,
+        reference_range_m=end.landing_range_m,
     )
+
+
+def _fly_out(stream: ReferenceStream, samples: Iterator[Sample], flown: int) -> StreamEnd:
+    """The RM's samples after the rockets landed, to its END: its landing range, and
+    the END's signature over every sample. A unit whose RM flies on past twice the
+    rockets' flight is not flying their flight: refused (and the stream stopped)."""
+    left = flown
+    while stream.end is None and next(samples, None) is not None:
+        left -= 1
+        if left < 0:
+            raise DeviceError(
+                f"reference stream: the unit's RM had not landed after {2 * flown} samples, "
+                "twice the rocket's flight"
+            )
+    if stream.end is None:  # (the iteration ends only at END, or raises)
+        raise DeviceError("reference stream: ended without its END")
+    return stream.end
 
 
 def _with_impact(recorder: _Recorder, state) -> dict[str, list[float]]:
@@ -266,6 +291,7 @@ def fly_realtime(
         range_m=tuple(float(r) for r in st.range_m),
         landing_time_s=tuple(float(t) for t in st.landing_time_s),
         timing=timing,
+        reference_range_m=stream.end.landing_range_m if stream.end else None,
     )
 
 

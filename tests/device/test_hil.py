@@ -2,9 +2,11 @@
 
 import pytest
 
-from device.client import DeviceClient
+from device.client import DeviceClient, DeviceError
 from device.emulator import start_emulator
 from device.hil import fly_lockstep, fly_realtime, uncorrected
+from device.params import parameters_for
+from device.verification import TOLERANCE_M
 from sim import PAPER_TABLE2, FlightConfig, fly_reference, table2
 from sim.discrete import SampledLoop
 from tests.reference_samples import rm_samples
@@ -36,12 +38,29 @@ def test_uncorrected_sweep_matches_the_simulation(pure_table2):
         assert flown == pytest.approx(row.uncorrected_m, abs=0.05)
 
 
-def test_a_rocket_landing_before_the_reference_stops_the_stream():
+def test_a_rocket_landing_before_the_reference_waits_for_the_units_landing():
+    """The run's reference range is the unit's RM's own landing, as a simulated run's
+    is the RM's: not where the RM was when the rocket landed, metres short of it."""
     config = SWEEP.model_copy(update={"wind_mps": -2.0})
     with start_emulator("host", "tcp") as emu, DeviceClient(emu.url) as dev:
-        result = fly_lockstep(dev, config, [-2.0])
+        result = fly_lockstep(dev, config, [-2.0], record_every=10)
         assert result.timing["samples"] < rm_samples() and result.timing["held_samples"] == 0
         assert dev.set("pitch_rad", 0.7) == 0.7  # a streaming device would answer busy
+    rm = fly_reference(config).range_m
+    at_landing = result.series["f_reference"][-1]
+    assert rm - at_landing > 1.0  # the RM was still in the air, short of its landing
+    assert result.reference_range_m == pytest.approx(rm, abs=TOLERANCE_M)
+
+
+def test_a_unit_whose_reference_flies_on_past_twice_the_flight_is_refused():
+    """A block of another, far longer flight than the rocket's: the host waits for
+    its landing only so long, then stops the stream and says why."""
+    short = SWEEP.model_copy(update={"pitch_rad": 0.12})
+    long_block = parameters_for(SWEEP.model_copy(update={"pitch_rad": 1.2}))
+    with start_emulator("host", "tcp") as emu, DeviceClient(emu.url) as dev:
+        with pytest.raises(DeviceError, match=r"not landed after \d+ samples, twice"):
+            fly_lockstep(dev, short, [10.0], block=long_block)
+        assert dev.set("pitch_rad", 0.7) == 0.7  # stopped: not busy
 
 
 def test_the_loop_must_be_engaged():

@@ -95,13 +95,18 @@ def test_a_run_cut_off_by_a_stop_is_marked_aborted_on_the_next_start(settings):
 
 
 def test_a_hardware_in_the_loop_run_is_stored_with_its_timing(client):
-    body = {**FLIGHT, "hil": True}
-    run = wait_for_run(client, client.post("/api/v1/runs", json=body).json()["id"])
+    flight = {**FLIGHT, "wind_mps": 2.0}  # a wind below the RM's: the rocket lands first
+    started = client.post("/api/v1/runs", json={**flight, "hil": True}).json()
+    run = wait_for_run(client, started["id"])
     assert run["status"] == "finished" and run["request"]["hil"] is True
     summary = run["summary"]
     assert summary["hil"] is True and summary["timing"]["samples"] > 5_000
-    pure = client.post("/api/v1/simulate", json=FLIGHT).json()["range_m"]
-    assert abs(summary["range_m"] - pure) < 10.0
+    pure = client.post("/api/v1/simulate", json=flight).json()
+    assert abs(summary["range_m"] - pure["range_m"]) < 10.0
+    # The reference range is the unit's RM's landing, as the simulation's is its RM's,
+    # not where the RM was (metres short, still flying) when the rocket landed.
+    assert summary["reference_range_m"] == pytest.approx(pure["reference_range_m"], abs=0.1)
+    assert pure["reference_range_m"] - run["series"]["f_reference"][-1] > 1.0
     assert run["series"]["t"][-1] == summary["flight_time_s"]
     with client.websocket_connect(f"/api/v1/runs/{run['id']}/stream?speed=0") as ws:
         while (msg := ws.receive_json())["type"] == "samples":
