@@ -235,11 +235,13 @@ class Database:
 
     def add_push(self, record: dict[str, Any]) -> int:
         cur = self._run(
-            "INSERT INTO pushes (config_id, config_revision, source, crc32, launch, unit, "
-            "pushed_at, verified_at, verification) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            (record["config_id"], record["config_revision"], record["source"],
-             record["crc32"], json.dumps(record["launch"]), json.dumps(record["unit"]),
-             _now(), record.get("verified_at"), json.dumps(record.get("verification"))),
+            "INSERT INTO pushes (config_id, config_revision, pushed_revision, source, crc32, "
+            "launch, unit, pushed_at, verified_at, verification) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (record["config_id"], record["config_revision"], record.get("pushed_revision"),
+             record["source"], record["crc32"], json.dumps(record["launch"]),
+             json.dumps(record["unit"]), _now(), record.get("verified_at"),
+             json.dumps(record.get("verification"))),
         )  # fmt: skip
         return cur.lastrowid
 

@@ -225,15 +225,19 @@ class UnitTracker:
         activations: int,
         config: dict | None = None,
         verification: dict | None = None,
+        pushed_revision: int | None = None,
     ) -> int:
         """Record a push the unit confirmed (its active CRC32 is the block's) and the
-        unit's count of activations after it: the set is the push's while it stays."""
+        unit's count of activations after it: the set is the push's while it stays.
+        `pushed_revision`: the revision the block was written from, when an earlier one
+        than the configuration's (a set restored as it was first pushed)."""
         with self._lock:
             old = self.db.unit_state()["push_id"]
             push_id = self.db.add_push(
                 {
                     "config_id": config["id"] if config else None,
                     "config_revision": config["revision"] if config else None,
+                    "pushed_revision": pushed_revision if config else None,
                     "source": source,
                     "crc32": launch.crc32,
                     "launch": launch_record(launch),
@@ -400,7 +404,8 @@ class UnitTracker:
                 f"{hex32(info.active_crc32)}, the verified set's",
             }
         self.pushed(launch, info, source=f"restored after {what}", activations=result.activations,
-                    config=config, verification=verification)  # fmt: skip
+                    config=config, verification=verification,
+                    pushed_revision=held["pushed_revision"])  # fmt: skip
 
     def _config_changed(self, push: dict[str, Any]) -> str | None:
         """Why the push no longer describes its configuration, or None."""

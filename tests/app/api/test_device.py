@@ -192,6 +192,23 @@ def test_a_hil_run_restores_the_verified_set(client):
     assert client.get(f"/api/v1/configs/{held['id']}").json()["state"] == "verified"
 
 
+def test_a_restored_set_keeps_the_revision_it_was_pushed_from(client):
+    """Revision 2 changed only the measured wind (the block as revision 1's): the set
+    pushed back after a HIL run is still revision 1's, and the record says so."""
+    held = make_config(client)
+    other = make_config(client, name="other", range_m=8_000.0)
+    client.post("/api/v1/device/push", json={"config_id": held["id"]})
+    client.post("/api/v1/device/verify", json={})
+    assert edit(client, held["id"], {**CONFIG, "wind_mps": 3.0}).json()["state"] == "verified"
+    run = client.post("/api/v1/runs", json={"config_id": other["id"], "hil": True}).json()
+    assert wait_for_run(client, run["id"])["status"] == "finished"
+    status = device(client)
+    assert status["verified"] is True and status["holds"]["source"].startswith("restored")
+    assert (status["holds"]["config_revision"], status["holds"]["pushed_revision"]) == (2, 1)
+    record = client.get(f"/api/v1/configs/{held['id']}/record").json()
+    assert (record["config"]["revision"], record["pushed_revision"]) == (2, 1)
+
+
 def test_a_hil_run_of_the_held_set_leaves_the_unit_unchanged(client):
     held = make_config(client)
     client.post("/api/v1/device/push", json={"config_id": held["id"]})
