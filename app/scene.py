@@ -37,13 +37,42 @@ def label_height(range_m: float, others: list[float]) -> float:
     return LABEL_Z_M + LABEL_STEP_M * (near % LABEL_ROWS)
 
 
+# The view: every viewer's frame is at least as wide as it is tall (MIN_ASPECT; the
+# dashboard's #scene-frame in static/style.css), so one framing fits them all (a wider
+# frame shows more ground at the sides). The labels are text of fixed pixel size: on
+# a phone's 350 px view they take about a third of the half-width at the sides (the
+# altitude labels, an impact label) and a sixth of the half-height (the legend, a
+# label row): that share is left free around the flights.
+FOV_RAD = np.deg2rad(75.0)
+MIN_ASPECT = 1.0
+LABEL_SHARE_X, LABEL_SHARE_Z = 0.35, 0.15
+AXIS_LABELS_X_M = -300.0  # where the altitude labels end (they stand left of it)
+LEGEND_Z_M = -2_000.0  # the legend's second line (it hangs below)
+
+
+def fitted_view(flights: list[tuple[float, float]]) -> tuple[tuple, tuple]:
+    """(look_at, position) of a side view holding every (range, apogee) in `flights`,
+    the axes' labels, the legend and the impact labels' rows, at MIN_ASPECT."""
+    ranges = [r for r, _ in flights]
+    near = min([*ranges, AXIS_LABELS_X_M])  # (a strong tailwind lands behind the launcher)
+    far = max([*ranges, 2_000.0])
+    top = max([a for _, a in flights] + [LABEL_Z_M + (LABEL_ROWS - 1) * LABEL_STEP_M])
+    cx, cz = (near + far) / 2, (LEGEND_Z_M + top) / 2
+    half_w = (far - near) / 2 / (1 - LABEL_SHARE_X)
+    half_h = (top - LEGEND_Z_M) / 2 / (1 - LABEL_SHARE_Z)
+    tan = float(np.tan(FOV_RAD / 2))
+    distance = max(half_w / (tan * MIN_ASPECT), half_h / tan)
+    return (cx, 0.0, cz), (cx, -distance, cz)
+
+
 class LiveScene:
     def __init__(self, port: int) -> None:
         self.port = port
         self.server = None
         self._lock = threading.Lock()
         self._runs: list[int] = []
-        self._held: dict[int, tuple] = {}  # run: (its node, hidden or shown whole; range)
+        # run: (its node, hidden or shown whole; its range; its apogee)
+        self._held: dict[int, tuple] = {}
         self._players = ThreadPoolExecutor(max_workers=PLAYERS, thread_name_prefix="scene")
         self._waiting = 0
         self._stopping = threading.Event()
@@ -73,7 +102,8 @@ class LiveScene:
         self.server.request_share_url = _no_share_tunnel
         camera = self.server.initial_camera
         camera.far = 500_000.0
-        self._aim(camera, 12_000.0, 3_600.0)  # a Table 2 flight until a run is drawn
+        camera.fov = float(FOV_RAD)
+        self._aim(camera, [(12_000.0, 3_600.0)])  # a Table 2 flight until a run is drawn
 
     @staticmethod
     def _add_axes(scene) -> None:
@@ -83,7 +113,8 @@ class LiveScene:
             scene.add_label(f"/axes/range/{km}", f"{km} km", position=(km * 1000.0, 0.0, -150.0),
                             anchor="top-center")  # fmt: skip
         for km in range(2, 16, 2):
-            scene.add_label(f"/axes/altitude/{km}", f"{km} km", position=(-300.0, 0.0, km * 1000.0),
+            scene.add_label(f"/axes/altitude/{km}", f"{km} km",
+                            position=(AXIS_LABELS_X_M, 0.0, km * 1000.0),
                             anchor="center-right")  # fmt: skip
         axis = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 15_000.0]]], dtype=np.float32)
         scene.add_line_segments("/axes/altitude/line", axis, (90, 90, 90), thickness=1.5,
@@ -92,20 +123,19 @@ class LiveScene:
         # reaches about 12 km up and 25 km out).
         scene.add_label("/axes/range/name", "range →", position=(1_000.0, 0.0, -700.0),
                         anchor="top-left")  # fmt: skip
-        scene.add_label("/axes/altitude/name", "altitude ↑", position=(-300.0, 0.0, 1_000.0),
+        scene.add_label("/axes/altitude/name", "altitude ↑",
+                        position=(AXIS_LABELS_X_M, 0.0, 1_000.0),
                         anchor="center-right")  # fmt: skip
         # Two short lines, not one long one: a phone's view is 390 px wide.
-        scene.add_label("/legend", "red: the rocket", position=(0.0, 0.0, -1_400.0),
+        scene.add_label("/legend", "red: the rocket", position=(0.0, 0.0, LEGEND_Z_M + 600.0),
                         anchor="top-left")  # fmt: skip
         scene.add_label("/legend-reference", "blue: the reference model (RM)",
-                        position=(0.0, 0.0, -2_000.0), anchor="top-left")  # fmt: skip
+                        position=(0.0, 0.0, LEGEND_Z_M), anchor="top-left")  # fmt: skip
 
     @staticmethod
-    def _aim(camera, range_m: float, apogee_m: float) -> None:
-        """A side view of the flight's vertical plane, the whole path in the frame."""
-        span = max(range_m, 2.0 * apogee_m, 2_000.0)
-        camera.look_at = (range_m / 2, 0.0, 0.45 * apogee_m)
-        camera.position = (range_m / 2, -1.15 * span, 0.45 * apogee_m)
+    def _aim(camera, flights: list[tuple[float, float]]) -> None:
+        """A side view of the flights' vertical plane, every path in the frame."""
+        camera.look_at, camera.position = fitted_view(flights)
 
     def stop(self) -> None:
         """Stop the playbacks first (they stop at their next chunk), then the server."""
@@ -164,10 +194,11 @@ class LiveScene:
         with self._lock:
             # One node holds the run: hiding it hides its paths, impacts and label.
             node = scene.add_frame(f"/runs/{run_id}", show_axes=False)
-            self._held[run_id] = (node, float(series["x"][-1]))
+            self._held[run_id] = (node, float(series["x"][-1]), float(np.max(series["y"])))
             self._runs.append(run_id)
             while len(self._runs) > KEEP_RUNS:
                 self._forget(self._runs.pop(0))
+            flights = [self._held[r][1:] for r in self._runs if r in self._held]
         t = np.asarray(series["t"])
         paths = {
             "rocket": (np.stack([series["x"], np.zeros(len(t)), series["y"]], axis=1), ROCKET),
@@ -176,11 +207,11 @@ class LiveScene:
                 REFERENCE,
             ),
         }
-        # Everyone watching (and whoever comes next) sees this flight whole, as it grows.
-        range_m, apogee_m = float(series["x"][-1]), float(np.max(series["y"]))
-        self._aim(self.server.initial_camera, range_m, apogee_m)
+        # Everyone watching (and whoever comes next) sees this flight whole, as it grows,
+        # and the earlier ones kept in the scene.
+        self._aim(self.server.initial_camera, flights)
         for client in self.server.get_clients().values():
-            self._aim(client.camera, range_m, apogee_m)
+            self._aim(client.camera, flights)
         duration = (t[-1] - t[0]) / PLAYBACK_SPEED
         chunks = max(1, int(duration * UPDATES_PER_S))
         edges = np.linspace(0, len(t) - 1, chunks + 1).astype(int)

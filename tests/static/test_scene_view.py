@@ -1,4 +1,4 @@
-"""The live scene in the dashboard (#12): each run hidden or shown from the page, and
+"""The live scene in the dashboard: each run hidden or shown from the page, and
 the embedded viewer in the page's theme."""
 
 from __future__ import annotations
@@ -8,6 +8,8 @@ import re
 import numpy as np
 import pytest
 from playwright.sync_api import expect
+
+from app.scene import MIN_ASPECT
 
 from .conftest import colour_pixels, open_page
 
@@ -96,6 +98,9 @@ def test_the_viewers_own_controls_leave_the_view_free(browser, server, size):
     )
     try:
         page.frame_locator("#scene-frame").locator("canvas").first.wait_for(**TIMEOUT)
+        # As wide as tall at least: the one framing the server sends fits this view too.
+        box = page.locator("#scene-frame").bounding_box()
+        assert box["width"] >= MIN_ASPECT * box["height"] - 1, box
         frame = page.frame(url=lambda u: "/scene/" in u)
         page.wait_for_function(
             "() => document.querySelector('#scene-frame').contentDocument.body.innerText"

@@ -2,12 +2,26 @@
 
 import time
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
 
 from app.main import create_app
-from app.scene import LABEL_ROWS, LABEL_STEP_M, LABEL_Z_M, UPDATES_PER_S, label_height
+from app.scene import (
+    AXIS_LABELS_X_M,
+    FOV_RAD,
+    LABEL_ROWS,
+    LABEL_SHARE_X,
+    LABEL_SHARE_Z,
+    LABEL_STEP_M,
+    LABEL_Z_M,
+    LEGEND_Z_M,
+    MIN_ASPECT,
+    UPDATES_PER_S,
+    fitted_view,
+    label_height,
+)
 from app.settings import Settings
 from tests.live_server import free_port
 
@@ -82,8 +96,9 @@ def test_a_run_grows_in_the_scene_in_chunks(client):
     assert handle("/axes/range/10").text == "10 km" and handle("/legend").text == "red: the rocket"
     assert handle("/legend-reference").text == "blue: the reference model (RM)"
     camera = scene.server.initial_camera
-    assert camera.look_at[0] == pytest.approx(run["summary"]["range_m"] / 2, rel=1e-6)
-    assert camera.position[1] < -run["summary"]["range_m"]  # in front of the plane, all of it
+    flight = (run["summary"]["range_m"], run["summary"]["apogee_m"])
+    assert (camera.look_at, camera.position) == pytest.approx(fitted_view([flight]), rel=1e-6)
+    assert camera.fov == pytest.approx(FOV_RAD)
     assert client.delete("/api/v1/scene/runs").status_code == 204
     assert scene.server.scene.get_handle_by_name(impact) is None
 
@@ -162,3 +177,32 @@ def test_impact_labels_of_near_runs_are_stacked_and_none_climbs_out_of_view():
     assert label_height(11_000.0, [25_000.0, 3_000.0]) == LABEL_Z_M  # far: no overlap
     heights = {label_height(11_000.0, [11_000.0] * n) for n in range(20)}
     assert len(heights) == LABEL_ROWS and max(heights) < 4_000.0  # under a flight's apogee
+
+
+def in_view(point, view, aspect=MIN_ASPECT):
+    """Where (x, z) of the flight's plane lands in the frame: -1..1 each way."""
+    (cx, _, cz), (_, y, _) = view
+    tan = np.tan(FOV_RAD / 2)
+    return (point[0] - cx) / (-y * tan * aspect), (point[1] - cz) / (-y * tan)
+
+
+def test_the_view_holds_every_kept_flight_and_its_labels_in_the_narrowest_frame():
+    """A 25 km flight, then an 8 km one and one blown behind the launcher: the view of
+    the three holds every impact and apogee, the launcher's altitude labels and the
+    legend, inside the share the fixed-size labels leave free, at the narrowest frame."""
+    flights = [(25_000.0, 9_500.0), (8_000.0, 2_400.0), (-300.0, 600.0)]
+    view = fitted_view(flights)
+    points = [(r, 0.0) for r, _ in flights] + [(r / 2, a) for r, a in flights]
+    points += [(AXIS_LABELS_X_M, 0.0), (0.0, LEGEND_Z_M)]
+    points += [(8_000.0, LABEL_Z_M + (LABEL_ROWS - 1) * LABEL_STEP_M)]  # the top label row
+    for p in points:
+        u, v = in_view(p, view)
+        assert abs(u) <= 1 - LABEL_SHARE_X + 1e-9 and abs(v) <= 1 - LABEL_SHARE_Z + 1e-9, p
+    # Not a view of the newest alone: that one cut the 25 km flight off.
+    assert max(abs(in_view((25_000.0, 0.0), fitted_view(flights[1:]))[0]), 0) > 1
+    # Fitted, not far away: the widest extent fills its share of the frame.
+    extents = [in_view(p, view) for p in points]
+    assert max(
+        max(abs(u) for u, _ in extents) / (1 - LABEL_SHARE_X),
+        max(abs(v) for _, v in extents) / (1 - LABEL_SHARE_Z),
+    ) == pytest.approx(1.0)
