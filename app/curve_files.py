@@ -1,6 +1,6 @@
-"""The curve files rocket engineers already have (issue #14): a motor's thrust curve
+"""The curve files rocket engineers already have: a motor's thrust curve
 as a RASP `.eng` file and a drag curve as Mach,Cd CSV rows; and a wind forecast by
-height as altitude_m,wind_mps CSV rows (issue #15). Parsers only: `sim`
+height as altitude_m,wind_mps CSV rows. Parsers only: `sim`
 stays free of file formats and receives the numbers.
 
 Every problem is a `CurveFileError` of one line naming the file, the line and what
@@ -191,7 +191,7 @@ WIND_PROFILE_HEADER = ("altitude_m", "wind_mps")
 
 
 def parse_wind_csv(text: str, filename: str) -> WindProfile:
-    """A wind profile (issue #15): `#` comments, the header `altitude_m,wind_mps`
+    """A wind profile: `#` comments, the header `altitude_m,wind_mps`
     required (so the columns cannot be swapped unseen), then rows of height above the
     launcher and range wind (> 0 a headwind), heights strictly increasing."""
     rows: list[tuple[float, float]] = []

@@ -104,14 +104,14 @@ class CurveFileIn(_Strict):
 
 class _Targeted(_Strict):
     """The range aimed at, the wind the reference model flies, and the weather: the
-    site's air and the wind profiles (issue #15)."""
+    site's air and the wind profiles."""
 
     site_altitude_m: SiteAltitude | None = Field(None, description=SITE_DOC)
     ground_temperature_c: GroundTemperature | None = Field(None, description=GROUND_TEMPERATURE_DOC)
     ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
     wind_profile_file: CurveFileIn | None = Field(None, description=WIND_PROFILE_DOC)
     reference_wind_profile_file: CurveFileIn | None = Field(None, description=REFERENCE_PROFILE_DOC)
-    # The correction loop's parameters (issue #16).
+    # The correction loop's parameters.
     gain_rad_per_m: Gain | None = Field(None, description=LOOP_DOC.format("k, rad/m"))
     time_constant_s: TimeConstant | None = Field(None, description=LOOP_DOC.format("T, s"))
     alpha_limit_rad: AlphaLimit | None = Field(None, description=LOOP_DOC.format("fin travel"))

@@ -1,4 +1,4 @@
 """Device layer: firmware and the host side of the parameter protocol.
 
-Empty until the device issue (#3) lands; `sim` must not import from here.
+`sim` must not import from here: data flows sim → device → app.
 """

@@ -107,8 +107,8 @@ def crc_of(values: dict[str, float]) -> int:
 
 
 # The parameter names of earlier tables, in their order: blocks stored by an earlier
-# version (its pushes) are read as they were. Before the site and the wind profile
-# (#15), before the curve tables (#14), and before that the wind-model code (#13):
+# version (its pushes) are read as they were. Before the site and the wind profile,
+# before the curve tables, and before that the wind-model code:
 _BEFORE_CURVES = [
     "pitch_rad", "reference_wind_mps", "target_range_m", "sample_period_s",
     "analog_offset_m", "analog_span_m", "mass_kg", "fuel_mass_kg", "burn_time_s",

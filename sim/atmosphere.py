@@ -104,7 +104,7 @@ def altitude_from_pressure(pressure_pa: float) -> float:
 
 
 class Air:
-    """The air over a launch site (issue #15): the standard's layers shifted.
+    """The air over a launch site: the standard's layers shifted.
 
     Heights y are above the launcher, at geopotential altitude h = site + y. The
     temperature is T_ISA(h) + dT with dT = T_ground - T_ISA(site): the standard's

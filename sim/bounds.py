@@ -199,7 +199,7 @@ MAX_CURVE_POINTS = 60
 CURVE_MACH = Bound(0.0, 10.0, "", "Mach of a drag curve's row: unguided rockets fly below 5")
 CURVE_CD = Bound(0.0, DRAG_COEFFICIENT.high, "", "Cd of a drag curve's row")
 
-# The launch site's air (issue #15) and a wind profile.
+# The launch site's air and a wind profile.
 SITE_ALTITUDE_M = Bound(
     -500.0,
     5_000.0,

@@ -170,7 +170,7 @@ def fly_chunk(
 # What each objective is, in words (the command line's and the record's).
 OBJECTIVE_WORDS = {"p95_abs": "p95 |error|", "sigma": "RMS error", "max_abs": "max |error|"}
 
-# The statistics of the range error a tuner minimises (issue #16), one definition:
+# The statistics of the range error a tuner minimises, one definition:
 # `montecarlo --json` reports each, so a tuned result can be re-checked with it.
 OBJECTIVES: dict[str, Callable[[np.ndarray], float]] = {
     "p95_abs": lambda e: float(np.percentile(np.abs(e), 95)),  # 95 % land within it

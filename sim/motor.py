@@ -1,4 +1,4 @@
-"""The motor and the drag as functions of time and Mach (issue #14).
+"""The motor and the drag as functions of time and Mach.
 
 A vehicle's thrust is either the study's constant T0 over a burn time or a curve
 of (time, thrust) points, linear between them, from t = 0 (the launcher's exit) to

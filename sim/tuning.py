@@ -1,5 +1,5 @@
 """Tuning the correction loop: k and T that minimise a statistic of the corrected range
-error over a Monte Carlo dispersion (issue #16).
+error over a Monte Carlo dispersion.
 
 Every candidate flies the same seeded cases (common random numbers: `draw_chunk` does
 not depend on the loop), so two candidates differ by their gains only, not by luck,

@@ -1,4 +1,4 @@
-"""The weather a flight meets (issue #15): the launch site's air and a wind profile.
+"""The weather a flight meets: the launch site's air and a wind profile.
 
 `Site`: the launcher's altitude and the ground temperature and pressure, from which
 `sim.atmosphere.Air` builds the shifted standard atmosphere. `WindProfile`: the range

@@ -1,6 +1,6 @@
-"""Tuning the correction loop as a background study (issue #16): start (returns at
+"""Tuning the correction loop as a background study: start (returns at
 once), progress and result (the map, the tuned loop), cancel. Applying the gains to a
-configuration is the configuration's PUT (#6: a pushed or verified one is a draft
+configuration is the configuration's PUT (a pushed or verified one is a draft
 again)."""
 
 from __future__ import annotations

@@ -89,7 +89,7 @@ def _montecarlo_10k_s() -> float:
 
 def _tune_default_s() -> float:
     """A default tuning (2,000 cases, at most 60 candidates, 10 m/s +- 4 m/s), two
-    processes (issue #16's target: 60 s)."""
+    processes (its target: 60 s)."""
     from concurrent.futures import ProcessPoolExecutor
 
     from sim.tuning import TuningDispersion, tune

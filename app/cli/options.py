@@ -129,7 +129,7 @@ def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True,
             choices=WIND_MODELS,
             help="the reference model's wind model (default: --wind-model)",
         )
-    # The weather (issue #15): the site's air, and the winds by height.
+    # The weather: the site's air, and the winds by height.
     p.add_argument("--site-altitude-m", type=SITE_ALTITUDE, default=0.0, metavar="M",
                    help="the launcher's altitude above sea level (default 0)")  # fmt: skip
     p.add_argument("--ground-temperature-c", type=GROUND_TEMPERATURE, metavar="T",
@@ -188,7 +188,7 @@ def wind_models_from(args: argparse.Namespace) -> dict[str, object]:
 
 
 def add_loop_options(p: argparse.ArgumentParser) -> None:
-    """The correction loop's parameters (issue #16), with the bounds of sim's fields;
+    """The correction loop's parameters, with the bounds of sim's fields;
     each left out is the default (sim.CorrectionLoop)."""
     defaults = CorrectionLoop()
     for option, name, unit, what in (

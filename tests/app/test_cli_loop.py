@@ -1,4 +1,4 @@
-"""The correction loop's parameters on the command line (issue #16, part 1): --gain,
+"""The correction loop's parameters on the command line: --gain,
 --time-constant and --alpha-limit reach every command that flies the loop, are
 reported back, and bad values are one line."""
 

@@ -1,4 +1,4 @@
-"""The weather on the command line (issue #15): the site's air and the wind profiles
+"""The weather on the command line: the site's air and the wind profiles
 on every command that flies, their one-line errors, and the profile file's rules."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The curve files of #14: RASP .eng thrust curves and Mach,Cd drag CSV, and every
+"""The curve files: RASP .eng thrust curves and Mach,Cd drag CSV, and every
 bad input as one line naming the file and the line."""
 
 import pytest

@@ -1,4 +1,4 @@
-"""Vehicle files with curves (#14): `thrust_curve = "FILE.eng"` and `drag_curve =
+"""Vehicle files with curves: `thrust_curve = "FILE.eng"` and `drag_curve =
 "FILE.csv"` relative to the TOML, the 0.5 % propellant rule, a curve replacing its
 constants, and every bad file as one line naming the file and the line."""
 

@@ -113,7 +113,7 @@ IMPOSSIBLE_VEHICLES = {
         "mass_kg": 100.0, "fuel_mass_kg": 50.0, "thrust_n[0]": 1e5, "thrust_n[1]": 1e5,
         "thrust_time_s[1]": 2.0,
     },
-    # the runaway set of issue #10, each field at the top of its bounds (153 km/s)
+    # the runaway set (its reference flight never ended), each field at its top (153 km/s)
     "the runaway set": {
         "mass_kg": 2_000.0, "fuel_mass_kg": 1_800.0, "thrust_n[0]": 1e6, "thrust_n[1]": 1e6,
         "thrust_time_s[1]": 120.0,
@@ -126,7 +126,7 @@ IMPOSSIBLE_VEHICLES = {
     "a thrust point past the count": {"thrust_time_s[5]": 3.0},
     "drag Mach not increasing": {"drag_points": 2.0, "drag_mach[1]": 0.0, "drag_cd[1]": 0.5},
     "a drag row past the count": {"drag_cd[1]": 0.4},
-    # the wind profile's and the site's (issue #15)
+    # the wind profile's and the site's
     "wind heights not increasing": {"wind_points": 2.0, "wind_altitude_m[1]": 0.0,
                                     "wind_mps[1]": 5.0},
     "a wind row past the count": {"wind_mps[3]": 3.0},
@@ -262,7 +262,7 @@ def test_a_stream_of_a_rocket_with_curves_agrees_with_the_python_model(client, w
     assert stream.end.landing_range_m == pytest.approx(reference.range_m, abs=0.1)
 
 
-# A hot high site and a forecast profile (issue #15): the unit computes the site's air
+# A hot high site and a forecast profile: the unit computes the site's air
 # on board from the three values pushed, and flies the profile as a table.
 HOT_HIGH = Site(site_altitude_m=2_500.0, ground_temperature_c=35.0, ground_pressure_hpa=765.0)
 FORECAST = WindProfile(altitudes_m=(0.0, 400.0, 1_500.0, 3_000.0, 5_000.0),

@@ -5,16 +5,16 @@ Its own ISA density (tabulated constants, not sim.atmosphere's), its own burn
 handling (two solve_ivp calls split at burnout), and the reference model flown
 in the same ODE as the rocket rather than as an interpolated signal.
 
-The air-relative wind model (issue #13's definition) is written in the ground
+The air-relative wind model is written in the ground
 frame on Cartesian velocities, forces as vectors and the body angle by atan2,
 where sim works in the path frame on (V, gamma) without an arctangent.
 
-Curves (issue #14): its own readers of the RASP .eng and Mach,Cd CSV files, the
+Curves: its own readers of the RASP .eng and Mach,Cd CSV files, the
 thrust by numpy's interp, the mass as a state integrated with the ODE (dm/dt =
 -m_p F(t) / I_total) where sim has the closed-form quadratic, the Mach number from
 its own ISA temperature.
 
-Weather (issue #15): the site's air with the pressure as a state of the ODE,
+Weather: the site's air with the pressure as a state of the ODE,
 dp/dt = -rho g dy/dt with rho = p / (R T) and T = T_ISA(site + y) + dT, from the
 ground pressure — the hydrostatic equation integrated along the flight, where sim
 has the closed form per layer; wind profiles from its own CSV reader, by np.interp.

@@ -84,7 +84,7 @@ def test_the_issues_meaningless_flight_is_refused():
     with pytest.raises(ValidationError, match="pitch_rad"):
         FlightConfig(pitch_rad=1e-300)  # a 7.8e-12 m "flight"
     with pytest.raises(ValidationError, match="launch_speed_mps"):
-        Vehicle(launch_speed_mps=5e-324)  # the reference flight that never ended (#10)
+        Vehicle(launch_speed_mps=5e-324)  # the reference flight that never ended
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-"""Thrust and drag curves (issue #14) in every integrator, against the independent
+"""Thrust and drag curves in every integrator, against the independent
 model reading the same files with its own parser, and against hand-computed
 values. The example vehicle's files (examples/) are the shaped cases."""
 

@@ -25,7 +25,7 @@ def test_closed_loop_flight_matches_an_independent_solver(wind):
     assert simulate(config).range_m == pytest.approx(expected_range, abs=0.1)
 
 
-# Issue #13's grid: gamma0 low to high, tailwinds, calm, headwinds past 20 m/s.
+# The wind models' grid: gamma0 low to high, tailwinds, calm, headwinds past 20 m/s.
 RELATIVE_GRID = [(p, w) for p in (0.3, 0.6, 0.785, 1.1) for w in (-15.0, -5.0, 0.0, 10.0, 22.0)]
 
 

@@ -92,7 +92,7 @@ def test_a_chunk_reports_its_progress_as_its_time_steps_advance_and_only_observe
 
 
 def test_the_tuners_objectives_are_reported_as_defined():
-    """p95_abs, sigma and max_abs of the range error (issue #16): one definition
+    """p95_abs, sigma and max_abs of the range error: one definition
     (sim.montecarlo.OBJECTIVES), each reported by every study's statistics."""
     import numpy as np
 

@@ -1,4 +1,4 @@
-"""The loop tuner (issue #16): common random numbers, never worse than where it starts,
+"""The loop tuner: common random numbers, never worse than where it starts,
 the same seed the same result, a hard budget, and `montecarlo` re-finds its objective."""
 
 from __future__ import annotations

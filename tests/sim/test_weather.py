@@ -1,4 +1,4 @@
-"""The launch site's air and wind profiles (issue #15): the atmosphere against values
+"""The launch site's air and wind profiles: the atmosphere against values
 computed by hand and by integrating the hydrostatic equation, the standard site to the
 bit, profiles against constants and against the independent model, the Monte Carlo's
 correlated profile dispersion."""

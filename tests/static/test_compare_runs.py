@@ -1,4 +1,4 @@
-"""Runs compared (#12): stored runs drawn over the oscilloscope's, each in its colour
+"""Runs compared: stored runs drawn over the oscilloscope's, each in its colour
 and in the legends, the charts exported as SVG and PNG with what is on screen, labels
 and notes beside runs and configurations, the charts' numbers as a table."""
 

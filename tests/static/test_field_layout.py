@@ -1,4 +1,4 @@
-"""The dashboard in the field (#12): phone, tablet and laptop sizes without sideways
+"""The dashboard in the field: phone, tablet and laptop sizes without sideways
 scrolling or small tap targets, night and sun themes, an accessibility scan
 (axe-core, vendored in tests/static/vendor) in each, and deletes that ask first."""
 

@@ -1,4 +1,4 @@
-"""A server flying the operator's own rocket (`serve --vehicle`, issue #14): the
+"""A server flying the operator's own rocket (`serve --vehicle`): the
 example vehicle's thrust and drag curves and its charge temperature, through the
 dashboard's whole task at desktop and phone sizes, and the charge done wrong."""
 

@@ -1,4 +1,4 @@
-"""Monte Carlo in the dashboard (#12): a progress bar that moves steadily through a
+"""Monte Carlo in the dashboard: a progress bar that moves steadily through a
 10,000-case study with the time left, and the histogram's numbers as a table."""
 
 from __future__ import annotations

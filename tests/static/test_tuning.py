@@ -1,4 +1,4 @@
-"""Tuning the loop in the dashboard (#16): prepare a launch, push and verify it, tune
+"""Tuning the loop in the dashboard: prepare a launch, push and verify it, tune
 its loop, read the result and the map, use the gains (the unit stays verified: k and T
 are not in its block), at desktop and phone sizes — then do it wrong: empty fields, a reload, an
 edit that makes the result stale, a cancel."""

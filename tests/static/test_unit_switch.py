@@ -102,7 +102,7 @@ def test_the_unit_picker_fits_a_phone(browser, server):
         expect(page.locator("#unit-found")).to_contain_text("found", **TIMEOUT)
         page.select_option("#unit-choice", "other")
         expect(page.locator("#unit-url")).to_be_visible()
-        # (The page's own sideways scroll at 390 px is #12's; the picker adds none.)
+        # (The page's own sideways scroll at 390 px is tested elsewhere; the picker adds none.)
         assert page.evaluate("document.documentElement.scrollWidth") <= closed
         card = page.locator("#device").bounding_box()
         for part in ("#unit-picker summary", "#unit-choice", "#unit-url", "#unit-switch"):

@@ -1,4 +1,4 @@
-"""The weather in the dashboard (issue #15): the operator enters the site's air and
+"""The weather in the dashboard: the operator enters the site's air and
 the forecast profile, sees the wind plotted against height, pushes, verifies and
 reads the record, at desktop and phone sizes; then does it wrong (a broken profile,
 a pressure no site has, a profile and a constant both, a reload)."""
@@ -110,7 +110,7 @@ def test_the_site_and_the_forecast_are_flown_pushed_verified_and_recorded(
 
 @pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["desktop", "phone"])
 def test_the_loops_parameters_are_set_kept_and_refused_by_name(browser, server, viewport):
-    """The advanced group (issue #16, part 1): k, T and the α limit of a configuration."""
+    """The advanced group: k, T and the α limit of a configuration."""
     errors: list[str] = []
     context, page = open_page(browser, server, viewport=viewport, errors=errors)
     try:

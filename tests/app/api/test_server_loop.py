@@ -1,4 +1,4 @@
-"""The server flies its vehicle file's `[loop]` (issue #16): what an empty loop field
+"""The server flies its vehicle file's `[loop]`: what an empty loop field
 flies, said by GET /loop and in every `derived.loop`; a field given overrides it; a file
 `ocsbench tune --write` wrote is one the server takes."""
 

@@ -1,4 +1,4 @@
-"""/api/v1/tuning (issue #16): a tuning as a background study like Monte Carlo — its
+"""/api/v1/tuning: a tuning as a background study like Monte Carlo — its
 result and map, the same numbers as the sim's tuner, progress, cancel, bounds, kept
 apart from the Monte Carlo studies, aborted on a restart — and its gains applied to a
 configuration (a verified one becomes a draft)."""

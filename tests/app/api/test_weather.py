@@ -1,4 +1,4 @@
-"""The weather through the API (issue #15): the site's air and the wind profiles on
+"""The weather through the API: the site's air and the wind profiles on
 /simulate, /pitch, configurations, runs, pushes, verify and Monte Carlo studies; the
 files as JSON text fields; every bad input a 422 naming the field, file and line."""
 
@@ -193,7 +193,7 @@ def test_a_stored_configuration_whose_site_today_refuses_is_a_409(client):
 
 
 def test_a_configurations_loop_is_flown_kept_and_recorded(client):
-    """The loop's parameters as fields of a configuration (issue #16, part 1)."""
+    """The loop's parameters as fields of a configuration."""
     body = {"name": "own loop", "pitch_rad": 0.785, "wind_mps": 22.0, "reference_wind_mps": 10.0,
             "correction": True, "gain_rad_per_m": 3e-4, "time_constant_s": 0.3}  # fmt: skip
     config = client.post("/api/v1/configs", json=body).json()
