@@ -134,7 +134,8 @@ export async function guarded(button, where, work, report = (err) => err.message
   try {
     return await work();
   } catch (err) {
-    if (where) show(where, report(err), "failed");
+    // (`silent`: work the operator withdrew, e.g. a save of edits they threw away)
+    if (where && !err.silent) show(where, report(err), "failed");
     return undefined;
   } finally {
     if (button) busy.delete(button);

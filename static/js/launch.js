@@ -221,6 +221,10 @@ function markUnsaved() {
 
 let saving = Promise.resolve();
 let generation = 0;  // raised when the form switches to another configuration
+// Raised when the operator throws the form's edits away (reloads the version saved
+// elsewhere): a save asked before and still queued then writes nothing. (It would be
+// based on the version just reloaded, and write the discarded form over it.)
+let discards = 0;
 
 /** Save the form as the current configuration (create it the first time); one save
  * at a time, so a blur and a click never create it twice. */
@@ -236,9 +240,13 @@ export function saveDraft() {
   }
   const target = current;
   const gen = generation;
+  const epoch = discards;
   const typed = edits;
   inFlight += 1;
   const next = saving.catch(() => {}).then(async () => {
+    if (epoch !== discards) {
+      throw Object.assign(new Error("not saved: the form was reloaded"), { silent: true });
+    }
     let c = null;
     const into = gen === generation ? current : target;  // a save just before may have created it
     if (into) {
@@ -294,6 +302,7 @@ function initConflict() {
     hideConflict();
     if (!theirs) return;
     generation += 1;  // the saves of the form before (still under way) are not this one's
+    discards += 1;  // and those not sent yet are thrown away with its edits
     unsaved = false;
     fillForm(theirs);
     showConfig(theirs);

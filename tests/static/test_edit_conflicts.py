@@ -4,6 +4,7 @@ and lets the operator reload that version or overwrite it."""
 
 from __future__ import annotations
 
+import re
 import time
 
 import httpx
@@ -70,3 +71,54 @@ def test_a_stale_save_is_refused_then_reloaded_or_overwritten(browser, server, v
         assert not overflow, "the page scrolls sideways"
     ctx_a.close()
     ctx_b.close()
+
+
+def test_saves_asked_before_a_reload_write_nothing_over_the_version_reloaded(browser, server):
+    """The page saw the script's edit (the conflict shown) while the operator was still
+    typing; leaving the field and Save asked for two saves, the first on its way when
+    the operator chose to reload. The second, queued, is thrown away with the edits:
+    it would have been based on the version just reloaded, and written over it."""
+    ctx, a = open_page(browser, server, viewport=DESKTOP)
+    try:
+        fill_launch(a, name="queued saves")
+        a.click("#save-config")
+        expect(a.locator("#form-status")).to_have_text(re.compile(r"^saved as #\d+ \(draft\)$"))
+        config_id = int(a.locator("#form-status").inner_text().split("#")[1].split()[0])
+        with httpx.Client(base_url=server + "/api/v1") as api:
+            a.fill("#wind", "9")  # typing, not left yet
+            saved = api.get(f"/configs/{config_id}").json()
+            script = {k: saved[k] for k in ("name", "range_m", "reference_wind_mps")}
+            edited = {**script, "wind_mps": 5.0, "based_on": saved["etag"]}
+            assert api.put(f"/configs/{config_id}", json=edited).status_code == 200
+            expect(a.locator("#config-conflict")).to_be_visible(timeout=20_000)  # polled
+            held, sent = [], []
+
+            def hold_the_first(route):
+                body = route.request.post_data_json
+                sent.append(body["wind_mps"])
+                if len(sent) == 1:
+                    held.append(route)  # on its way while the operator reloads
+                else:
+                    route.continue_()
+
+            a.route(
+                f"**/api/v1/configs/{config_id}",
+                lambda route: (
+                    hold_the_first(route) if route.request.method == "PUT" else route.continue_()
+                ),
+            )
+            a.click("#save-config")  # leaving the field saves, and so does the button
+            deadline = time.monotonic() + 10
+            while not held:
+                assert time.monotonic() < deadline, "the page sent no save"
+                a.wait_for_timeout(50)
+            a.click("#conflict-reload")
+            expect(a.locator("#wind")).to_have_value("5")
+            held[0].continue_()  # refused (an old version), and the queued one...
+            a.fill("#wind", "7")  # ...is behind this edit's saves, which land
+            a.click("#save-config")
+            expect(a.locator("#form-status")).to_have_text(re.compile(r"^saved as #\d+"))
+            assert sent[0] == 9.0 and 9.0 not in sent[1:], sent
+            assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 7.0
+    finally:
+        ctx.close()
