@@ -36,14 +36,19 @@ def fly_and_preview(page):
 
 
 def small_targets(page) -> list[str]:
-    """Visible controls less than 44 px high (a checkbox counts by its label)."""
+    """Visible controls less than 44 x 44 px (a checkbox counts by its label; a chart
+    legend's row toggles its series, so it is one)."""
     return page.evaluate(
         """() => [...document.querySelectorAll(
-              'main button, main select, main a, main summary, main input, header select')]
+              'main button, main select, main a, main summary, main input, header select, ' +
+              'header a, header button, main .u-legend tr.u-series')]
             .map(e => e.type === 'checkbox' ? e.closest('label') : e)
             .filter(e => { const r = e.getBoundingClientRect();
-                           return r.width > 0 && r.height > 0 && r.height < 43.5; })
-            .map(e => `${e.tagName}#${e.id} ${e.textContent.trim().slice(0, 20)}`)"""
+                           return r.width > 0 && r.height > 0 &&
+                                  (r.height < 43.5 || r.width < 43.5); })
+            .map(e => { const r = e.getBoundingClientRect();
+                        return `${e.tagName}#${e.id} ${Math.round(r.width)}x` +
+                               `${Math.round(r.height)} ${e.textContent.trim().slice(0, 20)}`; })"""
     )
 
 

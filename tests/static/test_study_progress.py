@@ -8,6 +8,7 @@ import re
 from playwright.sync_api import expect
 
 from .conftest import type_launch
+from .test_field_layout import small_targets
 
 TIMEOUT = {"timeout": 120_000}
 
@@ -33,6 +34,7 @@ def test_a_10000_case_study_shows_a_steady_progress_with_the_time_left(page):
     inside = [v for v in seen if 0 < v < 1]
     assert len(inside) >= 10, seen
     # The histogram's numbers: every case counted once, with and without correction.
+    assert not small_targets(page)  # (its summary was 19 px high)
     page.click("#mc-numbers summary")
     rows = page.locator("#mc-bins tr")
     expect(rows.first).to_be_visible()
