@@ -69,7 +69,10 @@ function showStudy(study) {
   $("mc-progress").value = study.progress;
   $("mc-launch").textContent = `Study ${study.id} flew ${describeLaunch(study)}.`;
   const flights = num(study.request.dispersion.flights, 0);
-  if (study.status === "running") {
+  if (study.status === "running" && study.progress === 0) {
+    // (the workers start with the server's first study, or another study has them)
+    show("mc-status", `study ${study.id}: starting, no case of ${flights} flown yet`);
+  } else if (study.status === "running") {
     const left = study.eta_s == null ? "estimating the time left"
       : study.eta_s < 60 ? `about ${num(Math.max(study.eta_s, 1), 0)} s left`
       : `about ${num(study.eta_s / 60, 0)} min left`;

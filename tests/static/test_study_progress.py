@@ -13,9 +13,11 @@ from .test_field_layout import small_targets
 TIMEOUT = {"timeout": 120_000}
 
 # Every value the progress bar shows, as the page draws it (not as a test polls it).
-WATCH = """() => { window.seenProgress = new Set();
+WATCH = """() => { window.seenProgress = new Set(); window.seenStatus = new Set();
   const bar = document.getElementById('mc-progress');
+  const status = document.getElementById('mc-status');
   const look = () => { window.seenProgress.add(bar.value);
+                       window.seenStatus.add(status.textContent);
                        if (window.seenProgress.size < 10000) requestAnimationFrame(look); };
   look(); }"""
 
@@ -30,6 +32,10 @@ def test_a_10000_case_study_shows_a_steady_progress_with_the_time_left(page):
         re.compile(r"about \d+ (s|min) left"), **TIMEOUT
     )
     expect(page.locator("#mc-status")).to_contain_text("finished", **TIMEOUT)
+    said = page.evaluate("[...window.seenStatus]")
+    # Before the first case is flown it says so, not "0 %, estimating the time left".
+    assert any(re.fullmatch(r"study \d+: starting, no case of 10,000 flown yet", t) for t in said)
+    assert not any(" 0 % of" in t for t in said), said
     seen = sorted(page.evaluate("[...window.seenProgress]"))
     inside = [v for v in seen if 0 < v < 1]
     assert len(inside) >= 10, seen
