@@ -4,7 +4,9 @@
 import { ink as themeInk, num } from "./api.js";
 
 const NS = "http://www.w3.org/2000/svg";
-const PAD = { top: 28, legend: 18 };  // title line, then one line per legend entry
+// The chart's title (its baseline at 18), then one line per legend entry (the first's
+// baseline at 40: its 12 px text clear of the title's descenders), then the plot.
+const PAD = { title: 18, top: 40, legend: 18, axis: 40 };  // axis: x ticks and name
 
 function niceTicks(min, max, count = 6) {
   if (!isFinite(min) || !isFinite(max) || min === max) return [];
@@ -35,7 +37,7 @@ function el(name, attrs, text) {
 function chartGroup(u, top, ink) {
   const g = el("g", { transform: `translate(0 ${top})` });
   const shown = u.series.map((s, i) => i).filter((i) => i > 0 && u.series[i].show !== false);
-  g.append(el("text", { x: 8, y: 18, "font-size": 14, "font-weight": 600, fill: ink.fg }, u.root.querySelector(".u-title")?.textContent || ""));
+  g.append(el("text", { x: 8, y: PAD.title, "font-size": 14, "font-weight": 600, fill: ink.fg }, u.root.querySelector(".u-title")?.textContent || ""));
   shown.forEach((i, k) => {
     const y = PAD.top + k * PAD.legend;
     g.append(el("line", { x1: 10, x2: 34, y1: y - 4, y2: y - 4, stroke: color(u, i), "stroke-width": 2.5,
@@ -89,7 +91,7 @@ function chartGroup(u, top, ink) {
       ...(u.series[i].dash ? { "stroke-dasharray": u.series[i].dash.join(" ") } : {}) }));
   }
   g.append(plot);
-  return [g, head + u.height];
+  return [g, head + box.top + box.height + PAD.axis];  // (what is drawn, not the canvas)
 }
 
 /** The charts, one under the other, as an SVG document (text). */

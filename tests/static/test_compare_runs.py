@@ -96,6 +96,28 @@ def test_at_most_four_runs_are_compared_and_a_fifth_says_why(page, flown):
     expect(page.locator("#compared li")).to_have_count(4)
 
 
+# The exported drawing laid out by the browser: pairs of its texts whose boxes overlap
+# (a chart's title on its legend, a legend on the plot, one chart on the next).
+OVERLAPS = """svg => {
+  const box = document.createElement('div');
+  box.innerHTML = svg;
+  document.body.append(box);
+  const texts = [...box.querySelectorAll('text')].filter(t => t.textContent.trim());
+  const r = texts.map(t => t.getBoundingClientRect());
+  const out = [];
+  for (let i = 0; i < r.length; i++) for (let j = i + 1; j < r.length; j++) {
+    const w = Math.min(r[i].right, r[j].right) - Math.max(r[i].left, r[j].left);
+    const h = Math.min(r[i].bottom, r[j].bottom) - Math.max(r[i].top, r[j].top);
+    if (w > 1 && h > 1) out.push(`${texts[i].textContent} / ${texts[j].textContent}`);
+  }
+  box.remove();
+  return out; }"""
+
+
+def overlapping_texts(page, svg: str) -> list[str]:
+    return page.evaluate(OVERLAPS, svg)
+
+
 def test_the_charts_export_as_svg_and_png_with_the_compared_runs(page, flown, tmp_path):
     ready(page)
     row_of(page, flown[3]).get_by_role("button", name=re.compile("plot run")).click()
@@ -119,6 +141,7 @@ def test_the_charts_export_as_svg_and_png_with_the_compared_runs(page, flown, tm
     assert any(f"run {flown[3]}" in (t or "") for t in texts)  # the title names the run
     assert "t, s" in texts and "α, deg" in texts  # the axes' names
     assert "0" in texts and not [t for t in texts if re.fullmatch(r"-0(\.0*)?( m)?", t or "")]
+    assert overlapping_texts(page, svg_path.read_text()) == []
 
     with page.expect_download() as info:
         page.click("#export-png")
@@ -252,6 +275,9 @@ def test_comparing_on_a_phone_keeps_the_page_narrow(browser, server, flown):
         width = page.evaluate("document.documentElement.scrollWidth")
         assert width <= PHONE["width"], f"the page scrolls sideways: {width} px"
         shot(page, "dashboard-phone-compare")
+        with page.expect_download() as info:  # the export of a phone's narrow charts
+            page.click("#export-svg")
+        assert overlapping_texts(page, info.value.path().read_text()) == []
     finally:
         context.close()
 
