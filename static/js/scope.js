@@ -106,9 +106,17 @@ function plotSeries(s) {
   last = n < 0 ? -1 : compared.length ? distance[0].indexOf(s.t[n]) : n;
   showLatest(charts.distance);
   showLatest(charts.delta);
-  $("scope-delta").textContent = n >= 0
-    ? `Δ now ${num(s.delta[n], 1)} m (rocket ${m(s.f_rocket[n], 0)}, reference ${m(s.f_reference[n], 0)})` : "";
+  showDelta(s);
   drawNumbers();
+}
+
+/** The last Δ; once the run has landed, the one at the rocket's impact (where the
+ * reference may still be in the air, short of its own landing). */
+function showDelta(s) {
+  const n = s.t.length - 1;
+  $("scope-delta").textContent = n >= 0
+    ? `Δ ${s.landed ? "at the rocket's impact" : "now"} ${num(s.delta[n], 1)} m (rocket ` +
+      `${m(s.f_rocket[n], 0)}, reference ${m(s.f_reference[n], 0)})` : "";
 }
 
 // ---- a text alternative: the numbers every 5 s and at the impact ----
@@ -147,7 +155,7 @@ export function showStoredRun(run) {
   currentName = runName(run);
   currentId = run.id;
   last = -1;
-  plotSeries({ t, f_rocket, f_reference, delta, alpha });
+  plotSeries({ t, f_rocket, f_reference, delta, alpha, landed: true });
   $("scope-status").textContent = `run ${run.id} (stored): landed at ${m(run.summary.range_m)}`;
 }
 
@@ -226,6 +234,8 @@ export function streamRun(runId) {
         $("scope-status").textContent = `run ${runId}: t = ${num(s.t[s.t.length - 1], 1)} s`;
       } else if (msg.type === "end") {
         ended = true;
+        s.landed = true;
+        if (current === s) showDelta(s);
         $("scope-status").textContent = `run ${runId}: landed at ${m(msg.summary.range_m)}`;
         resolve(msg.summary);
       } else {

@@ -174,7 +174,7 @@ def test_the_oscilloscope_has_axes_before_data_and_reads_the_same_instant(page):
     page.mouse.move(box["x"] + 10, box["y"] + 10)
     page.mouse.move(5, 5)
     expect(legend).not_to_contain_text("--")
-    expect(page.locator("#scope-delta")).to_contain_text("Δ now")
+    expect(page.locator("#scope-delta")).to_contain_text("Δ at the rocket's impact")
     box = page.locator("#chart-distance .u-over").bounding_box()
     page.mouse.move(box["x"] + box["width"] * 0.3, box["y"] + box["height"] / 2)
     t_distance = page.locator("#chart-distance .u-legend .u-series").first.inner_text()
@@ -198,7 +198,7 @@ def test_a_stored_run_can_be_plotted_again(page):
         f"(stored): landed at {landed}", **TIMEOUT
     )
     expect(page.locator("#chart-distance .u-legend")).not_to_contain_text("--")
-    expect(page.locator("#scope-delta")).to_contain_text("Δ now")
+    expect(page.locator("#scope-delta")).to_contain_text("Δ at the rocket's impact")
 
 
 def test_a_browser_asking_for_more_contrast_gets_the_high_contrast_theme(browser, server):
