@@ -87,7 +87,12 @@ async function show() {
   // padding too, are what the CRC covers); its points' values under "Curve tables".
   const tbody = $("parameters").querySelector("tbody");
   const tables = new Map(r.tables.map((t) => [t.name, t]));
-  const cell = (tr, text) => tr.append(Object.assign(document.createElement("td"), { textContent: text }));
+  const cell = (tr, text, label) => {
+    const td = Object.assign(document.createElement("td"), { textContent: text });
+    if (label) td.dataset.label = label;  // (the stacked rows of a narrow page name each cell)
+    tr.append(td);
+  };
+  const LABELS = ["#", "parameter", "value", "unit", "meaning"];
   const folded = new Set();
   r.parameters.forEach((p, i) => {
     if (p.table && folded.has(p.table)) return;
@@ -96,10 +101,12 @@ async function show() {
       folded.add(p.table);
       const t = tables.get(p.table);
       const last = r.parameters.findLastIndex((q) => q.table === p.table);
-      for (const text of [`${i}–${last}`, p.table, `${pointsText(t.points)}, CRC32 ${t.crc32}`, "",
-        `${CURVE_WORDS[p.table] ?? p.table}: see "Curve tables"`]) cell(tr, text);
+      [`${i}–${last}`, p.table, `${pointsText(t.points)}, CRC32 ${t.crc32}`, "",
+        `${CURVE_WORDS[p.table] ?? p.table}: see "Curve tables"`]
+        .forEach((text, k) => cell(tr, text, LABELS[k]));
     } else {
-      for (const text of [String(i), p.name, String(p.value), p.unit, p.description]) cell(tr, text);
+      [String(i), p.name, String(p.value), p.unit, p.description]
+        .forEach((text, k) => cell(tr, text, LABELS[k]));
     }
     tbody.append(tr);
   });
@@ -127,6 +134,20 @@ async function show() {
   ]);
   $("record").hidden = false;
   document.title = `Launch record — ${c.name}`;
+  printedHeader(`Launch record: configuration #${c.id} “${c.name}”, revision ${c.revision}, ` +
+    `block CRC32 ${r.crc32}`);
+}
+
+/** Every printed page says which record it is part of, and which page of how many. */
+function printedHeader(text) {
+  const quoted = `"${text.replace(/\\/g, "\\\\").replace(/"/g, '\\"').replace(/\n/g, " ")}"`;
+  let style = document.getElementById("page-header");
+  if (!style) {
+    style = Object.assign(document.createElement("style"), { id: "page-header" });
+    document.head.append(style);
+  }
+  style.textContent = `@page { margin: 12mm 10mm; @top-left { content: ${quoted}; font-size: 9pt; } ` +
+    `@bottom-right { content: "page " counter(page) " of " counter(pages); font-size: 9pt; } }`;
 }
 
 function refuse(err) {
