@@ -58,7 +58,10 @@ async function showDevice() {
     : d.active_crc32 || "nothing active");
   const h = d.holds;
   setText("d-holds", h ? (h.config_id ? `configuration #${h.config_id} ${h.config_name ?? "(deleted)"}` +
-    heldRevision(h) : h.source) + ` — CRC32 ${h.crc32}` : "no set this server pushed");
+    heldRevision(h) : h.source) + ` — CRC32 ${h.crc32}`
+    : !d.info ? "unknown (not asked)"
+    : !d.active_crc32 ? "nothing: the unit has no active set"
+    : `a set this server has no record of (CRC32 ${d.active_crc32})`);
   setText("d-pitch", h ? angle(h.pitch_rad) : "—");
   setText("d-pushed", h ? `${when(h.pushed_at)} (${h.source})` : "—");
   const restored = h && h.source.startsWith("restored after");
@@ -247,7 +250,8 @@ async function push() {
   }
   $("readback").hidden = false;
   shownResult = r.committed
-    ? { push_id: r.push_id, what: `push ${r.push_id} committed at ${when(new Date().toISOString())}` }
+    ? { push_id: r.push_id, what: `configuration #${id} written (CRC32 ${r.active_crc32}) and ` +
+        `committed at ${when(new Date().toISOString())}` }
     : null;
   show("device-message", r.committed
     ? `committed: every read-back exact, CRC32 ${r.active_crc32} active. Not verified yet: press “Verify”.`

@@ -29,6 +29,7 @@ def push_and_verify(page) -> None:
     page.click("#push-confirm")
     expect(page.locator("#device-message")).to_contain_text("committed", timeout=15_000)
     expect(page.locator("#readback")).to_be_visible()
+    expect(page.locator("#d-holds")).to_contain_text("configuration #")
     page.click("#verify")
     message = page.locator("#device-message")
     expect(message).to_contain_text("verified: largest deviation", timeout=30_000)
@@ -76,6 +77,7 @@ def test_a_server_restart_that_finds_the_unit_without_its_set(browser, tmp_path,
     with serve(db, port=port):  # a new emulator: it holds no set
         expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
         expect_nothing_green(page, "the unit reports no active set")
+        expect(page.locator("#d-holds")).to_have_text("nothing: the unit has no active set")
         context.close()
 
 
