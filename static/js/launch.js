@@ -208,6 +208,7 @@ function siteText(c, d) {
 let derivedText = "";  // what the saved configuration flies
 let unsaved = false;  // the form holds values the server refused
 let saves = 0;  // completed saves: a reply to an older request is dropped
+let refusals = 0;  // forms refused before they were sent (a field that is not a number)
 
 /** The form holds values the server refused: what it flies is still the saved one. */
 function markUnsaved() {
@@ -235,9 +236,11 @@ export function saveDraft() {
   try {
     body = formInputs();
   } catch (err) {
+    refusals += 1;
     markUnsaved();
     return Promise.reject(err);
   }
+  const refused = refusals;
   const target = current;
   const gen = generation;
   const epoch = discards;
@@ -264,8 +267,12 @@ export function saveDraft() {
     if (!c) c = await api("POST", "/configs", body);
     saves += 1;  // answers to requests sent before this save are older than it
     versions.set(c.id, c.etag);
-    unsaved = false;
-    unmarkAll(LAUNCH);  // the server took the form whole: no field is wrong
+    // The server took the form whole: no field is wrong — unless the form was refused
+    // since this save was asked (its answer is older than that refusal).
+    if (refusals === refused) {
+      unsaved = false;
+      unmarkAll(LAUNCH);
+    }
     editsSaved = Math.max(editsSaved, typed);
     if (gen === generation) hideConflict();
     if (gen === generation) showConfig(c);  // else the form shows another one by now

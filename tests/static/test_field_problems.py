@@ -5,6 +5,7 @@ the form's words, and a refused file leaves the form as it was."""
 from __future__ import annotations
 
 import re
+import time
 from pathlib import Path
 
 import pytest
@@ -192,10 +193,11 @@ def test_the_read_back_fits_its_card_and_breaks_no_number(browser, server, viewp
         )
         card = page.locator("#device").bounding_box()["width"]
         assert (stacked == "block") == (card <= 40 * 16), (stacked, card)
-        broken = page.eval_on_selector_all(  # (one line is ~1.2 em high, two ~2.4)
+        broken = page.eval_on_selector_all(  # (a text on more than one line)
             "#readback td.num, #readback td .num, #readback td summary",
-            """els => els.filter(e => e.getBoundingClientRect().height >
-                       2 * parseFloat(getComputedStyle(e).fontSize)).map(e => e.textContent)""",
+            """els => els.filter(e => { const r = document.createRange(); r.selectNodeContents(e);
+                       const tops = [...r.getClientRects()].map(q => Math.round(q.top));
+                       return new Set(tops).size > 1; }).map(e => e.textContent)""",
         )
         assert broken == [], broken
         pitch = readback.locator("tbody tr", has_text="pitch_rad")
@@ -216,3 +218,33 @@ def test_loading_another_configuration_clears_the_marks_of_the_one_before(page):
     page.locator("#configs li", has_text="kept").get_by_role("button", name="load").click()
     expect(page.locator("#range")).to_have_value("11000")
     assert marked(page) == [] and page.locator(".field-problem").count() == 0
+
+
+def test_a_save_answered_after_a_refused_edit_leaves_the_refusal_shown(page, api):
+    """An edit saved on leaving its field, its save still on its way; then a range the
+    form refuses ("1,000") on leaving it. The older save's answer says nothing of the
+    form as it is now: the range stays marked and the form "Not saved"."""
+    saved_draft(page, "refused after a save")
+    config_id = int(page.locator("#config-label").inner_text().split()[0][1:])
+    revision = api.get(f"/configs/{config_id}").json()["revision"]
+    held = []
+    page.route(
+        f"**/api/v1/configs/{config_id}",
+        lambda route: held.append(route) if route.request.method == "PUT" else route.continue_(),
+    )
+    page.fill("#wind", "12")
+    page.locator("#wind").press("Tab")  # left: saved (held on its way)
+    deadline = time.monotonic() + 10
+    while not held:
+        assert time.monotonic() < deadline, "the page sent no save"
+        page.wait_for_timeout(50)
+    page.fill("#range", "1,000")
+    page.locator("#range").press("Tab")  # left: refused by the form itself
+    expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("#derived")).to_contain_text("Not saved")
+    held[0].continue_()
+    page.unroute(f"**/api/v1/configs/{config_id}")
+    expect(page.locator("#config-label")).to_contain_text(f"revision {revision + 1}")
+    assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 12.0
+    expect(page.locator("#derived")).to_contain_text("Not saved: the form differs")
+    expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
