@@ -89,7 +89,9 @@ async function show() {
   const tables = new Map(r.tables.map((t) => [t.name, t]));
   const cell = (tr, text, label) => {
     const td = Object.assign(document.createElement("td"), { textContent: text });
-    if (label) td.dataset.label = label;  // (the stacked rows of a narrow page name each cell)
+    // (a narrow page stacks each row: titled by the parameter's name, the rest named)
+    if (label === "parameter") td.className = "title";
+    else if (label) td.dataset.label = label;
     tr.append(td);
   };
   const LABELS = ["#", "parameter", "value", "unit", "meaning"];

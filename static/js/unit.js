@@ -130,7 +130,7 @@ function fmtValue(name, unit, value) {
 
 /** A parameter's cell: what it is in words, its code name (as in the API and CSV) under it. */
 function nameCell(row) {
-  const td = Object.assign(document.createElement("td"), { textContent: row.meaning });
+  const td = Object.assign(document.createElement("td"), { textContent: row.meaning, className: "title" });
   td.append(document.createElement("br"),
     Object.assign(document.createElement("code"), { textContent: row.name }));
   return td;

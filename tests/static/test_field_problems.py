@@ -192,7 +192,7 @@ def test_the_read_back_fits_its_card_and_breaks_no_number(browser, server, viewp
             "getComputedStyle(document.querySelector('#readback tbody tr')).display"
         )
         card = page.locator("#device").bounding_box()["width"]
-        assert (stacked == "block") == (card <= 40 * 16), (stacked, card)
+        assert (stacked == "flex") == (card <= 40 * 16), (stacked, card)
         broken = page.eval_on_selector_all(  # (a text on more than one line)
             "#readback td.num, #readback td .num, #readback td summary",
             """els => els.filter(e => { const r = document.createRange(); r.selectNodeContents(e);

@@ -43,14 +43,28 @@ def test_the_record_fits_a_phone_and_every_printed_page_names_it(browser, server
         assert width <= PHONE["width"], f"the record scrolls sideways: {width} px"
         cells = page.evaluate(CELLS)
         assert cells["cut"] == [] and cells["wrapped"] == []
-        # Each stacked row names its cells: the curve's index range in one piece.
+        # Each stacked row titled by its parameter, its other cells named: the curve's
+        # index range in one piece.
         row = page.locator("#parameters tbody tr", has_text="thrust_curve")
+        assert (
+            page.evaluate(
+                "getComputedStyle(document.querySelector('#parameters tbody tr')).display"
+            )
+            == "flex"
+        )
+        expect(row.locator("td.title")).to_have_text("thrust_curve")
         expect(row.locator("td").first).to_have_attribute("data-label", "#")
         expect(row.locator("td").first).to_have_text(re.compile(r"^\d+–\d+$"))
         shot(page, "launch-record-phone")
 
         page.set_viewport_size({"width": 1400, "height": 900})  # as printed: a table
         assert page.evaluate(CELLS) == {"cut": [], "wrapped": []}
+        assert (
+            page.evaluate(
+                "getComputedStyle(document.querySelector('#parameters tbody tr')).display"
+            )
+            == "table-row"
+        )
         pdf = pypdf.PdfReader(io.BytesIO(page.pdf(format="A4")))
         crc = api.get(f"/configs/{config['id']}/record").json()["crc32"]
         title = (f"Launch record: configuration #{config['id']} “{LAUNCH['name']}”, "
