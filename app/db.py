@@ -257,6 +257,15 @@ class Database:
         ).fetchone()
         return None if row is None else self._push(row)
 
+    def last_lost_verification(self) -> dict[str, Any] | None:
+        """The push whose verification stopped being true most recently (voided after
+        it was verified), or None."""
+        row = self._run(
+            "SELECT * FROM pushes WHERE verified_at IS NOT NULL AND void_reason IS NOT NULL "
+            "ORDER BY voided_at DESC, id DESC LIMIT 1"
+        ).fetchone()
+        return None if row is None else self._push(row)
+
     def verify_push(self, push_id: int, verification: dict[str, Any], unit: dict) -> None:
         self._run(
             "UPDATE pushes SET verified_at = ?, verification = ?, unit = ?, void_reason = NULL, "

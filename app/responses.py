@@ -459,6 +459,19 @@ class Holds(BaseModel):
     verified_at: str | None
 
 
+class LostVerification(BaseModel):
+    """A verification that stopped being true: which set, when, and why."""
+
+    push_id: int
+    config_id: int | None
+    config_name: str | None
+    config_revision: int | None
+    crc32: Crc32
+    verified_at: str
+    voided_at: str
+    void_reason: str
+
+
 class DeviceStatus(BaseModel):
     url: str | None
     emulated: bool
@@ -472,6 +485,11 @@ class DeviceStatus(BaseModel):
     )
     holds: Holds | None
     void_reason: str | None = Field(description="why the held set is not (or no longer) valid")
+    lost_verification: LostVerification | None = Field(
+        description="the last verification that stopped being true (null while the unit "
+        "is verified): a page opened later still says what was verified, and why it no "
+        "longer holds"
+    )
     seen_at: str | None = Field(description="the last HELLO answer, ISO-8601 UTC")
 
 

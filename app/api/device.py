@@ -23,6 +23,7 @@ from ..responses import (
     DeviceStatus,
     DiffRow,
     Holds,
+    LostVerification,
     PushOut,
     PushPreview,
     ReadbackRow,
@@ -104,7 +105,25 @@ def device_status(unit: UnitTracker, db) -> DeviceStatus:
         verified=verified,
         holds=holds_of(push, db),
         void_reason=reason,
+        lost_verification=None if verified else lost_verification(db),
         seen_at=state["seen_at"],
+    )
+
+
+def lost_verification(db) -> LostVerification | None:
+    push = db.last_lost_verification()
+    if push is None:
+        return None
+    config = db.get_config_or_none(push["config_id"]) if push["config_id"] else None
+    return LostVerification(
+        push_id=push["id"],
+        config_id=push["config_id"],
+        config_name=config["name"] if config else None,
+        config_revision=push["config_revision"],
+        crc32=hex32(push["crc32"]),
+        verified_at=push["verified_at"],
+        voided_at=push["voided_at"],
+        void_reason=push["void_reason"],
     )
 
 

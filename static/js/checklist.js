@@ -2,7 +2,8 @@
 // the record, each with its state as the server knows it (done, stale with the reason,
 // not yet), each a link to the panel where it is done.
 import { $, when } from "./api.js";
-import { currentConfig, formEdited, heldRevisionOf, onConfigChange } from "./launch.js";
+import { currentConfig, formEdited, heldRevisionOf, onConfigChange, openedEmpty, pushedRevisionOf }
+  from "./launch.js";
 import { deviceState } from "./unit.js";
 
 const WORDS = { done: "done", stale: "stale", todo: "not yet", ready: "ready", unknown: "unknown" };
@@ -20,11 +21,17 @@ function step(id, state, why, href) {
 /** The push step of the form's configuration `c` (saved) by what the unit holds `d`. */
 function pushStep(c, d) {
   if (c.state === "void") return ["stale", c.void_reason];
-  if (c.state !== "draft") return ["done", `revision ${c.revision}, pushed ${when(c.pushed_at)}`];
+  const pushed = pushedRevisionOf(c, d && d.holds);
+  if (c.state !== "draft") {
+    return ["done", pushed != null && pushed < c.revision
+      ? `revision ${c.revision}: pushed as revision ${pushed} ${when(c.pushed_at)}, the ` +
+        "edits since not in the unit's block"
+      : `revision ${c.revision}, pushed ${when(c.pushed_at)}`];
+  }
   const held = heldRevisionOf(c, d && d.holds);
   if (held != null && held < c.revision) {
-    return ["stale", `the unit holds revision ${held}; edited since to revision ` +
-      `${c.revision}: push it again`];
+    return ["stale", `the unit holds the set pushed as revision ${pushed}; edited since to ` +
+      `revision ${c.revision}: push it again`];
   }
   return ["todo", `revision ${c.revision} is not on the unit`];
 }
@@ -32,9 +39,14 @@ function pushStep(c, d) {
 export function drawChecklist() {
   const c = currentConfig();
   const d = deviceState();
-  if (!c) step("step-save", "todo", "nothing saved yet: fill in the form and press Save");
-  else if (formEdited()) step("step-save", "stale", `the form differs from #${c.id} as saved: save it`);
-  else step("step-save", "done", `#${c.id} ${c.name}, revision ${c.revision}`);
+  const h = d && d.holds;
+  if (openedEmpty() && h && h.config_id != null) {  // (another phone, a new browser)
+    step("step-save", "todo", `the unit holds #${h.config_id} ${h.config_name ?? ""} ` +
+      `(${d.verified ? "verified" : "not verified"}): load it from the saved configurations, ` +
+      "or fill in the form for another launch", "#saved");
+  } else if (!c) step("step-save", "todo", "nothing saved yet: fill in the form and press Save", "#launch");
+  else if (formEdited()) step("step-save", "stale", `the form differs from #${c.id} as saved: save it`, "#launch");
+  else step("step-save", "done", `#${c.id} ${c.name}, revision ${c.revision}`, "#launch");
   if (!c) {
     step("step-push", "todo", "after the save");
     step("step-verify", "todo", "after the push");

@@ -33,6 +33,8 @@ const hooks = [];
 export const currentConfig = () => current;
 /** The form holds edits the server has not taken (not saved yet, or refused). */
 export const formEdited = () => edits !== editsSaved || unsaved;
+/** The page opened without a configuration and none was started or loaded since. */
+export const openedEmpty = () => generation === 0 && !current;
 /** fn(config) after the configuration (or its state) changed. */
 export function onConfigChange(fn) {
   hooks.push(fn);
@@ -143,7 +145,7 @@ function showConfig(c) {
   badge.className = `badge ${c ? c.state : "new"}`;
   $("config-label").textContent = c
     ? `#${c.id} ${c.name} (${revisionText(c)}) — ${STATE_TEXT[c.state]}`
-    : "not saved yet: saved when you run, push or press Save";
+    : "not saved yet: saved when you leave a field, run, push or press Save";
   $("config-reason").hidden = !(c && c.void_reason);
   $("config-reason").textContent = c && c.void_reason ? `Why: ${c.void_reason}` : "";
   const d = c && c.derived;
@@ -173,6 +175,11 @@ let held = null;  // what the unit holds (GET /device's `holds`), null: nothing 
  * it holds none of `c`'s. */
 export const heldRevisionOf = (c, holds) =>
   (c && holds && holds.config_id === c.id ? holds.config_revision ?? null : null);
+
+/** The revision of `c` the unit's set was pushed from (earlier than the one it holds
+ * when the edits since left the block as it was), or null. */
+export const pushedRevisionOf = (c, holds) => (heldRevisionOf(c, holds) == null ? null
+  : holds.pushed_revision ?? holds.config_revision);
 
 /** A configuration's revision in words: what it is against the unit's push of it. */
 function revisionText(c) {
@@ -674,7 +681,7 @@ export function initLaunch() {
     unmarkAll(LAUNCH);
     describeReference();
     $("loop-advanced").open = false;
-    show("form-status", "a new configuration: saved when you run, push or press Save");
+    show("form-status", "a new configuration: saved when you leave a field, run, push or press Save");
   });
 
   onReachability((up) => { if (up) resumeRun(); });
@@ -696,3 +703,4 @@ export async function restoreConfig() {
   showConfig(null);
   $("config-name").value = newName();
 }
+

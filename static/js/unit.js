@@ -83,6 +83,7 @@ async function showDevice() {
     state.className = "unit-state failed";
   }
   retireStaleResult(d);
+  showLostVerification(d);
   held = d;
   await reloadConfig();  // its state follows the unit's
   await refreshConfigs().catch(() => {});
@@ -102,14 +103,40 @@ function heldRevision(h) {
   const c = currentConfig();
   const held = heldRevisionOf(c, h);
   const edited = held != null && c.revision > held;
-  return ` (revision ${h.config_revision}${edited ? `, before its edit to revision ${c.revision}` : ""})`;
+  const pushed = h.pushed_revision ?? h.config_revision;
+  return ` (revision ${h.config_revision}` +
+    (pushed !== h.config_revision ? `, pushed as revision ${pushed}` : "") +
+    (edited ? `, before its edit to revision ${c.revision}` : "") + ")";
+}
+
+/** A page opened (or reloaded) after a verification stopped being true: the server's
+ * record of it, struck through with the reason, where this page's own result would be.
+ * Once: a message written since is newer. */
+let historyAsked = false;
+function showLostVerification(d) {
+  if (historyAsked) return;
+  historyAsked = true;
+  const lost = d.lost_verification;
+  const msg = $("device-message");
+  if (!lost || shownResult || msg.textContent) return;
+  const what = lost.config_id == null ? `the set with CRC32 ${lost.crc32}`
+    : `configuration #${lost.config_id} ${lost.config_name ? `“${lost.config_name}” ` : ""}` +
+      `(revision ${lost.config_revision}, CRC32 ${lost.crc32})`;
+  msg.replaceChildren(Object.assign(document.createElement("s"),
+    { textContent: `${what} verified at ${when(lost.verified_at)}` }),
+    ` — no longer true since ${when(lost.voided_at)}: ${lost.void_reason}`);
+  msg.className = "status history";
 }
 
 function retireStaleResult(d) {
   if (!shownResult) return;
   const h = d.holds;
-  const still = h && h.push_id === shownResult.push_id && !d.void_reason &&
-    (shownResult.verified_at == null || (d.verified && h.verified_at === shownResult.verified_at));
+  // A verification stays true through a bit-identical push back (a HIL run's or the
+  // self-test's restore: a new push, the same set and verification); a push's result
+  // only while that push is held.
+  const still = h && !d.void_reason && (shownResult.verified_at == null
+    ? h.push_id === shownResult.push_id
+    : d.verified && h.verified_at === shownResult.verified_at);
   if (still) return;
   const why = d.void_reason || (h ? "the unit holds another push now" : "the unit holds no set from this server");
   const msg = $("device-message");

@@ -9,7 +9,9 @@ import re
 import pytest
 from playwright.sync_api import expect
 
-from .conftest import PHONE, open_page
+from tests.live_server import serve
+
+from .conftest import PHONE, fill_launch, open_page
 from .test_field_problems import LAPTOP, TABLET
 
 
@@ -41,6 +43,7 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         page.click("#new-config")
         box = page.locator("#checklist").bounding_box()
         assert box and box["y"] < viewport["height"], "the checklist is at the top"
+        # (New: whatever the unit holds, this is another launch's form)
         expect_step(page, "save", "todo", "nothing saved yet: fill in the form and press Save")
         expect_step(page, "push", "todo", "after the save")
         expect_step(page, "record", "todo", "after the verification")
@@ -79,6 +82,9 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         expect(page.locator("#wind-note")).to_contain_text("the unit stays verified")
         revision += 1
         expect_step(page, "save", "done", re.compile(rf", revision {revision}$"))
+        expect_step(page, "push", "done", re.compile(  # (not "revision N, pushed": it was not)
+            rf"^revision {revision}: pushed as revision {revision - 1} .*, the edits since "
+            "not in the unit's block$"))  # fmt: skip
         expect_step(page, "verify", "done", re.compile(r"^verified "))
         expect_step(page, "record", "ready", "open it, print it, sign it")
         sheet = context.new_page()  # the record: of this revision, naming the one pushed
@@ -94,8 +100,9 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         page.fill("#range", "11500")
         expect_step(page, "save", "stale", re.compile(r"^the form differs from #\d+ as saved"))
         page.locator("#range").press("Tab")  # left: saved
-        expect_step(page, "push", "stale", f"the unit holds revision {revision}; edited since "
-                    f"to revision {revision + 1}: push it again")  # fmt: skip
+        stale = (f"the unit holds the set pushed as revision {revision - 1}; edited since "
+                 f"to revision {revision + 1}: push it again")  # fmt: skip
+        expect_step(page, "push", "stale", stale)
         expect_step(page, "verify", "todo", "after the push")
         expect_step(page, "record", "todo", "after the verification")
         expect(page.locator("#config-label")).to_contain_text(
@@ -104,3 +111,28 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
     finally:
         context.close()
     assert not errors, errors
+
+
+def test_a_page_opened_elsewhere_names_the_launch_the_unit_holds(browser, tmp_path):
+    """A second phone (or a new browser) has no configuration of its own: the first
+    step names the one on the unit, and its link leads to where it is loaded."""
+    with serve(tmp_path / "db.sqlite3") as url:
+        first, page = open_page(browser, url, viewport=PHONE)
+        fill_launch(page, name="on the unit", wind="8")
+        page.click("#push")
+        page.click("#push-confirm", timeout=15_000)
+        page.click("#verify", timeout=15_000)
+        expect(page.locator("#unit-state")).to_contain_text("Verified", timeout=30_000)
+        second, other = open_page(browser, url, viewport=PHONE)  # its own storage
+        try:
+            expect_step(other, "save", "todo", re.compile(
+                r"^the unit holds #\d+ on the unit \(verified\): load it from the saved "
+                r"configurations, or fill in the form for another launch$"))  # fmt: skip
+            follow(other, "save", "saved", PHONE)
+            other.locator("#configs li", has_text="on the unit").get_by_role(
+                "button", name="load"
+            ).click()
+            expect_step(other, "verify", "done", re.compile(r"^verified "))
+        finally:
+            second.close()
+            first.close()

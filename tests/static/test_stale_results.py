@@ -51,6 +51,18 @@ def expect_nothing_green(page, reason: str) -> None:
     expect(page.locator("#record-link")).to_be_hidden()
 
 
+def expect_the_history_kept(page, reason: str) -> None:
+    """Reloaded, the page shows the lost verification again from the server's record."""
+    page.reload()
+    message = page.locator("#device-message")
+    expect(message.locator("s")).to_contain_text("verified at", timeout=15_000)
+    expect(message.locator("s")).to_contain_text("configuration #")
+    expect(message).to_contain_text("— no longer true since ")
+    expect(message).to_contain_text(reason)
+    expect(message).to_have_class("status history")
+    expect(page.locator(".verified:visible")).to_have_count(0)
+
+
 @pytest.mark.parametrize("viewport", SIZES)
 def test_an_edit_of_what_the_unit_flies_retires_the_green_result(browser, tmp_path, viewport):
     with serve(tmp_path / "db.sqlite3") as url:
@@ -64,6 +76,7 @@ def test_an_edit_of_what_the_unit_flies_retires_the_green_result(browser, tmp_pa
         expect_nothing_green(page, "was edited after its push")
         # what the unit holds is the revision pushed, not the form's
         expect(page.locator("#d-holds")).to_contain_text(", before its edit to revision")
+        expect_the_history_kept(page, "was edited after its push")
         context.close()
 
 
@@ -78,6 +91,7 @@ def test_a_server_restart_that_finds_the_unit_without_its_set(browser, tmp_path,
         expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
         expect_nothing_green(page, "the unit reports no active set")
         expect(page.locator("#d-holds")).to_have_text("nothing: the unit has no active set")
+        expect_the_history_kept(page, "the unit reports no active set")
         context.close()
 
 
@@ -94,4 +108,19 @@ def test_a_silent_unit_retires_the_green_result(browser, tmp_path, viewport):
             expect_nothing_green(page, "the unit does not answer")
         finally:
             os.kill(unit.process.pid, signal.SIGCONT)
+        context.close()
+
+
+def test_a_self_tests_push_back_keeps_the_verification(browser, tmp_path):
+    """The self-test writes its calibration set, then pushes the verified one back bit
+    for bit: still verified, and the page does not strike the verification out."""
+    with serve(tmp_path / "db.sqlite3") as url:
+        context, page = open_page(browser, url, viewport=PHONE)
+        push_and_verify(page)
+        page.click("#self-test")
+        message = page.locator("#device-message")
+        expect(message).to_contain_text("self-test passed", timeout=30_000)
+        expect(page.locator("#self-test")).to_be_enabled()  # (its refresh of the unit done)
+        expect(message).not_to_contain_text("no longer true")
+        expect(page.locator("#unit-state")).to_contain_text("Verified")
         context.close()

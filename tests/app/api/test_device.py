@@ -83,6 +83,25 @@ def test_verify_checks_the_held_set_without_writing(client):
     assert stored["state"] == "verified" and stored["verified_at"]
 
 
+def test_a_verification_that_stopped_being_true_is_kept_with_its_reason(client):
+    """A page opened later still learns what was verified and why it no longer holds;
+    while the unit is verified there is none."""
+    config = make_config(client)
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    assert device(client)["lost_verification"] is None  # pushed, never verified
+    verified_at = client.post("/api/v1/device/verify", json={}).json()["verified_at"]
+    assert device(client)["lost_verification"] is None  # verified: nothing lost
+    edit(client, config["id"], {**CONFIG, "range_m": 10_000.0})
+    lost = device(client)["lost_verification"]
+    assert lost["config_id"] == config["id"] and lost["config_name"] == CONFIG["name"]
+    assert (lost["config_revision"], lost["crc32"]) == (1, config["derived"]["crc32"])
+    assert lost["verified_at"] == verified_at and lost["voided_at"] >= verified_at
+    assert "was edited after its push" in lost["void_reason"]
+    client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    client.post("/api/v1/device/verify", json={})
+    assert device(client)["lost_verification"] is None  # verified again
+
+
 def test_editing_a_verified_configuration_voids_it_with_the_reason(client):
     config = make_config(client)
     client.post("/api/v1/device/push", json={"config_id": config["id"]})
