@@ -45,8 +45,9 @@ export function readNumber(id, label) {
   if (text === "") return null;
   const comma = (text.match(/,/g) || []).length === 1 && !text.includes(".");
   if (comma && /^[+-]?[1-9]\d{0,2},\d{3}$/.test(text)) {
+    // Both readings, each as a number written plainly (no separator, a point for decimals).
     throw new InputError(label, `"${text}" is ambiguous (a thousands separator or a decimal comma?): ` +
-      `write ${text.replace(",", "")} or ${text.replace(",", ".")}`, id);
+      `write ${text.replace(",", "")} or ${Number(text.replace(",", "."))}`, id);
   }
   const normal = comma ? text.replace(",", ".") : text;
   if (!PLAIN_NUMBER.test(normal)) {
@@ -109,7 +110,8 @@ const busy = new Set();
 export function refreshButtons() {
   for (const b of document.querySelectorAll("main button")) {
     if (b.dataset.manual) continue;  // enabled by its own logic (Cancel)
-    b.disabled = busy.has(b) || !online;
+    // (`data-unavailable`: nothing for it to do yet, as its own status says)
+    b.disabled = busy.has(b) || !online || "unavailable" in b.dataset;
   }
 }
 onReachability(refreshButtons);

@@ -46,14 +46,36 @@ export const TUNING = { ...cases("tune"), objective: ["tune-objective", "minimis
 /** The problems of an error, each {id, message, words}: the field's input (null: no
  * field of this page), what is wrong there, and the problem in the form's words. From
  * the server's `errors`, else the page's own InputError at its field, else the line. */
+// A bound as the server states it, in the page's words: the limit to 6 significant
+// figures, rounded the safe way (a value within the words is within the bound).
+const BOUND_WORDS = [
+  [/^input should be less than or equal to (\S+)/, "at most", Math.floor],
+  [/^input should be greater than or equal to (\S+)/, "at least", Math.ceil],
+  [/^input should be less than (\S+)/, "below", Math.floor],
+  [/^input should be greater than (\S+)/, "above", Math.ceil],
+];
+
+export function inPageWords(message) {
+  for (const [pattern, words, round] of BOUND_WORDS) {
+    const m = message.match(pattern);
+    if (!m || !Number.isFinite(Number(m[1]))) continue;
+    const limit = Number(m[1]);
+    const scale = limit === 0 ? 1 : 10 ** (5 - Math.floor(Math.log10(Math.abs(limit))));
+    const shown = scale > 1 ? Number((round(limit * scale) / scale).toPrecision(6)) : limit;
+    return message.replace(pattern, `${words} ${shown}`);
+  }
+  return message;
+}
+
 function problemsOf(form, err) {
   const listed = err && err.data && Array.isArray(err.data.errors) ? err.data.errors : null;
   if (listed && listed.length) {
     return listed.map((p) => {
       // A study names the configuration's own fields too (a 409 of its stored values).
       const at = entryOf(form, p.field) || entryOf(LAUNCH, p.field);
-      if (at) return { id: at[0], label: at[1], message: p.message };
-      return { id: null, label: p.field || null, message: p.message };
+      const message = inPageWords(p.message);
+      if (at) return { id: at[0], label: at[1], message };
+      return { id: null, label: p.field || null, message };
     });
   }
   if (err instanceof InputError && err.field) {

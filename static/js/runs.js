@@ -81,6 +81,10 @@ const button = (text, label, onclick) => {
   return b;
 };
 
+// The runs table's columns after # and label, as its header names them.
+const RUN_COLUMNS = ["status", "configuration", "γ0, rad", "wind, m/s", "ref. wind, m/s",
+  "correction", "range, m", "error, m"];
+
 export async function refreshRuns() {
   const runs = await api("GET", "/runs");
   // (the configuration column is a name from the configurations: redrawn when it changes)
@@ -95,8 +99,11 @@ export async function refreshRuns() {
     const tr = document.createElement("tr");
     const config = q.config_id != null ? `#${q.config_id} ${configName(q.config_id) ?? "(deleted)"}` : "—";
     const status = r.status === "aborted" ? "interrupted" : r.status;
-    tr.append(Object.assign(document.createElement("td"), { textContent: `${r.id}${q.hil ? " (HIL)" : ""}` }));
+    // (a narrow card stacks each row, titled by its number, the other cells named)
+    tr.append(Object.assign(document.createElement("td"),
+      { className: "title", textContent: `${r.id}${q.hil ? " (HIL)" : ""}` }));
     const label = Object.assign(document.createElement("td"), { className: "label", textContent: r.label });
+    label.dataset.label = "label";
     if (r.notes) label.append(Object.assign(document.createElement("small"), { className: "notes", textContent: r.notes }));
     tr.append(label);
     const cells = [status, config,
@@ -105,7 +112,11 @@ export async function refreshRuns() {
         ? windOf(q.reference_wind_mps, q.reference_wind_profile_file)
         : windOf(q.wind_mps, q.wind_profile_file), (q.correction ? "on" : "off") + modelsOf(s), num(s.range_m),
       s.range_error_m != null ? signedM(s.range_error_m).replace(" m", "") : "—"];
-    for (const c of cells) tr.append(Object.assign(document.createElement("td"), { textContent: c }));
+    cells.forEach((c, k) => {
+      const td = Object.assign(document.createElement("td"), { textContent: c });
+      td.dataset.label = RUN_COLUMNS[k];
+      tr.append(td);
+    });
     const actions = Object.assign(document.createElement("td"), { className: "actions" });
     if (r.status === "finished") {
       const compare = button("compare", `compare run ${r.id} with the oscilloscope's run`, () => toggleCompare(r.id));

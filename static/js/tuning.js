@@ -1,6 +1,6 @@
 // Tuning the correction loop of the current configuration (a background study, as a
 // Monte Carlo is): progress, cancel, the result and the map, and "use these gains".
-import { $, api, guarded, num, onReachability, requireNumber, show } from "./api.js";
+import { $, api, guarded, num, onReachability, refreshButtons, requireNumber, show } from "./api.js";
 import { report, TUNING } from "./fields.js";
 import { studyFollower } from "./follow.js";
 import { currentConfig, onConfigChange, saveDraft } from "./launch.js";
@@ -62,7 +62,8 @@ function applicable(study) {
 function showApply(study) {
   const [ok, why] = study ? applicable(study) : [false, ""];
   const nothing = study && study.result && study.result.best.phase === "baseline";
-  $("tune-apply").disabled = !ok || nothing;
+  $("tune-apply").toggleAttribute("data-unavailable", !ok || Boolean(nothing));
+  refreshButtons();
   show("tune-apply-status", why, ok || !why || / flies (these gains|k )/.test(why) ? "" : "failed");
 }
 

@@ -274,6 +274,13 @@ def test_comparing_on_a_phone_keeps_the_page_narrow(browser, server, flown):
         expect(page.locator("#compared li")).to_have_count(2, **TIMEOUT)
         width = page.evaluate("document.documentElement.scrollWidth")
         assert width <= PHONE["width"], f"the page scrolls sideways: {width} px"
+        # The runs stacked, one block a run: every action inside the card, none cut off.
+        row = row_of(page, flown[0])
+        assert row.evaluate("tr => getComputedStyle(tr).display") == "flex"
+        card = page.locator("#history").bounding_box()
+        for target in [row.get_by_role("link", name="CSV"), row.get_by_role("button").last]:
+            box = target.bounding_box()
+            assert box["x"] + box["width"] <= card["x"] + card["width"], box
         shot(page, "dashboard-phone-compare")
         with page.expect_download() as info:  # the export of a phone's narrow charts
             page.click("#export-svg")

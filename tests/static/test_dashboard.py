@@ -11,6 +11,7 @@ from playwright.sync_api import expect
 from device.client import DeviceClient
 from device.spec import PARAMETERS, TABLE_OF, TABLES
 from sim import PAPER_TABLE2, FlightConfig
+from sim.bounds import PITCH_RAD
 
 from .conftest import ARTIFACTS, PITCH_11KM, colour_pixels, expect_ink, fill_launch, shot
 
@@ -178,10 +179,14 @@ def test_empty_and_malformed_fields_are_refused_with_their_name(page, api):
     expect(page.locator("#form-status")).to_contain_text("measured wind: required")
     page.fill("#wind", "45")  # the server's bounds, in the form's words, at the field
     page.click("#run")
-    expect(page.locator("#form-status")).to_contain_text(
-        "measured wind: input should be less than or equal to 30"
-    )
-    expect(page.locator("#wind-problem")).to_contain_text("input should be less than or equal")
+    expect(page.locator("#form-status")).to_contain_text("measured wind: at most 30 (got 45)")
+    expect(page.locator("#wind-problem")).to_contain_text("at most 30")
+    page.fill("#wind", "8")
+    page.fill("#pitch", "2")  # a limit in radians: 6 figures, rounded to stay within it
+    page.click("#run")
+    expect(page.locator("#form-status")).to_contain_text("γ0: at most 1.48352 (got 2)")
+    assert 1.48352 <= PITCH_RAD.high < 1.48353  # the words hold within the bound
+    page.fill("#pitch", "")
     assert len(api.get("/runs").json()) == runs_before  # nothing flew
     page.fill("#wind", "14,5")  # a decimal comma is a decimal point
     page.click("#save-config")

@@ -67,6 +67,10 @@ def test_no_sideways_scroll_big_targets_and_no_serious_accessibility_problem(
         assert width <= SIZES[size][0], f"the page scrolls sideways: {width} px"
         assert not small_targets(page)
         assert not serious_violations(page)
+        # Reading the preview from its top, Write is in reach (it was screens below).
+        page.locator("#preview-summary").evaluate("e => e.scrollIntoView({block: 'start'})")
+        confirm = page.locator("#push-confirm").bounding_box()
+        assert confirm["y"] >= 0 and confirm["y"] + confirm["height"] <= SIZES[size][1], confirm
         if size.endswith("phone"):  # the result and the live oscilloscope right under Run
             run = page.locator("#run").bounding_box()
             result = page.locator("#result").bounding_box()

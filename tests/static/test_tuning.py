@@ -116,6 +116,9 @@ def test_tune_read_the_map_and_use_the_gains(browser, server, api, viewport):
 def test_empty_fields_an_edit_since_and_a_cancel(page, api):
     expect(page.locator("#chip-device")).to_contain_text("connected", timeout=20_000)
     fill_launch(page, name="tuned then edited")
+    page.click("#save-config")  # (a click frees every button it held: not this one)
+    expect(page.locator("#form-status")).to_contain_text("saved as")
+    expect(page.locator("#tune-apply")).to_be_disabled()  # no tuning yet: nothing to use
     page.fill("#tune-flights", "")
     page.click("#tune-start")
     expect(page.locator("#tune-status")).to_contain_text("cases")

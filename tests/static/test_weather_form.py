@@ -124,7 +124,7 @@ def test_the_loops_parameters_are_set_kept_and_refused_by_name(browser, server, 
         )
         page.fill("#loop-alpha-limit", "1")
         page.click("#save-config")
-        expect(page.locator("#form-status")).to_contain_text("α limit: input should be")
+        expect(page.locator("#form-status")).to_contain_text("α limit: at most ")
         expect(page.locator("#loop-alpha-limit")).to_have_attribute("aria-invalid", "true")
         page.reload()  # what is saved comes back, the group open since it is the operator's
         expect(page.locator("#loop-gain")).to_have_value("0.0003")
