@@ -97,7 +97,9 @@ def test_a_run_grows_in_the_scene_in_chunks(client):
     assert handle("/legend-reference").text == "blue: the reference model (RM)"
     camera = scene.server.initial_camera
     flight = (run["summary"]["range_m"], run["summary"]["apogee_m"])
-    assert (camera.look_at, camera.position) == pytest.approx(fitted_view([flight]), rel=1e-6)
+    look_at, position = fitted_view([flight])
+    assert camera.look_at == pytest.approx(look_at, rel=1e-6)
+    assert camera.position == pytest.approx(position, rel=1e-6)
     assert camera.fov == pytest.approx(FOV_RAD)
     assert client.delete("/api/v1/scene/runs").status_code == 204
     assert scene.server.scene.get_handle_by_name(impact) is None
