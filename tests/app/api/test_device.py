@@ -104,8 +104,12 @@ def test_a_verification_that_stopped_being_true_is_kept_with_its_reason(client):
 
 def test_editing_a_verified_configuration_voids_it_with_the_reason(client):
     config = make_config(client)
-    client.post("/api/v1/device/push", json={"config_id": config["id"]})
-    client.post("/api/v1/device/verify", json={})
+    # (once in CI the configuration was a draft after these: their answers say why)
+    r = client.post("/api/v1/device/push", json={"config_id": config["id"]})
+    assert r.status_code == 200, r.text
+    r = client.post("/api/v1/device/verify", json={})
+    assert r.status_code == 200 and r.json()["ok"], r.text
+    assert client.get(f"/api/v1/configs/{config['id']}").json()["state"] == "verified"
     renamed = edit(client, config["id"], {**CONFIG, "name": "renamed"})
     assert renamed.json()["state"] == "verified"  # a new name changes nothing on the unit
     edited = edit(client, config["id"], {**CONFIG, "range_m": 10_000.0})  # a new gamma0
