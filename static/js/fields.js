@@ -156,8 +156,21 @@ export function unmark(id) {
 }
 
 /** Clears every mark in `form` (a save or a run it made went through). */
+// The lines about a form's fields written in a status (under Push, Run, a study's
+// Start): once the fields are unmarked they are no longer true, and go with the marks.
+const reported = new Map();  // form -> Set of those lines
+
 export function unmarkAll(form) {
   for (const [id] of Object.values(form)) unmark(id);
+  const lines = reported.get(form);
+  if (!lines || !lines.size) return;
+  for (const el of document.querySelectorAll(".status.failed")) {
+    if (lines.has(el.textContent)) {
+      el.textContent = "";
+      el.className = "status";
+    }
+  }
+  lines.clear();
 }
 
 /** Marks the fields `err` names in `form` (clearing the form's earlier marks), the
@@ -183,8 +196,13 @@ export function report(form, err, { focus = true } = {}) {
     if (same) same.labels.push(p.label);
     else phrases.push({ message: p.message, labels: p.label ? [p.label] : [] });
   }
-  return phrases.map((q) => (q.labels.length ? `${q.labels.join(", ")}: ${q.message}` : q.message))
+  const line = phrases.map((q) => (q.labels.length ? `${q.labels.join(", ")}: ${q.message}` : q.message))
     .join("; ");
+  if (problems.some((p) => p.id)) {
+    if (!reported.has(form)) reported.set(form, new Set());
+    reported.get(form).add(line);
+  }
+  return line;
 }
 
 /** The forms' inputs lose their mark as soon as they are edited. */

@@ -614,8 +614,10 @@ export function initLaunch() {
         note(e.target.id, `not in the unit's block (CRC32 ${c.derived.crc32} unchanged): the ` +
           `unit stays ${c.state}`);
       }
-      // A message written meanwhile (a Run refused, a result) is newer: it stays.
-      if ($("form-status").textContent !== shown) return;
+      // A message written meanwhile (a Run refused, a result) is newer: it stays. (One the
+      // save itself took away — a field's problem it fixed — is not.)
+      const now = $("form-status").textContent;
+      if (now !== shown && now !== "") return;
       show("form-status", before && before !== "draft" && c.state === "draft"
         ? `saved: configuration #${c.id} is a draft again (it was ${before}); push and verify it again`
         : kept ? `saved as revision ${c.revision} of #${c.id}: the unit's block is unchanged, ` +

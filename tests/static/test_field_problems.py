@@ -248,3 +248,23 @@ def test_a_save_answered_after_a_refused_edit_leaves_the_refusal_shown(page, api
     assert api.get(f"/configs/{config_id}").json()["wind_mps"] == 12.0
     expect(page.locator("#derived")).to_contain_text("Not saved: the form differs")
     expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
+
+
+def test_a_fields_problem_under_push_goes_once_the_field_is_saved(page):
+    """The problem written under Push is about a field: once that field is fixed and
+    saved it is no longer true, and goes with the field's mark."""
+    expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
+    page.click("#new-config")
+    page.fill("#wind", "8")
+    page.locator("#wind").press("Tab")  # (left first: its save marks the range, below)
+    expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
+    page.click("#push")
+    message = page.locator("#device-message")
+    expect(message).to_contain_text("target range")
+    expect(message).to_contain_text("required")
+    expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
+    page.fill("#range", "11000")
+    page.locator("#range").press("Tab")  # left: saved, the problem fixed
+    expect(page.locator("#form-status")).to_have_text(re.compile(r"^saved as #\d+$"))
+    expect(message).not_to_contain_text("required")
+    expect(page.locator("#range")).not_to_have_attribute("aria-invalid", "true")
