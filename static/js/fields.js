@@ -176,9 +176,11 @@ export function unmarkAll(form) {
 /** Marks the fields `err` names in `form` (clearing the form's earlier marks), the
  * first one focused when `focus` (an action the operator asked for, not a field left);
  * returns the error's line in the form's words ("target range: …"). */
-export function report(form, err, { focus = true } = {}) {
+export function report(form, err, { focus = true, only = null } = {}) {
   unmarkAll(form);
-  const problems = problemsOf(form, err);
+  // `only`: the fields to speak of (a field the operator has not reached yet is not
+  // wrong for being empty); a problem of no field always counts.
+  const problems = problemsOf(form, err).filter((p) => !only || !p.id || only.has(p.id));
   let first = null;
   for (const { id, message } of problems) {
     if (id && mark(id, message) && !first) first = $(id);

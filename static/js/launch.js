@@ -12,8 +12,11 @@ import { streamRun, StreamInterrupted } from "./scope.js";
 
 /** An error of the launch form, in its words, at its fields (focused: an action asked). */
 const inForm = (err) => report(LAUNCH, err);
-/** The same for a save on leaving a field: marked, the focus left where the operator is. */
-const leftField = (err) => report(LAUNCH, err, { focus: false });
+/** The same for a save on leaving a field: marked, the focus left where the operator is,
+ * and only about the fields typed in since the form was started or loaded: leaving the
+ * range does not call the measured wind, not reached yet, missing (an action does). */
+const touched = new Set();
+const leftField = (err) => report(LAUNCH, err, { focus: false, only: touched });
 
 const CONFIG_KEY = "ocs.config";  // the id of the configuration being edited
 const RUN_KEY = "ocs.run";  // a run the page started and has not seen end
@@ -94,6 +97,7 @@ function setComputed(on) {
 
 function fillForm(c) {
   editsSaved = edits;  // the form is that version now: nothing typed in it yet
+  touched.clear();
   unmarkAll(LAUNCH);  // (another configuration's problems and notes are not this one's)
   $("config-name").value = c.name;
   $("config-notes").value = c.notes;
@@ -592,7 +596,10 @@ export function initLaunch() {
       clearSolvedPitch();
     });
   }
-  $("launch-form").addEventListener("input", () => { edits += 1; });
+  $("launch-form").addEventListener("input", (e) => {
+    edits += 1;
+    if (e.target.id) touched.add(e.target.id);
+  });
   $("wind").addEventListener("input", describeReference);
   $("reference-wind").addEventListener("input", describeReference);
   $("pitch").addEventListener("input", () => {
@@ -668,6 +675,7 @@ export function initLaunch() {
   $("new-config").addEventListener("click", () => {
     generation += 1;
     unsaved = false;
+    touched.clear();
     showConfig(null);
     setComputed(false);
     $("config-name").value = newName();

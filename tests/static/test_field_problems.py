@@ -268,3 +268,26 @@ def test_a_fields_problem_under_push_goes_once_the_field_is_saved(page):
     expect(page.locator("#form-status")).to_have_text(re.compile(r"^saved as #\d+$"))
     expect(message).not_to_contain_text("required")
     expect(page.locator("#range")).not_to_have_attribute("aria-invalid", "true")
+
+
+def test_leaving_a_field_speaks_only_of_the_fields_typed_in(page):
+    """Leaving the range of a new form saves it, refused: the measured wind is required.
+    Not reached yet, it is not called missing nor marked on leaving (a mark inserted
+    there moved the page under a finger on its way to Push); an action says it."""
+    expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
+    page.click("#new-config")
+    page.fill("#range", "11000")
+    page.locator("#range").press("Tab")  # left: saved, and refused by the form
+    expect(page.locator("#derived")).to_have_text("Not saved yet.")
+    expect(page.locator("#form-status")).to_have_text("")
+    assert marked(page) == []
+    page.click("#save-config")  # an action: the field it needs, focused
+    expect_marked(page, "wind", "required")
+    expect(page.locator("#form-status")).to_have_text("measured wind: required")
+    page.fill("#wind", "8")
+    page.locator("#wind").press("Tab")  # saved now
+    expect(page.locator("#config-state")).to_have_text("draft")
+    page.fill("#reference-wind", "1e9")  # typed, and wrong: said on leaving it
+    page.locator("#reference-wind").press("Tab")
+    expect(page.locator("#reference-wind")).to_have_attribute("aria-invalid", "true")
+    assert marked(page) == ["reference-wind"]
