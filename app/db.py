@@ -259,9 +259,12 @@ class Database:
 
     def last_lost_verification(self) -> dict[str, Any] | None:
         """The push whose verification stopped being true most recently (voided after
-        it was verified), or None."""
+        it was verified), or None. A push replaced by its own bit-identical restore (after
+        a HIL run or the self-test) lost nothing: the verification went on with the set."""
         row = self._run(
-            "SELECT * FROM pushes WHERE verified_at IS NOT NULL AND void_reason IS NOT NULL "
+            "SELECT * FROM pushes AS p WHERE verified_at IS NOT NULL AND void_reason IS NOT NULL "
+            "AND NOT EXISTS (SELECT 1 FROM pushes AS later WHERE later.id > p.id "
+            "AND later.crc32 = p.crc32 AND later.verified_at = p.verified_at) "
             "ORDER BY voided_at DESC, id DESC LIMIT 1"
         ).fetchone()
         return None if row is None else self._push(row)

@@ -198,7 +198,12 @@ class LiveScene:
             self._runs.append(run_id)
             while len(self._runs) > KEEP_RUNS:
                 self._forget(self._runs.pop(0))
-            flights = [self._held[r][1:] for r in self._runs if r in self._held]
+            # (a hidden run is not in the view: it does not widen the framing)
+            flights = [
+                self._held[r][1:]
+                for r in self._runs
+                if r in self._held and (r == run_id or self._held[r][0].visible)
+            ]
         t = np.asarray(series["t"])
         paths = {
             "rocket": (np.stack([series["x"], np.zeros(len(t)), series["y"]], axis=1), ROCKET),

@@ -150,11 +150,12 @@ def fly_lockstep(
             timing.step_ms.append(1e3 * (time.perf_counter() - t0))
             if recorder is not None:
                 recorder.record(kept, float(loop.sensed_f[0]), seen, sample)
+        landed = time.perf_counter()  # (the loop's time: the RM's tail below is not it)
         end = _fly_out(stream, samples, timing.samples)
     finally:
         if stream.end is None:
             client.stop()  # the run failed before the RM landed: end the stream
-    timing.wall_s = time.perf_counter() - start
+    timing.wall_s = landed - start
     st = loop.state
     return HilResult(
         winds_mps=tuple(float(w) for w in loop.wind),
@@ -178,8 +179,7 @@ def _fly_out(stream: ReferenceStream, samples: Iterator[Sample], flown: int) -> 
                 f"reference stream: the unit's RM had not landed after {2 * flown} samples, "
                 "twice the rocket's flight"
             )
-    if stream.end is None:  # (the iteration ends only at END, or raises)
-        raise DeviceError("reference stream: ended without its END")
+    assert stream.end is not None  # (the iteration ends only at END, or raises)
     return stream.end
 
 

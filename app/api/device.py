@@ -94,7 +94,8 @@ def device_status(unit: UnitTracker, db) -> DeviceStatus:
         reason = f"{busy}; the set held before is pushed back when it ends"
     elif info is None:
         reason = f"the unit does not answer ({error})" + (f"; {reason}" if reason else "")
-    verified = bool(info and push and push["verified_at"] and not push["void_reason"])
+    held_verified = bool(push and push["verified_at"] and not push["void_reason"])
+    verified = bool(info and held_verified)
     return DeviceStatus(
         url=link.url,
         emulated=link.emulated,
@@ -105,7 +106,9 @@ def device_status(unit: UnitTracker, db) -> DeviceStatus:
         verified=verified,
         holds=holds_of(push, db),
         void_reason=reason,
-        lost_verification=None if verified else lost_verification(db),
+        # (from what the server recorded, not whether the unit answers now: a busy or
+        # silent unit does not make a verification lost)
+        lost_verification=None if held_verified else lost_verification(db),
         seen_at=state["seen_at"],
     )
 

@@ -137,7 +137,10 @@ export async function guarded(button, where, work, report = (err) => err.message
     return await work();
   } catch (err) {
     // (`silent`: work the operator withdrew, e.g. a save of edits they threw away)
-    if (where && !err.silent) show(where, report(err), "failed");
+    if (where && !err.silent) {
+      const text = report(err);
+      if (text) show(where, text, "failed");  // ("": nothing to say of the fields asked about)
+    }
     return undefined;
   } finally {
     if (button) busy.delete(button);

@@ -59,7 +59,11 @@ export function drawChecklist() {
     return;
   }
   step("step-push", ...pushStep(c, d));
-  if (c.state === "verified") step("step-verify", "done", `verified ${when(c.verified_at)}`);
+  if (c.state === "verified") {
+    const back = h && h.config_id === c.id && h.source.startsWith("restored after");
+    step("step-verify", "done", `verified ${when(c.verified_at)}` +
+      (back ? `; pushed back bit-identical (the same CRC32) ${when(c.pushed_at)}` : ""));
+  }
   else if (c.state === "void") step("step-verify", "stale", c.void_reason);
   else if (c.state === "pushed") step("step-verify", "todo", "pushed: verify what the unit holds");
   else step("step-verify", "todo", "after the push");

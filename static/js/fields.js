@@ -47,21 +47,26 @@ export const TUNING = { ...cases("tune"), objective: ["tune-objective", "minimis
  * field of this page), what is wrong there, and the problem in the form's words. From
  * the server's `errors`, else the page's own InputError at its field, else the line. */
 // A bound as the server states it, in the page's words: the limit to 6 significant
-// figures, rounded the safe way (a value within the words is within the bound).
+// figures, rounded the safe way (a value within the words is within the bound; `upper`:
+// the limit is a largest value).
 const BOUND_WORDS = [
-  [/^input should be less than or equal to (\S+)/, "at most", Math.floor],
-  [/^input should be greater than or equal to (\S+)/, "at least", Math.ceil],
-  [/^input should be less than (\S+)/, "below", Math.floor],
-  [/^input should be greater than (\S+)/, "above", Math.ceil],
+  [/^input should be less than or equal to (\S+)/, "at most", true],
+  [/^input should be greater than or equal to (\S+)/, "at least", false],
+  [/^input should be less than (\S+)/, "below", true],
+  [/^input should be greater than (\S+)/, "above", false],
 ];
 
 export function inPageWords(message) {
-  for (const [pattern, words, round] of BOUND_WORDS) {
+  for (const [pattern, words, upper] of BOUND_WORDS) {
     const m = message.match(pattern);
     if (!m || !Number.isFinite(Number(m[1]))) continue;
     const limit = Number(m[1]);
-    const scale = limit === 0 ? 1 : 10 ** (5 - Math.floor(Math.log10(Math.abs(limit))));
-    const shown = scale > 1 ? Number((round(limit * scale) / scale).toPrecision(6)) : limit;
+    let shown = Number(limit.toPrecision(6));  // (2.3 stays 2.3; 1.48352986… is 1.48353)
+    if (shown !== limit && Number.isFinite(Math.log10(Math.abs(limit)))) {
+      const step = 10 ** (Math.floor(Math.log10(Math.abs(limit))) - 5);
+      if (upper && shown > limit) shown = Number((shown - step).toPrecision(6));
+      if (!upper && shown < limit) shown = Number((shown + step).toPrecision(6));
+    }
     return message.replace(pattern, `${words} ${shown}`);
   }
   return message;
@@ -72,14 +77,16 @@ function problemsOf(form, err) {
   if (listed && listed.length) {
     return listed.map((p) => {
       // A study names the configuration's own fields too (a 409 of its stored values).
-      const at = entryOf(form, p.field) || entryOf(LAUNCH, p.field);
+      const own = entryOf(form, p.field);
+      const at = own || entryOf(LAUNCH, p.field);
       const message = inPageWords(p.message);
-      if (at) return { id: at[0], label: at[1], message };
+      if (at) return { id: at[0], label: at[1], message, owner: own ? form : LAUNCH };
       return { id: null, label: p.field || null, message };
     });
   }
   if (err instanceof InputError && err.field) {
-    return [{ id: err.field, label: err.message.slice(0, -err.reason.length - 2), message: err.reason }];
+    return [{ id: err.field, label: err.message.slice(0, -err.reason.length - 2), message: err.reason,
+      owner: form }];
   }
   return [{ id: null, label: null, message: err.message }];
 }
@@ -177,9 +184,11 @@ export function unmarkAll(form) {
  * first one focused when `focus` (an action the operator asked for, not a field left);
  * returns the error's line in the form's words ("target range: …"). */
 export function report(form, err, { focus = true, only = null } = {}) {
-  unmarkAll(form);
   // `only`: the fields to speak of (a field the operator has not reached yet is not
-  // wrong for being empty); a problem of no field always counts.
+  // wrong for being empty); a problem of no field always counts. The marks (and lines)
+  // of the other fields stay as they were: this answer says nothing new of them.
+  if (only) for (const id of only) unmark(id);
+  else unmarkAll(form);
   const problems = problemsOf(form, err).filter((p) => !only || !p.id || only.has(p.id));
   let first = null;
   for (const { id, message } of problems) {
@@ -200,9 +209,10 @@ export function report(form, err, { focus = true, only = null } = {}) {
   }
   const line = phrases.map((q) => (q.labels.length ? `${q.labels.join(", ")}: ${q.message}` : q.message))
     .join("; ");
-  if (problems.some((p) => p.id)) {
-    if (!reported.has(form)) reported.set(form, new Set());
-    reported.get(form).add(line);
+  // Under each form whose field it names (a study's answer may name the launch's).
+  for (const owner of new Set(problems.filter((p) => p.id).map((p) => p.owner))) {
+    if (!reported.has(owner)) reported.set(owner, new Set());
+    reported.get(owner).add(line);
   }
   return line;
 }

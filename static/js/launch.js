@@ -37,7 +37,7 @@ export const currentConfig = () => current;
 /** The form holds edits the server has not taken (not saved yet, or refused). */
 export const formEdited = () => edits !== editsSaved || unsaved;
 /** The page opened without a configuration and none was started or loaded since. */
-export const openedEmpty = () => generation === 0 && !current;
+export const openedEmpty = () => generation === 0 && !current && edits === 0;
 /** fn(config) after the configuration (or its state) changed. */
 export function onConfigChange(fn) {
   hooks.push(fn);
@@ -183,7 +183,7 @@ export const heldRevisionOf = (c, holds) =>
 /** The revision of `c` the unit's set was pushed from (earlier than the one it holds
  * when the edits since left the block as it was), or null. */
 export const pushedRevisionOf = (c, holds) => (heldRevisionOf(c, holds) == null ? null
-  : holds.pushed_revision ?? holds.config_revision);
+  : holds.pushed_revision);
 
 /** A configuration's revision in words: what it is against the unit's push of it. */
 function revisionText(c) {
@@ -289,6 +289,14 @@ export function saveDraft() {
     if (gen === generation) showConfig(c);  // else the form shows another one by now
     await refreshConfigs();
     return c;
+  }).catch((err) => {
+    // Sent before the operator threw its edits away (a reload) or turned to another
+    // configuration (New, load): its refusal is of a form no longer shown, and marks
+    // none of this one's fields.
+    if ((epoch !== discards || gen !== generation) && err && typeof err === "object") {
+      err.silent = true;
+    }
+    throw err;
   });
   saving = next;
   next.finally(() => { inFlight -= 1; }).catch(() => {});

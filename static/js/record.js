@@ -94,7 +94,7 @@ async function show() {
     else if (label) td.dataset.label = label;
     tr.append(td);
   };
-  const LABELS = ["#", "parameter", "value", "unit", "meaning"];
+  const LABELS = [...$("parameters").querySelectorAll("thead th")].map((th) => th.textContent);
   const folded = new Set();
   r.parameters.forEach((p, i) => {
     if (p.table && folded.has(p.table)) return;
@@ -140,7 +140,9 @@ async function show() {
     `block CRC32 ${r.crc32}`);
 }
 
-/** Every printed page says which record it is part of, and which page of how many. */
+/** Every printed page says which record it is part of, and which page of how many
+ * (CSS page margin boxes: Chromium prints them; a browser without them prints the page's
+ * own header on the first page only). */
 function printedHeader(text) {
   const quoted = `"${text.replace(/\\/g, "\\\\").replace(/"/g, '\\"').replace(/\n/g, " ")}"`;
   let style = document.getElementById("page-header");

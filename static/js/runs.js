@@ -81,9 +81,8 @@ const button = (text, label, onclick) => {
   return b;
 };
 
-// The runs table's columns after # and label, as its header names them.
-const RUN_COLUMNS = ["status", "configuration", "γ0, rad", "wind, m/s", "ref. wind, m/s",
-  "correction", "range, m", "error, m"];
+// The runs table's column names, as its header writes them (a stacked row's labels).
+const columnNames = () => [...$("runs").querySelectorAll("thead th")].map((th) => th.textContent);
 
 export async function refreshRuns() {
   const runs = await api("GET", "/runs");
@@ -93,6 +92,7 @@ export async function refreshRuns() {
   tbody.replaceChildren();
   // A wind is a constant, or a profile file (its name).
   const windOf = (mps, file) => (file ? `profile ${file.filename}` : num(mps));
+  const names = columnNames();
   for (const r of runs) {
     const s = r.summary || {};
     const q = r.request;
@@ -103,7 +103,7 @@ export async function refreshRuns() {
     tr.append(Object.assign(document.createElement("td"),
       { className: "title", textContent: `${r.id}${q.hil ? " (HIL)" : ""}` }));
     const label = Object.assign(document.createElement("td"), { className: "label", textContent: r.label });
-    label.dataset.label = "label";
+    label.dataset.label = names[1];
     if (r.notes) label.append(Object.assign(document.createElement("small"), { className: "notes", textContent: r.notes }));
     tr.append(label);
     const cells = [status, config,
@@ -114,7 +114,7 @@ export async function refreshRuns() {
       s.range_error_m != null ? signedM(s.range_error_m).replace(" m", "") : "—"];
     cells.forEach((c, k) => {
       const td = Object.assign(document.createElement("td"), { textContent: c });
-      td.dataset.label = RUN_COLUMNS[k];
+      td.dataset.label = names[k + 2];  // (after # and label)
       tr.append(td);
     });
     const actions = Object.assign(document.createElement("td"), { className: "actions" });

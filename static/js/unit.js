@@ -1,6 +1,6 @@
 // The correction unit: what it holds as the server knows it (checked at every poll),
 // push with a preview of the changes and a confirmation, verify, self-test.
-import { $, angle, api, CURVE_WORDS, deg, guarded, num, show, when } from "./api.js";
+import { $, angle, api, CURVE_WORDS, deg, guarded, num, onSecondTap, show, when } from "./api.js";
 import { LAUNCH, report } from "./fields.js";
 import { currentConfig, heldRevisionOf, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
 
@@ -103,9 +103,8 @@ function heldRevision(h) {
   const c = currentConfig();
   const held = heldRevisionOf(c, h);
   const edited = held != null && c.revision > held;
-  const pushed = h.pushed_revision ?? h.config_revision;
   return ` (revision ${h.config_revision}` +
-    (pushed !== h.config_revision ? `, pushed as revision ${pushed}` : "") +
+    (h.pushed_revision !== h.config_revision ? `, pushed as revision ${h.pushed_revision}` : "") +
     (edited ? `, before its edit to revision ${c.revision}` : "") + ")";
 }
 
@@ -351,5 +350,12 @@ export function initUnit() {
     show("device-message", "push cancelled: nothing was written");
   });
   $("verify").addEventListener("click", (e) => guarded(e.target, "device-message", withRefresh(verify)));
-  $("self-test").addEventListener("click", (e) => guarded(e.target, "device-message", withRefresh(selfTest)));
+  // It writes its own set to the unit (then pushes the held one back): asked twice, as a
+  // delete is, since it sits beside Verify.
+  onSecondTap($("self-test"), {
+    ask: "self-test? tap again", askLabel: "confirm: run the self-test",
+    warning: "tap “self-test?” again: it writes its calibration set to the unit, streams " +
+      "it, then pushes the set held now back and checks its CRC32",
+    kept: "no self-test: the unit's set was not touched", where: "device-message",
+  }, () => guarded($("self-test"), "device-message", withRefresh(selfTest)));
 }

@@ -114,7 +114,13 @@ def test_saves_asked_before_a_reload_write_nothing_over_the_version_reloaded(bro
                 a.wait_for_timeout(50)
             a.click("#conflict-reload")
             expect(a.locator("#wind")).to_have_value("5")
-            held[0].continue_()  # refused (an old version), and the queued one...
+            status = a.locator("#form-status")
+            expect(status).to_contain_text("reloaded configuration")
+            with a.expect_response(lambda r: r.request.method == "PUT") as refused:
+                held[0].continue_()  # refused (an old version), and the queued one...
+            assert refused.value.status == 409
+            a.evaluate("() => new Promise((done) => setTimeout(done, 100))")  # (its answer read)
+            expect(status).to_contain_text("reloaded configuration")  # not the refusal
             a.fill("#wind", "7")  # ...is behind this edit's saves, which land
             a.click("#save-config")
             expect(a.locator("#form-status")).to_have_text(re.compile(r"^saved as #\d+"))

@@ -220,6 +220,37 @@ def test_loading_another_configuration_clears_the_marks_of_the_one_before(page):
     assert marked(page) == [] and page.locator(".field-problem").count() == 0
 
 
+def test_a_refusal_answered_after_a_load_marks_nothing_of_the_one_loaded(page):
+    """The saves of a refused form still on their way when the operator loads another
+    configuration: their refusals are of the form no longer shown (a CI run saw the
+    range of the loaded one marked by the save asked before the load)."""
+    saved_draft(page, "loaded after")
+    held = []  # the first save of the refused form, on its way; the next ones queue behind
+
+    def hold_the_first(route):
+        if route.request.method == "POST" and not held:
+            held.append(route)
+        else:
+            route.continue_()
+
+    page.route("**/api/v1/configs", hold_the_first)
+    fill_launch(page, name="refused then left", range_m="50000", wind="8", reference="")
+    page.click("#save-config")
+    deadline = time.monotonic() + 10
+    while not held:
+        assert time.monotonic() < deadline, "the page sent no save"
+        page.wait_for_timeout(50)
+    page.locator("#configs li", has_text="loaded after").get_by_role(
+        "button", name="load", exact=True
+    ).click()
+    expect(page.locator("#range")).to_have_value("11000")
+    with page.expect_response(lambda r: r.request.method == "POST" and r.status == 422):
+        held[0].continue_()
+    page.evaluate("() => new Promise((done) => setTimeout(done, 300))")  # (answers read)
+    assert marked(page) == [] and page.locator(".field-problem").count() == 0
+    expect(page.locator("#form-status")).to_contain_text("loaded configuration")
+
+
 def test_a_save_answered_after_a_refused_edit_leaves_the_refusal_shown(page, api):
     """An edit saved on leaving its field, its save still on its way; then a range the
     form refuses ("1,000") on leaving it. The older save's answer says nothing of the
@@ -256,8 +287,8 @@ def test_a_fields_problem_under_push_goes_once_the_field_is_saved(page):
     expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
     page.click("#new-config")
     page.fill("#wind", "8")
-    page.locator("#wind").press("Tab")  # (left first: its save marks the range, below)
-    expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
+    page.locator("#wind").press("Tab")  # (left first: its save says nothing of the range)
+    expect(page.locator("#derived")).to_have_text("Not saved yet.")
     page.click("#push")
     message = page.locator("#device-message")
     expect(message).to_contain_text("target range")
@@ -279,7 +310,9 @@ def test_leaving_a_field_speaks_only_of_the_fields_typed_in(page):
     page.fill("#range", "11000")
     page.locator("#range").press("Tab")  # left: saved, and refused by the form
     expect(page.locator("#derived")).to_have_text("Not saved yet.")
-    expect(page.locator("#form-status")).to_have_text("")
+    expect(page.locator("#form-status")).to_have_text(  # (what it said before: still true)
+        "a new configuration: saved when you leave a field, run, push or press Save"
+    )
     assert marked(page) == []
     page.click("#save-config")  # an action: the field it needs, focused
     expect_marked(page, "wind", "required")

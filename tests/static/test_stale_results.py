@@ -117,10 +117,17 @@ def test_a_self_tests_push_back_keeps_the_verification(browser, tmp_path):
     with serve(tmp_path / "db.sqlite3") as url:
         context, page = open_page(browser, url, viewport=PHONE)
         push_and_verify(page)
-        page.click("#self-test")
+        page.click("#self-test")  # it writes the unit's set: asked twice
         message = page.locator("#device-message")
+        expect(message).to_contain_text("it writes its calibration set to the unit")
+        expect(page.locator("#self-test")).to_have_attribute("data-tap", "ready")
+        page.click("#self-test")
         expect(message).to_contain_text("self-test passed", timeout=30_000)
         expect(page.locator("#self-test")).to_be_enabled()  # (its refresh of the unit done)
         expect(message).not_to_contain_text("no longer true")
         expect(page.locator("#unit-state")).to_contain_text("Verified")
+        # The checklist: verified before the push back, and says why that is still true.
+        expect(page.locator("#step-verify .step-why")).to_contain_text(
+            "; pushed back bit-identical (the same CRC32) "
+        )
         context.close()

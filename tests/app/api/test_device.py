@@ -100,6 +100,15 @@ def test_a_verification_that_stopped_being_true_is_kept_with_its_reason(client):
     client.post("/api/v1/device/push", json={"config_id": config["id"]})
     client.post("/api/v1/device/verify", json={})
     assert device(client)["lost_verification"] is None  # verified again
+    # A link busy for a moment (a HIL run, a long stream) loses no verification.
+    link = client.app.state.device
+    with link._lock:
+        link.holder = "a HIL run"
+        try:
+            busy = device(client)
+        finally:
+            link.holder = None
+    assert busy["verified"] is False and busy["lost_verification"] is None
 
 
 def test_editing_a_verified_configuration_voids_it_with_the_reason(client):

@@ -7,6 +7,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
+from device.verification import TOLERANCE_M
 
 from .conftest import wait_for_run
 
@@ -105,7 +106,7 @@ def test_a_hardware_in_the_loop_run_is_stored_with_its_timing(client):
     assert abs(summary["range_m"] - pure["range_m"]) < 10.0
     # The reference range is the unit's RM's landing, as the simulation's is its RM's,
     # not where the RM was (metres short, still flying) when the rocket landed.
-    assert summary["reference_range_m"] == pytest.approx(pure["reference_range_m"], abs=0.1)
+    assert summary["reference_range_m"] == pytest.approx(pure["reference_range_m"], abs=TOLERANCE_M)
     assert pure["reference_range_m"] - run["series"]["f_reference"][-1] > 1.0
     assert run["series"]["t"][-1] == summary["flight_time_s"]
     with client.websocket_connect(f"/api/v1/runs/{run['id']}/stream?speed=0") as ws:

@@ -201,7 +201,7 @@ def test_the_view_holds_every_kept_flight_and_its_labels_in_the_narrowest_frame(
         u, v = in_view(p, view)
         assert abs(u) <= 1 - LABEL_SHARE_X + 1e-9 and abs(v) <= 1 - LABEL_SHARE_Z + 1e-9, p
     # Not a view of the newest alone: that one cut the 25 km flight off.
-    assert max(abs(in_view((25_000.0, 0.0), fitted_view(flights[1:]))[0]), 0) > 1
+    assert abs(in_view((25_000.0, 0.0), fitted_view(flights[1:]))[0]) > 1
     # Fitted, not far away: the widest extent fills its share of the frame.
     extents = [in_view(p, view) for p in points]
     assert max(
