@@ -486,9 +486,9 @@ class DeviceStatus(BaseModel):
     holds: Holds | None
     void_reason: str | None = Field(description="why the held set is not (or no longer) valid")
     lost_verification: LostVerification | None = Field(
-        description="the last verification that stopped being true (null while the unit "
-        "is verified): a page opened later still says what was verified, and why it no "
-        "longer holds"
+        description="the last verification that stopped being true (null while the set the "
+        "server records as held is verified, even if the unit is busy or silent for a "
+        "moment): a page opened later still says what was verified, and why it no longer holds"
     )
     seen_at: str | None = Field(description="the last HELLO answer, ISO-8601 UTC")
 

@@ -34,6 +34,7 @@ const PLAIN_NUMBER = /^[+-]?(\d+([.]\d*)?|[.]\d+)([eE][+-]?\d+)?$/;
 export class InputError extends Error {
   constructor(label, reason, field = null) {
     super(label ? `${label}: ${reason}` : reason);
+    this.label = label;
     this.reason = reason;
     this.field = field;
   }

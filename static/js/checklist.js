@@ -4,7 +4,7 @@
 import { $, when } from "./api.js";
 import { currentConfig, formEdited, heldRevisionOf, onConfigChange, openedEmpty, pushedRevisionOf }
   from "./launch.js";
-import { deviceState } from "./unit.js";
+import { deviceState, restoredHold } from "./unit.js";
 
 const WORDS = { done: "done", stale: "stale", todo: "not yet", ready: "ready", unknown: "unknown" };
 
@@ -60,7 +60,7 @@ export function drawChecklist() {
   }
   step("step-push", ...pushStep(c, d));
   if (c.state === "verified") {
-    const back = h && h.config_id === c.id && h.source.startsWith("restored after");
+    const back = h && h.config_id === c.id && restoredHold(h);
     step("step-verify", "done", `verified ${when(c.verified_at)}` +
       (back ? `; pushed back bit-identical (the same CRC32) ${when(c.pushed_at)}` : ""));
   }

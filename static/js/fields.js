@@ -43,9 +43,6 @@ export const MONTECARLO = {
 };
 export const TUNING = { ...cases("tune"), objective: ["tune-objective", "minimise"] };
 
-/** The problems of an error, each {id, message, words}: the field's input (null: no
- * field of this page), what is wrong there, and the problem in the form's words. From
- * the server's `errors`, else the page's own InputError at its field, else the line. */
 // A bound as the server states it, in the page's words: the limit to 6 significant
 // figures, rounded the safe way (a value within the words is within the bound; `upper`:
 // the limit is a largest value).
@@ -72,6 +69,10 @@ export function inPageWords(message) {
   return message;
 }
 
+/** The problems of an error, each {id, label, message, owner}: the field's input (null:
+ * no field of this page), its label, what is wrong there, and the form whose field it
+ * is. From the server's `errors`, else the page's own InputError at its field, else the
+ * line. */
 function problemsOf(form, err) {
   const listed = err && err.data && Array.isArray(err.data.errors) ? err.data.errors : null;
   if (listed && listed.length) {
@@ -85,8 +86,7 @@ function problemsOf(form, err) {
     });
   }
   if (err instanceof InputError && err.field) {
-    return [{ id: err.field, label: err.message.slice(0, -err.reason.length - 2), message: err.reason,
-      owner: form }];
+    return [{ id: err.field, label: err.label, message: err.reason, owner: form }];
   }
   return [{ id: null, label: null, message: err.message }];
 }
@@ -162,11 +162,11 @@ export function unmark(id) {
   else input.removeAttribute("aria-describedby");
 }
 
-/** Clears every mark in `form` (a save or a run it made went through). */
 // The lines about a form's fields written in a status (under Push, Run, a study's
 // Start): once the fields are unmarked they are no longer true, and go with the marks.
 const reported = new Map();  // form -> Set of those lines
 
+/** Clears every mark in `form` (a save or a run it made went through), and its lines. */
 export function unmarkAll(form) {
   for (const [id] of Object.values(form)) unmark(id);
   const lines = reported.get(form);

@@ -11,13 +11,15 @@ import { clearNotes, LAUNCH, note, report, unmarkAll } from "./fields.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
 
 /** An error of the launch form, in its words, at its fields (focused: an action asked). */
-const inForm = (err) => report(LAUNCH, err);
+export const inForm = (err) => report(LAUNCH, err);
 /** The same for a save on leaving a field: marked, the focus left where the operator is,
  * and only about the fields typed in since the form was started or loaded: leaving the
  * range does not call the measured wind, not reached yet, missing (an action does). */
 const touched = new Set();
 const leftField = (err) => report(LAUNCH, err, { focus: false, only: touched });
 
+// When the form is saved, as the page tells the operator.
+const WHEN_SAVED = "saved when you leave a field, run, push or press Save";
 const CONFIG_KEY = "ocs.config";  // the id of the configuration being edited
 const RUN_KEY = "ocs.run";  // a run the page started and has not seen end
 
@@ -149,7 +151,7 @@ function showConfig(c) {
   badge.className = `badge ${c ? c.state : "new"}`;
   $("config-label").textContent = c
     ? `#${c.id} ${c.name} (${revisionText(c)}) — ${STATE_TEXT[c.state]}`
-    : "not saved yet: saved when you leave a field, run, push or press Save";
+    : `not saved yet: ${WHEN_SAVED}`;
   $("config-reason").hidden = !(c && c.void_reason);
   $("config-reason").textContent = c && c.void_reason ? `Why: ${c.void_reason}` : "";
   const d = c && c.derived;
@@ -190,8 +192,8 @@ function revisionText(c) {
   const pushed = heldRevisionOf(c, held);
   if (pushed == null) return `revision ${c.revision}, not on the unit`;
   if (pushed === c.revision) return `revision ${c.revision}, the one on the unit`;
-  const edits = c.revision - pushed;
-  return `revision ${c.revision}: ${edits} edit${edits === 1 ? "" : "s"} since revision ${pushed}, ` +
+  const since = c.revision - pushed;
+  return `revision ${c.revision}: ${since} edit${since === 1 ? "" : "s"} since revision ${pushed}, ` +
     "the one on the unit";
 }
 
@@ -258,9 +260,7 @@ export function saveDraft() {
   const typed = edits;
   inFlight += 1;
   const next = saving.catch(() => {}).then(async () => {
-    if (epoch !== discards) {
-      throw Object.assign(new Error("not saved: the form was reloaded"), { silent: true });
-    }
+    if (epoch !== discards) throw new Error("not saved: the form was reloaded");  // (silent: below)
     let c = null;
     const into = gen === generation ? current : target;  // a save just before may have created it
     if (into) {
@@ -699,7 +699,7 @@ export function initLaunch() {
     unmarkAll(LAUNCH);
     describeReference();
     $("loop-advanced").open = false;
-    show("form-status", "a new configuration: saved when you leave a field, run, push or press Save");
+    show("form-status", `a new configuration: ${WHEN_SAVED}`);
   });
 
   onReachability((up) => { if (up) resumeRun(); });

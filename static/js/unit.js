@@ -1,8 +1,7 @@
 // The correction unit: what it holds as the server knows it (checked at every poll),
 // push with a preview of the changes and a confirmation, verify, self-test.
 import { $, angle, api, CURVE_WORDS, deg, guarded, num, onSecondTap, show, when } from "./api.js";
-import { LAUNCH, report } from "./fields.js";
-import { currentConfig, heldRevisionOf, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
+import { currentConfig, heldRevisionOf, inForm, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
 
 let pending = null;  // {id, crc32} of the configuration a shown preview is for
 let polling = null;  // the GET /device under way (one at a time)
@@ -15,6 +14,8 @@ let shownResult = null;
 let held = null;  // the last GET /device answer, null when the server could not say
 /** What the unit holds as the server last said (GET /device), or null: unknown. */
 export const deviceState = () => held;
+/** The held set was pushed back bit-identical after a HIL run or the self-test. */
+export const restoredHold = (h) => Boolean(h && h.source.startsWith("restored after"));
 
 function setText(id, text) {
   $(id).textContent = text;
@@ -64,7 +65,7 @@ async function showDevice() {
     : `a set this server has no record of (CRC32 ${d.active_crc32})`);
   setText("d-pitch", h ? angle(h.pitch_rad) : "—");
   setText("d-pushed", h ? `${when(h.pushed_at)} (${h.source})` : "—");
-  const restored = h && h.source.startsWith("restored after");
+  const restored = restoredHold(h);
   setText("d-verified", !(h && h.verified_at && d.verified) ? "not verified" : when(h.verified_at) +
     (restored ? `; since then pushed back bit-identical (same CRC32) at ${when(h.pushed_at)}` : ""));
   const state = $("unit-state");
@@ -341,7 +342,6 @@ export function initUnit() {
     refreshDevice({ fresh: true });
   });
   // (A configuration whose stored values today's rules refuse: its fields are marked.)
-  const inForm = (err) => report(LAUNCH, err);
   $("push").addEventListener("click", (e) => guarded(e.target, "device-message", preview, inForm));
   $("push-confirm").addEventListener("click", (e) =>
     guarded(e.target, "device-message", withRefresh(push), inForm));
