@@ -40,6 +40,37 @@ export class InputError extends Error {
   }
 }
 
+/** Several InputErrors of one form, in its order: every field the page finds wrong is
+ * named at once, as the server's 422 names every field it refuses. */
+export class InputErrors extends Error {
+  constructor(errors) {
+    super(errors.map((e) => e.message).join("; "));
+    this.errors = errors;
+  }
+}
+
+/** fn(read) with read(reader, ...args): reader's value, or null with its InputError kept
+ * (and `read.failed(id)` says whether field `id` was refused); throws what was kept, one
+ * InputError or InputErrors, once fn has read every field. */
+export function readAll(fn) {
+  const found = [];
+  const read = (reader, ...args) => {
+    try {
+      return reader(...args);
+    } catch (err) {
+      if (!(err instanceof InputError)) throw err;
+      found.push(err);
+      return null;
+    }
+  };
+  read.failed = (id) => found.some((e) => e.field === id);
+  read.fail = (err) => { found.push(err); };
+  const value = fn(read);
+  if (found.length === 1) throw found[0];
+  if (found.length) throw new InputErrors(found);
+  return value;
+}
+
 /** The number in field `id`, null when empty; an InputError naming `label` otherwise. */
 export function readNumber(id, label) {
   const text = $(id).value.trim();

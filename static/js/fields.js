@@ -1,7 +1,7 @@
 // The forms' fields by the names the API gives them: the one mapping from a problem the
 // server names (the `errors` of its 422 and 409 answers) or the page finds itself (an
 // InputError) to the field it marks, in the form's own words.
-import { $, InputError } from "./api.js";
+import { $, InputError, InputErrors } from "./api.js";
 
 /** The launch form: the API's field -> [the input's id, its label]. */
 export const LAUNCH = {
@@ -71,8 +71,8 @@ export function inPageWords(message) {
 
 /** The problems of an error, each {id, label, message, owner}: the field's input (null:
  * no field of this page), its label, what is wrong there, and the form whose field it
- * is. From the server's `errors`, else the page's own InputError at its field, else the
- * line. */
+ * is. From the server's `errors`, else the page's own InputError(s) at their fields, else
+ * the line. */
 function problemsOf(form, err) {
   const listed = err && err.data && Array.isArray(err.data.errors) ? err.data.errors : null;
   if (listed && listed.length) {
@@ -85,6 +85,7 @@ function problemsOf(form, err) {
       return { id: null, label: p.field || null, message };
     });
   }
+  if (err instanceof InputErrors) return err.errors.flatMap((e) => problemsOf(form, e));
   if (err instanceof InputError && err.field) {
     return [{ id: err.field, label: err.label, message: err.reason, owner: form }];
   }
@@ -98,6 +99,17 @@ function entryOf(form, field) {
     if (form[path]) return form[path];
   }
   return undefined;
+}
+
+/** Problems in the order their fields stand in the page (the first focused, the line
+ * read top down); those of no field last. */
+function inPageOrder(problems) {
+  const at = (p) => (p.id ? $(p.id) : null);
+  return problems.map((p, i) => [p, at(p), i]).sort(([, a, i], [, b, j]) => {
+    if (a && b && a !== b) return a.compareDocumentPosition(b) & Node.DOCUMENT_POSITION_FOLLOWING ? -1 : 1;
+    if (!a !== !b) return a ? -1 : 1;
+    return i - j;
+  }).map(([p]) => p);
 }
 
 const marked = new Set();  // the ids marked now
@@ -189,7 +201,7 @@ export function report(form, err, { focus = true, only = null } = {}) {
   // of the other fields stay as they were: this answer says nothing new of them.
   if (only) for (const id of only) unmark(id);
   else unmarkAll(form);
-  const problems = problemsOf(form, err).filter((p) => !only || !p.id || only.has(p.id));
+  const problems = inPageOrder(problemsOf(form, err).filter((p) => !only || !p.id || only.has(p.id)));
   let first = null;
   for (const { id, message } of problems) {
     if (id && mark(id, message) && !first) first = $(id);

@@ -1,8 +1,8 @@
 // The launch configuration: the form is a view of one configuration stored on the
 // server (a draft until pushed); the page remembers which one across reloads.
 import {
-  $, api, angle, drawnOnChange, guarded, InputError, m, num, onReachability, onSecondTap, readNumber,
-  requireNumber, show, signedM, when,
+  $, api, angle, drawnOnChange, guarded, InputError, m, num, onReachability, onSecondTap, readAll,
+  readNumber, requireNumber, show, signedM, when,
 } from "./api.js";
 import {
   clearCurves, curveInputs, fillCurves, hasFile, initCurves, showCurves, showProfiles,
@@ -46,47 +46,50 @@ export function onConfigChange(fn) {
 }
 
 // ---- the form and the configuration ----
+/** The form as the API's body; every field the page finds wrong at once (InputErrors). */
 function formInputs() {
-  const name = $("config-name").value.trim();
-  if (!name) throw new InputError("name", "give the configuration a name", "config-name");
-  const range = readNumber("range", "target range");
-  const pitch = readNumber("pitch", "γ0");
-  const body = {
-    name,
-    notes: $("config-notes").value,
-    // a measured profile is in place of the measured wind (the server refuses both)
-    wind_mps: hasFile("wind") ? readNumber("wind", "measured wind")
-      : requireNumber("wind", "measured wind"),
-    reference_wind_mps: readNumber("reference-wind", "reference wind"),
-    ...siteInputs(),
-    gain_rad_per_m: readNumber("loop-gain", "gain k"),
-    time_constant_s: readNumber("loop-time-constant", "time constant T"),
-    alpha_limit_rad: readNumber("loop-alpha-limit", "α limit"),
-    sample_period_s: requireNumber("sample-period", "sample period"),
-    wind_model: $("wind-model").value,
-    reference_wind_model: $("reference-wind-model").value || null,
-    charge_temperature_c: readNumber("charge-temperature", "charge temperature"),
-    ...curveInputs(),
-    correction: $("correction").checked,
-  };
-  const factor = readNumber("drag-form-factor", "drag form factor");
-  if (factor != null) body.drag_form_factor = factor;
-  if (pitch == null && range == null) {
-    throw new InputError("target range or γ0", "required (the range in m, or γ0 in rad)", "range");
-  }
-  if (pitch != null && !(computed() && range != null)) {
-    body.pitch_rad = pitch;
-    if (range != null) body.target_range_m = range;  // for the error vs target
-  } else body.range_m = range;  // a computed gamma0 is the server's to solve (and record)
-  return body;
+  return readAll((read) => {
+    const name = $("config-name").value.trim();
+    if (!name) read.fail(new InputError("name", "give the configuration a name", "config-name"));
+    const range = read(readNumber, "range", "target range");
+    const pitch = read(readNumber, "pitch", "γ0");
+    const body = {
+      name,
+      notes: $("config-notes").value,
+      // a measured profile is in place of the measured wind (the server refuses both)
+      wind_mps: read(hasFile("wind") ? readNumber : requireNumber, "wind", "measured wind"),
+      reference_wind_mps: read(readNumber, "reference-wind", "reference wind"),
+      ...siteInputs(read),
+      gain_rad_per_m: read(readNumber, "loop-gain", "gain k"),
+      time_constant_s: read(readNumber, "loop-time-constant", "time constant T"),
+      alpha_limit_rad: read(readNumber, "loop-alpha-limit", "α limit"),
+      sample_period_s: read(requireNumber, "sample-period", "sample period"),
+      wind_model: $("wind-model").value,
+      reference_wind_model: $("reference-wind-model").value || null,
+      charge_temperature_c: read(readNumber, "charge-temperature", "charge temperature"),
+      ...curveInputs(),
+      correction: $("correction").checked,
+    };
+    const factor = read(readNumber, "drag-form-factor", "drag form factor");
+    if (factor != null) body.drag_form_factor = factor;
+    // (a range or γ0 that is not a number is named as such, not as missing)
+    if (pitch == null && range == null && !read.failed("range") && !read.failed("pitch")) {
+      read.fail(new InputError("target range or γ0", "required (the range in m, or γ0 in rad)", "range"));
+    }
+    if (pitch != null && !(computed() && range != null)) {
+      body.pitch_rad = pitch;
+      if (range != null) body.target_range_m = range;  // for the error vs target
+    } else body.range_m = range;  // a computed gamma0 is the server's to solve (and record)
+    return body;
+  });
 }
 
 /** The site's air: each field empty is null (the standard atmosphere's, the server says). */
-function siteInputs() {
+function siteInputs(read) {
   return {
-    site_altitude_m: readNumber("site-altitude", "site altitude"),
-    ground_temperature_c: readNumber("ground-temperature", "ground temperature"),
-    ground_pressure_hpa: readNumber("ground-pressure", "ground pressure"),
+    site_altitude_m: read(readNumber, "site-altitude", "site altitude"),
+    ground_temperature_c: read(readNumber, "ground-temperature", "ground temperature"),
+    ground_pressure_hpa: read(readNumber, "ground-pressure", "ground pressure"),
   };
 }
 
@@ -643,23 +646,33 @@ export function initLaunch() {
 
   $("compute-pitch").addEventListener("click", (e) =>
     guarded(e.target, "form-status", async () => {
-      const range = requireNumber("range", "target range");
       // gamma0 is the reference model's: its wind (a constant or a profile, the
       // forecast's, else the measured one's) and its wind model, in the site's air.
       const files = curveInputs();
-      const reference = readNumber("reference-wind", "reference wind");
-      const profile = reference == null
-        ? (files.reference_wind_profile_file ?? (readNumber("wind", "measured wind") == null
-          ? files.wind_profile_file : null))
-        : null;
-      const wind = profile ? null : (reference ?? requireNumber("wind", "measured wind"));
+      const inputs = readAll((read) => {
+        const range = read(requireNumber, "range", "target range");
+        const reference = read(readNumber, "reference-wind", "reference wind");
+        const measured = read(readNumber, "wind", "measured wind");
+        const profile = reference == null && !read.failed("reference-wind")
+          ? (files.reference_wind_profile_file ?? (measured == null ? files.wind_profile_file : null))
+          : null;
+        if (!profile && reference == null && measured == null && !read.failed("wind") &&
+            !read.failed("reference-wind")) {
+          read.fail(new InputError("measured wind", "required", "wind"));
+        }
+        return {
+          range, profile, wind: profile ? null : (reference ?? measured),
+          charge: read(readNumber, "charge-temperature", "charge temperature"),
+          factor: read(readNumber, "drag-form-factor", "drag form factor"),
+          site: siteInputs(read),
+        };
+      });
+      const { range, profile, wind, charge, factor } = inputs;
       const model = $("reference-wind-model").value || $("wind-model").value;
-      const charge = readNumber("charge-temperature", "charge temperature");
-      const factor = readNumber("drag-form-factor", "drag form factor");
       const p = await api("POST", "/pitch", {
         range_m: range, wind_mps: wind, wind_model: model, charge_temperature_c: charge,
         thrust_curve_file: files.thrust_curve_file, drag_curve_file: files.drag_curve_file,
-        reference_wind_profile_file: profile, ...siteInputs(),
+        reference_wind_profile_file: profile, ...inputs.site,
         ...(factor == null ? {} : { drag_form_factor: factor }),
       });
       $("pitch").value = p.pitch_rad.toFixed(6);

@@ -1,6 +1,6 @@
 // Table 2 (the study's sweep) and Monte Carlo studies of the current configuration.
-import { $, angle, api, followTheme, guarded, ink, m, num, onReachability, readNumber,
-  requireNumber,
+import { $, angle, api, followTheme, guarded, ink, m, num, onReachability, readAll,
+  readNumber, requireNumber,
   show, themedAxes } from "./api.js";
 import { MONTECARLO, report } from "./fields.js";
 import { studyFollower } from "./follow.js";
@@ -139,16 +139,19 @@ export function initMonteCarlo() {
   $("mc-cancel").dataset.manual = "1";
   $("mc-start").addEventListener("click", (e) =>
     guarded(e.target, "mc-status", async () => {
-      const dispersion = {
-        flights: requireNumber("mc-flights", "cases"),
-        wind_sigma_mps: requireNumber("mc-sigma", "wind σ"),
-        seed: requireNumber("mc-seed", "seed"),
-      };
-      // The part varying along height (a Gauss-Markov process): empty is none.
-      const profile = readNumber("mc-profile-sigma", "σ along height");
-      const correlation = readNumber("mc-profile-correlation", "correlated over");
-      if (profile != null) dispersion.profile_sigma_mps = profile;
-      if (correlation != null) dispersion.profile_correlation_m = correlation;
+      const dispersion = readAll((read) => {
+        const d = {
+          flights: read(requireNumber, "mc-flights", "cases"),
+          wind_sigma_mps: read(requireNumber, "mc-sigma", "wind σ"),
+          seed: read(requireNumber, "mc-seed", "seed"),
+        };
+        // The part varying along height (a Gauss-Markov process): empty is none.
+        const profile = read(readNumber, "mc-profile-sigma", "σ along height");
+        const correlation = read(readNumber, "mc-profile-correlation", "correlated over");
+        if (profile != null) d.profile_sigma_mps = profile;
+        if (correlation != null) d.profile_correlation_m = correlation;
+        return d;
+      });
       const c = await saveDraft();
       const started = await api("POST", "/montecarlo", { config_id: c.id, dispersion });
       await monteCarlo.follow(started.id);

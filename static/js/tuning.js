@@ -1,6 +1,6 @@
 // Tuning the correction loop of the current configuration (a background study, as a
 // Monte Carlo is): progress, cancel, the result and the map, and "use these gains".
-import { $, api, guarded, num, onReachability, refreshButtons, requireNumber, show } from "./api.js";
+import { $, api, guarded, num, onReachability, readAll, refreshButtons, requireNumber, show } from "./api.js";
 import { report, TUNING } from "./fields.js";
 import { studyFollower } from "./follow.js";
 import { currentConfig, onConfigChange, saveDraft } from "./launch.js";
@@ -159,11 +159,11 @@ export function initTuning() {
   $("tune-cancel").dataset.manual = "1";
   $("tune-start").addEventListener("click", (e) =>
     guarded(e.target, "tune-status", async () => {
-      const dispersion = {
-        flights: requireNumber("tune-flights", "cases"),
-        wind_sigma_mps: requireNumber("tune-sigma", "wind σ"),
-        seed: requireNumber("tune-seed", "seed"),
-      };
+      const dispersion = readAll((read) => ({
+        flights: read(requireNumber, "tune-flights", "cases"),
+        wind_sigma_mps: read(requireNumber, "tune-sigma", "wind σ"),
+        seed: read(requireNumber, "tune-seed", "seed"),
+      }));
       const c = await saveDraft();
       const started = await api("POST", "/tuning", {
         config_id: c.id, dispersion, objective: $("tune-objective").value,

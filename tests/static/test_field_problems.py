@@ -58,12 +58,16 @@ def test_a_new_launch_starts_empty_and_each_mistake_is_marked_at_its_field(
         expect(page.locator("#reference-wind-info")).to_have_text(
             "empty: the RM flies the measured wind (not entered yet)"
         )
-        page.click("#save-config")  # nothing typed: the first required field is marked
-        expect_marked(page, "wind", "required")
-        expect(page.locator("#form-status")).to_have_text("measured wind: required")
+        page.click("#save-config")  # nothing typed: every required field is marked
+        expect(page.locator("#form-status")).to_have_text(
+            "target range or γ0: required (the range in m, or γ0 in rad); measured wind: required"
+        )
+        assert marked(page) == ["range", "wind"]
+        expect(page.locator("#wind-problem")).to_have_text("required")
+        page.wait_for_function("document.activeElement.id === 'range'")  # the first, on top
 
         page.fill("#wind", "8")  # typing clears its mark; the reference says what it flies
-        assert marked(page) == []
+        assert marked(page) == ["range"]
         expect(page.locator("#reference-wind-info")).to_have_text(
             "empty: the RM flies the measured wind, 8 m/s"
         )
@@ -324,3 +328,35 @@ def test_leaving_a_field_speaks_only_of_the_fields_typed_in(page):
     page.locator("#reference-wind").press("Tab")
     expect(page.locator("#reference-wind")).to_have_attribute("aria-invalid", "true")
     assert marked(page) == ["reference-wind"]
+
+
+def test_every_wrong_field_is_named_at_once_in_the_forms_order(page):
+    """The page's own checks name every field they refuse, not the first in the form's
+    order: a typo in a later field is said on leaving it while an earlier field, not
+    reached yet, is empty; an action then names them all, top down."""
+    expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
+    page.click("#new-config")
+    page.fill("#reference-wind", "abc")
+    page.locator("#reference-wind").press("Tab")  # left: the range and wind not reached
+    expect(page.locator("#reference-wind-problem")).to_contain_text('"abc" is not a number')
+    assert marked(page) == ["reference-wind"]
+    page.fill("#ground-pressure", "1,013")  # a second typo, further down: both stay said
+    page.locator("#ground-pressure").press("Tab")
+    expect(page.locator("#ground-pressure-problem")).to_contain_text("is ambiguous")
+    assert marked(page) == ["reference-wind", "ground-pressure"]
+
+    page.click("#save-config")  # an action: every field it needs, the first focused
+    expect(page.locator("#form-status")).to_have_text(re.compile(
+        r"^target range or γ0: required .*; measured wind: required; "
+        r'reference wind: "abc" is not a number .*; ground pressure: "1,013" is ambiguous'
+    ))
+    assert marked(page) == ["range", "wind", "reference-wind", "ground-pressure"]
+    page.wait_for_function("document.activeElement.id === 'range'")
+    page.fill("#range", "11000")
+    page.fill("#wind", "8")
+    page.fill("#reference-wind", "")
+    page.fill("#ground-pressure", "1013")
+    page.click("#save-config")
+    expect(page.locator("#config-state")).to_have_text("draft")
+    assert marked(page) == []
+
