@@ -112,6 +112,50 @@ function inPageOrder(problems) {
   }).map(([p]) => p);
 }
 
+// While a pointer is pressed, what is written under the fields waits until it is
+// released and its click has landed: a problem inserted under the field just left (its
+// save answered as the finger came down on Push below it) would move the button from
+// under the finger, and the tap would be lost. In order, so a later change never
+// overtakes an earlier one; at most HOLD_MS, should the release never reach the page.
+const HOLD_MS = 1000;
+const RELEASE_MS = 250;  // (a touch screen's click follows its release within it)
+let pressed = false;
+let held = null;  // the timer that ends a hold that lasted too long
+const waiting = [];
+
+function flush() {
+  clearTimeout(held);
+  held = null;
+  while (waiting.length) waiting.shift()();
+}
+
+/** fn() now, or once the pointer pressed now is released (and after what waits). */
+function onPage(fn) {
+  if (!pressed && !waiting.length) fn();
+  else waiting.push(fn);
+}
+
+function initHold() {
+  const press = (e) => {
+    if (!e.isPrimary) return;
+    pressed = true;
+    clearTimeout(held);
+    held = setTimeout(() => { pressed = false; flush(); }, HOLD_MS);
+  };
+  // At the click the release makes (a task of its own on a touch screen), else soon.
+  const release = () => {
+    if (!pressed) return;
+    pressed = false;
+    clearTimeout(held);
+    held = setTimeout(flush, RELEASE_MS);
+  };
+  document.addEventListener("pointerdown", press, true);
+  document.addEventListener("pointerup", release, true);
+  document.addEventListener("pointercancel", release, true);
+  // The click is aimed by now: what waited is written before its handlers run.
+  document.addEventListener("click", () => { if (!pressed) flush(); }, true);
+}
+
 const marked = new Set();  // the ids marked now
 
 function problemNode(input) {
@@ -142,6 +186,10 @@ function mark(id, message) {
 /** A word under field `id` that is not a problem (what its last edit did); it goes
  * with the field's next edit. */
 export function note(id, text) {
+  onPage(() => writeNote(id, text));
+}
+
+function writeNote(id, text) {
   const input = $(id);
   if (!input) return;
   let node = $(`${id}-note`);
@@ -155,11 +203,15 @@ export function note(id, text) {
 
 /** Removes every note (what they said of the unit may not be true any more). */
 export function clearNotes() {
-  for (const node of document.querySelectorAll(".field-note")) node.remove();
+  onPage(() => { for (const node of document.querySelectorAll(".field-note")) node.remove(); });
 }
 
 /** Clears the mark of field `id` (its value changed: the problem is the old value's). */
 export function unmark(id) {
+  onPage(() => clearMark(id));
+}
+
+function clearMark(id) {
   const noted = $(`${id}-note`);
   if (noted) noted.remove();
   if (!marked.has(id)) return;
@@ -180,7 +232,11 @@ const reported = new Map();  // form -> Set of those lines
 
 /** Clears every mark in `form` (a save or a run it made went through), and its lines. */
 export function unmarkAll(form) {
-  for (const [id] of Object.values(form)) unmark(id);
+  onPage(() => clearAll(form));
+}
+
+function clearAll(form) {
+  for (const [id] of Object.values(form)) clearMark(id);
   const lines = reported.get(form);
   if (!lines || !lines.size) return;
   for (const el of document.querySelectorAll(".status.failed")) {
@@ -202,16 +258,18 @@ export function report(form, err, { focus = true, only = null } = {}) {
   if (only) for (const id of only) unmark(id);
   else unmarkAll(form);
   const problems = inPageOrder(problemsOf(form, err).filter((p) => !only || !p.id || only.has(p.id)));
-  let first = null;
-  for (const { id, message } of problems) {
-    if (id && mark(id, message) && !first) first = $(id);
-  }
-  if (first && focus) {
-    const details = first.closest("details");
-    if (details) details.open = true;  // (a field in a folded section is shown)
-    first.focus({ preventScroll: true });
-    first.scrollIntoView({ block: "center" });
-  }
+  onPage(() => {
+    let first = null;
+    for (const { id, message } of problems) {
+      if (id && mark(id, message) && !first) first = $(id);
+    }
+    if (first && focus) {
+      const details = first.closest("details");
+      if (details) details.open = true;  // (a field in a folded section is shown)
+      first.focus({ preventScroll: true });
+      first.scrollIntoView({ block: "center" });
+    }
+  });
   // One rule about several fields is one phrase: "reference wind, forecast profile: …".
   const phrases = [];
   for (const p of problems) {
@@ -222,15 +280,18 @@ export function report(form, err, { focus = true, only = null } = {}) {
   const line = phrases.map((q) => (q.labels.length ? `${q.labels.join(", ")}: ${q.message}` : q.message))
     .join("; ");
   // Under each form whose field it names (a study's answer may name the launch's).
-  for (const owner of new Set(problems.filter((p) => p.id).map((p) => p.owner))) {
-    if (!reported.has(owner)) reported.set(owner, new Set());
-    reported.get(owner).add(line);
-  }
+  onPage(() => {
+    for (const owner of new Set(problems.filter((p) => p.id).map((p) => p.owner))) {
+      if (!reported.has(owner)) reported.set(owner, new Set());
+      reported.get(owner).add(line);
+    }
+  });
   return line;
 }
 
 /** The forms' inputs lose their mark as soon as they are edited. */
 export function initFields() {
+  initHold();
   for (const form of [LAUNCH, MONTECARLO, TUNING]) {
     for (const [id] of Object.values(form)) {
       const input = $(id);

@@ -360,3 +360,51 @@ def test_every_wrong_field_is_named_at_once_in_the_forms_order(page):
     expect(page.locator("#config-state")).to_have_text("draft")
     assert marked(page) == []
 
+
+def test_nothing_moves_under_a_pressed_finger_and_the_tap_lands(browser, server):
+    """A typo left by tapping Save below it: the field's problem (found as the finger
+    comes down, when the field loses focus) would push Save from under the finger. It
+    is written once the tap has landed; Save then names every field it needs."""
+    errors: list[str] = []
+    context, page = open_page(browser, server, viewport=PHONE, errors=errors)
+    try:
+        expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
+        page.click("#new-config")
+        page.fill("#charge-temperature", "warm")  # typed, not left yet
+        save = page.locator("#save-config")
+        save.scroll_into_view_if_needed()
+        before = save.bounding_box()
+        assert before
+        page.mouse.move(before["x"] + before["width"] / 2, before["y"] + before["height"] / 2)
+        page.mouse.down()  # the field is left: refused by the page, said on release
+        expect(page.locator("#derived")).to_have_class(re.compile("failed"))
+        assert save.bounding_box() == before, "Save moved under the pressed pointer"
+        assert marked(page) == []
+        page.mouse.up()
+        expect(page.locator("#form-status")).to_contain_text(  # the tap landed: Save's words
+            "target range or γ0: required"
+        )
+        expect(page.locator("#charge-temperature-problem")).to_contain_text('"warm" is not a number')
+        assert marked(page) == ["range", "wind", "charge-temperature"]
+    finally:
+        context.close()
+    assert not errors, errors
+
+
+def test_a_press_held_long_shows_the_problem_within_its_bound(browser, server):
+    """A press that never ends (the release outside the page): the problem still shows,
+    after the hold's bound (1 s), not never."""
+    context, page = open_page(browser, server, viewport=PHONE)
+    try:
+        expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
+        page.click("#new-config")
+        page.fill("#charge-temperature", "warm")
+        box = page.locator("#derived").bounding_box()  # (a press on no control)
+        assert box
+        page.mouse.move(box["x"] + 5, box["y"] + 5)
+        page.mouse.down()
+        expect(page.locator("#charge-temperature-problem")).to_contain_text("is not a number")
+        assert marked(page) == ["charge-temperature"]
+        page.mouse.up()
+    finally:
+        context.close()
