@@ -79,23 +79,15 @@ fuzz: $(BUILD)/fuzz/fuzz_device
 	mkdir -p $(BUILD)/fuzz/corpus
 	$< -runs=$(FUZZ_RUNS) -max_len=512 -timeout=5 $(BUILD)/fuzz/corpus
 
-# The board sketches compiled (not linked: nothing here implements the Arduino API)
-# against stand-in headers that declare what they use (standins/README.md): the Due
-# as the SAM core builds it (gnu++11, Cortex-M3), the ESP32 in arduino-esp32 3.x's
-# dialect with the host compiler (no Xtensa compiler here). Warnings are errors.
+# The ESP32 sketch compiled (not linked: nothing here implements the Arduino API)
+# against stand-in headers that declare what it uses (standins/README.md), in
+# arduino-esp32 3.x's dialect with the host compiler (no Xtensa compiler here).
+# Warnings are errors. (The Due's is built whole against its real core: `make due`.)
 SKETCH_FLAGS := -fno-exceptions -fno-rtti -Wall -Wextra -Werror
-DUE_CXX := $(ARM_CXX) -std=gnu++11 -mcpu=cortex-m3 -mthumb -mfloat-abi=soft $(SKETCH_FLAGS)
 ESP32_CXX := $(CXX) -std=gnu++2b $(SKETCH_FLAGS)
 
 .PHONY: sketches
-sketches: $(BUILD)/sketches/due.ok $(BUILD)/sketches/esp32.ok
-
-$(BUILD)/sketches/due.ok: due/due.ino $(wildcard due/src/core/*) $(wildcard standins/sam/*)
-	mkdir -p $(dir $@)
-	$(DUE_CXX) -I standins/sam -include Arduino.h -x c++ -c due/due.ino -o $(BUILD)/sketches/due.o
-	for f in due/src/core/*.cpp; do \
-		$(DUE_CXX) -c $$f -o $(BUILD)/sketches/due-$$(basename $$f .cpp).o || exit 1; done
-	touch $@
+sketches: $(BUILD)/sketches/esp32.ok
 
 $(BUILD)/sketches/esp32.ok: esp32/esp32.ino $(wildcard esp32/src/core/*) \
 		$(wildcard standins/esp32/*) $(wildcard standins/esp32/*/*)
@@ -105,3 +97,83 @@ $(BUILD)/sketches/esp32.ok: esp32/esp32.ino $(wildcard esp32/src/core/*) \
 	for f in esp32/src/core/*.cpp; do \
 		$(ESP32_CXX) -c $$f -o $(BUILD)/sketches/esp32-$$(basename $$f .cpp).o || exit 1; done
 	touch $@
+
+# The Due image, linked against the real Arduino SAM core as its platform.txt and
+# boards.txt build it (the Due's native USB port board, arduino_due_x): the core's
+# sources and the variant archived, the sketch and the portable core compiled as the
+# sketch's own files (warnings from them are errors; the core's are its own, built as
+# the IDE's default builds them), linked with libsam and the variant's flash.ld.
+# SAM_CORE: the core's folder, where the Arduino IDE's Boards Manager installs it.
+SAM_CORE ?= $(HOME)/.arduino15/packages/arduino/hardware/sam/1.6.12
+DUE_BUILD := $(BUILD)/due
+ARM_AR ?= arm-none-eabi-ar
+ARM_OBJCOPY ?= arm-none-eabi-objcopy
+SAM_CORE_DIR := $(SAM_CORE)/cores/arduino
+SAM_VARIANT := $(SAM_CORE)/variants/arduino_due_x
+SAM_SYSTEM := $(SAM_CORE)/system
+# runtime.ide.version: the Arduino IDE 1.8.19's, as arduino-cli passes it.
+DUE_DEFINES := -mcpu=cortex-m3 -mthumb -DF_CPU=84000000L -DARDUINO=10819 -DARDUINO_SAM_DUE \
+	-DARDUINO_ARCH_SAM -D__SAM3X8E__ -DUSB_VID=0x2341 -DUSB_PID=0x003e -DUSBCON \
+	'-DUSB_MANUFACTURER="Arduino LLC"' '-DUSB_PRODUCT="Arduino Due"'
+SAM_INCLUDE_DIRS = "$(SAM_SYSTEM)/libsam" "$(SAM_SYSTEM)/CMSIS/CMSIS/Include/" \
+	"$(SAM_SYSTEM)/CMSIS/Device/ATMEL/" "$(SAM_CORE_DIR)" "$(SAM_VARIANT)"
+# The core's headers are system headers to the project's files: their warnings are its own.
+DUE_INCLUDES = $(addprefix -I,$(SAM_INCLUDE_DIRS))
+DUE_OWN_INCLUDES = $(addprefix -isystem ,$(SAM_INCLUDE_DIRS))
+DUE_C = arm-none-eabi-gcc -c -g -Os -std=gnu11 -ffunction-sections -fdata-sections -nostdlib \
+	--param max-inline-insns-single=500 -Dprintf=iprintf -MMD $(DUE_DEFINES) $(DUE_INCLUDES)
+DUE_CPP_FLAGS := -c -g -Os -std=gnu++11 -ffunction-sections -fdata-sections -nostdlib \
+	-fno-threadsafe-statics --param max-inline-insns-single=500 -fno-rtti -fno-exceptions -MMD \
+	$(DUE_DEFINES)
+DUE_CPP = arm-none-eabi-g++ $(DUE_CPP_FLAGS) $(DUE_INCLUDES)
+DUE_OWN_CPP = arm-none-eabi-g++ $(DUE_CPP_FLAGS) $(DUE_OWN_INCLUDES) -Wall -Wextra -Werror
+DUE_S = arm-none-eabi-gcc -c -g -x assembler-with-cpp -MMD $(DUE_DEFINES) $(DUE_INCLUDES)
+SAM_SOURCES = $(shell cd $(SAM_CORE) 2>/dev/null && find cores/arduino variants/arduino_due_x \
+	\( -name '*.c' -o -name '*.cpp' -o -name '*.S' \) | sort)
+SAM_OBJECTS = $(patsubst %,$(DUE_BUILD)/sam/%.o,$(SAM_SOURCES))
+DUE_OWN := $(DUE_BUILD)/due.ino.o $(patsubst due/src/core/%.cpp,$(DUE_BUILD)/core/%.o,\
+	$(wildcard due/src/core/*.cpp))
+
+.PHONY: due due-core-check
+due: due-core-check $(DUE_BUILD)/due.bin
+	arm-none-eabi-size -A $(DUE_BUILD)/due.elf
+
+due-core-check:
+	@test -f "$(SAM_CORE)/platform.txt" -a -f "$(SAM_VARIANT)/libsam_sam3x8e_gcc_rel.a" || { \
+		echo "SAM_CORE: no Arduino SAM core 1.6.12 at $(SAM_CORE) (give SAM_CORE=DIR, the folder with platform.txt)"; \
+		exit 2; }
+
+$(DUE_BUILD)/sam/%.c.o: $(SAM_CORE)/%.c
+	@mkdir -p $(dir $@)
+	$(DUE_C) "$<" -o "$@"
+$(DUE_BUILD)/sam/%.cpp.o: $(SAM_CORE)/%.cpp
+	@mkdir -p $(dir $@)
+	$(DUE_CPP) "$<" -o "$@"
+$(DUE_BUILD)/sam/%.S.o: $(SAM_CORE)/%.S
+	@mkdir -p $(dir $@)
+	$(DUE_S) "$<" -o "$@"
+
+$(DUE_BUILD)/core.a: $(SAM_OBJECTS)
+	rm -f $@
+	for o in $^; do $(ARM_AR) rcs $@ $$o || exit 1; done
+
+# The sketch as the Arduino builder compiles it: Arduino.h first, as C++.
+$(DUE_BUILD)/due.ino.o: due/due.ino $(wildcard due/src/core/*.h)
+	@mkdir -p $(dir $@)
+	$(DUE_OWN_CPP) -include Arduino.h -x c++ due/due.ino -o $@
+$(DUE_BUILD)/core/%.o: due/src/core/%.cpp $(wildcard due/src/core/*.h)
+	@mkdir -p $(dir $@)
+	$(DUE_OWN_CPP) $< -o $@
+
+$(DUE_BUILD)/due.elf: $(DUE_OWN) $(DUE_BUILD)/core.a
+	arm-none-eabi-gcc -mcpu=cortex-m3 -mthumb -Os -Wl,--gc-sections \
+		"-T$(SAM_VARIANT)/linker_scripts/gcc/flash.ld" "-Wl,-Map,$(DUE_BUILD)/due.map" \
+		-o $@ "-L$(DUE_BUILD)" -Wl,--cref -Wl,--check-sections -Wl,--gc-sections \
+		-Wl,--entry=Reset_Handler -Wl,--unresolved-symbols=report-all -Wl,--warn-common \
+		-Wl,--warn-section-align -Wl,--start-group -u _sbrk -u link -u _close -u _fstat \
+		-u _isatty -u _lseek -u _read -u _write -u _exit -u kill -u _getpid \
+		$(DUE_OWN) "$(SAM_VARIANT)/libsam_sam3x8e_gcc_rel.a" $(DUE_BUILD)/core.a \
+		-Wl,--end-group -lm -lgcc
+
+$(DUE_BUILD)/due.bin: $(DUE_BUILD)/due.elf
+	$(ARM_OBJCOPY) -O binary $< $@

@@ -1,7 +1,7 @@
-"""The board sketches compile, warnings as errors, against stand-in headers that
-declare only what they use (device/firmware/standins/): the Due as the SAM core
-builds it (gnu++11, Cortex-M3), the ESP32 in arduino-esp32 3.x's dialect with the
-host compiler. Not linked, not run: the real cores download at run time."""
+"""The ESP32 sketch compiles, warnings as errors, against stand-in headers that
+declare only what it uses (device/firmware/standins/), in arduino-esp32 3.x's
+dialect with the host compiler. Not linked, not run: its core is not on the
+registries this machine reaches. (The Due's image is built whole: test_due_image.)"""
 
 import re
 import subprocess
@@ -18,20 +18,19 @@ def make(*targets: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300)  # fmt: skip
 
 
-def test_the_due_and_esp32_sketches_compile():
+def test_the_esp32_sketch_compiles():
     result = make("sketches")
     assert result.returncode == 0, result.stderr
-    for sketch in ("due", "esp32"):
-        assert (FIRMWARE / "build" / "sketches" / f"{sketch}.ok").exists()
+    assert (FIRMWARE / "build" / "sketches" / "esp32.ok").exists()
 
 
 def test_the_stand_ins_refuse_what_the_real_core_lacks(tmp_path):
     """A call the stand-ins do not declare fails: they are a fence, not a wildcard."""
     wrong = tmp_path / "wrong.ino"
-    wrong.write_text("void loop() { SerialUSB.writeAll(nullptr, 0); }\n")
-    standins = FIRMWARE / "standins" / "sam"
+    wrong.write_text("#include <WiFi.h>\nvoid loop() { WiFi.softAPwriteAll(nullptr, 0); }\n")
+    standins = FIRMWARE / "standins" / "esp32"
     result = subprocess.run(
-        ["arm-none-eabi-g++", "-std=gnu++11", "-fsyntax-only", "-I", str(standins),
+        ["g++", "-std=gnu++2b", "-fsyntax-only", "-I", str(standins),
          "-include", "Arduino.h", "-x", "c++", str(wrong)],
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip

@@ -5,8 +5,8 @@
 // with the sketch. Sessions need nothing here: the host's SESSION message (with its
 // leading delimiter) stops a departed host's stream and clears its half frame.
 //
-// CI compiles this sketch against stand-in headers (../standins); the README gives
-// the real build. The QEMU mps2-an385 build (../qemu) runs the same core on the
+// Built against the real Arduino SAM core by `make due` (../Makefile); flashed with
+// `ocsbench device flash --board due`. The QEMU mps2-an385 build (../qemu) runs the same core on the
 // same CPU core, with the same bounded write (core/link.h).
 #include "src/core/device.h"
 #include "src/core/link.h"
