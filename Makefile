@@ -4,9 +4,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-# Debian packages the tests need: the Cortex-M3 toolchain, QEMU, clang (libFuzzer), chromium.
+# Debian packages the tests need: the Cortex-M3 toolchain, QEMU, clang (libFuzzer), chromium,
+# bossac (the Due's flasher).
 DEBIAN_PACKAGES := g++ make gcc-arm-none-eabi libnewlib-arm-none-eabi \
-	libstdc++-arm-none-eabi-newlib qemu-system-arm clang chromium
+	libstdc++-arm-none-eabi-newlib qemu-system-arm clang chromium bossa-cli
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
 .PHONY: run test check test-repeat test-stress lint format bench soak screenshots clean \

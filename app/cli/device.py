@@ -21,6 +21,7 @@ from sim import FlightConfig, solve_pitch
 from sim.config import DEFAULT_WIND_MPS
 
 from ..errors import InputError
+from . import flash
 from .options import (
     PITCH,
     RANGE,
@@ -141,6 +142,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_verify)
+
+    flash.register(sub)
 
 
 def _add_launch(p: argparse.ArgumentParser, required: bool) -> None:
