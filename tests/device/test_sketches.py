@@ -44,3 +44,27 @@ def test_no_credentials_in_the_sketches():
     assert "change-me" not in source and "kPassword" not in source
     assert re.search(r"softAP\(\s*\"", source) is None  # no literal name
     assert "device.pairing()" in source and "NvsStorage pairing(" in source
+
+
+def test_each_stand_in_names_the_upstream_file_it_must_match():
+    """Beside what they declare, the stand-ins say which file of arduino-esp32 3.x or
+    ESP-IDF 5.x it must match (what a reader checks them against)."""
+    upstream = re.compile(r"(libraries/\w+/src|cores/esp32|components/[\w/]+)/\w+\.h")
+    for header in sorted((FIRMWARE / "standins" / "esp32").glob("*.h")):
+        assert upstream.search(header.read_text()), f"{header.name} names no upstream file"
+
+
+@pytest.mark.parametrize(
+    "call",
+    ['WiFi.softAP("ocs", "password", 6)',  # a trailing parameter some 3.x lack
+     'bool ok = MDNS.addServiceTxt("a", "tcp", "k", "v"); (void)ok'],  # void in some 3.x
+)  # fmt: skip
+def test_what_differs_between_core_releases_does_not_compile(tmp_path, call):
+    wrong = tmp_path / "wrong.ino"
+    wrong.write_text(f"#include <WiFi.h>\n#include <ESPmDNS.h>\nvoid loop() {{ {call}; }}\n")
+    result = subprocess.run(
+        ["g++", "-std=gnu++2b", "-fsyntax-only", "-I", str(FIRMWARE / "standins" / "esp32"),
+         "-include", "Arduino.h", "-x", "c++", str(wrong)],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert result.returncode != 0, call

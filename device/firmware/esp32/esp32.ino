@@ -157,6 +157,7 @@ void serve_wifi() {
   server.setNoDelay(true);
   // Found by `ocsbench device list` (mDNS, _ocsbench._tcp), not typed in.
   if (MDNS.begin("ocsbench")) {
+    // (their return types differ between 3.x releases: not relied on)
     MDNS.addService("ocsbench", "tcp", kPort);
     MDNS.addServiceTxt("ocsbench", "tcp", "board", "esp32");
   }
@@ -169,7 +170,9 @@ void setup() {
   esp_task_wdt_config_t wdt = {};
   wdt.timeout_ms = kWatchdogMs;
   wdt.trigger_panic = true;  // reset, not a log line
-  esp_task_wdt_reconfigure(&wdt);
+  // The core starts the task watchdog itself where its sdkconfig says so (then only a
+  // reconfigure takes): else it is not running, and init starts it (both in ESP-IDF 5.x).
+  if (esp_task_wdt_reconfigure(&wdt) == ESP_ERR_INVALID_STATE) esp_task_wdt_init(&wdt);
   esp_task_wdt_add(nullptr);  // this (the loop) task
   Serial.begin(115200);
   usb_sink.attach(&usb);

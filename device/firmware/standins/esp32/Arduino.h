@@ -1,15 +1,17 @@
 // Stand-in for arduino-esp32 3.x's Arduino.h: only what esp32/esp32.ino uses.
-// Declarations only (esp32-hal.h, esp32-hal-dac.h, soc/soc_caps.h, HardwareSerial.h).
+// Declarations only, each beside the upstream file it must match.
 #pragma once
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
-void delay(uint32_t ms);
+void delay(uint32_t ms);  // cores/esp32/esp32-hal.h
 
-#define SOC_DAC_SUPPORTED 1  // soc/soc_caps.h of the classic ESP32
-void dacWrite(uint8_t pin, uint8_t value);  // esp32-hal-dac.h
+#define SOC_DAC_SUPPORTED 1  // ESP-IDF components/soc/esp32/include/soc/soc_caps.h
+void dacWrite(uint8_t pin, uint8_t value);  // cores/esp32/esp32-hal-dac.h
 
+// cores/esp32/HardwareSerial.h (the sketch calls begin(baud) only: the trailing
+// parameters' defaults are 3.x's)
 class HardwareSerial {
  public:
   void begin(unsigned long baud, uint32_t config = 0x800001c, int8_t rxPin = -1,
@@ -20,4 +22,4 @@ class HardwareSerial {
   size_t read(uint8_t* buffer, size_t size);
   size_t write(const uint8_t* buffer, size_t size);
 };
-extern HardwareSerial Serial;
+extern HardwareSerial Serial;  // cores/esp32/HardwareSerial.h

@@ -1,4 +1,4 @@
-// Stand-in for arduino-esp32 3.x's Preferences.h (libraries/Preferences, NVS): only
+// Stand-in for arduino-esp32 3.x's libraries/Preferences/src/Preferences.h (NVS): only
 // what esp32/esp32.ino uses. Declarations only.
 #pragma once
 #include <stddef.h>

@@ -1,9 +1,11 @@
-// Stand-in for arduino-esp32 3.x's WiFi.h (libraries/WiFi, libraries/Network): only
-// what esp32/esp32.ino uses, with the 3.x signatures. Declarations only.
+// Stand-in for arduino-esp32 3.x's libraries/WiFi/src/WiFi.h: only what
+// esp32/esp32.ino uses, with the 3.x signatures. Declarations only, each class beside
+// the upstream file it must match.
 #pragma once
 #include <stddef.h>
 #include <stdint.h>
 
+// libraries/Network/src/NetworkClient.h
 class NetworkClient {
  public:
   NetworkClient();
@@ -18,8 +20,9 @@ class NetworkClient {
   int setNoDelay(bool nodelay);
   operator bool();
 };
-using WiFiClient = NetworkClient;
+using WiFiClient = NetworkClient;  // libraries/WiFi/src/WiFi.h
 
+// libraries/Network/src/NetworkServer.h
 class NetworkServer {
  public:
   explicit NetworkServer(uint16_t port = 80, uint8_t max_clients = 4);
@@ -29,13 +32,16 @@ class NetworkServer {
   void end();
   NetworkClient accept();
 };
-using WiFiServer = NetworkServer;
+using WiFiServer = NetworkServer;  // libraries/WiFi/src/WiFi.h
 
+// libraries/WiFi/src/WiFi.h, with softAP from libraries/WiFi/src/WiFiAP.h
 class WiFiClass {
  public:
-  bool softAP(const char* ssid, const char* passphrase = nullptr, int channel = 1,
-              int ssid_hidden = 0, int max_connection = 4, bool ftm_responder = false);
-  bool softAPdisconnect(bool wifioff = false);
-  void persistent(bool persistent);
+  // Only the leading parameters every 3.x release has: the trailing ones (channel,
+  // hidden, connections, FTM, then the auth mode and cipher of later releases) differ,
+  // so a call that passes them fails here.
+  bool softAP(const char* ssid, const char* passphrase = nullptr);
+  bool softAPdisconnect(bool wifioff = false);  // libraries/WiFi/src/WiFiAP.h
+  void persistent(bool persistent);  // libraries/WiFi/src/WiFiGeneric.h
 };
 extern WiFiClass WiFi;

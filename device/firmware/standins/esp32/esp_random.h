@@ -1,4 +1,5 @@
-// Stand-in for ESP-IDF 5.x's esp_random.h: only what esp32/esp32.ino uses.
+// Stand-in for ESP-IDF 5.x's components/esp_hw_support/include/esp_random.h: only what
+// esp32/esp32.ino uses.
 #pragma once
 #include <stddef.h>
 

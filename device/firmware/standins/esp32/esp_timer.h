@@ -1,4 +1,5 @@
-// Stand-in for ESP-IDF's esp_timer.h: only what esp32/esp32.ino uses.
+// Stand-in for ESP-IDF 5.x's components/esp_timer/include/esp_timer.h: only what
+// esp32/esp32.ino uses.
 #pragma once
 #include <stdint.h>
 
