@@ -11,7 +11,7 @@ DEBIAN_PACKAGES := g++ make gcc-arm-none-eabi libnewlib-arm-none-eabi \
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
 .PHONY: run test check test-repeat test-stress lint format bench soak screenshots clean \
-	system-deps firmware-builds
+	system-deps firmware-builds lock
 
 PYTEST := $(BIN)/python -m pytest
 # The quick tier (`make check`): every test that is none of these (README, 'Tests').
@@ -21,14 +21,24 @@ QUICK := not (browser or firmware or slow or soak or scene or timing)
 # (xdist_group, tests/conftest.py), so they start once.
 WORKERS ?= 2
 
-$(STAMP): pyproject.toml
+# The exact versions (with their hashes) from the lock, then the project itself on top.
+LOCK := requirements/lock.txt
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --require-hashes -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps -e '.[dev]'
 	touch $(STAMP)
 
+# The lock again from pyproject.toml's ranges (newest versions within them; uv, for
+# hashes of every platform's wheels in one universal file). Then `make test`.
+lock: $(STAMP)
+	$(BIN)/uv pip compile pyproject.toml --extra dev --universal --generate-hashes \
+		--python-version 3.11 --quiet -o $(LOCK)
+
+# A clone keeps its database in data/ (installed, the tool keeps it in the user's data folder).
 run: $(STAMP)
-	$(BIN)/ocsbench serve
+	OCS_DATABASE_URL="$${OCS_DATABASE_URL:-sqlite:///data/ocs-bench.sqlite3}" $(BIN)/ocsbench serve
 
 system-deps:
 	@missing=""; for p in $(DEBIAN_PACKAGES); do \

@@ -6,7 +6,6 @@ from __future__ import annotations
 import logging
 import re
 from contextlib import asynccontextmanager
-from pathlib import Path
 
 from fastapi import APIRouter, Depends, FastAPI, Request, Response, status
 from fastapi.exceptions import RequestValidationError
@@ -35,6 +34,7 @@ from .errors import InvalidFields, Problem, StoredFields, describe_errors, probl
 from .guard import Guard
 from .housekeeping import Housekeeping
 from .launch import derive, of_this_table
+from .resources import STATIC_DIR
 from .runs import RunManager
 from .scene import LiveScene
 from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
@@ -46,7 +46,6 @@ from .unit import UnitTracker
 
 log = logging.getLogger("ocsbench")
 API_PREFIX = "/api/v1"
-STATIC_DIR = Path(__file__).resolve().parents[1] / "static"
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:

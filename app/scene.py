@@ -38,7 +38,7 @@ def label_height(range_m: float, others: list[float]) -> float:
 
 
 # The view: every viewer's frame is at least as wide as it is tall (MIN_ASPECT; the
-# dashboard's #scene-frame in static/style.css), so one framing fits them all (a wider
+# dashboard's #scene-frame in app/static/style.css), so one framing fits them all (a wider
 # frame shows more ground at the sides). The labels are text of fixed pixel size: on
 # a phone's 350 px view they take about a third of the half-width at the sides (the
 # altitude labels, an impact label) and a sixth of the half-height (the legend, a

@@ -12,9 +12,13 @@ from device.pairing import KeyFileError, read_key_file
 from sim import CorrectionLoop, Vehicle
 
 from .errors import InputError
+from .resources import user_data_dir
 from .vehicle_file import VehicleFile, read_vehicle_file
 
-DEFAULT_DATABASE_URL = "sqlite:///data/ocs-bench.sqlite3"
+
+def default_database_url() -> str:
+    """The database in the user's data folder (a clone's `make run` gives data/ instead)."""
+    return f"sqlite:///{user_data_dir() / 'ocs-bench.sqlite3'}"
 
 
 class Settings(BaseSettings):
@@ -23,7 +27,7 @@ class Settings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = Field(8000, ge=1, le=65535)
     token: str | None = Field(None, min_length=16, description="required off loopback")
-    database_url: str = DEFAULT_DATABASE_URL
+    database_url: str = Field(default_factory=default_database_url)
     device_url: str | None = Field(None, description="empty: start the host emulator")
     device_key_file: Path | None = Field(
         None, description="the unit's pairing key file (mode 600): signs commits and streams"

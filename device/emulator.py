@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import ctypes
 import fcntl
+import importlib.metadata
+import os
 import shutil
 import signal
 import socket
@@ -18,11 +20,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import platformdirs
+
 FIRMWARE = Path(__file__).parent / "firmware"
-BINARIES = {
-    "host": FIRMWARE / "build" / "host" / "ocs-device-host",
-    "qemu": FIRMWARE / "build" / "qemu" / "ocs-device.elf",
-}
+# Each target's binary, within the build folder.
+BINARIES = {"host": Path("host") / "ocs-device-host", "qemu": Path("qemu") / "ocs-device.elf"}
 TARGETS = tuple(BINARIES)
 TRANSPORTS = ("pty", "tcp", "unix")
 # What each build serves: the host build a pty or TCP; QEMU its UART on TCP, or on a
@@ -35,23 +37,49 @@ class EmulatorError(RuntimeError):
     pass
 
 
+# The Debian package of each tool a build needs.
+DEBIAN_PACKAGE = {"g++": "g++", "make": "make", "arm-none-eabi-g++": "gcc-arm-none-eabi"}
+
+
+def build_dir() -> Path:
+    """Where the firmware is built: in a clone its own `build/` (the tests and the
+    Makefile's other targets find it there); installed, the user's cache folder, one
+    per version (the package's folder may be read-only, and a new version's sources
+    may carry older times than the last build)."""
+    if (FIRMWARE.parents[1] / "pyproject.toml").is_file():
+        return FIRMWARE / "build"
+    try:
+        version = importlib.metadata.version("ocs-bench")
+    except importlib.metadata.PackageNotFoundError:
+        version = "unknown"
+    return Path(platformdirs.user_cache_dir("ocs-bench", appauthor=False)) / f"firmware-{version}"
+
+
 def build(target: str = "host") -> Path:
     """`make` the target's firmware (a no-op when it is up to date)."""
     if target not in TARGETS:
         raise EmulatorError(f"target: {target!r} is not one of {', '.join(TARGETS)}")
+    compiler = os.environ.get("CXX", "g++") if target == "host" else "arm-none-eabi-g++"
+    for tool in ("make", compiler):
+        if shutil.which(tool) is None:
+            raise EmulatorError(
+                f"building the {target} firmware needs {tool}, which is not installed "
+                f"(Debian: apt-get install {DEBIAN_PACKAGE.get(tool, tool)})"
+            )
+    out = build_dir()
     # One build at a time on this machine: two servers or test processes starting at
     # once would otherwise both write the binary, one while the other runs it.
-    (FIRMWARE / "build").mkdir(exist_ok=True)
-    with open(FIRMWARE / "build" / ".lock", "w") as lock:
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         proc = subprocess.run(
-            ["make", "-C", str(FIRMWARE), "--no-print-directory", target],
+            ["make", "-C", str(FIRMWARE), "--no-print-directory", target, f"BUILD={out}"],
             capture_output=True,
             text=True,
         )
     if proc.returncode != 0:
         raise EmulatorError(f"building the {target} firmware failed:\n{proc.stderr.strip()}")
-    return BINARIES[target]
+    return out / BINARIES[target]
 
 
 def die_with_parent() -> None:

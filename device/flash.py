@@ -17,13 +17,13 @@ from pathlib import Path
 import serial
 from serial.tools import list_ports
 
-from .emulator import FIRMWARE
+from .emulator import build_dir
 from .errors import DeviceError
 
 BOARDS = ("due", "esp32")
 USB_PORTS = ("programming", "native")
 # The image `make -C device/firmware due` builds.
-DUE_IMAGE = FIRMWARE / "build" / "due" / "due.bin"
+DUE_IMAGE = build_dir() / "due" / "due.bin"
 # The Due's bootloader takes the 1200-baud touch as "erase and start SAM-BA"; through
 # the programming port the 16U2 does it, natively the sketch's USB stack does.
 TOUCH_BAUD = 1200

@@ -20,7 +20,7 @@ MAX_WIND_MPS = b.WIND_MPS.high  # range-wind magnitude accepted anywhere in the 
 # A drag curve's rows are kinks of the right-hand side (Cd's slope jumps as the Mach
 # number crosses a row; a wind profile's rows too, as the height does): a step across
 # one loses the 5(4) pair's order, and at 1e-7 the range was up to 9 cm off an
-# independent solver (examples/cd-122mm.csv); at 1e-9 within 6 mm, for about twice
+# independent solver (app/examples/cd-122mm.csv); at 1e-9 within 6 mm, for about twice
 # the steps (tests/sim/test_curves.py).
 KINKED_RTOL = 1e-9
 

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import pytest
 
+from app.resources import EXAMPLES_DIR
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -48,8 +50,7 @@ def weather_table() -> str:
     from app.curve_files import parse_wind_csv
     from sim import FlightConfig, Site, simulate, solve_pitch
 
-    root = README.parent
-    forecast = parse_wind_csv((root / "examples" / "wind-forecast.csv").read_text(), "f")
+    forecast = parse_wind_csv((EXAMPLES_DIR / "wind-forecast.csv").read_text(), "f")
     hot_high = Site(site_altitude_m=2_500.0, ground_temperature_c=35.0, ground_pressure_hpa=765.0)
     base = simulate(FlightConfig()).range_m
 
@@ -78,7 +79,7 @@ def weather_table() -> str:
         f"| ground pressure 985 hPa (sea level, 15 °C) | "
         f"{change(site=Site(ground_pressure_hpa=985.0))} |",
         f"| a hot high site: 2,500 m, 35 °C, 765 hPa | {change(site=hot_high)} |",
-        f"| `examples/wind-forecast.csv` (6–14 m/s by height) in place of 10 m/s | "
+        f"| `app/examples/wind-forecast.csv` (6–14 m/s by height) in place of 10 m/s | "
         f"{change(wind_profile=forecast)} |",
         "| γ0 for 11,000 m: standard, 10 m/s / the hot high site / the forecast profile | "
         + " / ".join(f"{p:.5f}" for p in pitches)

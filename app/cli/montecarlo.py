@@ -19,6 +19,7 @@ from sim.flight import fly_reference
 from sim.montecarlo import Dispersion, run_montecarlo
 
 from ..errors import InputError, describe_validation_error
+from .extras import need
 from .options import (
     PITCH,
     WIND,
@@ -131,10 +132,9 @@ def chunk_mapper(args: argparse.Namespace) -> Iterator[Callable | None]:
     is not the user's business)."""
     try:
         if args.scheduler:
-            from distributed import Client
-
+            distributed = need("distributed")
             try:
-                client = Client(args.scheduler, timeout="10s")
+                client = distributed.Client(args.scheduler, timeout="10s")
             except OSError as exc:
                 raise InputError(f"--scheduler: cannot reach {args.scheduler}: {exc}") from None
             with client:

@@ -11,6 +11,7 @@ from typing import Any
 from sim import Table2Row, TimeSeries
 
 from ..errors import InputError
+from .extras import need
 
 
 def print_json(obj: Any) -> None:
@@ -38,6 +39,7 @@ def write_series_csv(series: TimeSeries, path: str) -> None:
 
 
 def check_png_path(path: str) -> None:
+    need("matplotlib")  # (before any flight: the plot is drawn after them)
     if not path.lower().endswith(".png"):
         raise InputError(f"--plot: the file must end in .png, got {path}")
     parent = Path(path).resolve().parent
@@ -47,8 +49,7 @@ def check_png_path(path: str) -> None:
 
 def _figure():
     """A headless figure (no display here) and its axes, the size of every plot."""
-    import matplotlib
-
+    matplotlib = need("matplotlib")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

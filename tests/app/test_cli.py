@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from app.cli import main
+from app.resources import EXAMPLES_DIR
 from sim import CALIBRATED_DRAG_COEFFICIENT, Vehicle
 
 
@@ -146,7 +147,7 @@ def test_calibrate_json_finds_the_shipped_coefficient(capsys):
 
 
 def test_calibrate_fits_a_drag_curves_form_factor_and_simulate_says_what_flew(capsys):
-    example = str(Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml")
+    example = str(EXAMPLES_DIR / "rocket-with-curves.toml")
     data = run_json(capsys, "calibrate", "--vehicle", example)
     assert "drag_coefficient" not in data and data["range_m"] == pytest.approx(11_740.0, abs=1e-2)
     assert data["drag_form_factor"] == pytest.approx(data["vehicle_drag_form_factor"], abs=1e-6)

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from app.cli import main
+from app.resources import EXAMPLES_DIR
 from device.client import DeviceClient
 from device.params import crc_of, parameters_for
 from device.spec import PARAMETERS, PROTOCOL_VERSION
@@ -77,7 +78,7 @@ def test_push_with_an_explicit_pitch(capsys, emulate):
     assert data["readback"][0] == {"name": "pitch_rad", "sent": 0.6, "read": 0.6, "exact": True}
 
 
-EXAMPLE = str(Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml")
+EXAMPLE = str(EXAMPLES_DIR / "rocket-with-curves.toml")
 
 
 def test_a_rocket_with_curves_is_pushed_with_its_tables_and_verified(capsys, emulate):
@@ -103,7 +104,7 @@ def test_a_rocket_with_curves_is_pushed_with_its_tables_and_verified(capsys, emu
     assert "thrust_time_s[0]" not in out and "1.650943396" in out  # 1.75 / 1.06
 
 
-FORECAST = str(Path(__file__).resolve().parents[2] / "examples" / "wind-forecast.csv")
+FORECAST = str(EXAMPLES_DIR / "wind-forecast.csv")
 
 
 def test_a_hot_high_site_and_a_forecast_are_pushed_and_verified(capsys, emulate):

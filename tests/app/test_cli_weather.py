@@ -3,16 +3,14 @@ on every command that flies, their one-line errors, and the profile file's rules
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from app.curve_files import CurveFileError, parse_wind_csv
+from app.resources import EXAMPLES_DIR as EXAMPLES
 
 from .test_cli import run_json
 from .test_cli import run_or_exit as run
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 FORECAST = str(EXAMPLES / "wind-forecast.csv")
 HOT_HIGH = ["--site-altitude-m", "2500", "--ground-temperature-c", "35",
             "--ground-pressure-hpa", "765"]  # fmt: skip

@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 
 from app.errors import InputError
+from app.resources import EXAMPLES_DIR as EXAMPLES
 from app.vehicle_file import load_vehicle, vehicle_toml
 from sim import FlightConfig, Vehicle, simulate
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 EXAMPLE = EXAMPLES / "rocket-with-curves.toml"
 
 

@@ -3,11 +3,11 @@
 import math
 import struct
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from app.resources import EXAMPLES_DIR
 from app.vehicle_file import load_vehicle
 from device.client import (
     CommitRefused,
@@ -232,9 +232,9 @@ def test_reference_stream_agrees_with_the_python_model(client, wind, model):
     assert stream.end.landing_time_s == pytest.approx(reference.landing_time_s, abs=1e-3)
 
 
-# The example vehicle (examples/): a shaped thrust curve and a Mach-dependent drag
+# The example vehicle (app/examples/): a shaped thrust curve and a Mach-dependent drag
 # curve; its charge at 35 °C burns 6 % faster.
-CURVES = load_vehicle(Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml")
+CURVES = load_vehicle(EXAMPLES_DIR / "rocket-with-curves.toml")
 
 
 @pytest.mark.parametrize(

@@ -1,16 +1,16 @@
 """Thrust and drag curves in every integrator, against the independent
 model reading the same files with its own parser, and against hand-computed
-values. The example vehicle's files (examples/) are the shaped cases."""
+values. The example vehicle's files (app/examples/) are the shaped cases."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from app.curve_files import parse_drag_csv, parse_eng
+from app.resources import EXAMPLES_DIR as EXAMPLES
 from sim import FlightConfig, Vehicle, calibrate_drag, flight, simulate
 from sim import _dynamics as dyn
 from sim.atmosphere import speed_of_sound, speed_of_sound_array
@@ -19,7 +19,6 @@ from sim.motor import Table
 from . import independent_model
 from .test_discrete import fly as fly_sampled
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 SHAPED_ENG = (EXAMPLES / "m122-shaped.eng").read_text()
 MACH_CSV = (EXAMPLES / "cd-122mm.csv").read_text()
 # The study's motor and Cx written as files: a constant pair.

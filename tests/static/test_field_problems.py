@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import re
 import time
-from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
 
+from app.resources import EXAMPLES_DIR as EXAMPLES
 from app.schemas import ConfigIn
 from sim.montecarlo import Dispersion
 
@@ -20,7 +20,6 @@ TABLET = {"width": 820, "height": 1180}
 LAPTOP = {"width": 1440, "height": 900}
 SIZES = [pytest.param(PHONE, id="phone"), pytest.param(TABLET, id="tablet"),
          pytest.param(LAPTOP, id="desktop")]  # fmt: skip
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 # The example motor with one time out of order: the server refuses it, naming the line.
 BROKEN_ENG = (EXAMPLES / "m122-shaped.eng").read_text().replace("0.60 24669", "0.10 1")
 
@@ -346,10 +345,12 @@ def test_every_wrong_field_is_named_at_once_in_the_forms_order(page):
     assert marked(page) == ["reference-wind", "ground-pressure"]
 
     page.click("#save-config")  # an action: every field it needs, the first focused
-    expect(page.locator("#form-status")).to_have_text(re.compile(
-        r"^target range or γ0: required .*; measured wind: required; "
-        r'reference wind: "abc" is not a number .*; ground pressure: "1,013" is ambiguous'
-    ))
+    expect(page.locator("#form-status")).to_have_text(
+        re.compile(
+            r"^target range or γ0: required .*; measured wind: required; "
+            r'reference wind: "abc" is not a number .*; ground pressure: "1,013" is ambiguous'
+        )
+    )
     assert marked(page) == ["range", "wind", "reference-wind", "ground-pressure"]
     page.wait_for_function("document.activeElement.id === 'range'")
     page.fill("#range", "11000")
@@ -384,7 +385,9 @@ def test_nothing_moves_under_a_pressed_finger_and_the_tap_lands(browser, server)
         expect(page.locator("#form-status")).to_contain_text(  # the tap landed: Save's words
             "target range or γ0: required"
         )
-        expect(page.locator("#charge-temperature-problem")).to_contain_text('"warm" is not a number')
+        expect(page.locator("#charge-temperature-problem")).to_contain_text(
+            '"warm" is not a number'
+        )
         assert marked(page) == ["range", "wind", "charge-temperature"]
     finally:
         context.close()

@@ -5,16 +5,16 @@ dashboard's whole task at desktop and phone sizes, and the charge done wrong."""
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
 
+from app.resources import EXAMPLES_DIR
 from tests.live_server import serve
 
 from .conftest import DESKTOP, PHONE, expect_ink, fill_launch, open_page, shot
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "rocket-with-curves.toml"
+EXAMPLE = EXAMPLES_DIR / "rocket-with-curves.toml"
 
 
 @pytest.fixture(scope="module")
@@ -74,8 +74,8 @@ def test_a_warm_charge_of_the_example_rocket_is_pushed_verified_and_recorded(
     assert not errors, f"JavaScript errors: {errors}"
 
 
-ENG = Path(__file__).resolve().parents[2] / "examples" / "m122-shaped.eng"
-CSV = Path(__file__).resolve().parents[2] / "examples" / "cd-122mm.csv"
+ENG = EXAMPLES_DIR / "m122-shaped.eng"
+CSV = EXAMPLES_DIR / "cd-122mm.csv"
 
 
 @pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["desktop", "phone"])

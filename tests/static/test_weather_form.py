@@ -5,14 +5,14 @@ a pressure no site has, a profile and a constant both, a reload)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from playwright.sync_api import expect
 
+from app.resources import EXAMPLES_DIR
+
 from .conftest import DESKTOP, PHONE, expect_ink, fill_launch, open_page, shot
 
-FORECAST = Path(__file__).resolve().parents[2] / "examples" / "wind-forecast.csv"
+FORECAST = EXAMPLES_DIR / "wind-forecast.csv"
 
 
 @pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["desktop", "phone"])

@@ -2,6 +2,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
+from app.resources import EXAMPLES_DIR as EXAMPLES
 from device.spec import PARAMETERS, PROTOCOL_VERSION
 
 from .conftest import edit
@@ -156,7 +157,6 @@ def test_a_subnormal_number_is_refused_naming_the_field_not_a_500(client, field)
     assert client.get("/api/v1/configs").json() == []
 
 
-EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[3] / "examples"
 ENG = {"filename": "m122-shaped.eng", "text": (EXAMPLES / "m122-shaped.eng").read_text()}
 CSV = {"filename": "cd-122mm.csv", "text": (EXAMPLES / "cd-122mm.csv").read_text()}
 

@@ -5,6 +5,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
+from app.resources import EXAMPLES_DIR
 from app.settings import Settings
 from device.client import DeviceClient
 from device.params import crc_of, parameters_for
@@ -616,11 +617,10 @@ def test_a_relative_configuration_is_pushed_with_its_code_and_verifies(client):
 def test_a_server_flying_a_rocket_with_curves_pushes_and_verifies_them(tmp_path):
     """`serve --vehicle` (OCS_VEHICLE_FILE): the example vehicle's thrust and drag
     curves reach every configuration, the unit's tables and the verification."""
-    from pathlib import Path
 
     from app.vehicle_file import load_vehicle
 
-    example = Path(__file__).resolve().parents[3] / "examples" / "rocket-with-curves.toml"
+    example = EXAMPLES_DIR / "rocket-with-curves.toml"
     settings = Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=None,
                         vehicle_file=example)  # fmt: skip
     vehicle = load_vehicle(example)

@@ -4,16 +4,14 @@ files as JSON text fields; every bad input a 422 naming the field, file and line
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
+from app.resources import EXAMPLES_DIR as EXAMPLES
 from sim import FlightConfig, Site, WindProfile, simulate, solve_pitch
 
 from .conftest import wait_for_run, wait_until_done
 from .problems import assert_at_fields
 
-EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 FORECAST = {"filename": "wind-forecast.csv", "text": (EXAMPLES / "wind-forecast.csv").read_text()}
 MEASURED = {"filename": "measured.csv",
             "text": "altitude_m,wind_mps\n0,9\n800,14\n2500,17\n4000,15\n"}  # fmt: skip
