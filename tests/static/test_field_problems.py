@@ -14,7 +14,7 @@ from app.resources import EXAMPLES_DIR as EXAMPLES
 from app.schemas import ConfigIn
 from sim.montecarlo import Dispersion
 
-from .conftest import PHONE, fill_launch, open_page
+from .conftest import NO_SCENE, PHONE, fill_launch, open_page
 
 TABLET = {"width": 820, "height": 1180}
 LAPTOP = {"width": 1440, "height": 900}
@@ -411,3 +411,26 @@ def test_a_press_held_long_shows_the_problem_within_its_bound(browser, server):
         page.mouse.up()
     finally:
         context.close()
+
+
+def test_a_tap_on_a_touch_screen_lands_though_the_field_is_left_after_it(browser, server):
+    """On a touch screen the field loses focus after the finger is lifted (the tap's
+    mouse events come after the touch's): the problem found then waits for the click
+    too, and Save, tapped once, answers."""
+    context = browser.new_context(viewport=PHONE, has_touch=True, is_mobile=True)
+    context.add_init_script(NO_SCENE)
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    try:
+        page.goto(server + "/")
+        expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
+        page.tap("#new-config")
+        page.fill("#sample-period", "0.0l")  # typed, not left yet
+        page.locator("#save-config").scroll_into_view_if_needed()
+        page.tap("#save-config")
+        expect(page.locator("#form-status")).to_contain_text("target range or γ0: required")
+        expect(page.locator("#sample-period-problem")).to_contain_text('"0.0l" is not a number')
+    finally:
+        context.close()
+    assert not errors, errors

@@ -112,24 +112,27 @@ function inPageOrder(problems) {
   }).map(([p]) => p);
 }
 
-// While a pointer is pressed, what is written under the fields waits until it is
-// released and its click has landed: a problem inserted under the field just left (its
-// save answered as the finger came down on Push below it) would move the button from
-// under the finger, and the tap would be lost. In order, so a later change never
-// overtakes an earlier one; at most HOLD_MS, should the release never reach the page.
-const HOLD_MS = 1000;
-const RELEASE_MS = 250;  // (a touch screen's click follows its release within it)
+// While a pointer is pressed, and until its click has landed, what is written under
+// the fields waits: a problem inserted under the field just left (its save answered as
+// the finger came down on Push below it) would move the button from under the finger,
+// and the tap would be lost. On a touch screen the field is left only after the finger
+// is lifted (the tap's mouse events follow the touch's), so the hold lasts until the
+// click, or RELEASE_MS after the release when no click comes (a scroll). In order, so a
+// later change never overtakes an earlier one; at most HOLD_MS in all.
+const HOLD_MS = 1500;
+const RELEASE_MS = 300;
 let pressed = false;
-let held = null;  // the timer that ends a hold that lasted too long
+let held = null;  // the timer that ends the hold
 const waiting = [];
 
-function flush() {
+function endHold() {
+  pressed = false;
   clearTimeout(held);
   held = null;
   while (waiting.length) waiting.shift()();
 }
 
-/** fn() now, or once the pointer pressed now is released (and after what waits). */
+/** fn() now, or once the pointer pressed now has clicked (and after what waits). */
 function onPage(fn) {
   if (!pressed && !waiting.length) fn();
   else waiting.push(fn);
@@ -140,20 +143,18 @@ function initHold() {
     if (!e.isPrimary) return;
     pressed = true;
     clearTimeout(held);
-    held = setTimeout(() => { pressed = false; flush(); }, HOLD_MS);
+    held = setTimeout(endHold, HOLD_MS);
   };
-  // At the click the release makes (a task of its own on a touch screen), else soon.
   const release = () => {
     if (!pressed) return;
-    pressed = false;
     clearTimeout(held);
-    held = setTimeout(flush, RELEASE_MS);
+    held = setTimeout(endHold, RELEASE_MS);
   };
   document.addEventListener("pointerdown", press, true);
   document.addEventListener("pointerup", release, true);
   document.addEventListener("pointercancel", release, true);
   // The click is aimed by now: what waited is written before its handlers run.
-  document.addEventListener("click", () => { if (!pressed) flush(); }, true);
+  document.addEventListener("click", endHold, true);
 }
 
 const marked = new Set();  // the ids marked now
