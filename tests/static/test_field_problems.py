@@ -434,3 +434,20 @@ def test_a_tap_on_a_touch_screen_lands_though_the_field_is_left_after_it(browser
     finally:
         context.close()
     assert not errors, errors
+
+
+def test_the_reference_says_only_what_the_rm_would_fly(page):
+    """An empty reference wind says the RM flies the measured wind: never a measured
+    value the form refuses (not a number, or beyond the server's bound)."""
+    expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
+    page.click("#new-config")
+    info = page.locator("#reference-wind-info")
+    page.fill("#wind", "8 m/s")
+    expect(info).to_have_text("empty: the RM flies the measured wind, once the form takes it")
+    page.fill("#wind", "8.25")
+    expect(info).to_have_text("empty: the RM flies the measured wind, 8.25 m/s")
+    page.fill("#range", "11000")
+    page.fill("#wind", "500")
+    page.click("#save-config")  # the server's bound: marked at the field
+    expect(page.locator("#wind-problem")).to_contain_text("at most 30")
+    expect(info).to_have_text("empty: the RM flies the measured wind, once the form takes it")

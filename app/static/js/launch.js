@@ -527,10 +527,19 @@ function clearSolvedPitch() {
 function describeReference() {
   let text = "";
   if ($("reference-wind").value.trim() === "" && !hasFile("forecast")) {
-    const wind = $("wind").value.trim();
+    // The measured wind as the form reads it: a value refused (by the page or the
+    // server, marked at its field) is not one the RM flies.
+    let wind = null;
+    let refused = $("wind").getAttribute("aria-invalid") === "true";
+    try {
+      wind = readNumber("wind", "measured wind");
+    } catch {
+      refused = true;
+    }
     text = hasFile("wind") ? "empty: the RM flies the measured profile"
-      : wind ? `empty: the RM flies the measured wind, ${wind} m/s`
-        : "empty: the RM flies the measured wind (not entered yet)";
+      : refused ? "empty: the RM flies the measured wind, once the form takes it"
+        : wind != null ? `empty: the RM flies the measured wind, ${num(wind, 6)} m/s`
+          : "empty: the RM flies the measured wind (not entered yet)";
   }
   $("reference-wind-info").textContent = text;
 }
@@ -612,6 +621,8 @@ export function initLaunch() {
     if (e.target.id) touched.add(e.target.id);
   });
   $("wind").addEventListener("input", describeReference);
+  // (marked or cleared as refused: what the reference says of it follows)
+  new MutationObserver(describeReference).observe($("wind"), { attributeFilter: ["aria-invalid"] });
   $("reference-wind").addEventListener("input", describeReference);
   $("pitch").addEventListener("input", () => {
     setComputed(false);  // typed: taken as entered
