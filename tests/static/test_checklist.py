@@ -128,6 +128,11 @@ def test_a_page_opened_elsewhere_names_the_launch_the_unit_holds(browser, tmp_pa
             expect_step(other, "save", "todo", re.compile(
                 r"^the unit holds #\d+ on the unit \(verified\): load it from the saved "
                 r"configurations, or fill in the form for another launch$"))  # fmt: skip
+            page.click("#new-config")  # the first phone starts another launch
+            expect_step(page, "save", "todo", re.compile(
+                r"^a new configuration, not saved yet: fill in the form and press Save \(the "
+                r"unit holds #\d+ on the unit \(verified\): load it from the saved "
+                r"configurations to launch it\)$"))  # fmt: skip
             follow(other, "save", "saved", PHONE)
             other.locator("#configs li", has_text="on the unit").get_by_role(
                 "button", name="load"

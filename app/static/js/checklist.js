@@ -40,10 +40,18 @@ export function drawChecklist() {
   const c = currentConfig();
   const d = deviceState();
   const h = d && d.holds;
-  if (openedEmpty() && h && h.config_id != null) {  // (another phone, a new browser)
-    step("step-save", "todo", `the unit holds #${h.config_id} ${h.config_name ?? ""} ` +
-      `(${d.verified ? "verified" : "not verified"}): load it from the saved configurations, ` +
+  // A form with no configuration of its own says what the unit holds, so that "not
+  // yet" is not read as the unit's state.
+  const onUnit = h && h.config_id != null
+    ? `the unit holds #${h.config_id} ${h.config_name ?? ""} ` +
+      `(${d.verified ? "verified" : "not verified"})`
+    : null;
+  if (!c && onUnit && openedEmpty()) {  // (another phone, a new browser)
+    step("step-save", "todo", `${onUnit}: load it from the saved configurations, ` +
       "or fill in the form for another launch", "#saved");
+  } else if (!c && onUnit) {  // (New pressed)
+    step("step-save", "todo", "a new configuration, not saved yet: fill in the form and " +
+      `press Save (${onUnit}: load it from the saved configurations to launch it)`, "#launch");
   } else if (!c) step("step-save", "todo", "nothing saved yet: fill in the form and press Save", "#launch");
   else if (formEdited()) step("step-save", "stale", `the form differs from #${c.id} as saved: save it`, "#launch");
   else step("step-save", "done", `#${c.id} ${c.name}, revision ${c.revision}`, "#launch");
