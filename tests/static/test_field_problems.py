@@ -451,3 +451,34 @@ def test_the_reference_says_only_what_the_rm_would_fly(page):
     page.click("#save-config")  # the server's bound: marked at the field
     expect(page.locator("#wind-problem")).to_contain_text("at most 30")
     expect(info).to_have_text("empty: the RM flies the measured wind, once the form takes it")
+
+
+def test_new_asks_before_it_drops_edits_the_server_has_not_taken(page):
+    """Edits the form could not save (the measured wind still missing) are not thrown
+    away by one tap on New: it asks, and a second tap drops them. A form that is all
+    saved starts a new configuration at once."""
+    expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
+    page.click("#new-config")
+    page.fill("#config-name", "site C evening")
+    page.fill("#range", "9000")
+    page.locator("#range").press("Tab")  # left: refused (no measured wind), not saved
+    expect(page.locator("#derived")).to_have_text("Not saved yet.")
+    new = page.locator("#new-config")
+    new.click()
+    expect(new).to_have_text("drop edits?")
+    expect(page.locator("#form-status")).to_have_text(
+        "the form holds edits not saved: tap “drop edits?” again to drop them and start a "
+        "new configuration"
+    )
+    assert page.input_value("#range") == "9000"
+    expect(new).to_have_attribute("data-tap", "ready")
+    new.click()
+    expect(page.locator("#range")).to_have_value("")
+    expect(new).to_have_text("New")
+    page.fill("#wind", "8")
+    page.fill("#range", "11000")
+    page.click("#save-config")
+    expect(page.locator("#config-state")).to_have_text("draft")
+    new.click()  # all saved: at once
+    expect(page.locator("#range")).to_have_value("")
+    expect(new).to_have_text("New")

@@ -202,10 +202,12 @@ const DOUBLE_CLICK_MS = 400;  // two clicks closer than this are one tap
 const SECOND_TAP_MS = 5000;  // how long the first tap waits for the second
 
 /** A button that acts on a second tap within 5 s (not a double click): the first
- * changes its text to `ask` and says `warning` in the status element `where`.
+ * changes its text to `ask` and says `warning` in the status element `where` — only
+ * while `asks()` says there is something to lose (else the first tap acts).
  * `data-tap` says where it is: "armed" (a click now is the same tap), "ready" (a
  * click now is the second tap), absent (a click now is a first tap). */
-export function onSecondTap(button, { ask, askLabel, warning, kept, where }, action) {
+export function onSecondTap(button, { ask, askLabel, warning, kept, where, asks = () => true },
+  action) {
   const text = button.textContent;
   const label = button.getAttribute("aria-label");
   let armed = null;
@@ -218,6 +220,10 @@ export function onSecondTap(button, { ask, askLabel, warning, kept, where }, act
     else button.removeAttribute("aria-label");
   };
   button.addEventListener("click", () => {
+    if (!armed && !asks()) {
+      action();
+      return;
+    }
     if (!armed) {
       button.textContent = ask;
       if (askLabel) button.setAttribute("aria-label", askLabel);

@@ -38,6 +38,9 @@ const hooks = [];
 export const currentConfig = () => current;
 /** The form holds edits the server has not taken (not saved yet, or refused). */
 export const formEdited = () => edits !== editsSaved || unsaved;
+/** Turning to another configuration now would lose edits: refused ones, or typed and
+ * not sent (a save on its way will keep what it sent). */
+const editsWouldBeLost = () => unsaved || (edits !== editsSaved && inFlight === 0);
 /** The page opened without a configuration and none was started or loaded since. */
 export const openedEmpty = () => generation === 0 && !current && edits === 0;
 /** fn(config) after the configuration (or its state) changed. */
@@ -415,13 +418,17 @@ export async function refreshConfigs() {
     const state = Object.assign(document.createElement("span"), { textContent: c.state });
     state.className = `badge ${c.state}`;
     const load = Object.assign(document.createElement("button"), { type: "button", textContent: "load" });
-    load.onclick = () => {
+    onSecondTap(load, {
+      ask: "drop edits?", askLabel: `confirm: drop the form's edits and load ${c.name}`,
+      warning: `the form holds edits not saved: tap “drop edits?” again to drop them and load “${c.name}”`,
+      kept: "the form is as it was", where: "form-status", asks: editsWouldBeLost,
+    }, () => {
       generation += 1;
       unsaved = false;  // a save of the form as it was (its field just lost focus) stays its own
       fillForm(c);
       showConfig(c);
       show("form-status", `loaded configuration #${c.id} ${c.name}`);
-    };
+    });
     const del = Object.assign(document.createElement("button"), { type: "button", textContent: "delete" });
     del.className = "secondary";
     del.setAttribute("aria-label", `delete configuration ${c.name}`);
@@ -704,9 +711,15 @@ export function initLaunch() {
     }, inForm)
   );
 
-  $("new-config").addEventListener("click", () => {
+  onSecondTap($("new-config"), {
+    ask: "drop edits?", askLabel: "confirm: drop the form's edits and start a new configuration",
+    warning: "the form holds edits not saved: tap “drop edits?” again to drop them and " +
+      "start a new configuration", kept: "the form is as it was", where: "form-status",
+    asks: editsWouldBeLost,
+  }, () => {
     generation += 1;
     unsaved = false;
+    editsSaved = edits;  // (the edits dropped are not this form's)
     touched.clear();
     showConfig(null);
     setComputed(false);
