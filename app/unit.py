@@ -61,6 +61,13 @@ def launch_record(launch: Launch) -> dict[str, Any]:
     return {"inputs": launch.inputs.model_dump(), "derived": launch.derived()}
 
 
+def _what(push: dict) -> str:
+    """A push in words (not its internal number): the configuration it wrote."""
+    if push.get("config_id") is None:
+        return "the set pushed without a configuration"
+    return f"the set of configuration #{push['config_id']}"
+
+
 class UnitTracker:
     def __init__(self, db: Database, link: DeviceLink) -> None:
         self.db, self.link = db, link
@@ -160,25 +167,28 @@ class UnitTracker:
             push_id, reason = state["push_id"], state["reason"]
             if push is not None:
                 held = hex32(push["crc32"])
+                # (in the past tense: a reason is kept with the push it voided, and read
+                # later, when the unit may hold something else again)
+                what = _what(push)
                 if not info.configured:
                     reason = (
-                        f"the unit reports no active set (it held CRC32 {held}, push "
-                        f"{push['id']}): it was reset or power-cycled"
+                        f"the unit reported no active set (it had held CRC32 {held}, {what}): "
+                        "it was reset or power-cycled"
                     )
                 elif info.active_crc32 != push["crc32"]:
                     reason = (
-                        f"the unit now reports active CRC32 {seen['active_crc32']} "
-                        f"(it held {held}, push {push['id']}): something else changed it"
+                        f"the unit reported active CRC32 {seen['active_crc32']} (it had held "
+                        f"{held}, {what}): something else changed it"
                     )
                 elif (
                     None not in (seen["activations"], pushed := push["unit"].get("activations"))
                     and seen["activations"] != pushed
                 ):  # (None: a push before the count)
                     reason = (
-                        f"the unit activated another set since push {push['id']} (its count "
-                        f"of activations is {seen['activations']}, it was {pushed} after the "
-                        f"push): whatever its CRC32 ({held}) says, it may fly other values; "
-                        "push and verify it again"
+                        f"the unit activated another set since {what} was pushed (its count "
+                        f"of activations was {seen['activations']}, {pushed} after the push): "
+                        f"whatever its CRC32 ({held}) says, it may fly other values; push and "
+                        "verify it again"
                     )
                 elif before is not None and before.get("boots") not in (None, seen["boots"]):
                     reason = (
@@ -189,13 +199,13 @@ class UnitTracker:
                 elif before is not None and (before.get("sessions") or 0) > (seen["sessions"] or 0):
                     reason = (
                         f"the unit restarted (its session count went from {before['sessions']} "
-                        f"to {seen['sessions']}) and reports its set {held} again: push and "
+                        f"to {seen['sessions']}) and reported its set {held} again: push and "
                         "verify it again"
                     )
                 elif before is not None and _identity(before) != _identity(seen):
                     why = (
-                        f"the unit now reports board {seen['board']} firmware "
-                        f"{seen['firmware_version']} (was {before['board']} firmware "
+                        f"the unit reported board {seen['board']} firmware "
+                        f"{seen['firmware_version']} (it was {before['board']} firmware "
                         f"{before['firmware_version']})"
                     )
                     self.db.void_pushes(why, push_id=push["id"])
@@ -213,7 +223,7 @@ class UnitTracker:
                         f"(CRC32 {seen['active_crc32']})"
                     )
             elif before is not None and before["configured"]:
-                reason = "the unit reports no active set: it was reset or power-cycled"
+                reason = "the unit reported no active set: it was reset or power-cycled"
             self.db.set_unit_state(push_id, seen, reason)
 
     def pushed(
