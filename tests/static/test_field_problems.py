@@ -162,6 +162,28 @@ def test_every_field_the_api_names_has_its_place_in_the_form(page):
             assert words.lower() in page.locator(f"label:has(#{input_id})").text_content().lower()
 
 
+def test_a_field_that_takes_a_negative_value_offers_a_minus_key(page):
+    """A phone's decimal keypad (iOS's) has no minus key: a field whose bound admits
+    a value below zero (a tailwind, a cold site, the Dead Sea shore) asks for the
+    text keyboard; the others keep the decimal keypad."""
+    fields = page.evaluate("async () => (await import('/js/fields.js')).LAUNCH")
+    published = page.evaluate("fetch('/openapi.json').then((r) => r.json())")
+    schema = published["components"]["schemas"]["ConfigIn"]["properties"]
+    signed = set()
+    for name, (input_id, _) in fields.items():
+        prop = schema.get(name, {})
+        options = prop.get("anyOf", [prop])
+        low = [o.get("minimum", o.get("exclusiveMinimum")) for o in options
+               if o.get("type") == "number"]  # fmt: skip
+        if low:
+            mode = page.get_attribute(f"#{input_id}", "inputmode")
+            negative = any(v is None or v < 0 for v in low)
+            assert (mode == "text") == negative, (name, mode, low)
+            if negative:
+                signed.add(input_id)
+    assert {"wind", "reference-wind", "ground-temperature", "site-altitude"} <= signed
+
+
 def test_a_number_that_rounds_to_zero_is_shown_without_a_sign(page):
     """The page's one formatter (labels, legends, axis ticks, the exports): -0.04 m is
     "0 m", not "-0 m"; a tick's decimals follow its step."""

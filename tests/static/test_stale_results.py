@@ -89,9 +89,9 @@ def test_a_server_restart_that_finds_the_unit_without_its_set(browser, tmp_path,
     expect(page.locator("#chip-api")).to_have_text("server unreachable", timeout=15_000)
     with serve(db, port=port):  # a new emulator: it holds no set
         expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
-        expect_nothing_green(page, "the unit reports no active set")
+        expect_nothing_green(page, "the unit reported no active set")
         expect(page.locator("#d-holds")).to_have_text("nothing: the unit has no active set")
-        expect_the_history_kept(page, "the unit reports no active set")
+        expect_the_history_kept(page, "the unit reported no active set")
         context.close()
 
 
@@ -130,4 +130,20 @@ def test_a_self_tests_push_back_keeps_the_verification(browser, tmp_path):
         expect(page.locator("#step-verify .step-why")).to_contain_text(
             "; pushed back bit-identical (the same CRC32) "
         )
+        context.close()
+
+
+def test_a_refused_push_of_another_form_leaves_no_old_read_back_under_it(browser, tmp_path):
+    """After a verified push, New and Push with the form empty: the refusal is not
+    written above the last push's read-back table (it would read as this attempt's);
+    the unit's own line still says what it holds, verified."""
+    with serve(tmp_path / "db.sqlite3") as url:
+        context, page = open_page(browser, url, viewport=PHONE)
+        push_and_verify(page)
+        page.click("#new-config")
+        page.click("#push")
+        message = page.locator("#device-message")
+        expect(message).to_contain_text("measured wind: required")
+        expect(page.locator("#readback")).to_be_hidden()
+        expect(page.locator("#unit-state")).to_contain_text("Verified")
         context.close()

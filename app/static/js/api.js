@@ -83,7 +83,8 @@ export function readNumber(id, label) {
   }
   const normal = comma ? text.replace(",", ".") : text;
   if (!PLAIN_NUMBER.test(normal)) {
-    throw new InputError(label, `"${text}" is not a number (digits with one decimal point or comma, no units)`, id);
+    throw new InputError(label, `"${text}" is not a number (digits with one decimal point or ` +
+      "comma, or an exponent as in 1.1e4; no units)", id);
   }
   return Number(normal);
 }
@@ -152,7 +153,8 @@ onReachability((up) => {
   if (!up) return;
   for (const el of document.querySelectorAll(".status")) {
     if (!el.textContent.includes(UNREACHABLE)) continue;
-    el.textContent = "the server is back: what was asked when it went away may or may not " +
+    // (the request failed as the server went away: it may have been done or not)
+    el.textContent = "the server is back: the request made as it went away may or may not " +
       "have been done; check the states on the page before trying again";
     el.className = "status";
   }

@@ -24,7 +24,8 @@ function showReachability(up) {
     ? "This server is on the network and needs its token: open the address it printed at " +
       "start with ?token=… added (the token is printed on its terminal)."
     : "The server cannot be reached: nothing can be run, pushed or saved until it is back. " +
-      "Retrying every few seconds; your configuration is kept on the server.";
+      "Retrying every few seconds. What was saved is kept on the server; an edit made " +
+      "meanwhile stays in this form, not saved: press Save once the server is back.";
   $("chip-api").textContent = tokenNeeded ? "token needed" : up ? "API ok" : "server unreachable";
   $("chip-api").className = `chip ${up && !tokenNeeded ? "ok" : "bad"}`;
 }

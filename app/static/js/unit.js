@@ -76,12 +76,13 @@ async function showDevice() {
         : "nothing changed since.");
     state.className = "unit-state verified";
   } else if (h && !d.void_reason) {
-    state.textContent = `Pushed, not verified: the unit holds CRC32 ${h.crc32}. Press “Verify”.`;
+    state.textContent = `Pushed, not verified: the unit holds CRC32 ${h.crc32}. Press “Verify what the unit holds”.`;
     state.className = "unit-state pending";
   } else {
     state.textContent = d.void_reason ? `Not verified: ${d.void_reason}` :
-      (d.connected ? "Nothing pushed: the unit holds no set from this server." : "Not verified.");
-    state.className = "unit-state failed";
+      (d.connected ? "Nothing pushed yet: the unit holds no set from this server." : "Not verified.");
+    // (nothing pushed yet is where every launch starts, not a failure)
+    state.className = d.void_reason || !d.connected ? "unit-state failed" : "unit-state";
   }
   retireStaleResult(d);
   showLostVerification(d);
@@ -128,6 +129,13 @@ function showLostVerification(d) {
   msg.className = "status history";
 }
 
+/** The last result and its read-back table gone (a new attempt replaces them). */
+function clearResult() {
+  $("readback").hidden = true;
+  $("readback").querySelector("tbody").replaceChildren();
+  shownResult = null;
+}
+
 function retireStaleResult(d) {
   if (!shownResult) return;
   const h = d.holds;
@@ -143,9 +151,7 @@ function retireStaleResult(d) {
   msg.replaceChildren(Object.assign(document.createElement("s"), { textContent: shownResult.what }),
     ` — no longer true: ${why}`);
   msg.className = "status history";
-  $("readback").hidden = true;
-  $("readback").querySelector("tbody").replaceChildren();
-  shownResult = null;
+  clearResult();
 }
 
 function fmtValue(name, unit, value) {
@@ -281,7 +287,7 @@ async function push() {
         `committed at ${when(new Date().toISOString())}` }
     : null;
   show("device-message", r.committed
-    ? `committed: every read-back exact, CRC32 ${r.active_crc32} active. Not verified yet: press “Verify”.`
+    ? `committed: every read-back exact, CRC32 ${r.active_crc32} active. Not verified yet: press “Verify what the unit holds”.`
     : "NOT committed", r.committed ? "pending" : "failed");
 }
 
@@ -342,7 +348,13 @@ export function initUnit() {
     refreshDevice({ fresh: true });
   });
   // (A configuration whose stored values today's rules refuse: its fields are marked.)
-  $("push").addEventListener("click", (e) => guarded(e.target, "device-message", preview, inForm));
+  // A new push attempt: what the message said of the last push (and its read-back
+  // table under it) is not this attempt's answer; the unit's own line above says what
+  // it holds.
+  $("push").addEventListener("click", (e) => {
+    clearResult();
+    guarded(e.target, "device-message", preview, inForm);
+  });
   $("push-confirm").addEventListener("click", (e) =>
     guarded(e.target, "device-message", withRefresh(push), inForm));
   $("push-cancel").addEventListener("click", () => {
