@@ -187,7 +187,8 @@ def test_a_set_under_the_pushed_crc32_voids_the_push_and_its_verification(client
     status = device(client)
     assert status["active_crc32"] == pushed  # the same CRC32...
     assert status["verified"] is False and status["holds"] is None  # ...not the same set
-    assert "the unit activated another set since the set of configuration #" in status["void_reason"]
+    since = "the unit activated another set since the set of configuration #"
+    assert since in status["void_reason"]
     stored = client.get(f"/api/v1/configs/{config['id']}").json()
     assert stored["state"] == "void" and "activated another set" in stored["void_reason"]
     again = client.post("/api/v1/device/push/preview", json={"config_id": config["id"]}).json()
