@@ -11,7 +11,7 @@ DEBIAN_PACKAGES := g++ make gcc-arm-none-eabi libnewlib-arm-none-eabi \
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
 .PHONY: run test check test-repeat test-stress lint format bench soak screenshots clean \
-	system-deps firmware-builds lock
+	system-deps firmware-builds lock guide
 
 PYTEST := $(BIN)/python -m pytest
 # The quick tier (`make check`): every test that is none of these (README, 'Tests').
@@ -37,7 +37,7 @@ lock: $(STAMP)
 		--python-version 3.11 --quiet -o $(LOCK)
 
 # A clone keeps its database in data/ (installed, the tool keeps it in the user's data folder).
-run: $(STAMP)
+run: $(STAMP) guide
 	OCS_DATABASE_URL="$${OCS_DATABASE_URL:-sqlite:///data/ocs-bench.sqlite3}" $(BIN)/ocsbench serve
 
 system-deps:
@@ -52,7 +52,7 @@ system-deps:
 firmware-builds:
 	$(MAKE) --no-print-directory -C device/firmware host qemu guards
 
-test: system-deps $(STAMP) lint firmware-builds
+test: system-deps $(STAMP) lint firmware-builds guide
 	$(PYTEST) -n $(WORKERS) --dist loadgroup --durations=25
 
 # Within 90 s: the linters and the quick tier, for every change.
@@ -79,6 +79,13 @@ test-stress: system-deps $(STAMP) firmware-builds
 	stress-ng --cpu 2 --timeout 3600 --quiet & hog=$$!; trap 'kill $$hog' EXIT; \
 	for i in 1 2 3 4 5; do echo "== run $$i of 5, beside stress-ng --cpu 2"; \
 		$(PYTEST) -q -m timing || exit 1; done
+
+# The manual (docs/, mkdocs.yml) into app/guide/, which `ocsbench serve` serves at /guide/;
+# strict: a broken link or anchor fails it.
+GUIDE_SOURCES := mkdocs.yml $(shell find docs -type f)
+app/guide/index.html: $(STAMP) $(GUIDE_SOURCES)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict --quiet
+guide: app/guide/index.html
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

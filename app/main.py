@@ -34,7 +34,7 @@ from .errors import InvalidFields, Problem, StoredFields, describe_errors, probl
 from .guard import Guard
 from .housekeeping import Housekeeping
 from .launch import derive, of_this_table
-from .resources import STATIC_DIR
+from .resources import GUIDE_DIR, STATIC_DIR
 from .runs import RunManager
 from .scene import LiveScene
 from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
@@ -142,6 +142,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(api)
     app.include_router(runs.ws_router, prefix=API_PREFIX)  # checks the token itself
     app.include_router(scene_relay.router)  # /scene/: the viser page and socket, token-checked
+    # The manual, as built (`make guide`; the wheel carries it), under the dashboard's
+    # rules: static pages with no data in them.
+    if (GUIDE_DIR / "index.html").is_file():
+        app.mount("/guide", StaticFiles(directory=GUIDE_DIR, html=True), name="guide")
+    else:
+        app.add_api_route("/guide/{rest:path}", _guide_not_built, methods=["GET", "HEAD"],
+                          include_in_schema=False)  # fmt: skip
     # The dashboard: static files, no data in them (the API behind them checks the token).
     app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     _install_error_handlers(app)
@@ -206,6 +213,16 @@ def _path_of(template: str) -> re.Pattern:
     """An OpenAPI path template as a pattern: each {name} one segment."""
     parts = re.split(r"\{[^/}]+\}", template)
     return re.compile("[^/]+".join(re.escape(part) for part in parts))
+
+
+def _guide_not_built(rest: str = "") -> HTMLResponse:
+    """/guide/ in a clone whose manual is not built yet: how to build it, not a 404."""
+    return HTMLResponse(
+        "<!doctype html><title>OCS Bench manual</title><p>The manual is not built here: "
+        "run <code>make guide</code> in the clone (an installed package carries it built); "
+        "its pages are also in <code>docs/</code>.</p>",
+        status_code=404,
+    )
 
 
 async def _allowed_methods(rest: str, request: Request) -> Response:

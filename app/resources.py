@@ -15,6 +15,7 @@ APP_NAME = "ocs-bench"
 # curve files, and the manual as built (absent until built: `make guide`).
 STATIC_DIR = Path(str(files("app") / "static"))
 EXAMPLES_DIR = Path(str(files("app") / "examples"))
+GUIDE_DIR = Path(str(files("app") / "guide"))
 
 
 def user_data_dir() -> Path:

@@ -46,7 +46,9 @@ GroundPressure = Annotated[Real, bounds.GROUND_PRESSURE_HPA.field()]
 Gain = Annotated[Real, bounds.GAIN_RAD_PER_M.field()]
 TimeConstant = Annotated[Real, bounds.TIME_CONSTANT_S.field()]
 AlphaLimit = Annotated[Real, bounds.ALPHA_LIMIT_RAD.field()]
-LOOP_DOC = "the correction loop's {}; omitted or null: the default (README, 'Correction loop')"
+LOOP_DOC = (
+    "the correction loop's {}; omitted or null: the default (the manual, 'The loop's parameters')"
+)
 FormFactor = Annotated[Real, bounds.DRAG_FORM_FACTOR.field()]
 THRUST_FILE_DOC = (
     "the motor as a RASP .eng file: replaces the server vehicle's constant thrust; its "
@@ -146,7 +148,7 @@ class _Targeted(_Strict):
 
 ROCKET_MODEL_DOC = (
     "the rocket's wind model: 'study' (the study's equations) or 'relative' (the body "
-    "follows the air-relative wind; README, 'Wind models')"
+    "follows the air-relative wind; the manual, 'Wind models')"
 )
 REFERENCE_MODEL_DOC = "the reference model's wind model; omitted or null: wind_model"
 

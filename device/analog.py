@@ -1,6 +1,7 @@
 """The study's analog path, modelled: the unit puts f_m out on its DAC as a
 voltage, the real-time I/O board's ADC reads it back, and the loop gets it one
-sample late. What the link costs is then measured in the HIL loop (README).
+sample late. What the link costs is then measured in the HIL loop (the manual,
+"Hardware in the loop").
 
 The unit: the Due's 12-bit DAC, whose output spans about 1/6 to 5/6 of 3.3 V;
 f_m from `offset_m` to `offset_m + span_m` maps onto its codes (the pushed

@@ -455,7 +455,7 @@ class DeviceClient:
             raise ProtocolMismatch(
                 f"{self.url}: the unit's firmware speaks protocol {info.protocol_version}, "
                 f"older than this host's {PROTOCOL_VERSION}: it needs the new firmware "
-                "(flash this checkout's: README, 'On a real board')",
+                "(ocsbench device flash: the manual, 'Flashing and pairing a unit')",
                 info,
             )
         if info.protocol_version != PROTOCOL_VERSION or info.table_crc32 != TABLE_CRC32:

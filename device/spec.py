@@ -423,7 +423,7 @@ def _parameters() -> tuple[Param, ...]:
     codes = ", ".join(f"{i} {model}" for i, model in enumerate(WIND_MODELS))
     params.append(
         Param(len(params), "reference_wind_model", "", 0.0, len(WIND_MODELS) - 1.0, True, True,
-              0.0, f"the RM's wind model: {codes} (see the README, 'Wind models')", integer=True)
+              0.0, f"the RM's wind model: {codes} (see the manual, 'Wind models')", integer=True)
     )  # fmt: skip
     # The site's air (the standard atmosphere's values by default: the unit is always
     # sent all three, the host filling in the standard's where the operator gave none).

@@ -1,5 +1,5 @@
 """The point-mass model's equations of motion, written once (model.md, and the
-air-relative model of the README's "Wind models").
+air-relative model of the manual's "Wind models").
 
 `path_rates` gives dV/dt and dgamma/dt of the rocket in the vertical plane. Every
 flight calls it: the adaptive integrator's right-hand sides (sim._dynamics, one

@@ -3,7 +3,7 @@
 The models here (`Vehicle`, `FlightConfig`, `CorrectionLoop`, `Dispersion`), the
 API's request bodies, the command line's options and the unit's parameter table
 (`device.spec`, generated into the firmware) all take their limits from this
-table, and the README's table of bounds is checked against it. A value outside
+table, and the manual's table of bounds is checked against it. A value outside
 is refused with the field's name and the range; nothing is clipped.
 
 The bounds are physical plausibility, not what the equations survive: a launch
@@ -48,7 +48,7 @@ class Bound:
         return above and below
 
     def allowed(self, scale: float = 1.0, unit: str | None = None) -> str:
-        """'[1, 85] deg': the interval as the error messages and the README write it."""
+        """'[1, 85] deg': the interval as the error messages and the manual write it."""
         lo, hi = "(" if self.low_open else "[", ")" if self.high_open else "]"
         unit = self.unit if unit is None else unit
         text = f"{lo}{_num(self.low * scale)}, {_num(self.high * scale)}{hi}"
@@ -322,7 +322,7 @@ ALPHA_LIMIT_RAD = Bound(
     low_open=True,
 )
 
-# Every bound by the name of the field it limits, for the README table and its test.
+# Every bound by the name of the field it limits, for the manual's table and its test.
 BOUNDS: dict[str, Bound] = {
     "pitch_rad": PITCH_RAD,
     "wind_mps": WIND_MPS,
@@ -356,7 +356,7 @@ BOUNDS: dict[str, Bound] = {
 
 
 def markdown_table() -> str:
-    """The README's table of bounds (a test keeps the README equal to it)."""
+    """The manual's table of bounds (a test keeps docs/reference/bounds.md equal to it)."""
     rows = ["| field | allowed | why |", "|---|---|---|"]
     for name, bound in BOUNDS.items():
         allowed = bound.allowed()

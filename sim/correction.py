@@ -3,7 +3,7 @@
 The study's block diagram: Delta = f - f_m, a first-order lag k/(T s + 1)
 from Delta to the angle of attack, the angle limited by the fin travel. The
 study publishes none of k, T or the limit; the defaults below and why they
-were chosen are in the README ("Correction loop").
+were chosen are in the manual ("The loop's parameters").
 """
 
 from __future__ import annotations

@@ -140,7 +140,7 @@ def model_error(vehicle: Vehicle | None = None, cases=CASES,
 
 
 def markdown_table(results: list[CaseResult]) -> str:
-    """The README's table: one row a case."""
+    """The manual's table (Wind models): one row a case."""
     what = (
         "Cx"
         if not results or results[0].drag_parameter == "drag_coefficient"

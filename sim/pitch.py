@@ -126,7 +126,8 @@ def solve_pitch(
         raise UnreachableRangeError(
             "wind_profile" if wind_profile is not None else "wind_mps",
             f"no launch angle flies downrange in {in_wind} under the "
-            f"{wind_model} wind model: the rocket weathercocks back upwind (README, 'Wind models')",
+            f"{wind_model} wind model: the rocket weathercocks back upwind (the manual, "
+            "'Wind models')",
             top.range_m,
             top.pitch_rad,
         )

@@ -1,9 +1,9 @@
 """The vehicle: the study's Table 1 plus the two coefficients it does not publish.
 
-`drag_coefficient` is calibrated (see `sim.calibration` and the README): the
+`drag_coefficient` is calibrated (see `sim.calibration` and the manual's model page): the
 value below is what `calibrate_drag()` finds for the default vehicle, and the
 test suite fails if it drifts from a fresh calibration. `lift_slope_per_rad`
-is a design choice, documented in the README.
+is a design choice, documented in the manual (the model).
 """
 
 from __future__ import annotations

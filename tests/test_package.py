@@ -1,8 +1,8 @@
 """The package as `pip install` / `pipx install` leaves it: a wheel built from the tree,
 installed into a fresh virtual environment in a folder outside the repository, run
-from another folder. The dashboard, the API, the emulator (built into the user's cache)
-and a push and verify work; nothing is written into the package or the working folder;
-the database is in the user's data folder."""
+from another folder. The dashboard, the manual, the API, the emulator (built into the
+user's cache) and a push and verify work; nothing is written into the package or the
+working folder; the database is in the user's data folder."""
 
 from __future__ import annotations
 
@@ -128,6 +128,12 @@ def test_the_installed_server_serves_the_dashboard_and_keeps_its_data_in_the_use
             assert js.status == 200
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/v1/health", timeout=5) as r:
             assert json.loads(r.read())["status"] == "ok"
+        # the manual, built by the wheel's build and carried in it
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/guide/", timeout=5) as guide:
+            assert "OCS Bench manual" in guide.read().decode()
+        url = f"http://127.0.0.1:{port}/guide/tasks/pairing-and-flashing/"
+        with urllib.request.urlopen(url, timeout=5) as task:
+            assert task.status == 200
     finally:
         server.terminate()
         server.wait(15)

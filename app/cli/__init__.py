@@ -1,4 +1,4 @@
-"""`ocsbench`: the command line. Its JSON output is a contract (see README)."""
+"""`ocsbench`: the command line. Its JSON output is a contract (see the manual, "Command line")."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """`ocsbench bench`: speed of the simulation core and the server, medians over repeated runs.
 
-A benchmark, not a test: the numbers go into the README with the machine they
+A benchmark, not a test: the numbers go into the manual (Speed) with the machine they
 ran on; no test asserts them.
 """
 

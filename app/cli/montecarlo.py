@@ -72,7 +72,8 @@ def add_study_options(p: argparse.ArgumentParser, flights: int) -> None:
     )
     p.add_argument("--profile-sigma", type=field(Dispersion, "profile_sigma_mps"), default=0.0,
                    metavar="MPS", help="the wind's part varying along height, 1σ (a "
-                   "Gauss-Markov process: README, 'Weather')")  # fmt: skip
+                   "Gauss-Markov process: the manual, 'The site's air and wind "
+                   "profiles')")  # fmt: skip
     p.add_argument("--profile-correlation", type=field(Dispersion, "profile_correlation_m"),
                    default=1_000.0, metavar="M",
                    help="its correlation height, m (default 1000)")  # fmt: skip

@@ -121,7 +121,7 @@ def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True,
         choices=WIND_MODELS,
         default="study",
         help="the rocket's: 'study' (the study's equations, the default) or 'relative' "
-        "(the body follows the air-relative wind; README, 'Wind models')",
+        "(the body follows the air-relative wind; the manual, 'Wind models')",
     )
     if reference:
         p.add_argument(

@@ -84,7 +84,7 @@ def test_the_due_image_is_built_and_starts_where_the_core_says(image):
 
 
 def test_the_readme_gives_the_images_flash_and_ram_use(image):
-    """The figures the README prints are this build's: flash (text and initialised
+    """The figures the manual prints are this build's: flash (text and initialised
     data), static RAM and the margin left to the stack and heap, read from the map."""
     mapfile = (image / "due.map").read_text()
     sizes = subprocess.run(["arm-none-eabi-size", "-A", str(image / "due.elf")],
@@ -94,9 +94,9 @@ def test_the_readme_gives_the_images_flash_and_ram_use(image):
     assert flash == len((image / "due.bin").read_bytes())
     static_ram = symbol(mapfile, "_end") - symbol(mapfile, "_srelocate")
     margin = symbol(mapfile, "_estack") - symbol(mapfile, "_end")
-    readme = (ROOT / "README.md").read_text()
+    readme = (ROOT / "docs" / "reference" / "unit.md").read_text()
     for figure in (flash, static_ram, margin):
-        assert f"{figure:,} B" in readme, f"{figure:,} B not in the README"
+        assert f"{figure:,} B" in readme, f"{figure:,} B not in docs/reference/unit.md"
 
 
 def test_a_missing_core_is_one_line(tmp_path):

@@ -1,4 +1,6 @@
-"""The README's Python example is documentation that must run."""
+"""The manual's pages (docs/) say what the code does: its Python example runs, its tables
+are the definitions' and the model's, its figures are re-found, every image it shows is
+in the repository."""
 
 import re
 from pathlib import Path
@@ -7,46 +9,59 @@ import pytest
 
 from app.resources import EXAMPLES_DIR
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+README = ROOT / "README.md"
 
 
-def test_python_examples_in_the_readme_run():
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S)
-    assert blocks, "the README shows the Python API"
+def page(name: str) -> str:
+    """A page of the manual, by its path under docs/."""
+    return (DOCS / name).read_text(encoding="utf-8")
+
+
+def test_the_python_example_runs():
+    blocks = re.findall(r"```python\n(.*?)```", page("reference/python.md"), re.S)
+    assert blocks, "the manual shows the Python API"
     for block in blocks:
         namespace: dict = {}
-        exec(compile(block, str(README), "exec"), namespace)
+        exec(compile(block, "docs/reference/python.md", "exec"), namespace)
     assert namespace["result"].range_m > 11_000
 
 
-def test_the_readmes_table_of_bounds_is_the_definition():
+def test_the_table_of_bounds_is_the_definition():
     from sim.bounds import markdown_table
 
-    assert markdown_table() in README.read_text(encoding="utf-8"), (
-        "README's bounds table is stale: paste sim.bounds.markdown_table()"
+    assert markdown_table() in page("reference/bounds.md"), (
+        "docs/reference/bounds.md's table is stale: paste sim.bounds.markdown_table()"
     )
 
 
-def test_every_image_the_readme_shows_is_in_the_repository():
-    text = README.read_text(encoding="utf-8")
-    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text) + re.findall(r'<img src="([^"]+)"', text)
-    assert len(images) >= 3, "the README shows the dashboard's three screenshots"
-    for image in images:
-        path = README.parent / image
-        assert path.is_file(), f"README shows {image}, which is not in the repository"
-        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f"{image} is not a PNG"
+def test_every_image_the_manual_and_the_readme_show_is_in_the_repository():
+    shown = 0
+    for source in [README, *sorted(DOCS.rglob("*.md"))]:
+        text = source.read_text(encoding="utf-8")
+        images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text) + re.findall(
+            r'<img src="([^"]+)"', text
+        )
+        for image in images:
+            path = (source.parent / image).resolve()
+            assert path.is_file(), f"{source.name} shows {image}, which is not in the repository"
+            assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f"{image} is not a PNG"
+            shown += 1
+    assert shown >= 9, "the README and Getting started show the three screenshots, and more"
 
 
-def test_the_readmes_model_error_table_is_what_the_study_gives():
+def test_the_model_error_table_is_what_the_study_gives():
     from sim.model_error import markdown_table, model_error
 
-    assert markdown_table(model_error()) in README.read_text(encoding="utf-8"), (
-        "README's model-error table is stale: paste `ocsbench model-error`'s table"
+    assert markdown_table(model_error()) in page("science/wind-models.md"), (
+        "docs/science/wind-models.md's model-error table is stale: paste "
+        "`ocsbench model-error`'s table"
     )
 
 
 def weather_table() -> str:
-    """The README's table of what the weather changes on the default vehicle."""
+    """The table of what the weather changes on the default vehicle (its page)."""
     from app.curve_files import parse_wind_csv
     from sim import FlightConfig, Site, simulate, solve_pitch
 
@@ -90,21 +105,22 @@ def weather_table() -> str:
     return "\n".join(rows)
 
 
-def test_the_readmes_weather_table_is_what_the_model_gives():
-    assert weather_table() in README.read_text(encoding="utf-8"), (
-        "README's weather table is stale: paste tests.test_readme.weather_table()"
+def test_the_weather_table_is_what_the_model_gives():
+    assert weather_table() in page("tasks/site-air-and-wind.md"), (
+        "docs/tasks/site-air-and-wind.md's weather table is stale: paste "
+        "tests.test_manual.weather_table()"
     )
 
 
 def tuning_rows() -> list[list[str]]:
-    """The cells of the README's tuning table ('What tuning finds')."""
-    text = README.read_text(encoding="utf-8")
+    """The cells of the tuning table ('What tuning finds')."""
+    text = page("tasks/tuning.md")
     block = text.split("| wind model (rockets and RM) |", 1)[1].split("\n\n", 1)[0]
     return [[c.strip(" *") for c in line.strip("|").split("|")] for line in block.splitlines()[2:]]
 
 
 @pytest.mark.slow
-def test_the_readmes_tuning_table_is_re_found_by_montecarlo():
+def test_the_tuning_table_is_re_found_by_montecarlo():
     """Each number of the table, flown again with `montecarlo`'s code and the same seed:
     the default loop's, no correction's and the tuned loop's (from its gains as
     printed: the tuner reports 4 significant figures and what they fly) exactly."""
