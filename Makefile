@@ -21,13 +21,13 @@ QUICK := not (browser or firmware or slow or soak or scene or timing)
 # (xdist_group, tests/conftest.py), so they start once.
 WORKERS ?= 2
 
-# The exact versions (with their hashes) from the lock, then the project itself on top.
+# The exact versions (with their hashes) from the lock, then the project itself on top,
+# built by the lock's setuptools (no isolated build fetching the newest).
 LOCK := requirements/lock.txt
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet --require-hashes -r $(LOCK)
-	$(BIN)/python -m pip install --quiet --no-deps -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e '.[dev]'
 	touch $(STAMP)
 
 # The lock again from pyproject.toml's ranges (newest versions within them; uv, for

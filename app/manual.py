@@ -9,6 +9,7 @@ stale, as the firmware's header is checked against device/spec.py.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import os
 import subprocess
 import sys
@@ -163,6 +164,21 @@ def build_site(site_dir: Path | None = None) -> subprocess.CompletedProcess:
         command += ["--site-dir", str(site_dir)]
     return subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT,
                           env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})  # fmt: skip
+
+
+def ensure_site() -> Path:
+    """The manual where the server serves it (app/guide/): built if absent (`make guide`
+    builds it before `make test`), under a lock, so that parallel test workers neither
+    build it twice nor empty it under a reader (mkdocs cleans its folder first)."""
+    from .resources import GUIDE_DIR
+
+    with open(ROOT / "app" / ".guide.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (GUIDE_DIR / "index.html").is_file():
+            built = build_site()
+            if built.returncode != 0:
+                raise RuntimeError(f"the manual's build failed:\n{built.stdout}{built.stderr}")
+    return GUIDE_DIR
 
 
 def main() -> None:

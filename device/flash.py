@@ -8,7 +8,10 @@ A plan is built first (what is touched, what is waited for, the exact command), 
 from __future__ import annotations
 
 import errno
+import importlib.util
+import os
 import shutil
+import sys
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -17,7 +20,7 @@ from pathlib import Path
 import serial
 from serial.tools import list_ports
 
-from .emulator import build_dir
+from .emulator import FIRMWARE, build_dir
 from .errors import DeviceError
 
 BOARDS = ("due", "esp32")
@@ -52,8 +55,10 @@ class FlashPlan:
     wait_for_new_port: bool  # the board comes back on another port after the touch
 
     def describe(self) -> list[str]:
-        """The steps, as a dry run prints them."""
+        """The steps, as a dry run prints them (and which tool is not installed)."""
         steps = []
+        if not os.path.isabs(self.command[0]):
+            steps.append(f"({self.command[0]} is not installed: it would run as below)")
         if self.touch:
             steps.append(f"open {self.port} at {TOUCH_BAUD} baud, close it: erase, start SAM-BA")
             steps.append(
@@ -69,20 +74,43 @@ def _quoted(part: str) -> str:
     return part if part and all(c.isalnum() or c in "-_=./:,+@" for c in part) else repr(part)
 
 
-def plan(board: str, port: str, image: Path | None, usb: str = "programming") -> FlashPlan:
-    """What flashing `image` (default: the Due's build) into `board` on `port` runs."""
+def plan(
+    board: str, port: str, image: Path | None, usb: str = "programming", *, tools: bool = True
+) -> FlashPlan:
+    """What flashing `image` (default: the Due's build) into `board` on `port` runs.
+    `tools` False (a dry run): a tool that is not installed is named, not refused."""
     if board not in BOARDS:
         raise FlashError(f"--board: {board!r} is not one of {', '.join(BOARDS)}")
     if not port:
         raise FlashError("--port: required (the board's serial port, /dev/ttyACM0, COM3)")
+    if os.path.exists(port):
+        # /dev/serial/by-id/… is a link: the port list names the device it points at
+        port = os.path.realpath(port)
     if board == "due":
-        return _due_plan(port, image if image is not None else DUE_IMAGE, usb)
+        if image is None:
+            return _due_plan(port, _fresh(DUE_IMAGE), usb, tools)
+        return _due_plan(port, image, usb, tools)
     if image is None:
         raise FlashError(
             "--image: required for the ESP32 (the *.merged.bin arduino-cli builds "
             "with --export-binaries)"
         )
-    return _esp32_plan(port, image)
+    return _esp32_plan(port, image, tools)
+
+
+def _fresh(image: Path) -> Path:
+    """The Due's own build, refused when it is older than the sources it is built from
+    (it would flash a firmware that is no longer this one)."""
+    if image.is_file():
+        sources = [p for folder in ("core", "due") for p in (FIRMWARE / folder).rglob("*")
+                   if p.is_file()]  # fmt: skip
+        newest = max((p.stat().st_mtime for p in sources), default=0.0)
+        if image.stat().st_mtime < newest:
+            raise FlashError(
+                f"--image: {image} is older than the firmware's sources: build it again "
+                "(`make -C device/firmware due SAM_CORE=DIR`) or give --image"
+            )
+    return image
 
 
 def _image(path: Path, how: str) -> Path:
@@ -93,38 +121,51 @@ def _image(path: Path, how: str) -> Path:
     return path
 
 
-def _due_plan(port: str, image: Path, usb: str) -> FlashPlan:
+def _due_plan(port: str, image: Path, usb: str, tools: bool) -> FlashPlan:
     if usb not in USB_PORTS:
         raise FlashError(f"--usb: {usb!r} is not one of {', '.join(USB_PORTS)}")
     image = _image(image, "build it (`make -C device/firmware due SAM_CORE=DIR`) or give --image")
-    bossac = _tool("bossac", "Debian's package bossa-cli (apt-get install bossa-cli)")
+    bossac = _tool("bossac", "Debian's package bossa-cli (apt-get install bossa-cli)", tools)
     native = usb == "native"
     # bossac 1.9.1's own flags: the port is given as found after the touch (run()
     # replaces it when the board came back elsewhere).
     command = (
-        bossac, f"--port={port}", f"--usb-port={1 if native else 0}",
+        *bossac, f"--port={port}", f"--usb-port={1 if native else 0}",
         "--erase", "--write", "--verify", "--boot=1", "--reset", str(image),
     )  # fmt: skip
     return FlashPlan("due", port, image, command, touch=True, wait_for_new_port=native)
 
 
-def _esp32_plan(port: str, image: Path) -> FlashPlan:
+def _esp32_plan(port: str, image: Path, tools: bool) -> FlashPlan:
     image = _image(image, "give the *.merged.bin arduino-cli built")
-    esptool = _tool(
-        "esptool", "pip install 'ocs-bench[esp32]' (or pip install esptool)", also=("esptool.py",)
-    )
+    # The esptool beside this Python (the [esp32] extra, in the tool's own venv: pipx),
+    # else one on PATH.
+    esptool = (
+        (sys.executable, "-m", "esptool") if _importable("esptool")
+        else _tool("esptool", "pip install 'ocs-bench[esp32]' (or pip install esptool)", tools,
+                   also=("esptool.py",))
+    )  # fmt: skip
     command = (
-        esptool, "--chip", "esp32", "--port", port, "--baud", str(ESP32_BAUD),
-        "write_flash", MERGED_AT, str(image),
+        *esptool, "--chip", "esp32", "--port", port, "--baud", str(ESP32_BAUD),
+        "write-flash", MERGED_AT, str(image),
     )  # fmt: skip
     return FlashPlan("esp32", port, image, command, touch=False, wait_for_new_port=False)
 
 
-def _tool(name: str, how: str, also: Iterable[str] = ()) -> str:
+def _importable(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def _tool(name: str, how: str, required: bool, also: Iterable[str] = ()) -> tuple[str]:
     for candidate in (name, *also):
         found = shutil.which(candidate)
         if found:
-            return found
+            return (found,)
+    if not required:
+        return (name,)
     raise FlashError(f"{name} is not installed: {how}")
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import shutil
 import subprocess
 import sys
@@ -22,6 +23,7 @@ from tests.live_server import free_port
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
+LOCK = ROOT / "requirements" / "lock.txt"
 UV = shutil.which("uv", path=str(Path(sys.executable).parent))
 
 
@@ -31,8 +33,13 @@ def installed(tmp_path_factory):
     base = tmp_path_factory.mktemp("installed")
     assert ROOT not in base.parents
     wheels = base / "wheels"
-    built = subprocess.run([UV, "build", "--wheel", "--out-dir", str(wheels), str(ROOT)],
-                           capture_output=True, text=True, timeout=600)  # fmt: skip
+    # An sdist first, then the wheel from it (in uv's own folder: nothing is built in the
+    # clone, where a build/ left by setuptools would slip stale files into a wheel), its
+    # build backend and MkDocs at the lock's versions.
+    built = subprocess.run(
+        [UV, "build", "--out-dir", str(wheels), "--build-constraint", str(LOCK), str(ROOT)],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
     assert built.returncode == 0, built.stderr[-3000:]
     (wheel,) = wheels.glob("ocs_bench-*.whl")
     venv = base / "venv"
@@ -42,7 +49,7 @@ def installed(tmp_path_factory):
     # whatever PyPI has today.
     done = subprocess.run(
         [UV, "pip", "install", "-q", "--python", str(venv / "bin" / "python"), str(wheel),
-         "--constraint", str(ROOT / "requirements" / "lock.txt")],
+         "--constraint", str(LOCK)],
         capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-3000:]
@@ -79,12 +86,17 @@ def test_the_installed_tool_simulates_from_any_folder(installed):
 
 def test_the_installed_emulator_builds_in_the_users_cache_and_takes_a_push(installed):
     bin_dir, env, work = installed
-    emulator = subprocess.Popen([str(bin_dir / "ocsbench"), "device", "emulate", "--transport",
-                                 "tcp"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                text=True, env=env, cwd=work)  # fmt: skip
+    errors = work.parent / "emulate.err"
+    with open(errors, "w") as err:
+        emulator = subprocess.Popen([str(bin_dir / "ocsbench"), "device", "emulate",
+                                     "--transport", "tcp"], stdout=subprocess.PIPE, stderr=err,
+                                    text=True, env=env, cwd=work)  # fmt: skip
     try:
+        # (the first line once the firmware is built in the cache: within a bound)
+        ready, _, _ = select.select([emulator.stdout], [], [], 300)
+        assert ready, f"no URL within 300 s: {errors.read_text()}"
         url = emulator.stdout.readline().strip()
-        assert url.startswith("socket://127.0.0.1:"), emulator.stderr.read()
+        assert url.startswith("socket://127.0.0.1:"), errors.read_text()
         built = list(Path(env["XDG_CACHE_HOME"]).glob("ocs-bench/firmware-*/host/ocs-device-host"))
         assert built, "the host firmware is built in the user's cache"
         pushed = run(installed, "device", "push", "--port", url, "--range", "11000", "--wind",

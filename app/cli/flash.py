@@ -35,8 +35,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--image",
         type=Path,
         metavar="FILE",
-        help=f"the image to write (the Due's default: {flash.DUE_IMAGE}, what "
-        "`make -C device/firmware due` builds; the ESP32: the *.merged.bin arduino-cli builds)",
+        help="the image to write (the Due's default: due/due.bin in the firmware's build "
+        "folder, what `make -C device/firmware due` builds; the ESP32: the *.merged.bin "
+        "arduino-cli builds)",
     )
     p.add_argument("--dry-run", action="store_true",
                    help="print what it would do, the exact commands, and do nothing")  # fmt: skip
@@ -57,7 +58,7 @@ def run_flash(args: argparse.Namespace) -> None:
     if args.usb != "programming" and args.board != "due":
         raise InputError("--usb: only for the Due (an ESP32 has one USB port)")
     try:
-        plan = flash.plan(args.board, args.port, args.image, args.usb)
+        plan = flash.plan(args.board, args.port, args.image, args.usb, tools=not args.dry_run)
     except flash.FlashError as exc:
         raise InputError(str(exc)) from None
     if args.dry_run:

@@ -13,7 +13,7 @@ from fastapi.testclient import TestClient
 
 from app import manual
 from app.main import create_app
-from app.resources import GUIDE_DIR, STATIC_DIR
+from app.resources import STATIC_DIR
 from app.settings import Settings
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -22,18 +22,19 @@ TOKEN = "guide-token-0123456789abcdef"
 
 def test_the_generated_reference_pages_are_current():
     for path, text in manual.pages().items():
+        assert str(ROOT) not in text, f"{path.name} names this clone's folder"
         assert path.read_text(encoding="utf-8") == text, (
             f"{path.relative_to(ROOT)} is stale: python -m app.manual"
         )
 
 
 @pytest.fixture(scope="module")
-def site() -> Path:
-    """The manual built as `make guide` builds it (strict), where the server finds it."""
-    built = manual.build_site()
+def site(tmp_path_factory) -> Path:
+    """The manual built as `make guide` builds it (strict), in a folder of its own."""
+    folder = tmp_path_factory.mktemp("guide")
+    built = manual.build_site(folder)
     assert built.returncode == 0, built.stdout + built.stderr
-    assert GUIDE_DIR == ROOT / "app" / "guide"
-    return GUIDE_DIR
+    return folder
 
 
 def test_the_site_works_offline(site):
@@ -48,7 +49,18 @@ def test_the_site_works_offline(site):
     assert (site / "search" / "search_index.json").is_file()
 
 
-def test_the_server_serves_the_manual_as_it_serves_the_dashboard(site, tmp_path):
+def test_each_panel_links_to_a_page_the_manual_has(site):
+    html = (STATIC_DIR / "index.html").read_text(encoding="utf-8")
+    links = re.findall(r'<a class="guide-link" href="/guide/([^"]*)"', html)
+    panels = re.findall(r'<section class="card[^"]*" id="([^"]+)"', html)
+    assert len(links) >= len(panels) >= 9
+    for link in links:
+        page = site / link / "index.html"
+        assert page.is_file(), f"the dashboard links /guide/{link}, which the manual lacks"
+
+
+def test_the_server_serves_the_manual_as_it_serves_the_dashboard(tmp_path):
+    manual.ensure_site()
     loopback = Settings(database_url=f"sqlite:///{tmp_path}/a.db", scene=False)
     network = Settings(host="0.0.0.0", token=TOKEN, database_url=f"sqlite:///{tmp_path}/b.db",
                        scene=False)  # fmt: skip
@@ -65,13 +77,3 @@ def test_the_server_serves_the_manual_as_it_serves_the_dashboard(site, tmp_path)
             assert front.headers.get("content-security-policy") == dashboard.headers.get(
                 "content-security-policy"
             )
-
-
-def test_each_panel_links_to_a_page_the_manual_has(site):
-    html = (STATIC_DIR / "index.html").read_text(encoding="utf-8")
-    links = re.findall(r'<a class="guide-link" href="/guide/([^"]*)"', html)
-    panels = re.findall(r'<section class="card[^"]*" id="([^"]+)"', html)
-    assert len(links) >= len(panels) >= 9
-    for link in links:
-        page = site / link / "index.html"
-        assert page.is_file(), f"the dashboard links /guide/{link}, which the manual lacks"

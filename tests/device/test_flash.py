@@ -55,6 +55,7 @@ def test_a_port_that_cannot_be_opened_is_one_line(tmp_path):
         flash.touch(str(tmp_path / "no-such-port"))
 
 
+@pytest.mark.firmware  # (Debian's bossac: `make test` installs it)
 def test_the_due_commands_are_bossacs_own(image):
     programming = flash.plan("due", "/dev/ttyACM0", image, "programming")
     assert programming.command == (
@@ -70,6 +71,7 @@ def test_the_due_commands_are_bossacs_own(image):
     assert steps[2].endswith(f"--usb-port=1 --erase --write --verify --boot=1 --reset {image}")
 
 
+@pytest.mark.firmware  # (Debian's bossac: `make test` installs it)
 def test_flashing_touches_then_runs_bossac_which_speaks_sam_ba(line, image):
     """The whole programming-port path on a pseudo-terminal: the touch, then the real
     bossac with the planned flags; it takes every one of them and asks the port for
@@ -107,19 +109,21 @@ def test_flashing_touches_then_runs_bossac_which_speaks_sam_ba(line, image):
     assert b"N#" in heard and b"V#" in heard  # SAM-BA: normal mode, version
 
 
-def test_the_esp32_command_writes_the_merged_image_at_0(image, tmp_path, monkeypatch):
-    tool = tmp_path / "bin" / "esptool"
-    tool.parent.mkdir()
-    tool.write_text("#!/bin/sh\nexit 0\n")
-    tool.chmod(0o755)
-    monkeypatch.setenv("PATH", str(tool.parent))
+def test_the_esp32_command_is_the_installed_esptools_own(image):
+    """The esptool beside this Python (the [esp32] extra) writes the merged image at 0x0;
+    the real esptool takes the command's options and subcommand."""
     planned = flash.plan("esp32", "/dev/ttyUSB0", image)
     assert planned.command == (
-        str(tool), "--chip", "esp32", "--port", "/dev/ttyUSB0", "--baud", "921600",
-        "write_flash", "0x0", str(image),
+        sys.executable, "-m", "esptool", "--chip", "esp32", "--port", "/dev/ttyUSB0",
+        "--baud", "921600", "write-flash", "0x0", str(image),
     )  # fmt: skip
     assert not planned.touch
     assert planned.describe() == [" ".join(planned.command)]
+    asked = subprocess.run([*planned.command[:-2], "--help"], capture_output=True, text=True,
+                           timeout=60)  # fmt: skip
+    assert asked.returncode == 0, asked.stderr
+    assert "Usage: python -m esptool write-flash" in asked.stdout
+    assert "deprecated" not in (asked.stdout + asked.stderr).lower()
 
 
 @pytest.mark.parametrize(
@@ -130,9 +134,28 @@ def test_the_esp32_command_writes_the_merged_image_at_0(image, tmp_path, monkeyp
 )  # fmt: skip
 def test_a_missing_tool_is_one_line(board, message, image, tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))  # nothing on it
+    monkeypatch.setitem(sys.modules, "esptool", None)  # (as if not installed here)
     with pytest.raises(flash.FlashError) as caught:
         flash.plan(board, "/dev/ttyACM0", image)
     assert str(caught.value) == message
+    # A dry run names it and shows what would run.
+    steps = flash.plan(board, "/dev/ttyACM0", image, tools=False).describe()
+    tool = message.split()[0]
+    assert steps[0] == f"({tool} is not installed: it would run as below)"
+    assert steps[-1].startswith(f"{tool} ")
+
+
+def test_the_dues_own_build_older_than_its_sources_is_refused(tmp_path, monkeypatch):
+    built = tmp_path / "due.bin"
+    built.write_bytes(b"\x00" * 64)
+    monkeypatch.setattr(flash, "DUE_IMAGE", built)
+    os.utime(built, (0, 0))  # built before the sources were last changed
+    with pytest.raises(flash.FlashError, match=r"is older than the firmware's sources: build it"):
+        flash.plan("due", "/dev/ttyACM0", None)
+    os.utime(built)  # now: newer than every source
+    assert flash.plan("due", "/dev/ttyACM0", None).image == built
+    os.utime(built, (0, 0))  # an image given is the operator's own: taken as it is
+    assert flash.plan("due", "/dev/ttyACM0", built).image == built
 
 
 def test_a_missing_image_is_one_line(tmp_path):

@@ -7,14 +7,17 @@ import pytest
 from playwright.sync_api import expect
 
 from app import manual
+from tests.live_server import serve
 
 from .conftest import PHONE, open_page
 
 
-@pytest.fixture(scope="module", autouse=True)
-def built():
-    done = manual.build_site()
-    assert done.returncode == 0, done.stdout + done.stderr
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    """A server started once the manual is built (it mounts /guide/ if it is)."""
+    manual.ensure_site()
+    with serve(tmp_path_factory.mktemp("guide") / "ocs.sqlite3") as url:
+        yield url
 
 
 def test_a_panels_link_opens_its_page_and_search_finds_a_task(browser, server):
