@@ -43,8 +43,11 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         page.click("#new-config")
         box = page.locator("#checklist").bounding_box()
         assert box and box["y"] < viewport["height"], "the checklist is at the top"
-        # (New: whatever the unit holds, this is another launch's form)
-        expect_step(page, "save", "todo", "nothing saved yet: fill in the form and press Save")
+        # (New: whatever the unit holds, this is another launch's form; what the unit
+        # holds, if anything, is named beside it)
+        expect_step(page, "save", "todo", re.compile(
+            r"^(nothing saved yet|a new configuration, not saved yet): fill in the form and "
+            r"press Save"))  # fmt: skip
         expect_step(page, "push", "todo", "after the save")
         expect_step(page, "record", "todo", "after the verification")
 

@@ -72,7 +72,7 @@ def test_a_message_that_the_server_cannot_be_reached_goes_when_it_is_back(browse
     expect(page.locator("#step-verify")).to_have_attribute("data-state", "unknown")
     with serve(db, port=port):
         expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
-        expect(status).to_contain_text("the server is back: what was asked when it went away")
+        expect(status).to_contain_text("the server is back: the request made as it went away")
         expect(page.locator("#step-push")).to_have_attribute("data-state", "todo", timeout=15_000)
         context.close()
 

@@ -235,12 +235,23 @@ def test_the_read_back_fits_its_card_and_breaks_no_number(browser, server, viewp
     assert not errors, errors
 
 
+def load_dropping_edits(page, name: str) -> None:
+    """Load configuration `name` over a form whose edits were refused: the load asks
+    first ("drop edits?"), the second tap loads."""
+    button = page.locator("#configs li", has_text=name).get_by_role("button", name="load",
+                                                                     exact=True)  # fmt: skip
+    button.click()
+    asked = page.locator("#configs li", has_text=name).locator("button[data-tap=ready]")
+    expect(asked).to_have_text("drop edits?")
+    asked.click()
+
+
 def test_loading_another_configuration_clears_the_marks_of_the_one_before(page):
     saved_draft(page, "kept")
     fill_launch(page, name="refused", range_m="50000", wind="8", reference="")
     page.click("#save-config")
     expect(page.locator("#range")).to_have_attribute("aria-invalid", "true")
-    page.locator("#configs li", has_text="kept").get_by_role("button", name="load").click()
+    load_dropping_edits(page, "kept")
     expect(page.locator("#range")).to_have_value("11000")
     assert marked(page) == [] and page.locator(".field-problem").count() == 0
 
@@ -265,9 +276,7 @@ def test_a_refusal_answered_after_a_load_marks_nothing_of_the_one_loaded(page):
     while not held:
         assert time.monotonic() < deadline, "the page sent no save"
         page.wait_for_timeout(50)
-    page.locator("#configs li", has_text="loaded after").get_by_role(
-        "button", name="load", exact=True
-    ).click()
+    load_dropping_edits(page, "loaded after")
     expect(page.locator("#range")).to_have_value("11000")
     with page.expect_response(lambda r: r.request.method == "POST" and r.status == 422):
         held[0].continue_()

@@ -76,7 +76,9 @@ function showStudy(study) {
     const left = study.eta_s == null ? "estimating the time left"
       : study.eta_s < 60 ? `about ${num(Math.max(study.eta_s, 1), 0)} s left`
       : `about ${num(study.eta_s / 60, 0)} min left`;
-    show("mc-status", `study ${study.id}: ${num(study.progress * 100, 0)} % of ${flights} cases, ${left}`);
+    // (rounded down: a study under way is never "0 %" once it has flown a case, nor 100 %)
+    const done = Math.floor(study.progress * 100);
+    show("mc-status", `study ${study.id}: ${done < 1 ? "under 1" : done} % of ${flights} cases, ${left}`);
   } else if (study.status === "aborted") {
     show("mc-status", `study ${study.id} was interrupted: ${study.error}`, "failed");
   } else {
