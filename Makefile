@@ -82,9 +82,10 @@ test-stress: system-deps $(STAMP) firmware-builds
 
 # The manual (docs/, mkdocs.yml) into app/guide/, which `ocsbench serve` serves at /guide/;
 # strict: a broken link or anchor fails it.
-GUIDE_SOURCES := mkdocs.yml $(shell find docs -type f)
+# (the folders too: a page deleted changes its folder)
+GUIDE_SOURCES := mkdocs.yml $(shell find docs)
 app/guide/index.html: $(STAMP) $(GUIDE_SOURCES)
-	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict --quiet
+	$(BIN)/python -m app.manual build
 guide: app/guide/index.html
 
 lint: $(STAMP)

@@ -13,6 +13,8 @@ from setuptools.command.build_py import build_py
 HERE = Path(__file__).resolve().parent
 
 
+# (the command app.manual.build_site runs too: the build environment has MkDocs, not
+# the project's own dependencies, so it cannot import it)
 class BuildWithGuide(build_py):
     def run(self) -> None:
         super().run()

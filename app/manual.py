@@ -181,11 +181,18 @@ def ensure_site() -> Path:
     return GUIDE_DIR
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    """`python -m app.manual`: write the generated pages; `… build`: build the site
+    (what `make guide` runs; setup.py runs the same mkdocs command for the wheel)."""
+    if (argv if argv is not None else sys.argv[1:]) == ["build"]:
+        built = build_site()
+        print(built.stdout + built.stderr, end="")
+        return built.returncode
     for path, text in pages().items():
         path.write_text(text, encoding="utf-8")
         print(f"wrote {path.relative_to(ROOT)}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -8,21 +8,12 @@ from __future__ import annotations
 from importlib.resources import files
 from pathlib import Path
 
-import platformdirs
+from device.paths import user_cache_dir, user_data_dir
 
-APP_NAME = "ocs-bench"
 # The dashboard (its HTML, CSS, JS and vendored libraries), the example vehicle and its
 # curve files, and the manual as built (absent until built: `make guide`).
 STATIC_DIR = Path(str(files("app") / "static"))
 EXAMPLES_DIR = Path(str(files("app") / "examples"))
 GUIDE_DIR = Path(str(files("app") / "guide"))
 
-
-def user_data_dir() -> Path:
-    """The user's data folder for this tool (XDG on Linux: ~/.local/share/ocs-bench)."""
-    return Path(platformdirs.user_data_dir(APP_NAME, appauthor=False))
-
-
-def user_cache_dir() -> Path:
-    """The user's cache folder for this tool (XDG on Linux: ~/.cache/ocs-bench)."""
-    return Path(platformdirs.user_cache_dir(APP_NAME, appauthor=False))
+__all__ = ["EXAMPLES_DIR", "GUIDE_DIR", "STATIC_DIR", "user_cache_dir", "user_data_dir"]

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import ctypes
 import fcntl
-import importlib.metadata
+import functools
+import hashlib
 import os
 import shutil
 import signal
@@ -20,7 +21,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import platformdirs
+from .paths import user_cache_dir
 
 FIRMWARE = Path(__file__).parent / "firmware"
 # Each target's binary, within the build folder.
@@ -41,18 +42,29 @@ class EmulatorError(RuntimeError):
 DEBIAN_PACKAGE = {"g++": "g++", "make": "make", "arm-none-eabi-g++": "gcc-arm-none-eabi"}
 
 
+def in_clone() -> bool:
+    """The firmware's sources are a clone's (its pyproject.toml beside), not a package's."""
+    return (FIRMWARE.parents[1] / "pyproject.toml").is_file()
+
+
+@functools.cache
+def _sources_key() -> str:
+    """A digest of the packaged firmware's sources: a build of other sources (another
+    version, or a reinstall whose files carry older times) is never taken for this one."""
+    digest = hashlib.sha256()
+    for path in sorted(FIRMWARE.rglob("*")):
+        if path.is_file() and "build" not in path.relative_to(FIRMWARE).parts:
+            digest.update(str(path.relative_to(FIRMWARE)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def build_dir() -> Path:
     """Where the firmware is built: in a clone its own `build/` (the tests and the
     Makefile's other targets find it there); installed, the user's cache folder, one
-    per version (the package's folder may be read-only, and a new version's sources
-    may carry older times than the last build)."""
-    if (FIRMWARE.parents[1] / "pyproject.toml").is_file():
+    per set of sources (the package's folder may be read-only)."""
+    if in_clone():
         return FIRMWARE / "build"
-    try:
-        version = importlib.metadata.version("ocs-bench")
-    except importlib.metadata.PackageNotFoundError:
-        version = "unknown"
-    return Path(platformdirs.user_cache_dir("ocs-bench", appauthor=False)) / f"firmware-{version}"
+    return user_cache_dir() / f"firmware-{_sources_key()}"
 
 
 def build(target: str = "host") -> Path:
@@ -73,7 +85,16 @@ def build(target: str = "host") -> Path:
     with open(out / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         proc = subprocess.run(
-            ["make", "-C", str(FIRMWARE), "--no-print-directory", target, f"BUILD={out}"],
+            [
+                "make",
+                "-C",
+                str(FIRMWARE),
+                "--no-print-directory",
+                target,
+                f"BUILD={out}",
+                # (installed: the user's compiler, whose newer warnings must not stop it)
+                *([] if in_clone() else ["WERROR="]),
+            ],
             capture_output=True,
             text=True,
         )

@@ -3,7 +3,10 @@ BUILD ?= build
 CORE := core/checksum.cpp core/cobs.cpp core/device.cpp core/link.cpp core/reference_model.cpp \
 	core/storage.cpp core/pairing.cpp core/sha256.cpp core/page_ring.cpp
 # -ffp-contract=off: no fused multiply-add, so host and Cortex-M3 builds compute the same bits.
-CXXFLAGS_CORE := -std=c++17 -O2 -Wall -Wextra -Werror -fno-exceptions -fno-rtti -ffp-contract=off
+# WERROR: warnings are errors here; an installed package builds with the user's own g++,
+# whose newer warnings must not stop the emulator (device.emulator passes WERROR=).
+WERROR ?= -Werror
+CXXFLAGS_CORE := -std=c++17 -O2 -Wall -Wextra $(WERROR) -fno-exceptions -fno-rtti -ffp-contract=off
 
 .PHONY: host clean
 
@@ -103,8 +106,13 @@ $(BUILD)/sketches/esp32.ok: esp32/esp32.ino $(wildcard esp32/src/core/*) \
 # sources and the variant archived, the sketch and the portable core compiled as the
 # sketch's own files (warnings from them are errors; the core's are its own, built as
 # the IDE's default builds them), linked with libsam and the variant's flash.ld.
-# SAM_CORE: the core's folder, where the Arduino IDE's Boards Manager installs it.
-SAM_CORE ?= $(HOME)/.arduino15/packages/arduino/hardware/sam/1.6.12
+# SAM_CORE: the core's folder; by default the first that holds it of ../shared beside the
+# clone and where the Arduino IDE's Boards Manager installs it (`make sam-core` says).
+SAM_CORE_VERSION := 1.6.12
+SAM_CORE_CANDIDATES := $(abspath ../../../shared/arduino-sam-$(SAM_CORE_VERSION)) \
+	$(HOME)/.arduino15/packages/arduino/hardware/sam/$(SAM_CORE_VERSION)
+SAM_CORE ?= $(firstword $(foreach d,$(SAM_CORE_CANDIDATES),$(if $(wildcard $(d)/platform.txt),$(d))) \
+	$(lastword $(SAM_CORE_CANDIDATES)))
 DUE_BUILD := $(BUILD)/due
 ARM_AR ?= arm-none-eabi-ar
 ARM_OBJCOPY ?= arm-none-eabi-objcopy
@@ -134,14 +142,33 @@ SAM_OBJECTS = $(patsubst %,$(DUE_BUILD)/sam/%.o,$(SAM_SOURCES))
 DUE_OWN := $(DUE_BUILD)/due.ino.o $(patsubst due/src/core/%.cpp,$(DUE_BUILD)/core/%.o,\
 	$(wildcard due/src/core/*.cpp))
 
-.PHONY: due due-core-check
-due: due-core-check $(DUE_BUILD)/due.bin
+# Checked before anything is compiled: one line, not a compiler's flood.
+ifneq ($(filter due,$(MAKECMDGOALS)),)
+ifneq ($(words $(wildcard $(SAM_CORE)/platform.txt $(SAM_VARIANT)/libsam_sam3x8e_gcc_rel.a)),2)
+$(error SAM_CORE: no Arduino SAM core $(SAM_CORE_VERSION) at $(SAM_CORE) (give SAM_CORE=DIR, the folder with platform.txt))
+endif
+ifeq ($(shell grep -sx 'version=$(SAM_CORE_VERSION)' $(SAM_CORE)/platform.txt),)
+$(error SAM_CORE: $(SAM_CORE) is not the Arduino SAM core $(SAM_CORE_VERSION) (its platform.txt says another version))
+endif
+endif
+
+.PHONY: due sam-core
+due: $(DUE_BUILD)/due.bin
 	arm-none-eabi-size -A $(DUE_BUILD)/due.elf
 
-due-core-check:
-	@test -f "$(SAM_CORE)/platform.txt" -a -f "$(SAM_VARIANT)/libsam_sam3x8e_gcc_rel.a" || { \
-		echo "SAM_CORE: no Arduino SAM core 1.6.12 at $(SAM_CORE) (give SAM_CORE=DIR, the folder with platform.txt)"; \
-		exit 2; }
+sam-core:
+	@echo $(SAM_CORE)
+
+# Every object is built again when the core's folder or this Makefile (the flags)
+# changes, and when a header it included changed (the compilers' -MMD files).
+DUE_STAMP := $(DUE_BUILD)/sam-core.txt
+$(DUE_STAMP): FORCE
+	@mkdir -p $(dir $@)
+	@printf '%s\n' "$(SAM_CORE)" | cmp -s - $@ || printf '%s\n' "$(SAM_CORE)" > $@
+.PHONY: FORCE
+FORCE:
+-include $(SAM_OBJECTS:.o=.d) $(DUE_OWN:.o=.d)
+$(SAM_OBJECTS) $(DUE_OWN): $(DUE_STAMP) Makefile
 
 $(DUE_BUILD)/sam/%.c.o: $(SAM_CORE)/%.c
 	@mkdir -p $(dir $@)

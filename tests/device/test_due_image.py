@@ -18,23 +18,24 @@ from device.emulator import FIRMWARE
 pytestmark = pytest.mark.firmware
 
 ROOT = FIRMWARE.parents[1]
-CORE_NAME = "arduino-sam-1.6.12"
-IDE_CORE = Path.home() / ".arduino15" / "packages" / "arduino" / "hardware" / "sam" / "1.6.12"
-MISSING = (
-    f"SAM_CORE is missing: no Arduino SAM core 1.6.12 (not given, not at ../shared/{CORE_NAME} "
-    f"nor {IDE_CORE}): the Due image is not built"
-)
+# The README's figures are this toolchain's (another compiler lays the image out
+# otherwise): Debian's arm-none-eabi-gcc.
+MEASURED_WITH = "12.2.1"
 
 
 def sam_core() -> Path | None:
-    """The core to build against: SAM_CORE, else beside the clone, else the IDE's."""
+    """The core the Makefile builds against (SAM_CORE, else the first it finds: ../shared
+    beside the clone, the Arduino IDE's folder), None when it holds none."""
+    found = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "--no-print-directory",
+                            "sam-core"], capture_output=True, text=True, timeout=60)  # fmt: skip
+    core = Path(found.stdout.strip())
+    return core if (core / "platform.txt").is_file() else None
+
+
+def missing() -> str:
     given = os.environ.get("SAM_CORE")
-    if given:
-        return Path(given)
-    for candidate in (ROOT.parent / "shared" / CORE_NAME, IDE_CORE):
-        if (candidate / "platform.txt").is_file():
-            return candidate
-    return None
+    where = f"SAM_CORE={given}" if given else "the places `make -C device/firmware sam-core` looks"
+    return f"SAM_CORE is missing: no Arduino SAM core 1.6.12 at {where}: the Due image is not built"
 
 
 def make_due(core: Path, build: Path) -> subprocess.CompletedProcess:
@@ -50,8 +51,8 @@ def image(tmp_path_factory) -> Path:
     core = sam_core()
     if core is None:
         if os.environ.get("CI") == "true":
-            pytest.fail(MISSING)
-        pytest.skip(MISSING)
+            pytest.fail(missing())
+        pytest.skip(missing())
     build = tmp_path_factory.mktemp("due-build")
     result = make_due(core, build)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
@@ -94,6 +95,13 @@ def test_the_readme_gives_the_images_flash_and_ram_use(image):
     assert flash == len((image / "due.bin").read_bytes())
     static_ram = symbol(mapfile, "_end") - symbol(mapfile, "_srelocate")
     margin = symbol(mapfile, "_estack") - symbol(mapfile, "_end")
+    compiler = subprocess.run(["arm-none-eabi-gcc", "-dumpversion"], capture_output=True,
+                              text=True, check=True).stdout.strip()  # fmt: skip
+    if compiler != MEASURED_WITH:
+        message = f"the figures are arm-none-eabi-gcc {MEASURED_WITH}'s; this is {compiler}"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message)
+        pytest.skip(message)
     readme = (ROOT / "docs" / "reference" / "unit.md").read_text()
     for figure in (flash, static_ram, margin):
         assert f"{figure:,} B" in readme, f"{figure:,} B not in docs/reference/unit.md"
@@ -102,5 +110,6 @@ def test_the_readme_gives_the_images_flash_and_ram_use(image):
 def test_a_missing_core_is_one_line(tmp_path):
     result = make_due(tmp_path / "no-core", tmp_path / "build")
     assert result.returncode != 0
-    said = result.stdout.strip().splitlines()
-    assert len(said) == 1 and said[0].startswith("SAM_CORE: no Arduino SAM core 1.6.12 at ")
+    said = (result.stdout + result.stderr).strip().splitlines()
+    assert len(said) == 1 and "*** SAM_CORE: no Arduino SAM core 1.6.12 at " in said[0], said
+    assert result.stdout == "", "nothing was compiled"

@@ -55,11 +55,14 @@ def test_each_stand_in_names_the_upstream_file_it_must_match():
 
 
 @pytest.mark.parametrize(
-    "call",
-    ['WiFi.softAP("ocs", "password", 6)',  # a trailing parameter some 3.x lack
-     'bool ok = MDNS.addServiceTxt("a", "tcp", "k", "v"); (void)ok'],  # void in some 3.x
+    ("call", "error"),
+    [('WiFi.softAP("ocs", "password", 6)', "no matching function"),  # a parameter some lack
+     ('bool ok = MDNS.addServiceTxt("a", "tcp", "k", "v"); (void)ok', "void value"),
+     ('WiFi.softAP("ocs", "password"); MDNS.addServiceTxt("a", "tcp", "k", "v")', None)],
 )  # fmt: skip
-def test_what_differs_between_core_releases_does_not_compile(tmp_path, call):
+def test_what_differs_between_core_releases_does_not_compile(tmp_path, call, error):
+    """What every 3.x release has compiles; what only some have does not, for that
+    reason (a trailing softAP parameter, the value addServiceTxt returns)."""
     wrong = tmp_path / "wrong.ino"
     wrong.write_text(f"#include <WiFi.h>\n#include <ESPmDNS.h>\nvoid loop() {{ {call}; }}\n")
     result = subprocess.run(
@@ -67,4 +70,7 @@ def test_what_differs_between_core_releases_does_not_compile(tmp_path, call):
          "-include", "Arduino.h", "-x", "c++", str(wrong)],
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
-    assert result.returncode != 0, call
+    if error is None:
+        assert result.returncode == 0, result.stderr
+    else:
+        assert result.returncode != 0 and error in result.stderr, result.stderr
