@@ -106,4 +106,4 @@ def test_a_unit_of_the_earlier_protocol_is_told_it_needs_the_new_firmware():
         DeviceClient(url, timeout_s=1.0)
     message = str(refused.value)
     assert "\n" not in message and "protocol 4, older than this host's 5" in message
-    assert "needs the new firmware" in message and "On a real board" in message
+    assert "needs the new firmware" in message and "ocsbench device flash" in message

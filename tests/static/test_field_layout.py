@@ -241,3 +241,21 @@ def test_no_card_is_taller_than_what_it_holds_and_the_runs_table_fits(browser, s
             assert fits[0] <= fits[1] + 1, f"the runs table is cut: {fits}"
     finally:
         ctx.close()
+
+
+EMPTY_CHARTS = """() => [...document.querySelectorAll('.chart')]
+  .filter(c => !c.children.length && c.getBoundingClientRect().height > 1).map(c => c.id)"""
+
+
+def test_a_chart_with_nothing_drawn_leaves_no_blank(browser, server):
+    """Table 2 and a study's chart kept 220 px empty under their buttons on a phone
+    before their first answer; drawn, the chart has its room."""
+    ctx, page = open_at(browser, server, "phone")
+    try:
+        assert page.evaluate(EMPTY_CHARTS) == []
+        page.click("#compute-table2")
+        expect(page.locator("#table2-rows")).to_be_visible(**TIMEOUT)
+        box = page.locator("#chart-table2").bounding_box()
+        assert box and box["height"] >= 200, box
+    finally:
+        ctx.close()

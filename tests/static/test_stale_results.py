@@ -91,6 +91,10 @@ def test_a_server_restart_that_finds_the_unit_without_its_set(browser, tmp_path,
         expect(page.locator("#chip-api")).to_have_text("API ok", timeout=15_000)
         expect_nothing_green(page, "the unit reported no active set")
         expect(page.locator("#d-holds")).to_have_text("nothing: the unit has no active set")
+        # the saved list says why beside its "void" badge
+        expect(page.locator("#configs li", has_text="battery A")).to_contain_text(
+            "void: the unit reported no active set"
+        )
         expect_the_history_kept(page, "the unit reported no active set")
         context.close()
 

@@ -415,6 +415,10 @@ export async function refreshConfigs() {
     const angleText = c.range_m != null ? `target ${m(c.range_m, 0)}` : `γ0 ${num(c.pitch_rad, 4)} rad`;
     label.textContent = `${c.name}: ${angleText}, wind ${num(c.wind_mps)} m/s`;  // text: user input
     if (c.notes) label.append(Object.assign(document.createElement("small"), { className: "notes", textContent: c.notes }));
+    // (a void badge says why beside it: the list is where it is first met)
+    if (c.state === "void" && c.void_reason) {
+      label.append(Object.assign(document.createElement("small"), { className: "notes", textContent: `void: ${c.void_reason}` }));
+    }
     const state = Object.assign(document.createElement("span"), { textContent: c.state });
     state.className = `badge ${c.state}`;
     const load = Object.assign(document.createElement("button"), { type: "button", textContent: "load" });
