@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import select
 import socket
+import time
 from typing import Protocol
 from urllib.parse import urlsplit
 
@@ -25,6 +26,12 @@ READ_CHUNK = 4096  # the most bytes one read returns: a flood is handled in boun
 HOST_WRITE_TIMEOUT_S = 1.0
 CONNECT_TIMEOUT_S = 3.0
 BAUD_RATE = 115200  # the Due's programming port; native USB and TCP ignore it
+# pyserial's "readiness to read but returned no data" means an unplugged device, but a
+# Linux pseudo-terminal reports it now and then under load with the unit still there
+# (the kernel pushes a pty's bytes to its line discipline in a worker of its own):
+# a link is lost only after this many such reads in a row, SPURIOUS_PAUSE_S apart.
+SPURIOUS_EMPTY_READS = 3
+SPURIOUS_PAUSE_S = 0.01
 
 
 class LinkError(Exception):
@@ -56,6 +63,7 @@ class SerialLink:
 
     def __init__(self, port: SerialLike) -> None:
         self._port = port
+        self._empty = 0  # "ready, no data" reads in a row
         port.timeout = READ_SLICE_S
         port.write_timeout = HOST_WRITE_TIMEOUT_S
 
@@ -74,9 +82,17 @@ class SerialLink:
             waiting = self._port.in_waiting
             if not waiting and not wait:
                 return b""
-            return self._port.read(max(1, min(waiting, READ_CHUNK)))
-        except (serial.SerialException, OSError, ValueError) as exc:
+            data = self._port.read(max(1, min(waiting, READ_CHUNK)))
+        except serial.SerialException as exc:
+            if "returned no data" not in str(exc) or self._empty + 1 >= SPURIOUS_EMPTY_READS:
+                raise LinkError(str(exc)) from None
+            self._empty += 1
+            time.sleep(SPURIOUS_PAUSE_S)
+            return b""
+        except (OSError, ValueError) as exc:
             raise LinkError(str(exc)) from None
+        self._empty = 0
+        return data
 
     def write(self, data: bytes) -> None:
         # No flush(): it is tcdrain() on POSIX and a wait on out_waiting on Windows,

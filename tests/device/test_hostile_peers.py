@@ -177,3 +177,47 @@ def test_a_trace_of_a_flood_is_bounded(tmp_path):
 def test_a_malformed_socket_url_is_a_device_error_not_a_crash(url):
     with pytest.raises(DeviceError, match="expected socket://HOST:PORT"):
         DeviceClient(url, session=False)
+
+
+class SpuriousEmptyPort(PublicApiPort):
+    """A real pty port whose reads report pyserial's "ready but no data" `count` times
+    at the `first`-th read: what a Linux pty does now and then under load."""
+
+    def __init__(self, port: serial.Serial, first: int, count: int) -> None:
+        super().__init__(port)
+        object.__setattr__(self, "reads", 0)
+        object.__setattr__(self, "window", range(first, first + count))
+
+    def __getattribute__(self, name):
+        if name == "read":
+
+            def read(size: int = 1) -> bytes:
+                n = object.__getattribute__(self, "reads")
+                object.__setattr__(self, "reads", n + 1)
+                if n in object.__getattribute__(self, "window"):
+                    raise serial.SerialException(
+                        "device reports readiness to read but returned no data (device "
+                        "disconnected or multiple access on port?)"
+                    )
+                return object.__getattribute__(self, "_wrapped").read(size)
+
+            return read
+        if name in ("reads", "window"):
+            return object.__getattribute__(self, name)
+        return super().__getattribute__(name)
+
+
+def test_a_pty_that_reports_an_empty_read_now_and_then_keeps_its_link():
+    """Two such reads in a row are the pty's, not an unplugged unit: the push goes on;
+    three in a row are a link lost, said as such."""
+    with start_emulator("host", "pty") as emu:
+        port = SpuriousEmptyPort(serial.Serial(emu.url, 115200, timeout=0), first=5, count=2)
+        with DeviceClient(emu.url, port=port) as dev:
+            assert dev.push(parameters_for(FlightConfig())).committed
+        assert port.reads > 7
+        lost = SpuriousEmptyPort(serial.Serial(emu.url, 115200, timeout=0), first=0, count=3)
+        with (
+            pytest.raises(DeviceError, match="link lost: device reports readiness"),
+            DeviceClient(emu.url, port=lost) as dev,
+        ):
+            dev.hello()
