@@ -23,10 +23,10 @@ from pydantic import (
     model_validator,
 )
 
-from device.params import DEFAULT_SAMPLE_PERIOD_S
 from sim import WindModel, bounds
 from sim.bounds import MAX_CURVE_POINTS, Flag, Real, Whole
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
+from sim.discrete import DEFAULT_PERIOD_S
 
 from .curve_files import MAX_FILE_BYTES
 
@@ -213,7 +213,7 @@ class LaunchInputs(_Targeted):
     drag_curve_file: CurveFileIn | None = Field(None, description=DRAG_FILE_DOC)
     drag_form_factor: FormFactor | None = Field(None, description=FORM_FACTOR_DOC)
     correction: Flag = Field(False, description="the correction loop engaged in runs")
-    sample_period_s: SamplePeriod = DEFAULT_SAMPLE_PERIOD_S
+    sample_period_s: SamplePeriod = DEFAULT_PERIOD_S
 
     @model_validator(mode="after")
     def _one_way_to_the_angle(self) -> LaunchInputs:

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import TextIO
 
 from sim import FlightConfig
+from sim.discrete import DEFAULT_PERIOD_S
 
 from . import protocol
 from .errors import (
@@ -43,7 +44,7 @@ from .errors import (
     UnknownCode,
     known,
 )
-from .params import DEFAULT_SAMPLE_PERIOD_S, crc_of, parameters_for, table_readback
+from .params import crc_of, parameters_for, table_readback
 from .spec import (
     KEY_BYTES,
     MAC_BYTES,
@@ -570,7 +571,7 @@ class DeviceClient:
         config: FlightConfig | Mapping[str, float],
         *,
         target_range_m: float = 0.0,
-        sample_period_s: float = DEFAULT_SAMPLE_PERIOD_S,
+        sample_period_s: float = DEFAULT_PERIOD_S,
     ) -> PushResult:
         """Set every parameter, compare the read-back bit for bit, commit with the
         block's CRC32 and confirm the device reports it active. Nothing becomes

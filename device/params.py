@@ -5,18 +5,17 @@ from __future__ import annotations
 import zlib
 
 from sim import WIND_MODELS, FlightConfig
+from sim.discrete import DEFAULT_PERIOD_S
 
 from .analog import span_for
 from .spec import CURVE_POINTS, PARAMETERS, TABLES, block_bytes, block_crc32
-
-DEFAULT_SAMPLE_PERIOD_S = 0.01
 
 
 def parameters_for(
     config: FlightConfig,
     *,
     target_range_m: float = 0.0,
-    sample_period_s: float = DEFAULT_SAMPLE_PERIOD_S,
+    sample_period_s: float = DEFAULT_PERIOD_S,
     analog_offset_m: float = 0.0,
     analog_span_m: float | None = None,
 ) -> dict[str, float]:

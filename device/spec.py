@@ -23,6 +23,7 @@ from annotated_types import Ge, Gt, Le, Lt
 
 from sim import WIND_MODELS, FlightConfig, Site, Vehicle, bounds
 from sim import atmosphere as isa
+from sim.discrete import DEFAULT_PERIOD_S
 from sim.flight import MAX_FLIGHT_TIME_S
 
 PROTOCOL_VERSION = 5
@@ -388,7 +389,7 @@ def _parameters() -> tuple[Param, ...]:
             "sample_period_s",
             "s",
             _interval(bounds.SAMPLE_PERIOD_S),
-            0.01,
+            DEFAULT_PERIOD_S,
             "the RM's step and the sample period",
         ),
     ]

@@ -9,14 +9,13 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import statistics
 import time
-from collections.abc import Callable
 
 from sim import FlightConfig, Vehicle, simulate, solve_pitch, table2
 
 from .options import add_json_option, add_vehicle_option, vehicle_from, within
 from .output import print_json
+from .timing import median_ms
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -36,16 +35,6 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_bench)
-
-
-def median_ms(fn: Callable[[], object], repeat: int) -> float:
-    fn()  # warm caches and imports
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(samples)
 
 
 def measure(repeat: int, vehicle: Vehicle | None = None) -> dict[str, object]:

@@ -15,7 +15,7 @@ from device.params import parameters_for
 from device.spec import StartMode
 from sim import PAPER_TABLE2, FlightConfig
 
-from .bench import median_ms
+from .timing import median_ms
 
 LINKS = (("host", "pty"), ("host", "tcp"), ("qemu", "tcp"))
 

@@ -1,4 +1,5 @@
-# Firmware builds that run on this machine. `make host` (g++); `make qemu` comes next.
+# Firmware builds that run on this machine: `make host` (g++), `make qemu` (Cortex-M3 for QEMU),
+# `make guards`, `make fuzz`, `make sketches`, and `make due` (the real SAM core).
 BUILD ?= build
 CORE := core/checksum.cpp core/cobs.cpp core/device.cpp core/link.cpp core/reference_model.cpp \
 	core/storage.cpp core/pairing.cpp core/sha256.cpp core/page_ring.cpp
