@@ -491,6 +491,8 @@ def test_new_asks_before_it_drops_edits_the_server_has_not_taken(page):
     expect(page.locator("#chip-api")).to_have_text("API ok", timeout=20_000)
     page.click("#new-config")
     page.fill("#config-name", "site C evening")
+    page.fill("#sample-period", "abc")  # refused by the page
+    page.uncheck("#correction")
     page.fill("#range", "9000")
     page.locator("#range").press("Tab")  # left: refused (no measured wind), not saved
     expect(page.locator("#derived")).to_have_text("Not saved yet.")
@@ -506,6 +508,9 @@ def test_new_asks_before_it_drops_edits_the_server_has_not_taken(page):
     new.click()
     expect(page.locator("#range")).to_have_value("")
     expect(new).to_have_text("New")
+    # every field as the page starts it: a refused value of the form dropped is not kept
+    expect(page.locator("#sample-period")).to_have_value("0.01")
+    expect(page.locator("#correction")).to_be_checked()
     page.fill("#wind", "8")
     page.fill("#range", "11000")
     page.click("#save-config")

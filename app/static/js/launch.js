@@ -736,6 +736,12 @@ export function initLaunch() {
     for (const id of ["range", "pitch", "wind", "reference-wind", "charge-temperature",
       "site-altitude", "ground-temperature", "ground-pressure", "loop-gain",
       "loop-time-constant", "loop-alpha-limit"]) $(id).value = "";
+    // The rest as the page starts them (a value the last form had refused among them).
+    $("sample-period").value = $("sample-period").defaultValue;
+    for (const id of ["wind-model", "reference-wind-model"]) {
+      for (const option of $(id).options) option.selected = option.defaultSelected;
+    }
+    $("correction").checked = $("correction").defaultChecked;
     $("pitch-info").textContent = "";
     unmarkAll(LAUNCH);
     describeReference();
