@@ -276,7 +276,10 @@ def test_a_refusal_answered_after_a_load_marks_nothing_of_the_one_loaded(page):
     while not held:
         assert time.monotonic() < deadline, "the page sent no save"
         page.wait_for_timeout(50)
-    load_dropping_edits(page, "loaded after")
+    # (a save is on its way: the load does not ask, the form it sent is not lost yet)
+    page.locator("#configs li", has_text="loaded after").get_by_role(
+        "button", name="load", exact=True
+    ).click()
     expect(page.locator("#range")).to_have_value("11000")
     with page.expect_response(lambda r: r.request.method == "POST" and r.status == 422):
         held[0].continue_()

@@ -39,8 +39,9 @@ export const currentConfig = () => current;
 /** The form holds edits the server has not taken (not saved yet, or refused). */
 export const formEdited = () => edits !== editsSaved || unsaved;
 /** Turning to another configuration now would lose edits: refused ones, or typed and
- * not sent (a save on its way will keep what it sent). */
-const editsWouldBeLost = () => unsaved || (edits !== editsSaved && inFlight === 0);
+ * not sent. Not while a save is on its way: it sends the form as it is now (an
+ * earlier refusal is of an older form), and its answer is not known yet. */
+const editsWouldBeLost = () => inFlight === 0 && (unsaved || edits !== editsSaved);
 /** The page opened without a configuration and none was started or loaded since. */
 export const openedEmpty = () => generation === 0 && !current && edits === 0;
 /** fn(config) after the configuration (or its state) changed. */
