@@ -34,7 +34,7 @@ from .errors import InvalidFields, Problem, StoredFields, describe_errors, probl
 from .guard import Guard
 from .housekeeping import Housekeeping
 from .launch import derive, of_this_table
-from .resources import GUIDE_DIR, STATIC_DIR
+from .resources import GUIDE_DIR, STATIC_DIR, guide_built
 from .runs import RunManager
 from .scene import LiveScene
 from .schemas import ERROR_RESPONSES, LAUNCH_FIELDS, LaunchInputs
@@ -144,7 +144,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(scene_relay.router)  # /scene/: the viser page and socket, token-checked
     # The manual, as built (`make guide`; the wheel carries it), under the dashboard's
     # rules: static pages with no data in them.
-    if (GUIDE_DIR / "index.html").is_file():
+    if guide_built():
         app.mount("/guide", StaticFiles(directory=GUIDE_DIR, html=True), name="guide")
     else:
         app.add_api_route("/guide/{rest:path}", _guide_not_built, methods=["GET", "HEAD"],

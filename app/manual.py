@@ -170,11 +170,11 @@ def ensure_site() -> Path:
     """The manual where the server serves it (app/guide/): built if absent (`make guide`
     builds it before `make test`), under a lock, so that parallel test workers neither
     build it twice nor empty it under a reader (mkdocs cleans its folder first)."""
-    from .resources import GUIDE_DIR
+    from .resources import GUIDE_DIR, guide_built
 
     with open(ROOT / "app" / ".guide.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if not (GUIDE_DIR / "index.html").is_file():
+        if not guide_built():
             built = build_site()
             if built.returncode != 0:
                 raise RuntimeError(f"the manual's build failed:\n{built.stdout}{built.stderr}")

@@ -16,4 +16,17 @@ STATIC_DIR = Path(str(files("app") / "static"))
 EXAMPLES_DIR = Path(str(files("app") / "examples"))
 GUIDE_DIR = Path(str(files("app") / "guide"))
 
-__all__ = ["EXAMPLES_DIR", "GUIDE_DIR", "STATIC_DIR", "user_cache_dir", "user_data_dir"]
+
+def guide_built() -> bool:
+    """The manual is built where the server serves it from."""
+    return (GUIDE_DIR / "index.html").is_file()
+
+
+__all__ = [
+    "EXAMPLES_DIR",
+    "GUIDE_DIR",
+    "STATIC_DIR",
+    "guide_built",
+    "user_cache_dir",
+    "user_data_dir",
+]

@@ -9,7 +9,7 @@ from pydantic import ValidationError
 
 from ..connect import addresses, phone_links, qr_text
 from ..errors import InputError, describe_validation_error
-from ..resources import GUIDE_DIR
+from ..resources import guide_built
 from ..settings import Settings
 from .options import within
 
@@ -56,7 +56,7 @@ def run_serve(args: argparse.Namespace) -> None:
         print(f"on a phone      scan for {phones[0].url}{where}", flush=True)
         print(qr_text(phones[0].url), end="", flush=True)
     print(f"OCS Bench API   {base}/api/v1  (docs: {base}/docs)", flush=True)
-    if (GUIDE_DIR / "index.html").is_file():
+    if guide_built():
         print(f"manual          {base}/guide/", flush=True)
     else:
         print("manual          not built here (make guide); its pages are in docs/", flush=True)
