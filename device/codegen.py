@@ -1,12 +1,14 @@
-"""Generate the firmware's protocol header from `device.spec`, the tables of
-PROTOCOL.md, and each board sketch's copy of the core.
+"""Generate the firmware's protocol header and the tables of PROTOCOL.md from
+`device.spec`.
 
 python -m device.codegen            # rewrite what is stale
 python -m device.codegen --check    # exit 1 if anything is stale
 
-The sketches carry a copy of `firmware/core/` in `src/core/` (the Arduino build
-compiles a sketch's `src/`): a symbolic link there broke on a Windows checkout
-and in a ZIP download.
+The header is in the firmware's core, the Arduino library `firmware/OcsCore/`
+(its sources in `src/ocs/`), the one copy every build compiles: the sketches name
+the library (`#include <OcsCore.h>`) and carry none of it. In a clone the
+firmware's Makefile runs this first when spec.py or this file is newer than the
+header.
 """
 
 from __future__ import annotations
@@ -19,13 +21,9 @@ from pathlib import Path
 from . import spec
 
 FIRMWARE = Path(__file__).parent / "firmware"
-CORE = FIRMWARE / "core"
-HEADER = CORE / "protocol_generated.h"
+LIBRARY = FIRMWARE / "OcsCore"
+HEADER = LIBRARY / "src" / "ocs" / "protocol_generated.h"
 DOC = Path(__file__).parent / "PROTOCOL.md"
-SKETCHES = (FIRMWARE / "due", FIRMWARE / "esp32")
-COPY_BANNER = (
-    "// GENERATED copy of device/firmware/core/{name} (python -m device.codegen): edit that.\n"
-)
 BEGIN = "<!-- generated:begin (python -m device.codegen) -->"
 END = "<!-- generated:end -->"
 
@@ -230,53 +228,24 @@ def _doc_with_tables(doc: str) -> str:
     return f"{head}{BEGIN}\n{render_tables()}{END}{tail}"
 
 
-def sketch_copies(header: str) -> dict[Path, str]:
-    """Each sketch's src/core/: the core's files, the header as generated now."""
-    sources = sorted(p for p in CORE.iterdir() if p.suffix in (".h", ".cpp"))
-    out = {}
-    for sketch in SKETCHES:
-        for source in sources:
-            text = header if source == HEADER else source.read_text()
-            out[sketch / "src" / "core" / source.name] = COPY_BANNER.format(name=source.name) + text
-    return out
-
-
-def _extra_copies(expected: dict[Path, str]) -> list[Path]:
-    """Files in a sketch's src/core/ that the core no longer has."""
-    return [
-        path
-        for sketch in SKETCHES
-        if (sketch / "src" / "core").is_dir()
-        for path in sorted((sketch / "src" / "core").iterdir())
-        if path not in expected
-    ]
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m device.codegen")
     parser.add_argument("--check", action="store_true", help="fail if anything is stale")
     args = parser.parse_args(argv)
     header = render()
-    outputs = {HEADER: header, DOC: _doc_with_tables(DOC.read_text()), **sketch_copies(header)}
+    outputs = {HEADER: header, DOC: _doc_with_tables(DOC.read_text())}
     stale = [
         path
         for path, text in outputs.items()
         if path.is_symlink() or not path.exists() or path.read_text() != text
     ]
-    extra = _extra_copies(outputs)
     if args.check:
         for path in stale:
             print(f"{path} is stale: run `python -m device.codegen`", file=sys.stderr)
-        for path in extra:
-            print(f"{path} is not in the core: run `python -m device.codegen`", file=sys.stderr)
-        return 1 if stale or extra else 0
-    for path in extra:
-        path.unlink()
-        print(f"removed {path}")
+        return 1 if stale else 0
     for path in stale:
-        if path.parent.is_symlink():  # the old link to ../core: a real folder now
-            path.parent.unlink()
-        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.is_symlink():
+            path.unlink()
         path.write_text(outputs[path])
         print(f"wrote {path}")
     return 0

@@ -15,6 +15,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -92,8 +93,9 @@ def build(target: str = "host") -> Path:
                 "--no-print-directory",
                 target,
                 f"BUILD={out}",
-                # (installed: the user's compiler, whose newer warnings must not stop it)
-                *([] if in_clone() else ["WERROR="]),
+                # (installed: the user's compiler, whose newer warnings must not stop it;
+                # in a clone, this Python generates the header again if spec.py changed)
+                *([f"PYTHON={sys.executable}"] if in_clone() else ["WERROR="]),
             ],
             capture_output=True,
             text=True,

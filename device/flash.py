@@ -102,7 +102,7 @@ def _fresh(image: Path) -> Path:
     """The Due's own build, refused when it is older than the sources it is built from
     (it would flash a firmware that is no longer this one)."""
     if image.is_file():
-        sources = [p for folder in ("core", "due") for p in (FIRMWARE / folder).rglob("*")
+        sources = [p for folder in ("OcsCore", "due") for p in (FIRMWARE / folder).rglob("*")
                    if p.is_file()]  # fmt: skip
         newest = max((p.stat().st_mtime for p in sources), default=0.0)
         if image.stat().st_mtime < newest:

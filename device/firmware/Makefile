@@ -1,30 +1,57 @@
 # Firmware builds that run on this machine: `make host` (g++), `make qemu` (Cortex-M3 for QEMU),
-# `make guards`, `make fuzz`, `make sketches`, and `make due` (the real SAM core).
+# `make guards`, `make fuzz`, `make sketches`, `make due` (the real SAM core), and
+# `make library` (the core as an Arduino library's ZIP).
 BUILD ?= build
-CORE := core/checksum.cpp core/cobs.cpp core/device.cpp core/link.cpp core/reference_model.cpp \
-	core/storage.cpp core/pairing.cpp core/sha256.cpp core/page_ring.cpp
+# The portable core is one Arduino library, OcsCore (library.properties, its sources in
+# src/: the header OcsCore.h that names it, the rest in src/ocs/), and every build here
+# compiles that one copy, with its src/ on the include path as the Arduino build puts it.
+LIBRARY := OcsCore
+LIB_SRC := $(LIBRARY)/src
+CORE := $(addprefix $(LIB_SRC)/ocs/,checksum.cpp cobs.cpp device.cpp link.cpp \
+	reference_model.cpp storage.cpp pairing.cpp sha256.cpp page_ring.cpp)
+HEADER := $(LIB_SRC)/ocs/protocol_generated.h
+CORE_HEADERS := $(sort $(LIB_SRC)/OcsCore.h $(wildcard $(LIB_SRC)/ocs/*.h) $(HEADER))
+
+# In a clone (pyproject.toml two folders up, as device.emulator tells one), the header is
+# generated again from ../spec.py before anything is compiled when spec.py or codegen.py
+# is newer than it: `python -m device.codegen` from the repository's root, with the
+# clone's .venv if it has one (the top Makefile passes its own PYTHON). An installed
+# package carries spec.py too, but no pyproject.toml there: its header is built as it
+# is (REGENERATE= does the same in a clone).
+REGENERATE ?= $(if $(wildcard ../../pyproject.toml),yes)
+PYTHON ?= $(firstword $(wildcard $(abspath ../../.venv/bin/python)) python3)
 # -ffp-contract=off: no fused multiply-add, so host and Cortex-M3 builds compute the same bits.
 # WERROR: warnings are errors here; an installed package builds with the user's own g++,
 # whose newer warnings must not stop the emulator (device.emulator passes WERROR=).
 WERROR ?= -Werror
-CXXFLAGS_CORE := -std=c++17 -O2 -Wall -Wextra $(WERROR) -fno-exceptions -fno-rtti -ffp-contract=off
+CXXFLAGS_CORE := -std=c++17 -O2 -Wall -Wextra $(WERROR) -fno-exceptions -fno-rtti -ffp-contract=off \
+	-I $(LIB_SRC)
 
 .PHONY: host clean
 
 host: $(BUILD)/host/ocs-device-host
 
-$(BUILD)/host/ocs-device-host: host/main.cpp $(CORE) $(wildcard core/*.h)
+$(BUILD)/host/ocs-device-host: host/main.cpp $(CORE) $(CORE_HEADERS)
 	mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS_CORE) -o $@ host/main.cpp $(CORE) -lm
 
 clean:
 	rm -rf $(BUILD)
 
+# The header generated again (a clone only: REGENERATE above). codegen writes only what
+# changed; the header is touched when it is older than its sources still, so the rule
+# fires once per change of them.
+ifneq ($(REGENERATE),)
+$(HEADER): ../spec.py ../codegen.py
+	cd ../.. && $(PYTHON) -m device.codegen
+	test $@ -nt ../spec.py -a $@ -nt ../codegen.py || touch $@
+endif
+
 # The firmware's guards driven directly (sets no host can stage, a stalled link).
 .PHONY: guards
 guards: $(BUILD)/tests/guards
 
-$(BUILD)/tests/guards: tests/guards.cpp $(CORE) $(wildcard core/*.h)
+$(BUILD)/tests/guards: tests/guards.cpp $(CORE) $(CORE_HEADERS)
 	mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS_CORE) -o $@ tests/guards.cpp $(CORE) -lm
 
@@ -42,14 +69,14 @@ ARM_LDFLAGS := -T qemu/mps2_an385.ld -nostartfiles --specs=nano.specs --specs=no
 qemu: $(BUILD)/qemu/ocs-device.elf
 
 $(BUILD)/qemu/ocs-device.elf: qemu/main.cpp qemu/board.cpp qemu/startup.c qemu/mps2_an385.ld \
-		$(CORE) $(wildcard core/*.h) qemu/board.h
+		$(CORE) $(CORE_HEADERS) qemu/board.h
 	mkdir -p $(dir $@)
 	$(ARM_CC) $(ARM_FLAGS) -O2 -c qemu/startup.c -o $(BUILD)/qemu/startup.o
 	$(ARM_CXX) $(ARM_CXXFLAGS) $(ARM_LDFLAGS) -o $@ qemu/main.cpp qemu/board.cpp \
 		$(CORE) $(BUILD)/qemu/startup.o -lm
 
 $(BUILD)/qemu/ocs-bench.elf: qemu/bench_main.cpp qemu/board.cpp qemu/startup.c \
-		qemu/mps2_an385.ld $(CORE) $(wildcard core/*.h) qemu/board.h
+		qemu/mps2_an385.ld $(CORE) $(CORE_HEADERS) qemu/board.h
 	mkdir -p $(dir $@)
 	$(ARM_CC) $(ARM_FLAGS) -O2 -c qemu/startup.c -o $(BUILD)/qemu/startup.o
 	$(ARM_CXX) $(ARM_CXXFLAGS) $(subst ocs-device.map,ocs-bench.map,$(ARM_LDFLAGS)) -o $@ \
@@ -73,9 +100,9 @@ FUZZ_RUNS ?= 100000
 
 fuzz-build: $(BUILD)/fuzz/fuzz_device
 
-$(BUILD)/fuzz/fuzz_device: fuzz/fuzz_device.cpp $(CORE) $(wildcard core/*.h)
+$(BUILD)/fuzz/fuzz_device: fuzz/fuzz_device.cpp $(CORE) $(CORE_HEADERS)
 	mkdir -p $(dir $@)
-	$(FUZZ_CXX) -std=c++17 -g -O1 -fno-exceptions -fno-rtti -ffp-contract=off \
+	$(FUZZ_CXX) -std=c++17 -g -O1 -fno-exceptions -fno-rtti -ffp-contract=off -I $(LIB_SRC) \
 		-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
 		-o $@ fuzz/fuzz_device.cpp $(CORE)
 
@@ -85,28 +112,43 @@ fuzz: $(BUILD)/fuzz/fuzz_device
 
 # The ESP32 sketch compiled (not linked: nothing here implements the Arduino API)
 # against stand-in headers that declare what it uses (standins/README.md), in
-# arduino-esp32 3.x's dialect with the host compiler (no Xtensa compiler here).
-# Warnings are errors. (The Due's is built whole against its real core: `make due`.)
+# arduino-esp32 3.x's dialect with the host compiler (no Xtensa compiler here), and
+# the library's every source as the Arduino build compiles a library's (src/ and its
+# folders, with the core's and the library's include paths). Warnings are errors.
+# (The Due's is built whole against its real core: `make due`.)
 SKETCH_FLAGS := -fno-exceptions -fno-rtti -Wall -Wextra -Werror
-ESP32_CXX := $(CXX) -std=gnu++2b $(SKETCH_FLAGS)
+ESP32_CXX := $(CXX) -std=gnu++2b $(SKETCH_FLAGS) -I standins/esp32 -I $(LIB_SRC)
+LIBRARY_SOURCES := $(sort $(wildcard $(LIB_SRC)/*.cpp $(LIB_SRC)/*/*.cpp))
 
 .PHONY: sketches
 sketches: $(BUILD)/sketches/esp32.ok
 
-$(BUILD)/sketches/esp32.ok: esp32/esp32.ino $(wildcard esp32/src/core/*) \
+$(BUILD)/sketches/esp32.ok: esp32/esp32.ino $(LIBRARY_SOURCES) $(CORE_HEADERS) \
 		$(wildcard standins/esp32/*) $(wildcard standins/esp32/*/*)
-	mkdir -p $(dir $@)
-	$(ESP32_CXX) -I standins/esp32 -include Arduino.h -x c++ -c esp32/esp32.ino \
-		-o $(BUILD)/sketches/esp32.o
-	for f in esp32/src/core/*.cpp; do \
-		$(ESP32_CXX) -c $$f -o $(BUILD)/sketches/esp32-$$(basename $$f .cpp).o || exit 1; done
+	mkdir -p $(BUILD)/sketches/libraries/$(LIBRARY)
+	$(ESP32_CXX) -include Arduino.h -x c++ -c esp32/esp32.ino -o $(BUILD)/sketches/esp32.o
+	for f in $(patsubst $(LIB_SRC)/%,%,$(LIBRARY_SOURCES)); do \
+		mkdir -p $(BUILD)/sketches/libraries/$(LIBRARY)/$$(dirname $$f) && \
+		$(ESP32_CXX) -c $(LIB_SRC)/$$f -o $(BUILD)/sketches/libraries/$(LIBRARY)/$$f.o \
+		|| exit 1; done
 	touch $@
+
+# The library as the Arduino IDE's "Add .ZIP Library" and `arduino-cli lib install
+# --zip-path` take it: one folder named after it, library.properties and src/ inside.
+.PHONY: library
+library: $(BUILD)/$(LIBRARY).zip
+
+$(BUILD)/$(LIBRARY).zip: $(LIBRARY)/library.properties $(LIBRARY_SOURCES) $(CORE_HEADERS)
+	mkdir -p $(dir $@)
+	rm -f $@
+	$(PYTHON) -m zipfile -c $@ $(LIBRARY)
 
 # The Due image, linked against the real Arduino SAM core as its platform.txt and
 # boards.txt build it (the Due's native USB port board, arduino_due_x): the core's
-# sources and the variant archived, the sketch and the portable core compiled as the
-# sketch's own files (warnings from them are errors; the core's are its own, built as
-# the IDE's default builds them), linked with libsam and the variant's flash.ld.
+# sources and the variant archived, the sketch and the library OcsCore compiled as it
+# compiles a sketch and a library (warnings from them are errors; the core's are its
+# own, built as the IDE's default builds them), linked with libsam and the variant's
+# flash.ld.
 # SAM_CORE: the core's folder; by default the first that holds it of ../shared beside the
 # clone and where the Arduino IDE's Boards Manager installs it (`make sam-core` says).
 SAM_CORE_VERSION := 1.6.12
@@ -135,13 +177,16 @@ DUE_CPP_FLAGS := -c -g -Os -std=gnu++11 -ffunction-sections -fdata-sections -nos
 	-fno-threadsafe-statics --param max-inline-insns-single=500 -fno-rtti -fno-exceptions -MMD \
 	$(DUE_DEFINES)
 DUE_CPP = arm-none-eabi-g++ $(DUE_CPP_FLAGS) $(DUE_INCLUDES)
-DUE_OWN_CPP = arm-none-eabi-g++ $(DUE_CPP_FLAGS) $(DUE_OWN_INCLUDES) -Wall -Wextra -Werror
+DUE_OWN_CPP = arm-none-eabi-g++ $(DUE_CPP_FLAGS) $(DUE_OWN_INCLUDES) "-I$(LIB_SRC)" \
+	-Wall -Wextra -Werror
 DUE_S = arm-none-eabi-gcc -c -g -x assembler-with-cpp -MMD $(DUE_DEFINES) $(DUE_INCLUDES)
 SAM_SOURCES = $(shell cd $(SAM_CORE) 2>/dev/null && find cores/arduino variants/arduino_due_x \
 	\( -name '*.c' -o -name '*.cpp' -o -name '*.S' \) | sort)
 SAM_OBJECTS = $(patsubst %,$(DUE_BUILD)/sam/%.o,$(SAM_SOURCES))
-DUE_OWN := $(DUE_BUILD)/due.ino.o $(patsubst due/src/core/%.cpp,$(DUE_BUILD)/core/%.o,\
-	$(wildcard due/src/core/*.cpp))
+# The library's objects where the Arduino build puts them (libraries/NAME/PATH.o), linked
+# as objects after the sketch's, as it links them.
+DUE_OWN := $(DUE_BUILD)/due.ino.o \
+	$(patsubst $(LIB_SRC)/%,$(DUE_BUILD)/libraries/$(LIBRARY)/%.o,$(LIBRARY_SOURCES))
 
 # Checked before anything is compiled: one line, not a compiler's flood.
 ifneq ($(filter due,$(MAKECMDGOALS)),)
@@ -185,11 +230,12 @@ $(DUE_BUILD)/core.a: $(SAM_OBJECTS)
 	rm -f $@
 	for o in $^; do $(ARM_AR) rcs $@ $$o || exit 1; done
 
-# The sketch as the Arduino builder compiles it: Arduino.h first, as C++.
-$(DUE_BUILD)/due.ino.o: due/due.ino $(wildcard due/src/core/*.h)
+# The sketch as the Arduino builder compiles it: Arduino.h first, as C++; the library's
+# sources as it compiles a library's, with the same flags.
+$(DUE_BUILD)/due.ino.o: due/due.ino $(CORE_HEADERS)
 	@mkdir -p $(dir $@)
 	$(DUE_OWN_CPP) -include Arduino.h -x c++ due/due.ino -o $@
-$(DUE_BUILD)/core/%.o: due/src/core/%.cpp $(wildcard due/src/core/*.h)
+$(DUE_BUILD)/libraries/$(LIBRARY)/%.cpp.o: $(LIB_SRC)/%.cpp $(CORE_HEADERS)
 	@mkdir -p $(dir $@)
 	$(DUE_OWN_CPP) $< -o $@
 

@@ -12,7 +12,7 @@ from sim import CALIBRATED_DRAG_COEFFICIENT, WIND_MODELS, FlightConfig, bounds
 
 def test_generated_header_is_current():
     assert codegen.HEADER.read_text() == codegen.render(), (
-        "device/firmware/core/protocol_generated.h is stale: run `python -m device.codegen`"
+        f"{codegen.HEADER} is stale: run `python -m device.codegen`"
     )
 
 

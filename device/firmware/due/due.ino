@@ -1,16 +1,15 @@
 // Arduino Due (SAM3X8E, Cortex-M3, 84 MHz): the portable core on USB serial.
 // Thin glue only: bytes in, bytes out, a microsecond clock, a watchdog, the flash
-// that keeps the committed set, the TRNG for the session nonces. The core
-// lives in src/core (a generated copy of ../core), which the Arduino build compiles
-// with the sketch. Sessions need nothing here: the host's SESSION message (with its
-// leading delimiter) stops a departed host's stream and clears its half frame.
+// that keeps the committed set, the TRNG for the session nonces. The core is the
+// Arduino library OcsCore (../OcsCore), which the Arduino build compiles with the
+// sketch once it is installed or named (`--library`; docs/reference/unit.md). Sessions
+// need nothing here: the host's SESSION message (with its leading delimiter) stops a
+// departed host's stream and clears its half frame.
 //
 // Built against the real Arduino SAM core by `make due` (../Makefile); flashed with
 // `ocsbench device flash --board due`. The QEMU mps2-an385 build (../qemu) runs the same core on the
-// same CPU core, with the same bounded write (core/link.h).
-#include "src/core/device.h"
-#include "src/core/link.h"
-#include "src/core/page_ring.h"
+// same CPU core, with the same bounded write (ocs/link.h).
+#include <OcsCore.h>
 
 // 1: SerialUSB, the native USB port (no baud rate, full speed). 0: Serial, the
 // programming port through the 16U2 bridge at 115200 baud (opening it resets the
@@ -78,7 +77,7 @@ class PortChannel : public ocs::Channel {
   }
 };
 
-// The committed set in the SAM3X's own flash: core/page_ring.h's ring over the top
+// The committed set in the SAM3X's own flash: ocs/page_ring.h's ring over the top
 // kRingPages pages of bank 1 (EFC1), far from the sketch in bank 0, so the CPU goes
 // on running from bank 0 while bank 1 programs (no RAM function needed). A record
 // (the committed set with its curve and wind tables, 3,037 bytes) takes 12 pages;

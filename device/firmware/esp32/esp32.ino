@@ -1,6 +1,6 @@
 // ESP32: its own WiFi access point, the portable core on a TCP server at port 3333,
 // and its USB serial port for setting it up. Thin glue only: the core and the
-// sessions are in src/core (a generated copy of ../core; core/link.h is the same
+// sessions are in the Arduino library OcsCore (../OcsCore; ocs/link.h is the same
 // code the host build's --tcp runs and the tests drive): one connection holds the
 // unit and its stream ends with it; a second one is a guest (HELLO and STATUS
 // answered, never waited on, anything else NAK busy); a holder silent for
@@ -24,8 +24,7 @@
 #include <esp_timer.h>
 #include <lwip/sockets.h>
 
-#include "src/core/device.h"
-#include "src/core/link.h"
+#include <OcsCore.h>
 
 namespace {
 

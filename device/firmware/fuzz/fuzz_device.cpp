@@ -10,7 +10,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 
-#include "../core/device.h"
+#include "ocs/device.h"
 
 namespace {
 

@@ -11,7 +11,7 @@
 //        link paired (COMMIT and START signed); without one the TCP link is unpaired.
 //
 // The first line on stdout is the URL to connect to; then it serves until killed.
-// TCP: the sessions of core/link.h, the ESP32's too (one connection holds the unit).
+// TCP: the sessions of ocs/link.h, the ESP32's too (one connection holds the unit).
 #include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -28,8 +28,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "../core/device.h"
-#include "../core/link.h"
+#include "ocs/device.h"
+#include "ocs/link.h"
 
 #ifndef OCS_FIRMWARE_VERSION
 #define OCS_FIRMWARE_VERSION "0.2.0"

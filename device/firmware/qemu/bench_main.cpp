@@ -4,7 +4,7 @@
 //
 // It flies the parameter table's defaults (generated from the host's vehicle), a
 // full flight under each wind model, and reports the mean over its steps.
-#include "../core/device.h"
+#include "ocs/device.h"
 #include "board.h"
 
 namespace {

@@ -1,8 +1,8 @@
 // QEMU mps2-an385 build of the firmware: the Due's Cortex-M3, soft-float, the
 // portable core on CMSDK UART0 (QEMU connects it to a TCP chardev). A UART has no
 // connections: the host's SESSION message starts a session (as on the Due).
-#include "../core/device.h"
-#include "../core/link.h"
+#include "ocs/device.h"
+#include "ocs/link.h"
 #include "board.h"
 
 #ifndef OCS_FIRMWARE_VERSION

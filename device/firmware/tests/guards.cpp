@@ -1,6 +1,6 @@
 // The firmware's own guards, driven directly (the host build's compiler, the same
 // core): sets no host can stage through PARAM_SET, and a link that stops taking
-// bytes, and the TCP sessions (core/link.h) with in-memory channels on a simulated
+// bytes, and the TCP sessions (ocs/link.h) with in-memory channels on a simulated
 // clock. Prints "ok NAME" per check; exits 1 at the first failure.
 //
 //   make -C device/firmware guards && device/firmware/build/tests/guards
@@ -9,12 +9,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../core/checksum.h"
-#include "../core/cobs.h"
-#include "../core/device.h"
-#include "../core/link.h"
-#include "../core/page_ring.h"
-#include "../core/sha256.h"
+#include "ocs/checksum.h"
+#include "ocs/cobs.h"
+#include "ocs/device.h"
+#include "ocs/link.h"
+#include "ocs/page_ring.h"
+#include "ocs/sha256.h"
 
 namespace ocs {
 
