@@ -112,6 +112,14 @@ def test_the_installed_emulator_builds_in_the_users_cache_and_takes_a_push(insta
         emulator.wait(10)
     firmware = site_packages(installed) / "device" / "firmware"
     assert (firmware / "Makefile").is_file() and not (firmware / "build").exists()
+    # The core, as the Arduino library it is; its header is built as carried, even
+    # when the spec.py beside it is newer (no clone here to generate it from).
+    assert (firmware / "OcsCore" / "library.properties").is_file()
+    assert (firmware / "OcsCore" / "src" / "OcsCore.h").is_file()
+    os.utime(firmware.parent / "spec.py")
+    planned = subprocess.run(["make", "-n", "-C", str(firmware), "host", "BUILD=/nowhere"],
+                             capture_output=True, text=True, env=env, timeout=60)  # fmt: skip
+    assert planned.returncode == 0 and "device.codegen" not in planned.stdout, planned.stderr
 
 
 def test_the_installed_server_serves_the_dashboard_and_keeps_its_data_in_the_users_folder(
