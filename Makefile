@@ -48,9 +48,12 @@ system-deps:
 		$(SUDO) apt-get update -qq && \
 		DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; fi
 
-# The firmware the tests run, built once before tests in parallel run it.
+# The firmware the tests run, built once before tests in parallel run it. PYTHON: the
+# venv's, which generates the firmware's header again when device/spec.py changed (not
+# a PYTHON given to this make, which only makes the venv).
+FIRMWARE_MAKE = $(MAKE) --no-print-directory -C device/firmware PYTHON=$(abspath $(BIN)/python)
 firmware-builds:
-	$(MAKE) --no-print-directory -C device/firmware host qemu guards
+	$(FIRMWARE_MAKE) host qemu guards
 
 test: system-deps $(STAMP) lint firmware-builds guide
 	$(PYTEST) -n $(WORKERS) --dist loadgroup --durations=25
@@ -59,7 +62,7 @@ test: system-deps $(STAMP) lint firmware-builds guide
 check: $(STAMP)
 	@start=$$(date +%s); \
 	$(MAKE) --no-print-directory lint && \
-	$(MAKE) --no-print-directory -C device/firmware host && \
+	$(FIRMWARE_MAKE) host && \
 	$(PYTEST) -n $(WORKERS) --dist loadgroup -q -m "$(QUICK)" --durations=10; \
 	status=$$?; echo "make check: $$(( $$(date +%s) - start )) s"; exit $$status
 
