@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim import FlightConfig, TimeSeries
+from sim.bounds import Bound
 from sim.discrete import DEFAULT_PERIOD_S, SampledLoop
 from sim.sensor_errors import SensorErrors
 
@@ -210,6 +211,10 @@ def _wait_until(deadline: float) -> None:
         pass
 
 
+# How much faster than real time a paced run may go (and how much slower).
+REALTIME_SPEED = Bound(0.1, 100.0, "", "x real time")
+
+
 def fly_realtime(
     client: DeviceClient,
     config: FlightConfig,
@@ -231,8 +236,8 @@ def fly_realtime(
     """
     if not config.correction:
         raise ValueError("correction: a hardware-in-the-loop flight needs the loop engaged")
-    if not 0.1 <= speed <= 100:
-        raise ValueError(f"speed: must be in [0.1, 100], got {speed}")
+    if not REALTIME_SPEED.accepts(speed):
+        raise ValueError(f"speed: {REALTIME_SPEED.refusal(f'{speed:g}')}")
     client.push(config, sample_period_s=period_s)
     loop = SampledLoop(config, list(winds_mps), period_s, sensors)
     paced = speed == 1.0

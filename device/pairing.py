@@ -13,7 +13,7 @@ import secrets
 import stat
 from pathlib import Path
 
-from .spec import KEY_BYTES, key_id
+from .spec import KEY_BYTES, PASSWORD_MAX, PASSWORD_MIN, SSID_MAX, key_id
 
 KEY_FILE_ENV = "OCS_DEVICE_KEY_FILE"
 
@@ -83,3 +83,16 @@ def key_label(key_id_value: int) -> str:
 
 def label_of(key: bytes) -> str:
     return key_label(key_id(key))
+
+
+def ssid_problem(ssid: str) -> str | None:
+    """What the unit would refuse in an access point's name (its BAD_VALUE), else None."""
+    size = len(ssid.encode())
+    return None if 1 <= size <= SSID_MAX else f"1-{SSID_MAX} bytes, got {size}"
+
+
+def password_problem(password: str) -> str | None:
+    """What the unit would refuse in a WPA2 passphrase (its BAD_VALUE), else None."""
+    if PASSWORD_MIN <= len(password) <= PASSWORD_MAX and all(" " <= c <= "~" for c in password):
+        return None
+    return f"{PASSWORD_MIN}-{PASSWORD_MAX} printable ASCII characters (WPA2)"

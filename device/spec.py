@@ -16,10 +16,8 @@ import math
 import struct
 import sys
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import IntEnum
-
-from annotated_types import Ge, Gt, Le, Lt
 
 from sim import WIND_MODELS, FlightConfig, Site, Vehicle, bounds
 from sim import atmosphere as isa
@@ -323,88 +321,75 @@ TABLES = (
 class Param:
     index: int
     name: str
-    unit: str
-    minimum: float
-    maximum: float
-    min_inclusive: bool
-    max_inclusive: bool
+    bound: bounds.Bound  # its unit, its interval, whole numbers only (a code, a count)
     default: float
     description: str
-    integer: bool = False  # a code (e.g. the wind model): whole numbers only
     table: str | None = None  # the curve a table entry belongs to (see CurveTable)
 
+    # (the generated table's columns, as the firmware names them)
+    @property
+    def unit(self) -> str:
+        return self.bound.unit
+
+    @property
+    def minimum(self) -> float:
+        return self.bound.low
+
+    @property
+    def maximum(self) -> float:
+        return self.bound.high
+
+    @property
+    def min_inclusive(self) -> bool:
+        return not self.bound.low_open
+
+    @property
+    def max_inclusive(self) -> bool:
+        return not self.bound.high_open
+
+    @property
+    def integer(self) -> bool:
+        return self.bound.integer
+
     def accepts(self, value: float) -> bool:
-        if not is_normal(value) or (self.integer and value != math.floor(value)):
-            return False
-        low = value >= self.minimum if self.min_inclusive else value > self.minimum
-        high = value <= self.maximum if self.max_inclusive else value < self.maximum
-        return low and high
+        return is_normal(value) and self.bound.accepts(value)
 
     def allowed(self) -> str:
         if self.integer:
             return f"a whole number {self.minimum:g}-{self.maximum:g}"
-        lo = "[" if self.min_inclusive else "("
-        hi = "]" if self.max_inclusive else ")"
-        low, high = bounds.limit_text(self.minimum), bounds.limit_text(self.maximum)
-        return f"{lo}{low}, {high}{hi} {self.unit}".rstrip()
+        return self.bound.allowed()
 
 
-def field_bounds(model, name: str):
-    """(min, max, min_inclusive, max_inclusive) from a pydantic field's constraints."""
-    lo, hi, lo_inc, hi_inc = -math.inf, math.inf, True, True
-    for c in model.model_fields[name].metadata:
-        if isinstance(c, Gt):
-            lo, lo_inc = float(c.gt), False
-        elif isinstance(c, Ge):
-            lo, lo_inc = float(c.ge), True
-        elif isinstance(c, Lt):
-            hi, hi_inc = float(c.lt), False
-        elif isinstance(c, Le):
-            hi, hi_inc = float(c.le), True
-    return lo, hi, lo_inc, hi_inc
-
-
-def _interval(b: bounds.Bound):
-    return b.low, b.high, not b.low_open, not b.high_open
+def _with_unit(bound: bounds.Bound, unit: str) -> bounds.Bound:
+    return replace(bound, unit=unit, why="")
 
 
 def _parameters() -> tuple[Param, ...]:
     vehicle, config = Vehicle(), FlightConfig()
-    rows = [
-        (
-            "pitch_rad",
-            "rad",
-            field_bounds(FlightConfig, "pitch_rad"),
-            config.pitch_rad,
-            "launch angle γ0",
-        ),
+    of = bounds.Bound.of_field
+    rows: list[tuple[str, bounds.Bound, float, str]] = [
+        ("pitch_rad", of(FlightConfig, "pitch_rad", "rad"), config.pitch_rad, "launch angle γ0"),
         (
             "target_range_m",
-            "m",
-            (0.0, bounds.RANGE_M.high, True, True),
+            bounds.Bound(0.0, bounds.RANGE_M.high, "m"),
             0.0,
             f"target range as planned; 0: not set (the host sends 0 or {bounds.RANGE_M.allowed()})",
         ),
         (
             "sample_period_s",
-            "s",
-            _interval(bounds.SAMPLE_PERIOD_S),
+            _with_unit(bounds.SAMPLE_PERIOD_S, "s"),
             DEFAULT_PERIOD_S,
             "the RM's step and the sample period",
         ),
-    ]
-    rows += [
         (
             "analog_offset_m",
-            "m",
-            _interval(bounds.ANALOG_OFFSET_M),
+            _with_unit(bounds.ANALOG_OFFSET_M, "m"),
             0.0,
             "f_m at the DAC's lowest code (the analog output)",
         ),
         (
             "analog_span_m",
-            "m",
-            _interval(bounds.ANALOG_SPAN_M),
+            _with_unit(bounds.ANALOG_SPAN_M, "m"),
             20000.0,
             "f_m across the DAC's codes; the host sends 1.1 × the flight's largest slant range",
         ),
@@ -416,16 +401,14 @@ def _parameters() -> tuple[Param, ...]:
         ("launch_speed_mps", "m/s", "speed leaving the launcher"),
         ("drag_form_factor", "", "scales the drag table's Cd"),
     ):
-        rows.append((name, unit, field_bounds(Vehicle, name), getattr(vehicle, name), doc))
-    params = [
-        Param(i, name, unit, *bounds, float(default), doc)
-        for i, (name, unit, bounds, default, doc) in enumerate(rows)
-    ]
+        rows.append((name, of(Vehicle, name, unit), getattr(vehicle, name), doc))
     codes = ", ".join(f"{i} {model}" for i, model in enumerate(WIND_MODELS))
-    params.append(
-        Param(len(params), "reference_wind_model", "", 0.0, len(WIND_MODELS) - 1.0, True, True,
-              0.0, f"the RM's wind model: {codes} (see the manual, 'Wind models')", integer=True)
-    )  # fmt: skip
+    rows.append((
+        "reference_wind_model",
+        bounds.Bound(0.0, len(WIND_MODELS) - 1.0, integer=True),
+        0.0,
+        f"the RM's wind model: {codes} (see the manual, 'Wind models')",
+    ))  # fmt: skip
     # The site's air (the standard atmosphere's values by default: the unit is always
     # sent all three, the host filling in the standard's where the operator gave none).
     for name, unit, default, doc in (
@@ -434,7 +417,11 @@ def _parameters() -> tuple[Param, ...]:
         ("ground_pressure_hpa", "hPa", isa.STANDARD_PRESSURE_HPA,
          "the station pressure at the launcher (checked against the site's altitude at COMMIT)"),
     ):  # fmt: skip
-        params.append(Param(len(params), name, unit, *field_bounds(Site, name), default, doc))
+        rows.append((name, of(Site, name, unit), default, doc))
+    params = [
+        Param(i, name, bound, float(default), doc)
+        for i, (name, bound, default, doc) in enumerate(rows)
+    ]
     # The curves. Defaults: the study's motor (T0 over the burn time), its Cx, the
     # study's reference wind.
     defaults = {
@@ -446,17 +433,15 @@ def _parameters() -> tuple[Param, ...]:
         "wind_mps": [config.wind_mps],
     }
     for table in TABLES:
-        params.append(
-            Param(len(params), table.count, "", float(table.minimum_points), float(CURVE_POINTS),
-                  True, True, float(len(defaults[table.columns[0][0]])),
-                  f"points of the {table.name}: {table.description}", integer=True)
-        )  # fmt: skip
+        count = bounds.Bound(float(table.minimum_points), float(CURVE_POINTS), integer=True)
+        points = float(len(defaults[table.columns[0][0]]))
+        doc = f"points of the {table.name}: {table.description}"
+        params.append(Param(len(params), table.count, count, points, doc))
         for column, unit, bound, doc in table.columns:
             values = defaults[column] + [0.0] * (CURVE_POINTS - len(defaults[column]))
             for i, name in enumerate(table.names(column)):
-                low, high, low_in, high_in = _interval(bound)
-                params.append(Param(len(params), name, unit, low, high, low_in, high_in,
-                                    float(values[i]), doc, table=table.name))  # fmt: skip
+                params.append(Param(len(params), name, _with_unit(bound, unit), float(values[i]),
+                                    doc, table=table.name))  # fmt: skip
     return tuple(params)
 
 

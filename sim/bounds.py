@@ -13,10 +13,11 @@ angle of 1e-300 rad integrates, but no launcher fires at it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
-from pydantic import Field
+from annotated_types import Ge, Gt, Le, Lt
+from pydantic import BaseModel, Field
 from pydantic_core import PydanticUndefined
 
 from . import atmosphere as _isa
@@ -25,14 +26,34 @@ from ._types import Flag, Real, Whole  # re-exported: what an input must arrive 
 
 @dataclass(frozen=True)
 class Bound:
-    """An interval of allowed values, its unit and the reason for it."""
+    """An interval of allowed values, its unit and the reason for it: the one bound type
+    of every model's field, every command-line option and every unit parameter."""
 
     low: float
     high: float
-    unit: str
-    why: str
+    unit: str = ""
+    why: str = ""
     low_open: bool = False  # the low end itself is not allowed
     high_open: bool = False
+    integer: bool = False  # whole numbers only (a count, a code)
+
+    @classmethod
+    def of_field(cls, model: type[BaseModel], name: str, unit: str = "") -> Bound:
+        """The bound of a pydantic field, from its constraints (`gt`/`ge`, `lt`/`le`):
+        ±inf where it has none; whole numbers if its annotation is `int`."""
+        info = model.model_fields[name]
+        lo, hi, lo_open, hi_open = -math.inf, math.inf, False, False
+        for c in info.metadata:
+            if isinstance(c, Gt):
+                lo, lo_open = float(c.gt), True  # type: ignore[arg-type]
+            elif isinstance(c, Ge):
+                lo, lo_open = float(c.ge), False  # type: ignore[arg-type]
+            elif isinstance(c, Lt):
+                hi, hi_open = float(c.lt), True  # type: ignore[arg-type]
+            elif isinstance(c, Le):
+                hi, hi_open = float(c.le), False  # type: ignore[arg-type]
+        integer = info.annotation is int
+        return cls(lo, hi, unit, info.description or "", lo_open, hi_open, integer)
 
     def field(self, default: Any = PydanticUndefined, **kwargs: Any) -> Any:
         """A pydantic Field with these limits (`gt`/`ge`, `lt`/`le`)."""
@@ -40,8 +61,12 @@ class Bound:
         limits["lt" if self.high_open else "le"] = self.high
         return Field(default, **limits, **kwargs)
 
+    def scaled(self, scale: float, unit: str) -> Bound:
+        """The same interval in another unit (rad as deg: scale 180/pi)."""
+        return replace(self, low=self.low * scale, high=self.high * scale, unit=unit)
+
     def accepts(self, value: float) -> bool:
-        if not math.isfinite(value):
+        if not math.isfinite(value) or (self.integer and value != math.floor(value)):
             return False
         above = value > self.low if self.low_open else value >= self.low
         below = value < self.high if self.high_open else value <= self.high
@@ -51,8 +76,13 @@ class Bound:
         """'[1, 85] deg': the interval as the error messages and the manual write it."""
         lo, hi = "(" if self.low_open else "[", ")" if self.high_open else "]"
         unit = self.unit if unit is None else unit
-        text = f"{lo}{_num(self.low * scale)}, {_num(self.high * scale)}{hi}"
+        shown = _whole if self.integer else _num
+        text = f"{lo}{shown(self.low * scale)}, {shown(self.high * scale)}{hi}"
         return f"{text} {unit}" if unit else text
+
+    def refusal(self, given: str) -> str:
+        """What is said of a value outside: 'must be in [1, 85] deg, got 95'."""
+        return f"must be in {self.allowed()}, got {given}"
 
 
 __all__ = [
@@ -64,6 +94,10 @@ def _num(value: float) -> str:
     if abs(value) >= 10_000 and value == int(value):
         return f"{int(value):,}".replace(",", " ")  # 100 000, 1 000 000
     return limit_text(value)
+
+
+def _whole(value: float) -> str:  # a whole limit as written (65535, not 65 535 or 6.5535e+04)
+    return f"{int(value)}" if math.isfinite(value) else limit_text(value)
 
 
 def limit_text(value: float) -> str:
@@ -107,6 +141,10 @@ SAMPLE_PERIOD_S = Bound(
     "the Due computes with time to spare (about 20 % of its CPU at 1 kHz, see 'The "
     "correction unit'); 100 ms "
     "is half the fin lag's time constant",
+)
+# The same as a rate (the hardware-in-the-loop bench's --rate).
+SAMPLE_RATE_HZ = Bound(
+    1 / SAMPLE_PERIOD_S.high, 1 / SAMPLE_PERIOD_S.low, "Hz", "1 / sample_period_s"
 )
 ANALOG_OFFSET_M = Bound(
     -100_000.0,

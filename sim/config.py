@@ -14,7 +14,6 @@ from .weather import Site, WindProfile
 
 DEFAULT_PITCH_RAD = 0.785
 DEFAULT_WIND_MPS = 10.0
-MAX_WIND_MPS = b.WIND_MPS.high  # range-wind magnitude accepted anywhere in the model
 
 
 # A drag curve's rows are kinks of the right-hand side (Cd's slope jumps as the Mach

@@ -24,6 +24,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ._equations import path_rates
+from .bounds import SAMPLE_PERIOD_S
 from .config import FlightConfig
 from .sensor_errors import SampledSensors, SensorErrors
 
@@ -79,8 +80,8 @@ class SampledLoop:
         """Per-flight launch dispersion (arrays of N, or None for the config's value):
         the actual gamma0, speed off the launcher and a factor on the thrust. The
         reference the loop follows stays the configuration's nominal flight."""
-        if not 0 < period_s <= 0.1:
-            raise ValueError(f"period_s: must be in (0, 0.1] s, got {period_s}")
+        if not SAMPLE_PERIOD_S.accepts(period_s):
+            raise ValueError(f"period_s: {SAMPLE_PERIOD_S.refusal(f'{period_s:g}')}")
         self.config, self.period_s = config, period_s
         self._steps = 0
         self._wind_at = None  # the winds as a function of height, when they vary

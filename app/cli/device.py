@@ -13,9 +13,17 @@ from pathlib import Path
 from device.client import DeviceClient, DeviceError
 from device.discovery import MDNS_LISTEN_S, find_units, probe
 from device.emulator import TARGETS, TRANSPORTS, EmulatorError, start_emulator
-from device.pairing import KeyFileError, key_label, new_key_file, read_key_file, read_secret_line
+from device.pairing import (
+    KeyFileError,
+    key_label,
+    new_key_file,
+    password_problem,
+    read_key_file,
+    read_secret_line,
+    ssid_problem,
+)
 from device.params import crc_of, parameters_for
-from device.spec import PARAMETERS, StorageState
+from device.spec import PARAMETERS, PASSWORD_MAX, PASSWORD_MIN, SSID_MAX, StorageState
 from device.verification import TOLERANCE_M, compare_active, self_test
 from sim import FlightConfig, solve_pitch
 from sim.config import DEFAULT_WIND_MPS
@@ -78,11 +86,12 @@ def register(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="write a fresh random key to --key-file first (a new file, mode 600)",
     )
-    p.add_argument("--ssid", metavar="NAME", help="the access point's name (1-32 bytes)")
+    p.add_argument("--ssid", metavar="NAME", help=f"the access point's name (1-{SSID_MAX} bytes)")
     p.add_argument(
         "--password-file",
         metavar="FILE",
-        help="the access point's WPA2 password (8-63 printable ASCII) from this file's first "
+        help=f"the access point's WPA2 password ({PASSWORD_MIN}-{PASSWORD_MAX} printable ASCII) "
+        "from this file's first "
         "line; default with --ssid: asked for at the terminal",
     )
     add_json_option(p)
@@ -293,11 +302,11 @@ def run_pair(args: argparse.Namespace) -> None:
         raise InputError("--password-file: only with --ssid")
     password = None
     if args.ssid is not None:
-        if not 1 <= len(args.ssid.encode()) <= 32:
-            raise InputError(f"--ssid: 1-32 bytes, got {len(args.ssid.encode())}")
+        if problem := ssid_problem(args.ssid):
+            raise InputError(f"--ssid: {problem}")
         password = _wifi_password(args)
-        if not (8 <= len(password) <= 63 and all(" " <= c <= "~" for c in password)):
-            raise InputError("WiFi password: 8-63 printable ASCII characters (WPA2)")
+        if problem := password_problem(password):
+            raise InputError(f"WiFi password: {problem}")
     try:
         key = new_key_file(args.key_file) if args.new_key else read_key_file(args.key_file)
     except KeyFileError as exc:

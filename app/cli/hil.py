@@ -6,9 +6,10 @@ import argparse
 
 from device.analog import AnalogLink, span_for
 from device.client import DeviceClient, DeviceError
-from device.hil import fly_lockstep, fly_realtime, uncorrected
+from device.hil import REALTIME_SPEED, fly_lockstep, fly_realtime, uncorrected
 from device.spec import PARAM_INDEX, PARAMETERS
 from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, FlightConfig, simulate
+from sim.bounds import SAMPLE_RATE_HZ
 
 from ..errors import InputError
 from .options import (
@@ -19,13 +20,16 @@ from .options import (
     add_loop_options,
     add_vehicle_option,
     add_wind_model_options,
+    bounded,
     key_from,
     loop_from,
     vehicle_from,
     wind_models_from,
-    within,
 )
 from .output import print_json
+
+
+SPAN = PARAMETERS[PARAM_INDEX["analog_span_m"]]
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -36,13 +40,16 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--realtime", action="store_true", help="wall-clock paced (default: lockstep)")
     p.add_argument(
         "--rate",
-        type=within(10, 1000, unit="Hz"),
+        type=bounded(SAMPLE_RATE_HZ),
         default=100.0,
         metavar="HZ",
-        help="sample rate, 10-1000",
+        help=f"sample rate, {SAMPLE_RATE_HZ.allowed()}",
     )
     p.add_argument(
-        "--speed", type=within(0.1, 100), default=1.0, help="x real time, with --realtime"
+        "--speed",
+        type=bounded(REALTIME_SPEED),
+        default=1.0,
+        help=f"x real time, with --realtime, {REALTIME_SPEED.allowed()}",
     )
     p.add_argument("--pitch", type=PITCH, default=TABLE2_PITCH_RAD, metavar="RAD")
     p.add_argument("--wind", type=WIND, default=22.0, metavar="MPS", help="actual wind")
@@ -57,7 +64,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--dac-span-m",
-        type=within(100, PARAMETERS[PARAM_INDEX["analog_span_m"]].maximum, unit="m"),
+        type=bounded(SPAN.bound, source=SPAN),
         metavar="M",
         help="f_m over the DAC's codes, pushed to the unit, with --analog (default: 1.1 x "
         "the reference flight's largest slant range, rounded up to 10 m)",
@@ -93,10 +100,6 @@ def run_hil(args: argparse.Namespace) -> None:
         reference = None  # (the RM flies the forecast profile: no constant)
     for wind in winds:  # every wind must be a valid flight before the device is touched
         config.model_validate({**config.model_dump(), "wind_mps": wind})
-    if not 10 <= args.rate <= 1000:
-        raise InputError(f"--rate: must be in [10, 1000] Hz, got {args.rate:g}")
-    if not 0.1 <= args.speed <= 100:
-        raise InputError(f"--speed: must be in [0.1, 100], got {args.speed:g}")
     period = 1.0 / args.rate
     try:
         client = DeviceClient(args.port, timeout_s=1.0, key=key_from(args))

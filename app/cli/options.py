@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 import math
 import os
+from dataclasses import replace
 from pathlib import Path
 
 from pydantic import ValidationError
 
 from device.pairing import KEY_FILE_ENV, KeyFileError, read_key_file
-from device.spec import field_bounds
 from sim import WIND_MODELS, CorrectionLoop, FlightConfig, Site, Vehicle
-from sim.bounds import limit_text
+from sim.bounds import Bound
 
 from ..curve_files import CurveFileError, parse_wind_csv
 from ..errors import InputError, describe_validation_error
@@ -31,50 +31,40 @@ def number(text: str) -> float:
     return value
 
 
-def within(low: float, high: float, *, low_inclusive: bool = True, high_inclusive: bool = True,
-           integer: bool = False, unit: str = ""):  # fmt: skip
-    """An argparse type: a finite number (a whole one with `integer`) in the range;
-    argparse names the option in its one-line error."""
-    lo, hi = "[" if low_inclusive else "(", "]" if high_inclusive else ")"
-
-    def shown(v: float) -> str:  # a whole bound as it is written (not 1e+06); else exact
-        return f"{int(v)}" if integer and math.isfinite(v) else limit_text(v)
-
-    allowed = f"{lo}{shown(low)}, {shown(high)}{hi}{' ' + unit if unit else ''}"
+def bounded(bound: Bound, source: object = None):
+    """An argparse type: a finite number (a whole one for a whole bound) the bound
+    accepts, refused in the bound's own words; argparse names the option. `source`:
+    what it sets (a (model, field, scale) or a unit parameter), for the tests that
+    check the option refuses exactly what that refuses."""
 
     def parse(text: str) -> float:
-        if integer:
+        if bound.integer:
             try:
-                value = int(text)
+                value: float = int(text)
             except ValueError:
                 raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
         else:
             value = number(text)
-        above = value >= low if low_inclusive else value > low
-        below = value <= high if high_inclusive else value < high
-        if not (above and below):
-            raise argparse.ArgumentTypeError(f"must be in {allowed}, got {text}")
+        if not bound.accepts(value):
+            raise argparse.ArgumentTypeError(bound.refusal(text))
         return value
 
-    parse.__name__ = "whole number" if integer else "number"  # argparse's word for it
+    parse.__name__ = "whole number" if bound.integer else "number"  # argparse's word for it
+    parse.bound = bound  # type: ignore[attr-defined]
+    parse.source = source  # type: ignore[attr-defined]
     return parse
+
+
+def within(low: float, high: float, *, integer: bool = False, unit: str = ""):
+    """An argparse type for what only the command line has (a port, a repeat count)."""
+    return bounded(Bound(low, high, unit, integer=integer))
 
 
 def field(model, name: str, *, unit: str = "", scale: float = 1.0, integer: bool = False):
     """An argparse type with the bounds of a pydantic field (the one definition)."""
-    low, high, low_inc, high_inc = field_bounds(model, name)
-    return within(low * scale, high * scale, low_inclusive=low_inc, high_inclusive=high_inc,
-                  integer=integer, unit=unit)  # fmt: skip
-
-
-def count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+    bound = Bound.of_field(model, name, unit)
+    scaled = replace(bound.scaled(scale, unit), integer=integer or bound.integer)
+    return bounded(scaled, source=(model, name, scale))
 
 
 def add_vehicle_option(parser: argparse.ArgumentParser) -> None:

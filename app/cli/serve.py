@@ -11,15 +11,13 @@ from ..connect import addresses, phone_links, qr_text
 from ..errors import InputError, describe_validation_error
 from ..resources import guide_built
 from ..settings import Settings
-from .options import within
+from .options import field
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("serve", help="start the server (API, device link, database)")
     p.add_argument("--host", help="bind address (default OCS_HOST or 127.0.0.1)")
-    p.add_argument(
-        "--port", type=within(1, 65535, integer=True), help="port (default OCS_PORT or 8000)"
-    )
+    p.add_argument("--port", type=field(Settings, "port"), help="port (default OCS_PORT or 8000)")
     p.add_argument(
         "--vehicle", metavar="FILE.toml",
         help="the rocket the server flies, with its curve files (default OCS_VEHICLE_FILE, "

@@ -16,7 +16,7 @@ from sim import (
     solve_pitch,
     table2,
 )
-from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS, MAX_WIND_MPS
+from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
 
 from ..errors import InputError
 from ..flights import pitch_document, table2_document
@@ -122,10 +122,8 @@ def run_simulate(args: argparse.Namespace) -> None:
     config = FlightConfig(
         vehicle=vehicle_from(args),
         pitch_rad=_pitch_rad(args),
-        wind_mps=DEFAULT_WIND_MPS if args.wind is None else _wind(args.wind, "--wind"),
-        reference_wind_mps=None
-        if args.reference_wind is None
-        else _wind(args.reference_wind, "--reference-wind"),
+        wind_mps=DEFAULT_WIND_MPS if args.wind is None else args.wind,
+        reference_wind_mps=None if args.reference_wind is None else args.reference_wind,
         correction=args.correction,
         loop=loop_from(args),
         **models,
@@ -157,14 +155,6 @@ def run_simulate(args: argparse.Namespace) -> None:
     print(f"max speed        {result.max_speed_mps:.1f} m/s")
     if args.csv:
         print(f"time series      {args.csv} ({len(result.series)} samples)")
-
-
-def _wind(value: float, option: str) -> float:
-    if abs(value) > MAX_WIND_MPS:
-        raise InputError(
-            f"{option}: must be within ±{MAX_WIND_MPS:g} m/s (> 0 headwind), got {value:g}"
-        )
-    return value
 
 
 def run_table2(args: argparse.Namespace) -> None:
@@ -229,7 +219,7 @@ def run_pitch(args: argparse.Namespace) -> None:
     model = args.reference_wind_model or args.wind_model
     solution = solve_pitch(
         args.range_m,
-        None if args.wind is None else _wind(args.wind, "--wind"),
+        None if args.wind is None else args.wind,
         vehicle_from(args),
         wind_model=model,
         charge_temperature_c=args.charge_temperature_c,
@@ -250,16 +240,12 @@ def run_pitch(args: argparse.Namespace) -> None:
 
 
 def run_calibrate(args: argparse.Namespace) -> None:
-    if not 0 < args.pitch < math.pi / 2:
-        raise InputError(f"--pitch: must be in (0, pi/2) = (0, 1.5708) rad, got {args.pitch:g}")
-    if args.target_range <= 0:
-        raise InputError(f"--target-range: must be > 0 m, got {args.target_range:g}")
     vehicle = vehicle_from(args)
     cal = calibrate_drag(
         vehicle,
         target_range_m=args.target_range,
         pitch_rad=args.pitch,
-        wind_mps=_wind(args.wind, "--wind"),
+        wind_mps=args.wind,
         wind_model=args.wind_model,
         charge_temperature_c=args.charge_temperature_c,
         site=(site := wind_models_from(args)["site"]),

@@ -192,7 +192,7 @@ BAD_INPUT = [
     (("simulate", "--vehicle", "/no/such.toml"), "--vehicle: no such file"),
     (("pitch", "--range", "1000"), "--wind: the reference wind is needed"),
     (("bench", "--repeat", "0"), "argument --repeat: must be in [1, 10000], got 0"),
-    (("calibrate", "--target-range", "-5"), "--target-range: must be in [100, 100000] m, got -5"),
+    (("calibrate", "--target-range", "-5"), "--target-range: must be in [100, 100 000] m, got -5"),
     (("table2", "--plot", "out.jpg"), "--plot: the file must end in .png"),
     (
         ("simulate", "--wind-model", "weathercock"),

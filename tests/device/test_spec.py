@@ -130,13 +130,19 @@ def test_the_block_carries_the_reference_models_wind_model():
 
 @pytest.mark.parametrize(
     ("name", "change"),
-    [("pitch_rad", {"maximum": 1.4}), ("mass_kg", {"min_inclusive": False}),
+    [("pitch_rad", {"high": 1.4}), ("mass_kg", {"low_open": True}),
      ("thrust_n[0]", {"default": 23_601.0}), ("reference_wind_model", {"integer": False}),
      ("caliber_m", {"unit": "mm"})],
 )  # fmt: skip
 def test_table_crc_changes_with_every_part_of_a_parameter(monkeypatch, name, change):
     before = spec.canonical_definition()
-    changed = [dataclasses.replace(p, **change) if p.name == name else p for p in spec.PARAMETERS]
+
+    def changed_one(p):
+        if "default" in change:
+            return dataclasses.replace(p, **change)
+        return dataclasses.replace(p, bound=dataclasses.replace(p.bound, **change))
+
+    changed = [changed_one(p) if p.name == name else p for p in spec.PARAMETERS]
     monkeypatch.setattr(spec, "PARAMETERS", changed)
     assert spec.canonical_definition() != before
 
