@@ -3,8 +3,8 @@
 Everything the firmware and the host must agree on lives here: message types
 and their bodies, status and NAK codes, the parameter table, and the physical
 constants the reference model needs. `device.codegen` turns it into the C++
-header `firmware/core/protocol_generated.h`; a test fails when that file is
-stale. The parameter defaults and bounds are read from `sim` (the vehicle and
+header `firmware/OcsCore/src/ocs/protocol_generated.h`; a test fails when that
+file is stale. The parameter defaults and bounds are read from `sim` (the vehicle and
 flight-config models), so the firmware never carries a hand-copied constant.
 """
 
