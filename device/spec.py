@@ -38,7 +38,7 @@ FRAME_OVERHEAD = 6  # version, type, request id (2), CRC-16 (2)
 WRITE_TIMEOUT_S = 2.0
 # The longest one holder keeps the unit from answering another host: a frame it does
 # not take costs one write bound, later ones none (it loses its session at the next),
-# plus the unit's own work meanwhile. (core/link.h; tests/device/test_holder_bounds.py)
+# plus the unit's own work meanwhile. (ocs/link.h; tests/device/test_holder_bounds.py)
 HOLDER_BOUND_S = WRITE_TIMEOUT_S + 1.0
 # A TCP holder silent this long with nothing running is closed. Long enough for a
 # host still reading a stream's buffered tail after END (the unit cannot see that).

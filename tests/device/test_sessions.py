@@ -83,7 +83,7 @@ def frames_in(
 def test_the_firmware_guards():
     """The RM's guard and COMMIT's flight check on sets no host can stage, sets known
     by their values (one forged under the active or a refused CRC32 is flown), a link
-    that stops taking bytes, and the TCP sessions (core/link.h, the ESP32's too) on
+    that stops taking bytes, and the TCP sessions (ocs/link.h, the ESP32's too) on
     in-memory connections and a simulated clock, and the Due's flash ring on RAM
     pages (torn and refused writes), driven directly (firmware/tests/guards.cpp)."""
     build = subprocess.run(["make", "-C", str(FIRMWARE), "--no-print-directory", "guards"],
