@@ -1,7 +1,7 @@
 // The launch checklist at the top of the page: configure and save, push, verify, print
 // the record, each with its state as the server knows it (done, stale with the reason,
 // not yet), each a link to the panel where it is done.
-import { $, when } from "./api.js";
+import { $, one, when } from "./api.js";
 import { currentConfig, formEdited, heldRevisionOf, onConfigChange, openedEmpty, pushedRevisionOf }
   from "./launch.js";
 import { deviceState, restoredHold } from "./unit.js";
@@ -10,12 +10,12 @@ const WORDS = { done: "done", stale: "stale", todo: "not yet", ready: "ready", u
 
 function step(id, state, why, href) {
   const li = $(id);
-  const badge = li.querySelector(".step-state");
+  const badge = one(li, ".step-state");
   badge.textContent = WORDS[state];
   badge.className = `step-state badge ${state}`;
-  li.querySelector(".step-why").textContent = why;
+  one(li, ".step-why").textContent = why;
   li.dataset.state = state;
-  if (href) li.querySelector("a").href = href;
+  if (href) one(li, "a", HTMLAnchorElement).href = href;
 }
 
 /** The push step of the form's configuration `c` (saved) by what the unit holds `d`. */
@@ -78,10 +78,10 @@ export function drawChecklist() {
   const record = $("record-link");
   if (c.state === "verified" && !record.hidden) {
     step("step-record", "ready", "open it, print it, sign it", record.getAttribute("href"));
-    $("step-record").querySelector("a").target = "_blank";
+    one($("step-record"), "a", HTMLAnchorElement).target = "_blank";
   } else {
     step("step-record", "todo", "after the verification", "#device");
-    $("step-record").querySelector("a").removeAttribute("target");
+    one($("step-record"), "a", HTMLAnchorElement).removeAttribute("target");
   }
 }
 

@@ -6,10 +6,10 @@ async function openConnect() {
   let c;
   try {
     c = await api("GET", "/connect");
-  } catch (err) {  // (offline, or the token is missing): said in the dialog
+  } catch (/** @type {any} */ err) {  // (offline, or the token is missing): said in the dialog
     $("connect-note").textContent = `the links cannot be shown: ${err.message}`;
     $("connect-links").replaceChildren();
-    $("connect").showModal();
+    $("connect", HTMLDialogElement).showModal();
     return;
   }
   $("connect-note").textContent = c.note;
@@ -24,10 +24,11 @@ async function openConnect() {
     li.append(img, a);
     list.append(li);
   });
-  $("connect").showModal();
+  $("connect", HTMLDialogElement).showModal();
 }
 
 export function initConnect() {
   $("connect-open").addEventListener("click", (e) => guarded(e.target, null, openConnect));
-  $("connect-close").addEventListener("click", () => $("connect").close());
+  $("connect-close").addEventListener("click", () => $("connect", HTMLDialogElement).close());
+
 }

@@ -30,7 +30,7 @@ export const hasFile = (kind) => files[kind] != null;
 export function fillCurves(c) {
   for (const [kind, k] of Object.entries(KINDS)) {
     files[kind] = c[k.field] ?? null;
-    $(`${kind}-file`).value = "";
+    $(`${kind}-file`, HTMLInputElement).value = "";
   }
   describe();
 }
@@ -38,7 +38,7 @@ export function fillCurves(c) {
 export function clearCurves() {
   for (const kind of Object.keys(KINDS)) {
     files[kind] = null;
-    $(`${kind}-file`).value = "";
+    $(`${kind}-file`, HTMLInputElement).value = "";
   }
   describe();
 }
@@ -48,13 +48,13 @@ function describe() {
     const f = files[kind];
     $(`${kind}-file-info`).textContent = f ? `sent: ${f.filename}` : k.none;
     $(`${kind}-file-clear`).hidden = !f;
-    if (k.replaces) $(k.replaces).placeholder = f ? `the ${k.label}` : ($(k.replaces).dataset.empty ?? "");
+    if (k.replaces) $(k.replaces, HTMLInputElement).placeholder = f ? `the ${k.label}` : ($(k.replaces).dataset.empty ?? "");
   }
 }
 
 /** Read a chosen file into the body's field; then `save()` (the server checks it). */
 async function choose(kind, label, save) {
-  const input = $(`${kind}-file`);
+  const input = $(`${kind}-file`, HTMLInputElement);
   const file = input.files && input.files[0];
   if (!file) return;
   if (file.size > MAX_FILE_BYTES) {
@@ -71,14 +71,14 @@ async function choose(kind, label, save) {
   const previous = files[kind];
   const mine = { filename: file.name, text };
   files[kind] = mine;
-  const replaced = KINDS[kind].replaces && $(KINDS[kind].replaces);
+  const replaced = KINDS[kind].replaces && $(KINDS[kind].replaces, HTMLInputElement);
   const constant = replaced ? replaced.value : null;
   if (replaced) replaced.value = "";  // a profile is in place of the constant wind
   describe();
   const undo = changed();
   try {
     await save();
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     // Refused (a 422: the file or the form): the form is left as it was, unless it
     // moved on meanwhile (another configuration loaded, a new one, a Remove). Not
     // saved for another reason (the server away, a conflict): the file stays chosen.
@@ -105,6 +105,7 @@ function textOf(bytes) {
 
 // The form's hook: a curve changed (a solved γ0 is stale); it returns what undoes that
 // (the file refused), or null.
+/** @type {() => ((() => void) | null | undefined)} */
 let changed = () => null;
 
 /** Wire the file inputs: `guarded(button, statusId, fn)` reports, `save()` saves the
@@ -117,7 +118,8 @@ export function initCurves(guarded, save, onChange) {
     $(`${kind}-file-clear`).addEventListener("click", (e) =>
       guarded(e.target, "form-status", async () => {
         files[kind] = null;
-        if (kind === "drag") $("drag-form-factor").value = "";  // it scales that file only
+        if (kind === "drag") $("drag-form-factor", HTMLInputElement).value = "";
+  // it scales that file only
         describe();
         changed();
         await save();

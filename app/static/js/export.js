@@ -12,7 +12,8 @@ function niceTicks(min, max, count = 6) {
   if (!isFinite(min) || !isFinite(max) || min === max) return [];
   const raw = (max - min) / count;
   const mag = 10 ** Math.floor(Math.log10(raw));
-  const step = [1, 2, 2.5, 5, 10].map((k) => k * mag).find((s) => s >= raw);
+  // (10 * mag >= raw: one of them is)
+  const step = /** @type {number} */ ([1, 2, 2.5, 5, 10].map((k) => k * mag).find((s) => s >= raw));
   const out = [];
   for (let v = Math.ceil(min / step) * step; v <= max + step * 1e-9; v += step) {
     out.push(Math.abs(v) < step * 1e-9 ? 0 : v);
@@ -127,7 +128,8 @@ export async function chartsPng(charts, title) {
     const canvas = document.createElement("canvas");
     canvas.width = Math.round(img.width * scale);
     canvas.height = Math.round(img.height * scale);
-    const ctx = canvas.getContext("2d");
+    const ctx = /** @type {CanvasRenderingContext2D} */ (canvas.getContext("2d"));
+
     ctx.scale(scale, scale);
     ctx.drawImage(img, 0, 0);
     return await new Promise((resolve) => canvas.toBlob(resolve, "image/png"));

@@ -1,9 +1,13 @@
 // The forms' fields by the names the API gives them: the one mapping from a problem the
 // server names (the `errors` of its 422 and 409 answers) or the page finds itself (an
 // InputError) to the field it marks, in the form's own words.
-import { $, InputError, InputErrors } from "./api.js";
+import { $, InputError, InputErrors, maybe } from "./api.js";
 
-/** The launch form: the API's field -> [the input's id, its label]. */
+/** A form: the API's field -> [the input's id, its label].
+ * @typedef {Record<string, [string, string]>} Form */
+
+/** The launch form: the API's field -> [the input's id, its label].
+ * @type {Form} */
 export const LAUNCH = {
   name: ["config-name", "name"],
   notes: ["config-notes", "notes"],
@@ -30,17 +34,20 @@ export const LAUNCH = {
   correction: ["correction", "correction loop"],
 };
 
-/** A study's cases (Monte Carlo and tuning): `prefix` the form's ids ("mc", "tune"). */
+/** A study's cases (Monte Carlo and tuning): `prefix` the form's ids ("mc", "tune").
+ * @param {string} prefix @returns {Form} */
 const cases = (prefix) => ({
   "dispersion.flights": [`${prefix}-flights`, "cases"],
   "dispersion.wind_sigma_mps": [`${prefix}-sigma`, "wind σ"],
   "dispersion.seed": [`${prefix}-seed`, "seed"],
 });
+/** @type {Form} */
 export const MONTECARLO = {
   ...cases("mc"),
   "dispersion.profile_sigma_mps": ["mc-profile-sigma", "σ along height"],
   "dispersion.profile_correlation_m": ["mc-profile-correlation", "correlated over"],
 };
+/** @type {Form} */
 export const TUNING = { ...cases("tune"), objective: ["tune-objective", "minimise"] };
 
 // A bound as the server states it, in the page's words: the limit to 6 significant
@@ -104,7 +111,7 @@ function entryOf(form, field) {
 /** Problems in the order their fields stand in the page (the first focused, the line
  * read top down); those of no field last. */
 function inPageOrder(problems) {
-  const at = (p) => (p.id ? $(p.id) : null);
+  const at = (p) => (p.id ? maybe(p.id) : null);
   return problems.map((p, i) => [p, at(p), i]).sort(([, a, i], [, b, j]) => {
     if (a && b && a !== b) return a.compareDocumentPosition(b) & Node.DOCUMENT_POSITION_FOLLOWING ? -1 : 1;
     if (!a !== !b) return a ? -1 : 1;
@@ -161,7 +168,7 @@ const marked = new Set();  // the ids marked now
 
 function problemNode(input) {
   const id = `${input.id}-problem`;
-  let node = $(id);
+  let node = maybe(id);
   if (!node) {
     node = Object.assign(document.createElement("small"), { id, className: "field-problem" });
     node.setAttribute("role", "alert");
@@ -173,7 +180,7 @@ function problemNode(input) {
 }
 
 function mark(id, message) {
-  const input = $(id);
+  const input = maybe(id);
   if (!input) return false;
   input.setAttribute("aria-invalid", "true");
   const node = problemNode(input);
@@ -191,9 +198,9 @@ export function note(id, text) {
 }
 
 function writeNote(id, text) {
-  const input = $(id);
+  const input = maybe(id);
   if (!input) return;
-  let node = $(`${id}-note`);
+  let node = maybe(`${id}-note`);
   if (!node) {
     node = Object.assign(document.createElement("small"), { id: `${id}-note`, className: "field-note" });
     node.setAttribute("role", "status");
@@ -213,13 +220,13 @@ export function unmark(id) {
 }
 
 function clearMark(id) {
-  const noted = $(`${id}-note`);
+  const noted = maybe(`${id}-note`);
   if (noted) noted.remove();
   if (!marked.has(id)) return;
   marked.delete(id);
   const input = $(id);
   input.removeAttribute("aria-invalid");
-  const node = $(`${id}-problem`);
+  const node = maybe(`${id}-problem`);
   if (node) node.remove();
   const rest = (input.getAttribute("aria-describedby") || "").split(" ")
     .filter((d) => d && d !== `${id}-problem`);
@@ -251,8 +258,14 @@ function clearAll(form) {
 
 /** Marks the fields `err` names in `form` (clearing the form's earlier marks), the
  * first one focused when `focus` (an action the operator asked for, not a field left);
- * returns the error's line in the form's words ("target range: …"). */
+ * returns the error's line in the form's words ("target range: …").
+ * @param {Form} form the form's fields (LAUNCH, ...)
+
+ * @param {any} err an ApiError, an InputError or InputErrors, or any other Error
+ * @param {{ focus?: boolean, only?: Set<string> | null }} [options]
+ * @returns {string} */
 export function report(form, err, { focus = true, only = null } = {}) {
+
   // `only`: the fields to speak of (a field the operator has not reached yet is not
   // wrong for being empty); a problem of no field always counts. The marks (and lines)
   // of the other fields stay as they were: this answer says nothing new of them.
@@ -295,7 +308,7 @@ export function initFields() {
   initHold();
   for (const form of [LAUNCH, MONTECARLO, TUNING]) {
     for (const [id] of Object.values(form)) {
-      const input = $(id);
+      const input = maybe(id);
       if (!input) continue;
       const clear = () => unmark(id);
       input.addEventListener("input", clear);

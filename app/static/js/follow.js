@@ -13,13 +13,14 @@ export function studyFollower({ path, word, status, cancel, render, periodMs, ke
   async function follow(id) {
     followed = id;
     following = true;
-    $(cancel).disabled = false;
+    $(cancel, HTMLButtonElement).disabled = false;
     try {
       for (;;) {
         let study;
         try {
           study = await api("GET", `${path}/${id}`);
-        } catch (err) {
+        } catch (/** @type {any} */ err) {
+
           show(status, `${word} ${id}: ${err.message}; followed again when the server is back`, "failed");
           return;
         }
@@ -31,7 +32,7 @@ export function studyFollower({ path, word, status, cancel, render, periodMs, ke
     } finally {
       if (followed === id) {
         following = false;
-        $(cancel).disabled = true;
+        $(cancel, HTMLButtonElement).disabled = true;
       }
     }
   }

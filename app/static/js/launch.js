@@ -9,6 +9,8 @@ import {
 } from "./curves.js";
 import { clearNotes, LAUNCH, note, report, unmarkAll } from "./fields.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
+/** @typedef {import("./api.js").Field} Field */
+
 
 /** An error of the launch form, in its words, at its fields (focused: an action asked). */
 export const inForm = (err) => report(LAUNCH, err);
@@ -53,13 +55,14 @@ export function onConfigChange(fn) {
 /** The form as the API's body; every field the page finds wrong at once (InputErrors). */
 function formInputs() {
   return readAll((read) => {
-    const name = $("config-name").value.trim();
+    const name = $("config-name", HTMLInputElement).value.trim();
     if (!name) read.fail(new InputError("name", "give the configuration a name", "config-name"));
     const range = read(readNumber, "range", "target range");
     const pitch = read(readNumber, "pitch", "γ0");
+    /** @type {Record<string, any>} */
     const body = {
       name,
-      notes: $("config-notes").value,
+      notes: $("config-notes", HTMLTextAreaElement).value,
       // a measured profile is in place of the measured wind (the server refuses both)
       wind_mps: read(hasFile("wind") ? readNumber : requireNumber, "wind", "measured wind"),
       reference_wind_mps: read(readNumber, "reference-wind", "reference wind"),
@@ -68,11 +71,11 @@ function formInputs() {
       time_constant_s: read(readNumber, "loop-time-constant", "time constant T"),
       alpha_limit_rad: read(readNumber, "loop-alpha-limit", "α limit"),
       sample_period_s: read(requireNumber, "sample-period", "sample period"),
-      wind_model: $("wind-model").value,
-      reference_wind_model: $("reference-wind-model").value || null,
+      wind_model: $("wind-model", HTMLSelectElement).value,
+      reference_wind_model: $("reference-wind-model", HTMLSelectElement).value || null,
       charge_temperature_c: read(readNumber, "charge-temperature", "charge temperature"),
       ...curveInputs(),
-      correction: $("correction").checked,
+      correction: $("correction", HTMLInputElement).checked,
     };
     const factor = read(readNumber, "drag-form-factor", "drag form factor");
     if (factor != null) body.drag_form_factor = factor;
@@ -108,31 +111,36 @@ function fillForm(c) {
   editsSaved = edits;  // the form is that version now: nothing typed in it yet
   touched.clear();
   unmarkAll(LAUNCH);  // (another configuration's problems and notes are not this one's)
-  $("config-name").value = c.name;
-  $("config-notes").value = c.notes;
-  $("range").value = c.range_m ?? c.target_range_m ?? "";
+  // (a number as the input would write it; null, as the input takes it, is empty)
+  const put = (/** @type {string} */ id, /** @type {number | string | null} */ v) => {
+    $(id, HTMLInputElement).value = v == null ? "" : String(v);
+  };
+  put("config-name", c.name);
+  $("config-notes", HTMLTextAreaElement).value = c.notes;
+  put("range", c.range_m ?? c.target_range_m);
   const solved = c.range_m != null && c.derived;
-  $("pitch").value = solved ? c.derived.pitch_rad.toFixed(6) : (c.pitch_rad ?? "");
+  put("pitch", solved ? c.derived.pitch_rad.toFixed(6) : c.pitch_rad);
   setComputed(solved);
-  $("wind").value = c.wind_mps ?? "";
-  $("reference-wind").value = c.reference_wind_mps ?? "";
-  $("site-altitude").value = c.site_altitude_m ?? "";
-  $("ground-temperature").value = c.ground_temperature_c ?? "";
-  $("ground-pressure").value = c.ground_pressure_hpa ?? "";
-  $("loop-gain").value = c.gain_rad_per_m ?? "";
-  $("loop-time-constant").value = c.time_constant_s ?? "";
-  $("loop-alpha-limit").value = c.alpha_limit_rad ?? "";
+  put("wind", c.wind_mps);
+  put("reference-wind", c.reference_wind_mps);
+  put("site-altitude", c.site_altitude_m);
+  put("ground-temperature", c.ground_temperature_c);
+  put("ground-pressure", c.ground_pressure_hpa);
+  put("loop-gain", c.gain_rad_per_m);
+  put("loop-time-constant", c.time_constant_s);
+  put("loop-alpha-limit", c.alpha_limit_rad);
   // The operator's own loop is shown, not hidden; the defaults fold it.
-  $("loop-advanced").open = c.gain_rad_per_m != null || c.time_constant_s != null ||
+  $("loop-advanced", HTMLDetailsElement).open = c.gain_rad_per_m != null || c.time_constant_s != null ||
     c.alpha_limit_rad != null;
-  $("sample-period").value = c.sample_period_s;
-  $("wind-model").value = c.wind_model;
-  $("reference-wind-model").value = c.reference_wind_model ?? "";
-  $("charge-temperature").value = c.charge_temperature_c ?? "";
-  $("drag-form-factor").value = c.drag_form_factor ?? "";
+  put("sample-period", c.sample_period_s);
+  $("wind-model", HTMLSelectElement).value = c.wind_model;
+  $("reference-wind-model", HTMLSelectElement).value = c.reference_wind_model ?? "";
+  put("charge-temperature", c.charge_temperature_c);
+  put("drag-form-factor", c.drag_form_factor);
   fillCurves(c);
   describeReference();
-  $("correction").checked = c.correction;
+  $("correction", HTMLInputElement).checked = c.correction;
+
   $("pitch-info").textContent = solved ? "solved from the target range on the low branch" : "";
 }
 
@@ -255,7 +263,7 @@ export function saveDraft() {
   let body;
   try {
     body = formInputs();
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     refusals += 1;
     markUnsaved();
     return Promise.reject(err);
@@ -274,7 +282,7 @@ export function saveDraft() {
       try {
         const basedOn = versions.get(into.id) ?? into.etag;
         c = await api("PUT", `/configs/${into.id}`, { ...body, based_on: basedOn });
-      } catch (err) {
+      } catch (/** @type {any} */ err) {
         if (err.status === 409 && err.data && err.data.current) {
           if (gen === generation) showConflict(err.data.current);
           throw err;  // nothing written: the operator chooses
@@ -374,7 +382,7 @@ export async function reloadConfig() {
     } else {
       showConflict(c);  // an edit here would overwrite it unseen: the operator chooses
     }
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     if (err.status === 404 && gen === generation) showConfig(null);
   }
 }
@@ -481,7 +489,7 @@ async function followRun(runId) {
     showResult(summary);
     show("form-status", `run ${runId} landed at ${m(summary.range_m)}`, "");
     localStorage.removeItem(RUN_KEY);
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     if (err instanceof StreamInterrupted) {
       throw new Error(`${err.message}; it is checked again when the server is back`);
     }
@@ -499,7 +507,7 @@ export async function resumeRun() {
   let run;
   try {
     run = await api("GET", `/runs/${id}`);
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     if (err.status === 404) localStorage.removeItem(RUN_KEY);
     return;
   }
@@ -519,16 +527,16 @@ export async function resumeRun() {
 /** A solved γ0 is cleared when what it was solved from changes; returns what puts it
  * back (that change was refused), or null. */
 function clearSolvedPitch() {
-  const was = { value: $("pitch").value, computed: computed(), info: $("pitch-info").textContent };
+  const was = { value: $("pitch", HTMLInputElement).value, computed: computed(), info: $("pitch-info").textContent };
   $("pitch-info").textContent = "";
   describeReference();
   if (computed()) {
-    $("pitch").value = "";
+    $("pitch", HTMLInputElement).value = "";
     setComputed(false);
     $("pitch-info").textContent = "γ0 cleared: it is solved again from the new values";
   }
   return () => {
-    $("pitch").value = was.value;
+    $("pitch", HTMLInputElement).value = was.value;
     setComputed(was.computed);
     $("pitch-info").textContent = was.info;
     describeReference();
@@ -538,7 +546,8 @@ function clearSolvedPitch() {
 /** What an empty reference wind flies, said at the field. */
 function describeReference() {
   let text = "";
-  if ($("reference-wind").value.trim() === "" && !hasFile("forecast")) {
+  if ($("reference-wind", HTMLInputElement).value.trim() === "" && !hasFile("forecast")) {
+
     // The measured wind as the form reads it: a value refused (by the page or the
     // server, marked at its field) is not one the RM flies.
     let wind = null;
@@ -587,7 +596,7 @@ async function describeLoop() {
   serverLoop = loop;
   for (const [id, value] of [["loop-gain", loop.gain_rad_per_m],
     ["loop-time-constant", loop.time_constant_s], ["loop-alpha-limit", loop.alpha_limit_rad]]) {
-    $(id).placeholder = String(value);
+    $(id, HTMLInputElement).placeholder = String(value);
     $(`${id}-default`).textContent = String(value);
   }
 }
@@ -597,7 +606,8 @@ export function initLaunch() {
   document.addEventListener("ocs:device", (e) => {
     const key = (h) => (h ? `${h.push_id}/${h.config_revision}` : null);
     const before = key(held);
-    held = e.detail ? e.detail.holds : null;
+    const { detail } = /** @type {CustomEvent} */ (e);
+    held = detail ? detail.holds : null;
     if (current && key(held) !== before) showConfig(current);
   });
   describeCharge().catch(() => {});  // (the page works without the hint)
@@ -610,7 +620,7 @@ export function initLaunch() {
     e.preventDefault();
     guarded($("run"), "form-status", async () => {
       const c = await saveDraft();
-      const hil = $("hil").checked;
+      const hil = $("hil", HTMLInputElement).checked;
       const started = await api("POST", "/runs", { config_id: c.id, hil });
       if (hil) document.dispatchEvent(new CustomEvent("ocs:unit-busy", { detail: started.id }));
       await followRun(started.id);
@@ -623,14 +633,15 @@ export function initLaunch() {
   for (const id of ["range", "wind", "reference-wind", "wind-model", "reference-wind-model",
     "charge-temperature", "site-altitude", "ground-temperature", "ground-pressure"]) {
     $(id).addEventListener("input", () => {
-      if (id === "wind" && $("reference-wind").value.trim() !== "") return;  // not its wind
-      if (id === "wind-model" && $("reference-wind-model").value !== "") return;  // not its model
+      if (id === "wind" && $("reference-wind", HTMLInputElement).value.trim() !== "") return;  // not its wind
+      if (id === "wind-model" && $("reference-wind-model", HTMLSelectElement).value !== "") return;  // not its model
       clearSolvedPitch();
     });
   }
   $("launch-form").addEventListener("input", (e) => {
     edits += 1;
-    if (e.target.id) touched.add(e.target.id);
+    const target = /** @type {Field} */ (e.target);
+    if (target.id) touched.add(target.id);
   });
   $("wind").addEventListener("input", describeReference);
   // (marked or cleared as refused: what the reference says of it follows)
@@ -642,8 +653,9 @@ export function initLaunch() {
   });
   // Leaving a changed field saves the draft (an edit of a pushed one voids it: shown).
   $("launch-form").addEventListener("change", (e) => {
-    if (e.target.id === "hil") return;  // a run option, not part of the configuration
-    if (e.target.type === "file") return;  // read first, then saved (curves.js)
+    const target = /** @type {Field} */ (e.target);
+    if (target.id === "hil") return;  // a run option, not part of the configuration
+    if (target.type === "file") return;  // read first, then saved (curves.js)
     guarded(null, "form-status", async () => {
       const before = current ? current.state : null;
       const revision = current ? current.revision : null;
@@ -652,7 +664,7 @@ export function initLaunch() {
       // An edit outside the unit's block (the measured wind): the unit still holds it.
       const kept = before && before !== "draft" && c.state === before && c.revision !== revision;
       if (kept) {
-        note(e.target.id, `not in the unit's block (CRC32 ${c.derived.crc32} unchanged): the ` +
+        note(target.id, `not in the unit's block (CRC32 ${c.derived.crc32} unchanged): the ` +
           `unit stays ${c.state}`);
       }
       // A message written meanwhile (a Run refused, a result) is newer: it stays. (One the
@@ -691,14 +703,14 @@ export function initLaunch() {
         };
       });
       const { range, profile, wind, charge, factor } = inputs;
-      const model = $("reference-wind-model").value || $("wind-model").value;
+      const model = $("reference-wind-model", HTMLSelectElement).value || $("wind-model", HTMLSelectElement).value;
       const p = await api("POST", "/pitch", {
         range_m: range, wind_mps: wind, wind_model: model, charge_temperature_c: charge,
         thrust_curve_file: files.thrust_curve_file, drag_curve_file: files.drag_curve_file,
         reference_wind_profile_file: profile, ...inputs.site,
         ...(factor == null ? {} : { drag_form_factor: factor }),
       });
-      $("pitch").value = p.pitch_rad.toFixed(6);
+      $("pitch", HTMLInputElement).value = p.pitch_rad.toFixed(6);
       setComputed(true);
       $("pitch-info").textContent =
         `${num(p.pitch_deg, 3)}°, low branch (${MODEL_TEXT[p.wind_model]} wind model); ` +
@@ -728,25 +740,25 @@ export function initLaunch() {
     touched.clear();
     showConfig(null);
     setComputed(false);
-    $("config-name").value = newName();
-    $("config-notes").value = "";
+    $("config-name", HTMLInputElement).value = newName();
+    $("config-notes", HTMLTextAreaElement).value = "";
     clearCurves();
-    $("drag-form-factor").value = "";
+    $("drag-form-factor", HTMLInputElement).value = "";
     // The launch's own inputs start empty: a value typed for another launch is not this
     // one's (the site's air and the loop neither).
     for (const id of ["range", "pitch", "wind", "reference-wind", "charge-temperature",
       "site-altitude", "ground-temperature", "ground-pressure", "loop-gain",
-      "loop-time-constant", "loop-alpha-limit"]) $(id).value = "";
+      "loop-time-constant", "loop-alpha-limit"]) $(id, HTMLInputElement).value = "";
     // The rest as the page starts them (a value the last form had refused among them).
-    $("sample-period").value = $("sample-period").defaultValue;
+    $("sample-period", HTMLInputElement).value = $("sample-period", HTMLInputElement).defaultValue;
     for (const id of ["wind-model", "reference-wind-model"]) {
-      for (const option of $(id).options) option.selected = option.defaultSelected;
+      for (const option of $(id, HTMLSelectElement).options) option.selected = option.defaultSelected;
     }
-    $("correction").checked = $("correction").defaultChecked;
+    $("correction", HTMLInputElement).checked = $("correction", HTMLInputElement).defaultChecked;
     $("pitch-info").textContent = "";
     unmarkAll(LAUNCH);
     describeReference();
-    $("loop-advanced").open = false;
+    $("loop-advanced", HTMLDetailsElement).open = false;
     show("form-status", `a new configuration: ${WHEN_SAVED}`);
   });
 
@@ -762,11 +774,11 @@ export async function restoreConfig() {
       fillForm(c);
       showConfig(c);
       return;
-    } catch (err) {
+    } catch (/** @type {any} */ err) {
       if (err.status !== 404) throw err;
     }
   }
   showConfig(null);
-  $("config-name").value = newName();
+  $("config-name", HTMLInputElement).value = newName();
 }
 

@@ -44,7 +44,7 @@ async function poll() {
       refreshButtons();
       connect().catch(() => {});
     }
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     if (err.status === 401 && !tokenNeeded) {
       tokenNeeded = true;
       showReachability(true);
@@ -54,7 +54,9 @@ async function poll() {
 }
 
 function lockButtons() {
-  for (const b of document.querySelectorAll("main button")) b.disabled = true;
+  for (const b of document.querySelectorAll("main button")) {
+    if (b instanceof HTMLButtonElement) b.disabled = true;
+  }
 }
 
 initScope();
@@ -66,10 +68,13 @@ initChecklist();
 initUnits();
 initConnect();
 if (window.ocsTheme) {  // (theme.js did not run: the light page, without the choice)
-  $("theme").value = window.ocsTheme.chosen();
-  $("theme").addEventListener("change", (e) => window.ocsTheme.set(e.target.value));
+  const theme = window.ocsTheme;
+  const choice = $("theme", HTMLSelectElement);
+  choice.value = theme.chosen();
+  choice.addEventListener("change", () => theme.set(choice.value));
 } else {
-  $("theme").disabled = true;
+  $("theme", HTMLSelectElement).disabled = true;
+
 }
 initTable2();
 initMonteCarlo();
@@ -111,7 +116,7 @@ async function start() {
   setInterval(() => { if (!document.hidden) refreshDevice(); }, 2000);
   try {
     await api("GET", "/health");
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     tokenNeeded = err.status === 401;
     showReachability(tokenNeeded);
     refreshButtons();

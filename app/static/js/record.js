@@ -1,5 +1,5 @@
 // The printable launch record of a verified configuration (GET /configs/{id}/record).
-import { $, api, CURVE_WORDS, num } from "./api.js";
+import { $, api, CURVE_WORDS, num, one } from "./api.js";
 
 const MODELS = { study: "the study's (thrust along the path)", relative: "air-relative (the body turns into the wind)" };
 
@@ -85,7 +85,7 @@ async function show() {
   $("crc").textContent = `block CRC32 ${r.crc32}`;
   // Each curve in one row (its points and CRC32: the 120 entries of its table, the
   // padding too, are what the CRC covers); its points' values under "Curve tables".
-  const tbody = $("parameters").querySelector("tbody");
+  const tbody = one($("parameters"), "tbody");
   const tables = new Map(r.tables.map((t) => [t.name, t]));
   const cell = (tr, text, label) => {
     const td = Object.assign(document.createElement("td"), { textContent: text });
@@ -163,7 +163,7 @@ function refuse(err) {
 // Printing asks the server again: a record printed later must still be true then.
 $("print").addEventListener("click", async () => {
   for (const id of ["launch", "unit", "verification", "times"]) $(id).replaceChildren();
-  $("parameters").querySelector("tbody").replaceChildren();
+  one($("parameters"), "tbody").replaceChildren();
   try {
     await show();
   } catch (err) {

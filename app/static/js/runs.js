@@ -1,6 +1,6 @@
 // The run history: each run's plots again, compared over the current one, its label
 // and notes (the run itself stays as flown), its CSV.
-import { $, API, api, drawnOnChange, guarded, num, show, signedM } from "./api.js";
+import { $, API, api, drawnOnChange, guarded, num, one, show, signedM } from "./api.js";
 import { configName } from "./launch.js";
 import {
   compareRun, comparedIds, MAX_COMPARED, onCompareChange, renameRun, showStoredRun, uncompareRun,
@@ -40,10 +40,10 @@ let editing = null;  // the run whose label and notes the dialog shows
 function openNotes(run) {
   editing = run;
   $("run-notes-title").textContent = `Run ${run.id}`;
-  $("run-label").value = run.label;
-  $("run-notes-text").value = run.notes;
+  $("run-label", HTMLInputElement).value = run.label;
+  $("run-notes-text", HTMLTextAreaElement).value = run.notes;
   show("run-notes-status", "");
-  $("run-notes").showModal();
+  $("run-notes", HTMLDialogElement).showModal();
   $("run-label").focus();
 }
 
@@ -51,20 +51,23 @@ export function initRuns() {
   $("run-notes-form").addEventListener("submit", (e) => {
     e.preventDefault();  // closed once the server kept it, not before
     guarded($("run-notes-save"), "run-notes-status", async () => {
-      const body = { label: $("run-label").value.trim(), notes: $("run-notes-text").value };
+      const body = { label: $("run-label", HTMLInputElement).value.trim(),
+        notes: $("run-notes-text", HTMLTextAreaElement).value };
       const run = await api("PATCH", `/runs/${editing.id}`, body);
       renameRun(run);  // the legends and exports say the new label at once
-      $("run-notes").close();
+      $("run-notes", HTMLDialogElement).close();
       show("form-status", `run ${editing.id}: label and notes saved`);
       await refreshRuns();
     });
   });
-  $("run-notes-cancel").addEventListener("click", () => $("run-notes").close());
+  $("run-notes-cancel").addEventListener("click", () => $("run-notes", HTMLDialogElement).close());
   onCompareChange(markCompared);
 }
 
 function markCompared(ids) {
   for (const b of document.querySelectorAll("#runs button[data-compare]")) {
+    if (!(b instanceof HTMLElement)) continue;
+
     const on = ids.includes(Number(b.dataset.compare));
     b.setAttribute("aria-pressed", String(on));
   }
@@ -88,7 +91,7 @@ export async function refreshRuns() {
   const runs = await api("GET", "/runs");
   // (the configuration column is a name from the configurations: redrawn when it changes)
   if (!runList.changed([runs, runs.map((r) => configName(r.request.config_id))])) return;
-  const tbody = $("runs").querySelector("tbody");
+  const tbody = one($("runs"), "tbody");
   tbody.replaceChildren();
   // A wind is a constant, or a profile file (its name).
   const windOf = (mps, file) => (file ? `profile ${file.filename}` : num(mps));

@@ -17,7 +17,8 @@ const SHEET_WAIT_MS = 15_000;
 function foldViewerSheet() {
   let doc = null;
   try {
-    doc = $("scene-frame").contentDocument;
+    doc = $("scene-frame", HTMLIFrameElement).contentDocument;
+
   } catch {
     return;  // (not this page's origin: left as viser shows it)
   }
@@ -49,7 +50,7 @@ export async function refreshSceneRuns() {
   let runs;
   try {
     runs = await api("GET", "/scene/runs");
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     if (err.status !== 503) throw err;
     runs = null;
   }
@@ -66,7 +67,7 @@ export async function refreshSceneRuns() {
       try {
         await api("PUT", `/scene/runs/${r.id}`, { visible: box.checked });
         show("scene-status", `run ${r.id} ${box.checked ? "shown" : "hidden"} in the scene`);
-      } catch (err) {
+      } catch (/** @type {any} */ err) {
         box.checked = !box.checked;  // as the scene has it
         refreshSceneRuns().catch(() => {});  // (gone from the scene meanwhile: say so)
         throw err;

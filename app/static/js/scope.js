@@ -123,7 +123,8 @@ function showDelta(s) {
 const NUMBERS_EVERY_S = 5;
 
 function drawNumbers() {
-  if (!$("scope-numbers").open) return;  // drawn when opened (not at every live sample)
+  if (!$("scope-numbers", HTMLDetailsElement).open) return;
+  // drawn when opened (not at every live sample)
   const s = current;
   const tbody = $("scope-rows");
   tbody.replaceChildren();

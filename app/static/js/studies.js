@@ -1,7 +1,6 @@
 // Table 2 (the study's sweep) and Monte Carlo studies of the current configuration.
-import { $, angle, api, followTheme, guarded, ink, m, num, onReachability, readAll,
-  readNumber, requireNumber,
-  show, themedAxes } from "./api.js";
+import { $, angle, api, followTheme, guarded, ink, m, num, one, onReachability, readAll,
+  readNumber, requireNumber, show, themedAxes } from "./api.js";
 import { MONTECARLO, report } from "./fields.js";
 import { studyFollower } from "./follow.js";
 import { saveDraft } from "./launch.js";
@@ -30,7 +29,7 @@ export function initTable2() {
       }, [x, t.rows.map((r) => r.uncorrected_m), t.rows.map((r) => r.corrected_m),
           t.rows.map((r) => r.paper_uncorrected_m), t.rows.map((r) => r.paper_corrected_m)], el));
       // The same numbers as a table: what the chart shows, readable without it.
-      const tbody = $("table2-rows").querySelector("tbody");
+      const tbody = one($("table2-rows"), "tbody");
       tbody.replaceChildren();
       for (const r of t.rows) {
         const tr = document.createElement("tr");
@@ -66,7 +65,8 @@ function describeLaunch(study) {
 }
 
 function showStudy(study) {
-  $("mc-progress").value = study.progress;
+  $("mc-progress", HTMLProgressElement).value = study.progress;
+
   $("mc-launch").textContent = `Study ${study.id} flew ${describeLaunch(study)}.`;
   const flights = num(study.request.dispersion.flights, 0);
   if (study.status === "running" && study.progress === 0) {
@@ -92,7 +92,7 @@ function showStudy(study) {
     $("chart-mc").replaceChildren();
     return;
   }
-  const tbody = $("mc-stats").querySelector("tbody");
+  const tbody = one($("mc-stats"), "tbody");
   tbody.replaceChildren();
   for (const [label, st] of [["without correction", r.uncorrected], ["with correction", r.corrected]]) {
     const tr = document.createElement("tr");

@@ -11,7 +11,8 @@
   function chosen() {
     try {
       const value = localStorage.getItem(KEY);
-      if (THEMES.includes(value)) return value;
+      if (value !== null && THEMES.includes(value)) return value;
+
     } catch {
       // storage refused: what this page was told, else the browser's choice
     }

@@ -1,6 +1,6 @@
 // Tuning the correction loop of the current configuration (a background study, as a
 // Monte Carlo is): progress, cancel, the result and the map, and "use these gains".
-import { $, api, guarded, num, onReachability, readAll, refreshButtons, requireNumber, show } from "./api.js";
+import { $, api, guarded, num, one, onReachability, readAll, refreshButtons, requireNumber, show } from "./api.js";
 import { report, TUNING } from "./fields.js";
 import { studyFollower } from "./follow.js";
 import { currentConfig, onConfigChange, saveDraft } from "./launch.js";
@@ -26,7 +26,8 @@ function describeLaunch(study) {
     (study.config_id != null ? `; configuration #${study.config_id}` : "");
 }
 
-/** Whether the result can be applied to the configuration the form shows, and why not. */
+/** Whether the result can be applied to the configuration the form shows, and why not.
+ * @returns {[boolean, string]} */
 function applicable(study) {
   const c = currentConfig();
   const r = study.result;
@@ -114,7 +115,7 @@ function showMap(r) {
 
 function showTuning(study) {
   shown = study;
-  $("tune-progress").value = study.progress;
+  $("tune-progress", HTMLProgressElement).value = study.progress;
   $("tune-launch").textContent = `Tuning ${study.id}: ${OBJECTIVE[study.request.objective]} ` +
     `of the corrected range error over ${describeLaunch(study)}.`;
   if (study.status === "running") {
@@ -133,7 +134,7 @@ function showTuning(study) {
   showApply(study);
   if (!r) return;
   $("tune-objective-head").textContent = `${OBJECTIVE[r.objective]}, m`;
-  const tbody = $("tune-result").querySelector("tbody");
+  const tbody = one($("tune-result"), "tbody");
   tbody.replaceChildren();
   for (const [label, c] of [["starting", r.baseline], ["tuned", r.best]]) {
     const tr = document.createElement("tr");
@@ -166,7 +167,7 @@ export function initTuning() {
       }));
       const c = await saveDraft();
       const started = await api("POST", "/tuning", {
-        config_id: c.id, dispersion, objective: $("tune-objective").value,
+        config_id: c.id, dispersion, objective: $("tune-objective", HTMLSelectElement).value,
       });
       await tunings.follow(started.id);
     }, (err) => report(TUNING, err))
@@ -186,10 +187,11 @@ export function initTuning() {
         throw new Error(why);
       }
       const loop = shown.result.tuned_loop;
-      $("loop-gain").value = String(loop.gain_rad_per_m);
-      $("loop-time-constant").value = String(loop.time_constant_s);
-      $("loop-alpha-limit").value = String(loop.alpha_limit_rad);
-      $("loop-advanced").open = true;
+      $("loop-gain", HTMLInputElement).value = String(loop.gain_rad_per_m);
+      $("loop-time-constant", HTMLInputElement).value = String(loop.time_constant_s);
+      $("loop-alpha-limit", HTMLInputElement).value = String(loop.alpha_limit_rad);
+      $("loop-advanced", HTMLDetailsElement).open = true;
+
       const c = await saveDraft();
       appliedTo = { id: c.id, revision: c.revision };
       showApply(shown);

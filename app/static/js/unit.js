@@ -1,6 +1,6 @@
 // The correction unit: what it holds as the server knows it (checked at every poll),
 // push with a preview of the changes and a confirmation, verify, self-test.
-import { $, angle, api, CURVE_WORDS, deg, guarded, num, onSecondTap, show, when } from "./api.js";
+import { $, angle, api, CURVE_WORDS, deg, guarded, num, one, onSecondTap, show, when } from "./api.js";
 import { currentConfig, heldRevisionOf, inForm, onConfigChange, refreshConfigs, reloadConfig, saveDraft, stateUnknown } from "./launch.js";
 
 let pending = null;  // {id, crc32} of the configuration a shown preview is for
@@ -34,7 +34,7 @@ async function showDevice() {
   let d;
   try {
     d = await api("GET", "/device");
-  } catch (err) {
+  } catch (/** @type {any} */ err) {
     chip.textContent = "device ?";
     chip.className = "chip bad";
     $("unit-state").textContent = `Unknown: ${err.message}`;
@@ -90,8 +90,9 @@ async function showDevice() {
   await reloadConfig();  // its state follows the unit's
   await refreshConfigs().catch(() => {});
   const c = currentConfig();
-  const record = $("record-link");
+  const record = $("record-link", HTMLAnchorElement);
   record.hidden = !(c && c.state === "verified" && d.verified && h && h.config_id === c.id);
+
   if (!record.hidden) record.href = `record.html?config=${c.id}`;
   document.dispatchEvent(new CustomEvent("ocs:device", { detail: d }));
   return d;
@@ -103,8 +104,9 @@ async function showDevice() {
 function heldRevision(h) {
   if (h.config_revision == null) return "";
   const c = currentConfig();
-  const held = heldRevisionOf(c, h);
-  const edited = held != null && c.revision > held;
+  const revision = heldRevisionOf(c, h);
+  const edited = revision != null && c.revision > revision;
+
   return ` (revision ${h.config_revision}` +
     (h.pushed_revision !== h.config_revision ? `, pushed as revision ${h.pushed_revision}` : "") +
     (edited ? `, before its edit to revision ${c.revision}` : "") + ")";
@@ -132,7 +134,7 @@ function showLostVerification(d) {
 /** The last result and its read-back table gone (a new attempt replaces them). */
 function clearResult() {
   $("readback").hidden = true;
-  $("readback").querySelector("tbody").replaceChildren();
+  one($("readback"), "tbody").replaceChildren();
   shownResult = null;
 }
 
@@ -227,7 +229,7 @@ function hidePreview() {
 async function preview() {
   const c = await saveDraft();
   const p = await api("POST", "/device/push/preview", { config_id: c.id });
-  const tbody = $("preview-table").querySelector("tbody");
+  const tbody = one($("preview-table"), "tbody");
   tbody.replaceChildren();
   const rows = foldCurves(p.parameters);
   let changes = 0;
@@ -263,7 +265,7 @@ async function push() {
   shownResult = null;
   show("device-message", "writing: set → read back → commit → confirm…");
   const r = await api("POST", "/device/push", { config_id: id, expected_crc32: crc32 });
-  const tbody = $("readback").querySelector("tbody");
+  const tbody = one($("readback"), "tbody");
   tbody.replaceChildren();
   const tables = new Map((r.tables || []).map((t) => [t.name, t]));
   for (const rb of foldCurves(r.readback)) {
@@ -336,7 +338,8 @@ function busy(runId) {
 }
 
 export function initUnit() {
-  document.addEventListener("ocs:unit-busy", (e) => busy(e.detail));
+  document.addEventListener("ocs:unit-busy", (e) => busy(/** @type {CustomEvent} */ (e).detail));
+
   // A preview is of one configuration's block: another one, or an edit, cancels it.
   onConfigChange((c) => {
     if (pending && (!c || c.id !== pending.id || !c.derived || c.derived.crc32 !== pending.crc32)) {

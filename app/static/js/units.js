@@ -31,7 +31,7 @@ async function findUnits() {
 }
 
 function pick() {
-  $("unit-other").hidden = $("unit-choice").value !== OTHER;
+  $("unit-other").hidden = $("unit-choice", HTMLSelectElement).value !== OTHER;
   hideConfirm();
 }
 
@@ -42,10 +42,10 @@ function hideConfirm() {
 
 /** The URL picked, null for the emulator; an Error naming the field when it is empty. */
 function pickedUrl() {
-  const value = $("unit-choice").value;
+  const value = $("unit-choice", HTMLSelectElement).value;
   if (value === "") return null;
   if (value !== OTHER) return value;
-  const url = $("unit-url").value.trim();
+  const url = $("unit-url", HTMLInputElement).value.trim();
   if (!url) throw new Error("URL: required (socket://HOST:PORT, /dev/ttyACM0 or COM3)");
   return url;
 }
@@ -68,7 +68,7 @@ async function switchUnit() {
     $("readback").hidden = true;  // it was the old unit's push
     show("device-message", `now using ${d.url}${d.emulated ? " (embedded emulator)" : ""}: ` +
       "push and verify on it", "pending");
-    $("unit-picker").open = false;
+    $("unit-picker", HTMLDetailsElement).open = false;
   } finally {
     await refreshDevice({ fresh: true });
   }
@@ -76,7 +76,8 @@ async function switchUnit() {
 
 export function initUnits() {
   $("unit-picker").addEventListener("toggle", () => {
-    if ($("unit-picker").open) guarded($("unit-find"), "device-message", findUnits);
+    if ($("unit-picker", HTMLDetailsElement).open)
+ guarded($("unit-find"), "device-message", findUnits);
   });
   $("unit-find").addEventListener("click", (e) => guarded(e.target, "device-message", findUnits));
   $("unit-choice").addEventListener("change", pick);
