@@ -5,9 +5,9 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 # Debian packages the tests need: the Cortex-M3 toolchain, QEMU, clang (libFuzzer), chromium,
-# bossac (the Due's flasher).
+# bossac (the Due's flasher), node and npm (`make lint`'s tsc and eslint).
 DEBIAN_PACKAGES := g++ make gcc-arm-none-eabi libnewlib-arm-none-eabi \
-	libstdc++-arm-none-eabi-newlib qemu-system-arm clang chromium bossa-cli
+	libstdc++-arm-none-eabi-newlib qemu-system-arm clang chromium bossa-cli nodejs npm
 SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
 
 .PHONY: run test check test-repeat test-stress lint format bench soak screenshots clean \
@@ -40,9 +40,12 @@ lock: $(STAMP)
 run: $(STAMP) guide
 	OCS_DATABASE_URL="$${OCS_DATABASE_URL:-sqlite:///data/ocs-bench.sqlite3}" $(BIN)/ocsbench serve
 
+# (a package counts as there when its command is: NodeSource's nodejs brings npm, and
+# Debian's npm would not install beside it)
 system-deps:
 	@missing=""; for p in $(DEBIAN_PACKAGES); do \
-		dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+		dpkg -s $$p >/dev/null 2>&1 || command -v $$p >/dev/null 2>&1 || \
+			missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 		echo "installing Debian packages:$$missing"; \
 		$(SUDO) apt-get update -qq && \
@@ -91,9 +94,21 @@ app/guide/index.html: $(STAMP) $(GUIDE_SOURCES)
 	$(BIN)/python -m app.manual build
 guide: app/guide/index.html
 
-lint: $(STAMP)
+# The dashboard's JS checkers at the exact versions of package-lock.json, in node_modules/.
+NPM_STAMP := node_modules/.installed
+$(NPM_STAMP): package.json package-lock.json
+	@command -v npm >/dev/null 2>&1 || { echo "npm is missing: make system-deps (Debian's nodejs and npm)"; exit 1; }
+	npm ci --ignore-scripts --no-audit --no-fund --loglevel=error
+	touch $(NPM_STAMP)
+
+# ruff on the Python; tsc on the dashboard's JSDoc types (tsconfig.json: strict but implicit
+# any, tsconfig.strict.json: all of strict for api.js); eslint on app/static/js.
+lint: $(STAMP) $(NPM_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	node_modules/.bin/tsc -p tsconfig.json --noEmit
+	node_modules/.bin/tsc -p tsconfig.strict.json --noEmit
+	node_modules/.bin/eslint app/static/js
 
 format: $(STAMP)
 	$(BIN)/ruff format .
@@ -111,4 +126,5 @@ soak: system-deps $(STAMP)
 	$(BIN)/python -m pytest -m soak -s tests/soak
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info node_modules
+
