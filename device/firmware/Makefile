@@ -177,15 +177,17 @@ DUE_CPP_FLAGS := -c -g -Os -std=gnu++11 -ffunction-sections -fdata-sections -nos
 	-fno-threadsafe-statics --param max-inline-insns-single=500 -fno-rtti -fno-exceptions -MMD \
 	$(DUE_DEFINES)
 DUE_CPP = arm-none-eabi-g++ $(DUE_CPP_FLAGS) $(DUE_INCLUDES)
-DUE_OWN_CPP = arm-none-eabi-g++ $(DUE_CPP_FLAGS) $(DUE_OWN_INCLUDES) "-I$(LIB_SRC)" \
+# -MP: a header of ours that moves or goes away leaves no dependency make cannot meet.
+DUE_OWN_CPP = arm-none-eabi-g++ $(DUE_CPP_FLAGS) -MP $(DUE_OWN_INCLUDES) "-I$(LIB_SRC)" \
 	-Wall -Wextra -Werror
 DUE_S = arm-none-eabi-gcc -c -g -x assembler-with-cpp -MMD $(DUE_DEFINES) $(DUE_INCLUDES)
 SAM_SOURCES = $(shell cd $(SAM_CORE) 2>/dev/null && find cores/arduino variants/arduino_due_x \
 	\( -name '*.c' -o -name '*.cpp' -o -name '*.S' \) | sort)
 SAM_OBJECTS = $(patsubst %,$(DUE_BUILD)/sam/%.o,$(SAM_SOURCES))
-# The library's objects where the Arduino build puts them (libraries/NAME/PATH.o), linked
-# as objects after the sketch's, as it links them.
-DUE_OWN := $(DUE_BUILD)/due.ino.o \
+# The sketch's and the library's objects where the Arduino build puts them (sketch/,
+# libraries/NAME/PATH.o), the library's linked as objects after the sketch's, as it links
+# them.
+DUE_OWN := $(DUE_BUILD)/sketch/due.ino.cpp.o \
 	$(patsubst $(LIB_SRC)/%,$(DUE_BUILD)/libraries/$(LIBRARY)/%.o,$(LIBRARY_SOURCES))
 
 # Checked before anything is compiled: one line, not a compiler's flood.
@@ -232,7 +234,7 @@ $(DUE_BUILD)/core.a: $(SAM_OBJECTS)
 
 # The sketch as the Arduino builder compiles it: Arduino.h first, as C++; the library's
 # sources as it compiles a library's, with the same flags.
-$(DUE_BUILD)/due.ino.o: due/due.ino $(CORE_HEADERS)
+$(DUE_BUILD)/sketch/due.ino.cpp.o: due/due.ino $(CORE_HEADERS)
 	@mkdir -p $(dir $@)
 	$(DUE_OWN_CPP) -include Arduino.h -x c++ due/due.ino -o $@
 $(DUE_BUILD)/libraries/$(LIBRARY)/%.cpp.o: $(LIB_SRC)/%.cpp $(CORE_HEADERS)
