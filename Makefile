@@ -127,4 +127,3 @@ soak: system-deps $(STAMP)
 
 clean:
 	rm -rf $(VENV) build *.egg-info node_modules
-

@@ -100,7 +100,6 @@ export class InputError extends Error {
     this.label = label;
     this.reason = reason;
     this.field = fieldId;
-
   }
 }
 

@@ -30,5 +30,4 @@ async function openConnect() {
 export function initConnect() {
   $("connect-open").addEventListener("click", (e) => guarded(e.target, null, openConnect));
   $("connect-close").addEventListener("click", () => $("connect", HTMLDialogElement).close());
-
 }

@@ -129,7 +129,6 @@ export async function chartsPng(charts, title) {
     canvas.width = Math.round(img.width * scale);
     canvas.height = Math.round(img.height * scale);
     const ctx = /** @type {CanvasRenderingContext2D} */ (canvas.getContext("2d"));
-
     ctx.scale(scale, scale);
     ctx.drawImage(img, 0, 0);
     return await new Promise((resolve) => canvas.toBlob(resolve, "image/png"));

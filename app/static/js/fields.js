@@ -260,12 +260,10 @@ function clearAll(form) {
  * first one focused when `focus` (an action the operator asked for, not a field left);
  * returns the error's line in the form's words ("target range: …").
  * @param {Form} form the form's fields (LAUNCH, ...)
-
  * @param {any} err an ApiError, an InputError or InputErrors, or any other Error
  * @param {{ focus?: boolean, only?: Set<string> | null }} [options]
  * @returns {string} */
 export function report(form, err, { focus = true, only = null } = {}) {
-
   // `only`: the fields to speak of (a field the operator has not reached yet is not
   // wrong for being empty); a problem of no field always counts. The marks (and lines)
   // of the other fields stay as they were: this answer says nothing new of them.

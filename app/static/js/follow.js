@@ -20,7 +20,6 @@ export function studyFollower({ path, word, status, cancel, render, periodMs, ke
         try {
           study = await api("GET", `${path}/${id}`);
         } catch (/** @type {any} */ err) {
-
           show(status, `${word} ${id}: ${err.message}; followed again when the server is back`, "failed");
           return;
         }

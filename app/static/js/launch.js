@@ -11,7 +11,6 @@ import { clearNotes, LAUNCH, note, report, unmarkAll } from "./fields.js";
 import { streamRun, StreamInterrupted } from "./scope.js";
 /** @typedef {import("./api.js").Field} Field */
 
-
 /** An error of the launch form, in its words, at its fields (focused: an action asked). */
 export const inForm = (err) => report(LAUNCH, err);
 /** The same for a save on leaving a field: marked, the focus left where the operator is,
@@ -140,7 +139,6 @@ function fillForm(c) {
   fillCurves(c);
   describeReference();
   $("correction", HTMLInputElement).checked = c.correction;
-
   $("pitch-info").textContent = solved ? "solved from the target range on the low branch" : "";
 }
 
@@ -547,7 +545,6 @@ function clearSolvedPitch() {
 function describeReference() {
   let text = "";
   if ($("reference-wind", HTMLInputElement).value.trim() === "" && !hasFile("forecast")) {
-
     // The measured wind as the form reads it: a value refused (by the page or the
     // server, marked at its field) is not one the RM flies.
     let wind = null;

@@ -74,7 +74,6 @@ if (window.ocsTheme) {  // (theme.js did not run: the light page, without the ch
   choice.addEventListener("change", () => theme.set(choice.value));
 } else {
   $("theme", HTMLSelectElement).disabled = true;
-
 }
 initTable2();
 initMonteCarlo();

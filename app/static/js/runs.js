@@ -67,7 +67,6 @@ export function initRuns() {
 function markCompared(ids) {
   for (const b of document.querySelectorAll("#runs button[data-compare]")) {
     if (!(b instanceof HTMLElement)) continue;
-
     const on = ids.includes(Number(b.dataset.compare));
     b.setAttribute("aria-pressed", String(on));
   }

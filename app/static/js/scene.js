@@ -18,7 +18,6 @@ function foldViewerSheet() {
   let doc = null;
   try {
     doc = $("scene-frame", HTMLIFrameElement).contentDocument;
-
   } catch {
     return;  // (not this page's origin: left as viser shows it)
   }

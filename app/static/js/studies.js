@@ -66,7 +66,6 @@ function describeLaunch(study) {
 
 function showStudy(study) {
   $("mc-progress", HTMLProgressElement).value = study.progress;
-
   $("mc-launch").textContent = `Study ${study.id} flew ${describeLaunch(study)}.`;
   const flights = num(study.request.dispersion.flights, 0);
   if (study.status === "running" && study.progress === 0) {

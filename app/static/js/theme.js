@@ -12,7 +12,6 @@
     try {
       const value = localStorage.getItem(KEY);
       if (value !== null && THEMES.includes(value)) return value;
-
     } catch {
       // storage refused: what this page was told, else the browser's choice
     }

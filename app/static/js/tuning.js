@@ -191,7 +191,6 @@ export function initTuning() {
       $("loop-time-constant", HTMLInputElement).value = String(loop.time_constant_s);
       $("loop-alpha-limit", HTMLInputElement).value = String(loop.alpha_limit_rad);
       $("loop-advanced", HTMLDetailsElement).open = true;
-
       const c = await saveDraft();
       appliedTo = { id: c.id, revision: c.revision };
       showApply(shown);

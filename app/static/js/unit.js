@@ -92,7 +92,6 @@ async function showDevice() {
   const c = currentConfig();
   const record = $("record-link", HTMLAnchorElement);
   record.hidden = !(c && c.state === "verified" && d.verified && h && h.config_id === c.id);
-
   if (!record.hidden) record.href = `record.html?config=${c.id}`;
   document.dispatchEvent(new CustomEvent("ocs:device", { detail: d }));
   return d;
@@ -106,7 +105,6 @@ function heldRevision(h) {
   const c = currentConfig();
   const revision = heldRevisionOf(c, h);
   const edited = revision != null && c.revision > revision;
-
   return ` (revision ${h.config_revision}` +
     (h.pushed_revision !== h.config_revision ? `, pushed as revision ${h.pushed_revision}` : "") +
     (edited ? `, before its edit to revision ${c.revision}` : "") + ")";
@@ -339,7 +337,6 @@ function busy(runId) {
 
 export function initUnit() {
   document.addEventListener("ocs:unit-busy", (e) => busy(/** @type {CustomEvent} */ (e).detail));
-
   // A preview is of one configuration's block: another one, or an edit, cancels it.
   onConfigChange((c) => {
     if (pending && (!c || c.id !== pending.id || !c.derived || c.derived.crc32 !== pending.crc32)) {
