@@ -28,79 +28,14 @@ LAPSE_STRATOSPHERE = 0.001  # K/m, 20-32 km
 MAX_ALTITUDE_M = 32_000.0
 
 EXP_TROPOSPHERE = -G0 / (LAPSE_TROPOSPHERE * R_AIR)  # pressure exponent, 5.2559
-P_TROPOPAUSE = P0 * (T_TROPOPAUSE / T0) ** EXP_TROPOSPHERE
 SCALE_ISOTHERMAL = G0 / (R_AIR * T_TROPOPAUSE)  # 1/m
-P_STRATOSPHERE = P_TROPOPAUSE * math.exp(-SCALE_ISOTHERMAL * (H_STRATOSPHERE - H_TROPOPAUSE))
 EXP_STRATOSPHERE = -G0 / (LAPSE_STRATOSPHERE * R_AIR)
 
 
-def temperature(altitude_m: float) -> float:
-    """Air temperature in K at a geopotential altitude in m."""
-    if altitude_m < H_TROPOPAUSE:
-        return T0 + LAPSE_TROPOSPHERE * altitude_m
-    if altitude_m < H_STRATOSPHERE:
-        return T_TROPOPAUSE
-    return T_TROPOPAUSE + LAPSE_STRATOSPHERE * (altitude_m - H_STRATOSPHERE)
-
-
-def temperature_array(altitude_m: np.ndarray) -> np.ndarray:
-    """`temperature` for an array of altitudes (the same arithmetic, layer by layer)."""
-    t = T0 + LAPSE_TROPOSPHERE * altitude_m
-    t = np.where(altitude_m < H_TROPOPAUSE, t, T_TROPOPAUSE)
-    high = T_TROPOPAUSE + LAPSE_STRATOSPHERE * (altitude_m - H_STRATOSPHERE)
-    return np.where(altitude_m < H_STRATOSPHERE, t, high)
-
-
-def speed_of_sound(altitude_m: float) -> float:
-    """a = sqrt(gamma R T) in m/s: the Mach number's denominator."""
-    return math.sqrt(GAMMA_AIR * R_AIR * temperature(altitude_m))
-
-
-def speed_of_sound_array(altitude_m: np.ndarray) -> np.ndarray:
-    return np.sqrt(GAMMA_AIR * R_AIR * temperature_array(altitude_m))
-
-
-def pressure(altitude_m: float) -> float:
-    """Static pressure in Pa at a geopotential altitude in m."""
-    if altitude_m < H_TROPOPAUSE:
-        return P0 * (temperature(altitude_m) / T0) ** EXP_TROPOSPHERE
-    if altitude_m < H_STRATOSPHERE:
-        return P_TROPOPAUSE * math.exp(-SCALE_ISOTHERMAL * (altitude_m - H_TROPOPAUSE))
-    return P_STRATOSPHERE * (temperature(altitude_m) / T_TROPOPAUSE) ** EXP_STRATOSPHERE
-
-
-def _troposphere_density(theta):
-    """rho = rho0 * theta^(exponent - 1), theta = T/T0: one pow, the hot path of every
-    flight (theta a float or an array)."""
-    return RHO0 * theta ** (EXP_TROPOSPHERE - 1.0)
-
-
-def density(altitude_m: float) -> float:
-    """Air density in kg/m^3 at a geopotential altitude in m (ideal gas)."""
-    if altitude_m < H_TROPOPAUSE:
-        return _troposphere_density(1.0 + (LAPSE_TROPOSPHERE / T0) * altitude_m)
-    return pressure(altitude_m) / (R_AIR * temperature(altitude_m))
-
-
-def density_array(altitude_m: np.ndarray) -> np.ndarray:
-    """`density` for an array of altitudes: the troposphere in one numpy expression,
-    the rare values above it one by one through `density`."""
-    theta = 1.0 + (LAPSE_TROPOSPHERE / T0) * altitude_m
-    rho = _troposphere_density(np.maximum(theta, 1e-9))  # (theta < 0 only far above 32 km)
-    high = altitude_m >= H_TROPOPAUSE
-    if np.any(high):
-        rho[high] = [density(v) for v in altitude_m[high]]
-    return rho
-
-
-def altitude_from_pressure(pressure_pa: float) -> float:
-    """Inverse of `pressure` (what a barometric altimeter computes), in m."""
-    if pressure_pa > P_TROPOPAUSE:
-        return (T0 / LAPSE_TROPOSPHERE) * ((pressure_pa / P0) ** (1.0 / EXP_TROPOSPHERE) - 1.0)
-    if pressure_pa > P_STRATOSPHERE:
-        return H_TROPOPAUSE - math.log(pressure_pa / P_TROPOPAUSE) / SCALE_ISOTHERMAL
-    ratio = (pressure_pa / P_STRATOSPHERE) ** (1.0 / EXP_STRATOSPHERE)
-    return H_STRATOSPHERE + (T_TROPOPAUSE / LAPSE_STRATOSPHERE) * (ratio - 1.0)
+def _troposphere_density(ground_density, theta):
+    """rho = rho_ground * theta^(exponent - 1), theta = T / T_ground: one pow, the hot
+    path of every flight (theta a float or an array)."""
+    return ground_density * theta ** (EXP_TROPOSPHERE - 1.0)
 
 
 class Air:
@@ -113,9 +48,9 @@ class Air:
     density is the ideal gas law's, the speed of sound sqrt(gamma R T). The site is
     in the troposphere (its bounds: sim.bounds.SITE_ALTITUDE_M), so y = 0 is too.
 
-    The standard site (0 m, 15 °C, 1013.25 hPa) is `STANDARD_AIR`, whose functions
-    are this module's own: today's flights to the bit (a test checks that the
-    general formulas below give the same bits too).
+    The standard atmosphere is the standard site's (0 m, 15 °C, 1013.25 hPa):
+    `STANDARD_AIR`, whose functions are this module's `temperature`, `pressure`,
+    `density`: each formula is written once, here.
     """
 
     def __init__(self, site_altitude_m: float, ground_temperature_k: float,
@@ -123,7 +58,8 @@ class Air:
         self.site_altitude_m = site_altitude_m
         self.ground_temperature_k = t_g = ground_temperature_k
         self.ground_pressure_pa = p_g = ground_pressure_pa
-        self.temperature_shift_k = t_g - temperature(site_altitude_m)
+        # (the site is in the troposphere: the standard's temperature there is its lapse's)
+        self.temperature_shift_k = t_g - (T0 + LAPSE_TROPOSPHERE * site_altitude_m)
         y_trop = H_TROPOPAUSE - site_altitude_m  # the layers' tops above the launcher
         y_strat = H_STRATOSPHERE - site_altitude_m
         t_trop = T_TROPOPAUSE + self.temperature_shift_k
@@ -133,7 +69,10 @@ class Air:
         rho_g = p_g / (R_AIR * t_g)
         k = LAPSE_TROPOSPHERE / t_g  # theta = T / T_ground = 1 + k y in the troposphere
         self.ground_density = rho_g
+        self.tropopause_pressure_pa, self.stratosphere_pressure_pa = p_trop, p_strat
 
+        # The temperature law, for a height and for an array of them (the same
+        # arithmetic, layer by layer; a test checks they agree).
         def temp(y: float) -> float:
             if y < y_trop:
                 return t_g + LAPSE_TROPOSPHERE * y
@@ -154,13 +93,14 @@ class Air:
 
         def dens(y: float) -> float:
             if y < y_trop:
-                return rho_g * (1.0 + k * y) ** (EXP_TROPOSPHERE - 1.0)
+                return _troposphere_density(rho_g, 1.0 + k * y)
             return press(y) / (R_AIR * temp(y))
 
         def dens_array(y: np.ndarray) -> np.ndarray:
-            rho = rho_g * np.maximum(1.0 + k * y, 1e-9) ** (EXP_TROPOSPHERE - 1.0)
+            # (theta < 0 only far above 32 km)
+            rho = _troposphere_density(rho_g, np.maximum(1.0 + k * y, 1e-9))
             high = y >= y_trop
-            if np.any(high):
+            if np.any(high):  # the rare heights above the troposphere one by one
                 rho[high] = [dens(v) for v in y[high]]
             return rho
 
@@ -168,33 +108,39 @@ class Air:
         self.pressure, self.density, self.density_array = press, dens, dens_array
 
     def speed_of_sound(self, y: float) -> float:
+        """a = sqrt(gamma R T) in m/s: the Mach number's denominator."""
         return math.sqrt(GAMMA_AIR * R_AIR * self.temperature(y))
 
     def speed_of_sound_array(self, y: np.ndarray) -> np.ndarray:
         return np.sqrt(GAMMA_AIR * R_AIR * self.temperature_array(y))
 
 
+# The standard atmosphere: the standard site's air, heights above sea level.
+STANDARD_AIR = Air(0.0, T0, P0)
+temperature = STANDARD_AIR.temperature  # K at a geopotential altitude in m
+temperature_array = STANDARD_AIR.temperature_array
+pressure = STANDARD_AIR.pressure  # Pa
+density = STANDARD_AIR.density  # kg/m^3 (ideal gas)
+density_array = STANDARD_AIR.density_array
+speed_of_sound = STANDARD_AIR.speed_of_sound  # m/s
+speed_of_sound_array = STANDARD_AIR.speed_of_sound_array
+P_TROPOPAUSE = STANDARD_AIR.tropopause_pressure_pa
+P_STRATOSPHERE = STANDARD_AIR.stratosphere_pressure_pa
+
+
+def altitude_from_pressure(pressure_pa: float) -> float:
+    """Inverse of `pressure` (what a barometric altimeter computes), in m."""
+    if pressure_pa > P_TROPOPAUSE:
+        return (T0 / LAPSE_TROPOSPHERE) * ((pressure_pa / P0) ** (1.0 / EXP_TROPOSPHERE) - 1.0)
+    if pressure_pa > P_STRATOSPHERE:
+        return H_TROPOPAUSE - math.log(pressure_pa / P_TROPOPAUSE) / SCALE_ISOTHERMAL
+    ratio = (pressure_pa / P_STRATOSPHERE) ** (1.0 / EXP_STRATOSPHERE)
+    return H_STRATOSPHERE + (T_TROPOPAUSE / LAPSE_STRATOSPHERE) * (ratio - 1.0)
+
+
 KELVIN = 273.15  # 0 °C in K
 STANDARD_TEMPERATURE_C = T0 - KELVIN  # 15 °C
 STANDARD_PRESSURE_HPA = P0 / 100.0  # 1013.25 hPa
-
-
-class _StandardAir(Air):
-    """The standard atmosphere at sea level: this module's functions themselves."""
-
-    def __init__(self) -> None:
-        super().__init__(0.0, T0, P0)
-        self.temperature, self.temperature_array = temperature, temperature_array
-        self.pressure, self.density, self.density_array = pressure, density, density_array
-
-    def speed_of_sound(self, y: float) -> float:
-        return speed_of_sound(y)
-
-    def speed_of_sound_array(self, y: np.ndarray) -> np.ndarray:
-        return speed_of_sound_array(y)
-
-
-STANDARD_AIR = _StandardAir()
 
 
 def isa_pressure_hpa(site_altitude_m: float) -> float:

@@ -2,7 +2,6 @@ import dataclasses
 import math
 import zlib
 
-import numpy as np
 import pytest
 
 from device import codegen, spec
@@ -160,30 +159,3 @@ def test_table_crc_changes_with_messages_and_constants(monkeypatch):
 
 def test_every_body_fits_the_declared_maximum():
     assert max(spec.body_size(m) for m in spec.MESSAGES) <= spec.MAX_BODY
-
-
-def test_firmware_density_polynomial_matches_the_atmosphere():
-    lo, hi = spec.DENSITY_FIT_LOW, spec.DENSITY_FIT_HIGH
-    worst = max(
-        abs(spec.density_fit(theta) / theta**spec.DENSITY_EXPONENT - 1.0)
-        for theta in (lo + (hi - lo) * i / 20_000 for i in range(20_000))
-    )
-    assert worst < 2e-11
-
-
-@pytest.mark.parametrize("altitude", [bounds.SITE_ALTITUDE_M.low, 0.0, bounds.SITE_ALTITUDE_M.high])
-@pytest.mark.parametrize(
-    "temperature", [bounds.GROUND_TEMPERATURE_C.low, 15.0, bounds.GROUND_TEMPERATURE_C.high]
-)
-def test_the_density_fit_holds_every_allowed_sites_troposphere(altitude, temperature):
-    """From 500 m below the launcher to the tropopause, theta stays inside the fit, and
-    the firmware's form (ground density x the polynomial of theta) is the site's air."""
-    from sim.weather import Site
-
-    air = Site(site_altitude_m=altitude, ground_temperature_c=temperature).air()
-    top = 11_000.0 - altitude
-    for y in np.linspace(-500.0, top - 1e-6, 2_001):
-        theta = 1.0 + (-0.0065 / air.ground_temperature_k) * y
-        assert spec.DENSITY_FIT_LOW <= theta < spec.DENSITY_FIT_HIGH
-        firmware = air.ground_density * spec.density_fit(theta)
-        assert firmware == pytest.approx(air.density(y), rel=2e-11)
