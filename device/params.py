@@ -8,7 +8,7 @@ from sim import WIND_MODELS, FlightConfig
 from sim.discrete import DEFAULT_PERIOD_S
 
 from .analog import span_for
-from .spec import CURVE_POINTS, PARAMETERS, TABLES, block_bytes, block_crc32
+from .spec import CURVE_POINTS, PARAM_INDEX, PARAMETERS, TABLES, block_bytes, block_crc32
 
 
 def parameters_for(
@@ -47,11 +47,13 @@ def parameters_for(
         **_table("drag_curve", *_drag_points(vehicle)),
         **_table("reference_wind_profile", list(wind.altitudes_m), list(wind.winds_mps)),
     }
-    assert list(values) == [p.name for p in PARAMETERS], "device.spec and this map disagree"
+    if set(values) != set(PARAM_INDEX):  # (a maintainer's slip, not an input's)
+        raise RuntimeError(f"device.spec's parameters and this map differ: "
+                           f"{sorted(set(values) ^ set(PARAM_INDEX))}")  # fmt: skip
     for p in PARAMETERS:
         if not p.accepts(values[p.name]):
             raise ValueError(f"{p.name}: {values[p.name]:g} is outside {p.allowed()}")
-    return {name: float(value) for name, value in values.items()}
+    return {p.name: float(values[p.name]) for p in PARAMETERS}  # in the table's order
 
 
 def _drag_points(vehicle) -> tuple[list[float], list[float]]:
@@ -113,11 +115,13 @@ _BEFORE_CURVES = [
     "analog_offset_m", "analog_span_m", "mass_kg", "fuel_mass_kg", "burn_time_s",
     "thrust_n", "caliber_m", "launch_speed_mps", "drag_coefficient", "reference_wind_model",
 ]  # fmt: skip
+# (protocol 4's: today's without the site's air and the RM's wind profile, which
+# replaced its constant reference wind)
+_WEATHER = {"site_altitude_m", "ground_temperature_c", "ground_pressure_hpa", "wind_points"}
 _BEFORE_WEATHER = [
-    "pitch_rad", "reference_wind_mps", "target_range_m", "sample_period_s",
-    "analog_offset_m", "analog_span_m", "mass_kg", "fuel_mass_kg", "caliber_m",
-    "launch_speed_mps", "drag_form_factor", "reference_wind_model", "thrust_points",
-    *(f"thrust_time_s[{i}]" for i in range(60)), *(f"thrust_n[{i}]" for i in range(60)),
-    "drag_points", *(f"drag_mach[{i}]" for i in range(60)), *(f"drag_cd[{i}]" for i in range(60)),
+    "pitch_rad",
+    "reference_wind_mps",
+    *(p.name for p in PARAMETERS[1:]
+      if p.name not in _WEATHER and p.table != "reference_wind_profile"),
 ]  # fmt: skip
 EARLIER_TABLES = (_BEFORE_WEATHER, _BEFORE_CURVES, _BEFORE_CURVES[:-1])
