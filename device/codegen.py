@@ -7,8 +7,8 @@ python -m device.codegen --check    # exit 1 if anything is stale
 The header is in the firmware's core, the Arduino library `firmware/OcsCore/`
 (its sources in `src/ocs/`), the one copy every build compiles: the sketches name
 the library (`#include <OcsCore.h>`) and carry none of it. In a clone the
-firmware's Makefile runs this first when spec.py or this file is newer than the
-header.
+firmware's Makefile runs this first when spec.py, this file or a sim module is
+newer than the header.
 """
 
 from __future__ import annotations

@@ -13,8 +13,9 @@ HEADER := $(LIB_SRC)/ocs/protocol_generated.h
 CORE_HEADERS := $(sort $(LIB_SRC)/OcsCore.h $(wildcard $(LIB_SRC)/ocs/*.h) $(HEADER))
 
 # In a clone (pyproject.toml two folders up, as device.emulator tells one), the header is
-# generated again from ../spec.py before anything is compiled when spec.py or codegen.py
-# is newer than it: `python -m device.codegen` from the repository's root, with the
+# generated again from ../spec.py before anything is compiled when spec.py, codegen.py or
+# the sim modules spec.py reads its bounds, defaults and air from (../../sim/*.py) are
+# newer than it: `python -m device.codegen` from the repository's root, with the
 # clone's .venv if it has one (the top Makefile passes its own PYTHON). An installed
 # package carries spec.py too, but no pyproject.toml there: its header is built as it
 # is (REGENERATE= does the same in a clone).
@@ -39,12 +40,12 @@ clean:
 	rm -rf $(BUILD)
 
 # The header generated again (a clone only: REGENERATE above). codegen writes only what
-# changed; the header is touched when it is older than its sources still, so the rule
-# fires once per change of them.
+# changed; the header is touched when it is older than one of its sources still, so the
+# rule fires once per change of them.
 ifneq ($(REGENERATE),)
-$(HEADER): ../spec.py ../codegen.py
+$(HEADER): ../spec.py ../codegen.py $(wildcard ../../sim/*.py)
 	cd ../.. && $(PYTHON) -m device.codegen
-	test $@ -nt ../spec.py -a $@ -nt ../codegen.py || touch $@
+	for f in $^; do test $@ -nt $$f || { touch $@; break; }; done
 endif
 
 # The firmware's guards driven directly (sets no host can stage, a stalled link).

@@ -71,13 +71,15 @@ def test_the_sketches_carry_no_copy_of_the_core():
 
 def _tree(tmp_path: Path, clone: bool) -> Path:
     """The firmware folder beside a stand-in device/spec.py and device/codegen.py (whose
-    run writes a marker into the header), as a clone (pyproject.toml and .venv two
-    folders up) or as an installed package (neither)."""
+    run writes a marker into the header) and sim/, as a clone (pyproject.toml and .venv
+    two folders up) or as an installed package (neither)."""
     root = tmp_path / ("clone" if clone else "site-packages")
     shutil.copytree(FIRMWARE, root / "device" / "firmware",
                     ignore=shutil.ignore_patterns("build"))  # fmt: skip
     (root / "device" / "__init__.py").write_text("")
     (root / "device" / "spec.py").write_text("")
+    (root / "sim").mkdir()
+    (root / "sim" / "atmosphere.py").write_text("")
     (root / "device" / "codegen.py").write_text(
         f"from pathlib import Path\nPath({str(HEADER)!r}).write_text('// again\\n')\n"
     )
@@ -104,7 +106,20 @@ def test_a_clone_generates_the_header_again_when_spec_is_newer(tmp_path):
     assert header.read_text() == "// again\n"
     assert header.stat().st_mtime >= (root / "device" / "spec.py").stat().st_mtime
     # Now newer than spec.py and codegen.py: nothing to do.
-    assert make(firmware, "-q", str(header.relative_to(firmware))).returncode == 0
+    target = str(header.relative_to(firmware))
+    assert make(firmware, "-q", target).returncode == 0
+    # A sim module spec.py reads from (the air, the bounds) newer: made again.
+    sources = [root / "device" / "spec.py", root / "device" / "codegen.py",
+               root / "sim" / "atmosphere.py"]  # fmt: skip
+    header.write_text("// before\n")
+    for path in sources:
+        os.utime(path, (2_000_000, 2_000_000))
+    os.utime(header, (3_000_000, 3_000_000))
+    assert make(firmware, "-q", target).returncode == 0
+    os.utime(root / "sim" / "atmosphere.py", (4_000_000, 4_000_000))
+    assert make(firmware, "-q", target).returncode == 1
+    assert make(firmware, target).returncode == 0 and header.read_text() == "// again\n"
+    assert make(firmware, "-q", target).returncode == 0
     assert "device.codegen" not in make(firmware, "-n", "host", "REGENERATE=").stdout
 
 
