@@ -7,7 +7,7 @@ flight on Python floats), the sampled loop (sim.discrete: one flight on floats,
 a batch on numpy arrays) and so the reference model. It is plain arithmetic on
 its arguments, so floats and arrays both work: the caller computes the sines,
 cosines and density with the library of its kind (math or numpy) and passes them.
-The firmware's RM (device/firmware/core/reference_model.cpp) is the same algebra
+The firmware's RM (device/firmware/OcsCore/src/ocs/reference_model.cpp) is the same algebra
 in C++, checked against this by `verify` and the device tests.
 
 Two wind models; x downrange, y up, the wind (-Vw, 0) with Vw > 0 a headwind:

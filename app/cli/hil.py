@@ -28,7 +28,6 @@ from .options import (
 )
 from .output import print_json
 
-
 SPAN = PARAMETERS[PARAM_INDEX["analog_span_m"]]
 
 

@@ -69,9 +69,10 @@ def test_the_options_are_found_and_each_has_a_source_or_is_the_command_lines_own
     assert not unexplained, f"options with a bound typed by hand: {sorted(unexplained)}"
 
 
-@pytest.mark.parametrize(("command", "option", "kind"),
-                         [o for o in OPTIONS if o[2].source is not None],
-                         ids=[f"{c}{o}" for c, o, t in OPTIONS if t.source is not None])  # fmt: skip
+SOURCED = [o for o in OPTIONS if o[2].source is not None]
+
+
+@pytest.mark.parametrize(("command", "option", "kind"), SOURCED, ids=[c + o for c, o, _ in SOURCED])
 def test_an_option_refuses_exactly_what_its_field_refuses(command, option, kind):
     source = kind.source
     for value in _probes(kind.bound):
