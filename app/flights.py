@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -43,10 +42,12 @@ def flight_config(request: FlightRequest, vehicle: Vehicle, loop: CorrectionLoop
 
 
 def summary(result, request: FlightRequest) -> dict[str, Any]:
-    out = result.summary()
-    out["target_range_m"] = request.target
-    out["range_error_m"] = None if request.target is None else result.range_m - request.target
-    return out
+    return {**result.summary(), **against_target(result.range_m, request.target)}
+
+
+def against_target(range_m: float, target: float | None) -> dict[str, float | None]:
+    """A flight's target and its range's miss (both None without a target)."""
+    return {"target_range_m": target, "range_error_m": None if target is None else range_m - target}
 
 
 def series_columns(series: TimeSeries, step: int = 1) -> dict[str, list[float]]:
@@ -151,18 +152,9 @@ def run_hil_flight(launch: Launch, unit, run_id: int) -> tuple[dict, dict]:
         "max_speed_mps": max(series["v"]),
         "impact_speed_mps": series["v"][-1],
         "reference_range_m": result.reference_range_m,
-        "pitch_rad": config.pitch_rad,
-        "pitch_deg": math.degrees(config.pitch_rad),
-        **config.winds(),
-        **config.site.summary(),
-        **config.wind_models(),
-        "correction": True,
-        **config.motor_and_drag(),
-        "lift_slope_per_rad": config.vehicle.lift_slope_per_rad,
-        "loop": config.loop.model_dump(),
+        **config.summary(),
         "hil": True,
         "timing": result.timing,
-        "target_range_m": target,
-        "range_error_m": None if target is None else result.range_m[0] - target,
+        **against_target(result.range_m[0], target),
     }
     return out, series

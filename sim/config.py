@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from . import bounds as b
@@ -185,6 +187,21 @@ class FlightConfig(BaseModel):
         return {
             "wind_model": self.wind_model,
             "reference_wind_model": self.effective_reference_wind_model,
+        }
+
+    def summary(self) -> dict[str, object]:
+        """What a flight of this configuration flew, as every answer about one states it
+        (`ocsbench simulate --json`, a run, a HIL run): its results go beside it."""
+        return {
+            "pitch_rad": self.pitch_rad,
+            "pitch_deg": math.degrees(self.pitch_rad),
+            **self.winds(),
+            **self.site.summary(),
+            **self.wind_models(),
+            "correction": self.correction,
+            **self.motor_and_drag(),
+            "lift_slope_per_rad": self.vehicle.lift_slope_per_rad,
+            "loop": self.loop.model_dump(),
         }
 
     def reference(self) -> FlightConfig:

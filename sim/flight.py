@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -49,7 +48,6 @@ class FlightResult:
 
     def summary(self) -> dict[str, Any]:
         """The machine-readable fields of `ocsbench simulate --json`."""
-        cfg = self.config
         return {
             "range_m": self.range_m,
             "flight_time_s": self.flight_time_s,
@@ -57,15 +55,7 @@ class FlightResult:
             "max_speed_mps": self.max_speed_mps,
             "impact_speed_mps": self.impact_speed_mps,
             "reference_range_m": self.reference_range_m,
-            "pitch_rad": cfg.pitch_rad,
-            "pitch_deg": math.degrees(cfg.pitch_rad),
-            **cfg.winds(),
-            **cfg.site.summary(),
-            **cfg.wind_models(),
-            "correction": cfg.correction,
-            **cfg.motor_and_drag(),
-            "lift_slope_per_rad": cfg.vehicle.lift_slope_per_rad,
-            "loop": cfg.loop.model_dump(),
+            **self.config.summary(),
             "steps": self.steps,
         }
 
