@@ -47,13 +47,14 @@ def ballistic_rates(vehicle: Vehicle, wind: Wind, piece: MotorPiece, relative: b
     drag_area, table = vehicle.drag_area_m2, vehicle.drag_table()
     thrust, mass = _thrust_law(piece), piece.mass
     density, speed_of_sound = air.density, air.speed_of_sound
-    constant = isinstance(wind, float)
+    # (the constant, or the profile: one of them None)
+    still, law = (wind, None) if isinstance(wind, float) else (0.0, wind)
 
     def rates(t: float, s: list[float]) -> list[float]:
         v, gamma, _, y = s
         cg, sg = cos(gamma), sin(gamma)
         sound = None if table is None else speed_of_sound(y)
-        w = wind if constant else wind(y)
+        w = still if law is None else law(y)
         dv, dgamma = path_rates(relative, v, cg, sg, density(y), w, thrust(t), mass(t),
                                 drag_area, 0.0, drag_table=table, sound=sound)  # fmt: skip
         return [dv, dgamma, v * cg, v * sg]
@@ -85,13 +86,13 @@ def closed_loop_rates(
     ideal_speed = type(speed_sensor) is IdealSpeedSensor
     ideal_altitude = type(altitude_sensor) is IdealAltitudeSensor
     density, speed_of_sound = air.density, air.speed_of_sound
-    constant = isinstance(wind, float)
+    still, law = (wind, None) if isinstance(wind, float) else (0.0, wind)
 
     def rates(t: float, s: list[float]) -> list[float]:
         v, gamma, _, y, x_sensed, alpha = s
         cg, sg = cos(gamma), sin(gamma)
         sound = None if table is None else speed_of_sound(y)
-        w = wind if constant else wind(y)
+        w = still if law is None else law(y)
         dv, dgamma = path_rates(relative, v, cg, sg, density(y), w, thrust(t), mass(t),
                                 drag_area, lift_area, alpha, cos(alpha), sin(alpha),
                                 drag_table=table, sound=sound)  # fmt: skip

@@ -26,8 +26,10 @@ In still air the two are the same equations (eps = 0).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Literal
 
+from ._arrays import FloatOrArray
 from .atmosphere import G0
 
 WindModel = Literal["study", "relative"]
@@ -38,8 +40,24 @@ WIND_MODELS: tuple[WindModel, ...] = ("study", "relative")
 _TINY_SQUARED_SPEED = 1e-300
 
 
-def path_rates(relative, v, cg, sg, rho, wind, thrust, mass, drag_area, lift_area, alpha=None,
-               ca=None, sa=None, sqrt=math.sqrt, drag_table=None, sound=None):  # fmt: skip
+def path_rates(
+    relative: bool,
+    v: FloatOrArray,
+    cg: FloatOrArray,
+    sg: FloatOrArray,
+    rho: FloatOrArray,
+    wind: FloatOrArray,
+    thrust: FloatOrArray,
+    mass: FloatOrArray,
+    drag_area: float,
+    lift_area: float,
+    alpha: FloatOrArray | None = None,
+    ca: FloatOrArray | None = None,
+    sa: FloatOrArray | None = None,
+    sqrt: Callable[[FloatOrArray], FloatOrArray] = math.sqrt,
+    drag_table: Callable[[FloatOrArray], FloatOrArray] | None = None,
+    sound: FloatOrArray | None = None,
+) -> tuple[FloatOrArray, FloatOrArray]:
     """(dV/dt, dgamma/dt) for speed v, path angle gamma (cg, sg: its cosine and sine),
     air density rho, range wind `wind` (> 0 headwind), thrust, mass, S*Cx and S*C_La.
     `alpha` None: alpha = 0 (an uncorrected flight, no fin terms); otherwise ca and sa

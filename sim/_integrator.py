@@ -20,6 +20,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 Rates = Callable[[float, list[float]], list[float]]
+# step(rates, t, y, k1, h, atol, rtol) -> (y5, k7, RMS error norm): `_stepper`'s
+Stepper = Callable[
+    [Rates, float, list[float], list[float], float, Sequence[float], float],
+    tuple[list[float], list[float], float],
+]
 
 # Dormand & Prince (1980) coefficients, as in Hairer, Norsett & Wanner, Table 5.2.
 C2, C3, C4, C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
@@ -85,7 +90,7 @@ def _combination(weights: Sequence[float], i: int) -> str:
 
 
 @functools.cache
-def _stepper(n: int):
+def _stepper(n: int) -> Stepper:
     """A Dormand-Prince step for n states, generated with every component unrolled.
 
     step(rates, t, y, k1, h, atol, rtol) -> (y5, k7 = f(t + h, y5), RMS error norm).
@@ -110,7 +115,7 @@ def _stepper(n: int):
         lines.append(f"    r = {err} / (atol[{i}] + rtol * (lo if lo > hi else hi))")
         lines.append("    total += r * r")
     lines.append(f"    return out, k7, (total / {n}) ** 0.5")
-    namespace: dict = {}
+    namespace: dict[str, Stepper] = {}
     exec(compile("\n".join(lines), f"<dopri5 stepper, {n} states>", "exec"), namespace)
     return namespace["step"]
 
@@ -129,7 +134,7 @@ def hermite(t0: float, y0: float, f0: float, t1: float, y1: float, f1: float, t:
     )
 
 
-def locate_crossing(t0, y0, f0, t1, y1, f1) -> float:
+def locate_crossing(t0: float, y0: float, f0: float, t1: float, y1: float, f1: float) -> float:
     """Time of the zero of the Hermite cubic between two knots of opposite sign."""
     lo, hi = t0, t1
     for _ in range(60):  # bisection on the cubic, keeping the last point at or above 0
@@ -201,7 +206,16 @@ def integrate(
     raise IntegrationError(f"more than {MAX_STEPS} steps before t = {t_end:g} s")
 
 
-def _refine_crossing(step, rates, t, y, f, t_hit, comp, tol):
+def _refine_crossing(
+    step: Stepper,
+    rates: Rates,
+    t: float,
+    y: list[float],
+    f: list[float],
+    t_hit: float,
+    comp: int,
+    tol: ErrorControl,
+) -> tuple[float, list[float], list[float]]:
     """Exact steps from the last knot onto the crossing, Newton-corrected."""
     for attempt in range(3):
         y_hit, f_hit, _ = step(rates, t, y, f, t_hit - t, tol.atol, tol.rtol)

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._arrays import FloatArray
 from ._integrator import Segment
 
 
@@ -14,12 +15,12 @@ class HermiteKnots:
     """The accepted steps of a flight as intervals, each with values and slopes at
     both ends. Built per piece, so a slope discontinuity (burnout) stays sharp."""
 
-    t0: np.ndarray
-    t1: np.ndarray
-    y0: np.ndarray  # (intervals, states)
-    y1: np.ndarray
-    f0: np.ndarray
-    f1: np.ndarray
+    t0: FloatArray
+    t1: FloatArray
+    y0: FloatArray  # (intervals, states)
+    y1: FloatArray
+    f0: FloatArray
+    f1: FloatArray
 
     @classmethod
     def from_segments(cls, segments: list[Segment]) -> HermiteKnots:
@@ -40,9 +41,9 @@ class HermiteKnots:
     def end(self) -> float:
         return float(self.t1[-1])
 
-    def __call__(self, t: np.ndarray) -> np.ndarray:
+    def __call__(self, t: FloatArray) -> FloatArray:
         """States at the times t (clipped to the flight), shape (len(t), states)."""
-        t = np.clip(np.asarray(t, dtype=float), self.start, self.end)
+        t = np.clip(np.asarray(t, dtype=np.float64), self.start, self.end)
         i = np.clip(np.searchsorted(self.t0, t, side="right") - 1, 0, len(self.t0) - 1)
         h = (self.t1[i] - self.t0[i])[:, None]
         s = ((t - self.t0[i]) / (self.t1[i] - self.t0[i]))[:, None]
@@ -59,17 +60,17 @@ class HermiteKnots:
 class TimeSeries:
     """A flight sampled every `interval_s` (the last sample is the impact)."""
 
-    t: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    v: np.ndarray
-    gamma: np.ndarray
-    alpha: np.ndarray
-    x_reference: np.ndarray  # the reference model's position (the study's x_m, y_m)
-    y_reference: np.ndarray
-    f_rocket: np.ndarray  # the rocket's distance from the launcher, as sensed (the study's f)
-    f_reference: np.ndarray  # the reference model's distance (the study's f_m)
-    delta: np.ndarray  # f_rocket - f_reference
+    t: FloatArray
+    x: FloatArray
+    y: FloatArray
+    v: FloatArray
+    gamma: FloatArray
+    alpha: FloatArray
+    x_reference: FloatArray  # the reference model's position (the study's x_m, y_m)
+    y_reference: FloatArray
+    f_rocket: FloatArray  # the rocket's distance from the launcher, as sensed (the study's f)
+    f_reference: FloatArray  # the reference model's distance (the study's f_m)
+    delta: FloatArray  # f_rocket - f_reference
 
     COLUMNS = (
         "t", "x", "y", "v", "gamma", "alpha",
@@ -77,13 +78,13 @@ class TimeSeries:
     )  # fmt: skip
     UNITS = ("s", "m", "m", "m/s", "rad", "rad", "m", "m", "m", "m", "m")
 
-    def columns(self) -> dict[str, np.ndarray]:
+    def columns(self) -> dict[str, FloatArray]:
         return {name: getattr(self, name) for name in self.COLUMNS}
 
     def __len__(self) -> int:
         return len(self.t)
 
 
-def sample_times(start: float, end: float, interval_s: float) -> np.ndarray:
+def sample_times(start: float, end: float, interval_s: float) -> FloatArray:
     """A uniform grid from start, with the end itself as the last sample."""
     return np.append(np.arange(start, end, interval_s), end)

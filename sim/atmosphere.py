@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import overload
 
 import numpy as np
+
+from sim._arrays import FloatArray
 
 G0 = 9.80665  # standard gravity, m/s^2
 R_AIR = 287.05287  # specific gas constant of dry air, J/(kg K)
@@ -32,10 +35,16 @@ SCALE_ISOTHERMAL = G0 / (R_AIR * T_TROPOPAUSE)  # 1/m
 EXP_STRATOSPHERE = -G0 / (LAPSE_STRATOSPHERE * R_AIR)
 
 
-def _troposphere_density(ground_density, theta):
+@overload
+def _troposphere_density(ground_density: float, theta: float) -> float: ...
+@overload
+def _troposphere_density(ground_density: float, theta: FloatArray) -> FloatArray: ...
+def _troposphere_density(ground_density: float, theta: float | FloatArray) -> float | FloatArray:
     """rho = rho_ground * theta^(exponent - 1), theta = T / T_ground: one pow, the hot
     path of every flight (theta a float or an array)."""
-    return ground_density * theta ** (EXP_TROPOSPHERE - 1.0)
+    # (float ** float is Any to typeshed: a negative base gives a complex; theta > 0 here)
+    rho: float | FloatArray = ground_density * theta ** (EXP_TROPOSPHERE - 1.0)
+    return rho
 
 
 class Air:
@@ -63,9 +72,9 @@ class Air:
         y_trop = H_TROPOPAUSE - site_altitude_m  # the layers' tops above the launcher
         y_strat = H_STRATOSPHERE - site_altitude_m
         t_trop = T_TROPOPAUSE + self.temperature_shift_k
-        p_trop = p_g * (t_trop / t_g) ** EXP_TROPOSPHERE
+        p_trop: float = p_g * (t_trop / t_g) ** EXP_TROPOSPHERE
         scale = G0 / (R_AIR * t_trop)
-        p_strat = p_trop * math.exp(-scale * (y_strat - y_trop))
+        p_strat: float = p_trop * math.exp(-scale * (y_strat - y_trop))
         rho_g = p_g / (R_AIR * t_g)
         k = LAPSE_TROPOSPHERE / t_g  # theta = T / T_ground = 1 + k y in the troposphere
         self.ground_density = rho_g
@@ -80,23 +89,25 @@ class Air:
                 return t_trop
             return t_trop + LAPSE_STRATOSPHERE * (y - y_strat)
 
-        def temp_array(y: np.ndarray) -> np.ndarray:
+        def temp_array(y: FloatArray) -> FloatArray:
             t = np.where(y < y_trop, t_g + LAPSE_TROPOSPHERE * y, t_trop)
             return np.where(y < y_strat, t, t_trop + LAPSE_STRATOSPHERE * (y - y_strat))
 
         def press(y: float) -> float:
             if y < y_trop:
-                return p_g * (temp(y) / t_g) ** EXP_TROPOSPHERE
+                ratio: float = (temp(y) / t_g) ** EXP_TROPOSPHERE  # (float ** float: Any)
+                return p_g * ratio
             if y < y_strat:
                 return p_trop * math.exp(-scale * (y - y_trop))
-            return p_strat * (temp(y) / t_trop) ** EXP_STRATOSPHERE
+            ratio_strat: float = (temp(y) / t_trop) ** EXP_STRATOSPHERE
+            return p_strat * ratio_strat
 
         def dens(y: float) -> float:
             if y < y_trop:
                 return _troposphere_density(rho_g, 1.0 + k * y)
             return press(y) / (R_AIR * temp(y))
 
-        def dens_array(y: np.ndarray) -> np.ndarray:
+        def dens_array(y: FloatArray) -> FloatArray:
             # (theta < 0 only far above 32 km)
             rho = _troposphere_density(rho_g, np.maximum(1.0 + k * y, 1e-9))
             high = y >= y_trop
@@ -111,7 +122,7 @@ class Air:
         """a = sqrt(gamma R T) in m/s: the Mach number's denominator."""
         return math.sqrt(GAMMA_AIR * R_AIR * self.temperature(y))
 
-    def speed_of_sound_array(self, y: np.ndarray) -> np.ndarray:
+    def speed_of_sound_array(self, y: FloatArray) -> FloatArray:
         return np.sqrt(GAMMA_AIR * R_AIR * self.temperature_array(y))
 
 
@@ -131,10 +142,11 @@ P_STRATOSPHERE = STANDARD_AIR.stratosphere_pressure_pa
 def altitude_from_pressure(pressure_pa: float) -> float:
     """Inverse of `pressure` (what a barometric altimeter computes), in m."""
     if pressure_pa > P_TROPOPAUSE:
-        return (T0 / LAPSE_TROPOSPHERE) * ((pressure_pa / P0) ** (1.0 / EXP_TROPOSPHERE) - 1.0)
+        theta: float = (pressure_pa / P0) ** (1.0 / EXP_TROPOSPHERE)  # (float ** float: Any)
+        return (T0 / LAPSE_TROPOSPHERE) * (theta - 1.0)
     if pressure_pa > P_STRATOSPHERE:
         return H_TROPOPAUSE - math.log(pressure_pa / P_TROPOPAUSE) / SCALE_ISOTHERMAL
-    ratio = (pressure_pa / P_STRATOSPHERE) ** (1.0 / EXP_STRATOSPHERE)
+    ratio: float = (pressure_pa / P_STRATOSPHERE) ** (1.0 / EXP_STRATOSPHERE)
     return H_STRATOSPHERE + (T_TROPOPAUSE / LAPSE_STRATOSPHERE) * (ratio - 1.0)
 
 

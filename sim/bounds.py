@@ -13,6 +13,7 @@ angle of 1e-300 rad integrates, but no launcher fires at it.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -57,7 +58,7 @@ class Bound:
 
     def field(self, default: Any = PydanticUndefined, **kwargs: Any) -> Any:
         """A pydantic Field with these limits (`gt`/`ge`, `lt`/`le`)."""
-        limits = {"gt" if self.low_open else "ge": self.low}
+        limits: dict[str, Any] = {"gt" if self.low_open else "ge": self.low}
         limits["lt" if self.high_open else "le"] = self.high
         return Field(default, **limits, **kwargs)
 
@@ -281,7 +282,9 @@ PROFILE_CORRELATION_M = Bound(
 )
 
 
-def site_problem(site_altitude_m: float, ground_pressure_hpa: float, standard_hpa: float):
+def site_problem(
+    site_altitude_m: float, ground_pressure_hpa: float, standard_hpa: float
+) -> str | None:
     """The cross-field rule a site breaks (the pressure against its altitude), as one
     line naming the field; None if none."""
     ratio = ground_pressure_hpa / standard_hpa
@@ -310,7 +313,9 @@ def ideal_delta_v_mps(mass_kg: float, fuel_mass_kg: float, impulse: float) -> fl
     return impulse / fuel_mass_kg * math.log(mass_kg / (mass_kg - fuel_mass_kg))
 
 
-def vehicle_problem(mass_kg: float, fuel_mass_kg: float, impulse: float, impulse_field="thrust_n"):
+def vehicle_problem(
+    mass_kg: float, fuel_mass_kg: float, impulse: float, impulse_field: str = "thrust_n"
+) -> str | None:
     """The cross-field rule a vehicle breaks, as one line naming the field; None if none.
     `impulse`: the motor's total impulse (thrust x burn time for a constant motor)."""
     if not fuel_mass_kg < mass_kg:
@@ -329,8 +334,17 @@ def vehicle_problem(mass_kg: float, fuel_mass_kg: float, impulse: float, impulse
     return None
 
 
-def curve_problem(x_name, xs, y_name, ys, y_bound: Bound, *, argument: Bound | None = None,
-                  first: float | None = None, minimum_points: int = 2):  # fmt: skip
+def curve_problem(
+    x_name: str,
+    xs: Sequence[float],
+    y_name: str,
+    ys: Sequence[float],
+    y_bound: Bound,
+    *,
+    argument: Bound | None = None,
+    first: float | None = None,
+    minimum_points: int = 2,
+) -> str | None:
     """What is wrong with a curve of points (xs strictly increasing, each y within
     y_bound), as one line naming the field and the point; None if nothing."""
     if len(xs) != len(ys):

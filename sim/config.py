@@ -144,7 +144,7 @@ class FlightConfig(BaseModel):
     def winds(self) -> dict[str, object]:
         """Both winds as every answer names them: a constant, or a profile's rows."""
 
-        def rows(profile: WindProfile | None):
+        def rows(profile: WindProfile | None) -> list[list[float]] | None:
             return None if profile is None else [list(profile.altitudes_m), list(profile.winds_mps)]
 
         return {

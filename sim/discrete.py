@@ -18,20 +18,28 @@ component-wise RK4 below); only the library of the sines and the density differs
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._arrays import BoolArray, FloatArray, FloatOrArray
 from ._equations import path_rates
 from .bounds import SAMPLE_PERIOD_S
 from .config import FlightConfig
 from .sensor_errors import SampledSensors, SensorErrors
 
+if TYPE_CHECKING:
+    from .atmosphere import Air
+    from .motor import MotorPiece
+    from .weather import ProfileDispersion
+
 DEFAULT_PERIOD_S = 0.01
 
 
-def _library(one: bool, air) -> SimpleNamespace:
+def _library(one: bool, air: Air) -> SimpleNamespace:
     """The functions of one flight on floats, or of a batch on arrays."""
     if one:
         return SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, density=air.density,
@@ -40,7 +48,7 @@ def _library(one: bool, air) -> SimpleNamespace:
                            sound=air.speed_of_sound_array)  # fmt: skip
 
 
-def _axpy(s, h, k):
+def _axpy(s: list[FloatOrArray], h: float, k: list[FloatOrArray]) -> list[FloatOrArray]:
     """s + h * k, component by component (each a float or an array)."""
     return [si + h * ki for si, ki in zip(s, k, strict=True)]
 
@@ -50,14 +58,14 @@ class LoopState:
     """N flights at one sample instant."""
 
     t: float
-    v: np.ndarray
-    gamma: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    alpha: np.ndarray
-    landed: np.ndarray  # bool
-    range_m: np.ndarray  # NaN until landed
-    landing_time_s: np.ndarray
+    v: FloatArray
+    gamma: FloatArray
+    x: FloatArray
+    y: FloatArray
+    alpha: FloatArray
+    landed: BoolArray
+    range_m: FloatArray  # NaN until landed
+    landing_time_s: FloatArray
 
 
 class SampledLoop:
@@ -69,14 +77,14 @@ class SampledLoop:
     def __init__(
         self,
         config: FlightConfig,
-        wind_mps,
+        wind_mps: float | Sequence[float] | FloatArray | ProfileDispersion | None,
         period_s: float = DEFAULT_PERIOD_S,
         sensors: SensorErrors | None = None,
         *,
-        pitch_rad=None,
-        launch_speed_mps=None,
-        thrust_factor=None,
-    ):
+        pitch_rad: Sequence[float] | FloatArray | None = None,
+        launch_speed_mps: Sequence[float] | FloatArray | None = None,
+        thrust_factor: Sequence[float] | FloatArray | None = None,
+    ) -> None:
         """Per-flight launch dispersion (arrays of N, or None for the config's value):
         the actual gamma0, speed off the launcher and a factor on the thrust. The
         reference the loop follows stays the configuration's nominal flight."""
@@ -84,7 +92,8 @@ class SampledLoop:
             raise ValueError(f"period_s: {SAMPLE_PERIOD_S.refusal(f'{period_s:g}')}")
         self.config, self.period_s = config, period_s
         self._steps = 0
-        self._wind_at = None  # the winds as a function of height, when they vary
+        # the winds as a function of height, when they vary
+        self._wind_at: Callable[[FloatOrArray], FloatOrArray] | None = None
         batch = callable(wind_mps)  # a dispersion's winds: arrays, however many flights
         if wind_mps is None:
             law = config.rocket_wind().law()
@@ -113,7 +122,7 @@ class SampledLoop:
         )
         full = np.full
 
-        def per_flight(values, default):
+        def per_flight(values: Sequence[float] | FloatArray | None, default: float) -> FloatArray:
             return full(n, default, dtype=float) if values is None else np.array(values, float)
 
         factor = per_flight(thrust_factor, 1.0)
@@ -126,7 +135,9 @@ class SampledLoop:
             np.zeros(n), np.zeros(n), np.zeros(n, bool), full(n, np.nan), full(n, np.nan),
         )  # fmt: skip
 
-    def _rates(self, t, s, alpha, motor):
+    def _rates(
+        self, t: float, s: list[FloatOrArray], alpha: FloatOrArray, motor: MotorPiece
+    ) -> list[FloatOrArray]:
         """[dV, dgamma, dx, dy] for the state components s = [v, gamma, x, y]."""
         v, gamma, _, y = s
         lib = self._lib
@@ -147,14 +158,21 @@ class SampledLoop:
                                     drag_table=table, sound=sound)  # fmt: skip
         return [dv, dgamma, v * cg, v * sg]
 
-    def _rk4(self, t, h, s, alpha_at, motor):
+    def _rk4(
+        self,
+        t: float,
+        h: float,
+        s: list[FloatOrArray],
+        alpha_at: Callable[[float], FloatOrArray],
+        motor: MotorPiece,
+    ) -> list[FloatOrArray]:
         k1 = self._rates(t, s, alpha_at(0.0), motor)
         k2 = self._rates(t + h / 2, _axpy(s, h / 2, k1), alpha_at(h / 2), motor)
         k3 = self._rates(t + h / 2, _axpy(s, h / 2, k2), alpha_at(h / 2), motor)
         k4 = self._rates(t + h, _axpy(s, h, k3), alpha_at(h), motor)
         return [si + h / 6 * (a + 2 * (b + c) + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4)]
 
-    def command(self, f_m: float, components: list | None = None):
+    def command(self, f_m: float, components: list[FloatOrArray] | None = None) -> FloatOrArray:
         """The fin command from the sensors now and the reference f_m now. The distance
         the unit sensed is kept as `sensed_f` (what a recorder shows as f).
         `components`: the state's [v, gamma, x, y] when the caller has them."""
@@ -173,7 +191,7 @@ class SampledLoop:
         self.sensed_f[:] = sensed
         return self._commanded(sensed - f_m)
 
-    def _components(self, st: LoopState) -> list:
+    def _components(self, st: LoopState) -> list[FloatOrArray]:
         if self._one:
             return [float(st.v[0]), float(st.gamma[0]), float(st.x[0]), float(st.y[0])]
         return [st.v, st.gamma, st.x, st.y]
@@ -186,7 +204,7 @@ class SampledLoop:
         alpha0 = float(st.alpha[0]) if self._one else st.alpha.copy()
         lag = self.config.loop.lag_response
 
-        def alpha_at(dt):  # the lag's exact response to the held command
+        def alpha_at(dt: float) -> FloatOrArray:  # the lag's exact response to the held command
             return lag(alpha0, u, dt)
 
         self._steps += 1
@@ -201,7 +219,11 @@ class SampledLoop:
             s1, t = s0, t0
             while pieces[i].end_s < t1:
                 knot, at = pieces[i].end_s, t - t0
-                s1 = self._rk4(t, knot - t, s1, lambda dt, at=at: alpha_at(at + dt), pieces[i])
+
+                def shifted(dt: float, at: float = at) -> FloatOrArray:
+                    return alpha_at(at + dt)
+
+                s1 = self._rk4(t, knot - t, s1, shifted, pieces[i])
                 t, i = knot, i + 1
             at = t - t0
             s1 = self._rk4(t, t1 - t, s1, lambda dt: alpha_at(at + dt), pieces[i])

@@ -78,18 +78,24 @@ def simulate(
     if not sample_interval_s > 0:
         raise ValueError(f"sample_interval_s must be > 0, got {sample_interval_s}")
     closed = config.correction or series
-    if closed and reference is None:
-        reference = fly_reference(config)
-    elif closed and not reference.matches(config):
-        raise ValueError("reference: flown for another vehicle, pitch or reference wind")
+    # (the reference followed: set exactly when the loop is closed)
+    followed: ReferenceTrajectory | None = None
+    if closed:
+        if reference is None:
+            followed = fly_reference(config)
+        elif not reference.matches(config):
+            raise ValueError("reference: flown for another vehicle, pitch or reference wind")
+        else:
+            followed = reference
     speed_sensor = speed_sensor or IdealSpeedSensor()
     altitude_sensor = altitude_sensor or IdealAltitudeSensor()
     vehicle = config.vehicle
     relative = config.wind_model == "relative"
     wind, air = config.rocket_wind().law(), config.site.air()
     state = [vehicle.launch_speed_mps, config.pitch_rad, 0.0, 0.0]
-    if closed:
+    if followed is not None:
         state += [0.0, 0.0]  # x_sensed, alpha
+        reference_f_m = followed.f_m
 
         def rates_for(piece: MotorPiece) -> Rates:
             return dyn.closed_loop_rates(
@@ -97,7 +103,7 @@ def simulate(
                 wind,
                 config.loop,
                 config.correction,
-                reference.f_m,
+                reference_f_m,
                 speed_sensor,
                 altitude_sensor,
                 piece,
@@ -118,10 +124,12 @@ def simulate(
         apogee_m=_apogee(segments),
         max_speed_mps=max(y[dyn.V] for seg in segments for y in seg.ys),
         impact_speed_mps=impact[dyn.V],
-        reference_range_m=reference.range_m if closed else None,
+        reference_range_m=None if followed is None else followed.range_m,
         steps=sum(len(seg.ts) - 1 for seg in segments),
         series=(
-            _series(segments, sample_interval_s, reference, altitude_sensor) if series else None
+            _series(segments, sample_interval_s, followed, altitude_sensor)
+            if series and followed is not None
+            else None
         ),
     )
 
@@ -140,7 +148,9 @@ def fly_reference(config: FlightConfig) -> ReferenceTrajectory:
     return ReferenceTrajectory.from_segments(ref, _fly(ref, rates_for, state))
 
 
-def _fly(config: FlightConfig, rates_for: Callable[[MotorPiece], Rates], state: list[float]):
+def _fly(
+    config: FlightConfig, rates_for: Callable[[MotorPiece], Rates], state: list[float]
+) -> list[Segment]:
     """Integrate each piece of the motor up to its end exactly (every knot of a thrust
     curve, the burnout), then coast to impact."""
     n = len(state)
@@ -170,7 +180,12 @@ def _apogee(segments: list[Segment]) -> float:
     return max(y[dyn.Y] for seg in segments for y in seg.ys)
 
 
-def _series(segments, interval_s, reference, altitude_sensor) -> TimeSeries:
+def _series(
+    segments: list[Segment],
+    interval_s: float,
+    reference: ReferenceTrajectory,
+    altitude_sensor: AltitudeSensor,
+) -> TimeSeries:
     knots = HermiteKnots.from_segments(segments)
     t = sample_times(knots.start, knots.end, interval_s)
     s = knots(t)

@@ -11,10 +11,13 @@ it (the range the launcher was set for).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ._arrays import FloatArray
 from ._equations import WIND_MODELS, WindModel
 from .calibration import calibrate_drag, drag_parameter
 from .config import FlightConfig
@@ -71,9 +74,10 @@ class CaseResult:
     rows: tuple[SweepRow, ...]
     drag_parameter: str = "drag_coefficient"
 
-    def _errors(self, corrected: bool) -> np.ndarray:
+    def _errors(self, corrected: bool) -> FloatArray:
         key = "corrected_m" if corrected else "uncorrected_m"
-        return np.array([getattr(r, key) for r in self.rows]) - self.reference_range_m
+        ranges = np.array([getattr(r, key) for r in self.rows], dtype=np.float64)
+        return ranges - self.reference_range_m
 
     def rms_m(self, corrected: bool) -> float:
         """RMS over the sweep of (range - the RM's range)."""
@@ -87,7 +91,7 @@ class CaseResult:
         """The share of the sweep's RMS range error the loop removes."""
         return 1.0 - self.rms_m(True) / self.rms_m(False)
 
-    def summary(self) -> dict:
+    def summary(self) -> dict[str, Any]:
         return {
             "label": self.case.label,
             "rocket_wind_model": self.case.rocket_model,
@@ -131,7 +135,7 @@ def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float],
     )
 
 
-def model_error(vehicle: Vehicle | None = None, cases=CASES,
+def model_error(vehicle: Vehicle | None = None, cases: Sequence[Case] = CASES,
                 loop: CorrectionLoop | None = None) -> list[CaseResult]:  # fmt: skip
     """Every case's sweep with `loop` (None: the default loop)."""
     vehicle = vehicle or Vehicle()

@@ -17,11 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from ._arrays import FloatArray
 from ._types import Real, Whole
 from .bounds import PROFILE_CORRELATION_M, PROFILE_SIGMA_MPS, SAMPLE_PERIOD_S
 from .config import FlightConfig
 from .discrete import SampledLoop
 from .flight import fly_reference
+from .reference import ReferenceTrajectory
 from .sensor_errors import SensorErrors
 from .weather import ProfileDispersion
 
@@ -57,9 +59,9 @@ class Dispersion(BaseModel):
 @dataclass(frozen=True)
 class ChunkResult:
     index: int
-    winds_mps: np.ndarray
-    uncorrected_m: np.ndarray
-    corrected_m: np.ndarray
+    winds_mps: FloatArray
+    uncorrected_m: FloatArray
+    corrected_m: FloatArray
 
 
 def chunks(dispersion: Dispersion) -> list[tuple[int, int]]:
@@ -75,10 +77,11 @@ PROGRESS_REPORTS = 50  # per pass of a chunk: a steady counter at no visible cos
 class ChunkDraws:
     """A chunk's random conditions: what its flights meet, whatever loop flies them."""
 
-    winds: object  # an array of N constants, or a ProfileDispersion of the heights
-    launch: dict  # per-flight pitch_rad, launch_speed_mps, thrust_factor (arrays of N)
+    winds: FloatArray | ProfileDispersion  # N constants, or a dispersion of the heights
+    # per-flight pitch_rad, launch_speed_mps, thrust_factor (arrays of N)
+    launch: dict[str, FloatArray]
     sensors: SensorErrors | None  # with the chunk's own noise seed
-    reference: object  # the reference model's flight (sim.flight.fly_reference)
+    reference: ReferenceTrajectory  # the reference model's flight (fly_reference)
 
 
 def draw_chunk(config: FlightConfig, dispersion: Dispersion, index: int,
@@ -91,7 +94,7 @@ def draw_chunk(config: FlightConfig, dispersion: Dispersion, index: int,
     reference_profile = config.effective_reference_wind_profile
     reference_wind = config.effective_reference_wind_mps if reference_profile is None else 0.0
     offsets = d.wind_sigma_mps * rng.standard_normal(flights)
-    winds = np.clip(reference_wind + offsets, -30, 30)
+    winds: FloatArray | ProfileDispersion = np.clip(reference_wind + offsets, -30, 30)
     launch = {
         "pitch_rad": config.pitch_rad + d.pitch_sigma_rad * rng.standard_normal(flights),
         "launch_speed_mps": config.vehicle.launch_speed_mps
@@ -113,7 +116,7 @@ def draw_chunk(config: FlightConfig, dispersion: Dispersion, index: int,
 
 @dataclass(frozen=True)
 class PassResult:
-    range_m: np.ndarray
+    range_m: FloatArray
     saturated_samples: int  # samples, over the flights, with the fin command at its limit
     samples: int  # samples flown, over the flights
 
@@ -155,7 +158,7 @@ def fly_chunk(
     """One chunk: its conditions (draw_chunk), flown without and then with correction.
     `progress(fraction of the chunk done)` as the passes advance; it only observes."""
     draws = draw_chunk(config, dispersion, index, flights)
-    ranges = {}
+    ranges: dict[bool, FloatArray] = {}
     for passed, correction in enumerate((False, True)):
         cfg = config.model_copy(update={"correction": correction})
         report = None if progress is None else lambda f, p=passed: progress((p + f) / 2)
@@ -172,7 +175,7 @@ OBJECTIVE_WORDS = {"p95_abs": "p95 |error|", "sigma": "RMS error", "max_abs": "m
 
 # The statistics of the range error a tuner minimises, one definition:
 # `montecarlo --json` reports each, so a tuned result can be re-checked with it.
-OBJECTIVES: dict[str, Callable[[np.ndarray], float]] = {
+OBJECTIVES: dict[str, Callable[[FloatArray], float]] = {
     "p95_abs": lambda e: float(np.percentile(np.abs(e), 95)),  # 95 % land within it
     # the RMS of |error| about the target (a bias counts, unlike std_m about the mean)
     "sigma": lambda e: float(np.sqrt(np.mean(np.square(e)))),
@@ -197,7 +200,7 @@ class ErrorStats:
     max_abs_m: float | None = None
 
     @classmethod
-    def of(cls, errors: np.ndarray) -> ErrorStats:
+    def of(cls, errors: FloatArray) -> ErrorStats:
         p5, p50, p95 = np.percentile(errors, [5, 50, 95])
         objectives = (OBJECTIVES[name](errors) for name in ("p95_abs", "sigma", "max_abs"))
         return cls(float(errors.mean()), float(errors.std()), float(p5), float(p50),
@@ -218,7 +221,7 @@ class MonteCarloResult:
 MIN_BINS, MAX_BINS = 10, 200
 
 
-def histogram_edges(narrow: np.ndarray, both: np.ndarray) -> np.ndarray:
+def histogram_edges(narrow: FloatArray, both: FloatArray) -> FloatArray:
     """Bins over both distributions, as wide as the Freedman-Diaconis rule gives for
     the narrower one (2 IQR / n^(1/3)): the corrected spread is drawn in many bars, not
     two, however wide the uncorrected one is; between MIN_BINS and MAX_BINS bins."""
@@ -230,7 +233,7 @@ def histogram_edges(narrow: np.ndarray, both: np.ndarray) -> np.ndarray:
     return np.linspace(low, high, min(max(count, MIN_BINS), MAX_BINS) + 1)
 
 
-def summarize(config: FlightConfig, results: Iterable[ChunkResult]):
+def summarize(config: FlightConfig, results: Iterable[ChunkResult]) -> MonteCarloResult:
     ordered = sorted(results, key=lambda r: r.index)
     target = fly_reference(config).range_m
     unc = np.concatenate([r.uncorrected_m for r in ordered]) - target
@@ -251,7 +254,7 @@ def summarize(config: FlightConfig, results: Iterable[ChunkResult]):
 def run_montecarlo(
     config: FlightConfig,
     dispersion: Dispersion,
-    map_chunks: Callable | None = None,
+    map_chunks: Callable[..., Iterable[ChunkResult]] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> MonteCarloResult:
     """All chunks through `map_chunks(fn, configs, dispersions, indices, sizes)`

@@ -21,13 +21,16 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import overload
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, model_validator
 
 from . import bounds as b
+from ._arrays import FloatArray
 from ._types import Real
 
 
@@ -83,18 +86,22 @@ class Table:
     numpy array: the same arithmetic both ways, so one flight on floats and the same
     flight in a batch agree to the bit."""
 
-    def __init__(self, xs, ys, scale: float = 1.0):
+    def __init__(self, xs: Iterable[float], ys: Iterable[float], scale: float = 1.0):
         self.xs = [float(x) for x in xs]
         self.ys = [scale * float(y) for y in ys]
         self.slopes = [(self.ys[i + 1] - self.ys[i]) / (self.xs[i + 1] - self.xs[i])
                        for i in range(len(self.xs) - 1)]  # fmt: skip
-        self._x, self._y = np.array(self.xs), np.array(self.ys)
-        self._slope = np.array([*self.slopes, 0.0])
+        self._x, self._y = np.array(self.xs, dtype=np.float64), np.array(self.ys, dtype=np.float64)
+        self._slope = np.array([*self.slopes, 0.0], dtype=np.float64)
 
-    def __call__(self, x):
+    @overload
+    def __call__(self, x: float) -> float: ...
+    @overload
+    def __call__(self, x: FloatArray) -> FloatArray: ...
+    def __call__(self, x: float | FloatArray) -> float | FloatArray:
         if isinstance(x, np.ndarray):
-            j = np.clip(np.searchsorted(self._x, x, side="right") - 1, 0, len(self.xs) - 1)
-            inside = self._y[j] + (x - self._x[j]) * self._slope[j]
+            js = np.clip(np.searchsorted(self._x, x, side="right") - 1, 0, len(self.xs) - 1)
+            inside = self._y[js] + (x - self._x[js]) * self._slope[js]
             return np.where(x <= self._x[0], self._y[0], inside)
         xs = self.xs
         if x <= xs[0]:
@@ -126,10 +133,18 @@ class MotorPiece:
     flow_kgps: float  # the mass flow at start_s
     flow_slope: float  # its change per second (the thrust's slope in kg/s^2)
 
-    def thrust(self, t):
+    @overload
+    def thrust(self, t: float) -> float: ...
+    @overload
+    def thrust(self, t: FloatArray) -> FloatArray: ...
+    def thrust(self, t: float | FloatArray) -> float | FloatArray:
         return self.thrust_n + self.thrust_slope * (t - self.start_s)
 
-    def mass(self, t):
+    @overload
+    def mass(self, t: float) -> float: ...
+    @overload
+    def mass(self, t: FloatArray) -> FloatArray: ...
+    def mass(self, t: float | FloatArray) -> float | FloatArray:
         """m(t) within this piece (t a float or an array)."""
         tau = t - self.start_s
         return self.mass0_kg - tau * (self.flow_kgps + 0.5 * self.flow_slope * tau)
@@ -168,12 +183,16 @@ class Motor:
         return self.piece_at(t).mass(t)
 
 
-def scaled_points(times, thrusts, scale: float) -> tuple[list[float], list[float]]:
+def scaled_points(
+    times: Iterable[float], thrusts: Iterable[float], scale: float
+) -> tuple[list[float], list[float]]:
     """A motor's points at a charge scale s: times / s, thrusts * s (the same impulse)."""
     return [t / scale for t in times], [scale * f for f in thrusts]
 
 
-def constant_motor(mass_kg, fuel_mass_kg, thrust_n, burn_time_s, scale=1.0) -> Motor:
+def constant_motor(
+    mass_kg: float, fuel_mass_kg: float, thrust_n: float, burn_time_s: float, scale: float = 1.0
+) -> Motor:
     """The study's motor: T0 while t < t_b, the mass falling linearly."""
     burn = burn_time_s / scale
     flow = fuel_mass_kg / burn
@@ -183,11 +202,14 @@ def constant_motor(mass_kg, fuel_mass_kg, thrust_n, burn_time_s, scale=1.0) -> M
     ))  # fmt: skip
 
 
-def curve_motor(mass_kg, fuel_mass_kg, curve: ThrustCurve, scale=1.0) -> Motor:
+def curve_motor(
+    mass_kg: float, fuel_mass_kg: float, curve: ThrustCurve, scale: float = 1.0
+) -> Motor:
     """A thrust curve's motor, a piece per segment; the mass from the impulse so far."""
     times, thrusts = scaled_points(curve.times_s, curve.thrusts_n, scale)
     per_impulse = fuel_mass_kg / curve.impulse_ns
-    pieces, impulse = [], 0.0
+    pieces: list[MotorPiece] = []
+    impulse = 0.0
     for i in range(len(times) - 1):
         dt = times[i + 1] - times[i]
         slope = (thrusts[i + 1] - thrusts[i]) / dt

@@ -74,7 +74,7 @@ def max_range(
     *,
     site: Site | None = None,
     wind_profile: WindProfile | None = None,
-):
+) -> MaxRange:
     """The longest uncorrected range in this wind (or `wind_profile`) and the angle that
     flies it."""
     base = _base(wind_mps, vehicle, wind_model, charge_temperature_c, site, wind_profile)
@@ -160,7 +160,14 @@ def solve_pitch(
     )
 
 
-def _base(wind_mps, vehicle, wind_model, charge_temperature_c, site, wind_profile):
+def _base(
+    wind_mps: float | None,
+    vehicle: Vehicle | None,
+    wind_model: WindModel,
+    charge_temperature_c: float | None,
+    site: Site | None,
+    wind_profile: WindProfile | None,
+) -> FlightConfig:
     if wind_mps is None:  # (a profile flies: the constant is not flown)
         wind_mps = DEFAULT_WIND_MPS
     return FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model,

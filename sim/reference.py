@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._arrays import FloatArray
 from ._integrator import Segment
 from ._series import HermiteKnots
 from .config import FlightConfig
@@ -23,7 +24,7 @@ from .config import FlightConfig
 X, Y = 2, 3  # position components of the ballistic state
 
 
-def _distance_and_rate(y: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _distance_and_rate(y: FloatArray, f: FloatArray) -> tuple[FloatArray, FloatArray]:
     """f_m = |r| and its rate r.r'/|r| (the speed at the launcher, where |r| = 0)."""
     d = np.hypot(y[:, X], y[:, Y])
     speed = np.hypot(f[:, X], f[:, Y])
@@ -42,10 +43,12 @@ def _signal(knots: HermiteKnots, landing_time: float, hold: float) -> Callable[[
     d1, r1 = _distance_and_rate(knots.y1, knots.f1)
     h = knots.t1 - knots.t0
     slope = (d1 - d0) / h
-    starts = knots.t0.tolist()
-    a, b = d0.tolist(), r0.tolist()
-    c = ((3 * slope - 2 * r0 - r1) / h).tolist()
-    e = ((r0 + r1 - 2 * slope) / (h * h)).tolist()
+    # (floats: ndarray.tolist() is typed Any)
+    starts: list[float] = knots.t0.tolist()
+    a: list[float] = d0.tolist()
+    b: list[float] = r0.tolist()
+    c: list[float] = ((3 * slope - 2 * r0 - r1) / h).tolist()
+    e: list[float] = ((r0 + r1 - 2 * slope) / (h * h)).tolist()
     find = bisect.bisect_right
 
     def f_m(t: float) -> float:
@@ -94,12 +97,12 @@ class ReferenceTrajectory:
         """The highest knot of the RM's flight (within a step of the apogee)."""
         return float(max(self.knots.y0[:, Y].max(), self.knots.y1[:, Y].max()))
 
-    def positions(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def positions(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(x_m, y_m) at the times t, held at the landing point after it."""
         states = self.knots(t)
         return states[:, X], states[:, Y]
 
-    def f_m_series(self, t: np.ndarray) -> np.ndarray:
+    def f_m_series(self, t: FloatArray) -> FloatArray:
         """f_m at many times: the same cubic the loop reads, evaluated per sample."""
         return np.fromiter((self.f_m(ti) for ti in t), dtype=float, count=len(t))
 

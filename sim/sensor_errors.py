@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from ._arrays import FloatArray
 from ._types import Real, Whole
 from .atmosphere import STANDARD_AIR, Air, altitude_from_pressure
 
@@ -62,19 +63,21 @@ class SampledSensors:
         self._rng = np.random.default_rng(errors.seed)
         self.x_error = np.zeros(flights)  # the unit's x minus the true x
 
-    def _noise(self, sigma: float, n: int) -> np.ndarray:
+    def _noise(self, sigma: float, n: int) -> FloatArray:
         return sigma * self._rng.standard_normal(n) if sigma else np.zeros(n)
 
-    def integrate_speed(self, vx: np.ndarray) -> None:
+    def integrate_speed(self, vx: FloatArray) -> None:
         """One sample of the speed sensor, integrated over the period."""
         s = self.errors.speed
         error = s.scale_error * vx + s.bias_mps + self._noise(s.noise_mps, len(vx))
         self.x_error += error * self.period_s
 
-    def altitude(self, y: np.ndarray) -> np.ndarray:
+    def altitude(self, y: FloatArray) -> FloatArray:
         """What the altimeter reads for the true altitudes y."""
         b = self.errors.barometer
         if b.bias_pa == 0.0 and b.noise_pa == 0.0:
             return y
-        read = self._pressure(y) + b.bias_pa + self._noise(b.noise_pa, len(y))
-        return _altitude(read) - self._zero
+        pressure: FloatArray = self._pressure(y)  # (np.vectorize's call is untyped)
+        read = pressure + b.bias_pa + self._noise(b.noise_pa, len(y))
+        altitude: FloatArray = _altitude(read)
+        return altitude - self._zero

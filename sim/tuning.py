@@ -18,14 +18,16 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from pydantic.fields import FieldInfo
 from scipy.optimize import minimize
 
+from ._arrays import FloatArray
 from ._types import Real, Whole
 from .bounds import GAIN_RAD_PER_M, TIME_CONSTANT_S
 from .config import FlightConfig
@@ -39,10 +41,17 @@ DEFAULT_FLIGHTS = 2_000  # a default tuning's cases: about a minute on two cores
 class TuningDispersion(Dispersion):
     """A tuning's cases: a Monte Carlo's dispersion, DEFAULT_FLIGHTS of them unless given."""
 
-    flights: Whole = FieldInfo.merge_field_infos(
+    # (a FieldInfo is what a field's default takes: pydantic's Field() is typed Any for
+    # that, merge_field_infos is not)
+    flights: Whole = FieldInfo.merge_field_infos(  # type: ignore[assignment]
         Dispersion.model_fields["flights"], default=DEFAULT_FLIGHTS
     )
 
+
+# A candidate's name in a tuning: its point on the unit square, rounded (or "k=0")
+CandidateKey = tuple[float, float] | str
+# A point on the unit square (log k, T)
+UnitPoint = Sequence[float] | FloatArray
 
 GAIN_DIGITS = 4  # significant figures of the tuned k and T, as reported and written
 
@@ -80,12 +89,12 @@ class SearchSpace(BaseModel):
         every candidate of the budget."""
         return flights * (self.candidates + 1)
 
-    def to_unit(self, gain: float, time_constant: float) -> np.ndarray:
+    def to_unit(self, gain: float, time_constant: float) -> FloatArray:
         lo, hi = math.log(self.gain_min_rad_per_m), math.log(self.gain_max_rad_per_m)
         t_lo, t_hi = self.time_constant_min_s, self.time_constant_max_s
         return np.array([(math.log(gain) - lo) / (hi - lo), (time_constant - t_lo) / (t_hi - t_lo)])
 
-    def from_unit(self, u) -> tuple[float, float]:
+    def from_unit(self, u: UnitPoint) -> tuple[float, float]:
         lo, hi = math.log(self.gain_min_rad_per_m), math.log(self.gain_max_rad_per_m)
         u0, u1 = (min(max(float(v), 0.0), 1.0) for v in u)
         t_lo, t_hi = self.time_constant_min_s, self.time_constant_max_s
@@ -98,7 +107,7 @@ class SearchSpace(BaseModel):
 @dataclass(frozen=True)
 class CandidateChunk:
     index: int
-    corrected_m: np.ndarray
+    corrected_m: FloatArray
     saturated_samples: int
     samples: int
 
@@ -150,7 +159,7 @@ class TuningResult:
     def objective_m(self) -> float:
         return self.best.objective_m
 
-    def document(self) -> dict:
+    def document(self) -> dict[str, Any]:
         """As JSON (`ocsbench tune --json` and the server's stored study)."""
         return {**asdict(self), "baseline_objective_m": self.baseline_objective_m,
                 "objective_m": self.objective_m,
@@ -177,7 +186,7 @@ def tune(
     dispersion: Dispersion,
     objective: str = "p95_abs",
     space: SearchSpace | None = None,
-    map_chunks: Callable | None = None,
+    map_chunks: Callable[..., Iterator[CandidateChunk]] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> TuningResult:
     """Tune `config.loop`'s k and T (its alpha limit kept) for `dispersion`'s cases.
@@ -188,14 +197,16 @@ def tune(
         raise ValueError(f"objective: one of {', '.join(OBJECTIVES)}, got {objective!r}")
     space = space or SearchSpace()
     statistic = OBJECTIVES[objective]
-    mapper = map_chunks or map
+    mapper: Callable[..., Iterator[CandidateChunk]] = map_chunks or map
     plan = chunks(dispersion)
     start = config.loop
     target = fly_reference(config).range_m  # what every flight aims at
     flown: list[Candidate] = []
-    cache: dict[object, Candidate] = {}
+    cache: dict[CandidateKey, Candidate] = {}
 
-    def fly(loops: list[CorrectionLoop | None]) -> Iterator[tuple[object, float, float]]:
+    def fly(
+        loops: list[CorrectionLoop | None],
+    ) -> Iterator[tuple[CorrectionLoop | None, float, float]]:
         """(loop, objective, saturated share) of each loop (None: uncorrected), all
         their chunks through one map call (in parallel on a pool)."""
         cfgs = [config.model_copy(update={"correction": loop is not None,
@@ -213,26 +224,28 @@ def tune(
 
     # A loop is keyed by its point on the unit square, rounded: the map's points and
     # the simplex's vertices built on them name the same loop whatever the last bits.
-    def key(u) -> tuple[float, float]:
+    def key(u: UnitPoint) -> tuple[float, float]:
         return round(float(u[0]), 9), round(float(u[1]), 9)
 
-    def at(u) -> CorrectionLoop:
+    def at(u: UnitPoint) -> CorrectionLoop:
         k, t = space.from_unit(u)
         return start.model_copy(update={"gain_rad_per_m": k, "time_constant_s": t})
 
     uncorrected: list[float] = []
 
-    def evaluate(entries: list[tuple[object, CorrectionLoop, str]],
+    def evaluate(entries: list[tuple[CandidateKey, CorrectionLoop, str]],
                  with_uncorrected: bool = False) -> list[Candidate]:  # fmt: skip
         """The candidates of (key, loop, phase) entries: those not flown yet, flown
         together (with the uncorrected pass first, once) within the budget."""
         new = list({k: (k, loop, phase) for k, loop, phase in entries if k not in cache}.values())
         room = space.candidates - len(flown)
-        loops = [None] * with_uncorrected + [loop for _, loop, _ in new[:room]]
+        loops: list[CorrectionLoop | None] = [None] * with_uncorrected
+        loops += [loop for _, loop, _ in new[:room]]
         results = fly(loops)
         if with_uncorrected:
             uncorrected.append(next(results)[1])
-        for (k, _, phase), (loop, value, share) in zip(new[:room], results, strict=True):
+        # (each entry's loop: the one `fly` yields with its value)
+        for (k, loop, phase), (_, value, share) in zip(new[:room], results, strict=True):
             candidate = Candidate(loop.gain_rad_per_m, loop.time_constant_s, value, share, phase)
             cache[k] = candidate
             flown.append(candidate)
@@ -256,7 +269,7 @@ def tune(
                   for i in range(len(gains_u)))  # fmt: skip
     best_point = points[min(range(len(grid)), key=lambda i: grid[i].objective_m)]
 
-    def scaled(u) -> float:
+    def scaled(u: UnitPoint) -> float:
         return evaluate([(key(u), at(u), "search")])[0].objective_m
 
     # One grid cell a side for the first simplex: the search starts where the map is

@@ -23,6 +23,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, model_validator
 
 from . import bounds as b
+from ._arrays import FloatArray, IndexArray
 from ._types import Real
 from .atmosphere import Air, isa_pressure_hpa, isa_temperature_c, site_air
 from .motor import Table
@@ -130,7 +131,7 @@ class ProfileDispersion:
     correlation height `correlation_m`), clipped to the wind bounds. Called with the
     flights' heights (an array of N), it returns their winds."""
 
-    def __init__(self, reference: WindProfile, offsets: np.ndarray, sigma_mps: float,
+    def __init__(self, reference: WindProfile, offsets: FloatArray, sigma_mps: float,
                  correlation_m: float, top_m: float, rng: np.random.Generator):  # fmt: skip
         n = len(offsets)
         self.reference = reference.law()
@@ -143,19 +144,19 @@ class ProfileDispersion:
         innovation = sigma_mps * math.sqrt(1.0 - rho * rho)
         for k in range(1, levels):
             grid[:, k] = rho * grid[:, k - 1] + innovation * rng.standard_normal(n)
-        self.grid = grid
+        self.grid: FloatArray = grid
         self._rows = np.arange(n)
         self._last = levels - 1
 
-    def varying(self, y: np.ndarray) -> np.ndarray:
+    def varying(self, y: FloatArray) -> FloatArray:
         """The Gauss-Markov part at each flight's height (held beyond the grid)."""
         u = np.clip(y / self.spacing, 0.0, float(self._last))
-        k = np.minimum(u.astype(np.intp), self._last - 1)
+        k: IndexArray = np.minimum(u.astype(np.intp), self._last - 1)
         frac = u - k
-        low = self.grid[self._rows, k]
+        low: FloatArray = self.grid[self._rows, k]  # (indexing by arrays is typed Any)
         return low + frac * (self.grid[self._rows, k + 1] - low)
 
-    def __call__(self, y: np.ndarray) -> np.ndarray:
+    def __call__(self, y: FloatArray) -> FloatArray:
         ref = self.reference
         base = ref if isinstance(ref, float) else ref(y)
         wind = base + self.offsets + self.varying(y)
