@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import ipaddress
 import unicodedata
-from typing import Annotated, Any
+from typing import Annotated, Any, Self
 
 from pydantic import (
     AfterValidator,
@@ -77,6 +77,11 @@ REFERENCE_PROFILE_DOC = (
     "the forecast the reference model (the unit) flies, as altitude_m,wind_mps CSV: in place "
     "of reference_wind_mps; omitted or null: reference_wind_mps, else the rocket's wind"
 )
+ROCKET_MODEL_DOC = (
+    "the rocket's wind model: 'study' (the study's equations) or 'relative' (the body "
+    "follows the air-relative wind; the manual, 'Wind models')"
+)
+REFERENCE_MODEL_DOC = "the reference model's wind model; omitted or null: wind_model"
 CHARGE_DOC = (
     "the propellant's temperature at launch, °C: a warm motor burns faster (the vehicle's "
     "charge_temperature_coefficient_per_k); the RM flies it too; omitted or null: the "
@@ -104,15 +109,42 @@ class CurveFileIn(_Strict):
     text: str = Field(max_length=MAX_FILE_BYTES, description="the file's text, UTF-8")
 
 
-class _Targeted(_Strict):
-    """The range aimed at, the wind the reference model flies, and the weather: the
-    site's air and the wind profiles."""
+class _Flown(_Strict):
+    """What every flight request shares: the wind models, the charge, the vehicle's
+    curves, the site's air and the reference model's wind profile, and their rule."""
 
+    wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
+    reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
+    charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
+    thrust_curve_file: CurveFileIn | None = Field(None, description=THRUST_FILE_DOC)
+    drag_curve_file: CurveFileIn | None = Field(None, description=DRAG_FILE_DOC)
+    drag_form_factor: FormFactor | None = Field(None, description=FORM_FACTOR_DOC)
     site_altitude_m: SiteAltitude | None = Field(None, description=SITE_DOC)
     ground_temperature_c: GroundTemperature | None = Field(None, description=GROUND_TEMPERATURE_DOC)
     ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
-    wind_profile_file: CurveFileIn | None = Field(None, description=WIND_PROFILE_DOC)
     reference_wind_profile_file: CurveFileIn | None = Field(None, description=REFERENCE_PROFILE_DOC)
+
+    @model_validator(mode="after")
+    def _a_form_factor_with_its_curve(self) -> Self:
+        if self.drag_form_factor is not None and self.drag_curve_file is None:
+            raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
+        return self
+
+    @property
+    def effective_reference_wind_model(self) -> WindModel:
+        return self.reference_wind_model or self.wind_model
+
+
+class _Targeted(_Flown):
+    """A flight with its loop: the launch angle or the range aimed at, the measured wind
+    and the reference model's (constants or profiles), the loop's parameters."""
+
+    pitch_rad: Pitch | None = None
+    range_m: Range | None = None
+    target_range_m: Range | None = None
+    wind_mps: Wind | None = None
+    reference_wind_mps: Wind | None = None
+    wind_profile_file: CurveFileIn | None = Field(None, description=WIND_PROFILE_DOC)
     # The correction loop's parameters.
     gain_rad_per_m: Gain | None = Field(None, description=LOOP_DOC.format("k, rad/m"))
     time_constant_s: TimeConstant | None = Field(None, description=LOOP_DOC.format("T, s"))
@@ -138,19 +170,8 @@ class _Targeted(_Strict):
         return self.range_m if self.range_m is not None else self.target_range_m
 
     @property
-    def effective_reference_wind_mps(self) -> float:
+    def effective_reference_wind_mps(self) -> float | None:
         return self.wind_mps if self.reference_wind_mps is None else self.reference_wind_mps
-
-    @property
-    def effective_reference_wind_model(self) -> WindModel:
-        return self.reference_wind_model or self.wind_model
-
-
-ROCKET_MODEL_DOC = (
-    "the rocket's wind model: 'study' (the study's equations) or 'relative' (the body "
-    "follows the air-relative wind; the manual, 'Wind models')"
-)
-REFERENCE_MODEL_DOC = "the reference model's wind model; omitted or null: wind_model"
 
 
 class FlightRequest(_Targeted):
@@ -164,12 +185,6 @@ class FlightRequest(_Targeted):
     target_range_m: Range | None = Field(None, description="with pitch_rad: the range aimed at")
     wind_mps: Wind = DEFAULT_WIND_MPS
     reference_wind_mps: Wind | None = Field(None, description="the RM's wind; default: wind_mps")
-    wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
-    reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
-    charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
-    thrust_curve_file: CurveFileIn | None = Field(None, description=THRUST_FILE_DOC)
-    drag_curve_file: CurveFileIn | None = Field(None, description=DRAG_FILE_DOC)
-    drag_form_factor: FormFactor | None = Field(None, description=FORM_FACTOR_DOC)
     correction: Flag = False
 
     @model_validator(mode="after")
@@ -177,8 +192,6 @@ class FlightRequest(_Targeted):
         if self.pitch_rad is not None and self.range_m is not None:
             raise ValueError("pitch_rad, range_m: give one of them, not both")
         self._one_wind_each("wind_mps" in self.model_fields_set)
-        if self.drag_form_factor is not None and self.drag_curve_file is None:
-            raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
         return self
 
 
@@ -206,12 +219,6 @@ class LaunchInputs(_Targeted):
         description="the forecast wind the reference model flies, m/s; "
         "omitted or null: the measured wind_mps",
     )
-    wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
-    reference_wind_model: WindModel | None = Field(None, description=REFERENCE_MODEL_DOC)
-    charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
-    thrust_curve_file: CurveFileIn | None = Field(None, description=THRUST_FILE_DOC)
-    drag_curve_file: CurveFileIn | None = Field(None, description=DRAG_FILE_DOC)
-    drag_form_factor: FormFactor | None = Field(None, description=FORM_FACTOR_DOC)
     correction: Flag = Field(False, description="the correction loop engaged in runs")
     sample_period_s: SamplePeriod = DEFAULT_PERIOD_S
 
@@ -225,8 +232,6 @@ class LaunchInputs(_Targeted):
             )
         if self.range_m is not None and self.target_range_m is not None:
             raise ValueError("target_range_m: only with pitch_rad (range_m is the target)")
-        if self.drag_form_factor is not None and self.drag_curve_file is None:
-            raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
         self._one_wind_each(self.wind_mps is not None)
         if self.wind_mps is None and self.wind_profile_file is None:
             raise ValueError("wind_mps: required (the measured wind, m/s), or wind_profile_file")
@@ -236,40 +241,25 @@ class LaunchInputs(_Targeted):
 LAUNCH_FIELDS = tuple(LaunchInputs.model_fields)
 
 
-class PitchRequest(_Strict):
+class PitchRequest(_Flown):
     model_config = ConfigDict(json_schema_extra={"examples": [PITCH_EXAMPLE]})
 
     range_m: Range = Field(description="target range, m")
     wind_mps: Wind | None = Field(
         None, description="the reference model's wind, m/s (or reference_wind_profile_file)"
     )
-    site_altitude_m: SiteAltitude | None = Field(None, description=SITE_DOC)
-    ground_temperature_c: GroundTemperature | None = Field(None, description=GROUND_TEMPERATURE_DOC)
-    ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
-    reference_wind_profile_file: CurveFileIn | None = Field(None, description=REFERENCE_PROFILE_DOC)
-    wind_model: WindModel = Field("study", description=ROCKET_MODEL_DOC)
     reference_wind_model: WindModel | None = Field(
         None, description="the reference model's, which gamma0 is solved under; null: wind_model"
     )
-    charge_temperature_c: ChargeTemperature | None = Field(None, description=CHARGE_DOC)
-    thrust_curve_file: CurveFileIn | None = Field(None, description=THRUST_FILE_DOC)
-    drag_curve_file: CurveFileIn | None = Field(None, description=DRAG_FILE_DOC)
-    drag_form_factor: FormFactor | None = Field(None, description=FORM_FACTOR_DOC)
 
     @model_validator(mode="after")
-    def _a_form_factor_with_its_curve(self) -> PitchRequest:
-        if self.drag_form_factor is not None and self.drag_curve_file is None:
-            raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
+    def _one_reference_wind(self) -> PitchRequest:
         if self.wind_mps is None and self.reference_wind_profile_file is None:
             raise ValueError("wind_mps: required (the reference model's wind, m/s), or "
                              "reference_wind_profile_file")  # fmt: skip
         if self.wind_mps is not None and self.reference_wind_profile_file is not None:
             raise ValueError("wind_mps, reference_wind_profile_file: give one of them, not both")
         return self
-
-    @property
-    def effective_reference_wind_model(self) -> WindModel:
-        return self.reference_wind_model or self.wind_model
 
 
 def _unreadable(c: str) -> bool:
