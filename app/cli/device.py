@@ -38,9 +38,9 @@ from .options import (
     add_key_option,
     add_vehicle_option,
     add_wind_model_options,
+    config_from,
     key_from,
     one_of,
-    vehicle_from,
     wind_models_from,
     within,
 )
@@ -332,7 +332,6 @@ def run_pair(args: argparse.Namespace) -> None:
 
 def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
     """The configuration push's options describe, and the unit's block for it."""
-    vehicle = vehicle_from(args)
     models = wind_models_from(args)
     profile = models["reference_wind_profile"] or models["wind_profile"]
     if args.wind is None and profile is None:
@@ -342,11 +341,11 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
     wind = DEFAULT_WIND_MPS if args.wind is None else args.wind  # (not flown with a profile)
     reference_model = models["reference_wind_model"] or models["wind_model"]
     if args.pitch is None:
-        config = FlightConfig(vehicle=vehicle, wind_mps=wind, **models)
+        config = config_from(args, models, wind_mps=wind)
         pitch = solve_pitch(
             args.range_m,
             args.wind,
-            vehicle,
+            config.vehicle,
             wind_model=reference_model,
             charge_temperature_c=models["charge_temperature_c"],
             site=models["site"],
@@ -354,7 +353,7 @@ def _block(args: argparse.Namespace) -> tuple[FlightConfig, dict[str, float]]:
         ).pitch_rad
     else:  # (its type checked the bounds)
         pitch = args.pitch
-    config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=wind, **models)
+    config = config_from(args, models, pitch_rad=pitch, wind_mps=wind)
     try:
         return config, parameters_for(config, target_range_m=args.range_m)
     except ValueError as exc:
@@ -403,10 +402,10 @@ def run_push(args: argparse.Namespace) -> None:
     )
 
 
-def verify(args: argparse.Namespace, vehicle) -> dict:
+def verify(args: argparse.Namespace) -> dict:
     """The self-test: push the calibration point, stream, compare with the Python RM."""
     with _client(args) as dev:
-        return self_test(dev, FlightConfig(vehicle=vehicle, **wind_models_from(args)))
+        return self_test(dev, config_from(args))
 
 
 def verify_held(args: argparse.Namespace) -> dict:
@@ -436,7 +435,7 @@ def run_verify(args: argparse.Namespace) -> None:
         raise InputError(
             "--range and --wind: give both to verify a configuration, or neither for the self-test"
         )
-    result = verify_held(args) if all(given) else verify(args, vehicle_from(args))
+    result = verify_held(args) if all(given) else verify(args)
     if args.json:
         print_json(result)
     else:

@@ -8,7 +8,7 @@ from device.analog import AnalogLink, span_for
 from device.client import DeviceClient, DeviceError
 from device.hil import REALTIME_SPEED, fly_lockstep, fly_realtime, uncorrected
 from device.spec import PARAM_INDEX, PARAMETERS
-from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, FlightConfig, simulate
+from sim import PAPER_TABLE2, TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS, simulate
 from sim.bounds import SAMPLE_RATE_HZ
 
 from ..errors import InputError
@@ -21,9 +21,8 @@ from .options import (
     add_vehicle_option,
     add_wind_model_options,
     bounded,
+    config_from,
     key_from,
-    loop_from,
-    vehicle_from,
     wind_models_from,
 )
 from .output import print_json
@@ -77,7 +76,6 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run_hil(args: argparse.Namespace) -> None:
-    vehicle = vehicle_from(args)
     models = wind_models_from(args)
     forecast = models["reference_wind_profile"]
     if forecast is not None and (args.sweep or args.reference_wind is not None):
@@ -92,9 +90,9 @@ def run_hil(args: argparse.Namespace) -> None:
         reference = (
             TABLE2_REFERENCE_WIND_MPS if args.reference_wind is None else args.reference_wind
         )
-    config = FlightConfig(vehicle=vehicle, pitch_rad=pitch, wind_mps=reference,
-                          reference_wind_mps=reference, correction=True, loop=loop_from(args),
-                          **models)  # fmt: skip
+    config = config_from(args, models, pitch_rad=pitch, wind_mps=reference,
+                         reference_wind_mps=reference, correction=True)  # fmt: skip
+    vehicle = config.vehicle
     if forecast is not None:
         reference = None  # (the RM flies the forecast profile: no constant)
     for wind in winds:  # every wind must be a valid flight before the device is touched

@@ -27,10 +27,9 @@ from .options import (
     add_loop_options,
     add_vehicle_option,
     add_wind_model_options,
+    config_from,
     field,
-    loop_from,
     one_of,
-    vehicle_from,
     wind_models_from,
     within,
 )
@@ -106,9 +105,8 @@ def study_from(args: argparse.Namespace) -> tuple[FlightConfig, Dispersion]:
            "--reference-wind-profile")  # fmt: skip
     wind = DEFAULT_WIND_MPS if args.reference_wind is None else args.reference_wind
     try:
-        config = FlightConfig(vehicle=vehicle_from(args), pitch_rad=args.pitch, wind_mps=wind,
-                              reference_wind_mps=wind, correction=True, loop=loop_from(args),
-                              **models)  # fmt: skip
+        config = config_from(args, models, pitch_rad=args.pitch, wind_mps=wind,
+                             reference_wind_mps=wind, correction=True)  # fmt: skip
         dispersion = Dispersion(
             flights=args.flights, seed=args.seed, wind_sigma_mps=args.wind_sigma,
             thrust_sigma=args.thrust_sigma, launch_speed_sigma_mps=args.launch_speed_sigma,

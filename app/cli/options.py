@@ -177,6 +177,16 @@ def wind_models_from(args: argparse.Namespace) -> dict[str, object]:
     }
 
 
+def config_from(args: argparse.Namespace, models: dict[str, object] | None = None,
+                **flight: object) -> FlightConfig:  # fmt: skip
+    """The flight the options describe: the vehicle (--vehicle), its loop (the loop's
+    options over the file's [loop]), the shared options (`models`: wind_models_from's,
+    if already read), and the command's own fields in `flight` (the angle, the winds,
+    the correction). Every command builds its FlightConfig here."""
+    models = wind_models_from(args) if models is None else models
+    return FlightConfig(vehicle=vehicle_from(args), loop=loop_from(args), **models, **flight)
+
+
 def add_loop_options(p: argparse.ArgumentParser) -> None:
     """The correction loop's parameters, with the bounds of sim's fields;
     each left out is the default (sim.CorrectionLoop)."""

@@ -10,7 +10,6 @@ from sim import (
     TABLE2_PITCH_RAD,
     TABLE2_REFERENCE_WIND_MPS,
     CorrectionLoop,
-    FlightConfig,
     calibrate_drag,
     simulate,
     solve_pitch,
@@ -30,6 +29,7 @@ from .options import (
     add_loop_options,
     add_vehicle_option,
     add_wind_model_options,
+    config_from,
     loop_from,
     one_of,
     vehicle_from,
@@ -119,14 +119,13 @@ def run_simulate(args: argparse.Namespace) -> None:
     one_of(args.wind, "--wind", models["wind_profile"], "--wind-profile")
     one_of(args.reference_wind, "--reference-wind", models["reference_wind_profile"],
            "--reference-wind-profile")  # fmt: skip
-    config = FlightConfig(
-        vehicle=vehicle_from(args),
+    config = config_from(
+        args,
+        models,
         pitch_rad=_pitch_rad(args),
         wind_mps=DEFAULT_WIND_MPS if args.wind is None else args.wind,
-        reference_wind_mps=None if args.reference_wind is None else args.reference_wind,
+        reference_wind_mps=args.reference_wind,
         correction=args.correction,
-        loop=loop_from(args),
-        **models,
     )
     result = simulate(config, series=bool(args.csv))
     if args.csv:
@@ -160,8 +159,8 @@ def run_simulate(args: argparse.Namespace) -> None:
 def run_table2(args: argparse.Namespace) -> None:
     if args.plot:
         check_png_path(args.plot)
-    vehicle = vehicle_from(args)
-    base = FlightConfig(vehicle=vehicle, loop=loop_from(args), **wind_models_from(args))
+    base = config_from(args)
+    vehicle = base.vehicle
     try:
         rows = table2(base)
     except ValueError as exc:  # a deviation beyond the wind bounds at some level
