@@ -271,15 +271,18 @@ class DeviceClient:
         checking, and for replies that are not signed)."""
         if not self.checking or msg.type not in SIGNED_REPLIES:
             return True
+        host: bytes | None
+        unit: bytes | None
         if msg.type == MsgType.STATUS_REPLY:
             host, unit = self._status_nonce, bytes(NONCE_BYTES)
         else:
             host = self._host_nonce
             unit = msg.nonce if msg.type == MsgType.SESSION_REPLY else self._nonce
-        if host is None or unit is None:
+        key = self._key  # (checking: there is one)
+        if key is None or host is None or unit is None:
             return False
         body = protocol.body_bytes(msg.type, **msg.fields)[:-MAC_BYTES]
-        expected = reply_mac(self._key, host, unit, msg.type, msg.request_id, body, extra)
+        expected = reply_mac(key, host, unit, msg.type, msg.request_id, body, extra)
         if hmac.compare_digest(expected, msg.mac):
             return True
         self._forged += 1

@@ -130,7 +130,7 @@ def mdns_candidates(
         for name in names.names:
             info = zc.get_service_info(MDNS_SERVICE, name, timeout=1000)
             addresses = info.parsed_addresses(IPVersion.V4Only) if info else []
-            if not addresses or not info.port:
+            if info is None or not addresses or not info.port:
                 continue
             asked = probe(f"socket://{addresses[0]}:{info.port}")
             unit = name.removesuffix("." + MDNS_SERVICE)

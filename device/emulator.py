@@ -185,8 +185,10 @@ def start_emulator(
         args += ["--pairing", str(pairing)]
     process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                preexec_fn=die_with_parent)  # fmt: skip
+    stdout, stderr = process.stdout, process.stderr
+    assert stdout is not None and stderr is not None  # (PIPE: both are files)
     line: list[str] = []
-    reader = threading.Thread(target=lambda: line.append(process.stdout.readline()), daemon=True)
+    reader = threading.Thread(target=lambda: line.append(stdout.readline()), daemon=True)
     reader.start()
     reader.join(timeout=10)
     url = line[0].strip() if line else ""
@@ -196,7 +198,7 @@ def start_emulator(
         # exit is never lost to the moment between the stdout closing and the exit.
         process.kill()
         process.wait()
-        err = process.stderr.read().strip() or "no output"
+        err = stderr.read().strip() or "no output"
         raise EmulatorError(f"the {target} firmware did not start: {err}")
     return Emulator(target, transport, url, process)
 
@@ -242,6 +244,7 @@ def _start_qemu(elf: Path, port: int, storage: Path | None, unix: bool) -> Emula
     deadline = time.monotonic() + 15
     while time.monotonic() < deadline:
         if process.poll() is not None:
+            assert process.stderr is not None  # (PIPE: a file)
             err = process.stderr.read().decode(errors="replace").strip()
             emulator.stop()
             raise EmulatorError(f"qemu exited: {err}")

@@ -431,11 +431,13 @@ def _parameters() -> tuple[Param, ...]:
     ]
     # The curves. Defaults: the study's motor (T0 over the burn time), its Cx, the
     # study's reference wind.
-    defaults = {
-        "thrust_time_s": [0.0, vehicle.burn_time_s],
-        "thrust_n": [vehicle.thrust_n, vehicle.thrust_n],
+    burn, thrust, cx = vehicle.burn_time_s, vehicle.thrust_n, vehicle.drag_coefficient
+    assert burn is not None and thrust is not None and cx is not None  # (the study's motor)
+    defaults: dict[str, list[float]] = {
+        "thrust_time_s": [0.0, burn],
+        "thrust_n": [thrust, thrust],
         "drag_mach": [0.0],
-        "drag_cd": [vehicle.drag_coefficient],
+        "drag_cd": [cx],
         "wind_altitude_m": [0.0],
         "wind_mps": [config.wind_mps],
     }

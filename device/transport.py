@@ -125,7 +125,7 @@ class TcpLink:
             host, port = parts.hostname, parts.port
         except ValueError:
             host, port, parts = None, None, None
-        if not host or port is None or parts.path or parts.query:
+        if parts is None or not host or port is None or parts.path or parts.query:
             raise LinkError(f"{url}: expected socket://HOST:PORT")
         try:
             self._sock = socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S)

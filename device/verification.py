@@ -38,6 +38,8 @@ def compare_stream(
     sim's RM; the largest difference decides."""
     stream = client.stream_reference()
     samples = list(stream)
+    end = stream.end
+    assert end is not None  # (iterated to its END)
     reference = fly_reference(config)
     t = np.array([s.t_s for s in samples])
     x_m, y_m = reference.positions(t)
@@ -45,14 +47,14 @@ def compare_stream(
         float(np.max(np.abs(np.array([s.f_m for s in samples]) - reference.f_m_series(t)))),
         float(np.max(np.abs(np.array([s.x_m for s in samples]) - x_m))),
         float(np.max(np.abs(np.array([s.y_m for s in samples]) - y_m))),
-        abs(stream.end.landing_range_m - reference.range_m),
+        abs(end.landing_range_m - reference.range_m),
     )
     streamed = stream.active_crc32
     same_set = expected_crc32 is None or streamed == expected_crc32
     return {
         "samples": len(samples),
         "max_deviation_m": deviation,
-        "landing_range_m": stream.end.landing_range_m,
+        "landing_range_m": end.landing_range_m,
         "model_range_m": reference.range_m,
         **config.wind_models(),
         "tolerance_m": TOLERANCE_M,
