@@ -435,9 +435,6 @@ document.addEventListener("ocs:theme", () => {
  * @property {*} drag_curve
  * @property {number} drag_form_factor
  * @property {number} lift_slope_per_rad
- * @property {number[]} inertia_launch_kgm2
- * @property {number[]} inertia_burnout_kgm2
- * @property {number[]} spin_rate_radps
  */
 /**
  * @typedef {object} PitchOut
