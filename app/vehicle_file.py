@@ -10,6 +10,7 @@ loop tuned for the rocket (`sim.CorrectionLoop`'s fields; defaults for those lef
 from __future__ import annotations
 
 import json
+import logging
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,9 +18,12 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from sim import CorrectionLoop, Vehicle
+from sim.vehicle import RETIRED_FIELDS
 
 from .curve_files import MAX_FILE_BYTES, CurveFileError, motor_curve, parse_drag_csv
 from .errors import InputError, describe_validation_error
+
+_log = logging.getLogger(__name__)
 
 
 def read_text(path: Path, what: str) -> str:
@@ -90,6 +94,7 @@ def read_vehicle_file(path: str | Path) -> VehicleFile:
         raise InputError(f"{path}: loop: a table ([loop] with gain_rad_per_m, time_constant_s, "
                          "alpha_limit_rad)")  # fmt: skip
     data = _curves_from_files(data, path.parent, path)
+    _warn_of_retired_fields(path, data)
     try:
         vehicle = Vehicle.model_validate(data)
     except ValidationError as exc:
@@ -99,6 +104,20 @@ def read_vehicle_file(path: str | Path) -> VehicleFile:
     except ValidationError as exc:
         raise InputError(describe_validation_error(exc, prefix=f"{path}: loop")) from None
     return VehicleFile(vehicle, tuned, loop is not None)
+
+
+_warned: set[Path] = set()  # (once per file and process: a command reads it several times)
+
+
+def _warn_of_retired_fields(path: Path, data: dict) -> None:
+    """One warning line (stderr for a command, the log for the server) for the fields an
+    earlier version wrote that the file still names; the vehicle is read without them."""
+    retired = [name for name in RETIRED_FIELDS if name in data]
+    if retired and path.resolve() not in _warned:
+        _warned.add(path.resolve())
+        _log.warning("%s: warning: %s: no longer read (rigid-body data the point-mass model "
+                     "never used); delete %s", path, ", ".join(retired),
+                     "them" if len(retired) > 1 else "it")  # fmt: skip
 
 
 def vehicle_toml(vehicle: Vehicle, loop: CorrectionLoop | None = None,

@@ -29,7 +29,9 @@ from .motor import (
 # Found by `ocsbench calibrate` (gamma0 = 0.785 rad, 10 m/s headwind -> 11,740 m).
 CALIBRATED_DRAG_COEFFICIENT = 0.9901874
 
-Vector3 = tuple[Real, Real, Real]
+# Fields earlier versions had: rigid-body data (inertias, spin) for a 6-DOF model,
+# which the point-mass model never read.
+RETIRED_FIELDS = ("inertia_launch_kgm2", "inertia_burnout_kgm2", "spin_rate_radps")
 
 
 class Vehicle(BaseModel):
@@ -66,10 +68,15 @@ class Vehicle(BaseModel):
     lift_slope_per_rad: Real = b.LIFT_SLOPE_PER_RAD.field(
         10.0, description="C_L_alpha on the caliber area"
     )
-    # Rigid-body data, kept for a later 6-DOF model; the point-mass model ignores them.
-    inertia_launch_kgm2: Vector3 = Field((0.1499, 41.58, 41.58), description="Jxx, Jyy, Jzz")
-    inertia_burnout_kgm2: Vector3 = Field((0.1238, 33.83, 33.83), description="Jxx, Jyy, Jzz")
-    spin_rate_radps: Vector3 = Field((37.0, 0.0, 0.0), description="initial body rates")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _without_retired_fields(cls, data: Any) -> Any:
+        """A vehicle stored by an earlier version is read without what it no longer has
+        (a vehicle file's reader says so first: app.vehicle_file)."""
+        if isinstance(data, dict) and any(name in data for name in RETIRED_FIELDS):
+            data = {k: v for k, v in data.items() if k not in RETIRED_FIELDS}
+        return data
 
     @model_validator(mode="before")
     @classmethod

@@ -223,7 +223,6 @@ BAD_VEHICLES = [
     ("mass_kg = = 3\n", "is not valid TOML"),
     ('mass_kg = "66"\n', "vehicle.mass_kg: input should be a valid number (got '66')"),
     ("mass_kg = true\n", "vehicle.mass_kg: input should be a valid number (got True)"),
-    ("spin_rate_radps = [37.0, 0.0]\n", "vehicle.spin_rate_radps.2: field required"),
 ]
 
 

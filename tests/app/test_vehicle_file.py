@@ -99,3 +99,27 @@ def test_a_curve_file_larger_than_the_bound_is_not_read(folder):
     (folder / "cd-122mm.csv").write_text("0.5,0.4\n" * 10_000)
     with pytest.raises(InputError, match="larger than 64 KB"):
         load_vehicle(folder / "rocket-with-curves.toml")
+
+
+def test_a_file_naming_the_retired_rigid_body_fields_is_read_with_one_warning(folder, caplog):
+    """An earlier version wrote inertias and a spin rate the point-mass model never read:
+    such a file flies as it did, and says once which lines to delete."""
+    path = folder / "rocket-with-curves.toml"
+    before = load_vehicle(path)
+    path.write_text(
+        path.read_text()
+        + "inertia_launch_kgm2 = [0.1499, 41.58, 41.58]\nspin_rate_radps = [37.0, 0.0, 0.0]\n"
+    )
+    with caplog.at_level("WARNING", logger="app.vehicle_file"):
+        assert load_vehicle(path) == before
+        assert load_vehicle(path) == before  # (read again: no second warning)
+    assert [r.getMessage() for r in caplog.records] == [
+        f"{path}: warning: inertia_launch_kgm2, spin_rate_radps: no longer read (rigid-body "
+        "data the point-mass model never used); delete them"
+    ]
+
+
+def test_a_stored_vehicle_with_the_retired_fields_is_read_without_them():
+    stored = {**Vehicle().model_dump(), "inertia_burnout_kgm2": [0.1238, 33.83, 33.83]}
+    assert Vehicle(**stored) == Vehicle()
+    assert not any("inertia" in name or "spin" in name for name in Vehicle.model_fields)
