@@ -47,10 +47,6 @@ class CorrectionLoop(BaseModel):
 
         return commanded
 
-    def commanded_alpha(self, delta_m, gain_rad_per_m: float | None = None):
-        """The lag's input for Delta (a float or an array): see `command_law`."""
-        return self.command_law(gain_rad_per_m)(delta_m)
-
     def rate_law(self) -> Callable[[float, float], float]:
         """d(alpha)/dt of the lag, (commanded - alpha) / T, as a closure over floats:
         the adaptive integrator's."""
@@ -60,10 +56,6 @@ class CorrectionLoop(BaseModel):
             return (commanded(delta_m) - alpha) * inv_tau
 
         return rate
-
-    def alpha_rate(self, alpha, delta_m):
-        """d(alpha)/dt of the lag: see `rate_law`."""
-        return self.rate_law()(alpha, delta_m)
 
     def lag_response(self, alpha0, commanded, dt: float):
         """alpha a time dt after alpha0 under a held command: the lag solved exactly

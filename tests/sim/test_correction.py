@@ -10,22 +10,22 @@ from sim import CorrectionLoop, FlightConfig, simulate
 
 def test_behind_the_reference_commands_positive_alpha():
     loop = CorrectionLoop()
-    assert loop.commanded_alpha(-100.0) == pytest.approx(100.0 * loop.gain_rad_per_m)
-    assert loop.commanded_alpha(+100.0) == pytest.approx(-100.0 * loop.gain_rad_per_m)
-    assert loop.commanded_alpha(0.0) == 0.0
+    assert loop.command_law()(-100.0) == pytest.approx(100.0 * loop.gain_rad_per_m)
+    assert loop.command_law()(+100.0) == pytest.approx(-100.0 * loop.gain_rad_per_m)
+    assert loop.command_law()(0.0) == 0.0
 
 
 def test_command_is_limited_by_the_fin_travel():
     loop = CorrectionLoop(alpha_limit_rad=0.05)
-    assert loop.commanded_alpha(-1e6) == 0.05
-    assert loop.commanded_alpha(+1e6) == -0.05
+    assert loop.command_law()(-1e6) == 0.05
+    assert loop.command_law()(+1e6) == -0.05
 
 
 def test_lag_moves_alpha_toward_the_command_at_rate_one_over_t():
     loop = CorrectionLoop(time_constant_s=0.5)
-    cmd = loop.commanded_alpha(-50.0)
-    assert loop.alpha_rate(0.0, -50.0) == pytest.approx(cmd / 0.5)
-    assert loop.alpha_rate(cmd, -50.0) == 0.0
+    cmd = loop.command_law()(-50.0)
+    assert loop.rate_law()(0.0, -50.0) == pytest.approx(cmd / 0.5)
+    assert loop.rate_law()(cmd, -50.0) == 0.0
 
 
 @pytest.mark.parametrize("time_constant_s", [0.05, 0.2, 2.0])
@@ -35,7 +35,7 @@ def test_a_step_settles_with_the_lags_time_constant(time_constant_s):
     loop = CorrectionLoop(time_constant_s=time_constant_s)
     delta = -200.0  # 200 m behind
     t = np.linspace(0.0, 8 * time_constant_s, 4001)
-    alpha = solve_ivp(lambda _t, a: [loop.alpha_rate(a[0], delta)], (0.0, t[-1]), [0.0],
+    alpha = solve_ivp(lambda _t, a: [loop.rate_law()(a[0], delta)], (0.0, t[-1]), [0.0],
                       t_eval=t, rtol=1e-10, atol=1e-14).y[0]  # fmt: skip
     final = 200.0 * loop.gain_rad_per_m
     assert alpha[-1] == pytest.approx(final, rel=1e-3)
