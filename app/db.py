@@ -77,8 +77,15 @@ _LEGACY_SERIES_KEYS = {"x_m": "x_reference", "y_m": "y_reference", "f": "f_rocke
                        "f_m": "f_reference"}  # fmt: skip
 
 
-def _renamed(series: dict[str, list]) -> dict[str, list]:
+def _renamed(series: dict[str, list[Any]]) -> dict[str, list[Any]]:
     return {_LEGACY_SERIES_KEYS.get(key, key): values for key, values in series.items()}
+
+
+def _row_id(cur: sqlite3.Cursor) -> int:
+    """The id an INSERT gave its row (typed int | None: None before any INSERT)."""
+    row_id = cur.lastrowid
+    assert row_id is not None
+    return row_id
 
 
 def _now() -> str:
@@ -136,13 +143,15 @@ class Database:
         with self._lock:
             self._conn.close()
 
-    def _run(self, sql: str, args: tuple = ()) -> sqlite3.Cursor:
+    def _run(self, sql: str, args: tuple[Any, ...] = ()) -> sqlite3.Cursor:
         with self._lock:
             return self._conn.execute(sql, args)
 
     # -- configurations -------------------------------------------------------
 
-    def create_config(self, name: str, body: dict[str, Any], derived: dict[str, Any]) -> dict:
+    def create_config(
+        self, name: str, body: dict[str, Any], derived: dict[str, Any]
+    ) -> dict[str, Any]:
         now = _now()
         try:
             cur = self._run(
@@ -152,7 +161,7 @@ class Database:
             )
         except sqlite3.IntegrityError:
             raise Conflict(f"name: a configuration named {name!r} exists already") from None
-        return self.get_config(cur.lastrowid)
+        return self.get_config(_row_id(cur))
 
     def list_configs(self) -> list[dict[str, Any]]:
         rows = self._run("SELECT * FROM configs ORDER BY id").fetchall()
@@ -182,7 +191,14 @@ class Database:
                 raise StaleEdit(old)
             return self._update_config(config_id, old, name, body, derived)
 
-    def _update_config(self, config_id, old, name, body, derived) -> tuple[dict[str, Any], bool]:
+    def _update_config(
+        self,
+        config_id: int,
+        old: dict[str, Any],
+        name: str,
+        body: dict[str, Any],
+        derived: dict[str, Any],
+    ) -> tuple[dict[str, Any], bool]:
         changed = old["inputs"] != {k: v for k, v in body.items() if k != "notes"}
         if not changed and (old["name"], old["notes"]) == (name, body.get("notes", "")):
             return old, False  # saved again as it was: not even its time changes
@@ -243,11 +259,18 @@ class Database:
              json.dumps(record["unit"]), _now(), record.get("verified_at"),
              json.dumps(record.get("verification"))),
         )  # fmt: skip
-        return cur.lastrowid
+        return _row_id(cur)
 
     def get_push(self, push_id: int) -> dict[str, Any] | None:
         row = self._run("SELECT * FROM pushes WHERE id = ?", (push_id,)).fetchone()
         return None if row is None else self._push(row)
+
+    def known_push(self, push_id: int) -> dict[str, Any]:
+        """A push by an id this database gave (a push is never deleted, only voided)."""
+        push = self.get_push(push_id)
+        if push is None:
+            raise NotFound(f"push {push_id} does not exist")
+        return push
 
     def latest_push(self, config_id: int, revision: int) -> dict[str, Any] | None:
         row = self._run(
@@ -269,7 +292,7 @@ class Database:
         ).fetchone()
         return None if row is None else self._push(row)
 
-    def verify_push(self, push_id: int, verification: dict[str, Any], unit: dict) -> None:
+    def verify_push(self, push_id: int, verification: dict[str, Any], unit: dict[str, Any]) -> None:
         self._run(
             "UPDATE pushes SET verified_at = ?, verification = ?, unit = ?, void_reason = NULL, "
             "voided_at = NULL WHERE id = ?",
@@ -333,7 +356,9 @@ class Database:
             "seen_at": row["seen_at"],
         }
 
-    def set_unit_state(self, push_id: int | None, unit: dict | None, reason: str | None) -> None:
+    def set_unit_state(
+        self, push_id: int | None, unit: dict[str, Any] | None, reason: str | None
+    ) -> None:
         self._run(
             "INSERT INTO unit_state (id, push_id, unit, reason, seen_at) VALUES (1, ?, ?, ?, ?) "
             "ON CONFLICT (id) DO UPDATE SET push_id = excluded.push_id, unit = excluded.unit, "
@@ -348,9 +373,11 @@ class Database:
             "INSERT INTO runs (status, request, created_at) VALUES ('running', ?, ?)",
             (json.dumps(request), _now()),
         )
-        return cur.lastrowid
+        return _row_id(cur)
 
-    def finish_run(self, run_id: int, summary: dict[str, Any], series: dict[str, list]) -> None:
+    def finish_run(
+        self, run_id: int, summary: dict[str, Any], series: dict[str, list[Any]]
+    ) -> None:
         self._run(
             "UPDATE runs SET status = 'finished', summary = ?, series = ?, finished_at = ? "
             "WHERE id = ? AND status = 'running'",
@@ -429,7 +456,7 @@ class Database:
             "INSERT INTO studies (kind, status, request, created_at) VALUES (?, 'running', ?, ?)",
             (kind, json.dumps(request), _now()),
         )
-        return cur.lastrowid
+        return _row_id(cur)
 
     def study_progress(self, study_id: int, progress: float) -> None:
         self._run(
@@ -438,7 +465,11 @@ class Database:
         )
 
     def end_study(
-        self, study_id: int, status: str, result: dict | None = None, error: str | None = None
+        self,
+        study_id: int,
+        status: str,
+        result: dict[str, Any] | None = None,
+        error: str | None = None,
     ) -> None:
         self._run(
             "UPDATE studies SET status = ?, result = ?, error = ?, finished_at = ?, "

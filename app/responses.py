@@ -4,7 +4,7 @@ fails on any free-form object)."""
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, get_origin
+from typing import TYPE_CHECKING, Annotated, Any, Literal, get_origin
 
 from pydantic import BaseModel, Field, create_model
 
@@ -12,7 +12,10 @@ from sim import CorrectionLoop, Vehicle, WindModel
 from sim.montecarlo import OBJECTIVES, Dispersion, MonteCarloResult
 from sim.tuning import Candidate, SearchSpace
 
-Objective = Literal[tuple(OBJECTIVES)]  # sim.montecarlo.OBJECTIVES' names
+if TYPE_CHECKING:  # (a Literal made at run time is no type to a checker)
+    Objective = Literal["p95_abs", "sigma", "max_abs"]
+else:
+    Objective = Literal[tuple(OBJECTIVES)]  # sim.montecarlo.OBJECTIVES' names
 
 Crc32 = str  # "0x%08X"
 ConfigState = Literal["draft", "pushed", "verified", "void"]
@@ -21,7 +24,7 @@ ConfigState = Literal["draft", "pushed", "verified", "void"]
 def _vehicle_out() -> type[BaseModel]:
     """sim.Vehicle as answered: its fields, with 3-vectors as JSON arrays of three
     numbers (a tuple's `prefixItems` schema is not understood by every OpenAPI tool)."""
-    fields = {}
+    fields: dict[str, Any] = {}
     for name, field in Vehicle.model_fields.items():
         annotation = field.annotation
         if get_origin(annotation) is tuple:
@@ -30,7 +33,12 @@ def _vehicle_out() -> type[BaseModel]:
     return create_model("VehicleOut", __doc__=Vehicle.__doc__, **fields)
 
 
-VehicleOut = _vehicle_out()
+if TYPE_CHECKING:  # (a model made at run time is no type to a checker: sim.Vehicle's fields)
+
+    class VehicleOut(BaseModel): ...
+
+else:
+    VehicleOut = _vehicle_out()
 
 
 class Health(BaseModel):
@@ -599,7 +607,11 @@ class VerifyOut(Comparison):
 
 
 class SelfTestOut(VerifyOut):
-    active_crc32: Crc32 | None = Field(description="null when the unit's set is unknown")
+    # (a model's field, widened: pydantic answers it as declared here; to mypy an
+    # attribute a subclass may not widen)
+    active_crc32: Crc32 | None = Field(  # type: ignore[assignment]
+        description="null when the unit's set is unknown"
+    )
     restored: bool = Field(description="the set held before is back on the unit")
 
 

@@ -21,7 +21,7 @@ import asyncio
 import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any
+from typing import Any, TypeVar
 
 from device.client import (
     DeviceBusy,
@@ -39,6 +39,8 @@ from .device_link import DeviceLink
 from .launch import Launch, hex32, stored_launch
 
 MAX_QUEUED = 8  # device calls waiting for the worker; more: 503 at once
+
+_T = TypeVar("_T")
 
 
 def unit_of(info: DeviceInfo) -> dict[str, Any]:
@@ -82,7 +84,7 @@ class UnitTracker:
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="device")
         self._queued = 0
 
-    async def run(self, fn: Callable[..., Any], *args: Any) -> Any:
+    async def run(self, fn: Callable[..., _T], *args: Any) -> _T:
         """fn(*args) on the device worker; DeviceBusy (a 503) at once when
         MAX_QUEUED calls wait already."""
         if self._queued >= MAX_QUEUED:
@@ -115,10 +117,10 @@ class UnitTracker:
 
     # -- talking to the unit ---------------------------------------------------
 
-    def call(self, work: Callable[[DeviceClient], Any]) -> Any:
+    def call(self, work: Callable[[DeviceClient], _T]) -> _T:
         """work(client) after a HELLO that has been observed."""
 
-        def observed(client: DeviceClient) -> Any:
+        def observed(client: DeviceClient) -> _T:
             self._observed_hello(client)
             return work(client)
 
@@ -260,7 +262,7 @@ class UnitTracker:
                 what = f"configuration {config['id']}" if config else source
                 self.db.void_pushes(f"replaced on the unit by push {push_id} ({what})", push_id=old)
             self.db.set_unit_state(push_id, {**self._seen(info), "activations": activations}, None)
-            changed = self._config_changed(self.db.get_push(push_id))
+            changed = self._config_changed(self.db.known_push(push_id))
             if changed:  # edited (or deleted) while it was being pushed
                 self.db.void_pushes(f"{changed} (during the push)", push_id=push_id)
             return push_id
@@ -387,7 +389,7 @@ class UnitTracker:
                           "before, so none was pushed back", info)  # fmt: skip
             return
         reason = f"{what} (CRC32 {hex32(info.active_crc32)})"
-        held = self.db.get_push(held["id"])  # as it is now: edited or deleted meanwhile?
+        held = self.db.known_push(held["id"])  # as it is now: edited or deleted meanwhile?
         if held["void_reason"] is not None:
             self.void(f"{reason}; the set held before was voided meanwhile ({held['void_reason']})",
                       info)  # fmt: skip
@@ -458,7 +460,7 @@ class UnitTracker:
             result["active_crc32"] = hex32(after.active_crc32)
             with self._lock:
                 # An edit or a deletion of its configuration may have landed meanwhile.
-                now = self.db.get_push(push["id"])
+                now = self.db.known_push(push["id"])
                 changed = self._config_changed(now)
                 if now["void_reason"] != push["void_reason"] or changed:
                     result["ok"] = False

@@ -11,6 +11,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from device.client import DeviceError
 from device.params import table_readback
+from sim import CorrectionLoop, Vehicle
 
 from ..db import Conflict
 from ..launch import derive, hex32
@@ -49,7 +50,9 @@ def config_out(row: dict[str, Any], unit: UnitTracker) -> ConfigOut:
     )
 
 
-def _split(config: ConfigIn, vehicle, loop) -> tuple[dict, dict]:
+def _split(
+    config: ConfigIn, vehicle: Vehicle, loop: CorrectionLoop
+) -> tuple[dict[str, Any], dict[str, Any]]:
     """(inputs as stored, derived): gamma0 solved once, here."""
     inputs = config.model_dump(include=set(LAUNCH_FIELDS))
     launch = derive(config, vehicle, loop)
@@ -116,7 +119,9 @@ async def record(config_id: RowId, request_db: DatabaseDep, unit: UnitDep) -> La
     if out.state != "verified":
         why = f": {out.void_reason}" if out.void_reason else ""
         raise Conflict(f"configuration {config_id} is {out.state}, not verified{why}")
-    push = request_db.get_push(out.push_id)
+    push_id = out.push_id
+    assert push_id is not None  # (verified: a push holds it)
+    push = request_db.known_push(push_id)
     pushed = push["launch"]["derived"]  # the block as it went to the unit
     return LaunchRecord(
         generated_at=datetime.now(UTC).isoformat(timespec="milliseconds"),

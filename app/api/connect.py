@@ -7,9 +7,10 @@ from typing import Annotated
 
 from fastapi import APIRouter, Path, Request, Response
 
-from ..connect import phone_links, qr_svg
+from ..connect import PhoneLink, phone_links, qr_svg
 from ..db import NotFound
 from ..responses import ConnectOut, PhoneLinkOut
+from ..settings import Settings
 from .deps import SettingsDep
 
 LinkIndex = Annotated[int, Path(ge=0, le=63, description="the link's place in GET /connect")]
@@ -17,7 +18,7 @@ LinkIndex = Annotated[int, Path(ge=0, le=63, description="the link's place in GE
 router = APIRouter(prefix="/connect", tags=["connect"])
 
 
-def _links(request: Request, settings) -> list:
+def _links(request: Request, settings: Settings) -> list[PhoneLink]:
     state = request.app.state
     return phone_links(settings, state.token, state.token_generated)
 

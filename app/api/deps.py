@@ -18,37 +18,45 @@ from ..unit import UnitTracker
 
 
 def _settings(request: Request) -> Settings:
-    return request.app.state.settings
+    settings: Settings = request.app.state.settings  # (State: untyped)
+    return settings
 
 
 def _db(request: Request) -> Database:
-    return request.app.state.db
+    db: Database = request.app.state.db  # (State: untyped)
+    return db
 
 
 def _device(request: Request) -> DeviceLink:
-    return request.app.state.device
+    device: DeviceLink = request.app.state.device  # (State: untyped)
+    return device
 
 
 def _runs(request: Request) -> RunManager:
-    return request.app.state.runs
+    runs: RunManager = request.app.state.runs  # (State: untyped)
+    return runs
 
 
 def _unit(request: Request) -> UnitTracker:
-    return request.app.state.unit
+    unit: UnitTracker = request.app.state.unit  # (State: untyped)
+    return unit
 
 
 def _vehicle(request: Request) -> Vehicle:
-    return request.app.state.vehicle
+    vehicle: Vehicle = request.app.state.vehicle  # (State: untyped)
+    return vehicle
 
 
 def _loop(request: Request) -> CorrectionLoop:
     """The server's loop: what a request's empty loop fields fly (its vehicle file's
     `[loop]`, else sim.CorrectionLoop's defaults)."""
-    return request.app.state.loop
+    loop: CorrectionLoop = request.app.state.loop  # (State: untyped)
+    return loop
 
 
 def _studies(request: Request) -> StudyManager:
-    return request.app.state.studies
+    studies: StudyManager = request.app.state.studies  # (State: untyped)
+    return studies
 
 
 SettingsDep = Annotated[Settings, Depends(_settings)]

@@ -10,13 +10,13 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
-from device.client import DeviceBusy, DeviceClient, DeviceError, PushFailed
+from device.client import DeviceBusy, DeviceClient, DeviceError, PushFailed, PushResult
 from device.spec import PARAMETERS, TABLE_OF
 from device.verification import self_test as run_self_test
-from sim import WIND_MODELS
+from sim import WIND_MODELS, CorrectionLoop, Vehicle, WindModel
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
 
-from ..db import Conflict
+from ..db import Conflict, Database
 from ..launch import Launch, derive, hex32, resolve, stored_launch
 from ..responses import (
     DeviceInfoOut,
@@ -49,7 +49,7 @@ def held_reference_wind(values: dict[str, float]) -> float | None:
     return values["wind_mps[0]"] if values["wind_points"] == 1 else None
 
 
-def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
+def holds_of(push: dict[str, Any] | None, db: Database) -> Holds | None:
     if push is None:
         return None
     launch = stored_launch(**push["launch"])
@@ -76,7 +76,7 @@ def holds_of(push: dict[str, Any] | None, db) -> Holds | None:
     )
 
 
-def device_status(unit: UnitTracker, db) -> DeviceStatus:
+def device_status(unit: UnitTracker, db: Database) -> DeviceStatus:
     link = unit.link
     busy = unit.busy
     info, error = None, None
@@ -113,7 +113,7 @@ def device_status(unit: UnitTracker, db) -> DeviceStatus:
     )
 
 
-def lost_verification(db) -> LostVerification | None:
+def lost_verification(db: Database) -> LostVerification | None:
     push = db.last_lost_verification()
     if push is None:
         return None
@@ -153,13 +153,13 @@ async def preview(
     # (The HELLO has just matched the held push against the unit's count of
     # activations: a push still held is what the unit flies, whatever its CRC32.)
     known = info.configured and push is not None
-    held = stored_launch(**push["launch"]).values if known else None
+    held = stored_launch(**push["launch"]).values if push is not None and known else None
     state = db.unit_state()
     if not info.configured:
         why = "the unit holds no active set"
     elif not known:
         why = state["reason"] or "the unit's set is not one this server pushed"
-    else:
+    elif push is not None:  # (known: a push is held)
         why = push["void_reason"]
     rows = [
         DiffRow(
@@ -186,8 +186,10 @@ async def preview(
     )
 
 
-def _push(unit: UnitTracker, launch: Launch, config: dict | None) -> tuple[Any, int]:
-    def work(client: DeviceClient):
+def _push(
+    unit: UnitTracker, launch: Launch, config: dict[str, Any] | None
+) -> tuple[PushResult, int]:
+    def work(client: DeviceClient) -> tuple[PushResult, int]:
         try:
             result = client.push(launch.values)
         except DeviceError as exc:
@@ -266,7 +268,9 @@ async def verify(unit: UnitDep, body: VerifyIn | None = None) -> VerifyOut:
     return VerifyOut(**await unit.run(unit.verify))
 
 
-def _self_test(unit: UnitTracker, vehicle, loop, wind_model: str) -> dict[str, Any]:
+def _self_test(
+    unit: UnitTracker, vehicle: Vehicle, loop: CorrectionLoop, wind_model: WindModel
+) -> dict[str, Any]:
     calibration = derive(
         LaunchInputs(pitch_rad=DEFAULT_PITCH_RAD, wind_mps=DEFAULT_WIND_MPS, wind_model=wind_model),
         vehicle,

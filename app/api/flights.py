@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
-from sim import CorrectionLoop, FlightConfig, UnreachableRangeError, solve_pitch
+from sim import CorrectionLoop, FlightConfig, PitchSolution, UnreachableRangeError, solve_pitch
 
 from ..flights import pitch_document, simulate_request, table2_document
 from ..launch import checked_charge, launch_vehicle, unreachable, weather
@@ -31,7 +31,10 @@ def vehicle(vehicle: VehicleDep) -> VehicleOut:
 @router.post("/simulate")
 async def simulate(body: FlightRequest, vehicle: VehicleDep, loop: LoopDep) -> SimulateOut:
     """Fly once; the fields of `ocsbench simulate --json` plus a decimated trajectory."""
-    return await run_in_threadpool(simulate_request, body, vehicle, loop)
+    # (a dict, read into the answer's model: what FastAPI does with a dict)
+    return SimulateOut.model_validate(
+        await run_in_threadpool(simulate_request, body, vehicle, loop)
+    )
 
 
 @router.post("/pitch")
@@ -43,7 +46,7 @@ async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     air = weather(body)
     wind_field = "wind_mps" if body.wind_mps is not None else "reference_wind_profile_file"
 
-    def solved():
+    def solved() -> PitchSolution:
         try:
             return solve_pitch(
                 body.range_m, body.wind_mps, vehicle, wind_model=model,
@@ -54,7 +57,7 @@ async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
             raise unreachable(exc, wind_field) from None
 
     solution = await run_in_threadpool(solved)
-    return pitch_document(solution, body.wind_model, charge, air["site"])
+    return PitchOut.model_validate(pitch_document(solution, body.wind_model, charge, air["site"]))
 
 
 @router.get("/table2")
@@ -63,4 +66,4 @@ async def table2_sweep(vehicle: VehicleDep, loop: LoopDep) -> Table2Out:
     paper's sweep (gamma0 0.785 rad, reference wind 10 m/s), not a configuration; by
     the server's vehicle and loop (`loop` in the answer)."""
     base = FlightConfig(vehicle=vehicle, loop=loop)
-    return await run_in_threadpool(table2_document, vehicle, None, base)
+    return Table2Out.model_validate(await run_in_threadpool(table2_document, vehicle, None, base))

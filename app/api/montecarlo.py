@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 import math
+from typing import Any, TypeVar
 
 from fastapi import APIRouter, Request, status
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, ConfigDict, Field
 
-from sim import FlightConfig, WindModel
+from sim import CorrectionLoop, FlightConfig, Vehicle, WindModel
 from sim.montecarlo import Dispersion
 
+from ..db import Database
 from ..errors import InvalidFields, Problem
 from ..launch import Launch, derive, launch_inputs, resolve
-from ..responses import Study, StudyStarted
+from ..responses import Study, StudyStarted, _StudyRow
 from ..schemas import (
     GROUND_PRESSURE_DOC,
     GROUND_TEMPERATURE_DOC,
@@ -31,6 +33,7 @@ from ..schemas import (
     TimeConstant,
     Wind,
 )
+from ..settings import Settings
 from ..studies import MAX_CHUNK_FLIGHTS, MIN_CHUNK_FLIGHTS, StudyManager, server_chunks
 from .deps import (
     BeforeId,
@@ -90,7 +93,7 @@ class MonteCarloIn(BaseModel):
     )
     dispersion: Dispersion = Field(default_factory=Dispersion, description=CHUNKS_DOC)
 
-    def launch_fields(self) -> dict:
+    def launch_fields(self) -> dict[str, Any]:
         fields = {
             "pitch_rad": self.pitch_rad,
             "range_m": self.range_m,
@@ -114,7 +117,9 @@ _REFERENCE_FIELDS = {"wind_mps": "reference_wind_mps",
                      "wind_profile_file": "reference_wind_profile_file"}  # fmt: skip
 
 
-def _launch(body: MonteCarloIn, db, vehicle, loop) -> tuple[Launch, dict | None]:
+def _launch(
+    body: MonteCarloIn, db: Database, vehicle: Vehicle, loop: CorrectionLoop
+) -> tuple[Launch, dict[str, Any] | None]:
     profile = body.reference_wind_profile_file
     if body.config_id is None and body.reference_wind_mps is None and profile is None:
         raise InvalidFields.at(
@@ -137,7 +142,7 @@ def _launch(body: MonteCarloIn, db, vehicle, loop) -> tuple[Launch, dict | None]
     return resolve(body, db, vehicle, loop)
 
 
-def limit_flights(flights: int, settings) -> None:
+def limit_flights(flights: int, settings: Settings) -> None:
     limit = settings.max_study_flights
     if flights > limit:
         raise InvalidFields.at(
@@ -147,8 +152,8 @@ def limit_flights(flights: int, settings) -> None:
 
 
 async def study_flight(
-    body: MonteCarloIn, db, vehicle, loop
-) -> tuple[Launch, FlightConfig, dict, dict]:
+    body: MonteCarloIn, db: Database, vehicle: Vehicle, loop: CorrectionLoop
+) -> tuple[Launch, FlightConfig, dict[str, Any], dict[str, Any] | None]:
     """The launch a study flies, its nominal flight (the dispersed winds centred on the
     RM's: its constant or its profile), the record stored with the study and the stored
     configuration flown (None for a one-off launch)."""
@@ -199,7 +204,12 @@ async def start(
     return started(study_id, launch, request, "read_study")
 
 
-def study_out(row: dict, studies: StudyManager, model=Study, with_eta: bool = True):
+StudyT = TypeVar("StudyT", bound=_StudyRow)
+
+
+def study_out(
+    row: dict[str, Any], studies: StudyManager, model: type[StudyT], with_eta: bool = True
+) -> StudyT:
     req = row["request"]
     pitch = req["pitch_rad"]
     running = row["status"] == "running"
@@ -219,12 +229,12 @@ def list_all(
     db: DatabaseDep, studies: StudiesDep, limit: PageLimit = 50, before_id: BeforeId = None
 ) -> list[Study]:
     """The newest studies first, a page at a time."""
-    return [study_out(row, studies) for row in db.list_studies(limit, before_id, kind=KIND)]
+    return [study_out(row, studies, Study) for row in db.list_studies(limit, before_id, kind=KIND)]
 
 
 @router.get("/{study_id}", name="read_study")
 def read(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> Study:
-    return study_out(db.get_study(study_id, kind=KIND), studies)
+    return study_out(db.get_study(study_id, kind=KIND), studies, Study)
 
 
 @router.delete("/{study_id}", status_code=status.HTTP_202_ACCEPTED)
@@ -232,4 +242,4 @@ def cancel(study_id: RowId, db: DatabaseDep, studies: StudiesDep) -> Study:
     """Cancel a running study (it stops after the chunks in flight); a no-op otherwise."""
     db.get_study(study_id, kind=KIND)  # (a 404 for another kind's id: it is not cancelled)
     studies.cancel(study_id)
-    return study_out(db.get_study(study_id, kind=KIND), studies)
+    return study_out(db.get_study(study_id, kind=KIND), studies, Study)

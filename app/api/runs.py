@@ -98,7 +98,9 @@ def trajectory_csv(run_id: RowId, db: DatabaseDep) -> Response:
 
 
 @ws_router.websocket("/{run_id}/stream")
-async def stream(websocket: WebSocket, run_id: RowId, speed: float = Query(10.0, ge=0, le=1000)):
+async def stream(
+    websocket: WebSocket, run_id: RowId, speed: float = Query(10.0, ge=0, le=1000)
+) -> None:
     """The run's samples in flight order, paced at `speed` x real time (0: at once).
     Messages: {"type": "samples", columns...}, then {"type": "end", "summary"} or
     {"type": "error", "detail"}."""

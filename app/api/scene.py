@@ -13,6 +13,7 @@ import httpx
 import websockets
 from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.responses import Response
+from starlette.requests import HTTPConnection
 from starlette.websockets import WebSocketDisconnect
 
 from ..connections import address_of
@@ -53,7 +54,7 @@ def show_run(run_id: RowId, body: SceneRunIn, request: Request) -> SceneRunShown
     return SceneRunShown(id=run_id, visible=body.visible)
 
 
-def _upstream(request_or_ws) -> int | None:
+def _upstream(request_or_ws: HTTPConnection) -> int | None:
     scene = request_or_ws.app.state.scene
     return None if scene is None or scene.server is None else scene.server.get_port()
 

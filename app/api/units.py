@@ -8,9 +8,11 @@ from fastapi.concurrency import run_in_threadpool
 
 from device.discovery import find_units
 
+from ..db import Database
 from ..device_link import DeviceLink
 from ..responses import DeviceStatus, UnitCandidate, UnitsOut
 from ..schemas import UnitChoiceIn
+from ..unit import UnitTracker
 from .deps import DatabaseDep, DeviceDep, SettingsDep, UnitDep
 from .device import device_status
 
@@ -44,7 +46,7 @@ async def units(link: DeviceDep, settings: SettingsDep) -> UnitsOut:
     return await run_in_threadpool(_find, link, settings.mdns_s)
 
 
-def _switch(unit, db, url: str | None) -> DeviceStatus:
+def _switch(unit: UnitTracker, db: Database, url: str | None) -> DeviceStatus:
     unit.switch(url)
     return device_status(unit, db)
 
