@@ -157,7 +157,7 @@ class GuardedH11Protocol(H11Protocol):
 
     warden: Warden  # set on the subclass made for one server (protocol_for)
 
-    def connection_made(self, transport) -> None:  # type: ignore[override]
+    def connection_made(self, transport) -> None:
         super().connection_made(transport)
         if not self.warden.opened(transport, address_of(self.client)):
             head = [b"HTTP/1.1 503 Service Unavailable", b"content-type: application/json",

@@ -10,15 +10,19 @@ is wrong; nothing is half-loaded (a parser returns whole or raises).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from sim import DragCurve, ThrustCurve, WindProfile
 from sim import bounds as b
 from sim.bounds import MAX_CURVE_POINTS
 
 from .errors import describe_validation_error
+
+_Model = TypeVar("_Model", bound=BaseModel)
 
 MAX_FILE_BYTES = 64 * 1024  # a 60-point curve with comments is a few KB
 PROPELLANT_AGREEMENT = 0.005  # the .eng's propellant mass against the vehicle's fuel_mass_kg
@@ -42,7 +46,7 @@ class EngMotor:
     curve: ThrustCurve
 
 
-def _validated(model, filename: str, **fields):
+def _validated(model: type[_Model], filename: str, **fields: Any) -> _Model:
     """sim's own checks of a curve (its bounds), as the file's one-line error."""
     try:
         return model(**fields)
@@ -67,7 +71,15 @@ def _numeric(text: str) -> bool:
     return True
 
 
-def _lines(text: str, filename: str, comment: str):
+def _pair(values: list[float | None]) -> tuple[float, float] | None:
+    """A row's two numbers; None when it is not two numbers."""
+    if len(values) != 2:
+        return None
+    first, second = values
+    return None if first is None or second is None else (first, second)
+
+
+def _lines(text: str, filename: str, comment: str) -> Iterator[tuple[int, str]]:
     """(line number, the line without its comment and spaces) of the lines with content."""
     if len(text.encode("utf-8")) > MAX_FILE_BYTES:
         raise CurveFileError(f"{filename}: larger than {MAX_FILE_BYTES // 1024} KB")
@@ -82,7 +94,8 @@ def parse_eng(text: str, filename: str) -> EngMotor:
     """A RASP .eng motor: `;` comments, one header of seven fields, then time/thrust
     pairs (times strictly increasing, thrust >= 0; (0, 0) prepended when the first time
     is after 0)."""
-    header = None
+    # (name, diameter mm, length mm, delays, propellant kg, total kg, maker)
+    header: tuple[str, float, float, str, float, float, str] | None = None
     points: list[tuple[float, float]] = []
     for number, content in _lines(text, filename, ";"):
         where = f"{filename}: line {number}"
@@ -95,20 +108,23 @@ def parse_eng(text: str, filename: str) -> EngMotor:
                                      f"length mm, delays, propellant kg, total kg, maker), "
                                      f"got {len(fields)}")  # fmt: skip
             sizes = [_number(fields[i]) for i in (1, 2, 4, 5)]
-            if any(v is None or v <= 0 for v in sizes):
+            positive = [v for v in sizes if v is not None and v > 0]
+            if len(positive) != len(sizes):
                 raise CurveFileError(f"{where}: diameter, length and the two masses must be "
                                      "numbers > 0")  # fmt: skip
-            header = (fields[0], *sizes[:2], fields[3], *sizes[2:], fields[6])
+            diameter, length, propellant, total = positive
+            header = (fields[0], diameter, length, fields[3], propellant, total, fields[6])
             continue
         if header is None:
             raise CurveFileError(f"{where}: a data point before the motor's header")
         values = [_number(f) for f in fields]
-        if len(values) == 2 and None in values and all(map(_numeric, fields)):
+        pair = _pair(values)
+        if len(values) == 2 and pair is None and all(map(_numeric, fields)):
             raise CurveFileError(f"{where}: time and thrust must be finite numbers, got "
                                  f"{content[:60]!r}")  # fmt: skip
-        if len(values) != 2 or None in values:
+        if pair is None:
             raise CurveFileError(f"{where}: expected a time and a thrust, got {content!r}")
-        t, thrust = values
+        t, thrust = pair
         if t < 0 or thrust < 0:
             raise CurveFileError(f"{where}: time and thrust must be >= 0, got {t:g} s, "
                                  f"{thrust:g} N")  # fmt: skip
@@ -165,11 +181,12 @@ def parse_drag_csv(text: str, filename: str) -> DragCurve:
         where = f"{filename}: line {number}"
         fields = [f.strip() for f in content.split(",")]
         values = [_number(f) for f in fields]
-        if len(values) != 2 or None in values:
+        pair = _pair(values)
+        if pair is None:
             if index == 0 and all(v is None for v in values):
                 continue  # the header: no field of it is a number
             raise CurveFileError(f"{where}: expected Mach,Cd, got {content!r}")
-        mach, cd = values
+        mach, cd = pair
         if mach < 0 or cd < 0:
             raise CurveFileError(f"{where}: Mach and Cd must be >= 0, got {mach:g}, {cd:g}")
         if not (b.CURVE_MACH.accepts(mach) and b.CURVE_CD.accepts(cd)):
@@ -183,8 +200,8 @@ def parse_drag_csv(text: str, filename: str) -> DragCurve:
     if len(rows) > MAX_CURVE_POINTS:
         raise CurveFileError(f"{filename}: {len(rows)} rows, more than the "
                              f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
-    mach, cd = zip(*rows, strict=True)
-    return _validated(DragCurve, filename, mach=mach, drag_coefficients=cd)
+    machs, cds = zip(*rows, strict=True)
+    return _validated(DragCurve, filename, mach=machs, drag_coefficients=cds)
 
 
 WIND_PROFILE_HEADER = ("altitude_m", "wind_mps")
@@ -205,10 +222,10 @@ def parse_wind_csv(text: str, filename: str) -> WindProfile:
                 raise CurveFileError(f"{where}: the header must be {wanted}, got {content!r}")
             header = True
             continue
-        values = [_number(f) for f in fields]
-        if len(values) != 2 or None in values:
+        pair = _pair([_number(f) for f in fields])
+        if pair is None:
             raise CurveFileError(f"{where}: expected altitude_m,wind_mps, got {content!r}")
-        height, wind = values
+        height, wind = pair
         if not b.PROFILE_ALTITUDE_M.accepts(height):
             allowed = b.PROFILE_ALTITUDE_M.allowed()
             raise CurveFileError(f"{where}: altitude {height:g} m: allowed {allowed} above the "

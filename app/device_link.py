@@ -54,7 +54,9 @@ class DeviceLink:
                     emulator = start_emulator("host", "tcp")
                 except EmulatorError as exc:
                     raise DeviceError(f"the embedded emulator did not start: {exc}") from None
-            new_url = emulator.url if emulator else url
+                new_url = emulator.url
+            else:
+                new_url = url
             try:
                 with DeviceClient(new_url, timeout_s=0.5, retries=1, session=False,
                                   key=self._key) as client:  # fmt: skip

@@ -12,6 +12,7 @@ from sim import (
     TABLE2_REFERENCE_WIND_MPS,
     CorrectionLoop,
     FlightConfig,
+    FlightResult,
     PitchSolution,
     Site,
     TimeSeries,
@@ -22,7 +23,7 @@ from sim import (
 from sim.config import DEFAULT_PITCH_RAD
 
 from .launch import Launch, checked_charge, flight_of, launch_vehicle, loop_of, solved_pitch
-from .schemas import FlightRequest
+from .schemas import FlightRequest, _Targeted
 
 TRAJECTORY_POINTS = 500  # decimated series in a /simulate answer
 SERIES_INTERVAL_S = 0.05  # stored with a run: 20 samples per second of flight
@@ -41,7 +42,7 @@ def flight_config(request: FlightRequest, vehicle: Vehicle, loop: CorrectionLoop
     return flight_of(request, vehicle, pitch, loop_of(request, loop), correction=request.correction)
 
 
-def summary(result, request: FlightRequest) -> dict[str, Any]:
+def summary(result: FlightResult, request: _Targeted) -> dict[str, Any]:
     return {**result.summary(), **against_target(result.range_m, request.target)}
 
 
@@ -62,14 +63,18 @@ def simulate_request(request: FlightRequest, vehicle: Vehicle,
                      loop: CorrectionLoop) -> dict[str, Any]:  # fmt: skip
     config = flight_config(request, vehicle, loop)
     result = simulate(config, series=True)
-    step = max(1, len(result.series) // TRAJECTORY_POINTS)
-    return {**summary(result, request), "trajectory": series_columns(result.series, step)}
+    series = result.series
+    assert series is not None  # (series=True)
+    step = max(1, len(series) // TRAJECTORY_POINTS)
+    return {**summary(result, request), "trajectory": series_columns(series, step)}
 
 
-def run_flight(launch: Launch) -> tuple[dict[str, Any], dict]:
+def run_flight(launch: Launch) -> tuple[dict[str, Any], dict[str, list[float]]]:
     """A run's work: (summary, series every SERIES_INTERVAL_S). Runs in a worker."""
     result = simulate(launch.flight(), series=True, sample_interval_s=SERIES_INTERVAL_S)
-    return summary(result, launch.inputs), series_columns(result.series)
+    series = result.series
+    assert series is not None  # (series=True)
+    return summary(result, launch.inputs), series_columns(series)
 
 
 def pitch_document(s: PitchSolution, wind_model: str | None = None,

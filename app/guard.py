@@ -23,6 +23,7 @@ from urllib.parse import parse_qs, urlencode, urlsplit
 
 import psutil
 from starlette.requests import Request
+from starlette.types import Scope
 
 from .security import presented_token, token_cookie
 from .settings import Settings
@@ -101,11 +102,12 @@ class Guard:
                 f"origin: {origin[:80]!r} is not this server's own; cross-site requests are refused"
             )
             return await self._refuse(scope, send, 403, detail)
-        if scope["type"] == "http" and method == "GET" and self.token is not None:
-            link = self._token_link(scope)
+        token = self.token
+        if scope["type"] == "http" and method == "GET" and token is not None:
+            link = self._token_link(scope, token)
             if link is not None:
                 return await self._redirect(send, *link)
-            if scope["path"] in PRIVATE_PAGES and not self._has_token(scope):
+            if scope["path"] in PRIVATE_PAGES and not self._has_token(scope, token):
                 return await self._refuse(
                     scope,
                     send,
@@ -230,11 +232,13 @@ class Guard:
 
         return send_with_headers
 
-    def _has_token(self, scope) -> bool:
+    @staticmethod
+    def _has_token(scope: Scope, token: str) -> bool:
         given = presented_token(Request(scope))
-        return given is not None and hmac.compare_digest(given.encode(), self.token.encode())
+        return given is not None and hmac.compare_digest(given.encode(), token.encode())
 
-    def _token_link(self, scope) -> tuple[str, bytes] | None:
+    @staticmethod
+    def _token_link(scope: Scope, token: str) -> tuple[str, bytes] | None:
         """A page opened from the printed link (`/?token=…`): the token becomes an
         HttpOnly cookie and the address loses it (no token in the address bar, the
         history or a Referer). The API's own `?token=` stays for scripts."""
@@ -243,13 +247,13 @@ class Guard:
             return None
         query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
         given = query.pop("token", [None])[0]
-        if given is None or not hmac.compare_digest(given.encode(), self.token.encode()):
+        if given is None or not hmac.compare_digest(given.encode(), token.encode()):
             return None
         rest = urlencode(query, doseq=True)
         # A path on this server only: "//evil.example/" (or a backslash after the slash,
         # which browsers read the same) sent the browser, cookie set, to another site.
         path = "/" + path.lstrip("/\\")
-        return path + (f"?{rest}" if rest else ""), token_cookie(self.token)
+        return path + (f"?{rest}" if rest else ""), token_cookie(token)
 
     async def _redirect(self, send, location: str, cookie: bytes) -> None:
         await send({"type": "http.response.start", "status": 303,

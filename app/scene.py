@@ -13,8 +13,12 @@ import io
 import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # (imported when the scene starts: viser takes a while to import)
+    import viser
 
 ROCKET = (214, 40, 57)
 REFERENCE = (31, 95, 191)
@@ -68,7 +72,7 @@ def fitted_view(flights: list[tuple[float, float]]) -> tuple[tuple, tuple]:
 class LiveScene:
     def __init__(self, port: int) -> None:
         self.port = port
-        self.server = None
+        self.server: viser.ViserServer | None = None
         self._lock = threading.Lock()
         self._runs: list[int] = []
         # run: (its node, hidden or shown whole; its range; its apogee)
@@ -84,8 +88,10 @@ class LiveScene:
         # viser prints a banner on stdout even with verbose=False; stdout belongs to
         # the command (`ocsbench bench --json` prints JSON there).
         with contextlib.redirect_stdout(io.StringIO()):
-            self.server = viser.ViserServer(host="127.0.0.1", port=self.port, verbose=False)
-        scene = self.server.scene
+            self.server = server = viser.ViserServer(
+                host="127.0.0.1", port=self.port, verbose=False
+            )
+        scene = server.scene
         scene.set_up_direction("+z")
         # km-sized scene: the defaults (fade at 100 m, far plane ~1 km) would hide it.
         scene.add_grid("/ground", width=40_000.0, height=20_000.0, plane="xy",
@@ -95,12 +101,13 @@ class LiveScene:
         self._add_axes(scene)
         # The viewer's own panel (scene tree, settings, share) collapsed to a corner: the
         # view is the point, in the dashboard's frame and on a phone.
-        self.server.gui.configure_theme(show_logo=False, show_share_button=False)
-        self.server.gui.main_panel.minimize()
+        server.gui.configure_theme(show_logo=False, show_share_button=False)
+        server.gui.main_panel.minimize()
         # Hiding the button is not enough: any viewer can still ask for a public share
         # tunnel (ShareUrlRequest), which would bypass the app's token. Refused here.
-        self.server.request_share_url = _no_share_tunnel
-        camera = self.server.initial_camera
+        # (replaced on this instance on purpose: viser has no switch for it)
+        server.request_share_url = _no_share_tunnel  # type: ignore[method-assign]
+        camera = server.initial_camera
         camera.far = 500_000.0
         camera.fov = float(FOV_RAD)
         self._aim(camera, [(12_000.0, 3_600.0)])  # a Table 2 flight until a run is drawn
@@ -146,10 +153,17 @@ class LiveScene:
                 self.server.stop()
             self.server = None
 
+    def _viser(self) -> viser.ViserServer:
+        """The viser server, while the scene runs (started and not stopped)."""
+        server = self.server
+        if server is None:
+            raise RuntimeError("the live scene is not running")
+        return server
+
     def clear(self) -> None:
         with self._lock:
             for run_id in self._runs:
-                self.server.scene.remove_by_name(f"/runs/{run_id}")
+                self._viser().scene.remove_by_name(f"/runs/{run_id}")
             self._runs.clear()
             self._held.clear()
 
@@ -170,7 +184,7 @@ class LiveScene:
 
     def _forget(self, run_id: int) -> None:
         self._held.pop(run_id, None)
-        self.server.scene.remove_by_name(f"/runs/{run_id}")
+        self._viser().scene.remove_by_name(f"/runs/{run_id}")
 
     def play(self, run_id: int, series: dict[str, list[float]]) -> Future | None:
         """Draw a run growing at PLAYBACK_SPEED, in chunks, on one of PLAYERS; the
@@ -214,8 +228,8 @@ class LiveScene:
         }
         # Everyone watching (and whoever comes next) sees this flight whole, as it grows,
         # and the earlier ones kept in the scene.
-        self._aim(self.server.initial_camera, flights)
-        for client in self.server.get_clients().values():
+        self._aim(self._viser().initial_camera, flights)
+        for client in self._viser().get_clients().values():
             self._aim(client.camera, flights)
         duration = (t[-1] - t[0]) / PLAYBACK_SPEED
         chunks = max(1, int(duration * UPDATES_PER_S))

@@ -11,9 +11,11 @@ import os
 import signal
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
+from typing import Any, Protocol
 
 from sim import FlightConfig
 from sim.montecarlo import Dispersion, run_montecarlo
@@ -53,10 +55,17 @@ def eta_from(start: tuple[float, float], now: float, progress: float) -> float |
     return (now - t0) * (1 - progress) / (progress - p0)
 
 
-_slots = None  # in a pool worker: the shared progress of the chunks in flight
+class Slots(Protocol):
+    """The progress slots the server shares with its pool (a ctypes array of doubles)."""
+
+    def __getitem__(self, index: int, /) -> float: ...
+    def __setitem__(self, index: int, value: float, /) -> None: ...
 
 
-def _start_worker(server_pid: int, slots) -> None:
+_slots: Slots | None = None  # in a pool worker: the shared progress of the chunks in flight
+
+
+def _start_worker(server_pid: int, slots: Slots) -> None:
     global _slots
     _slots = slots
     # A stop of the server (a service manager, `kill -TERM -PGID`, Ctrl-C) reaches its
@@ -68,11 +77,12 @@ def _start_worker(server_pid: int, slots) -> None:
     exit_with(server_pid)
 
 
-def _in_slot(slot: int, fn, *args):
+def _in_slot(slot: int, fn: Callable[..., Any], *args: Any) -> Any:
     """A chunk (fly_chunk, fly_candidate) in a pool worker, its progress written to
     shared slot `slot` (-1: none)."""
 
     def report(fraction: float) -> None:
+        assert _slots is not None  # (set as the worker started)
         _slots[slot] = fraction
 
     return fn(*args, progress=report if slot >= 0 else None)
@@ -131,12 +141,12 @@ class StudyManager:
         self._threads: list[threading.Thread] = []
         self._lock = threading.Lock()
         self._stopping = threading.Event()
-        self._slots = None  # shared with the workers, made with the pool
+        self._slots: Slots | None = None  # shared with the workers, made with the pool
         self._free_slots: list[int] = []
         self._pace: dict[int, tuple[float, float]] = {}  # study: its first progress seen
         self._progress: dict[int, float] = {}  # study: its last progress written
 
-    def _executor(self) -> tuple[ProcessPoolExecutor, object, list[int]]:
+    def _executor(self) -> tuple[ProcessPoolExecutor, Slots, list[int]]:
         """The pool, its workers' progress slots and the list of the free ones (a new
         pool comes with its own: a broken pool's chunks never touch them)."""
         with self._lock:
@@ -150,6 +160,7 @@ class StudyManager:
                     self.workers, mp_context=context, initializer=_start_worker,
                     initargs=(os.getpid(), self._slots),
                 )  # fmt: skip
+            assert self._slots is not None  # (made with the pool)
             return self._pool, self._slots, self._free_slots
 
     def _replace_pool(self, broken: ProcessPoolExecutor) -> None:
@@ -329,7 +340,11 @@ class StudyManager:
             for future, slot, _ in futures:
                 future.cancel()
                 # A slot is free again once its chunk cannot write to it any more.
-                future.add_done_callback(lambda _, slot=slot: release(slot))
+
+                def released(_: Future[Any], slot: int = slot) -> None:
+                    release(slot)
+
+                future.add_done_callback(released)
             self._cancel.pop(study_id, None)
         # Stored once its slot is free: whoever sees it ended may start the next study.
         if ended is not None:
