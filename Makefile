@@ -101,11 +101,13 @@ $(NPM_STAMP): package.json package-lock.json
 	npm ci --ignore-scripts --no-audit --no-fund --loglevel=error
 	touch $(NPM_STAMP)
 
-# ruff on the Python; tsc on the dashboard's JSDoc types (tsconfig.json: strict but implicit
-# any, tsconfig.strict.json: all of strict for api.js); eslint on app/static/js.
+# ruff on the Python; mypy on its types (pyproject.toml's [tool.mypy]: ~15 s cold, under
+# a second from .mypy_cache); tsc on the dashboard's JSDoc types (tsconfig.json: strict but
+# implicit any, tsconfig.strict.json: all of strict for api.js); eslint on app/static/js.
 lint: $(STAMP) $(NPM_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 	node_modules/.bin/tsc -p tsconfig.json --noEmit
 	node_modules/.bin/tsc -p tsconfig.strict.json --noEmit
 	node_modules/.bin/eslint app/static/js
