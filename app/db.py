@@ -13,7 +13,7 @@ import sqlite3
 import threading
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, NotRequired, TypedDict
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS configs (
@@ -71,6 +71,69 @@ CREATE TABLE IF NOT EXISTS runs (
 """
 
 
+# The rows as read (JSON columns decoded): what each getter returns.
+
+
+class ConfigRow(TypedDict):
+    id: int
+    name: str
+    notes: str
+    inputs: dict[str, Any]  # the launch fields as saved
+    derived: dict[str, Any] | None  # gamma0 and the block, solved when saved
+    revision: int
+    created_at: str
+    updated_at: str
+    etag: str
+
+
+class PushRow(TypedDict):
+    id: int
+    config_id: int | None  # None: a one-off launch
+    config_revision: int | None
+    pushed_revision: int | None
+    source: str
+    crc32: int
+    launch: dict[str, Any]
+    unit: dict[str, Any]
+    pushed_at: str
+    verified_at: str | None
+    verification: dict[str, Any] | None
+    void_reason: str | None
+    voided_at: str | None
+
+
+class UnitStateRow(TypedDict):
+    push_id: int | None
+    unit: dict[str, Any] | None
+    reason: str | None
+    seen_at: str | None
+
+
+class RunRow(TypedDict):
+    id: int
+    status: str
+    request: dict[str, Any]
+    summary: dict[str, Any] | None
+    error: str | None
+    created_at: str
+    finished_at: str | None
+    label: str
+    notes: str
+    series: NotRequired[dict[str, list[Any]] | None]  # only when asked for
+
+
+class StudyRow(TypedDict):
+    id: int
+    kind: str
+    status: str
+    request: dict[str, Any]
+    progress: float
+    result: dict[str, Any] | None
+    error: str | None
+    created_at: str
+    finished_at: str | None
+
+
 # Series keys before the one naming of screen, CSV and API (runs stored by an older
 # server keep them in the file; they are read under the current names).
 _LEGACY_SERIES_KEYS = {"x_m": "x_reference", "y_m": "y_reference", "f": "f_rocket",
@@ -103,7 +166,7 @@ class Conflict(ValueError):
 class StaleEdit(Conflict):
     """An edit based on a configuration that has changed since: `current` is it now."""
 
-    def __init__(self, current: dict[str, Any]) -> None:
+    def __init__(self, current: ConfigRow) -> None:
         super().__init__(
             f"based_on: configuration {current['id']} ({current['name']}) was changed "
             f"elsewhere at {current['updated_at']} since you read it: reload it, or send "
@@ -149,9 +212,7 @@ class Database:
 
     # -- configurations -------------------------------------------------------
 
-    def create_config(
-        self, name: str, body: dict[str, Any], derived: dict[str, Any]
-    ) -> dict[str, Any]:
+    def create_config(self, name: str, body: dict[str, Any], derived: dict[str, Any]) -> ConfigRow:
         now = _now()
         try:
             cur = self._run(
@@ -163,11 +224,11 @@ class Database:
             raise Conflict(f"name: a configuration named {name!r} exists already") from None
         return self.get_config(_row_id(cur))
 
-    def list_configs(self) -> list[dict[str, Any]]:
+    def list_configs(self) -> list[ConfigRow]:
         rows = self._run("SELECT * FROM configs ORDER BY id").fetchall()
         return [self._config(row) for row in rows]
 
-    def get_config(self, config_id: int) -> dict[str, Any]:
+    def get_config(self, config_id: int) -> ConfigRow:
         row = self._run("SELECT * FROM configs WHERE id = ?", (config_id,)).fetchone()
         if row is None:
             raise NotFound(f"configuration {config_id} does not exist")
@@ -180,7 +241,7 @@ class Database:
         body: dict[str, Any],
         derived: dict[str, Any],
         based_on: str,
-    ) -> tuple[dict[str, Any], bool]:
+    ) -> tuple[ConfigRow, bool]:
         """(the configuration, whether its launch changed). A new revision only when
         the inputs changed: a rename or new notes leave the pushed set valid.
         `based_on`: the etag the edit was made from; another one is StaleEdit (the
@@ -194,11 +255,11 @@ class Database:
     def _update_config(
         self,
         config_id: int,
-        old: dict[str, Any],
+        old: ConfigRow,
         name: str,
         body: dict[str, Any],
         derived: dict[str, Any],
-    ) -> tuple[dict[str, Any], bool]:
+    ) -> tuple[ConfigRow, bool]:
         changed = old["inputs"] != {k: v for k, v in body.items() if k != "notes"}
         if not changed and (old["name"], old["notes"]) == (name, body.get("notes", "")):
             return old, False  # saved again as it was: not even its time changes
@@ -213,7 +274,7 @@ class Database:
             raise Conflict(f"name: a configuration named {name!r} exists already") from None
         return self.get_config(config_id), changed
 
-    def get_config_or_none(self, config_id: int) -> dict[str, Any] | None:
+    def get_config_or_none(self, config_id: int) -> ConfigRow | None:
         try:
             return self.get_config(config_id)
         except NotFound:
@@ -233,7 +294,7 @@ class Database:
             raise NotFound(f"configuration {config_id} does not exist")
 
     @staticmethod
-    def _config(row: sqlite3.Row) -> dict[str, Any]:
+    def _config(row: sqlite3.Row) -> ConfigRow:
         body = json.loads(row["body"])
         return {
             "id": row["id"],
@@ -261,18 +322,18 @@ class Database:
         )  # fmt: skip
         return _row_id(cur)
 
-    def get_push(self, push_id: int) -> dict[str, Any] | None:
+    def get_push(self, push_id: int) -> PushRow | None:
         row = self._run("SELECT * FROM pushes WHERE id = ?", (push_id,)).fetchone()
         return None if row is None else self._push(row)
 
-    def known_push(self, push_id: int) -> dict[str, Any]:
+    def known_push(self, push_id: int) -> PushRow:
         """A push by an id this database gave (a push is never deleted, only voided)."""
         push = self.get_push(push_id)
         if push is None:
             raise NotFound(f"push {push_id} does not exist")
         return push
 
-    def latest_push(self, config_id: int, revision: int) -> dict[str, Any] | None:
+    def latest_push(self, config_id: int, revision: int) -> PushRow | None:
         row = self._run(
             "SELECT * FROM pushes WHERE config_id = ? AND config_revision = ? "
             "ORDER BY id DESC LIMIT 1",
@@ -280,7 +341,7 @@ class Database:
         ).fetchone()
         return None if row is None else self._push(row)
 
-    def last_lost_verification(self) -> dict[str, Any] | None:
+    def last_lost_verification(self) -> PushRow | None:
         """The push whose verification stopped being true most recently (voided after
         it was verified), or None. A push replaced by its own bit-identical restore (after
         a HIL run or the self-test) lost nothing: the verification went on with the set."""
@@ -328,7 +389,7 @@ class Database:
         ).rowcount
 
     @staticmethod
-    def _push(row: sqlite3.Row) -> dict[str, Any]:
+    def _push(row: sqlite3.Row) -> PushRow:
         return {
             "id": row["id"],
             "config_id": row["config_id"],
@@ -345,7 +406,7 @@ class Database:
             "voided_at": row["voided_at"],
         }
 
-    def unit_state(self) -> dict[str, Any]:
+    def unit_state(self) -> UnitStateRow:
         row = self._run("SELECT * FROM unit_state WHERE id = 1").fetchone()
         if row is None:
             return {"push_id": None, "unit": None, "reason": None, "seen_at": None}
@@ -384,7 +445,7 @@ class Database:
             (json.dumps(summary), json.dumps(series), _now(), run_id),
         )
 
-    def annotate_run(self, run_id: int, changes: dict[str, str]) -> dict[str, Any]:
+    def annotate_run(self, run_id: int, changes: dict[str, str]) -> RunRow:
         """Set a run's label and/or notes: the only columns of a run that change
         after it (its request, summary and series stay as flown)."""
         columns = [c for c in ("label", "notes") if c in changes]
@@ -417,7 +478,7 @@ class Database:
             count += cur.rowcount
         return count
 
-    def list_runs(self, limit: int = 50, before_id: int | None = None) -> list[dict[str, Any]]:
+    def list_runs(self, limit: int = 50, before_id: int | None = None) -> list[RunRow]:
         """The newest `limit` runs (before `before_id`, for the next page), newest first."""
         rows = self._run(
             "SELECT id, status, request, summary, error, created_at, finished_at, label, notes "
@@ -426,15 +487,15 @@ class Database:
         ).fetchall()
         return [self._run_row(row, series=False) for row in rows]
 
-    def get_run(self, run_id: int, series: bool = True) -> dict[str, Any]:
+    def get_run(self, run_id: int, series: bool = True) -> RunRow:
         row = self._run("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
         if row is None:
             raise NotFound(f"run {run_id} does not exist")
         return self._run_row(row, series=series)
 
     @staticmethod
-    def _run_row(row: sqlite3.Row, series: bool) -> dict[str, Any]:
-        out = {
+    def _run_row(row: sqlite3.Row, series: bool) -> RunRow:
+        out: RunRow = {
             "id": row["id"],
             "status": row["status"],
             "request": json.loads(row["request"]),
@@ -478,7 +539,7 @@ class Database:
             (status, json.dumps(result) if result else None, error, _now(), status, study_id),
         )
 
-    def get_study(self, study_id: int, *, kind: str) -> dict[str, Any]:
+    def get_study(self, study_id: int, *, kind: str) -> StudyRow:
         row = self._run(
             "SELECT * FROM studies WHERE id = ? AND kind = ?", (study_id, kind)
         ).fetchone()
@@ -491,7 +552,7 @@ class Database:
 
     def list_studies(
         self, limit: int = 50, before_id: int | None = None, *, kind: str
-    ) -> list[dict[str, Any]]:
+    ) -> list[StudyRow]:
         rows = self._run(
             "SELECT * FROM studies WHERE id < ? AND kind = ? ORDER BY id DESC LIMIT ?",
             (before_id or 2**63 - 1, kind, limit),
@@ -499,7 +560,7 @@ class Database:
         return [self._study(row) for row in rows]
 
     @staticmethod
-    def _study(row: sqlite3.Row) -> dict[str, Any]:
+    def _study(row: sqlite3.Row) -> StudyRow:
         return {
             "id": row["id"],
             "kind": row["kind"],

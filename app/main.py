@@ -188,15 +188,18 @@ def complete_configs(db: Database, vehicle: Vehicle, loop: CorrectionLoop) -> No
                    if k not in row["inputs"] and k in NEW_INPUTS}  # fmt: skip
         if missing:  # saved before there was a choice: the value it was flown with, stated
             db.set_config_inputs(row["id"], {**row["inputs"], **missing})
-        earlier_table = row["derived"] is not None and not of_this_table(row["derived"])
-        if row["derived"] is not None and not earlier_table:
+        derived = row["derived"]
+        # (its block, when an earlier parameter table's)
+        earlier = None if derived is None or of_this_table(derived) else derived
+        earlier_table = earlier is not None
+        if derived is not None and not earlier_table:
             continue
         try:
             inputs = LaunchInputs(**{k: row["inputs"][k] for k in LAUNCH_FIELDS
                                      if k in row["inputs"]})  # fmt: skip
             # the vehicle it was saved with, not today's default
-            own = Vehicle(**row["derived"]["vehicle"]) if earlier_table else vehicle
-            flown = row["derived"].get("loop") if earlier_table else None  # (and its loop)
+            own = Vehicle(**earlier["vehicle"]) if earlier is not None else vehicle
+            flown = earlier.get("loop") if earlier is not None else None  # (and its loop)
             own_loop = CorrectionLoop(**flown) if flown else loop
             db.set_config_derived(row["id"], derive(inputs, own, own_loop).derived())
         except ValueError as exc:  # (InvalidFields: a curve file or charge today's rules refuse)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from anyio import to_thread
 
-from .db import Database
+from .db import Database, RunRow
 
 CHUNK_SAMPLES = 10  # 0.5 s of flight per WebSocket message (at the 0.05 s run step)
 
@@ -32,8 +32,9 @@ class Replay:
     end: str
 
 
-def encode(run: dict) -> Replay:
+def encode(run: RunRow) -> Replay:
     series = run["series"]
+    assert series is not None  # (a finished run, read with its series)
     t, n = series["t"], len(series["t"])
     chunks = []
     for start in range(0, n, CHUNK_SAMPLES):

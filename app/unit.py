@@ -34,7 +34,7 @@ from device.client import (
 )
 from device.verification import compare_active
 
-from .db import Conflict, Database
+from .db import ConfigRow, Conflict, Database, PushRow
 from .device_link import DeviceLink
 from .launch import Launch, hex32, stored_launch
 
@@ -63,7 +63,7 @@ def launch_record(launch: Launch) -> dict[str, Any]:
     return {"inputs": launch.inputs.model_dump(), "derived": launch.derived()}
 
 
-def _what(push: dict) -> str:
+def _what(push: PushRow) -> str:
     """A push in words (not its internal number): the configuration it wrote."""
     if push.get("config_id") is None:
         return "the set pushed without a configuration"
@@ -235,8 +235,8 @@ class UnitTracker:
         *,
         source: str,
         activations: int,
-        config: dict | None = None,
-        verification: dict | None = None,
+        config: ConfigRow | None = None,
+        verification: dict[str, Any] | None = None,
         pushed_revision: int | None = None,
     ) -> int:
         """Record a push the unit confirmed (its active CRC32 is the block's) and the
@@ -300,13 +300,15 @@ class UnitTracker:
         except DeviceError as exc:
             raise Conflict(f"{exc}; the server still uses {was}") from None
 
-    def config_edited(self, before: dict[str, Any], after: dict[str, Any]) -> None:
+    def config_edited(self, before: ConfigRow, after: ConfigRow) -> None:
         """A configuration's inputs were edited (`before` -> `after`, a new revision).
         An edit outside the unit's block (the same CRC32: the measured wind, say) leaves
         what the unit holds of it, pushed or verified, as it was: its pushes describe the
         new revision. Any other edit voids them. (A verify or push meanwhile sees the same
         block: `_config_changed` voids none.)"""
-        crc32 = int(after["derived"]["crc32"], 16)  # (an edit is derived whole when saved)
+        derived = after["derived"]
+        assert derived is not None  # (an edit is derived whole when saved)
+        crc32 = int(derived["crc32"], 16)
         with self._lock:
             if _derives(before, crc32):
                 self.db.carry_pushes(after["id"], before["revision"], after["revision"], crc32)
@@ -323,12 +325,12 @@ class UnitTracker:
 
     # -- what is held ------------------------------------------------------------
 
-    def held_push(self) -> dict[str, Any] | None:
+    def held_push(self) -> PushRow | None:
         """The push the unit holds (void or not), or None when it holds no known set."""
         state = self.db.unit_state()
         return self.db.get_push(state["push_id"]) if state["push_id"] else None
 
-    def config_state(self, config: dict[str, Any]) -> tuple[str, str | None, dict | None]:
+    def config_state(self, config: ConfigRow) -> tuple[str, str | None, PushRow | None]:
         """(state, void reason, push) of a stored configuration."""
         push = self.db.latest_push(config["id"], config["revision"])
         if push is None:
@@ -371,7 +373,7 @@ class UnitTracker:
 
         return self._link_call(run, holder=what)
 
-    def _settle(self, client: DeviceClient, held: dict | None, what: str,
+    def _settle(self, client: DeviceClient, held: PushRow | None, what: str,
                 before: DeviceInfo) -> None:  # fmt: skip
         try:
             info, status = client.hello(), client.status()
@@ -409,8 +411,10 @@ class UnitTracker:
             config = None
         verification = None
         if held["verified_at"]:
+            verified = held["verification"]
+            assert verified is not None  # (recorded with verified_at)
             verification = {
-                **held["verification"],
+                **verified,
                 "verified_at": held["verified_at"],
                 "restored": f"restored after {what}; the unit reports CRC32 "
                 f"{hex32(info.active_crc32)}, the verified set's",
@@ -419,7 +423,7 @@ class UnitTracker:
                     config=config, verification=verification,
                     pushed_revision=held["pushed_revision"])  # fmt: skip
 
-    def _config_changed(self, push: dict[str, Any]) -> str | None:
+    def _config_changed(self, push: PushRow) -> str | None:
         """Why the push no longer describes its configuration, or None."""
         if push["config_id"] is None:
             return None
@@ -472,13 +476,13 @@ class UnitTracker:
                     self.db.record_failed_verification(push["id"], result)
             result["push_id"] = push["id"]
             result["config_id"] = push["config_id"]
-            result["verified_at"] = (self.db.get_push(push["id"]) or {}).get("verified_at")
+            result["verified_at"] = self.db.known_push(push["id"])["verified_at"]
             return result
 
         return self._link_call(work, holder="a verification (streaming the held set)")
 
 
-def _derives(config: dict[str, Any], crc32: int) -> bool:
+def _derives(config: ConfigRow, crc32: int) -> bool:
     """The configuration (a stored row) derives the unit's block of CRC32 `crc32`: an
     edit between the two was outside the block (the measured wind, say)."""
     derived = config["derived"]

@@ -13,7 +13,7 @@ from device.client import DeviceError
 from device.params import table_readback
 from sim import CorrectionLoop, Vehicle
 
-from ..db import Conflict
+from ..db import ConfigRow, Conflict
 from ..launch import derive, hex32
 from ..responses import ConfigOut, LaunchRecord, RecordTable
 from ..schemas import LAUNCH_FIELDS, ConfigIn, ConfigUpdateIn
@@ -23,7 +23,7 @@ from .deps import DatabaseDep, LoopDep, RowId, UnitDep, VehicleDep
 router = APIRouter(prefix="/configs", tags=["configs"])
 
 
-def config_out(row: dict[str, Any], unit: UnitTracker) -> ConfigOut:
+def config_out(row: ConfigRow, unit: UnitTracker) -> ConfigOut:
     state, reason, push = unit.config_state(row)
     inputs = row["inputs"]
     return ConfigOut(

@@ -16,7 +16,7 @@ from device.verification import self_test as run_self_test
 from sim import WIND_MODELS, CorrectionLoop, Vehicle, WindModel
 from sim.config import DEFAULT_PITCH_RAD, DEFAULT_WIND_MPS
 
-from ..db import Conflict, Database
+from ..db import ConfigRow, Conflict, Database, PushRow
 from ..launch import Launch, derive, hex32, resolve, stored_launch
 from ..responses import (
     DeviceInfoOut,
@@ -49,7 +49,7 @@ def held_reference_wind(values: dict[str, float]) -> float | None:
     return values["wind_mps[0]"] if values["wind_points"] == 1 else None
 
 
-def holds_of(push: dict[str, Any] | None, db: Database) -> Holds | None:
+def holds_of(push: PushRow | None, db: Database) -> Holds | None:
     if push is None:
         return None
     launch = stored_launch(**push["launch"])
@@ -155,6 +155,7 @@ async def preview(
     known = info.configured and push is not None
     held = stored_launch(**push["launch"]).values if push is not None and known else None
     state = db.unit_state()
+    why: str | None
     if not info.configured:
         why = "the unit holds no active set"
     elif not known:
@@ -186,9 +187,7 @@ async def preview(
     )
 
 
-def _push(
-    unit: UnitTracker, launch: Launch, config: dict[str, Any] | None
-) -> tuple[PushResult, int]:
+def _push(unit: UnitTracker, launch: Launch, config: ConfigRow | None) -> tuple[PushResult, int]:
     def work(client: DeviceClient) -> tuple[PushResult, int]:
         try:
             result = client.push(launch.values)

@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from sim import CorrectionLoop, FlightConfig, Vehicle, WindModel
 from sim.montecarlo import Dispersion
 
-from ..db import Database
+from ..db import Database, StudyRow
 from ..errors import InvalidFields, Problem
 from ..launch import Launch, derive, launch_inputs, resolve
 from ..responses import Study, StudyStarted, _StudyRow
@@ -208,19 +208,22 @@ StudyT = TypeVar("StudyT", bound=_StudyRow)
 
 
 def study_out(
-    row: dict[str, Any], studies: StudyManager, model: type[StudyT], with_eta: bool = True
+    row: StudyRow, studies: StudyManager, model: type[StudyT], with_eta: bool = True
 ) -> StudyT:
     req = row["request"]
     pitch = req["pitch_rad"]
     running = row["status"] == "running"
-    return model(
-        **row,
-        eta_s=studies.eta_s(row["id"], row["progress"]) if running and with_eta else None,
-        pitch_rad=pitch,
-        pitch_deg=math.degrees(pitch),
-        range_m=req.get("range_m"),
-        reference_wind_mps=req["reference_wind_mps"],
-        config_id=req.get("config_id"),
+    # (the row's request is not a field: the answer names what it needs of it)
+    return model.model_validate(
+        {
+            **row,
+            "eta_s": studies.eta_s(row["id"], row["progress"]) if running and with_eta else None,
+            "pitch_rad": pitch,
+            "pitch_deg": math.degrees(pitch),
+            "range_m": req.get("range_m"),
+            "reference_wind_mps": req["reference_wind_mps"],
+            "config_id": req.get("config_id"),
+        }
     )
 
 
