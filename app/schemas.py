@@ -35,7 +35,7 @@ Wind = Annotated[Real, bounds.WIND_MPS.field(description="m/s, > 0 headwind")]
 # Row ids a JSON number holds exactly (2**53 - 1: JavaScript's and a float's largest
 # exact integer; SQLite's go to 2**63 - 1, which a float schema rounds up to 2**63).
 MAX_ROW_ID = 2**53 - 1
-RowIdField = Annotated[Whole, Field(ge=1, le=MAX_ROW_ID)]
+RowIdField = Annotated[Whole, bounds.Bound(1, MAX_ROW_ID, integer=True).field()]
 Pitch = Annotated[Real, bounds.PITCH_RAD.field(description="gamma0, rad")]
 Range = Annotated[Real, bounds.RANGE_M.field(description="m")]
 SamplePeriod = Annotated[Real, bounds.SAMPLE_PERIOD_S.field(description="the unit's RM step, s")]

@@ -10,6 +10,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from device.pairing import KeyFileError, read_key_file
 from sim import CorrectionLoop, Vehicle
+from sim.bounds import Bound
 
 from .errors import InputError
 from .resources import user_data_dir
@@ -21,11 +22,14 @@ def default_database_url() -> str:
     return f"sqlite:///{user_data_dir() / 'ocs-bench.sqlite3'}"
 
 
+PORT = Bound(1, 65535, integer=True)  # a TCP port to listen on
+
+
 class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="OCS_", env_file=".env", extra="ignore")
 
     host: str = "127.0.0.1"
-    port: int = Field(8000, ge=1, le=65535)
+    port: int = PORT.field(8000)
     token: str | None = Field(None, min_length=16, description="required off loopback")
     database_url: str = Field(default_factory=default_database_url)
     device_url: str | None = Field(None, description="empty: start the host emulator")
@@ -40,7 +44,7 @@ class Settings(BaseSettings):
     scene: bool = Field(
         True, description="serve the live 3-D scene (viser); false: /scene/ answers 503"
     )
-    viser_port: int = Field(8080, ge=1, le=65535)
+    viser_port: int = PORT.field(8080)
     mdns_s: float = Field(
         1.5, ge=0, le=10, description="how long GET /device/units listens for mDNS units (0: not)"
     )

@@ -18,8 +18,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from annotated_types import Ge, Gt, Le, Lt
-from pydantic import BaseModel, Field
-from pydantic_core import PydanticUndefined
+from pydantic import BaseModel, Field, ValidationError, ValidatorFunctionWrapHandler, WrapValidator
+from pydantic_core import PydanticCustomError, PydanticUndefined
 
 from . import atmosphere as _isa
 from ._types import Flag, Real, Whole  # re-exported: what an input must arrive as
@@ -40,9 +40,14 @@ class Bound:
 
     @classmethod
     def of_field(cls, model: type[BaseModel], name: str, unit: str = "") -> Bound:
-        """The bound of a pydantic field, from its constraints (`gt`/`ge`, `lt`/`le`):
-        ±inf where it has none; whole numbers if its annotation is `int`."""
+        """The bound of a pydantic field: the Bound that made it (Bound.field), else one
+        from its constraints (`gt`/`ge`, `lt`/`le`; ±inf where it has none; whole
+        numbers if its annotation is `int`). `unit`: the unit it is stated in."""
         info = model.model_fields[name]
+        for c in info.metadata:  # a field made by Bound.field: that Bound itself
+            own = getattr(c.func, "__self__", None) if isinstance(c, WrapValidator) else None
+            if isinstance(own, cls):
+                return replace(own, unit=unit) if unit else own
         lo, hi, lo_open, hi_open = -math.inf, math.inf, False, False
         for c in info.metadata:
             if isinstance(c, Gt):
@@ -57,10 +62,25 @@ class Bound:
         return cls(lo, hi, unit, info.description or "", lo_open, hi_open, integer)
 
     def field(self, default: Any = PydanticUndefined, **kwargs: Any) -> Any:
-        """A pydantic Field with these limits (`gt`/`ge`, `lt`/`le`)."""
-        limits: dict[str, Any] = {"gt" if self.low_open else "ge": self.low}
-        limits["lt" if self.high_open else "le"] = self.high
-        return Field(default, **limits, **kwargs)
+        """A pydantic Field with these limits (`gt`/`ge`, `lt`/`le`: the JSON schema's),
+        a value outside refused in the bound's words, as the command line and the unit
+        say it ('must be in [1, 85] deg')."""
+        limits: dict[str, Any] = {}
+        if math.isfinite(self.low):
+            limits["gt" if self.low_open else "ge"] = self.low
+        if math.isfinite(self.high):
+            limits["lt" if self.high_open else "le"] = self.high
+        info = Field(default, **limits, **kwargs)
+        info.metadata.append(WrapValidator(self._in_words))
+        return info
+
+    def _in_words(self, value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+        try:
+            return handler(value)
+        except ValidationError as exc:
+            if any(e["type"] in _LIMIT_ERRORS for e in exc.errors()):
+                raise PydanticCustomError("bound", self.requirement()) from None
+            raise
 
     def scaled(self, scale: float, unit: str) -> Bound:
         """The same interval in another unit (rad as deg: scale 180/pi)."""
@@ -78,12 +98,28 @@ class Bound:
         lo, hi = "(" if self.low_open else "[", ")" if self.high_open else "]"
         unit = self.unit if unit is None else unit
         shown = _whole if self.integer else _num
-        text = f"{lo}{shown(self.low * scale)}, {shown(self.high * scale)}{hi}"
+        low, high = shown(self.low * scale), shown(self.high * scale)
+        if math.isinf(self.high):  # (a count, a seed: no largest)
+            text = f"{'above' if self.low_open else 'at least'} {low}"
+        elif math.isinf(self.low):
+            text = f"{'below' if self.high_open else 'at most'} {high}"
+        else:
+            text = f"{lo}{low}, {high}{hi}"
         return f"{text} {unit}" if unit else text
 
     def refusal(self, given: str) -> str:
-        """What is said of a value outside: 'must be in [1, 85] deg, got 95'."""
-        return f"must be in {self.allowed()}, got {given}"
+        """What is said of a value outside: 'must be in [1, 85] deg (got 95)', as a
+        model's field says it (app.errors adds the '(got …)' there)."""
+        return f"{self.requirement()} (got {given})"
+
+    def requirement(self) -> str:
+        """'must be in [1, 85] deg', 'must be at least 0'."""
+        allowed = self.allowed()
+        return f"must be {allowed}" if allowed[0] not in "[(" else f"must be in {allowed}"
+
+
+# pydantic's errors of a limit (gt, ge, lt, le): said in the bound's words instead.
+_LIMIT_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
 
 
 __all__ = [

@@ -33,8 +33,8 @@ class Tolerance(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    rtol: Real = Field(1e-7, ge=1e-13, le=1e-3)
-    max_step_s: Real = Field(2.0, gt=0, le=60)
+    rtol: Real = b.Bound(1e-13, 1e-3).field(1e-7)
+    max_step_s: Real = b.Bound(0, 60, "s", low_open=True).field(2.0)
 
     def rtol_for(self, vehicle: Vehicle, wind: WindProfile | None = None) -> float:
         """`wind`: the profile flown (its rows are kinks too unless it is constant)."""

@@ -11,6 +11,7 @@ only per-flight ranges are kept, never time series, so memory grows with N by
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -19,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ._arrays import FloatArray
 from ._types import Real, Whole
-from .bounds import PROFILE_CORRELATION_M, PROFILE_SIGMA_MPS, SAMPLE_PERIOD_S
+from .bounds import PROFILE_CORRELATION_M, PROFILE_SIGMA_MPS, SAMPLE_PERIOD_S, Bound
 from .config import FlightConfig
 from .discrete import SampledLoop
 from .flight import fly_reference
@@ -37,10 +38,10 @@ class Dispersion(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    flights: Whole = Field(1_000, ge=1, le=1_000_000)
-    seed: Whole = Field(0, ge=0)
-    wind_sigma_mps: Real = Field(
-        4.0, ge=0, le=15, description="actual wind around the reference: the same at every height"
+    flights: Whole = Bound(1, 1_000_000, integer=True).field(1_000)
+    seed: Whole = Bound(0, math.inf, integer=True).field(0)
+    wind_sigma_mps: Real = Bound(0, 15, "m/s").field(
+        4.0, description="actual wind around the reference: the same at every height"
     )
     profile_sigma_mps: Real = PROFILE_SIGMA_MPS.field(
         0.0, description="the part varying along height (Gauss-Markov, sim.weather)"
@@ -48,12 +49,12 @@ class Dispersion(BaseModel):
     profile_correlation_m: Real = PROFILE_CORRELATION_M.field(
         1_000.0, description="its correlation height: exp(-|dh| / L)"
     )
-    thrust_sigma: Real = Field(0.0, ge=0, le=0.2, description="fraction of the thrust")
-    launch_speed_sigma_mps: Real = Field(0.0, ge=0, le=10)
-    pitch_sigma_rad: Real = Field(0.0, ge=0, le=0.05, description="launcher pointing")
+    thrust_sigma: Real = Bound(0, 0.2).field(0.0, description="fraction of the thrust")
+    launch_speed_sigma_mps: Real = Bound(0, 10, "m/s").field(0.0)
+    pitch_sigma_rad: Real = Bound(0, 0.05, "rad").field(0.0, description="launcher pointing")
     sensors: SensorErrors | None = Field(None, description="sensor errors (noise drawn per flight)")
     period_s: Real = SAMPLE_PERIOD_S.field(0.05, description="the loop's sample period, s")
-    chunk_flights: Whole = Field(2_500, ge=1, le=100_000)
+    chunk_flights: Whole = Bound(1, 100_000, integer=True).field(2_500)
 
 
 @dataclass(frozen=True)

@@ -15,12 +15,15 @@ Seeded and off by default (all zero: the ideal sensors).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ._arrays import FloatArray
 from ._types import Real, Whole
 from .atmosphere import STANDARD_AIR, Air, altitude_from_pressure
+from .bounds import Bound
 
 _altitude = np.vectorize(altitude_from_pressure, otypes=[float])
 
@@ -28,16 +31,16 @@ _altitude = np.vectorize(altitude_from_pressure, otypes=[float])
 class SpeedSensorErrors(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    bias_mps: Real = Field(0.0, ge=-10, le=10)
-    scale_error: Real = Field(0.0, ge=-0.1, le=0.1, description="fraction of the speed")
-    noise_mps: Real = Field(0.0, ge=0, le=10, description="1-sigma, per sample")
+    bias_mps: Real = Bound(-10, 10, "m/s").field(0.0)
+    scale_error: Real = Bound(-0.1, 0.1).field(0.0, description="fraction of the speed")
+    noise_mps: Real = Bound(0, 10, "m/s").field(0.0, description="1-sigma, per sample")
 
 
 class BarometerErrors(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    bias_pa: Real = Field(0.0, ge=-2_000, le=2_000)
-    noise_pa: Real = Field(0.0, ge=0, le=2_000, description="1-sigma, per sample")
+    bias_pa: Real = Bound(-2_000, 2_000, "Pa").field(0.0)
+    noise_pa: Real = Bound(0, 2_000, "Pa").field(0.0, description="1-sigma, per sample")
 
 
 class SensorErrors(BaseModel):
@@ -45,7 +48,7 @@ class SensorErrors(BaseModel):
 
     speed: SpeedSensorErrors = Field(default_factory=SpeedSensorErrors)
     barometer: BarometerErrors = Field(default_factory=BarometerErrors)
-    seed: Whole = Field(0, ge=0)
+    seed: Whole = Bound(0, math.inf, integer=True).field(0)
 
     @property
     def ideal(self) -> bool:

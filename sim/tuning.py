@@ -23,13 +23,13 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, model_validator
 from pydantic.fields import FieldInfo
 from scipy.optimize import minimize
 
 from ._arrays import FloatArray
 from ._types import Real, Whole
-from .bounds import GAIN_RAD_PER_M, TIME_CONSTANT_S
+from .bounds import GAIN_RAD_PER_M, TIME_CONSTANT_S, Bound
 from .config import FlightConfig
 from .correction import CorrectionLoop
 from .flight import fly_reference
@@ -56,19 +56,24 @@ UnitPoint = Sequence[float] | FloatArray
 GAIN_DIGITS = 4  # significant figures of the tuned k and T, as reported and written
 
 
+# k is searched on a log scale: above 0, up to the loop's largest gain.
+_SEARCHED_GAIN = Bound(0, GAIN_RAD_PER_M.high, "rad/m", low_open=True)
+_MAP_POINTS = Bound(2, 25, integer=True)
+
+
 class SearchSpace(BaseModel):
     """The box searched and how: k on a log scale, T linear; the grid of the map; the
     budget of candidates (the baseline and the grid included)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    gain_min_rad_per_m: Real = Field(1e-6, gt=0, le=GAIN_RAD_PER_M.high)
-    gain_max_rad_per_m: Real = Field(1e-2, gt=0, le=GAIN_RAD_PER_M.high)
-    time_constant_min_s: Real = Field(0.05, ge=TIME_CONSTANT_S.low, le=TIME_CONSTANT_S.high)
-    time_constant_max_s: Real = Field(2.0, ge=TIME_CONSTANT_S.low, le=TIME_CONSTANT_S.high)
-    gain_points: Whole = Field(9, ge=2, le=25, description="the map's k values")
-    time_constant_points: Whole = Field(4, ge=2, le=25, description="the map's T values")
-    candidates: Whole = Field(60, ge=2, le=1_000, description="loops flown, at most")
+    gain_min_rad_per_m: Real = _SEARCHED_GAIN.field(1e-6)
+    gain_max_rad_per_m: Real = _SEARCHED_GAIN.field(1e-2)
+    time_constant_min_s: Real = TIME_CONSTANT_S.field(0.05)
+    time_constant_max_s: Real = TIME_CONSTANT_S.field(2.0)
+    gain_points: Whole = _MAP_POINTS.field(9, description="the map's k values")
+    time_constant_points: Whole = _MAP_POINTS.field(4, description="the map's T values")
+    candidates: Whole = Bound(2, 1_000, integer=True).field(60, description="loops flown, at most")
 
     @model_validator(mode="after")
     def _ordered(self) -> SearchSpace:

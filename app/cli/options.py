@@ -62,9 +62,10 @@ def within(low: float, high: float, *, integer: bool = False, unit: str = ""):
 
 def field(model, name: str, *, unit: str = "", scale: float = 1.0, integer: bool = False):
     """An argparse type with the bounds of a pydantic field (the one definition)."""
-    bound = Bound.of_field(model, name, unit)
-    scaled = replace(bound.scaled(scale, unit), integer=integer or bound.integer)
-    return bounded(scaled, source=(model, name, scale))
+    bound = Bound.of_field(model, name)  # (in its own unit, unless `unit` says another)
+    if unit or scale != 1.0:
+        bound = bound.scaled(scale, unit or bound.unit)
+    return bounded(replace(bound, integer=integer or bound.integer), source=(model, name, scale))
 
 
 def add_vehicle_option(parser: argparse.ArgumentParser) -> None:

@@ -178,21 +178,21 @@ BAD_INPUT = [
     (("pitch", "--range", "40000", "--wind", "10"), "--range: 40000 m is beyond reach"),
     (
         ("simulate", "--pitch", "1.6"),
-        "--pitch: must be in [0.017453292519943295, 1.4835298641951802] rad, got 1.6",
+        "--pitch: must be in [0.017453292519943295, 1.4835298641951802] rad (got 1.6)",
     ),
     (
         ("simulate", "--pitch", "0"),
-        "--pitch: must be in [0.017453292519943295, 1.4835298641951802] rad, got 0",
+        "--pitch: must be in [0.017453292519943295, 1.4835298641951802] rad (got 0)",
     ),
     (("simulate", "--pitch-deg", "95"), "--pitch-deg: must be in [1, 85] deg"),
     (("simulate", "--wind", "abc"), "argument --wind: 'abc' is not a number"),
     (("simulate", "--wind", "nan"), "argument --wind: 'nan' is not a finite number"),
-    (("simulate", "--wind", "45"), "--wind: must be in [-30, 30] m/s, got 45"),
+    (("simulate", "--wind", "45"), "--wind: must be in [-30, 30] m/s (got 45)"),
     (("simulate", "--pitch", "0.7", "--pitch-deg", "40"), "not allowed with argument"),
     (("simulate", "--vehicle", "/no/such.toml"), "--vehicle: no such file"),
     (("pitch", "--range", "1000"), "--wind: the reference wind is needed"),
-    (("bench", "--repeat", "0"), "argument --repeat: must be in [1, 10000], got 0"),
-    (("calibrate", "--target-range", "-5"), "--target-range: must be in [100, 100 000] m, got -5"),
+    (("bench", "--repeat", "0"), "argument --repeat: must be in [1, 10000] (got 0)"),
+    (("calibrate", "--target-range", "-5"), "--target-range: must be in [100, 100 000] m (got -5)"),
     (("table2", "--plot", "out.jpg"), "--plot: the file must end in .png"),
     (
         ("simulate", "--wind-model", "weathercock"),
@@ -215,7 +215,7 @@ def test_bad_input_is_one_line_and_exit_status_2(capsys, argv, message):
 BAD_VEHICLES = [
     (
         "mass_kg = -3.0\n",
-        "vehicle.mass_kg: input should be greater than or equal to 0.1 (got -3.0)",
+        "vehicle.mass_kg: must be in [0.1, 2000] kg (got -3.0)",
     ),
     ("fuel_mass_kg = 80.0\n", "vehicle: fuel_mass_kg: must be less than mass_kg (66 kg), got 80"),
     ("wingspan_m = 1.0\n", "vehicle.wingspan_m: unknown field"),
@@ -272,7 +272,7 @@ def test_montecarlo_plot(capsys, tmp_path):
 
 def test_montecarlo_bad_input_is_one_line(capsys):
     code, _, err = run_or_exit(capsys, "montecarlo", "--wind-sigma", "40")
-    assert code == 2 and "--wind-sigma: must be in [0, 15], got 40" in err
+    assert code == 2 and "--wind-sigma: must be in [0, 15] m/s (got 40)" in err
 
 
 @pytest.mark.parametrize(

@@ -13,6 +13,7 @@ import pytest
 from pydantic import TypeAdapter, ValidationError
 
 from app.cli import build_parser
+from app.errors import describe_validation_error
 from device.spec import Param
 
 # Options whose bound is the command line's own (nothing else takes these values).
@@ -91,9 +92,26 @@ def test_an_option_refuses_exactly_what_its_field_refuses(command, option, kind)
             assert taken == _field_accepts(model, name, given), (option, value)
 
 
-def test_the_words_are_the_bounds_own():
-    parser = build_parser()
-    with pytest.raises(SystemExit):
-        parser.parse_args(["simulate", "--pitch-deg", "95"])
+@pytest.mark.parametrize(("command", "option", "kind"), SOURCED, ids=[c + o for c, o, _ in SOURCED])
+def test_an_option_and_its_field_refuse_in_the_same_words(command, option, kind):
+    """What the command line says of a value beyond the bound is what the API says of
+    it in the field (app.errors' line: 'field: must be in [a, b] unit (got v)')."""
+    source = kind.source
+    if isinstance(source, Param) or source[2] != 1.0:
+        return  # (a unit parameter; an option in other units: degrees for radians)
+    model, name, _ = source
+    info = model.model_fields[name]
+    adapter = TypeAdapter(Annotated[info.annotation, *info.metadata])
+    for value in _probes(kind.bound):
+        if kind.bound.accepts(value):
+            continue
+        with pytest.raises(argparse.ArgumentTypeError) as said:
+            kind(repr(value))
+        with pytest.raises(ValidationError) as refused:
+            adapter.validate_python(value)
+        assert describe_validation_error(refused.value) == str(said.value), (option, value)
+
+
+def test_the_words_name_the_options_units():
     pitch = next(t for c, o, t in OPTIONS if (c, o) == ("simulate", "--pitch-deg"))
-    assert pitch.bound.refusal("95") == "must be in [1, 85] deg, got 95"
+    assert pitch.bound.refusal("95") == "must be in [1, 85] deg (got 95)"

@@ -35,4 +35,4 @@ def test_hil_bad_input_is_one_line(capsys, device_url):
         main(["hil", "--port", device_url, "--wind", "45"])
     err = capsys.readouterr().err
     assert exit_.value.code == 2
-    assert "--wind: must be in [-30, 30] m/s, got 45" in err and err.count("\n") == 1
+    assert "--wind: must be in [-30, 30] m/s (got 45)" in err and err.count("\n") == 1

@@ -57,7 +57,7 @@ def test_hil_flies_it():
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["simulate", "--gain", "-1"], "argument --gain: must be in [0, 1] rad/m, got -1"),
+        (["simulate", "--gain", "-1"], "argument --gain: must be in [0, 1] rad/m (got -1)"),
         (["table2", "--time-constant", "0"], "argument --time-constant: must be in [0.01, 10] s"),
         (["montecarlo", "--alpha-limit", "0"], "argument --alpha-limit: must be in (0, 0.35] rad"),
         (["simulate", "--gain", "fast"], "argument --gain: 'fast' is not a number"),
@@ -86,7 +86,7 @@ def test_a_vehicle_files_loop_is_flown_and_an_option_overrides_it(capsys, tmp_pa
     # a bad [loop] is one line naming the file and the field
     path.write_text(toml.replace("alpha_limit_rad = 0.0873", "alpha_limit_rad = 0.5"))
     code, _, err = run_or_exit(capsys, "simulate", "--vehicle", str(path))
-    assert code == 2 and f"{path}: loop.alpha_limit_rad: input should be less than" in err
+    assert code == 2 and f"{path}: loop.alpha_limit_rad: must be in (0, 0.35] rad (got" in err
 
 
 def test_model_error_flies_the_loop_it_is_given(capsys):

@@ -122,7 +122,7 @@ def test_bad_port_is_one_line(tmp_path):
     assert proc.returncode == 2
     assert (
         proc.stderr.strip()
-        == "ocsbench serve: error: argument --port: must be in [1, 65535], got 70000"
+        == "ocsbench serve: error: argument --port: must be in [1, 65535] (got 70000)"
     )
 
 

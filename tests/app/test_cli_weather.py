@@ -81,7 +81,7 @@ def test_pitch_table2_and_montecarlo_take_the_forecast(capsys):
         (["simulate", "--site-altitude-m", "3000", "--ground-pressure-hpa", "1013.25"],
          "--ground-pressure-hpa: 1013.25 hPa is not a pressure at 3000 m"),
         (["simulate", "--site-altitude-m", "6000"],
-         "argument --site-altitude-m: must be in [-500, 5000] m, got 6000"),
+         "argument --site-altitude-m: must be in [-500, 5000] m (got 6000)"),
         (["simulate", "--ground-temperature-c", "75"],
          "argument --ground-temperature-c: must be in [-60, 60]"),
         (["pitch", "--range", "11000"], "--wind: the reference wind is needed"),

@@ -78,7 +78,7 @@ ENG, CSV, TOML = "m122-shaped.eng", "cd-122mm.csv", "rocket-with-curves.toml"
         (TOML, "drag_form_factor = 2.4242008", "drag_coefficient = 0.99",
          "drag_coefficient: must be absent with a drag_curve"),
         (TOML, "drag_form_factor = 2.4242008", "drag_form_factor = 0",
-         "drag_form_factor: input should be greater than or equal to 0.1"),
+         "drag_form_factor: must be in [0.1, 10] (got 0)"),
     ],
 )  # fmt: skip
 def test_a_bad_curve_or_vehicle_is_one_line_naming_the_file(folder, name, old, new, message):

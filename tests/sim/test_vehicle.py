@@ -26,8 +26,8 @@ def test_mass_and_thrust_laws():
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("mass_kg", -1.0, "greater than or equal to 0.1"),
-        ("burn_time_s", 0.0, "greater than or equal to 0.01"),
+        ("mass_kg", -1.0, "must be in [0.1, 2000] kg"),
+        ("burn_time_s", 0.0, "must be in [0.01, 120] s"),
         ("drag_coefficient", math.inf, "finite"),
         ("thrust_n", "lots", "valid number"),
     ],

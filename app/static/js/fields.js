@@ -50,30 +50,43 @@ export const MONTECARLO = {
 /** @type {Form} */
 export const TUNING = { ...cases("tune"), objective: ["tune-objective", "minimise"] };
 
-// A bound as the server states it, in the page's words: the limit to 6 significant
-// figures, rounded the safe way (a value within the words is within the bound; `upper`:
-// the limit is a largest value).
-const BOUND_WORDS = [
-  [/^input should be less than or equal to (\S+)/, "at most", true],
-  [/^input should be greater than or equal to (\S+)/, "at least", false],
-  [/^input should be less than (\S+)/, "below", true],
-  [/^input should be greater than (\S+)/, "above", false],
-];
+// A bound as the server states it ("must be in [-30, 30] m/s (got 45)", sim.bounds),
+// in the page's words: the side the value is beyond ("at most 30 (got 45)"), its limit
+// to 6 significant figures, rounded the safe way (a value within the words is within
+// the bound).
+const BOUND = /^must be (?:in ([[(])(.+?), (.+?)([\])])|(at least|above|at most|below) (\S+))[^(]* \(got ([^)]*)\)/;
 
-export function inPageWords(message) {
-  for (const [pattern, words, upper] of BOUND_WORDS) {
-    const m = message.match(pattern);
-    if (!m || !Number.isFinite(Number(m[1]))) continue;
-    const limit = Number(m[1]);
-    let shown = Number(limit.toPrecision(6));  // (2.3 stays 2.3; 1.48352986… is 1.48353)
-    if (shown !== limit && Number.isFinite(Math.log10(Math.abs(limit)))) {
-      const step = 10 ** (Math.floor(Math.log10(Math.abs(limit))) - 5);
-      if (upper && shown > limit) shown = Number((shown - step).toPrecision(6));
-      if (!upper && shown < limit) shown = Number((shown + step).toPrecision(6));
-    }
-    return message.replace(pattern, `${words} ${shown}`);
+/** @param {string} text a limit as the server writes it ("100 000", "1.48353") */
+const limitOf = (text) => Number(text.replace(/ /g, ""));
+
+/** @param {number} limit @param {boolean} upper the limit is a largest value */
+function shownSafely(limit, upper) {
+  let shown = Number(limit.toPrecision(6)); // (2.3 stays 2.3; 1.48352986… is 1.48353)
+  if (shown !== limit && Number.isFinite(Math.log10(Math.abs(limit)))) {
+    const step = 10 ** (Math.floor(Math.log10(Math.abs(limit))) - 5);
+    if (upper && shown > limit) shown = Number((shown - step).toPrecision(6));
+    if (!upper && shown < limit) shown = Number((shown + step).toPrecision(6));
   }
-  return message;
+  return shown;
+}
+
+/** @param {string} message a problem's message, as the server words it */
+export function inPageWords(message) {
+  const m = message.match(BOUND);
+  if (!m) return message;
+  const [, open, lowText, highText, close, side, oneText, got] = m;
+  let words = side, limitText = oneText;
+  if (!side) {
+    const value = Number(got);
+    const high = limitOf(highText);
+    const beyondHigh = close === ")" ? value >= high : value > high;
+    words = beyondHigh ? (close === ")" ? "below" : "at most") : (open === "(" ? "above" : "at least");
+    limitText = beyondHigh ? highText : lowText;
+  }
+  const limit = limitOf(limitText);
+  if (!Number.isFinite(limit)) return message;
+  const upper = words === "at most" || words === "below";
+  return message.replace(BOUND, `${words} ${shownSafely(limit, upper)} (got ${got})`);
 }
 
 /** The problems of an error, each {id, label, message, owner}: the field's input (null:

@@ -14,15 +14,19 @@ IMPLAUSIBLE = [
     (
         "pitch_rad",
         1e-300,
-        "pitch_rad: input should be greater than or equal to 0.017453292519943295 (got",
+        "pitch_rad: must be in [0.017453292519943295, 1.4835298641951802] rad (got",
     ),
-    ("pitch_rad", math.radians(86), "pitch_rad: input should be less than or equal to 1.48"),
-    ("range_m", 99.0, "range_m: input should be greater than or equal to 100"),
-    ("range_m", 100_001.0, "range_m: input should be less than or equal to 100000"),
-    ("wind_mps", -30.5, "wind_mps: input should be greater than or equal to -30"),
-    ("reference_wind_mps", 31.0, "reference_wind_mps: input should be less than or equal to 30"),
-    ("sample_period_s", 0.0005, "sample_period_s: input should be greater than or equal to 0.001"),
-    ("sample_period_s", 0.2, "sample_period_s: input should be less than or equal to 0.1"),
+    (
+        "pitch_rad",
+        math.radians(86),
+        "pitch_rad: must be in [0.017453292519943295, 1.4835298641951802] rad (got",
+    ),
+    ("range_m", 99.0, "range_m: must be in [100, 100 000] m (got 99.0)"),
+    ("range_m", 100_001.0, "range_m: must be in [100, 100 000] m (got 100001.0)"),
+    ("wind_mps", -30.5, "wind_mps: must be in [-30, 30] m/s (got -30.5)"),
+    ("reference_wind_mps", 31.0, "reference_wind_mps: must be in [-30, 30] m/s (got 31.0)"),
+    ("sample_period_s", 0.0005, "sample_period_s: must be in [0.001, 0.1] s (got 0.0005)"),
+    ("sample_period_s", 0.2, "sample_period_s: must be in [0.001, 0.1] s (got 0.2)"),
 ]
 NOT_A_NUMBER = [
     ("pitch_rad", True, "pitch_rad: input should be a valid number"),
@@ -91,6 +95,6 @@ def test_a_printed_bound_is_accepted_as_printed(client):
     is accepted (85 degrees printed 1.48353 was refused as beyond 1.48353)."""
     high = client.post("/api/v1/simulate", json={"pitch_rad": 2.0, "wind_mps": 5.0})
     assert high.status_code == 422
-    printed = high.json()["detail"].split("less than or equal to ")[1].split(" ")[0]
+    printed = high.json()["detail"].split(", ")[1].split("]")[0]  # [low, high] rad
     again = client.post("/api/v1/simulate", json={"pitch_rad": float(printed), "wind_mps": 5.0})
     assert again.status_code == 200, again.json()

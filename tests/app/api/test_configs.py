@@ -142,9 +142,9 @@ def test_a_configuration_saved_under_older_bounds_is_refused_not_a_500(client):
     for path in ("/api/v1/runs", "/api/v1/device/push/preview", "/api/v1/device/push"):
         r = client.post(path, json={"config_id": saved["id"]})
         assert r.status_code == 409, (path, r.text)
-        assert "outside today's bounds (pitch_rad: input should be greater" in r.json()["detail"]
+        assert "outside today's bounds (pitch_rad: must be in [" in r.json()["detail"]
         assert r.json()["detail"].endswith("edit and save it")
-        assert_at_fields(r, "pitch_rad: input should be greater")  # (the page marks γ0)
+        assert_at_fields(r, "pitch_rad: must be in [")  # (the page marks γ0)
 
 
 @pytest.mark.parametrize("field", ["wind_mps", "reference_wind_mps", "pitch_rad"])
@@ -209,7 +209,8 @@ def test_a_configuration_with_its_own_curve_files_flies_and_pushes_them(client):
         ({"drag_curve_file": {**CSV, "text": "mach,cd\n"}},
          "drag_curve_file: cd-122mm.csv: the curve is empty"),
         ({"drag_form_factor": 2.0}, "drag_form_factor: only with drag_curve_file"),
-        ({"drag_curve_file": CSV, "drag_form_factor": 50.0}, "drag_form_factor: input should be"),
+        ({"drag_curve_file": CSV, "drag_form_factor": 50.0},
+         "drag_form_factor: must be in [0.1, 10] (got 50.0)"),
         ({"thrust_curve_file": {**ENG, "text": "x" * 70_000}}, "thrust_curve_file.text: "),
         ({"thrust_curve_file": {**ENG, "filename": "m\u202e.eng"}}, "thrust_curve_file.filename:"),
     ],

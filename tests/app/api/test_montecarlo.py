@@ -48,7 +48,7 @@ def test_a_study_can_be_cancelled(client):
 def test_bad_dispersion_is_422(client):
     r = client.post("/api/v1/montecarlo", json={**LAUNCH, "dispersion": {"wind_sigma_mps": 40}})
     assert r.status_code == 422
-    assert r.json()["detail"].startswith("dispersion.wind_sigma_mps: input should be less")
+    assert r.json()["detail"].startswith("dispersion.wind_sigma_mps: must be in [0, 15] m/s (got")
 
 
 @pytest.mark.slow

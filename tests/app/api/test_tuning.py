@@ -79,7 +79,8 @@ def test_a_tuning_can_be_cancelled_and_shows_its_progress(client):
 def test_bad_searches_are_one_line_422s(client):
     cases = [
         ({"search": {"candidates": 5}}, "search: candidates: must be at least 37 (the"),
-        ({"search": {"gain_min_rad_per_m": 0}}, "search.gain_min_rad_per_m: input should be"),
+        ({"search": {"gain_min_rad_per_m": 0}},
+         "search.gain_min_rad_per_m: must be in (0, 1] rad/m (got 0)"),
         ({"objective": "mean"}, "objective: input should be"),
         ({"search": {"gain_points": 3, "time_constant_points": 2, "candidates": 7,
                      "gain_max_rad_per_m": 1e-7}}, "search: gain_max_rad_per_m: must be above"),

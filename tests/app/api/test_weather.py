@@ -126,7 +126,7 @@ def test_a_hil_run_flies_the_rockets_profile(client):
          "reference_wind_mps, reference_wind_profile_file: give one of them, not both"),
         ({"site_altitude_m": 3_000.0, "ground_pressure_hpa": 1013.25},
          "ground_pressure_hpa: 1013.25 hPa is not a pressure at 3000 m"),
-        ({"site_altitude_m": 9_000.0}, "site_altitude_m: input should be less than or equal"),
+        ({"site_altitude_m": 9_000.0}, "site_altitude_m: must be in [-500, 5000] m (got 9000.0)"),
         ({"ground_temperature_c": "hot"}, "ground_temperature_c: input should be a valid number"),
     ],
 )  # fmt: skip
@@ -207,7 +207,8 @@ def test_a_configurations_loop_is_flown_kept_and_recorded(client):
     assert abs(run["summary"]["range_m"] - default["range_m"]) > 10.0
     r = client.post("/api/v1/simulate", json={"correction": True, "alpha_limit_rad": 0.5})
     assert (
-        r.status_code == 422 and "alpha_limit_rad: input should be less than" in r.json()["detail"]
+        r.status_code == 422
+        and "alpha_limit_rad: must be in (0, 0.35] rad (got" in r.json()["detail"]
     )
 
 
