@@ -109,7 +109,8 @@ def derive(inputs: LaunchInputs, vehicle: Vehicle, loop: CorrectionLoop) -> Laun
     vehicle = launch_vehicle(inputs, vehicle)
     checked_charge(inputs.charge_temperature_c, vehicle)
     flown = loop_of(inputs, loop)
-    pitch = inputs.pitch_rad if inputs.range_m is None else solved_pitch(inputs, vehicle)
+    # (the inputs give one of them: LaunchInputs' rule)
+    pitch = solved_pitch(inputs, vehicle) if inputs.pitch_rad is None else inputs.pitch_rad
     config = flight_of(inputs, vehicle, pitch, flown)
     values = parameters_for(
         config, target_range_m=inputs.target or 0.0, sample_period_s=inputs.sample_period_s
@@ -229,13 +230,13 @@ def launch_vehicle(inputs, vehicle: Vehicle) -> Vehicle:
     fields = vehicle.model_dump()
     if thrust_file is not None:
         with _as_a_422("thrust_curve_file"):
-            curve = motor_curve(thrust_file.text, thrust_file.filename, vehicle.fuel_mass_kg)
-        fields.update(thrust_curve=curve.model_dump(), thrust_n=None, burn_time_s=None)
+            motor = motor_curve(thrust_file.text, thrust_file.filename, vehicle.fuel_mass_kg)
+        fields.update(thrust_curve=motor.model_dump(), thrust_n=None, burn_time_s=None)
     if drag_file is not None:
         with _as_a_422("drag_curve_file"):
-            curve = parse_drag_csv(drag_file.text, drag_file.filename)
+            drag = parse_drag_csv(drag_file.text, drag_file.filename)
         factor = 1.0 if inputs.drag_form_factor is None else inputs.drag_form_factor
-        fields.update(drag_curve=curve.model_dump(), drag_coefficient=None,
+        fields.update(drag_curve=drag.model_dump(), drag_coefficient=None,
                       drag_form_factor=factor)  # fmt: skip
     try:
         return Vehicle.model_validate(fields)

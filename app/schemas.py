@@ -22,6 +22,7 @@ from pydantic import (
     field_validator,
     model_validator,
 )
+from pydantic.config import JsonDict
 
 from sim import WindModel, bounds
 from sim.bounds import MAX_CURVE_POINTS, Flag, Real, Whole
@@ -91,8 +92,8 @@ CHARGE_DOC = (
 
 # The requests' examples in the API description (Swagger UI shows them; the contract
 # test sends each): an 11 km launch in an 8 m/s wind, the RM's 10 m/s.
-PITCH_EXAMPLE = {"range_m": 11_000.0, "wind_mps": 8.0}
-LAUNCH_EXAMPLE = {"range_m": 11_000.0, "wind_mps": 8.0, "reference_wind_mps": 10.0,
+PITCH_EXAMPLE: JsonDict = {"range_m": 11_000.0, "wind_mps": 8.0}
+LAUNCH_EXAMPLE: JsonDict = {"range_m": 11_000.0, "wind_mps": 8.0, "reference_wind_mps": 10.0,
                   "correction": True}  # fmt: skip
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import TypedDict
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -24,6 +25,16 @@ DEFAULT_WIND_MPS = 10.0
 # independent solver (app/examples/cd-122mm.csv); at 1e-9 within 6 mm, for about twice
 # the steps (tests/sim/test_curves.py).
 KINKED_RTOL = 1e-9
+
+
+class Winds(TypedDict):
+    """Both winds as every answer names them: a constant (None with a profile), or a
+    profile's rows ([heights m, winds m/s]; None with a constant)."""
+
+    wind_mps: float | None
+    reference_wind_mps: float | None
+    wind_profile: list[list[float]] | None
+    reference_wind_profile: list[list[float]] | None
 
 
 class Tolerance(BaseModel):
@@ -141,7 +152,7 @@ class FlightConfig(BaseModel):
             self.effective_reference_wind_mps
         )
 
-    def winds(self) -> dict[str, object]:
+    def winds(self) -> Winds:
         """Both winds as every answer names them: a constant, or a profile's rows."""
 
         def rows(profile: WindProfile | None) -> list[list[float]] | None:

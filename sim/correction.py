@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from . import bounds as b
+from ._arrays import FloatOrArray
 from ._types import Real
 
 
@@ -39,7 +40,7 @@ class CorrectionLoop(BaseModel):
         gain = self.gain_rad_per_m if gain_rad_per_m is None else gain_rad_per_m
         limit = self.alpha_limit_rad
 
-        def commanded(delta_m):
+        def commanded(delta_m: FloatOrArray) -> FloatOrArray:
             cmd = -gain * delta_m
             if isinstance(cmd, np.ndarray):  # a batch: the same law, elementwise
                 return np.clip(cmd, -limit, limit)
@@ -52,12 +53,13 @@ class CorrectionLoop(BaseModel):
         the adaptive integrator's."""
         commanded, inv_tau = self.command_law(), 1.0 / self.time_constant_s
 
-        def rate(alpha, delta_m):
+        def rate(alpha: float, delta_m: float) -> float:
             return (commanded(delta_m) - alpha) * inv_tau
 
         return rate
 
-    def lag_response(self, alpha0, commanded, dt: float):
+    def lag_response(self, alpha0: FloatOrArray, commanded: FloatOrArray,
+                     dt: float) -> FloatOrArray:  # fmt: skip
         """alpha a time dt after alpha0 under a held command: the lag solved exactly
         (the sampled loop's zero-order hold), so a 0.2 s lag does not limit its step."""
         return commanded + (alpha0 - commanded) * math.exp(-dt / self.time_constant_s)

@@ -123,7 +123,14 @@ class Vehicle(BaseModel):
     def impulse_ns(self) -> float:
         if self.thrust_curve is not None:
             return self.thrust_curve.impulse_ns
-        return self.thrust_n * self.burn_time_s
+        thrust, burn = self._constant_motor()
+        return thrust * burn
+
+    def _constant_motor(self) -> tuple[float, float]:
+        """(T0, t_b) of a vehicle without a thrust curve (its rule: it has both)."""
+        if self.thrust_n is None or self.burn_time_s is None:
+            raise ValueError("thrust_n, burn_time_s: required without a thrust_curve")
+        return self.thrust_n, self.burn_time_s
 
     def charge_scale(self, charge_temperature_c: float | None) -> float:
         """s = 1 + c (T_c - T_ref); 1 when no charge temperature is given."""
@@ -138,15 +145,17 @@ class Vehicle(BaseModel):
         scale = self.charge_scale(charge_temperature_c)
         if self.thrust_curve is not None:
             return curve_motor(self.mass_kg, self.fuel_mass_kg, self.thrust_curve, scale)
-        return constant_motor(self.mass_kg, self.fuel_mass_kg, self.thrust_n,
-                              self.burn_time_s, scale)  # fmt: skip
+        return constant_motor(self.mass_kg, self.fuel_mass_kg, *self._constant_motor(), scale)
 
-    def thrust_points(self, charge_temperature_c: float | None = None):
+    def thrust_points(
+        self, charge_temperature_c: float | None = None
+    ) -> tuple[list[float], list[float]]:
         """(times, thrusts) of the motor at a charge temperature: a curve's points, or the
         constant motor's two, (0, T0) and (t_b, T0), scaled as `motor` scales them."""
         scale = self.charge_scale(charge_temperature_c)
         if self.thrust_curve is None:
-            return scaled_points([0.0, self.burn_time_s], [self.thrust_n] * 2, scale)
+            thrust, burn = self._constant_motor()
+            return scaled_points([0.0, burn], [thrust] * 2, scale)
         return scaled_points(self.thrust_curve.times_s, self.thrust_curve.thrusts_n, scale)
 
     def drag_table(self) -> Table | None:

@@ -52,13 +52,18 @@ def measure(repeat: int, vehicle: Vehicle | None = None) -> dict[str, object]:
             lambda: simulate(closed, series=True), sweep_repeat
         ),
         "repeat": repeat,
-        "machine": {
-            "python": platform.python_version(),
-            "implementation": platform.python_implementation(),
-            "processor": platform.processor() or platform.machine(),
-            "cpus": os.cpu_count(),
-            "system": platform.platform(),
-        },
+        "machine": _machine(),
+    }
+
+
+def _machine() -> dict[str, object]:
+    """What the figures were measured on."""
+    return {
+        "python": platform.python_version(),
+        "implementation": platform.python_implementation(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "system": platform.platform(),
     }
 
 
@@ -114,5 +119,5 @@ def run_bench(args: argparse.Namespace) -> None:
             print(f"{key:<36} {value:8.0f} /s per client ({result['stream_clients']} clients)")
         elif key.endswith("_s"):
             print(f"{key:<36} {value:8.2f} s")
-    machine = result["machine"]
+    machine = _machine()
     print(f"on {machine['system']}, {machine['cpus']} CPUs, Python {machine['python']}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from device.analog import AnalogLink, span_for
 from device.client import DeviceClient, DeviceError
@@ -82,6 +83,7 @@ def run_hil(args: argparse.Namespace) -> None:
         other = "--sweep" if args.sweep else "--reference-wind"
         raise InputError(f"--reference-wind-profile: not with {other} (a HIL rocket flies "
                          "constant winds: one flight in --wind against the forecast)")  # fmt: skip
+    reference: float | None
     if args.sweep:
         pitch, reference = TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS
         winds = [reference + row[0] for row in PAPER_TABLE2]
@@ -116,17 +118,18 @@ def run_hil(args: argparse.Namespace) -> None:
         else:
             result = fly_lockstep(client, config, winds, period, link=link)
     open_loop = uncorrected(config, winds, period)
-    models = config.wind_models()
+    flown_models = config.wind_models()
     dv_of = (lambda w: None) if reference is None else (lambda w: w - reference)
+    document: dict[str, Any]
     if args.sweep:
         document = {
             "reference_wind_mps": reference,
             **config.site.summary(),
             "pitch_rad": pitch,
-            **models,
+            **flown_models,
             "drag_coefficient": vehicle.drag_coefficient,
             "rows": [
-                {"wind_deviation_mps": w - reference, "uncorrected_m": u, "corrected_m": c}
+                {"wind_deviation_mps": dv_of(w), "uncorrected_m": u, "corrected_m": c}
                 for w, u, c in zip(winds, open_loop, result.range_m)
             ],
             "timing": result.timing,
@@ -139,7 +142,7 @@ def run_hil(args: argparse.Namespace) -> None:
             "reference_wind_profile": config.winds()["reference_wind_profile"],
             **config.site.summary(),
             "pitch_rad": pitch,
-            **models,
+            **flown_models,
             "range_m": result.range_m[0],
             "uncorrected_m": open_loop[0],
             "simulation_range_m": pure,
@@ -159,7 +162,7 @@ def run_hil(args: argparse.Namespace) -> None:
         {"wind_deviation_mps": dv_of(winds[0]), "uncorrected_m": open_loop[0],
          "corrected_m": result.range_m[0]}
     ]  # fmt: skip
-    if reference is None:
+    if forecast is not None:
         print(f"wind {winds[0]:g} m/s against the forecast profile "
               f"({len(forecast.altitudes_m)} rows) on the unit")  # fmt: skip
     print(f"{'ΔVw m/s':>8} {'uncorrected':>12} {'corrected (device in the loop)':>32}")

@@ -7,11 +7,12 @@ import math
 import os
 from dataclasses import replace
 from pathlib import Path
+from typing import TypedDict
 
 from pydantic import ValidationError
 
 from device.pairing import KEY_FILE_ENV, KeyFileError, read_key_file
-from sim import WIND_MODELS, CorrectionLoop, FlightConfig, Site, Vehicle
+from sim import WIND_MODELS, CorrectionLoop, FlightConfig, Site, Vehicle, WindModel, WindProfile
 from sim.bounds import Bound
 
 from ..curve_files import CurveFileError, parse_wind_csv
@@ -146,7 +147,7 @@ def one_of(constant, constant_option: str, profile, profile_option: str) -> None
         raise InputError(f"{constant_option}: give {constant_option} or {profile_option}, not both")
 
 
-def wind_profile_from(path: str | None, option: str):
+def wind_profile_from(path: str | None, option: str) -> WindProfile | None:
     """A profile file's WindProfile (None: none given); a bad file is one InputError
     naming the option, the file and the line."""
     if path is None:
@@ -157,7 +158,18 @@ def wind_profile_from(path: str | None, option: str):
         raise InputError(f"{option}: {exc}") from None
 
 
-def wind_models_from(args: argparse.Namespace) -> dict[str, object]:
+class SharedOptions(TypedDict):
+    """The FlightConfig fields the shared options set (add_wind_model_options)."""
+
+    wind_model: WindModel
+    reference_wind_model: WindModel | None
+    charge_temperature_c: float | None
+    site: Site
+    wind_profile: WindProfile | None
+    reference_wind_profile: WindProfile | None
+
+
+def wind_models_from(args: argparse.Namespace) -> SharedOptions:
     """The FlightConfig fields of the shared options: the wind models, the charge
     temperature, the site's air and the wind profiles."""
     try:
@@ -178,7 +190,7 @@ def wind_models_from(args: argparse.Namespace) -> dict[str, object]:
     }
 
 
-def config_from(args: argparse.Namespace, models: dict[str, object] | None = None,
+def config_from(args: argparse.Namespace, models: SharedOptions | None = None,
                 **flight: object) -> FlightConfig:  # fmt: skip
     """The flight the options describe: the vehicle (--vehicle), its loop (the loop's
     options over the file's [loop]), the shared options (`models`: wind_models_from's,

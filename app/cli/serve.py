@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from urllib.parse import quote
 
 from pydantic import ValidationError
@@ -63,11 +64,12 @@ def run_serve(args: argparse.Namespace) -> None:
     else:
         print("live scene      off (OCS_SCENE=false)", flush=True)
     print(f"database        {settings.database_path}", flush=True)
-    where = settings.vehicle_file or "built in"
+    source: Path | str = settings.vehicle_file or "built in"
     rocket = settings.rocket()
     loop = rocket.loop
-    print(f"vehicle         {rocket.vehicle.name} ({where}); loop k {loop.gain_rad_per_m:g} rad/m, "
-          f"T {loop.time_constant_s:g} s, α limit {loop.alpha_limit_rad:g} rad "
+    print(f"vehicle         {rocket.vehicle.name} ({source}); "
+          f"loop k {loop.gain_rad_per_m:g} rad/m, T {loop.time_constant_s:g} s, "
+          f"α limit {loop.alpha_limit_rad:g} rad "
           f"({'its [loop]' if rocket.has_loop else 'the defaults'})", flush=True)  # fmt: skip
     if app.state.token is not None and not app.state.token_generated:
         print("token           OCS_TOKEN (as set; not shown)", flush=True)

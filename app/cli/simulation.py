@@ -129,6 +129,7 @@ def run_simulate(args: argparse.Namespace) -> None:
     )
     result = simulate(config, series=bool(args.csv))
     if args.csv:
+        assert result.series is not None  # (asked for with --csv)
         write_series_csv(result.series, args.csv)
     if args.json:
         print_json(result.summary())
@@ -153,7 +154,7 @@ def run_simulate(args: argparse.Namespace) -> None:
     print(f"apogee           {fmt_m(result.apogee_m)}")
     print(f"max speed        {result.max_speed_mps:.1f} m/s")
     if args.csv:
-        print(f"time series      {args.csv} ({len(result.series)} samples)")
+        print(f"time series      {args.csv} ({len(result.series or ())} samples)")
 
 
 def run_table2(args: argparse.Namespace) -> None:
