@@ -22,10 +22,21 @@ class BuildWithGuide(build_py):
             return
         site = (Path(self.build_lib) / "app" / "guide").resolve()
         subprocess.run(
-            [sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet",
-             "--config-file", str(HERE / "mkdocs.yml"), "--site-dir", str(site)],
-            check=True, env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "mkdocs",
+                "build",
+                "--strict",
+                "--quiet",
+                "--config-file",
+                str(HERE / "mkdocs.yml"),
+                "--site-dir",
+                str(site),
+            ],
+            check=True,
+            env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
+        )
 
 
 setup(cmdclass={"build_py": BuildWithGuide})

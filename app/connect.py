@@ -43,9 +43,14 @@ def addresses(settings: Settings) -> list[str]:
     if preferred and not preferred.startswith(("127.", "169.254.")):
         found.append(preferred)
     for name, entries in psutil.net_if_addrs().items():
-        found += [a.address for a in entries
-                  if name in up and a.family == socket.AF_INET and a.address not in found
-                  and not a.address.startswith("169.254.")]  # fmt: skip
+        found += [
+            a.address
+            for a in entries
+            if name in up
+            and a.family == socket.AF_INET
+            and a.address not in found
+            and not a.address.startswith("169.254.")
+        ]
     return found
 
 
@@ -80,8 +85,15 @@ def qr_svg(url: str) -> bytes:
     """A QR code of `url` as SVG, dark on light with a quiet zone (any theme shows it)."""
     out = segno.make(url, error="m")
     buffer = io.BytesIO()
-    out.save(buffer, kind="svg", scale=6, border=4, dark="#000", light="#fff",
-             title="link to the dashboard")  # fmt: skip
+    out.save(
+        buffer,
+        kind="svg",
+        scale=6,
+        border=4,
+        dark="#000",
+        light="#fff",
+        title="link to the dashboard",
+    )
     return buffer.getvalue()
 
 

@@ -160,9 +160,13 @@ class GuardedH11Protocol(H11Protocol):
     def connection_made(self, transport) -> None:
         super().connection_made(transport)
         if not self.warden.opened(transport, address_of(self.client)):
-            head = [b"HTTP/1.1 503 Service Unavailable", b"content-type: application/json",
-                    b"connection: close", b"retry-after: 5",
-                    b"content-length: " + str(len(REFUSED)).encode()]  # fmt: skip
+            head = [
+                b"HTTP/1.1 503 Service Unavailable",
+                b"content-type: application/json",
+                b"connection: close",
+                b"retry-after: 5",
+                b"content-length: " + str(len(REFUSED)).encode(),
+            ]
             head += [name + b": " + value for name, value in SECURITY_HEADERS]
             transport.write(b"\r\n".join(head) + b"\r\n\r\n" + REFUSED)
             transport.close()
@@ -197,6 +201,11 @@ def server_config(app, settings: Settings, host: str, port: int, **options) -> u
     own (uvicorn's counts waiting connections: 256 silent peers locked everyone out)."""
     warden = Warden(settings.max_connections, settings.request_head_timeout_s)
     return uvicorn.Config(
-        app, host=host, port=port, http=protocol_for(warden), limit_concurrency=None,
-        timeout_keep_alive=KEEP_ALIVE_S, **options,
-    )  # fmt: skip
+        app,
+        host=host,
+        port=port,
+        http=protocol_for(warden),
+        limit_concurrency=None,
+        timeout_keep_alive=KEEP_ALIVE_S,
+        **options,
+    )

@@ -104,14 +104,17 @@ def parse_eng(text: str, filename: str) -> EngMotor:
             if header is not None:
                 raise CurveFileError(f"{where}: a second motor's header (one motor a file)")
             if len(fields) != 7:
-                raise CurveFileError(f"{where}: the header needs 7 fields (name, diameter mm, "
-                                     f"length mm, delays, propellant kg, total kg, maker), "
-                                     f"got {len(fields)}")  # fmt: skip
+                raise CurveFileError(
+                    f"{where}: the header needs 7 fields (name, diameter mm, "
+                    f"length mm, delays, propellant kg, total kg, maker), "
+                    f"got {len(fields)}"
+                )
             sizes = [_number(fields[i]) for i in (1, 2, 4, 5)]
             positive = [v for v in sizes if v is not None and v > 0]
             if len(positive) != len(sizes):
-                raise CurveFileError(f"{where}: diameter, length and the two masses must be "
-                                     "numbers > 0")  # fmt: skip
+                raise CurveFileError(
+                    f"{where}: diameter, length and the two masses must be numbers > 0"
+                )
             diameter, length, propellant, total = positive
             header = (fields[0], diameter, length, fields[3], propellant, total, fields[6])
             continue
@@ -120,37 +123,46 @@ def parse_eng(text: str, filename: str) -> EngMotor:
         values = [_number(f) for f in fields]
         pair = _pair(values)
         if len(values) == 2 and pair is None and all(map(_numeric, fields)):
-            raise CurveFileError(f"{where}: time and thrust must be finite numbers, got "
-                                 f"{content[:60]!r}")  # fmt: skip
+            raise CurveFileError(
+                f"{where}: time and thrust must be finite numbers, got {content[:60]!r}"
+            )
         if pair is None:
             raise CurveFileError(f"{where}: expected a time and a thrust, got {content!r}")
         t, thrust = pair
         if t < 0 or thrust < 0:
-            raise CurveFileError(f"{where}: time and thrust must be >= 0, got {t:g} s, "
-                                 f"{thrust:g} N")  # fmt: skip
+            raise CurveFileError(
+                f"{where}: time and thrust must be >= 0, got {t:g} s, {thrust:g} N"
+            )
         if t > b.BURN_TIME_S.high or thrust > b.CURVE_THRUST.high:
-            raise CurveFileError(f"{where}: {t:g} s, {thrust:g} N is beyond a motor: time at "
-                                 f"most {b.BURN_TIME_S.high:g} s, thrust at most "
-                                 f"{b.CURVE_THRUST.high:g} N")  # fmt: skip
+            raise CurveFileError(
+                f"{where}: {t:g} s, {thrust:g} N is beyond a motor: time at "
+                f"most {b.BURN_TIME_S.high:g} s, thrust at most "
+                f"{b.CURVE_THRUST.high:g} N"
+            )
         if points and t <= points[-1][0]:
             raise CurveFileError(f"{where}: time {t:g} s is not after {points[-1][0]:g} s")
         points.append((t, thrust))
     if header is None:
-        raise CurveFileError(f"{filename}: no motor header (name diameter length delays "
-                             "propellant-kg total-kg maker)")  # fmt: skip
+        raise CurveFileError(
+            f"{filename}: no motor header (name diameter length delays "
+            "propellant-kg total-kg maker)"
+        )
     if not points:
         raise CurveFileError(f"{filename}: the curve is empty (no time/thrust points)")
     if points[0][0] > 0.0:
         points.insert(0, (0.0, 0.0))
     if len(points) > MAX_CURVE_POINTS:
-        raise CurveFileError(f"{filename}: {len(points)} points, more than the "
-                             f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
+        raise CurveFileError(
+            f"{filename}: {len(points)} points, more than the {MAX_CURVE_POINTS} a unit holds"
+        )
     if len(points) < 2 or all(thrust == 0.0 for _, thrust in points):
         raise CurveFileError(f"{filename}: the curve gives no impulse")
     name, diameter, length, delays, propellant, total, maker = header
     if propellant >= total:
-        raise CurveFileError(f"{filename}: the propellant ({propellant:g} kg) must be less "
-                             f"than the motor's total mass ({total:g} kg)")  # fmt: skip
+        raise CurveFileError(
+            f"{filename}: the propellant ({propellant:g} kg) must be less "
+            f"than the motor's total mass ({total:g} kg)"
+        )
     times, thrusts = zip(*points, strict=True)
     curve = _validated(ThrustCurve, filename, times_s=times, thrusts_n=thrusts)
     return EngMotor(name, diameter, length, delays, propellant, total, maker, curve)
@@ -198,8 +210,9 @@ def parse_drag_csv(text: str, filename: str) -> DragCurve:
     if not rows:
         raise CurveFileError(f"{filename}: the curve is empty (no Mach,Cd rows)")
     if len(rows) > MAX_CURVE_POINTS:
-        raise CurveFileError(f"{filename}: {len(rows)} rows, more than the "
-                             f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
+        raise CurveFileError(
+            f"{filename}: {len(rows)} rows, more than the {MAX_CURVE_POINTS} a unit holds"
+        )
     machs, cds = zip(*rows, strict=True)
     return _validated(DragCurve, filename, mach=machs, drag_coefficients=cds)
 
@@ -228,22 +241,25 @@ def parse_wind_csv(text: str, filename: str) -> WindProfile:
         height, wind = pair
         if not b.PROFILE_ALTITUDE_M.accepts(height):
             allowed = b.PROFILE_ALTITUDE_M.allowed()
-            raise CurveFileError(f"{where}: altitude {height:g} m: allowed {allowed} above the "
-                                 "launcher")  # fmt: skip
+            raise CurveFileError(
+                f"{where}: altitude {height:g} m: allowed {allowed} above the launcher"
+            )
         if not b.WIND_MPS.accepts(wind):
-            raise CurveFileError(f"{where}: wind {wind:g} m/s: allowed {b.WIND_MPS.allowed()} "
-                                 "(> 0 headwind)")  # fmt: skip
+            raise CurveFileError(
+                f"{where}: wind {wind:g} m/s: allowed {b.WIND_MPS.allowed()} (> 0 headwind)"
+            )
         if rows and height <= rows[-1][0]:
-            raise CurveFileError(f"{where}: altitude {height:g} m is not above "
-                                 f"{rows[-1][0]:g} m")  # fmt: skip
+            raise CurveFileError(f"{where}: altitude {height:g} m is not above {rows[-1][0]:g} m")
         rows.append((height, wind))
     if not header:
-        raise CurveFileError(f"{filename}: empty (the header {','.join(WIND_PROFILE_HEADER)}, "
-                             "then a row per height)")  # fmt: skip
+        raise CurveFileError(
+            f"{filename}: empty (the header {','.join(WIND_PROFILE_HEADER)}, then a row per height)"
+        )
     if not rows:
         raise CurveFileError(f"{filename}: the profile is empty (no altitude_m,wind_mps rows)")
     if len(rows) > MAX_CURVE_POINTS:
-        raise CurveFileError(f"{filename}: {len(rows)} rows, more than the "
-                             f"{MAX_CURVE_POINTS} a unit holds")  # fmt: skip
+        raise CurveFileError(
+            f"{filename}: {len(rows)} rows, more than the {MAX_CURVE_POINTS} a unit holds"
+        )
     heights, winds = zip(*rows, strict=True)
     return _validated(WindProfile, filename, altitudes_m=heights, winds_mps=winds)

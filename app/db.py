@@ -136,8 +136,12 @@ class StudyRow(TypedDict):
 
 # Series keys before the one naming of screen, CSV and API (runs stored by an older
 # server keep them in the file; they are read under the current names).
-_LEGACY_SERIES_KEYS = {"x_m": "x_reference", "y_m": "y_reference", "f": "f_rocket",
-                       "f_m": "f_reference"}  # fmt: skip
+_LEGACY_SERIES_KEYS = {
+    "x_m": "x_reference",
+    "y_m": "y_reference",
+    "f": "f_rocket",
+    "f_m": "f_reference",
+}
 
 
 def _renamed(series: dict[str, list[Any]]) -> dict[str, list[Any]]:
@@ -267,9 +271,16 @@ class Database:
             self._run(  # gamma0 and the block are rewritten only with the inputs
                 "UPDATE configs SET name = ?, body = ?, updated_at = ?, revision = revision + ?, "
                 "derived = CASE WHEN ? THEN ? ELSE derived END WHERE id = ?",
-                (name, json.dumps(body), _now(), int(changed), int(changed), json.dumps(derived),
-                 config_id),
-            )  # fmt: skip
+                (
+                    name,
+                    json.dumps(body),
+                    _now(),
+                    int(changed),
+                    int(changed),
+                    json.dumps(derived),
+                    config_id,
+                ),
+            )
         except sqlite3.IntegrityError:
             raise Conflict(f"name: a configuration named {name!r} exists already") from None
         return self.get_config(config_id), changed
@@ -315,11 +326,19 @@ class Database:
             "INSERT INTO pushes (config_id, config_revision, pushed_revision, source, crc32, "
             "launch, unit, pushed_at, verified_at, verification) "
             "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            (record["config_id"], record["config_revision"], record.get("pushed_revision"),
-             record["source"], record["crc32"], json.dumps(record["launch"]),
-             json.dumps(record["unit"]), _now(), record.get("verified_at"),
-             json.dumps(record.get("verification"))),
-        )  # fmt: skip
+            (
+                record["config_id"],
+                record["config_revision"],
+                record.get("pushed_revision"),
+                record["source"],
+                record["crc32"],
+                json.dumps(record["launch"]),
+                json.dumps(record["unit"]),
+                _now(),
+                record.get("verified_at"),
+                json.dumps(record.get("verification")),
+            ),
+        )
         return _row_id(cur)
 
     def get_push(self, push_id: int) -> PushRow | None:
@@ -366,8 +385,7 @@ class Database:
             (json.dumps(verification), push_id),
         )
 
-    def carry_pushes(self, config_id: int, from_revision: int, to_revision: int,
-                     crc32: int) -> int:  # fmt: skip
+    def carry_pushes(self, config_id: int, from_revision: int, to_revision: int, crc32: int) -> int:
         """The live pushes of a configuration's revision that wrote block `crc32`
         describe its new revision too (an edit that left the block as it was); returns
         how many. Each keeps the revision it was pushed from (`pushed_revision`)."""
@@ -378,8 +396,9 @@ class Database:
             (to_revision, config_id, from_revision, crc32),
         ).rowcount
 
-    def void_pushes(self, reason: str, *, push_id: int | None = None,
-                    config_id: int | None = None) -> int:  # fmt: skip
+    def void_pushes(
+        self, reason: str, *, push_id: int | None = None, config_id: int | None = None
+    ) -> int:
         """Void one push, or every live push of a configuration; returns how many."""
         where, arg = ("id = ?", push_id) if push_id is not None else ("config_id = ?", config_id)
         return self._run(

@@ -46,8 +46,10 @@ class DeviceLink:
         try:
             if url is not None and self._is_own_emulator(url):
                 # (switching to it stopped it: the link then pointed at nothing)
-                raise DeviceError(f"url: {url} is the embedded emulator the server already "
-                                  "uses (url null starts a new one)")  # fmt: skip
+                raise DeviceError(
+                    f"url: {url} is the embedded emulator the server already "
+                    "uses (url null starts a new one)"
+                )
             emulator = None
             if url is None:
                 try:
@@ -58,8 +60,9 @@ class DeviceLink:
             else:
                 new_url = url
             try:
-                with DeviceClient(new_url, timeout_s=0.5, retries=1, session=False,
-                                  key=self._key) as client:  # fmt: skip
+                with DeviceClient(
+                    new_url, timeout_s=0.5, retries=1, session=False, key=self._key
+                ) as client:
                     client.hello()
             except DeviceError:
                 if emulator is not None:

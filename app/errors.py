@@ -72,8 +72,9 @@ _NAMED = re.compile(
 )
 
 
-def problems_of(errors, skip_locations: tuple[str, ...] = (),
-                renamed: Mapping[str, str] | None = None) -> list[Problem]:  # fmt: skip
+def problems_of(
+    errors, skip_locations: tuple[str, ...] = (), renamed: Mapping[str, str] | None = None
+) -> list[Problem]:
     """Every problem of a list of pydantic error dicts, at its field."""
     out = []
     for err in errors:

@@ -59,8 +59,9 @@ def series_columns(series: TimeSeries, step: int = 1) -> dict[str, list[float]]:
     return {name: column[index].tolist() for name, column in series.columns().items()}
 
 
-def simulate_request(request: FlightRequest, vehicle: Vehicle,
-                     loop: CorrectionLoop) -> dict[str, Any]:  # fmt: skip
+def simulate_request(
+    request: FlightRequest, vehicle: Vehicle, loop: CorrectionLoop
+) -> dict[str, Any]:
     config = flight_config(request, vehicle, loop)
     result = simulate(config, series=True)
     series = result.series
@@ -77,9 +78,12 @@ def run_flight(launch: Launch) -> tuple[dict[str, Any], dict[str, list[float]]]:
     return summary(result, launch.inputs), series_columns(series)
 
 
-def pitch_document(s: PitchSolution, wind_model: str | None = None,
-                   charge_temperature_c: float | None = None,
-                   site: Site | None = None) -> dict[str, Any]:  # fmt: skip
+def pitch_document(
+    s: PitchSolution,
+    wind_model: str | None = None,
+    charge_temperature_c: float | None = None,
+    site: Site | None = None,
+) -> dict[str, Any]:
     """`ocsbench pitch --json` and POST /pitch. `wind_model`: the rocket's, when it is
     not the reference model's (which gamma0 is solved under: `s.wind_model`)."""
     return {

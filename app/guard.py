@@ -162,8 +162,10 @@ class Guard:
             return None
         kind = headers.get("content-type", "").split(";")[0].strip().lower()
         if kind != "application/json":
-            return 415, (f"content-type: request bodies are application/json here, "
-                         f"got {kind[:60] or 'none'!r}")  # fmt: skip
+            return 415, (
+                f"content-type: request bodies are application/json here, "
+                f"got {kind[:60] or 'none'!r}"
+            )
         if length is not None:
             try:
                 size = int(length)
@@ -185,8 +187,10 @@ class Guard:
             try:
                 message = await asyncio.wait_for(receive(), max(0.0, deadline - time.monotonic()))
             except TimeoutError:
-                return None, (408, f"body: not received whole within {bound_s:g} s "
-                                   "(OCS_REQUEST_HEAD_TIMEOUT_S)")  # fmt: skip
+                return None, (
+                    408,
+                    f"body: not received whole within {bound_s:g} s (OCS_REQUEST_HEAD_TIMEOUT_S)",
+                )
             if message["type"] != "http.request":  # the peer left
                 return None, (400, "body: the connection closed before the body ended")
             seen += len(message.get("body", b""))
@@ -256,10 +260,19 @@ class Guard:
         return path + (f"?{rest}" if rest else ""), token_cookie(token)
 
     async def _redirect(self, send, location: str, cookie: bytes) -> None:
-        await send({"type": "http.response.start", "status": 303,
-                    "headers": [(b"location", location.encode()), (b"set-cookie", cookie),
-                                (b"content-length", b"0"), (b"cache-control", b"no-store"),
-                                *SECURITY_HEADERS]})  # fmt: skip
+        await send(
+            {
+                "type": "http.response.start",
+                "status": 303,
+                "headers": [
+                    (b"location", location.encode()),
+                    (b"set-cookie", cookie),
+                    (b"content-length", b"0"),
+                    (b"cache-control", b"no-store"),
+                    *SECURITY_HEADERS,
+                ],
+            }
+        )
         await send({"type": "http.response.body", "body": b""})
 
     async def _refuse(self, scope, send, code: int, detail: str, close: bool = False) -> None:
@@ -268,10 +281,18 @@ class Guard:
             return
         body = json.dumps({"detail": detail}).encode()
         ending = [(b"connection", b"close")] if close else []
-        await send({"type": "http.response.start", "status": code,
-                    "headers": [(b"content-type", b"application/json"),
-                                (b"content-length", str(len(body)).encode()),
-                                *ending, *SECURITY_HEADERS]})  # fmt: skip
+        await send(
+            {
+                "type": "http.response.start",
+                "status": code,
+                "headers": [
+                    (b"content-type", b"application/json"),
+                    (b"content-length", str(len(body)).encode()),
+                    *ending,
+                    *SECURITY_HEADERS,
+                ],
+            }
+        )
         await send({"type": "http.response.body", "body": body})
 
 

@@ -56,8 +56,9 @@ class Launch:
     def flight(self) -> FlightConfig:
         """The flight this launch is: measured wind, reference wind, the site's air,
         loop on or off."""
-        return flight_of(self.inputs, self.vehicle, self.pitch_rad, self.loop,
-                         correction=self.inputs.correction)  # fmt: skip
+        return flight_of(
+            self.inputs, self.vehicle, self.pitch_rad, self.loop, correction=self.inputs.correction
+        )
 
     def derived(self) -> dict[str, Any]:
         """What is stored beside the inputs (and answered as `derived`)."""
@@ -88,11 +89,15 @@ def parameter_rows(values: dict[str, float]) -> list[dict[str, Any]]:
     stored before a firmware update, whose names this table may not have)."""
     known = {p.name: p for p in PARAMETERS}
     return [
-        {"name": name, "value": value, "unit": known[name].unit if name in known else "",
-         "description": known[name].description if name in known else "(an earlier table's)",
-         "table": TABLE_OF.get(name)}
+        {
+            "name": name,
+            "value": value,
+            "unit": known[name].unit if name in known else "",
+            "description": known[name].description if name in known else "(an earlier table's)",
+            "table": TABLE_OF.get(name),
+        }
         for name, value in values.items()
-    ]  # fmt: skip
+    ]
 
 
 def of_this_table(derived: dict[str, Any]) -> bool:
@@ -132,9 +137,11 @@ def weather(inputs) -> dict[str, Any]:
     wind profiles its files give; every problem a 422 naming the field (and the file
     and line)."""
     try:
-        site = Site(site_altitude_m=inputs.site_altitude_m or 0.0,
-                    ground_temperature_c=inputs.ground_temperature_c,
-                    ground_pressure_hpa=inputs.ground_pressure_hpa)  # fmt: skip
+        site = Site(
+            site_altitude_m=inputs.site_altitude_m or 0.0,
+            ground_temperature_c=inputs.ground_temperature_c,
+            ground_pressure_hpa=inputs.ground_pressure_hpa,
+        )
     except ValidationError as exc:
         raise InvalidFields.of(exc) from None
     out: dict[str, Any] = {"site": site}
@@ -149,8 +156,9 @@ def wind_profile(file: CurveFileIn, field: str) -> WindProfile:
         return parse_wind_csv(file.text, file.filename)
 
 
-def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, loop: CorrectionLoop,
-              correction: bool = False):  # fmt: skip
+def flight_of(
+    inputs, vehicle: Vehicle, pitch_rad: float, loop: CorrectionLoop, correction: bool = False
+):
     """The flight of a request's or a configuration's inputs at gamma0 `pitch_rad`, by
     `loop` (loop_of: the loop it flies)."""
     # A profile given is the rocket's wind (a request's default wind_mps is not flown).
@@ -160,7 +168,8 @@ def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, loop: CorrectionLoop,
             vehicle=vehicle,
             pitch_rad=pitch_rad,
             wind_mps=DEFAULT_WIND_MPS if wind is None else wind,  # (not flown: a profile is)
-            reference_wind_mps=inputs.reference_wind_mps if wind is None
+            reference_wind_mps=inputs.reference_wind_mps
+            if wind is None
             else inputs.effective_reference_wind_mps,
             wind_model=inputs.wind_model,
             reference_wind_model=inputs.effective_reference_wind_model,
@@ -168,7 +177,7 @@ def flight_of(inputs, vehicle: Vehicle, pitch_rad: float, loop: CorrectionLoop,
             correction=correction,
             loop=loop,
             **weather(inputs),
-        )  # fmt: skip
+        )
     except ValidationError as exc:
         raise InvalidFields.of(exc, renamed=PROFILE_FIELDS) from None
 
@@ -180,11 +189,14 @@ def solved_pitch(inputs, vehicle: Vehicle) -> float:
     profile = config.effective_reference_wind_profile
     try:
         return solve_pitch(
-            inputs.range_m, None if profile is not None else config.effective_reference_wind_mps,
-            vehicle, wind_model=config.effective_reference_wind_model,
-            charge_temperature_c=inputs.charge_temperature_c, site=config.site,
+            inputs.range_m,
+            None if profile is not None else config.effective_reference_wind_mps,
+            vehicle,
+            wind_model=config.effective_reference_wind_model,
+            charge_temperature_c=inputs.charge_temperature_c,
+            site=config.site,
             wind_profile=profile,
-        ).pitch_rad  # fmt: skip
+        ).pitch_rad
     except UnreachableRangeError as exc:
         raise unreachable(exc, reference_wind_field(inputs)) from None
 
@@ -207,8 +219,10 @@ def reference_wind_field(inputs) -> str:
 
 # The sim models' names of the curves and profiles -> the request fields that carry them.
 CURVE_FIELDS = {"thrust_curve": "thrust_curve_file", "drag_curve": "drag_curve_file"}
-PROFILE_FIELDS = {"wind_profile": "wind_profile_file",
-                  "reference_wind_profile": "reference_wind_profile_file"}  # fmt: skip
+PROFILE_FIELDS = {
+    "wind_profile": "wind_profile_file",
+    "reference_wind_profile": "reference_wind_profile_file",
+}
 
 
 @contextmanager
@@ -236,8 +250,7 @@ def launch_vehicle(inputs, vehicle: Vehicle) -> Vehicle:
         with _as_a_422("drag_curve_file"):
             drag = parse_drag_csv(drag_file.text, drag_file.filename)
         factor = 1.0 if inputs.drag_form_factor is None else inputs.drag_form_factor
-        fields.update(drag_curve=drag.model_dump(), drag_coefficient=None,
-                      drag_form_factor=factor)  # fmt: skip
+        fields.update(drag_curve=drag.model_dump(), drag_coefficient=None, drag_form_factor=factor)
     try:
         return Vehicle.model_validate(fields)
     except ValidationError as exc:
@@ -259,8 +272,12 @@ def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:
     again: a push is history, read as it was even if today's bounds would refuse it
     (`resolve` checks a configuration before it is used again)."""
     fields = {k: v for k, v in inputs.items() if k in LaunchInputs.model_fields}
-    for name in ("thrust_curve_file", "drag_curve_file", "wind_profile_file",
-                 "reference_wind_profile_file"):  # (as stored: dicts)  # fmt: skip
+    for name in (
+        "thrust_curve_file",
+        "drag_curve_file",
+        "wind_profile_file",
+        "reference_wind_profile_file",
+    ):  # (as stored: dicts)
         if isinstance(fields.get(name), dict):
             fields[name] = CurveFileIn.model_construct(**fields[name])
     launch_inputs = LaunchInputs.model_construct(**fields)
@@ -268,10 +285,14 @@ def stored_launch(inputs: dict[str, Any], derived: dict[str, Any]) -> Launch:
     # The loop it was derived with (stored before the loop was: its fields over the
     # defaults, as it flew then).
     flown = derived.get("loop")
-    loop = (CorrectionLoop.model_construct(**flown) if flown
-            else CorrectionLoop(**_Targeted.loop_fields(launch_inputs)))  # fmt: skip
-    return Launch(launch_inputs, stored_vehicle(derived["vehicle"]), derived["pitch_rad"], values,
-                  loop)  # fmt: skip
+    loop = (
+        CorrectionLoop.model_construct(**flown)
+        if flown
+        else CorrectionLoop(**_Targeted.loop_fields(launch_inputs))
+    )
+    return Launch(
+        launch_inputs, stored_vehicle(derived["vehicle"]), derived["pitch_rad"], values, loop
+    )
 
 
 def stored_vehicle(data: dict[str, Any]) -> Vehicle:
@@ -296,8 +317,9 @@ def launch_inputs(fields: dict[str, Any]) -> LaunchInputs:
         raise InvalidFields.of(exc) from None
 
 
-def resolve(body, db, vehicle: Vehicle,
-            loop: CorrectionLoop) -> tuple[Launch, dict[str, Any] | None]:  # fmt: skip
+def resolve(
+    body, db, vehicle: Vehicle, loop: CorrectionLoop
+) -> tuple[Launch, dict[str, Any] | None]:
     """The launch a request names: a stored configuration (`config_id`, taken as
     saved) or the launch fields it gives, checked whole; never both."""
     given = body.launch_fields()

@@ -137,8 +137,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (health, flights, configs, runs, montecarlo, tuning, device, units, connect):
         api.include_router(module.router)
     api.include_router(scene_relay.api_router)
-    api.add_api_route("/{rest:path}", _allowed_methods, methods=["OPTIONS"],
-                      include_in_schema=False)  # fmt: skip
+    api.add_api_route(
+        "/{rest:path}", _allowed_methods, methods=["OPTIONS"], include_in_schema=False
+    )
     app.include_router(api)
     app.include_router(runs.ws_router, prefix=API_PREFIX)  # checks the token itself
     app.include_router(scene_relay.router)  # /scene/: the viser page and socket, token-checked
@@ -147,8 +148,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if guide_built():
         app.mount("/guide", StaticFiles(directory=GUIDE_DIR, html=True), name="guide")
     else:
-        app.add_api_route("/guide/{rest:path}", _guide_not_built, methods=["GET", "HEAD"],
-                          include_in_schema=False)  # fmt: skip
+        app.add_api_route(
+            "/guide/{rest:path}", _guide_not_built, methods=["GET", "HEAD"], include_in_schema=False
+        )
     # The dashboard: static files, no data in them (the API behind them checks the token).
     app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     _install_error_handlers(app)
@@ -184,8 +186,11 @@ def complete_configs(db: Database, vehicle: Vehicle, loop: CorrectionLoop) -> No
     block is an earlier parameter table's (a firmware update added a parameter) is
     derived again, and its pushes are void: the unit can hold only this table's."""
     for row in db.list_configs():
-        missing = {k: LaunchInputs.model_fields[k].default for k in LAUNCH_FIELDS
-                   if k not in row["inputs"] and k in NEW_INPUTS}  # fmt: skip
+        missing = {
+            k: LaunchInputs.model_fields[k].default
+            for k in LAUNCH_FIELDS
+            if k not in row["inputs"] and k in NEW_INPUTS
+        }
         if missing:  # saved before there was a choice: the value it was flown with, stated
             db.set_config_inputs(row["id"], {**row["inputs"], **missing})
         derived = row["derived"]
@@ -195,8 +200,9 @@ def complete_configs(db: Database, vehicle: Vehicle, loop: CorrectionLoop) -> No
         if derived is not None and not earlier_table:
             continue
         try:
-            inputs = LaunchInputs(**{k: row["inputs"][k] for k in LAUNCH_FIELDS
-                                     if k in row["inputs"]})  # fmt: skip
+            inputs = LaunchInputs(
+                **{k: row["inputs"][k] for k in LAUNCH_FIELDS if k in row["inputs"]}
+            )
             # the vehicle it was saved with, not today's default
             own = Vehicle(**earlier["vehicle"]) if earlier is not None else vehicle
             flown = earlier.get("loop") if earlier is not None else None  # (and its loop)
@@ -233,8 +239,12 @@ async def _allowed_methods(rest: str, request: Request) -> Response:
     404 for a path no route has. (Before, the dashboard's files answered it: 405.)"""
     path = f"{API_PREFIX}/{rest}"
     paths = request.app.openapi()["paths"]
-    methods = {method.upper() for template, operations in paths.items()
-               if _path_of(template).fullmatch(path) for method in operations}  # fmt: skip
+    methods = {
+        method.upper()
+        for template, operations in paths.items()
+        if _path_of(template).fullmatch(path)
+        for method in operations
+    }
     if not methods:
         raise NotFound(f"{path[:80]}: no such API path")
     if "GET" in methods:

@@ -46,17 +46,29 @@ def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.Argument
 
 
 def commands_page() -> str:
-    out = [GENERATED, "", "# Commands, generated", "",
-           "Every `ocsbench` command with its options, as `--help` prints them. The prose "
-           "is in [Command line](cli.md).", ""]  # fmt: skip
+    out = [
+        GENERATED,
+        "",
+        "# Commands, generated",
+        "",
+        "Every `ocsbench` command with its options, as `--help` prints them. The prose "
+        "is in [Command line](cli.md).",
+        "",
+    ]
     with _columns():
         parser = build_parser()
         for name, sub in _subcommands(parser).items():
             nested = _subcommands(sub)
             out += [f"## ocsbench {name}", "", "```text", sub.format_help().rstrip(), "```", ""]
             for inner, leaf in nested.items():
-                out += [f"### ocsbench {name} {inner}", "", "```text",
-                        leaf.format_help().rstrip(), "```", ""]  # fmt: skip
+                out += [
+                    f"### ocsbench {name} {inner}",
+                    "",
+                    "```text",
+                    leaf.format_help().rstrip(),
+                    "```",
+                    "",
+                ]
     return "\n".join(out)
 
 
@@ -84,12 +96,20 @@ def _type_of(prop: dict) -> str:
 def _bounds_of(prop: dict) -> str:
     words = []
     for option in prop.get("anyOf", [prop]):
-        for key, sign in (("minimum", "≥"), ("exclusiveMinimum", ">"), ("maximum", "≤"),
-                          ("exclusiveMaximum", "<"), ("maxLength", "length ≤"),
-                          ("maxItems", "items ≤")):  # fmt: skip
+        for key, sign in (
+            ("minimum", "≥"),
+            ("exclusiveMinimum", ">"),
+            ("maximum", "≤"),
+            ("exclusiveMaximum", "<"),
+            ("maxLength", "length ≤"),
+            ("maxItems", "items ≤"),
+        ):
             if key in option:
-                words.append(f"{sign} {option[key]:g}" if isinstance(option[key], float)
-                             else f"{sign} {option[key]}")  # fmt: skip
+                words.append(
+                    f"{sign} {option[key]:g}"
+                    if isinstance(option[key], float)
+                    else f"{sign} {option[key]}"
+                )
     return ", ".join(words)
 
 
@@ -98,11 +118,17 @@ def _cell(text: str) -> str:
 
 
 def api_page(spec: dict) -> str:
-    out = [GENERATED, "", "# REST API, generated", "",
-           f"{spec['info']['title']} {spec['info']['version']}: every route under "
-           "`/api/v1`, from the server's OpenAPI document (served whole at `/openapi.json`, "
-           "with Swagger UI at `/docs`). What each error code means, the tokens and the "
-           "limits: [The server](server.md).", ""]  # fmt: skip
+    out = [
+        GENERATED,
+        "",
+        "# REST API, generated",
+        "",
+        f"{spec['info']['title']} {spec['info']['version']}: every route under "
+        "`/api/v1`, from the server's OpenAPI document (served whole at `/openapi.json`, "
+        "with Swagger UI at `/docs`). What each error code means, the tokens and the "
+        "limits: [The server](server.md).",
+        "",
+    ]
     for path, operations in spec["paths"].items():
         for method, op in operations.items():
             out += [f"## {method.upper()} `{path}`", ""]
@@ -113,16 +139,22 @@ def api_page(spec: dict) -> str:
             params = op.get("parameters", [])
             if params:
                 out += ["| parameter | in | type | required |", "|---|---|---|---|"]
-                out += [f"| `{p['name']}` | {p['in']} | {_type_of(p.get('schema', {}))} | "
-                        f"{'yes' if p.get('required') else 'no'} |" for p in params]  # fmt: skip
+                out += [
+                    f"| `{p['name']}` | {p['in']} | {_type_of(p.get('schema', {}))} | "
+                    f"{'yes' if p.get('required') else 'no'} |"
+                    for p in params
+                ]
                 out.append("")
             body = op.get("requestBody", {}).get("content", {}).get("application/json")
             if body:
                 name, schema = _schema(spec, body["schema"])
                 required = set(schema.get("required", []))
-                out += [f"Body: `{name or 'object'}`", "",
-                        "| field | type | bounds | required | meaning |",
-                        "|---|---|---|---|---|"]  # fmt: skip
+                out += [
+                    f"Body: `{name or 'object'}`",
+                    "",
+                    "| field | type | bounds | required | meaning |",
+                    "|---|---|---|---|---|",
+                ]
                 for field, prop in schema.get("properties", {}).items():
                     out.append(
                         f"| `{field}` | {_type_of(prop)} | {_bounds_of(prop)} | "
@@ -131,11 +163,18 @@ def api_page(spec: dict) -> str:
                     )
                 out.append("")
             answers = op.get("responses", {})
-            ok = [f"{code} {_cell(r.get('description', ''))}" for code, r in answers.items()
-                  if code.startswith("2")]  # fmt: skip
+            ok = [
+                f"{code} {_cell(r.get('description', ''))}"
+                for code, r in answers.items()
+                if code.startswith("2")
+            ]
             errors = [code for code in answers if not code.startswith("2")]
-            out += [f"Answers: {'; '.join(ok)}" + (f"; errors {', '.join(errors)}" if errors
-                    else "") + ".", ""]  # fmt: skip
+            out += [
+                f"Answers: {'; '.join(ok)}"
+                + (f"; errors {', '.join(errors)}" if errors else "")
+                + ".",
+                "",
+            ]
     return "\n".join(out)
 
 
@@ -158,12 +197,26 @@ def pages() -> dict[Path, str]:
 
 def build_site(site_dir: Path | None = None) -> subprocess.CompletedProcess:
     """`mkdocs build --strict` of the manual (into app/guide/, as `make guide`)."""
-    command = [sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet",
-               "--config-file", str(ROOT / "mkdocs.yml")]  # fmt: skip
+    command = [
+        sys.executable,
+        "-m",
+        "mkdocs",
+        "build",
+        "--strict",
+        "--quiet",
+        "--config-file",
+        str(ROOT / "mkdocs.yml"),
+    ]
     if site_dir is not None:
         command += ["--site-dir", str(site_dir)]
-    return subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT,
-                          env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})  # fmt: skip
+    return subprocess.run(
+        command,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+        env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
+    )
 
 
 def ensure_site() -> Path:

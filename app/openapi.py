@@ -29,7 +29,7 @@ _NAMED = {
     "examples",
     "headers",
     "content",
-}  # fmt: skip (maps of names)
+}  # (maps of names)
 
 
 def standard_bounds(node: Any, names: bool = False) -> Any:

@@ -172,9 +172,12 @@ class Table2Out(BaseModel):
 # -- configurations ------------------------------------------------------------
 
 
-TABLE_FIELD = Field(None, description="the table (thrust_curve, drag_curve, "
-                    "reference_wind_profile) the parameter is a count or an entry of; null "
-                    "for the others")  # fmt: skip
+TABLE_FIELD = Field(
+    None,
+    description="the table (thrust_curve, drag_curve, "
+    "reference_wind_profile) the parameter is a count or an entry of; null "
+    "for the others",
+)
 
 
 class ParameterValue(BaseModel):

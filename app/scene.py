@@ -94,9 +94,16 @@ class LiveScene:
         scene = server.scene
         scene.set_up_direction("+z")
         # km-sized scene: the defaults (fade at 100 m, far plane ~1 km) would hide it.
-        scene.add_grid("/ground", width=40_000.0, height=20_000.0, plane="xy",
-                       cell_size=1_000.0, section_size=5_000.0, fade_distance=200_000.0,
-                       position=(15_000.0, 0.0, 0.0))  # fmt: skip
+        scene.add_grid(
+            "/ground",
+            width=40_000.0,
+            height=20_000.0,
+            plane="xy",
+            cell_size=1_000.0,
+            section_size=5_000.0,
+            fade_distance=200_000.0,
+            position=(15_000.0, 0.0, 0.0),
+        )
         scene.add_icosphere("/launcher", radius=120.0, color=(40, 40, 40), position=(0, 0, 0))
         self._add_axes(scene)
         # The viewer's own panel (scene tree, settings, share) collapsed to a corner: the
@@ -117,27 +124,44 @@ class LiveScene:
         """km along the range (every 5 km) and the altitude (every 2 km), the axes'
         names, and which colour is which path."""
         for km in range(5, 45, 5):
-            scene.add_label(f"/axes/range/{km}", f"{km} km", position=(km * 1000.0, 0.0, -150.0),
-                            anchor="top-center")  # fmt: skip
+            scene.add_label(
+                f"/axes/range/{km}",
+                f"{km} km",
+                position=(km * 1000.0, 0.0, -150.0),
+                anchor="top-center",
+            )
         for km in range(2, 16, 2):
-            scene.add_label(f"/axes/altitude/{km}", f"{km} km",
-                            position=(AXIS_LABELS_X_M, 0.0, km * 1000.0),
-                            anchor="center-right")  # fmt: skip
+            scene.add_label(
+                f"/axes/altitude/{km}",
+                f"{km} km",
+                position=(AXIS_LABELS_X_M, 0.0, km * 1000.0),
+                anchor="center-right",
+            )
         axis = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 15_000.0]]], dtype=np.float32)
-        scene.add_line_segments("/axes/altitude/line", axis, (90, 90, 90), thickness=1.5,
-                                thickness_units="screen")  # fmt: skip
+        scene.add_line_segments(
+            "/axes/altitude/line", axis, (90, 90, 90), thickness=1.5, thickness_units="screen"
+        )
         # Near the launcher, where every fitted view has them (a 10 km flight's frame
         # reaches about 12 km up and 25 km out).
-        scene.add_label("/axes/range/name", "range →", position=(1_000.0, 0.0, -700.0),
-                        anchor="top-left")  # fmt: skip
-        scene.add_label("/axes/altitude/name", "altitude ↑",
-                        position=(AXIS_LABELS_X_M, 0.0, 1_000.0),
-                        anchor="center-right")  # fmt: skip
+        scene.add_label(
+            "/axes/range/name", "range →", position=(1_000.0, 0.0, -700.0), anchor="top-left"
+        )
+        scene.add_label(
+            "/axes/altitude/name",
+            "altitude ↑",
+            position=(AXIS_LABELS_X_M, 0.0, 1_000.0),
+            anchor="center-right",
+        )
         # Two short lines, not one long one: a phone's view is 390 px wide.
-        scene.add_label("/legend", "red: the rocket", position=(0.0, 0.0, LEGEND_Z_M + 600.0),
-                        anchor="top-left")  # fmt: skip
-        scene.add_label("/legend-reference", "blue: the reference model (RM)",
-                        position=(0.0, 0.0, LEGEND_Z_M), anchor="top-left")  # fmt: skip
+        scene.add_label(
+            "/legend", "red: the rocket", position=(0.0, 0.0, LEGEND_Z_M + 600.0), anchor="top-left"
+        )
+        scene.add_label(
+            "/legend-reference",
+            "blue: the reference model (RM)",
+            position=(0.0, 0.0, LEGEND_Z_M),
+            anchor="top-left",
+        )
 
     @staticmethod
     def _aim(camera, flights: list[tuple[float, float]]) -> None:
@@ -170,8 +194,10 @@ class LiveScene:
     def runs(self) -> list[dict]:
         """The runs in the scene, oldest first: id, impact range, whether shown."""
         with self._lock:
-            return [{"id": r, "range_m": self._held[r][1], "visible": self._held[r][0].visible}
-                    for r in self._runs]  # fmt: skip
+            return [
+                {"id": r, "range_m": self._held[r][1], "visible": self._held[r][0].visible}
+                for r in self._runs
+            ]
 
     def show(self, run_id: int, visible: bool) -> bool:
         """Show or hide run `run_id` (its paths, impacts and label) for every viewer;
@@ -257,27 +283,39 @@ class LiveScene:
                 # nodes (and as many messages kept for every new viewer): +70 MB RSS.
                 scene.remove_by_name(f"/runs/{run_id}/{name}/growing")
                 scene.add_line_segments(
-                    f"/runs/{run_id}/{name}/path", _segments(points, 0, len(points) - 1), color,
-                    thickness=4.0, thickness_units="screen",
-                )  # fmt: skip
+                    f"/runs/{run_id}/{name}/path",
+                    _segments(points, 0, len(points) - 1),
+                    color,
+                    thickness=4.0,
+                    thickness_units="screen",
+                )
                 scene.add_icosphere(
-                    f"/runs/{run_id}/{name}/impact", radius=80.0, color=color,
+                    f"/runs/{run_id}/{name}/impact",
+                    radius=80.0,
+                    color=color,
                     position=tuple(points[-1]),
-                )  # fmt: skip
+                )
             impact = paths["rocket"][0][-1]
             others = [self._held[r][1] for r in self._runs if r != run_id and r in self._held]
             z = label_height(float(impact[0]), others)
-            scene.add_label(f"/runs/{run_id}/label", f"run {run_id}: {impact[0]:,.0f} m",
-                            position=(impact[0], 0.0, z), anchor="bottom-center")  # fmt: skip
+            scene.add_label(
+                f"/runs/{run_id}/label",
+                f"run {run_id}: {impact[0]:,.0f} m",
+                position=(impact[0], 0.0, z),
+                anchor="bottom-center",
+            )
 
     @staticmethod
     def _draw_chunk(scene, run_id, paths, k, a, b) -> None:
         for name, (points, color) in paths.items():
             # Only the new part: segments a..b, so no frame resends the whole path.
             scene.add_line_segments(
-                f"/runs/{run_id}/{name}/growing/{k:04d}", _segments(points, a, b), color,
-                thickness=4.0, thickness_units="screen",
-            )  # fmt: skip
+                f"/runs/{run_id}/{name}/growing/{k:04d}",
+                _segments(points, a, b),
+                color,
+                thickness=4.0,
+                thickness_units="screen",
+            )
 
 
 def _no_share_tunnel(*args, **kwargs) -> None:

@@ -93,8 +93,12 @@ CHARGE_DOC = (
 # The requests' examples in the API description (Swagger UI shows them; the contract
 # test sends each): an 11 km launch in an 8 m/s wind, the RM's 10 m/s.
 PITCH_EXAMPLE: JsonDict = {"range_m": 11_000.0, "wind_mps": 8.0}
-LAUNCH_EXAMPLE: JsonDict = {"range_m": 11_000.0, "wind_mps": 8.0, "reference_wind_mps": 10.0,
-                  "correction": True}  # fmt: skip
+LAUNCH_EXAMPLE: JsonDict = {
+    "range_m": 11_000.0,
+    "wind_mps": 8.0,
+    "reference_wind_mps": 10.0,
+    "correction": True,
+}
 
 
 class _Strict(BaseModel):
@@ -105,8 +109,9 @@ class CurveFileIn(_Strict):
     """A curve file as the operator has it: its name (for the messages and the record)
     and its text (a RASP .eng motor, or Mach,Cd CSV rows)."""
 
-    filename: Annotated[str, Field(min_length=1, max_length=100),
-                        AfterValidator(lambda n: _a_name(n))]  # fmt: skip
+    filename: Annotated[
+        str, Field(min_length=1, max_length=100), AfterValidator(lambda n: _a_name(n))
+    ]
     text: str = Field(max_length=MAX_FILE_BYTES, description="the file's text, UTF-8")
 
 
@@ -256,8 +261,10 @@ class PitchRequest(_Flown):
     @model_validator(mode="after")
     def _one_reference_wind(self) -> PitchRequest:
         if self.wind_mps is None and self.reference_wind_profile_file is None:
-            raise ValueError("wind_mps: required (the reference model's wind, m/s), or "
-                             "reference_wind_profile_file")  # fmt: skip
+            raise ValueError(
+                "wind_mps: required (the reference model's wind, m/s), or "
+                "reference_wind_profile_file"
+            )
         if self.wind_mps is not None and self.reference_wind_profile_file is not None:
             raise ValueError("wind_mps, reference_wind_profile_file: give one of them, not both")
         return self
@@ -449,8 +456,10 @@ class SelfTestIn(_Strict):
 class FieldProblem(BaseModel):
     """One problem at one field of the request (app.errors.Problem)."""
 
-    field: str = Field(description='the field\'s path in the request ("wind_mps", '
-                       '"dispersion.flights"); "" for the request as a whole')  # fmt: skip
+    field: str = Field(
+        description='the field\'s path in the request ("wind_mps", '
+        '"dispersion.flights"); "" for the request as a whole'
+    )
     message: str = Field(description="what is wrong and what is allowed, without the field's name")
 
 

@@ -68,11 +68,14 @@ class Slots:
     def acquire(self, address: str) -> None:
         """Take a slot for one socket (release it when the socket ends)."""
         if self.open >= self.max_open:
-            raise Busy(f"{self.open} {self.what} are open (at most {self.max_open}); "
-                       "try again later")  # fmt: skip
+            raise Busy(
+                f"{self.open} {self.what} are open (at most {self.max_open}); try again later"
+            )
         if self._by_address[address] >= SOCKETS_PER_ADDRESS:
-            raise Busy(f"{SOCKETS_PER_ADDRESS} {self.what} are open from {address} (at most "
-                       "that many from one address); try again later")  # fmt: skip
+            raise Busy(
+                f"{SOCKETS_PER_ADDRESS} {self.what} are open from {address} (at most "
+                "that many from one address); try again later"
+            )
         self._by_address[address] += 1
 
     def release(self, address: str) -> None:

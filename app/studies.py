@@ -121,8 +121,10 @@ def failure_words(exc: BaseException) -> str:
     """Why a study failed, for the person who started it: in words, not a Python
     exception's name."""
     if isinstance(exc, BrokenProcessPool):
-        return ("a worker process of the server's study pool ended abruptly (killed, or "
-                "out of memory): the study was stopped; start it again")  # fmt: skip
+        return (
+            "a worker process of the server's study pool ended abruptly (killed, or "
+            "out of memory): the study was stopped; start it again"
+        )
     return f"the simulation failed: {exc}"
 
 
@@ -157,9 +159,11 @@ class StudyManager:
                 self._slots = context.Array("d", PROGRESS_SLOTS, lock=False)
                 self._free_slots = list(range(PROGRESS_SLOTS))
                 self._pool = ProcessPoolExecutor(
-                    self.workers, mp_context=context, initializer=_start_worker,
+                    self.workers,
+                    mp_context=context,
+                    initializer=_start_worker,
                     initargs=(os.getpid(), self._slots),
-                )  # fmt: skip
+                )
             assert self._slots is not None  # (made with the pool)
             return self._pool, self._slots, self._free_slots
 
@@ -194,8 +198,14 @@ class StudyManager:
 
         return self._begin("montecarlo", request, fly, dispersion.flights)
 
-    def start_tuning(self, config: FlightConfig, dispersion: Dispersion, objective: str,
-                     space: SearchSpace, request: dict) -> int:  # fmt: skip
+    def start_tuning(
+        self,
+        config: FlightConfig,
+        dispersion: Dispersion,
+        objective: str,
+        space: SearchSpace,
+        request: dict,
+    ) -> int:
         """A tuning of `config.loop` over `dispersion`'s cases (sim.tuning.tune); its
         chunks are the Monte Carlo's, so a study of the tuned loop re-finds its objective."""
         dispersion = server_chunks(dispersion)

@@ -88,8 +88,10 @@ class UnitTracker:
         """fn(*args) on the device worker; DeviceBusy (a 503) at once when
         MAX_QUEUED calls wait already."""
         if self._queued >= MAX_QUEUED:
-            raise DeviceBusy(f"{self.link.url}: {self._queued} requests already wait for the "
-                             "unit; try again when they are answered")  # fmt: skip
+            raise DeviceBusy(
+                f"{self.link.url}: {self._queued} requests already wait for the "
+                "unit; try again when they are answered"
+            )
         self._queued += 1
         try:
             return await asyncio.wrap_future(self._worker.submit(fn, *args))
@@ -99,8 +101,13 @@ class UnitTracker:
     def shutdown(self) -> None:
         self._worker.shutdown(wait=False, cancel_futures=True)
 
-    def _link_call(self, work: Callable[[DeviceClient], Any], wait_s: float | None = None,
-                   holder: str | None = None, session: bool = True) -> Any:  # fmt: skip
+    def _link_call(
+        self,
+        work: Callable[[DeviceClient], Any],
+        wait_s: float | None = None,
+        holder: str | None = None,
+        session: bool = True,
+    ) -> Any:
         def held(client: DeviceClient) -> Any:
             self.link.holder = holder  # what a caller who cannot wait is told
             try:
@@ -153,8 +160,11 @@ class UnitTracker:
     def _seen(self, info: DeviceInfo, status: UnitStatus | None = None) -> dict[str, Any]:
         """What the unit reports now; the counts last seen when STATUS was not read."""
         if status is not None:
-            counts = {"boots": status.boots or None, "sessions": status.sessions,
-                      "activations": status.activations}  # fmt: skip
+            counts = {
+                "boots": status.boots or None,
+                "sessions": status.sessions,
+                "activations": status.activations,
+            }
         else:
             before = self.db.unit_state()["unit"] or {}
             counts = {k: before.get(k) for k in ("boots", "sessions", "activations")}
@@ -356,8 +366,10 @@ class UnitTracker:
 
         def run(client: DeviceClient) -> Any:
             if self.link.url != url:
-                raise DeviceBusy(f"the server switched to unit {self.link.url} before {what} "
-                                 f"could start on {url}: nothing was written")  # fmt: skip
+                raise DeviceBusy(
+                    f"the server switched to unit {self.link.url} before {what} "
+                    f"could start on {url}: nothing was written"
+                )
             before = self._observed_hello(client)
             held = self.held_push()
             if held is not None and held["void_reason"] is not None:
@@ -373,8 +385,9 @@ class UnitTracker:
 
         return self._link_call(run, holder=what)
 
-    def _settle(self, client: DeviceClient, held: PushRow | None, what: str,
-                before: DeviceInfo) -> None:  # fmt: skip
+    def _settle(
+        self, client: DeviceClient, held: PushRow | None, what: str, before: DeviceInfo
+    ) -> None:
         try:
             info, status = client.hello(), client.status()
         except DeviceError as exc:
@@ -387,14 +400,18 @@ class UnitTracker:
             if (info.configured, info.active_crc32) == (before.configured, before.active_crc32):
                 self.observe(info, status)
             else:
-                self.void(f"{what} (CRC32 {hex32(info.active_crc32)}); no valid set was held "
-                          "before, so none was pushed back", info)  # fmt: skip
+                self.void(
+                    f"{what} (CRC32 {hex32(info.active_crc32)}); no valid set was held "
+                    "before, so none was pushed back",
+                    info,
+                )
             return
         reason = f"{what} (CRC32 {hex32(info.active_crc32)})"
         held = self.db.known_push(held["id"])  # as it is now: edited or deleted meanwhile?
         if held["void_reason"] is not None:
-            self.void(f"{reason}; the set held before was voided meanwhile ({held['void_reason']})",
-                      info)  # fmt: skip
+            self.void(
+                f"{reason}; the set held before was voided meanwhile ({held['void_reason']})", info
+            )
             return
         launch = stored_launch(**held["launch"])
         try:
@@ -419,9 +436,15 @@ class UnitTracker:
                 "restored": f"restored after {what}; the unit reports CRC32 "
                 f"{hex32(info.active_crc32)}, the verified set's",
             }
-        self.pushed(launch, info, source=f"restored after {what}", activations=result.activations,
-                    config=config, verification=verification,
-                    pushed_revision=held["pushed_revision"])  # fmt: skip
+        self.pushed(
+            launch,
+            info,
+            source=f"restored after {what}",
+            activations=result.activations,
+            config=config,
+            verification=verification,
+            pushed_revision=held["pushed_revision"],
+        )
 
     def _config_changed(self, push: PushRow) -> str | None:
         """Why the push no longer describes its configuration, or None."""

@@ -48,8 +48,10 @@ def _curves_from_files(data: dict, base: Path, toml: Path) -> dict:
     data = dict(data)
     fuel = data.get("fuel_mass_kg", Vehicle.model_fields["fuel_mass_kg"].default)
     fuel = fuel if isinstance(fuel, int | float) else None  # (a bad one: sim refuses it)
-    for field, read in (("thrust_curve", lambda text, name: motor_curve(text, name, fuel)),
-                        ("drag_curve", parse_drag_csv)):  # fmt: skip
+    for field, read in (
+        ("thrust_curve", lambda text, name: motor_curve(text, name, fuel)),
+        ("drag_curve", parse_drag_csv),
+    ):
         name = data.get(field)
         if not isinstance(name, str):
             continue  # absent, or an inline table sim validates
@@ -91,8 +93,9 @@ def read_vehicle_file(path: str | Path) -> VehicleFile:
         raise InputError(f"--vehicle: {path} is not valid TOML: {exc}") from None
     loop = data.pop("loop", None)
     if loop is not None and not isinstance(loop, dict):
-        raise InputError(f"{path}: loop: a table ([loop] with gain_rad_per_m, time_constant_s, "
-                         "alpha_limit_rad)")  # fmt: skip
+        raise InputError(
+            f"{path}: loop: a table ([loop] with gain_rad_per_m, time_constant_s, alpha_limit_rad)"
+        )
     data = _curves_from_files(data, path.parent, path)
     _warn_of_retired_fields(path, data)
     try:
@@ -115,13 +118,18 @@ def _warn_of_retired_fields(path: Path, data: dict) -> None:
     retired = [name for name in RETIRED_FIELDS if name in data]
     if retired and path.resolve() not in _warned:
         _warned.add(path.resolve())
-        _log.warning("%s: warning: %s: no longer read (rigid-body data the point-mass model "
-                     "never used); delete %s", path, ", ".join(retired),
-                     "them" if len(retired) > 1 else "it")  # fmt: skip
+        _log.warning(
+            "%s: warning: %s: no longer read (rigid-body data the point-mass model "
+            "never used); delete %s",
+            path,
+            ", ".join(retired),
+            "them" if len(retired) > 1 else "it",
+        )
 
 
-def vehicle_toml(vehicle: Vehicle, loop: CorrectionLoop | None = None,
-                 loop_note: str | None = None) -> str:  # fmt: skip
+def vehicle_toml(
+    vehicle: Vehicle, loop: CorrectionLoop | None = None, loop_note: str | None = None
+) -> str:
     """The vehicle (and with `loop` its `[loop]` table, `loop_note` a comment above it)
     as a TOML file that `read_vehicle_file` reads back unchanged."""
     lines = ["# OCS Bench vehicle: edit and pass with --vehicle FILE.toml"]
@@ -132,8 +140,10 @@ def vehicle_toml(vehicle: Vehicle, loop: CorrectionLoop | None = None,
         if value is None:
             continue  # a constant a curve replaces (TOML has no null)
         if hasattr(value, "model_dump"):  # a curve, as an inline table of its numbers
-            parts = [f"{key} = [{', '.join(repr(float(v)) for v in values)}]"
-                     for key, values in value.model_dump().items()]  # fmt: skip
+            parts = [
+                f"{key} = [{', '.join(repr(float(v)) for v in values)}]"
+                for key, values in value.model_dump().items()
+            ]
             lines.append(f"{name} = {{ {', '.join(parts)} }}")
             continue
         if isinstance(value, tuple):

@@ -412,8 +412,9 @@ class DeviceClient:
             self._link.discard_input()  # bytes a departed program left unread on the port
             try:
                 self._host_nonce = secrets.token_bytes(NONCE_BYTES)
-                r = self._request(MsgType.SESSION, MsgType.SESSION_REPLY,
-                                  host_nonce=self._host_nonce)  # fmt: skip
+                r = self._request(
+                    MsgType.SESSION, MsgType.SESSION_REPLY, host_nonce=self._host_nonce
+                )
                 self._nonce, self._counter = r.nonce, 0
                 return SessionStart(bool(r.was_streaming), r.stopped_samples, r.sessions)
             except DeviceRefused as exc:
@@ -592,8 +593,9 @@ class DeviceClient:
         missing = [p.name for p in PARAMETERS if p.name not in values]
         if missing:
             raise ValueError(f"push needs every parameter; missing: {', '.join(missing)}")
-        readback = tuple(ReadBack(p.name, values[p.name], self.set(p.name, values[p.name]))
-                         for p in PARAMETERS)  # fmt: skip
+        readback = tuple(
+            ReadBack(p.name, values[p.name], self.set(p.name, values[p.name])) for p in PARAMETERS
+        )
         inexact = [rb.name for rb in readback if not rb.exact]
         if inexact:
             raise PushFailed(f"read-back differs for {', '.join(inexact)}; nothing committed")

@@ -139,8 +139,11 @@ def render() -> str:
         "// A curve's column is kCurvePoints parameters from its first index (k<Column>).",
         "enum ParamIndex : uint16_t {",
     ]
-    out += [f"  k{_camel(_column(p.name))} = {p.index}," for p in spec.PARAMETERS
-            if p.table is None or p.name.endswith("[0]")]  # fmt: skip
+    out += [
+        f"  k{_camel(_column(p.name))} = {p.index},"
+        for p in spec.PARAMETERS
+        if p.table is None or p.name.endswith("[0]")
+    ]
     out += [f"  kParamCount = {len(spec.PARAMETERS)},", "};", ""]
     out += [f"constexpr int kCurvePoints = {spec.CURVE_POINTS};", ""]
     out.append("constexpr ParamDef kParams[kParamCount] = {")
@@ -201,8 +204,13 @@ def render_tables() -> str:
         out += ["", f"**{title}:** {codes}."]
     out += ["", "### Limits", "", "| name | value |", "|---|---|"]
     out += [f"| {name} | {spec.CONSTANTS[name]:g} |" for name in spec.LIMITS]
-    out += ["", "### Parameters", "", "| index | name | unit | allowed | default | meaning |",
-            "|---|---|---|---|---|---|"]  # fmt: skip
+    out += [
+        "",
+        "### Parameters",
+        "",
+        "| index | name | unit | allowed | default | meaning |",
+        "|---|---|---|---|---|---|",
+    ]
     for p in spec.PARAMETERS:
         if p.table is None:
             out.append(

@@ -67,9 +67,16 @@ def serial_candidates(ports: Iterable[ListPortInfo] | None = None) -> list[Candi
         known = KNOWN_USB.get((port.vid, port.pid)) if port.vid is not None else None
         if known is None:
             continue
-        out.append(Candidate(url=port.device, kind="serial", vid=port.vid, pid=port.pid,
-                             serial_number=port.serial_number,
-                             description=f"{known}; {port.description}"))  # fmt: skip
+        out.append(
+            Candidate(
+                url=port.device,
+                kind="serial",
+                vid=port.vid,
+                pid=port.pid,
+                serial_number=port.serial_number,
+                description=f"{known}; {port.description}",
+            )
+        )
     return out
 
 
@@ -89,14 +96,20 @@ def _answered(url: str, info, error: str | None = None) -> Candidate:
     """A unit that answered HELLO: who it is, what it speaks, what set it flies."""
     active = f"0x{info.active_crc32:08X}" if info.configured else None
     return Candidate(
-        url=url, kind="probe", answered=True, board=info.board,
-        firmware_version=info.firmware_version, protocol_version=info.protocol_version,
-        table_crc32=f"0x{info.table_crc32:08X}", configured=info.configured,
-        active_crc32=active, error=error,
+        url=url,
+        kind="probe",
+        answered=True,
+        board=info.board,
+        firmware_version=info.firmware_version,
+        protocol_version=info.protocol_version,
+        table_crc32=f"0x{info.table_crc32:08X}",
+        configured=info.configured,
+        active_crc32=active,
+        error=error,
         description=f"{info.board}, firmware {info.firmware_version}, protocol "
         f"{info.protocol_version}, table 0x{info.table_crc32:08X}, "
         + (f"active set CRC32 {active}" if active else "no active set"),
-    )  # fmt: skip
+    )
 
 
 class _Names(ServiceListener):

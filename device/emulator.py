@@ -183,8 +183,9 @@ def start_emulator(
         args += ["--storage", str(storage)]
     if pairing is not None:
         args += ["--pairing", str(pairing)]
-    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               preexec_fn=die_with_parent)  # fmt: skip
+    process = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=die_with_parent
+    )
     stdout, stderr = process.stdout, process.stderr
     assert stdout is not None and stderr is not None  # (PIPE: both are files)
     line: list[str] = []
@@ -223,19 +224,32 @@ def _start_qemu(elf: Path, port: int, storage: Path | None, unix: bool) -> Emula
         serial = f"tcp:127.0.0.1:{port},server=on,wait=on,nodelay=on"
         url = f"socket://127.0.0.1:{port}"
     args = [
-        "qemu-system-arm", "-M", QEMU_BOARD, "-nographic", "-monitor", "none",
-        "-serial", serial,
-        "-semihosting-config", "enable=on,target=native",
-        "-kernel", str(elf.resolve()),
-    ]  # fmt: skip
+        "qemu-system-arm",
+        "-M",
+        QEMU_BOARD,
+        "-nographic",
+        "-monitor",
+        "none",
+        "-serial",
+        serial,
+        "-semihosting-config",
+        "enable=on,target=native",
+        "-kernel",
+        str(elf.resolve()),
+    ]
     if storage is not None:
         if " " in storage.name or len(storage.name) > 90:
             raise EmulatorError(f"storage: {storage.name!r}: a name without spaces, ≤ 90 chars")
         args += ["-append", f"--storage {storage.name}"]
     cwd = storage.resolve().parent if storage is not None else None
     try:
-        process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                   cwd=cwd, preexec_fn=die_with_parent)  # fmt: skip
+        process = subprocess.Popen(
+            args,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            cwd=cwd,
+            preexec_fn=die_with_parent,
+        )
     except FileNotFoundError:
         if folder is not None:
             shutil.rmtree(folder, ignore_errors=True)

@@ -102,8 +102,12 @@ def _fresh(image: Path) -> Path:
     """The Due's own build, refused when it is older than the sources it is built from
     (it would flash a firmware that is no longer this one)."""
     if image.is_file():
-        sources = [p for folder in ("OcsCore", "due") for p in (FIRMWARE / folder).rglob("*")
-                   if p.is_file()]  # fmt: skip
+        sources = [
+            p
+            for folder in ("OcsCore", "due")
+            for p in (FIRMWARE / folder).rglob("*")
+            if p.is_file()
+        ]
         newest = max((p.stat().st_mtime for p in sources), default=0.0)
         if image.stat().st_mtime < newest:
             raise FlashError(
@@ -130,9 +134,16 @@ def _due_plan(port: str, image: Path, usb: str, tools: bool) -> FlashPlan:
     # bossac 1.9.1's own flags: the port is given as found after the touch (run()
     # replaces it when the board came back elsewhere).
     command = (
-        *bossac, f"--port={port}", f"--usb-port={1 if native else 0}",
-        "--erase", "--write", "--verify", "--boot=1", "--reset", str(image),
-    )  # fmt: skip
+        *bossac,
+        f"--port={port}",
+        f"--usb-port={1 if native else 0}",
+        "--erase",
+        "--write",
+        "--verify",
+        "--boot=1",
+        "--reset",
+        str(image),
+    )
     return FlashPlan("due", port, image, command, touch=True, wait_for_new_port=native)
 
 
@@ -141,14 +152,27 @@ def _esp32_plan(port: str, image: Path, tools: bool) -> FlashPlan:
     # The esptool beside this Python (the [esp32] extra, in the tool's own venv: pipx),
     # else one on PATH.
     esptool = (
-        (sys.executable, "-m", "esptool") if _importable("esptool")
-        else _tool("esptool", "pip install 'ocs-bench[esp32]' (or pip install esptool)", tools,
-                   also=("esptool.py",))
-    )  # fmt: skip
+        (sys.executable, "-m", "esptool")
+        if _importable("esptool")
+        else _tool(
+            "esptool",
+            "pip install 'ocs-bench[esp32]' (or pip install esptool)",
+            tools,
+            also=("esptool.py",),
+        )
+    )
     command = (
-        *esptool, "--chip", "esp32", "--port", port, "--baud", str(ESP32_BAUD),
-        "write-flash", MERGED_AT, str(image),
-    )  # fmt: skip
+        *esptool,
+        "--chip",
+        "esp32",
+        "--port",
+        port,
+        "--baud",
+        str(ESP32_BAUD),
+        "write-flash",
+        MERGED_AT,
+        str(image),
+    )
     return FlashPlan("esp32", port, image, command, touch=False, wait_for_new_port=False)
 
 

@@ -198,8 +198,11 @@ def _with_impact(recorder: _Recorder, state) -> dict[str, list[float]]:
 
 def _percentiles(values_ms: list[float]) -> dict[str, float]:
     v = np.asarray(values_ms) if values_ms else np.zeros(1)
-    return {"p50": float(np.percentile(v, 50)), "p99": float(np.percentile(v, 99)),
-            "max": float(v.max())}  # fmt: skip
+    return {
+        "p50": float(np.percentile(v, 50)),
+        "p99": float(np.percentile(v, 99)),
+        "max": float(v.max()),
+    }
 
 
 def _wait_until(deadline: float) -> None:

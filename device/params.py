@@ -48,8 +48,10 @@ def parameters_for(
         **_table("reference_wind_profile", list(wind.altitudes_m), list(wind.winds_mps)),
     }
     if set(values) != set(PARAM_INDEX):  # (a maintainer's slip, not an input's)
-        raise RuntimeError(f"device.spec's parameters and this map differ: "
-                           f"{sorted(set(values) ^ set(PARAM_INDEX))}")  # fmt: skip
+        raise RuntimeError(
+            f"device.spec's parameters and this map differ: "
+            f"{sorted(set(values) ^ set(PARAM_INDEX))}"
+        )
     for p in PARAMETERS:
         if not p.accepts(values[p.name]):
             raise ValueError(f"{p.name}: {values[p.name]:g} is outside {p.allowed()}")
@@ -66,8 +68,10 @@ def _table(name: str, *columns: list[float]) -> dict[str, float]:
     """A curve's parameters: its count, then each column padded with zeros."""
     table = next(t for t in TABLES if t.name == name)
     if not table.minimum_points <= len(columns[0]) <= CURVE_POINTS:
-        raise ValueError(f"{name}: {len(columns[0])} points; the unit holds "
-                         f"{table.minimum_points} to {CURVE_POINTS}")  # fmt: skip
+        raise ValueError(
+            f"{name}: {len(columns[0])} points; the unit holds "
+            f"{table.minimum_points} to {CURVE_POINTS}"
+        )
     out = {table.count: float(len(columns[0]))}
     for (column, *_), values in zip(table.columns, columns, strict=True):
         padded = [*values, *[0.0] * (CURVE_POINTS - len(values))]
@@ -88,9 +92,11 @@ def table_readback(values: dict[str, float]) -> dict[str, dict]:
         out[table.name] = {
             "points": points,
             "crc32": zlib.crc32(block_bytes([values[n] for n in names])),
-            **{column: [values[n] for n in table.names(column)[:points]]
-               for column, *_ in table.columns},
-        }  # fmt: skip
+            **{
+                column: [values[n] for n in table.names(column)[:points]]
+                for column, *_ in table.columns
+            },
+        }
     return out
 
 
@@ -103,25 +109,40 @@ def crc_of(values: dict[str, float]) -> int:
         return block_crc32([values[name] for name in names])
     if list(values) in EARLIER_TABLES:
         return block_crc32(list(values.values()))
-    raise ValueError(f"a block of {', '.join(values)}: not this table's parameters, nor an "
-                     "earlier table's")  # fmt: skip
+    raise ValueError(
+        f"a block of {', '.join(values)}: not this table's parameters, nor an earlier table's"
+    )
 
 
 # The parameter names of earlier tables, in their order: blocks stored by an earlier
 # version (its pushes) are read as they were. Before the site and the wind profile,
 # before the curve tables, and before that the wind-model code:
 _BEFORE_CURVES = [
-    "pitch_rad", "reference_wind_mps", "target_range_m", "sample_period_s",
-    "analog_offset_m", "analog_span_m", "mass_kg", "fuel_mass_kg", "burn_time_s",
-    "thrust_n", "caliber_m", "launch_speed_mps", "drag_coefficient", "reference_wind_model",
-]  # fmt: skip
+    "pitch_rad",
+    "reference_wind_mps",
+    "target_range_m",
+    "sample_period_s",
+    "analog_offset_m",
+    "analog_span_m",
+    "mass_kg",
+    "fuel_mass_kg",
+    "burn_time_s",
+    "thrust_n",
+    "caliber_m",
+    "launch_speed_mps",
+    "drag_coefficient",
+    "reference_wind_model",
+]
 # (protocol 4's: today's without the site's air and the RM's wind profile, which
 # replaced its constant reference wind)
 _WEATHER = {"site_altitude_m", "ground_temperature_c", "ground_pressure_hpa", "wind_points"}
 _BEFORE_WEATHER = [
     "pitch_rad",
     "reference_wind_mps",
-    *(p.name for p in PARAMETERS[1:]
-      if p.name not in _WEATHER and p.table != "reference_wind_profile"),
-]  # fmt: skip
+    *(
+        p.name
+        for p in PARAMETERS[1:]
+        if p.name not in _WEATHER and p.table != "reference_wind_profile"
+    ),
+]
 EARLIER_TABLES = (_BEFORE_WEATHER, _BEFORE_CURVES, _BEFORE_CURVES[:-1])

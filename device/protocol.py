@@ -150,8 +150,10 @@ def _from_wire(value: Any, kind: str) -> Any:
 def printable(text: str) -> str:
     """A unit's text with control characters escaped (\\x1b, not ESC): a board name
     is printed to the operator's terminal, where "\\x1b[2J" would clear it."""
-    return "".join(c if c.isprintable() else f"\\x{ord(c):02x}" if ord(c) < 256
-                   else f"\\u{ord(c):04x}" for c in text)  # fmt: skip
+    return "".join(
+        c if c.isprintable() else f"\\x{ord(c):02x}" if ord(c) < 256 else f"\\u{ord(c):04x}"
+        for c in text
+    )
 
 
 class FrameReader:

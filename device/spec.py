@@ -298,8 +298,10 @@ TABLES = (
     CurveTable(
         "thrust_curve",
         "thrust_points",
-        (("thrust_time_s", "s", THRUST_TIME, "time of point i, from the launcher's exit"),
-         ("thrust_n", "N", bounds.CURVE_THRUST, "thrust at point i, linear between points")),
+        (
+            ("thrust_time_s", "s", THRUST_TIME, "time of point i, from the launcher's exit"),
+            ("thrust_n", "N", bounds.CURVE_THRUST, "thrust at point i, linear between points"),
+        ),
         2,
         "the motor (a constant one is 2 points); times from 0, strictly increasing, the last "
         "the burnout; at the flight's charge temperature",
@@ -307,21 +309,30 @@ TABLES = (
     CurveTable(
         "drag_curve",
         "drag_points",
-        (("drag_mach", "", bounds.CURVE_MACH, "Mach number of row i"),
-         ("drag_cd", "", bounds.CURVE_CD, "Cd of row i on the caliber area, x drag_form_factor")),
+        (
+            ("drag_mach", "", bounds.CURVE_MACH, "Mach number of row i"),
+            ("drag_cd", "", bounds.CURVE_CD, "Cd of row i on the caliber area, x drag_form_factor"),
+        ),
         1,
         "Cd against Mach (a constant Cx is 1 row); Mach strictly increasing, held beyond the ends",
     ),
     CurveTable(
         "reference_wind_profile",
         "wind_points",
-        (("wind_altitude_m", "m", bounds.PROFILE_ALTITUDE_M, "height of row i above the launcher"),
-         ("wind_mps", "m/s", bounds.WIND_MPS, "the RM's wind at row i, > 0 headwind")),
+        (
+            (
+                "wind_altitude_m",
+                "m",
+                bounds.PROFILE_ALTITUDE_M,
+                "height of row i above the launcher",
+            ),
+            ("wind_mps", "m/s", bounds.WIND_MPS, "the RM's wind at row i, > 0 headwind"),
+        ),
         1,
         "the RM's wind against height, the forecast (a constant wind is 1 row); heights "
         "strictly increasing, linear between rows, held beyond the ends",
     ),
-)  # fmt: skip
+)
 
 
 @dataclass(frozen=True)
@@ -410,20 +421,26 @@ def _parameters() -> tuple[Param, ...]:
     ):
         rows.append((name, of(Vehicle, name, unit), getattr(vehicle, name), doc))
     codes = ", ".join(f"{i} {model}" for i, model in enumerate(WIND_MODELS))
-    rows.append((
-        "reference_wind_model",
-        bounds.Bound(0.0, len(WIND_MODELS) - 1.0, integer=True),
-        0.0,
-        f"the RM's wind model: {codes} (see the manual, 'Wind models')",
-    ))  # fmt: skip
+    rows.append(
+        (
+            "reference_wind_model",
+            bounds.Bound(0.0, len(WIND_MODELS) - 1.0, integer=True),
+            0.0,
+            f"the RM's wind model: {codes} (see the manual, 'Wind models')",
+        )
+    )
     # The site's air (the standard atmosphere's values by default: the unit is always
     # sent all three, the host filling in the standard's where the operator gave none).
     for name, unit, default, doc in (
         ("site_altitude_m", "m", 0.0, "the launcher above sea level (geopotential)"),
         ("ground_temperature_c", "°C", isa.STANDARD_TEMPERATURE_C, "the air at the launcher"),
-        ("ground_pressure_hpa", "hPa", isa.STANDARD_PRESSURE_HPA,
-         "the station pressure at the launcher (checked against the site's altitude at COMMIT)"),
-    ):  # fmt: skip
+        (
+            "ground_pressure_hpa",
+            "hPa",
+            isa.STANDARD_PRESSURE_HPA,
+            "the station pressure at the launcher (checked against the site's altitude at COMMIT)",
+        ),
+    ):
         rows.append((name, of(Site, name, unit), default, doc))
     params = [
         Param(i, name, bound, float(default), doc)
@@ -449,8 +466,16 @@ def _parameters() -> tuple[Param, ...]:
         for column, unit, bound, doc in table.columns:
             values = defaults[column] + [0.0] * (CURVE_POINTS - len(defaults[column]))
             for i, name in enumerate(table.names(column)):
-                params.append(Param(len(params), name, _with_unit(bound, unit), float(values[i]),
-                                    doc, table=table.name))  # fmt: skip
+                params.append(
+                    Param(
+                        len(params),
+                        name,
+                        _with_unit(bound, unit),
+                        float(values[i]),
+                        doc,
+                        table=table.name,
+                    )
+                )
     return tuple(params)
 
 
@@ -596,6 +621,13 @@ def reply_mac(
     """A paired unit's signature of a reply: the host's nonce (SESSION's, or STATUS's
     own), the session's nonce (zeros for STATUS), the type, the request id, the body,
     and for END the SHA-256 of the stream's SAMPLE bodies."""
-    message = (REPLY_DOMAIN + host_nonce + unit_nonce + bytes([msg_type])
-               + struct.pack("<H", request_id) + body_before_mac + extra)  # fmt: skip
+    message = (
+        REPLY_DOMAIN
+        + host_nonce
+        + unit_nonce
+        + bytes([msg_type])
+        + struct.pack("<H", request_id)
+        + body_before_mac
+        + extra
+    )
     return hmac.new(key, message, hashlib.sha256).digest()[:MAC_BYTES]

@@ -70,8 +70,14 @@ class SerialLink:
     @classmethod
     def open(cls, url: str) -> SerialLink:
         try:
-            return cls(serial.serial_for_url(url, baudrate=BAUD_RATE, timeout=READ_SLICE_S,
-                                             write_timeout=HOST_WRITE_TIMEOUT_S))  # fmt: skip
+            return cls(
+                serial.serial_for_url(
+                    url,
+                    baudrate=BAUD_RATE,
+                    timeout=READ_SLICE_S,
+                    write_timeout=HOST_WRITE_TIMEOUT_S,
+                )
+            )
         except (serial.SerialException, OSError, ValueError) as exc:
             raise LinkError(str(exc)) from None
 

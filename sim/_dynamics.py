@@ -42,8 +42,9 @@ def _thrust_law(piece: MotorPiece) -> Callable[[float], float]:
 Wind = float | Table
 
 
-def ballistic_rates(vehicle: Vehicle, wind: Wind, piece: MotorPiece, relative: bool = False,
-                    air: Air = STANDARD_AIR) -> Rates:  # fmt: skip
+def ballistic_rates(
+    vehicle: Vehicle, wind: Wind, piece: MotorPiece, relative: bool = False, air: Air = STANDARD_AIR
+) -> Rates:
     drag_area, table = vehicle.drag_area_m2, vehicle.drag_table()
     thrust, mass = _thrust_law(piece), piece.mass
     density, speed_of_sound = air.density, air.speed_of_sound
@@ -55,8 +56,20 @@ def ballistic_rates(vehicle: Vehicle, wind: Wind, piece: MotorPiece, relative: b
         cg, sg = cos(gamma), sin(gamma)
         sound = None if table is None else speed_of_sound(y)
         w = still if law is None else law(y)
-        dv, dgamma = path_rates(relative, v, cg, sg, density(y), w, thrust(t), mass(t),
-                                drag_area, 0.0, drag_table=table, sound=sound)  # fmt: skip
+        dv, dgamma = path_rates(
+            relative,
+            v,
+            cg,
+            sg,
+            density(y),
+            w,
+            thrust(t),
+            mass(t),
+            drag_area,
+            0.0,
+            drag_table=table,
+            sound=sound,
+        )
         return [dv, dgamma, v * cg, v * sg]
 
     return rates
@@ -93,9 +106,23 @@ def closed_loop_rates(
         cg, sg = cos(gamma), sin(gamma)
         sound = None if table is None else speed_of_sound(y)
         w = still if law is None else law(y)
-        dv, dgamma = path_rates(relative, v, cg, sg, density(y), w, thrust(t), mass(t),
-                                drag_area, lift_area, alpha, cos(alpha), sin(alpha),
-                                drag_table=table, sound=sound)  # fmt: skip
+        dv, dgamma = path_rates(
+            relative,
+            v,
+            cg,
+            sg,
+            density(y),
+            w,
+            thrust(t),
+            mass(t),
+            drag_area,
+            lift_area,
+            alpha,
+            cos(alpha),
+            sin(alpha),
+            drag_table=table,
+            sound=sound,
+        )
         vx = v * cg
         if engaged:
             y_seen = y if ideal_altitude else measure_altitude(t, y)

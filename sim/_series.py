@@ -73,9 +73,18 @@ class TimeSeries:
     delta: FloatArray  # f_rocket - f_reference
 
     COLUMNS = (
-        "t", "x", "y", "v", "gamma", "alpha",
-        "x_reference", "y_reference", "f_rocket", "f_reference", "delta",
-    )  # fmt: skip
+        "t",
+        "x",
+        "y",
+        "v",
+        "gamma",
+        "alpha",
+        "x_reference",
+        "y_reference",
+        "f_rocket",
+        "f_reference",
+        "delta",
+    )
     UNITS = ("s", "m", "m", "m/s", "rad", "rad", "m", "m", "m", "m", "m")
 
     def columns(self) -> dict[str, FloatArray]:

@@ -62,8 +62,9 @@ class Air:
     `density`: each formula is written once, here.
     """
 
-    def __init__(self, site_altitude_m: float, ground_temperature_k: float,
-                 ground_pressure_pa: float):  # fmt: skip
+    def __init__(
+        self, site_altitude_m: float, ground_temperature_k: float, ground_pressure_pa: float
+    ):
         self.site_altitude_m = site_altitude_m
         self.ground_temperature_k = t_g = ground_temperature_k
         self.ground_pressure_pa = p_g = ground_pressure_pa
@@ -166,11 +167,14 @@ def isa_temperature_c(site_altitude_m: float) -> float:
 
 
 @functools.lru_cache(maxsize=256)
-def site_air(site_altitude_m: float, ground_temperature_c: float,
-             ground_pressure_hpa: float) -> Air:  # fmt: skip
+def site_air(
+    site_altitude_m: float, ground_temperature_c: float, ground_pressure_hpa: float
+) -> Air:
     """The Air of a site, built once per site (every piece of every flight asks)."""
     if (site_altitude_m, ground_temperature_c, ground_pressure_hpa) == (
-        0.0, STANDARD_TEMPERATURE_C, STANDARD_PRESSURE_HPA,
-    ):  # fmt: skip
+        0.0,
+        STANDARD_TEMPERATURE_C,
+        STANDARD_PRESSURE_HPA,
+    ):
         return STANDARD_AIR
     return Air(site_altitude_m, ground_temperature_c + KELVIN, 100.0 * ground_pressure_hpa)

@@ -123,8 +123,15 @@ _LIMIT_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_e
 
 
 __all__ = [
-    "BOUNDS", "Bound", "Flag", "Real", "Whole", "limit_text", "markdown_table", "vehicle_problem",
-]  # fmt: skip
+    "BOUNDS",
+    "Bound",
+    "Flag",
+    "Real",
+    "Whole",
+    "limit_text",
+    "markdown_table",
+    "vehicle_problem",
+]
 
 
 def _num(value: float) -> str:

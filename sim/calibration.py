@@ -66,9 +66,13 @@ def calibrate_drag(
     `vehicle` to `target_range_m` under `wind_model` (in the `site`'s air: a
     calibration flight of one's own, flown somewhere)."""
     base = FlightConfig(
-        vehicle=vehicle or Vehicle(), pitch_rad=pitch_rad, wind_mps=wind_mps,
-        wind_model=wind_model, charge_temperature_c=charge_temperature_c, site=site or Site(),
-    )  # fmt: skip
+        vehicle=vehicle or Vehicle(),
+        pitch_rad=pitch_rad,
+        wind_mps=wind_mps,
+        wind_model=wind_model,
+        charge_temperature_c=charge_temperature_c,
+        site=site or Site(),
+    )
     parameter = drag_parameter(base.vehicle)
     curve = parameter == "drag_form_factor"
     flights = 0

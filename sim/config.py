@@ -161,12 +161,13 @@ class FlightConfig(BaseModel):
         return {
             "wind_mps": None if self.wind_profile is not None else self.wind_mps,
             "reference_wind_mps": (
-                None if self.effective_reference_wind_profile is not None
+                None
+                if self.effective_reference_wind_profile is not None
                 else self.effective_reference_wind_mps
             ),
             "wind_profile": rows(self.wind_profile),
             "reference_wind_profile": rows(self.effective_reference_wind_profile),
-        }  # fmt: skip
+        }
 
     def with_wind_deviation(self, delta_mps: float) -> FlightConfig:
         """The actual wind = the RM's + delta at every level (Table 2's Delta Vw), the RM's
@@ -174,9 +175,12 @@ class FlightConfig(BaseModel):
         data = self.model_dump()
         profile = self.effective_reference_wind_profile
         if profile is None:
-            data.update(wind_mps=self.effective_reference_wind_mps + delta_mps,
-                        reference_wind_mps=self.effective_reference_wind_mps,
-                        wind_profile=None, reference_wind_profile=None)  # fmt: skip
+            data.update(
+                wind_mps=self.effective_reference_wind_mps + delta_mps,
+                reference_wind_mps=self.effective_reference_wind_mps,
+                wind_profile=None,
+                reference_wind_profile=None,
+            )
         else:
             for i, w in enumerate(profile.winds_mps):
                 if not b.WIND_MPS.accepts(w + delta_mps):
@@ -185,8 +189,10 @@ class FlightConfig(BaseModel):
                         f"{i + 1} ({w:g} m/s) at {w + delta_mps:g} m/s; allowed "
                         f"{b.WIND_MPS.allowed()}"
                     )
-            data.update(wind_profile=profile.shifted(delta_mps).model_dump(),
-                        reference_wind_profile=profile.model_dump())  # fmt: skip
+            data.update(
+                wind_profile=profile.shifted(delta_mps).model_dump(),
+                reference_wind_profile=profile.model_dump(),
+            )
         return FlightConfig.model_validate(data)
 
     @property

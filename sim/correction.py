@@ -58,8 +58,9 @@ class CorrectionLoop(BaseModel):
 
         return rate
 
-    def lag_response(self, alpha0: FloatOrArray, commanded: FloatOrArray,
-                     dt: float) -> FloatOrArray:  # fmt: skip
+    def lag_response(
+        self, alpha0: FloatOrArray, commanded: FloatOrArray, dt: float
+    ) -> FloatOrArray:
         """alpha a time dt after alpha0 under a held command: the lag solved exactly
         (the sampled loop's zero-order hold), so a 0.2 s lag does not limit its step."""
         return commanded + (alpha0 - commanded) * math.exp(-dt / self.time_constant_s)

@@ -42,10 +42,20 @@ DEFAULT_PERIOD_S = 0.01
 def _library(one: bool, air: Air) -> SimpleNamespace:
     """The functions of one flight on floats, or of a batch on arrays."""
     if one:
-        return SimpleNamespace(cos=math.cos, sin=math.sin, sqrt=math.sqrt, density=air.density,
-                               sound=air.speed_of_sound)  # fmt: skip
-    return SimpleNamespace(cos=np.cos, sin=np.sin, sqrt=np.sqrt, density=air.density_array,
-                           sound=air.speed_of_sound_array)  # fmt: skip
+        return SimpleNamespace(
+            cos=math.cos,
+            sin=math.sin,
+            sqrt=math.sqrt,
+            density=air.density,
+            sound=air.speed_of_sound,
+        )
+    return SimpleNamespace(
+        cos=np.cos,
+        sin=np.sin,
+        sqrt=np.sqrt,
+        density=air.density_array,
+        sound=air.speed_of_sound_array,
+    )
 
 
 def _axpy(s: list[FloatOrArray], h: float, k: list[FloatOrArray]) -> list[FloatOrArray]:
@@ -130,10 +140,16 @@ class SampledLoop:
         self.sensed_f = np.zeros(n)  # the distance the unit sensed at the last sample
         self.last_command = 0.0  # the fin command held over the last period
         self.state = LoopState(
-            0.0, per_flight(launch_speed_mps, v.launch_speed_mps),
-            per_flight(pitch_rad, config.pitch_rad), np.zeros(n),
-            np.zeros(n), np.zeros(n), np.zeros(n, bool), full(n, np.nan), full(n, np.nan),
-        )  # fmt: skip
+            0.0,
+            per_flight(launch_speed_mps, v.launch_speed_mps),
+            per_flight(pitch_rad, config.pitch_rad),
+            np.zeros(n),
+            np.zeros(n),
+            np.zeros(n),
+            np.zeros(n, bool),
+            full(n, np.nan),
+            full(n, np.nan),
+        )
 
     def _rates(
         self, t: float, s: list[FloatOrArray], alpha: FloatOrArray, motor: MotorPiece
@@ -148,14 +164,40 @@ class SampledLoop:
         sound = None if table is None else lib.sound(y)
         wind = self.wind_value if self._wind_at is None else self._wind_at(y)
         if self._gain == 0.0:  # uncorrected: alpha stays 0, no fin terms to compute
-            dv, dgamma = path_rates(self._relative, v, cg, sg, rho, wind, thrust,
-                                    motor.mass(t), self._drag, self._lift, sqrt=lib.sqrt,
-                                    drag_table=table, sound=sound)  # fmt: skip
+            dv, dgamma = path_rates(
+                self._relative,
+                v,
+                cg,
+                sg,
+                rho,
+                wind,
+                thrust,
+                motor.mass(t),
+                self._drag,
+                self._lift,
+                sqrt=lib.sqrt,
+                drag_table=table,
+                sound=sound,
+            )
         else:
-            dv, dgamma = path_rates(self._relative, v, cg, sg, rho, wind, thrust,
-                                    motor.mass(t), self._drag, self._lift, alpha,
-                                    lib.cos(alpha), lib.sin(alpha), lib.sqrt,
-                                    drag_table=table, sound=sound)  # fmt: skip
+            dv, dgamma = path_rates(
+                self._relative,
+                v,
+                cg,
+                sg,
+                rho,
+                wind,
+                thrust,
+                motor.mass(t),
+                self._drag,
+                self._lift,
+                alpha,
+                lib.cos(alpha),
+                lib.sin(alpha),
+                lib.sqrt,
+                drag_table=table,
+                sound=sound,
+            )
         return [dv, dgamma, v * cg, v * sg]
 
     def _rk4(

@@ -105,11 +105,14 @@ class CaseResult:
             "corrected_worst_m": self.worst_m(True),
             "removed": self.removed,
             "rows": [
-                {"wind_deviation_mps": r.wind_deviation_mps, "uncorrected_m": r.uncorrected_m,
-                 "corrected_m": r.corrected_m}
+                {
+                    "wind_deviation_mps": r.wind_deviation_mps,
+                    "uncorrected_m": r.uncorrected_m,
+                    "corrected_m": r.corrected_m,
+                }
                 for r in self.rows
             ],
-        }  # fmt: skip
+        }
 
 
 def calibrated_drag(vehicle: Vehicle) -> dict[WindModel, float]:
@@ -118,8 +121,9 @@ def calibrated_drag(vehicle: Vehicle) -> dict[WindModel, float]:
     return {model: calibrate_drag(vehicle, wind_model=model).value for model in WIND_MODELS}
 
 
-def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float],
-             loop: CorrectionLoop | None = None) -> CaseResult:  # fmt: skip
+def fly_case(
+    case: Case, vehicle: Vehicle, cx: dict[WindModel, float], loop: CorrectionLoop | None = None
+) -> CaseResult:
     from .flight import fly_reference  # (sim.flight imports this package's config)
 
     base = case.config(vehicle, cx).model_copy(update={"loop": loop or CorrectionLoop()})
@@ -135,8 +139,11 @@ def fly_case(case: Case, vehicle: Vehicle, cx: dict[WindModel, float],
     )
 
 
-def model_error(vehicle: Vehicle | None = None, cases: Sequence[Case] = CASES,
-                loop: CorrectionLoop | None = None) -> list[CaseResult]:  # fmt: skip
+def model_error(
+    vehicle: Vehicle | None = None,
+    cases: Sequence[Case] = CASES,
+    loop: CorrectionLoop | None = None,
+) -> list[CaseResult]:
     """Every case's sweep with `loop` (None: the default loop)."""
     vehicle = vehicle or Vehicle()
     cx = calibrated_drag(vehicle)

@@ -85,8 +85,9 @@ class ChunkDraws:
     reference: ReferenceTrajectory  # the reference model's flight (fly_reference)
 
 
-def draw_chunk(config: FlightConfig, dispersion: Dispersion, index: int,
-               flights: int) -> ChunkDraws:  # fmt: skip
+def draw_chunk(
+    config: FlightConfig, dispersion: Dispersion, index: int, flights: int
+) -> ChunkDraws:
     """Chunk `index`'s conditions from its own random stream (spawned from the seed).
     They do not depend on the loop's k, T or limit: every candidate a tuner flies meets
     the same cases (common random numbers)."""
@@ -109,9 +110,14 @@ def draw_chunk(config: FlightConfig, dispersion: Dispersion, index: int,
     if reference_profile is not None or d.profile_sigma_mps > 0.0:
         # Winds along height: the RM's law + each flight's offset + its varying part
         # (drawn after everything above, so the other draws are today's).
-        winds = ProfileDispersion(config.reference_wind(), offsets, d.profile_sigma_mps,
-                                  d.profile_correlation_m,
-                                  PROFILE_HEADROOM * reference.apogee_m + 1_000.0, rng)  # fmt: skip
+        winds = ProfileDispersion(
+            config.reference_wind(),
+            offsets,
+            d.profile_sigma_mps,
+            d.profile_correlation_m,
+            PROFILE_HEADROOM * reference.apogee_m + 1_000.0,
+            rng,
+        )
     return ChunkDraws(winds, launch, sensors, reference)
 
 
@@ -204,8 +210,16 @@ class ErrorStats:
     def of(cls, errors: FloatArray) -> ErrorStats:
         p5, p50, p95 = np.percentile(errors, [5, 50, 95])
         objectives = (OBJECTIVES[name](errors) for name in ("p95_abs", "sigma", "max_abs"))
-        return cls(float(errors.mean()), float(errors.std()), float(p5), float(p50),
-                   float(p95), float(errors.min()), float(errors.max()), *objectives)  # fmt: skip
+        return cls(
+            float(errors.mean()),
+            float(errors.std()),
+            float(p5),
+            float(p50),
+            float(p95),
+            float(errors.min()),
+            float(errors.max()),
+            *objectives,
+        )
 
 
 @dataclass(frozen=True)
@@ -263,8 +277,13 @@ def run_montecarlo(
     plan = chunks(dispersion)
     mapper = map_chunks or map
     results, done = [], 0
-    calls = mapper(fly_chunk, [config] * len(plan), [dispersion] * len(plan),
-                   [i for i, _ in plan], [n for _, n in plan])  # fmt: skip
+    calls = mapper(
+        fly_chunk,
+        [config] * len(plan),
+        [dispersion] * len(plan),
+        [i for i, _ in plan],
+        [n for _, n in plan],
+    )
     for result in calls:
         results.append(result)
         done += len(result.corrected_m)

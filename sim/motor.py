@@ -73,9 +73,14 @@ class DragCurve(BaseModel):
     @model_validator(mode="after")
     def _a_curve(self) -> DragCurve:
         problem = b.curve_problem(
-            "mach", self.mach, "drag_coefficients", self.drag_coefficients, b.CURVE_CD,
-            argument=b.CURVE_MACH, minimum_points=1,
-        )  # fmt: skip
+            "mach",
+            self.mach,
+            "drag_coefficients",
+            self.drag_coefficients,
+            b.CURVE_CD,
+            argument=b.CURVE_MACH,
+            minimum_points=1,
+        )
         if problem:
             raise ValueError(problem)
         return self
@@ -89,8 +94,10 @@ class Table:
     def __init__(self, xs: Iterable[float], ys: Iterable[float], scale: float = 1.0):
         self.xs = [float(x) for x in xs]
         self.ys = [scale * float(y) for y in ys]
-        self.slopes = [(self.ys[i + 1] - self.ys[i]) / (self.xs[i + 1] - self.xs[i])
-                       for i in range(len(self.xs) - 1)]  # fmt: skip
+        self.slopes = [
+            (self.ys[i + 1] - self.ys[i]) / (self.xs[i + 1] - self.xs[i])
+            for i in range(len(self.xs) - 1)
+        ]
         self._x, self._y = np.array(self.xs, dtype=np.float64), np.array(self.ys, dtype=np.float64)
         self._slope = np.array([*self.slopes, 0.0], dtype=np.float64)
 
@@ -196,10 +203,12 @@ def constant_motor(
     """The study's motor: T0 while t < t_b, the mass falling linearly."""
     burn = burn_time_s / scale
     flow = fuel_mass_kg / burn
-    return Motor((
-        MotorPiece(0.0, burn, scale * thrust_n, 0.0, mass_kg, flow, 0.0),
-        MotorPiece(burn, math.inf, 0.0, 0.0, mass_kg - fuel_mass_kg, 0.0, 0.0),
-    ))  # fmt: skip
+    return Motor(
+        (
+            MotorPiece(0.0, burn, scale * thrust_n, 0.0, mass_kg, flow, 0.0),
+            MotorPiece(burn, math.inf, 0.0, 0.0, mass_kg - fuel_mass_kg, 0.0, 0.0),
+        )
+    )
 
 
 def curve_motor(
@@ -214,8 +223,17 @@ def curve_motor(
         dt = times[i + 1] - times[i]
         slope = (thrusts[i + 1] - thrusts[i]) / dt
         mass = mass_kg - per_impulse * impulse
-        pieces.append(MotorPiece(times[i], times[i + 1], thrusts[i], slope, mass,
-                                 per_impulse * thrusts[i], per_impulse * slope))  # fmt: skip
+        pieces.append(
+            MotorPiece(
+                times[i],
+                times[i + 1],
+                thrusts[i],
+                slope,
+                mass,
+                per_impulse * thrusts[i],
+                per_impulse * slope,
+            )
+        )
         impulse += dt * (thrusts[i] + thrusts[i + 1]) / 2
     pieces.append(MotorPiece(times[-1], math.inf, 0.0, 0.0, mass_kg - fuel_mass_kg, 0.0, 0.0))
     return Motor(tuple(pieces))

@@ -32,8 +32,9 @@ class UnreachableRangeError(ValueError):
     says which input is at fault ("range_m", or the wind: "wind_mps", "wind_profile"),
     `reason` what, without the field's name."""
 
-    def __init__(self, field: str, reason: str, max_range_m: float,
-                 max_range_pitch_rad: float) -> None:  # fmt: skip
+    def __init__(
+        self, field: str, reason: str, max_range_m: float, max_range_pitch_rad: float
+    ) -> None:
         super().__init__(f"{field}: {reason}")
         self.field, self.reason = field, reason
         self.max_range_m = max_range_m
@@ -116,8 +117,15 @@ def solve_pitch(
     base = _base(wind_mps, vehicle, wind_model, charge_temperature_c, site, wind_profile)
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})
-    top = max_range(wind_mps, base.vehicle, base.tolerance, wind_model, charge_temperature_c,
-                    site=base.site, wind_profile=wind_profile)  # fmt: skip
+    top = max_range(
+        wind_mps,
+        base.vehicle,
+        base.tolerance,
+        wind_model,
+        charge_temperature_c,
+        site=base.site,
+        wind_profile=wind_profile,
+    )
     in_wind = "the wind profile" if wind_profile is not None else f"a {wind_mps:g} m/s wind"
     where = (
         f"{top.range_m:.0f} m at {top.pitch_rad:.4f} rad ({math.degrees(top.pitch_rad):.2f} deg)"
@@ -170,6 +178,11 @@ def _base(
 ) -> FlightConfig:
     if wind_mps is None:  # (a profile flies: the constant is not flown)
         wind_mps = DEFAULT_WIND_MPS
-    return FlightConfig(vehicle=vehicle or Vehicle(), wind_mps=wind_mps, wind_model=wind_model,
-                        charge_temperature_c=charge_temperature_c, site=site or Site(),
-                        wind_profile=wind_profile)  # fmt: skip
+    return FlightConfig(
+        vehicle=vehicle or Vehicle(),
+        wind_mps=wind_mps,
+        wind_model=wind_model,
+        charge_temperature_c=charge_temperature_c,
+        site=site or Site(),
+        wind_profile=wind_profile,
+    )

@@ -58,8 +58,9 @@ class SensorErrors(BaseModel):
 class SampledSensors:
     """The sensor errors of N flights, drawn sample by sample from one seed."""
 
-    def __init__(self, errors: SensorErrors, flights: int, period_s: float,
-                 air: Air = STANDARD_AIR) -> None:  # fmt: skip
+    def __init__(
+        self, errors: SensorErrors, flights: int, period_s: float, air: Air = STANDARD_AIR
+    ) -> None:
         self.errors, self.period_s = errors, period_s
         self._pressure = np.vectorize(air.pressure, otypes=[float])
         self._zero = altitude_from_pressure(air.pressure(0.0))  # the launcher's reading

@@ -166,14 +166,19 @@ class TuningResult:
 
     def document(self) -> dict[str, Any]:
         """As JSON (`ocsbench tune --json` and the server's stored study)."""
-        return {**asdict(self), "baseline_objective_m": self.baseline_objective_m,
-                "objective_m": self.objective_m,
-                "tuned_loop": self.loop().model_dump()}  # fmt: skip
+        return {
+            **asdict(self),
+            "baseline_objective_m": self.baseline_objective_m,
+            "objective_m": self.objective_m,
+            "tuned_loop": self.loop().model_dump(),
+        }
 
     def loop(self) -> CorrectionLoop:
-        return CorrectionLoop(gain_rad_per_m=self.best.gain_rad_per_m,
-                              time_constant_s=self.best.time_constant_s,
-                              alpha_limit_rad=self.alpha_limit_rad)  # fmt: skip
+        return CorrectionLoop(
+            gain_rad_per_m=self.best.gain_rad_per_m,
+            time_constant_s=self.best.time_constant_s,
+            alpha_limit_rad=self.alpha_limit_rad,
+        )
 
 
 def _best_pair(flown: list[Candidate]) -> tuple[float, float]:
@@ -214,8 +219,10 @@ def tune(
     ) -> Iterator[tuple[CorrectionLoop | None, float, float]]:
         """(loop, objective, saturated share) of each loop (None: uncorrected), all
         their chunks through one map call (in parallel on a pool)."""
-        cfgs = [config.model_copy(update={"correction": loop is not None,
-                                          "loop": loop or start}) for loop in loops]  # fmt: skip
+        cfgs = [
+            config.model_copy(update={"correction": loop is not None, "loop": loop or start})
+            for loop in loops
+        ]
         columns = [(c, dispersion, i, n) for c in cfgs for i, n in plan]
         if not columns:
             return
@@ -238,8 +245,9 @@ def tune(
 
     uncorrected: list[float] = []
 
-    def evaluate(entries: list[tuple[CandidateKey, CorrectionLoop, str]],
-                 with_uncorrected: bool = False) -> list[Candidate]:  # fmt: skip
+    def evaluate(
+        entries: list[tuple[CandidateKey, CorrectionLoop, str]], with_uncorrected: bool = False
+    ) -> list[Candidate]:
         """The candidates of (key, loop, phase) entries: those not flown yet, flown
         together (with the uncorrected pass first, once) within the budget."""
         new = list({k: (k, loop, phase) for k, loop, phase in entries if k not in cache}.values())
@@ -266,12 +274,15 @@ def tune(
     gains_u = np.linspace(0.0, 1.0, space.gain_points)
     taus_u = np.linspace(0.0, 1.0, space.time_constant_points)
     points = [(gu, tu) for gu in gains_u for tu in taus_u]
-    first = evaluate([(start_key, start, "baseline")]
-                     + [(key(u), at(u), "map") for u in points], with_uncorrected=True)  # fmt: skip
+    first = evaluate(
+        [(start_key, start, "baseline")] + [(key(u), at(u), "map") for u in points],
+        with_uncorrected=True,
+    )
     baseline, grid = first[0], first[1:]
     n_t = len(taus_u)
-    table = tuple(tuple(grid[i * n_t + j].objective_m for j in range(n_t))
-                  for i in range(len(gains_u)))  # fmt: skip
+    table = tuple(
+        tuple(grid[i * n_t + j].objective_m for j in range(n_t)) for i in range(len(gains_u))
+    )
     best_point = points[min(range(len(grid)), key=lambda i: grid[i].objective_m)]
 
     def scaled(u: UnitPoint) -> float:
@@ -284,17 +295,35 @@ def tune(
     step = np.where(x0 + cell <= 1.0, cell, -cell)  # (inward at the box's far edge)
     simplex = np.array([x0, x0 + np.array([step[0], 0.0]), x0 + np.array([0.0, step[1]])])
     with contextlib.suppress(_Spent):
-        minimize(scaled, x0, method="Nelder-Mead", bounds=[(0.0, 1.0), (0.0, 1.0)],
-                 options={"initial_simplex": simplex, "xatol": 5e-3, "fatol": 1e-2,
-                          "maxfev": space.candidates})  # fmt: skip
+        minimize(
+            scaled,
+            x0,
+            method="Nelder-Mead",
+            bounds=[(0.0, 1.0), (0.0, 1.0)],
+            options={
+                "initial_simplex": simplex,
+                "xatol": 5e-3,
+                "fatol": 1e-2,
+                "maxfev": space.candidates,
+            },
+        )
         # Budget left: Nelder-Mead converged, or collapsed on the box's edge (a bounded
         # simplex clipped onto a side shrinks there: a map's best point in a corner
         # stopped it after one loop). Powell's line searches, bounded, go on from the
         # best loop flown with what is left.
         best_u = np.clip(space.to_unit(*_best_pair(flown)), 0.0, 1.0)
-        minimize(scaled, best_u, method="Powell", bounds=[(0.0, 1.0), (0.0, 1.0)],
-                 options={"direc": np.diag(cell), "xtol": 5e-3, "ftol": 1e-3,
-                          "maxfev": space.candidates})  # fmt: skip
+        minimize(
+            scaled,
+            best_u,
+            method="Powell",
+            bounds=[(0.0, 1.0), (0.0, 1.0)],
+            options={
+                "direc": np.diag(cell),
+                "xtol": 5e-3,
+                "ftol": 1e-3,
+                "maxfev": space.candidates,
+            },
+        )
     # The first of the equal best: the baseline wins a tie, so tuning never moves the
     # loop for nothing.
     best = min(flown, key=lambda c: c.objective_m)
@@ -308,11 +337,15 @@ def tune(
         kept = value <= baseline.objective_m
         best = Candidate(k, t, value, share, best.phase) if kept else baseline
     return TuningResult(
-        objective=objective, flights=dispersion.flights, target_range_m=target,
-        alpha_limit_rad=start.alpha_limit_rad, uncorrected_objective_m=uncorrected[0],
-        baseline=baseline, best=best,
+        objective=objective,
+        flights=dispersion.flights,
+        target_range_m=target,
+        alpha_limit_rad=start.alpha_limit_rad,
+        uncorrected_objective_m=uncorrected[0],
+        baseline=baseline,
+        best=best,
         map_gains_rad_per_m=tuple(space.from_unit((u, 0.0))[0] for u in gains_u),
         map_time_constants_s=tuple(space.from_unit((0.0, u))[1] for u in taus_u),
         map_objective_m=table,
         candidates=tuple(flown),
-    )  # fmt: skip
+    )

@@ -86,8 +86,10 @@ class Vehicle(BaseModel):
         if not isinstance(data, dict):
             return data
         data = dict(data)
-        for curve, constants in (("thrust_curve", ("thrust_n", "burn_time_s")),
-                                 ("drag_curve", ("drag_coefficient",))):  # fmt: skip
+        for curve, constants in (
+            ("thrust_curve", ("thrust_n", "burn_time_s")),
+            ("drag_curve", ("drag_coefficient",)),
+        ):
             if data.get(curve) is None:
                 for name in constants:
                     if name in data and data[name] is None:
@@ -102,8 +104,10 @@ class Vehicle(BaseModel):
     @model_validator(mode="after")
     def _a_rocket_that_can_fly(self) -> Vehicle:
         if self.drag_curve is None and self.drag_form_factor != 1.0:
-            raise ValueError("drag_form_factor: scales a drag_curve; with a constant "
-                             "drag_coefficient it must be 1 (absent)")  # fmt: skip
+            raise ValueError(
+                "drag_form_factor: scales a drag_curve; with a constant "
+                "drag_coefficient it must be 1 (absent)"
+            )
         field = "thrust_curve" if self.thrust_curve else "thrust_n"
         problem = b.vehicle_problem(self.mass_kg, self.fuel_mass_kg, self.impulse_ns, field)
         if problem:

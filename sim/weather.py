@@ -47,8 +47,11 @@ class Site(BaseModel):
     @model_validator(mode="after")
     def _a_real_site(self) -> Site:
         if self.ground_pressure_hpa is not None:
-            problem = b.site_problem(self.site_altitude_m, self.ground_pressure_hpa,
-                                     isa_pressure_hpa(self.site_altitude_m))  # fmt: skip
+            problem = b.site_problem(
+                self.site_altitude_m,
+                self.ground_pressure_hpa,
+                isa_pressure_hpa(self.site_altitude_m),
+            )
             if problem:
                 raise ValueError(problem)
         return self
@@ -87,9 +90,14 @@ class WindProfile(BaseModel):
     @model_validator(mode="after")
     def _a_profile(self) -> WindProfile:
         problem = b.curve_problem(
-            "altitudes_m", self.altitudes_m, "winds_mps", self.winds_mps, b.WIND_MPS,
-            argument=b.PROFILE_ALTITUDE_M, minimum_points=1,
-        )  # fmt: skip
+            "altitudes_m",
+            self.altitudes_m,
+            "winds_mps",
+            self.winds_mps,
+            b.WIND_MPS,
+            argument=b.PROFILE_ALTITUDE_M,
+            minimum_points=1,
+        )
         if problem:
             raise ValueError(problem)
         return self
@@ -106,8 +114,9 @@ class WindProfile(BaseModel):
 
     def shifted(self, delta_mps: float) -> WindProfile:
         """Every row plus delta (Table 2's Delta Vw at every level), validated."""
-        return WindProfile(altitudes_m=self.altitudes_m,
-                           winds_mps=tuple(w + delta_mps for w in self.winds_mps))  # fmt: skip
+        return WindProfile(
+            altitudes_m=self.altitudes_m, winds_mps=tuple(w + delta_mps for w in self.winds_mps)
+        )
 
     def law(self) -> float | Table:
         """What the integrators call: a float for a constant wind (today's arithmetic,
@@ -131,8 +140,15 @@ class ProfileDispersion:
     correlation height `correlation_m`), clipped to the wind bounds. Called with the
     flights' heights (an array of N), it returns their winds."""
 
-    def __init__(self, reference: WindProfile, offsets: FloatArray, sigma_mps: float,
-                 correlation_m: float, top_m: float, rng: np.random.Generator):  # fmt: skip
+    def __init__(
+        self,
+        reference: WindProfile,
+        offsets: FloatArray,
+        sigma_mps: float,
+        correlation_m: float,
+        top_m: float,
+        rng: np.random.Generator,
+    ):
         n = len(offsets)
         self.reference = reference.law()
         self.offsets = offsets

@@ -35,10 +35,17 @@ def test_every_dependency_is_locked_within_its_range():
     for extra in project["optional-dependencies"].values():
         wanted += [r for r in extra if not r.startswith(project["name"] + "[")]
     pins = locked()
-    here = {"python_full_version": "3.11.2", "python_version": "3.11", "sys_platform": "linux",
-            "platform_system": "Linux", "implementation_name": "cpython",
-            "platform_python_implementation": "CPython", "platform_machine": "x86_64",
-            "os_name": "posix", "extra": ""}  # fmt: skip
+    here = {
+        "python_full_version": "3.11.2",
+        "python_version": "3.11",
+        "sys_platform": "linux",
+        "platform_system": "Linux",
+        "implementation_name": "cpython",
+        "platform_python_implementation": "CPython",
+        "platform_machine": "x86_64",
+        "os_name": "posix",
+        "extra": "",
+    }
     for text in wanted:
         requirement = Requirement(text)
         name = re.sub(r"[-_.]+", "-", requirement.name).lower()

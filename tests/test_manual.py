@@ -72,9 +72,11 @@ def weather_table() -> str:
     def change(**fields) -> str:
         return f"{simulate(FlightConfig(**fields)).range_m - base:+,.0f} m".replace("-", "−")
 
-    pitches = [solve_pitch(11_000.0, 10.0).pitch_rad,
-               solve_pitch(11_000.0, 10.0, site=hot_high).pitch_rad,
-               solve_pitch(11_000.0, None, wind_profile=forecast).pitch_rad]  # fmt: skip
+    pitches = [
+        solve_pitch(11_000.0, 10.0).pitch_rad,
+        solve_pitch(11_000.0, 10.0, site=hot_high).pitch_rad,
+        solve_pitch(11_000.0, None, wind_profile=forecast).pitch_rad,
+    ]
     met = FlightConfig(wind_profile=forecast.shifted(6.0), reference_wind_profile=forecast)
     uncorrected = simulate(met)
     corrected = simulate(met.model_copy(update={"correction": True}))
@@ -132,8 +134,9 @@ def test_the_tuning_table_is_re_found_by_montecarlo():
     for row, model in zip(rows, ("study", "relative"), strict=True):
         metres = [float(c.removesuffix(" m").replace(",", "")) for c in row[1:4]]
         k, t = (float(v.split()[0]) for v in row[4].split(", "))
-        config = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True,
-                              wind_model=model)  # fmt: skip
+        config = FlightConfig(
+            wind_mps=10.0, reference_wind_mps=10.0, correction=True, wind_model=model
+        )
         cases = Dispersion(flights=2_000, seed=1)
         default = run_montecarlo(config, cases)
         assert round(default.uncorrected.p95_abs_m, 1) == metres[0], (model, default.uncorrected)

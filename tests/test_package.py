@@ -38,20 +38,34 @@ def installed(tmp_path_factory):
     # build backend and MkDocs at the lock's versions.
     built = subprocess.run(
         [UV, "build", "--out-dir", str(wheels), "--build-constraint", str(LOCK), str(ROOT)],
-        capture_output=True, text=True, timeout=600,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert built.returncode == 0, built.stderr[-3000:]
     (wheel,) = wheels.glob("ocs_bench-*.whl")
     venv = base / "venv"
-    subprocess.run([UV, "venv", "-q", "--python", sys.executable, str(venv)], check=True,
-                   timeout=120)  # fmt: skip
+    subprocess.run(
+        [UV, "venv", "-q", "--python", sys.executable, str(venv)], check=True, timeout=120
+    )
     # The versions the clone runs (its lock), so the test is of the package, not of
     # whatever PyPI has today.
     done = subprocess.run(
-        [UV, "pip", "install", "-q", "--python", str(venv / "bin" / "python"), str(wheel),
-         "--constraint", str(LOCK)],
-        capture_output=True, text=True, timeout=900,
-    )  # fmt: skip
+        [
+            UV,
+            "pip",
+            "install",
+            "-q",
+            "--python",
+            str(venv / "bin" / "python"),
+            str(wheel),
+            "--constraint",
+            str(LOCK),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     work = base / "work"
     work.mkdir()
@@ -67,8 +81,14 @@ def installed(tmp_path_factory):
 
 def run(installed, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     bin_dir, env, work = installed
-    return subprocess.run([str(bin_dir / "ocsbench"), *args], capture_output=True, text=True,
-                          env=env, cwd=work, timeout=timeout)  # fmt: skip
+    return subprocess.run(
+        [str(bin_dir / "ocsbench"), *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=work,
+        timeout=timeout,
+    )
 
 
 def site_packages(installed) -> Path:
@@ -88,9 +108,14 @@ def test_the_installed_emulator_builds_in_the_users_cache_and_takes_a_push(insta
     bin_dir, env, work = installed
     errors = work.parent / "emulate.err"
     with open(errors, "w") as err:
-        emulator = subprocess.Popen([str(bin_dir / "ocsbench"), "device", "emulate",
-                                     "--transport", "tcp"], stdout=subprocess.PIPE, stderr=err,
-                                    text=True, env=env, cwd=work)  # fmt: skip
+        emulator = subprocess.Popen(
+            [str(bin_dir / "ocsbench"), "device", "emulate", "--transport", "tcp"],
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+            env=env,
+            cwd=work,
+        )
     try:
         # (the first line once the firmware is built in the cache: within a bound)
         ready, _, _ = select.select([emulator.stdout], [], [], 300)
@@ -99,12 +124,14 @@ def test_the_installed_emulator_builds_in_the_users_cache_and_takes_a_push(insta
         assert url.startswith("socket://127.0.0.1:"), errors.read_text()
         built = list(Path(env["XDG_CACHE_HOME"]).glob("ocs-bench/firmware-*/host/ocs-device-host"))
         assert built, "the host firmware is built in the user's cache"
-        pushed = run(installed, "device", "push", "--port", url, "--range", "11000", "--wind",
-                     "8", "--json")  # fmt: skip
+        pushed = run(
+            installed, "device", "push", "--port", url, "--range", "11000", "--wind", "8", "--json"
+        )
         assert pushed.returncode == 0, pushed.stderr
         assert json.loads(pushed.stdout)["committed"] is True
-        verified = run(installed, "device", "verify", "--port", url, "--range", "11000",
-                       "--wind", "8")  # fmt: skip
+        verified = run(
+            installed, "device", "verify", "--port", url, "--range", "11000", "--wind", "8"
+        )
         assert verified.returncode == 0, verified.stdout + verified.stderr
         assert "the unit holds this configuration" in verified.stdout
     finally:
@@ -117,8 +144,13 @@ def test_the_installed_emulator_builds_in_the_users_cache_and_takes_a_push(insta
     assert (firmware / "OcsCore" / "library.properties").is_file()
     assert (firmware / "OcsCore" / "src" / "OcsCore.h").is_file()
     os.utime(firmware.parent / "spec.py")
-    planned = subprocess.run(["make", "-n", "-C", str(firmware), "host", "BUILD=/nowhere"],
-                             capture_output=True, text=True, env=env, timeout=60)  # fmt: skip
+    planned = subprocess.run(
+        ["make", "-n", "-C", str(firmware), "host", "BUILD=/nowhere"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=60,
+    )
     assert planned.returncode == 0 and "device.codegen" not in planned.stdout, planned.stderr
 
 
@@ -129,9 +161,12 @@ def test_the_installed_server_serves_the_dashboard_and_keeps_its_data_in_the_use
     port = free_port()
     server = subprocess.Popen(
         [str(bin_dir / "ocsbench"), "serve", "--port", str(port)],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=work,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        cwd=work,
         env={**env, "OCS_VISER_PORT": str(free_port())},
-    )  # fmt: skip
+    )
     try:
         deadline = time.monotonic() + 60
         while True:
@@ -174,11 +209,17 @@ def test_a_checkout_keeps_its_own_paths():
 
 @pytest.mark.parametrize(
     ("args", "line"),
-    [(["table2", "--plot", "t.png"],
-      "--plot needs matplotlib, which is not installed: pip install 'ocs-bench[plot]'"),
-     (["montecarlo", "--flights", "10", "--scheduler", "tcp://127.0.0.1:1"],
-      "--scheduler needs distributed, which is not installed: pip install 'ocs-bench[dask]'")],
-)  # fmt: skip
+    [
+        (
+            ["table2", "--plot", "t.png"],
+            "--plot needs matplotlib, which is not installed: pip install 'ocs-bench[plot]'",
+        ),
+        (
+            ["montecarlo", "--flights", "10", "--scheduler", "tcp://127.0.0.1:1"],
+            "--scheduler needs distributed, which is not installed: pip install 'ocs-bench[dask]'",
+        ),
+    ],
+)
 def test_a_command_that_needs_an_extra_names_it(installed, args, line):
     """The default install is the field tool: plotting and Dask are extras."""
     done = run(installed, *args)
@@ -189,13 +230,34 @@ def test_a_command_that_needs_an_extra_names_it(installed, args, line):
 def test_import_sim_pulls_no_server_package(installed):
     bin_dir, env, work = installed
     done = subprocess.run(
-        [str(bin_dir / "python"), "-c",
-         "import sys, sim; print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))"],
-        capture_output=True, text=True, env=env, cwd=work, timeout=60,
-    )  # fmt: skip
+        [
+            str(bin_dir / "python"),
+            "-c",
+            "import sys, sim; print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=work,
+        timeout=60,
+    )
     loaded = set(done.stdout.split())
     assert "sim" in loaded
-    server = {"fastapi", "starlette", "uvicorn", "viser", "serial", "zeroconf", "httpx",
-              "websockets", "pydantic_settings", "psutil", "segno", "matplotlib",
-              "distributed", "app", "device"}  # fmt: skip
+    server = {
+        "fastapi",
+        "starlette",
+        "uvicorn",
+        "viser",
+        "serial",
+        "zeroconf",
+        "httpx",
+        "websockets",
+        "pydantic_settings",
+        "psutil",
+        "segno",
+        "matplotlib",
+        "distributed",
+        "app",
+        "device",
+    }
     assert loaded.isdisjoint(server), loaded & server

@@ -30,9 +30,11 @@ def links(request: Request, settings: SettingsDep, response: Response) -> Connec
     if not found and settings.host in ("0.0.0.0", "::"):
         note = "this machine has no network address a phone could reach: join the WiFi first"
     elif not found:
-        note = (f"the server listens on {settings.host} only: start it with "
-                "`ocsbench serve --host 0.0.0.0` (a token is then required) to reach it "
-                "from a phone")  # fmt: skip
+        note = (
+            f"the server listens on {settings.host} only: start it with "
+            "`ocsbench serve --host 0.0.0.0` (a token is then required) to reach it "
+            "from a phone"
+        )
     elif not found[0].token_included:
         note = "the token you set in OCS_TOKEN is not shown: add ?token=… to the link"
     else:
@@ -55,5 +57,6 @@ def qr(index: LinkIndex, request: Request, settings: SettingsDep) -> Response:
     found = _links(request, settings)
     if index >= len(found):
         raise NotFound(f"link {index}: there are {len(found)} (GET /connect)")
-    return Response(qr_svg(found[index].url), media_type="image/svg+xml",
-                    headers={"Cache-Control": "no-store"})  # fmt: skip
+    return Response(
+        qr_svg(found[index].url), media_type="image/svg+xml", headers={"Cache-Control": "no-store"}
+    )

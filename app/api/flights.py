@@ -49,10 +49,14 @@ async def pitch(body: PitchRequest, vehicle: VehicleDep) -> PitchOut:
     def solved() -> PitchSolution:
         try:
             return solve_pitch(
-                body.range_m, body.wind_mps, vehicle, wind_model=model,
-                charge_temperature_c=charge, site=air["site"],
+                body.range_m,
+                body.wind_mps,
+                vehicle,
+                wind_model=model,
+                charge_temperature_c=charge,
+                site=air["site"],
                 wind_profile=air["reference_wind_profile"],
-            )  # fmt: skip
+            )
         except UnreachableRangeError as exc:
             raise unreachable(exc, wind_field) from None
 

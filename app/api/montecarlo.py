@@ -66,9 +66,16 @@ class MonteCarloIn(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         allow_inf_nan=False,
-        json_schema_extra={"examples": [{"range_m": 11_000.0, "reference_wind_mps": 10.0,
-                                         "dispersion": {"flights": 200, "period_s": 0.1}}]},
-    )  # fmt: skip
+        json_schema_extra={
+            "examples": [
+                {
+                    "range_m": 11_000.0,
+                    "reference_wind_mps": 10.0,
+                    "dispersion": {"flights": 200, "period_s": 0.1},
+                }
+            ]
+        },
+    )
 
     config_id: RowIdField | None = Field(None, description="a stored configuration")
     pitch_rad: Pitch | None = Field(None, description="gamma0, rad (or range_m)")
@@ -113,8 +120,10 @@ class MonteCarloIn(BaseModel):
 
 # A study without config_id flies its reference wind as the rocket's nominal wind: a
 # problem with that wind is the request's reference field's.
-_REFERENCE_FIELDS = {"wind_mps": "reference_wind_mps",
-                     "wind_profile_file": "reference_wind_profile_file"}  # fmt: skip
+_REFERENCE_FIELDS = {
+    "wind_mps": "reference_wind_mps",
+    "wind_profile_file": "reference_wind_profile_file",
+}
 
 
 def _launch(
@@ -159,8 +168,11 @@ async def study_flight(
     configuration flown (None for a one-off launch)."""
     launch, config = await run_in_threadpool(_launch, body, db, vehicle, loop)
     flight = launch.flight()
-    centre = {} if flight.effective_reference_wind_profile else {
-        "wind_mps": flight.effective_reference_wind_mps}  # fmt: skip
+    centre = (
+        {}
+        if flight.effective_reference_wind_profile
+        else {"wind_mps": flight.effective_reference_wind_mps}
+    )
     flight = flight.model_copy(update={**centre, "correction": True})
     winds = flight.winds()
     record = {

@@ -110,8 +110,12 @@ async def stream(
         return
     await websocket.accept()
     if 0 < speed < MIN_SPEED:  # a crawl would hold the socket (and its memory) for days
-        await websocket.send_json({"type": "error", "detail": f"speed: 0 (at once) or within "
-                                   f"[{MIN_SPEED:g}, 1000], got {speed:g}"})  # fmt: skip
+        await websocket.send_json(
+            {
+                "type": "error",
+                "detail": f"speed: 0 (at once) or within [{MIN_SPEED:g}, 1000], got {speed:g}",
+            }
+        )
         await websocket.close(code=1008)
         return
     app = websocket.app

@@ -33,10 +33,18 @@ class TuningIn(MonteCarloIn):
     reference wind; the dispersion) and the search: the loop given (or the
     configuration's) is where it starts, its alpha limit is kept."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "range_m": 11_000.0, "reference_wind_mps": 10.0,
-        "dispersion": {"flights": 20, "period_s": 0.1},
-        "search": {"gain_points": 2, "time_constant_points": 2, "candidates": 6}}]})  # fmt: skip
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "range_m": 11_000.0,
+                    "reference_wind_mps": 10.0,
+                    "dispersion": {"flights": 20, "period_s": 0.1},
+                    "search": {"gain_points": 2, "time_constant_points": 2, "candidates": 6},
+                }
+            ]
+        }
+    )
 
     dispersion: TuningDispersion = Field(default_factory=TuningDispersion, description=CHUNKS_DOC)
     objective: Objective = Field(
@@ -72,8 +80,11 @@ async def start(
         )
     launch, flight, record, config = await study_flight(body, db, vehicle, loop)
     # The configuration's revision tuned: an edit since makes the result stale.
-    record |= {"objective": body.objective, "search": body.search.model_dump(),
-               "config_revision": config["revision"] if config else None}  # fmt: skip
+    record |= {
+        "objective": body.objective,
+        "search": body.search.model_dump(),
+        "config_revision": config["revision"] if config else None,
+    }
     study_id = request.app.state.studies.start_tuning(
         flight, body.dispersion, body.objective, body.search, record
     )

@@ -24,19 +24,41 @@ def _find(link: DeviceLink, mdns_s: float) -> UnitsOut:
     board), units advertised by mDNS (asked with HELLO, which stops nothing)."""
     notes = []
     found = [
-        UnitCandidate(url=None, kind="emulator", answered=False, board=None, error=None,
-                      description="the embedded emulator: the firmware's host build on this "
-                      "machine (keeps nothing across restarts)")
-    ]  # fmt: skip
+        UnitCandidate(
+            url=None,
+            kind="emulator",
+            answered=False,
+            board=None,
+            error=None,
+            description="the embedded emulator: the firmware's host build on this "
+            "machine (keeps nothing across restarts)",
+        )
+    ]
     candidates, why_not_mdns = find_units(mdns_s)
     if why_not_mdns or mdns_s <= 0:
         notes.append(why_not_mdns or "mDNS not searched (OCS_MDNS_S is 0)")
     for c in candidates:
-        found.append(UnitCandidate(url=c.url, kind=c.kind, description=c.description,
-                                   answered=c.answered, board=c.board, error=c.error))  # fmt: skip
+        found.append(
+            UnitCandidate(
+                url=c.url,
+                kind=c.kind,
+                description=c.description,
+                answered=c.answered,
+                board=c.board,
+                error=c.error,
+            )
+        )
     if not link.emulated and link.url not in {c.url for c in found}:
-        found.append(UnitCandidate(url=link.url, kind="current", answered=False, board=None,
-                                   error=None, description="the unit in use now"))  # fmt: skip
+        found.append(
+            UnitCandidate(
+                url=link.url,
+                kind="current",
+                answered=False,
+                board=None,
+                error=None,
+                description="the unit in use now",
+            )
+        )
     return UnitsOut(current=link.url, emulated=link.emulated, units=found, notes=notes)
 
 

@@ -63,13 +63,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 # The model's field names, as the options that set them are called.
-OPTION_OF = {"target_range_m": "--target-range", "range_m": "--range", "pitch_rad": "--pitch",
-             "wind_mps": "--wind", "reference_wind_mps": "--reference-wind",
-             "site_altitude_m": "--site-altitude-m",
-             "ground_temperature_c": "--ground-temperature-c",
-             "ground_pressure_hpa": "--ground-pressure-hpa",
-             "wind_profile": "--reference-wind-profile",
-             "reference_wind_profile": "--reference-wind-profile"}  # fmt: skip
+OPTION_OF = {
+    "target_range_m": "--target-range",
+    "range_m": "--range",
+    "pitch_rad": "--pitch",
+    "wind_mps": "--wind",
+    "reference_wind_mps": "--reference-wind",
+    "site_altitude_m": "--site-altitude-m",
+    "ground_temperature_c": "--ground-temperature-c",
+    "ground_pressure_hpa": "--ground-pressure-hpa",
+    "wind_profile": "--reference-wind-profile",
+    "reference_wind_profile": "--reference-wind-profile",
+}
 
 
 def _fail(args: argparse.Namespace, message: str) -> int:

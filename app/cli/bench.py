@@ -30,8 +30,13 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--no-api", action="store_true", help="skip the server's cases")
     p.add_argument("--no-device", action="store_true", help="skip the hardware-in-the-loop cases")
     p.add_argument("--no-tune", action="store_true", help="skip the default tuning (~45 s)")
-    p.add_argument("--realtime-s", type=within(0.1, 600, unit="s"), default=10.0, metavar="S",
-                   help="seconds of flight per real-time case (a full flight: 62)")  # fmt: skip
+    p.add_argument(
+        "--realtime-s",
+        type=within(0.1, 600, unit="s"),
+        default=10.0,
+        metavar="S",
+        help="seconds of flight per real-time case (a full flight: 62)",
+    )
     add_vehicle_option(p)
     add_json_option(p)
     p.set_defaults(run=run_bench)

@@ -73,8 +73,11 @@ def measure_api(repeat: int) -> dict[str, float]:
                 api + "/pitch", {"range_m": 11_000.0, "wind_mps": 10.0}, repeat
             ),
         }
-        request = urllib.request.Request(api + "/runs", data=json.dumps(flight).encode(),
-                                         headers={"Content-Type": "application/json"})  # fmt: skip
+        request = urllib.request.Request(
+            api + "/runs",
+            data=json.dumps(flight).encode(),
+            headers={"Content-Type": "application/json"},
+        )
         with urllib.request.urlopen(request, timeout=30) as r:
             run_id = json.loads(r.read())["id"]
         while _get(f"{api}/runs/{run_id}")["status"] == "running":  # time the stream, not the run

@@ -135,8 +135,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     _add_port(p)
     _add_launch(p, required=True)
     add_vehicle_option(p)
-    p.add_argument("--tables", action="store_true",
-                   help="print the thrust and drag tables' points as read back")  # fmt: skip
+    p.add_argument(
+        "--tables",
+        action="store_true",
+        help="print the thrust and drag tables' points as read back",
+    )
     add_json_option(p)
     p.set_defaults(run=run_push)
 
@@ -157,8 +160,12 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 def _add_launch(p: argparse.ArgumentParser, required: bool) -> None:
     p.add_argument("--range", type=RANGE, required=required, metavar="M", dest="range_m")
-    p.add_argument("--wind", type=WIND, metavar="MPS",
-                   help="reference wind (required, or a wind profile: not both)")  # fmt: skip
+    p.add_argument(
+        "--wind",
+        type=WIND,
+        metavar="MPS",
+        help="reference wind (required, or a wind profile: not both)",
+    )
     p.add_argument("--pitch", type=PITCH, metavar="RAD", help="default: solved from range")
     # The unit's RM flies --reference-wind-model (or --wind-model), the site's air and
     # --reference-wind-profile (or --wind-profile) when given, else --wind.
@@ -203,8 +210,11 @@ def _client(
 def run_emulate(args: argparse.Namespace) -> None:
     if args.pairing is not None and args.transport == "pty" and not Path(args.pairing).exists():
         # (Over TCP the firmware refuses a missing record: it would take unsigned commits.)
-        print(f"ocsbench device emulate: --pairing {args.pairing}: no pairing record yet: an "
-              "empty NVS (`ocsbench device pair` writes it)", file=sys.stderr)  # fmt: skip
+        print(
+            f"ocsbench device emulate: --pairing {args.pairing}: no pairing record yet: an "
+            "empty NVS (`ocsbench device pair` writes it)",
+            file=sys.stderr,
+        )
     try:
         emulator = start_emulator(
             args.target, args.transport, args.port, storage=args.storage, pairing=args.pairing
@@ -367,8 +377,11 @@ def run_push(args: argparse.Namespace) -> None:
         result = dev.push(values)
         storage = dev.status().storage
     if storage == StorageState.WRITE_FAILED:
-        print("ocsbench device push: warning: the unit could not store the set: it is active "
-              "now but a reset loses it", file=sys.stderr)  # fmt: skip
+        print(
+            "ocsbench device push: warning: the unit could not store the set: it is active "
+            "now but a reset loses it",
+            file=sys.stderr,
+        )
     if args.json:
         print_json(
             {
@@ -440,11 +453,13 @@ def run_verify(args: argparse.Namespace) -> None:
         print_json(result)
     else:
         what = (
-            "self-test" if not all(given)
-            else "the unit holds this configuration" if result["ok"]
+            "self-test"
+            if not all(given)
+            else "the unit holds this configuration"
+            if result["ok"]
             # (its CRC32 is the configuration's: four chosen bytes can make it so)
             else "the unit does NOT hold this configuration (its CRC32 matches, not its flight)"
-        )  # fmt: skip
+        )
         print(
             f"{what}: {result['samples']} samples, max deviation "
             f"{result['max_deviation_m'] * 1000:.2f} mm "

@@ -22,8 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "ESP32 with esptool",
     )
     p.add_argument("--board", required=True, choices=flash.BOARDS)
-    p.add_argument("--port", required=True, metavar="PORT",
-                   help="the board's serial port (/dev/ttyACM0, COM3)")  # fmt: skip
+    p.add_argument(
+        "--port", required=True, metavar="PORT", help="the board's serial port (/dev/ttyACM0, COM3)"
+    )
     p.add_argument(
         "--usb",
         choices=flash.USB_PORTS,
@@ -39,8 +40,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "folder, what `make -C device/firmware due` builds; the ESP32: the *.merged.bin "
         "arduino-cli builds)",
     )
-    p.add_argument("--dry-run", action="store_true",
-                   help="print what it would do, the exact commands, and do nothing")  # fmt: skip
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="print what it would do, the exact commands, and do nothing",
+    )
     p.set_defaults(run=run_flash)
 
 
@@ -65,7 +69,9 @@ def run_flash(args: argparse.Namespace) -> None:
         for step in plan.describe():
             print(step)
         return
-    print(f"flashing {plan.image} ({plan.image.stat().st_size:,} B) into the {plan.board} "
-          f"on {plan.port}")  # fmt: skip
+    print(
+        f"flashing {plan.image} ({plan.image.stat().st_size:,} B) into the {plan.board} "
+        f"on {plan.port}"
+    )
     port = flash.run(plan, _run_tool)
     print(f"flashed through {port}: the {plan.board} boots the new firmware")

@@ -52,9 +52,12 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--pitch", type=PITCH, default=TABLE2_PITCH_RAD, metavar="RAD")
     p.add_argument("--wind", type=WIND, default=22.0, metavar="MPS", help="actual wind")
-    p.add_argument("--reference-wind", type=WIND, metavar="MPS",
-                   help=f"the RM's (default {TABLE2_REFERENCE_WIND_MPS:g}; not with "
-                   "--reference-wind-profile)")  # fmt: skip
+    p.add_argument(
+        "--reference-wind",
+        type=WIND,
+        metavar="MPS",
+        help=f"the RM's (default {TABLE2_REFERENCE_WIND_MPS:g}; not with --reference-wind-profile)",
+    )
     p.add_argument(
         "--analog",
         action="store_true",
@@ -81,8 +84,10 @@ def run_hil(args: argparse.Namespace) -> None:
     forecast = models["reference_wind_profile"]
     if forecast is not None and (args.sweep or args.reference_wind is not None):
         other = "--sweep" if args.sweep else "--reference-wind"
-        raise InputError(f"--reference-wind-profile: not with {other} (a HIL rocket flies "
-                         "constant winds: one flight in --wind against the forecast)")  # fmt: skip
+        raise InputError(
+            f"--reference-wind-profile: not with {other} (a HIL rocket flies "
+            "constant winds: one flight in --wind against the forecast)"
+        )
     reference: float | None
     if args.sweep:
         pitch, reference = TABLE2_PITCH_RAD, TABLE2_REFERENCE_WIND_MPS
@@ -92,8 +97,14 @@ def run_hil(args: argparse.Namespace) -> None:
         reference = (
             TABLE2_REFERENCE_WIND_MPS if args.reference_wind is None else args.reference_wind
         )
-    config = config_from(args, models, pitch_rad=pitch, wind_mps=reference,
-                         reference_wind_mps=reference, correction=True)  # fmt: skip
+    config = config_from(
+        args,
+        models,
+        pitch_rad=pitch,
+        wind_mps=reference,
+        reference_wind_mps=reference,
+        correction=True,
+    )
     vehicle = config.vehicle
     if forecast is not None:
         reference = None  # (the RM flies the forecast profile: no constant)
@@ -151,31 +162,46 @@ def run_hil(args: argparse.Namespace) -> None:
         }
     document["loop"] = config.loop.model_dump()
     document["link"] = (
-        {"kind": "analog", "dac_span_m": link.span_m, "adc_noise_lsb": link.noise_lsb,
-         "delay_samples": link.delay_samples, "seed": link.seed}
-        if link else {"kind": "digital"}
-    )  # fmt: skip
+        {
+            "kind": "analog",
+            "dac_span_m": link.span_m,
+            "adc_noise_lsb": link.noise_lsb,
+            "delay_samples": link.delay_samples,
+            "seed": link.seed,
+        }
+        if link
+        else {"kind": "digital"}
+    )
     if args.json:
         print_json(document)
         return
     rows = document.get("rows") or [
-        {"wind_deviation_mps": dv_of(winds[0]), "uncorrected_m": open_loop[0],
-         "corrected_m": result.range_m[0]}
-    ]  # fmt: skip
+        {
+            "wind_deviation_mps": dv_of(winds[0]),
+            "uncorrected_m": open_loop[0],
+            "corrected_m": result.range_m[0],
+        }
+    ]
     if forecast is not None:
-        print(f"wind {winds[0]:g} m/s against the forecast profile "
-              f"({len(forecast.altitudes_m)} rows) on the unit")  # fmt: skip
+        print(
+            f"wind {winds[0]:g} m/s against the forecast profile "
+            f"({len(forecast.altitudes_m)} rows) on the unit"
+        )
     print(f"{'ΔVw m/s':>8} {'uncorrected':>12} {'corrected (device in the loop)':>32}")
     for r in rows:
         dv, u, c = r["wind_deviation_mps"], r["uncorrected_m"], r["corrected_m"]
         print(f"{'—' if dv is None else f'{dv:+.0f}':>8} {u:>10,.1f} m {c:>30,.1f} m")
     t = result.timing
     if t["mode"] == "lockstep":
-        print(f"{t['samples']} device samples ({t['held_samples']} steps held after its END), "
-              f"{t['wall_s']:.2f} s; host step p99 {t['host_step_ms']['p99']:.3f} ms")  # fmt: skip
+        print(
+            f"{t['samples']} device samples ({t['held_samples']} steps held after its END), "
+            f"{t['wall_s']:.2f} s; host step p99 {t['host_step_ms']['p99']:.3f} ms"
+        )
     else:
         e = t["period_error_ms"]
         rate = 1e3 / t["period_ms"]
-        print(f"{t['ticks']} ticks at {rate:g} Hz x{t['speed']:g}: period error p50 "
-              f"{e['p50']:.3f} / p99 {e['p99']:.3f} / max {e['max']:.3f} ms")  # fmt: skip
+        print(
+            f"{t['ticks']} ticks at {rate:g} Hz x{t['speed']:g}: period error p50 "
+            f"{e['p50']:.3f} / p99 {e['p99']:.3f} / max {e['max']:.3f} ms"
+        )
         print(f"{t['deadline_misses']} missed deadlines, {t['late_samples']} late samples")

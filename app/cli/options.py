@@ -94,8 +94,9 @@ GROUND_TEMPERATURE = field(Site, "ground_temperature_c", unit="°C")
 GROUND_PRESSURE = field(Site, "ground_pressure_hpa", unit="hPa")
 
 
-def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True,
-                           actual_profile: bool = True) -> None:  # fmt: skip
+def add_wind_model_options(
+    p: argparse.ArgumentParser, reference: bool = True, actual_profile: bool = True
+) -> None:
     """The flight's conditions beside its wind: --wind-model (the rocket's), with
     `reference` --reference-wind-model (the RM's, default: --wind-model), and
     --charge-temperature-c; the site's air and the wind profiles (`actual_profile`
@@ -122,23 +123,42 @@ def add_wind_model_options(p: argparse.ArgumentParser, reference: bool = True,
             help="the reference model's wind model (default: --wind-model)",
         )
     # The weather: the site's air, and the winds by height.
-    p.add_argument("--site-altitude-m", type=SITE_ALTITUDE, default=0.0, metavar="M",
-                   help="the launcher's altitude above sea level (default 0)")  # fmt: skip
-    p.add_argument("--ground-temperature-c", type=GROUND_TEMPERATURE, metavar="T",
-                   help="the air's temperature at the launcher, °C (default: the standard "
-                   "atmosphere's at the site)")  # fmt: skip
-    p.add_argument("--ground-pressure-hpa", type=GROUND_PRESSURE, metavar="P",
-                   help="the station pressure at the launcher, hPa (default: the standard "
-                   "atmosphere's at the site)")  # fmt: skip
+    p.add_argument(
+        "--site-altitude-m",
+        type=SITE_ALTITUDE,
+        default=0.0,
+        metavar="M",
+        help="the launcher's altitude above sea level (default 0)",
+    )
+    p.add_argument(
+        "--ground-temperature-c",
+        type=GROUND_TEMPERATURE,
+        metavar="T",
+        help="the air's temperature at the launcher, °C (default: the standard "
+        "atmosphere's at the site)",
+    )
+    p.add_argument(
+        "--ground-pressure-hpa",
+        type=GROUND_PRESSURE,
+        metavar="P",
+        help="the station pressure at the launcher, hPa (default: the standard "
+        "atmosphere's at the site)",
+    )
     if actual_profile:
-        p.add_argument("--wind-profile", metavar="FILE.csv",
-                       help="the rocket's wind by height: altitude_m,wind_mps rows above the "
-                       "launcher (> 0 headwind), in place of --wind")  # fmt: skip
+        p.add_argument(
+            "--wind-profile",
+            metavar="FILE.csv",
+            help="the rocket's wind by height: altitude_m,wind_mps rows above the "
+            "launcher (> 0 headwind), in place of --wind",
+        )
     if reference:
-        p.add_argument("--reference-wind-profile", metavar="FILE.csv",
-                       help="the reference model's (the forecast the unit is configured "
-                       "with); default: the constant reference wind, else the "
-                       "rocket's")  # fmt: skip
+        p.add_argument(
+            "--reference-wind-profile",
+            metavar="FILE.csv",
+            help="the reference model's (the forecast the unit is configured "
+            "with); default: the constant reference wind, else the "
+            "rocket's",
+        )
 
 
 def one_of(constant, constant_option: str, profile, profile_option: str) -> None:
@@ -173,9 +193,11 @@ def wind_models_from(args: argparse.Namespace) -> SharedOptions:
     """The FlightConfig fields of the shared options: the wind models, the charge
     temperature, the site's air and the wind profiles."""
     try:
-        site = Site(site_altitude_m=args.site_altitude_m,
-                    ground_temperature_c=args.ground_temperature_c,
-                    ground_pressure_hpa=args.ground_pressure_hpa)  # fmt: skip
+        site = Site(
+            site_altitude_m=args.site_altitude_m,
+            ground_temperature_c=args.ground_temperature_c,
+            ground_pressure_hpa=args.ground_pressure_hpa,
+        )
     except ValidationError as exc:
         raise InputError(describe_validation_error(exc)) from None
     return {
@@ -190,8 +212,9 @@ def wind_models_from(args: argparse.Namespace) -> SharedOptions:
     }
 
 
-def config_from(args: argparse.Namespace, models: SharedOptions | None = None,
-                **flight: object) -> FlightConfig:  # fmt: skip
+def config_from(
+    args: argparse.Namespace, models: SharedOptions | None = None, **flight: object
+) -> FlightConfig:
     """The flight the options describe: the vehicle (--vehicle), its loop (the loop's
     options over the file's [loop]), the shared options (`models`: wind_models_from's,
     if already read), and the command's own fields in `flight` (the angle, the winds,
@@ -209,17 +232,24 @@ def add_loop_options(p: argparse.ArgumentParser) -> None:
         ("--time-constant", "time_constant_s", "s", "T of the fin lag"),
         ("--alpha-limit", "alpha_limit_rad", "rad", "the fin travel, the largest |alpha|"),
     ):
-        p.add_argument(option, dest=name, type=field(CorrectionLoop, name, unit=unit),
-                       metavar=unit.split("/")[0].upper(),
-                       help=f"{what} ({unit}; default {getattr(defaults, name):g})")  # fmt: skip
+        p.add_argument(
+            option,
+            dest=name,
+            type=field(CorrectionLoop, name, unit=unit),
+            metavar=unit.split("/")[0].upper(),
+            help=f"{what} ({unit}; default {getattr(defaults, name):g})",
+        )
 
 
 def loop_from(args: argparse.Namespace) -> CorrectionLoop:
     """The loop flown: the options given, over the vehicle file's `[loop]`, over the
     defaults."""
     base = read_vehicle_file(args.vehicle).loop if getattr(args, "vehicle", None) else None
-    given = {name: getattr(args, name) for name in CorrectionLoop.model_fields
-             if getattr(args, name, None) is not None}  # fmt: skip
+    given = {
+        name: getattr(args, name)
+        for name in CorrectionLoop.model_fields
+        if getattr(args, name, None) is not None
+    }
     return (base or CorrectionLoop()).model_copy(update=given)
 
 

@@ -81,10 +81,22 @@ def plot_table2(rows: list[Table2Row], path: str, drag: str) -> None:
     fig, ax = _figure()
     ax.plot(dv, [r.uncorrected_m for r in rows], "-", color="tab:red", label="model, no correction")
     ax.plot(dv, [r.corrected_m for r in rows], "-", color="tab:blue", label="model, corrected")
-    ax.plot(dv, [r.paper_uncorrected_m for r in rows], "o", color="tab:red", mfc="none",
-            label="study, no correction")  # fmt: skip
-    ax.plot(dv, [r.paper_corrected_m for r in rows], "s", color="tab:blue", mfc="none",
-            label="study, corrected")  # fmt: skip
+    ax.plot(
+        dv,
+        [r.paper_uncorrected_m for r in rows],
+        "o",
+        color="tab:red",
+        mfc="none",
+        label="study, no correction",
+    )
+    ax.plot(
+        dv,
+        [r.paper_corrected_m for r in rows],
+        "s",
+        color="tab:blue",
+        mfc="none",
+        label="study, corrected",
+    )
     ax.set_xlabel("ΔVw = actual − reference wind, m/s (positive: stronger headwind)")
     ax.set_ylabel("range, m")
     ax.set_title(f"Table 2: reference wind 10 m/s, γ0 = 0.785 rad, {drag}")
@@ -100,8 +112,14 @@ def plot_model_error(results, path: str) -> None:
     for result, colour in zip(results, colours, strict=False):
         dv = [r.wind_deviation_mps for r in result.rows]
         ref = result.reference_range_m
-        ax.plot(dv, [r.corrected_m - ref for r in result.rows], "-o", ms=3, color=colour,
-                label=result.case.label)  # fmt: skip
+        ax.plot(
+            dv,
+            [r.corrected_m - ref for r in result.rows],
+            "-o",
+            ms=3,
+            color=colour,
+            label=result.case.label,
+        )
         ax.plot(dv, [r.uncorrected_m - ref for r in result.rows], "--", lw=0.8, color=colour)
     ax.axhline(0.0, color="grey", lw=0.8)
     ax.set_xlabel("ΔVw = actual − reference wind, m/s (positive: stronger headwind)")
@@ -119,10 +137,22 @@ def plot_montecarlo(result, path: str) -> None:
     """Histograms of the range error, without and with correction."""
     edges = result.histogram_edges_m
     fig, ax = _figure()
-    ax.stairs(result.uncorrected_counts, edges, fill=True, alpha=0.45, color="tab:red",
-              label=f"no correction (σ {result.uncorrected.std_m:.1f} m)")  # fmt: skip
-    ax.stairs(result.corrected_counts, edges, fill=True, alpha=0.6, color="tab:blue",
-              label=f"corrected (σ {result.corrected.std_m:.1f} m)")  # fmt: skip
+    ax.stairs(
+        result.uncorrected_counts,
+        edges,
+        fill=True,
+        alpha=0.45,
+        color="tab:red",
+        label=f"no correction (σ {result.uncorrected.std_m:.1f} m)",
+    )
+    ax.stairs(
+        result.corrected_counts,
+        edges,
+        fill=True,
+        alpha=0.6,
+        color="tab:blue",
+        label=f"corrected (σ {result.corrected.std_m:.1f} m)",
+    )
     ax.set_xlabel("range error vs the reference, m")
     ax.set_ylabel("cases")
     ax.set_title(f"Monte Carlo: {result.flights:,} cases, target {result.target_range_m:,.0f} m")
@@ -155,24 +185,47 @@ def plot_tuning_map(result, path: str, conditions: str) -> None:
     values = np.array(result.map_objective_m).T  # rows: T, columns: k
     k, t = np.log(result.map_gains_rad_per_m), np.array(result.map_time_constants_s)
     # Each value fills its cell: edges halfway between the points (k's on the log scale).
-    k_edges = np.exp(np.concatenate([[1.5 * k[0] - 0.5 * k[1]], (k[1:] + k[:-1]) / 2,
-                                     [1.5 * k[-1] - 0.5 * k[-2]]]))  # fmt: skip
+    k_edges = np.exp(
+        np.concatenate(
+            [[1.5 * k[0] - 0.5 * k[1]], (k[1:] + k[:-1]) / 2, [1.5 * k[-1] - 0.5 * k[-2]]]
+        )
+    )
     t_edges = np.concatenate(
         [[max(1.5 * t[0] - 0.5 * t[1], 0.0)], (t[1:] + t[:-1]) / 2, [1.5 * t[-1] - 0.5 * t[-2]]]
-    )  # fmt: skip  (no T below 0)
-    mesh = ax.pcolormesh(k_edges, t_edges, values, shading="flat", cmap="viridis",
-                         norm=LogNorm(vmin=max(values.min(), 1e-3), vmax=values.max()))  # fmt: skip
+    )  # (no T below 0)
+    mesh = ax.pcolormesh(
+        k_edges,
+        t_edges,
+        values,
+        shading="flat",
+        cmap="viridis",
+        norm=LogNorm(vmin=max(values.min(), 1e-3), vmax=values.max()),
+    )
     fig.colorbar(mesh, ax=ax, label=f"{result.objective} of the corrected range error, m")
     search = [c for c in result.candidates if c.phase == "search"]
-    ax.plot([c.gain_rad_per_m for c in search], [c.time_constant_s for c in search], ".",
-            color="white", markersize=4, label="the search's loops")  # fmt: skip
+    ax.plot(
+        [c.gain_rad_per_m for c in search],
+        [c.time_constant_s for c in search],
+        ".",
+        color="white",
+        markersize=4,
+        label="the search's loops",
+    )
     for c, marker, label in ((result.baseline, "s", "starting loop"), (result.best, "*", "tuned")):
-        ax.plot(c.gain_rad_per_m, c.time_constant_s, marker, color="red" if marker == "*" else
-                "orange", markersize=12, label=f"{label}: {c.objective_m:.1f} m")  # fmt: skip
+        ax.plot(
+            c.gain_rad_per_m,
+            c.time_constant_s,
+            marker,
+            color="red" if marker == "*" else "orange",
+            markersize=12,
+            label=f"{label}: {c.objective_m:.1f} m",
+        )
     ax.set_xscale("log")
     ax.set_xlabel("k, rad/m")
     ax.set_ylabel("T, s")
-    ax.set_title(f"{result.flights:,} cases, {conditions}, α limit {result.alpha_limit_rad:g} rad",
-                 fontsize=10)  # fmt: skip
+    ax.set_title(
+        f"{result.flights:,} cases, {conditions}, α limit {result.alpha_limit_rad:g} rad",
+        fontsize=10,
+    )
     ax.legend(loc="upper right", fontsize=8)
     _save(fig, ax, path)

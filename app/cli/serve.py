@@ -20,10 +20,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--host", help="bind address (default OCS_HOST or 127.0.0.1)")
     p.add_argument("--port", type=field(Settings, "port"), help="port (default OCS_PORT or 8000)")
     p.add_argument(
-        "--vehicle", metavar="FILE.toml",
+        "--vehicle",
+        metavar="FILE.toml",
         help="the rocket the server flies, with its curve files (default OCS_VEHICLE_FILE, "
         "else the study's vehicle)",
-    )  # fmt: skip
+    )
     p.set_defaults(run=run_serve)
 
 
@@ -67,17 +68,24 @@ def run_serve(args: argparse.Namespace) -> None:
     source: Path | str = settings.vehicle_file or "built in"
     rocket = settings.rocket()
     loop = rocket.loop
-    print(f"vehicle         {rocket.vehicle.name} ({source}); "
-          f"loop k {loop.gain_rad_per_m:g} rad/m, T {loop.time_constant_s:g} s, "
-          f"α limit {loop.alpha_limit_rad:g} rad "
-          f"({'its [loop]' if rocket.has_loop else 'the defaults'})", flush=True)  # fmt: skip
+    print(
+        f"vehicle         {rocket.vehicle.name} ({source}); "
+        f"loop k {loop.gain_rad_per_m:g} rad/m, T {loop.time_constant_s:g} s, "
+        f"α limit {loop.alpha_limit_rad:g} rad "
+        f"({'its [loop]' if rocket.has_loop else 'the defaults'})",
+        flush=True,
+    )
     if app.state.token is not None and not app.state.token_generated:
         print("token           OCS_TOKEN (as set; not shown)", flush=True)
     limit_malloc_arenas()
     start_pool_server()
     config = server_config(
-        app, settings, settings.host, settings.port, log_level="info",
+        app,
+        settings,
+        settings.host,
+        settings.port,
+        log_level="info",
         # Bounded: a client that keeps a socket open cannot hold the shutdown.
         timeout_graceful_shutdown=settings.shutdown_grace_s,
-    )  # fmt: skip
+    )
     uvicorn.Server(config).run()

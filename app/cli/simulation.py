@@ -57,10 +57,18 @@ def register(commands: argparse._SubParsersAction) -> None:
     pitch = p.add_mutually_exclusive_group()
     pitch.add_argument("--pitch", type=PITCH, metavar="RAD", help="gamma0, rad (default 0.785)")
     pitch.add_argument("--pitch-deg", type=PITCH_DEG, metavar="DEG", help="gamma0, degrees")
-    p.add_argument("--wind", type=WIND, metavar="MPS",
-                   help="actual, >0 headwind (default 10; not with --wind-profile)")  # fmt: skip
-    p.add_argument("--reference-wind", type=WIND, metavar="MPS",
-                   help="RM wind (default: --wind; not with --reference-wind-profile)")  # fmt: skip
+    p.add_argument(
+        "--wind",
+        type=WIND,
+        metavar="MPS",
+        help="actual, >0 headwind (default 10; not with --wind-profile)",
+    )
+    p.add_argument(
+        "--reference-wind",
+        type=WIND,
+        metavar="MPS",
+        help="RM wind (default: --wind; not with --reference-wind-profile)",
+    )
     p.add_argument("--correction", action="store_true", help="engage the correction loop")
     p.add_argument("--csv", metavar="FILE", help="write the time series (every 10 ms)")
     add_wind_model_options(p)
@@ -79,8 +87,12 @@ def register(commands: argparse._SubParsersAction) -> None:
 
     p = commands.add_parser("pitch", help="gamma0 (low branch) for a target range")
     p.add_argument("--range", type=RANGE, required=True, metavar="M", dest="range_m")
-    p.add_argument("--wind", type=WIND, metavar="MPS",
-                   help="the reference model's wind (or --reference-wind-profile)")  # fmt: skip
+    p.add_argument(
+        "--wind",
+        type=WIND,
+        metavar="MPS",
+        help="the reference model's wind (or --reference-wind-profile)",
+    )
     add_wind_model_options(p, actual_profile=False)
     add_vehicle_option(p)
     add_json_option(p)
@@ -117,8 +129,12 @@ def _pitch_rad(args: argparse.Namespace) -> float:
 def run_simulate(args: argparse.Namespace) -> None:
     models = wind_models_from(args)
     one_of(args.wind, "--wind", models["wind_profile"], "--wind-profile")
-    one_of(args.reference_wind, "--reference-wind", models["reference_wind_profile"],
-           "--reference-wind-profile")  # fmt: skip
+    one_of(
+        args.reference_wind,
+        "--reference-wind",
+        models["reference_wind_profile"],
+        "--reference-wind-profile",
+    )
     config = config_from(
         args,
         models,
@@ -172,9 +188,11 @@ def run_table2(args: argparse.Namespace) -> None:
         print_json(table2_document(vehicle, rows, base))
         return
     profile = base.reference_wind_profile
-    reference = (f"the reference wind profile ({len(profile.altitudes_m)} rows, ΔVw added at "
-                 "every level)" if profile is not None
-                 else f"reference wind {TABLE2_REFERENCE_WIND_MPS:g} m/s headwind")  # fmt: skip
+    reference = (
+        f"the reference wind profile ({len(profile.altitudes_m)} rows, ΔVw added at every level)"
+        if profile is not None
+        else f"reference wind {TABLE2_REFERENCE_WIND_MPS:g} m/s headwind"
+    )
     print(
         f"Table 2 — {reference}, γ0 = {TABLE2_PITCH_RAD} rad, {drag_label(vehicle)}; wind "
         f"model {base.wind_model} (rocket), {base.effective_reference_wind_model} (reference); "
@@ -186,11 +204,15 @@ def run_table2(args: argparse.Namespace) -> None:
             f"{base.loop.time_constant_s:g} s, α limit {base.loop.alpha_limit_rad:g} rad)"
         )
     if profile is not None or base.site != type(base.site)():
-        print("(the paper's figures are for 10 m/s and the standard atmosphere at sea level: "
-              "the differences below are not the model's error)")  # fmt: skip
+        print(
+            "(the paper's figures are for 10 m/s and the standard atmosphere at sea level: "
+            "the differences below are not the model's error)"
+        )
     print(f"{'':>7} | {'without correction, m':^30} | {'with correction, m':^30}")
-    print(f"{'ΔVw m/s':>7} | {'paper':>8} {'model':>9} {'diff':>10} | "
-          f"{'paper':>8} {'model':>9} {'diff':>10}")  # fmt: skip
+    print(
+        f"{'ΔVw m/s':>7} | {'paper':>8} {'model':>9} {'diff':>10} | "
+        f"{'paper':>8} {'model':>9} {'diff':>10}"
+    )
     for r in rows:
         pct = 100 * r.uncorrected_diff_m / r.paper_uncorrected_m
         print(
@@ -275,5 +297,7 @@ def run_calibrate(args: argparse.Namespace) -> None:
     )
     print(f"vehicle in use has {name} = {in_use:.7f}")
     if abs(cal.value - in_use) > 5e-8:
-        print("(nothing flies with the new value until it is in a vehicle file: "
-              "`ocsbench vehicle > rocket.toml`, edit it, then --vehicle rocket.toml)")  # fmt: skip
+        print(
+            "(nothing flies with the new value until it is in a vehicle file: "
+            "`ocsbench vehicle > rocket.toml`, edit it, then --vehicle rocket.toml)"
+        )

@@ -63,15 +63,36 @@ def test_simulate_with_correction_and_a_reference_wind(capsys):
 def test_the_wind_models_are_chosen_and_said(capsys):
     data = run_json(capsys, "simulate", "--wind-model", "relative")
     assert (data["wind_model"], data["reference_wind_model"]) == ("relative", "relative")
-    mixed = run_json(capsys, "simulate", "--wind", "22", "--reference-wind", "10", "--correction",
-                     "--wind-model", "relative", "--reference-wind-model", "study")  # fmt: skip
+    mixed = run_json(
+        capsys,
+        "simulate",
+        "--wind",
+        "22",
+        "--reference-wind",
+        "10",
+        "--correction",
+        "--wind-model",
+        "relative",
+        "--reference-wind-model",
+        "study",
+    )
     assert (mixed["wind_model"], mixed["reference_wind_model"]) == ("relative", "study")
     assert mixed["reference_range_m"] == pytest.approx(11_740.0, abs=1.0)  # the study's RM
     table = run_json(capsys, "table2", "--wind-model", "relative")
     assert (table["wind_model"], table["reference_wind_model"]) == ("relative", "relative")
     assert table["rows"][4]["uncorrected_m"] < 11_500  # weathercocked into the headwind
-    pitch = run_json(capsys, "pitch", "--range", "11000", "--wind", "10", "--wind-model",
-                     "relative", "--reference-wind-model", "study")  # fmt: skip
+    pitch = run_json(
+        capsys,
+        "pitch",
+        "--range",
+        "11000",
+        "--wind",
+        "10",
+        "--wind-model",
+        "relative",
+        "--reference-wind-model",
+        "study",
+    )
     assert (pitch["wind_model"], pitch["reference_wind_model"]) == ("relative", "study")
 
 
@@ -88,8 +109,14 @@ def test_calibrate_under_the_relative_model_hits_the_published_flight(capsys):
 def test_model_error_reports_every_case_and_plots(capsys, tmp_path):
     plot = tmp_path / "model-error.png"
     data = run_json(capsys, "model-error", "--plot", str(plot))
-    cases = {(c["rocket_wind_model"], c["reference_wind_model"], c["rocket_drag_coefficient"]
-              == c["reference_drag_coefficient"]): c for c in data["cases"]}  # fmt: skip
+    cases = {
+        (
+            c["rocket_wind_model"],
+            c["reference_wind_model"],
+            c["rocket_drag_coefficient"] == c["reference_drag_coefficient"],
+        ): c
+        for c in data["cases"]
+    }
     bench = cases[("study", "study", True)]
     assert bench["removed"] > 0.8 and bench["reference_range_m"] == pytest.approx(11_740, abs=1)
     assert cases[("relative", "study", False)]["corrected_rms_m"] > 2 * bench["corrected_rms_m"]
@@ -108,9 +135,18 @@ def test_simulate_csv_writes_the_time_series(capsys, tmp_path):
     with path.open() as handle:
         rows = list(csv.DictReader(handle))
     assert list(rows[0]) == [
-        "t_s", "x_m", "y_m", "v_mps", "gamma_rad", "alpha_rad",
-        "x_reference_m", "y_reference_m", "f_rocket_m", "f_reference_m", "delta_m",
-    ]  # fmt: skip
+        "t_s",
+        "x_m",
+        "y_m",
+        "v_mps",
+        "gamma_rad",
+        "alpha_rad",
+        "x_reference_m",
+        "y_reference_m",
+        "f_rocket_m",
+        "f_reference_m",
+        "delta_m",
+    ]
     assert float(rows[1]["t_s"]) == pytest.approx(0.01)
     assert float(rows[-1]["x_m"]) == pytest.approx(data["range_m"], rel=1e-8)
 
@@ -153,7 +189,10 @@ def test_calibrate_fits_a_drag_curves_form_factor_and_simulate_says_what_flew(ca
     assert data["drag_form_factor"] == pytest.approx(data["vehicle_drag_form_factor"], abs=1e-6)
     flown = run_json(capsys, "simulate", "--vehicle", example, "--charge-temperature-c", "35")
     assert (flown["thrust_curve"], flown["drag_curve"], flown["drag_coefficient"]) == (
-        True, True, None)  # fmt: skip
+        True,
+        True,
+        None,
+    )
     assert flown["charge_temperature_c"] == 35.0
     assert flown["burnout_s"] == pytest.approx(1.75 / 1.06)
 
@@ -161,9 +200,18 @@ def test_calibrate_fits_a_drag_curves_form_factor_and_simulate_says_what_flew(ca
 @pytest.mark.slow
 def test_bench_json_reports_the_contract_keys(capsys):
     data = run_json(capsys, "bench", "--repeat", "1", "--realtime-s", "0.5")
-    for key in ("closed_loop_flight_ms", "table2_sweep_ms", "api_simulate_ms", "api_pitch_ms",
-                "stream_updates_per_s", "hil_sweep_s", "realtime_100hz_p99_ms",
-                "realtime_1khz_p99_ms", "montecarlo_10k_s", "tune_default_s"):  # fmt: skip
+    for key in (
+        "closed_loop_flight_ms",
+        "table2_sweep_ms",
+        "api_simulate_ms",
+        "api_pitch_ms",
+        "stream_updates_per_s",
+        "hil_sweep_s",
+        "realtime_100hz_p99_ms",
+        "realtime_1khz_p99_ms",
+        "montecarlo_10k_s",
+        "tune_default_s",
+    ):
         assert data[key] > 0.0
     assert data["stream_clients"] == 10
 
@@ -277,12 +325,24 @@ def test_montecarlo_bad_input_is_one_line(capsys):
 
 @pytest.mark.parametrize(
     "argv",
-    [("montecarlo", "--flights", "1", "--profile-sigma", "1"),
-     ("montecarlo", "--flights", "3", "--chunk-flights", "2", "--profile-sigma", "1"),
-     ("tune", "--flights", "1", "--profile-sigma", "1", "--map-points", "2", "2",
-      "--candidates", "6")],
+    [
+        ("montecarlo", "--flights", "1", "--profile-sigma", "1"),
+        ("montecarlo", "--flights", "3", "--chunk-flights", "2", "--profile-sigma", "1"),
+        (
+            "tune",
+            "--flights",
+            "1",
+            "--profile-sigma",
+            "1",
+            "--map-points",
+            "2",
+            "2",
+            "--candidates",
+            "6",
+        ),
+    ],
     ids=["montecarlo: 1 flight", "montecarlo: a last chunk of 1", "tune: 1 flight"],
-)  # fmt: skip
+)
 def test_a_chunk_of_one_flight_under_a_profile_is_flown(capsys, argv):
     data = run_json(capsys, *argv, "--period", "0.1", "--workers", "1")
     assert data["flights"] == int(argv[2])

@@ -41,8 +41,12 @@ def numeric_options():
         for subname, p in nested[0].choices.items() if nested else [(None, sub)]:
             for action in p._actions:
                 numeric = action.type is not None and action.type.__name__ in (
-                    "number", "whole number", "count", "int", "float",
-                )  # fmt: skip
+                    "number",
+                    "whole number",
+                    "count",
+                    "int",
+                    "float",
+                )
                 if action.option_strings and numeric:
                     command = (name, subname) if subname else (name,)
                     yield command, action.option_strings[0], action.type
@@ -76,10 +80,12 @@ def test_a_bad_value_is_one_line_naming_the_option(capsys, command, option, valu
     [
         (["calibrate", "--target-range", "99999"], "--target-range"),
         (["pitch", "--range", "40000", "--wind", "10"], "beyond reach"),
-        (["device", "push", "--port", "socket://127.0.0.1:1", "--range", "40000", "--wind", "1"],
-         "beyond reach"),
+        (
+            ["device", "push", "--port", "socket://127.0.0.1:1", "--range", "40000", "--wind", "1"],
+            "beyond reach",
+        ),
     ],
-)  # fmt: skip
+)
 def test_an_unreachable_target_is_one_line(capsys, argv, option):
     assert main(argv) == 2
     err = capsys.readouterr().err

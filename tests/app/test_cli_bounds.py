@@ -18,11 +18,15 @@ from device.spec import Param
 
 # Options whose bound is the command line's own (nothing else takes these values).
 OWN = {
-    ("bench", "--repeat"), ("bench", "--realtime-s"), ("device emulate", "--port"),
-    ("device list", "--mdns-s"), ("montecarlo", "--workers"), ("tune", "--workers"),
+    ("bench", "--repeat"),
+    ("bench", "--realtime-s"),
+    ("device emulate", "--port"),
+    ("device list", "--mdns-s"),
+    ("montecarlo", "--workers"),
+    ("tune", "--workers"),
     ("hil", "--speed"),
     ("hil", "--rate"),  # the sample period's bound, as a rate
-}  # fmt: skip
+}
 
 
 def _options():

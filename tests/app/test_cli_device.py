@@ -72,8 +72,19 @@ def test_push_solves_the_pitch_and_commits(capsys, emulate):
 
 
 def test_push_with_an_explicit_pitch(capsys, emulate):
-    data = run_json(capsys, "device", "push", "--port", emulate, "--range", "9000",
-                    "--wind", "4", "--pitch", "0.6")  # fmt: skip
+    data = run_json(
+        capsys,
+        "device",
+        "push",
+        "--port",
+        emulate,
+        "--range",
+        "9000",
+        "--wind",
+        "4",
+        "--pitch",
+        "0.6",
+    )
     assert data["committed"] is True
     assert data["readback"][0] == {"name": "pitch_rad", "sent": 0.6, "read": 0.6, "exact": True}
 
@@ -82,8 +93,18 @@ EXAMPLE = str(EXAMPLES_DIR / "rocket-with-curves.toml")
 
 
 def test_a_rocket_with_curves_is_pushed_with_its_tables_and_verified(capsys, emulate):
-    launch = ["--port", emulate, "--range", "11000", "--wind", "10", "--vehicle", EXAMPLE,
-              "--charge-temperature-c", "35"]  # fmt: skip
+    launch = [
+        "--port",
+        emulate,
+        "--range",
+        "11000",
+        "--wind",
+        "10",
+        "--vehicle",
+        EXAMPLE,
+        "--charge-temperature-c",
+        "35",
+    ]
     pushed = run_json(capsys, "device", "push", *launch)
     assert pushed["committed"] is True
     thrust, drag = pushed["tables"]["thrust_curve"], pushed["tables"]["drag_curve"]
@@ -108,9 +129,20 @@ FORECAST = str(EXAMPLES_DIR / "wind-forecast.csv")
 
 
 def test_a_hot_high_site_and_a_forecast_are_pushed_and_verified(capsys, emulate):
-    launch = ["--port", emulate, "--range", "11000", "--reference-wind-profile",
-              FORECAST, "--site-altitude-m", "2500", "--ground-temperature-c", "35",
-              "--ground-pressure-hpa", "765"]  # fmt: skip
+    launch = [
+        "--port",
+        emulate,
+        "--range",
+        "11000",
+        "--reference-wind-profile",
+        FORECAST,
+        "--site-altitude-m",
+        "2500",
+        "--ground-temperature-c",
+        "35",
+        "--ground-pressure-hpa",
+        "765",
+    ]
     pushed = run_json(capsys, "device", "push", *launch)
     assert pushed["committed"] is True
     wind = pushed["tables"]["reference_wind_profile"]
@@ -188,8 +220,16 @@ def test_pair_over_usb_then_push_over_wifi_only_with_the_key(capsys, tmp_path, m
     try:
         pair = ["device", "pair", "--port", url, "--key-file", str(key), "--new-key"]
         trace = tmp_path / "pair.trace"
-        out = run_json(capsys, *pair, "--ssid", "OCS field", "--password-file", str(password),
-                       "--trace", str(trace))  # fmt: skip
+        out = run_json(
+            capsys,
+            *pair,
+            "--ssid",
+            "OCS field",
+            "--password-file",
+            str(password),
+            "--trace",
+            str(trace),
+        )
         dump = trace.read_text()
         assert " > PAIR #" in dump and " > WIFI #" in dump and "[redacted]" in dump
         assert key.read_text().strip() not in dump and "correct horse" not in dump
@@ -235,5 +275,6 @@ def test_verify_says_the_unit_does_not_hold_a_set_forged_under_its_crc32(capsys,
         main(["device", "verify", *launch])
     out = capsys.readouterr().out
     assert failed.value.code == 1
-    assert out.startswith("the unit does NOT hold this configuration (its CRC32 matches, not "
-                          "its flight)") and out.rstrip().endswith("FAILED")  # fmt: skip
+    assert out.startswith(
+        "the unit does NOT hold this configuration (its CRC32 matches, not its flight)"
+    ) and out.rstrip().endswith("FAILED")

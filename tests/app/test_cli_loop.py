@@ -46,9 +46,23 @@ def test_hil_flies_it():
 
     with start_emulator("host", "tcp") as emu:
         out = subprocess.run(
-            [sys.executable, "-m", "app.cli", "hil", "--port", emu.url, "--wind", "16", *LOOP,
-             "--json"], capture_output=True, text=True, timeout=120, check=True,
-        ).stdout  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "app.cli",
+                "hil",
+                "--port",
+                emu.url,
+                "--wind",
+                "16",
+                *LOOP,
+                "--json",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=True,
+        ).stdout
     data = json.loads(out)
     assert data["loop"] == FLOWN
     assert abs(data["range_m"] - data["simulation_range_m"]) < 10.0  # the same loop both
@@ -62,7 +76,7 @@ def test_hil_flies_it():
         (["montecarlo", "--alpha-limit", "0"], "argument --alpha-limit: must be in (0, 0.35] rad"),
         (["simulate", "--gain", "fast"], "argument --gain: 'fast' is not a number"),
     ],
-)  # fmt: skip
+)
 def test_bad_loop_values_are_one_line(capsys, argv, message):
     code, out, err = run_or_exit(capsys, *argv)
     assert code == 2 and out == "" and message in err, err

@@ -15,8 +15,9 @@ pytestmark = pytest.mark.slow  # a Dask cluster of two processes; a 10 s connect
 
 @pytest.fixture(scope="module")
 def cluster():
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as c:  # fmt: skip
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as c:
         yield c
 
 
@@ -45,8 +46,19 @@ def test_unreachable_scheduler_is_one_line(capsys):
 
 
 def test_tune_on_dask_is_the_local_tuning(capsys, cluster):
-    argv = ["tune", "--flights", "150", "--seed", "3", "--map-points", "2", "2",
-            "--candidates", "6", "--json"]  # fmt: skip
+    argv = [
+        "tune",
+        "--flights",
+        "150",
+        "--seed",
+        "3",
+        "--map-points",
+        "2",
+        "2",
+        "--candidates",
+        "6",
+        "--json",
+    ]
     assert main([*argv, "--scheduler", cluster.scheduler_address]) == 0
     on_dask = json.loads(capsys.readouterr().out)
     assert main([*argv, "--workers", "1"]) == 0

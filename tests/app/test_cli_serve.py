@@ -24,11 +24,20 @@ def start(
 ) -> tuple[subprocess.Popen, int]:
     exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
     port = free_port()
-    env = {"PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin",
-           "OCS_DATABASE_URL": f"sqlite:///{tmp_path}/serve.sqlite3",
-           "OCS_VISER_PORT": str(free_port()), **(env or {})}  # fmt: skip
-    proc = subprocess.Popen([exe, "serve", "--port", str(port), *args], stdout=stdout,
-                            stderr=subprocess.STDOUT, text=True, env=env, cwd=tmp_path)  # fmt: skip
+    env = {
+        "PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin",
+        "OCS_DATABASE_URL": f"sqlite:///{tmp_path}/serve.sqlite3",
+        "OCS_VISER_PORT": str(free_port()),
+        **(env or {}),
+    }
+    proc = subprocess.Popen(
+        [exe, "serve", "--port", str(port), *args],
+        stdout=stdout,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
     return proc, port
 
 
@@ -117,8 +126,9 @@ def test_serve_on_the_network_generates_and_prints_a_token(tmp_path):
 
 def test_bad_port_is_one_line(tmp_path):
     exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
-    proc = subprocess.run([exe, "serve", "--port", "70000"], capture_output=True, text=True,
-                          timeout=30, cwd=tmp_path)  # fmt: skip
+    proc = subprocess.run(
+        [exe, "serve", "--port", "70000"], capture_output=True, text=True, timeout=30, cwd=tmp_path
+    )
     assert proc.returncode == 2
     assert (
         proc.stderr.strip()
@@ -131,8 +141,13 @@ def test_a_vehicle_file_the_server_cannot_read_is_one_line_before_it_starts(tmp_
     exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
     (tmp_path / "rocket.toml").write_text('thrust_curve = "m.eng"\n')
     (tmp_path / "m.eng").write_text("M 122 1800 P 20.5 32 X\n0.5 10\n0.4 20\n")
-    proc = subprocess.run([exe, "serve", "--vehicle", "rocket.toml"], capture_output=True,
-                          text=True, timeout=30, cwd=tmp_path)  # fmt: skip
+    proc = subprocess.run(
+        [exe, "serve", "--vehicle", "rocket.toml"],
+        capture_output=True,
+        text=True,
+        timeout=30,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert "vehicle_file: " in proc.stderr and "m.eng: line 3: time 0.4 s" in proc.stderr
 
@@ -143,20 +158,34 @@ def test_a_token_set_in_ocs_token_is_never_echoed(tmp_path, monkeypatch):
     monkeypatch.setenv("OCS_TOKEN", secret)
     exe = shutil.which("ocsbench", path=str(Path(sys.executable).parent))
     port = free_port()
-    env = {"PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin", "OCS_TOKEN": secret,
-           "OCS_DATABASE_URL": f"sqlite:///{tmp_path}/serve.sqlite3",
-           "OCS_VISER_PORT": str(free_port())}  # fmt: skip
-    proc = subprocess.Popen([exe, "serve", "--host", "0.0.0.0", "--port", str(port)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
-                            cwd=tmp_path)  # fmt: skip
+    env = {
+        "PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin",
+        "OCS_TOKEN": secret,
+        "OCS_DATABASE_URL": f"sqlite:///{tmp_path}/serve.sqlite3",
+        "OCS_VISER_PORT": str(free_port()),
+    }
+    proc = subprocess.Popen(
+        [exe, "serve", "--host", "0.0.0.0", "--port", str(port)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
     try:
         wait_up(port, secret)
         assert get(f"http://127.0.0.1:{port}/api/v1/health", secret)[0] == 200
         # the token in every form a request can carry it: logged by uvicorn's access
         # log (whole lines), the token never
         encoded = "".join(f"%{b:02X}" for b in secret.encode())  # every byte escaped
-        forms = [f"token={secret}", f"tok%65n={secret}", f"TOKEN={secret}",
-                 f"token=x&token={secret}", f"token={encoded}", f"q={secret}"]  # fmt: skip
+        forms = [
+            f"token={secret}",
+            f"tok%65n={secret}",
+            f"TOKEN={secret}",
+            f"token=x&token={secret}",
+            f"token={encoded}",
+            f"q={secret}",
+        ]
         for query in forms:  # (TOKEN= and q= are not the token: 401)
             with contextlib.suppress(urllib.error.HTTPError):
                 urllib.request.urlopen(f"http://127.0.0.1:{port}/api/v1/health?{query}").read()
@@ -182,10 +211,14 @@ def test_kill_9_leaves_no_worker_or_emulator_behind(tmp_path):
 
     proc, port = start(tmp_path)
     wait_up(port)
-    body = json.dumps({"pitch_rad": 0.785, "reference_wind_mps": 10.0,
-                       "dispersion": {"flights": 400_000}}).encode()  # fmt: skip
-    request = urllib.request.Request(f"http://127.0.0.1:{port}/api/v1/montecarlo", data=body,
-                                     headers={"Content-Type": "application/json"})  # fmt: skip
+    body = json.dumps(
+        {"pitch_rad": 0.785, "reference_wind_mps": 10.0, "dispersion": {"flights": 400_000}}
+    ).encode()
+    request = urllib.request.Request(
+        f"http://127.0.0.1:{port}/api/v1/montecarlo",
+        data=body,
+        headers={"Content-Type": "application/json"},
+    )
     study = json.loads(urllib.request.urlopen(request, timeout=30).read())
     deadline = time.monotonic() + 60
     while get(f"http://127.0.0.1:{port}/api/v1/montecarlo/{study['id']}")[1]["progress"] == 0:

@@ -23,8 +23,19 @@ from app.vehicle_file import read_vehicle_file
 from .test_cli import run, run_json
 
 # Small and on one process: a candidate is ~0.4 s here.
-SMALL = ["--flights", "200", "--seed", "3", "--map-points", "3", "2", "--candidates", "9",
-         "--workers", "1"]  # fmt: skip
+SMALL = [
+    "--flights",
+    "200",
+    "--seed",
+    "3",
+    "--map-points",
+    "3",
+    "2",
+    "--candidates",
+    "9",
+    "--workers",
+    "1",
+]
 
 
 @pytest.fixture(scope="module")
@@ -40,9 +51,11 @@ def test_the_json_reports_the_search_and_the_tuned_loop(tuned):
     assert tuned["objective"] == "p95_abs" and tuned["flights"] == 200
     assert tuned["objective_m"] <= tuned["baseline_objective_m"] < tuned["uncorrected_objective_m"]
     assert tuned["baseline"]["gain_rad_per_m"] == 1e-4  # it starts from the loop given
-    assert tuned["tuned_loop"] == {"gain_rad_per_m": tuned["best"]["gain_rad_per_m"],
-                                   "time_constant_s": tuned["best"]["time_constant_s"],
-                                   "alpha_limit_rad": 0.0873}  # fmt: skip
+    assert tuned["tuned_loop"] == {
+        "gain_rad_per_m": tuned["best"]["gain_rad_per_m"],
+        "time_constant_s": tuned["best"]["time_constant_s"],
+        "alpha_limit_rad": 0.0873,
+    }
     assert len(tuned["candidates"]) <= 9
     assert len(tuned["map_objective_m"]) == 3 and len(tuned["map_objective_m"][0]) == 2
     assert 0.0 <= tuned["best"]["saturated_share"] <= 1.0
@@ -55,9 +68,20 @@ def test_the_json_reports_the_search_and_the_tuned_loop(tuned):
 @pytest.mark.slow
 def test_montecarlo_with_the_tuned_gains_and_seed_finds_its_objective(capsys, tuned):
     loop = tuned["tuned_loop"]
-    check = run_json(capsys, "montecarlo", "--flights", "200", "--seed", "3", "--workers", "1",
-                     "--gain", repr(loop["gain_rad_per_m"]),
-                     "--time-constant", repr(loop["time_constant_s"]))  # fmt: skip
+    check = run_json(
+        capsys,
+        "montecarlo",
+        "--flights",
+        "200",
+        "--seed",
+        "3",
+        "--workers",
+        "1",
+        "--gain",
+        repr(loop["gain_rad_per_m"]),
+        "--time-constant",
+        repr(loop["time_constant_s"]),
+    )
     assert check["corrected"]["p95_abs_m"] == tuned["objective_m"]
     assert check["uncorrected"]["p95_abs_m"] == tuned["uncorrected_objective_m"]
 
@@ -67,8 +91,12 @@ def test_chunks_other_than_montecarlos_are_re_checked_with_the_same_chunks(capsy
     argv = ["--flights", "200", "--seed", "3", "--workers", "1", "--chunk-flights", "80"]
     data = run_json(capsys, "tune", *argv, "--map-points", "2", "2", "--candidates", "6")
     loop = data["tuned_loop"]
-    gains = ["--gain", repr(loop["gain_rad_per_m"]), "--time-constant",
-             repr(loop["time_constant_s"])]  # fmt: skip
+    gains = [
+        "--gain",
+        repr(loop["gain_rad_per_m"]),
+        "--time-constant",
+        repr(loop["time_constant_s"]),
+    ]
     same = run_json(capsys, "montecarlo", *argv, *gains)
     assert same["dispersion"]["chunk_flights"] == 80
     assert same["corrected"]["p95_abs_m"] == data["objective_m"]
@@ -82,8 +110,19 @@ def test_it_writes_the_tuned_loop_into_the_vehicle_file(capsys, tmp_path):
     mine = tmp_path / "mine.toml"
     mine.write_text(out.replace("mass_kg = 66.0", "mass_kg = 70.0"))
     written = tmp_path / "tuned.toml"
-    data = run_json(capsys, "tune", *SMALL, "--candidates", "7", "--vehicle", str(mine),
-                    "--write", str(written), "--objective", "sigma")  # fmt: skip
+    data = run_json(
+        capsys,
+        "tune",
+        *SMALL,
+        "--candidates",
+        "7",
+        "--vehicle",
+        str(mine),
+        "--write",
+        str(written),
+        "--objective",
+        "sigma",
+    )
     file = read_vehicle_file(written)
     assert file.has_loop and file.loop.model_dump() == data["tuned_loop"]
     text = written.read_text()  # what it was tuned for, above the [loop]
@@ -93,8 +132,18 @@ def test_it_writes_the_tuned_loop_into_the_vehicle_file(capsys, tmp_path):
     assert code == 2 and "is a directory" in err  # refused before any flight
     assert file.vehicle.mass_kg == 70.0  # the rest is the vehicle tuned for
     # the file's loop is the one flown: montecarlo with it re-finds the objective
-    check = run_json(capsys, "montecarlo", "--flights", "200", "--seed", "3", "--workers", "1",
-                     "--vehicle", str(written))  # fmt: skip
+    check = run_json(
+        capsys,
+        "montecarlo",
+        "--flights",
+        "200",
+        "--seed",
+        "3",
+        "--workers",
+        "1",
+        "--vehicle",
+        str(written),
+    )
     assert check["loop"] == data["tuned_loop"]
     assert check["corrected"]["sigma_m"] == data["objective_m"]
 
@@ -102,8 +151,19 @@ def test_it_writes_the_tuned_loop_into_the_vehicle_file(capsys, tmp_path):
 @pytest.mark.slow
 def test_the_text_the_plot_and_a_pool(capsys, tmp_path):
     plot = tmp_path / "map.png"
-    code, out, err = run(capsys, "tune", *SMALL[:-2], "--candidates", "7", "--workers", "2",
-                         "--plot", str(plot), "--wind-model", "relative")  # fmt: skip
+    code, out, err = run(
+        capsys,
+        "tune",
+        *SMALL[:-2],
+        "--candidates",
+        "7",
+        "--workers",
+        "2",
+        "--plot",
+        str(plot),
+        "--wind-model",
+        "relative",
+    )
     assert code == 0, err
     assert "starting loop" in out and "tuned" in out and "re-check: ocsbench montecarlo" in out
     assert "--json (and this command's other options): corrected.p95_abs_m is" in out
@@ -126,7 +186,7 @@ def test_the_text_the_plot_and_a_pool(capsys, tmp_path):
         (["--plot", "map.jpg"], "--plot: the file must end in .png"),
         (["--gain", "2"], "argument --gain: must be in [0, 1] rad/m"),
     ],
-)  # fmt: skip
+)
 def test_bad_input_is_one_line(capsys, extra, message):
     try:
         code = main(["tune", *SMALL, *extra])
@@ -157,11 +217,13 @@ def _read_until(fd: int, pattern: re.Pattern[str], seen: list[str], limit_s: flo
 
 @pytest.mark.parametrize(
     "phase",
-    [pytest.param(re.compile(r" 1/60 candidates"), id="map"),
-     # The map is the starting loop and 9 x 4 points (37 candidates, flown together);
-     # the 38th is the search's first, and the search flies one loop at a time.
-     pytest.param(re.compile(r" 38/60 candidates"), id="search")],
-)  # fmt: skip
+    [
+        pytest.param(re.compile(r" 1/60 candidates"), id="map"),
+        # The map is the starting loop and 9 x 4 points (37 candidates, flown together);
+        # the 38th is the search's first, and the search flies one loop at a time.
+        pytest.param(re.compile(r" 38/60 candidates"), id="search"),
+    ],
+)
 @pytest.mark.slow
 def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path, phase):
     # In the map (both workers busy), in the search (one worker idle: it must not
@@ -170,13 +232,26 @@ def test_ctrl_c_cancels_in_one_line_and_writes_nothing(tmp_path, phase):
     written = tmp_path / "never.toml"
     terminal, their_end = pty.openpty()
     process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "tune", "--flights", "500", "--workers", "2",
-         "--write", str(written)], stdout=subprocess.PIPE, stderr=their_end, text=True,
+        [
+            sys.executable,
+            "-m",
+            "app.cli",
+            "tune",
+            "--flights",
+            "500",
+            "--workers",
+            "2",
+            "--write",
+            str(written),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=their_end,
+        text=True,
         start_new_session=True,  # its own group: Ctrl-C reaches the pool's workers too
         # Ctrl-C as a terminal delivers it: a runner started in the background by a
         # shell without job control (CI scripts) ignores SIGINT, and a child inherits that.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )  # fmt: skip
+    )
     os.close(their_end)
     seen: list[str] = []
     try:

@@ -61,8 +61,9 @@ def server(request, tmp_path):
         proc, port = start(tmp_path, env={"OCS_SCENE": "false"})
         token, source = None, "127.0.0.1"
     else:
-        proc, port = start(tmp_path, "--host", "0.0.0.0",
-                           env={"OCS_TOKEN": TOKEN, "OCS_SCENE": "false"})  # fmt: skip
+        proc, port = start(
+            tmp_path, "--host", "0.0.0.0", env={"OCS_TOKEN": TOKEN, "OCS_SCENE": "false"}
+        )
         token, source = TOKEN, ATTACKER
     try:
         wait_up(port, token)
@@ -102,8 +103,11 @@ def test_open_replay_sockets_from_one_address_are_bounded(server):
     sockets, refused = [], 0
     try:
         for _ in range(300):
-            ws = ws_connect(url, sock=socket.create_connection(
-                ("127.0.0.1", port), source_address=(source, 0)), open_timeout=5)  # fmt: skip
+            ws = ws_connect(
+                url,
+                sock=socket.create_connection(("127.0.0.1", port), source_address=(source, 0)),
+                open_timeout=5,
+            )
             try:
                 ws.recv(timeout=5)  # its first samples: a replay open
                 sockets.append(ws)
@@ -124,8 +128,10 @@ def test_a_peer_gets_a_bounded_time_to_send_its_head_and_its_body(tmp_path):
         silent = peer(port, "127.0.0.1")
         trickle = peer(port, "127.0.0.1")  # a slowloris: a byte of its head at a time
         body = peer(port, "127.0.0.1")
-        body.send(b"POST /api/v1/pitch HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
-                  b"application/json\r\nContent-Length: 100\r\n\r\n{\"range_m\": ")  # fmt: skip
+        body.send(
+            b"POST /api/v1/pitch HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+            b'application/json\r\nContent-Length: 100\r\n\r\n{"range_m": '
+        )
         deadline = time.monotonic() + 15
         while not (closed_by_server(silent) and closed_by_server(trickle)):
             assert time.monotonic() < deadline, "a connection with no head is still open"
@@ -146,14 +152,21 @@ def test_one_address_holding_every_connection_cannot_lock_out_another(tmp_path):
     """At OCS_MAX_CONNECTIONS, each held by a request under way from one address
     (a body not sent yet), another address's request is served (the holder's oldest
     goes); the holder's own next connection is the one refused, with a JSON 503."""
-    proc, port = start(tmp_path, "--host", "0.0.0.0", env={
-        "OCS_TOKEN": TOKEN, "OCS_SCENE": "false", "OCS_MAX_CONNECTIONS": "16"})  # fmt: skip
+    proc, port = start(
+        tmp_path,
+        "--host",
+        "0.0.0.0",
+        env={"OCS_TOKEN": TOKEN, "OCS_SCENE": "false", "OCS_MAX_CONNECTIONS": "16"},
+    )
     held = []
     try:
         wait_up(port, TOKEN)
-        head = (b"POST /api/v1/pitch HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer "
-                + TOKEN.encode() + b"\r\nContent-Type: application/json\r\n"
-                b"Content-Length: 100\r\n\r\n")  # fmt: skip
+        head = (
+            b"POST /api/v1/pitch HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer "
+            + TOKEN.encode()
+            + b"\r\nContent-Type: application/json\r\n"
+            b"Content-Length: 100\r\n\r\n"
+        )
         for _ in range(16):
             s = peer(port, ATTACKER)
             s.send(head)
@@ -206,8 +219,10 @@ def test_a_slow_reader_keeps_its_download(tmp_path):
         s = socket.socket()
         s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
         s.connect(("127.0.0.1", port))
-        s.sendall(f"GET /api/v1/runs/{run['id']}/trajectory.csv HTTP/1.1\r\n"
-                  "Host: 127.0.0.1\r\n\r\n".encode())  # fmt: skip
+        s.sendall(
+            f"GET /api/v1/runs/{run['id']}/trajectory.csv HTTP/1.1\r\n"
+            "Host: 127.0.0.1\r\n\r\n".encode()
+        )
         s.settimeout(10)
         data, started = b"", time.monotonic()
         while True:
@@ -216,8 +231,11 @@ def test_a_slow_reader_keeps_its_download(tmp_path):
                 break
             data += piece
             head, _, body = data.partition(b"\r\n\r\n")
-            length = [int(line.split(b":")[1]) for line in head.split(b"\r\n")
-                      if line.lower().startswith(b"content-length:")]  # fmt: skip
+            length = [
+                int(line.split(b":")[1])
+                for line in head.split(b"\r\n")
+                if line.lower().startswith(b"content-length:")
+            ]
             if length and len(body) >= length[0]:
                 break
             time.sleep(0.02)  # a slow reader: 1 KB every 20 ms (133 KB in about 3 s)

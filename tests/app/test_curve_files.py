@@ -21,7 +21,11 @@ M23600 122 1800 P 20.5 32.0 OCS ; the header's own comment
 def test_a_rasp_file_is_read_with_its_header_and_a_zero_prepended():
     motor = parse_eng(ENG, "m.eng")
     assert (motor.name, motor.diameter_mm, motor.length_mm, motor.delays) == (
-        "M23600", 122.0, 1800.0, "P")  # fmt: skip
+        "M23600",
+        122.0,
+        1800.0,
+        "P",
+    )
     assert (motor.propellant_mass_kg, motor.total_mass_kg, motor.maker) == (20.5, 32.0, "OCS")
     curve = motor.curve
     assert curve.times_s == (0.0, 0.05, 0.5, 1.2, 1.67)  # (0, 0) prepended

@@ -62,8 +62,9 @@ def test_each_panel_links_to_a_page_the_manual_has(site):
 def test_the_server_serves_the_manual_as_it_serves_the_dashboard(tmp_path):
     manual.ensure_site()
     loopback = Settings(database_url=f"sqlite:///{tmp_path}/a.db", scene=False)
-    network = Settings(host="0.0.0.0", token=TOKEN, database_url=f"sqlite:///{tmp_path}/b.db",
-                       scene=False)  # fmt: skip
+    network = Settings(
+        host="0.0.0.0", token=TOKEN, database_url=f"sqlite:///{tmp_path}/b.db", scene=False
+    )
     for settings in (loopback, network):
         with TestClient(create_app(settings), base_url="http://127.0.0.1:8000") as client:
             dashboard = client.get("/")

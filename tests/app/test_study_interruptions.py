@@ -17,8 +17,11 @@ from .test_cli_serve import child_pids, start, wait_up
 
 pytestmark = pytest.mark.slow
 
-BIG = {"pitch_rad": 0.785, "reference_wind_mps": 10.0,
-       "dispersion": {"flights": 200_000, "seed": 7, "chunk_flights": 500}}  # fmt: skip
+BIG = {
+    "pitch_rad": 0.785,
+    "reference_wind_mps": 10.0,
+    "dispersion": {"flights": 200_000, "seed": 7, "chunk_flights": 500},
+}
 
 
 def serve_in_its_group(tmp_path) -> tuple[subprocess.Popen, httpx.Client]:

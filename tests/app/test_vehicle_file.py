@@ -68,19 +68,35 @@ ENG, CSV, TOML = "m122-shaped.eng", "cd-122mm.csv", "rocket-with-curves.toml"
         (ENG, "0.60 24669", "0.10 24669", f"{ENG}: line 9: time 0.1 s is not after 0.2 s"),
         (ENG, "1.00 24155", "1.00 -24155", f"{ENG}: line 10: time and thrust must be >= 0"),
         (ENG, "1.40 23128", "1.40 lots", f"{ENG}: line 11: expected a time and a thrust"),
-        (ENG, "P      20.5", "P      21.0",
-         f"{ENG}: the propellant mass 21 kg disagrees with the vehicle's fuel_mass_kg 20.5 kg"),
+        (
+            ENG,
+            "P      20.5",
+            "P      21.0",
+            f"{ENG}: the propellant mass 21 kg disagrees with the vehicle's fuel_mass_kg 20.5 kg",
+        ),
         (CSV, "1.1,0.52", "0.95,0.52", f"{CSV}: line 11: Mach 0.95 is not above 1"),
         (CSV, "2.0,0.40", "2.0,zero", f"{CSV}: line 14: expected Mach,Cd"),
         (TOML, '"m122-shaped.eng"', '"missing.eng"', "thrust_curve: no such file"),
-        (TOML, "fuel_mass_kg = 20.5", "fuel_mass_kg = 20.5\nthrust_n = 23600.0",
-         "thrust_n: must be absent with a thrust_curve"),
-        (TOML, "drag_form_factor = 2.4242008", "drag_coefficient = 0.99",
-         "drag_coefficient: must be absent with a drag_curve"),
-        (TOML, "drag_form_factor = 2.4242008", "drag_form_factor = 0",
-         "drag_form_factor: must be in [0.1, 10] (got 0)"),
+        (
+            TOML,
+            "fuel_mass_kg = 20.5",
+            "fuel_mass_kg = 20.5\nthrust_n = 23600.0",
+            "thrust_n: must be absent with a thrust_curve",
+        ),
+        (
+            TOML,
+            "drag_form_factor = 2.4242008",
+            "drag_coefficient = 0.99",
+            "drag_coefficient: must be absent with a drag_curve",
+        ),
+        (
+            TOML,
+            "drag_form_factor = 2.4242008",
+            "drag_form_factor = 0",
+            "drag_form_factor: must be in [0.1, 10] (got 0)",
+        ),
     ],
-)  # fmt: skip
+)
 def test_a_bad_curve_or_vehicle_is_one_line_naming_the_file(folder, name, old, new, message):
     with pytest.raises(InputError) as info:
         load_vehicle(edit(folder, name, old, new))

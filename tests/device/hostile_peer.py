@@ -20,12 +20,21 @@ from device.spec import MsgType
 FLOOD_S = 30.0  # the longest it floods (then it hangs up): a hang guard for the tests
 
 REPLIES = {
-    MsgType.SESSION: (MsgType.SESSION_REPLY, {"stopped_samples": 0, "was_streaming": 0,
-                                              "sessions": 1, "nonce": bytes(16),
-                                              "mac": bytes(16)}),
-    MsgType.START: (MsgType.START_REPLY, {"active_crc32": 1, "sample_period_s": 0.01,
-                                          "mac": bytes(16)}),
-}  # fmt: skip
+    MsgType.SESSION: (
+        MsgType.SESSION_REPLY,
+        {
+            "stopped_samples": 0,
+            "was_streaming": 0,
+            "sessions": 1,
+            "nonce": bytes(16),
+            "mac": bytes(16),
+        },
+    ),
+    MsgType.START: (
+        MsgType.START_REPLY,
+        {"active_crc32": 1, "sample_period_s": 0.01, "mac": bytes(16)},
+    ),
+}
 
 
 def random_bytes(rng: random.Random, _n: int) -> bytes:

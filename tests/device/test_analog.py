@@ -70,9 +70,22 @@ def test_the_analog_path_costs_the_corrected_table2_metres_not_more():
     with start_emulator("host", "tcp") as emu:
         runs = {}
         for flags in ((), ("--analog",)):
-            proc = subprocess.run([sys.executable, "-m", "app.cli", "hil", "--port", emu.url,
-                                   "--sweep", "--json", *flags],
-                                  capture_output=True, text=True, timeout=300)  # fmt: skip
+            proc = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "app.cli",
+                    "hil",
+                    "--port",
+                    emu.url,
+                    "--sweep",
+                    "--json",
+                    *flags,
+                ],
+                capture_output=True,
+                text=True,
+                timeout=300,
+            )
             assert proc.returncode == 0, proc.stderr
             runs[bool(flags)] = json.loads(proc.stdout)
     assert runs[True]["link"]["kind"] == "analog" and runs[False]["link"] == {"kind": "digital"}
@@ -112,9 +125,15 @@ def test_the_span_of_the_fastest_allowed_rocket_is_within_its_bound():
     fast launch): its slant range is hundreds of km, and its block is still valid."""
     from sim import Vehicle
 
-    needle = Vehicle(mass_kg=100, fuel_mass_kg=50, thrust_n=1990 * 50 / math.log(2) / 10,
-                     burn_time_s=10, caliber_m=0.01, drag_coefficient=0.05,
-                     launch_speed_mps=300)  # fmt: skip
+    needle = Vehicle(
+        mass_kg=100,
+        fuel_mass_kg=50,
+        thrust_n=1990 * 50 / math.log(2) / 10,
+        burn_time_s=10,
+        caliber_m=0.01,
+        drag_coefficient=0.05,
+        launch_speed_mps=300,
+    )
     values = parameters_for(FlightConfig(vehicle=needle, pitch_rad=0.785, wind_mps=0.0))
     assert (
         400_000

@@ -55,7 +55,8 @@ def test_instruction_count_of_one_rm_step_is_measured_for_both_wind_models():
 
     weather = FlightConfig(
         site=Site(site_altitude_m=2_500.0, ground_temperature_c=35.0, ground_pressure_hpa=765.0),
-        wind_profile=WindProfile(altitudes_m=(0, 300, 1000, 2000, 3000, 4500),
-                                 winds_mps=(6, 8, 11, 13, 14, 12)),
-    )  # fmt: skip
+        wind_profile=WindProfile(
+            altitudes_m=(0, 300, 1000, 2000, 3000, 4500), winds_mps=(6, 8, 11, 13, 14, 12)
+        ),
+    )
     assert int(match.group(1)) == math.floor(fly_reference(weather).landing_time_s / period)

@@ -30,13 +30,15 @@ def port(device: str, vid: int | None, pid: int | None, serial: str = "") -> Lis
 
 
 def test_known_boards_are_listed_by_usb_ids_and_not_opened():
-    found = serial_candidates([
-        port("/dev/ttyACM0", 0x2341, 0x003E, "8573"),  # Due, native port
-        port("/dev/ttyACM1", 0x2341, 0x003D),  # Due, programming port
-        port("/dev/ttyUSB0", 0x10C4, 0xEA60),  # CP210x: an ESP32 board
-        port("/dev/ttyUSB1", 0x046D, 0xC52B),  # a mouse receiver: not a unit
-        port("/dev/ttyS0", None, None),  # no USB IDs
-    ])  # fmt: skip
+    found = serial_candidates(
+        [
+            port("/dev/ttyACM0", 0x2341, 0x003E, "8573"),  # Due, native port
+            port("/dev/ttyACM1", 0x2341, 0x003D),  # Due, programming port
+            port("/dev/ttyUSB0", 0x10C4, 0xEA60),  # CP210x: an ESP32 board
+            port("/dev/ttyUSB1", 0x046D, 0xC52B),  # a mouse receiver: not a unit
+            port("/dev/ttyS0", None, None),  # no USB IDs
+        ]
+    )
     assert [c.url for c in found] == ["/dev/ttyACM0", "/dev/ttyACM1", "/dev/ttyUSB0"]
     assert "native USB port" in found[0].description and found[0].serial_number == "8573"
     assert "resets the board" in found[1].description
@@ -44,9 +46,12 @@ def test_known_boards_are_listed_by_usb_ids_and_not_opened():
 
 
 def test_an_mdns_interface_that_is_not_an_address_is_one_line():
-    proc = subprocess.run([sys.executable, "-m", "app.cli", "device", "list",
-                           "--mdns-interface", "eth0"],
-                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "app.cli", "device", "list", "--mdns-interface", "eth0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "--mdns-interface: an IPv4 address, got 'eth0'" in proc.stderr
 
@@ -68,10 +73,24 @@ def test_the_command_line_lists_probes_as_json():
         with DeviceClient(emu.url) as dev:
             active = f"0x{dev.push(parameters_for(FlightConfig(pitch_rad=0.6))).active_crc32:08X}"
         proc = subprocess.run(
-            [sys.executable, "-m", "app.cli", "device", "list", "--json", "--mdns-s", "0",
-             "--probe", emu.url, "--probe", "socket://127.0.0.1:1"],
-            capture_output=True, text=True, timeout=60,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "app.cli",
+                "device",
+                "list",
+                "--json",
+                "--mdns-s",
+                "0",
+                "--probe",
+                emu.url,
+                "--probe",
+                "socket://127.0.0.1:1",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     assert proc.returncode == 0, proc.stderr
     listed = [c for c in json.loads(proc.stdout) if c["kind"] == "probe"]
     assert all(set(c) >= KEYS for c in listed)
@@ -81,8 +100,10 @@ def test_the_command_line_lists_probes_as_json():
     ]
     assert "Connection refused" in listed[1]["error"]
     unit = listed[0]  # what it speaks and what set it flies, not only its name
-    assert (unit["protocol_version"], unit["table_crc32"]) == (PROTOCOL_VERSION,
-                                                               f"0x{TABLE_CRC32:08X}")  # fmt: skip
+    assert (unit["protocol_version"], unit["table_crc32"]) == (
+        PROTOCOL_VERSION,
+        f"0x{TABLE_CRC32:08X}",
+    )
     assert unit["configured"] and unit["active_crc32"] == active
     assert f"protocol {PROTOCOL_VERSION}" in unit["description"]
     assert f"active set CRC32 {active}" in unit["description"]
@@ -96,16 +117,33 @@ def test_a_unit_advertised_by_mdns_is_listed_and_asked():
     with start_emulator("host", "tcp") as emu:
         port_number = int(emu.url.rsplit(":", 1)[1])
         zc = Zeroconf(interfaces=["127.0.0.1"], ip_version=IPVersion.V4Only)
-        info = ServiceInfo(MDNS_SERVICE, f"bench-unit.{MDNS_SERVICE}", port=port_number,
-                           addresses=[socket.inet_aton("127.0.0.1")], server="bench-unit.local.",
-                           properties={"board": "esp32"})  # fmt: skip
+        info = ServiceInfo(
+            MDNS_SERVICE,
+            f"bench-unit.{MDNS_SERVICE}",
+            port=port_number,
+            addresses=[socket.inet_aton("127.0.0.1")],
+            server="bench-unit.local.",
+            properties={"board": "esp32"},
+        )
         zc.register_service(info)
         try:
             proc = subprocess.run(
-                [sys.executable, "-m", "app.cli", "device", "list", "--json",
-                 "--mdns-interface", "127.0.0.1", "--mdns-s", "4"],
-                capture_output=True, text=True, timeout=60,
-            )  # fmt: skip
+                [
+                    sys.executable,
+                    "-m",
+                    "app.cli",
+                    "device",
+                    "list",
+                    "--json",
+                    "--mdns-interface",
+                    "127.0.0.1",
+                    "--mdns-s",
+                    "4",
+                ],
+                capture_output=True,
+                text=True,
+                timeout=60,
+            )
         finally:
             zc.unregister_service(info)
             zc.close()

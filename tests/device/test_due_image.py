@@ -26,8 +26,12 @@ MEASURED_WITH = "12.2.1"
 def sam_core() -> Path | None:
     """The core the Makefile builds against (SAM_CORE, else the first it finds: ../shared
     beside the clone, the Arduino IDE's folder), None when it holds none."""
-    found = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "--no-print-directory",
-                            "sam-core"], capture_output=True, text=True, timeout=60)  # fmt: skip
+    found = subprocess.run(
+        ["make", "-s", "-C", str(FIRMWARE), "--no-print-directory", "sam-core"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     core = Path(found.stdout.strip())
     return core if (core / "platform.txt").is_file() else None
 
@@ -40,10 +44,19 @@ def missing() -> str:
 
 def make_due(core: Path, build: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
-        ["make", "-C", str(FIRMWARE), "--no-print-directory", "due", f"SAM_CORE={core}",
-         f"BUILD={build}"],
-        capture_output=True, text=True, timeout=600,
-    )  # fmt: skip
+        [
+            "make",
+            "-C",
+            str(FIRMWARE),
+            "--no-print-directory",
+            "due",
+            f"SAM_CORE={core}",
+            f"BUILD={build}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -78,8 +91,12 @@ def test_the_due_image_is_built_and_starts_where_the_core_says(image):
     maximum = re.search(r"^arduino_due_x\.upload\.maximum_size=(\d+)", boards, re.M)
     assert len(binary) <= int(maximum.group(1))
     # The project's code is in it: the sketch's entry points and the portable core.
-    symbols = subprocess.run(["arm-none-eabi-nm", "-C", str(image / "due.elf")],
-                             capture_output=True, text=True, check=True).stdout  # fmt: skip
+    symbols = subprocess.run(
+        ["arm-none-eabi-nm", "-C", str(image / "due.elf")],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     for name in ("setup", "loop", "ocs::Device::", "Reset_Handler", "USBDevice"):
         assert name in symbols, name
 
@@ -88,15 +105,20 @@ def test_the_readme_gives_the_images_flash_and_ram_use(image):
     """The figures the manual prints are this build's: flash (text and initialised
     data), static RAM and the margin left to the stack and heap, read from the map."""
     mapfile = (image / "due.map").read_text()
-    sizes = subprocess.run(["arm-none-eabi-size", "-A", str(image / "due.elf")],
-                           capture_output=True, text=True, check=True).stdout  # fmt: skip
+    sizes = subprocess.run(
+        ["arm-none-eabi-size", "-A", str(image / "due.elf")],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     section = {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\.\w+)\s+(\d+)", sizes, re.M)}
     flash = section[".text"] + section[".relocate"]
     assert flash == len((image / "due.bin").read_bytes())
     static_ram = symbol(mapfile, "_end") - symbol(mapfile, "_srelocate")
     margin = symbol(mapfile, "_estack") - symbol(mapfile, "_end")
-    compiler = subprocess.run(["arm-none-eabi-gcc", "-dumpversion"], capture_output=True,
-                              text=True, check=True).stdout.strip()  # fmt: skip
+    compiler = subprocess.run(
+        ["arm-none-eabi-gcc", "-dumpversion"], capture_output=True, text=True, check=True
+    ).stdout.strip()
     if compiler != MEASURED_WITH:
         message = f"the figures are arm-none-eabi-gcc {MEASURED_WITH}'s; this is {compiler}"
         if os.environ.get("CI") == "true":

@@ -13,10 +13,12 @@ from device.transport import LinkError, open_link
 
 @pytest.mark.parametrize(
     ("target", "transport", "message"),
-    [("host", "unix", "transport: the host build serves pty or tcp"),
-     ("qemu", "pty", "transport: the qemu build serves tcp or unix"),
-     ("host", "serial", "transport: 'serial' is not one of pty, tcp, unix")],
-)  # fmt: skip
+    [
+        ("host", "unix", "transport: the host build serves pty or tcp"),
+        ("qemu", "pty", "transport: the qemu build serves tcp or unix"),
+        ("host", "serial", "transport: 'serial' is not one of pty, tcp, unix"),
+    ],
+)
 def test_a_transport_a_build_does_not_serve_is_refused(target, transport, message):
     with pytest.raises(EmulatorError, match=f"^{message}$"):
         start_emulator(target, transport)
@@ -29,9 +31,11 @@ def test_only_tcp_has_a_port():
 
 @pytest.mark.parametrize(
     ("url", "message"),
-    [("unix://relative/uart.sock", "unix://relative/uart.sock: expected unix:///ABSOLUTE/PATH"),
-     ("unix:///no/such/uart.sock", "could not connect to /no/such/uart.sock: ")],
-)  # fmt: skip
+    [
+        ("unix://relative/uart.sock", "unix://relative/uart.sock: expected unix:///ABSOLUTE/PATH"),
+        ("unix:///no/such/uart.sock", "could not connect to /no/such/uart.sock: "),
+    ],
+)
 def test_a_unix_url_that_leads_nowhere_is_one_line(url, message):
     with pytest.raises(LinkError, match=f"^{message}") as raised:
         open_link(url)

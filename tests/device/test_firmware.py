@@ -110,29 +110,41 @@ IMPOSSIBLE_VEHICLES = {
     "fuel heavier than the rocket": {"fuel_mass_kg": 70.0},
     "95 % propellant": {"mass_kg": 100.0, "fuel_mass_kg": 95.0},
     "ideal speed gain of 2.8 km/s": {
-        "mass_kg": 100.0, "fuel_mass_kg": 50.0, "thrust_n[0]": 1e5, "thrust_n[1]": 1e5,
+        "mass_kg": 100.0,
+        "fuel_mass_kg": 50.0,
+        "thrust_n[0]": 1e5,
+        "thrust_n[1]": 1e5,
         "thrust_time_s[1]": 2.0,
     },
     # the runaway set (its reference flight never ended), each field at its top (153 km/s)
     "the runaway set": {
-        "mass_kg": 2_000.0, "fuel_mass_kg": 1_800.0, "thrust_n[0]": 1e6, "thrust_n[1]": 1e6,
+        "mass_kg": 2_000.0,
+        "fuel_mass_kg": 1_800.0,
+        "thrust_n[0]": 1e6,
+        "thrust_n[1]": 1e6,
         "thrust_time_s[1]": 120.0,
     },
     # the curves' own rules, each value inside its bounds
     "a motor with no impulse": {"thrust_n[0]": 0.0, "thrust_n[1]": 0.0},
     "a thrust curve starting after 0": {"thrust_time_s[0]": 0.5},
-    "thrust times not increasing": {"thrust_points": 3.0, "thrust_time_s[2]": 1.0,
-                                    "thrust_n[2]": 100.0},
+    "thrust times not increasing": {
+        "thrust_points": 3.0,
+        "thrust_time_s[2]": 1.0,
+        "thrust_n[2]": 100.0,
+    },
     "a thrust point past the count": {"thrust_time_s[5]": 3.0},
     "drag Mach not increasing": {"drag_points": 2.0, "drag_mach[1]": 0.0, "drag_cd[1]": 0.5},
     "a drag row past the count": {"drag_cd[1]": 0.4},
     # the wind profile's and the site's
-    "wind heights not increasing": {"wind_points": 2.0, "wind_altitude_m[1]": 0.0,
-                                    "wind_mps[1]": 5.0},
+    "wind heights not increasing": {
+        "wind_points": 2.0,
+        "wind_altitude_m[1]": 0.0,
+        "wind_mps[1]": 5.0,
+    },
     "a wind row past the count": {"wind_mps[3]": 3.0},
     "sea-level pressure at 3 km": {"site_altitude_m": 3_000.0, "ground_pressure_hpa": 1013.25},
     "a high site's pressure at sea level": {"ground_pressure_hpa": 600.0},
-}  # fmt: skip
+}
 
 
 def _curve_problem(values) -> str | None:
@@ -141,8 +153,11 @@ def _curve_problem(values) -> str | None:
         Site(**{k: values[k] for k in Site.model_fields})
     except ValueError as exc:
         return str(exc)
-    models = {"thrust_curve": ThrustCurve, "drag_curve": DragCurve,
-              "reference_wind_profile": WindProfile}  # fmt: skip
+    models = {
+        "thrust_curve": ThrustCurve,
+        "drag_curve": DragCurve,
+        "reference_wind_profile": WindProfile,
+    }
     for table in TABLES:
         n = int(values[table.count])
         columns = [[values[name] for name in table.names(c)] for c, *_ in table.columns]
@@ -184,9 +199,12 @@ def test_the_fastest_vehicle_the_rules_allow_becomes_active(client):
     burn = 1_999.0 * 1_000.0 / math.log(2.0) / 1e6
     values = {
         **parameters_for(FlightConfig()),
-        "mass_kg": 2_000.0, "fuel_mass_kg": 1_000.0, "thrust_n[0]": 1e6, "thrust_n[1]": 1e6,
+        "mass_kg": 2_000.0,
+        "fuel_mass_kg": 1_000.0,
+        "thrust_n[0]": 1e6,
+        "thrust_n[1]": 1e6,
         "thrust_time_s[1]": burn,
-    }  # fmt: skip
+    }
     assert bounds.vehicle_problem(2_000.0, 1_000.0, _impulse(values)) is None
     for name, value in values.items():
         client.set(name, value)
@@ -211,9 +229,15 @@ def test_push_is_verified(client):
 
 @pytest.mark.parametrize(
     ("wind", "model"),
-    [(10.0, "study"), (22.0, "study"), (-2.0, "study"), (10.0, "relative"),
-     (22.0, "relative"), (-8.0, "relative")],
-)  # fmt: skip
+    [
+        (10.0, "study"),
+        (22.0, "study"),
+        (-2.0, "study"),
+        (10.0, "relative"),
+        (22.0, "relative"),
+        (-8.0, "relative"),
+    ],
+)
 def test_reference_stream_agrees_with_the_python_model(client, wind, model):
     config = FlightConfig(wind_mps=wind, wind_model=model)
     client.push(parameters_for(config))
@@ -239,13 +263,17 @@ CURVES = load_vehicle(EXAMPLES_DIR / "rocket-with-curves.toml")
 
 @pytest.mark.parametrize(
     ("wind", "model", "charge"),
-    [(10.0, "study", None), (22.0, "study", 35.0), (-8.0, "relative", -20.0),
-     (16.0, "relative", None)],
-)  # fmt: skip
-def test_a_stream_of_a_rocket_with_curves_agrees_with_the_python_model(client, wind, model,
-                                                                       charge):  # fmt: skip
-    config = FlightConfig(vehicle=CURVES, wind_mps=wind, wind_model=model,
-                          charge_temperature_c=charge)  # fmt: skip
+    [
+        (10.0, "study", None),
+        (22.0, "study", 35.0),
+        (-8.0, "relative", -20.0),
+        (16.0, "relative", None),
+    ],
+)
+def test_a_stream_of_a_rocket_with_curves_agrees_with_the_python_model(client, wind, model, charge):
+    config = FlightConfig(
+        vehicle=CURVES, wind_mps=wind, wind_model=model, charge_temperature_c=charge
+    )
     result = client.push(parameters_for(config))
     tables = result.tables()
     assert tables["thrust_curve"]["points"] == 10 and tables["drag_curve"]["points"] == 11
@@ -265,8 +293,9 @@ def test_a_stream_of_a_rocket_with_curves_agrees_with_the_python_model(client, w
 # A hot high site and a forecast profile: the unit computes the site's air
 # on board from the three values pushed, and flies the profile as a table.
 HOT_HIGH = Site(site_altitude_m=2_500.0, ground_temperature_c=35.0, ground_pressure_hpa=765.0)
-FORECAST = WindProfile(altitudes_m=(0.0, 400.0, 1_500.0, 3_000.0, 5_000.0),
-                       winds_mps=(3.0, 9.0, 15.0, 12.0, 22.0))  # fmt: skip
+FORECAST = WindProfile(
+    altitudes_m=(0.0, 400.0, 1_500.0, 3_000.0, 5_000.0), winds_mps=(3.0, 9.0, 15.0, 12.0, 22.0)
+)
 
 
 @pytest.mark.parametrize("model", ["study", "relative"])
@@ -274,8 +303,12 @@ FORECAST = WindProfile(altitudes_m=(0.0, 400.0, 1_500.0, 3_000.0, 5_000.0),
 def test_a_stream_at_a_hot_high_site_with_a_wind_profile_agrees_with_the_python_model(
     client, model, vehicle
 ):
-    config = FlightConfig(vehicle=CURVES if vehicle == "curves" else Vehicle(), site=HOT_HIGH,
-                          wind_profile=FORECAST, wind_model=model)  # fmt: skip
+    config = FlightConfig(
+        vehicle=CURVES if vehicle == "curves" else Vehicle(),
+        site=HOT_HIGH,
+        wind_profile=FORECAST,
+        wind_model=model,
+    )
     result = client.push(parameters_for(config))
     tables = result.tables()
     assert tables["reference_wind_profile"]["points"] == 5
@@ -339,13 +372,20 @@ def test_paced_stream_follows_the_device_clock(client):
 
 @pytest.mark.parametrize(
     ("model", "vehicle", "weather"),
-    [("study", None, False), ("relative", None, False), ("study", CURVES, False),
-     ("relative", CURVES, False), ("study", None, True), ("relative", CURVES, True)],
-)  # fmt: skip
+    [
+        ("study", None, False),
+        ("relative", None, False),
+        ("study", CURVES, False),
+        ("relative", CURVES, False),
+        ("study", None, True),
+        ("relative", CURVES, True),
+    ],
+)
 @pytest.mark.firmware
 def test_host_and_cortex_m3_builds_produce_bit_identical_samples(model, vehicle, weather):
-    config = FlightConfig(wind_mps=16.0, pitch_rad=0.9, wind_model=model,
-                          vehicle=vehicle or Vehicle())  # fmt: skip
+    config = FlightConfig(
+        wind_mps=16.0, pitch_rad=0.9, wind_model=model, vehicle=vehicle or Vehicle()
+    )
     if weather:  # a hot high site and a forecast profile: the air computed on board
         config = config.model_copy(update={"site": HOT_HIGH, "wind_profile": FORECAST})
     streams = []

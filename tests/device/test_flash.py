@@ -59,9 +59,16 @@ def test_a_port_that_cannot_be_opened_is_one_line(tmp_path):
 def test_the_due_commands_are_bossacs_own(image):
     programming = flash.plan("due", "/dev/ttyACM0", image, "programming")
     assert programming.command == (
-        BOSSAC, "--port=/dev/ttyACM0", "--usb-port=0", "--erase", "--write", "--verify",
-        "--boot=1", "--reset", str(image),
-    )  # fmt: skip
+        BOSSAC,
+        "--port=/dev/ttyACM0",
+        "--usb-port=0",
+        "--erase",
+        "--write",
+        "--verify",
+        "--boot=1",
+        "--reset",
+        str(image),
+    )
     assert programming.touch and not programming.wait_for_new_port
     native = flash.plan("due", "/dev/ttyACM0", image, "native")
     assert "--usb-port=1" in native.command and native.wait_for_new_port
@@ -114,13 +121,24 @@ def test_the_esp32_command_is_the_installed_esptools_own(image):
     the real esptool takes the command's options and subcommand."""
     planned = flash.plan("esp32", "/dev/ttyUSB0", image)
     assert planned.command == (
-        sys.executable, "-m", "esptool", "--chip", "esp32", "--port", "/dev/ttyUSB0",
-        "--baud", "921600", "write-flash", "0x0", str(image),
-    )  # fmt: skip
+        sys.executable,
+        "-m",
+        "esptool",
+        "--chip",
+        "esp32",
+        "--port",
+        "/dev/ttyUSB0",
+        "--baud",
+        "921600",
+        "write-flash",
+        "0x0",
+        str(image),
+    )
     assert not planned.touch
     assert planned.describe() == [" ".join(planned.command)]
-    asked = subprocess.run([*planned.command[:-2], "--help"], capture_output=True, text=True,
-                           timeout=60)  # fmt: skip
+    asked = subprocess.run(
+        [*planned.command[:-2], "--help"], capture_output=True, text=True, timeout=60
+    )
     assert asked.returncode == 0, asked.stderr
     assert "Usage: python -m esptool write-flash" in asked.stdout
     assert "deprecated" not in (asked.stdout + asked.stderr).lower()
@@ -128,10 +146,14 @@ def test_the_esp32_command_is_the_installed_esptools_own(image):
 
 @pytest.mark.parametrize(
     ("board", "message"),
-    [("due", "bossac is not installed: Debian's package bossa-cli (apt-get install bossa-cli)"),
-     ("esp32",
-      "esptool is not installed: pip install 'ocs-bench[esp32]' (or pip install esptool)")],
-)  # fmt: skip
+    [
+        ("due", "bossac is not installed: Debian's package bossa-cli (apt-get install bossa-cli)"),
+        (
+            "esp32",
+            "esptool is not installed: pip install 'ocs-bench[esp32]' (or pip install esptool)",
+        ),
+    ],
+)
 def test_a_missing_tool_is_one_line(board, message, image, tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))  # nothing on it
     monkeypatch.setitem(sys.modules, "esptool", None)  # (as if not installed here)
@@ -194,8 +216,13 @@ def test_the_native_port_comes_back_as_the_arduino_ide_decides():
 
 
 def cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "app.cli", "device", "flash", *args],
-                          capture_output=True, text=True, timeout=60, env=env)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "app.cli", "device", "flash", *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
 
 
 def test_the_command_line_dry_run_and_its_refusals(image):

@@ -58,11 +58,16 @@ def stalled_holder(url: str, requests: bytes) -> socket.socket:
 
 @pytest.mark.parametrize(
     "requests",
-    [pytest.param(b"".join(protocol.encode(MsgType.STATUS, 10 + i, nonce=bytes(16))
-                           for i in range(12)), id="a stream then 12 STATUS"),
-     pytest.param(b"".join(protocol.encode(MsgType.HELLO, 100 + i) for i in range(3000)),
-                  id="3000 HELLO")],
-)  # fmt: skip
+    [
+        pytest.param(
+            b"".join(protocol.encode(MsgType.STATUS, 10 + i, nonce=bytes(16)) for i in range(12)),
+            id="a stream then 12 STATUS",
+        ),
+        pytest.param(
+            b"".join(protocol.encode(MsgType.HELLO, 100 + i) for i in range(3000)), id="3000 HELLO"
+        ),
+    ],
+)
 def test_a_holder_that_stops_reading_keeps_no_one_waiting(requests):
     with start_emulator("host", "tcp") as emu:
         push(emu.url, LONG)
@@ -91,11 +96,17 @@ def test_a_holder_that_closes_mid_write_is_not_waited_on():
 
 
 PIPELINED = [
-    pytest.param(b"".join(protocol.encode(MsgType.STATUS, 10 + i, nonce=bytes(16))
-                          for i in range(12)), 12, id="a stream then 12 STATUS"),
-    pytest.param(b"".join(protocol.encode(MsgType.HELLO, 100 + i) for i in range(3000)), 3000,
-                 id="3000 HELLO"),
-]  # fmt: skip
+    pytest.param(
+        b"".join(protocol.encode(MsgType.STATUS, 10 + i, nonce=bytes(16)) for i in range(12)),
+        12,
+        id="a stream then 12 STATUS",
+    ),
+    pytest.param(
+        b"".join(protocol.encode(MsgType.HELLO, 100 + i) for i in range(3000)),
+        3000,
+        id="3000 HELLO",
+    ),
+]
 
 
 def uart(url: str) -> socket.socket:
@@ -222,8 +233,13 @@ def test_a_unit_paused_while_the_server_polls_it_is_verified_again(tmp_path, tar
     """SIGSTOP for 9 s with the server polling (as the dashboard does): once resumed,
     the unit serves the next connection within 5 s and the server's state returns to
     verified, nothing having changed."""
-    config = {"name": "paused", "range_m": 11_000.0, "wind_mps": 14.0,
-              "reference_wind_mps": 10.0, "correction": True}  # fmt: skip
+    config = {
+        "name": "paused",
+        "range_m": 11_000.0,
+        "wind_mps": 14.0,
+        "reference_wind_mps": 10.0,
+        "correction": True,
+    }
     with (
         start_emulator(target, "tcp") as unit,
         serve(tmp_path / "db.sqlite3", device_url=unit.url) as url,

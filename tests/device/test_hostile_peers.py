@@ -34,8 +34,10 @@ def flooding_peer(kind: str, answer: tuple[MsgType, ...] = ()):
     interpreter's lock) that answers `answer`, in order, then floods `kind`."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "tests.device.hostile_peer", kind, *(m.name for m in answer)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         port = int(proc.stdout.readline())
         yield f"socket://127.0.0.1:{port}"
@@ -85,8 +87,12 @@ def test_a_stream_stalls_out_while_a_peer_floods_other_frames():
 def test_the_command_line_gives_up_on_a_flooding_peer_with_one_line():
     with flooding_peer("random") as url:
         start = time.monotonic()
-        proc = subprocess.run([sys.executable, "-m", "app.cli", "device", "info", "--port", url],
-                              capture_output=True, text=True, timeout=FLOOD_S)  # fmt: skip
+        proc = subprocess.run(
+            [sys.executable, "-m", "app.cli", "device", "info", "--port", url],
+            capture_output=True,
+            text=True,
+            timeout=FLOOD_S,
+        )
         elapsed = time.monotonic() - start
     assert proc.returncode != 0
     assert "no answer to HELLO" in proc.stderr and "Traceback" not in proc.stderr
@@ -97,8 +103,18 @@ class PublicApiPort:
     """A pyserial port seen only through its documented API, as on Windows: no
     fileno(), no private attributes. Any other attribute is missing, and noted."""
 
-    API = frozenset({"timeout", "write_timeout", "in_waiting", "read", "write", "flush",
-                     "reset_input_buffer", "close"})  # fmt: skip
+    API = frozenset(
+        {
+            "timeout",
+            "write_timeout",
+            "in_waiting",
+            "read",
+            "write",
+            "flush",
+            "reset_input_buffer",
+            "close",
+        }
+    )
 
     def __init__(self, port: serial.Serial) -> None:
         object.__setattr__(self, "_wrapped", port)
@@ -140,10 +156,21 @@ def test_trace_writes_one_line_per_frame(tmp_path):
     trace = tmp_path / "trace.txt"
     with start_emulator("host", "tcp") as emu:
         proc = subprocess.run(
-            [sys.executable, "-m", "app.cli", "device", "info", "--port", emu.url,
-             "--trace", str(trace)],
-            capture_output=True, text=True, timeout=60,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "app.cli",
+                "device",
+                "info",
+                "--port",
+                emu.url,
+                "--trace",
+                str(trace),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     assert proc.returncode == 0, proc.stderr
     lines = trace.read_text().splitlines()
     # `device info` only reads: HELLO and STATUS, no SESSION (it stops nothing)

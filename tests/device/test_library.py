@@ -20,16 +20,31 @@ LIBRARY = FIRMWARE / "OcsCore"
 HEADER = codegen.HEADER.relative_to(FIRMWARE.parents[1])  # from the repository's root
 # library.properties' fields, Arduino library specification 1.5 (the IDE refuses a
 # library without the first seven).
-REQUIRED = ("name", "version", "author", "maintainer", "sentence", "paragraph", "url",
-            "category", "architectures")  # fmt: skip
+REQUIRED = (
+    "name",
+    "version",
+    "author",
+    "maintainer",
+    "sentence",
+    "paragraph",
+    "url",
+    "category",
+    "architectures",
+)
 # The environment a make of these tests runs in: no PYTHON or variables of a make above.
-ENV = {k: v for k, v in os.environ.items()
-       if k not in ("PYTHON", "MAKEFLAGS", "MFLAGS", "MAKELEVEL")}  # fmt: skip
+ENV = {
+    k: v for k, v in os.environ.items() if k not in ("PYTHON", "MAKEFLAGS", "MFLAGS", "MAKELEVEL")
+}
 
 
 def make(folder: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(["make", "-C", str(folder), "--no-print-directory", *args],
-                          capture_output=True, text=True, timeout=120, env=ENV)  # fmt: skip
+    return subprocess.run(
+        ["make", "-C", str(folder), "--no-print-directory", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=ENV,
+    )
 
 
 def properties(text: str) -> dict[str, str]:
@@ -38,8 +53,7 @@ def properties(text: str) -> dict[str, str]:
 
 
 def test_the_library_zip_holds_the_properties_and_every_source(tmp_path):
-    done = make(FIRMWARE, "library", f"BUILD={tmp_path}", f"PYTHON={sys.executable}",
-                "REGENERATE=")  # fmt: skip
+    done = make(FIRMWARE, "library", f"BUILD={tmp_path}", f"PYTHON={sys.executable}", "REGENERATE=")
     assert done.returncode == 0, done.stderr
     with zipfile.ZipFile(tmp_path / "OcsCore.zip") as zipped:
         files = {n: zipped.read(n) for n in zipped.namelist() if not n.endswith("/")}
@@ -55,8 +69,11 @@ def test_the_library_zip_holds_the_properties_and_every_source(tmp_path):
         assert said and said.group(1) == props["version"], sketch
     # Every source of the library, as the tree has it (the generated header included),
     # and nothing else.
-    sources = {f"OcsCore/{p.relative_to(LIBRARY)}": p.read_bytes()
-               for p in sorted(LIBRARY.rglob("*")) if p.is_file()}  # fmt: skip
+    sources = {
+        f"OcsCore/{p.relative_to(LIBRARY)}": p.read_bytes()
+        for p in sorted(LIBRARY.rglob("*"))
+        if p.is_file()
+    }
     assert files == sources
     assert "OcsCore/src/OcsCore.h" in files  # the header named after it (1.5 format: src/)
     header = f"OcsCore/{codegen.HEADER.relative_to(LIBRARY)}"
@@ -74,8 +91,7 @@ def _tree(tmp_path: Path, clone: bool) -> Path:
     run writes a marker into the header) and sim/, as a clone (pyproject.toml and .venv
     two folders up) or as an installed package (neither)."""
     root = tmp_path / ("clone" if clone else "site-packages")
-    shutil.copytree(FIRMWARE, root / "device" / "firmware",
-                    ignore=shutil.ignore_patterns("build"))  # fmt: skip
+    shutil.copytree(FIRMWARE, root / "device" / "firmware", ignore=shutil.ignore_patterns("build"))
     (root / "device" / "__init__.py").write_text("")
     (root / "device" / "spec.py").write_text("")
     (root / "sim").mkdir()
@@ -109,8 +125,11 @@ def test_a_clone_generates_the_header_again_when_spec_is_newer(tmp_path):
     target = str(header.relative_to(firmware))
     assert make(firmware, "-q", target).returncode == 0
     # A sim module spec.py reads from (the air, the bounds) newer: made again.
-    sources = [root / "device" / "spec.py", root / "device" / "codegen.py",
-               root / "sim" / "atmosphere.py"]  # fmt: skip
+    sources = [
+        root / "device" / "spec.py",
+        root / "device" / "codegen.py",
+        root / "sim" / "atmosphere.py",
+    ]
     header.write_text("// before\n")
     for path in sources:
         os.utime(path, (2_000_000, 2_000_000))

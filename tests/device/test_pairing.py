@@ -64,8 +64,13 @@ def test_pairing_is_kept_across_a_restart_and_refused_values_change_nothing(pair
     with start_emulator("host", "pty", pairing=paired_record) as usb, DeviceClient(usb.url) as dev:
         status = dev.status()
         assert status.paired and status.key_id == key_id(KEY) and status.wifi_set
-        refused_by_the_unit = [("", "long enough"), ("OCS", "short"), ("OCS", "tab\there ok"),
-                               ("OCS", "é" * 10), ("OCS", "x" * 64)]  # fmt: skip
+        refused_by_the_unit = [
+            ("", "long enough"),
+            ("OCS", "short"),
+            ("OCS", "tab\there ok"),
+            ("OCS", "é" * 10),
+            ("OCS", "x" * 64),
+        ]
         for ssid, password in refused_by_the_unit:
             with pytest.raises(PairingRefused) as refused:
                 dev.set_wifi(ssid, password)
@@ -126,8 +131,11 @@ def _session(url):
     while True:
         sock = socket.create_connection((host, int(port)), timeout=1.0)
         sock.sendall(b"\x00" + protocol.encode(MsgType.SESSION, 1, host_nonce=bytes(16)))
-        replies = [m for m in frames_in(sock, 0.5, until=MsgType.SESSION_REPLY)
-                   if m.type == MsgType.SESSION_REPLY]  # fmt: skip
+        replies = [
+            m
+            for m in frames_in(sock, 0.5, until=MsgType.SESSION_REPLY)
+            if m.type == MsgType.SESSION_REPLY
+        ]
         if replies:
             return sock, replies[0].nonce
         sock.close()
@@ -228,8 +236,11 @@ def test_a_corrupt_pairing_record_stops_the_host_build(paired_record):
 
 def test_a_missing_pairing_record_stops_a_network_unit(tmp_path):
     """A typo in the path must not mean no authentication."""
-    with pytest.raises(EmulatorError, match=r"no-such\.bin: No such file or directory: a "
-                       "network unit needs its pairing record"):  # fmt: skip
+    with pytest.raises(
+        EmulatorError,
+        match=r"no-such\.bin: No such file or directory: a "
+        "network unit needs its pairing record",
+    ):
         start_emulator("host", "tcp", pairing=tmp_path / "no-such.bin")
 
 
@@ -237,8 +248,10 @@ def test_over_usb_a_missing_record_is_an_empty_store_that_pair_creates(tmp_path)
     record = tmp_path / "nvs.bin"
     proc = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "device", "emulate", "--pairing", str(record)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         url = proc.stdout.readline().strip()
         with DeviceClient(url) as dev:
@@ -248,8 +261,10 @@ def test_over_usb_a_missing_record_is_an_empty_store_that_pair_creates(tmp_path)
     finally:
         proc.terminate()
         _, err = proc.communicate(timeout=30)
-    assert err == (f"ocsbench device emulate: --pairing {record}: no pairing record yet: an "
-                   "empty NVS (`ocsbench device pair` writes it)\n")  # fmt: skip
+    assert err == (
+        f"ocsbench device emulate: --pairing {record}: no pairing record yet: an "
+        "empty NVS (`ocsbench device pair` writes it)\n"
+    )
 
 
 @contextlib.contextmanager

@@ -73,9 +73,17 @@ def test_cobs_refuses_what_is_not_cobs(bad):
 
 
 def _example(kind):
-    return {"u8": 0x0D, "u16": 0x0A03, "u32": 0x13110003, "f64": 1.5e-300,
-            "str16": "host-pty", "str32": "OCS field", "str64": "a pass phrase",
-            "b16": bytes(range(16)), "b32": bytes(range(1, 33))}[kind]  # fmt: skip
+    return {
+        "u8": 0x0D,
+        "u16": 0x0A03,
+        "u32": 0x13110003,
+        "f64": 1.5e-300,
+        "str16": "host-pty",
+        "str32": "OCS field",
+        "str64": "a pass phrase",
+        "b16": bytes(range(16)),
+        "b32": bytes(range(1, 33)),
+    }[kind]
 
 
 @pytest.mark.parametrize("msg_type", list(MESSAGES))

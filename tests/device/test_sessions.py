@@ -86,25 +86,35 @@ def test_the_firmware_guards():
     that stops taking bytes, and the TCP sessions (ocs/link.h, the ESP32's too) on
     in-memory connections and a simulated clock, and the Due's flash ring on RAM
     pages (torn and refused writes), driven directly (firmware/tests/guards.cpp)."""
-    build = subprocess.run(["make", "-C", str(FIRMWARE), "--no-print-directory", "guards"],
-                           capture_output=True, text=True)  # fmt: skip
+    build = subprocess.run(
+        ["make", "-C", str(FIRMWARE), "--no-print-directory", "guards"],
+        capture_output=True,
+        text=True,
+    )
     assert build.returncode == 0, build.stderr
-    run = subprocess.run([str(FIRMWARE / "build" / "tests" / "guards")], capture_output=True,
-                         text=True, timeout=60)  # fmt: skip
+    run = subprocess.run(
+        [str(FIRMWARE / "build" / "tests" / "guards")], capture_output=True, text=True, timeout=60
+    )
     assert run.returncode == 0, run.stdout + run.stderr
-    for check in ("rm_too_long steps=100000 t=1000.00", "rm_not_finite",
-                  "commit_refuses_the_runaway_set", "commit_refuses_a_flight_that_is_not_finite",
-                  "commit_refuses_a_subnormal_value", "stream_ends_too_long",
-                  "a_stalled_link_drops_the_stream",
-                  "a_set_under_the_active_crc32_is_activated",
-                  "a_set_under_a_refused_crc32_is_flown",
-                  "a_guest_that_does_not_read_is_closed_and_the_holder_streams_on",
-                  "a_guest_session_is_answered_busy", "a_guest_succeeds_a_holder_that_left",
-                  "an_idle_holder_is_closed",
-                  "a_holder_that_does_not_read_loses_its_session",
-                  "a_reset_holder_is_closed_without_a_wait",
-                  "the_page_ring_keeps_the_newest_whole_record",
-                  "the_setup_link_pairs_and_nothing_else"):  # fmt: skip
+    for check in (
+        "rm_too_long steps=100000 t=1000.00",
+        "rm_not_finite",
+        "commit_refuses_the_runaway_set",
+        "commit_refuses_a_flight_that_is_not_finite",
+        "commit_refuses_a_subnormal_value",
+        "stream_ends_too_long",
+        "a_stalled_link_drops_the_stream",
+        "a_set_under_the_active_crc32_is_activated",
+        "a_set_under_a_refused_crc32_is_flown",
+        "a_guest_that_does_not_read_is_closed_and_the_holder_streams_on",
+        "a_guest_session_is_answered_busy",
+        "a_guest_succeeds_a_holder_that_left",
+        "an_idle_holder_is_closed",
+        "a_holder_that_does_not_read_loses_its_session",
+        "a_reset_holder_is_closed_without_a_wait",
+        "the_page_ring_keeps_the_newest_whole_record",
+        "the_setup_link_pairs_and_nothing_else",
+    ):
         assert f"ok {check}" in run.stdout, run.stdout
     # The firmware's SHA-256 and HMAC (the pairing's) against Python's.
     lines = dict(line.rsplit(" ", 1) for line in run.stdout.splitlines() if " " in line)
@@ -258,8 +268,10 @@ def test_a_second_tcp_connection_is_answered_busy_and_may_read():
                 assert reader.status().state == UnitState.STREAMING
             info = subprocess.run(
                 [sys.executable, "-m", "app.cli", "device", "info", "--port", emu.url, "--json"],
-                capture_output=True, text=True, timeout=60,
-            )  # fmt: skip
+                capture_output=True,
+                text=True,
+                timeout=60,
+            )
             assert info.returncode == 0, info.stderr
             assert json.loads(info.stdout)["state"] == "streaming"
             time.sleep(0.2)
@@ -312,19 +324,43 @@ def test_an_end_from_the_rms_guard_is_an_error_not_a_landing():
                 return
             for msg in map(protocol.decode, reader.feed(data)):
                 if msg.type == MsgType.SESSION:
-                    reply = {"stopped_samples": 0, "was_streaming": 0, "sessions": 1,
-                             "nonce": bytes(16), "mac": bytes(16)}  # fmt: skip
+                    reply = {
+                        "stopped_samples": 0,
+                        "was_streaming": 0,
+                        "sessions": 1,
+                        "nonce": bytes(16),
+                        "mac": bytes(16),
+                    }
                     conn.sendall(protocol.encode(MsgType.SESSION_REPLY, msg.request_id, **reply))
                 elif msg.type == MsgType.START:
                     conn.sendall(
-                        protocol.encode(MsgType.START_REPLY, msg.request_id, active_crc32=1,
-                                        sample_period_s=0.01, mac=bytes(16))
-                        + protocol.encode(MsgType.SAMPLE, msg.request_id, seq=0, t_s=0.0,
-                                          x_m=0.0, y_m=0.0, f_m=0.0, dac_code=0)
-                        + protocol.encode(MsgType.END, msg.request_id, samples=1,
-                                          landing_time_s=0.0, landing_range_m=0.0, status=2,
-                                          mac=bytes(16))
-                    )  # fmt: skip
+                        protocol.encode(
+                            MsgType.START_REPLY,
+                            msg.request_id,
+                            active_crc32=1,
+                            sample_period_s=0.01,
+                            mac=bytes(16),
+                        )
+                        + protocol.encode(
+                            MsgType.SAMPLE,
+                            msg.request_id,
+                            seq=0,
+                            t_s=0.0,
+                            x_m=0.0,
+                            y_m=0.0,
+                            f_m=0.0,
+                            dac_code=0,
+                        )
+                        + protocol.encode(
+                            MsgType.END,
+                            msg.request_id,
+                            samples=1,
+                            landing_time_s=0.0,
+                            landing_range_m=0.0,
+                            status=2,
+                            mac=bytes(16),
+                        )
+                    )
 
     threading.Thread(target=unit, daemon=True).start()
     with (

@@ -93,12 +93,21 @@ def _older_unit(msg: protocol.Message) -> bytes:
     layout is every version's), anything else refused for its version byte."""
     if msg.type == MsgType.HELLO:
         return protocol.encode(
-            MsgType.HELLO_REPLY, msg.request_id, version=4, protocol_version=4,
-            param_count=255, max_body=96, table_crc32=EARLIER_TABLE_CRC32,
-            active_crc32=0, configured=0, firmware_version="0.4", board="host",
-        )  # fmt: skip
-    return protocol.encode(MsgType.NAK, msg.request_id, version=4, reason=Nak.BAD_VERSION,
-                           rejected_type=msg.type)  # fmt: skip
+            MsgType.HELLO_REPLY,
+            msg.request_id,
+            version=4,
+            protocol_version=4,
+            param_count=255,
+            max_body=96,
+            table_crc32=EARLIER_TABLE_CRC32,
+            active_crc32=0,
+            configured=0,
+            firmware_version="0.4",
+            board="host",
+        )
+    return protocol.encode(
+        MsgType.NAK, msg.request_id, version=4, reason=Nak.BAD_VERSION, rejected_type=msg.type
+    )
 
 
 def test_a_unit_of_the_earlier_protocol_is_told_it_needs_the_new_firmware():

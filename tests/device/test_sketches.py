@@ -14,8 +14,12 @@ pytestmark = pytest.mark.firmware
 
 
 def make(*targets: str) -> subprocess.CompletedProcess:
-    return subprocess.run(["make", "-C", str(FIRMWARE), "--no-print-directory", "-B", *targets],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    return subprocess.run(
+        ["make", "-C", str(FIRMWARE), "--no-print-directory", "-B", *targets],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def test_the_esp32_sketch_compiles():
@@ -30,10 +34,22 @@ def test_the_stand_ins_refuse_what_the_real_core_lacks(tmp_path):
     wrong.write_text("#include <WiFi.h>\nvoid loop() { WiFi.softAPwriteAll(nullptr, 0); }\n")
     standins = FIRMWARE / "standins" / "esp32"
     result = subprocess.run(
-        ["g++", "-std=gnu++2b", "-fsyntax-only", "-I", str(standins),
-         "-include", "Arduino.h", "-x", "c++", str(wrong)],
-        capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
+        [
+            "g++",
+            "-std=gnu++2b",
+            "-fsyntax-only",
+            "-I",
+            str(standins),
+            "-include",
+            "Arduino.h",
+            "-x",
+            "c++",
+            str(wrong),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode != 0 and "writeAll" in result.stderr
 
 
@@ -56,20 +72,34 @@ def test_each_stand_in_names_the_upstream_file_it_must_match():
 
 @pytest.mark.parametrize(
     ("call", "error"),
-    [('WiFi.softAP("ocs", "password", 6)', "no matching function"),  # a parameter some lack
-     ('bool ok = MDNS.addServiceTxt("a", "tcp", "k", "v"); (void)ok', "void value"),
-     ('WiFi.softAP("ocs", "password"); MDNS.addServiceTxt("a", "tcp", "k", "v")', None)],
-)  # fmt: skip
+    [
+        ('WiFi.softAP("ocs", "password", 6)', "no matching function"),  # a parameter some lack
+        ('bool ok = MDNS.addServiceTxt("a", "tcp", "k", "v"); (void)ok', "void value"),
+        ('WiFi.softAP("ocs", "password"); MDNS.addServiceTxt("a", "tcp", "k", "v")', None),
+    ],
+)
 def test_what_differs_between_core_releases_does_not_compile(tmp_path, call, error):
     """What every 3.x release has compiles; what only some have does not, for that
     reason (a trailing softAP parameter, the value addServiceTxt returns)."""
     wrong = tmp_path / "wrong.ino"
     wrong.write_text(f"#include <WiFi.h>\n#include <ESPmDNS.h>\nvoid loop() {{ {call}; }}\n")
     result = subprocess.run(
-        ["g++", "-std=gnu++2b", "-fsyntax-only", "-I", str(FIRMWARE / "standins" / "esp32"),
-         "-include", "Arduino.h", "-x", "c++", str(wrong)],
-        capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
+        [
+            "g++",
+            "-std=gnu++2b",
+            "-fsyntax-only",
+            "-I",
+            str(FIRMWARE / "standins" / "esp32"),
+            "-include",
+            "Arduino.h",
+            "-x",
+            "c++",
+            str(wrong),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     if error is None:
         assert result.returncode == 0, result.stderr
     else:

@@ -35,8 +35,10 @@ def test_the_earlier_table_is_protocol_4_with_the_same_parameters(monkeypatch):
     # Protocol 4 was this table without the activation counts (COMMIT_REPLY, STATUS_
     # REPLY) and the holder's bound: its stored record holds the same parameters, so
     # the firmware reads it.
-    earlier = {msg: tuple(f for f in fields if f[0] != "activations")
-               for msg, fields in spec.MESSAGES.items()}  # fmt: skip
+    earlier = {
+        msg: tuple(f for f in fields if f[0] != "activations")
+        for msg, fields in spec.MESSAGES.items()
+    }
     assert earlier != spec.MESSAGES
     monkeypatch.setattr(spec, "MESSAGES", earlier)
     constants = {k: v for k, v in spec.CONSTANTS.items() if k != "HOLDER_BOUND_S"}
@@ -46,13 +48,26 @@ def test_the_earlier_table_is_protocol_4_with_the_same_parameters(monkeypatch):
 
 
 # The study's Table 1 and calibration flight (model.md), as published.
-STUDY = {"mass_kg": 66.0, "fuel_mass_kg": 20.5, "caliber_m": 0.122, "launch_speed_mps": 26.7,
-         "pitch_rad": 0.785, "wind_points": 1, "wind_altitude_m[0]": 0.0, "wind_mps[0]": 10.0,
-         # the standard atmosphere at sea level
-         "site_altitude_m": 0.0, "ground_temperature_c": 15.0, "ground_pressure_hpa": 1013.25,
-         # T0 = 23,600 N for 1.67 s: the motor's two points
-         "thrust_points": 2, "thrust_time_s[0]": 0.0, "thrust_time_s[1]": 1.67,
-         "thrust_n[0]": 23_600.0, "thrust_n[1]": 23_600.0}  # fmt: skip
+STUDY = {
+    "mass_kg": 66.0,
+    "fuel_mass_kg": 20.5,
+    "caliber_m": 0.122,
+    "launch_speed_mps": 26.7,
+    "pitch_rad": 0.785,
+    "wind_points": 1,
+    "wind_altitude_m[0]": 0.0,
+    "wind_mps[0]": 10.0,
+    # the standard atmosphere at sea level
+    "site_altitude_m": 0.0,
+    "ground_temperature_c": 15.0,
+    "ground_pressure_hpa": 1013.25,
+    # T0 = 23,600 N for 1.67 s: the motor's two points
+    "thrust_points": 2,
+    "thrust_time_s[0]": 0.0,
+    "thrust_time_s[1]": 1.67,
+    "thrust_n[0]": 23_600.0,
+    "thrust_n[1]": 23_600.0,
+}
 
 
 def test_parameter_defaults_are_the_studys_vehicle_and_bounds_come_from_sim():
@@ -62,7 +77,9 @@ def test_parameter_defaults_are_the_studys_vehicle_and_bounds_come_from_sim():
     assert table["reference_wind_model"].default == WIND_MODELS.index("study")
     # The calibrated Cx is the drag table's one row, the rest of every column 0.
     assert (table["drag_points"].default, table["drag_cd[0]"].default) == (
-        1, CALIBRATED_DRAG_COEFFICIENT)  # fmt: skip
+        1,
+        CALIBRATED_DRAG_COEFFICIENT,
+    )
     assert table["drag_form_factor"].default == 1.0
     used = {*STUDY, "drag_mach[0]", "drag_cd[0]"}
     unused = [p for p in spec.PARAMETERS if p.table and p.name not in used]
@@ -75,9 +92,15 @@ def test_parameter_defaults_are_the_studys_vehicle_and_bounds_come_from_sim():
 
 def _edges(low: float, high: float) -> list[float]:
     """Each end of an interval, the nearest doubles beyond and inside it, the middle."""
-    return [low, high, (low + high) / 2, math.nextafter(low, -math.inf),
-            math.nextafter(low, math.inf), math.nextafter(high, math.inf),
-            math.nextafter(high, -math.inf)]  # fmt: skip
+    return [
+        low,
+        high,
+        (low + high) / 2,
+        math.nextafter(low, -math.inf),
+        math.nextafter(low, math.inf),
+        math.nextafter(high, math.inf),
+        math.nextafter(high, -math.inf),
+    ]
 
 
 def test_the_unit_takes_what_sims_bounds_take_at_every_edge():
@@ -120,8 +143,12 @@ def test_the_parameters_sim_has_no_bound_for():
 
 
 def test_the_block_carries_the_reference_models_wind_model():
-    for rocket, reference in (("study", None), ("relative", None), ("study", "relative"),
-                              ("relative", "study")):  # fmt: skip
+    for rocket, reference in (
+        ("study", None),
+        ("relative", None),
+        ("study", "relative"),
+        ("relative", "study"),
+    ):
         config = FlightConfig(wind_model=rocket, reference_wind_model=reference)
         code = parameters_for(config)["reference_wind_model"]
         assert WIND_MODELS[int(code)] == (reference or rocket)
@@ -129,10 +156,14 @@ def test_the_block_carries_the_reference_models_wind_model():
 
 @pytest.mark.parametrize(
     ("name", "change"),
-    [("pitch_rad", {"high": 1.4}), ("mass_kg", {"low_open": True}),
-     ("thrust_n[0]", {"default": 23_601.0}), ("reference_wind_model", {"integer": False}),
-     ("caliber_m", {"unit": "mm"})],
-)  # fmt: skip
+    [
+        ("pitch_rad", {"high": 1.4}),
+        ("mass_kg", {"low_open": True}),
+        ("thrust_n[0]", {"default": 23_601.0}),
+        ("reference_wind_model", {"integer": False}),
+        ("caliber_m", {"unit": "mm"}),
+    ],
+)
 def test_table_crc_changes_with_every_part_of_a_parameter(monkeypatch, name, change):
     before = spec.canonical_definition()
 

@@ -68,11 +68,20 @@ def test_a_committed_set_survives_a_restart(tmp_path, target, transport):
 @pytest.mark.parametrize("target,transport", [BUILDS[0], BUILDS[2]], ids=[IDS[0], IDS[2]])
 @pytest.mark.parametrize(
     "damage",
-    ["a flipped bit", "cut short", "another table", "a set the rules refuse",
-     "a wrong block CRC32", "a value out of bounds", "a subnormal value",
-     "a curve's count beyond its table", "a curve the rules refuse",
-     "a site the rules refuse", "a wind profile the rules refuse"],
-)  # fmt: skip
+    [
+        "a flipped bit",
+        "cut short",
+        "another table",
+        "a set the rules refuse",
+        "a wrong block CRC32",
+        "a value out of bounds",
+        "a subnormal value",
+        "a curve's count beyond its table",
+        "a curve the rules refuse",
+        "a site the rules refuse",
+        "a wind profile the rules refuse",
+    ],
+)
 def test_a_stored_copy_that_does_not_check_is_discarded(tmp_path, target, transport, damage):
     flash = tmp_path / "flash.bin"
     good = record(VALUES, boots=5)

@@ -29,10 +29,17 @@ def unit_saying(board: str = "x", state: int = 0):
     def answer(msg: protocol.Message) -> bytes:
         if msg.type == MsgType.HELLO:
             return protocol.encode(
-                MsgType.HELLO_REPLY, msg.request_id, protocol_version=PROTOCOL_VERSION,
-                param_count=255, max_body=96, table_crc32=TABLE_CRC32, active_crc32=0,
-                configured=0, firmware_version="1\x07", board=board,
-            )  # fmt: skip
+                MsgType.HELLO_REPLY,
+                msg.request_id,
+                protocol_version=PROTOCOL_VERSION,
+                param_count=255,
+                max_body=96,
+                table_crc32=TABLE_CRC32,
+                active_crc32=0,
+                configured=0,
+                firmware_version="1\x07",
+                board=board,
+            )
         return status_reply(msg, state)
 
     return answer
@@ -40,18 +47,31 @@ def unit_saying(board: str = "x", state: int = 0):
 
 def status_reply(msg: protocol.Message, state: int) -> bytes:
     return protocol.encode(
-        MsgType.STATUS_REPLY, msg.request_id, configured=0, active_crc32=0, state=state,
-        sessions=1, streams_dropped=0, frames_lost=0, flights_failed=0, busy_refused=0,
-        boots=0, storage=0, paired=0, key_id=0, wifi_set=0, auth_refused=0, activations=0,
+        MsgType.STATUS_REPLY,
+        msg.request_id,
+        configured=0,
+        active_crc32=0,
+        state=state,
+        sessions=1,
+        streams_dropped=0,
+        frames_lost=0,
+        flights_failed=0,
+        busy_refused=0,
+        boots=0,
+        storage=0,
+        paired=0,
+        key_id=0,
+        wifi_set=0,
+        auth_refused=0,
+        activations=0,
         mac=bytes(16),
-    )  # fmt: skip
+    )
 
 
 @pytest.mark.parametrize(
     ("answer", "words"),
-    [(nak_99, "unknown NAK reason code 99"),
-     (unit_saying(state=9), "unknown unit state code 9")],
-)  # fmt: skip
+    [(nak_99, "unknown NAK reason code 99"), (unit_saying(state=9), "unknown unit state code 9")],
+)
 def test_an_unknown_code_is_one_line_naming_it(answer, words):
     with (
         fake_unit(answer) as url,
@@ -65,8 +85,12 @@ def test_an_unknown_code_is_one_line_naming_it(answer, words):
 
 def test_control_characters_from_a_unit_are_printed_escaped():
     with fake_unit(unit_saying(board="host\x1b[2J")) as url:
-        proc = subprocess.run([sys.executable, "-m", "app.cli", "device", "info", "--port", url],
-                              capture_output=True, text=True, timeout=60)  # fmt: skip
+        proc = subprocess.run(
+            [sys.executable, "-m", "app.cli", "device", "info", "--port", url],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     assert proc.returncode == 0, proc.stderr
     assert "\x1b" not in proc.stdout and "\x07" not in proc.stdout
     assert "host\\x1b[2J" in proc.stdout and "1\\x07" in proc.stdout
@@ -75,10 +99,24 @@ def test_control_characters_from_a_unit_are_printed_escaped():
 def test_a_peer_with_unknown_codes_does_not_end_the_list():
     with start_emulator("host", "tcp") as emu, fake_unit(nak_99) as liar:
         proc = subprocess.run(
-            [sys.executable, "-m", "app.cli", "device", "list", "--json", "--mdns-s", "0",
-             "--probe", liar, "--probe", emu.url],
-            capture_output=True, text=True, timeout=60,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "app.cli",
+                "device",
+                "list",
+                "--json",
+                "--mdns-s",
+                "0",
+                "--probe",
+                liar,
+                "--probe",
+                emu.url,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
     listed = {c["url"]: c for c in json.loads(proc.stdout) if c["kind"] == "probe"}
     assert "unknown NAK reason code 99" in listed[liar]["error"]

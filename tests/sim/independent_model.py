@@ -151,9 +151,14 @@ def _accel_of(model: str):
     return _relative_accel if model == "relative" else _accel
 
 
-def fly(config, rtol: float = 1e-11, eng: str | None = None, drag_csv: str | None = None,
-        wind_csv: str | None = None, reference_wind_csv: str | None = None,
-        ) -> tuple[float, float]:  # fmt: skip
+def fly(
+    config,
+    rtol: float = 1e-11,
+    eng: str | None = None,
+    drag_csv: str | None = None,
+    wind_csv: str | None = None,
+    reference_wind_csv: str | None = None,
+) -> tuple[float, float]:
     """(range, flight time) of `config` (a sim.FlightConfig), loop included. `eng` and
     `drag_csv`: the texts of the vehicle's curve files; `wind_csv` and
     `reference_wind_csv` of the rocket's and the RM's wind profiles (read here, not

@@ -35,8 +35,14 @@ def test_a_step_settles_with_the_lags_time_constant(time_constant_s):
     loop = CorrectionLoop(time_constant_s=time_constant_s)
     delta = -200.0  # 200 m behind
     t = np.linspace(0.0, 8 * time_constant_s, 4001)
-    alpha = solve_ivp(lambda _t, a: [loop.rate_law()(a[0], delta)], (0.0, t[-1]), [0.0],
-                      t_eval=t, rtol=1e-10, atol=1e-14).y[0]  # fmt: skip
+    alpha = solve_ivp(
+        lambda _t, a: [loop.rate_law()(a[0], delta)],
+        (0.0, t[-1]),
+        [0.0],
+        t_eval=t,
+        rtol=1e-10,
+        atol=1e-14,
+    ).y[0]
     final = 200.0 * loop.gain_rad_per_m
     assert alpha[-1] == pytest.approx(final, rel=1e-3)
     measured = np.interp(1 - math.exp(-1), alpha / final, t)

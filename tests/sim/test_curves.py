@@ -52,10 +52,13 @@ CASES = {
 def test_curves_match_an_independent_solver_reading_the_same_files(case, model, correction):
     eng, csv, fields = CASES[case]
     config = FlightConfig(
-        vehicle=vehicle_from(eng, csv, **fields), wind_mps=16.0, reference_wind_mps=10.0,
-        wind_model=model, correction=correction,
+        vehicle=vehicle_from(eng, csv, **fields),
+        wind_mps=16.0,
+        reference_wind_mps=10.0,
+        wind_model=model,
+        correction=correction,
         charge_temperature_c=35.0 if "warm" in case else None,
-    )  # fmt: skip
+    )
     expected_range, expected_time = independent_model.fly(config, eng=eng, drag_csv=csv)
     result = simulate(config)
     assert result.range_m == pytest.approx(expected_range, abs=0.05)
@@ -131,8 +134,13 @@ def test_a_charge_temperature_beyond_the_motor_is_refused():
     with pytest.raises(ValueError, match=r"charge_temperature_c: 80 °C makes the motor burn 1\.65"):
         FlightConfig(vehicle=vehicle, charge_temperature_c=80.0)
     # A cold charge stretches a 100 s burn past the 120 s a motor (and the unit) may have.
-    long_burn = Vehicle(mass_kg=2_000.0, fuel_mass_kg=1_000.0, thrust_n=1e4, burn_time_s=100.0,
-                        charge_temperature_coefficient_per_k=0.005)  # fmt: skip
+    long_burn = Vehicle(
+        mass_kg=2_000.0,
+        fuel_mass_kg=1_000.0,
+        thrust_n=1e4,
+        burn_time_s=100.0,
+        charge_temperature_coefficient_per_k=0.005,
+    )
     with pytest.raises(ValueError, match=r"charge_temperature_c: at -60 °C the motor burns 160 s"):
         FlightConfig(vehicle=long_burn, charge_temperature_c=-60.0)
     FlightConfig(vehicle=long_burn, charge_temperature_c=0.0)  # 108 s: a motor
@@ -155,8 +163,11 @@ def test_the_sampled_loop_splits_its_steps_on_the_knots(model):
     # Knots at 0.02 and 0.05 s, inside one 0.03 s period: both splits in one step.
     config = FlightConfig(
         vehicle=vehicle_from(SHAPED_ENG, MACH_CSV, drag_form_factor=2.4242008),
-        wind_mps=22.0, reference_wind_mps=10.0, correction=True, wind_model=model,
-    )  # fmt: skip
+        wind_mps=22.0,
+        reference_wind_mps=10.0,
+        correction=True,
+        wind_model=model,
+    )
     exact = simulate(config)
     for period, tolerance in ((0.01, 0.2), (0.03, 1.0)):
         state = fly_sampled(config, [22.0], period)

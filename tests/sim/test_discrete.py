@@ -19,8 +19,9 @@ def fly(config, winds, period=0.01):
 @pytest.mark.parametrize("correction", [False, True])
 @pytest.mark.parametrize("model", ["study", "relative"])
 def test_sampled_at_100_hz_it_flies_the_continuous_loop(wind, correction, model):
-    config = FlightConfig(wind_mps=wind, reference_wind_mps=10.0, correction=correction,
-                          wind_model=model)  # fmt: skip
+    config = FlightConfig(
+        wind_mps=wind, reference_wind_mps=10.0, correction=correction, wind_model=model
+    )
     state = fly(config, [wind])
     tolerance = 0.2 if correction else 0.01  # the 10 ms hold of the command costs a few cm
     assert state.range_m[0] == pytest.approx(simulate(config).range_m, abs=tolerance)
@@ -31,8 +32,7 @@ def test_sampled_at_100_hz_it_flies_the_continuous_loop(wind, correction, model)
 @pytest.mark.slow
 def test_a_batch_equals_its_flights_one_by_one(model):
     # A batch steps numpy arrays, one flight Python floats: the same equations.
-    config = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True,
-                          wind_model=model)  # fmt: skip
+    config = FlightConfig(wind_mps=10.0, reference_wind_mps=10.0, correction=True, wind_model=model)
     winds = [-2.0, 4.0, 10.0, 16.0, 22.0]
     batch = fly(config, winds)
     singles = [fly(config, [w]).range_m[0] for w in winds]

@@ -40,13 +40,22 @@ def test_the_relative_wind_model_matches_an_independent_solver(pitch, wind):
 
 @pytest.mark.parametrize(
     ("wind", "models"),
-    [(22.0, ("relative", None)), (-8.0, ("relative", None)), (22.0, ("relative", "study")),
-     (-8.0, ("study", "relative"))],
-)  # fmt: skip
+    [
+        (22.0, ("relative", None)),
+        (-8.0, ("relative", None)),
+        (22.0, ("relative", "study")),
+        (-8.0, ("study", "relative")),
+    ],
+)
 def test_closed_loop_flights_of_either_model_match_an_independent_solver(wind, models):
     rocket, reference = models
-    config = FlightConfig(wind_mps=wind, reference_wind_mps=10.0, correction=True,
-                          wind_model=rocket, reference_wind_model=reference)  # fmt: skip
+    config = FlightConfig(
+        wind_mps=wind,
+        reference_wind_mps=10.0,
+        correction=True,
+        wind_model=rocket,
+        reference_wind_model=reference,
+    )
     expected_range, _ = independent_model.fly(config)
     assert simulate(config).range_m == pytest.approx(expected_range, abs=0.1)
 

@@ -52,8 +52,9 @@ def test_launch_dispersion_widens_the_spread(result):
     assert wider.corrected.std_m > result.corrected.std_m
 
 
-@pytest.mark.parametrize(("field", "value"), [("flights", 0), ("wind_sigma_mps", -1.0),
-                                               ("period_s", 0.5)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("field", "value"), [("flights", 0), ("wind_sigma_mps", -1.0), ("period_s", 0.5)]
+)
 def test_bounds(field, value):
     with pytest.raises(ValidationError, match=field):
         Dispersion(**{field: value})
@@ -115,12 +116,21 @@ def test_the_tuners_objectives_are_reported_as_defined():
 # floats while its wind came as an array of one: every such study failed at the end.
 ONE_FLIGHT_UNDER_A_PROFILE = [
     pytest.param(CONFIG, {"flights": 1, "profile_sigma_mps": 1.0}, id="1 flight, profile sigma"),
-    pytest.param(CONFIG, {"flights": 3, "chunk_flights": 2, "profile_sigma_mps": 1.0},
-                 id="a last chunk of 1"),
-    pytest.param(CONFIG.model_copy(update={"reference_wind_profile": WindProfile(
-        altitudes_m=(0.0, 1000.0), winds_mps=(5.0, 6.0))}), {"flights": 1},
-        id="an RM profile"),
-]  # fmt: skip
+    pytest.param(
+        CONFIG, {"flights": 3, "chunk_flights": 2, "profile_sigma_mps": 1.0}, id="a last chunk of 1"
+    ),
+    pytest.param(
+        CONFIG.model_copy(
+            update={
+                "reference_wind_profile": WindProfile(
+                    altitudes_m=(0.0, 1000.0), winds_mps=(5.0, 6.0)
+                )
+            }
+        ),
+        {"flights": 1},
+        id="an RM profile",
+    ),
+]
 
 
 @pytest.mark.parametrize(("config", "dispersion"), ONE_FLIGHT_UNDER_A_PROFILE)

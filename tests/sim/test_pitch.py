@@ -59,8 +59,10 @@ def test_the_relative_models_maximum_is_the_highest_peak(wind):
     upwind): the maximum found is the best of a dense scan."""
     top = max_range(wind, wind_model="relative")
     base = FlightConfig(wind_mps=wind, wind_model="relative")
-    scan = max(simulate(base.model_copy(update={"pitch_rad": g})).range_m
-               for g in np.linspace(MIN_PITCH_RAD, MAX_PITCH_RAD, 120))  # fmt: skip
+    scan = max(
+        simulate(base.model_copy(update={"pitch_rad": g})).range_m
+        for g in np.linspace(MIN_PITCH_RAD, MAX_PITCH_RAD, 120)
+    )
     assert top.range_m >= scan - 0.5
 
 

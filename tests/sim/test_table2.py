@@ -13,10 +13,16 @@ def rows():
 # The study's Table 2 as model.md publishes it, typed in again here: the rows the
 # sweep compares with must be these, not a copy of a copy.
 PUBLISHED = {
-    -12: (12_260, 11_780), -9: (12_100, 11_775), -6: (11_950, 11_768), -3: (11_840, 11_750),
-    0: (11_740, 11_740), 3: (11_700, 11_735), 6: (11_654, 11_710), 9: (11_540, 11_690),
+    -12: (12_260, 11_780),
+    -9: (12_100, 11_775),
+    -6: (11_950, 11_768),
+    -3: (11_840, 11_750),
+    0: (11_740, 11_740),
+    3: (11_700, 11_735),
+    6: (11_654, 11_710),
+    9: (11_540, 11_690),
     12: (11_400, 11_675),
-}  # fmt: skip
+}
 
 
 def test_sweep_covers_the_papers_points(rows):

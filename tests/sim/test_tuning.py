@@ -54,8 +54,13 @@ def test_it_never_returns_worse_than_its_start_and_improves_a_poor_one(tuned):
 @pytest.mark.slow
 def test_a_box_with_nothing_better_keeps_the_starting_loop():
     # High gains only: every one of them overshoots, so the default stays.
-    box = SearchSpace(gain_min_rad_per_m=2e-3, gain_max_rad_per_m=1e-2, gain_points=2,
-                      time_constant_points=2, candidates=8)  # fmt: skip
+    box = SearchSpace(
+        gain_min_rad_per_m=2e-3,
+        gain_max_rad_per_m=1e-2,
+        gain_points=2,
+        time_constant_points=2,
+        candidates=8,
+    )
     result = tune(CONFIG, CASES, "p95_abs", box)
     assert result.best is result.baseline
     assert all(c.objective_m >= result.baseline_objective_m for c in result.candidates)
@@ -103,8 +108,10 @@ def test_the_budget_is_a_hard_bound_and_progress_counts_it(tuned):
     result = tune(CONFIG, CASES, "p95_abs", just, progress=lambda d, t: seen.append((d, t)))
     assert len(result.candidates) == 7 and seen == [(i, 7) for i in range(1, 8)]
     # each loop is flown once: no two candidates are the same loop, even to 1e-9
-    pairs = [(round(math.log(c.gain_rad_per_m), 9), round(c.time_constant_s, 9))
-             for c in tuned.candidates]  # fmt: skip
+    pairs = [
+        (round(math.log(c.gain_rad_per_m), 9), round(c.time_constant_s, 9))
+        for c in tuned.candidates
+    ]
     assert len(set(pairs)) == len(pairs)
 
 
@@ -127,8 +134,10 @@ def test_the_search_never_flies_a_map_cell_again():
     result = tune(
         CONFIG, Dispersion(flights=20, seed=1, period_s=PERIOD_S), "p95_abs", SearchSpace()
     )
-    seen = [(round(math.log(c.gain_rad_per_m), 9), round(c.time_constant_s, 9))
-            for c in result.candidates]  # fmt: skip
+    seen = [
+        (round(math.log(c.gain_rad_per_m), 9), round(c.time_constant_s, 9))
+        for c in result.candidates
+    ]
     assert len(set(seen)) == len(seen) == len(result.candidates)
 
 
@@ -136,21 +145,27 @@ def test_the_map_is_the_grid_flown(tuned):
     assert len(tuned.map_gains_rad_per_m) == 3 and len(tuned.map_time_constants_s) == 2
     assert tuned.map_gains_rad_per_m[0] == pytest.approx(SPACE.gain_min_rad_per_m)
     assert tuned.map_gains_rad_per_m[1] == pytest.approx(1e-4)  # geometric: the log scale
-    grid = {(c.gain_rad_per_m, c.time_constant_s): c.objective_m
-            for c in tuned.candidates if c.phase == "map"}  # fmt: skip
+    grid = {
+        (c.gain_rad_per_m, c.time_constant_s): c.objective_m
+        for c in tuned.candidates
+        if c.phase == "map"
+    }
     for i, k in enumerate(tuned.map_gains_rad_per_m):
         for j, t in enumerate(tuned.map_time_constants_s):
             assert tuned.map_objective_m[i][j] == grid[(k, t)]
-    assert all(SPACE.gain_min_rad_per_m <= c.gain_rad_per_m <= SPACE.gain_max_rad_per_m
-               and SPACE.time_constant_min_s <= c.time_constant_s <= SPACE.time_constant_max_s
-               for c in tuned.candidates[1:])  # fmt: skip
+    assert all(
+        SPACE.gain_min_rad_per_m <= c.gain_rad_per_m <= SPACE.gain_max_rad_per_m
+        and SPACE.time_constant_min_s <= c.time_constant_s <= SPACE.time_constant_max_s
+        for c in tuned.candidates[1:]
+    )
 
 
 def test_the_share_of_time_at_the_fin_limit():
     config = CONFIG.model_copy(update={"loop": CorrectionLoop(gain_rad_per_m=1e-2)})
     bang = fly_candidate(config, CASES, 0, 100)
-    gentle = fly_candidate(CONFIG.model_copy(update={"loop": CorrectionLoop(gain_rad_per_m=1e-6)}),
-                           CASES, 0, 100)  # fmt: skip
+    gentle = fly_candidate(
+        CONFIG.model_copy(update={"loop": CorrectionLoop(gain_rad_per_m=1e-6)}), CASES, 0, 100
+    )
     assert bang.saturated_samples / bang.samples > 0.3
     assert gentle.saturated_samples == 0 and gentle.samples > 0
     uncorrected = fly_candidate(CONFIG.model_copy(update={"correction": False}), CASES, 0, 100)

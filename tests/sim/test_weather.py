@@ -85,9 +85,15 @@ def test_the_pressure_is_the_hydrostatic_equation_integrated_from_the_ground(sit
         return isa + shift
 
     heights = [0.0, 1_000.0, 5_000.0, 10_000.0 - site.site_altitude_m, 15_000.0, 24_000.0]
-    sol = solve_ivp(lambda y, p: [-p[0] * G / (R * temperature(y))], (0.0, heights[-1]),
-                    [site.pressure_hpa * 100.0], t_eval=heights, rtol=1e-12, atol=1e-9,
-                    max_step=50.0)  # fmt: skip
+    sol = solve_ivp(
+        lambda y, p: [-p[0] * G / (R * temperature(y))],
+        (0.0, heights[-1]),
+        [site.pressure_hpa * 100.0],
+        t_eval=heights,
+        rtol=1e-12,
+        atol=1e-9,
+        max_step=50.0,
+    )
     for y, p in zip(heights, sol.y[0]):
         assert air.pressure(y) == pytest.approx(p, rel=1e-9)
         assert air.temperature(y) == pytest.approx(temperature(y), abs=1e-9)
@@ -98,8 +104,11 @@ def test_the_pressure_is_the_hydrostatic_equation_integrated_from_the_ground(sit
 
 
 def test_a_site_refuses_what_no_real_site_has():
-    with pytest.raises(ValidationError, match=r"ground_pressure_hpa: 1013.25 hPa is not a "
-                       r"pressure at 3000 m; allowed \[596.0, 757.1\] hPa"):  # fmt: skip
+    with pytest.raises(
+        ValidationError,
+        match=r"ground_pressure_hpa: 1013.25 hPa is not a "
+        r"pressure at 3000 m; allowed \[596.0, 757.1\] hPa",
+    ):
         Site(site_altitude_m=3_000.0, ground_pressure_hpa=1013.25)
     with pytest.raises(ValidationError, match="site_altitude_m"):
         Site(site_altitude_m=6_000.0)
@@ -139,10 +148,13 @@ def test_a_profile_that_differs_only_above_apogee_changes_nothing():
         return WindProfile(altitudes_m=[r[0] for r in rows], winds_mps=[r[1] for r in rows])
 
     one, two = (
-        simulate(config.model_copy(update={"wind_profile": profile(rows),
-                                           "reference_wind_profile": profile(low)}))
+        simulate(
+            config.model_copy(
+                update={"wind_profile": profile(rows), "reference_wind_profile": profile(low)}
+            )
+        )
         for rows in (low, above)
-    )  # fmt: skip
+    )
     assert one.range_m == two.range_m
     assert abs(one.range_m - simulate(config).range_m) > 10.0  # the profile itself matters
 
@@ -160,9 +172,13 @@ def _profile(csv):
 @pytest.mark.parametrize("model", ["study", "relative"])
 @pytest.mark.parametrize("correction", [False, True])
 def test_site_and_profiles_match_the_independent_model(site, model, correction):
-    config = FlightConfig(site=site, wind_profile=_profile(PROFILE_CSV),
-                          reference_wind_profile=_profile(FORECAST_CSV), wind_model=model,
-                          correction=correction)  # fmt: skip
+    config = FlightConfig(
+        site=site,
+        wind_profile=_profile(PROFILE_CSV),
+        reference_wind_profile=_profile(FORECAST_CSV),
+        wind_model=model,
+        correction=correction,
+    )
     expected_range, expected_time = independent_model.fly(
         config, wind_csv=PROFILE_CSV, reference_wind_csv=FORECAST_CSV
     )
@@ -173,11 +189,13 @@ def test_site_and_profiles_match_the_independent_model(site, model, correction):
 
 def test_a_site_with_a_drag_curve_and_constant_winds_matches_the_independent_model():
     csv = "mach,cd\n0.3,0.5\n0.8,0.6\n1.0,0.9\n1.3,0.8\n"
-    vehicle = Vehicle(drag_curve={"mach": [0.3, 0.8, 1.0, 1.3],
-                                  "drag_coefficients": [0.5, 0.6, 0.9, 0.8]},
-                      drag_form_factor=2.0)  # fmt: skip
-    config = FlightConfig(vehicle=vehicle, site=HIGH, wind_mps=14.0, reference_wind_mps=10.0,
-                          correction=True)  # fmt: skip
+    vehicle = Vehicle(
+        drag_curve={"mach": [0.3, 0.8, 1.0, 1.3], "drag_coefficients": [0.5, 0.6, 0.9, 0.8]},
+        drag_form_factor=2.0,
+    )
+    config = FlightConfig(
+        vehicle=vehicle, site=HIGH, wind_mps=14.0, reference_wind_mps=10.0, correction=True
+    )
     expected_range, _ = independent_model.fly(config, drag_csv=csv)
     assert simulate(config).range_m == pytest.approx(expected_range, abs=0.05)
 
@@ -190,22 +208,32 @@ def test_table2_adds_the_deviation_at_every_level():
     assert shifted.wind_profile.winds_mps == (11.0, 16.0, 18.0)
     assert shifted.reference_wind_profile == forecast
     assert row.uncorrected_m == simulate(shifted).range_m
-    with pytest.raises(ValueError, match=r"reference_wind_profile: \+20 m/s at every level "
-                       r"puts row 3 \(12 m/s\) at 32 m/s; allowed \[-30, 30\] m/s"):  # fmt: skip
+    with pytest.raises(
+        ValueError,
+        match=r"reference_wind_profile: \+20 m/s at every level "
+        r"puts row 3 \(12 m/s\) at 32 m/s; allowed \[-30, 30\] m/s",
+    ):
         base.with_wind_deviation(20.0)
 
 
 @pytest.mark.slow
 def test_the_sampled_loop_flies_the_site_and_the_profile_alike_alone_and_in_a_batch():
-    config = FlightConfig(site=HIGH, wind_profile=_profile(PROFILE_CSV),
-                          reference_wind_profile=_profile(FORECAST_CSV),
-                          correction=True)  # fmt: skip
+    config = FlightConfig(
+        site=HIGH,
+        wind_profile=_profile(PROFILE_CSV),
+        reference_wind_profile=_profile(FORECAST_CSV),
+        correction=True,
+    )
 
     ref = fly_reference(config)
     alone = SampledLoop(config, None, 0.01)
-    batch = SampledLoop(config, ProfileDispersion(config.rocket_wind(), np.zeros(3), 0.0,
-                                                  1_000.0, 10_000.0, np.random.default_rng(1)),
-                        0.01)  # fmt: skip
+    batch = SampledLoop(
+        config,
+        ProfileDispersion(
+            config.rocket_wind(), np.zeros(3), 0.0, 1_000.0, 10_000.0, np.random.default_rng(1)
+        ),
+        0.01,
+    )
     while not (alone.done and batch.done):
         alone.step(ref.f_m(alone.state.t)) if not alone.done else None
         batch.step(ref.f_m(batch.state.t)) if not batch.done else None
@@ -215,8 +243,9 @@ def test_the_sampled_loop_flies_the_site_and_the_profile_alike_alone_and_in_a_ba
 
 def test_the_profile_dispersion_is_correlated_along_height():
     rng = np.random.default_rng(7)
-    field = ProfileDispersion(WindProfile.constant(0.0), np.zeros(40_000), 3.0, 1_000.0,
-                              6_000.0, rng)  # fmt: skip
+    field = ProfileDispersion(
+        WindProfile.constant(0.0), np.zeros(40_000), 3.0, 1_000.0, 6_000.0, rng
+    )
     at = {h: field.varying(np.full(40_000, h)) for h in (0.0, 500.0, 1_000.0, 3_000.0, 5_000.0)}
     for values in at.values():
         assert values.std() == pytest.approx(3.0, rel=0.03)  # stationary from the ground up
@@ -227,8 +256,9 @@ def test_the_profile_dispersion_is_correlated_along_height():
 
 @pytest.mark.slow
 def test_a_montecarlo_with_profiles_is_seeded_and_spreads_wider_with_the_varying_part():
-    config = FlightConfig(reference_wind_profile=_profile(FORECAST_CSV),
-                          wind_profile=_profile(FORECAST_CSV))  # fmt: skip
+    config = FlightConfig(
+        reference_wind_profile=_profile(FORECAST_CSV), wind_profile=_profile(FORECAST_CSV)
+    )
     calm = Dispersion(flights=200, seed=3, wind_sigma_mps=0.0, profile_sigma_mps=0.0)
     varying = calm.model_copy(update={"profile_sigma_mps": 4.0})
     nothing = fly_chunk(config, calm, 0, 200)

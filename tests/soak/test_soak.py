@@ -185,8 +185,10 @@ def _warm_up(base: str) -> int:
     """One of every kind of request, so lazily built pools and caches exist before the
     baseline; returns a finished run to stream."""
     with httpx.Client(base_url=base, timeout=60.0) as http:
-        for path, body in (("/api/v1/simulate", LAUNCH), ("/api/v1/pitch",
-                           {"range_m": 9_000.0, "wind_mps": 5.0})):  # fmt: skip
+        for path, body in (
+            ("/api/v1/simulate", LAUNCH),
+            ("/api/v1/pitch", {"range_m": 9_000.0, "wind_mps": 5.0}),
+        ):
             assert http.post(path, json=body).status_code == 200
         # Runs enough at once to bring each fixed pool to its size (runs, scene players).
         runs = [

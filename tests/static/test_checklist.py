@@ -33,9 +33,12 @@ def follow(page, step: str, panel: str, viewport) -> None:
 
 @pytest.mark.parametrize(
     "viewport",
-    [pytest.param(PHONE, id="phone"), pytest.param(TABLET, id="tablet"),
-     pytest.param(LAPTOP, id="desktop")],
-)  # fmt: skip
+    [
+        pytest.param(PHONE, id="phone"),
+        pytest.param(TABLET, id="tablet"),
+        pytest.param(LAPTOP, id="desktop"),
+    ],
+)
 def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, server, viewport):
     errors: list[str] = []
     context, page = open_page(browser, server, viewport=viewport, errors=errors)
@@ -45,9 +48,15 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         assert box and box["y"] < viewport["height"], "the checklist is at the top"
         # (New: whatever the unit holds, this is another launch's form; what the unit
         # holds, if anything, is named beside it)
-        expect_step(page, "save", "todo", re.compile(
-            r"^(nothing saved yet|a new configuration, not saved yet): fill in the form and "
-            r"press Save"))  # fmt: skip
+        expect_step(
+            page,
+            "save",
+            "todo",
+            re.compile(
+                r"^(nothing saved yet|a new configuration, not saved yet): fill in the form and "
+                r"press Save"
+            ),
+        )
         expect_step(page, "push", "todo", "after the save")
         expect_step(page, "record", "todo", "after the verification")
 
@@ -85,9 +94,15 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         expect(page.locator("#wind-note")).to_contain_text("the unit stays verified")
         revision += 1
         expect_step(page, "save", "done", re.compile(rf", revision {revision}$"))
-        expect_step(page, "push", "done", re.compile(  # (not "revision N, pushed": it was not)
-            rf"^revision {revision}: pushed as revision {revision - 1} .*, the edits since "
-            "not in the unit's block$"))  # fmt: skip
+        expect_step(
+            page,
+            "push",
+            "done",
+            re.compile(  # (not "revision N, pushed": it was not)
+                rf"^revision {revision}: pushed as revision {revision - 1} .*, the edits since "
+                "not in the unit's block$"
+            ),
+        )
         expect_step(page, "verify", "done", re.compile(r"^verified "))
         expect_step(page, "record", "ready", "open it, print it, sign it")
         sheet = context.new_page()  # the record: of this revision, naming the one pushed
@@ -103,8 +118,10 @@ def test_the_checklist_leads_through_a_launch_and_says_what_went_stale(browser, 
         page.fill("#range", "11500")
         expect_step(page, "save", "stale", re.compile(r"^the form differs from #\d+ as saved"))
         page.locator("#range").press("Tab")  # left: saved
-        stale = (f"the unit holds the set pushed as revision {revision - 1}; edited since "
-                 f"to revision {revision + 1}: push it again")  # fmt: skip
+        stale = (
+            f"the unit holds the set pushed as revision {revision - 1}; edited since "
+            f"to revision {revision + 1}: push it again"
+        )
         expect_step(page, "push", "stale", stale)
         expect_step(page, "verify", "todo", "after the push")
         expect_step(page, "record", "todo", "after the verification")
@@ -128,14 +145,26 @@ def test_a_page_opened_elsewhere_names_the_launch_the_unit_holds(browser, tmp_pa
         expect(page.locator("#unit-state")).to_contain_text("Verified", timeout=30_000)
         second, other = open_page(browser, url, viewport=PHONE)  # its own storage
         try:
-            expect_step(other, "save", "todo", re.compile(
-                r"^the unit holds #\d+ on the unit \(verified\): load it from the saved "
-                r"configurations, or fill in the form for another launch$"))  # fmt: skip
+            expect_step(
+                other,
+                "save",
+                "todo",
+                re.compile(
+                    r"^the unit holds #\d+ on the unit \(verified\): load it from the saved "
+                    r"configurations, or fill in the form for another launch$"
+                ),
+            )
             page.click("#new-config")  # the first phone starts another launch
-            expect_step(page, "save", "todo", re.compile(
-                r"^a new configuration, not saved yet: fill in the form and press Save \(the "
-                r"unit holds #\d+ on the unit \(verified\): load it from the saved "
-                r"configurations to launch it\)$"))  # fmt: skip
+            expect_step(
+                page,
+                "save",
+                "todo",
+                re.compile(
+                    r"^a new configuration, not saved yet: fill in the form and press Save \(the "
+                    r"unit holds #\d+ on the unit \(verified\): load it from the saved "
+                    r"configurations to launch it\)$"
+                ),
+            )
             follow(other, "save", "saved", PHONE)
             other.locator("#configs li", has_text="on the unit").get_by_role(
                 "button", name="load"

@@ -133,9 +133,13 @@ def test_the_charts_export_as_svg_and_png_with_the_compared_runs(page, flown, tm
     root = ET.parse(svg_path).getroot()
     lines = {p.get("data-series"): p.get("points") for p in root.iter(f"{SVG}polyline")}
     assert set(lines) == {
-        "f_rocket, m", "f_reference, m", f"run {flown[0]} f_rocket, m",
-        "Δ = f_rocket − f_reference, m", "α, deg", f"run {flown[0]} Δ, m",
-    }  # fmt: skip
+        "f_rocket, m",
+        "f_reference, m",
+        f"run {flown[0]} f_rocket, m",
+        "Δ = f_rocket − f_reference, m",
+        "α, deg",
+        f"run {flown[0]} Δ, m",
+    }
     assert all(len(points.split()) > 100 for points in lines.values())
     texts = [t.text for t in root.iter(f"{SVG}text")]
     assert any(f"run {flown[3]}" in (t or "") for t in texts)  # the title names the run
@@ -310,5 +314,8 @@ def test_the_readme_screenshots_are_taken_by_their_script(browser, tmp_path):
     from .readme_screenshots import take
 
     sizes = {p.name: matplotlib.image.imread(p).shape[:2] for p in take(tmp_path, browser)}
-    assert sizes == {"laptop-light.png": (900, 1440), "phone-dark.png": (844, 390),
-                     "tablet-contrast.png": (1180, 820)}  # fmt: skip
+    assert sizes == {
+        "laptop-light.png": (900, 1440),
+        "phone-dark.png": (844, 390),
+        "tablet-contrast.png": (1180, 820),
+    }

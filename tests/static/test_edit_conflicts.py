@@ -57,8 +57,10 @@ def test_a_stale_save_is_refused_then_reloaded_or_overwritten(browser, server, v
         a.fill("#wind", "9")
         etag = api.get(f"/configs/{config_id}").json()["etag"]
         body = {**api.get(f"/configs/{config_id}").json(), "wind_mps": 5.0, "based_on": etag}
-        script = {k: body[k] for k in ("name", "range_m", "wind_mps", "reference_wind_mps",
-                                       "correction", "based_on")}  # fmt: skip
+        script = {
+            k: body[k]
+            for k in ("name", "range_m", "wind_mps", "reference_wind_mps", "correction", "based_on")
+        }
         assert api.put(f"/configs/{config_id}", json=script).status_code == 200
         a.click("#save-config")
         expect(a.locator("#config-conflict")).to_be_visible()

@@ -11,8 +11,12 @@ from playwright.sync_api import expect
 
 from .conftest import serious_violations, shot, type_launch
 
-SIZES = {"small phone": (360, 740), "phone": (390, 844), "tablet": (820, 1180),
-         "laptop": (1440, 900)}  # fmt: skip
+SIZES = {
+    "small phone": (360, 740),
+    "phone": (390, 844),
+    "tablet": (820, 1180),
+    "laptop": (1440, 900),
+}
 TIMEOUT = {"timeout": 20_000}
 
 

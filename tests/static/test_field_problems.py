@@ -18,8 +18,11 @@ from .conftest import NO_SCENE, PHONE, fill_launch, open_page
 
 TABLET = {"width": 820, "height": 1180}
 LAPTOP = {"width": 1440, "height": 900}
-SIZES = [pytest.param(PHONE, id="phone"), pytest.param(TABLET, id="tablet"),
-         pytest.param(LAPTOP, id="desktop")]  # fmt: skip
+SIZES = [
+    pytest.param(PHONE, id="phone"),
+    pytest.param(TABLET, id="tablet"),
+    pytest.param(LAPTOP, id="desktop"),
+]
 # The example motor with one time out of order: the server refuses it, naming the line.
 BROKEN_ENG = (EXAMPLES / "m122-shaped.eng").read_text().replace("0.60 24669", "0.10 1")
 
@@ -127,8 +130,9 @@ def test_a_refused_file_is_marked_and_leaves_the_form_as_it_was(page):
     expect(page.locator("#thrust-file-info")).to_have_text("none: the server's vehicle")
 
     png = b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 230  # a 58.9 KB image, renamed
-    page.set_input_files("#drag-file", files=[{"name": "photo.csv", "mimeType": "text/csv",
-                                               "buffer": png}])  # fmt: skip
+    page.set_input_files(
+        "#drag-file", files=[{"name": "photo.csv", "mimeType": "text/csv", "buffer": png}]
+    )
     expect(page.locator("#drag-file-problem")).to_contain_text(
         "photo.csv is not a text file (an image or another binary file?)"
     )
@@ -173,8 +177,11 @@ def test_a_field_that_takes_a_negative_value_offers_a_minus_key(page):
     for name, (input_id, _) in fields.items():
         prop = schema.get(name, {})
         options = prop.get("anyOf", [prop])
-        low = [o.get("minimum", o.get("exclusiveMinimum")) for o in options
-               if o.get("type") == "number"]  # fmt: skip
+        low = [
+            o.get("minimum", o.get("exclusiveMinimum"))
+            for o in options
+            if o.get("type") == "number"
+        ]
         if low:
             mode = page.get_attribute(f"#{input_id}", "inputmode")
             negative = any(v is None or v < 0 for v in low)
@@ -238,8 +245,9 @@ def test_the_read_back_fits_its_card_and_breaks_no_number(browser, server, viewp
 def load_dropping_edits(page, name: str) -> None:
     """Load configuration `name` over a form whose edits were refused: the load asks
     first ("drop edits?"), the second tap loads."""
-    button = page.locator("#configs li", has_text=name).get_by_role("button", name="load",
-                                                                     exact=True)  # fmt: skip
+    button = page.locator("#configs li", has_text=name).get_by_role(
+        "button", name="load", exact=True
+    )
     button.click()
     asked = page.locator("#configs li", has_text=name).locator("button[data-tap=ready]")
     expect(asked).to_have_text("drop edits?")

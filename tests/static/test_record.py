@@ -12,8 +12,13 @@ from playwright.sync_api import expect
 from .conftest import PHONE, open_page, shot
 
 TIMEOUT = {"timeout": 30_000}
-LAUNCH = {"name": "record on a phone", "range_m": 11_000.0, "wind_mps": 8.0,
-          "reference_wind_mps": 10.0, "notes": "site B, motor lot 7"}  # fmt: skip
+LAUNCH = {
+    "name": "record on a phone",
+    "range_m": 11_000.0,
+    "wind_mps": 8.0,
+    "reference_wind_mps": 10.0,
+    "notes": "site B, motor lot 7",
+}
 
 # Cells that reach past the article's right edge (cut), and cells whose text wraps.
 CELLS = """() => { const edge = document.getElementById('record').getBoundingClientRect().right;
@@ -67,8 +72,10 @@ def test_the_record_fits_a_phone_and_every_printed_page_names_it(browser, server
         )
         pdf = pypdf.PdfReader(io.BytesIO(page.pdf(format="A4")))
         crc = api.get(f"/configs/{config['id']}/record").json()["crc32"]
-        title = (f"Launch record: configuration #{config['id']} “{LAUNCH['name']}”, "
-                 f"revision {config['revision']}, block CRC32 {crc}")  # fmt: skip
+        title = (
+            f"Launch record: configuration #{config['id']} “{LAUNCH['name']}”, "
+            f"revision {config['revision']}, block CRC32 {crc}"
+        )
         pages = [p.extract_text().replace("ﬁ", "fi") for p in pdf.pages]
         assert 1 <= len(pages) <= 2  # the signature on page 1 or 2
         for k, text in enumerate(pages, 1):

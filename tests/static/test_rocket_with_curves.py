@@ -40,8 +40,9 @@ def test_a_warm_charge_of_the_example_rocket_is_pushed_verified_and_recorded(
         page.click("#compute-pitch")
         # (two solves with the curves, and the save of the field left first: on a loaded
         # machine more than the default 5 s)
-        expect(page.locator("#form-status")).to_contain_text("γ0 computed and saved",
-                                                             timeout=15_000)  # fmt: skip
+        expect(page.locator("#form-status")).to_contain_text(
+            "γ0 computed and saved", timeout=15_000
+        )
         expect(page.locator("#derived")).to_contain_text("the charge at 35 °C")
         page.click("#push")
         expect(page.locator("#push-preview")).to_be_visible(timeout=15_000)
@@ -79,8 +80,9 @@ CSV = EXAMPLES_DIR / "cd-122mm.csv"
 
 
 @pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["desktop", "phone"])
-def test_the_operators_curve_files_are_read_plotted_pushed_and_verified(browser, server, tmp_path,
-                                                                        viewport):  # fmt: skip
+def test_the_operators_curve_files_are_read_plotted_pushed_and_verified(
+    browser, server, tmp_path, viewport
+):
     errors: list[str] = []
     context, page = open_page(browser, server, viewport=viewport, errors=errors)
     try:

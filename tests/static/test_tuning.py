@@ -53,8 +53,9 @@ def tune(page, api, flights: str = "200") -> dict:
         assert time.monotonic() < deadline, "no tuning started"
         time.sleep(0.2)
     assert len(new) == 1, new
-    expect(page.locator("#tune-status")).to_contain_text(f"tuning {new[0]['id']}: finished",
-                                                         **TIMEOUT)  # fmt: skip
+    expect(page.locator("#tune-status")).to_contain_text(
+        f"tuning {new[0]['id']}: finished", **TIMEOUT
+    )
     return api.get(f"/tuning/{new[0]['id']}").json()
 
 

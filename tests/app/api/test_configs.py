@@ -182,8 +182,9 @@ def test_a_configuration_with_its_own_curve_files_flies_and_pushes_them(client):
     assert vehicle["thrust_curve"]["times_s"][:2] == [0.0, 0.02] and vehicle["thrust_n"] is None
     assert vehicle["drag_curve"]["mach"][-1] == 3.0 and vehicle["drag_form_factor"] == 2.4242008
     example = load_vehicle(EXAMPLES / "rocket-with-curves.toml")
-    flown = example.model_copy(update={"name": vehicle["name"],
-                                       "charge_temperature_coefficient_per_k": 0.0})  # fmt: skip
+    flown = example.model_copy(
+        update={"name": vehicle["name"], "charge_temperature_coefficient_per_k": 0.0}
+    )
     assert config["derived"]["pitch_rad"] == pytest.approx(solve_pitch(11e3, 10.0, flown).pitch_rad)
     pushed = client.post("/api/v1/device/push", json={"config_id": config["id"]}).json()
     assert pushed["committed"] is True
@@ -202,19 +203,27 @@ def test_a_configuration_with_its_own_curve_files_flies_and_pushes_them(client):
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
-        ({"thrust_curve_file": {**ENG, "text": ENG["text"].replace("0.60 24669", "0.10 1")}},
-         "thrust_curve_file: m122-shaped.eng: line 9: time 0.1 s is not after 0.2 s"),
-        ({"thrust_curve_file": {**ENG, "text": ENG["text"].replace("P      20.5", "P      25")}},
-         "thrust_curve_file: m122-shaped.eng: the propellant mass 25 kg disagrees"),
-        ({"drag_curve_file": {**CSV, "text": "mach,cd\n"}},
-         "drag_curve_file: cd-122mm.csv: the curve is empty"),
+        (
+            {"thrust_curve_file": {**ENG, "text": ENG["text"].replace("0.60 24669", "0.10 1")}},
+            "thrust_curve_file: m122-shaped.eng: line 9: time 0.1 s is not after 0.2 s",
+        ),
+        (
+            {"thrust_curve_file": {**ENG, "text": ENG["text"].replace("P      20.5", "P      25")}},
+            "thrust_curve_file: m122-shaped.eng: the propellant mass 25 kg disagrees",
+        ),
+        (
+            {"drag_curve_file": {**CSV, "text": "mach,cd\n"}},
+            "drag_curve_file: cd-122mm.csv: the curve is empty",
+        ),
         ({"drag_form_factor": 2.0}, "drag_form_factor: only with drag_curve_file"),
-        ({"drag_curve_file": CSV, "drag_form_factor": 50.0},
-         "drag_form_factor: must be in [0.1, 10] (got 50.0)"),
+        (
+            {"drag_curve_file": CSV, "drag_form_factor": 50.0},
+            "drag_form_factor: must be in [0.1, 10] (got 50.0)",
+        ),
         ({"thrust_curve_file": {**ENG, "text": "x" * 70_000}}, "thrust_curve_file.text: "),
         ({"thrust_curve_file": {**ENG, "filename": "m\u202e.eng"}}, "thrust_curve_file.filename:"),
     ],
-)  # fmt: skip
+)
 def test_a_bad_curve_file_is_a_422_naming_the_field_file_and_line(client, changes, message):
     body = {"name": "bad curves", "range_m": 11_000.0, "wind_mps": 10.0, **changes}
     r = client.post("/api/v1/configs", json=body)
@@ -228,11 +237,15 @@ def test_an_edit_of_a_version_changed_since_is_409_with_the_current_one(client):
     with the configuration as it is now, nothing written; sent again based on that
     version, it overwrites."""
     config = client.post("/api/v1/configs", json=BODY).json()
-    first = client.put(f"/api/v1/configs/{config['id']}",
-                       json={**BODY, "wind_mps": 4.0, "based_on": config["etag"]})  # fmt: skip
+    first = client.put(
+        f"/api/v1/configs/{config['id']}",
+        json={**BODY, "wind_mps": 4.0, "based_on": config["etag"]},
+    )
     assert first.status_code == 200 and first.json()["etag"] != config["etag"]
-    second = client.put(f"/api/v1/configs/{config['id']}",
-                        json={**BODY, "wind_mps": 9.0, "based_on": config["etag"]})  # fmt: skip
+    second = client.put(
+        f"/api/v1/configs/{config['id']}",
+        json={**BODY, "wind_mps": 9.0, "based_on": config["etag"]},
+    )
     assert second.status_code == 409
     assert second.json()["detail"].startswith(
         f"based_on: configuration {config['id']} (battery A) was changed elsewhere at "

@@ -18,8 +18,13 @@ from .conftest import edit, wait_for_run
 # The unit itself: each test's server starts its own, just booted.
 pytestmark = pytest.mark.fresh_unit
 
-CONFIG = {"name": "battery A", "range_m": 11_000.0, "wind_mps": 14.0,
-          "reference_wind_mps": 10.0, "correction": True}  # fmt: skip
+CONFIG = {
+    "name": "battery A",
+    "range_m": 11_000.0,
+    "wind_mps": 14.0,
+    "reference_wind_mps": 10.0,
+    "correction": True,
+}
 
 
 def device(client):
@@ -276,8 +281,10 @@ def test_push_preview_lists_the_changes_before_writing(client):
     a = make_config(client)
     client.post("/api/v1/device/push", json={"config_id": a["id"]})
     before = device(client)["active_crc32"]
-    r = client.post("/api/v1/device/push/preview", json={"pitch_rad": 0.6, "wind_mps": 14.0,
-                                                         "reference_wind_mps": 10.0})  # fmt: skip
+    r = client.post(
+        "/api/v1/device/push/preview",
+        json={"pitch_rad": 0.6, "wind_mps": 14.0, "reference_wind_mps": 10.0},
+    )
     preview = r.json()
     assert r.status_code == 200 and preview["holds_known"] is True
     rows = {row["name"]: row for row in preview["parameters"]}
@@ -541,10 +548,15 @@ def _as_an_earlier_table(derived):
 
     derived = {k: v for k, v in derived.items() if k not in ("wind_model", "reference_wind_model")}
     now = {r["name"]: r for r in derived["parameters"]}
-    renamed = {"thrust_n": "thrust_n[0]", "burn_time_s": "thrust_time_s[1]",
-               "drag_coefficient": "drag_cd[0]", "reference_wind_mps": "wind_mps[0]"}  # fmt: skip
-    derived["parameters"] = [{**now[renamed.get(name, name)], "name": name, "table": None}
-                             for name in EARLIER_TABLES[1]]  # fmt: skip
+    renamed = {
+        "thrust_n": "thrust_n[0]",
+        "burn_time_s": "thrust_time_s[1]",
+        "drag_coefficient": "drag_cd[0]",
+        "reference_wind_mps": "wind_mps[0]",
+    }
+    derived["parameters"] = [
+        {**now[renamed.get(name, name)], "name": name, "table": None} for name in EARLIER_TABLES[1]
+    ]
     return derived
 
 
@@ -566,8 +578,10 @@ def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_
         launch["derived"] = _as_an_earlier_table(launch["derived"])
         # the CRC32 the unit of the earlier table had: its 14 values, in their order
         old_crc = block_crc32([r["value"] for r in launch["derived"]["parameters"]])
-        db._run("UPDATE pushes SET launch = ?, crc32 = ? WHERE id = ?",
-                (json.dumps(launch), old_crc, push_id))  # fmt: skip
+        db._run(
+            "UPDATE pushes SET launch = ?, crc32 = ? WHERE id = ?",
+            (json.dumps(launch), old_crc, push_id),
+        )
         inputs = db.get_config(config["id"])["inputs"]
         earlier_inputs = {k: v for k, v in inputs.items() if k not in NEW_INPUTS}
         db.set_config_inputs(config["id"], earlier_inputs)
@@ -622,8 +636,9 @@ def test_a_server_flying_a_rocket_with_curves_pushes_and_verifies_them(tmp_path)
     from app.vehicle_file import load_vehicle
 
     example = EXAMPLES_DIR / "rocket-with-curves.toml"
-    settings = Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=None,
-                        vehicle_file=example)  # fmt: skip
+    settings = Settings(
+        database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=None, vehicle_file=example
+    )
     vehicle = load_vehicle(example)
     with TestClient(create_app(settings)) as c:
         answered = c.get("/api/v1/vehicle").json()
@@ -656,8 +671,10 @@ def test_a_server_flying_a_rocket_with_curves_pushes_and_verifies_them(tmp_path)
         assert c.post("/api/v1/device/push", json={"config_id": warm["id"]}).json()["committed"]
         verified = c.post("/api/v1/device/verify", json={}).json()
         assert verified["ok"] is True and verified["max_deviation_m"] <= 0.1, verified
-        pitch = c.post("/api/v1/pitch", json={"range_m": 11_000.0, "wind_mps": 10.0,
-                                              "charge_temperature_c": 35.0}).json()  # fmt: skip
+        pitch = c.post(
+            "/api/v1/pitch",
+            json={"range_m": 11_000.0, "wind_mps": 10.0, "charge_temperature_c": 35.0},
+        ).json()
         assert pitch["pitch_rad"] == pytest.approx(solved) and pitch["charge_temperature_c"] == 35.0
         flown = c.post("/api/v1/simulate", json={"charge_temperature_c": -20.0}).json()
         assert flown["charge_temperature_c"] == -20.0

@@ -15,8 +15,17 @@ def test_simulate_has_the_cli_fields_and_a_decimated_trajectory(client):
     body = {"pitch_rad": 0.785, "wind_mps": 22.0, "reference_wind_mps": 10.0, "correction": True}
     data = client.post("/api/v1/simulate", json=body).json()
     expected = simulate(FlightConfig(**body)).summary()
-    for key in ("range_m", "flight_time_s", "apogee_m", "max_speed_mps", "pitch_rad",
-                "wind_mps", "reference_wind_mps", "correction", "drag_coefficient"):  # fmt: skip
+    for key in (
+        "range_m",
+        "flight_time_s",
+        "apogee_m",
+        "max_speed_mps",
+        "pitch_rad",
+        "wind_mps",
+        "reference_wind_mps",
+        "correction",
+        "drag_coefficient",
+    ):
         assert data[key] == pytest.approx(expected[key]), key
     trajectory = data["trajectory"]
     assert set(trajectory) >= {
@@ -51,20 +60,35 @@ def test_pitch_is_the_cli_answer(client):
 @pytest.mark.parametrize(
     ("path", "body", "fields", "message"),
     [
-        ("/api/v1/simulate", {"wind_mps": 45}, ["wind_mps"],
-         "must be in [-30, 30] m/s (got 45)"),
-        ("/api/v1/simulate", {"pitch_rad": 2.0}, ["pitch_rad"],
-         "must be in [0.017453292519943295, 1.4835298641951802] rad (got 2.0)"),
-        ("/api/v1/simulate", {"pitch_rad": 0.5, "range_m": 9000}, ["pitch_rad", "range_m"],
-         "give one of them, not both"),
-        ("/api/v1/simulate", {"wind_mps": "strong"}, ["wind_mps"],
-         "input should be a valid number"),
+        ("/api/v1/simulate", {"wind_mps": 45}, ["wind_mps"], "must be in [-30, 30] m/s (got 45)"),
+        (
+            "/api/v1/simulate",
+            {"pitch_rad": 2.0},
+            ["pitch_rad"],
+            "must be in [0.017453292519943295, 1.4835298641951802] rad (got 2.0)",
+        ),
+        (
+            "/api/v1/simulate",
+            {"pitch_rad": 0.5, "range_m": 9000},
+            ["pitch_rad", "range_m"],
+            "give one of them, not both",
+        ),
+        (
+            "/api/v1/simulate",
+            {"wind_mps": "strong"},
+            ["wind_mps"],
+            "input should be a valid number",
+        ),
         ("/api/v1/simulate", {"gust": 3}, ["gust"], "unknown field"),
-        ("/api/v1/pitch", {"range_m": -5, "wind_mps": 0}, ["range_m"],
-         "must be in [100, 100 000] m (got -5)"),
+        (
+            "/api/v1/pitch",
+            {"range_m": -5, "wind_mps": 0},
+            ["range_m"],
+            "must be in [100, 100 000] m (got -5)",
+        ),
         ("/api/v1/pitch", {"range_m": 9000}, ["wind_mps"], "required"),
     ],
-)  # fmt: skip
+)
 def test_bad_bodies_are_422_naming_the_field(client, path, body, fields, message):
     """The one line names each field; `errors` puts the message at each field, without
     its name (the page writes it under the field, in its own words)."""
@@ -88,12 +112,21 @@ def test_unreachable_range_is_422_with_the_maximum(client):
     [
         ({"range_m": 40_000.0, "wind_mps": 10.0}, "range_m: 40000 m is beyond reach"),
         # gamma0 is solved in the reference model's wind: that is the field at fault
-        ({"range_m": 9_000.0, "wind_mps": 5.0, "reference_wind_mps": -30.0,
-          "wind_model": "relative"}, "reference_wind_mps: no launch angle flies downrange"),
-        ({"range_m": 9_000.0, "wind_mps": -30.0, "wind_model": "relative"},
-         "wind_mps: no launch angle flies downrange"),
+        (
+            {
+                "range_m": 9_000.0,
+                "wind_mps": 5.0,
+                "reference_wind_mps": -30.0,
+                "wind_model": "relative",
+            },
+            "reference_wind_mps: no launch angle flies downrange",
+        ),
+        (
+            {"range_m": 9_000.0, "wind_mps": -30.0, "wind_model": "relative"},
+            "wind_mps: no launch angle flies downrange",
+        ),
     ],
-)  # fmt: skip
+)
 def test_a_configuration_out_of_reach_is_refused_at_the_field_at_fault(client, body, message):
     r = client.post("/api/v1/configs", json={"name": "out of reach", **body})
     assert r.status_code == 422, r.text
@@ -116,8 +149,14 @@ def test_table2_is_the_cli_document(client):
 
 
 def test_either_wind_model_is_flown_and_said(client):
-    body = {"pitch_rad": 0.785, "wind_mps": 22.0, "reference_wind_mps": 10.0, "correction": True,
-            "wind_model": "relative", "reference_wind_model": "study"}  # fmt: skip
+    body = {
+        "pitch_rad": 0.785,
+        "wind_mps": 22.0,
+        "reference_wind_mps": 10.0,
+        "correction": True,
+        "wind_model": "relative",
+        "reference_wind_model": "study",
+    }
     data = client.post("/api/v1/simulate", json=body).json()
     expected = simulate(FlightConfig(**body))
     assert data["range_m"] == pytest.approx(expected.range_m)
@@ -126,23 +165,33 @@ def test_either_wind_model_is_flown_and_said(client):
     # The reference model's wind model defaults to the rocket's.
     data = client.post("/api/v1/simulate", json={"wind_model": "relative"}).json()
     assert (data["wind_model"], data["reference_wind_model"]) == ("relative", "relative")
-    pitch = client.post("/api/v1/pitch", json={"range_m": 11_000.0, "wind_mps": 10.0,
-                                                "wind_model": "relative"}).json()  # fmt: skip
+    pitch = client.post(
+        "/api/v1/pitch", json={"range_m": 11_000.0, "wind_mps": 10.0, "wind_model": "relative"}
+    ).json()
     assert (pitch["wind_model"], pitch["reference_wind_model"]) == ("relative", "relative")
     assert pitch["pitch_rad"] == pytest.approx(
         solve_pitch(11_000.0, 10.0, wind_model="relative").pitch_rad
     )
     # gamma0 is the reference model's: solved under its wind model, both said.
-    body = {"range_m": 11_000.0, "wind_mps": 10.0, "wind_model": "relative",
-            "reference_wind_model": "study"}  # fmt: skip
+    body = {
+        "range_m": 11_000.0,
+        "wind_mps": 10.0,
+        "wind_model": "relative",
+        "reference_wind_model": "study",
+    }
     mixed = client.post("/api/v1/pitch", json=body).json()
     assert (mixed["wind_model"], mixed["reference_wind_model"]) == ("relative", "study")
     assert mixed["pitch_rad"] == pytest.approx(solve_pitch(11_000.0, 10.0).pitch_rad)
 
 
-@pytest.mark.parametrize(("path", "field"), [("/api/v1/simulate", "wind_model"),
-                                             ("/api/v1/simulate", "reference_wind_model"),
-                                             ("/api/v1/pitch", "wind_model")])  # fmt: skip
+@pytest.mark.parametrize(
+    ("path", "field"),
+    [
+        ("/api/v1/simulate", "wind_model"),
+        ("/api/v1/simulate", "reference_wind_model"),
+        ("/api/v1/pitch", "wind_model"),
+    ],
+)
 def test_an_unknown_wind_model_is_422_naming_the_field(client, path, field):
     body = {"range_m": 11_000.0, "wind_mps": 10.0, field: "weathercock"}
     r = client.post(path, json=body)
@@ -160,12 +209,18 @@ def test_a_charge_temperature_the_motor_cannot_burn_at_is_a_422_naming_it(tmp_pa
     from app.settings import Settings
 
     (tmp_path / "hot.toml").write_text("charge_temperature_coefficient_per_k = 0.01\n")
-    settings = Settings(database_url=f"sqlite:///{tmp_path}/ocs.sqlite3", device_url=None,
-                        vehicle_file=tmp_path / "hot.toml")  # fmt: skip
+    settings = Settings(
+        database_url=f"sqlite:///{tmp_path}/ocs.sqlite3",
+        device_url=None,
+        vehicle_file=tmp_path / "hot.toml",
+    )
     with TestClient(create_app(settings)) as c:
         launch = {"range_m": 9e3, "wind_mps": 5.0}
-        for path, body in (("/api/v1/simulate", {}), ("/api/v1/pitch", launch),
-                           ("/api/v1/configs", {"name": "hot", **launch})):  # fmt: skip
+        for path, body in (
+            ("/api/v1/simulate", {}),
+            ("/api/v1/pitch", launch),
+            ("/api/v1/configs", {"name": "hot", **launch}),
+        ):
             r = c.post(path, json={**body, "charge_temperature_c": 80.0})
             assert r.status_code == 422, (path, r.text)
             assert r.json()["detail"].startswith(

@@ -43,11 +43,16 @@ def test_loopback_names_are_hosts(client):
 
 
 def test_a_cross_site_request_is_403(any_client):
-    writes = [("POST", "/api/v1/device/verify"), ("POST", "/api/v1/configs"),
-              ("DELETE", "/api/v1/scene/runs"), ("PUT", "/api/v1/configs/1")]  # fmt: skip
+    writes = [
+        ("POST", "/api/v1/device/verify"),
+        ("POST", "/api/v1/configs"),
+        ("DELETE", "/api/v1/scene/runs"),
+        ("PUT", "/api/v1/configs/1"),
+    ]
     for method, path in writes:
-        r = any_client.request(method, path, json=CONFIG,
-                               headers={"Origin": "http://attacker.example"})  # fmt: skip
+        r = any_client.request(
+            method, path, json=CONFIG, headers={"Origin": "http://attacker.example"}
+        )
         assert r.status_code == 403 and r.json()["detail"].startswith("origin:")
     r = any_client.post("/api/v1/configs", json=CONFIG, headers={"Origin": "null"})
     assert r.status_code == 403
@@ -79,16 +84,18 @@ def test_a_cross_site_websocket_is_refused_at_the_handshake(any_client):
 def test_a_websocket_without_the_token_is_accepted_then_closed_4401(lan_client):
     with (
         pytest.raises(WebSocketDisconnect) as info,
-        lan_client.websocket_connect("/api/v1/runs/1/stream",
-                                     headers={"Origin": "http://testserver"}) as ws,
-    ):  # fmt: skip
+        lan_client.websocket_connect(
+            "/api/v1/runs/1/stream", headers={"Origin": "http://testserver"}
+        ) as ws,
+    ):
         ws.receive_json()
     assert info.value.code == 4401
 
 
 def test_bodies_are_json_only(any_client):
-    r = any_client.post("/api/v1/device/verify", content="{}",
-                        headers={"Content-Type": "text/plain"})  # fmt: skip
+    r = any_client.post(
+        "/api/v1/device/verify", content="{}", headers={"Content-Type": "text/plain"}
+    )
     assert r.status_code == 415 and r.json()["detail"].startswith("content-type:")
     r = any_client.post("/api/v1/configs", data={"name": "x"})  # a form
     assert r.status_code == 415
@@ -143,8 +150,9 @@ def test_the_token_link_leads_only_to_a_path_on_this_server(lan_client):
 
     lan_client.headers.pop("Authorization", None)
     for path in ("//evil.example/", "/\\evil.example/", "///evil.example/x"):
-        r = lan_client.get(f"http://testserver{path}?token={quote(TOKEN, safe='')}",
-                           follow_redirects=False)  # fmt: skip
+        r = lan_client.get(
+            f"http://testserver{path}?token={quote(TOKEN, safe='')}", follow_redirects=False
+        )
         assert r.status_code == 303, path
         location = r.headers["location"]
         assert location.startswith("/") and not location.startswith(("//", "/\\")), location
@@ -182,8 +190,9 @@ def test_options_on_an_api_path_says_its_methods(any_client):
 
 
 def test_a_json_syntax_error_is_said_in_words(any_client):
-    r = any_client.post("/api/v1/configs", content=b'{"name": "x",, }',
-                        headers={"Content-Type": "application/json"})  # fmt: skip
+    r = any_client.post(
+        "/api/v1/configs", content=b'{"name": "x",, }', headers={"Content-Type": "application/json"}
+    )
     assert r.status_code == 422
     assert r.json()["detail"] == (
         "body: not valid JSON at character 13 (expecting property name enclosed in double quotes)"

@@ -14,8 +14,9 @@ from .conftest import wait_until_done
 
 LAUNCH = {"pitch_rad": 0.785, "reference_wind_mps": 10.0}
 # (the coarsest loop period: a chunk's cost is its steps, whatever its cases)
-SMALL_DISPERSION = {"dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200,
-                                   "period_s": 0.1}}  # fmt: skip
+SMALL_DISPERSION = {
+    "dispersion": {"flights": 800, "seed": 2, "chunk_flights": 200, "period_s": 0.1}
+}
 SMALL = {**LAUNCH, **SMALL_DISPERSION}
 
 
@@ -139,14 +140,33 @@ PROFILE_FILE = {"filename": "r.csv", "text": "altitude_m,wind_mps\n0,5\n1000,6\n
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "body",
-    [pytest.param({"pitch_rad": 0.3, "reference_wind_profile_file": PROFILE_FILE,
-                   "dispersion": {"flights": 2501}}, id="2,501 flights: a last chunk of 1"),
-     pytest.param({**LAUNCH, "dispersion": {"flights": 1, "profile_sigma_mps": 1.0,
-                                            "period_s": 0.1}}, id="1 flight, profile sigma"),
-     pytest.param({**LAUNCH, "dispersion": {"flights": 3, "chunk_flights": 2,
-                                            "profile_sigma_mps": 1.0, "period_s": 0.1}},
-                  id="3 flights, chunks of 2")],
-)  # fmt: skip
+    [
+        pytest.param(
+            {
+                "pitch_rad": 0.3,
+                "reference_wind_profile_file": PROFILE_FILE,
+                "dispersion": {"flights": 2501},
+            },
+            id="2,501 flights: a last chunk of 1",
+        ),
+        pytest.param(
+            {**LAUNCH, "dispersion": {"flights": 1, "profile_sigma_mps": 1.0, "period_s": 0.1}},
+            id="1 flight, profile sigma",
+        ),
+        pytest.param(
+            {
+                **LAUNCH,
+                "dispersion": {
+                    "flights": 3,
+                    "chunk_flights": 2,
+                    "profile_sigma_mps": 1.0,
+                    "period_s": 0.1,
+                },
+            },
+            id="3 flights, chunks of 2",
+        ),
+    ],
+)
 def test_a_study_with_a_chunk_of_one_under_a_profile_finishes(client, body):
     study = wait_for_study(client, client.post("/api/v1/montecarlo", json=body).json()["id"])
     assert study["status"] == "finished", study["error"]
@@ -289,8 +309,10 @@ def test_a_one_off_studys_bad_forecast_is_named_as_its_request_names_it(client):
     """Without config_id the reference wind is flown as the rocket's too: a bad profile
     is the request's reference_wind_profile_file, not a field it does not have."""
     bad = {"filename": "f.csv", "text": "altitude_m,wind_mps\n0,45\n"}
-    r = client.post("/api/v1/montecarlo", json={"pitch_rad": 0.7, "dispersion": {"flights": 10},
-                                                "reference_wind_profile_file": bad})  # fmt: skip
+    r = client.post(
+        "/api/v1/montecarlo",
+        json={"pitch_rad": 0.7, "dispersion": {"flights": 10}, "reference_wind_profile_file": bad},
+    )
     assert r.status_code == 422, r.text
     assert [e["field"] for e in r.json()["errors"]] == ["reference_wind_profile_file"]
     assert r.json()["detail"].startswith("reference_wind_profile_file: f.csv: line 2")

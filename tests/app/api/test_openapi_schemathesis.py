@@ -23,8 +23,10 @@ def live_server(tmp_path_factory):
     # What the generated requests created (past validation: the schema has the bounds),
     # for the README; `pytest -s` shows it.
     with sqlite3.connect(db) as rows:
-        made = {t: rows.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0]
-                for t in ("configs", "runs", "studies", "pushes")}  # fmt: skip
+        made = {
+            t: rows.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0]
+            for t in ("configs", "runs", "studies", "pushes")
+        }
     print(f"schemathesis created {made}")
 
 

@@ -28,8 +28,15 @@ def free_form_objects(schema, components, path, seen, found):
     if schema == {} and path.endswith(("schema", "items")):
         found.append(path)  # anything at all
     for key, value in schema.items():
-        if key in ("properties", "items", "anyOf", "oneOf", "allOf", "additionalProperties",
-                   "prefixItems"):  # fmt: skip
+        if key in (
+            "properties",
+            "items",
+            "anyOf",
+            "oneOf",
+            "allOf",
+            "additionalProperties",
+            "prefixItems",
+        ):
             if key == "properties":
                 for name, sub in value.items():
                     free_form_objects(sub, components, f"{path}.{name}", seen, found)

@@ -157,8 +157,9 @@ def test_a_crawling_stream_is_refused(client):
 
 
 def test_an_error_quotes_only_an_excerpt_of_a_huge_input(client):
-    r = client.post("/api/v1/configs", json={"name": "n" * 200_000, "pitch_rad": 0.6,
-                                             "wind_mps": 5.0})  # fmt: skip
+    r = client.post(
+        "/api/v1/configs", json={"name": "n" * 200_000, "pitch_rad": 0.6, "wind_mps": 5.0}
+    )
     assert r.status_code == 422 and len(r.text) < 2_000 and "characters)" in r.json()["detail"]
 
 

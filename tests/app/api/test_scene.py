@@ -54,8 +54,9 @@ def test_a_scene_path_that_is_no_asset_is_refused_not_a_500(client, path):
 
 
 def test_viser_listens_on_loopback_even_when_the_app_is_on_the_network(tmp_path):
-    settings = Settings(host="0.0.0.0", token=TOKEN, viser_port=free_port(),
-                        database_url=f"sqlite:///{tmp_path}/db")  # fmt: skip
+    settings = Settings(
+        host="0.0.0.0", token=TOKEN, viser_port=free_port(), database_url=f"sqlite:///{tmp_path}/db"
+    )
     with TestClient(create_app(settings)) as c:
         assert c.app.state.scene.server.get_host() == "127.0.0.1"
         assert c.get("/scene/").status_code == 401
@@ -112,8 +113,9 @@ def test_a_burst_of_runs_draws_on_a_bounded_pool_and_keeps_the_last(client, monk
 
     monkeypatch.setattr(live, "KEEP_RUNS", 3)
     scene = client.app.state.scene
-    run = wait_for_run(client, client.post("/api/v1/runs", json={
-        "pitch_rad": 0.6, "wind_mps": 12.0}).json()["id"])  # fmt: skip
+    run = wait_for_run(
+        client, client.post("/api/v1/runs", json={"pitch_rad": 0.6, "wind_mps": 12.0}).json()["id"]
+    )
     series = client.get(f"/api/v1/runs/{run['id']}").json()["series"]
     short = {k: v[:40] for k, v in series.items()}  # 2 s of flight: 0.2 s to draw
     before = threading.active_count()
@@ -123,8 +125,11 @@ def test_a_burst_of_runs_draws_on_a_bounded_pool_and_keeps_the_last(client, monk
     for future in played:
         if future is not None:
             future.result(timeout=60)
-    kept = [i for i in range(1000, 1060) if scene.server.scene.get_handle_by_name(
-        f"/runs/{i}/rocket/impact") is not None]  # fmt: skip
+    kept = [
+        i
+        for i in range(1000, 1060)
+        if scene.server.scene.get_handle_by_name(f"/runs/{i}/rocket/impact") is not None
+    ]
     assert len(kept) == 3 and sorted(scene._runs) == kept  # (in the order they ended)
 
 
@@ -158,8 +163,12 @@ def test_a_run_is_hidden_and_shown_again_in_the_scene(client):
         time.sleep(0.05)
     assert client.put(f"/api/v1/scene/runs/{run_id}", json={"visible": True}).status_code == 200
     assert node.visible is True
-    for body, field in (({"visible": 1}, "visible"), ({"visible": "no"}, "visible"),
-                        ({}, "visible"), ({"visible": True, "x": 1}, "x")):  # fmt: skip
+    for body, field in (
+        ({"visible": 1}, "visible"),
+        ({"visible": "no"}, "visible"),
+        ({}, "visible"),
+        ({"visible": True, "x": 1}, "x"),
+    ):
         r = client.put(f"/api/v1/scene/runs/{run_id}", json=body)
         assert r.status_code == 422 and field in r.text, body
     assert node.visible is True

@@ -19,8 +19,10 @@ def test_loopback_needs_no_token(client):
     assert client.get("/api/v1/health").status_code == 200
 
 
-@pytest.mark.parametrize("path", ["/api/v1/health", "/api/v1/vehicle", "/api/v1/runs",
-                                  "/api/v1/configs", "/api/v1/device"])  # fmt: skip
+@pytest.mark.parametrize(
+    "path",
+    ["/api/v1/health", "/api/v1/vehicle", "/api/v1/runs", "/api/v1/configs", "/api/v1/device"],
+)
 def test_lan_bind_without_token_is_401(lan_client, path):
     r = lan_client.get(path)
     assert r.status_code == 401

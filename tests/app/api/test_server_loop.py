@@ -20,8 +20,7 @@ LAUNCH = {"name": "c", "range_m": 11_000.0, "wind_mps": 16.0, "reference_wind_mp
 def server(tmp_path, loop: CorrectionLoop | None):
     path = tmp_path / "rocket.toml"
     path.write_text(vehicle_toml(Vehicle(), loop))
-    settings = Settings(database_url=f"sqlite:///{tmp_path}/db", device_url=None,
-                        vehicle_file=path)  # fmt: skip
+    settings = Settings(database_url=f"sqlite:///{tmp_path}/db", device_url=None, vehicle_file=path)
     return TestClient(create_app(settings))
 
 
@@ -31,11 +30,16 @@ def test_an_empty_loop_field_flies_the_files_loop(tmp_path):
         saved = c.post("/api/v1/configs", json=LAUNCH).json()
         assert saved["derived"]["loop"] == FILE_LOOP.model_dump()
         assert saved["gain_rad_per_m"] is None  # the input stays empty: the server's, stated
-        own = c.post("/api/v1/configs", json={**LAUNCH, "name": "own k",
-                                              "gain_rad_per_m": 1e-4}).json()  # fmt: skip
+        own = c.post(
+            "/api/v1/configs", json={**LAUNCH, "name": "own k", "gain_rad_per_m": 1e-4}
+        ).json()
         assert own["derived"]["loop"] == {**FILE_LOOP.model_dump(), "gain_rad_per_m": 1e-4}
-        body = {"pitch_rad": 0.785, "wind_mps": 22.0, "reference_wind_mps": 10.0,
-                "correction": True}  # fmt: skip
+        body = {
+            "pitch_rad": 0.785,
+            "wind_mps": 22.0,
+            "reference_wind_mps": 10.0,
+            "correction": True,
+        }
         flown = c.post("/api/v1/simulate", json=body).json()
         assert flown["loop"] == FILE_LOOP.model_dump()
         default = c.post("/api/v1/simulate", json={**body, **CorrectionLoop().model_dump()})
@@ -68,13 +72,31 @@ def test_a_configuration_keeps_its_loop_when_the_server_restarts_with_another(tm
 @pytest.mark.slow
 def test_the_file_tune_writes_is_one_the_server_flies(tmp_path, capsys):
     written = tmp_path / "tuned.toml"
-    assert main(["tune", "--flights", "100", "--map-points", "2", "2", "--candidates", "5",
-                 "--workers", "1", "--write", str(written)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "tune",
+                "--flights",
+                "100",
+                "--map-points",
+                "2",
+                "2",
+                "--candidates",
+                "5",
+                "--workers",
+                "1",
+                "--write",
+                str(written),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     from app.vehicle_file import read_vehicle_file
 
     tuned = read_vehicle_file(written).loop
-    settings = Settings(database_url=f"sqlite:///{tmp_path}/db", device_url=None,
-                        vehicle_file=written)  # fmt: skip
+    settings = Settings(
+        database_url=f"sqlite:///{tmp_path}/db", device_url=None, vehicle_file=written
+    )
     with TestClient(create_app(settings)) as c:
         assert c.get("/api/v1/loop").json() == tuned.model_dump()

@@ -37,8 +37,7 @@ def test_a_tuning_runs_in_the_background_with_the_tuners_numbers(client):
     assert study["kind"] == "tuning" and study["request"]["objective"] == "p95_abs"
     assert study["request"]["search"]["candidates"] == 8
     result = study["result"]
-    config = FlightConfig(pitch_rad=0.785, wind_mps=10.0, reference_wind_mps=10.0,
-                          correction=True)  # fmt: skip
+    config = FlightConfig(pitch_rad=0.785, wind_mps=10.0, reference_wind_mps=10.0, correction=True)
     here = tune(config, Dispersion(**SMALL["dispersion"]), "p95_abs", SearchSpace(**SEARCH))
     assert result["objective_m"] == here.objective_m
     assert result["baseline_objective_m"] == here.baseline_objective_m
@@ -55,8 +54,9 @@ def test_a_tuning_runs_in_the_background_with_the_tuners_numbers(client):
 def test_a_monte_carlo_of_the_tuned_loop_re_finds_its_objective(client):
     study = wait_for(client, client.post("/api/v1/tuning", json=SMALL).json()["id"])
     loop = study["result"]["tuned_loop"]
-    check = client.post("/api/v1/montecarlo", json={**LAUNCH, **loop,
-                                                    "dispersion": SMALL["dispersion"]})  # fmt: skip
+    check = client.post(
+        "/api/v1/montecarlo", json={**LAUNCH, **loop, "dispersion": SMALL["dispersion"]}
+    )
     mc = wait_until_done(client, f"/api/v1/montecarlo/{check.json()['id']}")
     assert mc["result"]["corrected"]["p95_abs_m"] == study["result"]["objective_m"]
     assert mc["request"]["loop"] == loop
@@ -79,12 +79,23 @@ def test_a_tuning_can_be_cancelled_and_shows_its_progress(client):
 def test_bad_searches_are_one_line_422s(client):
     cases = [
         ({"search": {"candidates": 5}}, "search: candidates: must be at least 37 (the"),
-        ({"search": {"gain_min_rad_per_m": 0}},
-         "search.gain_min_rad_per_m: must be in (0, 1] rad/m (got 0)"),
+        (
+            {"search": {"gain_min_rad_per_m": 0}},
+            "search.gain_min_rad_per_m: must be in (0, 1] rad/m (got 0)",
+        ),
         ({"objective": "mean"}, "objective: input should be"),
-        ({"search": {"gain_points": 3, "time_constant_points": 2, "candidates": 7,
-                     "gain_max_rad_per_m": 1e-7}}, "search: gain_max_rad_per_m: must be above"),
-    ]  # fmt: skip
+        (
+            {
+                "search": {
+                    "gain_points": 3,
+                    "time_constant_points": 2,
+                    "candidates": 7,
+                    "gain_max_rad_per_m": 1e-7,
+                }
+            },
+            "search: gain_max_rad_per_m: must be above",
+        ),
+    ]
     for extra, message in cases:
         r = client.post("/api/v1/tuning", json={**SMALL, **extra})
         assert r.status_code == 422, r.text
@@ -117,8 +128,10 @@ def test_the_server_caps_the_work_of_a_tuning(tmp_path):
 
 
 def test_a_dispersion_given_in_part_keeps_the_tunings_default_cases(client):
-    r = client.post("/api/v1/tuning", json={**LAUNCH, "dispersion": {"seed": 3},
-                                            "search": {**SEARCH, "candidates": 7}})  # fmt: skip
+    r = client.post(
+        "/api/v1/tuning",
+        json={**LAUNCH, "dispersion": {"seed": 3}, "search": {**SEARCH, "candidates": 7}},
+    )
     study = client.get(f"/api/v1/tuning/{r.json()['id']}").json()
     assert study["request"]["dispersion"]["flights"] == 2_000  # sim.tuning.DEFAULT_FLIGHTS
     client.delete(f"/api/v1/tuning/{study['id']}")
@@ -139,9 +152,14 @@ def test_the_record_keeps_the_chunks_the_server_flew(client):
 
 def test_an_interrupted_tuning_is_aborted_on_restart(settings):
     with TestClient(create_app(settings)) as c:
-        request = {**LAUNCH, "config_id": None, "range_m": None,
-                   "dispersion": {"flights": 200}, "objective": "p95_abs",
-                   "search": SearchSpace().model_dump()}  # fmt: skip
+        request = {
+            **LAUNCH,
+            "config_id": None,
+            "range_m": None,
+            "dispersion": {"flights": 200},
+            "objective": "p95_abs",
+            "search": SearchSpace().model_dump(),
+        }
         c.app.state.db.create_study("tuning", request)  # as a killed server leaves it
     with TestClient(create_app(settings)) as c:
         assert [s["status"] for s in c.get("/api/v1/tuning").json()] == ["aborted"]

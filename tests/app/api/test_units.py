@@ -94,8 +94,9 @@ def test_the_server_s_own_emulator_is_not_switched_to(client, alias):
     client.post("/api/v1/device/push", json={"config_id": config["id"]})
     before = device(client)
     url = before["url"]
-    r = client.put("/api/v1/device/unit",
-                   json={"url": alias.format(url=url, port=url.rsplit(":", 1)[1])})  # fmt: skip
+    r = client.put(
+        "/api/v1/device/unit", json={"url": alias.format(url=url, port=url.rsplit(":", 1)[1])}
+    )
     assert r.status_code == 409, r.text
     assert "is the embedded emulator the server already uses" in r.json()["detail"]
     after = device(client)
