@@ -26,10 +26,9 @@ from device.emulator import EmulatorError
 from sim import CorrectionLoop, IntegrationError, UnreachableRangeError, Vehicle
 
 from . import openapi
-from .api import configs, connect, device, flights, health, montecarlo, runs, tuning, units
+from .api import configs, connect, flights, health, montecarlo, runs, tuning, unit, units
 from .api import scene as scene_relay
 from .db import Conflict, Database, NotFound, StaleEdit
-from .device_link import DeviceLink
 from .errors import InvalidFields, Problem, StoredFields, describe_errors, problems_of
 from .guard import Guard
 from .housekeeping import Housekeeping
@@ -43,6 +42,7 @@ from .settings import Settings
 from .streams import ReplayCache, Slots
 from .studies import StudyManager, TooManyStudies
 from .unit import UnitTracker
+from .unit_link import UnitLink
 
 log = logging.getLogger("ocsbench")
 API_PREFIX = "/api/v1"
@@ -58,14 +58,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         aborted = db.abort_interrupted_runs()
         if aborted:
             log.warning("marked %d interrupted run(s) aborted", aborted)
-        link = DeviceLink(settings.device_url, key=settings.device_key())
+        link = UnitLink(settings.device_url, key=settings.device_key())
         try:
             link.start()
         except EmulatorError as exc:  # the API still serves; device routes answer 503
             log.error("device emulator did not start: %s", exc)
         app.state.settings = settings
         app.state.db = db
-        app.state.device = link
+        app.state.unit_link = link
         scene = None  # OCS_SCENE=false, or it did not start: /scene/ answers 503
         if settings.scene:
             scene = LiveScene(settings.viser_port)
@@ -134,7 +134,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     api = APIRouter(
         prefix=API_PREFIX, dependencies=[Depends(require_token)], responses=ERROR_RESPONSES
     )
-    for module in (health, flights, configs, runs, montecarlo, tuning, device, units, connect):
+    for module in (health, flights, configs, runs, montecarlo, tuning, unit, units, connect):
         api.include_router(module.router)
     api.include_router(scene_relay.api_router)
     api.add_api_route(

@@ -35,8 +35,8 @@ from device.client import (
 from device.verification import compare_active
 
 from .db import ConfigRow, Conflict, Database, PushRow
-from .device_link import DeviceLink
 from .launch import Launch, hex32, stored_launch
+from .unit_link import UnitLink
 
 MAX_QUEUED = 8  # device calls waiting for the worker; more: 503 at once
 
@@ -71,7 +71,7 @@ def _what(push: PushRow) -> str:
 
 
 class UnitTracker:
-    def __init__(self, db: Database, link: DeviceLink) -> None:
+    def __init__(self, db: Database, link: UnitLink) -> None:
         self.db, self.link = db, link
         self._lock = threading.RLock()
         # While a HIL run or the self-test flies its own set: why the held one is not on

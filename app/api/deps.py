@@ -9,12 +9,12 @@ from fastapi import Depends, Path, Query, Request
 from sim import CorrectionLoop, Vehicle
 
 from ..db import Database
-from ..device_link import DeviceLink
 from ..runs import RunManager
 from ..schemas import MAX_ROW_ID
 from ..settings import Settings
 from ..studies import StudyManager
 from ..unit import UnitTracker
+from ..unit_link import UnitLink
 
 
 def _settings(request: Request) -> Settings:
@@ -27,9 +27,9 @@ def _db(request: Request) -> Database:
     return db
 
 
-def _device(request: Request) -> DeviceLink:
-    device: DeviceLink = request.app.state.device  # (State: untyped)
-    return device
+def _link(request: Request) -> UnitLink:
+    link: UnitLink = request.app.state.unit_link  # (State: untyped)
+    return link
 
 
 def _runs(request: Request) -> RunManager:
@@ -61,7 +61,7 @@ def _studies(request: Request) -> StudyManager:
 
 SettingsDep = Annotated[Settings, Depends(_settings)]
 DatabaseDep = Annotated[Database, Depends(_db)]
-DeviceDep = Annotated[DeviceLink, Depends(_device)]
+LinkDep = Annotated[UnitLink, Depends(_link)]
 RunsDep = Annotated[RunManager, Depends(_runs)]
 VehicleDep = Annotated[Vehicle, Depends(_vehicle)]
 LoopDep = Annotated[CorrectionLoop, Depends(_loop)]

@@ -9,17 +9,17 @@ from fastapi.concurrency import run_in_threadpool
 from device.discovery import find_units
 
 from ..db import Database
-from ..device_link import DeviceLink
 from ..responses import DeviceStatus, UnitCandidate, UnitsOut
 from ..schemas import UnitChoiceIn
 from ..unit import UnitTracker
-from .deps import DatabaseDep, DeviceDep, SettingsDep, UnitDep
-from .device import device_status
+from ..unit_link import UnitLink
+from .deps import DatabaseDep, LinkDep, SettingsDep, UnitDep
+from .unit import device_status
 
 router = APIRouter(prefix="/device", tags=["device"])
 
 
-def _find(link: DeviceLink, mdns_s: float) -> UnitsOut:
+def _find(link: UnitLink, mdns_s: float) -> UnitsOut:
     """Serial ports by USB IDs (not opened: the Due's programming port resets the
     board), units advertised by mDNS (asked with HELLO, which stops nothing)."""
     notes = []
@@ -63,7 +63,7 @@ def _find(link: DeviceLink, mdns_s: float) -> UnitsOut:
 
 
 @router.get("/units")
-async def units(link: DeviceDep, settings: SettingsDep) -> UnitsOut:
+async def units(link: LinkDep, settings: SettingsDep) -> UnitsOut:
     """The units the server can find now (listening for mDNS takes OCS_MDNS_S)."""
     return await run_in_threadpool(_find, link, settings.mdns_s)
 

@@ -8,7 +8,7 @@ from app.main import create_app
 from app.settings import Settings
 from device.emulator import start_emulator
 
-from .test_device import device, make_config
+from .test_unit import device, make_config
 
 # The unit itself: each test's server starts its own, just booted.
 pytestmark = pytest.mark.fresh_unit

@@ -107,7 +107,7 @@ def test_a_verification_that_stopped_being_true_is_kept_with_its_reason(client):
     client.post("/api/v1/device/verify", json={})
     assert device(client)["lost_verification"] is None  # verified again
     # A link busy for a moment (a HIL run, a long stream) loses no verification.
-    link = client.app.state.device
+    link = client.app.state.unit_link
     with link._lock:
         link.holder = "a HIL run"
         try:
@@ -391,7 +391,7 @@ def test_a_unit_that_stops_answering_is_not_verified_anywhere(client):
     config = make_config(client)
     client.post("/api/v1/device/push", json={"config_id": config["id"]})
     assert client.post("/api/v1/device/verify", json={}).json()["ok"]
-    emulator = client.app.state.device._emulator
+    emulator = client.app.state.unit_link._emulator
     emulator.process.kill()  # unplugged
     emulator.process.wait()
     status = device(client)
@@ -404,7 +404,7 @@ def test_a_unit_that_stops_answering_is_not_verified_anywhere(client):
 
 
 def test_a_busy_link_is_said_at_once_not_waited_for(client):
-    link = client.app.state.device
+    link = client.app.state.unit_link
     link._lock.acquire()  # as a long verify stream or HIL run holds it
     link.holder = "a verification (streaming the held set)"
     try:
@@ -563,7 +563,7 @@ def _as_an_earlier_table(derived):
 def test_a_configuration_of_an_earlier_parameter_table_is_derived_again_and_its_push_void(settings):
     import json
 
-    from app.api.device import holds_of
+    from app.api.unit import holds_of
     from app.launch import stored_launch
     from app.main import NEW_INPUTS
     from device.spec import PARAMETERS, block_crc32

@@ -12,7 +12,7 @@ from device.client import DeviceBusy, DeviceClient, DeviceError
 from device.emulator import Emulator, EmulatorError, start_emulator
 
 
-class DeviceLink:
+class UnitLink:
     """One device, used by one request at a time (the link is a serial line)."""
 
     def __init__(self, url: str | None, key: bytes | None = None) -> None:
