@@ -4,7 +4,7 @@ fails on any free-form object)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Annotated, Any, Literal, get_origin
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import BaseModel, Field, create_model
 
@@ -22,14 +22,10 @@ ConfigState = Literal["draft", "pushed", "verified", "void"]
 
 
 def _vehicle_out() -> type[BaseModel]:
-    """sim.Vehicle as answered: its fields, with 3-vectors as JSON arrays of three
-    numbers (a tuple's `prefixItems` schema is not understood by every OpenAPI tool)."""
+    """sim.Vehicle as answered: its fields, each with its description."""
     fields: dict[str, Any] = {}
     for name, field in Vehicle.model_fields.items():
-        annotation = field.annotation
-        if get_origin(annotation) is tuple:
-            annotation = Annotated[list[float], Field(min_length=3, max_length=3)]
-        fields[name] = (annotation, Field(description=field.description))
+        fields[name] = (field.annotation, Field(description=field.description))
     return create_model("VehicleOut", __doc__=Vehicle.__doc__, **fields)
 
 

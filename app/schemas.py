@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import ipaddress
 import unicodedata
-from typing import Annotated, Any, Self
+from typing import Annotated, Any
 
 from pydantic import (
     AfterValidator,
@@ -130,11 +130,11 @@ class _Flown(_Strict):
     ground_pressure_hpa: GroundPressure | None = Field(None, description=GROUND_PRESSURE_DOC)
     reference_wind_profile_file: CurveFileIn | None = Field(None, description=REFERENCE_PROFILE_DOC)
 
-    @model_validator(mode="after")
-    def _a_form_factor_with_its_curve(self) -> Self:
+    def _a_form_factor_with_its_curve(self) -> None:
+        """The rule every request's own validator applies (where it did: the order of
+        the rules is which one a request that breaks two is told)."""
         if self.drag_form_factor is not None and self.drag_curve_file is None:
             raise ValueError("drag_form_factor: only with drag_curve_file (it scales the curve)")
-        return self
 
     @property
     def effective_reference_wind_model(self) -> WindModel:
@@ -198,6 +198,7 @@ class FlightRequest(_Targeted):
         if self.pitch_rad is not None and self.range_m is not None:
             raise ValueError("pitch_rad, range_m: give one of them, not both")
         self._one_wind_each("wind_mps" in self.model_fields_set)
+        self._a_form_factor_with_its_curve()
         return self
 
 
@@ -238,6 +239,7 @@ class LaunchInputs(_Targeted):
             )
         if self.range_m is not None and self.target_range_m is not None:
             raise ValueError("target_range_m: only with pitch_rad (range_m is the target)")
+        self._a_form_factor_with_its_curve()
         self._one_wind_each(self.wind_mps is not None)
         if self.wind_mps is None and self.wind_profile_file is None:
             raise ValueError("wind_mps: required (the measured wind, m/s), or wind_profile_file")
@@ -260,6 +262,7 @@ class PitchRequest(_Flown):
 
     @model_validator(mode="after")
     def _one_reference_wind(self) -> PitchRequest:
+        self._a_form_factor_with_its_curve()
         if self.wind_mps is None and self.reference_wind_profile_file is None:
             raise ValueError(
                 "wind_mps: required (the reference model's wind, m/s), or "

@@ -13,7 +13,8 @@ from device.emulator import Emulator, EmulatorError, start_emulator
 
 
 class UnitLink:
-    """One device, used by one request at a time (the link is a serial line)."""
+    """The link to the server's correction unit, used by one request at a time (the link
+    is a serial line)."""
 
     def __init__(self, url: str | None, key: bytes | None = None) -> None:
         self._emulator: Emulator | None = None

@@ -146,12 +146,8 @@ def vehicle_toml(
             ]
             lines.append(f"{name} = {{ {', '.join(parts)} }}")
             continue
-        if isinstance(value, tuple):
-            text = "[" + ", ".join(repr(float(v)) for v in value) + "]"
-        elif isinstance(value, str):
-            text = json.dumps(value)  # a JSON string is a valid TOML basic string
-        else:
-            text = repr(float(value))
+        # (a JSON string is a valid TOML basic string)
+        text = json.dumps(value) if isinstance(value, str) else repr(float(value))
         lines.append(f"{name} = {text}")
     if loop is not None:  # (a TOML table: after every key of the top level)
         lines += ["", "# The correction loop flown with this rocket: k, T and the fin travel."]

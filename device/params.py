@@ -133,16 +133,25 @@ _BEFORE_CURVES = [
     "drag_coefficient",
     "reference_wind_model",
 ]
-# (protocol 4's: today's without the site's air and the RM's wind profile, which
-# replaced its constant reference wind)
-_WEATHER = {"site_altitude_m", "ground_temperature_c", "ground_pressure_hpa", "wind_points"}
+# (protocol 4's, as it was: history, not derived from today's table, which may change)
 _BEFORE_WEATHER = [
     "pitch_rad",
     "reference_wind_mps",
-    *(
-        p.name
-        for p in PARAMETERS[1:]
-        if p.name not in _WEATHER and p.table != "reference_wind_profile"
-    ),
+    "target_range_m",
+    "sample_period_s",
+    "analog_offset_m",
+    "analog_span_m",
+    "mass_kg",
+    "fuel_mass_kg",
+    "caliber_m",
+    "launch_speed_mps",
+    "drag_form_factor",
+    "reference_wind_model",
+    "thrust_points",
+    *(f"thrust_time_s[{i}]" for i in range(60)),
+    *(f"thrust_n[{i}]" for i in range(60)),
+    "drag_points",
+    *(f"drag_mach[{i}]" for i in range(60)),
+    *(f"drag_cd[{i}]" for i in range(60)),
 ]
 EARLIER_TABLES = (_BEFORE_WEATHER, _BEFORE_CURVES, _BEFORE_CURVES[:-1])

@@ -92,7 +92,7 @@ def closed_loop_rates(
     drag_area, table = vehicle.drag_area_m2, vehicle.drag_table()
     lift_area = vehicle.reference_area_m2 * vehicle.lift_slope_per_rad
     thrust, mass = _thrust_law(piece), piece.mass
-    alpha_rate = loop.rate_law()
+    lag_rate = loop.rate_law()
     measure_speed = speed_sensor.measure
     measure_altitude = altitude_sensor.measure
     # Ideal sensors read the truth: skipping their two calls an evaluation saves ~7 %.
@@ -126,7 +126,7 @@ def closed_loop_rates(
         vx = v * cg
         if engaged:
             y_seen = y if ideal_altitude else measure_altitude(t, y)
-            dalpha = alpha_rate(alpha, hypot(x_sensed, y_seen) - reference_f_m(t))
+            dalpha = lag_rate(alpha, hypot(x_sensed, y_seen) - reference_f_m(t))
         else:
             dalpha = 0.0
         vx_seen = vx if ideal_speed else measure_speed(t, vx)

@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from types import UnionType
+from typing import Any, Union, get_args, get_origin
 
 from annotated_types import Ge, Gt, Le, Lt
 from pydantic import BaseModel, Field, ValidationError, ValidatorFunctionWrapHandler, WrapValidator
@@ -42,14 +43,17 @@ class Bound:
     def of_field(cls, model: type[BaseModel], name: str, unit: str = "") -> Bound:
         """The bound of a pydantic field: the Bound that made it (Bound.field), else one
         from its constraints (`gt`/`ge`, `lt`/`le`; ±inf where it has none; whole
-        numbers if its annotation is `int`). `unit`: the unit it is stated in."""
+        numbers if its annotation is `int`). `unit`: the unit it is stated in. A field
+        with no limit at all is a ValueError: an option typed from it would bound
+        nothing."""
         info = model.model_fields[name]
-        for c in info.metadata:  # a field made by Bound.field: that Bound itself
+        metadata = [*info.metadata, *_optional_metadata(info.annotation)]
+        for c in metadata:  # a field made by Bound.field: that Bound itself
             own = getattr(c.func, "__self__", None) if isinstance(c, WrapValidator) else None
             if isinstance(own, cls):
                 return replace(own, unit=unit) if unit else own
         lo, hi, lo_open, hi_open = -math.inf, math.inf, False, False
-        for c in info.metadata:
+        for c in metadata:
             if isinstance(c, Gt):
                 lo, lo_open = float(c.gt), True  # type: ignore[arg-type]
             elif isinstance(c, Ge):
@@ -58,6 +62,8 @@ class Bound:
                 hi, hi_open = float(c.lt), True  # type: ignore[arg-type]
             elif isinstance(c, Le):
                 hi, hi_open = float(c.le), False  # type: ignore[arg-type]
+        if math.isinf(lo) and math.isinf(hi):
+            raise ValueError(f"{model.__name__}.{name}: a field without bounds")
         integer = info.annotation is int
         return cls(lo, hi, unit, info.description or "", lo_open, hi_open, integer)
 
@@ -138,6 +144,15 @@ def _num(value: float) -> str:
     if abs(value) >= 10_000 and value == int(value):
         return f"{int(value):,}".replace(",", " ")  # 100 000, 1 000 000
     return limit_text(value)
+
+
+def _optional_metadata(annotation: Any) -> list[Any]:
+    """The constraints of `X | None`'s X (an Annotated type: its FieldInfo's metadata)."""
+    out: list[Any] = []
+    for member in get_args(annotation) if get_origin(annotation) in (Union, UnionType) else ():
+        for extra in getattr(member, "__metadata__", ()):
+            out += getattr(extra, "metadata", [extra])
+    return out
 
 
 def _whole(value: float) -> str:  # a whole limit as written (65535, not 65 535 or 6.5535e+04)

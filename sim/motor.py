@@ -48,7 +48,7 @@ class ThrustCurve(BaseModel):
             "times_s", self.times_s, "thrusts_n", self.thrusts_n, b.CURVE_THRUST, first=0.0
         )
         if problem is None and self.times_s[-1] > b.BURN_TIME_S.high:
-            problem = f"times_s: the burnout must be at most {b.BURN_TIME_S.allowed()}"
+            problem = f"times_s: the burnout must be at most {b.BURN_TIME_S.high:g} s"
         if problem is None and self.impulse_ns <= 0.0:
             problem = "thrusts_n: the curve gives no impulse"
         if problem:

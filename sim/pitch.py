@@ -113,7 +113,7 @@ def solve_pitch(
     `wind_profile`) under `wind_model` with the charge at `charge_temperature_c` in the
     `site`'s air (for a launch: the reference model's wind and wind model)."""
     if not RANGE_M.accepts(range_m):
-        raise ValueError(f"range_m: must be in {RANGE_M.allowed()}, got {range_m:g}")
+        raise ValueError(f"range_m: {RANGE_M.refusal(f'{range_m:g}')}")
     base = _base(wind_mps, vehicle, wind_model, charge_temperature_c, site, wind_profile)
     if tolerance is not None:
         base = base.model_copy(update={"tolerance": tolerance})

@@ -417,8 +417,9 @@ def run_push(args: argparse.Namespace) -> None:
 
 def verify(args: argparse.Namespace) -> dict:
     """The self-test: push the calibration point, stream, compare with the Python RM."""
+    config = config_from(args)  # (the input checked before the unit is touched)
     with _client(args) as dev:
-        return self_test(dev, config_from(args))
+        return self_test(dev, config)
 
 
 def verify_held(args: argparse.Namespace) -> dict:

@@ -44,8 +44,11 @@ clean:
 # rule fires once per change of them.
 ifneq ($(REGENERATE),)
 $(HEADER): ../spec.py ../codegen.py $(wildcard ../../sim/*.py)
-	cd ../.. && $(PYTHON) -m device.codegen
-	for f in $^; do test $@ -nt $$f || { touch $@; break; }; done
+	@cd ../.. && if $(PYTHON) -c "import pydantic, numpy" 2>/dev/null; then \
+		$(PYTHON) -m device.codegen; \
+	else echo "warning: $(PYTHON) lacks the project's packages: the header is built as" \
+		"committed (run make at the top of the clone first to check it)"; fi
+	@for f in $^; do test $@ -nt $$f || { touch $@; break; }; done
 endif
 
 # The firmware's guards driven directly (sets no host can stage, a stalled link).

@@ -115,8 +115,10 @@ def test_a_clone_generates_the_header_again_when_spec_is_newer(tmp_path):
     # Every build is preceded by it, with the clone's .venv Python, from its root.
     for target in ("host", "qemu", "guards", "sketches", "fuzz-build", "library"):
         planned = make(firmware, "-n", target, f"BUILD={tmp_path / 'build'}").stdout
-        regenerate = f"cd ../.. && {root / '.venv' / 'bin' / 'python'} -m device.codegen"
-        assert planned.splitlines()[0] == regenerate, target
+        python = root / ".venv" / "bin" / "python"
+        first = planned.split("\n")[0]  # (the header's recipe, first of all)
+        assert first.startswith(f"cd ../.. && if {python} -c"), target
+        assert f"{python} -m device.codegen" in planned.split("\nfi\n")[0] + "\n", target
     ran = make(firmware, str(header.relative_to(firmware)))
     assert ran.returncode == 0, ran.stderr
     assert header.read_text() == "// again\n"
@@ -140,6 +142,23 @@ def test_a_clone_generates_the_header_again_when_spec_is_newer(tmp_path):
     assert make(firmware, target).returncode == 0 and header.read_text() == "// again\n"
     assert make(firmware, "-q", target).returncode == 0
     assert "device.codegen" not in make(firmware, "-n", "host", "REGENERATE=").stdout
+
+
+def test_a_clone_without_the_projects_packages_builds_the_header_as_committed(tmp_path):
+    """A fresh clone's firmware built before `make` at the top: checked out after the
+    header, the sim modules are newer, and a Python without pydantic cannot run
+    codegen: one warning line, and the committed header is built."""
+    root = _tree(tmp_path, clone=True)
+    python = root / ".venv" / "bin" / "python"
+    python.unlink()
+    python.write_text("#!/bin/sh\nexit 1\n")  # (a Python that lacks the packages)
+    python.chmod(0o755)
+    firmware, header = root / "device" / "firmware", root / HEADER
+    before = header.read_text()
+    ran = make(firmware, str(header.relative_to(firmware)))
+    assert ran.returncode == 0, ran.stderr
+    assert "warning:" in ran.stdout and "lacks the project's packages" in ran.stdout
+    assert header.read_text() == before
 
 
 def test_an_installed_package_builds_the_header_it_carries(tmp_path):
