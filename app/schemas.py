@@ -67,8 +67,9 @@ GROUND_TEMPERATURE_DOC = (
     "atmosphere's at the site's altitude"
 )
 GROUND_PRESSURE_DOC = (
-    "the station pressure at the launcher, hPa (0.85-1.08 of the standard atmosphere's at "
-    "the site's altitude); omitted or null: the standard atmosphere's there"
+    f"the station pressure at the launcher, hPa ({bounds.GROUND_PRESSURE_RATIO.low:g}-"
+    f"{bounds.GROUND_PRESSURE_RATIO.high:g} of the standard atmosphere's at the site's "
+    "altitude); omitted or null: the standard atmosphere's there"
 )
 WIND_PROFILE_DOC = (
     "the rocket's wind by height as altitude_m,wind_mps CSV (header required, height above "

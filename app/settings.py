@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ipaddress
+import math
 from pathlib import Path
 
 from pydantic import Field, field_validator
@@ -45,52 +46,45 @@ class Settings(BaseSettings):
         True, description="serve the live 3-D scene (viser); false: /scene/ answers 503"
     )
     viser_port: int = PORT.field(8080)
-    mdns_s: float = Field(
-        1.5, ge=0, le=10, description="how long GET /device/units listens for mDNS units (0: not)"
+    mdns_s: float = Bound(0, 10, "s").field(
+        1.5, description="how long GET /device/units listens for mDNS units (0: not)"
     )
-    max_study_flights: int = Field(1_000_000, ge=1, description="largest Monte Carlo study")
-    max_tuning_flights: int = Field(
+    max_study_flights: int = Bound(1, math.inf, integer=True).field(
+        1_000_000, description="largest Monte Carlo study"
+    )
+    max_tuning_flights: int = Bound(1, math.inf, integer=True).field(
         1_000_000,
-        ge=1,
         description="largest tuning: its cases x (its candidates + 1) (2,000 x 61: about a "
         "minute on two cores; 1,000,000: about 8 minutes)",
     )
-    max_running_studies: int = Field(
+    max_running_studies: int = Bound(1, 64, integer=True).field(
         4,
-        ge=1,
-        le=64,
         description="studies and tunings flown at once (they share the pool's workers); "
         "one more is refused 429 with a Retry-After until one ends",
     )
     allowed_hosts: list[str] = Field(
         default_factory=list, description="Host names beyond loopback and this machine's"
     )
-    max_body_bytes: int = Field(
-        256 * 1024, ge=1024, le=64 * 1024 * 1024, description="largest request body"
+    max_body_bytes: int = Bound(1024, 64 * 1024 * 1024, "bytes", integer=True).field(
+        256 * 1024, description="largest request body"
     )
-    max_streams: int = Field(
+    max_streams: int = Bound(1, 10_000, integer=True).field(
         100,
-        ge=1,
-        le=10_000,
         description="run replays, and scene relays, open at once (WebSockets, each kind; 16 "
         "from one address); more: 1013",
     )
-    max_connections: int = Field(
+    max_connections: int = Bound(16, 100_000, integer=True).field(
         256,
-        ge=16,
-        le=100_000,
         description="open connections and sockets in all; more: the oldest waiting for a "
         "request is closed, else the oldest of the address holding the most (app/connections)",
     )
-    request_head_timeout_s: float = Field(
+    request_head_timeout_s: float = Bound(1, 300, "s").field(
         10.0,
-        ge=1,
-        le=300,
         description="how long a connection may take to send a complete request head, and "
         "then its body (a slow peer cannot hold a connection)",
     )
-    shutdown_grace_s: float = Field(
-        5.0, ge=0, le=60, description="on SIGTERM, how long open requests and sockets may finish"
+    shutdown_grace_s: float = Bound(0, 60, "s").field(
+        5.0, description="on SIGTERM, how long open requests and sockets may finish"
     )
 
     @field_validator("database_url")

@@ -54,8 +54,8 @@ class AnalogLink:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if not self.span_m > 0:
-            raise ValueError(f"span_m: must be > 0 m, got {self.span_m}")
+        if not ANALOG_SPAN_M.accepts(self.span_m):
+            raise ValueError(f"span_m: {ANALOG_SPAN_M.refusal(f'{self.span_m:g}')}")
         if not self.noise_lsb >= 0:
             raise ValueError(f"noise_lsb: must be ≥ 0, got {self.noise_lsb}")
         if self.delay_samples < 0:

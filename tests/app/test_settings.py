@@ -1,6 +1,7 @@
 import pytest
 from pydantic import ValidationError
 
+from app.errors import describe_validation_error
 from app.settings import Settings
 
 
@@ -57,3 +58,19 @@ def test_an_empty_vehicle_file_is_the_studys_vehicle(monkeypatch):
     settings = Settings()
     assert settings.vehicle_file is None and settings.rocket().vehicle == Vehicle()
     assert settings.rocket().loop == CorrectionLoop() and not settings.rocket().has_loop
+
+
+@pytest.mark.parametrize(
+    ("given", "words"),
+    [
+        ({"mdns_s": 20}, "mdns_s: must be in [0, 10] s (got 20)"),
+        ({"max_study_flights": 0}, "max_study_flights: must be at least 1 (got 0)"),
+        ({"port": 0}, "port: must be in [1, 65535] (got 0)"),
+        ({"max_body_bytes": 512}, "max_body_bytes: must be in [1024, 67108864] bytes (got 512)"),
+    ],
+)
+def test_a_setting_beyond_its_bound_is_refused_in_the_bounds_words(given, words):
+    """The settings' limits are Bounds too: the same words as the API and the CLI."""
+    with pytest.raises(ValidationError) as refused:
+        Settings(**given)
+    assert describe_validation_error(refused.value) == words

@@ -57,8 +57,10 @@ def test_noise_is_seeded_and_about_its_sigma():
 
 
 def test_bad_link_values_are_refused_by_name():
-    with pytest.raises(ValueError, match="span_m: must be > 0"):
+    with pytest.raises(ValueError, match=r"span_m: must be in \(0, 1 000 000\] m \(got 0\)"):
         AnalogLink(span_m=0.0)
+    with pytest.raises(ValueError, match="span_m: must be in"):  # (the unit's own bound)
+        AnalogLink(span_m=2e6)
     with pytest.raises(ValueError, match="delay_samples"):
         AnalogLink(span_m=1.0, delay_samples=-1)
 
