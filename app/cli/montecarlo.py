@@ -49,12 +49,12 @@ def add_study_options(p: argparse.ArgumentParser, flights: int) -> None:
     flight, the workers, the wind models, the loop and the vehicle."""
     p.add_argument(
         "--flights",
-        type=field(Dispersion, "flights", integer=True),
+        type=field(Dispersion, "flights"),
         default=flights,
         metavar="N",
         help=f"cases (default {flights:,})",
     )
-    p.add_argument("--seed", type=field(Dispersion, "seed", integer=True), default=0)
+    p.add_argument("--seed", type=field(Dispersion, "seed"), default=0)
     p.add_argument("--pitch", type=PITCH, default=0.785, metavar="RAD", help="nominal gamma0")
     p.add_argument(
         "--reference-wind",
@@ -102,7 +102,7 @@ def add_study_options(p: argparse.ArgumentParser, flights: int) -> None:
     )
     p.add_argument(
         "--chunk-flights",
-        type=field(Dispersion, "chunk_flights", integer=True),
+        type=field(Dispersion, "chunk_flights"),
         default=Dispersion().chunk_flights,
         metavar="N",
         help="cases a chunk flies together (the random draws are a chunk's: the "

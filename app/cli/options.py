@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-from dataclasses import replace
 from pathlib import Path
 from typing import TypedDict
 
@@ -61,12 +60,13 @@ def within(low: float, high: float, *, integer: bool = False, unit: str = ""):
     return bounded(Bound(low, high, unit, integer=integer))
 
 
-def field(model, name: str, *, unit: str = "", scale: float = 1.0, integer: bool = False):
-    """An argparse type with the bounds of a pydantic field (the one definition)."""
+def field(model, name: str, *, unit: str = "", scale: float = 1.0):
+    """An argparse type with the bounds of a pydantic field (the one definition: whole
+    numbers where the field's are)."""
     bound = Bound.of_field(model, name)  # (in its own unit, unless `unit` says another)
     if unit or scale != 1.0:
         bound = bound.scaled(scale, unit or bound.unit)
-    return bounded(replace(bound, integer=integer or bound.integer), source=(model, name, scale))
+    return bounded(bound, source=(model, name, scale))
 
 
 def add_vehicle_option(parser: argparse.ArgumentParser) -> None:

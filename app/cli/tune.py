@@ -63,7 +63,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--candidates",
-        type=field(SearchSpace, "candidates", integer=True),
+        type=field(SearchSpace, "candidates"),
         default=space.candidates,
         metavar="N",
         help=f"loops flown at most, the baseline and the {space.gain_points} x "
@@ -74,7 +74,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         "--map-points",
         nargs=2,
         metavar=("K", "T"),
-        type=field(SearchSpace, "gain_points", integer=True),
+        type=field(SearchSpace, "gain_points"),
         help=f"the map's k and T values (default {space.gain_points} {space.time_constant_points})",
     )
     p.add_argument("--plot", metavar="FILE.png", help="the objective over the k x T map")
