@@ -85,6 +85,11 @@ def test_a_stream_stalls_out_while_a_peer_floods_other_frames():
 
 
 def test_the_command_line_gives_up_on_a_flooding_peer_with_one_line():
+    # The command's own start-up (the interpreter, its imports), measured here under the
+    # same load: the deadline is what comes on top of it.
+    start = time.monotonic()
+    subprocess.run([sys.executable, "-c", "import app.cli"], check=True, timeout=FLOOD_S)
+    startup = time.monotonic() - start
     with flooding_peer("random") as url:
         start = time.monotonic()
         proc = subprocess.run(
@@ -96,7 +101,7 @@ def test_the_command_line_gives_up_on_a_flooding_peer_with_one_line():
         elapsed = time.monotonic() - start
     assert proc.returncode != 0
     assert "no answer to HELLO" in proc.stderr and "Traceback" not in proc.stderr
-    assert elapsed < GUARD_S + 4  # (the interpreter's start-up and imports included)
+    assert elapsed - startup < GUARD_S + 1, f"{elapsed:.1f} s, of which start-up {startup:.1f} s"
 
 
 class PublicApiPort:
